@@ -1,0 +1,87 @@
+// firmware/model/parameters.hpp: every physical parameter of the hip joint in one struct, SI
+// units, templated on the scalar (double on the host, float on the Cortex-M4F).
+// The shape of the struct is shared by the model, the simulator's plant, the TOML loader and the
+// host tools; the defaults and their derivations (paper Table 1 and section 5, maxon RE 40
+// datasheet) live in default_parameters.hpp.
+#pragma once
+
+#include <array>
+
+#include <Eigen/Core>
+
+namespace hip::model {
+
+template <typename S>
+using Vec3 = Eigen::Matrix<S, 3, 1>;
+template <typename S>
+using Mat3 = Eigen::Matrix<S, 3, 3>;
+
+// Mass properties of one rigid body, all expressed in the body's own frame:
+//   proximal link i: [N_i, P_i, N_i x P_i]; distal link i: [P_i, S_i, P_i x S_i];
+//   platform and payload: R(q). Every body rotates about the centre O.
+template <typename S>
+struct RigidBody {
+  S mass = S(0);                          // kg
+  Vec3<S> com = Vec3<S>::Zero();          // m, centre of mass in the body frame
+  Mat3<S> inertia = Mat3<S>::Zero();      // kg m^2, about the centre of mass, body frame
+};
+
+// Link dimensions (paper section 5 / Table 1). Kinematics of a spherical mechanism needs only
+// axis directions; these set the mass properties and the plant's geometry.
+template <typename S>
+struct Geometry {
+  S l1 = S(0);  // m, l_i1
+  S l2 = S(0);  // m, l_i2 (= l_i4)
+  S l3 = S(0);  // m, l_i3
+  S l4 = S(0);  // m, l_i4
+  S width = S(0);      // m, cross-section B
+  S thickness = S(0);  // m, cross-section T
+  S density = S(0);    // kg/m^3 of the link material
+};
+
+// One motor's transmission to its proximal link: theta_motor = gear_ratio * theta.
+template <typename S>
+struct Drive {
+  S rotor_inertia = S(0);     // kg m^2, rotor plus coupling, on the motor side
+  S gear_ratio = S(1);        // motor turns per link turn (1 = direct drive through the coupling)
+  S gear_efficiency = S(1);   // 0 < eta <= 1
+  S viscous = S(0);           // N m s/rad, on the motor side
+  S coulomb = S(0);           // N m, on the motor side
+};
+
+// The DC motor (same type on all three axes).
+template <typename S>
+struct Motor {
+  S resistance = S(0);        // Ohm, terminal
+  S inductance = S(0);        // H, terminal
+  S torque_constant = S(0);   // N m / A (= back-EMF constant in V s/rad)
+  S nominal_current = S(0);   // A, max continuous
+  S nominal_torque = S(0);    // N m, max continuous
+  S stall_torque = S(0);      // N m
+  S no_load_speed = S(0);     // rad/s at the nominal voltage
+  S no_load_current = S(0);   // A
+  S nominal_voltage = S(0);   // V
+  S thermal_time_constant_winding = S(0);  // s
+};
+
+template <typename S>
+struct Encoder {
+  int counts_per_turn = 4096;  // quadrature counts per motor turn (1024 CPT x 4)
+};
+
+template <typename S>
+struct Parameters {
+  Geometry<S> geometry{};
+  std::array<RigidBody<S>, 3> proximal{};
+  std::array<RigidBody<S>, 3> distal{};
+  RigidBody<S> platform{};
+  RigidBody<S> payload{};     // mass 0 = no payload
+  std::array<Drive<S>, 3> drive{};
+  Motor<S> motor{};
+  Encoder<S> encoder{};
+  S supply_voltage = S(24);   // V
+  S current_limit = S(0);     // A, the drive's output current limit (EPOS4 3001:02)
+  Vec3<S> gravity = Vec3<S>(S(0), S(0), S(-9.81));  // m/s^2 in the base frame
+};
+
+}  // namespace hip::model

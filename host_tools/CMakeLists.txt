@@ -1,0 +1,2 @@
+# host_tools: hipctl and what a person at the bench uses.
+hip_subdirs(hipctl)
