@@ -1,0 +1,13 @@
+// host_tools/hipctl/commands.hpp: each group of subcommands registers itself on the CLI11 app.
+// A registration adds the subcommand and a callback that does the work (and may throw
+// BadInput / Failure from cli_error.hpp).
+#pragma once
+
+#include <CLI/CLI.hpp>
+
+namespace hip::tools {
+
+// Add one line here and one source file in CMakeLists.txt per group.
+void add_version_command(CLI::App& app);
+
+}  // namespace hip::tools

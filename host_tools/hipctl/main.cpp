@@ -1,0 +1,41 @@
+// host_tools/hipctl/main.cpp: entry point of the bench tool. Wires up the subcommand groups and
+// turns errors into one line on stderr and a documented exit code (see cli_error.hpp).
+#include <cstdio>
+#include <exception>
+
+#include <fmt/core.h>
+
+#include "host_tools/hipctl/cli_error.hpp"
+#include "host_tools/hipctl/commands.hpp"
+
+namespace hip::tools {
+void add_version_command(CLI::App& app) {
+  auto* cmd = app.add_subcommand("version", "print the hipjoint version");
+  cmd->callback([] { fmt::print("hipctl 0.1.0\n"); });
+}
+}  // namespace hip::tools
+
+int main(int argc, char** argv) {
+  using namespace hip::tools;
+  CLI::App app{"hipctl: bench tool for the hipjoint controller, drives and simulator"};
+  app.require_subcommand(1);
+  app.set_help_all_flag("--help-all", "help for every subcommand");
+  add_version_command(app);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    if (e.get_exit_code() == 0) return app.exit(e);
+    fmt::print(stderr, "hipctl: error: {}\n", e.what());
+    return kExitBadInput;
+  } catch (const BadInput& e) {
+    fmt::print(stderr, "hipctl: error: {}\n", e.what());
+    return kExitBadInput;
+  } catch (const Failure& e) {
+    fmt::print(stderr, "hipctl: error: {}\n", e.what());
+    return kExitFailure;
+  } catch (const std::exception& e) {
+    fmt::print(stderr, "hipctl: error: {}\n", e.what());
+    return kExitFailure;
+  }
+  return kExitOk;
+}
