@@ -1,0 +1,72 @@
+// firmware/canopen/bus_load.hpp: worst-case and nominal bus load of the cyclic CANopen traffic.
+// Frame lengths for CAN 2.0A (11-bit identifier, n data bytes, 3-bit interframe space included):
+// nominal 47 + 8n bits; worst case with bit stuffing 55 + 10n bits (Davis, Burns, Bril, Lukkien,
+// "Controller Area Network (CAN) schedulability analysis", Real-Time Systems 35(3), 2007, eq. 3:
+// C = (g + 8n + 13 + floor((g + 8n - 1) / 4)) bit times with g = 34).
+// The cyclic set per period: one SYNC (0 bytes) plus, per drive, every PDO whose transmission type
+// is synchronous (1..240, a type-n PDO counting 1/n of its bits). Event-driven PDOs, heartbeats,
+// EMCY and SDO are the headroom this figure leaves.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <span>
+
+#include "firmware/canopen/pdo_layout.hpp"
+
+namespace hip::canopen {
+
+constexpr std::uint32_t frame_bits_nominal(std::uint32_t n) noexcept { return 47 + 8 * n; }
+constexpr std::uint32_t frame_bits_worst(std::uint32_t n) noexcept { return 55 + 10 * n; }
+
+struct BusLoadInput {
+  std::uint32_t bitrate = 1'000'000;  // bit/s
+  std::uint32_t period_us = 1000;     // SYNC period
+  std::uint32_t drives = 3;
+  PdoLayout layout = kMinimalCstLayout;
+};
+
+struct BusLoad {
+  double worst_bits = 0;     // per period (fractional when a PDO is sent every n-th SYNC)
+  double nominal_bits = 0;
+  double frames = 0;         // per period
+  double period_bits = 0;    // bit times in one period
+  double worst_pct = 0;
+  double nominal_pct = 0;
+  double rpdo_worst_bits = 0;  // per drive
+  double tpdo_worst_bits = 0;  // per drive
+};
+
+inline constexpr double kCyclicLoadBudgetPct = 60.0;  // issue 4: room for HB, EMCY and SDO
+
+constexpr BusLoad cyclic_bus_load(const BusLoadInput& in) noexcept {
+  BusLoad r{};
+  auto add = [&](std::span<const PdoChannel> chans, std::uint8_t count, double& per_drive) {
+    for (std::size_t i = 0; i < count && i < chans.size(); ++i) {
+      const PdoChannel& c = chans[i];
+      if (!c.cyclic()) continue;
+      const double every = 1.0 / c.transmission_type;
+      per_drive += every * frame_bits_worst(c.mapping.bytes());
+      r.nominal_bits += in.drives * every * frame_bits_nominal(c.mapping.bytes());
+      r.frames += in.drives * every;
+    }
+  };
+  r.worst_bits = frame_bits_worst(0);
+  r.nominal_bits = frame_bits_nominal(0);
+  r.frames = 1;
+  add(in.layout.rpdo, in.layout.rpdo_count, r.rpdo_worst_bits);
+  add(in.layout.tpdo, in.layout.tpdo_count, r.tpdo_worst_bits);
+  r.worst_bits += in.drives * (r.rpdo_worst_bits + r.tpdo_worst_bits);
+  r.period_bits = double(in.bitrate) * double(in.period_us) * 1e-6;
+  if (r.period_bits > 0) {
+    r.worst_pct = 100.0 * r.worst_bits / r.period_bits;
+    r.nominal_pct = 100.0 * r.nominal_bits / r.period_bits;
+  }
+  return r;
+}
+
+// Writes a one-line summary ("cyclic bus load: 565 bits worst case ...") into `out` (always
+// NUL-terminated); returns the characters written. For the firmware's start-up print: no I/O here.
+std::size_t format_bus_load(const BusLoadInput& in, const BusLoad& load, std::span<char> out) noexcept;
+
+}  // namespace hip::canopen

@@ -1,0 +1,330 @@
+// firmware/canopen/canopen_master.cpp: see canopen_master.hpp for the API and the cycle order.
+#include "firmware/canopen/canopen_master.hpp"
+
+namespace hip::canopen {
+namespace {
+// Frames handled per collect()/drain call at most: a flooded bus cannot stall the cycle.
+constexpr std::size_t kMaxFramesPerPoll = 256;
+}  // namespace
+
+CanopenMaster::CanopenMaster(hal::CanBus& bus, const MasterConfig& config) noexcept
+    : bus_(&bus), cfg_(config) {
+  count_ = config.drive_count <= kMaxDrives ? config.drive_count : 0;
+  const PdoLayout& l = cfg_.drive_params.layout;
+  bool ok = config.drive_count >= 1 && config.drive_count <= kMaxDrives;
+  for (std::size_t i = 0; i < l.tpdo_count; ++i) ok = ok && validate_tpdo_mapping(l.tpdo[i].mapping) == PdoStatus::kOk;
+  for (std::size_t i = 0; i < l.rpdo_count; ++i) ok = ok && validate_rpdo_mapping(l.rpdo[i].mapping) == PdoStatus::kOk;
+  for (std::size_t i = 0; i < count_; ++i) {
+    Slot& s = slots_[i];
+    s.setup = config.drives[i];
+    const NodeId n = s.setup.node;
+    ok = ok && n >= 1 && n <= kMaxNodeId && n != cfg_.drive_params.controller_node &&
+         s.setup.units.counts_per_turn > 0 && s.setup.units.gear_ratio > 0 &&
+         s.setup.units.rated_torque > 0;
+    for (std::size_t j = 0; j < i; ++j) ok = ok && slots_[j].setup.node != n;
+    s.sdo.attach(bus, n, cfg_.sdo_timeout);
+    s.heartbeat = HeartbeatConsumer(n, cfg_.drive_heartbeat_timeout_ms);
+    s.emcy = EmcyConsumer(n);
+    s.cia402 = Cia402Drive(cfg_.transition_timeout);
+    s.table = build_drive_config(cfg_.drive_params, n);
+    ok = ok && !s.table.overflow;
+  }
+  heartbeat_ = HeartbeatProducer(cfg_.drive_params.controller_node, cfg_.controller_heartbeat_ms);
+  if (!ok) fail(MasterError::kBadConfig, 0);
+}
+
+void CanopenMaster::fail(MasterError e, std::size_t drive) noexcept {
+  if (error_.code == MasterError::kNone) {
+    error_.code = e;
+    error_.drive = static_cast<std::uint8_t>(drive);
+    error_.node = drive < count_ ? slots_[drive].setup.node : 0;
+    if (e == MasterError::kConfigFailed) error_.config = slots_[drive].configurator.failure();
+  }
+  phase_ = MasterPhase::kFailed;
+}
+
+bool CanopenMaster::send(const hal::CanFrame& f) noexcept {
+  if (bus_->send(f) == hal::SendStatus::kOk) return true;
+  ++counters_.send_failures;
+  return false;
+}
+
+void CanopenMaster::start(hal::Nanos now) noexcept {
+  if (phase_ == MasterPhase::kFailed) return;
+  phase_ = MasterPhase::kStartingUp;
+  for (std::size_t i = 0; i < count_; ++i) {
+    slots_[i].boot = Boot::kWaiting;
+    slots_[i].boot_deadline = now + cfg_.boot_timeout;
+  }
+}
+
+void CanopenMaster::handle_frame(const hal::CanFrame& f, hal::Nanos now) noexcept {
+  ++counters_.frames_received;
+  if (f.extended || f.rtr) {
+    ++counters_.frames_unhandled;
+    return;
+  }
+  const PdoLayout& l = cfg_.drive_params.layout;
+  for (std::size_t i = 0; i < count_; ++i) {
+    Slot& s = slots_[i];
+    const NodeId n = s.setup.node;
+    if (s.sdo.process(f, now)) return;
+    if (const auto ev = s.heartbeat.process(f, now)) {
+      s.fb.nmt = s.heartbeat.state();
+      if (*ev == HeartbeatConsumer::Event::kBootUp) {
+        s.bootup_seen = true;
+        if (s.boot == Boot::kStarted) {
+          // Its configuration is gone: stop talking to it, keep cycling the others so the
+          // application can bring them to a stop; error() says which one.
+          s.boot = Boot::kFailed;
+          s.fb.started = false;
+          s.expect_tpdo = false;
+          if (error_.code == MasterError::kNone) {
+            error_.code = MasterError::kUnexpectedBootUp;
+            error_.drive = static_cast<std::uint8_t>(i);
+            error_.node = n;
+          }
+        }
+      } else if (*ev != HeartbeatConsumer::Event::kNone) {
+        s.bootup_seen = true;  // a running drive: present, maybe not in pre-operational
+      }
+      return;
+    }
+    if (f.id == cob::kEmcy + n) {
+      if (s.emcy.process(f, now) && s.emcy.last().code != 0) {
+        s.cia402.on_emcy(s.emcy.last().code);
+        s.fb.last_emcy = s.emcy.last().code;
+        s.fb.emcy_count = s.emcy.count();
+      }
+      return;
+    }
+    for (std::size_t c = 0; c < l.tpdo_count; ++c) {
+      const PdoChannel& ch = l.tpdo[c];
+      if (f.id != cob::tpdo(ch.number, n)) continue;
+      if (ch.cyclic() && draining_late_) {
+        ++s.fb.tpdo_late;  // belongs to the previous SYNC: counted, never used as fresh
+        return;
+      }
+      TpdoValues v{};
+      if (decode_tpdo(ch.mapping, std::span<const std::uint8_t>(f.data.data(), f.len), v) !=
+          PdoStatus::kOk) {
+        ++s.fb.pdo_errors;
+        return;
+      }
+      if ((v.present & TpdoValues::kStatusword) != 0) {
+        s.cia402.on_statusword(v.statusword, now);
+        s.fb.statusword = v.statusword;
+        s.fb.state = s.cia402.state();
+        s.fb.statusword_time = now;
+        ++s.fb.statusword_updates;
+      }
+      if (ch.cyclic()) {
+        if (s.fb.fresh) ++s.fb.tpdo_duplicate;
+        if ((v.present & TpdoValues::kPositionActual) != 0) {
+          s.fb.position_counts = v.position_actual;
+          s.fb.theta = counts_to_rad(v.position_actual, s.setup.units);
+        }
+        s.fb.fresh = s.expect_tpdo;
+        ++s.fb.tpdo_received;
+      }
+      return;
+    }
+  }
+  ++counters_.frames_unhandled;
+}
+
+void CanopenMaster::drain(hal::Nanos now, bool late) noexcept {
+  draining_late_ = late;
+  hal::CanFrame f{};
+  for (std::size_t k = 0; k < kMaxFramesPerPoll; ++k) {
+    const hal::RecvResult r = bus_->receive(f, now);
+    if (r.status == hal::RecvStatus::kFrame) {
+      handle_frame(f, now);
+    } else if (r.status == hal::RecvStatus::kError) {
+      ++counters_.bus_errors;
+    } else {
+      break;
+    }
+  }
+  draining_late_ = false;
+}
+
+void CanopenMaster::begin_cycle(hal::Nanos now) noexcept {
+  ++counters_.cycles;
+  drain(now, true);
+  for (std::size_t i = 0; i < count_; ++i) {
+    Slot& s = slots_[i];
+    if (s.expect_tpdo && !s.fb.fresh) ++s.fb.tpdo_missed;
+    s.fb.fresh = false;
+    s.expect_tpdo = false;
+    if (s.heartbeat.check(now)) s.cia402.on_heartbeat_lost(now);
+    s.fb.heartbeat_lost = s.heartbeat.lost();
+    s.fb.error = s.cia402.error();
+  }
+  if (phase_ == MasterPhase::kOperational) {
+    if (sync_.produce(*bus_) == hal::SendStatus::kOk) {
+      ++counters_.syncs_sent;
+      for (std::size_t i = 0; i < count_; ++i) slots_[i].expect_tpdo = slots_[i].boot == Boot::kStarted;
+    } else {
+      ++counters_.send_failures;
+    }
+  }
+  const NmtState own = phase_ == MasterPhase::kOperational ? NmtState::kOperational
+                                                           : NmtState::kPreOperational;
+  if (phase_ != MasterPhase::kIdle) heartbeat_.poll(*bus_, own, now);
+}
+
+bool CanopenMaster::all_fresh() const noexcept {
+  for (std::size_t i = 0; i < count_; ++i) {
+    if (slots_[i].expect_tpdo && !slots_[i].fb.fresh) return false;
+  }
+  return true;
+}
+
+bool CanopenMaster::all_enabled() const noexcept {
+  if (count_ == 0) return false;
+  for (std::size_t i = 0; i < count_; ++i) {
+    if (!slots_[i].cia402.operation_enabled()) return false;
+  }
+  return true;
+}
+
+bool CanopenMaster::collect(hal::Nanos now, hal::Nanos deadline) noexcept {
+  hal::CanFrame f{};
+  for (std::size_t k = 0; k < kMaxFramesPerPoll && !all_fresh(); ++k) {
+    const hal::RecvResult r = bus_->receive(f, deadline);
+    if (r.status == hal::RecvStatus::kFrame) {
+      handle_frame(f, now);
+    } else if (r.status == hal::RecvStatus::kError) {
+      ++counters_.bus_errors;
+    } else {
+      break;
+    }
+  }
+  for (std::size_t i = 0; i < count_; ++i) slots_[i].fb.error = slots_[i].cia402.error();
+  return all_fresh();
+}
+
+void CanopenMaster::set_targets(std::span<const double> tau) noexcept {
+  for (std::size_t i = 0; i < count_ && i < tau.size(); ++i) {
+    slots_[i].target_permille = torque_to_permille(tau[i], slots_[i].setup.units);
+  }
+}
+
+void CanopenMaster::send_cyclic(Slot& s, hal::Nanos now) noexcept {
+  const std::uint16_t cw = s.cia402.update(now);
+  const bool torque_allowed = s.cia402.operation_enabled() &&
+                              s.cia402.goal() == DriveGoal::kOperationEnabled &&
+                              !s.cia402.has_error();
+  RpdoValues v{};
+  v.controlword = cw;
+  v.target_torque = torque_allowed ? s.target_permille : std::int16_t{0};
+  const PdoLayout& l = cfg_.drive_params.layout;
+  for (std::size_t c = 0; c < l.rpdo_count; ++c) {
+    const PdoChannel& ch = l.rpdo[c];
+    if (!ch.cyclic()) {
+      const bool due = !s.cw_sent || cw != s.last_cw ||
+                       (!s.cia402.at_goal() && now - s.cw_time >= cfg_.controlword_resend);
+      if (!due) continue;
+    }
+    hal::CanFrame f{};
+    f.id = cob::rpdo(ch.number, s.setup.node);
+    if (encode_rpdo(ch.mapping, v, f) != PdoStatus::kOk) continue;  // excluded by validation
+    if (!send(f)) continue;
+    if (ch.cyclic()) {
+      ++counters_.rpdos_sent;
+    } else {
+      ++counters_.controlwords_sent;
+      s.cw_sent = true;
+      s.last_cw = cw;
+      s.cw_time = now;
+    }
+  }
+}
+
+void CanopenMaster::startup_step(Slot& s, std::size_t i, hal::Nanos now) noexcept {
+  s.sdo.poll(now);
+  switch (s.boot) {
+    case Boot::kWaiting:
+      if (s.bootup_seen) {
+        const NmtState st = s.heartbeat.state();
+        if (st != NmtState::kBootUp && st != NmtState::kPreOperational) {
+          (void)send(nmt_frame(NmtCommand::kEnterPreOperational, s.setup.node));
+        }
+        s.boot = Boot::kConfiguring;
+        s.configurator.start(s.table, s.sdo, now);
+      } else if (now >= s.boot_deadline) {
+        if (s.boot_tries >= cfg_.boot_retries) {
+          s.boot = Boot::kFailed;
+          fail(MasterError::kBootTimeout, i);
+          return;
+        }
+        ++s.boot_tries;
+        (void)send(nmt_frame(NmtCommand::kResetCommunication, s.setup.node));
+        s.boot_deadline = now + cfg_.boot_timeout;
+      }
+      break;
+    case Boot::kConfiguring: {
+      const auto st = s.configurator.advance(s.sdo, now);
+      if (st == DriveConfigurator::Status::kFailed) {
+        s.boot = Boot::kFailed;
+        fail(MasterError::kConfigFailed, i);
+      } else if (st == DriveConfigurator::Status::kDone) {
+        s.boot = Boot::kReadingStatus;
+        (void)s.sdo.upload(od::kStatusword, now);
+      }
+      break;
+    }
+    case Boot::kReadingStatus:
+      if (s.sdo.state() == SdoState::kDone) {
+        s.cia402.on_statusword(static_cast<std::uint16_t>(s.sdo.data_u32()), now);
+        s.fb.statusword = s.cia402.statusword();
+        s.fb.state = s.cia402.state();
+        s.fb.statusword_time = now;
+        (void)send(nmt_frame(NmtCommand::kStart, s.setup.node));
+        s.boot = Boot::kStarted;
+        s.fb.started = true;
+      } else if (s.sdo.state() == SdoState::kFailed) {
+        s.boot = Boot::kFailed;
+        fail(MasterError::kConfigFailed, i);
+        error_.config = ConfigFailure{s.table.count, od::kStatusword, true, s.sdo.result().error,
+                                      s.sdo.result().abort, 0, 0};
+      }
+      break;
+    case Boot::kStarted:
+    case Boot::kFailed:
+      break;
+  }
+}
+
+void CanopenMaster::end_cycle(hal::Nanos now) noexcept {
+  if (phase_ == MasterPhase::kStartingUp) {
+    bool all_started = count_ > 0;
+    for (std::size_t i = 0; i < count_ && phase_ == MasterPhase::kStartingUp; ++i) {
+      startup_step(slots_[i], i, now);
+      all_started = all_started && slots_[i].boot == Boot::kStarted;
+    }
+    if (phase_ == MasterPhase::kStartingUp && all_started) phase_ = MasterPhase::kOperational;
+    return;
+  }
+  if (phase_ != MasterPhase::kOperational) return;
+  for (std::size_t i = 0; i < count_; ++i) {
+    if (slots_[i].boot == Boot::kStarted) send_cyclic(slots_[i], now);
+  }
+  for (std::size_t i = 0; i < count_; ++i) slots_[i].fb.error = slots_[i].cia402.error();
+}
+
+void CanopenMaster::enable_all(hal::Nanos now) noexcept {
+  for (std::size_t i = 0; i < count_; ++i) slots_[i].cia402.enable(now);
+}
+void CanopenMaster::disable_all(hal::Nanos now) noexcept {
+  for (std::size_t i = 0; i < count_; ++i) slots_[i].cia402.disable(now);
+}
+void CanopenMaster::quick_stop_all(hal::Nanos now) noexcept {
+  for (std::size_t i = 0; i < count_; ++i) slots_[i].cia402.quick_stop(now);
+}
+void CanopenMaster::fault_reset_all(hal::Nanos now) noexcept {
+  for (std::size_t i = 0; i < count_; ++i) slots_[i].cia402.fault_reset(now);
+}
+
+}  // namespace hip::canopen

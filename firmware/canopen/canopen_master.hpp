@@ -1,0 +1,214 @@
+// firmware/canopen/canopen_master.hpp: the controller's CANopen master for up to 8 EPOS4 drives
+// (3 on the hip joint), the one object the application talks to. CiA 301 (NMT, SYNC, SDO, PDO,
+// heartbeat, EMCY) and CiA 402 (power state machine) from the master's side.
+//
+// API (call from the 1 kHz cycle, in this order; DESIGN.md section 2):
+//
+//   CanopenMaster master(bus, config);       // fixed capacity, no allocation anywhere
+//   master.start(now);                       // once: boot-up detection begins
+//   every period, at t = k * period:
+//     master.begin_cycle(now);     // late frames drained (counted, not used), missing TPDOs of
+//                                  // the last cycle counted, freshness cleared, SYNC sent
+//                                  // (when operational), controller heartbeat when due
+//     master.collect(now, deadline);  // receives until every drive's TPDO for this SYNC
+//                                  // arrived or the deadline passed (deadline <= now: poll)
+//     for i: master.feedback(i)    // theta (rad), fresh, statusword/state, errors, counters
+//     ... control step ...
+//     master.set_targets(tau);     // link-side torques, N*m (0 is sent unless the drive is
+//                                  // in Operation enabled with goal enabled)
+//     master.end_cycle(now);       // RPDOs (torque every cycle, controlword on change), then
+//                                  // the non-cyclic work: boot-up, configuration SDOs, NMT
+//   commands (take effect in end_cycle): enable_all / disable_all / quick_stop_all /
+//   fault_reset_all, or per drive with an index.
+//
+// Start-up: waits for each drive's boot-up (or its heartbeat; a drive that shows neither within
+// boot_timeout gets NMT reset communication, boot_retries times), puts a running drive into
+// pre-operational, runs the configuration table (drive_config.hpp) with read-back, reads the
+// statusword once by SDO (it is event-driven afterwards, pdo_layout.hpp), then NMT start. Once all
+// drives are started, phase() is kOperational and SYNC runs. Any failure stops in kFailed with
+// error() naming the drive, the step, the object and the abort code.
+//
+// Freshness: feedback(i).fresh is true only if TPDO1 (position) of the current SYNC arrived by the
+// collect deadline; tpdo_missed counts every cycle where it did not, tpdo_late those that came
+// after the deadline. A missing TPDO is never reused silently: theta keeps its last value but
+// fresh is false. Statusword changes arrive event-driven (TPDO2) and are applied when received.
+#pragma once
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <span>
+#include <string_view>
+
+#include "firmware/canopen/cia402_drive.hpp"
+#include "firmware/canopen/drive_config.hpp"
+#include "firmware/canopen/emcy_consumer.hpp"
+#include "firmware/canopen/heartbeat.hpp"
+#include "firmware/canopen/nmt.hpp"
+#include "firmware/canopen/pdo_codec.hpp"
+#include "firmware/canopen/sdo_client.hpp"
+#include "firmware/canopen/units.hpp"
+#include "hal/can.hpp"
+
+namespace hip::canopen {
+
+inline constexpr std::size_t kMaxDrives = 8;
+
+struct DriveSetup {
+  NodeId node = 1;
+  AxisUnits<double> units{};
+};
+
+struct MasterConfig {
+  std::array<DriveSetup, kMaxDrives> drives{{{1, {}}, {2, {}}, {3, {}}}};
+  std::uint8_t drive_count = 3;
+  DriveConfigParams drive_params{};              // what every drive is configured to
+  std::uint16_t controller_heartbeat_ms = 10;    // our producer (the drives watch it, 1016)
+  std::uint16_t drive_heartbeat_timeout_ms = 50; // our consumer of each drive's 1017
+  hal::Nanos sdo_timeout = 50'000'000;
+  hal::Nanos boot_timeout = 500'000'000;
+  std::uint8_t boot_retries = 3;
+  hal::Nanos transition_timeout = Cia402Drive::kDefaultTransitionTimeout;
+  hal::Nanos controlword_resend = 10'000'000;    // re-send RPDO2 while a transition is pending
+};
+
+enum class MasterPhase : std::uint8_t { kIdle, kStartingUp, kOperational, kFailed };
+
+enum class MasterError : std::uint8_t {
+  kNone,
+  kBadConfig,          // drive count, node ids or PDO layout unusable
+  kBootTimeout,        // a drive never showed a boot-up or heartbeat
+  kConfigFailed,       // an SDO of the configuration table failed (see config)
+  kUnexpectedBootUp,   // a drive rebooted while in use
+};
+
+constexpr std::string_view master_error_name(MasterError e) noexcept {
+  switch (e) {
+    case MasterError::kNone: return "none";
+    case MasterError::kBadConfig: return "bad master configuration";
+    case MasterError::kBootTimeout: return "drive boot-up not seen";
+    case MasterError::kConfigFailed: return "drive configuration failed";
+    case MasterError::kUnexpectedBootUp: return "drive rebooted while in use";
+  }
+  return "unknown";
+}
+
+constexpr std::string_view master_phase_name(MasterPhase p) noexcept {
+  switch (p) {
+    case MasterPhase::kIdle: return "idle";
+    case MasterPhase::kStartingUp: return "starting up";
+    case MasterPhase::kOperational: return "operational";
+    case MasterPhase::kFailed: return "failed";
+  }
+  return "unknown";
+}
+
+struct MasterErrorInfo {
+  MasterError code = MasterError::kNone;
+  std::uint8_t drive = 0;   // index into MasterConfig::drives
+  NodeId node = 0;
+  ConfigFailure config{};   // valid for kConfigFailed
+  std::string_view name() const noexcept { return master_error_name(code); }
+};
+
+struct DriveFeedback {
+  double theta = 0;                  // rad, link side (last received; check `fresh`)
+  std::int32_t position_counts = 0;
+  bool fresh = false;                // TPDO1 of this SYNC arrived by the deadline
+  std::uint16_t statusword = 0;
+  cia402::State state = cia402::State::kUnknown;
+  hal::Nanos statusword_time = 0;
+  NmtState nmt = NmtState::kBootUp;
+  bool started = false;              // NMT start sent after a verified configuration
+  bool heartbeat_lost = false;
+  std::uint16_t last_emcy = 0;
+  std::uint32_t emcy_count = 0;
+  DriveErrorInfo error{};
+  std::uint64_t tpdo_received = 0;
+  std::uint64_t tpdo_missed = 0;     // cycles whose TPDO1 did not arrive by the deadline
+  std::uint64_t tpdo_late = 0;       // TPDO1 that arrived after the deadline (also missed)
+  std::uint64_t tpdo_duplicate = 0;  // a second TPDO1 within one cycle
+  std::uint64_t pdo_errors = 0;      // length errors in TPDOs
+  std::uint64_t statusword_updates = 0;
+};
+
+struct MasterCounters {
+  std::uint64_t cycles = 0;
+  std::uint64_t syncs_sent = 0;
+  std::uint64_t rpdos_sent = 0;
+  std::uint64_t controlwords_sent = 0;
+  std::uint64_t send_failures = 0;
+  std::uint64_t frames_received = 0;
+  std::uint64_t frames_unhandled = 0;
+  std::uint64_t bus_errors = 0;
+};
+
+class CanopenMaster {
+ public:
+  CanopenMaster(hal::CanBus& bus, const MasterConfig& config) noexcept;
+
+  void start(hal::Nanos now) noexcept;
+  void begin_cycle(hal::Nanos now) noexcept;
+  bool collect(hal::Nanos now, hal::Nanos deadline) noexcept;  // true: all TPDOs fresh
+  void handle_frame(const hal::CanFrame& frame, hal::Nanos now) noexcept;
+  void set_targets(std::span<const double> tau) noexcept;
+  void end_cycle(hal::Nanos now) noexcept;
+
+  void enable_all(hal::Nanos now) noexcept;
+  void disable_all(hal::Nanos now) noexcept;
+  void quick_stop_all(hal::Nanos now) noexcept;
+  void fault_reset_all(hal::Nanos now) noexcept;
+  Cia402Drive& drive(std::size_t i) noexcept { return slots_[i].cia402; }
+
+  std::size_t drive_count() const noexcept { return count_; }
+  const DriveFeedback& feedback(std::size_t i) const noexcept { return slots_[i].fb; }
+  MasterPhase phase() const noexcept { return phase_; }
+  bool operational() const noexcept { return phase_ == MasterPhase::kOperational; }
+  bool all_enabled() const noexcept;
+  bool all_fresh() const noexcept;
+  const MasterErrorInfo& error() const noexcept { return error_; }
+  const MasterCounters& counters() const noexcept { return counters_; }
+  const ConfigTable& config_table(std::size_t i) const noexcept { return slots_[i].table; }
+
+ private:
+  enum class Boot : std::uint8_t { kWaiting, kConfiguring, kReadingStatus, kStarted, kFailed };
+
+  struct Slot {
+    DriveSetup setup{};
+    SdoClient sdo;
+    HeartbeatConsumer heartbeat{};
+    EmcyConsumer emcy{};
+    Cia402Drive cia402{};
+    ConfigTable table{};
+    DriveConfigurator configurator{};
+    DriveFeedback fb{};
+    Boot boot = Boot::kWaiting;
+    bool bootup_seen = false;
+    hal::Nanos boot_deadline = 0;
+    std::uint8_t boot_tries = 0;
+    std::int16_t target_permille = 0;
+    std::uint16_t last_cw = 0;
+    bool cw_sent = false;
+    hal::Nanos cw_time = 0;
+    bool expect_tpdo = false;  // a SYNC went out that this drive must answer
+  };
+
+  void fail(MasterError e, std::size_t drive) noexcept;
+  void drain(hal::Nanos now, bool late) noexcept;
+  void startup_step(Slot& s, std::size_t i, hal::Nanos now) noexcept;
+  void send_cyclic(Slot& s, hal::Nanos now) noexcept;
+  bool send(const hal::CanFrame& f) noexcept;
+
+  hal::CanBus* bus_;
+  MasterConfig cfg_;
+  std::size_t count_ = 0;
+  std::array<Slot, kMaxDrives> slots_;
+  SyncProducer sync_{};
+  HeartbeatProducer heartbeat_{};
+  MasterPhase phase_ = MasterPhase::kIdle;
+  MasterErrorInfo error_{};
+  MasterCounters counters_{};
+  bool draining_late_ = false;
+};
+
+}  // namespace hip::canopen

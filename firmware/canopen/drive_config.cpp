@@ -1,0 +1,124 @@
+// firmware/canopen/drive_config.cpp: see drive_config.hpp.
+#include "firmware/canopen/drive_config.hpp"
+
+namespace hip::canopen {
+namespace {
+
+struct Builder {
+  ConfigTable t{};
+  void add(ObjectAddress a, std::uint8_t size, std::uint32_t v) noexcept {
+    if (t.count >= kMaxConfigSteps) {
+      t.overflow = true;
+      return;
+    }
+    t.steps[t.count++] = ConfigStep{a, size, v};
+  }
+};
+
+const PdoChannel* find(const std::array<PdoChannel, kMaxPdoChannels>& chans, std::uint8_t count,
+                       int number) noexcept {
+  for (std::size_t i = 0; i < count && i < chans.size(); ++i) {
+    if (chans[i].number == number) return &chans[i];
+  }
+  return nullptr;
+}
+
+void add_pdo(Builder& b, const PdoChannel* ch, std::uint16_t comm, std::uint16_t map,
+             std::uint32_t cob_id, bool tpdo) noexcept {
+  const std::uint32_t base = tpdo ? cob_id | cob::kPdoNoRtrBit : cob_id;
+  b.add({comm, 1}, 4, base | cob::kPdoInvalidBit);
+  if (ch == nullptr) return;  // unused: stays disabled
+  b.add({map, 0}, 1, 0);
+  for (std::size_t i = 0; i < ch->mapping.count; ++i) {
+    const PdoEntry& e = ch->mapping.entries[i];
+    b.add({map, static_cast<std::uint8_t>(i + 1)}, 4, pdo_map_entry(e.object, e.bits));
+  }
+  b.add({map, 0}, 1, ch->mapping.count);
+  b.add({comm, 2}, 1, ch->transmission_type);
+  if (tpdo && !ch->cyclic()) b.add({comm, 3}, 2, ch->inhibit_100us);
+  b.add({comm, 1}, 4, base);
+}
+
+}  // namespace
+
+ConfigTable build_drive_config(const DriveConfigParams& p, NodeId node) noexcept {
+  Builder b;
+  b.add(od::kModesOfOperation, 1, static_cast<std::uint8_t>(p.mode));
+  b.add(od::kInterpolationPeriodValue, 1, p.interpolation_value);
+  b.add(od::kInterpolationPeriodIndex, 1, static_cast<std::uint8_t>(p.interpolation_index));
+  b.add(od::kAbortConnectionOption, 2, p.abort_connection_option);
+  b.add(od::kProducerHeartbeat, 2, p.drive_heartbeat_ms);
+  b.add({od::kConsumerHeartbeat, 1}, 4,
+        consumer_heartbeat_entry(p.controller_node, p.drive_consumer_ms));
+  for (int n = 1; n <= 4; ++n) {
+    const auto off = static_cast<std::uint16_t>(n - 1);
+    add_pdo(b, find(p.layout.rpdo, p.layout.rpdo_count, n),
+            static_cast<std::uint16_t>(od::kRpdoCommBase + off),
+            static_cast<std::uint16_t>(od::kRpdoMapBase + off), cob::rpdo(n, node), false);
+  }
+  for (int n = 1; n <= 4; ++n) {
+    const auto off = static_cast<std::uint16_t>(n - 1);
+    add_pdo(b, find(p.layout.tpdo, p.layout.tpdo_count, n),
+            static_cast<std::uint16_t>(od::kTpdoCommBase + off),
+            static_cast<std::uint16_t>(od::kTpdoMapBase + off), cob::tpdo(n, node), true);
+  }
+  return b.t;
+}
+
+void DriveConfigurator::start(const ConfigTable& table, SdoClient& sdo, hal::Nanos now) noexcept {
+  table_ = &table;
+  index_ = 0;
+  verifying_ = false;
+  failure_ = ConfigFailure{};
+  status_ = Status::kRunning;
+  if (table.overflow) {
+    failure_.sdo = SdoError::kTooLarge;
+    status_ = Status::kFailed;
+    return;
+  }
+  issue(sdo, now);
+}
+
+void DriveConfigurator::issue(SdoClient& sdo, hal::Nanos now) noexcept {
+  if (index_ >= table_->count) {
+    status_ = Status::kDone;
+    return;
+  }
+  const ConfigStep& s = table_->steps[index_];
+  const bool ok = verifying_ ? sdo.upload(s.object, now) : sdo.download_u32(s.object, s.value, s.size, now);
+  if (!ok) fail_from(sdo);
+}
+
+void DriveConfigurator::fail_from(const SdoClient& sdo) noexcept {
+  const ConfigStep& s = table_->steps[index_];
+  failure_ = ConfigFailure{index_, s.object, verifying_, sdo.result().error, sdo.result().abort,
+                           s.value, 0};
+  status_ = Status::kFailed;
+}
+
+DriveConfigurator::Status DriveConfigurator::advance(SdoClient& sdo, hal::Nanos now) noexcept {
+  if (status_ != Status::kRunning || sdo.busy()) return status_;
+  if (sdo.state() == SdoState::kFailed) {
+    fail_from(sdo);
+    return status_;
+  }
+  if (sdo.state() != SdoState::kDone) return status_;
+  const ConfigStep& s = table_->steps[index_];
+  if (!verifying_) {
+    verifying_ = true;
+  } else {
+    const std::uint32_t mask = s.size >= 4 ? 0xFFFFFFFFu : (1u << (8 * s.size)) - 1u;
+    const std::uint32_t read = sdo.data_u32() & mask;
+    if (sdo.data().size() != s.size || read != (s.value & mask)) {
+      failure_ = ConfigFailure{index_, s.object, true, SdoError::kNone, SdoAbort::kNone, s.value, read};
+      status_ = Status::kFailed;
+      return status_;
+    }
+    verifying_ = false;
+    ++index_;
+  }
+  issue(sdo, now);
+  return status_;
+}
+
+}  // namespace hip::canopen

@@ -1,0 +1,93 @@
+// firmware/canopen/drive_config.hpp: the start-up configuration of one EPOS4, as a table of SDO
+// writes that the configurator executes one by one, reading every value back and comparing it
+// (a drive that accepted a write but holds another value fails the start-up). Runs in NMT
+// Pre-operational, where the EPOS4 accepts PDO mapping changes (CiA 301 7.4.7.x: a PDO is
+// disabled through bit 31 of its COB-ID, its mapping count set to 0, entries written, count set,
+// then re-enabled). The golden transcript tests/canopen/golden/startup.txt is this table on the
+// wire. What it sets (see pdo_layout.hpp for the PDO budget):
+//   6060 = 10 (CST), 60C2 = {1, -3} (1 ms interpolation period = the SYNC period),
+//   1017 = drive heartbeat period, 1016:01 = controller node << 16 | consumer time,
+//   6007 = 3 (quick stop, then disable, on a communication error: heartbeat loss),
+//   RPDO1..4 and TPDO1..4 as in the layout, unused ones disabled, transmission types 1 / 255.
+#pragma once
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <string_view>
+
+#include "firmware/canopen/cia301.hpp"
+#include "firmware/canopen/epos4_objects.hpp"
+#include "firmware/canopen/pdo_layout.hpp"
+#include "firmware/canopen/sdo_client.hpp"
+
+namespace hip::canopen {
+
+struct ConfigStep {
+  ObjectAddress object{};
+  std::uint8_t size = 0;     // bytes (1, 2, 4)
+  std::uint32_t value = 0;   // little-endian on the wire, `size` bytes
+};
+
+struct DriveConfigParams {
+  NodeId controller_node = 0x7F;              // the controller's own node id (its heartbeat)
+  std::uint16_t drive_heartbeat_ms = 10;      // 1017 on the drive
+  std::uint16_t drive_consumer_ms = 50;       // 1016:01 on the drive, watching the controller
+  std::int8_t mode = static_cast<std::int8_t>(cia402::Mode::kCyclicSyncTorque);
+  std::uint8_t interpolation_value = 1;       // 60C2:01
+  std::int8_t interpolation_index = -3;       // 60C2:02: 10^-3 s
+  std::uint8_t abort_connection_option = 3;   // 6007: quick stop then disable
+  PdoLayout layout = kMinimalCstLayout;
+};
+
+inline constexpr std::size_t kMaxConfigSteps = 80;
+
+struct ConfigTable {
+  std::array<ConfigStep, kMaxConfigSteps> steps{};
+  std::size_t count = 0;
+  bool overflow = false;
+};
+
+// The table for drive `node`. Values that depend on the node id (COB-IDs) are filled in here.
+ConfigTable build_drive_config(const DriveConfigParams& p, NodeId node) noexcept;
+
+struct ConfigFailure {
+  std::size_t step = 0;
+  ObjectAddress object{};
+  bool verifying = false;       // false: the write failed; true: the read-back failed/differed
+  SdoError sdo = SdoError::kNone;
+  SdoAbort abort = SdoAbort::kNone;
+  std::uint32_t expected = 0;
+  std::uint32_t read = 0;
+  std::string_view what() const noexcept {
+    if (sdo != SdoError::kNone) return sdo == SdoError::kServerAbort ? sdo_abort_name(abort)
+                                                                     : sdo_error_name(sdo);
+    return "read-back differs from the written value";
+  }
+};
+
+// Executes a ConfigTable through one SdoClient: write step i, read it back, compare, next.
+class DriveConfigurator {
+ public:
+  enum class Status : std::uint8_t { kIdle, kRunning, kDone, kFailed };
+
+  void start(const ConfigTable& table, SdoClient& sdo, hal::Nanos now) noexcept;
+  // Call after feeding the SDO client (process/poll); issues the next request when one finished.
+  Status advance(SdoClient& sdo, hal::Nanos now) noexcept;
+
+  Status status() const noexcept { return status_; }
+  const ConfigFailure& failure() const noexcept { return failure_; }
+  std::size_t steps_done() const noexcept { return index_; }
+
+ private:
+  void issue(SdoClient& sdo, hal::Nanos now) noexcept;
+  void fail_from(const SdoClient& sdo) noexcept;
+
+  const ConfigTable* table_ = nullptr;
+  std::size_t index_ = 0;
+  bool verifying_ = false;
+  Status status_ = Status::kIdle;
+  ConfigFailure failure_{};
+};
+
+}  // namespace hip::canopen

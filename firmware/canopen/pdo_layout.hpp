@@ -1,0 +1,77 @@
+// firmware/canopen/pdo_layout.hpp: which PDOs the master configures on every drive, as data.
+// The drive configuration table (drive_config.hpp), the PDO codec and the bus-load figure
+// (bus_load.hpp) all read this one description, so they cannot disagree.
+//
+// Why this layout (worst-case bits per 1 ms cycle at 1 Mbit/s, 3 drives, 55 + 10n per frame):
+//   controlword + torque RPDO (4 B) and statusword + position TPDO (6 B), both on every SYNC:
+//     55 + 3 * (95 + 115) = 685 bits = 68.5 %   -> over the 60 % budget
+//   torque-only RPDO (2 B) with statusword + position TPDO (6 B):  625 bits = 62.5 % -> over
+//   torque-only RPDO (2 B) and position-only TPDO (4 B) on SYNC:   565 bits = 56.5 % -> kept
+// So the cyclic set is what the controller needs every cycle and nothing more:
+//   RPDO1 (type 1):   6071 target torque                  2 bytes
+//   TPDO1 (type 1):   6064 position actual                 4 bytes
+// and the two words that change only at state transitions go event-driven (type 255):
+//   RPDO2 (type 255): 6040 controlword, sent by the master when it changes (and re-sent while a
+//                     requested transition is pending, see Cia402Drive)
+//   TPDO2 (type 255): 6041 statusword, sent by the drive on change, inhibit time 1 ms
+// Velocity actual (606C) is not mapped: it is derivable from position at 1 kHz (the PID already
+// filters its derivative) and another 4-byte TPDO per drive would cost 3 * 40 = 120 more bits
+// (68.5 %). Torque actual (6077) is not mapped: in CST the 25 kHz current loop tracks the
+// commanded torque, so the command is the estimate; a 2-byte field costs 3 * 20 = 60 bits.
+#pragma once
+
+#include <array>
+#include <cstdint>
+
+#include "firmware/canopen/pdo_codec.hpp"
+
+namespace hip::canopen {
+
+inline constexpr std::uint8_t kTransmissionSync = 1;     // on every SYNC (CiA 301 type 1)
+inline constexpr std::uint8_t kTransmissionEvent = 255;  // event-driven (device profile)
+
+struct PdoChannel {
+  std::uint8_t number = 1;             // 1..4: RPDOn / TPDOn
+  std::uint8_t transmission_type = kTransmissionSync;
+  std::uint16_t inhibit_100us = 0;     // TPDO only (18xx:03)
+  PdoMapping mapping{};
+  constexpr bool cyclic() const noexcept {
+    return transmission_type >= 1 && transmission_type <= 240;
+  }
+};
+
+inline constexpr std::size_t kMaxPdoChannels = 4;
+
+struct PdoLayout {
+  std::array<PdoChannel, kMaxPdoChannels> rpdo{};
+  std::uint8_t rpdo_count = 0;
+  std::array<PdoChannel, kMaxPdoChannels> tpdo{};
+  std::uint8_t tpdo_count = 0;
+};
+
+// The layout the master uses (see the header comment for the budget).
+inline constexpr PdoLayout kMinimalCstLayout = [] {
+  PdoLayout l{};
+  l.rpdo[0] = PdoChannel{1, kTransmissionSync, 0, PdoMapping{{{{od::kTargetTorque, 16}}}, 1}};
+  l.rpdo[1] = PdoChannel{2, kTransmissionEvent, 0, PdoMapping{{{{od::kControlword, 16}}}, 1}};
+  l.rpdo_count = 2;
+  l.tpdo[0] = PdoChannel{1, kTransmissionSync, 0, PdoMapping{{{{od::kPositionActual, 32}}}, 1}};
+  l.tpdo[1] = PdoChannel{2, kTransmissionEvent, 10, PdoMapping{{{{od::kStatusword, 16}}}, 1}};
+  l.tpdo_count = 2;
+  return l;
+}();
+
+// The textbook layout (controlword + torque, statusword + position, all on SYNC): kept so the
+// bus-load figures can show why it was rejected.
+inline constexpr PdoLayout kTextbookCstLayout = [] {
+  PdoLayout l{};
+  l.rpdo[0] = PdoChannel{1, kTransmissionSync, 0,
+                         PdoMapping{{{{od::kControlword, 16}, {od::kTargetTorque, 16}}}, 2}};
+  l.rpdo_count = 1;
+  l.tpdo[0] = PdoChannel{1, kTransmissionSync, 0,
+                         PdoMapping{{{{od::kStatusword, 16}, {od::kPositionActual, 32}}}, 2}};
+  l.tpdo_count = 1;
+  return l;
+}();
+
+}  // namespace hip::canopen

@@ -1,0 +1,86 @@
+// firmware/canopen/units.hpp: the one place where drive units meet SI units (DESIGN.md 4).
+// Position actual (6064) is in quadrature counts of the motor encoder, torque (6071/6077) in per
+// mille of the motor rated torque (6076), velocity (606C/60FF) in motor rpm. Inside the firmware
+// everything is SI on the link side: theta in rad, thetadot in rad/s, tau in N*m (the torque dual
+// to theta, paper eq. 34-35).
+//
+//   theta     = 2*pi * (counts - zero_offset) / (counts_per_turn * gear_ratio)
+//   tau_motor = tau / gear_ratio          (the drive is told motor-side torque; gear efficiency
+//                                          and friction belong to the dynamics model, not here)
+//   per mille = 1000 * tau_motor / rated_torque, rounded half away from zero, saturated to int16
+//   rpm       = thetadot * gear_ratio * 60 / (2*pi)
+//
+// Templated on the scalar: double on the host, float on the Cortex-M4F.
+#pragma once
+
+#include <cmath>
+#include <cstdint>
+#include <limits>
+
+namespace hip::canopen {
+
+template <typename S>
+struct AxisUnits {
+  std::int32_t counts_per_turn = 4096;  // quadrature counts per motor turn (MR 1024 CPT x 4)
+  S gear_ratio = S(1);                  // motor turns per link turn (theta_motor = ratio * theta)
+  std::int32_t zero_offset = 0;         // counts at theta = 0 (the home pose)
+  S rated_torque = S(0.181);            // N*m, 6076 (RE 40 nominal torque, facts file)
+
+  static constexpr S kTwoPi = S(6.283185307179586476925286766559);
+
+  constexpr S rad_per_count() const noexcept { return kTwoPi / (S(counts_per_turn) * gear_ratio); }
+};
+
+namespace detail {
+// Rounds half away from zero and saturates into [lo, hi]; NaN maps to 0 (never UB).
+template <typename I, typename S>
+I round_saturate(S x) noexcept {
+  if (!(x == x)) return I(0);
+  constexpr S lo = S(std::numeric_limits<I>::min());
+  constexpr S hi = S(std::numeric_limits<I>::max());
+  const S r = x < S(0) ? -std::floor(-x + S(0.5)) : std::floor(x + S(0.5));
+  if (r <= lo) return std::numeric_limits<I>::min();
+  if (r >= hi) return std::numeric_limits<I>::max();
+  return static_cast<I>(r);
+}
+}  // namespace detail
+
+// Counts (6064) -> link angle theta (rad).
+template <typename S>
+constexpr S counts_to_rad(std::int32_t counts, const AxisUnits<S>& u) noexcept {
+  const std::int64_t rel = std::int64_t{counts} - std::int64_t{u.zero_offset};
+  return S(rel) * u.rad_per_count();
+}
+
+// Link angle theta (rad) -> counts (607A), rounded to the nearest count, saturated to int32.
+template <typename S>
+std::int32_t rad_to_counts(S theta, const AxisUnits<S>& u) noexcept {
+  const S rel = theta / u.rad_per_count();
+  return detail::round_saturate<std::int32_t>(rel + S(u.zero_offset));
+}
+
+// Link torque tau (N*m) -> per mille of rated motor torque (6071), saturated to int16.
+template <typename S>
+std::int16_t torque_to_permille(S tau, const AxisUnits<S>& u) noexcept {
+  return detail::round_saturate<std::int16_t>(S(1000) * tau / (u.gear_ratio * u.rated_torque));
+}
+
+// Per mille of rated motor torque (6077 / 6071) -> link torque tau (N*m).
+template <typename S>
+constexpr S permille_to_torque(std::int16_t permille, const AxisUnits<S>& u) noexcept {
+  return S(permille) * u.rated_torque * u.gear_ratio / S(1000);
+}
+
+// Motor rpm (606C) -> link rate thetadot (rad/s).
+template <typename S>
+constexpr S rpm_to_rad_s(std::int32_t rpm, const AxisUnits<S>& u) noexcept {
+  return S(rpm) * AxisUnits<S>::kTwoPi / (S(60) * u.gear_ratio);
+}
+
+// Link rate thetadot (rad/s) -> motor rpm (60FF), rounded, saturated to int32.
+template <typename S>
+std::int32_t rad_s_to_rpm(S thetadot, const AxisUnits<S>& u) noexcept {
+  return detail::round_saturate<std::int32_t>(thetadot * u.gear_ratio * S(60) / AxisUnits<S>::kTwoPi);
+}
+
+}  // namespace hip::canopen

@@ -1,0 +1,136 @@
+// firmware/control/mode_machine.hpp: the controller's operating modes and which host request
+// each mode accepts. A refused request gets a stable reason the host protocol reports.
+//
+//   boot --(first step)--> configuring --(drives configured)--> ready (drives disabled)
+//   ready --enable--> [enable pending] --(all drives Operation enabled)--> enabled (holding)
+//   enabled --move / trajectory / jog--> moving --(motion done, or stop)--> enabled
+//   enabled --disable--> ready
+//   any --(a fault latches, incl. e-stop)--> fault --reset--> ready (or enabled: see below)
+// A fault is left only by an explicit reset, never by itself. After a reset the mode is ready
+// (drives disabled), except when every latched fault had the hold reaction: the drives never
+// left Operation enabled, so the reset returns to enabled and holds where it stopped.
+#pragma once
+
+#include <cstdint>
+#include <string_view>
+
+namespace hip::control {
+
+enum class Mode : std::uint8_t {
+  kBoot = 0,
+  kConfiguring = 1,
+  kReady = 2,
+  kEnabled = 3,
+  kMoving = 4,
+  kFault = 5,
+};
+
+constexpr std::string_view mode_name(Mode m) noexcept {
+  switch (m) {
+    case Mode::kBoot: return "boot";
+    case Mode::kConfiguring: return "configuring";
+    case Mode::kReady: return "ready";
+    case Mode::kEnabled: return "enabled";
+    case Mode::kMoving: return "moving";
+    case Mode::kFault: return "fault";
+  }
+  return "unknown";
+}
+
+enum class Request : std::uint8_t {
+  kEnable = 0,
+  kDisable = 1,
+  kReset = 2,
+  kEmergencyStop = 3,
+  kStop = 4,           // end the current motion smoothly
+  kMoveTo = 5,
+  kRunTrajectory = 6,  // the paper trajectory or the loaded table
+  kJog = 7,            // start jogging (later setpoints while jogging are not requests)
+};
+
+constexpr std::string_view request_name(Request r) noexcept {
+  switch (r) {
+    case Request::kEnable: return "enable";
+    case Request::kDisable: return "disable";
+    case Request::kReset: return "reset";
+    case Request::kEmergencyStop: return "emergency_stop";
+    case Request::kStop: return "stop";
+    case Request::kMoveTo: return "move_to";
+    case Request::kRunTrajectory: return "run_trajectory";
+    case Request::kJog: return "jog";
+  }
+  return "unknown";
+}
+
+// Why a request was refused. Stable numbers: part of the host protocol's reply.
+enum class Refusal : std::uint8_t {
+  kNone = 0,
+  kNotConfigured = 1,     // boot / configuring: the drives are not ready yet
+  kNotEnabled = 2,        // motion requested while disabled
+  kAlreadyEnabled = 3,
+  kFaultActive = 4,       // reset first
+  kNotInFault = 5,        // reset without a fault
+  kBusy = 6,              // a motion is running: stop it first
+  kNotMoving = 7,         // stop without a motion
+  kOutOfWorkspace = 8,    // the target or a planned sample lies outside the workspace limits
+  kNearSingularity = 9,   // a planned sample comes closer than the singularity margin
+  kTooFast = 10,          // a planned sample needs a motor faster than the speed limit
+  kInfeasible = 11,       // the limits admit no plan (e.g. the junction velocity exceeds them)
+  kNoTable = 12,          // run table without a loaded table
+  kInvalidArgument = 13,  // non-finite or out-of-range numbers
+  kEnablePending = 14,    // enable already in progress
+};
+
+constexpr std::string_view refusal_name(Refusal r) noexcept {
+  switch (r) {
+    case Refusal::kNone: return "none";
+    case Refusal::kNotConfigured: return "not_configured";
+    case Refusal::kNotEnabled: return "not_enabled";
+    case Refusal::kAlreadyEnabled: return "already_enabled";
+    case Refusal::kFaultActive: return "fault_active";
+    case Refusal::kNotInFault: return "not_in_fault";
+    case Refusal::kBusy: return "busy";
+    case Refusal::kNotMoving: return "not_moving";
+    case Refusal::kOutOfWorkspace: return "out_of_workspace";
+    case Refusal::kNearSingularity: return "near_singularity";
+    case Refusal::kTooFast: return "too_fast";
+    case Refusal::kInfeasible: return "infeasible";
+    case Refusal::kNoTable: return "no_table";
+    case Refusal::kInvalidArgument: return "invalid_argument";
+    case Refusal::kEnablePending: return "enable_pending";
+  }
+  return "unknown";
+}
+
+// Mode-level admission of a request (the controller adds motion-specific checks afterwards).
+// enable_pending: an enable is in progress in the ready mode.
+constexpr Refusal admit(Mode m, Request r, bool enable_pending = false) noexcept {
+  if (r == Request::kEmergencyStop) return Refusal::kNone;  // always, in every mode
+  switch (m) {
+    case Mode::kBoot:
+    case Mode::kConfiguring:
+      return Refusal::kNotConfigured;
+    case Mode::kFault:
+      if (r == Request::kReset || r == Request::kDisable) return Refusal::kNone;
+      return Refusal::kFaultActive;
+    case Mode::kReady:
+      if (r == Request::kEnable) return enable_pending ? Refusal::kEnablePending : Refusal::kNone;
+      if (r == Request::kDisable) return Refusal::kNone;  // also cancels a pending enable
+      if (r == Request::kReset) return Refusal::kNotInFault;
+      if (r == Request::kStop) return Refusal::kNotMoving;
+      return Refusal::kNotEnabled;
+    case Mode::kEnabled:
+      if (r == Request::kEnable) return Refusal::kAlreadyEnabled;
+      if (r == Request::kReset) return Refusal::kNotInFault;
+      if (r == Request::kStop) return Refusal::kNotMoving;
+      return Refusal::kNone;  // disable, move, trajectory, jog
+    case Mode::kMoving:
+      if (r == Request::kStop) return Refusal::kNone;
+      if (r == Request::kEnable) return Refusal::kAlreadyEnabled;
+      if (r == Request::kReset) return Refusal::kNotInFault;
+      return Refusal::kBusy;  // disable while moving, or a second motion: stop first
+  }
+  return Refusal::kInvalidArgument;
+}
+
+}  // namespace hip::control

@@ -1,0 +1,253 @@
+// firmware/model/kinematics.hpp: position kinematics of the 3-RRR orthogonal spherical parallel
+// mechanism, paper eq. 1-6: the joint axes, the constraint f(theta, q) = 0, closed-form inverse
+// kinematics theta(q) and Newton forward kinematics q(theta).
+//
+// Axes (all through the centre O, base frame, unit vectors; chain index i = 0, 1, 2 in code is
+// chain i + 1 of the paper):
+//   motor axes     N_1 = e_x, N_2 = e_y, N_3 = -e_z (signed: eq. 1 makes theta_3 a rotation about
+//                  -e_z; eq. 2 prints N_3 = e_z, which only holds for the unsigned axis line).
+//   intermediate   P_1 = (0, -s1, c1), P_2 = (c2, 0, -s2), P_3 = (-s3, -c3, 0), eq. 1 as printed,
+//                  i.e. P_i = Rot(N_i, theta_i) p_i with p_1 = e_z, p_2 = e_x, p_3 = -e_y.
+//   platform       S_i = R(q) s_i, s_1 = e_y, s_2 = e_z, s_3 = -e_x (eq. 5).
+//   constraint     f_i = P_i . S_i = 0 (eq. 6: the distal link keeps P_i perpendicular to S_i).
+// Inverse kinematics: f_i = 0 says P_i is perpendicular to both N_i and S_i, so P_i =
+// +-(N_i x S_i)/|N_i x S_i|; the branch continuous with theta = 0 at q = 0 is
+//   theta_1 = atan2(S1z, S1y), theta_2 = atan2(S2x, S2z), theta_3 = atan2(S3y, -S3x),
+// and with S_3 = (-ca cb, -sa cb, sb) the last one is theta_3 = -alpha exactly (for cos beta > 0).
+// The inverse kinematics is singular (a type-1 singularity, A_ii = 0) where S_i is parallel to
+// N_i: theta_i is then undetermined.
+// Forward kinematics has up to eight assembly modes; Newton from a guess (normally the previous
+// cycle's pose) stays on the one the guess is in, and the result is checked against the inverse
+// kinematics so that a pose on another branch is reported, not returned silently.
+// Written by hand: the closed forms are specific to this mechanism; no library has them.
+#pragma once
+
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <numbers>
+#include <string_view>
+
+#include <Eigen/Geometry>
+#include <Eigen/LU>
+
+#include "firmware/model/parameters.hpp"
+#include "firmware/model/rotation.hpp"
+
+namespace hip::model {
+
+enum class KinStatus : std::uint8_t { kOk, kSingular, kOutOfReach, kNoConvergence };
+
+constexpr std::string_view kin_status_name(KinStatus s) {
+  switch (s) {
+    case KinStatus::kOk: return "ok";
+    case KinStatus::kSingular: return "singular";
+    case KinStatus::kOutOfReach: return "out_of_reach";
+    case KinStatus::kNoConvergence: return "no_convergence";
+  }
+  return "unknown";
+}
+
+// Threshold below which a sine of an axis angle, or |det B|, counts as singular: 1000 machine
+// epsilons (2.2e-13 in double, 1.2e-4 in float), i.e. where the scalar type can no longer
+// resolve the direction.
+template <typename S>
+constexpr S singular_threshold() {
+  return S(1000) * std::numeric_limits<S>::epsilon();
+}
+
+// Signed motor axis N_i (i = 0, 1, 2): e_x, e_y, -e_z.
+template <typename S>
+Vec3<S> motor_axis(int i) {
+  switch (i) {
+    case 0: return Vec3<S>::UnitX();
+    case 1: return Vec3<S>::UnitY();
+    default: return -Vec3<S>::UnitZ();
+  }
+}
+
+// The three motor axes as columns.
+template <typename S>
+Mat3<S> motor_axes() {
+  Mat3<S> n;
+  n.col(0) = motor_axis<S>(0);
+  n.col(1) = motor_axis<S>(1);
+  n.col(2) = motor_axis<S>(2);
+  return n;
+}
+
+// Columns P_1, P_2, P_3 of eq. 1.
+template <typename S>
+Mat3<S> intermediate_axes(const Vec3<S>& theta) {
+  using std::cos;
+  using std::sin;
+  const S c1 = cos(theta(0)), s1 = sin(theta(0));
+  const S c2 = cos(theta(1)), s2 = sin(theta(1));
+  const S c3 = cos(theta(2)), s3 = sin(theta(2));
+  Mat3<S> p;
+  p << S(0), c2, -s3,  //
+      -s1, S(0), -c3,  //
+      c1, -s2, S(0);
+  return p;
+}
+
+// The platform axes in the platform frame: columns s_1 = e_y, s_2 = e_z, s_3 = -e_x (eq. 5).
+template <typename S>
+Mat3<S> platform_axes_local() {
+  Mat3<S> s;
+  s << S(0), S(0), S(-1),  //
+      S(1), S(0), S(0),    //
+      S(0), S(1), S(0);
+  return s;
+}
+
+// Columns S_i = R(q) s_i in the base frame (eq. 5).
+template <typename S>
+Mat3<S> platform_axes(const Vec3<S>& q) {
+  return rotation(q) * platform_axes_local<S>();
+}
+
+// f_i(theta, q) = P_i . S_i (eq. 6).
+template <typename S>
+Vec3<S> constraint(const Vec3<S>& theta, const Vec3<S>& q) {
+  return (intermediate_axes(theta).cwiseProduct(platform_axes(q))).colwise().sum().transpose();
+}
+
+template <typename S>
+struct IkResult {
+  KinStatus status = KinStatus::kOk;
+  Vec3<S> theta = Vec3<S>::Zero();
+};
+
+template <typename S>
+bool all_finite(const Vec3<S>& v) {
+  using std::isfinite;
+  return isfinite(v(0)) && isfinite(v(1)) && isfinite(v(2));
+}
+
+// Closed-form inverse kinematics on the home branch. kOutOfReach for a non-finite pose,
+// kSingular where some S_i is (numerically) parallel to its motor axis; theta is then the
+// value atan2 gives, but it is not determined by q.
+template <typename S>
+IkResult<S> inverse_kinematics(const Vec3<S>& q) {
+  using std::atan2;
+  using std::hypot;
+  IkResult<S> r;
+  if (!all_finite(q)) {
+    r.status = KinStatus::kOutOfReach;
+    return r;
+  }
+  const Mat3<S> s = platform_axes(q);
+  // Components of S_i in the plane perpendicular to N_i, as (cos, sin) of theta_i.
+  const S c1 = s(1, 0), s1 = s(2, 0);
+  const S c2 = s(2, 1), s2 = s(0, 1);
+  const S c3 = -s(0, 2), s3 = s(1, 2);
+  r.theta = Vec3<S>(atan2(s1, c1), atan2(s2, c2), atan2(s3, c3));
+  const S t = singular_threshold<S>();
+  if (hypot(c1, s1) < t || hypot(c2, s2) < t || hypot(c3, s3) < t) {
+    r.status = KinStatus::kSingular;
+  }
+  return r;
+}
+
+// A = df/dtheta (diagonal: f_i depends on theta_i only) and the matrix M whose rows are
+// (S_i x P_i)^T, with B = df/dq = M E(q). Shared by the Jacobian and the forward kinematics.
+template <typename S>
+struct ConstraintGradients {
+  Mat3<S> n, p, s;  // axes as columns
+  Vec3<S> a_diag;   // A_ii = (N_i x P_i) . S_i
+  Mat3<S> m;        // rows (S_i x P_i)^T: df/d(rotation vector of the platform)
+  Mat3<S> e;        // E(q)
+  Mat3<S> b;        // M E
+};
+
+template <typename S>
+ConstraintGradients<S> constraint_gradients(const Vec3<S>& theta, const Vec3<S>& q) {
+  ConstraintGradients<S> g;
+  g.n = motor_axes<S>();
+  g.p = intermediate_axes(theta);
+  g.s = platform_axes(q);
+  for (int i = 0; i < 3; ++i) {
+    const Vec3<S> ni = g.n.col(i), pi = g.p.col(i), si = g.s.col(i);
+    // dP_i/dtheta_i = N_i x P_i (P_i turns about N_i).
+    g.a_diag(i) = ni.cross(pi).dot(si);
+    // dS_i/dq_j = E_j x S_i, so df_i/dq_j = P_i . (E_j x S_i) = E_j . (S_i x P_i).
+    g.m.row(i) = si.cross(pi).transpose();
+  }
+  g.e = angular_velocity_matrix(q);
+  g.b = g.m * g.e;
+  return g;
+}
+
+template <typename S>
+struct FkResult {
+  KinStatus status = KinStatus::kOk;
+  Vec3<S> q = Vec3<S>::Zero();
+  int iterations = 0;
+};
+
+// Wraps an angle difference into (-pi, pi].
+template <typename S>
+S wrap_angle(S a) {
+  using std::remainder;
+  return remainder(a, S(2) * std::numbers::pi_v<S>);
+}
+
+// Newton's method on f(theta, q) = 0 for q, starting at q_guess, at most max_iterations steps.
+// kOutOfReach: non-finite input, or the root found lies on another inverse-kinematics branch
+// (some chain would need P_i reversed, theta_i + pi: not the home assembly);
+// kSingular: B = df/dq became singular on the way; kNoConvergence: the step did not shrink
+// below tolerance within max_iterations. q holds the last iterate in every case.
+template <typename S>
+FkResult<S> forward_kinematics(const Vec3<S>& theta, const Vec3<S>& q_guess,
+                               int max_iterations = 20) {
+  using std::abs;
+  FkResult<S> r;
+  r.q = q_guess;
+  if (!all_finite(theta) || !all_finite(q_guess)) {
+    r.status = KinStatus::kOutOfReach;
+    return r;
+  }
+  const S step_tol = S(64) * std::numeric_limits<S>::epsilon();
+  const S f_tol = S(4) * std::numeric_limits<S>::epsilon();
+  bool converged = false;
+  while (true) {
+    const ConstraintGradients<S> g = constraint_gradients(theta, r.q);
+    const Vec3<S> f = (g.p.cwiseProduct(g.s)).colwise().sum().transpose();
+    if (f.cwiseAbs().maxCoeff() <= f_tol) {
+      converged = true;
+      break;
+    }
+    if (r.iterations >= max_iterations) break;
+    const S det_b = g.b.determinant();
+    if (!(abs(det_b) >= singular_threshold<S>())) {
+      r.status = KinStatus::kSingular;
+      return r;
+    }
+    const Vec3<S> step = g.b.inverse() * f;
+    r.q -= step;
+    ++r.iterations;
+    if (step.cwiseAbs().maxCoeff() <= step_tol) {
+      converged = true;
+      break;
+    }
+  }
+  if (!converged) {
+    r.status = KinStatus::kNoConvergence;
+    return r;
+  }
+  // The same root must come out of the inverse kinematics, or it belongs to another branch.
+  const IkResult<S> back = inverse_kinematics(r.q);
+  // Another branch differs by pi in some theta_i; half of that separates the two robustly.
+  const S branch_tol = std::numbers::pi_v<S> / S(2);
+  for (int i = 0; i < 3; ++i) {
+    if (abs(wrap_angle(back.theta(i) - theta(i))) > branch_tol) {
+      r.status = KinStatus::kOutOfReach;
+      return r;
+    }
+  }
+  if (back.status == KinStatus::kSingular) r.status = KinStatus::kSingular;
+  return r;
+}
+
+}  // namespace hip::model

@@ -1,0 +1,352 @@
+// firmware/model/params_toml.cpp: TOML <-> Parameters<double> (see params_toml.hpp for the
+// layout). toml++ does the parsing; this file maps keys to fields and validates the physics
+// (positive masses, symmetric positive definite inertia) so a bad file fails with one line
+// naming the key instead of producing a plant that silently misbehaves.
+#include "firmware/model/params_toml.hpp"
+
+#include <array>
+#include <charconv>
+#include <cmath>
+#include <fstream>
+#include <initializer_list>
+#include <sstream>
+#include <stdexcept>
+#include <string_view>
+
+#include <Eigen/Eigenvalues>
+#include <toml++/toml.h>
+
+#include "firmware/model/default_parameters.hpp"
+
+namespace hip::model {
+namespace {
+
+std::string type_name(const toml::node& n) {
+  switch (n.type()) {
+    case toml::node_type::table: return "a table";
+    case toml::node_type::array: return "an array";
+    case toml::node_type::string: return "a string";
+    case toml::node_type::integer: return "an integer";
+    case toml::node_type::floating_point: return "a float";
+    case toml::node_type::boolean: return "a boolean";
+    default: return "a date/time";
+  }
+}
+
+std::string fmt_double(double v) {
+  std::array<char, 64> buf{};
+  const auto res = std::to_chars(buf.data(), buf.data() + buf.size(), v);
+  std::string s(buf.data(), res.ptr);
+  if (std::isfinite(v) && s.find_first_of(".e") == std::string::npos) s += ".0";
+  return s;
+}
+
+class Reader {
+ public:
+  explicit Reader(std::string source) : source_(std::move(source)) {}
+
+  [[noreturn]] void fail(const std::string& key, const std::string& problem) const {
+    throw std::runtime_error(source_ + ": " + key + ": " + problem);
+  }
+
+  // Rejects keys of `t` not in `allowed` (a misspelt key must not be ignored silently).
+  void only(const toml::table& t, const std::string& prefix,
+            std::initializer_list<std::string_view> allowed) const {
+    for (const auto& [k, v] : t) {
+      bool ok = false;
+      for (std::string_view a : allowed) ok = ok || (k.str() == a);
+      if (!ok) fail(prefix + std::string(k.str()), "unknown key");
+    }
+  }
+
+  const toml::table* sub(const toml::table& t, std::string_view name) const {
+    const toml::node* n = t.get(name);
+    if (n == nullptr) return nullptr;
+    if (!n->is_table()) fail(std::string(name), "expected a table, got " + type_name(*n));
+    return n->as_table();
+  }
+
+  double to_number(const toml::node& n, const std::string& key) const {
+    double v = 0.0;
+    if (const auto* i = n.as_integer()) {
+      v = static_cast<double>(i->get());
+    } else if (const auto* f = n.as_floating_point()) {
+      v = f->get();
+    } else {
+      fail(key, "expected a number, got " + type_name(n));
+    }
+    if (!std::isfinite(v)) fail(key, "must be finite");
+    return v;
+  }
+
+  void number(const toml::table& t, const std::string& prefix, std::string_view key,
+              double& out) const {
+    if (const toml::node* n = t.get(key)) out = to_number(*n, prefix + std::string(key));
+  }
+
+  void positive(const toml::table& t, const std::string& prefix, std::string_view key,
+                double& out) const {
+    number(t, prefix, key, out);
+    if (!(out > 0.0)) fail(prefix + std::string(key), "must be positive (got " + fmt_double(out) + ")");
+  }
+
+  void non_negative(const toml::table& t, const std::string& prefix, std::string_view key,
+                    double& out) const {
+    number(t, prefix, key, out);
+    if (!(out >= 0.0)) fail(prefix + std::string(key), "must not be negative (got " + fmt_double(out) + ")");
+  }
+
+  const toml::array& array_of(const toml::node& n, const std::string& key, std::size_t size) const {
+    if (!n.is_array()) fail(key, "expected an array of " + std::to_string(size) + ", got " + type_name(n));
+    const toml::array& a = *n.as_array();
+    if (a.size() != size) {
+      fail(key, "expected " + std::to_string(size) + " elements, got " + std::to_string(a.size()));
+    }
+    return a;
+  }
+
+  void vec3(const toml::table& t, const std::string& prefix, std::string_view key,
+            Vec3<double>& out) const {
+    const toml::node* n = t.get(key);
+    if (n == nullptr) return;
+    const std::string k = prefix + std::string(key);
+    const toml::array& a = array_of(*n, k, 3);
+    for (std::size_t i = 0; i < 3; ++i) {
+      out(static_cast<int>(i)) = to_number(*a.get(i), k + "[" + std::to_string(i) + "]");
+    }
+  }
+
+  void mat3(const toml::table& t, const std::string& prefix, std::string_view key,
+            Mat3<double>& out) const {
+    const toml::node* n = t.get(key);
+    if (n == nullptr) return;
+    const std::string k = prefix + std::string(key);
+    const toml::array& rows = array_of(*n, k, 3);
+    for (std::size_t r = 0; r < 3; ++r) {
+      const std::string kr = k + "[" + std::to_string(r) + "]";
+      const toml::array& row = array_of(*rows.get(r), kr, 3);
+      for (std::size_t c = 0; c < 3; ++c) {
+        out(static_cast<int>(r), static_cast<int>(c)) =
+            to_number(*row.get(c), kr + "[" + std::to_string(c) + "]");
+      }
+    }
+  }
+
+  void body(const toml::table& root, const std::string& name, RigidBody<double>& b,
+            bool may_be_massless) const {
+    const toml::table* t = sub(root, name);
+    if (t == nullptr) return;
+    const std::string prefix = name + ".";
+    only(*t, prefix, {"mass", "com", "inertia"});
+    number(*t, prefix, "mass", b.mass);
+    vec3(*t, prefix, "com", b.com);
+    mat3(*t, prefix, "inertia", b.inertia);
+    if (may_be_massless ? !(b.mass >= 0.0) : !(b.mass > 0.0)) {
+      fail(prefix + "mass", std::string(may_be_massless ? "must not be negative" : "must be positive") +
+                                " (got " + fmt_double(b.mass) + ")");
+    }
+    const double scale = b.inertia.cwiseAbs().maxCoeff();
+    if ((b.inertia - b.inertia.transpose()).cwiseAbs().maxCoeff() > 1e-12 * scale) {
+      fail(prefix + "inertia", "not symmetric");
+    }
+    if (b.mass == 0.0) {
+      if (scale != 0.0) fail(prefix + "inertia", "must be zero for a body of zero mass");
+      return;
+    }
+    const Eigen::SelfAdjointEigenSolver<Mat3<double>> eig(b.inertia, Eigen::EigenvaluesOnly);
+    const Vec3<double> ev = eig.eigenvalues();
+    if (!(ev.minCoeff() > 0.0)) {
+      fail(prefix + "inertia", "not positive definite (smallest principal moment " +
+                                   fmt_double(ev.minCoeff()) + ")");
+    }
+    // A real body's principal moments satisfy the triangle inequality I1 + I2 >= I3.
+    if (ev(0) + ev(1) < ev(2) * (1.0 - 1e-9)) {
+      fail(prefix + "inertia", "principal moments violate I1 + I2 >= I3 (no real body has them)");
+    }
+  }
+
+ private:
+  std::string source_;
+};
+
+}  // namespace
+
+Parameters<double> parse_parameters(const std::string& text, const std::string& source_name) {
+  toml::table root;
+  try {
+    root = toml::parse(text, source_name);
+  } catch (const toml::parse_error& e) {
+    std::ostringstream msg;
+    msg << source_name << ":" << e.source().begin.line << ":" << e.source().begin.column
+        << ": TOML syntax error: " << e.description();
+    throw std::runtime_error(msg.str());
+  }
+  const Reader rd(source_name);
+  Parameters<double> p = default_parameters<double>();
+  rd.only(root, "",
+          {"supply_voltage", "current_limit", "gravity", "geometry", "proximal_1", "proximal_2",
+           "proximal_3", "distal_1", "distal_2", "distal_3", "platform", "payload", "drive_1",
+           "drive_2", "drive_3", "motor", "encoder"});
+  rd.positive(root, "", "supply_voltage", p.supply_voltage);
+  rd.positive(root, "", "current_limit", p.current_limit);
+  rd.vec3(root, "", "gravity", p.gravity);
+
+  if (const toml::table* g = rd.sub(root, "geometry")) {
+    rd.only(*g, "geometry.", {"l1", "l2", "l3", "l4", "width", "thickness", "density"});
+    rd.positive(*g, "geometry.", "l1", p.geometry.l1);
+    rd.positive(*g, "geometry.", "l2", p.geometry.l2);
+    rd.positive(*g, "geometry.", "l3", p.geometry.l3);
+    rd.positive(*g, "geometry.", "l4", p.geometry.l4);
+    rd.positive(*g, "geometry.", "width", p.geometry.width);
+    rd.positive(*g, "geometry.", "thickness", p.geometry.thickness);
+    rd.positive(*g, "geometry.", "density", p.geometry.density);
+  }
+  for (std::size_t i = 0; i < 3; ++i) {
+    const std::string n = std::to_string(i + 1);
+    rd.body(root, "proximal_" + n, p.proximal[i], false);
+    rd.body(root, "distal_" + n, p.distal[i], false);
+  }
+  rd.body(root, "platform", p.platform, false);
+  rd.body(root, "payload", p.payload, true);
+  for (std::size_t i = 0; i < 3; ++i) {
+    const std::string name = "drive_" + std::to_string(i + 1);
+    const toml::table* d = rd.sub(root, name);
+    if (d == nullptr) continue;
+    const std::string pre = name + ".";
+    Drive<double>& dr = p.drive[i];
+    rd.only(*d, pre, {"rotor_inertia", "gear_ratio", "gear_efficiency", "viscous", "coulomb"});
+    rd.non_negative(*d, pre, "rotor_inertia", dr.rotor_inertia);
+    rd.positive(*d, pre, "gear_ratio", dr.gear_ratio);
+    rd.positive(*d, pre, "gear_efficiency", dr.gear_efficiency);
+    if (dr.gear_efficiency > 1.0) rd.fail(pre + "gear_efficiency", "must be at most 1");
+    rd.non_negative(*d, pre, "viscous", dr.viscous);
+    rd.non_negative(*d, pre, "coulomb", dr.coulomb);
+  }
+  if (const toml::table* m = rd.sub(root, "motor")) {
+    Motor<double>& mo = p.motor;
+    rd.only(*m, "motor.",
+            {"resistance", "inductance", "torque_constant", "nominal_current", "nominal_torque",
+             "stall_torque", "no_load_speed", "no_load_current", "nominal_voltage",
+             "thermal_time_constant_winding"});
+    rd.positive(*m, "motor.", "resistance", mo.resistance);
+    rd.positive(*m, "motor.", "inductance", mo.inductance);
+    rd.positive(*m, "motor.", "torque_constant", mo.torque_constant);
+    rd.positive(*m, "motor.", "nominal_current", mo.nominal_current);
+    rd.positive(*m, "motor.", "nominal_torque", mo.nominal_torque);
+    rd.positive(*m, "motor.", "stall_torque", mo.stall_torque);
+    rd.positive(*m, "motor.", "no_load_speed", mo.no_load_speed);
+    rd.non_negative(*m, "motor.", "no_load_current", mo.no_load_current);
+    rd.positive(*m, "motor.", "nominal_voltage", mo.nominal_voltage);
+    rd.positive(*m, "motor.", "thermal_time_constant_winding", mo.thermal_time_constant_winding);
+  }
+  if (const toml::table* e = rd.sub(root, "encoder")) {
+    rd.only(*e, "encoder.", {"counts_per_turn"});
+    if (const toml::node* n = e->get("counts_per_turn")) {
+      const auto* i = n->as_integer();
+      if (i == nullptr) rd.fail("encoder.counts_per_turn", "expected an integer, got " + type_name(*n));
+      if (i->get() <= 0 || i->get() > (1 << 30)) {
+        rd.fail("encoder.counts_per_turn", "must be a positive integer (got " + std::to_string(i->get()) + ")");
+      }
+      p.encoder.counts_per_turn = static_cast<int>(i->get());
+    }
+  }
+  return p;
+}
+
+Parameters<double> load_parameters(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw std::runtime_error(path + ": cannot open parameter file");
+  std::ostringstream text;
+  text << in.rdbuf();
+  if (in.bad()) throw std::runtime_error(path + ": cannot read parameter file");
+  return parse_parameters(text.str(), path);
+}
+
+namespace {
+
+std::string vec_toml(const Vec3<double>& v) {
+  return "[" + fmt_double(v(0)) + ", " + fmt_double(v(1)) + ", " + fmt_double(v(2)) + "]";
+}
+
+void body_toml(std::ostringstream& o, const std::string& name, const RigidBody<double>& b) {
+  o << "\n[" << name << "]\n";
+  o << "mass = " << fmt_double(b.mass) << "\n";
+  o << "com = " << vec_toml(b.com) << "\n";
+  o << "inertia = [" << vec_toml(b.inertia.row(0).transpose()) << ", "
+    << vec_toml(b.inertia.row(1).transpose()) << ", " << vec_toml(b.inertia.row(2).transpose())
+    << "]\n";
+}
+
+}  // namespace
+
+std::string to_toml(const Parameters<double>& p) {
+  std::ostringstream o;
+  o << "supply_voltage = " << fmt_double(p.supply_voltage) << "\n";
+  o << "current_limit = " << fmt_double(p.current_limit) << "\n";
+  o << "gravity = " << vec_toml(p.gravity) << "\n";
+  const Geometry<double>& g = p.geometry;
+  o << "\n[geometry]\n";
+  o << "l1 = " << fmt_double(g.l1) << "\nl2 = " << fmt_double(g.l2) << "\nl3 = " << fmt_double(g.l3)
+    << "\nl4 = " << fmt_double(g.l4) << "\nwidth = " << fmt_double(g.width)
+    << "\nthickness = " << fmt_double(g.thickness) << "\ndensity = " << fmt_double(g.density)
+    << "\n";
+  for (std::size_t i = 0; i < 3; ++i) body_toml(o, "proximal_" + std::to_string(i + 1), p.proximal[i]);
+  for (std::size_t i = 0; i < 3; ++i) body_toml(o, "distal_" + std::to_string(i + 1), p.distal[i]);
+  body_toml(o, "platform", p.platform);
+  body_toml(o, "payload", p.payload);
+  for (std::size_t i = 0; i < 3; ++i) {
+    const Drive<double>& d = p.drive[i];
+    o << "\n[drive_" << i + 1 << "]\n";
+    o << "rotor_inertia = " << fmt_double(d.rotor_inertia) << "\ngear_ratio = " << fmt_double(d.gear_ratio)
+      << "\ngear_efficiency = " << fmt_double(d.gear_efficiency) << "\nviscous = " << fmt_double(d.viscous)
+      << "\ncoulomb = " << fmt_double(d.coulomb) << "\n";
+  }
+  const Motor<double>& m = p.motor;
+  o << "\n[motor]\n";
+  o << "resistance = " << fmt_double(m.resistance) << "\ninductance = " << fmt_double(m.inductance)
+    << "\ntorque_constant = " << fmt_double(m.torque_constant)
+    << "\nnominal_current = " << fmt_double(m.nominal_current)
+    << "\nnominal_torque = " << fmt_double(m.nominal_torque)
+    << "\nstall_torque = " << fmt_double(m.stall_torque)
+    << "\nno_load_speed = " << fmt_double(m.no_load_speed)
+    << "\nno_load_current = " << fmt_double(m.no_load_current)
+    << "\nnominal_voltage = " << fmt_double(m.nominal_voltage)
+    << "\nthermal_time_constant_winding = " << fmt_double(m.thermal_time_constant_winding) << "\n";
+  o << "\n[encoder]\ncounts_per_turn = " << p.encoder.counts_per_turn << "\n";
+  return o.str();
+}
+
+namespace {
+
+bool same_body(const RigidBody<double>& a, const RigidBody<double>& b) {
+  return a.mass == b.mass && a.com == b.com && a.inertia == b.inertia;
+}
+
+}  // namespace
+
+bool identical(const Parameters<double>& a, const Parameters<double>& b) {
+  const Geometry<double>&ga = a.geometry, &gb = b.geometry;
+  bool same = ga.l1 == gb.l1 && ga.l2 == gb.l2 && ga.l3 == gb.l3 && ga.l4 == gb.l4 &&
+              ga.width == gb.width && ga.thickness == gb.thickness && ga.density == gb.density;
+  for (std::size_t i = 0; i < 3; ++i) {
+    same = same && same_body(a.proximal[i], b.proximal[i]) && same_body(a.distal[i], b.distal[i]);
+    const Drive<double>&da = a.drive[i], &db = b.drive[i];
+    same = same && da.rotor_inertia == db.rotor_inertia && da.gear_ratio == db.gear_ratio &&
+           da.gear_efficiency == db.gear_efficiency && da.viscous == db.viscous &&
+           da.coulomb == db.coulomb;
+  }
+  const Motor<double>&ma = a.motor, &mb = b.motor;
+  same = same && same_body(a.platform, b.platform) && same_body(a.payload, b.payload) &&
+         ma.resistance == mb.resistance && ma.inductance == mb.inductance &&
+         ma.torque_constant == mb.torque_constant && ma.nominal_current == mb.nominal_current &&
+         ma.nominal_torque == mb.nominal_torque && ma.stall_torque == mb.stall_torque &&
+         ma.no_load_speed == mb.no_load_speed && ma.no_load_current == mb.no_load_current &&
+         ma.nominal_voltage == mb.nominal_voltage &&
+         ma.thermal_time_constant_winding == mb.thermal_time_constant_winding &&
+         a.encoder.counts_per_turn == b.encoder.counts_per_turn &&
+         a.supply_voltage == b.supply_voltage && a.current_limit == b.current_limit &&
+         a.gravity == b.gravity;
+  return same;
+}
+
+}  // namespace hip::model

@@ -1,0 +1,40 @@
+// firmware/model/params_toml.hpp: the host side's way to the model parameters: load a
+// Parameters<double> from a TOML file (toml++) and write one back. Host-only (library
+// hip_model_toml); the firmware core never includes this and gets default_parameters() compiled in.
+//
+// File layout (config/default.toml is the complete example; every key is optional and a missing
+// key keeps its value from default_parameters<double>(), so a file may override only a payload):
+//   supply_voltage, current_limit (top level, V and A), gravity = [x, y, z] (m/s^2, base frame)
+//   [geometry]     l1 l2 l3 l4 width thickness density                       (m, kg/m^3)
+//   [proximal_1..3] [distal_1..3] [platform] [payload]
+//                  mass (kg), com = [x, y, z] (m, body frame),
+//                  inertia = [[xx, xy, xz], [yx, yy, yz], [zx, zy, zz]] (kg m^2, about the com)
+//   [drive_1..3]   rotor_inertia gear_ratio gear_efficiency viscous coulomb  (motor side)
+//   [motor]        resistance inductance torque_constant nominal_current nominal_torque
+//                  stall_torque no_load_speed (rad/s) no_load_current nominal_voltage
+//                  thermal_time_constant_winding
+//   [encoder]      counts_per_turn (integer)
+// Errors throw std::runtime_error with one line "<file>: <key>: <problem>" (or
+// "<file>:<line>:<column>: ..." for a TOML syntax error): missing or unreadable file, syntax
+// error, wrong type, unknown key, non-finite number, non-positive mass or length, inertia that
+// is not symmetric or not positive definite, efficiency outside (0, 1].
+#pragma once
+
+#include <string>
+
+#include "firmware/model/parameters.hpp"
+
+namespace hip::model {
+
+Parameters<double> load_parameters(const std::string& path);
+
+// Parses TOML text; `source_name` stands in for the file name in error messages.
+Parameters<double> parse_parameters(const std::string& text, const std::string& source_name);
+
+// Every parameter as TOML, doubles in shortest round-trip form: load(to_toml(p)) == p exactly.
+std::string to_toml(const Parameters<double>& p);
+
+// Exact equality of every field (used by the round-trip tests and the host tools).
+bool identical(const Parameters<double>& a, const Parameters<double>& b);
+
+}  // namespace hip::model

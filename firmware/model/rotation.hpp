@@ -1,0 +1,75 @@
+// firmware/model/rotation.hpp: the platform orientation R(q) of paper eq. 4 and the map from
+// Euler-angle rates to the platform's angular velocity.
+//
+// q = (alpha, beta, gamma), R = Rz(alpha) Ry(beta) Rx(gamma) exactly as printed in eq. 4
+// (intrinsic z-y'-x''). The angular velocity of the platform in the base frame is
+//   omega = alphadot e_z + betadot Rz(alpha) e_y + gammadot Rz(alpha) Ry(beta) e_x = E(q) qdot,
+// so the columns of E are the three rotation axes, each in the base frame. det E = -cos(beta):
+// E (and with it every q-space quantity) is singular at beta = +-pi/2, a property of the Euler
+// chart, not of the mechanism. Written by hand because it is four lines of trigonometry.
+#pragma once
+
+#include <cmath>
+
+#include <Eigen/Geometry>
+#include <Eigen/LU>
+
+#include "firmware/model/parameters.hpp"
+
+namespace hip::model {
+
+// R(q) = Rz(alpha) Ry(beta) Rx(gamma), paper eq. 4.
+template <typename S>
+Mat3<S> rotation(const Vec3<S>& q) {
+  using std::cos;
+  using std::sin;
+  const S ca = cos(q(0)), sa = sin(q(0));
+  const S cb = cos(q(1)), sb = sin(q(1));
+  const S cg = cos(q(2)), sg = sin(q(2));
+  Mat3<S> r;
+  r << ca * cb, ca * sb * sg - sa * cg, ca * sb * cg + sa * sg,  //
+      sa * cb, sa * sb * sg + ca * cg, sa * sb * cg - ca * sg,   //
+      -sb, cb * sg, cb * cg;
+  return r;
+}
+
+// E(q): omega_platform (base frame) = E(q) qdot.
+template <typename S>
+Mat3<S> angular_velocity_matrix(const Vec3<S>& q) {
+  using std::cos;
+  using std::sin;
+  const S ca = cos(q(0)), sa = sin(q(0));
+  const S cb = cos(q(1)), sb = sin(q(1));
+  Mat3<S> e;
+  e << S(0), -sa, ca * cb,  //
+      S(0), ca, sa * cb,    //
+      S(1), S(0), -sb;
+  return e;
+}
+
+// dE/dt along qdot, so that omegadot = E(q) qddot + Edot(q, qdot) qdot.
+template <typename S>
+Mat3<S> angular_velocity_matrix_dot(const Vec3<S>& q, const Vec3<S>& qdot) {
+  using std::cos;
+  using std::sin;
+  const S ca = cos(q(0)), sa = sin(q(0));
+  const S cb = cos(q(1)), sb = sin(q(1));
+  const S ad = qdot(0), bd = qdot(1);
+  Mat3<S> ed;
+  ed << S(0), -ca * ad, -sa * cb * ad - ca * sb * bd,  //
+      S(0), -sa * ad, ca * cb * ad - sa * sb * bd,     //
+      S(0), S(0), -cb * bd;
+  return ed;
+}
+
+// The skew-symmetric cross-product matrix [v]x, so that [v]x w = v x w.
+template <typename S>
+Mat3<S> skew(const Vec3<S>& v) {
+  Mat3<S> m;
+  m << S(0), -v(2), v(1),  //
+      v(2), S(0), -v(0),   //
+      -v(1), v(0), S(0);
+  return m;
+}
+
+}  // namespace hip::model

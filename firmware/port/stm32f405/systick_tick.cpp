@@ -1,0 +1,63 @@
+// firmware/port/stm32f405/systick_tick.cpp: SysTick reload = HCLK / rate - 1 (24 bits, so rates
+// down to 10 Hz at 168 MHz), core clock source, interrupt enabled.
+#include "firmware/port/stm32f405/systick_tick.hpp"
+
+#include "firmware/port/stm32f405/registers.hpp"
+
+namespace hip::port {
+namespace {
+
+volatile TickHandler g_handler = nullptr;
+volatile std::uint32_t g_ticks_lo = 0;  // split so each half is a single-copy-atomic word
+volatile std::uint32_t g_ticks_hi = 0;
+std::uint32_t g_hclk_hz = 16'000'000;
+std::uint32_t g_period_ns = 1'000'000;
+
+}  // namespace
+
+void start_tick(std::uint32_t hclk_hz, std::uint32_t rate_hz, TickHandler handler) noexcept {
+  g_hclk_hz = hclk_hz;
+  g_period_ns = 1'000'000'000u / rate_hz;
+  g_handler = handler;
+  reg(core::kSysTickCsr) = 0;
+  reg(core::kSysTickRvr) = (hclk_hz / rate_hz - 1) & 0x00FFFFFFu;
+  reg(core::kSysTickCvr) = 0;
+  // SHPR3[31:24] is SysTick's priority.
+  reg(core::kScbShpr3) = (reg(core::kScbShpr3) & 0x00FFFFFFu) | ((kTickPriority << 4) << 24);
+  reg(core::kSysTickCsr) = core::kSysTickEnable | core::kSysTickTickint | core::kSysTickClkCpu;
+}
+
+void stop_tick() noexcept { reg(core::kSysTickCsr) = 0; }
+
+std::uint32_t tick_counter() noexcept { return reg(core::kSysTickCvr); }
+std::uint32_t tick_reload() noexcept { return reg(core::kSysTickRvr); }
+
+std::uint64_t tick_count() noexcept {
+  std::uint32_t hi, lo;
+  do {
+    hi = g_ticks_hi;
+    lo = g_ticks_lo;
+  } while (hi != g_ticks_hi);
+  return (std::uint64_t{hi} << 32) | lo;
+}
+
+hal::Nanos SysTickClock::now() const noexcept {
+  // Re-read when a tick interrupt lands between the count and the counter.
+  std::uint64_t ticks;
+  std::uint32_t counter;
+  do {
+    ticks = tick_count();
+    counter = tick_counter();
+  } while (ticks != tick_count());
+  const std::uint32_t elapsed = tick_reload() - counter;
+  return static_cast<hal::Nanos>(ticks) * g_period_ns +
+         static_cast<hal::Nanos>(std::uint64_t{elapsed} * 1'000'000'000u / g_hclk_hz);
+}
+
+}  // namespace hip::port
+
+extern "C" void SysTick_Handler() {
+  using namespace hip::port;
+  if (++g_ticks_lo == 0) ++g_ticks_hi;
+  if (TickHandler h = g_handler) h();
+}

@@ -1,0 +1,20 @@
+# sim/plant: the simulated hip joint: Simbody multibody mechanism, DC motor and encoder models.
+# Simbody 3.7's config (Debian libsimbody-dev) exports imported targets SimTKcommon, SimTKmath and
+# SimTKsimbody and lists them in Simbody_LIBRARIES; their include directory is
+# /usr/include/simbody, so we include <Simbody.h> (SYSTEM, as for every imported target).
+if(NOT HIP_HAVE_SIMBODY)
+  message(FATAL_ERROR "Simbody not found: run scripts/setup (package libsimbody-dev)")
+endif()
+add_library(hip_plant STATIC
+  chain_pose.cpp
+  mechanism.cpp
+  dc_motor.cpp
+  encoder.cpp
+  plant.cpp)
+target_link_libraries(hip_plant PUBLIC hip_model Eigen3::Eigen PRIVATE ${Simbody_LIBRARIES})
+target_compile_features(hip_plant PUBLIC cxx_std_20)
+hip_target(hip_plant)
+# Simbody 3.7's headers fail as C++20 (SimTK index types: operator== ambiguous with the reversed
+# candidates C++20 adds), so the one file that includes them is compiled as C++17 (the last -std
+# wins with GCC and Clang); it sees only C++17-clean headers of ours (chain_pose.hpp, parameters.hpp).
+set_source_files_properties(mechanism.cpp PROPERTIES COMPILE_OPTIONS "-std=c++17")

@@ -1,0 +1,289 @@
+// sim/plant/mechanism.cpp: builds and integrates the Simbody model described in mechanism.hpp.
+// Geometry (axes at the home pose, signs) comes from firmware/model/kinematics.hpp through
+// chain_pose.hpp, so that plant and controller agree on conventions; nothing of firmware/model's
+// dynamics is used here. Compiled as C++17: Simbody 3.7's headers are not C++20-clean (see
+// chain_pose.hpp and sim/plant/CMakeLists.txt).
+#include "sim/plant/mechanism.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include <Simbody.h>
+
+#include "sim/plant/chain_pose.hpp"
+
+namespace hip::sim {
+namespace {
+
+using Eigen::Matrix3d;
+using Eigen::Vector3d;
+
+SimTK::Vec3 to_simtk(const Vector3d& v) { return SimTK::Vec3(v(0), v(1), v(2)); }
+
+SimTK::Mat33 to_simtk(const Matrix3d& m) {
+  SimTK::Mat33 r;
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) r(i, j) = m(i, j);
+  return r;
+}
+
+Matrix3d to_eigen(const SimTK::Mat33& m) {
+  Matrix3d r;
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) r(i, j) = m(i, j);
+  return r;
+}
+
+Matrix3d frame(const Vector3d& x, const Vector3d& y) {
+  Matrix3d r;
+  r.col(0) = x;
+  r.col(1) = y;
+  r.col(2) = x.cross(y);
+  return r;
+}
+
+// Mass properties about the body origin O from Parameters' (mass, com, inertia about the com),
+// plus an optional axisymmetric rotor (axial inertia `rotor`, about body axis `rotor_axis`).
+SimTK::MassProperties mass_properties(const model::RigidBody<double>& b, double rotor = 0.0,
+                                      const Vector3d& rotor_axis = Vector3d::UnitX()) {
+  const Vector3d c = b.com;
+  Matrix3d i_o = b.inertia + b.mass * (c.squaredNorm() * Matrix3d::Identity() - c * c.transpose());
+  // A thin disc: axial J, transverse J/2 (a physically valid tensor; only the axial part enters
+  // the motion of a body that turns about that axis alone).
+  i_o += rotor * (rotor_axis * rotor_axis.transpose() +
+                  0.5 * (Matrix3d::Identity() - rotor_axis * rotor_axis.transpose()));
+  // Simbody accepts zero mass only with a zero centre of mass offset.
+  const SimTK::Vec3 com = b.mass > 0.0 ? to_simtk(c) : SimTK::Vec3(0);
+  return SimTK::MassProperties(b.mass, com, SimTK::Inertia(to_simtk(i_o)));
+}
+
+// Pin frames for a body whose home orientation in ground is r_gb0 on a parent at r_gp0, turning
+// about `axis_b` (in the body frame). The pin angle is 0 at the home pose.
+struct PinFrames {
+  Matrix3d r_pf;  // F in the parent
+  Matrix3d r_bm;  // M in the body
+};
+
+PinFrames pin_frames(const Matrix3d& r_gp0, const Matrix3d& r_gb0, const Vector3d& axis_b) {
+  PinFrames f;
+  f.r_bm = to_eigen(SimTK::Rotation(SimTK::UnitVec3(to_simtk(axis_b)), SimTK::ZAxis).asMat33());
+  f.r_pf = r_gp0.transpose() * r_gb0 * f.r_bm;
+  return f;
+}
+
+// The pin angle that puts the body at r_gb on a parent at r_gp: R_FM = Rz(angle).
+double pin_angle(const PinFrames& f, const Matrix3d& r_gp, const Matrix3d& r_gb) {
+  const Matrix3d r_fm = f.r_pf.transpose() * r_gp.transpose() * r_gb * f.r_bm;
+  return std::atan2(r_fm(1, 0), r_fm(0, 0));
+}
+
+SimTK::Transform pin_transform(const Matrix3d& r) {
+  return SimTK::Transform(SimTK::Rotation(to_simtk(r), true), SimTK::Vec3(0));
+}
+
+// Smooth shaft friction of the three motors, applied on the proximal pins through the gear; the
+// load always drives the friction, so the gear's loss adds to it (N f / eta).
+class FrictionForce : public SimTK::Force::Custom::Implementation {
+ public:
+  FrictionForce(std::array<SimTK::MobilizedBody, 3> proximal, std::array<ShaftFriction, 3> friction,
+                std::array<double, 3> ratio, std::array<double, 3> efficiency)
+      : proximal_(proximal), friction_(friction), ratio_(ratio), efficiency_(efficiency) {}
+
+  void calcForce(const SimTK::State& s, SimTK::Vector_<SimTK::SpatialVec>&, SimTK::Vector_<SimTK::Vec3>&,
+                 SimTK::Vector& mobility_forces) const override {
+    for (int i = 0; i < 3; ++i) {
+      const double omega_motor = ratio_[i] * proximal_[i].getOneU(s, 0);
+      const double t = -ratio_[i] / efficiency_[i] * friction_torque(friction_[i], omega_motor);
+      proximal_[i].applyOneMobilityForce(s, SimTK::MobilizerUIndex(0), t, mobility_forces);
+    }
+  }
+  SimTK::Real calcPotentialEnergy(const SimTK::State&) const override { return 0.0; }
+
+ private:
+  std::array<SimTK::MobilizedBody, 3> proximal_;
+  std::array<ShaftFriction, 3> friction_;
+  std::array<double, 3> ratio_;
+  std::array<double, 3> efficiency_;
+};
+
+}  // namespace
+
+struct Mechanism::Impl {
+  SimTK::MultibodySystem system;
+  SimTK::SimbodyMatterSubsystem matter{system};
+  SimTK::GeneralForceSubsystem forces{system};
+  SimTK::Force::DiscreteForces motor_torques{forces, matter};
+  std::array<SimTK::MobilizedBody::Pin, 3> proximal;
+  std::array<SimTK::MobilizedBody::Pin, 3> distal;
+  SimTK::MobilizedBody::Pin platform;
+  std::array<PinFrames, 3> proximal_frames, distal_frames;
+  PinFrames platform_frames;
+  std::unique_ptr<SimTK::RungeKuttaMersonIntegrator> integrator;
+  MechanismOptions options;
+  SimTK::State default_state;
+};
+
+Mechanism::Mechanism(const model::Parameters<double>& p, const MechanismOptions& options)
+    : impl_(std::make_unique<Impl>()) {
+  Impl& m = *impl_;
+  m.options = options;
+  const MechanismAxes axes = mechanism_axes();
+  const Matrix3d& p0 = axes.p0;
+  const Matrix3d& s0 = axes.s0;
+  const Matrix3d& s_local = axes.s_local;
+  SimTK::MobilizedBody& ground = m.matter.Ground();
+
+  std::array<SimTK::MobilizedBody, 3> proximal_handles;
+  std::array<double, 3> ratio{}, efficiency{};
+  for (int i = 0; i < 3; ++i) {
+    const Vector3d n = axes.n.col(i);
+    const model::Drive<double>& d = p.drive[static_cast<std::size_t>(i)];
+    ratio[static_cast<std::size_t>(i)] = d.gear_ratio;
+    efficiency[static_cast<std::size_t>(i)] = d.gear_efficiency;
+    const double rotor = d.gear_ratio * d.gear_ratio * d.rotor_inertia;
+    const auto k = static_cast<std::size_t>(i);
+
+    const Matrix3d r_prox0 = frame(n, p0.col(i));
+    m.proximal_frames[k] = pin_frames(Matrix3d::Identity(), r_prox0, Vector3d::UnitX());
+    SimTK::Body::Rigid prox_body(mass_properties(p.proximal[k], rotor, Vector3d::UnitX()));
+    m.proximal[k] = SimTK::MobilizedBody::Pin(ground, pin_transform(m.proximal_frames[k].r_pf),
+                                              prox_body, pin_transform(m.proximal_frames[k].r_bm));
+    proximal_handles[k] = m.proximal[k];
+
+    const Matrix3d r_dist0 = frame(p0.col(i), s0.col(i));
+    m.distal_frames[k] = pin_frames(r_prox0, r_dist0, Vector3d::UnitX());
+    SimTK::Body::Rigid dist_body(mass_properties(p.distal[k]));
+    m.distal[k] = SimTK::MobilizedBody::Pin(m.proximal[k], pin_transform(m.distal_frames[k].r_pf),
+                                            dist_body, pin_transform(m.distal_frames[k].r_bm));
+  }
+
+  // Platform on chain 1, pin about S_1 (s_1 in the platform frame).
+  const Matrix3d r_dist1_0 = frame(p0.col(0), s0.col(0));
+  m.platform_frames = pin_frames(r_dist1_0, Matrix3d::Identity(), s_local.col(0));
+  SimTK::Body::Rigid platform_body(mass_properties(p.platform));
+  m.platform = SimTK::MobilizedBody::Pin(m.distal[0], pin_transform(m.platform_frames.r_pf),
+                                         platform_body, pin_transform(m.platform_frames.r_bm));
+  if (p.payload.mass > 0.0) {
+    SimTK::Body::Rigid payload_body(mass_properties(p.payload));
+    SimTK::MobilizedBody::Weld(m.platform, SimTK::Transform(), payload_body, SimTK::Transform());
+  }
+
+  // Loop closure of chains 2 and 3: platform s_i perpendicular to distal_i's x (P_i) and z
+  // (P_i x S_i) axes.
+  for (int i = 1; i < 3; ++i) {
+    const auto k = static_cast<std::size_t>(i);
+    const SimTK::UnitVec3 s_i(to_simtk(Vector3d(s_local.col(i))));
+    SimTK::Constraint::ConstantAngle(m.platform, s_i, m.distal[k], SimTK::UnitVec3(1, 0, 0));
+    SimTK::Constraint::ConstantAngle(m.platform, s_i, m.distal[k], SimTK::UnitVec3(0, 0, 1));
+  }
+
+  if (options.gravity) SimTK::Force::UniformGravity(m.forces, m.matter, to_simtk(p.gravity));
+  SimTK::Force::Custom(m.forces, new FrictionForce(proximal_handles, options.friction, ratio, efficiency));
+
+  m.system.realizeTopology();
+  m.default_state = m.system.getDefaultState();
+  set_pose(Vector3d::Zero(), Vector3d::Zero());
+}
+
+Mechanism::~Mechanism() = default;
+
+void Mechanism::set_pose(const Vector3d& q, const Vector3d& qdot) {
+  Impl& m = *impl_;
+  const ChainPose c = chain_pose(q, qdot);
+  SimTK::State s = m.default_state;
+  s.updTime() = 0.0;
+  for (std::size_t k = 0; k < 3; ++k) {
+    m.proximal[k].setOneQ(s, 0, pin_angle(m.proximal_frames[k], Matrix3d::Identity(), c.proximal[k]));
+    m.distal[k].setOneQ(s, 0, pin_angle(m.distal_frames[k], c.proximal[k], c.distal[k]));
+    m.proximal[k].setOneU(s, 0, c.rates[k](0));
+    m.distal[k].setOneU(s, 0, c.rates[k](1));
+  }
+  m.platform.setOneQ(s, 0, pin_angle(m.platform_frames, c.distal[0], c.platform));
+  m.platform.setOneU(s, 0, c.rates[0](2));
+  for (int i = 0; i < 3; ++i)
+    m.motor_torques.setOneMobilityForce(s, m.proximal[static_cast<std::size_t>(i)], SimTK::MobilizerUIndex(0), 0.0);
+  m.system.realize(s, SimTK::Stage::Velocity);
+  m.system.project(s, m.options.constraint_tolerance);
+
+  m.integrator = std::make_unique<SimTK::RungeKuttaMersonIntegrator>(m.system);
+  m.integrator->setAccuracy(m.options.accuracy);
+  m.integrator->setConstraintTolerance(m.options.constraint_tolerance);
+  m.integrator->setAllowInterpolation(false);
+  m.integrator->initialize(s);
+}
+
+void Mechanism::step(double dt, const Vector3d& link_torques) {
+  Impl& m = *impl_;
+  SimTK::Integrator& integ = *m.integrator;
+  SimTK::State& s = integ.updAdvancedState();
+  for (int i = 0; i < 3; ++i)
+    m.motor_torques.setOneMobilityForce(s, m.proximal[static_cast<std::size_t>(i)], SimTK::MobilizerUIndex(0),
+                                        link_torques(i));
+  integ.reinitialize(SimTK::Stage::Dynamics, false);
+  const double t_end = s.getTime() + dt;
+  // The first call after reinitialize() only reports the start of the continuous interval.
+  while (integ.getTime() < t_end) integ.stepTo(t_end);
+}
+
+Vector3d Mechanism::accelerations(const Vector3d& link_torques) const {
+  const Impl& m = *impl_;
+  SimTK::State s = m.integrator->getState();
+  for (int i = 0; i < 3; ++i)
+    m.motor_torques.setOneMobilityForce(s, m.proximal[static_cast<std::size_t>(i)], SimTK::MobilizerUIndex(0),
+                                        link_torques(i));
+  m.system.realize(s, SimTK::Stage::Acceleration);
+  Vector3d a;
+  for (int i = 0; i < 3; ++i) a(i) = m.proximal[static_cast<std::size_t>(i)].getOneUDot(s, 0);
+  return a;
+}
+
+double Mechanism::time() const { return impl_->integrator->getState().getTime(); }
+
+Vector3d Mechanism::theta() const {
+  const SimTK::State& s = impl_->integrator->getState();
+  Vector3d t;
+  for (int i = 0; i < 3; ++i) t(i) = impl_->proximal[static_cast<std::size_t>(i)].getOneQ(s, 0);
+  return t;
+}
+
+Vector3d Mechanism::theta_dot() const {
+  const SimTK::State& s = impl_->integrator->getState();
+  Vector3d t;
+  for (int i = 0; i < 3; ++i) t(i) = impl_->proximal[static_cast<std::size_t>(i)].getOneU(s, 0);
+  return t;
+}
+
+Matrix3d Mechanism::platform_rotation() const {
+  return to_eigen(impl_->platform.getBodyRotation(impl_->integrator->getState()).asMat33());
+}
+
+Vector3d Mechanism::q() const { return euler_angles(platform_rotation()); }
+
+double Mechanism::loop_closure_error() const {
+  const Impl& m = *impl_;
+  const SimTK::State& s = m.integrator->getState();
+  const Matrix3d r = platform_rotation();
+  const Matrix3d s_local = mechanism_axes().s_local;
+  double worst = 0.0;
+  for (int i = 0; i < 3; ++i) {
+    const auto k = static_cast<std::size_t>(i);
+    const Matrix3d r_dist = to_eigen(m.distal[k].getBodyRotation(s).asMat33());
+    const Vector3d s_platform = r * s_local.col(i);
+    // Distal frame [P_i, S_i, P_i x S_i]: column 1 is the distal's own S_i axis.
+    const double misalignment = std::atan2(s_platform.cross(r_dist.col(1)).norm(), s_platform.dot(r_dist.col(1)));
+    const Matrix3d r_prox = to_eigen(m.proximal[k].getBodyRotation(s).asMat33());
+    const double eq6 = std::asin(std::min(1.0, std::abs(r_prox.col(1).dot(s_platform))));
+    worst = std::max({worst, misalignment, eq6});
+  }
+  return worst;
+}
+
+MechanismEnergy Mechanism::energy() const {
+  const SimTK::State& s = impl_->integrator->getState();
+  impl_->system.realize(s, SimTK::Stage::Dynamics);
+  return MechanismEnergy{impl_->system.calcKineticEnergy(s), impl_->system.calcPotentialEnergy(s)};
+}
+
+long Mechanism::integrator_steps() const { return impl_->integrator->getNumStepsTaken(); }
+
+}  // namespace hip::sim

@@ -1,0 +1,90 @@
+// sim/plant/mechanism.hpp: the 3-RRR spherical parallel mechanism as a constrained multibody
+// system on Simbody, independent of firmware/model's dynamics (which it is tested against).
+//
+// Bodies (all rotate about the centre O; every mobilizer is a pin through O):
+//   Ground -> proximal_i   pin about the signed motor axis N_i     (i = 1, 2, 3)
+//   proximal_i -> distal_i pin about P_i                            (i = 1, 2, 3)
+//   distal_1 -> platform   pin about S_1; payload welded to the platform
+// Chains 2 and 3 close on the platform with two Constraint::ConstantAngle each: the platform's
+// axis s_i stays perpendicular to the distal link's P_i and P_i x S_i axes, i.e. parallel to the
+// distal link's S_i axis: exactly a revolute joint about S_i, since no body translates (point
+// constraints would be redundant). 7 mobilities - 4 constraints = 3 degrees of freedom.
+// Body frames follow firmware/model/parameters.hpp: proximal [N_i, P_i, N_i x P_i], distal
+// [P_i, S_i, P_i x S_i], platform and payload R(q); the full inertia tensors and centres of mass
+// of Parameters are used as given. The motor rotor (with coupling and gear, N^2 J_rotor) is added
+// to the proximal link about its pin axis: the proximal link only turns about N_i, so that is the
+// rotor's kinetic energy exactly.
+//
+// Engine choice (measured on this mechanism, see tests/plant): Simbody keeps the loops closed to
+// the projection tolerance (1e-10 rad) where MuJoCo 2.2's soft loop closure put accelerations off
+// by up to 25 % and drifted 1.6e-4 rad in 0.5 s of free motion; Simbody's error-controlled
+// Runge-Kutta-Merson integrator is what makes it fast enough (see plant.hpp for the figures).
+#pragma once
+
+#include <array>
+#include <memory>
+
+#include <Eigen/Core>
+
+#include "firmware/model/parameters.hpp"
+#include "sim/plant/friction.hpp"
+
+namespace hip::sim {
+
+struct MechanismOptions {
+  // Relative accuracy of the Runge-Kutta-Merson integrator (Simbody's error norm). 1e-9 keeps the
+  // released-from-rest motion within 1e-6 rad of an exact reference; looser is faster.
+  double accuracy = 1e-9;
+  // Position/velocity constraint tolerance for projection (rad for the ConstantAngle loops).
+  double constraint_tolerance = 1e-11;
+  // Friction per motor shaft (motor side) and the transmission it is seen through.
+  std::array<ShaftFriction, 3> friction{};
+  bool gravity = true;
+};
+
+struct MechanismEnergy {
+  double kinetic = 0.0;    // J
+  double potential = 0.0;  // J, gravity, zero at the height of O
+};
+
+class Mechanism {
+ public:
+  using Vec3 = Eigen::Vector3d;
+
+  Mechanism(const model::Parameters<double>& p, const MechanismOptions& options);
+  ~Mechanism();
+  Mechanism(const Mechanism&) = delete;
+  Mechanism& operator=(const Mechanism&) = delete;
+
+  // Puts the mechanism at platform pose q with rates qdot (paper eq. 4 angles), time 0. The
+  // motor angles come from the closed-form inverse kinematics, the distal and platform pin angles
+  // from the axis geometry, the joint rates from omega_platform = E(q) qdot solved along each
+  // chain, then everything is projected onto the constraints. Throws std::invalid_argument with
+  // one line naming the problem if q is singular or outside the reachable set.
+  void set_pose(const Vec3& q, const Vec3& qdot);
+
+  // Advances by dt with the link-side torques on the three proximal pins held constant.
+  void step(double dt, const Vec3& link_torques);
+
+  // Link accelerations thetaddot at the current state if these link torques were applied
+  // (gravity and friction included); the state is not changed.
+  Vec3 accelerations(const Vec3& link_torques) const;
+
+  double time() const;
+  Vec3 theta() const;      // rad, proximal pin angles (link side)
+  Vec3 theta_dot() const;  // rad/s
+  Vec3 q() const;          // platform pose from the platform body's rotation (eq. 4 angles)
+  Eigen::Matrix3d platform_rotation() const;
+  // Largest loop-closure error, rad: the angle between the platform's s_i and distal_i's S_i
+  // axis (chains 2, 3), and asin|P_i . S_i| of eq. 6 (all chains), whichever is larger.
+  double loop_closure_error() const;
+  MechanismEnergy energy() const;
+  // Integrator work since construction (for the benchmark): accepted steps and right-hand sides.
+  long integrator_steps() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace hip::sim

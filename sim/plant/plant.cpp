@@ -1,0 +1,132 @@
+// sim/plant/plant.cpp: one exchange step of motors, mechanism and encoders (plant.hpp).
+#include "sim/plant/plant.hpp"
+
+#include <stdexcept>
+
+namespace hip::sim {
+namespace {
+
+MechanismOptions mechanism_options(const model::Parameters<double>& p, const PlantOptions& o) {
+  MechanismOptions m;
+  m.accuracy = o.accuracy;
+  m.constraint_tolerance = o.constraint_tolerance;
+  m.gravity = o.gravity;
+  for (std::size_t i = 0; i < 3; ++i) {
+    if (o.friction) {
+      m.friction[i].viscous = p.drive[i].viscous;
+      m.friction[i].coulomb = p.drive[i].coulomb;
+    }
+    m.friction[i].smoothing_speed = o.friction_smoothing_speed;
+  }
+  return m;
+}
+
+DcMotorParameters motor_parameters(const model::Parameters<double>& p, const PlantOptions& o) {
+  DcMotorParameters m = dc_motor_parameters(p);
+  m.current_loop_time_constant = o.current_loop_time_constant;
+  return m;
+}
+
+EncoderConfig encoder_config(const model::Parameters<double>& p, const PlantOptions& o, std::size_t i) {
+  return EncoderConfig{p.encoder.counts_per_turn, o.encoder_index_offset[i]};
+}
+
+}  // namespace
+
+Plant::Plant(const model::Parameters<double>& p, const PlantOptions& options)
+    : params_(p),
+      options_(options),
+      mechanism_(p, mechanism_options(p, options)),
+      motors_{DcMotor(motor_parameters(p, options)), DcMotor(motor_parameters(p, options)),
+              DcMotor(motor_parameters(p, options))},
+      encoders_{QuadratureEncoder(encoder_config(p, options, 0)), QuadratureEncoder(encoder_config(p, options, 1)),
+                QuadratureEncoder(encoder_config(p, options, 2))} {
+  for (const auto& d : p.drive) {
+    if (!(d.gear_ratio > 0.0) || !(d.gear_efficiency > 0.0 && d.gear_efficiency <= 1.0))
+      throw std::invalid_argument("plant: gear ratio must be positive and efficiency in (0, 1]");
+  }
+  reset(Vec3::Zero());
+}
+
+void Plant::reset(const Vec3& q, const Vec3& qdot) {
+  mechanism_.set_pose(q, qdot);
+  for (auto& m : motors_) m.reset();
+  last_motor_torque_.setZero();
+  update_encoders();
+  for (auto& e : encoders_) e.latch();
+}
+
+Plant::Vec3 Plant::link_torques(const Vec3& motor_torques) const {
+  const Vec3 omega = motor_velocities();
+  Vec3 t;
+  for (std::size_t i = 0; i < 3; ++i) {
+    const auto k = static_cast<int>(i);
+    const model::Drive<double>& d = params_.drive[i];
+    // Power flows motor -> link when the torque drives the shaft the way it turns (or from rest).
+    const bool motoring = motor_torques(k) * omega(k) >= 0.0;
+    t(k) = d.gear_ratio * motor_torques(k) * (motoring ? d.gear_efficiency : 1.0 / d.gear_efficiency);
+  }
+  return t;
+}
+
+void Plant::step(double dt, const std::array<MotorCommand, 3>& commands) {
+  const Vec3 omega = motor_velocities();
+  Vec3 torque;
+  for (std::size_t i = 0; i < 3; ++i) {
+    const double mean_current = motors_[i].advance(commands[i], omega(static_cast<int>(i)), dt);
+    torque(static_cast<int>(i)) = motors_[i].parameters().torque_constant * mean_current;
+  }
+  last_motor_torque_ = torque;
+  mechanism_.step(dt, link_torques(torque));
+  update_encoders();
+}
+
+void Plant::step_torque(double dt, const Vec3& motor_torques) {
+  for (auto& m : motors_) m.reset();
+  last_motor_torque_ = motor_torques;
+  mechanism_.step(dt, link_torques(motor_torques));
+  update_encoders();
+}
+
+void Plant::update_encoders() {
+  const Vec3 angle = motor_angles();
+  for (std::size_t i = 0; i < 3; ++i) encoders_[i].update(angle(static_cast<int>(i)));
+}
+
+Plant::Vec3 Plant::motor_angles() const {
+  const Vec3 th = mechanism_.theta();
+  Vec3 a;
+  for (std::size_t i = 0; i < 3; ++i) a(static_cast<int>(i)) = params_.drive[i].gear_ratio * th(static_cast<int>(i));
+  return a;
+}
+
+Plant::Vec3 Plant::motor_velocities() const {
+  const Vec3 w = mechanism_.theta_dot();
+  Vec3 a;
+  for (std::size_t i = 0; i < 3; ++i) a(static_cast<int>(i)) = params_.drive[i].gear_ratio * w(static_cast<int>(i));
+  return a;
+}
+
+Plant::Vec3 Plant::motor_currents() const {
+  return Vec3(motors_[0].current(), motors_[1].current(), motors_[2].current());
+}
+
+MotorFeedback Plant::feedback(int axis) const {
+  const auto i = static_cast<std::size_t>(axis);
+  MotorFeedback f;
+  f.current_A = motors_[i].current();
+  f.velocity_rad_s = motor_velocities()(axis);
+  f.encoder_counts = encoders_[i].counts();
+  f.encoder_ok = encoders_[i].ok();
+  f.supply_voltage_V = params_.supply_voltage;
+  return f;
+}
+
+PlantEnergy Plant::energy() const {
+  const MechanismEnergy e = mechanism_.energy();
+  PlantEnergy p{e.kinetic, e.potential, 0.0};
+  for (const auto& m : motors_) p.magnetic += 0.5 * m.parameters().inductance * m.current() * m.current();
+  return p;
+}
+
+}  // namespace hip::sim

@@ -1,0 +1,101 @@
+// sim/plant/plant.hpp: the simulated hip joint as the three EPOS4 drives see it: the multibody
+// mechanism (mechanism.hpp), one DC motor (dc_motor.hpp) and one quadrature encoder (encoder.hpp)
+// per axis, advanced together in exchange steps of dt (0.1 ms in lockstep).
+//
+// One step(dt, commands): the motor speeds at the start of the step go into the winding model,
+// which returns each winding's mean current over the step; k_t times that, through the gear, is
+// held on the proximal pins while Simbody
+// integrates the mechanism (with gravity and the smooth shaft friction evaluated continuously);
+// then the encoders follow the new motor angles (theta_motor = N theta). The coupling through the
+// back-EMF therefore lags by one step (0.1 ms against the 0.27 ms electrical and ~5 ms mechanical
+// time constants of the RE 40).
+// Gear (ratio N, efficiency eta, theta_motor = N theta): the efficiency acts in the direction the
+// power flows, decided per step at its start: tau_link = N eta tau_motor while the motor drives
+// (tau_motor omega_motor >= 0), N tau_motor / eta while the load drives the motor (braking);
+// shaft friction always takes power from the load: N f / eta on the link. The rotor inertia is
+// reflected as N^2 J_rotor (its kinetic energy). Same inputs give bit-identical outputs: nothing depends on wall
+// time, threads or uninitialised memory.
+// step_torque(dt, tau) bypasses the windings and applies motor shaft torques directly (the tests
+// feed the model's inverse dynamics this way).
+#pragma once
+
+#include <array>
+#include <cstdint>
+
+#include <Eigen/Core>
+
+#include "firmware/model/parameters.hpp"
+#include "sim/epos/motor_seam.hpp"
+#include "sim/plant/dc_motor.hpp"
+#include "sim/plant/encoder.hpp"
+#include "sim/plant/mechanism.hpp"
+
+namespace hip::sim {
+
+struct PlantOptions {
+  double accuracy = 1e-9;               // Simbody integrator accuracy (see mechanism.hpp)
+  double constraint_tolerance = 1e-11;  // rad
+  bool gravity = true;
+  bool friction = true;                 // Parameters::drive viscous and Coulomb terms
+  double friction_smoothing_speed = 0.1;       // rad/s at the motor (friction.hpp)
+  double current_loop_time_constant = 0.1e-3;  // s (dc_motor.hpp)
+  std::array<std::int32_t, 3> encoder_index_offset{};  // counts at theta = 0 (power-up)
+};
+
+struct PlantEnergy {
+  double kinetic = 0.0;    // J, links, platform, payload and rotors
+  double potential = 0.0;  // J, gravity
+  double magnetic = 0.0;   // J, 1/2 L i^2 of the windings
+};
+
+class Plant {
+ public:
+  using Vec3 = Eigen::Vector3d;
+
+  explicit Plant(const model::Parameters<double>& p, const PlantOptions& options = {});
+
+  // Starts at platform pose q with rates qdot, time 0, windings without current, encoders at
+  // their index offsets plus the counts of the motor angles. Throws std::invalid_argument naming
+  // the problem for a pose the mechanism cannot take.
+  void reset(const Vec3& q, const Vec3& qdot = Vec3::Zero());
+
+  // Advances by dt under the drives' current-loop commands (motor_seam.hpp).
+  void step(double dt, const std::array<MotorCommand, 3>& commands);
+  // Advances by dt with the given motor shaft torques (N m, motor side) instead of the windings.
+  void step_torque(double dt, const Vec3& motor_torques);
+
+  // What drive `axis` (0..2) reads from its motor: current, speed, encoder counts, encoder fault,
+  // supply voltage.
+  MotorFeedback feedback(int axis) const;
+  QuadratureEncoder& encoder(int axis) { return encoders_[static_cast<std::size_t>(axis)]; }
+  const QuadratureEncoder& encoder(int axis) const { return encoders_[static_cast<std::size_t>(axis)]; }
+  const DcMotor& motor(int axis) const { return motors_[static_cast<std::size_t>(axis)]; }
+
+  double time() const { return mechanism_.time(); }
+  Vec3 motor_angles() const;       // rad, motor side
+  Vec3 motor_velocities() const;   // rad/s, motor side
+  Vec3 motor_currents() const;     // A, at the end of the last step
+  Vec3 motor_torques() const { return last_motor_torque_; }  // N m, mean of the last step
+  Vec3 theta() const { return mechanism_.theta(); }          // rad, link side
+  Vec3 theta_dot() const { return mechanism_.theta_dot(); }  // rad/s, link side
+  Vec3 q() const { return mechanism_.q(); }
+  double loop_closure_error() const { return mechanism_.loop_closure_error(); }
+  PlantEnergy energy() const;
+  const Mechanism& mechanism() const { return mechanism_; }
+  const model::Parameters<double>& parameters() const { return params_; }
+
+  // Link torques for motor shaft torques at the current speeds (gear and its efficiency).
+  Vec3 link_torques(const Vec3& motor_torques) const;
+
+ private:
+  void update_encoders();
+
+  model::Parameters<double> params_;
+  PlantOptions options_;
+  Mechanism mechanism_;
+  std::array<DcMotor, 3> motors_;
+  std::array<QuadratureEncoder, 3> encoders_;
+  Vec3 last_motor_torque_ = Vec3::Zero();
+};
+
+}  // namespace hip::sim

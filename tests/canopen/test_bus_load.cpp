@@ -1,0 +1,84 @@
+// tests/canopen/test_bus_load.cpp: the cyclic bus-load figures (Davis et al. 2007 bound) and the
+// 60 % budget of issue 4 for 3 drives at 1 kHz, 1 Mbit/s.
+#include <gtest/gtest.h>
+
+#include <array>
+#include <string_view>
+
+#include "firmware/canopen/bus_load.hpp"
+
+namespace hip::canopen {
+namespace {
+
+TEST(CanopenBusLoad, FrameBitsMatchTheFactsTable) {
+  constexpr std::array<std::uint32_t, 5> n{0, 2, 4, 6, 8};
+  constexpr std::array<std::uint32_t, 5> nominal{47, 63, 79, 95, 111};
+  constexpr std::array<std::uint32_t, 5> worst{55, 75, 95, 115, 135};
+  for (std::size_t i = 0; i < n.size(); ++i) {
+    EXPECT_EQ(frame_bits_nominal(n[i]), nominal[i]);
+    EXPECT_EQ(frame_bits_worst(n[i]), worst[i]);
+  }
+}
+
+TEST(CanopenBusLoad, FactsExampleIs745Bits) {
+  // SYNC + 3 x (4-byte RPDO + 8-byte TPDO) = 745 us at 1 Mbit/s (facts file).
+  PdoLayout l{};
+  l.rpdo[0] = PdoChannel{1, 1, 0, PdoMapping{{{{od::kControlword, 16}, {od::kTargetTorque, 16}}}, 2}};
+  l.rpdo_count = 1;
+  l.tpdo[0] = PdoChannel{1, 1, 0, PdoMapping{{{{od::kPositionActual, 32}, {od::kVelocityActual, 32}}}, 2}};
+  l.tpdo_count = 1;
+  const BusLoad b = cyclic_bus_load({1'000'000, 1000, 3, l});
+  EXPECT_DOUBLE_EQ(b.worst_bits, 745);
+  EXPECT_DOUBLE_EQ(b.worst_pct, 74.5);
+}
+
+TEST(CanopenBusLoad, ChosenLayoutFitsTheBudget) {
+  constexpr BusLoad b = cyclic_bus_load({1'000'000, 1000, 3, kMinimalCstLayout});
+  static_assert(b.worst_pct <= kCyclicLoadBudgetPct, "cyclic PDO set over the 60 % budget");
+  EXPECT_DOUBLE_EQ(b.worst_bits, 55 + 3 * (75 + 95));
+  EXPECT_DOUBLE_EQ(b.nominal_bits, 47 + 3 * (63 + 79));
+  EXPECT_DOUBLE_EQ(b.worst_pct, 56.5);
+  EXPECT_DOUBLE_EQ(b.nominal_pct, 47.3);
+  EXPECT_DOUBLE_EQ(b.frames, 7);
+}
+
+TEST(CanopenBusLoad, TextbookLayoutIsOverBudget) {
+  const BusLoad b = cyclic_bus_load({1'000'000, 1000, 3, kTextbookCstLayout});
+  EXPECT_DOUBLE_EQ(b.worst_bits, 685);
+  EXPECT_GT(b.worst_pct, kCyclicLoadBudgetPct);
+}
+
+TEST(CanopenBusLoad, ScalesWithBitrateDrivesAndPeriod) {
+  const BusLoad a = cyclic_bus_load({500'000, 1000, 3, kMinimalCstLayout});
+  EXPECT_DOUBLE_EQ(a.worst_pct, 113.0);
+  const BusLoad b = cyclic_bus_load({1'000'000, 2000, 3, kMinimalCstLayout});
+  EXPECT_DOUBLE_EQ(b.worst_pct, 28.25);
+  const BusLoad c = cyclic_bus_load({1'000'000, 1000, 8, kMinimalCstLayout});
+  EXPECT_DOUBLE_EQ(c.worst_bits, 55 + 8 * 170);
+}
+
+TEST(CanopenBusLoad, EventPdosAreNotCyclicAndTypeNCountsOneNth) {
+  PdoLayout l{};
+  l.tpdo[0] = PdoChannel{1, 255, 10, PdoMapping{{{{od::kStatusword, 16}}}, 1}};
+  l.tpdo[1] = PdoChannel{2, 4, 0, PdoMapping{{{{od::kPositionActual, 32}}}, 1}};
+  l.tpdo_count = 2;
+  const BusLoad b = cyclic_bus_load({1'000'000, 1000, 1, l});
+  EXPECT_DOUBLE_EQ(b.worst_bits, 55 + 95.0 / 4);
+}
+
+TEST(CanopenBusLoad, StartupLineNamesTheFigures) {
+  const BusLoadInput in{};
+  const BusLoad b = cyclic_bus_load(in);
+  std::array<char, 256> buf{};
+  const std::size_t n = format_bus_load(in, b, buf);
+  const std::string_view s(buf.data(), n);
+  EXPECT_NE(s.find("565 bits worst case (56.5 %)"), std::string_view::npos) << s;
+  EXPECT_NE(s.find("473 bits nominal (47.3 %)"), std::string_view::npos) << s;
+  EXPECT_NE(s.find(": ok"), std::string_view::npos) << s;
+  std::array<char, 8> small{};
+  EXPECT_EQ(format_bus_load(in, b, small), 7u);
+  EXPECT_EQ(small[7], '\0');
+}
+
+}  // namespace
+}  // namespace hip::canopen

@@ -1,0 +1,114 @@
+// tests/canopen/test_units.cpp: drive units <-> SI at the CANopen edge, each conversion both ways:
+// round trips, rounding, zero offset, gear ratio, saturation.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+
+#include "firmware/canopen/units.hpp"
+
+namespace hip::canopen {
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+TEST(CanopenUnits, CountsToRadDirectDrive) {
+  AxisUnits<double> u{};  // 4096 counts/turn, 1:1, offset 0
+  EXPECT_DOUBLE_EQ(counts_to_rad(4096, u), 2 * kPi);
+  EXPECT_DOUBLE_EQ(counts_to_rad(-1024, u), -kPi / 2);
+  EXPECT_EQ(rad_to_counts(kPi, u), 2048);
+  EXPECT_EQ(rad_to_counts(-kPi / 2, u), -1024);
+}
+
+TEST(CanopenUnits, GearRatioAndZeroOffset) {
+  AxisUnits<double> u{4096, 10.0, 500, 0.181};
+  // 10 motor turns = 1 link turn; theta = 0 at 500 counts.
+  EXPECT_DOUBLE_EQ(counts_to_rad(500, u), 0.0);
+  EXPECT_NEAR(counts_to_rad(500 + 40960, u), 2 * kPi, 1e-12);
+  EXPECT_EQ(rad_to_counts(2 * kPi, u), 500 + 40960);
+  EXPECT_EQ(rad_to_counts(-2 * kPi, u), 500 - 40960);
+}
+
+TEST(CanopenUnits, CountsRoundTripIsExact) {
+  AxisUnits<double> u{4096, 3.5, -1234, 0.181};
+  for (std::int32_t c = -2'000'000; c <= 2'000'000; c += 977) {
+    EXPECT_EQ(rad_to_counts(counts_to_rad(c, u), u), c) << c;
+  }
+}
+
+TEST(CanopenUnits, RadRoundsToNearestCount) {
+  AxisUnits<double> u{};
+  const double q = u.rad_per_count();
+  EXPECT_EQ(rad_to_counts(0.49 * q, u), 0);
+  EXPECT_EQ(rad_to_counts(0.51 * q, u), 1);
+  EXPECT_EQ(rad_to_counts(-0.51 * q, u), -1);
+  EXPECT_EQ(rad_to_counts(2.5 * q, u), 3);    // half away from zero
+  EXPECT_EQ(rad_to_counts(-2.5 * q, u), -3);
+  // Round trip of an angle is within half a count.
+  for (double th = -3.0; th <= 3.0; th += 0.0137) {
+    EXPECT_LE(std::abs(counts_to_rad(rad_to_counts(th, u), u) - th), 0.5 * q + 1e-15);
+  }
+}
+
+TEST(CanopenUnits, CountsSaturateAtInt32) {
+  AxisUnits<double> u{};
+  EXPECT_EQ(rad_to_counts(1e12, u), std::numeric_limits<std::int32_t>::max());
+  EXPECT_EQ(rad_to_counts(-1e12, u), std::numeric_limits<std::int32_t>::min());
+  EXPECT_EQ(rad_to_counts(std::nan(""), u), 0);
+  // Offset arithmetic does not overflow at the extremes.
+  AxisUnits<double> v{4096, 1.0, -100, 0.181};
+  EXPECT_GT(counts_to_rad(std::numeric_limits<std::int32_t>::max(), v), 0.0);
+}
+
+TEST(CanopenUnits, TorquePermilleBothWays) {
+  AxisUnits<double> u{4096, 1.0, 0, 0.2};  // rated 0.2 N*m
+  EXPECT_EQ(torque_to_permille(0.2, u), 1000);
+  EXPECT_EQ(torque_to_permille(-0.05, u), -250);
+  EXPECT_DOUBLE_EQ(permille_to_torque(1000, u), 0.2);
+  EXPECT_DOUBLE_EQ(permille_to_torque(-250, u), -0.05);
+  // Gear 5:1: link torque 1 N*m is 0.2 N*m at the motor = 1000 per mille.
+  AxisUnits<double> g{4096, 5.0, 0, 0.2};
+  EXPECT_EQ(torque_to_permille(1.0, g), 1000);
+  EXPECT_DOUBLE_EQ(permille_to_torque(1000, g), 1.0);
+}
+
+TEST(CanopenUnits, TorqueRoundTripAndRounding) {
+  AxisUnits<double> u{4096, 1.0, 0, 0.181};
+  for (int pm = -32768; pm <= 32767; pm += 7) {
+    EXPECT_EQ(torque_to_permille(permille_to_torque(static_cast<std::int16_t>(pm), u), u), pm);
+  }
+  const double step = 0.181 / 1000;
+  EXPECT_EQ(torque_to_permille(0.5 * step, u), 1);
+  EXPECT_EQ(torque_to_permille(-0.5 * step, u), -1);
+  EXPECT_EQ(torque_to_permille(0.4 * step, u), 0);
+}
+
+TEST(CanopenUnits, TorqueSaturatesAtInt16) {
+  AxisUnits<double> u{4096, 1.0, 0, 0.181};
+  EXPECT_EQ(torque_to_permille(1000.0, u), 32767);
+  EXPECT_EQ(torque_to_permille(-1000.0, u), -32768);
+  EXPECT_EQ(torque_to_permille(std::numeric_limits<double>::infinity(), u), 32767);
+  EXPECT_EQ(torque_to_permille(std::nan(""), u), 0);
+}
+
+TEST(CanopenUnits, RpmBothWays) {
+  AxisUnits<double> u{};
+  EXPECT_NEAR(rpm_to_rad_s(60, u), 2 * kPi, 1e-12);
+  EXPECT_EQ(rad_s_to_rpm(2 * kPi, u), 60);
+  // 30 r/min link speed limit through a 10:1 gear is 300 motor rpm.
+  AxisUnits<double> g{4096, 10.0, 0, 0.181};
+  EXPECT_EQ(rad_s_to_rpm(30 * 2 * kPi / 60, g), 300);
+  EXPECT_NEAR(rpm_to_rad_s(300, g), kPi, 1e-12);
+  for (int rpm = -50000; rpm <= 50000; rpm += 313) {
+    EXPECT_EQ(rad_s_to_rpm(rpm_to_rad_s(rpm, g), g), rpm);
+  }
+}
+
+TEST(CanopenUnits, FloatScalarForTheMcu) {
+  AxisUnits<float> u{};
+  EXPECT_EQ(rad_to_counts(counts_to_rad(123456, u), u), 123456);
+  EXPECT_EQ(torque_to_permille(permille_to_torque(-777, u), u), -777);
+}
+
+}  // namespace
+}  // namespace hip::canopen

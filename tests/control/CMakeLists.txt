@@ -1,0 +1,11 @@
+# tests/control: unit tests of the control core, the closed-loop sanity test against the model's
+# forward dynamics, the zero-allocation check and the control-step benchmark.
+add_executable(test_control
+  test_trajectory.cpp
+  test_pid.cpp
+  test_supervisor.cpp
+  test_mode_machine.cpp
+  test_timing.cpp)
+target_link_libraries(test_control PRIVATE hip_control GTest::gtest_main Threads::Threads)
+hip_target(test_control)
+gtest_discover_tests(test_control DISCOVERY_TIMEOUT 60)

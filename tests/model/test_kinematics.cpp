@@ -1,0 +1,179 @@
+// tests/model/test_kinematics.cpp: paper eq. 1-6 (axes, constraint, inverse and forward
+// kinematics) in double and float, and the explicit failure statuses.
+#include <cmath>
+#include <numbers>
+#include <random>
+
+#include <gtest/gtest.h>
+
+#include "firmware/model/jacobian.hpp"
+#include "firmware/model/kinematics.hpp"
+
+namespace hip::model {
+namespace {
+
+// Random poses in a box around home, kept away from both singularities (the workspace test
+// measures how far the singularity-free region extends).
+template <typename S>
+Vec3<S> random_pose(std::mt19937_64& rng, double half_width) {
+  std::uniform_real_distribution<double> u(-half_width, half_width);
+  while (true) {
+    const Vec3<double> q(u(rng), u(rng), u(rng));
+    const Jacobians<double> j = jacobians(inverse_kinematics(q).theta, q);
+    if (j.a_margin > 0.1 && j.b_margin > 0.1) return q.cast<S>();
+  }
+}
+
+TEST(Kinematics, AxesAtHomeAreOrthonormalAndSatisfyTheConstraint) {
+  const Vec3<double> zero = Vec3<double>::Zero();
+  const Mat3<double> p = intermediate_axes(zero);
+  EXPECT_TRUE(p.col(0).isApprox(Vec3<double>::UnitZ()));
+  EXPECT_TRUE(p.col(1).isApprox(Vec3<double>::UnitX()));
+  EXPECT_TRUE(p.col(2).isApprox(-Vec3<double>::UnitY()));
+  EXPECT_TRUE(platform_axes(zero).isApprox(platform_axes_local<double>()));
+  EXPECT_LT(constraint(zero, zero).norm(), 1e-15);
+}
+
+TEST(Kinematics, RotationMatchesEquation4AndIsOrthonormal) {
+  const Vec3<double> q(0.3, -0.7, 1.1);
+  const Mat3<double> r = rotation(q);
+  const Mat3<double> ref = (Eigen::AngleAxisd(q(0), Vec3<double>::UnitZ()) *
+                            Eigen::AngleAxisd(q(1), Vec3<double>::UnitY()) *
+                            Eigen::AngleAxisd(q(2), Vec3<double>::UnitX()))
+                               .toRotationMatrix();
+  EXPECT_LT((r - ref).norm(), 1e-15);
+  EXPECT_LT((r * r.transpose() - Mat3<double>::Identity()).norm(), 1e-15);
+}
+
+TEST(Kinematics, IntermediateAxisTurnsAboutTheSignedMotorAxis) {
+  // P_i(theta) = Rot(N_i, theta) P_i(0): eq. 1 makes theta_3 a rotation about -e_z.
+  const Vec3<double> theta(0.4, -0.9, 0.7);
+  const Mat3<double> p = intermediate_axes(theta);
+  const Mat3<double> p0 = intermediate_axes(Vec3<double>::Zero().eval());
+  for (int i = 0; i < 3; ++i) {
+    const Eigen::AngleAxisd rot(theta(i), motor_axis<double>(i));
+    EXPECT_LT((rot * p0.col(i) - p.col(i)).norm(), 1e-15) << "chain " << i;
+  }
+}
+
+TEST(Kinematics, InverseKinematicsSatisfiesTheConstraintAndTheta3IsMinusAlpha) {
+  std::mt19937_64 rng(1);
+  for (int k = 0; k < 1000; ++k) {
+    const Vec3<double> q = random_pose<double>(rng, 1.0);
+    const IkResult<double> ik = inverse_kinematics(q);
+    ASSERT_EQ(ik.status, KinStatus::kOk);
+    EXPECT_LT(constraint(ik.theta, q).cwiseAbs().maxCoeff(), 1e-15);
+    EXPECT_NEAR(ik.theta(2), -q(0), 1e-14);
+  }
+}
+
+TEST(Kinematics, InverseKinematicsIsContinuousWithHome) {
+  // Along a straight path from home the solution never jumps (no branch switch).
+  const Vec3<double> target(0.6, -0.5, 0.7);
+  Vec3<double> prev = Vec3<double>::Zero();
+  for (int k = 1; k <= 1000; ++k) {
+    const Vec3<double> th = inverse_kinematics<double>(target * (k / 1000.0)).theta;
+    EXPECT_LT((th - prev).cwiseAbs().maxCoeff(), 0.01);
+    prev = th;
+  }
+}
+
+TEST(Kinematics, RoundTripDouble10000Poses) {
+  std::mt19937_64 rng(2);
+  std::normal_distribution<double> noise(0.0, 0.05);
+  int worst_iterations = 0;
+  double worst_error = 0.0;
+  for (int k = 0; k < 10000; ++k) {
+    const Vec3<double> q = random_pose<double>(rng, 1.0);
+    const IkResult<double> ik = inverse_kinematics(q);
+    ASSERT_EQ(ik.status, KinStatus::kOk);
+    // The firmware's guess is the previous cycle's pose: close, not exact.
+    const Vec3<double> guess = q + Vec3<double>(noise(rng), noise(rng), noise(rng));
+    const FkResult<double> fk = forward_kinematics(ik.theta, guess);
+    ASSERT_EQ(fk.status, KinStatus::kOk) << q.transpose();
+    worst_error = std::max(worst_error, (fk.q - q).cwiseAbs().maxCoeff());
+    worst_iterations = std::max(worst_iterations, fk.iterations);
+  }
+  EXPECT_LT(worst_error, 1e-10);
+  EXPECT_LE(worst_iterations, 8);
+  RecordProperty("worst_error_rad", std::to_string(worst_error));
+}
+
+TEST(Kinematics, RoundTripFromHomeGuess) {
+  std::mt19937_64 rng(3);
+  for (int k = 0; k < 2000; ++k) {
+    const Vec3<double> q = random_pose<double>(rng, 0.5);
+    const FkResult<double> fk =
+        forward_kinematics(inverse_kinematics(q).theta, Vec3<double>::Zero().eval());
+    ASSERT_EQ(fk.status, KinStatus::kOk);
+    EXPECT_LT((fk.q - q).cwiseAbs().maxCoeff(), 1e-10);
+  }
+}
+
+TEST(Kinematics, RoundTripFloat) {
+  std::mt19937_64 rng(4);
+  std::normal_distribution<float> noise(0.0f, 0.05f);
+  float worst = 0.0f;
+  for (int k = 0; k < 10000; ++k) {
+    const Vec3<float> q = random_pose<float>(rng, 1.0);
+    const IkResult<float> ik = inverse_kinematics(q);
+    ASSERT_EQ(ik.status, KinStatus::kOk);
+    const Vec3<float> guess = q + Vec3<float>(noise(rng), noise(rng), noise(rng));
+    const FkResult<float> fk = forward_kinematics(ik.theta, guess);
+    ASSERT_EQ(fk.status, KinStatus::kOk) << q.transpose();
+    worst = std::max(worst, (fk.q - q).cwiseAbs().maxCoeff());
+  }
+  EXPECT_LT(worst, 1e-4f);
+}
+
+TEST(Kinematics, InverseKinematicsReportsSingularAxis) {
+  // beta = pi/2 turns S_3 = -R e_x onto -e_z = N_3: theta_3 is undetermined.
+  const Vec3<double> q(0.0, std::numbers::pi / 2, 0.0);
+  EXPECT_EQ(inverse_kinematics(q).status, KinStatus::kSingular);
+  // gamma = pi/2 turns S_2 = R e_z onto -e_y, parallel to N_2.
+  EXPECT_EQ(inverse_kinematics(Vec3<double>(0.0, 0.0, std::numbers::pi / 2)).status,
+            KinStatus::kSingular);
+  EXPECT_EQ(inverse_kinematics(Vec3<double>(0.1, 0.2, 0.3)).status, KinStatus::kOk);
+}
+
+TEST(Kinematics, NonFiniteInputIsOutOfReach) {
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_EQ(inverse_kinematics(Vec3<double>(nan, 0, 0)).status, KinStatus::kOutOfReach);
+  EXPECT_EQ(forward_kinematics(Vec3<double>(0, nan, 0), Vec3<double>::Zero().eval()).status,
+            KinStatus::kOutOfReach);
+}
+
+TEST(Kinematics, ForwardKinematicsRejectsARootOnAnotherBranch) {
+  // theta_1 = pi reverses P_1; q = 0 still satisfies f = 0, but not on the home branch.
+  const FkResult<double> fk = forward_kinematics(Vec3<double>(std::numbers::pi, 0.0, 0.0),
+                                                 Vec3<double>::Zero().eval());
+  EXPECT_EQ(fk.status, KinStatus::kOutOfReach);
+}
+
+TEST(Kinematics, ForwardKinematicsReportsNoConvergence) {
+  const Vec3<double> q(0.5, -0.4, 0.6);
+  const Vec3<double> theta = inverse_kinematics(q).theta;
+  const FkResult<double> fk = forward_kinematics(theta, Vec3<double>::Zero().eval(), 1);
+  EXPECT_EQ(fk.status, KinStatus::kNoConvergence);
+  EXPECT_EQ(fk.iterations, 1);
+  EXPECT_EQ(forward_kinematics(theta, Vec3<double>::Zero().eval(), 0).status,
+            KinStatus::kNoConvergence);
+}
+
+TEST(Kinematics, ForwardKinematicsReportsSingularB) {
+  // At beta = pi/2 the Euler chart degenerates (det E = -cos beta = 0), so B = M E is singular
+  // at the guess; with theta away from the root Newton must stop there, not divide by zero.
+  const Vec3<double> guess(0.0, std::numbers::pi / 2, 0.0);
+  const FkResult<double> fk = forward_kinematics(Vec3<double>(0.3, 0.2, 0.1), guess);
+  EXPECT_EQ(fk.status, KinStatus::kSingular);
+}
+
+TEST(Kinematics, StatusNamesAreStable) {
+  EXPECT_EQ(kin_status_name(KinStatus::kOk), "ok");
+  EXPECT_EQ(kin_status_name(KinStatus::kSingular), "singular");
+  EXPECT_EQ(kin_status_name(KinStatus::kOutOfReach), "out_of_reach");
+  EXPECT_EQ(kin_status_name(KinStatus::kNoConvergence), "no_convergence");
+}
+
+}  // namespace
+}  // namespace hip::model
