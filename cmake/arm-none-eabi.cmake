@@ -18,8 +18,9 @@ set(CMAKE_TRY_COMPILE_TARGET_TYPE STATIC_LIBRARY)
 
 set(HIP_MCU_CPU_FLAGS "-mcpu=cortex-m4 -mthumb -mfpu=fpv4-sp-d16 -mfloat-abi=hard")
 set(CMAKE_C_FLAGS_INIT "${HIP_MCU_CPU_FLAGS} -ffunction-sections -fdata-sections -fstack-usage")
+# -D_GNU_SOURCE: g++ on Linux predefines it, so host code sees newlib's M_PI etc. the same way.
 set(CMAKE_CXX_FLAGS_INIT
-    "${HIP_MCU_CPU_FLAGS} -ffunction-sections -fdata-sections -fstack-usage -fno-exceptions -fno-rtti -fno-threadsafe-statics -fno-use-cxa-atexit")
+    "${HIP_MCU_CPU_FLAGS} -D_GNU_SOURCE -ffunction-sections -fdata-sections -fstack-usage -fno-exceptions -fno-rtti -fno-threadsafe-statics -fno-use-cxa-atexit")
 set(CMAKE_ASM_FLAGS_INIT "${HIP_MCU_CPU_FLAGS}")
 # nano.specs: newlib-nano (small libc/libm). No nosys.specs: _sbrk stays undefined on purpose.
 set(CMAKE_EXE_LINKER_FLAGS_INIT "${HIP_MCU_CPU_FLAGS} --specs=nano.specs -nostartfiles -Wl,--gc-sections")

@@ -17,13 +17,16 @@ CanopenMaster::CanopenMaster(hal::CanBus& bus, const MasterConfig& config) noexc
   for (std::size_t i = 0; i < count_; ++i) {
     Slot& s = slots_[i];
     s.setup = config.drives[i];
+    s.setup.units.counts_per_turn = static_cast<std::int32_t>(4 * cfg_.drive_params.encoder_pulses);
+    s.setup.units.rated_torque = 1e-6 * cfg_.drive_params.rated_torque_uNm();
     const NodeId n = s.setup.node;
     ok = ok && n >= 1 && n <= kMaxNodeId && n != cfg_.drive_params.controller_node &&
          s.setup.units.counts_per_turn > 0 && s.setup.units.gear_ratio > 0 &&
          s.setup.units.rated_torque > 0;
     for (std::size_t j = 0; j < i; ++j) ok = ok && slots_[j].setup.node != n;
     s.sdo.attach(bus, n, cfg_.sdo_timeout);
-    s.heartbeat = HeartbeatConsumer(n, cfg_.drive_heartbeat_timeout_ms);
+    s.heartbeat = HeartbeatConsumer(n, cfg_.drive_heartbeat_timeout_ms,
+                                    cfg_.drive_params.drive_heartbeat_ms);
     s.emcy = EmcyConsumer(n);
     s.cia402 = Cia402Drive(cfg_.transition_timeout);
     s.table = build_drive_config(cfg_.drive_params, n);
@@ -71,6 +74,7 @@ void CanopenMaster::handle_frame(const hal::CanFrame& f, hal::Nanos now) noexcep
     if (s.sdo.process(f, now)) return;
     if (const auto ev = s.heartbeat.process(f, now)) {
       s.fb.nmt = s.heartbeat.state();
+      s.fb.heartbeat_missed = s.heartbeat.missed();
       if (*ev == HeartbeatConsumer::Event::kBootUp) {
         s.bootup_seen = true;
         if (s.boot == Boot::kStarted) {
@@ -110,6 +114,13 @@ void CanopenMaster::handle_frame(const hal::CanFrame& f, hal::Nanos now) noexcep
           PdoStatus::kOk) {
         ++s.fb.pdo_errors;
         return;
+      }
+      if (!ch.cyclic() && ch.event_timer_ms != 0) {
+        // Sent at least every event_timer_ms (on change sooner): a longer gap is a lost frame.
+        s.fb.statusword_missed += missed_periods(s.last_status_frame, now,
+                                                 ch.event_timer_ms * kNanosPerMs, s.status_frame_seen);
+        s.last_status_frame = now;
+        s.status_frame_seen = true;
       }
       if ((v.present & TpdoValues::kStatusword) != 0) {
         s.cia402.on_statusword(v.statusword, now);
@@ -311,6 +322,7 @@ void CanopenMaster::end_cycle(hal::Nanos now) noexcept {
   for (std::size_t i = 0; i < count_; ++i) {
     if (slots_[i].boot == Boot::kStarted) send_cyclic(slots_[i], now);
   }
+  for (std::size_t i = 0; i < count_; ++i) slots_[i].sdo.poll(now);  // service SDO, after PDOs
   for (std::size_t i = 0; i < count_; ++i) slots_[i].fb.error = slots_[i].cia402.error();
 }
 

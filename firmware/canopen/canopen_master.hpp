@@ -54,6 +54,9 @@ namespace hip::canopen {
 
 inline constexpr std::size_t kMaxDrives = 8;
 
+// units.counts_per_turn and units.rated_torque are overwritten from drive_params (4 x 3010:01 and
+// 6076), i.e. from what the drive is configured to, so master and drive cannot disagree; gear
+// ratio and zero offset are the master's own.
 struct DriveSetup {
   NodeId node = 1;
   AxisUnits<double> units{};
@@ -130,6 +133,8 @@ struct DriveFeedback {
   std::uint64_t tpdo_duplicate = 0;  // a second TPDO1 within one cycle
   std::uint64_t pdo_errors = 0;      // length errors in TPDOs
   std::uint64_t statusword_updates = 0;
+  std::uint64_t statusword_missed = 0;  // event-timer statusword TPDOs inferred lost from gaps
+  std::uint64_t heartbeat_missed = 0;   // drive heartbeats inferred lost from gaps
 };
 
 struct MasterCounters {
@@ -159,6 +164,9 @@ class CanopenMaster {
   void quick_stop_all(hal::Nanos now) noexcept;
   void fault_reset_all(hal::Nanos now) noexcept;
   Cia402Drive& drive(std::size_t i) noexcept { return slots_[i].cia402; }
+  // Service access (1008, 100A, diagnostics) after the cyclic work: start a transfer here; the
+  // master feeds it every frame and its timeout. Not for the cyclic path; idle during start-up.
+  SdoClient& sdo(std::size_t i) noexcept { return slots_[i].sdo; }
 
   std::size_t drive_count() const noexcept { return count_; }
   const DriveFeedback& feedback(std::size_t i) const noexcept { return slots_[i].fb; }
@@ -191,6 +199,8 @@ class CanopenMaster {
     bool cw_sent = false;
     hal::Nanos cw_time = 0;
     bool expect_tpdo = false;  // a SYNC went out that this drive must answer
+    hal::Nanos last_status_frame = 0;
+    bool status_frame_seen = false;
   };
 
   void fail(MasterError e, std::size_t drive) noexcept;

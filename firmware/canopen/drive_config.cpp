@@ -36,6 +36,7 @@ void add_pdo(Builder& b, const PdoChannel* ch, std::uint16_t comm, std::uint16_t
   b.add({map, 0}, 1, ch->mapping.count);
   b.add({comm, 2}, 1, ch->transmission_type);
   if (tpdo && !ch->cyclic()) b.add({comm, 3}, 2, ch->inhibit_100us);
+  if (tpdo && ch->event_timer_ms != 0) b.add({comm, 5}, 2, ch->event_timer_ms);
   b.add({comm, 1}, 4, base);
 }
 
@@ -46,6 +47,11 @@ ConfigTable build_drive_config(const DriveConfigParams& p, NodeId node) noexcept
   b.add(od::kModesOfOperation, 1, static_cast<std::uint8_t>(p.mode));
   b.add(od::kInterpolationPeriodValue, 1, p.interpolation_value);
   b.add(od::kInterpolationPeriodIndex, 1, static_cast<std::uint8_t>(p.interpolation_index));
+  b.add(od::kEncoderPulses, 4, p.encoder_pulses);
+  b.add(od::kNominalCurrent, 4, p.nominal_current_mA);
+  b.add(od::kTorqueConstant, 4, p.torque_constant_uNm_per_A);
+  b.add(od::kOutputCurrentLimit, 4, p.current_limit_mA);
+  b.add(od::kMotorRatedTorque, 4, p.rated_torque_uNm());
   b.add(od::kAbortConnectionOption, 2, p.abort_connection_option);
   b.add(od::kProducerHeartbeat, 2, p.drive_heartbeat_ms);
   b.add({od::kConsumerHeartbeat, 1}, 4,

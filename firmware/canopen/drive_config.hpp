@@ -6,6 +6,8 @@
 // then re-enabled). The golden transcript tests/canopen/golden/startup.txt is this table on the
 // wire. What it sets (see pdo_layout.hpp for the PDO budget):
 //   6060 = 10 (CST), 60C2 = {1, -3} (1 ms interpolation period = the SYNC period),
+//   3010:01 encoder pulses, 3001:01/02/05 nominal current, current limit, torque constant and
+//   6076 rated torque (the base of every per mille the master converts: written, read back),
 //   1017 = drive heartbeat period, 1016:01 = controller node << 16 | consumer time,
 //   6007 = 3 (quick stop, then disable, on a communication error: heartbeat loss),
 //   RPDO1..4 and TPDO1..4 as in the layout, unused ones disabled, transmission types 1 / 255.
@@ -17,6 +19,7 @@
 #include <string_view>
 
 #include "firmware/canopen/cia301.hpp"
+#include "firmware/canopen/cia402.hpp"
 #include "firmware/canopen/epos4_objects.hpp"
 #include "firmware/canopen/pdo_layout.hpp"
 #include "firmware/canopen/sdo_client.hpp"
@@ -37,6 +40,15 @@ struct DriveConfigParams {
   std::uint8_t interpolation_value = 1;       // 60C2:01
   std::int8_t interpolation_index = -3;       // 60C2:02: 10^-3 s
   std::uint8_t abort_connection_option = 3;   // 6007: quick stop then disable
+  // Motor and encoder (maxon RE 40 24 V, MR 1024 CPT; facts file). The EPOS4 50/5 caps the
+  // nominal current at 5 A, below the RE 40's ~6 A, so 6076 = 5000 mA x 30.2 mNm/A = 151 mNm.
+  std::uint32_t encoder_pulses = 1024;        // 3010:01 (x 4 = quadrature counts per turn)
+  std::uint32_t nominal_current_mA = 5000;    // 3001:01
+  std::uint32_t current_limit_mA = 15000;     // 3001:02
+  std::uint32_t torque_constant_uNm_per_A = 30200;  // 3001:05 (unit unverified, facts file)
+  constexpr std::uint32_t rated_torque_uNm() const noexcept {  // 6076 (unit unverified)
+    return static_cast<std::uint32_t>(std::uint64_t{nominal_current_mA} * torque_constant_uNm_per_A / 1000);
+  }
   PdoLayout layout = kMinimalCstLayout;
 };
 

@@ -14,13 +14,24 @@ namespace hip::canopen {
 
 inline constexpr hal::Nanos kNanosPerMs = 1'000'000;
 
+// Periodic frames lost between two that arrived `last` and `now` apart, for a producer with
+// `period`: a gap of k periods (rounded) hides k - 1 frames. Jitter below half a period is no loss.
+constexpr std::uint64_t missed_periods(hal::Nanos last, hal::Nanos now, hal::Nanos period,
+                                       bool armed) noexcept {
+  if (!armed || period <= 0 || now <= last) return 0;
+  const hal::Nanos k = (now - last + period / 2) / period;
+  return k > 1 ? static_cast<std::uint64_t>(k - 1) : 0;
+}
+
 class HeartbeatConsumer {
  public:
   enum class Event : std::uint8_t { kNone, kBootUp, kStateChange, kHeartbeat };
 
   HeartbeatConsumer() = default;
-  HeartbeatConsumer(NodeId node, std::uint16_t timeout_ms) noexcept
-      : node_(node), timeout_(timeout_ms * kNanosPerMs) {}
+  // `period_ms` (the producer's 1017, 0 = unknown) lets the consumer count individual lost
+  // heartbeats from the gaps between those that arrive, long before the timeout trips.
+  HeartbeatConsumer(NodeId node, std::uint16_t timeout_ms, std::uint16_t period_ms = 0) noexcept
+      : node_(node), timeout_(timeout_ms * kNanosPerMs), period_(period_ms * kNanosPerMs) {}
 
   // Arms or disarms (timeout 0) the watch; it starts with the first heartbeat received.
   void set_timeout_ms(std::uint16_t ms) noexcept { timeout_ = ms * kNanosPerMs; }
@@ -33,6 +44,8 @@ class HeartbeatConsumer {
       return Event::kNone;
     }
     const auto st = static_cast<NmtState>(f.data[0] & 0x7F);
+    missed_ += missed_periods(last_, now, period_, seen_ && st != NmtState::kBootUp &&
+                                                     state_ != NmtState::kBootUp);
     last_ = now;
     seen_ = true;
     lost_ = false;
@@ -66,11 +79,14 @@ class HeartbeatConsumer {
   std::uint32_t losses() const noexcept { return losses_; }
   std::uint32_t malformed() const noexcept { return malformed_; }
   std::uint64_t received() const noexcept { return received_; }
+  std::uint64_t missed() const noexcept { return missed_; }  // heartbeats inferred lost from gaps
 
  private:
   NodeId node_ = 0;
   hal::Nanos timeout_ = 0;
+  hal::Nanos period_ = 0;
   hal::Nanos last_ = 0;
+  std::uint64_t missed_ = 0;
   NmtState state_ = NmtState::kBootUp;
   bool seen_ = false;
   bool lost_ = false;

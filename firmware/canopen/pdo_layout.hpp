@@ -13,7 +13,11 @@
 // and the two words that change only at state transitions go event-driven (type 255):
 //   RPDO2 (type 255): 6040 controlword, sent by the master when it changes (and re-sent while a
 //                     requested transition is pending, see Cia402Drive)
-//   TPDO2 (type 255): 6041 statusword, sent by the drive on change, inhibit time 1 ms
+//   TPDO2 (type 255): 6041 statusword, sent by the drive on change, inhibit time 1 ms, and by
+//                     the event timer every 100 ms, so a lost change is repaired within 100 ms
+//                     (3 x 75 bits per 100 ms = 0.2 % load). 18xx:05 is CiA 301; that the EPOS4
+//                     implements it is unverified: a drive without it fails the configuration
+//                     with "sub-index does not exist", never silently.
 // Velocity actual (606C) is not mapped: it is derivable from position at 1 kHz (the PID already
 // filters its derivative) and another 4-byte TPDO per drive would cost 3 * 40 = 120 more bits
 // (68.5 %). Torque actual (6077) is not mapped: in CST the 25 kHz current loop tracks the
@@ -35,12 +39,14 @@ struct PdoChannel {
   std::uint8_t transmission_type = kTransmissionSync;
   std::uint16_t inhibit_100us = 0;     // TPDO only (18xx:03)
   PdoMapping mapping{};
+  std::uint16_t event_timer_ms = 0;    // TPDO only (18xx:05): also sent when this long unchanged
   constexpr bool cyclic() const noexcept {
     return transmission_type >= 1 && transmission_type <= 240;
   }
 };
 
 inline constexpr std::size_t kMaxPdoChannels = 4;
+inline constexpr std::uint16_t kStatuswordEventTimerMs = 100;
 
 struct PdoLayout {
   std::array<PdoChannel, kMaxPdoChannels> rpdo{};
@@ -56,7 +62,8 @@ inline constexpr PdoLayout kMinimalCstLayout = [] {
   l.rpdo[1] = PdoChannel{2, kTransmissionEvent, 0, PdoMapping{{{{od::kControlword, 16}}}, 1}};
   l.rpdo_count = 2;
   l.tpdo[0] = PdoChannel{1, kTransmissionSync, 0, PdoMapping{{{{od::kPositionActual, 32}}}, 1}};
-  l.tpdo[1] = PdoChannel{2, kTransmissionEvent, 10, PdoMapping{{{{od::kStatusword, 16}}}, 1}};
+  l.tpdo[1] = PdoChannel{2, kTransmissionEvent, 10, PdoMapping{{{{od::kStatusword, 16}}}, 1},
+                         kStatuswordEventTimerMs};
   l.tpdo_count = 2;
   return l;
 }();

@@ -24,7 +24,7 @@ struct AxisUnits {
   std::int32_t counts_per_turn = 4096;  // quadrature counts per motor turn (MR 1024 CPT x 4)
   S gear_ratio = S(1);                  // motor turns per link turn (theta_motor = ratio * theta)
   std::int32_t zero_offset = 0;         // counts at theta = 0 (the home pose)
-  S rated_torque = S(0.181);            // N*m, 6076 (RE 40 nominal torque, facts file)
+  S rated_torque = S(0.151);            // N*m, 6076 (5 A x 30.2 mNm/A, drive_config.hpp)
 
   static constexpr S kTwoPi = S(6.283185307179586476925286766559);
 

@@ -27,6 +27,7 @@ enum class TableStatus : std::uint8_t {
   kTimeNotIncreasing = 3,
   kBadNumber = 4,       // a field is not a number, or a row has not exactly 4 fields
   kNotFinite = 5,
+  kBusy = 6,            // the controller is playing or validating a table motion
 };
 
 constexpr std::string_view table_status_name(TableStatus s) noexcept {
@@ -37,6 +38,7 @@ constexpr std::string_view table_status_name(TableStatus s) noexcept {
     case TableStatus::kTimeNotIncreasing: return "time_not_increasing";
     case TableStatus::kBadNumber: return "bad_number";
     case TableStatus::kNotFinite: return "not_finite";
+    case TableStatus::kBusy: return "busy";
   }
   return "unknown";
 }

@@ -31,10 +31,13 @@
 // Singularity margins, both dimensionless in [0, 1]:
 //   a_margin = min_i |A_ii|: |A_ii| = |(N_i x P_i) . S_i| is the sine of the angle between S_i
 //     and N_i (<= 1 for unit vectors); 0 where the inverse kinematics is singular.
-//   b_margin = |det B| = |det M| |cos beta|: each row of M is a unit vector (S_i perpendicular
+//   b_margin = |det M| = |det B| / |det E|: each row of M is a unit vector (S_i perpendicular
 //     to P_i), so |det M| <= 1 (Hadamard); it vanishes at a type-2 (direct-kinematic)
-//     singularity of the mechanism, and |cos beta| = |det E| at the Euler-chart singularity where
-//     J in q-space is also unbounded. Both make J blow up, so the controller treats both alike.
+//     singularity, where the platform gains a motion the locked motors do not resist. It leaves
+//     out the Euler chart's own singularity det E = -cos(beta) = 0 on purpose: there S_3 = -R e_x
+//     is parallel to N_3 = -e_z, a type-1 singularity, and a_margin <= |A_33| <= |N_3 x S_3| =
+//     |cos(beta)| already reports it. Both margins are properties of the mechanism, not of q's
+//     coordinates.
 // Written by hand: the derivatives are specific to this mechanism.
 #pragma once
 
@@ -65,9 +68,8 @@ Jacobians<S> jacobians(const Vec3<S>& theta, const Vec3<S>& q) {
   j.A = g.a_diag.asDiagonal();
   j.B = g.b;
   j.a_margin = g.a_diag.cwiseAbs().minCoeff();
-  const S det_b = g.b.determinant();
-  j.b_margin = abs(det_b);
-  if (det_b != S(0)) j.J = -g.b.inverse() * j.A;
+  j.b_margin = abs(g.m.determinant());
+  if (g.b.determinant() != S(0)) j.J = -g.b.inverse() * j.A;
   return j;
 }
 

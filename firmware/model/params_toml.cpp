@@ -265,7 +265,11 @@ Parameters<double> load_parameters(const std::string& path) {
 namespace {
 
 std::string vec_toml(const Vec3<double>& v) {
-  return "[" + fmt_double(v(0)) + ", " + fmt_double(v(1)) + ", " + fmt_double(v(2)) + "]";
+  // Appended piecewise: GCC 12 flags '"[" + std::string' with a false -Wrestrict.
+  std::string s = "[";
+  s.append(fmt_double(v(0))).append(", ").append(fmt_double(v(1))).append(", ");
+  s.append(fmt_double(v(2))).append("]");
+  return s;
 }
 
 void body_toml(std::ostringstream& o, const std::string& name, const RigidBody<double>& b) {

@@ -1,8 +1,16 @@
 # hipctl: the bench tool. One file per group of subcommands; main.cpp only wires them up.
 add_executable(hipctl
   main.cpp
+  busload_command.cpp
+  can_commands.cpp
+  model_commands.cpp
+  model_io.cpp
+  report_command.cpp
 )
 hip_target(hipctl)
 target_link_libraries(hipctl PRIVATE CLI11::CLI11 fmt::fmt hip_hal)
 target_compile_definitions(hipctl PRIVATE HIP_SOURCE_DIR="${PROJECT_SOURCE_DIR}" HIP_PYTHON="${HIP_PYTHON}")
 target_include_directories(hipctl PRIVATE ${PROJECT_SOURCE_DIR})
+target_link_libraries(hipctl PRIVATE hip_model hip_model_toml)
+target_link_libraries(hipctl PRIVATE hip_canopen)
+target_link_libraries(hipctl PRIVATE hip_hal_linux hip_hal_text)

@@ -9,5 +9,9 @@ namespace hip::tools {
 
 // Add one line here and one source file in CMakeLists.txt per group.
 void add_version_command(CLI::App& app);
+void add_model_commands(CLI::App& app);     // ik, fk, jacobian, torque
+void add_report_command(CLI::App& app);     // report (the README's main job)
+void add_busload_command(CLI::App& app);    // busload (firmware/canopen/bus_load.hpp)
+void add_can_commands(CLI::App& app);       // can send, can dump (can-utils syntax)
 
 }  // namespace hip::tools

@@ -21,6 +21,10 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   app.set_help_all_flag("--help-all", "help for every subcommand");
   add_version_command(app);
+  add_model_commands(app);
+  add_report_command(app);
+  add_busload_command(app);
+  add_can_commands(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

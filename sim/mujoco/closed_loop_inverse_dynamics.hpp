@@ -14,7 +14,10 @@
 //      of the two points at xddot = 0. MuJoCo gives it exactly: mj_rnePostConstraint with
 //      qacc = 0 (gravity off) fills the bodies' velocity-product accelerations and
 //      mj_objectAcceleration adds the omega x v term for the point. So xddot = Gamma thetaddot
-//      - C_u^+ Cdot xdot, all analytic: no finite differences, round-off only (~1e-15 relative);
+//      - C_u^+ Cdot xdot, all analytic: no finite differences, round-off only (~1e-15 relative:
+//      the torques then agree with firmware/model to ~2e-15 of their peak with
+//      InertiaForm::kPrincipalAxes, ~1e-11 with fullinertia, MuJoCo's compiler's eigen-solver
+//      being the limit there, see mechanism_mjcf.hpp);
 //   4. the open tree's generalized forces Q = M(x) xddot + c(x, xdot) + g(x) (mj_rne, or
 //      mj_inverse with the constraint solver disabled: identical with zero armature);
 //   5. tau = Gamma^T Q: for every free motion delta x = Gamma delta theta the loop's constraint

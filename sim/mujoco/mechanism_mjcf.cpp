@@ -8,6 +8,8 @@
 #include <stdexcept>
 #include <string>
 
+#include <Eigen/Eigenvalues>
+#include <Eigen/Geometry>
 #include <fmt/format.h>
 
 namespace hip::sim {
@@ -53,12 +55,22 @@ void check_body(const model::RigidBody<double>& b, const std::string& name) {
   }
 }
 
-// <inertial>: COM in the body frame, full inertia tensor about the COM in the body frame.
-std::string inertial(const model::RigidBody<double>& b) {
+// <inertial>: COM in the body frame, inertia tensor about the COM in the body frame, either as
+// the tensor or as its principal moments and axes (see InertiaForm).
+std::string inertial(const model::RigidBody<double>& b, InertiaForm form) {
   const Mat3& I = b.inertia;
-  return fmt::format("<inertial pos=\"{}\" mass=\"{}\" fullinertia=\"{} {} {} {} {} {}\"/>",
-                     vec(b.com), num(b.mass), num(I(0, 0)), num(I(1, 1)), num(I(2, 2)),
-                     num(I(0, 1)), num(I(0, 2)), num(I(1, 2)));
+  if (form == InertiaForm::kFullInertia) {
+    return fmt::format("<inertial pos=\"{}\" mass=\"{}\" fullinertia=\"{} {} {} {} {} {}\"/>",
+                       vec(b.com), num(b.mass), num(I(0, 0)), num(I(1, 1)), num(I(2, 2)),
+                       num(I(0, 1)), num(I(0, 2)), num(I(1, 2)));
+  }
+  const Eigen::SelfAdjointEigenSolver<Mat3> eig(I);
+  Mat3 axes = eig.eigenvectors();
+  if (axes.determinant() < 0.0) axes.col(2) = -axes.col(2);
+  const Eigen::Quaterniond quat(axes);
+  return fmt::format("<inertial pos=\"{}\" mass=\"{}\" quat=\"{} {} {} {}\" diaginertia=\"{}\"/>",
+                     vec(b.com), num(b.mass), num(quat.w()), num(quat.x()), num(quat.y()),
+                     num(quat.z()), vec(eig.eigenvalues()));
 }
 
 std::string capsule(const Vec3& from, const Vec3& to, const MjcfOptions& o) {
@@ -107,14 +119,14 @@ std::string mechanism_mjcf(const model::Parameters<double>& p, const MjcfOptions
     x += fmt::format("    <body name=\"{}\" {}>\n", proximal_body_name(i), xyaxes(prox));
     x += fmt::format("      <joint name=\"{}\" type=\"hinge\" axis=\"1 0 0\" armature=\"{}\"/>\n",
                      theta_joint_name(i), num(armature));
-    x += "      " + inertial(p.proximal[i]) + "\n";
+    x += "      " + inertial(p.proximal[i], o.inertia) + "\n";
     x += "      " + capsule(r * ex, r * ey, o) + "\n";
     // distal_i: frame [P_i, S_i, P_i x S_i]; the hinge is its x axis P_i.
     x += fmt::format("      <body name=\"{}\" {}>\n", distal_body_name(i),
                      xyaxes(prox.transpose() * dist));
     x += fmt::format("        <joint name=\"{}\" type=\"hinge\" axis=\"1 0 0\"/>\n",
                      phi_joint_name(i));
-    x += "        " + inertial(p.distal[i]) + "\n";
+    x += "        " + inertial(p.distal[i], o.inertia) + "\n";
     x += "        " + capsule(r * ex, r * ey, o) + "\n";
     x += fmt::format("        <site name=\"{}\" pos=\"{}\" size=\"0.006\"/>\n", distal_site_name(i),
                      vec(r * ey));
@@ -123,7 +135,7 @@ std::string mechanism_mjcf(const model::Parameters<double>& p, const MjcfOptions
       x += fmt::format("        <body name=\"{}\" {}>\n", kPlatformBody,
                        xyaxes(dist.transpose()));
       x += fmt::format("          <joint name=\"{}\" type=\"hinge\" axis=\"0 1 0\"/>\n", kPsiJoint);
-      x += "          " + inertial(p.platform) + "\n";
+      x += "          " + inertial(p.platform, o.inertia) + "\n";
       for (int k = 0; k < 3; ++k) {
         x += "          " + capsule(Vec3::Zero(), r * kS0[k], o) + "\n";
         x += fmt::format("          <site name=\"{}\" pos=\"{}\" size=\"0.006\"/>\n",
@@ -131,7 +143,7 @@ std::string mechanism_mjcf(const model::Parameters<double>& p, const MjcfOptions
       }
       if (p.payload.mass > 0.0) {
         x += fmt::format("          <body name=\"{}\">\n", kPayloadBody);
-        x += "            " + inertial(p.payload) + "\n";
+        x += "            " + inertial(p.payload, o.inertia) + "\n";
         x += "          </body>\n";
       }
       x += "        </body>\n";

@@ -12,7 +12,8 @@
 // Body frames are the ones the parameters use (parameters.hpp): proximal_i = [N_i, P_i, N_i x P_i],
 // distal_i = [P_i, S_i, P_i x S_i], platform and payload = R(q); at qpos = 0 the mechanism is at
 // home (theta = 0, q = 0), so the joint angles theta_i are the model's theta_i exactly.
-// Each body gets its mass, centre of mass and full inertia tensor (fullinertia) in that frame.
+// Each body gets its mass, centre of mass and full inertia tensor in that frame (fullinertia, or
+// quat + diaginertia diagonalized here: MjcfOptions::inertia).
 //
 // Inverse dynamics (closed_loop_inverse_dynamics.hpp) disables the constraints and uses the open
 // tree; a forward-simulation plant uses the same text with the constraint softness it needs.
@@ -26,6 +27,13 @@
 
 namespace hip::sim {
 
+// How an inertia tensor reaches MuJoCo. kFullInertia writes the tensor itself (fullinertia) and
+// lets MuJoCo's compiler diagonalize it; its eigen-solver stops at ~1e-8 relative error in the
+// reconstructed tensor, which limits torque agreement to ~1e-11. kPrincipalAxes diagonalizes
+// here (Eigen's self-adjoint solver, round-off only) and writes quat + diaginertia: the same
+// tensor, to ~1e-16.
+enum class InertiaForm { kFullInertia, kPrincipalAxes };
+
 struct MjcfOptions {
   double timestep = 1e-3;        // s, for a forward-simulation plant
   double anchor_radius = 0.1;    // m, distance of the loop-closure point from O along S_i
@@ -36,6 +44,7 @@ struct MjcfOptions {
   // Add each motor's rotor inertia reflected to the link (rotor_inertia * gear_ratio^2) as the
   // armature of hinge theta_i. Off by default: the rigid-body link torques exclude it.
   bool rotor_armature = false;
+  InertiaForm inertia = InertiaForm::kFullInertia;
   bool visual_geoms = true;      // massless, collision-free capsules to look at the model
 };
 

@@ -7,6 +7,7 @@
 #include <stdexcept>
 #include <string>
 
+#include <Eigen/Geometry>
 #include <Eigen/LU>
 
 #include "firmware/model/kinematics.hpp"
@@ -42,6 +43,7 @@ ChainPose chain_pose(const Eigen::Vector3d& q, const Eigen::Vector3d& qdot) {
   const Eigen::Matrix3d s = model::platform_axes(q);
   const Eigen::Vector3d omega = model::angular_velocity_matrix(q) * qdot;
   ChainPose c;
+  c.theta = ik.theta;
   c.platform = model::rotation(q);
   for (int i = 0; i < 3; ++i) {
     const auto k = static_cast<std::size_t>(i);

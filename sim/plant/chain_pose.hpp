@@ -22,6 +22,7 @@ struct MechanismAxes {
 
 // Body orientations (columns = body frame axes in the base frame) and pin rates for one pose.
 struct ChainPose {
+  Eigen::Vector3d theta;                    // proximal pin angles (closed-form inverse kinematics)
   std::array<Eigen::Matrix3d, 3> proximal;  // [N_i, P_i, N_i x P_i]
   std::array<Eigen::Matrix3d, 3> distal;    // [P_i, S_i, P_i x S_i]
   Eigen::Matrix3d platform;                 // R(q)

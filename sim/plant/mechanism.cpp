@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include <Eigen/Geometry>
 #include <Simbody.h>
 
 #include "sim/plant/chain_pose.hpp"
@@ -121,6 +122,7 @@ struct Mechanism::Impl {
   std::unique_ptr<SimTK::RungeKuttaMersonIntegrator> integrator;
   MechanismOptions options;
   SimTK::State default_state;
+  Vector3d applied = Vector3d::Zero();  // link torques currently in the state
 };
 
 Mechanism::Mechanism(const model::Parameters<double>& p, const MechanismOptions& options)
@@ -193,7 +195,8 @@ void Mechanism::set_pose(const Vector3d& q, const Vector3d& qdot) {
   SimTK::State s = m.default_state;
   s.updTime() = 0.0;
   for (std::size_t k = 0; k < 3; ++k) {
-    m.proximal[k].setOneQ(s, 0, pin_angle(m.proximal_frames[k], Matrix3d::Identity(), c.proximal[k]));
+    // The proximal pin angle is theta_i by construction (0 at home, about the signed N_i).
+    m.proximal[k].setOneQ(s, 0, c.theta(static_cast<int>(k)));
     m.distal[k].setOneQ(s, 0, pin_angle(m.distal_frames[k], c.proximal[k], c.distal[k]));
     m.proximal[k].setOneU(s, 0, c.rates[k](0));
     m.distal[k].setOneU(s, 0, c.rates[k](1));
@@ -210,17 +213,22 @@ void Mechanism::set_pose(const Vector3d& q, const Vector3d& qdot) {
   m.integrator->setConstraintTolerance(m.options.constraint_tolerance);
   m.integrator->setAllowInterpolation(false);
   m.integrator->initialize(s);
+  m.applied.setZero();
 }
 
 void Mechanism::step(double dt, const Vector3d& link_torques) {
   Impl& m = *impl_;
   SimTK::Integrator& integ = *m.integrator;
-  SimTK::State& s = integ.updAdvancedState();
-  for (int i = 0; i < 3; ++i)
-    m.motor_torques.setOneMobilityForce(s, m.proximal[static_cast<std::size_t>(i)], SimTK::MobilizerUIndex(0),
-                                        link_torques(i));
-  integ.reinitialize(SimTK::Stage::Dynamics, false);
-  const double t_end = s.getTime() + dt;
+  if (link_torques != m.applied) {
+    // A discontinuous input: the integrator must restart from the advanced state with it.
+    SimTK::State& s = integ.updAdvancedState();
+    for (int i = 0; i < 3; ++i)
+      m.motor_torques.setOneMobilityForce(s, m.proximal[static_cast<std::size_t>(i)], SimTK::MobilizerUIndex(0),
+                                          link_torques(i));
+    integ.reinitialize(SimTK::Stage::Dynamics, false);
+    m.applied = link_torques;
+  }
+  const double t_end = integ.getTime() + dt;
   // The first call after reinitialize() only reports the start of the continuous interval.
   while (integ.getTime() < t_end) integ.stepTo(t_end);
 }
@@ -250,6 +258,14 @@ Vector3d Mechanism::theta_dot() const {
   const SimTK::State& s = impl_->integrator->getState();
   Vector3d t;
   for (int i = 0; i < 3; ++i) t(i) = impl_->proximal[static_cast<std::size_t>(i)].getOneU(s, 0);
+  return t;
+}
+
+Vector3d Mechanism::theta_ddot() const {
+  const SimTK::State& s = impl_->integrator->getState();
+  impl_->system.realize(s, SimTK::Stage::Acceleration);
+  Vector3d t;
+  for (int i = 0; i < 3; ++i) t(i) = impl_->proximal[static_cast<std::size_t>(i)].getOneUDot(s, 0);
   return t;
 }
 

@@ -73,6 +73,7 @@ class Mechanism {
   double time() const;
   Vec3 theta() const;      // rad, proximal pin angles (link side)
   Vec3 theta_dot() const;  // rad/s
+  Vec3 theta_ddot() const; // rad/s^2 at the current state under the torques last applied
   Vec3 q() const;          // platform pose from the platform body's rotation (eq. 4 angles)
   Eigen::Matrix3d platform_rotation() const;
   // Largest loop-closure error, rad: the angle between the platform's s_i and distal_i's S_i

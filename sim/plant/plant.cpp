@@ -1,6 +1,7 @@
 // sim/plant/plant.cpp: one exchange step of motors, mechanism and encoders (plant.hpp).
 #include "sim/plant/plant.hpp"
 
+#include <cmath>
 #include <stdexcept>
 
 namespace hip::sim {
@@ -52,6 +53,7 @@ void Plant::reset(const Vec3& q, const Vec3& qdot) {
   mechanism_.set_pose(q, qdot);
   for (auto& m : motors_) m.reset();
   last_motor_torque_.setZero();
+  start_interval();
   update_encoders();
   for (auto& e : encoders_) e.latch();
 }
@@ -62,11 +64,36 @@ Plant::Vec3 Plant::link_torques(const Vec3& motor_torques) const {
   for (std::size_t i = 0; i < 3; ++i) {
     const auto k = static_cast<int>(i);
     const model::Drive<double>& d = params_.drive[i];
-    // Power flows motor -> link when the torque drives the shaft the way it turns (or from rest).
-    const bool motoring = motor_torques(k) * omega(k) >= 0.0;
-    t(k) = d.gear_ratio * motor_torques(k) * (motoring ? d.gear_efficiency : 1.0 / d.gear_efficiency);
+    // Power-flow direction, +1 motor drives the load, -1 load drives the motor, smoothed over the
+    // friction's regularisation speed: the efficiency switch is then continuous, and a load held
+    // at standstill sees the loss-free ratio (inside the real gear's static friction band) instead
+    // of chattering between eta and 1/eta.
+    const double sign_tau = motor_torques(k) > 0.0 ? 1.0 : (motor_torques(k) < 0.0 ? -1.0 : 0.0);
+    const double flow = sign_tau * std::tanh(omega(k) / options_.friction_smoothing_speed);
+    t(k) = d.gear_ratio * motor_torques(k) * std::pow(d.gear_efficiency, flow);
   }
   return t;
+}
+
+void Plant::start_interval() {
+  elapsed_ = 0.0;
+  impulse_.setZero();
+  theta0_ = mechanism_.theta();
+  theta_dot0_ = mechanism_.theta_dot();
+  theta_ddot0_ = mechanism_.theta_ddot();
+}
+
+void Plant::advance(double dt, const Vec3& motor_torques) {
+  if (!(dt > 0.0)) throw std::invalid_argument("plant: step dt must be positive");
+  last_motor_torque_ = motor_torques;
+  impulse_ += link_torques(motor_torques) * dt;
+  elapsed_ += dt;
+  // Close the interval when the next step would overshoot it by more than half a step.
+  if (elapsed_ + 0.5 * dt >= options_.mechanics_interval) {
+    mechanism_.step(elapsed_, impulse_ / elapsed_);
+    start_interval();
+  }
+  update_encoders();
 }
 
 void Plant::step(double dt, const std::array<MotorCommand, 3>& commands) {
@@ -76,17 +103,19 @@ void Plant::step(double dt, const std::array<MotorCommand, 3>& commands) {
     const double mean_current = motors_[i].advance(commands[i], omega(static_cast<int>(i)), dt);
     torque(static_cast<int>(i)) = motors_[i].parameters().torque_constant * mean_current;
   }
-  last_motor_torque_ = torque;
-  mechanism_.step(dt, link_torques(torque));
-  update_encoders();
+  advance(dt, torque);
 }
 
 void Plant::step_torque(double dt, const Vec3& motor_torques) {
   for (auto& m : motors_) m.reset();
-  last_motor_torque_ = motor_torques;
-  mechanism_.step(dt, link_torques(motor_torques));
-  update_encoders();
+  advance(dt, motor_torques);
 }
+
+Plant::Vec3 Plant::theta() const {
+  return theta0_ + theta_dot0_ * elapsed_ + 0.5 * theta_ddot0_ * elapsed_ * elapsed_;
+}
+
+Plant::Vec3 Plant::theta_dot() const { return theta_dot0_ + theta_ddot0_ * elapsed_; }
 
 void Plant::update_encoders() {
   const Vec3 angle = motor_angles();
@@ -94,14 +123,14 @@ void Plant::update_encoders() {
 }
 
 Plant::Vec3 Plant::motor_angles() const {
-  const Vec3 th = mechanism_.theta();
+  const Vec3 th = theta();
   Vec3 a;
   for (std::size_t i = 0; i < 3; ++i) a(static_cast<int>(i)) = params_.drive[i].gear_ratio * th(static_cast<int>(i));
   return a;
 }
 
 Plant::Vec3 Plant::motor_velocities() const {
-  const Vec3 w = mechanism_.theta_dot();
+  const Vec3 w = theta_dot();
   Vec3 a;
   for (std::size_t i = 0; i < 3; ++i) a(static_cast<int>(i)) = params_.drive[i].gear_ratio * w(static_cast<int>(i));
   return a;

@@ -4,14 +4,25 @@
 //
 // One step(dt, commands): the motor speeds at the start of the step go into the winding model,
 // which returns each winding's mean current over the step; k_t times that, through the gear, is
-// held on the proximal pins while Simbody
-// integrates the mechanism (with gravity and the smooth shaft friction evaluated continuously);
-// then the encoders follow the new motor angles (theta_motor = N theta). The coupling through the
-// back-EMF therefore lags by one step (0.1 ms against the 0.27 ms electrical and ~5 ms mechanical
-// time constants of the RE 40).
+// the step's motor torque. The encoders then follow the motor angles (theta_motor = N theta).
+//
+// Multirate coupling (why: speed, measured). Simbody needs ~6 constrained forward-dynamics
+// evaluations per Runge-Kutta-Merson step, 30-50 us each on this mechanism (its loop operator
+// G M^-1 G^T is rebuilt each time): stepping it at every 0.1 ms exchange runs at ~0.4x real time
+// (bench_plant prints the figures). The mechanism's own time scales are milliseconds and up, the
+// winding's 0.27 ms, so the windings run at every exchange step and the mechanism in intervals of
+// mechanics_interval (default 1 ms, the SYNC period): Simbody integrates each interval exactly
+// (error-controlled, loops projected) under the interval's mean link torque, which carries the
+// torque impulse of the interval exactly. Inside an interval the motor angles and speeds the
+// drives read are the second-order prediction theta0 + thetadot0 s + thetaddot0 s^2 / 2 from the
+// interval's start (with Simbody's acceleration there); at each interval's end they are Simbody's.
+// mechanics_interval <= dt integrates the mechanism at every step (the exact mode the accuracy
+// tests also check). The back-EMF coupling lags by one exchange step (0.1 ms).
 // Gear (ratio N, efficiency eta, theta_motor = N theta): the efficiency acts in the direction the
 // power flows, decided per step at its start: tau_link = N eta tau_motor while the motor drives
-// (tau_motor omega_motor >= 0), N tau_motor / eta while the load drives the motor (braking);
+// (tau_motor omega_motor > 0), N tau_motor / eta while the load drives the motor (braking),
+// blended as N tau_motor eta^(sign(tau_motor) tanh(omega_motor / omega_s)) so that the switch is
+// continuous and a load held at standstill sees N tau_motor (within a real gear's static band);
 // shaft friction always takes power from the load: N f / eta on the link. The rotor inertia is
 // reflected as N^2 J_rotor (its kinetic energy). Same inputs give bit-identical outputs: nothing depends on wall
 // time, threads or uninitialised memory.
@@ -40,6 +51,7 @@ struct PlantOptions {
   double friction_smoothing_speed = 0.1;       // rad/s at the motor (friction.hpp)
   double current_loop_time_constant = 0.1e-3;  // s (dc_motor.hpp)
   std::array<std::int32_t, 3> encoder_index_offset{};  // counts at theta = 0 (power-up)
+  double mechanics_interval = 1e-3;     // s, see above; <= dt: every exchange step
 };
 
 struct PlantEnergy {
@@ -71,13 +83,14 @@ class Plant {
   const QuadratureEncoder& encoder(int axis) const { return encoders_[static_cast<std::size_t>(axis)]; }
   const DcMotor& motor(int axis) const { return motors_[static_cast<std::size_t>(axis)]; }
 
-  double time() const { return mechanism_.time(); }
+  double time() const { return mechanism_.time() + elapsed_; }
   Vec3 motor_angles() const;       // rad, motor side
   Vec3 motor_velocities() const;   // rad/s, motor side
   Vec3 motor_currents() const;     // A, at the end of the last step
   Vec3 motor_torques() const { return last_motor_torque_; }  // N m, mean of the last step
-  Vec3 theta() const { return mechanism_.theta(); }          // rad, link side
-  Vec3 theta_dot() const { return mechanism_.theta_dot(); }  // rad/s, link side
+  Vec3 theta() const;      // rad, link side (predicted inside a mechanics interval)
+  Vec3 theta_dot() const;  // rad/s, link side (likewise)
+  // Platform pose, loop closure and energies: at the end of the last mechanics interval.
   Vec3 q() const { return mechanism_.q(); }
   double loop_closure_error() const { return mechanism_.loop_closure_error(); }
   PlantEnergy energy() const;
@@ -89,6 +102,8 @@ class Plant {
 
  private:
   void update_encoders();
+  void advance(double dt, const Vec3& motor_torques);
+  void start_interval();
 
   model::Parameters<double> params_;
   PlantOptions options_;
@@ -96,6 +111,11 @@ class Plant {
   std::array<DcMotor, 3> motors_;
   std::array<QuadratureEncoder, 3> encoders_;
   Vec3 last_motor_torque_ = Vec3::Zero();
+  // The current mechanics interval: elapsed time, accumulated link torque impulse, and the state
+  // at its start that the prediction extrapolates.
+  double elapsed_ = 0.0;
+  Vec3 impulse_ = Vec3::Zero();
+  Vec3 theta0_ = Vec3::Zero(), theta_dot0_ = Vec3::Zero(), theta_ddot0_ = Vec3::Zero();
 };
 
 }  // namespace hip::sim

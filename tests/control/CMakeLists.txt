@@ -5,7 +5,9 @@ add_executable(test_control
   test_pid.cpp
   test_supervisor.cpp
   test_mode_machine.cpp
-  test_timing.cpp)
+  test_timing.cpp
+  test_controller.cpp)
 target_link_libraries(test_control PRIVATE hip_control GTest::gtest_main Threads::Threads)
+target_include_directories(test_control PRIVATE ${PROJECT_SOURCE_DIR})
 hip_target(test_control)
 gtest_discover_tests(test_control DISCOVERY_TIMEOUT 60)

@@ -3,6 +3,9 @@
 // by side in one run (issue 2, Benchmark). Target: IK + J + inverse dynamics together at least
 // 20x faster than the engine and under 2 us. The figures are printed after the table as
 //   model_ik_j_id_ns=... engine_closed_loop_ns=... mj_inverse_ns=... ratio_engine_over_model=...
+// (CPU time per call, measured in this run). "The engine" is MuJoCo's closed-loop inverse
+// dynamics (sim/mujoco/closed_loop_inverse_dynamics.hpp: tree state, mj_rne, projection), the
+// computation that gives the same torques; mj_inverse alone on the open tree is printed too.
 // States cycle through the paper's trajectory (eq. 36) with the off-centre test parameters.
 #include <cstdio>
 #include <map>
@@ -12,6 +15,7 @@
 
 #include <benchmark/benchmark.h>
 
+#include "firmware/model/body_motion.hpp"
 #include "firmware/model/dynamics.hpp"
 #include "firmware/model/jacobian.hpp"
 #include "firmware/model/kinematics.hpp"
@@ -91,6 +95,17 @@ void BM_ModelMotorTorques(benchmark::State& st) {
   }
 }
 
+// The kinematic half of the dynamics alone (every body's orientation, W_b and alpha0_b), to show
+// where motor_torques spends its time.
+void BM_ModelBodyMotions(benchmark::State& st) {
+  const auto& s = samples();
+  std::size_t k = 0;
+  for (auto _ : st) {
+    benchmark::DoNotOptimize(hip::model::body_motions(s[k].theta, s[k].q, s[k].thetadot));
+    k = (k + 1) % s.size();
+  }
+}
+
 // The target's sum: IK, J and the full inverse dynamics for one state.
 void BM_ModelIkJacobianDynamics(benchmark::State& st) {
   const auto& s = samples();
@@ -146,18 +161,21 @@ BENCHMARK(BM_ModelInverseKinematics)->Unit(benchmark::kNanosecond);
 BENCHMARK(BM_ModelForwardKinematics)->Unit(benchmark::kNanosecond);
 BENCHMARK(BM_ModelJacobians)->Unit(benchmark::kNanosecond);
 BENCHMARK(BM_ModelMotorTorques)->Unit(benchmark::kNanosecond);
+BENCHMARK(BM_ModelBodyMotions)->Unit(benchmark::kNanosecond);
 BENCHMARK(BM_ModelIkJacobianDynamics)->Unit(benchmark::kNanosecond);
 BENCHMARK(BM_MujocoClosedLoopRne)->Unit(benchmark::kNanosecond);
 BENCHMARK(BM_MujocoClosedLoopInverse)->Unit(benchmark::kNanosecond);
 BENCHMARK(BM_MujocoInverseOnly)->Unit(benchmark::kNanosecond);
 
-// Console output as usual, and the per-iteration real times kept for the ratio line.
+// Console output as usual, and the per-iteration CPU times kept for the ratio line.
 class RatioReporter : public benchmark::ConsoleReporter {
  public:
   void ReportRuns(const std::vector<Run>& runs) override {
     for (const Run& r : runs) {
       if (r.run_type == Run::RT_Iteration && r.error_occurred == false) {
-        ns_[r.run_name.function_name] = r.GetAdjustedRealTime();  // all benchmarks in ns
+        // all benchmarks are in ns; CPU time, because the machine is shared and wall time
+        // includes other processes' turns.
+        ns_[r.run_name.function_name] = r.GetAdjustedCPUTime();
       }
     }
     ConsoleReporter::ReportRuns(runs);

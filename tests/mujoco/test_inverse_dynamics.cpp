@@ -72,8 +72,11 @@ struct Agreement {
 };
 
 Agreement compare(const model::Parameters<double>& p, const std::vector<Sample>& samples,
-                  sim::TreeForces forces = sim::TreeForces::kRne) {
-  sim::ClosedLoopInverseDynamics id(p);
+                  sim::TreeForces forces = sim::TreeForces::kRne,
+                  sim::InertiaForm form = sim::InertiaForm::kFullInertia) {
+  sim::MjcfOptions options;
+  options.inertia = form;
+  sim::ClosedLoopInverseDynamics id(p, options);
   Agreement a;
   for (const Sample& s : samples) {
     const Vector3d model_tau = model::link_torques(p, s.theta, s.q, s.thetadot, s.thetaddot);
@@ -92,20 +95,17 @@ void report(const char* what, const Agreement& a) {
               what, a.peak, a.max_error, a.relative(), a.worst_closure);
 }
 
-model::Parameters<double> default_with_payload() {
-  model::Parameters<double> p = model::default_parameters<double>();
-  // A leg-like payload below the platform: 3 kg, 0.25 m down, slightly off-axis.
-  p.payload = test::box_body(3.0, Vector3d(0.01, -0.015, -0.25), Vector3d(0.08, 0.08, 0.45),
-                             Vector3d(0.0, 1.0, 0.3), 0.1);
-  return p;
-}
-
 TEST(MujocoInverseDynamics, PaperTrajectoryOffCentreMassesAndPayload) {
   const Agreement a = compare(test::off_centre_parameters(), paper_trajectory());
   report("eq. 36, off-centre masses, full tensors, payload", a);
   EXPECT_GT(a.peak, 1.0);  // the payload makes the torques large: the test is not vacuous
   EXPECT_LT(a.worst_closure, 1e-14);
   EXPECT_LT(a.relative(), 1e-6);
+  // With the tensors diagonalized exactly (not by MuJoCo's compiler) only round-off is left.
+  const Agreement exact = compare(test::off_centre_parameters(), paper_trajectory(),
+                                  sim::TreeForces::kRne, sim::InertiaForm::kPrincipalAxes);
+  report("eq. 36, off-centre masses, payload, principal-axes inertia", exact);
+  EXPECT_LT(exact.relative(), 1e-12);
 }
 
 TEST(MujocoInverseDynamics, PaperTrajectoryDefaultParameters) {
@@ -113,8 +113,8 @@ TEST(MujocoInverseDynamics, PaperTrajectoryDefaultParameters) {
   report("eq. 36, default parameters", a);
   EXPECT_GT(a.peak, 0.0);
   EXPECT_LT(a.relative(), 1e-6);
-  const Agreement b = compare(default_with_payload(), paper_trajectory());
-  report("eq. 36, default parameters + 3 kg leg payload", b);
+  const Agreement b = compare(model::leg_payload_parameters<double>(), paper_trajectory());
+  report("eq. 36, leg_payload_parameters (2 kg leg)", b);
   EXPECT_LT(b.relative(), 1e-6);
 }
 
@@ -122,6 +122,10 @@ TEST(MujocoInverseDynamics, RandomStatesOffCentreMassesAndPayload) {
   const Agreement a = compare(test::off_centre_parameters(), random_states(500));
   report("500 random states, off-centre masses, payload", a);
   EXPECT_LT(a.relative(), 1e-6);
+  const Agreement exact = compare(test::off_centre_parameters(), random_states(500),
+                                  sim::TreeForces::kRne, sim::InertiaForm::kPrincipalAxes);
+  report("500 random states, principal-axes inertia", exact);
+  EXPECT_LT(exact.relative(), 1e-12);
 }
 
 // mj_inverse (constraint solver disabled) gives the same open-tree forces as mj_rne.

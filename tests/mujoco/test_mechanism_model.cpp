@@ -2,11 +2,14 @@
 // parameters: its body frames are the model's frames (eq. 1, 5) at any pose, its total mass,
 // first moment and inertia about O are the parameters', and its loop closures (MuJoCo's own
 // equality-constraint Jacobian efc_J) admit exactly the free motions the inverse dynamics uses.
+#include <cstdio>
 #include <random>
 #include <stdexcept>
 
+#include <Eigen/Geometry>
 #include <gtest/gtest.h>
 
+#include "firmware/model/jacobian.hpp"
 #include "firmware/model/kinematics.hpp"
 #include "sim/mujoco/closed_loop_inverse_dynamics.hpp"
 #include "sim/mujoco/mujoco_model.hpp"
@@ -133,13 +136,46 @@ TEST(MujocoModel, BodyFramesAreTheModelFramesAtEveryPose) {
   EXPECT_LT(worst, 1e-14);
 }
 
-TEST(MujocoModel, TotalMassAndInertiaAboutOAreTheParameters) {
+// Worst relative errors of the compiled mass properties: per body (MuJoCo's principal moments
+// and axes give back the tensor) and of the whole mechanism's inertia about O at 50 poses.
+struct InertiaErrors {
+  double body = 0.0;
+  double about_o = 0.0;
+};
+
+InertiaErrors inertia_errors(sim::InertiaForm form) {
   const model::Parameters<double> p = test::off_centre_parameters();
-  sim::ClosedLoopInverseDynamics id(p);
+  sim::MjcfOptions options;
+  options.inertia = form;
+  sim::ClosedLoopInverseDynamics id(p, options);
   const mjModel* m = id.mujoco().model();
+  const sim::MechanismIndex& ix = id.mujoco().index();
   double expected_mass = p.platform.mass + p.payload.mass;
   for (int i = 0; i < 3; ++i) expected_mass += p.proximal[i].mass + p.distal[i].mass;
   EXPECT_NEAR(mj_getTotalmass(m), expected_mass, 1e-14 * expected_mass);
+
+  InertiaErrors e;
+  for (int b = 1; b < m->nbody; ++b) {
+    Eigen::Matrix<double, 3, 3, Eigen::RowMajor> r;
+    mju_quat2Mat(r.data(), m->body_iquat + 4 * b);
+    const Vector3d principal = Eigen::Map<const Vector3d>(m->body_inertia + 3 * b);
+    const Matrix3d back = r * principal.asDiagonal() * r.transpose();
+    const model::RigidBody<double>* rb = nullptr;
+    for (int i = 0; i < 3; ++i) {
+      if (b == ix.proximal_body[i]) rb = &p.proximal[i];
+      if (b == ix.distal_body[i]) rb = &p.distal[i];
+    }
+    if (b == ix.platform_body) rb = &p.platform;
+    if (b == ix.payload_body) rb = &p.payload;
+    if (rb == nullptr) {
+      ADD_FAILURE() << "unexpected body " << b;
+      continue;
+    }
+    EXPECT_NEAR(m->body_mass[b], rb->mass, 1e-15 * rb->mass);
+    EXPECT_LT((Eigen::Map<const Vector3d>(m->body_ipos + 3 * b) - rb->com).norm(), 1e-16);
+    e.body = std::max(e.body, (back - rb->inertia).cwiseAbs().maxCoeff() /
+                                  rb->inertia.cwiseAbs().maxCoeff());
+  }
   for (const Vector3d& q : random_poses(50)) {
     const Vector3d theta = model::inverse_kinematics(q).theta;
     id.set_state(theta, q, Vector3d::Zero(), Vector3d::Zero());
@@ -147,9 +183,26 @@ TEST(MujocoModel, TotalMassAndInertiaAboutOAreTheParameters) {
     const MassMoments par = parameter_moments(p, theta, q);
     EXPECT_NEAR(mj.mass, par.mass, 1e-14 * par.mass);
     EXPECT_LT((mj.first - par.first).norm(), 1e-14 * par.first.norm());
-    EXPECT_LT((mj.inertia_o - par.inertia_o).cwiseAbs().maxCoeff(),
-              1e-13 * par.inertia_o.cwiseAbs().maxCoeff());
+    e.about_o = std::max(e.about_o, (mj.inertia_o - par.inertia_o).cwiseAbs().maxCoeff() /
+                                        par.inertia_o.cwiseAbs().maxCoeff());
   }
+  return e;
+}
+
+// MuJoCo's compiler diagonalizes each fullinertia (body_inertia, body_iquat) with an iterative
+// eigen-solver that stops at ~1e-8 relative error of the reconstructed tensor (a diagonal tensor
+// comes through exactly); diagonalized here (InertiaForm::kPrincipalAxes) the tensors arrive to
+// round-off. That compiler tolerance, not our model, is the floor of the fullinertia comparison.
+TEST(MujocoModel, TotalMassAndInertiaAboutOAreTheParameters) {
+  const InertiaErrors full = inertia_errors(sim::InertiaForm::kFullInertia);
+  const InertiaErrors principal = inertia_errors(sim::InertiaForm::kPrincipalAxes);
+  std::printf("[mujoco] compiled inertia, worst relative error per body / about O: "
+              "fullinertia %.2e / %.2e, principal axes %.2e / %.2e\n",
+              full.body, full.about_o, principal.body, principal.about_o);
+  EXPECT_LT(full.body, 1e-7);
+  EXPECT_LT(full.about_o, 1e-9);
+  EXPECT_LT(principal.body, 1e-14);
+  EXPECT_LT(principal.about_o, 1e-14);
 }
 
 // MuJoCo's equality-constraint rows (the <connect> closures, constraints enabled) vanish at the
@@ -211,6 +264,34 @@ TEST(MujocoModel, TreeMotionReproducesThePlatformMotion) {
   }
   EXPECT_LT(worst_w, 1e-13);
   EXPECT_LT(worst_a, 1e-12);
+}
+
+// The same generator as a forward-simulation plant: with the closures enabled and stiffened
+// (solref timeconst 2 ms), a free swing under gravity from eq. 36's start pose keeps the loops
+// closed to well under a millimetre per 10 cm. Only a sanity check of the plant variant; its
+// fidelity (constraint softness vs accuracy) belongs to whoever builds the plant on it.
+TEST(MujocoModel, ForwardSimulationKeepsTheLoopsClosed) {
+  const model::Parameters<double> p = test::off_centre_parameters();
+  sim::MjcfOptions plant_options;
+  plant_options.timestep = 5e-4;
+  plant_options.solref = {0.002, 1.0};
+  sim::MujocoModel plant(p, plant_options);
+  sim::ClosedLoopInverseDynamics id(p);
+  const Vector3d q0(0.0, 0.5, 0.0);
+  id.set_state(model::inverse_kinematics(q0).theta, q0, Vector3d::Zero(), Vector3d::Zero());
+  mjData* d = plant.data();
+  for (int k = 0; k < 7; ++k) d->qpos[k] = id.state().qpos(k);
+  double worst = 0.0, travel = 0.0;
+  for (int step = 0; step < 2000; ++step) {  // 1 s
+    mj_step(plant.model(), d);
+    for (int r = 0; r < d->nefc; ++r) worst = std::max(worst, std::abs(d->efc_pos[r]));
+    travel = std::max(travel, std::abs(d->qpos[plant.index().theta_qpos[0]] -
+                                       id.state().qpos(plant.index().theta_qpos[0])));
+  }
+  std::printf("[mujoco] forward simulation 1 s: worst closure gap %.2e m, motor 1 travel %.2f rad\n",
+              worst, travel);
+  EXPECT_GT(travel, 0.05);  // it did swing
+  EXPECT_LT(worst, 1e-4);
 }
 
 }  // namespace

@@ -59,10 +59,16 @@ constexpr FilterBanks encode_filters(std::span<const hal::CanFilter> filters) {
   if (filters.size() > hal::kMaxFilters) return out;
   for (const auto& f : filters) {
     if (f.match_ext) {
+      const std::uint32_t id_bits = f.extended ? hal::kExtIdMask : hal::kStdIdMask;
+      if ((f.id & f.mask & ~id_bits) != 0) continue;  // matches no frame of its type
       if (!push(filter_id_bits(f.id, f.extended), filter_mask_bits(f.mask, f.extended))) return out;
     } else {
-      // Either type: the same id/mask applied to an 11-bit and to a 29-bit identifier.
-      if (!push(filter_id_bits(f.id, false), filter_mask_bits(f.mask, false))) return out;
+      // Either type: the same id/mask applied to an 11-bit and to a 29-bit identifier. If the
+      // masked id needs bits above bit 10, no 11-bit identifier can match: no standard bank.
+      const bool std_possible = (f.id & f.mask & ~hal::kStdIdMask) == 0;
+      if (std_possible && !push(filter_id_bits(f.id, false), filter_mask_bits(f.mask, false))) {
+        return out;
+      }
       if (!push(filter_id_bits(f.id, true), filter_mask_bits(f.mask, true))) return out;
     }
   }

@@ -6,6 +6,8 @@
 //   calls new or malloc (see CMakeLists.txt). Reaching it is a bug, so it halts.
 // - __cxa_pure_virtual: called only through a half-built object; halts.
 // - abort: newlib's assert/abort path; halts with the fault log.
+// - atexit: the image never exits, so destructors of statics never need to run; registering
+//   them is a no-op (newlib's atexit list would only be dead weight).
 #include <cstddef>
 
 #include "firmware/port/stm32f405/startup.hpp"
@@ -24,3 +26,4 @@ void operator delete(void*, std::size_t) noexcept { runtime_fault("operator dele
 
 extern "C" void __cxa_pure_virtual() { runtime_fault("pure virtual call"); }
 extern "C" void abort() { runtime_fault("abort"); }
+extern "C" int atexit(void (*)()) { return 0; }

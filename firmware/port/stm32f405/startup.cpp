@@ -14,23 +14,24 @@ extern std::uint32_t __data_start, __data_end, __data_load, __bss_start, __bss_e
 extern std::uint32_t __stack_bottom, __stack_top;
 extern void (*__init_array_start[])();
 extern void (*__init_array_end[])();
-int main();
 
 void Reset_Handler();
 [[noreturn]] void Default_Handler();
 void HardFault_Handler();
-void MemManage_Handler() __attribute__((alias("HardFault_Handler")));
-void BusFault_Handler() __attribute__((alias("HardFault_Handler")));
-void UsageFault_Handler() __attribute__((alias("HardFault_Handler")));
-void NMI_Handler() __attribute__((weak, alias("Default_Handler")));
-void SVC_Handler() __attribute__((weak, alias("Default_Handler")));
-void DebugMon_Handler() __attribute__((weak, alias("Default_Handler")));
-void PendSV_Handler() __attribute__((weak, alias("Default_Handler")));
-void SysTick_Handler() __attribute__((weak, alias("Default_Handler")));
-void CAN1_TX_IRQHandler() __attribute__((weak, alias("Default_Handler")));
-void CAN1_RX0_IRQHandler() __attribute__((weak, alias("Default_Handler")));
-void CAN1_RX1_IRQHandler() __attribute__((weak, alias("Default_Handler")));
-void CAN1_SCE_IRQHandler() __attribute__((weak, alias("Default_Handler")));
+void MemManage_Handler();
+void BusFault_Handler();
+void UsageFault_Handler();
+// Overridable handlers (weak definitions below); ISO C++ forbids calling main, so images define
+// hip_image_main (startup.hpp).
+void NMI_Handler();
+void SVC_Handler();
+void DebugMon_Handler();
+void PendSV_Handler();
+void SysTick_Handler();
+void CAN1_TX_IRQHandler();
+void CAN1_RX0_IRQHandler();
+void CAN1_RX1_IRQHandler();
+void CAN1_SCE_IRQHandler();
 }
 
 namespace {
@@ -66,7 +67,7 @@ constexpr VectorTable make_table() {
 
 }  // namespace
 
-[[gnu::section(".isr_vector"), gnu::used]] const VectorTable g_vector_table = make_table();
+[[gnu::section(".isr_vector"), gnu::used]] constinit const VectorTable g_vector_table = make_table();
 
 extern "C" void Reset_Handler() {
   // No floating point before CPACR grants CP10/CP11 (ARMv7-M section B3.2.20).
@@ -80,7 +81,7 @@ extern "C" void Reset_Handler() {
   asm volatile("mov %0, sp" : "=r"(sp));
   for (std::uint32_t* p = &__stack_bottom; p < sp - 16; ++p) *p = hip::port::kStackPaint;
   for (auto* f = __init_array_start; f < __init_array_end; ++f) (*f)();
-  main();
+  hip_image_main();
   hip_port_halt(0);
 }
 
@@ -130,8 +131,17 @@ extern "C" void hard_fault_report(const std::uint32_t* frame) {
   hip_port_halt(3);
 }
 
-extern "C" [[gnu::naked]] void HardFault_Handler() {
-  asm volatile(
-      "mrs r0, msp\n"
-      "b hard_fault_report\n");
-}
+extern "C" [[gnu::naked]] void HardFault_Handler() { asm volatile("mrs r0, msp\n b hard_fault_report"); }
+extern "C" [[gnu::naked]] void MemManage_Handler() { asm volatile("mrs r0, msp\n b hard_fault_report"); }
+extern "C" [[gnu::naked]] void BusFault_Handler() { asm volatile("mrs r0, msp\n b hard_fault_report"); }
+extern "C" [[gnu::naked]] void UsageFault_Handler() { asm volatile("mrs r0, msp\n b hard_fault_report"); }
+
+extern "C" [[gnu::weak]] void NMI_Handler() { Default_Handler(); }
+extern "C" [[gnu::weak]] void SVC_Handler() { Default_Handler(); }
+extern "C" [[gnu::weak]] void DebugMon_Handler() { Default_Handler(); }
+extern "C" [[gnu::weak]] void PendSV_Handler() { Default_Handler(); }
+extern "C" [[gnu::weak]] void SysTick_Handler() { Default_Handler(); }
+extern "C" [[gnu::weak]] void CAN1_TX_IRQHandler() { Default_Handler(); }
+extern "C" [[gnu::weak]] void CAN1_RX0_IRQHandler() { Default_Handler(); }
+extern "C" [[gnu::weak]] void CAN1_RX1_IRQHandler() { Default_Handler(); }
+extern "C" [[gnu::weak]] void CAN1_SCE_IRQHandler() { Default_Handler(); }

@@ -15,6 +15,9 @@ std::uint32_t stack_size_bytes() noexcept;
 
 }  // namespace hip::port
 
+// The image's entry point, called by the reset handler once memory and the FPU are ready.
+extern "C" int hip_image_main();
+
 // Called after a fault has been logged. The default waits for the watchdog to reset the chip; the
 // self-test image ends the emulation instead. Defined weak in startup.cpp.
 extern "C" [[noreturn]] void hip_port_halt(int code);

@@ -1,8 +1,10 @@
 /* firmware/port/stm32f405/stm32f405.ld: memory map of the STM32F405RG (RM0090 section 2.3,
- * datasheet DS8626 figure 18): 1 MB flash at 0x08000000, 128 KB SRAM1+SRAM2 at 0x20000000 (data,
- * bss) and 64 KB core-coupled memory at 0x10000000 (the main stack: zero wait states, no DMA, so
- * the cycle's stack never competes with a DMA transfer). No heap section exists: nothing may
- * allocate (see CMakeLists.txt for the link-time refusal of malloc/new). */
+ * datasheet DS8626 figure 18): 1 MB flash at 0x08000000, 128 KB SRAM1+SRAM2 at 0x20000000 and
+ * 64 KB core-coupled memory at 0x10000000. Data, bss and the main stack live in SRAM: QEMU 7.2's
+ * netduinoplus2 (Debian 12) does not map the CCM, and the self-test must run there; the CCM is
+ * declared so a later board-only image can place its stack there (zero wait states, no DMA).
+ * No heap section exists: nothing may allocate (see CMakeLists.txt for the link-time refusal of
+ * malloc/new). */
 ENTRY(Reset_Handler)
 
 MEMORY
@@ -61,7 +63,7 @@ SECTIONS
     __stack_bottom = .;
     . = . + __stack_size;
     __stack_top = .;
-  } > CCM
+  } > SRAM
 
   /DISCARD/ : { *(.note.GNU-stack) *(.gnu.attributes) }
 }

@@ -58,6 +58,8 @@ hal::Nanos SysTickClock::now() const noexcept {
 
 extern "C" void SysTick_Handler() {
   using namespace hip::port;
-  if (++g_ticks_lo == 0) ++g_ticks_hi;
+  const std::uint32_t lo = g_ticks_lo + 1;
+  if (lo == 0) g_ticks_hi = g_ticks_hi + 1;
+  g_ticks_lo = lo;
   if (TickHandler h = g_handler) h();
 }

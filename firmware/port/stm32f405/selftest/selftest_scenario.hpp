@@ -25,7 +25,7 @@ namespace hip::port::selftest {
 
 inline constexpr std::uint32_t kSteps = 3000;       // 3 s of motion at 1 kHz
 inline constexpr std::uint32_t kRecordEvery = 250;  // one record per 250 steps (12 in all)
-inline constexpr int kSubsteps = 4;                 // plant steps per cycle (250 us each)
+inline constexpr int kSubsteps = 2;                 // plant steps per cycle (500 us each)
 
 template <typename S>
 class PlantStandIn {

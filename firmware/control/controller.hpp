@@ -1,0 +1,549 @@
+// firmware/control/controller.hpp: the 1 kHz control step, a pure function of (state, inputs)
+// -> (state, outputs) in SI units (DESIGN.md section 2, step 4). No heap, no exceptions, no I/O,
+// no clock: `now` and every measurement come in through ControllerInput.
+//
+// API (types in controller_io.hpp):
+//   Controller<S, TableN> c(config);                 // S = float on the MCU, double on the host
+//   c.step(const ControllerInput<S>&, ControllerOutput<S>&) noexcept;   // once per SYNC
+//   c.load_table(text) -> TableLoadResult             // outside the cycle; refused while a table
+//                                                      // motion runs (the player reads the table)
+//   c.configure(config) -> bool                        // outside the cycle, only when not driving
+//   c.mode(), c.supervisor(), c.timing(), c.config(), c.table()   // read-only views
+// Binding (the application): per SYNC, fill ControllerInput from the master (theta per axis in
+// joint-side rad with its fresh flag, the decoded DriveStatus, statusword, EMCY code, heartbeat
+// state), the host protocol (one HostCommand, jog setpoint + keepalive, e-stop level) and the
+// previous cycle's timing; call step(); send torque[i] as the drive's target torque (N*m at the
+// motor shaft -> per mille of 6076 at the CANopen edge) and drive[i] to the master's CiA 402 state
+// machine; push telemetry into a TelemetryRing; send reply / motion_reply and new faults to the host.
+//
+// The cycle, in order:
+//   1. feedback: theta per axis (kept from the last fresh TPDO), rate by filtered differences
+//      (rate_filter.hpp explains why not 606C);
+//   2. q estimate: forward kinematics seeded with the previous q (model, eq. 6), margins a/b;
+//   3. mode events and the host command (mode_machine.hpp admits, this file checks the motion);
+//   4. desired state: hold / trajectory player / jog (trajectory_*.hpp);
+//   5. inverse kinematics theta_d (eq. 1-6) and its rates thetadot_d, thetaddot_d (eq. 7-8 and
+//      their derivative, model jacobian.hpp);
+//   6. computed-torque feedforward: model::motor_torques at the desired state (link dynamics by
+//      virtual work, equal to J^T (H qddot + C qdot + G), plus gear, rotor inertia, friction);
+//   7. PID per motor around it (pid.hpp), clamped to the torque limit min(torque_limit, I_max k_t);
+//   8. supervisor (supervisor.hpp): faults latch, the most severe reaction overrides 1-7;
+//   9. outputs and telemetry.
+// Planned motions are validated (IK, workspace, singularity margin, motor speed) at
+// plan_check_interval over their whole length before they start, plan_checks_per_cycle samples
+// per cycle so that a command never makes one cycle long; the reply comes when validation ends.
+#pragma once
+
+#include <algorithm>
+#include <cmath>
+#include <cstddef>
+#include <cstdint>
+#include <string_view>
+
+#include "firmware/control/controller_io.hpp"
+#include "firmware/control/trajectory_player.hpp"
+#include "firmware/control/workspace_check.hpp"
+#include "firmware/control/rate_filter.hpp"
+#include "firmware/model/dynamics.hpp"
+#include "firmware/model/jacobian.hpp"
+#include "firmware/model/kinematics.hpp"
+
+namespace hip::control {
+
+template <typename S, std::size_t TableN = 1024>
+class Controller {
+ public:
+  using Config = ControllerConfig<S>;
+  using Table = TableTrajectory<S, TableN>;
+  using Player = TrajectoryPlayer<S, TableN>;
+
+  explicit Controller(const Config& cfg = Config{}) noexcept : cfg_(cfg) {
+    sup_.configure(cfg_.supervisor);
+    timing_ = CycleTiming(cfg_.period);
+  }
+
+  const Config& config() const noexcept { return cfg_; }
+  Mode mode() const noexcept { return mode_; }
+  const Supervisor<S>& supervisor() const noexcept { return sup_; }
+  const CycleTiming& timing() const noexcept { return timing_; }
+  const Table& table() const noexcept { return table_; }
+  const TrajectorySample<S>& desired() const noexcept { return desired_; }
+  MotionPhase phase() const noexcept { return phase_; }
+
+  // Replaces the configuration; refused (false) while the drives are being driven.
+  bool configure(const Config& cfg) noexcept {
+    if (driving_mode()) return false;
+    cfg_ = cfg;
+    sup_.configure(cfg_.supervisor);
+    return true;
+  }
+
+  TableLoadResult load_table(std::string_view text) noexcept {
+    if ((player_.kind() == MotionKind::kTable && source_ == Source::kPlayer) ||
+        (validating_ && pending_.kind() == MotionKind::kTable))
+      return {TableStatus::kBusy, 0};
+    return parse_table_text(text, table_);
+  }
+
+  void step(const ControllerInput<S>& in, ControllerOutput<S>& out) noexcept {
+    ++cycle_;
+    now_ = in.now;
+    out.reply = CommandReply{};
+    out.motion_reply = CommandReply{};
+    timing_.add(in.timing);
+    const S dt = S(cfg_.period) * S(1e-9);
+
+    // 1. Feedback.
+    bool all_have = true;
+    for (std::size_t i = 0; i < 3; ++i) {
+      const AxisFeedback<S>& fb = in.axis[i];
+      if (fb.fresh && std::isfinite(fb.theta)) {
+        theta_[i] = fb.theta;
+        have_[i] = true;
+      }
+      rate_[i].update(theta_[i], fb.fresh && have_[i], dt, cfg_.gains[i].derivative_cutoff_hz);
+      all_have = all_have && have_[i];
+    }
+    const Vec3<S> theta(theta_[0], theta_[1], theta_[2]);
+    const Vec3<S> thetadot(rate_[0].rate(), rate_[1].rate(), rate_[2].rate());
+
+    // 2. Pose estimate and singularity margins at the measured pose.
+    bool kin_ok = true;
+    if (all_have) {
+      const auto fk = model::forward_kinematics(theta, q_est_, cfg_.fk_max_iterations);
+      fk_iterations_ = static_cast<std::uint8_t>(fk.iterations);
+      kin_ok = fk.status == model::KinStatus::kOk;
+      if (kin_ok) q_est_ = fk.q;
+      const auto jac = model::jacobians(theta, q_est_);
+      a_margin_ = jac.a_margin;
+      b_margin_ = jac.b_margin;
+    }
+
+    // 3. Mode events and the host command.
+    if (mode_ == Mode::kBoot) mode_ = Mode::kConfiguring;
+    if (mode_ == Mode::kConfiguring && in.drives_configured && all_have) {
+      mode_ = Mode::kReady;
+      rest_at_estimate();
+    }
+    if (in.jog.keepalive) last_keepalive_ = now_;
+    bool estop = in.emergency_stop;
+    handle_command(in, out.reply, estop);
+    bool enable_timeout = false;
+    if (mode_ == Mode::kReady && enable_pending_) {
+      bool all_enabled = true;
+      for (const auto& a : in.axis) all_enabled = all_enabled && a.drive == DriveStatus::kEnabled;
+      if (all_enabled) {
+        enter_enabled();
+      } else if (now_ - enable_started_ > cfg_.enable_timeout) {
+        enable_timeout = true;
+        enable_pending_ = false;
+      }
+    }
+    if (validating_) advance_validation(out.motion_reply);
+
+    // 4. Desired state.
+    const bool keepalive_ok =
+        S(now_ - last_keepalive_) * S(1e-9) <= cfg_.jog.keepalive_timeout;
+    const bool hold_reaction = mode_ == Mode::kFault;
+    update_desired(in, keepalive_ok && !hold_reaction, dt);
+
+    // 5. Inverse kinematics and rates of the desired state (and of the feedforward's).
+    bool traj_fail = !desired_rates(desired_, theta_d_, thetadot_d_, thetaddot_d_);
+    if (traj_fail) {  // keep the last good theta_d, at rest
+      thetadot_d_.setZero();
+      thetaddot_d_.setZero();
+    }
+    Vec3<S> theta_f = theta_d_, thetadot_f = thetadot_d_, thetaddot_f = thetaddot_d_;
+    if (!traj_fail && lead_valid_)
+      traj_fail = !desired_rates(desired_lead_, theta_f, thetadot_f, thetaddot_f);
+
+    // 6. Feedforward, 7. PID and limits.
+    const bool driving = driving_now();
+    ff_.setZero();
+    if (cfg_.feedforward && driving && !traj_fail)
+      ff_ = model::motor_torques(cfg_.parameters, theta_f, lead_valid_ ? desired_lead_.q : desired_.q,
+                                 thetadot_f, thetaddot_f);
+    const S limit = torque_limit();
+    SupervisorInput<S> si;
+    for (std::size_t i = 0; i < 3; ++i) {
+      const int k = static_cast<int>(i);
+      const auto t = pid_[i].update(cfg_.gains[i], theta_d_[k], thetadot_d_[k], theta_[i],
+                                    rate_[i].rate(), ff_[k], limit, dt, driving);
+      torque_[i] = driving ? t.output : S(0);
+      if (!driving) pid_[i].reset();
+      auto& a = si.axis[i];
+      const AxisFeedback<S>& fb = in.axis[i];
+      a.fresh = fb.fresh;
+      a.drive_fault = fb.drive == DriveStatus::kFault;
+      a.drive_enabled = fb.drive == DriveStatus::kEnabled;
+      a.heartbeat_ok = fb.heartbeat_ok;
+      a.emcy_code = fb.emcy_code;
+      a.statusword = fb.statusword;
+      a.thetadot = rate_[i].rate();
+      a.torque_saturated = driving && t.saturated;
+      a.current_valid = fb.current_valid;
+      a.current = fb.current;
+    }
+
+    // 8. Supervisor.
+    si.cycle = cycle_;
+    si.drives_configured = in.drives_configured && mode_ != Mode::kConfiguring;
+    si.drives_expected_enabled = mode_ == Mode::kEnabled || mode_ == Mode::kMoving;
+    si.emergency_stop = estop;
+    si.keepalive_lost = source_ == Source::kJog && !keepalive_ok && mode_ == Mode::kMoving;
+    si.workspace_ok = !all_have || !kin_ok || within_workspace(cfg_.workspace, q_est_);
+    si.kinematics_ok = !all_have || kin_ok;
+    si.a_margin = a_margin_;
+    si.b_margin = b_margin_;
+    si.overrun = in.overrun;
+    si.enable_timeout = enable_timeout;
+    si.trajectory_failure = traj_fail && driving;
+    out.new_fault = sup_.check(si) > 0;
+    if (sup_.faulted() && mode_ != Mode::kFault) enter_fault();
+
+    // 9. Outputs: the supervisor's reaction has the final say.
+    const FaultReaction reaction = sup_.reaction();
+    for (std::size_t i = 0; i < 3; ++i) {
+      DriveRequest req = DriveRequest::kDisable;
+      S tau = S(0);
+      switch (mode_) {
+        case Mode::kEnabled:
+        case Mode::kMoving:
+          req = DriveRequest::kEnable;
+          tau = torque_[i];
+          break;
+        case Mode::kReady:
+          req = enable_pending_ ? DriveRequest::kEnable
+                : in.axis[i].drive == DriveStatus::kFault ? DriveRequest::kFaultReset
+                                                          : DriveRequest::kDisable;
+          break;
+        case Mode::kFault:
+          if (user_disabled_ || reaction == FaultReaction::kDisable) {
+            req = DriveRequest::kDisable;
+          } else if (reaction == FaultReaction::kQuickStop) {
+            req = DriveRequest::kQuickStop;
+          } else {
+            req = DriveRequest::kEnable;  // hold
+            tau = torque_[i];
+          }
+          break;
+        default:
+          break;
+      }
+      out.drive[i] = req;
+      out.torque[i] = std::isfinite(tau) ? std::clamp(tau, -limit, limit) : S(0);
+    }
+    if (!driving_now()) rest_at_estimate();
+    out.mode = mode_;
+    out.reaction = reaction;
+    out.fault_count = static_cast<std::uint8_t>(sup_.count());
+    out.faults = sup_.faults();
+    out.q_estimate = q_est_;
+    fill_telemetry(out, theta, thetadot);
+  }
+
+ private:
+  enum class Source : std::uint8_t { kHold, kPlayer, kJog };
+
+  bool driving_mode() const noexcept {
+    return mode_ == Mode::kEnabled || mode_ == Mode::kMoving ||
+           (mode_ == Mode::kFault && sup_.reaction() == FaultReaction::kHold && !user_disabled_);
+  }
+  bool driving_now() const noexcept { return driving_mode(); }
+
+  S torque_limit() const noexcept {
+    const S from_current = cfg_.parameters.current_limit * cfg_.parameters.motor.torque_constant;
+    return from_current > S(0) ? std::min(cfg_.torque_limit, from_current) : cfg_.torque_limit;
+  }
+
+  S rel_time() const noexcept { return S(now_ - motion_t0_) * S(1e-9); }
+
+  void rest_at_estimate() noexcept {
+    desired_ = TrajectorySample<S>{};
+    desired_.q = q_est_;
+    source_ = Source::kHold;
+    phase_ = MotionPhase::kIdle;
+  }
+
+  void enter_enabled() noexcept {
+    mode_ = Mode::kEnabled;
+    enable_pending_ = false;
+    rest_at_estimate();
+    for (auto& p : pid_) p.reset();
+  }
+
+  void enter_fault() noexcept {
+    mode_ = Mode::kFault;
+    enable_pending_ = false;
+    validating_ = false;
+    if (sup_.reaction() != FaultReaction::kHold) return;
+    // Hold: bring the desired motion to rest smoothly, then hold there with the drives enabled.
+    if (source_ == Source::kPlayer) {
+      if (player_.stop_at(rel_time(), cfg_.motion) != PlanStatus::kOk) {
+        desired_.qdot.setZero();
+        desired_.qddot.setZero();
+        source_ = Source::kHold;
+      }
+    } else if (source_ == Source::kJog) {
+      jog_stopping_ = true;
+    }
+  }
+
+  // theta_d and its rates for a desired q-space state; false if the IK or a rate failed.
+  static bool desired_rates(const TrajectorySample<S>& d, Vec3<S>& th, Vec3<S>& thd,
+                            Vec3<S>& thdd) noexcept {
+    const auto ik = model::inverse_kinematics(d.q);
+    if (ik.status != model::KinStatus::kOk) return false;
+    th = ik.theta;
+    thd = model::theta_rate(th, d.q, d.qdot);
+    thdd = model::theta_accel(th, d.q, d.qdot, d.qddot);
+    return thd.allFinite() && thdd.allFinite();
+  }
+
+  void update_desired(const ControllerInput<S>& in, bool jog_allowed, S dt) noexcept {
+    lead_valid_ = false;
+    if (source_ == Source::kPlayer) {
+      const auto smp = player_.sample(rel_time());
+      desired_ = smp.s;
+      phase_ = smp.phase;
+      if (cfg_.feedforward_lead > 0 && smp.phase != MotionPhase::kDone) {
+        desired_lead_ = player_.sample(rel_time() + S(cfg_.feedforward_lead) * S(1e-9)).s;
+        lead_valid_ = true;
+      }
+      if (smp.phase == MotionPhase::kDone) {
+        desired_.qdot.setZero();
+        desired_.qddot.setZero();
+        source_ = Source::kHold;
+        if (mode_ == Mode::kMoving) mode_ = Mode::kEnabled;
+      }
+    } else if (source_ == Source::kJog) {
+      const bool run = jog_allowed && !jog_stopping_;
+      const Vec3<S> sp = run ? in.jog.setpoint : Vec3<S>::Zero();
+      const model::Mat3<S> j = model::jacobians(theta_d_, desired_.q).J;
+      // Brake an axis whose stopping point (v^2 / 2a ahead) would leave the workspace.
+      bool stop[3] = {false, false, false};
+      const TrajectorySample<S>& js = jog_.state();
+      const S a = cfg_.jog.acceleration;
+      bool any = false;
+      for (int i = 0; i < 3; ++i) {
+        Vec3<S> ahead = js.q;
+        ahead[i] += js.qdot[i] * std::abs(js.qdot[i]) / (S(2) * a) + js.qdot[i] * dt * S(2);
+        stop[i] = !within_workspace(cfg_.workspace, ahead);
+        any = any || stop[i];
+      }
+      if (jog_.frame() == JogFrame::kMotor && any) stop[0] = stop[1] = stop[2] = true;
+      desired_ = jog_.step(sp, run, stop, j, cfg_.jog, dt);
+      phase_ = MotionPhase::kMain;
+      if (!run && jog_.at_rest()) {
+        desired_.qdot.setZero();
+        desired_.qddot.setZero();
+        source_ = Source::kHold;
+        phase_ = MotionPhase::kDone;
+        if (mode_ == Mode::kMoving) mode_ = Mode::kEnabled;
+      }
+    }
+  }
+
+  void reply(CommandReply& r, const HostCommand<S>& c, Refusal why) noexcept {
+    r.valid = true;
+    r.command = c.type;
+    r.id = c.id;
+    r.accepted = why == Refusal::kNone;
+    r.refusal = why;
+  }
+
+  static Request request_of(CommandType t) noexcept {
+    switch (t) {
+      case CommandType::kEnable: return Request::kEnable;
+      case CommandType::kDisable: return Request::kDisable;
+      case CommandType::kReset: return Request::kReset;
+      case CommandType::kEmergencyStop: return Request::kEmergencyStop;
+      case CommandType::kStop: return Request::kStop;
+      case CommandType::kMoveTo: return Request::kMoveTo;
+      case CommandType::kRunPaper:
+      case CommandType::kRunTable: return Request::kRunTrajectory;
+      default: return Request::kJog;
+    }
+  }
+
+  void handle_command(const ControllerInput<S>& in, CommandReply& r, bool& estop) noexcept {
+    const HostCommand<S>& c = in.command;
+    if (c.type == CommandType::kNone) return;
+    const Request req = request_of(c.type);
+    Refusal why = admit(mode_, req, enable_pending_);
+    if (why == Refusal::kNone && validating_ && (req == Request::kMoveTo ||
+                                                 req == Request::kRunTrajectory ||
+                                                 req == Request::kJog))
+      why = Refusal::kBusy;
+    if (why != Refusal::kNone) return reply(r, c, why);
+    switch (c.type) {
+      case CommandType::kEmergencyStop:
+        estop = true;
+        break;
+      case CommandType::kEnable:
+        enable_pending_ = true;
+        enable_started_ = now_;
+        break;
+      case CommandType::kDisable:
+        if (mode_ == Mode::kFault) user_disabled_ = true;
+        if (mode_ == Mode::kEnabled) mode_ = Mode::kReady;
+        enable_pending_ = false;
+        validating_ = false;
+        break;
+      case CommandType::kReset: {
+        const bool hold_only = sup_.reaction() == FaultReaction::kHold && !user_disabled_;
+        sup_.reset();
+        user_disabled_ = false;
+        if (hold_only) {
+          mode_ = source_ == Source::kHold ? Mode::kEnabled : Mode::kMoving;
+        } else {
+          mode_ = Mode::kReady;
+          rest_at_estimate();
+        }
+        break;
+      }
+      case CommandType::kStop:
+        if (source_ == Source::kPlayer) {
+          if (player_.stop_at(rel_time(), cfg_.motion) != PlanStatus::kOk)
+            why = Refusal::kInfeasible;
+        } else {
+          jog_stopping_ = true;
+        }
+        break;
+      case CommandType::kJog:
+        jog_.start(desired_, c.jog_frame);
+        jog_stopping_ = false;
+        source_ = Source::kJog;
+        mode_ = Mode::kMoving;
+        last_keepalive_ = now_;
+        break;
+      default:
+        why = plan(c);
+        if (why == Refusal::kNone) return;  // the reply comes when validation ends
+        break;
+    }
+    reply(r, c, why);
+  }
+
+  Refusal plan(const HostCommand<S>& c) noexcept {
+    PlanStatus st = PlanStatus::kInvalidInput;
+    switch (c.type) {
+      case CommandType::kMoveTo:
+        if (!c.target.allFinite()) return Refusal::kInvalidArgument;
+        if (!within_workspace(cfg_.workspace, c.target)) return Refusal::kOutOfWorkspace;
+        st = pending_.plan_move(desired_, c.target, cfg_.motion, S(0));
+        break;
+      case CommandType::kRunPaper:
+        st = pending_.plan_paper(desired_, cfg_.motion, S(0));
+        break;
+      case CommandType::kRunTable:
+        if (!table_.loaded()) return Refusal::kNoTable;
+        st = pending_.plan_table(desired_, table_, cfg_.motion, S(0));
+        break;
+      default:
+        return Refusal::kInvalidArgument;
+    }
+    if (st != PlanStatus::kOk) return Refusal::kInfeasible;
+    validating_ = true;
+    pending_command_ = c;
+    check_index_ = 0;
+    return Refusal::kNone;
+  }
+
+  // Checks a bounded number of samples of the pending motion; starts it or refuses it at the end.
+  void advance_validation(CommandReply& r) noexcept {
+    const S total = pending_.total_duration();
+    const S step = cfg_.plan_check_interval > S(0) ? cfg_.plan_check_interval : S(0.01);
+    const int n = static_cast<int>(std::ceil(total / step));
+    Refusal why = Refusal::kNone;
+    for (int k = 0; k < cfg_.plan_checks_per_cycle && check_index_ <= n; ++k, ++check_index_) {
+      const S t = std::min(total, S(check_index_) * step);
+      const TrajectorySample<S> s = pending_.sample(t).s;
+      why = check_sample(s);
+      if (why != Refusal::kNone) break;
+    }
+    if (why == Refusal::kNone && check_index_ <= n) return;  // more next cycle
+    validating_ = false;
+    reply(r, pending_command_, why);
+    if (why != Refusal::kNone) return;
+    player_ = pending_;
+    motion_t0_ = now_;
+    source_ = Source::kPlayer;
+    mode_ = Mode::kMoving;
+  }
+
+  Refusal check_sample(const TrajectorySample<S>& s) const noexcept {
+    if (!within_workspace(cfg_.workspace, s.q)) return Refusal::kOutOfWorkspace;
+    const auto ik = model::inverse_kinematics(s.q);
+    if (ik.status == model::KinStatus::kSingular) return Refusal::kNearSingularity;
+    if (ik.status != model::KinStatus::kOk) return Refusal::kOutOfWorkspace;
+    const auto jac = model::jacobians(ik.theta, s.q);
+    if (std::min(jac.a_margin, jac.b_margin) < cfg_.plan_singularity_margin)
+      return Refusal::kNearSingularity;
+    const Vec3<S> td = model::theta_rate(ik.theta, s.q, s.qdot);
+    if (!td.allFinite() || td.cwiseAbs().maxCoeff() > cfg_.supervisor.speed_limit)
+      return Refusal::kTooFast;
+    return Refusal::kNone;
+  }
+
+  void fill_telemetry(ControllerOutput<S>& out, const Vec3<S>& theta,
+                      const Vec3<S>& thetadot) const noexcept {
+    TelemetryRecord<S>& t = out.telemetry;
+    t.cycle = cycle_;
+    t.now_ns = now_;
+    t.mode = mode_;
+    t.phase = phase_;
+    t.reaction = sup_.reaction();
+    t.fault_count = static_cast<std::uint8_t>(sup_.count());
+    t.first_fault = sup_.count() ? sup_.fault(0).code : FaultCode::kNone;
+    for (int i = 0; i < 3; ++i) {
+      const auto u = static_cast<std::size_t>(i);
+      t.q_desired[u] = desired_.q[i];
+      t.q_estimate[u] = q_est_[i];
+      t.theta_desired[u] = theta_d_[i];
+      t.theta[u] = theta[i];
+      t.thetadot_desired[u] = thetadot_d_[i];
+      t.thetadot[u] = thetadot[i];
+      t.torque[u] = out.torque[u];
+      t.torque_feedforward[u] = ff_[i];
+    }
+    t.a_margin = a_margin_;
+    t.b_margin = b_margin_;
+    t.fk_iterations = fk_iterations_;
+    const auto& ctl = timing_.stage(TimingStage::kControl);
+    t.control_ns_max = ctl.max();
+    t.control_ns_p99 = ctl.p99();
+    t.jitter_ns_max = std::max(timing_.jitter().max(), -timing_.jitter().min());
+    t.jitter_ns_p99 = timing_.jitter().p99();
+    t.deadline_misses = static_cast<std::uint32_t>(timing_.deadline_misses());
+  }
+
+  Config cfg_;
+  Supervisor<S> sup_{};
+  CycleTiming timing_{};
+  Table table_{};
+  Player player_{}, pending_{};
+  JogGenerator<S> jog_{};
+  std::array<Pid<S>, 3> pid_{};
+  std::array<RateFilter<S>, 3> rate_{};
+  std::array<S, 3> theta_{}, torque_{};
+  std::array<bool, 3> have_{};
+  Vec3<S> q_est_ = Vec3<S>::Zero();
+  Vec3<S> theta_d_ = Vec3<S>::Zero(), thetadot_d_ = Vec3<S>::Zero(),
+          thetaddot_d_ = Vec3<S>::Zero(), ff_ = Vec3<S>::Zero();
+  S a_margin_ = S(1), b_margin_ = S(1);
+  std::uint8_t fk_iterations_ = 0;
+  TrajectorySample<S> desired_{}, desired_lead_{};
+  bool lead_valid_ = false;
+  Source source_ = Source::kHold;
+  MotionPhase phase_ = MotionPhase::kIdle;
+  Mode mode_ = Mode::kBoot;
+  std::uint64_t cycle_ = 0;
+  Nanos now_ = 0, motion_t0_ = 0, enable_started_ = 0, last_keepalive_ = 0;
+  bool enable_pending_ = false, user_disabled_ = false, jog_stopping_ = false;
+  bool validating_ = false;
+  HostCommand<S> pending_command_{};
+  int check_index_ = 0;
+};
+
+}  // namespace hip::control

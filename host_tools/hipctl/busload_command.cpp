@@ -1,0 +1,85 @@
+// host_tools/hipctl/busload_command.cpp: `hipctl busload [--bitrate B] [--period-us P]
+// [--drives N] [--json]`: the worst-case (Davis et al. 2007 stuffing bound, 55 + 10n bits) and
+// nominal (47 + 8n) load of the cyclic CANopen traffic the firmware configures (SYNC + the
+// synchronous PDOs of firmware/canopen/pdo_layout.hpp per drive), against the 60 % budget. The
+// figures come from the same function the firmware prints at start-up (bus_load.hpp).
+#include <string>
+
+#include <fmt/core.h>
+
+#include "firmware/canopen/bus_load.hpp"
+#include "host_tools/hipctl/cli_error.hpp"
+#include "host_tools/hipctl/commands.hpp"
+#include "host_tools/hipctl/parse.hpp"
+
+namespace hip::tools {
+namespace {
+
+struct BusloadOptions {
+  std::string bitrate = "1000000";
+  std::string period_us = "1000";
+  std::string drives = "3";
+  bool json = false;
+};
+
+long checked(std::string_view what, const std::string& text, long lo, long hi) {
+  const long v = parse_integer(what, text);
+  if (v < lo || v > hi) {
+    throw BadInput(fmt::format("{}: {} is outside {}..{}", what, v, lo, hi));
+  }
+  return v;
+}
+
+void run_busload(const BusloadOptions& o) {
+  using namespace hip::canopen;
+  BusLoadInput in{};
+  in.bitrate = static_cast<std::uint32_t>(checked("--bitrate", o.bitrate, 10'000, 1'000'000));
+  in.period_us = static_cast<std::uint32_t>(checked("--period-us", o.period_us, 100, 1'000'000));
+  in.drives = static_cast<std::uint32_t>(checked("--drives", o.drives, 1, 8));
+  const BusLoad b = cyclic_bus_load(in);
+  const bool ok = b.worst_pct <= kCyclicLoadBudgetPct;
+  if (o.json) {
+    fmt::print(
+        "{{\"bitrate\": {}, \"period_us\": {}, \"drives\": {}, \"frames_per_cycle\": {:g}, "
+        "\"worst_case_bits\": {:g}, \"nominal_bits\": {:g}, \"worst_case_load_pct\": {:.2f}, "
+        "\"nominal_load_pct\": {:.2f}, \"budget_pct\": {:g}, \"within_budget\": {}}}\n",
+        in.bitrate, in.period_us, in.drives, b.frames, b.worst_bits, b.nominal_bits, b.worst_pct,
+        b.nominal_pct, kCyclicLoadBudgetPct, ok ? "true" : "false");
+    return;
+  }
+  fmt::print("cyclic CANopen traffic per {} us at {} bit/s, {} drive(s)\n", in.period_us,
+             in.bitrate, in.drives);
+  fmt::print("  {:<34} {:>6} {:>10} {:>10}\n", "frame", "bytes", "nominal", "worst");
+  fmt::print("  {:<34} {:>6} {:>10} {:>10}\n", "SYNC", 0, frame_bits_nominal(0), frame_bits_worst(0));
+  auto rows = [&](const char* kind, const auto& chans, std::uint8_t count) {
+    for (std::size_t i = 0; i < count; ++i) {
+      const PdoChannel& c = chans[i];
+      if (!c.cyclic()) continue;
+      const unsigned n = c.mapping.bytes();
+      fmt::print("  {:<34} {:>6} {:>10} {:>10}\n",
+                 fmt::format("{}{} (type {}) x {}", kind, c.number, c.transmission_type, in.drives),
+                 n, in.drives * frame_bits_nominal(n), in.drives * frame_bits_worst(n));
+    }
+  };
+  rows("RPDO", in.layout.rpdo, in.layout.rpdo_count);
+  rows("TPDO", in.layout.tpdo, in.layout.tpdo_count);
+  fmt::print("  {:<34} {:>6} {:>10g} {:>10g}  bits\n", "total", "", b.nominal_bits, b.worst_bits);
+  fmt::print("load: {:.1f} % worst case, {:.1f} % nominal (budget {:g} % worst case: {})\n",
+             b.worst_pct, b.nominal_pct, kCyclicLoadBudgetPct, ok ? "ok" : "OVER BUDGET");
+  fmt::print("event-driven (not cyclic): controlword RPDO2 and statusword TPDO2 on change, "
+             "heartbeats, EMCY, SDO use the remaining {:.1f} %\n", 100.0 - b.worst_pct);
+}
+
+}  // namespace
+
+void add_busload_command(CLI::App& app) {
+  auto opts = std::make_shared<BusloadOptions>();
+  auto* cmd = app.add_subcommand("busload", "cyclic CAN bus load of the configured PDO set");
+  cmd->add_option("--bitrate", opts->bitrate, "CAN bit rate in bit/s (default 1000000)");
+  cmd->add_option("--period-us", opts->period_us, "SYNC period in microseconds (default 1000)");
+  cmd->add_option("--drives", opts->drives, "number of drives, 1..8 (default 3)");
+  cmd->add_flag("--json", opts->json, "machine-readable output");
+  cmd->callback([opts] { run_busload(*opts); });
+}
+
+}  // namespace hip::tools

@@ -1,0 +1,22 @@
+# sim/epos: the EPOS4 drive emulator (library hip_epos) and the stand-alone `epos-sim`.
+# Uses the shared protocol constants of firmware/canopen (hip_canopen_protocol), never the master.
+add_library(hip_epos
+  object_dictionary.cpp
+  od_table.cpp
+  sdo_server.cpp
+  pdo_engine.cpp
+  error_manager.cpp
+  power_state_machine.cpp
+  motion_cascade.cpp
+  epos4_drive.cpp
+  simple_motor.cpp
+  eds_writer.cpp
+)
+hip_target(hip_epos)
+target_link_libraries(hip_epos PUBLIC hip_hal hip_canopen_protocol PRIVATE fmt::fmt)
+
+if(TARGET hip_hal_linux)
+  add_executable(epos-sim epos_sim_main.cpp)
+  hip_target(epos-sim)
+  target_link_libraries(epos-sim PRIVATE hip_epos hip_hal_linux CLI11::CLI11 fmt::fmt)
+endif()

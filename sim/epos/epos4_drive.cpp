@@ -1,0 +1,430 @@
+// sim/epos/epos4_drive.cpp: the emulated EPOS4: frame dispatch (CiA 301 predefined connection
+// set), NMT slave (CiA 301 7.3.2), device write rules, supervision and fault reactions (CiA 402
+// 6.2, 605E, 6007), and the link between the power state machine and the motion cascade.
+#include "sim/epos/epos4_drive.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+
+namespace hip::sim::epos {
+
+using canopen::EmcyCode;
+using canopen::NmtState;
+using canopen::SdoAbort;
+using canopen::cia402::Mode;
+namespace cob = canopen::cob;
+namespace od = canopen::od;
+namespace sw = canopen::cia402::sw;
+
+namespace {
+constexpr double kTwoPi = 6.283185307179586;
+constexpr double kRpmToRadS = kTwoPi / 60.0;
+constexpr std::size_t idx(Fault f) { return static_cast<std::size_t>(f); }
+}  // namespace
+
+std::uint16_t emcy_code_of(Fault f) noexcept {
+  switch (f) {
+    case Fault::kOvercurrent: return static_cast<std::uint16_t>(EmcyCode::kOvercurrent);
+    case Fault::kUndervoltage: return static_cast<std::uint16_t>(EmcyCode::kUndervoltage);
+    case Fault::kOvervoltage: return static_cast<std::uint16_t>(EmcyCode::kOvervoltage);
+    case Fault::kFollowingError: return static_cast<std::uint16_t>(EmcyCode::kFollowingError);
+    case Fault::kEncoderLoss: return static_cast<std::uint16_t>(EmcyCode::kEncoderError);
+    case Fault::kHeartbeatLoss: return static_cast<std::uint16_t>(EmcyCode::kHeartbeatError);
+  }
+  return static_cast<std::uint16_t>(EmcyCode::kGeneric);
+}
+
+Epos4Drive::Epos4Drive(canopen::NodeId node, FrameSink& out, DriveConfig config)
+    : node_(node), out_(out), config_(config), od_(node), sdo_(od_, *this), pdo_(od_),
+      errors_(od_), cascade_(config.gains) {
+  od_.set(od::kNodeId, node);
+}
+
+// ---------------------------------------------------------------- frames and NMT
+
+void Epos4Drive::emit(std::uint32_t id, std::span<const std::uint8_t> data) {
+  hal::CanFrame f;
+  f.id = id;
+  f.len = static_cast<std::uint8_t>(data.size());
+  for (std::size_t i = 0; i < data.size() && i < 8; ++i) f.data[i] = data[i];
+  f.timestamp = now_;
+  out_.emit(f);
+}
+
+void Epos4Drive::send_emcy(const ErrorManager::Payload& p) {
+  if (nmt_ == NmtState::kPreOperational || nmt_ == NmtState::kOperational) {
+    emit(static_cast<std::uint32_t>(od_.get(od::kCobIdEmcy)), p);
+  }
+}
+
+void Epos4Drive::power_on(hal::Nanos now) {
+  now_ = now;
+  powered_ = true;
+  boot(true);
+}
+
+void Epos4Drive::boot(bool reset_application) {
+  if (reset_application) {
+    od_.reset_all();
+    od_.set(od::kNodeId, node_);
+    psm_.power_on();
+    power_on_time_ = now_;
+    injected_ = {};
+    cause_ = {};
+    latched_ = {};
+    communication_warning_ = false;
+    previous_reset_bit_ = false;
+  } else {
+    od_.reset_communication();
+  }
+  sdo_.reset();
+  pdo_.rebuild();
+  hb_consumer_.reset();
+  for (int i = 0; i < HeartbeatConsumer::kSlots; ++i) {
+    hb_consumer_.configure(i, static_cast<std::uint32_t>(
+                                  od_.get({od::kConsumerHeartbeat, static_cast<std::uint8_t>(i + 1)})));
+  }
+  hb_producer_.configure(static_cast<std::uint16_t>(od_.get(od::kProducerHeartbeat)), now_);
+  nmt_ = NmtState::kBootUp;
+  const std::uint8_t bootup = 0x00;
+  emit(cob::kHeartbeat + node_, std::span<const std::uint8_t>(&bootup, 1));
+  nmt_ = NmtState::kPreOperational;
+  refresh_actual_values();
+}
+
+void Epos4Drive::on_nmt(const hal::CanFrame& f) {
+  if (f.len != 2 || f.rtr) return;  // CiA 301: NMT frames are exactly [cs, node]
+  if (f.data[1] != 0 && f.data[1] != node_) return;
+  switch (static_cast<canopen::NmtCommand>(f.data[0])) {
+    case canopen::NmtCommand::kStart:
+      if (nmt_ != NmtState::kOperational) pdo_.start();
+      nmt_ = NmtState::kOperational;
+      break;
+    case canopen::NmtCommand::kStop:
+      sdo_.reset();
+      nmt_ = NmtState::kStopped;
+      break;
+    case canopen::NmtCommand::kEnterPreOperational:
+      nmt_ = NmtState::kPreOperational;
+      break;
+    case canopen::NmtCommand::kResetNode: boot(true); break;
+    case canopen::NmtCommand::kResetCommunication: boot(false); break;
+    default: break;  // unknown command specifier: ignored
+  }
+  refresh_actual_values();
+}
+
+void Epos4Drive::on_frame(const hal::CanFrame& f, hal::Nanos now) {
+  now_ = now;
+  if (!powered_ || f.extended || !f.valid()) return;
+  if (f.id == cob::kNmt) {
+    on_nmt(f);
+    return;
+  }
+  if (nmt_ == NmtState::kBootUp) return;
+  const std::span<const std::uint8_t> data(f.data.data(), f.len);
+  if (f.id == (static_cast<std::uint32_t>(od_.get(od::kCobIdSync)) & hal::kStdIdMask)) {
+    if (nmt_ != NmtState::kStopped && !f.rtr) on_sync(f);
+    return;
+  }
+  if (f.id == cob::kSdoRx + node_) {
+    if (nmt_ == NmtState::kStopped || f.rtr) return;
+    if (const auto reply = sdo_.on_request(data, now)) emit(cob::kSdoTx + node_, *reply);
+    refresh_actual_values();
+    return;
+  }
+  if (f.id > cob::kHeartbeat && f.id <= cob::kHeartbeat + canopen::kMaxNodeId) {
+    if (f.id != cob::kHeartbeat + node_ && f.len >= 1 && !injected_[idx(Fault::kHeartbeatLoss)]) {
+      hb_consumer_.on_heartbeat(static_cast<std::uint8_t>(f.id - cob::kHeartbeat), now);
+    }
+    return;
+  }
+  if (nmt_ != NmtState::kOperational) return;  // PDOs only in NMT operational
+  switch (pdo_.on_frame(f)) {
+    case PdoEngine::RxResult::kTooShort: raise_communication_error(EmcyCode::kPdoLengthError); break;
+    case PdoEngine::RxResult::kTooLong:
+      raise_communication_error(EmcyCode::kPdoLengthExceeded);
+      process_inputs(false);
+      break;
+    case PdoEngine::RxResult::kApplied: process_inputs(false); break;
+    case PdoEngine::RxResult::kBuffered:
+    case PdoEngine::RxResult::kNotPdo: break;
+  }
+}
+
+void Epos4Drive::on_sync(const hal::CanFrame& f) {
+  if (f.len != 0) {  // no SYNC counter (1019 absent): a SYNC must be empty
+    raise_communication_error(EmcyCode::kUnexpectedSyncLength);
+    return;
+  }
+  ++syncs_;
+  if (nmt_ != NmtState::kOperational) return;
+  refresh_actual_values();
+  pdo_.on_sync(now_, out_);
+  pdo_.apply_synchronous_rpdos();
+  process_inputs(true);
+}
+
+// ---------------------------------------------------------------- SDO write rules
+
+SdoAbort Epos4Drive::validate_write(const Entry& e, std::int64_t value) {
+  if (PdoEngine::is_pdo_object(e.index)) {
+    if (PdoEngine::is_mapping_object(e.index) && nmt_ != NmtState::kPreOperational) {
+      return SdoAbort::kDeviceState;
+    }
+    return pdo_.validate_write(e, value);
+  }
+  if (e.index == od::kConsumerHeartbeat && e.sub >= 1) {
+    const auto node = (value >> 16) & 0xFF;
+    for (std::uint8_t s = 1; s <= HeartbeatConsumer::kSlots; ++s) {
+      const std::int64_t other = od_.get({od::kConsumerHeartbeat, s});
+      if (s != e.sub && node != 0 && (value & 0xFFFF) != 0 && ((other >> 16) & 0xFF) == node &&
+          (other & 0xFFFF) != 0) {
+        return SdoAbort::kParameterIncompatible;  // CiA 301: one entry per monitored node
+      }
+    }
+  }
+  const bool motor_data = e.index == od::kMotorData || e.index == 0x3002 || e.index == 0x3003 ||
+                          e.index == 0x3010 || e.index == od::kMotorType.index;
+  if (motor_data && psm_.power_stage_enabled()) return SdoAbort::kDeviceState;
+  return SdoAbort::kNone;
+}
+
+void Epos4Drive::after_write(const Entry& e, std::int64_t value) {
+  if (PdoEngine::is_pdo_object(e.index)) {
+    pdo_.rebuild();
+  } else if (e.index == od::kErrorHistory && e.sub == 0) {
+    errors_.clear_history();
+  } else if (e.index == od::kConsumerHeartbeat && e.sub >= 1) {
+    hb_consumer_.configure(e.sub - 1, static_cast<std::uint32_t>(value));
+  } else if (e.address() == od::kProducerHeartbeat) {
+    hb_producer_.configure(static_cast<std::uint16_t>(value), now_);
+  } else if (e.address() == od::kNominalCurrent || e.address() == od::kTorqueConstant) {
+    // 6076 motor rated torque [uNm] = nominal current [mA] x torque constant [uNm/A] / 1000.
+    od_.set(od::kMotorRatedTorque,
+            od_.get(od::kNominalCurrent) * od_.get(od::kTorqueConstant) / 1000);
+  } else if (e.address() == od::kModesOfOperation) {
+    if (value != od_.get(od::kModesOfOperationDisplay)) cascade_.reset(position_, now_);
+    od_.set(od::kModesOfOperationDisplay, value);
+  }
+  if (e.address() == od::kControlword || e.address() == od::kTargetPosition) process_inputs(false);
+}
+
+// ---------------------------------------------------------------- supervision and reactions
+
+OptionCodes Epos4Drive::options() const noexcept {
+  return {static_cast<std::int16_t>(od_.get(od::kQuickStopOption)),
+          static_cast<std::int16_t>(od_.get(od::kShutdownOption)),
+          static_cast<std::int16_t>(od_.get(od::kDisableOperationOption)),
+          static_cast<std::int16_t>(od_.get(od::kFaultReactionOption))};
+}
+
+bool Epos4Drive::fault_cause_active() const noexcept {
+  for (bool c : cause_) {
+    if (c) return true;
+  }
+  return false;
+}
+
+void Epos4Drive::raise_fault(Fault f) {
+  if (latched_[idx(f)]) return;
+  latched_[idx(f)] = true;
+  send_emcy(errors_.raise(emcy_code_of(f), true));
+  psm_.on_fault(options());
+}
+
+void Epos4Drive::raise_communication_error(EmcyCode code) {
+  communication_warning_ = true;
+  send_emcy(errors_.raise(static_cast<std::uint16_t>(code), false));
+}
+
+void Epos4Drive::on_heartbeat_lost() {
+  switch (od_.get(od::kAbortConnectionOption)) {
+    case 1:  // fault signal: fault reaction 605E
+      raise_fault(Fault::kHeartbeatLoss);
+      return;
+    case 2:
+      raise_communication_error(EmcyCode::kHeartbeatError);
+      psm_.on_abort_connection_disable_voltage();
+      break;
+    case 3:
+      raise_communication_error(EmcyCode::kHeartbeatError);
+      psm_.on_abort_connection_quick_stop();
+      break;
+    default:
+      raise_communication_error(EmcyCode::kHeartbeatError);
+      break;
+  }
+}
+
+void Epos4Drive::supervise(const MotorFeedback& fb) {
+  const double limit_A = static_cast<double>(od_.get(od::kOutputCurrentLimit)) * 1e-3;
+  cause_[idx(Fault::kOvercurrent)] = injected_[idx(Fault::kOvercurrent)] ||
+                                     std::abs(fb.current_A) > kOvercurrentTripFactor * limit_A;
+  cause_[idx(Fault::kUndervoltage)] = injected_[idx(Fault::kUndervoltage)] ||
+                                      fb.supply_voltage_V < config_.undervoltage_V;
+  cause_[idx(Fault::kOvervoltage)] = injected_[idx(Fault::kOvervoltage)] ||
+                                     fb.supply_voltage_V > config_.overvoltage_V;
+  cause_[idx(Fault::kEncoderLoss)] = injected_[idx(Fault::kEncoderLoss)] || !fb.encoder_ok;
+  const auto window = static_cast<std::uint32_t>(od_.get(od::kFollowingErrorWindow));
+  const bool csp_following = mode() == Mode::kCyclicSyncPosition && psm_.following();
+  cause_[idx(Fault::kFollowingError)] =
+      injected_[idx(Fault::kFollowingError)] ||
+      (csp_following && window != 0xFFFFFFFFu &&
+       std::llabs(cascade_.following_error_counts()) > static_cast<long long>(window));
+  cause_[idx(Fault::kHeartbeatLoss)] = false;  // a loss is an event, not a lasting condition
+  for (int i = 0; i < kFaultCount; ++i) {
+    if (cause_[static_cast<std::size_t>(i)]) raise_fault(static_cast<Fault>(i));
+  }
+}
+
+void Epos4Drive::process_inputs(bool at_sync) {
+  const auto cw = static_cast<std::uint16_t>(od_.get(od::kControlword));
+  const bool reset_bit = cw & canopen::cia402::cw::kFaultReset;
+  const bool reset_edge = reset_bit && !previous_reset_bit_;
+  previous_reset_bit_ = reset_bit;
+  const State before = psm_.state();
+  psm_.on_controlword(cw, options(), fault_cause_active());
+  if (reset_edge && !fault_cause_active()) {
+    // Fault reset (transition 15, or in any state for warnings): errors acknowledged.
+    latched_ = {};
+    communication_warning_ = false;
+    if (const auto p = errors_.reset()) send_emcy(*p);
+  }
+  if (before != State::kOperationEnabled && psm_.state() == State::kOperationEnabled) {
+    cascade_.reset(position_, now_);
+    target_applied_ = false;
+  }
+  const auto target = static_cast<std::int32_t>(od_.get(od::kTargetPosition));
+  // CSP takes 607A at every SYNC (synchronous RPDO) and whenever it is written otherwise.
+  if (mode() == Mode::kCyclicSyncPosition && psm_.following() &&
+      (at_sync || !target_applied_ || target != applied_target_)) {
+    target_applied_ = true;
+    applied_target_ = target;
+    const std::int64_t unwrapped =
+        position_ + static_cast<std::int32_t>(static_cast<std::uint32_t>(target) -
+                                              static_cast<std::uint32_t>(position_));
+    const std::int64_t value = od_.get(od::kInterpolationPeriodValue);
+    const std::int64_t exponent = od_.get(od::kInterpolationPeriodIndex);
+    hal::Nanos period = value * 1'000'000'000;
+    for (std::int64_t i = 0; i > exponent; --i) period /= 10;
+    cascade_.set_position_target(unwrapped, now_, period);
+  }
+  refresh_actual_values();
+}
+
+// ---------------------------------------------------------------- the cycle
+
+Mode Epos4Drive::mode() const noexcept {
+  return static_cast<Mode>(static_cast<std::int8_t>(od_.get(od::kModesOfOperationDisplay)));
+}
+
+std::int32_t Epos4Drive::encoder_counts_per_turn() const noexcept {
+  return static_cast<std::int32_t>(4 * od_.get(od::kEncoderPulses));
+}
+
+double Epos4Drive::counts_per_rad() const noexcept {
+  return static_cast<double>(encoder_counts_per_turn()) / kTwoPi;
+}
+
+CascadeInputs Epos4Drive::cascade_inputs() const noexcept {
+  CascadeInputs in;
+  in.mode = mode();
+  in.power = psm_.power_stage_enabled();
+  in.stop = psm_.stop();
+  // CST: per mille of 6076 [uNm] -> N m -> A through 3001:05 [uNm/A]. Without a torque constant
+  // the per mille is taken of the nominal current (6076 = 3001:01 x 3001:05 makes that the same).
+  const double per_mille = static_cast<double>(od_.get(od::kTargetTorque) + od_.get(od::kTorqueOffset));
+  const auto kt = static_cast<double>(od_.get(od::kTorqueConstant));
+  in.target_current_A = kt > 0.0 ? per_mille * 1e-3 * static_cast<double>(od_.get(od::kMotorRatedTorque)) / kt
+                                 : per_mille * 1e-3 * static_cast<double>(od_.get(od::kNominalCurrent)) * 1e-3;
+  in.target_velocity_rad_s =
+      static_cast<double>(od_.get(od::kTargetVelocity) + od_.get({0x60B1, 0})) * kRpmToRadS;
+  in.current_limit_A = static_cast<double>(od_.get(od::kOutputCurrentLimit)) * 1e-3;
+  in.max_speed_rad_s = static_cast<double>(od_.get(od::kMaxMotorSpeed)) * kRpmToRadS;
+  in.slow_down_decel = static_cast<double>(od_.get({0x6084, 0})) * kRpmToRadS;
+  in.quick_stop_decel = static_cast<double>(od_.get(od::kQuickStopDeceleration)) * kRpmToRadS;
+  return in;
+}
+
+std::uint16_t Epos4Drive::statusword() const noexcept {
+  std::uint16_t s = psm_.statusword_state_bits();
+  if (communication_warning_) s |= sw::kWarning;
+  if (nmt_ == NmtState::kOperational) s |= sw::kRemote;
+  if (psm_.state() == State::kQuickStopActive && psm_.stop() == StopKind::kHold) s |= sw::kTargetReached;
+  if (psm_.power_stage_enabled() && (cascade_out_.current_limited || cascade_out_.speed_limited)) {
+    s |= sw::kInternalLimit;
+  }
+  const Mode m = mode();
+  const bool cyclic = m == Mode::kCyclicSyncPosition || m == Mode::kCyclicSyncVelocity ||
+                      m == Mode::kCyclicSyncTorque;
+  if (cyclic && psm_.following()) s |= sw::kFollowsCommand;
+  if (m == Mode::kCyclicSyncPosition && psm_.power_stage_enabled()) {
+    const auto window = static_cast<std::uint32_t>(od_.get(od::kFollowingErrorWindow));
+    if (window != 0xFFFFFFFFu &&
+        std::llabs(cascade_.following_error_counts()) > static_cast<long long>(window)) {
+      s |= sw::kFollowingError;
+    }
+  }
+  return s;
+}
+
+void Epos4Drive::refresh_actual_values() {
+  od_.set(od::kStatusword, statusword());
+  od_.set(od::kPositionActual, static_cast<std::int32_t>(feedback_.encoder_counts));
+  od_.set(od::kVelocityActual, std::llround(feedback_.velocity_rad_s / kRpmToRadS));
+  const auto rated = static_cast<double>(od_.get(od::kMotorRatedTorque));
+  const auto kt = static_cast<double>(od_.get(od::kTorqueConstant));
+  const double nominal_A = static_cast<double>(od_.get(od::kNominalCurrent)) * 1e-3;
+  double per_mille = 0.0;
+  if (rated > 0.0 && kt > 0.0) {
+    per_mille = feedback_.current_A * kt / rated * 1e3;
+  } else if (nominal_A > 0.0) {
+    per_mille = feedback_.current_A / nominal_A * 1e3;
+  }
+  od_.set(od::kTorqueActual, std::llround(std::clamp(per_mille, -32768.0, 32767.0)));
+  od_.set(od::kFollowingErrorActual,
+          mode() == Mode::kCyclicSyncPosition ? static_cast<std::int32_t>(cascade_.following_error_counts()) : 0);
+}
+
+MotorCommand Epos4Drive::step(hal::Nanos now, hal::Nanos dt, const MotorFeedback& fb) {
+  now_ = now;
+  if (!powered_) return {};
+  if (!have_feedback_) {
+    last_encoder_ = fb.encoder_counts;
+    have_feedback_ = true;
+  }
+  position_ += static_cast<std::int32_t>(static_cast<std::uint32_t>(fb.encoder_counts) -
+                                         static_cast<std::uint32_t>(last_encoder_));
+  last_encoder_ = fb.encoder_counts;
+  feedback_ = fb;
+
+  if (psm_.state() == State::kNotReadyToSwitchOn && now - power_on_time_ >= config_.init_time) {
+    psm_.initialised();
+  }
+  if (nmt_ != NmtState::kBootUp && hb_producer_.due(now)) {
+    const auto s = static_cast<std::uint8_t>(nmt_);
+    emit(cob::kHeartbeat + node_, std::span<const std::uint8_t>(&s, 1));
+  }
+  if (hb_consumer_.poll(now)) on_heartbeat_lost();
+  if (const auto abort = sdo_.poll(now)) emit(cob::kSdoTx + node_, *abort);
+
+  supervise(fb);
+  process_inputs(false);
+
+  cascade_out_ = cascade_.step(now, dt, cascade_inputs(), fb, position_, counts_per_rad());
+  if (cascade_out_.stop_complete) psm_.stop_complete();
+  // Fault reaction with the power stage off (605E = 0, or a fault while disabled) ends at once.
+  if (psm_.state() == State::kFaultReactionActive && psm_.stop() == StopKind::kNone) {
+    psm_.stop_complete();
+  }
+  command_.power_stage_enabled = psm_.power_stage_enabled();
+  command_.current_demand_A = command_.power_stage_enabled ? cascade_out_.current_demand_A : 0.0;
+
+  refresh_actual_values();
+  if (nmt_ == NmtState::kOperational) pdo_.poll_events(now, out_);
+  return command_;
+}
+
+}  // namespace hip::sim::epos

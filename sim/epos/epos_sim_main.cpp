@@ -1,0 +1,168 @@
+// sim/epos/epos_sim_main.cpp: `epos-sim`, emulated EPOS4 drives on any bus, on their own.
+//
+//   epos-sim --bus BUS [--nodes 1,2,3]     BUS: socketcan:IF | udp[:GROUP:PORT] | virtual:NAME
+//   epos-sim --write-eds FILE              the emulator's EDS (CiA 306), then exit
+//
+// Each node gets its own bus endpoint (so the drives see each other's frames, as on a wire) and a
+// SimpleMotor. The loop runs in real time at 10 kHz on absolute CLOCK_MONOTONIC deadlines
+// (hal::PeriodicTicker, clock_nanosleep TIMER_ABSTIME): receive everything pending, step every
+// drive and its motor. SIGINT/SIGTERM end the loop cleanly; bad arguments give one line on
+// stderr and exit code 2, a bus that cannot be opened exit code 1.
+#include <CLI/CLI.hpp>
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <atomic>
+#include <csignal>
+#include <cstdio>
+#include <fstream>
+#include <memory>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "hal/linux/monotonic_clock.hpp"
+#include "hal/open_bus.hpp"
+#include "sim/epos/eds_writer.hpp"
+#include "sim/epos/epos4_drive.hpp"
+#include "sim/epos/simple_motor.hpp"
+
+namespace {
+
+using namespace hip;
+
+constexpr hal::Nanos kStep = 100'000;  // 10 kHz
+
+std::atomic<bool> g_stop{false};
+extern "C" void on_signal(int) { g_stop.store(true); }
+
+std::vector<canopen::NodeId> parse_nodes(const std::string& text) {
+  std::vector<canopen::NodeId> nodes;
+  std::size_t pos = 0;
+  while (pos <= text.size()) {
+    const std::size_t comma = std::min(text.find(',', pos), text.size());
+    const std::string item = text.substr(pos, comma - pos);
+    std::size_t used = 0;
+    long v = -1;
+    try {
+      v = std::stol(item, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (item.empty() || used != item.size() || v < 1 || v > canopen::kMaxNodeId) {
+      throw std::invalid_argument(fmt::format("--nodes: '{}' is not a node id 1..127", item));
+    }
+    if (std::find(nodes.begin(), nodes.end(), v) != nodes.end()) {
+      throw std::invalid_argument(fmt::format("--nodes: node {} given twice", v));
+    }
+    nodes.push_back(static_cast<canopen::NodeId>(v));
+    pos = comma + 1;
+  }
+  return nodes;
+}
+
+struct Station {
+  std::unique_ptr<hal::CanBus> bus;
+  std::unique_ptr<sim::epos::BusSink> sink;
+  std::unique_ptr<sim::epos::Epos4Drive> drive;
+  sim::epos::SimpleMotor motor;
+};
+
+int run(const std::string& bus_spec, const std::vector<canopen::NodeId>& nodes) {
+  std::vector<Station> stations;
+  stations.reserve(nodes.size());
+  for (canopen::NodeId n : nodes) {
+    hal::OpenBusResult opened = hal::open_bus(bus_spec);
+    if (!opened) {
+      std::fprintf(stderr, "epos-sim: %s\n", opened.error.c_str());
+      return 1;
+    }
+    Station s;
+    s.bus = std::move(opened.bus);
+    s.sink = std::make_unique<sim::epos::BusSink>(*s.bus);
+    s.drive = std::make_unique<sim::epos::Epos4Drive>(n, *s.sink);
+    stations.push_back(std::move(s));
+  }
+
+  std::signal(SIGINT, on_signal);
+  std::signal(SIGTERM, on_signal);
+
+  const hal::Nanos start = hal::monotonic_clock().now();
+  for (Station& s : stations) s.drive->power_on(start);
+  std::string list;
+  for (canopen::NodeId n : nodes) list += fmt::format("{}{}", list.empty() ? "" : ",", n);
+  std::fprintf(stderr, "epos-sim: EPOS4 nodes %s on %s, 10 kHz; Ctrl-C to stop\n", list.c_str(),
+               bus_spec.c_str());
+
+  hal::PeriodicTicker ticker(kStep, start);
+  while (!g_stop.load()) {
+    const hal::Tick tick = ticker.wait_next();
+    const hal::Nanos now = tick.scheduled;
+    for (Station& s : stations) {
+      hal::CanFrame f;
+      for (;;) {
+        const hal::RecvResult r = s.bus->receive(f, 0);  // a deadline in the past polls
+        if (r.status == hal::RecvStatus::kFrame) {
+          s.drive->on_frame(f, now);
+        } else if (r.status == hal::RecvStatus::kError) {
+          continue;
+        } else if (r.status == hal::RecvStatus::kTimeout) {
+          break;
+        } else {
+          std::fprintf(stderr, "epos-sim: bus %s went down\n", bus_spec.c_str());
+          return 1;
+        }
+      }
+    }
+    for (Station& s : stations) {
+      s.motor.set_counts_per_turn(s.drive->encoder_counts_per_turn());
+      const sim::MotorCommand cmd = s.drive->step(now, kStep, s.motor.feedback());
+      s.motor.advance(cmd, static_cast<double>(kStep) * 1e-9);
+    }
+  }
+  const hal::TickerStats& st = ticker.stats();
+  std::fprintf(stderr, "epos-sim: stopped after %llu steps (%llu missed, max late %.1f us)\n",
+               static_cast<unsigned long long>(st.ticks), static_cast<unsigned long long>(st.missed),
+               static_cast<double>(st.max_late) * 1e-3);
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"epos-sim: emulated maxon EPOS4 drives (CiA 301/402) on a CAN bus"};
+  std::string bus;
+  std::string nodes_text = "1,2,3";
+  std::string eds_file;
+  app.add_option("--bus", bus, "bus string: socketcan:IF, udp[:GROUP:PORT] or virtual:NAME");
+  app.add_option("--nodes", nodes_text, "comma-separated node ids (1..127)");
+  app.add_option("--write-eds", eds_file, "write the emulator's EDS (CiA 306) to FILE and exit");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    std::fprintf(stderr, "epos-sim: %s\n", e.what());
+    return 2;
+  }
+  try {
+    if (!eds_file.empty()) {
+      std::ofstream out(eds_file);
+      out << sim::epos::write_eds();
+      out.close();
+      if (!out) {
+        std::fprintf(stderr, "epos-sim: cannot write EDS file '%s'\n", eds_file.c_str());
+        return 1;
+      }
+      return 0;
+    }
+    if (bus.empty()) {
+      std::fprintf(stderr, "epos-sim: --bus is required (socketcan:IF, udp or virtual:NAME)\n");
+      return 2;
+    }
+    return run(bus, parse_nodes(nodes_text));
+  } catch (const std::invalid_argument& e) {
+    std::fprintf(stderr, "epos-sim: %s\n", e.what());
+    return 2;
+  }
+}

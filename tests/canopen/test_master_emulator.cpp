@@ -1,0 +1,180 @@
+// tests/canopen/test_master_emulator.cpp: the master against three emulated EPOS4 drives over
+// the virtual bus (1 Mbit/s bit-time model): start-up configuration with read-back, enable,
+// 10,000 cycles of PDOs without a missed frame, then 1 % random frame loss where every lost
+// frame is accounted for: each lost SYNC or TPDO1 shows as a missed TPDO on the master, each lost
+// RPDO as one RPDO fewer received by the drive, and the sum equals what the bus dropped.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <random>
+
+#include "tests/canopen/lockstep_rig.hpp"
+
+namespace hip::canopen {
+namespace {
+
+using test::LockstepRig;
+
+TEST(CanopenMasterEmulator, StartUpConfiguresAndVerifiesEveryDrive) {
+  LockstepRig rig;
+  ASSERT_TRUE(rig.start_up()) << master_phase_name(rig.master().phase()) << ": "
+                              << rig.master().error().name() << " step "
+                              << rig.master().error().config.step << " "
+                              << rig.master().error().config.what();
+  for (std::size_t i = 0; i < 3; ++i) {
+    const auto& od = rig.drive(i).od();
+    EXPECT_EQ(od.get(od::kModesOfOperation), 10);
+    EXPECT_EQ(od.get(od::kInterpolationPeriodValue), 1);
+    EXPECT_EQ(od.get(od::kInterpolationPeriodIndex), -3);
+    EXPECT_EQ(od.get(od::kProducerHeartbeat), 10);
+    EXPECT_EQ(od.get({0x1016, 1}), (0x7F << 16) | 50);
+    EXPECT_EQ(od.get({0x1A00, 1}), 0x60640020);
+    EXPECT_EQ(od.get({0x1600, 1}), 0x60710010);
+    EXPECT_EQ(rig.drive(i).nmt_state(), NmtState::kOperational);
+    EXPECT_TRUE(rig.master().feedback(i).started);
+    EXPECT_EQ(rig.master().feedback(i).state, cia402::State::kSwitchOnDisabled);
+  }
+}
+
+TEST(CanopenMasterEmulator, TenThousandCyclesWithoutAMissedFrame) {
+  LockstepRig rig;
+  ASSERT_TRUE(rig.start_up());
+  ASSERT_TRUE(rig.enable()) << rig.master().feedback(0).error.name();
+  const std::uint64_t rpdo0 = rig.drive(0).pdo().rpdos_received();
+  const std::uint64_t sent0 = rig.master().counters().rpdos_sent;
+  double worst_theta_error = 0;
+  for (int k = 0; k < 10'000; ++k) {
+    // A gentle torque pattern so the positions move (+-20 per mille of 151 mNm).
+    for (std::size_t i = 0; i < 3; ++i) {
+      rig.targets()[i] = 0.151 * 0.02 * std::sin(0.002 * k + 2.0 * static_cast<double>(i));
+    }
+    rig.cycle();
+    for (std::size_t i = 0; i < 3; ++i) {
+      const DriveFeedback& fb = rig.master().feedback(i);
+      ASSERT_TRUE(fb.fresh) << "drive " << i << " cycle " << k;
+      ASSERT_FALSE(fb.error.code != DriveError::kNone) << fb.error.name();
+      ASSERT_EQ(fb.state, cia402::State::kOperationEnabled);
+      // theta was latched at this cycle's SYNC; the motor has moved on by at most |w| * 1 ms.
+      const double motor = rig.motor(i).angle_rad();
+      const double bound = 2 * (2 * 3.14159265358979 / 4096) + std::abs(rig.motor(i).velocity_rad_s()) * 1.1e-3;
+      worst_theta_error = std::max(worst_theta_error, std::abs(motor - fb.theta) / bound);
+    }
+  }
+  EXPECT_LE(worst_theta_error, 1.0);
+  for (std::size_t i = 0; i < 3; ++i) {
+    const DriveFeedback& fb = rig.master().feedback(i);
+    EXPECT_EQ(fb.tpdo_missed, 0u);
+    EXPECT_EQ(fb.tpdo_late, 0u);
+    EXPECT_EQ(fb.tpdo_duplicate, 0u);
+    EXPECT_EQ(fb.pdo_errors, 0u);
+    EXPECT_FALSE(fb.heartbeat_lost);
+    EXPECT_EQ(fb.emcy_count, 0u);
+  }
+  EXPECT_EQ(rig.master().counters().send_failures, 0u);
+  EXPECT_EQ(rig.master().counters().rpdos_sent - sent0, 30'000u);
+  EXPECT_EQ(rig.drive(0).pdo().rpdos_received() - rpdo0, 10'000u);
+  EXPECT_EQ(rig.bus().counters().rx_overflow, 0u);
+  EXPECT_GT(std::abs(rig.master().feedback(0).position_counts), 10);  // it did move
+}
+
+// Drops each frame with probability p (seeded, deterministic) once armed, and counts what it
+// dropped by kind and node.
+class RandomLoss final : public hal::FaultInjector {
+ public:
+  explicit RandomLoss(double p, std::uint64_t seed) : p_(p), rng_(seed) {}
+  hal::FaultDecision on_transmit(const hal::CanFrame& f, std::size_t, std::uint64_t) noexcept override {
+    hal::FaultDecision d{};
+    const std::uint32_t base = f.id & 0x780, node = f.id & 0x7F;
+    if (node >= 1 && node <= 3 && (base == 0x200 || base == 0x300)) ++rpdo_sent[node];
+    if (!armed) return d;
+    if (std::uniform_real_distribution<double>(0, 1)(rng_) >= p_) return d;
+    d.action = hal::FaultAction::kDrop;
+    ++dropped;
+    if (f.id == 0x080) {
+      ++sync_dropped;
+    } else if (node >= 1 && node <= 3 && base == 0x180) {
+      ++tpdo1_dropped[node];
+    } else if (node >= 1 && node <= 3 && (base == 0x200 || base == 0x300)) {
+      ++rpdo_dropped[node];
+    } else if (node >= 1 && node <= 3 && base == 0x280) {
+      ++tpdo2_dropped[node];
+    } else if (node >= 1 && node <= 3 && base == 0x700) {
+      ++heartbeat_dropped[node];
+    } else if (f.id == 0x77F) {
+      ++controller_heartbeat_dropped;
+    } else {
+      ++other_dropped;
+    }
+    return d;
+  }
+  bool armed = false;
+  std::uint64_t dropped = 0, sync_dropped = 0, other_dropped = 0;
+  std::uint64_t tpdo1_dropped[4]{}, rpdo_dropped[4]{}, rpdo_sent[4]{}, tpdo2_dropped[4]{};
+  std::uint64_t heartbeat_dropped[4]{}, controller_heartbeat_dropped = 0;
+
+ private:
+  double p_;
+  std::mt19937_64 rng_;
+};
+
+TEST(CanopenMasterEmulator, OnePercentLossIsDetectedAndCounted) {
+  LockstepRig rig;
+  RandomLoss loss(0.01, 20261214);
+  rig.bus().set_fault_injector(&loss);
+  ASSERT_TRUE(rig.start_up());
+  ASSERT_TRUE(rig.enable());
+  std::uint64_t missed0[3], rx0[3], sent0[4], hb0[3], sw0[3];
+  for (std::size_t n = 0; n < 4; ++n) sent0[n] = loss.rpdo_sent[n];
+  for (std::size_t i = 0; i < 3; ++i) {
+    missed0[i] = rig.master().feedback(i).tpdo_missed;
+    hb0[i] = rig.master().feedback(i).heartbeat_missed;
+    sw0[i] = rig.master().feedback(i).statusword_missed;
+    rx0[i] = rig.drive(i).pdo().rpdos_received();
+  }
+  const std::uint64_t bus_dropped0 = rig.bus().counters().fault_dropped;
+  loss.armed = true;
+  for (int k = 0; k < 10'000; ++k) rig.cycle();
+  loss.armed = false;
+  // The last SYNC's TPDOs are tallied at the next begin_cycle; a heartbeat or statusword lost in
+  // the last period shows as a gap when the next one arrives.
+  for (int k = 0; k < 250; ++k) rig.cycle();
+  // Lost controller heartbeats are the drives' to notice (1016: only after 50 ms of silence,
+  // never with 1 % loss); nothing else may have been dropped.
+  EXPECT_EQ(loss.other_dropped, 0u);
+  std::uint64_t accounted = loss.sync_dropped + loss.controller_heartbeat_dropped;
+  for (std::size_t i = 0; i < 3; ++i) {
+    const NodeId n = static_cast<NodeId>(i + 1);
+    const DriveFeedback& fb = rig.master().feedback(i);
+    // Every lost SYNC and every lost TPDO1 of this drive is one missed cycle, no more, no less.
+    EXPECT_EQ(fb.tpdo_missed - missed0[i], loss.sync_dropped + loss.tpdo1_dropped[n]) << "drive " << i;
+    EXPECT_EQ(fb.tpdo_late, 0u);
+    // Every lost RPDO is one the drive did not receive.
+    EXPECT_EQ(rig.drive(i).pdo().rpdos_received() - rx0[i], loss.rpdo_sent[n] - sent0[n] - loss.rpdo_dropped[n])
+        << "drive " << i;
+    // Every lost heartbeat and event-timer statusword shows as a gap in its period.
+    EXPECT_EQ(fb.heartbeat_missed - hb0[i], loss.heartbeat_dropped[n]) << "drive " << i;
+    EXPECT_EQ(fb.statusword_missed - sw0[i], loss.tpdo2_dropped[n]) << "drive " << i;
+    EXPECT_FALSE(fb.heartbeat_lost);
+    EXPECT_EQ(fb.state, cia402::State::kOperationEnabled);
+    accounted += loss.tpdo1_dropped[n] + loss.rpdo_dropped[n] + loss.tpdo2_dropped[n] +
+                 loss.heartbeat_dropped[n];
+  }
+  EXPECT_EQ(accounted, loss.dropped);
+  EXPECT_EQ(rig.bus().counters().fault_dropped - bus_dropped0, loss.dropped);
+  EXPECT_GT(loss.dropped, 400u);  // about 1 % of ~72,000 frames
+  std::printf("1 %% loss over 10,000 cycles: %llu frames dropped (%llu SYNC, TPDO1 %llu/%llu/%llu, "
+              "RPDO %llu/%llu/%llu, controller heartbeat %llu)\n",
+              static_cast<unsigned long long>(loss.dropped),
+              static_cast<unsigned long long>(loss.sync_dropped),
+              static_cast<unsigned long long>(loss.tpdo1_dropped[1]),
+              static_cast<unsigned long long>(loss.tpdo1_dropped[2]),
+              static_cast<unsigned long long>(loss.tpdo1_dropped[3]),
+              static_cast<unsigned long long>(loss.rpdo_dropped[1]),
+              static_cast<unsigned long long>(loss.rpdo_dropped[2]),
+              static_cast<unsigned long long>(loss.rpdo_dropped[3]),
+              static_cast<unsigned long long>(loss.controller_heartbeat_dropped));
+}
+
+}  // namespace
+}  // namespace hip::canopen

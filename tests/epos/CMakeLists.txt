@@ -1,0 +1,34 @@
+# tests/epos: the EPOS4 emulator from the bus side (SDO, NMT, heartbeat, EMCY, PDO, CiA 402,
+# modes, faults), its EDS export and a fuzz target for the frame handlers.
+add_executable(test_epos
+  test_sdo_server.cpp
+  test_cia402_device.cpp
+  test_pdo.cpp
+  test_nmt_heartbeat.cpp
+  test_faults.cpp
+  test_modes.cpp
+  test_eds_export.cpp
+)
+hip_target(test_epos)
+target_link_libraries(test_epos PRIVATE hip_epos fmt::fmt GTest::gtest_main)
+gtest_discover_tests(test_epos DISCOVERY_TIMEOUT 60 TEST_PREFIX "epos.")
+
+if(TARGET epos-sim)
+  add_test(NAME epos.eds_parses
+           COMMAND bash -c "\"$<TARGET_FILE:epos-sim>\" --write-eds \"${CMAKE_CURRENT_BINARY_DIR}/epos4_emulator.eds\" && \"${HIP_PYTHON}\" \"${CMAKE_CURRENT_SOURCE_DIR}/check_eds.py\" \"${CMAKE_CURRENT_BINARY_DIR}/epos4_emulator.eds\"")
+  add_test(NAME epos.sim_cli_rejects_bad_arguments
+           COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/check_epos_sim_cli.sh" "$<TARGET_FILE:epos-sim>")
+endif()
+
+# Fuzz target: a deterministic driver for g++ (short by default, long under the label), and
+# libFuzzer with sanitizers when clang++ is installed (label long).
+add_executable(fuzz_epos_frames fuzz_epos_frames.cpp fuzz_driver.cpp)
+hip_target(fuzz_epos_frames)
+target_link_libraries(fuzz_epos_frames PRIVATE hip_epos)
+add_test(NAME epos.fuzz_frames_short COMMAND fuzz_epos_frames 20000 1)
+add_test(NAME epos.fuzz_frames_long COMMAND fuzz_epos_frames 2000000 7)
+set_tests_properties(epos.fuzz_frames_long PROPERTIES LABELS long TIMEOUT 3600)
+add_test(NAME epos.fuzz_frames_libfuzzer
+         COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/run_clang_fuzzer.sh" "${PROJECT_SOURCE_DIR}"
+                 "${CMAKE_CURRENT_BINARY_DIR}/libfuzzer" 2000000)
+set_tests_properties(epos.fuzz_frames_libfuzzer PROPERTIES LABELS long SKIP_RETURN_CODE 77 TIMEOUT 3600)

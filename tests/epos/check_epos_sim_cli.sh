@@ -1,0 +1,36 @@
+#!/usr/bin/env bash
+# tests/epos/check_epos_sim_cli.sh: epos-sim's command line: each bad argument gives exactly one
+# line on stderr and a non-zero exit; a run on a virtual bus stops cleanly on SIGINT and SIGTERM.
+set -u
+sim="$1"
+status=0
+expect_fail() {  # expect_fail CODE PATTERN ARGS...
+  local code="$1" pattern="$2"; shift 2
+  local err rc
+  err=$("$sim" "$@" 2>&1 >/dev/null); rc=$?
+  if [ "$rc" -ne "$code" ] || [ "$(printf '%s\n' "$err" | wc -l)" -ne 1 ] || ! grep -q -- "$pattern" <<<"$err"; then
+    echo "FAIL: epos-sim $* -> rc $rc, stderr: $err"; status=1
+  fi
+}
+expect_fail 2 "--bus is required"
+expect_fail 2 "'0' is not a node id" --bus virtual:x --nodes 0
+expect_fail 2 "'128' is not a node id" --bus virtual:x --nodes 1,128
+expect_fail 2 "'a' is not a node id" --bus virtual:x --nodes 1,a
+expect_fail 2 "node 2 given twice" --bus virtual:x --nodes 2,2
+expect_fail 2 "''" --bus virtual:x --nodes 1,
+expect_fail 2 "frobnicate" --bus virtual:x --frobnicate
+expect_fail 1 "bogus" --bus bogus:thing
+expect_fail 1 "cannot write EDS" --write-eds /nonexistent/dir/x.eds
+for sig in INT TERM; do
+  "$sim" --bus virtual:cli --nodes 1,2 2>/tmp/epos_sim_cli.$$ &
+  pid=$!
+  sleep 0.5
+  kill -s "$sig" "$pid"
+  wait "$pid"; rc=$?
+  if [ "$rc" -ne 0 ] || ! grep -q "stopped after" /tmp/epos_sim_cli.$$; then
+    echo "FAIL: SIG$sig -> rc $rc: $(cat /tmp/epos_sim_cli.$$)"; status=1
+  fi
+  rm -f /tmp/epos_sim_cli.$$
+done
+[ $status -eq 0 ] && echo "epos-sim CLI: OK"
+exit $status

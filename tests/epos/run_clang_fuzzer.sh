@@ -1,0 +1,15 @@
+#!/usr/bin/env bash
+# tests/epos/run_clang_fuzzer.sh: builds the frame fuzz target with clang++ -fsanitize=fuzzer
+# (libFuzzer, plus ASan/UBSan) straight from the sources and runs it for RUNS inputs.
+# Usage: run_clang_fuzzer.sh SOURCE_DIR WORK_DIR RUNS. Skips (exit 77) when clang++ is absent.
+set -euo pipefail
+src="$1"; work="$2"; runs="$3"
+command -v clang++ >/dev/null || { echo "clang++ not found: skipped"; exit 77; }
+mkdir -p "$work/corpus"
+sources=(object_dictionary od_table sdo_server pdo_engine error_manager power_state_machine
+         motion_cascade epos4_drive)
+files=()
+for s in "${sources[@]}"; do files+=("$src/sim/epos/$s.cpp"); done
+clang++ -std=c++20 -O1 -g -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined \
+  -I"$src" "${files[@]}" "$src/tests/epos/fuzz_epos_frames.cpp" -o "$work/fuzz_epos_frames"
+"$work/fuzz_epos_frames" -runs="$runs" -seed=1 -max_len=512 "$work/corpus"

@@ -1,0 +1,42 @@
+// tests/epos/test_eds_export.cpp: the EDS is generated from the drive's own table: every entry
+// appears with its type, access, mapping flag and default; the Python check (check_eds.py, run as
+// its own ctest) parses the written file like a CANopen tool.
+#include <gtest/gtest.h>
+
+#include <fmt/format.h>
+
+#include <string>
+
+#include "sim/epos/eds_writer.hpp"
+#include "sim/epos/object_dictionary.hpp"
+
+namespace hip::sim::epos {
+namespace {
+
+std::string section_of(const std::string& eds, const std::string& name) {
+  const auto at = eds.find("[" + name + "]\n");
+  if (at == std::string::npos) return {};
+  const auto end = eds.find("\n\n", at);
+  return eds.substr(at, end - at);
+}
+
+TEST(EposEds, EveryEntryIsDescribed) {
+  const std::string eds = write_eds();
+  for (const Entry& e : epos4_entries()) {
+    const std::string name = e.kind == ObjectKind::kVar ? fmt::format("{:04X}", e.index)
+                                                        : fmt::format("{:04X}sub{:X}", e.index, e.sub);
+    const std::string s = section_of(eds, name);
+    ASSERT_FALSE(s.empty()) << name;
+    EXPECT_NE(s.find(fmt::format("DataType=0x{:04X}", static_cast<unsigned>(e.type))), std::string::npos) << name;
+    EXPECT_NE(s.find(fmt::format("PDOMapping={}", e.pdo_mappable ? 1 : 0)), std::string::npos) << name;
+  }
+  EXPECT_NE(section_of(eds, "1800sub1").find("DefaultValue=$NODEID+0x40000180"), std::string::npos);
+  EXPECT_NE(section_of(eds, "6041").find("AccessType=ro"), std::string::npos);
+  EXPECT_NE(section_of(eds, "6040").find("AccessType=rw"), std::string::npos);
+  EXPECT_NE(section_of(eds, "1005").find("AccessType=const"), std::string::npos);
+  EXPECT_NE(section_of(eds, "605A").find("LowLimit=0\nHighLimit=8"), std::string::npos);
+  EXPECT_TRUE(section_of(eds, "1006").empty());
+}
+
+}  // namespace
+}  // namespace hip::sim::epos

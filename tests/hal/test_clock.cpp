@@ -1,0 +1,76 @@
+// tests/hal/test_clock.cpp: the Linux monotonic clock and the absolute-deadline ticker (index,
+// scheduled times without drift, lateness, missed periods after an overrun), and the lockstep
+// ManualTicker. Timing assertions are one-sided and loose: they check the mechanism, not speed.
+#include <gtest/gtest.h>
+
+#include <thread>
+
+#include "hal/linux/monotonic_clock.hpp"
+#include "hal/manual_ticker.hpp"
+
+namespace hip::hal {
+namespace {
+
+TEST(HalClock, MonotonicClockAdvancesAndSleepsToAbsoluteDeadlines) {
+  const MonotonicClock& c = monotonic_clock();
+  const Nanos t0 = c.now();
+  EXPECT_GT(t0, 0);
+  sleep_until(t0 + 2'000'000);
+  EXPECT_GE(c.now(), t0 + 2'000'000);
+  sleep_until(t0);  // a past deadline returns at once
+  const Nanos off = realtime_offset();
+  EXPECT_GT(off + c.now(), Nanos{1'600'000'000} * 1'000'000'000);  // wall clock after 2020
+}
+
+TEST(HalClock, TickerKeepsAbsoluteScheduleAndReportsLateness) {
+  const Nanos period = 2'000'000;
+  const Nanos start = monotonic_clock().now();
+  PeriodicTicker t(period, start);
+  for (std::uint64_t k = 1; k <= 5; ++k) {
+    const Tick tick = t.wait_next();
+    EXPECT_EQ(tick.index, k);
+    EXPECT_EQ(tick.scheduled, start + static_cast<Nanos>(k) * period);  // no drift
+    EXPECT_GE(tick.woke, tick.scheduled);
+    EXPECT_EQ(tick.late, tick.woke - tick.scheduled);
+    EXPECT_EQ(tick.missed, 0u);
+  }
+  EXPECT_EQ(t.stats().ticks, 5u);
+  EXPECT_GE(t.stats().max_late, 0);
+}
+
+TEST(HalClock, TickerSkipsPeriodsAfterAnOverrun) {
+  const Nanos period = 1'000'000;
+  PeriodicTicker t(period);
+  t.wait_next();
+  sleep_until(monotonic_clock().now() + 5 * period + period / 2);  // the "cycle" overran
+  const Tick tick = t.wait_next();
+  EXPECT_GE(tick.missed, 4u);
+  EXPECT_EQ(tick.index, 2u + tick.missed);
+  EXPECT_LT(tick.late, period);  // reported against the latest passed deadline
+  const Tick next = t.wait_next();
+  EXPECT_EQ(next.index, tick.index + 1);
+  EXPECT_EQ(t.stats().missed, tick.missed + next.missed);
+}
+
+TEST(HalClock, ManualTickerMovesVirtualTime) {
+  ManualClock clock(100);
+  ManualTicker t(clock, 1'000);
+  Tick a = t.wait_next();
+  EXPECT_EQ(a.index, 1u);
+  EXPECT_EQ(clock.now(), 1'100);
+  EXPECT_EQ(a.late, 0);
+  clock.advance(2'500);  // the step took 2.5 periods
+  Tick b = t.wait_next();
+  // now 3'600: the deadline at 2'100 was skipped, the one at 3'100 is served 500 late
+  EXPECT_EQ(b.missed, 1u);
+  EXPECT_EQ(b.index, 3u);
+  EXPECT_EQ(b.scheduled, 3'100);
+  EXPECT_EQ(b.late, 500);
+  EXPECT_EQ(clock.now(), 3'600);
+  Tick c = t.wait_next();
+  EXPECT_EQ(c.index, 4u);
+  EXPECT_EQ(clock.now(), 4'100);
+}
+
+}  // namespace
+}  // namespace hip::hal

@@ -1,0 +1,8 @@
+# tests/host_tools: hipctl run as a user runs it (exit codes, printed output, files written).
+add_executable(test_hipctl_model test_hipctl_model.cpp)
+hip_target(test_hipctl_model)
+target_link_libraries(test_hipctl_model PRIVATE GTest::gtest_main hip_model)
+target_include_directories(test_hipctl_model PRIVATE ${PROJECT_SOURCE_DIR})
+target_compile_definitions(test_hipctl_model PRIVATE HIPCTL_PATH="$<TARGET_FILE:hipctl>")
+add_dependencies(test_hipctl_model hipctl)
+gtest_discover_tests(test_hipctl_model TEST_PREFIX "host_tools." DISCOVERY_TIMEOUT 60)

@@ -1,0 +1,115 @@
+// tests/host_tools/test_hipctl_model.cpp: hipctl's calculators (ik, fk, jacobian, torque) run as
+// a user runs them: the printed numbers agree with the model, the JSON has the documented shape,
+// and every kind of bad input gives one line on stderr and exit code 2.
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <regex>
+#include <sstream>
+#include <vector>
+
+#include "firmware/model/jacobian.hpp"
+#include "firmware/model/kinematics.hpp"
+#include "tests/host_tools/run_command.hpp"
+
+namespace {
+
+using hip::test::run_command;
+const std::string kHipctl = HIPCTL_PATH;
+
+std::vector<double> numbers_in(const std::string& s) {
+  static const std::regex num(R"([-+]?[0-9]*\.?[0-9]+(?:[eE][-+]?[0-9]+)?)");
+  std::vector<double> out;
+  for (auto it = std::sregex_iterator(s.begin(), s.end(), num); it != std::sregex_iterator(); ++it)
+    out.push_back(std::stod(it->str()));
+  return out;
+}
+
+int line_count(const std::string& s) {
+  int n = 0;
+  for (char c : s) n += (c == '\n');
+  return n;
+}
+
+TEST(HipctlModel, IkJsonMatchesModelAndFkInvertsIt) {
+  const auto ik = run_command(kHipctl + " ik --json 0.1 -0.2 0.3");
+  ASSERT_EQ(ik.exit_code, 0) << ik.err;
+  EXPECT_TRUE(ik.out.starts_with("{\"theta\": [")) << ik.out;
+  const auto theta = numbers_in(ik.out);
+  ASSERT_EQ(theta.size(), 3u);
+  const auto model_ik = hip::model::inverse_kinematics<double>({0.1, -0.2, 0.3});
+  for (int i = 0; i < 3; ++i) EXPECT_DOUBLE_EQ(theta[i], model_ik.theta(i));
+
+  std::ostringstream cmd;
+  cmd.precision(17);
+  cmd << kHipctl << " fk --json " << theta[0] << " " << theta[1] << " " << theta[2];
+  const auto fk = run_command(cmd.str());
+  ASSERT_EQ(fk.exit_code, 0) << fk.err;
+  EXPECT_TRUE(fk.out.starts_with("{\"q\": [")) << fk.out;
+  const auto q = numbers_in(fk.out);
+  ASSERT_EQ(q.size(), 3u);
+  EXPECT_NEAR(q[0], 0.1, 1e-12);
+  EXPECT_NEAR(q[1], -0.2, 1e-12);
+  EXPECT_NEAR(q[2], 0.3, 1e-12);
+}
+
+TEST(HipctlModel, DegreesInAndOut) {
+  const auto r = run_command(kHipctl + " ik --deg --json 10,20,-30");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto theta = numbers_in(r.out);
+  const double d = M_PI / 180.0;
+  const auto m = hip::model::inverse_kinematics<double>({10 * d, 20 * d, -30 * d});
+  for (int i = 0; i < 3; ++i) EXPECT_NEAR(theta[i], m.theta(i) / d, 1e-12);
+  EXPECT_NEAR(theta[2], -10.0, 1e-12);  // theta_3 = -alpha exactly (paper eq. 1)
+}
+
+TEST(HipctlModel, JacobianJsonIsRowMajorJ) {
+  const auto r = run_command(kHipctl + " jacobian --json 0.2 0.1 -0.15");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_TRUE(r.out.starts_with("{\"J\": [[")) << r.out;
+  const auto v = numbers_in(r.out);
+  ASSERT_GE(v.size(), 9u);
+  const hip::model::Vec3<double> q(0.2, 0.1, -0.15);
+  const auto jac = hip::model::jacobians(hip::model::inverse_kinematics(q).theta, q);
+  for (int r2 = 0; r2 < 3; ++r2)
+    for (int c = 0; c < 3; ++c) EXPECT_NEAR(v[3 * r2 + c], jac.J(r2, c), 1e-14);
+}
+
+TEST(HipctlModel, BadInputIsOneLineAndExitTwo) {
+  const std::vector<std::string> bad = {
+      " ik a b c",                          // non-number
+      " ik 0.1 0.2",                        // too few values
+      " ik 0 1.5707963267948966 0",         // singular pose: S_3 parallel to N_3
+      " fk 0.1 0.2 nan",                    // not finite
+      " torque --csv /tmp/x.csv --params /nonexistent/params.toml",  // missing file
+      " torque --trajectory circle --csv /tmp/x.csv",               // unknown trajectory
+  };
+  for (const auto& args : bad) {
+    const auto r = run_command(kHipctl + args);
+    EXPECT_EQ(r.exit_code, 2) << args << ": " << r.err;
+    EXPECT_EQ(line_count(r.err), 1) << args << ": " << r.err;
+    EXPECT_TRUE(r.err.starts_with("hipctl: error: ")) << args << ": " << r.err;
+  }
+}
+
+TEST(HipctlModel, TorqueCsvHasDocumentedColumnsAndOneMillisecondRows) {
+  const std::string csv = ::testing::TempDir() + "/hipctl_torque_" + std::to_string(::getpid()) + ".csv";
+  const auto r = run_command(kHipctl + " torque --trajectory paper --csv " + csv);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const std::string text = hip::test::slurp(csv);
+  std::istringstream in(text);
+  std::string header;
+  std::getline(in, header);
+  for (const char* col : {"t", "alpha", "beta", "gamma", "theta1", "theta3", "dtheta1", "ddtheta3",
+                          "tau1", "tau2", "tau3"}) {
+    EXPECT_NE(header.find(col), std::string::npos) << col;
+  }
+  EXPECT_EQ(line_count(text), 8002);  // header + t = 0, 0.001, ..., 8.000
+  std::string row;
+  std::getline(in, row);
+  std::getline(in, row);
+  EXPECT_TRUE(row.starts_with("0.001000,")) << row;
+  std::remove(csv.c_str());
+}
+
+}  // namespace

@@ -1,0 +1,66 @@
+# tests/mcu: the STM32F405 port. Label 'mcu', part of the default run.
+#   mcu.<Suite>.<test>          host unit tests of the port's pure parts (bit timing, filters,
+#                               mailbox words, ESR, ring, clock plan)
+#   mcu.image_size              flash/RAM use of the image against the limits, cycle stack frames
+#   mcu.no_heap_link_fails      an image that calls malloc/new must fail to link
+#   mcu.qemu_selftest           boots the self-test image in QEMU netduinoplus2 (-icount shift=0),
+#                               prints instructions_per_cycle, checks it is under 50,000
+#   mcu.selftest_matches_host   the QEMU run's records against the same self-test in double
+# The image is cross-built from this (host) build as an external project, so `cmake --build`
+# builds it too. Release (-O3): -Os makes the cycle ~5x longer (Eigen's small functions stop being
+# inlined: 47,000 vs 9,800 instructions per cycle), for 4 KB of flash saved.
+find_package(Threads REQUIRED)
+
+add_executable(mcu_port_test mcu_port_test.cpp)
+target_include_directories(mcu_port_test PRIVATE ${PROJECT_SOURCE_DIR})
+target_link_libraries(mcu_port_test PRIVATE hip_hal GTest::gtest_main Threads::Threads)
+hip_target(mcu_port_test)
+gtest_discover_tests(mcu_port_test TEST_PREFIX "mcu." DISCOVERY_TIMEOUT 60 PROPERTIES LABELS mcu)
+
+add_executable(mcu_selftest_compare mcu_selftest_compare.cpp)
+target_include_directories(mcu_selftest_compare PRIVATE ${PROJECT_SOURCE_DIR})
+target_link_libraries(mcu_selftest_compare PRIVATE hip_model Eigen3::Eigen GTest::gtest)
+hip_target(mcu_selftest_compare)
+
+find_program(HIP_ARM_GXX arm-none-eabi-g++)
+find_program(HIP_ARM_SIZE arm-none-eabi-size)
+find_program(HIP_QEMU_ARM qemu-system-arm)
+if(NOT HIP_ARM_GXX OR NOT HIP_ARM_SIZE OR NOT HIP_QEMU_ARM)
+  # Fail loudly rather than skip: the evidence must not silently disappear from the run.
+  add_test(NAME mcu.toolchain_present
+           COMMAND ${CMAKE_COMMAND} -E echo "arm-none-eabi-g++/size or qemu-system-arm not found: run scripts/setup")
+  set_tests_properties(mcu.toolchain_present PROPERTIES LABELS mcu WILL_FAIL ON)
+  return()
+endif()
+
+include(ExternalProject)
+set(HIP_MCU_BUILD_DIR ${CMAKE_BINARY_DIR}/stm32f405)
+set(HIP_MCU_IMAGE ${HIP_MCU_BUILD_DIR}/firmware/port/stm32f405/hip_stm32f405_selftest.elf)
+ExternalProject_Add(hip_stm32f405_image
+  SOURCE_DIR ${PROJECT_SOURCE_DIR}
+  BINARY_DIR ${HIP_MCU_BUILD_DIR}
+  CMAKE_ARGS -DCMAKE_TOOLCHAIN_FILE=${PROJECT_SOURCE_DIR}/cmake/arm-none-eabi.cmake
+             -DCMAKE_BUILD_TYPE=Release
+  BUILD_COMMAND ${CMAKE_COMMAND} --build ${HIP_MCU_BUILD_DIR} --target hip_stm32f405_selftest
+  BUILD_BYPRODUCTS ${HIP_MCU_IMAGE}
+  INSTALL_COMMAND ""
+  BUILD_ALWAYS ON)
+
+add_test(NAME mcu.image_size
+         COMMAND ${HIP_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/check_image.py ${HIP_ARM_SIZE}
+                 ${HIP_MCU_IMAGE} ${HIP_MCU_BUILD_DIR}/firmware/port/stm32f405
+                 --flash-limit 262144 --ram-limit 65536)
+add_test(NAME mcu.no_heap_link_fails
+         COMMAND ${CMAKE_COMMAND} -DBUILD_DIR=${HIP_MCU_BUILD_DIR}
+                 -P ${CMAKE_CURRENT_SOURCE_DIR}/expect_link_failure.cmake)
+set(HIP_MCU_LOG ${CMAKE_CURRENT_BINARY_DIR}/qemu_selftest.log)
+add_test(NAME mcu.qemu_selftest
+         COMMAND ${HIP_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/run_qemu.py ${HIP_QEMU_ARM}
+                 ${HIP_MCU_IMAGE} ${HIP_MCU_LOG} --timeout 90 --max-instructions 50000)
+add_test(NAME mcu.selftest_matches_host COMMAND mcu_selftest_compare ${HIP_MCU_LOG})
+set_tests_properties(mcu.image_size mcu.no_heap_link_fails mcu.qemu_selftest
+                     mcu.selftest_matches_host PROPERTIES LABELS mcu TIMEOUT 120)
+set_tests_properties(mcu.qemu_selftest PROPERTIES FIXTURES_SETUP mcu_qemu_log)
+set_tests_properties(mcu.selftest_matches_host PROPERTIES FIXTURES_REQUIRED mcu_qemu_log)
+# The heap probe builds in the same cross tree as the image: never at the same time.
+set_tests_properties(mcu.no_heap_link_fails PROPERTIES RESOURCE_LOCK hip_stm32f405_build)

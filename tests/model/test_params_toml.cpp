@@ -1,0 +1,121 @@
+// tests/model/test_params_toml.cpp: the TOML parameter files load to exactly the compiled-in
+// defaults, round-trip bit-exactly, and every bad input fails with one line naming file, key
+// and problem.
+#include <fstream>
+#include <stdexcept>
+#include <string>
+
+#include <gtest/gtest.h>
+
+#include "firmware/model/default_parameters.hpp"
+#include "firmware/model/params_toml.hpp"
+#include "model_test_fixtures.hpp"
+
+namespace hip::model {
+namespace {
+
+const std::string kConfigDir = HIP_CONFIG_DIR;
+
+TEST(ParamsToml, DefaultFileIsExactlyTheCompiledInDefaults) {
+  EXPECT_TRUE(identical(load_parameters(kConfigDir + "/default.toml"), default_parameters<double>()));
+}
+
+TEST(ParamsToml, LegPayloadFileIsExactlyLegPayloadParameters) {
+  EXPECT_TRUE(identical(load_parameters(kConfigDir + "/leg_payload.toml"), leg_payload_parameters<double>()));
+}
+
+TEST(ParamsToml, ToTomlRoundTripsBitExactly) {
+  for (const Parameters<double>& p : {default_parameters<double>(), leg_payload_parameters<double>(),
+                                      test::rich_parameters()}) {
+    EXPECT_TRUE(identical(parse_parameters(to_toml(p), "roundtrip"), p));
+  }
+  Parameters<double> changed = default_parameters<double>();
+  changed.drive[1].coulomb = std::nextafter(changed.drive[1].coulomb, 1.0);
+  EXPECT_FALSE(identical(changed, default_parameters<double>()));
+}
+
+TEST(ParamsToml, MissingKeysKeepTheDefaults) {
+  const Parameters<double> p = parse_parameters(
+      "[payload]\nmass = 2\ncom = [0, 0, -0.1]\ninertia = [[0.01, 0, 0], [0, 0.01, 0], [0, 0, 0.002]]\n",
+      "payload_only.toml");
+  Parameters<double> expect = default_parameters<double>();
+  expect.payload.mass = 2.0;
+  expect.payload.com = Vec3<double>(0, 0, -0.1);
+  expect.payload.inertia = Vec3<double>(0.01, 0.01, 0.002).asDiagonal();
+  EXPECT_TRUE(identical(p, expect));
+  EXPECT_TRUE(identical(parse_parameters("", "empty.toml"), default_parameters<double>()));
+}
+
+std::string error_of(const std::string& text) {
+  try {
+    parse_parameters(text, "bad.toml");
+  } catch (const std::runtime_error& e) {
+    return e.what();
+  }
+  return "no error";
+}
+
+TEST(ParamsToml, MissingFileNamesTheFile) {
+  try {
+    load_parameters("/nonexistent/dir/params.toml");
+    FAIL() << "no exception";
+  } catch (const std::runtime_error& e) {
+    EXPECT_EQ(std::string(e.what()), "/nonexistent/dir/params.toml: cannot open parameter file");
+  }
+}
+
+TEST(ParamsToml, SyntaxErrorGivesLineAndColumn) {
+  const std::string msg = error_of("current_limit = 15\n[motor]\nresistance = = 0.3\n");
+  EXPECT_EQ(msg.rfind("bad.toml:3:", 0), 0u) << msg;
+  EXPECT_NE(msg.find("TOML syntax error"), std::string::npos) << msg;
+  EXPECT_EQ(msg.find('\n'), std::string::npos) << msg;
+}
+
+TEST(ParamsToml, FileSyntaxErrorNamesTheFile) {
+  const std::string path = ::testing::TempDir() + "/model_bad_syntax.toml";
+  std::ofstream(path) << "[payload\nmass = 1\n";
+  try {
+    load_parameters(path);
+    FAIL() << "no exception";
+  } catch (const std::runtime_error& e) {
+    EXPECT_EQ(std::string(e.what()).rfind(path + ":1:", 0), 0u) << e.what();
+  }
+}
+
+TEST(ParamsToml, WrongTypeNamesKeyAndTypes) {
+  EXPECT_EQ(error_of("[payload]\nmass = \"heavy\"\n"), "bad.toml: payload.mass: expected a number, got a string");
+  EXPECT_EQ(error_of("gravity = 9.81\n"), "bad.toml: gravity: expected an array of 3, got a float");
+  EXPECT_EQ(error_of("gravity = [0, 0]\n"), "bad.toml: gravity: expected 3 elements, got 2");
+  EXPECT_EQ(error_of("motor = 3\n"), "bad.toml: motor: expected a table, got an integer");
+  EXPECT_EQ(error_of("[encoder]\ncounts_per_turn = 4096.0\n"),
+            "bad.toml: encoder.counts_per_turn: expected an integer, got a float");
+  EXPECT_EQ(error_of("[platform]\ninertia = [[1, 0, 0], [0, 1, 0], [0, 0, true]]\n"),
+            "bad.toml: platform.inertia[2][2]: expected a number, got a boolean");
+  EXPECT_EQ(error_of("current_limit = nan\n"), "bad.toml: current_limit: must be finite");
+}
+
+TEST(ParamsToml, UnknownKeysAreRejected) {
+  EXPECT_EQ(error_of("[payload]\nmas = 2\n"), "bad.toml: payload.mas: unknown key");
+  EXPECT_EQ(error_of("supply_votage = 24\n"), "bad.toml: supply_votage: unknown key");
+  EXPECT_EQ(error_of("[drive_4]\ngear_ratio = 2\n"), "bad.toml: drive_4: unknown key");
+}
+
+TEST(ParamsToml, NonPhysicalValuesAreRejected) {
+  EXPECT_EQ(error_of("[distal_2]\nmass = 0\n"), "bad.toml: distal_2.mass: must be positive (got 0.0)");
+  EXPECT_EQ(error_of("[payload]\nmass = -1\n"), "bad.toml: payload.mass: must not be negative (got -1.0)");
+  EXPECT_EQ(error_of("[platform]\ninertia = [[1, 0.1, 0], [0, 1, 0], [0, 0, 1]]\n"),
+            "bad.toml: platform.inertia: not symmetric");
+  EXPECT_EQ(error_of("[platform]\ninertia = [[1, 0, 0], [0, 1, 0], [0, 0, -1]]\n").rfind(
+                "bad.toml: platform.inertia: not positive definite", 0),
+            0u);
+  EXPECT_EQ(error_of("[platform]\ninertia = [[1, 0, 0], [0, 1, 0], [0, 0, 3]]\n"),
+            "bad.toml: platform.inertia: principal moments violate I1 + I2 >= I3 (no real body has them)");
+  EXPECT_EQ(error_of("[payload]\nmass = 2\n").rfind("bad.toml: payload.inertia: not positive definite", 0), 0u);
+  EXPECT_EQ(error_of("[drive_1]\ngear_efficiency = 1.2\n"), "bad.toml: drive_1.gear_efficiency: must be at most 1");
+  EXPECT_EQ(error_of("[geometry]\nl3 = -0.18\n"), "bad.toml: geometry.l3: must be positive (got -0.18)");
+  EXPECT_EQ(error_of("[encoder]\ncounts_per_turn = 0\n"),
+            "bad.toml: encoder.counts_per_turn: must be a positive integer (got 0)");
+}
+
+}  // namespace
+}  // namespace hip::model
