@@ -71,7 +71,13 @@ void CanopenMaster::handle_frame(const hal::CanFrame& f, hal::Nanos now) noexcep
   for (std::size_t i = 0; i < count_; ++i) {
     Slot& s = slots_[i];
     const NodeId n = s.setup.node;
-    if (s.sdo.process(f, now)) return;
+    if (f.id == cob::kSdoTx + n) {
+      // One request is outstanding at a time, so one answer; a second one before end_cycle is
+      // stray and overwrites (the client then sees a protocol error, as it should).
+      s.sdo_rx = f;
+      s.sdo_rx_pending = true;
+      return;
+    }
     if (const auto ev = s.heartbeat.process(f, now)) {
       s.fb.nmt = s.heartbeat.state();
       s.fb.heartbeat_missed = s.heartbeat.missed();
@@ -253,8 +259,16 @@ void CanopenMaster::send_cyclic(Slot& s, hal::Nanos now) noexcept {
   }
 }
 
-void CanopenMaster::startup_step(Slot& s, std::size_t i, hal::Nanos now) noexcept {
+void CanopenMaster::serve_sdo(Slot& s, hal::Nanos now) noexcept {
+  if (s.sdo_rx_pending) {
+    s.sdo_rx_pending = false;
+    (void)s.sdo.process(s.sdo_rx, now);
+  }
   s.sdo.poll(now);
+}
+
+void CanopenMaster::startup_step(Slot& s, std::size_t i, hal::Nanos now) noexcept {
+  serve_sdo(s, now);
   switch (s.boot) {
     case Boot::kWaiting:
       if (s.bootup_seen) {
@@ -322,7 +336,7 @@ void CanopenMaster::end_cycle(hal::Nanos now) noexcept {
   for (std::size_t i = 0; i < count_; ++i) {
     if (slots_[i].boot == Boot::kStarted) send_cyclic(slots_[i], now);
   }
-  for (std::size_t i = 0; i < count_; ++i) slots_[i].sdo.poll(now);  // service SDO, after PDOs
+  for (std::size_t i = 0; i < count_; ++i) serve_sdo(slots_[i], now);  // service SDO, after PDOs
   for (std::size_t i = 0; i < count_; ++i) slots_[i].fb.error = slots_[i].cia402.error();
 }
 

@@ -32,6 +32,8 @@
 // collect deadline; tpdo_missed counts every cycle where it did not, tpdo_late those that came
 // after the deadline. A missing TPDO is never reused silently: theta keeps its last value but
 // fresh is false. Statusword changes arrive event-driven (TPDO2) and are applied when received.
+// SDO answers are held and served in end_cycle, after the RPDOs: an SDO exchange never queues a
+// frame ahead of the cyclic ones (DESIGN.md section 2, step 5).
 #pragma once
 
 #include <array>
@@ -201,12 +203,15 @@ class CanopenMaster {
     bool expect_tpdo = false;  // a SYNC went out that this drive must answer
     hal::Nanos last_status_frame = 0;
     bool status_frame_seen = false;
+    hal::CanFrame sdo_rx{};     // SDO answer held until end_cycle: SDO runs after the PDOs
+    bool sdo_rx_pending = false;
   };
 
   void fail(MasterError e, std::size_t drive) noexcept;
   void drain(hal::Nanos now, bool late) noexcept;
   void startup_step(Slot& s, std::size_t i, hal::Nanos now) noexcept;
   void send_cyclic(Slot& s, hal::Nanos now) noexcept;
+  void serve_sdo(Slot& s, hal::Nanos now) noexcept;
   bool send(const hal::CanFrame& f) noexcept;
 
   hal::CanBus* bus_;

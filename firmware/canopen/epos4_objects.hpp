@@ -62,6 +62,8 @@ inline constexpr ObjectAddress kTorqueActual{0x6077, 0};         // per mille of
 inline constexpr ObjectAddress kTargetPosition{0x607A, 0};       // counts
 inline constexpr ObjectAddress kMaxMotorSpeed{0x6080, 0};        // rpm
 inline constexpr ObjectAddress kQuickStopDeceleration{0x6085, 0};  // rpm/s
+inline constexpr ObjectAddress kProfileDeceleration{0x6084, 0};    // rpm/s (slow-down ramp)
+inline constexpr ObjectAddress kVelocityOffset{0x60B1, 0};         // rpm
 inline constexpr ObjectAddress kTorqueOffset{0x60B2, 0};         // per mille
 inline constexpr ObjectAddress kInterpolationPeriodValue{0x60C2, 1};
 inline constexpr ObjectAddress kInterpolationPeriodIndex{0x60C2, 2};  // 10^index s

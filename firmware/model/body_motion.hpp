@@ -66,8 +66,7 @@ Mat3<S> frame_from_axes(const Vec3<S>& u, const Vec3<S>& v) {
 }
 
 template <typename S>
-BodyMotions<S> body_motions(const Vec3<S>& theta, const Vec3<S>& q, const Vec3<S>& thetadot) {
-  const ConstraintGradients<S> g = constraint_gradients(theta, q);
+BodyMotions<S> body_motions_from(const ConstraintGradients<S>& g, const Vec3<S>& thetadot) {
   const Mat3<S> m_inv = g.m.inverse();
   const Mat3<S> w_platform = -m_inv * g.a_diag.asDiagonal();
   const Vec3<S> omega_p = w_platform * thetadot;
@@ -75,7 +74,7 @@ BodyMotions<S> body_motions(const Vec3<S>& theta, const Vec3<S>& q, const Vec3<S
 
   BodyMotions<S> out;
   BodyMotion<S>& platform = out.body[kPlatform];
-  platform.rotation = rotation(q);
+  platform.rotation = g.r;
   platform.w = w_platform;
   platform.omega = omega_p;
   platform.alpha0 = alpha0_p;
@@ -99,6 +98,11 @@ BodyMotions<S> body_motions(const Vec3<S>& theta, const Vec3<S>& q, const Vec3<S
     dist.alpha0 = pdot * p.dot(omega_p) + p * (pdot.dot(omega_p) + p.dot(alpha0_p));
   }
   return out;
+}
+
+template <typename S>
+BodyMotions<S> body_motions(const Vec3<S>& theta, const Vec3<S>& q, const Vec3<S>& thetadot) {
+  return body_motions_from(constraint_gradients(theta, q), thetadot);
 }
 
 }  // namespace hip::model

@@ -36,6 +36,10 @@
 // Encoder MR type L 1024 CPT: 4096 counts/turn. Supply 24 V. Current limit: 15 A, the EPOS4
 // output current limit default (3001:02) and its peak rating; continuous duty is bounded by the
 // motor's 6 A nominal current (thermal model elsewhere). Gravity 9.81 m/s^2 along -z of the base.
+// Along eq. 36 these bodies need at most 24.6 N mm without gravity, the order of the paper's
+// 30.15 N mm, but 283.7 N mm with it (the links' centres of mass sit 50-150 mm from O): peak
+// motor torque 287 mN m exceeds the RE 40's nominal 181 mN m, within the 453 mN m the current
+// limit allows; RMS 155 mN m (tests/model/test_sizing.cpp).
 #pragma once
 
 #include <cstddef>
@@ -141,8 +145,8 @@ inline constexpr std::size_t kLegGearOption = 2;  // 12:1, two stages (sizing be
 // cycle (gear loss, rotor and gear inertia, friction included) must not exceed the motor's
 // nominal torque, so the cycle can run continuously and the current limit (2.5 x nominal) is
 // left as headroom for the feedback. Direct drive fails (0.86 N m > 0.181), GP 42 C 4.3:1
-// (eta 0.9) fails (~0.225 N m); 12:1 with two stages (eta 0.81) is the smallest catalogue ratio
-// that passes (~0.093 N m, 51 % of nominal), at 16 rad/s motor speed peak, far below 7580 rpm.
+// (eta 0.9) fails (0.225 N m); 12:1 with two stages (eta 0.81) is the smallest catalogue ratio
+// that passes (0.092 N m, 51 % of nominal), at 16 rad/s motor speed peak, far below 7580 rpm.
 template <typename S>
 Parameters<S> leg_payload_parameters() {
   Parameters<S> p = default_parameters<S>();

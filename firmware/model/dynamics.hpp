@@ -63,9 +63,9 @@ BodyDynamics<S> body_dynamics(const Parameters<S>& p, int b, const BodyMotion<S>
 
 // Rigid-body torque dual to theta (link side, no motor or friction): the inverse dynamics.
 template <typename S>
-Vec3<S> link_torques(const Parameters<S>& p, const Vec3<S>& theta, const Vec3<S>& q,
-                     const Vec3<S>& thetadot, const Vec3<S>& thetaddot) {
-  const BodyMotions<S> bm = body_motions(theta, q, thetadot);
+Vec3<S> link_torques_from(const Parameters<S>& p, const ConstraintGradients<S>& g,
+                          const Vec3<S>& thetadot, const Vec3<S>& thetaddot) {
+  const BodyMotions<S> bm = body_motions_from(g, thetadot);
   Vec3<S> tau = Vec3<S>::Zero();
   for (int b = 0; b < kBodyCount; ++b) {
     const BodyMotion<S>& m = bm.body[static_cast<std::size_t>(b)];
@@ -76,6 +76,12 @@ Vec3<S> link_torques(const Parameters<S>& p, const Vec3<S>& theta, const Vec3<S>
     tau += m.w.transpose() * moment;
   }
   return tau;
+}
+
+template <typename S>
+Vec3<S> link_torques(const Parameters<S>& p, const Vec3<S>& theta, const Vec3<S>& q,
+                     const Vec3<S>& thetadot, const Vec3<S>& thetaddot) {
+  return link_torques_from(p, constraint_gradients(theta, q), thetadot, thetaddot);
 }
 
 // theta-space mass matrix (link side, rigid bodies only): sum_b W_b^T I_O,b W_b.
@@ -159,13 +165,12 @@ S sign_of(S x) {
   return x > S(0) ? S(1) : (x < S(0) ? S(-1) : S(0));
 }
 
-// Torque each motor shaft must produce (motor side, N m) for the motion: gear with efficiency
+// Motor shaft torque (motor side, N m) that delivers tau_link at the link: gear with efficiency
 // in the direction of power flow, rotor inertia, viscous and Coulomb friction. At thetadot = 0
 // the motor is taken to drive the load (the conservative side) and Coulomb friction is 0.
 template <typename S>
-Vec3<S> motor_torques(const Parameters<S>& p, const Vec3<S>& theta, const Vec3<S>& q,
-                      const Vec3<S>& thetadot, const Vec3<S>& thetaddot) {
-  const Vec3<S> tau_link = link_torques(p, theta, q, thetadot, thetaddot);
+Vec3<S> motor_torques_for(const Parameters<S>& p, const Vec3<S>& tau_link, const Vec3<S>& thetadot,
+                          const Vec3<S>& thetaddot) {
   Vec3<S> tau_motor;
   for (int i = 0; i < 3; ++i) {
     const Drive<S>& d = p.drive[static_cast<std::size_t>(i)];
@@ -177,6 +182,58 @@ Vec3<S> motor_torques(const Parameters<S>& p, const Vec3<S>& theta, const Vec3<S
                    d.coulomb * sign_of(motor_speed);
   }
   return tau_motor;
+}
+
+// Torque each motor shaft must produce for the motion (theta, thetadot, thetaddot).
+template <typename S>
+Vec3<S> motor_torques(const Parameters<S>& p, const Vec3<S>& theta, const Vec3<S>& q,
+                      const Vec3<S>& thetadot, const Vec3<S>& thetaddot) {
+  return motor_torques_for(p, link_torques(p, theta, q, thetadot, thetaddot), thetadot, thetaddot);
+}
+
+// Link-side forward dynamics with the reflected rotor inertia n^2 J_r included: tau_link here is
+// what the gear output delivers beyond the rotor's own inertia (n eta-adjusted shaft torque minus
+// friction). The plant stand-in for a stiff direct drive, where rotor inertia is not negligible.
+template <typename S>
+Vec3<S> forward_dynamics_with_rotors(const Parameters<S>& p, const Vec3<S>& theta,
+                                     const Vec3<S>& q, const Vec3<S>& thetadot,
+                                     const Vec3<S>& tau_link) {
+  const Mat3<S> m = mass_matrix_with_rotors(p, theta, q);
+  return m.llt().solve(Vec3<S>(tau_link - bias_torques(p, theta, q, thetadot)));
+}
+
+// Everything the computed-torque feedforward needs from one desired pose, evaluating the
+// trigonometry once: inverse kinematics, Jacobians, motor rates and accelerations, link and motor
+// torques. status is the inverse kinematics' (kSingular also when a margin is below
+// singular_threshold<S>(), where the rates are undefined).
+template <typename S>
+struct InverseDynamics {
+  KinStatus status = KinStatus::kOk;
+  Vec3<S> theta = Vec3<S>::Zero(), thetadot = Vec3<S>::Zero(), thetaddot = Vec3<S>::Zero();
+  Jacobians<S> jac{};
+  Vec3<S> tau_link = Vec3<S>::Zero();   // N m, dual to theta
+  Vec3<S> tau_motor = Vec3<S>::Zero();  // N m at the motor shafts
+};
+
+template <typename S>
+InverseDynamics<S> inverse_dynamics(const Parameters<S>& p, const Vec3<S>& q, const Vec3<S>& qdot,
+                                    const Vec3<S>& qddot) {
+  InverseDynamics<S> out;
+  const IkResult<S> ik = inverse_kinematics(q);
+  out.status = ik.status;
+  out.theta = ik.theta;
+  if (ik.status != KinStatus::kOk) return out;
+  const ConstraintGradients<S> g = constraint_gradients(ik.theta, q);
+  out.jac = jacobians_from(g);
+  if (!(out.jac.a_margin >= singular_threshold<S>()) || !(out.jac.b_margin >= singular_threshold<S>())) {
+    out.status = KinStatus::kSingular;
+    return out;
+  }
+  out.thetadot = theta_rate_from(g, qdot);
+  out.thetaddot = theta_accel_from(g, q, qdot, qddot);
+  out.tau_link = link_torques_from(p, g, out.thetadot, out.thetaddot);
+  out.tau_motor = motor_torques_for(p, out.tau_link, out.thetadot, out.thetaddot);
+  return out;
 }
 
 // The paper's q-space form: tau = J^T (H qddot + C qdot + G).

@@ -58,12 +58,10 @@ struct Jacobians {
   S b_margin = S(0);
 };
 
-// A, B, J and the margins at (theta, q). J is only meaningful where both margins are above
-// singular_threshold<S>(); callers check the margins (the controller with its own threshold).
+// A, B, J and the margins from evaluated constraint gradients.
 template <typename S>
-Jacobians<S> jacobians(const Vec3<S>& theta, const Vec3<S>& q) {
+Jacobians<S> jacobians_from(const ConstraintGradients<S>& g) {
   using std::abs;
-  const ConstraintGradients<S> g = constraint_gradients(theta, q);
   Jacobians<S> j;
   j.A = g.a_diag.asDiagonal();
   j.B = g.b;
@@ -71,6 +69,14 @@ Jacobians<S> jacobians(const Vec3<S>& theta, const Vec3<S>& q) {
   j.b_margin = abs(g.m.determinant());
   if (g.b.determinant() != S(0)) j.J = -g.b.inverse() * j.A;
   return j;
+}
+
+// A, B, J and the margins at (theta, q). J is only meaningful where both margins are above
+// singular_threshold<S>(); callers check the margins (the controller with its own threshold).
+// The same holds for every rate and acceleration map below (they divide by A_ii or invert M).
+template <typename S>
+Jacobians<S> jacobians(const Vec3<S>& theta, const Vec3<S>& q) {
+  return jacobians_from(constraint_gradients(theta, q));
 }
 
 // h of the second-derivative identity A thetaddot + M omegadot + h = 0 (see the header comment).
@@ -88,21 +94,30 @@ Vec3<S> constraint_accel_bias(const ConstraintGradients<S>& g, const Vec3<S>& th
 
 // thetadot = -A^-1 B qdot (the inverse of eq. 7, without forming J).
 template <typename S>
-Vec3<S> theta_rate(const Vec3<S>& theta, const Vec3<S>& q, const Vec3<S>& qdot) {
-  const ConstraintGradients<S> g = constraint_gradients(theta, q);
+Vec3<S> theta_rate_from(const ConstraintGradients<S>& g, const Vec3<S>& qdot) {
   return -(g.b * qdot).cwiseQuotient(g.a_diag);
+}
+
+template <typename S>
+Vec3<S> theta_rate(const Vec3<S>& theta, const Vec3<S>& q, const Vec3<S>& qdot) {
+  return theta_rate_from(constraint_gradients(theta, q), qdot);
 }
 
 // thetaddot from the second derivative of f: A thetaddot = -(M omegadot + h).
 template <typename S>
-Vec3<S> theta_accel(const Vec3<S>& theta, const Vec3<S>& q, const Vec3<S>& qdot,
-                    const Vec3<S>& qddot) {
-  const ConstraintGradients<S> g = constraint_gradients(theta, q);
-  const Vec3<S> thetadot = -(g.b * qdot).cwiseQuotient(g.a_diag);
+Vec3<S> theta_accel_from(const ConstraintGradients<S>& g, const Vec3<S>& q, const Vec3<S>& qdot,
+                         const Vec3<S>& qddot) {
+  const Vec3<S> thetadot = theta_rate_from(g, qdot);
   const Vec3<S> omega = g.e * qdot;
   const Vec3<S> omegadot = g.e * qddot + angular_velocity_matrix_dot(q, qdot) * qdot;
   const Vec3<S> h = constraint_accel_bias(g, thetadot, omega);
   return -(g.m * omegadot + h).cwiseQuotient(g.a_diag);
+}
+
+template <typename S>
+Vec3<S> theta_accel(const Vec3<S>& theta, const Vec3<S>& q, const Vec3<S>& qdot,
+                    const Vec3<S>& qddot) {
+  return theta_accel_from(constraint_gradients(theta, q), q, qdot, qddot);
 }
 
 // qddot from the same identity: M omegadot = -(A thetaddot + h), qddot = E^-1 (omegadot - Edot qdot).

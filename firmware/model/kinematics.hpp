@@ -155,18 +155,22 @@ IkResult<S> inverse_kinematics(const Vec3<S>& q) {
 template <typename S>
 struct ConstraintGradients {
   Mat3<S> n, p, s;  // axes as columns
+  Mat3<S> r;        // R(q)
   Vec3<S> a_diag;   // A_ii = (N_i x P_i) . S_i
   Mat3<S> m;        // rows (S_i x P_i)^T: df/d(rotation vector of the platform)
   Mat3<S> e;        // E(q)
   Mat3<S> b;        // M E
 };
 
+// From the intermediate axes (columns P_i, already evaluated at theta) and q: lets Newton's
+// method keep P fixed while it iterates on q.
 template <typename S>
-ConstraintGradients<S> constraint_gradients(const Vec3<S>& theta, const Vec3<S>& q) {
+ConstraintGradients<S> constraint_gradients_from_axes(const Mat3<S>& p, const Vec3<S>& q) {
   ConstraintGradients<S> g;
   g.n = motor_axes<S>();
-  g.p = intermediate_axes(theta);
-  g.s = platform_axes(q);
+  g.p = p;
+  g.r = rotation(q);
+  g.s = g.r * platform_axes_local<S>();
   for (int i = 0; i < 3; ++i) {
     const Vec3<S> ni = g.n.col(i), pi = g.p.col(i), si = g.s.col(i);
     // dP_i/dtheta_i = N_i x P_i (P_i turns about N_i).
@@ -177,6 +181,11 @@ ConstraintGradients<S> constraint_gradients(const Vec3<S>& theta, const Vec3<S>&
   g.e = angular_velocity_matrix(q);
   g.b = g.m * g.e;
   return g;
+}
+
+template <typename S>
+ConstraintGradients<S> constraint_gradients(const Vec3<S>& theta, const Vec3<S>& q) {
+  return constraint_gradients_from_axes(intermediate_axes(theta), q);
 }
 
 template <typename S>
@@ -211,8 +220,9 @@ FkResult<S> forward_kinematics(const Vec3<S>& theta, const Vec3<S>& q_guess,
   const S step_tol = S(64) * std::numeric_limits<S>::epsilon();
   const S f_tol = S(4) * std::numeric_limits<S>::epsilon();
   bool converged = false;
+  const Mat3<S> p_axes = intermediate_axes(theta);
   while (true) {
-    const ConstraintGradients<S> g = constraint_gradients(theta, r.q);
+    const ConstraintGradients<S> g = constraint_gradients_from_axes(p_axes, r.q);
     const Vec3<S> f = (g.p.cwiseProduct(g.s)).colwise().sum().transpose();
     if (f.cwiseAbs().maxCoeff() <= f_tol) {
       converged = true;

@@ -6,11 +6,12 @@ add_executable(hipctl
   model_commands.cpp
   model_io.cpp
   report_command.cpp
+  dbc_command.cpp
 )
 hip_target(hipctl)
 target_link_libraries(hipctl PRIVATE CLI11::CLI11 fmt::fmt hip_hal)
 target_compile_definitions(hipctl PRIVATE HIP_SOURCE_DIR="${PROJECT_SOURCE_DIR}" HIP_PYTHON="${HIP_PYTHON}")
 target_include_directories(hipctl PRIVATE ${PROJECT_SOURCE_DIR})
-target_link_libraries(hipctl PRIVATE hip_model hip_model_toml)
+target_link_libraries(hipctl PRIVATE hip_model hip_model_toml hip_host_protocol)
 target_link_libraries(hipctl PRIVATE hip_canopen)
 target_link_libraries(hipctl PRIVATE hip_hal_linux hip_hal_text)

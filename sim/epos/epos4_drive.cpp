@@ -340,10 +340,10 @@ CascadeInputs Epos4Drive::cascade_inputs() const noexcept {
   in.target_current_A = kt > 0.0 ? per_mille * 1e-3 * static_cast<double>(od_.get(od::kMotorRatedTorque)) / kt
                                  : per_mille * 1e-3 * static_cast<double>(od_.get(od::kNominalCurrent)) * 1e-3;
   in.target_velocity_rad_s =
-      static_cast<double>(od_.get(od::kTargetVelocity) + od_.get({0x60B1, 0})) * kRpmToRadS;
+      static_cast<double>(od_.get(od::kTargetVelocity) + od_.get(od::kVelocityOffset)) * kRpmToRadS;
   in.current_limit_A = static_cast<double>(od_.get(od::kOutputCurrentLimit)) * 1e-3;
   in.max_speed_rad_s = static_cast<double>(od_.get(od::kMaxMotorSpeed)) * kRpmToRadS;
-  in.slow_down_decel = static_cast<double>(od_.get({0x6084, 0})) * kRpmToRadS;
+  in.slow_down_decel = static_cast<double>(od_.get(od::kProfileDeceleration)) * kRpmToRadS;
   in.quick_stop_decel = static_cast<double>(od_.get(od::kQuickStopDeceleration)) * kRpmToRadS;
   return in;
 }

@@ -6,7 +6,8 @@
 // Each node gets its own bus endpoint (so the drives see each other's frames, as on a wire) and a
 // SimpleMotor. The loop runs in real time at 10 kHz on absolute CLOCK_MONOTONIC deadlines
 // (hal::PeriodicTicker, clock_nanosleep TIMER_ABSTIME): receive everything pending, step every
-// drive and its motor. SIGINT/SIGTERM end the loop cleanly; bad arguments give one line on
+// drive and its motor; a late wake-up is caught up in 100 us steps so simulated time never drifts
+// from real time. SIGINT/SIGTERM end the loop cleanly; bad arguments give one line on
 // stderr and exit code 2, a bus that cannot be opened exit code 1.
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
@@ -32,6 +33,7 @@ namespace {
 using namespace hip;
 
 constexpr hal::Nanos kStep = 100'000;  // 10 kHz
+constexpr int kMaxCatchUp = 100;       // steps per wake-up at most (10 ms)
 
 std::atomic<bool> g_stop{false};
 extern "C" void on_signal(int) { g_stop.store(true); }
@@ -95,15 +97,15 @@ int run(const std::string& bus_spec, const std::vector<canopen::NodeId>& nodes) 
                bus_spec.c_str());
 
   hal::PeriodicTicker ticker(kStep, start);
+  hal::Nanos sim_now = start;  // the drives' time: advances in 100 us steps up to the wake-up
   while (!g_stop.load()) {
     const hal::Tick tick = ticker.wait_next();
-    const hal::Nanos now = tick.scheduled;
     for (Station& s : stations) {
       hal::CanFrame f;
       for (;;) {
         const hal::RecvResult r = s.bus->receive(f, 0);  // a deadline in the past polls
         if (r.status == hal::RecvStatus::kFrame) {
-          s.drive->on_frame(f, now);
+          s.drive->on_frame(f, sim_now);
         } else if (r.status == hal::RecvStatus::kError) {
           continue;
         } else if (r.status == hal::RecvStatus::kTimeout) {
@@ -114,16 +116,26 @@ int run(const std::string& bus_spec, const std::vector<canopen::NodeId>& nodes) 
         }
       }
     }
-    for (Station& s : stations) {
-      s.motor.set_counts_per_turn(s.drive->encoder_counts_per_turn());
-      const sim::MotorCommand cmd = s.drive->step(now, kStep, s.motor.feedback());
-      s.motor.advance(cmd, static_cast<double>(kStep) * 1e-9);
+    // A late wake-up (missed ticks) is caught up in 100 us steps, so the motors and the drives'
+    // loops keep their resolution and stay on real time; beyond kMaxCatchUp steps the last step
+    // takes the rest (the cascade averages it, motion_cascade.hpp).
+    for (int k = 0; sim_now < tick.scheduled; ++k) {
+      const hal::Nanos dt = k + 1 < kMaxCatchUp ? std::min(kStep, tick.scheduled - sim_now)
+                                                : tick.scheduled - sim_now;
+      for (Station& s : stations) {
+        s.motor.set_counts_per_turn(s.drive->encoder_counts_per_turn());
+        const sim::MotorCommand cmd = s.drive->step(sim_now, dt, s.motor.feedback());
+        s.motor.advance(cmd, static_cast<double>(dt) * 1e-9);
+      }
+      sim_now += dt;
     }
   }
   const hal::TickerStats& st = ticker.stats();
-  std::fprintf(stderr, "epos-sim: stopped after %llu steps (%llu missed, max late %.1f us)\n",
-               static_cast<unsigned long long>(st.ticks), static_cast<unsigned long long>(st.missed),
-               static_cast<double>(st.max_late) * 1e-3);
+  std::fprintf(stderr,
+               "epos-sim: stopped after %.3f s simulated; %llu wake-ups, %llu late periods caught "
+               "up, max late %.1f us\n",
+               static_cast<double>(sim_now - start) * 1e-9, static_cast<unsigned long long>(st.ticks),
+               static_cast<unsigned long long>(st.missed), static_cast<double>(st.max_late) * 1e-3);
   return 0;
 }
 

@@ -82,19 +82,37 @@ SimTK::Transform pin_transform(const Matrix3d& r) {
   return SimTK::Transform(SimTK::Rotation(to_simtk(r), true), SimTK::Vec3(0));
 }
 
-// Smooth shaft friction of the three motors, applied on the proximal pins through the gear; the
-// load always drives the friction, so the gear's loss adds to it (N f / eta).
-class FrictionForce : public SimTK::Force::Custom::Implementation {
+// The gear's loss and the smooth shaft friction of the three motors, evaluated continuously from
+// the pin speeds so that the integrator sees them as the smooth velocity-dependent forces they are
+// (sampling them per exchange step would turn their ~1 ms time constants into a stiff ZOH error).
+// The discrete force on each proximal pin is the loss-free gear torque N tau_motor; this adds
+//   N tau_motor (eta^flow - 1) - N f(omega_motor) / eta,
+// flow = sign(tau_motor) tanh(omega_motor / omega_s): +1 motor drives the load (link gets N eta
+// tau), -1 load drives the motor (N tau / eta), continuous through 0, loss-free at standstill
+// (a held load is then inside the real gear's static friction band instead of chattering between
+// eta and 1/eta); friction always takes power from the load, so the gear's loss adds to it.
+class GearAndFriction : public SimTK::Force::Custom::Implementation {
  public:
-  FrictionForce(std::array<SimTK::MobilizedBody, 3> proximal, std::array<ShaftFriction, 3> friction,
-                std::array<double, 3> ratio, std::array<double, 3> efficiency)
-      : proximal_(proximal), friction_(friction), ratio_(ratio), efficiency_(efficiency) {}
+  GearAndFriction(std::array<SimTK::MobilizedBody, 3> proximal, SimTK::Force::DiscreteForces gear_torques,
+                  std::array<ShaftFriction, 3> friction, std::array<double, 3> ratio,
+                  std::array<double, 3> efficiency)
+      : proximal_(proximal),
+        gear_torques_(gear_torques),
+        friction_(friction),
+        ratio_(ratio),
+        efficiency_(efficiency) {}
 
   void calcForce(const SimTK::State& s, SimTK::Vector_<SimTK::SpatialVec>&, SimTK::Vector_<SimTK::Vec3>&,
                  SimTK::Vector& mobility_forces) const override {
-    for (int i = 0; i < 3; ++i) {
+    for (std::size_t i = 0; i < 3; ++i) {
       const double omega_motor = ratio_[i] * proximal_[i].getOneU(s, 0);
-      const double t = -ratio_[i] / efficiency_[i] * friction_torque(friction_[i], omega_motor);
+      double t = -ratio_[i] / efficiency_[i] * friction_torque(friction_[i], omega_motor);
+      if (efficiency_[i] != 1.0) {
+        const double ideal = gear_torques_.getOneMobilityForce(s, proximal_[i], SimTK::MobilizerUIndex(0));
+        const double sign = ideal > 0.0 ? 1.0 : (ideal < 0.0 ? -1.0 : 0.0);
+        const double flow = sign * std::tanh(omega_motor / friction_[i].smoothing_speed);
+        t += ideal * (std::pow(efficiency_[i], flow) - 1.0);
+      }
       proximal_[i].applyOneMobilityForce(s, SimTK::MobilizerUIndex(0), t, mobility_forces);
     }
   }
@@ -102,6 +120,7 @@ class FrictionForce : public SimTK::Force::Custom::Implementation {
 
  private:
   std::array<SimTK::MobilizedBody, 3> proximal_;
+  SimTK::Force::DiscreteForces gear_torques_;
   std::array<ShaftFriction, 3> friction_;
   std::array<double, 3> ratio_;
   std::array<double, 3> efficiency_;
@@ -122,13 +141,15 @@ struct Mechanism::Impl {
   std::unique_ptr<SimTK::RungeKuttaMersonIntegrator> integrator;
   MechanismOptions options;
   SimTK::State default_state;
-  Vector3d applied = Vector3d::Zero();  // link torques currently in the state
+  Vector3d applied = Vector3d::Zero();  // motor torques currently in the state
+  std::array<double, 3> ratio{};
 };
 
 Mechanism::Mechanism(const model::Parameters<double>& p, const MechanismOptions& options)
     : impl_(std::make_unique<Impl>()) {
   Impl& m = *impl_;
   m.options = options;
+  for (std::size_t i = 0; i < 3; ++i) m.ratio[i] = p.drive[i].gear_ratio;
   const MechanismAxes axes = mechanism_axes();
   const Matrix3d& p0 = axes.p0;
   const Matrix3d& s0 = axes.s0;
@@ -180,7 +201,8 @@ Mechanism::Mechanism(const model::Parameters<double>& p, const MechanismOptions&
   }
 
   if (options.gravity) SimTK::Force::UniformGravity(m.forces, m.matter, to_simtk(p.gravity));
-  SimTK::Force::Custom(m.forces, new FrictionForce(proximal_handles, options.friction, ratio, efficiency));
+  SimTK::Force::Custom(m.forces,
+                       new GearAndFriction(proximal_handles, m.motor_torques, options.friction, ratio, efficiency));
 
   m.system.realizeTopology();
   m.default_state = m.system.getDefaultState();
@@ -205,8 +227,13 @@ void Mechanism::set_pose(const Vector3d& q, const Vector3d& qdot) {
   m.platform.setOneU(s, 0, c.rates[0](2));
   for (int i = 0; i < 3; ++i)
     m.motor_torques.setOneMobilityForce(s, m.proximal[static_cast<std::size_t>(i)], SimTK::MobilizerUIndex(0), 0.0);
+  // Project only what violates the constraints: the closed-form pose is normally exact, and an
+  // unnecessary Newton step would leave 1e-17 rad residue (a count below zero at home).
+  const double tol = m.options.constraint_tolerance;
+  m.system.realize(s, SimTK::Stage::Position);
+  if (s.getNQErr() > 0 && s.getQErr().normInf() > tol) m.system.projectQ(s, tol);
   m.system.realize(s, SimTK::Stage::Velocity);
-  m.system.project(s, m.options.constraint_tolerance);
+  if (s.getNUErr() > 0 && s.getUErr().normInf() > tol) m.system.projectU(s, tol);
 
   m.integrator = std::make_unique<SimTK::RungeKuttaMersonIntegrator>(m.system);
   m.integrator->setAccuracy(m.options.accuracy);
@@ -216,29 +243,31 @@ void Mechanism::set_pose(const Vector3d& q, const Vector3d& qdot) {
   m.applied.setZero();
 }
 
-void Mechanism::step(double dt, const Vector3d& link_torques) {
+void Mechanism::set_gear_torques(SimTK::State& s, const Vector3d& motor_torques) const {
+  const Impl& m = *impl_;
+  for (std::size_t i = 0; i < 3; ++i)
+    m.motor_torques.setOneMobilityForce(s, m.proximal[i], SimTK::MobilizerUIndex(0),
+                                        m.ratio[i] * motor_torques(static_cast<int>(i)));
+}
+
+void Mechanism::step(double dt, const Vector3d& motor_torques) {
   Impl& m = *impl_;
   SimTK::Integrator& integ = *m.integrator;
-  if (link_torques != m.applied) {
+  if (motor_torques != m.applied) {
     // A discontinuous input: the integrator must restart from the advanced state with it.
-    SimTK::State& s = integ.updAdvancedState();
-    for (int i = 0; i < 3; ++i)
-      m.motor_torques.setOneMobilityForce(s, m.proximal[static_cast<std::size_t>(i)], SimTK::MobilizerUIndex(0),
-                                          link_torques(i));
+    set_gear_torques(integ.updAdvancedState(), motor_torques);
     integ.reinitialize(SimTK::Stage::Dynamics, false);
-    m.applied = link_torques;
+    m.applied = motor_torques;
   }
   const double t_end = integ.getTime() + dt;
   // The first call after reinitialize() only reports the start of the continuous interval.
   while (integ.getTime() < t_end) integ.stepTo(t_end);
 }
 
-Vector3d Mechanism::accelerations(const Vector3d& link_torques) const {
+Vector3d Mechanism::accelerations(const Vector3d& motor_torques) const {
   const Impl& m = *impl_;
   SimTK::State s = m.integrator->getState();
-  for (int i = 0; i < 3; ++i)
-    m.motor_torques.setOneMobilityForce(s, m.proximal[static_cast<std::size_t>(i)], SimTK::MobilizerUIndex(0),
-                                        link_torques(i));
+  set_gear_torques(s, motor_torques);
   m.system.realize(s, SimTK::Stage::Acceleration);
   Vector3d a;
   for (int i = 0; i < 3; ++i) a(i) = m.proximal[static_cast<std::size_t>(i)].getOneUDot(s, 0);

@@ -24,6 +24,10 @@
 #include <array>
 #include <memory>
 
+namespace SimTK {
+class State;
+}
+
 #include <Eigen/Core>
 
 #include "firmware/model/parameters.hpp"
@@ -63,12 +67,14 @@ class Mechanism {
   // one line naming the problem if q is singular or outside the reachable set.
   void set_pose(const Vec3& q, const Vec3& qdot);
 
-  // Advances by dt with the link-side torques on the three proximal pins held constant.
-  void step(double dt, const Vec3& link_torques);
+  // Advances by dt with the motor shaft torques held constant. They reach the proximal pins
+  // through the gear: N tau_motor, with the gear's loss and the shaft friction (GearAndFriction in
+  // mechanism.cpp) evaluated continuously from the speeds.
+  void step(double dt, const Vec3& motor_torques);
 
-  // Link accelerations thetaddot at the current state if these link torques were applied
-  // (gravity and friction included); the state is not changed.
-  Vec3 accelerations(const Vec3& link_torques) const;
+  // Link accelerations thetaddot at the current state if these motor torques were applied
+  // (gravity, gear loss and friction included); the state is not changed.
+  Vec3 accelerations(const Vec3& motor_torques) const;
 
   double time() const;
   Vec3 theta() const;      // rad, proximal pin angles (link side)
@@ -84,6 +90,8 @@ class Mechanism {
   long integrator_steps() const;
 
  private:
+  void set_gear_torques(SimTK::State& s, const Vec3& motor_torques) const;
+
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };

@@ -58,23 +58,6 @@ void Plant::reset(const Vec3& q, const Vec3& qdot) {
   for (auto& e : encoders_) e.latch();
 }
 
-Plant::Vec3 Plant::link_torques(const Vec3& motor_torques) const {
-  const Vec3 omega = motor_velocities();
-  Vec3 t;
-  for (std::size_t i = 0; i < 3; ++i) {
-    const auto k = static_cast<int>(i);
-    const model::Drive<double>& d = params_.drive[i];
-    // Power-flow direction, +1 motor drives the load, -1 load drives the motor, smoothed over the
-    // friction's regularisation speed: the efficiency switch is then continuous, and a load held
-    // at standstill sees the loss-free ratio (inside the real gear's static friction band) instead
-    // of chattering between eta and 1/eta.
-    const double sign_tau = motor_torques(k) > 0.0 ? 1.0 : (motor_torques(k) < 0.0 ? -1.0 : 0.0);
-    const double flow = sign_tau * std::tanh(omega(k) / options_.friction_smoothing_speed);
-    t(k) = d.gear_ratio * motor_torques(k) * std::pow(d.gear_efficiency, flow);
-  }
-  return t;
-}
-
 void Plant::start_interval() {
   elapsed_ = 0.0;
   impulse_.setZero();
@@ -86,7 +69,7 @@ void Plant::start_interval() {
 void Plant::advance(double dt, const Vec3& motor_torques) {
   if (!(dt > 0.0)) throw std::invalid_argument("plant: step dt must be positive");
   last_motor_torque_ = motor_torques;
-  impulse_ += link_torques(motor_torques) * dt;
+  impulse_ += motor_torques * dt;
   elapsed_ += dt;
   // Close the interval when the next step would overshoot it by more than half a step.
   if (elapsed_ + 0.5 * dt >= options_.mechanics_interval) {

@@ -3,8 +3,8 @@
 // per axis, advanced together in exchange steps of dt (0.1 ms in lockstep).
 //
 // One step(dt, commands): the motor speeds at the start of the step go into the winding model,
-// which returns each winding's mean current over the step; k_t times that, through the gear, is
-// the step's motor torque. The encoders then follow the motor angles (theta_motor = N theta).
+// which returns each winding's mean current over the step; k_t times that is the step's motor
+// shaft torque, which the mechanism passes through the gear to the proximal pin. The encoders then follow the motor angles (theta_motor = N theta).
 //
 // Multirate coupling (why: speed, measured). Simbody needs ~6 constrained forward-dynamics
 // evaluations per Runge-Kutta-Merson step, 30-50 us each on this mechanism (its loop operator
@@ -19,11 +19,12 @@
 // mechanics_interval <= dt integrates the mechanism at every step (the exact mode the accuracy
 // tests also check). The back-EMF coupling lags by one exchange step (0.1 ms).
 // Gear (ratio N, efficiency eta, theta_motor = N theta): the efficiency acts in the direction the
-// power flows, decided per step at its start: tau_link = N eta tau_motor while the motor drives
-// (tau_motor omega_motor > 0), N tau_motor / eta while the load drives the motor (braking),
-// blended as N tau_motor eta^(sign(tau_motor) tanh(omega_motor / omega_s)) so that the switch is
-// continuous and a load held at standstill sees N tau_motor (within a real gear's static band);
-// shaft friction always takes power from the load: N f / eta on the link. The rotor inertia is
+// power flows: tau_link = N eta tau_motor while the motor drives (tau_motor omega_motor > 0),
+// N tau_motor / eta while the load drives the motor (braking), blended as
+// N tau_motor eta^(sign(tau_motor) tanh(omega_motor / omega_s)) so that the switch is continuous
+// and a load held at standstill sees N tau_motor (within a real gear's static band); shaft
+// friction always takes power from the load: N f / eta on the link. Both are evaluated inside the
+// integrator from the actual speeds (mechanism.cpp). The rotor inertia is
 // reflected as N^2 J_rotor (its kinetic energy). Same inputs give bit-identical outputs: nothing depends on wall
 // time, threads or uninitialised memory.
 // step_torque(dt, tau) bypasses the windings and applies motor shaft torques directly (the tests
@@ -97,8 +98,6 @@ class Plant {
   const Mechanism& mechanism() const { return mechanism_; }
   const model::Parameters<double>& parameters() const { return params_; }
 
-  // Link torques for motor shaft torques at the current speeds (gear and its efficiency).
-  Vec3 link_torques(const Vec3& motor_torques) const;
 
  private:
   void update_encoders();

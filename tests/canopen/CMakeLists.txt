@@ -24,3 +24,28 @@ if(TARGET hip_epos AND TARGET hip_hal_virtual)
   hip_target(test_canopen_integration)
   gtest_discover_tests(test_canopen_integration TEST_PREFIX "canopen." DISCOVERY_TIMEOUT 60)
 endif()
+
+# Fuzz target for the PDO decoder: a deterministic g++ driver (short by default, long labelled
+# `long`), and a real libFuzzer build through clang++ when it is installed (fuzz_clang.sh).
+add_executable(fuzz_pdo_decoder_driver fuzz_pdo_decoder.cpp fuzz_driver.cpp)
+target_link_libraries(fuzz_pdo_decoder_driver PRIVATE hip_canopen)
+hip_target(fuzz_pdo_decoder_driver)
+add_test(NAME canopen.fuzz_pdo_decoder_short COMMAND fuzz_pdo_decoder_driver 1000000 4)
+add_test(NAME canopen.fuzz_pdo_decoder_long COMMAND fuzz_pdo_decoder_driver 50000000 5)
+set_tests_properties(canopen.fuzz_pdo_decoder_long PROPERTIES LABELS long)
+find_program(HIP_CLANGXX NAMES clang++ clang++-14)
+if(HIP_CLANGXX)
+  add_test(NAME canopen.fuzz_pdo_decoder_libfuzzer
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_clang.sh ${HIP_CLANGXX} ${PROJECT_SOURCE_DIR}
+                   ${CMAKE_CURRENT_BINARY_DIR}/libfuzzer 20000)
+  add_test(NAME canopen.fuzz_pdo_decoder_libfuzzer_long
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_clang.sh ${HIP_CLANGXX} ${PROJECT_SOURCE_DIR}
+                   ${CMAKE_CURRENT_BINARY_DIR}/libfuzzer_long 5000000)
+  set_tests_properties(canopen.fuzz_pdo_decoder_libfuzzer_long PROPERTIES LABELS long)
+endif()
+
+# hipctl busload: the command's JSON carries the figures of bus_load.hpp.
+if(TARGET hipctl)
+  add_test(NAME canopen.hipctl_busload_json
+           COMMAND ${HIP_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/check_busload.py $<TARGET_FILE:hipctl>)
+endif()

@@ -15,6 +15,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <cstdio>
+#include <functional>
 #include <memory>
 #include <span>
 #include <string>
@@ -171,7 +172,7 @@ class LockstepRig {
   std::vector<double>& targets() { return targets_; }
   std::uint64_t cycles_run() const { return cycle_; }
   std::uint64_t arbitration_refused() const { return arbitration_refused_; }
-  void (*on_collect)(LockstepRig&) = nullptr;
+  std::function<void(LockstepRig&)> on_collect;  // after collect, before end_cycle (the control step)
 
  private:
   static hal::VirtualBusConfig make_bus_config(const RigOptions& o) {

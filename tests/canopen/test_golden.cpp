@@ -81,7 +81,12 @@ TEST(CanopenGolden, SegmentedSdoUpload) {
   for (int k = 0; k < 20; ++k) rig.cycle();
   rig.start_recording();
   SdoClient& sdo = rig.master().sdo(0);
-  ASSERT_TRUE(sdo.upload({0x100A, 0}, rig.clock().now()));
+  bool started = false;
+  rig.on_collect = [&](LockstepRig& r) {  // a service request from the application's cycle
+    if (!started) started = sdo.upload({0x100A, 0}, r.clock().now());
+  };
+  rig.cycle();
+  ASSERT_TRUE(started);
   ASSERT_TRUE(rig.run_until([&] { return !sdo.busy(); }, 50));
   rig.cycle();
   ASSERT_EQ(sdo.state(), SdoState::kDone) << sdo_abort_name(sdo.result().abort);
@@ -97,7 +102,9 @@ TEST(CanopenGolden, HeartbeatLossQuickStop) {
   auto rig = make_rig();
   ASSERT_TRUE(rig.start_up());
   ASSERT_TRUE(rig.enable());
-  for (int k = 0; k < 5; ++k) rig.cycle();
+  // Spin the motor up (10 % of rated torque for 50 ms) so the quick stop has a ramp to run.
+  rig.targets()[0] = 0.1 * 0.151;
+  for (int k = 0; k < 50; ++k) rig.cycle();
   // From now on the controller's heartbeat (0x77F) never reaches the drive.
   hal::FaultRules faults;
   hal::FaultRule rule{};
@@ -115,6 +122,7 @@ TEST(CanopenGolden, HeartbeatLossQuickStop) {
   EXPECT_EQ(fb.error.code, DriveError::kUnexpectedDisable);
   EXPECT_EQ(fb.error.last_emcy, 0x8130);
   EXPECT_EQ(rig.master().drive(0).goal(), DriveGoal::kQuickStop);
+  EXPECT_EQ(rig.drive(0).last_transition(), 12);  // quick stop active -> switch on disabled
   check_golden("heartbeat_loss.txt",
                "controller heartbeat lost: drive EMCY 0x8130, quick stop (6007 = 3) then disable; "
                "the master holds quick stop (controlword 0x0002)",

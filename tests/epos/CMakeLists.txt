@@ -32,3 +32,18 @@ add_test(NAME epos.fuzz_frames_libfuzzer
          COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/run_clang_fuzzer.sh" "${PROJECT_SOURCE_DIR}"
                  "${CMAKE_CURRENT_BINARY_DIR}/libfuzzer" 2000000)
 set_tests_properties(epos.fuzz_frames_libfuzzer PROPERTIES LABELS long SKIP_RETURN_CODE 77 TIMEOUT 3600)
+
+# A third-party master (python-can) against epos-sim on the software bus, in a network
+# namespace of its own like the hal multicast tests (label python, as there).
+if(TARGET epos-sim)
+  add_test(NAME epos.python_can_master
+           COMMAND ${PROJECT_SOURCE_DIR}/tests/hal/run_in_netns.sh ${HIP_PYTHON}
+                   ${CMAKE_CURRENT_SOURCE_DIR}/python_master.py $<TARGET_FILE:epos-sim>)
+  set_tests_properties(epos.python_can_master PROPERTIES LABELS python TIMEOUT 60)
+endif()
+
+add_executable(bench_epos bench_epos.cpp)
+hip_target(bench_epos)
+target_link_libraries(bench_epos PRIVATE hip_epos benchmark::benchmark)
+add_test(NAME epos.bench COMMAND bench_epos --benchmark_min_time=0.01)
+set_tests_properties(epos.bench PROPERTIES LABELS bench)

@@ -35,7 +35,7 @@ class EposFault : public ::testing::TestWithParam<std::tuple<FaultCase, bool>> {
 
 TEST_P(EposFault, EmcyCodeAndQuickStopReaction) {
   const auto& [c, injected] = GetParam();
-  if (!injected && !c.real_cause) GTEST_SKIP() << "no physical cause for " << c.name;
+  ASSERT_TRUE(injected || c.real_cause);
   Harness h;
   spin_up(h);
   if (injected) {
@@ -72,19 +72,27 @@ TEST_P(EposFault, EmcyCodeAndQuickStopReaction) {
   EXPECT_EQ(e[0].data[0] | (e[0].data[1] << 8) | e[0].data[2], 0);
 }
 
+const FaultCase kOvercurrent{"overcurrent", Fault::kOvercurrent, [](MotorFeedback& f) { f.current_A = 30.0; }, 0x2310, 0x03};
+const FaultCase kUndervoltage{"undervoltage", Fault::kUndervoltage, [](MotorFeedback& f) { f.supply_voltage_V = 6.0; }, 0x3220, 0x05};
+const FaultCase kOvervoltage{"overvoltage", Fault::kOvervoltage, [](MotorFeedback& f) { f.supply_voltage_V = 60.0; }, 0x3210, 0x05};
+const FaultCase kEncoderLoss{"encoder_loss", Fault::kEncoderLoss, [](MotorFeedback& f) { f.encoder_ok = false; }, 0x7320, 0x81};
+// The real cause of a following error is a load the drive cannot hold: RealFollowingErrorInCsp.
+const FaultCase kFollowing{"following_error", Fault::kFollowingError, nullptr, 0x8611, 0x81};
+
+std::string case_name(const ::testing::TestParamInfo<std::tuple<FaultCase, bool>>& info) {
+  return std::string(std::get<0>(info.param).name) + (std::get<1>(info.param) ? "_injected" : "_real");
+}
+
 INSTANTIATE_TEST_SUITE_P(
-    All, EposFault,
-    ::testing::Combine(
-        ::testing::Values(
-            FaultCase{"overcurrent", Fault::kOvercurrent, [](MotorFeedback& f) { f.current_A = 30.0; }, 0x2310, 0x03},
-            FaultCase{"undervoltage", Fault::kUndervoltage, [](MotorFeedback& f) { f.supply_voltage_V = 6.0; }, 0x3220, 0x05},
-            FaultCase{"overvoltage", Fault::kOvervoltage, [](MotorFeedback& f) { f.supply_voltage_V = 60.0; }, 0x3210, 0x05},
-            FaultCase{"encoder_loss", Fault::kEncoderLoss, [](MotorFeedback& f) { f.encoder_ok = false; }, 0x7320, 0x81},
-            FaultCase{"following_error", Fault::kFollowingError, nullptr, 0x8611, 0x81}),
-        ::testing::Bool()),
-    [](const ::testing::TestParamInfo<std::tuple<FaultCase, bool>>& info) {
-      return std::string(std::get<0>(info.param).name) + (std::get<1>(info.param) ? "_injected" : "_real");
-    });
+    Injected, EposFault,
+    ::testing::Combine(::testing::Values(kOvercurrent, kUndervoltage, kOvervoltage, kEncoderLoss, kFollowing),
+                       ::testing::Values(true)),
+    case_name);
+INSTANTIATE_TEST_SUITE_P(
+    RealCause, EposFault,
+    ::testing::Combine(::testing::Values(kOvercurrent, kUndervoltage, kOvervoltage, kEncoderLoss),
+                       ::testing::Values(false)),
+    case_name);
 
 TEST(EposFaultReaction, Option0Coasts) {
   Harness h;

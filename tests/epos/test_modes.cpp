@@ -121,11 +121,11 @@ TEST(EposCsp, HoldsAndTracksOverSynchronousRpdos) {
     h.run_ms(1);
   }
   ASSERT_EQ(h.drive.state(), State::kOperationEnabled);
-  // A 1 s move of a quarter turn (1024 counts) along a minimum-jerk profile.
+  // Two turns (8192 counts) in 0.5 s along a minimum-jerk profile (peak 450 rpm).
   double max_error = 0.0;
-  for (int k = 0; k <= 1000; ++k) {
-    const double s = k / 1000.0;
-    const auto target = static_cast<std::int32_t>(std::lround(1024.0 * (10 * s * s * s - 15 * s * s * s * s + 6 * s * s * s * s * s)));
+  for (int k = 0; k <= 500; ++k) {
+    const double s = k / 500.0;
+    const auto target = static_cast<std::int32_t>(std::lround(8192.0 * (10 * s * s * s - 15 * s * s * s * s + 6 * s * s * s * s * s)));
     rpdo(0x0F, target);
     h.sync();
     h.run_ms(1);
@@ -135,8 +135,8 @@ TEST(EposCsp, HoldsAndTracksOverSynchronousRpdos) {
   h.sync();
   EXPECT_EQ(h.drive.state(), State::kOperationEnabled);
   EXPECT_LT(max_error, 40.0);  // counts, against a window of 2000
-  EXPECT_NEAR(h.drive.od().get(od::kPositionActual), 1024, 2);
-  EXPECT_NEAR(h.motor.angle_rad(), 6.283185307179586 / 4.0, 2 * 6.283185307179586 / 4096);
+  EXPECT_NEAR(h.drive.od().get(od::kPositionActual), 8192, 2);
+  EXPECT_NEAR(h.motor.angle_rad(), 2 * 6.283185307179586, 2 * 6.283185307179586 / 4096);
   RecordProperty("csp_max_following_error_counts", std::to_string(max_error));
 }
 

@@ -7,8 +7,7 @@
 #                               prints instructions_per_cycle, checks it is under 50,000
 #   mcu.selftest_matches_host   the QEMU run's records against the same self-test in double
 # The image is cross-built from this (host) build as an external project, so `cmake --build`
-# builds it too. Release (-O3): -Os makes the cycle ~5x longer (Eigen's small functions stop being
-# inlined: 47,000 vs 9,800 instructions per cycle), for 4 KB of flash saved.
+# builds it too (the port compiles at -O2 in every non-Debug build type; see its CMakeLists.txt).
 find_package(Threads REQUIRED)
 
 add_executable(mcu_port_test mcu_port_test.cpp)

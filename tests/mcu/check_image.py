@@ -1,7 +1,10 @@
 #!/usr/bin/env python3
 """tests/mcu/check_image.py: flash and RAM use of the STM32F405 image (arm-none-eabi-size -A), the
 BIN next to it, the limits (flash < 256 KB, RAM < 64 KB, RAM counting .data + .bss + the stack
-reserve), and the stack frames of the control cycle from the -fstack-usage (.su) files.
+reserve), the stack frames of the control cycle from the -fstack-usage (.su) files, and the
+cycle's worst-case stack from GCC's call graph (-fcallgraph-info=su, .ci files): the deepest chain
+of static frames below control_tick, plus SysTick_Handler's frame and the exception entry's
+extended (FPU) frame of 26 words. It must fit the stack reserve.
 Usage: check_image.py SIZE ELF BUILD_DIR [--flash-limit B] [--ram-limit B]"""
 import argparse
 import os
@@ -16,6 +19,77 @@ CYCLE_PATTERNS = ["SysTick_Handler", "control_tick", "run_cycle", "ModelPidCycle
                   "::step", "inverse_kinematics", "jacobians", "theta_rate", "theta_accel",
                   "motor_torques", "link_torques", "body_motions", "constraint_gradients",
                   "Pid<", "RateFilter<"]
+
+
+EXCEPTION_FRAME_BYTES = 26 * 4  # r0-r3, r12, lr, pc, xpsr + s0-s15, fpscr, reserved (FPU on)
+
+
+def cycle_stack_from_callgraph(build_dir, failures):
+    """Deepest static stack below control_tick in the union of all .ci call graphs."""
+    node_re = re.compile(r'node: \{ title: "([^"]+)" label: "([^"]*)"')
+    edge_re = re.compile(r'edge: \{ sourcename: "([^"]+)" targetname: "([^"]+)"')
+    frame, label, edges, kind = {}, {}, {}, {}
+    found = False
+    for root, _, files in os.walk(build_dir):
+        for f in files:
+            if not f.endswith(".ci"):
+                continue
+            found = True
+            text = open(os.path.join(root, f), errors="replace").read()
+            for title, lab in node_re.findall(text):
+                m = re.search(r"\\n(\d+) bytes \((\w+)", lab)
+                if m:
+                    frame[title] = max(frame.get(title, 0), int(m.group(1)))
+                    if m.group(2) != "static":
+                        kind[title] = m.group(2)
+                label[title] = lab.split("\\n")[0]
+            for src, dst in edge_re.findall(text):
+                edges.setdefault(src, set()).add(dst)
+    if not found:
+        failures.append("no .ci call-graph files (-fcallgraph-info=su missing from the toolchain?)")
+        return None
+    roots = [t for t in label if "control_tick" in label[t]]
+    if not roots:
+        failures.append("control_tick not found in the call graph")
+        return None
+    unknown = set()
+    memo = {}
+
+    def deepest(n, stack):
+        if n in memo:
+            return memo[n]
+        if n in stack:
+            failures.append(f"recursion in the cycle through {label.get(n, n)}")
+            return 0, [n]
+        if n not in frame:
+            unknown.add(label.get(n, n))  # a library function without a .ci (libm, libc)
+        best, path = 0, []
+        for m in edges.get(n, ()):
+            d, p = deepest(m, stack | {n})
+            if d > best:
+                best, path = d, p
+        memo[n] = (frame.get(n, 0) + best, [n] + path)
+        return memo[n]
+
+    depth, path = deepest(roots[0], frozenset())
+    reach, todo = set(), [roots[0]]
+    while todo:
+        n = todo.pop()
+        if n not in reach:
+            reach.add(n)
+            todo.extend(edges.get(n, ()))
+    for n in sorted(reach & set(kind)):
+        failures.append(f"{kind[n]} stack frame in the cycle: {label.get(n, n)}")
+    handler = max((frame[t] for t in label if label[t].startswith("void SysTick_Handler")), default=0)
+    total = depth + handler + EXCEPTION_FRAME_BYTES
+    print("deepest call chain of the cycle (static frames from the call graph):")
+    for n in path:
+        print(f"  {frame.get(n, 0):6d}  {label.get(n, n)[:130]}")
+    print(f"  + SysTick_Handler frame {handler} B + exception entry (FPU frame) {EXCEPTION_FRAME_BYTES} B")
+    if unknown:
+        print("  library leaves without frame data (newlib, small): " + ", ".join(sorted(unknown)[:12]))
+    print(f"cycle_stack_bytes={total}")
+    return total
 
 
 def main():
@@ -69,9 +143,9 @@ def main():
     dynamic = [fr for fr in cycle if "dynamic" in fr[2]]
     if dynamic:
         failures.append("dynamic stack use in the cycle: " + ", ".join(fr[0] for fr in dynamic))
-    total = sum(fr[1] for fr in cycle)
-    print(f"cycle_stack_frames_sum_bytes={total} (every cycle frame summed: an upper bound on the "
-          f"call chain, which never holds all of them at once)")
+    worst = cycle_stack_from_callgraph(a.build_dir, failures)
+    if worst is not None and worst >= sections.get(".stack", 0):
+        failures.append(f"cycle stack {worst} B does not fit the {sections.get('.stack', 0)} B stack")
     for f in failures:
         print("FAIL:", f)
     return 1 if failures else 0

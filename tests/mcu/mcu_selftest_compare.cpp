@@ -4,9 +4,10 @@
 //
 // Tolerances (absolute, every record, every component):
 //   theta, q: 2e-5 rad; tau: 1e-3 N m; max tracking error: 1e-5 rad.
-// Why these: on the host, SelfTest<float> stays within 1.5e-7 rad (theta, q) and 1.3e-5 N m (tau)
-// of SelfTest<double> over the 3000 steps; the MCU differs from host float only by libm (newlib vs
-// glibc, ~1 ulp) and operation order, so 100x that margin passes any correct build. What it
+// Why these: on the host, SelfTest<float> stays within 5.4e-7 rad (theta, q) and 1.0e-5 N m (tau)
+// of SelfTest<double> over the 3000 steps (the Controller cycle; 1.5e-7 rad and 1.3e-5 N m with
+// the model-only cycle); the MCU differs from host float only by libm (newlib vs glibc, ~1 ulp)
+// and operation order, so ~40x that margin passes any correct build. What it
 // catches: a cycle that slipped one step moves theta by thetadot * 1 ms (1e-4..1e-3 rad here), a
 // wrong parameter or a broken instantiation by far more, and 2e-5 rad is 1/75 of one encoder count
 // (1.53 mrad), far below anything the drives could resolve.

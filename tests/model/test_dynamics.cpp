@@ -4,6 +4,7 @@
 // trajectory (eq. 36) with a payload, off-centre masses and full inertia tensors.
 #include <cmath>
 #include <cstdio>
+#include <numbers>
 #include <random>
 
 #include <Eigen/Eigenvalues>
@@ -244,6 +245,36 @@ TEST(Dynamics, RotorVariantOfTheMassMatrixAddsReflectedInertia) {
     EXPECT_NEAR(diff(i, i), 100.0 * p.drive[static_cast<std::size_t>(i)].rotor_inertia, 1e-15);
   }
   EXPECT_NEAR(diff.norm(), diff.diagonal().norm(), 1e-15);
+}
+
+TEST(Dynamics, InverseDynamicsBundleMatchesTheSeparateFunctions) {
+  const Parameters<double> p = leg_payload_parameters<double>();
+  for (double t = 0.0; t <= 8.0; t += 0.37) {
+    const test::TrajectorySample ts = paper_trajectory(t);
+    const State s = paper_state(t);
+    const InverseDynamics<double> id = inverse_dynamics(p, ts.q, ts.qdot, ts.qddot);
+    ASSERT_EQ(id.status, KinStatus::kOk);
+    EXPECT_EQ(id.theta, s.theta);
+    EXPECT_LT((id.thetadot - s.thetadot).norm(), 1e-15);
+    EXPECT_LT((id.thetaddot - s.thetaddot).norm(), 1e-14);
+    EXPECT_LT((id.tau_link - link_torques(p, s.theta, s.q, s.thetadot, s.thetaddot)).norm(), 1e-14);
+    EXPECT_LT((id.tau_motor - motor_torques(p, s.theta, s.q, s.thetadot, s.thetaddot)).norm(), 1e-15);
+    EXPECT_LT((id.jac.J - jacobians(s.theta, s.q).J).norm(), 1e-15);
+  }
+  EXPECT_EQ(inverse_dynamics(p, Vec3<double>(0, std::numbers::pi / 2, 0), Vec3<double>::Zero().eval(),
+                             Vec3<double>::Zero().eval())
+                .status,
+            KinStatus::kSingular);
+}
+
+TEST(Dynamics, ForwardDynamicsWithRotorsInvertsTheRotorMassMatrix) {
+  Parameters<double> p = rich_parameters();
+  for (Drive<double>& d : p.drive) d.gear_ratio = 12.0;
+  const State s = paper_state(4.2);
+  const Vec3<double> tau = mass_matrix_with_rotors(p, s.theta, s.q) * s.thetaddot +
+                           bias_torques(p, s.theta, s.q, s.thetadot);
+  EXPECT_LT((forward_dynamics_with_rotors(p, s.theta, s.q, s.thetadot, tau) - s.thetaddot).norm(),
+            1e-10 * s.thetaddot.norm());
 }
 
 TEST(Dynamics, FloatInstantiationAgreesWithDouble) {

@@ -228,6 +228,8 @@ TEST(MujocoModel, FreeMotionsAreTheNullSpaceOfMujocosClosureJacobian) {
     }
     EXPECT_GT(s.rank_margin, 1e-3);
   }
+  std::printf("[mujoco] MuJoCo efc rows at the tree pose: |efc_pos| <= %.1e m, |efc_J Gamma| <= %.1e\n",
+              worst_pos, worst_null);
   EXPECT_LT(worst_pos, 1e-15);
   EXPECT_LT(worst_null, 1e-14);
 }
@@ -262,6 +264,8 @@ TEST(MujocoModel, TreeMotionReproducesThePlatformMotion) {
     worst_w = std::max(worst_w, (Eigen::Map<const Vector3d>(vel) - w).norm() / (1.0 + w.norm()));
     worst_a = std::max(worst_a, (Eigen::Map<const Vector3d>(acc) - wd).norm() / (1.0 + wd.norm()));
   }
+  std::printf("[mujoco] platform motion from the tree state vs E(q) qdot, E qddot + Edot qdot: "
+              "%.1e, %.1e (relative)\n", worst_w, worst_a);
   EXPECT_LT(worst_w, 1e-13);
   EXPECT_LT(worst_a, 1e-12);
 }

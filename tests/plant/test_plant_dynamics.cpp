@@ -33,18 +33,23 @@ void check_passive(double duration) {
   PlantOptions o = rigid_options(1e-3);
   o.gravity = false;
   Plant plant(p, o);
-  plant.reset(Vec3(0.1, 0.2, -0.1), Vec3(1.0, -0.5, 0.8));
+  // Slow enough to stay inside the workspace for the whole run (free motion would otherwise
+  // drift into the mechanism's singular configurations, which the real joint never visits).
+  plant.reset(Vec3(0.1, 0.2, -0.1), Vec3(0.08, -0.05, 0.06));
   const double e0 = plant.energy().kinetic;
-  ASSERT_GT(e0, 1e-3);
-  double drift = 0.0, loop = plant.loop_closure_error();
+  ASSERT_GT(e0, 1e-6);
+  double drift = 0.0, loop = plant.loop_closure_error(), travel = 0.0;
   const int steps = static_cast<int>(std::lround(duration / 1e-3));
   for (int k = 0; k < steps; ++k) {
     plant.step_torque(1e-3, Vec3::Zero());
     const PlantEnergy e = plant.energy();
     drift = std::max(drift, std::abs(e.kinetic + e.potential - e0) / e0);
     loop = std::max(loop, plant.loop_closure_error());
+    travel = std::max(travel, (plant.q() - Vec3(0.1, 0.2, -0.1)).cwiseAbs().maxCoeff());
   }
-  std::printf("passive %.0f s: energy drift %.3e relative, loop closure %.3e rad\n", duration, drift, loop);
+  std::printf("passive %.0f s: energy drift %.3e relative, loop closure %.3e rad, travel %.2f rad\n", duration,
+              drift, loop, travel);
+  EXPECT_GT(travel, 0.2);  // it really moved
   EXPECT_LT(drift, 1e-4);
   EXPECT_LT(loop, 1e-6);
 }
@@ -118,9 +123,9 @@ TEST(PlantDynamics, OpenLoopInverseDynamicsTracksPaperTrajectory) {
   EXPECT_LT(worst, 1e-3);
 }
 
-// Holding torques from the plant: accelerations are affine in the link torques at a fixed state,
+// Holding torques from the plant: accelerations are affine in the motor torques at a fixed state,
 // so three unit probes give the map and one solve the torques that make thetaddot = 0.
-Vec3 holding_link_torques(const Mechanism& m) {
+Vec3 holding_motor_torques(const Mechanism& m) {
   const Vec3 a0 = m.accelerations(Vec3::Zero());
   Eigen::Matrix3d b;
   for (int i = 0; i < 3; ++i) b.col(i) = m.accelerations(Vec3::Unit(i)) - a0;
@@ -132,16 +137,18 @@ TEST(PlantDynamics, StaticHoldingTorquesEqualModelGravity) {
   Plant plant(p, rigid_options(1e-3));
   for (const Vec3& q : {Vec3(0.0, 0.0, 0.0), Vec3(0.3, 0.25, -0.2), Vec3(-0.4, 0.1, 0.5), Vec3(0.2, -0.5, -0.3)}) {
     plant.reset(q);
-    const Vec3 held = holding_link_torques(plant.mechanism());
+    const Vec3 motor = holding_motor_torques(plant.mechanism());
+    // At standstill the gear passes torque without loss (plant.hpp): link torque N tau_motor.
+    Vec3 held;
+    for (int i = 0; i < 3; ++i) held(i) = p.drive[static_cast<std::size_t>(i)].gear_ratio * motor(i);
     const Vec3 model_g = model::gravity_torques(p, plant.theta(), q);
     const double scale = model_g.cwiseAbs().maxCoeff();
     ASSERT_GT(scale, 0.05);
+    std::printf("statics at q = (%.2f, %.2f, %.2f): plant %.6f %.6f %.6f, model %.6f %.6f %.6f N m\n", q(0), q(1),
+                q(2), held(0), held(1), held(2), model_g(0), model_g(1), model_g(2));
     EXPECT_LT((held - model_g).cwiseAbs().maxCoeff(), 0.005 * scale)
         << "q = " << q.transpose() << " plant " << held.transpose() << " model " << model_g.transpose();
-    // And they do hold it: at standstill the gear passes torque without loss (plant.hpp).
-    Vec3 motor;
-    for (int i = 0; i < 3; ++i) motor(i) = held(i) / p.drive[static_cast<std::size_t>(i)].gear_ratio;
-    ASSERT_LT((plant.link_torques(motor) - held).norm(), 1e-12);
+    // And they do hold it still.
     const Vec3 theta0 = plant.theta();
     for (int k = 0; k < 100; ++k) plant.step_torque(1e-3, motor);
     EXPECT_LT((plant.theta() - theta0).cwiseAbs().maxCoeff(), 1e-6) << "q = " << q.transpose();

@@ -22,6 +22,10 @@ target_link_libraries(hip_stm32f405_port PUBLIC hip_hal)
 # Eigen: no allocation ever (an attempt asserts), no SIMD paths (the M4 has none Eigen uses).
 target_compile_definitions(hip_stm32f405_port PUBLIC EIGEN_NO_MALLOC EIGEN_DONT_VECTORIZE
                            EIGEN_NO_DEBUG)
+# -O2 whatever the build type (the stm32f405 preset says MinSizeRel): with -Os GCC stops inlining
+# Eigen's small fixed-size functions and the control cycle takes ~5x the instructions (measured:
+# 47,000 vs 9,800 per cycle for the model-only cycle), for ~4 KB of flash saved out of 1 MB.
+target_compile_options(hip_stm32f405_port PUBLIC $<$<NOT:$<CONFIG:Debug>>:-O2>)
 target_link_options(hip_stm32f405_port PUBLIC -T${HIP_MCU_LINKER_SCRIPT} ${HIP_MCU_NO_HEAP_FLAGS}
                     -Wl,--print-memory-usage)
 hip_target(hip_stm32f405_port)

@@ -110,6 +110,8 @@ inline constexpr std::uint32_t kSysTickEnable = 1u << 0, kSysTickTickint = 1u <<
                                kSysTickClkCpu = 1u << 2, kSysTickCountflag = 1u << 16;
 inline constexpr std::uintptr_t kNvicIser = 0xE000E100u, kNvicIspr = 0xE000E200u,
                                 kNvicIpr = 0xE000E400u;
+inline constexpr std::uintptr_t kScbIcsr = 0xE000ED04u;
+inline constexpr std::uint32_t kIcsrPendstset = 1u << 26;
 inline constexpr std::uintptr_t kScbVtor = 0xE000ED08u, kScbShpr3 = 0xE000ED20u,
                                 kScbCpacr = 0xE000ED88u, kScbCfsr = 0xE000ED28u,
                                 kScbHfsr = 0xE000ED2Cu, kScbMmfar = 0xE000ED34u,

@@ -42,13 +42,18 @@ std::uint64_t tick_count() noexcept {
 }
 
 hal::Nanos SysTickClock::now() const noexcept {
-  // Re-read when a tick interrupt lands between the count and the counter.
+  // Re-read when a tick interrupt lands between the reads. A wrap that has not been counted yet
+  // (SysTick pending: now() called with the tick masked, e.g. from inside the tick's own handler)
+  // shows as PENDSTSET, and then the counter already belongs to the next period.
   std::uint64_t ticks;
   std::uint32_t counter;
+  bool pending;
   do {
     ticks = tick_count();
+    pending = (reg(core::kScbIcsr) & core::kIcsrPendstset) != 0;
     counter = tick_counter();
-  } while (ticks != tick_count());
+  } while (ticks != tick_count() || pending != ((reg(core::kScbIcsr) & core::kIcsrPendstset) != 0));
+  if (pending) ++ticks;
   const std::uint32_t elapsed = tick_reload() - counter;
   return static_cast<hal::Nanos>(ticks) * g_period_ns +
          static_cast<hal::Nanos>(std::uint64_t{elapsed} * 1'000'000'000u / g_hclk_hz);

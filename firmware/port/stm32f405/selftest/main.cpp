@@ -6,6 +6,9 @@
 // the results do not depend on how long the plant takes: a tick that finds the plant not yet
 // advanced skips (counted as plant_waits; QEMU's emulated float is slow) and the next one runs.
 // At the end the image prints the timing and ends the emulation through semihosting.
+// QEMU models no RCC, so the clock tree falls back to HSI (logged) and the tick's reload is set
+// for 16 MHz while QEMU's SysTick counts at 168 MHz: the emulated tick comes every ~95 us of
+// virtual time. Lockstep makes that harmless; the instruction counts do not depend on it.
 //
 // Measuring instructions: under QEMU with -icount shift=0 virtual time advances 1 ns per guest
 // instruction, and SysTick counts virtual time at QEMU's 168 MHz core clock. Instead of assuming
@@ -34,12 +37,18 @@ using selftest::Record;
 struct CycleTiming {
   std::uint32_t ticks_total = 0;
   std::uint32_t ticks_max = 0;
+  std::uint32_t max_step = 0;      // the step whose cycle took longest
   std::uint32_t cycles_total = 0;  // DWT_CYCCNT, 0 where not modelled
   std::uint32_t cycles_max = 0;
   std::uint32_t cycles = 0;
   std::uint32_t overruns = 0;      // cycles that did not finish within the tick period
   std::uint32_t plant_waits = 0;   // ticks skipped because the plant had not advanced yet
+  std::uint32_t over_target = 0;   // cycles above kTargetInstructions
+  std::uint32_t target_ticks = 0;  // kTargetInstructions in SysTick counts (from the calibration)
 };
+
+// The target: under a third of the 1 ms budget at 168 MHz.
+constexpr std::uint32_t kTargetInstructions = 50'000;
 
 selftest::SelfTest<float> g_test;  // static storage: no heap, built before the tick starts
 CycleTiming g_timing;
@@ -64,7 +73,10 @@ std::uint32_t dwt_cycles() { return reg(core::kDwtCyccnt); }
 // The control cycle as the tick runs it; noinline so its stack use shows in its own .su entry.
 [[gnu::noinline]] void control_tick() {
   if (g_cycle_done.load(std::memory_order_acquire) || g_test.done()) {
+    // The tick is alive; the world (plant, UART printing) is what is slow. On a board a 115200
+    // baud record line takes ~20 ms, longer than the watchdog's timeout.
     ++g_timing.plant_waits;
+    feed_watchdog();
     return;
   }
   const std::uint32_t csr = reg(core::kSysTickCsr);  // reading clears COUNTFLAG (this tick's wrap)
@@ -78,8 +90,12 @@ std::uint32_t dwt_cycles() { return reg(core::kDwtCyccnt); }
   // SysTick counts down from the reload; one wrap is one period (more would be a lost tick).
   const std::uint32_t ticks = wrapped ? t0 + (tick_reload() + 1) - t1 : t0 - t1;
   if (wrapped) ++g_timing.overruns;
+  if (ticks > g_timing.target_ticks) ++g_timing.over_target;
   g_timing.ticks_total += ticks;
-  if (ticks > g_timing.ticks_max) g_timing.ticks_max = ticks;
+  if (ticks > g_timing.ticks_max) {
+    g_timing.ticks_max = ticks;
+    g_timing.max_step = g_test.step();
+  }
   g_timing.cycles_total += c1 - c0;
   if (c1 - c0 > g_timing.cycles_max) g_timing.cycles_max = c1 - c0;
   ++g_timing.cycles;
@@ -159,6 +175,9 @@ extern "C" int hip_image_main() {
   log::put_u32(calib_ticks);
   log::put('\n');
 
+  g_timing.target_ticks =
+      static_cast<std::uint32_t>(std::uint64_t{kTargetInstructions} * calib_ticks / calib_insns);
+
   const bool wdg = start_watchdog(20);
   log::put("watchdog: iwdg timeout_ms=20 ");
   log::line(wdg ? "started" : "started (update flags never cleared)");
@@ -222,6 +241,13 @@ extern "C" int hip_image_main() {
     log::put('\n');
     log::put("instructions_per_cycle_max=");
     log::put_u32(static_cast<std::uint32_t>(worst));
+    log::put(" at_step=");
+    log::put_u32(g_timing.max_step);
+    log::put('\n');
+    log::put("cycles_over_");
+    log::put_u32(kTargetInstructions);
+    log::put("_instructions=");
+    log::put_u32(g_timing.over_target);
     log::put('\n');
   }
   if (g_timing.cycles_total != 0) {
