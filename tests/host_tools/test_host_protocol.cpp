@@ -56,7 +56,7 @@ TEST(HostProtocol, SignalsFitTheirFrameWithoutOverlap) {
 TEST(HostProtocol, CodecRoundTripsAndClamps) {
   const Message& pose = *find_message(id::kStatusPose);
   auto f = make_frame(pose);
-  write_physical(f, *find_signal(pose, "alpha"), -0.12345);
+  write_physical(f, *find_signal(pose, "alpha"), -0.12351);  // nearest step: -1235
   write_physical(f, *find_signal(pose, "beta"), 3.0);
   write_physical(f, *find_signal(pose, "gamma"), 99.0);  // clamps to +3.2767
   write_physical(f, *find_signal(pose, "tracking_error"), 0.00123);
