@@ -42,10 +42,11 @@ guest_cmd="$*"
 skip() { echo "run-vm: SKIP: $*" >&2; exit 77; }
 qemu="$(command -v qemu-system-x86_64 || true)"
 [ -n "$qemu" ] || skip "qemu-system-x86_64 not found (Debian package qemu-system-x86, see scripts/setup)"
-busybox="$(command -v busybox || true)"
-[ -n "$busybox" ] && file -L "$busybox" 2>/dev/null | grep -q 'statically linked' ||
-  busybox=/bin/busybox
-file -L "$busybox" 2>/dev/null | grep -q 'statically linked' ||
+# busybox-static installs a statically linked /bin/busybox (the guest has no libc).
+is_static() { LC_ALL=C ldd "$1" 2>&1 | grep -q 'not a dynamic executable'; }
+busybox=/bin/busybox
+is_static "$busybox" 2>/dev/null || busybox="$(command -v busybox || true)"
+[ -n "$busybox" ] && is_static "$busybox" ||
   { echo "run-vm: a statically linked busybox is needed (Debian package busybox-static)" >&2; exit 1; }
 for b in "${binaries[@]}"; do
   [ -x "$b" ] || { echo "run-vm: binary '$b' not found or not executable" >&2; exit 2; }

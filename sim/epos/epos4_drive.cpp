@@ -70,7 +70,6 @@ void Epos4Drive::boot(bool reset_application) {
     od_.set(od::kNodeId, node_);
     psm_.power_on();
     power_on_time_ = now_;
-    injected_ = {};
     cause_ = {};
     latched_ = {};
     communication_warning_ = false;
@@ -135,7 +134,7 @@ void Epos4Drive::on_frame(const hal::CanFrame& f, hal::Nanos now) {
     return;
   }
   if (f.id > cob::kHeartbeat && f.id <= cob::kHeartbeat + canopen::kMaxNodeId) {
-    if (f.id != cob::kHeartbeat + node_ && f.len >= 1 && !injected_[idx(Fault::kHeartbeatLoss)]) {
+    if (f.id != cob::kHeartbeat + node_ && f.len >= 1 && !f.rtr && !injected_[idx(Fault::kHeartbeatLoss)]) {
       hb_consumer_.on_heartbeat(static_cast<std::uint8_t>(f.id - cob::kHeartbeat), now);
     }
     return;

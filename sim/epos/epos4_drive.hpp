@@ -73,12 +73,16 @@ class Epos4Drive final : private SdoWriteHook {
   using State = canopen::cia402::State;
 
   Epos4Drive(canopen::NodeId node, FrameSink& out, DriveConfig config = {});
+  // Its parts refer to each other (the SDO server to the dictionary and the drive): not copyable.
+  Epos4Drive(const Epos4Drive&) = delete;
+  Epos4Drive& operator=(const Epos4Drive&) = delete;
 
   void power_on(hal::Nanos now);
   void on_frame(const hal::CanFrame& frame, hal::Nanos now);
   MotorCommand step(hal::Nanos now, hal::Nanos dt, const MotorFeedback& feedback);
 
-  // Fault injection: active = true holds the cause until called again with false.
+  // Fault injection: active = true holds the cause until called again with false (it is a
+  // condition of the hardware around the drive, so NMT resets do not clear it).
   void inject(Fault f, bool active = true) noexcept { injected_[static_cast<std::size_t>(f)] = active; }
 
   // Observation (tests, the runner, telemetry).

@@ -13,7 +13,9 @@ QuadratureEncoder::QuadratureEncoder(const EncoderConfig& config) : config_(conf
 }
 
 std::int32_t QuadratureEncoder::counts_for(const EncoderConfig& config, double angle) {
-  const double c = std::floor(angle * config.counts_per_turn / (2.0 * std::numbers::pi));
+  // 1e-9 count (~1.5e-12 rad) of slack below each boundary: the constraint projection leaves
+  // 1e-17 rad residue at exact poses, which must not read as one count less (e.g. -1 at home).
+  const double c = std::floor(angle * config.counts_per_turn / (2.0 * std::numbers::pi) + 1e-9);
   // Modulo 2^32 through unsigned arithmetic (well defined), then the two's complement view.
   const auto raw = static_cast<std::uint32_t>(static_cast<std::int64_t>(c)) +
                    static_cast<std::uint32_t>(config.index_offset);

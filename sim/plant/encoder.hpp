@@ -1,7 +1,7 @@
 // sim/plant/encoder.hpp: the incremental quadrature encoder on a motor shaft (maxon MR type L,
 // 1024 CPT = 4096 quadrature counts per turn by default, configurable).
 //
-// counts = floor(angle * counts_per_turn / 2 pi) + index_offset, as a free-running 32-bit counter
+// counts = floor(angle * counts_per_turn / 2 pi) + index_offset (floor with 1e-9 count of slack), as a free-running 32-bit counter
 // that wraps modulo 2^32 like the drive's (MotorFeedback::encoder_counts). The index offset is the
 // count the drive happens to hold at power-up (an incremental encoder knows no absolute zero): set
 // it to test the controller's homing/zero handling. latch() samples the counter the way the drive

@@ -17,7 +17,8 @@ MechanismOptions mechanism_options(const model::Parameters<double>& p, const Pla
       m.friction[i].viscous = p.drive[i].viscous;
       m.friction[i].coulomb = p.drive[i].coulomb;
     }
-    m.friction[i].smoothing_speed = o.friction_smoothing_speed;
+    // Given at the link, so the stiffness N c / omega_s does not grow with the gear ratio squared.
+    m.friction[i].smoothing_speed = o.friction_smoothing_speed * p.drive[i].gear_ratio;
   }
   return m;
 }

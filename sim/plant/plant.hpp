@@ -49,7 +49,9 @@ struct PlantOptions {
   double constraint_tolerance = 1e-11;  // rad
   bool gravity = true;
   bool friction = true;                 // Parameters::drive viscous and Coulomb terms
-  double friction_smoothing_speed = 0.1;       // rad/s at the motor (friction.hpp)
+  // rad/s at the link (N times that at the motor): the tanh regularisation of Coulomb friction
+  // and of the gear's power-flow switch (friction.hpp, mechanism.cpp).
+  double friction_smoothing_speed = 0.1;
   double current_loop_time_constant = 0.1e-3;  // s (dc_motor.hpp)
   std::array<std::int32_t, 3> encoder_index_offset{};  // counts at theta = 0 (power-up)
   double mechanics_interval = 1e-3;     // s, see above; <= dt: every exchange step

@@ -3,6 +3,7 @@
 add_executable(test_canopen
   test_bus_load.cpp
   test_cia402_drive.cpp
+  test_drive_config.cpp
   test_heartbeat_emcy.cpp
   test_pdo_codec.cpp
   test_sdo_client.cpp

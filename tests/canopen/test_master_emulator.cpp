@@ -178,3 +178,119 @@ TEST(CanopenMasterEmulator, OnePercentLossIsDetectedAndCounted) {
 
 }  // namespace
 }  // namespace hip::canopen
+
+namespace hip::canopen {
+namespace {
+
+TEST(CanopenMasterEmulator, FaultThenFaultResetThenReEnable) {
+  test::LockstepRig rig({.drives = 1}, test::LockstepRig::default_master_config(1));
+  ASSERT_TRUE(rig.start_up());
+  ASSERT_TRUE(rig.enable());
+  rig.drive(0).inject(sim::epos::Fault::kUndervoltage, true);
+  ASSERT_TRUE(rig.run_until([&] { return rig.master().feedback(0).state == cia402::State::kFault; }, 500));
+  rig.cycle();
+  const DriveFeedback& fb = rig.master().feedback(0);
+  EXPECT_EQ(fb.last_emcy, 0x3220);
+  EXPECT_EQ(fb.error.code, DriveError::kFault);
+  EXPECT_EQ(fb.error.last_emcy, 0x3220);
+  EXPECT_EQ(emcy_name(fb.error.last_emcy), "undervoltage");
+  // Cause still present: the reset does not stick (the drive faults again or stays in fault),
+  // and the master says so.
+  rig.master().fault_reset_all(rig.clock().now());
+  rig.run_until([&] { return rig.master().feedback(0).error.code != DriveError::kNone; }, 300);
+  const DriveError again = rig.master().feedback(0).error.code;
+  EXPECT_TRUE(again == DriveError::kFault || again == DriveError::kFaultResetTimeout)
+      << drive_error_name(again);
+  EXPECT_EQ(rig.drive(0).state(), cia402::State::kFault);
+  // Cause cleared: the rising edge of bit 7 brings the drive to switch on disabled.
+  rig.drive(0).inject(sim::epos::Fault::kUndervoltage, false);
+  rig.master().fault_reset_all(rig.clock().now());
+  ASSERT_TRUE(rig.run_until(
+      [&] { return rig.master().feedback(0).state == cia402::State::kSwitchOnDisabled; }, 300));
+  EXPECT_EQ(rig.drive(0).last_transition(), 15);
+  EXPECT_TRUE(rig.enable());
+  EXPECT_FALSE(rig.master().feedback(0).error.code != DriveError::kNone);
+}
+
+TEST(CanopenMasterEmulator, QuickStopAndDisableFromTheMaster) {
+  test::LockstepRig rig({.drives = 3}, test::LockstepRig::default_master_config(3));
+  ASSERT_TRUE(rig.start_up());
+  ASSERT_TRUE(rig.enable());
+  rig.master().quick_stop_all(rig.clock().now());
+  ASSERT_TRUE(rig.run_until([&] {
+    for (std::size_t i = 0; i < 3; ++i)
+      if (!rig.master().drive(i).at_goal()) return false;
+    return true;
+  }, 300));
+  for (std::size_t i = 0; i < 3; ++i) {
+    EXPECT_EQ(rig.drive(i).state(), cia402::State::kQuickStopActive);
+    EXPECT_EQ(rig.drive(i).last_transition(), 11);
+    EXPECT_FALSE(rig.master().drive(i).has_error());
+  }
+  rig.master().disable_all(rig.clock().now());
+  ASSERT_TRUE(rig.run_until([&] {
+    for (std::size_t i = 0; i < 3; ++i)
+      if (rig.drive(i).state() != cia402::State::kReadyToSwitchOn) return false;
+    return true;
+  }, 300));
+  EXPECT_TRUE(rig.enable());
+}
+
+TEST(CanopenMasterEmulator, AbsentDriveIsABootTimeoutAfterResets) {
+  test::LockstepRig rig({.drives = 1}, test::LockstepRig::default_master_config(1));
+  rig.start_recording();
+  rig.master().start(0);  // the drive is never powered
+  rig.run_until([&] { return rig.master().phase() == MasterPhase::kFailed; }, 5000);
+  EXPECT_EQ(rig.master().error().code, MasterError::kBootTimeout);
+  EXPECT_EQ(rig.master().error().node, 1);
+  int resets = 0;
+  for (const auto& l : rig.transcript()) resets += l.find(" 000#8201") != std::string::npos;
+  EXPECT_EQ(resets, 3);
+}
+
+TEST(CanopenMasterEmulator, RefusedConfigurationNamesStepObjectAndAbort) {
+  MasterConfig mc = test::LockstepRig::default_master_config(1);
+  mc.drive_params.current_limit_mA = 1'000'000;  // above the EPOS4 50/5's 3001:02 range
+  test::LockstepRig rig({.drives = 1}, mc);
+  EXPECT_FALSE(rig.start_up());
+  const MasterErrorInfo& e = rig.master().error();
+  EXPECT_EQ(e.code, MasterError::kConfigFailed);
+  EXPECT_EQ(e.node, 1);
+  EXPECT_EQ(e.config.object, od::kOutputCurrentLimit);
+  EXPECT_FALSE(e.config.verifying);
+  EXPECT_EQ(e.config.sdo, SdoError::kServerAbort);
+  EXPECT_EQ(e.config.what(), sdo_abort_name(e.config.abort));
+  EXPECT_NE(e.config.abort, SdoAbort::kNone);
+}
+
+TEST(CanopenMasterEmulator, UnusableMasterConfigIsRefusedBeforeAnyFrame) {
+  MasterConfig mc = test::LockstepRig::default_master_config(2);
+  mc.drives[1].node = 1;  // duplicate node id
+  test::LockstepRig rig({.drives = 2}, mc);
+  rig.start_recording();
+  EXPECT_FALSE(rig.start_up(10));
+  EXPECT_EQ(rig.master().error().code, MasterError::kBadConfig);
+  MasterConfig zero = test::LockstepRig::default_master_config(1);
+  zero.drive_params.encoder_pulses = 0;
+  test::LockstepRig rig2({.drives = 1}, zero);
+  EXPECT_FALSE(rig2.start_up(10));
+  EXPECT_EQ(rig2.master().error().code, MasterError::kBadConfig);
+  for (const auto& l : rig.transcript()) EXPECT_EQ(l.find("vbus 601"), std::string::npos) << l;
+}
+
+TEST(CanopenMasterEmulator, DriveRebootWhileRunningIsNamed) {
+  test::LockstepRig rig({.drives = 3}, test::LockstepRig::default_master_config(3));
+  ASSERT_TRUE(rig.start_up());
+  ASSERT_TRUE(rig.enable());
+  rig.drive(1).power_on(rig.clock().now());  // node 2 resets under our feet
+  for (int k = 0; k < 5; ++k) rig.cycle();
+  EXPECT_EQ(rig.master().error().code, MasterError::kUnexpectedBootUp);
+  EXPECT_EQ(rig.master().error().node, 2);
+  EXPECT_FALSE(rig.master().feedback(1).started);
+  EXPECT_TRUE(rig.master().operational());  // the other two keep their cycle
+  EXPECT_TRUE(rig.master().feedback(0).fresh);
+  EXPECT_TRUE(rig.master().feedback(2).fresh);
+}
+
+}  // namespace
+}  // namespace hip::canopen

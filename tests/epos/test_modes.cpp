@@ -134,7 +134,7 @@ TEST(EposCsp, HoldsAndTracksOverSynchronousRpdos) {
   h.run_ms(200);
   h.sync();
   EXPECT_EQ(h.drive.state(), State::kOperationEnabled);
-  EXPECT_LT(max_error, 40.0);  // counts, against a window of 2000
+  EXPECT_LT(max_error, 10.0);  // counts (measured: 2), against a window of 2000
   EXPECT_NEAR(h.drive.od().get(od::kPositionActual), 8192, 2);
   EXPECT_NEAR(h.motor.angle_rad(), 2 * 6.283185307179586, 2 * 6.283185307179586 / 4096);
   RecordProperty("csp_max_following_error_counts", std::to_string(max_error));

@@ -44,11 +44,14 @@ add_test(NAME hal.socketcan_unit COMMAND test_hal_socketcan --gtest_filter=Socke
 add_test(NAME hal.socketcan_native
          COMMAND bash -c "[ -e /sys/class/net/vcan0 ] || { echo 'SKIP: no vcan0 on this machine'; exit 77; }; exec \"$0\"" $<TARGET_FILE:test_hal_socketcan>)
 set_tests_properties(hal.socketcan_native PROPERTIES LABELS vcan SKIP_RETURN_CODE 77)
-# In Debian's stock kernel under QEMU (scripts/vcan-vm): the kernel .deb is cached in the build tree.
-add_test(NAME hal.socketcan_vm
-         COMMAND ${PROJECT_SOURCE_DIR}/scripts/vcan-vm/run-vm.sh --cache ${CMAKE_BINARY_DIR}/vcan-vm-cache
-                 --binary $<TARGET_FILE:test_hal_socketcan> -- test_hal_socketcan)
-set_tests_properties(hal.socketcan_vm PROPERTIES LABELS vcan SKIP_RETURN_CODE 77 TIMEOUT 600)
+# In Debian's stock kernel under QEMU (scripts/vcan-vm): the kernel .deb is cached in the build
+# tree. Needs the static binary, so not in sanitizer builds.
+if(NOT HIP_SANITIZE)
+  add_test(NAME hal.socketcan_vm
+           COMMAND ${PROJECT_SOURCE_DIR}/scripts/vcan-vm/run-vm.sh --cache ${CMAKE_BINARY_DIR}/vcan-vm-cache
+                   --binary $<TARGET_FILE:test_hal_socketcan> -- test_hal_socketcan --gtest_color=no)
+  set_tests_properties(hal.socketcan_vm PROPERTIES LABELS vcan SKIP_RETURN_CODE 77 TIMEOUT 600)
+endif()
 
 if(TARGET hipctl)
   add_test(NAME hal.hipctl_can COMMAND ${HIP_NETNS} ${CMAKE_CURRENT_SOURCE_DIR}/test_hipctl_can.sh

@@ -83,28 +83,33 @@ def main(argv):
         elif mode == "rtt":
             n = int(argv[4])
             peer = bus(group, port)
+            done = threading.Event()
             def echo():
-                for _ in range(n):
-                    m = peer.recv(10.0)
-                    if m is None:
-                        return
-                    if m.arbitration_id == 0x100:
+                while not done.is_set():
+                    m = peer.recv(0.1)
+                    if m is not None and m.arbitration_id == 0x100:
                         m.arbitration_id = 0x101
                         peer.send(m)
             t = threading.Thread(target=echo)
             t.start()
             samples = []
             msg = can.Message(arbitration_id=0x100, data=bytes(8), is_extended_id=False)
-            for _ in range(n):
-                t0 = time.perf_counter()
-                b.send(msg)
-                while True:  # python-can also hears its own datagrams: skip them
-                    m = b.recv(5.0)
-                    if m is None or m.arbitration_id == 0x101:
-                        break
-                samples.append((time.perf_counter() - t0) * 1e6)
-            t.join()
-            peer.shutdown()
+            try:
+                for _ in range(n):
+                    t0 = time.perf_counter()
+                    b.send(msg)
+                    while True:  # python-can also hears its own datagrams: skip them
+                        m = b.recv(2.0)
+                        if m is None:
+                            print("no echo within 2 s", flush=True)
+                            return 1
+                        if m.arbitration_id == 0x101:
+                            break
+                    samples.append((time.perf_counter() - t0) * 1e6)
+            finally:
+                done.set()
+                t.join()
+                peer.shutdown()
             samples.sort()
             print("median_us %.1f p99_us %.1f n %d" % (statistics.median(samples),
                                                     samples[int(0.99 * (len(samples) - 1))], len(samples)))

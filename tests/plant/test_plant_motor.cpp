@@ -93,7 +93,7 @@ TEST(PlantMotor, VoltageStepSpeedResponseMatchesAnalytic) {
 TEST(PlantMotor, NoLoadSpeedAt24VMatchesDatasheet) {
   DcMotor m(dc_motor_parameters(kParams));
   const model::Drive<double>& d = kParams.drive[0];
-  const ShaftFriction f{d.viscous, d.coulomb, 0.1};
+  const ShaftFriction f{d.viscous, d.coulomb, 0.1};  // direct drive: link and motor speeds agree
   double omega = 0.0;
   for (int n = 0; n < 5000; ++n) {  // 0.5 s, > 100 mechanical time constants
     const double i_mean = m.advance(demand(kParams.current_limit), omega, 1e-4);

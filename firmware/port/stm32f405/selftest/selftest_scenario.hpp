@@ -80,7 +80,8 @@ struct Record {
   std::uint32_t cycle_faults = 0;  // steps whose cycle status was not kOk
 };
 
-template <typename S>
+// Cycle: the cycle under test (default: cycle_under_test.hpp's choice).
+template <typename S, template <typename> class Cycle = CycleUnderTest>
 class SelfTest {
  public:
   SelfTest() { cycle_.reset(plant_.theta()); }
@@ -116,7 +117,7 @@ class SelfTest {
 
  private:
   PlantStandIn<S> plant_{};
-  CycleUnderTest<S> cycle_{};
+  Cycle<S> cycle_{};
   CycleOutput<S> last_{};
   std::uint32_t step_ = 0;
   S max_err_ = S(0);

@@ -1,0 +1,150 @@
+// tests/canopen/test_drive_config.cpp: the configuration table (what is written, in which order)
+// and the configurator's write / read-back / compare loop against a scripted SDO server,
+// including a read-back that differs and a server abort, each named in the failure.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+
+#include "firmware/canopen/drive_config.hpp"
+#include "tests/canopen/recording_bus.hpp"
+
+namespace hip::canopen {
+namespace {
+
+using test::frame;
+
+bool has(const ConfigTable& t, ObjectAddress a, std::uint32_t v) {
+  return std::any_of(t.steps.begin(), t.steps.begin() + static_cast<std::ptrdiff_t>(t.count),
+                     [&](const ConfigStep& s) { return s.object == a && s.value == v; });
+}
+
+TEST(CanopenDriveConfig, TableCarriesModeCycleHeartbeatsAndPdos) {
+  const ConfigTable t = build_drive_config(DriveConfigParams{}, 2);
+  ASSERT_FALSE(t.overflow);
+  EXPECT_TRUE(has(t, od::kModesOfOperation, 10));
+  EXPECT_TRUE(has(t, od::kInterpolationPeriodValue, 1));
+  EXPECT_TRUE(has(t, od::kInterpolationPeriodIndex, 0xFD));  // -3
+  EXPECT_TRUE(has(t, od::kProducerHeartbeat, 10));
+  EXPECT_TRUE(has(t, {0x1016, 1}, 0x007F0032));
+  EXPECT_TRUE(has(t, od::kMotorRatedTorque, 151000));
+  EXPECT_TRUE(has(t, od::kEncoderPulses, 1024));
+  // RPDO1: disabled, remapped to 6071, type 1, re-enabled on 0x202.
+  EXPECT_TRUE(has(t, {0x1400, 1}, 0x80000202));
+  EXPECT_TRUE(has(t, {0x1600, 1}, 0x60710010));
+  EXPECT_TRUE(has(t, {0x1400, 2}, 1));
+  EXPECT_TRUE(has(t, {0x1400, 1}, 0x00000202));
+  // RPDO2 event-driven controlword; RPDO3/4 stay disabled.
+  EXPECT_TRUE(has(t, {0x1601, 1}, 0x60400010));
+  EXPECT_TRUE(has(t, {0x1401, 2}, 255));
+  EXPECT_TRUE(has(t, {0x1402, 1}, 0x80000402));
+  EXPECT_FALSE(has(t, {0x1402, 1}, 0x00000402));
+  // TPDO1 position on SYNC, TPDO2 statusword on change + event timer.
+  EXPECT_TRUE(has(t, {0x1A00, 1}, 0x60640020));
+  EXPECT_TRUE(has(t, {0x1800, 2}, 1));
+  EXPECT_TRUE(has(t, {0x1800, 1}, 0x40000182));
+  EXPECT_TRUE(has(t, {0x1A01, 1}, 0x60410010));
+  EXPECT_TRUE(has(t, {0x1801, 2}, 255));
+  EXPECT_TRUE(has(t, {0x1801, 3}, 10));
+  EXPECT_TRUE(has(t, {0x1801, 5}, 100));
+  EXPECT_TRUE(has(t, {0x1803, 1}, 0xC0000482));
+  // Mapping is written only while the PDO is disabled: the disable comes first.
+  std::size_t disable = 0, map = 0, enable = 0;
+  for (std::size_t i = 0; i < t.count; ++i) {
+    if (t.steps[i].object == ObjectAddress{0x1800, 1} && t.steps[i].value == 0xC0000182) disable = i;
+    if (t.steps[i].object == ObjectAddress{0x1A00, 1}) map = i;
+    if (t.steps[i].object == ObjectAddress{0x1800, 1} && t.steps[i].value == 0x40000182) enable = i;
+  }
+  EXPECT_LT(disable, map);
+  EXPECT_LT(map, enable);
+}
+
+// Answers downloads with 0x60 and uploads with the stored value (or a corrupted one).
+struct ScriptedServer {
+  test::RecordingBus bus;
+  std::uint32_t corrupt_at_upload = 0xFFFFFFFF;
+  std::uint32_t abort_at_download = 0xFFFFFFFF;
+  std::uint32_t uploads = 0, downloads = 0;
+  std::uint32_t last_value = 0;
+
+  void answer(SdoClient& c, hal::Nanos now) {
+    if (bus.sent.empty()) return;
+    const hal::CanFrame req = bus.sent.back();
+    bus.sent.clear();
+    const std::uint8_t cmd = req.data[0];
+    hal::CanFrame r = frame(0x581, {0, req.data[1], req.data[2], req.data[3], 0, 0, 0, 0});
+    if ((cmd & 0xE0) == 0x20) {
+      if (downloads++ == abort_at_download) {
+        r.data[0] = 0x80;
+        r.data[4] = 0x30; r.data[5] = 0x00; r.data[6] = 0x09; r.data[7] = 0x06;  // 0x06090030
+      } else {
+        r.data[0] = 0x60;
+        last_value = req.data[4] | req.data[5] << 8 | req.data[6] << 16 | std::uint32_t{req.data[7]} << 24;
+        size = 4 - ((cmd >> 2) & 3);
+      }
+    } else {
+      const std::uint32_t v = uploads++ == corrupt_at_upload ? last_value + 1 : last_value;
+      r.data[0] = static_cast<std::uint8_t>(0x43 | ((4 - size) << 2));
+      for (int i = 0; i < 4; ++i) r.data[4 + i] = static_cast<std::uint8_t>(v >> (8 * i));
+    }
+    c.process(r, now);
+  }
+  std::uint32_t size = 4;
+};
+
+TEST(CanopenDriveConfig, WritesAndReadsBackEveryStep) {
+  const ConfigTable t = build_drive_config(DriveConfigParams{}, 1);
+  ScriptedServer s;
+  SdoClient c(s.bus, 1);
+  DriveConfigurator cfg;
+  cfg.start(t, c, 0);
+  for (hal::Nanos now = 1; now < 1000 && cfg.status() == DriveConfigurator::Status::kRunning; ++now) {
+    s.answer(c, now);
+    cfg.advance(c, now);
+  }
+  EXPECT_EQ(cfg.status(), DriveConfigurator::Status::kDone);
+  EXPECT_EQ(cfg.steps_done(), t.count);
+  EXPECT_EQ(s.downloads, t.count);
+  EXPECT_EQ(s.uploads, t.count);
+}
+
+TEST(CanopenDriveConfig, ReadBackMismatchFailsNamingTheObject) {
+  const ConfigTable t = build_drive_config(DriveConfigParams{}, 1);
+  ScriptedServer s;
+  s.corrupt_at_upload = 3;  // the fourth read-back: 3010:01
+  SdoClient c(s.bus, 1);
+  DriveConfigurator cfg;
+  cfg.start(t, c, 0);
+  for (hal::Nanos now = 1; now < 1000 && cfg.status() == DriveConfigurator::Status::kRunning; ++now) {
+    s.answer(c, now);
+    cfg.advance(c, now);
+  }
+  ASSERT_EQ(cfg.status(), DriveConfigurator::Status::kFailed);
+  const ConfigFailure& f = cfg.failure();
+  EXPECT_EQ(f.step, 3u);
+  EXPECT_EQ(f.object, od::kEncoderPulses);
+  EXPECT_TRUE(f.verifying);
+  EXPECT_EQ(f.expected, 1024u);
+  EXPECT_EQ(f.read, 1025u);
+  EXPECT_EQ(f.what(), "read-back differs from the written value");
+}
+
+TEST(CanopenDriveConfig, ServerAbortFailsWithItsName) {
+  const ConfigTable t = build_drive_config(DriveConfigParams{}, 1);
+  ScriptedServer s;
+  s.abort_at_download = 0;
+  SdoClient c(s.bus, 1);
+  DriveConfigurator cfg;
+  cfg.start(t, c, 0);
+  for (hal::Nanos now = 1; now < 100 && cfg.status() == DriveConfigurator::Status::kRunning; ++now) {
+    s.answer(c, now);
+    cfg.advance(c, now);
+  }
+  ASSERT_EQ(cfg.status(), DriveConfigurator::Status::kFailed);
+  EXPECT_EQ(cfg.failure().object, od::kModesOfOperation);
+  EXPECT_FALSE(cfg.failure().verifying);
+  EXPECT_EQ(cfg.failure().abort, SdoAbort::kRange);
+  EXPECT_EQ(cfg.failure().what(), "value range of parameter exceeded");
+}
+
+}  // namespace
+}  // namespace hip::canopen
