@@ -111,14 +111,14 @@ void CanopenMaster::handle_frame(const hal::CanFrame& f, hal::Nanos now) noexcep
     for (std::size_t c = 0; c < l.tpdo_count; ++c) {
       const PdoChannel& ch = l.tpdo[c];
       if (f.id != cob::tpdo(ch.number, n)) continue;
-      if (ch.cyclic() && draining_late_) {
-        ++s.fb.tpdo_late;  // belongs to the previous SYNC: counted, never used as fresh
-        return;
-      }
       TpdoValues v{};
       if (decode_tpdo(ch.mapping, std::span<const std::uint8_t>(f.data.data(), f.len), v) !=
           PdoStatus::kOk) {
         ++s.fb.pdo_errors;
+        return;
+      }
+      if (ch.cyclic() && draining_late_) {
+        ++s.fb.tpdo_late;  // belongs to the previous SYNC: counted, never used as fresh
         return;
       }
       if (!ch.cyclic() && ch.event_timer_ms != 0) {

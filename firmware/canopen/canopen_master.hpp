@@ -5,6 +5,7 @@
 // API (call from the 1 kHz cycle, in this order; DESIGN.md section 2):
 //
 //   CanopenMaster master(bus, config);       // fixed capacity, no allocation anywhere
+//   master.describe_bus_load(buf);           // the start-up log line (cyclic bus load, budget)
 //   master.start(now);                       // once: boot-up detection begins
 //   every period, at t = k * period:
 //     master.begin_cycle(now);     // late frames drained (counted, not used), missing TPDOs of
@@ -25,8 +26,10 @@
 // boot_timeout gets NMT reset communication, boot_retries times), puts a running drive into
 // pre-operational, runs the configuration table (drive_config.hpp) with read-back, reads the
 // statusword once by SDO (it is event-driven afterwards, pdo_layout.hpp), then NMT start. Once all
-// drives are started, phase() is kOperational and SYNC runs. Any failure stops in kFailed with
-// error() naming the drive, the step, the object and the abort code.
+// drives are started, phase() is kOperational and SYNC runs. A start-up failure stops in kFailed
+// with error() naming the drive, the step, the object and the abort code. A drive that reboots
+// while in use (boot-up seen) is dropped from the cycle and named in error(); the others keep
+// their cycle so the application can stop them.
 //
 // Freshness: feedback(i).fresh is true only if TPDO1 (position) of the current SYNC arrived by the
 // collect deadline; tpdo_missed counts every cycle where it did not, tpdo_late those that came
@@ -42,6 +45,7 @@
 #include <span>
 #include <string_view>
 
+#include "firmware/canopen/bus_load.hpp"
 #include "firmware/canopen/cia402_drive.hpp"
 #include "firmware/canopen/drive_config.hpp"
 #include "firmware/canopen/emcy_consumer.hpp"
@@ -75,6 +79,8 @@ struct MasterConfig {
   std::uint8_t boot_retries = 3;
   hal::Nanos transition_timeout = Cia402Drive::kDefaultTransitionTimeout;
   hal::Nanos controlword_resend = 10'000'000;    // re-send RPDO2 while a transition is pending
+  std::uint32_t bitrate = 1'000'000;             // for the bus-load figure only
+  std::uint32_t period_us = 1000;                // the SYNC period the application runs
 };
 
 enum class MasterPhase : std::uint8_t { kIdle, kStartingUp, kOperational, kFailed };
@@ -165,6 +171,9 @@ class CanopenMaster {
   void disable_all(hal::Nanos now) noexcept;
   void quick_stop_all(hal::Nanos now) noexcept;
   void fault_reset_all(hal::Nanos now) noexcept;
+  // NMT service (stop, pre-operational, reset node / communication) outside the start-up
+  // sequence; node 0 addresses all. Returns false if the bus refused the frame.
+  bool nmt(NmtCommand cmd, NodeId node) noexcept { return send(nmt_frame(cmd, node)); }
   Cia402Drive& drive(std::size_t i) noexcept { return slots_[i].cia402; }
   // Service access (1008, 100A, diagnostics) after the cyclic work: start a transfer here; the
   // master feeds it every frame and its timeout. Not for the cyclic path; idle during start-up.
@@ -179,6 +188,15 @@ class CanopenMaster {
   const MasterErrorInfo& error() const noexcept { return error_; }
   const MasterCounters& counters() const noexcept { return counters_; }
   const ConfigTable& config_table(std::size_t i) const noexcept { return slots_[i].table; }
+  // The cyclic load of this configuration (bus_load.hpp) and its start-up line for the log.
+  BusLoadInput bus_load_input() const noexcept {
+    return BusLoadInput{cfg_.bitrate, cfg_.period_us, static_cast<std::uint32_t>(count_),
+                        cfg_.drive_params.layout};
+  }
+  BusLoad bus_load() const noexcept { return cyclic_bus_load(bus_load_input()); }
+  std::size_t describe_bus_load(std::span<char> out) const noexcept {
+    return format_bus_load(bus_load_input(), bus_load(), out);
+  }
 
  private:
   enum class Boot : std::uint8_t { kWaiting, kConfiguring, kReadingStatus, kStarted, kFailed };

@@ -25,13 +25,17 @@
 //   5. inverse kinematics theta_d (eq. 1-6) and its rates thetadot_d, thetaddot_d (eq. 7-8 and
 //      their derivative, model jacobian.hpp);
 //   6. computed-torque feedforward: model::motor_torques at the desired state (link dynamics by
-//      virtual work, equal to J^T (H qddot + C qdot + G), plus gear, rotor inertia, friction);
+//      virtual work, equal to J^T (H qddot + C qdot + G), plus gear, rotor inertia, friction),
+//      sampled feedforward_lead (1.5 periods) ahead: the torque computed at SYNC k acts from
+//      SYNC k+1 for one period. The PID compares the desired state at the measurement's time;
 //   7. PID per motor around it (pid.hpp), clamped to the torque limit min(torque_limit, I_max k_t);
 //   8. supervisor (supervisor.hpp): faults latch, the most severe reaction overrides 1-7;
 //   9. outputs and telemetry.
-// Planned motions are validated (IK, workspace, singularity margin, motor speed) at
-// plan_check_interval over their whole length before they start, plan_checks_per_cycle samples
-// per cycle so that a command never makes one cycle long; the reply comes when validation ends.
+// Replies: every command gets `reply` in the cycle it arrives (accepted or refused with a
+// Refusal), except a planned motion (move, paper, table) that passes the mode check: its answer
+// is `motion_reply`, when motion_validator.hpp has checked the whole motion (or a disable or a
+// fault cancelled the check). Faults: `faults` holds the latched ones (code, axis, cycle,
+// detail), `new_fault` marks the cycle one latched.
 #pragma once
 
 #include <algorithm>
@@ -41,9 +45,10 @@
 #include <string_view>
 
 #include "firmware/control/controller_io.hpp"
+#include "firmware/control/motion_validator.hpp"
 #include "firmware/control/trajectory_player.hpp"
-#include "firmware/control/workspace_check.hpp"
 #include "firmware/control/rate_filter.hpp"
+#include "firmware/control/workspace_check.hpp"
 #include "firmware/model/dynamics.hpp"
 #include "firmware/model/jacobian.hpp"
 #include "firmware/model/kinematics.hpp"
@@ -56,6 +61,7 @@ class Controller {
   using Config = ControllerConfig<S>;
   using Table = TableTrajectory<S, TableN>;
   using Player = TrajectoryPlayer<S, TableN>;
+  using Validator = MotionValidator<S, TableN>;
 
   explicit Controller(const Config& cfg = Config{}) noexcept : cfg_(cfg) {
     sup_.configure(cfg_.supervisor);
@@ -80,7 +86,7 @@ class Controller {
 
   TableLoadResult load_table(std::string_view text) noexcept {
     if ((player_.kind() == MotionKind::kTable && source_ == Source::kPlayer) ||
-        (validating_ && pending_.kind() == MotionKind::kTable))
+        (validator_.busy() && validator_.motion().kind() == MotionKind::kTable))
       return {TableStatus::kBusy, 0};
     return parse_table_text(text, table_);
   }
@@ -127,7 +133,7 @@ class Controller {
     }
     if (in.jog.keepalive) last_keepalive_ = now_;
     bool estop = in.emergency_stop;
-    handle_command(in, out.reply, estop);
+    handle_command(in, out.reply, out.motion_reply, estop);
     bool enable_timeout = false;
     if (mode_ == Mode::kReady && enable_pending_) {
       bool all_enabled = true;
@@ -139,7 +145,7 @@ class Controller {
         enable_pending_ = false;
       }
     }
-    if (validating_) advance_validation(out.motion_reply);
+    if (validator_.busy()) advance_validation(out.motion_reply);
 
     // 4. Desired state.
     const bool keepalive_ok =
@@ -199,7 +205,10 @@ class Controller {
     si.enable_timeout = enable_timeout;
     si.trajectory_failure = traj_fail && driving;
     out.new_fault = sup_.check(si) > 0;
-    if (sup_.faulted() && mode_ != Mode::kFault) enter_fault();
+    if (sup_.faulted() && mode_ != Mode::kFault) {
+      cancel_validation(out.motion_reply, Refusal::kFaultActive);
+      enter_fault();
+    }
 
     // 9. Outputs: the supervisor's reaction has the final say.
     const FaultReaction reaction = sup_.reaction();
@@ -275,7 +284,6 @@ class Controller {
   void enter_fault() noexcept {
     mode_ = Mode::kFault;
     enable_pending_ = false;
-    validating_ = false;
     if (sup_.reaction() != FaultReaction::kHold) return;
     // Hold: bring the desired motion to rest smoothly, then hold there with the drives enabled.
     if (source_ == Source::kPlayer) {
@@ -327,7 +335,9 @@ class Controller {
       bool any = false;
       for (int i = 0; i < 3; ++i) {
         Vec3<S> ahead = js.q;
-        ahead[i] += js.qdot[i] * std::abs(js.qdot[i]) / (S(2) * a) + js.qdot[i] * dt * S(2);
+        const S v = js.qdot[i];
+        const S dir = v > S(0) ? S(1) : (v < S(0) ? S(-1) : S(0));
+        ahead[i] += v * std::abs(v) / (S(2) * a) + v * dt * S(2) + dir * cfg_.jog.boundary_margin;
         stop[i] = !within_workspace(cfg_.workspace, ahead);
         any = any || stop[i];
       }
@@ -366,12 +376,20 @@ class Controller {
     }
   }
 
-  void handle_command(const ControllerInput<S>& in, CommandReply& r, bool& estop) noexcept {
+  // A pending validation ends with a refusal when the controller leaves the enabled mode.
+  void cancel_validation(CommandReply& r, Refusal why) noexcept {
+    if (!validator_.busy()) return;
+    validator_.cancel();
+    reply(r, validator_.command(), why);
+  }
+
+  void handle_command(const ControllerInput<S>& in, CommandReply& r, CommandReply& motion_r,
+                      bool& estop) noexcept {
     const HostCommand<S>& c = in.command;
     if (c.type == CommandType::kNone) return;
     const Request req = request_of(c.type);
     Refusal why = admit(mode_, req, enable_pending_);
-    if (why == Refusal::kNone && validating_ && (req == Request::kMoveTo ||
+    if (why == Refusal::kNone && validator_.busy() && (req == Request::kMoveTo ||
                                                  req == Request::kRunTrajectory ||
                                                  req == Request::kJog))
       why = Refusal::kBusy;
@@ -388,7 +406,7 @@ class Controller {
         if (mode_ == Mode::kFault) user_disabled_ = true;
         if (mode_ == Mode::kEnabled) mode_ = Mode::kReady;
         enable_pending_ = false;
-        validating_ = false;
+        cancel_validation(motion_r, Refusal::kNotEnabled);
         break;
       case CommandType::kReset: {
         const bool hold_only = sup_.reaction() == FaultReaction::kHold && !user_disabled_;
@@ -426,64 +444,40 @@ class Controller {
   }
 
   Refusal plan(const HostCommand<S>& c) noexcept {
+    Player& m = validator_.motion();
     PlanStatus st = PlanStatus::kInvalidInput;
     switch (c.type) {
       case CommandType::kMoveTo:
         if (!c.target.allFinite()) return Refusal::kInvalidArgument;
         if (!within_workspace(cfg_.workspace, c.target)) return Refusal::kOutOfWorkspace;
-        st = pending_.plan_move(desired_, c.target, cfg_.motion, S(0));
+        st = m.plan_move(desired_, c.target, cfg_.motion, S(0));
         break;
       case CommandType::kRunPaper:
-        st = pending_.plan_paper(desired_, cfg_.motion, S(0));
+        st = m.plan_paper(desired_, cfg_.motion, S(0));
         break;
       case CommandType::kRunTable:
         if (!table_.loaded()) return Refusal::kNoTable;
-        st = pending_.plan_table(desired_, table_, cfg_.motion, S(0));
+        st = m.plan_table(desired_, table_, cfg_.motion, S(0));
         break;
       default:
         return Refusal::kInvalidArgument;
     }
     if (st != PlanStatus::kOk) return Refusal::kInfeasible;
-    validating_ = true;
-    pending_command_ = c;
-    check_index_ = 0;
+    validator_.start(c);
     return Refusal::kNone;
   }
 
-  // Checks a bounded number of samples of the pending motion; starts it or refuses it at the end.
+  // The motion starts in the cycle its validation passes (the desired state is at rest meanwhile).
   void advance_validation(CommandReply& r) noexcept {
-    const S total = pending_.total_duration();
-    const S step = cfg_.plan_check_interval > S(0) ? cfg_.plan_check_interval : S(0.01);
-    const int n = static_cast<int>(std::ceil(total / step));
-    Refusal why = Refusal::kNone;
-    for (int k = 0; k < cfg_.plan_checks_per_cycle && check_index_ <= n; ++k, ++check_index_) {
-      const S t = std::min(total, S(check_index_) * step);
-      const TrajectorySample<S> s = pending_.sample(t).s;
-      why = check_sample(s);
-      if (why != Refusal::kNone) break;
-    }
-    if (why == Refusal::kNone && check_index_ <= n) return;  // more next cycle
-    validating_ = false;
-    reply(r, pending_command_, why);
-    if (why != Refusal::kNone) return;
-    player_ = pending_;
+    const auto progress = validator_.advance(cfg_);
+    if (progress != Validator::Progress::kPassed && progress != Validator::Progress::kFailed)
+      return;
+    reply(r, validator_.command(), validator_.refusal());
+    if (progress == Validator::Progress::kFailed) return;
+    player_ = validator_.motion();
     motion_t0_ = now_;
     source_ = Source::kPlayer;
     mode_ = Mode::kMoving;
-  }
-
-  Refusal check_sample(const TrajectorySample<S>& s) const noexcept {
-    if (!within_workspace(cfg_.workspace, s.q)) return Refusal::kOutOfWorkspace;
-    const auto ik = model::inverse_kinematics(s.q);
-    if (ik.status == model::KinStatus::kSingular) return Refusal::kNearSingularity;
-    if (ik.status != model::KinStatus::kOk) return Refusal::kOutOfWorkspace;
-    const auto jac = model::jacobians(ik.theta, s.q);
-    if (std::min(jac.a_margin, jac.b_margin) < cfg_.plan_singularity_margin)
-      return Refusal::kNearSingularity;
-    const Vec3<S> td = model::theta_rate(ik.theta, s.q, s.qdot);
-    if (!td.allFinite() || td.cwiseAbs().maxCoeff() > cfg_.supervisor.speed_limit)
-      return Refusal::kTooFast;
-    return Refusal::kNone;
   }
 
   void fill_telemetry(ControllerOutput<S>& out, const Vec3<S>& theta,
@@ -522,7 +516,8 @@ class Controller {
   Supervisor<S> sup_{};
   CycleTiming timing_{};
   Table table_{};
-  Player player_{}, pending_{};
+  Player player_{};
+  Validator validator_{};
   JogGenerator<S> jog_{};
   std::array<Pid<S>, 3> pid_{};
   std::array<RateFilter<S>, 3> rate_{};
@@ -541,9 +536,6 @@ class Controller {
   std::uint64_t cycle_ = 0;
   Nanos now_ = 0, motion_t0_ = 0, enable_started_ = 0, last_keepalive_ = 0;
   bool enable_pending_ = false, user_disabled_ = false, jog_stopping_ = false;
-  bool validating_ = false;
-  HostCommand<S> pending_command_{};
-  int check_index_ = 0;
 };
 
 }  // namespace hip::control

@@ -25,6 +25,8 @@ struct JogLimits {
   S max_rate = S(1.0);           // rad/s, per axis (q-space for platform, theta-space for motor)
   S acceleration = S(4.0);       // rad/s^2 of the ramp
   S keepalive_timeout = S(0.2);  // s without a keepalive before the jog ramps itself to zero
+  S boundary_margin = S(0.02);   // rad: jog stops this far inside the workspace limits, so
+                                 // tracking error does not carry the measured pose across them
 };
 
 template <typename S>

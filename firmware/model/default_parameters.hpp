@@ -18,19 +18,24 @@
 //   proximal i, frame [N_i, P_i, N_i x P_i]: an arm parallel to P_i at x = r_N from the motor
 //     hub to the corner (y from 0 to r_P + B/2, so it fills the corner), and an arm parallel to
 //     N_i at y = r_P from the corner to the P hinge (x from 0 to r_N - B/2). Centre lines meet
-//     at the corner; no volume counted twice. Mass rho B T (r_N + r_P) = 0.051840 kg.
+//     at the corner; no volume counted twice. Mass rho B T (r_N + r_P) = 0.051840 kg, centre of
+//     mass (42.3, 72.3, 0) mm, inertia about it [[70.69, 15.05, 0], [15.05, 11.29, 0],
+//     [0, 0, 81.12]] x 1e-6 kg m^2 (each arm m (b^2 + c^2) / 12 about its own centre, moved to the
+//     link's centre of mass by the parallel-axis theorem).
 //   distal i, frame [P_i, S_i, P_i x S_i]: the same L spanning r_P (along P) and r_S (along S),
-//     mass rho B T (r_P + r_S) = 0.093960 kg.
+//     mass rho B T (r_P + r_S) = 0.093960 kg, centre of mass (89.2, 124.2, 0) mm, inertia
+//     [[338.51, 109.05, 0], [109.05, 104.58, 0], [0, 0, 441.52]] x 1e-6 kg m^2.
 //   platform, frame R(q): the paper puts its centroid at O (eq. 18) and gives no dimensions; we
 //     take three orthogonal B x T bars through O along s_1, s_2, s_3, each 2 r_S long (hinge
 //     bosses at +-r_S), which keeps the centroid at O. The central crossing (< 1.2 % of the
-//     volume) is counted three times.
+//     volume) is counted three times. Mass 3 rho B T 2 r_S = 0.34992 kg; inertia isotropic,
+//     2.5242e-3 kg m^2 (per axis: two bars m (L^2 + w^2) / 12 plus one m (B^2 + T^2) / 12).
 // Motor: maxon RE 40, 24 V winding (Table 1's "218012" is not a confirmed order number; the RE 40
 // is the 150 W, 40 mm motor consistent with its 24 V supply): R = 0.299 Ohm, L = 0.08 mH,
 // k_t = 30.2 mN m/A, nominal 181 mN m at 6 A, stall 2420 mN m, no-load 7580 rpm at 137 mA,
 // winding thermal time constant 42.8 s. Rotor 142 g cm^2; Table 1's coupling (223085) is not
 // specified either: modelled as an aluminium cylinder 25 mm x 30 mm, 1/2 rho pi r^4 l =
-// 3.106 g cm^2. Direct drive 1:1, eta = 1 (coupling plus parallelogram four-bar, as the paper).
+// 31.06 g cm^2. Direct drive 1:1, eta = 1 (coupling plus parallelogram four-bar, as the paper).
 // Friction: the no-load current times k_t, 0.137 A x 30.2 mN m/A = 4.14 mN m, is the motor's
 // friction at 7580 rpm; taken as Coulomb (brushes and ball bearings dominate), viscous 0.
 // Encoder MR type L 1024 CPT: 4096 counts/turn. Supply 24 V. Current limit: 15 A, the EPOS4

@@ -8,7 +8,10 @@
 //     the fraction, but reported in full.
 //  2. The connected region around home: a grid over Table 1's box (alpha x beta x gamma), flood
 //     filled (6-neighbour) from the node nearest home through nodes whose margin is above the
-//     threshold; the fraction of the box's nodes reached, and the extent of the region per angle.
+//     threshold, each step also checked at its midpoint (so a singular sheet thinner than the
+//     grid spacing is not jumped unless it is also thinner than half of it: pass more grid
+//     points for a finer map); the fraction of the box's nodes reached, and the extent of the
+//     region per angle.
 // Written by hand: a flood fill and a bisection, specific to this report.
 #pragma once
 
@@ -30,6 +33,7 @@ struct MotionReach {
   double claimed = 0;     // rad, Table 1
   double reachable = 0;   // rad, up to the singularity threshold (may exceed claimed)
   double fraction = 0;    // min(1, reachable / claimed)
+  double singular_at = 0; // rad, where the margin reaches zero on this axis (the singularity)
 };
 
 struct WorkspaceReport {
@@ -72,6 +76,35 @@ inline double reach_along_axis(int axis, double direction, double threshold, dou
   return limit;
 }
 
+// Where the margin along q(axis) first touches zero: the margins are absolute values that dip to
+// 0 at a singularity (the inverse kinematics switches branch there), so this is the first local
+// minimum of the margin below 0.05, refined by ternary search. `limit` if there is none.
+inline double singularity_along_axis(int axis, double direction, double limit, double step = 1e-3) {
+  auto margin_at = [&](double s) {
+    Vec3<double> q = Vec3<double>::Zero();
+    q(axis) = direction * s;
+    return singularity_margin(q);
+  };
+  double prev = margin_at(0.0);
+  for (double s = step; s + step <= limit; s += step) {
+    const double cur = margin_at(s);
+    if (cur < 0.05 && cur <= prev && cur <= margin_at(s + step)) {
+      double a = s - step, b = s + step;
+      while (b - a > 1e-9) {
+        const double m1 = a + (b - a) / 3, m2 = b - (b - a) / 3;
+        if (margin_at(m1) < margin_at(m2)) {
+          b = m2;
+        } else {
+          a = m1;
+        }
+      }
+      return 0.5 * (a + b);
+    }
+    prev = cur;
+  }
+  return limit;
+}
+
 inline WorkspaceReport compute_workspace(
     const WorkspaceLimits<double>& limits = WorkspaceLimits<double>{},
     double threshold = kDefaultMarginThreshold<double>, int grid_points = 41) {
@@ -88,6 +121,7 @@ inline WorkspaceReport compute_workspace(
   for (MotionReach& m : r.motions) {
     m.reachable = reach_along_axis(m.axis, m.direction, threshold, search);
     m.fraction = m.claimed > 0 ? std::min(1.0, m.reachable / m.claimed) : 1.0;
+    m.singular_at = singularity_along_axis(m.axis, m.direction, search);
   }
 
   const int n = grid_points < 2 ? 2 : grid_points;
@@ -108,7 +142,7 @@ inline WorkspaceReport compute_workspace(
   std::size_t reached = 0;
   r.region_min = Vec3<double>::Constant(1e9);
   r.region_max = Vec3<double>::Constant(-1e9);
-  auto visit = [&](const std::array<int, 3>& c) {
+  auto visit = [&](const std::array<int, 3>& c, const Vec3<double>& from) {
     char& st = state[index(c[0], c[1], c[2])];
     if (st != 0) return;
     const Vec3<double> q = node(c[0], c[1], c[2]);
@@ -116,13 +150,14 @@ inline WorkspaceReport compute_workspace(
       st = 2;
       return;
     }
+    if (singularity_margin(Vec3<double>((q + from) / 2)) < threshold) return;  // maybe from elsewhere
     st = 1;
     ++reached;
     r.region_min = r.region_min.cwiseMin(q);
     r.region_max = r.region_max.cwiseMax(q);
     stack.push_back(c);
   };
-  visit(start);
+  visit(start, node(start[0], start[1], start[2]));
   while (!stack.empty()) {
     const std::array<int, 3> c = stack.back();
     stack.pop_back();
@@ -131,7 +166,7 @@ inline WorkspaceReport compute_workspace(
         std::array<int, 3> nb = c;
         nb[std::size_t(a)] += d;
         if (nb[std::size_t(a)] < 0 || nb[std::size_t(a)] >= n) continue;
-        visit(nb);
+        visit(nb, node(c[0], c[1], c[2]));
       }
     }
   }

@@ -56,6 +56,7 @@ struct Visitor : msgpack::null_visitor {
   std::size_t data_len = 0;
   unsigned seen = 0;  // bit per required key
 
+  void init() { *this = Visitor{}; }
   bool top_value() const { return depth == 1 && !in_key; }
   void mark(Key k) { seen |= 1u << static_cast<unsigned>(k); }
 
@@ -118,6 +119,14 @@ struct Visitor : msgpack::null_visitor {
   void insufficient_bytes(std::size_t, std::size_t) { bad = true; }
 };
 
+// msgpack-cxx's parse() builds a fresh parser context (and its stack vector) per call; one
+// context per thread, re-initialised per datagram, keeps its stack capacity: after the first
+// datagram, decoding allocates nothing.
+struct Parser : msgpack::v2::detail::context<Parser> {
+  Visitor v;
+  Visitor& visitor() { return v; }
+};
+
 }  // namespace
 
 std::size_t encode_python_can(const CanFrame& frame, double timestamp,
@@ -143,14 +152,17 @@ std::size_t encode_python_can(const CanFrame& frame, double timestamp,
 }
 
 DecodeStatus decode_python_can(std::span<const std::uint8_t> datagram, PythonCanMessage& out) noexcept {
-  Visitor v;
+  thread_local Parser parser;
+  parser.init();
+  const Visitor& v = parser.v;
   std::size_t off = 0;
-  bool ok = false;
+  msgpack::parse_return ret;
   try {  // msgpack-cxx reports some limits by exception; none may escape a noexcept call
-    ok = msgpack::parse(reinterpret_cast<const char*>(datagram.data()), datagram.size(), off, v);
+    ret = parser.execute(reinterpret_cast<const char*>(datagram.data()), datagram.size(), off);
   } catch (...) {
     return DecodeStatus::kMalformed;
   }
+  const bool ok = ret == msgpack::PARSE_SUCCESS;
   if (!ok || v.bad || !v.top_is_map || off != datagram.size()) return DecodeStatus::kMalformed;
   const unsigned required = (1u << static_cast<unsigned>(Key::kArbitrationId)) |
                             (1u << static_cast<unsigned>(Key::kIsExtended)) |

@@ -5,6 +5,9 @@
 // Safety: sending uses multicast TTL 0 and the loopback interface, and membership is taken on
 // loopback only, so no frame leaves the machine (socket_options() reads back what the kernel
 // has, for tests).
+// python-can joins the group on the interface of the multicast route; where that is not lo,
+// route the group to lo (`ip route add 239.74.163.2/32 dev lo`, as the tests do in their own
+// network namespace) so that python-can tools meet us on loopback.
 // Own frames: multicast loopback delivers a datagram to every local member, including us; we
 // send from a separate ephemeral-port socket and drop datagrams from that port, which gives
 // SocketCAN's default (no echo to the sending socket). Filters are applied in user space.

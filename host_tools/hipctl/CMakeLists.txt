@@ -7,6 +7,7 @@ add_executable(hipctl
   model_io.cpp
   report_command.cpp
   dbc_command.cpp
+  workspace_command.cpp
 )
 hip_target(hipctl)
 target_link_libraries(hipctl PRIVATE CLI11::CLI11 fmt::fmt hip_hal)

@@ -12,6 +12,7 @@ void add_version_command(CLI::App& app);
 void add_model_commands(CLI::App& app);     // ik, fk, jacobian, torque
 void add_report_command(CLI::App& app);     // report (the README's main job)
 void add_dbc_command(CLI::App& app);        // dbc (the host protocol as a DBC file)
+void add_workspace_command(CLI::App& app);  // workspace (Table 1 against the reach)
 void add_busload_command(CLI::App& app);    // busload (firmware/canopen/bus_load.hpp)
 void add_can_commands(CLI::App& app);       // can send, can dump (can-utils syntax)
 

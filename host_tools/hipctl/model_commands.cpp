@@ -21,6 +21,7 @@
 #include "firmware/model/dynamics.hpp"
 #include "firmware/model/jacobian.hpp"
 #include "firmware/model/kinematics.hpp"
+#include "firmware/model/workspace.hpp"
 #include "host_tools/hipctl/cli_error.hpp"
 #include "host_tools/hipctl/commands.hpp"
 #include "host_tools/hipctl/model_io.hpp"
@@ -31,6 +32,7 @@ namespace {
 
 using model::Vec3;
 constexpr double kDeg = std::numbers::pi / 180.0;
+constexpr double kSingularMargin = 1e-6;
 
 Vec3<double> to_vec(const std::array<double, 3>& a, bool deg) {
   const double k = deg ? kDeg : 1.0;
@@ -62,9 +64,18 @@ CLI::App* add_angle_command(CLI::App& app, const char* name, const char* help,
 
 Vec3<double> checked_ik(const Vec3<double>& q, bool deg) {
   const auto ik = model::inverse_kinematics(q);
+  const double k = deg ? 1.0 / kDeg : 1.0;
+  const std::string pose = fmt::format("pose q = ({:g}, {:g}, {:g}) {}", q(0) * k, q(1) * k,
+                                       q(2) * k, deg ? "deg" : "rad");
   if (ik.status != model::KinStatus::kOk) {
-    throw BadInput(fmt::format("pose q = ({}) {}: inverse kinematics is {}", fmt_vec(q, deg),
-                               deg ? "deg" : "rad", model::kin_status_name(ik.status)));
+    throw BadInput(fmt::format("{}: inverse kinematics is {}", pose,
+                               model::kin_status_name(ik.status)));
+  }
+  // Numerically solvable is not enough: at a margin this small the motor angles are
+  // meaningless (J's entries exceed 1e6), so the pose counts as singular.
+  const double margin = model::singularity_margin(q);
+  if (margin < kSingularMargin) {
+    throw BadInput(fmt::format("{}: singular (singularity margin {:.2g})", pose, margin));
   }
   return ik.theta;
 }
@@ -76,6 +87,11 @@ void run_ik(const AngleArgs& a) {
     fmt::print("{{\"theta\": [{}]}}\n", fmt_vec(theta, a.deg));
   } else {
     fmt::print("theta = ({}) {}\n", fmt_vec(theta, a.deg), a.deg ? "deg" : "rad");
+    if (!model::within_limits(q)) fmt::print("note: outside Table 1's ranges (hipctl workspace)\n");
+    if (model::singularity_margin(q) < model::kDefaultMarginThreshold<double>) {
+      fmt::print("note: inside the controller's singularity margin ({:.3f} < {:g})\n",
+                 model::singularity_margin(q), model::kDefaultMarginThreshold<double>);
+    }
   }
 }
 

@@ -36,4 +36,7 @@ void write_trajectory_csv(const TrajectoryTable& table, const std::string& path)
 void run_plot(const std::vector<std::string>& args);
 void plot_trajectory(const std::string& csv, const std::string& png);
 
+// Table 1 against the singularity-free reach, printed (text or JSON), optionally a PNG map.
+void workspace_report(const std::string& png, bool json, int grid, double threshold);
+
 }  // namespace hip::tools

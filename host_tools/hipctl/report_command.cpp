@@ -93,6 +93,8 @@ void run_report(const std::string& out_dir, const std::string& params_path) {
       "paper's eq. 34-35 form tau = J F is not\nthe virtual-work dual of qdot = J thetadot "
       "(that is tau = J^T F), which changes the peaks as shown.\n",
       ratio * 100.0);
+  fmt::print("\n");
+  workspace_report(out_dir + "/workspace_margin.png", false, 41, 0.1);
   fmt::print("\nwrote {}, {}, and PNG figures in {}\n", csv, csv_ng, out_dir);
 }
 

@@ -40,10 +40,16 @@ done
 guest_cmd="$*"
 
 skip() { echo "run-vm: SKIP: $*" >&2; exit 77; }
+t_start=$(date +%s.%N)
+elapsed() { awk -v a="$t_start" -v b="$(date +%s.%N)" 'BEGIN { printf "%.1f s", b - a }'; }
 qemu="$(command -v qemu-system-x86_64 || true)"
 [ -n "$qemu" ] || skip "qemu-system-x86_64 not found (Debian package qemu-system-x86, see scripts/setup)"
 # busybox-static installs a statically linked /bin/busybox (the guest has no libc).
-is_static() { LC_ALL=C ldd "$1" 2>&1 | grep -q 'not a dynamic executable'; }
+is_static() {
+  local out
+  out="$(LC_ALL=C ldd "$1" 2>&1 || true)"
+  [[ "$out" == *"not a dynamic executable"* || "$out" == *"statically linked"* ]]
+}
 busybox=/bin/busybox
 is_static "$busybox" 2>/dev/null || busybox="$(command -v busybox || true)"
 [ -n "$busybox" ] && is_static "$busybox" ||
@@ -113,6 +119,7 @@ marker="HIP-VM-RESULT"
 chmod +x "$root/init"
 (cd "$root" && find . | "$busybox" cpio -o -H newc 2>/dev/null | gzip -1) > "$work/initrd.gz"
 
+echo "run-vm: kernel and initramfs ready after $(elapsed)" >&2
 echo "run-vm: booting $(basename "$vmlinuz") with $(basename "$tree"), modules: ${order[*]}" >&2
 log="$work/console.log"
 set +e
@@ -121,6 +128,7 @@ timeout "$timeout_s" "$qemu" -accel tcg -m "$memory" -nic none -display none -se
   -append "console=ttyS0 quiet loglevel=3 panic=-1 rdinit=/init" < /dev/null | tee "$log"
 qrc=${PIPESTATUS[0]}
 set -e
+echo "run-vm: qemu finished after $(elapsed) (exit $qrc)" >&2
 line="$(tr -d '\r' < "$log" | grep -a "^$marker rc=" | tail -n1 || true)"
 if [ -z "$line" ]; then
   echo "run-vm: no '$marker' line from the guest (qemu exit $qrc; timeout ${timeout_s}s)" >&2

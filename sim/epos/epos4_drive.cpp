@@ -203,11 +203,11 @@ void Epos4Drive::after_write(const Entry& e, std::int64_t value) {
     // 6076 motor rated torque [uNm] = nominal current [mA] x torque constant [uNm/A] / 1000.
     od_.set(od::kMotorRatedTorque,
             od_.get(od::kNominalCurrent) * od_.get(od::kTorqueConstant) / 1000);
-  } else if (e.address() == od::kModesOfOperation) {
-    if (value != od_.get(od::kModesOfOperationDisplay)) cascade_.reset(position_, now_);
-    od_.set(od::kModesOfOperationDisplay, value);
   }
-  if (e.address() == od::kControlword || e.address() == od::kTargetPosition) process_inputs(false);
+  if (e.address() == od::kControlword || e.address() == od::kTargetPosition ||
+      e.address() == od::kModesOfOperation) {
+    process_inputs(false);
+  }
 }
 
 // ---------------------------------------------------------------- supervision and reactions
@@ -279,6 +279,16 @@ void Epos4Drive::supervise(const MotorFeedback& fb) {
 }
 
 void Epos4Drive::process_inputs(bool at_sync) {
+  // 6060 may arrive by SDO or RPDO; the drive switches when it holds a mode it runs (an RPDO
+  // bypasses the SDO range check: other values are not taken).
+  const std::int64_t requested = od_.get(od::kModesOfOperation);
+  if (requested != od_.get(od::kModesOfOperationDisplay) &&
+      ObjectDictionary::check_range(od_.entry(od_.row(od::kModesOfOperation)), requested) ==
+          SdoAbort::kNone) {
+    od_.set(od::kModesOfOperationDisplay, requested);
+    cascade_.reset(position_, now_);
+    target_applied_ = false;
+  }
   const auto cw = static_cast<std::uint16_t>(od_.get(od::kControlword));
   const bool reset_bit = cw & canopen::cia402::cw::kFaultReset;
   const bool reset_edge = reset_bit && !previous_reset_bit_;

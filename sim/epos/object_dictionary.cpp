@@ -38,8 +38,10 @@ std::int64_t decode_value(const Entry& e, std::span<const std::uint8_t> in) noex
   return static_cast<std::int64_t>(u);
 }
 
-ObjectDictionary::ObjectDictionary(canopen::NodeId node)
-    : node_(node), entries_(epos4_entries()), values_(entries_.size(), 0) {
+ObjectDictionary::ObjectDictionary(canopen::NodeId node) : ObjectDictionary(node, epos4_entries()) {}
+
+ObjectDictionary::ObjectDictionary(canopen::NodeId node, std::span<const Entry> table)
+    : node_(node), entries_(table), values_(entries_.size(), 0) {
   reset_all();
 }
 

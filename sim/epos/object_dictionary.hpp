@@ -77,6 +77,8 @@ std::span<const Entry> epos4_entries() noexcept;
 class ObjectDictionary {
  public:
   explicit ObjectDictionary(canopen::NodeId node);
+  // Another table (sorted by index, sub; must outlive the dictionary): protocol tests.
+  ObjectDictionary(canopen::NodeId node, std::span<const Entry> table);
 
   canopen::NodeId node() const noexcept { return node_; }
 

@@ -227,8 +227,8 @@ void Mechanism::set_pose(const Vector3d& q, const Vector3d& qdot) {
   m.platform.setOneU(s, 0, c.rates[0](2));
   for (int i = 0; i < 3; ++i)
     m.motor_torques.setOneMobilityForce(s, m.proximal[static_cast<std::size_t>(i)], SimTK::MobilizerUIndex(0), 0.0);
-  // Project only what violates the constraints: the closed-form pose is normally exact, and an
-  // unnecessary Newton step would leave 1e-17 rad residue (a count below zero at home).
+  // Project only what violates the constraints: the closed-form pose is normally exact already,
+  // and a needless Newton step only adds rounding residue.
   const double tol = m.options.constraint_tolerance;
   m.system.realize(s, SimTK::Stage::Position);
   if (s.getNQErr() > 0 && s.getQErr().normInf() > tol) m.system.projectQ(s, tol);

@@ -15,10 +15,16 @@
 // to the proximal link about its pin axis: the proximal link only turns about N_i, so that is the
 // rotor's kinetic energy exactly.
 //
-// Engine choice (measured on this mechanism, see tests/plant): Simbody keeps the loops closed to
-// the projection tolerance (1e-10 rad) where MuJoCo 2.2's soft loop closure put accelerations off
-// by up to 25 % and drifted 1.6e-4 rad in 0.5 s of free motion; Simbody's error-controlled
-// Runge-Kutta-Merson integrator is what makes it fast enough (see plant.hpp for the figures).
+// Engine choice (measured on this mechanism, tests/plant): Simbody, because its constraints keep
+// the loops exact: loop closure <= 2e-11 rad, energy drift 3e-15 relative over 10 s of free motion,
+// released-from-rest motor angles within 2e-12 rad of an exact minimal-coordinate integration of
+// firmware/model over 0.5 s, holding torques equal to the model's gravity term to 1e-6. MuJoCo 2.2
+// (the sim/mujoco cross-check) is faster (~20x real time at a 10 kHz Euler step) but its soft loop
+// closure put accelerations off by up to 25 % and drifted 1.6e-4 rad in 0.5 s: no exact plant.
+// Simbody's price is speed: each constrained forward-dynamics evaluation rebuilds G M^-1 G^T
+// (30-50 us here), six per Runge-Kutta-Merson step, so the plant steps it once per 1 ms interval,
+// not per 0.1 ms exchange (plant.hpp), with the error-controlled RK-Merson integrator (Simbody's
+// RK3 took as many evaluations for the same accuracy).
 #pragma once
 
 #include <array>
@@ -36,9 +42,10 @@ class State;
 namespace hip::sim {
 
 struct MechanismOptions {
-  // Relative accuracy of the Runge-Kutta-Merson integrator (Simbody's error norm). 1e-9 keeps the
-  // released-from-rest motion within 1e-6 rad of an exact reference; looser is faster.
-  double accuracy = 1e-9;
+  // Relative accuracy of the Runge-Kutta-Merson integrator (Simbody's error norm). At 1e-6 the
+  // released-from-rest motion stays within 1e-11 rad of an exact reference (tests/plant) and the
+  // integrator takes about one step per 1 ms interval; 1e-9 doubles the steps for no visible gain.
+  double accuracy = 1e-6;
   // Position/velocity constraint tolerance for projection (rad for the ConstantAngle loops).
   double constraint_tolerance = 1e-11;
   // Friction per motor shaft (motor side) and the transmission it is seen through.

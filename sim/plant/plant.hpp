@@ -4,31 +4,33 @@
 //
 // One step(dt, commands): the motor speeds at the start of the step go into the winding model,
 // which returns each winding's mean current over the step; k_t times that is the step's motor
-// shaft torque, which the mechanism passes through the gear to the proximal pin. The encoders then follow the motor angles (theta_motor = N theta).
+// shaft torque, which the mechanism passes through the gear to the proximal pin. The encoders then
+// follow the motor angles (theta_motor = N theta). The back-EMF coupling lags by one exchange step.
 //
-// Multirate coupling (why: speed, measured). Simbody needs ~6 constrained forward-dynamics
-// evaluations per Runge-Kutta-Merson step, 30-50 us each on this mechanism (its loop operator
-// G M^-1 G^T is rebuilt each time): stepping it at every 0.1 ms exchange runs at ~0.4x real time
-// (bench_plant prints the figures). The mechanism's own time scales are milliseconds and up, the
-// winding's 0.27 ms, so the windings run at every exchange step and the mechanism in intervals of
-// mechanics_interval (default 1 ms, the SYNC period): Simbody integrates each interval exactly
-// (error-controlled, loops projected) under the interval's mean link torque, which carries the
-// torque impulse of the interval exactly. Inside an interval the motor angles and speeds the
-// drives read are the second-order prediction theta0 + thetadot0 s + thetaddot0 s^2 / 2 from the
-// interval's start (with Simbody's acceleration there); at each interval's end they are Simbody's.
-// mechanics_interval <= dt integrates the mechanism at every step (the exact mode the accuracy
-// tests also check). The back-EMF coupling lags by one exchange step (0.1 ms).
+// Multirate coupling (why: speed, measured by bench_plant). Simbody needs ~6 constrained
+// forward-dynamics evaluations per Runge-Kutta-Merson step, 30-50 us each on this mechanism (it
+// rebuilds G M^-1 G^T every time); stepping it at every 0.1 ms exchange ran at 0.3-0.4x real time
+// (CPU time, shared machine), once per 1 ms at about 3x. The mechanism's own time scales are
+// milliseconds and up (the winding's 0.27 ms is solved exactly at every step), so the mechanism
+// advances in intervals of mechanics_interval (default 1 ms, the SYNC period): Simbody integrates
+// each interval to its error tolerance with the loops projected, under the interval's mean motor
+// torque, which carries the interval's torque impulse exactly. Inside an interval the motor angles
+// and speeds the drives read are the prediction theta0 + thetadot0 s + thetaddot0 s^2 / 2 from the
+// interval's start (Simbody's acceleration there); at each interval's end they are Simbody's.
+// Measured against integrating at every 0.1 ms step under SYNC-stepped current demands: within
+// 3e-5 rad (one count) over 0.3 s (tests/plant). mechanics_interval <= dt integrates at every step.
+//
 // Gear (ratio N, efficiency eta, theta_motor = N theta): the efficiency acts in the direction the
 // power flows: tau_link = N eta tau_motor while the motor drives (tau_motor omega_motor > 0),
 // N tau_motor / eta while the load drives the motor (braking), blended as
 // N tau_motor eta^(sign(tau_motor) tanh(omega_motor / omega_s)) so that the switch is continuous
 // and a load held at standstill sees N tau_motor (within a real gear's static band); shaft
 // friction always takes power from the load: N f / eta on the link. Both are evaluated inside the
-// integrator from the actual speeds (mechanism.cpp). The rotor inertia is
-// reflected as N^2 J_rotor (its kinetic energy). Same inputs give bit-identical outputs: nothing depends on wall
-// time, threads or uninitialised memory.
-// step_torque(dt, tau) bypasses the windings and applies motor shaft torques directly (the tests
-// feed the model's inverse dynamics this way).
+// integrator from the actual speeds (mechanism.cpp). The rotor inertia is reflected as
+// N^2 J_rotor (its kinetic energy).
+// Same inputs give bit-identical outputs: nothing depends on wall time, threads or uninitialised
+// memory. step_torque(dt, tau) bypasses the windings and applies motor shaft torques directly
+// (the tests feed the model's inverse dynamics this way).
 #pragma once
 
 #include <array>
@@ -45,7 +47,7 @@
 namespace hip::sim {
 
 struct PlantOptions {
-  double accuracy = 1e-9;               // Simbody integrator accuracy (see mechanism.hpp)
+  double accuracy = 1e-6;               // Simbody integrator accuracy (see mechanism.hpp)
   double constraint_tolerance = 1e-11;  // rad
   bool gravity = true;
   bool friction = true;                 // Parameters::drive viscous and Coulomb terms
@@ -82,6 +84,10 @@ class Plant {
   // What drive `axis` (0..2) reads from its motor: current, speed, encoder counts, encoder fault,
   // supply voltage.
   MotorFeedback feedback(int axis) const;
+  // The drives latch their encoders at SYNC (6064 position actual); latched counts via encoder(i).
+  void latch_encoders() {
+    for (auto& e : encoders_) e.latch();
+  }
   QuadratureEncoder& encoder(int axis) { return encoders_[static_cast<std::size_t>(axis)]; }
   const QuadratureEncoder& encoder(int axis) const { return encoders_[static_cast<std::size_t>(axis)]; }
   const DcMotor& motor(int axis) const { return motors_[static_cast<std::size_t>(axis)]; }

@@ -177,7 +177,7 @@ class LockstepRig {
  private:
   static hal::VirtualBusConfig make_bus_config(const RigOptions& o) {
     hal::VirtualBusConfig c{};
-    c.max_endpoints = o.drives + 2;
+    c.max_endpoints = o.drives + 3;  // master, tap, drives, one spare for tests
     c.bitrate = o.bitrate;
     return c;
   }

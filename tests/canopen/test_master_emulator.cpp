@@ -294,3 +294,96 @@ TEST(CanopenMasterEmulator, DriveRebootWhileRunningIsNamed) {
 
 }  // namespace
 }  // namespace hip::canopen
+
+namespace hip::canopen {
+namespace {
+
+TEST(CanopenMasterEmulator, StartUpLineReportsTheConfiguredLoad) {
+  test::LockstepRig rig;
+  std::array<char, 256> buf{};
+  const std::size_t n = rig.master().describe_bus_load(buf);
+  const std::string line(buf.data(), n);
+  EXPECT_NE(line.find("3 drives, 1000 us period, 1000000 bit/s: 565 bits worst case (56.5 %)"),
+            std::string::npos) << line;
+  EXPECT_DOUBLE_EQ(rig.master().bus_load().worst_pct, 56.5);
+  // The measured medium occupancy of the cyclic traffic stays within the computed worst case.
+  ASSERT_TRUE(rig.start_up());
+  ASSERT_TRUE(rig.enable());
+  const std::uint64_t bits0 = rig.bus().counters().bits;
+  for (int k = 0; k < 1000; ++k) rig.cycle();
+  const double per_cycle = static_cast<double>(rig.bus().counters().bits - bits0) / 1000.0;
+  std::printf("measured bus occupancy: %.1f bits per 1 ms cycle (all traffic, worst-case stuffing)\n",
+              per_cycle);
+  EXPECT_GE(per_cycle, 565.0);         // cyclic set plus heartbeats and event-timer statuswords
+  EXPECT_LE(per_cycle, 565.0 + 30.0);  // 4 x 65 bits / 10 ms + 3 x 75 bits / 100 ms = 28.25
+}
+
+}  // namespace
+}  // namespace hip::canopen
+
+namespace hip::canopen {
+namespace {
+
+TEST(CanopenMasterEmulator, LateAndMalformedTpdosAreCountedNeverUsed) {
+  test::LockstepRig rig({.drives = 1}, test::LockstepRig::default_master_config(1));
+  ASSERT_TRUE(rig.start_up());
+  ASSERT_TRUE(rig.enable());
+  rig.targets()[0] = 0.05 * 0.151;
+  for (int k = 0; k < 20; ++k) rig.cycle();
+  // The next TPDO1 of node 1 is held back 500 us: it arrives after the collect deadline.
+  hal::FaultRules faults;
+  hal::FaultRule rule{};
+  rule.match = hal::CanFilter{0x181, 0x7FF, false, true};
+  rule.decision.action = hal::FaultAction::kDelay;
+  rule.decision.delay = 500'000;
+  rule.count = 1;
+  ASSERT_TRUE(faults.add(rule));
+  rig.bus().set_fault_injector(&faults);
+  const DriveFeedback& fb = rig.master().feedback(0);
+  const std::int32_t before = fb.position_counts;
+  rig.cycle();
+  EXPECT_FALSE(fb.fresh);
+  EXPECT_EQ(fb.position_counts, before);  // the last value stays, marked stale
+  rig.cycle();                            // the late one is drained and counted, not used
+  EXPECT_TRUE(fb.fresh);
+  EXPECT_EQ(fb.tpdo_late, 1u);
+  EXPECT_EQ(fb.tpdo_missed, 1u);
+  // A TPDO1 of the wrong length (3 bytes instead of 4) is a PDO error, never a value.
+  hal::VirtualEndpoint* rogue = rig.bus().open_endpoint();
+  ASSERT_NE(rogue, nullptr);
+  hal::CanFrame bad{};
+  bad.id = 0x181;
+  bad.len = 3;
+  bad.data = {1, 2, 3};
+  ASSERT_EQ(rogue->send(bad), hal::SendStatus::kOk);
+  rig.cycle();
+  EXPECT_EQ(fb.pdo_errors, 1u);
+  EXPECT_TRUE(fb.fresh);  // the drive's own TPDO1 of this cycle
+  EXPECT_EQ(fb.tpdo_missed, 1u);
+}
+
+}  // namespace
+}  // namespace hip::canopen
+
+namespace hip::canopen {
+namespace {
+
+TEST(CanopenMasterEmulator, NmtStopAndPreOperationalAreSeenInTheHeartbeat) {
+  test::LockstepRig rig({.drives = 2}, test::LockstepRig::default_master_config(2));
+  ASSERT_TRUE(rig.start_up());
+  for (int k = 0; k < 20; ++k) rig.cycle();
+  EXPECT_EQ(rig.master().feedback(1).nmt, NmtState::kOperational);
+  ASSERT_TRUE(rig.master().nmt(NmtCommand::kStop, 2));
+  for (int k = 0; k < 20; ++k) rig.cycle();
+  EXPECT_EQ(rig.drive(1).nmt_state(), NmtState::kStopped);
+  EXPECT_EQ(rig.master().feedback(1).nmt, NmtState::kStopped);
+  EXPECT_GT(rig.master().feedback(1).tpdo_missed, 10u);  // a stopped node sends no PDOs: visible
+  EXPECT_EQ(rig.master().feedback(0).tpdo_missed, 0u);
+  ASSERT_TRUE(rig.master().nmt(NmtCommand::kEnterPreOperational, 0));
+  for (int k = 0; k < 20; ++k) rig.cycle();
+  EXPECT_EQ(rig.master().feedback(0).nmt, NmtState::kPreOperational);
+  EXPECT_EQ(rig.master().feedback(1).nmt, NmtState::kPreOperational);
+}
+
+}  // namespace
+}  // namespace hip::canopen

@@ -170,6 +170,33 @@ TEST(ControlController, JogStopsByItselfWhenKeepaliveStops) {
   EXPECT_EQ(rig.out.mode, Mode::kEnabled);
 }
 
+TEST(ControlController, JogBrakesBeforeTheWorkspaceLimit) {
+  Rig rig(config());
+  rig.bring_up();
+  rig.inject = [](ControllerInput<double>& in) { in.jog.setpoint = V(0.6, 0, 0); };
+  rig.step(CommandType::kJog);
+  ASSERT_TRUE(rig.out.reply.accepted);
+  const double alpha_max = model::WorkspaceLimits<double>{}.alpha_max;  // 40 deg internal rotation
+  double peak_alpha = 0;
+  for (int k = 0; k < 3000; ++k) {
+    rig.in.jog.keepalive = (k % 50) == 0;
+    rig.step();
+    ASSERT_NE(rig.out.mode, Mode::kFault) << fault_name(rig.out.faults[0].code);
+    peak_alpha = std::max(peak_alpha, rig.out.q_estimate[0]);
+  }
+  EXPECT_EQ(rig.out.mode, Mode::kMoving);   // still jogging, held at the boundary
+  EXPECT_LT(peak_alpha, alpha_max);
+  EXPECT_GT(peak_alpha, alpha_max - 0.05);  // and it got there
+  EXPECT_LT(std::abs(rig.ctl.desired().qdot[0]), 1e-9);
+  // Jogging back out of the boundary is allowed.
+  rig.inject = [](ControllerInput<double>& in) { in.jog.setpoint = V(-0.3, 0, 0); };
+  for (int k = 0; k < 500; ++k) {
+    rig.in.jog.keepalive = (k % 50) == 0;
+    rig.step();
+  }
+  EXPECT_LT(rig.ctl.desired().qdot[0], -0.29);
+}
+
 struct Tracking {
   double rms = 0, max = 0;
   double peak_torque = 0;
@@ -216,6 +243,20 @@ TEST(ControlController, ClosedLoopFeedforwardBeatsPidAlone) {
               ff_heavy.max * 180 / M_PI);
   EXPECT_GT(pid.rms, 5.0 * ff.rms);
   EXPECT_LT(ff_heavy.rms, 0.5 * pid.rms);
+}
+
+// The leg payload (2 kg, 0.1 m below O) with the 12:1 gearhead the model's sizing picks.
+TEST(ControlController, ClosedLoopLegPayloadWithGearhead) {
+  const auto p = model::leg_payload_parameters<double>();
+  const Tracking ff = track_paper(true, 1.0, p);
+  const Tracking pid = track_paper(false, 1.0, p);
+  std::printf("[ControlController] paper trajectory, leg payload, gear %.0f:1:\n"
+              "  ff+PID   rms %.4f deg max %.4f deg peak motor torque %.4f N*m\n"
+              "  PID only rms %.4f deg max %.4f deg (ratio %.1f)\n",
+              p.drive[0].gear_ratio, ff.rms * 180 / M_PI, ff.max * 180 / M_PI, ff.peak_torque,
+              pid.rms * 180 / M_PI, pid.max * 180 / M_PI, pid.rms / ff.rms);
+  EXPECT_GT(pid.rms, 5.0 * ff.rms);
+  EXPECT_LT(ff.peak_torque, p.motor.nominal_torque);  // the sizing's claim, closed loop
 }
 
 }  // namespace

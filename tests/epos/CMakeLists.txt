@@ -8,6 +8,7 @@ add_executable(test_epos
   test_faults.cpp
   test_modes.cpp
   test_eds_export.cpp
+  test_determinism.cpp
 )
 hip_target(test_epos)
 target_link_libraries(test_epos PRIVATE hip_epos fmt::fmt GTest::gtest_main)

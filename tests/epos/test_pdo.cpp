@@ -212,3 +212,19 @@ TEST(EposPdo, EveryNthSync) {
 
 }  // namespace
 }  // namespace hip::sim::epos::test
+
+namespace hip::sim::epos::test {
+namespace {
+
+TEST(EposPdo, ModeByRpdoSwitchesOnlyToAModeTheDriveRuns) {
+  Harness h;
+  h.nmt(canopen::NmtCommand::kStart);
+  h.send(0x301, {0x00, 0x00, 0x0A});  // RPDO2 {6040, 6060 = CST}
+  EXPECT_EQ(h.drive.od().get(canopen::od::kModesOfOperationDisplay), 10);
+  h.send(0x301, {0x00, 0x00, 0x07});  // not a mode of this drive: not taken
+  h.step();
+  EXPECT_EQ(h.drive.od().get(canopen::od::kModesOfOperationDisplay), 10);
+}
+
+}  // namespace
+}  // namespace hip::sim::epos::test

@@ -117,13 +117,34 @@ TEST(EposSdo, DefaultsMatchTheEpos4) {
   EXPECT_EQ(h.read(0x3003, 3), 100000u);
 }
 
-TEST(EposSdo, WriteOnlyIsNeverReadable) {
-  // The EPOS4 subset has no write-only object; the generic check is exercised on the table.
-  ObjectDictionary dict(1);
-  for (const Entry& e : dict.entries()) {
-    EXPECT_NE(e.access, Access::kWo) << std::hex << e.index;
-  }
-  EXPECT_EQ(dict.check_read(0x1006, 0), SdoAbort::kNoObject);
+// The EPOS4 subset has no write-only object, so the server's write-only path is exercised on a
+// table of its own (the same engine the drive uses).
+struct NoRules final : SdoWriteHook {
+  SdoAbort validate_write(const Entry&, std::int64_t) override { return SdoAbort::kNone; }
+  void after_write(const Entry&, std::int64_t v) override { last = v; }
+  std::int64_t last = 0;
+};
+
+TEST(EposSdo, WriteOnlyObjectRefusesUpload) {
+  Entry wo;
+  wo.index = 0x2100;
+  wo.object_name = wo.name = "write-only command";
+  wo.type = DataType::kU16;
+  wo.access = Access::kWo;
+  wo.min = 0;
+  wo.max = 0xFFFF;
+  const std::array<Entry, 1> table{wo};
+  ObjectDictionary dict(1, table);
+  NoRules rules;
+  SdoServer server(dict, rules);
+  const auto up = server.on_request(std::array<std::uint8_t, 8>{0x40, 0x00, 0x21, 0, 0, 0, 0, 0}, 0);
+  ASSERT_TRUE(up.has_value());
+  EXPECT_EQ(abort_code(*up), static_cast<std::uint32_t>(SdoAbort::kWriteOnly));
+  const auto down = server.on_request(std::array<std::uint8_t, 8>{0x2B, 0x00, 0x21, 0, 0x34, 0x12, 0, 0}, 0);
+  ASSERT_TRUE(down.has_value());
+  EXPECT_EQ((*down)[0], 0x60);
+  EXPECT_EQ(rules.last, 0x1234);
+  for (const Entry& e : epos4_entries()) EXPECT_NE(e.access, Access::kWo) << std::hex << e.index;
 }
 
 TEST(EposSdo, SegmentedUploadOfTheSoftwareVersion) {

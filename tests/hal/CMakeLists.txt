@@ -39,7 +39,7 @@ if(NOT HIP_SANITIZE)
   target_link_options(test_hal_socketcan PRIVATE -static)
 endif()
 # Decoding and open errors need no CAN interface.
-add_test(NAME hal.socketcan_unit COMMAND test_hal_socketcan --gtest_filter=SocketCanDecode.*:SocketCanOpen.*)
+add_test(NAME hal.socketcan_unit COMMAND test_hal_socketcan --gtest_filter=HalSocketCanDecode.*:HalSocketCanOpen.*)
 # Natively, where vcan0 exists (CI runners after `modprobe vcan`); skipped elsewhere.
 add_test(NAME hal.socketcan_native
          COMMAND bash -c "[ -e /sys/class/net/vcan0 ] || { echo 'SKIP: no vcan0 on this machine'; exit 77; }; exec \"$0\"" $<TARGET_FILE:test_hal_socketcan>)
@@ -67,3 +67,8 @@ target_compile_definitions(bench_hal PRIVATE HIP_PYTHON="${HIP_PYTHON}"
   HIP_PEER_SCRIPT="${CMAKE_CURRENT_SOURCE_DIR}/python_can_peer.py")
 add_test(NAME hal.bench COMMAND ${HIP_NETNS} $<TARGET_FILE:bench_hal> --short --benchmark_min_time=0.01)
 set_tests_properties(hal.bench PROPERTIES LABELS "bench;python")
+
+add_executable(test_hal_no_alloc test_no_alloc.cpp)
+hip_target(test_hal_no_alloc)
+target_link_libraries(test_hal_no_alloc PRIVATE hip_hal_linux GTest::gtest_main)
+gtest_discover_tests(test_hal_no_alloc DISCOVERY_TIMEOUT 60)

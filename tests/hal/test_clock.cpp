@@ -22,34 +22,41 @@ TEST(HalClock, MonotonicClockAdvancesAndSleepsToAbsoluteDeadlines) {
   EXPECT_GT(off + c.now(), Nanos{1'600'000'000} * 1'000'000'000);  // wall clock after 2020
 }
 
+// On a loaded machine any wake-up may be late by whole periods, so the checks are the
+// ticker's invariants, which hold whatever the scheduler does.
 TEST(HalClock, TickerKeepsAbsoluteScheduleAndReportsLateness) {
   const Nanos period = 2'000'000;
   const Nanos start = monotonic_clock().now();
   PeriodicTicker t(period, start);
-  for (std::uint64_t k = 1; k <= 5; ++k) {
+  std::uint64_t prev = 0;
+  std::uint64_t missed = 0;
+  for (int i = 0; i < 5; ++i) {
     const Tick tick = t.wait_next();
-    EXPECT_EQ(tick.index, k);
-    EXPECT_EQ(tick.scheduled, start + static_cast<Nanos>(k) * period);  // no drift
-    EXPECT_GE(tick.woke, tick.scheduled);
+    EXPECT_EQ(tick.index, prev + 1 + tick.missed);
+    EXPECT_EQ(tick.scheduled, start + static_cast<Nanos>(tick.index) * period);  // no drift
+    EXPECT_GE(tick.woke, tick.scheduled);  // never early
     EXPECT_EQ(tick.late, tick.woke - tick.scheduled);
-    EXPECT_EQ(tick.missed, 0u);
+    EXPECT_LT(tick.late, period);  // measured against the latest deadline passed
+    prev = tick.index;
+    missed += tick.missed;
   }
   EXPECT_EQ(t.stats().ticks, 5u);
+  EXPECT_EQ(t.stats().missed, missed);
   EXPECT_GE(t.stats().max_late, 0);
 }
 
 TEST(HalClock, TickerSkipsPeriodsAfterAnOverrun) {
   const Nanos period = 1'000'000;
   PeriodicTicker t(period);
-  t.wait_next();
-  sleep_until(monotonic_clock().now() + 5 * period + period / 2);  // the "cycle" overran
+  const Tick first = t.wait_next();
+  sleep_until(first.woke + 5 * period + period / 2);  // the "cycle" overran by 5.5 periods
   const Tick tick = t.wait_next();
   EXPECT_GE(tick.missed, 4u);
-  EXPECT_EQ(tick.index, 2u + tick.missed);
-  EXPECT_LT(tick.late, period);  // reported against the latest passed deadline
+  EXPECT_EQ(tick.index, first.index + 1 + tick.missed);
+  EXPECT_LT(tick.late, period);
   const Tick next = t.wait_next();
-  EXPECT_EQ(next.index, tick.index + 1);
-  EXPECT_EQ(t.stats().missed, tick.missed + next.missed);
+  EXPECT_EQ(next.index, tick.index + 1 + next.missed);
+  EXPECT_EQ(t.stats().missed, first.missed + tick.missed + next.missed);
 }
 
 TEST(HalClock, ManualTickerMovesVirtualTime) {

@@ -31,7 +31,7 @@ std::string ifname() {
 
 Nanos in_ms(int ms) { return monotonic_clock().now() + Nanos{ms} * 1'000'000; }
 
-class SocketCan : public ::testing::Test {
+class HalSocketCan : public ::testing::Test {
  protected:
   void SetUp() override {
     if (if_nametoindex(ifname().c_str()) == 0) GTEST_SKIP() << "no interface " << ifname();
@@ -83,7 +83,7 @@ class SocketCan : public ::testing::Test {
   std::unique_ptr<CanBus> a_, b_;
 };
 
-TEST_F(SocketCan, SendsAndReceivesEveryShapeWithKernelTimestamps) {
+TEST_F(HalSocketCan, SendsAndReceivesEveryShapeWithKernelTimestamps) {
   for (bool ext : {false, true}) {
     for (bool rtr : {false, true}) {
       for (std::uint8_t len = 0; len <= 8; ++len) {
@@ -114,7 +114,7 @@ TEST_F(SocketCan, SendsAndReceivesEveryShapeWithKernelTimestamps) {
   EXPECT_EQ(b_->name(), "socketcan:" + ifname());
 }
 
-TEST_F(SocketCan, ReceiveOwnWhenAsked) {
+TEST_F(HalSocketCan, ReceiveOwnWhenAsked) {
   auto own = open("own", {.receive_own = true});
   CanFrame f;
   f.id = 0x321;
@@ -125,7 +125,7 @@ TEST_F(SocketCan, ReceiveOwnWhenAsked) {
   drain(*b_);
 }
 
-TEST_F(SocketCan, KernelFiltersByIdMaskAndKind) {
+TEST_F(HalSocketCan, KernelFiltersByIdMaskAndKind) {
   const CanFilter filters[] = {{.id = 0x180, .mask = 0x780},
                                {.id = 0x00ABCDEF, .mask = kExtIdMask, .extended = true}};
   ASSERT_TRUE(b_->set_filters(filters));
@@ -156,7 +156,7 @@ TEST_F(SocketCan, KernelFiltersByIdMaskAndKind) {
   EXPECT_EQ(b_->receive(f, in_ms(500)).status, RecvStatus::kFrame);
 }
 
-TEST_F(SocketCan, ErrorFramesBecomeBusStates) {
+TEST_F(HalSocketCan, ErrorFramesBecomeBusStates) {
   inject_raw(CAN_ERR_FLAG | CAN_ERR_CRTL | CAN_ERR_CNT, {0, CAN_ERR_CRTL_TX_PASSIVE, 0, 0, 0, 0, 130, 5});
   CanFrame f;
   RecvResult r = b_->receive(f, in_ms(1000));
@@ -187,7 +187,7 @@ TEST_F(SocketCan, ErrorFramesBecomeBusStates) {
   drain(*b_);
 }
 
-TEST_F(SocketCan, DeadlinesWithoutBusyWaiting) {
+TEST_F(HalSocketCan, DeadlinesWithoutBusyWaiting) {
   CanFrame f;
   rusage r0{}, r1{};
   getrusage(RUSAGE_THREAD, &r0);
@@ -205,7 +205,7 @@ TEST_F(SocketCan, DeadlinesWithoutBusyWaiting) {
   EXPECT_LT(monotonic_clock().now() - t1, 50'000'000);
 }
 
-TEST_F(SocketCan, KernelDropsAreCounted) {
+TEST_F(HalSocketCan, KernelDropsAreCounted) {
   auto* rx = dynamic_cast<SocketCanBus*>(b_.get());
   ASSERT_NE(rx, nullptr);
   const int small = 1;  // the kernel rounds up to its minimum
@@ -224,7 +224,7 @@ TEST_F(SocketCan, KernelDropsAreCounted) {
   EXPECT_EQ(rx->counters().rx_dropped_kernel, static_cast<std::uint64_t>(sent - got));
 }
 
-TEST_F(SocketCan, InterfaceDownIsReported) {
+TEST_F(HalSocketCan, InterfaceDownIsReported) {
   if (!set_up(false)) GTEST_SKIP() << "needs CAP_NET_ADMIN to bring " << ifname() << " down";
   EXPECT_EQ(a_->state(), BusState::kDown);
   CanFrame f;
@@ -238,7 +238,7 @@ TEST_F(SocketCan, InterfaceDownIsReported) {
   EXPECT_EQ(f.id, 0x55u);
 }
 
-TEST(SocketCanOpen, MissingInterfacesAreOneClearLine) {
+TEST(HalSocketCanOpen, MissingInterfacesAreOneClearLine) {
   auto r = open_bus("socketcan:nosuchcan3");
   ASSERT_FALSE(r);
   EXPECT_NE(r.error.find("nosuchcan3"), std::string::npos) << r.error;
@@ -250,7 +250,7 @@ TEST(SocketCanOpen, MissingInterfacesAreOneClearLine) {
       << r.error;
 }
 
-TEST(SocketCanDecode, ErrorFrameClasses) {
+TEST(HalSocketCanDecode, ErrorFrameClasses) {
   std::array<std::uint8_t, 8> d{};
   d[1] = CAN_ERR_CRTL_RX_WARNING;
   EXPECT_EQ(decode_error_frame(CAN_ERR_CRTL, d, BusState::kErrorActive).state, BusState::kErrorWarning);

@@ -10,6 +10,7 @@
 
 #include "firmware/model/jacobian.hpp"
 #include "firmware/model/kinematics.hpp"
+#include "firmware/model/workspace.hpp"
 #include "tests/host_tools/run_command.hpp"
 
 namespace {
@@ -110,6 +111,42 @@ TEST(HipctlModel, TorqueCsvHasDocumentedColumnsAndOneMillisecondRows) {
   std::getline(in, row);
   EXPECT_TRUE(row.starts_with("0.001000,")) << row;
   std::remove(csv.c_str());
+}
+
+}  // namespace
+
+namespace {
+
+double json_number_after(const std::string& s, const std::string& key, std::size_t from = 0) {
+  const auto k = s.find("\"" + key + "\": ", from);
+  if (k == std::string::npos) return NAN;
+  return std::stod(s.substr(k + key.size() + 4));
+}
+
+TEST(HipctlModel, WorkspaceReachIsWhereTheMarginCrossesTheThreshold) {
+  const auto r = run_command(kHipctl + " workspace --json --grid 11");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto flex = r.out.find("\"name\": \"flexion\"");
+  ASSERT_NE(flex, std::string::npos) << r.out;
+  const double reach_deg = json_number_after(r.out, "reachable_deg", flex);
+  const double claimed_deg = json_number_after(r.out, "claimed_deg", flex);
+  EXPECT_DOUBLE_EQ(claimed_deg, 130.0);
+  const double d = M_PI / 180.0;
+  // Flexion is -beta (workspace.hpp); the reported reach is where the margin crosses 0.1.
+  EXPECT_GE(hip::model::singularity_margin<double>({0, -(reach_deg - 0.01) * d, 0}), 0.1);
+  EXPECT_LT(hip::model::singularity_margin<double>({0, -(reach_deg + 0.01) * d, 0}), 0.1);
+  const bool fully = r.out.find("\"table1_fully_reachable\": true") != std::string::npos;
+  EXPECT_EQ(fully, reach_deg >= 130.0);
+}
+
+TEST(HipctlModel, WorkspaceWritesAMarginMap) {
+  const std::string png = ::testing::TempDir() + "/ws_" + std::to_string(::getpid()) + ".png";
+  const auto r = run_command(kHipctl + " workspace --grid 5 --png " + png);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const std::string bytes = hip::test::slurp(png);
+  ASSERT_GT(bytes.size(), 1000u);
+  EXPECT_EQ(bytes.substr(1, 3), "PNG");
+  std::remove(png.c_str());
 }
 
 }  // namespace

@@ -59,8 +59,10 @@ TEST(Workspace, Table1AgainstTheSingularityFreeWorkspace) {
   std::printf("singularity-free workspace (margin >= %.2f, grid %d^3 over Table 1's box):\n", r.threshold,
               r.grid_points);
   for (const MotionReach& m : r.motions) {
-    std::printf("  %-18s claimed %6.1f deg, reachable %6.1f deg (%5.1f %%)\n", std::string(m.name).c_str(),
-                m.claimed * 180 / std::numbers::pi, m.reachable * 180 / std::numbers::pi, 100 * m.fraction);
+    std::printf("  %-18s claimed %6.1f deg, reachable %6.1f deg (%5.1f %%), singular at %6.1f deg\n",
+                std::string(m.name).c_str(), m.claimed * 180 / std::numbers::pi,
+                m.reachable * 180 / std::numbers::pi, 100 * m.fraction, m.singular_at * 180 / std::numbers::pi);
+    EXPECT_GT(m.singular_at, m.reachable);
   }
   std::printf("  connected region: %.1f %% of the box; alpha %.1f..%.1f, beta %.1f..%.1f, gamma %.1f..%.1f deg\n",
               100 * r.box_fraction, r.region_min(0) * 180 / std::numbers::pi,
@@ -69,6 +71,7 @@ TEST(Workspace, Table1AgainstTheSingularityFreeWorkspace) {
               r.region_max(2) * 180 / std::numbers::pi);
   // Table 1's 130 degree flexion needs a platform axis past its motor axis: not reachable.
   EXPECT_LT(r.motions[0].fraction, 1.0);
+  EXPECT_LT(r.motions[0].singular_at, r.motions[0].claimed);
   EXPECT_FALSE(r.table1_fully_reachable());
   EXPECT_GT(r.box_fraction, 0.0);
   EXPECT_LT(r.box_fraction, 1.0);

@@ -39,6 +39,9 @@ TEST(PlantCoupling, PositiveCurrentTurnsEachAxisPositive) {
     EXPECT_TRUE(f.encoder_ok);
     EXPECT_DOUBLE_EQ(f.supply_voltage_V, 24.0);
     EXPECT_NEAR(plant.motor_torques()(axis), p.motor.torque_constant * 5.0, 1e-6);
+    EXPECT_EQ(plant.encoder(axis).latched(), 0);  // latched at reset, not since
+    plant.latch_encoders();
+    EXPECT_EQ(plant.encoder(axis).latched(), f.encoder_counts);
   }
 }
 

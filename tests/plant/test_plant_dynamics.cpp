@@ -144,8 +144,10 @@ TEST(PlantDynamics, StaticHoldingTorquesEqualModelGravity) {
     const Vec3 model_g = model::gravity_torques(p, plant.theta(), q);
     const double scale = model_g.cwiseAbs().maxCoeff();
     ASSERT_GT(scale, 0.05);
-    std::printf("statics at q = (%.2f, %.2f, %.2f): plant %.6f %.6f %.6f, model %.6f %.6f %.6f N m\n", q(0), q(1),
-                q(2), held(0), held(1), held(2), model_g(0), model_g(1), model_g(2));
+    std::printf("statics at q = (%.2f, %.2f, %.2f): plant %.6f %.6f %.6f, model %.6f %.6f %.6f N m, "
+                "max difference %.2e of the largest\n",
+                q(0), q(1), q(2), held(0), held(1), held(2), model_g(0), model_g(1), model_g(2),
+                (held - model_g).cwiseAbs().maxCoeff() / scale);
     EXPECT_LT((held - model_g).cwiseAbs().maxCoeff(), 0.005 * scale)
         << "q = " << q.transpose() << " plant " << held.transpose() << " model " << model_g.transpose();
     // And they do hold it still.

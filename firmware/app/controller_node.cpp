@@ -1,0 +1,223 @@
+// firmware/app/controller_node.cpp: see controller_node.hpp for the cycle and its contract.
+#include "firmware/app/controller_node.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "firmware/canopen/nmt.hpp"
+#include "firmware/model/rotation.hpp"
+
+namespace hip::app {
+namespace {
+
+double orientation_error(const std::array<double, 3>& a, const std::array<double, 3>& b) noexcept {
+  const model::Vec3<double> qa(a[0], a[1], a[2]), qb(b[0], b[1], b[2]);
+  const model::Mat3<double> r = model::rotation(qa).transpose() * model::rotation(qb);
+  return std::acos(std::clamp((r.trace() - 1.0) / 2.0, -1.0, 1.0));
+}
+
+}  // namespace
+
+ControllerNode::ControllerNode(hal::CanBus& bus, const hal::Clock& clock, const NodeConfig& cfg) noexcept
+    : cfg_(cfg), clock_(&clock), tap_(bus), master_(tap_, cfg_.master), controller_(cfg_.controller) {
+  canopen::BusLoadInput in{};
+  in.bitrate = cfg_.bitrate;
+  in.period_us = static_cast<std::uint32_t>(cfg_.period / 1000);
+  in.drives = cfg_.master.drive_count;
+  in.layout = cfg_.master.drive_params.layout;
+  bus_load_.cyclic = canopen::cyclic_bus_load(in);
+  const double period_bits = bus_load_.cyclic.period_bits;
+  bus_load_.host_worst_pct = period_bits > 0 ? 100.0 * kHostFrameWorstBits / period_bits : 0.0;
+  bus_load_.total_worst_pct = bus_load_.cyclic.worst_pct + bus_load_.host_worst_pct;
+}
+
+void ControllerNode::start(hal::Nanos now) noexcept { master_.start(now); }
+
+void ControllerNode::begin_cycle(hal::Nanos now, std::uint32_t missed_ticks) noexcept {
+  t_begin_ = clock_->now();
+  prev_start_ = cycle_start_;
+  cycle_start_ = now;
+  missed_ticks_ = missed_ticks;
+  master_.begin_cycle(now);
+}
+
+void ControllerNode::finish_cycle(hal::Nanos now, hal::Nanos collect_deadline) noexcept {
+  ++counters_.cycles;
+  master_.collect(now, collect_deadline);
+  const hal::Nanos t_collected = clock_->now();
+
+  // Inputs of the step: feedback, one host command (the e-stop first), the jog setpoint.
+  in_.now = now;
+  in_.drives_configured = master_.operational();
+  binding_.feedback(master_, in_.axis);
+  in_.command = control::HostCommand<double>{};
+  bool estop = false;
+  if (!reset_pending_ || host_.emergency_stop_pending()) {
+    if (!host_.take_command(in_.command, estop)) in_.command = control::HostCommand<double>{};
+  }
+  if (in_.command.type == control::CommandType::kReset && !estop &&
+      binding_.reset_faulted(master_, now)) {
+    reset_pending_ = true;  // the drives first (see the header)
+    reset_command_ = in_.command;
+    reset_since_ = now;
+    in_.command = control::HostCommand<double>{};
+  } else if (reset_pending_ && in_.command.type == control::CommandType::kNone &&
+             (!DriveBinding::any_faulted(master_) || now - reset_since_ > cfg_.reset_drive_timeout)) {
+    reset_pending_ = false;
+    in_.command = reset_command_;
+  }
+  if (estop && reset_pending_) {  // the e-stop wins: the waiting reset is dropped, and says so
+    reset_pending_ = false;
+    host_.reply(tag_can_id(reset_command_.id), tag_seq(reset_command_.id), host::RefusalReason::kBusy);
+  }
+  in_.emergency_stop = estop;
+  const JogSetpoint jog = host_.take_jog();
+  in_.jog.setpoint = jog.rates;
+  in_.jog.keepalive = jog.fresh;
+  in_.overrun = last_missed_;
+  in_.timing = last_timing_;
+
+  controller_.step(in_, out_);
+  const hal::Nanos t_stepped = clock_->now();
+
+  // What the step decided about the host's commands.
+  const control::FaultCode fault =
+      controller_.supervisor().count() ? controller_.supervisor().fault(0).code : control::FaultCode::kNone;
+  if (out_.reply.valid) {
+    host_.reply(out_.reply, fault);
+    if (out_.reply.accepted && out_.reply.command == control::CommandType::kReset) binding_.on_reset(master_);
+    if (out_.reply.accepted && out_.reply.command == control::CommandType::kJog) {
+      jog_running_ = true;
+      motion_running_ = true;
+      motion_start_ = now;
+    }
+  }
+  if (out_.motion_reply.valid) {
+    host_.reply(out_.motion_reply, fault);
+    if (out_.motion_reply.accepted) {
+      motion_running_ = true;
+      motion_start_ = now;
+    }
+  }
+  if (out_.mode != control::Mode::kMoving) jog_running_ = motion_running_ = false;
+  if (out_.new_fault) host_.report_new_fault();
+
+  // Targets: the controller's motor-shaft torques -> the master's link-side torques.
+  std::array<double, 3> tau{};
+  for (std::size_t i = 0; i < 3 && i < master_.drive_count(); ++i) {
+    const bool stopping = shutdown_ != ShutdownState::kRunning;
+    binding_.apply(master_, i, stopping ? control::DriveRequest::kDisable : out_.drive[i], now);
+    tau[i] = stopping ? 0.0 : out_.torque[i] * cfg_.master.drives[i].units.gear_ratio;
+  }
+  master_.set_targets(tau);
+  master_.end_cycle(now);
+  const hal::Nanos t_sent = clock_->now();
+
+  host_stage(now);
+  if (shutdown_ == ShutdownState::kDisabling) shutdown_step();
+  const hal::Nanos t_end = clock_->now();
+
+  // Timing of this cycle, reported to the controller in the next one.
+  const bool missed = (t_end - t_begin_) > cfg_.deadline_budget || missed_ticks_ > 0;
+  if (missed) ++counters_.deadline_misses;
+  counters_.missed_ticks += missed_ticks_;
+  last_timing_.period_ns = have_start_ ? cycle_start_ - prev_start_ : 0;
+  last_timing_.stage_ns[static_cast<std::size_t>(control::TimingStage::kReceive)] = t_collected - t_begin_;
+  last_timing_.stage_ns[static_cast<std::size_t>(control::TimingStage::kControl)] = t_stepped - t_collected;
+  last_timing_.stage_ns[static_cast<std::size_t>(control::TimingStage::kTransmit)] = t_sent - t_stepped;
+  last_timing_.stage_ns[static_cast<std::size_t>(control::TimingStage::kHost)] = t_end - t_sent;
+  last_timing_.deadline_missed = missed;
+  last_missed_ = missed;
+  have_start_ = true;
+}
+
+void ControllerNode::host_stage(hal::Nanos now) noexcept {
+  const control::FaultCode fault =
+      controller_.supervisor().count() ? controller_.supervisor().fault(0).code : control::FaultCode::kNone;
+  hal::CanFrame f{};
+  while (tap_.host_frames().pop(f)) host_.decode(f, cfg_, jog_running_, fault);
+  GainRequest g;
+  while (host_.take_gain(g)) apply_gain(g);
+
+  fill_snapshot(now);
+  if (host_.next_frame(snapshot_, f) && tap_.send(f) != hal::SendStatus::kOk) {
+    ++counters_.host_send_failures;
+    ++host_.counters().send_failures;
+  }
+  (void)telemetry_.push(out_.telemetry);  // a full ring drops and counts (TelemetryRing)
+}
+
+// Gains change through Controller::configure, which the core refuses while it drives the motors
+// (a gain step under load would be a torque step): the host disables first.
+void ControllerNode::apply_gain(const GainRequest& g) noexcept {
+  control::ControllerConfig<double> c = controller_.config();
+  for (std::size_t i = 0; i < 3; ++i) {
+    if (g.axis != 255 && g.axis != i) continue;
+    control::PidGains<double>& p = c.gains[i];
+    switch (g.gain) {
+      case host::Gain::kKp: p.kp = g.value; break;
+      case host::Gain::kKi: p.ki = g.value; break;
+      case host::Gain::kKd: p.kd = g.value; break;
+      case host::Gain::kDerivativeCutoff: p.derivative_cutoff_hz = g.value; break;
+      case host::Gain::kFeedforward: c.feedforward = g.value != 0.0; break;
+    }
+  }
+  const control::FaultCode fault =
+      controller_.supervisor().count() ? controller_.supervisor().fault(0).code : control::FaultCode::kNone;
+  if (controller_.configure(c)) {
+    ++counters_.gain_changes;
+    host_.reply(host::id::kGain, g.seq, host::RefusalReason::kAccepted);
+  } else {
+    ++host_.counters().refused;
+    host_.reply(host::id::kGain, g.seq, host::RefusalReason::kWrongMode,
+                std::uint32_t{static_cast<std::uint8_t>(control::Refusal::kBusy)} |
+                    std::uint32_t{static_cast<std::uint8_t>(fault)} << 8);
+  }
+}
+
+void ControllerNode::fill_snapshot(hal::Nanos now) noexcept {
+  const auto& t = out_.telemetry;
+  StatusSnapshot& s = snapshot_;
+  const auto& sup = controller_.supervisor();
+  s.mode = out_.mode;
+  s.fault_count = out_.fault_count;
+  s.first_fault = sup.count() ? sup.fault(0).code : control::FaultCode::kNone;
+  s.fault_axis = sup.count() ? sup.fault(0).axis : control::kAllAxes;
+  s.drive_flags = 0;
+  for (std::size_t i = 0; i < 3 && i < master_.drive_count(); ++i) {
+    const control::DriveStatus d = drive_status(master_.feedback(i));
+    if (d == control::DriveStatus::kEnabled) s.drive_flags |= static_cast<std::uint8_t>(1u << i);
+    if (d == control::DriveStatus::kFault) s.drive_flags |= static_cast<std::uint8_t>(1u << (i + 3));
+  }
+  s.cycle = t.cycle;
+  s.q = out_.q_estimate;
+  s.tracking_error = orientation_error(t.q_desired, t.q_estimate);
+  s.theta = t.theta;
+  s.torque = out_.torque;
+  s.progress = motion_running_ ? static_cast<double>(now - motion_start_) * 1e-9 : 0.0;
+  s.bus_load_pct = bus_load_.total_worst_pct;
+  const auto& ctl = controller_.timing().stage(control::TimingStage::kControl);
+  s.compute_mean = static_cast<double>(ctl.mean()) * 1e-9;
+  s.compute_max = static_cast<double>(ctl.max()) * 1e-9;
+  s.jitter_p99 = static_cast<double>(controller_.timing().jitter().p99()) * 1e-9;
+  s.deadline_misses = static_cast<std::uint32_t>(controller_.timing().deadline_misses());
+}
+
+void ControllerNode::request_shutdown(hal::Nanos) noexcept {
+  if (shutdown_ != ShutdownState::kRunning) return;
+  shutdown_ = ShutdownState::kDisabling;
+  shutdown_cycles_ = 0;
+}
+
+void ControllerNode::shutdown_step() noexcept {
+  ++shutdown_cycles_;
+  bool off = true;
+  for (std::size_t i = 0; i < master_.drive_count(); ++i) off = off && power_stage_off(master_.feedback(i));
+  if (!off && shutdown_cycles_ < cfg_.shutdown_cycles && master_.operational()) return;
+  shutdown_confirmed_ = off;
+  // Every node, including any that never finished start-up: no PDOs, no motion from here on.
+  (void)tap_.send(canopen::nmt_frame(canopen::NmtCommand::kEnterPreOperational, 0));
+  shutdown_ = ShutdownState::kDone;
+}
+
+}  // namespace hip::app

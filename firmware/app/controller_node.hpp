@@ -1,0 +1,143 @@
+// firmware/app/controller_node.hpp: the controller node, the firmware a user flashes minus its
+// port: the CANopen master, the control core, the host protocol server and the telemetry ring,
+// bound into the 1 kHz cycle of DESIGN.md section 2. No heap after construction, no exceptions,
+// no I/O, no clock reads except the injected hal::Clock used to time the stages; `now` is passed
+// in, so the same node runs in real time (firmware/port/linux) and single-threaded in lockstep
+// with the simulator.
+//
+// The cycle, in two phases (so a lockstep runner can move the bus, drives and plant in between):
+//   node.begin_cycle(now);              // t = k * period: late frames drained, SYNC sent
+//   ... real time: nothing (the drives answer on their own); lockstep: the runner advances the
+//       bus, the drives and the plant in virtual time up to the collect point ...
+//   node.finish_cycle(now, deadline);   // TPDOs collected until `deadline` (<= now: poll), then
+//                                       // feedback -> Controller::step -> targets -> RPDOs ->
+//                                       // SDO work -> host stage (decode host frames, replies,
+//                                       // one status frame) -> telemetry -> timing
+// Host frames and SDO traffic are served after the cyclic work, never before it: the master's
+// reception diverts host frames into a queue (host_frame_tap.hpp) that only the host stage reads.
+//
+// Timing (fed to the controller's CycleTiming one cycle late, as TimingInput says): receive =
+// begin_cycle entry -> TPDOs collected (includes the wait for them), control = the step,
+// transmit = targets + end_cycle, host = the host stage; period = start(k) - start(k-1) with
+// start = the `now` given to begin_cycle; a deadline miss is a cycle whose work ended more than
+// deadline_budget after its start, or ticks the port reports as skipped. A miss is the
+// controller's overrun input (its supervisor faults after overrun_cycles in a row).
+//
+// Fault reset: a host fault reset first resets the drives that are in Fault (CiA 402 fault reset
+// edge through the master) and reaches the control core only once none is left in Fault (or
+// after reset_drive_timeout): the core's supervisor latches drive_status_fault again at once if
+// a drive still shows Fault when its faults are cleared, so the drives must go first. Meanwhile
+// other commands wait; an emergency stop still goes through.
+//
+// Shutdown (request_shutdown): the drives are told to disable (power stage off) whatever the
+// controller asks, with zero torque; once every drive's statusword confirms it (or after
+// shutdown_cycles), NMT enter pre-operational goes to all nodes and shutdown_done() is true.
+#pragma once
+
+#include <array>
+#include <cstdint>
+
+#include "firmware/app/drive_binding.hpp"
+#include "firmware/app/host_frame_tap.hpp"
+#include "firmware/app/host_server.hpp"
+#include "firmware/app/node_config.hpp"
+#include "firmware/canopen/bus_load.hpp"
+#include "firmware/canopen/canopen_master.hpp"
+#include "firmware/control/controller.hpp"
+#include "firmware/control/telemetry_ring.hpp"
+#include "hal/can.hpp"
+#include "hal/clock.hpp"
+
+namespace hip::app {
+
+inline constexpr std::size_t kTableSamples = 1024;
+inline constexpr std::size_t kTelemetryCapacity = 1024;  // > 1 s of records at 1 kHz
+
+enum class ShutdownState : std::uint8_t { kRunning, kDisabling, kDone };
+
+struct BusLoadFigures {
+  canopen::BusLoad cyclic{};
+  double host_worst_pct = 0;   // one host frame per period (host_server.hpp)
+  double total_worst_pct = 0;
+};
+
+struct NodeCounters {
+  std::uint64_t cycles = 0;
+  std::uint64_t deadline_misses = 0;
+  std::uint64_t missed_ticks = 0;
+  std::uint64_t host_send_failures = 0;
+  std::uint64_t gain_changes = 0;
+};
+
+class ControllerNode {
+ public:
+  using Ctl = control::Controller<double, kTableSamples>;
+  using Telemetry = control::TelemetryRing<control::TelemetryRecord<double>, kTelemetryCapacity>;
+
+  ControllerNode(hal::CanBus& bus, const hal::Clock& clock, const NodeConfig& cfg) noexcept;
+  ControllerNode(const ControllerNode&) = delete;
+  ControllerNode& operator=(const ControllerNode&) = delete;
+
+  void start(hal::Nanos now) noexcept;
+  // missed_ticks: whole periods the port's ticker skipped before this cycle (counted as misses).
+  void begin_cycle(hal::Nanos now, std::uint32_t missed_ticks = 0) noexcept;
+  void finish_cycle(hal::Nanos now, hal::Nanos collect_deadline) noexcept;
+
+  void request_shutdown(hal::Nanos now) noexcept;
+  ShutdownState shutdown_state() const noexcept { return shutdown_; }
+  bool shutdown_done() const noexcept { return shutdown_ == ShutdownState::kDone; }
+  bool shutdown_confirmed() const noexcept { return shutdown_confirmed_; }
+
+  const NodeConfig& config() const noexcept { return cfg_; }
+  canopen::CanopenMaster& master() noexcept { return master_; }
+  const canopen::CanopenMaster& master() const noexcept { return master_; }
+  const Ctl& controller() const noexcept { return controller_; }
+  // Outside the cycle only (the table is read by a running table motion: the core refuses then).
+  control::TableLoadResult load_table(std::string_view text) noexcept { return controller_.load_table(text); }
+  const control::ControllerOutput<double>& output() const noexcept { return out_; }
+  Telemetry& telemetry() noexcept { return telemetry_; }
+  const HostServer& host() const noexcept { return host_; }
+  const StatusSnapshot& status() const noexcept { return snapshot_; }
+  const BusLoadFigures& bus_load() const noexcept { return bus_load_; }
+  const NodeCounters& counters() const noexcept { return counters_; }
+  bool jog_running() const noexcept { return jog_running_; }
+
+ private:
+  void host_stage(hal::Nanos now) noexcept;
+  void apply_gain(const GainRequest& g) noexcept;
+  void fill_snapshot(hal::Nanos now) noexcept;
+  void shutdown_step() noexcept;
+
+  NodeConfig cfg_;
+  const hal::Clock* clock_;
+  HostFrameTap tap_;
+  canopen::CanopenMaster master_;
+  Ctl controller_;
+  HostServer host_;
+  DriveBinding binding_{};
+  Telemetry telemetry_{};
+  control::ControllerInput<double> in_{};
+  control::ControllerOutput<double> out_{};
+  StatusSnapshot snapshot_{};
+  BusLoadFigures bus_load_{};
+  NodeCounters counters_{};
+
+  control::TimingInput last_timing_{};
+  bool last_missed_ = false;
+  bool have_start_ = false;
+  hal::Nanos cycle_start_ = 0, prev_start_ = 0;
+  hal::Nanos t_begin_ = 0;
+  std::uint32_t missed_ticks_ = 0;
+  bool jog_running_ = false;
+  bool motion_running_ = false;
+  bool reset_pending_ = false;
+  control::HostCommand<double> reset_command_{};
+  hal::Nanos reset_since_ = 0;
+  hal::Nanos motion_start_ = 0;
+
+  ShutdownState shutdown_ = ShutdownState::kRunning;
+  int shutdown_cycles_ = 0;
+  bool shutdown_confirmed_ = false;
+};
+
+}  // namespace hip::app

@@ -1,0 +1,309 @@
+// firmware/app/host_server.cpp: see host_server.hpp.
+#include "firmware/app/host_server.hpp"
+
+#include <cmath>
+
+namespace hip::app {
+namespace {
+
+using host::RefusalReason;
+using control::Refusal;
+
+constexpr std::uint32_t detail_of(Refusal r, control::FaultCode f, int signal) noexcept {
+  return std::uint32_t{static_cast<std::uint8_t>(r)} |
+         std::uint32_t{static_cast<std::uint8_t>(f)} << 8 |
+         std::uint32_t{static_cast<std::uint8_t>(signal)} << 16;
+}
+
+// 1-based index of a signal in its message (the replies' detail bits 16-23).
+int signal_index(const host::Message& m, std::string_view name) noexcept {
+  for (std::size_t i = 0; i < m.signals.size(); ++i) {
+    if (m.signals[i].name == name) return static_cast<int>(i) + 1;
+  }
+  return 0;
+}
+
+double field(const hal::CanFrame& f, const host::Message& m, std::string_view name) noexcept {
+  const host::Signal* s = host::find_signal(m, name);
+  return s ? host::read_physical(f, *s) : 0.0;
+}
+
+void put(hal::CanFrame& f, const host::Message& m, std::string_view name, double v) noexcept {
+  if (const host::Signal* s = host::find_signal(m, name)) host::write_physical(f, *s, v);
+}
+
+}  // namespace
+
+RefusalReason host_reason(Refusal r) noexcept {
+  switch (r) {
+    case Refusal::kNone: return RefusalReason::kAccepted;
+    case Refusal::kNotConfigured:
+    case Refusal::kNotEnabled:
+    case Refusal::kAlreadyEnabled:
+    case Refusal::kNotInFault:
+    case Refusal::kNotMoving:
+    case Refusal::kNoTable: return RefusalReason::kWrongMode;
+    case Refusal::kFaultActive: return RefusalReason::kFaultActive;
+    case Refusal::kBusy:
+    case Refusal::kEnablePending: return RefusalReason::kBusy;
+    case Refusal::kOutOfWorkspace: return RefusalReason::kOutOfWorkspace;
+    case Refusal::kNearSingularity: return RefusalReason::kNearSingularity;
+    case Refusal::kTooFast:
+    case Refusal::kInfeasible:
+    case Refusal::kInvalidArgument: return RefusalReason::kOutOfRange;
+  }
+  return RefusalReason::kOutOfRange;
+}
+
+void HostServer::refuse(const hal::CanFrame& f, std::uint8_t seq, RefusalReason why,
+                        std::uint32_t detail) noexcept {
+  ++counters_.refused;
+  if (why == RefusalReason::kMalformed) ++counters_.malformed;
+  reply(f.id, seq, why, detail);
+}
+
+void HostServer::reply(std::uint32_t can_id, std::uint8_t seq, RefusalReason why,
+                       std::uint32_t detail) noexcept {
+  replies_.push(HostReply{can_id, seq, why, detail});
+}
+
+void HostServer::reply(const control::CommandReply& r, control::FaultCode fault) noexcept {
+  if (!r.valid) return;
+  if (!r.accepted) ++counters_.refused;
+  reply(tag_can_id(r.id), tag_seq(r.id), r.accepted ? RefusalReason::kAccepted : host_reason(r.refusal),
+        r.accepted ? 0u : detail_of(r.refusal, fault, 0));
+}
+
+void HostServer::decode(const hal::CanFrame& f, const NodeConfig& cfg, bool jog_running,
+                        control::FaultCode fault) noexcept {
+  if (f.extended || f.rtr) return;  // not a host protocol frame
+  const host::Message* m = host::find_message(f.id);
+  if (m == nullptr || m->sender != host::Node::kHost) return;  // a controller's frame (another node)
+  ++counters_.frames;
+  if (f.len != m->length) {
+    // The seq cannot be trusted in a frame of the wrong length; answer with what is there.
+    const host::Signal* s = host::find_signal(*m, "seq");
+    const std::uint8_t seq = (s && s->start_byte < f.len) ? f.data[s->start_byte] : 0;
+    return refuse(f, seq, RefusalReason::kMalformed, detail_of(Refusal::kNone, fault, 0));
+  }
+  switch (f.id) {
+    case host::id::kCommand: return decode_command(f, cfg, fault);
+    case host::id::kJog: return decode_jog(f, cfg, jog_running, fault);
+    case host::id::kMove: return decode_move(f, fault);
+    case host::id::kGain: return decode_gain(f, cfg, fault);
+    default: return;
+  }
+}
+
+void HostServer::decode_command(const hal::CanFrame& f, const NodeConfig&, control::FaultCode fault) noexcept {
+  const host::Message& m = *host::find_message(host::id::kCommand);
+  const auto seq = static_cast<std::uint8_t>(field(f, m, "seq"));
+  const auto cmd = static_cast<std::uint8_t>(field(f, m, "command"));
+  const auto arg = static_cast<std::uint16_t>(field(f, m, "arg"));
+  control::HostCommand<double> c;
+  c.id = command_tag(f.id, seq);
+  switch (static_cast<host::Command>(cmd)) {
+    case host::Command::kEnable: c.type = control::CommandType::kEnable; break;
+    case host::Command::kDisable: c.type = control::CommandType::kDisable; break;
+    case host::Command::kFaultReset: c.type = control::CommandType::kReset; break;
+    case host::Command::kHold: c.type = control::CommandType::kStop; break;
+    case host::Command::kEmergencyStop:
+      ++counters_.commands;
+      estop_pending_ = true;  // jumps the queue
+      estop_tag_ = c.id;
+      return;
+    case host::Command::kRunTrajectory:
+      if (arg > 1) {
+        return refuse(f, seq, RefusalReason::kOutOfRange, detail_of(Refusal::kNone, fault, signal_index(m, "arg")));
+      }
+      c.type = arg == 0 ? control::CommandType::kRunPaper : control::CommandType::kRunTable;
+      break;
+    default:
+      return refuse(f, seq, RefusalReason::kUnknownCommand, detail_of(Refusal::kNone, fault, signal_index(m, "command")));
+  }
+  ++counters_.commands;
+  if (!commands_.push(c)) refuse(f, seq, RefusalReason::kBusy, detail_of(Refusal::kNone, fault, 0));
+}
+
+void HostServer::decode_jog(const hal::CanFrame& f, const NodeConfig& cfg, bool jog_running,
+                            control::FaultCode fault) noexcept {
+  const host::Message& m = *host::find_message(host::id::kJog);
+  const auto seq = static_cast<std::uint8_t>(field(f, m, "seq"));
+  const auto frame = static_cast<std::uint8_t>(field(f, m, "frame"));
+  if (frame > 1) {
+    return refuse(f, seq, RefusalReason::kOutOfRange, detail_of(Refusal::kNone, fault, signal_index(m, "frame")));
+  }
+  model::Vec3<double> rates(field(f, m, "rate1"), field(f, m, "rate2"), field(f, m, "rate3"));
+  const double limit = cfg.controller.jog.max_rate;
+  for (int i = 0; i < 3; ++i) {
+    if (!(std::abs(rates[i]) <= limit)) {
+      static constexpr std::string_view kNames[] = {"rate1", "rate2", "rate3"};
+      return refuse(f, seq, RefusalReason::kOutOfRange,
+                    detail_of(Refusal::kNone, fault, signal_index(m, kNames[i])));
+    }
+  }
+  // Host frame 0 = per motor, 1 = per platform axis; the control core numbers them the other way.
+  const control::JogFrame jf = frame == static_cast<std::uint8_t>(host::JogFrame::kMotor)
+                                   ? control::JogFrame::kMotor
+                                   : control::JogFrame::kPlatform;
+  ++counters_.jog_setpoints;
+  if (jog_running && jf != jog_.frame) {
+    return refuse(f, seq, RefusalReason::kBusy, detail_of(Refusal::kBusy, fault, signal_index(m, "frame")));
+  }
+  jog_.fresh = true;
+  jog_.rates = rates;
+  if (jog_running || jog_start_pending_) {
+    if (!jog_running) jog_.frame = jf;
+    return;
+  }
+  jog_.frame = jf;
+  control::HostCommand<double> c;
+  c.type = control::CommandType::kJog;
+  c.id = command_tag(f.id, seq);
+  c.jog_frame = jf;
+  ++counters_.commands;
+  if (commands_.push(c)) {
+    jog_start_pending_ = true;
+  } else {
+    refuse(f, seq, RefusalReason::kBusy, detail_of(Refusal::kNone, fault, 0));
+  }
+}
+
+void HostServer::decode_move(const hal::CanFrame& f, control::FaultCode fault) noexcept {
+  const host::Message& m = *host::find_message(host::id::kMove);
+  const auto seq = static_cast<std::uint8_t>(field(f, m, "seq"));
+  if (field(f, m, "duration") != 0.0) {
+    return refuse(f, seq, RefusalReason::kOutOfRange, detail_of(Refusal::kNone, fault, signal_index(m, "duration")));
+  }
+  control::HostCommand<double> c;
+  c.type = control::CommandType::kMoveTo;
+  c.id = command_tag(f.id, seq);
+  c.target = model::Vec3<double>(field(f, m, "alpha"), field(f, m, "beta"), field(f, m, "gamma"));
+  ++counters_.commands;
+  if (!commands_.push(c)) refuse(f, seq, RefusalReason::kBusy, detail_of(Refusal::kNone, fault, 0));
+}
+
+void HostServer::decode_gain(const hal::CanFrame& f, const NodeConfig& cfg, control::FaultCode fault) noexcept {
+  const host::Message& m = *host::find_message(host::id::kGain);
+  const auto seq = static_cast<std::uint8_t>(field(f, m, "seq"));
+  const auto axis = static_cast<std::uint8_t>(field(f, m, "axis"));
+  const auto gain = static_cast<std::uint8_t>(field(f, m, "gain"));
+  const double value = field(f, m, "value");
+  if (!std::isfinite(value)) {
+    return refuse(f, seq, RefusalReason::kMalformed, detail_of(Refusal::kNone, fault, signal_index(m, "value")));
+  }
+  if (axis > 2 && axis != 255) {
+    return refuse(f, seq, RefusalReason::kOutOfRange, detail_of(Refusal::kNone, fault, signal_index(m, "axis")));
+  }
+  if (gain > static_cast<std::uint8_t>(host::Gain::kFeedforward)) {
+    return refuse(f, seq, RefusalReason::kOutOfRange, detail_of(Refusal::kNone, fault, signal_index(m, "gain")));
+  }
+  const GainLimits& lim = cfg.gain_limits;
+  bool ok = value >= 0.0;
+  for (std::size_t i = 0; i < 3 && ok; ++i) {
+    if (axis != 255 && axis != i) continue;
+    switch (static_cast<host::Gain>(gain)) {
+      case host::Gain::kKp: ok = value <= lim.kp_max[i]; break;
+      case host::Gain::kKi: ok = value <= lim.ki_max[i]; break;
+      case host::Gain::kKd: ok = value <= lim.kd_max[i]; break;
+      case host::Gain::kDerivativeCutoff: ok = value >= lim.cutoff_min_hz && value <= lim.cutoff_max_hz; break;
+      // The control core has feedforward on or off (ControllerConfig::feedforward): 0 or 1.
+      case host::Gain::kFeedforward: ok = value == 0.0 || value == 1.0; break;
+    }
+  }
+  if (!ok) {
+    return refuse(f, seq, RefusalReason::kOutOfRange, detail_of(Refusal::kNone, fault, signal_index(m, "value")));
+  }
+  ++counters_.commands;
+  if (!gains_.push(GainRequest{axis, static_cast<host::Gain>(gain), value, seq})) {
+    refuse(f, seq, RefusalReason::kBusy, detail_of(Refusal::kNone, fault, 0));
+  }
+}
+
+bool HostServer::take_command(control::HostCommand<double>& out, bool& emergency_stop) noexcept {
+  emergency_stop = false;
+  if (estop_pending_) {
+    estop_pending_ = false;
+    emergency_stop = true;
+    out = control::HostCommand<double>{};
+    out.type = control::CommandType::kEmergencyStop;
+    out.id = estop_tag_;
+    return true;
+  }
+  if (!commands_.pop(out)) return false;
+  if (out.type == control::CommandType::kJog) jog_start_pending_ = false;
+  return true;
+}
+
+JogSetpoint HostServer::take_jog() noexcept {
+  JogSetpoint j = jog_;
+  jog_.fresh = false;
+  return j;
+}
+
+hal::CanFrame HostServer::status_frame(int slot, const StatusSnapshot& s) const noexcept {
+  using namespace host;
+  static constexpr std::uint32_t kIds[] = {id::kStatusMode, id::kStatusPose, id::kStatusTheta,
+                                           id::kStatusTorque, id::kStatusTiming};
+  const Message& m = *find_message(kIds[slot]);
+  hal::CanFrame f = make_frame(m);
+  switch (slot) {
+    case 0:
+      put(f, m, "mode", static_cast<double>(s.mode));
+      put(f, m, "fault_axis", s.fault_axis);
+      put(f, m, "fault_code", static_cast<double>(s.first_fault));
+      put(f, m, "drive_flags", s.drive_flags);
+      put(f, m, "fault_count", s.fault_count);
+      put(f, m, "cycle", static_cast<double>(s.cycle & 0xFFFF));
+      break;
+    case 1:
+      put(f, m, "alpha", s.q[0]);
+      put(f, m, "beta", s.q[1]);
+      put(f, m, "gamma", s.q[2]);
+      put(f, m, "tracking_error", s.tracking_error);
+      break;
+    case 2:
+      put(f, m, "theta1", s.theta[0]);
+      put(f, m, "theta2", s.theta[1]);
+      put(f, m, "theta3", s.theta[2]);
+      put(f, m, "progress", s.progress);
+      break;
+    case 3:
+      put(f, m, "torque1", s.torque[0]);
+      put(f, m, "torque2", s.torque[1]);
+      put(f, m, "torque3", s.torque[2]);
+      put(f, m, "bus_load", s.bus_load_pct);
+      break;
+    default:
+      put(f, m, "compute_mean", s.compute_mean);
+      put(f, m, "compute_max", s.compute_max);
+      put(f, m, "jitter_p99", s.jitter_p99);
+      put(f, m, "deadline_misses", s.deadline_misses);
+      break;
+  }
+  return f;
+}
+
+bool HostServer::next_frame(const StatusSnapshot& s, hal::CanFrame& out) noexcept {
+  const int slot = slot_;
+  slot_ = (slot_ + 1) % kStatusSlots;
+  HostReply r;
+  if (replies_.pop(r)) {
+    const host::Message& m = *host::find_message(host::id::kReply);
+    out = host::make_frame(m);
+    put(out, m, "command_id", r.command_id);
+    put(out, m, "seq", r.seq);
+    put(out, m, "result", static_cast<double>(r.result));
+    host::write_raw(out, *host::find_signal(m, "detail"), r.detail);  // a bit field: raw
+    ++counters_.replies_sent;
+    return true;
+  }
+  if (slot == kStatusSlots - 1 && !mode_due_) return false;  // the spare slot
+  const int which = mode_due_ ? 0 : slot;
+  mode_due_ = false;
+  out = status_frame(which, s);
+  ++counters_.status_sent;
+  return true;
+}
+
+}  // namespace hip::app

@@ -1,0 +1,148 @@
+// firmware/app/host_server.hpp: the controller's side of the host protocol (host_protocol.hpp is
+// the table): decodes and range-checks host frames, queues what the control core must decide,
+// answers every command with a ControllerReply, and schedules the status frames within the bus
+// budget. Fixed-size queues, no heap, no I/O: the node calls it in the host stage of the cycle.
+//
+// Commands. HostCommand (0x680) enable / disable / fault reset / emergency stop / hold (stop the
+// motion) / run trajectory (arg 0 paper eq. 36, 1 the loaded table); HostMove (0x682) a
+// minimum-jerk move to q; HostJog (0x681) a jog setpoint: the first one that finds no jog running
+// starts one (and is answered), the following ones are setpoints and the keepalive (not
+// answered: they stream at the host's rate; a refused one is answered every time); HostGain
+// (0x683) a PID gain. The emergency stop jumps the queue: it reaches the controller in the next
+// cycle whatever is waiting. The control core takes one command per cycle; the rest wait here.
+//
+// Replies (0x6A0): command_id = the command frame's identifier, seq = its seq, result = 0 or a
+// RefusalReason, detail = bits 0-7 the control core's Refusal code (mode_machine.hpp, stable;
+// 0 when the frame was refused before reaching it), bits 8-15 the oldest latched FaultCode
+// (fault_codes.hpp) when a fault is active, bits 16-23 the 1-based index of the offending signal
+// in the command's message (0 = none).
+//
+// Range checks before the control core sees a command: exact frame length (else malformed),
+// known command and frame values, finite numbers (a NaN float gain is malformed), jog rates
+// within the jog limit, gains within GainLimits (node_config.hpp), HostMove.duration must be 0
+// (the control core plans the shortest move within the velocity and acceleration limits and
+// takes no duration: a duration cannot be honoured, so it is refused rather than ignored).
+//
+// Status (0x6A1-0x6A5): at most ONE controller->host frame per cycle. Slots rotate over six
+// cycles: StatusMode, StatusPose, StatusTheta, StatusTorque, StatusTiming, and a spare slot; a
+// pending reply takes the cycle's slot (the status message it displaces comes round again six
+// cycles later), and a newly latched fault makes the next free slot a StatusMode. So every status
+// message runs at 1000/6 = 166.7 Hz or less and the added worst-case bus load is one 8-byte
+// frame per period: 135 bit times (55 + 10 n, Davis et al. 2007) = 13.5 % at 1 Mbit/s and 1 ms,
+// on top of the cyclic 56.5 % of the minimal CST layout (bus_load.hpp): 70.0 %.
+#pragma once
+
+#include <cstdint>
+
+#include "firmware/app/fixed_queue.hpp"
+#include "firmware/app/host_protocol.hpp"
+#include "firmware/app/node_config.hpp"
+#include "firmware/control/controller_io.hpp"
+
+namespace hip::app {
+
+inline constexpr std::uint32_t kHostFrameWorstBits = 135;  // one 8-byte frame, worst-case stuffing
+inline constexpr int kStatusSlots = 6;
+
+// The controller's HostCommand::id for a host frame: identifier offset and seq.
+constexpr std::uint16_t command_tag(std::uint32_t can_id, std::uint8_t seq) noexcept {
+  return static_cast<std::uint16_t>(((can_id - host::id::kCommand) & 0xFF) << 8 | seq);
+}
+constexpr std::uint32_t tag_can_id(std::uint16_t tag) noexcept { return host::id::kCommand + (tag >> 8); }
+constexpr std::uint8_t tag_seq(std::uint16_t tag) noexcept { return static_cast<std::uint8_t>(tag & 0xFF); }
+
+struct HostReply {
+  std::uint32_t command_id = 0;
+  std::uint8_t seq = 0;
+  host::RefusalReason result = host::RefusalReason::kAccepted;
+  std::uint32_t detail = 0;
+};
+
+struct JogSetpoint {
+  bool fresh = false;  // arrived since the controller last took it (the keepalive)
+  control::JogFrame frame = control::JogFrame::kPlatform;
+  model::Vec3<double> rates = model::Vec3<double>::Zero();
+};
+
+struct GainRequest {
+  std::uint8_t axis = 0;  // 0..2, 255 = all
+  host::Gain gain = host::Gain::kKp;
+  double value = 0;
+  std::uint8_t seq = 0;
+};
+
+// What the status frames report, filled by the node after the control step.
+struct StatusSnapshot {
+  control::Mode mode = control::Mode::kBoot;
+  control::FaultCode first_fault = control::FaultCode::kNone;
+  std::uint8_t fault_axis = control::kAllAxes;
+  std::uint8_t fault_count = 0;
+  std::uint8_t drive_flags = 0;  // bits 0-2 enabled, 3-5 faulted
+  std::uint64_t cycle = 0;
+  model::Vec3<double> q = model::Vec3<double>::Zero();
+  double tracking_error = 0;     // rad, angle between R(q_desired) and R(q_estimate)
+  std::array<double, 3> theta{}, torque{};
+  double progress = 0;           // s since the running motion started
+  double bus_load_pct = 0;       // worst case, cyclic + host
+  double compute_mean = 0, compute_max = 0, jitter_p99 = 0;  // s
+  std::uint32_t deadline_misses = 0;
+};
+
+// Physical -> Refusal mapping of the control core's reasons.
+host::RefusalReason host_reason(control::Refusal r) noexcept;
+
+struct HostServerCounters {
+  std::uint64_t frames = 0, commands = 0, refused = 0, malformed = 0, replies_sent = 0;
+  std::uint64_t status_sent = 0, send_failures = 0, jog_setpoints = 0;
+};
+
+class HostServer {
+ public:
+  // Decodes one received host frame (host stage). `jog_running`: the controller is jogging, so a
+  // jog frame is a setpoint rather than a start; `active_fault`: for the replies' detail.
+  void decode(const hal::CanFrame& f, const NodeConfig& cfg, bool jog_running,
+              control::FaultCode active_fault) noexcept;
+
+  // For the controller, once per cycle before the step: the command to give it (e-stop first).
+  bool take_command(control::HostCommand<double>& out, bool& emergency_stop) noexcept;
+  bool emergency_stop_pending() const noexcept { return estop_pending_; }
+  JogSetpoint take_jog() noexcept;
+  bool take_gain(GainRequest& out) noexcept { return gains_.pop(out); }
+
+  // Replies: from the control core (its CommandReply) or the node (gains).
+  void reply(const control::CommandReply& r, control::FaultCode active_fault) noexcept;
+  void reply(std::uint32_t can_id, std::uint8_t seq, host::RefusalReason why,
+             std::uint32_t detail = 0) noexcept;
+  void report_new_fault() noexcept { mode_due_ = true; }
+
+  // The one frame to send this cycle (false: nothing).
+  bool next_frame(const StatusSnapshot& s, hal::CanFrame& out) noexcept;
+
+  HostServerCounters& counters() noexcept { return counters_; }
+  const HostServerCounters& counters() const noexcept { return counters_; }
+  std::uint64_t replies_dropped() const noexcept { return replies_.dropped(); }
+  bool jog_start_pending() const noexcept { return jog_start_pending_; }
+
+ private:
+  void refuse(const hal::CanFrame& f, std::uint8_t seq, host::RefusalReason why,
+              std::uint32_t detail) noexcept;
+  void decode_command(const hal::CanFrame& f, const NodeConfig& cfg, control::FaultCode fault) noexcept;
+  void decode_jog(const hal::CanFrame& f, const NodeConfig& cfg, bool jog_running,
+                  control::FaultCode fault) noexcept;
+  void decode_move(const hal::CanFrame& f, control::FaultCode fault) noexcept;
+  void decode_gain(const hal::CanFrame& f, const NodeConfig& cfg, control::FaultCode fault) noexcept;
+  hal::CanFrame status_frame(int slot, const StatusSnapshot& s) const noexcept;
+
+  FixedQueue<control::HostCommand<double>, 8> commands_;
+  FixedQueue<HostReply, 16> replies_;
+  FixedQueue<GainRequest, 8> gains_;
+  bool estop_pending_ = false;
+  std::uint16_t estop_tag_ = 0;
+  bool jog_start_pending_ = false;
+  JogSetpoint jog_{};
+  bool mode_due_ = false;
+  int slot_ = 0;
+  HostServerCounters counters_{};
+};
+
+}  // namespace hip::app

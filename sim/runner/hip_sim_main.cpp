@@ -1,0 +1,165 @@
+// sim/runner/hip_sim_main.cpp: the `hip-sim` command.
+//   hip-sim --lockstep --trajectory paper [--json] [--params FILE] [--mass-error 0.2] [--out DIR]
+//       [--seed N] [--plots]
+//     the closed loop (firmware node, bus, three drives, plant) in lockstep on the paper
+//     trajectory, then the same run with the feedforward off; prints one JSON object (or a table)
+//   hip-sim --bus BUS [--params FILE] [--nodes 1,2,3] [--duration S] [--out DIR] [--plots]
+//     the drives and the plant in real time on a bus, for a firmware running as its own process
+// Bad input: one line "hip-sim: error: ..." and exit status 2; a stalled or failed run: 1.
+#include <atomic>
+#include <csignal>
+#include <cstdio>
+#include <filesystem>
+#include <string>
+
+#include <CLI/CLI.hpp>
+#include <fmt/format.h>
+
+#include "firmware/model/default_parameters.hpp"
+#include "firmware/model/params_toml.hpp"
+#include "sim/runner/paper_run.hpp"
+#include "sim/runner/plot.hpp"
+#include "sim/runner/realtime_sim.hpp"
+
+namespace {
+
+std::atomic<bool> g_stop{false};
+void on_signal(int) { g_stop.store(true); }
+
+std::string json_array(const std::array<double, 3>& a) {
+  return fmt::format("[{:.6g}, {:.6g}, {:.6g}]", a[0], a[1], a[2]);
+}
+
+int run_lockstep(const hip::model::Parameters<double>& model, double mass_error, std::uint64_t seed,
+                 const std::string& out, bool plots, bool json) {
+  using namespace hip::sim::runner;
+  const auto plant = scale_masses(model, 1.0 + mass_error);
+  LockstepOptions ff = paper_options(model, plant, true);
+  ff.seed = seed;
+  LockstepOptions pid = paper_options(model, plant, false);
+  pid.seed = seed;
+  LockstepRunner a(ff);
+  const PaperRunResult r = run_paper(a);
+  LockstepRunner b(pid);
+  const PaperRunResult p = run_paper(b);
+  if (!out.empty()) {
+    std::filesystem::create_directories(out);
+    a.telemetry().write_csv(out + "/closed_loop.csv");
+    write_lines(out + "/closed_loop_bus.log", a.bus_log());
+    b.telemetry().write_csv(out + "/pid_only.csv");
+    if (plots) {
+      plot_telemetry(out + "/closed_loop.csv", out + "/closed_loop.png",
+                     "Closed loop in lockstep: paper trajectory (eq. 36), computed torque + PID");
+      plot_telemetry(out + "/pid_only.csv", out + "/pid_only.png",
+                     "Closed loop in lockstep: paper trajectory (eq. 36), PID alone");
+    }
+  }
+  if (json) {
+    std::printf(
+        "{\"trajectory\": \"paper\", \"mass_error\": %.6g, \"seed\": %llu, \"rms_error_deg\": %.6g, "
+        "\"max_error_deg\": %.6g, \"rms_error_deg_pid_only\": %.6g, \"max_error_deg_pid_only\": %.6g, "
+        "\"peak_torque_Nm\": %s, \"peak_link_torque_Nm\": %s, \"peak_command_Nm\": %s, "
+        "\"paper_peak_torque_Nm\": 0.03015, \"bus_load_worst_pct\": %.4g, \"real_time_factor\": %.4g, "
+        "\"deadline_misses\": %llu, \"simulated_s\": %.4f, \"main_samples\": %llu, \"faults\": %llu, "
+        "\"faults_pid_only\": %llu}\n",
+        mass_error, static_cast<unsigned long long>(seed), r.rms_error_deg, r.max_error_deg, p.rms_error_deg,
+        p.max_error_deg, json_array(r.peak_torque_Nm).c_str(), json_array(r.peak_link_torque_Nm).c_str(),
+        json_array(r.peak_command_Nm).c_str(), r.bus_load_worst_pct, r.real_time_factor,
+        static_cast<unsigned long long>(r.deadline_misses), r.simulated_s,
+        static_cast<unsigned long long>(r.main_samples), static_cast<unsigned long long>(r.faults),
+        static_cast<unsigned long long>(p.faults));
+  } else {
+    std::printf("Closed loop in lockstep, paper trajectory (eq. 36, 8 s after the approach)%s\n",
+                mass_error != 0 ? fmt::format(", plant masses {:+.0f} %", mass_error * 100).c_str() : "");
+    std::printf("  %-34s %12s %12s\n", "", "CT + PID", "PID alone");
+    std::printf("  %-34s %12.4f %12.4f\n", "tracking error RMS (deg)", r.rms_error_deg, p.rms_error_deg);
+    std::printf("  %-34s %12.4f %12.4f\n", "tracking error max (deg)", r.max_error_deg, p.max_error_deg);
+    for (int i = 0; i < 3; ++i)
+      std::printf("  %-34s %12.2f %12.2f\n", fmt::format("peak link torque {} (N mm; paper 30.15)", i + 1).c_str(),
+                  1e3 * r.peak_link_torque_Nm[static_cast<std::size_t>(i)],
+                  1e3 * p.peak_link_torque_Nm[static_cast<std::size_t>(i)]);
+    std::printf("  %-34s %12.1f %12.1f\n", "worst cyclic bus load (%)", r.bus_load_worst_pct, p.bus_load_worst_pct);
+    std::printf("  %-34s %12llu %12llu\n", "missed TPDO deadlines", static_cast<unsigned long long>(r.deadline_misses),
+                static_cast<unsigned long long>(p.deadline_misses));
+    std::printf("  %-34s %12.1f %12.1f\n", "real-time factor (sim s / wall s)", r.real_time_factor, p.real_time_factor);
+    std::printf("  %-34s %12llu %12llu\n", "supervisor faults", static_cast<unsigned long long>(r.faults),
+                static_cast<unsigned long long>(p.faults));
+    if (!out.empty()) std::printf("  logs%s in %s\n", plots ? " and plots" : "", out.c_str());
+  }
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"hip-sim: the hip joint's drives and plant, in lockstep with the firmware or in real time"};
+  bool lockstep = false, json = false, plots = false;
+  std::string trajectory = "paper", params_file, out, bus;
+  double mass_error = 0, duration = 0;
+  std::uint64_t seed = 1;
+  std::vector<int> nodes{1, 2, 3};
+  app.add_flag("--lockstep", lockstep, "run the closed loop in lockstep (virtual time)");
+  app.add_option("--trajectory", trajectory, "lockstep: the trajectory (paper)")->check(CLI::IsMember({"paper"}));
+  app.add_flag("--json", json, "lockstep: print one JSON object");
+  app.add_option("--params", params_file, "parameter file (TOML, config/default.toml)");
+  app.add_option("--mass-error", mass_error, "lockstep: relative error of the plant's masses vs the model")
+      ->check(CLI::Range(-0.9, 5.0));
+  app.add_option("--seed", seed, "lockstep: seed (power-up times, encoder offsets)");
+  app.add_option("--out", out, "directory for the telemetry CSV, the candump log and plots");
+  app.add_flag("--plots", plots, "render PNG plots into --out");
+  app.add_option("--bus", bus, "real time: bus (udp[:GROUP:PORT], socketcan:IF, virtual:NAME)");
+  app.add_option("--nodes", nodes, "real time: emulated drives")->delimiter(',');
+  app.add_option("--duration", duration, "real time: seconds to run (default: until SIGINT)")
+      ->check(CLI::NonNegativeNumber);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    if (e.get_exit_code() == 0) return app.exit(e);
+    std::fprintf(stderr, "hip-sim: error: %s\n", e.what());
+    return 2;
+  }
+  hip::model::Parameters<double> params;
+  try {
+    params = params_file.empty() ? hip::model::default_parameters<double>() : hip::model::load_parameters(params_file);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "hip-sim: error: %s\n", e.what());
+    return 2;
+  }
+  if (lockstep == !bus.empty()) {
+    std::fprintf(stderr, "hip-sim: error: give exactly one of --lockstep and --bus BUS\n");
+    return 2;
+  }
+  if (plots && out.empty()) {
+    std::fprintf(stderr, "hip-sim: error: --plots needs --out DIR\n");
+    return 2;
+  }
+  try {
+    if (lockstep) return run_lockstep(params, mass_error, seed, out, plots, json);
+    std::signal(SIGINT, on_signal);
+    std::signal(SIGTERM, on_signal);
+    hip::sim::runner::RealtimeOptions o;
+    o.bus = bus;
+    o.parameters = params;
+    o.nodes = nodes;
+    o.duration_s = duration;
+    o.out_dir = out;
+    o.plots = plots;
+    if (!out.empty()) std::filesystem::create_directories(out);
+    const auto r = hip::sim::runner::run_realtime(o, g_stop);
+    std::printf(
+        "hip-sim: %.3f s simulated on %s, %llu steps, behind real time (> %.1f ms) in %llu, worst lag %.3f ms, "
+        "mean lag %.1f us, frames rx %llu tx %llu, statuswords 0x%04X 0x%04X 0x%04X, q = (%.5f, %.5f, %.5f) rad\n",
+        r.simulated_s, bus.c_str(), static_cast<unsigned long long>(r.steps), 1.0,
+        static_cast<unsigned long long>(r.late_steps), static_cast<double>(r.worst_lag) * 1e-6, r.mean_lag_us,
+        static_cast<unsigned long long>(r.frames_received), static_cast<unsigned long long>(r.frames_sent),
+        r.statusword[0], r.statusword[1], r.statusword[2], r.q(0), r.q(1), r.q(2));
+    std::fflush(stdout);
+    return 0;
+  } catch (const hip::sim::runner::LockstepStall& e) {
+    std::fprintf(stderr, "hip-sim: error: %s\n", e.what());
+    return 1;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "hip-sim: error: %s\n", e.what());
+    return 2;
+  }
+}

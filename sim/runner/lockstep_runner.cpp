@@ -1,0 +1,200 @@
+// sim/runner/lockstep_runner.cpp: see lockstep_runner.hpp.
+#include "sim/runner/lockstep_runner.hpp"
+
+#include <cmath>
+#include <random>
+
+#include <fmt/format.h>
+
+#include "firmware/canopen/cia301.hpp"
+#include "hal/can_bit_time.hpp"
+#include "hal/can_text.hpp"
+
+namespace hip::sim::runner {
+
+namespace {
+constexpr double kRadToDeg = 57.295779513082320876798154814105;
+}
+
+LockstepRunner::LockstepRunner(const LockstepOptions& options) : opt_(options) {
+  if (opt_.substeps < 1 || opt_.period <= 0 || opt_.period % opt_.substeps != 0)
+    throw std::invalid_argument("lockstep: the period must split into whole sub-steps");
+  const hal::Nanos dt = opt_.period / opt_.substeps;
+  if (opt_.collect_offset <= 0 || opt_.collect_offset >= opt_.period || opt_.collect_offset % dt != 0)
+    throw std::invalid_argument("lockstep: the collect offset must be a sub-step inside the period");
+
+  // The seed's choices: power-up instants (0..20 ms) and encoder index offsets (one turn).
+  std::mt19937_64 rng(opt_.seed);
+  for (std::size_t i = 0; i < 3; ++i) {
+    power_on_[i] = static_cast<hal::Nanos>(rng() % 200) * 100'000;
+    opt_.plant.encoder_index_offset[i] =
+        static_cast<std::int32_t>(rng() % static_cast<std::uint64_t>(opt_.plant_parameters.encoder.counts_per_turn));
+  }
+
+  hal::VirtualBusConfig bc;
+  bc.bitrate = opt_.bitrate;
+  bc.rx_queue_frames = 512;
+  bc.tx_queue_frames = 64;
+  bus_ = std::make_unique<hal::VirtualBus>(clock_, bc, "virtual:lockstep");
+  bus_->set_fault_injector(&faults_);
+  node_ep_ = bus_->open_endpoint();
+  for (auto& ep : drive_ep_) ep = bus_->open_endpoint();
+  tap_ = bus_->open_endpoint();
+
+  for (std::size_t i = 0; i < 3; ++i) {
+    sinks_.push_back(std::make_unique<epos::BusSink>(*drive_ep_[i]));
+    drives_.push_back(std::make_unique<epos::Epos4Drive>(static_cast<canopen::NodeId>(i + 1), *sinks_[i]));
+  }
+  plant_ = std::make_unique<Plant>(opt_.plant_parameters, opt_.plant);
+  plant_->reset(opt_.q0);
+
+  canopen::MasterConfig mc = master_config_for(opt_.controller.parameters);
+  for (std::size_t i = 0; i < 3; ++i) mc.drives[i].units.zero_offset = opt_.plant.encoder_index_offset[i];
+  node_ = std::make_unique<FirmwareNode>(*node_ep_, mc, opt_.controller);
+  node_->start(0);
+}
+
+LockstepRunner::~LockstepRunner() = default;
+
+void LockstepRunner::cycle() {
+  const hal::Nanos t0 = static_cast<hal::Nanos>(k_) * opt_.period;
+  const hal::Nanos dt = opt_.period / opt_.substeps;
+  clock_.set(t0);
+  const Eigen::Vector3d q = plant_->q();
+  const Eigen::Vector3d theta = plant_->theta();
+  const Eigen::Vector3d taum = plant_->motor_torques();
+  const Eigen::Vector3d cur = plant_->motor_currents();
+  cycle_bits_ = 0;
+  node_->begin_cycle(t0);
+  for (int s = 0; s < opt_.substeps; ++s) {
+    const hal::Nanos now = t0 + s * dt;
+    substep(now, dt, now - t0 == opt_.collect_offset);
+  }
+  if (node_->master().operational()) {
+    ever_operational_ = true;
+    const double load = static_cast<double>(cycle_bits_) /
+                        (static_cast<double>(opt_.bitrate) * static_cast<double>(opt_.period) * 1e-9);
+    worst_load_ = std::max(worst_load_, load);
+  }
+  if (opt_.record_telemetry) {
+    const auto& out = node_->output();
+    const auto& tm = out.telemetry;
+    TelemetryRow r;
+    r.t = static_cast<double>(t0) * 1e-9;
+    r.mode = static_cast<int>(out.mode);
+    r.phase = static_cast<int>(tm.phase);
+    for (std::size_t i = 0; i < 3; ++i) {
+      const int a = static_cast<int>(i);
+      r.qd[i] = tm.q_desired[i];
+      r.q[i] = q(a);
+      r.qe[i] = tm.q_estimate[i];
+      r.theta[i] = theta(a);
+      r.thetad[i] = tm.theta_desired[i];
+      r.tau[i] = tm.torque[i];
+      r.tauff[i] = tm.torque_feedforward[i];
+      r.taum[i] = taum(a);
+      r.current[i] = cur(a);
+      r.statusword[i] = drives_[i]->statusword();
+    }
+    const Eigen::Vector3d qd(r.qd[0], r.qd[1], r.qd[2]);
+    r.err_deg = orientation_error(qd, q) * kRadToDeg;
+    telemetry_.add(r);
+  }
+  ++k_;
+  clock_.set(static_cast<hal::Nanos>(k_) * opt_.period);
+  if (on_cycle) on_cycle(*this);
+  watchdog();
+}
+
+void LockstepRunner::substep(hal::Nanos now, hal::Nanos dt, bool collect) {
+  clock_.set(now);
+  if (collect) node_->finish_cycle(now);
+  for (std::size_t i = 0; i < 3; ++i) {
+    if (!powered_[i] && now >= power_on_[i]) {
+      drives_[i]->power_on(now);
+      powered_[i] = true;
+    }
+  }
+  hal::CanFrame f;
+  for (std::size_t i = 0; i < 3; ++i) {
+    while (drive_ep_[i]->receive(f, now).status == hal::RecvStatus::kFrame) {
+      if (powered_[i]) drives_[i]->on_frame(f, now);
+    }
+  }
+  while (tap_->receive(f, now).status == hal::RecvStatus::kFrame) {
+    cycle_bits_ += hal::can_frame_bits(f);
+    for (std::size_t i = 0; i < 3; ++i) {
+      if (!f.rtr && f.id == canopen::cob::kTpdo1 + (i + 1)) {
+        ++tpdo_seen_[i];
+        tpdo_silent_[i] = -1;  // reset at the end of this cycle
+      }
+    }
+    if (opt_.record_bus) bus_log_.push_back(hal::format_candump_log(f, f.timestamp, "vcan0"));
+  }
+  std::array<MotorCommand, 3> cmd{};
+  for (std::size_t i = 0; i < 3; ++i) {
+    const MotorFeedback fb = plant_->feedback(static_cast<int>(i));
+    if (powered_[i]) cmd[i] = drives_[i]->step(now, dt, fb);
+  }
+  try {
+    plant_->step(static_cast<double>(dt) * 1e-9, cmd);
+  } catch (const std::exception& e) {
+    throw LockstepStall(fmt::format("lockstep watchdog: the plant did not step at t = {:.4f} s: {}",
+                                    static_cast<double>(now) * 1e-9, e.what()));
+  }
+}
+
+void LockstepRunner::watchdog() {
+  const auto& m = node_->master();
+  const double t = static_cast<double>(clock_.now()) * 1e-9;
+  if (m.phase() == canopen::MasterPhase::kFailed) {
+    const auto& e = m.error();
+    throw LockstepStall(fmt::format(
+        "lockstep watchdog: the firmware node's master failed at t = {:.3f} s: {} (drive {}, node {})",
+        t, e.name(), e.drive + 1, e.node));
+  }
+  if (!m.operational() && !ever_operational_ && clock_.now() > opt_.config_timeout) {
+    throw LockstepStall(fmt::format(
+        "lockstep watchdog: the firmware node is stuck in configuration after {:.3f} s (master {})", t,
+        canopen::master_phase_name(m.phase())));
+  }
+  for (std::size_t i = 0; i < 3; ++i) {
+    if (tpdo_silent_[i] < 0 || !m.operational()) {
+      tpdo_silent_[i] = 0;
+      continue;
+    }
+    if (++tpdo_silent_[i] >= opt_.watchdog_tpdo_cycles && opt_.watchdog_tpdo_cycles > 0) {
+      throw LockstepStall(fmt::format(
+          "lockstep watchdog: drive {} (node {}) sent no TPDO for {} cycles (t = {:.3f} s, CiA 402 "
+          "statusword 0x{:04X}, NMT state 0x{:02X})",
+          i + 1, i + 1, tpdo_silent_[i], t, drives_[i]->statusword(),
+          static_cast<unsigned>(drives_[i]->nmt_state())));
+    }
+  }
+}
+
+void LockstepRunner::run_until(const std::function<bool()>& done, int max_cycles, const std::string& what) {
+  for (int k = 0; k < max_cycles; ++k) {
+    if (done()) return;
+    cycle();
+  }
+  if (done()) return;
+  const auto& c = node_->controller();
+  throw LockstepStall(fmt::format("lockstep watchdog: {} did not happen within {} cycles (t = {:.3f} s, "
+                                  "controller mode {}, {} faults latched{}{})",
+                                  what, max_cycles, static_cast<double>(clock_.now()) * 1e-9,
+                                  control::mode_name(c.mode()), c.supervisor().count(),
+                                  c.supervisor().count() ? ", first: " : "",
+                                  c.supervisor().count() ? control::fault_name(c.supervisor().fault(0).code) : ""));
+}
+
+void LockstepRunner::bring_up() {
+  const int max_boot = static_cast<int>(opt_.config_timeout / opt_.period) + 1;
+  run_until([&] { return node_->controller().mode() == control::Mode::kReady; }, max_boot,
+            "the controller reaching 'ready' (drives configured)");
+  node_->command(control::CommandType::kEnable);
+  run_until([&] { return node_->controller().mode() == control::Mode::kEnabled; }, 1000,
+            "the controller reaching 'enabled' (all drives in operation enabled)");
+}
+
+}  // namespace hip::sim::runner

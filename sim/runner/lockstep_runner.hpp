@@ -1,0 +1,130 @@
+// sim/runner/lockstep_runner.hpp: the lockstep co-simulation. One thread, virtual time
+// (hal::ManualClock): the firmware node (firmware_node.hpp), the in-process CAN bus with its
+// bit-time model (hal/virtual, 1 Mbit/s, worst-case stuffing), three emulated EPOS4 drives
+// (sim/epos) and the multibody plant (sim/plant) advance together. Per 1 ms cycle k:
+//
+//   t0 = k * period: the plant's true state is sampled (telemetry), node.begin_cycle(t0) sends SYNC
+//   for each sub-step s (period / substeps, 0.1 ms by default): at now = t0 + s * dt
+//     - at the collect offset: node.finish_cycle(now) (collect, control step, RPDOs, SDO/NMT)
+//     - every frame that has arrived by `now` (bit-time arrival) goes to the drives and the tap
+//     - each drive steps with the plant's feedback measured at `now`; the plant steps dt under
+//       the drives' current commands (drives and plant exchange current and angle every dt)
+//
+// Determinism: nothing reads wall time, threads or uninitialised memory; `seed` chooses the
+// drives' power-up times and the encoders' index offsets (the firmware is told the offsets, as
+// a calibrated machine would be), so the same seed gives bit-identical logs.
+// Watchdog: instead of hanging, the runner throws LockstepStall with one line naming who did not
+// answer: a drive that sent no TPDO for watchdog_tpdo_cycles cycles while the master is
+// operational, the plant (an exception from its step), the node stuck in configuration (not
+// operational after config_timeout, or the master failed), or a condition awaited by run_until.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "firmware/control/controller_io.hpp"
+#include "firmware/model/parameters.hpp"
+#include "hal/clock.hpp"
+#include "hal/virtual/fault_injection.hpp"
+#include "hal/virtual/virtual_bus.hpp"
+#include "sim/epos/epos4_drive.hpp"
+#include "sim/epos/frame_sink.hpp"
+#include "sim/plant/plant.hpp"
+#include "sim/runner/firmware_node.hpp"
+#include "sim/runner/telemetry_log.hpp"
+
+namespace hip::sim::runner {
+
+class LockstepStall : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+struct LockstepOptions {
+  model::Parameters<double> plant_parameters{};        // the simulated world
+  control::ControllerConfig<double> controller{};      // the firmware's (its own model inside)
+  PlantOptions plant{};
+  Eigen::Vector3d q0 = Eigen::Vector3d::Zero();        // the platform's pose at power-up
+  hal::Nanos period = 1'000'000;
+  int substeps = 10;                                   // drive/plant exchanges per period
+  hal::Nanos collect_offset = 500'000;                 // the node's collect deadline in the cycle
+  std::uint32_t bitrate = 1'000'000;
+  std::uint64_t seed = 1;
+  int watchdog_tpdo_cycles = 50;                       // 0: off
+  hal::Nanos config_timeout = 5'000'000'000;           // the node must be operational by then
+  bool record_bus = true;                              // keep the candump log in memory
+  bool record_telemetry = true;
+};
+
+class LockstepRunner {
+ public:
+  explicit LockstepRunner(const LockstepOptions& options);
+  LockstepRunner(const LockstepRunner&) = delete;
+  LockstepRunner& operator=(const LockstepRunner&) = delete;
+  ~LockstepRunner();
+
+  // One control period. Throws LockstepStall (watchdog).
+  void cycle();
+  void run(int cycles) {
+    for (int k = 0; k < cycles; ++k) cycle();
+  }
+  // Runs until `done` holds (checked before each cycle); throws LockstepStall naming `what`
+  // after max_cycles.
+  void run_until(const std::function<bool()>& done, int max_cycles, const std::string& what);
+
+  // Boot, configuration and enable: returns once the controller is enabled (throws otherwise).
+  void bring_up();
+
+  FirmwareNode& node() { return *node_; }
+  Plant& plant() { return *plant_; }
+  epos::Epos4Drive& drive(int i) { return *drives_[static_cast<std::size_t>(i)]; }
+  hal::VirtualBus& bus() { return *bus_; }
+  hal::FaultRules& faults() { return faults_; }
+  const hal::ManualClock& clock() const { return clock_; }
+  hal::Nanos now() const { return clock_.now(); }
+  std::uint64_t cycle_index() const { return k_; }
+  const LockstepOptions& options() const { return opt_; }
+
+  const TelemetryLog& telemetry() const { return telemetry_; }
+  const std::vector<std::string>& bus_log() const { return bus_log_; }
+  // Worst bus load of one cycle since the master became operational (bits / (bitrate * period)).
+  double worst_bus_load() const { return worst_load_; }
+  // TPDO1 frames of each drive seen on the medium.
+  std::uint64_t tpdo_count(int i) const { return tpdo_seen_[static_cast<std::size_t>(i)]; }
+  // Per cycle hook, called after finish_cycle (tests inject faults here).
+  std::function<void(LockstepRunner&)> on_cycle;
+
+ private:
+  void substep(hal::Nanos now, hal::Nanos dt, bool collect);
+  void watchdog();
+  void record_row(hal::Nanos t0, const Eigen::Vector3d& q, const Eigen::Vector3d& theta);
+
+  LockstepOptions opt_;
+  hal::ManualClock clock_;
+  std::unique_ptr<hal::VirtualBus> bus_;
+  hal::VirtualEndpoint* node_ep_ = nullptr;
+  hal::VirtualEndpoint* tap_ = nullptr;
+  std::array<hal::VirtualEndpoint*, 3> drive_ep_{};
+  std::vector<std::unique_ptr<epos::BusSink>> sinks_;
+  std::vector<std::unique_ptr<epos::Epos4Drive>> drives_;
+  std::unique_ptr<Plant> plant_;
+  std::unique_ptr<FirmwareNode> node_;
+  hal::FaultRules faults_;
+  std::array<hal::Nanos, 3> power_on_{};
+  std::array<bool, 3> powered_{};
+  std::uint64_t k_ = 0;
+  TelemetryLog telemetry_;
+  std::vector<std::string> bus_log_;
+  std::uint64_t cycle_bits_ = 0;
+  double worst_load_ = 0.0;
+  std::array<std::uint64_t, 3> tpdo_seen_{};
+  std::array<int, 3> tpdo_silent_{};
+  bool ever_operational_ = false;
+};
+
+}  // namespace hip::sim::runner

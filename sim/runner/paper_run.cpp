@@ -1,0 +1,70 @@
+// sim/runner/paper_run.cpp: see paper_run.hpp.
+#include "sim/runner/paper_run.hpp"
+
+#include <chrono>
+#include <cmath>
+
+#include "firmware/control/default_config.hpp"
+
+namespace hip::sim::runner {
+
+model::Parameters<double> scale_masses(model::Parameters<double> p, double factor) {
+  auto scale = [&](model::RigidBody<double>& b) {
+    b.mass *= factor;
+    b.inertia *= factor;
+  };
+  for (auto& b : p.proximal) scale(b);
+  for (auto& b : p.distal) scale(b);
+  scale(p.platform);
+  scale(p.payload);
+  return p;
+}
+
+LockstepOptions paper_options(const model::Parameters<double>& model,
+                              const model::Parameters<double>& plant, bool feedforward) {
+  LockstepOptions o;
+  o.plant_parameters = plant;
+  o.controller = control::default_controller_config<double>(model);
+  o.controller.feedforward = feedforward;
+  return o;
+}
+
+PaperRunResult run_paper(LockstepRunner& runner) {
+  using Clock = std::chrono::steady_clock;
+  const auto wall0 = Clock::now();
+  runner.bring_up();
+  FirmwareNode& node = runner.node();
+  node.command(control::CommandType::kRunPaper);
+  runner.run_until([&] { return node.controller().mode() == control::Mode::kMoving; }, 200,
+                   "the paper trajectory starting (motion validated and accepted)");
+  runner.run_until([&] { return node.controller().mode() != control::Mode::kMoving; }, 30'000,
+                   "the paper trajectory finishing");
+  const double wall = std::chrono::duration<double>(Clock::now() - wall0).count();
+
+  PaperRunResult r;
+  double sum2 = 0;
+  const auto& p = runner.plant().parameters();
+  for (const TelemetryRow& row : runner.telemetry().rows()) {
+    if (row.phase != static_cast<int>(control::MotionPhase::kMain)) continue;
+    ++r.main_samples;
+    sum2 += row.err_deg * row.err_deg;
+    r.max_error_deg = std::max(r.max_error_deg, row.err_deg);
+    for (std::size_t i = 0; i < 3; ++i) {
+      r.peak_torque_Nm[i] = std::max(r.peak_torque_Nm[i], std::abs(row.taum[i]));
+      r.peak_link_torque_Nm[i] = std::max(r.peak_link_torque_Nm[i], std::abs(row.taum[i]) * p.drive[i].gear_ratio);
+      r.peak_command_Nm[i] = std::max(r.peak_command_Nm[i], std::abs(row.tau[i]));
+    }
+  }
+  if (r.main_samples) r.rms_error_deg = std::sqrt(sum2 / static_cast<double>(r.main_samples));
+  r.bus_load_worst_pct = 100.0 * runner.worst_bus_load();
+  for (std::size_t i = 0; i < 3; ++i) r.deadline_misses += runner.node().master().feedback(i).tpdo_missed;
+  r.simulated_s = static_cast<double>(runner.now()) * 1e-9;
+  r.wall_s = wall;
+  r.real_time_factor = wall > 0 ? r.simulated_s / wall : 0;
+  const auto& sup = node.controller().supervisor();
+  r.faults = sup.count();
+  if (sup.count()) r.first_fault = std::string(control::fault_name(sup.fault(0).code));
+  return r;
+}
+
+}  // namespace hip::sim::runner

@@ -1,0 +1,45 @@
+// sim/runner/paper_run.hpp: the closed-loop run on the paper trajectory (eq. 36, 8 s, after the
+// controller's minimum-jerk approach from home) in lockstep, and its figures: the orientation
+// tracking error between R(q_desired) and the plant's true R(q) (RMS and max over the eq. 36
+// part, i.e. after the approach), peak motor torques, worst cyclic bus load, missed TPDO
+// deadlines and the real-time factor of the run. The same run with the feedforward switched off
+// (PID alone, same gains) is what the feedforward is judged against.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <string>
+
+#include "sim/runner/lockstep_runner.hpp"
+
+namespace hip::sim::runner {
+
+struct PaperRunResult {
+  double rms_error_deg = 0;
+  double max_error_deg = 0;
+  std::array<double, 3> peak_torque_Nm{};       // motor shaft, k_t i (what the motors produced)
+  std::array<double, 3> peak_link_torque_Nm{};  // the same times the gear ratio
+  std::array<double, 3> peak_command_Nm{};      // motor shaft, commanded
+  double bus_load_worst_pct = 0;
+  std::uint64_t deadline_misses = 0;            // TPDOs missing at the collect deadline (all drives)
+  double simulated_s = 0;
+  double wall_s = 0;
+  double real_time_factor = 0;
+  std::uint64_t main_samples = 0;
+  std::uint64_t faults = 0;                     // supervisor faults latched during the run
+  std::string first_fault;
+};
+
+// Runs bring-up, the paper trajectory to its end and returns the figures. `runner` keeps the
+// logs. Throws LockstepStall if the motion cannot be started or does not finish.
+PaperRunResult run_paper(LockstepRunner& runner);
+
+// Lockstep options for a parameter set: the plant gets `plant`, the controller the default
+// configuration of `model` (firmware/control/default_config.hpp) with feedforward on or off.
+LockstepOptions paper_options(const model::Parameters<double>& model,
+                              const model::Parameters<double>& plant, bool feedforward);
+
+// Scales every body's mass and inertia (links, platform, payload) by `factor`.
+model::Parameters<double> scale_masses(model::Parameters<double> p, double factor);
+
+}  // namespace hip::sim::runner

@@ -1,0 +1,135 @@
+// sim/runner/realtime_sim.cpp: see realtime_sim.hpp.
+#include "sim/runner/realtime_sim.hpp"
+
+#include <cstdio>
+#include <memory>
+#include <stdexcept>
+
+#include <fmt/format.h>
+
+#include "hal/can_text.hpp"
+#include "hal/linux/monotonic_clock.hpp"
+#include "hal/open_bus.hpp"
+#include "sim/epos/epos4_drive.hpp"
+#include "sim/runner/plot.hpp"
+#include "sim/runner/telemetry_log.hpp"
+
+namespace hip::sim::runner {
+
+namespace {
+
+// Sends on the shared bus and keeps the candump line of every frame it sent.
+class LoggingSink final : public epos::FrameSink {
+ public:
+  LoggingSink(hal::CanBus& bus, std::vector<std::string>* log, std::string_view channel, std::uint64_t& sent)
+      : bus_(bus), log_(log), channel_(channel), sent_(sent) {}
+  void emit(const hal::CanFrame& frame) override {
+    if (bus_.send(frame) == hal::SendStatus::kOk) ++sent_;
+    if (log_)
+      log_->push_back(hal::format_candump_log(frame, hal::monotonic_clock().now() + hal::realtime_offset(), channel_));
+  }
+
+ private:
+  hal::CanBus& bus_;
+  std::vector<std::string>* log_;
+  std::string channel_;
+  std::uint64_t& sent_;
+};
+
+}  // namespace
+
+RealtimeReport run_realtime(const RealtimeOptions& o, const std::atomic<bool>& stop) {
+  hal::OpenBusResult opened = hal::open_bus(o.bus);
+  if (!opened) throw std::runtime_error(opened.error);
+  hal::CanBus& bus = *opened.bus;
+  const std::string channel(hal::log_channel_name(o.bus));
+  const bool logging = !o.out_dir.empty();
+  std::vector<std::string> bus_log;
+  RealtimeReport rep;
+
+  Plant plant(o.parameters, o.plant);
+  plant.reset(Eigen::Vector3d::Zero());
+  std::array<std::unique_ptr<LoggingSink>, 3> sinks;
+  std::array<std::unique_ptr<epos::Epos4Drive>, 3> drives;
+  for (int n : o.nodes) {
+    if (n < 1 || n > 3) throw std::runtime_error(fmt::format("--nodes: node {} is not 1, 2 or 3", n));
+    const auto i = static_cast<std::size_t>(n - 1);
+    if (drives[i]) throw std::runtime_error(fmt::format("--nodes: node {} given twice", n));
+    sinks[i] = std::make_unique<LoggingSink>(bus, logging ? &bus_log : nullptr, channel, rep.frames_sent);
+    drives[i] = std::make_unique<epos::Epos4Drive>(static_cast<canopen::NodeId>(n), *sinks[i]);
+  }
+
+  const hal::Nanos start = hal::monotonic_clock().now();
+  for (auto& d : drives)
+    if (d) d->power_on(start);
+  TelemetryLog telemetry;
+  double lag_sum = 0;
+  bool warned = false;
+  const std::uint64_t max_steps =
+      o.duration_s > 0 ? static_cast<std::uint64_t>(o.duration_s * 1e9 / static_cast<double>(o.step)) : 0;
+  hal::CanFrame f;
+  for (std::uint64_t k = 0; !stop.load(std::memory_order_relaxed) && (max_steps == 0 || k < max_steps); ++k) {
+    const hal::Nanos deadline = start + static_cast<hal::Nanos>(k) * o.step;
+    hal::sleep_until(deadline);
+    const hal::Nanos now = hal::monotonic_clock().now();
+    const hal::Nanos lag = now - deadline;
+    lag_sum += static_cast<double>(lag);
+    rep.worst_lag = std::max(rep.worst_lag, lag);
+    if (lag > o.lag_tolerance) {
+      ++rep.late_steps;
+      if (!warned) {
+        std::fprintf(stderr, "hip-sim: behind real time: step %llu started %.3f ms late\n",
+                     static_cast<unsigned long long>(k), static_cast<double>(lag) * 1e-6);
+        warned = true;
+      }
+    }
+    for (;;) {
+      const hal::RecvResult r = bus.receive(f, now);
+      if (r.status != hal::RecvStatus::kFrame) {
+        if (r.status == hal::RecvStatus::kError) continue;
+        break;
+      }
+      ++rep.frames_received;
+      if (logging) bus_log.push_back(hal::format_candump_log(f, now + hal::realtime_offset(), channel));
+      for (auto& d : drives)
+        if (d) d->on_frame(f, now);
+    }
+    std::array<MotorCommand, 3> cmd{};
+    for (std::size_t i = 0; i < 3; ++i)
+      if (drives[i]) cmd[i] = drives[i]->step(now, o.step, plant.feedback(static_cast<int>(i)));
+    plant.step(static_cast<double>(o.step) * 1e-9, cmd);
+    ++rep.steps;
+    if (logging && k % 10 == 0) {
+      TelemetryRow row;
+      row.t = static_cast<double>(k) * static_cast<double>(o.step) * 1e-9;
+      const Eigen::Vector3d q = plant.q(), th = plant.theta(), tm = plant.motor_torques(), c = plant.motor_currents();
+      for (std::size_t i = 0; i < 3; ++i) {
+        const int a = static_cast<int>(i);
+        row.q[i] = q(a);
+        row.theta[i] = th(a);
+        row.taum[i] = tm(a);
+        row.current[i] = c(a);
+        row.statusword[i] = drives[i] ? drives[i]->statusword() : 0;
+      }
+      telemetry.add(row);  // the desired pose lives in the firmware: qd, tau and err stay 0 here
+    }
+  }
+  rep.simulated_s = static_cast<double>(rep.steps) * static_cast<double>(o.step) * 1e-9;
+  rep.mean_lag_us = rep.steps ? lag_sum / static_cast<double>(rep.steps) * 1e-3 : 0;
+  for (std::size_t i = 0; i < 3; ++i) rep.statusword[i] = drives[i] ? drives[i]->statusword() : 0;
+  rep.q = plant.q();
+  if (logging) {
+    telemetry.write_csv(o.out_dir + "/telemetry.csv");
+    write_lines(o.out_dir + "/bus.log", bus_log);
+    if (o.plots)
+      run_plot_tool({o.out_dir + "/telemetry.csv", o.out_dir + "/realtime.png", "--x", "t", "--xlabel", "t (s)",
+                     "--title", "hip-sim (real time): plant seen by the drives",
+                     "--panel", "link angle (rad)=theta1,theta2,theta3",
+                     "--panel", "motor torque (N mm)=taum1,taum2,taum3",
+                     "--panel", "orientation (rad)=q1,q2,q3",
+                     "--scale", "taum1=1000", "--scale", "taum2=1000", "--scale", "taum3=1000"});
+  }
+  return rep;
+}
+
+}  // namespace hip::sim::runner

@@ -1,0 +1,52 @@
+// sim/runner/telemetry_log.cpp: see telemetry_log.hpp.
+#include "sim/runner/telemetry_log.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <stdexcept>
+
+#include <fmt/format.h>
+
+#include "firmware/model/rotation.hpp"
+
+namespace hip::sim::runner {
+
+double orientation_error(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+  const Eigen::Matrix3d r = model::rotation(a).transpose() * model::rotation(b);
+  // acos loses precision near 0: use the axis-angle form atan2(|axial|, trace part).
+  const Eigen::Vector3d axial(r(2, 1) - r(1, 2), r(0, 2) - r(2, 0), r(1, 0) - r(0, 1));
+  return std::atan2(0.5 * axial.norm(), 0.5 * (r.trace() - 1.0));
+}
+
+std::string TelemetryLog::csv() const {
+  std::string s =
+      "t,mode,phase,qd1,qd2,qd3,q1,q2,q3,qe1,qe2,qe3,theta1,theta2,theta3,thetad1,thetad2,thetad3,"
+      "tau1,tau2,tau3,tauff1,tauff2,tauff3,taum1,taum2,taum3,i1,i2,i3,sw1,sw2,sw3,err_deg\n";
+  s.reserve(rows_.size() * 600 + s.size());
+  auto out = std::back_inserter(s);
+  for (const TelemetryRow& r : rows_) {
+    fmt::format_to(out, "{:.17g},{},{}", r.t, r.mode, r.phase);
+    for (const auto* a : {&r.qd, &r.q, &r.qe, &r.theta, &r.thetad, &r.tau, &r.tauff, &r.taum, &r.current})
+      for (double v : *a) fmt::format_to(out, ",{:.17g}", v);
+    for (auto v : r.statusword) fmt::format_to(out, ",{}", v);
+    fmt::format_to(out, ",{:.17g}\n", r.err_deg);
+  }
+  return s;
+}
+
+void TelemetryLog::write_csv(const std::string& path) const {
+  std::ofstream f(path, std::ios::binary);
+  if (!f) throw std::runtime_error(fmt::format("cannot write {}", path));
+  f << csv();
+  if (!f) throw std::runtime_error(fmt::format("cannot write {}", path));
+}
+
+void write_lines(const std::string& path, const std::vector<std::string>& lines) {
+  std::ofstream f(path, std::ios::binary);
+  if (!f) throw std::runtime_error(fmt::format("cannot write {}", path));
+  for (const auto& l : lines) f << l << '\n';
+  if (!f) throw std::runtime_error(fmt::format("cannot write {}", path));
+}
+
+}  // namespace hip::sim::runner

@@ -1,0 +1,309 @@
+// tests/app/test_controller_node.cpp: the ControllerNode against three emulated EPOS4 drives in
+// lockstep (node_rig.hpp): start-up configures the drives, every host command gets the right
+// reply, refusals say why, and the safety reactions reach the drives' statuswords.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "firmware/control/fault_codes.hpp"
+#include "tests/app/node_rig.hpp"
+
+namespace hip::app::test {
+namespace {
+
+using canopen::cia402::State;
+using control::FaultCode;
+using control::Mode;
+using host::Command;
+using host::RefusalReason;
+
+// Start-up and enable: the fixture most tests begin from.
+class NodeTest : public ::testing::Test {
+ protected:
+  void bring_up() {
+    ASSERT_TRUE(rig.start_up()) << "master phase " << canopen::master_phase_name(rig.node().master().phase());
+    rig.command(Command::kEnable, 1);
+    HostReplyView r;
+    ASSERT_TRUE(rig.await_reply(host::id::kCommand, 1, r));
+    ASSERT_EQ(r.result, RefusalReason::kAccepted);
+    ASSERT_TRUE(rig.run_until([&] { return rig.node().controller().mode() == Mode::kEnabled; }, 500));
+    ASSERT_TRUE(rig.drives_in(State::kOperationEnabled));
+  }
+  HostReplyView reply(std::uint32_t id, std::uint8_t seq, int max = 200) {
+    HostReplyView r;
+    EXPECT_TRUE(rig.await_reply(id, seq, r, max)) << "no reply to " << id << " seq " << int(seq);
+    return r;
+  }
+  NodeRig rig;
+};
+
+TEST_F(NodeTest, StartUpConfiguresAndEnablesAllThreeDrives) {
+  ASSERT_TRUE(rig.start_up());
+  EXPECT_TRUE(rig.node().master().operational());
+  for (std::size_t i = 0; i < 3; ++i) {
+    EXPECT_EQ(rig.drive(i).nmt_state(), canopen::NmtState::kOperational) << i;
+    EXPECT_EQ(rig.drive(i).encoder_counts_per_turn(), 4096) << i;  // 3010:01 configured = 1024
+    EXPECT_EQ(rig.drive(i).state(), State::kSwitchOnDisabled) << i;
+  }
+  rig.command(Command::kEnable, 7);
+  EXPECT_EQ(reply(host::id::kCommand, 7).result, RefusalReason::kAccepted);
+  ASSERT_TRUE(rig.run_until([&] { return rig.node().controller().mode() == Mode::kEnabled; }, 500));
+  EXPECT_TRUE(rig.drives_in(State::kOperationEnabled));
+  // Holding at home: the bare rotors stay put within a few encoder counts.
+  rig.run(500);
+  for (std::size_t i = 0; i < 3; ++i) EXPECT_LT(std::abs(rig.motor(i).angle_rad()), 0.01) << i;
+  EXPECT_EQ(rig.node().controller().mode(), Mode::kEnabled);
+  EXPECT_EQ(rig.node().controller().supervisor().count(), 0u);
+}
+
+TEST_F(NodeTest, CommandsBeforeTheDrivesAreConfiguredAreRefused) {
+  rig.run(2);
+  rig.command(Command::kEnable, 3);
+  const HostReplyView r = reply(host::id::kCommand, 3, 5);
+  EXPECT_EQ(r.result, RefusalReason::kWrongMode);
+  EXPECT_EQ(r.control_refusal(), static_cast<std::uint8_t>(control::Refusal::kNotConfigured));
+}
+
+TEST_F(NodeTest, DisableAndReenable) {
+  bring_up();
+  rig.command(Command::kDisable, 2);
+  EXPECT_EQ(reply(host::id::kCommand, 2).result, RefusalReason::kAccepted);
+  ASSERT_TRUE(rig.run_until([&] { return rig.drives_in(State::kSwitchOnDisabled); }, 200));
+  EXPECT_EQ(rig.node().controller().mode(), Mode::kReady);
+  rig.command(Command::kEnable, 3);
+  EXPECT_EQ(reply(host::id::kCommand, 3).result, RefusalReason::kAccepted);
+  EXPECT_TRUE(rig.run_until([&] { return rig.drives_in(State::kOperationEnabled); }, 500));
+  // Enable while enabled says why.
+  rig.command(Command::kEnable, 4);
+  const HostReplyView r = reply(host::id::kCommand, 4);
+  EXPECT_EQ(r.result, RefusalReason::kWrongMode);
+  EXPECT_EQ(r.control_refusal(), static_cast<std::uint8_t>(control::Refusal::kAlreadyEnabled));
+}
+
+TEST_F(NodeTest, EmergencyStopQuickStopsTheDrivesAndBlocksEnableUntilReset) {
+  bring_up();
+  rig.command(Command::kEmergencyStop, 9);
+  EXPECT_EQ(reply(host::id::kCommand, 9).result, RefusalReason::kAccepted);
+  ASSERT_TRUE(rig.run_until([&] { return rig.drives_in(State::kQuickStopActive); }, 50));
+  EXPECT_EQ(rig.node().controller().mode(), Mode::kFault);
+  // Enable while faulted: refused, the reply names the fault.
+  rig.command(Command::kEnable, 10);
+  const HostReplyView r = reply(host::id::kCommand, 10);
+  EXPECT_EQ(r.result, RefusalReason::kFaultActive);
+  EXPECT_EQ(r.fault(), static_cast<std::uint8_t>(FaultCode::kEmergencyStop));
+  rig.run(100);
+  EXPECT_TRUE(rig.drives_in(State::kQuickStopActive)) << "no motion until reset";
+  // Reset: ready, drives disabled; enable works again.
+  rig.command(Command::kFaultReset, 11);
+  EXPECT_EQ(reply(host::id::kCommand, 11).result, RefusalReason::kAccepted);
+  ASSERT_TRUE(rig.run_until([&] { return rig.drives_in(State::kSwitchOnDisabled); }, 200));
+  EXPECT_EQ(rig.node().controller().mode(), Mode::kReady);
+  rig.command(Command::kEnable, 12);
+  EXPECT_EQ(reply(host::id::kCommand, 12).result, RefusalReason::kAccepted);
+  EXPECT_TRUE(rig.run_until([&] { return rig.drives_in(State::kOperationEnabled); }, 500));
+}
+
+TEST_F(NodeTest, DriveEmcyFaultsEnableIsRefusedUntilResetAfterTheCauseClears) {
+  bring_up();
+  rig.drive(1).inject(sim::epos::Fault::kUndervoltage);
+  ASSERT_TRUE(rig.run_until([&] { return rig.node().controller().mode() == Mode::kFault; }, 50));
+  EXPECT_EQ(rig.node().controller().supervisor().fault(0).code, FaultCode::kDriveEmcy);
+  ASSERT_TRUE(rig.run_until([&] { return rig.drive(1).state() == State::kFault; }, 100));
+  rig.command(Command::kEnable, 20);
+  EXPECT_EQ(reply(host::id::kCommand, 20).result, RefusalReason::kFaultActive);
+  rig.drive(1).inject(sim::epos::Fault::kUndervoltage, false);
+  rig.command(Command::kFaultReset, 21);
+  EXPECT_EQ(reply(host::id::kCommand, 21).result, RefusalReason::kAccepted);
+  // The drive's fault is reset through the master; the old EMCY does not fault again.
+  ASSERT_TRUE(rig.run_until([&] { return rig.drive(1).state() == State::kSwitchOnDisabled; }, 500))
+      << "drive " << canopen::cia402::state_name(rig.drive(1).state()) << " master sees "
+      << canopen::cia402::state_name(rig.node().master().feedback(1).state) << " error "
+      << rig.node().master().drive(1).error().name() << " cw " << rig.node().master().drive(1).controlword()
+      << " mode " << control::mode_name(rig.node().controller().mode()) << " request "
+      << int(rig.node().output().drive[1]);
+  rig.run(20);
+  EXPECT_EQ(rig.node().controller().mode(), Mode::kReady);
+  rig.command(Command::kEnable, 22);
+  EXPECT_EQ(reply(host::id::kCommand, 22).result, RefusalReason::kAccepted);
+  EXPECT_TRUE(rig.run_until([&] { return rig.drives_in(State::kOperationEnabled); }, 500));
+}
+
+TEST_F(NodeTest, MoveOutsideTheWorkspaceIsRefusedAndAMoveInsideRuns) {
+  bring_up();
+  rig.move(0.0, 1.5, 0.0, 30);  // beta = 86 degrees: far outside Table 1's range
+  const HostReplyView r = reply(host::id::kMove, 30);
+  EXPECT_EQ(r.result, RefusalReason::kOutOfWorkspace);
+  EXPECT_EQ(r.control_refusal(), static_cast<std::uint8_t>(control::Refusal::kOutOfWorkspace));
+  rig.move(0.05, 0.0, 0.0, 31, 2.0);  // a duration cannot be honoured by the core
+  const HostReplyView d = reply(host::id::kMove, 31);
+  EXPECT_EQ(d.result, RefusalReason::kOutOfRange);
+  EXPECT_EQ(d.signal(), 4);  // "duration"
+  rig.move(0.05, -0.03, 0.02, 32);
+  EXPECT_EQ(reply(host::id::kMove, 32).result, RefusalReason::kAccepted);
+  EXPECT_EQ(rig.node().controller().mode(), Mode::kMoving);
+  ASSERT_TRUE(rig.run_until([&] { return rig.node().controller().mode() == Mode::kEnabled; }, 10000));
+  rig.run(300);
+  const auto q = rig.node().output().q_estimate;
+  EXPECT_NEAR(q[0], 0.05, 0.01);
+  EXPECT_NEAR(q[1], -0.03, 0.01);
+  EXPECT_NEAR(q[2], 0.02, 0.01);
+}
+
+TEST_F(NodeTest, JogRunsWithKeepaliveAndHoldsWhenTheKeepaliveStops) {
+  bring_up();
+  rig.jog(host::JogFrame::kAxis, 0.1, 0.0, 0.0, 40);
+  EXPECT_EQ(reply(host::id::kJog, 40).result, RefusalReason::kAccepted);
+  for (int k = 0; k < 300; ++k) {
+    if (k % 20 == 0) rig.jog(host::JogFrame::kAxis, 0.1, 0.0, 0.0, static_cast<std::uint8_t>(41 + k / 20));
+    rig.cycle();
+  }
+  EXPECT_EQ(rig.node().controller().mode(), Mode::kMoving);
+  EXPECT_GT(rig.node().output().q_estimate[0], 0.015);  // ~0.1 rad/s for ~0.3 s, minus the ramp
+  // Setpoints of a running jog are not answered (they stream).
+  HostReplyView none;
+  EXPECT_FALSE(rig.await_reply(host::id::kJog, 45, none, 0));
+  // A rate beyond the jog limit is refused and says which signal.
+  rig.jog(host::JogFrame::kAxis, 5.0, 0.0, 0.0, 90);
+  const HostReplyView big = reply(host::id::kJog, 90, 3);
+  EXPECT_EQ(big.result, RefusalReason::kOutOfRange);
+  EXPECT_EQ(big.signal(), 3);  // "rate1"
+  // The host goes quiet: the keepalive fault latches with the hold reaction, the drives stay
+  // enabled, and the motion stops.
+  ASSERT_TRUE(rig.run_until([&] { return rig.node().controller().mode() == Mode::kFault; }, 400));
+  EXPECT_EQ(rig.node().controller().supervisor().fault(0).code, FaultCode::kHostKeepaliveLost);
+  rig.run(500);
+  EXPECT_TRUE(rig.drives_in(State::kOperationEnabled));
+  const double a = rig.node().output().q_estimate[0];
+  rig.run(200);
+  EXPECT_NEAR(rig.node().output().q_estimate[0], a, 0.002) << "no motion after the keepalive fault";
+  // Disable reaches the drives.
+  rig.command(Command::kDisable, 91);
+  EXPECT_EQ(reply(host::id::kCommand, 91).result, RefusalReason::kAccepted);
+  EXPECT_TRUE(rig.run_until([&] { return rig.drives_in(State::kSwitchOnDisabled); }, 200));
+}
+
+TEST_F(NodeTest, RunTrajectoryAndHold) {
+  bring_up();
+  rig.command(Command::kRunTrajectory, 50, 7);  // no trajectory 7
+  EXPECT_EQ(reply(host::id::kCommand, 50).result, RefusalReason::kOutOfRange);
+  rig.command(Command::kRunTrajectory, 51, 1);  // table: none loaded
+  const HostReplyView t = reply(host::id::kCommand, 51);
+  EXPECT_EQ(t.result, RefusalReason::kWrongMode);
+  EXPECT_EQ(t.control_refusal(), static_cast<std::uint8_t>(control::Refusal::kNoTable));
+  rig.command(Command::kRunTrajectory, 52, 0);  // the paper's eq. 36
+  EXPECT_EQ(reply(host::id::kCommand, 52, 2000).result, RefusalReason::kAccepted);
+  EXPECT_EQ(rig.node().controller().mode(), Mode::kMoving);
+  rig.run(500);
+  EXPECT_GT(rig.node().status().progress, 0.4);
+  rig.command(Command::kHold, 53);
+  EXPECT_EQ(reply(host::id::kCommand, 53).result, RefusalReason::kAccepted);
+  EXPECT_TRUE(rig.run_until([&] { return rig.node().controller().mode() == Mode::kEnabled; }, 5000));
+}
+
+TEST_F(NodeTest, GainsAreRangeCheckedAndOnlyChangedWhileDisabled) {
+  ASSERT_TRUE(rig.start_up());
+  const double kp0 = rig.node().controller().config().gains[0].kp;
+  rig.gain(0, host::Gain::kKp, static_cast<float>(0.5 * kp0), 60);
+  EXPECT_EQ(reply(host::id::kGain, 60).result, RefusalReason::kAccepted);
+  EXPECT_NEAR(rig.node().controller().config().gains[0].kp, 0.5 * kp0, 1e-6 * kp0);
+  EXPECT_NEAR(rig.node().controller().config().gains[1].kp, kp0, 1e-12);
+  rig.gain(0, host::Gain::kKp, static_cast<float>(2 * rig.config().gain_limits.kp_max[0]), 61);
+  const HostReplyView big = reply(host::id::kGain, 61);
+  EXPECT_EQ(big.result, RefusalReason::kOutOfRange);
+  EXPECT_EQ(big.signal(), 3);  // "value"
+  rig.gain(0, host::Gain::kKp, -1.0f, 62);
+  EXPECT_EQ(reply(host::id::kGain, 62).result, RefusalReason::kOutOfRange);
+  hal::CanFrame nan = rig.frame(host::id::kGain);
+  rig.set(nan, "seq", 63);
+  host::write_raw(nan, *host::find_signal(*host::find_message(host::id::kGain), "value"), 0x7FC00000u);
+  rig.send(nan);  // a float NaN (write_physical would clamp it)
+  EXPECT_EQ(reply(host::id::kGain, 63).result, RefusalReason::kMalformed);
+  rig.gain(7, host::Gain::kKp, 0.1f, 64);
+  EXPECT_EQ(reply(host::id::kGain, 64).result, RefusalReason::kOutOfRange);
+  rig.gain(255, host::Gain::kFeedforward, 0.0f, 65);
+  EXPECT_EQ(reply(host::id::kGain, 65).result, RefusalReason::kAccepted);
+  EXPECT_FALSE(rig.node().controller().config().feedforward);
+  rig.gain(255, host::Gain::kFeedforward, 0.5f, 66);
+  EXPECT_EQ(reply(host::id::kGain, 66).result, RefusalReason::kOutOfRange);
+  // While the drives are driven the core keeps its gains.
+  rig.command(Command::kEnable, 67);
+  EXPECT_EQ(reply(host::id::kCommand, 67).result, RefusalReason::kAccepted);
+  ASSERT_TRUE(rig.run_until([&] { return rig.node().controller().mode() == Mode::kEnabled; }, 500));
+  rig.gain(1, host::Gain::kKd, 0.0f, 68);
+  EXPECT_EQ(reply(host::id::kGain, 68).result, RefusalReason::kWrongMode);
+}
+
+TEST_F(NodeTest, MalformedAndUnknownFramesAreAnswered) {
+  ASSERT_TRUE(rig.start_up());
+  hal::CanFrame f = rig.frame(host::id::kCommand);
+  rig.set(f, "command", 1);
+  rig.set(f, "seq", 70);
+  f.len = 3;
+  rig.send(f);
+  EXPECT_EQ(reply(host::id::kCommand, 70).result, RefusalReason::kMalformed);
+  EXPECT_EQ(rig.node().controller().mode(), Mode::kReady) << "a malformed enable does nothing";
+  rig.command(static_cast<Command>(99), 71);
+  const HostReplyView u = reply(host::id::kCommand, 71);
+  EXPECT_EQ(u.result, RefusalReason::kUnknownCommand);
+  EXPECT_EQ(u.signal(), 1);
+  hal::CanFrame j = rig.frame(host::id::kJog);
+  rig.set(j, "frame", 1);
+  rig.set(j, "seq", 72);
+  j.data[0] = 5;  // no such frame
+  rig.send(j);
+  EXPECT_EQ(reply(host::id::kJog, 72).result, RefusalReason::kOutOfRange);
+  EXPECT_EQ(rig.node().host().counters().malformed, 1u);
+}
+
+TEST_F(NodeTest, StatusFramesFitTheBusBudget) {
+  ASSERT_TRUE(rig.start_up());
+  rig.host_rx().clear();
+  const int n = 600;
+  rig.run(n);
+  std::array<int, 6> count{};
+  for (const hal::CanFrame& f : rig.host_rx()) {
+    ASSERT_GE(f.id, host::id::kReply);
+    ++count[f.id - host::id::kReply];
+  }
+  for (std::size_t k = 1; k < 6; ++k) {
+    EXPECT_GE(count[k], n / kStatusSlots - 1) << k;
+    EXPECT_LE(count[k], n / kStatusSlots + 1) << k;  // 1000/6 Hz each
+  }
+  EXPECT_LE(rig.host_rx().size(), static_cast<std::size_t>(n));  // at most one frame per cycle
+  EXPECT_NEAR(rig.node().bus_load().host_worst_pct, 13.5, 1e-9);
+  EXPECT_NEAR(rig.node().bus_load().cyclic.worst_pct, 56.5, 1e-9);
+}
+
+TEST_F(NodeTest, ShutdownDisablesTheDrivesThenStopsThePdos) {
+  bring_up();
+  rig.node().request_shutdown(rig.clock().now());
+  ASSERT_TRUE(rig.run_until([&] { return rig.node().shutdown_done(); }, 100));
+  EXPECT_TRUE(rig.node().shutdown_confirmed());
+  rig.run(5);
+  for (std::size_t i = 0; i < 3; ++i) {
+    EXPECT_EQ(rig.drive(i).state(), State::kSwitchOnDisabled) << i;
+    EXPECT_EQ(rig.drive(i).nmt_state(), canopen::NmtState::kPreOperational) << i;
+  }
+}
+
+TEST_F(NodeTest, TelemetryRingFillsEveryCycle) {
+  ASSERT_TRUE(rig.start_up());
+  auto& ring = rig.node().telemetry();
+  control::TelemetryRecord<double> rec;
+  while (ring.pop(rec)) {
+  }
+  rig.run(10);
+  int n = 0;
+  std::uint64_t last = 0;
+  while (ring.pop(rec)) {
+    if (n > 0) {
+      EXPECT_EQ(rec.cycle, last + 1);
+    }
+    last = rec.cycle;
+    ++n;
+  }
+  EXPECT_EQ(n, 10);
+}
+
+}  // namespace
+}  // namespace hip::app::test
