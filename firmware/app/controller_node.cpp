@@ -71,6 +71,10 @@ void ControllerNode::finish_cycle(hal::Nanos now, hal::Nanos collect_deadline) n
     host_.reply(tag_can_id(reset_command_.id), tag_seq(reset_command_.id), host::RefusalReason::kBusy);
   }
   in_.emergency_stop = estop;
+  if (in_.command.type == control::CommandType::kReset && controller_.mode() == control::Mode::kFault) {
+    binding_.clear_seen_emcy();
+    binding_.feedback(master_, in_.axis);
+  }
   const JogSetpoint jog = host_.take_jog();
   in_.jog.setpoint = jog.rates;
   in_.jog.keepalive = jog.fresh;
@@ -79,13 +83,13 @@ void ControllerNode::finish_cycle(hal::Nanos now, hal::Nanos collect_deadline) n
 
   controller_.step(in_, out_);
   const hal::Nanos t_stepped = clock_->now();
+  binding_.note_seen(master_);
 
   // What the step decided about the host's commands.
   const control::FaultCode fault =
       controller_.supervisor().count() ? controller_.supervisor().fault(0).code : control::FaultCode::kNone;
   if (out_.reply.valid) {
     host_.reply(out_.reply, fault);
-    if (out_.reply.accepted && out_.reply.command == control::CommandType::kReset) binding_.on_reset(master_);
     if (out_.reply.accepted && out_.reply.command == control::CommandType::kJog) {
       jog_running_ = true;
       motion_running_ = true;

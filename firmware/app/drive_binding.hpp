@@ -62,10 +62,13 @@ class DriveBinding {
     }
   }
 
-  // After an accepted fault reset: EMCYs received so far are cleared.
-  void on_reset(const canopen::CanopenMaster& m) noexcept {
-    for (std::size_t i = 0; i < 3 && i < m.drive_count(); ++i) emcy_base_[i] = m.feedback(i).emcy_count;
+  // After each step: the EMCYs the controller has seen. Before a step that carries a fault reset:
+  // those are cleared (set before the step, since the core's reset and its next supervisor check
+  // happen within that one step; an EMCY that arrived this very cycle still counts as new).
+  void note_seen(const canopen::CanopenMaster& m) noexcept {
+    for (std::size_t i = 0; i < 3 && i < m.drive_count(); ++i) emcy_seen_[i] = m.feedback(i).emcy_count;
   }
+  void clear_seen_emcy() noexcept { emcy_base_ = emcy_seen_; }
 
   void apply(canopen::CanopenMaster& m, std::size_t i, control::DriveRequest r, hal::Nanos now) noexcept {
     canopen::Cia402Drive& d = m.drive(i);
@@ -104,7 +107,7 @@ class DriveBinding {
   control::DriveRequest last_request(std::size_t i) const noexcept { return last_[i]; }
 
  private:
-  std::array<std::uint32_t, 3> emcy_base_{};
+  std::array<std::uint32_t, 3> emcy_base_{}, emcy_seen_{};
   // The master's drives start with the goal "switch on disabled", which is kDisable.
   std::array<control::DriveRequest, 3> last_{control::DriveRequest::kDisable, control::DriveRequest::kDisable,
                                              control::DriveRequest::kDisable};

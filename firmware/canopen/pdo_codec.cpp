@@ -40,6 +40,9 @@ PdoStatus validate(const PdoMapping& m, Lookup lookup) noexcept {
     const auto info = lookup(e.object);
     if (info.bits == 0) return PdoStatus::kUnsupportedObject;
     if (info.bits != e.bits) return PdoStatus::kWrongObjectLength;
+    for (std::size_t j = 0; j < i; ++j) {
+      if (m.entries[j].object == e.object) return PdoStatus::kDuplicateObject;
+    }
     bits += e.bits;
   }
   if (bits > 64) return PdoStatus::kMappingTooLong;

@@ -47,6 +47,7 @@ enum class PdoStatus : std::uint8_t {
   kUnsupportedObject,   // the codec has no field for this object
   kWrongObjectLength,   // entry length differs from the object's type length
   kNotByteAligned,      // entries must be whole bytes
+  kDuplicateObject,     // one object mapped twice: which copy is the value? refused
 };
 
 constexpr std::string_view pdo_status_name(PdoStatus s) noexcept {
@@ -57,6 +58,7 @@ constexpr std::string_view pdo_status_name(PdoStatus s) noexcept {
     case PdoStatus::kUnsupportedObject: return "object not supported by the PDO codec";
     case PdoStatus::kWrongObjectLength: return "mapped length differs from the object's type";
     case PdoStatus::kNotByteAligned: return "mapped object not byte aligned";
+    case PdoStatus::kDuplicateObject: return "object mapped more than once";
   }
   return "unknown PDO status";
 }

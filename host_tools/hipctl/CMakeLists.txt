@@ -8,6 +8,9 @@ add_executable(hipctl
   report_command.cpp
   dbc_command.cpp
   workspace_command.cpp
+  motor_sizing.cpp
+  size_command.cpp
+  trajectory_file.cpp
 )
 hip_target(hipctl)
 target_link_libraries(hipctl PRIVATE CLI11::CLI11 fmt::fmt hip_hal)

@@ -13,6 +13,7 @@ void add_model_commands(CLI::App& app);     // ik, fk, jacobian, torque
 void add_report_command(CLI::App& app);     // report (the README's main job)
 void add_dbc_command(CLI::App& app);        // dbc (the host protocol as a DBC file)
 void add_workspace_command(CLI::App& app);  // workspace (Table 1 against the reach)
+void add_size_command(CLI::App& app);       // size (motor sizing for a trajectory and payload)
 void add_busload_command(CLI::App& app);    // busload (firmware/canopen/bus_load.hpp)
 void add_can_commands(CLI::App& app);       // can send, can dump (can-utils syntax)
 

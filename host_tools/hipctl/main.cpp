@@ -25,6 +25,7 @@ int main(int argc, char** argv) {
   add_report_command(app);
   add_dbc_command(app);
   add_workspace_command(app);
+  add_size_command(app);
   add_busload_command(app);
   add_can_commands(app);
   try {

@@ -138,12 +138,90 @@ struct Mechanism::Impl {
   SimTK::MobilizedBody::Pin platform;
   std::array<PinFrames, 3> proximal_frames, distal_frames;
   PinFrames platform_frames;
-  std::unique_ptr<SimTK::RungeKuttaMersonIntegrator> integrator;
+  std::unique_ptr<SimTK::Integrator> integrator;  // merson, simbody_rk3_fixed
   MechanismOptions options;
   SimTK::State default_state;
   Vector3d applied = Vector3d::Zero();  // motor torques currently in the state
   std::array<double, 3> ratio{};
+
+  // Fixed-step integrators (rk4, heun): the state they advance in place and their stage storage,
+  // sized once in set_pose so that a step allocates nothing.
+  SimTK::State state;
+  SimTK::Vector q0, u0, qsum, usum, kq, ku;
+  Vector3d last_stage_theta_ddot = Vector3d::Zero();
+  long steps = 0, evaluations = 0, projections = 0;
+
+  bool fixed_step() const {
+    return options.integrator == MechanismIntegrator::rk4 || options.integrator == MechanismIntegrator::heun;
+  }
+  const SimTK::State& current() const { return fixed_step() ? state : integrator->getState(); }
+  // One constrained forward-dynamics evaluation at (t, q0 + c kq, u0 + c ku) (c = 0: at q0, u0):
+  // leaves qdot, udot in kq, ku and adds w times them to qsum, usum.
+  void stage(double t, double c, double w);
+  void fixed_step_to(double h);
+  void project();
 };
+
+void Mechanism::Impl::stage(double t, double c, double w) {
+  state.updTime() = t;
+  SimTK::Vector& q = state.updQ();
+  for (int i = 0; i < q.size(); ++i) q[i] = q0[i] + c * kq[i];
+  SimTK::Vector& u = state.updU();
+  for (int i = 0; i < u.size(); ++i) u[i] = u0[i] + c * ku[i];
+  system.realize(state, SimTK::Stage::Acceleration);
+  ++evaluations;
+  const SimTK::Vector& qdot = state.getQDot();
+  const SimTK::Vector& udot = state.getUDot();
+  for (int i = 0; i < q.size(); ++i) {
+    kq[i] = qdot[i];
+    qsum[i] += w * kq[i];
+  }
+  for (int i = 0; i < u.size(); ++i) {
+    ku[i] = udot[i];
+    usum[i] += w * ku[i];
+  }
+  for (std::size_t i = 0; i < 3; ++i)
+    last_stage_theta_ddot(static_cast<int>(i)) = proximal[i].getOneUDot(state, 0);
+}
+
+// One fixed step of length h from the (projected) state, then the loops projected back onto
+// their manifold: Simbody's projectQ/projectU, only where the error exceeds the tolerance.
+void Mechanism::Impl::fixed_step_to(double h) {
+  const double t0 = state.getTime();
+  q0 = state.getQ();  // same sizes: element copies, no allocation
+  u0 = state.getU();
+  qsum = 0.0;
+  usum = 0.0;
+  if (options.integrator == MechanismIntegrator::rk4) {
+    // Classical RK4: each stage's offset is a multiple of the previous stage's derivative.
+    stage(t0, 0.0, h / 6.0);
+    stage(t0 + 0.5 * h, 0.5 * h, h / 3.0);
+    stage(t0 + 0.5 * h, 0.5 * h, h / 3.0);
+    stage(t0 + h, h, h / 6.0);
+  } else {
+    // Heun: Euler predictor, trapezoidal corrector.
+    stage(t0, 0.0, 0.5 * h);
+    stage(t0 + h, h, 0.5 * h);
+  }
+  state.updTime() = t0 + h;
+  SimTK::Vector& q = state.updQ();
+  for (int i = 0; i < q.size(); ++i) q[i] = q0[i] + qsum[i];
+  SimTK::Vector& u = state.updU();
+  for (int i = 0; i < u.size(); ++i) u[i] = u0[i] + usum[i];
+  project();
+  ++steps;
+}
+
+void Mechanism::Impl::project() {
+  const double tol = options.constraint_tolerance;
+  system.realize(state, SimTK::Stage::Position);
+  if (state.getNQErr() > 0 && state.getQErr().normInf() > tol) {
+    system.projectQ(state, tol);
+    ++projections;
+  }
+  system.realize(state, SimTK::Stage::Velocity);
+  if (state.getNUErr() > 0 && state.getUErr().normInf() > tol) system.projectU(state, tol);
+}
 
 Mechanism::Mechanism(const model::Parameters<double>& p, const MechanismOptions& options)
     : impl_(std::make_unique<Impl>()) {
@@ -235,12 +313,27 @@ void Mechanism::set_pose(const Vector3d& q, const Vector3d& qdot) {
   m.system.realize(s, SimTK::Stage::Velocity);
   if (s.getNUErr() > 0 && s.getUErr().normInf() > tol) m.system.projectU(s, tol);
 
-  m.integrator = std::make_unique<SimTK::RungeKuttaMersonIntegrator>(m.system);
-  m.integrator->setAccuracy(m.options.accuracy);
+  m.applied.setZero();
+  if (m.fixed_step()) {
+    m.state = s;
+    m.q0 = m.qsum = m.kq = s.getQ();
+    m.u0 = m.usum = m.ku = s.getU();
+    m.system.realize(m.state, SimTK::Stage::Acceleration);
+    ++m.evaluations;
+    for (std::size_t i = 0; i < 3; ++i)
+      m.last_stage_theta_ddot(static_cast<int>(i)) = m.proximal[i].getOneUDot(m.state, 0);
+    return;
+  }
+  if (m.options.integrator == MechanismIntegrator::merson) {
+    m.integrator = std::make_unique<SimTK::RungeKuttaMersonIntegrator>(m.system);
+    m.integrator->setAccuracy(m.options.accuracy);
+  } else {
+    m.integrator = std::make_unique<SimTK::RungeKutta3Integrator>(m.system);
+    m.integrator->setFixedStepSize(m.options.max_step);
+  }
   m.integrator->setConstraintTolerance(m.options.constraint_tolerance);
   m.integrator->setAllowInterpolation(false);
   m.integrator->initialize(s);
-  m.applied.setZero();
 }
 
 void Mechanism::set_gear_torques(SimTK::State& s, const Vector3d& motor_torques) const {
@@ -252,6 +345,15 @@ void Mechanism::set_gear_torques(SimTK::State& s, const Vector3d& motor_torques)
 
 void Mechanism::step(double dt, const Vector3d& motor_torques) {
   Impl& m = *impl_;
+  if (m.fixed_step()) {
+    if (motor_torques != m.applied) {
+      set_gear_torques(m.state, motor_torques);
+      m.applied = motor_torques;
+    }
+    const double n = std::max(1.0, std::ceil(dt / m.options.max_step - 1e-9));
+    for (int k = 0; k < static_cast<int>(n); ++k) m.fixed_step_to(dt / n);
+    return;
+  }
   SimTK::Integrator& integ = *m.integrator;
   if (motor_torques != m.applied) {
     // A discontinuous input: the integrator must restart from the advanced state with it.
@@ -266,7 +368,7 @@ void Mechanism::step(double dt, const Vector3d& motor_torques) {
 
 Vector3d Mechanism::accelerations(const Vector3d& motor_torques) const {
   const Impl& m = *impl_;
-  SimTK::State s = m.integrator->getState();
+  SimTK::State s = m.current();
   set_gear_torques(s, motor_torques);
   m.system.realize(s, SimTK::Stage::Acceleration);
   Vector3d a;
@@ -274,24 +376,24 @@ Vector3d Mechanism::accelerations(const Vector3d& motor_torques) const {
   return a;
 }
 
-double Mechanism::time() const { return impl_->integrator->getState().getTime(); }
+double Mechanism::time() const { return impl_->current().getTime(); }
 
 Vector3d Mechanism::theta() const {
-  const SimTK::State& s = impl_->integrator->getState();
+  const SimTK::State& s = impl_->current();
   Vector3d t;
   for (int i = 0; i < 3; ++i) t(i) = impl_->proximal[static_cast<std::size_t>(i)].getOneQ(s, 0);
   return t;
 }
 
 Vector3d Mechanism::theta_dot() const {
-  const SimTK::State& s = impl_->integrator->getState();
+  const SimTK::State& s = impl_->current();
   Vector3d t;
   for (int i = 0; i < 3; ++i) t(i) = impl_->proximal[static_cast<std::size_t>(i)].getOneU(s, 0);
   return t;
 }
 
 Vector3d Mechanism::theta_ddot() const {
-  const SimTK::State& s = impl_->integrator->getState();
+  const SimTK::State& s = impl_->current();
   impl_->system.realize(s, SimTK::Stage::Acceleration);
   Vector3d t;
   for (int i = 0; i < 3; ++i) t(i) = impl_->proximal[static_cast<std::size_t>(i)].getOneUDot(s, 0);
@@ -299,14 +401,14 @@ Vector3d Mechanism::theta_ddot() const {
 }
 
 Matrix3d Mechanism::platform_rotation() const {
-  return to_eigen(impl_->platform.getBodyRotation(impl_->integrator->getState()).asMat33());
+  return to_eigen(impl_->platform.getBodyRotation(impl_->current()).asMat33());
 }
 
 Vector3d Mechanism::q() const { return euler_angles(platform_rotation()); }
 
 double Mechanism::loop_closure_error() const {
   const Impl& m = *impl_;
-  const SimTK::State& s = m.integrator->getState();
+  const SimTK::State& s = m.current();
   const Matrix3d r = platform_rotation();
   const Matrix3d s_local = mechanism_axes().s_local;
   double worst = 0.0;
@@ -324,11 +426,25 @@ double Mechanism::loop_closure_error() const {
 }
 
 MechanismEnergy Mechanism::energy() const {
-  const SimTK::State& s = impl_->integrator->getState();
+  const SimTK::State& s = impl_->current();
   impl_->system.realize(s, SimTK::Stage::Dynamics);
   return MechanismEnergy{impl_->system.calcKineticEnergy(s), impl_->system.calcPotentialEnergy(s)};
 }
 
-long Mechanism::integrator_steps() const { return impl_->integrator->getNumStepsTaken(); }
+long Mechanism::integrator_steps() const {
+  return impl_->fixed_step() ? impl_->steps : impl_->integrator->getNumStepsTaken();
+}
+
+long Mechanism::evaluations() const {
+  return impl_->fixed_step() ? impl_->evaluations : impl_->integrator->getNumRealizations();
+}
+
+long Mechanism::projections() const {
+  return impl_->fixed_step() ? impl_->projections : impl_->integrator->getNumQProjections();
+}
+
+Vector3d Mechanism::predicted_theta_ddot() const {
+  return impl_->fixed_step() ? impl_->last_stage_theta_ddot : theta_ddot();
+}
 
 }  // namespace hip::sim

@@ -41,7 +41,19 @@ class State;
 
 namespace hip::sim {
 
+// How the mechanism is integrated over each step(dt) (measured side by side in bench_plant; the
+// choice and its figures are in mechanism.cpp's header).
+enum class MechanismIntegrator {
+  rk4,     // classical Runge-Kutta, fixed steps of at most max_step, loops projected at each step's end
+  heun,    // Heun's second-order Runge-Kutta, likewise (2 evaluations per step)
+  merson,  // Simbody's error-controlled Runge-Kutta-Merson at `accuracy` (the first plant's integrator)
+  simbody_rk3_fixed,  // Simbody's RungeKutta3Integrator with a fixed step of max_step
+};
+
 struct MechanismOptions {
+  MechanismIntegrator integrator = MechanismIntegrator::rk4;
+  // Longest fixed step (s) for the fixed-step integrators; step(dt) takes ceil(dt / max_step) steps.
+  double max_step = 1e-3;
   // Relative accuracy of the Runge-Kutta-Merson integrator (Simbody's error norm). At 1e-6 the
   // released-from-rest motion stays within 1e-11 rad of an exact reference (tests/plant) and the
   // integrator takes about one step per 1 ms interval; 1e-9 doubles the steps for no visible gain.
@@ -95,6 +107,15 @@ class Mechanism {
   MechanismEnergy energy() const;
   // Integrator work since construction (for the benchmark): accepted steps and right-hand sides.
   long integrator_steps() const;
+  // Constrained forward-dynamics evaluations (realize(Acceleration)) since construction, and
+  // position projections (projectQ) that were needed.
+  long evaluations() const;
+  long projections() const;
+  // theta_ddot() for the interval prediction of plant.hpp, without a fresh evaluation where the
+  // integrator already has one: the fixed-step integrators' last stage (rk4: at q0 + h k3, heun:
+  // at q0 + h k1, both the end state to O(h^2)) under the torques last applied. Merson and RK3:
+  // exactly theta_ddot().
+  Vec3 predicted_theta_ddot() const;
 
  private:
   void set_gear_torques(SimTK::State& s, const Vec3& motor_torques) const;

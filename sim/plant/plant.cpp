@@ -9,6 +9,8 @@ namespace {
 
 MechanismOptions mechanism_options(const model::Parameters<double>& p, const PlantOptions& o) {
   MechanismOptions m;
+  m.integrator = o.integrator;
+  m.max_step = o.max_step;
   m.accuracy = o.accuracy;
   m.constraint_tolerance = o.constraint_tolerance;
   m.gravity = o.gravity;
@@ -64,7 +66,7 @@ void Plant::start_interval() {
   impulse_.setZero();
   theta0_ = mechanism_.theta();
   theta_dot0_ = mechanism_.theta_dot();
-  theta_ddot0_ = mechanism_.theta_ddot();
+  theta_ddot0_ = mechanism_.predicted_theta_ddot();
 }
 
 void Plant::advance(double dt, const Vec3& motor_torques) {

@@ -57,6 +57,10 @@ struct PlantOptions {
   double current_loop_time_constant = 0.1e-3;  // s (dc_motor.hpp)
   std::array<std::int32_t, 3> encoder_index_offset{};  // counts at theta = 0 (power-up)
   double mechanics_interval = 1e-3;     // s, see above; <= dt: every exchange step
+  // How the mechanism integrates each interval, and its longest fixed step (mechanism.hpp; the
+  // choice and its measured figures: mechanism.cpp).
+  MechanismIntegrator integrator = MechanismIntegrator::rk4;
+  double max_step = 1e-3;               // s
 };
 
 struct PlantEnergy {

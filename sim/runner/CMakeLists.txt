@@ -7,7 +7,7 @@ add_library(hip_sim_runner STATIC
   paper_run.cpp
   plot.cpp)
 hip_target(hip_sim_runner)
-target_link_libraries(hip_sim_runner PUBLIC hip_plant hip_epos hip_canopen hip_control hip_hal_virtual
+target_link_libraries(hip_sim_runner PUBLIC hip_sim_bus hip_plant hip_epos hip_canopen hip_control hip_hal_virtual
                                             hip_hal_text fmt::fmt)
 target_compile_definitions(hip_sim_runner PRIVATE HIP_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                                                   HIP_PYTHON="${HIP_PYTHON}")

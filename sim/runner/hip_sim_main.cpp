@@ -38,10 +38,23 @@ int run_lockstep(const hip::model::Parameters<double>& model, double mass_error,
   ff.seed = seed;
   LockstepOptions pid = paper_options(model, plant, false);
   pid.seed = seed;
+  // A stalled run still leaves its logs behind (they show what did not answer).
+  auto run_logged = [&](LockstepRunner& runner, const std::string& name) {
+    try {
+      return run_paper(runner);
+    } catch (const LockstepStall&) {
+      if (!out.empty()) {
+        std::filesystem::create_directories(out);
+        runner.telemetry().write_csv(out + "/" + name + ".csv");
+        write_lines(out + "/" + name + "_bus.log", runner.bus_log());
+      }
+      throw;
+    }
+  };
   LockstepRunner a(ff);
-  const PaperRunResult r = run_paper(a);
+  const PaperRunResult r = run_logged(a, "closed_loop");
   LockstepRunner b(pid);
-  const PaperRunResult p = run_paper(b);
+  const PaperRunResult p = run_logged(b, "pid_only");
   if (!out.empty()) {
     std::filesystem::create_directories(out);
     a.telemetry().write_csv(out + "/closed_loop.csv");

@@ -40,9 +40,16 @@ LockstepRunner::LockstepRunner(const LockstepOptions& options) : opt_(options) {
   node_ep_ = bus_->open_endpoint();
   for (auto& ep : drive_ep_) ep = bus_->open_endpoint();
   tap_ = bus_->open_endpoint();
+  arbiter_ = std::make_unique<bus::Arbiter>(*bus_, clock_);
+  node_port_ = std::make_unique<bus::ArbitratedPort>(*node_ep_);
+  arbiter_->add(*node_port_);
+  for (std::size_t i = 0; i < 3; ++i) {
+    drive_port_[i] = std::make_unique<bus::ArbitratedPort>(*drive_ep_[i]);
+    arbiter_->add(*drive_port_[i]);
+  }
 
   for (std::size_t i = 0; i < 3; ++i) {
-    sinks_.push_back(std::make_unique<epos::BusSink>(*drive_ep_[i]));
+    sinks_.push_back(std::make_unique<epos::BusSink>(*drive_port_[i]));
     drives_.push_back(std::make_unique<epos::Epos4Drive>(static_cast<canopen::NodeId>(i + 1), *sinks_[i]));
   }
   plant_ = std::make_unique<Plant>(opt_.plant_parameters, opt_.plant);
@@ -50,7 +57,7 @@ LockstepRunner::LockstepRunner(const LockstepOptions& options) : opt_(options) {
 
   canopen::MasterConfig mc = master_config_for(opt_.controller.parameters);
   for (std::size_t i = 0; i < 3; ++i) mc.drives[i].units.zero_offset = opt_.plant.encoder_index_offset[i];
-  node_ = std::make_unique<FirmwareNode>(*node_ep_, mc, opt_.controller);
+  node_ = std::make_unique<FirmwareNode>(*node_port_, mc, opt_.controller);
   node_->start(0);
 }
 
@@ -135,6 +142,17 @@ void LockstepRunner::substep(hal::Nanos now, hal::Nanos dt, bool collect) {
   for (std::size_t i = 0; i < 3; ++i) {
     const MotorFeedback fb = plant_->feedback(static_cast<int>(i));
     if (powered_[i]) cmd[i] = drives_[i]->step(now, dt, fb);
+  }
+  arbiter_->run(now, now + dt);
+  clock_.set(now);
+  if (!released_) {
+    released_ = !opt_.hold_until_enabled;
+    if (!released_) {
+      bool all = true;
+      for (const auto& d : drives_) all = all && d->state() == canopen::cia402::State::kOperationEnabled;
+      released_ = all;
+    }
+    if (!released_) return;  // still on the home lock: the mechanism does not move
   }
   try {
     plant_->step(static_cast<double>(dt) * 1e-9, cmd);

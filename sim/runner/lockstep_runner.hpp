@@ -3,6 +3,7 @@
 // bit-time model (hal/virtual, 1 Mbit/s, worst-case stuffing), three emulated EPOS4 drives
 // (sim/epos) and the multibody plant (sim/plant) advance together. Per 1 ms cycle k:
 //
+// Frames wait for identifier arbitration (sim/bus/arbitration.hpp) before they take the medium.
 //   t0 = k * period: the plant's true state is sampled (telemetry), node.begin_cycle(t0) sends SYNC
 //   for each sub-step s (period / substeps, 0.1 ms by default): at now = t0 + s * dt
 //     - at the collect offset: node.finish_cycle(now) (collect, control step, RPDOs, SDO/NMT)
@@ -33,6 +34,7 @@
 #include "hal/virtual/fault_injection.hpp"
 #include "hal/virtual/virtual_bus.hpp"
 #include "sim/epos/epos4_drive.hpp"
+#include "sim/bus/arbitration.hpp"
 #include "sim/epos/frame_sink.hpp"
 #include "sim/plant/plant.hpp"
 #include "sim/runner/firmware_node.hpp"
@@ -59,6 +61,10 @@ struct LockstepOptions {
   hal::Nanos config_timeout = 5'000'000'000;           // the node must be operational by then
   bool record_bus = true;                              // keep the candump log in memory
   bool record_telemetry = true;
+  // The mechanism rests on its home lock at q0 until all three drives are in operation enabled
+  // (without it, the unpowered links fall under gravity during the ~0.2 s of boot and SDO
+  // configuration, and the run would start from wherever they fell).
+  bool hold_until_enabled = true;
 };
 
 class LockstepRunner {
@@ -89,6 +95,7 @@ class LockstepRunner {
   hal::Nanos now() const { return clock_.now(); }
   std::uint64_t cycle_index() const { return k_; }
   const LockstepOptions& options() const { return opt_; }
+  bool released() const { return released_; }  // the plant left its home lock
 
   const TelemetryLog& telemetry() const { return telemetry_; }
   const std::vector<std::string>& bus_log() const { return bus_log_; }
@@ -110,6 +117,10 @@ class LockstepRunner {
   hal::VirtualEndpoint* node_ep_ = nullptr;
   hal::VirtualEndpoint* tap_ = nullptr;
   std::array<hal::VirtualEndpoint*, 3> drive_ep_{};
+  std::unique_ptr<bus::Arbiter> arbiter_;
+  std::unique_ptr<bus::ArbitratedPort> node_port_;
+  std::array<std::unique_ptr<bus::ArbitratedPort>, 3> drive_port_;
+  bool released_ = false;
   std::vector<std::unique_ptr<epos::BusSink>> sinks_;
   std::vector<std::unique_ptr<epos::Epos4Drive>> drives_;
   std::unique_ptr<Plant> plant_;

@@ -11,7 +11,7 @@
 // Mechanism: none. The motors are the emulator's bare rotors, so the model the controller gets
 // is the paper's with every body's mass and inertia scaled by 1e-6 (bare_motor_parameters):
 // the gains the core derives then fit a rotor alone, and the feedforward has no gravity to
-// cancel. Closed-loop tracking on the real plant is the runner's test, not this one.
+// cancel; its friction is the SimpleMotor's (viscous, no Coulomb). Closed-loop tracking on the real plant is the runner's test, not this one.
 #pragma once
 
 #include <array>
@@ -40,6 +40,12 @@ inline model::Parameters<double> bare_motor_parameters() {
   for (auto& b : p.proximal) scale(b);
   for (auto& b : p.distal) scale(b);
   scale(p.platform);
+  // The SimpleMotor's friction: viscous only (its no-load current as b = kt I0 / w0), no Coulomb.
+  const sim::epos::SimpleMotorParams motor{};
+  for (auto& d : p.drive) {
+    d.coulomb = 0;
+    d.viscous = motor.viscous;
+  }
   return p;
 }
 

@@ -21,6 +21,8 @@ int main(int argc, char** argv) {
       {2, 0, 0, 0, 16, 1, 0, 0, 32, 0x37, 0x12, 1, 2, 3, 4},
       {2, 0, 0, 0, 16, 1, 0, 0, 32, 0x37, 0x12, 1, 2, 3},
       {3, 3, 0, 0, 16, 4, 0, 0, 8, 2, 0, 0, 32, 1, 2, 3, 4, 5, 6, 7},
+      // libFuzzer found this one (statusword mapped twice): tests/canopen/fuzz_corpus/.
+      {0xa2, 0x0, 0x5, 0x0, 0x10, 0x0, 0x18, 0x18, 0x10, 0x0, 0x18, 0xa2, 0x18},
   };
   std::mt19937_64 rng(seed);
   std::vector<std::uint8_t> buf;

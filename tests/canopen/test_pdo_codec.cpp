@@ -64,6 +64,8 @@ TEST(CanopenPdoCodec, RejectsMappingsItCannotInterpret) {
   const PdoMapping too_long{{{{od::kPositionActual, 32}, {od::kVelocityActual, 32},
                               {od::kStatusword, 16}}}, 3};
   EXPECT_EQ(validate_tpdo_mapping(too_long), PdoStatus::kMappingTooLong);
+  const PdoMapping twice{{{{od::kStatusword, 16}, {od::kStatusword, 16}}}, 2};
+  EXPECT_EQ(validate_tpdo_mapping(twice), PdoStatus::kDuplicateObject);
   // RPDO objects are not TPDO objects and vice versa.
   EXPECT_EQ(validate_tpdo_mapping(PdoMapping{{{{od::kControlword, 16}}}, 1}),
             PdoStatus::kUnsupportedObject);

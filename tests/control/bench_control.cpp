@@ -21,34 +21,10 @@ namespace hip::control {
 namespace {
 
 template <typename S>
-ControllerInput<S> convert(const ControllerInput<double>& in) {
-  ControllerInput<S> o;
-  o.now = in.now;
-  o.drives_configured = in.drives_configured;
-  for (std::size_t i = 0; i < 3; ++i) {
-    const auto& a = in.axis[i];
-    auto& b = o.axis[i];
-    b.theta = S(a.theta);
-    b.fresh = a.fresh;
-    b.drive = a.drive;
-    b.statusword = a.statusword;
-    b.emcy_code = a.emcy_code;
-    b.heartbeat_ok = a.heartbeat_ok;
-  }
-  o.command.type = in.command.type;
-  o.command.id = in.command.id;
-  o.command.target = in.command.target.cast<S>();
-  o.emergency_stop = in.emergency_stop;
-  o.overrun = in.overrun;
-  o.timing = in.timing;
-  return o;
-}
-
-template <typename S>
 void bench(const char* name, const std::vector<ControllerInput<double>>& recorded) {
   std::vector<ControllerInput<S>> inputs;
   inputs.reserve(recorded.size());
-  for (const auto& r : recorded) inputs.push_back(convert<S>(r));
+  for (const auto& r : recorded) inputs.push_back(test::convert_input<S>(r));
   const auto params = model::default_parameters<S>();
   auto ctl = std::make_unique<Controller<S, 256>>(default_controller_config(params));
   ControllerOutput<S> out;

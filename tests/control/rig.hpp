@@ -60,6 +60,31 @@ struct Rig {
   }
 };
 
+// The same input in another scalar type (to replay a recorded run to Controller<float>).
+template <typename S>
+ControllerInput<S> convert_input(const ControllerInput<double>& in) {
+  ControllerInput<S> o;
+  o.now = in.now;
+  o.drives_configured = in.drives_configured;
+  for (std::size_t i = 0; i < 3; ++i) {
+    const auto& a = in.axis[i];
+    auto& b = o.axis[i];
+    b.theta = S(a.theta);
+    b.fresh = a.fresh;
+    b.drive = a.drive;
+    b.statusword = a.statusword;
+    b.emcy_code = a.emcy_code;
+    b.heartbeat_ok = a.heartbeat_ok;
+  }
+  o.command.type = in.command.type;
+  o.command.id = in.command.id;
+  o.command.target = in.command.target.cast<S>();
+  o.emergency_stop = in.emergency_stop;
+  o.overrun = in.overrun;
+  o.timing = in.timing;
+  return o;
+}
+
 // Orientation error angle between R(q_a) and R(q_b), rad.
 inline double orientation_error(const model::Vec3<double>& a, const model::Vec3<double>& b) {
   const model::Mat3<double> r = model::rotation(a).transpose() * model::rotation(b);

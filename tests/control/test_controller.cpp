@@ -197,6 +197,31 @@ TEST(ControlController, JogBrakesBeforeTheWorkspaceLimit) {
   EXPECT_LT(rig.ctl.desired().qdot[0], -0.29);
 }
 
+// The MCU's instantiation: Controller<float> fed the inputs of a closed-loop double run follows
+// the same mode sequence without a fault and commands nearly the same torques.
+TEST(ControlController, FloatControllerMatchesDouble) {
+  const auto cfg = config();
+  Rig rig(cfg);
+  ControllerInput<double> last;
+  rig.inject = [&](ControllerInput<double>& in) { last = in; };
+  auto fctl = std::make_unique<Controller<float, 256>>(
+      default_controller_config(model::default_parameters<float>()));
+  ControllerOutput<float> fout;
+  double worst = 0;
+  for (int k = 0; k < 9000; ++k) {
+    rig.step(k == 3 ? CommandType::kEnable : k == 10 ? CommandType::kRunPaper : CommandType::kNone);
+    fctl->step(test::convert_input<float>(last), fout);
+    ASSERT_EQ(fout.mode, rig.out.mode) << "cycle " << k;
+    for (std::size_t i = 0; i < 3; ++i)
+      worst = std::max(worst, std::abs(double(fout.torque[i]) - rig.out.torque[i]));
+  }
+  EXPECT_EQ(fout.fault_count, 0);
+  EXPECT_EQ(fout.telemetry.phase, rig.out.telemetry.phase);
+  EXPECT_NE(fout.telemetry.phase, MotionPhase::kIdle);
+  std::printf("[ControlController] float vs double torque, worst difference %.2e N*m\n", worst);
+  EXPECT_LT(worst, 0.05 * cfg.torque_limit);
+}
+
 struct Tracking {
   double rms = 0, max = 0;
   double peak_torque = 0;

@@ -70,7 +70,11 @@ TEST(ControlTelemetryRing, TwoThreadsSeeEveryRecordInOrder) {
   constexpr std::uint64_t kN = 50'000;
   std::thread producer([] {
     for (std::uint64_t k = 0; k < kN;) {
-      if (r.push(Rec{k, k * 2654435761u})) ++k;
+      if (r.push(Rec{k, k * 2654435761u})) {
+        ++k;
+      } else {
+        std::this_thread::yield();
+      }
     }
   });
   std::uint64_t expect = 0;
