@@ -83,6 +83,10 @@ class ControllerNode {
   void begin_cycle(hal::Nanos now, std::uint32_t missed_ticks = 0) noexcept;
   void finish_cycle(hal::Nanos now, hal::Nanos collect_deadline) noexcept;
 
+  // A host frame from a local host (the port's scripted session) rather than the bus: decoded in
+  // the host stage exactly like one received; its reply still goes out on the bus.
+  bool local_host_frame(const hal::CanFrame& f) noexcept { return tap_.host_frames().push(f); }
+
   void request_shutdown(hal::Nanos now) noexcept;
   ShutdownState shutdown_state() const noexcept { return shutdown_; }
   bool shutdown_done() const noexcept { return shutdown_ == ShutdownState::kDone; }

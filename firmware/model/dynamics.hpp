@@ -31,6 +31,7 @@
 #include <Eigen/Cholesky>
 
 #include "firmware/model/body_motion.hpp"
+#include "firmware/model/dynamics_model.hpp"
 #include "firmware/model/jacobian.hpp"
 #include "firmware/model/mass_properties.hpp"
 #include "firmware/model/parameters.hpp"
@@ -62,9 +63,17 @@ BodyDynamics<S> body_dynamics(const Parameters<S>& p, int b, const BodyMotion<S>
 }
 
 // Rigid-body torque dual to theta (link side, no motor or friction): the inverse dynamics.
+// Evaluated in the body frames (dynamics_model.hpp); the body-by-body base-frame sum of the
+// header comment is link_torques_reference, kept as the readable statement the tests compare with.
 template <typename S>
 Vec3<S> link_torques_from(const Parameters<S>& p, const ConstraintGradients<S>& g,
                           const Vec3<S>& thetadot, const Vec3<S>& thetaddot) {
+  return link_torques_from(make_dynamics_model(p), g, thetadot, thetaddot);
+}
+
+template <typename S>
+Vec3<S> link_torques_reference(const Parameters<S>& p, const ConstraintGradients<S>& g,
+                               const Vec3<S>& thetadot, const Vec3<S>& thetaddot) {
   const BodyMotions<S> bm = body_motions_from(g, thetadot);
   Vec3<S> tau = Vec3<S>::Zero();
   for (int b = 0; b < kBodyCount; ++b) {
@@ -171,17 +180,7 @@ S sign_of(S x) {
 template <typename S>
 Vec3<S> motor_torques_for(const Parameters<S>& p, const Vec3<S>& tau_link, const Vec3<S>& thetadot,
                           const Vec3<S>& thetaddot) {
-  Vec3<S> tau_motor;
-  for (int i = 0; i < 3; ++i) {
-    const Drive<S>& d = p.drive[static_cast<std::size_t>(i)];
-    const bool motoring = tau_link(i) * thetadot(i) >= S(0);
-    const S load = motoring ? tau_link(i) / (d.gear_ratio * d.gear_efficiency)
-                            : tau_link(i) * d.gear_efficiency / d.gear_ratio;
-    const S motor_speed = d.gear_ratio * thetadot(i);
-    tau_motor(i) = load + d.rotor_inertia * d.gear_ratio * thetaddot(i) + d.viscous * motor_speed +
-                   d.coulomb * sign_of(motor_speed);
-  }
-  return tau_motor;
+  return motor_torques_for_drives(p.drive, tau_link, thetadot, thetaddot);
 }
 
 // Torque each motor shaft must produce for the motion (theta, thetadot, thetaddot).
@@ -189,6 +188,14 @@ template <typename S>
 Vec3<S> motor_torques(const Parameters<S>& p, const Vec3<S>& theta, const Vec3<S>& q,
                       const Vec3<S>& thetadot, const Vec3<S>& thetaddot) {
   return motor_torques_for(p, link_torques(p, theta, q, thetadot, thetaddot), thetadot, thetaddot);
+}
+
+// The same with the parameter set's constants precomputed (make_dynamics_model, at start-up).
+template <typename S>
+Vec3<S> motor_torques(const DynamicsModel<S>& d, const Vec3<S>& theta, const Vec3<S>& q,
+                      const Vec3<S>& thetadot, const Vec3<S>& thetaddot) {
+  const Vec3<S> tau_link = link_torques_from(d, constraint_gradients(theta, q), thetadot, thetaddot);
+  return motor_torques_for_drives(d.drive, tau_link, thetadot, thetaddot);
 }
 
 // Link-side forward dynamics with the reflected rotor inertia n^2 J_r included: tau_link here is
@@ -215,25 +222,54 @@ struct InverseDynamics {
   Vec3<S> tau_motor = Vec3<S>::Zero();  // N m at the motor shafts
 };
 
+// The fused per-cycle evaluation: the sines and cosines of q once; theta_i by atan2 of S_i's
+// components in the plane normal to N_i (as inverse_kinematics), and P_i from the same components
+// normalized (cos theta_i = c / |(c, s)|, so no sin/cos of theta); then J, the rates and the
+// body-frame dynamics share these axes. Equal to the separate calls up to rounding.
 template <typename S>
-InverseDynamics<S> inverse_dynamics(const Parameters<S>& p, const Vec3<S>& q, const Vec3<S>& qdot,
-                                    const Vec3<S>& qddot) {
+InverseDynamics<S> inverse_dynamics(const DynamicsModel<S>& d, const Vec3<S>& q,
+                                    const Vec3<S>& qdot, const Vec3<S>& qddot) {
+  using std::atan2;
+  using std::sqrt;
   InverseDynamics<S> out;
-  const IkResult<S> ik = inverse_kinematics(q);
-  out.status = ik.status;
-  out.theta = ik.theta;
-  if (ik.status != KinStatus::kOk) return out;
-  const ConstraintGradients<S> g = constraint_gradients(ik.theta, q);
+  if (!all_finite(q)) {
+    out.status = KinStatus::kOutOfReach;
+    return out;
+  }
+  const EulerTrig<S> trig = euler_trig(q);
+  const Mat3<S> r = rotation(trig);
+  // S_1 = R e_y, S_2 = R e_z, S_3 = -R e_x; components as in inverse_kinematics.
+  const S c1 = r(1, 1), s1 = r(2, 1);
+  const S c2 = r(2, 2), s2 = r(0, 2);
+  const S c3 = r(0, 0), s3 = -r(1, 0);
+  out.theta = Vec3<S>(atan2(s1, c1), atan2(s2, c2), atan2(s3, c3));
+  const S h1 = sqrt(c1 * c1 + s1 * s1), h2 = sqrt(c2 * c2 + s2 * s2), h3 = sqrt(c3 * c3 + s3 * s3);
+  const S t = singular_threshold<S>();
+  if (h1 < t || h2 < t || h3 < t) {
+    out.status = KinStatus::kSingular;
+    return out;
+  }
+  Mat3<S> p_axes;  // columns P_i of eq. 1 at theta_i
+  p_axes << S(0), c2 / h2, -s3 / h3,  //
+      -s1 / h1, S(0), -c3 / h3,       //
+      c1 / h1, -s2 / h2, S(0);
+  const ConstraintGradients<S> g = constraint_gradients_from_trig(p_axes, trig);
   out.jac = jacobians_from(g);
-  if (!(out.jac.a_margin >= singular_threshold<S>()) || !(out.jac.b_margin >= singular_threshold<S>())) {
+  if (!(out.jac.a_margin >= t) || !(out.jac.b_margin >= t)) {
     out.status = KinStatus::kSingular;
     return out;
   }
   out.thetadot = theta_rate_from(g, qdot);
   out.thetaddot = theta_accel_from(g, q, qdot, qddot);
-  out.tau_link = link_torques_from(p, g, out.thetadot, out.thetaddot);
-  out.tau_motor = motor_torques_for(p, out.tau_link, out.thetadot, out.thetaddot);
+  out.tau_link = link_torques_from(d, g, out.thetadot, out.thetaddot);
+  out.tau_motor = motor_torques_for_drives(d.drive, out.tau_link, out.thetadot, out.thetaddot);
   return out;
+}
+
+template <typename S>
+InverseDynamics<S> inverse_dynamics(const Parameters<S>& p, const Vec3<S>& q, const Vec3<S>& qdot,
+                                    const Vec3<S>& qddot) {
+  return inverse_dynamics(make_dynamics_model(p), q, qdot, qddot);
 }
 
 // The paper's q-space form: tau = J^T (H qddot + C qdot + G).

@@ -103,13 +103,14 @@ Vec3<S> theta_rate(const Vec3<S>& theta, const Vec3<S>& q, const Vec3<S>& qdot) 
   return theta_rate_from(constraint_gradients(theta, q), qdot);
 }
 
-// thetaddot from the second derivative of f: A thetaddot = -(M omegadot + h).
+// thetaddot from the second derivative of f: A thetaddot = -(M omegadot + h). g must have been
+// evaluated at q (its stored sines and cosines of q give Edot).
 template <typename S>
-Vec3<S> theta_accel_from(const ConstraintGradients<S>& g, const Vec3<S>& q, const Vec3<S>& qdot,
-                         const Vec3<S>& qddot) {
+Vec3<S> theta_accel_from(const ConstraintGradients<S>& g, const Vec3<S>& /*q*/,
+                         const Vec3<S>& qdot, const Vec3<S>& qddot) {
   const Vec3<S> thetadot = theta_rate_from(g, qdot);
   const Vec3<S> omega = g.e * qdot;
-  const Vec3<S> omegadot = g.e * qddot + angular_velocity_matrix_dot(q, qdot) * qdot;
+  const Vec3<S> omegadot = g.e * qddot + angular_velocity_matrix_dot(g.trig, qdot) * qdot;
   const Vec3<S> h = constraint_accel_bias(g, thetadot, omega);
   return -(g.m * omegadot + h).cwiseQuotient(g.a_diag);
 }
@@ -130,7 +131,7 @@ Vec3<S> q_accel(const Vec3<S>& theta, const Vec3<S>& q, const Vec3<S>& thetadot,
   const Vec3<S> qdot = g.e.inverse() * omega;
   const Vec3<S> h = constraint_accel_bias(g, thetadot, omega);
   const Vec3<S> omegadot = -m_inv * (g.a_diag.cwiseProduct(thetaddot) + h);
-  return g.e.inverse() * (omegadot - angular_velocity_matrix_dot(q, qdot) * qdot);
+  return g.e.inverse() * (omegadot - angular_velocity_matrix_dot(g.trig, qdot) * qdot);
 }
 
 }  // namespace hip::model

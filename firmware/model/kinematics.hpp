@@ -160,16 +160,19 @@ struct ConstraintGradients {
   Mat3<S> m;        // rows (S_i x P_i)^T: df/d(rotation vector of the platform)
   Mat3<S> e;        // E(q)
   Mat3<S> b;        // M E
+  EulerTrig<S> trig;  // sines and cosines of q, for Edot without calling sin/cos again
 };
 
 // From the intermediate axes (columns P_i, already evaluated at theta) and q: lets Newton's
 // method keep P fixed while it iterates on q.
+// The same from the sines and cosines of q (evaluated once per cycle and shared).
 template <typename S>
-ConstraintGradients<S> constraint_gradients_from_axes(const Mat3<S>& p, const Vec3<S>& q) {
+ConstraintGradients<S> constraint_gradients_from_trig(const Mat3<S>& p, const EulerTrig<S>& trig) {
   ConstraintGradients<S> g;
   g.n = motor_axes<S>();
   g.p = p;
-  g.r = rotation(q);
+  g.trig = trig;
+  g.r = rotation(g.trig);
   g.s = g.r * platform_axes_local<S>();
   for (int i = 0; i < 3; ++i) {
     const Vec3<S> ni = g.n.col(i), pi = g.p.col(i), si = g.s.col(i);
@@ -178,9 +181,14 @@ ConstraintGradients<S> constraint_gradients_from_axes(const Mat3<S>& p, const Ve
     // dS_i/dq_j = E_j x S_i, so df_i/dq_j = P_i . (E_j x S_i) = E_j . (S_i x P_i).
     g.m.row(i) = si.cross(pi).transpose();
   }
-  g.e = angular_velocity_matrix(q);
+  g.e = angular_velocity_matrix(g.trig);
   g.b = g.m * g.e;
   return g;
+}
+
+template <typename S>
+ConstraintGradients<S> constraint_gradients_from_axes(const Mat3<S>& p, const Vec3<S>& q) {
+  return constraint_gradients_from_trig(p, euler_trig(q));
 }
 
 template <typename S>

@@ -18,14 +18,31 @@
 
 namespace hip::model {
 
-// R(q) = Rz(alpha) Ry(beta) Rx(gamma), paper eq. 4.
+// Sines and cosines of the three Euler angles, evaluated once and shared by R, E and Edot (each
+// of which would otherwise call sin/cos again: trigonometry dominates the model's cycle cost).
 template <typename S>
-Mat3<S> rotation(const Vec3<S>& q) {
+struct EulerTrig {
+  S ca = S(1), sa = S(0), cb = S(1), sb = S(0), cg = S(1), sg = S(0);
+};
+
+template <typename S>
+EulerTrig<S> euler_trig(const Vec3<S>& q) {
   using std::cos;
   using std::sin;
-  const S ca = cos(q(0)), sa = sin(q(0));
-  const S cb = cos(q(1)), sb = sin(q(1));
-  const S cg = cos(q(2)), sg = sin(q(2));
+  EulerTrig<S> t;
+  t.ca = cos(q(0));
+  t.sa = sin(q(0));
+  t.cb = cos(q(1));
+  t.sb = sin(q(1));
+  t.cg = cos(q(2));
+  t.sg = sin(q(2));
+  return t;
+}
+
+// R(q) = Rz(alpha) Ry(beta) Rx(gamma), paper eq. 4.
+template <typename S>
+Mat3<S> rotation(const EulerTrig<S>& t) {
+  const S ca = t.ca, sa = t.sa, cb = t.cb, sb = t.sb, cg = t.cg, sg = t.sg;
   Mat3<S> r;
   r << ca * cb, ca * sb * sg - sa * cg, ca * sb * cg + sa * sg,  //
       sa * cb, sa * sb * sg + ca * cg, sa * sb * cg - ca * sg,   //
@@ -33,33 +50,41 @@ Mat3<S> rotation(const Vec3<S>& q) {
   return r;
 }
 
+template <typename S>
+Mat3<S> rotation(const Vec3<S>& q) {
+  return rotation(euler_trig(q));
+}
+
 // E(q): omega_platform (base frame) = E(q) qdot.
 template <typename S>
-Mat3<S> angular_velocity_matrix(const Vec3<S>& q) {
-  using std::cos;
-  using std::sin;
-  const S ca = cos(q(0)), sa = sin(q(0));
-  const S cb = cos(q(1)), sb = sin(q(1));
+Mat3<S> angular_velocity_matrix(const EulerTrig<S>& t) {
   Mat3<S> e;
-  e << S(0), -sa, ca * cb,  //
-      S(0), ca, sa * cb,    //
-      S(1), S(0), -sb;
+  e << S(0), -t.sa, t.ca * t.cb,  //
+      S(0), t.ca, t.sa * t.cb,    //
+      S(1), S(0), -t.sb;
   return e;
+}
+
+template <typename S>
+Mat3<S> angular_velocity_matrix(const Vec3<S>& q) {
+  return angular_velocity_matrix(euler_trig(q));
 }
 
 // dE/dt along qdot, so that omegadot = E(q) qddot + Edot(q, qdot) qdot.
 template <typename S>
-Mat3<S> angular_velocity_matrix_dot(const Vec3<S>& q, const Vec3<S>& qdot) {
-  using std::cos;
-  using std::sin;
-  const S ca = cos(q(0)), sa = sin(q(0));
-  const S cb = cos(q(1)), sb = sin(q(1));
+Mat3<S> angular_velocity_matrix_dot(const EulerTrig<S>& t, const Vec3<S>& qdot) {
+  const S ca = t.ca, sa = t.sa, cb = t.cb, sb = t.sb;
   const S ad = qdot(0), bd = qdot(1);
   Mat3<S> ed;
   ed << S(0), -ca * ad, -sa * cb * ad - ca * sb * bd,  //
       S(0), -sa * ad, ca * cb * ad - sa * sb * bd,     //
       S(0), S(0), -cb * bd;
   return ed;
+}
+
+template <typename S>
+Mat3<S> angular_velocity_matrix_dot(const Vec3<S>& q, const Vec3<S>& qdot) {
+  return angular_velocity_matrix_dot(euler_trig(q), qdot);
 }
 
 // The skew-symmetric cross-product matrix [v]x, so that [v]x w = v x w.

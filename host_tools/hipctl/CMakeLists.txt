@@ -11,6 +11,11 @@ add_executable(hipctl
   motor_sizing.cpp
   size_command.cpp
   trajectory_file.cpp
+  sdo_session.cpp
+  sdo_value.cpp
+  sdo_commands.cpp
+  drive_parameter_set.cpp
+  config_commands.cpp
 )
 hip_target(hipctl)
 target_link_libraries(hipctl PRIVATE CLI11::CLI11 fmt::fmt hip_hal)

@@ -16,5 +16,7 @@ void add_workspace_command(CLI::App& app);  // workspace (Table 1 against the re
 void add_size_command(CLI::App& app);       // size (motor sizing for a trajectory and payload)
 void add_busload_command(CLI::App& app);    // busload (firmware/canopen/bus_load.hpp)
 void add_can_commands(CLI::App& app);       // can send, can dump (can-utils syntax)
+void add_sdo_commands(CLI::App& app);       // sdo read, sdo write (sdo_commands.cpp)
+void add_config_commands(CLI::App& app);    // config dump, config restore (config_commands.cpp)
 
 }  // namespace hip::tools

@@ -28,6 +28,8 @@ int main(int argc, char** argv) {
   add_size_command(app);
   add_busload_command(app);
   add_can_commands(app);
+  add_sdo_commands(app);
+  add_config_commands(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -17,4 +17,10 @@ hip_target(hip_plant)
 # Simbody 3.7's headers fail as C++20 (SimTK index types: operator== ambiguous with the reversed
 # candidates C++20 adds), so the one file that includes them is compiled as C++17 (the last -std
 # wins with GCC and Clang); it sees only C++17-clean headers of ours (chain_pose.hpp, parameters.hpp).
-set_source_files_properties(mechanism.cpp PROPERTIES COMPILE_OPTIONS "-std=c++17")
+# Debian builds Simbody without NDEBUG, and StateImpl.h lays out its inline CacheEntryInfo
+# differently under NDEBUG: a Release -DNDEBUG copy of those inline members, emitted here and
+# interposed over the library's, corrupts the state (a crash in realizeTopology once this file
+# holds a State). So this file is compiled without NDEBUG (-UNDEBUG), like the library; Eigen
+# keeps its Release speed through EIGEN_NO_DEBUG.
+set_source_files_properties(mechanism.cpp PROPERTIES COMPILE_OPTIONS "-std=c++17;-UNDEBUG"
+  COMPILE_DEFINITIONS EIGEN_NO_DEBUG)

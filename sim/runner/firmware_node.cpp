@@ -84,7 +84,7 @@ void FirmwareNode::finish_cycle(hal::Nanos now) {
   std::array<double, 3> tau{};
   for (std::size_t i = 0; i < 3; ++i) {
     apply_request(i, out_.drive[i], now);
-    tau[i] = out_.torque[i] * gear_[i];  // motor shaft -> link side (units.hpp)
+    tau[i] = (overriding_ ? override_[i] : out_.torque[i]) * gear_[i];  // motor shaft -> link side (units.hpp)
   }
   master_.set_targets(tau);
   master_.end_cycle(now);

@@ -48,6 +48,10 @@ class FirmwareNode {
     jog_.keepalive = keepalive;
   }
   void report_overrun(bool overrun) { overrun_ = overrun; }
+  // Bench/test access to the CANopen edge: while set, these motor-shaft torques (N*m) go to the
+  // drives instead of the controller's (the controller still runs and requests the CiA 402 states).
+  void override_torque(const std::array<double, 3>& tau) { override_ = tau, overriding_ = true; }
+  void clear_override() { overriding_ = false; }
 
   const canopen::CanopenMaster& master() const { return master_; }
   canopen::CanopenMaster& master() { return master_; }
@@ -71,6 +75,8 @@ class FirmwareNode {
   control::JogInput<double> jog_{};
   bool estop_ = false;
   bool overrun_ = false;
+  bool overriding_ = false;
+  std::array<double, 3> override_{};
   std::array<control::DriveRequest, 3> requested_{};
   std::array<bool, 3> requested_valid_{};
   control::CommandReply last_reply_{}, last_motion_reply_{};

@@ -3,7 +3,8 @@ add_executable(test_hipctl_model test_hipctl_model.cpp)
 hip_target(test_hipctl_model)
 target_link_libraries(test_hipctl_model PRIVATE GTest::gtest_main hip_model)
 target_include_directories(test_hipctl_model PRIVATE ${PROJECT_SOURCE_DIR})
-target_compile_definitions(test_hipctl_model PRIVATE HIPCTL_PATH="$<TARGET_FILE:hipctl>")
+target_compile_definitions(test_hipctl_model PRIVATE HIPCTL_PATH="$<TARGET_FILE:hipctl>"
+                           HIP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(test_hipctl_model hipctl)
 gtest_discover_tests(test_hipctl_model TEST_PREFIX "host_tools." DISCOVERY_TIMEOUT 60)
 

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <fstream>
 #include <regex>
 #include <sstream>
 #include <vector>
@@ -147,6 +148,59 @@ TEST(HipctlModel, WorkspaceWritesAMarginMap) {
   ASSERT_GT(bytes.size(), 1000u);
   EXPECT_EQ(bytes.substr(1, 3), "PNG");
   std::remove(png.c_str());
+}
+
+}  // namespace
+
+namespace {
+
+std::string write_temp(const std::string& name, const std::string& text) {
+  const std::string path = ::testing::TempDir() + "/" + name + "_" + std::to_string(::getpid());
+  std::ofstream(path) << text;
+  return path;
+}
+
+TEST(HipctlSize, LegPayloadPicksTheConfiguredGearhead) {
+  // config/leg_payload.toml carries the gearhead firmware/model's sizing picked (12:1); the
+  // calculator must come to the same answer from the same rule.
+  const auto r = run_command(kHipctl + " size --json --params " + std::string(HIP_SOURCE_DIR) +
+                             "/config/leg_payload.toml");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("\"smallest_passing_ratio\": 12}"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("\"name\": \"direct drive 1:1\", \"ratio\": 1, \"pass\": false"),
+            std::string::npos);
+}
+
+TEST(HipctlSize, HeavierPayloadNeedsALargerRatio) {
+  const auto light = run_command(kHipctl + " size --json --payload-mass 1 --payload-com 0,0,-0.1");
+  const auto heavy = run_command(kHipctl + " size --json --payload-mass 6 --payload-com 0,0,-0.1");
+  ASSERT_EQ(light.exit_code, 0) << light.err;
+  ASSERT_EQ(heavy.exit_code, 0) << heavy.err;
+  const double r_light = json_number_after(light.out, "smallest_passing_ratio");
+  const double r_heavy = json_number_after(heavy.out, "smallest_passing_ratio");
+  EXPECT_GT(r_heavy, r_light);
+}
+
+TEST(HipctlSize, TrajectoryFileErrorsNameLineAndColumn) {
+  const std::string bad = write_temp("bad_traj.csv", "t,alpha,beta,gamma\n0,0,0,0\n0.5,0.1,x,0\n");
+  auto r = run_command(kHipctl + " size --trajectory " + bad);
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find(bad + ":3:7: beta 'x' is not a number"), std::string::npos) << r.err;
+
+  const std::string back = write_temp("back_traj.csv", "0,0,0,0\n1,0.1,0,0\n0.5,0.2,0,0\n");
+  r = run_command(kHipctl + " size --trajectory " + back);
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find(back + ":3:1: time 0.5 s does not increase"), std::string::npos) << r.err;
+
+  const std::string few = write_temp("few_traj.csv", "0,0,0,0,9\n");
+  r = run_command(kHipctl + " size --trajectory " + few);
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find(":1:9: more than 4 fields"), std::string::npos) << r.err;
+
+  const std::string good = write_temp("good_traj.csv", "# a slow nod\n0 0 0 0\n1 0 0.2 0\n2 0 0 0\n");
+  r = run_command(kHipctl + " size --json --trajectory " + good);
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  for (const auto& p : {bad, back, few, good}) std::remove(p.c_str());
 }
 
 }  // namespace

@@ -1,7 +1,8 @@
-// tests/plant/bench_plant.cpp: real-time factor (simulated s per wall s) of the plant alone at the
-// lockstep exchange step (0.1 ms), driven by current demands as the drives would, side by side for
-// the multirate coupling (mechanism every 1 ms, the default) and for integrating the mechanism at
-// every step. Prints the figures; never fails on timing.
+// tests/plant/bench_plant.cpp: real-time factor (simulated s per CPU s, and per wall s) of the plant
+// alone at the lockstep exchange step (0.1 ms), driven by current demands as the drives would
+// (a new demand at each 1 ms SYNC), side by side for the mechanism integrators and intervals of
+// sim/plant/mechanism.hpp; the default's figure is printed last. Also the cost of one constrained
+// Simbody evaluation (CPU us) and how many an interval takes. Never fails on timing.
 //   bench_plant [simulated seconds, default 1]
 #include <chrono>
 #include <cmath>
@@ -14,20 +15,35 @@
 
 namespace {
 
+using hip::sim::MechanismIntegrator;
+
 double cpu_seconds() {
   timespec t{};
   clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
   return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
 }
 
-void measure(const char* name, double mechanics_interval, double seconds) {
+struct Variant {
+  const char* name;
+  MechanismIntegrator integrator;
+  double mechanics_interval;  // s
+  double max_step;            // s
+  double share;               // of the simulated time (the slow ones run shorter)
+};
+
+// Returns the CPU real-time factor.
+double measure(const Variant& v, double seconds) {
   using namespace hip;
   sim::PlantOptions o;
-  o.mechanics_interval = mechanics_interval;
+  o.integrator = v.integrator;
+  o.mechanics_interval = v.mechanics_interval;
+  o.max_step = v.max_step;
   sim::Plant plant(model::leg_payload_parameters<double>(), o);
   plant.reset(Eigen::Vector3d(0.1, 0.2, -0.1));
   const double dt = 1e-4;
-  const long steps = std::lround(seconds / dt);
+  const double simulated = seconds * v.share;
+  const long steps = std::max(10L, std::lround(simulated / dt));
+  const long evaluations0 = plant.mechanism().evaluations();
   const auto wall0 = std::chrono::steady_clock::now();
   const double cpu0 = cpu_seconds();
   for (long k = 0; k < steps; ++k) {
@@ -39,10 +55,13 @@ void measure(const char* name, double mechanics_interval, double seconds) {
   }
   const double cpu = cpu_seconds() - cpu0;
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
-  std::printf("plant alone, %-34s dt 0.1 ms: real-time factor %7.2f (wall) %7.2f (cpu), %6.1f us per step, "
-              "%ld Simbody steps, loop closure %.1e rad\n",
-              name, seconds / wall, seconds / cpu, 1e6 * wall / static_cast<double>(steps),
-              plant.mechanism().integrator_steps(), plant.loop_closure_error());
+  const double t = static_cast<double>(steps) * dt;
+  const auto evaluations = static_cast<double>(plant.mechanism().evaluations() - evaluations0);
+  std::printf("  %-44s real-time factor %7.2f cpu %7.2f wall, %5.2f evaluations per ms at %5.1f us cpu "
+              "each (all plant cpu / evaluations), loop closure %.1e rad\n",
+              v.name, t / cpu, t / wall, evaluations / (t * 1e3), 1e6 * cpu / std::max(1.0, evaluations),
+              plant.loop_closure_error());
+  return t / cpu;
 }
 
 }  // namespace
@@ -53,7 +72,19 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "bench_plant: simulated seconds must be positive, got '%s'\n", argv[1]);
     return 2;
   }
-  measure("mechanism every 1 ms (default)", 1e-3, seconds);
-  measure("mechanism every 0.1 ms step", 1e-4, seconds / 5.0);
+  const Variant variants[] = {
+      {"rk4, mechanics every 1 ms (default)", MechanismIntegrator::rk4, 1e-3, 1e-3, 1.0},
+      {"heun, mechanics every 1 ms", MechanismIntegrator::heun, 1e-3, 1e-3, 1.0},
+      {"rk4, mechanics every 2 ms", MechanismIntegrator::rk4, 2e-3, 2e-3, 1.0},
+      {"simbody RK3 fixed 1 ms, every 1 ms", MechanismIntegrator::simbody_rk3_fixed, 1e-3, 1e-3, 0.5},
+      {"simbody RK-Merson 1e-6, every 1 ms (before)", MechanismIntegrator::merson, 1e-3, 1e-3, 0.5},
+      {"simbody RK-Merson 1e-6, every 0.1 ms step", MechanismIntegrator::merson, 1e-4, 1e-3, 0.1},
+  };
+  std::printf("plant alone (leg payload, 12:1 gears, dt 0.1 ms, current demands stepped at 1 ms), %.2f s:\n",
+              seconds);
+  double rtf[std::size(variants)];
+  for (std::size_t i = 0; i < std::size(variants); ++i) rtf[i] = measure(variants[i], seconds);
+  std::printf("default (%s): real-time factor %.2f (cpu), %.2fx the RK-Merson plant it replaced\n",
+              variants[0].name, rtf[0], rtf[0] / rtf[4]);
   return 0;
 }

@@ -1,0 +1,261 @@
+// firmware/port/linux/main.cpp: `hip-firmware`, the controller firmware on Linux.
+//
+//   hip-firmware --bus BUS [--config FILE] [--duration S] [--trajectory paper|none]
+//                [--auto-enable] [--telemetry FILE]
+//
+// The same firmware core (firmware/app ControllerNode) as the MCU's, on a real-time thread:
+// absolute-deadline sleeps (hal::PeriodicTicker: clock_nanosleep TIMER_ABSTIME on
+// CLOCK_MONOTONIC), SCHED_FIFO and mlockall where permitted (otherwise one warning and best
+// effort). BUS as everywhere (hal/open_bus.hpp). --config loads the model parameters from TOML
+// (the MCU has the defaults compiled in). --auto-enable and --trajectory script a session without
+// a host tool: enable once the drives are configured, then run the paper trajectory (eq. 36).
+// SIGINT/SIGTERM or --duration end the run cleanly: the drives are disabled, their statuswords
+// confirm it, then NMT pre-operational; the period jitter statistics are printed at exit.
+// The main thread never touches the node while the loop runs: it drains the telemetry ring
+// (lock-free, single producer / single consumer) to print mode changes and to write the CSV.
+// Exit codes: 0 clean run and shutdown, 1 the drives never came up or the shutdown was not
+// confirmed, 2 bad arguments (one line on stderr: unknown bus, unreadable config, bad value).
+#include <CLI/CLI.hpp>
+
+#include <atomic>
+#include <csignal>
+#include <cstdio>
+#include <fstream>
+#include <memory>
+#include <stdexcept>
+#include <string>
+#include <thread>
+
+#include "firmware/app/controller_node.hpp"
+#include "firmware/app/host_protocol.hpp"
+#include "firmware/canopen/bus_load.hpp"
+#include "firmware/model/default_parameters.hpp"
+#include "firmware/model/params_toml.hpp"
+#include "firmware/port/linux/jitter_report.hpp"
+#include "firmware/port/linux/rt_setup.hpp"
+#include "hal/linux/monotonic_clock.hpp"
+#include "hal/open_bus.hpp"
+
+namespace {
+
+using namespace hip;
+
+std::atomic<bool> g_stop{false};
+extern "C" void on_signal(int) { g_stop.store(true); }
+
+constexpr int kRtPriority = 80;
+
+struct Options {
+  std::string bus, config, trajectory = "none", telemetry;
+  double duration = 0;  // s, 0 = until a signal
+  bool auto_enable = false;
+};
+
+struct RunResult {
+  bool configured = false;
+  bool shutdown_confirmed = false;
+};
+
+// The scripted host: enable, then the trajectory, each once; frames go through the same decoder
+// as the bus's (ControllerNode::local_host_frame).
+class Script {
+ public:
+  explicit Script(const Options& o) : o_(o) {}
+  void step(app::ControllerNode& node) {
+    const control::Mode m = node.controller().mode();
+    if (o_.auto_enable && m == control::Mode::kReady && !enable_sent_) {
+      node.local_host_frame(command(app::host::Command::kEnable, 1, 0));
+      enable_sent_ = true;
+    }
+    if (o_.trajectory == "paper" && m == control::Mode::kEnabled && !run_sent_) {
+      node.local_host_frame(command(app::host::Command::kRunTrajectory, 2, 0));
+      run_sent_ = true;
+    }
+  }
+
+ private:
+  static hal::CanFrame command(app::host::Command c, std::uint8_t seq, std::uint16_t arg) {
+    const app::host::Message& m = *app::host::find_message(app::host::id::kCommand);
+    hal::CanFrame f = app::host::make_frame(m);
+    app::host::write_physical(f, *app::host::find_signal(m, "command"), static_cast<double>(c));
+    app::host::write_physical(f, *app::host::find_signal(m, "seq"), seq);
+    app::host::write_physical(f, *app::host::find_signal(m, "arg"), arg);
+    return f;
+  }
+  const Options& o_;
+  bool enable_sent_ = false, run_sent_ = false;
+};
+
+void control_loop(app::ControllerNode& node, const Options& o, port::JitterReport& jitter,
+                  std::atomic<bool>& done, RunResult& result) {
+  const hal::Clock& clock = hal::monotonic_clock();
+  const hal::Nanos period = node.config().period;
+  const hal::Nanos start = clock.now();
+  const hal::Nanos end = o.duration > 0 ? start + static_cast<hal::Nanos>(o.duration * 1e9) : INT64_MAX;
+  hal::PeriodicTicker ticker(period, start);
+  Script script(o);
+  node.start(start);
+  hal::Nanos last = start;
+  bool first = true;
+  int after_done = 0;
+  for (;;) {
+    const hal::Tick tick = ticker.wait_next();
+    const hal::Nanos now = clock.now();
+    node.begin_cycle(now, tick.missed);
+    script.step(node);
+    node.finish_cycle(clock.now(), tick.scheduled + node.config().collect_offset);
+    if (!first) jitter.add(now - last - period, tick.late);
+    jitter.add_misses(tick.missed);
+    first = false;
+    last = now;
+    result.configured = result.configured || node.master().operational();
+    if ((g_stop.load() || now >= end) && node.shutdown_state() == app::ShutdownState::kRunning)
+      node.request_shutdown(now);
+    if (node.shutdown_done() && ++after_done > 2) break;  // the NMT frame is out
+  }
+  result.shutdown_confirmed = node.shutdown_confirmed();
+  done.store(true);
+}
+
+void write_csv_header(std::FILE* f) {
+  std::fprintf(f, "cycle,t_s,mode,phase,fault_count,first_fault,q_d1,q_d2,q_d3,q1,q2,q3,"
+                  "theta_d1,theta_d2,theta_d3,theta1,theta2,theta3,tau1,tau2,tau3,"
+                  "tau_ff1,tau_ff2,tau_ff3,control_ns_max,jitter_ns_p99,deadline_misses\n");
+}
+
+void write_csv(std::FILE* f, const control::TelemetryRecord<double>& r, hal::Nanos t0) {
+  std::fprintf(f, "%llu,%.6f,%s,%d,%u,%s", static_cast<unsigned long long>(r.cycle),
+               static_cast<double>(r.now_ns - t0) * 1e-9, std::string(control::mode_name(r.mode)).c_str(),
+               static_cast<int>(r.phase), static_cast<unsigned>(r.fault_count),
+               std::string(control::fault_name(r.first_fault)).c_str());
+  for (const auto* a : {&r.q_desired, &r.q_estimate, &r.theta_desired, &r.theta, &r.torque, &r.torque_feedforward})
+    for (double v : *a) std::fprintf(f, ",%.7g", v);
+  std::fprintf(f, ",%lld,%lld,%u\n", static_cast<long long>(r.control_ns_max),
+               static_cast<long long>(r.jitter_ns_p99), r.deadline_misses);
+}
+
+int run(const Options& o) {
+  model::Parameters<double> params = model::default_parameters<double>();
+  if (!o.config.empty()) params = model::load_parameters(o.config);  // throws: one line, exit 2
+  if (o.trajectory != "paper" && o.trajectory != "none")
+    throw std::invalid_argument("--trajectory: '" + o.trajectory + "' is not paper or none");
+  if (!(o.duration >= 0)) throw std::invalid_argument("--duration: must be >= 0 s");
+
+  hal::OpenBusResult opened = hal::open_bus(o.bus);
+  if (!opened) throw std::invalid_argument(opened.error);
+  std::FILE* csv = nullptr;
+  if (!o.telemetry.empty()) {
+    csv = std::fopen(o.telemetry.c_str(), "w");
+    if (csv == nullptr) throw std::invalid_argument("--telemetry: cannot write '" + o.telemetry + "'");
+    write_csv_header(csv);
+  }
+
+  const app::NodeConfig cfg = app::make_node_config(params);
+  auto node = std::make_unique<app::ControllerNode>(*opened.bus, hal::monotonic_clock(), cfg);
+  char line[256];
+  canopen::BusLoadInput bl{};
+  bl.bitrate = cfg.bitrate;
+  bl.period_us = static_cast<std::uint32_t>(cfg.period / 1000);
+  bl.drives = cfg.master.drive_count;
+  bl.layout = cfg.master.drive_params.layout;
+  canopen::format_bus_load(bl, node->bus_load().cyclic, line);
+  std::fprintf(stderr, "hip-firmware: %s\n", line);
+  std::fprintf(stderr, "hip-firmware: host protocol adds %.1f %% worst case (one frame per period): %.1f %% in all\n",
+               node->bus_load().host_worst_pct, node->bus_load().total_worst_pct);
+
+  const std::size_t samples = static_cast<std::size_t>(o.duration > 0 ? o.duration * 1100 + 1000 : 600'000);
+  port::JitterReport jitter(samples);
+  const port::RtResult mem = port::lock_memory();
+
+  std::signal(SIGINT, on_signal);
+  std::signal(SIGTERM, on_signal);
+  std::atomic<bool> done{false};
+  RunResult result;
+  std::thread rt([&] { control_loop(*node, o, jitter, done, result); });
+  const port::RtResult sched = port::make_realtime(rt, kRtPriority);
+  if (!mem.ok || !sched.ok) {
+    std::fprintf(stderr, "hip-firmware: warning: running best effort (%s%s%s)\n", mem.warning.c_str(),
+                 (!mem.ok && !sched.ok) ? "; " : "", sched.warning.c_str());
+  }
+  std::fprintf(stderr, "hip-firmware: 1 kHz on %s; Ctrl-C to stop\n", o.bus.c_str());
+
+  // Outside the cycle: drain the telemetry, report mode changes, write the CSV.
+  control::Mode mode = control::Mode::kBoot;
+  control::FaultCode fault = control::FaultCode::kNone;
+  hal::Nanos t0 = 0;
+  control::TelemetryRecord<double> rec;
+  auto drain = [&] {
+    while (node->telemetry().pop(rec)) {
+      if (t0 == 0) t0 = rec.now_ns;
+      if (rec.mode != mode) {
+        std::fprintf(stderr, "hip-firmware: mode %s at %.3f s\n", std::string(control::mode_name(rec.mode)).c_str(),
+                     static_cast<double>(rec.now_ns - t0) * 1e-9);
+        mode = rec.mode;
+      }
+      if (rec.first_fault != fault) {
+        if (rec.first_fault != control::FaultCode::kNone)
+          std::fprintf(stderr, "hip-firmware: fault %s (%u latched)\n",
+                       std::string(control::fault_name(rec.first_fault)).c_str(), unsigned{rec.fault_count});
+        fault = rec.first_fault;
+      }
+      if (csv) write_csv(csv, rec, t0);
+    }
+  };
+  while (!done.load()) {
+    drain();
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  rt.join();
+  drain();
+  if (csv) std::fclose(csv);
+
+  for (std::size_t i = 0; i < node->master().drive_count(); ++i) {
+    const auto& fb = node->master().feedback(i);
+    std::fprintf(stderr, "hip-firmware: drive %u: %s (statusword 0x%04X)\n",
+                 unsigned{cfg.master.drives[i].node}, std::string(canopen::cia402::state_name(fb.state)).c_str(),
+                 unsigned{fb.statusword});
+  }
+  jitter.print(stderr, node->counters().deadline_misses);
+  if (node->telemetry().dropped() > 0)
+    std::fprintf(stderr, "hip-firmware: %u telemetry records dropped\n", node->telemetry().dropped());
+  if (!result.configured) {
+    const auto& e = node->master().error();
+    std::fprintf(stderr, "hip-firmware: the drives never came up: %s (%s, node %u)\n",
+                 std::string(canopen::master_phase_name(node->master().phase())).c_str(),
+                 std::string(e.name()).c_str(), unsigned{e.node});
+    return 1;
+  }
+  if (!result.shutdown_confirmed) {
+    std::fprintf(stderr, "hip-firmware: shutdown: the drives did not confirm the disable\n");
+    return 1;
+  }
+  std::fprintf(stderr, "hip-firmware: shutdown: drives disabled (statuswords confirm), NMT pre-operational sent\n");
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"hip-firmware: the hip joint controller (CANopen master, 1 kHz control) on Linux"};
+  Options o;
+  app.add_option("--bus", o.bus, "bus string: socketcan:IF, udp[:GROUP:PORT] or virtual:NAME")->required();
+  app.add_option("--config", o.config, "model parameters (TOML, config/default.toml layout)");
+  app.add_option("--duration", o.duration, "seconds to run, then shut down cleanly (0: until SIGINT)");
+  app.add_option("--trajectory", o.trajectory, "scripted motion once enabled: paper (eq. 36) or none");
+  app.add_flag("--auto-enable", o.auto_enable, "enable the drives as soon as they are configured");
+  app.add_option("--telemetry", o.telemetry, "write every cycle's telemetry record to this CSV file");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    std::fprintf(stderr, "hip-firmware: %s\n", e.what());
+    return 2;
+  }
+  try {
+    return run(o);
+  } catch (const std::exception& e) {  // bad input at the edge: one line naming it
+    std::fprintf(stderr, "hip-firmware: %s\n", e.what());
+    return 2;
+  }
+}
