@@ -30,7 +30,8 @@
 // other commands wait; an emergency stop still goes through.
 //
 // Shutdown (request_shutdown): the drives are told to disable (power stage off) whatever the
-// controller asks, with zero torque; once every drive's statusword confirms it (or after
+// controller asks, with zero torque, and the core gets a disable (a stop first if it is moving)
+// so that it does not take the drives' disable for a fault; once every drive's statusword confirms it (or after
 // shutdown_cycles), NMT enter pre-operational goes to all nodes and shutdown_done() is true.
 #pragma once
 

@@ -3,18 +3,22 @@
 // no clock: `now` and every measurement come in through ControllerInput.
 //
 // API (types in controller_io.hpp):
-//   Controller<S, TableN> c(config);                 // S = float on the MCU, double on the host
+//   Controller<S, TableN> c(config);                 // S = float on the MCU, double on the host;
+//                                                      // TableN rows of fixed table storage
+//                                                      // (32 B per row in float)
 //   c.step(const ControllerInput<S>&, ControllerOutput<S>&) noexcept;   // once per SYNC
 //   c.load_table(text) -> TableLoadResult             // outside the cycle; refused while a table
 //                                                      // motion runs (the player reads the table)
 //   c.configure(config) -> bool                        // outside the cycle, only when not driving
+//   c.set_gains(axis, PidGains) -> Refusal             // range-checked, any mode (host command)
 //   c.mode(), c.supervisor(), c.timing(), c.config(), c.table()   // read-only views
 // Binding (the application): per SYNC, fill ControllerInput from the master (theta per axis in
 // joint-side rad with its fresh flag, the decoded DriveStatus, statusword, EMCY code, heartbeat
 // state), the host protocol (one HostCommand, jog setpoint + keepalive, e-stop level) and the
 // previous cycle's timing; call step(); send torque[i] as the drive's target torque (N*m at the
 // motor shaft -> per mille of 6076 at the CANopen edge) and drive[i] to the master's CiA 402 state
-// machine; push telemetry into a TelemetryRing; send reply / motion_reply and new faults to the host.
+// machine; push telemetry into a TelemetryRing; send reply / motion_reply and new faults to the
+// host.
 //
 // The cycle, in order:
 //   1. feedback: theta per axis (kept from the last fresh TPDO), rate by filtered differences
@@ -46,8 +50,8 @@
 
 #include "firmware/control/controller_io.hpp"
 #include "firmware/control/motion_validator.hpp"
-#include "firmware/control/trajectory_player.hpp"
 #include "firmware/control/rate_filter.hpp"
+#include "firmware/control/trajectory_player.hpp"
 #include "firmware/control/workspace_check.hpp"
 #include "firmware/model/dynamics.hpp"
 #include "firmware/model/jacobian.hpp"
@@ -82,6 +86,19 @@ class Controller {
     cfg_ = cfg;
     sup_.configure(cfg_.supervisor);
     return true;
+  }
+
+  // Host "set gains": range-checked, allowed in every mode. Bumpless: the integral is stored as
+  // a torque, so a new ki changes only its future growth.
+  Refusal set_gains(std::size_t axis, const PidGains<S>& g) noexcept {
+    const S nyquist = S(0.5e9) / S(cfg_.period);
+    auto ok = [](S v, S hi) { return std::isfinite(v) && v >= S(0) && v <= hi; };
+    if (axis >= 3 || !ok(g.kp, S(1e4)) || !ok(g.ki, S(1e6)) || !ok(g.kd, S(1e2)) ||
+        !ok(g.integral_limit, torque_limit()) || !ok(g.tracking_time, S(10)) ||
+        !(g.derivative_cutoff_hz > S(0)) || !(g.derivative_cutoff_hz <= nyquist / S(2)))
+      return Refusal::kInvalidArgument;
+    cfg_.gains[axis] = g;
+    return Refusal::kNone;
   }
 
   TableLoadResult load_table(std::string_view text) noexcept {
@@ -148,10 +165,9 @@ class Controller {
     if (validator_.busy()) advance_validation(out.motion_reply);
 
     // 4. Desired state.
-    const bool keepalive_ok =
-        S(now_ - last_keepalive_) * S(1e-9) <= cfg_.jog.keepalive_timeout;
-    const bool hold_reaction = mode_ == Mode::kFault;
-    update_desired(in, keepalive_ok && !hold_reaction, dt);
+    const bool keepalive_ok = S(now_ - last_keepalive_) * S(1e-9) <= cfg_.jog.keepalive_timeout;
+    const bool in_fault = mode_ == Mode::kFault;  // a jog under a hold reaction ramps to rest
+    update_desired(in, keepalive_ok && !in_fault, dt);
 
     // 5. Inverse kinematics and rates of the desired state (and of the feedforward's).
     bool traj_fail = !desired_rates(desired_, theta_d_, thetadot_d_, thetaddot_d_);
@@ -167,8 +183,9 @@ class Controller {
     const bool driving = driving_now();
     ff_.setZero();
     if (cfg_.feedforward && driving && !traj_fail)
-      ff_ = model::motor_torques(cfg_.parameters, theta_f, lead_valid_ ? desired_lead_.q : desired_.q,
-                                 thetadot_f, thetaddot_f);
+      ff_ =
+          model::motor_torques(cfg_.parameters, theta_f, lead_valid_ ? desired_lead_.q : desired_.q,
+                               thetadot_f, thetaddot_f);
     const S limit = torque_limit();
     SupervisorInput<S> si;
     for (std::size_t i = 0; i < 3; ++i) {
@@ -222,7 +239,7 @@ class Controller {
           tau = torque_[i];
           break;
         case Mode::kReady:
-          req = enable_pending_ ? DriveRequest::kEnable
+          req = enable_pending_                           ? DriveRequest::kEnable
                 : in.axis[i].drive == DriveStatus::kFault ? DriveRequest::kFaultReset
                                                           : DriveRequest::kDisable;
           break;
@@ -364,15 +381,23 @@ class Controller {
 
   static Request request_of(CommandType t) noexcept {
     switch (t) {
-      case CommandType::kEnable: return Request::kEnable;
-      case CommandType::kDisable: return Request::kDisable;
-      case CommandType::kReset: return Request::kReset;
-      case CommandType::kEmergencyStop: return Request::kEmergencyStop;
-      case CommandType::kStop: return Request::kStop;
-      case CommandType::kMoveTo: return Request::kMoveTo;
+      case CommandType::kEnable:
+        return Request::kEnable;
+      case CommandType::kDisable:
+        return Request::kDisable;
+      case CommandType::kReset:
+        return Request::kReset;
+      case CommandType::kEmergencyStop:
+        return Request::kEmergencyStop;
+      case CommandType::kStop:
+        return Request::kStop;
+      case CommandType::kMoveTo:
+        return Request::kMoveTo;
       case CommandType::kRunPaper:
-      case CommandType::kRunTable: return Request::kRunTrajectory;
-      default: return Request::kJog;
+      case CommandType::kRunTable:
+        return Request::kRunTrajectory;
+      default:
+        return Request::kJog;
     }
   }
 
@@ -389,9 +414,8 @@ class Controller {
     if (c.type == CommandType::kNone) return;
     const Request req = request_of(c.type);
     Refusal why = admit(mode_, req, enable_pending_);
-    if (why == Refusal::kNone && validator_.busy() && (req == Request::kMoveTo ||
-                                                 req == Request::kRunTrajectory ||
-                                                 req == Request::kJog))
+    if (why == Refusal::kNone && validator_.busy() &&
+        (req == Request::kMoveTo || req == Request::kRunTrajectory || req == Request::kJog))
       why = Refusal::kBusy;
     if (why != Refusal::kNone) return reply(r, c, why);
     switch (c.type) {
@@ -524,8 +548,8 @@ class Controller {
   std::array<S, 3> theta_{}, torque_{};
   std::array<bool, 3> have_{};
   Vec3<S> q_est_ = Vec3<S>::Zero();
-  Vec3<S> theta_d_ = Vec3<S>::Zero(), thetadot_d_ = Vec3<S>::Zero(),
-          thetaddot_d_ = Vec3<S>::Zero(), ff_ = Vec3<S>::Zero();
+  Vec3<S> theta_d_ = Vec3<S>::Zero(), thetadot_d_ = Vec3<S>::Zero(), thetaddot_d_ = Vec3<S>::Zero(),
+          ff_ = Vec3<S>::Zero();
   S a_margin_ = S(1), b_margin_ = S(1);
   std::uint8_t fk_iterations_ = 0;
   TrajectorySample<S> desired_{}, desired_lead_{};

@@ -25,11 +25,11 @@ using Nanos = std::int64_t;  // monotonic ns, as hal::Clock gives them
 
 // What the application decoded from a drive's statusword (CiA 402 state, by mask).
 enum class DriveStatus : std::uint8_t {
-  kUnknown = 0,   // not configured / no statusword yet
-  kDisabled = 1,  // switch on disabled, ready to switch on, switched on
-  kEnabled = 2,   // operation enabled
-  kQuickStop = 3, // quick stop active
-  kFault = 4,     // fault reaction active or fault
+  kUnknown = 0,    // not configured / no statusword yet
+  kDisabled = 1,   // switch on disabled, ready to switch on, switched on
+  kEnabled = 2,    // operation enabled
+  kQuickStop = 3,  // quick stop active
+  kFault = 4,      // fault reaction active or fault
 };
 
 // What the controller asks each drive's CiA 402 state machine to reach (the master sequences
@@ -43,14 +43,14 @@ enum class DriveRequest : std::uint8_t {
 
 template <typename S>
 struct AxisFeedback {
-  S theta = S(0);                    // rad, joint side
-  bool fresh = false;                // a new TPDO for this SYNC arrived in time
+  S theta = S(0);      // rad, joint side
+  bool fresh = false;  // a new TPDO for this SYNC arrived in time
   DriveStatus drive = DriveStatus::kUnknown;
-  std::uint16_t statusword = 0;      // for fault reports
-  std::uint16_t emcy_code = 0;       // latest EMCY error code since the last error reset, 0 = none
-  bool heartbeat_ok = true;          // the master's heartbeat consumer has not timed out
-  bool current_valid = false;        // the PDO mapping carries the current
-  S current = S(0);                  // A
+  std::uint16_t statusword = 0;  // for fault reports
+  std::uint16_t emcy_code = 0;   // latest EMCY error code since the last error reset, 0 = none
+  bool heartbeat_ok = true;      // the master's heartbeat consumer has not timed out
+  bool current_valid = false;    // the PDO mapping carries the current
+  S current = S(0);              // A
 };
 
 enum class CommandType : std::uint8_t {
@@ -60,17 +60,17 @@ enum class CommandType : std::uint8_t {
   kReset,
   kEmergencyStop,
   kStop,
-  kMoveTo,         // target q
-  kRunPaper,       // approach + eq. 36 (8 s) + stop
-  kRunTable,       // approach + the loaded table + stop
-  kJog,            // start jogging in `jog_frame`; setpoints come in ControllerInput::jog
+  kMoveTo,    // target q
+  kRunPaper,  // approach + eq. 36 (8 s) + stop
+  kRunTable,  // approach + the loaded table + stop
+  kJog,       // start jogging in `jog_frame`; setpoints come in ControllerInput::jog
 };
 
 template <typename S>
 struct HostCommand {
   CommandType type = CommandType::kNone;
-  std::uint16_t id = 0;                 // echoed in the reply
-  Vec3<S> target = Vec3<S>::Zero();     // kMoveTo: q, rad
+  std::uint16_t id = 0;              // echoed in the reply
+  Vec3<S> target = Vec3<S>::Zero();  // kMoveTo: q, rad
   JogFrame jog_frame = JogFrame::kPlatform;
 };
 
@@ -83,17 +83,17 @@ struct JogInput {
 template <typename S>
 struct ControllerInput {
   Nanos now = 0;
-  bool drives_configured = false;      // the master finished SDO configuration, NMT operational
+  bool drives_configured = false;  // the master finished SDO configuration, NMT operational
   std::array<AxisFeedback<S>, 3> axis{};
-  HostCommand<S> command{};            // at most one command per cycle (the app queues the rest)
+  HostCommand<S> command{};  // at most one command per cycle (the app queues the rest)
   JogInput<S> jog{};
-  bool emergency_stop = false;         // level input, independent of the command queue
-  bool overrun = false;                // the previous cycle overran its deadline
-  TimingInput timing{};                // the previous cycle's measured durations
+  bool emergency_stop = false;  // level input, independent of the command queue
+  bool overrun = false;         // the previous cycle overran its deadline
+  TimingInput timing{};         // the previous cycle's measured durations
 };
 
 struct CommandReply {
-  bool valid = false;                  // a reply is due this cycle
+  bool valid = false;  // a reply is due this cycle
   CommandType command = CommandType::kNone;
   std::uint16_t id = 0;
   bool accepted = false;
@@ -102,42 +102,42 @@ struct CommandReply {
 
 template <typename S>
 struct ControllerOutput {
-  std::array<S, 3> torque{};           // N*m at the motor shaft, after limits and supervisor
+  std::array<S, 3> torque{};  // N*m at the motor shaft, after limits and supervisor
   std::array<DriveRequest, 3> drive{};
   Mode mode = Mode::kBoot;
   FaultReaction reaction = FaultReaction::kNone;
   std::uint8_t fault_count = 0;
   std::array<FaultRecord, 16> faults{};  // the latched faults, oldest first
-  bool new_fault = false;              // a fault latched this cycle (report it to the host now)
-  CommandReply reply{};                // the reply to this cycle's command
-  CommandReply motion_reply{};         // a planned motion's deferred reply (validation ended)
+  bool new_fault = false;                // a fault latched this cycle (report it to the host now)
+  CommandReply reply{};                  // the reply to this cycle's command
+  CommandReply motion_reply{};           // a planned motion's deferred reply (validation ended)
   Vec3<S> q_estimate = Vec3<S>::Zero();
   TelemetryRecord<S> telemetry{};
 };
 
 template <typename S>
 struct ControllerConfig {
-  model::Parameters<S> parameters{};   // the model used for feedforward and kinematics
+  model::Parameters<S> parameters{};  // the model used for feedforward and kinematics
   std::array<PidGains<S>, 3> gains{};
-  S torque_limit = S(0.45);            // N*m at the motor shaft (also capped by current_limit*k_t)
+  S torque_limit = S(0.45);  // N*m at the motor shaft (also capped by current_limit*k_t)
   MotionLimits<S> motion{};
   JogLimits<S> jog{};
   SupervisorConfig<S> supervisor{};
   model::WorkspaceLimits<S> workspace{};  // Table 1's ranges on q (model workspace.hpp)
-  Nanos period = 1'000'000;            // ns, the nominal cycle
-  Nanos enable_timeout = 500'000'000;  // ns for all drives to reach operation enabled
-  bool feedforward = true;             // computed-torque feedforward (off: PID alone)
+  Nanos period = 1'000'000;               // ns, the nominal cycle
+  Nanos enable_timeout = 500'000'000;     // ns for all drives to reach operation enabled
+  bool feedforward = true;                // computed-torque feedforward (off: PID alone)
   // How far ahead of the measurement the torque acts: the RPDO computed from SYNC k is applied
   // by the drives at SYNC k+1 and held for one period (zero-order hold), so 1.5 periods. The
   // feedforward samples the trajectory that much later; the PID compares like with like (the
   // desired state at the measurement's time).
   Nanos feedforward_lead = 1'500'000;
-  int fk_max_iterations = 8;           // Newton steps per cycle (seeded with the last q)
+  int fk_max_iterations = 8;  // Newton steps per cycle (seeded with the last q)
   // Planned motions keep this singularity margin (model workspace.hpp's default, 0.1); the
   // supervisor's own, lower margin (supervisor.singularity_margin) leaves room for tracking error.
   S plan_singularity_margin = model::kDefaultMarginThreshold<S>;
-  S plan_check_interval = S(0.01);     // s between validated samples of a planned motion
-  int plan_checks_per_cycle = 16;      // validation work per cycle (bounded cycle time)
+  S plan_check_interval = S(0.01);  // s between validated samples of a planned motion
+  int plan_checks_per_cycle = 16;   // validation work per cycle (bounded cycle time)
 };
 
 }  // namespace hip::control

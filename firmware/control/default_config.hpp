@@ -13,6 +13,7 @@
 #pragma once
 
 #include <cmath>
+#include <numbers>
 
 #include "firmware/control/controller_io.hpp"
 #include "firmware/model/dynamics.hpp"
@@ -21,13 +22,14 @@
 namespace hip::control {
 
 template <typename S>
-ControllerConfig<S> default_controller_config(const model::Parameters<S>& p,
-                                              S bandwidth_hz = S(8), S damping = S(0.9)) {
+ControllerConfig<S> default_controller_config(const model::Parameters<S>& p, S bandwidth_hz = S(8),
+                                              S damping = S(0.9)) {
   ControllerConfig<S> c;
   c.parameters = p;
   const Vec3<S> home = Vec3<S>::Zero();
-  const model::Mat3<S> m = model::mass_matrix_with_rotors(p, model::inverse_kinematics(home).theta, home);
-  const S w = S(2) * S(M_PI) * bandwidth_hz;
+  const model::Mat3<S> m =
+      model::mass_matrix_with_rotors(p, model::inverse_kinematics(home).theta, home);
+  const S w = S(2) * std::numbers::pi_v<S> * bandwidth_hz;
   for (int i = 0; i < 3; ++i) {
     const auto& d = p.drive[static_cast<std::size_t>(i)];
     const S to_motor = S(1) / (d.gear_ratio * d.gear_efficiency);
@@ -40,7 +42,8 @@ ControllerConfig<S> default_controller_config(const model::Parameters<S>& p,
   }
   c.torque_limit = p.current_limit * p.motor.torque_constant;
   for (auto& g : c.gains) g.integral_limit = S(0.25) * c.torque_limit;
-  c.supervisor.current_limit = S(1.1) * p.current_limit;  // the drive clips at 1.0: above is a fault
+  c.supervisor.current_limit =
+      S(1.1) * p.current_limit;  // the drive clips at 1.0: above is a fault
   return c;
 }
 

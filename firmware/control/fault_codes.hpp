@@ -20,22 +20,22 @@ enum class FaultReaction : std::uint8_t { kNone = 0, kHold = 1, kQuickStop = 2, 
 
 enum class FaultCode : std::uint8_t {
   kNone = 0,
-  kEmergencyStop = 1,         // host e-stop command
-  kDriveEmcy = 2,             // a drive sent an EMCY with a non-zero error code
-  kDriveStatusFault = 3,      // a drive's statusword reports Fault / Fault reaction active
-  kDriveHeartbeatLost = 4,    // the master's heartbeat consumer timed out for a drive
-  kFeedbackMissing = 5,       // no fresh TPDO from a drive for N consecutive cycles
-  kHostKeepaliveLost = 6,     // jog running and the host's keepalive is older than its timeout
-  kWorkspaceLimit = 7,        // the estimated pose q left the workspace limits (Table 1 map)
-  kSingularity = 8,           // a_margin or b_margin below the configured singularity margin
-  kOverspeed = 9,             // |thetadot| above the 30 r/min limit (Table 1)
-  kTorqueLimit = 10,          // the demanded torque stayed beyond the torque limit too long
-  kCurrentLimit = 11,         // a drive's measured current stayed beyond the current limit
-  kCycleOverrun = 12,         // the application reported consecutive cycle overruns
-  kKinematicsFailure = 13,    // forward kinematics of the measured theta did not converge
-  kDriveLostEnable = 14,      // a drive left Operation enabled while the controller needed it
-  kEnableTimeout = 15,        // the drives did not reach Operation enabled in time
-  kTrajectoryFailure = 16,    // inverse kinematics of the desired pose failed during a motion
+  kEmergencyStop = 1,       // host e-stop command
+  kDriveEmcy = 2,           // a drive sent an EMCY with a non-zero error code
+  kDriveStatusFault = 3,    // a drive's statusword reports Fault / Fault reaction active
+  kDriveHeartbeatLost = 4,  // the master's heartbeat consumer timed out for a drive
+  kFeedbackMissing = 5,     // no fresh TPDO from a drive for N consecutive cycles
+  kHostKeepaliveLost = 6,   // jog running and the host's keepalive is older than its timeout
+  kWorkspaceLimit = 7,      // the estimated pose q left the workspace limits (Table 1 map)
+  kSingularity = 8,         // a_margin or b_margin below the configured singularity margin
+  kOverspeed = 9,           // |thetadot| above the 30 r/min limit (Table 1)
+  kTorqueLimit = 10,        // the demanded torque stayed beyond the torque limit too long
+  kCurrentLimit = 11,       // a drive's measured current stayed beyond the current limit
+  kCycleOverrun = 12,       // the application reported consecutive cycle overruns
+  kKinematicsFailure = 13,  // forward kinematics of the measured theta did not converge
+  kDriveLostEnable = 14,    // a drive left Operation enabled while the controller needed it
+  kEnableTimeout = 15,      // the drives did not reach Operation enabled in time
+  kTrajectoryFailure = 16,  // inverse kinematics of the desired pose failed during a motion
 };
 
 inline constexpr std::size_t kFaultCodeCount = 17;
@@ -75,10 +75,14 @@ constexpr FaultReaction fault_reaction(FaultCode c) noexcept { return fault_info
 
 constexpr std::string_view reaction_name(FaultReaction r) noexcept {
   switch (r) {
-    case FaultReaction::kNone: return "none";
-    case FaultReaction::kHold: return "hold";
-    case FaultReaction::kQuickStop: return "quick_stop";
-    case FaultReaction::kDisable: return "disable";
+    case FaultReaction::kNone:
+      return "none";
+    case FaultReaction::kHold:
+      return "hold";
+    case FaultReaction::kQuickStop:
+      return "quick_stop";
+    case FaultReaction::kDisable:
+      return "disable";
   }
   return "unknown";
 }

@@ -27,12 +27,18 @@ enum class Mode : std::uint8_t {
 
 constexpr std::string_view mode_name(Mode m) noexcept {
   switch (m) {
-    case Mode::kBoot: return "boot";
-    case Mode::kConfiguring: return "configuring";
-    case Mode::kReady: return "ready";
-    case Mode::kEnabled: return "enabled";
-    case Mode::kMoving: return "moving";
-    case Mode::kFault: return "fault";
+    case Mode::kBoot:
+      return "boot";
+    case Mode::kConfiguring:
+      return "configuring";
+    case Mode::kReady:
+      return "ready";
+    case Mode::kEnabled:
+      return "enabled";
+    case Mode::kMoving:
+      return "moving";
+    case Mode::kFault:
+      return "fault";
   }
   return "unknown";
 }
@@ -42,7 +48,7 @@ enum class Request : std::uint8_t {
   kDisable = 1,
   kReset = 2,
   kEmergencyStop = 3,
-  kStop = 4,           // end the current motion smoothly
+  kStop = 4,  // end the current motion smoothly
   kMoveTo = 5,
   kRunTrajectory = 6,  // the paper trajectory or the loaded table
   kJog = 7,            // start jogging (later setpoints while jogging are not requests)
@@ -50,14 +56,22 @@ enum class Request : std::uint8_t {
 
 constexpr std::string_view request_name(Request r) noexcept {
   switch (r) {
-    case Request::kEnable: return "enable";
-    case Request::kDisable: return "disable";
-    case Request::kReset: return "reset";
-    case Request::kEmergencyStop: return "emergency_stop";
-    case Request::kStop: return "stop";
-    case Request::kMoveTo: return "move_to";
-    case Request::kRunTrajectory: return "run_trajectory";
-    case Request::kJog: return "jog";
+    case Request::kEnable:
+      return "enable";
+    case Request::kDisable:
+      return "disable";
+    case Request::kReset:
+      return "reset";
+    case Request::kEmergencyStop:
+      return "emergency_stop";
+    case Request::kStop:
+      return "stop";
+    case Request::kMoveTo:
+      return "move_to";
+    case Request::kRunTrajectory:
+      return "run_trajectory";
+    case Request::kJog:
+      return "jog";
   }
   return "unknown";
 }
@@ -65,8 +79,8 @@ constexpr std::string_view request_name(Request r) noexcept {
 // Why a request was refused. Stable numbers: part of the host protocol's reply.
 enum class Refusal : std::uint8_t {
   kNone = 0,
-  kNotConfigured = 1,     // boot / configuring: the drives are not ready yet
-  kNotEnabled = 2,        // motion requested while disabled
+  kNotConfigured = 1,  // boot / configuring: the drives are not ready yet
+  kNotEnabled = 2,     // motion requested while disabled
   kAlreadyEnabled = 3,
   kFaultActive = 4,       // reset first
   kNotInFault = 5,        // reset without a fault
@@ -83,21 +97,36 @@ enum class Refusal : std::uint8_t {
 
 constexpr std::string_view refusal_name(Refusal r) noexcept {
   switch (r) {
-    case Refusal::kNone: return "none";
-    case Refusal::kNotConfigured: return "not_configured";
-    case Refusal::kNotEnabled: return "not_enabled";
-    case Refusal::kAlreadyEnabled: return "already_enabled";
-    case Refusal::kFaultActive: return "fault_active";
-    case Refusal::kNotInFault: return "not_in_fault";
-    case Refusal::kBusy: return "busy";
-    case Refusal::kNotMoving: return "not_moving";
-    case Refusal::kOutOfWorkspace: return "out_of_workspace";
-    case Refusal::kNearSingularity: return "near_singularity";
-    case Refusal::kTooFast: return "too_fast";
-    case Refusal::kInfeasible: return "infeasible";
-    case Refusal::kNoTable: return "no_table";
-    case Refusal::kInvalidArgument: return "invalid_argument";
-    case Refusal::kEnablePending: return "enable_pending";
+    case Refusal::kNone:
+      return "none";
+    case Refusal::kNotConfigured:
+      return "not_configured";
+    case Refusal::kNotEnabled:
+      return "not_enabled";
+    case Refusal::kAlreadyEnabled:
+      return "already_enabled";
+    case Refusal::kFaultActive:
+      return "fault_active";
+    case Refusal::kNotInFault:
+      return "not_in_fault";
+    case Refusal::kBusy:
+      return "busy";
+    case Refusal::kNotMoving:
+      return "not_moving";
+    case Refusal::kOutOfWorkspace:
+      return "out_of_workspace";
+    case Refusal::kNearSingularity:
+      return "near_singularity";
+    case Refusal::kTooFast:
+      return "too_fast";
+    case Refusal::kInfeasible:
+      return "infeasible";
+    case Refusal::kNoTable:
+      return "no_table";
+    case Refusal::kInvalidArgument:
+      return "invalid_argument";
+    case Refusal::kEnablePending:
+      return "enable_pending";
   }
   return "unknown";
 }

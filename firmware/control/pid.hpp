@@ -19,12 +19,12 @@ namespace hip::control {
 
 template <typename S>
 struct PidGains {
-  S kp = S(0);                    // N*m/rad
-  S ki = S(0);                    // N*m/(rad*s)
-  S kd = S(0);                    // N*m*s/rad
-  S derivative_cutoff_hz = S(60); // Hz, first-order filter on the measured rate
-  S integral_limit = S(0);        // N*m, bound on the integral term
-  S tracking_time = S(0.02);      // s, back-calculation time constant T_t (0 = clamping only)
+  S kp = S(0);                     // N*m/rad
+  S ki = S(0);                     // N*m/(rad*s)
+  S kd = S(0);                     // N*m*s/rad
+  S derivative_cutoff_hz = S(60);  // Hz, first-order filter on the measured rate
+  S integral_limit = S(0);         // N*m, bound on the integral term
+  S tracking_time = S(0.02);       // s, back-calculation time constant T_t (0 = clamping only)
 };
 
 template <typename S>

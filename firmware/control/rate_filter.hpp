@@ -13,6 +13,7 @@
 #pragma once
 
 #include <cmath>
+#include <numbers>
 
 namespace hip::control {
 
@@ -37,7 +38,7 @@ class RateFilter {
       return rate_;
     }
     const S raw = (theta - last_theta_) / since_last_;
-    const S a = S(1) - std::exp(-S(2) * S(M_PI) * cutoff_hz * since_last_);
+    const S a = S(1) - std::exp(-S(2) * std::numbers::pi_v<S> * cutoff_hz * since_last_);
     rate_ += a * (raw - rate_);
     last_theta_ = theta;
     since_last_ = S(0);

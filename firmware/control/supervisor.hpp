@@ -23,6 +23,7 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <numbers>
 
 #include "firmware/control/fault_codes.hpp"
 
@@ -30,7 +31,8 @@ namespace hip::control {
 
 template <typename S>
 struct SupervisorConfig {
-  S speed_limit = S(M_PI);         // rad/s of theta: 30 r/min (Table 1, maximum velocity)
+  // rad/s of theta: Table 1 maximum velocity 30 r/min = 30 * 2 pi / 60 rad/s.
+  S speed_limit = S(30) * S(2) * std::numbers::pi_v<S> / S(60);
   S singularity_margin = S(0.05);  // minimum a_margin and b_margin (dimensionless, jacobian.hpp)
   S current_limit = S(0);          // A, 0 = not checked (no current feedback)
   int tpdo_missing_cycles = 3;
@@ -52,7 +54,7 @@ struct SupervisorAxisInput {
   S thetadot = S(0);              // rad/s, the filtered estimate
   bool torque_saturated = false;  // this cycle's demand exceeded the torque limit
   bool current_valid = false;
-  S current = S(0);               // A, measured (when the PDO mapping carries it)
+  S current = S(0);  // A, measured (when the PDO mapping carries it)
 };
 
 template <typename S>
@@ -62,11 +64,11 @@ struct SupervisorInput {
   bool drives_expected_enabled = false;  // the controller is in enabled / moving
   std::array<SupervisorAxisInput<S>, 3> axis{};
   bool emergency_stop = false;
-  bool keepalive_lost = false;     // jog running and the host keepalive timed out
-  bool workspace_ok = true;        // estimated q inside the workspace limits
-  bool kinematics_ok = true;       // forward kinematics converged on the home branch
+  bool keepalive_lost = false;  // jog running and the host keepalive timed out
+  bool workspace_ok = true;     // estimated q inside the workspace limits
+  bool kinematics_ok = true;    // forward kinematics converged on the home branch
   S a_margin = S(1), b_margin = S(1);
-  bool overrun = false;            // the application's overrun flag for the previous cycle
+  bool overrun = false;  // the application's overrun flag for the previous cycle
   bool enable_timeout = false;
   bool trajectory_failure = false;
 };

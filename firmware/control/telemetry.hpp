@@ -20,11 +20,11 @@ struct TelemetryRecord {
   MotionPhase phase = MotionPhase::kIdle;
   FaultReaction reaction = FaultReaction::kNone;
   std::uint8_t fault_count = 0;
-  FaultCode first_fault = FaultCode::kNone;  // the oldest latched fault
-  std::array<S, 3> q_desired{}, q_estimate{};           // rad
-  std::array<S, 3> theta_desired{}, theta{};             // rad (joint side)
-  std::array<S, 3> thetadot_desired{}, thetadot{};       // rad/s
-  std::array<S, 3> torque{}, torque_feedforward{};       // N*m at the motor shaft
+  FaultCode first_fault = FaultCode::kNone;         // the oldest latched fault
+  std::array<S, 3> q_desired{}, q_estimate{};       // rad
+  std::array<S, 3> theta_desired{}, theta{};        // rad (joint side)
+  std::array<S, 3> thetadot_desired{}, thetadot{};  // rad/s
+  std::array<S, 3> torque{}, torque_feedforward{};  // N*m at the motor shaft
   S a_margin = S(0), b_margin = S(0);
   std::uint8_t fk_iterations = 0;
   // Timing summary (running statistics, CycleTiming).

@@ -25,10 +25,14 @@ inline constexpr std::size_t kTimingStageCount = 4;
 
 constexpr std::string_view timing_stage_name(TimingStage s) noexcept {
   switch (s) {
-    case TimingStage::kReceive: return "receive";
-    case TimingStage::kControl: return "control";
-    case TimingStage::kTransmit: return "transmit";
-    case TimingStage::kHost: return "host";
+    case TimingStage::kReceive:
+      return "receive";
+    case TimingStage::kControl:
+      return "control";
+    case TimingStage::kTransmit:
+      return "transmit";
+    case TimingStage::kHost:
+      return "host";
   }
   return "unknown";
 }
@@ -91,9 +95,9 @@ class DurationStats {
 // What the application measured for the previous cycle (a cycle cannot time itself before it
 // ends, so step k reports cycle k-1). period_ns = 0 marks "no measurement yet".
 struct TimingInput {
-  std::int64_t period_ns = 0;                                 // start(k-1) -> start(k)
-  std::array<std::int64_t, kTimingStageCount> stage_ns{};     // durations in cycle k-1
-  bool deadline_missed = false;                               // cycle k-1 ended after its deadline
+  std::int64_t period_ns = 0;                              // start(k-1) -> start(k)
+  std::array<std::int64_t, kTimingStageCount> stage_ns{};  // durations in cycle k-1
+  bool deadline_missed = false;                            // cycle k-1 ended after its deadline
 };
 
 class CycleTiming {
@@ -119,7 +123,7 @@ class CycleTiming {
 
  private:
   std::int64_t nominal_;
-  DurationStats<> jitter_;  // 2 us bins: 0..126 us, then open-ended
+  DurationStats<> jitter_;                                // 2 us bins: 0..126 us, then open-ended
   std::array<DurationStats<>, kTimingStageCount> stage_;  // 5 us bins: 0..315 us
   std::uint64_t misses_ = 0;
 };

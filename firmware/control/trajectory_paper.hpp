@@ -6,6 +6,7 @@
 #pragma once
 
 #include <cmath>
+#include <numbers>
 
 #include "firmware/control/trajectory_sample.hpp"
 
@@ -16,7 +17,7 @@ inline constexpr S kPaperTrajectoryDuration = S(8);  // s, paper section 5
 
 template <typename S>
 TrajectorySample<S> paper_trajectory(S t) noexcept {
-  const S pi = S(M_PI);
+  const S pi = std::numbers::pi_v<S>;
   const S sa = std::sin(S(2) * t + pi), ca = std::cos(S(2) * t + pi);
   const S sb = std::sin(S(2) * t + pi / S(2)), cb = std::cos(S(2) * t + pi / S(2));
   TrajectorySample<S> s;

@@ -25,11 +25,16 @@ enum class MotionPhase : std::uint8_t { kIdle = 0, kApproach = 1, kMain = 2, kSt
 
 constexpr std::string_view motion_phase_name(MotionPhase p) noexcept {
   switch (p) {
-    case MotionPhase::kIdle: return "idle";
-    case MotionPhase::kApproach: return "approach";
-    case MotionPhase::kMain: return "main";
-    case MotionPhase::kStop: return "stop";
-    case MotionPhase::kDone: return "done";
+    case MotionPhase::kIdle:
+      return "idle";
+    case MotionPhase::kApproach:
+      return "approach";
+    case MotionPhase::kMain:
+      return "main";
+    case MotionPhase::kStop:
+      return "stop";
+    case MotionPhase::kDone:
+      return "done";
   }
   return "unknown";
 }
@@ -122,9 +127,12 @@ class TrajectoryPlayer {
   // The main part's state at its own time tm (for planning checks and tests).
   TrajectorySample<S> main_sample(S tm) const noexcept {
     switch (kind_) {
-      case MotionKind::kPaper: return paper_trajectory(tm);
-      case MotionKind::kTable: return table_->sample(tm);
-      default: return approach_.sample(approach_.duration());
+      case MotionKind::kPaper:
+        return paper_trajectory(tm);
+      case MotionKind::kTable:
+        return table_->sample(tm);
+      default:
+        return approach_.sample(approach_.duration());
     }
   }
 

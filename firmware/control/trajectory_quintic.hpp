@@ -127,14 +127,16 @@ QuinticPlanResult plan_move(const TrajectorySample<S>& from, const Vec3<S>& targ
                             const MotionLimits<S>& lim, QuinticSegment<S>& out) noexcept {
   TrajectorySample<S> to;
   to.q = target;
-  return plan_quintic(from, [&](S) { return to; }, lim, out);
+  return plan_quintic(
+      from, [&](S) { return to; }, lim, out);
 }
 
 // Joining a moving trajectory: from any state to the state `to` (position, velocity, accel).
 template <typename S>
 QuinticPlanResult plan_join(const TrajectorySample<S>& from, const TrajectorySample<S>& to,
                             const MotionLimits<S>& lim, QuinticSegment<S>& out) noexcept {
-  return plan_quintic(from, [&](S) { return to; }, lim, out);
+  return plan_quintic(
+      from, [&](S) { return to; }, lim, out);
 }
 
 // A smooth stop: from a moving state to rest at p0 + v0 T / 2 (the distance a symmetric

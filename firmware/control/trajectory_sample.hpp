@@ -20,9 +20,9 @@ struct TrajectorySample {
 // Limits a planner respects, per q axis (the same bound on each of alpha, beta, gamma).
 template <typename S>
 struct MotionLimits {
-  S max_velocity = S(1.5);       // rad/s
-  S max_acceleration = S(6.0);   // rad/s^2
-  S min_duration = S(0.2);       // s, shortest planned segment (keeps jerk finite)
+  S max_velocity = S(1.5);      // rad/s
+  S max_acceleration = S(6.0);  // rad/s^2
+  S min_duration = S(0.2);      // s, shortest planned segment (keeps jerk finite)
 };
 
 }  // namespace hip::control

@@ -22,23 +22,30 @@ namespace hip::control {
 
 enum class TableStatus : std::uint8_t {
   kOk = 0,
-  kTooFewRows = 1,      // fewer than 2 rows
-  kTooManyRows = 2,     // more rows than the fixed capacity
+  kTooFewRows = 1,   // fewer than 2 rows
+  kTooManyRows = 2,  // more rows than the fixed capacity
   kTimeNotIncreasing = 3,
-  kBadNumber = 4,       // a field is not a number, or a row has not exactly 4 fields
+  kBadNumber = 4,  // a field is not a number, or a row has not exactly 4 fields
   kNotFinite = 5,
-  kBusy = 6,            // the controller is playing or validating a table motion
+  kBusy = 6,  // the controller is playing or validating a table motion
 };
 
 constexpr std::string_view table_status_name(TableStatus s) noexcept {
   switch (s) {
-    case TableStatus::kOk: return "ok";
-    case TableStatus::kTooFewRows: return "too_few_rows";
-    case TableStatus::kTooManyRows: return "too_many_rows";
-    case TableStatus::kTimeNotIncreasing: return "time_not_increasing";
-    case TableStatus::kBadNumber: return "bad_number";
-    case TableStatus::kNotFinite: return "not_finite";
-    case TableStatus::kBusy: return "busy";
+    case TableStatus::kOk:
+      return "ok";
+    case TableStatus::kTooFewRows:
+      return "too_few_rows";
+    case TableStatus::kTooManyRows:
+      return "too_many_rows";
+    case TableStatus::kTimeNotIncreasing:
+      return "time_not_increasing";
+    case TableStatus::kBadNumber:
+      return "bad_number";
+    case TableStatus::kNotFinite:
+      return "not_finite";
+    case TableStatus::kBusy:
+      return "busy";
   }
   return "unknown";
 }
@@ -60,9 +67,15 @@ class TableTrajectory {
   void clear() noexcept { n_ = 0; }
 
   // Appends rows during a load; finish() validates and builds the spline.
-  void begin() noexcept { n_ = 0; overflow_ = false; }
+  void begin() noexcept {
+    n_ = 0;
+    overflow_ = false;
+  }
   void push(S t, const Vec3<S>& q) noexcept {
-    if (n_ == N) { overflow_ = true; return; }
+    if (n_ == N) {
+      overflow_ = true;
+      return;
+    }
     t_[n_] = t;
     q_[n_] = q;
     ++n_;
@@ -96,7 +109,8 @@ class TableTrajectory {
     const Vec3<S>& m0 = m_[lo];
     const Vec3<S>& m1 = m_[hi];
     s.q = a * q_[lo] + b * q_[hi] + ((a * a * a - a) * m0 + (b * b * b - b) * m1) * (h * h / S(6));
-    s.qdot = (q_[hi] - q_[lo]) / h + ((S(1) - S(3) * a * a) * m0 + (S(3) * b * b - S(1)) * m1) * (h / S(6));
+    s.qdot = (q_[hi] - q_[lo]) / h +
+             ((S(1) - S(3) * a * a) * m0 + (S(3) * b * b - S(1)) * m1) * (h / S(6));
     s.qddot = a * m0 + b * m1;
     return s;
   }
@@ -152,16 +166,21 @@ TableLoadResult parse_table_text(std::string_view text, TableTrajectory<S, N>& t
     std::string_view line = text.substr(0, eol);
     text = eol == std::string_view::npos ? std::string_view{} : text.substr(eol + 1);
     ++line_no;
-    if (const auto hash = line.find('#'); hash != std::string_view::npos) line = line.substr(0, hash);
+    if (const auto hash = line.find('#'); hash != std::string_view::npos)
+      line = line.substr(0, hash);
     S v[4] = {};
     int fields = 0;
     bool bad = false;
     std::size_t i = 0;
     while (i < line.size()) {
-      while (i < line.size() && (line[i] == ' ' || line[i] == '\t' || line[i] == ',' || line[i] == '\r')) ++i;
+      while (i < line.size() &&
+             (line[i] == ' ' || line[i] == '\t' || line[i] == ',' || line[i] == '\r'))
+        ++i;
       if (i >= line.size()) break;
       std::size_t j = i;
-      while (j < line.size() && line[j] != ' ' && line[j] != '\t' && line[j] != ',' && line[j] != '\r') ++j;
+      while (j < line.size() && line[j] != ' ' && line[j] != '\t' && line[j] != ',' &&
+             line[j] != '\r')
+        ++j;
       if (fields >= 4 || !detail::parse_number(line.substr(i, j - i), v[fields])) bad = true;
       ++fields;
       i = j;

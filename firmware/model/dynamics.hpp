@@ -229,6 +229,7 @@ struct InverseDynamics {
 template <typename S>
 InverseDynamics<S> inverse_dynamics(const DynamicsModel<S>& d, const Vec3<S>& q,
                                     const Vec3<S>& qdot, const Vec3<S>& qddot) {
+  using std::abs;
   using std::atan2;
   using std::sqrt;
   InverseDynamics<S> out;
@@ -254,14 +255,34 @@ InverseDynamics<S> inverse_dynamics(const DynamicsModel<S>& d, const Vec3<S>& q,
       -s1 / h1, S(0), -c3 / h3,       //
       c1 / h1, -s2 / h2, S(0);
   const ConstraintGradients<S> g = constraint_gradients_from_trig(p_axes, trig);
-  out.jac = jacobians_from(g);
-  if (!(out.jac.a_margin >= t) || !(out.jac.b_margin >= t)) {
+  // Jacobians as jacobians_from, with M^-1 (needed by the dynamics too) and det M from one
+  // cofactor expansion, and B^-1 = (M E)^-1 = E^-1 M^-1 with E^-1 in closed form.
+  Mat3<S> m_inv;
+  S det_m = S(0);
+  bool m_invertible = false;
+  g.m.computeInverseAndDetWithCheck(m_inv, det_m, m_invertible, S(0));
+  out.jac.A = g.a_diag.asDiagonal();
+  out.jac.B = g.b;
+  out.jac.a_margin = g.a_diag.cwiseAbs().minCoeff();
+  out.jac.b_margin = abs(det_m);
+  if (!(out.jac.a_margin >= t) || !(out.jac.b_margin >= t) || !(abs(trig.cb) >= t)) {
     out.status = KinStatus::kSingular;
     return out;
   }
-  out.thetadot = theta_rate_from(g, qdot);
-  out.thetaddot = theta_accel_from(g, q, qdot, qddot);
-  out.tau_link = link_torques_from(d, g, out.thetadot, out.thetaddot);
+  Mat3<S> e_inv;  // qdot = E^-1 omega (rotation.hpp's E solved by hand)
+  const S sec_b = S(1) / trig.cb;
+  e_inv << trig.sb * trig.ca * sec_b, trig.sb * trig.sa * sec_b, S(1),  //
+      -trig.sa, trig.ca, S(0),                                           //
+      trig.ca * sec_b, trig.sa * sec_b, S(0);
+  out.jac.J = -(e_inv * (m_inv * out.jac.A));
+  // Rates: A thetadot + M omega = 0 and A thetaddot + M omegadot + h = 0 (jacobian.hpp).
+  const Vec3<S> omega = g.e * qdot;
+  const Vec3<S> omegadot = g.e * qddot + angular_velocity_matrix_dot(trig, qdot) * qdot;
+  out.thetadot = -(g.m * omega).cwiseQuotient(g.a_diag);
+  const Vec3<S> h = constraint_accel_bias(g, out.thetadot, omega);
+  out.thetaddot = -(g.m * omegadot + h).cwiseQuotient(g.a_diag);
+  out.tau_link =
+      link_torques_given_platform(d, g, m_inv, out.thetadot, out.thetaddot, omega, omegadot);
   out.tau_motor = motor_torques_for_drives(d.drive, out.tau_link, out.thetadot, out.thetaddot);
   return out;
 }

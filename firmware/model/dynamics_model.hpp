@@ -25,6 +25,7 @@
 #include <array>
 #include <cstddef>
 
+#include "firmware/model/body_motion.hpp"
 #include "firmware/model/jacobian.hpp"
 #include "firmware/model/kinematics.hpp"
 #include "firmware/model/mass_properties.hpp"
@@ -61,11 +62,89 @@ DynamicsModel<S> make_dynamics_model(const Parameters<S>& p) {
   return d;
 }
 
+// Small 3-vector helpers written out per component: on fixed-size 3-vectors they compile to
+// straight-line code (Eigen's packet paths for size 3 cost about twice the instructions here).
+template <typename S>
+S dot3(const Vec3<S>& a, const Vec3<S>& b) {
+  return a(0) * b(0) + a(1) * b(1) + a(2) * b(2);
+}
+
+template <typename S>
+Vec3<S> cross3(const Vec3<S>& a, const Vec3<S>& b) {
+  return Vec3<S>(a(1) * b(2) - a(2) * b(1), a(2) * b(0) - a(0) * b(2), a(0) * b(1) - a(1) * b(0));
+}
+
+template <typename S>
+Vec3<S> mul3(const Mat3<S>& m, const Vec3<S>& v) {
+  return Vec3<S>(m(0, 0) * v(0) + m(0, 1) * v(1) + m(0, 2) * v(2),
+                 m(1, 0) * v(0) + m(1, 1) * v(1) + m(1, 2) * v(2),
+                 m(2, 0) * v(0) + m(2, 1) * v(1) + m(2, 2) * v(2));
+}
+
+// m^T v.
+template <typename S>
+Vec3<S> mul3t(const Mat3<S>& m, const Vec3<S>& v) {
+  return Vec3<S>(m(0, 0) * v(0) + m(1, 0) * v(1) + m(2, 0) * v(2),
+                 m(0, 1) * v(0) + m(1, 1) * v(1) + m(2, 1) * v(2),
+                 m(0, 2) * v(0) + m(1, 2) * v(1) + m(2, 2) * v(2));
+}
+
 // I w' + w x I w - (m c) x g': Euler's equation about O in the body frame.
 template <typename S>
 Vec3<S> body_frame_moment(const Mat3<S>& inertia, const Vec3<S>& mc, const Vec3<S>& w,
                           const Vec3<S>& wdot, const Vec3<S>& g) {
-  return inertia * wdot + w.cross(inertia * w) - mc.cross(g);
+  const Vec3<S> iw = mul3(inertia, w);
+  const Vec3<S> iwd = mul3(inertia, wdot);
+  const Vec3<S> gyro = cross3(w, iw);
+  const Vec3<S> grav = cross3(mc, g);
+  return Vec3<S>(iwd(0) + gyro(0) - grav(0), iwd(1) + gyro(1) - grav(1),
+                 iwd(2) + gyro(2) - grav(2));
+}
+
+// The body-frame sum given M^-1 and the platform's angular velocity and acceleration (base
+// frame), which the fused evaluation already has as E qdot and E qddot + Edot qdot.
+template <typename S>
+Vec3<S> link_torques_given_platform(const DynamicsModel<S>& d, const ConstraintGradients<S>& g,
+                                    const Mat3<S>& m_inv, const Vec3<S>& thetadot,
+                                    const Vec3<S>& thetaddot, const Vec3<S>& omega_p,
+                                    const Vec3<S>& omegadot_p) {
+  // Platform and payload, frame R(q).
+  const Vec3<S> mp = body_frame_moment<S>(d.platform_inertia, d.platform_mc, mul3t(g.r, omega_p),
+                                          mul3t(g.r, omegadot_p), mul3t(g.r, d.gravity));
+  Vec3<S> platform_side = mul3(g.r, mp);
+  Vec3<S> tau;
+  for (int i = 0; i < 3; ++i) {
+    const std::size_t k = static_cast<std::size_t>(i);
+    const Vec3<S> n = g.n.col(i), p = g.p.col(i), s = g.s.col(i);
+    const Vec3<S> np = cross3(n, p);
+    // Proximal link, frame [N, P, N x P]: only the first component of its moment reaches tau_i.
+    const Vec3<S>& mc = d.proximal_mc[k];
+    const S gy = dot3(p, d.gravity), gz = dot3(np, d.gravity);
+    tau(i) = d.proximal_ixx[k] * thetaddot(i) - (mc(1) * gz - mc(2) * gy);
+
+    // Distal link, frame [P, S, U = P x S]. On f = 0 (P.S = 0, P.N = 0, |P| = 1, and
+    // U.N = S.(N x P) = A_ii, U.(N x P) = -S.N) its angular velocity and acceleration in its own
+    // frame reduce to w = (phidot, thetadot_i S.N, thetadot_i A_ii) and
+    // w' = (P.omegadot_d, thetaddot_i S.N + thetadot_i phidot A_ii,
+    //       thetaddot_i A_ii - thetadot_i phidot S.N), with phidot = P.omega_p; and of its moment
+    // R_d m, N . R_d m = S.N m_1 + A_ii m_2 reaches tau_i and P (P . R_d m) = P m_0 the platform.
+    const S td = thetadot(i), tdd = thetaddot(i), a = g.a_diag(i);
+    const S sn = dot3(s, n);
+    const S phidot = dot3(p, omega_p);
+    const S pdd = td * dot3(np, omega_p) + dot3(p, omegadot_p);
+    const Vec3<S> w(phidot, td * sn, td * a);
+    const Vec3<S> wd(pdd, tdd * sn + td * phidot * a, tdd * a - td * phidot * sn);
+    const Vec3<S> gb(gy, dot3(s, d.gravity), dot3(cross3(p, s), d.gravity));
+    const Vec3<S> mb = body_frame_moment<S>(d.distal_inertia[k], d.distal_mc[k], w, wd, gb);
+    tau(i) += sn * mb(1) + a * mb(2);
+    platform_side(0) += p(0) * mb(0);
+    platform_side(1) += p(1) * mb(0);
+    platform_side(2) += p(2) * mb(0);
+  }
+  // W_p^T x = -A M^-T x.
+  const Vec3<S> y = mul3t(m_inv, platform_side);
+  return Vec3<S>(tau(0) - g.a_diag(0) * y(0), tau(1) - g.a_diag(1) * y(1),
+                 tau(2) - g.a_diag(2) * y(2));
 }
 
 // Rigid-body torque dual to theta (link side), from gradients g evaluated at (theta, q) on f = 0.
@@ -76,42 +155,7 @@ Vec3<S> link_torques_from(const DynamicsModel<S>& d, const ConstraintGradients<S
   const Vec3<S> omega_p = -(m_inv * g.a_diag.cwiseProduct(thetadot));
   const Vec3<S> h = constraint_accel_bias(g, thetadot, omega_p);
   const Vec3<S> omegadot_p = -(m_inv * (g.a_diag.cwiseProduct(thetaddot) + h));
-
-  // Platform and payload, frame R(q).
-  const Mat3<S> rt = g.r.transpose();
-  Vec3<S> platform_side =
-      g.r * body_frame_moment<S>(d.platform_inertia, d.platform_mc, rt * omega_p,
-                                 rt * omegadot_p, rt * d.gravity);
-  Vec3<S> tau;
-  for (int i = 0; i < 3; ++i) {
-    const std::size_t k = static_cast<std::size_t>(i);
-    const Vec3<S> n = g.n.col(i), p = g.p.col(i), s = g.s.col(i);
-    const Vec3<S> np = n.cross(p);
-    // Proximal link, frame [N, P, N x P]: only the first component of its moment reaches tau_i.
-    const Vec3<S>& mc = d.proximal_mc[k];
-    const S gy = p.dot(d.gravity), gz = np.dot(d.gravity);
-    tau(i) = d.proximal_ixx[k] * thetaddot(i) - (mc(1) * gz - mc(2) * gy);
-
-    // Distal link, frame [P, S, P x S].
-    Mat3<S> rd;
-    rd.col(0) = p;
-    rd.col(1) = s;
-    rd.col(2) = p.cross(s);
-    const S phidot = p.dot(omega_p);
-    const Vec3<S> pdot = thetadot(i) * np;
-    const Vec3<S> omega_d = thetadot(i) * n + p * phidot;
-    const Vec3<S> omegadot_d =
-        thetaddot(i) * n + pdot * phidot + p * (pdot.dot(omega_p) + p.dot(omegadot_p));
-    const Mat3<S> rdt = rd.transpose();
-    const Vec3<S> moment =
-        rd * body_frame_moment<S>(d.distal_inertia[k], d.distal_mc[k], rdt * omega_d,
-                                  rdt * omegadot_d, rdt * d.gravity);
-    tau(i) += n.dot(moment);
-    platform_side += p * p.dot(moment);
-  }
-  // W_p^T x = -A M^-T x.
-  tau -= g.a_diag.cwiseProduct(m_inv.transpose() * platform_side);
-  return tau;
+  return link_torques_given_platform(d, g, m_inv, thetadot, thetaddot, omega_p, omegadot_p);
 }
 
 // Motor shaft torque (motor side, N m) that delivers tau_link at the link, per drive: see

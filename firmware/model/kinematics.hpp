@@ -101,10 +101,20 @@ Mat3<S> platform_axes_local() {
   return s;
 }
 
-// Columns S_i = R(q) s_i in the base frame (eq. 5).
+// Columns S_i = R s_i in the base frame (eq. 5): R e_y, R e_z, -R e_x, picked from R's columns
+// (the same numbers as R * platform_axes_local(), without the 27 multiplications).
+template <typename S>
+Mat3<S> platform_axes_from_rotation(const Mat3<S>& r) {
+  Mat3<S> s;
+  s.col(0) = r.col(1);
+  s.col(1) = r.col(2);
+  s.col(2) = -r.col(0);
+  return s;
+}
+
 template <typename S>
 Mat3<S> platform_axes(const Vec3<S>& q) {
-  return rotation(q) * platform_axes_local<S>();
+  return platform_axes_from_rotation(rotation(q));
 }
 
 // f_i(theta, q) = P_i . S_i (eq. 6).
@@ -173,7 +183,7 @@ ConstraintGradients<S> constraint_gradients_from_trig(const Mat3<S>& p, const Eu
   g.p = p;
   g.trig = trig;
   g.r = rotation(g.trig);
-  g.s = g.r * platform_axes_local<S>();
+  g.s = platform_axes_from_rotation(g.r);
   for (int i = 0; i < 3; ++i) {
     const Vec3<S> ni = g.n.col(i), pi = g.p.col(i), si = g.s.col(i);
     // dP_i/dtheta_i = N_i x P_i (P_i turns about N_i).

@@ -16,6 +16,11 @@ add_executable(hipctl
   sdo_commands.cpp
   drive_parameter_set.cpp
   config_commands.cpp
+  frame_decoder.cpp
+  dump_command.cpp
+  controller_status.cpp
+  record_command.cpp
+  plot_command.cpp
 )
 hip_target(hipctl)
 target_link_libraries(hipctl PRIVATE CLI11::CLI11 fmt::fmt hip_hal)

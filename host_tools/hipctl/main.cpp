@@ -30,6 +30,9 @@ int main(int argc, char** argv) {
   add_can_commands(app);
   add_sdo_commands(app);
   add_config_commands(app);
+  add_dump_command(app);
+  add_record_command(app);
+  add_plot_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

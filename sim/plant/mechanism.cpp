@@ -3,6 +3,30 @@
 // chain_pose.hpp, so that plant and controller agree on conventions; nothing of firmware/model's
 // dynamics is used here. Compiled as C++17: Simbody 3.7's headers are not C++20-clean (see
 // chain_pose.hpp and sim/plant/CMakeLists.txt).
+//
+// Integrator choice (MechanismIntegrator; bench_plant prints them side by side, CPU time, plant at
+// 0.1 ms exchange steps under current demands stepped at 1 ms, on a 2-core machine shared by ~8
+// builds, so absolute figures are 2-3x pessimistic; ratios from one run):
+//   Simbody RK-Merson 1e-6, every 1 ms (the first plant): 5.2 evaluations per ms, 2.5-3.6x real time
+//     (plus a reinitialize() at every torque change and one more evaluation for the prediction);
+//   Simbody RK3, fixed 1 ms: 3 evaluations per ms + its reinitialize, 3.4-4.9x;
+//   own RK4, fixed 1 ms (default): 4 evaluations per ms, 0.8 projections, 5.2-6x (1.5-2.2x Merson);
+//   own Heun (RK2), fixed 1 ms: 2 evaluations + 1 projection per ms, 6.3-8.4x, but it fails the
+//     multirate test (4.3e-4 rad vs 1e-4 against every-step integration, 5 counts) and leaves the
+//     open-loop tracking at 5.6e-4 of its 1e-3 rad;
+//   own RK4, fixed 2 ms with 2 ms intervals: 7.6-10x, but it averages the drives' 1 ms torque
+//     steps over 2 ms, so it is an option (PlantOptions), not the default.
+// RK4 at 1 ms keeps every accuracy test at Merson's level: passive energy drift 5e-15 relative
+// over 10 s, loops 7e-15 rad; released from rest 1e-11 rad from the exact reference over 0.5 s;
+// open loop along eq. 36 2.0e-4 rad over 1 s; statics 2e-15; multirate vs every step 3.1e-5 rad.
+// The own integrators write the stage states into one State in place (no State copies, no
+// allocation per step), evaluate with system.realize(Stage::Acceleration), and project the loops
+// at each step's end with Simbody's projectQ/projectU only when they are off by more than the
+// constraint tolerance; the last stage's acceleration serves the plant's in-interval prediction,
+// so it costs no extra evaluation. The 30x real time the issue asks of the plant alone is not
+// reached: that needs a cheaper constrained evaluation than Simbody's general one (e.g. the tree
+// dynamics of Simbody with the loop closure's Schur complement, 4x4, formed once per evaluation
+// from an analytic G instead of calcGMInvGt), not fewer of them.
 #include "sim/plant/mechanism.hpp"
 
 #include <algorithm>
@@ -151,37 +175,112 @@ struct Mechanism::Impl {
   Vector3d last_stage_theta_ddot = Vector3d::Zero();
   long steps = 0, evaluations = 0, projections = 0;
 
+  // rk4_tree_schur: the constraint-free copy of the state the stages are evaluated on, and the
+  // closures it does without: (platform axis s_i in the platform, distal_i, distal axis index).
+  SimTK::State tree;
+  std::array<SimTK::Constraint, 4> loops;
+  SimTK::Vector mv_in, mv_out;
+  Eigen::Matrix3d s_local;
+
   bool fixed_step() const {
-    return options.integrator == MechanismIntegrator::rk4 || options.integrator == MechanismIntegrator::heun;
+    return options.integrator == MechanismIntegrator::rk4 || options.integrator == MechanismIntegrator::heun ||
+           options.integrator == MechanismIntegrator::rk4_tree_schur;
   }
+  bool schur() const { return options.integrator == MechanismIntegrator::rk4_tree_schur; }
   const SimTK::State& current() const { return fixed_step() ? state : integrator->getState(); }
   // One constrained forward-dynamics evaluation at (t, q0 + c kq, u0 + c ku) (c = 0: at q0, u0):
   // leaves qdot, udot in kq, ku and adds w times them to qsum, usum.
   void stage(double t, double c, double w);
+  void add_loop_accelerations();
+  double u0_stage(int j) const { return tree.getU()[j]; }
   void fixed_step_to(double h);
   void project();
 };
 
 void Mechanism::Impl::stage(double t, double c, double w) {
-  state.updTime() = t;
-  SimTK::Vector& q = state.updQ();
+  SimTK::State& e = schur() ? tree : state;
+  e.updTime() = t;
+  SimTK::Vector& q = e.updQ();
   for (int i = 0; i < q.size(); ++i) q[i] = q0[i] + c * kq[i];
-  SimTK::Vector& u = state.updU();
+  SimTK::Vector& u = e.updU();
   for (int i = 0; i < u.size(); ++i) u[i] = u0[i] + c * ku[i];
-  system.realize(state, SimTK::Stage::Acceleration);
+  system.realize(e, SimTK::Stage::Acceleration);
   ++evaluations;
-  const SimTK::Vector& qdot = state.getQDot();
-  const SimTK::Vector& udot = state.getUDot();
+  const SimTK::Vector& qdot = e.getQDot();
   for (int i = 0; i < q.size(); ++i) {
     kq[i] = qdot[i];
     qsum[i] += w * kq[i];
   }
-  for (int i = 0; i < u.size(); ++i) {
-    ku[i] = udot[i];
-    usum[i] += w * ku[i];
-  }
+  const SimTK::Vector& udot = e.getUDot();
+  for (int i = 0; i < u.size(); ++i) ku[i] = udot[i];
+  if (schur()) add_loop_accelerations();
+  for (int i = 0; i < u.size(); ++i) usum[i] += w * ku[i];
   for (std::size_t i = 0; i < 3; ++i)
-    last_stage_theta_ddot(static_cast<int>(i)) = proximal[i].getOneUDot(state, 0);
+    last_stage_theta_ddot(static_cast<int>(i)) = ku[proximal[i].getFirstUIndex(e)];
+}
+
+// The loop closures on the tree's accelerations ku (in place): all bodies turn about O, pin k
+// about its ground axis h_k, so body b turns at w_b = J_b u (J_b: the h_k of b and its
+// ancestors) and accelerates at J_b udot + sum (w_parent(k) x h_k) u_k. A closure keeps the
+// platform axis a perpendicular to the distal axis d: a.d = 0, whose second derivative is
+//   G udot + bias = 0,  G = (a x d)^T (J_p - J_d),
+//   bias = (a x d).(sum_p - sum_d of (w_parent x h) u) + (w_p - w_d).((w_p x a) x d + a x (w_d x d)).
+// The multipliers solve (G M^-1 G^T) lambda = -(G udot_tree + bias); udot = udot_tree + M^-1 G^T lambda.
+void Mechanism::Impl::add_loop_accelerations() {
+  const SimTK::State& e = tree;
+  struct Pin {
+    Vector3d h, w_parent;
+    int u;
+  };
+  const auto vec = [](const SimTK::Vec3& v) { return Vector3d(v[0], v[1], v[2]); };
+  const auto pin = [&](const SimTK::MobilizedBody& b, const PinFrames& f, const Vector3d& w_parent) {
+    return Pin{to_eigen(b.getBodyRotation(e).asMat33()) * f.r_bm.col(2), w_parent, b.getFirstUIndex(e)};
+  };
+  const Vector3d w_p0 = vec(proximal[0].getBodyAngularVelocity(e));
+  const Vector3d w_d0 = vec(distal[0].getBodyAngularVelocity(e));
+  const Vector3d w_p = vec(platform.getBodyAngularVelocity(e));
+  const Matrix3d r_p = to_eigen(platform.getBodyRotation(e).asMat33());
+  const std::array<Pin, 3> platform_chain = {pin(proximal[0], proximal_frames[0], Vector3d::Zero()),
+                                             pin(distal[0], distal_frames[0], w_p0),
+                                             pin(platform, platform_frames, w_d0)};
+  Eigen::Matrix<double, 4, 7> g = Eigen::Matrix<double, 4, 7>::Zero();
+  Eigen::Vector4d bias;
+  int row = 0;
+  for (std::size_t i = 1; i < 3; ++i) {
+    const Vector3d w_prox = vec(proximal[i].getBodyAngularVelocity(e));
+    const Vector3d w_d = vec(distal[i].getBodyAngularVelocity(e));
+    const Matrix3d r_d = to_eigen(distal[i].getBodyRotation(e).asMat33());
+    const std::array<Pin, 2> distal_chain = {pin(proximal[i], proximal_frames[i], Vector3d::Zero()),
+                                             pin(distal[i], distal_frames[i], w_prox)};
+    const Vector3d a = r_p * s_local.col(static_cast<int>(i));
+    for (int axis : {0, 2}) {
+      const Vector3d d = r_d.col(axis);
+      const Vector3d n = a.cross(d);
+      double b = (w_p - w_d).dot((w_p.cross(a)).cross(d) + a.cross(w_d.cross(d)));
+      for (const Pin& k : platform_chain) {
+        g(row, k.u) += n.dot(k.h);
+        b += n.dot(k.w_parent.cross(k.h)) * u0_stage(k.u);
+      }
+      for (const Pin& k : distal_chain) {
+        g(row, k.u) -= n.dot(k.h);
+        b -= n.dot(k.w_parent.cross(k.h)) * u0_stage(k.u);
+      }
+      bias(row) = b;
+      ++row;
+    }
+  }
+  Eigen::Matrix<double, 7, 4> minv_gt;
+  for (int r = 0; r < 4; ++r) {
+    for (int j = 0; j < 7; ++j) mv_in[j] = g(r, j);
+    matter.multiplyByMInv(e, mv_in, mv_out);
+    for (int j = 0; j < 7; ++j) minv_gt(j, r) = mv_out[j];
+  }
+  Eigen::Matrix<double, 7, 1> udot_tree;
+  for (int j = 0; j < 7; ++j) udot_tree(j) = ku[j];
+  const Eigen::Matrix4d schur_complement = g * minv_gt;
+  const Eigen::Vector4d lambda = schur_complement.llt().solve(-(g * udot_tree + bias));
+  const Eigen::Matrix<double, 7, 1> udot = udot_tree + minv_gt * lambda;
+  for (int j = 0; j < 7; ++j) ku[j] = udot(j);
 }
 
 // One fixed step of length h from the (projected) state, then the loops projected back onto
@@ -192,7 +291,7 @@ void Mechanism::Impl::fixed_step_to(double h) {
   u0 = state.getU();
   qsum = 0.0;
   usum = 0.0;
-  if (options.integrator == MechanismIntegrator::rk4) {
+  if (options.integrator != MechanismIntegrator::heun) {
     // Classical RK4: each stage's offset is a multiple of the previous stage's derivative.
     stage(t0, 0.0, h / 6.0);
     stage(t0 + 0.5 * h, 0.5 * h, h / 3.0);
@@ -274,14 +373,16 @@ Mechanism::Mechanism(const model::Parameters<double>& p, const MechanismOptions&
   for (int i = 1; i < 3; ++i) {
     const auto k = static_cast<std::size_t>(i);
     const SimTK::UnitVec3 s_i(to_simtk(Vector3d(s_local.col(i))));
-    SimTK::Constraint::ConstantAngle(m.platform, s_i, m.distal[k], SimTK::UnitVec3(1, 0, 0));
-    SimTK::Constraint::ConstantAngle(m.platform, s_i, m.distal[k], SimTK::UnitVec3(0, 0, 1));
+    m.loops[2 * (k - 1)] = SimTK::Constraint::ConstantAngle(m.platform, s_i, m.distal[k], SimTK::UnitVec3(1, 0, 0));
+    m.loops[2 * (k - 1) + 1] =
+        SimTK::Constraint::ConstantAngle(m.platform, s_i, m.distal[k], SimTK::UnitVec3(0, 0, 1));
   }
 
   if (options.gravity) SimTK::Force::UniformGravity(m.forces, m.matter, to_simtk(p.gravity));
   SimTK::Force::Custom(m.forces,
                        new GearAndFriction(proximal_handles, m.motor_torques, options.friction, ratio, efficiency));
 
+  m.s_local = s_local;
   m.system.realizeTopology();
   m.default_state = m.system.getDefaultState();
   set_pose(Vector3d::Zero(), Vector3d::Zero());
@@ -316,6 +417,12 @@ void Mechanism::set_pose(const Vector3d& q, const Vector3d& qdot) {
   m.applied.setZero();
   if (m.fixed_step()) {
     m.state = s;
+    if (m.schur()) {
+      m.tree = s;
+      for (const SimTK::Constraint& c : m.loops) c.disable(m.tree);
+      m.system.realize(m.tree, SimTK::Stage::Instance);
+      m.mv_in = m.mv_out = s.getU();
+    }
     m.q0 = m.qsum = m.kq = s.getQ();
     m.u0 = m.usum = m.ku = s.getU();
     m.system.realize(m.state, SimTK::Stage::Acceleration);
@@ -348,6 +455,7 @@ void Mechanism::step(double dt, const Vector3d& motor_torques) {
   if (m.fixed_step()) {
     if (motor_torques != m.applied) {
       set_gear_torques(m.state, motor_torques);
+      if (m.schur()) set_gear_torques(m.tree, motor_torques);
       m.applied = motor_torques;
     }
     const double n = std::max(1.0, std::ceil(dt / m.options.max_step - 1e-9));

@@ -21,10 +21,14 @@
 // firmware/model over 0.5 s, holding torques equal to the model's gravity term to 1e-6. MuJoCo 2.2
 // (the sim/mujoco cross-check) is faster (~20x real time at a 10 kHz Euler step) but its soft loop
 // closure put accelerations off by up to 25 % and drifted 1.6e-4 rad in 0.5 s: no exact plant.
-// Simbody's price is speed: each constrained forward-dynamics evaluation rebuilds G M^-1 G^T
-// (30-50 us here), six per Runge-Kutta-Merson step, so the plant steps it once per 1 ms interval,
-// not per 0.1 ms exchange (plant.hpp), with the error-controlled RK-Merson integrator (Simbody's
-// RK3 took as many evaluations for the same accuracy).
+// Simbody's price is speed: one constrained forward-dynamics evaluation (realize(Acceleration))
+// costs 30-50 us here (profile, callgrind: ~60 % of it is calcGMInvGt, which forms G M^-1 G^T
+// column by column through the generic constraint operators, with a dynamic_cast and a cache
+// lookup per constrained-body access, and the rest the tree passes; Debian's Simbody is also built
+// without NDEBUG, so its debug bookkeeping runs too). Nothing is re-realized above Stage::Position
+// per step and no State is copied per step. So the plant steps the mechanism once per 1 ms
+// interval (plant.hpp) and integrates it with the fewest evaluations that keep the tests' margins:
+// the fixed-step integrator of mechanism.cpp (the choice and its figures are there).
 #pragma once
 
 #include <array>
@@ -45,6 +49,11 @@ namespace hip::sim {
 // choice and its figures are in mechanism.cpp's header).
 enum class MechanismIntegrator {
   rk4,     // classical Runge-Kutta, fixed steps of at most max_step, loops projected at each step's end
+  // rk4 with each stage evaluated as Simbody's tree dynamics (loop constraints disabled in a
+  // second State) plus the loops' Lagrange multipliers from their 4x4 Schur complement
+  // G M^-1 G^T, with G and its bias written out for the ConstantAngle closures (mechanism.cpp)
+  // and M^-1 applied by Simbody; projection as rk4, by Simbody's own constraints.
+  rk4_tree_schur,
   heun,    // Heun's second-order Runge-Kutta, likewise (2 evaluations per step)
   merson,  // Simbody's error-controlled Runge-Kutta-Merson at `accuracy` (the first plant's integrator)
   simbody_rk3_fixed,  // Simbody's RungeKutta3Integrator with a fixed step of max_step

@@ -7,16 +7,17 @@
 // shaft torque, which the mechanism passes through the gear to the proximal pin. The encoders then
 // follow the motor angles (theta_motor = N theta). The back-EMF coupling lags by one exchange step.
 //
-// Multirate coupling (why: speed, measured by bench_plant). Simbody needs ~6 constrained
-// forward-dynamics evaluations per Runge-Kutta-Merson step, 30-50 us each on this mechanism (it
-// rebuilds G M^-1 G^T every time); stepping it at every 0.1 ms exchange ran at 0.3-0.4x real time
-// (CPU time, shared machine), once per 1 ms at about 3x. The mechanism's own time scales are
+// Multirate coupling (why: speed, measured by bench_plant). A constrained Simbody evaluation costs
+// 30-50 us on this mechanism (mechanism.hpp); stepping the mechanism at every 0.1 ms exchange ran
+// at 0.3-0.4x real time (CPU time, shared machine), once per 1 ms at about 3x with RK-Merson and
+// 5-6x with the fixed-step RK4 now used (mechanism.cpp). The mechanism's own time scales are
 // milliseconds and up (the winding's 0.27 ms is solved exactly at every step), so the mechanism
-// advances in intervals of mechanics_interval (default 1 ms, the SYNC period): Simbody integrates
-// each interval to its error tolerance with the loops projected, under the interval's mean motor
+// advances in intervals of mechanics_interval (default 1 ms, the SYNC period): one RK4 step per
+// interval (PlantOptions::integrator, max_step) with the loops projected, under the interval's mean motor
 // torque, which carries the interval's torque impulse exactly. Inside an interval the motor angles
 // and speeds the drives read are the prediction theta0 + thetadot0 s + thetaddot0 s^2 / 2 from the
-// interval's start (Simbody's acceleration there); at each interval's end they are Simbody's.
+// interval's start (the acceleration there from the integrator's last stage); at each interval's
+// end they are Simbody's.
 // Measured against integrating at every 0.1 ms step under SYNC-stepped current demands: within
 // 3e-5 rad (one count) over 0.3 s (tests/plant). mechanics_interval <= dt integrates at every step.
 //
@@ -47,8 +48,8 @@
 namespace hip::sim {
 
 struct PlantOptions {
-  double accuracy = 1e-6;               // Simbody integrator accuracy (see mechanism.hpp)
-  double constraint_tolerance = 1e-11;  // rad
+  double accuracy = 1e-6;               // RK-Merson's accuracy (integrator merson only; mechanism.hpp)
+  double constraint_tolerance = 1e-9;   // rad: projection when the loops are off by more (mechanism.cpp)
   bool gravity = true;
   bool friction = true;                 // Parameters::drive viscous and Coulomb terms
   // rad/s at the link (N times that at the motor): the tanh regularisation of Coulomb friction
@@ -59,7 +60,7 @@ struct PlantOptions {
   double mechanics_interval = 1e-3;     // s, see above; <= dt: every exchange step
   // How the mechanism integrates each interval, and its longest fixed step (mechanism.hpp; the
   // choice and its measured figures: mechanism.cpp).
-  MechanismIntegrator integrator = MechanismIntegrator::rk4;
+  MechanismIntegrator integrator = MechanismIntegrator::rk4_tree_schur;
   double max_step = 1e-3;               // s
 };
 

@@ -4,6 +4,8 @@
 #include <cmath>
 #include <random>
 
+#include <time.h>
+
 #include <fmt/format.h>
 
 #include "firmware/canopen/cia301.hpp"
@@ -13,6 +15,11 @@
 namespace hip::sim::runner {
 
 namespace {
+double thread_cpu_s() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
 constexpr double kRadToDeg = 57.295779513082320876798154814105;
 }
 
@@ -155,7 +162,9 @@ void LockstepRunner::substep(hal::Nanos now, hal::Nanos dt, bool collect) {
     if (!released_) return;  // still on the home lock: the mechanism does not move
   }
   try {
+    const double c0 = thread_cpu_s();
     plant_->step(static_cast<double>(dt) * 1e-9, cmd);
+    plant_cpu_s_ += thread_cpu_s() - c0;
   } catch (const std::exception& e) {
     throw LockstepStall(fmt::format("lockstep watchdog: the plant did not step at t = {:.4f} s: {}",
                                     static_cast<double>(now) * 1e-9, e.what()));

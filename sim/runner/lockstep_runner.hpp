@@ -96,6 +96,8 @@ class LockstepRunner {
   std::uint64_t cycle_index() const { return k_; }
   const LockstepOptions& options() const { return opt_; }
   bool released() const { return released_; }  // the plant left its home lock
+  // Thread CPU time spent inside the plant's step (the physics engine's share of the loop).
+  double plant_cpu_s() const { return plant_cpu_s_; }
 
   const TelemetryLog& telemetry() const { return telemetry_; }
   const std::vector<std::string>& bus_log() const { return bus_log_; }
@@ -121,6 +123,7 @@ class LockstepRunner {
   std::unique_ptr<bus::ArbitratedPort> node_port_;
   std::array<std::unique_ptr<bus::ArbitratedPort>, 3> drive_port_;
   bool released_ = false;
+  double plant_cpu_s_ = 0;
   std::vector<std::unique_ptr<epos::BusSink>> sinks_;
   std::vector<std::unique_ptr<epos::Epos4Drive>> drives_;
   std::unique_ptr<Plant> plant_;

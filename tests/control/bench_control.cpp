@@ -46,10 +46,11 @@ void bench(const char* name, const std::vector<ControllerInput<double>>& recorde
   const auto worst = static_cast<std::size_t>(std::max_element(ns.begin(), ns.end()) - ns.begin());
   // The step that received the run-paper command plans the approach and stop quintics.
   std::printf("control_step %-6s planning step %.0f ns\n", name, ns[10]);
-  std::printf("control_step %-6s steps %zu  mean %7.0f ns  median %7.0f ns  p99 %7.0f ns  max %8.0f ns"
-              "  mean/period %.3f %%  p99/period %.3f %%  worst at step %zu  final mode %s\n",
-              name, ns.size(), mean, median, p99, mx, mean / 1e4, p99 / 1e4, worst,
-              std::string(mode_name(out.mode)).c_str());
+  std::printf(
+      "control_step %-6s steps %zu  mean %7.0f ns  median %7.0f ns  p99 %7.0f ns  max %8.0f ns"
+      "  mean/period %.3f %%  p99/period %.3f %%  worst at step %zu  final mode %s\n",
+      name, ns.size(), mean, median, p99, mx, mean / 1e4, p99 / 1e4, worst,
+      std::string(mode_name(out.mode)).c_str());
 }
 
 }  // namespace
@@ -65,18 +66,21 @@ int main(int argc, char** argv) {
     return 2;
   }
   // Record the inputs of a closed-loop run.
-  auto rig = std::make_unique<test::Rig>(default_controller_config(hip::model::default_parameters<double>()));
+  auto rig = std::make_unique<test::Rig>(
+      default_controller_config(hip::model::default_parameters<double>()));
   std::vector<ControllerInput<double>> recorded;
   recorded.reserve(static_cast<std::size_t>(steps));
   ControllerInput<double> last;
   rig->inject = [&](ControllerInput<double>& in) { last = in; };
   for (int k = 0; k < steps; ++k) {
-    const CommandType c = k == 3 ? CommandType::kEnable : k == 10 ? CommandType::kRunPaper
-                                                                  : CommandType::kNone;
+    const CommandType c = k == 3    ? CommandType::kEnable
+                          : k == 10 ? CommandType::kRunPaper
+                                    : CommandType::kNone;
     rig->step(c);
     recorded.push_back(last);
   }
-  std::printf("recorded %d cycles, final mode %s\n", steps, std::string(mode_name(rig->out.mode)).c_str());
+  std::printf("recorded %d cycles, final mode %s\n", steps,
+              std::string(mode_name(rig->out.mode)).c_str());
   bench<double>("double", recorded);
   bench<float>("float", recorded);
   return 0;

@@ -24,7 +24,9 @@ struct Rig {
   std::int64_t now = 0;
   bool drives_enabled = false;
   std::array<double, 3> applied{};
-  model::Vec3<double> q_at_sample = model::Vec3<double>::Zero();  // true q when theta was sampled  // the emulated drives follow the requests instantly
+  model::Vec3<double> q_at_sample =
+      model::Vec3<double>::Zero();  // true q when theta was sampled  // the emulated drives follow
+                                    // the requests instantly
   std::function<void(ControllerInput<double>&)> inject;
 
   void step(CommandType cmd = CommandType::kNone,

@@ -184,7 +184,7 @@ TEST(ControlController, JogBrakesBeforeTheWorkspaceLimit) {
     ASSERT_NE(rig.out.mode, Mode::kFault) << fault_name(rig.out.faults[0].code);
     peak_alpha = std::max(peak_alpha, rig.out.q_estimate[0]);
   }
-  EXPECT_EQ(rig.out.mode, Mode::kMoving);   // still jogging, held at the boundary
+  EXPECT_EQ(rig.out.mode, Mode::kMoving);  // still jogging, held at the boundary
   EXPECT_LT(peak_alpha, alpha_max);
   EXPECT_GT(peak_alpha, alpha_max - 0.05);  // and it got there
   EXPECT_LT(std::abs(rig.ctl.desired().qdot[0]), 1e-9);
@@ -222,12 +222,31 @@ TEST(ControlController, FloatControllerMatchesDouble) {
   EXPECT_LT(worst, 0.05 * cfg.torque_limit);
 }
 
+TEST(ControlController, SetGainsRangeChecked) {
+  Rig rig(config());
+  auto g = rig.ctl.config().gains[0];
+  g.kp *= 2;
+  EXPECT_EQ(rig.ctl.set_gains(0, g), Refusal::kNone);
+  EXPECT_EQ(rig.ctl.config().gains[0].kp, g.kp);
+  auto bad = g;
+  bad.kd = -1;
+  EXPECT_EQ(rig.ctl.set_gains(1, bad), Refusal::kInvalidArgument);
+  bad = g;
+  bad.derivative_cutoff_hz = 400;  // above a quarter of the 1 kHz sample rate
+  EXPECT_EQ(rig.ctl.set_gains(1, bad), Refusal::kInvalidArgument);
+  bad = g;
+  bad.kp = NAN;
+  EXPECT_EQ(rig.ctl.set_gains(2, bad), Refusal::kInvalidArgument);
+  EXPECT_EQ(rig.ctl.set_gains(3, g), Refusal::kInvalidArgument);
+}
+
 struct Tracking {
   double rms = 0, max = 0;
   double peak_torque = 0;
 };
 
-Tracking track_paper(bool feedforward, double plant_mass_scale, const model::Parameters<double>& p) {
+Tracking track_paper(bool feedforward, double plant_mass_scale,
+                     const model::Parameters<double>& p) {
   auto cfg = default_controller_config(p);
   cfg.feedforward = feedforward;
   Rig rig(cfg, plant_mass_scale);
@@ -259,13 +278,13 @@ TEST(ControlController, ClosedLoopFeedforwardBeatsPidAlone) {
   const Tracking ff = track_paper(true, 1.0, p);
   const Tracking pid = track_paper(false, 1.0, p);
   const Tracking ff_heavy = track_paper(true, 1.2, p);
-  std::printf("[ControlController] paper trajectory, stand-in plant, default parameters:\n"
-              "  ff+PID   rms %.4f deg max %.4f deg peak torque %.4f N*m\n"
-              "  PID only rms %.4f deg max %.4f deg (ratio %.1f)\n"
-              "  ff+PID, plant masses +20 %%: rms %.4f deg max %.4f deg\n",
-              ff.rms * 180 / M_PI, ff.max * 180 / M_PI, ff.peak_torque, pid.rms * 180 / M_PI,
-              pid.max * 180 / M_PI, pid.rms / ff.rms, ff_heavy.rms * 180 / M_PI,
-              ff_heavy.max * 180 / M_PI);
+  std::printf(
+      "[ControlController] paper trajectory, stand-in plant, default parameters:\n"
+      "  ff+PID   rms %.4f deg max %.4f deg peak torque %.4f N*m\n"
+      "  PID only rms %.4f deg max %.4f deg (ratio %.1f)\n"
+      "  ff+PID, plant masses +20 %%: rms %.4f deg max %.4f deg\n",
+      ff.rms * 180 / M_PI, ff.max * 180 / M_PI, ff.peak_torque, pid.rms * 180 / M_PI,
+      pid.max * 180 / M_PI, pid.rms / ff.rms, ff_heavy.rms * 180 / M_PI, ff_heavy.max * 180 / M_PI);
   EXPECT_GT(pid.rms, 5.0 * ff.rms);
   EXPECT_LT(ff_heavy.rms, 0.5 * pid.rms);
 }
@@ -275,11 +294,12 @@ TEST(ControlController, ClosedLoopLegPayloadWithGearhead) {
   const auto p = model::leg_payload_parameters<double>();
   const Tracking ff = track_paper(true, 1.0, p);
   const Tracking pid = track_paper(false, 1.0, p);
-  std::printf("[ControlController] paper trajectory, leg payload, gear %.0f:1:\n"
-              "  ff+PID   rms %.4f deg max %.4f deg peak motor torque %.4f N*m\n"
-              "  PID only rms %.4f deg max %.4f deg (ratio %.1f)\n",
-              p.drive[0].gear_ratio, ff.rms * 180 / M_PI, ff.max * 180 / M_PI, ff.peak_torque,
-              pid.rms * 180 / M_PI, pid.max * 180 / M_PI, pid.rms / ff.rms);
+  std::printf(
+      "[ControlController] paper trajectory, leg payload, gear %.0f:1:\n"
+      "  ff+PID   rms %.4f deg max %.4f deg peak motor torque %.4f N*m\n"
+      "  PID only rms %.4f deg max %.4f deg (ratio %.1f)\n",
+      p.drive[0].gear_ratio, ff.rms * 180 / M_PI, ff.max * 180 / M_PI, ff.peak_torque,
+      pid.rms * 180 / M_PI, pid.max * 180 / M_PI, pid.rms / ff.rms);
   EXPECT_GT(pid.rms, 5.0 * ff.rms);
   EXPECT_LT(ff.peak_torque, p.motor.nominal_torque);  // the sizing's claim, closed loop
 }

@@ -28,7 +28,10 @@ TEST(ControlControllerFaults, EachInjectedFaultReactsAndStaysUntilReset) {
       {FaultCode::kDriveEmcy, 1, DriveRequest::kQuickStop,
        [](auto& in) { in.axis[0].emcy_code = 0x4210; }},
       {FaultCode::kDriveStatusFault, 1, DriveRequest::kQuickStop,
-       [](auto& in) { in.axis[2].drive = DriveStatus::kFault; in.axis[2].statusword = 0x0208; }},
+       [](auto& in) {
+         in.axis[2].drive = DriveStatus::kFault;
+         in.axis[2].statusword = 0x0208;
+       }},
       {FaultCode::kDriveHeartbeatLost, 1, DriveRequest::kQuickStop,
        [](auto& in) { in.axis[1].heartbeat_ok = false; }},
       {FaultCode::kFeedbackMissing, sc.tpdo_missing_cycles, DriveRequest::kQuickStop,
@@ -40,7 +43,10 @@ TEST(ControlControllerFaults, EachInjectedFaultReactsAndStaysUntilReset) {
       {FaultCode::kDriveLostEnable, 1, DriveRequest::kQuickStop,
        [](auto& in) { in.axis[1].drive = DriveStatus::kQuickStop; }},
       {FaultCode::kCurrentLimit, sc.current_cycles, DriveRequest::kDisable,
-       [](auto& in) { in.axis[2].current_valid = true; in.axis[2].current = 20.0; }},
+       [](auto& in) {
+         in.axis[2].current_valid = true;
+         in.axis[2].current = 20.0;
+       }},
       // Workspace: the encoders report a pose beyond Table 1's extension limit (beta > 45 deg).
       {FaultCode::kWorkspaceLimit, 1, DriveRequest::kQuickStop,
        [](auto& in) {

@@ -7,7 +7,11 @@ namespace hip::control {
 namespace {
 
 TEST(ControlModeMachine, AdmissionTable) {
-  struct Row { Mode m; Request r; Refusal want; };
+  struct Row {
+    Mode m;
+    Request r;
+    Refusal want;
+  };
   const Row rows[] = {
       {Mode::kBoot, Request::kEnable, Refusal::kNotConfigured},
       {Mode::kConfiguring, Request::kMoveTo, Refusal::kNotConfigured},
@@ -32,15 +36,14 @@ TEST(ControlModeMachine, AdmissionTable) {
       {Mode::kFault, Request::kDisable, Refusal::kNone},
   };
   for (const auto& row : rows)
-    EXPECT_EQ(admit(row.m, row.r), row.want)
-        << mode_name(row.m) << " " << request_name(row.r) << " got "
-        << refusal_name(admit(row.m, row.r));
+    EXPECT_EQ(admit(row.m, row.r), row.want) << mode_name(row.m) << " " << request_name(row.r)
+                                             << " got " << refusal_name(admit(row.m, row.r));
   EXPECT_EQ(admit(Mode::kReady, Request::kEnable, true), Refusal::kEnablePending);
 }
 
 TEST(ControlModeMachine, EmergencyStopAlwaysAdmitted) {
-  for (Mode m : {Mode::kBoot, Mode::kConfiguring, Mode::kReady, Mode::kEnabled, Mode::kMoving,
-                 Mode::kFault})
+  for (Mode m :
+       {Mode::kBoot, Mode::kConfiguring, Mode::kReady, Mode::kEnabled, Mode::kMoving, Mode::kFault})
     EXPECT_EQ(admit(m, Request::kEmergencyStop), Refusal::kNone) << mode_name(m);
 }
 

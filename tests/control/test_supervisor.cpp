@@ -29,7 +29,7 @@ SupervisorInput<double> healthy(std::uint64_t cycle) {
 
 struct Case {
   FaultCode code;
-  int cycles;          // stated detection latency
+  int cycles;  // stated detection latency
   FaultReaction reaction;
   std::function<void(SupervisorInput<double>&)> inject;
 };
@@ -38,25 +38,43 @@ TEST(ControlSupervisor, EachFaultDetectedInStatedCyclesAndLatched) {
   SupervisorConfig<double> cfg;
   cfg.current_limit = 10.0;
   const Case cases[] = {
-      {FaultCode::kEmergencyStop, 1, FaultReaction::kQuickStop, [](auto& in) { in.emergency_stop = true; }},
-      {FaultCode::kDriveEmcy, 1, FaultReaction::kQuickStop, [](auto& in) { in.axis[1].emcy_code = 0x2310; }},
+      {FaultCode::kEmergencyStop, 1, FaultReaction::kQuickStop,
+       [](auto& in) { in.emergency_stop = true; }},
+      {FaultCode::kDriveEmcy, 1, FaultReaction::kQuickStop,
+       [](auto& in) { in.axis[1].emcy_code = 0x2310; }},
       {FaultCode::kDriveStatusFault, 1, FaultReaction::kQuickStop,
-       [](auto& in) { in.axis[2].drive_fault = true; in.axis[2].drive_enabled = false; }},
-      {FaultCode::kDriveHeartbeatLost, 1, FaultReaction::kQuickStop, [](auto& in) { in.axis[0].heartbeat_ok = false; }},
-      {FaultCode::kFeedbackMissing, cfg.tpdo_missing_cycles, FaultReaction::kQuickStop, [](auto& in) { in.axis[1].fresh = false; }},
-      {FaultCode::kHostKeepaliveLost, 1, FaultReaction::kHold, [](auto& in) { in.keepalive_lost = true; }},
-      {FaultCode::kWorkspaceLimit, 1, FaultReaction::kQuickStop, [](auto& in) { in.workspace_ok = false; }},
+       [](auto& in) {
+         in.axis[2].drive_fault = true;
+         in.axis[2].drive_enabled = false;
+       }},
+      {FaultCode::kDriveHeartbeatLost, 1, FaultReaction::kQuickStop,
+       [](auto& in) { in.axis[0].heartbeat_ok = false; }},
+      {FaultCode::kFeedbackMissing, cfg.tpdo_missing_cycles, FaultReaction::kQuickStop,
+       [](auto& in) { in.axis[1].fresh = false; }},
+      {FaultCode::kHostKeepaliveLost, 1, FaultReaction::kHold,
+       [](auto& in) { in.keepalive_lost = true; }},
+      {FaultCode::kWorkspaceLimit, 1, FaultReaction::kQuickStop,
+       [](auto& in) { in.workspace_ok = false; }},
       {FaultCode::kSingularity, 1, FaultReaction::kQuickStop, [](auto& in) { in.b_margin = 0.01; }},
-      {FaultCode::kOverspeed, cfg.overspeed_cycles, FaultReaction::kQuickStop, [](auto& in) { in.axis[0].thetadot = -3.3; }},
+      {FaultCode::kOverspeed, cfg.overspeed_cycles, FaultReaction::kQuickStop,
+       [](auto& in) { in.axis[0].thetadot = -3.3; }},
       {FaultCode::kTorqueLimit, cfg.torque_saturation_cycles, FaultReaction::kQuickStop,
        [](auto& in) { in.axis[2].torque_saturated = true; }},
       {FaultCode::kCurrentLimit, cfg.current_cycles, FaultReaction::kDisable,
-       [](auto& in) { in.axis[1].current_valid = true; in.axis[1].current = 12.0; }},
-      {FaultCode::kCycleOverrun, cfg.overrun_cycles, FaultReaction::kQuickStop, [](auto& in) { in.overrun = true; }},
-      {FaultCode::kKinematicsFailure, 1, FaultReaction::kQuickStop, [](auto& in) { in.kinematics_ok = false; }},
-      {FaultCode::kDriveLostEnable, 1, FaultReaction::kQuickStop, [](auto& in) { in.axis[0].drive_enabled = false; }},
-      {FaultCode::kEnableTimeout, 1, FaultReaction::kDisable, [](auto& in) { in.enable_timeout = true; }},
-      {FaultCode::kTrajectoryFailure, 1, FaultReaction::kHold, [](auto& in) { in.trajectory_failure = true; }},
+       [](auto& in) {
+         in.axis[1].current_valid = true;
+         in.axis[1].current = 12.0;
+       }},
+      {FaultCode::kCycleOverrun, cfg.overrun_cycles, FaultReaction::kQuickStop,
+       [](auto& in) { in.overrun = true; }},
+      {FaultCode::kKinematicsFailure, 1, FaultReaction::kQuickStop,
+       [](auto& in) { in.kinematics_ok = false; }},
+      {FaultCode::kDriveLostEnable, 1, FaultReaction::kQuickStop,
+       [](auto& in) { in.axis[0].drive_enabled = false; }},
+      {FaultCode::kEnableTimeout, 1, FaultReaction::kDisable,
+       [](auto& in) { in.enable_timeout = true; }},
+      {FaultCode::kTrajectoryFailure, 1, FaultReaction::kHold,
+       [](auto& in) { in.trajectory_failure = true; }},
   };
   for (const auto& c : cases) {
     SCOPED_TRACE(std::string(fault_name(c.code)));
@@ -135,7 +153,11 @@ TEST(ControlSupervisor, DriveInputsIgnoredBeforeConfiguration) {
   auto in = healthy(1);
   in.drives_configured = false;
   in.drives_expected_enabled = false;
-  for (auto& a : in.axis) { a.fresh = false; a.heartbeat_ok = false; a.drive_enabled = false; }
+  for (auto& a : in.axis) {
+    a.fresh = false;
+    a.heartbeat_ok = false;
+    a.drive_enabled = false;
+  }
   for (int k = 0; k < 10; ++k) sup.check(in);
   EXPECT_FALSE(sup.faulted());
   in.emergency_stop = true;  // but an e-stop counts in every mode

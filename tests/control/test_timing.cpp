@@ -12,7 +12,7 @@ namespace hip::control {
 namespace {
 
 TEST(ControlTiming, StatsAndPercentile) {
-  DurationStats<64> s(1000);  // 1 us bins
+  DurationStats<64> s(1000);                    // 1 us bins
   for (int k = 0; k < 990; ++k) s.add(10'500);  // bin 10
   for (int k = 0; k < 10; ++k) s.add(40'200);   // bin 40: the top 1 %
   EXPECT_EQ(s.count(), 1000u);
@@ -65,7 +65,10 @@ TEST(ControlTelemetryRing, OrderAndDrops) {
 }
 
 TEST(ControlTelemetryRing, TwoThreadsSeeEveryRecordInOrder) {
-  struct Rec { std::uint64_t seq; std::uint64_t check; };
+  struct Rec {
+    std::uint64_t seq;
+    std::uint64_t check;
+  };
   static TelemetryRing<Rec, 256> r;
   constexpr std::uint64_t kN = 50'000;
   std::thread producer([] {

@@ -58,7 +58,9 @@ TEST(ControlTrajectory, QuinticMatchesBoundaryStates) {
 }
 
 // Largest step of q, qdot, qddot between consecutive 1 ms samples across the whole motion.
-struct Steps { double q = 0, qd = 0, qdd = 0, qdd_abs = 0, qd_abs = 0; };
+struct Steps {
+  double q = 0, qd = 0, qdd = 0, qdd_abs = 0, qd_abs = 0;
+};
 template <typename P>
 Steps scan(const P& p, double t_end, double dt = 1e-3) {
   Steps st;
@@ -233,7 +235,8 @@ TEST(ControlTrajectory, TableParseAndErrors) {
   EXPECT_EQ(r.status, TableStatus::kTooFewRows);
   r = parse_table_text("0 0 0 0\n1 0 nan 0\n", tab);
   EXPECT_EQ(r.status, TableStatus::kNotFinite);
-  r = parse_table_text("0 0 0 0\n1 0 0 0\n2 0 0 0\n3 0 0 0\n4 0 0 0\n5 0 0 0\n6 0 0 0\n7 0 0 0\n8 0 0 0\n", tab);
+  r = parse_table_text(
+      "0 0 0 0\n1 0 0 0\n2 0 0 0\n3 0 0 0\n4 0 0 0\n5 0 0 0\n6 0 0 0\n7 0 0 0\n8 0 0 0\n", tab);
   EXPECT_EQ(r.status, TableStatus::kTooManyRows);
   EXPECT_FALSE(tab.loaded());
 }

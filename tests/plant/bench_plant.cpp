@@ -29,6 +29,7 @@ struct Variant {
   double mechanics_interval;  // s
   double max_step;            // s
   double share;               // of the simulated time (the slow ones run shorter)
+  double constraint_tolerance = hip::sim::PlantOptions{}.constraint_tolerance;  // rad
 };
 
 // Returns the CPU real-time factor.
@@ -38,12 +39,14 @@ double measure(const Variant& v, double seconds) {
   o.integrator = v.integrator;
   o.mechanics_interval = v.mechanics_interval;
   o.max_step = v.max_step;
+  o.constraint_tolerance = v.constraint_tolerance;
   sim::Plant plant(model::leg_payload_parameters<double>(), o);
   plant.reset(Eigen::Vector3d(0.1, 0.2, -0.1));
   const double dt = 1e-4;
   const double simulated = seconds * v.share;
   const long steps = std::max(10L, std::lround(simulated / dt));
   const long evaluations0 = plant.mechanism().evaluations();
+  const long projections0 = plant.mechanism().projections();
   const auto wall0 = std::chrono::steady_clock::now();
   const double cpu0 = cpu_seconds();
   for (long k = 0; k < steps; ++k) {
@@ -57,9 +60,11 @@ double measure(const Variant& v, double seconds) {
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   const double t = static_cast<double>(steps) * dt;
   const auto evaluations = static_cast<double>(plant.mechanism().evaluations() - evaluations0);
+  const auto projections = static_cast<double>(plant.mechanism().projections() - projections0);
   std::printf("  %-44s real-time factor %7.2f cpu %7.2f wall, %5.2f evaluations per ms at %5.1f us cpu "
-              "each (all plant cpu / evaluations), loop closure %.1e rad\n",
+              "each (all plant cpu / evaluations), %4.2f projections per ms, loop closure %.1e rad\n",
               v.name, t / cpu, t / wall, evaluations / (t * 1e3), 1e6 * cpu / std::max(1.0, evaluations),
+              projections / (t * 1e3),
               plant.loop_closure_error());
   return t / cpu;
 }
@@ -73,9 +78,11 @@ int main(int argc, char** argv) {
     return 2;
   }
   const Variant variants[] = {
-      {"rk4, mechanics every 1 ms (default)", MechanismIntegrator::rk4, 1e-3, 1e-3, 1.0},
+      {"rk4 tree + Schur, every 1 ms (default)", MechanismIntegrator::rk4_tree_schur, 1e-3, 1e-3, 1.0},
+      {"rk4 constrained, every 1 ms", MechanismIntegrator::rk4, 1e-3, 1e-3, 1.0},
       {"heun, mechanics every 1 ms", MechanismIntegrator::heun, 1e-3, 1e-3, 1.0},
-      {"rk4, mechanics every 2 ms", MechanismIntegrator::rk4, 2e-3, 2e-3, 1.0},
+      {"rk4 tree + Schur, projection above 1e-11", MechanismIntegrator::rk4_tree_schur, 1e-3, 1e-3, 1.0, 1e-11},
+      {"rk4 tree + Schur, every 2 ms", MechanismIntegrator::rk4_tree_schur, 2e-3, 2e-3, 1.0},
       {"simbody RK3 fixed 1 ms, every 1 ms", MechanismIntegrator::simbody_rk3_fixed, 1e-3, 1e-3, 0.5},
       {"simbody RK-Merson 1e-6, every 1 ms (before)", MechanismIntegrator::merson, 1e-3, 1e-3, 0.5},
       {"simbody RK-Merson 1e-6, every 0.1 ms step", MechanismIntegrator::merson, 1e-4, 1e-3, 0.1},
@@ -85,6 +92,6 @@ int main(int argc, char** argv) {
   double rtf[std::size(variants)];
   for (std::size_t i = 0; i < std::size(variants); ++i) rtf[i] = measure(variants[i], seconds);
   std::printf("default (%s): real-time factor %.2f (cpu), %.2fx the RK-Merson plant it replaced\n",
-              variants[0].name, rtf[0], rtf[0] / rtf[4]);
+              variants[0].name, rtf[0], rtf[0] / rtf[6]);
   return 0;
 }

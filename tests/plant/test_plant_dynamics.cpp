@@ -57,9 +57,11 @@ void check_passive(double duration) {
 TEST(PlantDynamics, PassiveEnergyAndLoopClosure10s) { check_passive(10.0); }
 
 // Released from rest with gravity and the leg payload (12:1 gearheads, rotors reflected).
-void check_released(double mechanics_interval) {
+void check_released(double mechanics_interval, MechanismIntegrator integrator = PlantOptions{}.integrator) {
   const model::Parameters<double> p = test::without_friction(model::leg_payload_parameters<double>());
-  Plant plant(p, rigid_options(mechanics_interval));
+  PlantOptions o = rigid_options(mechanics_interval);
+  o.integrator = integrator;
+  Plant plant(p, o);
   const Vec3 q0(0.3, 0.25, -0.2);
   plant.reset(q0);
   test::ReferenceState ref;
@@ -74,8 +76,9 @@ void check_released(double mechanics_interval) {
     test::reference_step(p, ref, k * dt, dt, no_torque);
     if ((k + 1) % 10 == 0) worst = std::max(worst, (plant.theta() - ref.theta).cwiseAbs().maxCoeff());
   }
-  std::printf("released from rest (interval %.1e s): max |theta - reference| = %.3e rad, moved %.3f rad\n",
-              mechanics_interval, worst, (plant.theta() - theta_start).cwiseAbs().maxCoeff());
+  std::printf("released from rest (interval %.1e s, integrator %d): max |theta - reference| = %.3e rad, "
+              "moved %.3f rad\n",
+              mechanics_interval, static_cast<int>(integrator), worst, (plant.theta() - theta_start).cwiseAbs().maxCoeff());
   EXPECT_GT((plant.theta() - theta_start).cwiseAbs().maxCoeff(), 0.05);  // it fell
   EXPECT_LT(worst, 1e-4);
   EXPECT_LT(plant.loop_closure_error(), 1e-6);
@@ -83,6 +86,14 @@ void check_released(double mechanics_interval) {
 
 TEST(PlantDynamics, ReleasedFromRestFollowsExactReference) { check_released(1e-3); }
 TEST(PlantDynamics, ReleasedFromRestFollowsExactReferenceEveryStep) { check_released(1e-4); }
+// The other integrators the options offer (mechanism.hpp) stay exact too.
+TEST(PlantDynamics, ReleasedFromRestFollowsExactReferenceRk4Constrained) {
+  check_released(1e-3, MechanismIntegrator::rk4);
+}
+TEST(PlantDynamics, ReleasedFromRestFollowsExactReferenceMerson) { check_released(1e-3, MechanismIntegrator::merson); }
+TEST(PlantDynamics, ReleasedFromRestFollowsExactReferenceSimbodyRk3) {
+  check_released(1e-3, MechanismIntegrator::simbody_rk3_fixed);
+}
 
 // The reference integration itself is converged: halving its step changes nothing that matters.
 TEST(PlantDynamics, ReferenceIntegrationIsConverged) {

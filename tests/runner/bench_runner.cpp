@@ -5,6 +5,8 @@
 // Targets (issue 5): full loop >= 20x real time, and full loop <= 1.5x the cost of the plant
 // alone. Prints the figures; never fails on timing (ctest label bench runs a short form).
 //   bench_runner [--seconds S]   S of the paper trajectory (default 3)
+#include <time.h>
+
 #include <chrono>
 #include <cstdio>
 #include <cstring>
@@ -16,6 +18,15 @@
 
 using namespace hip::sim;
 using namespace hip::sim::runner;
+
+namespace {
+// CPU time of this thread: "on one core" even when the machine is shared (wall time is printed too).
+double cpu_s() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
+}  // namespace
 
 int main(int argc, char** argv) {
   double seconds = 3.0;
@@ -40,26 +51,33 @@ int main(int argc, char** argv) {
   commands.reserve(static_cast<std::size_t>(cycles));
   const Eigen::Vector3d q_start = r.plant().q();
   const auto t0 = Clock::now();
+  const double c0 = cpu_s();
   for (int k = 0; k < cycles; ++k) {
     r.cycle();
     commands.push_back({r.drive(0).last_command(), r.drive(1).last_command(), r.drive(2).last_command()});
   }
+  const double full_cpu = cpu_s() - c0;
+  const double plant_in_loop = r.plant_cpu_s();
   const double full_wall = std::chrono::duration<double>(Clock::now() - t0).count();
 
   PlantOptions po;
   Plant plant(p, po);
   plant.reset(q_start);
   const auto t1 = Clock::now();
+  const double c1 = cpu_s();
   for (const auto& c : commands)
     for (int s = 0; s < o.substeps; ++s) plant.step(1e-4, c);
+  const double plant_cpu = cpu_s() - c1;
   const double plant_wall = std::chrono::duration<double>(Clock::now() - t1).count();
 
   const double sim = static_cast<double>(cycles) * 1e-3;
-  const double rtf_full = sim / full_wall, rtf_plant = sim / plant_wall;
+  const double rtf_full = sim / full_cpu, rtf_plant = sim / plant_cpu;
   std::printf("bench_runner: %.2f s of the paper trajectory, 10 exchanges per 1 ms cycle\n", sim);
-  std::printf("  plant alone:          real-time factor %8.1f  (%.3f s wall)\n", rtf_plant, plant_wall);
-  std::printf("  full lockstep loop:   real-time factor %8.1f  (%.3f s wall)   target >= 20\n", rtf_full, full_wall);
+  std::printf("  plant alone:          real-time factor %8.1f  (%.3f s CPU, %.3f s wall)\n", rtf_plant, plant_cpu, plant_wall);
+  std::printf("  full lockstep loop:   real-time factor %8.1f  (%.3f s CPU, %.3f s wall)   target >= 20\n", rtf_full, full_cpu, full_wall);
   std::printf("  full loop / plant:    cost ratio       %8.2f                  target <= 1.5\n",
-              full_wall / plant_wall);
+              full_cpu / plant_cpu);
+  std::printf("  inside the loop:      plant step %.3f s CPU of %.3f s (%.0f %%; includes bring-up)\n", plant_in_loop,
+              full_cpu, 100.0 * plant_in_loop / full_cpu);
   return 0;
 }

@@ -1,7 +1,7 @@
 // firmware/port/linux/main.cpp: `hip-firmware`, the controller firmware on Linux.
 //
 //   hip-firmware --bus BUS [--config FILE] [--duration S] [--trajectory paper|none]
-//                [--auto-enable] [--telemetry FILE]
+//                [--auto-enable] [--telemetry FILE] [--collect-offset-us US]
 //
 // The same firmware core (firmware/app ControllerNode) as the MCU's, on a real-time thread:
 // absolute-deadline sleeps (hal::PeriodicTicker: clock_nanosleep TIMER_ABSTIME on
@@ -48,6 +48,7 @@ constexpr int kRtPriority = 80;
 struct Options {
   std::string bus, config, trajectory = "none", telemetry;
   double duration = 0;  // s, 0 = until a signal
+  int collect_offset_us = 500;
   bool auto_enable = false;
 };
 
@@ -150,7 +151,11 @@ int run(const Options& o) {
     write_csv_header(csv);
   }
 
-  const app::NodeConfig cfg = app::make_node_config(params);
+  if (o.collect_offset_us < 50 || o.collect_offset_us > 950)
+    throw std::invalid_argument("--collect-offset-us: " + std::to_string(o.collect_offset_us) +
+                                " is outside 50..950");
+  app::NodeConfig cfg = app::make_node_config(params);
+  cfg.collect_offset = static_cast<hal::Nanos>(o.collect_offset_us) * 1000;
   auto node = std::make_unique<app::ControllerNode>(*opened.bus, hal::monotonic_clock(), cfg);
   char line[256];
   canopen::BusLoadInput bl{};
@@ -211,9 +216,10 @@ int run(const Options& o) {
 
   for (std::size_t i = 0; i < node->master().drive_count(); ++i) {
     const auto& fb = node->master().feedback(i);
-    std::fprintf(stderr, "hip-firmware: drive %u: %s (statusword 0x%04X)\n",
+    std::fprintf(stderr, "hip-firmware: drive %u: %s (statusword 0x%04X, %u EMCY, last 0x%04X, %llu TPDOs missed)\n",
                  unsigned{cfg.master.drives[i].node}, std::string(canopen::cia402::state_name(fb.state)).c_str(),
-                 unsigned{fb.statusword});
+                 unsigned{fb.statusword}, unsigned{fb.emcy_count}, unsigned{fb.last_emcy},
+                 static_cast<unsigned long long>(fb.tpdo_missed));
   }
   jitter.print(stderr, node->counters().deadline_misses);
   if (node->telemetry().dropped() > 0)
@@ -243,6 +249,8 @@ int main(int argc, char** argv) {
   app.add_option("--duration", o.duration, "seconds to run, then shut down cleanly (0: until SIGINT)");
   app.add_option("--trajectory", o.trajectory, "scripted motion once enabled: paper (eq. 36) or none");
   app.add_flag("--auto-enable", o.auto_enable, "enable the drives as soon as they are configured");
+  app.add_option("--collect-offset-us", o.collect_offset_us,
+                 "TPDO collection deadline after the SYNC, us (default 500, at most 950)");
   app.add_option("--telemetry", o.telemetry, "write every cycle's telemetry record to this CSV file");
   try {
     app.parse(argc, argv);

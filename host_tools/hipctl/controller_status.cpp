@@ -1,0 +1,72 @@
+// host_tools/hipctl/controller_status.cpp: see controller_status.hpp.
+#include "host_tools/hipctl/controller_status.hpp"
+
+#include "firmware/app/host_protocol.hpp"
+#include "firmware/control/fault_codes.hpp"
+#include "firmware/control/mode_machine.hpp"
+
+namespace hip::tools {
+
+namespace {
+namespace host = app::host;
+
+double sig(const hal::CanFrame& f, const host::Message& m, std::string_view name) {
+  const host::Signal* s = host::find_signal(m, name);
+  return s ? host::read_physical(f, *s) : 0.0;
+}
+}  // namespace
+
+unsigned ControllerStatus::apply(const hal::CanFrame& f) {
+  if (f.extended || f.rtr) return 0;
+  const host::Message* m = host::find_message(f.id);
+  if (!m || f.len != m->length) return 0;
+  unsigned bit = 0;
+  switch (f.id) {
+    case host::id::kStatusMode:
+      mode = static_cast<unsigned>(sig(f, *m, "mode"));
+      fault_axis = static_cast<unsigned>(sig(f, *m, "fault_axis"));
+      fault_code = static_cast<unsigned>(sig(f, *m, "fault_code"));
+      drive_flags = static_cast<unsigned>(sig(f, *m, "drive_flags"));
+      fault_count = static_cast<unsigned>(sig(f, *m, "fault_count"));
+      cycle = static_cast<unsigned>(sig(f, *m, "cycle"));
+      bit = 1;
+      break;
+    case host::id::kStatusPose:
+      q = {sig(f, *m, "alpha"), sig(f, *m, "beta"), sig(f, *m, "gamma")};
+      tracking_error = sig(f, *m, "tracking_error");
+      bit = 2;
+      break;
+    case host::id::kStatusTheta:
+      theta = {sig(f, *m, "theta1"), sig(f, *m, "theta2"), sig(f, *m, "theta3")};
+      progress = sig(f, *m, "progress");
+      bit = 4;
+      break;
+    case host::id::kStatusTorque:
+      torque = {sig(f, *m, "torque1"), sig(f, *m, "torque2"), sig(f, *m, "torque3")};
+      bus_load = sig(f, *m, "bus_load");
+      bit = 8;
+      break;
+    case host::id::kStatusTiming:
+      compute_mean = sig(f, *m, "compute_mean");
+      compute_max = sig(f, *m, "compute_max");
+      jitter_p99 = sig(f, *m, "jitter_p99");
+      deadline_misses = static_cast<unsigned>(sig(f, *m, "deadline_misses"));
+      bit = 16;
+      break;
+    default:
+      return 0;
+  }
+  seen |= bit;
+  return bit;
+}
+
+std::string ControllerStatus::mode_name() const {
+  return std::string(control::mode_name(static_cast<control::Mode>(mode)));
+}
+
+std::string ControllerStatus::fault_name() const {
+  if (fault_code >= control::kFaultCodeCount) return "unknown fault " + std::to_string(fault_code);
+  return std::string(control::fault_name(static_cast<control::FaultCode>(fault_code)));
+}
+
+}  // namespace hip::tools

@@ -1,0 +1,113 @@
+// host_tools/hipctl/record_command.cpp: `hipctl record --bus BUS --out DIR [--for S]`: the raw
+// bus to DIR/bus.log in candump log format ("(SECONDS.MICROS) IFACE ID#DATA", what `candump -L`
+// writes: canplayer and python-can's CanutilsLogReader read it) and the controller's telemetry,
+// decoded from the host protocol's status frames (controller_status.hpp), to DIR/telemetry.csv:
+// one row per StatusPose frame, the other messages sample-and-hold. Motor speeds are the finite
+// differences of consecutive StatusTheta frames (the protocol carries angles, not rates).
+#include <algorithm>
+#include <atomic>
+#include <csignal>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <string>
+
+#include <fmt/core.h>
+#include <fmt/format.h>
+
+#include "hal/can_text.hpp"
+#include "hal/linux/monotonic_clock.hpp"
+#include "host_tools/hipctl/bus_arg.hpp"
+#include "host_tools/hipctl/cli_error.hpp"
+#include "host_tools/hipctl/commands.hpp"
+#include "host_tools/hipctl/controller_status.hpp"
+
+namespace hip::tools {
+
+namespace {
+
+std::atomic<bool> g_stop{false};
+extern "C" void on_record_signal(int) { g_stop = true; }
+
+constexpr const char* kHeader =
+    "t,mode,fault_code,alpha,beta,gamma,tracking_error,theta1,theta2,theta3,"
+    "dtheta1,dtheta2,dtheta3,torque1,torque2,torque3,bus_load,progress\n";
+
+void run_record(const std::string& spec, const std::string& dir, double for_s) {
+  if (for_s < 0) throw BadInput(fmt::format("--for {}: must be at least 0", for_s));
+  if (dir.empty()) throw BadInput("--out: a directory is needed");
+  auto bus = open_bus_or_throw(spec);
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  if (ec) throw BadInput(fmt::format("--out {}: cannot create: {}", dir, ec.message()));
+  std::ofstream log(dir + "/bus.log");
+  std::ofstream csv(dir + "/telemetry.csv");
+  if (!log || !csv) throw BadInput(fmt::format("--out {}: cannot write files there", dir));
+  csv << kHeader;
+  std::signal(SIGINT, on_record_signal);
+  std::signal(SIGTERM, on_record_signal);
+
+  const std::string channel(hal::log_channel_name(spec));
+  const hal::Clock& clock = hal::monotonic_clock();
+  const hal::Nanos start = clock.now();
+  const hal::Nanos end = for_s > 0 ? start + static_cast<hal::Nanos>(for_s * 1e9) : INT64_MAX;
+  const hal::Nanos offset = hal::realtime_offset();
+  ControllerStatus st;
+  std::array<double, 3> dtheta{};
+  std::array<double, 3> last_theta{};
+  hal::Nanos last_theta_t = 0;
+  long frames = 0, rows = 0;
+  while (!g_stop) {
+    const hal::Nanos now = clock.now();
+    if (now >= end) break;
+    hal::CanFrame f;
+    const hal::RecvResult r = bus->receive(f, std::min(end, now + 100'000'000));
+    if (r.status == hal::RecvStatus::kDown || r.status == hal::RecvStatus::kIoError) {
+      throw Failure(fmt::format("bus '{}': receive failed", spec));
+    }
+    if (r.status != hal::RecvStatus::kFrame) continue;
+    const hal::Nanos t = f.timestamp ? f.timestamp : clock.now();
+    log << hal::format_candump_log(f, t + offset, channel) << '\n';
+    ++frames;
+    const unsigned bit = st.apply(f);
+    if (bit == 4) {
+      if (last_theta_t != 0 && t > last_theta_t) {
+        for (int i = 0; i < 3; ++i) dtheta[i] = (st.theta[i] - last_theta[i]) / (1e-9 * static_cast<double>(t - last_theta_t));
+      }
+      last_theta = st.theta;
+      last_theta_t = t;
+    }
+    if (bit == 2) {
+      csv << fmt::format("{:.6f},{},{},{:.5f},{:.5f},{:.5f},{:.6f},{:.5f},{:.5f},{:.5f},{:.4f},{:.4f},{:.4f},"
+                         "{:.5f},{:.5f},{:.5f},{:.1f},{:.3f}\n",
+                         1e-9 * static_cast<double>(t - start), st.mode, st.fault_code, st.q[0], st.q[1], st.q[2],
+                         st.tracking_error, st.theta[0], st.theta[1], st.theta[2], dtheta[0], dtheta[1], dtheta[2],
+                         st.torque[0], st.torque[1], st.torque[2], st.bus_load, st.progress);
+      ++rows;
+    }
+  }
+  log.flush();
+  csv.flush();
+  if (!log || !csv) throw Failure(fmt::format("--out {}: write failed", dir));
+  fmt::print("recorded {} frames to {}/bus.log, {} telemetry rows to {}/telemetry.csv\n", frames, dir, rows, dir);
+}
+
+}  // namespace
+
+void add_record_command(CLI::App& app) {
+  struct Args {
+    std::string bus = kDefaultBus;
+    std::string out;
+    double for_s = 0;
+  };
+  auto a = std::make_shared<Args>();
+  auto* cmd = app.add_subcommand("record", "record the bus (candump log) and the telemetry (CSV) into DIR");
+  cmd->add_option("--bus", a->bus, kBusHelp)->capture_default_str();
+  cmd->add_option("--out", a->out, "directory for bus.log and telemetry.csv")->required();
+  cmd->add_option("--for", a->for_s, "seconds to record (0 = until Ctrl-C)");
+  cmd->footer("Exit codes: 0 ok, 1 bus or write error, 2 bad input.");
+  cmd->callback([a] { run_record(a->bus, a->out, a->for_s); });
+}
+
+}  // namespace hip::tools
