@@ -23,6 +23,10 @@
 // the motor drives the load (tau_link thetadot >= 0) and tau_link eta / n when the load drives
 // the motor; rotor (+ coupling + gear input) inertia J_r adds J_r n thetaddot, viscous and
 // Coulomb friction b n thetadot + c sign(thetadot).
+// Per cycle: build a DynamicsModel once from the parameters (make_dynamics_model) and call
+// inverse_dynamics(model, q, qdot, qddot): one evaluation of the trigonometry for IK, J, the rates
+// and the torques, the dynamics in the body frames (dynamics_model.hpp). The Parameters overloads
+// give the same numbers (to rounding) and build the constants on every call.
 // Written by hand: no multibody library with closed loops fits the MCU, and this is ~100 lines.
 #pragma once
 

@@ -46,16 +46,38 @@ struct DynamicsModel {
   std::array<Drive<S>, 3> drive{};
 };
 
+// I_com + m (|c|^2 1 - c c^T) (mass_properties.hpp's inertia_about_origin) written out: the
+// Parameters overloads build a DynamicsModel on every call, so this is on their cycle path.
+template <typename S>
+Mat3<S> inertia_about_o(const RigidBody<S>& b) {
+  const Vec3<S>& c = b.com;
+  const S m = b.mass;
+  const S xx = c(0) * c(0), yy = c(1) * c(1), zz = c(2) * c(2);
+  const S xy = m * c(0) * c(1), xz = m * c(0) * c(2), yz = m * c(1) * c(2);
+  Mat3<S> i = b.inertia;
+  i(0, 0) += m * (yy + zz);
+  i(1, 1) += m * (xx + zz);
+  i(2, 2) += m * (xx + yy);
+  i(0, 1) -= xy;
+  i(1, 0) -= xy;
+  i(0, 2) -= xz;
+  i(2, 0) -= xz;
+  i(1, 2) -= yz;
+  i(2, 1) -= yz;
+  return i;
+}
+
 template <typename S>
 DynamicsModel<S> make_dynamics_model(const Parameters<S>& p) {
   DynamicsModel<S> d;
   for (std::size_t i = 0; i < 3; ++i) {
-    d.proximal_ixx[i] = inertia_about_origin(p.proximal[i])(0, 0);
-    d.proximal_mc[i] = p.proximal[i].mass * p.proximal[i].com;
-    d.distal_inertia[i] = inertia_about_origin(p.distal[i]);
+    const RigidBody<S>& pr = p.proximal[i];
+    d.proximal_ixx[i] = pr.inertia(0, 0) + pr.mass * (pr.com(1) * pr.com(1) + pr.com(2) * pr.com(2));
+    d.proximal_mc[i] = pr.mass * pr.com;
+    d.distal_inertia[i] = inertia_about_o(p.distal[i]);
     d.distal_mc[i] = p.distal[i].mass * p.distal[i].com;
   }
-  d.platform_inertia = inertia_about_origin(p.platform) + inertia_about_origin(p.payload);
+  d.platform_inertia = inertia_about_o(p.platform) + inertia_about_o(p.payload);
   d.platform_mc = p.platform.mass * p.platform.com + p.payload.mass * p.payload.com;
   d.gravity = p.gravity;
   d.drive = p.drive;

@@ -173,9 +173,8 @@ struct ConstraintGradients {
   EulerTrig<S> trig;  // sines and cosines of q, for Edot without calling sin/cos again
 };
 
-// From the intermediate axes (columns P_i, already evaluated at theta) and q: lets Newton's
-// method keep P fixed while it iterates on q.
-// The same from the sines and cosines of q (evaluated once per cycle and shared).
+// From the intermediate axes (columns P_i, already evaluated at theta) and the sines and cosines
+// of q (evaluated once per cycle; kept in g for Edot).
 template <typename S>
 ConstraintGradients<S> constraint_gradients_from_trig(const Mat3<S>& p, const EulerTrig<S>& trig) {
   ConstraintGradients<S> g;
@@ -196,6 +195,7 @@ ConstraintGradients<S> constraint_gradients_from_trig(const Mat3<S>& p, const Eu
   return g;
 }
 
+// From the intermediate axes and q: lets Newton's method keep P fixed while it iterates on q.
 template <typename S>
 ConstraintGradients<S> constraint_gradients_from_axes(const Mat3<S>& p, const Vec3<S>& q) {
   return constraint_gradients_from_trig(p, euler_trig(q));

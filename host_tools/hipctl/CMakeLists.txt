@@ -21,6 +21,11 @@ add_executable(hipctl
   controller_status.cpp
   record_command.cpp
   plot_command.cpp
+  host_client.cpp
+  status_command.cpp
+  drive_commands.cpp
+  motion_commands.cpp
+  jog_command.cpp
 )
 hip_target(hipctl)
 target_link_libraries(hipctl PRIVATE CLI11::CLI11 fmt::fmt hip_hal)

@@ -21,5 +21,9 @@ void add_config_commands(CLI::App& app);    // config dump, config restore (conf
 void add_dump_command(CLI::App& app);       // dump (decoding bus monitor, dump_command.cpp)
 void add_record_command(CLI::App& app);     // record (candump log + telemetry CSV)
 void add_plot_command(CLI::App& app);       // plot DIR --png (a recording)
+void add_status_command(CLI::App& app);     // status [--watch] (host protocol status frames)
+void add_drive_commands(CLI::App& app);     // enable, disable, reset, estop
+void add_motion_commands(CLI::App& app);    // move, run
+void add_jog_command(CLI::App& app);        // jog --motor/--axis --velocity --for
 
 }  // namespace hip::tools

@@ -19,6 +19,9 @@ int main(int argc, char** argv) {
   using namespace hip::tools;
   CLI::App app{"hipctl: bench tool for the hipjoint controller, drives and simulator"};
   app.require_subcommand(1);
+  app.footer("Exit codes: 0 ok, 1 runtime failure (no answer from the controller or a drive, bus error, "
+             "command refused, SDO abort), 2 bad input (usage, a malformed value or file, unknown bus, "
+             "a pose out of the workspace).");
   app.set_help_all_flag("--help-all", "help for every subcommand");
   add_version_command(app);
   add_model_commands(app);
@@ -33,6 +36,10 @@ int main(int argc, char** argv) {
   add_dump_command(app);
   add_record_command(app);
   add_plot_command(app);
+  add_status_command(app);
+  add_drive_commands(app);
+  add_motion_commands(app);
+  add_jog_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -6,27 +6,38 @@
 //
 // Integrator choice (MechanismIntegrator; bench_plant prints them side by side, CPU time, plant at
 // 0.1 ms exchange steps under current demands stepped at 1 ms, on a 2-core machine shared by ~8
-// builds, so absolute figures are 2-3x pessimistic; ratios from one run):
-//   Simbody RK-Merson 1e-6, every 1 ms (the first plant): 5.2 evaluations per ms, 2.5-3.6x real time
-//     (plus a reinitialize() at every torque change and one more evaluation for the prediction);
-//   Simbody RK3, fixed 1 ms: 3 evaluations per ms + its reinitialize, 3.4-4.9x;
-//   own RK4, fixed 1 ms (default): 4 evaluations per ms, 0.8 projections, 5.2-6x (1.5-2.2x Merson);
-//   own Heun (RK2), fixed 1 ms: 2 evaluations + 1 projection per ms, 6.3-8.4x, but it fails the
+// builds, so absolute figures are 2-3x pessimistic; ratios from one run, 1 s simulated):
+//   Simbody RK-Merson 1e-6, every 1 ms (the first plant): 5.4 evaluations per ms at 50-55 us,
+//     3.3-3.7x real time (plus a reinitialize() at every torque change and one more evaluation for
+//     the prediction);
+//   Simbody RK3, fixed 1 ms: 3 evaluations per ms plus its reinitialize(), 2.5-4.9x;
+//   own Heun (RK2), fixed 1 ms: 2 evaluations + 1 projection per ms, 7.9x, but it fails the
 //     multirate test (4.3e-4 rad vs 1e-4 against every-step integration, 5 counts) and leaves the
 //     open-loop tracking at 5.6e-4 of its 1e-3 rad;
-//   own RK4, fixed 2 ms with 2 ms intervals: 7.6-10x, but it averages the drives' 1 ms torque
-//     steps over 2 ms, so it is an option (PlantOptions), not the default.
-// RK4 at 1 ms keeps every accuracy test at Merson's level: passive energy drift 5e-15 relative
-// over 10 s, loops 7e-15 rad; released from rest 1e-11 rad from the exact reference over 0.5 s;
-// open loop along eq. 36 2.0e-4 rad over 1 s; statics 2e-15; multirate vs every step 3.1e-5 rad.
-// The own integrators write the stage states into one State in place (no State copies, no
-// allocation per step), evaluate with system.realize(Stage::Acceleration), and project the loops
-// at each step's end with Simbody's projectQ/projectU only when they are off by more than the
-// constraint tolerance; the last stage's acceleration serves the plant's in-interval prediction,
-// so it costs no extra evaluation. The 30x real time the issue asks of the plant alone is not
-// reached: that needs a cheaper constrained evaluation than Simbody's general one (e.g. the tree
-// dynamics of Simbody with the loop closure's Schur complement, 4x4, formed once per evaluation
-// from an analytic G instead of calcGMInvGt), not fewer of them.
+//   own RK4, fixed 1 ms, Simbody's constrained realize(Acceleration) per stage: 4 evaluations per
+//     ms at 45-49 us, 5.1-5.6x;
+//   own RK4, fixed 1 ms, each stage Simbody's tree dynamics plus the loops' 4x4 Schur complement
+//     (rk4_tree_schur, the default): 4 evaluations per ms at 24-28 us, 8.8-9.1x with projection
+//     above 1e-11 rad, 10.5-12x above 1e-9 (PlantOptions' default: 0.14-0.4 projections per ms
+//     instead of 0.83), 2.7-2.9x the RK-Merson plant;
+//   rk4_tree_schur with 2 ms intervals: 17-18x, but it averages the drives' 1 ms torque steps over
+//     2 ms, so it is an option (PlantOptions::mechanics_interval, max_step), not the default.
+// Why the constrained evaluation is slow (callgrind): ~60 % of Simbody's realize(Acceleration) is
+// calcGMInvGt, which forms G M^-1 G^T column by column through the generic constraint operators
+// (multiplyByPVA, with a dynamic_cast and a cache lookup per constrained-body access); Debian's
+// Simbody is built without NDEBUG, so its debug bookkeeping runs too. The tree evaluation skips
+// all of it; the closures' G and bias (two ConstantAngle per loop, written out in
+// add_loop_accelerations) cost 4 multiplyByMInv and a 4x4 Cholesky. Topology and model stages are
+// realized once; stages write into one State in place (no State copies, no allocation of ours per
+// step); the last stage's acceleration serves the plant's in-interval prediction (no extra
+// evaluation); Simbody's own constraints still project the loops at each step's end (projectQ,
+// projectU, only when off by more than the constraint tolerance) and measure loop closure.
+// Accuracy of the default, all at the tests' tolerances with wide margins: passive energy drift
+// 5e-15 relative over 10 s, loops 7e-15 rad; released from rest 1e-11 rad from the exact
+// reference over 0.5 s; open loop along eq. 36 2.0e-4 rad over 1 s; statics 2e-15 relative;
+// multirate vs every step 3.1e-5 rad, 1 count. The issue's ~30x for the plant alone is not reached
+// on this loaded machine (10.5-12x measured, perhaps 25-35x unloaded); what is left per evaluation is
+// Simbody's generic realize(Position .. Acceleration) of the tree and its allocations.
 #include "sim/plant/mechanism.hpp"
 
 #include <algorithm>
@@ -175,8 +186,9 @@ struct Mechanism::Impl {
   Vector3d last_stage_theta_ddot = Vector3d::Zero();
   long steps = 0, evaluations = 0, projections = 0;
 
-  // rk4_tree_schur: the constraint-free copy of the state the stages are evaluated on, and the
-  // closures it does without: (platform axis s_i in the platform, distal_i, distal axis index).
+  // rk4_tree_schur: the copy of the state with the four closures disabled that the stages are
+  // evaluated on, the closures (to disable them there), scratch for multiplyByMInv, and the
+  // platform axes s_i in the platform frame.
   SimTK::State tree;
   std::array<SimTK::Constraint, 4> loops;
   SimTK::Vector mv_in, mv_out;

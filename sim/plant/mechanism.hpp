@@ -21,14 +21,10 @@
 // firmware/model over 0.5 s, holding torques equal to the model's gravity term to 1e-6. MuJoCo 2.2
 // (the sim/mujoco cross-check) is faster (~20x real time at a 10 kHz Euler step) but its soft loop
 // closure put accelerations off by up to 25 % and drifted 1.6e-4 rad in 0.5 s: no exact plant.
-// Simbody's price is speed: one constrained forward-dynamics evaluation (realize(Acceleration))
-// costs 30-50 us here (profile, callgrind: ~60 % of it is calcGMInvGt, which forms G M^-1 G^T
-// column by column through the generic constraint operators, with a dynamic_cast and a cache
-// lookup per constrained-body access, and the rest the tree passes; Debian's Simbody is also built
-// without NDEBUG, so its debug bookkeeping runs too). Nothing is re-realized above Stage::Position
-// per step and no State is copied per step. So the plant steps the mechanism once per 1 ms
-// interval (plant.hpp) and integrates it with the fewest evaluations that keep the tests' margins:
-// the fixed-step integrator of mechanism.cpp (the choice and its figures are there).
+// Simbody's price is speed: its constrained forward-dynamics evaluation costs 30-50 us here, so
+// the plant steps the mechanism once per 1 ms interval (plant.hpp) with a fixed-step RK4 whose
+// stages evaluate Simbody's tree dynamics and add the loops' constraint forces from a 4x4 Schur
+// complement (rk4_tree_schur); why, and the other integrators measured: mechanism.cpp.
 #pragma once
 
 #include <array>
@@ -60,7 +56,7 @@ enum class MechanismIntegrator {
 };
 
 struct MechanismOptions {
-  MechanismIntegrator integrator = MechanismIntegrator::rk4;
+  MechanismIntegrator integrator = MechanismIntegrator::rk4_tree_schur;
   // Longest fixed step (s) for the fixed-step integrators; step(dt) takes ceil(dt / max_step) steps.
   double max_step = 1e-3;
   // Relative accuracy of the Runge-Kutta-Merson integrator (Simbody's error norm). At 1e-6 the

@@ -10,7 +10,8 @@
 // Multirate coupling (why: speed, measured by bench_plant). A constrained Simbody evaluation costs
 // 30-50 us on this mechanism (mechanism.hpp); stepping the mechanism at every 0.1 ms exchange ran
 // at 0.3-0.4x real time (CPU time, shared machine), once per 1 ms at about 3x with RK-Merson and
-// 5-6x with the fixed-step RK4 now used (mechanism.cpp). The mechanism's own time scales are
+// 9-12x with the fixed-step RK4 on Simbody's tree dynamics now used (mechanism.cpp). The
+// mechanism's own time scales are
 // milliseconds and up (the winding's 0.27 ms is solved exactly at every step), so the mechanism
 // advances in intervals of mechanics_interval (default 1 ms, the SYNC period): one RK4 step per
 // interval (PlantOptions::integrator, max_step) with the loops projected, under the interval's mean motor

@@ -31,12 +31,12 @@ std::string json_array(const std::array<double, 3>& a) {
 }
 
 int run_lockstep(const hip::model::Parameters<double>& model, double mass_error, std::uint64_t seed,
-                 const std::string& out, bool plots, bool json) {
+                 const std::string& out, bool plots, bool json, double bandwidth, double cutoff_ratio) {
   using namespace hip::sim::runner;
   const auto plant = scale_masses(model, 1.0 + mass_error);
-  LockstepOptions ff = paper_options(model, plant, true);
+  LockstepOptions ff = paper_options(model, plant, true, bandwidth, cutoff_ratio);
   ff.seed = seed;
-  LockstepOptions pid = paper_options(model, plant, false);
+  LockstepOptions pid = paper_options(model, plant, false, bandwidth, cutoff_ratio);
   pid.seed = seed;
   // A stalled run still leaves its logs behind (they show what did not answer).
   auto run_logged = [&](LockstepRunner& runner, const std::string& name) {
@@ -71,13 +71,13 @@ int run_lockstep(const hip::model::Parameters<double>& model, double mass_error,
     std::printf(
         "{\"trajectory\": \"paper\", \"mass_error\": %.6g, \"seed\": %llu, \"rms_error_deg\": %.6g, "
         "\"max_error_deg\": %.6g, \"rms_error_deg_pid_only\": %.6g, \"max_error_deg_pid_only\": %.6g, "
-        "\"peak_torque_Nm\": %s, \"peak_link_torque_Nm\": %s, \"peak_command_Nm\": %s, "
+        "\"peak_torque_Nm\": %s, \"peak_link_torque_Nm\": %s, \"peak_command_Nm\": %s, \"peak_feedforward_Nm\": %s, "
         "\"paper_peak_torque_Nm\": 0.03015, \"bus_load_worst_pct\": %.4g, \"real_time_factor\": %.4g, "
         "\"deadline_misses\": %llu, \"simulated_s\": %.4f, \"main_samples\": %llu, \"faults\": %llu, "
         "\"faults_pid_only\": %llu}\n",
         mass_error, static_cast<unsigned long long>(seed), r.rms_error_deg, r.max_error_deg, p.rms_error_deg,
         p.max_error_deg, json_array(r.peak_torque_Nm).c_str(), json_array(r.peak_link_torque_Nm).c_str(),
-        json_array(r.peak_command_Nm).c_str(), r.bus_load_worst_pct, r.real_time_factor,
+        json_array(r.peak_command_Nm).c_str(), json_array(r.peak_feedforward_Nm).c_str(), r.bus_load_worst_pct, r.real_time_factor,
         static_cast<unsigned long long>(r.deadline_misses), r.simulated_s,
         static_cast<unsigned long long>(r.main_samples), static_cast<unsigned long long>(r.faults),
         static_cast<unsigned long long>(p.faults));
@@ -91,6 +91,9 @@ int run_lockstep(const hip::model::Parameters<double>& model, double mass_error,
       std::printf("  %-34s %12.2f %12.2f\n", fmt::format("peak link torque {} (N mm; paper 30.15)", i + 1).c_str(),
                   1e3 * r.peak_link_torque_Nm[static_cast<std::size_t>(i)],
                   1e3 * p.peak_link_torque_Nm[static_cast<std::size_t>(i)]);
+    for (int i = 0; i < 3; ++i)
+      std::printf("  %-34s %12.2f %12s\n", fmt::format("peak feedforward {} (N mm, motor)", i + 1).c_str(),
+                  1e3 * r.peak_feedforward_Nm[static_cast<std::size_t>(i)], "-");
     std::printf("  %-34s %12.1f %12.1f\n", "worst cyclic bus load (%)", r.bus_load_worst_pct, p.bus_load_worst_pct);
     std::printf("  %-34s %12llu %12llu\n", "missed TPDO deadlines", static_cast<unsigned long long>(r.deadline_misses),
                 static_cast<unsigned long long>(p.deadline_misses));
@@ -108,7 +111,7 @@ int main(int argc, char** argv) {
   CLI::App app{"hip-sim: the hip joint's drives and plant, in lockstep with the firmware or in real time"};
   bool lockstep = false, json = false, plots = false;
   std::string trajectory = "paper", params_file, out, bus;
-  double mass_error = 0, duration = 0;
+  double mass_error = 0, duration = 0, bandwidth = 0, cutoff_ratio = 0;
   std::uint64_t seed = 1;
   std::vector<int> nodes{1, 2, 3};
   app.add_flag("--lockstep", lockstep, "run the closed loop in lockstep (virtual time)");
@@ -117,6 +120,10 @@ int main(int argc, char** argv) {
   app.add_option("--params", params_file, "parameter file (TOML, config/default.toml)");
   app.add_option("--mass-error", mass_error, "lockstep: relative error of the plant's masses vs the model")
       ->check(CLI::Range(-0.9, 5.0));
+  app.add_option("--bandwidth", bandwidth, "lockstep: PID bandwidth in Hz (default: the control core's)")
+      ->check(CLI::PositiveNumber);
+  app.add_option("--derivative-cutoff", cutoff_ratio, "lockstep: derivative filter cutoff / bandwidth (default: the control core's)")
+      ->check(CLI::PositiveNumber);
   app.add_option("--seed", seed, "lockstep: seed (power-up times, encoder offsets)");
   app.add_option("--out", out, "directory for the telemetry CSV, the candump log and plots");
   app.add_flag("--plots", plots, "render PNG plots into --out");
@@ -147,7 +154,7 @@ int main(int argc, char** argv) {
     return 2;
   }
   try {
-    if (lockstep) return run_lockstep(params, mass_error, seed, out, plots, json);
+    if (lockstep) return run_lockstep(params, mass_error, seed, out, plots, json, bandwidth, cutoff_ratio);
     std::signal(SIGINT, on_signal);
     std::signal(SIGTERM, on_signal);
     hip::sim::runner::RealtimeOptions o;

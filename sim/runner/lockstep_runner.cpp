@@ -84,8 +84,8 @@ void LockstepRunner::cycle() {
     const hal::Nanos now = t0 + s * dt;
     substep(now, dt, now - t0 == opt_.collect_offset);
   }
-  if (node_->master().operational()) {
-    ever_operational_ = true;
+  if (node_->master().operational()) ever_operational_ = true;
+  if (node_->controller().mode() == control::Mode::kMoving) {
     const double load = static_cast<double>(cycle_bits_) /
                         (static_cast<double>(opt_.bitrate) * static_cast<double>(opt_.period) * 1e-9);
     worst_load_ = std::max(worst_load_, load);

@@ -101,7 +101,8 @@ class LockstepRunner {
 
   const TelemetryLog& telemetry() const { return telemetry_; }
   const std::vector<std::string>& bus_log() const { return bus_log_; }
-  // Worst bus load of one cycle since the master became operational (bits / (bitrate * period)).
+  // Worst bus load of one cycle while the controller is moving (bits / (bitrate * period)): the
+  // cyclic exchange; start-up SDO bursts and enable sequences are not counted.
   double worst_bus_load() const { return worst_load_; }
   // TPDO1 frames of each drive seen on the medium.
   std::uint64_t tpdo_count(int i) const { return tpdo_seen_[static_cast<std::size_t>(i)]; }

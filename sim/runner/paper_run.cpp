@@ -21,10 +21,16 @@ model::Parameters<double> scale_masses(model::Parameters<double> p, double facto
 }
 
 LockstepOptions paper_options(const model::Parameters<double>& model,
-                              const model::Parameters<double>& plant, bool feedforward) {
+                              const model::Parameters<double>& plant, bool feedforward,
+                              double bandwidth_hz, double cutoff_ratio) {
   LockstepOptions o;
   o.plant_parameters = plant;
-  o.controller = control::default_controller_config<double>(model);
+  o.controller = bandwidth_hz > 0 ? control::default_controller_config<double>(model, bandwidth_hz)
+                                  : control::default_controller_config<double>(model);
+  if (cutoff_ratio > 0) {
+    const double bw = bandwidth_hz > 0 ? bandwidth_hz : o.controller.gains[0].derivative_cutoff_hz / 5.0;
+    for (auto& g : o.controller.gains) g.derivative_cutoff_hz = cutoff_ratio * bw;
+  }
   o.controller.feedforward = feedforward;
   return o;
 }
@@ -53,6 +59,7 @@ PaperRunResult run_paper(LockstepRunner& runner) {
       r.peak_torque_Nm[i] = std::max(r.peak_torque_Nm[i], std::abs(row.taum[i]));
       r.peak_link_torque_Nm[i] = std::max(r.peak_link_torque_Nm[i], std::abs(row.taum[i]) * p.drive[i].gear_ratio);
       r.peak_command_Nm[i] = std::max(r.peak_command_Nm[i], std::abs(row.tau[i]));
+      r.peak_feedforward_Nm[i] = std::max(r.peak_feedforward_Nm[i], std::abs(row.tauff[i]));
     }
   }
   if (r.main_samples) r.rms_error_deg = std::sqrt(sum2 / static_cast<double>(r.main_samples));

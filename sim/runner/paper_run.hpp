@@ -20,6 +20,7 @@ struct PaperRunResult {
   std::array<double, 3> peak_torque_Nm{};       // motor shaft, k_t i (what the motors produced)
   std::array<double, 3> peak_link_torque_Nm{};  // the same times the gear ratio
   std::array<double, 3> peak_command_Nm{};      // motor shaft, commanded
+  std::array<double, 3> peak_feedforward_Nm{};  // motor shaft, the computed-torque part alone
   double bus_load_worst_pct = 0;
   std::uint64_t deadline_misses = 0;            // TPDOs missing at the collect deadline (all drives)
   double simulated_s = 0;
@@ -36,8 +37,11 @@ PaperRunResult run_paper(LockstepRunner& runner);
 
 // Lockstep options for a parameter set: the plant gets `plant`, the controller the default
 // configuration of `model` (firmware/control/default_config.hpp) with feedforward on or off.
+// bandwidth_hz > 0 / cutoff_ratio > 0 replace the default's PID bandwidth and derivative cutoff
+// (as a multiple of the bandwidth) for gain studies.
 LockstepOptions paper_options(const model::Parameters<double>& model,
-                              const model::Parameters<double>& plant, bool feedforward);
+                              const model::Parameters<double>& plant, bool feedforward,
+                              double bandwidth_hz = 0, double cutoff_ratio = 0);
 
 // Scales every body's mass and inertia (links, platform, payload) by `factor`.
 model::Parameters<double> scale_masses(model::Parameters<double> p, double factor);

@@ -65,6 +65,7 @@ RealtimeReport run_realtime(const RealtimeOptions& o, const std::atomic<bool>& s
   TelemetryLog telemetry;
   double lag_sum = 0;
   bool warned = false;
+  bool released = false;
   const std::uint64_t max_steps =
       o.duration_s > 0 ? static_cast<std::uint64_t>(o.duration_s * 1e9 / static_cast<double>(o.step)) : 0;
   hal::CanFrame f;
@@ -97,7 +98,12 @@ RealtimeReport run_realtime(const RealtimeOptions& o, const std::atomic<bool>& s
     std::array<MotorCommand, 3> cmd{};
     for (std::size_t i = 0; i < 3; ++i)
       if (drives[i]) cmd[i] = drives[i]->step(now, o.step, plant.feedback(static_cast<int>(i)));
-    plant.step(static_cast<double>(o.step) * 1e-9, cmd);
+    if (!released) {  // on the home lock until every emulated drive is enabled (lockstep_runner.hpp)
+      released = true;
+      for (const auto& d : drives)
+        released = released && (!d || d->state() == canopen::cia402::State::kOperationEnabled);
+    }
+    if (released) plant.step(static_cast<double>(o.step) * 1e-9, cmd);
     ++rep.steps;
     if (logging && k % 10 == 0) {
       TelemetryRow row;

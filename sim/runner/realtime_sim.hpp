@@ -5,7 +5,8 @@
 // arrived go to the drives, the drives step with the plant's feedback and the plant steps under
 // their current commands. It never waits on the bus (receive polls), and it reports when it falls
 // behind real time: steps that started later than `lag_tolerance` after their deadline (count and
-// worst lag), on stderr once when it first happens and in the summary.
+// worst lag), on stderr once when it first happens and in the summary. As in lockstep, the
+// mechanism rests on its home lock until all emulated drives are in operation enabled.
 #pragma once
 
 #include <atomic>

@@ -16,3 +16,28 @@ target_compile_definitions(test_host_protocol PRIVATE HIPCTL_PATH="$<TARGET_FILE
                            HIP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(test_host_protocol hipctl)
 gtest_discover_tests(test_host_protocol TEST_PREFIX "host_tools." DISCOVERY_TIMEOUT 60)
+
+# hipctl at the bench (two processes over the software bus, in a network namespace of their own
+# through the hal engineer's wrapper): sdo / config / dump against epos-sim; dump / record / plot
+# with a stand-in controller (frames from `hipctl can send`) and the controller commands' bad input.
+set(HIPCTL_NETNS ${PROJECT_SOURCE_DIR}/tests/hal/run_in_netns.sh)
+if(TARGET hipctl AND TARGET epos-sim)
+  add_test(NAME host_tools.hipctl_bench_sdo
+           COMMAND ${HIPCTL_NETNS} ${CMAKE_CURRENT_SOURCE_DIR}/test_hipctl_bench_sdo.sh
+                   $<TARGET_FILE:hipctl> $<TARGET_FILE:epos-sim>)
+  set_tests_properties(host_tools.hipctl_bench_sdo PROPERTIES TIMEOUT 120)
+endif()
+if(TARGET hipctl)
+  add_test(NAME host_tools.hipctl_bench_record
+           COMMAND ${HIPCTL_NETNS} ${CMAKE_CURRENT_SOURCE_DIR}/test_hipctl_bench_record.sh
+                   $<TARGET_FILE:hipctl> ${HIP_PYTHON})
+  set_tests_properties(host_tools.hipctl_bench_record PROPERTIES TIMEOUT 120 LABELS python)
+endif()
+# Against the controller firmware: status, the live monitor, estop / enable refused / reset round
+# trips; jog and move once the controller stays ready (skipped, exit 77, when it does not).
+if(TARGET hipctl AND TARGET epos-sim AND TARGET hip-firmware)
+  add_test(NAME host_tools.hipctl_bench_firmware
+           COMMAND ${HIPCTL_NETNS} ${CMAKE_CURRENT_SOURCE_DIR}/test_hipctl_bench_firmware.sh
+                   $<TARGET_FILE:hipctl> $<TARGET_FILE:hip-firmware> $<TARGET_FILE:epos-sim>)
+  set_tests_properties(host_tools.hipctl_bench_firmware PROPERTIES TIMEOUT 180 SKIP_RETURN_CODE 77)
+endif()

@@ -185,7 +185,7 @@ TEST(HipctlSize, TrajectoryFileErrorsNameLineAndColumn) {
   const std::string bad = write_temp("bad_traj.csv", "t,alpha,beta,gamma\n0,0,0,0\n0.5,0.1,x,0\n");
   auto r = run_command(kHipctl + " size --trajectory " + bad);
   EXPECT_EQ(r.exit_code, 2);
-  EXPECT_NE(r.err.find(bad + ":3:7: beta 'x' is not a number"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find(bad + ":3:9: beta 'x' is not a number"), std::string::npos) << r.err;
 
   const std::string back = write_temp("back_traj.csv", "0,0,0,0\n1,0.1,0,0\n0.5,0.2,0,0\n");
   r = run_command(kHipctl + " size --trajectory " + back);

@@ -4,6 +4,7 @@ add_executable(model_tests
   test_kinematics.cpp
   test_jacobian.cpp
   test_dynamics.cpp
+  test_dynamics_model.cpp
   test_params_toml.cpp
   test_sizing.cpp
   test_workspace.cpp)

@@ -16,6 +16,9 @@ extern "C" float hip_model_probe(const float* in, float* out) {
   const QSpaceDynamics<float> qs = qspace_dynamics(p, id.theta, q, qd);
   const Vec3<float> qa = q_accel(id.theta, q, id.thetadot, id.thetaddot);
   for (int i = 0; i < 3; ++i) out[i] = id.tau_motor(i) + fk.q(i) + a(i) + qs.G(i) + qa(i);
+  const DynamicsModel<float> dm = make_dynamics_model(p);
+  out[0] += motor_torques(dm, id.theta, q, id.thetadot, id.thetaddot)(0) +
+            inverse_dynamics(dm, q, qd, qdd).tau_link(1);
   return singularity_margin(q) + (within_limits(q) ? 1.0f : 0.0f) +
          kinetic_energy(p, id.theta, q, id.thetadot);
 }

@@ -7,6 +7,10 @@
 // dynamics (sim/mujoco/closed_loop_inverse_dynamics.hpp: tree state, mj_rne, projection), the
 // computation that gives the same torques; mj_inverse alone on the open tree is printed too.
 // States cycle through the paper's trajectory (eq. 36) with the off-centre test parameters.
+// "The model" in the ratio is the per-cycle path a controller uses: the fused
+// inverse_dynamics(DynamicsModel, q, qdot, qddot) (IK, J, motor rates and accelerations, link
+// and motor torques from one evaluation of the trigonometry; DynamicsModel built once from the
+// parameters); the separate calls (IK + J + motor_torques) are timed and printed as well.
 #include <cstdio>
 #include <map>
 #include <numbers>
@@ -17,6 +21,7 @@
 
 #include "firmware/model/body_motion.hpp"
 #include "firmware/model/dynamics.hpp"
+#include "firmware/model/dynamics_model.hpp"
 #include "firmware/model/jacobian.hpp"
 #include "firmware/model/kinematics.hpp"
 #include "sim/mujoco/closed_loop_inverse_dynamics.hpp"
@@ -121,6 +126,29 @@ void BM_ModelIkJacobianDynamics(benchmark::State& st) {
   }
 }
 
+// The fused per-cycle path: everything of the line above (and the motor rates and accelerations,
+// which the line above takes precomputed) from q, qdot, qddot.
+void BM_ModelFusedInverseDynamics(benchmark::State& st) {
+  const auto& s = samples();
+  const hip::model::DynamicsModel<double> d = hip::model::make_dynamics_model(params());
+  std::size_t k = 0;
+  for (auto _ : st) {
+    benchmark::DoNotOptimize(hip::model::inverse_dynamics(d, s[k].q, s[k].qdot, s[k].qddot));
+    k = (k + 1) % s.size();
+  }
+}
+
+// The bundled call with Parameters (builds the DynamicsModel on every call).
+void BM_ModelInverseDynamicsFromParameters(benchmark::State& st) {
+  const auto& s = samples();
+  const auto& p = params();
+  std::size_t k = 0;
+  for (auto _ : st) {
+    benchmark::DoNotOptimize(hip::model::inverse_dynamics(p, s[k].q, s[k].qdot, s[k].qddot));
+    k = (k + 1) % s.size();
+  }
+}
+
 // MuJoCo's closed-loop inverse dynamics: tree state from the loop, mj_rne, projection.
 void BM_MujocoClosedLoopRne(benchmark::State& st) {
   const auto& s = samples();
@@ -163,6 +191,8 @@ BENCHMARK(BM_ModelJacobians)->Unit(benchmark::kNanosecond);
 BENCHMARK(BM_ModelMotorTorques)->Unit(benchmark::kNanosecond);
 BENCHMARK(BM_ModelBodyMotions)->Unit(benchmark::kNanosecond);
 BENCHMARK(BM_ModelIkJacobianDynamics)->Unit(benchmark::kNanosecond);
+BENCHMARK(BM_ModelFusedInverseDynamics)->Unit(benchmark::kNanosecond);
+BENCHMARK(BM_ModelInverseDynamicsFromParameters)->Unit(benchmark::kNanosecond);
 BENCHMARK(BM_MujocoClosedLoopRne)->Unit(benchmark::kNanosecond);
 BENCHMARK(BM_MujocoClosedLoopInverse)->Unit(benchmark::kNanosecond);
 BENCHMARK(BM_MujocoInverseOnly)->Unit(benchmark::kNanosecond);
@@ -196,15 +226,18 @@ int main(int argc, char** argv) {
   if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
   RatioReporter reporter;
   benchmark::RunSpecifiedBenchmarks(&reporter);
-  const double model = reporter.ns("BM_ModelIkJacobianDynamics");
+  const double model = reporter.ns("BM_ModelFusedInverseDynamics");
+  const double separate = reporter.ns("BM_ModelIkJacobianDynamics");
   const double engine = reporter.ns("BM_MujocoClosedLoopRne");
   const double engine_inv = reporter.ns("BM_MujocoClosedLoopInverse");
   const double inverse_only = reporter.ns("BM_MujocoInverseOnly");
   if (model > 0.0 && engine > 0.0) {
     std::printf(
-        "model_ik_j_id_ns=%.1f engine_closed_loop_ns=%.1f engine_closed_loop_mj_inverse_ns=%.1f "
-        "mj_inverse_ns=%.1f ratio_engine_over_model=%.1f ratio_mj_inverse_over_model=%.1f\n",
-        model, engine, engine_inv, inverse_only, engine / model, inverse_only / model);
+        "model_fused_ik_j_id_ns=%.1f model_separate_ik_j_id_ns=%.1f engine_closed_loop_ns=%.1f "
+        "engine_closed_loop_mj_inverse_ns=%.1f mj_inverse_ns=%.1f ratio_engine_over_model=%.1f "
+        "ratio_engine_over_separate=%.1f ratio_mj_inverse_over_model=%.1f\n",
+        model, separate, engine, engine_inv, inverse_only, engine / model,
+        separate > 0.0 ? engine / separate : 0.0, inverse_only / model);
     std::printf("target (>= 20x the engine's closed-loop inverse dynamics, < 2000 ns): %s\n",
                 (engine / model >= 20.0 && model < 2000.0) ? "met" : "NOT met");
   }

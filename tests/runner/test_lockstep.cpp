@@ -3,6 +3,7 @@
 // did not answer, and the sign and unit conventions end to end on each axis: a positive motor
 // torque becomes a positive per-mille target in the RPDO on the bus, turns the platform's link
 // positive and the counts in that drive's TPDO up.
+#include <cstdio>
 #include <cstring>
 #include <string>
 
@@ -61,6 +62,7 @@ TEST(RunnerLockstep, WatchdogNamesTheDriveThatStoppedAnswering) {
     r.run(200);
     FAIL() << "the watchdog did not fire";
   } catch (const LockstepStall& e) {
+    std::printf("[watchdog] %s\n", e.what());
     EXPECT_NE(std::string(e.what()).find("drive 2 (node 2) sent no TPDO for 50 cycles"), std::string::npos)
         << e.what();
   }
@@ -78,6 +80,7 @@ TEST(RunnerLockstep, WatchdogNamesTheNodeStuckInConfiguration) {
     r.bring_up();
     FAIL() << "the watchdog did not fire";
   } catch (const LockstepStall& e) {
+    std::printf("[watchdog] %s\n", e.what());
     const std::string w = e.what();
     // Either the master gave up on node 3 (its SDO timed out), or the node stayed configuring.
     EXPECT_TRUE(w.find("node 3") != std::string::npos || w.find("stuck in configuration") != std::string::npos) << w;

@@ -1,0 +1,115 @@
+// host_tools/hipctl/host_client.cpp: see host_client.hpp.
+#include "host_tools/hipctl/host_client.hpp"
+
+#include <algorithm>
+#include <chrono>
+
+#include <fmt/core.h>
+
+#include "firmware/control/fault_codes.hpp"
+#include "hal/linux/monotonic_clock.hpp"
+#include "host_tools/hipctl/cli_error.hpp"
+
+namespace hip::tools {
+
+namespace host = app::host;
+
+std::string HostReplyInfo::text() const {
+  if (accepted()) return "accepted";
+  std::string s = fmt::format("refused: {}", host::refusal_name(result));
+  const unsigned fault = (detail >> 8) & 0xFF;
+  if (fault != 0 && fault < control::kFaultCodeCount) {
+    s += fmt::format(" (active fault: {})", control::fault_name(static_cast<control::FaultCode>(fault)));
+  }
+  return s;
+}
+
+std::string command_name(host::Command c) {
+  switch (c) {
+    case host::Command::kEnable: return "enable";
+    case host::Command::kDisable: return "disable";
+    case host::Command::kFaultReset: return "fault reset";
+    case host::Command::kEmergencyStop: return "emergency stop";
+    case host::Command::kHold: return "hold";
+    case host::Command::kRunTrajectory: return "run trajectory";
+  }
+  return "unknown command";
+}
+
+HostClient::HostClient(std::unique_ptr<hal::CanBus> bus, std::string spec, double timeout_s)
+    : bus_(std::move(bus)), spec_(std::move(spec)), timeout_s_(timeout_s),
+      // A seq that differs between runs, so a late reply to an earlier hipctl is not taken for ours.
+      seq_(static_cast<std::uint8_t>(std::chrono::steady_clock::now().time_since_epoch().count() >> 10)) {}
+
+void HostClient::send(hal::CanFrame frame) {
+  const hal::SendStatus s = bus_->send(frame);
+  if (s != hal::SendStatus::kOk) throw Failure(fmt::format("bus '{}': send failed", spec_));
+}
+
+HostReplyInfo HostClient::request(hal::CanFrame frame, std::string_view what) {
+  const host::Message* m = host::find_message(frame.id);
+  const host::Signal* seq_sig = m ? host::find_signal(*m, "seq") : nullptr;
+  const std::uint8_t seq = next_seq();
+  if (seq_sig) host::write_raw(frame, *seq_sig, seq);
+  send(frame);
+  const hal::Clock& clock = hal::monotonic_clock();
+  const hal::Nanos end = clock.now() + static_cast<hal::Nanos>(timeout_s_ * 1e9);
+  const host::Message& reply = *host::find_message(host::id::kReply);
+  while (true) {
+    const hal::Nanos now = clock.now();
+    if (now >= end) break;
+    hal::CanFrame f;
+    const hal::RecvResult r = bus_->receive(f, end);
+    if (r.status == hal::RecvStatus::kDown || r.status == hal::RecvStatus::kIoError) {
+      throw Failure(fmt::format("bus '{}': receive failed", spec_));
+    }
+    if (r.status != hal::RecvStatus::kFrame) continue;
+    status_.apply(f);
+    if (f.id != host::id::kReply || f.len != reply.length || f.extended) continue;
+    const auto cid = host::read_raw(f, *host::find_signal(reply, "command_id"));
+    const auto rseq = host::read_raw(f, *host::find_signal(reply, "seq"));
+    if (cid != frame.id || rseq != seq) continue;
+    HostReplyInfo out;
+    out.result = static_cast<host::RefusalReason>(host::read_raw(f, *host::find_signal(reply, "result")));
+    out.detail = host::read_raw(f, *host::find_signal(reply, "detail"));
+    return out;
+  }
+  throw Failure(fmt::format("{}: no answer from the controller on {} within {} s", what, spec_, timeout_s_));
+}
+
+HostReplyInfo HostClient::command(host::Command c, std::uint16_t arg) {
+  const host::Message& m = *host::find_message(host::id::kCommand);
+  hal::CanFrame f = host::make_frame(m);
+  host::write_raw(f, *host::find_signal(m, "command"), static_cast<std::uint32_t>(c));
+  host::write_raw(f, *host::find_signal(m, "arg"), arg);
+  return request(f, command_name(c));
+}
+
+bool HostClient::watch(double seconds, const std::function<bool(unsigned)>& on_status) {
+  const hal::Clock& clock = hal::monotonic_clock();
+  const hal::Nanos end = clock.now() + static_cast<hal::Nanos>(seconds * 1e9);
+  while (true) {
+    const hal::Nanos now = clock.now();
+    if (now >= end) return false;
+    hal::CanFrame f;
+    const hal::RecvResult r = bus_->receive(f, std::min(end, now + 50'000'000));
+    if (r.status == hal::RecvStatus::kDown || r.status == hal::RecvStatus::kIoError) {
+      throw Failure(fmt::format("bus '{}': receive failed", spec_));
+    }
+    if (r.status != hal::RecvStatus::kFrame) {
+      if (on_status && !on_status(0)) return true;
+      continue;
+    }
+    const unsigned bit = status_.apply(f);
+    if (bit && on_status && !on_status(bit)) return true;
+  }
+}
+
+const ControllerStatus& HostClient::fresh_status() {
+  status_.seen = 0;
+  const bool all = watch(timeout_s_, [this](unsigned) { return status_.seen != ControllerStatus::kAll; });
+  if (!all) throw Failure(fmt::format("status: no answer from the controller on {} within {} s", spec_, timeout_s_));
+  return status_;
+}
+
+}  // namespace hip::tools

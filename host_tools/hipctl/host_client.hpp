@@ -1,0 +1,58 @@
+// host_tools/hipctl/host_client.hpp: hipctl's side of the controller's host protocol
+// (firmware/app/host_protocol.hpp): send a command frame with a fresh seq and wait for the
+// ControllerReply with the same command id and seq; collect status frames. Every wait has a
+// deadline, so an unreachable controller gives "no answer from the controller on BUS within
+// 0.5 s" (Failure, exit 1), never a hang. A refusal comes back as a value; the commands decide
+// whether it is bad input (a pose out of the workspace: exit 2) or a failure (exit 1).
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <string>
+
+#include "firmware/app/host_protocol.hpp"
+#include "hal/can.hpp"
+#include "host_tools/hipctl/controller_status.hpp"
+
+namespace hip::tools {
+
+struct HostReplyInfo {
+  app::host::RefusalReason result = app::host::RefusalReason::kAccepted;
+  std::uint32_t detail = 0;
+  bool accepted() const { return result == app::host::RefusalReason::kAccepted; }
+  std::string text() const;  // "accepted" or "refused: <reason> (fault <name>)"
+};
+
+class HostClient {
+ public:
+  HostClient(std::unique_ptr<hal::CanBus> bus, std::string spec, double timeout_s = 0.5);
+
+  // Sends `frame` (its seq field set here) and waits for the reply. Throws Failure on timeout.
+  HostReplyInfo request(hal::CanFrame frame, std::string_view what);
+  HostReplyInfo command(app::host::Command c, std::uint16_t arg = 0);
+  // Sends without waiting (jog setpoints after the first).
+  void send(hal::CanFrame frame);
+
+  // Receives for up to `seconds`, folding status frames into status(); `on_status(bit)` after
+  // each status frame may return false to stop early. Returns true if stopped early.
+  bool watch(double seconds, const std::function<bool(unsigned)>& on_status);
+  // Waits until every status message has been seen once; Failure naming the bus on timeout.
+  const ControllerStatus& fresh_status();
+
+  ControllerStatus& status() { return status_; }
+  const std::string& spec() const { return spec_; }
+  double timeout() const { return timeout_s_; }
+  std::uint8_t next_seq() { return ++seq_; }
+
+ private:
+  std::unique_ptr<hal::CanBus> bus_;
+  std::string spec_;
+  double timeout_s_;
+  std::uint8_t seq_;
+  ControllerStatus status_;
+};
+
+std::string command_name(app::host::Command c);
+
+}  // namespace hip::tools

@@ -1,0 +1,107 @@
+// host_tools/hipctl/jog_command.cpp: `hipctl jog --motor N --velocity V --for S` and `hipctl jog
+// --axis alpha|beta|gamma --velocity V --for S`: streams HostJog setpoints at 50 Hz (the stream is
+// the controller's keepalive: its jog ramps to rest 0.2 s after the last frame,
+// firmware/control/trajectory_jog.hpp), then zero rates, then HostCommand hold so the controller
+// ends the jog cleanly instead of latching host_keepalive_lost. Prints where the joint started
+// and ended. The first setpoint is answered (it starts the jog); a refusal exits 1.
+#include <chrono>
+#include <cmath>
+#include <memory>
+#include <string>
+#include <thread>
+
+#include <fmt/core.h>
+
+#include "firmware/app/host_protocol.hpp"
+#include "host_tools/hipctl/bus_arg.hpp"
+#include "host_tools/hipctl/cli_error.hpp"
+#include "host_tools/hipctl/commands.hpp"
+#include "host_tools/hipctl/host_client.hpp"
+
+namespace hip::tools {
+
+namespace {
+
+namespace host = app::host;
+constexpr double kDeg = 180.0 / M_PI;
+constexpr double kStreamPeriod = 0.02;  // 50 Hz: ten frames per keepalive timeout
+
+hal::CanFrame jog_frame(bool axis, int index, double rate) {
+  const host::Message& m = *host::find_message(host::id::kJog);
+  hal::CanFrame f = host::make_frame(m);
+  host::write_raw(f, *host::find_signal(m, "frame"), axis ? 1u : 0u);
+  const char* names[3] = {"rate1", "rate2", "rate3"};
+  for (int i = 0; i < 3; ++i) host::write_physical(f, *host::find_signal(m, names[i]), i == index ? rate : 0.0);
+  return f;
+}
+
+void run_jog(const std::string& spec, int motor, const std::string& axis, double velocity, double for_s, double timeout) {
+  const bool by_axis = !axis.empty();
+  if (by_axis == (motor != 0)) throw BadInput("jog: give either --motor 1|2|3 or --axis alpha|beta|gamma");
+  int index = motor - 1;
+  if (by_axis) {
+    index = axis == "alpha" ? 0 : axis == "beta" ? 1 : axis == "gamma" ? 2 : -1;
+    if (index < 0) throw BadInput(fmt::format("--axis '{}': expected alpha, beta or gamma", axis));
+  } else if (motor < 1 || motor > 3) {
+    throw BadInput(fmt::format("--motor {}: expected 1, 2 or 3", motor));
+  }
+  const host::Signal& rs = *host::find_signal(*host::find_message(host::id::kJog), "rate1");
+  if (!(std::abs(velocity) <= rs.max)) throw BadInput(fmt::format("--velocity {}: outside {}..{} rad/s", velocity, rs.min, rs.max));
+  if (!(for_s > 0 && for_s <= 600)) throw BadInput(fmt::format("--for {}: expected 0 < S <= 600", for_s));
+
+  HostClient c(open_bus_or_throw(spec), spec, timeout);
+  const ControllerStatus before = c.fresh_status();
+  hal::CanFrame f = jog_frame(by_axis, index, velocity);
+  const host::Signal& seq = *host::find_signal(*host::find_message(host::id::kJog), "seq");
+  const HostReplyInfo r = c.request(f, "jog");
+  if (!r.accepted()) throw Failure(fmt::format("jog: {}", r.text()));
+  const auto t0 = std::chrono::steady_clock::now();
+  auto next = t0;
+  while (std::chrono::steady_clock::now() - t0 < std::chrono::duration<double>(for_s)) {
+    next += std::chrono::duration_cast<std::chrono::steady_clock::duration>(std::chrono::duration<double>(kStreamPeriod));
+    host::write_raw(f, seq, c.next_seq());
+    c.send(f);
+    const double left = std::chrono::duration<double>(next - std::chrono::steady_clock::now()).count();
+    if (left > 0) c.watch(left, nullptr);
+  }
+  hal::CanFrame stop = jog_frame(by_axis, index, 0.0);
+  for (int i = 0; i < 5; ++i) {
+    host::write_raw(stop, seq, c.next_seq());
+    c.send(stop);
+    c.watch(kStreamPeriod, nullptr);
+  }
+  const HostReplyInfo h = c.command(host::Command::kHold);
+  if (!h.accepted()) throw Failure(fmt::format("jog: hold at the end: {}", h.text()));
+  const ControllerStatus after = c.fresh_status();
+  const double a0 = by_axis ? before.q[index] : before.theta[index];
+  const double a1 = by_axis ? after.q[index] : after.theta[index];
+  fmt::print("jog {} {} at {:+.3f} rad/s for {:.2f} s: {:.3f} -> {:.3f} deg (moved {:+.3f} deg), mode {}\n",
+             by_axis ? "axis" : "motor", by_axis ? axis : std::to_string(motor), velocity, for_s, a0 * kDeg,
+             a1 * kDeg, (a1 - a0) * kDeg, after.mode_name());
+}
+
+}  // namespace
+
+void add_jog_command(CLI::App& app) {
+  struct Args {
+    std::string bus = kDefaultBus;
+    int motor = 0;
+    std::string axis;
+    double velocity = 0;
+    double for_s = 1.0;
+    double timeout = 0.5;
+  };
+  auto a = std::make_shared<Args>();
+  auto* cmd = app.add_subcommand("jog", "jog one motor or one platform axis at a rate for a time (HostJog stream)");
+  cmd->add_option("--bus", a->bus, kBusHelp)->capture_default_str();
+  cmd->add_option("--motor", a->motor, "motor 1, 2 or 3 (theta rate)");
+  cmd->add_option("--axis", a->axis, "platform axis alpha, beta or gamma (q rate)");
+  cmd->add_option("--velocity", a->velocity, "rad/s")->required();
+  cmd->add_option("--for", a->for_s, "seconds")->capture_default_str();
+  cmd->add_option("--timeout", a->timeout, "seconds to wait for the controller's reply")->capture_default_str();
+  cmd->footer("Exit codes: 0 ok, 1 refused or no answer from the controller, 2 bad input. "
+              "The interactive terminal UI is not implemented.");
+  cmd->callback([a] { run_jog(a->bus, a->motor, a->axis, a->velocity, a->for_s, a->timeout); });
+}
+
+}  // namespace hip::tools
