@@ -13,7 +13,7 @@ gtest_discover_tests(test_app TEST_PREFIX "app." DISCOVERY_TIMEOUT 60)
 
 # Its own binary: operator new is replaced to count allocations.
 add_executable(test_app_no_alloc test_no_allocation.cpp)
-target_link_libraries(test_app_no_alloc PRIVATE hip_app hip_epos hip_hal_virtual GTest::gtest_main)
+target_link_libraries(test_app_no_alloc PRIVATE hip_app hip_epos hip_hal_virtual hip_test_allocation_counter GTest::gtest_main)
 hip_target(test_app_no_alloc)
 gtest_discover_tests(test_app_no_alloc TEST_PREFIX "app." DISCOVERY_TIMEOUT 60)
 

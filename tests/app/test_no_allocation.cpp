@@ -5,6 +5,8 @@
 // emergency stop with its reset.
 #include <gtest/gtest.h>
 
+#include "tests/common/allocation_counter.hpp"
+
 #include <atomic>
 #include <cstdlib>
 #include <new>
@@ -12,20 +14,9 @@
 #include "tests/app/node_rig.hpp"
 
 namespace {
-std::atomic<bool> g_counting{false};
-std::atomic<std::uint64_t> g_allocations{0};
+std::atomic<bool>& g_counting = hip::test::allocation_counting;
+std::atomic<long>& g_allocations = hip::test::allocation_count;
 }  // namespace
-
-void* operator new(std::size_t n) {
-  if (g_counting.load(std::memory_order_relaxed)) g_allocations.fetch_add(1);
-  if (void* p = std::malloc(n ? n : 1)) return p;
-  throw std::bad_alloc();
-}
-void* operator new[](std::size_t n) { return operator new(n); }
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
 
 namespace hip::app::test {
 namespace {
@@ -63,7 +54,7 @@ TEST(AppNoAllocation, TenThousandCyclesWithoutHeap) {
   cycles(50);
   while (k < 10'000) cycles(1);
   rig.around_node = nullptr;
-  EXPECT_EQ(g_allocations.load(), 0u) << "allocations during " << k << " cycles";
+  EXPECT_EQ(g_allocations.load(), 0) << "allocations during " << k << " cycles";
   EXPECT_GE(rig.cycles(), 10'000u);
 }
 

@@ -15,7 +15,7 @@ gtest_discover_tests(test_control DISCOVERY_TIMEOUT 60)
 
 # Its own binary: it replaces the global operator new to count allocations during the steps.
 add_executable(test_control_alloc test_allocation.cpp)
-target_link_libraries(test_control_alloc PRIVATE hip_control GTest::gtest_main)
+target_link_libraries(test_control_alloc PRIVATE hip_control hip_test_allocation_counter GTest::gtest_main)
 target_include_directories(test_control_alloc PRIVATE ${PROJECT_SOURCE_DIR})
 hip_target(test_control_alloc)
 # GCC 12 flags malloc/free inside a replaced operator new/delete pair as mismatched: they match.

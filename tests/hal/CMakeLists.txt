@@ -70,5 +70,5 @@ set_tests_properties(hal.bench PROPERTIES LABELS "bench;python")
 
 add_executable(test_hal_no_alloc test_no_alloc.cpp)
 hip_target(test_hal_no_alloc)
-target_link_libraries(test_hal_no_alloc PRIVATE hip_hal_linux GTest::gtest_main)
+target_link_libraries(test_hal_no_alloc PRIVATE hip_hal_linux hip_test_allocation_counter GTest::gtest_main)
 gtest_discover_tests(test_hal_no_alloc DISCOVERY_TIMEOUT 60)

@@ -3,6 +3,8 @@
 // virtual bus send/receive with filters, bit-time model and faults; the python-can codec.
 #include <gtest/gtest.h>
 
+#include "tests/common/allocation_counter.hpp"
+
 #include <atomic>
 #include <cstdlib>
 #include <new>
@@ -11,17 +13,9 @@
 #include "hal/virtual/virtual_bus.hpp"
 
 namespace {
-std::atomic<long> g_allocations{0};
-std::atomic<bool> g_counting{false};
+std::atomic<bool>& g_counting = hip::test::allocation_counting;
+std::atomic<long>& g_allocations = hip::test::allocation_count;
 }  // namespace
-
-void* operator new(std::size_t n) {
-  if (g_counting) ++g_allocations;
-  if (void* p = std::malloc(n ? n : 1)) return p;
-  throw std::bad_alloc();
-}
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
 
 namespace hip::hal {
 namespace {
