@@ -24,9 +24,10 @@
 // the motor; rotor (+ coupling + gear input) inertia J_r adds J_r n thetaddot, viscous and
 // Coulomb friction b n thetadot + c sign(thetadot).
 // Per cycle: build a DynamicsModel once from the parameters (make_dynamics_model) and call
-// inverse_dynamics(model, q, qdot, qddot): one evaluation of the trigonometry for IK, J, the rates
-// and the torques, the dynamics in the body frames (dynamics_model.hpp). The Parameters overloads
-// give the same numbers (to rounding) and build the constants on every call.
+// inverse_dynamics(model, q, qdot, qddot) (inverse_dynamics.hpp): one evaluation of the
+// trigonometry for IK, J, the rates and the torques, the dynamics in the body frames
+// (dynamics_model.hpp). The Parameters overloads give the same numbers (to rounding) and build
+// the constants on every call.
 // Written by hand: no multibody library with closed loops fits the MCU, and this is ~100 lines.
 #pragma once
 
@@ -36,6 +37,7 @@
 
 #include "firmware/model/body_motion.hpp"
 #include "firmware/model/dynamics_model.hpp"
+#include "firmware/model/inverse_dynamics.hpp"
 #include "firmware/model/jacobian.hpp"
 #include "firmware/model/mass_properties.hpp"
 #include "firmware/model/parameters.hpp"
@@ -211,90 +213,6 @@ Vec3<S> forward_dynamics_with_rotors(const Parameters<S>& p, const Vec3<S>& thet
                                      const Vec3<S>& tau_link) {
   const Mat3<S> m = mass_matrix_with_rotors(p, theta, q);
   return m.llt().solve(Vec3<S>(tau_link - bias_torques(p, theta, q, thetadot)));
-}
-
-// Everything the computed-torque feedforward needs from one desired pose, evaluating the
-// trigonometry once: inverse kinematics, Jacobians, motor rates and accelerations, link and motor
-// torques. status is the inverse kinematics' (kSingular also when a margin is below
-// singular_threshold<S>(), where the rates are undefined).
-template <typename S>
-struct InverseDynamics {
-  KinStatus status = KinStatus::kOk;
-  Vec3<S> theta = Vec3<S>::Zero(), thetadot = Vec3<S>::Zero(), thetaddot = Vec3<S>::Zero();
-  Jacobians<S> jac{};
-  Vec3<S> tau_link = Vec3<S>::Zero();   // N m, dual to theta
-  Vec3<S> tau_motor = Vec3<S>::Zero();  // N m at the motor shafts
-};
-
-// The fused per-cycle evaluation: the sines and cosines of q once; theta_i by atan2 of S_i's
-// components in the plane normal to N_i (as inverse_kinematics), and P_i from the same components
-// normalized (cos theta_i = c / |(c, s)|, so no sin/cos of theta); then J, the rates and the
-// body-frame dynamics share these axes. Equal to the separate calls up to rounding.
-template <typename S>
-InverseDynamics<S> inverse_dynamics(const DynamicsModel<S>& d, const Vec3<S>& q,
-                                    const Vec3<S>& qdot, const Vec3<S>& qddot) {
-  using std::abs;
-  using std::atan2;
-  using std::sqrt;
-  InverseDynamics<S> out;
-  if (!all_finite(q)) {
-    out.status = KinStatus::kOutOfReach;
-    return out;
-  }
-  const EulerTrig<S> trig = euler_trig(q);
-  const Mat3<S> r = rotation(trig);
-  // S_1 = R e_y, S_2 = R e_z, S_3 = -R e_x; components as in inverse_kinematics.
-  const S c1 = r(1, 1), s1 = r(2, 1);
-  const S c2 = r(2, 2), s2 = r(0, 2);
-  const S c3 = r(0, 0), s3 = -r(1, 0);
-  out.theta = Vec3<S>(atan2(s1, c1), atan2(s2, c2), atan2(s3, c3));
-  const S h1 = sqrt(c1 * c1 + s1 * s1), h2 = sqrt(c2 * c2 + s2 * s2), h3 = sqrt(c3 * c3 + s3 * s3);
-  const S t = singular_threshold<S>();
-  if (h1 < t || h2 < t || h3 < t) {
-    out.status = KinStatus::kSingular;
-    return out;
-  }
-  Mat3<S> p_axes;  // columns P_i of eq. 1 at theta_i
-  p_axes << S(0), c2 / h2, -s3 / h3,  //
-      -s1 / h1, S(0), -c3 / h3,       //
-      c1 / h1, -s2 / h2, S(0);
-  const ConstraintGradients<S> g = constraint_gradients_from_trig(p_axes, trig);
-  // Jacobians as jacobians_from, with M^-1 (needed by the dynamics too) and det M from one
-  // cofactor expansion, and B^-1 = (M E)^-1 = E^-1 M^-1 with E^-1 in closed form.
-  Mat3<S> m_inv;
-  S det_m = S(0);
-  bool m_invertible = false;
-  g.m.computeInverseAndDetWithCheck(m_inv, det_m, m_invertible, S(0));
-  out.jac.A = g.a_diag.asDiagonal();
-  out.jac.B = g.b;
-  out.jac.a_margin = g.a_diag.cwiseAbs().minCoeff();
-  out.jac.b_margin = abs(det_m);
-  if (!(out.jac.a_margin >= t) || !(out.jac.b_margin >= t) || !(abs(trig.cb) >= t)) {
-    out.status = KinStatus::kSingular;
-    return out;
-  }
-  Mat3<S> e_inv;  // qdot = E^-1 omega (rotation.hpp's E solved by hand)
-  const S sec_b = S(1) / trig.cb;
-  e_inv << trig.sb * trig.ca * sec_b, trig.sb * trig.sa * sec_b, S(1),  //
-      -trig.sa, trig.ca, S(0),                                           //
-      trig.ca * sec_b, trig.sa * sec_b, S(0);
-  out.jac.J = -(e_inv * (m_inv * out.jac.A));
-  // Rates: A thetadot + M omega = 0 and A thetaddot + M omegadot + h = 0 (jacobian.hpp).
-  const Vec3<S> omega = g.e * qdot;
-  const Vec3<S> omegadot = g.e * qddot + angular_velocity_matrix_dot(trig, qdot) * qdot;
-  out.thetadot = -(g.m * omega).cwiseQuotient(g.a_diag);
-  const Vec3<S> h = constraint_accel_bias(g, out.thetadot, omega);
-  out.thetaddot = -(g.m * omegadot + h).cwiseQuotient(g.a_diag);
-  out.tau_link =
-      link_torques_given_platform(d, g, m_inv, out.thetadot, out.thetaddot, omega, omegadot);
-  out.tau_motor = motor_torques_for_drives(d.drive, out.tau_link, out.thetadot, out.thetaddot);
-  return out;
-}
-
-template <typename S>
-InverseDynamics<S> inverse_dynamics(const Parameters<S>& p, const Vec3<S>& q, const Vec3<S>& qdot,
-                                    const Vec3<S>& qddot) {
-  return inverse_dynamics(make_dynamics_model(p), q, qdot, qddot);
 }
 
 // The paper's q-space form: tau = J^T (H qddot + C qdot + G).

@@ -113,7 +113,7 @@ Vec3<S> mul3t(const Mat3<S>& m, const Vec3<S>& v) {
 
 // I w' + w x I w - (m c) x g': Euler's equation about O in the body frame.
 template <typename S>
-Vec3<S> body_frame_moment(const Mat3<S>& inertia, const Vec3<S>& mc, const Vec3<S>& w,
+[[gnu::always_inline]] inline Vec3<S> body_frame_moment(const Mat3<S>& inertia, const Vec3<S>& mc, const Vec3<S>& w,
                           const Vec3<S>& wdot, const Vec3<S>& g) {
   const Vec3<S> iw = mul3(inertia, w);
   const Vec3<S> iwd = mul3(inertia, wdot);
@@ -123,26 +123,45 @@ Vec3<S> body_frame_moment(const Mat3<S>& inertia, const Vec3<S>& mc, const Vec3<
                  iwd(2) + gyro(2) - grav(2));
 }
 
-// The body-frame sum given M^-1 and the platform's angular velocity and acceleration (base
-// frame), which the fused evaluation already has as E qdot and E qddot + Edot qdot.
+// One chain's axes and rates at the current state, as the body-frame sum uses them (on f = 0).
 template <typename S>
-Vec3<S> link_torques_given_platform(const DynamicsModel<S>& d, const ConstraintGradients<S>& g,
-                                    const Mat3<S>& m_inv, const Vec3<S>& thetadot,
-                                    const Vec3<S>& thetaddot, const Vec3<S>& omega_p,
-                                    const Vec3<S>& omegadot_p) {
+struct ChainState {
+  Vec3<S> p, s;      // P_i, S_i, base frame
+  Vec3<S> np;        // N_i x P_i = dP_i/dtheta_i, the third axis of the proximal link's frame
+  Vec3<S> m;         // S_i x P_i, row i of M; the distal link's third axis is P_i x S_i = -m
+  S a;               // A_ii = (N_i x P_i) . S_i
+  S sn;              // S_i . N_i
+  S thetadot, thetaddot;
+  S phidot;          // P_i . omega_p: the distal link's spin about P_i relative to the proximal
+};
+
+template <typename S>
+using ChainStates = std::array<ChainState<S>, 3>;
+
+// The body-frame sum given the chains, R(q), M^-1 and the platform's angular velocity and
+// acceleration (base frame), which the fused evaluation already has as E qdot and
+// E qddot + Edot qdot.
+template <typename S>
+Vec3<S> link_torques_on_loop(const DynamicsModel<S>& d, const ChainStates<S>& c, const Mat3<S>& r,
+                             const Mat3<S>& m_inv, const Vec3<S>& omega_p,
+                             const Vec3<S>& omegadot_p) {
   // Platform and payload, frame R(q).
-  const Vec3<S> mp = body_frame_moment<S>(d.platform_inertia, d.platform_mc, mul3t(g.r, omega_p),
-                                          mul3t(g.r, omegadot_p), mul3t(g.r, d.gravity));
-  Vec3<S> platform_side = mul3(g.r, mp);
+  const Vec3<S> gp = mul3t(r, d.gravity);
+  const Vec3<S> mp = body_frame_moment<S>(d.platform_inertia, d.platform_mc, mul3t(r, omega_p),
+                                          mul3t(r, omegadot_p), gp);
+  Vec3<S> platform_side = mul3(r, mp);
+  // S_i . g = s_i . (R^T g) with s_1 = e_y, s_2 = e_z, s_3 = -e_x (eq. 5).
+  const S s_dot_g[3] = {gp(1), gp(2), -gp(0)};
   Vec3<S> tau;
   for (int i = 0; i < 3; ++i) {
     const std::size_t k = static_cast<std::size_t>(i);
-    const Vec3<S> n = g.n.col(i), p = g.p.col(i), s = g.s.col(i);
-    const Vec3<S> np = cross3(n, p);
+    const ChainState<S>& ch = c[k];
+    const Vec3<S>& p = ch.p;
+    const Vec3<S>& np = ch.np;
     // Proximal link, frame [N, P, N x P]: only the first component of its moment reaches tau_i.
     const Vec3<S>& mc = d.proximal_mc[k];
     const S gy = dot3(p, d.gravity), gz = dot3(np, d.gravity);
-    tau(i) = d.proximal_ixx[k] * thetaddot(i) - (mc(1) * gz - mc(2) * gy);
+    tau(i) = d.proximal_ixx[k] * ch.thetaddot - (mc(1) * gz - mc(2) * gy);
 
     // Distal link, frame [P, S, U = P x S]. On f = 0 (P.S = 0, P.N = 0, |P| = 1, and
     // U.N = S.(N x P) = A_ii, U.(N x P) = -S.N) its angular velocity and acceleration in its own
@@ -150,13 +169,11 @@ Vec3<S> link_torques_given_platform(const DynamicsModel<S>& d, const ConstraintG
     // w' = (P.omegadot_d, thetaddot_i S.N + thetadot_i phidot A_ii,
     //       thetaddot_i A_ii - thetadot_i phidot S.N), with phidot = P.omega_p; and of its moment
     // R_d m, N . R_d m = S.N m_1 + A_ii m_2 reaches tau_i and P (P . R_d m) = P m_0 the platform.
-    const S td = thetadot(i), tdd = thetaddot(i), a = g.a_diag(i);
-    const S sn = dot3(s, n);
-    const S phidot = dot3(p, omega_p);
+    const S td = ch.thetadot, tdd = ch.thetaddot, a = ch.a, sn = ch.sn, phidot = ch.phidot;
     const S pdd = td * dot3(np, omega_p) + dot3(p, omegadot_p);
     const Vec3<S> w(phidot, td * sn, td * a);
     const Vec3<S> wd(pdd, tdd * sn + td * phidot * a, tdd * a - td * phidot * sn);
-    const Vec3<S> gb(gy, dot3(s, d.gravity), dot3(cross3(p, s), d.gravity));
+    const Vec3<S> gb(gy, s_dot_g[k], -dot3(ch.m, d.gravity));
     const Vec3<S> mb = body_frame_moment<S>(d.distal_inertia[k], d.distal_mc[k], w, wd, gb);
     tau(i) += sn * mb(1) + a * mb(2);
     platform_side(0) += p(0) * mb(0);
@@ -165,8 +182,28 @@ Vec3<S> link_torques_given_platform(const DynamicsModel<S>& d, const ConstraintG
   }
   // W_p^T x = -A M^-T x.
   const Vec3<S> y = mul3t(m_inv, platform_side);
-  return Vec3<S>(tau(0) - g.a_diag(0) * y(0), tau(1) - g.a_diag(1) * y(1),
-                 tau(2) - g.a_diag(2) * y(2));
+  return Vec3<S>(tau(0) - c[0].a * y(0), tau(1) - c[1].a * y(1), tau(2) - c[2].a * y(2));
+}
+
+// The chains as link_torques_on_loop takes them, from evaluated constraint gradients.
+template <typename S>
+ChainStates<S> chain_states_from(const ConstraintGradients<S>& g, const Vec3<S>& thetadot,
+                                 const Vec3<S>& thetaddot, const Vec3<S>& omega_p) {
+  ChainStates<S> c;
+  for (int i = 0; i < 3; ++i) {
+    ChainState<S>& ch = c[static_cast<std::size_t>(i)];
+    const Vec3<S> n = g.n.col(i);
+    ch.p = g.p.col(i);
+    ch.s = g.s.col(i);
+    ch.np = cross3(n, ch.p);
+    ch.m = g.m.row(i).transpose();
+    ch.a = g.a_diag(i);
+    ch.sn = dot3(ch.s, n);
+    ch.thetadot = thetadot(i);
+    ch.thetaddot = thetaddot(i);
+    ch.phidot = dot3(ch.p, omega_p);
+  }
+  return c;
 }
 
 // Rigid-body torque dual to theta (link side), from gradients g evaluated at (theta, q) on f = 0.
@@ -177,7 +214,8 @@ Vec3<S> link_torques_from(const DynamicsModel<S>& d, const ConstraintGradients<S
   const Vec3<S> omega_p = -(m_inv * g.a_diag.cwiseProduct(thetadot));
   const Vec3<S> h = constraint_accel_bias(g, thetadot, omega_p);
   const Vec3<S> omegadot_p = -(m_inv * (g.a_diag.cwiseProduct(thetaddot) + h));
-  return link_torques_given_platform(d, g, m_inv, thetadot, thetaddot, omega_p, omegadot_p);
+  return link_torques_on_loop(d, chain_states_from(g, thetadot, thetaddot, omega_p), g.r, m_inv,
+                              omega_p, omegadot_p);
 }
 
 // Motor shaft torque (motor side, N m) that delivers tau_link at the link, per drive: see

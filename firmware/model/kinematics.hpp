@@ -13,7 +13,8 @@
 // Inverse kinematics: f_i = 0 says P_i is perpendicular to both N_i and S_i, so P_i =
 // +-(N_i x S_i)/|N_i x S_i|; the branch continuous with theta = 0 at q = 0 is
 //   theta_1 = atan2(S1z, S1y), theta_2 = atan2(S2x, S2z), theta_3 = atan2(S3y, -S3x),
-// and with S_3 = (-ca cb, -sa cb, sb) the last one is theta_3 = -alpha exactly (for cos beta > 0).
+// and with S_3 = (-ca cb, -sa cb, sb) the last one is theta_3 = -alpha exactly (for cos beta > 0),
+// which is how home_branch_theta computes it.
 // The inverse kinematics is singular (a type-1 singularity, A_ii = 0) where S_i is parallel to
 // N_i: theta_i is then undetermined.
 // Forward kinematics has up to eight assembly modes; Newton from a guess (normally the previous
@@ -33,6 +34,7 @@
 
 #include "firmware/model/parameters.hpp"
 #include "firmware/model/rotation.hpp"
+#include "firmware/model/trig.hpp"
 
 namespace hip::model {
 
@@ -129,10 +131,28 @@ struct IkResult {
   Vec3<S> theta = Vec3<S>::Zero();
 };
 
+// x - x is 0 for a finite x and NaN for an infinite or NaN one, and NaN propagates through the
+// sum: one comparison instead of three classifications (this is on every cycle's path).
 template <typename S>
 bool all_finite(const Vec3<S>& v) {
-  using std::isfinite;
-  return isfinite(v(0)) && isfinite(v(1)) && isfinite(v(2));
+  const S z = (v(0) - v(0)) + (v(1) - v(1)) + (v(2) - v(2));
+  return z == z;
+}
+
+// theta on the home branch from R(q): theta_1, theta_2 by atan2 of S_i's components in the
+// plane normal to N_i, and theta_3 = -alpha exactly: S_3 = -R e_x = (-ca cb, -sa cb, sb) gives
+// atan2(-sa cb, ca cb), which is -alpha wherever cos(beta) > 0 and alpha lies in [-pi, pi]
+// (atan2's range); only outside that (never in the workspace) is atan2 called for it. One
+// function for inverse_kinematics and the fused inverse_dynamics, so both give the same bits.
+// atan2_fast (trig.hpp) is <cmath>'s atan2 to about an ulp, at a fraction of its cost.
+template <typename S>
+Vec3<S> home_branch_theta(const Mat3<S>& r, S alpha, S cos_beta) {
+  using std::abs;
+  // S_1 = R e_y: (c, s) = (S1y, S1z); S_2 = R e_z: (S2z, S2x); S_3 = -R e_x: (-S3x, S3y).
+  const S theta3 = (cos_beta > S(0) && abs(alpha) <= std::numbers::pi_v<S>)
+                       ? -alpha
+                       : atan2_fast(-r(1, 0), r(0, 0));
+  return Vec3<S>(atan2_fast(r(2, 1), r(1, 1)), atan2_fast(r(0, 2), r(2, 2)), theta3);
 }
 
 // Closed-form inverse kinematics on the home branch. kOutOfReach for a non-finite pose,
@@ -140,19 +160,20 @@ bool all_finite(const Vec3<S>& v) {
 // value atan2 gives, but it is not determined by q.
 template <typename S>
 IkResult<S> inverse_kinematics(const Vec3<S>& q) {
-  using std::atan2;
   using std::hypot;
   IkResult<S> r;
   if (!all_finite(q)) {
     r.status = KinStatus::kOutOfReach;
     return r;
   }
-  const Mat3<S> s = platform_axes(q);
+  const EulerTrig<S> trig = euler_trig(q);
+  const Mat3<S> rot = rotation(trig);
+  const Mat3<S> s = platform_axes_from_rotation(rot);
+  r.theta = home_branch_theta(rot, q(0), trig.cb);
   // Components of S_i in the plane perpendicular to N_i, as (cos, sin) of theta_i.
   const S c1 = s(1, 0), s1 = s(2, 0);
   const S c2 = s(2, 1), s2 = s(0, 1);
   const S c3 = -s(0, 2), s3 = s(1, 2);
-  r.theta = Vec3<S>(atan2(s1, c1), atan2(s2, c2), atan2(s3, c3));
   const S t = singular_threshold<S>();
   if (hypot(c1, s1) < t || hypot(c2, s2) < t || hypot(c3, s3) < t) {
     r.status = KinStatus::kSingular;

@@ -15,6 +15,7 @@
 #include <Eigen/LU>
 
 #include "firmware/model/parameters.hpp"
+#include "firmware/model/trig.hpp"
 
 namespace hip::model {
 
@@ -25,17 +26,17 @@ struct EulerTrig {
   S ca = S(1), sa = S(0), cb = S(1), sb = S(0), cg = S(1), sg = S(0);
 };
 
+// sin_cos (trig.hpp): <cmath>'s values to about an ulp, at a fraction of their cost.
 template <typename S>
 EulerTrig<S> euler_trig(const Vec3<S>& q) {
-  using std::cos;
-  using std::sin;
+  const SinCos<S> a = sin_cos(q(0)), b = sin_cos(q(1)), g = sin_cos(q(2));
   EulerTrig<S> t;
-  t.ca = cos(q(0));
-  t.sa = sin(q(0));
-  t.cb = cos(q(1));
-  t.sb = sin(q(1));
-  t.cg = cos(q(2));
-  t.sg = sin(q(2));
+  t.ca = a.c;
+  t.sa = a.s;
+  t.cb = b.c;
+  t.sb = b.s;
+  t.cg = g.c;
+  t.sg = g.s;
   return t;
 }
 

@@ -7,6 +7,7 @@ add_executable(model_tests
   test_dynamics_model.cpp
   test_params_toml.cpp
   test_sizing.cpp
+  test_trig.cpp
   test_workspace.cpp)
 hip_target(model_tests)
 target_link_libraries(model_tests PRIVATE hip_model hip_model_toml GTest::gtest_main)

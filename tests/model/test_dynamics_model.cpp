@@ -73,6 +73,32 @@ TEST(DynamicsModel, FusedInverseDynamicsEqualsTheSeparateCalls) {
   }
 }
 
+// The closed forms of inverse_dynamics.hpp off the workspace too: cos(beta) < 0 (P_3 and m_3 change
+// sign, theta_3 from atan2) and |alpha| > pi (theta_3 wrapped by atan2, not -alpha).
+TEST(DynamicsModel, FusedInverseDynamicsEqualsTheSeparateCallsOffTheHomeChart) {
+  const Parameters<double> p = rich_parameters();
+  const DynamicsModel<double> d = make_dynamics_model(p);
+  const Vec3<double> qdot(0.7, -0.4, 0.9), qddot(-1.1, 0.6, 2.0);
+  for (const Vec3<double>& q : {Vec3<double>(0.3, 2.6, 0.2), Vec3<double>(-0.4, -2.5, 0.3),
+                                Vec3<double>(3.5, 0.2, -0.3), Vec3<double>(-3.4, 0.3, 0.25)}) {
+    const InverseDynamics<double> id = inverse_dynamics(d, q, qdot, qddot);
+    ASSERT_EQ(id.status, KinStatus::kOk) << q.transpose();
+    const IkResult<double> ik = inverse_kinematics(q);
+    EXPECT_EQ(id.theta, ik.theta);
+    EXPECT_LT(std::abs(std::remainder(ik.theta(2) + q(0), std::numbers::pi)), 1e-12);
+    const Vec3<double> td = theta_rate(ik.theta, q, qdot);
+    const Vec3<double> tdd = theta_accel(ik.theta, q, qdot, qddot);
+    const Jacobians<double> jac = jacobians(ik.theta, q);
+    EXPECT_LT((id.thetadot - td).norm(), 1e-13 * (1.0 + td.norm())) << q.transpose();
+    EXPECT_LT((id.thetaddot - tdd).norm(), 1e-12 * (1.0 + tdd.norm())) << q.transpose();
+    EXPECT_LT((id.jac.J - jac.J).norm(), 1e-13 * jac.J.norm()) << q.transpose();
+    EXPECT_LT((id.jac.A - jac.A).norm(), 1e-14) << q.transpose();
+    EXPECT_LT((id.jac.B - jac.B).norm(), 1e-14) << q.transpose();
+    const Vec3<double> tau_link = link_torques(p, ik.theta, q, td, tdd);
+    EXPECT_LT((id.tau_link - tau_link).norm(), 1e-12 * tau_link.norm()) << q.transpose();
+  }
+}
+
 TEST(DynamicsModel, FusedInverseDynamicsReportsSingularAndNonFinitePoses) {
   const DynamicsModel<double> d = make_dynamics_model(rich_parameters());
   const Vec3<double> z = Vec3<double>::Zero();
