@@ -22,9 +22,10 @@
 // (the sim/mujoco cross-check) is faster (~20x real time at a 10 kHz Euler step) but its soft loop
 // closure put accelerations off by up to 25 % and drifted 1.6e-4 rad in 0.5 s: no exact plant.
 // Simbody's price is speed: its constrained forward-dynamics evaluation costs 30-50 us here, so
-// the plant steps the mechanism once per 1 ms interval (plant.hpp) with a fixed-step RK4 whose
-// stages evaluate Simbody's tree dynamics and add the loops' constraint forces from a 4x4 Schur
-// complement (rk4_tree_schur); why, and the other integrators measured: mechanism.cpp.
+// the plant steps the mechanism once per 1 ms interval (plant.hpp) with a fixed-step RK4 in its
+// Runge-Kutta-Nystrom form whose evaluations use Simbody's tree kinematics, inverse dynamics and
+// M v products in the three motor coordinates (rkn4_reduced, 2.5x the previous rk4_tree_schur;
+// why, and the other integrators measured: mechanism.cpp).
 #pragma once
 
 #include <array>
@@ -53,10 +54,17 @@ enum class MechanismIntegrator {
   heun,    // Heun's second-order Runge-Kutta, likewise (2 evaluations per step)
   merson,  // Simbody's error-controlled Runge-Kutta-Merson at `accuracy` (the first plant's integrator)
   simbody_rk3_fixed,  // Simbody's RungeKutta3Integrator with a fixed step of max_step
+  // The Runge-Kutta-Nystrom form of RK4 (q'' = f(q, q'), fourth order, 4 evaluations, the middle
+  // two at the same positions) with each evaluation in the three motor coordinates on the tree
+  // (no Simbody constraint and no Simbody force evaluation in the stages): Simbody realizes the
+  // tree's kinematics (Stage::Velocity) and gives its inverse dynamics and M times vectors; the
+  // closures' G and bias (as rk4_tree_schur) give the passive rates; the passive joints alone are
+  // moved back onto the loops when off (mechanism.cpp). The default: why and figures there.
+  rkn4_reduced,
 };
 
 struct MechanismOptions {
-  MechanismIntegrator integrator = MechanismIntegrator::rk4_tree_schur;
+  MechanismIntegrator integrator = MechanismIntegrator::rkn4_reduced;
   // Longest fixed step (s) for the fixed-step integrators; step(dt) takes ceil(dt / max_step) steps.
   double max_step = 1e-3;
   // Relative accuracy of the Runge-Kutta-Merson integrator (Simbody's error norm). At 1e-6 the

@@ -9,8 +9,9 @@
 //
 // Multirate coupling (why: speed, measured by bench_plant). A constrained Simbody evaluation costs
 // 30-50 us on this mechanism (mechanism.hpp); stepping the mechanism at every 0.1 ms exchange ran
-// at 0.3-0.4x real time (CPU time, shared machine), once per 1 ms at about 3x with RK-Merson and
-// 9-12x with the fixed-step RK4 on Simbody's tree dynamics now used (mechanism.cpp). The
+// at 0.3-0.4x real time (CPU time, shared machine), once per 1 ms at about 3x with RK-Merson,
+// 9-12x with a fixed-step RK4 on Simbody's tree dynamics, and 19-22x (loaded machine) with the
+// Nystrom-form RK4 on Simbody's tree operators in the motor coordinates now used (mechanism.cpp). The
 // mechanism's own time scales are
 // milliseconds and up (the winding's 0.27 ms is solved exactly at every step), so the mechanism
 // advances in intervals of mechanics_interval (default 1 ms, the SYNC period): one RK4 step per
@@ -61,7 +62,7 @@ struct PlantOptions {
   double mechanics_interval = 1e-3;     // s, see above; <= dt: every exchange step
   // How the mechanism integrates each interval, and its longest fixed step (mechanism.hpp; the
   // choice and its measured figures: mechanism.cpp).
-  MechanismIntegrator integrator = MechanismIntegrator::rk4_tree_schur;
+  MechanismIntegrator integrator = MechanismIntegrator::rkn4_reduced;
   double max_step = 1e-3;               // s
 };
 

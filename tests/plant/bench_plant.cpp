@@ -3,12 +3,14 @@
 // (a new demand at each 1 ms SYNC), side by side for the mechanism integrators and intervals of
 // sim/plant/mechanism.hpp; the default's figure is printed last. Also the cost of one constrained
 // Simbody evaluation (CPU us) and how many an interval takes. Never fails on timing.
-//   bench_plant [simulated seconds, default 1]
+//   bench_plant [simulated seconds, default 1] [default]   ("default": only the default variant,
+//   e.g. under valgrind --tool=callgrind to count instructions per simulated ms)
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <ctime>
+#include <string_view>
 
 #include "firmware/model/default_parameters.hpp"
 #include "sim/plant/plant.hpp"
@@ -78,7 +80,8 @@ int main(int argc, char** argv) {
     return 2;
   }
   const Variant variants[] = {
-      {"rk4 tree + Schur, every 1 ms (default)", MechanismIntegrator::rk4_tree_schur, 1e-3, 1e-3, 1.0},
+      {"rkn4 reduced on the tree, every 1 ms (default)", MechanismIntegrator::rkn4_reduced, 1e-3, 1e-3, 1.0},
+      {"rk4 tree + Schur, every 1 ms (before)", MechanismIntegrator::rk4_tree_schur, 1e-3, 1e-3, 1.0},
       {"rk4 constrained, every 1 ms", MechanismIntegrator::rk4, 1e-3, 1e-3, 1.0},
       {"heun, mechanics every 1 ms", MechanismIntegrator::heun, 1e-3, 1e-3, 1.0},
       {"rk4 tree + Schur, projection above 1e-11", MechanismIntegrator::rk4_tree_schur, 1e-3, 1e-3, 1.0, 1e-11},
@@ -89,9 +92,13 @@ int main(int argc, char** argv) {
   };
   std::printf("plant alone (leg payload, 12:1 gears, dt 0.1 ms, current demands stepped at 1 ms), %.2f s:\n",
               seconds);
+  if (argc > 2 && std::string_view(argv[2]) == "default") {
+    measure(variants[0], seconds);
+    return 0;
+  }
   double rtf[std::size(variants)];
   for (std::size_t i = 0; i < std::size(variants); ++i) rtf[i] = measure(variants[i], seconds);
   std::printf("default (%s): real-time factor %.2f (cpu), %.2fx the RK-Merson plant it replaced\n",
-              variants[0].name, rtf[0], rtf[0] / rtf[6]);
+              variants[0].name, rtf[0], rtf[0] / rtf[7]);
   return 0;
 }
