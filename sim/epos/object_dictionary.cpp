@@ -2,6 +2,8 @@
 // emulated object dictionary (CiA 301 7.4, abort codes 7.2.4.3.17). The table is in od_table.cpp.
 #include "sim/epos/object_dictionary.hpp"
 
+#include <stdexcept>
+
 #include <algorithm>
 
 namespace hip::sim::epos {
@@ -42,7 +44,21 @@ ObjectDictionary::ObjectDictionary(canopen::NodeId node) : ObjectDictionary(node
 
 ObjectDictionary::ObjectDictionary(canopen::NodeId node, std::span<const Entry> table)
     : node_(node), entries_(table), values_(entries_.size(), 0) {
+  build_index();
   reset_all();
+}
+
+void ObjectDictionary::build_index() {
+  // Linear probing needs a free slot to end a miss; keep the load factor at most 1/2.
+  if (entries_.size() > kSlots / 2) throw std::length_error("object dictionary: table too large for its index");
+  for (std::size_t i = 0; i < entries_.size(); ++i) {
+    const std::uint32_t key = (std::uint32_t{entries_[i].index} << 8) | entries_[i].sub;
+    std::size_t h = hash(key);
+    while (slot_key_[h] != 0 && slot_key_[h] != key + 1) h = (h + 1) & (kSlots - 1);
+    if (slot_key_[h] != 0) continue;  // a duplicate address: the first row wins (as the search did)
+    slot_key_[h] = key + 1;
+    slot_row_[h] = static_cast<std::int16_t>(i);
+  }
 }
 
 std::int64_t ObjectDictionary::default_of(const Entry& e) const noexcept {
@@ -61,29 +77,10 @@ void ObjectDictionary::reset_communication() noexcept {
   }
 }
 
-int ObjectDictionary::row(std::uint16_t index, std::uint8_t sub) const noexcept {
-  const auto key = [](const Entry& e) { return (std::uint32_t{e.index} << 8) | e.sub; };
-  const std::uint32_t want = (std::uint32_t{index} << 8) | sub;
-  const auto it = std::lower_bound(entries_.begin(), entries_.end(), want,
-                                   [&](const Entry& e, std::uint32_t w) { return key(e) < w; });
-  if (it == entries_.end() || key(*it) != want) return -1;
-  return static_cast<int>(it - entries_.begin());
-}
-
 bool ObjectDictionary::has_index(std::uint16_t index) const noexcept {
   const auto it = std::lower_bound(entries_.begin(), entries_.end(), index,
                                    [](const Entry& e, std::uint16_t i) { return e.index < i; });
   return it != entries_.end() && it->index == index;
-}
-
-std::int64_t ObjectDictionary::get(canopen::ObjectAddress a) const noexcept {
-  const int r = row(a);
-  return r < 0 ? 0 : values_[static_cast<std::size_t>(r)];
-}
-
-void ObjectDictionary::set(canopen::ObjectAddress a, std::int64_t v) noexcept {
-  const int r = row(a);
-  if (r >= 0) values_[static_cast<std::size_t>(r)] = v;
 }
 
 SdoAbort ObjectDictionary::check_read(std::uint16_t index, std::uint8_t sub) const noexcept {

@@ -6,6 +6,7 @@
 // rules live in the drive (Epos4Drive::validate_write), because they depend on its state.
 #pragma once
 
+#include <array>
 #include <cstddef>
 #include <cstdint>
 #include <optional>
@@ -86,16 +87,33 @@ class ObjectDictionary {
   void reset_all() noexcept;
   void reset_communication() noexcept;
 
-  // Lookup. row() is the position in entries(); -1 when absent.
-  int row(std::uint16_t index, std::uint8_t sub) const noexcept;
+  // Lookup. row() is the position in entries(); -1 when absent. An open-addressing hash of
+  // (index, sub), built once at construction: the drive reads its objects many times per
+  // 0.1 ms step in lockstep, and a binary search over the table was the emulator's main cost.
+  // The slot count is fixed, so for the constant addresses of epos4_objects.hpp the hash folds
+  // at compile time and a lookup is a load and a compare.
+  int row(std::uint16_t index, std::uint8_t sub) const noexcept {
+    const std::uint32_t key = (std::uint32_t{index} << 8) | sub;
+    for (std::size_t h = hash(key);; h = (h + 1) & (kSlots - 1)) {
+      const std::uint32_t k = slot_key_[h];
+      if (k == key + 1) return slot_row_[h];
+      if (k == 0) return -1;
+    }
+  }
   int row(canopen::ObjectAddress a) const noexcept { return row(a.index, a.sub); }
   bool has_index(std::uint16_t index) const noexcept;
   std::span<const Entry> entries() const noexcept { return entries_; }
   const Entry& entry(int row) const noexcept { return entries_[static_cast<std::size_t>(row)]; }
 
   // Values. The address must exist (checked by the callers that take it from the bus).
-  std::int64_t get(canopen::ObjectAddress a) const noexcept;
-  void set(canopen::ObjectAddress a, std::int64_t v) noexcept;
+  std::int64_t get(canopen::ObjectAddress a) const noexcept {
+    const int r = row(a);
+    return r < 0 ? 0 : values_[static_cast<std::size_t>(r)];
+  }
+  void set(canopen::ObjectAddress a, std::int64_t v) noexcept {
+    const int r = row(a);
+    if (r >= 0) values_[static_cast<std::size_t>(r)] = v;
+  }
   std::int64_t get_row(int row) const noexcept { return values_[static_cast<std::size_t>(row)]; }
   void set_row(int row, std::int64_t v) noexcept { values_[static_cast<std::size_t>(row)] = v; }
   std::int64_t default_of(const Entry& e) const noexcept;
@@ -110,8 +128,17 @@ class ObjectDictionary {
 
  private:
   canopen::NodeId node_;
+  static constexpr unsigned kSlotBits = 10;
+  static constexpr std::size_t kSlots = std::size_t{1} << kSlotBits;  // > 4x the EPOS4 table (172 rows)
+  static constexpr std::size_t hash(std::uint32_t key) noexcept {
+    return static_cast<std::size_t>((key * 0x9E3779B1u) >> (32 - kSlotBits));
+  }
+  void build_index();
+
   std::span<const Entry> entries_;
   std::vector<std::int64_t> values_;
+  std::array<std::uint32_t, kSlots> slot_key_{};  // key + 1; 0 = empty
+  std::array<std::int16_t, kSlots> slot_row_{};
 };
 
 }  // namespace hip::sim::epos

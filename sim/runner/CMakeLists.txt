@@ -1,13 +1,13 @@
 # sim/runner: the lockstep co-simulation (library hip_sim_runner) and the `hip-sim` executable
 # (lockstep closed-loop runs, and the real-time simulator of the three drives and the plant).
 add_library(hip_sim_runner STATIC
-  firmware_node.cpp
+  lockstep_host.cpp
   lockstep_runner.cpp
   telemetry_log.cpp
   paper_run.cpp
   plot.cpp)
 hip_target(hip_sim_runner)
-target_link_libraries(hip_sim_runner PUBLIC hip_sim_bus hip_plant hip_epos hip_canopen hip_control hip_hal_virtual
+target_link_libraries(hip_sim_runner PUBLIC hip_app hip_sim_bus hip_plant hip_epos hip_canopen hip_control hip_hal_virtual
                                             hip_hal_text fmt::fmt)
 target_compile_definitions(hip_sim_runner PRIVATE HIP_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                                                   HIP_PYTHON="${HIP_PYTHON}")

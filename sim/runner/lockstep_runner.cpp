@@ -62,9 +62,21 @@ LockstepRunner::LockstepRunner(const LockstepOptions& options) : opt_(options) {
   plant_ = std::make_unique<Plant>(opt_.plant_parameters, opt_.plant);
   plant_->reset(opt_.q0);
 
-  canopen::MasterConfig mc = master_config_for(opt_.controller.parameters);
-  for (std::size_t i = 0; i < 3; ++i) mc.drives[i].units.zero_offset = opt_.plant.encoder_index_offset[i];
-  node_ = std::make_unique<FirmwareNode>(*node_port_, mc, opt_.controller);
+  // The node's configuration from the controller's parameter set (app::make_node_config: the
+  // master's encoder, gear and current limit follow the same parameters as the core), with this
+  // run's controller configuration, timing and the calibrated encoder index offsets.
+  app::NodeConfig nc = app::make_node_config(opt_.controller.parameters);
+  nc.controller = opt_.controller;
+  nc.period = opt_.period;
+  nc.controller.period = opt_.period;
+  nc.collect_offset = opt_.collect_offset;
+  nc.deadline_budget = opt_.period;
+  nc.bitrate = opt_.bitrate;
+  for (std::size_t i = 0; i < 3; ++i) nc.master.drives[i].units.zero_offset = opt_.plant.encoder_index_offset[i];
+  override_ = std::make_unique<TorqueOverrideBus>(*node_port_, nc.master);
+  node_ = std::make_unique<app::ControllerNode>(*override_, clock_, nc);
+  override_->attach(node_->master());
+  host_ = std::make_unique<LockstepHost>(*node_);
   node_->start(0);
 }
 
@@ -79,7 +91,7 @@ void LockstepRunner::cycle() {
   const Eigen::Vector3d taum = plant_->motor_torques();
   const Eigen::Vector3d cur = plant_->motor_currents();
   cycle_bits_ = 0;
-  node_->begin_cycle(t0);
+  node_->begin_cycle(t0, host_->missed_ticks());
   for (int s = 0; s < opt_.substeps; ++s) {
     const hal::Nanos now = t0 + s * dt;
     substep(now, dt, now - t0 == opt_.collect_offset);
@@ -122,7 +134,11 @@ void LockstepRunner::cycle() {
 
 void LockstepRunner::substep(hal::Nanos now, hal::Nanos dt, bool collect) {
   clock_.set(now);
-  if (collect) node_->finish_cycle(now);
+  if (collect) {
+    host_->before_finish();
+    node_->finish_cycle(now, now);
+    host_->after_finish();
+  }
   for (std::size_t i = 0; i < 3; ++i) {
     if (!powered_[i] && now >= power_on_[i]) {
       drives_[i]->power_on(now);
@@ -143,7 +159,7 @@ void LockstepRunner::substep(hal::Nanos now, hal::Nanos dt, bool collect) {
         tpdo_silent_[i] = -1;  // reset at the end of this cycle
       }
     }
-    if (opt_.record_bus) bus_log_.push_back(hal::format_candump_log(f, f.timestamp, "vcan0"));
+    if (opt_.record_bus) bus_frames_.push_back(f);
   }
   std::array<MotorCommand, 3> cmd{};
   for (std::size_t i = 0; i < 3; ++i) {
@@ -162,13 +178,24 @@ void LockstepRunner::substep(hal::Nanos now, hal::Nanos dt, bool collect) {
     if (!released_) return;  // still on the home lock: the mechanism does not move
   }
   try {
-    const double c0 = thread_cpu_s();
-    plant_->step(static_cast<double>(dt) * 1e-9, cmd);
-    plant_cpu_s_ += thread_cpu_s() - c0;
+    if (opt_.measure_plant_cpu) {
+      const double c0 = thread_cpu_s();
+      plant_->step(static_cast<double>(dt) * 1e-9, cmd);
+      plant_cpu_s_ += thread_cpu_s() - c0;
+    } else {
+      plant_->step(static_cast<double>(dt) * 1e-9, cmd);
+    }
   } catch (const std::exception& e) {
     throw LockstepStall(fmt::format("lockstep watchdog: the plant did not step at t = {:.4f} s: {}",
                                     static_cast<double>(now) * 1e-9, e.what()));
   }
+}
+
+const std::vector<std::string>& LockstepRunner::bus_log() const {
+  bus_log_.reserve(bus_frames_.size());
+  for (std::size_t i = bus_log_.size(); i < bus_frames_.size(); ++i)
+    bus_log_.push_back(hal::format_candump_log(bus_frames_[i], bus_frames_[i].timestamp, "vcan0"));
+  return bus_log_;
 }
 
 void LockstepRunner::watchdog() {
@@ -219,7 +246,7 @@ void LockstepRunner::bring_up() {
   const int max_boot = static_cast<int>(opt_.config_timeout / opt_.period) + 1;
   run_until([&] { return node_->controller().mode() == control::Mode::kReady; }, max_boot,
             "the controller reaching 'ready' (drives configured)");
-  node_->command(control::CommandType::kEnable);
+  host_->command(control::CommandType::kEnable);
   run_until([&] { return node_->controller().mode() == control::Mode::kEnabled; }, 1000,
             "the controller reaching 'enabled' (all drives in operation enabled)");
 }

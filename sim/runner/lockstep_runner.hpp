@@ -1,12 +1,14 @@
 // sim/runner/lockstep_runner.hpp: the lockstep co-simulation. One thread, virtual time
-// (hal::ManualClock): the firmware node (firmware_node.hpp), the in-process CAN bus with its
+// (hal::ManualClock): the firmware's controller node (firmware/app/controller_node.hpp, the very
+// node a user flashes, commanded through lockstep_host.hpp), the in-process CAN bus with its
 // bit-time model (hal/virtual, 1 Mbit/s, worst-case stuffing), three emulated EPOS4 drives
 // (sim/epos) and the multibody plant (sim/plant) advance together. Per 1 ms cycle k:
 //
 // Frames wait for identifier arbitration (sim/bus/arbitration.hpp) before they take the medium.
 //   t0 = k * period: the plant's true state is sampled (telemetry), node.begin_cycle(t0) sends SYNC
 //   for each sub-step s (period / substeps, 0.1 ms by default): at now = t0 + s * dt
-//     - at the collect offset: node.finish_cycle(now) (collect, control step, RPDOs, SDO/NMT)
+//     - at the collect offset: node.finish_cycle(now, now) (collect, control step, RPDOs, SDO/NMT,
+//       host stage: host frames decoded, one status frame on the bus)
 //     - every frame that has arrived by `now` (bit-time arrival) goes to the drives and the tap
 //     - each drive steps with the plant's feedback measured at `now`; the plant steps dt under
 //       the drives' current commands (drives and plant exchange current and angle every dt)
@@ -28,6 +30,8 @@
 #include <string>
 #include <vector>
 
+#include "firmware/app/controller_node.hpp"
+#include "firmware/app/node_config.hpp"
 #include "firmware/control/controller_io.hpp"
 #include "firmware/model/parameters.hpp"
 #include "hal/clock.hpp"
@@ -37,7 +41,8 @@
 #include "sim/bus/arbitration.hpp"
 #include "sim/epos/frame_sink.hpp"
 #include "sim/plant/plant.hpp"
-#include "sim/runner/firmware_node.hpp"
+#include "sim/runner/lockstep_host.hpp"
+#include "sim/runner/torque_override.hpp"
 #include "sim/runner/telemetry_log.hpp"
 
 namespace hip::sim::runner {
@@ -59,8 +64,11 @@ struct LockstepOptions {
   std::uint64_t seed = 1;
   int watchdog_tpdo_cycles = 50;                       // 0: off
   hal::Nanos config_timeout = 5'000'000'000;           // the node must be operational by then
-  bool record_bus = true;                              // keep the candump log in memory
+  bool record_bus = true;                              // keep the bus frames (candump log) in memory
   bool record_telemetry = true;
+  // Time the plant's step with the thread CPU clock (plant_cpu_s): two clock_gettime system
+  // calls per sub-step, so off unless asked (it would inflate the loop it measures).
+  bool measure_plant_cpu = false;
   // The mechanism rests on its home lock at q0 until all three drives are in operation enabled
   // (without it, the unpowered links fall under gravity during the ~0.2 s of boot and SDO
   // configuration, and the run would start from wherever they fell).
@@ -86,7 +94,13 @@ class LockstepRunner {
   // Boot, configuration and enable: returns once the controller is enabled (throws otherwise).
   void bring_up();
 
-  FirmwareNode& node() { return *node_; }
+  app::ControllerNode& node() { return *node_; }
+  const app::ControllerNode& node() const { return *node_; }
+  // The host's inputs (commands, e-stop, jog stream, overrun) and the replies it got.
+  LockstepHost& host() { return *host_; }
+  // Test access at the CANopen edge (torque_override.hpp): motor-shaft N*m into the RPDOs.
+  void override_torque(const std::array<double, 3>& tau) { override_->set(tau); }
+  void clear_override() { override_->clear(); }
   Plant& plant() { return *plant_; }
   epos::Epos4Drive& drive(int i) { return *drives_[static_cast<std::size_t>(i)]; }
   hal::VirtualBus& bus() { return *bus_; }
@@ -96,11 +110,12 @@ class LockstepRunner {
   std::uint64_t cycle_index() const { return k_; }
   const LockstepOptions& options() const { return opt_; }
   bool released() const { return released_; }  // the plant left its home lock
-  // Thread CPU time spent inside the plant's step (the physics engine's share of the loop).
+  // Thread CPU time spent inside the plant's step (only with options.measure_plant_cpu).
   double plant_cpu_s() const { return plant_cpu_s_; }
 
   const TelemetryLog& telemetry() const { return telemetry_; }
-  const std::vector<std::string>& bus_log() const { return bus_log_; }
+  // The candump-format log of the bus (formatted from the recorded frames when asked).
+  const std::vector<std::string>& bus_log() const;
   // Worst bus load of one cycle while the controller is moving (bits / (bitrate * period)): the
   // cyclic exchange; start-up SDO bursts and enable sequences are not counted.
   double worst_bus_load() const { return worst_load_; }
@@ -128,13 +143,16 @@ class LockstepRunner {
   std::vector<std::unique_ptr<epos::BusSink>> sinks_;
   std::vector<std::unique_ptr<epos::Epos4Drive>> drives_;
   std::unique_ptr<Plant> plant_;
-  std::unique_ptr<FirmwareNode> node_;
+  std::unique_ptr<TorqueOverrideBus> override_;
+  std::unique_ptr<app::ControllerNode> node_;
+  std::unique_ptr<LockstepHost> host_;
   hal::FaultRules faults_;
   std::array<hal::Nanos, 3> power_on_{};
   std::array<bool, 3> powered_{};
   std::uint64_t k_ = 0;
   TelemetryLog telemetry_;
-  std::vector<std::string> bus_log_;
+  std::vector<hal::CanFrame> bus_frames_;
+  mutable std::vector<std::string> bus_log_;  // bus_frames_[0, bus_log_.size()) formatted
   std::uint64_t cycle_bits_ = 0;
   double worst_load_ = 0.0;
   std::array<std::uint64_t, 3> tpdo_seen_{};

@@ -28,7 +28,7 @@ LockstepOptions paper_options(const model::Parameters<double>& model,
   o.controller = bandwidth_hz > 0 ? control::default_controller_config<double>(model, bandwidth_hz)
                                   : control::default_controller_config<double>(model);
   if (cutoff_ratio > 0) {
-    const double bw = bandwidth_hz > 0 ? bandwidth_hz : o.controller.gains[0].derivative_cutoff_hz / 5.0;
+    const double bw = bandwidth_hz > 0 ? bandwidth_hz : o.controller.gains[0].derivative_cutoff_hz / 6.0;
     for (auto& g : o.controller.gains) g.derivative_cutoff_hz = cutoff_ratio * bw;
   }
   o.controller.feedforward = feedforward;
@@ -39,8 +39,8 @@ PaperRunResult run_paper(LockstepRunner& runner) {
   using Clock = std::chrono::steady_clock;
   const auto wall0 = Clock::now();
   runner.bring_up();
-  FirmwareNode& node = runner.node();
-  node.command(control::CommandType::kRunPaper);
+  app::ControllerNode& node = runner.node();
+  runner.host().command(control::CommandType::kRunPaper);
   runner.run_until([&] { return node.controller().mode() == control::Mode::kMoving; }, 200,
                    "the paper trajectory starting (motion validated and accepted)");
   runner.run_until([&] { return node.controller().mode() != control::Mode::kMoving; }, 30'000,

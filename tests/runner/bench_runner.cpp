@@ -4,6 +4,12 @@
 // paper trajectory first, then the plant alone fed the very currents the drives asked for in it.
 // Targets (issue 5): full loop >= 20x real time, and full loop <= 1.5x the cost of the plant
 // alone. Prints the figures; never fails on timing (ctest label bench runs a short form).
+// Measurement: both figures are thread CPU time of the measured stretch only (bring-up, whose
+// cycles hold the plant on its home lock, is excluded from both), and the loop runs without the
+// runner's per-step plant timer (options.measure_plant_cpu: two system calls per sub-step would
+// inflate the loop it measures). For callgrind, the two stretches are the functions full_loop and
+// plant_alone: valgrind --tool=callgrind --toggle-collect='*full_loop*' gives the loop's
+// instructions, and Plant::step inside it the plant's share.
 //   bench_runner [--seconds S]   S of the paper trajectory (default 3)
 #include <time.h>
 
@@ -28,6 +34,20 @@ double cpu_s() {
 }
 }  // namespace
 
+__attribute__((noinline)) void full_loop(LockstepRunner& r, int cycles,
+                                         std::vector<std::array<MotorCommand, 3>>& commands) {
+  for (int k = 0; k < cycles; ++k) {
+    r.cycle();
+    commands.push_back({r.drive(0).last_command(), r.drive(1).last_command(), r.drive(2).last_command()});
+  }
+}
+
+__attribute__((noinline)) void plant_alone(Plant& plant, const std::vector<std::array<MotorCommand, 3>>& commands,
+                                           int substeps) {
+  for (const auto& c : commands)
+    for (int s = 0; s < substeps; ++s) plant.step(1e-4, c);
+}
+
 int main(int argc, char** argv) {
   double seconds = 3.0;
   for (int i = 1; i < argc; ++i) {
@@ -44,7 +64,7 @@ int main(int argc, char** argv) {
   o.record_bus = false;
   LockstepRunner r(o);
   r.bring_up();
-  r.node().command(hip::control::CommandType::kRunPaper);
+  r.host().command(hip::control::CommandType::kRunPaper);
   const int cycles = static_cast<int>(seconds * 1000.0);
   // Record the drives' commands of the measured stretch for the plant-alone replay.
   std::vector<std::array<MotorCommand, 3>> commands;
@@ -52,12 +72,8 @@ int main(int argc, char** argv) {
   const Eigen::Vector3d q_start = r.plant().q();
   const auto t0 = Clock::now();
   const double c0 = cpu_s();
-  for (int k = 0; k < cycles; ++k) {
-    r.cycle();
-    commands.push_back({r.drive(0).last_command(), r.drive(1).last_command(), r.drive(2).last_command()});
-  }
+  full_loop(r, cycles, commands);
   const double full_cpu = cpu_s() - c0;
-  const double plant_in_loop = r.plant_cpu_s();
   const double full_wall = std::chrono::duration<double>(Clock::now() - t0).count();
 
   PlantOptions po;
@@ -65,8 +81,7 @@ int main(int argc, char** argv) {
   plant.reset(q_start);
   const auto t1 = Clock::now();
   const double c1 = cpu_s();
-  for (const auto& c : commands)
-    for (int s = 0; s < o.substeps; ++s) plant.step(1e-4, c);
+  plant_alone(plant, commands, o.substeps);
   const double plant_cpu = cpu_s() - c1;
   const double plant_wall = std::chrono::duration<double>(Clock::now() - t1).count();
 
@@ -77,7 +92,8 @@ int main(int argc, char** argv) {
   std::printf("  full lockstep loop:   real-time factor %8.1f  (%.3f s CPU, %.3f s wall)   target >= 20\n", rtf_full, full_cpu, full_wall);
   std::printf("  full loop / plant:    cost ratio       %8.2f                  target <= 1.5\n",
               full_cpu / plant_cpu);
-  std::printf("  inside the loop:      plant step %.3f s CPU of %.3f s (%.0f %%; includes bring-up)\n", plant_in_loop,
-              full_cpu, 100.0 * plant_in_loop / full_cpu);
+  std::printf("  per simulated ms:     plant %.1f us CPU, full loop %.1f us, ours (difference) %.1f us\n",
+              1e6 * plant_cpu / static_cast<double>(cycles), 1e6 * full_cpu / static_cast<double>(cycles),
+              1e6 * (full_cpu - plant_cpu) / static_cast<double>(cycles));
   return 0;
 }

@@ -7,7 +7,11 @@
 // reaction. Latencies stated (cycles of 1 ms from the injection to the latched fault):
 //   drive EMCY 3, heartbeat loss 65 (the master's 50 ms consumer timeout + 10 ms heartbeat
 //   period), lost TPDOs 3 (tpdo_missing_cycles), jog keepalive loss 205 (its 0.2 s timeout),
-//   workspace 3 (after the true pose leaves the limits), e-stop 1, overrun 3 (overrun_cycles).
+//   workspace 3 (after the true pose leaves the limits), e-stop 2, overrun 4 (overrun_cycles + 1).
+// The host inputs go through the real controller node (firmware/app, lockstep_host.hpp): a host
+// frame is decoded in the host stage after the control step, so the e-stop reaches the core one
+// cycle after it was sent, and an overrun is reported to the core one cycle late (TimingInput);
+// hence 2 and overrun_cycles + 1 (they were 1 and 3 with the runner's former direct binding).
 #include <cmath>
 #include <cstdio>
 #include <functional>
@@ -71,7 +75,7 @@ void expect_no_motion(LockstepRunner& r) {
 // Bring-up and a motion in progress (the paper trajectory, 0.5 s into it).
 void moving(LockstepRunner& r) {
   r.bring_up();
-  r.node().command(control::CommandType::kRunPaper);
+  r.host().command(control::CommandType::kRunPaper);
   r.run(500);
   ASSERT_EQ(r.node().controller().mode(), control::Mode::kMoving);
 }
@@ -129,11 +133,11 @@ TEST(RunnerFaults, LostTpdosQuickStop) {
 TEST(RunnerFaults, JogKeepaliveLossHoldsWithDrivesEnabled) {
   LockstepRunner r(options());
   r.bring_up();
-  r.node().command(control::CommandType::kJog, Eigen::Vector3d::Zero(), control::JogFrame::kPlatform);
-  r.node().jog(Eigen::Vector3d(0.2, 0.0, 0.0), true);
+  r.host().command(control::CommandType::kJog, Eigen::Vector3d::Zero(), control::JogFrame::kPlatform);
+  r.host().jog(Eigen::Vector3d(0.2, 0.0, 0.0), true);
   r.run(300);
   ASSERT_EQ(r.node().controller().mode(), control::Mode::kMoving);
-  r.node().jog(Eigen::Vector3d(0.2, 0.0, 0.0), false);  // the host's frames stop
+  r.host().jog(Eigen::Vector3d(0.2, 0.0, 0.0), false);  // the host's frames stop
   const int n = cycles_to_fault(r, 400);
   report("jog keepalive lost", n);
   ASSERT_GT(n, 0);
@@ -149,14 +153,14 @@ TEST(RunnerFaults, WorkspaceViolationQuickStops) {
   o.controller.workspace = {-lim, lim, -lim, lim, -lim, lim};
   LockstepRunner r(o);
   r.bring_up();
-  r.node().override_torque({0.03, 0.0, 0.0});  // pushes the platform out (test access at the edge)
+  r.override_torque({0.03, 0.0, 0.0});  // pushes the platform out (test access at the edge)
   int outside = -1, latched = -1;
   for (int k = 1; k <= 500 && latched < 0; ++k) {
     r.cycle();
     if (outside < 0 && !model::within_limits(r.plant().q(), o.controller.workspace)) outside = k;
     if (r.node().controller().supervisor().count() > 0) latched = k;
   }
-  r.node().clear_override();
+  r.clear_override();
   ASSERT_GT(outside, 0);
   ASSERT_GT(latched, 0);
   report("workspace violation (after the true pose left)", latched - outside);
@@ -169,32 +173,32 @@ TEST(RunnerFaults, WorkspaceViolationQuickStops) {
 TEST(RunnerFaults, EmergencyStopQuickStopsUntilReset) {
   LockstepRunner r(options());
   moving(r);
-  r.node().emergency_stop(true);
+  r.host().emergency_stop(true);
   const int n = cycles_to_fault(r, 10);
   report("emergency stop", n);
   ASSERT_GT(n, 0);
-  EXPECT_LE(n, 1);
+  EXPECT_LE(n, 2);
   EXPECT_TRUE(has_fault(r, FaultCode::kEmergencyStop));
-  r.node().emergency_stop(false);
+  r.host().emergency_stop(false);
   expect_no_motion(r);
   for (int i = 0; i < 3; ++i) EXPECT_EQ(drive_state(r, i), State::kQuickStopActive) << i;
   // A motion request is refused until the reset.
-  r.node().command(control::CommandType::kRunPaper);
+  r.host().command(control::CommandType::kRunPaper);
   r.run(5);
-  EXPECT_FALSE(r.node().last_reply().accepted);
+  EXPECT_FALSE(r.host().last_reply().accepted);
   EXPECT_EQ(r.node().controller().mode(), control::Mode::kFault);
 }
 
 TEST(RunnerFaults, OverrunQuickStops) {
   LockstepRunner r(options());
   moving(r);
-  r.node().report_overrun(true);
+  r.host().report_overrun(true);
   const int n = cycles_to_fault(r, 10);
   report("cycle overrun", n);
   ASSERT_GT(n, 0);
-  EXPECT_LE(n, 3);
+  EXPECT_LE(n, 4);
   EXPECT_TRUE(has_fault(r, FaultCode::kCycleOverrun));
-  r.node().report_overrun(false);
+  r.host().report_overrun(false);
   expect_no_motion(r);
   for (int i = 0; i < 3; ++i) EXPECT_EQ(drive_state(r, i), State::kQuickStopActive) << i;
 }

@@ -34,7 +34,7 @@ struct Logs {
 Logs short_run(std::uint64_t seed) {
   LockstepRunner r(options(seed));
   r.bring_up();
-  r.node().command(control::CommandType::kMoveTo, Eigen::Vector3d(0.1, -0.05, 0.05));
+  r.host().command(control::CommandType::kMoveTo, Eigen::Vector3d(0.1, -0.05, 0.05));
   r.run(400);
   Logs l;
   l.telemetry = r.telemetry().csv();
@@ -112,7 +112,7 @@ TEST(RunnerLockstep, PositiveTorqueOnEachAxisMovesItPositiveEndToEnd) {
     ASSERT_TRUE(last_field(r.bus_log(), canopen::cob::kTpdo1 + static_cast<std::uint32_t>(axis + 1), 0, 4, counts0));
     std::array<double, 3> tau{};
     tau[static_cast<std::size_t>(axis)] = 0.03;  // N m at the motor shaft: 199 per mille of 151 mN m
-    r.node().override_torque(tau);
+    r.override_torque(tau);
     r.run(40);
     std::int64_t permille = 0, counts1 = 0;
     ASSERT_TRUE(last_field(r.bus_log(), canopen::cob::kRpdo1 + static_cast<std::uint32_t>(axis + 1), 0, 2, permille));
