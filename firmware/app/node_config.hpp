@@ -14,6 +14,7 @@
 
 #include <cmath>
 #include <cstdint>
+#include <string_view>
 
 #include "firmware/canopen/canopen_master.hpp"
 #include "firmware/control/controller_io.hpp"
@@ -26,6 +27,44 @@ inline constexpr double kMaxGainBandwidthHz = 50.0;
 inline constexpr double kMaxGainDamping = 2.0;
 inline constexpr double kMinDerivativeCutoffHz = 1.0;
 inline constexpr double kMaxDerivativeCutoffHz = 400.0;  // below the 500 Hz Nyquist limit
+
+// How late the drives' feedback may be, by the kind of bus the node runs on. A stated property of
+// the configuration, not a hidden allowance: the Linux port picks it from its bus string and
+// prints it at start-up (firmware/port/linux/main.cpp).
+//   CAN (a real adapter, or the MCU's bxCAN): the drives answer a SYNC within microseconds and the
+//   frames take ~0.2 ms on a 1 Mbit/s wire, so the TPDOs are collected until 0.5 ms after the SYNC
+//   and feedback_missing trips after 3 cycles in a row without a fresh TPDO (supervisor.hpp).
+//   Software bus (UDP multicast on loopback or a vcan interface between processes of a
+//   general-purpose kernel; not lockstep, whose virtual time is exact): the drives are processes;
+//   each answer costs two scheduler wake-ups, and a loaded or virtualised machine delays a wake-up by one to several ms
+//   now and then (measured on the 2-core development VM under five parallel builds: 1.5 ms late
+//   wake-ups of a SCHED_FIFO thread ~50 times per 10 s, single stalls of 3-5 ms, and occasional
+//   ~100 ms stalls of a whole vCPU that no priority inside the guest can prevent). So the TPDOs are
+//   collected until 0.8 ms (0.2 ms left for the step, the RPDOs and the host stage, whose own
+//   wake-ups are as late), and feedback_missing and cycle_overrun trip after 10 cycles in a row:
+//   10 ms of stale feedback or late cycles, within the 50 ms heartbeat consumer time that still
+//   catches a drive process that has stopped. (At 30 r/min, Table 1's speed limit, 10 ms is
+//   0.03 rad of travel.) Measured with the event-driven emulators (hip-sim, epos-sim) under that
+//   load: the drives' answer is queued on the firmware's socket 70-110 us after the SYNC (median;
+//   p99 150-180 us), read by the firmware 100-150 us after it (p99 0.2-0.6 ms).
+enum class BusKind : std::uint8_t { kCan, kSoftware };
+
+struct FeedbackTolerance {
+  hal::Nanos collect_offset;  // TPDO collection deadline after the SYNC
+  int tpdo_missing_cycles;    // consecutive cycles without a fresh TPDO before feedback_missing
+  int overrun_cycles;         // consecutive late cycles before cycle_overrun
+};
+
+inline constexpr FeedbackTolerance kCanFeedbackTolerance{500'000, 3, 3};
+inline constexpr FeedbackTolerance kSoftwareBusFeedbackTolerance{800'000, 10, 10};
+
+constexpr FeedbackTolerance feedback_tolerance(BusKind kind) noexcept {
+  return kind == BusKind::kCan ? kCanFeedbackTolerance : kSoftwareBusFeedbackTolerance;
+}
+
+constexpr std::string_view bus_kind_name(BusKind kind) noexcept {
+  return kind == BusKind::kCan ? "CAN" : "software bus";
+}
 
 struct GainLimits {
   std::array<double, 3> kp_max{}, ki_max{}, kd_max{};  // per axis, motor-shaft units
@@ -45,8 +84,9 @@ struct NodeConfig {
   hal::Nanos reset_drive_timeout = 300'000'000;  // drive fault resets before the core's reset              // wait this long for the drives to confirm the disable
 };
 
-// The configuration for parameter set `p` (the paper's defaults or a TOML file's).
-inline NodeConfig make_node_config(const model::Parameters<double>& p) {
+// The configuration for parameter set `p` (the paper's defaults or a TOML file's), on a bus of
+// kind `bus` (see FeedbackTolerance above; the defaults of NodeConfig are CAN's).
+inline NodeConfig make_node_config(const model::Parameters<double>& p, BusKind bus = BusKind::kCan) {
   NodeConfig c;
   c.controller = control::default_controller_config<double>(p);
   c.controller.period = c.period;
@@ -67,6 +107,10 @@ inline NodeConfig make_node_config(const model::Parameters<double>& p) {
   m.drive_params.current_limit_mA = static_cast<std::uint32_t>(std::lround(p.current_limit * 1000.0));
   m.drive_params.torque_constant_uNm_per_A =
       static_cast<std::uint32_t>(std::lround(p.motor.torque_constant * 1e6));
+  const FeedbackTolerance t = feedback_tolerance(bus);
+  c.collect_offset = t.collect_offset;
+  c.controller.supervisor.tpdo_missing_cycles = t.tpdo_missing_cycles;
+  c.controller.supervisor.overrun_cycles = t.overrun_cycles;
   return c;
 }
 

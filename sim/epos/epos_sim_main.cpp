@@ -4,10 +4,15 @@
 //   epos-sim --write-eds FILE              the emulator's EDS (CiA 306), then exit
 //
 // Each node gets its own bus endpoint (so the drives see each other's frames, as on a wire) and a
-// SimpleMotor. The loop runs in real time at 10 kHz on absolute CLOCK_MONOTONIC deadlines
-// (hal::PeriodicTicker, clock_nanosleep TIMER_ABSTIME): receive everything pending, step every
-// drive and its motor; a late wake-up is caught up in 100 us steps so simulated time never drifts
-// from real time. SIGINT/SIGTERM end the loop cleanly; bad arguments give one line on
+// SimpleMotor. The drives and motors step in real time at 10 kHz on absolute CLOCK_MONOTONIC
+// deadlines (start + k * 100 us); between two steps the loop waits on the bus (the first node's
+// endpoint: every frame on the bus reaches it) until the next step is due, and a frame that
+// arrives is handed to the drives at once, so a SYNC is answered with its TPDOs within the wake-up
+// latency, as a real EPOS4 answers within microseconds. (It used to sleep to each 100 us tick and
+// then poll: a SYNC waited up to a tick plus the steps' work, and under load the firmware's
+// 500 us TPDO collection deadline passed several cycles running: feedback_missing, issue 6.)
+// A late wake-up is caught up in 100 us steps so simulated time never drifts from real time; run
+// it under `chrt -f 70` where permitted (a 10 kHz loop on a loaded machine otherwise falls behind). SIGINT/SIGTERM end the loop cleanly; bad arguments give one line on
 // stderr and exit code 2, a bus that cannot be opened exit code 1.
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
@@ -96,32 +101,54 @@ int run(const std::string& bus_spec, const std::vector<canopen::NodeId>& nodes) 
   std::fprintf(stderr, "epos-sim: EPOS4 nodes %s on %s, 10 kHz; Ctrl-C to stop\n", list.c_str(),
                bus_spec.c_str());
 
-  hal::PeriodicTicker ticker(kStep, start);
-  hal::Nanos sim_now = start;  // the drives' time: advances in 100 us steps up to the wake-up
-  while (!g_stop.load()) {
-    const hal::Tick tick = ticker.wait_next();
+  hal::Nanos sim_now = start;  // the drives' time: advances in 100 us steps up to real time
+  std::uint64_t wakeups = 0, late_steps = 0;
+  hal::Nanos max_late = 0;
+  hal::CanFrame f;
+  // Hands everything pending on every endpoint to its drive, at the drives' time (monotonic).
+  auto drain = [&](hal::Nanos t) -> bool {
     for (Station& s : stations) {
-      hal::CanFrame f;
       for (;;) {
         const hal::RecvResult r = s.bus->receive(f, 0);  // a deadline in the past polls
         if (r.status == hal::RecvStatus::kFrame) {
-          s.drive->on_frame(f, sim_now);
+          s.drive->on_frame(f, t);
         } else if (r.status == hal::RecvStatus::kError) {
           continue;
         } else if (r.status == hal::RecvStatus::kTimeout) {
           break;
         } else {
-          std::fprintf(stderr, "epos-sim: bus %s went down\n", bus_spec.c_str());
-          return 1;
+          return false;
         }
       }
     }
-    // A late wake-up (missed ticks) is caught up in 100 us steps, so the motors and the drives'
-    // loops keep their resolution and stay on real time; beyond kMaxCatchUp steps the last step
-    // takes the rest (the cascade averages it, motion_cascade.hpp).
-    for (int k = 0; sim_now < tick.scheduled; ++k) {
-      const hal::Nanos dt = k + 1 < kMaxCatchUp ? std::min(kStep, tick.scheduled - sim_now)
-                                                : tick.scheduled - sim_now;
+    return true;
+  };
+  hal::CanBus& watch = *stations.front().bus;
+  while (!g_stop.load()) {
+    // Wait for a frame or the next step, whichever comes first.
+    const hal::Nanos next = sim_now + kStep;
+    const hal::RecvResult r = watch.receive(f, next);
+    ++wakeups;
+    hal::Nanos now = hal::monotonic_clock().now();
+    if (r.status == hal::RecvStatus::kFrame) {
+      stations.front().drive->on_frame(f, sim_now);
+    } else if (r.status == hal::RecvStatus::kDown || r.status == hal::RecvStatus::kIoError) {
+      std::fprintf(stderr, "epos-sim: bus %s went down\n", bus_spec.c_str());
+      return 1;
+    }
+    if (!drain(sim_now)) {
+      std::fprintf(stderr, "epos-sim: bus %s went down\n", bus_spec.c_str());
+      return 1;
+    }
+    if (now < next) continue;
+    // Steps due: caught up in 100 us steps, so the motors and the drives' loops keep their
+    // resolution and stay on real time; beyond kMaxCatchUp steps the last step takes the rest
+    // (the cascade averages it, motion_cascade.hpp).
+    const hal::Nanos due = start + (now - start) / kStep * kStep;
+    max_late = std::max(max_late, now - next);
+    if (now - next >= kStep) ++late_steps;
+    for (int k = 0; sim_now < due; ++k) {
+      const hal::Nanos dt = k + 1 < kMaxCatchUp ? std::min(kStep, due - sim_now) : due - sim_now;
       for (Station& s : stations) {
         s.motor.set_counts_per_turn(s.drive->encoder_counts_per_turn());
         const sim::MotorCommand cmd = s.drive->step(sim_now, dt, s.motor.feedback());
@@ -130,12 +157,11 @@ int run(const std::string& bus_spec, const std::vector<canopen::NodeId>& nodes) 
       sim_now += dt;
     }
   }
-  const hal::TickerStats& st = ticker.stats();
   std::fprintf(stderr,
-               "epos-sim: stopped after %.3f s simulated; %llu wake-ups, %llu late periods caught "
-               "up, max late %.1f us\n",
-               static_cast<double>(sim_now - start) * 1e-9, static_cast<unsigned long long>(st.ticks),
-               static_cast<unsigned long long>(st.missed), static_cast<double>(st.max_late) * 1e-3);
+               "epos-sim: stopped after %.3f s simulated; %llu wake-ups, %llu steps started a step or more "
+               "late (caught up), max late %.1f us\n",
+               static_cast<double>(sim_now - start) * 1e-9, static_cast<unsigned long long>(wakeups),
+               static_cast<unsigned long long>(late_steps), static_cast<double>(max_late) * 1e-3);
   return 0;
 }
 

@@ -4,7 +4,10 @@
 //     the closed loop (firmware node, bus, three drives, plant) in lockstep on the paper
 //     trajectory, then the same run with the feedforward off; prints one JSON object (or a table)
 //   hip-sim --bus BUS [--params FILE] [--nodes 1,2,3] [--duration S] [--out DIR] [--plots]
+//       [--pose-log FILE]
 //     the drives and the plant in real time on a bus, for a firmware running as its own process
+//     (run it under `chrt -f 70` where permitted: a 10 kHz loop on a loaded machine otherwise
+//     falls behind); --pose-log writes the true pose with CLOCK_MONOTONIC stamps
 // Bad input: one line "hip-sim: error: ..." and exit status 2; a stalled or failed run: 1.
 #include <atomic>
 #include <csignal>
@@ -110,7 +113,7 @@ int run_lockstep(const hip::model::Parameters<double>& model, double mass_error,
 int main(int argc, char** argv) {
   CLI::App app{"hip-sim: the hip joint's drives and plant, in lockstep with the firmware or in real time"};
   bool lockstep = false, json = false, plots = false;
-  std::string trajectory = "paper", params_file, out, bus;
+  std::string trajectory = "paper", params_file, out, bus, pose_log;
   double mass_error = 0, duration = 0, bandwidth = 0, cutoff_ratio = 0;
   std::uint64_t seed = 1;
   std::vector<int> nodes{1, 2, 3};
@@ -131,6 +134,7 @@ int main(int argc, char** argv) {
   app.add_option("--nodes", nodes, "real time: emulated drives")->delimiter(',');
   app.add_option("--duration", duration, "real time: seconds to run (default: until SIGINT)")
       ->check(CLI::NonNegativeNumber);
+  app.add_option("--pose-log", pose_log, "real time: CSV of the true pose (t_mono_ns,q1,q2,q3) every 1 ms");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -164,15 +168,19 @@ int main(int argc, char** argv) {
     o.duration_s = duration;
     o.out_dir = out;
     o.plots = plots;
+    o.pose_log = pose_log;
     if (!out.empty()) std::filesystem::create_directories(out);
     const auto r = hip::sim::runner::run_realtime(o, g_stop);
     std::printf(
         "hip-sim: %.3f s simulated on %s, %llu steps, behind real time (> %.1f ms) in %llu, worst lag %.3f ms, "
-        "mean lag %.1f us, frames rx %llu tx %llu, statuswords 0x%04X 0x%04X 0x%04X, q = (%.5f, %.5f, %.5f) rad\n",
+        "mean lag %.1f us, frames rx %llu tx %llu, statuswords 0x%04X 0x%04X 0x%04X, q = (%.5f, %.5f, %.5f) rad; "
+        "%llu SYNCs answered (SYNC received -> TPDOs sent) median %.1f us, p99 %.1f us, max %.1f us\n",
         r.simulated_s, bus.c_str(), static_cast<unsigned long long>(r.steps), 1.0,
         static_cast<unsigned long long>(r.late_steps), static_cast<double>(r.worst_lag) * 1e-6, r.mean_lag_us,
         static_cast<unsigned long long>(r.frames_received), static_cast<unsigned long long>(r.frames_sent),
-        r.statusword[0], r.statusword[1], r.statusword[2], r.q(0), r.q(1), r.q(2));
+        r.statusword[0], r.statusword[1], r.statusword[2], r.q(0), r.q(1), r.q(2),
+        static_cast<unsigned long long>(r.syncs), static_cast<double>(r.sync_answer_median) * 1e-3,
+        static_cast<double>(r.sync_answer_p99) * 1e-3, static_cast<double>(r.sync_answer_max) * 1e-3);
     std::fflush(stdout);
     return 0;
   } catch (const hip::sim::runner::LockstepStall& e) {

@@ -1,12 +1,14 @@
 // sim/runner/realtime_sim.cpp: see realtime_sim.hpp.
 #include "sim/runner/realtime_sim.hpp"
 
+#include <algorithm>
 #include <cstdio>
 #include <memory>
 #include <stdexcept>
 
 #include <fmt/format.h>
 
+#include "firmware/canopen/cia301.hpp"
 #include "hal/can_text.hpp"
 #include "hal/linux/monotonic_clock.hpp"
 #include "hal/open_bus.hpp"
@@ -69,9 +71,35 @@ RealtimeReport run_realtime(const RealtimeOptions& o, const std::atomic<bool>& s
   const std::uint64_t max_steps =
       o.duration_s > 0 ? static_cast<std::uint64_t>(o.duration_s * 1e9 / static_cast<double>(o.step)) : 0;
   hal::CanFrame f;
+  std::vector<hal::Nanos> answers;  // SYNC answer times, reserved: no allocation per frame
+  answers.reserve(max_steps > 0 ? max_steps / 10 + 16 : 1'000'000);
+  std::vector<std::array<double, 4>> poses;
+  const std::uint64_t pose_every = std::max<std::uint64_t>(1, static_cast<std::uint64_t>(o.pose_log_period / o.step));
+  if (!o.pose_log.empty()) poses.reserve(max_steps > 0 ? max_steps / pose_every + 16 : 1'000'000);
   for (std::uint64_t k = 0; !stop.load(std::memory_order_relaxed) && (max_steps == 0 || k < max_steps); ++k) {
     const hal::Nanos deadline = start + static_cast<hal::Nanos>(k) * o.step;
-    hal::sleep_until(deadline);
+    // Until step k is due, answer what arrives the moment it arrives (a deadline in the past
+    // polls: what is pending is still handled before the step).
+    for (;;) {
+      const hal::RecvResult r = bus.receive(f, deadline);
+      if (r.status == hal::RecvStatus::kError) continue;
+      if (r.status != hal::RecvStatus::kFrame) {
+        if (r.status == hal::RecvStatus::kTimeout) break;
+        throw std::runtime_error(fmt::format("bus {} went down", o.bus));
+      }
+      const hal::Nanos t_rx = hal::monotonic_clock().now();
+      ++rep.frames_received;
+      if (logging) bus_log.push_back(hal::format_candump_log(f, t_rx + hal::realtime_offset(), channel));
+      for (auto& d : drives)
+        if (d) d->on_frame(f, t_rx);
+      if (f.id == canopen::cob::kSync && !f.rtr) {
+        ++rep.syncs;
+        // From the kernel's receive stamp where the backend gives one (UDP, SocketCAN): the
+        // wake-up latency counts too.
+        const hal::Nanos t_sync = f.timestamp != 0 ? f.timestamp : t_rx;
+        if (answers.size() < answers.capacity()) answers.push_back(hal::monotonic_clock().now() - t_sync);
+      }
+    }
     const hal::Nanos now = hal::monotonic_clock().now();
     const hal::Nanos lag = now - deadline;
     lag_sum += static_cast<double>(lag);
@@ -84,17 +112,6 @@ RealtimeReport run_realtime(const RealtimeOptions& o, const std::atomic<bool>& s
         warned = true;
       }
     }
-    for (;;) {
-      const hal::RecvResult r = bus.receive(f, now);
-      if (r.status != hal::RecvStatus::kFrame) {
-        if (r.status == hal::RecvStatus::kError) continue;
-        break;
-      }
-      ++rep.frames_received;
-      if (logging) bus_log.push_back(hal::format_candump_log(f, now + hal::realtime_offset(), channel));
-      for (auto& d : drives)
-        if (d) d->on_frame(f, now);
-    }
     std::array<MotorCommand, 3> cmd{};
     for (std::size_t i = 0; i < 3; ++i)
       if (drives[i]) cmd[i] = drives[i]->step(now, o.step, plant.feedback(static_cast<int>(i)));
@@ -105,6 +122,10 @@ RealtimeReport run_realtime(const RealtimeOptions& o, const std::atomic<bool>& s
     }
     if (released) plant.step(static_cast<double>(o.step) * 1e-9, cmd);
     ++rep.steps;
+    if (!o.pose_log.empty() && (k + 1) % pose_every == 0 && poses.size() < poses.capacity()) {
+      const Eigen::Vector3d q = plant.q();
+      poses.push_back({static_cast<double>(deadline + o.step), q(0), q(1), q(2)});
+    }
     if (logging && k % 10 == 0) {
       TelemetryRow row;
       row.t = static_cast<double>(k) * static_cast<double>(o.step) * 1e-9;
@@ -124,6 +145,24 @@ RealtimeReport run_realtime(const RealtimeOptions& o, const std::atomic<bool>& s
   rep.mean_lag_us = rep.steps ? lag_sum / static_cast<double>(rep.steps) * 1e-3 : 0;
   for (std::size_t i = 0; i < 3; ++i) rep.statusword[i] = drives[i] ? drives[i]->statusword() : 0;
   rep.q = plant.q();
+  if (!answers.empty()) {
+    auto pct = [&](double p) {
+      const auto i = static_cast<std::ptrdiff_t>(p * static_cast<double>(answers.size() - 1));
+      std::nth_element(answers.begin(), answers.begin() + i, answers.end());
+      return answers[static_cast<std::size_t>(i)];
+    };
+    rep.sync_answer_median = pct(0.5);
+    rep.sync_answer_p99 = pct(0.99);
+    rep.sync_answer_max = *std::max_element(answers.begin(), answers.end());
+  }
+  if (!o.pose_log.empty()) {
+    std::vector<std::string> lines;
+    lines.reserve(poses.size() + 1);
+    lines.emplace_back("t_mono_ns,q1,q2,q3");
+    for (const auto& p : poses)
+      lines.push_back(fmt::format("{:.0f},{:.9g},{:.9g},{:.9g}", p[0], p[1], p[2], p[3]));
+    write_lines(o.pose_log, lines);
+  }
   if (logging) {
     telemetry.write_csv(o.out_dir + "/telemetry.csv");
     write_lines(o.out_dir + "/bus.log", bus_log);

@@ -1,12 +1,21 @@
 // sim/runner/realtime_sim.hpp: the real-time simulator: the emulated EPOS4 drives and the plant
 // against wall-clock time (CLOCK_MONOTONIC, absolute sleeps) on any bus backend
 // (hal::open_bus: udp:..., socketcan:vcan0, virtual:NAME), so the firmware can run as its own
-// process against it exactly as against real drives. Every `step` (0.1 ms) the frames that have
-// arrived go to the drives, the drives step with the plant's feedback and the plant steps under
-// their current commands. It never waits on the bus (receive polls), and it reports when it falls
-// behind real time: steps that started later than `lag_tolerance` after their deadline (count and
-// worst lag), on stderr once when it first happens and in the summary. As in lockstep, the
-// mechanism rests on its home lock until all emulated drives are in operation enabled.
+// process against it exactly as against real drives. Every `step` (0.1 ms) the drives step with
+// the plant's feedback and the plant steps under their current commands, on absolute deadlines
+// (start + k * step). Between two steps the loop waits ON THE BUS until the next step is due, so a
+// frame is handed to the drives the moment it arrives: a SYNC is answered with its TPDOs within
+// the wake-up latency (tens of us), as a real EPOS4 answers within microseconds. (The first
+// version slept to each 0.1 ms deadline and then polled: a SYNC waited up to a whole step plus
+// the step's work, and under load the poll loop fell behind by milliseconds, so the firmware's
+// 500 us collection deadline passed for several cycles running: feedback_missing, issue 6.)
+// It reports when it falls behind real time: steps that started later than `lag_tolerance` after
+// their deadline (count and worst lag), on stderr once when it first happens and in the summary,
+// and the SYNC-to-TPDO answer time (receive of the SYNC to the send of the last TPDO). As in
+// lockstep, the mechanism rests on its home lock until all emulated drives are in operation
+// enabled. Optionally it writes the true pose with CLOCK_MONOTONIC timestamps (pose_log), so that
+// the firmware's desired pose (its telemetry, same clock) can be joined to it for the tracking
+// error of a two-process run (tests/runner/two_process_paper.py).
 #pragma once
 
 #include <atomic>
@@ -30,6 +39,10 @@ struct RealtimeOptions {
   hal::Nanos lag_tolerance = 1'000'000;
   std::string out_dir;                 // telemetry.csv, bus.log (candump -l), plots; empty: none
   bool plots = false;
+  // CSV "t_mono_ns,q1,q2,q3" once per period_log (the plant's true orientation, rad, at the end of
+  // that step, time on CLOCK_MONOTONIC); empty: none. Kept in memory, written at the end.
+  std::string pose_log;
+  hal::Nanos pose_log_period = 1'000'000;
 };
 
 struct RealtimeReport {
@@ -37,6 +50,10 @@ struct RealtimeReport {
   std::uint64_t late_steps = 0;        // started more than lag_tolerance after their deadline
   hal::Nanos worst_lag = 0;
   double mean_lag_us = 0;
+  std::uint64_t syncs = 0;             // SYNC frames received
+  hal::Nanos sync_answer_median = 0;   // SYNC received -> its TPDOs sent (wall time)
+  hal::Nanos sync_answer_p99 = 0;
+  hal::Nanos sync_answer_max = 0;
   std::uint64_t frames_received = 0;
   std::uint64_t frames_sent = 0;
   double simulated_s = 0;

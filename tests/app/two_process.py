@@ -5,7 +5,9 @@ network namespace of its own where the kernel allows one, tests/hal/run_in_netns
 
 epos-sim starts three emulated EPOS4 drives (under SCHED_FIFO via chrt when root, like
 hip-firmware's own loop: on a loaded machine a 10 kHz emulator otherwise misses its steps);
-hip-firmware collects the TPDOs until 900 us into the period. Then  emulated EPOS4 drives; hip-firmware configures them (SDO), enables them
+hip-firmware uses the software bus's stated feedback tolerance (app::FeedbackTolerance,
+node_config.hpp: TPDOs collected until 800 us, feedback_missing after 10 cycles); it configures the
+drives (SDO), enables them
 (--auto-enable) and holds for SECONDS after it reports the enabled mode, then gets SIGINT and
 must shut down cleanly: every drive disabled with its statusword confirming it, exit code 0.
 The jitter statistics hip-firmware prints at exit are echoed (reported, never asserted: this
@@ -32,7 +34,7 @@ def main():
     rt = ["chrt", "-f", "70"] if os.geteuid() == 0 and shutil.which("chrt") else []
     sim = subprocess.Popen(rt + [epos_sim, "--bus", bus], stderr=subprocess.PIPE, text=True)
     time.sleep(0.3)
-    cmd = [firmware, "--bus", bus, "--auto-enable", "--trajectory", "none", "--collect-offset-us", "900"]
+    cmd = [firmware, "--bus", bus, "--auto-enable", "--trajectory", "none"]
     if config:
         cmd += ["--config", config]
     log = tempfile.NamedTemporaryFile("w+", suffix=".log")

@@ -10,3 +10,12 @@ hip_target(bench_runner)
 target_link_libraries(bench_runner PRIVATE hip_sim_runner)
 add_test(NAME runner_bench COMMAND bench_runner --seconds 0.5)
 set_tests_properties(runner_bench PROPERTIES LABELS bench)
+
+# hip-firmware and hip-sim as two real-time processes over the software bus on the paper
+# trajectory, tracking within 2x of lockstep (same run), in a network namespace of its own.
+if(TARGET hip-firmware AND TARGET hip-sim)
+  add_test(NAME runner.two_process_paper
+           COMMAND ${PROJECT_SOURCE_DIR}/tests/hal/run_in_netns.sh ${HIP_PYTHON}
+                   ${CMAKE_CURRENT_SOURCE_DIR}/two_process_paper.py $<TARGET_FILE:hip-firmware> $<TARGET_FILE:hip-sim>)
+  set_tests_properties(runner.two_process_paper PROPERTIES LABELS python TIMEOUT 120 SKIP_RETURN_CODE 77)
+endif()

@@ -1,7 +1,8 @@
 // firmware/port/linux/main.cpp: `hip-firmware`, the controller firmware on Linux.
 //
 //   hip-firmware --bus BUS [--config FILE] [--duration S] [--trajectory paper|none]
-//                [--auto-enable] [--telemetry FILE] [--collect-offset-us US]
+//                [--auto-enable] [--stop-after-trajectory] [--telemetry FILE]
+//                [--collect-offset-us US] [--missing-tpdo-cycles N]
 //
 // The same firmware core (firmware/app ControllerNode) as the MCU's, on a real-time thread:
 // absolute-deadline sleeps (hal::PeriodicTicker: clock_nanosleep TIMER_ABSTIME on
@@ -9,8 +10,16 @@
 // effort). BUS as everywhere (hal/open_bus.hpp). --config loads the model parameters from TOML
 // (the MCU has the defaults compiled in). --auto-enable and --trajectory script a session without
 // a host tool: enable once the drives are configured, then run the paper trajectory (eq. 36).
-// SIGINT/SIGTERM or --duration end the run cleanly: the drives are disabled, their statuswords
-// confirm it, then NMT pre-operational; the period jitter statistics are printed at exit.
+// SIGINT/SIGTERM, --duration or --stop-after-trajectory (the scripted trajectory has finished, or
+// a fault ended the session) end
+// the run cleanly: the drives are disabled, their statuswords confirm it, then NMT
+// pre-operational; the period jitter statistics and the feedback timing (when the TPDOs arrived
+// after each SYNC, feedback_timing.hpp) are printed at exit.
+// How late feedback may be is a property of the bus kind (app::FeedbackTolerance, node_config.hpp):
+// socketcan:IF is CAN (TPDOs collected until 500 us, feedback_missing and cycle_overrun after 3
+// cycles), udp and virtual:NAME are a software bus (800 us, 10 cycles); --collect-offset-us and
+// --missing-tpdo-cycles override it (a vcan interface between processes is a software bus too).
+// The choice is printed at start-up.
 // The main thread never touches the node while the loop runs: it drains the telemetry ring
 // (lock-free, single producer / single consumer) to print mode changes and to write the CSV.
 // Exit codes: 0 clean run and shutdown, 1 the drives never came up or the shutdown was not
@@ -31,6 +40,7 @@
 #include "firmware/canopen/bus_load.hpp"
 #include "firmware/model/default_parameters.hpp"
 #include "firmware/model/params_toml.hpp"
+#include "firmware/port/linux/feedback_timing.hpp"
 #include "firmware/port/linux/jitter_report.hpp"
 #include "firmware/port/linux/rt_setup.hpp"
 #include "hal/linux/monotonic_clock.hpp"
@@ -48,9 +58,16 @@ constexpr int kRtPriority = 80;
 struct Options {
   std::string bus, config, trajectory = "none", telemetry;
   double duration = 0;  // s, 0 = until a signal
-  int collect_offset_us = 500;
+  int collect_offset_us = 0;     // 0: the bus kind's (node_config.hpp)
+  int missing_tpdo_cycles = 0;   // 0: the bus kind's
   bool auto_enable = false;
+  bool stop_after_trajectory = false;
 };
+
+// socketcan:IF is CAN; udp[...] and virtual:NAME are software buses (node_config.hpp).
+app::BusKind bus_kind_of(const std::string& bus) {
+  return bus.rfind("socketcan", 0) == 0 ? app::BusKind::kCan : app::BusKind::kSoftware;
+}
 
 struct RunResult {
   bool configured = false;
@@ -72,6 +89,13 @@ class Script {
       node.local_host_frame(command(app::host::Command::kRunTrajectory, 2, 0));
       run_sent_ = true;
     }
+    if (run_sent_ && m == control::Mode::kMoving) moved_ = true;
+  }
+  // The scripted session is over: the trajectory ran and the core left the moving mode (done,
+  // stopped or faulted), or a fault ended it before (a fault waits for a reset that no one sends).
+  bool session_over(const app::ControllerNode& node) const {
+    const control::Mode m = node.controller().mode();
+    return (moved_ && m != control::Mode::kMoving) || m == control::Mode::kFault;
   }
 
  private:
@@ -84,7 +108,7 @@ class Script {
     return f;
   }
   const Options& o_;
-  bool enable_sent_ = false, run_sent_ = false;
+  bool enable_sent_ = false, run_sent_ = false, moved_ = false;
 };
 
 void control_loop(app::ControllerNode& node, const Options& o, port::JitterReport& jitter,
@@ -110,7 +134,8 @@ void control_loop(app::ControllerNode& node, const Options& o, port::JitterRepor
     first = false;
     last = now;
     result.configured = result.configured || node.master().operational();
-    if ((g_stop.load() || now >= end) && node.shutdown_state() == app::ShutdownState::kRunning)
+    const bool finished = o.stop_after_trajectory && script.session_over(node);
+    if ((g_stop.load() || now >= end || finished) && node.shutdown_state() == app::ShutdownState::kRunning)
       node.request_shutdown(now);
     if (node.shutdown_done() && ++after_done > 2) break;  // the NMT frame is out
   }
@@ -121,7 +146,7 @@ void control_loop(app::ControllerNode& node, const Options& o, port::JitterRepor
 void write_csv_header(std::FILE* f) {
   std::fprintf(f, "cycle,t_s,mode,phase,fault_count,first_fault,q_d1,q_d2,q_d3,q1,q2,q3,"
                   "theta_d1,theta_d2,theta_d3,theta1,theta2,theta3,tau1,tau2,tau3,"
-                  "tau_ff1,tau_ff2,tau_ff3,control_ns_max,jitter_ns_p99,deadline_misses\n");
+                  "tau_ff1,tau_ff2,tau_ff3,control_ns_max,jitter_ns_p99,deadline_misses,t_mono_ns\n");
 }
 
 void write_csv(std::FILE* f, const control::TelemetryRecord<double>& r, hal::Nanos t0) {
@@ -131,8 +156,8 @@ void write_csv(std::FILE* f, const control::TelemetryRecord<double>& r, hal::Nan
                std::string(control::fault_name(r.first_fault)).c_str());
   for (const auto* a : {&r.q_desired, &r.q_estimate, &r.theta_desired, &r.theta, &r.torque, &r.torque_feedforward})
     for (double v : *a) std::fprintf(f, ",%.7g", v);
-  std::fprintf(f, ",%lld,%lld,%u\n", static_cast<long long>(r.control_ns_max),
-               static_cast<long long>(r.jitter_ns_p99), r.deadline_misses);
+  std::fprintf(f, ",%lld,%lld,%u,%lld\n", static_cast<long long>(r.control_ns_max),
+               static_cast<long long>(r.jitter_ns_p99), r.deadline_misses, static_cast<long long>(r.now_ns));
 }
 
 int run(const Options& o) {
@@ -151,12 +176,24 @@ int run(const Options& o) {
     write_csv_header(csv);
   }
 
-  if (o.collect_offset_us < 50 || o.collect_offset_us > 950)
+  if (o.collect_offset_us != 0 && (o.collect_offset_us < 50 || o.collect_offset_us > 950))
     throw std::invalid_argument("--collect-offset-us: " + std::to_string(o.collect_offset_us) +
                                 " is outside 50..950");
-  app::NodeConfig cfg = app::make_node_config(params);
-  cfg.collect_offset = static_cast<hal::Nanos>(o.collect_offset_us) * 1000;
-  auto node = std::make_unique<app::ControllerNode>(*opened.bus, hal::monotonic_clock(), cfg);
+  if (o.missing_tpdo_cycles < 0 || o.missing_tpdo_cycles > 50)
+    throw std::invalid_argument("--missing-tpdo-cycles: " + std::to_string(o.missing_tpdo_cycles) +
+                                " is outside 1..50");
+  const app::BusKind kind = bus_kind_of(o.bus);
+  app::NodeConfig cfg = app::make_node_config(params, kind);
+  if (o.collect_offset_us != 0) cfg.collect_offset = static_cast<hal::Nanos>(o.collect_offset_us) * 1000;
+  if (o.missing_tpdo_cycles != 0) cfg.controller.supervisor.tpdo_missing_cycles = o.missing_tpdo_cycles;
+  std::fprintf(stderr, "hip-firmware: %s: TPDOs collected until %lld us after the SYNC, feedback_missing after %d "
+                       "cycles without one, cycle_overrun after %d late cycles%s\n",
+               std::string(app::bus_kind_name(kind)).c_str(), static_cast<long long>(cfg.collect_offset / 1000),
+               cfg.controller.supervisor.tpdo_missing_cycles, cfg.controller.supervisor.overrun_cycles,
+               (o.collect_offset_us != 0 || o.missing_tpdo_cycles != 0) ? " (set on the command line)" : "");
+  const std::size_t samples = static_cast<std::size_t>(o.duration > 0 ? o.duration * 1100 + 1000 : 600'000);
+  port::FeedbackTimingBus timed_bus(*opened.bus, hal::monotonic_clock(), cfg.collect_offset, 3 * samples);
+  auto node = std::make_unique<app::ControllerNode>(timed_bus, hal::monotonic_clock(), cfg);
   char line[256];
   canopen::BusLoadInput bl{};
   bl.bitrate = cfg.bitrate;
@@ -168,7 +205,6 @@ int run(const Options& o) {
   std::fprintf(stderr, "hip-firmware: host protocol adds %.1f %% worst case (one frame per period): %.1f %% in all\n",
                node->bus_load().host_worst_pct, node->bus_load().total_worst_pct);
 
-  const std::size_t samples = static_cast<std::size_t>(o.duration > 0 ? o.duration * 1100 + 1000 : 600'000);
   port::JitterReport jitter(samples);
   const port::RtResult mem = port::lock_memory();
 
@@ -221,7 +257,12 @@ int run(const Options& o) {
                  unsigned{fb.statusword}, unsigned{fb.emcy_count}, unsigned{fb.last_emcy},
                  static_cast<unsigned long long>(fb.tpdo_missed));
   }
+  const canopen::MasterCounters& mc = node->master().counters();
+  std::fprintf(stderr, "hip-firmware: bus: %llu SYNCs sent, %llu RPDOs, %llu frames received, %llu send failures\n",
+               static_cast<unsigned long long>(mc.syncs_sent), static_cast<unsigned long long>(mc.rpdos_sent),
+               static_cast<unsigned long long>(mc.frames_received), static_cast<unsigned long long>(mc.send_failures));
   jitter.print(stderr, node->counters().deadline_misses);
+  timed_bus.print(stderr);
   if (node->telemetry().dropped() > 0)
     std::fprintf(stderr, "hip-firmware: %u telemetry records dropped\n", node->telemetry().dropped());
   if (!result.configured) {
@@ -250,7 +291,11 @@ int main(int argc, char** argv) {
   app.add_option("--trajectory", o.trajectory, "scripted motion once enabled: paper (eq. 36) or none");
   app.add_flag("--auto-enable", o.auto_enable, "enable the drives as soon as they are configured");
   app.add_option("--collect-offset-us", o.collect_offset_us,
-                 "TPDO collection deadline after the SYNC, us (default 500, at most 950)");
+                 "TPDO collection deadline after the SYNC, us (default: 500 on CAN, 800 on a software bus)");
+  app.add_option("--missing-tpdo-cycles", o.missing_tpdo_cycles,
+                 "cycles without a fresh TPDO before feedback_missing (default: 3 on CAN, 10 on a software bus)");
+  app.add_flag("--stop-after-trajectory", o.stop_after_trajectory,
+               "shut down cleanly once the scripted trajectory has finished (or a fault ended it)");
   app.add_option("--telemetry", o.telemetry, "write every cycle's telemetry record to this CSV file");
   try {
     app.parse(argc, argv);

@@ -1,0 +1,171 @@
+#!/usr/bin/env python3
+"""tests/runner/two_process_paper.py HIP_FIRMWARE HIP_SIM [ATTEMPTS]: the paper trajectory (eq. 36,
+8 s after the firmware's approach) with hip-firmware and hip-sim as two real-time processes over
+the software bus (UDP multicast on loopback; CMake runs this in a network namespace of its own,
+tests/hal/run_in_netns.sh), tracking compared with lockstep in the same run.
+
+1. Lockstep first: `hip-sim --lockstep --trajectory paper --json` gives the reference RMS and max
+   orientation error after the approach.
+2. `hip-sim --bus BUS --pose-log P` (under chrt -f 70 when root: a 10 kHz loop on a loaded machine
+   otherwise falls behind) emulates the drives and the plant and logs the TRUE pose every 1 ms with
+   CLOCK_MONOTONIC stamps; `hip-firmware --bus BUS --auto-enable --trajectory paper
+   --stop-after-trajectory --telemetry T` (SCHED_FIFO by itself) runs the trajectory, logs every
+   cycle's DESIRED pose with the same clock (t_mono_ns) and shuts down cleanly when it is done.
+3. The join: each firmware cycle in the main phase (phase 2, the same samples as lockstep's)
+   pairs q_desired of the cycle started at t with the true q at t + 1 ms (interpolated), as
+   lockstep pairs a cycle's q_desired with the plant at the end of that cycle. The error is the
+   angle of R(q_desired)^T R(q_true), R = Rz(alpha) Ry(beta) Rx(gamma) (paper eq. 4).
+Asserted: no supervisor fault, at least 7,900 main-phase samples, RMS and max within 2x of
+lockstep's, the drives disabled at exit (clean shutdown, exit 0). Reported, never asserted:
+TPDOs missed, hip-firmware's jitter and deadline misses, the feedback timing, hip-sim's lag.
+
+A stall of the whole machine longer than the drives' 50 ms heartbeat consumer time (the 2-core
+development VM freezes a vCPU for ~100 ms now and then under heavy builds; no priority inside the
+guest prevents it) rightly trips the supervision: such an attempt is reported with its measured
+stall and retried, up to ATTEMPTS (default 3) in all while the run is under ~30 s. A fault without such a stall fails at once;
+if every attempt was spoiled by a stall the test exits 77 (skipped), saying so.
+"""
+import json
+import math
+import os
+import re
+import shutil
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+
+STALL_MS = 50.0  # the drives' heartbeat consumer time (1016), firmware/canopen/drive_config.hpp
+
+
+def rot(q):
+    a, b, g = q
+    ca, sa, cb, sb, cg, sg = math.cos(a), math.sin(a), math.cos(b), math.sin(b), math.cos(g), math.sin(g)
+    return [[ca * cb, ca * sb * sg - sa * cg, ca * sb * cg + sa * sg],
+            [sa * cb, sa * sb * sg + ca * cg, sa * sb * cg - ca * sg],
+            [-sb, cb * sg, cb * cg]]
+
+
+def angle_between(qa, qb):
+    ra, rb = rot(qa), rot(qb)
+    tr = sum(ra[k][i] * rb[k][i] for i in range(3) for k in range(3))  # trace(Ra^T Rb)
+    return math.acos(max(-1.0, min(1.0, (tr - 1.0) / 2.0)))
+
+
+def read_csv(path):
+    with open(path) as f:
+        head = f.readline().strip().split(",")
+        return head, [line.strip().split(",") for line in f if line.strip()]
+
+
+def tracking(fw_csv, pose_csv):
+    head, rows = read_csv(fw_csv)
+    col = {n: i for i, n in enumerate(head)}
+    _, poses = read_csv(pose_csv)
+    pt = [int(p[0]) for p in poses]
+    pq = [[float(v) for v in p[1:4]] for p in poses]
+    errs = []
+    j = 0
+    for r in rows:
+        if int(r[col["phase"]]) != 2:
+            continue
+        t = int(r[col["t_mono_ns"]]) + 1_000_000
+        while j + 1 < len(pt) and pt[j + 1] < t:
+            j += 1
+        if j + 1 >= len(pt) or pt[j] > t:
+            continue  # not covered by the pose log (hip-sim stopped first): not a sample
+        w = (t - pt[j]) / float(pt[j + 1] - pt[j])
+        q = [pq[j][i] + w * (pq[j + 1][i] - pq[j][i]) for i in range(3)]
+        qd = [float(r[col["q_d%d" % (i + 1)]]) for i in range(3)]
+        errs.append(math.degrees(angle_between(qd, q)))
+    if not errs:
+        return 0, 0.0, 0.0
+    return len(errs), math.sqrt(sum(e * e for e in errs) / len(errs)), max(errs)
+
+
+def attempt(firmware, sim, rt, tmp, n):
+    bus = "udp:239.74.164.%d:%d" % (10 + (os.getpid() + n) % 200, 43000 + (os.getpid() + n) % 2000)
+    pose, tele = os.path.join(tmp, "pose%d.csv" % n), os.path.join(tmp, "fw%d.csv" % n)
+    simp = subprocess.Popen(rt + [sim, "--bus", bus, "--pose-log", pose], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+    try:
+        fw = subprocess.run([firmware, "--bus", bus, "--auto-enable", "--trajectory", "paper",
+                             "--stop-after-trajectory", "--duration", "30", "--telemetry", tele],
+                            stderr=subprocess.PIPE, text=True, timeout=45)
+        fw_err, fw_rc = fw.stderr, fw.returncode
+    except subprocess.TimeoutExpired as e:
+        fw_err, fw_rc = (e.stderr or b"").decode() if isinstance(e.stderr, bytes) else (e.stderr or ""), -1
+    simp.send_signal(signal.SIGINT)
+    try:
+        sim_out, sim_err = simp.communicate(timeout=10)
+    except subprocess.TimeoutExpired:
+        simp.kill()
+        sim_out, sim_err = simp.communicate()
+    return fw_rc, fw_err, sim_out + sim_err, tele, pose
+
+
+def main():
+    firmware, sim = sys.argv[1], sys.argv[2]
+    attempts = int(sys.argv[3]) if len(sys.argv) > 3 else 3
+    t_start = time.monotonic()
+    lock = subprocess.run([sim, "--lockstep", "--trajectory", "paper", "--json"], capture_output=True, text=True)
+    if lock.returncode != 0:
+        raise SystemExit("two_process_paper: FAIL: lockstep run: " + lock.stderr.strip())
+    ref = json.loads(lock.stdout)
+    print("two_process_paper: lockstep: RMS %.4f deg, max %.4f deg" % (ref["rms_error_deg"], ref["max_error_deg"]))
+    rt = ["chrt", "-f", "70"] if os.geteuid() == 0 and shutil.which("chrt") else []
+    if not rt:
+        print("two_process_paper: warning: not root, hip-sim runs without SCHED_FIFO")
+    tmp = tempfile.mkdtemp(prefix="two_process_paper.")
+    stalls = []
+    for n in range(attempts):
+        if n > 0 and time.monotonic() - t_start > 30:
+            print("two_process_paper: no time left for attempt %d (the test stays under a minute)" % (n + 1))
+            break
+        fw_rc, fw_err, sim_txt, tele, pose = attempt(firmware, sim, rt, tmp, n)
+        print(fw_err.strip())
+        print(sim_txt.strip())
+        faults = [l for l in fw_err.splitlines() if l.startswith("hip-firmware: fault ")]
+        jit = re.search(r"\|period - nominal\| median ([\d.]+) us, p99 ([\d.]+) us, max ([\d.]+) us", fw_err)
+        lag = re.search(r"worst lag ([\d.]+) ms", sim_txt)
+        stall_ms = max(float(jit.group(3)) / 1000 if jit else 0.0, float(lag.group(1)) if lag else 0.0)
+        if faults:
+            if stall_ms > STALL_MS:
+                stalls.append(stall_ms)
+                if os.path.exists(tele) and os.path.exists(pose):
+                    k, prms, pmx = tracking(tele, pose)
+                    if k:
+                        print("two_process_paper: attempt %d, before the stall (reported, not asserted): RMS %.4f deg, "
+                              "max %.4f deg over %d main-phase samples (lockstep %.4f, %.4f)"
+                              % (n + 1, prms, pmx, k, ref["rms_error_deg"], ref["max_error_deg"]))
+                print("two_process_paper: attempt %d: %s after a %.0f ms stall of the machine (longer than the "
+                      "%.0f ms heartbeat consumer time): the supervision rightly tripped; %s"
+                      % (n + 1, faults[0], stall_ms, STALL_MS, "retrying" if n + 1 < attempts else "no attempt left"))
+                continue
+            raise SystemExit("two_process_paper: FAIL: %s without a stall of the machine (worst %.1f ms)"
+                             % (faults[0], stall_ms))
+        if fw_rc != 0 or "shutdown: drives disabled" not in fw_err:
+            raise SystemExit("two_process_paper: FAIL: hip-firmware exit %d without a confirmed shutdown" % fw_rc)
+        samples, rms, mx = tracking(tele, pose)
+        missed = [int(m) for m in re.findall(r"(\d+) TPDOs missed", fw_err)]
+        print("two_process_paper: two processes: RMS %.4f deg, max %.4f deg over %d main-phase samples "
+              "(lockstep RMS %.4f, max %.4f: ratios %.2f, %.2f); TPDOs missed per drive %s; jitter "
+              "|period - 1 ms| median %s us, p99 %s us, max %s us"
+              % (rms, mx, samples, ref["rms_error_deg"], ref["max_error_deg"], rms / ref["rms_error_deg"],
+                 mx / ref["max_error_deg"], missed, jit.group(1) if jit else "?", jit.group(2) if jit else "?",
+                 jit.group(3) if jit else "?"))
+        if samples < 7900:
+            raise SystemExit("two_process_paper: FAIL: only %d main-phase samples (8 s = 8000)" % samples)
+        if rms > 2 * ref["rms_error_deg"] or mx > 2 * ref["max_error_deg"]:
+            raise SystemExit("two_process_paper: FAIL: tracking not within 2x of lockstep")
+        shutil.rmtree(tmp, ignore_errors=True)
+        print("two_process_paper: OK")
+        return 0
+    print("two_process_paper: SKIP: every attempt was spoiled by a stall of the machine (%s ms): the two-process "
+          "figures cannot be measured here now" % ", ".join("%.0f" % s for s in stalls))
+    return 77
+
+
+if __name__ == "__main__":
+    sys.exit(main())
