@@ -4,11 +4,21 @@
 // everything is SI on the link side: theta in rad, thetadot in rad/s, tau in N*m (the torque dual
 // to theta, paper eq. 34-35).
 //
-//   theta     = 2*pi * (counts - zero_offset) / (counts_per_turn * gear_ratio)
+//   theta     = 2*pi * (counts - zero_offset + 1/2) / (counts_per_turn * gear_ratio)
 //   tau_motor = tau / gear_ratio          (the drive is told motor-side torque; gear efficiency
 //                                          and friction belong to the dynamics model, not here)
 //   per mille = 1000 * tau_motor / rated_torque, rounded half away from zero, saturated to int16
 //   rpm       = thetadot * gear_ratio * 60 / (2*pi)
+//
+// Why the half count: a quadrature counter changes its count at fixed edges of the code wheel,
+// whichever way the shaft turns, so count c means the shaft is somewhere in [edge c, edge c+1):
+// the counter floors the angle. The centre of that interval is the unbiased estimate (the
+// estimation error is uniform in +-1/2 count, mean 0); the interval's lower edge, which the
+// plain product gives, is biased by half a count (0.044 deg at 4096 counts/turn, 1:1), and a
+// position loop around it holds the shaft half a count off its target on average. zero_offset
+// is the count whose interval begins at theta = 0 (the home pose lies on an edge of it).
+// The other way, rad_to_counts gives the count whose interval holds theta (floor), so
+// rad_to_counts(counts_to_rad(c)) == c exactly.
 //
 // Templated on the scalar: double on the host, float on the Cortex-M4F.
 #pragma once
@@ -43,20 +53,33 @@ I round_saturate(S x) noexcept {
   if (r >= hi) return std::numeric_limits<I>::max();
   return static_cast<I>(r);
 }
+
+// Floors and saturates into [lo, hi]; NaN maps to 0.
+template <typename I, typename S>
+I floor_saturate(S x) noexcept {
+  if (!(x == x)) return I(0);
+  constexpr S lo = S(std::numeric_limits<I>::min());
+  constexpr S hi = S(std::numeric_limits<I>::max());
+  const S r = std::floor(x);
+  if (r <= lo) return std::numeric_limits<I>::min();
+  if (r >= hi) return std::numeric_limits<I>::max();
+  return static_cast<I>(r);
+}
 }  // namespace detail
 
-// Counts (6064) -> link angle theta (rad).
+// Counts (6064) -> link angle theta (rad): the centre of the count's interval (see the header).
 template <typename S>
 constexpr S counts_to_rad(std::int32_t counts, const AxisUnits<S>& u) noexcept {
   const std::int64_t rel = std::int64_t{counts} - std::int64_t{u.zero_offset};
-  return S(rel) * u.rad_per_count();
+  return (S(rel) + S(0.5)) * u.rad_per_count();
 }
 
-// Link angle theta (rad) -> counts (607A), rounded to the nearest count, saturated to int32.
+// Link angle theta (rad) -> counts (607A): the count whose interval holds theta (the count the
+// encoder shows at theta), saturated to int32.
 template <typename S>
 std::int32_t rad_to_counts(S theta, const AxisUnits<S>& u) noexcept {
   const S rel = theta / u.rad_per_count();
-  return detail::round_saturate<std::int32_t>(rel + S(u.zero_offset));
+  return detail::floor_saturate<std::int32_t>(rel + S(u.zero_offset));
 }
 
 // Link torque tau (N*m) -> per mille of rated motor torque (6071), saturated to int16.

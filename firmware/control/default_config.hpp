@@ -6,10 +6,15 @@
 // the error dynamics:
 //   kp = m w^2 / (n eta),  kd = 2 zeta m w / (n eta),  ki = kp w / 8     (w = 2 pi f_bw)
 // (the 1/(n eta) turns joint-side torque into motor-shaft torque, the unit the drive takes).
-// The derivative filter's cutoff is 5 x the bandwidth; the torque limit is what the drive's
-// current limit allows, I_max k_t. Bandwidth 8 Hz, damping 0.9 by default: with the encoder's
-// 1.53 mrad count at 1:1, higher gains turn quantisation into torque noise faster than they
-// reduce the error the feedforward leaves.
+// The rate estimate's bandwidth (derivative_cutoff_hz: the motion observer's poles,
+// motion_observer.hpp) is 6 x the loop bandwidth: the observer sits inside the loop, and in the
+// lockstep paper run below 4 x the loop rings (at 2.5 x it limit-cycles), while above 6 x the
+// encoder's count steps reach the torque with little gain in tracking (0.0181 deg RMS at 5 x,
+// 0.0175 at 6 x, 0.0172 at 7.5 x). The torque limit is what the drive's current limit allows,
+// I_max k_t. Bandwidth 8 Hz, damping 0.9 by default: with the encoder's 1.53 mrad count at 1:1,
+// higher gains turn quantisation into torque noise faster than they reduce the error the
+// feedforward leaves (10 Hz: 0.0206 deg RMS), and lower ones leave more of a model error (6 Hz:
+// plant masses +20 % give 0.077 deg RMS against 0.030 at 8 Hz).
 #pragma once
 
 #include <cmath>
@@ -37,7 +42,7 @@ ControllerConfig<S> default_controller_config(const model::Parameters<S>& p, S b
     g.kp = m(i, i) * w * w * to_motor;
     g.kd = S(2) * damping * m(i, i) * w * to_motor;
     g.ki = g.kp * w / S(8);
-    g.derivative_cutoff_hz = S(5) * bandwidth_hz;
+    g.derivative_cutoff_hz = S(6) * bandwidth_hz;
     g.tracking_time = S(1) / w;
   }
   c.torque_limit = p.current_limit * p.motor.torque_constant;

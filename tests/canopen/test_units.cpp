@@ -1,7 +1,10 @@
 // tests/canopen/test_units.cpp: drive units <-> SI at the CANopen edge, each conversion both ways:
-// round trips, rounding, zero offset, gear ratio, saturation.
+// round trips, rounding, zero offset, gear ratio, saturation. Positions: a count reads as the
+// centre of its interval (the unbiased estimate of a counter that floors, units.hpp), and an
+// angle maps to the count whose interval holds it.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -14,17 +17,39 @@ constexpr double kPi = 3.14159265358979323846;
 
 TEST(CanopenUnits, CountsToRadDirectDrive) {
   AxisUnits<double> u{};  // 4096 counts/turn, 1:1, offset 0
-  EXPECT_DOUBLE_EQ(counts_to_rad(4096, u), 2 * kPi);
-  EXPECT_DOUBLE_EQ(counts_to_rad(-1024, u), -kPi / 2);
+  const double half = 0.5 * u.rad_per_count();
+  EXPECT_DOUBLE_EQ(counts_to_rad(4096, u), 2 * kPi + half);
+  EXPECT_DOUBLE_EQ(counts_to_rad(-1024, u), -kPi / 2 + half);
+  EXPECT_DOUBLE_EQ(counts_to_rad(0, u), half);
   EXPECT_EQ(rad_to_counts(kPi, u), 2048);
   EXPECT_EQ(rad_to_counts(-kPi / 2, u), -1024);
 }
 
+// A counter that floors the angle (what the encoder of sim/plant and a quadrature counter do):
+// reading the centre of each count leaves an error uniform in +-1/2 count with mean 0, where the
+// count's lower edge would be half a count low on average.
+TEST(CanopenUnits, MidCountEstimateOfAFlooringCounterIsUnbiased) {
+  AxisUnits<double> u{4096, 1.0, 0, 0.181};
+  const double q = u.rad_per_count();
+  double sum = 0, worst = 0;
+  int n = 0;
+  for (double th = -0.7; th <= 0.7; th += 1.234e-5, ++n) {
+    const auto c = static_cast<std::int32_t>(std::floor(th / q));
+    const double err = counts_to_rad(c, u) - th;
+    sum += err;
+    worst = std::max(worst, std::abs(err));
+  }
+  EXPECT_LT(std::abs(sum / n), 0.01 * q);
+  EXPECT_LE(worst, 0.5 * q + 1e-15);
+}
+
 TEST(CanopenUnits, GearRatioAndZeroOffset) {
   AxisUnits<double> u{4096, 10.0, 500, 0.181};
-  // 10 motor turns = 1 link turn; theta = 0 at 500 counts.
-  EXPECT_DOUBLE_EQ(counts_to_rad(500, u), 0.0);
-  EXPECT_NEAR(counts_to_rad(500 + 40960, u), 2 * kPi, 1e-12);
+  // 10 motor turns = 1 link turn; theta = 0 at the lower edge of count 500.
+  const double half = 0.5 * u.rad_per_count();
+  EXPECT_DOUBLE_EQ(counts_to_rad(500, u), half);
+  EXPECT_NEAR(counts_to_rad(500 + 40960, u), 2 * kPi + half, 1e-12);
+  EXPECT_EQ(rad_to_counts(0.0, u), 500);
   EXPECT_EQ(rad_to_counts(2 * kPi, u), 500 + 40960);
   EXPECT_EQ(rad_to_counts(-2 * kPi, u), 500 - 40960);
 }
@@ -36,14 +61,15 @@ TEST(CanopenUnits, CountsRoundTripIsExact) {
   }
 }
 
-TEST(CanopenUnits, RadRoundsToNearestCount) {
+TEST(CanopenUnits, RadMapsToTheCountHoldingIt) {
   AxisUnits<double> u{};
   const double q = u.rad_per_count();
-  EXPECT_EQ(rad_to_counts(0.49 * q, u), 0);
-  EXPECT_EQ(rad_to_counts(0.51 * q, u), 1);
-  EXPECT_EQ(rad_to_counts(-0.51 * q, u), -1);
-  EXPECT_EQ(rad_to_counts(2.5 * q, u), 3);    // half away from zero
-  EXPECT_EQ(rad_to_counts(-2.5 * q, u), -3);
+  EXPECT_EQ(rad_to_counts(0.0, u), 0);
+  EXPECT_EQ(rad_to_counts(0.99 * q, u), 0);
+  EXPECT_EQ(rad_to_counts(1.01 * q, u), 1);
+  EXPECT_EQ(rad_to_counts(-0.01 * q, u), -1);
+  EXPECT_EQ(rad_to_counts(-1.01 * q, u), -2);
+  EXPECT_EQ(rad_to_counts(2.5 * q, u), 2);
   // Round trip of an angle is within half a count.
   for (double th = -3.0; th <= 3.0; th += 0.0137) {
     EXPECT_LE(std::abs(counts_to_rad(rad_to_counts(th, u), u) - th), 0.5 * q + 1e-15);
