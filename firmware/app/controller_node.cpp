@@ -150,6 +150,7 @@ void ControllerNode::host_stage(hal::Nanos now) noexcept {
   while (tap_.host_frames().pop(f)) host_.decode(f, cfg_, jog_running_, fault);
   GainRequest g;
   while (host_.take_gain(g)) apply_gain(g);
+  host_.apply_table_ops(controller_, fault);  // table upload rows (host_server.hpp)
 
   fill_snapshot(now);
   if (host_.next_frame(snapshot_, f) && tap_.send(f) != hal::SendStatus::kOk) {

@@ -16,6 +16,7 @@
 #pragma once
 
 #include <array>
+#include <cstddef>
 #include <cstdint>
 #include <span>
 #include <string_view>
@@ -54,6 +55,8 @@ inline constexpr std::uint32_t kCommand = 0x680;
 inline constexpr std::uint32_t kJog = 0x681;
 inline constexpr std::uint32_t kMove = 0x682;
 inline constexpr std::uint32_t kGain = 0x683;
+inline constexpr std::uint32_t kTableTime = 0x684;
+inline constexpr std::uint32_t kTablePose = 0x685;
 inline constexpr std::uint32_t kReply = 0x6A0;
 inline constexpr std::uint32_t kStatusMode = 0x6A1;
 inline constexpr std::uint32_t kStatusPose = 0x6A2;
@@ -65,6 +68,8 @@ inline constexpr std::uint32_t kStatusTiming = 0x6A5;
 inline constexpr double kAngleScale = 1e-4;     // rad per count: +-3.2767 rad
 inline constexpr double kRateScale = 1e-3;      // rad/s per count: +-32.767 rad/s
 inline constexpr double kTorqueScale = 1e-4;    // N m per count: +-3.2767 N m
+inline constexpr double kTableTimeScale = 1e-6; // s per count: 0..4294.967295 s
+inline constexpr std::size_t kTableRows = 1024; // the controller's trajectory table capacity
 
 inline constexpr std::array kCommandSignals = {
     Signal{"command", 0, 8, false, false, 1, 0, 255, ""},
@@ -90,6 +95,18 @@ inline constexpr std::array kGainSignals = {
     Signal{"gain", 1, 8, false, false, 1, 0, 255, ""},
     Signal{"value", 2, 32, false, true, 1, -1e9, 1e9, ""},
     Signal{"seq", 6, 8, false, false, 1, 0, 255, ""},
+};
+// A trajectory table row travels as two frames with the row's index (0-based), time then pose:
+// the index lets the controller notice a lost or reordered frame instead of playing a wrong table.
+inline constexpr std::array kTableTimeSignals = {
+    Signal{"row", 0, 16, false, false, 1, 0, double(kTableRows - 1), ""},
+    Signal{"t", 2, 32, false, false, kTableTimeScale, 0, 4294.967295, "s"},
+};
+inline constexpr std::array kTablePoseSignals = {
+    Signal{"row", 0, 16, false, false, 1, 0, double(kTableRows - 1), ""},
+    Signal{"alpha", 2, 16, true, false, kAngleScale, -3.2767, 3.2767, "rad"},
+    Signal{"beta", 4, 16, true, false, kAngleScale, -3.2767, 3.2767, "rad"},
+    Signal{"gamma", 6, 16, true, false, kAngleScale, -3.2767, 3.2767, "rad"},
 };
 inline constexpr std::array kReplySignals = {
     Signal{"command_id", 0, 16, false, false, 1, 0, 2047, ""},
@@ -133,22 +150,30 @@ inline constexpr std::array kStatusTimingSignals = {
 inline constexpr std::array kMessages = {
     Message{id::kCommand, "HostCommand", 4, Node::kHost, kCommandSignals,
             "command: 1 enable, 2 disable, 3 fault reset, 4 emergency stop, 5 hold, "
-            "6 run trajectory (arg = trajectory id: 0 paper eq. 36, 1 loaded table); "
+            "6 run trajectory (arg = trajectory id: 0 paper eq. 36, 1 loaded table), "
+            "7 table upload begin (arg = row count), 8 table upload finish (arg = row count); "
             "every command is answered by ControllerReply with the same seq"},
     Message{id::kJog, "HostJog", 8, Node::kHost, kJogSignals,
             "jog setpoints, frame 0 = per motor (theta rates), 1 = per platform axis "
             "(alpha, beta, gamma rates); streamed by the host as its keepalive: motion ramps "
             "to a stop when frames stop arriving"},
     Message{id::kMove, "HostMove", 8, Node::kHost, kMoveSignals,
-            "minimum-jerk move to the pose (alpha, beta, gamma); duration 0 = shortest "
-            "within the velocity and acceleration limits"},
+            "minimum-jerk move to the pose (alpha, beta, gamma) taking exactly duration s "
+            "(refused if the velocity and acceleration limits do not allow it); duration 0 = "
+            "shortest within the limits"},
     Message{id::kGain, "HostGain", 7, Node::kHost, kGainSignals,
             "set a gain within its limits: axis 0-2 (255 = all), gain 0 kp (N.m/rad), "
             "1 ki (N.m/(rad.s)), 2 kd (N.m.s/rad), 3 derivative filter cutoff (Hz), "
             "4 feedforward scale (-)"},
+    Message{id::kTableTime, "HostTableTime", 6, Node::kHost, kTableTimeSignals,
+            "trajectory table upload: time of row `row` (s from the first row); sent before "
+            "the row's HostTablePose, rows in order, between table begin and finish commands"},
+    Message{id::kTablePose, "HostTablePose", 8, Node::kHost, kTablePoseSignals,
+            "trajectory table upload: pose q of row `row`; every row inside the workspace"},
     Message{id::kReply, "ControllerReply", 8, Node::kController, kReplySignals,
             "answer to a host command: result 0 accepted, otherwise the refusal reason "
-            "(see RefusalReason); detail carries the fault code or limit involved"},
+            "(see RefusalReason); detail carries the fault code or limit involved (table "
+            "upload replies: bits 0-7 table status, 16-31 the 1-based row)"},
     Message{id::kStatusMode, "StatusMode", 8, Node::kController, kStatusModeSignals,
             "mode (see Mode), first active fault (code, axis), drive flags (bits 0-2 "
             "enabled, bits 3-5 faulted, per drive), number of active faults, cycle counter"},
@@ -178,6 +203,8 @@ enum class Command : std::uint8_t {
   kEmergencyStop = 4,
   kHold = 5,
   kRunTrajectory = 6,
+  kTableBegin = 7,   // arg = the number of rows that follow
+  kTableFinish = 8,  // arg = the number of rows sent; the controller builds the spline
 };
 
 enum class JogFrame : std::uint8_t { kMotor = 0, kAxis = 1 };

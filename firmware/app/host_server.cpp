@@ -50,7 +50,8 @@ RefusalReason host_reason(Refusal r) noexcept {
     case Refusal::kNearSingularity: return RefusalReason::kNearSingularity;
     case Refusal::kTooFast:
     case Refusal::kInfeasible:
-    case Refusal::kInvalidArgument: return RefusalReason::kOutOfRange;
+    case Refusal::kInvalidArgument:
+    case Refusal::kDurationTooShort: return RefusalReason::kOutOfRange;
   }
   return RefusalReason::kOutOfRange;
 }
@@ -71,7 +72,11 @@ void HostServer::reply(const control::CommandReply& r, control::FaultCode fault)
   if (!r.valid || r.id == kInternalTag) return;
   if (!r.accepted) ++counters_.refused;
   reply(tag_can_id(r.id), tag_seq(r.id), r.accepted ? RefusalReason::kAccepted : host_reason(r.refusal),
-        r.accepted ? 0u : detail_of(r.refusal, fault, 0));
+        r.accepted ? 0u
+                   : detail_of(r.refusal, fault,
+                               r.refusal == Refusal::kDurationTooShort
+                                   ? signal_index(*host::find_message(host::id::kMove), "duration")
+                                   : 0));
 }
 
 void HostServer::decode(const hal::CanFrame& f, const NodeConfig& cfg, bool jog_running,
@@ -91,6 +96,8 @@ void HostServer::decode(const hal::CanFrame& f, const NodeConfig& cfg, bool jog_
     case host::id::kJog: return decode_jog(f, cfg, jog_running, fault);
     case host::id::kMove: return decode_move(f, fault);
     case host::id::kGain: return decode_gain(f, cfg, fault);
+    case host::id::kTableTime:
+    case host::id::kTablePose: return decode_table(f);
     default: return;
   }
 }
@@ -112,6 +119,25 @@ void HostServer::decode_command(const hal::CanFrame& f, const NodeConfig&, contr
       estop_pending_ = true;  // jumps the queue
       estop_tag_ = c.id;
       return;
+    case host::Command::kTableBegin:
+    case host::Command::kTableFinish: {
+      const bool begin = static_cast<host::Command>(cmd) == host::Command::kTableBegin;
+      if (arg < 2 || arg > host::kTableRows) {
+        // A table reply's detail: the table status, the fault, no row.
+        const control::TableStatus st = arg > host::kTableRows ? control::TableStatus::kTooManyRows
+                                                                : control::TableStatus::kTooFewRows;
+        return refuse(f, seq, RefusalReason::kOutOfRange,
+                      std::uint32_t{static_cast<std::uint8_t>(st)} |
+                          std::uint32_t{static_cast<std::uint8_t>(fault)} << 8);
+      }
+      ++counters_.commands;
+      TableOp op;
+      op.kind = begin ? TableOp::Kind::kBegin : TableOp::Kind::kFinish;
+      op.count = arg;
+      op.seq = seq;
+      if (!table_ops_.push(op)) refuse(f, seq, RefusalReason::kBusy, detail_of(Refusal::kNone, fault, 0));
+      return;
+    }
     case host::Command::kRunTrajectory:
       if (arg > 1) {
         return refuse(f, seq, RefusalReason::kOutOfRange, detail_of(Refusal::kNone, fault, signal_index(m, "arg")));
@@ -172,13 +198,11 @@ void HostServer::decode_jog(const hal::CanFrame& f, const NodeConfig& cfg, bool 
 void HostServer::decode_move(const hal::CanFrame& f, control::FaultCode fault) noexcept {
   const host::Message& m = *host::find_message(host::id::kMove);
   const auto seq = static_cast<std::uint8_t>(field(f, m, "seq"));
-  if (field(f, m, "duration") != 0.0) {
-    return refuse(f, seq, RefusalReason::kOutOfRange, detail_of(Refusal::kNone, fault, signal_index(m, "duration")));
-  }
   control::HostCommand<double> c;
   c.type = control::CommandType::kMoveTo;
   c.id = command_tag(f.id, seq);
   c.target = model::Vec3<double>(field(f, m, "alpha"), field(f, m, "beta"), field(f, m, "gamma"));
+  c.duration = field(f, m, "duration");
   ++counters_.commands;
   if (!commands_.push(c)) refuse(f, seq, RefusalReason::kBusy, detail_of(Refusal::kNone, fault, 0));
 }
@@ -218,6 +242,39 @@ void HostServer::decode_gain(const hal::CanFrame& f, const NodeConfig& cfg, cont
   if (!gains_.push(GainRequest{axis, static_cast<host::Gain>(gain), value, seq})) {
     refuse(f, seq, RefusalReason::kBusy, detail_of(Refusal::kNone, fault, 0));
   }
+}
+
+void HostServer::decode_table(const hal::CanFrame& f) noexcept {
+  const host::Message& m = *host::find_message(f.id);
+  TableOp op;
+  op.count = static_cast<std::uint16_t>(host::read_raw(f, *host::find_signal(m, "row")));
+  if (f.id == host::id::kTableTime) {
+    op.kind = TableOp::Kind::kTime;
+    op.t = field(f, m, "t");
+  } else {
+    op.kind = TableOp::Kind::kPose;
+    op.q = model::Vec3<double>(field(f, m, "alpha"), field(f, m, "beta"), field(f, m, "gamma"));
+  }
+  if (!table_ops_.push(op)) {
+    ++counters_.refused;  // lost: the upload notices the gap (row_missing) and the finish says so
+  }
+}
+
+void HostServer::table_reply(std::uint8_t seq, control::TableStatus st, std::uint16_t row,
+                             control::FaultCode fault) noexcept {
+  using control::TableStatus;
+  RefusalReason why = RefusalReason::kOutOfRange;
+  switch (st) {
+    case TableStatus::kOk: why = RefusalReason::kAccepted; break;
+    case TableStatus::kBusy: why = RefusalReason::kBusy; break;
+    case TableStatus::kOutOfWorkspace: why = RefusalReason::kOutOfWorkspace; break;
+    case TableStatus::kRowMissing: why = RefusalReason::kMalformed; break;
+    default: break;
+  }
+  if (why != RefusalReason::kAccepted) ++counters_.refused;
+  reply(host::id::kCommand, seq, why,
+        std::uint32_t{static_cast<std::uint8_t>(st)} | std::uint32_t{static_cast<std::uint8_t>(fault)} << 8 |
+            std::uint32_t{row} << 16);
 }
 
 bool HostServer::take_command(control::HostCommand<double>& out, bool& emergency_stop) noexcept {

@@ -19,9 +19,18 @@
 //
 // Range checks before the control core sees a command: exact frame length (else malformed),
 // known command and frame values, finite numbers (a NaN float gain is malformed), jog rates
-// within the jog limit, gains within GainLimits (node_config.hpp), HostMove.duration must be 0
-// (the control core plans the shortest move within the velocity and acceleration limits and
-// takes no duration: a duration cannot be honoured, so it is refused rather than ignored).
+// within the jog limit, gains within GainLimits (node_config.hpp). HostMove.duration goes to the
+// control core, which plans the move to take exactly that long or refuses (duration_too_short,
+// reply result out of range) when the velocity and acceleration limits do not allow it.
+//
+// Table upload (run FILE): HostCommand table begin (arg = rows, 2..kTableRows), then per row
+// HostTableTime and HostTablePose with the row index, in order, then HostCommand table finish
+// (arg = rows). Begin and finish are answered; rows are not (they stream: the host paces them at
+// one frame per period, the same budget as the status frames). The first problem of an upload (a
+// lost or reordered frame: row_missing; a pose outside the workspace; time not increasing; too
+// many rows) is kept and is the finish's answer; the table stays unusable until a finish
+// succeeds. Table replies: detail bits 0-7 the TableStatus (trajectory_table.hpp), 8-15 the
+// fault, 16-31 the 1-based row of the problem.
 //
 // Status (0x6A1-0x6A5): at most ONE controller->host frame per cycle. Slots rotate over six
 // cycles: StatusMode, StatusPose, StatusTheta, StatusTorque, StatusTiming, and a spare slot; a
@@ -38,6 +47,7 @@
 #include "firmware/app/host_protocol.hpp"
 #include "firmware/app/node_config.hpp"
 #include "firmware/control/controller_io.hpp"
+#include "firmware/control/trajectory_table.hpp"
 
 namespace hip::app {
 
@@ -65,6 +75,14 @@ struct JogSetpoint {
   bool fresh = false;  // arrived since the controller last took it (the keepalive)
   control::JogFrame frame = control::JogFrame::kPlatform;
   model::Vec3<double> rates = model::Vec3<double>::Zero();
+};
+
+struct TableOp {
+  enum class Kind : std::uint8_t { kBegin, kTime, kPose, kFinish } kind = Kind::kBegin;
+  std::uint16_t count = 0;  // begin/finish: rows; time/pose: the row index
+  std::uint8_t seq = 0;
+  double t = 0;
+  model::Vec3<double> q = model::Vec3<double>::Zero();
 };
 
 struct GainRequest {
@@ -112,6 +130,11 @@ class HostServer {
   JogSetpoint take_jog() noexcept;
   bool take_gain(GainRequest& out) noexcept { return gains_.pop(out); }
 
+  // The table upload's frames, applied to the controller's table (Controller::table_begin/push/
+  // finish/abort) in the host stage; answers begin and finish.
+  template <typename Ctl>
+  void apply_table_ops(Ctl& controller, control::FaultCode fault) noexcept;
+
   // Replies: from the control core (its CommandReply) or the node (gains).
   void reply(const control::CommandReply& r, control::FaultCode active_fault) noexcept;
   void reply(std::uint32_t can_id, std::uint8_t seq, host::RefusalReason why,
@@ -139,6 +162,15 @@ class HostServer {
   FixedQueue<control::HostCommand<double>, 8> commands_;
   FixedQueue<HostReply, 16> replies_;
   FixedQueue<GainRequest, 8> gains_;
+  FixedQueue<TableOp, 32> table_ops_;  // the tap hands over at most 32 host frames per stage
+  bool upload_open_ = false;
+  std::uint16_t upload_rows_ = 0, upload_next_ = 0;
+  bool upload_have_time_ = false;
+  double upload_t_ = 0;
+  control::TableStatus upload_status_ = control::TableStatus::kOk;
+  std::uint16_t upload_bad_row_ = 0;
+  void table_reply(std::uint8_t seq, control::TableStatus st, std::uint16_t row, control::FaultCode f) noexcept;
+  void decode_table(const hal::CanFrame& f) noexcept;
   bool estop_pending_ = false;
   std::uint16_t estop_tag_ = 0;
   bool jog_start_pending_ = false;
@@ -147,5 +179,76 @@ class HostServer {
   int slot_ = 0;
   HostServerCounters counters_{};
 };
+
+template <typename Ctl>
+void HostServer::apply_table_ops(Ctl& c, control::FaultCode fault) noexcept {
+  using control::TableStatus;
+  TableOp op;
+  auto broken = [this](TableStatus st, std::uint16_t row) {
+    if (upload_status_ != TableStatus::kOk) return;  // keep the first problem
+    upload_status_ = st;
+    upload_bad_row_ = row;
+  };
+  while (table_ops_.pop(op)) {
+    switch (op.kind) {
+      case TableOp::Kind::kBegin: {
+        const control::TableLoadResult r = c.table_begin();
+        upload_open_ = r.status == TableStatus::kOk;
+        upload_rows_ = op.count;
+        upload_next_ = 0;
+        upload_have_time_ = false;
+        upload_status_ = TableStatus::kOk;
+        upload_bad_row_ = 0;
+        table_reply(op.seq, r.status, 0, fault);
+        break;
+      }
+      case TableOp::Kind::kTime:
+        if (!upload_open_) break;
+        if (op.count != upload_next_ || upload_have_time_) {
+          broken(TableStatus::kRowMissing, static_cast<std::uint16_t>(upload_next_ + 1));
+          break;
+        }
+        upload_t_ = op.t;
+        upload_have_time_ = true;
+        break;
+      case TableOp::Kind::kPose: {
+        if (!upload_open_) break;
+        if (op.count != upload_next_ || !upload_have_time_) {
+          broken(TableStatus::kRowMissing, static_cast<std::uint16_t>(upload_next_ + 1));
+          break;
+        }
+        upload_have_time_ = false;
+        ++upload_next_;
+        if (upload_status_ != TableStatus::kOk) break;
+        if (upload_next_ > upload_rows_) {
+          broken(TableStatus::kTooManyRows, upload_next_);
+          break;
+        }
+        const control::TableLoadResult r = c.table_push(upload_t_, op.q);
+        if (r.status != TableStatus::kOk) broken(r.status, upload_next_);
+        break;
+      }
+      case TableOp::Kind::kFinish: {
+        if (!upload_open_) {
+          ++counters_.refused;
+          reply(host::id::kCommand, op.seq, host::RefusalReason::kWrongMode,
+                std::uint32_t{static_cast<std::uint8_t>(fault)} << 8);
+          break;
+        }
+        upload_open_ = false;
+        if (upload_status_ == TableStatus::kOk && (upload_next_ != upload_rows_ || op.count != upload_rows_))
+          broken(TableStatus::kRowMissing, static_cast<std::uint16_t>(upload_next_ + 1));
+        if (upload_status_ != TableStatus::kOk) {
+          c.table_abort();
+          table_reply(op.seq, upload_status_, upload_bad_row_, fault);
+          break;
+        }
+        const control::TableLoadResult r = c.table_finish();
+        table_reply(op.seq, r.status, static_cast<std::uint16_t>(r.line), fault);
+        break;
+      }
+    }
+  }
+}
 
 }  // namespace hip::app

@@ -9,6 +9,7 @@
 //   c.step(const ControllerInput<S>&, ControllerOutput<S>&) noexcept;   // once per SYNC
 //   c.load_table(text) -> TableLoadResult             // outside the cycle; refused while a table
 //                                                      // motion runs (the player reads the table)
+//   c.table_begin(), table_push(t, q), table_finish(), table_abort()   // the same, row by row
 //   c.configure(config) -> bool                        // outside the cycle, only when not driving
 //   c.set_gains(axis, PidGains) -> Refusal             // range-checked, any mode (host command)
 //   c.mode(), c.supervisor(), c.timing(), c.config(), c.table()   // read-only views
@@ -21,18 +22,23 @@
 // host.
 //
 // The cycle, in order:
-//   1. feedback: theta per axis (kept from the last fresh TPDO), rate by filtered differences
-//      (rate_filter.hpp explains why not 606C);
+//   1. feedback: theta per axis (kept from the last fresh TPDO); the angle and rate the PID acts
+//      on from the motion observer (motion_observer.hpp: the measurement plus the model's
+//      acceleration, i.e. the previous cycle's thetaddot_d when the feedforward is on), and a
+//      model-free rate by filtered differences for the supervisor (rate_filter.hpp explains why
+//      not 606C);
 //   2. q estimate: forward kinematics seeded with the previous q (model, eq. 6), margins a/b;
 //   3. mode events and the host command (mode_machine.hpp admits, this file checks the motion);
 //   4. desired state: hold / trajectory player / jog (trajectory_*.hpp);
 //   5. inverse kinematics theta_d (eq. 1-6) and its rates thetadot_d, thetaddot_d (eq. 7-8 and
 //      their derivative, model jacobian.hpp);
-//   6. computed-torque feedforward: model::motor_torques at the desired state (link dynamics by
+//   6. computed-torque feedforward: the motor torques of model::inverse_dynamics (the fused
+//      evaluation that also gave step 5's IK and rates) at the desired state (link dynamics by
 //      virtual work, equal to J^T (H qddot + C qdot + G), plus gear, rotor inertia, friction),
 //      sampled feedforward_lead (1.5 periods) ahead: the torque computed at SYNC k acts from
 //      SYNC k+1 for one period. The PID compares the desired state at the measurement's time;
-//   7. PID per motor around it (pid.hpp), clamped to the torque limit min(torque_limit, I_max k_t);
+//   7. PID per motor around it (pid.hpp) on the observer's angle and rate, clamped to the torque
+//      limit min(torque_limit, I_max k_t);
 //   8. supervisor (supervisor.hpp): faults latch, the most severe reaction overrides 1-7;
 //   9. outputs and telemetry.
 // Replies: every command gets `reply` in the cycle it arrives (accepted or refused with a
@@ -50,6 +56,7 @@
 
 #include "firmware/control/controller_io.hpp"
 #include "firmware/control/motion_validator.hpp"
+#include "firmware/control/motion_observer.hpp"
 #include "firmware/control/rate_filter.hpp"
 #include "firmware/control/trajectory_player.hpp"
 #include "firmware/control/workspace_check.hpp"
@@ -67,7 +74,8 @@ class Controller {
   using Player = TrajectoryPlayer<S, TableN>;
   using Validator = MotionValidator<S, TableN>;
 
-  explicit Controller(const Config& cfg = Config{}) noexcept : cfg_(cfg) {
+  explicit Controller(const Config& cfg = Config{}) noexcept
+      : cfg_(cfg), dyn_(model::make_dynamics_model(cfg_.parameters)) {
     sup_.configure(cfg_.supervisor);
     timing_ = CycleTiming(cfg_.period);
   }
@@ -84,6 +92,7 @@ class Controller {
   bool configure(const Config& cfg) noexcept {
     if (driving_mode()) return false;
     cfg_ = cfg;
+    dyn_ = model::make_dynamics_model(cfg_.parameters);
     sup_.configure(cfg_.supervisor);
     return true;
   }
@@ -102,10 +111,39 @@ class Controller {
   }
 
   TableLoadResult load_table(std::string_view text) noexcept {
-    if ((player_.kind() == MotionKind::kTable && source_ == Source::kPlayer) ||
-        (validator_.busy() && validator_.motion().kind() == MotionKind::kTable))
-      return {TableStatus::kBusy, 0};
+    if (table_in_use()) return {TableStatus::kBusy, 0};
+    table_open_ = false;
     return parse_table_text(text, table_);
+  }
+
+  // The same table, row by row (the host protocol's upload): table_begin() drops the loaded
+  // table, table_push() appends one row (every row must lie inside the workspace), and
+  // table_finish() validates and builds the spline; until it succeeds no table can be run.
+  // table_abort() ends a broken upload. All refused (kBusy) while a table motion runs.
+  TableLoadResult table_begin() noexcept {
+    if (table_in_use()) return {TableStatus::kBusy, 0};
+    table_.begin();
+    table_open_ = true;
+    return {};
+  }
+  TableLoadResult table_push(S t, const Vec3<S>& q) noexcept {
+    const std::size_t row = table_.size() + 1;
+    if (!table_open_) return {TableStatus::kBusy, row};
+    if (!std::isfinite(t) || !q.allFinite()) return {TableStatus::kNotFinite, row};
+    if (!within_workspace(cfg_.workspace, q)) return {TableStatus::kOutOfWorkspace, row};
+    if (table_.size() >= TableN) return {TableStatus::kTooManyRows, row};
+    table_.push(t, q);
+    return {};
+  }
+  TableLoadResult table_finish() noexcept {
+    if (!table_open_) return {TableStatus::kBusy, 0};
+    table_open_ = false;
+    return table_.finish();  // clears the table on failure
+  }
+  void table_abort() noexcept {
+    if (!table_open_) return;
+    table_open_ = false;
+    table_.clear();
   }
 
   void step(const ControllerInput<S>& in, ControllerOutput<S>& out) noexcept {
@@ -125,6 +163,11 @@ class Controller {
         have_[i] = true;
       }
       rate_[i].update(theta_[i], fb.fresh && have_[i], dt, cfg_.gains[i].derivative_cutoff_hz);
+      // The acceleration that acted since the last cycle: the desired one when the feedforward
+      // produces it (motion_observer.hpp); none for PID alone.
+      const S u = cfg_.feedforward ? thetaddot_d_[static_cast<int>(i)] : S(0);
+      observer_[i].update(theta_[i], fb.fresh && have_[i], u, dt,
+                          cfg_.gains[i].derivative_cutoff_hz);
       all_have = all_have && have_[i];
     }
     const Vec3<S> theta(theta_[0], theta_[1], theta_[2]);
@@ -169,29 +212,30 @@ class Controller {
     const bool in_fault = mode_ == Mode::kFault;  // a jog under a hold reaction ramps to rest
     update_desired(in, keepalive_ok && !in_fault, dt);
 
-    // 5. Inverse kinematics and rates of the desired state (and of the feedforward's).
-    bool traj_fail = !desired_rates(desired_, theta_d_, thetadot_d_, thetaddot_d_);
+    // 5. Inverse kinematics and rates of the desired state (and of the feedforward's), with the
+    // motor torques of each motion: one fused model evaluation per state.
+    Vec3<S> tau_f = Vec3<S>::Zero();
+    bool traj_fail = !desired_motion(desired_, theta_d_, thetadot_d_, thetaddot_d_, tau_f);
     if (traj_fail) {  // keep the last good theta_d, at rest
       thetadot_d_.setZero();
       thetaddot_d_.setZero();
     }
-    Vec3<S> theta_f = theta_d_, thetadot_f = thetadot_d_, thetaddot_f = thetaddot_d_;
-    if (!traj_fail && lead_valid_)
-      traj_fail = !desired_rates(desired_lead_, theta_f, thetadot_f, thetaddot_f);
+    if (!traj_fail && lead_valid_) {
+      Vec3<S> theta_f, thetadot_f, thetaddot_f;
+      traj_fail = !desired_motion(desired_lead_, theta_f, thetadot_f, thetaddot_f, tau_f);
+    }
 
     // 6. Feedforward, 7. PID and limits.
     const bool driving = driving_now();
     ff_.setZero();
-    if (cfg_.feedforward && driving && !traj_fail)
-      ff_ =
-          model::motor_torques(cfg_.parameters, theta_f, lead_valid_ ? desired_lead_.q : desired_.q,
-                               thetadot_f, thetaddot_f);
+    if (cfg_.feedforward && driving && !traj_fail) ff_ = tau_f;
     const S limit = torque_limit();
     SupervisorInput<S> si;
     for (std::size_t i = 0; i < 3; ++i) {
       const int k = static_cast<int>(i);
-      const auto t = pid_[i].update(cfg_.gains[i], theta_d_[k], thetadot_d_[k], theta_[i],
-                                    rate_[i].rate(), ff_[k], limit, dt, driving);
+      const auto t = pid_[i].update(cfg_.gains[i], theta_d_[k], thetadot_d_[k],
+                                    observer_[i].theta(), observer_[i].rate(), ff_[k], limit, dt,
+                                    driving);
       torque_[i] = driving ? t.output : S(0);
       if (!driving) pid_[i].reset();
       auto& a = si.axis[i];
@@ -271,6 +315,11 @@ class Controller {
  private:
   enum class Source : std::uint8_t { kHold, kPlayer, kJog };
 
+  bool table_in_use() const noexcept {
+    return (player_.kind() == MotionKind::kTable && source_ == Source::kPlayer) ||
+           (validator_.busy() && validator_.motion().kind() == MotionKind::kTable);
+  }
+
   bool driving_mode() const noexcept {
     return mode_ == Mode::kEnabled || mode_ == Mode::kMoving ||
            (mode_ == Mode::kFault && sup_.reaction() == FaultReaction::kHold && !user_disabled_);
@@ -315,14 +364,20 @@ class Controller {
   }
 
   // theta_d and its rates for a desired q-space state; false if the IK or a rate failed.
-  static bool desired_rates(const TrajectorySample<S>& d, Vec3<S>& th, Vec3<S>& thd,
-                            Vec3<S>& thdd) noexcept {
-    const auto ik = model::inverse_kinematics(d.q);
-    if (ik.status != model::KinStatus::kOk) return false;
-    th = ik.theta;
-    thd = model::theta_rate(th, d.q, d.qdot);
-    thdd = model::theta_accel(th, d.q, d.qdot, d.qddot);
-    return thd.allFinite() && thdd.allFinite();
+  // The fused evaluation (model inverse_dynamics.hpp): IK, J, the rates and the motor torques of
+  // the motion from one set of sines and cosines, with the parameter set's constants built once
+  // (dyn_). Outputs are written only on success.
+  bool desired_motion(const TrajectorySample<S>& d, Vec3<S>& th, Vec3<S>& thd, Vec3<S>& thdd,
+                      Vec3<S>& tau_motor) const noexcept {
+    const auto id = model::inverse_dynamics(dyn_, d.q, d.qdot, d.qddot);
+    if (id.status != model::KinStatus::kOk || !id.thetadot.allFinite() ||
+        !id.thetaddot.allFinite() || !id.tau_motor.allFinite())
+      return false;
+    th = id.theta;
+    thd = id.thetadot;
+    thdd = id.thetaddot;
+    tau_motor = id.tau_motor;
+    return true;
   }
 
   void update_desired(const ControllerInput<S>& in, bool jog_allowed, S dt) noexcept {
@@ -474,13 +529,15 @@ class Controller {
       case CommandType::kMoveTo:
         if (!c.target.allFinite()) return Refusal::kInvalidArgument;
         if (!within_workspace(cfg_.workspace, c.target)) return Refusal::kOutOfWorkspace;
-        st = m.plan_move(desired_, c.target, cfg_.motion, S(0));
+        if (!std::isfinite(c.duration) || c.duration < S(0)) return Refusal::kInvalidArgument;
+        st = m.plan_move(desired_, c.target, cfg_.motion, S(0), c.duration);
+        if (st == PlanStatus::kTooShort) return Refusal::kDurationTooShort;
         break;
       case CommandType::kRunPaper:
         st = m.plan_paper(desired_, cfg_.motion, S(0));
         break;
       case CommandType::kRunTable:
-        if (!table_.loaded()) return Refusal::kNoTable;
+        if (!table_.loaded() || table_open_) return Refusal::kNoTable;
         st = m.plan_table(desired_, table_, cfg_.motion, S(0));
         break;
       default:
@@ -537,6 +594,7 @@ class Controller {
   }
 
   Config cfg_;
+  model::DynamicsModel<S> dyn_{};  // cfg_.parameters' constants for the fused model evaluation
   Supervisor<S> sup_{};
   CycleTiming timing_{};
   Table table_{};
@@ -544,7 +602,8 @@ class Controller {
   Validator validator_{};
   JogGenerator<S> jog_{};
   std::array<Pid<S>, 3> pid_{};
-  std::array<RateFilter<S>, 3> rate_{};
+  std::array<RateFilter<S>, 3> rate_{};  // model-free rate: the supervisor's speed check
+  std::array<MotionObserver<S>, 3> observer_{};  // angle and rate the PID acts on
   std::array<S, 3> theta_{}, torque_{};
   std::array<bool, 3> have_{};
   Vec3<S> q_est_ = Vec3<S>::Zero();
@@ -560,6 +619,7 @@ class Controller {
   std::uint64_t cycle_ = 0;
   Nanos now_ = 0, motion_t0_ = 0, enable_started_ = 0, last_keepalive_ = 0;
   bool enable_pending_ = false, user_disabled_ = false, jog_stopping_ = false;
+  bool table_open_ = false;  // an upload is in progress (table_begin .. table_finish)
 };
 
 }  // namespace hip::control

@@ -71,6 +71,7 @@ struct HostCommand {
   CommandType type = CommandType::kNone;
   std::uint16_t id = 0;              // echoed in the reply
   Vec3<S> target = Vec3<S>::Zero();  // kMoveTo: q, rad
+  S duration = S(0);                  // kMoveTo: s, exactly; 0 = shortest within the limits
   JogFrame jog_frame = JogFrame::kPlatform;
 };
 

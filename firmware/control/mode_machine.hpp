@@ -93,6 +93,7 @@ enum class Refusal : std::uint8_t {
   kNoTable = 12,          // run table without a loaded table
   kInvalidArgument = 13,  // non-finite or out-of-range numbers
   kEnablePending = 14,    // enable already in progress
+  kDurationTooShort = 15,  // a move's requested duration breaks the velocity/acceleration limits
 };
 
 constexpr std::string_view refusal_name(Refusal r) noexcept {
@@ -127,6 +128,8 @@ constexpr std::string_view refusal_name(Refusal r) noexcept {
       return "invalid_argument";
     case Refusal::kEnablePending:
       return "enable_pending";
+    case Refusal::kDurationTooShort:
+      return "duration_too_short";
   }
   return "unknown";
 }

@@ -58,12 +58,18 @@ class TrajectoryPlayer {
   S stop_duration() const noexcept { return stop_.duration(); }
   S total_duration() const noexcept { return stop_start_ + stop_.duration(); }
 
-  // A point-to-point move from `from` to rest at `target`, starting at time t0 (s).
+  // A point-to-point move from `from` to rest at `target`, starting at time t0 (s); taking
+  // exactly `duration` s when it is > 0 (kTooShort if the limits do not allow it), else the
+  // shortest within the limits.
   PlanStatus plan_move(const TrajectorySample<S>& from, const Vec3<S>& target,
-                       const MotionLimits<S>& lim, S t0) noexcept {
+                       const MotionLimits<S>& lim, S t0, S duration = S(0)) noexcept {
     QuinticSegment<S> seg;
-    if (control::plan_move(from, target, lim, seg).status != PlanStatus::kOk)
+    if (duration > S(0)) {
+      const PlanStatus st = control::plan_move_in(from, target, duration, lim, seg).status;
+      if (st != PlanStatus::kOk) return st;
+    } else if (control::plan_move(from, target, lim, seg).status != PlanStatus::kOk) {
       return PlanStatus::kInfeasible;
+    }
     begin(MotionKind::kMove, t0, seg, S(0));
     stop_ = QuinticSegment<S>(seg.sample(seg.duration()), seg.sample(seg.duration()), S(0));
     return PlanStatus::kOk;

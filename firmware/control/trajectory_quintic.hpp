@@ -21,7 +21,8 @@
 
 namespace hip::control {
 
-enum class PlanStatus : std::uint8_t { kOk = 0, kInfeasible = 1, kInvalidInput = 2 };
+// kTooShort: a move asked for a duration (plan_move_in) that the limits do not allow.
+enum class PlanStatus : std::uint8_t { kOk = 0, kInfeasible = 1, kInvalidInput = 2, kTooShort = 3 };
 
 template <typename S>
 class QuinticSegment {
@@ -129,6 +130,35 @@ QuinticPlanResult plan_move(const TrajectorySample<S>& from, const Vec3<S>& targ
   to.q = target;
   return plan_quintic(
       from, [&](S) { return to; }, lim, out);
+}
+
+// Point to point in exactly T seconds (the host's `move --time`): no stretching, so the move
+// takes the time asked for or is refused (kTooShort) when T is below limits.min_duration or its
+// sampled peaks break the limits (with the same 1 % headroom as the shortest plan, so every T at
+// least as long as plan_move's rest-to-rest result is accepted).
+template <typename S>
+QuinticPlanResult plan_move_in(const TrajectorySample<S>& from, const Vec3<S>& target, S T,
+                               const MotionLimits<S>& lim, QuinticSegment<S>& out) noexcept {
+  QuinticPlanResult r;
+  r.iterations = 1;
+  if (!std::isfinite(T) || !(lim.max_velocity > S(0)) || !(lim.max_acceleration > S(0))) return r;
+  if (!(T >= lim.min_duration)) {
+    r.status = PlanStatus::kTooShort;
+    return r;
+  }
+  TrajectorySample<S> to;
+  to.q = target;
+  const QuinticSegment<S> seg(from, to, T);
+  S vp, ap;
+  seg.peaks(vp, ap);
+  const S headroom = S(0.99);
+  if (!(vp <= headroom * lim.max_velocity) || !(ap <= headroom * lim.max_acceleration)) {
+    r.status = PlanStatus::kTooShort;
+    return r;
+  }
+  out = seg;
+  r.status = PlanStatus::kOk;
+  return r;
 }
 
 // Joining a moving trajectory: from any state to the state `to` (position, velocity, accel).

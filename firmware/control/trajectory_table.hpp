@@ -28,6 +28,8 @@ enum class TableStatus : std::uint8_t {
   kBadNumber = 4,  // a field is not a number, or a row has not exactly 4 fields
   kNotFinite = 5,
   kBusy = 6,  // the controller is playing or validating a table motion
+  kOutOfWorkspace = 7,  // a row's pose lies outside the workspace limits (upload)
+  kRowMissing = 8,      // an upload's rows did not arrive complete and in order
 };
 
 constexpr std::string_view table_status_name(TableStatus s) noexcept {
@@ -46,6 +48,10 @@ constexpr std::string_view table_status_name(TableStatus s) noexcept {
       return "not_finite";
     case TableStatus::kBusy:
       return "busy";
+    case TableStatus::kOutOfWorkspace:
+      return "out_of_workspace";
+    case TableStatus::kRowMissing:
+      return "row_missing";
   }
   return "unknown";
 }

@@ -26,6 +26,8 @@ add_executable(hipctl
   drive_commands.cpp
   motion_commands.cpp
   jog_command.cpp
+  jog_tui.cpp
+  raw_terminal.cpp
 )
 hip_target(hipctl)
 target_link_libraries(hipctl PRIVATE CLI11::CLI11 fmt::fmt hip_hal)

@@ -147,6 +147,8 @@ std::string enum_text(const host::Message& m, const host::Signal& s, double v) {
       case host::Command::kEmergencyStop: return "emergency stop";
       case host::Command::kHold: return "hold";
       case host::Command::kRunTrajectory: return "run trajectory";
+      case host::Command::kTableBegin: return "table upload begin";
+      case host::Command::kTableFinish: return "table upload finish";
     }
     return "unknown";
   }

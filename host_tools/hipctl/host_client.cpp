@@ -32,6 +32,8 @@ std::string command_name(host::Command c) {
     case host::Command::kEmergencyStop: return "emergency stop";
     case host::Command::kHold: return "hold";
     case host::Command::kRunTrajectory: return "run trajectory";
+    case host::Command::kTableBegin: return "table upload begin";
+    case host::Command::kTableFinish: return "table upload finish";
   }
   return "unknown command";
 }

@@ -3,12 +3,15 @@
 // the controller's keepalive: its jog ramps to rest 0.2 s after the last frame,
 // firmware/control/trajectory_jog.hpp), then zero rates, then HostCommand hold so the controller
 // ends the jog cleanly instead of latching host_keepalive_lost. Prints where the joint started
-// and ended. The first setpoint is answered (it starts the jog); a refusal exits 1.
+// and ended. The first setpoint is answered (it starts the jog); a refusal exits 1. Without
+// --motor and --axis, on a terminal: the interactive UI (jog_tui.cpp).
 #include <chrono>
 #include <cmath>
 #include <memory>
 #include <string>
 #include <thread>
+
+#include <unistd.h>
 
 #include <fmt/core.h>
 
@@ -17,6 +20,7 @@
 #include "host_tools/hipctl/cli_error.hpp"
 #include "host_tools/hipctl/commands.hpp"
 #include "host_tools/hipctl/host_client.hpp"
+#include "host_tools/hipctl/jog_tui.hpp"
 
 namespace hip::tools {
 
@@ -37,6 +41,7 @@ hal::CanFrame jog_frame(bool axis, int index, double rate) {
 
 void run_jog(const std::string& spec, int motor, const std::string& axis, double velocity, double for_s, double timeout) {
   const bool by_axis = !axis.empty();
+  if (!std::isfinite(velocity)) throw BadInput("jog: --velocity is required with --motor or --axis");
   if (by_axis == (motor != 0)) throw BadInput("jog: give either --motor 1|2|3 or --axis alpha|beta|gamma");
   int index = motor - 1;
   if (by_axis) {
@@ -87,7 +92,7 @@ void add_jog_command(CLI::App& app) {
     std::string bus = kDefaultBus;
     int motor = 0;
     std::string axis;
-    double velocity = 0;
+    double velocity = NAN;
     double for_s = 1.0;
     double timeout = 0.5;
   };
@@ -96,12 +101,27 @@ void add_jog_command(CLI::App& app) {
   cmd->add_option("--bus", a->bus, kBusHelp)->capture_default_str();
   cmd->add_option("--motor", a->motor, "motor 1, 2 or 3 (theta rate)");
   cmd->add_option("--axis", a->axis, "platform axis alpha, beta or gamma (q rate)");
-  cmd->add_option("--velocity", a->velocity, "rad/s")->required();
+  cmd->add_option("--velocity", a->velocity, "rad/s (with --motor/--axis; the interactive UI's start speed)");
   cmd->add_option("--for", a->for_s, "seconds")->capture_default_str();
   cmd->add_option("--timeout", a->timeout, "seconds to wait for the controller's reply")->capture_default_str();
-  cmd->footer("Exit codes: 0 ok, 1 refused or no answer from the controller, 2 bad input. "
-              "The interactive terminal UI is not implemented.");
-  cmd->callback([a] { run_jog(a->bus, a->motor, a->axis, a->velocity, a->for_s, a->timeout); });
+  cmd->footer("Without --motor/--axis on a terminal: the interactive UI. Keys: q/a w/s e/d = motor 1/2/3 "
+              "(or axis alpha/beta/gamma) +/-, m = per motor <-> per axis, + - = speed step, space = stop, "
+              "E/D/R = enable/disable/reset, x or Ctrl-C = quit. A key counts as held while it repeats; "
+              "releasing it stops the joint (the jog stream is the controller's keepalive).\n"
+              "Exit codes: 0 ok, 1 refused or no answer from the controller, 2 bad input.");
+  cmd->callback([a] {
+    if (a->motor == 0 && a->axis.empty()) {
+      if (!::isatty(STDIN_FILENO) || !::isatty(STDOUT_FILENO))
+        throw BadInput("jog: give --motor N or --axis NAME with --velocity (the interactive UI needs a terminal)");
+      JogTuiOptions o;
+      o.bus = a->bus;
+      o.timeout = a->timeout;
+      if (std::isfinite(a->velocity) && a->velocity > 0) o.speed = a->velocity;
+      run_jog_tui(o);
+      return;
+    }
+    run_jog(a->bus, a->motor, a->axis, a->velocity, a->for_s, a->timeout);
+  });
 }
 
 }  // namespace hip::tools

@@ -1,14 +1,18 @@
-// host_tools/hipctl/motion_commands.cpp: `hipctl move --to ALPHA,BETA,GAMMA [--deg]` and
-// `hipctl run paper|FILE.csv`: start a motion with HostMove / HostCommand(run trajectory), follow
-// it on the status frames (progress every 0.5 s) until the controller leaves `moving`, then print
-// a tracking summary (largest tracking error, final pose). A target outside the protocol's range
-// or refused as outside the workspace / inside the singularity margin is bad input (exit 2).
+// host_tools/hipctl/motion_commands.cpp: `hipctl move --to ALPHA,BETA,GAMMA [--deg] [--time S]`
+// and `hipctl run paper|FILE.csv`: start a motion with HostMove / HostCommand(run trajectory),
+// follow it on the status frames (progress every 0.5 s) until the controller leaves `moving`,
+// then print a tracking summary (largest tracking error, final pose, time taken). A target
+// outside the protocol's range or refused as outside the workspace / inside the singularity
+// margin, and a --time the controller's limits do not allow, are bad input (exit 2).
 //
-// Not offered, because the controller cannot honour them: `move --time` (the controller plans the
-// shortest minimum-jerk move within its limits and refuses a duration, host_server.hpp), and
-// streaming a FILE.csv (the host protocol has no upload message): a file is checked (line and
-// column named) and then refused with that reason; `run paper` plays the paper's eq. 36.
+// run FILE.csv: the file is checked here first (malformed: FILE:LINE:COL; more rows than the
+// controller's 1024-row table; a pose outside the workspace), then uploaded with the host
+// protocol's table messages (HostCommand table begin, HostTableTime + HostTablePose per row,
+// paced at one frame per millisecond so the upload adds no more bus load than the status
+// frames, HostCommand table finish: the controller re-checks and names the row it refuses), then
+// played (HostCommand run trajectory, arg 1).
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <memory>
 #include <string>
@@ -18,6 +22,8 @@
 
 #include "firmware/app/host_protocol.hpp"
 #include "firmware/control/mode_machine.hpp"
+#include "firmware/control/trajectory_table.hpp"
+#include "firmware/model/workspace.hpp"
 #include "host_tools/hipctl/bus_arg.hpp"
 #include "host_tools/hipctl/cli_error.hpp"
 #include "host_tools/hipctl/commands.hpp"
@@ -41,6 +47,7 @@ void throw_refusal(std::string_view what, const HostReplyInfo& r) {
 
 // Follows a motion until the controller is no longer moving; prints progress and the summary.
 void follow(HostClient& c, double limit_s, const std::vector<double>* target) {
+  const auto t_start = std::chrono::steady_clock::now();
   double max_err = 0;
   bool moving_seen = false;
   double last_print = -1;
@@ -68,8 +75,10 @@ void follow(HostClient& c, double limit_s, const std::vector<double>* target) {
   }
   const ControllerStatus& s = c.status();
   if (!done) throw Failure(fmt::format("motion still running after {:.0f} s (mode {})", limit_s, s.mode_name()));
-  std::string summary = fmt::format("done: mode {}, max tracking error {:.3f} deg, final q {:.2f} {:.2f} {:.2f} deg",
-                                    s.mode_name(), max_err * kDeg, s.q[0] * kDeg, s.q[1] * kDeg, s.q[2] * kDeg);
+  const double took = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
+  std::string summary =
+      fmt::format("done in {:.2f} s: mode {}, max tracking error {:.3f} deg, final q {:.2f} {:.2f} {:.2f} deg", took,
+                  s.mode_name(), max_err * kDeg, s.q[0] * kDeg, s.q[1] * kDeg, s.q[2] * kDeg);
   if (target) {
     double e = 0;
     for (int i = 0; i < 3; ++i) e = std::max(e, std::abs((*target)[i] - s.q[i]));
@@ -81,8 +90,14 @@ void follow(HostClient& c, double limit_s, const std::vector<double>* target) {
 
 void run_move(const std::string& spec, const std::vector<std::string>& to, bool deg, double time, double timeout) {
   auto q = parse_triple("--to", to);
-  if (time != 0) throw BadInput("--time: the controller plans the shortest move within its limits and takes no duration");
   const host::Message& m = *host::find_message(host::id::kMove);
+  const host::Signal& dur = *host::find_signal(m, "duration");
+  if (!(time >= 0 && time <= dur.max)) {
+    throw BadInput(fmt::format("--time {}: expected 0 (shortest) or up to {:g} s", time, dur.max));
+  }
+  if (std::abs(time / dur.scale - std::nearbyint(time / dur.scale)) > 1e-6) {
+    throw BadInput(fmt::format("--time {}: the host protocol carries the duration in {:g} s steps", time, dur.scale));
+  }
   std::vector<double> target(3);
   const char* names[3] = {"alpha", "beta", "gamma"};
   for (int i = 0; i < 3; ++i) {
@@ -95,23 +110,97 @@ void run_move(const std::string& spec, const std::vector<std::string>& to, bool 
   HostClient c(open_bus_or_throw(spec), spec, timeout);
   hal::CanFrame f = host::make_frame(m);
   for (int i = 0; i < 3; ++i) host::write_physical(f, *host::find_signal(m, names[i]), target[i]);
+  host::write_physical(f, dur, time);
   const HostReplyInfo r = c.request(f, "move");
+  if (!r.accepted() && (r.detail & 0xFF) == static_cast<unsigned>(control::Refusal::kDurationTooShort)) {
+    throw BadInput(fmt::format("move: --time {:g} s is too short for the controller's velocity and acceleration "
+                               "limits (omit --time for the shortest move)", time));
+  }
   if (!r.accepted()) throw_refusal("move", r);
-  fmt::print("move to {:.2f} {:.2f} {:.2f} deg: accepted\n", target[0] * kDeg, target[1] * kDeg, target[2] * kDeg);
+  fmt::print("move to {:.2f} {:.2f} {:.2f} deg{}: accepted\n", target[0] * kDeg, target[1] * kDeg, target[2] * kDeg,
+             time > 0 ? fmt::format(" in {:g} s", time) : std::string());
   follow(c, 30.0, &target);
 }
 
+// The checks the controller will make, done first so the error names the file's line and column.
+void check_for_upload(const std::string& path, const QTrajectoryFile& file) {
+  const auto& rows = file.raw();
+  if (rows.size() > host::kTableRows) {
+    throw BadInput(fmt::format("{}:{}: row {}: the controller's trajectory table holds {} rows", path,
+                               rows[host::kTableRows].line, host::kTableRows + 1, host::kTableRows));
+  }
+  const model::WorkspaceLimits<double> w{};
+  const double lo[3] = {w.alpha_min, w.beta_min, w.gamma_min}, hi[3] = {w.alpha_max, w.beta_max, w.gamma_max};
+  const char* names[3] = {"alpha", "beta", "gamma"};
+  for (const auto& r : rows) {
+    for (int i = 0; i < 3; ++i) {
+      if (r.q[i] < lo[i] || r.q[i] > hi[i]) {
+        throw BadInput(fmt::format("{}:{}:{}: {} {:.2f} deg is outside the workspace {:.0f}..{:.0f} deg", path, r.line,
+                                   r.column[static_cast<std::size_t>(i) + 1], names[i], r.q[i] * kDeg, lo[i] * kDeg,
+                                   hi[i] * kDeg));
+      }
+    }
+  }
+  const double span = rows.back().t - rows.front().t;
+  const host::Signal& ts = *host::find_signal(*host::find_message(host::id::kTableTime), "t");
+  if (span > ts.max) throw BadInput(fmt::format("{}: {:.1f} s long, the host protocol carries up to {:g} s", path, span, ts.max));
+}
+
+void upload(HostClient& c, const std::string& path, const QTrajectoryFile& file) {
+  const auto& rows = file.raw();
+  const auto n = static_cast<std::uint16_t>(rows.size());
+  const HostReplyInfo b = c.command(host::Command::kTableBegin, n);
+  if (!b.accepted()) throw Failure(fmt::format("run {}: table upload begin: {}", path, b.text()));
+  const host::Message& mt = *host::find_message(host::id::kTableTime);
+  const host::Message& mp = *host::find_message(host::id::kTablePose);
+  const auto t0 = std::chrono::steady_clock::now();
+  auto next = t0;
+  auto paced_send = [&](const hal::CanFrame& f) {
+    next += std::chrono::milliseconds(1);
+    const double left = std::chrono::duration<double>(next - std::chrono::steady_clock::now()).count();
+    if (left > 0) c.watch(left, nullptr);
+    c.send(f);
+  };
+  const char* names[3] = {"alpha", "beta", "gamma"};
+  for (std::uint16_t k = 0; k < n; ++k) {
+    hal::CanFrame ft = host::make_frame(mt);
+    host::write_raw(ft, *host::find_signal(mt, "row"), k);
+    host::write_physical(ft, *host::find_signal(mt, "t"), rows[k].t - rows[0].t);
+    paced_send(ft);
+    hal::CanFrame fp = host::make_frame(mp);
+    host::write_raw(fp, *host::find_signal(mp, "row"), k);
+    for (int i = 0; i < 3; ++i) host::write_physical(fp, *host::find_signal(mp, names[i]), rows[k].q[i]);
+    paced_send(fp);
+  }
+  const HostReplyInfo r = c.command(host::Command::kTableFinish, n);
+  if (!r.accepted()) {
+    const auto st = static_cast<control::TableStatus>(r.detail & 0xFF);
+    const unsigned row = r.detail >> 16;
+    const std::string where = row >= 1 && row <= rows.size() ? fmt::format("{}:{}: row {}", path, rows[row - 1].line, row)
+                                                             : fmt::format("{}", path);
+    const std::string msg = fmt::format("{}: the controller refused the table: {} ({})", where,
+                                        control::table_status_name(st), host::refusal_name(r.result));
+    if (r.result == host::RefusalReason::kOutOfWorkspace || r.result == host::RefusalReason::kOutOfRange) throw BadInput(msg);
+    throw Failure(msg);
+  }
+  fmt::print("uploaded {} rows ({:.2f} s of trajectory) in {:.2f} s\n", n, rows.back().t - rows.front().t,
+             std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+}
+
 void run_run(const std::string& spec, const std::string& what, double timeout) {
-  if (what != "paper") {
-    const QTrajectoryFile file = read_trajectory_file(what);  // BadInput: FILE:LINE:COL
-    throw BadInput(fmt::format("{}: valid ({} rows, {:.2f} s), but the host protocol has no upload message: "
-                               "only `run paper` can be played", what, file.rows(), file.t_end()));
+  const bool paper = what == "paper";
+  std::unique_ptr<QTrajectoryFile> file;
+  if (!paper) {
+    file = std::make_unique<QTrajectoryFile>(read_trajectory_file(what));  // BadInput: FILE:LINE:COL
+    check_for_upload(what, *file);
   }
   HostClient c(open_bus_or_throw(spec), spec, timeout);
-  const HostReplyInfo r = c.command(host::Command::kRunTrajectory, 0);
-  if (!r.accepted()) throw_refusal("run paper", r);
-  fmt::print("run paper (eq. 36): accepted\n");
-  follow(c, 60.0, nullptr);
+  if (file) upload(c, what, *file);
+  const HostReplyInfo r = c.command(host::Command::kRunTrajectory, paper ? 0 : 1);
+  const std::string name = paper ? std::string("paper") : what;
+  if (!r.accepted()) throw_refusal(fmt::format("run {}", name), r);
+  fmt::print("run {}: accepted\n", paper ? std::string("paper (eq. 36)") : what);
+  follow(c, paper ? 60.0 : 30.0 + file->t_end(), nullptr);
 }
 
 }  // namespace
@@ -129,10 +218,12 @@ void add_motion_commands(CLI::App& app) {
   move->add_option("--bus", a->bus, kBusHelp)->capture_default_str();
   move->add_option("--to", a->to, "ALPHA,BETA,GAMMA (rad, or deg with --deg)")->required()->expected(1, 3);
   move->add_flag("--deg", a->deg, "--to is in degrees");
-  move->add_option("--time", a->time, "not supported: the controller plans the shortest move (must be 0)");
+  move->add_option("--time", a->time, "duration in s (0.1 s steps, up to 25.5 s); 0 = the shortest the limits allow")
+      ->capture_default_str();
   move->add_option("--timeout", a->timeout, "seconds to wait for the controller's reply")->capture_default_str();
   move->footer("Exit codes: 0 done, 1 refused / no answer / motion ended in fault, 2 bad input "
-               "(a pose out of range or refused as outside the workspace or near a singularity).");
+               "(a pose out of range or refused as outside the workspace or near a singularity, "
+               "a --time the velocity and acceleration limits do not allow).");
   move->callback([a] { run_move(a->bus, a->to, a->deg, a->time, a->timeout); });
 
   struct RunArgs {
@@ -141,11 +232,13 @@ void add_motion_commands(CLI::App& app) {
     double timeout = 0.5;
   };
   auto b = std::make_shared<RunArgs>();
-  auto* run = app.add_subcommand("run", "play a trajectory: `paper` (eq. 36); FILE.csv is checked only (no upload message)");
+  auto* run = app.add_subcommand("run", "play a trajectory: `paper` (eq. 36) or FILE.csv (uploaded into the controller's table)");
   run->add_option("--bus", b->bus, kBusHelp)->capture_default_str();
   run->add_option("TRAJECTORY", b->what, "paper, or a CSV file t,alpha,beta,gamma")->required();
   run->add_option("--timeout", b->timeout, "seconds to wait for the controller's reply")->capture_default_str();
-  run->footer("Exit codes: 0 done, 1 refused / no answer / motion ended in fault, 2 bad input (a malformed or "
+  run->footer("FILE.csv: rows t,alpha,beta,gamma (s, rad; commas or spaces; '#' comments; an optional header), "
+              "at most 1024 rows, times increasing, every pose inside the workspace.\n"
+              "Exit codes: 0 done, 1 refused / no answer / motion ended in fault, 2 bad input (a malformed or "
               "unplayable trajectory file: line and column named).");
   run->callback([b] { run_run(b->bus, b->what, b->timeout); });
 }

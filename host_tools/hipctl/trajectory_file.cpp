@@ -27,10 +27,12 @@ QTrajectoryFile read_trajectory_file(const std::string& path) {
   std::string line;
   std::size_t line_no = 0, rows = 0;
   double last_t = -INFINITY;
+  std::vector<QTrajectoryFile::Row> raw;
   while (std::getline(in, line)) {
     ++line_no;
     if (const auto hash = line.find('#'); hash != std::string::npos) line.resize(hash);
     double v[4] = {};
+    std::array<std::size_t, 4> col{};
     int field = 0;
     std::size_t i = 0;
     bool header = false;
@@ -59,6 +61,7 @@ QTrajectoryFile read_trajectory_file(const std::string& path) {
         throw BadInput(fmt::format("{}:{}:{}: {} is not finite", path, line_no, i + 1,
                                    kColumns[field]));
       }
+      col[static_cast<std::size_t>(field)] = i + 1;
       v[field++] = x;
       i = j;
     }
@@ -76,6 +79,7 @@ QTrajectoryFile read_trajectory_file(const std::string& path) {
     }
     last_t = v[0];
     table->push(v[0], model::Vec3<double>(v[1], v[2], v[3]));
+    raw.push_back({v[0], model::Vec3<double>(v[1], v[2], v[3]), line_no, col});
     ++rows;
   }
   if (rows < 2) throw BadInput(fmt::format("{}: {} data rows, need at least 2", path, rows));
@@ -84,7 +88,7 @@ QTrajectoryFile read_trajectory_file(const std::string& path) {
     throw BadInput(fmt::format("{}: row {}: {}", path, result.line,
                                control::table_status_name(result.status)));
   }
-  return QTrajectoryFile(std::move(table));
+  return QTrajectoryFile(std::move(table), std::move(raw));
 }
 
 }  // namespace hip::tools

@@ -5,8 +5,10 @@
 // will play.
 #pragma once
 
+#include <array>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "firmware/control/trajectory_table.hpp"
 
@@ -17,7 +19,15 @@ inline constexpr std::size_t kMaxFileRows = 100000;
 class QTrajectoryFile {
  public:
   using Table = control::TableTrajectory<double, kMaxFileRows>;
-  explicit QTrajectoryFile(std::unique_ptr<Table> table) : table_(std::move(table)) {}
+  struct Row {
+    double t = 0;  // s, as in the file
+    model::Vec3<double> q = model::Vec3<double>::Zero();
+    std::size_t line = 0;  // 1-based line in the file
+    std::array<std::size_t, 4> column{};  // 1-based column of each field (t, alpha, beta, gamma)
+  };
+  QTrajectoryFile(std::unique_ptr<Table> table, std::vector<Row> raw)
+      : table_(std::move(table)), raw_(std::move(raw)) {}
+  const std::vector<Row>& raw() const { return raw_; }
   double t_begin() const { return 0.0; }
   double t_end() const { return table_->duration(); }
   std::size_t rows() const { return table_->size(); }
@@ -25,6 +35,7 @@ class QTrajectoryFile {
 
  private:
   std::unique_ptr<Table> table_;
+  std::vector<Row> raw_;
 };
 
 // Throws BadInput: "FILE:LINE:COL: <problem>" (a non-number, a wrong field count, time not

@@ -134,9 +134,10 @@ TEST_F(NodeTest, MoveOutsideTheWorkspaceIsRefusedAndAMoveInsideRuns) {
   const HostReplyView r = reply(host::id::kMove, 30);
   EXPECT_EQ(r.result, RefusalReason::kOutOfWorkspace);
   EXPECT_EQ(r.control_refusal(), static_cast<std::uint8_t>(control::Refusal::kOutOfWorkspace));
-  rig.move(0.05, 0.0, 0.0, 31, 2.0);  // a duration cannot be honoured by the core
+  rig.move(0.3, 0.0, 0.0, 31, 0.1);  // 0.3 rad in 0.1 s: beyond the velocity limit
   const HostReplyView d = reply(host::id::kMove, 31);
   EXPECT_EQ(d.result, RefusalReason::kOutOfRange);
+  EXPECT_EQ(d.control_refusal(), static_cast<std::uint8_t>(control::Refusal::kDurationTooShort));
   EXPECT_EQ(d.signal(), 4);  // "duration"
   rig.move(0.05, -0.03, 0.02, 32);
   EXPECT_EQ(reply(host::id::kMove, 32).result, RefusalReason::kAccepted);
@@ -147,6 +148,90 @@ TEST_F(NodeTest, MoveOutsideTheWorkspaceIsRefusedAndAMoveInsideRuns) {
   EXPECT_NEAR(q[0], 0.05, 0.01);
   EXPECT_NEAR(q[1], -0.03, 0.01);
   EXPECT_NEAR(q[2], 0.02, 0.01);
+}
+
+TEST_F(NodeTest, MoveWithADurationTakesThatLong) {
+  bring_up();
+  rig.move(0.08, -0.04, 0.03, 33, 1.5);
+  EXPECT_EQ(reply(host::id::kMove, 33).result, RefusalReason::kAccepted);
+  ASSERT_EQ(rig.node().controller().mode(), Mode::kMoving);
+  int cycles = 0;
+  while (rig.node().controller().mode() == Mode::kMoving && cycles < 5000) {
+    rig.cycle();
+    ++cycles;
+  }
+  EXPECT_NEAR(cycles, 1500, 3) << "HostMove.duration 1.5 s at 1 ms per cycle";
+  rig.run(300);
+  const auto q = rig.node().output().q_estimate;
+  EXPECT_NEAR(q[0], 0.08, 0.01);
+  EXPECT_NEAR(q[1], -0.04, 0.01);
+  EXPECT_NEAR(q[2], 0.03, 0.01);
+}
+
+// A table upload as hipctl sends it: begin, per row HostTableTime + HostTablePose (one frame per
+// cycle), finish. `skip_row` leaves a row's pose out (a lost frame), `bad_row` puts a pose
+// outside the workspace.
+class TableUploadTest : public NodeTest {
+ protected:
+  HostReplyView upload(int rows, std::uint8_t seq, int skip_row = -1, int bad_row = -1) {
+    rig.command(Command::kTableBegin, seq, static_cast<std::uint16_t>(rows));
+    const HostReplyView b = reply(host::id::kCommand, seq);
+    EXPECT_EQ(b.result, RefusalReason::kAccepted);
+    for (int k = 0; k < rows; ++k) {
+      const double t = 0.02 * k;
+      hal::CanFrame ft = rig.frame(host::id::kTableTime);
+      rig.set(ft, "row", k);
+      rig.set(ft, "t", t);
+      rig.send(ft);
+      rig.cycle();
+      if (k == skip_row) continue;
+      hal::CanFrame fp = rig.frame(host::id::kTablePose);
+      rig.set(fp, "row", k);
+      rig.set(fp, "alpha", 0.1 * std::sin(2.0 * t));
+      rig.set(fp, "beta", k == bad_row ? 1.2 : -0.05 * t);
+      rig.set(fp, "gamma", 0.02);
+      rig.send(fp);
+      rig.cycle();
+    }
+    rig.command(Command::kTableFinish, static_cast<std::uint8_t>(seq + 1), static_cast<std::uint16_t>(rows));
+    return reply(host::id::kCommand, static_cast<std::uint8_t>(seq + 1));
+  }
+  static unsigned table_status(const HostReplyView& r) { return r.detail & 0xFF; }
+  static unsigned table_row(const HostReplyView& r) { return r.detail >> 16; }
+};
+
+TEST_F(TableUploadTest, UploadedTableLoadsAndRuns) {
+  bring_up();
+  const HostReplyView fin = upload(100, 60);
+  ASSERT_EQ(fin.result, RefusalReason::kAccepted) << "table status " << table_status(fin);
+  EXPECT_EQ(rig.node().controller().table().size(), 100u);
+  EXPECT_NEAR(rig.node().controller().table().duration(), 1.98, 1e-6);
+  EXPECT_NEAR(rig.node().controller().table().sample(0.5).q[0], 0.1 * std::sin(1.0), 2e-4);
+  rig.command(Command::kRunTrajectory, 62, 1);
+  EXPECT_EQ(reply(host::id::kCommand, 62, 2000).result, RefusalReason::kAccepted);
+  EXPECT_EQ(rig.node().controller().mode(), Mode::kMoving);
+  EXPECT_TRUE(rig.run_until([&] { return rig.node().controller().mode() == Mode::kEnabled; }, 8000));
+  EXPECT_NEAR(rig.node().output().q_estimate[2], 0.02, 0.01);
+}
+
+TEST_F(TableUploadTest, ALostFrameOrAPoseOutsideTheWorkspaceIsRefusedWithTheRow) {
+  bring_up();
+  const HostReplyView lost = upload(20, 70, 7);
+  EXPECT_EQ(lost.result, RefusalReason::kMalformed);
+  EXPECT_EQ(table_status(lost), static_cast<unsigned>(control::TableStatus::kRowMissing));
+  EXPECT_EQ(table_row(lost), 8u);
+  EXPECT_FALSE(rig.node().controller().table().loaded());
+  const HostReplyView bad = upload(20, 72, -1, 12);
+  EXPECT_EQ(bad.result, RefusalReason::kOutOfWorkspace);
+  EXPECT_EQ(table_status(bad), static_cast<unsigned>(control::TableStatus::kOutOfWorkspace));
+  EXPECT_EQ(table_row(bad), 13u);
+  rig.command(Command::kRunTrajectory, 74, 1);
+  EXPECT_EQ(reply(host::id::kCommand, 74).control_refusal(), static_cast<std::uint8_t>(control::Refusal::kNoTable));
+  // Row counts outside 2..1024 are refused at begin; a finish without a begin is out of turn.
+  rig.command(Command::kTableBegin, 75, 1025);
+  EXPECT_EQ(reply(host::id::kCommand, 75).result, RefusalReason::kOutOfRange);
+  rig.command(Command::kTableFinish, 76, 10);
+  EXPECT_EQ(reply(host::id::kCommand, 76).result, RefusalReason::kWrongMode);
 }
 
 TEST_F(NodeTest, JogRunsWithKeepaliveAndHoldsWhenTheKeepaliveStops) {

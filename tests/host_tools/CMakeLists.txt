@@ -41,3 +41,11 @@ if(TARGET hipctl AND TARGET epos-sim AND TARGET hip-firmware)
                    $<TARGET_FILE:hipctl> $<TARGET_FILE:hip-firmware> $<TARGET_FILE:epos-sim>)
   set_tests_properties(host_tools.hipctl_bench_firmware PROPERTIES TIMEOUT 180 SKIP_RETURN_CODE 77)
 endif()
+# The interactive jog UI through tmux against the controller firmware (skipped, exit 77, when the
+# controller does not stay ready or tmux is missing).
+if(TARGET hipctl AND TARGET epos-sim AND TARGET hip-firmware)
+  add_test(NAME host_tools.hipctl_jog_tui
+           COMMAND ${HIPCTL_NETNS} ${CMAKE_CURRENT_SOURCE_DIR}/test_hipctl_jog_tui.sh
+                   $<TARGET_FILE:hipctl> $<TARGET_FILE:hip-firmware> $<TARGET_FILE:epos-sim>)
+  set_tests_properties(host_tools.hipctl_jog_tui PROPERTIES TIMEOUT 120 SKIP_RETURN_CODE 77)
+endif()

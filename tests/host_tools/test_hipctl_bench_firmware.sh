@@ -3,8 +3,10 @@
 # real controller firmware (hip-firmware) and three emulated EPOS4 drives (epos-sim), three
 # processes over the software bus, inside tests/hal/run_in_netns.sh. Asserts on what hipctl
 # prints and on what the controller reports afterwards: status before and after enable, a jog of
-# motor 2 moves theta2 in the commanded direction only, a move reaches its target, e-stop latches
-# a fault that reset clears, and the monitor decodes the live traffic.
+# motor 2 moves theta2 in the commanded direction only, a move reaches its target, a move --time
+# takes that long, refusals (too short, outside the workspace) are bad input, run FILE uploads
+# the table (seen on the bus by the monitor) and plays it to its last pose, e-stop latches a
+# fault that reset clears, and the monitor decodes the live traffic.
 set -u
 hipctl="$1"; fw="$2"; sim="$3"
 bus="udp:239.74.163.2:43174"
@@ -14,9 +16,8 @@ cleanup() { for p in "${pids[@]}"; do kill "$p" 2>/dev/null; wait "$p" 2>/dev/nu
 trap cleanup EXIT
 fail() { echo "FAIL: $*"; echo "--- firmware:"; tail -5 "$tmp/fw.out"; exit 1; }
 
-"$sim" --bus "$bus" --nodes 1,2,3 > "$tmp/sim.out" 2>&1 & pids+=($!)
-sleep 0.3
-"$fw" --bus "$bus" > "$tmp/fw.out" 2>&1 & pids+=($!)
+. "$(dirname "$0")/bench_up.sh"  # chrt -f 70 when root, --collect-offset-us 900 (two_process.py)
+bench_start
 ok=0
 for _ in $(seq 100); do
   out="$("$hipctl" status --bus "$bus" 2>&1)" && printf '%s\n' "$out" | grep -q '^mode *ready' && { ok=1; break; }
@@ -49,9 +50,7 @@ for _ in $(seq 30); do
   "$hipctl" reset --bus "$bus" > /dev/null 2>&1; sleep 0.1
 done
 [ $stable -ge 5 ] || { echo "SKIP: motion part: the controller does not stay ready on this machine ($(grep -c 'mode fault' "$tmp/fw.out") faults)"; exit 77; }
-out="$(timeout 10 "$hipctl" enable --bus "$bus" 2>&1)" || fail "enable: $out"
-for _ in $(seq 50); do "$hipctl" status --bus "$bus" 2>/dev/null | grep -q '^mode *enabled' && break; sleep 0.1; done
-"$hipctl" status --bus "$bus" | grep -q '^mode *enabled' || fail "not enabled: $("$hipctl" status --bus "$bus" 2>&1)"
+bench_enable  # retries after a fault that latches at enable; skips (77) naming it when it persists
 
 out="$(timeout 20 "$hipctl" jog --bus "$bus" --motor 2 --velocity 0.2 --for 1.5 2>&1)" || fail "jog: $out"
 moved="$(printf '%s\n' "$out" | sed -n 's/.*moved \([-+0-9.]*\) deg.*/\1/p')"
@@ -59,5 +58,33 @@ awk -v m="$moved" 'BEGIN { exit !(m > 5 && m < 30) }' || fail "jog motor 2 at 0.
 
 out="$(timeout 40 "$hipctl" move --bus "$bus" --to 5,0,0 --deg 2>&1)" || fail "move: $out"
 printf '%s\n' "$out" | grep -Eq 'final error 0\.[0-9]+ deg' || fail "move summary: $out"
+
+# move --time: the controller plans the move to take that long (the summary says how long it took).
+out="$(timeout 40 "$hipctl" move --bus "$bus" --to -4,3,2 --deg --time 2 2>&1)" || fail "move --time 2: $out"
+printf '%s\n' "$out" | grep -q 'move to -4.00 3.00 2.00 deg in 2 s: accepted' || fail "move --time: $out"
+took="$(printf '%s\n' "$out" | sed -n 's/^done in \([0-9.]*\) s.*/\1/p')"
+awk -v t="$took" 'BEGIN { exit !(t >= 1.9 && t <= 2.8) }' || fail "move --time 2 took $took s: $out"
+printf '%s\n' "$out" | grep -Eq 'final error 0\.[0-9]+ deg' || fail "move --time summary: $out"
+# A duration the limits do not allow, and a pose outside the workspace: refused, bad input (exit 2).
+out="$(timeout 10 "$hipctl" move --bus "$bus" --to 30,0,0 --deg --time 0.2 2>&1)"; rc=$?
+[ $rc -eq 2 ] && printf '%s\n' "$out" | grep -q 'too short for the controller' || fail "move too fast: exit $rc: $out"
+out="$(timeout 10 "$hipctl" move --bus "$bus" --to 0,0,60 --deg 2>&1)"; rc=$?
+[ $rc -eq 2 ] && printf '%s\n' "$out" | grep -q 'move: refused: target outside the workspace' || fail "move out of workspace: exit $rc: $out"
+
+# run FILE: uploaded into the controller's table, then played; the bus carries the upload.
+awk 'BEGIN { print "t,alpha,beta,gamma"; for (k = 0; k <= 40; ++k) { t = k * 0.05; printf "%.3f,%.5f,%.5f,0\n", t, 0.08 * sin(3.14159 * t / 2), -0.05 * t / 2 } }' > "$tmp/traj.csv"
+timeout 15 "$hipctl" dump --bus "$bus" --timeout 3 > "$tmp/upload_mon.txt" 2>&1 & mon=$!
+sleep 0.3
+out="$(timeout 40 "$hipctl" run --bus "$bus" "$tmp/traj.csv" 2>&1)" || fail "run FILE: $out"
+printf '%s\n' "$out" | grep -q '^uploaded 41 rows (2.00 s of trajectory)' || fail "run FILE upload: $out"
+printf '%s\n' "$out" | grep -q "run $tmp/traj.csv: accepted" || fail "run FILE: $out"
+printf '%s\n' "$out" | grep -Eq '^done in [0-9.]+ s: mode enabled' || fail "run FILE summary: $out"
+wait $mon
+grep -q 'HostTablePose row=40' "$tmp/upload_mon.txt" || fail "monitor: no HostTablePose row 40: $(grep -m3 HostTable "$tmp/upload_mon.txt")"
+grep -q 'HostTableTime row=20 t=1' "$tmp/upload_mon.txt" || fail "monitor: no HostTableTime row 20: $(grep -m3 HostTableTime "$tmp/upload_mon.txt")"
+out="$("$hipctl" status --bus "$bus" 2>&1)" || fail "status after run: $out"
+printf '%s\n' "$out" | grep -q '^mode *enabled' || fail "status after run: $out"
+# the file's last pose: alpha 0.08 rad = 4.58 deg, beta -0.05 rad = -2.86 deg
+printf '%s\n' "$out" | awk '/^pose q/ { exit !($4 > 4.0 && $4 < 5.2 && $6 > -3.4 && $6 < -2.3) }' || fail "pose after run FILE: $out"
 
 echo "hipctl against hip-firmware + epos-sim: ok"

@@ -73,11 +73,21 @@ expect 1 'status: no answer' "$hipctl" jog --bus "$bus" --motor 2 --velocity 0.2
 # bad input
 expect 2 '^hipctl: error: .*nonsense' "$hipctl" status --bus nonsense:x
 expect 2 'outside the protocol' "$hipctl" move --bus "$bus" --to 200,0,0 --deg
-expect 2 'takes no duration' "$hipctl" move --bus "$bus" --to 0.1,0,0 --time 2
+expect 2 'in 0.1 s steps' "$hipctl" move --bus "$bus" --to 0.1,0,0 --time 0.55
+expect 2 'expected 0 .shortest. or up to 25.5 s' "$hipctl" move --bus "$bus" --to 0.1,0,0 --time 30
+expect 1 'move: no answer from the controller' "$hipctl" move --bus "$bus" --to 0.1,0,0 --time 2
+expect 2 'needs a terminal' "$hipctl" jog --bus "$bus"
+expect 2 'velocity is required' "$hipctl" jog --bus "$bus" --motor 1
 expect 2 "expected 3 values" "$hipctl" move --bus "$bus" --to 0.1,0
 expect 2 "--axis 'delta'" "$hipctl" jog --bus "$bus" --axis delta --velocity 0.1 --for 2
 printf 't,alpha,beta,gamma\n0,0,0,0\n0.5,0.1,0.x,0\n' > "$tmp/bad.csv"
-expect 2 'bad.csv:3:' "$hipctl" run --bus "$bus" "$tmp/bad.csv"
+expect 2 "bad.csv:3:9: beta '0.x' is not a number" "$hipctl" run --bus "$bus" "$tmp/bad.csv"
+printf '0,0,0,0\n0.5,0.1,0,0\n1.0,0.1,0,1.2\n' > "$tmp/ws.csv"
+expect 2 '^hipctl: error: .*ws.csv:3:11: gamma 68.75 deg is outside the workspace -60..45 deg$' "$hipctl" run --bus "$bus" "$tmp/ws.csv"
+printf '0,0,0,0\n0.5,0.1,0,0\n0.5,0.1,0,0\n' > "$tmp/time.csv"
+expect 2 'time.csv:3:1: time 0.5 s does not increase' "$hipctl" run --bus "$bus" "$tmp/time.csv"
+awk 'BEGIN { for (k = 0; k < 1100; ++k) printf "%g,0,0,0\n", k * 0.01 }' > "$tmp/long.csv"
+expect 2 'long.csv:1025: row 1025: the controller.s trajectory table holds 1024 rows' "$hipctl" run --bus "$bus" "$tmp/long.csv"
 printf 't,alpha,beta,gamma\n0,0,0,0\n0.5,0.1,0,0\n1,0.1,0.1,0\n' > "$tmp/ok.csv"
-expect 2 'no upload message' "$hipctl" run --bus "$bus" "$tmp/ok.csv"
+expect 1 'table upload begin: no answer from the controller' "$hipctl" run --bus "$bus" "$tmp/ok.csv"
 echo "hipctl dump/record/plot and controller bad input: ok"
