@@ -7,11 +7,18 @@
 # happened, so this script parses the marker and exits with the guest command's code.
 #
 #   run-vm.sh [--cache DIR] [--binary FILE]... [--file SRC:DEST]... [--vcan N] [--timeout S] \
-#             [--memory MB] -- GUEST COMMAND...
+#             [--memory MB] [--smp N] [--icount SHIFT] -- GUEST COMMAND...
 #
 #   --binary FILE   copied to /bin/ in the guest (statically linked: the guest has no libc)
 #   --file SRC:DEST any other file, e.g. a config
 #   --vcan N        create vcan0..vcan(N-1) (default 1)
+#   --smp N         guest CPUs (default 1; TCG runs each on a host thread, so two guest
+#                   processes that both keep real-time loops do not share one emulated CPU)
+#   --icount SHIFT  guest time from the instruction count (qemu -icount shift=SHIFT,sleep=off:
+#                   2^SHIFT ns per guest instruction, idle time skipped to the next timer): the
+#                   host's load and preemption no longer show up as guest time, so real-time loops
+#                   in the guest keep their deadlines on a busy host (slower in wall-clock time;
+#                   qemu then runs all vCPUs on one host thread)
 #   GUEST COMMAND   run by busybox sh in /; e.g. `test_hal_socketcan` or
 #                   `hip-sim --bus socketcan:vcan0 & hip-firmware --bus socketcan:vcan0 --for 2`
 # Exit codes: the guest command's code; 77 = skip (no qemu, no kernel package); 1 when the
@@ -24,6 +31,8 @@ files=()
 vcans=1
 timeout_s=240
 memory=256
+smp=1
+icount=()
 while [ $# -gt 0 ]; do
   case "$1" in
     --cache) cache="$2"; shift 2 ;;
@@ -32,6 +41,8 @@ while [ $# -gt 0 ]; do
     --vcan) vcans="$2"; shift 2 ;;
     --timeout) timeout_s="$2"; shift 2 ;;
     --memory) memory="$2"; shift 2 ;;
+    --smp) smp="$2"; shift 2 ;;
+    --icount) icount=(-icount "shift=$2,sleep=off"); shift 2 ;;
     --) shift; break ;;
     *) echo "run-vm: unknown option '$1'" >&2; exit 2 ;;
   esac
@@ -123,7 +134,7 @@ echo "run-vm: kernel and initramfs ready after $(elapsed)" >&2
 echo "run-vm: booting $(basename "$vmlinuz") with $(basename "$tree"), modules: ${order[*]}" >&2
 log="$work/console.log"
 set +e
-timeout "$timeout_s" "$qemu" -accel tcg -m "$memory" -nic none -display none -serial stdio \
+timeout "$timeout_s" "$qemu" -accel tcg ${icount[@]+"${icount[@]}"} -smp "$smp" -m "$memory" -nic none -display none -serial stdio \
   -monitor none -no-reboot -kernel "$vmlinuz" -initrd "$work/initrd.gz" \
   -append "console=ttyS0 quiet loglevel=3 panic=-1 rdinit=/init" < /dev/null | tee "$log"
 qrc=${PIPESTATUS[0]}
