@@ -47,7 +47,10 @@ void ControllerNode::finish_cycle(hal::Nanos now, hal::Nanos collect_deadline) n
   const hal::Nanos t_collected = clock_->now();
 
   // Inputs of the step: feedback, one host command (the e-stop first), the jog setpoint.
-  in_.now = now;
+  // The step's time is fixed relative to the SYNC (when the drives latched the positions), not the
+  // moment the collection ended: the feedforward's lead and the trajectory sample then mean the
+  // same on every bus kind and port, whatever collection deadline the bus needs (node_config.hpp).
+  in_.now = cycle_start_ + cfg_.step_time_offset;
   in_.drives_configured = master_.operational();
   binding_.feedback(master_, in_.axis);
   in_.command = control::HostCommand<double>{};

@@ -77,11 +77,15 @@ struct NodeConfig {
   canopen::MasterConfig master{};
   hal::Nanos period = 1'000'000;
   hal::Nanos collect_offset = 500'000;   // TPDO collection deadline after the SYNC
+  // The control step's nominal time after the SYNC: the time the trajectory is sampled at (the
+  // feedforward's 1.5 ms lead counts from it). Fixed, not the collection deadline, so a software
+  // bus's later deadline does not shift the reference (lockstep and the CAN ports collect at 0.5 ms).
+  hal::Nanos step_time_offset = 500'000;
   hal::Nanos deadline_budget = 1'000'000;  // the cycle's work must end within this after SYNC
   std::uint32_t bitrate = 1'000'000;     // bit/s, for the bus-load figures
   GainLimits gain_limits{};
   int shutdown_cycles = 50;
-  hal::Nanos reset_drive_timeout = 300'000'000;  // drive fault resets before the core's reset              // wait this long for the drives to confirm the disable
+  hal::Nanos reset_drive_timeout = 300'000'000;  // wait this long for the drive fault resets before the core's reset
 };
 
 // The configuration for parameter set `p` (the paper's defaults or a TOML file's), on a bus of

@@ -33,19 +33,20 @@ if(TARGET hipctl)
                    $<TARGET_FILE:hipctl> ${HIP_PYTHON})
   set_tests_properties(host_tools.hipctl_bench_record PROPERTIES TIMEOUT 120 LABELS python)
 endif()
-# Against the controller firmware: status, the live monitor, estop / enable refused / reset round
-# trips; jog and move once the controller stays ready (skipped, exit 77, when it does not).
-if(TARGET hipctl AND TARGET epos-sim AND TARGET hip-firmware)
+# Against the controller firmware and hip-sim (drives + Simbody plant in real time): status, the live monitor, estop / enable refused / reset round
+# trips; jog and move once the controller stays ready (skipped, exit 77, when it does not). Run
+# serially: two real-time processes beside a parallel test measure the machine, not the tools.
+if(TARGET hipctl AND TARGET hip-sim AND TARGET hip-firmware)
   add_test(NAME host_tools.hipctl_bench_firmware
            COMMAND ${HIPCTL_NETNS} ${CMAKE_CURRENT_SOURCE_DIR}/test_hipctl_bench_firmware.sh
-                   $<TARGET_FILE:hipctl> $<TARGET_FILE:hip-firmware> $<TARGET_FILE:epos-sim>)
-  set_tests_properties(host_tools.hipctl_bench_firmware PROPERTIES TIMEOUT 180 SKIP_RETURN_CODE 77)
+                   $<TARGET_FILE:hipctl> $<TARGET_FILE:hip-firmware> $<TARGET_FILE:hip-sim>)
+  set_tests_properties(host_tools.hipctl_bench_firmware PROPERTIES TIMEOUT 180 SKIP_RETURN_CODE 77 RUN_SERIAL TRUE)
 endif()
 # The interactive jog UI through tmux against the controller firmware (skipped, exit 77, when the
 # controller does not stay ready or tmux is missing).
-if(TARGET hipctl AND TARGET epos-sim AND TARGET hip-firmware)
+if(TARGET hipctl AND TARGET hip-sim AND TARGET hip-firmware)
   add_test(NAME host_tools.hipctl_jog_tui
            COMMAND ${HIPCTL_NETNS} ${CMAKE_CURRENT_SOURCE_DIR}/test_hipctl_jog_tui.sh
-                   $<TARGET_FILE:hipctl> $<TARGET_FILE:hip-firmware> $<TARGET_FILE:epos-sim>)
-  set_tests_properties(host_tools.hipctl_jog_tui PROPERTIES TIMEOUT 120 SKIP_RETURN_CODE 77)
+                   $<TARGET_FILE:hipctl> $<TARGET_FILE:hip-firmware> $<TARGET_FILE:hip-sim>)
+  set_tests_properties(host_tools.hipctl_jog_tui PROPERTIES TIMEOUT 120 SKIP_RETURN_CODE 77 RUN_SERIAL TRUE)
 endif()

@@ -1,7 +1,7 @@
 # tests/host_tools/bench_up.sh: sourced by the hipctl bench tests against the firmware. Starts
-# epos-sim (three emulated EPOS4 drives) and hip-firmware on the software bus (as
-# tests/app/two_process.py does: under SCHED_FIFO via chrt when root, TPDOs collected until 900 us
-# into the period), waits until the controller reports `ready` five times in a row (a start-up
+# hip-sim (three emulated EPOS4 drives and the Simbody plant of the mechanism, in real time) and
+# hip-firmware on the software bus (under SCHED_FIFO via chrt when root, with the software bus's
+# feedback tolerance, firmware/app/node_config.hpp), waits until the controller reports `ready` five times in a row (a start-up
 # fault is what `reset` is for) and enables it. A controller that does not stay healthy on this
 # machine skips the test (exit 77): the motion checks are not faked.
 # Needs: hipctl fw sim bus tmp set, pids=() declared; defines fail().
@@ -9,10 +9,9 @@ fail() { echo "FAIL: $*"; echo "--- firmware:"; tail -5 "$tmp/fw.out"; exit 1; }
 rt=()
 if [ "$(id -u)" -eq 0 ] && command -v chrt > /dev/null && chrt -f 70 true 2>/dev/null; then rt=(chrt -f 70); fi
 fw_opts=()
-"$fw" --help 2>&1 | grep -q -- '--collect-offset-us' && fw_opts=(--collect-offset-us 900)
 
 bench_start() {
-  "${rt[@]}" "$sim" --bus "$bus" --nodes 1,2,3 > "$tmp/sim.out" 2>&1 & pids+=($!)
+  "${rt[@]}" "$sim" --bus "$bus" > "$tmp/sim.out" 2>&1 & pids+=($!)
   sleep 0.3
   "${rt[@]}" "$fw" --bus "$bus" "${fw_opts[@]}" > "$tmp/fw.out" 2>&1 & pids+=($!)
 }

@@ -72,7 +72,7 @@ out="$(timeout 10 "$hipctl" move --bus "$bus" --to 0,0,60 --deg 2>&1)"; rc=$?
 [ $rc -eq 2 ] && printf '%s\n' "$out" | grep -q 'move: refused: target outside the workspace' || fail "move out of workspace: exit $rc: $out"
 
 # run FILE: uploaded into the controller's table, then played; the bus carries the upload.
-awk 'BEGIN { print "t,alpha,beta,gamma"; for (k = 0; k <= 40; ++k) { t = k * 0.05; printf "%.3f,%.5f,%.5f,0\n", t, 0.08 * sin(3.14159 * t / 2), -0.05 * t / 2 } }' > "$tmp/traj.csv"
+awk 'BEGIN { print "t,alpha,beta,gamma"; for (k = 0; k <= 40; ++k) { t = k * 0.05; printf "%.3f,%.5f,%.5f,0\n", t, 0.04 * (1 - cos(3.14159 * t / 2)), -0.025 * (1 - cos(3.14159 * t / 2)) } }' > "$tmp/traj.csv"
 timeout 15 "$hipctl" dump --bus "$bus" --timeout 3 > "$tmp/upload_mon.txt" 2>&1 & mon=$!
 sleep 0.3
 out="$(timeout 40 "$hipctl" run --bus "$bus" "$tmp/traj.csv" 2>&1)" || fail "run FILE: $out"
@@ -84,7 +84,7 @@ grep -q 'HostTablePose row=40' "$tmp/upload_mon.txt" || fail "monitor: no HostTa
 grep -q 'HostTableTime row=20 t=1' "$tmp/upload_mon.txt" || fail "monitor: no HostTableTime row 20: $(grep -m3 HostTableTime "$tmp/upload_mon.txt")"
 out="$("$hipctl" status --bus "$bus" 2>&1)" || fail "status after run: $out"
 printf '%s\n' "$out" | grep -q '^mode *enabled' || fail "status after run: $out"
-# the file's last pose: alpha 0.08 rad = 4.58 deg, beta -0.05 rad = -2.86 deg
+# the file's last pose, reached at rest: alpha 0.08 rad = 4.58 deg, beta -0.05 rad = -2.86 deg
 printf '%s\n' "$out" | awk '/^pose q/ { exit !($4 > 4.0 && $4 < 5.2 && $6 > -3.4 && $6 < -2.3) }' || fail "pose after run FILE: $out"
 
 echo "hipctl against hip-firmware + epos-sim: ok"

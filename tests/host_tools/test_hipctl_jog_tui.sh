@@ -25,7 +25,12 @@ pose() { "$hipctl" status --bus "$bus" | sed -n 's/^pose q *alpha *\([-0-9.]*\) 
 check() { awk -v a="$1" -v b="$2" "BEGIN { split(a, A, \" \"); split(b, B, \" \"); a1=A[1]; a2=A[2]; a3=A[3]; b1=B[1]; b2=B[2]; b3=B[3]; d1=b1-a1; d2=b2-a2; d3=b3-a3; exit !($3) }" || fail "$4 (before: $1, after: $2)"; }
 pane() { T capture-pane -p -t jog 2>/dev/null; }
 wait_pane() { for _ in $(seq 100); do pane | grep -q -- "$1" && return 0; sleep 0.05; done; fail "pane never showed '$1': $(pane)"; }
-hold_key() { local n; n=$(awk -v s="$2" 'BEGIN { print int(s / 0.04) }'); for _ in $(seq "$n"); do T send-keys -t jog "$1"; sleep 0.04; done; }
+# hold_key KEY SECONDS: key repeats every ~40 ms for SECONDS of wall time (each send-keys is a
+# process of its own, so the repeats are counted against the clock, not counted out).
+hold_key() {
+  local end; end=$(( $(date +%s%N) + $(awk -v s="$2" 'BEGIN { printf "%d", s * 1e9 }') ))
+  while [ "$(date +%s%N)" -lt "$end" ]; do T send-keys -t jog "$1"; sleep 0.04; done
+}
 start_ui() {
   rm -f "$tmp/rc" "$tmp/stty.before" "$tmp/stty.after"
   T new-session -d -s jog -x 140 -y 30 \
@@ -80,10 +85,10 @@ T kill-session -t jog
 
 # 4. SIGTERM while a key is held: the UI stops the jog, restores the terminal, exits 1.
 start_ui
-hold_key e 0.5 &
+hold_key e 0.5 & hk=$!
 sleep 0.3
 kill -TERM "$(ui_pid)"
-wait
+wait "$hk"  # only the key sender: the simulator and firmware are background jobs too
 wait_rc
 [ "$(cat "$tmp/rc")" = 1 ] || fail "SIGTERM: exit $(cat "$tmp/rc")"
 cmp -s "$tmp/stty.before" "$tmp/stty.after" || fail "terminal not restored after SIGTERM"
