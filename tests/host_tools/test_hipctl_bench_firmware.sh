@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
-# tests/host_tools/test_hipctl_bench_firmware.sh HIPCTL HIP_FIRMWARE EPOS_SIM: hipctl against the
-# real controller firmware (hip-firmware) and three emulated EPOS4 drives (epos-sim), three
+# tests/host_tools/test_hipctl_bench_firmware.sh HIPCTL HIP_FIRMWARE HIP_SIM: hipctl against the
+# real controller firmware (hip-firmware) and hip-sim (three emulated EPOS4 drives and the plant), three
 # processes over the software bus, inside tests/hal/run_in_netns.sh. Asserts on what hipctl
 # prints and on what the controller reports afterwards: status before and after enable, a jog of
 # motor 2 moves theta2 in the commanded direction only, a move reaches its target, a move --time
@@ -87,4 +87,22 @@ printf '%s\n' "$out" | grep -q '^mode *enabled' || fail "status after run: $out"
 # the file's last pose, reached at rest: alpha 0.08 rad = 4.58 deg, beta -0.05 rad = -2.86 deg
 printf '%s\n' "$out" | awk '/^pose q/ { exit !($4 > 4.0 && $4 < 5.2 && $6 > -3.4 && $6 < -2.3) }' || fail "pose after run FILE: $out"
 
-echo "hipctl against hip-firmware + epos-sim: ok"
+# record while a timed move runs: the live telemetry (the controller's status) and the raw bus
+# (1 kHz SYNC) land in DIR; plot renders it; then disable leaves the controller ready.
+"$hipctl" record --bus "$bus" --out "$tmp/rec" --for 1.5 > "$tmp/rec.out" 2>&1 & rec=$!
+sleep 0.2
+out="$(timeout 20 "$hipctl" move --bus "$bus" --to 0,0,0 --deg --time 1 2>&1)" || fail "move during record: $out"
+wait $rec || fail "record: $(cat "$tmp/rec.out")"
+grep -Eq 'recorded [0-9]+ frames' "$tmp/rec.out" || fail "record: $(cat "$tmp/rec.out")"
+rows=$(($(wc -l < "$tmp/rec/telemetry.csv") - 1))
+[ "$rows" -ge 50 ] || fail "record: only $rows telemetry rows in 1.5 s: $(head -3 "$tmp/rec/telemetry.csv")"
+syncs=$(grep -c ' 080#' "$tmp/rec/bus.log")
+[ "$syncs" -ge 1000 ] || fail "record: only $syncs SYNC frames in 1.5 s of bus log"
+out="$("$hipctl" plot "$tmp/rec" --png 2>&1)" || fail "plot: $out"
+[ -s "$tmp/rec/telemetry.png" ] || fail "plot: no telemetry.png: $out"
+out="$(timeout 10 "$hipctl" disable --bus "$bus" 2>&1)" || fail "disable: $out"
+for _ in $(seq 30); do "$hipctl" status --bus "$bus" 2>/dev/null | grep -q '^mode *ready' && break; sleep 0.1; done
+out="$("$hipctl" status --bus "$bus" 2>&1)"
+printf '%s\n' "$out" | grep -q '^mode *ready' || fail "status after disable: $out"
+
+echo "hipctl against hip-firmware + hip-sim: ok"
