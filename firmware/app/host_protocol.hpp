@@ -224,6 +224,21 @@ enum class RefusalReason : std::uint8_t {
   kBusy = 8,
 };
 
+// The one name of each command (hipctl's replies and its bus monitor both print it).
+constexpr std::string_view command_name(Command c) noexcept {
+  switch (c) {
+    case Command::kEnable: return "enable";
+    case Command::kDisable: return "disable";
+    case Command::kFaultReset: return "fault reset";
+    case Command::kEmergencyStop: return "emergency stop";
+    case Command::kHold: return "hold";
+    case Command::kRunTrajectory: return "run trajectory";
+    case Command::kTableBegin: return "table upload begin";
+    case Command::kTableFinish: return "table upload finish";
+  }
+  return "unknown command";
+}
+
 constexpr std::string_view refusal_name(RefusalReason r) noexcept {
   switch (r) {
     case RefusalReason::kAccepted: return "accepted";

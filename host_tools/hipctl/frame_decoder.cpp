@@ -140,17 +140,7 @@ std::string decode_pdo(const hal::CanFrame& f, bool rx, int number, co::NodeId n
 std::string enum_text(const host::Message& m, const host::Signal& s, double v) {
   const auto u = static_cast<unsigned>(v);
   if (m.id == host::id::kCommand && s.name == "command") {
-    switch (static_cast<host::Command>(u)) {
-      case host::Command::kEnable: return "enable";
-      case host::Command::kDisable: return "disable";
-      case host::Command::kFaultReset: return "fault reset";
-      case host::Command::kEmergencyStop: return "emergency stop";
-      case host::Command::kHold: return "hold";
-      case host::Command::kRunTrajectory: return "run trajectory";
-      case host::Command::kTableBegin: return "table upload begin";
-      case host::Command::kTableFinish: return "table upload finish";
-    }
-    return "unknown";
+    return std::string(host::command_name(static_cast<host::Command>(u)));
   }
   if (m.id == host::id::kJog && s.name == "frame") return u == 0 ? "motor" : u == 1 ? "axis" : "unknown";
   if (m.id == host::id::kReply && s.name == "result") return std::string(host::refusal_name(static_cast<host::RefusalReason>(u)));

@@ -24,20 +24,6 @@ std::string HostReplyInfo::text() const {
   return s;
 }
 
-std::string command_name(host::Command c) {
-  switch (c) {
-    case host::Command::kEnable: return "enable";
-    case host::Command::kDisable: return "disable";
-    case host::Command::kFaultReset: return "fault reset";
-    case host::Command::kEmergencyStop: return "emergency stop";
-    case host::Command::kHold: return "hold";
-    case host::Command::kRunTrajectory: return "run trajectory";
-    case host::Command::kTableBegin: return "table upload begin";
-    case host::Command::kTableFinish: return "table upload finish";
-  }
-  return "unknown command";
-}
-
 HostClient::HostClient(std::unique_ptr<hal::CanBus> bus, std::string spec, double timeout_s)
     : bus_(std::move(bus)), spec_(std::move(spec)), timeout_s_(timeout_s),
       // A seq that differs between runs, so a late reply to an earlier hipctl is not taken for ours.

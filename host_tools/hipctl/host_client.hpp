@@ -53,6 +53,4 @@ class HostClient {
   ControllerStatus status_;
 };
 
-std::string command_name(app::host::Command c);
-
 }  // namespace hip::tools
