@@ -147,12 +147,19 @@ class Controller {
   }
 
   void step(const ControllerInput<S>& in, ControllerOutput<S>& out) noexcept {
+    // The time since the last step: the period, or more after skipped ticks (a stalled thread,
+    // a late wake-up; the drives held their targets meanwhile). The observer, the rate filter,
+    // the integral and the jog integrate the time that really passed: with the nominal period,
+    // a 5-period gap's motion read as a rate 5x too high and the PID kicked (0.41 deg in
+    // test_closed_loop's stalls). Clamped to [period / 4, kMaxStepGapPeriods periods].
+    const S period = S(cfg_.period) * S(1e-9);
+    const S dt = cycle_ == 0 ? period
+                             : std::clamp(S(in.now - now_) * S(1e-9), period / S(4), period * kMaxStepGapPeriods);
     ++cycle_;
     now_ = in.now;
     out.reply = CommandReply{};
     out.motion_reply = CommandReply{};
     timing_.add(in.timing);
-    const S dt = S(cfg_.period) * S(1e-9);
 
     // 1. Feedback.
     bool all_have = true;
@@ -617,6 +624,9 @@ class Controller {
   MotionPhase phase_ = MotionPhase::kIdle;
   Mode mode_ = Mode::kBoot;
   std::uint64_t cycle_ = 0;
+  // Longest gap a step integrates (see step()); the supervisor's overrun and missing-TPDO limits
+  // stop the motion long before gaps like this would matter.
+  static constexpr S kMaxStepGapPeriods = S(20);
   Nanos now_ = 0, motion_t0_ = 0, enable_started_ = 0, last_keepalive_ = 0;
   bool enable_pending_ = false, user_disabled_ = false, jog_stopping_ = false;
   bool table_open_ = false;  // an upload is in progress (table_begin .. table_finish)

@@ -397,9 +397,8 @@ void Epos4Drive::refresh_actual_values() {
           mode() == Mode::kCyclicSyncPosition ? static_cast<std::int32_t>(cascade_.following_error_counts()) : 0);
 }
 
-MotorCommand Epos4Drive::step(hal::Nanos now, hal::Nanos dt, const MotorFeedback& fb) {
-  now_ = now;
-  if (!powered_) return {};
+void Epos4Drive::sense(const MotorFeedback& fb) {
+  if (!powered_) return;
   if (!have_feedback_) {
     last_encoder_ = fb.encoder_counts;
     have_feedback_ = true;
@@ -408,6 +407,12 @@ MotorCommand Epos4Drive::step(hal::Nanos now, hal::Nanos dt, const MotorFeedback
                                          static_cast<std::uint32_t>(last_encoder_));
   last_encoder_ = fb.encoder_counts;
   feedback_ = fb;
+}
+
+MotorCommand Epos4Drive::step(hal::Nanos now, hal::Nanos dt, const MotorFeedback& fb) {
+  now_ = now;
+  if (!powered_) return {};
+  sense(fb);
 
   if (psm_.state() == State::kNotReadyToSwitchOn && now - power_on_time_ >= config_.init_time) {
     psm_.initialised();

@@ -16,7 +16,7 @@
 // Frames are emitted from inside on_frame() (SDO answers, TPDOs at SYNC, EMCY) and step()
 // (heartbeats, event-driven TPDOs, EMCY of faults, SDO timeouts), stamped with the call's time.
 // TPDOs sent at a SYNC carry the values the drive held at that instant (the newest feedback it was
-// given: the encoder is effectively latched at SYNC); synchronous RPDO data is applied at the next
+// given by step() or sense(): the encoder is latched at SYNC); synchronous RPDO data is applied at the next
 // SYNC, after that SYNC's TPDOs were encoded.
 //
 // Fault injection (inject()) drives the same supervision paths as real causes do; each fault
@@ -80,6 +80,11 @@ class Epos4Drive final : private SdoWriteHook {
   void power_on(hal::Nanos now);
   void on_frame(const hal::CanFrame& frame, hal::Nanos now);
   MotorCommand step(hal::Nanos now, hal::Nanos dt, const MotorFeedback& feedback);
+  // The sensors at this instant, without running the loops: the runners call it just before
+  // on_frame(SYNC) with the plant brought to the SYNC's time, so that the TPDOs carry the encoder
+  // as it is at the SYNC (the real drive's encoder counts continuously) rather than as it was at
+  // the last step, up to one step earlier. step() does the same first.
+  void sense(const MotorFeedback& feedback);
 
   // Fault injection: active = true holds the cause until called again with false (it is a
   // condition of the hardware around the drive, so NMT resets do not clear it).

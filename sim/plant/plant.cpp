@@ -82,6 +82,13 @@ void Plant::advance(double dt, const Vec3& motor_torques) {
   update_encoders();
 }
 
+void Plant::close_interval() {
+  if (!(elapsed_ > 0.0)) return;
+  mechanism_.step(elapsed_, impulse_ / elapsed_);
+  start_interval();
+  update_encoders();
+}
+
 void Plant::step(double dt, const std::array<MotorCommand, 3>& commands) {
   const Vec3 omega = motor_velocities();
   Vec3 torque;

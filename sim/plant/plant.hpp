@@ -19,7 +19,9 @@
 // torque, which carries the interval's torque impulse exactly. Inside an interval the motor angles
 // and speeds the drives read are the prediction theta0 + thetadot0 s + thetaddot0 s^2 / 2 from the
 // interval's start (the acceleration there from the integrator's last stage); at each interval's
-// end they are Simbody's.
+// end they are Simbody's. close_interval() ends an interval early: the runners end one at every
+// SYNC (lockstep: every 1 ms anyway; real time: the SYNC's arrival, with a longer
+// mechanics_interval as the fallback when SYNCs are late or absent).
 // Measured against integrating at every 0.1 ms step under SYNC-stepped current demands: within
 // 3e-5 rad (one count) over 0.3 s (tests/plant). mechanics_interval <= dt integrates at every step.
 //
@@ -87,6 +89,12 @@ class Plant {
   void step(double dt, const std::array<MotorCommand, 3>& commands);
   // Advances by dt with the given motor shaft torques (N m, motor side) instead of the windings.
   void step_torque(double dt, const Vec3& motor_torques);
+  // Ends the current mechanics interval now (no-op at its start): the mechanism integrates what
+  // has elapsed of it, so q() is the pose at this instant. The runners call it at every SYNC: the
+  // drives change their torque at the SYNC (synchronous RPDOs), so intervals phase-locked to it
+  // each carry one torque demand, as the real mechanism sees it, and the pose the tracking error
+  // pairs with a cycle is the one at that cycle's SYNC, not up to an interval older.
+  void close_interval();
 
   // What drive `axis` (0..2) reads from its motor: current, speed, encoder counts, encoder fault,
   // supply voltage.

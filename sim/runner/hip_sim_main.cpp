@@ -134,7 +134,7 @@ int main(int argc, char** argv) {
   app.add_option("--nodes", nodes, "real time: emulated drives")->delimiter(',');
   app.add_option("--duration", duration, "real time: seconds to run (default: until SIGINT)")
       ->check(CLI::NonNegativeNumber);
-  app.add_option("--pose-log", pose_log, "real time: CSV of the true pose (t_mono_ns,q1,q2,q3) every 1 ms");
+  app.add_option("--pose-log", pose_log, "real time: CSV of the true pose (t_mono_ns,q1,q2,q3) at every SYNC");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -86,12 +86,21 @@ void LockstepRunner::cycle() {
   const hal::Nanos t0 = static_cast<hal::Nanos>(k_) * opt_.period;
   const hal::Nanos dt = opt_.period / opt_.substeps;
   clock_.set(t0);
-  const Eigen::Vector3d q = plant_->q();
-  const Eigen::Vector3d theta = plant_->theta();
   const Eigen::Vector3d taum = plant_->motor_torques();
   const Eigen::Vector3d cur = plant_->motor_currents();
+  have_sync_state_ = false;
   cycle_bits_ = 0;
-  node_->begin_cycle(t0, host_->missed_ticks());
+  if (stall_left_ > 0) {  // the firmware does not run this period (stall_firmware)
+    --stall_left_;
+    ++stalled_;
+    for (int s = 0; s < opt_.substeps; ++s) substep(t0 + s * dt, dt, false);
+    ++k_;
+    clock_.set(static_cast<hal::Nanos>(k_) * opt_.period);
+    watchdog();
+    return;
+  }
+  node_->begin_cycle(t0, host_->missed_ticks() + stalled_);
+  stalled_ = 0;
   for (int s = 0; s < opt_.substeps; ++s) {
     const hal::Nanos now = t0 + s * dt;
     substep(now, dt, now - t0 == opt_.collect_offset);
@@ -102,6 +111,12 @@ void LockstepRunner::cycle() {
                         (static_cast<double>(opt_.bitrate) * static_cast<double>(opt_.period) * 1e-9);
     worst_load_ = std::max(worst_load_, load);
   }
+  if (!have_sync_state_) {  // no SYNC this cycle (the node not yet started): the pose now
+    q_sync_ = plant_->q();
+    theta_sync_ = plant_->theta();
+  }
+  const Eigen::Vector3d& q = q_sync_;
+  const Eigen::Vector3d& theta = theta_sync_;
   if (opt_.record_telemetry) {
     const auto& out = node_->output();
     const auto& tm = out.telemetry;
@@ -146,8 +161,10 @@ void LockstepRunner::substep(hal::Nanos now, hal::Nanos dt, bool collect) {
     }
   }
   hal::CanFrame f;
+  sync_this_substep_ = false;
   for (std::size_t i = 0; i < 3; ++i) {
     while (drive_ep_[i]->receive(f, now).status == hal::RecvStatus::kFrame) {
+      if (f.id == canopen::cob::kSync && !f.rtr) on_sync_arrival();
       if (powered_[i]) drives_[i]->on_frame(f, now);
     }
   }
@@ -188,6 +205,20 @@ void LockstepRunner::substep(hal::Nanos now, hal::Nanos dt, bool collect) {
   } catch (const std::exception& e) {
     throw LockstepStall(fmt::format("lockstep watchdog: the plant did not step at t = {:.4f} s: {}",
                                     static_cast<double>(now) * 1e-9, e.what()));
+  }
+}
+
+// Once per sub-step that delivers a SYNC (every drive receives it in the same sub-step).
+void LockstepRunner::on_sync_arrival() {
+  if (sync_this_substep_) return;
+  sync_this_substep_ = true;
+  if (released_) plant_->close_interval();
+  for (std::size_t i = 0; i < 3; ++i)
+    if (powered_[i]) drives_[i]->sense(plant_->feedback(static_cast<int>(i)));
+  if (!have_sync_state_) {
+    q_sync_ = plant_->q();
+    theta_sync_ = plant_->theta();
+    have_sync_state_ = true;
   }
 }
 

@@ -5,11 +5,16 @@
 // (sim/epos) and the multibody plant (sim/plant) advance together. Per 1 ms cycle k:
 //
 // Frames wait for identifier arbitration (sim/bus/arbitration.hpp) before they take the medium.
-//   t0 = k * period: the plant's true state is sampled (telemetry), node.begin_cycle(t0) sends SYNC
+//   t0 = k * period: node.begin_cycle(t0) sends SYNC
 //   for each sub-step s (period / substeps, 0.1 ms by default): at now = t0 + s * dt
 //     - at the collect offset: node.finish_cycle(now, now) (collect, control step, RPDOs, SDO/NMT,
 //       host stage: host frames decoded, one status frame on the bus)
-//     - every frame that has arrived by `now` (bit-time arrival) goes to the drives and the tap
+//     - every frame that has arrived by `now` (bit-time arrival) goes to the drives and the tap;
+//       at the SYNC's arrival (s = 1: 0.05 ms on the wire) the plant ends its mechanics interval
+//       (Plant::close_interval), the drives sense the motors there and latch, and the plant's true
+//       state is sampled for the cycle's telemetry: the tracking error pairs the cycle's desired
+//       pose with the pose the drives measured, at the same instant (the real-time runner,
+//       realtime_sim.hpp, pairs them the same way)
 //     - each drive steps with the plant's feedback measured at `now`; the plant steps dt under
 //       the drives' current commands (drives and plant exchange current and angle every dt)
 //
@@ -87,6 +92,12 @@ class LockstepRunner {
   void run(int cycles) {
     for (int k = 0; k < cycles; ++k) cycle();
   }
+  // The firmware's thread stalls for the next `cycles` periods (preempted, as a loaded Linux host
+  // or a VM's vCPU does now and then): no SYNC, no control step, no RPDO; the drives hold their
+  // last targets and the plant moves on. The node's next cycle comes `cycles` periods late and is
+  // told so (missed ticks), as hal::PeriodicTicker tells the Linux port. No telemetry rows for
+  // the stalled periods (the firmware logs none).
+  void stall_firmware(int cycles) { stall_left_ = cycles; }
   // Runs until `done` holds (checked before each cycle); throws LockstepStall naming `what`
   // after max_cycles.
   void run_until(const std::function<bool()>& done, int max_cycles, const std::string& what);
@@ -127,7 +138,7 @@ class LockstepRunner {
  private:
   void substep(hal::Nanos now, hal::Nanos dt, bool collect);
   void watchdog();
-  void record_row(hal::Nanos t0, const Eigen::Vector3d& q, const Eigen::Vector3d& theta);
+  void on_sync_arrival();
 
   LockstepOptions opt_;
   hal::ManualClock clock_;
@@ -139,6 +150,11 @@ class LockstepRunner {
   std::unique_ptr<bus::ArbitratedPort> node_port_;
   std::array<std::unique_ptr<bus::ArbitratedPort>, 3> drive_port_;
   bool released_ = false;
+  // The plant at this cycle's SYNC arrival (on_sync_arrival); have_sync_state_: it came this cycle.
+  Eigen::Vector3d q_sync_ = Eigen::Vector3d::Zero(), theta_sync_ = Eigen::Vector3d::Zero();
+  bool have_sync_state_ = false, sync_this_substep_ = false;
+  int stall_left_ = 0;
+  std::uint32_t stalled_ = 0;  // periods the last stall skipped, for the node's next cycle
   double plant_cpu_s_ = 0;
   std::vector<std::unique_ptr<epos::BusSink>> sinks_;
   std::vector<std::unique_ptr<epos::Epos4Drive>> drives_;

@@ -49,8 +49,6 @@ RealtimeReport run_realtime(const RealtimeOptions& o, const std::atomic<bool>& s
   std::vector<std::string> bus_log;
   RealtimeReport rep;
 
-  Plant plant(o.parameters, o.plant);
-  plant.reset(Eigen::Vector3d::Zero());
   std::array<std::unique_ptr<LoggingSink>, 3> sinks;
   std::array<std::unique_ptr<epos::Epos4Drive>, 3> drives;
   for (int n : o.nodes) {
@@ -61,6 +59,14 @@ RealtimeReport run_realtime(const RealtimeOptions& o, const std::atomic<bool>& s
     drives[i] = std::make_unique<epos::Epos4Drive>(static_cast<canopen::NodeId>(n), *sinks[i]);
   }
 
+  // The plant's intervals end at the SYNCs (Plant::close_interval, as in lockstep); the longer
+  // interval is only the fallback while SYNCs are late or absent (and one RK4 step covers it).
+  PlantOptions plant_options = o.plant;
+  plant_options.mechanics_interval = 1.5 * o.plant.mechanics_interval;
+  plant_options.max_step = std::max(o.plant.max_step, plant_options.mechanics_interval);
+  Plant plant(o.parameters, plant_options);
+  plant.reset(Eigen::Vector3d::Zero());
+
   const hal::Nanos start = hal::monotonic_clock().now();
   for (auto& d : drives)
     if (d) d->power_on(start);
@@ -68,67 +74,96 @@ RealtimeReport run_realtime(const RealtimeOptions& o, const std::atomic<bool>& s
   double lag_sum = 0;
   bool warned = false;
   bool released = false;
+  const hal::Nanos end = o.duration_s > 0 ? start + static_cast<hal::Nanos>(o.duration_s * 1e9) : INT64_MAX;
   const std::uint64_t max_steps =
       o.duration_s > 0 ? static_cast<std::uint64_t>(o.duration_s * 1e9 / static_cast<double>(o.step)) : 0;
   hal::CanFrame f;
   std::vector<hal::Nanos> answers;  // SYNC answer times, reserved: no allocation per frame
   answers.reserve(max_steps > 0 ? max_steps / 10 + 16 : 1'000'000);
   std::vector<std::array<double, 4>> poses;
-  const std::uint64_t pose_every = std::max<std::uint64_t>(1, static_cast<std::uint64_t>(o.pose_log_period / o.step));
-  if (!o.pose_log.empty()) poses.reserve(max_steps > 0 ? max_steps / pose_every + 16 : 1'000'000);
-  for (std::uint64_t k = 0; !stop.load(std::memory_order_relaxed) && (max_steps == 0 || k < max_steps); ++k) {
-    const hal::Nanos deadline = start + static_cast<hal::Nanos>(k) * o.step;
-    // Until step k is due, answer what arrives the moment it arrives (a deadline in the past
-    // polls: what is pending is still handled before the step).
-    for (;;) {
-      const hal::RecvResult r = bus.receive(f, deadline);
-      if (r.status == hal::RecvStatus::kError) continue;
-      if (r.status != hal::RecvStatus::kFrame) {
-        if (r.status == hal::RecvStatus::kTimeout) break;
-        throw std::runtime_error(fmt::format("bus {} went down", o.bus));
-      }
+  if (!o.pose_log.empty()) poses.reserve(max_steps > 0 ? max_steps / 10 + 16 : 1'000'000);
+
+  // The plant's state is at wall time t_plant; cmd holds from there until the next event.
+  hal::Nanos t_plant = start;
+  std::array<MotorCommand, 3> cmd{};
+  auto advance_plant = [&](hal::Nanos t) {
+    if (released && t > t_plant) plant.step(static_cast<double>(t - t_plant) * 1e-9, cmd);
+    t_plant = std::max(t_plant, t);
+  };
+  auto step_drives = [&](hal::Nanos t) {
+    for (std::size_t i = 0; i < 3; ++i)
+      if (drives[i]) cmd[i] = drives[i]->step(t, o.step, plant.feedback(static_cast<int>(i)));
+    if (!released) {  // on the home lock until every emulated drive is enabled (lockstep_runner.hpp)
+      released = true;
+      for (const auto& d : drives)
+        released = released && (!d || d->state() == canopen::cia402::State::kOperationEnabled);
+    }
+  };
+  step_drives(start);
+  // Steps fall on start + k * step until the first SYNC, then on t_sync + k * step after each
+  // SYNC: the SYNC's arrival is an exchange instant of its own (the plant is brought to it, the
+  // drives sense there and latch, the interval ends), exactly as the SYNC's sub-step in lockstep.
+  hal::Nanos next = start + o.step;
+  while (!stop.load(std::memory_order_relaxed) && next <= end) {
+    // Until the next step is due, answer what arrives the moment it arrives (a deadline in the
+    // past polls: what is pending is still handled before the step).
+    const hal::RecvResult r = bus.receive(f, next);
+    if (r.status == hal::RecvStatus::kError) continue;
+    if (r.status == hal::RecvStatus::kFrame) {
       const hal::Nanos t_rx = hal::monotonic_clock().now();
       ++rep.frames_received;
       if (logging) bus_log.push_back(hal::format_candump_log(f, t_rx + hal::realtime_offset(), channel));
+      const bool sync = f.id == canopen::cob::kSync && !f.rtr;
+      // From the kernel's receive stamp where the backend gives one (UDP, SocketCAN): the
+      // wake-up latency counts too.
+      const hal::Nanos t_sync = sync ? std::clamp(f.timestamp != 0 ? f.timestamp : t_rx, t_plant, t_rx) : 0;
+      if (sync) {
+        while (t_sync - t_plant > o.step) {  // behind: the whole steps first
+          advance_plant(t_plant + o.step);
+          step_drives(t_plant);
+          ++rep.steps;
+        }
+        advance_plant(t_sync);
+        for (std::size_t i = 0; i < 3; ++i)
+          if (drives[i]) drives[i]->sense(plant.feedback(static_cast<int>(i)));
+      }
       for (auto& d : drives)
         if (d) d->on_frame(f, t_rx);
-      if (f.id == canopen::cob::kSync && !f.rtr) {
+      if (sync) {
         ++rep.syncs;
-        // From the kernel's receive stamp where the backend gives one (UDP, SocketCAN): the
-        // wake-up latency counts too.
-        const hal::Nanos t_sync = f.timestamp != 0 ? f.timestamp : t_rx;
         if (answers.size() < answers.capacity()) answers.push_back(hal::monotonic_clock().now() - t_sync);
+        // After the TPDOs are out: the interval's integration (tens of us) does not delay them;
+        // they carry the motor angles the plant predicts inside the interval (plant.hpp).
+        if (released) plant.close_interval();
+        if (!o.pose_log.empty() && poses.size() < poses.capacity()) {
+          const Eigen::Vector3d q = plant.q();
+          poses.push_back({static_cast<double>(t_sync), q(0), q(1), q(2)});
+        }
+        step_drives(t_sync);  // the torque the SYNC applied, from now
+        next = t_sync + o.step;
       }
+      continue;
     }
+    if (r.status != hal::RecvStatus::kTimeout) throw std::runtime_error(fmt::format("bus {} went down", o.bus));
     const hal::Nanos now = hal::monotonic_clock().now();
-    const hal::Nanos lag = now - deadline;
+    const hal::Nanos lag = now - next;
     lag_sum += static_cast<double>(lag);
     rep.worst_lag = std::max(rep.worst_lag, lag);
     if (lag > o.lag_tolerance) {
       ++rep.late_steps;
       if (!warned) {
         std::fprintf(stderr, "hip-sim: behind real time: step %llu started %.3f ms late\n",
-                     static_cast<unsigned long long>(k), static_cast<double>(lag) * 1e-6);
+                     static_cast<unsigned long long>(rep.steps), static_cast<double>(lag) * 1e-6);
         warned = true;
       }
     }
-    std::array<MotorCommand, 3> cmd{};
-    for (std::size_t i = 0; i < 3; ++i)
-      if (drives[i]) cmd[i] = drives[i]->step(now, o.step, plant.feedback(static_cast<int>(i)));
-    if (!released) {  // on the home lock until every emulated drive is enabled (lockstep_runner.hpp)
-      released = true;
-      for (const auto& d : drives)
-        released = released && (!d || d->state() == canopen::cia402::State::kOperationEnabled);
-    }
-    if (released) plant.step(static_cast<double>(o.step) * 1e-9, cmd);
+    advance_plant(next);
+    step_drives(next);
     ++rep.steps;
-    if (!o.pose_log.empty() && (k + 1) % pose_every == 0 && poses.size() < poses.capacity()) {
-      const Eigen::Vector3d q = plant.q();
-      poses.push_back({static_cast<double>(deadline + o.step), q(0), q(1), q(2)});
-    }
-    if (logging && k % 10 == 0) {
+    next += o.step;
+    if (logging && rep.steps % 10 == 0) {
       TelemetryRow row;
-      row.t = static_cast<double>(k) * static_cast<double>(o.step) * 1e-9;
+      row.t = static_cast<double>(t_plant - start) * 1e-9;
       const Eigen::Vector3d q = plant.q(), th = plant.theta(), tm = plant.motor_torques(), c = plant.motor_currents();
       for (std::size_t i = 0; i < 3; ++i) {
         const int a = static_cast<int>(i);
@@ -141,7 +176,7 @@ RealtimeReport run_realtime(const RealtimeOptions& o, const std::atomic<bool>& s
       telemetry.add(row);  // the desired pose lives in the firmware: qd, tau and err stay 0 here
     }
   }
-  rep.simulated_s = static_cast<double>(rep.steps) * static_cast<double>(o.step) * 1e-9;
+  rep.simulated_s = static_cast<double>(t_plant - start) * 1e-9;
   rep.mean_lag_us = rep.steps ? lag_sum / static_cast<double>(rep.steps) * 1e-3 : 0;
   for (std::size_t i = 0; i < 3; ++i) rep.statusword[i] = drives[i] ? drives[i]->statusword() : 0;
   rep.q = plant.q();

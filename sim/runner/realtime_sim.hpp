@@ -1,21 +1,32 @@
 // sim/runner/realtime_sim.hpp: the real-time simulator: the emulated EPOS4 drives and the plant
 // against wall-clock time (CLOCK_MONOTONIC, absolute sleeps) on any bus backend
 // (hal::open_bus: udp:..., socketcan:vcan0, virtual:NAME), so the firmware can run as its own
-// process against it exactly as against real drives. Every `step` (0.1 ms) the drives step with
-// the plant's feedback and the plant steps under their current commands, on absolute deadlines
-// (start + k * step). Between two steps the loop waits ON THE BUS until the next step is due, so a
-// frame is handed to the drives the moment it arrives: a SYNC is answered with its TPDOs within
-// the wake-up latency (tens of us), as a real EPOS4 answers within microseconds. (The first
-// version slept to each 0.1 ms deadline and then polled: a SYNC waited up to a whole step plus
-// the step's work, and under load the poll loop fell behind by milliseconds, so the firmware's
-// 500 us collection deadline passed for several cycles running: feedback_missing, issue 6.)
+// process against it exactly as against real drives. The drives and the plant exchange current
+// and angle every `step` (0.1 ms) on absolute deadlines; between two steps the loop waits ON THE
+// BUS, so a frame is handed to the drives the moment it arrives: a SYNC is answered with its
+// TPDOs within the wake-up latency (tens of us), as a real EPOS4 answers within microseconds.
+// (The first version slept to each 0.1 ms deadline and then polled: a SYNC waited up to a whole
+// step plus the step's work, and the firmware's collection deadline passed: feedback_missing.)
+//
+// Phase-locked to the SYNC, as lockstep is (lockstep_runner.hpp). A SYNC's arrival (the kernel's
+// receive stamp) is an exchange instant of its own: the plant is brought to it, ends its
+// mechanics interval there (Plant::close_interval), the drives sense the motors at that instant
+// and latch, the synchronous RPDOs' torque applies from it, and the step schedule restarts from
+// it (t_sync + k * step). Why: the drives change torque only at SYNCs, so each mechanics interval
+// carries one torque demand, and the pose paired with a cycle is the pose the drives measured.
+// The first real-time version kept its own 0.1 ms grid and 1 ms intervals at a phase of their
+// own: each run's tracking error differed with that phase (1.9-5x lockstep's, issue 6), because
+// the logged pose was up to 0.9 ms older than its stamp and torque steps were averaged across
+// interval boundaries. The plant's interval is 1.5x mechanics_interval here, as the fallback when
+// SYNCs are late or absent.
+//
 // It reports when it falls behind real time: steps that started later than `lag_tolerance` after
 // their deadline (count and worst lag), on stderr once when it first happens and in the summary,
 // and the SYNC-to-TPDO answer time (receive of the SYNC to the send of the last TPDO). As in
 // lockstep, the mechanism rests on its home lock until all emulated drives are in operation
-// enabled. Optionally it writes the true pose with CLOCK_MONOTONIC timestamps (pose_log), so that
-// the firmware's desired pose (its telemetry, same clock) can be joined to it for the tracking
-// error of a two-process run (tests/runner/two_process_paper.py).
+// enabled. Optionally it writes the true pose at every SYNC with its CLOCK_MONOTONIC stamp
+// (pose_log), so that the firmware's desired pose (its telemetry, same clock) can be joined to it
+// for the tracking error of a two-process run (tests/runner/two_process_paper.py).
 #pragma once
 
 #include <atomic>
@@ -39,10 +50,10 @@ struct RealtimeOptions {
   hal::Nanos lag_tolerance = 1'000'000;
   std::string out_dir;                 // telemetry.csv, bus.log (candump -l), plots; empty: none
   bool plots = false;
-  // CSV "t_mono_ns,q1,q2,q3" once per period_log (the plant's true orientation, rad, at the end of
-  // that step, time on CLOCK_MONOTONIC); empty: none. Kept in memory, written at the end.
+  // CSV "t_mono_ns,q1,q2,q3", one row per SYNC: the plant's true orientation (rad) at the SYNC's
+  // arrival, which is the row's time (CLOCK_MONOTONIC); empty: none. Kept in memory, written at
+  // the end.
   std::string pose_log;
-  hal::Nanos pose_log_period = 1'000'000;
 };
 
 struct RealtimeReport {

@@ -17,7 +17,10 @@ if(TARGET hip-firmware AND TARGET hip-sim)
   add_test(NAME runner.two_process_paper
            COMMAND ${PROJECT_SOURCE_DIR}/tests/hal/run_in_netns.sh ${HIP_PYTHON}
                    ${CMAKE_CURRENT_SOURCE_DIR}/two_process_paper.py $<TARGET_FILE:hip-firmware> $<TARGET_FILE:hip-sim>)
-  # Label realtime: two processes against the wall clock measure this machine's scheduling as much as
-  # the loop (stalls of 20-100 ms trip the supervision); excluded from the default run, run by hand.
-  set_tests_properties(runner.two_process_paper PROPERTIES LABELS "python;realtime" TIMEOUT 120 SKIP_RETURN_CODE 77)
+  # Label realtime: two processes against the wall clock. In the default run since the real-time
+  # sim phase-locks to the SYNC and the controller integrates the time that really passed (ratios
+  # to lockstep 0.87-1.06 here, also with two CPU hogs beside it); RUN_SERIAL so that the suite's
+  # other tests do not compete for the 2 cores; a machine stall that spoils every attempt skips.
+  set_tests_properties(runner.two_process_paper PROPERTIES LABELS "python;realtime" TIMEOUT 120
+                       SKIP_RETURN_CODE 77 RUN_SERIAL TRUE)
 endif()

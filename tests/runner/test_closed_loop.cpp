@@ -4,11 +4,15 @@
 // R(q), over the eq. 36 part. Targets of issue 6, asserted as they are: default parameters RMS <
 // 0.08 deg, max < 0.25 deg, PID alone (same gains) at least 5x the RMS; plant masses +20 % off
 // the model RMS < 0.15 deg; the leg payload (config/leg_payload.toml, 12:1 gearhead) stated.
-// Measured (printed by every test): 0.0175 deg RMS, 0.042 deg max, PID alone 0.2745 deg (15.7x);
-// +20 %: 0.030 deg; leg: 0.031 deg RMS, 0.081 deg max. What got there from 0.085 deg / 3.0x: the
-// encoder reading as the centre of its count (firmware/canopen/units.hpp; the plant's encoder
-// floors, like a real counter) and the PID acting on the motion observer's angle and rate
-// (firmware/control/motion_observer.hpp) instead of filtered differences.
+// Measured (printed by every test): 0.0100 deg RMS, 0.036 deg max, PID alone 0.279 deg (27.9x);
+// +20 %: 0.039 deg; leg: 0.026 deg RMS, 0.075 deg max; 5-period firmware stalls once a second:
+// 0.0103 deg RMS, 0.041 deg max. What got there from 0.085 deg / 3.0x: the encoder reading as the
+// centre of its count (firmware/canopen/units.hpp; the plant's encoder floors, like a real
+// counter), the PID acting on the motion observer's angle and rate
+// (firmware/control/motion_observer.hpp) instead of filtered differences, and (0.0175 -> 0.0100)
+// the plant's mechanics intervals ending at the SYNC, with the drives sensing there and the pose
+// paired there (lockstep_runner.hpp): before, the intervals ran 0.2 ms out of phase with the
+// SYNC, the latched encoder was one sub-step old and the paired pose 0.2 ms old.
 #include <cstdio>
 
 #include <gtest/gtest.h>
@@ -42,6 +46,31 @@ TEST(RunnerClosedLoop, PaperTrajectoryDefaultParameters) {
   EXPECT_LT(ct.rms_error_deg, 0.08);
   EXPECT_LT(ct.max_error_deg, 0.25);
   EXPECT_GT(pid.rms_error_deg, 5.0 * ct.rms_error_deg);
+}
+
+// The firmware's thread stalled for 5 periods once a second during eq. 36 (as a loaded host
+// stalls the Linux port: runner.two_process_paper sees 2-6 ms now and then): the drives hold the
+// last torque, and the next step must integrate the time that really passed (controller.hpp), or
+// the observer's innovation of 5 periods' motion reads as a rate 5x too high and the PID kicks.
+TEST(RunnerClosedLoop, PaperTrajectoryThroughFirmwareStalls) {
+  const auto p = model::default_parameters<double>();
+  LockstepRunner r(paper_options(p, p, true));
+  int stalls = 0;
+  r.on_cycle = [&](LockstepRunner& rr) {
+    if (rr.cycle_index() % 1000 == 500 && rr.node().controller().mode() == control::Mode::kMoving &&
+        rr.node().output().telemetry.phase == control::MotionPhase::kMain) {
+      rr.stall_firmware(5);
+      ++stalls;
+    }
+  };
+  const PaperRunResult res = run_paper(r);
+  std::printf("[paper, %d stalls of 5 periods] rms %.4f deg, max %.4f deg, faults %llu %s\n", stalls,
+              res.rms_error_deg, res.max_error_deg, static_cast<unsigned long long>(res.faults),
+              res.first_fault.c_str());
+  EXPECT_GE(stalls, 7);
+  EXPECT_EQ(res.faults, 0u);
+  EXPECT_LT(res.rms_error_deg, 0.08);
+  EXPECT_LT(res.max_error_deg, 0.25);
 }
 
 TEST(RunnerClosedLoop, PaperTrajectoryPlantMassesTwentyPercentOff) {

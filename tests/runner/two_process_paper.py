@@ -12,22 +12,25 @@ tests/hal/run_in_netns.sh), tracking compared with lockstep in the same run.
    --stop-after-trajectory --telemetry T` (SCHED_FIFO by itself) runs the trajectory, logs every
    cycle's DESIRED pose with the same clock (t_mono_ns) and shuts down cleanly when it is done.
 3. The join: each firmware cycle in the main phase (phase 2, the same samples as lockstep's)
-   pairs its q_desired with the true q at the cycle's SYNC (interpolated in the pose log), as
-   lockstep pairs a cycle's q_desired with the plant's q at the cycle's start: the PID of cycle k
-   compares the desired pose with the positions the drives latched at SYNC k. t_mono_ns is the
-   control step's time, STEP_OFFSET_NS after the SYNC (NodeConfig::step_time_offset). The error
-   is the angle of R(q_desired)^T R(q_true), R = Rz(alpha) Ry(beta) Rx(gamma) (paper eq. 4).
-Asserted: no supervisor fault, at least 7,900 main-phase samples, RMS within RMS_BOUND x of
-lockstep's (issue 6's target is 2x: it is printed as met or NOT met; measured here 2-4x, see the
-closing note: the real-time plant's 1 ms mechanics intervals are not phase-locked to the SYNC, and
-the machine stalls), the drives disabled at exit (clean shutdown, exit 0). Reported, never asserted:
+   pairs its q_desired with the true q at the cycle's SYNC: hip-sim logs the pose at every SYNC's
+   arrival (realtime_sim.hpp: the instant the drives latch), the firmware logs the cycle's step
+   time, STEP_OFFSET_NS after it sent the SYNC (NodeConfig::step_time_offset). Lockstep pairs them
+   the same way (lockstep_runner.hpp). The error is the angle of R(q_desired)^T R(q_true),
+   R = Rz(alpha) Ry(beta) Rx(gamma) (paper eq. 4).
+Asserted: no supervisor fault, at least 7,900 main-phase samples, RMS and max error each within
+BOUND (2x, issue 6's target) of lockstep's, the drives disabled at exit (clean shutdown, exit 0).
+Measured on this machine: ratios 0.95-1.05 (RMS) and 0.87-0.99 (max). Reported, never asserted:
 TPDOs missed, hip-firmware's jitter and deadline misses, the feedback timing, hip-sim's lag.
 
 A stall of the whole machine longer than the drives' 50 ms heartbeat consumer time (the 2-core
 development VM freezes a vCPU for ~100 ms now and then under heavy builds; no priority inside the
-guest prevents it) rightly trips the supervision: such an attempt is reported with its measured
-stall and retried, up to ATTEMPTS (default 3) in all while the run is under ~30 s. A fault without such a stall fails at once;
-if every attempt was spoiled by a stall the test exits 77 (skipped), saying so.
+guest prevents it) rightly trips the supervision, and one over SPOIL_MS (the firmware holds the last
+torque for it) may push the error past the bound: such an attempt is reported with its measured
+stall and retried, up to ATTEMPTS (default 3) in all while the run is under ~30 s. A fault or a
+missed bound without such a stall fails at once; if every attempt was spoiled by a stall the test
+exits 77 (skipped), saying so. Shorter stalls (2-6 ms are common here) must not spoil it: the
+controller integrates the time that really passed (firmware/control/controller.hpp,
+test_closed_loop's PaperTrajectoryThroughFirmwareStalls).
 """
 import json
 import math
@@ -41,8 +44,10 @@ import tempfile
 import time
 
 STALL_MS = 50.0  # the drives' heartbeat consumer time (1016), firmware/canopen/drive_config.hpp
-RMS_BOUND = 5.0  # asserted; the issue's target (2x) is reported
+BOUND = 2.0  # RMS and max error against lockstep's: issue 6's target, asserted
+SPOIL_MS = 10.0  # a stall longer than this (no firmware step for 10 periods) may excuse a missed bound
 STEP_OFFSET_NS = 500_000  # the control step after the SYNC: NodeConfig::step_time_offset, firmware/app/node_config.hpp
+SYNC_ARRIVAL_MAX_NS = 500_000  # a pose row later than this after the SYNC's send is another SYNC's
 
 
 def rot(q):
@@ -76,15 +81,15 @@ def tracking(fw_csv, pose_csv):
     for r in rows:
         if int(r[col["phase"]]) != 2:
             continue
-        t = int(r[col["t_mono_ns"]]) - STEP_OFFSET_NS
-        while j + 1 < len(pt) and pt[j + 1] < t:
+        # The firmware sends the cycle's SYNC at t_sent (its cycle start); hip-sim logs the pose at
+        # that SYNC's arrival, tens of us later: the first pose row at or after t_sent.
+        t_sent = int(r[col["t_mono_ns"]]) - STEP_OFFSET_NS
+        while j < len(pt) and pt[j] < t_sent:
             j += 1
-        if j + 1 >= len(pt) or pt[j] > t:
-            continue  # not covered by the pose log (hip-sim stopped first): not a sample
-        w = (t - pt[j]) / float(pt[j + 1] - pt[j])
-        q = [pq[j][i] + w * (pq[j + 1][i] - pq[j][i]) for i in range(3)]
+        if j >= len(pt) or pt[j] - t_sent > SYNC_ARRIVAL_MAX_NS:
+            continue  # no pose at this SYNC (hip-sim stopped first, or the SYNC was lost): not a sample
         qd = [float(r[col["q_d%d" % (i + 1)]]) for i in range(3)]
-        errs.append(math.degrees(angle_between(qd, q)))
+        errs.append(math.degrees(angle_between(qd, pq[j])))
     if not errs:
         return 0, 0.0, 0.0
     return len(errs), math.sqrt(sum(e * e for e in errs) / len(errs)), max(errs)
@@ -168,10 +173,16 @@ def main():
             print("two_process_paper: attempt %d: only %d main-phase samples (8 s = 8000): the firmware skipped "
                   "ticks; %s" % (n + 1, samples, "retrying" if n + 1 < attempts else "no attempt left"))
             continue
-        met = rms <= 2 * ref["rms_error_deg"] and mx <= 2 * ref["max_error_deg"]
-        print("two_process_paper: issue 6 target (RMS and max within 2x of lockstep): %s" % ("met" if met else "NOT met"))
-        if rms > RMS_BOUND * ref["rms_error_deg"]:
-            raise SystemExit("two_process_paper: FAIL: RMS not within %gx of lockstep" % RMS_BOUND)
+        met = rms <= BOUND * ref["rms_error_deg"] and mx <= BOUND * ref["max_error_deg"]
+        print("two_process_paper: issue 6 target (RMS and max within %gx of lockstep): %s" % (BOUND, "met" if met else "NOT met"))
+        if not met:
+            if stall_ms > SPOIL_MS:
+                stalls.append(stall_ms)
+                print("two_process_paper: attempt %d: a %.0f ms stall of the machine (over %.0f ms): %s"
+                      % (n + 1, stall_ms, SPOIL_MS, "retrying" if n + 1 < attempts else "no attempt left"))
+                continue
+            raise SystemExit("two_process_paper: FAIL: not within %gx of lockstep without a stall of the machine "
+                             "(worst %.1f ms)" % (BOUND, stall_ms))
         shutil.rmtree(tmp, ignore_errors=True)
         print("two_process_paper: OK")
         return 0
