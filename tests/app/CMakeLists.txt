@@ -42,28 +42,21 @@ if(TARGET hip-firmware AND TARGET epos-sim)
 endif()
 
 # Two processes over vcan0 inside Debian's stock kernel under QEMU (scripts/vcan-vm, label vcan):
-# static variants of hip-firmware and epos-sim for the VM's busybox initramfs (it has no libc),
-# built from the same sources; the normal executables stay dynamic. Debian ships toml++ and fmt as
-# shared libraries only, so the static variants compile them header-only (TOML_HEADER_ONLY=1,
-# fmt::fmt-header-only): hip_model_toml and hip_epos are rebuilt from their own sources for that.
-# hip-sim cannot be one: Simbody has no static library on Debian (libSimTK*.so only), so the
-# drives here are epos-sim's (SimpleMotor rotors). Not in sanitizer builds (no static sanitizers).
+# hip-firmware and hip-sim (the drives and the Simbody plant). The VM's busybox initramfs has no
+# libc, so hip-firmware goes in as a static variant built from the same sources (the normal
+# executable stays dynamic). Debian ships toml++ as a shared library only, so the static variant
+# compiles it header-only (TOML_HEADER_ONLY=1: hip_model_toml rebuilt from its source for that).
+# hip-sim cannot be static (Simbody is libSimTK*.so only): run_vcan_two_process.sh copies it in with
+# the libraries ldd resolves for it. Not in sanitizer builds (no static sanitizers).
 # The VM's guest time comes from the instruction count (run-vm.sh --icount 0: 1 ns per guest
 # instruction, idle time skipped), so the host's load does not show up as guest jitter and the
 # firmware keeps the CAN feedback tolerance; the timing figures are printed, never asserted.
-if(TARGET hip-firmware AND TARGET epos-sim AND NOT HIP_SANITIZE)
+if(TARGET hip-firmware AND TARGET hip-sim AND NOT HIP_SANITIZE)
   get_target_property(_vcan_toml_dir hip_model_toml SOURCE_DIR)
   add_library(hip_model_toml_static STATIC ${_vcan_toml_dir}/params_toml.cpp)
   hip_target(hip_model_toml_static)
   target_link_libraries(hip_model_toml_static PUBLIC hip_model)
   target_compile_definitions(hip_model_toml_static PRIVATE TOML_HEADER_ONLY=1)
-
-  get_target_property(_vcan_epos_dir hip_epos SOURCE_DIR)
-  get_target_property(_vcan_epos_src hip_epos SOURCES)
-  list(TRANSFORM _vcan_epos_src PREPEND ${_vcan_epos_dir}/)
-  add_library(hip_epos_static STATIC ${_vcan_epos_src})
-  hip_target(hip_epos_static)
-  target_link_libraries(hip_epos_static PUBLIC hip_hal hip_canopen_protocol fmt::fmt-header-only)
 
   get_target_property(_vcan_fw_dir hip-firmware SOURCE_DIR)
   add_executable(hip-firmware-static ${_vcan_fw_dir}/main.cpp ${_vcan_fw_dir}/rt_setup.cpp)
@@ -71,26 +64,9 @@ if(TARGET hip-firmware AND TARGET epos-sim AND NOT HIP_SANITIZE)
   target_link_libraries(hip-firmware-static PRIVATE hip_app hip_hal_linux hip_model_toml_static CLI11::CLI11 Threads::Threads)
   target_link_options(hip-firmware-static PRIVATE -static)
 
-  add_executable(epos-sim-static ${_vcan_epos_dir}/epos_sim_main.cpp)
-  hip_target(epos-sim-static)
-  target_link_libraries(epos-sim-static PRIVATE hip_epos_static hip_hal_linux CLI11::CLI11 fmt::fmt-header-only)
-  target_link_options(epos-sim-static PRIVATE -static)
-
-  # util-linux chrt and taskset with the libc they need (the guest has none), when present.
-  set(_vcan_rt_tools "")
-  if(EXISTS /usr/bin/chrt AND EXISTS /usr/bin/taskset AND EXISTS /lib64/ld-linux-x86-64.so.2
-     AND EXISTS /lib/x86_64-linux-gnu/libc.so.6)
-    foreach(_f /usr/bin/chrt /usr/bin/taskset /lib64/ld-linux-x86-64.so.2 /lib/x86_64-linux-gnu/libc.so.6)
-      list(APPEND _vcan_rt_tools --file ${_f}:${_f})
-    endforeach()
-  endif()
   add_test(NAME app.two_process_vcan
-           COMMAND ${PROJECT_SOURCE_DIR}/scripts/vcan-vm/run-vm.sh --cache ${CMAKE_BINARY_DIR}/vcan-vm-cache
-                   --icount 0 --memory 512 --timeout 540
-                   --binary $<TARGET_FILE:hip-firmware-static> --binary $<TARGET_FILE:epos-sim-static>
-                   --file ${CMAKE_CURRENT_SOURCE_DIR}/vcan_two_process.sh:/vcan_two_process.sh
-                   --file ${CMAKE_CURRENT_SOURCE_DIR}/bare_motors.toml:/bare_motors.toml
-                   ${_vcan_rt_tools}
-                   -- sh /vcan_two_process.sh)
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/run_vcan_two_process.sh ${PROJECT_SOURCE_DIR}/scripts/vcan-vm/run-vm.sh
+                   ${CMAKE_BINARY_DIR}/vcan-vm-cache $<TARGET_FILE:hip-firmware-static> $<TARGET_FILE:hip-sim>
+                   ${CMAKE_CURRENT_SOURCE_DIR}/vcan_two_process.sh)
   set_tests_properties(app.two_process_vcan PROPERTIES LABELS vcan SKIP_RETURN_CODE 77 TIMEOUT 600)
 endif()
