@@ -8,8 +8,8 @@
 // TPDO1 of node 3 past the 0.5 ms collect deadline three cycles in a row (feedback_missing).
 // So every node sends through an ArbitratedPort that holds its frames, and Arbiter::run hands
 // the idle medium to the lowest pending identifier (ties: the first queued), frame by frame, at
-// the instant it falls idle, moving the ManualClock to that instant. (Same scheme as
-// tests/canopen/lockstep_rig.hpp, which the CANopen tests keep to themselves.)
+// the instant it falls idle, moving the ManualClock to that instant. The CANopen tests' rig
+// (tests/canopen/lockstep_rig.hpp) arbitrates with it too.
 #pragma once
 
 #include <cstddef>

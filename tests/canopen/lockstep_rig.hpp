@@ -7,8 +7,9 @@
 // Arbitration: the virtual bus is a FIFO medium (hal/virtual/virtual_bus.hpp). A real CAN bus
 // gives the medium, each time it falls idle, to the pending frame with the lowest identifier
 // (ISO 11898-1 arbitration), which is what bounds the TPDOs' latency behind a SYNC. So every node
-// sends through an ArbitratedPort that holds its frames, and the rig hands the idle medium to the
-// lowest pending identifier (ties: first queued), frame by frame, at the instant it falls idle.
+// sends through an ArbitratedPort that holds its frames, and the lockstep runner's arbiter
+// (sim/bus/arbitration.hpp) hands the idle medium to the lowest pending identifier (ties: first
+// queued), frame by frame, at the instant it falls idle.
 #pragma once
 
 #include <algorithm>
@@ -24,6 +25,7 @@
 #include "firmware/canopen/canopen_master.hpp"
 #include "hal/clock.hpp"
 #include "hal/virtual/virtual_bus.hpp"
+#include "sim/bus/arbitration.hpp"
 #include "sim/epos/epos4_drive.hpp"
 #include "sim/epos/frame_sink.hpp"
 #include "sim/epos/simple_motor.hpp"
@@ -50,46 +52,21 @@ inline std::string transcript_line(const hal::CanFrame& f) {
   return std::string(buf, static_cast<std::size_t>(n));
 }
 
-// A node's view of the bus whose transmissions wait for arbitration (see the header comment).
-class ArbitratedPort final : public hal::CanBus {
- public:
-  explicit ArbitratedPort(hal::VirtualEndpoint& ep) : ep_(ep) {}
-  hal::SendStatus send(const hal::CanFrame& f) noexcept override {
-    if (!f.valid()) return hal::SendStatus::kInvalidFrame;
-    pending.push_back({f, next_seq++});
-    return hal::SendStatus::kOk;
-  }
-  hal::RecvResult receive(hal::CanFrame& out, hal::Nanos deadline) noexcept override {
-    return ep_.receive(out, deadline);
-  }
-  bool set_filters(std::span<const hal::CanFilter> f) noexcept override { return ep_.set_filters(f); }
-  hal::BusState state() const noexcept override { return ep_.state(); }
-  std::string_view name() const noexcept override { return ep_.name(); }
-  hal::VirtualEndpoint& endpoint() { return ep_; }
-
-  struct Pending {
-    hal::CanFrame frame;
-    std::uint64_t seq;
-  };
-  std::vector<Pending> pending;
-  static inline std::uint64_t next_seq = 0;
-
- private:
-  hal::VirtualEndpoint& ep_;
-};
+using sim::bus::ArbitratedPort;
 
 class LockstepRig {
  public:
   explicit LockstepRig(RigOptions o = {}, MasterConfig mc = default_master_config(3))
       : opt_(o),
         bus_(clock_, make_bus_config(o)),
+        arbiter_(bus_, clock_),
         master_port_(std::make_unique<ArbitratedPort>(*bus_.open_endpoint())),
         tap_(bus_.open_endpoint()),
         master_(*master_port_, with_drives(mc, o.drives)) {
-    ports_.push_back(master_port_.get());
+    arbiter_.add(*master_port_);
     for (std::size_t i = 0; i < o.drives; ++i) {
       drive_ports_.push_back(std::make_unique<ArbitratedPort>(*bus_.open_endpoint()));
-      ports_.push_back(drive_ports_.back().get());
+      arbiter_.add(*drive_ports_.back());
       sinks_.push_back(std::make_unique<sim::epos::BusSink>(*drive_ports_.back()));
       drives_.push_back(std::make_unique<sim::epos::Epos4Drive>(static_cast<NodeId>(i + 1), *sinks_.back()));
       motors_.emplace_back();
@@ -124,7 +101,7 @@ class LockstepRig {
         master_.set_targets(targets_);
         master_.end_cycle(now);
       }
-      arbitrate(now, now + opt_.drive_step);
+      arbiter_.run(now, now + opt_.drive_step);
       record(now);
     }
     ++cycle_;
@@ -171,7 +148,7 @@ class LockstepRig {
   hal::ManualClock& clock() { return clock_; }
   std::vector<double>& targets() { return targets_; }
   std::uint64_t cycles_run() const { return cycle_; }
-  std::uint64_t arbitration_refused() const { return arbitration_refused_; }
+  std::uint64_t arbitration_refused() const { return arbiter_.refused(); }
   std::function<void(LockstepRig&)> on_collect;  // after collect, before end_cycle (the control step)
 
  private:
@@ -184,32 +161,6 @@ class LockstepRig {
   static MasterConfig with_drives(MasterConfig c, std::size_t n) {
     c.drive_count = static_cast<std::uint8_t>(n);
     return c;
-  }
-
-  // Gives the medium to the lowest pending identifier each time it is idle within [from, to).
-  void arbitrate(hal::Nanos from, hal::Nanos to) {
-    hal::Nanos t = from;
-    for (;;) {
-      t = std::max(t, bus_.medium_busy_until());
-      if (t >= to) break;
-      ArbitratedPort* best = nullptr;
-      std::size_t best_i = 0;
-      for (ArbitratedPort* p : ports_) {
-        for (std::size_t i = 0; i < p->pending.size(); ++i) {
-          const auto& c = p->pending[i];
-          if (best == nullptr || c.frame.id < best->pending[best_i].frame.id ||
-              (c.frame.id == best->pending[best_i].frame.id && c.seq < best->pending[best_i].seq)) {
-            best = p;
-            best_i = i;
-          }
-        }
-      }
-      if (best == nullptr) break;
-      clock_.set(t);
-      const hal::CanFrame f = best->pending[best_i].frame;
-      best->pending.erase(best->pending.begin() + static_cast<std::ptrdiff_t>(best_i));
-      if (best->endpoint().send(f) != hal::SendStatus::kOk) ++arbitration_refused_;
-    }
   }
 
   void step_drives(hal::Nanos now) {
@@ -240,12 +191,11 @@ class LockstepRig {
   RigOptions opt_;
   hal::ManualClock clock_;
   hal::VirtualBus bus_;
+  sim::bus::Arbiter arbiter_;
   std::unique_ptr<ArbitratedPort> master_port_;
   hal::VirtualEndpoint* tap_;
   CanopenMaster master_;
   std::vector<std::unique_ptr<ArbitratedPort>> drive_ports_;
-  std::vector<ArbitratedPort*> ports_;
-  std::uint64_t arbitration_refused_ = 0;
   std::vector<std::unique_ptr<sim::epos::BusSink>> sinks_;
   std::vector<std::unique_ptr<sim::epos::Epos4Drive>> drives_;
   std::vector<sim::epos::SimpleMotor> motors_;
