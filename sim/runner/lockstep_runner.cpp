@@ -1,6 +1,7 @@
 // sim/runner/lockstep_runner.cpp: see lockstep_runner.hpp.
 #include "sim/runner/lockstep_runner.hpp"
 
+#include <chrono>
 #include <cmath>
 #include <random>
 
@@ -59,6 +60,7 @@ LockstepRunner::LockstepRunner(const LockstepOptions& options) : opt_(options) {
     sinks_.push_back(std::make_unique<epos::BusSink>(*drive_port_[i]));
     drives_.push_back(std::make_unique<epos::Epos4Drive>(static_cast<canopen::NodeId>(i + 1), *sinks_[i]));
   }
+  stage_ns_.reserve(kStepTimeSamples);
   plant_ = std::make_unique<Plant>(opt_.plant_parameters, opt_.plant);
   plant_->reset(opt_.q0);
 
@@ -151,7 +153,10 @@ void LockstepRunner::substep(hal::Nanos now, hal::Nanos dt, bool collect) {
   clock_.set(now);
   if (collect) {
     host_->before_finish();
+    const auto w0 = std::chrono::steady_clock::now();
     node_->finish_cycle(now, now);
+    if (stage_ns_.size() < stage_ns_.capacity())
+      stage_ns_.push_back(std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now() - w0).count());
     host_->after_finish();
   }
   for (std::size_t i = 0; i < 3; ++i) {

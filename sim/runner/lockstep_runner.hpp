@@ -121,6 +121,11 @@ class LockstepRunner {
   std::uint64_t cycle_index() const { return k_; }
   const LockstepOptions& options() const { return opt_; }
   bool released() const { return released_; }  // the plant left its home lock
+  // Wall time of each cycle's control stage (node.finish_cycle: collect, control step, RPDOs, host
+  // stage) on this host, in ns, for the first kStepTimeSamples cycles: the loop timing of the
+  // report (virtual time stands still inside a sub-step, so the node's own figures read 0 here).
+  static constexpr std::size_t kStepTimeSamples = 20'000;
+  const std::vector<std::int64_t>& control_stage_ns() const { return stage_ns_; }
   // Thread CPU time spent inside the plant's step (only with options.measure_plant_cpu).
   double plant_cpu_s() const { return plant_cpu_s_; }
 
@@ -153,6 +158,7 @@ class LockstepRunner {
   // The plant at this cycle's SYNC arrival (on_sync_arrival); have_sync_state_: it came this cycle.
   Eigen::Vector3d q_sync_ = Eigen::Vector3d::Zero(), theta_sync_ = Eigen::Vector3d::Zero();
   bool have_sync_state_ = false, sync_this_substep_ = false;
+  std::vector<std::int64_t> stage_ns_;
   int stall_left_ = 0;
   std::uint32_t stalled_ = 0;  // periods the last stall skipped, for the node's next cycle
   double plant_cpu_s_ = 0;

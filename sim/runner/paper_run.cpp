@@ -1,8 +1,10 @@
 // sim/runner/paper_run.cpp: see paper_run.hpp.
 #include "sim/runner/paper_run.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <vector>
 
 #include "firmware/control/default_config.hpp"
 
@@ -68,6 +70,16 @@ PaperRunResult run_paper(LockstepRunner& runner) {
   r.simulated_s = static_cast<double>(runner.now()) * 1e-9;
   r.wall_s = wall;
   r.real_time_factor = wall > 0 ? r.simulated_s / wall : 0;
+  std::vector<std::int64_t> stage = runner.control_stage_ns();
+  if (!stage.empty()) {
+    double sum = 0;
+    for (std::int64_t v : stage) sum += static_cast<double>(v);
+    r.control_stage_mean_us = 1e-3 * sum / static_cast<double>(stage.size());
+    const auto k = static_cast<std::ptrdiff_t>(0.99 * static_cast<double>(stage.size() - 1));
+    std::nth_element(stage.begin(), stage.begin() + k, stage.end());
+    r.control_stage_p99_us = 1e-3 * static_cast<double>(stage[static_cast<std::size_t>(k)]);
+    r.control_stage_max_us = 1e-3 * static_cast<double>(*std::max_element(stage.begin(), stage.end()));
+  }
   const auto& sup = node.controller().supervisor();
   r.faults = sup.count();
   if (sup.count()) r.first_fault = std::string(control::fault_name(sup.fault(0).code));

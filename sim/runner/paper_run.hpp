@@ -2,7 +2,7 @@
 // controller's minimum-jerk approach from home) in lockstep, and its figures: the orientation
 // tracking error between R(q_desired) and the plant's true R(q) (RMS and max over the eq. 36
 // part, i.e. after the approach), peak motor torques, worst cyclic bus load, missed TPDO
-// deadlines and the real-time factor of the run. The same run with the feedforward switched off
+// deadlines, the control stage's time per cycle and the real-time factor of the run. The same run with the feedforward switched off
 // (PID alone, same gains) is what the feedforward is judged against.
 #pragma once
 
@@ -26,6 +26,8 @@ struct PaperRunResult {
   double simulated_s = 0;
   double wall_s = 0;
   double real_time_factor = 0;
+  // The control stage per cycle (LockstepRunner::control_stage_ns: wall time on this host), us.
+  double control_stage_mean_us = 0, control_stage_p99_us = 0, control_stage_max_us = 0;
   std::uint64_t main_samples = 0;
   std::uint64_t faults = 0;                     // supervisor faults latched during the run
   std::string first_fault;
