@@ -11,3 +11,8 @@ add_library(hip_app STATIC controller_node.cpp host_server.cpp)
 hip_target(hip_app)
 target_compile_options(hip_app PRIVATE -fno-exceptions)
 target_link_libraries(hip_app PUBLIC hip_host_protocol hip_canopen hip_control hip_hal)
+# The MCU build: the scalar of the node's control data is float (real.hpp) and the telemetry ring
+# is small (controller_node.hpp). PUBLIC: every user of the node must see the same types.
+if(CMAKE_CROSSCOMPILING)
+  target_compile_definitions(hip_app PUBLIC HIP_APP_REAL_FLOAT HIP_APP_SMALL_RAM)
+endif()

@@ -10,10 +10,10 @@
 namespace hip::app {
 namespace {
 
-double orientation_error(const std::array<double, 3>& a, const std::array<double, 3>& b) noexcept {
-  const model::Vec3<double> qa(a[0], a[1], a[2]), qb(b[0], b[1], b[2]);
-  const model::Mat3<double> r = model::rotation(qa).transpose() * model::rotation(qb);
-  return std::acos(std::clamp((r.trace() - 1.0) / 2.0, -1.0, 1.0));
+Real orientation_error(const std::array<Real, 3>& a, const std::array<Real, 3>& b) noexcept {
+  const model::Vec3<Real> qa(a[0], a[1], a[2]), qb(b[0], b[1], b[2]);
+  const model::Mat3<Real> r = model::rotation(qa).transpose() * model::rotation(qb);
+  return std::acos(std::clamp((r.trace() - Real(1)) / Real(2), Real(-1), Real(1)));
 }
 
 }  // namespace
@@ -53,17 +53,17 @@ void ControllerNode::finish_cycle(hal::Nanos now, hal::Nanos collect_deadline) n
   in_.now = cycle_start_ + cfg_.step_time_offset;
   in_.drives_configured = master_.operational();
   binding_.feedback(master_, in_.axis);
-  in_.command = control::HostCommand<double>{};
+  in_.command = control::HostCommand<Real>{};
   bool estop = false;
   if (!reset_pending_ || host_.emergency_stop_pending()) {
-    if (!host_.take_command(in_.command, estop)) in_.command = control::HostCommand<double>{};
+    if (!host_.take_command(in_.command, estop)) in_.command = control::HostCommand<Real>{};
   }
   if (in_.command.type == control::CommandType::kReset && !estop &&
       binding_.reset_faulted(master_, now)) {
     reset_pending_ = true;  // the drives first (see the header)
     reset_command_ = in_.command;
     reset_since_ = now;
-    in_.command = control::HostCommand<double>{};
+    in_.command = control::HostCommand<Real>{};
   } else if (reset_pending_ && in_.command.type == control::CommandType::kNone &&
              (!DriveBinding::any_faulted(master_) || now - reset_since_ > cfg_.reset_drive_timeout)) {
     reset_pending_ = false;
@@ -122,7 +122,7 @@ void ControllerNode::finish_cycle(hal::Nanos now, hal::Nanos collect_deadline) n
   for (std::size_t i = 0; i < 3 && i < master_.drive_count(); ++i) {
     const bool stopping = shutdown_ != ShutdownState::kRunning;
     binding_.apply(master_, i, stopping ? control::DriveRequest::kDisable : out_.drive[i], now);
-    tau[i] = stopping ? 0.0 : out_.torque[i] * cfg_.master.drives[i].units.gear_ratio;
+    tau[i] = stopping ? 0.0 : static_cast<double>(out_.torque[i]) * cfg_.master.drives[i].units.gear_ratio;
   }
   master_.set_targets(tau);
   master_.end_cycle(now);
@@ -166,10 +166,10 @@ void ControllerNode::host_stage(hal::Nanos now) noexcept {
 // Gains change through Controller::configure, which the core refuses while it drives the motors
 // (a gain step under load would be a torque step): the host disables first.
 void ControllerNode::apply_gain(const GainRequest& g) noexcept {
-  control::ControllerConfig<double> c = controller_.config();
+  control::ControllerConfig<Real> c = controller_.config();
   for (std::size_t i = 0; i < 3; ++i) {
     if (g.axis != 255 && g.axis != i) continue;
-    control::PidGains<double>& p = c.gains[i];
+    control::PidGains<Real>& p = c.gains[i];
     switch (g.gain) {
       case host::Gain::kKp: p.kp = g.value; break;
       case host::Gain::kKi: p.ki = g.value; break;
@@ -210,12 +210,12 @@ void ControllerNode::fill_snapshot(hal::Nanos now) noexcept {
   s.tracking_error = orientation_error(t.q_desired, t.q_estimate);
   s.theta = t.theta;
   s.torque = out_.torque;
-  s.progress = motion_running_ ? static_cast<double>(now - motion_start_) * 1e-9 : 0.0;
-  s.bus_load_pct = bus_load_.total_worst_pct;
+  s.progress = motion_running_ ? static_cast<Real>(now - motion_start_) * Real(1e-9) : Real(0);
+  s.bus_load_pct = static_cast<Real>(bus_load_.total_worst_pct);
   const auto& ctl = controller_.timing().stage(control::TimingStage::kControl);
-  s.compute_mean = static_cast<double>(ctl.mean()) * 1e-9;
-  s.compute_max = static_cast<double>(ctl.max()) * 1e-9;
-  s.jitter_p99 = static_cast<double>(controller_.timing().jitter().p99()) * 1e-9;
+  s.compute_mean = static_cast<Real>(ctl.mean()) * Real(1e-9);
+  s.compute_max = static_cast<Real>(ctl.max()) * Real(1e-9);
+  s.jitter_p99 = static_cast<Real>(controller_.timing().jitter().p99()) * Real(1e-9);
   s.deadline_misses = static_cast<std::uint32_t>(controller_.timing().deadline_misses());
 }
 

@@ -38,6 +38,7 @@
 #include <array>
 #include <cstdint>
 
+#include "firmware/app/real.hpp"
 #include "firmware/app/drive_binding.hpp"
 #include "firmware/app/host_frame_tap.hpp"
 #include "firmware/app/host_server.hpp"
@@ -52,7 +53,14 @@
 namespace hip::app {
 
 inline constexpr std::size_t kTableSamples = 1024;
-inline constexpr std::size_t kTelemetryCapacity = 1024;  // > 1 s of records at 1 kHz
+// Records of the telemetry ring: on Linux > 1 s at 1 kHz (hip-firmware drains it into its CSV);
+// on the MCU, where nothing drains it and 1024 records of 176 B would take more than its 128 KB of
+// SRAM, the newest 64 (HIP_APP_SMALL_RAM, set for the cross build).
+#if defined(HIP_APP_SMALL_RAM)
+inline constexpr std::size_t kTelemetryCapacity = 64;
+#else
+inline constexpr std::size_t kTelemetryCapacity = 1024;
+#endif
 
 enum class ShutdownState : std::uint8_t { kRunning, kDisabling, kDone };
 
@@ -72,8 +80,8 @@ struct NodeCounters {
 
 class ControllerNode {
  public:
-  using Ctl = control::Controller<double, kTableSamples>;
-  using Telemetry = control::TelemetryRing<control::TelemetryRecord<double>, kTelemetryCapacity>;
+  using Ctl = control::Controller<Real, kTableSamples>;
+  using Telemetry = control::TelemetryRing<control::TelemetryRecord<Real>, kTelemetryCapacity>;
 
   ControllerNode(hal::CanBus& bus, const hal::Clock& clock, const NodeConfig& cfg) noexcept;
   ControllerNode(const ControllerNode&) = delete;
@@ -99,7 +107,7 @@ class ControllerNode {
   const Ctl& controller() const noexcept { return controller_; }
   // Outside the cycle only (the table is read by a running table motion: the core refuses then).
   control::TableLoadResult load_table(std::string_view text) noexcept { return controller_.load_table(text); }
-  const control::ControllerOutput<double>& output() const noexcept { return out_; }
+  const control::ControllerOutput<Real>& output() const noexcept { return out_; }
   Telemetry& telemetry() noexcept { return telemetry_; }
   const HostServer& host() const noexcept { return host_; }
   const StatusSnapshot& status() const noexcept { return snapshot_; }
@@ -121,8 +129,8 @@ class ControllerNode {
   HostServer host_;
   DriveBinding binding_{};
   Telemetry telemetry_{};
-  control::ControllerInput<double> in_{};
-  control::ControllerOutput<double> out_{};
+  control::ControllerInput<Real> in_{};
+  control::ControllerOutput<Real> out_{};
   StatusSnapshot snapshot_{};
   BusLoadFigures bus_load_{};
   NodeCounters counters_{};
@@ -136,7 +144,7 @@ class ControllerNode {
   bool jog_running_ = false;
   bool motion_running_ = false;
   bool reset_pending_ = false;
-  control::HostCommand<double> reset_command_{};
+  control::HostCommand<Real> reset_command_{};
   hal::Nanos reset_since_ = 0;
   hal::Nanos motion_start_ = 0;
 

@@ -16,6 +16,7 @@
 #include <array>
 #include <cstdint>
 
+#include "firmware/app/real.hpp"
 #include "firmware/canopen/canopen_master.hpp"
 #include "firmware/control/controller_io.hpp"
 
@@ -47,10 +48,10 @@ constexpr bool power_stage_off(const canopen::DriveFeedback& fb) noexcept {
 
 class DriveBinding {
  public:
-  void feedback(const canopen::CanopenMaster& m, std::array<control::AxisFeedback<double>, 3>& axes) const noexcept {
+  void feedback(const canopen::CanopenMaster& m, std::array<control::AxisFeedback<Real>, 3>& axes) const noexcept {
     for (std::size_t i = 0; i < 3 && i < m.drive_count(); ++i) {
       const canopen::DriveFeedback& fb = m.feedback(i);
-      control::AxisFeedback<double>& a = axes[i];
+      control::AxisFeedback<Real>& a = axes[i];
       a.theta = fb.theta;
       a.fresh = fb.fresh;
       a.drive = drive_status(fb);

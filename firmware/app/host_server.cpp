@@ -107,7 +107,7 @@ void HostServer::decode_command(const hal::CanFrame& f, const NodeConfig&, contr
   const auto seq = static_cast<std::uint8_t>(field(f, m, "seq"));
   const auto cmd = static_cast<std::uint8_t>(field(f, m, "command"));
   const auto arg = static_cast<std::uint16_t>(field(f, m, "arg"));
-  control::HostCommand<double> c;
+  control::HostCommand<Real> c;
   c.id = command_tag(f.id, seq);
   switch (static_cast<host::Command>(cmd)) {
     case host::Command::kEnable: c.type = control::CommandType::kEnable; break;
@@ -159,7 +159,7 @@ void HostServer::decode_jog(const hal::CanFrame& f, const NodeConfig& cfg, bool 
   if (frame > 1) {
     return refuse(f, seq, RefusalReason::kOutOfRange, detail_of(Refusal::kNone, fault, signal_index(m, "frame")));
   }
-  model::Vec3<double> rates(field(f, m, "rate1"), field(f, m, "rate2"), field(f, m, "rate3"));
+  model::Vec3<Real> rates(field(f, m, "rate1"), field(f, m, "rate2"), field(f, m, "rate3"));
   const double limit = cfg.controller.jog.max_rate;
   for (int i = 0; i < 3; ++i) {
     if (!(std::abs(rates[i]) <= limit)) {
@@ -183,7 +183,7 @@ void HostServer::decode_jog(const hal::CanFrame& f, const NodeConfig& cfg, bool 
     return;
   }
   jog_.frame = jf;
-  control::HostCommand<double> c;
+  control::HostCommand<Real> c;
   c.type = control::CommandType::kJog;
   c.id = command_tag(f.id, seq);
   c.jog_frame = jf;
@@ -198,10 +198,10 @@ void HostServer::decode_jog(const hal::CanFrame& f, const NodeConfig& cfg, bool 
 void HostServer::decode_move(const hal::CanFrame& f, control::FaultCode fault) noexcept {
   const host::Message& m = *host::find_message(host::id::kMove);
   const auto seq = static_cast<std::uint8_t>(field(f, m, "seq"));
-  control::HostCommand<double> c;
+  control::HostCommand<Real> c;
   c.type = control::CommandType::kMoveTo;
   c.id = command_tag(f.id, seq);
-  c.target = model::Vec3<double>(field(f, m, "alpha"), field(f, m, "beta"), field(f, m, "gamma"));
+  c.target = model::Vec3<Real>(field(f, m, "alpha"), field(f, m, "beta"), field(f, m, "gamma"));
   c.duration = field(f, m, "duration");
   ++counters_.commands;
   if (!commands_.push(c)) refuse(f, seq, RefusalReason::kBusy, detail_of(Refusal::kNone, fault, 0));
@@ -239,7 +239,7 @@ void HostServer::decode_gain(const hal::CanFrame& f, const NodeConfig& cfg, cont
     return refuse(f, seq, RefusalReason::kOutOfRange, detail_of(Refusal::kNone, fault, signal_index(m, "value")));
   }
   ++counters_.commands;
-  if (!gains_.push(GainRequest{axis, static_cast<host::Gain>(gain), value, seq})) {
+  if (!gains_.push(GainRequest{axis, static_cast<host::Gain>(gain), static_cast<Real>(value), seq})) {
     refuse(f, seq, RefusalReason::kBusy, detail_of(Refusal::kNone, fault, 0));
   }
 }
@@ -253,7 +253,7 @@ void HostServer::decode_table(const hal::CanFrame& f) noexcept {
     op.t = field(f, m, "t");
   } else {
     op.kind = TableOp::Kind::kPose;
-    op.q = model::Vec3<double>(field(f, m, "alpha"), field(f, m, "beta"), field(f, m, "gamma"));
+    op.q = model::Vec3<Real>(field(f, m, "alpha"), field(f, m, "beta"), field(f, m, "gamma"));
   }
   if (!table_ops_.push(op)) {
     ++counters_.refused;  // lost: the upload notices the gap (row_missing) and the finish says so
@@ -277,12 +277,12 @@ void HostServer::table_reply(std::uint8_t seq, control::TableStatus st, std::uin
             std::uint32_t{row} << 16);
 }
 
-bool HostServer::take_command(control::HostCommand<double>& out, bool& emergency_stop) noexcept {
+bool HostServer::take_command(control::HostCommand<Real>& out, bool& emergency_stop) noexcept {
   emergency_stop = false;
   if (estop_pending_) {
     estop_pending_ = false;
     emergency_stop = true;
-    out = control::HostCommand<double>{};
+    out = control::HostCommand<Real>{};
     out.type = control::CommandType::kEmergencyStop;
     out.id = estop_tag_;
     return true;

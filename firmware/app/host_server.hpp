@@ -43,6 +43,7 @@
 
 #include <cstdint>
 
+#include "firmware/app/real.hpp"
 #include "firmware/app/fixed_queue.hpp"
 #include "firmware/app/host_protocol.hpp"
 #include "firmware/app/node_config.hpp"
@@ -74,21 +75,21 @@ struct HostReply {
 struct JogSetpoint {
   bool fresh = false;  // arrived since the controller last took it (the keepalive)
   control::JogFrame frame = control::JogFrame::kPlatform;
-  model::Vec3<double> rates = model::Vec3<double>::Zero();
+  model::Vec3<Real> rates = model::Vec3<Real>::Zero();
 };
 
 struct TableOp {
   enum class Kind : std::uint8_t { kBegin, kTime, kPose, kFinish } kind = Kind::kBegin;
   std::uint16_t count = 0;  // begin/finish: rows; time/pose: the row index
   std::uint8_t seq = 0;
-  double t = 0;
-  model::Vec3<double> q = model::Vec3<double>::Zero();
+  Real t = 0;
+  model::Vec3<Real> q = model::Vec3<Real>::Zero();
 };
 
 struct GainRequest {
   std::uint8_t axis = 0;  // 0..2, 255 = all
   host::Gain gain = host::Gain::kKp;
-  double value = 0;
+  Real value = 0;
   std::uint8_t seq = 0;
 };
 
@@ -100,12 +101,12 @@ struct StatusSnapshot {
   std::uint8_t fault_count = 0;
   std::uint8_t drive_flags = 0;  // bits 0-2 enabled, 3-5 faulted
   std::uint64_t cycle = 0;
-  model::Vec3<double> q = model::Vec3<double>::Zero();
-  double tracking_error = 0;     // rad, angle between R(q_desired) and R(q_estimate)
-  std::array<double, 3> theta{}, torque{};
-  double progress = 0;           // s since the running motion started
-  double bus_load_pct = 0;       // worst case, cyclic + host
-  double compute_mean = 0, compute_max = 0, jitter_p99 = 0;  // s
+  model::Vec3<Real> q = model::Vec3<Real>::Zero();
+  Real tracking_error = 0;       // rad, angle between R(q_desired) and R(q_estimate)
+  std::array<Real, 3> theta{}, torque{};
+  Real progress = 0;             // s since the running motion started
+  Real bus_load_pct = 0;         // worst case, cyclic + host
+  Real compute_mean = 0, compute_max = 0, jitter_p99 = 0;  // s
   std::uint32_t deadline_misses = 0;
 };
 
@@ -125,7 +126,7 @@ class HostServer {
               control::FaultCode active_fault) noexcept;
 
   // For the controller, once per cycle before the step: the command to give it (e-stop first).
-  bool take_command(control::HostCommand<double>& out, bool& emergency_stop) noexcept;
+  bool take_command(control::HostCommand<Real>& out, bool& emergency_stop) noexcept;
   bool emergency_stop_pending() const noexcept { return estop_pending_; }
   JogSetpoint take_jog() noexcept;
   bool take_gain(GainRequest& out) noexcept { return gains_.pop(out); }
@@ -159,14 +160,14 @@ class HostServer {
   void decode_gain(const hal::CanFrame& f, const NodeConfig& cfg, control::FaultCode fault) noexcept;
   hal::CanFrame status_frame(int slot, const StatusSnapshot& s) const noexcept;
 
-  FixedQueue<control::HostCommand<double>, 8> commands_;
+  FixedQueue<control::HostCommand<Real>, 8> commands_;
   FixedQueue<HostReply, 16> replies_;
   FixedQueue<GainRequest, 8> gains_;
   FixedQueue<TableOp, 32> table_ops_;  // the tap hands over at most 32 host frames per stage
   bool upload_open_ = false;
   std::uint16_t upload_rows_ = 0, upload_next_ = 0;
   bool upload_have_time_ = false;
-  double upload_t_ = 0;
+  Real upload_t_ = 0;
   control::TableStatus upload_status_ = control::TableStatus::kOk;
   std::uint16_t upload_bad_row_ = 0;
   void table_reply(std::uint8_t seq, control::TableStatus st, std::uint16_t row, control::FaultCode f) noexcept;

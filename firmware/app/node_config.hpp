@@ -16,6 +16,7 @@
 #include <cstdint>
 #include <string_view>
 
+#include "firmware/app/real.hpp"
 #include "firmware/canopen/canopen_master.hpp"
 #include "firmware/control/controller_io.hpp"
 #include "firmware/control/default_config.hpp"
@@ -73,7 +74,7 @@ struct GainLimits {
 };
 
 struct NodeConfig {
-  control::ControllerConfig<double> controller{};
+  control::ControllerConfig<Real> controller{};
   canopen::MasterConfig master{};
   hal::Nanos period = 1'000'000;
   hal::Nanos collect_offset = 500'000;   // TPDO collection deadline after the SYNC
@@ -92,9 +93,10 @@ struct NodeConfig {
 // kind `bus` (see FeedbackTolerance above; the defaults of NodeConfig are CAN's).
 inline NodeConfig make_node_config(const model::Parameters<double>& p, BusKind bus = BusKind::kCan) {
   NodeConfig c;
-  c.controller = control::default_controller_config<double>(p);
+  const model::Parameters<Real> pr = model::cast_parameters<Real>(p);
+  c.controller = control::default_controller_config<Real>(pr);
   c.controller.period = c.period;
-  const auto hi = control::default_controller_config<double>(p, kMaxGainBandwidthHz, kMaxGainDamping);
+  const auto hi = control::default_controller_config<Real>(pr, Real(kMaxGainBandwidthHz), Real(kMaxGainDamping));
   for (std::size_t i = 0; i < 3; ++i) {
     c.gain_limits.kp_max[i] = hi.gains[i].kp;
     c.gain_limits.ki_max[i] = hi.gains[i].ki;

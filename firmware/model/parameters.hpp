@@ -6,6 +6,7 @@
 #pragma once
 
 #include <array>
+#include <cstddef>
 
 #include <Eigen/Core>
 
@@ -83,5 +84,39 @@ struct Parameters {
   S current_limit = S(0);     // A, the drive's output current limit (EPOS4 3001:02)
   Vec3<S> gravity = Vec3<S>(S(0), S(0), S(-9.81));  // m/s^2 in the base frame
 };
+
+// The same parameter set in another scalar (the application builds its controller in float on
+// the MCU from the double parameters it is configured with).
+template <typename T, typename S>
+RigidBody<T> cast_body(const RigidBody<S>& b) {
+  return RigidBody<T>{T(b.mass), b.com.template cast<T>(), b.inertia.template cast<T>()};
+}
+
+template <typename T, typename S>
+Parameters<T> cast_parameters(const Parameters<S>& p) {
+  // Each field is listed below: a field added to one of these structs must be added here too.
+  static_assert(sizeof(Geometry<S>) == 7 * sizeof(S) && sizeof(Drive<S>) == 5 * sizeof(S) &&
+                sizeof(Motor<S>) == 10 * sizeof(S), "cast_parameters: a parameter struct changed");
+  Parameters<T> r;
+  const Geometry<S>& g = p.geometry;
+  r.geometry = Geometry<T>{T(g.l1), T(g.l2), T(g.l3), T(g.l4), T(g.width), T(g.thickness), T(g.density)};
+  for (std::size_t i = 0; i < 3; ++i) {
+    r.proximal[i] = cast_body<T>(p.proximal[i]);
+    r.distal[i] = cast_body<T>(p.distal[i]);
+    const Drive<S>& d = p.drive[i];
+    r.drive[i] = Drive<T>{T(d.rotor_inertia), T(d.gear_ratio), T(d.gear_efficiency), T(d.viscous), T(d.coulomb)};
+  }
+  r.platform = cast_body<T>(p.platform);
+  r.payload = cast_body<T>(p.payload);
+  const Motor<S>& m = p.motor;
+  r.motor = Motor<T>{T(m.resistance), T(m.inductance), T(m.torque_constant), T(m.nominal_current),
+                     T(m.nominal_torque), T(m.stall_torque), T(m.no_load_speed), T(m.no_load_current),
+                     T(m.nominal_voltage), T(m.thermal_time_constant_winding)};
+  r.encoder.counts_per_turn = p.encoder.counts_per_turn;
+  r.supply_voltage = T(p.supply_voltage);
+  r.current_limit = T(p.current_limit);
+  r.gravity = p.gravity.template cast<T>();
+  return r;
+}
 
 }  // namespace hip::model

@@ -6,6 +6,9 @@
 #   mcu.qemu_selftest           boots the self-test image in QEMU netduinoplus2 (-icount shift=0),
 #                               prints instructions_per_cycle, checks it is under 50,000
 #   mcu.selftest_matches_host   the QEMU run's records against the same self-test in double
+#   mcu.firmware_image_size     flash/RAM of the production image (the node on CAN1)
+#   mcu.qemu_firmware_boots     boots the production image in QEMU: the node cycles, no missed
+#                               tick, the stack, the idle cycle's instructions
 # The image is cross-built from this (host) build as an external project, so `cmake --build`
 # builds it too (the port compiles at -O2 in every non-Debug build type; see its CMakeLists.txt).
 find_package(Threads REQUIRED)
@@ -35,13 +38,14 @@ endif()
 include(ExternalProject)
 set(HIP_MCU_BUILD_DIR ${CMAKE_BINARY_DIR}/stm32f405)
 set(HIP_MCU_IMAGE ${HIP_MCU_BUILD_DIR}/firmware/port/stm32f405/hip_stm32f405_selftest.elf)
+set(HIP_MCU_FIRMWARE ${HIP_MCU_BUILD_DIR}/firmware/port/stm32f405/hip_stm32f405_firmware.elf)
 ExternalProject_Add(hip_stm32f405_image
   SOURCE_DIR ${PROJECT_SOURCE_DIR}
   BINARY_DIR ${HIP_MCU_BUILD_DIR}
   CMAKE_ARGS -DCMAKE_TOOLCHAIN_FILE=${PROJECT_SOURCE_DIR}/cmake/arm-none-eabi.cmake
              -DCMAKE_BUILD_TYPE=Release
-  BUILD_COMMAND ${CMAKE_COMMAND} --build ${HIP_MCU_BUILD_DIR} --target hip_stm32f405_selftest
-  BUILD_BYPRODUCTS ${HIP_MCU_IMAGE}
+  BUILD_COMMAND ${CMAKE_COMMAND} --build ${HIP_MCU_BUILD_DIR} --target hip_stm32f405_selftest hip_stm32f405_firmware
+  BUILD_BYPRODUCTS ${HIP_MCU_IMAGE} ${HIP_MCU_FIRMWARE}
   INSTALL_COMMAND ""
   BUILD_ALWAYS ON)
 
@@ -57,6 +61,15 @@ add_test(NAME mcu.qemu_selftest
          COMMAND ${HIP_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/run_qemu.py ${HIP_QEMU_ARM}
                  ${HIP_MCU_IMAGE} ${HIP_MCU_LOG} --timeout 90 --max-instructions 50000)
 add_test(NAME mcu.selftest_matches_host COMMAND mcu_selftest_compare ${HIP_MCU_LOG})
+add_test(NAME mcu.firmware_image_size
+         COMMAND ${HIP_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/check_image.py ${HIP_ARM_SIZE}
+                 ${HIP_MCU_FIRMWARE} ${HIP_MCU_BUILD_DIR}/firmware/port/stm32f405 --sizes-only
+                 --flash-limit 262144 --ram-limit 131072)
+add_test(NAME mcu.qemu_firmware_boots
+         COMMAND ${HIP_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/run_qemu_firmware.py ${HIP_QEMU_ARM}
+                 ${HIP_MCU_FIRMWARE} ${CMAKE_CURRENT_BINARY_DIR}/qemu_firmware.log --timeout 90
+                 --max-instructions 50000)
+set_tests_properties(mcu.firmware_image_size mcu.qemu_firmware_boots PROPERTIES LABELS mcu TIMEOUT 120)
 set_tests_properties(mcu.image_size mcu.no_heap_link_fails mcu.qemu_selftest
                      mcu.selftest_matches_host PROPERTIES LABELS mcu TIMEOUT 120)
 set_tests_properties(mcu.qemu_selftest PROPERTIES FIXTURES_SETUP mcu_qemu_log)

@@ -5,7 +5,9 @@ reserve), the stack frames of the control cycle from the -fstack-usage (.su) fil
 cycle's worst-case stack from GCC's call graph (-fcallgraph-info=su, .ci files): the deepest chain
 of static frames below control_tick, plus SysTick_Handler's frame and the exception entry's
 extended (FPU) frame of 26 words. It must fit the stack reserve.
-Usage: check_image.py SIZE ELF BUILD_DIR [--flash-limit B] [--ram-limit B]"""
+--sizes-only checks flash and RAM alone (the production image: its cycle runs in the main loop,
+not below control_tick; its stack is measured at run time, tests/mcu/run_qemu_firmware.py).
+Usage: check_image.py SIZE ELF BUILD_DIR [--flash-limit B] [--ram-limit B] [--sizes-only]"""
 import argparse
 import os
 import re
@@ -99,6 +101,7 @@ def main():
     ap.add_argument("build_dir")
     ap.add_argument("--flash-limit", type=int, default=256 * 1024)
     ap.add_argument("--ram-limit", type=int, default=64 * 1024)
+    ap.add_argument("--sizes-only", action="store_true")
     a = ap.parse_args()
     failures = []
     if not os.path.isfile(a.elf):
@@ -124,6 +127,10 @@ def main():
         failures.append(f"RAM {ram} B not under {a.ram_limit} B")
     if binfile and os.path.isfile(binfile):
         print(f"bin_bytes={os.path.getsize(binfile)}")
+    if a.sizes_only:
+        for f in failures:
+            print("FAIL:", f)
+        return 1 if failures else 0
 
     frames = []
     for root, _, files in os.walk(a.build_dir):

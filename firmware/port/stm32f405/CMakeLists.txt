@@ -1,6 +1,8 @@
 # firmware/port/stm32f405: the bare-metal port for the STM32F405 (Cortex-M4F), cross-compiled with
 # cmake/arm-none-eabi.cmake. Targets:
 #   hip_stm32f405_port       startup, clock tree, tick, watchdog, log, semihosting, bxCAN driver
+#   hip_stm32f405_firmware   the production image (ELF + BIN): the controller node on CAN1
+#                            (firmware_main.cpp); booted under QEMU by tests/mcu
 #   hip_stm32f405_selftest   the self-test image (ELF + BIN): the control cycle against a plant
 #                            stand-in, run under QEMU netduinoplus2 by tests/mcu
 #   hip_stm32f405_heap_probe (not built by default) an image that calls malloc and new: its link
@@ -42,6 +44,9 @@ function(hip_mcu_image name)
     COMMAND ${CMAKE_SIZE} $<TARGET_FILE:${name}>
     VERBATIM)
 endfunction()
+
+hip_mcu_image(hip_stm32f405_firmware firmware_main.cpp)
+target_link_libraries(hip_stm32f405_firmware PRIVATE hip_app)
 
 hip_mcu_image(hip_stm32f405_selftest selftest/main.cpp)
 
