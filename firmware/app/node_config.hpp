@@ -91,7 +91,9 @@ struct NodeConfig {
 
 // The configuration for parameter set `p` (the paper's defaults or a TOML file's), on a bus of
 // kind `bus` (see FeedbackTolerance above; the defaults of NodeConfig are CAN's).
-inline NodeConfig make_node_config(const model::Parameters<double>& p, BusKind bus = BusKind::kCan) {
+// (Any scalar: the controller's part is built in the node's, app::Real.)
+template <typename S>
+NodeConfig make_node_config(const model::Parameters<S>& p, BusKind bus = BusKind::kCan) {
   NodeConfig c;
   const model::Parameters<Real> pr = model::cast_parameters<Real>(p);
   c.controller = control::default_controller_config<Real>(pr);
@@ -106,13 +108,13 @@ inline NodeConfig make_node_config(const model::Parameters<double>& p, BusKind b
   m.drive_count = 3;
   for (std::size_t i = 0; i < 3; ++i) {
     m.drives[i].node = static_cast<canopen::NodeId>(i + 1);
-    m.drives[i].units.gear_ratio = p.drive[i].gear_ratio;
+    m.drives[i].units.gear_ratio = static_cast<double>(p.drive[i].gear_ratio);
     m.drives[i].units.zero_offset = 0;  // theta = 0 at the home pose, where the drives power up
   }
   m.drive_params.encoder_pulses = static_cast<std::uint32_t>(p.encoder.counts_per_turn / 4);
-  m.drive_params.current_limit_mA = static_cast<std::uint32_t>(std::lround(p.current_limit * 1000.0));
+  m.drive_params.current_limit_mA = static_cast<std::uint32_t>(std::lround(static_cast<double>(p.current_limit) * 1000.0));
   m.drive_params.torque_constant_uNm_per_A =
-      static_cast<std::uint32_t>(std::lround(p.motor.torque_constant * 1e6));
+      static_cast<std::uint32_t>(std::lround(static_cast<double>(p.motor.torque_constant) * 1e6));
   const FeedbackTolerance t = feedback_tolerance(bus);
   c.collect_offset = t.collect_offset;
   c.controller.supervisor.tpdo_missing_cycles = t.tpdo_missing_cycles;

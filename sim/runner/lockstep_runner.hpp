@@ -59,7 +59,7 @@ class LockstepStall : public std::runtime_error {
 
 struct LockstepOptions {
   model::Parameters<double> plant_parameters{};        // the simulated world
-  control::ControllerConfig<double> controller{};      // the firmware's (its own model inside)
+  control::ControllerConfig<app::Real> controller{};   // the firmware's (its own model inside)
   PlantOptions plant{};
   Eigen::Vector3d q0 = Eigen::Vector3d::Zero();        // the platform's pose at power-up
   hal::Nanos period = 1'000'000;

@@ -27,11 +27,14 @@ LockstepOptions paper_options(const model::Parameters<double>& model,
                               double bandwidth_hz, double cutoff_ratio) {
   LockstepOptions o;
   o.plant_parameters = plant;
-  o.controller = bandwidth_hz > 0 ? control::default_controller_config<double>(model, bandwidth_hz)
-                                  : control::default_controller_config<double>(model);
+  // In the node's scalar (app::Real: double here, float in the MCU build's test_closed_loop_float).
+  using R = app::Real;
+  const model::Parameters<R> m = model::cast_parameters<R>(model);
+  o.controller = bandwidth_hz > 0 ? control::default_controller_config<R>(m, R(bandwidth_hz))
+                                  : control::default_controller_config<R>(m);
   if (cutoff_ratio > 0) {
-    const double bw = bandwidth_hz > 0 ? bandwidth_hz : o.controller.gains[0].derivative_cutoff_hz / 6.0;
-    for (auto& g : o.controller.gains) g.derivative_cutoff_hz = cutoff_ratio * bw;
+    const R bw = bandwidth_hz > 0 ? R(bandwidth_hz) : o.controller.gains[0].derivative_cutoff_hz / R(6);
+    for (auto& g : o.controller.gains) g.derivative_cutoff_hz = R(cutoff_ratio) * bw;
   }
   o.controller.feedforward = feedforward;
   return o;

@@ -5,6 +5,22 @@ hip_target(test_runner)
 target_link_libraries(test_runner PRIVATE hip_sim_runner GTest::gtest_main)
 gtest_discover_tests(test_runner DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 
+# The node as the MCU builds it (control data in float: firmware/app/real.hpp) in the same lockstep
+# closed loop: the node's and the runner's sources compiled again with HIP_APP_REAL_FLOAT into a
+# test executable of their own (one binary cannot hold both variants of the node).
+get_target_property(_app_dir hip_app SOURCE_DIR)
+get_target_property(_runner_dir hip_sim_runner SOURCE_DIR)
+add_executable(test_closed_loop_float test_closed_loop.cpp
+  ${_app_dir}/controller_node.cpp ${_app_dir}/host_server.cpp
+  ${_runner_dir}/lockstep_host.cpp ${_runner_dir}/lockstep_runner.cpp ${_runner_dir}/telemetry_log.cpp
+  ${_runner_dir}/paper_run.cpp ${_runner_dir}/plot.cpp)
+hip_target(test_closed_loop_float)
+target_compile_definitions(test_closed_loop_float PRIVATE HIP_APP_REAL_FLOAT HIP_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                                                          HIP_PYTHON="${HIP_PYTHON}")
+target_link_libraries(test_closed_loop_float PRIVATE hip_host_protocol hip_sim_bus hip_plant hip_epos hip_canopen
+                      hip_control hip_hal_virtual hip_hal_text fmt::fmt GTest::gtest_main)
+gtest_discover_tests(test_closed_loop_float TEST_PREFIX "float_node." DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+
 add_executable(bench_runner bench_runner.cpp)
 hip_target(bench_runner)
 target_link_libraries(bench_runner PRIVATE hip_sim_runner)

@@ -13,6 +13,9 @@
 // the plant's mechanics intervals ending at the SYNC, with the drives sensing there and the pose
 // paired there (lockstep_runner.hpp): before, the intervals ran 0.2 ms out of phase with the
 // SYNC, the latched encoder was one sub-step old and the paired pose 0.2 ms old.
+// Built twice: test_runner (the node in double, as on Linux) and test_closed_loop_float (the node as
+// the MCU builds it, control data in float: firmware/app/real.hpp; tests/runner/CMakeLists.txt).
+// Measured in float: 0.0100 deg RMS, 0.042 deg max, PID alone 0.279; +20 %: 0.039; leg 0.026.
 #include <cstdio>
 
 #include <gtest/gtest.h>
