@@ -74,14 +74,7 @@ void ControllerNode::finish_cycle(hal::Nanos now, hal::Nanos collect_deadline) n
     host_.reply(tag_can_id(reset_command_.id), tag_seq(reset_command_.id), host::RefusalReason::kBusy);
   }
   in_.emergency_stop = estop;
-  if (shutdown_ != ShutdownState::kRunning && in_.command.type == control::CommandType::kNone) {
-    // Tell the core too, so that it does not see the drives leave Operation enabled as a fault.
-    const control::Mode m = controller_.mode();
-    if (m == control::Mode::kEnabled || m == control::Mode::kFault || m == control::Mode::kMoving) {
-      in_.command.type = m == control::Mode::kMoving ? control::CommandType::kStop : control::CommandType::kDisable;
-      in_.command.id = kInternalTag;
-    }
-  }
+  in_.shutdown = shutdown_ != ShutdownState::kRunning;  // the core leaves enabled / moving for ready
   if (in_.command.type == control::CommandType::kReset && controller_.mode() == control::Mode::kFault) {
     binding_.clear_seen_emcy();
     binding_.feedback(master_, in_.axis);

@@ -30,9 +30,11 @@
 // other commands wait; an emergency stop still goes through.
 //
 // Shutdown (request_shutdown): the drives are told to disable (power stage off) whatever the
-// controller asks, with zero torque, and the core gets a disable (a stop first if it is moving)
-// so that it does not take the drives' disable for a fault; once every drive's statusword confirms it (or after
-// shutdown_cycles), NMT enter pre-operational goes to all nodes and shutdown_done() is true.
+// controller asks, with zero torque, and the core is told (ControllerInput::shutdown) so that it
+// goes to ready at once, even from a motion, and does not take the drives' disable for a fault
+// (it used to get a stop, whose ramp outlasted the disable: drive_lost_enable latched); once every
+// drive's statusword confirms it (or after shutdown_cycles), NMT enter pre-operational goes to all
+// nodes and shutdown_done() is true.
 #pragma once
 
 #include <array>

@@ -69,7 +69,7 @@ void HostServer::reply(std::uint32_t can_id, std::uint8_t seq, RefusalReason why
 }
 
 void HostServer::reply(const control::CommandReply& r, control::FaultCode fault) noexcept {
-  if (!r.valid || r.id == kInternalTag) return;
+  if (!r.valid) return;
   if (!r.accepted) ++counters_.refused;
   reply(tag_can_id(r.id), tag_seq(r.id), r.accepted ? RefusalReason::kAccepted : host_reason(r.refusal),
         r.accepted ? 0u

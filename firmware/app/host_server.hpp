@@ -62,9 +62,6 @@ constexpr std::uint16_t command_tag(std::uint32_t can_id, std::uint8_t seq) noex
 constexpr std::uint32_t tag_can_id(std::uint16_t tag) noexcept { return host::id::kCommand + (tag >> 8); }
 constexpr std::uint8_t tag_seq(std::uint16_t tag) noexcept { return static_cast<std::uint8_t>(tag & 0xFF); }
 
-// HostCommand::id of the node's own commands (shutdown): never answered on the bus.
-inline constexpr std::uint16_t kInternalTag = 0xFFFF;
-
 struct HostReply {
   std::uint32_t command_id = 0;
   std::uint8_t seq = 0;

@@ -201,6 +201,15 @@ class Controller {
     if (in.jog.keepalive) last_keepalive_ = now_;
     bool estop = in.emergency_stop;
     handle_command(in, out.reply, out.motion_reply, estop);
+    if (in.shutdown && (mode_ == Mode::kEnabled || mode_ == Mode::kMoving || enable_pending_)) {
+      // The application disables the drives itself (ControllerNode::request_shutdown): to ready
+      // at once, whatever moves, so that the drives leaving Operation enabled is no fault.
+      mode_ = Mode::kReady;
+      enable_pending_ = false;
+      jog_stopping_ = false;
+      rest_at_estimate();
+      cancel_validation(out.motion_reply, Refusal::kNotEnabled);
+    }
     bool enable_timeout = false;
     if (mode_ == Mode::kReady && enable_pending_) {
       bool all_enabled = true;

@@ -91,6 +91,9 @@ struct ControllerInput {
   bool emergency_stop = false;  // level input, independent of the command queue
   bool overrun = false;         // the previous cycle overran its deadline
   TimingInput timing{};         // the previous cycle's measured durations
+  // The application is shutting down and disables the drives itself: enabled or moving end in
+  // ready at once (no stop ramp: the power stages go off now), and their disable is no fault.
+  bool shutdown = false;
 };
 
 struct CommandReply {

@@ -51,6 +51,24 @@ TEST(RunnerLockstep, SameSeedGivesBitIdenticalLogs) {
   EXPECT_FALSE(a.bus == c.bus);  // the seed matters: power-up times and encoder offsets differ
 }
 
+// hip-firmware's Ctrl-C in the middle of a motion: the node disables the drives at once
+// (controller_node.hpp), and the core, told it is shutting down, takes that for no fault.
+TEST(RunnerLockstep, ShutdownDuringAMotionDisablesWithoutAFault) {
+  LockstepRunner r(options(1));
+  r.bring_up();
+  r.host().command(control::CommandType::kRunPaper);
+  r.run_until([&] { return r.node().controller().mode() == control::Mode::kMoving; }, 200, "the motion");
+  r.run(1500);
+  ASSERT_EQ(r.node().controller().mode(), control::Mode::kMoving);
+  r.node().request_shutdown(r.now());
+  r.run_until([&] { return r.node().shutdown_done(); }, 200, "the shutdown");
+  EXPECT_TRUE(r.node().shutdown_confirmed());
+  EXPECT_EQ(r.node().controller().supervisor().count(), 0u)
+      << control::fault_name(r.node().controller().supervisor().fault(0).code);
+  EXPECT_EQ(r.node().controller().mode(), control::Mode::kReady);
+  for (int i = 0; i < 3; ++i) EXPECT_EQ(r.drive(i).state(), canopen::cia402::State::kSwitchOnDisabled) << i;
+}
+
 TEST(RunnerLockstep, WatchdogNamesTheDriveThatStoppedAnswering) {
   LockstepRunner r(options(1));
   r.bring_up();
