@@ -116,7 +116,8 @@ RealtimeReport run_realtime(const RealtimeOptions& o, const std::atomic<bool>& s
       const bool sync = f.id == canopen::cob::kSync && !f.rtr;
       // From the kernel's receive stamp where the backend gives one (UDP, SocketCAN): the
       // wake-up latency counts too.
-      const hal::Nanos t_sync = sync ? std::clamp(f.timestamp != 0 ? f.timestamp : t_rx, t_plant, t_rx) : 0;
+      // Never before the plant's time (a stamp older than a step already taken) nor after now.
+      const hal::Nanos t_sync = sync ? std::max(t_plant, std::min(f.timestamp != 0 ? f.timestamp : t_rx, t_rx)) : 0;
       if (sync) {
         while (t_sync - t_plant > o.step) {  // behind: the whole steps first
           advance_plant(t_plant + o.step);

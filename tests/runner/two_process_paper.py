@@ -24,7 +24,9 @@ TPDOs missed, hip-firmware's jitter and deadline misses, the feedback timing, hi
 
 A stall of the whole machine longer than the drives' 50 ms heartbeat consumer time (the 2-core
 development VM freezes a vCPU for ~100 ms now and then under heavy builds; no priority inside the
-guest prevents it) rightly trips the supervision, and one over SPOIL_MS (the firmware holds the last
+guest prevents it) rightly trips the supervision, as does a firmware thread starved of the CPU
+(STARVED_MISSES deadline misses and skipped ticks while hip-sim answered every TPDO in time: seen
+once in CI on this shared machine, feedback_missing), and a stall over SPOIL_MS (the firmware holds the last
 torque for it) may push the error past the bound: such an attempt is reported with its measured
 stall and retried, up to ATTEMPTS (default 3) in all while the run is under ~30 s. A fault or a
 missed bound without such a stall fails at once; if every attempt was spoiled by a stall the test
@@ -46,6 +48,7 @@ import time
 STALL_MS = 50.0  # the drives' heartbeat consumer time (1016), firmware/canopen/drive_config.hpp
 BOUND = 2.0  # RMS and max error against lockstep's: issue 6's target, asserted
 SPOIL_MS = 10.0  # a stall longer than this (no firmware step for 10 periods) may excuse a missed bound
+STARVED_MISSES = 40  # deadline misses + skipped ticks of a starved firmware thread (good runs here: 0-25)
 STEP_OFFSET_NS = 500_000  # the control step after the SYNC: NodeConfig::step_time_offset, firmware/app/node_config.hpp
 SYNC_ARRIVAL_MAX_NS = 500_000  # a pose row later than this after the SYNC's send is another SYNC's
 
@@ -95,6 +98,15 @@ def tracking(fw_csv, pose_csv):
     return len(errs), math.sqrt(sum(e * e for e in errs) / len(errs)), max(errs)
 
 
+def starved(fw_err):
+    """The firmware's own thread did not get the CPU: many deadline misses and skipped ticks, and
+    TPDOs read after the collection deadline although hip-sim queued every one of them in time."""
+    m = re.search(r"deadline misses (\d+) \(skipped ticks (\d+)\)", fw_err)
+    late = re.search(r"(\d+) read after the \d+ us collection deadline \((\d+) of them answered late\)", fw_err)
+    misses = int(m.group(1)) + int(m.group(2)) if m else 0
+    return misses >= STARVED_MISSES and late is not None and int(late.group(1)) > 0 and int(late.group(2)) == 0, misses
+
+
 def attempt(firmware, sim, rt, tmp, n):
     bus = "udp:239.74.164.%d:%d" % (10 + (os.getpid() + n) % 200, 43000 + (os.getpid() + n) % 2000)
     pose, tele = os.path.join(tmp, "pose%d.csv" % n), os.path.join(tmp, "fw%d.csv" % n)
@@ -141,8 +153,9 @@ def main():
         jit = re.search(r"\|period - nominal\| median ([\d.]+) us, p99 ([\d.]+) us, max ([\d.]+) us", fw_err)
         lag = re.search(r"worst lag ([\d.]+) ms", sim_txt)
         stall_ms = max(float(jit.group(3)) / 1000 if jit else 0.0, float(lag.group(1)) if lag else 0.0)
+        is_starved, misses = starved(fw_err)
         if faults:
-            if stall_ms > STALL_MS:
+            if stall_ms > STALL_MS or is_starved:
                 stalls.append(stall_ms)
                 if os.path.exists(tele) and os.path.exists(pose):
                     k, prms, pmx = tracking(tele, pose)
@@ -150,9 +163,12 @@ def main():
                         print("two_process_paper: attempt %d, before the stall (reported, not asserted): RMS %.4f deg, "
                               "max %.4f deg over %d main-phase samples (lockstep %.4f, %.4f)"
                               % (n + 1, prms, pmx, k, ref["rms_error_deg"], ref["max_error_deg"]))
-                print("two_process_paper: attempt %d: %s after a %.0f ms stall of the machine (longer than the "
-                      "%.0f ms heartbeat consumer time): the supervision rightly tripped; %s"
-                      % (n + 1, faults[0], stall_ms, STALL_MS, "retrying" if n + 1 < attempts else "no attempt left"))
+                why = ("a %.0f ms stall of the machine (longer than the %.0f ms heartbeat consumer time)"
+                       % (stall_ms, STALL_MS) if stall_ms > STALL_MS else
+                       "the firmware's thread starved of the CPU (%d deadline misses and skipped ticks; TPDOs "
+                       "read late though hip-sim answered all in time)" % misses)
+                print("two_process_paper: attempt %d: %s after %s: the supervision rightly tripped; %s"
+                      % (n + 1, faults[0], why, "retrying" if n + 1 < attempts else "no attempt left"))
                 continue
             raise SystemExit("two_process_paper: FAIL: %s without a stall of the machine (worst %.1f ms)"
                              % (faults[0], stall_ms))
@@ -176,7 +192,7 @@ def main():
         met = rms <= BOUND * ref["rms_error_deg"] and mx <= BOUND * ref["max_error_deg"]
         print("two_process_paper: issue 6 target (RMS and max within %gx of lockstep): %s" % (BOUND, "met" if met else "NOT met"))
         if not met:
-            if stall_ms > SPOIL_MS:
+            if stall_ms > SPOIL_MS or is_starved:
                 stalls.append(stall_ms)
                 print("two_process_paper: attempt %d: a %.0f ms stall of the machine (over %.0f ms): %s"
                       % (n + 1, stall_ms, SPOIL_MS, "retrying" if n + 1 < attempts else "no attempt left"))
