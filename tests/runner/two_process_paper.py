@@ -19,20 +19,21 @@ tests/hal/run_in_netns.sh), tracking compared with lockstep in the same run.
    R = Rz(alpha) Ry(beta) Rx(gamma) (paper eq. 4).
 Asserted: no supervisor fault, at least 7,900 main-phase samples, RMS and max error each within
 BOUND (2x, issue 6's target) of lockstep's, the drives disabled at exit (clean shutdown, exit 0).
-Measured on this machine: ratios 0.95-1.05 (RMS) and 0.87-0.99 (max). Reported, never asserted:
+Measured on this machine: ratios 0.94-1.12 (RMS) and 0.85-1.38 (max). Reported, never asserted:
 TPDOs missed, hip-firmware's jitter and deadline misses, the feedback timing, hip-sim's lag.
 
 A stall of the whole machine longer than the drives' 50 ms heartbeat consumer time (the 2-core
 development VM freezes a vCPU for ~100 ms now and then under heavy builds; no priority inside the
 guest prevents it) rightly trips the supervision, as does a firmware thread starved of the CPU
 (STARVED_MISSES deadline misses and skipped ticks while hip-sim answered every TPDO in time: seen
-once in CI on this shared machine, feedback_missing), and a stall over SPOIL_MS (the firmware holds the last
-torque for it) may push the error past the bound: such an attempt is reported with its measured
-stall and retried, up to ATTEMPTS (default 3) in all while the run is under ~30 s. A fault or a
-missed bound without such a stall fails at once; if every attempt was spoiled by a stall the test
-exits 77 (skipped), saying so. Shorter stalls (2-6 ms are common here) must not spoil it: the
-controller integrates the time that really passed (firmware/control/controller.hpp,
-test_closed_loop's PaperTrajectoryThroughFirmwareStalls).
+once in CI on this shared machine, feedback_missing). A stall over SPOIL_MS (6 periods in which
+nothing controls the joint and the drives hold the last torque) may push the maximum error past
+the bound: a 9.3 ms one in CI gave 0.092 deg, 2.6x. Such attempts are reported with what spoiled
+them and retried, up to ATTEMPTS (default 3) in all while the run is under ~30 s; if every attempt
+was spoiled the test exits 77 (skipped), saying so. A fault or a missed bound without such a cause
+fails at once. Stalls up to 5 periods must not spoil the figures: the controller integrates the
+time that really passed (firmware/control/controller.hpp; test_closed_loop's
+PaperTrajectoryThroughFirmwareStalls: 5-period stalls once a second, max 0.041 deg in lockstep).
 """
 import json
 import math
@@ -47,7 +48,7 @@ import time
 
 STALL_MS = 50.0  # the drives' heartbeat consumer time (1016), firmware/canopen/drive_config.hpp
 BOUND = 2.0  # RMS and max error against lockstep's: issue 6's target, asserted
-SPOIL_MS = 10.0  # a stall longer than this (no firmware step for 10 periods) may excuse a missed bound
+SPOIL_MS = 6.0  # a stall longer than this (no firmware step for 6 periods) may excuse a missed bound
 STARVED_MISSES = 40  # deadline misses + skipped ticks of a starved firmware thread (good runs here: 0-25)
 STEP_OFFSET_NS = 500_000  # the control step after the SYNC: NodeConfig::step_time_offset, firmware/app/node_config.hpp
 SYNC_ARRIVAL_MAX_NS = 500_000  # a pose row later than this after the SYNC's send is another SYNC's
