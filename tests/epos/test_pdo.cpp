@@ -89,13 +89,18 @@ TEST(EposPdo, NoPdosOutsideOperational) {
   EXPECT_EQ(h.drive.od().get(od::kControlword), 0);  // RPDO ignored in pre-operational
 }
 
-TEST(EposPdo, SynchronousTpdoLatchedAtSyncAndRpdoAppliedAtNextSync) {
-  Harness h;
+// Mapped as the master maps it, operational, the motor at 1 rad, one step taken, the output drained.
+void start_cyclic(Harness& h) {
   map_cyclic_cst(h);
   h.nmt(canopen::NmtCommand::kStart);
   h.motor.set_state(1.0, 0.0);
   h.step();
   h.take();
+}
+
+TEST(EposPdo, SynchronousTpdoLatchedAtSyncAndRpdoAppliedAtNextSync) {
+  Harness h;
+  start_cyclic(h);
   h.sync();
   auto t = h.take_id(0x181);
   ASSERT_EQ(t.size(), 1u);
@@ -117,6 +122,29 @@ TEST(EposPdo, SynchronousTpdoLatchedAtSyncAndRpdoAppliedAtNextSync) {
   h.sync();
   t = h.take_id(0x181);
   EXPECT_EQ(u16(t[0], 0), 0x0221);
+}
+
+// sense() between steps: the TPDO at the SYNC carries the encoder at that instant (what the runners
+// give it at the SYNC's arrival), not the reading of the last step.
+TEST(EposPdo, SenseAtTheSyncIsWhatTheTpdoCarries) {
+  Harness h;
+  start_cyclic(h);
+  MotorFeedback fb = h.motor.feedback();
+  const std::int32_t at_step = fb.encoder_counts;
+  fb.encoder_counts = at_step + 37;  // the motor moved 37 counts since that step
+  h.drive.sense(fb);
+  h.sync();
+  auto t = h.take_id(0x181);
+  ASSERT_EQ(t.size(), 1u);
+  EXPECT_EQ(i32(t[0], 2), at_step + 37);
+  // The next step reads the same counter: no jump counted twice.
+  h.motor.set_state(1.0 + 37.0 * 2.0 * 3.14159265358979 / h.drive.encoder_counts_per_turn(), 0.0);
+  h.step();
+  h.take();
+  h.sync();
+  t = h.take_id(0x181);
+  ASSERT_EQ(t.size(), 1u);
+  EXPECT_NEAR(i32(t[0], 2), at_step + 37, 1);
 }
 
 TEST(EposPdo, EventDrivenTpdoHonoursInhibitTime) {

@@ -1,6 +1,8 @@
 // tests/model/test_params_toml.cpp: the TOML parameter files load to exactly the compiled-in
 // defaults, round-trip bit-exactly, and every bad input fails with one line naming file, key
 // and problem.
+#include <algorithm>
+#include <cmath>
 #include <fstream>
 #include <stdexcept>
 #include <string>
@@ -15,6 +17,46 @@ namespace hip::model {
 namespace {
 
 const std::string kConfigDir = HIP_CONFIG_DIR;
+
+// cast_parameters (the MCU's node builds its float controller from the double parameters): every
+// field arrives, to float precision, and back.
+TEST(ParamsCast, FloatAndBackKeepsEveryField) {
+  const Parameters<double> p = leg_payload_parameters<double>();
+  const Parameters<float> f = cast_parameters<float>(p);
+  const Parameters<double> r = cast_parameters<double>(f);
+  auto near = [](double a, double b) { return std::abs(a - b) <= 1e-6 * std::max(1.0, std::abs(a)); };
+  auto body_near = [&](const RigidBody<double>& a, const RigidBody<double>& b) {
+    return near(a.mass, b.mass) && (a.com - b.com).cwiseAbs().maxCoeff() < 1e-7 &&
+           (a.inertia - b.inertia).cwiseAbs().maxCoeff() < 1e-9;
+  };
+  const Geometry<double>& g = p.geometry;
+  const Geometry<double>& h = r.geometry;
+  EXPECT_TRUE(near(g.l1, h.l1) && near(g.l2, h.l2) && near(g.l3, h.l3) && near(g.l4, h.l4) &&
+              near(g.width, h.width) && near(g.thickness, h.thickness) && near(g.density, h.density));
+  for (std::size_t i = 0; i < 3; ++i) {
+    EXPECT_TRUE(body_near(p.proximal[i], r.proximal[i])) << i;
+    EXPECT_TRUE(body_near(p.distal[i], r.distal[i])) << i;
+    const Drive<double>& d = p.drive[i];
+    const Drive<double>& e = r.drive[i];
+    EXPECT_TRUE(near(d.rotor_inertia, e.rotor_inertia) && near(d.gear_ratio, e.gear_ratio) &&
+                near(d.gear_efficiency, e.gear_efficiency) && near(d.viscous, e.viscous) && near(d.coulomb, e.coulomb))
+        << i;
+  }
+  EXPECT_TRUE(body_near(p.platform, r.platform));
+  EXPECT_GT(p.payload.mass, 0.0);
+  EXPECT_TRUE(body_near(p.payload, r.payload));
+  const Motor<double>& m = p.motor;
+  const Motor<double>& n = r.motor;
+  EXPECT_TRUE(near(m.resistance, n.resistance) && near(m.inductance, n.inductance) &&
+              near(m.torque_constant, n.torque_constant) && near(m.nominal_current, n.nominal_current) &&
+              near(m.nominal_torque, n.nominal_torque) && near(m.stall_torque, n.stall_torque) &&
+              near(m.no_load_speed, n.no_load_speed) && near(m.no_load_current, n.no_load_current) &&
+              near(m.nominal_voltage, n.nominal_voltage) &&
+              near(m.thermal_time_constant_winding, n.thermal_time_constant_winding));
+  EXPECT_EQ(r.encoder.counts_per_turn, p.encoder.counts_per_turn);
+  EXPECT_TRUE(near(r.supply_voltage, p.supply_voltage) && near(r.current_limit, p.current_limit));
+  EXPECT_LT((r.gravity - p.gravity).cwiseAbs().maxCoeff(), 1e-6);
+}
 
 TEST(ParamsToml, DefaultFileIsExactlyTheCompiledInDefaults) {
   EXPECT_TRUE(identical(load_parameters(kConfigDir + "/default.toml"), default_parameters<double>()));

@@ -111,6 +111,44 @@ TEST(PlantCoupling, MultirateAgreesWithEveryStepIntegration) {
   EXPECT_LE(worst_counts, 2);
 }
 
+// Intervals ended by close_interval() at irregular "SYNCs" (every 0.9-1.1 ms, as in real time,
+// realtime_sim.hpp), with the demand stepping there, against integrating at every 0.1 ms step:
+// the same agreement as the regular 1 ms intervals; q() right after a close is the pose then.
+TEST(PlantCoupling, IntervalsClosedAtTheSyncsAgreeWithEveryStepIntegration) {
+  const model::Parameters<double> p = model::leg_payload_parameters<double>();
+  PlantOptions synced;
+  synced.mechanics_interval = 1.5e-3;  // the fallback; the SYNCs close them first
+  synced.max_step = 1.5e-3;
+  PlantOptions every;
+  every.mechanics_interval = 1e-4;
+  Plant a(p, synced), b(p, every);
+  a.reset(Vec3(0.1, 0.2, -0.1));
+  b.reset(Vec3(0.1, 0.2, -0.1));
+  a.close_interval();  // at the start: nothing to close
+  EXPECT_EQ(a.time(), 0.0);
+  const int gaps[] = {9, 11, 10, 10, 9, 11, 11, 9};
+  std::array<MotorCommand, 3> c = currents(0, 0, 0);
+  double worst_q = 0.0, worst_theta = 0.0;
+  int k = 0, syncs = 0;
+  for (int g = 0; k < 3000; ++g) {
+    const double s = static_cast<double>(k) * 1e-4;
+    c = currents(2.0 * std::sin(7.0 * s), -1.5 * std::cos(5.0 * s), 3.0 * std::sin(3.0 * s + 1.0));
+    for (int i = 0; i < gaps[g % 8]; ++i, ++k) {
+      a.step(1e-4, c);
+      b.step(1e-4, c);
+    }
+    a.close_interval();
+    ++syncs;
+    EXPECT_NEAR(a.time(), b.time(), 1e-12);
+    worst_q = std::max(worst_q, (a.q() - b.q()).cwiseAbs().maxCoeff());
+    worst_theta = std::max(worst_theta, (a.theta() - b.theta()).cwiseAbs().maxCoeff());
+  }
+  std::printf("intervals closed at %d irregular SYNCs vs every step: q within %.3e rad, theta within %.3e rad\n",
+              syncs, worst_q, worst_theta);
+  EXPECT_LT(worst_q, 1e-4);
+  EXPECT_LT(worst_theta, 1e-4);
+}
+
 TEST(PlantCoupling, UnreachablePoseIsRejectedWithOneLine) {
   Plant plant(model::default_parameters<double>());
   try {
