@@ -13,17 +13,27 @@ import sys
 QEMU_CORE_HZ = 168_000_000  # hw/arm/netduinoplus2.c SYSCLK_FRQ, what SysTick counts at
 
 
-def main():
+def parse_args():
+    """QEMU ELF LOG [--timeout S] [--max-instructions N]: shared with run_qemu_firmware.py."""
     ap = argparse.ArgumentParser()
     ap.add_argument("qemu")
     ap.add_argument("elf")
     ap.add_argument("log")
     ap.add_argument("--timeout", type=float, default=90.0)
     ap.add_argument("--max-instructions", type=int, default=50_000)
-    a = ap.parse_args()
-    cmd = [a.qemu, "-M", "netduinoplus2", "-nographic", "-monitor", "none", "-serial", "stdio",
-           "-semihosting-config", "enable=on,target=native", "-icount", "shift=0,sleep=off",
-           "-kernel", a.elf]
+    return ap.parse_args()
+
+
+def qemu_command(qemu, elf, semihosting):
+    """netduinoplus2, serial on stdio, -icount shift=0 (1 ns of virtual time per instruction)."""
+    return ([qemu, "-M", "netduinoplus2", "-nographic", "-monitor", "none", "-serial", "stdio"] +
+            (["-semihosting-config", "enable=on,target=native"] if semihosting else []) +
+            ["-icount", "shift=0,sleep=off", "-kernel", elf])
+
+
+def main():
+    a = parse_args()
+    cmd = qemu_command(a.qemu, a.elf, semihosting=True)
     try:
         proc = subprocess.run(cmd, stdin=subprocess.DEVNULL, capture_output=True, text=True,
                               errors="replace", timeout=a.timeout)

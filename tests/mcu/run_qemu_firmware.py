@@ -9,27 +9,22 @@ the stack high-water mark under the reserve, and the idle cycle's cost under MAX
 Reported: that cost per stage in instructions (the node's nanoseconds are SysTick ticks of the
 logged reload; QEMU's SysTick counts at 168 MHz, so one count is 1e9 / 168e6 instructions).
 Usage: run_qemu_firmware.py QEMU ELF LOG [--timeout S] [--max-instructions N]"""
-import argparse
+import os
 import re
 import subprocess
 import sys
 import time
 
-QEMU_CORE_HZ = 168_000_000  # hw/arm/netduinoplus2.c SYSCLK_FRQ, what SysTick counts at
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from run_qemu import QEMU_CORE_HZ, parse_args, qemu_command  # noqa: E402
+
 ALIVE_LINES = 3
 STACK_BYTES = 8192  # the linker script's stack reserve (stm32f405.ld)
 
 
 def main():
-    ap = argparse.ArgumentParser()
-    ap.add_argument("qemu")
-    ap.add_argument("elf")
-    ap.add_argument("log")
-    ap.add_argument("--timeout", type=float, default=90.0)
-    ap.add_argument("--max-instructions", type=int, default=50_000)
-    a = ap.parse_args()
-    cmd = [a.qemu, "-M", "netduinoplus2", "-nographic", "-monitor", "none", "-serial", "stdio",
-           "-icount", "shift=0,sleep=off", "-kernel", a.elf]
+    a = parse_args()
+    cmd = qemu_command(a.qemu, a.elf, semihosting=False)
     proc = subprocess.Popen(cmd, stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
                             text=True, errors="replace")
     lines, alive = [], []

@@ -9,11 +9,12 @@ gtest_discover_tests(test_runner DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 # closed loop: the node's and the runner's sources compiled again with HIP_APP_REAL_FLOAT into a
 # test executable of their own (one binary cannot hold both variants of the node).
 get_target_property(_app_dir hip_app SOURCE_DIR)
+get_target_property(_app_src hip_app SOURCES)
+list(TRANSFORM _app_src PREPEND ${_app_dir}/)
 get_target_property(_runner_dir hip_sim_runner SOURCE_DIR)
-add_executable(test_closed_loop_float test_closed_loop.cpp
-  ${_app_dir}/controller_node.cpp ${_app_dir}/host_server.cpp
-  ${_runner_dir}/lockstep_host.cpp ${_runner_dir}/lockstep_runner.cpp ${_runner_dir}/telemetry_log.cpp
-  ${_runner_dir}/paper_run.cpp ${_runner_dir}/plot.cpp)
+get_target_property(_runner_src hip_sim_runner SOURCES)
+list(TRANSFORM _runner_src PREPEND ${_runner_dir}/)
+add_executable(test_closed_loop_float test_closed_loop.cpp ${_app_src} ${_runner_src})
 hip_target(test_closed_loop_float)
 target_compile_definitions(test_closed_loop_float PRIVATE HIP_APP_REAL_FLOAT HIP_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                                                           HIP_PYTHON="${HIP_PYTHON}")
