@@ -213,9 +213,11 @@ OpenBusResult open_udp_bus(std::string_view group_text, std::uint16_t port) {
   if (setsockopt(rx, IPPROTO_IP, IP_ADD_MEMBERSHIP, &join, sizeof join) != 0) {
     return fail("cannot join the group on the loopback interface");
   }
-  // Only traffic of groups we joined, not of other groups on the same port.
-  const int off = 0;
-  setsockopt(rx, IPPROTO_IP, IP_MULTICAST_ALL, &off, sizeof off);
+  // IP_MULTICAST_ALL stays on (the kernel's default), and must: a python-can peer on an ordinary
+  // host sends on the interface of the default route, where its own receiver holds the
+  // membership; the datagram then arrives on that interface, not on lo, and reaches a socket
+  // with no membership there only through IP_MULTICAST_ALL. Other groups on the same port cannot
+  // reach us either way, since the socket is bound to the group's address.
 
   // Sender: 127.0.0.1, ephemeral port (how we recognise our own datagrams), TTL 0, via lo.
   if (setsockopt(tx, IPPROTO_IP, IP_MULTICAST_TTL, &ttl, sizeof ttl) != 0) return fail("IP_MULTICAST_TTL");

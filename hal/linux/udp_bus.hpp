@@ -1,13 +1,17 @@
 // hal/linux/udp_bus.hpp: the software CAN bus for machines without vcan: each frame is one UDP
 // multicast datagram in python-can 4.1's udp_multicast format (python_can_codec.hpp), so
 // python-can tools join with
-//   python3 -m can.logger -i udp_multicast -c 239.74.163.2 --bus-kwargs port=43113 hop_limit=0
+//   python3 -m can.logger -i udp_multicast -c 239.74.163.2 --port=43113 --hop-limit=0
 // Safety: sending uses multicast TTL 0 and the loopback interface, and membership is taken on
 // loopback only, so no frame leaves the machine (socket_options() reads back what the kernel
 // has, for tests).
-// python-can joins the group on the interface of the multicast route; where that is not lo,
-// route the group to lo (`ip route add 239.74.163.2/32 dev lo`, as the tests do in their own
-// network namespace) so that python-can tools meet us on loopback.
+// python-can sends and joins on the interface of the group's route, which on an ordinary host is
+// the default route's network interface, not lo. Both directions still meet without a route of
+// their own: python-can's receiver gets our loopback datagrams because our membership makes lo
+// accept the group, and ours gets python-can's (looped back on that interface, TTL 0, never
+// transmitted) because the receiving socket keeps IP_MULTICAST_ALL. We never join on a network
+// interface ourselves: the membership report would leave the machine. open_udp_bus() detects the
+// case and says so in its notice (multicast_route.hpp).
 // Own frames: multicast loopback delivers a datagram to every local member, including us; we
 // send from a separate ephemeral-port socket and drop datagrams from that port, which gives
 // SocketCAN's default (no echo to the sending socket). Filters are applied in user space.

@@ -12,7 +12,7 @@
 
 #include "hal/can_text.hpp"
 #include "hal/linux/monotonic_clock.hpp"
-#include "hal/open_bus.hpp"
+#include "host_tools/hipctl/bus_arg.hpp"
 #include "host_tools/hipctl/cli_error.hpp"
 #include "host_tools/hipctl/commands.hpp"
 
@@ -22,12 +22,6 @@ namespace {
 
 std::atomic<bool> g_stop{false};
 extern "C" void on_signal(int) { g_stop = true; }
-
-std::unique_ptr<hal::CanBus> open_or_throw(const std::string& spec) {
-  auto r = hal::open_bus(spec);
-  if (!r) throw BadInput(r.error);
-  return std::move(r.bus);
-}
 
 const char* send_status_text(hal::SendStatus s) {
   switch (s) {
@@ -55,7 +49,7 @@ const char* state_text(hal::BusState s) {
 void run_send(const std::string& bus_spec, const std::string& frame_text) {
   const hal::CanTextResult f = hal::parse_cansend(frame_text);
   if (!f.ok) throw BadInput(f.error);
-  auto bus = open_or_throw(bus_spec);
+  auto bus = open_bus_or_throw(bus_spec);
   const hal::SendStatus s = bus->send(f.frame);
   if (s != hal::SendStatus::kOk) throw Failure(fmt::format("bus '{}': send failed: {}", bus_spec, send_status_text(s)));
 }
@@ -63,7 +57,7 @@ void run_send(const std::string& bus_spec, const std::string& frame_text) {
 void run_dump(const std::string& bus_spec, long count, double timeout_s) {
   if (count < 0) throw BadInput(fmt::format("--count {}: must be at least 0", count));
   if (timeout_s < 0) throw BadInput(fmt::format("--timeout {}: must be at least 0", timeout_s));
-  auto bus = open_or_throw(bus_spec);
+  auto bus = open_bus_or_throw(bus_spec);
   const std::string channel(hal::log_channel_name(bus_spec));
   std::signal(SIGINT, on_signal);
   std::signal(SIGTERM, on_signal);

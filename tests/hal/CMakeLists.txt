@@ -57,6 +57,10 @@ if(TARGET hipctl)
   add_test(NAME hal.hipctl_can COMMAND ${HIP_NETNS} ${CMAKE_CURRENT_SOURCE_DIR}/test_hipctl_can.sh
            $<TARGET_FILE:hipctl> ${HIP_PYTHON})
   set_tests_properties(hal.hipctl_can PROPERTIES LABELS python)
+  # python-can on a host whose multicast route is a network interface (a namespace of its own).
+  add_test(NAME hal.multicast_route COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_multicast_route.sh
+           $<TARGET_FILE:hipctl> ${HIP_PYTHON})
+  set_tests_properties(hal.multicast_route PROPERTIES LABELS python TIMEOUT 60)
 endif()
 
 # Benchmark (label bench): the ctest form is short and cannot fail on timing.

@@ -3,6 +3,7 @@
 // ManualTicker. Timing assertions are one-sided and loose: they check the mechanism, not speed.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <thread>
 
 #include "hal/linux/monotonic_clock.hpp"
@@ -30,6 +31,7 @@ TEST(HalClock, TickerKeepsAbsoluteScheduleAndReportsLateness) {
   PeriodicTicker t(period, start);
   std::uint64_t prev = 0;
   std::uint64_t missed = 0;
+  Nanos max_late = 0;
   for (int i = 0; i < 5; ++i) {
     const Tick tick = t.wait_next();
     EXPECT_EQ(tick.index, prev + 1 + tick.missed);
@@ -39,10 +41,11 @@ TEST(HalClock, TickerKeepsAbsoluteScheduleAndReportsLateness) {
     EXPECT_LT(tick.late, period);  // measured against the latest deadline passed
     prev = tick.index;
     missed += tick.missed;
+    max_late = std::max(max_late, tick.late);
   }
   EXPECT_EQ(t.stats().ticks, 5u);
   EXPECT_EQ(t.stats().missed, missed);
-  EXPECT_GE(t.stats().max_late, 0);
+  EXPECT_EQ(t.stats().max_late, max_late);
 }
 
 TEST(HalClock, TickerSkipsPeriodsAfterAnOverrun) {

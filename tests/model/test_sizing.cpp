@@ -59,11 +59,10 @@ TEST(Sizing, PaperTrajectoryPeakTorqueAgainstThePaper) {
   const Peaks inertial = peaks_along_paper_trajectory(no_gravity);
   std::printf("eq. 36 peak link torque: %.2f N mm with gravity, %.2f N mm inertial only "
               "(paper: 30.15 N mm)\n", with_g.link * 1e3, inertial.link * 1e3);
-  // The paper's figure is of the inertial order: same magnitude as our gravity-free peak...
-  EXPECT_GT(inertial.link, 0.5 * 30.15e-3);
-  EXPECT_LT(inertial.link, 2.0 * 30.15e-3);
+  // The paper's figure is of the inertial order: our gravity-free peak, as the README states...
+  EXPECT_NEAR(inertial.link * 1e3, 24.6, 0.05);
   // ...while the links' own weight, off-centre about O, dominates once gravity acts.
-  EXPECT_GT(with_g.link, 3.0 * inertial.link);
+  EXPECT_NEAR(with_g.link * 1e3, 284.0, 0.5);
   // Direct drive: the bare mechanism's peak exceeds the RE 40's nominal torque but stays within
   // what the 15 A current limit allows, and its RMS is within the nominal (continuous) torque.
   std::printf("direct drive: peak motor %.1f mN m, RMS %.1f mN m (nominal %.0f, current limit %.0f)\n",

@@ -37,6 +37,10 @@ TEST(Workspace, WithinLimitsFollowsTable1) {
   EXPECT_NEAR(l.beta_min, -130.0 * std::numbers::pi / 180.0, 1e-15);
 }
 
+// The figures README.md quotes ("Findings about the paper").
+constexpr double kReadmeReachDeg = 84.3;
+constexpr double kReadmeBoxPercent = 73.0;
+
 TEST(Workspace, ReachStopsWhereTheMarginCrossesTheThreshold) {
   const double t = kDefaultMarginThreshold<double>;
   for (int axis = 0; axis < 3; ++axis) {
@@ -48,14 +52,16 @@ TEST(Workspace, ReachStopsWhereTheMarginCrossesTheThreshold) {
       q(axis) = dir * (r + 1e-6);
       EXPECT_LT(singularity_margin(q), t);
       // Every single-axis motion of this orthogonal mechanism ends before 90 degrees, where a
-      // platform axis lines up with its motor axis.
+      // platform axis lines up with its motor axis; with the controller's margin, at the reach
+      // the README states.
       EXPECT_LT(r, std::numbers::pi / 2);
+      EXPECT_NEAR(r * 180 / std::numbers::pi, kReadmeReachDeg, 0.05) << "axis " << axis << " dir " << dir;
     }
   }
 }
 
 TEST(Workspace, Table1AgainstTheSingularityFreeWorkspace) {
-  const WorkspaceReport r = compute_workspace(WorkspaceLimits<double>{}, kDefaultMarginThreshold<double>, 31);
+  const WorkspaceReport r = compute_workspace(WorkspaceLimits<double>{}, kDefaultMarginThreshold<double>, 41);  // as hipctl workspace
   std::printf("singularity-free workspace (margin >= %.2f, grid %d^3 over Table 1's box):\n", r.threshold,
               r.grid_points);
   for (const MotionReach& m : r.motions) {
@@ -73,8 +79,7 @@ TEST(Workspace, Table1AgainstTheSingularityFreeWorkspace) {
   EXPECT_LT(r.motions[0].fraction, 1.0);
   EXPECT_LT(r.motions[0].singular_at, r.motions[0].claimed);
   EXPECT_FALSE(r.table1_fully_reachable());
-  EXPECT_GT(r.box_fraction, 0.0);
-  EXPECT_LT(r.box_fraction, 1.0);
+  EXPECT_NEAR(100 * r.box_fraction, kReadmeBoxPercent, 0.5);  // the README's figure
   // Home is inside, with margin 1.
   EXPECT_LE(r.region_min.maxCoeff(), 0.0);
   EXPECT_GE(r.region_max.minCoeff(), 0.0);
