@@ -3,6 +3,7 @@
 add_executable(test_runner test_closed_loop.cpp test_lockstep.cpp test_faults.cpp)
 hip_target(test_runner)
 target_link_libraries(test_runner PRIVATE hip_sim_runner GTest::gtest_main)
+target_compile_definitions(test_runner PRIVATE HIP_BASELINE_DIR="${PROJECT_SOURCE_DIR}/tests/baselines")
 gtest_discover_tests(test_runner DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 
 # The node as the MCU builds it (control data in float: firmware/app/real.hpp) in the same lockstep
@@ -17,6 +18,7 @@ list(TRANSFORM _runner_src PREPEND ${_runner_dir}/)
 add_executable(test_closed_loop_float test_closed_loop.cpp ${_app_src} ${_runner_src})
 hip_target(test_closed_loop_float)
 target_compile_definitions(test_closed_loop_float PRIVATE HIP_APP_REAL_FLOAT HIP_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                           HIP_BASELINE_DIR="${PROJECT_SOURCE_DIR}/tests/baselines"
                                                           HIP_PYTHON="${HIP_PYTHON}")
 target_link_libraries(test_closed_loop_float PRIVATE hip_host_protocol hip_sim_bus hip_plant hip_epos hip_canopen
                       hip_control hip_hal_virtual hip_hal_text fmt::fmt GTest::gtest_main)

@@ -1,30 +1,34 @@
 // tests/runner/test_closed_loop.cpp: the closed loop in lockstep (firmware node, bus with bit
 // timing and arbitration, three emulated EPOS4 drives, Simbody plant) on the paper trajectory
 // (eq. 36, 8 s after the approach). Error = the angle between R(q_desired) and the plant's true
-// R(q), over the eq. 36 part. Targets of issue 6, asserted as they are: default parameters RMS <
-// 0.08 deg, max < 0.25 deg, PID alone (same gains) at least 5x the RMS; plant masses +20 % off
-// the model RMS < 0.15 deg; the leg payload (config/leg_payload.toml, 12:1 gearhead) stated.
-// Measured (printed by every test): 0.0100 deg RMS, 0.036 deg max, PID alone 0.279 deg (27.9x);
-// +20 %: 0.039 deg; leg: 0.026 deg RMS, 0.075 deg max; 5-period firmware stalls once a second:
-// 0.0103 deg RMS, 0.041 deg max. What got there from 0.085 deg / 3.0x: the encoder reading as the
-// centre of its count (firmware/canopen/units.hpp; the plant's encoder floors, like a real
-// counter), the PID acting on the motion observer's angle and rate
-// (firmware/control/motion_observer.hpp) instead of filtered differences, and (0.0175 -> 0.0100)
-// the plant's mechanics intervals ending at the SYNC, with the drives sensing there and the pose
-// paired there (lockstep_runner.hpp): before, the intervals ran 0.2 ms out of phase with the
-// SYNC, the latched encoder was one sub-step old and the paired pose 0.2 ms old.
+// R(q), over the eq. 36 part. Each figure is asserted within 1.5x of its stored baseline
+// (tests/baselines/, tests/common/baseline.hpp), so a regression shows; the README quotes them.
+// Cases: default parameters (computed torque + PID, and PID alone with the same gains), the
+// firmware stalled for 5 periods once a second, plant masses +20 % off the model, and the leg
+// payload (config/leg_payload.toml, 12:1 gearhead).
 // Built twice: test_runner (the node in double, as on Linux) and test_closed_loop_float (the node as
-// the MCU builds it, control data in float: firmware/app/real.hpp; tests/runner/CMakeLists.txt).
-// Measured in float: 0.0100 deg RMS, 0.042 deg max, PID alone 0.279; +20 %: 0.039; leg 0.026.
+// the MCU builds it, control data in float: firmware/app/real.hpp), with baselines of their own.
 #include <cstdio>
 
 #include <gtest/gtest.h>
 
 #include "firmware/model/default_parameters.hpp"
 #include "sim/runner/paper_run.hpp"
+#include "tests/common/baseline.hpp"
 
 namespace hip::sim::runner {
 namespace {
+
+#ifdef HIP_APP_REAL_FLOAT
+constexpr const char* kVariant = "_float";
+#else
+constexpr const char* kVariant = "";
+#endif
+
+void expect_baseline(const std::string& key, const std::string& what, double measured) {
+  test::expect_near_baseline("closed_loop_" + key + kVariant, what + (kVariant[0] ? " (node in float)" : ""),
+                             measured);
+}
 
 PaperRunResult paper(const model::Parameters<double>& model, const model::Parameters<double>& plant,
                      bool feedforward) {
@@ -46,9 +50,10 @@ TEST(RunnerClosedLoop, PaperTrajectoryDefaultParameters) {
   EXPECT_GT(ct.main_samples, 7900u);
   EXPECT_EQ(ct.faults, 0u);
   EXPECT_EQ(ct.deadline_misses, 0u);
-  EXPECT_LT(ct.rms_error_deg, 0.08);
-  EXPECT_LT(ct.max_error_deg, 0.25);
-  EXPECT_GT(pid.rms_error_deg, 5.0 * ct.rms_error_deg);
+  expect_baseline("paper_rms_deg", "paper trajectory, default parameters: RMS error, deg", ct.rms_error_deg);
+  expect_baseline("paper_max_deg", "paper trajectory, default parameters: max error, deg", ct.max_error_deg);
+  expect_baseline("paper_pid_alone_ratio", "paper trajectory: RMS error of PID alone / computed torque + PID",
+                  pid.rms_error_deg / ct.rms_error_deg);
 }
 
 // The firmware's thread stalled for 5 periods once a second during eq. 36 (as a loaded host
@@ -72,15 +77,17 @@ TEST(RunnerClosedLoop, PaperTrajectoryThroughFirmwareStalls) {
               res.first_fault.c_str());
   EXPECT_GE(stalls, 7);
   EXPECT_EQ(res.faults, 0u);
-  EXPECT_LT(res.rms_error_deg, 0.08);
-  EXPECT_LT(res.max_error_deg, 0.25);
+  expect_baseline("stalls_rms_deg", "paper trajectory, 5-period firmware stalls once a second: RMS error, deg",
+                  res.rms_error_deg);
+  expect_baseline("stalls_max_deg", "paper trajectory, 5-period firmware stalls once a second: max error, deg",
+                  res.max_error_deg);
 }
 
 TEST(RunnerClosedLoop, PaperTrajectoryPlantMassesTwentyPercentOff) {
   const auto p = model::default_parameters<double>();
   const PaperRunResult ct = paper(p, scale_masses(p, 1.2), true);
   EXPECT_EQ(ct.faults, 0u);
-  EXPECT_LT(ct.rms_error_deg, 0.15);
+  expect_baseline("masses_plus20_rms_deg", "paper trajectory, plant masses +20 %: RMS error, deg", ct.rms_error_deg);
 }
 
 TEST(RunnerClosedLoop, PaperTrajectoryLegPayload) {
@@ -90,8 +97,8 @@ TEST(RunnerClosedLoop, PaperTrajectoryLegPayload) {
   for (const auto& d : p.drive) EXPECT_DOUBLE_EQ(d.gear_ratio, 12.0);  // what the sizing picks
   for (double t : ct.peak_torque_Nm) EXPECT_LT(t, p.current_limit * p.motor.torque_constant);
   EXPECT_EQ(ct.faults, 0u);
-  EXPECT_LT(ct.rms_error_deg, 0.15);
-  EXPECT_LT(ct.max_error_deg, 0.5);
+  expect_baseline("leg_rms_deg", "paper trajectory, leg payload: RMS error, deg", ct.rms_error_deg);
+  expect_baseline("leg_max_deg", "paper trajectory, leg payload: max error, deg", ct.max_error_deg);
 }
 
 }  // namespace
