@@ -17,6 +17,7 @@
 #include <toml++/toml.h>
 
 #include "firmware/model/default_parameters.hpp"
+#include "hal/linux/text_file.hpp"
 
 namespace hip::model {
 namespace {
@@ -172,6 +173,16 @@ class Reader {
 }  // namespace
 
 Parameters<double> parse_parameters(const std::string& text, const std::string& source_name) {
+  // toml++ asserts (undefined behaviour in a release build) on a NUL or a byte-order mark inside a
+  // key; no valid TOML has either there, so they are refused before parsing. A BOM may only
+  // open the document.
+  if (const auto nul = text.find('\0'); nul != std::string::npos) {
+    throw std::runtime_error(source_name + ": byte " + std::to_string(nul + 1) + " is NUL (not TOML text)");
+  }
+  if (const auto bom = text.find("\xEF\xBB\xBF", 1); bom != std::string::npos) {
+    throw std::runtime_error(source_name + ": byte " + std::to_string(bom + 1) +
+                             " starts a byte-order mark inside the text (not TOML)");
+  }
   toml::table root;
   try {
     root = toml::parse(text, source_name);
@@ -254,12 +265,9 @@ Parameters<double> parse_parameters(const std::string& text, const std::string& 
 }
 
 Parameters<double> load_parameters(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw std::runtime_error(path + ": cannot open parameter file");
-  std::ostringstream text;
-  text << in.rdbuf();
-  if (in.bad()) throw std::runtime_error(path + ": cannot read parameter file");
-  return parse_parameters(text.str(), path);
+  hal::TextFileResult file = hal::read_text_file(path, "parameter file");
+  if (!file) throw std::runtime_error(file.error);
+  return parse_parameters(file.text, path);
 }
 
 namespace {

@@ -1,11 +1,13 @@
 # hal/linux: the Linux backends: CLOCK_MONOTONIC clock and ticker, SocketCAN, the UDP multicast
-# software bus (python-can wire format via msgpack-cxx), and the bus-string factory open_bus().
+# software bus (python-can wire format via msgpack-cxx), the bus-string factory open_bus(), and
+# the bounded reader of input files named on command lines.
 add_library(hip_hal_linux
   fd_wait.cpp
   monotonic_clock.cpp
   open_bus.cpp
   python_can_codec.cpp
   socketcan_bus.cpp
+  text_file.cpp
   udp_bus.cpp
 )
 hip_target(hip_hal_linux)

@@ -7,6 +7,7 @@
 
 #include <fmt/core.h>
 
+#include "firmware/port/linux/cli_checks.hpp"
 #include "firmware/canopen/bus_load.hpp"
 #include "host_tools/hipctl/cli_error.hpp"
 #include "host_tools/hipctl/commands.hpp"
@@ -76,7 +77,8 @@ void add_busload_command(CLI::App& app) {
   auto opts = std::make_shared<BusloadOptions>();
   auto* cmd = app.add_subcommand("busload", "cyclic CAN bus load of the configured PDO set");
   cmd->add_option("--bitrate", opts->bitrate, "CAN bit rate in bit/s (default 1000000)");
-  cmd->add_option("--period-us", opts->period_us, "SYNC period in microseconds (default 1000)");
+  cmd->add_option("--period-us", opts->period_us, "SYNC period in microseconds (default 1000)")
+      ->check(port::finite_in(100, 100000));
   cmd->add_option("--drives", opts->drives, "number of drives, 1..8 (default 3)");
   cmd->add_flag("--json", opts->json, "machine-readable output");
   cmd->callback([opts] { run_busload(*opts); });

@@ -10,6 +10,7 @@
 
 #include <fmt/core.h>
 
+#include "firmware/port/linux/cli_checks.hpp"
 #include "hal/can_text.hpp"
 #include "hal/linux/monotonic_clock.hpp"
 #include "host_tools/hipctl/bus_arg.hpp"
@@ -116,7 +117,7 @@ void add_can_commands(CLI::App& app) {
   auto timeout = std::make_shared<double>(0.0);
   dump->add_option("BUS", *bus_dump, "bus string: socketcan:IF, udp:GROUP:PORT or virtual:NAME")->required();
   dump->add_option("--count", *count, "stop after N frames (fails if --timeout passes first)");
-  dump->add_option("--timeout", *timeout, "stop after S seconds");
+  dump->add_option("--timeout", *timeout, "stop after S seconds")->check(port::finite_in(0, 1e7));
   dump->callback([bus_dump, count, timeout] { run_dump(*bus_dump, *count, *timeout); });
 }
 

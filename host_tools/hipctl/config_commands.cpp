@@ -21,8 +21,10 @@
 
 #include <fmt/core.h>
 
+#include "firmware/port/linux/cli_checks.hpp"
 #include "firmware/canopen/cia301.hpp"
 #include "hal/linux/monotonic_clock.hpp"
+#include "hal/linux/text_file.hpp"
 #include "host_tools/hipctl/bus_arg.hpp"
 #include "host_tools/hipctl/cli_error.hpp"
 #include "host_tools/hipctl/commands.hpp"
@@ -53,8 +55,9 @@ bool hex_style(canopen::ObjectAddress a) {
 }
 
 std::vector<ConfigLine> parse_config(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw BadInput(fmt::format("{}: cannot open", path));
+  const hal::TextFileResult file = hal::read_text_file(path, "drive configuration file");
+  if (!file) throw BadInput(file.error);
+  std::istringstream in(file.text);
   std::vector<ConfigLine> out;
   std::string text;
   int n = 0;
@@ -209,7 +212,7 @@ void add_config_commands(CLI::App& app) {
   auto* dump = cfg->add_subcommand("dump", "print the drive's parameters as `INDEX:SUB TYPE VALUE` lines");
   dump->add_option("--bus", a->bus, kBusHelp)->capture_default_str();
   dump->add_option("NODE", a->node, "drive node id 1..127")->required();
-  dump->add_option("--timeout", a->timeout, "seconds to wait for each SDO answer")->capture_default_str();
+  dump->add_option("--timeout", a->timeout, "seconds to wait for each SDO answer")->capture_default_str()->check(port::timeout_seconds());
   dump->footer(kExitCodes);
   dump->callback([a] { run_dump(a->bus, a->node, a->timeout); });
 
@@ -218,7 +221,7 @@ void add_config_commands(CLI::App& app) {
   restore->add_option("--bus", b->bus, kBusHelp)->capture_default_str();
   restore->add_option("NODE", b->node, "drive node id 1..127")->required();
   restore->add_option("FILE", b->file, "a file written by `config dump`")->required();
-  restore->add_option("--timeout", b->timeout, "seconds to wait for each SDO answer")->capture_default_str();
+  restore->add_option("--timeout", b->timeout, "seconds to wait for each SDO answer")->capture_default_str()->check(port::timeout_seconds());
   restore->footer(kExitCodes);
   restore->callback([b] { run_restore(b->bus, b->node, b->file, b->timeout); });
 }

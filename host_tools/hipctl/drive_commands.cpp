@@ -7,6 +7,7 @@
 
 #include <fmt/core.h>
 
+#include "firmware/port/linux/cli_checks.hpp"
 #include "host_tools/hipctl/bus_arg.hpp"
 #include "host_tools/hipctl/cli_error.hpp"
 #include "host_tools/hipctl/commands.hpp"
@@ -32,7 +33,7 @@ void add_one(CLI::App& app, const char* name, const char* help, app::host::Comma
   auto a = std::make_shared<Args>();
   auto* cmd = app.add_subcommand(name, help);
   cmd->add_option("--bus", a->bus, kBusHelp)->capture_default_str();
-  cmd->add_option("--timeout", a->timeout, "seconds to wait for the controller's reply")->capture_default_str();
+  cmd->add_option("--timeout", a->timeout, "seconds to wait for the controller's reply")->capture_default_str()->check(port::timeout_seconds());
   cmd->footer("Exit codes: 0 accepted, 1 refused (reason printed) or no answer from the controller, 2 bad input.");
   cmd->callback([a, c] { run_command(a->bus, c, a->timeout); });
 }

@@ -11,6 +11,7 @@
 
 #include <fmt/core.h>
 
+#include "firmware/port/linux/cli_checks.hpp"
 #include "hal/can_text.hpp"
 #include "hal/linux/monotonic_clock.hpp"
 #include "host_tools/hipctl/bus_arg.hpp"
@@ -68,7 +69,8 @@ void add_dump_command(CLI::App& app) {
   auto* cmd = app.add_subcommand("dump", "bus monitor: every frame as a candump line and its meaning");
   cmd->add_option("--bus", a->bus, kBusHelp)->capture_default_str();
   cmd->add_option("--count", a->count, "stop after N frames (exit 1 if --timeout passes first)");
-  cmd->add_option("--timeout", a->timeout, "stop after S seconds (0 = until Ctrl-C)");
+  cmd->add_option("--timeout", a->timeout, "stop after S seconds (0 = until Ctrl-C)")
+      ->check(port::finite_in(0, 1e7, "0 = until Ctrl-C"));
   cmd->footer("Exit codes: 0 ok, 1 bus error or fewer than --count frames in time, 2 bad input.");
   cmd->callback([a] { run_dump(a->bus, a->count, a->timeout); });
 }

@@ -15,6 +15,7 @@
 
 #include <fmt/core.h>
 
+#include "firmware/port/linux/cli_checks.hpp"
 #include "firmware/app/host_protocol.hpp"
 #include "host_tools/hipctl/bus_arg.hpp"
 #include "host_tools/hipctl/cli_error.hpp"
@@ -101,9 +102,10 @@ void add_jog_command(CLI::App& app) {
   cmd->add_option("--bus", a->bus, kBusHelp)->capture_default_str();
   cmd->add_option("--motor", a->motor, "motor 1, 2 or 3 (theta rate)");
   cmd->add_option("--axis", a->axis, "platform axis alpha, beta or gamma (q rate)");
-  cmd->add_option("--velocity", a->velocity, "rad/s (with --motor/--axis; the interactive UI's start speed)");
-  cmd->add_option("--for", a->for_s, "seconds")->capture_default_str();
-  cmd->add_option("--timeout", a->timeout, "seconds to wait for the controller's reply")->capture_default_str();
+  cmd->add_option("--velocity", a->velocity, "rad/s (with --motor/--axis; the interactive UI's start speed)")
+      ->check(port::finite_in(-100, 100));
+  cmd->add_option("--for", a->for_s, "seconds")->capture_default_str()->check(port::finite_in(0, 1e7));
+  cmd->add_option("--timeout", a->timeout, "seconds to wait for the controller's reply")->capture_default_str()->check(port::timeout_seconds());
   cmd->footer("Without --motor/--axis on a terminal: the interactive UI. Keys: q/a w/s e/d = motor 1/2/3 "
               "(or axis alpha/beta/gamma) +/-, m = per motor <-> per axis, + - = speed step, space = stop, "
               "E/D/R = enable/disable/reset, x or Ctrl-C = quit. A key counts as held while it repeats; "

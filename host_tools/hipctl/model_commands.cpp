@@ -16,6 +16,8 @@
 #include <fmt/core.h>
 #include <fmt/ostream.h>
 
+#include "firmware/port/linux/cli_checks.hpp"
+#include "hal/linux/text_file.hpp"
 #include "firmware/control/trajectory_paper.hpp"
 #include "firmware/model/default_parameters.hpp"
 #include "firmware/model/dynamics.hpp"
@@ -185,8 +187,13 @@ void add_model_commands(CLI::App& app) {
   torque->add_option("--csv", csv, "write t, q, theta, dtheta, ddtheta, tau (SI) to FILE")->required();
   torque->add_option("--png", png, "also plot motor speeds and torques to FILE");
   torque->add_option("--params", params, "parameter file (TOML); default: the paper's mechanism");
-  torque->add_option("--dt", dt, "time step in s (default 0.001)")->check(CLI::Range(1e-5, 0.1));
+  torque->add_option("--dt", dt, "time step in s (default 0.001)")->check(port::finite_in(1e-5, 0.1));
   torque->callback([] {
+    // Output paths are checked before anything is computed, so a bad one costs nothing.
+    if (const std::string e = hal::check_output_path(csv, "CSV file"); !e.empty()) throw BadInput("--csv: " + e);
+    if (!png.empty()) {
+      if (const std::string e = hal::check_output_path(png, "PNG file"); !e.empty()) throw BadInput("--png: " + e);
+    }
     const auto p = load_parameters_or_default(params);
     const TrajectoryTable table = paper_inverse_dynamics(p, dt);
     write_trajectory_csv(table, csv);

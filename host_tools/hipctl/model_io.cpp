@@ -65,11 +65,16 @@ void write_trajectory_csv(const TrajectoryTable& table, const std::string& path)
       put(r.tau_motor);
       out << '\n';
     }
-    if (!out) throw Failure(fmt::format("writing {} failed", path));
+    if (!out) {
+      std::remove(tmp.c_str());
+      throw Failure(fmt::format("writing {} failed", path));
+    }
   }
   // Written whole or not at all: a half-written CSV never replaces a good one.
   if (std::rename(tmp.c_str(), path.c_str()) != 0) {
-    throw Failure(fmt::format("cannot move {} into place: {}", path, std::strerror(errno)));
+    const int err = errno;
+    std::remove(tmp.c_str());
+    throw Failure(fmt::format("cannot move {} into place: {}", path, std::strerror(err)));
   }
 }
 

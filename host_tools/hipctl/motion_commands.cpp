@@ -20,9 +20,13 @@
 
 #include <fmt/core.h>
 
+#include "firmware/port/linux/cli_checks.hpp"
 #include "firmware/app/host_protocol.hpp"
+#include "firmware/control/default_config.hpp"
 #include "firmware/control/mode_machine.hpp"
+#include "firmware/control/trajectory_quintic.hpp"
 #include "firmware/control/trajectory_table.hpp"
+#include "firmware/model/default_parameters.hpp"
 #include "firmware/model/workspace.hpp"
 #include "host_tools/hipctl/bus_arg.hpp"
 #include "host_tools/hipctl/cli_error.hpp"
@@ -141,6 +145,25 @@ void check_for_upload(const std::string& path, const QTrajectoryFile& file) {
       }
     }
   }
+  // The table is played as it is (firmware/control/trajectory_table.hpp's natural spline) and the
+  // controller's smooth stop follows it: a table that ends moving passes its last row by about
+  // half the end rate times the stop's duration. It is played, and the user is told by how much.
+  const control::TrajectorySample<double> end = file.sample(file.t_end());
+  const double end_rate = end.qdot.cwiseAbs().maxCoeff();
+  if (end_rate > 1e-3) {
+    int axis = 0;
+    end.qdot.cwiseAbs().maxCoeff(&axis);
+    control::QuinticSegment<double> stop;
+    const control::MotionLimits<double> lim =
+        control::default_controller_config(model::default_parameters<double>()).motion;
+    const bool planned = control::plan_stop(end, lim, stop).status == control::PlanStatus::kOk;
+    fmt::print(stderr,
+               "hipctl: warning: {}:{}: the table ends moving ({} at {:.3f} rad/s); the controller's stop after it "
+               "passes the last row by {}; end the table at rest (repeat its last row) to end on it\n",
+               path, rows.back().line, names[axis], end.qdot[axis],
+               planned ? fmt::format("{:.4f} rad", (stop.sample(stop.duration()).q - end.q).cwiseAbs().maxCoeff())
+                       : std::string("more than the motion limits allow to plan"));
+  }
   const double span = rows.back().t - rows.front().t;
   const host::Signal& ts = *host::find_signal(*host::find_message(host::id::kTableTime), "t");
   if (span > ts.max) throw BadInput(fmt::format("{}: {:.1f} s long, the host protocol carries up to {:g} s", path, span, ts.max));
@@ -220,7 +243,7 @@ void add_motion_commands(CLI::App& app) {
   move->add_flag("--deg", a->deg, "--to is in degrees");
   move->add_option("--time", a->time, "duration in s (0.1 s steps, up to 25.5 s); 0 = the shortest the limits allow")
       ->capture_default_str();
-  move->add_option("--timeout", a->timeout, "seconds to wait for the controller's reply")->capture_default_str();
+  move->add_option("--timeout", a->timeout, "seconds to wait for the controller's reply")->capture_default_str()->check(port::timeout_seconds());
   move->footer("Exit codes: 0 done, 1 refused / no answer / motion ended in fault, 2 bad input "
                "(a pose out of range or refused as outside the workspace or near a singularity, "
                "a --time the velocity and acceleration limits do not allow).");
@@ -235,7 +258,7 @@ void add_motion_commands(CLI::App& app) {
   auto* run = app.add_subcommand("run", "play a trajectory: `paper` (eq. 36) or FILE.csv (uploaded into the controller's table)");
   run->add_option("--bus", b->bus, kBusHelp)->capture_default_str();
   run->add_option("TRAJECTORY", b->what, "paper, or a CSV file t,alpha,beta,gamma")->required();
-  run->add_option("--timeout", b->timeout, "seconds to wait for the controller's reply")->capture_default_str();
+  run->add_option("--timeout", b->timeout, "seconds to wait for the controller's reply")->capture_default_str()->check(port::timeout_seconds());
   run->footer("FILE.csv: rows t,alpha,beta,gamma (s, rad; commas or spaces; '#' comments; an optional header), "
               "at most 1024 rows, times increasing, every pose inside the workspace.\n"
               "Exit codes: 0 done, 1 refused / no answer / motion ended in fault, 2 bad input (a malformed or "

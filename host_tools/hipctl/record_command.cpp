@@ -16,6 +16,7 @@
 #include <fmt/core.h>
 #include <fmt/format.h>
 
+#include "firmware/port/linux/cli_checks.hpp"
 #include "hal/can_text.hpp"
 #include "hal/linux/monotonic_clock.hpp"
 #include "host_tools/hipctl/bus_arg.hpp"
@@ -105,7 +106,8 @@ void add_record_command(CLI::App& app) {
   auto* cmd = app.add_subcommand("record", "record the bus (candump log) and the telemetry (CSV) into DIR");
   cmd->add_option("--bus", a->bus, kBusHelp)->capture_default_str();
   cmd->add_option("--out", a->out, "directory for bus.log and telemetry.csv")->required();
-  cmd->add_option("--for", a->for_s, "seconds to record (0 = until Ctrl-C)");
+  cmd->add_option("--for", a->for_s, "seconds to record (0 = until Ctrl-C)")
+      ->check(port::finite_in(0, 1e7, "0 = until Ctrl-C"));
   cmd->footer("Exit codes: 0 ok, 1 bus or write error, 2 bad input.");
   cmd->callback([a] { run_record(a->bus, a->out, a->for_s); });
 }

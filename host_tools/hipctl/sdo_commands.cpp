@@ -9,6 +9,7 @@
 
 #include <fmt/core.h>
 
+#include "firmware/port/linux/cli_checks.hpp"
 #include "host_tools/hipctl/bus_arg.hpp"
 #include "host_tools/hipctl/cli_error.hpp"
 #include "host_tools/hipctl/commands.hpp"
@@ -86,7 +87,7 @@ void add_common(CLI::App* cmd, SdoArgs& a) {
   cmd->add_option("--bus", a.bus, kBusHelp)->capture_default_str();
   cmd->add_option("NODE", a.node, "drive node id 1..127")->required();
   cmd->add_option("OBJECT", a.object, "INDEX[:SUB] in hex, e.g. 6060 or 1A00:01")->required();
-  cmd->add_option("--timeout", a.timeout, "seconds to wait for each SDO answer")->capture_default_str();
+  cmd->add_option("--timeout", a.timeout, "seconds to wait for each SDO answer")->capture_default_str()->check(port::timeout_seconds());
   cmd->footer(kExitCodes);
 }
 

@@ -6,6 +6,7 @@
 
 #include <fmt/core.h>
 
+#include "firmware/port/linux/cli_checks.hpp"
 #include "firmware/control/trajectory_paper.hpp"
 #include "host_tools/hipctl/cli_error.hpp"
 #include "host_tools/hipctl/commands.hpp"
@@ -49,6 +50,8 @@ void print_case(const SizingCase& c, double nominal) {
 
 }  // namespace
 
+constexpr double kMaxPayloadReach = 2.0;  // m
+
 void add_size_command(CLI::App& app) {
   static std::string trajectory = "paper", params, payload_com;
   static double payload_mass = -1, dt = 0.001;
@@ -57,9 +60,9 @@ void add_size_command(CLI::App& app) {
   cmd->add_option("--trajectory", trajectory, "paper (eq. 36) or a CSV file t,alpha,beta,gamma");
   cmd->add_option("--params", params, "parameter file (TOML), e.g. config/leg_payload.toml");
   cmd->add_option("--payload-mass", payload_mass, "payload mass in kg (a point mass at --payload-com)")
-      ->check(CLI::Range(0.0, 100.0));
+      ->check(port::finite_in(0.0, 100.0));
   cmd->add_option("--payload-com", payload_com, "payload centre of mass X,Y,Z in m, platform frame");
-  cmd->add_option("--dt", dt, "sampling step in s")->check(CLI::Range(1e-4, 0.05));
+  cmd->add_option("--dt", dt, "sampling step in s")->check(port::finite_in(1e-4, 0.05));
   cmd->add_flag("--json", json, "machine-readable output");
   cmd->callback([] {
     model::Parameters<double> p = load_parameters_or_default(params);
@@ -71,6 +74,11 @@ void add_size_command(CLI::App& app) {
     if (!payload_com.empty()) {
       const auto c = parse_triple("size: --payload-com", {payload_com});
       p.payload.com = model::Vec3<double>(c[0], c[1], c[2]);
+      // A payload's centre of mass on a hip joint lies within a leg's length of O.
+      if (p.payload.com.cwiseAbs().maxCoeff() > kMaxPayloadReach) {
+        throw BadInput(fmt::format("size: --payload-com: {} is more than the {:g} m a leg reaches from the centre O",
+                                   payload_com, kMaxPayloadReach));
+      }
     }
     const auto traj = sample_trajectory(trajectory, dt);
     const auto cases = size_all(p, traj);

@@ -11,6 +11,7 @@
 
 #include <fmt/core.h>
 
+#include "firmware/port/linux/cli_checks.hpp"
 #include "host_tools/hipctl/bus_arg.hpp"
 #include "host_tools/hipctl/cli_error.hpp"
 #include "host_tools/hipctl/commands.hpp"
@@ -77,7 +78,7 @@ void add_status_command(CLI::App& app) {
   auto* cmd = app.add_subcommand("status", "controller mode, faults, pose, motor angles, torques, bus load, timing");
   cmd->add_option("--bus", a->bus, kBusHelp)->capture_default_str();
   cmd->add_flag("--watch", a->watch, "refresh until Ctrl-C");
-  cmd->add_option("--timeout", a->timeout, "seconds to wait for the status frames")->capture_default_str();
+  cmd->add_option("--timeout", a->timeout, "seconds to wait for the status frames")->capture_default_str()->check(port::timeout_seconds());
   cmd->footer("Exit codes: 0 ok, 1 no answer from the controller, 2 bad input (bus string).");
   cmd->callback([a] { run_status(a->bus, a->watch, a->timeout); });
 }

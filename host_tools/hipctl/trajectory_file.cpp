@@ -8,6 +8,7 @@
 
 #include <fmt/core.h>
 
+#include "hal/linux/text_file.hpp"
 #include "host_tools/hipctl/cli_error.hpp"
 
 namespace hip::tools {
@@ -20,8 +21,9 @@ bool is_separator(char c) { return c == ' ' || c == '\t' || c == ',' || c == '\r
 }  // namespace
 
 QTrajectoryFile read_trajectory_file(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw BadInput(fmt::format("{}: cannot open trajectory file", path));
+  const hal::TextFileResult file = hal::read_text_file(path, "trajectory file");
+  if (!file) throw BadInput(file.error);
+  std::istringstream in(file.text);
   auto table = std::make_unique<QTrajectoryFile::Table>();
   table->begin();
   std::string line;
@@ -69,6 +71,11 @@ QTrajectoryFile read_trajectory_file(const std::string& path) {
     if (field != 4) {
       throw BadInput(fmt::format("{}:{}:{}: {} fields, expected 4 (t, alpha, beta, gamma)", path,
                                  line_no, line.size() + 1, field));
+    }
+    if (rows > 0 && v[0] - raw.front().t > kMaxFileTime) {
+      throw BadInput(fmt::format("{}:{}:{}: time {:g} s is {:g} s after the first row; a table spans at most {} s "
+                                 "(what a table row carries to the controller)",
+                                 path, line_no, col[0], v[0], v[0] - raw.front().t, kMaxFileTime));
     }
     if (!(v[0] > last_t)) {
       throw BadInput(fmt::format("{}:{}:1: time {:g} s does not increase (previous row {:g} s)",

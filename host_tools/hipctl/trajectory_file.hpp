@@ -15,6 +15,9 @@
 namespace hip::tools {
 
 inline constexpr std::size_t kMaxFileRows = 100000;
+// The longest table: the last time a HostTableTime row can carry (host_protocol.hpp's `t`: 32 bits
+// of 1 us), and a bound that keeps sampling a file finite.
+inline constexpr double kMaxFileTime = 4294.967295;
 
 class QTrajectoryFile {
  public:

@@ -10,6 +10,7 @@
 
 #include <fmt/core.h>
 
+#include "firmware/port/linux/cli_checks.hpp"
 #include "firmware/model/workspace.hpp"
 #include "firmware/model/workspace_map.hpp"
 #include "host_tools/hipctl/cli_error.hpp"
@@ -105,7 +106,7 @@ void add_workspace_command(CLI::App& app) {
   cmd->add_option("--grid", grid, "grid points per axis for the box fraction (default 41)")
       ->check(CLI::Range(3, 201));
   cmd->add_option("--threshold", threshold, "singularity margin threshold (default 0.1)")
-      ->check(CLI::Range(1e-6, 0.99));
+      ->check(port::finite_in(1e-6, 0.99));
   cmd->callback([] { workspace_report(png, json, grid, threshold); });
 }
 

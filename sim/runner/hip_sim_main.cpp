@@ -18,6 +18,7 @@
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
 
+#include "firmware/port/linux/cli_checks.hpp"
 #include "firmware/model/default_parameters.hpp"
 #include "firmware/model/params_toml.hpp"
 #include "sim/runner/paper_run.hpp"
@@ -110,6 +111,13 @@ int run_lockstep(const hip::model::Parameters<double>& model, double mass_error,
                 static_cast<unsigned long long>(p.faults));
     if (!out.empty()) std::printf("  logs%s in %s\n", plots ? " and plots" : "", out.c_str());
   }
+  // A closed loop that faulted did not run the trajectory: its figures are not a result.
+  if (r.faults > 0) {
+    std::fflush(stdout);
+    std::fprintf(stderr, "hip-sim: error: the closed loop faulted %llu times (first: %s); the figures above are not a run\n",
+                 static_cast<unsigned long long>(r.faults), r.first_fault.c_str());
+    return 1;
+  }
   return 0;
 }
 
@@ -127,18 +135,18 @@ int main(int argc, char** argv) {
   app.add_flag("--json", json, "lockstep: print one JSON object");
   app.add_option("--params", params_file, "parameter file (TOML, config/default.toml)");
   app.add_option("--mass-error", mass_error, "lockstep: relative error of the plant's masses vs the model")
-      ->check(CLI::Range(-0.9, 5.0));
+      ->check(hip::port::finite_in(-0.9, 5.0));
   app.add_option("--bandwidth", bandwidth, "lockstep: PID bandwidth in Hz (default: the control core's)")
-      ->check(CLI::PositiveNumber);
+      ->check(hip::port::finite_in(0.1, 200.0));
   app.add_option("--derivative-cutoff", cutoff_ratio, "lockstep: derivative filter cutoff / bandwidth (default: the control core's)")
-      ->check(CLI::PositiveNumber);
+      ->check(hip::port::finite_in(0.1, 100.0));
   app.add_option("--seed", seed, "lockstep: seed (power-up times, encoder offsets)");
   app.add_option("--out", out, "directory for the telemetry CSV, the candump log and plots");
   app.add_flag("--plots", plots, "render PNG plots into --out");
   app.add_option("--bus", bus, "real time: bus (udp[:GROUP:PORT], socketcan:IF, virtual:NAME)");
   app.add_option("--nodes", nodes, "real time: emulated drives")->delimiter(',');
   app.add_option("--duration", duration, "real time: seconds to run (default: until SIGINT)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(hip::port::finite_in(0, 1e7, "0 = until SIGINT"));
   app.add_option("--pose-log", pose_log, "real time: CSV of the true pose (t_mono_ns,q1,q2,q3) at every SYNC");
   try {
     app.parse(argc, argv);

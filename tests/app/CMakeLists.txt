@@ -55,7 +55,7 @@ if(TARGET hip-firmware AND TARGET hip-sim AND NOT HIP_SANITIZE)
   get_target_property(_vcan_toml_dir hip_model_toml SOURCE_DIR)
   add_library(hip_model_toml_static STATIC ${_vcan_toml_dir}/params_toml.cpp)
   hip_target(hip_model_toml_static)
-  target_link_libraries(hip_model_toml_static PUBLIC hip_model)
+  target_link_libraries(hip_model_toml_static PUBLIC hip_model PRIVATE hip_hal_linux)
   target_compile_definitions(hip_model_toml_static PRIVATE TOML_HEADER_ONLY=1)
 
   get_target_property(_vcan_fw_dir hip-firmware SOURCE_DIR)

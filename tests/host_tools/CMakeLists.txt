@@ -50,3 +50,12 @@ if(TARGET hipctl AND TARGET hip-sim AND TARGET hip-firmware)
                    $<TARGET_FILE:hipctl> $<TARGET_FILE:hip-firmware> $<TARGET_FILE:hip-sim>)
   set_tests_properties(host_tools.hipctl_jog_tui PROPERTIES TIMEOUT 120 SKIP_RETURN_CODE 77 RUN_SERIAL TRUE)
 endif()
+
+# Bad input to hipctl, hip-sim and hip-firmware, table-driven: exit 2, one line, no hang (20 s
+# per call), nothing left behind.
+if(TARGET hipctl AND TARGET hip-sim AND TARGET hip-firmware)
+  add_test(NAME host_tools.bad_input
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_bad_input.sh $<TARGET_FILE:hipctl> $<TARGET_FILE:hip-sim>
+                   $<TARGET_FILE:hip-firmware>)
+  set_tests_properties(host_tools.bad_input PROPERTIES TIMEOUT 300)
+endif()

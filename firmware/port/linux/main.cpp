@@ -35,6 +35,7 @@
 #include <string>
 #include <thread>
 
+#include "firmware/port/linux/cli_checks.hpp"
 #include "firmware/app/controller_node.hpp"
 #include "firmware/app/host_protocol.hpp"
 #include "firmware/canopen/bus_load.hpp"
@@ -287,7 +288,8 @@ int main(int argc, char** argv) {
   Options o;
   app.add_option("--bus", o.bus, "bus string: socketcan:IF, udp[:GROUP:PORT] or virtual:NAME")->required();
   app.add_option("--config", o.config, "model parameters (TOML, config/default.toml layout)");
-  app.add_option("--duration", o.duration, "seconds to run, then shut down cleanly (0: until SIGINT)");
+  app.add_option("--duration", o.duration, "seconds to run, then shut down cleanly (0: until SIGINT)")
+      ->check(port::finite_in(0, 1e7, "0 = until SIGINT"));
   app.add_option("--trajectory", o.trajectory, "scripted motion once enabled: paper (eq. 36) or none");
   app.add_flag("--auto-enable", o.auto_enable, "enable the drives as soon as they are configured");
   app.add_option("--collect-offset-us", o.collect_offset_us,

@@ -1,0 +1,68 @@
+#!/usr/bin/env bash
+# tests/host_tools/test_bad_input.sh HIPCTL HIP_SIM HIP_FIRMWARE: bad input to the command-line
+# tools, table-driven. Each row is one call that must end at once with exit 2 and one line on
+# stderr naming the problem; a call that hangs (a device read as a file, a NaN time that never
+# passes) is killed after 20 s and fails the test. No call reaches a bus: every value is refused
+# before anything is opened.
+set -u
+hipctl="$1"; sim="$2"; fw="$3"
+tmp="$(mktemp -d)"; trap 'rm -rf "$tmp"' EXIT
+printf '0 0 0 0\n1e300 0.1 0 0\n' > "$tmp/time_1e300.csv"
+printf '[geo\000metry]\ndensity = 2700\n' > "$tmp/nul_in_header.toml"
+printf '[geo\357\273\277metry]\ndensity = 2700\n' > "$tmp/bom_in_header.toml"
+mkdir "$tmp/a_directory"
+failures=0; cases=0
+
+# expect EXIT STDERR-SUBSTRING -- COMMAND...
+expect() {
+  local want="$1" needle="$2"; shift 3
+  cases=$((cases + 1))
+  local err rc
+  err="$(cd "$tmp" && timeout 20 "$@" 2>&1 >/dev/null)"; rc=$?
+  if [ $rc -eq 124 ]; then
+    echo "FAIL (hang, killed after 20 s): $*"; failures=$((failures + 1)); return
+  fi
+  if [ $rc -ne "$want" ]; then
+    echo "FAIL (exit $rc, want $want): $* -> $err"; failures=$((failures + 1)); return
+  fi
+  if [ "$(printf '%s\n' "$err" | wc -l)" -ne 1 ] || ! printf '%s' "$err" | grep -qF -- "$needle"; then
+    echo "FAIL (stderr is not one line naming '$needle'): $* -> $err"; failures=$((failures + 1)); return
+  fi
+}
+
+# Files that are not files: a device never ends, a directory reads as empty (silent defaults).
+expect 2 "/dev/zero: is a character device, not a parameter file" -- "$hipctl" torque --params /dev/zero --csv t.csv
+expect 2 "/dev/zero: is a character device, not a parameter file" -- "$hipctl" size --params /dev/zero
+expect 2 "/dev/zero: is a character device, not a trajectory file" -- "$hipctl" size --trajectory /dev/zero
+expect 2 "/dev/zero: is a character device, not a trajectory file" -- "$hipctl" run /dev/zero
+expect 2 "/dev/zero: is a character device, not a drive configuration file" -- "$hipctl" config restore 1 /dev/zero
+expect 2 "/dev/zero: is a character device, not a parameter file" -- "$fw" --bus udp --config /dev/zero
+expect 2 "a_directory: is a directory, not a parameter file" -- "$hipctl" torque --params a_directory --csv t.csv
+expect 2 "a_directory: is a directory, not a parameter file" -- "$sim" --lockstep --params a_directory
+expect 2 "a_directory: is a directory, not a parameter file" -- "$fw" --bus udp --config a_directory
+expect 2 "a table spans at most 4294.967295 s" -- "$hipctl" size --trajectory time_1e300.csv
+# Bytes that toml++ asserts on inside a key.
+expect 2 "byte 5 is NUL" -- "$hipctl" torque --params nul_in_header.toml --csv t.csv
+expect 2 "starts a byte-order mark inside the text" -- "$hipctl" torque --params bom_in_header.toml --csv t.csv
+# Times and values that are not finite numbers, or out of range.
+expect 2 "--timeout: 'nan' is not a finite number" -- "$hipctl" can dump udp --timeout nan
+expect 2 "--for: 'nan' is not a finite number" -- "$hipctl" record --bus udp --out rec --for nan
+expect 2 "--duration: 'nan' is not a finite number" -- "$sim" --lockstep --duration nan
+expect 2 "--duration: 'inf' is not a finite number" -- "$fw" --bus udp --duration inf
+expect 2 "--payload-mass: 'nan' is not a finite number" -- "$hipctl" size --payload-mass nan
+expect 2 "--payload-com: 1e300,0,0 is more than" -- "$hipctl" size --payload-com 1e300,0,0
+expect 2 "--threshold: 'nan' is not a finite number" -- "$hipctl" workspace --threshold nan
+expect 2 "--bandwidth: 1e9 is outside" -- "$sim" --lockstep --bandwidth 1e9
+expect 2 "--dt: 'nan' is not a finite number" -- "$hipctl" torque --csv t.csv --dt nan
+expect 2 "--timeout: 'nan' is not a finite number" -- "$hipctl" sdo read 1 0x6041 --timeout nan
+expect 2 "--timeout: -1 is outside" -- "$hipctl" move --bus udp --to 1,0,0 --timeout -1
+expect 2 "--timeout: 'nan' is not a finite number" -- "$hipctl" status --bus udp --timeout nan
+expect 2 "--for: 'nan' is not a finite number" -- "$hipctl" jog --bus udp --axis alpha --velocity 0.1 --for nan
+# Output paths are checked before the work: nothing is computed, nothing is left behind.
+expect 2 "--csv: a_directory: is a directory, not a CSV file" -- "$hipctl" torque --csv a_directory
+expect 2 "folder '/nonexistent' does not exist" -- "$hipctl" torque --csv t.csv --png /nonexistent/x.png
+leftovers="$(find "$tmp" -name '*.tmp' -o -name 't.csv' -o -name rec | head -3)"
+[ -z "$leftovers" ] || { echo "FAIL: refused calls left files behind: $leftovers"; failures=$((failures + 1)); }
+
+echo "bad input: $cases cases, $failures failed"
+[ $failures -eq 0 ]
