@@ -2,9 +2,10 @@
 // the mechanism (3 proximal links, 3 distal links, platform, payload) as functions of the motor
 // state: the kinematic half of the dynamics in dynamics.hpp. Every body turns about O, so its
 // motion is its orientation R_b and omega_b = W_b(theta, q) thetadot,
-// omegadot_b = W_b thetaddot + alpha0_b(theta, q, thetadot).
+// omegadot_b = W_b thetaddot + alpha0_b(theta, q, thetadot). The frames are body_frames.hpp's;
+// below, N_i is the signed motor axis of kinematics.hpp (e_x, e_y, -e_z).
 //
-//   proximal i: frame [N_i, P_i, N_i x P_i], omega = thetadot_i N_i.
+//   proximal i: frame [e_i, P_i, e_i x P_i] (eq. 2's axis), omega = thetadot_i N_i.
 //   platform:   frame R(q). From A thetadot + M omega_p = 0 (jacobian.hpp: B = M E, so
 //               E J = -M^-1 A): omega_p = -M^-1 A thetadot, free of the Euler chart, and
 //               omegadot_p = -M^-1 (A thetaddot + h).
@@ -22,6 +23,7 @@
 
 #include <array>
 
+#include "firmware/model/body_frames.hpp"
 #include "firmware/model/jacobian.hpp"
 #include "firmware/model/kinematics.hpp"
 #include "firmware/model/parameters.hpp"
@@ -55,16 +57,6 @@ struct BodyMotions {
   std::array<BodyMotion<S>, kBodyCount> body{};
 };
 
-// The mass-property frame of a body spanned by two orthonormal axes u, v: [u, v, u x v].
-template <typename S>
-Mat3<S> frame_from_axes(const Vec3<S>& u, const Vec3<S>& v) {
-  Mat3<S> r;
-  r.col(0) = u;
-  r.col(1) = v;
-  r.col(2) = u.cross(v);
-  return r;
-}
-
 template <typename S>
 BodyMotions<S> body_motions_from(const ConstraintGradients<S>& g, const Vec3<S>& thetadot) {
   const Mat3<S> m_inv = g.m.inverse();
@@ -83,7 +75,7 @@ BodyMotions<S> body_motions_from(const ConstraintGradients<S>& g, const Vec3<S>&
   for (int i = 0; i < 3; ++i) {
     const Vec3<S> n = g.n.col(i), p = g.p.col(i), s = g.s.col(i);
     BodyMotion<S>& prox = out.body[kProximal1 + i];
-    prox.rotation = frame_from_axes(n, p);
+    prox.rotation = proximal_frame(i, p);
     prox.w = Mat3<S>::Zero();
     prox.w.col(i) = n;
     prox.omega = thetadot(i) * n;
@@ -91,7 +83,7 @@ BodyMotions<S> body_motions_from(const ConstraintGradients<S>& g, const Vec3<S>&
 
     BodyMotion<S>& dist = out.body[kDistal1 + i];
     const Vec3<S> pdot = thetadot(i) * n.cross(p);
-    dist.rotation = frame_from_axes(p, s);
+    dist.rotation = distal_frame(p, s);
     dist.w = p * (p.transpose() * w_platform);
     dist.w.col(i) += n;
     dist.omega = thetadot(i) * n + p * p.dot(omega_p);

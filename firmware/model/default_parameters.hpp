@@ -15,13 +15,15 @@
 // Each link is an L-shaped aluminium bar of cross-section B x T = 12 mm x 10 mm (B in the plane
 // of the link's two axes, T normal to it), density 2700 kg/m^3 (the paper's "actual material"
 // is not named; aluminium is what such prototypes are milled from):
-//   proximal i, frame [N_i, P_i, N_i x P_i]: an arm parallel to P_i at x = r_N from the motor
-//     hub to the corner (y from 0 to r_P + B/2, so it fills the corner), and an arm parallel to
-//     N_i at y = r_P from the corner to the P hinge (x from 0 to r_N - B/2). Centre lines meet
-//     at the corner; no volume counted twice. Mass rho B T (r_N + r_P) = 0.051840 kg, centre of
-//     mass (42.3, 72.3, 0) mm, inertia about it [[70.69, 15.05, 0], [15.05, 11.29, 0],
-//     [0, 0, 81.12]] x 1e-6 kg m^2 (each arm m (b^2 + c^2) / 12 about its own centre, moved to the
-//     link's centre of mass by the parallel-axis theorem).
+//   proximal i, frame [N_i, P_i, N_i x P_i] with eq. 2's N_i (body_frames.hpp; the centre of
+//     mass lies in the link's plane, so the sense of N_3 does not change its torques): an arm
+//     parallel to P_i at x = r_N from the motor hub to the corner (y from 0 to r_P + B/2, so it
+//     fills the corner), and an arm parallel to N_i at y = r_P from the corner to the P hinge
+//     (x from 0 to r_N - B/2). Centre lines meet at the corner; no volume counted twice. Mass
+//     rho B T (r_N + r_P) = 0.051840 kg, centre of mass (42.3, 72.3, 0) mm, inertia about it
+//     [[70.69, 15.05, 0], [15.05, 11.29, 0], [0, 0, 81.12]] x 1e-6 kg m^2 (each arm
+//     m (b^2 + c^2) / 12 about its own centre, moved to the link's centre of mass by the
+//     parallel-axis theorem).
 //   distal i, frame [P_i, S_i, P_i x S_i]: the same L spanning r_P (along P) and r_S (along S),
 //     mass rho B T (r_P + r_S) = 0.093960 kg, centre of mass (89.2, 124.2, 0) mm, inertia
 //     [[338.51, 109.05, 0], [109.05, 104.58, 0], [0, 0, 441.52]] x 1e-6 kg m^2.

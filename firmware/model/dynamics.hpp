@@ -3,9 +3,9 @@
 //
 // Every body b turns about the fixed point O, so Euler's equation about O holds for it:
 //   moment needed on b = I_O,b omegadot_b + omega_b x I_O,b omega_b - m_b (R_b c_b) x g,
-// with I_O,b = R_b (I_com + m (|c|^2 1 - c c^T)) R_b^T (c the body-frame centre of mass). The
-// closed loops are rigid, so with omega_b = W_b thetadot (body_motion.hpp) the principle of
-// virtual work gives the motor-axis torque dual to theta:
+// with I_O,b = R_b (I_com + m (|c|^2 1 - c c^T)) R_b^T (c the centre of mass in the body frame R_b
+// of body_frames.hpp). The closed loops are rigid, so with omega_b = W_b thetadot
+// (body_motion.hpp) the principle of virtual work gives the motor-axis torque dual to theta:
 //   tau = sum_b W_b^T (I_O,b omegadot_b + omega_b x I_O,b omega_b - m_b (R_b c_b) x g)
 //       = Mass(theta, q) thetaddot + bias(theta, q, thetadot).
 // No Lagrangian derivatives are formed: the tests check this against power balance and a

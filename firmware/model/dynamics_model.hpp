@@ -11,9 +11,14 @@
 // three matrix-vector products instead of two matrix-matrix products per body, and I_b, m c are
 // constants of the parameter set: DynamicsModel holds them, built once at start-up.
 // The projection tau = sum_b W_b^T moment_b uses the structure of W_b (body_motion.hpp):
-//   proximal i: W = N_i e_i^T, and N_i is the first axis of its frame, so tau_i gains the first
-//               component of the body-frame moment: Ixx thetaddot_i - ((m c) x g')_x (the
-//               gyroscopic term has no component along the spin axis);
+//   proximal i: W = N_i e_i^T (N_i the signed motor axis). The link's frame [e_i, P_i, e_i x P_i]
+//               (body_frames.hpp) has N_i = sigma_i e_i as its first axis (sigma = motor_turn_sign
+//               = +1, +1, -1), so in the spin frame [N_i, P_i, N_i x P_i] (the body frame for chains
+//               1, 2; turned by pi about P_3 for chain 3, which negates x and z) tau_i is the first
+//               component of the moment: Ixx thetaddot_i - ((m c') x g')_x, with
+//               c' = (sigma c_x, c_y, sigma c_z) the centre of mass in that frame and
+//               g' = (., P_i . g, (N_i x P_i) . g) (the gyroscopic term has no component along the
+//               spin axis, and Ixx, the inertia about the axis line, is the same in both frames);
 //   distal i:   W = P_i P_i^T W_p + N_i e_i^T: tau_i gains N_i . moment and P_i (P_i . moment) is
 //               passed on to the platform;
 //   platform and payload share the frame R(q) and are one body here; W_p = -M^-1 A, so
@@ -25,6 +30,7 @@
 #include <array>
 #include <cstddef>
 
+#include "firmware/model/body_frames.hpp"
 #include "firmware/model/body_motion.hpp"
 #include "firmware/model/jacobian.hpp"
 #include "firmware/model/kinematics.hpp"
@@ -37,7 +43,7 @@ namespace hip::model {
 template <typename S>
 struct DynamicsModel {
   std::array<S, 3> proximal_ixx{};         // kg m^2, (I about O)_xx: the inertia about N_i
-  std::array<Vec3<S>, 3> proximal_mc{};    // kg m, m c
+  std::array<Vec3<S>, 3> proximal_mc{};    // kg m, m c' in the spin frame [N_i, P_i, N_i x P_i]
   std::array<Mat3<S>, 3> distal_inertia{};  // kg m^2, about O
   std::array<Vec3<S>, 3> distal_mc{};
   Mat3<S> platform_inertia = Mat3<S>::Zero();  // platform + payload, about O, frame R(q)
@@ -73,7 +79,8 @@ DynamicsModel<S> make_dynamics_model(const Parameters<S>& p) {
   for (std::size_t i = 0; i < 3; ++i) {
     const RigidBody<S>& pr = p.proximal[i];
     d.proximal_ixx[i] = pr.inertia(0, 0) + pr.mass * (pr.com(1) * pr.com(1) + pr.com(2) * pr.com(2));
-    d.proximal_mc[i] = pr.mass * pr.com;
+    const S sigma = motor_turn_sign<S>(static_cast<int>(i));
+    d.proximal_mc[i] = pr.mass * Vec3<S>(sigma * pr.com(0), pr.com(1), sigma * pr.com(2));
     d.distal_inertia[i] = inertia_about_o(p.distal[i]);
     d.distal_mc[i] = p.distal[i].mass * p.distal[i].com;
   }
@@ -127,7 +134,7 @@ template <typename S>
 template <typename S>
 struct ChainState {
   Vec3<S> p, s;      // P_i, S_i, base frame
-  Vec3<S> np;        // N_i x P_i = dP_i/dtheta_i, the third axis of the proximal link's frame
+  Vec3<S> np;        // N_i x P_i = dP_i/dtheta_i, the third axis of the proximal link's spin frame
   Vec3<S> m;         // S_i x P_i, row i of M; the distal link's third axis is P_i x S_i = -m
   S a;               // A_ii = (N_i x P_i) . S_i
   S sn;              // S_i . N_i
@@ -158,7 +165,8 @@ Vec3<S> link_torques_on_loop(const DynamicsModel<S>& d, const ChainStates<S>& c,
     const ChainState<S>& ch = c[k];
     const Vec3<S>& p = ch.p;
     const Vec3<S>& np = ch.np;
-    // Proximal link, frame [N, P, N x P]: only the first component of its moment reaches tau_i.
+    // Proximal link in its spin frame [N, P, N x P]: only the first component of its moment
+    // reaches tau_i.
     const Vec3<S>& mc = d.proximal_mc[k];
     const S gy = dot3(p, d.gravity), gz = dot3(np, d.gravity);
     tau(i) = d.proximal_ixx[k] * ch.thetaddot - (mc(1) * gz - mc(2) * gy);

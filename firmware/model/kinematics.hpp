@@ -4,8 +4,10 @@
 //
 // Axes (all through the centre O, base frame, unit vectors; chain index i = 0, 1, 2 in code is
 // chain i + 1 of the paper):
-//   motor axes     N_1 = e_x, N_2 = e_y, N_3 = -e_z (signed: eq. 1 makes theta_3 a rotation about
-//                  -e_z; eq. 2 prints N_3 = e_z, which only holds for the unsigned axis line).
+//   motor axes     N_1 = e_x, N_2 = e_y, N_3 = -e_z, signed: eq. 2's axis lines (e_x, e_y, e_z)
+//                  with the sense eq. 1 turns theta_i in (theta_3 turns P_3 about -e_z). In the
+//                  kinematics, the Jacobians and the motion of the bodies N_i is this signed
+//                  axis; the body frames use eq. 2's unsigned one (body_frames.hpp).
 //   intermediate   P_1 = (0, -s1, c1), P_2 = (c2, 0, -s2), P_3 = (-s3, -c3, 0), eq. 1 as printed,
 //                  i.e. P_i = Rot(N_i, theta_i) p_i with p_1 = e_z, p_2 = e_x, p_3 = -e_y.
 //   platform       S_i = R(q) s_i, s_1 = e_y, s_2 = e_z, s_3 = -e_x (eq. 5).
@@ -32,6 +34,7 @@
 #include <Eigen/Geometry>
 #include <Eigen/LU>
 
+#include "firmware/model/body_frames.hpp"
 #include "firmware/model/parameters.hpp"
 #include "firmware/model/rotation.hpp"
 #include "firmware/model/trig.hpp"
@@ -58,14 +61,10 @@ constexpr S singular_threshold() {
   return S(1000) * std::numeric_limits<S>::epsilon();
 }
 
-// Signed motor axis N_i (i = 0, 1, 2): e_x, e_y, -e_z.
+// Signed motor axis N_i (i = 0, 1, 2): e_x, e_y, -e_z, the axis theta_i turns about.
 template <typename S>
 Vec3<S> motor_axis(int i) {
-  switch (i) {
-    case 0: return Vec3<S>::UnitX();
-    case 1: return Vec3<S>::UnitY();
-    default: return -Vec3<S>::UnitZ();
-  }
+  return motor_turn_sign<S>(i) * frame_axis<S>(i);
 }
 
 // The three motor axes as columns.

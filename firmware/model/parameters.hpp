@@ -17,9 +17,9 @@ using Vec3 = Eigen::Matrix<S, 3, 1>;
 template <typename S>
 using Mat3 = Eigen::Matrix<S, 3, 3>;
 
-// Mass properties of one rigid body, all expressed in the body's own frame:
-//   proximal link i: [N_i, P_i, N_i x P_i]; distal link i: [P_i, S_i, P_i x S_i];
-//   platform and payload: R(q). Every body rotates about the centre O.
+// Mass properties of one rigid body, all expressed in the body's own frame, whose origin is the
+// centre O the body rotates about; the frames are defined in body_frames.hpp (the proximal
+// links' with paper eq. 2's axis N_3 = +e_z).
 template <typename S>
 struct RigidBody {
   S mass = S(0);                          // kg

@@ -8,7 +8,10 @@
 //   [geometry]     l1 l2 l3 l4 width thickness density                       (m, kg/m^3)
 //   [proximal_1..3] [distal_1..3] [platform] [payload]
 //                  mass (kg), com = [x, y, z] (m, body frame),
-//                  inertia = [[xx, xy, xz], [yx, yy, yz], [zx, zy, zz]] (kg m^2, about the com)
+//                  inertia = [[xx, xy, xz], [yx, yy, yz], [zx, zy, zz]] (kg m^2, about the com,
+//                  body frame); the body frames are body_frames.hpp's: proximal i
+//                  [N_i, P_i, N_i x P_i] with paper eq. 2's N_i (e_x, e_y, +e_z), distal i
+//                  [P_i, S_i, P_i x S_i], platform and payload R(q), all with origin O
 //   [drive_1..3]   rotor_inertia gear_ratio gear_efficiency viscous coulomb  (motor side)
 //   [motor]        resistance inductance torque_constant nominal_current nominal_torque
 //                  stall_torque no_load_speed (rad/s) no_load_current nominal_voltage

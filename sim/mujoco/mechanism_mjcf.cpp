@@ -1,9 +1,11 @@
 // sim/mujoco/mechanism_mjcf.cpp: the MJCF generator (see mechanism_mjcf.hpp for the structure).
-// The home frames below are paper eq. 1, 2 (signed N_3 = -e_z) and 5 evaluated at theta = 0,
-// q = 0, written out rather than taken from firmware/model so that the MuJoCo model is an
-// independent statement of the geometry (tests/mujoco compares the two at random poses).
+// The home axes below are paper eq. 1 and 5 evaluated at theta = 0, q = 0, written out rather
+// than taken from firmware/model's kinematics so that the MuJoCo model is an independent statement
+// of the geometry (tests/mujoco compares the two at random poses); the body frames built on them
+// are firmware/model/body_frames.hpp's, the one definition the parameters are given in.
 #include "sim/mujoco/mechanism_mjcf.hpp"
 
+#include <array>
 #include <cmath>
 #include <stdexcept>
 #include <string>
@@ -12,27 +14,22 @@
 #include <Eigen/Geometry>
 #include <fmt/format.h>
 
+#include "firmware/model/body_frames.hpp"
+
 namespace hip::sim {
 namespace {
 
 using Vec3 = Eigen::Vector3d;
 using Mat3 = Eigen::Matrix3d;
 
-Mat3 columns(const Vec3& a, const Vec3& b) {
-  Mat3 m;
-  m.col(0) = a;
-  m.col(1) = b;
-  m.col(2) = a.cross(b);
-  return m;
-}
-
-// Home axes: N_i (signed motor axes), P_i(0) (eq. 1), S_i(0) = s_i (eq. 5).
-const std::array<Vec3, 3> kN{Vec3::UnitX(), Vec3::UnitY(), -Vec3::UnitZ()};
+// Home axes: the motor axes theta_i turns about (eq. 1: P_3 = (-sin theta_3, -cos theta_3, 0)
+// turns about -e_z), P_i(0) (eq. 1), S_i(0) = s_i (eq. 5).
+const std::array<Vec3, 3> kMotor{Vec3::UnitX(), Vec3::UnitY(), -Vec3::UnitZ()};
 const std::array<Vec3, 3> kP0{Vec3::UnitZ(), Vec3::UnitX(), -Vec3::UnitY()};
 const std::array<Vec3, 3> kS0{Vec3::UnitY(), Vec3::UnitZ(), -Vec3::UnitX()};
 
-Mat3 proximal_home(int i) { return columns(kN[i], kP0[i]); }
-Mat3 distal_home(int i) { return columns(kP0[i], kS0[i]); }
+Mat3 proximal_home(int i) { return model::proximal_frame<double>(i, kP0[i]); }
+Mat3 distal_home(int i) { return model::distal_frame<double>(kP0[i], kS0[i]); }
 
 std::string num(double v) { return fmt::format("{:.17g}", v); }
 std::string vec(const Vec3& v) { return fmt::format("{} {} {}", num(v(0)), num(v(1)), num(v(2))); }
@@ -115,10 +112,11 @@ std::string mechanism_mjcf(const model::Parameters<double>& p, const MjcfOptions
     const double armature =
         o.rotor_armature ? p.drive[i].rotor_inertia * p.drive[i].gear_ratio * p.drive[i].gear_ratio
                          : 0.0;
-    // proximal_i: frame [N_i, P_i, N_i x P_i]; the hinge is its x axis N_i.
+    // proximal_i: frame [N_i, P_i, N_i x P_i] with eq. 2's N_i; the hinge is the motor axis, its
+    // x axis for chains 1, 2 and its -x axis for chain 3.
     x += fmt::format("    <body name=\"{}\" {}>\n", proximal_body_name(i), xyaxes(prox));
-    x += fmt::format("      <joint name=\"{}\" type=\"hinge\" axis=\"1 0 0\" armature=\"{}\"/>\n",
-                     theta_joint_name(i), num(armature));
+    x += fmt::format("      <joint name=\"{}\" type=\"hinge\" axis=\"{}\" armature=\"{}\"/>\n",
+                     theta_joint_name(i), vec(prox.transpose() * kMotor[i]), num(armature));
     x += "      " + inertial(p.proximal[i], o.inertia) + "\n";
     x += "      " + capsule(r * ex, r * ey, o) + "\n";
     // distal_i: frame [P_i, S_i, P_i x S_i]; the hinge is its x axis P_i.

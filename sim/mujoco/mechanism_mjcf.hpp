@@ -9,9 +9,11 @@
 //   payload     welded to the platform (only when its mass is > 0);
 //   chains 2, 3 closed onto the platform by a <connect> equality at the point r S_i: with both
 //               bodies pinned at O, making that point common leaves exactly a hinge about S_i.
-// Body frames are the ones the parameters use (parameters.hpp): proximal_i = [N_i, P_i, N_i x P_i],
-// distal_i = [P_i, S_i, P_i x S_i], platform and payload = R(q); at qpos = 0 the mechanism is at
-// home (theta = 0, q = 0), so the joint angles theta_i are the model's theta_i exactly.
+// Body frames are the ones the parameters are given in (firmware/model/body_frames.hpp):
+// proximal_i = [N_i, P_i, N_i x P_i] with eq. 2's N_i (N_3 = +e_z, so hinge theta_3 is that body's
+// -x axis), distal_i = [P_i, S_i, P_i x S_i], platform and payload = R(q); at qpos = 0 the
+// mechanism is at home (theta = 0, q = 0), so the joint angles theta_i are the model's theta_i
+// exactly.
 // Each body gets its mass, centre of mass and full inertia tensor in that frame (fullinertia, or
 // quat + diaginertia diagonalized here: MjcfOptions::inertia).
 //

@@ -18,7 +18,7 @@ hip_target(hip_plant)
 # Simbody 3.7's headers fail as C++20 (SimTK index types: operator== ambiguous with the reversed
 # candidates C++20 adds), so the files that include them are compiled as C++17 (the last -std
 # wins with GCC and Clang); they see only C++17-clean headers of ours (chain_pose.hpp,
-# parameters.hpp, and the internal simtk_geometry.hpp, gear_force.hpp, mechanism_impl.hpp).
+# parameters.hpp, body_frames.hpp, and the internal simtk_geometry.hpp, gear_force.hpp, mechanism_impl.hpp).
 # Debian builds Simbody without NDEBUG, and StateImpl.h lays out its inline CacheEntryInfo
 # differently under NDEBUG: a Release -DNDEBUG copy of those inline members, emitted here and
 # interposed over the library's, corrupts the state (a crash in realizeTopology once such a file

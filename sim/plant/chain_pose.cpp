@@ -10,19 +10,11 @@
 #include <Eigen/Geometry>
 #include <Eigen/LU>
 
+#include "firmware/model/body_frames.hpp"
 #include "firmware/model/kinematics.hpp"
 #include "firmware/model/rotation.hpp"
 
 namespace hip::sim {
-namespace {
-
-Eigen::Matrix3d frame(const Eigen::Vector3d& x, const Eigen::Vector3d& y) {
-  Eigen::Matrix3d r;
-  r << x, y, x.cross(y);
-  return r;
-}
-
-}  // namespace
 
 MechanismAxes mechanism_axes() {
   const Eigen::Vector3d zero = Eigen::Vector3d::Zero();
@@ -47,8 +39,8 @@ ChainPose chain_pose(const Eigen::Vector3d& q, const Eigen::Vector3d& qdot) {
   c.platform = model::rotation(q);
   for (int i = 0; i < 3; ++i) {
     const auto k = static_cast<std::size_t>(i);
-    c.proximal[k] = frame(n.col(i), p.col(i));
-    c.distal[k] = frame(p.col(i), s.col(i));
+    c.proximal[k] = model::proximal_frame<double>(i, p.col(i));
+    c.distal[k] = model::distal_frame<double>(p.col(i), s.col(i));
     Eigen::Matrix3d axes;
     axes << n.col(i), p.col(i), s.col(i);
     const Eigen::FullPivLU<Eigen::Matrix3d> lu(axes);

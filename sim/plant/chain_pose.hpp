@@ -23,8 +23,8 @@ struct MechanismAxes {
 // Body orientations (columns = body frame axes in the base frame) and pin rates for one pose.
 struct ChainPose {
   Eigen::Vector3d theta;                    // proximal pin angles (closed-form inverse kinematics)
-  std::array<Eigen::Matrix3d, 3> proximal;  // [N_i, P_i, N_i x P_i]
-  std::array<Eigen::Matrix3d, 3> distal;    // [P_i, S_i, P_i x S_i]
+  std::array<Eigen::Matrix3d, 3> proximal;  // model::proximal_frame (firmware/model/body_frames.hpp)
+  std::array<Eigen::Matrix3d, 3> distal;    // model::distal_frame
   Eigen::Matrix3d platform;                 // R(q)
   // Per chain (thetadot_i, phidot_i, psidot_i): omega_platform = thetadot N + phidot P + psidot S.
   std::array<Eigen::Vector3d, 3> rates;

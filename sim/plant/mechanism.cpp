@@ -17,6 +17,7 @@
 #include <Eigen/LU>
 #include <Simbody.h>
 
+#include "firmware/model/body_frames.hpp"
 #include "sim/plant/chain_pose.hpp"
 #include "sim/plant/gear_force.hpp"
 #include "sim/plant/mechanism_impl.hpp"
@@ -48,14 +49,17 @@ Mechanism::Mechanism(const model::Parameters<double>& p, const MechanismOptions&
     const double rotor = d.gear_ratio * d.gear_ratio * d.rotor_inertia;
     const auto k = static_cast<std::size_t>(i);
 
-    const Matrix3d r_prox0 = frame(n, p0.col(i));
-    m.proximal_frames[k] = pin_frames(Matrix3d::Identity(), r_prox0, Vector3d::UnitX());
-    SimTK::Body::Rigid prox_body(mass_properties(p.proximal[k], rotor, Vector3d::UnitX()));
+    // The link's frame has eq. 2's axis first (body_frames.hpp); the pin turns it about the signed
+    // motor axis N_i, which in that frame is -e_x for chain 3.
+    const Matrix3d r_prox0 = model::proximal_frame<double>(i, p0.col(i));
+    const Vector3d spin_axis = r_prox0.transpose() * n;
+    m.proximal_frames[k] = pin_frames(Matrix3d::Identity(), r_prox0, spin_axis);
+    SimTK::Body::Rigid prox_body(mass_properties(p.proximal[k], rotor, spin_axis));
     m.proximal[k] = SimTK::MobilizedBody::Pin(ground, pin_transform(m.proximal_frames[k].r_pf),
                                               prox_body, pin_transform(m.proximal_frames[k].r_bm));
     proximal_handles[k] = m.proximal[k];
 
-    const Matrix3d r_dist0 = frame(p0.col(i), s0.col(i));
+    const Matrix3d r_dist0 = model::distal_frame<double>(p0.col(i), s0.col(i));
     m.distal_frames[k] = pin_frames(r_prox0, r_dist0, Vector3d::UnitX());
     SimTK::Body::Rigid dist_body(mass_properties(p.distal[k]));
     m.distal[k] = SimTK::MobilizedBody::Pin(m.proximal[k], pin_transform(m.distal_frames[k].r_pf),
@@ -63,7 +67,7 @@ Mechanism::Mechanism(const model::Parameters<double>& p, const MechanismOptions&
   }
 
   // Platform on chain 1, pin about S_1 (s_1 in the platform frame).
-  const Matrix3d r_dist1_0 = frame(p0.col(0), s0.col(0));
+  const Matrix3d r_dist1_0 = model::distal_frame<double>(p0.col(0), s0.col(0));
   m.platform_frames = pin_frames(r_dist1_0, Matrix3d::Identity(), s_local.col(0));
   // The payload is rigidly fixed to the platform (both in the platform frame, about O): one body
   // with their summed mass properties, exactly what a Weld gives, without a ninth body in every

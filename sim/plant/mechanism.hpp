@@ -9,9 +9,10 @@
 // axis s_i stays perpendicular to the distal link's P_i and P_i x S_i axes, i.e. parallel to the
 // distal link's S_i axis: exactly a revolute joint about S_i, since no body translates (point
 // constraints would be redundant). 7 mobilities - 4 constraints = 3 degrees of freedom.
-// Body frames follow firmware/model/parameters.hpp: proximal [N_i, P_i, N_i x P_i], distal
-// [P_i, S_i, P_i x S_i], platform and payload R(q); the full inertia tensors and centres of mass
-// of Parameters are used as given. The motor rotor (with coupling and gear, N^2 J_rotor) is added
+// Body frames are firmware/model/body_frames.hpp's (proximal [N_i, P_i, N_i x P_i] with eq. 2's
+// N_3 = +e_z, so the pin of proximal 3 turns about its -x axis; distal [P_i, S_i, P_i x S_i];
+// platform and payload R(q)); the full inertia tensors and centres of mass of Parameters are used
+// as given. The motor rotor (with coupling and gear, N^2 J_rotor) is added
 // to the proximal link about its pin axis: the proximal link only turns about N_i, so that is the
 // rotor's kinetic energy exactly.
 //

@@ -34,14 +34,6 @@ inline Matrix3d to_eigen(const SimTK::Mat33& m) {
   return r;
 }
 
-inline Matrix3d frame(const Vector3d& x, const Vector3d& y) {
-  Matrix3d r;
-  r.col(0) = x;
-  r.col(1) = y;
-  r.col(2) = x.cross(y);
-  return r;
-}
-
 // Mass properties about the body origin O from Parameters' (mass, com, inertia about the com),
 // plus an optional axisymmetric rotor (axial inertia `rotor`, about body axis `rotor_axis`).
 inline SimTK::MassProperties mass_properties(const model::RigidBody<double>& b, double rotor = 0.0,

@@ -5,6 +5,7 @@ add_executable(model_tests
   test_jacobian.cpp
   test_dynamics.cpp
   test_dynamics_model.cpp
+  test_body_frames.cpp
   test_params_toml.cpp
   test_sizing.cpp
   test_trig.cpp

@@ -61,7 +61,7 @@ std::array<Mat3<double>, kBodyCount> orientations(const Vec3<double>& theta, con
   const Mat3<double> p = intermediate_axes(theta), s = platform_axes(fk.q);
   std::array<Mat3<double>, kBodyCount> r;
   for (int i = 0; i < 3; ++i) {
-    const Vec3<double> n = motor_axis<double>(i);
+    const Vec3<double> n = Vec3<double>::Unit(i);  // eq. 2's N_i, the axis of the link's frame
     r[static_cast<std::size_t>(i)] << n, p.col(i), n.cross(p.col(i));
     r[static_cast<std::size_t>(3 + i)] << p.col(i), s.col(i), p.col(i).cross(s.col(i));
   }

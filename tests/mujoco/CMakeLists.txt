@@ -2,7 +2,8 @@
 # independent check of the dynamics (MuJoCo's closed-loop inverse dynamics vs firmware/model).
 add_executable(test_mujoco
   test_mechanism_model.cpp
-  test_inverse_dynamics.cpp)
+  test_inverse_dynamics.cpp
+  test_body_frames.cpp)
 target_link_libraries(test_mujoco PRIVATE hip_mujoco_model GTest::gtest_main)
 hip_target(test_mujoco)
 gtest_discover_tests(test_mujoco TEST_PREFIX "mujoco." DISCOVERY_TIMEOUT 60)

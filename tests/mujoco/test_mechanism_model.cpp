@@ -60,7 +60,7 @@ MassMoments parameter_moments(const model::Parameters<double>& p, const Vector3d
   const Matrix3d sax = model::platform_axes(q);
   MassMoments mm;
   for (int i = 0; i < 3; ++i) {
-    add_body(mm, p.proximal[i], frame(model::motor_axis<double>(i), pax.col(i)));
+    add_body(mm, p.proximal[i], frame(Vector3d::Unit(i), pax.col(i)));  // eq. 2's N_i
     add_body(mm, p.distal[i], frame(pax.col(i), sax.col(i)));
   }
   add_body(mm, p.platform, model::rotation(q));
@@ -123,7 +123,7 @@ TEST(MujocoModel, BodyFramesAreTheModelFramesAtEveryPose) {
     const Matrix3d pax = model::intermediate_axes(theta);
     const Matrix3d sax = model::platform_axes(q);
     for (int i = 0; i < 3; ++i) {
-      const Matrix3d prox = frame(model::motor_axis<double>(i), pax.col(i));
+      const Matrix3d prox = frame(Vector3d::Unit(i), pax.col(i));  // eq. 2's N_i
       const Matrix3d dist = frame(pax.col(i), sax.col(i));
       worst = std::max(worst, (body_xmat(d, ix.proximal_body[i]) - prox).cwiseAbs().maxCoeff());
       worst = std::max(worst, (body_xmat(d, ix.distal_body[i]) - dist).cwiseAbs().maxCoeff());

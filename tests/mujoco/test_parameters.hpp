@@ -1,29 +1,13 @@
 // tests/mujoco/test_parameters.hpp: a parameter set that exercises every term of the rigid-body
 // dynamics: every body with its own mass, a centre of mass off every axis of its frame and a full
 // (non-diagonal) inertia tensor, plus a heavy off-centre payload and a tilted gravity vector.
-// The tensors are those of solid boxes turned by a fixed rotation, so they are physical
-// (positive definite, triangle inequality) as MuJoCo's compiler requires.
+// The tensors are those of solid boxes turned by a fixed rotation (tests/common/box_body.hpp).
 #pragma once
 
-#include <Eigen/Geometry>
-
 #include "firmware/model/parameters.hpp"
+#include "tests/common/box_body.hpp"
 
 namespace hip::test {
-
-inline model::RigidBody<double> box_body(double mass, const Eigen::Vector3d& com,
-                                         const Eigen::Vector3d& size, const Eigen::Vector3d& axis,
-                                         double angle) {
-  model::RigidBody<double> b;
-  b.mass = mass;
-  b.com = com;
-  const Eigen::Vector3d s2 = size.cwiseProduct(size);
-  const Eigen::Vector3d principal =
-      mass / 12.0 * Eigen::Vector3d(s2(1) + s2(2), s2(0) + s2(2), s2(0) + s2(1));
-  const Eigen::Matrix3d r = Eigen::AngleAxisd(angle, axis.normalized()).toRotationMatrix();
-  b.inertia = r * principal.asDiagonal() * r.transpose();
-  return b;
-}
 
 inline model::Parameters<double> off_centre_parameters() {
   model::Parameters<double> p;
