@@ -14,6 +14,9 @@ inline constexpr std::uint16_t kSwitchOn = 1u << 0;
 inline constexpr std::uint16_t kEnableVoltage = 1u << 1;
 inline constexpr std::uint16_t kQuickStop = 1u << 2;  // active low
 inline constexpr std::uint16_t kEnableOperation = 1u << 3;
+inline constexpr std::uint16_t kNewSetPoint = 1u << 4;          // PP: rising edge takes 607A
+inline constexpr std::uint16_t kChangeSetImmediately = 1u << 5; // PP: replace, do not queue
+inline constexpr std::uint16_t kRelative = 1u << 6;             // PP: 607A relative to the last target
 inline constexpr std::uint16_t kFaultReset = 1u << 7;  // rising edge
 inline constexpr std::uint16_t kHalt = 1u << 8;
 
@@ -40,6 +43,7 @@ inline constexpr std::uint16_t kRemote = 1u << 9;
 inline constexpr std::uint16_t kTargetReached = 1u << 10;
 inline constexpr std::uint16_t kInternalLimit = 1u << 11;
 inline constexpr std::uint16_t kFollowsCommand = 1u << 12;  // CSP/CSV/CST: drive follows command
+inline constexpr std::uint16_t kSetPointAcknowledge = 1u << 12;  // PP: the same bit
 inline constexpr std::uint16_t kFollowingError = 1u << 13;  // CSP
 inline constexpr std::uint16_t kHomed = 1u << 15;
 }  // namespace sw

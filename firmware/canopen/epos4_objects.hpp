@@ -53,16 +53,26 @@ inline constexpr ObjectAddress kFaultReactionOption{0x605E, 0};
 inline constexpr ObjectAddress kAbortConnectionOption{0x6007, 0};
 inline constexpr ObjectAddress kModesOfOperation{0x6060, 0};
 inline constexpr ObjectAddress kModesOfOperationDisplay{0x6061, 0};
+inline constexpr ObjectAddress kPositionDemand{0x6062, 0};       // counts (PP, CSP)
 inline constexpr ObjectAddress kPositionActual{0x6064, 0};       // counts
 inline constexpr ObjectAddress kFollowingErrorWindow{0x6065, 0}; // counts
+inline constexpr ObjectAddress kPositionWindow{0x6067, 0};       // counts (PP target reached)
+inline constexpr ObjectAddress kPositionWindowTime{0x6068, 0};   // ms
+inline constexpr ObjectAddress kVelocityDemand{0x606B, 0};       // rpm
 inline constexpr ObjectAddress kVelocityActual{0x606C, 0};       // rpm
+inline constexpr ObjectAddress kVelocityWindow{0x606D, 0};       // rpm (PV target reached)
+inline constexpr ObjectAddress kVelocityWindowTime{0x606E, 0};   // ms
 inline constexpr ObjectAddress kTargetTorque{0x6071, 0};         // per mille of 6076
 inline constexpr ObjectAddress kMotorRatedTorque{0x6076, 0};     // uNm (unit unverified)
 inline constexpr ObjectAddress kTorqueActual{0x6077, 0};         // per mille of 6076
 inline constexpr ObjectAddress kTargetPosition{0x607A, 0};       // counts
+inline constexpr ObjectAddress kMaxProfileVelocity{0x607F, 0};   // rpm
 inline constexpr ObjectAddress kMaxMotorSpeed{0x6080, 0};        // rpm
+inline constexpr ObjectAddress kProfileVelocity{0x6081, 0};      // rpm (PP)
+inline constexpr ObjectAddress kProfileAcceleration{0x6083, 0};  // rpm/s (PP, PV)
 inline constexpr ObjectAddress kQuickStopDeceleration{0x6085, 0};  // rpm/s
-inline constexpr ObjectAddress kProfileDeceleration{0x6084, 0};    // rpm/s (slow-down ramp)
+inline constexpr ObjectAddress kProfileDeceleration{0x6084, 0};    // rpm/s (PP, PV, slow-down ramp)
+inline constexpr ObjectAddress kMotionProfileType{0x6086, 0};      // 0 linear ramps (trapezoidal)
 inline constexpr ObjectAddress kVelocityOffset{0x60B1, 0};         // rpm
 inline constexpr ObjectAddress kTorqueOffset{0x60B2, 0};         // per mille
 inline constexpr ObjectAddress kInterpolationPeriodValue{0x60C2, 1};
@@ -70,6 +80,7 @@ inline constexpr ObjectAddress kInterpolationPeriodIndex{0x60C2, 2};  // 10^inde
 inline constexpr ObjectAddress kFollowingErrorActual{0x60F4, 0};  // counts
 inline constexpr ObjectAddress kTargetVelocity{0x60FF, 0};        // rpm
 inline constexpr ObjectAddress kMotorType{0x6402, 0};
+inline constexpr ObjectAddress kSupportedDriveModes{0x6502, 0};  // CiA 402 bit field
 }  // namespace od
 
 // PDO mapping entry (16xx/1Axx:01..08): index << 16 | sub << 8 | length in bits.

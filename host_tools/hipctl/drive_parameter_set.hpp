@@ -1,7 +1,8 @@
 // host_tools/hipctl/drive_parameter_set.hpp: which drive objects `config dump` saves and
 // `config restore` writes: every parameter the controller's start-up configuration relies on
 // (firmware/canopen/drive_config.hpp) plus the EPOS4 option codes and limits that shape its
-// reactions (CiA 402 605A-605E, 6065, 6080, 6084, 6085) and the motor/encoder data, and all
+// reactions (CiA 402 605A-605E, 6065, 6080, 6084, 6085), the profile modes' parameters (607F,
+// 6081, 6083, 6086, the windows 6067/6068 and 606D/606E) and the motor/encoder data, and all
 // four RPDOs and TPDOs (communication and mapping, CiA 301 7.5.2.35-38). As data, so dump,
 // restore order and the verification read the same list.
 #pragma once

@@ -7,6 +7,8 @@ add_library(hip_epos
   pdo_engine.cpp
   error_manager.cpp
   power_state_machine.cpp
+  trapezoidal_profile.cpp
+  profile_position_setpoints.cpp
   motion_cascade.cpp
   epos4_drive.cpp
   simple_motor.cpp

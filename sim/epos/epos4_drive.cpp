@@ -1,6 +1,8 @@
 // sim/epos/epos4_drive.cpp: the emulated EPOS4: frame dispatch (CiA 301 predefined connection
 // set), NMT slave (CiA 301 7.3.2), device write rules, supervision and fault reactions (CiA 402
-// 6.2, 605E, 6007), and the link between the power state machine and the motion cascade.
+// 6.2, 605E, 6007), the link between the power state machine and the motion cascade, and the
+// statusword bits of the modes (CiA 402-2: PP 12.2 target reached / set-point acknowledge,
+// PV 10.2 target reached, CSP/CSV/CST "drive follows the command value").
 #include "sim/epos/epos4_drive.hpp"
 
 #include <algorithm>
@@ -205,7 +207,7 @@ void Epos4Drive::after_write(const Entry& e, std::int64_t value) {
             od_.get(od::kNominalCurrent) * od_.get(od::kTorqueConstant) / 1000);
   }
   if (e.address() == od::kControlword || e.address() == od::kTargetPosition ||
-      e.address() == od::kModesOfOperation) {
+      e.address() == od::kModesOfOperation || e.address() == od::kTargetVelocity) {
     process_inputs(false);
   }
 }
@@ -267,10 +269,11 @@ void Epos4Drive::supervise(const MotorFeedback& fb) {
                                      fb.supply_voltage_V > config_.overvoltage_V;
   cause_[idx(Fault::kEncoderLoss)] = injected_[idx(Fault::kEncoderLoss)] || !fb.encoder_ok;
   const auto window = static_cast<std::uint32_t>(od_.get(od::kFollowingErrorWindow));
-  const bool csp_following = mode() == Mode::kCyclicSyncPosition && psm_.following();
+  const bool position_following =
+      (mode() == Mode::kCyclicSyncPosition || mode() == Mode::kProfilePosition) && psm_.following();
   cause_[idx(Fault::kFollowingError)] =
       injected_[idx(Fault::kFollowingError)] ||
-      (csp_following && window != 0xFFFFFFFFu &&
+      (position_following && window != 0xFFFFFFFFu &&
        std::llabs(cascade_.following_error_counts()) > static_cast<long long>(window));
   cause_[idx(Fault::kHeartbeatLoss)] = false;  // a loss is an event, not a lasting condition
   for (int i = 0; i < kFaultCount; ++i) {
@@ -286,8 +289,7 @@ void Epos4Drive::process_inputs(bool at_sync) {
       ObjectDictionary::check_range(od_.entry(od_.row(od::kModesOfOperation)), requested) ==
           SdoAbort::kNone) {
     od_.set(od::kModesOfOperationDisplay, requested);
-    cascade_.reset(position_, now_);
-    target_applied_ = false;
+    restart_motion();
   }
   const auto cw = static_cast<std::uint16_t>(od_.get(od::kControlword));
   const bool reset_bit = cw & canopen::cia402::cw::kFaultReset;
@@ -301,11 +303,17 @@ void Epos4Drive::process_inputs(bool at_sync) {
     communication_warning_ = false;
     if (const auto p = errors_.reset()) send_emcy(*p);
   }
-  if (before != State::kOperationEnabled && psm_.state() == State::kOperationEnabled) {
-    cascade_.reset(position_, now_);
-    target_applied_ = false;
+  if ((before != State::kOperationEnabled && psm_.state() == State::kOperationEnabled) ||
+      (psm_.following() && !was_following_)) {
+    restart_motion();
   }
+  was_following_ = psm_.following();
   const auto target = static_cast<std::int32_t>(od_.get(od::kTargetPosition));
+  if (mode() == Mode::kProfilePosition && psm_.following()) {
+    const auto active = static_cast<double>(setpoints_.active_target());
+    setpoints_.update(cw, target, position_, cascade_.profile().at_rest_on(active));
+  }
+  update_target_reached();  // a new set-point, 60FF or halt shows in this statusword already
   // CSP takes 607A at every SYNC (synchronous RPDO) and whenever it is written otherwise.
   if (mode() == Mode::kCyclicSyncPosition && psm_.following() &&
       (at_sync || !target_applied_ || target != applied_target_)) {
@@ -321,6 +329,16 @@ void Epos4Drive::process_inputs(bool at_sync) {
     cascade_.set_position_target(unwrapped, now_, period);
   }
   refresh_actual_values();
+}
+
+// Enable, mode switch, end of a stop: the loops and the profile start from the shaft's state and
+// PP has no set-point yet (the master gives one with bit 4).
+void Epos4Drive::restart_motion() {
+  cascade_.reset(position_, now_);
+  setpoints_.reset(position_);
+  target_applied_ = false;
+  target_reached_ = false;
+  in_window_since_ = -1;
 }
 
 // ---------------------------------------------------------------- the cycle
@@ -354,6 +372,18 @@ CascadeInputs Epos4Drive::cascade_inputs() const noexcept {
   in.max_speed_rad_s = static_cast<double>(od_.get(od::kMaxMotorSpeed)) * kRpmToRadS;
   in.slow_down_decel = static_cast<double>(od_.get(od::kProfileDeceleration)) * kRpmToRadS;
   in.quick_stop_decel = static_cast<double>(od_.get(od::kQuickStopDeceleration)) * kRpmToRadS;
+  // PP / PV: rpm and rpm/s -> counts/s and counts/s^2. 607F bounds both modes, 6081 sets PP's.
+  const double rpm_to_counts_s = static_cast<double>(encoder_counts_per_turn()) / 60.0;
+  const auto max_profile = static_cast<double>(od_.get(od::kMaxProfileVelocity));
+  const double profile_rpm = in.mode == Mode::kProfilePosition
+                                 ? std::min(static_cast<double>(od_.get(od::kProfileVelocity)), max_profile)
+                                 : max_profile;
+  in.profile_limits.velocity = profile_rpm * rpm_to_counts_s;
+  in.profile_limits.acceleration = static_cast<double>(od_.get(od::kProfileAcceleration)) * rpm_to_counts_s;
+  in.profile_limits.deceleration = static_cast<double>(od_.get(od::kProfileDeceleration)) * rpm_to_counts_s;
+  in.profile_target_counts = static_cast<double>(setpoints_.active_target());
+  in.profile_target_velocity_counts = static_cast<double>(od_.get(od::kTargetVelocity)) * rpm_to_counts_s;
+  in.halt = od_.get(od::kControlword) & canopen::cia402::cw::kHalt;
   return in;
 }
 
@@ -369,7 +399,12 @@ std::uint16_t Epos4Drive::statusword() const noexcept {
   const bool cyclic = m == Mode::kCyclicSyncPosition || m == Mode::kCyclicSyncVelocity ||
                       m == Mode::kCyclicSyncTorque;
   if (cyclic && psm_.following()) s |= sw::kFollowsCommand;
-  if (m == Mode::kCyclicSyncPosition && psm_.power_stage_enabled()) {
+  const bool profile = m == Mode::kProfilePosition || m == Mode::kProfileVelocity;
+  if (profile && psm_.following() && target_reached_) s |= sw::kTargetReached;
+  if (m == Mode::kProfilePosition && psm_.following() && setpoints_.acknowledge()) {
+    s |= sw::kSetPointAcknowledge;
+  }
+  if ((m == Mode::kCyclicSyncPosition || m == Mode::kProfilePosition) && psm_.power_stage_enabled()) {
     const auto window = static_cast<std::uint32_t>(od_.get(od::kFollowingErrorWindow));
     if (window != 0xFFFFFFFFu &&
         std::llabs(cascade_.following_error_counts()) > static_cast<long long>(window)) {
@@ -393,8 +428,56 @@ void Epos4Drive::refresh_actual_values() {
     per_mille = feedback_.current_A / nominal_A * 1e3;
   }
   od_.set(od::kTorqueActual, std::llround(std::clamp(per_mille, -32768.0, 32767.0)));
+  const bool position_mode = mode() == Mode::kCyclicSyncPosition || mode() == Mode::kProfilePosition;
   od_.set(od::kFollowingErrorActual,
-          mode() == Mode::kCyclicSyncPosition ? static_cast<std::int32_t>(cascade_.following_error_counts()) : 0);
+          position_mode ? static_cast<std::int32_t>(cascade_.following_error_counts()) : 0);
+  // 6062 is the 32-bit view of the unwrapped demand, as 6064 is of the unwrapped position.
+  od_.set(od::kPositionDemand, static_cast<std::int32_t>(static_cast<std::uint32_t>(
+                                   static_cast<std::int64_t>(std::llround(cascade_.position_demand())))));
+  od_.set(od::kVelocityDemand, std::llround(cascade_.velocity_reference() / kRpmToRadS));
+}
+
+// Statusword bit 10 (CiA 402-2 12.2 / 10.2): PP: the profile rests on the last set-point (none
+// buffered) and the position stayed within 6067 of it for 6068 ms (6067 = FFFFFFFFh: no window);
+// PV: the ramp reached 60FF and the velocity stayed within 606D of it for 606E ms. With halt
+// (bit 8): the ramp to rest has ended.
+void Epos4Drive::update_target_reached() {
+  const Mode m = mode();
+  const TrapezoidalProfile& p = cascade_.profile();
+  bool settled = false;
+  bool in_window = false;
+  const bool halt = od_.get(od::kControlword) & canopen::cia402::cw::kHalt;
+  hal::Nanos window_time = 0;
+  if (!psm_.following() || (m != Mode::kProfilePosition && m != Mode::kProfileVelocity)) {
+    target_reached_ = false;
+    in_window_since_ = -1;
+    return;
+  }
+  if (halt) {
+    settled = p.velocity() == 0.0;
+    in_window = true;
+  } else if (m == Mode::kProfilePosition) {
+    const std::int64_t target = setpoints_.active_target();
+    settled = !setpoints_.buffered() && p.at_rest_on(static_cast<double>(target));
+    const auto window = static_cast<std::uint32_t>(od_.get(od::kPositionWindow));
+    in_window = window == 0xFFFFFFFFu || std::llabs(position_ - target) <= static_cast<long long>(window);
+    window_time = od_.get(od::kPositionWindowTime) * 1'000'000;
+  } else {
+    const CascadeInputs in = cascade_inputs();  // the profile clamps 60FF to 607F the same way
+    settled = p.velocity() == std::clamp(in.profile_target_velocity_counts, -in.profile_limits.velocity,
+                                         in.profile_limits.velocity);
+    const double target_rpm = static_cast<double>(od_.get(od::kTargetVelocity));
+    in_window = std::abs(feedback_.velocity_rad_s / kRpmToRadS - target_rpm) <=
+                static_cast<double>(od_.get(od::kVelocityWindow));
+    window_time = od_.get(od::kVelocityWindowTime) * 1'000'000;
+  }
+  if (!(settled && in_window)) {
+    in_window_since_ = -1;
+    target_reached_ = false;
+    return;
+  }
+  if (in_window_since_ < 0) in_window_since_ = now_;
+  target_reached_ = now_ - in_window_since_ >= window_time;
 }
 
 void Epos4Drive::sense(const MotorFeedback& fb) {
@@ -435,6 +518,7 @@ MotorCommand Epos4Drive::step(hal::Nanos now, hal::Nanos dt, const MotorFeedback
   }
   command_.power_stage_enabled = psm_.power_stage_enabled();
   command_.current_demand_A = command_.power_stage_enabled ? cascade_out_.current_demand_A : 0.0;
+  update_target_reached();
 
   refresh_actual_values();
   if (nmt_ == NmtState::kOperational) pdo_.poll_events(now, out_);

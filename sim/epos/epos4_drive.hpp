@@ -1,6 +1,8 @@
 // sim/epos/epos4_drive.hpp: one emulated maxon EPOS4 (CANopen CiA 301 slave, CiA 402 servo
 // drive) with its object dictionary, SDO server, NMT slave, heartbeat producer/consumer, EMCY
-// producer, PDOs, power state machine and CSP/CSV/CST control cascade.
+// producer, PDOs, power state machine and the control cascade of its modes: profile position (1),
+// profile velocity (3), CSP (8), CSV (9), CST (10). Homing (6) is not emulated: 6060 = 6 is
+// refused (0x06090030) and 6502 does not advertise it.
 //
 // API (virtual time, single-threaded, deterministic: the same calls give the same frames):
 //
@@ -38,6 +40,7 @@
 #include "sim/epos/object_dictionary.hpp"
 #include "sim/epos/pdo_engine.hpp"
 #include "sim/epos/power_state_machine.hpp"
+#include "sim/epos/profile_position_setpoints.hpp"
 #include "sim/epos/sdo_server.hpp"
 
 namespace hip::sim::epos {
@@ -121,6 +124,8 @@ class Epos4Drive final : private SdoWriteHook {
   void supervise(const MotorFeedback& fb);
   void process_inputs(bool at_sync);
   void refresh_actual_values();
+  void restart_motion();
+  void update_target_reached();
   OptionCodes options() const noexcept;
   bool fault_cause_active() const noexcept;
   canopen::cia402::Mode mode() const noexcept;
@@ -157,6 +162,10 @@ class Epos4Drive final : private SdoWriteHook {
   std::uint64_t syncs_ = 0;
   bool target_applied_ = false;
   std::int32_t applied_target_ = 0;
+  ProfilePositionSetPoints setpoints_;
+  bool was_following_ = false;
+  bool target_reached_ = false;       // statusword bit 10 in PP and PV
+  hal::Nanos in_window_since_ = -1;   // 6067/6068 (PP), 606D/606E (PV)
 };
 
 }  // namespace hip::sim::epos

@@ -17,6 +17,8 @@ void MotionCascade::reset(std::int64_t position_counts, hal::Nanos now) noexcept
   velocity_ref_ = 0.0;
   current_ref_ = 0.0;
   following_error_ = 0;
+  position_demand_ = p;
+  profile_restart_ = true;
   hold_position_ = position_counts;
 }
 
@@ -92,6 +94,7 @@ CascadeOutputs MotionCascade::step(hal::Nanos now, hal::Nanos dt, const CascadeI
   } else if (ticks > 0) {
     const double loop_dt = static_cast<double>(ticks * kMotionLoopPeriod) * 1e-9;
     double ref = 0.0;
+    position_demand_ = static_cast<double>(position_counts);
     if (ramp) {
       const double decel = in.stop == StopKind::kSlowDownRamp   ? in.slow_down_decel
                            : in.stop == StopKind::kQuickStopRamp ? in.quick_stop_decel
@@ -106,9 +109,33 @@ CascadeOutputs MotionCascade::step(hal::Nanos now, hal::Nanos dt, const CascadeI
     } else if (in.mode == Mode::kCyclicSyncPosition) {
       double ff = 0.0;
       const double pref = position_reference(now, &ff);
+      position_demand_ = pref;
       following_error_ = std::llround(pref - static_cast<double>(position_counts));
       ref = (gains_.position_kp * (pref - static_cast<double>(position_counts)) + ff) / counts_per_rad;
-    } else {  // a mode this emulator does not run: hold the position of the enable
+    } else if (in.mode == Mode::kProfilePosition || in.mode == Mode::kProfileVelocity) {
+      if (profile_restart_) {
+        profile_.reset(static_cast<double>(position_counts), fb.velocity_rad_s * counts_per_rad);
+        profile_restart_ = false;
+      }
+      const double cycle = static_cast<double>(kMotionLoopPeriod) * 1e-9;
+      for (int k = 0; k < ticks; ++k) {
+        if (in.halt) {
+          profile_.step_to_velocity(0.0, in.profile_limits, cycle);
+        } else if (in.mode == Mode::kProfilePosition) {
+          profile_.step_to_position(in.profile_target_counts, in.profile_limits, cycle);
+        } else {
+          profile_.step_to_velocity(in.profile_target_velocity_counts, in.profile_limits, cycle);
+        }
+      }
+      if (in.mode == Mode::kProfilePosition) {
+        position_demand_ = profile_.position();
+        const double e = profile_.position() - static_cast<double>(position_counts);
+        following_error_ = std::llround(e);
+        ref = (gains_.position_kp * e + profile_.velocity()) / counts_per_rad;
+      } else {  // PV: the velocity loop follows the ramp (no position loop, as in the EPOS4)
+        ref = profile_.velocity() / counts_per_rad;
+      }
+    } else {  // no mode (6061 holds one of the modes above): hold the position of the enable
       ref = gains_.position_kp * static_cast<double>(hold_position_ - position_counts) / counts_per_rad;
     }
     const double vmax = std::max(0.0, in.max_speed_rad_s);

@@ -1,10 +1,13 @@
-// sim/epos/motion_cascade.hpp: the drive's control cascade for the cyclic synchronous modes
-// (CiA 402-2 sections 11-13: CSP 8, CSV 9, CST 10) and the stop ramps of the power state machine.
+// sim/epos/motion_cascade.hpp: the drive's control cascade for profile position and profile
+// velocity (CiA 402-2 sections 12 and 10: PP 1, PV 3, with the trapezoidal profile generator of
+// trapezoidal_profile.hpp), the cyclic synchronous modes (sections 11-13: CSP 8, CSV 9, CST 10)
+// and the stop ramps of the power state machine.
 //
 // Structure as in the EPOS4: position loop (P, with velocity feed-forward from the interpolated
-// target) -> velocity loop (PI with anti-windup) -> current loop. Position and velocity loops run
-// at 2.5 kHz on an absolute 400 us grid; when the caller's step is coarser than 400 us, the loops
-// run once per step over the elapsed time (an averaged model of the missed loop cycles).
+// target or the profile) -> velocity loop (PI with anti-windup) -> current loop. Position and
+// velocity loops run at 2.5 kHz on an absolute 400 us grid; when the caller's step is coarser
+// than 400 us, the loops run once per step over the elapsed time (an averaged model of the missed
+// loop cycles; the profile generator still takes every 400 us cycle).
 // The 25 kHz current loop is modelled as averaged: its closed-loop bandwidth (kHz) is far above
 // the mechanical dynamics at the 10 kHz / 1 kHz steps the simulator uses, so the current demand
 // (after the output current limit) is passed to the motor model, which carries what the supply
@@ -18,6 +21,7 @@
 #include "hal/can.hpp"
 #include "sim/epos/motor_seam.hpp"
 #include "sim/epos/power_state_machine.hpp"
+#include "sim/epos/trapezoidal_profile.hpp"
 
 namespace hip::sim::epos {
 
@@ -44,6 +48,11 @@ struct CascadeInputs {
   double max_speed_rad_s = 0.0;       // 6080
   double slow_down_decel = 0.0;       // rad/s^2, 6084
   double quick_stop_decel = 0.0;      // rad/s^2, 6085
+  // PP / PV, in counts at the motor: the profile runs in the position's own unit.
+  double profile_target_counts = 0.0;          // PP: the active set-point
+  double profile_target_velocity_counts = 0.0; // PV: 60FF, counts/s
+  TrapezoidalProfile::Limits profile_limits{}; // 6081 (<= 607F), 6083, 6084
+  bool halt = false;                           // controlword bit 8: ramp to rest at 6084
 };
 
 struct CascadeOutputs {
@@ -80,6 +89,9 @@ class MotionCascade {
   // Position demand (interpolated target) minus actual position, counts (60F4).
   std::int64_t following_error_counts() const noexcept { return following_error_; }
   double velocity_reference() const noexcept { return velocity_ref_; }
+  // The position loop's reference (6062), counts; the actual position outside CSP and PP.
+  double position_demand() const noexcept { return position_demand_; }
+  const TrapezoidalProfile& profile() const noexcept { return profile_; }
 
  private:
   double position_reference(hal::Nanos now, double* feed_forward_counts_s) const noexcept;
@@ -98,6 +110,10 @@ class MotionCascade {
   double current_ref_ = 0.0;
   bool current_limited_ = false, speed_limited_ = false;
   std::int64_t following_error_ = 0;
+  double position_demand_ = 0.0;
+  // profile generator (PP, PV); restarted from the shaft's state at the next cycle after reset()
+  TrapezoidalProfile profile_;
+  bool profile_restart_ = true;
   // stop ramp state
   StopKind active_stop_ = StopKind::kNone;
   double ramp_velocity_ = 0.0;

@@ -24,14 +24,24 @@ constexpr std::int64_t kDeviceType = 0x00020192;
 constexpr std::int64_t kMaxonVendorId = 0x000000FB;
 constexpr std::int64_t kEpos4ProductCode = 0x65000000;  // unverified: one EDS only
 constexpr std::int64_t kEpos4Revision = 0x01500000;     // firmware 0x0150 in the maxon EDS
-// 6502 supported drive modes: bit 7 CSP, bit 8 CSV, bit 9 CST (the modes this emulator runs).
-constexpr std::int64_t kSupportedModes = (1 << 7) | (1 << 8) | (1 << 9);
+// 6502 supported drive modes (CiA 402 bit field): bit 0 PP, bit 2 PV, bit 7 CSP, bit 8 CSV,
+// bit 9 CST: the modes this emulator runs, the same set 6060 accepts (kModes). A real EPOS4 also
+// has homing (bit 5, 0x3A5 in all); the emulator does not run homing, so it neither advertises
+// nor accepts it, as a drive without homing would.
+constexpr std::int64_t kSupportedModes = (1 << 0) | (1 << 2) | (1 << 7) | (1 << 8) | (1 << 9);
 constexpr std::int64_t kMaxNominalCurrent_mA = 5000;   // EPOS4 50/5
 constexpr std::int64_t kMaxCurrentLimit_mA = 15000;    // EPOS4 50/5 peak (3 x nominal)
+// Profile defaults (unverified: our sources give the objects, not the EPOS4's factory values).
+constexpr std::int64_t kDefaultMaxProfileVelocity_rpm = 50000;  // = 6080's default
+constexpr std::int64_t kDefaultProfileVelocity_rpm = 1000;
+constexpr std::int64_t kDefaultProfileAcceleration_rpm_s = 10000;  // = 6084's default
+constexpr std::int64_t kPositionWindowOff = kU32Max;  // CiA 402: 6067 = FFFFFFFFh disables it
+constexpr std::int64_t kDefaultVelocityWindow_rpm = 100;
 
 constexpr std::array<std::int64_t, 1> kClearOnly{0};
 constexpr std::array<std::int64_t, 8> kBitRateCodes{0, 1, 2, 3, 4, 6, 7, 9};
-constexpr std::array<std::int64_t, 3> kCyclicModes{8, 9, 10};
+constexpr std::array<std::int64_t, 5> kModes{1, 3, 8, 9, 10};  // PP, PV, CSP, CSV, CST
+constexpr std::array<std::int64_t, 1> kLinearRamps{0};  // 6086: trapezoidal only (not sin^2)
 constexpr std::array<std::int64_t, 3> kMotorTypes{1, 10, 11};
 
 struct Builder {
@@ -181,18 +191,28 @@ std::vector<Entry> build_table() {
   b.var(0x605B, "Shutdown option code", kI16, rw, 0, 0, 1);
   b.var(0x605C, "Disable operation option code", kI16, rw, 1, 0, 1);
   b.var(0x605E, "Fault reaction option code", kI16, rw, 2, 0, 2);
-  b.var(0x6060, "Modes of operation", kI8, rw, 1, kI8Min, kI8Max, true).allowed = kCyclicModes;
+  b.var(0x6060, "Modes of operation", kI8, rw, 1, kI8Min, kI8Max, true).allowed = kModes;
   b.var(0x6061, "Modes of operation display", kI8, ro, 1, kI8Min, kI8Max, true);
+  b.var(0x6062, "Position demand value", kI32, ro, 0, kI32Min, kI32Max, true);
   b.var(0x6064, "Position actual value", kI32, ro, 0, kI32Min, kI32Max, true);
   b.var(0x6065, "Following error window", kU32, rw, 2000, 0, kU32Max);
+  b.var(0x6067, "Position window", kU32, rw, kPositionWindowOff, 0, kU32Max);
+  b.var(0x6068, "Position window time", kU16, rw, 0, 0, kU16Max);
+  b.var(0x606B, "Velocity demand value", kI32, ro, 0, kI32Min, kI32Max, true);
   b.var(0x606C, "Velocity actual value", kI32, ro, 0, kI32Min, kI32Max, true);
+  b.var(0x606D, "Velocity window", kU16, rw, kDefaultVelocityWindow_rpm, 0, kU16Max);
+  b.var(0x606E, "Velocity window time", kU16, rw, 0, 0, kU16Max);
   b.var(0x6071, "Target torque", kI16, rw, 0, kI16Min, kI16Max, true);
   b.var(0x6076, "Motor rated torque", kU32, rw, 0, 0, kU32Max);
   b.var(0x6077, "Torque actual value", kI16, ro, 0, kI16Min, kI16Max, true);
   b.var(0x607A, "Target position", kI32, rw, 0, kI32Min, kI32Max, true);
+  b.var(0x607F, "Max profile velocity", kU32, rw, kDefaultMaxProfileVelocity_rpm, 1, kI32Max);
   b.var(0x6080, "Max motor speed", kU32, rw, 50000, 1, kI32Max);
-  b.var(0x6084, "Profile deceleration", kU32, rw, 10000, 1, kI32Max);
+  b.var(0x6081, "Profile velocity", kU32, rw, kDefaultProfileVelocity_rpm, 1, kI32Max, true);
+  b.var(0x6083, "Profile acceleration", kU32, rw, kDefaultProfileAcceleration_rpm_s, 1, kI32Max, true);
+  b.var(0x6084, "Profile deceleration", kU32, rw, 10000, 1, kI32Max, true);
   b.var(0x6085, "Quick stop deceleration", kU32, rw, 10000, 1, kI32Max);
+  b.var(0x6086, "Motion profile type", kI16, rw, 0, kI16Min, kI16Max).allowed = kLinearRamps;
   b.var(0x60B1, "Velocity offset", kI32, rw, 0, kI32Min, kI32Max, true);
   b.var(0x60B2, "Torque offset", kI16, rw, 0, kI16Min, kI16Max, true);
   b.count(0x60C2, "Interpolation time period", rec, 2);

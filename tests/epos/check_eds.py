@@ -109,7 +109,7 @@ def main():
                 fail(f"[{x}] beyond the highest sub-index {highest}")
     expect = {("1000", None): 0x00020192, ("1018", 1): 0xFB, ("6060", None): 1, ("605A", None): 6,
               ("1800", 1): 0x40000181, ("1801", 1): 0xC0000281, ("1400", 1): 0x201,
-              ("6065", None): 2000, ("3001", 2): 15000}
+              ("6065", None): 2000, ("3001", 2): 15000, ("6502", None): 0x385}
     for (idx, sub), want in expect.items():
         name = idx if sub is None else f"{idx}sub{sub:X}"
         got = number(eds[name]["DefaultValue"], node_id=1)
@@ -117,6 +117,19 @@ def main():
             fail(f"[{name}] DefaultValue {got:#x}, expected {want:#x}")
     if "1006" in eds:
         fail("1006 must be absent (the EPOS4 uses 60C2)")
+    # 6502 (CiA 402: mode m in 1..10 is bit m - 1) must advertise the power-up mode 6060/6061 and
+    # the objects the advertised modes need must be there.
+    modes = number(eds["6502"]["DefaultValue"])
+    for idx in ("6060", "6061"):
+        m = number(eds[idx]["DefaultValue"])
+        if not (1 <= m <= 10 and modes >> (m - 1) & 1):
+            fail(f"[{idx}] default mode {m} is not advertised in 6502 ({modes:#x})")
+    needs = {0: ("607A", "6081", "6083", "6084", "6086"), 2: ("60FF", "6083", "6084"), 5: ("6098", "6099"),
+             7: ("607A", "60C2"), 8: ("60FF",), 9: ("6071",)}
+    for b, objects in needs.items():
+        for o in objects:
+            if modes >> b & 1 and o not in eds:
+                fail(f"6502 bit {b} advertised but [{o}] is missing")
     tool = "configparser"
     try:
         import canopen  # noqa: F401  (not packaged in Debian 12; used when present)

@@ -131,7 +131,9 @@ TEST(EposCia402, StatuswordValuesPerState) {
   h.controlword(0x07);
   EXPECT_EQ(h.drive.statusword(), 0x0023);
   h.controlword(0x0F);
-  EXPECT_EQ(h.drive.statusword(), 0x0037);  // voltage enabled; mode 1 is not cyclic: no bit 12
+  // Voltage enabled; mode 1 (PP) at rest without a set-point: target reached (bit 10), no
+  // set-point acknowledge (bit 12).
+  EXPECT_EQ(h.drive.statusword(), 0x0437);
   h.controlword(0x02);
   h.run_ms(2);
   EXPECT_EQ(h.drive.statusword(), 0x0417);  // quick stop active, at rest (bit 10)

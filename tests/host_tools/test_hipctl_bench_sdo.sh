@@ -3,7 +3,8 @@
 # against emulated EPOS4 drives (epos-sim) over the software bus, two processes, run inside
 # tests/hal/run_in_netns.sh. Checks: reads and writes with values and abort names, a timeout on a
 # missing node, bad input as one line and exit 2; config dump -> restore onto a fresh drive ->
-# dump gives identical text (PDO mappings included); a malformed file names line and column and
+# dump gives identical text (PDO mappings included), and a fresh drive's own dump restores onto it;
+# a malformed file names line and column and
 # changes nothing; the monitor decodes the SDO traffic it saw.
 set -u
 hipctl="$1"; sim="$2"
@@ -63,9 +64,15 @@ grep -q 'SDO request to 1 download 0x6065:00 = 12345' "$tmp/monitor.txt" || fail
 grep -q 'SDO response from 1 abort 0x7777:00 0x06020000 object does not exist' "$tmp/monitor.txt" || fail "monitor: no abort name"
 grep -Eq '^\([0-9]{10}\.[0-9]{6}\) udp 601#' "$tmp/monitor.txt" || fail "monitor: no candump prefix"
 
-# config: change the drive the way a commissioning session would (PDO mappings need
-# pre-operational; restore does that), dump, restore onto a fresh drive, dump again.
+# config: a fresh drive's own dump restores onto it (its first line is 6060 = 1, profile
+# position, the EPOS4's power-up mode, which the drive must accept).
 "$hipctl" config dump --bus "$bus" 1 > "$tmp/default.cfg" || fail "config dump"
+grep -q '^0x6060:00 i8 1 ' "$tmp/default.cfg" || fail "fresh dump: 6060 is not 1: $(grep 6060 "$tmp/default.cfg")"
+expect 0 'objects written and verified' "$hipctl" config restore --bus "$bus" 1 "$tmp/default.cfg"
+"$hipctl" config dump --bus "$bus" 1 > "$tmp/default2.cfg" || fail "config dump after restoring the defaults"
+diff -u "$tmp/default.cfg" "$tmp/default2.cfg" > "$tmp/d00" || fail "fresh dump -> restore -> dump differs: $(cat "$tmp/d00")"
+# Then change the drive the way a commissioning session would (PDO mappings need
+# pre-operational; restore does that), dump, restore onto a fresh drive, dump again.
 grep -q '^0x1A02:00 u8 2 ' "$tmp/default.cfg" || fail "dump lacks the TPDO3 mapping count: $(grep 1A02 "$tmp/default.cfg")"
 sed -e 's/^0x1A02:00 u8 2 /0x1A02:00 u8 1 /' -e 's/^0x1A02:01 u32 0x[0-9A-F]* /0x1A02:01 u32 0x60640020 /' \
     -e 's/^0x1A02:02 u32 0x[0-9A-F]* /0x1A02:02 u32 0x00000000 /' \
