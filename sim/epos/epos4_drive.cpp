@@ -72,6 +72,7 @@ void Epos4Drive::boot(bool reset_application) {
     od_.set(od::kNodeId, node_);
     psm_.power_on();
     power_on_time_ = now_;
+    step_end_ = -1;
     cause_ = {};
     latched_ = {};
     communication_warning_ = false;
@@ -495,6 +496,12 @@ void Epos4Drive::sense(const MotorFeedback& fb) {
 MotorCommand Epos4Drive::step(hal::Nanos now, hal::Nanos dt, const MotorFeedback& fb) {
   now_ = now;
   if (!powered_) return {};
+  if (step_end_ >= 0 && now > step_end_) {
+    ++stalls_;
+    stalled_time_ += now - step_end_;
+    longest_stall_ = std::max(longest_stall_, now - step_end_);
+  }
+  step_end_ = std::max(step_end_, now + dt);
   sense(fb);
 
   if (psm_.state() == State::kNotReadyToSwitchOn && now - power_on_time_ >= config_.init_time) {

@@ -21,6 +21,11 @@
 // given by step() or sense(): the encoder is latched at SYNC); synchronous RPDO data is applied at the next
 // SYNC, after that SYNC's TPDOs were encoded.
 //
+// Time between two steps that no step covered (now > the previous now + dt: the process running
+// the drive stalled) is a stall: its loop cycles are dropped (motion_cascade.hpp), the stall is
+// counted (stalls()), and the motor, which the caller did not advance either, resumes from where
+// it was. A real drive never stalls; this keeps the emulator's delay from becoming motion.
+//
 // Fault injection (inject()) drives the same supervision paths as real causes do; each fault
 // sends its EPOS4 EMCY code and runs the fault reaction 605E (heartbeat loss: the 6007 reaction).
 #pragma once
@@ -108,6 +113,11 @@ class Epos4Drive final : private SdoWriteHook {
   const SdoServer& sdo() const noexcept { return sdo_; }
   const PdoEngine& pdo() const noexcept { return pdo_; }
   std::uint64_t syncs() const noexcept { return syncs_; }
+  // Stalls: gaps between steps (see above), their number, summed and longest length.
+  std::uint64_t stalls() const noexcept { return stalls_; }
+  hal::Nanos stalled_time() const noexcept { return stalled_time_; }
+  hal::Nanos longest_stall() const noexcept { return longest_stall_; }
+  std::uint64_t dropped_loop_cycles() const noexcept { return cascade_.dropped_ticks(); }
 
  private:
   canopen::SdoAbort validate_write(const Entry& e, std::int64_t value) override;
@@ -166,6 +176,10 @@ class Epos4Drive final : private SdoWriteHook {
   bool was_following_ = false;
   bool target_reached_ = false;       // statusword bit 10 in PP and PV
   hal::Nanos in_window_since_ = -1;   // 6067/6068 (PP), 606D/606E (PV)
+  hal::Nanos step_end_ = -1;          // now + dt of the last step
+  std::uint64_t stalls_ = 0;
+  hal::Nanos stalled_time_ = 0;
+  hal::Nanos longest_stall_ = 0;
 };
 
 }  // namespace hip::sim::epos

@@ -11,9 +11,12 @@
 // latency, as a real EPOS4 answers within microseconds. (It used to sleep to each 100 us tick and
 // then poll: a SYNC waited up to a tick plus the steps' work, and under load the firmware's
 // 500 us TPDO collection deadline passed several cycles running: feedback_missing, issue 6.)
-// A late wake-up is caught up in 100 us steps so simulated time never drifts from real time; run
-// it under `chrt -f 70` where permitted (a 10 kHz loop on a loaded machine otherwise falls behind). SIGINT/SIGTERM end the loop cleanly; bad arguments give one line on
-// stderr and exit code 2, a bus that cannot be opened exit code 1.
+// A late wake-up is caught up in 100 us steps so simulated time never drifts from real time, but
+// at most 10 ms of it: beyond that the process itself was not running, and the drives' time jumps
+// over the excess (catch_up.hpp); each such stall is reported on stderr as it happens, with its
+// size, and in the summary at exit. Run it under `chrt -f 70` where permitted (a 10 kHz loop on a
+// loaded machine otherwise falls behind). SIGINT/SIGTERM end the loop cleanly; bad arguments give
+// one line on stderr and exit code 2, a bus that cannot be opened exit code 1.
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
 
@@ -29,6 +32,7 @@
 
 #include "hal/linux/monotonic_clock.hpp"
 #include "hal/open_bus.hpp"
+#include "sim/epos/catch_up.hpp"
 #include "sim/epos/eds_writer.hpp"
 #include "sim/epos/epos4_drive.hpp"
 #include "sim/epos/simple_motor.hpp"
@@ -37,8 +41,8 @@ namespace {
 
 using namespace hip;
 
-constexpr hal::Nanos kStep = 100'000;  // 10 kHz
-constexpr int kMaxCatchUp = 100;       // steps per wake-up at most (10 ms)
+constexpr hal::Nanos kStep = 100'000;          // 10 kHz
+constexpr hal::Nanos kMaxCatchUp = 10'000'000;  // run per wake-up at most (100 steps)
 
 std::atomic<bool> g_stop{false};
 extern "C" void on_signal(int) { g_stop.store(true); }
@@ -101,7 +105,7 @@ int run(const std::string& bus_spec, const std::vector<canopen::NodeId>& nodes) 
   std::fprintf(stderr, "epos-sim: EPOS4 nodes %s on %s, 10 kHz; Ctrl-C to stop\n", list.c_str(),
                bus_spec.c_str());
 
-  hal::Nanos sim_now = start;  // the drives' time: advances in 100 us steps up to real time
+  sim::epos::CatchUp clock(start, kStep, kMaxCatchUp);  // the drives' time
   std::uint64_t wakeups = 0, late_steps = 0;
   hal::Nanos max_late = 0;
   hal::CanFrame f;
@@ -126,10 +130,18 @@ int run(const std::string& bus_spec, const std::vector<canopen::NodeId>& nodes) 
   hal::CanBus& watch = *stations.front().bus;
   while (!g_stop.load()) {
     // Wait for a frame or the next step, whichever comes first.
-    const hal::Nanos next = sim_now + kStep;
+    const hal::Nanos next = clock.sim_now() + kStep;
     const hal::RecvResult r = watch.receive(f, next);
     ++wakeups;
-    hal::Nanos now = hal::monotonic_clock().now();
+    const hal::Nanos now = hal::monotonic_clock().now();
+    if (const hal::Nanos drop = clock.drop_stall(now)) {
+      std::fprintf(stderr,
+                   "epos-sim: stalled: woke %.1f ms late at %.3f s; the drives run the last %.1f ms "
+                   "and drop %.1f ms (the motors stand still over it)\n",
+                   static_cast<double>(now - next) * 1e-6, static_cast<double>(now - start) * 1e-9,
+                   static_cast<double>(kMaxCatchUp) * 1e-6, static_cast<double>(drop) * 1e-6);
+    }
+    const hal::Nanos sim_now = clock.sim_now();
     if (r.status == hal::RecvStatus::kFrame) {
       stations.front().drive->on_frame(f, sim_now);
     } else if (r.status == hal::RecvStatus::kDown || r.status == hal::RecvStatus::kIoError) {
@@ -141,27 +153,28 @@ int run(const std::string& bus_spec, const std::vector<canopen::NodeId>& nodes) 
       return 1;
     }
     if (now < next) continue;
-    // Steps due: caught up in 100 us steps, so the motors and the drives' loops keep their
-    // resolution and stay on real time; beyond kMaxCatchUp steps the last step takes the rest
-    // (the cascade averages it, motion_cascade.hpp).
-    const hal::Nanos due = start + (now - start) / kStep * kStep;
+    // Steps due: caught up in 100 us steps (at most kMaxCatchUp of them, above), so the motors
+    // and the drives' loops keep their resolution and stay on real time.
     max_late = std::max(max_late, now - next);
     if (now - next >= kStep) ++late_steps;
-    for (int k = 0; sim_now < due; ++k) {
-      const hal::Nanos dt = k + 1 < kMaxCatchUp ? std::min(kStep, due - sim_now) : due - sim_now;
+    clock.run(now, [&](hal::Nanos t, hal::Nanos dt) {
       for (Station& s : stations) {
         s.motor.set_counts_per_turn(s.drive->encoder_counts_per_turn());
-        const sim::MotorCommand cmd = s.drive->step(sim_now, dt, s.motor.feedback());
+        const sim::MotorCommand cmd = s.drive->step(t, dt, s.motor.feedback());
         s.motor.advance(cmd, static_cast<double>(dt) * 1e-9);
       }
-      sim_now += dt;
-    }
+    });
   }
+  const sim::epos::StallStats& st = clock.stats();
   std::fprintf(stderr,
-               "epos-sim: stopped after %.3f s simulated; %llu wake-ups, %llu steps started a step or more "
-               "late (caught up), max late %.1f us\n",
-               static_cast<double>(sim_now - start) * 1e-9, static_cast<unsigned long long>(wakeups),
-               static_cast<unsigned long long>(late_steps), static_cast<double>(max_late) * 1e-3);
+               "epos-sim: stopped after %.3f s, %.3f s of it simulated; %llu wake-ups, %llu steps started a step or more "
+               "late (caught up), max late %.1f us; %llu stalls beyond the %.0f ms catch-up: %.1f ms "
+               "dropped, longest %.1f ms\n",
+               static_cast<double>(clock.sim_now() - start) * 1e-9,
+               static_cast<double>(clock.sim_now() - start - st.dropped) * 1e-9, static_cast<unsigned long long>(wakeups),
+               static_cast<unsigned long long>(late_steps), static_cast<double>(max_late) * 1e-3,
+               static_cast<unsigned long long>(st.stalls), static_cast<double>(kMaxCatchUp) * 1e-6,
+               static_cast<double>(st.dropped) * 1e-6, static_cast<double>(st.longest) * 1e-6);
   return 0;
 }
 

@@ -60,6 +60,11 @@ CascadeOutputs MotionCascade::step(hal::Nanos now, hal::Nanos dt, const CascadeI
     next_tick_ = now;
     ticks_started_ = true;
   }
+  if (next_tick_ < now) {  // a gap since the last step: its ticks are not run (see the header)
+    const hal::Nanos behind = (now - next_tick_ + kMotionLoopPeriod - 1) / kMotionLoopPeriod;
+    dropped_ticks_ += static_cast<std::uint64_t>(behind);
+    next_tick_ += behind * kMotionLoopPeriod;
+  }
   int ticks = 0;
   while (next_tick_ < now + std::max<hal::Nanos>(dt, 1)) {
     next_tick_ += kMotionLoopPeriod;

@@ -7,7 +7,10 @@
 // target or the profile) -> velocity loop (PI with anti-windup) -> current loop. Position and
 // velocity loops run at 2.5 kHz on an absolute 400 us grid; when the caller's step is coarser
 // than 400 us, the loops run once per step over the elapsed time (an averaged model of the missed
-// loop cycles; the profile generator still takes every 400 us cycle).
+// loop cycles; the profile generator still takes every 400 us cycle). Only the ticks that fall
+// into the step run: when the caller skips time (its process stalled, epos_sim_main.cpp), the
+// ticks of the gap are dropped and counted, not run as one long cycle, because a loop cycle
+// hundreds of times its period integrates the velocity error that long and throws the motor.
 // The 25 kHz current loop is modelled as averaged: its closed-loop bandwidth (kHz) is far above
 // the mechanical dynamics at the 10 kHz / 1 kHz steps the simulator uses, so the current demand
 // (after the output current limit) is passed to the motor model, which carries what the supply
@@ -92,6 +95,8 @@ class MotionCascade {
   // The position loop's reference (6062), counts; the actual position outside CSP and PP.
   double position_demand() const noexcept { return position_demand_; }
   const TrapezoidalProfile& profile() const noexcept { return profile_; }
+  // Loop ticks that fell into gaps between steps and were not run.
+  std::uint64_t dropped_ticks() const noexcept { return dropped_ticks_; }
 
  private:
   double position_reference(hal::Nanos now, double* feed_forward_counts_s) const noexcept;
@@ -111,6 +116,7 @@ class MotionCascade {
   bool current_limited_ = false, speed_limited_ = false;
   std::int64_t following_error_ = 0;
   double position_demand_ = 0.0;
+  std::uint64_t dropped_ticks_ = 0;
   // profile generator (PP, PV); restarted from the shaft's state at the next cycle after reset()
   TrapezoidalProfile profile_;
   bool profile_restart_ = true;

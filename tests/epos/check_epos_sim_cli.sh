@@ -1,6 +1,8 @@
 #!/usr/bin/env bash
 # tests/epos/check_epos_sim_cli.sh: epos-sim's command line: each bad argument gives exactly one
-# line on stderr and a non-zero exit; a run on a virtual bus stops cleanly on SIGINT and SIGTERM.
+# line on stderr and a non-zero exit; a run on a virtual bus stops cleanly on SIGINT and SIGTERM;
+# a stall of the process (SIGSTOP for 0.3 s) is reported when it happens, with its size, and in
+# the summary at exit, and the drives drop it rather than run it.
 set -u
 sim="$1"
 status=0
@@ -32,5 +34,23 @@ for sig in INT TERM; do
   fi
   rm -f /tmp/epos_sim_cli.$$
 done
+log=/tmp/epos_sim_stall.$$
+"$sim" --bus virtual:stall --nodes 1 2>"$log" &
+pid=$!
+sleep 0.3
+kill -s STOP "$pid"; sleep 0.3; kill -s CONT "$pid"
+sleep 0.2
+kill -s INT "$pid"; wait "$pid"; rc=$?
+# The longest stall line (a loaded machine may add short ones): woke W ms late (W >= 250: the
+# 0.3 s stop), ran the 10 ms bound, dropped W - 10.
+line=$(grep 'epos-sim: stalled' "$log" | sed -n 's/.*woke \([0-9.]*\) ms late.* and drop \([0-9.]*\) ms.*/\1 \2/p' | sort -n | tail -1)
+woke=${line% *}; drop=${line#* }
+summary=$(grep 'stopped after' "$log")
+if [ "$rc" -ne 0 ] || [ -z "$woke" ] || [ -z "$drop" ] ||
+   ! awk -v w="$woke" -v d="$drop" 'BEGIN { exit !(w >= 250 && w < 1000 && d > w - 10.2 && d < w - 9.8) }' ||
+   ! grep -Eq '[1-9][0-9]* stalls beyond the 10 ms catch-up: [0-9.]+ ms dropped' <<<"$summary"; then
+  echo "FAIL: stall report: rc $rc: $(cat "$log")"; status=1
+fi
+rm -f "$log"
 [ $status -eq 0 ] && echo "epos-sim CLI: OK"
 exit $status
