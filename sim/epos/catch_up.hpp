@@ -5,6 +5,11 @@
 // whole gap would replay motion the master never commanded at that time, and one long step would
 // integrate the motor that long under one current. So the drives' time jumps over the excess
 // (dropped: the motors stand still over it) and each such stall is counted with its size.
+//
+// epos-sim's bound, kMaxCatchUp: a wake-up late by less is scheduling jitter of a loaded host and
+// is caught up whole (200 steps of a few microseconds each); the master's own tolerance for
+// missing feedback (10 cycles of 1 ms on the software bus, firmware/app/node_config.hpp) has
+// tripped before a longer gap ends, so replaying more would only be motion nobody commanded.
 #pragma once
 
 #include <algorithm>
@@ -13,6 +18,8 @@
 #include "hal/can.hpp"
 
 namespace hip::sim::epos {
+
+inline constexpr hal::Nanos kMaxCatchUp = 20'000'000;
 
 struct StallStats {
   std::uint64_t stalls = 0;  // wake-ups beyond max_run
@@ -43,7 +50,8 @@ class CatchUp {
   // Runs advance(t, step) for every grid step from the drives' time up to due(now).
   template <class Advance>
   void run(hal::Nanos now, Advance&& advance) {
-    for (const hal::Nanos end = due(now); sim_now_ < end; sim_now_ += step_) advance(sim_now_, step_);
+    for (const hal::Nanos end = due(now); sim_now_ < end; sim_now_ += step_)
+      advance(sim_now_, step_);
   }
 
   hal::Nanos sim_now() const noexcept { return sim_now_; }

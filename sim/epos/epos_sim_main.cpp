@@ -12,11 +12,12 @@
 // then poll: a SYNC waited up to a tick plus the steps' work, and under load the firmware's
 // 500 us TPDO collection deadline passed several cycles running: feedback_missing, issue 6.)
 // A late wake-up is caught up in 100 us steps so simulated time never drifts from real time, but
-// at most 10 ms of it: beyond that the process itself was not running, and the drives' time jumps
-// over the excess (catch_up.hpp); each such stall is reported on stderr as it happens, with its
-// size, and in the summary at exit. Run it under `chrt -f 70` where permitted (a 10 kHz loop on a
-// loaded machine otherwise falls behind). SIGINT/SIGTERM end the loop cleanly; bad arguments give
-// one line on stderr and exit code 2, a bus that cannot be opened exit code 1.
+// at most kMaxCatchUp (20 ms) of it: beyond that the process itself was not running, and the
+// drives' time jumps over the excess (catch_up.hpp); each such stall is reported on stderr as it
+// happens, with its size, and in the summary at exit. Run it under `chrt -f 70` where permitted
+// (a 10 kHz loop on a loaded machine otherwise falls behind). SIGINT/SIGTERM end the loop
+// cleanly; bad arguments give one line on stderr and exit code 2, a bus that cannot be opened
+// exit code 1.
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
 
@@ -41,8 +42,7 @@ namespace {
 
 using namespace hip;
 
-constexpr hal::Nanos kStep = 100'000;          // 10 kHz
-constexpr hal::Nanos kMaxCatchUp = 10'000'000;  // run per wake-up at most (100 steps)
+constexpr hal::Nanos kStep = 100'000;  // 10 kHz
 
 std::atomic<bool> g_stop{false};
 extern "C" void on_signal(int) { g_stop.store(true); }
@@ -105,7 +105,7 @@ int run(const std::string& bus_spec, const std::vector<canopen::NodeId>& nodes) 
   std::fprintf(stderr, "epos-sim: EPOS4 nodes %s on %s, 10 kHz; Ctrl-C to stop\n", list.c_str(),
                bus_spec.c_str());
 
-  sim::epos::CatchUp clock(start, kStep, kMaxCatchUp);  // the drives' time
+  sim::epos::CatchUp clock(start, kStep, sim::epos::kMaxCatchUp);  // the drives' time
   std::uint64_t wakeups = 0, late_steps = 0;
   hal::Nanos max_late = 0;
   hal::CanFrame f;
@@ -139,7 +139,7 @@ int run(const std::string& bus_spec, const std::vector<canopen::NodeId>& nodes) 
                    "epos-sim: stalled: woke %.1f ms late at %.3f s; the drives run the last %.1f ms "
                    "and drop %.1f ms (the motors stand still over it)\n",
                    static_cast<double>(now - next) * 1e-6, static_cast<double>(now - start) * 1e-9,
-                   static_cast<double>(kMaxCatchUp) * 1e-6, static_cast<double>(drop) * 1e-6);
+                   static_cast<double>(sim::epos::kMaxCatchUp) * 1e-6, static_cast<double>(drop) * 1e-6);
     }
     const hal::Nanos sim_now = clock.sim_now();
     if (r.status == hal::RecvStatus::kFrame) {
@@ -153,7 +153,7 @@ int run(const std::string& bus_spec, const std::vector<canopen::NodeId>& nodes) 
       return 1;
     }
     if (now < next) continue;
-    // Steps due: caught up in 100 us steps (at most kMaxCatchUp of them, above), so the motors
+    // Steps due: caught up in 100 us steps (at most kMaxCatchUp's worth, above), so the motors
     // and the drives' loops keep their resolution and stay on real time.
     max_late = std::max(max_late, now - next);
     if (now - next >= kStep) ++late_steps;
@@ -173,7 +173,7 @@ int run(const std::string& bus_spec, const std::vector<canopen::NodeId>& nodes) 
                static_cast<double>(clock.sim_now() - start) * 1e-9,
                static_cast<double>(clock.sim_now() - start - st.dropped) * 1e-9, static_cast<unsigned long long>(wakeups),
                static_cast<unsigned long long>(late_steps), static_cast<double>(max_late) * 1e-3,
-               static_cast<unsigned long long>(st.stalls), static_cast<double>(kMaxCatchUp) * 1e-6,
+               static_cast<unsigned long long>(st.stalls), static_cast<double>(sim::epos::kMaxCatchUp) * 1e-6,
                static_cast<double>(st.dropped) * 1e-6, static_cast<double>(st.longest) * 1e-6);
   return 0;
 }

@@ -40,15 +40,18 @@ pid=$!
 sleep 0.3
 kill -s STOP "$pid"; sleep 0.3; kill -s CONT "$pid"
 sleep 0.2
-kill -s INT "$pid"; wait "$pid"; rc=$?
+kill -s INT "$pid"
+for _ in $(seq 50); do kill -0 "$pid" 2>/dev/null || break; sleep 0.1; done
+kill -0 "$pid" 2>/dev/null && { echo "FAIL: epos-sim did not stop on SIGINT after a stall"; kill -KILL "$pid"; status=1; }
+wait "$pid"; rc=$?
 # The longest stall line (a loaded machine may add short ones): woke W ms late (W >= 250: the
-# 0.3 s stop), ran the 10 ms bound, dropped W - 10.
+# 0.3 s stop), ran the 20 ms bound, dropped W - 20.
 line=$(grep 'epos-sim: stalled' "$log" | sed -n 's/.*woke \([0-9.]*\) ms late.* and drop \([0-9.]*\) ms.*/\1 \2/p' | sort -n | tail -1)
 woke=${line% *}; drop=${line#* }
 summary=$(grep 'stopped after' "$log")
 if [ "$rc" -ne 0 ] || [ -z "$woke" ] || [ -z "$drop" ] ||
-   ! awk -v w="$woke" -v d="$drop" 'BEGIN { exit !(w >= 250 && w < 1000 && d > w - 10.2 && d < w - 9.8) }' ||
-   ! grep -Eq '[1-9][0-9]* stalls beyond the 10 ms catch-up: [0-9.]+ ms dropped' <<<"$summary"; then
+   ! awk -v w="$woke" -v d="$drop" 'BEGIN { exit !(w >= 250 && w < 1000 && d > w - 20.2 && d < w - 19.8) }' ||
+   ! grep -Eq '[1-9][0-9]* stalls beyond the 20 ms catch-up: [0-9.]+ ms dropped' <<<"$summary"; then
   echo "FAIL: stall report: rc $rc: $(cat "$log")"; status=1
 fi
 rm -f "$log"

@@ -20,7 +20,8 @@ constexpr double kRadSToRpm = 60.0 / 6.283185307179586;
 constexpr std::uint32_t kAbortRange = static_cast<std::uint32_t>(SdoAbort::kRange);
 
 // Encoder 500 pulses (2000 counts/turn, the default): 1 rpm = 33.3 counts/s.
-void configure(Harness& h, std::int64_t velocity_rpm, std::int64_t accel_rpm_s, std::int64_t decel_rpm_s) {
+void configure(Harness& h, std::int64_t velocity_rpm, std::int64_t accel_rpm_s,
+               std::int64_t decel_rpm_s) {
   ASSERT_EQ(h.write(od::kProfileVelocity, velocity_rpm, 4), 0u);
   ASSERT_EQ(h.write(od::kProfileAcceleration, accel_rpm_s, 4), 0u);
   ASSERT_EQ(h.write(od::kProfileDeceleration, decel_rpm_s, 4), 0u);
@@ -49,7 +50,7 @@ struct Motion {
   double peak_rpm = 0.0;          // the motor
   double peak_accel_rpm_s = 0.0;  // the motor, over 10 ms windows
   double peak_decel_rpm_s = 0.0;
-  double demand_peak_rpm = 0.0;   // the profile (6062), over 20 ms windows
+  double demand_peak_rpm = 0.0;          // the profile (6062), over 20 ms windows
   double demand_peak_accel_rpm_s = 0.0;  // over 40 ms windows of those
   double demand_peak_decel_rpm_s = 0.0;
   double reached_after_s = -1.0;  // bit 10 first set
@@ -72,8 +73,8 @@ Motion watch(Harness& h, double seconds) {
     const auto p = static_cast<double>(h.drive.position_counts());
     m.max_position = std::max(m.max_position, p);
     m.min_position = std::min(m.min_position, p);
-    m.max_following_error = std::max<std::int64_t>(m.max_following_error,
-                                                   std::llabs(h.drive.od().get(od::kFollowingErrorActual)));
+    m.max_following_error = std::max<std::int64_t>(
+        m.max_following_error, std::llabs(h.drive.od().get(od::kFollowingErrorActual)));
     if (ms % 10 == 0) {
       const double a = (std::abs(v) - std::abs(v_window_start)) / 0.01;
       m.peak_accel_rpm_s = std::max(m.peak_accel_rpm_s, a);
@@ -84,7 +85,8 @@ Motion watch(Harness& h, double seconds) {
     if (m.reached_after_s >= 0 && ms * 1e-3 > m.reached_after_s + 0.05) break;
   }
   std::vector<double> rpm;  // at 20 ms windows, every 1 ms
-  for (std::size_t i = 20; i < demand.size(); ++i) rpm.push_back((demand[i] - demand[i - 20]) / 0.02 * 60 / 2000);
+  for (std::size_t i = 20; i < demand.size(); ++i)
+    rpm.push_back((demand[i] - demand[i - 20]) / 0.02 * 60 / 2000);
   for (std::size_t i = 0; i < rpm.size(); ++i) {
     m.demand_peak_rpm = std::max(m.demand_peak_rpm, std::abs(rpm[i]));
     if (i >= 40) {
@@ -128,7 +130,7 @@ TEST(EposPp, AbsoluteAndRelativeMovesKeepTheProfileAndReachTheTarget) {
   // Relative -6000 from the preceding target: 24000. A triangle: peak sqrt(2 s a d / (a + d)).
   set_point(h, -6000, canopen::cia402::cw::kRelative);
   const Motion r = watch(h, 2.0);
-  const double a_c = 5000.0 * 2000 / 60, d_c = 3000.0 * 2000 / 60;  // counts/s^2
+  const double a_c = 5000.0 * 2000 / 60, d_c = 3000.0 * 2000 / 60;                // counts/s^2
   const double peak = std::sqrt(2 * 6000 * a_c * d_c / (a_c + d_c)) * 60 / 2000;  // rpm
   EXPECT_NEAR(r.peak_rpm, peak, 0.01 * peak);  // measured 824.8 against 821.6
   EXPECT_GT(r.reached_after_s, 0.0);
@@ -168,12 +170,12 @@ TEST(EposPp, HaltStopsAtTheProfileDecelerationAndReleaseContinues) {
   configure(h, 1200, 6000, 6000);
   enable(h, 1);
   set_point(h, 40000);
-  h.run_ms(300);  // cruising at 1200 rpm
+  h.run_ms(300);         // cruising at 1200 rpm
   h.controlword(0x10F);  // halt
   const Motion stop = watch(h, 1.0);
   EXPECT_NEAR(stop.demand_peak_decel_rpm_s, 6000.0, 80.0);
   EXPECT_NEAR(stop.peak_decel_rpm_s, 6178.0, 60.0);  // the motor, measured
-  EXPECT_NEAR(stop.reached_after_s, 0.2, 0.02);  // 1200 rpm / 6000 rpm/s; bit 10 = halted
+  EXPECT_NEAR(stop.reached_after_s, 0.2, 0.02);      // 1200 rpm / 6000 rpm/s; bit 10 = halted
   EXPECT_LT(std::abs(h.motor.velocity_rad_s() * kRadSToRpm), 5.0);
   EXPECT_LT(static_cast<double>(h.drive.position_counts()), 40000.0 - 10000.0);
   h.controlword(0x0F);  // release: the move goes on to its target
@@ -190,7 +192,8 @@ TEST(EposPv, ReachesTheTargetVelocityAlongTheRamp) {
   ASSERT_EQ(h.write(od::kVelocityWindow, 10, 2), 0u);
   enable(h, 3);
   const Motion up = watch(h, 2.0);  // 1200 rpm at 2000 rpm/s: 0.6 s (6081 is PP's, not PV's)
-  EXPECT_NEAR(up.peak_accel_rpm_s, 2040.0, 20.0);  // the motor (PV has no demand position), measured
+  EXPECT_NEAR(up.peak_accel_rpm_s, 2040.0,
+              20.0);  // the motor (PV has no demand position), measured
   EXPECT_NEAR(up.reached_after_s, 0.6, 0.02);
   EXPECT_NEAR(h.motor.velocity_rad_s() * kRadSToRpm, 1200.0, 10.0);
   EXPECT_NEAR(static_cast<std::int32_t>(*h.read(od::kVelocityActual)), 1200, 10);
@@ -233,7 +236,8 @@ TEST(EposModes, SwitchWhileMovingStartsFromTheShaftsState) {
   EXPECT_NEAR(static_cast<double>(h.drive.position_counts() - at_switch), 0.0, 10.0);
   EXPECT_EQ(h.drive.state(), State::kOperationEnabled);
   // PP -> CSP: holds 607A, which the master sets to the actual position first.
-  ASSERT_EQ(h.write(od::kTargetPosition, static_cast<std::int32_t>(h.drive.position_counts()), 4), 0u);
+  ASSERT_EQ(h.write(od::kTargetPosition, static_cast<std::int32_t>(h.drive.position_counts()), 4),
+            0u);
   ASSERT_EQ(h.write(od::kModesOfOperation, 8, 1), 0u);
   EXPECT_EQ(h.read(od::kModesOfOperationDisplay), 8u);
   const std::int64_t held = h.drive.position_counts();
@@ -245,7 +249,7 @@ TEST(EposModes, SwitchWhileMovingStartsFromTheShaftsState) {
 TEST(EposModes, AcceptsExactlyTheModesItAdvertises) {
   Harness h;
   const std::uint32_t supported = *h.read(od::kSupportedDriveModes);
-  EXPECT_EQ(supported, 0x385u);  // PP, PV, CSP, CSV, CST; no homing
+  EXPECT_EQ(supported, 0x385u);                         // PP, PV, CSP, CSV, CST; no homing
   EXPECT_EQ(h.read(od::kModesOfOperationDisplay), 1u);  // the power-up mode is advertised
   EXPECT_TRUE(supported & 1u);
   for (int m = -128; m <= 127; ++m) {

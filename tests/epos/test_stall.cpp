@@ -1,6 +1,6 @@
 // tests/epos/test_stall.cpp: a stall of the process running the emulator must not become motion.
 // A drive and its motor stepped the way epos-sim steps them (catch_up.hpp: 100 us steps on the
-// real-time grid, at most 10 ms caught up per wake-up) take a CSP step of 4000 counts; a 200 ms
+// real-time grid, at most 20 ms caught up per wake-up) take a CSP step of 4000 counts; a 200 ms
 // gap in the wake-ups, at the start of the move (largest velocity error) or in its middle (at
 // speed), leaves the step as it is without the gap: no overshoot beyond the undisturbed run's, no
 // following-error fault. The stall is counted (the catch-up's drop, the drive's own count of the
@@ -15,7 +15,7 @@ namespace {
 
 namespace od = canopen::od;
 using State = canopen::cia402::State;
-constexpr hal::Nanos kMaxRun = 10'000'000;  // epos-sim's bound
+constexpr hal::Nanos kMaxRun = kMaxCatchUp;  // epos-sim's bound
 
 struct StepRun {
   double max_position = 0.0;
@@ -75,14 +75,14 @@ TEST_P(EposStall, A200msGapDoesNotBecomeMotion) {
   EXPECT_EQ(calm.catch_up.stalls, 0u);
   EXPECT_EQ(calm.drive_stalls, 0u);
   EXPECT_EQ(calm.dropped_cycles, 0u);
-  // The wake-up after the gap is 200.1 ms after the last step: 10 ms of it run, 190.1 ms dropped;
-  // the drive sees a 190.1 ms gap (476 loop cycles, the last one partly).
+  // The wake-up after the gap is 200.1 ms after the last step: 20 ms of it run, 180.1 ms dropped;
+  // the drive sees a 180.1 ms gap (451 loop cycles, the last one partly).
   EXPECT_EQ(stalled.catch_up.stalls, 1u);
-  EXPECT_EQ(stalled.catch_up.dropped, 190'100'000);
-  EXPECT_EQ(stalled.catch_up.longest, 190'100'000);
+  EXPECT_EQ(stalled.catch_up.dropped, 180'100'000);
+  EXPECT_EQ(stalled.catch_up.longest, 180'100'000);
   EXPECT_EQ(stalled.drive_stalls, 1u);
-  EXPECT_EQ(stalled.drive_stalled, 190'100'000);
-  EXPECT_EQ(stalled.dropped_cycles, 476u);
+  EXPECT_EQ(stalled.drive_stalled, 180'100'000);
+  EXPECT_EQ(stalled.dropped_cycles, 451u);
   EXPECT_EQ(stalled.state, State::kOperationEnabled);
   EXPECT_EQ(calm.state, State::kOperationEnabled);
   // The undisturbed step does not overshoot (measured: 4000 counts at most); the stall adds none.
@@ -102,12 +102,14 @@ TEST(EposCatchUp, ALateWakeUpWithinTheBoundIsRunWhole) {
   int steps = 0;
   clock.run(100'000, [&](hal::Nanos, hal::Nanos) { ++steps; });
   EXPECT_EQ(steps, 1);
-  EXPECT_EQ(clock.drop_stall(100'000 + kMaxRun + 50'000), 0);  // 10.05 ms late: the grid point is 10 ms on
+  // Late by the bound and half a step: the grid point is exactly the bound on, all of it is run.
+  EXPECT_EQ(clock.drop_stall(100'000 + kMaxRun + 50'000), 0);
   clock.run(100'000 + kMaxRun + 50'000, [&](hal::Nanos, hal::Nanos) { ++steps; });
-  EXPECT_EQ(steps, 101);
+  EXPECT_EQ(steps, 1 + kMaxRun / 100'000);
   EXPECT_EQ(clock.sim_now(), 100'000 + kMaxRun);
   EXPECT_EQ(clock.stats().stalls, 0u);
-  EXPECT_EQ(clock.drop_stall(clock.sim_now() + kMaxRun + 100'000), 100'000);  // one step more: dropped
+  EXPECT_EQ(clock.drop_stall(clock.sim_now() + kMaxRun + 100'000),
+            100'000);  // one step more: dropped
   EXPECT_EQ(clock.stats().stalls, 1u);
 }
 

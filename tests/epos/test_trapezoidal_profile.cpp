@@ -17,13 +17,14 @@ constexpr double kCycle = 400e-6;
 
 struct Trace {
   double peak_velocity = 0.0;
-  double max_speed_up = 0.0;    // largest |v| increase in one cycle
-  double max_slow_down = 0.0;   // largest |v| decrease in one cycle
+  double max_speed_up = 0.0;   // largest |v| increase in one cycle
+  double max_slow_down = 0.0;  // largest |v| decrease in one cycle
   double max_position = -1e300;
   int cycles = 0;
 };
 
-Trace run_to(TrapezoidalProfile& p, double target, const TrapezoidalProfile::Limits& l, int limit = 100000) {
+Trace run_to(TrapezoidalProfile& p, double target, const TrapezoidalProfile::Limits& l,
+             int limit = 100000) {
   Trace t;
   while (!p.at_rest_on(target) && t.cycles < limit) {
     const double v0 = p.velocity();
@@ -57,7 +58,8 @@ TEST(TrapezoidalProfile, ShortMovePeaksBelowTheProfileVelocity) {
   const TrapezoidalProfile::Limits l{50000.0, 100000.0, 100000.0};
   TrapezoidalProfile p;
   p.reset(100.0, 0.0);
-  const Trace t = run_to(p, -900.0, l);  // 1000 counts back: a triangle peaking at sqrt(a s) = 10000/s
+  const Trace t =
+      run_to(p, -900.0, l);  // 1000 counts back: a triangle peaking at sqrt(a s) = 10000/s
   EXPECT_TRUE(p.at_rest_on(-900.0));
   EXPECT_NEAR(t.peak_velocity, 10000.0, 100.0);
   EXPECT_NEAR(t.cycles * kCycle, 0.2, 2 * kCycle);
