@@ -1,6 +1,8 @@
 // sim/epos/epos4_drive.hpp: one emulated maxon EPOS4 (CANopen CiA 301 slave, CiA 402 servo
 // drive) with its object dictionary, SDO server, NMT slave, heartbeat producer/consumer, EMCY
-// producer, PDOs, power state machine and CSP/CSV/CST control cascade.
+// producer, PDOs, power state machine and the control cascade of its modes: profile position (1),
+// profile velocity (3), CSP (8), CSV (9), CST (10). Homing (6) is not emulated: 6060 = 6 is
+// refused (0x06090030) and 6502 does not advertise it.
 //
 // API (virtual time, single-threaded, deterministic: the same calls give the same frames):
 //
@@ -18,6 +20,11 @@
 // TPDOs sent at a SYNC carry the values the drive held at that instant (the newest feedback it was
 // given by step() or sense(): the encoder is latched at SYNC); synchronous RPDO data is applied at the next
 // SYNC, after that SYNC's TPDOs were encoded.
+//
+// Time between two steps that no step covered (now > the previous now + dt: the process running
+// the drive stalled) is a stall: its loop cycles are dropped (motion_cascade.hpp), the stall is
+// counted (stalls()), and the motor, which the caller did not advance either, resumes from where
+// it was. A real drive never stalls; this keeps the emulator's delay from becoming motion.
 //
 // Fault injection (inject()) drives the same supervision paths as real causes do; each fault
 // sends its EPOS4 EMCY code and runs the fault reaction 605E (heartbeat loss: the 6007 reaction).
@@ -38,6 +45,7 @@
 #include "sim/epos/object_dictionary.hpp"
 #include "sim/epos/pdo_engine.hpp"
 #include "sim/epos/power_state_machine.hpp"
+#include "sim/epos/profile_position_setpoints.hpp"
 #include "sim/epos/sdo_server.hpp"
 
 namespace hip::sim::epos {
@@ -105,6 +113,11 @@ class Epos4Drive final : private SdoWriteHook {
   const SdoServer& sdo() const noexcept { return sdo_; }
   const PdoEngine& pdo() const noexcept { return pdo_; }
   std::uint64_t syncs() const noexcept { return syncs_; }
+  // Stalls: gaps between steps (see above), their number, summed and longest length.
+  std::uint64_t stalls() const noexcept { return stalls_; }
+  hal::Nanos stalled_time() const noexcept { return stalled_time_; }
+  hal::Nanos longest_stall() const noexcept { return longest_stall_; }
+  std::uint64_t dropped_loop_cycles() const noexcept { return cascade_.dropped_ticks(); }
 
  private:
   canopen::SdoAbort validate_write(const Entry& e, std::int64_t value) override;
@@ -121,6 +134,8 @@ class Epos4Drive final : private SdoWriteHook {
   void supervise(const MotorFeedback& fb);
   void process_inputs(bool at_sync);
   void refresh_actual_values();
+  void restart_motion();
+  void update_target_reached();
   OptionCodes options() const noexcept;
   bool fault_cause_active() const noexcept;
   canopen::cia402::Mode mode() const noexcept;
@@ -157,6 +172,14 @@ class Epos4Drive final : private SdoWriteHook {
   std::uint64_t syncs_ = 0;
   bool target_applied_ = false;
   std::int32_t applied_target_ = 0;
+  ProfilePositionSetPoints setpoints_;
+  bool was_following_ = false;
+  bool target_reached_ = false;       // statusword bit 10 in PP and PV
+  hal::Nanos in_window_since_ = -1;   // 6067/6068 (PP), 606D/606E (PV)
+  hal::Nanos step_end_ = -1;          // now + dt of the last step
+  std::uint64_t stalls_ = 0;
+  hal::Nanos stalled_time_ = 0;
+  hal::Nanos longest_stall_ = 0;
 };
 
 }  // namespace hip::sim::epos
