@@ -23,11 +23,25 @@ const MonotonicClock& monotonic_clock() noexcept {
 }
 
 Nanos realtime_offset() noexcept {
-  // Bracket the realtime read between two monotonic reads to halve the sampling error.
-  const Nanos m0 = read(CLOCK_MONOTONIC);
-  const Nanos r = read(CLOCK_REALTIME);
-  const Nanos m1 = read(CLOCK_MONOTONIC);
-  return r - (m0 + (m1 - m0) / 2);
+  // The realtime read is bracketed between two monotonic reads; the offset is taken at the
+  // bracket's middle, so its error is at most half the bracket. One bracket alone is not enough on
+  // a loaded host: a preemption between the reads widens it to milliseconds, and kernel receive
+  // stamps converted with such an offset run backwards. So the narrowest of several brackets is
+  // used, stopping early once one is tight.
+  constexpr int kTries = 8;
+  constexpr Nanos kTight = 1'000;
+  Nanos best_width = -1, best = 0;
+  for (int i = 0; i < kTries; ++i) {
+    const Nanos m0 = read(CLOCK_MONOTONIC);
+    const Nanos r = read(CLOCK_REALTIME);
+    const Nanos m1 = read(CLOCK_MONOTONIC);
+    if (best_width < 0 || m1 - m0 < best_width) {
+      best_width = m1 - m0;
+      best = r - (m0 + (m1 - m0) / 2);
+    }
+    if (best_width <= kTight) break;
+  }
+  return best;
 }
 
 void sleep_until(Nanos deadline) noexcept {

@@ -20,7 +20,9 @@ class MonotonicClock final : public Clock {
 const MonotonicClock& monotonic_clock() noexcept;
 
 // CLOCK_REALTIME minus CLOCK_MONOTONIC now: add it to a monotonic time for wall-clock time
-// (candump logs), subtract it from a kernel (realtime) timestamp for monotonic time.
+// (candump logs), subtract it from a kernel (realtime) timestamp for monotonic time. Within about a
+// microsecond of the true offset even when the caller is preempted while reading the clocks (the
+// narrowest of several bracketed reads), so stamps converted one way and back stay in order.
 Nanos realtime_offset() noexcept;
 
 // Sleeps until the absolute CLOCK_MONOTONIC time `deadline` (restarts after signals).

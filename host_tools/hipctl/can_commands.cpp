@@ -15,6 +15,7 @@
 #include "hal/open_bus.hpp"
 #include "host_tools/hipctl/cli_error.hpp"
 #include "host_tools/hipctl/commands.hpp"
+#include "host_tools/hipctl/log_stamps.hpp"
 
 namespace hip::tools {
 
@@ -70,7 +71,7 @@ void run_dump(const std::string& bus_spec, long count, double timeout_s) {
   const hal::Clock& clock = hal::monotonic_clock();
   const hal::Nanos start = clock.now();
   const hal::Nanos end = timeout_s > 0 ? start + static_cast<hal::Nanos>(timeout_s * 1e9) : INT64_MAX;
-  const hal::Nanos offset = hal::realtime_offset();
+  LogStamps stamps;
   long got = 0;
   while (!g_stop && (count == 0 || got < count)) {
     const hal::Nanos now = clock.now();
@@ -81,7 +82,7 @@ void run_dump(const std::string& bus_spec, long count, double timeout_s) {
     const hal::RecvResult r = bus->receive(frame, deadline);
     switch (r.status) {
       case hal::RecvStatus::kFrame:
-        std::fputs(hal::format_candump_log(frame, frame.timestamp + offset, channel).c_str(), stdout);
+        std::fputs(hal::format_candump_log(frame, stamps.wall(frame, clock.now()), channel).c_str(), stdout);
         std::fputc('\n', stdout);
         std::fflush(stdout);
         ++got;

@@ -17,6 +17,7 @@
 #include "host_tools/hipctl/cli_error.hpp"
 #include "host_tools/hipctl/commands.hpp"
 #include "host_tools/hipctl/frame_decoder.hpp"
+#include "host_tools/hipctl/log_stamps.hpp"
 
 namespace hip::tools {
 
@@ -34,7 +35,7 @@ void run_dump(const std::string& spec, long count, double timeout_s) {
   std::signal(SIGTERM, on_dump_signal);
   const hal::Clock& clock = hal::monotonic_clock();
   const hal::Nanos end = timeout_s > 0 ? clock.now() + static_cast<hal::Nanos>(timeout_s * 1e9) : INT64_MAX;
-  const hal::Nanos offset = hal::realtime_offset();
+  LogStamps stamps;
   long got = 0;
   while (!g_stop && (count == 0 || got < count)) {
     const hal::Nanos now = clock.now();
@@ -42,8 +43,7 @@ void run_dump(const std::string& spec, long count, double timeout_s) {
     hal::CanFrame f;
     const hal::RecvResult r = bus->receive(f, std::min(end, now + 100'000'000));
     if (r.status == hal::RecvStatus::kFrame) {
-      const hal::Nanos stamp = (f.timestamp ? f.timestamp : clock.now()) + offset;
-      const std::string line = hal::format_candump_log(f, stamp, channel);
+      const std::string line = hal::format_candump_log(f, stamps.wall(f, clock.now()), channel);
       fmt::print("{:<42} {}\n", line, decode_frame(f));
       std::fflush(stdout);
       ++got;

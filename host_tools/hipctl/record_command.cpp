@@ -1,6 +1,7 @@
 // host_tools/hipctl/record_command.cpp: `hipctl record --bus BUS --out DIR [--for S]`: the raw
 // bus to DIR/bus.log in candump log format ("(SECONDS.MICROS) IFACE ID#DATA", what `candump -L`
-// writes: canplayer and python-can's CanutilsLogReader read it) and the controller's telemetry,
+// writes: canplayer, can-utils' log2asc and python-can's CanutilsLogReader read it; the stamps
+// never decrease, log_stamps.hpp) and the controller's telemetry,
 // decoded from the host protocol's status frames (controller_status.hpp), to DIR/telemetry.csv:
 // one row per StatusPose frame, the other messages sample-and-hold. Motor speeds are the finite
 // differences of consecutive StatusTheta frames (the protocol carries angles, not rates).
@@ -22,6 +23,7 @@
 #include "host_tools/hipctl/cli_error.hpp"
 #include "host_tools/hipctl/commands.hpp"
 #include "host_tools/hipctl/controller_status.hpp"
+#include "host_tools/hipctl/log_stamps.hpp"
 
 namespace hip::tools {
 
@@ -52,7 +54,7 @@ void run_record(const std::string& spec, const std::string& dir, double for_s) {
   const hal::Clock& clock = hal::monotonic_clock();
   const hal::Nanos start = clock.now();
   const hal::Nanos end = for_s > 0 ? start + static_cast<hal::Nanos>(for_s * 1e9) : INT64_MAX;
-  const hal::Nanos offset = hal::realtime_offset();
+  LogStamps stamps;
   ControllerStatus st;
   std::array<double, 3> dtheta{};
   std::array<double, 3> last_theta{};
@@ -67,8 +69,8 @@ void run_record(const std::string& spec, const std::string& dir, double for_s) {
       throw Failure(fmt::format("bus '{}': receive failed", spec));
     }
     if (r.status != hal::RecvStatus::kFrame) continue;
-    const hal::Nanos t = f.timestamp ? f.timestamp : clock.now();
-    log << hal::format_candump_log(f, t + offset, channel) << '\n';
+    log << hal::format_candump_log(f, stamps.wall(f, clock.now()), channel) << '\n';
+    const hal::Nanos t = stamps.last_monotonic();
     ++frames;
     const unsigned bit = st.apply(f);
     if (bit == 4) {
@@ -90,7 +92,12 @@ void run_record(const std::string& spec, const std::string& dir, double for_s) {
   log.flush();
   csv.flush();
   if (!log || !csv) throw Failure(fmt::format("--out {}: write failed", dir));
-  fmt::print("recorded {} frames to {}/bus.log, {} telemetry rows to {}/telemetry.csv\n", frames, dir, rows, dir);
+  fmt::print("recorded {} frames to {}/bus.log, {} telemetry rows to {}/telemetry.csv", frames, dir, rows, dir);
+  if (stamps.clamped() > 0) {
+    fmt::print(" ({} frames out of stamp order, by up to {:.1f} us: stamped as the frame before)", stamps.clamped(),
+               1e-3 * static_cast<double>(stamps.max_clamp()));
+  }
+  fmt::print("\n");
 }
 
 }  // namespace

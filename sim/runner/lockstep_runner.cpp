@@ -230,7 +230,7 @@ void LockstepRunner::on_sync_arrival() {
 const std::vector<std::string>& LockstepRunner::bus_log() const {
   bus_log_.reserve(bus_frames_.size());
   for (std::size_t i = bus_log_.size(); i < bus_frames_.size(); ++i)
-    bus_log_.push_back(hal::format_candump_log(bus_frames_[i], bus_frames_[i].timestamp, "vcan0"));
+    bus_log_.push_back(hal::format_candump_log(bus_frames_[i], kBusLogEpoch + bus_frames_[i].timestamp, "vcan0"));
   return bus_log_;
 }
 

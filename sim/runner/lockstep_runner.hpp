@@ -130,7 +130,10 @@ class LockstepRunner {
   double plant_cpu_s() const { return plant_cpu_s_; }
 
   const TelemetryLog& telemetry() const { return telemetry_; }
-  // The candump-format log of the bus (formatted from the recorded frames when asked).
+  // The candump-format log of the bus (formatted from the recorded frames when asked). Each line's
+  // stamp is kBusLogEpoch + the frame's arrival in virtual time, so that no stamp has a zero
+  // seconds field, which can-utils' log2asc takes for "no start time yet".
+  static constexpr hal::Nanos kBusLogEpoch = 1'000'000'000;
   const std::vector<std::string>& bus_log() const;
   // Worst bus load of one cycle while the controller is moving (bits / (bitrate * period)): the
   // cyclic exchange; start-up SDO bursts and enable sequences are not counted.

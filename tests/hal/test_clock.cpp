@@ -3,7 +3,10 @@
 // ManualTicker. Timing assertions are one-sided and loose: they check the mechanism, not speed.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <atomic>
 #include <thread>
+#include <vector>
 
 #include "hal/linux/monotonic_clock.hpp"
 #include "hal/manual_ticker.hpp"
@@ -20,6 +23,34 @@ TEST(HalClock, MonotonicClockAdvancesAndSleepsToAbsoluteDeadlines) {
   sleep_until(t0);  // a past deadline returns at once
   const Nanos off = realtime_offset();
   EXPECT_GT(off + c.now(), Nanos{1'600'000'000} * 1'000'000'000);  // wall clock after 2020
+}
+
+// Kernel receive stamps are converted with realtime_offset() per frame and back for the logs, so
+// its samples must agree even when the reading thread is preempted between its clock reads: here
+// for 0.3 s of back-to-back samples with two threads spinning beside it on the machine's cores
+// (a single bracketed read was off by up to milliseconds under that load). The clocks are
+// not adjusted in that time beyond NTP's slew (at most 0.5 ms/s, in practice microseconds).
+TEST(HalClock, RealtimeOffsetSamplesAgreeUnderLoad) {
+  std::atomic<bool> stop{false};
+  std::vector<std::thread> hogs;
+  for (int i = 0; i < 2; ++i)
+    hogs.emplace_back([&] {
+      while (!stop.load(std::memory_order_relaxed)) {
+      }
+    });
+  const Nanos t_end = monotonic_clock().now() + 300'000'000;
+  Nanos lo = realtime_offset(), hi = lo;
+  long samples = 0;
+  while (monotonic_clock().now() < t_end) {
+    const Nanos off = realtime_offset();
+    lo = std::min(lo, off);
+    hi = std::max(hi, off);
+    ++samples;
+  }
+  stop = true;
+  for (auto& h : hogs) h.join();
+  EXPECT_GT(samples, 1000);
+  EXPECT_LT(hi - lo, 20'000) << samples << " samples";
 }
 
 // On a loaded machine any wake-up may be late by whole periods, so the checks are the

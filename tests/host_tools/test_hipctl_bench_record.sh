@@ -3,7 +3,8 @@
 # over the software bus with frames sent by `hipctl can send` (a stand-in controller), and the
 # controller commands' bad input (run inside tests/hal/run_in_netns.sh): the monitor decodes
 # NMT/SYNC/EMCY/heartbeat/PDO/host protocol; the recording's bus.log is read by python-can's
-# CanutilsLogReader and its telemetry.csv holds the decoded physical values; plot writes a PNG;
+# CanutilsLogReader and log2asc exactly (also a 4000-frame burst from two senders, stamps never
+# going back) and its telemetry.csv holds the decoded physical values; plot writes a PNG;
 # an unreachable controller is a one-line timeout (exit 1, not a hang); an unknown bus, a pose out
 # of range and a malformed trajectory file (line and column) are one line and exit 2.
 set -u
@@ -59,6 +60,31 @@ assert abs(float(r["theta1"]) - 0.3038) < 1e-9 and abs(float(r["torque3"]) + 0.2
 # 0.0038 rad in about 0.1 s (two processes started in turn: 0.05 .. 0.5 s)
 assert 0.0076 < float(r["dtheta1"]) < 0.076, r
 PY
+"$py" "$(dirname "$0")/../hal/check_candump_log.py" "$tmp/rec/bus.log" 11 || fail "recording's bus.log does not read back"
+# Two python-can senders at once, 2000 frames each in bursts of 10 (a socket buffer's worth may be
+# lost to a stalled recorder on a loaded machine, so at least 2000 are asked for): the recording's
+# stamps never go back, and every frame reads back exactly in python-can and through log2asc.
+"$hipctl" record --bus "$bus" --out "$tmp/burst" --for 4 > "$tmp/burst.out" 2>&1 &
+rec=$!
+sleep 0.5
+senders=()
+for s in 1 2; do
+  "$py" - "$s" <<'PY' &
+import sys, time, can
+s = int(sys.argv[1])
+bus = can.Bus(interface="udp_multicast", channel="239.74.163.2", port=43173, hop_limit=0)
+for k in range(2000):
+    bus.send(can.Message(arbitration_id=0x100 + s, data=k.to_bytes(2, "little") + bytes([s]), is_extended_id=False))
+    if k % 10 == 9:
+        time.sleep(0.001)
+bus.shutdown()
+PY
+  senders+=($!)
+done
+for p in "${senders[@]}"; do wait "$p" || fail "python-can sender"; done
+wait $rec || fail "record burst: $(cat "$tmp/burst.out")"
+cat "$tmp/burst.out"
+"$py" "$(dirname "$0")/../hal/check_candump_log.py" "$tmp/burst/bus.log" 2000 || fail "the burst's bus.log does not read back"
 expect 0 'telemetry.png' "$hipctl" plot "$tmp/rec" --png
 [ -s "$tmp/rec/telemetry.png" ] || fail "no PNG"
 expect 2 'no telemetry.csv' "$hipctl" plot "$tmp" --png

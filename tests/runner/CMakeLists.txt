@@ -41,3 +41,11 @@ if(TARGET hip-firmware AND TARGET hip-sim)
   set_tests_properties(runner.two_process_paper PROPERTIES LABELS "python;realtime" TIMEOUT 120
                        SKIP_RETURN_CODE 77 RUN_SERIAL TRUE)
 endif()
+
+# hip-sim's lockstep candump log read back exactly by python-can and by can-utils' log2asc.
+if(TARGET hip-sim)
+  add_test(NAME runner.lockstep_bus_log_reads_back
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_lockstep_log.sh $<TARGET_FILE:hip-sim> ${HIP_PYTHON}
+                   ${PROJECT_SOURCE_DIR}/tests/hal/check_candump_log.py)
+  set_tests_properties(runner.lockstep_bus_log_reads_back PROPERTIES LABELS python TIMEOUT 120)
+endif()
