@@ -1,12 +1,21 @@
 // host_tools/hipctl/dbc_command.cpp: `hipctl dbc`, the host protocol (firmware/app/
 // host_protocol.hpp) written as a Vector DBC file, so candump, cantools and SavvyCAN users can
 // decode the controller's frames. host_tools/dbc/hipjoint.dbc is this output, kept in the
-// repository; a test fails when the two differ.
+// repository; a test fails when the two differ, and tests/host_tools/check_dbc.py reads it with a
+// strict parser (every stated range encodable, value tables equal to the firmware's names).
+// Numbers are printed in their shortest round-trip form ({fmt}'s default for a double), so a
+// factor or limit reads back as the very double of the table: a rounded limit (4294.97 for
+// 4294.967295) would state a range the raw field cannot hold. Value tables (VAL_) come from the
+// firmware's own enumerations and names: commands, jog frames, gains, refusal reasons, modes
+// (mode_machine.hpp) and fault codes (fault_codes.hpp).
 #include <string>
+#include <string_view>
 
 #include <fmt/core.h>
 
 #include "firmware/app/host_protocol.hpp"
+#include "firmware/control/fault_codes.hpp"
+#include "firmware/control/mode_machine.hpp"
 #include "host_tools/hipctl/commands.hpp"
 
 namespace hip::tools {
@@ -16,6 +25,24 @@ using namespace hip::app::host;
 
 std::string node_name(Node n) { return n == Node::kHost ? "HOST" : "CONTROLLER"; }
 
+// A value description as a DBC identifier-like word: spaces and punctuation become '_'.
+std::string dbc_word(std::string_view name) {
+  std::string w(name);
+  for (char& c : w) {
+    const bool keep = (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '_';
+    if (!keep) c = '_';
+  }
+  return w;
+}
+
+// "VAL_ id signal v "name" ... ;" for the values first..last.
+template <typename NameOf>
+std::string value_table(std::uint32_t id, std::string_view signal, int first, int last, NameOf name_of) {
+  std::string out = fmt::format("VAL_ {} {}", id, signal);
+  for (int v = first; v <= last; ++v) out += fmt::format(" {} \"{}\"", v, dbc_word(name_of(v)));
+  return out + " ;\n";
+}
+
 std::string dbc_text() {
   std::string out;
   out += "VERSION \"hipjoint host protocol 1\"\n\n";
@@ -24,7 +51,7 @@ std::string dbc_text() {
     const Node receiver = m.sender == Node::kHost ? Node::kController : Node::kHost;
     out += fmt::format("BO_ {} {}: {} {}\n", m.id, m.name, m.length, node_name(m.sender));
     for (const Signal& s : m.signals) {
-      out += fmt::format(" SG_ {} : {}|{}@1{} ({:g},0) [{:g}|{:g}] \"{}\" {}\n", s.name,
+      out += fmt::format(" SG_ {} : {}|{}@1{} ({},0) [{}|{}] \"{}\" {}\n", s.name,
                          s.start_byte * 8, s.bits, (s.is_signed || s.is_float) ? '-' : '+',
                          s.scale, s.min, s.max, s.unit, node_name(receiver));
     }
@@ -38,21 +65,19 @@ std::string dbc_text() {
       if (s.is_float) out += fmt::format("SIG_VALTYPE_ {} {} : 1;\n", m.id, s.name);
     }
   }
-  out += fmt::format(
-      "VAL_ {} command 1 \"enable\" 2 \"disable\" 3 \"fault_reset\" 4 \"emergency_stop\" "
-      "5 \"hold\" 6 \"run_trajectory\" ;\n",
-      id::kCommand);
-  out += fmt::format("VAL_ {} frame 0 \"motor\" 1 \"axis\" ;\n", id::kJog);
-  out += fmt::format("VAL_ {} gain 0 \"kp\" 1 \"ki\" 2 \"kd\" 3 \"derivative_cutoff\" "
-                     "4 \"feedforward\" ;\n",
-                     id::kGain);
-  out += fmt::format("VAL_ {} result", id::kReply);
-  for (int r = 0; r <= static_cast<int>(RefusalReason::kBusy); ++r) {
-    std::string name(refusal_name(static_cast<RefusalReason>(r)));
-    for (char& c : name) c = (c == ' ' || c == ':' || c == ',') ? '_' : c;
-    out += fmt::format(" {} \"{}\"", r, name);
-  }
-  out += " ;\n";
+  out += value_table(id::kCommand, "command", 1, static_cast<int>(Command::kTableFinish),
+                     [](int v) { return command_name(static_cast<Command>(v)); });
+  out += value_table(id::kJog, "frame", 0, 1, [](int v) { return v == 0 ? "motor" : "axis"; });
+  out += value_table(id::kGain, "gain", 0, static_cast<int>(Gain::kFeedforward), [](int v) {
+    static constexpr std::string_view kNames[] = {"kp", "ki", "kd", "derivative_cutoff", "feedforward"};
+    return kNames[v];
+  });
+  out += value_table(id::kReply, "result", 0, static_cast<int>(RefusalReason::kBusy),
+                     [](int v) { return refusal_name(static_cast<RefusalReason>(v)); });
+  out += value_table(id::kStatusMode, "mode", 0, static_cast<int>(control::Mode::kFault),
+                     [](int v) { return control::mode_name(static_cast<control::Mode>(v)); });
+  out += value_table(id::kStatusMode, "fault_code", 0, static_cast<int>(control::kFaultCodeCount) - 1,
+                     [](int v) { return control::fault_name(static_cast<control::FaultCode>(v)); });
   return out;
 }
 

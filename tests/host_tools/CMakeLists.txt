@@ -17,6 +17,13 @@ target_compile_definitions(test_host_protocol PRIVATE HIPCTL_PATH="$<TARGET_FILE
 add_dependencies(test_host_protocol hipctl)
 gtest_discover_tests(test_host_protocol TEST_PREFIX "host_tools." DISCOVERY_TIMEOUT 60)
 
+# The committed DBC through a strict parser: every stated range encodable, value tables equal to
+# the firmware's mode, fault, command and refusal names.
+add_test(NAME host_tools.dbc_ranges_and_value_tables
+         COMMAND ${HIP_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/check_dbc.py
+                 ${PROJECT_SOURCE_DIR}/host_tools/dbc/hipjoint.dbc ${PROJECT_SOURCE_DIR})
+set_tests_properties(host_tools.dbc_ranges_and_value_tables PROPERTIES LABELS python)
+
 # hipctl at the bench (two processes over the software bus, in a network namespace of their own
 # through the hal engineer's wrapper): sdo / config / dump against epos-sim; dump / record / plot
 # with a stand-in controller (frames from `hipctl can send`) and the controller commands' bad input.
