@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "firmware/canopen/cia301.hpp"
 #include "firmware/canopen/nmt.hpp"
 #include "firmware/model/rotation.hpp"
 
@@ -19,16 +20,33 @@ Real orientation_error(const std::array<Real, 3>& a, const std::array<Real, 3>& 
 }  // namespace
 
 ControllerNode::ControllerNode(hal::CanBus& bus, const hal::Clock& clock, const NodeConfig& cfg) noexcept
-    : cfg_(cfg), clock_(&clock), tap_(bus), master_(tap_, cfg_.master), controller_(cfg_.controller) {
+    : cfg_(cfg),
+      clock_(&clock),
+      tap_(bus),
+      forecast_(cfg_.period),
+      observed_(tap_, clock, forecast_),
+      master_(observed_, cfg_.master),
+      controller_(cfg_.controller) {
   canopen::BusLoadInput in{};
   in.bitrate = cfg_.bitrate;
   in.period_us = static_cast<std::uint32_t>(cfg_.period / 1000);
   in.drives = cfg_.master.drive_count;
   in.layout = cfg_.master.drive_params.layout;
-  bus_load_.cyclic = canopen::cyclic_bus_load(in);
-  const double period_bits = bus_load_.cyclic.period_bits;
-  bus_load_.host_worst_pct = period_bits > 0 ? 100.0 * kHostFrameWorstBits / period_bits : 0.0;
-  bus_load_.total_worst_pct = bus_load_.cyclic.worst_pct + bus_load_.host_worst_pct;
+  in.host_frames = host::kFramesPerPeriod;
+  bus_load_ = canopen::cyclic_bus_load(in);
+  // The non-cyclic frames that come at intervals the configuration fixes (event_traffic.hpp).
+  constexpr hal::Nanos kMs = 1'000'000;
+  const canopen::DriveConfigParams& dp = cfg_.master.drive_params;
+  forecast_.expect(canopen::cob::kHeartbeat + dp.controller_node, kMs * cfg_.master.controller_heartbeat_ms);
+  for (std::size_t i = 0; i < cfg_.master.drive_count && i < cfg_.master.drives.size(); ++i) {
+    const std::uint32_t node = cfg_.master.drives[i].node;
+    forecast_.expect(canopen::cob::kHeartbeat + node, kMs * dp.drive_heartbeat_ms);
+    for (std::size_t c = 0; c < dp.layout.tpdo_count && c < dp.layout.tpdo.size(); ++c) {
+      const canopen::PdoChannel& ch = dp.layout.tpdo[c];
+      if (!ch.cyclic() && ch.event_timer_ms > 0)
+        forecast_.expect(canopen::cob::kTpdo1 + 0x100u * (ch.number - 1u) + node, kMs * ch.event_timer_ms);
+    }
+  }
 }
 
 void ControllerNode::start(hal::Nanos now) noexcept { master_.start(now); }
@@ -149,7 +167,8 @@ void ControllerNode::host_stage(hal::Nanos now) noexcept {
   host_.apply_table_ops(controller_, fault);  // table upload rows (host_server.hpp)
 
   fill_snapshot(now);
-  if (host_.next_frame(snapshot_, f) && tap_.send(f) != hal::SendStatus::kOk) {
+  const bool period_busy = forecast_.busy(cycle_start_, cycle_start_ + cfg_.period);
+  if (host_.next_frame(snapshot_, f, period_busy) && tap_.send(f) != hal::SendStatus::kOk) {
     ++counters_.host_send_failures;
     ++host_.counters().send_failures;
   }
@@ -204,7 +223,7 @@ void ControllerNode::fill_snapshot(hal::Nanos now) noexcept {
   s.theta = t.theta;
   s.torque = out_.torque;
   s.progress = motion_running_ ? static_cast<Real>(now - motion_start_) * Real(1e-9) : Real(0);
-  s.bus_load_pct = static_cast<Real>(bus_load_.total_worst_pct);
+  s.bus_load_pct = static_cast<Real>(bus_load_.with_host_pct);
   const auto& ctl = controller_.timing().stage(control::TimingStage::kControl);
   s.compute_mean = static_cast<Real>(ctl.mean()) * Real(1e-9);
   s.compute_max = static_cast<Real>(ctl.max()) * Real(1e-9);

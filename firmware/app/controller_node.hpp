@@ -15,6 +15,8 @@
 //                                       // one status frame) -> telemetry -> timing
 // Host frames and SDO traffic are served after the cyclic work, never before it: the master's
 // reception diverts host frames into a queue (host_frame_tap.hpp) that only the host stage reads.
+// The host stage's one frame steps aside in a period that carries a heartbeat or an event-timer
+// PDO (event_traffic.hpp), so that no period holds more than the cyclic exchange and one frame.
 //
 // Timing (fed to the controller's CycleTiming one cycle late, as TimingInput says): receive =
 // begin_cycle entry -> TPDOs collected (includes the wait for them), control = the step,
@@ -42,6 +44,7 @@
 
 #include "firmware/app/real.hpp"
 #include "firmware/app/drive_binding.hpp"
+#include "firmware/app/event_traffic.hpp"
 #include "firmware/app/host_frame_tap.hpp"
 #include "firmware/app/host_server.hpp"
 #include "firmware/app/node_config.hpp"
@@ -65,12 +68,6 @@ inline constexpr std::size_t kTelemetryCapacity = 1024;
 #endif
 
 enum class ShutdownState : std::uint8_t { kRunning, kDisabling, kDone };
-
-struct BusLoadFigures {
-  canopen::BusLoad cyclic{};
-  double host_worst_pct = 0;   // one host frame per period (host_server.hpp)
-  double total_worst_pct = 0;
-};
 
 struct NodeCounters {
   std::uint64_t cycles = 0;
@@ -113,7 +110,8 @@ class ControllerNode {
   Telemetry& telemetry() noexcept { return telemetry_; }
   const HostServer& host() const noexcept { return host_; }
   const StatusSnapshot& status() const noexcept { return snapshot_; }
-  const BusLoadFigures& bus_load() const noexcept { return bus_load_; }
+  // The configuration's computed figures (bus_load.hpp): cyclic worst case, with host traffic.
+  const canopen::BusLoad& bus_load() const noexcept { return bus_load_; }
   const NodeCounters& counters() const noexcept { return counters_; }
   bool jog_running() const noexcept { return jog_running_; }
 
@@ -126,6 +124,8 @@ class ControllerNode {
   NodeConfig cfg_;
   const hal::Clock* clock_;
   HostFrameTap tap_;
+  EventTrafficForecast forecast_;
+  TrafficObservingBus observed_;  // the master's frames, shown to forecast_
   canopen::CanopenMaster master_;
   Ctl controller_;
   HostServer host_;
@@ -134,7 +134,7 @@ class ControllerNode {
   control::ControllerInput<Real> in_{};
   control::ControllerOutput<Real> out_{};
   StatusSnapshot snapshot_{};
-  BusLoadFigures bus_load_{};
+  canopen::BusLoad bus_load_{};
   NodeCounters counters_{};
 
   control::TimingInput last_timing_{};

@@ -70,6 +70,9 @@ inline constexpr double kRateScale = 1e-3;      // rad/s per count: +-32.767 rad
 inline constexpr double kTorqueScale = 1e-4;    // N m per count: +-3.2767 N m
 inline constexpr double kTableTimeScale = 1e-6; // s per count: 0..4294.967295 s
 inline constexpr std::size_t kTableRows = 1024; // the controller's trajectory table capacity
+// Controller->host frames per control period, at most (host_server.hpp schedules them; the bus-load
+// figure with host traffic counts them as 8-byte frames, firmware/canopen/bus_load.hpp).
+inline constexpr std::uint32_t kFramesPerPeriod = 1;
 
 inline constexpr std::array kCommandSignals = {
     Signal{"command", 0, 8, false, false, 1, 0, 255, ""},
@@ -182,7 +185,7 @@ inline constexpr std::array kMessages = {
     Message{id::kStatusTheta, "StatusTheta", 8, Node::kController, kStatusThetaSignals,
             "measured motor angles and the trajectory time"},
     Message{id::kStatusTorque, "StatusTorque", 8, Node::kController, kStatusTorqueSignals,
-            "commanded motor torques and the cyclic bus load (worst case)"},
+            "commanded motor torques and the bus load with host traffic (computed worst case)"},
     Message{id::kStatusTiming, "StatusTiming", 8, Node::kController, kStatusTimingSignals,
             "control step compute time (mean, max), period jitter p99, deadline misses"},
 };

@@ -341,7 +341,13 @@ hal::CanFrame HostServer::status_frame(int slot, const StatusSnapshot& s) const 
   return f;
 }
 
-bool HostServer::next_frame(const StatusSnapshot& s, hal::CanFrame& out) noexcept {
+bool HostServer::next_frame(const StatusSnapshot& s, hal::CanFrame& out, bool period_busy) noexcept {
+  if (period_busy && yields_in_a_row_ < kMaxYieldsInARow) {
+    ++yields_in_a_row_;
+    ++counters_.periods_yielded;
+    return false;  // the slot is kept for the next period
+  }
+  yields_in_a_row_ = 0;
   const int slot = slot_;
   slot_ = (slot_ + 1) % kStatusSlots;
   HostReply r;

@@ -35,15 +35,19 @@
 // Status (0x6A1-0x6A5): at most ONE controller->host frame per cycle. Slots rotate over six
 // cycles: StatusMode, StatusPose, StatusTheta, StatusTorque, StatusTiming, and a spare slot; a
 // pending reply takes the cycle's slot (the status message it displaces comes round again six
-// cycles later), and a newly latched fault makes the next free slot a StatusMode. So every status
-// message runs at 1000/6 = 166.7 Hz or less and the added worst-case bus load is one 8-byte
-// frame per period: 135 bit times (55 + 10 n, Davis et al. 2007) = 13.5 % at 1 Mbit/s and 1 ms,
-// on top of the cyclic 56.5 % of the minimal CST layout (bus_load.hpp): 70.0 %.
+// slots later), and a newly latched fault makes the next free slot a StatusMode. A period that
+// carries a heartbeat or an event-timer PDO (event_traffic.hpp) gets no host frame: the slot waits
+// for the next period, at most kMaxYieldsInARow periods in a row. So every status message runs at
+// 1000/6 = 166.7 Hz or less, and the host traffic adds at most one 8-byte frame per period, 135 bit
+// times worst case (55 + 10 n, Davis et al. 2007) = 13.5 % at 1 Mbit/s and 1 ms: the cyclic
+// worst case 56.5 % of the minimal CST layout becomes 70.0 % with host traffic (bus_load.hpp),
+// and the other non-cyclic frames go into periods without a host frame.
 #pragma once
 
 #include <cstdint>
 
 #include "firmware/app/real.hpp"
+#include "firmware/app/event_traffic.hpp"
 #include "firmware/app/fixed_queue.hpp"
 #include "firmware/app/host_protocol.hpp"
 #include "firmware/app/node_config.hpp"
@@ -52,7 +56,6 @@
 
 namespace hip::app {
 
-inline constexpr std::uint32_t kHostFrameWorstBits = 135;  // one 8-byte frame, worst-case stuffing
 inline constexpr int kStatusSlots = 6;
 
 // The controller's HostCommand::id for a host frame: identifier offset and seq.
@@ -102,7 +105,7 @@ struct StatusSnapshot {
   Real tracking_error = 0;       // rad, angle between R(q_desired) and R(q_estimate)
   std::array<Real, 3> theta{}, torque{};
   Real progress = 0;             // s since the running motion started
-  Real bus_load_pct = 0;         // worst case, cyclic + host
+  Real bus_load_pct = 0;         // computed, with host traffic (bus_load.hpp)
   Real compute_mean = 0, compute_max = 0, jitter_p99 = 0;  // s
   std::uint32_t deadline_misses = 0;
 };
@@ -113,6 +116,7 @@ host::RefusalReason host_reason(control::Refusal r) noexcept;
 struct HostServerCounters {
   std::uint64_t frames = 0, commands = 0, refused = 0, malformed = 0, replies_sent = 0;
   std::uint64_t status_sent = 0, send_failures = 0, jog_setpoints = 0;
+  std::uint64_t periods_yielded = 0;  // periods left to other non-cyclic traffic
 };
 
 class HostServer {
@@ -139,8 +143,10 @@ class HostServer {
              std::uint32_t detail = 0) noexcept;
   void report_new_fault() noexcept { mode_due_ = true; }
 
-  // The one frame to send this cycle (false: nothing).
-  bool next_frame(const StatusSnapshot& s, hal::CanFrame& out) noexcept;
+  // The one frame to send this cycle (false: nothing). `period_busy`: the period carries other
+  // non-cyclic traffic (EventTrafficForecast::busy), so the frame waits unless it has waited
+  // kMaxYieldsInARow periods already.
+  bool next_frame(const StatusSnapshot& s, hal::CanFrame& out, bool period_busy = false) noexcept;
 
   HostServerCounters& counters() noexcept { return counters_; }
   const HostServerCounters& counters() const noexcept { return counters_; }
@@ -175,6 +181,7 @@ class HostServer {
   JogSetpoint jog_{};
   bool mode_due_ = false;
   int slot_ = 0;
+  int yields_in_a_row_ = 0;
   HostServerCounters counters_{};
 };
 

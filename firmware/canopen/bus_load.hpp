@@ -1,4 +1,13 @@
-// firmware/canopen/bus_load.hpp: worst-case and nominal bus load of the cyclic CANopen traffic.
+// firmware/canopen/bus_load.hpp: the computed bus-load figures of a configuration, each with one
+// definition and one name, used alike by hipctl busload, hip-firmware's start-up line and hip-sim:
+//   cyclic worst case   SYNC + the synchronous PDOs of one period, every frame at its worst-case
+//                       length with bit stuffing (55 + 10n bits), over the period's bit times;
+//   with host traffic   the cyclic worst case plus the controller's host protocol frames of one
+//                       period (host_frames 8-byte frames, 135 bits each: host_server.hpp sends
+//                       at most one per period);
+//   (nominal: the same cyclic set at its unstuffed length, 47 + 8n bits.)
+// The third figure, the measured worst cycle, is not computed here: the lockstep runner counts
+// every frame on the medium per SYNC period (sim/runner/lockstep_runner.hpp).
 // Frame lengths for CAN 2.0A (11-bit identifier, n data bytes, 3-bit interframe space included):
 // nominal 47 + 8n bits; worst case with bit stuffing 55 + 10n bits (Davis, Burns, Bril, Lukkien,
 // "Controller Area Network (CAN) schedulability analysis", Real-Time Systems 35(3), 2007, eq. 3:
@@ -24,20 +33,25 @@ struct BusLoadInput {
   std::uint32_t period_us = 1000;     // SYNC period
   std::uint32_t drives = 3;
   PdoLayout layout = kMinimalCstLayout;
+  std::uint32_t host_frames = 1;      // 8-byte host protocol frames per period
 };
 
 struct BusLoad {
-  double worst_bits = 0;     // per period (fractional when a PDO is sent every n-th SYNC)
+  double worst_bits = 0;     // cyclic worst case, per period (fractional for a type-n PDO)
   double nominal_bits = 0;
-  double frames = 0;         // per period
+  double frames = 0;         // cyclic frames per period
   double period_bits = 0;    // bit times in one period
-  double worst_pct = 0;
+  double worst_pct = 0;      // cyclic worst case
   double nominal_pct = 0;
+  double host_bits = 0;      // the host frames of one period, worst case
+  double with_host_bits = 0;
+  double with_host_pct = 0;  // with host traffic
   double rpdo_worst_bits = 0;  // per drive
   double tpdo_worst_bits = 0;  // per drive
 };
 
-inline constexpr double kCyclicLoadBudgetPct = 60.0;  // issue 4: room for HB, EMCY and SDO
+inline constexpr double kCyclicLoadBudgetPct = 60.0;    // room for host, HB, EMCY and SDO traffic
+inline constexpr double kWithHostLoadBudgetPct = 70.0;  // room for HB, EMCY and SDO traffic
 
 constexpr BusLoad cyclic_bus_load(const BusLoadInput& in) noexcept {
   BusLoad r{};
@@ -57,16 +71,20 @@ constexpr BusLoad cyclic_bus_load(const BusLoadInput& in) noexcept {
   add(in.layout.rpdo, in.layout.rpdo_count, r.rpdo_worst_bits);
   add(in.layout.tpdo, in.layout.tpdo_count, r.tpdo_worst_bits);
   r.worst_bits += in.drives * (r.rpdo_worst_bits + r.tpdo_worst_bits);
+  r.host_bits = double(in.host_frames) * frame_bits_worst(8);
+  r.with_host_bits = r.worst_bits + r.host_bits;
   r.period_bits = double(in.bitrate) * double(in.period_us) * 1e-6;
   if (r.period_bits > 0) {
     r.worst_pct = 100.0 * r.worst_bits / r.period_bits;
     r.nominal_pct = 100.0 * r.nominal_bits / r.period_bits;
+    r.with_host_pct = 100.0 * r.with_host_bits / r.period_bits;
   }
   return r;
 }
 
-// Writes a one-line summary ("cyclic bus load: 565 bits worst case ...") into `out` (always
-// NUL-terminated); returns the characters written. For the firmware's start-up print: no I/O here.
+// Writes the one-line summary ("bus load: 3 drives, 1000 us period, 1000000 bit/s: cyclic worst
+// case 565 bits (56.5 %), with host traffic 700 bits (70.0 %), ...") into `out` (always
+// NUL-terminated); returns the characters written. For the start-up print: no I/O here.
 std::size_t format_bus_load(const BusLoadInput& in, const BusLoad& load, std::span<char> out) noexcept;
 
 }  // namespace hip::canopen

@@ -1,12 +1,15 @@
 // host_tools/hipctl/busload_command.cpp: `hipctl busload [--bitrate B] [--period-us P]
-// [--drives N] [--json]`: the worst-case (Davis et al. 2007 stuffing bound, 55 + 10n bits) and
-// nominal (47 + 8n) load of the cyclic CANopen traffic the firmware configures (SYNC + the
-// synchronous PDOs of firmware/canopen/pdo_layout.hpp per drive), against the 60 % budget. The
-// figures come from the same function the firmware prints at start-up (bus_load.hpp).
+// [--drives N] [--json]`: the computed bus-load figures of the configuration (bus_load.hpp, where
+// each is defined; the same function prints hip-firmware's start-up line): the cyclic worst case
+// (SYNC + the synchronous PDOs of firmware/canopen/pdo_layout.hpp per drive, each frame at the
+// Davis et al. 2007 stuffing bound, 55 + 10n bits; nominal 47 + 8n alongside) against its 60 %
+// budget, and the load with host traffic (plus the controller's one 8-byte host frame per period)
+// against 70 %. The measured worst cycle is hip-sim's (lockstep).
 #include <string>
 
 #include <fmt/core.h>
 
+#include "firmware/app/host_protocol.hpp"
 #include "firmware/canopen/bus_load.hpp"
 #include "host_tools/hipctl/cli_error.hpp"
 #include "host_tools/hipctl/commands.hpp"
@@ -36,15 +39,20 @@ void run_busload(const BusloadOptions& o) {
   in.bitrate = static_cast<std::uint32_t>(checked("--bitrate", o.bitrate, 10'000, 1'000'000));
   in.period_us = static_cast<std::uint32_t>(checked("--period-us", o.period_us, 100, 1'000'000));
   in.drives = static_cast<std::uint32_t>(checked("--drives", o.drives, 1, 8));
+  in.host_frames = app::host::kFramesPerPeriod;
   const BusLoad b = cyclic_bus_load(in);
   const bool ok = b.worst_pct <= kCyclicLoadBudgetPct;
+  const bool host_ok = b.with_host_pct <= kWithHostLoadBudgetPct;
   if (o.json) {
     fmt::print(
-        "{{\"bitrate\": {}, \"period_us\": {}, \"drives\": {}, \"frames_per_cycle\": {:g}, "
-        "\"worst_case_bits\": {:g}, \"nominal_bits\": {:g}, \"worst_case_load_pct\": {:.2f}, "
-        "\"nominal_load_pct\": {:.2f}, \"budget_pct\": {:g}, \"within_budget\": {}}}\n",
+        "{{\"bitrate\": {}, \"period_us\": {}, \"drives\": {}, \"cyclic_frames\": {:g}, "
+        "\"cyclic_worst_case_bits\": {:g}, \"cyclic_nominal_bits\": {:g}, \"cyclic_worst_case_pct\": {:.2f}, "
+        "\"cyclic_nominal_pct\": {:.2f}, \"cyclic_budget_pct\": {:g}, \"cyclic_within_budget\": {}, "
+        "\"host_frames\": {}, \"with_host_traffic_bits\": {:g}, \"with_host_traffic_pct\": {:.2f}, "
+        "\"with_host_traffic_budget_pct\": {:g}, \"with_host_traffic_within_budget\": {}}}\n",
         in.bitrate, in.period_us, in.drives, b.frames, b.worst_bits, b.nominal_bits, b.worst_pct,
-        b.nominal_pct, kCyclicLoadBudgetPct, ok ? "true" : "false");
+        b.nominal_pct, kCyclicLoadBudgetPct, ok ? "true" : "false", in.host_frames, b.with_host_bits,
+        b.with_host_pct, kWithHostLoadBudgetPct, host_ok ? "true" : "false");
     return;
   }
   fmt::print("cyclic CANopen traffic per {} us at {} bit/s, {} drive(s)\n", in.period_us,
@@ -63,11 +71,16 @@ void run_busload(const BusloadOptions& o) {
   };
   rows("RPDO", in.layout.rpdo, in.layout.rpdo_count);
   rows("TPDO", in.layout.tpdo, in.layout.tpdo_count);
-  fmt::print("  {:<34} {:>6} {:>10g} {:>10g}  bits\n", "total", "", b.nominal_bits, b.worst_bits);
-  fmt::print("load: {:.1f} % worst case, {:.1f} % nominal (budget {:g} % worst case: {})\n",
-             b.worst_pct, b.nominal_pct, kCyclicLoadBudgetPct, ok ? "ok" : "OVER BUDGET");
-  fmt::print("event-driven (not cyclic): controlword RPDO2 and statusword TPDO2 on change, "
-             "heartbeats, EMCY, SDO use the remaining {:.1f} %\n", 100.0 - b.worst_pct);
+  fmt::print("  {:<34} {:>6} {:>10g} {:>10g}  bits\n", "cyclic total", "", b.nominal_bits, b.worst_bits);
+  fmt::print("  {:<34} {:>6} {:>10} {:>10g}  bits\n", fmt::format("host protocol frames x {}", in.host_frames), 8,
+             "", b.host_bits);
+  fmt::print("cyclic worst case: {:.1f} % (nominal {:.1f} %; budget {:g} %: {})\n", b.worst_pct, b.nominal_pct,
+             kCyclicLoadBudgetPct, ok ? "ok" : "OVER BUDGET");
+  fmt::print("with host traffic: {:.1f} % (budget {:g} %: {})\n", b.with_host_pct, kWithHostLoadBudgetPct,
+             host_ok ? "ok" : "OVER BUDGET");
+  fmt::print("heartbeats, EMCY, event-driven PDOs (controlword RPDO2, statusword TPDO2) and SDO use the "
+             "remaining {:.1f} % (the host frame steps aside in a period with a heartbeat or an event-timer "
+             "PDO)\n", 100.0 - b.with_host_pct);
 }
 
 }  // namespace

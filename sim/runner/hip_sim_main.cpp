@@ -75,13 +75,15 @@ int run_lockstep(const hip::model::Parameters<double>& model, double mass_error,
         "{\"trajectory\": \"paper\", \"mass_error\": %.6g, \"seed\": %llu, \"rms_error_deg\": %.6g, "
         "\"max_error_deg\": %.6g, \"rms_error_deg_pid_only\": %.6g, \"max_error_deg_pid_only\": %.6g, "
         "\"peak_torque_Nm\": %s, \"peak_link_torque_Nm\": %s, \"peak_command_Nm\": %s, \"peak_feedforward_Nm\": %s, "
-        "\"paper_peak_torque_Nm\": 0.03015, \"bus_load_worst_pct\": %.4g, \"real_time_factor\": %.4g, "
-        "\"deadline_misses\": %llu, \"simulated_s\": %.4f, \"main_samples\": %llu, \"faults\": %llu, "
+        "\"paper_peak_torque_Nm\": 0.03015, \"cyclic_worst_case_pct\": %.4g, \"with_host_traffic_pct\": %.4g, "
+        "\"measured_worst_cycle_pct\": %.4g, \"real_time_factor\": %.4g, "
+        "\"tpdo_missed\": %llu, \"simulated_s\": %.4f, \"main_samples\": %llu, \"faults\": %llu, "
         "\"faults_pid_only\": %llu, \"control_stage_us\": {\"mean\": %.3g, \"p99\": %.3g, \"max\": %.3g}}\n",
         mass_error, static_cast<unsigned long long>(seed), r.rms_error_deg, r.max_error_deg, p.rms_error_deg,
         p.max_error_deg, json_array(r.peak_torque_Nm).c_str(), json_array(r.peak_link_torque_Nm).c_str(),
-        json_array(r.peak_command_Nm).c_str(), json_array(r.peak_feedforward_Nm).c_str(), r.bus_load_worst_pct, r.real_time_factor,
-        static_cast<unsigned long long>(r.deadline_misses), r.simulated_s,
+        json_array(r.peak_command_Nm).c_str(), json_array(r.peak_feedforward_Nm).c_str(), r.cyclic_worst_case_pct, r.with_host_traffic_pct,
+        r.measured_worst_cycle_pct, r.real_time_factor,
+        static_cast<unsigned long long>(r.tpdo_missed), r.simulated_s,
         static_cast<unsigned long long>(r.main_samples), static_cast<unsigned long long>(r.faults),
         static_cast<unsigned long long>(p.faults), r.control_stage_mean_us, r.control_stage_p99_us,
         r.control_stage_max_us);
@@ -98,9 +100,12 @@ int run_lockstep(const hip::model::Parameters<double>& model, double mass_error,
     for (int i = 0; i < 3; ++i)
       std::printf("  %-34s %12.2f %12s\n", fmt::format("peak feedforward {} (N mm, motor)", i + 1).c_str(),
                   1e3 * r.peak_feedforward_Nm[static_cast<std::size_t>(i)], "-");
-    std::printf("  %-34s %12.1f %12.1f\n", "worst bus load of a cycle (%)", r.bus_load_worst_pct, p.bus_load_worst_pct);
-    std::printf("  %-34s %12llu %12llu\n", "missed TPDO deadlines", static_cast<unsigned long long>(r.deadline_misses),
-                static_cast<unsigned long long>(p.deadline_misses));
+    std::printf("  %-34s %12.1f %12.1f\n", "bus load: cyclic worst case (%)", r.cyclic_worst_case_pct, p.cyclic_worst_case_pct);
+    std::printf("  %-34s %12.1f %12.1f\n", "bus load: with host traffic (%)", r.with_host_traffic_pct, p.with_host_traffic_pct);
+    std::printf("  %-34s %12.1f %12.1f\n", "bus load: measured worst cycle (%)", r.measured_worst_cycle_pct,
+                p.measured_worst_cycle_pct);
+    std::printf("  %-34s %12llu %12llu\n", "TPDOs missed (collect deadline)", static_cast<unsigned long long>(r.tpdo_missed),
+                static_cast<unsigned long long>(p.tpdo_missed));
     std::printf("  %-34s %12.2f %12.2f\n", "control stage mean (us / 1000 us)", r.control_stage_mean_us,
                 p.control_stage_mean_us);
     std::printf("  %-34s %12.2f %12.2f\n", "control stage p99 (us)", r.control_stage_p99_us, p.control_stage_p99_us);

@@ -91,7 +91,7 @@ void LockstepRunner::cycle() {
   const Eigen::Vector3d taum = plant_->motor_torques();
   const Eigen::Vector3d cur = plant_->motor_currents();
   have_sync_state_ = false;
-  cycle_bits_ = 0;
+  moving_[k_ % moving_.size()] = false;
   if (stall_left_ > 0) {  // the firmware does not run this period (stall_firmware)
     --stall_left_;
     ++stalled_;
@@ -108,11 +108,7 @@ void LockstepRunner::cycle() {
     substep(now, dt, now - t0 == opt_.collect_offset);
   }
   if (node_->master().operational()) ever_operational_ = true;
-  if (node_->controller().mode() == control::Mode::kMoving) {
-    const double load = static_cast<double>(cycle_bits_) /
-                        (static_cast<double>(opt_.bitrate) * static_cast<double>(opt_.period) * 1e-9);
-    worst_load_ = std::max(worst_load_, load);
-  }
+  moving_[k_ % moving_.size()] = node_->controller().mode() == control::Mode::kMoving;
   if (!have_sync_state_) {  // no SYNC this cycle (the node not yet started): the pose now
     q_sync_ = plant_->q();
     theta_sync_ = plant_->theta();
@@ -174,7 +170,7 @@ void LockstepRunner::substep(hal::Nanos now, hal::Nanos dt, bool collect) {
     }
   }
   while (tap_->receive(f, now).status == hal::RecvStatus::kFrame) {
-    cycle_bits_ += hal::can_frame_bits(f);
+    count_on_medium(f);
     for (std::size_t i = 0; i < 3; ++i) {
       if (!f.rtr && f.id == canopen::cob::kTpdo1 + (i + 1)) {
         ++tpdo_seen_[i];
@@ -211,6 +207,21 @@ void LockstepRunner::substep(hal::Nanos now, hal::Nanos dt, bool collect) {
     throw LockstepStall(fmt::format("lockstep watchdog: the plant did not step at t = {:.4f} s: {}",
                                     static_cast<double>(now) * 1e-9, e.what()));
   }
+}
+
+// Frames reach the tap in arrival order, so a period's count is complete when the first frame of
+// a later period arrives (by then the cycle() of that period has recorded whether it was moving).
+void LockstepRunner::count_on_medium(const hal::CanFrame& f) {
+  const auto w = static_cast<std::uint64_t>(f.timestamp / opt_.period);
+  if (w != window_) {
+    if (moving_[window_ % moving_.size()] && w > window_) {
+      const double period_bits = static_cast<double>(opt_.bitrate) * static_cast<double>(opt_.period) * 1e-9;
+      worst_load_ = std::max(worst_load_, static_cast<double>(window_bits_) / period_bits);
+    }
+    window_ = w;
+    window_bits_ = 0;
+  }
+  window_bits_ += hal::can_frame_bits(f);
 }
 
 // Once per sub-step that delivers a SYNC (every drive receives it in the same sub-step).

@@ -135,9 +135,12 @@ class LockstepRunner {
   // seconds field, which can-utils' log2asc takes for "no start time yet".
   static constexpr hal::Nanos kBusLogEpoch = 1'000'000'000;
   const std::vector<std::string>& bus_log() const;
-  // Worst bus load of one cycle while the controller is moving (bits / (bitrate * period)): the
-  // cyclic exchange; start-up SDO bursts and enable sequences are not counted.
-  double worst_bus_load() const { return worst_load_; }
+  // The measured worst cycle: the largest share of one SYNC period, [k * period, (k + 1) * period)
+  // by arrival on the medium, that the frames on the wire took (every frame, cyclic, host and
+  // event-driven, at the bit length the virtual bus gives it: worst-case stuffing), over the
+  // periods in which the controller was moving (start-up SDO bursts and enabling not counted).
+  // A fraction of the period (0.7 = 70 %).
+  double measured_worst_cycle() const { return worst_load_; }
   // TPDO1 frames of each drive seen on the medium.
   std::uint64_t tpdo_count(int i) const { return tpdo_seen_[static_cast<std::size_t>(i)]; }
   // Per cycle hook, called after finish_cycle (tests inject faults here).
@@ -178,7 +181,10 @@ class LockstepRunner {
   TelemetryLog telemetry_;
   std::vector<hal::CanFrame> bus_frames_;
   mutable std::vector<std::string> bus_log_;  // bus_frames_[0, bus_log_.size()) formatted
-  std::uint64_t cycle_bits_ = 0;
+  void count_on_medium(const hal::CanFrame& f);
+  std::uint64_t window_ = 0;       // the SYNC period the frames being counted arrived in
+  std::uint64_t window_bits_ = 0;
+  std::array<bool, 4> moving_{};   // the controller moving in period k (index k % 4)
   double worst_load_ = 0.0;
   std::array<std::uint64_t, 3> tpdo_seen_{};
   std::array<int, 3> tpdo_silent_{};

@@ -68,8 +68,10 @@ PaperRunResult run_paper(LockstepRunner& runner) {
     }
   }
   if (r.main_samples) r.rms_error_deg = std::sqrt(sum2 / static_cast<double>(r.main_samples));
-  r.bus_load_worst_pct = 100.0 * runner.worst_bus_load();
-  for (std::size_t i = 0; i < 3; ++i) r.deadline_misses += runner.node().master().feedback(i).tpdo_missed;
+  r.cyclic_worst_case_pct = node.bus_load().worst_pct;
+  r.with_host_traffic_pct = node.bus_load().with_host_pct;
+  r.measured_worst_cycle_pct = 100.0 * runner.measured_worst_cycle();
+  for (std::size_t i = 0; i < 3; ++i) r.tpdo_missed += runner.node().master().feedback(i).tpdo_missed;
   r.simulated_s = static_cast<double>(runner.now()) * 1e-9;
   r.wall_s = wall;
   r.real_time_factor = wall > 0 ? r.simulated_s / wall : 0;

@@ -1,8 +1,9 @@
 // sim/runner/paper_run.hpp: the closed-loop run on the paper trajectory (eq. 36, 8 s, after the
 // controller's minimum-jerk approach from home) in lockstep, and its figures: the orientation
 // tracking error between R(q_desired) and the plant's true R(q) (RMS and max over the eq. 36
-// part, i.e. after the approach), peak motor torques, worst cyclic bus load, missed TPDO
-// deadlines, the control stage's time per cycle and the real-time factor of the run. The same run with the feedforward switched off
+// part, i.e. after the approach), peak motor torques, the measured worst cycle's bus load, the
+// TPDOs missed at the collect deadline, the control stage's time per cycle and the real-time
+// factor of the run. The same run with the feedforward switched off
 // (PID alone, same gains) is what the feedforward is judged against.
 #pragma once
 
@@ -21,8 +22,12 @@ struct PaperRunResult {
   std::array<double, 3> peak_link_torque_Nm{};  // the same times the gear ratio
   std::array<double, 3> peak_command_Nm{};      // motor shaft, commanded
   std::array<double, 3> peak_feedforward_Nm{};  // motor shaft, the computed-torque part alone
-  double bus_load_worst_pct = 0;
-  std::uint64_t deadline_misses = 0;            // TPDOs missing at the collect deadline (all drives)
+  // Bus load (firmware/canopen/bus_load.hpp defines the computed two, lockstep_runner.hpp the
+  // measured one), percent of the period.
+  double cyclic_worst_case_pct = 0;
+  double with_host_traffic_pct = 0;
+  double measured_worst_cycle_pct = 0;
+  std::uint64_t tpdo_missed = 0;                // TPDOs not there by the collect deadline (all drives)
   double simulated_s = 0;
   double wall_s = 0;
   double real_time_factor = 0;

@@ -184,6 +184,8 @@ class NodeRig {
   hal::ManualClock& clock() { return clock_; }
   const NodeConfig& config() const { return cfg_; }
   std::vector<hal::CanFrame>& host_rx() { return host_rx_; }
+  // Every frame on the bus but the host's own, stamped with its arrival (while recording).
+  std::vector<hal::CanFrame>& bus_rx() { return bus_rx_; }
   std::vector<HostReplyView>& replies() { return replies_; }
   std::uint64_t cycles() const { return cycles_; }
   // Called with true right before and false right after each node call (allocation counting).
@@ -216,6 +218,7 @@ class NodeRig {
     hal::CanFrame f{};
     while (host_ep_->receive(f, now).status == hal::RecvStatus::kFrame) {
       if (!recording_) continue;
+      bus_rx_.push_back(f);
       if (f.id < host::id::kReply || f.id > host::id::kStatusTiming) continue;
       host_rx_.push_back(f);
       if (f.id == host::id::kReply) {
@@ -242,6 +245,7 @@ class NodeRig {
   std::array<sim::epos::SimpleMotor, 3> motors_;
   std::uint64_t cycles_ = 0;
   std::vector<hal::CanFrame> host_rx_;
+  std::vector<hal::CanFrame> bus_rx_;
   std::vector<HostReplyView> replies_;
   bool recording_ = true;
 };

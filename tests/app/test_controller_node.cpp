@@ -3,7 +3,9 @@
 // reply, refusals say why, and the safety reactions reach the drives' statuswords.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <map>
 
 #include "firmware/control/fault_codes.hpp"
 #include "tests/app/node_rig.hpp"
@@ -340,9 +342,14 @@ TEST_F(NodeTest, MalformedAndUnknownFramesAreAnswered) {
   EXPECT_EQ(rig.node().host().counters().malformed, 1u);
 }
 
+// One host frame per period at most, and none in a period that carries a heartbeat or a
+// statusword TPDO sent by its event timer (event_traffic.hpp): 565 + 135 = 700 bit times, 70.0 %
+// of 1 ms at 1 Mbit/s (bus_load.hpp), is the most any period holds besides those frames.
 TEST_F(NodeTest, StatusFramesFitTheBusBudget) {
   ASSERT_TRUE(rig.start_up());
+  rig.run(300);  // the drives' event timers and heartbeats seen at least twice
   rig.host_rx().clear();
+  rig.bus_rx().clear();
   const int n = 600;
   rig.run(n);
   std::array<int, 6> count{};
@@ -350,13 +357,29 @@ TEST_F(NodeTest, StatusFramesFitTheBusBudget) {
     ASSERT_GE(f.id, host::id::kReply);
     ++count[f.id - host::id::kReply];
   }
-  for (std::size_t k = 1; k < 6; ++k) {
-    EXPECT_GE(count[k], n / kStatusSlots - 1) << k;
-    EXPECT_LE(count[k], n / kStatusSlots + 1) << k;  // 1000/6 Hz each
-  }
+  const auto [lo, hi] = std::minmax_element(count.begin() + 1, count.end());
+  EXPECT_LE(*hi, n / kStatusSlots + 1);  // 1000/6 Hz each at most
+  EXPECT_LE(*hi - *lo, 1) << "the status messages take turns";
+  EXPECT_GE(*lo, n / (2 * kStatusSlots)) << "each at least every 12 periods";
   EXPECT_LE(rig.host_rx().size(), static_cast<std::size_t>(n));  // at most one frame per cycle
-  EXPECT_NEAR(rig.node().bus_load().host_worst_pct, 13.5, 1e-9);
-  EXPECT_NEAR(rig.node().bus_load().cyclic.worst_pct, 56.5, 1e-9);
+
+  std::map<std::int64_t, std::pair<int, int>> per_period;  // host frames, heartbeats + event TPDOs
+  for (const hal::CanFrame& f : rig.bus_rx()) {
+    auto& p = per_period[f.timestamp / NodeRig::kPeriod];
+    if (f.id >= host::id::kReply && f.id <= host::id::kStatusTiming) ++p.first;
+    if ((f.id > 0x700 && f.id <= 0x77F) || (f.id >= 0x281 && f.id <= 0x283)) ++p.second;
+  }
+  int event_periods = 0, shared = 0;
+  for (const auto& [k, p] : per_period) {
+    EXPECT_LE(p.first, 1) << "period " << k;
+    if (p.second > 0) ++event_periods;
+    if (p.second > 0 && p.first > 0) ++shared;
+  }
+  EXPECT_GE(event_periods, n / 10) << "heartbeats every 10 ms (the rig's drives power up together)";
+  EXPECT_EQ(shared, 0);
+  EXPECT_GE(rig.node().host().counters().periods_yielded, static_cast<std::uint64_t>(event_periods));
+  EXPECT_NEAR(rig.node().bus_load().worst_pct, 56.5, 1e-9);
+  EXPECT_NEAR(rig.node().bus_load().with_host_pct, 70.0, 1e-9);
 }
 
 TEST_F(NodeTest, ShutdownDisablesTheDrivesThenStopsThePdos) {

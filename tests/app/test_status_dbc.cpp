@@ -69,7 +69,7 @@ TEST(AppStatusDbc, StatusFramesDecodeWithTheCommittedDbc) {
   ASSERT_TRUE(rig.run_until([&] { return rig.node().controller().mode() == control::Mode::kEnabled; }, 500));
   rig.jog(host::JogFrame::kAxis, 0.2, -0.1, 0.05, 2);  // something non-zero to report
   std::map<std::uint32_t, int> seen;
-  for (int k = 0; k < 120; ++k) {
+  for (int k = 0; k < 180; ++k) {  // status messages every 6 to 12 periods (host_server.hpp)
     if (k % 20 == 0) rig.jog(host::JogFrame::kAxis, 0.2, -0.1, 0.05, static_cast<std::uint8_t>(3 + k));
     rig.host_rx().clear();
     rig.cycle();

@@ -1,5 +1,6 @@
 # tests/canopen/check_busload.py HIPCTL: `hipctl busload --json` reports the figures of
-# firmware/canopen/bus_load.hpp (3 drives, 1 kHz, 1 Mbit/s: 565 / 473 bits), scales with its
+# firmware/canopen/bus_load.hpp (3 drives, 1 kHz, 1 Mbit/s: cyclic worst case 565 bits, nominal
+# 473, with host traffic 700), scales with its
 # options, and rejects bad values with exit code 2 and one line.
 import json
 import subprocess
@@ -15,18 +16,25 @@ def run(*args):
 r = run("--json")
 assert r.returncode == 0, r.stderr
 d = json.loads(r.stdout)
-assert d["worst_case_load_pct"] == 56.5, d
-assert d["nominal_load_pct"] == 47.3, d
-assert d["worst_case_bits"] == 565 and d["nominal_bits"] == 473, d
-assert d["within_budget"] is True, d
+# By hand: SYNC 55 + 3 x (75 + 95) = 565 bits worst case, 47 + 3 x (63 + 79) = 473 nominal; one
+# 8-byte host frame 135 more: 700 bits; 1 us per bit at 1 Mbit/s in a 1000 us period.
+assert d["cyclic_worst_case_pct"] == 56.5, d
+assert d["cyclic_nominal_pct"] == 47.3, d
+assert d["cyclic_worst_case_bits"] == 565 and d["cyclic_nominal_bits"] == 473, d
+assert d["cyclic_within_budget"] is True and d["cyclic_budget_pct"] == 60, d
+assert d["host_frames"] == 1 and d["with_host_traffic_bits"] == 700, d
+assert d["with_host_traffic_pct"] == 70.0 and d["with_host_traffic_within_budget"] is True, d
 d = json.loads(run("--json", "--bitrate", "500000").stdout)
-assert d["worst_case_load_pct"] == 113.0 and d["within_budget"] is False, d
+assert d["cyclic_worst_case_pct"] == 113.0 and d["cyclic_within_budget"] is False, d
+assert d["with_host_traffic_pct"] == 140.0 and d["with_host_traffic_within_budget"] is False, d
 d = json.loads(run("--json", "--drives", "1", "--period-us", "2000").stdout)
-assert d["worst_case_bits"] == 55 + 170 and abs(d["worst_case_load_pct"] - 11.25) < 1e-9, d
+assert d["cyclic_worst_case_bits"] == 55 + 170 and abs(d["cyclic_worst_case_pct"] - 11.25) < 1e-9, d
+assert abs(d["with_host_traffic_pct"] - (55 + 170 + 135) / 20) < 1e-9, d
 for bad in (["--drives", "0"], ["--drives", "x"], ["--bitrate", "2000000"], ["--period-us", "-5"]):
     r = run(*bad)
     assert r.returncode == 2, (bad, r.returncode)
     assert len(r.stderr.strip().splitlines()) == 1, r.stderr
 text = run().stdout
-assert "56.5 % worst case" in text and "47.3 % nominal" in text, text
+assert "cyclic worst case: 56.5 % (nominal 47.3 %; budget 60 %: ok)" in text, text
+assert "with host traffic: 70.0 % (budget 70 %: ok)" in text, text
 print("hipctl busload: ok")

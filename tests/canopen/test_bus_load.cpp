@@ -42,6 +42,20 @@ TEST(CanopenBusLoad, ChosenLayoutFitsTheBudget) {
   EXPECT_DOUBLE_EQ(b.frames, 7);
 }
 
+// The bit budget by hand: SYNC 55 + 3 x (RPDO1 2 bytes: 55 + 20, TPDO1 4 bytes: 55 + 40) = 565 bits
+// worst case; one 8-byte host frame 55 + 80 = 135 more: 700 bits, 1 us each in a 1000 us period.
+TEST(CanopenBusLoad, WithHostTrafficAddsOneEightByteFramePerPeriod) {
+  constexpr BusLoad b = cyclic_bus_load({1'000'000, 1000, 3, kMinimalCstLayout, 1});
+  static_assert(b.with_host_pct <= kWithHostLoadBudgetPct, "cyclic + host traffic over the 70 % budget");
+  EXPECT_DOUBLE_EQ(b.host_bits, 55 + 10 * 8);
+  EXPECT_DOUBLE_EQ(b.with_host_bits, 55 + 3 * (75 + 95) + 135);
+  EXPECT_DOUBLE_EQ(b.with_host_pct, 70.0);
+  const BusLoad none = cyclic_bus_load({1'000'000, 1000, 3, kMinimalCstLayout, 0});
+  EXPECT_DOUBLE_EQ(none.with_host_pct, none.worst_pct);
+  const BusLoad slow = cyclic_bus_load({500'000, 2000, 3, kMinimalCstLayout, 2});
+  EXPECT_DOUBLE_EQ(slow.with_host_pct, 100.0 * (565 + 270) / 1000);
+}
+
 TEST(CanopenBusLoad, TextbookLayoutIsOverBudget) {
   const BusLoad b = cyclic_bus_load({1'000'000, 1000, 3, kTextbookCstLayout});
   EXPECT_DOUBLE_EQ(b.worst_bits, 685);
@@ -72,9 +86,9 @@ TEST(CanopenBusLoad, StartupLineNamesTheFigures) {
   std::array<char, 256> buf{};
   const std::size_t n = format_bus_load(in, b, buf);
   const std::string_view s(buf.data(), n);
-  EXPECT_NE(s.find("565 bits worst case (56.5 %)"), std::string_view::npos) << s;
-  EXPECT_NE(s.find("473 bits nominal (47.3 %)"), std::string_view::npos) << s;
-  EXPECT_NE(s.find(": ok"), std::string_view::npos) << s;
+  EXPECT_NE(s.find("cyclic worst case 565 bits (56.5 %, budget 60 %: ok"), std::string_view::npos) << s;
+  EXPECT_NE(s.find("nominal 473 bits, 47.3 %"), std::string_view::npos) << s;
+  EXPECT_NE(s.find("with host traffic 700 bits (70.0 %, budget 70 %: ok)"), std::string_view::npos) << s;
   std::array<char, 8> small{};
   EXPECT_EQ(format_bus_load(in, b, small), 7u);
   EXPECT_EQ(small[7], '\0');

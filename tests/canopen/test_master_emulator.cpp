@@ -303,7 +303,7 @@ TEST(CanopenMasterEmulator, StartUpLineReportsTheConfiguredLoad) {
   std::array<char, 256> buf{};
   const std::size_t n = rig.master().describe_bus_load(buf);
   const std::string line(buf.data(), n);
-  EXPECT_NE(line.find("3 drives, 1000 us period, 1000000 bit/s: 565 bits worst case (56.5 %)"),
+  EXPECT_NE(line.find("3 drives, 1000 us period, 1000000 bit/s: cyclic worst case 565 bits (56.5 %"),
             std::string::npos) << line;
   EXPECT_DOUBLE_EQ(rig.master().bus_load().worst_pct, 56.5);
   // The measured medium occupancy of the cyclic traffic stays within the computed worst case.

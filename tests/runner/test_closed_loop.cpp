@@ -30,11 +30,11 @@ PaperRunResult paper(const model::Parameters<double>& model, const model::Parame
                      bool feedforward) {
   LockstepRunner r(paper_options(model, plant, feedforward));
   const PaperRunResult res = run_paper(r);
-  std::printf("[paper %s] rms %.4f deg, max %.4f deg, peak motor torque %.4f %.4f %.4f N m, bus load %.1f %%, "
-              "deadline misses %llu, faults %llu %s, real-time factor %.2f\n",
+  std::printf("[paper %s] rms %.4f deg, max %.4f deg, peak motor torque %.4f %.4f %.4f N m, measured worst cycle %.1f %%, "
+              "TPDOs missed %llu, faults %llu %s, real-time factor %.2f\n",
               feedforward ? "CT+PID" : "PID", res.rms_error_deg, res.max_error_deg, res.peak_torque_Nm[0],
-              res.peak_torque_Nm[1], res.peak_torque_Nm[2], res.bus_load_worst_pct,
-              static_cast<unsigned long long>(res.deadline_misses), static_cast<unsigned long long>(res.faults),
+              res.peak_torque_Nm[1], res.peak_torque_Nm[2], res.measured_worst_cycle_pct,
+              static_cast<unsigned long long>(res.tpdo_missed), static_cast<unsigned long long>(res.faults),
               res.first_fault.c_str(), res.real_time_factor);
   return res;
 }
@@ -45,7 +45,14 @@ TEST(RunnerClosedLoop, PaperTrajectoryDefaultParameters) {
   const PaperRunResult pid = paper(p, p, false);
   EXPECT_GT(ct.main_samples, 7900u);
   EXPECT_EQ(ct.faults, 0u);
-  EXPECT_EQ(ct.deadline_misses, 0u);
+  EXPECT_EQ(ct.tpdo_missed, 0u);
+  // Bus load by hand (bus_load.hpp): SYNC 55 + 3 x (RPDO1 75 + TPDO1 95) = 565 bits worst case,
+  // plus one 8-byte host frame 135 = 700, at 1 us per bit in the 1000 us period. Measured: the
+  // fullest SYNC period while moving holds exactly the cyclic frames and one host frame (the host
+  // frame steps aside for heartbeats and event-timer TPDOs), 700 bits: the stored baseline.
+  EXPECT_DOUBLE_EQ(ct.cyclic_worst_case_pct, 56.5);
+  EXPECT_DOUBLE_EQ(ct.with_host_traffic_pct, 70.0);
+  EXPECT_NEAR(ct.measured_worst_cycle_pct, 70.0, 1e-9);
   EXPECT_LT(ct.rms_error_deg, 0.08);
   EXPECT_LT(ct.max_error_deg, 0.25);
   EXPECT_GT(pid.rms_error_deg, 5.0 * ct.rms_error_deg);

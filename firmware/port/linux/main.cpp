@@ -200,10 +200,9 @@ int run(const Options& o) {
   bl.period_us = static_cast<std::uint32_t>(cfg.period / 1000);
   bl.drives = cfg.master.drive_count;
   bl.layout = cfg.master.drive_params.layout;
-  canopen::format_bus_load(bl, node->bus_load().cyclic, line);
+  bl.host_frames = app::host::kFramesPerPeriod;
+  canopen::format_bus_load(bl, node->bus_load(), line);
   std::fprintf(stderr, "hip-firmware: %s\n", line);
-  std::fprintf(stderr, "hip-firmware: host protocol adds %.1f %% worst case (one frame per period): %.1f %% in all\n",
-               node->bus_load().host_worst_pct, node->bus_load().total_worst_pct);
 
   port::JitterReport jitter(samples);
   const port::RtResult mem = port::lock_memory();
