@@ -7,8 +7,14 @@
 #                               prints instructions_per_cycle, checks it is under 50,000
 #   mcu.selftest_matches_host   the QEMU run's records against the same self-test in double
 #   mcu.firmware_image_size     flash/RAM of the production image (the node on CAN1)
-#   mcu.qemu_firmware_boots     boots the production image in QEMU: the node cycles, no missed
-#                               tick, the stack, the idle cycle's instructions
+#   mcu.qemu_firmware_boots     boots the ODrive image in QEMU (console UART4): the node cycles, no
+#                               missed tick, the stack, the idle cycle's instructions, the feed gap
+#                               and the logging against the watchdog budget (watchdog_budget.hpp)
+#   mcu.qemu_firmware_plain_boots  the same for the plain board's image (console USART1)
+#   mcu.flash_image_<board>     the image's load address and vector table against the board's
+#                               memory map; the commands `scripts/hip flash --dry-run` prints
+#   mcu.McuCycleWaits.*, mcu.McuLog.*, mcu.McuBoard.*  the main loop, log and board pins on a
+#                               simulated chip (fake_chip.hpp): no polled wait in the cycle path
 # The image is cross-built from this (host) build as an external project, so `cmake --build`
 # builds it too (the port compiles at -O2 in every non-Debug build type; see its CMakeLists.txt).
 find_package(Threads REQUIRED)
@@ -19,6 +25,26 @@ target_link_libraries(mcu_port_test PRIVATE hip_hal GTest::gtest_main Threads::T
 hip_target(mcu_port_test)
 gtest_discover_tests(mcu_port_test TEST_PREFIX "mcu." DISCOVERY_TIMEOUT 60 PROPERTIES LABELS mcu)
 
+# The port's drivers and the production image's main loop, compiled for the host against a
+# simulated register file (fake_chip.hpp): no polled wait in the cycle path, the log's ring, the
+# board definitions and the pins they leave driven.
+add_executable(mcu_fake_chip_test
+  mcu_cycle_waits_test.cpp mcu_board_test.cpp fake_chip.cpp
+  ${PROJECT_SOURCE_DIR}/firmware/port/stm32f405/bxcan.cpp
+  ${PROJECT_SOURCE_DIR}/firmware/port/stm32f405/gpio.cpp
+  ${PROJECT_SOURCE_DIR}/firmware/port/stm32f405/main_loop.cpp
+  ${PROJECT_SOURCE_DIR}/firmware/port/stm32f405/systick_tick.cpp
+  ${PROJECT_SOURCE_DIR}/firmware/port/stm32f405/uart_log.cpp
+  ${PROJECT_SOURCE_DIR}/firmware/port/stm32f405/watchdog.cpp)
+target_include_directories(mcu_fake_chip_test PRIVATE ${PROJECT_SOURCE_DIR})
+target_compile_definitions(mcu_fake_chip_test PRIVATE HIP_PORT_HOST_REGISTERS)
+target_link_libraries(mcu_fake_chip_test PRIVATE hip_app hip_model hip_hal GTest::gtest_main)
+hip_target(mcu_fake_chip_test)
+# The drivers' read-modify-writes of registers (reg(x) |= bit) are the idiom C++20 deprecates for
+# volatile (-Wvolatile, on by default in host g++); on registers they are what is meant.
+target_compile_options(mcu_fake_chip_test PRIVATE -Wno-volatile)
+gtest_discover_tests(mcu_fake_chip_test TEST_PREFIX "mcu." DISCOVERY_TIMEOUT 60 PROPERTIES LABELS mcu)
+
 add_executable(mcu_selftest_compare mcu_selftest_compare.cpp)
 target_include_directories(mcu_selftest_compare PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(mcu_selftest_compare PRIVATE hip_model Eigen3::Eigen GTest::gtest)
@@ -26,8 +52,10 @@ hip_target(mcu_selftest_compare)
 
 find_program(HIP_ARM_GXX arm-none-eabi-g++)
 find_program(HIP_ARM_SIZE arm-none-eabi-size)
+find_program(HIP_ARM_NM arm-none-eabi-nm)
+find_program(HIP_ARM_READELF arm-none-eabi-readelf)
 find_program(HIP_QEMU_ARM qemu-system-arm)
-if(NOT HIP_ARM_GXX OR NOT HIP_ARM_SIZE OR NOT HIP_QEMU_ARM)
+if(NOT HIP_ARM_GXX OR NOT HIP_ARM_SIZE OR NOT HIP_ARM_NM OR NOT HIP_ARM_READELF OR NOT HIP_QEMU_ARM)
   # Fail loudly rather than skip: the evidence must not silently disappear from the run.
   add_test(NAME mcu.toolchain_present
            COMMAND ${CMAKE_COMMAND} -E echo "arm-none-eabi-g++/size or qemu-system-arm not found: run scripts/setup")
@@ -38,14 +66,17 @@ endif()
 include(ExternalProject)
 set(HIP_MCU_BUILD_DIR ${CMAKE_BINARY_DIR}/stm32f405)
 set(HIP_MCU_IMAGE ${HIP_MCU_BUILD_DIR}/firmware/port/stm32f405/hip_stm32f405_selftest.elf)
-set(HIP_MCU_FIRMWARE ${HIP_MCU_BUILD_DIR}/firmware/port/stm32f405/hip_stm32f405_firmware.elf)
+set(HIP_MCU_IMAGES ${HIP_MCU_BUILD_DIR}/firmware/port/stm32f405)
+set(HIP_MCU_FIRMWARE ${HIP_MCU_IMAGES}/hip_stm32f405_firmware_odrive_v3.elf)
+set(HIP_MCU_FIRMWARE_PLAIN ${HIP_MCU_IMAGES}/hip_stm32f405_firmware_plain_f405.elf)
 ExternalProject_Add(hip_stm32f405_image
   SOURCE_DIR ${PROJECT_SOURCE_DIR}
   BINARY_DIR ${HIP_MCU_BUILD_DIR}
   CMAKE_ARGS -DCMAKE_TOOLCHAIN_FILE=${PROJECT_SOURCE_DIR}/cmake/arm-none-eabi.cmake
              -DCMAKE_BUILD_TYPE=Release
-  BUILD_COMMAND ${CMAKE_COMMAND} --build ${HIP_MCU_BUILD_DIR} --target hip_stm32f405_selftest hip_stm32f405_firmware
-  BUILD_BYPRODUCTS ${HIP_MCU_IMAGE} ${HIP_MCU_FIRMWARE}
+  BUILD_COMMAND ${CMAKE_COMMAND} --build ${HIP_MCU_BUILD_DIR} --target hip_stm32f405_selftest
+                hip_stm32f405_firmware_odrive_v3 hip_stm32f405_firmware_plain_f405
+  BUILD_BYPRODUCTS ${HIP_MCU_IMAGE} ${HIP_MCU_FIRMWARE} ${HIP_MCU_FIRMWARE_PLAIN}
   INSTALL_COMMAND ""
   BUILD_ALWAYS ON)
 
@@ -68,8 +99,22 @@ add_test(NAME mcu.firmware_image_size
 add_test(NAME mcu.qemu_firmware_boots
          COMMAND ${HIP_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/run_qemu_firmware.py ${HIP_QEMU_ARM}
                  ${HIP_MCU_FIRMWARE} ${CMAKE_CURRENT_BINARY_DIR}/qemu_firmware.log --timeout 90
-                 --max-instructions 50000)
-set_tests_properties(mcu.firmware_image_size mcu.qemu_firmware_boots PROPERTIES LABELS mcu TIMEOUT 120)
+                 --max-instructions 50000 --console-serial 3)
+# Each board's image against its memory map, and `scripts/hip flash --dry-run` against the image.
+foreach(board odrive_v3 plain_f405)
+  add_test(NAME mcu.flash_image_${board}
+           COMMAND ${HIP_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/check_flash_image.py ${HIP_ARM_NM}
+                   ${HIP_ARM_READELF} ${HIP_MCU_IMAGES}/hip_stm32f405_firmware_${board}.elf
+                   ${PROJECT_SOURCE_DIR} ${CMAKE_BINARY_DIR} ${board})
+  set_tests_properties(mcu.flash_image_${board} PROPERTIES LABELS mcu TIMEOUT 60)
+endforeach()
+# The plain board's image: its console is USART1, QEMU's first serial.
+add_test(NAME mcu.qemu_firmware_plain_boots
+         COMMAND ${HIP_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/run_qemu_firmware.py ${HIP_QEMU_ARM}
+                 ${HIP_MCU_FIRMWARE_PLAIN} ${CMAKE_CURRENT_BINARY_DIR}/qemu_firmware_plain.log
+                 --timeout 90 --max-instructions 50000 --console-serial 0)
+set_tests_properties(mcu.firmware_image_size mcu.qemu_firmware_boots mcu.qemu_firmware_plain_boots
+                     PROPERTIES LABELS mcu TIMEOUT 120)
 set_tests_properties(mcu.image_size mcu.no_heap_link_fails mcu.qemu_selftest
                      mcu.selftest_matches_host PROPERTIES LABELS mcu TIMEOUT 120)
 set_tests_properties(mcu.qemu_selftest PROPERTIES FIXTURES_SETUP mcu_qemu_log)

@@ -21,12 +21,17 @@ def parse_args():
     ap.add_argument("log")
     ap.add_argument("--timeout", type=float, default=90.0)
     ap.add_argument("--max-instructions", type=int, default=50_000)
+    ap.add_argument("--console-serial", type=int, default=0,
+                    help="which of the SoC's UARTs is the console (0 USART1 ... 3 UART4)")
     return ap.parse_args()
 
 
-def qemu_command(qemu, elf, semihosting):
-    """netduinoplus2, serial on stdio, -icount shift=0 (1 ns of virtual time per instruction)."""
-    return ([qemu, "-M", "netduinoplus2", "-nographic", "-monitor", "none", "-serial", "stdio"] +
+def qemu_command(qemu, elf, semihosting, console_serial=0):
+    """netduinoplus2, the console UART on stdio, -icount shift=0 (1 ns of virtual time per
+    instruction). QEMU gives the SoC's UARTs the -serial devices in the order USART1, USART2,
+    USART3, UART4, UART5, USART6 (hw/arm/stm32f405_soc.c), so UART4 is the fourth."""
+    serials = ["-serial", "null"] * console_serial + ["-serial", "stdio"]
+    return ([qemu, "-M", "netduinoplus2", "-nographic", "-monitor", "none"] + serials +
             (["-semihosting-config", "enable=on,target=native"] if semihosting else []) +
             ["-icount", "shift=0,sleep=off", "-kernel", elf])
 

@@ -24,7 +24,7 @@ STACK_BYTES = 8192  # the linker script's stack reserve (stm32f405.ld)
 
 def main():
     a = parse_args()
-    cmd = qemu_command(a.qemu, a.elf, semihosting=False)
+    cmd = qemu_command(a.qemu, a.elf, semihosting=False, console_serial=a.console_serial)
     proc = subprocess.Popen(cmd, stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
                             text=True, errors="replace")
     lines, alive = [], []
@@ -43,7 +43,8 @@ def main():
     open(a.log, "w").write(out + "\n")
     print(out)
     failures = []
-    for want in ("hipjoint stm32f405 firmware", "can: bxcan1 init=", "node: period_us=1000", "tick: hclk="):
+    for want in ("hipjoint stm32f405 firmware", "board: ", "can: bxcan1 init=", "node: period_us=1000",
+                 "tick: hclk=", "watchdog: iwdg timeout_ms="):
         if want not in out:
             failures.append("no '%s' line" % want)
     for line in lines:
@@ -60,6 +61,28 @@ def main():
         missed = int(re.search(r"missed_ticks=(\d+)", last).group(1))
         if missed:
             failures.append("%d ticks missed (a cycle longer than the period)" % missed)
+        # The watchdog budget the image states (watchdog_budget.hpp) against what it measured:
+        # feed to feed, and the logging after each feed. Figures are in the node's microseconds
+        # (ticks of the logged reload), so they compare with the budget in periods.
+        wd = re.search(r"watchdog: iwdg timeout_ms=(\d+) shortest_us=(\d+) feed_gap_budget_us=(\d+) "
+                       r"log_budget_us=(\d+)", out)
+        gap = int(re.search(r"feed_gap_max_us=(\d+)", last).group(1))
+        log_max = int(re.search(r"log_us_max=(\d+)", last).group(1))
+        dropped = int(re.search(r"log_dropped=(\d+)", last).group(1))
+        if not wd:
+            failures.append("no watchdog budget line")
+        else:
+            shortest, budget, log_budget = int(wd.group(2)), int(wd.group(3)), int(wd.group(4))
+            print("watchdog: feed gap max %d us (budget %d us, shortest IWDG timeout %d us); logging "
+                  "after a feed max %d us (budget %d us)" % (gap, budget, shortest, log_max, log_budget))
+            if gap >= budget:
+                failures.append("feed gap %d us not under the budget %d us" % (gap, budget))
+            if log_max >= log_budget:
+                failures.append("logging after a feed took %d us, not under %d us" % (log_max, log_budget))
+            if budget >= shortest:
+                failures.append("budget %d us not under the shortest timeout %d us" % (budget, shortest))
+        if dropped:
+            failures.append("%d log lines dropped with an instantaneous UART" % dropped)
         stack = int(re.search(r"stack_high_water_bytes=(\d+)", last).group(1))
         print("stack high-water mark %d of %d bytes" % (stack, STACK_BYTES))
         if stack >= STACK_BYTES:

@@ -1,8 +1,9 @@
 # firmware/port/stm32f405: the bare-metal port for the STM32F405 (Cortex-M4F), cross-compiled with
 # cmake/arm-none-eabi.cmake. Targets:
-#   hip_stm32f405_port       startup, clock tree, tick, watchdog, log, semihosting, bxCAN driver
-#   hip_stm32f405_firmware   the production image (ELF + BIN): the controller node on CAN1
-#                            (firmware_main.cpp); booted under QEMU by tests/mcu
+#   hip_stm32f405_port       startup, clock tree, GPIO, tick, watchdog, log, semihosting, bxCAN
+#   hip_stm32f405_firmware_<board>  the production image (ELF + BIN) for each board of
+#                            HIP_MCU_BOARDS: the controller node on CAN1 (firmware_main.cpp,
+#                            main_loop.cpp); booted under QEMU by tests/mcu
 #   hip_stm32f405_selftest   the self-test image (ELF + BIN): the control cycle against a plant
 #                            stand-in, run under QEMU netduinoplus2 by tests/mcu
 #   hip_stm32f405_heap_probe (not built by default) an image that calls malloc and new: its link
@@ -17,8 +18,8 @@ set(HIP_MCU_NO_HEAP_FLAGS
     -Wl,--wrap=_Znwj -Wl,--wrap=_Znaj -Wl,--wrap=_ZnwjRKSt9nothrow_t -Wl,--wrap=_ZnajRKSt9nothrow_t)
 
 add_library(hip_stm32f405_port STATIC
-  bxcan.cpp clock_tree.cpp runtime.cpp semihosting.cpp startup.cpp systick_tick.cpp uart_log.cpp
-  watchdog.cpp)
+  bxcan.cpp clock_tree.cpp gpio.cpp runtime.cpp semihosting.cpp startup.cpp systick_tick.cpp
+  uart_log.cpp watchdog.cpp)
 target_include_directories(hip_stm32f405_port PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(hip_stm32f405_port PUBLIC hip_hal)
 # Eigen: no allocation ever (an attempt asserts), no SIMD paths (the M4 has none Eigen uses).
@@ -45,8 +46,16 @@ function(hip_mcu_image name)
     VERBATIM)
 endfunction()
 
-hip_mcu_image(hip_stm32f405_firmware firmware_main.cpp)
-target_link_libraries(hip_stm32f405_firmware PRIVATE hip_app)
+# One production image per board (board.hpp, boards/*.hpp): hip_stm32f405_firmware_<board>.
+set(HIP_MCU_BOARDS odrive_v3 plain_f405 CACHE STRING "boards to build the production image for")
+foreach(board IN LISTS HIP_MCU_BOARDS)
+  if(NOT EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/boards/${board}.hpp)
+    message(FATAL_ERROR "HIP_MCU_BOARDS: no board '${board}' in firmware/port/stm32f405/boards")
+  endif()
+  hip_mcu_image(hip_stm32f405_firmware_${board} firmware_main.cpp main_loop.cpp)
+  target_link_libraries(hip_stm32f405_firmware_${board} PRIVATE hip_app)
+  target_compile_definitions(hip_stm32f405_firmware_${board} PRIVATE HIP_MCU_BOARD=${board})
+endforeach()
 
 hip_mcu_image(hip_stm32f405_selftest selftest/main.cpp)
 

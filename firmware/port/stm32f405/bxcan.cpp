@@ -5,6 +5,7 @@
 #include "firmware/port/stm32f405/bxcan.hpp"
 
 #include "firmware/port/stm32f405/bxcan_frames.hpp"
+#include "firmware/port/stm32f405/gpio.hpp"
 #include "firmware/port/stm32f405/registers.hpp"
 
 namespace hip::port {
@@ -25,15 +26,10 @@ bool wait_inak(bool set) {
   return false;
 }
 
-void configure_pins() {
-  // PB8 = CAN1_RX, PB9 = CAN1_TX, AF9 (STM32F405 datasheet table 9), high speed, RX pulled up.
-  reg(rcc::kAhb1enr) |= rcc::kAhb1GpioB;
-  const std::uintptr_t b = gpio::kPortB;
-  reg(b + gpio::kModer) = (reg(b + gpio::kModer) & ~(0xFu << 16)) | (gpio::kModeAlternate << 16) |
-                          (gpio::kModeAlternate << 18);
-  reg(b + gpio::kOspeedr) |= 0xFu << 16;
-  reg(b + gpio::kPupdr) = (reg(b + gpio::kPupdr) & ~(0x3u << 16)) | (0x1u << 16);
-  reg(b + gpio::kAfrh) = (reg(b + gpio::kAfrh) & ~0xFFu) | 0x99u;
+void configure_pins(const CanPins& pins) {
+  // High speed; RX pulled up so a missing transceiver reads recessive.
+  gpio::set_alternate(pins.rx, gpio::Pull::kUp);
+  gpio::set_alternate(pins.tx, gpio::Pull::kNone);
 }
 
 }  // namespace
@@ -48,11 +44,11 @@ bool BxCan::leave_init_mode() noexcept {
   return wait_inak(false);
 }
 
-CanInitStatus BxCan::init(const ClockRates& rates, std::uint32_t bitrate) noexcept {
+CanInitStatus BxCan::init(const ClockRates& rates, const CanPins& pins, std::uint32_t bitrate) noexcept {
   timing_ = can_bit_timing(rates.apb1_hz, bitrate);
   if (!timing_.ok) return CanInitStatus::kNoBitTiming;
   reg(rcc::kApb1enr) |= rcc::kApb1Can1;
-  configure_pins();
+  configure_pins(pins);
   g_active = this;
   if (!enter_init_mode()) return CanInitStatus::kInitModeTimeout;
   // Automatic bus-off recovery, transmit in request order, automatic retransmission on.
@@ -161,7 +157,7 @@ hal::RecvResult BxCan::receive(hal::CanFrame& out, hal::Nanos deadline) noexcept
       }
     }
     if (clock_.now() >= deadline) return {hal::RecvStatus::kTimeout, {}};
-    asm volatile("wfi");  // sleeps until the next interrupt (a frame, a status change, the tick)
+    wait_for_interrupt();  // sleeps until the next interrupt (a frame, a status change, the tick)
   }
 }
 

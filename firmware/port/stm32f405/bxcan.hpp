@@ -1,5 +1,5 @@
 // firmware/port/stm32f405/bxcan.hpp: hal::CanBus on the STM32F405's CAN1 (bxCAN, RM0090 chapter
-// 32), pins PB8 (RX) / PB9 (TX), alternate function 9. Transmit: send() queues into a lock-free
+// 32), on the board's pins (board.hpp; PB8 RX / PB9 TX, AF9, on both boards so far). Transmit: send() queues into a lock-free
 // ring and pends the TX interrupt; only that interrupt writes the three hardware mailboxes
 // (transmitted in request order, TXFP = 1). Receive: FIFO 0/1 interrupts copy frames into a ring
 // the cycle drains with receive(). Status-change interrupt: bus-off, error-passive and
@@ -12,6 +12,7 @@
 #include <span>
 #include <string_view>
 
+#include "firmware/port/stm32f405/board.hpp"
 #include "firmware/port/stm32f405/bxcan_filters.hpp"
 #include "firmware/port/stm32f405/bxcan_timing.hpp"
 #include "firmware/port/stm32f405/clock_plan.hpp"
@@ -53,8 +54,10 @@ class BxCan final : public hal::CanBus {
 
   explicit BxCan(const hal::Clock& clock) noexcept : clock_(clock) {}
 
-  // Brings CAN1 up at `bitrate`, accepting every frame. Never hangs: every wait is bounded.
-  CanInitStatus init(const ClockRates& rates, std::uint32_t bitrate = kDefaultBitrate) noexcept;
+  // Brings CAN1 up on `pins` at `bitrate`, accepting every frame. Never hangs: every wait is
+  // bounded.
+  CanInitStatus init(const ClockRates& rates, const CanPins& pins,
+                     std::uint32_t bitrate = kDefaultBitrate) noexcept;
 
   hal::SendStatus send(const hal::CanFrame& frame) noexcept override;
   hal::RecvResult receive(hal::CanFrame& out, hal::Nanos deadline) noexcept override;

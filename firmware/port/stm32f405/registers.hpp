@@ -9,9 +9,19 @@
 
 namespace hip::port {
 
+#if defined(HIP_PORT_HOST_REGISTERS)
+// Host tests (tests/mcu/mcu_cycle_waits_test.cpp) compile the port's drivers against a simulated
+// chip: they define reg(), which sees every register access, and wait_for_interrupt(), which runs
+// the next simulated interrupt.
+volatile std::uint32_t& reg(std::uintptr_t address) noexcept;
+void wait_for_interrupt() noexcept;
+#else
 inline volatile std::uint32_t& reg(std::uintptr_t address) noexcept {
   return *reinterpret_cast<volatile std::uint32_t*>(address);
 }
+// Sleeps until an interrupt is pending (ARMv7-M section B1.5.19).
+inline void wait_for_interrupt() noexcept { asm volatile("wfi"); }
+#endif
 
 // ---- RCC (RM0090 section 7.3)
 namespace rcc {
@@ -51,9 +61,10 @@ inline constexpr std::uint32_t kCrVos = 1u << 14;
 namespace gpio {
 inline constexpr std::uintptr_t kPortA = 0x40020000u;
 inline constexpr std::uintptr_t kPortB = 0x40020400u;
-inline constexpr std::uintptr_t kModer = 0x00, kOspeedr = 0x08, kPupdr = 0x0C, kAfrl = 0x20,
-                                kAfrh = 0x24;
-inline constexpr std::uint32_t kModeAlternate = 0x2u;
+inline constexpr std::uintptr_t kModer = 0x00, kOspeedr = 0x08, kPupdr = 0x0C, kIdr = 0x10,
+                                kBsrr = 0x18, kAfrl = 0x20, kAfrh = 0x24;
+inline constexpr std::uint32_t kModeInput = 0x0u, kModeOutput = 0x1u, kModeAlternate = 0x2u;
+inline constexpr std::uint32_t kPullNone = 0x0u, kPullUp = 0x1u;
 }  // namespace gpio
 
 // ---- USART (RM0090 section 30.6)
@@ -61,7 +72,7 @@ namespace usart {
 inline constexpr std::uintptr_t kUsart1 = 0x40011000u;
 inline constexpr std::uintptr_t kSr = 0x00, kDr = 0x04, kBrr = 0x08, kCr1 = 0x0C;
 inline constexpr std::uint32_t kSrTxe = 1u << 7;
-inline constexpr std::uint32_t kCr1Ue = 1u << 13, kCr1Te = 1u << 3;
+inline constexpr std::uint32_t kCr1Ue = 1u << 13, kCr1Te = 1u << 3, kCr1Txeie = 1u << 7;
 }  // namespace usart
 
 // ---- IWDG (RM0090 section 21.4)
@@ -121,17 +132,21 @@ inline constexpr std::uintptr_t kDemcr = 0xE000EDFCu, kDwtCtrl = 0xE0001000u,
 inline constexpr std::uint32_t kDemcrTrcena = 1u << 24, kDwtCtrlCyccntena = 1u << 0;
 }  // namespace core
 
-// STM32F405 interrupt numbers (RM0090 table 61) for the CAN1 vectors.
+// STM32F405 interrupt numbers (RM0090 table 61) for the CAN1 and console vectors.
 namespace irq {
 inline constexpr unsigned kCan1Tx = 19, kCan1Rx0 = 20, kCan1Rx1 = 21, kCan1Sce = 22;
+inline constexpr unsigned kUsart1 = 37, kUart4 = 52;
 }  // namespace irq
 
 inline void nvic_enable(unsigned irq) noexcept { reg(core::kNvicIser + 4u * (irq / 32u)) = 1u << (irq % 32u); }
 inline void nvic_set_pending(unsigned irq) noexcept { reg(core::kNvicIspr + 4u * (irq / 32u)) = 1u << (irq % 32u); }
 // 4 priority bits on the STM32F4 (upper nibble of each byte); lower number = more urgent.
+// Word access (IPR is word-accessible, ARMv7-M section B3.4.9) so that every register access of the
+// port goes through reg().
 inline void nvic_set_priority(unsigned irq, unsigned prio) noexcept {
-  auto* ipr = reinterpret_cast<volatile std::uint8_t*>(core::kNvicIpr);
-  ipr[irq] = static_cast<std::uint8_t>(prio << 4);
+  volatile std::uint32_t& ipr = reg(core::kNvicIpr + 4u * (irq / 4u));
+  const unsigned shift = 8u * (irq % 4u);
+  ipr = (ipr & ~(0xFFu << shift)) | ((prio << 4) << shift);
 }
 
 }  // namespace hip::port

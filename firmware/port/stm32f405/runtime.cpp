@@ -17,6 +17,7 @@ namespace {
 [[noreturn]] void runtime_fault(const char* what) {
   hip::port::log::put("fault: ");
   hip::port::log::line(what);
+  hip::port::log::flush_polled();
   hip_port_halt(4);
 }
 }  // namespace

@@ -32,6 +32,8 @@ void CAN1_TX_IRQHandler();
 void CAN1_RX0_IRQHandler();
 void CAN1_RX1_IRQHandler();
 void CAN1_SCE_IRQHandler();
+void USART1_IRQHandler();
+void UART4_IRQHandler();
 }
 
 namespace {
@@ -62,6 +64,8 @@ constexpr VectorTable make_table() {
   t.irq[hip::port::irq::kCan1Rx0] = CAN1_RX0_IRQHandler;
   t.irq[hip::port::irq::kCan1Rx1] = CAN1_RX1_IRQHandler;
   t.irq[hip::port::irq::kCan1Sce] = CAN1_SCE_IRQHandler;
+  t.irq[hip::port::irq::kUsart1] = USART1_IRQHandler;
+  t.irq[hip::port::irq::kUart4] = UART4_IRQHandler;
   return t;
 }
 
@@ -111,6 +115,7 @@ extern "C" void Default_Handler() {
   hip::port::log::put("fault: unexpected exception ");
   hip::port::log::put_u32(ipsr);
   hip::port::log::put('\n');
+  hip::port::log::flush_polled();
   hip_port_halt(2);
 }
 
@@ -128,6 +133,7 @@ extern "C" void hard_fault_report(const std::uint32_t* frame) {
   log::put(" bfar=");
   log::put_hex(reg(core::kScbBfar));
   log::put('\n');
+  log::flush_polled();
   hip_port_halt(3);
 }
 
@@ -145,3 +151,5 @@ extern "C" [[gnu::weak]] void CAN1_TX_IRQHandler() { Default_Handler(); }
 extern "C" [[gnu::weak]] void CAN1_RX0_IRQHandler() { Default_Handler(); }
 extern "C" [[gnu::weak]] void CAN1_RX1_IRQHandler() { Default_Handler(); }
 extern "C" [[gnu::weak]] void CAN1_SCE_IRQHandler() { Default_Handler(); }
+extern "C" [[gnu::weak]] void USART1_IRQHandler() { Default_Handler(); }
+extern "C" [[gnu::weak]] void UART4_IRQHandler() { Default_Handler(); }

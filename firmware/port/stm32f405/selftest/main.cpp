@@ -19,6 +19,7 @@
 #include <atomic>
 #include <cstdint>
 
+#include "firmware/port/stm32f405/boards/plain_f405.hpp"
 #include "firmware/port/stm32f405/bxcan.hpp"
 #include "firmware/port/stm32f405/clock_tree.hpp"
 #include "firmware/port/stm32f405/registers.hpp"
@@ -136,12 +137,14 @@ extern "C" [[noreturn]] void hip_port_halt(int code) {
   log::put("selftest: halt code=");
   log::put_i32(code);
   log::put('\n');
+  log::flush_polled();
   semihosting::exit(code == 0 ? 1 : code);  // returning from main is not success either
 }
 
 extern "C" int hip_image_main() {
   const ClockResult clk = configure_clock_tree();
-  log::init(clk.rates);
+  // QEMU's netduinoplus2 connects its first -serial to USART1: the plain board's console.
+  log::init(clk.rates, boards::plain_f405.console);
   log::line("hipjoint stm32f405 self-test");
   log::put("clock: sysclk=");
   log::put_u32(clk.rates.sysclk_hz);
@@ -184,7 +187,7 @@ extern "C" int hip_image_main() {
 
   static SysTickClock clock;
   static BxCan can(clock);
-  const CanInitStatus cs = can.init(clk.rates);
+  const CanInitStatus cs = can.init(clk.rates, boards::plain_f405.can);
   const CanBitTiming& bt = can.bit_timing();
   log::put("can: bxcan1 init=");
   log::put(can_init_status_name(cs).data());
@@ -261,5 +264,6 @@ extern "C" int hip_image_main() {
   log::put_u32(stack_size_bytes());
   log::put('\n');
   log::line("selftest: end");
+  log::flush_polled();
   semihosting::exit(0);
 }
