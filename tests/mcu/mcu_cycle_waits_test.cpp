@@ -149,7 +149,7 @@ TEST(McuLog, ALongLineIsCutNotOverrun) {
 TEST(McuWatchdog, BudgetFitsTheShortestTimeout) {
   // LSI at its fastest, 47 kHz, against the 32 kHz the reload assumes.
   EXPECT_EQ(kShortestWatchdogUs, 13'617u);
-  EXPECT_EQ(kLogBudgetUs, 3u * log::kLineBytes * 64u / 168u + 1u);
+  EXPECT_EQ(kLogBudgetUs, 3u * log::kLineBytes * 128u / 168u + 1u);
   EXPECT_EQ(kFeedGapBudgetUs, 2000u + kLogBudgetUs);
   EXPECT_LT(4 * kFeedGapBudgetUs, kShortestWatchdogUs);
 }

@@ -27,7 +27,9 @@ inline constexpr std::uint32_t kShortestWatchdogUs =
 
 inline constexpr std::uint32_t kCyclePeriodUs = 1000;
 inline constexpr std::uint32_t kMaxLinesPerPass = 3;  // a mode change, a fault, the alive line
-inline constexpr std::uint32_t kFormatCyclesPerChar = 64;
+// An upper bound on the core cycles to format one character, put_u32's divisions included; the
+// QEMU run measures the logging after each feed against kLogBudgetUs.
+inline constexpr std::uint32_t kFormatCyclesPerChar = 128;
 inline constexpr std::uint32_t kCoreMhz = 168;
 inline constexpr std::uint32_t kLogBudgetUs =
     kMaxLinesPerPass * log::kLineBytes * kFormatCyclesPerChar / kCoreMhz + 1;
