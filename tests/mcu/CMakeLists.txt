@@ -11,6 +11,9 @@
 #                               missed tick, the stack, the idle cycle's instructions, the feed gap
 #                               and the logging against the watchdog budget (watchdog_budget.hpp)
 #   mcu.qemu_firmware_plain_boots  the same for the plain board's image (console USART1)
+#   mcu.qemu_closed_loop        the production image (CAN through semihosting) closing the loop
+#                               on the paper trajectory against the drives and the plant
+#                               (qemu_bridge), within 2x of lockstep; ends with the mcu_closed_loop line
 #   mcu.flash_image_<board>     the image's load address and vector table against the board's
 #                               memory map; the commands `scripts/hip flash --dry-run` prints
 #   mcu.McuCycleWaits.*, mcu.McuLog.*, mcu.McuBoard.*  the main loop, log and board pins on a
@@ -45,6 +48,12 @@ hip_target(mcu_fake_chip_test)
 target_compile_options(mcu_fake_chip_test PRIVATE -Wno-volatile)
 gtest_discover_tests(mcu_fake_chip_test TEST_PREFIX "mcu." DISCOVERY_TIMEOUT 60 PROPERTIES LABELS mcu)
 
+# The drives and plant on the other side of the closed-loop emulation image's semihosting pipes.
+add_executable(qemu_bridge qemu_bridge.cpp)
+target_include_directories(qemu_bridge PRIVATE ${PROJECT_SOURCE_DIR})
+target_link_libraries(qemu_bridge PRIVATE hip_epos hip_plant hip_host_protocol hip_model)
+hip_target(qemu_bridge)
+
 add_executable(mcu_selftest_compare mcu_selftest_compare.cpp)
 target_include_directories(mcu_selftest_compare PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(mcu_selftest_compare PRIVATE hip_model Eigen3::Eigen GTest::gtest)
@@ -69,6 +78,7 @@ set(HIP_MCU_IMAGE ${HIP_MCU_BUILD_DIR}/firmware/port/stm32f405/hip_stm32f405_sel
 set(HIP_MCU_IMAGES ${HIP_MCU_BUILD_DIR}/firmware/port/stm32f405)
 set(HIP_MCU_FIRMWARE ${HIP_MCU_IMAGES}/hip_stm32f405_firmware_odrive_v3.elf)
 set(HIP_MCU_FIRMWARE_PLAIN ${HIP_MCU_IMAGES}/hip_stm32f405_firmware_plain_f405.elf)
+set(HIP_MCU_FIRMWARE_QEMU ${HIP_MCU_IMAGES}/hip_stm32f405_firmware_qemu.elf)
 ExternalProject_Add(hip_stm32f405_image
   SOURCE_DIR ${PROJECT_SOURCE_DIR}
   BINARY_DIR ${HIP_MCU_BUILD_DIR}
@@ -76,7 +86,8 @@ ExternalProject_Add(hip_stm32f405_image
              -DCMAKE_BUILD_TYPE=Release
   BUILD_COMMAND ${CMAKE_COMMAND} --build ${HIP_MCU_BUILD_DIR} --target hip_stm32f405_selftest
                 hip_stm32f405_firmware_odrive_v3 hip_stm32f405_firmware_plain_f405
-  BUILD_BYPRODUCTS ${HIP_MCU_IMAGE} ${HIP_MCU_FIRMWARE} ${HIP_MCU_FIRMWARE_PLAIN}
+                hip_stm32f405_firmware_qemu
+  BUILD_BYPRODUCTS ${HIP_MCU_IMAGE} ${HIP_MCU_FIRMWARE} ${HIP_MCU_FIRMWARE_PLAIN} ${HIP_MCU_FIRMWARE_QEMU}
   INSTALL_COMMAND ""
   BUILD_ALWAYS ON)
 
@@ -115,6 +126,15 @@ add_test(NAME mcu.qemu_firmware_plain_boots
                  --timeout 90 --max-instructions 50000 --console-serial 0)
 set_tests_properties(mcu.firmware_image_size mcu.qemu_firmware_boots mcu.qemu_firmware_plain_boots
                      PROPERTIES LABELS mcu TIMEOUT 120)
+# The production image closing the loop under QEMU against the drives and the plant (qemu_bridge)
+# on the paper trajectory, against the host lockstep run.
+if(TARGET hip-sim)
+  add_test(NAME mcu.qemu_closed_loop
+           COMMAND ${HIP_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/run_qemu_closed_loop.py ${HIP_QEMU_ARM}
+                   ${HIP_MCU_FIRMWARE_QEMU} $<TARGET_FILE:qemu_bridge> $<TARGET_FILE:hip-sim>
+                   ${CMAKE_CURRENT_BINARY_DIR}/qemu_closed_loop.log --timeout 400)
+  set_tests_properties(mcu.qemu_closed_loop PROPERTIES LABELS mcu TIMEOUT 480)
+endif()
 set_tests_properties(mcu.image_size mcu.no_heap_link_fails mcu.qemu_selftest
                      mcu.selftest_matches_host PROPERTIES LABELS mcu TIMEOUT 120)
 set_tests_properties(mcu.qemu_selftest PROPERTIES FIXTURES_SETUP mcu_qemu_log)

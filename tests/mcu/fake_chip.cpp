@@ -100,5 +100,6 @@ void wait_for_interrupt() noexcept {
 
 // The image's startup.cpp measures the painted stack; the host has none.
 std::uint32_t stack_high_water_bytes() noexcept { return 0; }
+void repaint_stack() noexcept {}
 
 }  // namespace hip::port

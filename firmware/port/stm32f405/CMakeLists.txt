@@ -4,6 +4,8 @@
 #   hip_stm32f405_firmware_<board>  the production image (ELF + BIN) for each board of
 #                            HIP_MCU_BOARDS: the controller node on CAN1 (firmware_main.cpp,
 #                            main_loop.cpp); booted under QEMU by tests/mcu
+#   hip_stm32f405_firmware_qemu  the same sources with CAN through a semihosting bridge: the
+#                            closed loop under QEMU (tests/mcu/run_qemu_closed_loop.py)
 #   hip_stm32f405_selftest   the self-test image (ELF + BIN): the control cycle against a plant
 #                            stand-in, run under QEMU netduinoplus2 by tests/mcu
 #   hip_stm32f405_heap_probe (not built by default) an image that calls malloc and new: its link
@@ -18,8 +20,8 @@ set(HIP_MCU_NO_HEAP_FLAGS
     -Wl,--wrap=_Znwj -Wl,--wrap=_Znaj -Wl,--wrap=_ZnwjRKSt9nothrow_t -Wl,--wrap=_ZnajRKSt9nothrow_t)
 
 add_library(hip_stm32f405_port STATIC
-  bxcan.cpp clock_tree.cpp gpio.cpp runtime.cpp semihosting.cpp startup.cpp systick_tick.cpp
-  uart_log.cpp watchdog.cpp)
+  bxcan.cpp clock_tree.cpp gpio.cpp runtime.cpp semihosting.cpp semihosting_can.cpp startup.cpp
+  systick_tick.cpp uart_log.cpp watchdog.cpp)
 target_include_directories(hip_stm32f405_port PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(hip_stm32f405_port PUBLIC hip_hal)
 # Eigen: no allocation ever (an attempt asserts), no SIMD paths (the M4 has none Eigen uses).
@@ -56,6 +58,13 @@ foreach(board IN LISTS HIP_MCU_BOARDS)
   target_link_libraries(hip_stm32f405_firmware_${board} PRIVATE hip_app)
   target_compile_definitions(hip_stm32f405_firmware_${board} PRIVATE HIP_MCU_BOARD=${board})
 endforeach()
+
+# The closed-loop emulation image: the production sources on the plain board (console USART1,
+# QEMU's first serial) with CAN exchanged for the semihosting bridge (semihosting_can.hpp). Only
+# for QEMU; tests/mcu runs it against the drives and plant (run_qemu_closed_loop.py).
+hip_mcu_image(hip_stm32f405_firmware_qemu firmware_main.cpp main_loop.cpp)
+target_link_libraries(hip_stm32f405_firmware_qemu PRIVATE hip_app)
+target_compile_definitions(hip_stm32f405_firmware_qemu PRIVATE HIP_MCU_BOARD=plain_f405 HIP_MCU_CAN_SEMIHOSTING)
 
 hip_mcu_image(hip_stm32f405_selftest selftest/main.cpp)
 

@@ -10,7 +10,9 @@
 // last, after every bounded start-up wait, so that a board with no crystal or no CAN transceiver
 // boots (and says so on the console) instead of resetting in a loop.
 // Under QEMU (tests/mcu/run_qemu_firmware.py) the STM32's CAN is not modelled: bxCAN init times out
-// (logged), the master finds no drives and the node keeps cycling in configuring.
+// (logged), the master finds no drives and the node keeps cycling in configuring. The closed-loop
+// emulation image (HIP_MCU_CAN_SEMIHOSTING, tests/mcu/run_qemu_closed_loop.py) is these sources
+// with only the CAN driver exchanged for semihosting_can.hpp.
 #include <cstdint>
 
 #include "firmware/app/controller_node.hpp"
@@ -21,6 +23,7 @@
 #include "firmware/port/stm32f405/clock_tree.hpp"
 #include "firmware/port/stm32f405/gpio.hpp"
 #include "firmware/port/stm32f405/main_loop.hpp"
+#include "firmware/port/stm32f405/semihosting_can.hpp"
 #include "firmware/port/stm32f405/systick_tick.hpp"
 #include "firmware/port/stm32f405/uart_log.hpp"
 #include "firmware/port/stm32f405/watchdog_budget.hpp"
@@ -59,10 +62,17 @@ extern "C" int hip_image_main() {
   log::line(clock_fault_name(clk.final_fault).data());
 
   static SysTickClock clock;
+#if defined(HIP_MCU_CAN_SEMIHOSTING)
+  // The closed-loop emulation image: CAN through the host bridge (semihosting_can.hpp).
+  static SemihostingCan can(clock);
+  log::put("can: semihosting bridge=");
+  log::line(can.open() ? "open" : "none");
+#else
   static BxCan can(clock);
   const CanInitStatus cs = can.init(clk.rates, kBoard.can);
   log::put("can: bxcan1 init=");
   log::line(can_init_status_name(cs).data());
+#endif
 
   // The paper's parameters, direct drive (firmware/model/default_parameters.hpp): the node's
   // controller is built from them in float (app::Real). Static storage: no heap, built once.

@@ -2,6 +2,7 @@
 #include "firmware/port/stm32f405/main_loop.hpp"
 
 #include <atomic>
+#include <cmath>
 
 #include "firmware/app/host_protocol.hpp"
 #include "firmware/port/stm32f405/gpio.hpp"
@@ -49,6 +50,7 @@ void MainLoop::run_once() noexcept {
   node_.finish_cycle(clock_.now(), now + node_.config().collect_offset);
   feed_watchdog();
   const hal::Nanos fed = clock_.now();
+  track_motion(node_.controller().mode(), fed - now);
   if (fed - last_feed_ > stats_.feed_gap_max) stats_.feed_gap_max = fed - last_feed_;
   last_feed_ = fed;
   ++stats_.passes;
@@ -87,6 +89,51 @@ void MainLoop::after_feed(hal::Nanos cycle_start) noexcept {
     log::put('\n');
   }
   if (stats_.passes % kAliveEvery == 0) log_alive();
+}
+
+void MainLoop::track_motion(control::Mode mode, hal::Nanos cycle_cost) noexcept {
+  const bool moving = mode == control::Mode::kMoving;
+  if (moving && !moving_) {
+    motion_ = MotionStats{};
+    motion_.missed_ticks_at_start = stats_.missed_ticks;
+    motion_.log_at_start = stats_.log_total;
+    motion_.log_interrupt_counts_at_start = log::counters().interrupt_counts;
+    repaint_stack();
+  }
+  if (moving) {
+    const float e = static_cast<float>(node_.status().tracking_error);
+    ++motion_.cycles;
+    motion_.error_sq_sum += e * e;
+    if (e > motion_.error_max) motion_.error_max = e;
+    motion_.cycle_total += cycle_cost;
+    if (cycle_cost > motion_.cycle_max) motion_.cycle_max = cycle_cost;
+  }
+  if (!moving && moving_) log_motion();
+  moving_ = moving;
+}
+
+void MainLoop::log_motion() noexcept {
+  constexpr float kDeg = 57.2957795f;
+  const float rms = motion_.cycles ? std::sqrt(motion_.error_sq_sum / static_cast<float>(motion_.cycles)) : 0.0f;
+  log::put("firmware: motion cycles=");
+  log::put_u32(motion_.cycles);
+  log::put(" rms_error_deg=");
+  log::put_fixed(rms * kDeg, 5);
+  log::put(" max_error_deg=");
+  log::put_fixed(motion_.error_max * kDeg, 5);
+  log::put(" cycle_ns_mean=");
+  log::put_u32(static_cast<std::uint32_t>(motion_.cycles ? motion_.cycle_total / motion_.cycles : 0));
+  log::put(" cycle_ns_max=");
+  log::put_u32(static_cast<std::uint32_t>(motion_.cycle_max));
+  log::put(" stack_high_water_bytes=");
+  log::put_u32(stack_high_water_bytes());
+  log::put(" missed_ticks=");
+  log::put_u32(stats_.missed_ticks - motion_.missed_ticks_at_start);
+  log::put(" after_feed_ns_mean=");
+  log::put_u32(static_cast<std::uint32_t>(motion_.cycles ? (stats_.log_total - motion_.log_at_start) / motion_.cycles : 0));
+  log::put(" log_isr_counts=");
+  log::put_u32(log::counters().interrupt_counts - motion_.log_interrupt_counts_at_start);
+  log::put('\n');
 }
 
 void MainLoop::log_alive() noexcept {

@@ -24,6 +24,20 @@
 
 namespace hip::port {
 
+// One motion (the controller in moving), logged when it ends: the tracking error the node
+// reports (angle between desired and estimated orientation), the cycle's cost from the tick's
+// wake-up to the end of finish_cycle, the time after the feeds (logging, e-stop, LED) and in the
+// log's TX interrupt, and the stack's high-water mark during the motion (the stack is painted
+// again when the motion starts).
+struct MotionStats {
+  std::uint32_t cycles = 0;
+  float error_sq_sum = 0, error_max = 0;  // rad^2, rad
+  hal::Nanos cycle_total = 0, cycle_max = 0;
+  std::uint32_t missed_ticks_at_start = 0;
+  hal::Nanos log_at_start = 0;                 // MainLoopStats::log_total then
+  std::uint32_t log_interrupt_counts_at_start = 0;
+};
+
 struct MainLoopStats {
   std::uint32_t passes = 0;
   std::uint32_t missed_ticks = 0;
@@ -46,10 +60,13 @@ class MainLoop {
   void start() noexcept;     // node.start; the first feed is the reference of the first gap
   void run_once() noexcept;  // one pass
   const MainLoopStats& stats() const noexcept { return stats_; }
+  const MotionStats& last_motion() const noexcept { return motion_; }
 
  private:
   void after_feed(hal::Nanos cycle_start) noexcept;
+  void track_motion(control::Mode mode, hal::Nanos cycle_cost) noexcept;
   void log_alive() noexcept;
+  void log_motion() noexcept;
 
   app::ControllerNode& node_;
   const hal::Clock& clock_;
@@ -60,6 +77,8 @@ class MainLoop {
   control::Mode last_mode_{};
   hal::Nanos last_feed_ = 0;
   MainLoopStats stats_{};
+  MotionStats motion_{};
+  bool moving_ = false;
 };
 
 }  // namespace hip::port

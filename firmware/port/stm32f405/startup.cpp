@@ -103,6 +103,14 @@ std::uint32_t stack_high_water_bytes() noexcept {
                                     reinterpret_cast<std::uintptr_t>(p));
 }
 
+void repaint_stack() noexcept {
+  std::uint32_t* sp;
+  asm volatile("mov %0, sp" : "=r"(sp));
+  // An interrupt that comes meanwhile uses the memory below sp and is done with it when the loop
+  // goes on, so painting it is harmless; the margin keeps this loop's own spills.
+  for (std::uint32_t* p = &__stack_bottom; p < sp - 16; ++p) *p = kStackPaint;
+}
+
 }  // namespace hip::port
 
 extern "C" [[gnu::weak]] void hip_port_halt(int) {

@@ -12,6 +12,9 @@ inline constexpr std::uint32_t kStackPaint = 0xA5A5A5A5u;
 // word marks the high-water mark (a measurement, unlike the static .su figures).
 std::uint32_t stack_high_water_bytes() noexcept;
 std::uint32_t stack_size_bytes() noexcept;
+// Paints the free part of the stack again (below the caller's frame), so that the high-water mark
+// from then on measures what runs after.
+void repaint_stack() noexcept;
 
 }  // namespace hip::port
 

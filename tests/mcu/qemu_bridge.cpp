@@ -1,0 +1,218 @@
+// tests/mcu/qemu_bridge.cpp: the world of the closed-loop emulation image
+// (hip_stm32f405_firmware_qemu, firmware/port/stm32f405/semihosting_can.hpp): the three emulated
+// EPOS4 drives (sim/epos) and the Simbody plant (sim/plant) on the other side of the image's two
+// semihosting pipes, advanced in the image's own time, plus the scripted host of a paper run
+// (enable once ready, run the paper trajectory once enabled, as hip-firmware --auto-enable
+// --trajectory paper does). It follows lockstep_runner.hpp's order of events: drives and plant
+// exchange current and angle every 0.1 ms sub-step; a frame the image sent is delivered at the
+// first sub-step at or after its stamp; at a SYNC's delivery the plant ends its mechanics
+// interval and the drives sense their motors; the mechanism rests on its home lock until all
+// three drives are in operation enabled. No bus timing model: a frame takes no time on the wire.
+// Usage: qemu_bridge DIR      (makes DIR/can_to_sim and DIR/can_from_sim, prints "bridge: ready",
+// serves until the image stops; then prints "bridge: done ..." with what it saw)
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <array>
+#include <cerrno>
+#include <cstdio>
+#include <cstring>
+#include <deque>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "firmware/app/host_protocol.hpp"
+#include "firmware/canopen/cia301.hpp"
+#include "firmware/control/mode_machine.hpp"
+#include "firmware/model/default_parameters.hpp"
+#include "firmware/port/stm32f405/semihosting_can_wire.hpp"
+#include "sim/epos/epos4_drive.hpp"
+#include "sim/epos/frame_sink.hpp"
+#include "sim/plant/plant.hpp"
+
+namespace {
+
+using namespace hip;
+namespace wire = hip::port::wire;
+
+bool read_all(int fd, void* p, std::size_t n) {
+  auto* b = static_cast<char*>(p);
+  while (n > 0) {
+    const ssize_t r = ::read(fd, b, n);
+    if (r <= 0) return false;
+    b += r;
+    n -= static_cast<std::size_t>(r);
+  }
+  return true;
+}
+
+bool write_all(int fd, const void* p, std::size_t n) {
+  auto* b = static_cast<const char*>(p);
+  while (n > 0) {
+    const ssize_t r = ::write(fd, b, n);
+    if (r <= 0) return false;
+    b += r;
+    n -= static_cast<std::size_t>(r);
+  }
+  return true;
+}
+
+hal::CanFrame command(app::host::Command c, std::uint8_t seq) {
+  const app::host::Message& m = *app::host::find_message(app::host::id::kCommand);
+  hal::CanFrame f = app::host::make_frame(m);
+  app::host::write_physical(f, *app::host::find_signal(m, "command"), static_cast<double>(c));
+  app::host::write_physical(f, *app::host::find_signal(m, "seq"), seq);
+  return f;
+}
+
+class World {
+ public:
+  static constexpr hal::Nanos kStep = 100'000;
+
+  World() : plant_(model::default_parameters<double>()) {
+    plant_.reset(Eigen::Vector3d::Zero());
+    for (int i = 0; i < 3; ++i)
+      drives_[static_cast<std::size_t>(i)] =
+          std::make_unique<sim::epos::Epos4Drive>(static_cast<canopen::NodeId>(i + 1), sinks_[static_cast<std::size_t>(i)]);
+  }
+
+  // The image's frames, then the world up to `to`; the frames sent meanwhile go to `out`.
+  void exchange(const std::vector<hal::CanFrame>& in, hal::Nanos to, std::deque<hal::CanFrame>& out) {
+    for (const hal::CanFrame& f : in) pending_.push_back(f);
+    while (t_ < to) substep(out);
+  }
+
+  hal::Nanos now() const { return t_; }
+  control::Mode mode() const { return mode_; }
+  bool moved() const { return moved_; }
+  std::uint64_t syncs() const { return syncs_; }
+
+ private:
+  void substep(std::deque<hal::CanFrame>& out) {
+    if (!powered_) {
+      for (auto& d : drives_) d->power_on(t_);
+      powered_ = true;
+    }
+    bool sync = false;
+    while (!pending_.empty() && pending_.front().timestamp <= t_) {
+      const hal::CanFrame f = pending_.front();
+      pending_.pop_front();
+      if (f.id == canopen::cob::kSync && !f.rtr && !sync) {
+        sync = true;
+        ++syncs_;
+        if (released_) plant_.close_interval();
+        for (int i = 0; i < 3; ++i) drives_[static_cast<std::size_t>(i)]->sense(plant_.feedback(i));
+      }
+      host_script(f, out);
+      for (auto& d : drives_) d->on_frame(f, t_);
+    }
+    std::array<sim::MotorCommand, 3> cmd{};
+    for (int i = 0; i < 3; ++i) cmd[static_cast<std::size_t>(i)] = drives_[static_cast<std::size_t>(i)]->step(t_, kStep, plant_.feedback(i));
+    for (std::size_t i = 0; i < 3; ++i) {
+      for (hal::CanFrame f : sinks_[i].frames) {
+        f.timestamp = t_;
+        out.push_back(f);
+        // Every drive hears the others (heartbeats, EMCY), as on the bus.
+        for (std::size_t j = 0; j < 3; ++j)
+          if (j != i) drives_[j]->on_frame(f, t_);
+      }
+      sinks_[i].frames.clear();
+    }
+    if (!released_) {
+      bool all = true;
+      for (const auto& d : drives_) all = all && d->state() == canopen::cia402::State::kOperationEnabled;
+      released_ = all;
+    }
+    if (released_) plant_.step(static_cast<double>(kStep) * 1e-9, cmd);
+    t_ += kStep;
+  }
+
+  // The scripted host: reads the node's StatusMode frames, sends enable and the paper trajectory.
+  void host_script(const hal::CanFrame& f, std::deque<hal::CanFrame>& out) {
+    if (f.id != app::host::id::kStatusMode || f.extended) return;
+    const app::host::Message& m = *app::host::find_message(app::host::id::kStatusMode);
+    mode_ = static_cast<control::Mode>(app::host::read_physical(f, *app::host::find_signal(m, "mode")));
+    auto send = [&](app::host::Command c, std::uint8_t seq) {
+      hal::CanFrame cf = command(c, seq);
+      cf.timestamp = t_;
+      out.push_back(cf);
+    };
+    if (mode_ == control::Mode::kReady && !enable_sent_) {
+      send(app::host::Command::kEnable, 1);
+      enable_sent_ = true;
+    }
+    if (mode_ == control::Mode::kEnabled && !run_sent_) {
+      send(app::host::Command::kRunTrajectory, 2);
+      run_sent_ = true;
+    }
+    if (run_sent_ && mode_ == control::Mode::kMoving) moved_ = true;
+  }
+
+  sim::Plant plant_;
+  std::array<sim::epos::FrameQueue, 3> sinks_{};
+  std::array<std::unique_ptr<sim::epos::Epos4Drive>, 3> drives_{};
+  std::deque<hal::CanFrame> pending_;
+  hal::Nanos t_ = 0;
+  bool powered_ = false, released_ = false;
+  bool enable_sent_ = false, run_sent_ = false, moved_ = false;
+  control::Mode mode_ = control::Mode::kBoot;
+  std::uint64_t syncs_ = 0;
+};
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc != 2) {
+    std::fprintf(stderr, "usage: qemu_bridge DIR\n");
+    return 2;
+  }
+  const std::string dir = argv[1];
+  const std::string to_sim = dir + "/can_to_sim", from_sim = dir + "/can_from_sim";
+  for (const std::string& p : {to_sim, from_sim}) {
+    if (::mkfifo(p.c_str(), 0600) != 0 && errno != EEXIST) {
+      std::fprintf(stderr, "qemu_bridge: cannot make the pipe %s: %s\n", p.c_str(), std::strerror(errno));
+      return 2;
+    }
+  }
+  std::printf("bridge: ready\n");
+  std::fflush(stdout);
+  // The image opens can_to_sim, then can_from_sim: the same order here, or both would wait.
+  const int in = ::open(to_sim.c_str(), O_RDONLY);
+  const int out = ::open(from_sim.c_str(), O_WRONLY);
+  if (in < 0 || out < 0) {
+    std::fprintf(stderr, "qemu_bridge: cannot open the pipes: %s\n", std::strerror(errno));
+    return 1;
+  }
+  World world;
+  std::deque<hal::CanFrame> outbox;
+  std::vector<hal::CanFrame> frames;
+  std::array<wire::Frame, wire::kMaxFrames> buf{};
+  std::uint64_t exchanges = 0;
+  for (;;) {
+    wire::Header h;
+    if (!read_all(in, &h, sizeof h)) break;
+    if (h.magic != wire::kMagic || h.count > wire::kMaxFrames || !read_all(in, buf.data(), h.count * sizeof(wire::Frame))) {
+      std::fprintf(stderr, "qemu_bridge: malformed exchange from the image\n");
+      return 1;
+    }
+    frames.clear();
+    for (std::uint32_t i = 0; i < h.count; ++i) frames.push_back(wire::from_wire(buf[i]));
+    world.exchange(frames, h.advance_to_ns, outbox);
+    wire::Header r;
+    r.now_ns = world.now();
+    r.count = static_cast<std::uint32_t>(std::min<std::size_t>(outbox.size(), wire::kMaxFrames));
+    for (std::uint32_t i = 0; i < r.count; ++i) {
+      buf[i] = wire::to_wire(outbox.front());
+      outbox.pop_front();
+    }
+    if (!write_all(out, &r, sizeof r) || !write_all(out, buf.data(), r.count * sizeof(wire::Frame))) break;
+    ++exchanges;
+  }
+  std::printf("bridge: done exchanges=%llu syncs=%llu t=%.3f s mode=%d moved=%d\n",
+              static_cast<unsigned long long>(exchanges), static_cast<unsigned long long>(world.syncs()),
+              static_cast<double>(world.now()) * 1e-9, static_cast<int>(world.mode()), world.moved() ? 1 : 0);
+  return 0;
+}
