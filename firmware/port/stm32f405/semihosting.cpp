@@ -52,4 +52,10 @@ bool read_all(int handle, void* data, std::uint32_t bytes) noexcept {
   return transfer(kSysRead, handle, reinterpret_cast<std::uintptr_t>(data), bytes);
 }
 
+void exit(int code) noexcept {
+  const std::uint32_t block[2] = {kAdpStoppedApplicationExit, static_cast<std::uint32_t>(code)};
+  call(kSysExitExtended, block);
+  for (;;) asm volatile("wfi");
+}
+
 }  // namespace hip::port::semihosting
