@@ -145,28 +145,31 @@ void check_for_upload(const std::string& path, const QTrajectoryFile& file) {
       }
     }
   }
-  // The table is played as it is (firmware/control/trajectory_table.hpp's natural spline) and the
-  // controller's smooth stop follows it: a table that ends moving passes its last row by about
-  // half the end rate times the stop's duration. It is played, and the user is told by how much.
-  const control::TrajectorySample<double> end = file.sample(file.t_end());
-  const double end_rate = end.qdot.cwiseAbs().maxCoeff();
-  if (end_rate > 1e-3) {
-    int axis = 0;
-    end.qdot.cwiseAbs().maxCoeff(&axis);
-    control::QuinticSegment<double> stop;
-    const control::MotionLimits<double> lim =
-        control::default_controller_config(model::default_parameters<double>()).motion;
-    const bool planned = control::plan_stop(end, lim, stop).status == control::PlanStatus::kOk;
-    fmt::print(stderr,
-               "hipctl: warning: {}:{}: the table ends moving ({} at {:.3f} rad/s); the controller's stop after it "
-               "passes the last row by {}; end the table at rest (repeat its last row) to end on it\n",
-               path, rows.back().line, names[axis], end.qdot[axis],
-               planned ? fmt::format("{:.4f} rad", (stop.sample(stop.duration()).q - end.q).cwiseAbs().maxCoeff())
-                       : std::string("more than the motion limits allow to plan"));
-  }
   const double span = rows.back().t - rows.front().t;
   const host::Signal& ts = *host::find_signal(*host::find_message(host::id::kTableTime), "t");
   if (span > ts.max) throw BadInput(fmt::format("{}: {:.1f} s long, the host protocol carries up to {:g} s", path, span, ts.max));
+}
+
+// The table is played as it is (firmware/control/trajectory_table.hpp's natural spline) and the
+// controller's smooth stop follows it: a table that ends moving passes its last row by about half
+// the end rate times the stop's duration. It is played, and the user is told by how much (after
+// the controller has accepted it, so that a refusal stays one line).
+void warn_if_ending_in_motion(const std::string& path, const QTrajectoryFile& file) {
+  const char* names[3] = {"alpha", "beta", "gamma"};
+  const control::TrajectorySample<double> end = file.sample(file.t_end());
+  if (end.qdot.cwiseAbs().maxCoeff() <= 1e-3) return;
+  int axis = 0;
+  end.qdot.cwiseAbs().maxCoeff(&axis);
+  control::QuinticSegment<double> stop;
+  const control::MotionLimits<double> lim =
+      control::default_controller_config(model::default_parameters<double>()).motion;
+  const bool planned = control::plan_stop(end, lim, stop).status == control::PlanStatus::kOk;
+  fmt::print(stderr,
+             "hipctl: warning: {}:{}: the table ends moving ({} at {:.3f} rad/s); the controller's stop after it "
+             "passes the last row by {}; end the table at rest (repeat its last row) to end on it\n",
+             path, file.raw().back().line, names[axis], end.qdot[axis],
+             planned ? fmt::format("{:.4f} rad", (stop.sample(stop.duration()).q - end.q).cwiseAbs().maxCoeff())
+                     : std::string("more than the motion limits allow to plan"));
 }
 
 void upload(HostClient& c, const std::string& path, const QTrajectoryFile& file) {
@@ -223,6 +226,7 @@ void run_run(const std::string& spec, const std::string& what, double timeout) {
   const std::string name = paper ? std::string("paper") : what;
   if (!r.accepted()) throw_refusal(fmt::format("run {}", name), r);
   fmt::print("run {}: accepted\n", paper ? std::string("paper (eq. 36)") : what);
+  if (file) warn_if_ending_in_motion(what, *file);
   follow(c, paper ? 60.0 : 30.0 + file->t_end(), nullptr);
 }
 

@@ -102,7 +102,7 @@ TEST(ParamsToml, MissingFileNamesTheFile) {
     load_parameters("/nonexistent/dir/params.toml");
     FAIL() << "no exception";
   } catch (const std::runtime_error& e) {
-    EXPECT_EQ(std::string(e.what()), "/nonexistent/dir/params.toml: cannot open parameter file");
+    EXPECT_EQ(std::string(e.what()), "/nonexistent/dir/params.toml: cannot open parameter file (No such file or directory)");
   }
 }
 
