@@ -3,7 +3,8 @@
 # SocketCAN VM. Resolves the metapackage linux-image-amd64 to the real linux-image-<abi>-amd64
 # every time (the ABI moves with point releases), downloads that .deb with `apt-get download`
 # into CACHE_DIR unless it is already there, and extracts it with dpkg-deb -x.
-# Prints the extracted tree's path on stdout. Exit 77 (skip) when the package cannot be had.
+# Prints the extracted tree's path on stdout. Exit 77 (skip) when the package cannot be had from
+# the archive (no network, no mirror); exit 1 when a tool it needs is missing.
 set -euo pipefail
 cache="${1:?usage: fetch-kernel.sh CACHE_DIR}"
 mkdir -p "$cache"
@@ -11,9 +12,20 @@ cache="$(cd "$cache" && pwd)"
 
 skip() { echo "fetch-kernel: SKIP: $*" >&2; exit 77; }
 
-command -v apt-cache >/dev/null || skip "apt-cache not found (not a Debian system)"
-pkg="$(apt-cache show --no-all-versions linux-image-amd64 2>/dev/null |
-       sed -n 's/^Depends: *\(linux-image-[0-9][^ ,]*-amd64\).*/\1/p' | head -n1)"
+for tool in apt-cache:apt apt-get:apt dpkg-deb:dpkg; do
+  command -v "${tool%%:*}" >/dev/null ||
+    { echo "fetch-kernel: FAIL: '${tool%%:*}' not found (Debian package ${tool#*:}; not a Debian system?)" >&2; exit 1; }
+done
+resolve() {
+  apt-cache show --no-all-versions linux-image-amd64 2>/dev/null |
+    sed -n 's/^Depends: *\(linux-image-[0-9][^ ,]*-amd64\).*/\1/p' | head -n1
+}
+pkg="$(resolve)"
+if [ -z "$pkg" ] && [ "$(id -u)" -eq 0 ]; then
+  # No package lists yet (scripts/setup updates them only when it installs something).
+  apt-get update -qq >&2 || true
+  pkg="$(resolve)"
+fi
 if [ -z "$pkg" ]; then
   # No package lists: fall back to the newest kernel .deb already in the cache.
   deb="$(ls -1t "$cache"/linux-image-*-amd64_*.deb 2>/dev/null | head -n1 || true)"

@@ -21,8 +21,8 @@
 #                   qemu then runs all vCPUs on one host thread)
 #   GUEST COMMAND   run by busybox sh in /; e.g. `test_hal_socketcan` or
 #                   `hip-sim --bus socketcan:vcan0 & hip-firmware --bus socketcan:vcan0 --for 2`
-# Exit codes: the guest command's code; 77 = skip (no qemu, no kernel package); 1 when the
-# guest gave no marker (boot failure, timeout).
+# Exit codes: the guest command's code; 77 = skip (the kernel package cannot be downloaded); 1 when
+# the guest gave no marker (boot failure, timeout) or a tool is missing (qemu, busybox-static).
 set -euo pipefail
 here="$(cd "$(dirname "$0")" && pwd)"
 cache="${HIP_VM_CACHE:-$PWD/vcan-vm-cache}"
@@ -50,11 +50,11 @@ done
 [ $# -gt 0 ] || { echo "run-vm: missing the guest command after --" >&2; exit 2; }
 guest_cmd="$*"
 
-skip() { echo "run-vm: SKIP: $*" >&2; exit 77; }
 t_start=$(date +%s.%N)
 elapsed() { awk -v a="$t_start" -v b="$(date +%s.%N)" 'BEGIN { printf "%.1f s", b - a }'; }
 qemu="$(command -v qemu-system-x86_64 || true)"
-[ -n "$qemu" ] || skip "qemu-system-x86_64 not found (Debian package qemu-system-x86, see scripts/setup)"
+[ -n "$qemu" ] ||
+  { echo "run-vm: FAIL: qemu-system-x86_64 not found (Debian package qemu-system-x86: run scripts/setup)" >&2; exit 1; }
 # busybox-static installs a statically linked /bin/busybox (the guest has no libc).
 is_static() {
   local out

@@ -31,7 +31,9 @@ def main():
     firmware, epos_sim, seconds = sys.argv[1], sys.argv[2], float(sys.argv[3])
     config = sys.argv[4] if len(sys.argv) > 4 else None
     bus = "udp:239.74.163.%d:%d" % (10 + os.getpid() % 200, 42000 + os.getpid() % 2000)
-    rt = ["chrt", "-f", "70"] if os.geteuid() == 0 and shutil.which("chrt") else []
+    if os.geteuid() == 0 and not shutil.which("chrt"):
+        fail("'chrt' not found (Debian package util-linux)")
+    rt = ["chrt", "-f", "70"] if os.geteuid() == 0 else []
     sim = subprocess.Popen(rt + [epos_sim, "--bus", bus], stderr=subprocess.PIPE, text=True)
     time.sleep(0.3)
     cmd = [firmware, "--bus", bus, "--auto-enable", "--trajectory", "none"]

@@ -27,7 +27,7 @@ if(TARGET hip_epos AND TARGET hip_hal_virtual)
 endif()
 
 # Fuzz target for the PDO decoder: a deterministic g++ driver (short by default, long labelled
-# `long`), and a real libFuzzer build through clang++ when it is installed (fuzz_clang.sh).
+# `long`), and a real libFuzzer build through clang++ (fuzz_clang.sh; scripts/setup installs it).
 add_executable(fuzz_pdo_decoder_driver fuzz_pdo_decoder.cpp fuzz_driver.cpp)
 target_link_libraries(fuzz_pdo_decoder_driver PRIVATE hip_canopen)
 hip_target(fuzz_pdo_decoder_driver)
@@ -35,7 +35,12 @@ add_test(NAME canopen.fuzz_pdo_decoder_short COMMAND fuzz_pdo_decoder_driver 100
 add_test(NAME canopen.fuzz_pdo_decoder_long COMMAND fuzz_pdo_decoder_driver 50000000 5)
 set_tests_properties(canopen.fuzz_pdo_decoder_long PROPERTIES LABELS long)
 find_program(HIP_CLANGXX NAMES clang++ clang++-14)
-if(HIP_CLANGXX)
+if(NOT HIP_CLANGXX)
+  # Fail loudly rather than leave the libFuzzer run out of the suite.
+  add_test(NAME canopen.fuzz_pdo_decoder_libfuzzer
+           COMMAND ${CMAKE_COMMAND} -E echo "clang++ not found (Debian packages clang, libclang-rt-14-dev): run scripts/setup")
+  set_tests_properties(canopen.fuzz_pdo_decoder_libfuzzer PROPERTIES WILL_FAIL ON)
+else()
   add_test(NAME canopen.fuzz_pdo_decoder_libfuzzer
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_clang.sh ${HIP_CLANGXX} ${PROJECT_SOURCE_DIR}
                    ${CMAKE_CURRENT_BINARY_DIR}/libfuzzer 20000)

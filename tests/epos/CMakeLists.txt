@@ -32,7 +32,7 @@ set_tests_properties(epos.fuzz_frames_long PROPERTIES LABELS long TIMEOUT 3600)
 add_test(NAME epos.fuzz_frames_libfuzzer
          COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/run_clang_fuzzer.sh" "${PROJECT_SOURCE_DIR}"
                  "${CMAKE_CURRENT_BINARY_DIR}/libfuzzer" 2000000)
-set_tests_properties(epos.fuzz_frames_libfuzzer PROPERTIES LABELS long SKIP_RETURN_CODE 77 TIMEOUT 3600)
+set_tests_properties(epos.fuzz_frames_libfuzzer PROPERTIES LABELS long TIMEOUT 3600)
 
 # A third-party master (python-can) against epos-sim on the software bus, in a network
 # namespace of its own like the hal multicast tests (label python, as there).

@@ -1,10 +1,10 @@
 #!/usr/bin/env bash
 # tests/epos/run_clang_fuzzer.sh: builds the frame fuzz target with clang++ -fsanitize=fuzzer
 # (libFuzzer, plus ASan/UBSan) straight from the sources and runs it for RUNS inputs.
-# Usage: run_clang_fuzzer.sh SOURCE_DIR WORK_DIR RUNS. Skips (exit 77) when clang++ is absent.
+# Usage: run_clang_fuzzer.sh SOURCE_DIR WORK_DIR RUNS. Fails naming the package when clang++ is absent.
 set -euo pipefail
 src="$1"; work="$2"; runs="$3"
-command -v clang++ >/dev/null || { echo "clang++ not found: skipped"; exit 77; }
+command -v clang++ >/dev/null || { echo "FAIL: clang++ not found (Debian packages clang, libclang-rt-14-dev: run scripts/setup)"; exit 1; }
 mkdir -p "$work/corpus"
 sources=(object_dictionary od_table sdo_server pdo_engine error_manager power_state_machine
          motion_cascade epos4_drive)

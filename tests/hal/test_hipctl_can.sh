@@ -21,10 +21,9 @@ printf 'udp 123#DEADBEEF\nudp 1F334455#00\nudp 123#R\nudp 7FF#1122334455667788\n
 diff -u "$tmp/want" "$tmp/frames" || fail "dump output differs"
 grep -Eq '^\([0-9]{10}\.[0-9]{6}\) ' "$tmp/dump.log" || fail "no candump timestamps"
 
-if command -v log2asc >/dev/null; then
-  log2asc -I "$tmp/dump.log" udp > "$tmp/asc" 2>&1 || fail "log2asc rejected the dump"
-  grep -q '123 *Rx *d 4 DE AD BE EF' "$tmp/asc" || fail "log2asc did not read the frames: $(cat "$tmp/asc")"
-fi
+command -v log2asc >/dev/null || fail "'log2asc' not found (Debian package can-utils: run scripts/setup)"
+log2asc -I "$tmp/dump.log" udp > "$tmp/asc" 2>&1 || fail "log2asc rejected the dump"
+grep -q '123 *Rx *d 4 DE AD BE EF' "$tmp/asc" || fail "log2asc did not read the frames: $(cat "$tmp/asc")"
 "$py" - "$tmp/dump.log" <<'PY' || fail "python-can could not read the dump"
 import sys, can
 msgs = list(can.CanutilsLogReader(sys.argv[1]))

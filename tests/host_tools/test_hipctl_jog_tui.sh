@@ -15,7 +15,9 @@ sock="$tmp/tmux.sock"
 T() { tmux -S "$sock" "$@"; }
 cleanup() { T kill-server 2>/dev/null; for p in "${pids[@]}"; do kill "$p" 2>/dev/null; wait "$p" 2>/dev/null; done; rm -rf "$tmp"; }
 trap cleanup EXIT
-command -v tmux > /dev/null || { echo "SKIP: no tmux"; exit 77; }
+for tool in tmux:tmux pgrep:procps; do
+  command -v "${tool%%:*}" > /dev/null || { echo "FAIL: '${tool%%:*}' not found (Debian package ${tool#*:}: run scripts/setup)"; exit 1; }
+done
 . "$(dirname "$0")/bench_up.sh"
 
 # motors line of `hipctl status` -> "theta1 theta2 theta3" (deg); pose line -> "alpha beta gamma"
