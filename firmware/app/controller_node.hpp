@@ -1,9 +1,9 @@
 // firmware/app/controller_node.hpp: the controller node, the firmware a user flashes minus its
 // port: the CANopen master, the control core, the host protocol server and the telemetry ring,
-// bound into the 1 kHz cycle of DESIGN.md section 2. No heap after construction, no exceptions,
-// no I/O, no clock reads except the injected hal::Clock used to time the stages; `now` is passed
-// in, so the same node runs in real time (firmware/port/linux) and single-threaded in lockstep
-// with the simulator.
+// bound into the 1 kHz cycle of docs/DESIGN.md section 2. No heap after construction, no
+// exceptions, no I/O, no clock reads except the injected hal::Clock used to time the stages;
+// `now` is passed in, so the same node runs in real time (firmware/port/linux) and
+// single-threaded in lockstep with the simulator.
 //
 // The cycle, in two phases (so a lockstep runner can move the bus, drives and plant in between):
 //   node.begin_cycle(now);              // t = k * period: late frames drained, SYNC sent

@@ -2,7 +2,7 @@
 // protocol. The master owns reception (it drains the bus in begin_cycle and collect and drops
 // identifiers it does not know); this decorator sits between it and the real bus and diverts
 // every frame in the host protocol's range (0x680-0x6BF, host_protocol.hpp) into a fixed queue.
-// The queue is decoded only in the host stage of the cycle, after the cyclic work (DESIGN.md
+// The queue is decoded only in the host stage of the cycle, after the cyclic work (docs/DESIGN.md
 // section 2, step 5), so host traffic never delays the SYNC/TPDO/RPDO exchange. Transmission
 // and filters pass straight through.
 #pragma once

@@ -2,7 +2,7 @@
 // the one model parameter set so that the master (encoder resolution, gear ratio, current limit,
 // torque constant) and the control core (model, gains, limits) cannot disagree.
 //
-// Cycle timing (DESIGN.md section 2): SYNC at t = k * period; the TPDOs are collected until
+// Cycle timing (docs/DESIGN.md section 2): SYNC at t = k * period; the TPDOs are collected until
 // t + collect_offset; the cycle's work must end by t + period (deadline_budget), otherwise it
 // counts as a deadline miss and the controller is told it overran.
 //

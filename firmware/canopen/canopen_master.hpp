@@ -2,7 +2,7 @@
 // (3 on the hip joint), the one object the application talks to. CiA 301 (NMT, SYNC, SDO, PDO,
 // heartbeat, EMCY) and CiA 402 (power state machine) from the master's side.
 //
-// API (call from the 1 kHz cycle, in this order; DESIGN.md section 2):
+// API (call from the 1 kHz cycle, in this order; docs/DESIGN.md section 2):
 //
 //   CanopenMaster master(bus, config);       // fixed capacity, no allocation anywhere
 //   master.describe_bus_load(buf);           // the start-up log line (cyclic bus load, budget)
@@ -36,7 +36,7 @@
 // after the deadline. A missing TPDO is never reused silently: theta keeps its last value but
 // fresh is false. Statusword changes arrive event-driven (TPDO2) and are applied when received.
 // SDO answers are held and served in end_cycle, after the RPDOs: an SDO exchange never queues a
-// frame ahead of the cyclic ones (DESIGN.md section 2, step 5).
+// frame ahead of the cyclic ones (docs/DESIGN.md section 2, step 5).
 #pragma once
 
 #include <array>

@@ -1,5 +1,5 @@
 // firmware/canopen/cia402_drive.cpp: see cia402_drive.hpp. The table is CiA 402-2 section 6.3
-// read from the master's side; transition numbers as in the facts file.
+// read from the master's side; transition numbers as in docs/epos4-facts.md section 4.
 #include "firmware/canopen/cia402_drive.hpp"
 
 namespace hip::canopen {

@@ -40,12 +40,13 @@ struct DriveConfigParams {
   std::uint8_t interpolation_value = 1;       // 60C2:01
   std::int8_t interpolation_index = -3;       // 60C2:02: 10^-3 s
   std::uint8_t abort_connection_option = 3;   // 6007: quick stop then disable
-  // Motor and encoder (maxon RE 40 24 V, MR 1024 CPT; facts file). The EPOS4 50/5 caps the
-  // nominal current at 5 A, below the RE 40's ~6 A, so 6076 = 5000 mA x 30.2 mNm/A = 151 mNm.
+  // Motor and encoder (maxon RE 40 24 V, MR 1024 CPT; docs/epos4-facts.md section 9). The
+  // EPOS4 50/5 caps the nominal current at 5 A, below the RE 40's ~6 A, so
+  // 6076 = 5000 mA x 30.2 mNm/A = 151 mNm.
   std::uint32_t encoder_pulses = 1024;        // 3010:01 (x 4 = quadrature counts per turn)
   std::uint32_t nominal_current_mA = 5000;    // 3001:01
   std::uint32_t current_limit_mA = 15000;     // 3001:02
-  std::uint32_t torque_constant_uNm_per_A = 30200;  // 3001:05 (unit unverified, facts file)
+  std::uint32_t torque_constant_uNm_per_A = 30200;  // 3001:05 (unit unverified: epos4-facts.md 6)
   constexpr std::uint32_t rated_torque_uNm() const noexcept {  // 6076 (unit unverified)
     return static_cast<std::uint32_t>(std::uint64_t{nominal_current_mA} * torque_constant_uNm_per_A / 1000);
   }

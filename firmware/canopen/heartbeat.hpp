@@ -1,7 +1,7 @@
 // firmware/canopen/heartbeat.hpp: heartbeat consumer (one per drive) and producer (the
 // controller), CiA 301 7.2.8.3.2.2. The consumer also detects boot-up (state 0x00), which is how
 // the master knows a drive has (re)started. Consumer time should exceed the producer period by at
-// least 20 ms (facts file), so a single lost heartbeat never trips it.
+// least 20 ms (docs/epos4-facts.md section 2), so a single lost heartbeat never trips it.
 #pragma once
 
 #include <cstdint>

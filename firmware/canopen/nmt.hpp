@@ -1,5 +1,6 @@
 // firmware/canopen/nmt.hpp: NMT master commands and the SYNC producer (CiA 301 7.2.8.3.1, 7.2.5).
-// The SYNC producer does not own time: the control cycle calls it once per period (DESIGN.md 2).
+// The SYNC producer does not own time: the control cycle calls it once per period
+// (docs/DESIGN.md section 2).
 #pragma once
 
 #include <cstdint>

@@ -1,4 +1,5 @@
-// firmware/canopen/units.hpp: the one place where drive units meet SI units (DESIGN.md 4).
+// firmware/canopen/units.hpp: the one place where drive units meet SI units
+// (docs/DESIGN.md section 4).
 // Position actual (6064) is in quadrature counts of the motor encoder, torque (6071/6077) in per
 // mille of the motor rated torque (6076), velocity (606C/60FF) in motor rpm. Inside the firmware
 // everything is SI on the link side: theta in rad, thetadot in rad/s, tau in N*m (the torque dual

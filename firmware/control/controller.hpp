@@ -1,6 +1,6 @@
 // firmware/control/controller.hpp: the 1 kHz control step, a pure function of (state, inputs)
-// -> (state, outputs) in SI units (DESIGN.md section 2, step 4). No heap, no exceptions, no I/O,
-// no clock: `now` and every measurement come in through ControllerInput.
+// -> (state, outputs) in SI units (docs/DESIGN.md section 2, step 4). No heap, no exceptions, no
+// I/O, no clock: `now` and every measurement come in through ControllerInput.
 //
 // API (types in controller_io.hpp):
 //   Controller<S, TableN> c(config);                 // S = float on the MCU, double on the host;

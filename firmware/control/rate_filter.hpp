@@ -2,11 +2,11 @@
 // position samples through a first-order low-pass filter configured by its cutoff in Hz.
 //
 // Why differences of theta rather than the drive's velocity actual (606C): the minimal TPDO the
-// master maps carries only position and statusword (the bus budget, facts/epos4.md), and 606C is
-// an averaged integer rpm value (1 rpm = 0.105 rad/s) that is coarser than this estimate at the
-// hip's low speeds. One count at 4096 counts/turn is 1.53 mrad, i.e. 1.53 rad/s of raw
-// difference noise at 1 kHz: the filter (default cutoff 60 Hz) brings that down while adding
-// about 2.7 ms of phase lag, which the feedforward makes harmless.
+// master maps carries only position and statusword (the bus budget, docs/epos4-facts.md
+// section 8), and 606C is an averaged integer rpm value (1 rpm = 0.105 rad/s) that is coarser
+// than this estimate at the hip's low speeds. One count at 4096 counts/turn is 1.53 mrad, i.e.
+// 1.53 rad/s of raw difference noise at 1 kHz: the filter (default cutoff 60 Hz) brings that
+// down while adding about 2.7 ms of phase lag, which the feedforward makes harmless.
 //
 // Discretisation: exact zero-order-hold pole, a = 1 - exp(-2 pi fc dt), so the cutoff does not
 // depend on the sample period and a stale (skipped) sample only widens dt.

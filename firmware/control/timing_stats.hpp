@@ -14,7 +14,7 @@
 
 namespace hip::control {
 
-// Stages of one cycle as the application measures them (DESIGN.md section 2).
+// Stages of one cycle as the application measures them (docs/DESIGN.md section 2).
 enum class TimingStage : std::uint8_t {
   kReceive = 0,   // SYNC sent -> the three TPDOs collected
   kControl = 1,   // Controller::step

@@ -107,8 +107,8 @@ std::vector<Entry> build_table() {
       "Transmit PDO 4 mapping"};
   using canopen::pdo_map_entry;
   namespace od = canopen::od;
-  // EPOS4 default mappings (facts file): RPDOs {6040}, {6040,6060}, {6040,607A}, {6040,60FF};
-  // TPDOs {6041}, {6041,6061}, {6041,6064}, {6041,606C}.
+  // EPOS4 default mappings (docs/epos4-facts.md section 5): RPDOs {6040}, {6040,6060},
+  // {6040,607A}, {6040,60FF}; TPDOs {6041}, {6041,6061}, {6041,6064}, {6041,606C}.
   const std::array<std::array<std::uint32_t, 2>, 4> rpdo_defaults{{
       {pdo_map_entry(od::kControlword, 16), 0},
       {pdo_map_entry(od::kControlword, 16), pdo_map_entry(od::kModesOfOperation, 8)},

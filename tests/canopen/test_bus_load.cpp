@@ -21,7 +21,7 @@ TEST(CanopenBusLoad, FrameBitsMatchTheFactsTable) {
 }
 
 TEST(CanopenBusLoad, FactsExampleIs745Bits) {
-  // SYNC + 3 x (4-byte RPDO + 8-byte TPDO) = 745 us at 1 Mbit/s (facts file).
+  // SYNC + 3 x (4-byte RPDO + 8-byte TPDO) = 745 us at 1 Mbit/s (docs/epos4-facts.md section 8).
   PdoLayout l{};
   l.rpdo[0] = PdoChannel{1, 1, 0, PdoMapping{{{{od::kControlword, 16}, {od::kTargetTorque, 16}}}, 2}};
   l.rpdo_count = 1;

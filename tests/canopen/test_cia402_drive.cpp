@@ -1,7 +1,8 @@
 // tests/canopen/test_cia402_drive.cpp: the CiA 402 power state machine from the master's side.
 // Table-driven: for every (state, goal) the controlword and the transition number (2-12, 16 as
-// per the facts file; 15 through fault_reset); then the sequences: enable with timeouts, the
-// rising edge of the fault reset, quick stop, disable, and errors that name state/statusword/EMCY.
+// per docs/epos4-facts.md section 4; 15 through fault_reset); then the sequences: enable with
+// timeouts, the rising edge of the fault reset, quick stop, disable, and errors that name
+// state/statusword/EMCY.
 #include <gtest/gtest.h>
 
 #include <vector>

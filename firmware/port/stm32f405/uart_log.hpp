@@ -1,7 +1,7 @@
 // firmware/port/stm32f405/uart_log.hpp: the start-up and fault log on USART1 (PA9 TX, AF7,
 // 115200 8N1, polled). USART1 is the port QEMU's netduinoplus2 connects to its first -serial
 // device, and a free header on ODrive-class boards. Never called from the control cycle: the
-// cycle hands records to a ring that the main loop prints (DESIGN.md section 4).
+// cycle hands records to a ring that the main loop prints (docs/DESIGN.md section 4).
 // Numbers are printed by hand (no printf: newlib's would bring its heap-using stdio).
 #pragma once
 

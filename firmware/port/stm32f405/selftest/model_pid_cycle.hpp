@@ -1,5 +1,6 @@
 // firmware/port/stm32f405/selftest/model_pid_cycle.hpp: a stand-in control cycle built from the
-// controller's math alone, DESIGN.md section 2 step 4 without the CAN edge or the mode machine:
+// controller's math alone, docs/DESIGN.md section 2 step 4, without the CAN edge or the mode
+// machine:
 // reference q_d(t) (a smooth three-axis motion from rest), inverse kinematics theta_d (paper
 // eq. 1-6), rates and accelerations from the constraint Jacobians (eq. 7-8), singularity margins
 // from J, computed-torque feedforward from the inverse dynamics (eq. 34-35, done as tau = J^T F,
