@@ -33,20 +33,21 @@ if(TARGET hipctl)
                    $<TARGET_FILE:hipctl> ${HIP_PYTHON})
   set_tests_properties(host_tools.hipctl_bench_record PROPERTIES TIMEOUT 120 LABELS python)
 endif()
-# Against the controller firmware and hip-sim (drives + Simbody plant in real time): status, the live monitor, estop / enable refused / reset round
-# trips; jog and move once the controller stays ready (skipped, exit 77, when it does not). Run
-# serially: two real-time processes beside a parallel test measure the machine, not the tools.
+# Against the controller firmware and hip-sim (drives + Simbody plant in real time): status, the
+# live monitor, estop / enable refused / reset round trips, jog, move, run FILE, record. A fault at
+# start-up fails with both processes' logs (bench_up.sh). Run serially: two real-time processes
+# beside a parallel test measure the machine, not the tools.
 if(TARGET hipctl AND TARGET hip-sim AND TARGET hip-firmware)
   add_test(NAME host_tools.hipctl_bench_firmware
            COMMAND ${HIPCTL_NETNS} ${CMAKE_CURRENT_SOURCE_DIR}/test_hipctl_bench_firmware.sh
                    $<TARGET_FILE:hipctl> $<TARGET_FILE:hip-firmware> $<TARGET_FILE:hip-sim>)
-  set_tests_properties(host_tools.hipctl_bench_firmware PROPERTIES TIMEOUT 180 SKIP_RETURN_CODE 77 RUN_SERIAL TRUE)
+  set_tests_properties(host_tools.hipctl_bench_firmware PROPERTIES TIMEOUT 180 RUN_SERIAL TRUE)
 endif()
-# The interactive jog UI through tmux against the controller firmware (skipped, exit 77, when the
-# controller does not stay ready or tmux is missing).
+# The interactive jog UI through tmux against the controller firmware (fails, naming it, when tmux
+# is missing or the controller faults at start-up).
 if(TARGET hipctl AND TARGET hip-sim AND TARGET hip-firmware)
   add_test(NAME host_tools.hipctl_jog_tui
            COMMAND ${HIPCTL_NETNS} ${CMAKE_CURRENT_SOURCE_DIR}/test_hipctl_jog_tui.sh
                    $<TARGET_FILE:hipctl> $<TARGET_FILE:hip-firmware> $<TARGET_FILE:hip-sim>)
-  set_tests_properties(host_tools.hipctl_jog_tui PROPERTIES TIMEOUT 120 SKIP_RETURN_CODE 77 RUN_SERIAL TRUE)
+  set_tests_properties(host_tools.hipctl_jog_tui PROPERTIES TIMEOUT 120 RUN_SERIAL TRUE)
 endif()

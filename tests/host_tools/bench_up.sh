@@ -1,13 +1,23 @@
 # tests/host_tools/bench_up.sh: sourced by the hipctl bench tests against the firmware. Starts
 # hip-sim (three emulated EPOS4 drives and the Simbody plant of the mechanism, in real time) and
 # hip-firmware on the software bus (under SCHED_FIFO via chrt when root, with the software bus's
-# feedback tolerance, firmware/app/node_config.hpp), waits until the controller reports `ready` five times in a row (a start-up
-# fault is what `reset` is for) and enables it. A controller that does not stay healthy on this
-# machine skips the test (exit 77): the motion checks are not faked.
+# feedback tolerance, firmware/app/node_config.hpp), waits until the controller reports `ready`
+# five times in a row and enables it. A fault at start-up (configuring, ready, enable) is a
+# failure, printed with both processes' logs: it is what a start-up regression looks like, so it
+# is neither reset away nor skipped.
 # Needs: hipctl fw sim bus tmp set, pids=() declared; defines fail().
-fail() { echo "FAIL: $*"; echo "--- firmware:"; tail -5 "$tmp/fw.out"; exit 1; }
+fail() {
+  echo "FAIL: $*"
+  echo "--- hip-firmware:"; cat "$tmp/fw.out" 2>/dev/null
+  echo "--- hip-sim:"; tail -40 "$tmp/sim.out" 2>/dev/null
+  exit 1
+}
 rt=()
-if [ "$(id -u)" -eq 0 ] && command -v chrt > /dev/null && chrt -f 70 true 2>/dev/null; then rt=(chrt -f 70); fi
+if [ "$(id -u)" -eq 0 ]; then
+  command -v chrt > /dev/null || fail "'chrt' not found (Debian package util-linux)"
+  # SCHED_FIFO where the machine grants it (a container may not): probed, not assumed.
+  chrt -f 70 true 2>/dev/null && rt=(chrt -f 70)
+fi
 fw_opts=()
 
 bench_start() {
@@ -16,32 +26,34 @@ bench_start() {
   "${rt[@]}" "$fw" --bus "$bus" "${fw_opts[@]}" > "$tmp/fw.out" 2>&1 & pids+=($!)
 }
 
-# Waits for a controller that stays `ready`; exit 77 (skip) when it keeps faulting.
+bench_faults() { grep -c '^hip-firmware: fault ' "$tmp/fw.out"; }
+
+# Waits (up to 6 s) for a controller that reports `ready` five times in a row; fails when a fault
+# latches meanwhile (a new fault line in the firmware's log) or ready never comes.
 bench_stable_ready() {
-  local stable=0 out
+  local stable=0 out before
+  before=$(bench_faults)
   for _ in $(seq 60); do
+    [ "$(bench_faults)" -gt "$before" ] &&
+      fail "the controller faulted at start-up: $(grep '^hip-firmware: fault ' "$tmp/fw.out" | tail -1)"
     out="$("$hipctl" status --bus "$bus" 2>&1)"
     if printf '%s\n' "$out" | grep -q '^mode *ready'; then stable=$((stable + 1)); else stable=0; fi
     [ $stable -ge 5 ] && return 0
-    printf '%s\n' "$out" | grep -q '^mode *fault' && "$hipctl" reset --bus "$bus" > /dev/null 2>&1
     sleep 0.1
   done
-  echo "SKIP: the controller does not stay ready on this machine ($(grep -c 'fault' "$tmp/fw.out") fault lines; last status: $(printf '%s' "$out" | head -2 | tr '\n' ' '))"
-  exit 77
+  fail "the controller did not become ready within 6 s; last status: $(printf '%s' "$out" | head -2 | tr '\n' ' ')"
 }
 
+# Enables the controller and waits (up to 5 s) for `enabled`; a refusal or a fault fails.
 bench_enable() {
-  local out
-  for _ in 1 2 3; do
-    out="$(timeout 10 "$hipctl" enable --bus "$bus" 2>&1)"
-    if [ $? -eq 0 ]; then
-      for _ in $(seq 50); do "$hipctl" status --bus "$bus" 2>/dev/null | grep -q '^mode *enabled' && return 0; sleep 0.1; done
-      out="enabled, then: $("$hipctl" status --bus "$bus" 2>&1 | sed -n 's/^fault *//p')"
-    fi
-    # refused because a fault latched after `ready` (the start-up faults above): reset, retry
-    "$hipctl" reset --bus "$bus" > /dev/null 2>&1
-    bench_stable_ready
+  local out before
+  before=$(bench_faults)
+  out="$(timeout 10 "$hipctl" enable --bus "$bus" 2>&1)" || fail "enable: $out"
+  for _ in $(seq 50); do
+    [ "$(bench_faults)" -gt "$before" ] &&
+      fail "the controller faulted while enabling: $(grep '^hip-firmware: fault ' "$tmp/fw.out" | tail -1)"
+    "$hipctl" status --bus "$bus" 2>/dev/null | grep -q '^mode *enabled' && return 0
+    sleep 0.1
   done
-  echo "SKIP: the controller faults again before it can be enabled on this machine: $out; $(tail -2 "$tmp/fw.out" | tr '\n' ' ')"
-  exit 77
+  fail "enable accepted, but the controller never reported enabled: $("$hipctl" status --bus "$bus" 2>&1 | head -3 | tr '\n' ' ')"
 }

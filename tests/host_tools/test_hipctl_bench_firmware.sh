@@ -14,18 +14,11 @@ tmp="$(mktemp -d)"
 pids=()
 cleanup() { for p in "${pids[@]}"; do kill "$p" 2>/dev/null; wait "$p" 2>/dev/null; done; rm -rf "$tmp"; }
 trap cleanup EXIT
-fail() { echo "FAIL: $*"; echo "--- firmware:"; tail -5 "$tmp/fw.out"; exit 1; }
 
-. "$(dirname "$0")/bench_up.sh"  # chrt -f 70 when root, --collect-offset-us 900 (two_process.py)
+. "$(dirname "$0")/bench_up.sh"  # fail() with both logs; chrt -f 70 when root
 bench_start
-ok=0
-for _ in $(seq 100); do
-  out="$("$hipctl" status --bus "$bus" 2>&1)" && printf '%s\n' "$out" | grep -q '^mode *ready' && { ok=1; break; }
-  # a start-up fault (e.g. feedback_missing on a loaded machine) is what `reset` is for
-  printf '%s\n' "$out" | grep -q '^mode *fault' && "$hipctl" reset --bus "$bus" > /dev/null 2>&1
-  sleep 0.1
-done
-[ $ok -eq 1 ] || fail "controller never reported mode ready: $out"
+bench_stable_ready  # a fault at start-up fails here
+out="$("$hipctl" status --bus "$bus" 2>&1)" || fail "status: $out"
 printf '%s\n' "$out" | grep -Eq '^pose q +alpha' || fail "status lacks the pose: $out"
 printf '%s\n' "$out" | grep -Eq '^bus load +[0-9.]+ %' || fail "status lacks the bus load: $out"
 
@@ -41,16 +34,9 @@ sleep 0.2
 out="$(timeout 10 "$hipctl" enable --bus "$bus" 2>&1)"; rc=$?
 [ $rc -eq 1 ] && printf '%s\n' "$out" | grep -q 'enable: refused: ' || fail "enable while faulted: exit $rc: $out"
 out="$(timeout 10 "$hipctl" reset --bus "$bus" 2>&1)" || fail "reset: $out"
-# Motion needs a controller that stays healthy: on a loaded machine the 1 kHz loop misses
-# deadlines and latches feedback_missing; then the motion part is skipped (exit 77), not faked.
-stable=0
-for _ in $(seq 30); do
-  "$hipctl" status --bus "$bus" 2>/dev/null | grep -q '^mode *ready' && stable=$((stable + 1)) || stable=0
-  [ $stable -ge 5 ] && break
-  "$hipctl" reset --bus "$bus" > /dev/null 2>&1; sleep 0.1
-done
-[ $stable -ge 5 ] || { echo "SKIP: motion part: the controller does not stay ready on this machine ($(grep -c 'mode fault' "$tmp/fw.out") faults)"; exit 77; }
-bench_enable  # retries after a fault that latches at enable; skips (77) naming it when it persists
+# After the reset the controller must be ready again and stay so, and enable without a fault.
+bench_stable_ready
+bench_enable
 
 out="$(timeout 20 "$hipctl" jog --bus "$bus" --motor 2 --velocity 0.2 --for 1.5 2>&1)" || fail "jog: $out"
 moved="$(printf '%s\n' "$out" | sed -n 's/.*moved \([-+0-9.]*\) deg.*/\1/p')"

@@ -37,7 +37,8 @@ if(TARGET hip-firmware AND TARGET hip-sim)
   # Label realtime: two processes against the wall clock. In the default run since the real-time
   # sim phase-locks to the SYNC and the controller integrates the time that really passed (ratios
   # to lockstep 0.87-1.06 here, also with two CPU hogs beside it); RUN_SERIAL so that the suite's
-  # other tests do not compete for the 2 cores; a machine stall that spoils every attempt skips.
+  # other tests do not compete for the 2 cores. A machine stall during the motion spoils an attempt,
+  # which is retried; a fault at start-up, or every attempt spoiled, fails (two_process_paper.py).
   set_tests_properties(runner.two_process_paper PROPERTIES LABELS "python;realtime" TIMEOUT 120
-                       SKIP_RETURN_CODE 77 RUN_SERIAL TRUE)
+                       RUN_SERIAL TRUE)
 endif()

@@ -29,9 +29,12 @@ guest prevents it) rightly trips the supervision, as does a firmware thread star
 once in CI on this shared machine, feedback_missing). A stall over SPOIL_MS (6 periods in which
 nothing controls the joint and the drives hold the last torque) may push the maximum error past
 the bound: a 9.3 ms one in CI gave 0.092 deg, 2.6x. Such attempts are reported with what spoiled
-them and retried, up to ATTEMPTS (default 3) in all while the run is under ~30 s; if every attempt
-was spoiled the test exits 77 (skipped), saying so. A fault or a missed bound without such a cause
-fails at once. Stalls up to 5 periods must not spoil the figures: the controller integrates the
+them and retried, up to ATTEMPTS (default 3) in all while the run is under ~30 s. Only a stall
+during the motion is excused: a fault at start-up (before the trajectory moves the joint, or in
+its first STARTUP_S seconds) fails at once whatever the machine did, since that is what a
+start-up regression looks like; so does a fault or a missed bound without a stall, and so does a
+run where every attempt was spoiled (the figures were not measured: that is not a pass). Each
+attempt's firmware and simulator logs are printed. Stalls up to 5 periods must not spoil the figures: the controller integrates the
 time that really passed (firmware/control/controller.hpp; test_closed_loop's
 PaperTrajectoryThroughFirmwareStalls: 5-period stalls once a second, max 0.041 deg in lockstep).
 """
@@ -52,6 +55,7 @@ SPOIL_MS = 6.0  # a stall longer than this (no firmware step for 6 periods) may 
 STARVED_MISSES = 40  # deadline misses + skipped ticks of a starved firmware thread (good runs here: 0-25)
 STEP_OFFSET_NS = 500_000  # the control step after the SYNC: NodeConfig::step_time_offset, firmware/app/node_config.hpp
 SYNC_ARRIVAL_MAX_NS = 500_000  # a pose row later than this after the SYNC's send is another SYNC's
+STARTUP_S = 3.0  # a fault this soon after the firmware started is a start-up fault, never excused
 
 
 def rot(q):
@@ -108,6 +112,24 @@ def starved(fw_err):
     return misses >= STARVED_MISSES and late is not None and int(late.group(1)) > 0 and int(late.group(2)) == 0, misses
 
 
+def startup_fault(fw_err):
+    """Whether the first fault in the firmware's log came at start-up: before the motion started
+    (its "mode moving" line) or within STARTUP_S of the firmware's start (its "mode fault at T s"
+    line). Returns (bool, what the log says about when)."""
+    moving = None
+    for line in fw_err.splitlines():
+        m = re.match(r"hip-firmware: mode (\w+) at ([\d.]+) s$", line)
+        if m and m.group(1) == "moving" and moving is None:
+            moving = float(m.group(2))
+        if m and m.group(1) == "fault" and float(m.group(2)) < STARTUP_S:
+            return True, "in fault mode at %s s, within %.0f s of the start" % (m.group(2), STARTUP_S)
+        if line.startswith("hip-firmware: fault "):
+            if moving is None:
+                return True, "before the motion started"
+            return False, "the motion started at %.3f s" % moving
+    return False, ""
+
+
 def attempt(firmware, sim, rt, tmp, n):
     bus = "udp:239.74.164.%d:%d" % (10 + (os.getpid() + n) % 200, 43000 + (os.getpid() + n) % 2000)
     pose, tele = os.path.join(tmp, "pose%d.csv" % n), os.path.join(tmp, "fw%d.csv" % n)
@@ -138,7 +160,9 @@ def main():
         raise SystemExit("two_process_paper: FAIL: lockstep run: " + lock.stderr.strip())
     ref = json.loads(lock.stdout)
     print("two_process_paper: lockstep: RMS %.4f deg, max %.4f deg" % (ref["rms_error_deg"], ref["max_error_deg"]))
-    rt = ["chrt", "-f", "70"] if os.geteuid() == 0 and shutil.which("chrt") else []
+    if os.geteuid() == 0 and not shutil.which("chrt"):
+        raise SystemExit("two_process_paper: FAIL: 'chrt' not found (Debian package util-linux)")
+    rt = ["chrt", "-f", "70"] if os.geteuid() == 0 else []
     if not rt:
         print("two_process_paper: warning: not root, hip-sim runs without SCHED_FIFO")
     tmp = tempfile.mkdtemp(prefix="two_process_paper.")
@@ -156,6 +180,10 @@ def main():
         stall_ms = max(float(jit.group(3)) / 1000 if jit else 0.0, float(lag.group(1)) if lag else 0.0)
         is_starved, misses = starved(fw_err)
         if faults:
+            at_startup, when = startup_fault(fw_err)
+            if at_startup:
+                raise SystemExit("two_process_paper: FAIL: %s at start-up (%s): a start-up fault is never "
+                                 "excused" % (faults[0], when))
             if stall_ms > STALL_MS or is_starved:
                 stalls.append(stall_ms)
                 if os.path.exists(tele) and os.path.exists(pose):
@@ -203,9 +231,9 @@ def main():
         shutil.rmtree(tmp, ignore_errors=True)
         print("two_process_paper: OK")
         return 0
-    print("two_process_paper: SKIP: every attempt was spoiled by a stall of the machine (%s ms): the two-process "
-          "figures cannot be measured here now" % ", ".join("%.0f" % s for s in stalls))
-    return 77
+    print("two_process_paper: FAIL: every attempt was spoiled by a stall of the machine (%s ms): the two-process "
+          "figures were not measured" % ", ".join("%.0f" % s for s in stalls))
+    return 1
 
 
 if __name__ == "__main__":
