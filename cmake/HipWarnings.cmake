@@ -3,8 +3,15 @@
 add_library(hip_warnings INTERFACE)
 target_compile_options(hip_warnings INTERFACE -Wall -Wextra -Wpedantic -Werror)
 
+# Sanitizers: every finding is fatal (-fno-sanitize-recover for UBSan; ASan halts by default).
+# -O1 -g1 come after the build type's flags and win: the sanitizers' usual optimisation level, and
+# line tables, all a report's stack trace needs, instead of full debug info, which more than
+# doubles the compile time of the Eigen-heavy model and control code.
 if(HIP_SANITIZE)
-  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  # GCC 12's flow analysis cannot see through the instrumentation and reports libstdc++'s own
+  # std::function state (inside std::regex) as maybe uninitialized; only in these builds.
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined
+                      -O1 -g1 -Wno-maybe-uninitialized)
   add_link_options(-fsanitize=address,undefined)
 endif()
 

@@ -11,7 +11,7 @@ add_executable(test_canopen
 )
 target_link_libraries(test_canopen PRIVATE hip_canopen GTest::gtest_main)
 hip_target(test_canopen)
-gtest_discover_tests(test_canopen TEST_PREFIX "canopen." DISCOVERY_TIMEOUT 60)
+hip_unit_tests(test_canopen TEST_PREFIX "canopen." DISCOVERY_TIMEOUT 60)
 
 # Master against the EPOS4 emulator over the virtual bus, and the golden transcripts.
 if(TARGET hip_epos AND TARGET hip_hal_virtual)
@@ -23,7 +23,7 @@ if(TARGET hip_epos AND TARGET hip_hal_virtual)
   target_compile_definitions(test_canopen_integration PRIVATE
     HIP_GOLDEN_DIR="${CMAKE_CURRENT_SOURCE_DIR}/golden")
   hip_target(test_canopen_integration)
-  gtest_discover_tests(test_canopen_integration TEST_PREFIX "canopen." DISCOVERY_TIMEOUT 60)
+  hip_unit_tests(test_canopen_integration TEST_PREFIX "canopen." DISCOVERY_TIMEOUT 60)
 endif()
 
 # Fuzz target for the PDO decoder: a deterministic g++ driver (short by default, long labelled
@@ -32,6 +32,8 @@ add_executable(fuzz_pdo_decoder_driver fuzz_pdo_decoder.cpp fuzz_driver.cpp)
 target_link_libraries(fuzz_pdo_decoder_driver PRIVATE hip_canopen)
 hip_target(fuzz_pdo_decoder_driver)
 add_test(NAME canopen.fuzz_pdo_decoder_short COMMAND fuzz_pdo_decoder_driver 1000000 4)
+set_tests_properties(canopen.fuzz_pdo_decoder_short PROPERTIES LABELS unit)
+add_dependencies(unit_tests fuzz_pdo_decoder_driver)
 add_test(NAME canopen.fuzz_pdo_decoder_long COMMAND fuzz_pdo_decoder_driver 50000000 5)
 set_tests_properties(canopen.fuzz_pdo_decoder_long PROPERTIES LABELS long)
 find_program(HIP_CLANGXX NAMES clang++ clang++-14)

@@ -12,7 +12,7 @@ add_executable(test_control
 target_link_libraries(test_control PRIVATE hip_control GTest::gtest_main Threads::Threads)
 target_include_directories(test_control PRIVATE ${PROJECT_SOURCE_DIR})
 hip_target(test_control)
-gtest_discover_tests(test_control DISCOVERY_TIMEOUT 60)
+hip_unit_tests(test_control DISCOVERY_TIMEOUT 60)
 
 # Its own binary: it replaces the global operator new to count allocations during the steps.
 add_executable(test_control_alloc test_allocation.cpp)
@@ -21,7 +21,7 @@ target_include_directories(test_control_alloc PRIVATE ${PROJECT_SOURCE_DIR})
 hip_target(test_control_alloc)
 # GCC 12 flags malloc/free inside a replaced operator new/delete pair as mismatched: they match.
 target_compile_options(test_control_alloc PRIVATE -Wno-mismatched-new-delete)
-gtest_discover_tests(test_control_alloc DISCOVERY_TIMEOUT 60)
+hip_unit_tests(test_control_alloc DISCOVERY_TIMEOUT 60)
 
 add_executable(bench_control bench_control.cpp)
 target_link_libraries(bench_control PRIVATE hip_control)

@@ -12,7 +12,7 @@ add_executable(test_epos
 )
 hip_target(test_epos)
 target_link_libraries(test_epos PRIVATE hip_epos fmt::fmt GTest::gtest_main)
-gtest_discover_tests(test_epos DISCOVERY_TIMEOUT 60 TEST_PREFIX "epos.")
+hip_unit_tests(test_epos DISCOVERY_TIMEOUT 60 TEST_PREFIX "epos.")
 
 if(TARGET epos-sim)
   add_test(NAME epos.eds_parses
@@ -27,6 +27,8 @@ add_executable(fuzz_epos_frames fuzz_epos_frames.cpp fuzz_driver.cpp)
 hip_target(fuzz_epos_frames)
 target_link_libraries(fuzz_epos_frames PRIVATE hip_epos)
 add_test(NAME epos.fuzz_frames_short COMMAND fuzz_epos_frames 20000 1)
+set_tests_properties(epos.fuzz_frames_short PROPERTIES LABELS unit)
+add_dependencies(unit_tests fuzz_epos_frames)
 add_test(NAME epos.fuzz_frames_long COMMAND fuzz_epos_frames 2000000 7)
 set_tests_properties(epos.fuzz_frames_long PROPERTIES LABELS long TIMEOUT 3600)
 add_test(NAME epos.fuzz_frames_libfuzzer

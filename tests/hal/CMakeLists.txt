@@ -3,12 +3,12 @@
 add_executable(test_hal_virtual test_virtual_bus.cpp)
 hip_target(test_hal_virtual)
 target_link_libraries(test_hal_virtual PRIVATE hip_hal_virtual GTest::gtest_main Threads::Threads)
-gtest_discover_tests(test_hal_virtual DISCOVERY_TIMEOUT 60)
+hip_unit_tests(test_hal_virtual DISCOVERY_TIMEOUT 60)
 
 add_executable(test_hal_text test_can_text.cpp)
 hip_target(test_hal_text)
 target_link_libraries(test_hal_text PRIVATE hip_hal_text GTest::gtest_main)
-gtest_discover_tests(test_hal_text DISCOVERY_TIMEOUT 60)
+hip_unit_tests(test_hal_text DISCOVERY_TIMEOUT 60)
 
 add_executable(test_hal_clock test_clock.cpp)
 hip_target(test_hal_clock)
@@ -40,6 +40,8 @@ if(NOT HIP_SANITIZE)
 endif()
 # Decoding and open errors need no CAN interface.
 add_test(NAME hal.socketcan_unit COMMAND test_hal_socketcan --gtest_filter=HalSocketCanDecode.*:HalSocketCanOpen.*)
+set_tests_properties(hal.socketcan_unit PROPERTIES LABELS unit)
+add_dependencies(unit_tests test_hal_socketcan)
 # Natively, where vcan0 exists (CI runners after `modprobe vcan`); skipped elsewhere.
 add_test(NAME hal.socketcan_native
          COMMAND bash -c "[ -e /sys/class/net/vcan0 ] || { echo 'SKIP: no vcan0 on this machine'; exit 77; }; exec \"$0\"" $<TARGET_FILE:test_hal_socketcan>)
@@ -71,4 +73,4 @@ set_tests_properties(hal.bench PROPERTIES LABELS "bench;python")
 add_executable(test_hal_no_alloc test_no_alloc.cpp)
 hip_target(test_hal_no_alloc)
 target_link_libraries(test_hal_no_alloc PRIVATE hip_hal_linux hip_test_allocation_counter GTest::gtest_main)
-gtest_discover_tests(test_hal_no_alloc DISCOVERY_TIMEOUT 60)
+hip_unit_tests(test_hal_no_alloc DISCOVERY_TIMEOUT 60)
