@@ -15,7 +15,7 @@ add_executable(test_epos
 )
 hip_target(test_epos)
 target_link_libraries(test_epos PRIVATE hip_epos fmt::fmt GTest::gtest_main)
-gtest_discover_tests(test_epos DISCOVERY_TIMEOUT 60 TEST_PREFIX "epos.")
+hip_unit_tests(test_epos DISCOVERY_TIMEOUT 60 TEST_PREFIX "epos.")
 
 if(TARGET epos-sim)
   add_test(NAME epos.eds_parses
@@ -30,12 +30,14 @@ add_executable(fuzz_epos_frames fuzz_epos_frames.cpp fuzz_driver.cpp)
 hip_target(fuzz_epos_frames)
 target_link_libraries(fuzz_epos_frames PRIVATE hip_epos)
 add_test(NAME epos.fuzz_frames_short COMMAND fuzz_epos_frames 20000 1)
+set_tests_properties(epos.fuzz_frames_short PROPERTIES LABELS unit)
+add_dependencies(unit_tests fuzz_epos_frames)
 add_test(NAME epos.fuzz_frames_long COMMAND fuzz_epos_frames 2000000 7)
 set_tests_properties(epos.fuzz_frames_long PROPERTIES LABELS long TIMEOUT 3600)
 add_test(NAME epos.fuzz_frames_libfuzzer
          COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/run_clang_fuzzer.sh" "${PROJECT_SOURCE_DIR}"
                  "${CMAKE_CURRENT_BINARY_DIR}/libfuzzer" 2000000)
-set_tests_properties(epos.fuzz_frames_libfuzzer PROPERTIES LABELS long SKIP_RETURN_CODE 77 TIMEOUT 3600)
+set_tests_properties(epos.fuzz_frames_libfuzzer PROPERTIES LABELS long TIMEOUT 3600)
 
 # A third-party master (python-can) against epos-sim on the software bus, in a network
 # namespace of its own like the hal multicast tests (label python, as there).
