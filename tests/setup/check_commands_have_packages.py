@@ -53,6 +53,11 @@ COMMANDS = {
     "arm-none-eabi-g++": ("gcc-arm-none-eabi", None),
     "arm-none-eabi-size": ("binutils-arm-none-eabi", "gcc-arm-none-eabi"),
     "arm-none-eabi-objcopy": ("binutils-arm-none-eabi", "gcc-arm-none-eabi"),
+    "arm-none-eabi-nm": ("binutils-arm-none-eabi", "gcc-arm-none-eabi"),       # the image's symbols
+    "arm-none-eabi-readelf": ("binutils-arm-none-eabi", "gcc-arm-none-eabi"),  # its load segments
+    "st-flash": ("stlink-tools", None),  # scripts/hip flash: ST-LINK probes
+    "openocd": ("openocd", None),        # scripts/hip flash: any SWD probe
+    "dfu-util": ("dfu-util", None),      # scripts/hip flash: USB DFU (the ODrive's bootloader)
     "busybox": ("busybox-static", None),  # the VM's initramfs: a static busybox
     "clang++": ("clang", None),          # libFuzzer targets (libclang-rt-14-dev: the fuzzer runtime)
     "clang++-14": ("clang-14", "clang"),
