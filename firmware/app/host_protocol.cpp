@@ -35,4 +35,13 @@ void write_physical(hal::CanFrame& f, const Signal& s, double value) noexcept {
   }
 }
 
+hal::CanFrame command_frame(Command c, std::uint8_t seq, std::uint16_t arg) noexcept {
+  const Message& m = *find_message(id::kCommand);
+  hal::CanFrame f = make_frame(m);
+  write_raw(f, *find_signal(m, "command"), static_cast<std::uint32_t>(c));
+  write_raw(f, *find_signal(m, "seq"), seq);
+  write_raw(f, *find_signal(m, "arg"), arg);
+  return f;
+}
+
 }  // namespace hip::app::host

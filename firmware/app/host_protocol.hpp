@@ -281,6 +281,9 @@ double read_physical(const hal::CanFrame& f, const Signal& s) noexcept;
 // Clamps to the signal's range and rounds to the nearest raw step.
 void write_physical(hal::CanFrame& f, const Signal& s, double value) noexcept;
 
+// A HostCommand frame (command, sequence number, argument): the one builder every sender uses.
+hal::CanFrame command_frame(Command c, std::uint8_t seq = 0, std::uint16_t arg = 0) noexcept;
+
 // A frame with the message's id and length, all fields zero.
 constexpr hal::CanFrame make_frame(const Message& m) noexcept {
   hal::CanFrame f;

@@ -66,11 +66,7 @@ HostReplyInfo HostClient::request(hal::CanFrame frame, std::string_view what) {
 }
 
 HostReplyInfo HostClient::command(host::Command c, std::uint16_t arg) {
-  const host::Message& m = *host::find_message(host::id::kCommand);
-  hal::CanFrame f = host::make_frame(m);
-  host::write_raw(f, *host::find_signal(m, "command"), static_cast<std::uint32_t>(c));
-  host::write_raw(f, *host::find_signal(m, "arg"), arg);
-  return request(f, command_name(c));
+  return request(host::command_frame(c, 0, arg), command_name(c));
 }
 
 bool HostClient::watch(double seconds, const std::function<bool(unsigned)>& on_status) {

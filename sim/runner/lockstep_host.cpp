@@ -17,13 +17,7 @@ void put(hal::CanFrame& f, std::string_view signal, double v) {
   app::host::write_physical(f, *app::host::find_signal(m, signal), v);
 }
 
-hal::CanFrame command_frame(app::host::Command c, std::uint8_t seq, std::uint16_t arg = 0) {
-  hal::CanFrame f = frame_of(app::host::id::kCommand);
-  put(f, "command", static_cast<double>(c));
-  put(f, "seq", seq);
-  put(f, "arg", arg);
-  return f;
-}
+using app::host::command_frame;
 
 }  // namespace
 

@@ -60,13 +60,7 @@ bool write_all(int fd, const void* p, std::size_t n) {
   return true;
 }
 
-hal::CanFrame command(app::host::Command c, std::uint8_t seq) {
-  const app::host::Message& m = *app::host::find_message(app::host::id::kCommand);
-  hal::CanFrame f = app::host::make_frame(m);
-  app::host::write_physical(f, *app::host::find_signal(m, "command"), static_cast<double>(c));
-  app::host::write_physical(f, *app::host::find_signal(m, "seq"), seq);
-  return f;
-}
+hal::CanFrame command(app::host::Command c, std::uint8_t seq) { return app::host::command_frame(c, seq); }
 
 class World {
  public:

@@ -101,12 +101,7 @@ class Script {
 
  private:
   static hal::CanFrame command(app::host::Command c, std::uint8_t seq, std::uint16_t arg) {
-    const app::host::Message& m = *app::host::find_message(app::host::id::kCommand);
-    hal::CanFrame f = app::host::make_frame(m);
-    app::host::write_physical(f, *app::host::find_signal(m, "command"), static_cast<double>(c));
-    app::host::write_physical(f, *app::host::find_signal(m, "seq"), seq);
-    app::host::write_physical(f, *app::host::find_signal(m, "arg"), arg);
-    return f;
+    return app::host::command_frame(c, seq, arg);
   }
   const Options& o_;
   bool enable_sent_ = false, run_sent_ = false, moved_ = false;

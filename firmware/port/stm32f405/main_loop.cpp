@@ -16,13 +16,7 @@ namespace {
 
 std::atomic<std::uint32_t> g_ticks{0};  // incremented by the tick, consumed by the pass
 
-hal::CanFrame estop_command() {
-  const app::host::Message& m = *app::host::find_message(app::host::id::kCommand);
-  hal::CanFrame f = app::host::make_frame(m);
-  app::host::write_physical(f, *app::host::find_signal(m, "command"),
-                            static_cast<double>(app::host::Command::kEmergencyStop));
-  return f;
-}
+hal::CanFrame estop_command() { return app::host::command_frame(app::host::Command::kEmergencyStop); }
 
 std::uint32_t to_us(hal::Nanos ns) { return static_cast<std::uint32_t>(ns / 1000); }
 
