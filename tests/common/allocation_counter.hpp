@@ -3,7 +3,7 @@
 // aligned allocation and every form of operator new, which reach them) while
 // `allocation_counting` is true, so a test can assert that a code path (a control step, a node
 // cycle, a bus frame) allocates nothing. One definition for every zero-allocation test; the
-// test `common.allocation_counter` shows it sees each form.
+// tests `common.AllocationCounter.*` show it sees each form.
 #pragma once
 
 #include <atomic>
