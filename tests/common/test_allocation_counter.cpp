@@ -34,24 +34,80 @@ long allocations_of(F&& f) {
 }
 
 TEST(AllocationCounter, SeesEveryForm) {
-  EXPECT_EQ(allocations_of([] { escape(new int(3)); }), 1) << "operator new";
-  EXPECT_EQ(allocations_of([] { escape(new int[8]); }), 1) << "operator new[]";
-  EXPECT_EQ(allocations_of([] { escape(new (std::nothrow) int(1)); }), 1) << "nothrow new";
-  EXPECT_EQ(allocations_of([] { escape(new Wide); }), 1) << "aligned new";
-  EXPECT_EQ(allocations_of([] { escape(std::malloc(24)); }), 1) << "malloc";
-  EXPECT_EQ(allocations_of([] { escape(std::calloc(3, 8)); }), 1) << "calloc";
-  EXPECT_EQ(allocations_of([] { escape(std::aligned_alloc(64, 128)); }), 1) << "aligned_alloc";
+  // Each form allocates once and releases what it took (releases are not counted), so the
+  // sanitizer run's leak check stays quiet.
+  EXPECT_EQ(allocations_of([] {
+              int* p = new int(3);
+              escape(p);
+              delete p;
+            }),
+            1)
+      << "operator new";
+  EXPECT_EQ(allocations_of([] {
+              int* p = new int[8];
+              escape(p);
+              delete[] p;
+            }),
+            1)
+      << "operator new[]";
+  EXPECT_EQ(allocations_of([] {
+              int* p = new (std::nothrow) int(1);
+              escape(p);
+              delete p;
+            }),
+            1)
+      << "nothrow new";
+  EXPECT_EQ(allocations_of([] {
+              Wide* p = new Wide;
+              escape(p);
+              delete p;
+            }),
+            1)
+      << "aligned new";
+  EXPECT_EQ(allocations_of([] {
+              void* p = std::malloc(24);
+              escape(p);
+              std::free(p);
+            }),
+            1)
+      << "malloc";
+  EXPECT_EQ(allocations_of([] {
+              void* p = std::calloc(3, 8);
+              escape(p);
+              std::free(p);
+            }),
+            1)
+      << "calloc";
+  EXPECT_EQ(allocations_of([] {
+              void* p = std::aligned_alloc(64, 128);
+              escape(p);
+              std::free(p);
+            }),
+            1)
+      << "aligned_alloc";
   EXPECT_EQ(allocations_of([] {
               void* p = nullptr;
               EXPECT_EQ(posix_memalign(&p, 64, 100), 0);
               escape(p);
+              std::free(p);
             }),
             1)
       << "posix_memalign";
   void* grown = std::malloc(8);
-  EXPECT_EQ(allocations_of([&] { grown = std::realloc(grown, 4096); escape(grown); }), 1) << "realloc";
+  EXPECT_EQ(allocations_of([&] {
+              grown = std::realloc(grown, 4096);
+              escape(grown);
+            }),
+            1)
+      << "realloc";
   std::free(grown);
-  EXPECT_EQ(allocations_of([] { escape(strdup("a string the C library copies")); }), 1) << "strdup";
+  EXPECT_EQ(allocations_of([] {
+              char* p = strdup("a string the C library copies");
+              escape(p);
+              std::free(p);
+            }),
+            1)
+      << "strdup";
   EXPECT_GE(allocations_of([] {
               std::vector<double> v(100);
               escape(v.data());
