@@ -13,7 +13,8 @@
 // cyclic and ignored; a one-off such as an SDO exchange predicts once and is forgotten). A source
 // is expected again one interval after its last appearance. busy(from, to) says whether such a
 // frame was seen in [from, to) or is due there, give or take a twentieth of the period plus how
-// far its last appearance was from its own forecast (its place in the queue moves its arrival). The host server then skips its frame for that period (host_server.hpp), at most
+// far its last appearance was from its own forecast (its place in the queue moves its arrival).
+// The host server then skips its frame for that period (host_server.hpp), at most
 // kMaxYieldsInARow periods in a row so that replies and status are never held longer.
 // Fixed-size table, no heap, no I/O.
 #pragma once

@@ -11,7 +11,6 @@
 // the first frame goes out, so a malformed file changes nothing. The drive is left in
 // Pre-operational (the controller's start-up starts it again).
 #include <chrono>
-#include <fstream>
 #include <map>
 #include <memory>
 #include <sstream>
