@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # tests/host_tools/test_bad_input.sh HIPCTL HIP_SIM HIP_FIRMWARE: bad input to the command-line
-# tools, table-driven. Each row is one call that must end at once with exit 2 and one line on
-# stderr naming the problem; a call that hangs (a device read as a file, a NaN time that never
+# tools, table-driven. Each row is one call that must end at once with its exit status (2 for bad
+# input, 1 for a run that failed) and one line on stderr naming the problem; a call that hangs (a device read as a file, a NaN time that never
 # passes) is killed after 20 s and fails the test. No call reaches a bus: every value is refused
 # before anything is opened.
 set -u
@@ -53,6 +53,9 @@ expect 2 "--payload-mass: 'nan' is not a finite number" -- "$hipctl" size --payl
 expect 2 "--payload-com: 1e300,0,0 is more than" -- "$hipctl" size --payload-com 1e300,0,0
 expect 2 "--threshold: 'nan' is not a finite number" -- "$hipctl" workspace --threshold nan
 expect 2 "--bandwidth: 1e9 is outside" -- "$sim" --lockstep --bandwidth 1e9
+# A run that faulted is not a result: a bandwidth inside the range that the torque limit cannot
+# follow ends the lockstep run with exit 1 (a failed run, not bad input) and names the fault.
+expect 1 "the closed loop faulted 1 times (first: torque_limit); the figures above are not a run" -- "$sim" --lockstep --bandwidth 200
 expect 2 "--dt: 'nan' is not a finite number" -- "$hipctl" torque --csv t.csv --dt nan
 expect 2 "--timeout: 'nan' is not a finite number" -- "$hipctl" sdo read 1 0x6041 --timeout nan
 expect 2 "--timeout: -1 is outside" -- "$hipctl" move --bus udp --to 1,0,0 --timeout -1
