@@ -83,17 +83,13 @@ void CanopenMaster::handle_frame(const hal::CanFrame& f, hal::Nanos now) noexcep
       s.fb.heartbeat_missed = s.heartbeat.missed();
       if (*ev == HeartbeatConsumer::Event::kBootUp) {
         s.bootup_seen = true;
-        if (s.boot == Boot::kStarted) {
-          // Its configuration is gone: stop talking to it, keep cycling the others so the
-          // application can bring them to a stop; error() says which one.
-          s.boot = Boot::kFailed;
-          s.fb.started = false;
-          s.expect_tpdo = false;
-          if (error_.code == MasterError::kNone) {
-            error_.code = MasterError::kUnexpectedBootUp;
-            error_.drive = static_cast<std::uint8_t>(i);
-            error_.node = n;
-          }
+        if (s.boot != Boot::kWaiting && phase_ != MasterPhase::kStartingUp) {
+          // Its configuration and its power state are gone (a reboot comes up pre-operational,
+          // switch on disabled): no PDOs from or to it until it is configured again; the others
+          // keep their cycle. The application sees the drive as not started (and its feedback
+          // as missing) and must not enable it before it is (see rebooted()).
+          restart_slot(s);
+          ++s.fb.reboots;
         }
       } else if (*ev != HeartbeatConsumer::Event::kNone) {
         s.bootup_seen = true;  // a running drive: present, maybe not in pre-operational
@@ -148,6 +144,22 @@ void CanopenMaster::handle_frame(const hal::CanFrame& f, hal::Nanos now) noexcep
     }
   }
   ++counters_.frames_unhandled;
+}
+
+void CanopenMaster::restart_slot(Slot& s) noexcept {
+  s.boot = Boot::kWaiting;
+  s.bootup_seen = true;  // the boot-up itself: configuration starts in the next end_cycle
+  s.boot_tries = 0;
+  s.fb.started = false;
+  s.fb.fresh = false;
+  s.expect_tpdo = false;
+  s.cia402 = Cia402Drive(cfg_.transition_timeout);  // goal switch on disabled, no stale error
+  s.fb.state = cia402::State::kUnknown;
+  s.cw_sent = false;
+  s.target_permille = 0;
+  s.status_frame_seen = false;
+  s.sdo.attach(*bus_, s.setup.node, cfg_.sdo_timeout);  // an open transfer died with the drive
+  s.sdo_rx_pending = false;
 }
 
 void CanopenMaster::drain(hal::Nanos now, bool late) noexcept {
@@ -336,7 +348,14 @@ void CanopenMaster::end_cycle(hal::Nanos now) noexcept {
   for (std::size_t i = 0; i < count_; ++i) {
     if (slots_[i].boot == Boot::kStarted) send_cyclic(slots_[i], now);
   }
-  for (std::size_t i = 0; i < count_; ++i) serve_sdo(slots_[i], now);  // service SDO, after PDOs
+  for (std::size_t i = 0; i < count_; ++i) {  // SDO after the PDOs: service, or a reconfiguration
+    Slot& s = slots_[i];
+    if (s.boot == Boot::kStarted || s.boot == Boot::kFailed) {
+      serve_sdo(s, now);
+    } else {
+      startup_step(s, i, now);  // a rebooted drive (its failure fails the master, as at start-up)
+    }
+  }
   for (std::size_t i = 0; i < count_; ++i) slots_[i].fb.error = slots_[i].cia402.error();
 }
 

@@ -27,9 +27,18 @@
 // pre-operational, runs the configuration table (drive_config.hpp) with read-back, reads the
 // statusword once by SDO (it is event-driven afterwards, pdo_layout.hpp), then NMT start. Once all
 // drives are started, phase() is kOperational and SYNC runs. A start-up failure stops in kFailed
-// with error() naming the drive, the step, the object and the abort code. A drive that reboots
-// while in use (boot-up seen) is dropped from the cycle and named in error(); the others keep
-// their cycle so the application can stop them.
+// with error() naming the drive, the step, the object and the abort code.
+// A drive that reboots while in use (its boot-up message seen, CiA 301 7.2.8.3.2.2: it lost its
+// configuration and comes up pre-operational with its power stage off) is dropped from the cycle,
+// counted in feedback(i).reboots, and configured again with the same table and read-back, SDO
+// after the cyclic frames, while the others keep their cycle; then NMT start, and the drive is
+// back in the cycle with the goal "switch on disabled": nothing re-enables it but a new request
+// (the application keeps its safe mode until the user enables). A failed reconfiguration fails
+// the master as at start-up.
+// A master that starts while the drives are already running (a restarted controller) sees their
+// heartbeats instead of boot-ups and takes them over: NMT enter pre-operational (which stops
+// their PDOs), the same configuration, and the statusword read by SDO tells it whether a drive is
+// in Fault (the application resets it) or still powered.
 //
 // Freshness: feedback(i).fresh is true only if TPDO1 (position) of the current SYNC arrived by the
 // collect deadline; tpdo_missed counts every cycle where it did not, tpdo_late those that came
@@ -90,7 +99,7 @@ enum class MasterError : std::uint8_t {
   kBadConfig,          // drive count, node ids or PDO layout unusable
   kBootTimeout,        // a drive never showed a boot-up or heartbeat
   kConfigFailed,       // an SDO of the configuration table failed (see config)
-  kUnexpectedBootUp,   // a drive rebooted while in use
+  kUnexpectedBootUp,   // not raised any more: a rebooted drive is configured again (kept: stable codes)
 };
 
 constexpr std::string_view master_error_name(MasterError e) noexcept {
@@ -143,6 +152,7 @@ struct DriveFeedback {
   std::uint64_t statusword_updates = 0;
   std::uint64_t statusword_missed = 0;  // event-timer statusword TPDOs inferred lost from gaps
   std::uint64_t heartbeat_missed = 0;   // drive heartbeats inferred lost from gaps
+  std::uint32_t reboots = 0;            // boot-ups seen after start-up (drive reconfigured)
 };
 
 struct MasterCounters {
@@ -226,6 +236,7 @@ class CanopenMaster {
   };
 
   void fail(MasterError e, std::size_t drive) noexcept;
+  void restart_slot(Slot& s) noexcept;
   void drain(hal::Nanos now, bool late) noexcept;
   void startup_step(Slot& s, std::size_t i, hal::Nanos now) noexcept;
   void send_cyclic(Slot& s, hal::Nanos now) noexcept;

@@ -1,6 +1,8 @@
 // sim/runner/hip_sim_main.cpp: the `hip-sim` command.
 //   hip-sim --lockstep --trajectory paper [--json] [--params FILE] [--mass-error 0.2] [--out DIR]
 //       [--seed N] [--plots]
+//   hip-sim --lockstep --scenario NAME [--params FILE] [--seed N] [--json]
+//     one row of the fault-reaction policy (sim/runner/fault_scenario.hpp); exit 1 if not recovered
 //     the closed loop (firmware node, bus, three drives, plant) in lockstep on the paper
 //     trajectory, then the same run with the feedforward off; prints one JSON object (or a table)
 //   hip-sim --bus BUS [--params FILE] [--nodes 1,2,3] [--duration S] [--out DIR] [--plots]
@@ -21,6 +23,7 @@
 #include "firmware/port/linux/cli_checks.hpp"
 #include "firmware/model/default_parameters.hpp"
 #include "firmware/model/params_toml.hpp"
+#include "sim/runner/fault_scenario.hpp"
 #include "sim/runner/paper_run.hpp"
 #include "sim/runner/plot.hpp"
 #include "sim/runner/realtime_sim.hpp"
@@ -131,7 +134,7 @@ int run_lockstep(const hip::model::Parameters<double>& model, double mass_error,
 int main(int argc, char** argv) {
   CLI::App app{"hip-sim: the hip joint's drives and plant, in lockstep with the firmware or in real time"};
   bool lockstep = false, json = false, plots = false;
-  std::string trajectory = "paper", params_file, out, bus, pose_log;
+  std::string trajectory = "paper", params_file, out, bus, pose_log, scenario;
   double mass_error = 0, duration = 0, bandwidth = 0, cutoff_ratio = 0;
   std::uint64_t seed = 1;
   std::vector<int> nodes{1, 2, 3};
@@ -145,6 +148,7 @@ int main(int argc, char** argv) {
       ->check(hip::port::finite_in(0.1, 200.0));
   app.add_option("--derivative-cutoff", cutoff_ratio, "lockstep: derivative filter cutoff / bandwidth (default: the control core's)")
       ->check(hip::port::finite_in(0.1, 100.0));
+  app.add_option("--scenario", scenario, "lockstep: a fault-reaction scenario instead of the trajectory");
   app.add_option("--seed", seed, "lockstep: seed (power-up times, encoder offsets)");
   app.add_option("--out", out, "directory for the telemetry CSV, the candump log and plots");
   app.add_flag("--plots", plots, "render PNG plots into --out");
@@ -176,6 +180,7 @@ int main(int argc, char** argv) {
     return 2;
   }
   try {
+    if (lockstep && !scenario.empty()) return hip::sim::runner::run_scenario_cli(scenario, params, seed, json);
     if (lockstep) return run_lockstep(params, mass_error, seed, out, plots, json, bandwidth, cutoff_ratio);
     std::signal(SIGINT, on_signal);
     std::signal(SIGTERM, on_signal);

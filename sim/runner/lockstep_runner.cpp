@@ -75,11 +75,28 @@ LockstepRunner::LockstepRunner(const LockstepOptions& options) : opt_(options) {
   nc.deadline_budget = opt_.period;
   nc.bitrate = opt_.bitrate;
   for (std::size_t i = 0; i < 3; ++i) nc.master.drives[i].units.zero_offset = opt_.plant.encoder_index_offset[i];
+  node_config_ = nc;
   override_ = std::make_unique<TorqueOverrideBus>(*node_port_, nc.master);
   node_ = std::make_unique<app::ControllerNode>(*override_, clock_, nc);
   override_->attach(node_->master());
   host_ = std::make_unique<LockstepHost>(*node_);
   node_->start(0);
+  config_deadline_ = opt_.config_timeout;
+}
+
+void LockstepRunner::restart_firmware() {
+  host_.reset();
+  node_.reset();
+  hal::CanFrame f;
+  while (node_port_->receive(f, clock_.now()).status == hal::RecvStatus::kFrame) {
+  }
+  override_ = std::make_unique<TorqueOverrideBus>(*node_port_, node_config_.master);
+  node_ = std::make_unique<app::ControllerNode>(*override_, clock_, node_config_);
+  override_->attach(node_->master());
+  host_ = std::make_unique<LockstepHost>(*node_);
+  node_->start(clock_.now());
+  ever_operational_ = false;
+  config_deadline_ = clock_.now() + opt_.config_timeout;
 }
 
 LockstepRunner::~LockstepRunner() = default;
@@ -96,6 +113,7 @@ void LockstepRunner::cycle() {
     --stall_left_;
     ++stalled_;
     for (int s = 0; s < opt_.substeps; ++s) substep(t0 + s * dt, dt, false);
+    tpdo_silent_.fill(0);  // no SYNC went out: the drives' silence is not theirs
     ++k_;
     clock_.set(static_cast<hal::Nanos>(k_) * opt_.period);
     watchdog();
@@ -254,13 +272,13 @@ void LockstepRunner::watchdog() {
         "lockstep watchdog: the firmware node's master failed at t = {:.3f} s: {} (drive {}, node {})",
         t, e.name(), e.drive + 1, e.node));
   }
-  if (!m.operational() && !ever_operational_ && clock_.now() > opt_.config_timeout) {
+  if (!m.operational() && !ever_operational_ && clock_.now() > config_deadline_) {
     throw LockstepStall(fmt::format(
         "lockstep watchdog: the firmware node is stuck in configuration after {:.3f} s (master {})", t,
         canopen::master_phase_name(m.phase())));
   }
   for (std::size_t i = 0; i < 3; ++i) {
-    if (tpdo_silent_[i] < 0 || !m.operational()) {
+    if (tpdo_silent_[i] < 0 || !m.operational() || !m.feedback(i).started) {  // not asked for one
       tpdo_silent_[i] = 0;
       continue;
     }

@@ -98,6 +98,13 @@ class LockstepRunner {
   // told so (missed ticks), as hal::PeriodicTicker tells the Linux port. No telemetry rows for
   // the stalled periods (the firmware logs none).
   void stall_firmware(int cycles) { stall_left_ = cycles; }
+  // A drive reboots now (power cycle or watchdog reset: boot-up message, configuration lost,
+  // power stage off), as NMT reset node does.
+  void reboot_drive(int i) { drives_[static_cast<std::size_t>(i)]->power_on(clock_.now()); }
+  // The firmware process is replaced by a fresh one (killed and started again): a new node with
+  // the same configuration, nothing carried over, frames queued for the old one lost; it starts
+  // its master now and must take over the drives as it finds them. The host is new as well.
+  void restart_firmware();
   // Runs until `done` holds (checked before each cycle); throws LockstepStall naming `what`
   // after max_cycles.
   void run_until(const std::function<bool()>& done, int max_cycles, const std::string& what);
@@ -172,6 +179,7 @@ class LockstepRunner {
   std::vector<std::unique_ptr<epos::Epos4Drive>> drives_;
   std::unique_ptr<Plant> plant_;
   std::unique_ptr<TorqueOverrideBus> override_;
+  app::NodeConfig node_config_{};
   std::unique_ptr<app::ControllerNode> node_;
   std::unique_ptr<LockstepHost> host_;
   hal::FaultRules faults_;
@@ -189,6 +197,7 @@ class LockstepRunner {
   std::array<std::uint64_t, 3> tpdo_seen_{};
   std::array<int, 3> tpdo_silent_{};
   bool ever_operational_ = false;
+  hal::Nanos config_deadline_ = 0;  // the node (or a restarted one) must be operational by then
 };
 
 }  // namespace hip::sim::runner

@@ -278,18 +278,29 @@ TEST(CanopenMasterEmulator, UnusableMasterConfigIsRefusedBeforeAnyFrame) {
   for (const auto& l : rig.transcript()) EXPECT_EQ(l.find("vbus 601"), std::string::npos) << l;
 }
 
-TEST(CanopenMasterEmulator, DriveRebootWhileRunningIsNamed) {
+TEST(CanopenMasterEmulator, DriveRebootWhileRunningIsReconfiguredAndLeftDisabled) {
   test::LockstepRig rig({.drives = 3}, test::LockstepRig::default_master_config(3));
   ASSERT_TRUE(rig.start_up());
   ASSERT_TRUE(rig.enable());
   rig.drive(1).power_on(rig.clock().now());  // node 2 resets under our feet
   for (int k = 0; k < 5; ++k) rig.cycle();
-  EXPECT_EQ(rig.master().error().code, MasterError::kUnexpectedBootUp);
-  EXPECT_EQ(rig.master().error().node, 2);
-  EXPECT_FALSE(rig.master().feedback(1).started);
+  EXPECT_EQ(rig.master().error().code, MasterError::kNone);
+  EXPECT_EQ(rig.master().feedback(1).reboots, 1u);
+  EXPECT_FALSE(rig.master().feedback(1).started);  // out of the cycle while it is configured
+  EXPECT_FALSE(rig.master().feedback(1).fresh);
   EXPECT_TRUE(rig.master().operational());  // the other two keep their cycle
   EXPECT_TRUE(rig.master().feedback(0).fresh);
   EXPECT_TRUE(rig.master().feedback(2).fresh);
+  // Configured again (the whole table with read-back), started, in the cycle, and not enabled.
+  ASSERT_TRUE(rig.run_until([&] { return rig.master().feedback(1).started; }, 2000));
+  for (int k = 0; k < 20; ++k) rig.cycle();
+  EXPECT_TRUE(rig.master().feedback(1).fresh);
+  EXPECT_EQ(rig.drive(1).state(), cia402::State::kSwitchOnDisabled);
+  EXPECT_EQ(rig.master().feedback(1).state, cia402::State::kSwitchOnDisabled);
+  EXPECT_EQ(rig.drive(0).state(), cia402::State::kOperationEnabled);
+  // Only a new request enables it.
+  rig.master().enable_all(rig.clock().now());
+  ASSERT_TRUE(rig.run_until([&] { return rig.master().all_enabled() && rig.all_drives_enabled(); }, 200));
 }
 
 }  // namespace

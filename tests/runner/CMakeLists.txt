@@ -1,6 +1,6 @@
 # tests/runner: the lockstep runner and hip-sim: closed-loop tracking, determinism, watchdog,
 # supervisor faults end to end, sign conventions, and the runner benchmark.
-add_executable(test_runner test_closed_loop.cpp test_lockstep.cpp test_faults.cpp)
+add_executable(test_runner test_closed_loop.cpp test_lockstep.cpp test_faults.cpp test_reboot.cpp)
 hip_target(test_runner)
 target_link_libraries(test_runner PRIVATE hip_sim_runner GTest::gtest_main)
 target_compile_definitions(test_runner PRIVATE HIP_BASELINE_DIR="${PROJECT_SOURCE_DIR}/tests/baselines")
@@ -51,4 +51,15 @@ if(TARGET hip-sim)
            COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_lockstep_log.sh $<TARGET_FILE:hip-sim> ${HIP_PYTHON}
                    ${PROJECT_SOURCE_DIR}/tests/hal/check_candump_log.py)
   set_tests_properties(runner.lockstep_bus_log_reads_back PROPERTIES LABELS python TIMEOUT 120)
+endif()
+
+# hip-sim's --scenario front end: the policy rows for a drive reboot and a master restart print
+# their JSON and exit 0 only when recovered (the figures themselves: test_reboot.cpp).
+if(TARGET hip-sim)
+  foreach(_scenario drive-reboot master-restart)
+    add_test(NAME runner.scenario_${_scenario}
+             COMMAND $<TARGET_FILE:hip-sim> --lockstep --scenario ${_scenario} --params ${PROJECT_SOURCE_DIR}/config/leg_payload.toml --json)
+    set_tests_properties(runner.scenario_${_scenario} PROPERTIES TIMEOUT 60
+                         PASS_REGULAR_EXPRESSION "\"scenario\": \"${_scenario}\", \"pose_drift_deg\": [0-9.e+-]+, \"recovered\": true")
+  endforeach()
 endif()

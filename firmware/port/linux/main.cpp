@@ -247,10 +247,11 @@ int run(const Options& o) {
 
   for (std::size_t i = 0; i < node->master().drive_count(); ++i) {
     const auto& fb = node->master().feedback(i);
-    std::fprintf(stderr, "hip-firmware: drive %u: %s (statusword 0x%04X, %u EMCY, last 0x%04X, %llu TPDOs missed)\n",
+    std::fprintf(stderr, "hip-firmware: drive %u: %s (statusword 0x%04X, %u EMCY, last 0x%04X, %llu TPDOs missed, "
+                 "%u reboots reconfigured)\n",
                  unsigned{cfg.master.drives[i].node}, std::string(canopen::cia402::state_name(fb.state)).c_str(),
                  unsigned{fb.statusword}, unsigned{fb.emcy_count}, unsigned{fb.last_emcy},
-                 static_cast<unsigned long long>(fb.tpdo_missed));
+                 static_cast<unsigned long long>(fb.tpdo_missed), unsigned{fb.reboots});
   }
   const canopen::MasterCounters& mc = node->master().counters();
   std::fprintf(stderr, "hip-firmware: bus: %llu SYNCs sent, %llu RPDOs, %llu frames received, %llu send failures\n",
