@@ -15,6 +15,7 @@ add_executable(hipctl
   sdo_value.cpp
   sdo_commands.cpp
   drive_parameter_set.cpp
+  bus_owner.cpp
   config_commands.cpp
   frame_decoder.cpp
   dump_command.cpp

@@ -10,6 +10,10 @@
 // as saved. Every object is then read back and compared; the file is parsed completely before
 // the first frame goes out, so a malformed file changes nothing. The drive is left in
 // Pre-operational (the controller's start-up starts it again).
+// Restore refuses while a controller runs the bus (its SYNC or heartbeat heard in the first
+// 0.1 s, bus_owner.hpp): taking a drive to Pre-operational under a running controller stops its
+// PDOs mid-cycle, and the drive's state machine refuses some writes while it is powered. Nothing
+// is sent then; stop hip-firmware (Ctrl-C disables the drives), restore, start it again.
 #include <chrono>
 #include <map>
 #include <memory>
@@ -25,6 +29,7 @@
 #include "hal/linux/monotonic_clock.hpp"
 #include "hal/linux/text_file.hpp"
 #include "host_tools/hipctl/bus_arg.hpp"
+#include "host_tools/hipctl/bus_owner.hpp"
 #include "host_tools/hipctl/cli_error.hpp"
 #include "host_tools/hipctl/commands.hpp"
 #include "host_tools/hipctl/drive_parameter_set.hpp"
@@ -35,8 +40,11 @@ namespace hip::tools {
 
 namespace {
 
+constexpr double kOwnerListen_s = 0.1;  // ten controller heartbeat periods, a hundred SYNCs
+
 constexpr const char* kExitCodes =
-    "Exit codes: 0 ok, 1 SDO abort (printed by name), no answer or a read-back that differs, "
+    "Exit codes: 0 ok, 1 SDO abort (printed by name), no answer, a read-back that differs or (restore) a "
+    "controller running the drives, "
     "2 bad input (node, malformed file: line and column named).";
 
 struct ConfigLine {
@@ -134,6 +142,12 @@ void run_restore(const std::string& bus_spec, const std::string& node_text, cons
   const canopen::NodeId node = parse_node_id(node_text);
   const std::vector<ConfigLine> lines = parse_config(path);
   auto bus = open_bus_or_throw(bus_spec);
+  if (const auto who = running_controller(*bus, kOwnerListen_s)) {
+    throw Failure(fmt::format("restore refused: a controller is running the drives on {} ({} heard); stop it "
+                              "first (hip-firmware: Ctrl-C disables the drives), then restore and start it again; "
+                              "nothing was written",
+                              bus_spec, *who));
+  }
   SdoSession sdo(*bus, node, timeout);
 
   hal::CanFrame nmt;

@@ -27,7 +27,19 @@ std::string HostReplyInfo::text() const {
 HostClient::HostClient(std::unique_ptr<hal::CanBus> bus, std::string spec, double timeout_s)
     : bus_(std::move(bus)), spec_(std::move(spec)), timeout_s_(timeout_s),
       // A seq that differs between runs, so a late reply to an earlier hipctl is not taken for ours.
-      seq_(static_cast<std::uint8_t>(std::chrono::steady_clock::now().time_since_epoch().count() >> 10)) {}
+      seq_(static_cast<std::uint8_t>(std::chrono::steady_clock::now().time_since_epoch().count() >> 10)),
+      last_status_(hal::monotonic_clock().now()) {}
+
+double HostClient::silent_s() const {
+  return 1e-9 * static_cast<double>(hal::monotonic_clock().now() - last_status_);
+}
+
+void HostClient::expect_answering(std::string_view what, double silence_s) const {
+  const double s = silent_s();
+  if (s < silence_s) return;
+  throw Failure(fmt::format("{}: the controller on {} stopped answering: no status frame for {:.1f} s (last seen: mode {})",
+                            what, spec_, s, status_.seen ? status_.mode_name() : std::string("none")));
+}
 
 void HostClient::send(hal::CanFrame frame) {
   const hal::SendStatus s = bus_->send(frame);
@@ -52,7 +64,7 @@ HostReplyInfo HostClient::request(hal::CanFrame frame, std::string_view what) {
       throw Failure(fmt::format("bus '{}': receive failed", spec_));
     }
     if (r.status != hal::RecvStatus::kFrame) continue;
-    status_.apply(f);
+    if (status_.apply(f) != 0) last_status_ = clock.now();
     if (f.id != host::id::kReply || f.len != reply.length || f.extended) continue;
     const auto cid = host::read_raw(f, *host::find_signal(reply, "command_id"));
     const auto rseq = host::read_raw(f, *host::find_signal(reply, "seq"));
@@ -85,6 +97,7 @@ bool HostClient::watch(double seconds, const std::function<bool(unsigned)>& on_s
       continue;
     }
     const unsigned bit = status_.apply(f);
+    if (bit != 0) last_status_ = clock.now();
     if (bit && on_status && !on_status(bit)) return true;
   }
 }

@@ -2,7 +2,8 @@
 // (firmware/app/host_protocol.hpp): send a command frame with a fresh seq and wait for the
 // ControllerReply with the same command id and seq; collect status frames. Every wait has a
 // deadline, so an unreachable controller gives "no answer from the controller on BUS within
-// 0.5 s" (Failure, exit 1), never a hang. A refusal comes back as a value; the commands decide
+// 0.5 s" (Failure, exit 1), never a hang; a controller that stops answering during a wait is
+// named the same way (expect_answering). A refusal comes back as a value; the commands decide
 // whether it is bad input (a pose out of the workspace: exit 2) or a failure (exit 1).
 #pragma once
 
@@ -39,6 +40,12 @@ class HostClient {
   bool watch(double seconds, const std::function<bool(unsigned)>& on_status);
   // Waits until every status message has been seen once; Failure naming the bus on timeout.
   const ControllerStatus& fresh_status();
+  // For the commands that wait on a running controller (move, run, jog, home): Failure
+  // "WHAT: the controller on BUS stopped answering: no status frame for S s (last: mode M)"
+  // once no status frame has arrived for `silence_s` (status frames come every ~10 ms while the
+  // controller runs; host_protocol.hpp). Counted from the last one, or from construction.
+  void expect_answering(std::string_view what, double silence_s) const;
+  double silent_s() const;
 
   ControllerStatus& status() { return status_; }
   const std::string& spec() const { return spec_; }
@@ -51,6 +58,7 @@ class HostClient {
   double timeout_s_;
   std::uint8_t seq_;
   ControllerStatus status_;
+  hal::Nanos last_status_;  // monotonic time of the last status frame (or of construction)
 };
 
 }  // namespace hip::tools

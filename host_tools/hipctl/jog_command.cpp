@@ -3,7 +3,8 @@
 // the controller's keepalive: its jog ramps to rest 0.2 s after the last frame,
 // firmware/control/trajectory_jog.hpp), then zero rates, then HostCommand hold so the controller
 // ends the jog cleanly instead of latching host_keepalive_lost. Prints where the joint started
-// and ended. The first setpoint is answered (it starts the jog); a refusal exits 1. Without
+// and ended. The first setpoint is answered (it starts the jog); a refusal exits 1, and so does a
+// controller that stops sending status frames for --timeout while the stream runs. Without
 // --motor and --axis, on a terminal: the interactive UI (jog_tui.cpp).
 #include <chrono>
 #include <cmath>
@@ -69,6 +70,7 @@ void run_jog(const std::string& spec, int motor, const std::string& axis, double
     c.send(f);
     const double left = std::chrono::duration<double>(next - std::chrono::steady_clock::now()).count();
     if (left > 0) c.watch(left, nullptr);
+    c.expect_answering("jog", c.timeout());
   }
   hal::CanFrame stop = jog_frame(by_axis, index, 0.0);
   for (int i = 0; i < 5; ++i) {

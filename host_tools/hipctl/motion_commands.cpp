@@ -50,7 +50,8 @@ void throw_refusal(std::string_view what, const HostReplyInfo& r) {
 }
 
 // Follows a motion until the controller is no longer moving; prints progress and the summary.
-void follow(HostClient& c, double limit_s, const std::vector<double>* target) {
+// A controller that stops sending status frames for the client's timeout ends it (exit 1).
+void follow(HostClient& c, std::string_view what, double limit_s, const std::vector<double>* target) {
   const auto t_start = std::chrono::steady_clock::now();
   double max_err = 0;
   bool moving_seen = false;
@@ -69,6 +70,7 @@ void follow(HostClient& c, double limit_s, const std::vector<double>* target) {
       return !done;
     });
     elapsed += step;
+    c.expect_answering(what, c.timeout());
     if (elapsed - last_print >= 0.5) {
       const ControllerStatus& s = c.status();
       fmt::print("  t {:5.2f} s  q {:7.2f} {:7.2f} {:7.2f} deg  tracking error {:.3f} deg\n", s.progress,
@@ -123,7 +125,7 @@ void run_move(const std::string& spec, const std::vector<std::string>& to, bool 
   if (!r.accepted()) throw_refusal("move", r);
   fmt::print("move to {:.2f} {:.2f} {:.2f} deg{}: accepted\n", target[0] * kDeg, target[1] * kDeg, target[2] * kDeg,
              time > 0 ? fmt::format(" in {:g} s", time) : std::string());
-  follow(c, 30.0, &target);
+  follow(c, "move", 30.0, &target);
 }
 
 // The checks the controller will make, done first so the error names the file's line and column.
@@ -227,7 +229,7 @@ void run_run(const std::string& spec, const std::string& what, double timeout) {
   if (!r.accepted()) throw_refusal(fmt::format("run {}", name), r);
   fmt::print("run {}: accepted\n", paper ? std::string("paper (eq. 36)") : what);
   if (file) warn_if_ending_in_motion(what, *file);
-  follow(c, paper ? 60.0 : 30.0 + file->t_end(), nullptr);
+  follow(c, "run", paper ? 60.0 : 30.0 + file->t_end(), nullptr);
 }
 
 }  // namespace

@@ -5,6 +5,9 @@
 // decoded from the host protocol's status frames (controller_status.hpp), to DIR/telemetry.csv:
 // one row per StatusPose frame, the other messages sample-and-hold. Motor speeds are the finite
 // differences of consecutive StatusTheta frames (the protocol carries angles, not rates).
+// A controller that has sent status frames and then stops for --timeout seconds ends the
+// recording with what was recorded up to then and exit 1, naming when it went silent (a bus with
+// no controller on it is recorded as it is).
 #include <algorithm>
 #include <atomic>
 #include <csignal>
@@ -37,7 +40,7 @@ constexpr const char* kHeader =
     "t,mode,fault_code,alpha,beta,gamma,tracking_error,theta1,theta2,theta3,"
     "dtheta1,dtheta2,dtheta3,torque1,torque2,torque3,bus_load,progress\n";
 
-void run_record(const std::string& spec, const std::string& dir, double for_s) {
+void run_record(const std::string& spec, const std::string& dir, double for_s, double silence_s) {
   if (for_s < 0) throw BadInput(fmt::format("--for {}: must be at least 0", for_s));
   if (dir.empty()) throw BadInput("--out: a directory is needed");
   auto bus = open_bus_or_throw(spec);
@@ -60,10 +63,16 @@ void run_record(const std::string& spec, const std::string& dir, double for_s) {
   std::array<double, 3> dtheta{};
   std::array<double, 3> last_theta{};
   hal::Nanos last_theta_t = 0;
+  hal::Nanos last_status = 0;  // 0: no status frame yet
+  bool went_silent = false;
   long frames = 0, rows = 0;
   while (!g_stop) {
     const hal::Nanos now = clock.now();
     if (now >= end) break;
+    if (silence_s > 0 && last_status != 0 && now - last_status > static_cast<hal::Nanos>(silence_s * 1e9)) {
+      went_silent = true;
+      break;
+    }
     hal::CanFrame f;
     const hal::RecvResult r = bus->receive(f, std::min(end, now + 100'000'000));
     if (r.status == hal::RecvStatus::kDown || r.status == hal::RecvStatus::kIoError) {
@@ -74,6 +83,7 @@ void run_record(const std::string& spec, const std::string& dir, double for_s) {
     const hal::Nanos t = stamps.last_monotonic();
     ++frames;
     const unsigned bit = st.apply(f);
+    if (bit != 0) last_status = t;
     if (bit == 4) {
       if (last_theta_t != 0 && t > last_theta_t) {
         for (int i = 0; i < 3; ++i) dtheta[i] = (st.theta[i] - last_theta[i]) / (1e-9 * static_cast<double>(t - last_theta_t));
@@ -99,6 +109,11 @@ void run_record(const std::string& spec, const std::string& dir, double for_s) {
                1e-3 * static_cast<double>(stamps.max_clamp()));
   }
   fmt::print("\n");
+  if (went_silent) {
+    throw Failure(fmt::format("record: the controller on {} stopped answering: no status frame for {:.1f} s after "
+                              "t = {:.3f} s (recorded up to there)",
+                              spec, silence_s, 1e-9 * static_cast<double>(last_status - start)));
+  }
 }
 
 }  // namespace
@@ -108,6 +123,7 @@ void add_record_command(CLI::App& app) {
     std::string bus = kDefaultBus;
     std::string out;
     double for_s = 0;
+    double timeout = 1.0;
   };
   auto a = std::make_shared<Args>();
   auto* cmd = app.add_subcommand("record", "record the bus (candump log) and the telemetry (CSV) into DIR");
@@ -115,8 +131,12 @@ void add_record_command(CLI::App& app) {
   cmd->add_option("--out", a->out, "directory for bus.log and telemetry.csv")->required();
   cmd->add_option("--for", a->for_s, "seconds to record (0 = until Ctrl-C)")
       ->check(port::finite_in(0, 1e7, "0 = until Ctrl-C"));
-  cmd->footer("Exit codes: 0 ok, 1 bus or write error, 2 bad input.");
-  cmd->callback([a] { run_record(a->bus, a->out, a->for_s); });
+  cmd->add_option("--timeout", a->timeout,
+                  "seconds without a status frame, once the controller was seen, that end the recording (0 = never)")
+      ->capture_default_str()
+      ->check(port::finite_in(0, 1e7, "0 = never"));
+  cmd->footer("Exit codes: 0 ok, 1 bus or write error or the controller stopped answering, 2 bad input.");
+  cmd->callback([a] { run_record(a->bus, a->out, a->for_s, a->timeout); });
 }
 
 }  // namespace hip::tools

@@ -50,6 +50,16 @@ if(TARGET hipctl AND TARGET hip-sim AND TARGET hip-firmware)
                    $<TARGET_FILE:hipctl> $<TARGET_FILE:hip-firmware> $<TARGET_FILE:hip-sim>)
   set_tests_properties(host_tools.hipctl_bench_firmware PROPERTIES TIMEOUT 180 RUN_SERIAL TRUE)
 endif()
+# A drive that reboots (NMT reset node), a controller that stops answering (SIGSTOP: move, record
+# and jog end with "stopped answering"), and a firmware killed and started again, against
+# hip-sim with the leg payload (its gearhead holds the unpowered joint while the master is gone).
+if(TARGET hipctl AND TARGET hip-sim AND TARGET hip-firmware)
+  add_test(NAME host_tools.hipctl_bench_restart
+           COMMAND ${HIPCTL_NETNS} ${CMAKE_CURRENT_SOURCE_DIR}/test_hipctl_bench_restart.sh
+                   $<TARGET_FILE:hipctl> $<TARGET_FILE:hip-firmware> $<TARGET_FILE:hip-sim>
+                   ${PROJECT_SOURCE_DIR}/config/leg_payload.toml)
+  set_tests_properties(host_tools.hipctl_bench_restart PROPERTIES TIMEOUT 180 RUN_SERIAL TRUE LABELS realtime)
+endif()
 # The interactive jog UI through tmux against the controller firmware (fails, naming it, when tmux
 # is missing or the controller faults at start-up).
 if(TARGET hipctl AND TARGET hip-sim AND TARGET hip-firmware)

@@ -19,9 +19,10 @@ if [ "$(id -u)" -eq 0 ]; then
   chrt -f 70 true 2>/dev/null && rt=(chrt -f 70)
 fi
 fw_opts=()
+sim_opts=()
 
 bench_start() {
-  "${rt[@]}" "$sim" --bus "$bus" > "$tmp/sim.out" 2>&1 & pids+=($!)
+  "${rt[@]}" "$sim" --bus "$bus" "${sim_opts[@]}" > "$tmp/sim.out" 2>&1 & pids+=($!)
   sleep 0.3
   "${rt[@]}" "$fw" --bus "$bus" "${fw_opts[@]}" > "$tmp/fw.out" 2>&1 & pids+=($!)
 }
