@@ -22,7 +22,7 @@
 # builds it too (the port compiles at -O2 in every non-Debug build type; see its CMakeLists.txt).
 find_package(Threads REQUIRED)
 
-add_executable(mcu_port_test mcu_port_test.cpp)
+add_executable(mcu_port_test mcu_port_test.cpp mcu_estop_test.cpp)
 target_include_directories(mcu_port_test PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(mcu_port_test PRIVATE hip_hal GTest::gtest_main Threads::Threads)
 hip_target(mcu_port_test)

@@ -85,8 +85,10 @@ TEST(McuCycleWaits, NoPassOfTheMainLoopPollsAPeripheralFlag) {
   EXPECT_NE(out.find("firmware: mode configuring"), std::string::npos);
   EXPECT_NE(out.find("firmware: alive cycles=10000 "), std::string::npos);
   EXPECT_NE(out.find("firmware: e-stop input active"), std::string::npos);
-  // One e-stop frame when the input turned active, then one every kEstopRepeat passes.
-  EXPECT_EQ(img.loop.stats().estop_frames, (passes - passes / 2 - 1) / MainLoop::kEstopRepeat + 1);
+  // One e-stop frame when the input turned active (debounced: kAssertSamples passes after it
+  // opened), then one every kEstopRepeat passes.
+  const std::uint32_t active_passes = passes - passes / 2 - (EstopDebounce::kAssertSamples - 1);
+  EXPECT_EQ(img.loop.stats().estop_frames, (active_passes - 1) / MainLoop::kEstopRepeat + 1);
   std::printf("worst register accesses in one pass: %u (at 0x%lx)\n", worst, static_cast<unsigned long>(worst_at));
 }
 

@@ -55,7 +55,7 @@ void MainLoop::run_once() noexcept {
 }
 
 void MainLoop::after_feed(hal::Nanos cycle_start) noexcept {
-  const bool estop = gpio::estop_active(board_);
+  const bool estop = board_.estop.present && estop_.update(gpio::estop_active(board_));
   if (estop && (!estop_was_active_ || stats_.passes - estop_since_ >= kEstopRepeat)) {
     if (!estop_was_active_) log::line("firmware: e-stop input active");
     estop_since_ = stats_.passes;

@@ -10,7 +10,8 @@
 // meanwhile. A tick that comes while a cycle still runs is counted and passed to the node as
 // missed (as hal::PeriodicTicker does on Linux), which the supervisor's overrun check sees.
 //
-// The e-stop input (board.hpp) becomes the host protocol's emergency stop, injected as a local
+// The e-stop input (board.hpp), debounced (estop_debounce.hpp), becomes the host protocol's
+// emergency stop (the same reaction as hipctl estop), injected as a local
 // host frame (ControllerNode::local_host_frame) when the input turns active and again every
 // kEstopRepeat passes while it stays active, so a fault reset cannot re-enable a pressed e-stop.
 #pragma once
@@ -19,6 +20,7 @@
 
 #include "firmware/app/controller_node.hpp"
 #include "firmware/port/stm32f405/board.hpp"
+#include "firmware/port/stm32f405/estop_debounce.hpp"
 #include "hal/can.hpp"
 #include "hal/clock.hpp"
 
@@ -72,6 +74,7 @@ class MainLoop {
   const hal::Clock& clock_;
   const Board& board_;
   hal::CanFrame estop_frame_{};
+  EstopDebounce estop_{};
   bool estop_was_active_ = false;
   std::uint32_t estop_since_ = 0;
   control::Mode last_mode_{};
