@@ -41,6 +41,24 @@ if(TARGET hip-firmware AND TARGET epos-sim)
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/check_firmware_cli.sh $<TARGET_FILE:hip-firmware>)
 endif()
 
+# The real-time robustness benchmark (bench_fault_rate.py): faults per hour of hip-firmware +
+# hip-sim, idle and moving, with and without stress-ng beside them, with and without SCHED_FIFO.
+# The full table (eight cells of 60 s) is labelled long; the default form runs one cell for
+# 10 s, so that the script keeps working; neither asserts a rate.
+if(TARGET hip-firmware AND TARGET hip-sim AND TARGET hipctl)
+  add_test(NAME app.bench_fault_rate
+           COMMAND ${PROJECT_SOURCE_DIR}/tests/hal/run_in_netns.sh ${HIP_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/bench_fault_rate.py
+                   $<TARGET_FILE:hip-firmware> $<TARGET_FILE:hip-sim> $<TARGET_FILE:hipctl>
+                   ${PROJECT_SOURCE_DIR}/config/leg_payload.toml --seconds 10 --cells idle-stress-fifo)
+  set_tests_properties(app.bench_fault_rate PROPERTIES LABELS "bench;realtime" TIMEOUT 120 RUN_SERIAL TRUE
+                       PASS_REGULAR_EXPRESSION "idle-stress-fifo .*(faults/h|never enabled)")
+  add_test(NAME app.bench_fault_rate_table
+           COMMAND ${PROJECT_SOURCE_DIR}/tests/hal/run_in_netns.sh ${HIP_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/bench_fault_rate.py
+                   $<TARGET_FILE:hip-firmware> $<TARGET_FILE:hip-sim> $<TARGET_FILE:hipctl>
+                   ${PROJECT_SOURCE_DIR}/config/leg_payload.toml --seconds 60)
+  set_tests_properties(app.bench_fault_rate_table PROPERTIES LABELS "bench;long" TIMEOUT 1500 RUN_SERIAL TRUE)
+endif()
+
 # Two processes over vcan0 inside Debian's stock kernel under QEMU (scripts/vcan-vm, label vcan):
 # hip-firmware and hip-sim (the drives and the Simbody plant). The VM's busybox initramfs has no
 # libc, so hip-firmware goes in as a static variant built from the same sources (the normal
