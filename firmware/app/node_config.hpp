@@ -115,6 +115,10 @@ NodeConfig make_node_config(const model::Parameters<S>& p, BusKind bus = BusKind
   m.drive_params.current_limit_mA = static_cast<std::uint32_t>(std::lround(static_cast<double>(p.current_limit) * 1000.0));
   m.drive_params.torque_constant_uNm_per_A =
       static_cast<std::uint32_t>(std::lround(static_cast<double>(p.motor.torque_constant) * 1e6));
+  m.drive_params.resistance_mOhm = static_cast<std::uint32_t>(std::lround(static_cast<double>(p.motor.resistance) * 1e3));
+  m.drive_params.inductance_uH = static_cast<std::uint16_t>(std::lround(static_cast<double>(p.motor.inductance) * 1e6));
+  m.drive_params.thermal_time_constant_ds =
+      static_cast<std::uint16_t>(std::lround(static_cast<double>(p.motor.thermal_time_constant_winding) * 10.0));
   const FeedbackTolerance t = feedback_tolerance(bus);
   c.collect_offset = t.collect_offset;
   c.controller.supervisor.tpdo_missing_cycles = t.tpdo_missing_cycles;

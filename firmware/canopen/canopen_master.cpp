@@ -41,7 +41,9 @@ void CanopenMaster::fail(MasterError e, std::size_t drive) noexcept {
     error_.code = e;
     error_.drive = static_cast<std::uint8_t>(drive);
     error_.node = drive < count_ ? slots_[drive].setup.node : 0;
-    if (e == MasterError::kConfigFailed) error_.config = slots_[drive].configurator.failure();
+    if (e == MasterError::kConfigFailed || e == MasterError::kIdentityMismatch) {
+      error_.config = slots_[drive].configurator.failure();
+    }
   }
   phase_ = MasterPhase::kFailed;
 }
@@ -293,7 +295,7 @@ void CanopenMaster::startup_step(Slot& s, std::size_t i, hal::Nanos now) noexcep
       const auto st = s.configurator.advance(s.sdo, now);
       if (st == DriveConfigurator::Status::kFailed) {
         s.boot = Boot::kFailed;
-        fail(MasterError::kConfigFailed, i);
+        fail(s.configurator.failure().identity ? MasterError::kIdentityMismatch : MasterError::kConfigFailed, i);
       } else if (st == DriveConfigurator::Status::kDone) {
         s.boot = Boot::kReadingStatus;
         (void)s.sdo.upload(od::kStatusword, now);
@@ -312,7 +314,7 @@ void CanopenMaster::startup_step(Slot& s, std::size_t i, hal::Nanos now) noexcep
       } else if (s.sdo.state() == SdoState::kFailed) {
         s.boot = Boot::kFailed;
         fail(MasterError::kConfigFailed, i);
-        error_.config = ConfigFailure{s.table.count, od::kStatusword, true, s.sdo.result().error,
+        error_.config = ConfigFailure{s.table.count, od::kStatusword, true, false, s.sdo.result().error,
                                       s.sdo.result().abort, 0, 0};
       }
       break;

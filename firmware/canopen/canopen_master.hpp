@@ -91,6 +91,7 @@ enum class MasterError : std::uint8_t {
   kBootTimeout,        // a drive never showed a boot-up or heartbeat
   kConfigFailed,       // an SDO of the configuration table failed (see config)
   kUnexpectedBootUp,   // a drive rebooted while in use
+  kIdentityMismatch,   // 1000 / 1018 name another device than the configured one (see config)
 };
 
 constexpr std::string_view master_error_name(MasterError e) noexcept {
@@ -100,6 +101,7 @@ constexpr std::string_view master_error_name(MasterError e) noexcept {
     case MasterError::kBootTimeout: return "drive boot-up not seen";
     case MasterError::kConfigFailed: return "drive configuration failed";
     case MasterError::kUnexpectedBootUp: return "drive rebooted while in use";
+    case MasterError::kIdentityMismatch: return "drive identity mismatch";
   }
   return "unknown";
 }
@@ -118,7 +120,7 @@ struct MasterErrorInfo {
   MasterError code = MasterError::kNone;
   std::uint8_t drive = 0;   // index into MasterConfig::drives
   NodeId node = 0;
-  ConfigFailure config{};   // valid for kConfigFailed
+  ConfigFailure config{};   // valid for kConfigFailed and kIdentityMismatch
   std::string_view name() const noexcept { return master_error_name(code); }
 };
 

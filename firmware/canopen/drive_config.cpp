@@ -6,12 +6,12 @@ namespace {
 
 struct Builder {
   ConfigTable t{};
-  void add(ObjectAddress a, std::uint8_t size, std::uint32_t v) noexcept {
+  void add(ObjectAddress a, std::uint8_t size, std::uint32_t v, bool check_only = false) noexcept {
     if (t.count >= kMaxConfigSteps) {
       t.overflow = true;
       return;
     }
-    t.steps[t.count++] = ConfigStep{a, size, v};
+    t.steps[t.count++] = ConfigStep{a, size, v, check_only};
   }
 };
 
@@ -44,14 +44,28 @@ void add_pdo(Builder& b, const PdoChannel* ch, std::uint16_t comm, std::uint16_t
 
 ConfigTable build_drive_config(const DriveConfigParams& p, NodeId node) noexcept {
   Builder b;
-  b.add(od::kModesOfOperation, 1, static_cast<std::uint8_t>(p.mode));
-  b.add(od::kInterpolationPeriodValue, 1, p.interpolation_value);
-  b.add(od::kInterpolationPeriodIndex, 1, static_cast<std::uint8_t>(p.interpolation_index));
+  b.add(od::kDeviceType, 4, p.device_type, true);
+  b.add(od::kVendorId, 4, p.vendor_id, true);
+  b.add(od::kProductCode, 4, p.product_code, true);
+  // Motor type and sensors first: the EPOS4 interprets the motor data by the motor type.
+  b.add(od::kMotorType, 2, p.motor_type);
+  b.add(od::kSensorsConfiguration, 4, p.sensors);
+  b.add(od::kAxisConfigurationMisc, 4, p.axis_misc);
   b.add(od::kEncoderPulses, 4, p.encoder_pulses);
+  b.add(od::kEncoderType, 2, p.encoder_type);
   b.add(od::kNominalCurrent, 4, p.nominal_current_mA);
   b.add(od::kTorqueConstant, 4, p.torque_constant_uNm_per_A);
   b.add(od::kOutputCurrentLimit, 4, p.current_limit_mA);
+  b.add(od::kThermalTimeConstant, 2, p.thermal_time_constant_ds);
+  b.add(od::kMotorResistance, 4, p.resistance_mOhm);
+  b.add(od::kMotorInductance, 2, p.inductance_uH);
+  const CurrentLoopGains g = p.current_gains();
+  b.add(od::kCurrentPGain, 4, g.p_uV_per_A);
+  b.add(od::kCurrentIGain, 4, g.i_uV_per_A_ms);
   b.add(od::kMotorRatedTorque, 4, p.rated_torque_uNm());
+  b.add(od::kModesOfOperation, 1, static_cast<std::uint8_t>(p.mode));
+  b.add(od::kInterpolationPeriodValue, 1, p.interpolation_value);
+  b.add(od::kInterpolationPeriodIndex, 1, static_cast<std::uint8_t>(p.interpolation_index));
   b.add(od::kAbortConnectionOption, 2, p.abort_connection_option);
   b.add(od::kProducerHeartbeat, 2, p.drive_heartbeat_ms);
   b.add({od::kConsumerHeartbeat, 1}, 4,
@@ -91,14 +105,15 @@ void DriveConfigurator::issue(SdoClient& sdo, hal::Nanos now) noexcept {
     return;
   }
   const ConfigStep& s = table_->steps[index_];
+  if (s.check_only) verifying_ = true;
   const bool ok = verifying_ ? sdo.upload(s.object, now) : sdo.download_u32(s.object, s.value, s.size, now);
   if (!ok) fail_from(sdo);
 }
 
 void DriveConfigurator::fail_from(const SdoClient& sdo) noexcept {
   const ConfigStep& s = table_->steps[index_];
-  failure_ = ConfigFailure{index_, s.object, verifying_, sdo.result().error, sdo.result().abort,
-                           s.value, 0};
+  failure_ = ConfigFailure{index_, s.object, verifying_, s.check_only, sdo.result().error,
+                           sdo.result().abort, s.value, 0};
   status_ = Status::kFailed;
 }
 
@@ -116,7 +131,8 @@ DriveConfigurator::Status DriveConfigurator::advance(SdoClient& sdo, hal::Nanos 
     const std::uint32_t mask = s.size >= 4 ? 0xFFFFFFFFu : (1u << (8 * s.size)) - 1u;
     const std::uint32_t read = sdo.data_u32() & mask;
     if (sdo.data().size() != s.size || read != (s.value & mask)) {
-      failure_ = ConfigFailure{index_, s.object, true, SdoError::kNone, SdoAbort::kNone, s.value, read};
+      failure_ = ConfigFailure{index_, s.object, true, s.check_only, SdoError::kNone, SdoAbort::kNone,
+                               s.value, read};
       status_ = Status::kFailed;
       return status_;
     }

@@ -28,6 +28,7 @@ add_executable(hipctl
   jog_command.cpp
   jog_tui.cpp
   raw_terminal.cpp
+  commission_command.cpp
 )
 hip_target(hipctl)
 target_link_libraries(hipctl PRIVATE CLI11::CLI11 fmt::fmt hip_hal)

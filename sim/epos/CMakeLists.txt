@@ -13,9 +13,10 @@ add_library(hip_epos
   epos4_drive.cpp
   simple_motor.cpp
   eds_writer.cpp
+  parameter_store.cpp
 )
 hip_target(hip_epos)
-target_link_libraries(hip_epos PUBLIC hip_hal hip_canopen_protocol PRIVATE fmt::fmt)
+target_link_libraries(hip_epos PUBLIC hip_hal hip_canopen_protocol PRIVATE fmt::fmt hip_hal_linux)
 
 if(TARGET hip_hal_linux)
   add_executable(epos-sim epos_sim_main.cpp)

@@ -33,6 +33,7 @@ std::uint16_t emcy_code_of(Fault f) noexcept {
     case Fault::kFollowingError: return static_cast<std::uint16_t>(EmcyCode::kFollowingError);
     case Fault::kEncoderLoss: return static_cast<std::uint16_t>(EmcyCode::kEncoderError);
     case Fault::kHeartbeatLoss: return static_cast<std::uint16_t>(EmcyCode::kHeartbeatError);
+    case Fault::kParameterError: return static_cast<std::uint16_t>(EmcyCode::kParameterError);
   }
   return static_cast<std::uint16_t>(EmcyCode::kGeneric);
 }
@@ -70,6 +71,7 @@ void Epos4Drive::boot(bool reset_application) {
   if (reset_application) {
     od_.reset_all();
     od_.set(od::kNodeId, node_);
+    apply_stored();
     psm_.power_on();
     power_on_time_ = now_;
     step_end_ = -1;
@@ -79,6 +81,7 @@ void Epos4Drive::boot(bool reset_application) {
     previous_reset_bit_ = false;
   } else {
     od_.reset_communication();
+    apply_stored();  // the communication objects among them; the others are unchanged anyway
   }
   sdo_.reset();
   pdo_.rebuild();
@@ -170,7 +173,48 @@ void Epos4Drive::on_sync(const hal::CanFrame& f) {
 
 // ---------------------------------------------------------------- SDO write rules
 
+// Parameters saved by 1010 "save": every writable object except commands and set-points (and
+// 1010/1011 themselves), which a real drive does not keep across a power cycle either.
+namespace {
+bool is_stored_parameter(const Entry& e) {
+  if (e.access != Access::kRw) return false;
+  switch (e.index) {
+    case 0x1010: case 0x1011: case 0x6040: case 0x6071: case 0x607A: case 0x60FF: case 0x60B1:
+    case 0x60B2:
+      return false;
+    default:
+      return !(e.index == od::kErrorHistory && e.sub == 0);
+  }
+}
+}  // namespace
+
+void Epos4Drive::apply_stored() {
+  for (const StoredValue& v : store_->values(node_)) {
+    const int r = od_.row(v.object);
+    if (r >= 0 && is_stored_parameter(od_.entry(r))) od_.set_row(r, v.value);
+  }
+}
+
+// 1010:01 "save" writes every stored parameter to the non-volatile memory; 1011:01 "load" clears
+// it, so the next power-on or NMT reset restores the factory defaults (CiA 301 7.5.2.13-14). Any
+// other value, or a memory that cannot be written, is refused with "cannot be stored".
+SdoAbort Epos4Drive::store_command(const Entry& e, std::int64_t value) {
+  if (e.index == 0x1010) {
+    if (value != canopen::kSaveSignature) return SdoAbort::kCannotStore;
+    std::vector<StoredValue> values;
+    for (int r = 0; r < static_cast<int>(od_.entries().size()); ++r) {
+      if (is_stored_parameter(od_.entry(r))) values.push_back({od_.entry(r).address(), od_.get_row(r)});
+    }
+    return store_->save(node_, std::move(values)) ? SdoAbort::kNone : SdoAbort::kCannotStore;
+  }
+  if (value != canopen::kLoadSignature) return SdoAbort::kCannotStore;
+  return store_->clear(node_) ? SdoAbort::kNone : SdoAbort::kCannotStore;
+}
+
 SdoAbort Epos4Drive::validate_write(const Entry& e, std::int64_t value) {
+  if ((e.address() == od::kStoreParameters || e.address() == od::kRestoreDefaults)) {
+    return store_command(e, value);
+  }
   if (PdoEngine::is_pdo_object(e.index)) {
     if (PdoEngine::is_mapping_object(e.index) && nmt_ != NmtState::kPreOperational) {
       return SdoAbort::kDeviceState;
@@ -188,13 +232,16 @@ SdoAbort Epos4Drive::validate_write(const Entry& e, std::int64_t value) {
     }
   }
   const bool motor_data = e.index == od::kMotorData || e.index == 0x3002 || e.index == 0x3003 ||
-                          e.index == 0x3010 || e.index == od::kMotorType.index;
+                          e.index == 0x3010 || e.index == od::kMotorType.index || e.index == 0x3000 ||
+                          e.index == 0x30A0;
   if (motor_data && psm_.power_stage_enabled()) return SdoAbort::kDeviceState;
   return SdoAbort::kNone;
 }
 
 void Epos4Drive::after_write(const Entry& e, std::int64_t value) {
-  if (PdoEngine::is_pdo_object(e.index)) {
+  if (e.address() == od::kStoreParameters || e.address() == od::kRestoreDefaults) {
+    od_.set(e.address(), 1);  // reads give the capability, not the signature
+  } else if (PdoEngine::is_pdo_object(e.index)) {
     pdo_.rebuild();
   } else if (e.index == od::kErrorHistory && e.sub == 0) {
     errors_.clear_history();
@@ -277,6 +324,8 @@ void Epos4Drive::supervise(const MotorFeedback& fb) {
       (position_following && window != 0xFFFFFFFFu &&
        std::llabs(cascade_.following_error_counts()) > static_cast<long long>(window));
   cause_[idx(Fault::kHeartbeatLoss)] = false;  // a loss is an event, not a lasting condition
+  cause_[idx(Fault::kParameterError)] = injected_[idx(Fault::kParameterError)] ||
+                                        (psm_.power_stage_enabled() && fitted_motor_mismatch());
   for (int i = 0; i < kFaultCount; ++i) {
     if (cause_[static_cast<std::size_t>(i)]) raise_fault(static_cast<Fault>(i));
   }
@@ -352,6 +401,21 @@ std::int32_t Epos4Drive::encoder_counts_per_turn() const noexcept {
   return static_cast<std::int32_t>(4 * od_.get(od::kEncoderPulses));
 }
 
+// A brushed motor cannot be commutated as a brushless one, nor with Hall sensors it lacks.
+bool Epos4Drive::fitted_motor_mismatch() const noexcept {
+  const std::uint16_t fitted = config_.wiring.motor_type;
+  if (fitted == 0) return false;
+  if (od_.get(od::kMotorType) != fitted) return true;
+  const auto sensors = static_cast<std::uint32_t>(od_.get(od::kSensorsConfiguration));
+  return fitted == canopen::kMotorTypeBrushedDc && ((sensors >> 16) & 0xFF) != 0;
+}
+
+// 3000:04 bit 0 turns the axis's positive direction around: commanded current and sensed motion
+// change sign together.
+double Epos4Drive::axis_sign() const noexcept {
+  return (od_.get(od::kAxisConfigurationMisc) & canopen::kAxisPolarityInverted) ? -1.0 : 1.0;
+}
+
 double Epos4Drive::counts_per_rad() const noexcept {
   return static_cast<double>(encoder_counts_per_turn()) / kTwoPi;
 }
@@ -367,6 +431,7 @@ CascadeInputs Epos4Drive::cascade_inputs() const noexcept {
   const auto kt = static_cast<double>(od_.get(od::kTorqueConstant));
   in.target_current_A = kt > 0.0 ? per_mille * 1e-3 * static_cast<double>(od_.get(od::kMotorRatedTorque)) / kt
                                  : per_mille * 1e-3 * static_cast<double>(od_.get(od::kNominalCurrent)) * 1e-3;
+  in.target_current_A *= config_.wiring.rated_torque_factor;
   in.target_velocity_rad_s =
       static_cast<double>(od_.get(od::kTargetVelocity) + od_.get(od::kVelocityOffset)) * kRpmToRadS;
   in.current_limit_A = static_cast<double>(od_.get(od::kOutputCurrentLimit)) * 1e-3;
@@ -424,11 +489,14 @@ void Epos4Drive::refresh_actual_values() {
   const double nominal_A = static_cast<double>(od_.get(od::kNominalCurrent)) * 1e-3;
   double per_mille = 0.0;
   if (rated > 0.0 && kt > 0.0) {
-    per_mille = feedback_.current_A * kt / rated * 1e3;
+    per_mille = feedback_.current_A * kt / (rated * config_.wiring.rated_torque_factor) * 1e3;
   } else if (nominal_A > 0.0) {
     per_mille = feedback_.current_A / nominal_A * 1e3;
   }
   od_.set(od::kTorqueActual, std::llround(std::clamp(per_mille, -32768.0, 32767.0)));
+  const auto current_mA = std::llround(std::clamp(feedback_.current_A * 1e3, -2e9, 2e9));
+  od_.set(od::kCurrentActual, current_mA);
+  od_.set(od::kCurrentActualAveraged, current_mA);  // the motor models' current is already averaged
   const bool position_mode = mode() == Mode::kCyclicSyncPosition || mode() == Mode::kProfilePosition;
   od_.set(od::kFollowingErrorActual,
           position_mode ? static_cast<std::int32_t>(cascade_.following_error_counts()) : 0);
@@ -481,16 +549,32 @@ void Epos4Drive::update_target_reached() {
   target_reached_ = now_ - in_window_since_ >= window_time;
 }
 
+// The motor model counts at the configured resolution with the motor's own sign; the drive sees
+// the encoder as fitted (DriveWiring) and in its axis direction (3000:04), and only when 3000:01
+// selects digital incremental encoder 1 as its position sensor.
 void Epos4Drive::sense(const MotorFeedback& fb) {
   if (!powered_) return;
   if (!have_feedback_) {
     last_encoder_ = fb.encoder_counts;
     have_feedback_ = true;
   }
-  position_ += static_cast<std::int32_t>(static_cast<std::uint32_t>(fb.encoder_counts) -
-                                         static_cast<std::uint32_t>(last_encoder_));
+  const DriveWiring& w = config_.wiring;
+  const double motor_sign = w.motor_reversed ? -1.0 : 1.0;
+  const double configured = static_cast<double>(encoder_counts_per_turn());
+  const double scale = (w.encoder_reversed ? -1.0 : 1.0) * axis_sign() *
+                       (w.encoder_counts_per_turn > 0 && configured > 0.0
+                            ? static_cast<double>(w.encoder_counts_per_turn) / configured : 1.0);
+  const bool encoder1 = (od_.get(od::kSensorsConfiguration) & 0xFF) == canopen::kSensorDigitalEncoder1;
+  raw_counts_ += static_cast<std::int32_t>(static_cast<std::uint32_t>(fb.encoder_counts) -
+                                           static_cast<std::uint32_t>(last_encoder_));
   last_encoder_ = fb.encoder_counts;
+  const std::int64_t sensed = encoder1 ? std::llround(static_cast<double>(raw_counts_) * scale) : sensed_counts_;
+  position_ += sensed - sensed_counts_;
+  sensed_counts_ = sensed;
   feedback_ = fb;
+  feedback_.encoder_counts = static_cast<std::int32_t>(static_cast<std::uint32_t>(position_));
+  feedback_.velocity_rad_s = encoder1 ? fb.velocity_rad_s * scale : 0.0;
+  feedback_.current_A = fb.current_A * motor_sign * axis_sign();
 }
 
 MotorCommand Epos4Drive::step(hal::Nanos now, hal::Nanos dt, const MotorFeedback& fb) {
@@ -514,10 +598,10 @@ MotorCommand Epos4Drive::step(hal::Nanos now, hal::Nanos dt, const MotorFeedback
   if (hb_consumer_.poll(now)) on_heartbeat_lost();
   if (const auto abort = sdo_.poll(now)) emit(cob::kSdoTx + node_, *abort);
 
-  supervise(fb);
+  supervise(feedback_);
   process_inputs(false);
 
-  cascade_out_ = cascade_.step(now, dt, cascade_inputs(), fb, position_, counts_per_rad());
+  cascade_out_ = cascade_.step(now, dt, cascade_inputs(), feedback_, position_, counts_per_rad());
   if (cascade_out_.stop_complete) psm_.stop_complete();
   // Fault reaction with the power stage off (605E = 0, or a fault while disabled) ends at once.
   if (psm_.state() == State::kFaultReactionActive && psm_.stop() == StopKind::kNone) {
@@ -529,7 +613,10 @@ MotorCommand Epos4Drive::step(hal::Nanos now, hal::Nanos dt, const MotorFeedback
 
   refresh_actual_values();
   if (nmt_ == NmtState::kOperational) pdo_.poll_events(now, out_);
-  return command_;
+  // To the motor: the bridge current in the motor's own sense (reversed leads, axis polarity).
+  MotorCommand to_motor = command_;
+  to_motor.current_demand_A *= (config_.wiring.motor_reversed ? -1.0 : 1.0) * axis_sign();
+  return to_motor;
 }
 
 }  // namespace hip::sim::epos

@@ -37,12 +37,14 @@
 #include "firmware/canopen/cia402.hpp"
 #include "firmware/canopen/epos4_objects.hpp"
 #include "hal/can.hpp"
+#include "sim/epos/drive_wiring.hpp"
 #include "sim/epos/error_manager.hpp"
 #include "sim/epos/frame_sink.hpp"
 #include "sim/epos/heartbeat.hpp"
 #include "sim/epos/motion_cascade.hpp"
 #include "sim/epos/motor_seam.hpp"
 #include "sim/epos/object_dictionary.hpp"
+#include "sim/epos/parameter_store.hpp"
 #include "sim/epos/pdo_engine.hpp"
 #include "sim/epos/power_state_machine.hpp"
 #include "sim/epos/profile_position_setpoints.hpp"
@@ -65,8 +67,9 @@ enum class Fault : std::uint8_t {
   kFollowingError,  // EMCY 0x8611 (CSP, |60F4| > 6065)
   kEncoderLoss,     // EMCY 0x7320 (encoder signals lost)
   kHeartbeatLoss,   // EMCY 0x8130: incoming heartbeats are dropped, the consumer (1016) times out
+  kParameterError,  // EMCY 0x6320: enabled with a motor type / sensors the fitted motor lacks
 };
-inline constexpr int kFaultCount = 6;
+inline constexpr int kFaultCount = 7;
 std::uint16_t emcy_code_of(Fault f) noexcept;
 
 struct DriveConfig {
@@ -74,6 +77,7 @@ struct DriveConfig {
   hal::Nanos init_time = 0;  // time spent in "not ready to switch on" after power-on
   double undervoltage_V = kUndervoltageTrip_V;
   double overvoltage_V = kOvervoltageTrip_V;
+  DriveWiring wiring{};  // the motor and encoder as fitted (drive_wiring.hpp)
 };
 
 class Epos4Drive final : private SdoWriteHook {
@@ -97,6 +101,11 @@ class Epos4Drive final : private SdoWriteHook {
   // Fault injection: active = true holds the cause until called again with false (it is a
   // condition of the hardware around the drive, so NMT resets do not clear it).
   void inject(Fault f, bool active = true) noexcept { injected_[static_cast<std::size_t>(f)] = active; }
+  // The wiring can be changed between power cycles (a technician rewires the rig).
+  void set_wiring(const DriveWiring& w) noexcept { config_.wiring = w; }
+  // Non-volatile memory shared with other drives and a file (epos-sim --store); without one the
+  // drive keeps its own in memory. Must outlive the drive; takes effect at the next boot.
+  void use_store(ParameterStore& store) noexcept { store_ = &store; }
 
   // Observation (tests, the runner, telemetry).
   canopen::NodeId node() const noexcept { return node_; }
@@ -106,6 +115,7 @@ class Epos4Drive final : private SdoWriteHook {
   std::uint16_t statusword() const noexcept;
   std::uint8_t error_register() const noexcept { return errors_.error_register(); }
   const MotorCommand& last_command() const noexcept { return command_; }
+  // The resolution 3010:01 configures (the motor models count at it; DriveWiring rescales).
   std::int32_t encoder_counts_per_turn() const noexcept;
   std::int64_t position_counts() const noexcept { return position_; }
   const ObjectDictionary& od() const noexcept { return od_; }
@@ -134,6 +144,10 @@ class Epos4Drive final : private SdoWriteHook {
   void supervise(const MotorFeedback& fb);
   void process_inputs(bool at_sync);
   void refresh_actual_values();
+  canopen::SdoAbort store_command(const Entry& e, std::int64_t value);
+  void apply_stored();
+  bool fitted_motor_mismatch() const noexcept;
+  double axis_sign() const noexcept;
   void restart_motion();
   void update_target_reached();
   OptionCodes options() const noexcept;
@@ -164,8 +178,12 @@ class Epos4Drive final : private SdoWriteHook {
   bool previous_reset_bit_ = false;
   bool powered_ = false;
   bool have_feedback_ = false;
-  MotorFeedback feedback_{};
+  MotorFeedback feedback_{};  // as the drive senses it (wiring and axis polarity applied)
   std::int32_t last_encoder_ = 0;
+  std::int64_t raw_counts_ = 0;     // the motor model's counts, unwrapped
+  std::int64_t sensed_counts_ = 0;  // what the fitted encoder shows, unwrapped
+  ParameterStore own_store_{};
+  ParameterStore* store_ = &own_store_;
   std::int64_t position_ = 0;
   CascadeOutputs cascade_out_{};
   MotorCommand command_{};

@@ -2,6 +2,14 @@
 //
 //   epos-sim --bus BUS [--nodes 1,2,3]     BUS: socketcan:IF | udp[:GROUP:PORT] | virtual:NAME
 //   epos-sim --write-eds FILE              the emulator's EDS (CiA 306), then exit
+//   --store FILE        non-volatile memory of the drives (1010 "save" / 1011 "load"), kept in FILE
+//                       (parameter_store.hpp); a corrupt FILE is refused (exit 2)
+//   --fitted-motor dc   the motors are brushed DC (RE 40): enabling with 6402 != 1 or with Hall
+//                       sensors in 3000:01 raises the parameter error (default: any 6402 works)
+//   --miswire NODE:WHAT a wiring mistake on one drive (drive_wiring.hpp), repeatable: WHAT is
+//                       reversed-motor, reversed-encoder, encoder-counts=N (the fitted encoder's
+//                       quadrature counts per turn) or rated-torque=F (the drive delivers F x the
+//                       current 6076 asks for)
 //
 // Each node gets its own bus endpoint (so the drives see each other's frames, as on a wire) and a
 // SimpleMotor. The drives and motors step in real time at 10 kHz on absolute CLOCK_MONOTONIC
@@ -23,6 +31,8 @@
 
 #include <algorithm>
 #include <atomic>
+#include <cmath>
+#include <map>
 #include <csignal>
 #include <cstdio>
 #include <fstream>
@@ -36,6 +46,7 @@
 #include "sim/epos/catch_up.hpp"
 #include "sim/epos/eds_writer.hpp"
 #include "sim/epos/epos4_drive.hpp"
+#include "sim/epos/parameter_store.hpp"
 #include "sim/epos/simple_motor.hpp"
 
 namespace {
@@ -72,6 +83,50 @@ std::vector<canopen::NodeId> parse_nodes(const std::string& text) {
   return nodes;
 }
 
+double parse_number(const std::string& what, const std::string& text) {
+  std::size_t used = 0;
+  double v = 0.0;
+  try {
+    v = std::stod(text, &used);
+  } catch (const std::exception&) {
+    used = 0;
+  }
+  if (text.empty() || used != text.size() || !std::isfinite(v) || v <= 0.0) {
+    throw std::invalid_argument(fmt::format("{}: '{}' is not a positive number", what, text));
+  }
+  return v;
+}
+
+// "2:reversed-motor", "3:encoder-counts=2000", "1:rated-torque=2" onto that node's wiring.
+void apply_miswire(const std::string& text, std::map<canopen::NodeId, sim::epos::DriveWiring>& wiring) {
+  const std::size_t colon = text.find(':');
+  const std::vector<canopen::NodeId> node = parse_nodes(colon == std::string::npos ? text : text.substr(0, colon));
+  if (colon == std::string::npos || node.size() != 1) {
+    throw std::invalid_argument(fmt::format("--miswire '{}': expected NODE:WHAT", text));
+  }
+  const std::string what = text.substr(colon + 1);
+  const std::size_t eq = what.find('=');
+  const std::string kind = what.substr(0, eq);
+  const std::string value = eq == std::string::npos ? "" : what.substr(eq + 1);
+  sim::epos::DriveWiring& w = wiring[node.front()];
+  if (kind == "reversed-motor" && eq == std::string::npos) {
+    w.motor_reversed = true;
+  } else if (kind == "reversed-encoder" && eq == std::string::npos) {
+    w.encoder_reversed = true;
+  } else if (kind == "encoder-counts" && eq != std::string::npos) {
+    const double n = parse_number("--miswire encoder-counts", value);
+    if (n != std::floor(n) || n < 4 || n > 4.0 * 0x1FFFFFFF) {
+      throw std::invalid_argument(fmt::format("--miswire encoder-counts: '{}' is not a count 4..2^31", value));
+    }
+    w.encoder_counts_per_turn = static_cast<std::int32_t>(n);
+  } else if (kind == "rated-torque" && eq != std::string::npos) {
+    w.rated_torque_factor = parse_number("--miswire rated-torque", value);
+  } else {
+    throw std::invalid_argument(fmt::format(
+        "--miswire '{}': WHAT is reversed-motor, reversed-encoder, encoder-counts=N or rated-torque=F", text));
+  }
+}
+
 struct Station {
   std::unique_ptr<hal::CanBus> bus;
   std::unique_ptr<sim::epos::BusSink> sink;
@@ -79,7 +134,8 @@ struct Station {
   sim::epos::SimpleMotor motor;
 };
 
-int run(const std::string& bus_spec, const std::vector<canopen::NodeId>& nodes) {
+int run(const std::string& bus_spec, const std::vector<canopen::NodeId>& nodes,
+        const std::map<canopen::NodeId, sim::epos::DriveWiring>& wiring, sim::epos::ParameterStore& store) {
   std::vector<Station> stations;
   stations.reserve(nodes.size());
   for (canopen::NodeId n : nodes) {
@@ -91,7 +147,10 @@ int run(const std::string& bus_spec, const std::vector<canopen::NodeId>& nodes) 
     Station s;
     s.bus = std::move(opened.bus);
     s.sink = std::make_unique<sim::epos::BusSink>(*s.bus);
-    s.drive = std::make_unique<sim::epos::Epos4Drive>(n, *s.sink);
+    sim::epos::DriveConfig cfg;
+    if (const auto w = wiring.find(n); w != wiring.end()) cfg.wiring = w->second;
+    s.drive = std::make_unique<sim::epos::Epos4Drive>(n, *s.sink, cfg);
+    s.drive->use_store(store);
     stations.push_back(std::move(s));
   }
 
@@ -185,9 +244,16 @@ int main(int argc, char** argv) {
   std::string bus;
   std::string nodes_text = "1,2,3";
   std::string eds_file;
+  std::string store_file;
+  std::string fitted_motor;
+  std::vector<std::string> miswires;
   app.add_option("--bus", bus, "bus string: socketcan:IF, udp[:GROUP:PORT] or virtual:NAME");
   app.add_option("--nodes", nodes_text, "comma-separated node ids (1..127)");
   app.add_option("--write-eds", eds_file, "write the emulator's EDS (CiA 306) to FILE and exit");
+  app.add_option("--store", store_file, "the drives' non-volatile memory (1010 save / 1011 load) in FILE");
+  app.add_option("--fitted-motor", fitted_motor, "dc: brushed DC motors are fitted (6402 must be 1)");
+  app.add_option("--miswire", miswires,
+                 "NODE:WHAT, WHAT = reversed-motor, reversed-encoder, encoder-counts=N, rated-torque=F");
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
@@ -211,7 +277,24 @@ int main(int argc, char** argv) {
       std::fprintf(stderr, "epos-sim: --bus is required (socketcan:IF, udp or virtual:NAME)\n");
       return 2;
     }
-    return run(bus, parse_nodes(nodes_text));
+    const std::vector<canopen::NodeId> nodes = parse_nodes(nodes_text);
+    std::map<canopen::NodeId, sim::epos::DriveWiring> wiring;
+    for (const std::string& m : miswires) apply_miswire(m, wiring);
+    for (const auto& [n, w] : wiring) {
+      if (std::find(nodes.begin(), nodes.end(), n) == nodes.end()) {
+        throw std::invalid_argument(fmt::format("--miswire: node {} is not in --nodes", n));
+      }
+    }
+    if (!fitted_motor.empty()) {
+      if (fitted_motor != "dc") throw std::invalid_argument(fmt::format("--fitted-motor '{}': expected dc", fitted_motor));
+      for (canopen::NodeId n : nodes) wiring[n].motor_type = canopen::kMotorTypeBrushedDc;
+    }
+    sim::epos::ParameterStore store(store_file);
+    if (const std::string problem = store.load(); !problem.empty()) {
+      std::fprintf(stderr, "epos-sim: %s\n", problem.c_str());
+      return 2;
+    }
+    return run(bus, nodes, wiring, store);
   } catch (const std::invalid_argument& e) {
     std::fprintf(stderr, "epos-sim: %s\n", e.what());
     return 2;

@@ -20,9 +20,11 @@ constexpr std::int64_t kI32Min = std::numeric_limits<std::int32_t>::min();
 constexpr std::int64_t kI32Max = std::numeric_limits<std::int32_t>::max();
 
 // CiA 402 device type: profile 402, additional information "servo drive".
-constexpr std::int64_t kDeviceType = 0x00020192;
-constexpr std::int64_t kMaxonVendorId = 0x000000FB;
-constexpr std::int64_t kEpos4ProductCode = 0x65000000;  // unverified: one EDS only
+constexpr std::int64_t kDeviceType = canopen::kDeviceTypeCia402Servo;
+constexpr std::int64_t kMaxonVendorId = canopen::kMaxonVendorId;
+constexpr std::int64_t kEpos4ProductCode = canopen::kEpos4ProductCode;
+// 3000:01 factory value: digital incremental encoder 1 plus Hall sensors (an EC motor's set).
+constexpr std::int64_t kDefaultSensors = (canopen::kSensorDigitalHall << 16) | canopen::kSensorDigitalEncoder1;
 constexpr std::int64_t kEpos4Revision = 0x01500000;     // firmware 0x0150 in the maxon EDS
 // 6502 supported drive modes (CiA 402 bit field): bit 0 PP, bit 2 PV, bit 7 CSP, bit 8 CSV,
 // bit 9 CST: the modes this emulator runs, the same set 6060 accepts (kModes). A real EPOS4 also
@@ -96,6 +98,13 @@ std::vector<Entry> build_table() {
     b.sub(0x1016, i, "Consumer heartbeat time", arr, "Consumer heartbeat time", kU32, rw, 0, 0,
           0x007FFFFF);
   }
+  // 1010/1011:01 read 1: the drive saves / restores on command (CiA 301 7.5.2.13-14); writes take
+  // only the "save" / "load" signatures (Epos4Drive::validate_write).
+  b.count(0x1010, "Store parameters", arr, 1);
+  b.sub(0x1010, 1, "Store parameters", arr, "Save all parameters", kU32, rw, 1, 0, kU32Max);
+  b.count(0x1011, "Restore default parameters", arr, 1);
+  b.sub(0x1011, 1, "Restore default parameters", arr, "Restore all default parameters", kU32, rw, 1, 0,
+        kU32Max);
   b.var(0x1017, "Producer heartbeat time", kU16, rw, 0, 0, kU16Max);
   b.count(0x1018, "Identity object", rec, 4);
   b.sub(0x1018, 1, "Identity object", rec, "Vendor-ID", kU32, ro, kMaxonVendorId, 0, kU32Max);
@@ -165,6 +174,9 @@ std::vector<Entry> build_table() {
   // Manufacturer-specific area (EPOS4).
   b.var(0x2000, "Node-ID", kU8, rw, 1, 1, canopen::kMaxNodeId);
   b.var(0x2001, "CAN bit rate", kU8, rw, 0, 0, 9).allowed = kBitRateCodes;
+  b.count(0x3000, "Axis configuration", rec, 4);
+  b.sub(0x3000, 1, "Axis configuration", rec, "Sensors configuration", kU32, rw, kDefaultSensors, 0, kU32Max);
+  b.sub(0x3000, 4, "Axis configuration", rec, "Axis configuration miscellaneous", kU32, rw, 0, 0, kU32Max);
   b.count(0x3001, "Motor data", rec, 5);
   b.sub(0x3001, 1, "Motor data", rec, "Nominal current", kU32, rw, 5000, 0, kMaxNominalCurrent_mA);
   b.sub(0x3001, 2, "Motor data", rec, "Output current limit", kU32, rw, 15000, 0, kMaxCurrentLimit_mA);
@@ -178,9 +190,18 @@ std::vector<Entry> build_table() {
   b.sub(0x3003, 1, "Gear configuration", rec, "Gear reduction numerator", kU32, rw, 1, 1, kU32Max);
   b.sub(0x3003, 2, "Gear configuration", rec, "Gear reduction denominator", kU32, rw, 1, 1, kU32Max);
   b.sub(0x3003, 3, "Gear configuration", rec, "Max gear input speed", kU32, rw, 100000, 1, kU32Max);
-  b.count(0x3010, "Digital incremental encoder 1", rec, 1);
+  b.count(0x3010, "Digital incremental encoder 1", rec, 2);
   b.sub(0x3010, 1, "Digital incremental encoder 1", rec, "Number of pulses", kU32, rw, 500, 1,
         0x1FFFFFFF);
+  b.sub(0x3010, 2, "Digital incremental encoder 1", rec, "Type", kU16, rw, 0, 0, kU16Max);
+  // Current controller gains (unverified factory values: our sources give the units only).
+  b.count(0x30A0, "Current control parameter set", rec, 2);
+  b.sub(0x30A0, 1, "Current control parameter set", rec, "Current controller P gain", kU32, rw, 0, 0, kU32Max);
+  b.sub(0x30A0, 2, "Current control parameter set", rec, "Current controller I gain", kU32, rw, 0, 0, kU32Max);
+  b.count(0x30D1, "Current actual values", rec, 2);
+  b.sub(0x30D1, 1, "Current actual values", rec, "Current actual value averaged", kI32, ro, 0, kI32Min,
+        kI32Max, true);
+  b.sub(0x30D1, 2, "Current actual values", rec, "Current actual value", kI32, ro, 0, kI32Min, kI32Max, true);
 
   // Device profile area (CiA 402).
   b.var(0x603F, "Error code", kU16, ro, 0, 0, kU16Max, true);

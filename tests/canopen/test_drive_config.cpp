@@ -1,6 +1,7 @@
 // tests/canopen/test_drive_config.cpp: the configuration table (what is written, in which order)
 // and the configurator's write / read-back / compare loop against a scripted SDO server,
-// including a read-back that differs and a server abort, each named in the failure.
+// including a read-back that differs, a server abort and a drive of another identity, each named
+// in the failure.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -28,6 +29,20 @@ TEST(CanopenDriveConfig, TableCarriesModeCycleHeartbeatsAndPdos) {
   EXPECT_TRUE(has(t, {0x1016, 1}, 0x007F0032));
   EXPECT_TRUE(has(t, od::kMotorRatedTorque, 151000));
   EXPECT_TRUE(has(t, od::kEncoderPulses, 1024));
+  // The brushed RE 40 with the MR encoder: motor type, sensors, motor data, current gains.
+  EXPECT_TRUE(has(t, od::kMotorType, kMotorTypeBrushedDc));
+  EXPECT_TRUE(has(t, od::kSensorsConfiguration, 0x00000001));
+  EXPECT_TRUE(has(t, od::kAxisConfigurationMisc, 0));
+  EXPECT_TRUE(has(t, od::kEncoderType, 1));
+  EXPECT_TRUE(has(t, od::kNominalCurrent, 5000));
+  EXPECT_TRUE(has(t, od::kOutputCurrentLimit, 15000));
+  EXPECT_TRUE(has(t, od::kThermalTimeConstant, 428));
+  EXPECT_TRUE(has(t, od::kTorqueConstant, 30200));
+  EXPECT_TRUE(has(t, od::kMotorResistance, 299));
+  EXPECT_TRUE(has(t, od::kMotorInductance, 80));
+  // PI with its zero on the winding's pole, 2 kHz: Kp = L wc, Ki = R wc (current_loop_gains.hpp).
+  EXPECT_TRUE(has(t, od::kCurrentPGain, 1005310));
+  EXPECT_TRUE(has(t, od::kCurrentIGain, 3757345));
   // RPDO1: disabled, remapped to 6071, type 1, re-enabled on 0x202.
   EXPECT_TRUE(has(t, {0x1400, 1}, 0x80000202));
   EXPECT_TRUE(has(t, {0x1600, 1}, 0x60710010));
@@ -58,6 +73,19 @@ TEST(CanopenDriveConfig, TableCarriesModeCycleHeartbeatsAndPdos) {
   EXPECT_LT(map, enable);
 }
 
+TEST(CanopenDriveConfig, IdentityIsCheckedFirstAndNeverWritten) {
+  const ConfigTable t = build_drive_config(DriveConfigParams{}, 1);
+  ASSERT_GE(t.count, 4u);
+  EXPECT_EQ(t.steps[0].object, od::kDeviceType);
+  EXPECT_EQ(t.steps[0].value, 0x00020192u);
+  EXPECT_EQ(t.steps[1].object, od::kVendorId);
+  EXPECT_EQ(t.steps[1].value, 0x000000FBu);
+  EXPECT_EQ(t.steps[2].object, od::kProductCode);
+  for (std::size_t i = 0; i < t.count; ++i) EXPECT_EQ(t.steps[i].check_only, i < 3) << i;
+  // The motor type comes before the motor data it qualifies.
+  EXPECT_EQ(t.steps[3].object, od::kMotorType);
+}
+
 // Answers downloads with 0x60 and uploads with the stored value (or a corrupted one).
 struct ScriptedServer {
   test::RecordingBus bus;
@@ -82,46 +110,54 @@ struct ScriptedServer {
         size = 4 - ((cmd >> 2) & 3);
       }
     } else {
-      const std::uint32_t v = uploads++ == corrupt_at_upload ? last_value + 1 : last_value;
+      const std::uint16_t index = static_cast<std::uint16_t>(req.data[1] | req.data[2] << 8);
+      std::uint32_t stored = last_value;
+      if (index == 0x1000) stored = device_type;
+      if (index == 0x1018) stored = req.data[3] == 1 ? vendor_id : product_code;
+      if (index == 0x1000 || index == 0x1018) size = 4;
+      const std::uint32_t v = uploads++ == corrupt_at_upload ? stored + 1 : stored;
       r.data[0] = static_cast<std::uint8_t>(0x43 | ((4 - size) << 2));
       for (int i = 0; i < 4; ++i) r.data[4 + i] = static_cast<std::uint8_t>(v >> (8 * i));
     }
     c.process(r, now);
   }
+  // The configurator against this server until it is done or failed (at most 1000 requests).
+  void run(DriveConfigurator& cfg, const ConfigTable& t) {
+    SdoClient c(bus, 1);
+    cfg.start(t, c, 0);
+    for (hal::Nanos now = 1; now < 1000 && cfg.status() == DriveConfigurator::Status::kRunning; ++now) {
+      answer(c, now);
+      cfg.advance(c, now);
+    }
+  }
   std::uint32_t size = 4;
+  std::uint32_t device_type = kDeviceTypeCia402Servo;
+  std::uint32_t vendor_id = kMaxonVendorId;
+  std::uint32_t product_code = kEpos4ProductCode;
 };
 
 TEST(CanopenDriveConfig, WritesAndReadsBackEveryStep) {
   const ConfigTable t = build_drive_config(DriveConfigParams{}, 1);
   ScriptedServer s;
-  SdoClient c(s.bus, 1);
   DriveConfigurator cfg;
-  cfg.start(t, c, 0);
-  for (hal::Nanos now = 1; now < 1000 && cfg.status() == DriveConfigurator::Status::kRunning; ++now) {
-    s.answer(c, now);
-    cfg.advance(c, now);
-  }
+  s.run(cfg, t);
   EXPECT_EQ(cfg.status(), DriveConfigurator::Status::kDone);
   EXPECT_EQ(cfg.steps_done(), t.count);
-  EXPECT_EQ(s.downloads, t.count);
+  EXPECT_EQ(s.downloads, t.count - 3);  // the three identity objects are only read
   EXPECT_EQ(s.uploads, t.count);
 }
 
 TEST(CanopenDriveConfig, ReadBackMismatchFailsNamingTheObject) {
   const ConfigTable t = build_drive_config(DriveConfigParams{}, 1);
   ScriptedServer s;
-  s.corrupt_at_upload = 3;  // the fourth read-back: 3010:01
-  SdoClient c(s.bus, 1);
+  s.corrupt_at_upload = 6;  // after 1000, 1018:01/02 and 6402, 3000:01, 3000:04: 3010:01
   DriveConfigurator cfg;
-  cfg.start(t, c, 0);
-  for (hal::Nanos now = 1; now < 1000 && cfg.status() == DriveConfigurator::Status::kRunning; ++now) {
-    s.answer(c, now);
-    cfg.advance(c, now);
-  }
+  s.run(cfg, t);
   ASSERT_EQ(cfg.status(), DriveConfigurator::Status::kFailed);
   const ConfigFailure& f = cfg.failure();
-  EXPECT_EQ(f.step, 3u);
+  EXPECT_EQ(f.step, 6u);
   EXPECT_EQ(f.object, od::kEncoderPulses);
+  EXPECT_FALSE(f.identity);
   EXPECT_TRUE(f.verifying);
   EXPECT_EQ(f.expected, 1024u);
   EXPECT_EQ(f.read, 1025u);
@@ -132,18 +168,29 @@ TEST(CanopenDriveConfig, ServerAbortFailsWithItsName) {
   const ConfigTable t = build_drive_config(DriveConfigParams{}, 1);
   ScriptedServer s;
   s.abort_at_download = 0;
-  SdoClient c(s.bus, 1);
   DriveConfigurator cfg;
-  cfg.start(t, c, 0);
-  for (hal::Nanos now = 1; now < 100 && cfg.status() == DriveConfigurator::Status::kRunning; ++now) {
-    s.answer(c, now);
-    cfg.advance(c, now);
-  }
+  s.run(cfg, t);
   ASSERT_EQ(cfg.status(), DriveConfigurator::Status::kFailed);
-  EXPECT_EQ(cfg.failure().object, od::kModesOfOperation);
+  EXPECT_EQ(cfg.failure().object, od::kMotorType);  // the first write
   EXPECT_FALSE(cfg.failure().verifying);
   EXPECT_EQ(cfg.failure().abort, SdoAbort::kRange);
   EXPECT_EQ(cfg.failure().what(), "value range of parameter exceeded");
+}
+
+TEST(CanopenDriveConfig, AnotherProductIsRefusedBeforeAnyWrite) {
+  const ConfigTable t = build_drive_config(DriveConfigParams{}, 1);
+  ScriptedServer s;
+  s.product_code = 0x63500000;  // some other maxon product
+  DriveConfigurator cfg;
+  s.run(cfg, t);
+  ASSERT_EQ(cfg.status(), DriveConfigurator::Status::kFailed);
+  const ConfigFailure& f = cfg.failure();
+  EXPECT_TRUE(f.identity);
+  EXPECT_EQ(f.object, od::kProductCode);
+  EXPECT_EQ(f.expected, kEpos4ProductCode);
+  EXPECT_EQ(f.read, 0x63500000u);
+  EXPECT_EQ(s.downloads, 0u);
+  EXPECT_EQ(f.what(), "drive identity differs from the configured one (not the expected drive)");
 }
 
 }  // namespace

@@ -263,6 +263,29 @@ TEST(CanopenMasterEmulator, RefusedConfigurationNamesStepObjectAndAbort) {
   EXPECT_NE(e.config.abort, SdoAbort::kNone);
 }
 
+TEST(CanopenMasterEmulator, DriveOfAnotherIdentityIsRefusedBeforeAnyWrite) {
+  MasterConfig mc = test::LockstepRig::default_master_config(1);
+  mc.drive_params.vendor_id = 0x00000123;  // the emulator answers maxon's 0xFB
+  test::LockstepRig rig({.drives = 1}, mc);
+  rig.start_recording();
+  EXPECT_FALSE(rig.start_up());
+  const MasterErrorInfo& e = rig.master().error();
+  EXPECT_EQ(e.code, MasterError::kIdentityMismatch);
+  EXPECT_EQ(e.name(), "drive identity mismatch");
+  EXPECT_EQ(e.node, 1);
+  EXPECT_EQ(e.config.object, od::kVendorId);
+  EXPECT_EQ(e.config.read, 0x000000FBu);
+  EXPECT_TRUE(e.config.identity);
+  // Reads of 1000 and 1018:01 only: no SDO download (command byte 0x2x) reached the drive.
+  int downloads = 0, uploads = 0;
+  for (const auto& l : rig.transcript()) {
+    if (l.find("vbus 601#2") != std::string::npos) ++downloads;
+    if (l.find("vbus 601#40") != std::string::npos) ++uploads;
+  }
+  EXPECT_EQ(downloads, 0);
+  EXPECT_EQ(uploads, 2);
+}
+
 TEST(CanopenMasterEmulator, UnusableMasterConfigIsRefusedBeforeAnyFrame) {
   MasterConfig mc = test::LockstepRig::default_master_config(2);
   mc.drives[1].node = 1;  // duplicate node id

@@ -12,6 +12,7 @@ add_executable(test_epos
   test_stall.cpp
   test_eds_export.cpp
   test_determinism.cpp
+  test_commissioning_objects.cpp
 )
 hip_target(test_epos)
 target_link_libraries(test_epos PRIVATE hip_epos fmt::fmt GTest::gtest_main)

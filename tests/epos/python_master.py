@@ -1,9 +1,10 @@
 #!/usr/bin/python3
 """tests/epos/python_master.py: a third-party CANopen master (python-can 4.1, Debian's) against
 `epos-sim` on the software bus: boot-ups of nodes 1-3, expedited and segmented SDO uploads, an
-SDO download read back, PDO reconfiguration in pre-operational, NMT start, SYNC -> one TPDO per
-drive, an enable over RPDO1 and the statusword it gives, a mapping change refused in
-operational, and a clean stop on SIGINT.
+SDO download read back, the identity (1018:01 maxon), 1010 "save" keeping a value across an NMT
+reset node (a wrong signature refused with 0x08000020), PDO reconfiguration in pre-operational,
+NMT start, SYNC -> one TPDO per drive, an enable over RPDO1 and the statusword it gives, a mapping
+change refused in operational, and a clean stop on SIGINT.
 Usage: python_master.py EPOS_SIM
 """
 import signal
@@ -86,6 +87,16 @@ def main():
                 fail("TPDO1 transmission type")
             if master.download(n, 0x1006, 0, 1000, 4) != 0x06020000:
                 fail("1006 must be absent")
+        if int.from_bytes(master.upload(1, 0x1018, 1), "little") != 0x000000FB:
+            fail("vendor id")
+        if master.download(1, 0x1010, 1, 0x12345678, 4) != 0x08000020:
+            fail("1010:01 must refuse a value other than 'save' with 0x08000020")
+        if master.download(1, 0x1010, 1, int.from_bytes(b"save", "little"), 4) != 0:
+            fail("1010:01 'save'")
+        master.send(0x000, [0x81, 0x01])  # reset node 1: defaults, then what was saved
+        master.wait(lambda m: m.arbitration_id == 0x701 and bytes(m.data) == b"\0", "boot-up after reset")
+        if master.upload(1, 0x6060, 0) != b"\x0a":
+            fail("6060 = 10 not kept across the reset after 'save'")
         master.send(0x000, [0x01, 0x00])
         time.sleep(0.05)
         master.send(0x080, [])

@@ -34,6 +34,14 @@ if(TARGET hipctl AND TARGET epos-sim)
                    $<TARGET_FILE:hipctl> $<TARGET_FILE:epos-sim>)
   set_tests_properties(host_tools.hipctl_bench_sdo PROPERTIES TIMEOUT 120)
 endif()
+# hipctl commission against drives wired wrong in each way, a correct one, --store through 1010
+# into epos-sim's --store file, and a corrupt store file.
+if(TARGET hipctl AND TARGET epos-sim)
+  add_test(NAME host_tools.hipctl_commission
+           COMMAND ${HIPCTL_NETNS} ${CMAKE_CURRENT_SOURCE_DIR}/test_hipctl_commission.sh
+                   $<TARGET_FILE:hipctl> $<TARGET_FILE:epos-sim>)
+  set_tests_properties(host_tools.hipctl_commission PROPERTIES TIMEOUT 120)
+endif()
 if(TARGET hipctl)
   add_test(NAME host_tools.hipctl_bench_record
            COMMAND ${HIPCTL_NETNS} ${CMAKE_CURRENT_SOURCE_DIR}/test_hipctl_bench_record.sh
