@@ -68,6 +68,8 @@ constexpr const char* kExitCodes =
 constexpr double kRe40RotorInertia = 142e-7;  // kg m^2, the RE 40 rotor alone (datasheet)
 constexpr double kTorqueTolerance = 0.10;     // measured / expected current
 constexpr double kResolutionTolerance = 0.15; // k, the fitted / configured resolution
+constexpr double kBracket = 1.06;             // the second 6064 read over the first, at most
+constexpr int kPulseAttempts = 3;             // pulses tried until one is read tightly enough
 constexpr std::int64_t kMinMotionCounts = 8;  // less: the axis did not move (blocked, unpowered)
 
 struct Args {
@@ -75,7 +77,7 @@ struct Args {
   std::string nodes = "1,2,3";
   std::string params;
   double torque_mNm = 15.0;
-  double pulse_ms = 40.0;
+  double pulse_ms = 60.0;
   double inertia = kRe40RotorInertia;
   double listen_s = 0.3;
   double timeout = 0.5;
@@ -194,6 +196,7 @@ struct PulseResult {
   std::int64_t start = 0, middle = 0, end = 0;  // 6064
   std::int64_t before_w = 0, after_w = 0;       // 6064 read just before and after 606C
   std::int64_t velocity_rpm = 0;                // 606C late in the first half
+  bool bracketed = false;                       // the two 6064 reads lie close around 606C
   double current_A = 0;                         // 30D1:01 during the first half
   double t1 = 0, t2 = 0;                        // s, the halves as the host timed them
   double rated_Nm = 0;                          // 6076 read back
@@ -252,10 +255,18 @@ PulseResult torque_pulse(Axis& ax, double torque_Nm, double half_s) {
   const hal::Nanos t0 = hal::monotonic_clock().now();
   sleep_until(t0 + static_cast<hal::Nanos>(half_s * 0.5e9));
   p.current_A = static_cast<double>(ax.read_signed(od::kCurrentActualAveraged)) * 1e-3;
-  sleep_until(t0 + static_cast<hal::Nanos>(half_s * 0.9e9));
-  p.before_w = ax.read_signed(od::kPositionActual);
-  p.velocity_rpm = ax.read_signed(od::kVelocityActual);
-  p.after_w = ax.read_signed(od::kPositionActual);
+  sleep_until(t0 + static_cast<hal::Nanos>(half_s * 0.85e9));
+  // 6064, 606C, 6064 again; a late host spreads the two positions apart, so the triple is read
+  // again (while the torque is still on, up to 1.3x the half) until they bracket 606C tightly.
+  const hal::Nanos read_end = t0 + static_cast<hal::Nanos>(half_s * 1.3e9);
+  do {
+    p.before_w = ax.read_signed(od::kPositionActual);
+    p.velocity_rpm = ax.read_signed(od::kVelocityActual);
+    p.after_w = ax.read_signed(od::kPositionActual);
+  } while (static_cast<double>(p.after_w - p.start) > kBracket * static_cast<double>(p.before_w - p.start) &&
+           p.before_w > p.start && hal::monotonic_clock().now() < read_end);
+  p.bracketed = p.before_w > p.start &&
+                static_cast<double>(p.after_w - p.start) <= kBracket * static_cast<double>(p.before_w - p.start);
   pulse(static_cast<std::int16_t>(-p.per_mille));
   p.t1 = seconds_since(t0);
   const hal::Nanos t1 = hal::monotonic_clock().now();
@@ -317,6 +328,13 @@ Verdict judge(const Axis& ax, const PulseResult& p, double kt, double inertia, d
                         torque_ratio, torque_ratio);
     return v;
   }
+  if (!p.bracketed) {
+    v.ok = false;
+    v.fix = fmt::format("{}: encoder resolution not measured: the host read 6064 / 606C / 6064 too slowly "
+                        "(positions {} and {} counts around 606C) in {} attempts: run again on a less loaded host",
+                        ax.name(), p.before_w - p.start, p.after_w - p.start, kPulseAttempts);
+    return v;
+  }
   const double accel = p.current_A * kt / inertia;  // rad/s^2, the shaft's
   const double cpt = static_cast<double>(p.counts_per_turn);
   const double theta_d = (static_cast<double>(p.before_w + p.after_w) / 2 - static_cast<double>(p.start)) *
@@ -366,7 +384,12 @@ void run_commission(const Args& a) {
     if (table.overflow) throw Failure("the drive configuration table overflows kMaxConfigSteps");
     const std::size_t written = configure(ax, table);
     fmt::print("{}: identity maxon EPOS4 ok; {} objects configured and read back\n", ax.name(), written);
-    const PulseResult p = torque_pulse(ax, a.torque_mNm * 1e-3, a.pulse_ms * 1e-3);
+    PulseResult p;
+    for (int attempt = 0; attempt < kPulseAttempts; ++attempt) {
+      p = torque_pulse(ax, a.torque_mNm * 1e-3, a.pulse_ms * 1e-3);
+      if (p.bracketed || p.before_w <= p.start) break;  // a polarity fault needs no second pulse
+      std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    }
     const Verdict v = judge(ax, p, kt, a.inertia, static_cast<double>(params.encoder.counts_per_turn));
     if (v.ok) {
       fmt::print("{}\n", v.line);
