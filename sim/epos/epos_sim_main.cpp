@@ -100,9 +100,14 @@ double parse_number(const std::string& what, const std::string& text) {
 // "2:reversed-motor", "3:encoder-counts=2000", "1:rated-torque=2" onto that node's wiring.
 void apply_miswire(const std::string& text, std::map<canopen::NodeId, sim::epos::DriveWiring>& wiring) {
   const std::size_t colon = text.find(':');
-  const std::vector<canopen::NodeId> node = parse_nodes(colon == std::string::npos ? text : text.substr(0, colon));
-  if (colon == std::string::npos || node.size() != 1) {
-    throw std::invalid_argument(fmt::format("--miswire '{}': expected NODE:WHAT", text));
+  std::vector<canopen::NodeId> node;
+  try {
+    if (colon != std::string::npos) node = parse_nodes(text.substr(0, colon));
+  } catch (const std::invalid_argument&) {
+    node.clear();
+  }
+  if (node.size() != 1) {
+    throw std::invalid_argument(fmt::format("--miswire '{}': expected NODE:WHAT with a node id 1..127", text));
   }
   const std::string what = text.substr(colon + 1);
   const std::size_t eq = what.find('=');

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # tests/epos/check_epos_sim_cli.sh: epos-sim's command line: each bad argument gives exactly one
-# line on stderr and a non-zero exit; a run on a virtual bus stops cleanly on SIGINT and SIGTERM;
+# line on stderr and a non-zero exit (wiring options and a store file that is not one included); a run on a virtual bus stops cleanly on SIGINT and SIGTERM;
 # a stall of the process (SIGSTOP for 0.3 s) is reported when it happens, with its size, and in
 # the summary at exit, and the drives drop it rather than run it.
 set -u
@@ -23,6 +23,16 @@ expect_fail 2 "''" --bus virtual:x --nodes 1,
 expect_fail 2 "frobnicate" --bus virtual:x --frobnicate
 expect_fail 1 "bogus" --bus bogus:thing
 expect_fail 1 "cannot write EDS" --write-eds /nonexistent/dir/x.eds
+expect_fail 2 "expected NODE:WHAT" --bus virtual:x --miswire reversed-motor
+expect_fail 2 "WHAT is reversed-motor" --bus virtual:x --miswire 1:upside-down
+expect_fail 2 "encoder-counts: 'x' is not a positive number" --bus virtual:x --miswire 1:encoder-counts=x
+expect_fail 2 "rated-torque: '-2' is not a positive number" --bus virtual:x --miswire 1:rated-torque=-2
+expect_fail 2 "node 4 is not in --nodes" --bus virtual:x --nodes 1 --miswire 4:reversed-motor
+expect_fail 2 "--fitted-motor 'ec': expected dc" --bus virtual:x --fitted-motor ec
+expect_fail 2 "is a directory, not a parameter store" --bus virtual:x --store /
+printf 'not a store\n' > /tmp/epos_sim_store.$$
+expect_fail 2 "no crc32 line" --bus virtual:x --store /tmp/epos_sim_store.$$
+rm -f /tmp/epos_sim_store.$$
 for sig in INT TERM; do
   "$sim" --bus virtual:cli --nodes 1,2 2>/tmp/epos_sim_cli.$$ &
   pid=$!
