@@ -554,10 +554,6 @@ void Epos4Drive::update_target_reached() {
 // selects digital incremental encoder 1 as its position sensor.
 void Epos4Drive::sense(const MotorFeedback& fb) {
   if (!powered_) return;
-  if (!have_feedback_) {
-    last_encoder_ = fb.encoder_counts;
-    have_feedback_ = true;
-  }
   const DriveWiring& w = config_.wiring;
   const double motor_sign = w.motor_reversed ? -1.0 : 1.0;
   const double configured = static_cast<double>(encoder_counts_per_turn());
@@ -565,14 +561,22 @@ void Epos4Drive::sense(const MotorFeedback& fb) {
                        (w.encoder_counts_per_turn > 0 && configured > 0.0
                             ? static_cast<double>(w.encoder_counts_per_turn) / configured : 1.0);
   const bool encoder1 = (od_.get(od::kSensorsConfiguration) & 0xFF) == canopen::kSensorDigitalEncoder1;
-  raw_counts_ += static_cast<std::int32_t>(static_cast<std::uint32_t>(fb.encoder_counts) -
-                                           static_cast<std::uint32_t>(last_encoder_));
+  if (!have_feedback_) {  // the counter's power-up value, as the fitted encoder shows it
+    last_encoder_ = fb.encoder_counts;
+    sensed_exact_ = static_cast<double>(fb.encoder_counts) * scale;
+    sensed_counts_ = std::llround(sensed_exact_);
+    have_feedback_ = true;
+  }
+  const std::int32_t delta = static_cast<std::int32_t>(static_cast<std::uint32_t>(fb.encoder_counts) -
+                                                       static_cast<std::uint32_t>(last_encoder_));
   last_encoder_ = fb.encoder_counts;
-  const std::int64_t sensed = encoder1 ? std::llround(static_cast<double>(raw_counts_) * scale) : sensed_counts_;
+  if (encoder1) sensed_exact_ += static_cast<double>(delta) * scale;
+  const std::int64_t sensed = std::llround(sensed_exact_);
   position_ += sensed - sensed_counts_;
   sensed_counts_ = sensed;
   feedback_ = fb;
-  feedback_.encoder_counts = static_cast<std::int32_t>(static_cast<std::uint32_t>(position_));
+  // 6064 is the free-running 32-bit counter (its power-up value included), as before wiring.
+  feedback_.encoder_counts = static_cast<std::int32_t>(static_cast<std::uint32_t>(sensed_counts_));
   feedback_.velocity_rad_s = encoder1 ? fb.velocity_rad_s * scale : 0.0;
   feedback_.current_A = fb.current_A * motor_sign * axis_sign();
 }

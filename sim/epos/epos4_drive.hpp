@@ -180,8 +180,8 @@ class Epos4Drive final : private SdoWriteHook {
   bool have_feedback_ = false;
   MotorFeedback feedback_{};  // as the drive senses it (wiring and axis polarity applied)
   std::int32_t last_encoder_ = 0;
-  std::int64_t raw_counts_ = 0;     // the motor model's counts, unwrapped
-  std::int64_t sensed_counts_ = 0;  // what the fitted encoder shows, unwrapped
+  double sensed_exact_ = 0.0;       // what the fitted encoder shows, unwrapped, unrounded
+  std::int64_t sensed_counts_ = 0;  // the same, in whole counts
   ParameterStore own_store_{};
   ParameterStore* store_ = &own_store_;
   std::int64_t position_ = 0;
