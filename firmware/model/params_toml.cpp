@@ -1,7 +1,8 @@
 // firmware/model/params_toml.cpp: TOML <-> Parameters<double> (see params_toml.hpp for the
 // layout). toml++ does the parsing; this file maps keys to fields and validates the physics
-// (positive masses, symmetric positive definite inertia) so a bad file fails with one line
-// naming the key instead of producing a plant that silently misbehaves.
+// with the shared checks of parameter_checks.hpp (positive masses, symmetric positive definite
+// inertia, ...) so a bad file fails with one line naming the key instead of producing a plant that
+// silently misbehaves.
 #include "firmware/model/params_toml.hpp"
 
 #include <array>
@@ -12,10 +13,10 @@
 #include <stdexcept>
 #include <string_view>
 
-#include <Eigen/Eigenvalues>
 #include <toml++/toml.h>
 
 #include "firmware/model/default_parameters.hpp"
+#include "firmware/model/parameter_checks.hpp"
 #include "hal/linux/text_file.hpp"
 
 namespace hip::model {
@@ -84,18 +85,6 @@ class Reader {
     if (const toml::node* n = t.get(key)) out = to_number(*n, prefix + std::string(key));
   }
 
-  void positive(const toml::table& t, const std::string& prefix, std::string_view key,
-                double& out) const {
-    number(t, prefix, key, out);
-    if (!(out > 0.0)) fail(prefix + std::string(key), "must be positive (got " + fmt_double(out) + ")");
-  }
-
-  void non_negative(const toml::table& t, const std::string& prefix, std::string_view key,
-                    double& out) const {
-    number(t, prefix, key, out);
-    if (!(out >= 0.0)) fail(prefix + std::string(key), "must not be negative (got " + fmt_double(out) + ")");
-  }
-
   const toml::array& array_of(const toml::node& n, const std::string& key, std::size_t size) const {
     if (!n.is_array()) fail(key, "expected an array of " + std::to_string(size) + ", got " + type_name(n));
     const toml::array& a = *n.as_array();
@@ -132,8 +121,7 @@ class Reader {
     }
   }
 
-  void body(const toml::table& root, const std::string& name, RigidBody<double>& b,
-            bool may_be_massless) const {
+  void body(const toml::table& root, const std::string& name, RigidBody<double>& b) const {
     const toml::table* t = sub(root, name);
     if (t == nullptr) return;
     const std::string prefix = name + ".";
@@ -141,28 +129,25 @@ class Reader {
     number(*t, prefix, "mass", b.mass);
     vec3(*t, prefix, "com", b.com);
     mat3(*t, prefix, "inertia", b.inertia);
-    if (may_be_massless ? !(b.mass >= 0.0) : !(b.mass > 0.0)) {
-      fail(prefix + "mass", std::string(may_be_massless ? "must not be negative" : "must be positive") +
-                                " (got " + fmt_double(b.mass) + ")");
+  }
+
+  // The shared range and physical checks (parameter_checks.hpp) as this loader's error line.
+  void check(const Parameters<double>& p) const {
+    const ParamCheck c = check_parameters(p);
+    if (c.ok()) return;
+    std::string problem(problem_text(c.problem));
+    switch (c.problem) {
+      case ParamProblem::kNotPositive:
+      case ParamProblem::kNegative: problem += " (got " + fmt_double(c.value) + ")"; break;
+      case ParamProblem::kNotPositiveDefinite:
+        problem += " (smallest principal moment " + fmt_double(c.value) + ")";
+        break;
+      case ParamProblem::kCountsOutOfRange:
+        problem += " (got " + std::to_string(static_cast<long long>(c.value)) + ")";
+        break;
+      default: break;
     }
-    const double scale = b.inertia.cwiseAbs().maxCoeff();
-    if ((b.inertia - b.inertia.transpose()).cwiseAbs().maxCoeff() > 1e-12 * scale) {
-      fail(prefix + "inertia", "not symmetric");
-    }
-    if (b.mass == 0.0) {
-      if (scale != 0.0) fail(prefix + "inertia", "must be zero for a body of zero mass");
-      return;
-    }
-    const Eigen::SelfAdjointEigenSolver<Mat3<double>> eig(b.inertia, Eigen::EigenvaluesOnly);
-    const Vec3<double> ev = eig.eigenvalues();
-    if (!(ev.minCoeff() > 0.0)) {
-      fail(prefix + "inertia", "not positive definite (smallest principal moment " +
-                                   fmt_double(ev.minCoeff()) + ")");
-    }
-    // A real body's principal moments satisfy the triangle inequality I1 + I2 >= I3.
-    if (ev(0) + ev(1) < ev(2) * (1.0 - 1e-9)) {
-      fail(prefix + "inertia", "principal moments violate I1 + I2 >= I3 (no real body has them)");
-    }
+    fail(std::string(c.key_view()), problem);
   }
 
  private:
@@ -197,27 +182,27 @@ Parameters<double> parse_parameters(const std::string& text, const std::string& 
           {"supply_voltage", "current_limit", "gravity", "geometry", "proximal_1", "proximal_2",
            "proximal_3", "distal_1", "distal_2", "distal_3", "platform", "payload", "drive_1",
            "drive_2", "drive_3", "motor", "encoder"});
-  rd.positive(root, "", "supply_voltage", p.supply_voltage);
-  rd.positive(root, "", "current_limit", p.current_limit);
+  rd.number(root, "", "supply_voltage", p.supply_voltage);
+  rd.number(root, "", "current_limit", p.current_limit);
   rd.vec3(root, "", "gravity", p.gravity);
 
   if (const toml::table* g = rd.sub(root, "geometry")) {
     rd.only(*g, "geometry.", {"l1", "l2", "l3", "l4", "width", "thickness", "density"});
-    rd.positive(*g, "geometry.", "l1", p.geometry.l1);
-    rd.positive(*g, "geometry.", "l2", p.geometry.l2);
-    rd.positive(*g, "geometry.", "l3", p.geometry.l3);
-    rd.positive(*g, "geometry.", "l4", p.geometry.l4);
-    rd.positive(*g, "geometry.", "width", p.geometry.width);
-    rd.positive(*g, "geometry.", "thickness", p.geometry.thickness);
-    rd.positive(*g, "geometry.", "density", p.geometry.density);
+    rd.number(*g, "geometry.", "l1", p.geometry.l1);
+    rd.number(*g, "geometry.", "l2", p.geometry.l2);
+    rd.number(*g, "geometry.", "l3", p.geometry.l3);
+    rd.number(*g, "geometry.", "l4", p.geometry.l4);
+    rd.number(*g, "geometry.", "width", p.geometry.width);
+    rd.number(*g, "geometry.", "thickness", p.geometry.thickness);
+    rd.number(*g, "geometry.", "density", p.geometry.density);
   }
   for (std::size_t i = 0; i < 3; ++i) {
     const std::string n = std::to_string(i + 1);
-    rd.body(root, "proximal_" + n, p.proximal[i], false);
-    rd.body(root, "distal_" + n, p.distal[i], false);
+    rd.body(root, "proximal_" + n, p.proximal[i]);
+    rd.body(root, "distal_" + n, p.distal[i]);
   }
-  rd.body(root, "platform", p.platform, false);
-  rd.body(root, "payload", p.payload, true);
+  rd.body(root, "platform", p.platform);
+  rd.body(root, "payload", p.payload);
   for (std::size_t i = 0; i < 3; ++i) {
     const std::string name = "drive_" + std::to_string(i + 1);
     const toml::table* d = rd.sub(root, name);
@@ -225,12 +210,11 @@ Parameters<double> parse_parameters(const std::string& text, const std::string& 
     const std::string pre = name + ".";
     Drive<double>& dr = p.drive[i];
     rd.only(*d, pre, {"rotor_inertia", "gear_ratio", "gear_efficiency", "viscous", "coulomb"});
-    rd.non_negative(*d, pre, "rotor_inertia", dr.rotor_inertia);
-    rd.positive(*d, pre, "gear_ratio", dr.gear_ratio);
-    rd.positive(*d, pre, "gear_efficiency", dr.gear_efficiency);
-    if (dr.gear_efficiency > 1.0) rd.fail(pre + "gear_efficiency", "must be at most 1");
-    rd.non_negative(*d, pre, "viscous", dr.viscous);
-    rd.non_negative(*d, pre, "coulomb", dr.coulomb);
+    rd.number(*d, pre, "rotor_inertia", dr.rotor_inertia);
+    rd.number(*d, pre, "gear_ratio", dr.gear_ratio);
+    rd.number(*d, pre, "gear_efficiency", dr.gear_efficiency);
+    rd.number(*d, pre, "viscous", dr.viscous);
+    rd.number(*d, pre, "coulomb", dr.coulomb);
   }
   if (const toml::table* m = rd.sub(root, "motor")) {
     Motor<double>& mo = p.motor;
@@ -238,28 +222,30 @@ Parameters<double> parse_parameters(const std::string& text, const std::string& 
             {"resistance", "inductance", "torque_constant", "nominal_current", "nominal_torque",
              "stall_torque", "no_load_speed", "no_load_current", "nominal_voltage",
              "thermal_time_constant_winding"});
-    rd.positive(*m, "motor.", "resistance", mo.resistance);
-    rd.positive(*m, "motor.", "inductance", mo.inductance);
-    rd.positive(*m, "motor.", "torque_constant", mo.torque_constant);
-    rd.positive(*m, "motor.", "nominal_current", mo.nominal_current);
-    rd.positive(*m, "motor.", "nominal_torque", mo.nominal_torque);
-    rd.positive(*m, "motor.", "stall_torque", mo.stall_torque);
-    rd.positive(*m, "motor.", "no_load_speed", mo.no_load_speed);
-    rd.non_negative(*m, "motor.", "no_load_current", mo.no_load_current);
-    rd.positive(*m, "motor.", "nominal_voltage", mo.nominal_voltage);
-    rd.positive(*m, "motor.", "thermal_time_constant_winding", mo.thermal_time_constant_winding);
+    rd.number(*m, "motor.", "resistance", mo.resistance);
+    rd.number(*m, "motor.", "inductance", mo.inductance);
+    rd.number(*m, "motor.", "torque_constant", mo.torque_constant);
+    rd.number(*m, "motor.", "nominal_current", mo.nominal_current);
+    rd.number(*m, "motor.", "nominal_torque", mo.nominal_torque);
+    rd.number(*m, "motor.", "stall_torque", mo.stall_torque);
+    rd.number(*m, "motor.", "no_load_speed", mo.no_load_speed);
+    rd.number(*m, "motor.", "no_load_current", mo.no_load_current);
+    rd.number(*m, "motor.", "nominal_voltage", mo.nominal_voltage);
+    rd.number(*m, "motor.", "thermal_time_constant_winding", mo.thermal_time_constant_winding);
   }
   if (const toml::table* e = rd.sub(root, "encoder")) {
     rd.only(*e, "encoder.", {"counts_per_turn"});
     if (const toml::node* n = e->get("counts_per_turn")) {
       const auto* i = n->as_integer();
       if (i == nullptr) rd.fail("encoder.counts_per_turn", "expected an integer, got " + type_name(*n));
-      if (i->get() <= 0 || i->get() > (1 << 30)) {
-        rd.fail("encoder.counts_per_turn", "must be a positive integer (got " + std::to_string(i->get()) + ")");
+      if (!counts_per_turn_ok(i->get())) {
+        rd.fail("encoder.counts_per_turn", std::string(problem_text(ParamProblem::kCountsOutOfRange)) +
+                                               " (got " + std::to_string(i->get()) + ")");
       }
       p.encoder.counts_per_turn = static_cast<int>(i->get());
     }
   }
+  rd.check(p);
   return p;
 }
 

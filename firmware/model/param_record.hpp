@@ -1,0 +1,165 @@
+// firmware/model/param_record.hpp: the binary parameter record, what the TOML parameter file
+// (params_toml.hpp) becomes on its way to the MCU: hipctl encodes it, the controller node checks
+// it fully before storing it (param_store.hpp) and decodes it at boot. Fixed layout, little-endian,
+// no heap, no exceptions (the MCU decodes it).
+//
+// Layout (offsets in bytes; all fields little-endian):
+//    0  u32  magic 0x50504948 ("HIPP" in memory order)
+//    4  u16  format version (kRecordVersion)
+//    6  u16  header size (kRecordHeaderBytes)
+//    8  u32  payload length in bytes (kRecordPayloadBytes for this version)
+//   12  u32  CRC-32 (crc32.hpp) of the payload
+//   16       payload: every field of Parameters<double> as an IEEE-754 binary64, in the order of
+//            visit_record_fields below (the TOML file's order), then encoder.counts_per_turn as an
+//            i32: 141 doubles and one integer, 1132 bytes
+// Doubles, not the MCU's float: the record must read back as the same TOML (hipctl params read)
+// and the host-side figures must not depend on which way a file reached the node.
+// A field added to Parameters is a new format version (visit_record_fields lists every field;
+// cast_parameters' static_assert catches a struct that grew).
+//
+// decode_record refuses, in this order: a buffer shorter than the header or the record
+// (kTooShort), a wrong magic (kBadMagic), a format version other than kRecordVersion (kVersion), a
+// header size or payload length other than this version's (kLength), a CRC that does not match
+// (kCrc), a value outside its range or a body that is not physical (kValue, with the
+// parameter_checks.hpp finding).
+#pragma once
+
+#include <array>
+#include <bit>
+#include <cstddef>
+#include <cstdint>
+#include <cstring>
+#include <span>
+#include <string_view>
+
+#include "firmware/model/crc32.hpp"
+#include "firmware/model/parameter_checks.hpp"
+#include "firmware/model/parameters.hpp"
+
+namespace hip::model {
+
+inline constexpr std::uint32_t kRecordMagic = 0x50504948u;
+inline constexpr std::uint16_t kRecordVersion = 1;
+inline constexpr std::size_t kRecordHeaderBytes = 16;
+inline constexpr std::size_t kRecordDoubles = 141;
+inline constexpr std::size_t kRecordPayloadBytes = kRecordDoubles * 8 + 4;
+inline constexpr std::size_t kRecordBytes = kRecordHeaderBytes + kRecordPayloadBytes;
+
+using RecordBytes = std::array<std::uint8_t, kRecordBytes>;
+
+enum class RecordStatus : std::uint8_t {
+  kOk = 0,
+  kTooShort = 1,
+  kBadMagic = 2,
+  kVersion = 3,
+  kLength = 4,
+  kCrc = 5,
+  kValue = 6,
+};
+
+constexpr std::string_view record_status_name(RecordStatus s) noexcept {
+  switch (s) {
+    case RecordStatus::kOk: return "ok";
+    case RecordStatus::kTooShort: return "record truncated";
+    case RecordStatus::kBadMagic: return "not a parameter record (magic)";
+    case RecordStatus::kVersion: return "incompatible format version";
+    case RecordStatus::kLength: return "wrong header size or payload length for its version";
+    case RecordStatus::kCrc: return "CRC mismatch (corrupt record)";
+    case RecordStatus::kValue: return "a value out of range or not physical";
+  }
+  return "unknown record status";
+}
+
+struct RecordResult {
+  RecordStatus status = RecordStatus::kOk;
+  std::uint16_t version = 0;  // as the header gives it (kVersion: the record's own)
+  ParamCheck check{};         // kValue: which parameter and why
+  bool ok() const noexcept { return status == RecordStatus::kOk; }
+};
+
+// Every double of the record in its order; `P` is Parameters<double> or its const.
+template <typename P, typename F>
+constexpr void visit_record_fields(P& p, F&& f) {
+  auto body = [&f](auto& b) {
+    f(b.mass);
+    for (int i = 0; i < 3; ++i) f(b.com(i));
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 3; ++c) f(b.inertia(r, c));
+  };
+  f(p.supply_voltage);
+  f(p.current_limit);
+  for (int i = 0; i < 3; ++i) f(p.gravity(i));
+  auto& g = p.geometry;
+  f(g.l1), f(g.l2), f(g.l3), f(g.l4), f(g.width), f(g.thickness), f(g.density);
+  for (std::size_t i = 0; i < 3; ++i) body(p.proximal[i]);
+  for (std::size_t i = 0; i < 3; ++i) body(p.distal[i]);
+  body(p.platform);
+  body(p.payload);
+  for (auto& d : p.drive) f(d.rotor_inertia), f(d.gear_ratio), f(d.gear_efficiency), f(d.viscous), f(d.coulomb);
+  auto& m = p.motor;
+  f(m.resistance), f(m.inductance), f(m.torque_constant), f(m.nominal_current), f(m.nominal_torque);
+  f(m.stall_torque), f(m.no_load_speed), f(m.no_load_current), f(m.nominal_voltage);
+  f(m.thermal_time_constant_winding);
+}
+
+namespace detail {
+inline void put_le(std::uint8_t* out, std::uint64_t v, int bytes) noexcept {
+  for (int i = 0; i < bytes; ++i) out[i] = static_cast<std::uint8_t>(v >> (8 * i));
+}
+inline std::uint64_t get_le(const std::uint8_t* in, int bytes) noexcept {
+  std::uint64_t v = 0;
+  for (int i = 0; i < bytes; ++i) v |= std::uint64_t{in[i]} << (8 * i);
+  return v;
+}
+}  // namespace detail
+
+// The record of `p` (not checked here: the encoder is the host, which loaded `p` through the checks).
+inline RecordBytes encode_record(const Parameters<double>& p) noexcept {
+  RecordBytes out{};
+  std::uint8_t* w = out.data() + kRecordHeaderBytes;
+  visit_record_fields(p, [&w](const double& v) {
+    detail::put_le(w, std::bit_cast<std::uint64_t>(v), 8);
+    w += 8;
+  });
+  detail::put_le(w, static_cast<std::uint32_t>(p.encoder.counts_per_turn), 4);
+  detail::put_le(out.data(), kRecordMagic, 4);
+  detail::put_le(out.data() + 4, kRecordVersion, 2);
+  detail::put_le(out.data() + 6, kRecordHeaderBytes, 2);
+  detail::put_le(out.data() + 8, kRecordPayloadBytes, 4);
+  const std::uint32_t crc =
+      crc32(std::span<const std::uint8_t>(out.data() + kRecordHeaderBytes, kRecordPayloadBytes));
+  detail::put_le(out.data() + 12, crc, 4);
+  return out;
+}
+
+// Checks `bytes` fully (layout, CRC, every range and physical check) and only then writes `out`.
+inline RecordResult decode_record(std::span<const std::uint8_t> bytes, Parameters<double>& out) noexcept {
+  RecordResult r;
+  auto refuse = [&r](RecordStatus s) {
+    r.status = s;
+    return r;
+  };
+  if (bytes.size() < kRecordHeaderBytes) return refuse(RecordStatus::kTooShort);
+  const std::uint8_t* h = bytes.data();
+  if (detail::get_le(h, 4) != kRecordMagic) return refuse(RecordStatus::kBadMagic);
+  r.version = static_cast<std::uint16_t>(detail::get_le(h + 4, 2));
+  if (r.version != kRecordVersion) return refuse(RecordStatus::kVersion);
+  const std::uint64_t header = detail::get_le(h + 6, 2), payload = detail::get_le(h + 8, 4);
+  if (header != kRecordHeaderBytes || payload != kRecordPayloadBytes) return refuse(RecordStatus::kLength);
+  if (bytes.size() < kRecordBytes) return refuse(RecordStatus::kTooShort);
+  const std::span<const std::uint8_t> body = bytes.subspan(kRecordHeaderBytes, kRecordPayloadBytes);
+  if (crc32(body) != detail::get_le(h + 12, 4)) return refuse(RecordStatus::kCrc);
+  Parameters<double> p{};
+  const std::uint8_t* rd = body.data();
+  visit_record_fields(p, [&rd](double& v) {
+    v = std::bit_cast<double>(detail::get_le(rd, 8));
+    rd += 8;
+  });
+  p.encoder.counts_per_turn = static_cast<std::int32_t>(static_cast<std::uint32_t>(detail::get_le(rd, 4)));
+  r.check = check_parameters(p);
+  if (!r.check.ok()) return refuse(RecordStatus::kValue);
+  out = p;
+  return r;
+}
+
+}  // namespace hip::model
