@@ -91,6 +91,11 @@ void ControllerNode::finish_cycle(hal::Nanos now, hal::Nanos collect_deadline) n
     reset_pending_ = false;
     host_.reply(tag_can_id(reset_command_.id), tag_seq(reset_command_.id), host::RefusalReason::kBusy);
   }
+  if (params_.motion_locked() && in_.command.type == control::CommandType::kEnable) {
+    ++host_.counters().refused;  // a refused stored record: nothing may move (param_service.hpp)
+    host_.reply(tag_can_id(in_.command.id), tag_seq(in_.command.id), host::RefusalReason::kParametersRefused);
+    in_.command = control::HostCommand<Real>{};
+  }
   in_.emergency_stop = estop;
   in_.shutdown = shutdown_ != ShutdownState::kRunning;  // the core leaves enabled / moving for ready
   if (in_.command.type == control::CommandType::kReset && controller_.mode() == control::Mode::kFault) {
@@ -161,14 +166,26 @@ void ControllerNode::host_stage(hal::Nanos now) noexcept {
   const control::FaultCode fault =
       controller_.supervisor().count() ? controller_.supervisor().fault(0).code : control::FaultCode::kNone;
   hal::CanFrame f{};
-  while (tap_.host_frames().pop(f)) host_.decode(f, cfg_, jog_running_, fault);
+  const control::Mode mode = controller_.mode();
+  const bool still = mode == control::Mode::kBoot || mode == control::Mode::kConfiguring ||
+                     mode == control::Mode::kReady || mode == control::Mode::kFault;
+  while (tap_.host_frames().pop(f)) {
+    if (ParamService::owns(f.id)) {
+      params_.decode(f, still, fault, host_);
+    } else {
+      host_.decode(f, cfg_, jog_running_, fault);
+    }
+  }
   GainRequest g;
   while (host_.take_gain(g)) apply_gain(g);
   host_.apply_table_ops(controller_, fault);  // table upload rows (host_server.hpp)
 
   fill_snapshot(now);
   const bool period_busy = forecast_.busy(cycle_start_, cycle_start_ + cfg_.period);
-  if (host_.next_frame(snapshot_, f, period_busy) && tap_.send(f) != hal::SendStatus::kOk) {
+  // A record read-back takes the host frame of a quiet period once the replies are out.
+  const bool sending = (!period_busy && !host_.replies_pending() && params_.next_frame(f)) ||
+                       host_.next_frame(snapshot_, f, period_busy);
+  if (sending && tap_.send(f) != hal::SendStatus::kOk) {
     ++counters_.host_send_failures;
     ++host_.counters().send_failures;
   }

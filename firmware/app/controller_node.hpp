@@ -48,6 +48,7 @@
 #include "firmware/app/host_frame_tap.hpp"
 #include "firmware/app/host_server.hpp"
 #include "firmware/app/node_config.hpp"
+#include "firmware/app/param_service.hpp"
 #include "firmware/canopen/bus_load.hpp"
 #include "firmware/canopen/canopen_master.hpp"
 #include "firmware/control/controller.hpp"
@@ -114,6 +115,9 @@ class ControllerNode {
   const canopen::BusLoad& bus_load() const noexcept { return bus_load_; }
   const NodeCounters& counters() const noexcept { return counters_; }
   bool jog_running() const noexcept { return jog_running_; }
+  // The parameter record's storage and what boot found (param_service.hpp): before start().
+  void attach_params(ParamStorage* storage, bool motion_locked) noexcept { params_.attach(storage, motion_locked); }
+  const ParamService& params() const noexcept { return params_; }
 
  private:
   void host_stage(hal::Nanos now) noexcept;
@@ -129,6 +133,7 @@ class ControllerNode {
   canopen::CanopenMaster master_;
   Ctl controller_;
   HostServer host_;
+  ParamService params_;
   DriveBinding binding_{};
   Telemetry telemetry_{};
   control::ControllerInput<Real> in_{};

@@ -63,6 +63,10 @@ inline constexpr std::uint32_t kStatusPose = 0x6A2;
 inline constexpr std::uint32_t kStatusTheta = 0x6A3;
 inline constexpr std::uint32_t kStatusTorque = 0x6A4;
 inline constexpr std::uint32_t kStatusTiming = 0x6A5;
+// The parameter record's transfer (firmware/app/param_service.hpp).
+inline constexpr std::uint32_t kParamControl = 0x68C;
+inline constexpr std::uint32_t kParamData = 0x68D;
+inline constexpr std::uint32_t kParamReadData = 0x6AC;
 }  // namespace id
 
 inline constexpr double kAngleScale = 1e-4;     // rad per count: +-3.2767 rad
@@ -150,6 +154,23 @@ inline constexpr std::array kStatusTimingSignals = {
     Signal{"deadline_misses", 6, 16, false, false, 1, 0, 65535, ""},
 };
 
+// The parameter record (firmware/model/param_record.hpp) in 6-byte pieces at a byte offset.
+inline constexpr std::size_t kParamChunkBytes = 6;
+inline constexpr std::array kParamControlSignals = {
+    Signal{"op", 0, 8, false, false, 1, 0, 255, ""},
+    Signal{"seq", 1, 8, false, false, 1, 0, 255, ""},
+    Signal{"arg", 2, 16, false, false, 1, 0, 65535, "B"},
+};
+inline constexpr std::array kParamDataSignals = {
+    Signal{"offset", 0, 16, false, false, 1, 0, 65535, "B"},
+    Signal{"byte0", 2, 8, false, false, 1, 0, 255, ""},
+    Signal{"byte1", 3, 8, false, false, 1, 0, 255, ""},
+    Signal{"byte2", 4, 8, false, false, 1, 0, 255, ""},
+    Signal{"byte3", 5, 8, false, false, 1, 0, 255, ""},
+    Signal{"byte4", 6, 8, false, false, 1, 0, 255, ""},
+    Signal{"byte5", 7, 8, false, false, 1, 0, 255, ""},
+};
+
 inline constexpr std::array kMessages = {
     Message{id::kCommand, "HostCommand", 4, Node::kHost, kCommandSignals,
             "command: 1 enable, 2 disable, 3 fault reset, 4 emergency stop, 5 hold, "
@@ -188,6 +209,15 @@ inline constexpr std::array kMessages = {
             "commanded motor torques and the bus load with host traffic (computed worst case)"},
     Message{id::kStatusTiming, "StatusTiming", 8, Node::kController, kStatusTimingSignals,
             "control step compute time (mean, max), period jitter p99, deadline misses"},
+    Message{id::kParamControl, "HostParamControl", 4, Node::kHost, kParamControlSignals,
+            "parameter record: op 1 upload begin (arg = record bytes), 2 upload commit (arg = "
+            "record bytes; the controller checks the record fully, then stores it), 3 read (the "
+            "stored record follows as ParamReadData), 4 erase; only while the drives are off; "
+            "answered by ControllerReply (detail bits 0-7 ParamResult, 16-31 bytes)"},
+    Message{id::kParamData, "HostParamData", 8, Node::kHost, kParamDataSignals,
+            "parameter record upload: bytes offset..offset+5, in order, between begin and commit"},
+    Message{id::kParamReadData, "ParamReadData", 8, Node::kController, kParamDataSignals,
+            "parameter record read-back: bytes offset..offset+5 of the stored record"},
 };
 
 constexpr const Message* find_message(std::uint32_t can_id) noexcept {
@@ -212,6 +242,8 @@ enum class Command : std::uint8_t {
 
 enum class JogFrame : std::uint8_t { kMotor = 0, kAxis = 1 };
 
+enum class ParamOp : std::uint8_t { kUploadBegin = 1, kUploadCommit = 2, kRead = 3, kErase = 4 };
+
 enum class Gain : std::uint8_t { kKp = 0, kKi = 1, kKd = 2, kDerivativeCutoff = 3, kFeedforward = 4 };
 
 // Why a command was refused (ControllerReply.result); 0 = accepted.
@@ -225,6 +257,7 @@ enum class RefusalReason : std::uint8_t {
   kFaultActive = 6,      // a latched fault must be reset first
   kMalformed = 7,        // wrong length or a field that does not decode
   kBusy = 8,
+  kParametersRefused = 9,  // the stored parameter record was refused at boot: motion is locked
 };
 
 // The one name of each command (hipctl's replies and its bus monitor both print it).
@@ -253,6 +286,8 @@ constexpr std::string_view refusal_name(RefusalReason r) noexcept {
     case RefusalReason::kFaultActive: return "a fault is active: reset first";
     case RefusalReason::kMalformed: return "malformed frame";
     case RefusalReason::kBusy: return "busy";
+    case RefusalReason::kParametersRefused:
+      return "the stored parameter record was refused at boot (upload a valid one, then reboot)";
   }
   return "unknown reason";
 }

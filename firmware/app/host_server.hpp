@@ -151,6 +151,7 @@ class HostServer {
   HostServerCounters& counters() noexcept { return counters_; }
   const HostServerCounters& counters() const noexcept { return counters_; }
   std::uint64_t replies_dropped() const noexcept { return replies_.dropped(); }
+  bool replies_pending() const noexcept { return !replies_.empty(); }
   bool jog_start_pending() const noexcept { return jog_start_pending_; }
 
  private:

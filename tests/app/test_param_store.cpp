@@ -1,0 +1,132 @@
+// tests/app/test_param_store.cpp: the two-slot parameter store (firmware/app/param_store.hpp) on
+// a memory medium with flash semantics: a record stored is the one the next boot loads; a write
+// cut off at any byte leaves the previous record in force; a committed record that is corrupt or
+// incompatible is refused at boot (motion locked, one log line), never replaced by an older one.
+#include <string>
+
+#include <gtest/gtest.h>
+
+#include "firmware/app/memory_param_storage.hpp"
+#include "firmware/app/param_service.hpp"
+#include "firmware/app/param_store.hpp"
+#include "firmware/model/default_parameters.hpp"
+#include "firmware/model/params_toml.hpp"
+
+namespace hip::app {
+namespace {
+
+using model::Parameters;
+
+Parameters<double> heavier(double payload_kg) {
+  Parameters<double> p = model::leg_payload_parameters<double>();
+  p.payload.mass = payload_kg;
+  return p;
+}
+
+std::string line_of(const BootParameters& b) {
+  std::array<char, 200> buf{};
+  return std::string(boot_line(b, buf));
+}
+
+TEST(ParamStore, EmptyStorageBootsOnTheDefaultsAndSaysSo) {
+  MemoryParamStorage<> mem;
+  const BootParameters b = boot_parameters(&mem, model::default_parameters<double>());
+  EXPECT_EQ(b.load.kind, LoadKind::kEmpty);
+  EXPECT_FALSE(b.motion_locked);
+  EXPECT_TRUE(model::identical(b.params, model::default_parameters<double>()));
+  EXPECT_EQ(line_of(b), "params: no record stored, compiled-in defaults");
+  const BootParameters none = boot_parameters(nullptr, model::default_parameters<double>());
+  EXPECT_EQ(line_of(none), "params: no parameter storage, compiled-in defaults");
+}
+
+TEST(ParamStore, TheNewestRecordIsLoadedAndSlotsAlternate) {
+  MemoryParamStorage<> mem;
+  ParamStore store(mem);
+  for (int k = 1; k <= 4; ++k) {
+    const Parameters<double> p = heavier(0.5 * k);
+    ASSERT_EQ(store.store(model::encode_record(p)), StoreStatus::kOk);
+    const BootParameters b = boot_parameters(&mem, model::default_parameters<double>());
+    ASSERT_EQ(b.load.kind, LoadKind::kOk);
+    EXPECT_EQ(b.load.sequence, static_cast<std::uint32_t>(k));
+    EXPECT_EQ(b.load.slot, static_cast<std::size_t>((k - 1) % 2));
+    EXPECT_TRUE(model::identical(b.params, p));
+    EXPECT_FALSE(b.motion_locked);
+    EXPECT_EQ(line_of(b), "params: record " + std::to_string(k) + " (slot " + std::to_string((k - 1) % 2) + ") in use");
+  }
+  EXPECT_EQ(mem.erases(), 4);
+  ASSERT_EQ(store.erase_all(), StoreStatus::kOk);
+  EXPECT_EQ(boot_parameters(&mem, model::default_parameters<double>()).load.kind, LoadKind::kEmpty);
+}
+
+// Power lost after every possible number of programmed bytes of the second write (record, then
+// the slot header last): until the commit word is complete the first record stays in force.
+TEST(ParamStore, AWriteCutOffAnywhereLeavesTheOldRecord) {
+  const Parameters<double> first = heavier(1.0), second = heavier(2.0);
+  const model::RecordBytes second_bytes = model::encode_record(second);
+  const std::size_t total = second_bytes.size() + kSlotWrittenHeaderBytes;
+  int old_kept = 0, new_in_force = 0;
+  for (std::size_t cut = 0; cut <= total; ++cut) {
+    MemoryParamStorage<> mem;
+    ParamStore store(mem);
+    ASSERT_EQ(store.store(model::encode_record(first)), StoreStatus::kOk);
+    mem.cut_after_bytes(cut);
+    const StoreStatus s = store.store(second_bytes);
+    mem.restore_power();
+    const BootParameters b = boot_parameters(&mem, model::default_parameters<double>());
+    ASSERT_EQ(b.load.kind, LoadKind::kOk) << "cut after " << cut << " bytes";
+    EXPECT_FALSE(b.motion_locked);
+    if (cut < total) {
+      EXPECT_EQ(s, StoreStatus::kProgramFailed) << cut;
+      EXPECT_TRUE(model::identical(b.params, first)) << "cut after " << cut << " bytes";
+      ++old_kept;
+    } else {
+      EXPECT_EQ(s, StoreStatus::kOk);
+      EXPECT_TRUE(model::identical(b.params, second));
+      ++new_in_force;
+    }
+  }
+  EXPECT_EQ(old_kept, static_cast<int>(total));
+  EXPECT_EQ(new_in_force, 1);
+}
+
+TEST(ParamStore, ACorruptNewestRecordIsRefusedNotReplacedByTheOlderOne) {
+  MemoryParamStorage<> mem;
+  ParamStore store(mem);
+  ASSERT_EQ(store.store(model::encode_record(heavier(1.0))), StoreStatus::kOk);
+  ASSERT_EQ(store.store(model::encode_record(heavier(2.0))), StoreStatus::kOk);  // slot 1, newest
+  mem.slot(1)[kSlotHeaderBytes + 300] ^= 0x04;                                // one bit flips
+  const BootParameters b = boot_parameters(&mem, model::default_parameters<double>());
+  EXPECT_EQ(b.load.kind, LoadKind::kRefused);
+  EXPECT_EQ(b.load.record.status, model::RecordStatus::kCrc);
+  EXPECT_TRUE(b.motion_locked);
+  EXPECT_TRUE(model::identical(b.params, model::default_parameters<double>()));
+  EXPECT_EQ(line_of(b),
+            "params: record 2 (slot 1) refused: CRC mismatch (corrupt record); motion locked, compiled-in "
+            "defaults until a valid record is stored and the node restarts");
+}
+
+TEST(ParamStore, AnIncompatibleOrOutOfRangeRecordIsRefusedWithItsReason) {
+  {
+    MemoryParamStorage<> mem;
+    model::RecordBytes r = model::encode_record(heavier(1.0));
+    r[4] = 2;  // format version 2, which this firmware does not know
+    ASSERT_EQ(ParamStore(mem).store(r), StoreStatus::kOk);
+    const BootParameters b = boot_parameters(&mem, model::default_parameters<double>());
+    EXPECT_TRUE(b.motion_locked);
+    EXPECT_EQ(b.load.record.status, model::RecordStatus::kVersion);
+    EXPECT_NE(line_of(b).find("refused: incompatible format version 2;"), std::string::npos) << line_of(b);
+  }
+  {
+    MemoryParamStorage<> mem;
+    Parameters<double> p = heavier(1.0);
+    p.drive[2].gear_ratio = -12;
+    ASSERT_EQ(ParamStore(mem).store(model::encode_record(p)), StoreStatus::kOk);
+    const BootParameters b = boot_parameters(&mem, model::default_parameters<double>());
+    EXPECT_TRUE(b.motion_locked);
+    EXPECT_EQ(b.load.record.status, model::RecordStatus::kValue);
+    EXPECT_NE(line_of(b).find("(drive_3.gear_ratio: must be positive)"), std::string::npos) << line_of(b);
+  }
+}
+
+}  // namespace
+}  // namespace hip::app
