@@ -286,8 +286,7 @@ constexpr std::string_view refusal_name(RefusalReason r) noexcept {
     case RefusalReason::kFaultActive: return "a fault is active: reset first";
     case RefusalReason::kMalformed: return "malformed frame";
     case RefusalReason::kBusy: return "busy";
-    case RefusalReason::kParametersRefused:
-      return "the stored parameter record was refused at boot (upload a valid one, then reboot)";
+    case RefusalReason::kParametersRefused: return "stored parameter record refused at boot";
   }
   return "unknown reason";
 }

@@ -25,5 +25,6 @@ void add_status_command(CLI::App& app);     // status [--watch] (host protocol s
 void add_drive_commands(CLI::App& app);     // enable, disable, reset, estop
 void add_motion_commands(CLI::App& app);    // move, run
 void add_jog_command(CLI::App& app);        // jog --motor/--axis --velocity --for
+void add_params_command(CLI::App& app);     // params upload, read, erase (params_command.cpp)
 
 }  // namespace hip::tools

@@ -72,7 +72,11 @@ std::string dbc_text() {
     static constexpr std::string_view kNames[] = {"kp", "ki", "kd", "derivative_cutoff", "feedforward"};
     return kNames[v];
   });
-  out += value_table(id::kReply, "result", 0, static_cast<int>(RefusalReason::kBusy),
+  out += value_table(id::kParamControl, "op", 1, static_cast<int>(ParamOp::kErase), [](int v) {
+    static constexpr std::string_view kNames[] = {"", "upload_begin", "upload_commit", "read", "erase"};
+    return kNames[v];
+  });
+  out += value_table(id::kReply, "result", 0, static_cast<int>(RefusalReason::kParametersRefused),
                      [](int v) { return refusal_name(static_cast<RefusalReason>(v)); });
   out += value_table(id::kStatusMode, "mode", 0, static_cast<int>(control::Mode::kFault),
                      [](int v) { return control::mode_name(static_cast<control::Mode>(v)); });

@@ -43,6 +43,8 @@ class HostClient {
   ControllerStatus& status() { return status_; }
   const std::string& spec() const { return spec_; }
   double timeout() const { return timeout_s_; }
+  void set_timeout(double s) { timeout_s_ = s; }
+  hal::CanBus& bus() { return *bus_; }  // frames outside the request/status pattern (params read)
   std::uint8_t next_seq() { return ++seq_; }
 
  private:

@@ -40,6 +40,7 @@ int main(int argc, char** argv) {
   add_drive_commands(app);
   add_motion_commands(app);
   add_jog_command(app);
+  add_params_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -60,7 +60,8 @@ if(TARGET hip-firmware AND TARGET hip-sim AND NOT HIP_SANITIZE)
   target_compile_definitions(hip_model_toml_static PRIVATE TOML_HEADER_ONLY=1)
 
   get_target_property(_vcan_fw_dir hip-firmware SOURCE_DIR)
-  add_executable(hip-firmware-static ${_vcan_fw_dir}/main.cpp ${_vcan_fw_dir}/rt_setup.cpp)
+  add_executable(hip-firmware-static ${_vcan_fw_dir}/main.cpp ${_vcan_fw_dir}/rt_setup.cpp
+                 ${_vcan_fw_dir}/file_param_storage.cpp)
   hip_target(hip-firmware-static)
   target_link_libraries(hip-firmware-static PRIVATE hip_app hip_hal_linux hip_model_toml_static CLI11::CLI11 Threads::Threads)
   target_link_options(hip-firmware-static PRIVATE -static)

@@ -50,6 +50,14 @@ if(TARGET hipctl AND TARGET hip-sim AND TARGET hip-firmware)
                    $<TARGET_FILE:hipctl> $<TARGET_FILE:hip-firmware> $<TARGET_FILE:hip-sim>)
   set_tests_properties(host_tools.hipctl_bench_firmware PROPERTIES TIMEOUT 180 RUN_SERIAL TRUE)
 endif()
+# The parameter record: hipctl params upload / read / erase against hip-firmware --param-store,
+# the next start's boot line, a corrupted store refused at boot.
+if(TARGET hipctl AND TARGET hip-firmware)
+  add_test(NAME host_tools.hipctl_params
+           COMMAND ${HIPCTL_NETNS} ${CMAKE_CURRENT_SOURCE_DIR}/test_hipctl_params.sh
+                   $<TARGET_FILE:hipctl> $<TARGET_FILE:hip-firmware> ${PROJECT_SOURCE_DIR})
+  set_tests_properties(host_tools.hipctl_params PROPERTIES TIMEOUT 120)
+endif()
 # The interactive jog UI through tmux against the controller firmware (fails, naming it, when tmux
 # is missing or the controller faults at start-up).
 if(TARGET hipctl AND TARGET hip-sim AND TARGET hip-firmware)

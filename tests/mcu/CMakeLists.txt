@@ -16,6 +16,8 @@
 #                               (qemu_bridge), within 2x of lockstep; ends with the mcu_closed_loop line
 #   mcu.flash_image_<board>     the image's load address and vector table against the board's
 #                               memory map; the commands `scripts/hip flash --dry-run` prints
+#   mcu.param_flash_sectors     the parameter record's two flash sectors against RM0090's sector
+#                               map, the linker script and every production image (no overlap)
 #   mcu.McuCycleWaits.*, mcu.McuLog.*, mcu.McuBoard.*  the main loop, log and board pins on a
 #                               simulated chip (fake_chip.hpp): no polled wait in the cycle path
 # The image is cross-built from this (host) build as an external project, so `cmake --build`
@@ -32,7 +34,8 @@ gtest_discover_tests(mcu_port_test TEST_PREFIX "mcu." DISCOVERY_TIMEOUT 60 PROPE
 # simulated register file (fake_chip.hpp): no polled wait in the cycle path, the log's ring, the
 # board definitions and the pins they leave driven.
 add_executable(mcu_fake_chip_test
-  mcu_cycle_waits_test.cpp mcu_board_test.cpp fake_chip.cpp
+  mcu_cycle_waits_test.cpp mcu_board_test.cpp mcu_flash_test.cpp fake_chip.cpp
+  ${PROJECT_SOURCE_DIR}/firmware/port/stm32f405/flash_param_storage.cpp
   ${PROJECT_SOURCE_DIR}/firmware/port/stm32f405/bxcan.cpp
   ${PROJECT_SOURCE_DIR}/firmware/port/stm32f405/gpio.cpp
   ${PROJECT_SOURCE_DIR}/firmware/port/stm32f405/main_loop.cpp
@@ -119,6 +122,11 @@ foreach(board odrive_v3 plain_f405)
                    ${PROJECT_SOURCE_DIR} ${CMAKE_BINARY_DIR} ${board})
   set_tests_properties(mcu.flash_image_${board} PROPERTIES LABELS mcu TIMEOUT 60)
 endforeach()
+# The parameter record's flash sectors against RM0090's sector map, the linker script and the images.
+add_test(NAME mcu.param_flash_sectors
+         COMMAND ${HIP_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/check_param_sectors.py ${HIP_ARM_READELF}
+                 ${PROJECT_SOURCE_DIR} ${HIP_MCU_FIRMWARE} ${HIP_MCU_FIRMWARE_PLAIN} ${HIP_MCU_FIRMWARE_QEMU})
+set_tests_properties(mcu.param_flash_sectors PROPERTIES LABELS mcu TIMEOUT 60)
 # The plain board's image: its console is USART1, QEMU's first serial.
 add_test(NAME mcu.qemu_firmware_plain_boots
          COMMAND ${HIP_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/run_qemu_firmware.py ${HIP_QEMU_ARM}

@@ -20,16 +20,54 @@ FakeChip* g_chip = nullptr;
 constexpr std::uintptr_t kUsarts[] = {0x40011000u, 0x40004C00u};
 constexpr std::uint32_t kSentinel = 0xDEADBEEFu;
 
+FakeChip* new_chip() {
+  auto* c = new FakeChip;
+  c->regs[port::flash::kCr] = port::flash::kCrLock;  // the reset value: locked
+  return c;
+}
+
+// The flash interface at an access of one of its registers (see fake_chip.hpp).
+void flash_access(FakeChip& c, std::uintptr_t address, std::uint32_t& r) {
+  using namespace port::flash;
+  if (address == kKeyr) {
+    c.flash_key1_seen = r == kKey1;  // the previous write; this access precedes the next one
+  } else if (address == kCr) {
+    if (c.flash_key1_seen && c.regs[kKeyr] == kKey2 && !c.flash_keys_ignored) r &= ~kCrLock;
+    c.flash_key1_seen = false;
+  } else if (address == kSr) {
+    std::uint32_t& cr = c.regs[kCr];
+    r = 0;
+    if ((cr & kCrStrt) != 0) {
+      if (c.flash_busy_left < 0) c.flash_busy_left = c.flash_busy_polls;
+      if (c.flash_busy_left > 0) {
+        --c.flash_busy_left;
+        r = kSrBsy;
+        return;
+      }
+      c.flash_busy_left = -1;
+      cr &= ~kCrStrt;
+      if ((cr & kCrLock) == 0 && (cr & kCrSer) != 0 && c.flash_error == 0) {
+        const std::uint32_t snb = (cr >> kCrSnbShift) & 0xFu;
+        c.flash_erased.push_back(snb);
+        c.flash_erase_psize.push_back(cr & (3u << kCrPsizeShift));
+        const std::uintptr_t base = 0x08020000u + (snb - 5) * 0x20000u;  // sectors 5-11: 128 KB
+        for (std::uintptr_t a = base; a < base + 0x20000u; a += 4) c.regs[a] = 0xFFFFFFFFu;
+      }
+    }
+    r |= c.flash_error;
+  }
+}
+
 }  // namespace
 
 FakeChip& chip() {
-  if (!g_chip) g_chip = new FakeChip;
+  if (!g_chip) g_chip = new_chip();
   return *g_chip;
 }
 
 void reset_chip() {
   delete g_chip;
-  g_chip = new FakeChip;
+  g_chip = new_chip();
 }
 
 std::pair<std::uintptr_t, std::uint32_t> FakeChip::hottest() const {
@@ -74,6 +112,7 @@ volatile std::uint32_t& reg(std::uintptr_t address) noexcept {
     r = c.can_mailboxes_free ? (can::kTsrTme0 | can::kTsrTme0 << 1 | can::kTsrTme0 << 2) : 0;
   }
   if (address == iwdg::kSr) r = iwdg::kSrPvu | iwdg::kSrRvu;  // never clear
+  if (address >= flash::kAcr && address <= flash::kCr) test::flash_access(c, address, r);
   if (address == core::kSysTickCvr) r = c.regs[core::kSysTickRvr];  // the start of a period
   return *reinterpret_cast<volatile std::uint32_t*>(&r);
 }

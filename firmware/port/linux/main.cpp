@@ -2,13 +2,15 @@
 //
 //   hip-firmware --bus BUS [--config FILE] [--duration S] [--trajectory paper|none]
 //                [--auto-enable] [--stop-after-trajectory] [--telemetry FILE]
-//                [--collect-offset-us US] [--missing-tpdo-cycles N]
+//                [--collect-offset-us US] [--missing-tpdo-cycles N] [--param-store FILE]
 //
 // The same firmware core (firmware/app ControllerNode) as the MCU's, on a real-time thread:
 // absolute-deadline sleeps (hal::PeriodicTicker: clock_nanosleep TIMER_ABSTIME on
 // CLOCK_MONOTONIC), SCHED_FIFO and mlockall where permitted (otherwise one warning and best
-// effort). BUS as everywhere (hal/open_bus.hpp). --config loads the model parameters from TOML
-// (the MCU has the defaults compiled in). --auto-enable and --trajectory script a session without
+// effort). BUS as everywhere (hal/open_bus.hpp). --config loads the model parameters from TOML;
+// --param-store FILE instead keeps them as the MCU does, in a parameter record that hipctl params
+// upload writes and the next start uses (file_param_storage.hpp, firmware/app/param_service.hpp:
+// no record -> the compiled-in defaults; a refused record -> motion locked). --auto-enable and --trajectory script a session without
 // a host tool: enable once the drives are configured, then run the paper trajectory (eq. 36).
 // SIGINT/SIGTERM, --duration or --stop-after-trajectory (the scripted trajectory has finished, or
 // a fault ended the session) end
@@ -42,6 +44,7 @@
 #include "firmware/model/default_parameters.hpp"
 #include "firmware/model/params_toml.hpp"
 #include "firmware/port/linux/feedback_timing.hpp"
+#include "firmware/port/linux/file_param_storage.hpp"
 #include "firmware/port/linux/jitter_report.hpp"
 #include "firmware/port/linux/rt_setup.hpp"
 #include "hal/linux/monotonic_clock.hpp"
@@ -57,7 +60,7 @@ extern "C" void on_signal(int) { g_stop.store(true); }
 constexpr int kRtPriority = 80;
 
 struct Options {
-  std::string bus, config, trajectory = "none", telemetry;
+  std::string bus, config, trajectory = "none", telemetry, param_store;
   double duration = 0;  // s, 0 = until a signal
   int collect_offset_us = 0;     // 0: the bus kind's (node_config.hpp)
   int missing_tpdo_cycles = 0;   // 0: the bus kind's
@@ -159,6 +162,18 @@ void write_csv(std::FILE* f, const control::TelemetryRecord<double>& r, hal::Nan
 int run(const Options& o) {
   model::Parameters<double> params = model::default_parameters<double>();
   if (!o.config.empty()) params = model::load_parameters(o.config);  // throws: one line, exit 2
+  if (!o.config.empty() && !o.param_store.empty())
+    throw std::invalid_argument("--config and --param-store: give one (the store's record is the parameter set)");
+  std::unique_ptr<port::FileParamStorage> store;
+  app::BootParameters boot{};
+  if (!o.param_store.empty()) {
+    store = std::make_unique<port::FileParamStorage>(o.param_store);
+    if (!store->error().empty()) throw std::invalid_argument(store->error());
+    boot = app::boot_parameters(store.get(), params);
+    params = boot.params;
+    char boot_text[256];
+    std::fprintf(stderr, "hip-firmware: %s\n", std::string(app::boot_line(boot, boot_text)).c_str());
+  }
   if (o.trajectory != "paper" && o.trajectory != "none")
     throw std::invalid_argument("--trajectory: '" + o.trajectory + "' is not paper or none");
   if (!(o.duration >= 0)) throw std::invalid_argument("--duration: must be >= 0 s");
@@ -190,6 +205,7 @@ int run(const Options& o) {
   const std::size_t samples = static_cast<std::size_t>(o.duration > 0 ? o.duration * 1100 + 1000 : 600'000);
   port::FeedbackTimingBus timed_bus(*opened.bus, hal::monotonic_clock(), cfg.collect_offset, 3 * samples);
   auto node = std::make_unique<app::ControllerNode>(timed_bus, hal::monotonic_clock(), cfg);
+  if (store) node->attach_params(store.get(), boot.motion_locked);
   char line[256];
   canopen::BusLoadInput bl{};
   bl.bitrate = cfg.bitrate;
@@ -293,6 +309,8 @@ int main(int argc, char** argv) {
   app.add_flag("--stop-after-trajectory", o.stop_after_trajectory,
                "shut down cleanly once the scripted trajectory has finished (or a fault ended it)");
   app.add_option("--telemetry", o.telemetry, "write every cycle's telemetry record to this CSV file");
+  app.add_option("--param-store", o.param_store,
+                 "parameter record storage file (created if missing): hipctl params upload writes it, the next start uses it");
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

@@ -54,7 +54,7 @@ foreach(board IN LISTS HIP_MCU_BOARDS)
   if(NOT EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/boards/${board}.hpp)
     message(FATAL_ERROR "HIP_MCU_BOARDS: no board '${board}' in firmware/port/stm32f405/boards")
   endif()
-  hip_mcu_image(hip_stm32f405_firmware_${board} firmware_main.cpp main_loop.cpp)
+  hip_mcu_image(hip_stm32f405_firmware_${board} firmware_main.cpp main_loop.cpp flash_param_storage.cpp)
   target_link_libraries(hip_stm32f405_firmware_${board} PRIVATE hip_app)
   target_compile_definitions(hip_stm32f405_firmware_${board} PRIVATE HIP_MCU_BOARD=${board})
 endforeach()
@@ -62,7 +62,7 @@ endforeach()
 # The closed-loop emulation image: the production sources on the plain board (console USART1,
 # QEMU's first serial) with CAN exchanged for the semihosting bridge (semihosting_can.hpp). Only
 # for QEMU; tests/mcu runs it against the drives and plant (run_qemu_closed_loop.py).
-hip_mcu_image(hip_stm32f405_firmware_qemu firmware_main.cpp main_loop.cpp)
+hip_mcu_image(hip_stm32f405_firmware_qemu firmware_main.cpp main_loop.cpp flash_param_storage.cpp)
 target_link_libraries(hip_stm32f405_firmware_qemu PRIVATE hip_app)
 target_compile_definitions(hip_stm32f405_firmware_qemu PRIVATE HIP_MCU_BOARD=plain_f405 HIP_MCU_CAN_SEMIHOSTING)
 

@@ -6,7 +6,9 @@
 // hip-firmware (firmware/port/linux/main.cpp).
 //
 // Start-up, in this order: the board's pins to their safe levels (a gate driver's enable held low
-// before anything else runs), the clock tree, the console, CAN, the node, the tick; the watchdog
+// before anything else runs), the clock tree, the console, CAN, the parameter record from flash
+// (flash_param_storage.hpp; no record: the paper's compiled-in parameters; a refused record: those
+// too, with motion locked, firmware/app/param_service.hpp), the node, the tick; the watchdog
 // last, after every bounded start-up wait, so that a board with no crystal or no CAN transceiver
 // boots (and says so on the console) instead of resetting in a loop.
 // Under QEMU (tests/mcu/run_qemu_firmware.py) the STM32's CAN is not modelled: bxCAN init times out
@@ -21,6 +23,7 @@
 #include "firmware/port/stm32f405/boards/all.hpp"
 #include "firmware/port/stm32f405/bxcan.hpp"
 #include "firmware/port/stm32f405/clock_tree.hpp"
+#include "firmware/port/stm32f405/flash_param_storage.hpp"
 #include "firmware/port/stm32f405/gpio.hpp"
 #include "firmware/port/stm32f405/main_loop.hpp"
 #include "firmware/port/stm32f405/semihosting_can.hpp"
@@ -74,9 +77,15 @@ extern "C" int hip_image_main() {
   log::line(can_init_status_name(cs).data());
 #endif
 
-  // The paper's parameters, direct drive (firmware/model/default_parameters.hpp): the node's
-  // controller is built from them in float (app::Real). Static storage: no heap, built once.
-  static app::ControllerNode node(can, clock, app::make_node_config(model::default_parameters<double>()));
+  // The stored record's parameters, or the paper's (direct drive, default_parameters.hpp): the
+  // node's controller is built from them in float (app::Real). Static storage: no heap, built once.
+  static FlashParamStorage param_flash;
+  static app::BootParameters boot;
+  boot = app::boot_parameters(&param_flash, model::default_parameters<double>());
+  static char boot_text[200];
+  log::line(app::boot_line(boot, boot_text).data());
+  static app::ControllerNode node(can, clock, app::make_node_config(boot.params));
+  node.attach_params(&param_flash, boot.motion_locked);
   static MainLoop loop(node, clock, kBoard);
   const app::NodeConfig& cfg = node.config();
   log::put("node: period_us=");

@@ -43,6 +43,7 @@ SECTIONS
   .data : ALIGN(4)
   {
     __data_start = .;
+    *(.ramfunc .ramfunc.*)  /* code that must run from SRAM: flash_param_storage.cpp's erase wait */
     *(.data .data.*)
     . = ALIGN(4);
     __data_end = .;
