@@ -16,10 +16,11 @@ cleanup() { [ -n "$pid" ] && kill "$pid" 2>/dev/null && wait "$pid" 2>/dev/null;
 trap cleanup EXIT
 fail() { echo "FAIL: $*" >&2; [ -f "$tmp/fw.log" ] && sed 's/^/  fw: /' "$tmp/fw.log" >&2; exit 1; }
 
-start_fw() {  # the firmware for up to 20 s; waits for its boot line
+start_fw() {  # the firmware for up to 20 s; waits for its boot line (in a fresh log)
+  rm -f "$tmp/fw.log"
   "$fw" --bus "$bus" --param-store "$tmp/store.bin" --duration 20 > "$tmp/fw.log" 2>&1 &
   pid=$!
-  for _ in $(seq 50); do grep -q 'hip-firmware: 1 kHz' "$tmp/fw.log" && return; sleep 0.1; done
+  for _ in $(seq 100); do grep -qs 'hip-firmware: 1 kHz' "$tmp/fw.log" && return; sleep 0.1; done
   fail "hip-firmware did not start"
 }
 stop_fw() { kill -INT "$pid" 2>/dev/null; wait "$pid" 2>/dev/null; pid=""; }
@@ -31,12 +32,12 @@ out="$("$hipctl" params upload "$tmp/bad.toml" --bus nonsense 2>&1)"; rc=$?
 
 start_fw
 grep -q '^hip-firmware: params: no record stored, compiled-in defaults$' "$tmp/fw.log" || fail "first boot line"
-out="$(timeout 20 "$hipctl" params read --bus "$bus" 2>&1)"; rc=$?
+out="$(timeout 20 "$hipctl" params read --bus "$bus" --timeout 5 2>&1)"; rc=$?
 [ $rc -eq 1 ] && printf '%s\n' "$out" | grep -q 'params read: refused: .*no record stored' || fail "read empty: exit $rc: $out"
-out="$(timeout 20 "$hipctl" params upload "$src/config/leg_payload.toml" --bus "$bus" 2>&1)" || fail "upload: $out"
+out="$(timeout 20 "$hipctl" params upload "$src/config/leg_payload.toml" --bus "$bus" --timeout 5 2>&1)" || fail "upload: $out"
 printf '%s\n' "$out" | grep -Eq 'stored \(1148 bytes, record version 1, CRC 0x[0-9A-F]{8}\); the controller uses it from its next boot' ||
   fail "upload: $out"
-out="$(timeout 20 "$hipctl" params read --bus "$bus" --out "$tmp/back.toml" 2>&1)" || fail "read: $out"
+out="$(timeout 20 "$hipctl" params read --bus "$bus" --timeout 5 --out "$tmp/back.toml" 2>&1)" || fail "read: $out"
 printf '%s\n' "$out" | grep -q "params read: 1148 bytes, record version 1, written to $tmp/back.toml" || fail "read: $out"
 stop_fw
 a="$("$hipctl" size --params "$src/config/leg_payload.toml" 2>&1)" || fail "size original: $a"
@@ -54,9 +55,9 @@ p = sys.argv[1]; b = bytearray(open(p, 'rb').read()); b[16 + 16 + 100] ^= 0x08; 
 start_fw
 grep -q '^hip-firmware: params: record 1 (slot 0) refused: CRC mismatch (corrupt record); motion locked' "$tmp/fw.log" ||
   fail "corrupt record at boot"
-out="$(timeout 20 "$hipctl" params read --bus "$bus" 2>&1)"; rc=$?
+out="$(timeout 20 "$hipctl" params read --bus "$bus" --timeout 5 2>&1)"; rc=$?
 [ $rc -eq 1 ] && printf '%s\n' "$out" | grep -q 'the stored record (1148 bytes) is refused: CRC mismatch' || fail "read corrupt: exit $rc: $out"
-out="$(timeout 20 "$hipctl" params erase --bus "$bus" 2>&1)" || fail "erase: $out"
+out="$(timeout 20 "$hipctl" params erase --bus "$bus" --timeout 5 2>&1)" || fail "erase: $out"
 stop_fw
 start_fw
 grep -q '^hip-firmware: params: no record stored, compiled-in defaults$' "$tmp/fw.log" || fail "boot after erase"
