@@ -6,12 +6,9 @@
 namespace hip::app {
 namespace {
 
-void put_u32(std::uint8_t* p, std::uint32_t v) noexcept {
-  for (int i = 0; i < 4; ++i) p[i] = static_cast<std::uint8_t>(v >> (8 * i));
-}
-std::uint32_t get_u32(const std::uint8_t* p) noexcept {
-  return std::uint32_t{p[0]} | std::uint32_t{p[1]} << 8 | std::uint32_t{p[2]} << 16 | std::uint32_t{p[3]} << 24;
-}
+// The record's little-endian field helpers (param_record.hpp).
+void put_u32(std::uint8_t* p, std::uint32_t v) noexcept { model::detail::put_le(p, v, 4); }
+std::uint32_t get_u32(const std::uint8_t* p) noexcept { return static_cast<std::uint32_t>(model::detail::get_le(p, 4)); }
 
 // True when sequence a comes after b (serial-number arithmetic, RFC 1982 style).
 bool later(std::uint32_t a, std::uint32_t b) noexcept { return static_cast<std::int32_t>(a - b) > 0; }
