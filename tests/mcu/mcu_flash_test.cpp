@@ -36,7 +36,7 @@ TEST(McuFlash, StoresAlternateBetweenSectors10And11AndTheNextBootLoadsTheNewest)
     EXPECT_TRUE(locked());
     const app::BootParameters b = app::boot_parameters(&flash, model::default_parameters<double>());
     ASSERT_EQ(b.load.kind, app::LoadKind::kOk);
-    EXPECT_TRUE(model::identical(b.params, with_payload(k)));
+    EXPECT_EQ(model::encode_record(b.params), model::encode_record(with_payload(k)));  // every field
   }
   EXPECT_EQ(chip().flash_erased, (std::vector<std::uint32_t>{10, 11, 10}));
   for (std::uint32_t psize : chip().flash_erase_psize) EXPECT_EQ(psize, flash::kCrPsizeX32);
@@ -70,7 +70,7 @@ TEST(McuFlash, AnErrorFlagOrALockedFlashFailsAndTheOldRecordStays) {
   EXPECT_FALSE(flash.program(1, 2, std::array<std::uint8_t, 4>{}));  // not word aligned
   const app::BootParameters b = app::boot_parameters(&flash, model::default_parameters<double>());
   ASSERT_EQ(b.load.kind, app::LoadKind::kOk);
-  EXPECT_TRUE(model::identical(b.params, with_payload(1)));
+  EXPECT_EQ(model::encode_record(b.params), model::encode_record(with_payload(1)));
 }
 
 }  // namespace
