@@ -5,8 +5,9 @@ if(NOT (TARGET hip_app AND TARGET hip_epos AND TARGET hip_hal_virtual))
   return()
 endif()
 
-add_executable(test_app test_controller_node.cpp test_status_dbc.cpp test_event_traffic.cpp)
-target_link_libraries(test_app PRIVATE hip_app hip_epos hip_hal_virtual GTest::gtest_main)
+add_executable(test_app test_controller_node.cpp test_status_dbc.cpp test_event_traffic.cpp test_param_store.cpp
+  test_param_upload.cpp)
+target_link_libraries(test_app PRIVATE hip_app hip_epos hip_hal_virtual hip_model_toml GTest::gtest_main)
 target_compile_definitions(test_app PRIVATE HIP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 hip_target(test_app)
 hip_unit_tests(test_app TEST_PREFIX "app." DISCOVERY_TIMEOUT 60)
@@ -77,7 +78,8 @@ if(TARGET hip-firmware AND TARGET hip-sim AND NOT HIP_SANITIZE)
   target_compile_definitions(hip_model_toml_static PRIVATE TOML_HEADER_ONLY=1)
 
   get_target_property(_vcan_fw_dir hip-firmware SOURCE_DIR)
-  add_executable(hip-firmware-static ${_vcan_fw_dir}/main.cpp ${_vcan_fw_dir}/rt_setup.cpp)
+  add_executable(hip-firmware-static ${_vcan_fw_dir}/main.cpp ${_vcan_fw_dir}/rt_setup.cpp
+                 ${_vcan_fw_dir}/file_param_storage.cpp)
   hip_target(hip-firmware-static)
   target_link_libraries(hip-firmware-static PRIVATE hip_app hip_hal_linux hip_model_toml_static CLI11::CLI11 Threads::Threads)
   target_link_options(hip-firmware-static PRIVATE -static)
