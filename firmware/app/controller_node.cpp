@@ -34,6 +34,7 @@ ControllerNode::ControllerNode(hal::CanBus& bus, const hal::Clock& clock, const 
   in.layout = cfg_.master.drive_params.layout;
   in.host_frames = host::kFramesPerPeriod;
   bus_load_ = canopen::cyclic_bus_load(in);
+  snapshot_.bus_load_pct = static_cast<Real>(bus_load_.with_host_pct);  // fixed: not per cycle
   // The non-cyclic frames that come at intervals the configuration fixes (event_traffic.hpp).
   constexpr hal::Nanos kMs = 1'000'000;
   const canopen::DriveConfigParams& dp = cfg_.master.drive_params;
@@ -129,11 +130,12 @@ void ControllerNode::finish_cycle(hal::Nanos now, hal::Nanos collect_deadline) n
   if (out_.new_fault) host_.report_new_fault();
 
   // Targets: the controller's motor-shaft torques -> the master's link-side torques.
-  std::array<double, 3> tau{};
+  std::array<canopen::Real, 3> tau{};
   for (std::size_t i = 0; i < 3 && i < master_.drive_count(); ++i) {
     const bool stopping = shutdown_ != ShutdownState::kRunning;
     binding_.apply(master_, i, stopping ? control::DriveRequest::kDisable : out_.drive[i], now);
-    tau[i] = stopping ? 0.0 : static_cast<double>(out_.torque[i]) * cfg_.master.drives[i].units.gear_ratio;
+    tau[i] = stopping ? canopen::Real(0)
+                      : static_cast<canopen::Real>(out_.torque[i]) * cfg_.master.drives[i].units.gear_ratio;
   }
   master_.set_targets(tau);
   master_.end_cycle(now);
@@ -187,7 +189,7 @@ void ControllerNode::apply_gain(const GainRequest& g) noexcept {
       case host::Gain::kKi: p.ki = g.value; break;
       case host::Gain::kKd: p.kd = g.value; break;
       case host::Gain::kDerivativeCutoff: p.derivative_cutoff_hz = g.value; break;
-      case host::Gain::kFeedforward: c.feedforward = g.value != 0.0; break;
+      case host::Gain::kFeedforward: c.feedforward = g.value != Real(0); break;
     }
   }
   const control::FaultCode fault =
@@ -217,13 +219,13 @@ void ControllerNode::fill_snapshot(hal::Nanos now) noexcept {
     if (d == control::DriveStatus::kEnabled) s.drive_flags |= static_cast<std::uint8_t>(1u << i);
     if (d == control::DriveStatus::kFault) s.drive_flags |= static_cast<std::uint8_t>(1u << (i + 3));
   }
+  s.planning = controller_.planning();
   s.cycle = t.cycle;
   s.q = out_.q_estimate;
   s.tracking_error = orientation_error(t.q_desired, t.q_estimate);
   s.theta = t.theta;
   s.torque = out_.torque;
   s.progress = motion_running_ ? static_cast<Real>(now - motion_start_) * Real(1e-9) : Real(0);
-  s.bus_load_pct = static_cast<Real>(bus_load_.with_host_pct);
   const auto& ctl = controller_.timing().stage(control::TimingStage::kControl);
   s.compute_mean = static_cast<Real>(ctl.mean()) * Real(1e-9);
   s.compute_max = static_cast<Real>(ctl.max()) * Real(1e-9);

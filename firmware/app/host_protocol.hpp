@@ -16,6 +16,8 @@
 #pragma once
 
 #include <array>
+#include <bit>
+#include <cmath>
 #include <cstddef>
 #include <cstdint>
 #include <span>
@@ -179,7 +181,8 @@ inline constexpr std::array kMessages = {
             "upload replies: bits 0-7 table status, 16-31 the 1-based row)"},
     Message{id::kStatusMode, "StatusMode", 8, Node::kController, kStatusModeSignals,
             "mode (see Mode), first active fault (code, axis), drive flags (bits 0-2 "
-            "enabled, bits 3-5 faulted, per drive), number of active faults, cycle counter"},
+            "enabled, bits 3-5 faulted, per drive; bit 6 a commanded motion is being planned "
+            "and checked: its reply and start follow), number of active faults, cycle counter"},
     Message{id::kStatusPose, "StatusPose", 8, Node::kController, kStatusPoseSignals,
             "estimated platform orientation q and the tracking error angle"},
     Message{id::kStatusTheta, "StatusTheta", 8, Node::kController, kStatusThetaSignals,
@@ -211,6 +214,9 @@ enum class Command : std::uint8_t {
 };
 
 enum class JogFrame : std::uint8_t { kMotor = 0, kAxis = 1 };
+
+// StatusMode drive_flags: bits 0-2 drive enabled, 3-5 drive faulted (per drive), and this one.
+inline constexpr std::uint32_t kFlagPlanning = 1u << 6;
 
 enum class Gain : std::uint8_t { kKp = 0, kKi = 1, kKd = 2, kDerivativeCutoff = 3, kFeedforward = 4 };
 
@@ -280,6 +286,94 @@ constexpr void write_raw(hal::CanFrame& f, const Signal& s, std::uint32_t v) noe
 double read_physical(const hal::CanFrame& f, const Signal& s) noexcept;
 // Clamps to the signal's range and rounds to the nearest raw step.
 void write_physical(hal::CanFrame& f, const Signal& s, double value) noexcept;
+
+// ---- compile-time handles: the codec in the caller's scalar -------------------------------
+// The controller's cycle reads and writes signals through a Field resolved when it is compiled
+// (signal() looks the name up in the table at compile time; a wrong name fails the build), with
+// the table's double constants converted once to the scalar R: on the MCU (R = float) no
+// double-precision operation and no name lookup run in the cycle. With R = double the arithmetic
+// is exactly read_physical's / write_physical's.
+namespace detail {
+void no_such_signal() noexcept;  // never defined: reached only by a failed compile-time lookup
+}  // namespace detail
+
+consteval const Signal& signal(std::uint32_t message_id, std::string_view name) {
+  const Message* m = find_message(message_id);
+  const Signal* s = m ? find_signal(*m, name) : nullptr;
+  if (s == nullptr) detail::no_such_signal();
+  return *s;
+}
+
+// 1-based index of a signal in its message (the replies' detail bits 16-23), at compile time.
+consteval int signal_index(std::uint32_t message_id, std::string_view name) {
+  const Message* m = find_message(message_id);
+  for (std::size_t i = 0; m && i < m->signals.size(); ++i) {
+    if (m->signals[i].name == name) return static_cast<int>(i) + 1;
+  }
+  detail::no_such_signal();
+  return 0;
+}
+
+template <typename R>
+struct Field {
+  std::uint8_t start_byte;
+  std::uint8_t bits;
+  bool is_signed;
+  bool is_float;
+  R scale, min, max;
+};
+
+template <typename R>
+consteval Field<R> field(const Signal& s) {
+  return Field<R>{s.start_byte, s.bits, s.is_signed, s.is_float, static_cast<R>(s.scale),
+                  static_cast<R>(s.min), static_cast<R>(s.max)};
+}
+
+template <typename R>
+constexpr std::uint32_t read_raw(const hal::CanFrame& f, const Field<R>& s) noexcept {
+  std::uint32_t v = 0;
+  for (int b = 0; b < s.bits / 8; ++b) v |= std::uint32_t{f.data[s.start_byte + b]} << (8 * b);
+  return v;
+}
+
+template <typename R>
+constexpr void write_raw(hal::CanFrame& f, const Field<R>& s, std::uint32_t v) noexcept {
+  for (int b = 0; b < s.bits / 8; ++b) f.data[s.start_byte + b] = static_cast<std::uint8_t>(v >> (8 * b));
+}
+
+// The raw field sign-extended: every signed field has at most 32 bits, so int32 holds it.
+template <typename R>
+constexpr std::int32_t signed_raw(std::uint32_t raw, const Field<R>& s) noexcept {
+  if (s.bits >= 32) return static_cast<std::int32_t>(raw);
+  const std::uint32_t sign = 1u << (s.bits - 1);
+  return (raw & sign) ? static_cast<std::int32_t>(raw) - (std::int32_t{1} << s.bits) : static_cast<std::int32_t>(raw);
+}
+
+template <typename R>
+R read(const hal::CanFrame& f, const Field<R>& s) noexcept {
+  const std::uint32_t raw = read_raw(f, s);
+  if (s.is_float) return static_cast<R>(std::bit_cast<float>(raw));
+  if (s.is_signed) return static_cast<R>(signed_raw(raw, s)) * s.scale;
+  return static_cast<R>(raw) * s.scale;
+}
+
+// Clamps to the signal's range and rounds to the nearest raw step (ties to even).
+template <typename R>
+void write(hal::CanFrame& f, const Field<R>& s, R value) noexcept {
+  if (!(value >= s.min)) value = s.min;  // also maps NaN to the minimum
+  if (value > s.max) value = s.max;
+  if (s.is_float) {
+    write_raw(f, s, std::bit_cast<std::uint32_t>(static_cast<float>(value)));
+    return;
+  }
+  const R steps = std::nearbyint(value / s.scale);
+  if (s.is_signed) {
+    const auto v = static_cast<std::int32_t>(steps);  // within the clamped range
+    write_raw(f, s, static_cast<std::uint32_t>(v) & (s.bits >= 32 ? ~0u : (1u << s.bits) - 1u));
+  } else {
+    write_raw(f, s, static_cast<std::uint32_t>(steps));
+  }
+}
 
 // A HostCommand frame (command, sequence number, argument): the one builder every sender uses.
 hal::CanFrame command_frame(Command c, std::uint8_t seq = 0, std::uint16_t arg = 0) noexcept;

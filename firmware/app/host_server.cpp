@@ -15,22 +15,14 @@ constexpr std::uint32_t detail_of(Refusal r, control::FaultCode f, int signal) n
          std::uint32_t{static_cast<std::uint8_t>(signal)} << 16;
 }
 
-// 1-based index of a signal in its message (the replies' detail bits 16-23).
-int signal_index(const host::Message& m, std::string_view name) noexcept {
-  for (std::size_t i = 0; i < m.signals.size(); ++i) {
-    if (m.signals[i].name == name) return static_cast<int>(i) + 1;
-  }
-  return 0;
+// A signal of the table, resolved at compile time, in the node's scalar (host_protocol.hpp).
+consteval host::Field<Real> sig(std::uint32_t message_id, std::string_view name) {
+  return host::field<Real>(host::signal(message_id, name));
 }
 
-double field(const hal::CanFrame& f, const host::Message& m, std::string_view name) noexcept {
-  const host::Signal* s = host::find_signal(m, name);
-  return s ? host::read_physical(f, *s) : 0.0;
-}
+Real get(const hal::CanFrame& f, const host::Field<Real>& s) noexcept { return host::read(f, s); }
 
-void put(hal::CanFrame& f, const host::Message& m, std::string_view name, double v) noexcept {
-  if (const host::Signal* s = host::find_signal(m, name)) host::write_physical(f, *s, v);
-}
+void put(hal::CanFrame& f, const host::Field<Real>& s, Real v) noexcept { host::write(f, s, v); }
 
 }  // namespace
 
@@ -75,7 +67,7 @@ void HostServer::reply(const control::CommandReply& r, control::FaultCode fault)
         r.accepted ? 0u
                    : detail_of(r.refusal, fault,
                                r.refusal == Refusal::kDurationTooShort
-                                   ? signal_index(*host::find_message(host::id::kMove), "duration")
+                                   ? host::signal_index(host::id::kMove, "duration")
                                    : 0));
 }
 
@@ -103,10 +95,9 @@ void HostServer::decode(const hal::CanFrame& f, const NodeConfig& cfg, bool jog_
 }
 
 void HostServer::decode_command(const hal::CanFrame& f, const NodeConfig&, control::FaultCode fault) noexcept {
-  const host::Message& m = *host::find_message(host::id::kCommand);
-  const auto seq = static_cast<std::uint8_t>(field(f, m, "seq"));
-  const auto cmd = static_cast<std::uint8_t>(field(f, m, "command"));
-  const auto arg = static_cast<std::uint16_t>(field(f, m, "arg"));
+  const auto seq = static_cast<std::uint8_t>(get(f, sig(host::id::kCommand, "seq")));
+  const auto cmd = static_cast<std::uint8_t>(get(f, sig(host::id::kCommand, "command")));
+  const auto arg = static_cast<std::uint16_t>(get(f, sig(host::id::kCommand, "arg")));
   control::HostCommand<Real> c;
   c.id = command_tag(f.id, seq);
   switch (static_cast<host::Command>(cmd)) {
@@ -140,12 +131,12 @@ void HostServer::decode_command(const hal::CanFrame& f, const NodeConfig&, contr
     }
     case host::Command::kRunTrajectory:
       if (arg > 1) {
-        return refuse(f, seq, RefusalReason::kOutOfRange, detail_of(Refusal::kNone, fault, signal_index(m, "arg")));
+        return refuse(f, seq, RefusalReason::kOutOfRange, detail_of(Refusal::kNone, fault, host::signal_index(host::id::kCommand, "arg")));
       }
       c.type = arg == 0 ? control::CommandType::kRunPaper : control::CommandType::kRunTable;
       break;
     default:
-      return refuse(f, seq, RefusalReason::kUnknownCommand, detail_of(Refusal::kNone, fault, signal_index(m, "command")));
+      return refuse(f, seq, RefusalReason::kUnknownCommand, detail_of(Refusal::kNone, fault, host::signal_index(host::id::kCommand, "command")));
   }
   ++counters_.commands;
   if (!commands_.push(c)) refuse(f, seq, RefusalReason::kBusy, detail_of(Refusal::kNone, fault, 0));
@@ -153,19 +144,19 @@ void HostServer::decode_command(const hal::CanFrame& f, const NodeConfig&, contr
 
 void HostServer::decode_jog(const hal::CanFrame& f, const NodeConfig& cfg, bool jog_running,
                             control::FaultCode fault) noexcept {
-  const host::Message& m = *host::find_message(host::id::kJog);
-  const auto seq = static_cast<std::uint8_t>(field(f, m, "seq"));
-  const auto frame = static_cast<std::uint8_t>(field(f, m, "frame"));
+  const auto seq = static_cast<std::uint8_t>(get(f, sig(host::id::kJog, "seq")));
+  const auto frame = static_cast<std::uint8_t>(get(f, sig(host::id::kJog, "frame")));
   if (frame > 1) {
-    return refuse(f, seq, RefusalReason::kOutOfRange, detail_of(Refusal::kNone, fault, signal_index(m, "frame")));
+    return refuse(f, seq, RefusalReason::kOutOfRange, detail_of(Refusal::kNone, fault, host::signal_index(host::id::kJog, "frame")));
   }
-  model::Vec3<Real> rates(field(f, m, "rate1"), field(f, m, "rate2"), field(f, m, "rate3"));
-  const double limit = cfg.controller.jog.max_rate;
+  model::Vec3<Real> rates(get(f, sig(host::id::kJog, "rate1")), get(f, sig(host::id::kJog, "rate2")), get(f, sig(host::id::kJog, "rate3")));
+  const Real limit = cfg.controller.jog.max_rate;
   for (int i = 0; i < 3; ++i) {
     if (!(std::abs(rates[i]) <= limit)) {
-      static constexpr std::string_view kNames[] = {"rate1", "rate2", "rate3"};
-      return refuse(f, seq, RefusalReason::kOutOfRange,
-                    detail_of(Refusal::kNone, fault, signal_index(m, kNames[i])));
+      static constexpr int kIndex[] = {host::signal_index(host::id::kJog, "rate1"),
+                                       host::signal_index(host::id::kJog, "rate2"),
+                                       host::signal_index(host::id::kJog, "rate3")};
+      return refuse(f, seq, RefusalReason::kOutOfRange, detail_of(Refusal::kNone, fault, kIndex[i]));
     }
   }
   // Host frame 0 = per motor, 1 = per platform axis; the control core numbers them the other way.
@@ -174,7 +165,7 @@ void HostServer::decode_jog(const hal::CanFrame& f, const NodeConfig& cfg, bool 
                                    : control::JogFrame::kPlatform;
   ++counters_.jog_setpoints;
   if (jog_running && jf != jog_.frame) {
-    return refuse(f, seq, RefusalReason::kBusy, detail_of(Refusal::kBusy, fault, signal_index(m, "frame")));
+    return refuse(f, seq, RefusalReason::kBusy, detail_of(Refusal::kBusy, fault, host::signal_index(host::id::kJog, "frame")));
   }
   jog_.fresh = true;
   jog_.rates = rates;
@@ -196,34 +187,32 @@ void HostServer::decode_jog(const hal::CanFrame& f, const NodeConfig& cfg, bool 
 }
 
 void HostServer::decode_move(const hal::CanFrame& f, control::FaultCode fault) noexcept {
-  const host::Message& m = *host::find_message(host::id::kMove);
-  const auto seq = static_cast<std::uint8_t>(field(f, m, "seq"));
+  const auto seq = static_cast<std::uint8_t>(get(f, sig(host::id::kMove, "seq")));
   control::HostCommand<Real> c;
   c.type = control::CommandType::kMoveTo;
   c.id = command_tag(f.id, seq);
-  c.target = model::Vec3<Real>(field(f, m, "alpha"), field(f, m, "beta"), field(f, m, "gamma"));
-  c.duration = field(f, m, "duration");
+  c.target = model::Vec3<Real>(get(f, sig(host::id::kMove, "alpha")), get(f, sig(host::id::kMove, "beta")), get(f, sig(host::id::kMove, "gamma")));
+  c.duration = get(f, sig(host::id::kMove, "duration"));
   ++counters_.commands;
   if (!commands_.push(c)) refuse(f, seq, RefusalReason::kBusy, detail_of(Refusal::kNone, fault, 0));
 }
 
 void HostServer::decode_gain(const hal::CanFrame& f, const NodeConfig& cfg, control::FaultCode fault) noexcept {
-  const host::Message& m = *host::find_message(host::id::kGain);
-  const auto seq = static_cast<std::uint8_t>(field(f, m, "seq"));
-  const auto axis = static_cast<std::uint8_t>(field(f, m, "axis"));
-  const auto gain = static_cast<std::uint8_t>(field(f, m, "gain"));
-  const double value = field(f, m, "value");
+  const auto seq = static_cast<std::uint8_t>(get(f, sig(host::id::kGain, "seq")));
+  const auto axis = static_cast<std::uint8_t>(get(f, sig(host::id::kGain, "axis")));
+  const auto gain = static_cast<std::uint8_t>(get(f, sig(host::id::kGain, "gain")));
+  const Real value = get(f, sig(host::id::kGain, "value"));
   if (!std::isfinite(value)) {
-    return refuse(f, seq, RefusalReason::kMalformed, detail_of(Refusal::kNone, fault, signal_index(m, "value")));
+    return refuse(f, seq, RefusalReason::kMalformed, detail_of(Refusal::kNone, fault, host::signal_index(host::id::kGain, "value")));
   }
   if (axis > 2 && axis != 255) {
-    return refuse(f, seq, RefusalReason::kOutOfRange, detail_of(Refusal::kNone, fault, signal_index(m, "axis")));
+    return refuse(f, seq, RefusalReason::kOutOfRange, detail_of(Refusal::kNone, fault, host::signal_index(host::id::kGain, "axis")));
   }
   if (gain > static_cast<std::uint8_t>(host::Gain::kFeedforward)) {
-    return refuse(f, seq, RefusalReason::kOutOfRange, detail_of(Refusal::kNone, fault, signal_index(m, "gain")));
+    return refuse(f, seq, RefusalReason::kOutOfRange, detail_of(Refusal::kNone, fault, host::signal_index(host::id::kGain, "gain")));
   }
   const GainLimits& lim = cfg.gain_limits;
-  bool ok = value >= 0.0;
+  bool ok = value >= Real(0);
   for (std::size_t i = 0; i < 3 && ok; ++i) {
     if (axis != 255 && axis != i) continue;
     switch (static_cast<host::Gain>(gain)) {
@@ -232,28 +221,31 @@ void HostServer::decode_gain(const hal::CanFrame& f, const NodeConfig& cfg, cont
       case host::Gain::kKd: ok = value <= lim.kd_max[i]; break;
       case host::Gain::kDerivativeCutoff: ok = value >= lim.cutoff_min_hz && value <= lim.cutoff_max_hz; break;
       // The control core has feedforward on or off (ControllerConfig::feedforward): 0 or 1.
-      case host::Gain::kFeedforward: ok = value == 0.0 || value == 1.0; break;
+      case host::Gain::kFeedforward: ok = value == Real(0) || value == Real(1); break;
     }
   }
   if (!ok) {
-    return refuse(f, seq, RefusalReason::kOutOfRange, detail_of(Refusal::kNone, fault, signal_index(m, "value")));
+    return refuse(f, seq, RefusalReason::kOutOfRange, detail_of(Refusal::kNone, fault, host::signal_index(host::id::kGain, "value")));
   }
   ++counters_.commands;
-  if (!gains_.push(GainRequest{axis, static_cast<host::Gain>(gain), static_cast<Real>(value), seq})) {
+  if (!gains_.push(GainRequest{axis, static_cast<host::Gain>(gain), value, seq})) {
     refuse(f, seq, RefusalReason::kBusy, detail_of(Refusal::kNone, fault, 0));
   }
 }
 
 void HostServer::decode_table(const hal::CanFrame& f) noexcept {
-  const host::Message& m = *host::find_message(f.id);
+  using host::id::kTablePose;
+  using host::id::kTableTime;
+  static_assert(host::signal(kTableTime, "row").start_byte == host::signal(kTablePose, "row").start_byte);
   TableOp op;
-  op.count = static_cast<std::uint16_t>(host::read_raw(f, *host::find_signal(m, "row")));
-  if (f.id == host::id::kTableTime) {
+  op.count = static_cast<std::uint16_t>(host::read_raw(f, host::signal(kTableTime, "row")));
+  if (f.id == kTableTime) {
     op.kind = TableOp::Kind::kTime;
-    op.t = field(f, m, "t");
+    op.t = get(f, sig(kTableTime, "t"));
   } else {
     op.kind = TableOp::Kind::kPose;
-    op.q = model::Vec3<Real>(field(f, m, "alpha"), field(f, m, "beta"), field(f, m, "gamma"));
+    op.q = model::Vec3<Real>(get(f, sig(kTablePose, "alpha")), get(f, sig(kTablePose, "beta")),
+                             get(f, sig(kTablePose, "gamma")));
   }
   if (!table_ops_.push(op)) {
     ++counters_.refused;  // lost: the upload notices the gap (row_missing) and the finish says so
@@ -306,36 +298,37 @@ hal::CanFrame HostServer::status_frame(int slot, const StatusSnapshot& s) const 
   hal::CanFrame f = make_frame(m);
   switch (slot) {
     case 0:
-      put(f, m, "mode", static_cast<double>(s.mode));
-      put(f, m, "fault_axis", s.fault_axis);
-      put(f, m, "fault_code", static_cast<double>(s.first_fault));
-      put(f, m, "drive_flags", s.drive_flags);
-      put(f, m, "fault_count", s.fault_count);
-      put(f, m, "cycle", static_cast<double>(s.cycle & 0xFFFF));
+      put(f, sig(id::kStatusMode, "mode"), static_cast<Real>(s.mode));
+      put(f, sig(id::kStatusMode, "fault_axis"), static_cast<Real>(s.fault_axis));
+      put(f, sig(id::kStatusMode, "fault_code"), static_cast<Real>(s.first_fault));
+      put(f, sig(id::kStatusMode, "drive_flags"),
+          static_cast<Real>(s.drive_flags | (s.planning ? kFlagPlanning : 0u)));
+      put(f, sig(id::kStatusMode, "fault_count"), static_cast<Real>(s.fault_count));
+      put(f, sig(id::kStatusMode, "cycle"), static_cast<Real>(static_cast<std::uint32_t>(s.cycle & 0xFFFF)));
       break;
     case 1:
-      put(f, m, "alpha", s.q[0]);
-      put(f, m, "beta", s.q[1]);
-      put(f, m, "gamma", s.q[2]);
-      put(f, m, "tracking_error", s.tracking_error);
+      put(f, sig(id::kStatusPose, "alpha"), static_cast<Real>(s.q[0]));
+      put(f, sig(id::kStatusPose, "beta"), static_cast<Real>(s.q[1]));
+      put(f, sig(id::kStatusPose, "gamma"), static_cast<Real>(s.q[2]));
+      put(f, sig(id::kStatusPose, "tracking_error"), static_cast<Real>(s.tracking_error));
       break;
     case 2:
-      put(f, m, "theta1", s.theta[0]);
-      put(f, m, "theta2", s.theta[1]);
-      put(f, m, "theta3", s.theta[2]);
-      put(f, m, "progress", s.progress);
+      put(f, sig(id::kStatusTheta, "theta1"), static_cast<Real>(s.theta[0]));
+      put(f, sig(id::kStatusTheta, "theta2"), static_cast<Real>(s.theta[1]));
+      put(f, sig(id::kStatusTheta, "theta3"), static_cast<Real>(s.theta[2]));
+      put(f, sig(id::kStatusTheta, "progress"), static_cast<Real>(s.progress));
       break;
     case 3:
-      put(f, m, "torque1", s.torque[0]);
-      put(f, m, "torque2", s.torque[1]);
-      put(f, m, "torque3", s.torque[2]);
-      put(f, m, "bus_load", s.bus_load_pct);
+      put(f, sig(id::kStatusTorque, "torque1"), static_cast<Real>(s.torque[0]));
+      put(f, sig(id::kStatusTorque, "torque2"), static_cast<Real>(s.torque[1]));
+      put(f, sig(id::kStatusTorque, "torque3"), static_cast<Real>(s.torque[2]));
+      put(f, sig(id::kStatusTorque, "bus_load"), static_cast<Real>(s.bus_load_pct));
       break;
     default:
-      put(f, m, "compute_mean", s.compute_mean);
-      put(f, m, "compute_max", s.compute_max);
-      put(f, m, "jitter_p99", s.jitter_p99);
-      put(f, m, "deadline_misses", s.deadline_misses);
+      put(f, sig(id::kStatusTiming, "compute_mean"), static_cast<Real>(s.compute_mean));
+      put(f, sig(id::kStatusTiming, "compute_max"), static_cast<Real>(s.compute_max));
+      put(f, sig(id::kStatusTiming, "jitter_p99"), static_cast<Real>(s.jitter_p99));
+      put(f, sig(id::kStatusTiming, "deadline_misses"), static_cast<Real>(s.deadline_misses));
       break;
   }
   return f;
@@ -352,12 +345,12 @@ bool HostServer::next_frame(const StatusSnapshot& s, hal::CanFrame& out, bool pe
   slot_ = (slot_ + 1) % kStatusSlots;
   HostReply r;
   if (replies_.pop(r)) {
-    const host::Message& m = *host::find_message(host::id::kReply);
-    out = host::make_frame(m);
-    put(out, m, "command_id", r.command_id);
-    put(out, m, "seq", r.seq);
-    put(out, m, "result", static_cast<double>(r.result));
-    host::write_raw(out, *host::find_signal(m, "detail"), r.detail);  // a bit field: raw
+    using host::id::kReply;
+    out = host::make_frame(*host::find_message(kReply));
+    put(out, sig(kReply, "command_id"), static_cast<Real>(r.command_id));
+    put(out, sig(kReply, "seq"), static_cast<Real>(r.seq));
+    put(out, sig(kReply, "result"), static_cast<Real>(r.result));
+    host::write_raw(out, host::signal(kReply, "detail"), r.detail);  // a bit field: raw
     ++counters_.replies_sent;
     return true;
   }

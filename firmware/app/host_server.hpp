@@ -100,6 +100,7 @@ struct StatusSnapshot {
   std::uint8_t fault_axis = control::kAllAxes;
   std::uint8_t fault_count = 0;
   std::uint8_t drive_flags = 0;  // bits 0-2 enabled, 3-5 faulted
+  bool planning = false;         // a commanded motion is being planned and checked (StatusMode flags bit 6)
   std::uint64_t cycle = 0;
   model::Vec3<Real> q = model::Vec3<Real>::Zero();
   Real tracking_error = 0;       // rad, angle between R(q_desired) and R(q_estimate)

@@ -67,10 +67,11 @@ constexpr std::string_view bus_kind_name(BusKind kind) noexcept {
   return kind == BusKind::kCan ? "CAN" : "software bus";
 }
 
+// In the node's scalar: the host stage compares a gain request against them in the cycle.
 struct GainLimits {
-  std::array<double, 3> kp_max{}, ki_max{}, kd_max{};  // per axis, motor-shaft units
-  double cutoff_min_hz = kMinDerivativeCutoffHz;
-  double cutoff_max_hz = kMaxDerivativeCutoffHz;
+  std::array<Real, 3> kp_max{}, ki_max{}, kd_max{};  // per axis, motor-shaft units
+  Real cutoff_min_hz = static_cast<Real>(kMinDerivativeCutoffHz);
+  Real cutoff_max_hz = static_cast<Real>(kMaxDerivativeCutoffHz);
 };
 
 struct NodeConfig {
@@ -108,7 +109,7 @@ NodeConfig make_node_config(const model::Parameters<S>& p, BusKind bus = BusKind
   m.drive_count = 3;
   for (std::size_t i = 0; i < 3; ++i) {
     m.drives[i].node = static_cast<canopen::NodeId>(i + 1);
-    m.drives[i].units.gear_ratio = static_cast<double>(p.drive[i].gear_ratio);
+    m.drives[i].units.gear_ratio = static_cast<canopen::Real>(p.drive[i].gear_ratio);
     m.drives[i].units.zero_offset = 0;  // theta = 0 at the home pose, where the drives power up
   }
   m.drive_params.encoder_pulses = static_cast<std::uint32_t>(p.encoder.counts_per_turn / 4);

@@ -17,3 +17,8 @@ add_library(hip_canopen
 hip_target(hip_canopen)
 target_compile_options(hip_canopen PRIVATE -fno-exceptions)
 target_link_libraries(hip_canopen PUBLIC hip_hal hip_canopen_protocol)
+# The MCU build: the master's per-cycle conversions in float (real.hpp). PUBLIC: every user of the
+# master must see the same types.
+if(CMAKE_CROSSCOMPILING)
+  target_compile_definitions(hip_canopen PUBLIC HIP_CANOPEN_REAL_FLOAT)
+endif()

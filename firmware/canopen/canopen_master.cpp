@@ -18,7 +18,7 @@ CanopenMaster::CanopenMaster(hal::CanBus& bus, const MasterConfig& config) noexc
     Slot& s = slots_[i];
     s.setup = config.drives[i];
     s.setup.units.counts_per_turn = static_cast<std::int32_t>(4 * cfg_.drive_params.encoder_pulses);
-    s.setup.units.rated_torque = 1e-6 * cfg_.drive_params.rated_torque_uNm();
+    s.setup.units.rated_torque = static_cast<Real>(1e-6 * cfg_.drive_params.rated_torque_uNm());
     const NodeId n = s.setup.node;
     ok = ok && n >= 1 && n <= kMaxNodeId && n != cfg_.drive_params.controller_node &&
          s.setup.units.counts_per_turn > 0 && s.setup.units.gear_ratio > 0 &&
@@ -222,7 +222,7 @@ bool CanopenMaster::collect(hal::Nanos now, hal::Nanos deadline) noexcept {
   return all_fresh();
 }
 
-void CanopenMaster::set_targets(std::span<const double> tau) noexcept {
+void CanopenMaster::set_targets(std::span<const Real> tau) noexcept {
   for (std::size_t i = 0; i < count_ && i < tau.size(); ++i) {
     slots_[i].target_permille = torque_to_permille(tau[i], slots_[i].setup.units);
   }

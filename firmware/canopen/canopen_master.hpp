@@ -53,6 +53,7 @@
 #include "firmware/canopen/nmt.hpp"
 #include "firmware/canopen/pdo_codec.hpp"
 #include "firmware/canopen/sdo_client.hpp"
+#include "firmware/canopen/real.hpp"
 #include "firmware/canopen/units.hpp"
 #include "hal/can.hpp"
 
@@ -65,7 +66,7 @@ inline constexpr std::size_t kMaxDrives = 8;
 // ratio and zero offset are the master's own.
 struct DriveSetup {
   NodeId node = 1;
-  AxisUnits<double> units{};
+  AxisUnits<Real> units{};  // Real: real.hpp
 };
 
 struct MasterConfig {
@@ -123,7 +124,7 @@ struct MasterErrorInfo {
 };
 
 struct DriveFeedback {
-  double theta = 0;                  // rad, link side (last received; check `fresh`)
+  Real theta = 0;                    // rad, link side (last received; check `fresh`)
   std::int32_t position_counts = 0;
   bool fresh = false;                // TPDO1 of this SYNC arrived by the deadline
   std::uint16_t statusword = 0;
@@ -164,7 +165,7 @@ class CanopenMaster {
   void begin_cycle(hal::Nanos now) noexcept;
   bool collect(hal::Nanos now, hal::Nanos deadline) noexcept;  // true: all TPDOs fresh
   void handle_frame(const hal::CanFrame& frame, hal::Nanos now) noexcept;
-  void set_targets(std::span<const double> tau) noexcept;
+  void set_targets(std::span<const Real> tau) noexcept;
   void end_cycle(hal::Nanos now) noexcept;
 
   void enable_all(hal::Nanos now) noexcept;

@@ -43,8 +43,10 @@
 //   9. outputs and telemetry.
 // Replies: every command gets `reply` in the cycle it arrives (accepted or refused with a
 // Refusal), except a planned motion (move, paper, table) that passes the mode check: its answer
-// is `motion_reply`, when motion_validator.hpp has checked the whole motion (or a disable or a
-// fault cancelled the check). Faults: `faults` holds the latched ones (code, axis, cycle,
+// is `motion_reply`, when motion_planner.hpp has planned it and motion_validator.hpp has checked
+// the whole motion (or a disable or a fault cancelled the work), both spread over cycles within
+// ControllerConfig's per-cycle bound (plan_samples_per_cycle, plan_checks_per_cycle); planning()
+// is true meanwhile. Faults: `faults` holds the latched ones (code, axis, cycle,
 // detail), `new_fault` marks the cycle one latched.
 #pragma once
 
@@ -55,6 +57,7 @@
 #include <string_view>
 
 #include "firmware/control/controller_io.hpp"
+#include "firmware/control/motion_planner.hpp"
 #include "firmware/control/motion_validator.hpp"
 #include "firmware/control/motion_observer.hpp"
 #include "firmware/control/rate_filter.hpp"
@@ -73,6 +76,7 @@ class Controller {
   using Table = TableTrajectory<S, TableN>;
   using Player = TrajectoryPlayer<S, TableN>;
   using Validator = MotionValidator<S, TableN>;
+  using Planner = MotionPlanner<S, TableN>;
 
   explicit Controller(const Config& cfg = Config{}) noexcept
       : cfg_(cfg), dyn_(model::make_dynamics_model(cfg_.parameters)) {
@@ -87,6 +91,8 @@ class Controller {
   const Table& table() const noexcept { return table_; }
   const TrajectorySample<S>& desired() const noexcept { return desired_; }
   MotionPhase phase() const noexcept { return phase_; }
+  // A commanded motion is being planned or checked (the reply and the start follow).
+  bool planning() const noexcept { return planner_.busy() || validator_.busy(); }
 
   // Replaces the configuration; refused (false) while the drives are being driven.
   bool configure(const Config& cfg) noexcept {
@@ -221,7 +227,11 @@ class Controller {
         enable_pending_ = false;
       }
     }
-    if (validator_.busy()) advance_validation(out.motion_reply);
+    if (planner_.busy()) {
+      advance_planning(out.motion_reply);
+    } else if (validator_.busy()) {
+      advance_validation(out.motion_reply);
+    }
 
     // 4. Desired state.
     const bool keepalive_ok = S(now_ - last_keepalive_) * S(1e-9) <= cfg_.jog.keepalive_timeout;
@@ -333,7 +343,8 @@ class Controller {
 
   bool table_in_use() const noexcept {
     return (player_.kind() == MotionKind::kTable && source_ == Source::kPlayer) ||
-           (validator_.busy() && validator_.motion().kind() == MotionKind::kTable);
+           (validator_.busy() && validator_.motion().kind() == MotionKind::kTable) ||
+           (planner_.busy() && planner_.kind() == MotionKind::kTable);
   }
 
   bool driving_mode() const noexcept {
@@ -474,6 +485,11 @@ class Controller {
 
   // A pending validation ends with a refusal when the controller leaves the enabled mode.
   void cancel_validation(CommandReply& r, Refusal why) noexcept {
+    if (planner_.busy()) {
+      planner_.cancel();
+      reply(r, plan_command_, why);
+      return;
+    }
     if (!validator_.busy()) return;
     validator_.cancel();
     reply(r, validator_.command(), why);
@@ -485,7 +501,7 @@ class Controller {
     if (c.type == CommandType::kNone) return;
     const Request req = request_of(c.type);
     Refusal why = admit(mode_, req, enable_pending_);
-    if (why == Refusal::kNone && validator_.busy() &&
+    if (why == Refusal::kNone && planning() &&
         (req == Request::kMoveTo || req == Request::kRunTrajectory || req == Request::kJog))
       why = Refusal::kBusy;
     if (why != Refusal::kNone) return reply(r, c, why);
@@ -538,30 +554,40 @@ class Controller {
     reply(r, c, why);
   }
 
+  // Starts the planning (O(1) here; advance_planning does the work, cycle by cycle).
   Refusal plan(const HostCommand<S>& c) noexcept {
-    Player& m = validator_.motion();
     PlanStatus st = PlanStatus::kInvalidInput;
     switch (c.type) {
       case CommandType::kMoveTo:
         if (!c.target.allFinite()) return Refusal::kInvalidArgument;
         if (!within_workspace(cfg_.workspace, c.target)) return Refusal::kOutOfWorkspace;
         if (!std::isfinite(c.duration) || c.duration < S(0)) return Refusal::kInvalidArgument;
-        st = m.plan_move(desired_, c.target, cfg_.motion, S(0), c.duration);
-        if (st == PlanStatus::kTooShort) return Refusal::kDurationTooShort;
+        st = planner_.start_move(desired_, c.target, cfg_.motion, c.duration);
         break;
       case CommandType::kRunPaper:
-        st = m.plan_paper(desired_, cfg_.motion, S(0));
+        st = planner_.start_main(MotionKind::kPaper, nullptr, desired_, cfg_.motion, kPaperTrajectoryDuration<S>);
         break;
       case CommandType::kRunTable:
         if (!table_.loaded() || table_open_) return Refusal::kNoTable;
-        st = m.plan_table(desired_, table_, cfg_.motion, S(0));
+        st = planner_.start_main(MotionKind::kTable, &table_, desired_, cfg_.motion, table_.duration());
         break;
       default:
         return Refusal::kInvalidArgument;
     }
     if (st != PlanStatus::kOk) return Refusal::kInfeasible;
-    validator_.start(c);
+    plan_command_ = c;
     return Refusal::kNone;
+  }
+
+  // plan_samples_per_cycle samples of the plan; once planned, the validation starts next cycle.
+  void advance_planning(CommandReply& r) noexcept {
+    const auto progress = planner_.advance(std::max(1, cfg_.plan_samples_per_cycle), validator_.motion(), S(0));
+    if (progress == Planner::Progress::kDone) {
+      validator_.start(plan_command_);
+    } else if (progress == Planner::Progress::kFailed) {
+      reply(r, plan_command_,
+            planner_.status() == PlanStatus::kTooShort ? Refusal::kDurationTooShort : Refusal::kInfeasible);
+    }
   }
 
   // The motion starts in the cycle its validation passes (the desired state is at rest meanwhile).
@@ -616,6 +642,8 @@ class Controller {
   Table table_{};
   Player player_{};
   Validator validator_{};
+  Planner planner_{};
+  HostCommand<S> plan_command_{};  // the motion command being planned
   JogGenerator<S> jog_{};
   std::array<Pid<S>, 3> pid_{};
   std::array<RateFilter<S>, 3> rate_{};  // model-free rate: the supervisor's speed check

@@ -141,7 +141,12 @@ struct ControllerConfig {
   // supervisor's own, lower margin (supervisor.singularity_margin) leaves room for tracking error.
   S plan_singularity_margin = model::kDefaultMarginThreshold<S>;
   S plan_check_interval = S(0.01);  // s between validated samples of a planned motion
-  int plan_checks_per_cycle = 16;   // validation work per cycle (bounded cycle time)
+  // The bound on a cycle's planning work (Controller::step): a commanded motion is first planned
+  // (motion_planner.hpp), plan_samples_per_cycle samples of a quintic per cycle, then validated
+  // (motion_validator.hpp), plan_checks_per_cycle checks per cycle; never both in one cycle. The
+  // controller holds meanwhile, and the host sees "planning" (StatusSnapshot::planning).
+  int plan_checks_per_cycle = 16;
+  int plan_samples_per_cycle = 64;
 };
 
 }  // namespace hip::control

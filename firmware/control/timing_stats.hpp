@@ -66,14 +66,16 @@ class DurationStats {
   std::int64_t bin_width() const noexcept { return width_; }
   const std::array<std::uint32_t, Bins>& histogram() const noexcept { return hist_; }
 
-  // Upper edge of the bin holding quantile p (0 < p <= 1) of |value|; the last bin reports max.
-  std::int64_t percentile(double p) const noexcept {
+  // Upper edge of the bin holding quantile num/den (0 < num/den <= 1) of |value|; the last bin
+  // reports max. In integers (cum / count >= num / den as cum * den >= num * count): the MCU reads
+  // p99 in every cycle and has no double-precision unit.
+  std::int64_t percentile(std::uint64_t num, std::uint64_t den) const noexcept {
     if (count_ == 0) return 0;
-    const double need = p * static_cast<double>(count_);
+    const std::uint64_t need = num * count_;
     std::uint64_t cum = 0;
     for (std::size_t k = 0; k < Bins; ++k) {
       cum += hist_[k];
-      if (static_cast<double>(cum) >= need) {
+      if (cum * den >= need) {
         if (k == Bins - 1) break;
         return static_cast<std::int64_t>(k + 1) * width_;
       }
@@ -81,7 +83,7 @@ class DurationStats {
     const std::int64_t amax = max_ < 0 ? -max_ : max_, amin = min_ < 0 ? -min_ : min_;
     return amax > amin ? amax : amin;
   }
-  std::int64_t p99() const noexcept { return percentile(0.99); }
+  std::int64_t p99() const noexcept { return percentile(99, 100); }
 
  private:
   std::int64_t width_ = 10'000;

@@ -7,7 +7,8 @@
 //   stop      a quintic from the main part's end state to rest (eq. 36 ends moving at t = 8 s),
 //             also used to stop any motion early on request or on a hold reaction;
 //   done      rest at the stop's end pose.
-// Planning happens when a motion is commanded (outside the steady cycle cost, bounded loops);
+// Planning is motion_planner.hpp's (the controller spreads it over cycles with a bounded cost in
+// each); plan_move / plan_paper / plan_table here run the same planner to the end at once.
 // sample() is cheap and allocation-free.
 #pragma once
 
@@ -19,6 +20,9 @@
 #include "firmware/control/trajectory_table.hpp"
 
 namespace hip::control {
+
+template <typename S, std::size_t TableN>
+class MotionPlanner;  // motion_planner.hpp
 
 enum class MotionKind : std::uint8_t { kNone = 0, kMove = 1, kPaper = 2, kTable = 3 };
 enum class MotionPhase : std::uint8_t { kIdle = 0, kApproach = 1, kMain = 2, kStop = 3, kDone = 4 };
@@ -62,30 +66,33 @@ class TrajectoryPlayer {
   // exactly `duration` s when it is > 0 (kTooShort if the limits do not allow it), else the
   // shortest within the limits.
   PlanStatus plan_move(const TrajectorySample<S>& from, const Vec3<S>& target,
-                       const MotionLimits<S>& lim, S t0, S duration = S(0)) noexcept {
-    QuinticSegment<S> seg;
-    if (duration > S(0)) {
-      const PlanStatus st = control::plan_move_in(from, target, duration, lim, seg).status;
-      if (st != PlanStatus::kOk) return st;
-    } else if (control::plan_move(from, target, lim, seg).status != PlanStatus::kOk) {
-      return PlanStatus::kInfeasible;
-    }
-    begin(MotionKind::kMove, t0, seg, S(0));
-    stop_ = QuinticSegment<S>(seg.sample(seg.duration()), seg.sample(seg.duration()), S(0));
-    return PlanStatus::kOk;
-  }
+                       const MotionLimits<S>& lim, S t0, S duration = S(0)) noexcept;
 
   // Approach, eq. 36 for `duration` seconds (the paper's 8 s by default), stop.
   PlanStatus plan_paper(const TrajectorySample<S>& from, const MotionLimits<S>& lim, S t0,
-                        S duration = kPaperTrajectoryDuration<S>) noexcept {
-    return plan_main(MotionKind::kPaper, from, lim, t0, duration, nullptr);
-  }
+                        S duration = kPaperTrajectoryDuration<S>) noexcept;
 
   // Approach, the table over its whole duration, stop. The table must outlive the motion.
   PlanStatus plan_table(const TrajectorySample<S>& from, const Table& table,
-                        const MotionLimits<S>& lim, S t0) noexcept {
-    if (!table.loaded()) return PlanStatus::kInvalidInput;
-    return plan_main(MotionKind::kTable, from, lim, t0, table.duration(), &table);
+                        const MotionLimits<S>& lim, S t0) noexcept;
+
+  // The planner's results (motion_planner.hpp): a move's one segment (rest at its end), or
+  // approach, main part and stop.
+  void assemble_move(const QuinticSegment<S>& seg, S t0) noexcept {
+    begin(MotionKind::kMove, t0, seg, S(0));
+    table_ = nullptr;
+    stop_ = QuinticSegment<S>(seg.sample(seg.duration()), seg.sample(seg.duration()), S(0));
+  }
+  void assemble_main(MotionKind k, const Table* table, S t0, const QuinticSegment<S>& approach,
+                     S duration, const QuinticSegment<S>& stop) noexcept {
+    table_ = table;
+    begin(k, t0, approach, duration);
+    stop_ = stop;
+  }
+
+  // The main part's state of a paper or table motion at its own time tm, before it is planned.
+  static TrajectorySample<S> main_state(MotionKind k, const Table* table, S tm) noexcept {
+    return k == MotionKind::kTable && table ? table->sample(tm) : paper_trajectory(tm);
   }
 
   // Replaces the rest of the motion by a smooth stop from its state at time `now`.
@@ -152,24 +159,6 @@ class TrajectoryPlayer {
     stop_start_ = approach_end_ + main_T;
   }
 
-  PlanStatus plan_main(MotionKind k, const TrajectorySample<S>& from, const MotionLimits<S>& lim,
-                       S t0, S duration, const Table* table) noexcept {
-    if (!(duration > S(0))) return PlanStatus::kInvalidInput;
-    table_ = table;
-    const MotionKind saved = kind_;
-    kind_ = k;  // main_sample() dispatches on it
-    const TrajectorySample<S> start = main_sample(S(0));
-    const TrajectorySample<S> end = main_sample(duration);
-    kind_ = saved;
-    QuinticSegment<S> approach, stop;
-    if (control::plan_join(from, start, lim, approach).status != PlanStatus::kOk ||
-        control::plan_stop(end, lim, stop).status != PlanStatus::kOk)
-      return PlanStatus::kInfeasible;
-    begin(k, t0, approach, duration);
-    stop_ = stop;
-    return PlanStatus::kOk;
-  }
-
   MotionKind kind_ = MotionKind::kNone;
   const Table* table_ = nullptr;
   S t0_ = S(0);
@@ -179,5 +168,36 @@ class TrajectoryPlayer {
   S main_T_ = S(0);
   S stop_start_ = S(0);
 };
+
+}  // namespace hip::control
+
+#include "firmware/control/motion_planner.hpp"  // the planner the plan_* functions run
+
+namespace hip::control {
+
+template <typename S, std::size_t TableN>
+PlanStatus TrajectoryPlayer<S, TableN>::plan_move(const TrajectorySample<S>& from, const Vec3<S>& target,
+                                                  const MotionLimits<S>& lim, S t0, S duration) noexcept {
+  MotionPlanner<S, TableN> p;
+  const PlanStatus st = p.start_move(from, target, lim, duration);
+  return st == PlanStatus::kOk ? p.run(*this, t0) : st;
+}
+
+template <typename S, std::size_t TableN>
+PlanStatus TrajectoryPlayer<S, TableN>::plan_paper(const TrajectorySample<S>& from, const MotionLimits<S>& lim,
+                                                   S t0, S duration) noexcept {
+  MotionPlanner<S, TableN> p;
+  const PlanStatus st = p.start_main(MotionKind::kPaper, nullptr, from, lim, duration);
+  return st == PlanStatus::kOk ? p.run(*this, t0) : st;
+}
+
+template <typename S, std::size_t TableN>
+PlanStatus TrajectoryPlayer<S, TableN>::plan_table(const TrajectorySample<S>& from, const Table& table,
+                                                   const MotionLimits<S>& lim, S t0) noexcept {
+  if (!table.loaded()) return PlanStatus::kInvalidInput;
+  MotionPlanner<S, TableN> p;
+  const PlanStatus st = p.start_main(MotionKind::kTable, &table, from, lim, table.duration());
+  return st == PlanStatus::kOk ? p.run(*this, t0) : st;
+}
 
 }  // namespace hip::control

@@ -68,18 +68,7 @@ class QuinticSegment {
     return s;
   }
 
-  static constexpr int kPeakSamples = 256;
-
-  // Largest |qdot| and |qddot| over all axes and the whole segment (sampled, see header).
-  void peaks(S& vmax, S& amax) const noexcept {
-    vmax = S(0);
-    amax = S(0);
-    for (int k = 0; k <= kPeakSamples; ++k) {
-      const auto s = sample(T_ * S(k) / S(kPeakSamples));
-      vmax = std::max(vmax, s.qdot.cwiseAbs().maxCoeff());
-      amax = std::max(amax, s.qddot.cwiseAbs().maxCoeff());
-    }
-  }
+  static constexpr int kPeakSamples = 256;  // per candidate T (QuinticSearch)
 
  private:
   S T_ = S(0);
@@ -93,34 +82,121 @@ struct QuinticPlanResult {
 
 inline constexpr int kMaxStretch = 60;
 
-// The shortest T >= limits.min_duration (stretching by 5 % steps after a closed-form first
-// guess) for which the quintic from -> to respects the limits. `to_at` lets the end state depend
-// on T (the stop segment ends at p0 + v0 T / 2); it is called as to_at(T).
-template <typename S, typename EndFn>
-QuinticPlanResult plan_quintic(const TrajectorySample<S>& from, EndFn to_at,
-                               const MotionLimits<S>& lim, QuinticSegment<S>& out) noexcept {
-  QuinticPlanResult r;
-  if (!(lim.max_velocity > S(0)) || !(lim.max_acceleration > S(0)) || !(lim.min_duration > S(0)))
-    return r;
-  const S headroom = S(0.99);
-  // First guess: the rest-to-rest minimum-jerk peaks 1.875 d / T and 5.7735 d / T^2.
-  const S d = (to_at(lim.min_duration).q - from.q).cwiseAbs().maxCoeff();
-  S T = std::max({lim.min_duration, S(1.875) * d / lim.max_velocity,
-                  std::sqrt(S(5.7735) * d / lim.max_acceleration)});
-  for (r.iterations = 1; r.iterations <= kMaxStretch; ++r.iterations) {
-    QuinticSegment<S> seg(from, to_at(T), T);
-    S vp, ap;
-    seg.peaks(vp, ap);
-    if (vp <= headroom * lim.max_velocity && ap <= headroom * lim.max_acceleration) {
-      out = seg;
-      r.status = PlanStatus::kOk;
-      return r;
-    }
-    T *= S(1.05);
+// The planning of one quintic as a search that can be resumed: advance(budget) evaluates at most
+// `budget` of the peak samples (QuinticSegment::sample, kPeakSamples + 1 per candidate T), so a
+// caller can spread a plan over control cycles with a bounded cost in each (the controller does,
+// motion_planner.hpp) or run it to the end at once (plan_quintic below). Both give the same
+// segment: the samples are the same operations in the same order.
+//   start_shortest: the shortest T >= limits.min_duration (a closed-form first guess, then 5 %
+//                   stretches, at most kMaxStretch candidates) whose sampled peaks respect the
+//                   limits with 1 % headroom; the end state is `to`, or with `stop` the rest
+//                   point p0 + v0 T / 2 of a symmetric deceleration (it depends on T);
+//   start_exact:    exactly T (no stretch): kTooShort below limits.min_duration or when the
+//                   peaks break the limits.
+template <typename S>
+class QuinticSearch {
+ public:
+  bool running() const noexcept { return running_; }
+  const QuinticPlanResult& result() const noexcept { return result_; }  // once !running()
+  const QuinticSegment<S>& segment() const noexcept { return seg_; }    // when result is kOk
+
+  void start_shortest(const TrajectorySample<S>& from, const TrajectorySample<S>& to, bool stop,
+                      const MotionLimits<S>& lim) noexcept {
+    begin(from, to, stop, lim, false);
+    if (!(lim.max_velocity > S(0)) || !(lim.max_acceleration > S(0)) || !(lim.min_duration > S(0))) return;
+    // First guess: the rest-to-rest minimum-jerk peaks 1.875 d / T and 5.7735 d / T^2.
+    const S d = (end_at(lim.min_duration).q - from.q).cwiseAbs().maxCoeff();
+    T_ = std::max({lim.min_duration, S(1.875) * d / lim.max_velocity,
+                   std::sqrt(S(5.7735) * d / lim.max_acceleration)});
+    candidate(1);
   }
-  r.status = PlanStatus::kInfeasible;
-  return r;
-}
+
+  void start_exact(const TrajectorySample<S>& from, const TrajectorySample<S>& to, S T,
+                   const MotionLimits<S>& lim) noexcept {
+    begin(from, to, false, lim, true);
+    result_.iterations = 1;
+    if (!std::isfinite(T) || !(lim.max_velocity > S(0)) || !(lim.max_acceleration > S(0))) return;
+    if (!(T >= lim.min_duration)) {
+      result_.status = PlanStatus::kTooShort;
+      return;
+    }
+    T_ = T;
+    candidate(1);
+  }
+
+  // Evaluates up to `budget` peak samples; returns how many it used.
+  int advance(int budget) noexcept {
+    int used = 0;
+    while (running_ && used < budget) {
+      const auto smp = seg_.sample(seg_.duration() * S(k_) / S(QuinticSegment<S>::kPeakSamples));
+      vmax_ = std::max(vmax_, smp.qdot.cwiseAbs().maxCoeff());
+      amax_ = std::max(amax_, smp.qddot.cwiseAbs().maxCoeff());
+      ++used;
+      if (++k_ <= QuinticSegment<S>::kPeakSamples) continue;
+      const S headroom = S(0.99);
+      const bool ok = vmax_ <= headroom * lim_.max_velocity && amax_ <= headroom * lim_.max_acceleration;
+      if (ok) {
+        finish(PlanStatus::kOk);
+      } else if (exact_) {
+        finish(PlanStatus::kTooShort);
+      } else if (result_.iterations == kMaxStretch) {
+        finish(PlanStatus::kInfeasible);
+      } else {
+        T_ *= S(1.05);
+        candidate(result_.iterations + 1);
+      }
+    }
+    return used;
+  }
+
+  // The whole search at once.
+  QuinticPlanResult run(QuinticSegment<S>& out) noexcept {
+    while (running_) advance(QuinticSegment<S>::kPeakSamples + 1);
+    if (result_.status == PlanStatus::kOk) out = seg_;
+    return result_;
+  }
+
+ private:
+  void begin(const TrajectorySample<S>& from, const TrajectorySample<S>& to, bool stop,
+             const MotionLimits<S>& lim, bool exact) noexcept {
+    from_ = from;
+    to_ = to;
+    stop_ = stop;
+    lim_ = lim;
+    exact_ = exact;
+    running_ = false;
+    result_ = QuinticPlanResult{};
+  }
+
+  TrajectorySample<S> end_at(S T) const noexcept {
+    if (!stop_) return to_;
+    TrajectorySample<S> to;
+    to.q = from_.q + from_.qdot * (T / S(2));
+    return to;
+  }
+
+  void candidate(int iteration) noexcept {
+    result_.iterations = iteration;
+    seg_ = QuinticSegment<S>(from_, end_at(T_), T_);
+    k_ = 0;
+    vmax_ = S(0);
+    amax_ = S(0);
+    running_ = true;
+  }
+
+  void finish(PlanStatus st) noexcept {
+    result_.status = st;
+    running_ = false;
+  }
+
+  TrajectorySample<S> from_{}, to_{};
+  MotionLimits<S> lim_{};
+  QuinticSegment<S> seg_{};
+  QuinticPlanResult result_{};
+  S T_ = S(0), vmax_ = S(0), amax_ = S(0);
+  int k_ = 0;
+  bool stop_ = false, exact_ = false, running_ = false;
+};
 
 // Point to point: from any state to rest at `target`.
 template <typename S>
@@ -128,8 +204,9 @@ QuinticPlanResult plan_move(const TrajectorySample<S>& from, const Vec3<S>& targ
                             const MotionLimits<S>& lim, QuinticSegment<S>& out) noexcept {
   TrajectorySample<S> to;
   to.q = target;
-  return plan_quintic(
-      from, [&](S) { return to; }, lim, out);
+  QuinticSearch<S> search;
+  search.start_shortest(from, to, false, lim);
+  return search.run(out);
 }
 
 // Point to point in exactly T seconds (the host's `move --time`): no stretching, so the move
@@ -139,34 +216,20 @@ QuinticPlanResult plan_move(const TrajectorySample<S>& from, const Vec3<S>& targ
 template <typename S>
 QuinticPlanResult plan_move_in(const TrajectorySample<S>& from, const Vec3<S>& target, S T,
                                const MotionLimits<S>& lim, QuinticSegment<S>& out) noexcept {
-  QuinticPlanResult r;
-  r.iterations = 1;
-  if (!std::isfinite(T) || !(lim.max_velocity > S(0)) || !(lim.max_acceleration > S(0))) return r;
-  if (!(T >= lim.min_duration)) {
-    r.status = PlanStatus::kTooShort;
-    return r;
-  }
   TrajectorySample<S> to;
   to.q = target;
-  const QuinticSegment<S> seg(from, to, T);
-  S vp, ap;
-  seg.peaks(vp, ap);
-  const S headroom = S(0.99);
-  if (!(vp <= headroom * lim.max_velocity) || !(ap <= headroom * lim.max_acceleration)) {
-    r.status = PlanStatus::kTooShort;
-    return r;
-  }
-  out = seg;
-  r.status = PlanStatus::kOk;
-  return r;
+  QuinticSearch<S> search;
+  search.start_exact(from, to, T, lim);
+  return search.run(out);
 }
 
 // Joining a moving trajectory: from any state to the state `to` (position, velocity, accel).
 template <typename S>
 QuinticPlanResult plan_join(const TrajectorySample<S>& from, const TrajectorySample<S>& to,
                             const MotionLimits<S>& lim, QuinticSegment<S>& out) noexcept {
-  return plan_quintic(
-      from, [&](S) { return to; }, lim, out);
+  QuinticSearch<S> search;
+  search.start_shortest(from, to, false, lim);
+  return search.run(out);
 }
 
 // A smooth stop: from a moving state to rest at p0 + v0 T / 2 (the distance a symmetric
@@ -174,14 +237,9 @@ QuinticPlanResult plan_join(const TrajectorySample<S>& from, const TrajectorySam
 template <typename S>
 QuinticPlanResult plan_stop(const TrajectorySample<S>& from, const MotionLimits<S>& lim,
                             QuinticSegment<S>& out) noexcept {
-  return plan_quintic(
-      from,
-      [&](S T) {
-        TrajectorySample<S> to;
-        to.q = from.q + from.qdot * (T / S(2));
-        return to;
-      },
-      lim, out);
+  QuinticSearch<S> search;
+  search.start_shortest(from, TrajectorySample<S>{}, true, lim);
+  return search.run(out);
 }
 
 }  // namespace hip::control

@@ -8,6 +8,7 @@
 #include <cstdint>
 #include <string>
 
+#include "firmware/app/host_protocol.hpp"
 #include "hal/can.hpp"
 
 namespace hip::tools {
@@ -43,6 +44,7 @@ struct ControllerStatus {
   std::string fault_name() const;
   bool drive_enabled(int i) const { return (drive_flags >> i) & 1u; }
   bool drive_faulted(int i) const { return (drive_flags >> (3 + i)) & 1u; }
+  bool planning() const { return (drive_flags & app::host::kFlagPlanning) != 0; }  // a motion being planned
 };
 
 }  // namespace hip::tools

@@ -28,7 +28,7 @@ constexpr double kDeg = 180.0 / M_PI;
 
 std::string format_status(const ControllerStatus& s) {
   std::string out;
-  out += fmt::format("mode      {}\n", s.mode_name());
+  out += fmt::format("mode      {}{}\n", s.mode_name(), s.planning() ? " (planning a motion)" : "");
   out += fmt::format("fault     {}", s.fault_code == 0 ? std::string("none") : s.fault_name());
   if (s.fault_code != 0) out += fmt::format(" (axis {}, {} active)", s.fault_axis, s.fault_count);
   out += "\n";

@@ -20,9 +20,9 @@ TEST(ControlTiming, StatsAndPercentile) {
   EXPECT_EQ(s.max(), 40'200);
   EXPECT_EQ(s.mean(), (990 * 10'500 + 10 * 40'200) / 1000);
   EXPECT_EQ(s.p99(), 11'000);  // upper edge of the bin holding the 99th percentile
-  EXPECT_EQ(s.percentile(1.0), 41'000);
+  EXPECT_EQ(s.percentile(1, 1), 41'000);
   s.add(5'000'000);  // beyond the last bin: reported as max
-  EXPECT_EQ(s.percentile(1.0), 5'000'000);
+  EXPECT_EQ(s.percentile(1, 1), 5'000'000);
 }
 
 TEST(ControlTiming, CycleTimingJitterAndMisses) {

@@ -10,13 +10,21 @@ namespace {
 volatile TickHandler g_handler = nullptr;
 volatile std::uint32_t g_ticks_lo = 0;  // split so each half is a single-copy-atomic word
 volatile std::uint32_t g_ticks_hi = 0;
-std::uint32_t g_hclk_hz = 16'000'000;
 std::uint32_t g_period_ns = 1'000'000;
+// ns per SysTick count in Q24 fixed point, worked out once in start_tick: now() then scales the
+// counts within the period with one 32x32->64 multiply (UMULL) and a shift instead of a 64-bit
+// division (__aeabi_uldivmod, some hundred instructions) in every call. Fits 32 bits for any
+// HCLK above 3.9 MHz (at 168 MHz: 99,864,381, i.e. 5.952 ns rounded to 3e-8 ns per count, under
+// 0.01 ns over a whole 1 ms period).
+constexpr std::uint32_t ns_per_count_q24(std::uint32_t hclk_hz) noexcept {
+  return static_cast<std::uint32_t>(((1'000'000'000ull << 24) + hclk_hz / 2) / hclk_hz);
+}
+std::uint32_t g_ns_per_count_q24 = ns_per_count_q24(16'000'000);  // HSI until start_tick
 
 }  // namespace
 
 void start_tick(std::uint32_t hclk_hz, std::uint32_t rate_hz, TickHandler handler) noexcept {
-  g_hclk_hz = hclk_hz;
+  g_ns_per_count_q24 = ns_per_count_q24(hclk_hz);
   g_period_ns = 1'000'000'000u / rate_hz;
   g_handler = handler;
   reg(core::kSysTickCsr) = 0;
@@ -56,7 +64,7 @@ hal::Nanos SysTickClock::now() const noexcept {
   if (pending) ++ticks;
   const std::uint32_t elapsed = tick_reload() - counter;
   return static_cast<hal::Nanos>(ticks) * g_period_ns +
-         static_cast<hal::Nanos>(std::uint64_t{elapsed} * 1'000'000'000u / g_hclk_hz);
+         static_cast<hal::Nanos>((std::uint64_t{elapsed} * g_ns_per_count_q24) >> 24);
 }
 
 }  // namespace hip::port
