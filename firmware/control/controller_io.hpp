@@ -145,7 +145,7 @@ struct ControllerConfig {
   // (motion_planner.hpp), plan_samples_per_cycle samples of a quintic per cycle, then validated
   // (motion_validator.hpp), plan_checks_per_cycle checks per cycle; never both in one cycle. The
   // controller holds meanwhile, and the host sees "planning" (StatusSnapshot::planning).
-  int plan_checks_per_cycle = 16;
+  int plan_checks_per_cycle = 8;
   int plan_samples_per_cycle = 64;
 };
 

@@ -2,8 +2,9 @@
 // may start: every plan_check_interval seconds of it, the pose must be inside the workspace
 // (Table 1's map), the inverse kinematics regular, both singularity margins above the planning
 // margin and every motor rate below the speed limit (30 r/min, Table 1). The work is spread over
-// cycles (checks_per_cycle samples each), so accepting a 10 s trajectory never makes one cycle
-// long; the host's reply comes when the check ends (typically 30-70 ms later).
+// cycles (plan_checks_per_cycle samples each, controller_io.hpp), so accepting a 10 s trajectory
+// never makes one cycle long; the host's reply comes when the check ends (a 10 s motion at the
+// default 0.01 s interval and 8 checks per cycle: 125 cycles).
 #pragma once
 
 #include <algorithm>

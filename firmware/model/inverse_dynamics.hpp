@@ -116,9 +116,9 @@ InverseDynamics<S> inverse_dynamics(const DynamicsModel<S>& d, const Vec3<S>& q,
   }
   const S inv_det = S(1) / det_m;
   Mat3<S> m_inv;
-  m_inv << x0(0) * inv_det, x1(0) * inv_det, x2(0) * inv_det,  //
+  m_inv = rows3<S>(x0(0) * inv_det, x1(0) * inv_det, x2(0) * inv_det,  //
       x0(1) * inv_det, x1(1) * inv_det, x2(1) * inv_det,       //
-      x0(2) * inv_det, x1(2) * inv_det, x2(2) * inv_det;
+      x0(2) * inv_det, x1(2) * inv_det, x2(2) * inv_det);
 
   // A, B = M E (E's columns e_z, u = Rz(alpha) e_y = (-sa, ca, 0), v = R e_x), J = -E^-1 M^-1 A.
   out.jac.A = Mat3<S>::Zero();

@@ -86,9 +86,9 @@ Mat3<S> intermediate_axes(const Vec3<S>& theta) {
   const S c2 = cos(theta(1)), s2 = sin(theta(1));
   const S c3 = cos(theta(2)), s3 = sin(theta(2));
   Mat3<S> p;
-  p << S(0), c2, -s3,  //
+  p = rows3<S>(S(0), c2, -s3,  //
       -s1, S(0), -c3,  //
-      c1, -s2, S(0);
+      c1, -s2, S(0));
   return p;
 }
 
@@ -96,9 +96,9 @@ Mat3<S> intermediate_axes(const Vec3<S>& theta) {
 template <typename S>
 Mat3<S> platform_axes_local() {
   Mat3<S> s;
-  s << S(0), S(0), S(-1),  //
+  s = rows3<S>(S(0), S(0), S(-1),  //
       S(1), S(0), S(0),    //
-      S(0), S(1), S(0);
+      S(0), S(1), S(0));
   return s;
 }
 

@@ -17,6 +17,18 @@ using Vec3 = Eigen::Matrix<S, 3, 1>;
 template <typename S>
 using Mat3 = Eigen::Matrix<S, 3, 3>;
 
+// A 3x3 matrix from its rows, element by element. Used instead of Eigen's comma initializer
+// (m << a, b, ...), which GCC leaves out of line for 3x3 floats on the MCU: a call per element
+// in the control cycle. The same values, so the same results in double. Called as rows3<S>(...).
+template <typename S>
+inline Mat3<S> rows3(S a00, S a01, S a02, S a10, S a11, S a12, S a20, S a21, S a22) noexcept {
+  Mat3<S> m;
+  m(0, 0) = a00, m(0, 1) = a01, m(0, 2) = a02;
+  m(1, 0) = a10, m(1, 1) = a11, m(1, 2) = a12;
+  m(2, 0) = a20, m(2, 1) = a21, m(2, 2) = a22;
+  return m;
+}
+
 // Mass properties of one rigid body, all expressed in the body's own frame, whose origin is the
 // centre O the body rotates about; the frames are defined in body_frames.hpp (the proximal
 // links' with paper eq. 2's axis N_3 = +e_z).

@@ -45,9 +45,9 @@ template <typename S>
 Mat3<S> rotation(const EulerTrig<S>& t) {
   const S ca = t.ca, sa = t.sa, cb = t.cb, sb = t.sb, cg = t.cg, sg = t.sg;
   Mat3<S> r;
-  r << ca * cb, ca * sb * sg - sa * cg, ca * sb * cg + sa * sg,  //
+  r = rows3<S>(ca * cb, ca * sb * sg - sa * cg, ca * sb * cg + sa * sg,  //
       sa * cb, sa * sb * sg + ca * cg, sa * sb * cg - ca * sg,   //
-      -sb, cb * sg, cb * cg;
+      -sb, cb * sg, cb * cg);
   return r;
 }
 
@@ -60,9 +60,9 @@ Mat3<S> rotation(const Vec3<S>& q) {
 template <typename S>
 Mat3<S> angular_velocity_matrix(const EulerTrig<S>& t) {
   Mat3<S> e;
-  e << S(0), -t.sa, t.ca * t.cb,  //
+  e = rows3<S>(S(0), -t.sa, t.ca * t.cb,  //
       S(0), t.ca, t.sa * t.cb,    //
-      S(1), S(0), -t.sb;
+      S(1), S(0), -t.sb);
   return e;
 }
 
@@ -77,9 +77,9 @@ Mat3<S> angular_velocity_matrix_dot(const EulerTrig<S>& t, const Vec3<S>& qdot) 
   const S ca = t.ca, sa = t.sa, cb = t.cb, sb = t.sb;
   const S ad = qdot(0), bd = qdot(1);
   Mat3<S> ed;
-  ed << S(0), -ca * ad, -sa * cb * ad - ca * sb * bd,  //
+  ed = rows3<S>(S(0), -ca * ad, -sa * cb * ad - ca * sb * bd,  //
       S(0), -sa * ad, ca * cb * ad - sa * sb * bd,     //
-      S(0), S(0), -cb * bd;
+      S(0), S(0), -cb * bd);
   return ed;
 }
 
@@ -92,9 +92,9 @@ Mat3<S> angular_velocity_matrix_dot(const Vec3<S>& q, const Vec3<S>& qdot) {
 template <typename S>
 Mat3<S> skew(const Vec3<S>& v) {
   Mat3<S> m;
-  m << S(0), -v(2), v(1),  //
+  m = rows3<S>(S(0), -v(2), v(1),  //
       v(2), S(0), -v(0),   //
-      -v(1), v(0), S(0);
+      -v(1), v(0), S(0));
   return m;
 }
 

@@ -14,6 +14,12 @@
 #   mcu.qemu_closed_loop        the production image (CAN through semihosting) closing the loop
 #                               on the paper trajectory against the drives and the plant
 #                               (qemu_bridge), within 2x of lockstep; ends with the mcu_closed_loop line
+#   mcu.cycle_budget            that run's whole session (enable, paper, a move, a jog, disable):
+#                               every main-loop pass's cost by mode against a stored baseline;
+#                               ends with the mcu_cycle_budget line (check_cycle_budget.py)
+#   mcu.soft_double_<image>     no double-precision soft-float routine reachable from the cycle
+#                               (check_soft_double.py: the ELF's call graph); ..._sees_startup
+#                               shows the check finds them where they are (start-up)
 #   mcu.flash_image_<board>     the image's load address and vector table against the board's
 #                               memory map; the commands `scripts/hip flash --dry-run` prints
 #   mcu.McuCycleWaits.*, mcu.McuLog.*, mcu.McuBoard.*  the main loop, log and board pins on a
@@ -63,8 +69,10 @@ find_program(HIP_ARM_GXX arm-none-eabi-g++)
 find_program(HIP_ARM_SIZE arm-none-eabi-size)
 find_program(HIP_ARM_NM arm-none-eabi-nm)
 find_program(HIP_ARM_READELF arm-none-eabi-readelf)
+find_program(HIP_ARM_OBJDUMP arm-none-eabi-objdump)
 find_program(HIP_QEMU_ARM qemu-system-arm)
-if(NOT HIP_ARM_GXX OR NOT HIP_ARM_SIZE OR NOT HIP_ARM_NM OR NOT HIP_ARM_READELF OR NOT HIP_QEMU_ARM)
+if(NOT HIP_ARM_GXX OR NOT HIP_ARM_SIZE OR NOT HIP_ARM_NM OR NOT HIP_ARM_READELF OR NOT HIP_ARM_OBJDUMP
+   OR NOT HIP_QEMU_ARM)
   # Fail loudly rather than skip: the evidence must not silently disappear from the run.
   add_test(NAME mcu.toolchain_present
            COMMAND ${CMAKE_COMMAND} -E echo "arm-none-eabi-g++/size or qemu-system-arm not found: run scripts/setup")
@@ -132,9 +140,29 @@ if(TARGET hip-sim)
   add_test(NAME mcu.qemu_closed_loop
            COMMAND ${HIP_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/run_qemu_closed_loop.py ${HIP_QEMU_ARM}
                    ${HIP_MCU_FIRMWARE_QEMU} $<TARGET_FILE:qemu_bridge> $<TARGET_FILE:hip-sim>
-                   ${CMAKE_CURRENT_BINARY_DIR}/qemu_closed_loop.log --timeout 400)
-  set_tests_properties(mcu.qemu_closed_loop PROPERTIES LABELS mcu TIMEOUT 480)
+                   ${CMAKE_CURRENT_BINARY_DIR}/qemu_closed_loop.log --timeout 540)
+  set_tests_properties(mcu.qemu_closed_loop PROPERTIES LABELS mcu TIMEOUT 600
+                       FIXTURES_SETUP mcu_session_log)
+  # The same run's whole session: every pass's cost against tests/baselines/mcu_cycle_budget.txt.
+  add_test(NAME mcu.cycle_budget
+           COMMAND ${HIP_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/check_cycle_budget.py
+                   ${CMAKE_CURRENT_BINARY_DIR}/qemu_closed_loop.log ${HIP_ARM_OBJDUMP} ${HIP_MCU_FIRMWARE_QEMU}
+                   ${PROJECT_SOURCE_DIR}/tests/baselines/mcu_cycle_budget.txt)
+  set_tests_properties(mcu.cycle_budget PROPERTIES LABELS mcu TIMEOUT 60 FIXTURES_REQUIRED mcu_session_log)
 endif()
+# No double-precision soft-float routine reachable from the cycle of any image that runs the node.
+foreach(image odrive_v3 plain_f405 qemu)
+  add_test(NAME mcu.soft_double_${image}
+           COMMAND ${HIP_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/check_soft_double.py ${HIP_ARM_OBJDUMP}
+                   ${HIP_MCU_IMAGES}/hip_stm32f405_firmware_${image}.elf)
+  set_tests_properties(mcu.soft_double_${image} PROPERTIES LABELS mcu TIMEOUT 60)
+endforeach()
+# The check can fail: from the node's constructor (start-up: parameters and bus load in double) it
+# finds the sites, so an empty cycle is a finding, not a blind scan.
+add_test(NAME mcu.soft_double_check_sees_startup
+         COMMAND ${HIP_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/check_soft_double.py ${HIP_ARM_OBJDUMP}
+                 ${HIP_MCU_FIRMWARE} --root _ZN3hip3app14ControllerNodeC1ERNS_3hal6CanBusERKNS2_5ClockERKNS0_10NodeConfigE)
+set_tests_properties(mcu.soft_double_check_sees_startup PROPERTIES LABELS mcu TIMEOUT 60 WILL_FAIL ON)
 set_tests_properties(mcu.image_size mcu.no_heap_link_fails mcu.qemu_selftest
                      mcu.selftest_matches_host PROPERTIES LABELS mcu TIMEOUT 120)
 set_tests_properties(mcu.qemu_selftest PROPERTIES FIXTURES_SETUP mcu_qemu_log)

@@ -1,9 +1,8 @@
 // tests/mcu/qemu_bridge.cpp: the world of the closed-loop emulation image
 // (hip_stm32f405_firmware_qemu, firmware/port/stm32f405/semihosting_can.hpp): the three emulated
 // EPOS4 drives (sim/epos) and the Simbody plant (sim/plant) on the other side of the image's two
-// semihosting pipes, advanced in the image's own time, plus the scripted host of a paper run
-// (enable once ready, run the paper trajectory once enabled, as hip-firmware --auto-enable
-// --trajectory paper does). It follows lockstep_runner.hpp's order of events: drives and plant
+// semihosting pipes, advanced in the image's own time, plus the scripted host of a whole session
+// (World::host_script: enable, the paper trajectory, a move, a jog, disable). It follows lockstep_runner.hpp's order of events: drives and plant
 // exchange current and angle every 0.1 ms sub-step; a frame the image sent is delivered at the
 // first sub-step at or after its stamp; at a SYNC's delivery the plant ends its mechanics
 // interval and the drives sense their motors; the mechanism rests on its home lock until all
@@ -82,6 +81,7 @@ class World {
   hal::Nanos now() const { return t_; }
   control::Mode mode() const { return mode_; }
   bool moved() const { return moved_; }
+  int step() const { return static_cast<int>(step_); }
   std::uint64_t syncs() const { return syncs_; }
 
  private:
@@ -124,34 +124,89 @@ class World {
     t_ += kStep;
   }
 
-  // The scripted host: reads the node's StatusMode frames, sends enable and the paper trajectory.
+  // The scripted host, a whole session, one step after another as the node's StatusMode frames
+  // show it ready for the next: enable; the paper trajectory; a move; a jog (the jog frame
+  // streamed every 20 ms as its keepalive, 0.5 s at -0.2 rad/s in alpha, then zero until the
+  // joint is at rest); disable. The node logs its cycle budget when it is back in ready.
   void host_script(const hal::CanFrame& f, std::deque<hal::CanFrame>& out) {
-    if (f.id != app::host::id::kStatusMode || f.extended) return;
-    const app::host::Message& m = *app::host::find_message(app::host::id::kStatusMode);
-    mode_ = static_cast<control::Mode>(app::host::read_physical(f, *app::host::find_signal(m, "mode")));
-    auto send = [&](app::host::Command c, std::uint8_t seq) {
-      hal::CanFrame cf = command(c, seq);
+    using app::host::id::kJog;
+    using app::host::id::kMove;
+    auto put = [&](std::uint32_t id, hal::CanFrame& cf, std::string_view name, double v) {
+      app::host::write_physical(cf, *app::host::find_signal(*app::host::find_message(id), name), v);
+    };
+    auto emit = [&](hal::CanFrame cf) {
       cf.timestamp = t_;
       out.push_back(cf);
     };
-    if (mode_ == control::Mode::kReady && !enable_sent_) {
-      send(app::host::Command::kEnable, 1);
-      enable_sent_ = true;
+    auto jog_frame = [&](std::uint8_t seq, double alpha_rate) {
+      hal::CanFrame cf = app::host::make_frame(*app::host::find_message(kJog));
+      put(kJog, cf, "frame", static_cast<double>(app::host::JogFrame::kAxis));
+      put(kJog, cf, "seq", seq);
+      put(kJog, cf, "rate1", alpha_rate);  // rad/s
+      last_jog_ = t_;
+      return cf;
+    };
+    // The keepalive goes on with a zero setpoint after the jog's 0.5 s until the joint is at rest
+    // (a lost keepalive while jogging is a fault, supervisor.hpp).
+    if (f.id == canopen::cob::kSync && step_ == Step::kJogging && t_ - last_jog_ >= 20'000'000)
+      emit(jog_frame(5, t_ < jog_until_ ? -0.2 : 0.0));
+    if (f.id != app::host::id::kStatusMode || f.extended) return;
+    const app::host::Message& m = *app::host::find_message(app::host::id::kStatusMode);
+    mode_ = static_cast<control::Mode>(app::host::read_physical(f, *app::host::find_signal(m, "mode")));
+    const bool enabled = mode_ == control::Mode::kEnabled, moving = mode_ == control::Mode::kMoving;
+    switch (step_) {
+      case Step::kEnable:
+        if (mode_ != control::Mode::kReady) break;
+        emit(command(app::host::Command::kEnable, 1));
+        step_ = Step::kPaper;
+        break;
+      case Step::kPaper:
+        if (!enabled) break;
+        emit(command(app::host::Command::kRunTrajectory, 2));
+        step_ = Step::kPaperRunning;
+        break;
+      case Step::kPaperRunning:
+        if (moving) moved_ = true;
+        if (moved_ && enabled) {
+          hal::CanFrame cf = app::host::make_frame(*app::host::find_message(kMove));
+          put(kMove, cf, "alpha", 0.1);
+          put(kMove, cf, "beta", -0.1);
+          put(kMove, cf, "gamma", 0.05);
+          put(kMove, cf, "seq", 3);
+          emit(cf);
+          step_ = Step::kMoveRunning;
+        }
+        break;
+      case Step::kMoveRunning:
+        if (moving) move_seen_ = true;
+        if (move_seen_ && enabled) {
+          emit(jog_frame(4, -0.2));
+          jog_until_ = t_ + 500'000'000;
+          step_ = Step::kJogging;
+        }
+        break;
+      case Step::kJogging:
+        if (moving) jog_seen_ = true;
+        if (jog_seen_ && enabled && t_ >= jog_until_) {
+          emit(command(app::host::Command::kDisable, 6));
+          step_ = Step::kDisabled;
+        }
+        break;
+      case Step::kDisabled:
+        break;
     }
-    if (mode_ == control::Mode::kEnabled && !run_sent_) {
-      send(app::host::Command::kRunTrajectory, 2);
-      run_sent_ = true;
-    }
-    if (run_sent_ && mode_ == control::Mode::kMoving) moved_ = true;
   }
 
+  enum class Step : std::uint8_t { kEnable, kPaper, kPaperRunning, kMoveRunning, kJogging, kDisabled };
   sim::Plant plant_;
   std::array<sim::epos::FrameQueue, 3> sinks_{};
   std::array<std::unique_ptr<sim::epos::Epos4Drive>, 3> drives_{};
   std::deque<hal::CanFrame> pending_;
   hal::Nanos t_ = 0;
   bool powered_ = false, released_ = false;
-  bool enable_sent_ = false, run_sent_ = false, moved_ = false;
+  Step step_ = Step::kEnable;
+  bool moved_ = false, move_seen_ = false, jog_seen_ = false;
+  hal::Nanos jog_until_ = 0, last_jog_ = 0;
   control::Mode mode_ = control::Mode::kBoot;
   std::uint64_t syncs_ = 0;
 };
@@ -205,8 +260,8 @@ int main(int argc, char** argv) {
     if (!write_all(out, &r, sizeof r) || !write_all(out, buf.data(), r.count * sizeof(wire::Frame))) break;
     ++exchanges;
   }
-  std::printf("bridge: done exchanges=%llu syncs=%llu t=%.3f s mode=%d moved=%d\n",
+  std::printf("bridge: done exchanges=%llu syncs=%llu t=%.3f s mode=%d moved=%d session_step=%d\n",
               static_cast<unsigned long long>(exchanges), static_cast<unsigned long long>(world.syncs()),
-              static_cast<double>(world.now()) * 1e-9, static_cast<int>(world.mode()), world.moved() ? 1 : 0);
+              static_cast<double>(world.now()) * 1e-9, static_cast<int>(world.mode()), world.moved() ? 1 : 0, world.step());
   return 0;
 }

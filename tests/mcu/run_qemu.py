@@ -13,6 +13,14 @@ import sys
 QEMU_CORE_HZ = 168_000_000  # hw/arm/netduinoplus2.c SYSCLK_FRQ, what SysTick counts at
 
 
+def instructions_per_ns(console):
+    """The node's nanoseconds are SysTick counts x 1e6 / (reload + 1) (the image's "tick:" line);
+    SysTick counts at QEMU_CORE_HZ, and -icount shift=0 runs one instruction per ns of emulated
+    time. None without the tick line."""
+    tick = re.search(r"tick: hclk=(\d+) reload=(\d+)", console)
+    return (int(tick.group(2)) + 1) / 1e6 * (1e9 / QEMU_CORE_HZ) if tick else None
+
+
 def parse_args():
     """QEMU ELF LOG [--timeout S] [--max-instructions N]: shared with run_qemu_firmware.py."""
     ap = argparse.ArgumentParser()

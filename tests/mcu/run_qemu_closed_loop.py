@@ -3,8 +3,8 @@
 closed-loop emulation image (hip_stm32f405_firmware_qemu: firmware_main.cpp and main_loop.cpp on
 the plain board, CAN exchanged for semihosting_can.hpp) runs in netduinoplus2 with -icount
 shift=0 (1 ns of emulated time per instruction) against qemu_bridge (the three emulated EPOS4
-drives and the Simbody plant, the scripted host: enable, then the paper trajectory). The image
-logs one line per motion ("firmware: motion ..."): the node's tracking error, the moving cycle's
+drives and the Simbody plant, the scripted host: a whole session, enable, the paper trajectory,
+a move, a jog, disable). The image logs one line per motion ("firmware: motion ..."): the node's tracking error, the moving cycle's
 cost, the stack high-water mark during the motion, the ticks missed.
 Asserted: the motion ran to its end, no missed tick, no fault, its RMS and maximum tracking error
 within 2x of the host lockstep run's (hip-sim --lockstep --trajectory paper --out DIR), the stack
@@ -14,6 +14,7 @@ cannot see the plant's true pose. For the lockstep run it is worked out from its
 (qd and qe columns, moving rows); its error against the true pose is printed beside it. Reported: instructions per moving cycle (the node's nanoseconds are ticks of
 the logged SysTick reload, and QEMU's SysTick counts at 168 MHz), against the 168,000 of a 1 ms
 period at 168 MHz, and the log's share.
+The session ends with the image's cycle budget line (read from the log by check_cycle_budget.py).
 Last line: mcu_closed_loop: rms_error_deg=X max_error_deg=X instructions_per_moving_cycle=N
 stack_high_water_bytes=N missed_ticks=N
 Usage: run_qemu_closed_loop.py QEMU ELF BRIDGE HIP_SIM LOG [--timeout S]"""
@@ -28,7 +29,7 @@ import tempfile
 import time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from run_qemu import QEMU_CORE_HZ  # noqa: E402
+from run_qemu import QEMU_CORE_HZ, instructions_per_ns  # noqa: E402
 
 STACK_BYTES = 8192  # stm32f405.ld
 MODE_MOVING = "4"   # control::Mode::kMoving (firmware/control/mode_machine.hpp)
@@ -94,9 +95,10 @@ def main():
         for line in qemu.stdout:
             line = line.rstrip("\n")
             lines.append(line)
-            if line.startswith("firmware: motion "):
-                motion = line
-            if motion or line.startswith("fault:") or time.monotonic() > t_end:
+            if line.startswith("firmware: motion ") and motion is None:
+                motion = line  # the paper trajectory's; the session goes on (qemu_bridge.cpp)
+            if (line.startswith("firmware: cycle budget") or line.startswith("fault:") or
+                    line.startswith("firmware: fault") or time.monotonic() > t_end):
                 break
     finally:
         qemu.kill()
@@ -120,8 +122,7 @@ def main():
             print("FAIL:", f)
         return 1
     f = {k: float(v) for k, v in re.findall(r"(\w+)=([0-9.]+)", motion)}
-    tick = re.search(r"tick: hclk=(\d+) reload=(\d+)", out)
-    insn_per_ns = (int(tick.group(2)) + 1) / 1e6 * (1e9 / QEMU_CORE_HZ)
+    insn_per_ns = instructions_per_ns(out)
     insn_mean = f["cycle_ns_mean"] * insn_per_ns
     insn_max = f["cycle_ns_max"] * insn_per_ns
     budget = QEMU_CORE_HZ // 1000

@@ -40,6 +40,7 @@ void MainLoop::run_once() noexcept {
   const std::uint32_t missed = ticks - 1;  // ticks that came while the last pass still ran
   stats_.missed_ticks += missed;
   const hal::Nanos now = clock_.now();
+  const bool planning = node_.controller().planning();
   node_.begin_cycle(now, missed);
   node_.finish_cycle(clock_.now(), now + node_.config().collect_offset);
   feed_watchdog();
@@ -49,9 +50,11 @@ void MainLoop::run_once() noexcept {
   last_feed_ = fed;
   ++stats_.passes;
   after_feed(now);
-  const hal::Nanos spent = clock_.now() - fed;
+  const hal::Nanos end = clock_.now();
+  const hal::Nanos spent = end - fed;
   stats_.log_total += spent;
   if (spent > stats_.log_max) stats_.log_max = spent;
+  budget_.add(CycleBudget::kind_of(node_.controller().mode(), planning || node_.controller().planning()), end - now);
 }
 
 void MainLoop::after_feed(hal::Nanos cycle_start) noexcept {
@@ -75,6 +78,8 @@ void MainLoop::after_feed(hal::Nanos cycle_start) noexcept {
     log::put(" ms, master ");
     log::put(canopen::master_phase_name(node_.master().phase()));
     log::put('\n');
+    if (mode == control::Mode::kReady && budget_.kind(static_cast<std::size_t>(control::Mode::kEnabled)).passes > 0)
+      log_budget();
   }
   if (node_.output().new_fault) {
     const auto& sup = node_.controller().supervisor();
@@ -127,6 +132,32 @@ void MainLoop::log_motion() noexcept {
   log::put_u32(static_cast<std::uint32_t>(motion_.cycles ? (stats_.log_total - motion_.log_at_start) / motion_.cycles : 0));
   log::put(" log_isr_counts=");
   log::put_u32(log::counters().interrupt_counts - motion_.log_interrupt_counts_at_start);
+  log::put('\n');
+}
+
+void MainLoop::log_budget() noexcept {
+  log::put("firmware: cycle budget passes=");
+  log::put_u32(budget_.passes());
+  log::put(" mean_ns=");
+  log::put_u32(budget_.mean_ns());
+  log::put(" p99_ns=");
+  log::put_u32(budget_.p99_ns());
+  log::put(" max_ns=");
+  log::put_u32(budget_.max_ns());
+  log::put(" worst_mode=");
+  log::put(CycleBudget::kind_name(budget_.worst_kind()));
+  for (std::size_t k = 0; k < CycleBudget::kKinds; ++k) {
+    const CycleBudget::Kind& kind = budget_.kind(k);
+    if (kind.passes == 0) continue;
+    log::put(' ');
+    log::put(CycleBudget::kind_name(k));
+    log::put("=");
+    log::put_u32(kind.passes);
+    log::put('/');
+    log::put_u32(static_cast<std::uint32_t>(kind.total_ns / kind.passes));
+    log::put('/');
+    log::put_u32(kind.max_ns);
+  }
   log::put('\n');
 }
 

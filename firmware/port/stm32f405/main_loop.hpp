@@ -3,7 +3,8 @@
 // deadline, control step, RPDOs, host frames), feed the IWDG, then everything else the image does:
 // the e-stop input, the status LED, and the log lines (a mode change, a new fault, an alive line
 // every kAliveEvery passes), which only go into the log's ring (uart_log.hpp). The budget for a
-// pass, feed to feed, is watchdog_budget.hpp; each pass measures its feed gap and its logging.
+// pass, feed to feed, is watchdog_budget.hpp; each pass measures its feed gap and its logging, and
+// its whole cost goes into the session's distribution (cycle_budget.hpp).
 //
 // The cycle runs in thread mode, not in the tick interrupt: finish_cycle waits for the TPDOs until
 // the collect deadline, and the CAN interrupts (more urgent, bxcan.hpp) fill the receive ring
@@ -19,6 +20,7 @@
 
 #include "firmware/app/controller_node.hpp"
 #include "firmware/port/stm32f405/board.hpp"
+#include "firmware/port/stm32f405/cycle_budget.hpp"
 #include "hal/can.hpp"
 #include "hal/clock.hpp"
 
@@ -61,12 +63,14 @@ class MainLoop {
   void run_once() noexcept;  // one pass
   const MainLoopStats& stats() const noexcept { return stats_; }
   const MotionStats& last_motion() const noexcept { return motion_; }
+  const CycleBudget& budget() const noexcept { return budget_; }
 
  private:
   void after_feed(hal::Nanos cycle_start) noexcept;
   void track_motion(control::Mode mode, hal::Nanos cycle_cost) noexcept;
   void log_alive() noexcept;
   void log_motion() noexcept;
+  void log_budget() noexcept;
 
   app::ControllerNode& node_;
   const hal::Clock& clock_;
@@ -78,6 +82,7 @@ class MainLoop {
   hal::Nanos last_feed_ = 0;
   MainLoopStats stats_{};
   MotionStats motion_{};
+  CycleBudget budget_{};  // every pass's cost, logged on each return to ready from driving
   bool moving_ = false;
 };
 
