@@ -126,8 +126,8 @@ class World {
 
   // The scripted host, a whole session, one step after another as the node's StatusMode frames
   // show it ready for the next: enable; the paper trajectory; a move; a jog (the jog frame
-  // streamed every 20 ms as its keepalive, 0.5 s at -0.2 rad/s in alpha, then zero until the
-  // joint is at rest); disable. The node logs its cycle budget when it is back in ready.
+  // streamed every 20 ms as its keepalive, 0.5 s at -0.2 rad/s in alpha, then a hold, which ramps
+  // it to rest, with the keepalive going on at zero); disable. The node logs its cycle budget when it is back in ready.
   void host_script(const hal::CanFrame& f, std::deque<hal::CanFrame>& out) {
     using app::host::id::kJog;
     using app::host::id::kMove;
@@ -146,8 +146,8 @@ class World {
       last_jog_ = t_;
       return cf;
     };
-    // The keepalive goes on with a zero setpoint after the jog's 0.5 s until the joint is at rest
-    // (a lost keepalive while jogging is a fault, supervisor.hpp).
+    // The keepalive goes on with a zero setpoint after the jog's 0.5 s until the hold has brought
+    // the joint to rest (a lost keepalive while jogging is a fault, supervisor.hpp).
     if (f.id == canopen::cob::kSync && step_ == Step::kJogging && t_ - last_jog_ >= 20'000'000)
       emit(jog_frame(5, t_ < jog_until_ ? -0.2 : 0.0));
     if (f.id != app::host::id::kStatusMode || f.extended) return;
@@ -187,8 +187,12 @@ class World {
         break;
       case Step::kJogging:
         if (moving) jog_seen_ = true;
-        if (jog_seen_ && enabled && t_ >= jog_until_) {
-          emit(command(app::host::Command::kDisable, 6));
+        if (jog_seen_ && moving && t_ >= jog_until_ && !hold_sent_) {
+          emit(command(app::host::Command::kHold, 6));  // ends the jog: it ramps to rest
+          hold_sent_ = true;
+        }
+        if (hold_sent_ && enabled) {
+          emit(command(app::host::Command::kDisable, 7));
           step_ = Step::kDisabled;
         }
         break;
@@ -205,7 +209,7 @@ class World {
   hal::Nanos t_ = 0;
   bool powered_ = false, released_ = false;
   Step step_ = Step::kEnable;
-  bool moved_ = false, move_seen_ = false, jog_seen_ = false;
+  bool moved_ = false, move_seen_ = false, jog_seen_ = false, hold_sent_ = false;
   hal::Nanos jog_until_ = 0, last_jog_ = 0;
   control::Mode mode_ = control::Mode::kBoot;
   std::uint64_t syncs_ = 0;
