@@ -41,6 +41,15 @@
 //      limit min(torque_limit, I_max k_t);
 //   8. supervisor (supervisor.hpp): faults latch, the most severe reaction overrides 1-7;
 //   9. outputs and telemetry.
+// Fault reactions (fault_codes.hpp has the policy): a hold keeps the drives enabled and holds the
+// stopped pose with the gravity torque at the measured pose as feedforward (in motor space when
+// the pose is lost). A reset brings powered drives straight back (resume), disabled ones on the
+// next enable; either way the torque starts at the gravity value at the measured pose and the
+// PID's gains ramp in over resume_ramp, and with a holding brake fitted the controller holds the
+// gravity torque for the brake's release time before it moves. Recovery (recovery.hpp): enabled
+// with no valid pose, it holds and jogs in motor space only, and returns to q-space control at
+// the measured pose as soon as the pose is valid; the pose faults (kinematics_failure,
+// singularity, workspace_limit) are checked only under q-space control.
 // Replies: every command gets `reply` in the cycle it arrives (accepted or refused with a
 // Refusal), except a planned motion (move, paper, table) that passes the mode check: its answer
 // is `motion_reply`, when motion_validator.hpp has checked the whole motion (or a disable or a
@@ -58,6 +67,7 @@
 #include "firmware/control/motion_validator.hpp"
 #include "firmware/control/motion_observer.hpp"
 #include "firmware/control/rate_filter.hpp"
+#include "firmware/control/recovery.hpp"
 #include "firmware/control/trajectory_player.hpp"
 #include "firmware/control/workspace_check.hpp"
 #include "firmware/model/dynamics.hpp"
@@ -191,6 +201,10 @@ class Controller {
       a_margin_ = jac.a_margin;
       b_margin_ = jac.b_margin;
     }
+    pose_cause_ = all_have ? recovery_cause(kin_ok, a_margin_, b_margin_, cfg_.plan_singularity_margin,
+                                            within_workspace(cfg_.workspace, q_est_))
+                           : FaultCode::kNone;
+    kin_ok_ = all_have && kin_ok;
 
     // 3. Mode events and the host command.
     if (mode_ == Mode::kBoot) mode_ = Mode::kConfiguring;
@@ -215,7 +229,10 @@ class Controller {
       bool all_enabled = true;
       for (const auto& a : in.axis) all_enabled = all_enabled && a.drive == DriveStatus::kEnabled;
       if (all_enabled) {
-        enter_enabled();
+        // With a holding brake the drives release it as they enable; the gravity torque holds
+        // the joint meanwhile and nothing moves until the release time has passed.
+        if (all_enabled_since_ < 0) all_enabled_since_ = now_;
+        if (now_ - all_enabled_since_ >= brake_release_wait()) enter_enabled(theta);
       } else if (now_ - enable_started_ > cfg_.enable_timeout) {
         enable_timeout = true;
         enable_pending_ = false;
@@ -226,17 +243,35 @@ class Controller {
     // 4. Desired state.
     const bool keepalive_ok = S(now_ - last_keepalive_) * S(1e-9) <= cfg_.jog.keepalive_timeout;
     const bool in_fault = mode_ == Mode::kFault;  // a jog under a hold reaction ramps to rest
-    update_desired(in, keepalive_ok && !in_fault, dt);
+    if (recovering_) {
+      recovery_step(in, keepalive_ok && !in_fault, dt);
+    } else {
+      update_desired(in, keepalive_ok && !in_fault, dt);
+    }
 
     // 5. Inverse kinematics and rates of the desired state (and of the feedforward's), with the
     // motor torques of each motion: one fused model evaluation per state.
     Vec3<S> tau_f = Vec3<S>::Zero();
-    bool traj_fail = !desired_motion(desired_, theta_d_, thetadot_d_, thetaddot_d_, tau_f);
+    bool traj_fail = false;
+    if (recovering_) {
+      theta_d_ = recovery_jog_.theta();
+      thetadot_d_ = recovery_jog_.rate();
+      thetaddot_d_.setZero();
+    } else {
+      traj_fail = !desired_motion(desired_, theta_d_, thetadot_d_, thetaddot_d_, tau_f);
+    }
     if (traj_fail) {  // keep the last good theta_d, at rest
       thetadot_d_.setZero();
       thetaddot_d_.setZero();
     }
-    if (!traj_fail && lead_valid_) {
+    // The gravity torque at the measured pose: what holds the joint while it is held after a
+    // fault, while the drives come back, and while recovering (zero without a pose).
+    const bool resume_hold = mode_ == Mode::kReady && enable_pending_ &&
+                             (resuming_ || cfg_.parameters.brake.fitted);
+    const bool fault_hold = mode_ == Mode::kFault && source_ == Source::kHold;
+    Vec3<S> gravity = Vec3<S>::Zero();
+    if (resume_hold || fault_hold || recovering_) gravity = gravity_at_estimate();
+    if (!recovering_ && !traj_fail && lead_valid_) {
       Vec3<S> theta_f, thetadot_f, thetaddot_f;
       traj_fail = !desired_motion(desired_lead_, theta_f, thetadot_f, thetaddot_f, tau_f);
     }
@@ -245,13 +280,27 @@ class Controller {
     const bool driving = driving_now();
     ff_.setZero();
     if (cfg_.feedforward && driving && !traj_fail) ff_ = tau_f;
+    if (driving && (fault_hold || recovering_)) ff_ = gravity;
     const S limit = torque_limit();
+    // The PID's gains ramp in after a resume (no jerk from an error that built up meanwhile).
+    const S ramp = ramping_ ? std::clamp(S(now_ - ramp_started_) * S(1e-9) / cfg_.resume_ramp, S(0), S(1)) : S(1);
+    if (ramping_ && ramp >= S(1)) ramping_ = false;
     SupervisorInput<S> si;
     for (std::size_t i = 0; i < 3; ++i) {
       const int k = static_cast<int>(i);
-      const auto t = pid_[i].update(cfg_.gains[i], theta_d_[k], thetadot_d_[k],
-                                    observer_[i].theta(), observer_[i].rate(), ff_[k], limit, dt,
-                                    driving);
+      PidGains<S> g = cfg_.gains[i];
+      g.kp *= ramp;
+      g.ki *= ramp;
+      g.kd *= ramp;
+      // Recovering: a low PID torque on top of the gravity torque (recovery.hpp).
+      const S pid_ff = recovering_ ? S(0) : ff_[k];
+      const S pid_limit = recovering_ ? std::min(limit, cfg_.recovery.pid_torque) : limit;
+      auto t = pid_[i].update(g, theta_d_[k], thetadot_d_[k], observer_[i].theta(),
+                              observer_[i].rate(), pid_ff, pid_limit, dt, driving);
+      if (recovering_) {
+        t.output = std::clamp(t.output + ff_[k], -limit, limit);
+        t.saturated = false;  // the recovery clamp is by design, not a torque fault
+      }
       torque_[i] = driving ? t.output : S(0);
       if (!driving) pid_[i].reset();
       auto& a = si.axis[i];
@@ -274,17 +323,20 @@ class Controller {
     si.drives_expected_enabled = mode_ == Mode::kEnabled || mode_ == Mode::kMoving;
     si.emergency_stop = estop;
     si.keepalive_lost = source_ == Source::kJog && !keepalive_ok && mode_ == Mode::kMoving;
-    si.workspace_ok = !all_have || !kin_ok || within_workspace(cfg_.workspace, q_est_);
-    si.kinematics_ok = !all_have || kin_ok;
-    si.a_margin = a_margin_;
-    si.b_margin = b_margin_;
+    // The pose faults only under q-space control: disabled, the pose drives nothing, and
+    // recovering, the controller works in motor space until the pose is valid.
+    const bool q_space = (mode_ == Mode::kEnabled || mode_ == Mode::kMoving) && !recovering_;
+    si.workspace_ok = !q_space || !all_have || !kin_ok || within_workspace(cfg_.workspace, q_est_);
+    si.kinematics_ok = !q_space || !all_have || kin_ok;
+    si.a_margin = q_space ? a_margin_ : S(1);
+    si.b_margin = q_space ? b_margin_ : S(1);
     si.overrun = in.overrun;
     si.enable_timeout = enable_timeout;
     si.trajectory_failure = traj_fail && driving;
     out.new_fault = sup_.check(si) > 0;
     if (sup_.faulted() && mode_ != Mode::kFault) {
       cancel_validation(out.motion_reply, Refusal::kFaultActive);
-      enter_fault();
+      enter_fault(theta);
     }
 
     // 9. Outputs: the supervisor's reaction has the final say.
@@ -302,6 +354,8 @@ class Controller {
           req = enable_pending_                           ? DriveRequest::kEnable
                 : in.axis[i].drive == DriveStatus::kFault ? DriveRequest::kFaultReset
                                                           : DriveRequest::kDisable;
+          // Coming back: each drive takes the gravity torque from the moment it is enabled.
+          if (resume_hold && in.axis[i].drive == DriveStatus::kEnabled) tau = gravity[static_cast<int>(i)];
           break;
         case Mode::kFault:
           if (user_disabled_ || reaction == FaultReaction::kDisable) {
@@ -325,6 +379,8 @@ class Controller {
     out.fault_count = static_cast<std::uint8_t>(sup_.count());
     out.faults = sup_.faults();
     out.q_estimate = q_est_;
+    out.recovery = RecoveryStatus<S>{recovering_, recovering_ ? pose_cause_ : FaultCode::kNone,
+                                     a_margin_, b_margin_};
     fill_telemetry(out, theta, thetadot);
   }
 
@@ -356,17 +412,70 @@ class Controller {
     phase_ = MotionPhase::kIdle;
   }
 
-  void enter_enabled() noexcept {
-    mode_ = Mode::kEnabled;
-    enable_pending_ = false;
-    rest_at_estimate();
-    for (auto& p : pid_) p.reset();
+  Nanos brake_release_wait() const noexcept {
+    const auto& b = cfg_.parameters.brake;
+    return b.fitted ? static_cast<Nanos>(double(b.release_time) * 1e9) : Nanos(0);
   }
 
-  void enter_fault() noexcept {
+  // The model's motor torques holding the measured pose at rest (zero without a pose).
+  Vec3<S> gravity_at_estimate() const noexcept {
+    if (!kin_ok_) return Vec3<S>::Zero();
+    const Vec3<S> rest = Vec3<S>::Zero();
+    const auto id = model::inverse_dynamics(dyn_, q_est_, rest, rest);
+    if (id.status != model::KinStatus::kOk || !id.tau_motor.allFinite()) return Vec3<S>::Zero();
+    return id.tau_motor;
+  }
+
+  void enter_enabled(const Vec3<S>& theta) noexcept {
+    mode_ = Mode::kEnabled;
+    enable_pending_ = false;
+    all_enabled_since_ = -1;
+    rest_at_estimate();
+    for (auto& p : pid_) p.reset();
+    ramping_ = resuming_;
+    ramp_started_ = now_;
+    resuming_ = false;
+    recovering_ = false;
+    if (pose_cause_ != FaultCode::kNone) start_recovery(theta);
+  }
+
+  // Hold the measured motor angles and accept only motor-space jogs (recovery.hpp).
+  void start_recovery(const Vec3<S>& theta) noexcept {
+    recovering_ = true;
+    recovery_jog_.start(theta);
+    source_ = Source::kHold;
+    jog_stopping_ = false;
+    if (mode_ == Mode::kMoving) mode_ = Mode::kEnabled;
+  }
+
+  void recovery_step(const ControllerInput<S>& in, bool jog_allowed, S dt) noexcept {
+    if ((mode_ == Mode::kEnabled || mode_ == Mode::kMoving) && pose_cause_ == FaultCode::kNone) {
+      // The pose is valid again: q-space control resumes at the measured pose.
+      recovering_ = false;
+      rest_at_estimate();
+      mode_ = Mode::kEnabled;
+      update_desired(in, false, dt);
+      return;
+    }
+    const bool run = source_ == Source::kJog && mode_ == Mode::kMoving && jog_allowed;
+    recovery_jog_.step(in.jog.setpoint, run, cfg_.recovery, dt);
+    if (source_ == Source::kJog && !run && recovery_jog_.at_rest()) {
+      source_ = Source::kHold;
+      if (mode_ == Mode::kMoving) mode_ = Mode::kEnabled;
+    }
+  }
+
+  void enter_fault(const Vec3<S>& theta) noexcept {
     mode_ = Mode::kFault;
     enable_pending_ = false;
+    all_enabled_since_ = -1;
     if (sup_.reaction() != FaultReaction::kHold) return;
+    // Without a pose, or near a singularity, the q-space hold is not to be trusted (the IK may
+    // take another branch): hold the measured motor angles instead.
+    if (!recovering_ && (pose_cause_ == FaultCode::kKinematicsFailure || pose_cause_ == FaultCode::kSingularity)) {
+      start_recovery(theta);
+      return;
+    }
     // Hold: bring the desired motion to rest smoothly, then hold there with the drives enabled.
     if (source_ == Source::kPlayer) {
       if (player_.stop_at(rel_time(), cfg_.motion) != PlanStatus::kOk) {
@@ -488,6 +597,11 @@ class Controller {
     if (why == Refusal::kNone && validator_.busy() &&
         (req == Request::kMoveTo || req == Request::kRunTrajectory || req == Request::kJog))
       why = Refusal::kBusy;
+    // Recovering: only a motor-space jog moves the joint.
+    if (why == Refusal::kNone && recovering_ &&
+        (req == Request::kMoveTo || req == Request::kRunTrajectory ||
+         (req == Request::kJog && c.jog_frame != JogFrame::kMotor)))
+      why = pose_cause_ == FaultCode::kWorkspaceLimit ? Refusal::kOutOfWorkspace : Refusal::kNearSingularity;
     if (why != Refusal::kNone) return reply(r, c, why);
     switch (c.type) {
       case CommandType::kEmergencyStop:
@@ -509,9 +623,21 @@ class Controller {
         user_disabled_ = false;
         if (hold_only) {
           mode_ = source_ == Source::kHold ? Mode::kEnabled : Mode::kMoving;
+          if (!recovering_ && pose_cause_ != FaultCode::kNone) start_recovery(theta_d_);
         } else {
           mode_ = Mode::kReady;
           rest_at_estimate();
+          recovering_ = false;
+          resuming_ = true;
+          // Drives still powered (quick stop active, or enabled) come straight back: letting
+          // them drop to disabled first would let the joint fall.
+          bool powered = true;
+          for (const auto& a : in.axis)
+            powered = powered && (a.drive == DriveStatus::kEnabled || a.drive == DriveStatus::kQuickStop);
+          if (powered) {
+            enable_pending_ = true;
+            enable_started_ = now_;
+          }
         }
         break;
       }
@@ -524,6 +650,12 @@ class Controller {
         }
         break;
       case CommandType::kJog:
+        if (recovering_) {  // the motor-space jog of recovery.hpp, from where it holds
+          source_ = Source::kJog;
+          mode_ = Mode::kMoving;
+          last_keepalive_ = now_;
+          break;
+        }
         jog_.start(desired_, c.jog_frame);
         jog_stopping_ = false;
         source_ = Source::kJog;
@@ -626,6 +758,13 @@ class Controller {
   Vec3<S> theta_d_ = Vec3<S>::Zero(), thetadot_d_ = Vec3<S>::Zero(), thetaddot_d_ = Vec3<S>::Zero(),
           ff_ = Vec3<S>::Zero();
   S a_margin_ = S(1), b_margin_ = S(1);
+  FaultCode pose_cause_ = FaultCode::kNone;  // why the pose is not valid (recovery.hpp), or none
+  bool kin_ok_ = false;                      // q_est_ is this cycle's pose on the home branch
+  MotorSpaceJog<S> recovery_jog_{};
+  bool recovering_ = false;
+  bool resuming_ = false;  // the next enable follows a fault: torque from gravity, gains ramped
+  bool ramping_ = false;
+  Nanos ramp_started_ = 0, all_enabled_since_ = -1;
   std::uint8_t fk_iterations_ = 0;
   TrajectorySample<S> desired_{}, desired_lead_{};
   bool lead_valid_ = false;

@@ -11,6 +11,7 @@
 #include "firmware/control/fault_codes.hpp"
 #include "firmware/control/mode_machine.hpp"
 #include "firmware/control/pid.hpp"
+#include "firmware/control/recovery.hpp"
 #include "firmware/control/supervisor.hpp"
 #include "firmware/control/telemetry.hpp"
 #include "firmware/control/timing_stats.hpp"
@@ -116,6 +117,7 @@ struct ControllerOutput {
   CommandReply reply{};                  // the reply to this cycle's command
   CommandReply motion_reply{};           // a planned motion's deferred reply (validation ended)
   Vec3<S> q_estimate = Vec3<S>::Zero();
+  RecoveryStatus<S> recovery{};          // recovering in motor space, and from what (recovery.hpp)
   TelemetryRecord<S> telemetry{};
 };
 
@@ -142,6 +144,10 @@ struct ControllerConfig {
   S plan_singularity_margin = model::kDefaultMarginThreshold<S>;
   S plan_check_interval = S(0.01);  // s between validated samples of a planned motion
   int plan_checks_per_cycle = 16;   // validation work per cycle (bounded cycle time)
+  RecoveryLimits<S> recovery{};     // motor-space jog and hold when the pose is not valid
+  // After a fault, the drives come back with the torque starting at the gravity value at the
+  // measured pose and the PID's gains ramped from 0 to full over this time (no drop, no jerk).
+  S resume_ramp = S(0.3);           // s
 };
 
 }  // namespace hip::control

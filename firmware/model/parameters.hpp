@@ -70,6 +70,18 @@ struct Encoder {
   int counts_per_turn = 4096;  // quadrature counts per motor turn (1024 CPT x 4)
 };
 
+// An optional holding brake on each motor shaft (a spring-applied brake that the drive's brake
+// output releases: EPOS4 "holding brake" digital output function). Engaged whenever its drive is
+// not in Operation enabled; the controller waits release_time after the drives enable before it
+// moves, and the plant models the lock and its slip above holding_torque.
+template <typename S>
+struct Brake {
+  bool fitted = false;
+  S holding_torque = S(0.4);   // N m, static holding torque on the motor side
+  S engage_time = S(0.02);     // s from the output engaging to the brake holding
+  S release_time = S(0.03);    // s from the output releasing to the shaft running free
+};
+
 template <typename S>
 struct Parameters {
   Geometry<S> geometry{};
@@ -83,6 +95,7 @@ struct Parameters {
   S supply_voltage = S(24);   // V
   S current_limit = S(0);     // A, the drive's output current limit (EPOS4 3001:02)
   Vec3<S> gravity = Vec3<S>(S(0), S(0), S(-9.81));  // m/s^2 in the base frame
+  Brake<S> brake{};
 };
 
 // The same parameter set in another scalar (the application builds its controller in float on
@@ -116,6 +129,7 @@ Parameters<T> cast_parameters(const Parameters<S>& p) {
   r.supply_voltage = T(p.supply_voltage);
   r.current_limit = T(p.current_limit);
   r.gravity = p.gravity.template cast<T>();
+  r.brake = Brake<T>{p.brake.fitted, T(p.brake.holding_torque), T(p.brake.engage_time), T(p.brake.release_time)};
   return r;
 }
 

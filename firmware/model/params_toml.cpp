@@ -196,7 +196,7 @@ Parameters<double> parse_parameters(const std::string& text, const std::string& 
   rd.only(root, "",
           {"supply_voltage", "current_limit", "gravity", "geometry", "proximal_1", "proximal_2",
            "proximal_3", "distal_1", "distal_2", "distal_3", "platform", "payload", "drive_1",
-           "drive_2", "drive_3", "motor", "encoder"});
+           "drive_2", "drive_3", "motor", "encoder", "brake"});
   rd.positive(root, "", "supply_voltage", p.supply_voltage);
   rd.positive(root, "", "current_limit", p.current_limit);
   rd.vec3(root, "", "gravity", p.gravity);
@@ -259,6 +259,17 @@ Parameters<double> parse_parameters(const std::string& text, const std::string& 
       }
       p.encoder.counts_per_turn = static_cast<int>(i->get());
     }
+  }
+  if (const toml::table* b = rd.sub(root, "brake")) {
+    rd.only(*b, "brake.", {"fitted", "holding_torque", "engage_time", "release_time"});
+    if (const toml::node* n = b->get("fitted")) {
+      const auto* v = n->as_boolean();
+      if (v == nullptr) rd.fail("brake.fitted", "expected true or false, got " + type_name(*n));
+      p.brake.fitted = v->get();
+    }
+    rd.positive(*b, "brake.", "holding_torque", p.brake.holding_torque);
+    rd.non_negative(*b, "brake.", "engage_time", p.brake.engage_time);
+    rd.non_negative(*b, "brake.", "release_time", p.brake.release_time);
   }
   return p;
 }
@@ -324,6 +335,10 @@ std::string to_toml(const Parameters<double>& p) {
     << "\nnominal_voltage = " << fmt_double(m.nominal_voltage)
     << "\nthermal_time_constant_winding = " << fmt_double(m.thermal_time_constant_winding) << "\n";
   o << "\n[encoder]\ncounts_per_turn = " << p.encoder.counts_per_turn << "\n";
+  o << "\n[brake]\nfitted = " << (p.brake.fitted ? "true" : "false")
+    << "\nholding_torque = " << fmt_double(p.brake.holding_torque)
+    << "\nengage_time = " << fmt_double(p.brake.engage_time)
+    << "\nrelease_time = " << fmt_double(p.brake.release_time) << "\n";
   return o.str();
 }
 
@@ -356,7 +371,9 @@ bool identical(const Parameters<double>& a, const Parameters<double>& b) {
          ma.thermal_time_constant_winding == mb.thermal_time_constant_winding &&
          a.encoder.counts_per_turn == b.encoder.counts_per_turn &&
          a.supply_voltage == b.supply_voltage && a.current_limit == b.current_limit &&
-         a.gravity == b.gravity;
+         a.gravity == b.gravity && a.brake.fitted == b.brake.fitted &&
+         a.brake.holding_torque == b.brake.holding_torque &&
+         a.brake.engage_time == b.brake.engage_time && a.brake.release_time == b.brake.release_time;
   return same;
 }
 

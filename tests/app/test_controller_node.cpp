@@ -82,27 +82,28 @@ TEST_F(NodeTest, DisableAndReenable) {
   EXPECT_EQ(r.control_refusal(), static_cast<std::uint8_t>(control::Refusal::kAlreadyEnabled));
 }
 
-TEST_F(NodeTest, EmergencyStopQuickStopsTheDrivesAndBlocksEnableUntilReset) {
+TEST_F(NodeTest, EmergencyStopHoldsWithTheDrivesEnabledAndBlocksMotionUntilReset) {
   bring_up();
   rig.command(Command::kEmergencyStop, 9);
   EXPECT_EQ(reply(host::id::kCommand, 9).result, RefusalReason::kAccepted);
-  ASSERT_TRUE(rig.run_until([&] { return rig.drives_in(State::kQuickStopActive); }, 50));
+  rig.run(5);
   EXPECT_EQ(rig.node().controller().mode(), Mode::kFault);
+  // The hold reaction (fault_codes.hpp): the drives stay in Operation enabled, holding.
+  EXPECT_TRUE(rig.drives_in(State::kOperationEnabled));
   // Enable while faulted: refused, the reply names the fault.
   rig.command(Command::kEnable, 10);
   const HostReplyView r = reply(host::id::kCommand, 10);
   EXPECT_EQ(r.result, RefusalReason::kFaultActive);
   EXPECT_EQ(r.fault(), static_cast<std::uint8_t>(FaultCode::kEmergencyStop));
   rig.run(100);
-  EXPECT_TRUE(rig.drives_in(State::kQuickStopActive)) << "no motion until reset";
-  // Reset: ready, drives disabled; enable works again.
+  EXPECT_TRUE(rig.drives_in(State::kOperationEnabled)) << "held until reset";
+  EXPECT_EQ(rig.node().controller().mode(), Mode::kFault);
+  // Reset: back to enabled at once, the drives never left Operation enabled.
   rig.command(Command::kFaultReset, 11);
   EXPECT_EQ(reply(host::id::kCommand, 11).result, RefusalReason::kAccepted);
-  ASSERT_TRUE(rig.run_until([&] { return rig.drives_in(State::kSwitchOnDisabled); }, 200));
-  EXPECT_EQ(rig.node().controller().mode(), Mode::kReady);
-  rig.command(Command::kEnable, 12);
-  EXPECT_EQ(reply(host::id::kCommand, 12).result, RefusalReason::kAccepted);
-  EXPECT_TRUE(rig.run_until([&] { return rig.drives_in(State::kOperationEnabled); }, 500));
+  rig.run(2);
+  EXPECT_EQ(rig.node().controller().mode(), Mode::kEnabled);
+  EXPECT_TRUE(rig.drives_in(State::kOperationEnabled));
 }
 
 TEST_F(NodeTest, DriveEmcyFaultsEnableIsRefusedUntilResetAfterTheCauseClears) {

@@ -86,7 +86,7 @@ TEST(ControlController, IllegalRequestsRefusedWithReason) {
   EXPECT_LT(test::orientation_error(rig.plant.q(), V(0.1, 0.1, 0)), 0.01);
 }
 
-TEST(ControlController, EmergencyStopQuickStopsAndLatchesUntilReset) {
+TEST(ControlController, EmergencyStopHoldsAndLatchesUntilReset) {
   Rig rig(config());
   rig.bring_up();
   ASSERT_EQ(rig.out.mode, Mode::kEnabled);
@@ -95,17 +95,21 @@ TEST(ControlController, EmergencyStopQuickStopsAndLatchesUntilReset) {
   EXPECT_EQ(rig.out.mode, Mode::kFault);  // the same cycle
   EXPECT_TRUE(rig.out.new_fault);
   EXPECT_EQ(rig.out.faults[0].code, FaultCode::kEmergencyStop);
-  for (int i = 0; i < 3; ++i) {
-    EXPECT_EQ(rig.out.drive[static_cast<std::size_t>(i)], DriveRequest::kQuickStop);
-    EXPECT_EQ(rig.out.torque[static_cast<std::size_t>(i)], 0.0);
-  }
+  EXPECT_EQ(rig.out.reaction, FaultReaction::kHold);
+  // The hold: the drives stay enabled and hold the pose against gravity (fault_codes.hpp).
+  for (int i = 0; i < 3; ++i) EXPECT_EQ(rig.out.drive[static_cast<std::size_t>(i)], DriveRequest::kEnable);
+  const V q0 = rig.plant.q();
   rig.run(500);
   EXPECT_EQ(rig.out.mode, Mode::kFault);  // never by itself
+  // Measured 1.16e-3 rad: the stand-in plant still settling from the enable 3 cycles before.
+  const double drift = test::orientation_error(rig.plant.q(), q0);
+  std::printf("[ControlController] e-stop hold: pose moved %.3g rad in 0.5 s\n", drift);
+  EXPECT_LT(drift, 1.5e-3);
   rig.step(CommandType::kMoveTo, V(0.1, 0, 0));
   EXPECT_EQ(rig.out.reply.refusal, Refusal::kFaultActive);
   rig.step(CommandType::kReset);
   EXPECT_TRUE(rig.out.reply.accepted);
-  EXPECT_EQ(rig.out.mode, Mode::kReady);
+  EXPECT_EQ(rig.out.mode, Mode::kEnabled);  // the drives never left Operation enabled
   EXPECT_EQ(rig.out.fault_count, 0);
 }
 
@@ -117,7 +121,7 @@ TEST(ControlController, DriveFaultAndLostFeedbackReactOnTheDrives) {
   EXPECT_EQ(rig.out.mode, Mode::kFault);
   EXPECT_EQ(rig.out.faults[0].code, FaultCode::kDriveEmcy);
   EXPECT_EQ(rig.out.faults[0].axis, 1);
-  EXPECT_EQ(rig.out.drive[0], DriveRequest::kQuickStop);
+  EXPECT_EQ(rig.out.drive[0], DriveRequest::kDisable);
   rig.inject = nullptr;
   rig.step(CommandType::kReset);
   rig.step(CommandType::kEnable);

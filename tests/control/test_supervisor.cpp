@@ -38,24 +38,24 @@ TEST(ControlSupervisor, EachFaultDetectedInStatedCyclesAndLatched) {
   SupervisorConfig<double> cfg;
   cfg.current_limit = 10.0;
   const Case cases[] = {
-      {FaultCode::kEmergencyStop, 1, FaultReaction::kQuickStop,
+      {FaultCode::kEmergencyStop, 1, FaultReaction::kHold,
        [](auto& in) { in.emergency_stop = true; }},
-      {FaultCode::kDriveEmcy, 1, FaultReaction::kQuickStop,
+      {FaultCode::kDriveEmcy, 1, FaultReaction::kDisable,
        [](auto& in) { in.axis[1].emcy_code = 0x2310; }},
-      {FaultCode::kDriveStatusFault, 1, FaultReaction::kQuickStop,
+      {FaultCode::kDriveStatusFault, 1, FaultReaction::kDisable,
        [](auto& in) {
          in.axis[2].drive_fault = true;
          in.axis[2].drive_enabled = false;
        }},
-      {FaultCode::kDriveHeartbeatLost, 1, FaultReaction::kQuickStop,
+      {FaultCode::kDriveHeartbeatLost, 1, FaultReaction::kHold,
        [](auto& in) { in.axis[0].heartbeat_ok = false; }},
       {FaultCode::kFeedbackMissing, cfg.tpdo_missing_cycles, FaultReaction::kQuickStop,
        [](auto& in) { in.axis[1].fresh = false; }},
       {FaultCode::kHostKeepaliveLost, 1, FaultReaction::kHold,
        [](auto& in) { in.keepalive_lost = true; }},
-      {FaultCode::kWorkspaceLimit, 1, FaultReaction::kQuickStop,
+      {FaultCode::kWorkspaceLimit, 1, FaultReaction::kHold,
        [](auto& in) { in.workspace_ok = false; }},
-      {FaultCode::kSingularity, 1, FaultReaction::kQuickStop, [](auto& in) { in.b_margin = 0.01; }},
+      {FaultCode::kSingularity, 1, FaultReaction::kHold, [](auto& in) { in.b_margin = 0.01; }},
       {FaultCode::kOverspeed, cfg.overspeed_cycles, FaultReaction::kQuickStop,
        [](auto& in) { in.axis[0].thetadot = -3.3; }},
       {FaultCode::kTorqueLimit, cfg.torque_saturation_cycles, FaultReaction::kQuickStop,
@@ -67,7 +67,7 @@ TEST(ControlSupervisor, EachFaultDetectedInStatedCyclesAndLatched) {
        }},
       {FaultCode::kCycleOverrun, cfg.overrun_cycles, FaultReaction::kQuickStop,
        [](auto& in) { in.overrun = true; }},
-      {FaultCode::kKinematicsFailure, 1, FaultReaction::kQuickStop,
+      {FaultCode::kKinematicsFailure, 1, FaultReaction::kHold,
        [](auto& in) { in.kinematics_ok = false; }},
       {FaultCode::kDriveLostEnable, 1, FaultReaction::kQuickStop,
        [](auto& in) { in.axis[0].drive_enabled = false; }},
@@ -127,7 +127,7 @@ TEST(ControlSupervisor, MostSevereReactionWinsAndRecordCarriesDetail) {
   in = healthy(8);
   in.axis[2].emcy_code = 0x8611;
   sup.check(in);
-  EXPECT_EQ(sup.reaction(), FaultReaction::kQuickStop);
+  EXPECT_EQ(sup.reaction(), FaultReaction::kDisable);
   EXPECT_EQ(sup.count(), 2u);
   EXPECT_EQ(sup.fault(1).code, FaultCode::kDriveEmcy);
   EXPECT_EQ(sup.fault(1).axis, 2);
