@@ -230,9 +230,11 @@ void CanopenMaster::set_targets(std::span<const double> tau) noexcept {
 
 void CanopenMaster::send_cyclic(Slot& s, hal::Nanos now) noexcept {
   const std::uint16_t cw = s.cia402.update(now);
+  // A lost heartbeat alone is no reason to drop the torque: while the drive's TPDOs arrive it
+  // answers, and the controller's hold reaction (control/fault_codes.hpp) keeps it holding.
   const bool torque_allowed = s.cia402.operation_enabled() &&
                               s.cia402.goal() == DriveGoal::kOperationEnabled &&
-                              !s.cia402.has_error();
+                              (!s.cia402.has_error() || s.cia402.error().code == DriveError::kHeartbeatLost);
   RpdoValues v{};
   v.controlword = cw;
   v.target_torque = torque_allowed ? s.target_permille : std::int16_t{0};

@@ -417,9 +417,11 @@ class Controller {
     return b.fitted ? static_cast<Nanos>(double(b.release_time) * 1e9) : Nanos(0);
   }
 
-  // The model's motor torques holding the measured pose at rest (zero without a pose).
+  // The model's motor torques holding the measured pose at rest; zero without a pose or near a
+  // singularity, where the estimate may sit on another branch and its torques mean nothing.
   Vec3<S> gravity_at_estimate() const noexcept {
-    if (!kin_ok_) return Vec3<S>::Zero();
+    if (!kin_ok_ || pose_cause_ == FaultCode::kKinematicsFailure || pose_cause_ == FaultCode::kSingularity)
+      return Vec3<S>::Zero();
     const Vec3<S> rest = Vec3<S>::Zero();
     const auto id = model::inverse_dynamics(dyn_, q_est_, rest, rest);
     if (id.status != model::KinStatus::kOk || !id.tau_motor.allFinite()) return Vec3<S>::Zero();
@@ -457,7 +459,7 @@ class Controller {
       update_desired(in, false, dt);
       return;
     }
-    const bool run = source_ == Source::kJog && mode_ == Mode::kMoving && jog_allowed;
+    const bool run = source_ == Source::kJog && mode_ == Mode::kMoving && jog_allowed && !jog_stopping_;
     recovery_jog_.step(in.jog.setpoint, run, cfg_.recovery, dt);
     if (source_ == Source::kJog && !run && recovery_jog_.at_rest()) {
       source_ = Source::kHold;

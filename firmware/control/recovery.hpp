@@ -5,7 +5,8 @@
 // branch and the platform-space jog maps rates through a J that blows up. What still holds is
 // each motor's own angle. So the controller holds the measured theta per motor and lets the host
 // jog one motor at a time at low speed, with a low PID torque on top of the gravity torque (when
-// a pose is known), until the pose is valid again (pose_valid below); then q-space control
+// the pose is known and not near a singularity; near one, the PID alone: gravity then helps the
+// joint down toward the hanging pose), until the pose is valid again (pose_valid below); then q-space control
 // resumes at the measured pose.
 //
 // Used by controller.hpp: MotorSpaceJog is the desired motor state while recovering, pose_valid
@@ -22,7 +23,7 @@ namespace hip::control {
 
 template <typename S>
 struct RecoveryLimits {
-  S max_rate = S(0.1);        // rad/s per motor (joint side), a slow, watchable jog
+  S max_rate = S(0.25);       // rad/s per motor (joint side), a slow, watchable jog
   S acceleration = S(0.5);    // rad/s^2 of its ramp
   S pid_torque = S(0.15);     // N m at the motor shaft: the PID's share on top of the gravity torque
 };

@@ -39,7 +39,7 @@ std::uint16_t emcy_code_of(Fault f) noexcept {
 
 Epos4Drive::Epos4Drive(canopen::NodeId node, FrameSink& out, DriveConfig config)
     : node_(node), out_(out), config_(config), od_(node), sdo_(od_, *this), pdo_(od_),
-      errors_(od_), cascade_(config.gains) {
+      errors_(od_), cascade_(config.gains), brake_(config.brake_release_delay) {
   od_.set(od::kNodeId, node);
 }
 
@@ -525,6 +525,7 @@ MotorCommand Epos4Drive::step(hal::Nanos now, hal::Nanos dt, const MotorFeedback
   }
   command_.power_stage_enabled = psm_.power_stage_enabled();
   command_.current_demand_A = command_.power_stage_enabled ? cascade_out_.current_demand_A : 0.0;
+  brake_.update(psm_.state() == State::kOperationEnabled, now);
   update_target_reached();
 
   refresh_actual_values();

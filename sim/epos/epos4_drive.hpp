@@ -37,6 +37,7 @@
 #include "firmware/canopen/cia402.hpp"
 #include "firmware/canopen/epos4_objects.hpp"
 #include "hal/can.hpp"
+#include "sim/epos/brake_output.hpp"
 #include "sim/epos/error_manager.hpp"
 #include "sim/epos/frame_sink.hpp"
 #include "sim/epos/heartbeat.hpp"
@@ -74,6 +75,7 @@ struct DriveConfig {
   hal::Nanos init_time = 0;  // time spent in "not ready to switch on" after power-on
   double undervoltage_V = kUndervoltageTrip_V;
   double overvoltage_V = kOvervoltageTrip_V;
+  hal::Nanos brake_release_delay = 0;  // brake output released this long after Operation enabled
 };
 
 class Epos4Drive final : private SdoWriteHook {
@@ -106,6 +108,8 @@ class Epos4Drive final : private SdoWriteHook {
   std::uint16_t statusword() const noexcept;
   std::uint8_t error_register() const noexcept { return errors_.error_register(); }
   const MotorCommand& last_command() const noexcept { return command_; }
+  // The holding-brake output (brake_output.hpp): engaged unless in Operation enabled.
+  bool brake_engaged() const noexcept { return brake_.engaged(); }
   std::int32_t encoder_counts_per_turn() const noexcept;
   std::int64_t position_counts() const noexcept { return position_; }
   const ObjectDictionary& od() const noexcept { return od_; }
@@ -153,6 +157,7 @@ class Epos4Drive final : private SdoWriteHook {
   MotionCascade cascade_;
   HeartbeatProducer hb_producer_;
   HeartbeatConsumer hb_consumer_;
+  BrakeOutput brake_;
 
   canopen::NmtState nmt_ = canopen::NmtState::kBootUp;
   hal::Nanos now_ = 0;

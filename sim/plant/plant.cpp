@@ -4,8 +4,17 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "firmware/model/inverse_dynamics.hpp"
+
 namespace hip::sim {
 namespace {
+
+// Holding brake (plant.hpp): the motor speed below which all three holding brakes lock the
+// mechanism, and the slip's regularisation speed (rad/s, motor side; the slip torque's stiffness
+// holding_torque / kSlipSpeed against the links' inertia stays well inside the integrator's
+// stability at the 1 ms interval).
+constexpr double kLockSpeed = 0.05;
+constexpr double kSlipSpeed = 0.5;
 
 MechanismOptions mechanism_options(const model::Parameters<double>& p, const PlantOptions& o) {
   MechanismOptions m;
@@ -44,7 +53,8 @@ Plant::Plant(const model::Parameters<double>& p, const PlantOptions& options)
       motors_{DcMotor(motor_parameters(p, options)), DcMotor(motor_parameters(p, options)),
               DcMotor(motor_parameters(p, options))},
       encoders_{QuadratureEncoder(encoder_config(p, options, 0)), QuadratureEncoder(encoder_config(p, options, 1)),
-                QuadratureEncoder(encoder_config(p, options, 2))} {
+                QuadratureEncoder(encoder_config(p, options, 2))},
+      model_(model::make_dynamics_model(p)) {
   for (const auto& d : p.drive) {
     if (!(d.gear_ratio > 0.0) || !(d.gear_efficiency > 0.0 && d.gear_efficiency <= 1.0))
       throw std::invalid_argument("plant: gear ratio must be positive and efficiency in (0, 1]");
@@ -54,6 +64,9 @@ Plant::Plant(const model::Parameters<double>& p, const PlantOptions& options)
 
 void Plant::reset(const Vec3& q, const Vec3& qdot) {
   mechanism_.set_pose(q, qdot);
+  locked_ = false;
+  locked_time_ = 0.0;
+  brake_changed_ = {};
   for (auto& m : motors_) m.reset();
   last_motor_torque_.setZero();
   start_interval();
@@ -96,7 +109,48 @@ void Plant::step(double dt, const std::array<MotorCommand, 3>& commands) {
     const double mean_current = motors_[i].advance(commands[i], omega(static_cast<int>(i)), dt);
     torque(static_cast<int>(i)) = motors_[i].parameters().torque_constant * mean_current;
   }
+  if (params_.brake.fitted) {
+    const bool all = brake_holding(0) && brake_holding(1) && brake_holding(2);
+    if (!all) locked_ = false;
+    // Lock once at rest: below the speed at which a brake's slip torque would stop the shaft
+    // within one exchange step anyway.
+    if (all && !locked_ && omega.cwiseAbs().maxCoeff() < kLockSpeed) locked_ = true;
+    if (locked_ && !lock_holds(torque)) locked_ = false;
+    if (locked_) {
+      if (elapsed_ > 0.0) close_interval();
+      last_motor_torque_ = torque;
+      locked_time_ += dt;
+      return;
+    }
+    for (int i = 0; i < 3; ++i)
+      if (brake_holding(i)) torque(i) -= params_.brake.holding_torque * std::tanh(omega(i) / kSlipSpeed);
+  }
   advance(dt, torque);
+}
+
+void Plant::set_brake_output(int axis, bool engaged) {
+  const auto i = static_cast<std::size_t>(axis);
+  if (brake_output_[i] == engaged) return;
+  brake_output_[i] = engaged;
+  brake_changed_[i] = time();
+}
+
+bool Plant::brake_holding(int axis) const {
+  const auto i = static_cast<std::size_t>(axis);
+  const auto& b = params_.brake;
+  if (!b.fitted) return false;
+  const double since = time() - brake_changed_[i];
+  return brake_output_[i] ? since >= b.engage_time : since < b.release_time;
+}
+
+bool Plant::lock_holds(const Vec3& motor_torques) const {
+  Vec3 demand = -motor_torques;
+  if (options_.gravity) {
+    const Vec3 rest = Vec3::Zero();
+    const auto id = model::inverse_dynamics(model_, q(), rest, rest);
+    if (id.status == model::KinStatus::kOk) demand += id.tau_motor;
+  }
+  return demand.cwiseAbs().maxCoeff() <= params_.brake.holding_torque;
 }
 
 void Plant::step_torque(double dt, const Vec3& motor_torques) {
@@ -108,7 +162,10 @@ Plant::Vec3 Plant::theta() const {
   return theta0_ + theta_dot0_ * elapsed_ + 0.5 * theta_ddot0_ * elapsed_ * elapsed_;
 }
 
-Plant::Vec3 Plant::theta_dot() const { return theta_dot0_ + theta_ddot0_ * elapsed_; }
+Plant::Vec3 Plant::theta_dot() const {
+  if (locked_) return Vec3::Zero();
+  return theta_dot0_ + theta_ddot0_ * elapsed_;
+}
 
 void Plant::update_encoders() {
   const Vec3 angle = motor_angles();

@@ -33,6 +33,14 @@
 // friction always takes power from the load: N f / eta on the link. Both are evaluated inside the
 // integrator from the actual speeds (mechanism.cpp). The rotor inertia is reflected as
 // N^2 J_rotor (its kinetic energy).
+// Holding brake (Parameters::brake, when fitted): each motor shaft's brake follows its drive's
+// brake output (set_brake_output) after the engage / release time. While all three hold and the
+// mechanism is at rest, the mechanism is locked (not integrated: the three proximal links fix the
+// platform) as long as every motor's static torque demand, the model's gravity torque at the pose
+// minus the motor's own torque, stays within the holding torque; beyond it, or while only some
+// brakes hold, a holding brake slips as Coulomb friction of the holding torque on its shaft
+// (regularised like friction.hpp). The lock's torque check uses the model's inverse dynamics at
+// the pose (home branch), an approximation off that branch.
 // Same inputs give bit-identical outputs: nothing depends on wall time, threads or uninitialised
 // memory. step_torque(dt, tau) bypasses the windings and applies motor shaft torques directly
 // (the tests feed the model's inverse dynamics this way).
@@ -43,6 +51,7 @@
 
 #include <Eigen/Core>
 
+#include "firmware/model/dynamics_model.hpp"
 #include "firmware/model/parameters.hpp"
 #include "sim/epos/motor_seam.hpp"
 #include "sim/plant/dc_motor.hpp"
@@ -96,6 +105,11 @@ class Plant {
   // pairs with a cycle is the one at that cycle's SYNC, not up to an interval older.
   void close_interval();
 
+  // The drive's holding-brake output for `axis`: engaged (true) or released, at the plant's time.
+  void set_brake_output(int axis, bool engaged);
+  bool brake_holding(int axis) const;  // the brake holds (fitted, engaged and its engage time passed)
+  bool locked() const { return locked_; }  // all brakes hold the mechanism at rest
+
   // What drive `axis` (0..2) reads from its motor: current, speed, encoder counts, encoder fault,
   // supply voltage.
   MotorFeedback feedback(int axis) const;
@@ -107,7 +121,7 @@ class Plant {
   const QuadratureEncoder& encoder(int axis) const { return encoders_[static_cast<std::size_t>(axis)]; }
   const DcMotor& motor(int axis) const { return motors_[static_cast<std::size_t>(axis)]; }
 
-  double time() const { return mechanism_.time() + elapsed_; }
+  double time() const { return mechanism_.time() + elapsed_ + locked_time_; }
   Vec3 motor_angles() const;       // rad, motor side
   Vec3 motor_velocities() const;   // rad/s, motor side
   Vec3 motor_currents() const;     // A, at the end of the last step
@@ -126,6 +140,7 @@ class Plant {
   void update_encoders();
   void advance(double dt, const Vec3& motor_torques);
   void start_interval();
+  bool lock_holds(const Vec3& motor_torques) const;
 
   model::Parameters<double> params_;
   PlantOptions options_;
@@ -138,6 +153,13 @@ class Plant {
   double elapsed_ = 0.0;
   Vec3 impulse_ = Vec3::Zero();
   Vec3 theta0_ = Vec3::Zero(), theta_dot0_ = Vec3::Zero(), theta_ddot0_ = Vec3::Zero();
+  // Holding brake: the output per axis and when it last changed (plant time), the lock, and the
+  // time spent locked (the mechanism's own clock stands still then).
+  model::DynamicsModel<double> model_{};
+  std::array<bool, 3> brake_output_{true, true, true};
+  std::array<double, 3> brake_changed_{};
+  bool locked_ = false;
+  double locked_time_ = 0.0;
 };
 
 }  // namespace hip::sim

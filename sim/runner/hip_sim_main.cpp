@@ -3,6 +3,9 @@
 //       [--seed N] [--plots]
 //     the closed loop (firmware node, bus, three drives, plant) in lockstep on the paper
 //     trajectory, then the same run with the feedforward off; prints one JSON object (or a table)
+//   hip-sim --lockstep --scenario NAME [--params FILE] [--seed N] [--json]
+//     one row of the fault-reaction policy (sim/runner/scenarios.hpp): pose_drift_deg, recovered,
+//     faults; exit status 1 when it did not recover
 //   hip-sim --bus BUS [--params FILE] [--nodes 1,2,3] [--duration S] [--out DIR] [--plots]
 //       [--pose-log FILE]
 //     the drives and the plant in real time on a bus, for a firmware running as its own process
@@ -24,6 +27,7 @@
 #include "sim/runner/paper_run.hpp"
 #include "sim/runner/plot.hpp"
 #include "sim/runner/realtime_sim.hpp"
+#include "sim/runner/scenarios.hpp"
 
 namespace {
 
@@ -126,18 +130,47 @@ int run_lockstep(const hip::model::Parameters<double>& model, double mass_error,
   return 0;
 }
 
+int run_scenario(const hip::sim::runner::Scenario& sc, const hip::model::Parameters<double>& params,
+                 std::uint64_t seed, bool json) {
+  hip::sim::runner::ScenarioOptions o;
+  o.parameters = params;
+  o.seed = seed;
+  const auto r = sc.run(o);
+  std::string faults;
+  for (const auto& f : r.faults) faults += (faults.empty() ? "" : ", ") + ("\"" + f + "\"");
+  if (json) {
+    std::printf("{\"scenario\": \"%s\", \"pose_drift_deg\": %.6g, \"recovered\": %s, \"faults\": [%s], "
+                "\"note\": \"%s\"}\n",
+                std::string(sc.name).c_str(), r.pose_drift_deg, r.recovered ? "true" : "false", faults.c_str(),
+                r.note.c_str());
+  } else {
+    std::printf("scenario %s: %s\n  pose drift %.4f deg, recovered %s, faults [%s]\n  %s\n",
+                std::string(sc.name).c_str(), std::string(sc.summary).c_str(), r.pose_drift_deg,
+                r.recovered ? "yes" : "no", faults.c_str(), r.note.c_str());
+  }
+  std::fflush(stdout);
+  if (!r.recovered) {
+    std::fprintf(stderr, "hip-sim: error: scenario %s did not recover\n", std::string(sc.name).c_str());
+    return 1;
+  }
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   CLI::App app{"hip-sim: the hip joint's drives and plant, in lockstep with the firmware or in real time"};
   bool lockstep = false, json = false, plots = false;
-  std::string trajectory = "paper", params_file, out, bus, pose_log;
+  std::string trajectory = "paper", params_file, out, bus, pose_log, scenario;
   double mass_error = 0, duration = 0, bandwidth = 0, cutoff_ratio = 0;
   std::uint64_t seed = 1;
   std::vector<int> nodes{1, 2, 3};
   app.add_flag("--lockstep", lockstep, "run the closed loop in lockstep (virtual time)");
   app.add_option("--trajectory", trajectory, "lockstep: the trajectory (paper)")->check(CLI::IsMember({"paper"}));
   app.add_flag("--json", json, "lockstep: print one JSON object");
+  std::string scenario_names;
+  for (const auto& sc : hip::sim::runner::scenarios()) scenario_names += (scenario_names.empty() ? "" : ", ") + std::string(sc.name);
+  app.add_option("--scenario", scenario, "lockstep: a fault scenario (" + scenario_names + ")");
   app.add_option("--params", params_file, "parameter file (TOML, config/default.toml)");
   app.add_option("--mass-error", mass_error, "lockstep: relative error of the plant's masses vs the model")
       ->check(hip::port::finite_in(-0.9, 5.0));
@@ -171,11 +204,25 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "hip-sim: error: give exactly one of --lockstep and --bus BUS\n");
     return 2;
   }
+  const hip::sim::runner::Scenario* sc = nullptr;
+  if (!scenario.empty()) {
+    sc = hip::sim::runner::find_scenario(scenario);
+    if (sc == nullptr) {
+      std::fprintf(stderr, "hip-sim: error: --scenario: unknown scenario '%s' (known: %s)\n", scenario.c_str(),
+                   scenario_names.c_str());
+      return 2;
+    }
+    if (!lockstep) {
+      std::fprintf(stderr, "hip-sim: error: --scenario needs --lockstep\n");
+      return 2;
+    }
+  }
   if (plots && out.empty()) {
     std::fprintf(stderr, "hip-sim: error: --plots needs --out DIR\n");
     return 2;
   }
   try {
+    if (sc != nullptr) return run_scenario(*sc, params, seed, json);
     if (lockstep) return run_lockstep(params, mass_error, seed, out, plots, json, bandwidth, cutoff_ratio);
     std::signal(SIGINT, on_signal);
     std::signal(SIGTERM, on_signal);

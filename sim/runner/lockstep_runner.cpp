@@ -183,6 +183,8 @@ void LockstepRunner::substep(hal::Nanos now, hal::Nanos dt, bool collect) {
   for (std::size_t i = 0; i < 3; ++i) {
     const MotorFeedback fb = plant_->feedback(static_cast<int>(i));
     if (powered_[i]) cmd[i] = drives_[i]->step(now, dt, fb);
+    // The holding brake (if the plant has one) follows the drive's brake output; unpowered, engaged.
+    plant_->set_brake_output(static_cast<int>(i), !powered_[i] || drives_[i]->brake_engaged());
   }
   arbiter_->run(now, now + dt);
   clock_.set(now);

@@ -93,6 +93,9 @@ RealtimeReport run_realtime(const RealtimeOptions& o, const std::atomic<bool>& s
   auto step_drives = [&](hal::Nanos t) {
     for (std::size_t i = 0; i < 3; ++i)
       if (drives[i]) cmd[i] = drives[i]->step(t, o.step, plant.feedback(static_cast<int>(i)));
+    // The holding brake (if the plant has one) follows each drive's brake output.
+    for (std::size_t i = 0; i < 3; ++i)
+      plant.set_brake_output(static_cast<int>(i), !drives[i] || drives[i]->brake_engaged());
     if (!released) {  // on the home lock until every emulated drive is enabled (lockstep_runner.hpp)
       released = true;
       for (const auto& d : drives)

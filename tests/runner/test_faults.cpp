@@ -1,7 +1,9 @@
 // tests/runner/test_faults.cpp: each supervisor fault injected end to end in lockstep (the
 // emulated drive's fault injection, the virtual bus's drop hook, the host inputs of the node),
-// while the platform moves: the fault is detected within the stated number of cycles, the stated
-// reaction shows in the drives' statuswords, and nothing moves afterwards (until a reset).
+// while the platform moves: the fault is detected within the stated number of cycles, the
+// reaction of the policy (firmware/control/fault_codes.hpp) shows in the drives' statuswords
+// (hold: still Operation enabled; quick stop: Quick stop active; disable: not enabled), and
+// nothing moves afterwards (until a reset).
 // The plant runs without gravity here so that "no motion" is the drives' doing: with gravity a
 // disabled axis of this direct-drive mechanism falls (it has no brake), which is physics, not a
 // reaction. Latencies stated (cycles of 1 ms from the injection to the latched fault):
@@ -82,7 +84,7 @@ void moving(LockstepRunner& r) {
 
 void report(const char* what, int cycles) { std::printf("[fault] %s detected after %d cycles\n", what, cycles); }
 
-TEST(RunnerFaults, DriveEmcyQuickStopsTheOthers) {
+TEST(RunnerFaults, DriveEmcyDisablesAll) {
   LockstepRunner r(options());
   moving(r);
   r.drive(0).inject(epos::Fault::kOvercurrent);
@@ -93,11 +95,11 @@ TEST(RunnerFaults, DriveEmcyQuickStopsTheOthers) {
   EXPECT_TRUE(has_fault(r, FaultCode::kDriveEmcy));
   expect_no_motion(r);
   EXPECT_EQ(drive_state(r, 0), State::kFault);
-  EXPECT_EQ(drive_state(r, 1), State::kQuickStopActive);
-  EXPECT_EQ(drive_state(r, 2), State::kQuickStopActive);
+  EXPECT_EQ(drive_state(r, 1), State::kSwitchOnDisabled);
+  EXPECT_EQ(drive_state(r, 2), State::kSwitchOnDisabled);
 }
 
-TEST(RunnerFaults, HeartbeatLossQuickStops) {
+TEST(RunnerFaults, HeartbeatLossHoldsWhileTheTpdosArrive) {
   LockstepRunner r(options());
   moving(r);
   hal::FaultRule drop;
@@ -110,7 +112,7 @@ TEST(RunnerFaults, HeartbeatLossQuickStops) {
   EXPECT_LE(n, 65);
   EXPECT_TRUE(has_fault(r, FaultCode::kDriveHeartbeatLost));
   expect_no_motion(r);
-  for (int i = 0; i < 3; ++i) EXPECT_EQ(drive_state(r, i), State::kQuickStopActive) << i;
+  for (int i = 0; i < 3; ++i) EXPECT_EQ(drive_state(r, i), State::kOperationEnabled) << i;  // hold
 }
 
 TEST(RunnerFaults, LostTpdosQuickStop) {
@@ -147,7 +149,7 @@ TEST(RunnerFaults, JogKeepaliveLossHoldsWithDrivesEnabled) {
   for (int i = 0; i < 3; ++i) EXPECT_EQ(drive_state(r, i), State::kOperationEnabled) << i;  // hold
 }
 
-TEST(RunnerFaults, WorkspaceViolationQuickStops) {
+TEST(RunnerFaults, WorkspaceViolationHolds) {
   LockstepOptions o = options();
   const double lim = 0.05;
   o.controller.workspace = {-lim, lim, -lim, lim, -lim, lim};
@@ -167,10 +169,10 @@ TEST(RunnerFaults, WorkspaceViolationQuickStops) {
   EXPECT_LE(latched - outside, 3);
   EXPECT_TRUE(has_fault(r, FaultCode::kWorkspaceLimit));
   expect_no_motion(r);
-  for (int i = 0; i < 3; ++i) EXPECT_EQ(drive_state(r, i), State::kQuickStopActive) << i;
+  for (int i = 0; i < 3; ++i) EXPECT_EQ(drive_state(r, i), State::kOperationEnabled) << i;  // hold
 }
 
-TEST(RunnerFaults, EmergencyStopQuickStopsUntilReset) {
+TEST(RunnerFaults, EmergencyStopHoldsUntilReset) {
   LockstepRunner r(options());
   moving(r);
   r.host().emergency_stop(true);
@@ -181,7 +183,7 @@ TEST(RunnerFaults, EmergencyStopQuickStopsUntilReset) {
   EXPECT_TRUE(has_fault(r, FaultCode::kEmergencyStop));
   r.host().emergency_stop(false);
   expect_no_motion(r);
-  for (int i = 0; i < 3; ++i) EXPECT_EQ(drive_state(r, i), State::kQuickStopActive) << i;
+  for (int i = 0; i < 3; ++i) EXPECT_EQ(drive_state(r, i), State::kOperationEnabled) << i;  // hold
   // A motion request is refused until the reset.
   r.host().command(control::CommandType::kRunPaper);
   r.run(5);
