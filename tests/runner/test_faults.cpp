@@ -84,8 +84,13 @@ void moving(LockstepRunner& r) {
 
 void report(const char* what, int cycles) { std::printf("[fault] %s detected after %d cycles\n", what, cycles); }
 
-TEST(RunnerFaults, DriveEmcyDisablesAll) {
-  LockstepRunner r(options());
+// The disable reaction takes the power off every drive: with the holding brake fitted, the
+// brakes stop the coasting links and hold them (without one, the links coast on).
+TEST(RunnerFaults, DriveEmcyDisablesAllAndTheBrakesHold) {
+  LockstepOptions o = options();
+  o.plant_parameters.brake.fitted = true;
+  o.controller.parameters.brake.fitted = true;
+  LockstepRunner r(o);
   moving(r);
   r.drive(0).inject(epos::Fault::kOvercurrent);
   const int n = cycles_to_fault(r, 20);
