@@ -11,7 +11,8 @@
 //   12  u32  CRC-32 (crc32.hpp) of the payload
 //   16       payload: every field of Parameters<double> as an IEEE-754 binary64, in the order of
 //            visit_record_fields below (the TOML file's order), then encoder.counts_per_turn as an
-//            i32: 141 doubles and one integer, 1132 bytes
+//            i32 and a u32 of flags (bit 0: brake.fitted; the other bits must be 0): 144 doubles
+//            and two integers, 1160 bytes
 // Doubles, not the MCU's float: the record must read back as the same TOML (hipctl params read)
 // and the host-side figures must not depend on which way a file reached the node.
 // A field added to Parameters is a new format version (visit_record_fields lists every field;
@@ -41,8 +42,10 @@ namespace hip::model {
 inline constexpr std::uint32_t kRecordMagic = 0x50504948u;
 inline constexpr std::uint16_t kRecordVersion = 1;
 inline constexpr std::size_t kRecordHeaderBytes = 16;
-inline constexpr std::size_t kRecordDoubles = 141;
-inline constexpr std::size_t kRecordPayloadBytes = kRecordDoubles * 8 + 4;
+inline constexpr std::size_t kRecordDoubles = 144;
+inline constexpr std::size_t kRecordIntegerBytes = 8;  // counts_per_turn, flags
+inline constexpr std::size_t kRecordPayloadBytes = kRecordDoubles * 8 + kRecordIntegerBytes;
+inline constexpr std::uint32_t kFlagBrakeFitted = 1u << 0;
 inline constexpr std::size_t kRecordBytes = kRecordHeaderBytes + kRecordPayloadBytes;
 
 using RecordBytes = std::array<std::uint8_t, kRecordBytes>;
@@ -100,6 +103,7 @@ constexpr void visit_record_fields(P& p, F&& f) {
   f(m.resistance), f(m.inductance), f(m.torque_constant), f(m.nominal_current), f(m.nominal_torque);
   f(m.stall_torque), f(m.no_load_speed), f(m.no_load_current), f(m.nominal_voltage);
   f(m.thermal_time_constant_winding);
+  f(p.brake.holding_torque), f(p.brake.engage_time), f(p.brake.release_time);
 }
 
 namespace detail {
@@ -122,6 +126,7 @@ inline RecordBytes encode_record(const Parameters<double>& p) noexcept {
     w += 8;
   });
   detail::put_le(w, static_cast<std::uint32_t>(p.encoder.counts_per_turn), 4);
+  detail::put_le(w + 4, p.brake.fitted ? kFlagBrakeFitted : 0u, 4);
   detail::put_le(out.data(), kRecordMagic, 4);
   detail::put_le(out.data() + 4, kRecordVersion, 2);
   detail::put_le(out.data() + 6, kRecordHeaderBytes, 2);
@@ -156,6 +161,9 @@ inline RecordResult decode_record(std::span<const std::uint8_t> bytes, Parameter
     rd += 8;
   });
   p.encoder.counts_per_turn = static_cast<std::int32_t>(static_cast<std::uint32_t>(detail::get_le(rd, 4)));
+  const std::uint64_t flags = detail::get_le(rd + 4, 4);
+  if ((flags & ~std::uint64_t{kFlagBrakeFitted}) != 0) return refuse(RecordStatus::kValue);
+  p.brake.fitted = (flags & kFlagBrakeFitted) != 0;
   r.check = check_parameters(p);
   if (!r.check.ok()) return refuse(RecordStatus::kValue);
   out = p;

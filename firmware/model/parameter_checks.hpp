@@ -181,6 +181,9 @@ inline ParamCheck check_parameters(const Parameters<double>& p) noexcept {
   if (!counts_per_turn_ok(p.encoder.counts_per_turn)) {
     c.fail("encoder.", "counts_per_turn", ParamProblem::kCountsOutOfRange, p.encoder.counts_per_turn);
   }
+  c.positive("brake.", "holding_torque", p.brake.holding_torque);
+  c.non_negative("brake.", "engage_time", p.brake.engage_time);
+  c.non_negative("brake.", "release_time", p.brake.release_time);
   return c.result;
 }
 

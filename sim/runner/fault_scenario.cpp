@@ -77,12 +77,6 @@ static void recover_steps(LockstepRunner& r, ScenarioResult& out, int settle_cyc
     out.recovered = out.recovered && r.drive(i).state() == canopen::cia402::State::kOperationEnabled;
 }
 
-const Scenario* find_scenario(std::string_view name) {
-  for (const Scenario& s : kScenarios)
-    if (s.name == name) return &s;
-  return nullptr;
-}
-
 std::string scenario_json(const ScenarioResult& r) {
   std::string faults;
   for (const auto& f : r.faults) faults += (faults.empty() ? "" : ", ") + json_string(f);
@@ -91,32 +85,6 @@ std::string scenario_json(const ScenarioResult& r) {
       "\"fault_s\": {:.4f}, \"recovered_s\": {:.4f}, \"note\": {}}}",
       json_string(r.name), r.pose_drift_deg, r.recovered ? "true" : "false", faults, r.fault_s,
       r.recovered_s, json_string(r.note));
-}
-
-int run_scenario_cli(std::string_view name, const model::Parameters<double>& params, std::uint64_t seed, bool json) {
-  const Scenario* s = find_scenario(name);
-  if (s == nullptr) {
-    std::string names;
-    for (const Scenario& k : kScenarios) names += fmt::format("{}{}", names.empty() ? "" : ", ", k.name);
-    std::fprintf(stderr, "hip-sim: error: unknown scenario '%.*s' (known: %s)\n", static_cast<int>(name.size()),
-                 name.data(), names.c_str());
-    return 2;
-  }
-  LockstepOptions o = paper_options(params, params, true);
-  o.seed = seed;
-  o.record_bus = false;
-  const ScenarioResult r = s->run(o);
-  if (json) {
-    std::printf("%s\n", scenario_json(r).c_str());
-  } else {
-    std::string faults;
-    for (const auto& f : r.faults) faults += (faults.empty() ? "" : ", ") + f;
-    std::printf("scenario %s: %.*s\n  pose drift %.4f deg, recovered %s, faults: %s\n  %s\n", r.name.c_str(),
-                static_cast<int>(s->what.size()), s->what.data(), r.pose_drift_deg, r.recovered ? "yes" : "no",
-                faults.empty() ? "none" : faults.c_str(), r.note.c_str());
-  }
-  std::fflush(stdout);
-  return r.recovered ? 0 : 1;
 }
 
 }  // namespace hip::sim::runner

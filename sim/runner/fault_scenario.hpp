@@ -8,8 +8,8 @@
 //   recovered       the run ends with the controller enabled and holding, no fault latched,
 //                   every drive in Operation enabled, reached by host commands only;
 //   faults          the names of the faults the controller latched, in order of first latch.
-// The table here holds the scenarios of sim/runner/scenario_reboot.cpp; find_scenario() is the
-// dispatch hip-sim uses (rows of other files are added to kScenarios).
+// The bookkeeping of the bus-level rows (drive reboot, master restart: scenario_reboot.cpp), which
+// run on LockstepOptions of their own; their rows are in the one table, scenarios.cpp.
 #pragma once
 
 #include <functional>
@@ -21,24 +21,9 @@
 #include <Eigen/Core>
 
 #include "sim/runner/lockstep_runner.hpp"
+#include "sim/runner/scenarios.hpp"
 
 namespace hip::sim::runner {
-
-struct ScenarioResult {
-  std::string name;
-  double pose_drift_deg = 0;
-  bool recovered = false;
-  std::vector<std::string> faults;
-  double fault_s = 0;      // virtual time of the injection
-  double recovered_s = 0;  // virtual time the controller was enabled again (0: never)
-  std::string note;        // what the scenario saw on the way (one line)
-};
-
-struct Scenario {
-  std::string_view name;
-  std::string_view what;  // one line for --help and the JSON
-  ScenarioResult (*run)(const LockstepOptions&);
-};
 
 // The scenarios' shared bookkeeping, hooked into LockstepRunner::on_cycle: the drift from the
 // pose at arm() and the faults latched by whichever node runs (a restarted one included).
@@ -65,16 +50,5 @@ void recover_by_commands(LockstepRunner& r, ScenarioResult& out, int settle_cycl
 
 ScenarioResult run_drive_reboot(const LockstepOptions& o);
 ScenarioResult run_master_restart(const LockstepOptions& o);
-
-inline constexpr Scenario kScenarios[] = {
-    {"drive-reboot", "drive 2 reboots while holding; reconfigured, safe until reset + enable", run_drive_reboot},
-    {"master-restart", "the firmware goes silent (killed) and a new one takes the drives over", run_master_restart},
-};
-
-const Scenario* find_scenario(std::string_view name);
-std::string scenario_json(const ScenarioResult& r);
-// hip-sim's --scenario: runs NAME with `params` (plant and controller model), prints the JSON
-// object or a short table; returns 0 if recovered, 1 if not, 2 for an unknown name.
-int run_scenario_cli(std::string_view name, const model::Parameters<double>& params, std::uint64_t seed, bool json);
 
 }  // namespace hip::sim::runner

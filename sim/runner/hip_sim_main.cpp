@@ -1,10 +1,11 @@
 // sim/runner/hip_sim_main.cpp: the `hip-sim` command.
 //   hip-sim --lockstep --trajectory paper [--json] [--params FILE] [--mass-error 0.2] [--out DIR]
 //       [--seed N] [--plots]
-//   hip-sim --lockstep --scenario NAME [--params FILE] [--seed N] [--json]
-//     one row of the fault-reaction policy (sim/runner/fault_scenario.hpp); exit 1 if not recovered
 //     the closed loop (firmware node, bus, three drives, plant) in lockstep on the paper
 //     trajectory, then the same run with the feedforward off; prints one JSON object (or a table)
+//   hip-sim --lockstep --scenario NAME [--params FILE] [--seed N] [--json]
+//     one row of the fault-reaction policy (sim/runner/scenarios.hpp): pose_drift_deg, recovered,
+//     faults; exit status 1 when it did not recover
 //   hip-sim --bus BUS [--params FILE] [--nodes 1,2,3] [--duration S] [--out DIR] [--plots]
 //       [--pose-log FILE]
 //     the drives and the plant in real time on a bus, for a firmware running as its own process
@@ -23,10 +24,10 @@
 #include "firmware/port/linux/cli_checks.hpp"
 #include "firmware/model/default_parameters.hpp"
 #include "firmware/model/params_toml.hpp"
-#include "sim/runner/fault_scenario.hpp"
 #include "sim/runner/paper_run.hpp"
 #include "sim/runner/plot.hpp"
 #include "sim/runner/realtime_sim.hpp"
+#include "sim/runner/scenarios.hpp"
 
 namespace {
 
@@ -129,6 +130,30 @@ int run_lockstep(const hip::model::Parameters<double>& model, double mass_error,
   return 0;
 }
 
+int run_scenario(const hip::sim::runner::Scenario& sc, const hip::model::Parameters<double>& params,
+                 std::uint64_t seed, bool json) {
+  hip::sim::runner::ScenarioOptions o;
+  o.parameters = params;
+  o.seed = seed;
+  hip::sim::runner::ScenarioResult r = sc.run(o);
+  r.name = std::string(sc.name);
+  if (json) {
+    std::printf("%s\n", hip::sim::runner::scenario_json(r).c_str());
+  } else {
+    std::string faults;
+    for (const auto& f : r.faults) faults += (faults.empty() ? "" : ", ") + f;
+    std::printf("scenario %s: %s\n  pose drift %.4f deg, recovered %s, faults [%s]\n  %s\n",
+                std::string(sc.name).c_str(), std::string(sc.summary).c_str(), r.pose_drift_deg,
+                r.recovered ? "yes" : "no", faults.c_str(), r.note.c_str());
+  }
+  std::fflush(stdout);
+  if (!r.recovered) {
+    std::fprintf(stderr, "hip-sim: error: scenario %s did not recover\n", std::string(sc.name).c_str());
+    return 1;
+  }
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -141,6 +166,9 @@ int main(int argc, char** argv) {
   app.add_flag("--lockstep", lockstep, "run the closed loop in lockstep (virtual time)");
   app.add_option("--trajectory", trajectory, "lockstep: the trajectory (paper)")->check(CLI::IsMember({"paper"}));
   app.add_flag("--json", json, "lockstep: print one JSON object");
+  std::string scenario_names;
+  for (const auto& sc : hip::sim::runner::scenarios()) scenario_names += (scenario_names.empty() ? "" : ", ") + std::string(sc.name);
+  app.add_option("--scenario", scenario, "lockstep: a fault scenario (" + scenario_names + ")");
   app.add_option("--params", params_file, "parameter file (TOML, config/default.toml)");
   app.add_option("--mass-error", mass_error, "lockstep: relative error of the plant's masses vs the model")
       ->check(hip::port::finite_in(-0.9, 5.0));
@@ -148,7 +176,6 @@ int main(int argc, char** argv) {
       ->check(hip::port::finite_in(0.1, 200.0));
   app.add_option("--derivative-cutoff", cutoff_ratio, "lockstep: derivative filter cutoff / bandwidth (default: the control core's)")
       ->check(hip::port::finite_in(0.1, 100.0));
-  app.add_option("--scenario", scenario, "lockstep: a fault-reaction scenario instead of the trajectory");
   app.add_option("--seed", seed, "lockstep: seed (power-up times, encoder offsets)");
   app.add_option("--out", out, "directory for the telemetry CSV, the candump log and plots");
   app.add_flag("--plots", plots, "render PNG plots into --out");
@@ -175,12 +202,25 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "hip-sim: error: give exactly one of --lockstep and --bus BUS\n");
     return 2;
   }
+  const hip::sim::runner::Scenario* sc = nullptr;
+  if (!scenario.empty()) {
+    sc = hip::sim::runner::find_scenario(scenario);
+    if (sc == nullptr) {
+      std::fprintf(stderr, "hip-sim: error: --scenario: unknown scenario '%s' (known: %s)\n", scenario.c_str(),
+                   scenario_names.c_str());
+      return 2;
+    }
+    if (!lockstep) {
+      std::fprintf(stderr, "hip-sim: error: --scenario needs --lockstep\n");
+      return 2;
+    }
+  }
   if (plots && out.empty()) {
     std::fprintf(stderr, "hip-sim: error: --plots needs --out DIR\n");
     return 2;
   }
   try {
-    if (lockstep && !scenario.empty()) return hip::sim::runner::run_scenario_cli(scenario, params, seed, json);
+    if (sc != nullptr) return run_scenario(*sc, params, seed, json);
     if (lockstep) return run_lockstep(params, mass_error, seed, out, plots, json, bandwidth, cutoff_ratio);
     std::signal(SIGINT, on_signal);
     std::signal(SIGTERM, on_signal);

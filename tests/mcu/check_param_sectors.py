@@ -43,7 +43,8 @@ def main():
     record = open(os.path.join(src, "firmware/model/param_record.hpp")).read()
     rec_header = int(re.search(r"kRecordHeaderBytes = (\d+);", record).group(1))
     doubles = int(re.search(r"kRecordDoubles = (\d+);", record).group(1))
-    record_bytes = rec_header + doubles * 8 + 4
+    integers = int(re.search(r"kRecordIntegerBytes = (\d+);", record).group(1))
+    record_bytes = rec_header + doubles * 8 + integers
     sectors = rm0090_sectors()
     if len(numbers) != 2 or len(addresses) != 2 or numbers[0] == numbers[1]:
         failures.append("two different sectors expected, got %s" % numbers)

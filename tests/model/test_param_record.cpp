@@ -37,7 +37,7 @@ TEST(ParamRecord, VisitsEveryDoubleOnceAndHasItsFixedSize) {
   std::size_t n = 0;
   visit_record_fields(p, [&n](double&) { ++n; });
   EXPECT_EQ(n, kRecordDoubles);
-  EXPECT_EQ(kRecordBytes, 1148u);
+  EXPECT_EQ(kRecordBytes, 1176u);
   // Every byte of the double part is some field: setting all visited fields to distinct values
   // changes each 8-byte word of the payload.
   double v = 1.0;
@@ -59,6 +59,24 @@ TEST(ParamRecord, RoundTripsEveryFieldBitExactly) {
     EXPECT_TRUE(identical(p, back));
     EXPECT_EQ(to_toml(p), to_toml(back));
   }
+}
+
+TEST(ParamRecord, CarriesTheBrakeAndRefusesUnknownFlags) {
+  Parameters<double> p = leg_payload_parameters<double>();
+  p.brake.fitted = true;
+  p.brake.holding_torque = 0.55;
+  RecordBytes b = encode_record(p);
+  Parameters<double> back{};
+  ASSERT_TRUE(decode(b, back).ok());
+  EXPECT_TRUE(back.brake.fitted);
+  EXPECT_EQ(back.brake.holding_torque, 0.55);
+  // Flags are the payload's last word: bit 1 means nothing in this version, so it is refused
+  // (with the CRC made to match, so that it is the value check that refuses it).
+  b[kRecordBytes - 4] |= 0x02;
+  const std::uint32_t crc =
+      crc32(std::span<const std::uint8_t>(b.data() + kRecordHeaderBytes, kRecordPayloadBytes));
+  for (int i = 0; i < 4; ++i) b[12 + i] = static_cast<std::uint8_t>(crc >> (8 * i));
+  EXPECT_EQ(decode(b, back).status, RecordStatus::kValue);
 }
 
 TEST(ParamRecord, HeaderIsLittleEndianWithMagicVersionLengthAndCrc) {

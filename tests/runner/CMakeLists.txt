@@ -1,6 +1,6 @@
 # tests/runner: the lockstep runner and hip-sim: closed-loop tracking, determinism, watchdog,
 # supervisor faults end to end, sign conventions, and the runner benchmark.
-add_executable(test_runner test_closed_loop.cpp test_lockstep.cpp test_faults.cpp test_reboot.cpp)
+add_executable(test_runner test_closed_loop.cpp test_lockstep.cpp test_faults.cpp test_scenarios.cpp test_reboot.cpp)
 hip_target(test_runner)
 target_link_libraries(test_runner PRIVATE hip_sim_runner GTest::gtest_main)
 target_compile_definitions(test_runner PRIVATE HIP_BASELINE_DIR="${PROJECT_SOURCE_DIR}/tests/baselines")
@@ -53,10 +53,10 @@ if(TARGET hip-sim)
   set_tests_properties(runner.lockstep_bus_log_reads_back PROPERTIES LABELS python TIMEOUT 120)
 endif()
 
-# hip-sim's --scenario front end: the policy rows for a drive reboot and a master restart print
-# their JSON and exit 0 only when recovered (the figures themselves: test_reboot.cpp).
+# hip-sim's --scenario front end: every row of the fault-reaction policy table prints
+# its JSON and exits 0 only when recovered (the figures themselves: test_scenarios.cpp, test_reboot.cpp).
 if(TARGET hip-sim)
-  foreach(_scenario drive-reboot master-restart)
+  foreach(_scenario estop-reset drive-fault heartbeat-loss singular-recovery drive-reboot master-restart)
     add_test(NAME runner.scenario_${_scenario}
              COMMAND $<TARGET_FILE:hip-sim> --lockstep --scenario ${_scenario} --params ${PROJECT_SOURCE_DIR}/config/leg_payload.toml --json)
     set_tests_properties(runner.scenario_${_scenario} PROPERTIES TIMEOUT 60
