@@ -5,9 +5,10 @@ add_library(hip_sim_runner STATIC
   lockstep_runner.cpp
   telemetry_log.cpp
   paper_run.cpp
+  identify_run.cpp
   plot.cpp)
 hip_target(hip_sim_runner)
-target_link_libraries(hip_sim_runner PUBLIC hip_app hip_sim_bus hip_plant hip_epos hip_canopen hip_control hip_hal_virtual
+target_link_libraries(hip_sim_runner PUBLIC hip_identify hip_app hip_sim_bus hip_plant hip_epos hip_canopen hip_control hip_hal_virtual
                                             hip_hal_text fmt::fmt)
 target_compile_definitions(hip_sim_runner PRIVATE HIP_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                                                   HIP_PYTHON="${HIP_PYTHON}")
@@ -16,7 +17,7 @@ if(TARGET hip_hal_linux)
   add_library(hip_sim_realtime STATIC realtime_sim.cpp)
   hip_target(hip_sim_realtime)
   target_link_libraries(hip_sim_realtime PUBLIC hip_sim_runner hip_hal_linux)
-  add_executable(hip-sim hip_sim_main.cpp)
+  add_executable(hip-sim hip_sim_main.cpp identify_command.cpp)
   hip_target(hip-sim)
   target_link_libraries(hip-sim PRIVATE hip_sim_realtime hip_model_toml CLI11::CLI11 fmt::fmt)
 endif()

@@ -1,6 +1,8 @@
 // sim/runner/hip_sim_main.cpp: the `hip-sim` command.
 //   hip-sim --lockstep --trajectory paper [--json] [--params FILE] [--mass-error 0.2] [--out DIR]
 //       [--seed N] [--plots]
+//   hip-sim --lockstep --identify --plant-perturbation SEED [--json] [--out DIR] [--plots]
+//     dynamic identification on a perturbed plant (sim/runner/identify_command.hpp)
 //     the closed loop (firmware node, bus, three drives, plant) in lockstep on the paper
 //     trajectory, then the same run with the feedforward off; prints one JSON object (or a table)
 //   hip-sim --bus BUS [--params FILE] [--nodes 1,2,3] [--duration S] [--out DIR] [--plots]
@@ -21,6 +23,7 @@
 #include "firmware/port/linux/cli_checks.hpp"
 #include "firmware/model/default_parameters.hpp"
 #include "firmware/model/params_toml.hpp"
+#include "sim/runner/identify_command.hpp"
 #include "sim/runner/paper_run.hpp"
 #include "sim/runner/plot.hpp"
 #include "sim/runner/realtime_sim.hpp"
@@ -130,7 +133,8 @@ int run_lockstep(const hip::model::Parameters<double>& model, double mass_error,
 
 int main(int argc, char** argv) {
   CLI::App app{"hip-sim: the hip joint's drives and plant, in lockstep with the firmware or in real time"};
-  bool lockstep = false, json = false, plots = false;
+  bool lockstep = false, json = false, plots = false, identify = false;
+  std::uint64_t perturbation_seed = 1;
   std::string trajectory = "paper", params_file, out, bus, pose_log;
   double mass_error = 0, duration = 0, bandwidth = 0, cutoff_ratio = 0;
   std::uint64_t seed = 1;
@@ -145,6 +149,8 @@ int main(int argc, char** argv) {
       ->check(hip::port::finite_in(0.1, 200.0));
   app.add_option("--derivative-cutoff", cutoff_ratio, "lockstep: derivative filter cutoff / bandwidth (default: the control core's)")
       ->check(hip::port::finite_in(0.1, 100.0));
+  app.add_flag("--identify", identify, "lockstep: identify the plant's parameters (excitation, fit, validation)");
+  app.add_option("--plant-perturbation", perturbation_seed, "lockstep --identify: seed of the plant's perturbation");
   app.add_option("--seed", seed, "lockstep: seed (power-up times, encoder offsets)");
   app.add_option("--out", out, "directory for the telemetry CSV, the candump log and plots");
   app.add_flag("--plots", plots, "render PNG plots into --out");
@@ -176,6 +182,12 @@ int main(int argc, char** argv) {
     return 2;
   }
   try {
+    if (lockstep && identify)
+      return hip::sim::runner::identify_command(params, perturbation_seed, seed, out, plots, json);
+    if (identify) {
+      std::fprintf(stderr, "hip-sim: error: --identify needs --lockstep\n");
+      return 2;
+    }
     if (lockstep) return run_lockstep(params, mass_error, seed, out, plots, json, bandwidth, cutoff_ratio);
     std::signal(SIGINT, on_signal);
     std::signal(SIGTERM, on_signal);

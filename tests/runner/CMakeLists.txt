@@ -20,7 +20,7 @@ hip_target(test_closed_loop_float)
 target_compile_definitions(test_closed_loop_float PRIVATE HIP_APP_REAL_FLOAT HIP_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                            HIP_BASELINE_DIR="${PROJECT_SOURCE_DIR}/tests/baselines"
                                                           HIP_PYTHON="${HIP_PYTHON}")
-target_link_libraries(test_closed_loop_float PRIVATE hip_host_protocol hip_sim_bus hip_plant hip_epos hip_canopen
+target_link_libraries(test_closed_loop_float PRIVATE hip_identify hip_host_protocol hip_sim_bus hip_plant hip_epos hip_canopen
                       hip_control hip_hal_virtual hip_hal_text fmt::fmt GTest::gtest_main)
 gtest_discover_tests(test_closed_loop_float TEST_PREFIX "float_node." DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 
@@ -52,3 +52,9 @@ if(TARGET hip-sim)
                    ${PROJECT_SOURCE_DIR}/tests/hal/check_candump_log.py)
   set_tests_properties(runner.lockstep_bus_log_reads_back PROPERTIES LABELS python TIMEOUT 120)
 endif()
+
+# Identification in lockstep on perturbed plants (sim/runner/identify_run.hpp), three seeds.
+add_executable(test_identify_lockstep test_identify_lockstep.cpp)
+hip_target(test_identify_lockstep)
+target_link_libraries(test_identify_lockstep PRIVATE hip_sim_runner GTest::gtest_main)
+gtest_discover_tests(test_identify_lockstep TEST_PREFIX "runner." DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
