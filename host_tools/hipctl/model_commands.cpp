@@ -2,7 +2,7 @@
 //   hipctl ik ALPHA BETA GAMMA      inverse kinematics (paper eq. 1-6)
 //   hipctl fk T1 T2 T3              forward kinematics (Newton on eq. 6)
 //   hipctl jacobian ALPHA BETA GAMMA  J with qdot = J thetadot (eq. 7)
-//   hipctl torque --trajectory paper --csv FILE   inverse dynamics along eq. 36
+//   hipctl torque --trajectory paper|FILE.csv --csv FILE   inverse dynamics along eq. 36 or a table
 // Angles in radians unless --deg; --json for machine-readable output. A pose out of reach, a
 // singular pose, a non-number or a missing file gives one line and exit code 2.
 #include <array>
@@ -27,6 +27,7 @@
 #include "host_tools/hipctl/cli_error.hpp"
 #include "host_tools/hipctl/commands.hpp"
 #include "host_tools/hipctl/model_io.hpp"
+#include "host_tools/hipctl/motor_sizing.hpp"
 #include "host_tools/hipctl/parse.hpp"
 
 namespace hip::tools {
@@ -139,20 +140,16 @@ void run_jacobian(const AngleArgs& a) {
 
 }  // namespace
 
-TrajectoryTable paper_inverse_dynamics(const model::Parameters<double>& p, double dt) {
+TrajectoryTable trajectory_inverse_dynamics(const model::Parameters<double>& p, const std::string& which, double dt) {
   TrajectoryTable table;
-  const int n = static_cast<int>(std::lround(control::kPaperTrajectoryDuration<double> / dt));
-  table.rows.reserve(static_cast<std::size_t>(n) + 1);
-  for (int k = 0; k <= n; ++k) {
-    const double t = k * dt;
-    const auto s = control::paper_trajectory<double>(t);
+  for (const QSample& s : sample_trajectory(which, dt)) {
     const auto ik = model::inverse_kinematics(s.q);
     if (ik.status != model::KinStatus::kOk) {
-      throw Failure(fmt::format("paper trajectory at t = {} s: inverse kinematics is {}", t,
+      throw Failure(fmt::format("{} trajectory at t = {} s: inverse kinematics is {}", which, s.t,
                                 model::kin_status_name(ik.status)));
     }
     TrajectoryRow r;
-    r.t = t;
+    r.t = s.t;
     r.q = s.q;
     r.theta = ik.theta;
     r.dtheta = model::theta_rate(ik.theta, s.q, s.qdot);
@@ -162,6 +159,10 @@ TrajectoryTable paper_inverse_dynamics(const model::Parameters<double>& p, doubl
     table.rows.push_back(r);
   }
   return table;
+}
+
+TrajectoryTable paper_inverse_dynamics(const model::Parameters<double>& p, double dt) {
+  return trajectory_inverse_dynamics(p, "paper", dt);
 }
 
 void add_model_commands(CLI::App& app) {
@@ -182,8 +183,7 @@ void add_model_commands(CLI::App& app) {
   static std::string trajectory = "paper", csv, png, params;
   static double dt = 0.001;
   auto* torque = app.add_subcommand("torque", "inverse dynamics along a trajectory (motor torques)");
-  torque->add_option("--trajectory", trajectory, "trajectory: paper (eq. 36, 8 s)")
-      ->check(CLI::IsMember({"paper"}));
+  torque->add_option("--trajectory", trajectory, "paper (eq. 36, 8 s) or a CSV file t,alpha,beta,gamma (as run takes)");
   torque->add_option("--csv", csv, "write t, q, theta, dtheta, ddtheta, tau (SI) to FILE")->required();
   torque->add_option("--png", png, "also plot motor speeds and torques to FILE");
   torque->add_option("--params", params, "parameter file (TOML); default: the paper's mechanism");
@@ -195,7 +195,7 @@ void add_model_commands(CLI::App& app) {
       if (const std::string e = hal::check_output_path(png, "PNG file"); !e.empty()) throw BadInput("--png: " + e);
     }
     const auto p = load_parameters_or_default(params);
-    const TrajectoryTable table = paper_inverse_dynamics(p, dt);
+    const TrajectoryTable table = trajectory_inverse_dynamics(p, trajectory, dt);
     write_trajectory_csv(table, csv);
     if (!png.empty()) plot_trajectory(csv, png);
     const auto peak = table.peak_abs_tau();

@@ -45,6 +45,10 @@ struct QSample {
   model::Vec3<double> q, qdot, qddot;
 };
 
+// "paper" (eq. 36) or a trajectory file (t,alpha,beta,gamma; trajectory_file.hpp, the firmware's
+// spline) sampled every dt. Throws BadInput for a bad file.
+std::vector<QSample> sample_trajectory(const std::string& which, double dt);
+
 // One candidate: the parameters with every drive's transmission replaced.
 SizingCase size_case(const model::Parameters<double>& p, const std::vector<QSample>& traj,
                      double ratio, double efficiency, double added_inertia, std::string name);

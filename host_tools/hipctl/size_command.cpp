@@ -16,7 +16,6 @@
 #include "host_tools/hipctl/trajectory_file.hpp"
 
 namespace hip::tools {
-namespace {
 
 std::vector<QSample> sample_trajectory(const std::string& which, double dt) {
   std::vector<QSample> out;
@@ -35,6 +34,8 @@ std::vector<QSample> sample_trajectory(const std::string& which, double dt) {
   }
   return out;
 }
+
+namespace {
 
 void print_case(const SizingCase& c, double nominal) {
   fmt::print("{} (efficiency {:.0f} %){}\n", c.name, c.efficiency * 100.0,

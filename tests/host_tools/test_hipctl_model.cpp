@@ -114,6 +114,26 @@ TEST(HipctlModel, TorqueCsvHasDocumentedColumnsAndOneMillisecondRows) {
   std::remove(csv.c_str());
 }
 
+TEST(HipctlModel, TorqueTakesATrajectoryFileAsRunDoes) {
+  const std::string dir = ::testing::TempDir() + "/hipctl_torque_file_" + std::to_string(::getpid());
+  const std::string table = dir + ".table.csv", csv = dir + ".csv";
+  {
+    std::ofstream f(table);
+    f << "t,alpha,beta,gamma\n0,0,0,0\n0.5,0.1,-0.05,0.02\n1,0.1,-0.05,0.02\n";
+  }
+  const auto r = run_command(kHipctl + " torque --trajectory " + table + " --dt 0.01 --csv " + csv);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const std::string text = hip::test::slurp(csv);
+  EXPECT_EQ(line_count(text), 102);  // header + t = 0, 0.01, ..., 1.00
+  std::istringstream in(text);
+  std::string header, row;
+  std::getline(in, header);
+  std::getline(in, row);
+  EXPECT_TRUE(row.starts_with("0.000000,0")) << row;
+  std::remove(table.c_str());
+  std::remove(csv.c_str());
+}
+
 }  // namespace
 
 namespace {
