@@ -28,11 +28,12 @@ add_executable(hipctl
   jog_command.cpp
   jog_tui.cpp
   raw_terminal.cpp
+  identify_command.cpp
 )
 hip_target(hipctl)
 target_link_libraries(hipctl PRIVATE CLI11::CLI11 fmt::fmt hip_hal)
 target_compile_definitions(hipctl PRIVATE HIP_SOURCE_DIR="${PROJECT_SOURCE_DIR}" HIP_PYTHON="${HIP_PYTHON}")
 target_include_directories(hipctl PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(hipctl PRIVATE hip_model hip_model_toml hip_host_protocol)
-target_link_libraries(hipctl PRIVATE hip_canopen)
+target_link_libraries(hipctl PRIVATE hip_canopen hip_identify)
 target_link_libraries(hipctl PRIVATE hip_hal_linux hip_hal_text)

@@ -24,6 +24,7 @@ void add_plot_command(CLI::App& app);       // plot DIR --png (a recording)
 void add_status_command(CLI::App& app);     // status [--watch] (host protocol status frames)
 void add_drive_commands(CLI::App& app);     // enable, disable, reset, estop
 void add_motion_commands(CLI::App& app);    // move, run
-void add_jog_command(CLI::App& app);        // jog --motor/--axis --velocity --for
+void add_jog_command(CLI::App& app);
+void add_identify_command(CLI::App& app);   // identify --recording (sim/identify's fit)        // jog --motor/--axis --velocity --for
 
 }  // namespace hip::tools

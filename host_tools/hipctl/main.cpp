@@ -29,6 +29,7 @@ int main(int argc, char** argv) {
   add_dbc_command(app);
   add_workspace_command(app);
   add_size_command(app);
+  add_identify_command(app);
   add_busload_command(app);
   add_can_commands(app);
   add_sdo_commands(app);

@@ -1,0 +1,112 @@
+// host_tools/hipctl/identify_command.cpp: `hipctl identify --recording FILE.csv --out DIR
+// [--params FILE] [--png]`: the fit of sim/identify on a recording made elsewhere: a CSV with
+// columns t, theta1..3 (link angles, rad) and the drives' actual motor torques as tau1..3 or
+// taum1..3 (N m; hip-sim's telemetry CSV has them). Writes DIR/identified.toml (what hip-firmware
+// --config takes), DIR/identify_report.txt (base parameters with standard deviations, residual)
+// and DIR/identify_torques.csv (measured against predicted; a PNG with --png).
+#include <cmath>
+#include <fstream>
+#include <map>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <fmt/core.h>
+
+#include "firmware/model/params_toml.hpp"
+#include "hal/linux/text_file.hpp"
+#include "host_tools/hipctl/cli_error.hpp"
+#include "host_tools/hipctl/commands.hpp"
+#include "host_tools/hipctl/model_io.hpp"
+#include "sim/identify/fit.hpp"
+#include "sim/identify/recording.hpp"
+#include "sim/identify/report.hpp"
+
+namespace hip::tools {
+namespace {
+
+identify::Recording read_recording(const std::string& path) {
+  std::ifstream f(path);
+  if (!f) throw BadInput(fmt::format("{}: cannot open the recording", path));
+  std::string line;
+  if (!std::getline(f, line)) throw BadInput(fmt::format("{}: empty (no header line)", path));
+  std::map<std::string, std::size_t> col;
+  {
+    std::istringstream h(line);
+    std::string name;
+    for (std::size_t i = 0; std::getline(h, name, ','); ++i) col[name] = i;
+  }
+  const char* tau_prefix = col.count("taum1") ? "taum" : "tau";
+  std::vector<std::string> need = {"t", "theta1", "theta2", "theta3"};
+  for (int i = 1; i <= 3; ++i) need.push_back(tau_prefix + std::to_string(i));
+  for (const auto& n : need)
+    if (!col.count(n)) throw BadInput(fmt::format("{}: no column {} (needs t, theta1..3, tau1..3 or taum1..3)", path, n));
+  identify::Recording r;
+  for (std::size_t row = 2; std::getline(f, line); ++row) {
+    std::vector<std::string> fields;
+    std::istringstream in(line);
+    for (std::string v; std::getline(in, v, ',');) fields.push_back(v);
+    double v[7];
+    for (std::size_t k = 0; k < need.size(); ++k) {
+      const std::size_t c = col[need[k]];
+      std::size_t used = 0;
+      try {
+        if (c >= fields.size()) throw std::invalid_argument("missing");
+        v[k] = std::stod(fields[c], &used);
+      } catch (const std::exception&) {
+        throw BadInput(fmt::format("{}:{}: column {} is not a number", path, row, need[k]));
+      }
+      if (used != fields[c].size() || !std::isfinite(v[k]))
+        throw BadInput(fmt::format("{}:{}: column {} is not a finite number", path, row, need[k]));
+    }
+    r.t.push_back(v[0]);
+    r.theta.emplace_back(v[1], v[2], v[3]);
+    r.tau.emplace_back(v[4], v[5], v[6]);
+  }
+  return r;
+}
+
+}  // namespace
+
+void add_identify_command(CLI::App& app) {
+  static std::string recording, out, params;
+  static bool png = false;
+  auto* cmd = app.add_subcommand("identify", "fit the base inertial parameters and friction to a recording");
+  cmd->add_option("--recording", recording, "CSV with t, theta1..3 and tau1..3 (or taum1..3)")->required();
+  cmd->add_option("--out", out, "directory for identified.toml, identify_report.txt, identify_torques.csv")->required();
+  cmd->add_option("--params", params, "the nominal parameter file (TOML) the fit starts from");
+  cmd->add_flag("--png", png, "also plot measured against predicted torques");
+  cmd->callback([] {
+    if (const std::string e = hal::check_output_path(out + "/identified.toml", "output file"); !e.empty())
+      throw BadInput("--out: " + e);
+    const auto nominal = load_parameters_or_default(params);
+    const identify::Recording rec = read_recording(recording);
+    std::vector<identify::Sample> samples;
+    try {
+      samples = identify::prepare_samples(rec);
+    } catch (const std::invalid_argument& e) {
+      throw BadInput(fmt::format("{}: {}", recording, e.what()));
+    }
+    const identify::BaseParameters b = identify::find_base_parameters(nominal);
+    const identify::FitResult f = identify::fit_parameters(b, samples, nominal);
+    const auto predicted = identify::predict(f.phi, b.known, samples);
+    const identify::TorqueError err = identify::torque_error(predicted, samples);
+    const std::string report = identify::fit_report(b, f, {{"recorded", err}});
+    auto write = [](const std::string& path, const std::string& text) {
+      std::ofstream o(path, std::ios::binary);
+      o << text;
+      if (!o) throw Failure(fmt::format("cannot write {}", path));
+    };
+    if (!f.inconsistency.empty()) throw Failure("the fit is not physically consistent: " + f.inconsistency);
+    write(out + "/identified.toml", model::to_toml(f.parameters));
+    write(out + "/identify_report.txt", report);
+    write(out + "/identify_torques.csv", identify::torque_csv(samples, predicted));
+    if (png)
+      run_plot({out + "/identify_torques.csv", out + "/identify_torques.png", "--x", "t", "--panel",
+                "motor 1 (N m)=tau1,pred1", "--panel", "motor 2 (N m)=tau2,pred2", "--panel", "motor 3 (N m)=tau3,pred3",
+                "--title", "Recording: measured (tau) and identified model's (pred) motor torques"});
+    fmt::print("{}wrote {}/identified.toml\n", report, out);
+  });
+}
+
+}  // namespace hip::tools
