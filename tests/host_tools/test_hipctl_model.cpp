@@ -85,6 +85,7 @@ TEST(HipctlModel, BadInputIsOneLineAndExitTwo) {
       " fk 0.1 0.2 nan",                    // not finite
       " torque --csv /tmp/x.csv --params /nonexistent/params.toml",  // missing file
       " torque --trajectory circle --csv /tmp/x.csv",               // unknown trajectory
+      " identify --recording /nonexistent/rec.csv --out /tmp",      // missing recording
   };
   for (const auto& args : bad) {
     const auto r = run_command(kHipctl + args);
