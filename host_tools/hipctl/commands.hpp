@@ -27,5 +27,6 @@ void add_motion_commands(CLI::App& app);    // move, run
 void add_jog_command(CLI::App& app);        // jog --motor/--axis --velocity --for
 void add_commission_command(CLI::App& app); // commission (per-axis checks before the first enable)
 void add_params_command(CLI::App& app);     // params upload, read, erase (params_command.cpp)
+void add_identify_command(CLI::App& app);   // identify --recording (sim/identify's fit)
 
 }  // namespace hip::tools
