@@ -19,6 +19,7 @@ inline constexpr std::uint16_t kChangeSetImmediately = 1u << 5; // PP: replace, 
 inline constexpr std::uint16_t kRelative = 1u << 6;             // PP: 607A relative to the last target
 inline constexpr std::uint16_t kFaultReset = 1u << 7;  // rising edge
 inline constexpr std::uint16_t kHalt = 1u << 8;
+inline constexpr std::uint16_t kHomingStart = 1u << 4;  // homing mode: 1 runs, 0 interrupts
 
 inline constexpr std::uint16_t kShutdown = 0x0006;        // transitions 2, 6, 8
 inline constexpr std::uint16_t kSwitchOnCmd = 0x0007;     // transition 3
@@ -45,6 +46,10 @@ inline constexpr std::uint16_t kInternalLimit = 1u << 11;
 inline constexpr std::uint16_t kFollowsCommand = 1u << 12;  // CSP/CSV/CST: drive follows command
 inline constexpr std::uint16_t kSetPointAcknowledge = 1u << 12;  // PP: the same bit
 inline constexpr std::uint16_t kFollowingError = 1u << 13;  // CSP
+// Homing mode (6060 = 6): controlword bit 4 starts it (0 interrupts it); statusword bit 10
+// target reached, 12 homing attained, 13 homing error.
+inline constexpr std::uint16_t kHomingAttained = 1u << 12;
+inline constexpr std::uint16_t kHomingError = 1u << 13;
 inline constexpr std::uint16_t kHomed = 1u << 15;
 }  // namespace sw
 

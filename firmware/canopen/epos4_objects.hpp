@@ -79,6 +79,14 @@ inline constexpr ObjectAddress kInterpolationPeriodValue{0x60C2, 1};
 inline constexpr ObjectAddress kInterpolationPeriodIndex{0x60C2, 2};  // 10^index s
 inline constexpr ObjectAddress kFollowingErrorActual{0x60F4, 0};  // counts
 inline constexpr ObjectAddress kTargetVelocity{0x60FF, 0};        // rpm
+// Homing mode (CiA 402-2 section 9, EPOS4 firmware specification "Homing mode").
+inline constexpr ObjectAddress kHomeOffset{0x607C, 0};             // counts, moved from the reference (unverified: EPOS4 names it home offset move distance)
+inline constexpr ObjectAddress kHomingMethod{0x6098, 0};           // I8
+inline constexpr ObjectAddress kHomingSwitchSpeed{0x6099, 1};      // rpm, speed for switch search
+inline constexpr ObjectAddress kHomingZeroSpeed{0x6099, 2};        // rpm, speed for zero (index) search
+inline constexpr ObjectAddress kHomingAcceleration{0x609A, 0};     // rpm/s
+inline constexpr ObjectAddress kHomePosition{0x30B1, 0};           // counts given to the reference
+inline constexpr ObjectAddress kHomingCurrentThreshold{0x30B2, 0}; // mA, methods -1..-4
 inline constexpr ObjectAddress kMotorType{0x6402, 0};
 inline constexpr ObjectAddress kSupportedDriveModes{0x6502, 0};  // CiA 402 bit field
 }  // namespace od

@@ -10,6 +10,7 @@ add_library(hip_epos
   trapezoidal_profile.cpp
   profile_position_setpoints.cpp
   motion_cascade.cpp
+  homing_mode.cpp
   epos4_drive.cpp
   simple_motor.cpp
   eds_writer.cpp

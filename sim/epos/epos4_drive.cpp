@@ -2,7 +2,8 @@
 // set), NMT slave (CiA 301 7.3.2), device write rules, supervision and fault reactions (CiA 402
 // 6.2, 605E, 6007), the link between the power state machine and the motion cascade, and the
 // statusword bits of the modes (CiA 402-2: PP 12.2 target reached / set-point acknowledge,
-// PV 10.2 target reached, CSP/CSV/CST "drive follows the command value").
+// PV 10.2 target reached, homing 9.2 attained / error, CSP/CSV/CST "drive follows the command
+// value").
 #include "sim/epos/epos4_drive.hpp"
 
 #include <algorithm>
@@ -309,6 +310,15 @@ void Epos4Drive::process_inputs(bool at_sync) {
     restart_motion();
   }
   was_following_ = psm_.following();
+  if (mode() == Mode::kHoming) {
+    const bool start_bit = cw & canopen::cia402::cw::kHomingStart;
+    if (!psm_.following() || !start_bit) {
+      homing_.interrupt(position_);
+    } else if (!previous_homing_bit_) {
+      homing_.start(homing_settings(), homing_sensors());
+    }
+    previous_homing_bit_ = start_bit && psm_.following();
+  }
   const auto target = static_cast<std::int32_t>(od_.get(od::kTargetPosition));
   if (mode() == Mode::kProfilePosition && psm_.following()) {
     const auto active = static_cast<double>(setpoints_.active_target());
@@ -337,6 +347,8 @@ void Epos4Drive::process_inputs(bool at_sync) {
 void Epos4Drive::restart_motion() {
   cascade_.reset(position_, now_);
   setpoints_.reset(position_);
+  homing_ = HomingMode{};
+  previous_homing_bit_ = false;
   target_applied_ = false;
   target_reached_ = false;
   in_window_since_ = -1;
@@ -385,7 +397,52 @@ CascadeInputs Epos4Drive::cascade_inputs() const noexcept {
   in.profile_target_counts = static_cast<double>(setpoints_.active_target());
   in.profile_target_velocity_counts = static_cast<double>(od_.get(od::kTargetVelocity)) * rpm_to_counts_s;
   in.halt = od_.get(od::kControlword) & canopen::cia402::cw::kHalt;
+  if (in.mode == Mode::kHoming) {
+    // The searches run as PV, the offset move and the hold as PP, all ramped at 609A.
+    const HomingDemand d = homing_.demand();
+    const HomingSettings h = homing_settings();
+    in.mode = d.velocity ? Mode::kProfileVelocity : Mode::kProfilePosition;
+    in.profile_limits.velocity = std::min(std::max(h.switch_speed, h.zero_speed), max_profile * rpm_to_counts_s);
+    in.profile_limits.acceleration = in.profile_limits.deceleration =
+        static_cast<double>(od_.get(od::kHomingAcceleration)) * rpm_to_counts_s;
+    in.profile_target_counts = static_cast<double>(d.target);
+    in.profile_target_velocity_counts = d.speed;
+    in.halt = false;
+  }
   return in;
+}
+
+HomingSettings Epos4Drive::homing_settings() const noexcept {
+  const double rpm_to_counts_s = static_cast<double>(encoder_counts_per_turn()) / 60.0;
+  HomingSettings h;
+  h.method = static_cast<int>(od_.get(od::kHomingMethod));
+  h.switch_speed = static_cast<double>(od_.get(od::kHomingSwitchSpeed)) * rpm_to_counts_s;
+  h.zero_speed = static_cast<double>(od_.get(od::kHomingZeroSpeed)) * rpm_to_counts_s;
+  h.current_threshold_A = static_cast<double>(od_.get(od::kHomingCurrentThreshold)) * 1e-3;
+  h.home_offset = od_.get(od::kHomeOffset);
+  h.home_position = od_.get(od::kHomePosition);
+  h.counts_per_turn = encoder_counts_per_turn();
+  return h;
+}
+
+HomingSensors Epos4Drive::homing_sensors() const noexcept {
+  return HomingSensors{position_, feedback_.current_A, index_pulses_, index_position_};
+}
+
+// One step of a running homing; on the reference the counter shifts (homing_mode.hpp) and the
+// loops restart from the shifted count, resting where the shaft is.
+void Epos4Drive::update_homing() {
+  if (mode() != Mode::kHoming || !psm_.following()) return;
+  const HomingDemand d = homing_.demand();
+  const bool at_rest = !d.velocity && cascade_.profile().at_rest_on(static_cast<double>(d.target));
+  if (const auto shift = homing_.update(homing_sensors(), at_rest)) {
+    position_ += *shift;
+    index_position_ += *shift;
+    const HomingMode kept = homing_;
+    restart_motion();
+    homing_ = kept;
+    previous_homing_bit_ = true;
+  }
 }
 
 std::uint16_t Epos4Drive::statusword() const noexcept {
@@ -402,6 +459,7 @@ std::uint16_t Epos4Drive::statusword() const noexcept {
   if (cyclic && psm_.following()) s |= sw::kFollowsCommand;
   const bool profile = m == Mode::kProfilePosition || m == Mode::kProfileVelocity;
   if (profile && psm_.following() && target_reached_) s |= sw::kTargetReached;
+  if (m == Mode::kHoming && psm_.following()) s |= homing_.homing_bits();
   if (m == Mode::kProfilePosition && psm_.following() && setpoints_.acknowledge()) {
     s |= sw::kSetPointAcknowledge;
   }
@@ -417,7 +475,9 @@ std::uint16_t Epos4Drive::statusword() const noexcept {
 
 void Epos4Drive::refresh_actual_values() {
   od_.set(od::kStatusword, statusword());
-  od_.set(od::kPositionActual, static_cast<std::int32_t>(feedback_.encoder_counts));
+  // The counter as the drive keeps it: the encoder's, shifted by homing (homing_mode.hpp).
+  od_.set(od::kPositionActual, static_cast<std::int32_t>(static_cast<std::uint32_t>(
+                                   static_cast<std::uint64_t>(position_))));
   od_.set(od::kVelocityActual, std::llround(feedback_.velocity_rad_s / kRpmToRadS));
   const auto rated = static_cast<double>(od_.get(od::kMotorRatedTorque));
   const auto kt = static_cast<double>(od_.get(od::kTorqueConstant));
@@ -485,11 +545,18 @@ void Epos4Drive::sense(const MotorFeedback& fb) {
   if (!powered_) return;
   if (!have_feedback_) {
     last_encoder_ = fb.encoder_counts;
+    position_ = fb.encoder_counts;  // the counter starts where the encoder stands (6064)
+    index_pulses_ = fb.index_pulses;
     have_feedback_ = true;
   }
   position_ += static_cast<std::int32_t>(static_cast<std::uint32_t>(fb.encoder_counts) -
                                          static_cast<std::uint32_t>(last_encoder_));
   last_encoder_ = fb.encoder_counts;
+  if (fb.index_pulses != index_pulses_) {
+    index_pulses_ = fb.index_pulses;
+    index_position_ = position_ + static_cast<std::int32_t>(static_cast<std::uint32_t>(fb.index_counts) -
+                                                            static_cast<std::uint32_t>(fb.encoder_counts));
+  }
   feedback_ = fb;
 }
 
@@ -516,6 +583,7 @@ MotorCommand Epos4Drive::step(hal::Nanos now, hal::Nanos dt, const MotorFeedback
 
   supervise(fb);
   process_inputs(false);
+  update_homing();
 
   cascade_out_ = cascade_.step(now, dt, cascade_inputs(), fb, position_, counts_per_rad());
   if (cascade_out_.stop_complete) psm_.stop_complete();

@@ -1,8 +1,7 @@
 // sim/epos/epos4_drive.hpp: one emulated maxon EPOS4 (CANopen CiA 301 slave, CiA 402 servo
 // drive) with its object dictionary, SDO server, NMT slave, heartbeat producer/consumer, EMCY
 // producer, PDOs, power state machine and the control cascade of its modes: profile position (1),
-// profile velocity (3), CSP (8), CSV (9), CST (10). Homing (6) is not emulated: 6060 = 6 is
-// refused (0x06090030) and 6502 does not advertise it.
+// profile velocity (3), homing (6, homing_mode.hpp), CSP (8), CSV (9), CST (10).
 //
 // API (virtual time, single-threaded, deterministic: the same calls give the same frames):
 //
@@ -40,6 +39,7 @@
 #include "sim/epos/error_manager.hpp"
 #include "sim/epos/frame_sink.hpp"
 #include "sim/epos/heartbeat.hpp"
+#include "sim/epos/homing_mode.hpp"
 #include "sim/epos/motion_cascade.hpp"
 #include "sim/epos/motor_seam.hpp"
 #include "sim/epos/object_dictionary.hpp"
@@ -118,6 +118,7 @@ class Epos4Drive final : private SdoWriteHook {
   hal::Nanos stalled_time() const noexcept { return stalled_time_; }
   hal::Nanos longest_stall() const noexcept { return longest_stall_; }
   std::uint64_t dropped_loop_cycles() const noexcept { return cascade_.dropped_ticks(); }
+  const HomingMode& homing() const noexcept { return homing_; }
 
  private:
   canopen::SdoAbort validate_write(const Entry& e, std::int64_t value) override;
@@ -141,6 +142,9 @@ class Epos4Drive final : private SdoWriteHook {
   canopen::cia402::Mode mode() const noexcept;
   double counts_per_rad() const noexcept;
   CascadeInputs cascade_inputs() const noexcept;
+  HomingSettings homing_settings() const noexcept;
+  HomingSensors homing_sensors() const noexcept;
+  void update_homing();
 
   canopen::NodeId node_;
   FrameSink& out_;
@@ -175,6 +179,10 @@ class Epos4Drive final : private SdoWriteHook {
   ProfilePositionSetPoints setpoints_;
   bool was_following_ = false;
   bool target_reached_ = false;       // statusword bit 10 in PP and PV
+  HomingMode homing_;
+  bool previous_homing_bit_ = false;  // controlword bit 4 in homing mode (start on its rise)
+  std::uint32_t index_pulses_ = 0;    // the encoder's index pulses seen, and the counter at the last
+  std::int64_t index_position_ = 0;
   hal::Nanos in_window_since_ = -1;   // 6067/6068 (PP), 606D/606E (PV)
   hal::Nanos step_end_ = -1;          // now + dt of the last step
   std::uint64_t stalls_ = 0;

@@ -44,6 +44,11 @@ struct MotorFeedback {
   // false: the encoder signals are lost (cable, broken channel): the drive raises its encoder
   // error and the fault reaction.
   bool encoder_ok = true;
+  // The encoder's index channel (once per encoder turn): how many index pulses the encoder
+  // interface has seen so far, and the counter (encoder_counts' scale) it latched at the last one.
+  // The interface latches at the pulse itself, so the count does not depend on the step rate.
+  std::uint32_t index_pulses = 0;
+  std::int32_t index_counts = 0;
   // V, the power supply at the drive's input (the EPOS4 50/5 runs on 10..50 V). The drive raises
   // undervoltage / overvoltage faults from it.
   double supply_voltage_V = 24.0;

@@ -24,11 +24,17 @@ constexpr std::int64_t kDeviceType = 0x00020192;
 constexpr std::int64_t kMaxonVendorId = 0x000000FB;
 constexpr std::int64_t kEpos4ProductCode = 0x65000000;  // unverified: one EDS only
 constexpr std::int64_t kEpos4Revision = 0x01500000;     // firmware 0x0150 in the maxon EDS
-// 6502 supported drive modes (CiA 402 bit field): bit 0 PP, bit 2 PV, bit 7 CSP, bit 8 CSV,
-// bit 9 CST: the modes this emulator runs, the same set 6060 accepts (kModes). A real EPOS4 also
-// has homing (bit 5, 0x3A5 in all); the emulator does not run homing, so it neither advertises
-// nor accepts it, as a drive without homing would.
-constexpr std::int64_t kSupportedModes = (1 << 0) | (1 << 2) | (1 << 7) | (1 << 8) | (1 << 9);
+// 6502 supported drive modes (CiA 402 bit field): bit 0 PP, bit 2 PV, bit 5 homing, bit 7 CSP,
+// bit 8 CSV, bit 9 CST: the modes this emulator runs, the same set 6060 accepts (kModes); 0x3A5,
+// as a real EPOS4.
+constexpr std::int64_t kSupportedModes = (1 << 0) | (1 << 2) | (1 << 5) | (1 << 7) | (1 << 8) | (1 << 9);
+// Homing defaults (unverified: our sources give the objects, not every factory value; the EPOS4's
+// own default method is 7, a home switch, which this emulator does not run).
+constexpr std::int64_t kDefaultHomingMethod = 37;
+constexpr std::int64_t kDefaultSwitchSearchSpeed_rpm = 100;
+constexpr std::int64_t kDefaultZeroSearchSpeed_rpm = 10;
+constexpr std::int64_t kDefaultHomingAcceleration_rpm_s = 1000;
+constexpr std::int64_t kDefaultHomingCurrentThreshold_mA = 1000;
 constexpr std::int64_t kMaxNominalCurrent_mA = 5000;   // EPOS4 50/5
 constexpr std::int64_t kMaxCurrentLimit_mA = 15000;    // EPOS4 50/5 peak (3 x nominal)
 // Profile defaults (unverified: our sources give the objects, not the EPOS4's factory values).
@@ -40,7 +46,8 @@ constexpr std::int64_t kDefaultVelocityWindow_rpm = 100;
 
 constexpr std::array<std::int64_t, 1> kClearOnly{0};
 constexpr std::array<std::int64_t, 8> kBitRateCodes{0, 1, 2, 3, 4, 6, 7, 9};
-constexpr std::array<std::int64_t, 5> kModes{1, 3, 8, 9, 10};  // PP, PV, CSP, CSV, CST
+constexpr std::array<std::int64_t, 6> kModes{1, 3, 6, 8, 9, 10};  // PP, PV, homing, CSP, CSV, CST
+constexpr std::array<std::int64_t, 7> kHomingMethods{-4, -3, -2, -1, 33, 34, 37};  // homing_mode.hpp
 constexpr std::array<std::int64_t, 1> kLinearRamps{0};  // 6086: trapezoidal only (not sin^2)
 constexpr std::array<std::int64_t, 3> kMotorTypes{1, 10, 11};
 
@@ -178,6 +185,8 @@ std::vector<Entry> build_table() {
   b.sub(0x3003, 1, "Gear configuration", rec, "Gear reduction numerator", kU32, rw, 1, 1, kU32Max);
   b.sub(0x3003, 2, "Gear configuration", rec, "Gear reduction denominator", kU32, rw, 1, 1, kU32Max);
   b.sub(0x3003, 3, "Gear configuration", rec, "Max gear input speed", kU32, rw, 100000, 1, kU32Max);
+  b.var(0x30B1, "Home position", kI32, rw, 0, kI32Min, kI32Max);
+  b.var(0x30B2, "Current threshold for homing mode", kU16, rw, kDefaultHomingCurrentThreshold_mA, 0, kU16Max);
   b.count(0x3010, "Digital incremental encoder 1", rec, 1);
   b.sub(0x3010, 1, "Digital incremental encoder 1", rec, "Number of pulses", kU32, rw, 500, 1,
         0x1FFFFFFF);
@@ -206,6 +215,7 @@ std::vector<Entry> build_table() {
   b.var(0x6076, "Motor rated torque", kU32, rw, 0, 0, kU32Max);
   b.var(0x6077, "Torque actual value", kI16, ro, 0, kI16Min, kI16Max, true);
   b.var(0x607A, "Target position", kI32, rw, 0, kI32Min, kI32Max, true);
+  b.var(0x607C, "Home offset", kI32, rw, 0, kI32Min, kI32Max);
   b.var(0x607F, "Max profile velocity", kU32, rw, kDefaultMaxProfileVelocity_rpm, 1, kI32Max);
   b.var(0x6080, "Max motor speed", kU32, rw, 50000, 1, kI32Max);
   b.var(0x6081, "Profile velocity", kU32, rw, kDefaultProfileVelocity_rpm, 1, kI32Max, true);
@@ -213,6 +223,11 @@ std::vector<Entry> build_table() {
   b.var(0x6084, "Profile deceleration", kU32, rw, 10000, 1, kI32Max, true);
   b.var(0x6085, "Quick stop deceleration", kU32, rw, 10000, 1, kI32Max);
   b.var(0x6086, "Motion profile type", kI16, rw, 0, kI16Min, kI16Max).allowed = kLinearRamps;
+  b.var(0x6098, "Homing method", kI8, rw, kDefaultHomingMethod, kI8Min, kI8Max).allowed = kHomingMethods;
+  b.count(0x6099, "Homing speeds", arr, 2);
+  b.sub(0x6099, 1, "Homing speeds", arr, "Speed for switch search", kU32, rw, kDefaultSwitchSearchSpeed_rpm, 1, kI32Max);
+  b.sub(0x6099, 2, "Homing speeds", arr, "Speed for zero search", kU32, rw, kDefaultZeroSearchSpeed_rpm, 1, kI32Max);
+  b.var(0x609A, "Homing acceleration", kU32, rw, kDefaultHomingAcceleration_rpm_s, 1, kI32Max);
   b.var(0x60B1, "Velocity offset", kI32, rw, 0, kI32Min, kI32Max, true);
   b.var(0x60B2, "Torque offset", kI16, rw, 0, kI16Min, kI16Max, true);
   b.count(0x60C2, "Interpolation time period", rec, 2);

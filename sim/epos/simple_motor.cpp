@@ -7,14 +7,20 @@
 
 namespace hip::sim::epos {
 
+std::int32_t SimpleMotor::counts_at(double angle) const noexcept {
+  const double counts = std::floor(angle * p_.counts_per_turn / 6.283185307179586);
+  // The counter wraps modulo 2^32 like the drive's hardware counter.
+  return static_cast<std::int32_t>(static_cast<std::uint32_t>(
+      static_cast<std::uint64_t>(static_cast<std::int64_t>(counts))));
+}
+
 MotorFeedback SimpleMotor::feedback() const noexcept {
   MotorFeedback fb;
   fb.current_A = current_;
   fb.velocity_rad_s = velocity_;
-  const double counts = std::floor(angle_ * p_.counts_per_turn / 6.283185307179586);
-  // The counter wraps modulo 2^32 like the drive's hardware counter.
-  fb.encoder_counts = static_cast<std::int32_t>(static_cast<std::uint32_t>(
-      static_cast<std::uint64_t>(static_cast<std::int64_t>(counts))));
+  fb.encoder_counts = counts_at(angle_);
+  fb.index_pulses = index_.pulses();
+  fb.index_counts = index_.latched();
   fb.encoder_ok = true;
   fb.supply_voltage_V = p_.supply_voltage;
   return fb;
@@ -41,6 +47,7 @@ void SimpleMotor::advance(const MotorCommand& cmd, double dt) noexcept {
     angle_ += velocity_ * dt + 0.5 * a * dt * dt;
     velocity_ += a * dt;
   }
+  index_.update(angle_, [this](double a) { return counts_at(a); });
 }
 
 }  // namespace hip::sim::epos

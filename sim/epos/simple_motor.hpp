@@ -4,11 +4,13 @@
 // Defaults: maxon RE 40 24 V winding (rotor 142 g cm^2, kt 30.2 mNm/A, R 0.299 Ohm); the viscous
 // coefficient reproduces the no-load current (137 mA at 7580 rpm: b = kt I0 / w0). The electrical
 // time constant (L/R = 0.27 ms) is left to the drive's averaged current loop (motion_cascade.hpp).
-// The mechanical ODE is integrated exactly for a constant current over the step.
+// The mechanical ODE is integrated exactly for a constant current over the step. The encoder has
+// an index pulse at angle index_angle (encoder_index.hpp) for the index homing methods.
 #pragma once
 
 #include <cstdint>
 
+#include "sim/epos/encoder_index.hpp"
 #include "sim/epos/motor_seam.hpp"
 
 namespace hip::sim::epos {
@@ -20,11 +22,12 @@ struct SimpleMotorParams {
   double resistance = 0.299;       // Ohm
   double supply_voltage = 24.0;    // V
   std::int32_t counts_per_turn = 2000;  // quadrature counts: 4 x the EPOS4 default 3010:01 = 500
+  double index_angle = 0.0;             // rad, where the encoder's index pulse is
 };
 
 class SimpleMotor {
  public:
-  explicit SimpleMotor(SimpleMotorParams p = {}) : p_(p) {}
+  explicit SimpleMotor(SimpleMotorParams p = {}) : p_(p), index_(p.index_angle) { index_.reset(angle_); }
 
   MotorFeedback feedback() const noexcept;
   // Advances by dt seconds under the command (held constant over the step).
@@ -36,6 +39,7 @@ class SimpleMotor {
   void set_state(double angle_rad, double velocity_rad_s) noexcept {
     angle_ = angle_rad;
     velocity_ = velocity_rad_s;
+    index_.reset(angle_);
   }
   double angle_rad() const noexcept { return angle_; }
   double velocity_rad_s() const noexcept { return velocity_; }
@@ -43,11 +47,14 @@ class SimpleMotor {
   const SimpleMotorParams& params() const noexcept { return p_; }
 
  private:
+  std::int32_t counts_at(double angle) const noexcept;
+
   SimpleMotorParams p_;
   double angle_ = 0.0;
   double velocity_ = 0.0;
   double current_ = 0.0;
   double load_torque_ = 0.0;
+  EncoderIndex index_;
 };
 
 }  // namespace hip::sim::epos

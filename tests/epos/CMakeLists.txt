@@ -1,5 +1,5 @@
 # tests/epos: the EPOS4 emulator from the bus side (SDO, NMT, heartbeat, EMCY, PDO, CiA 402,
-# modes, profile position/velocity, stalls, faults), its EDS export and a fuzz target for the frame handlers.
+# modes, profile position/velocity, homing, stalls, faults), its EDS export and a fuzz target for the frame handlers.
 add_executable(test_epos
   test_sdo_server.cpp
   test_cia402_device.cpp
@@ -9,6 +9,7 @@ add_executable(test_epos
   test_modes.cpp
   test_trapezoidal_profile.cpp
   test_profile_modes.cpp
+  test_homing_mode.cpp
   test_stall.cpp
   test_eds_export.cpp
   test_determinism.cpp

@@ -109,7 +109,7 @@ def main():
                 fail(f"[{x}] beyond the highest sub-index {highest}")
     expect = {("1000", None): 0x00020192, ("1018", 1): 0xFB, ("6060", None): 1, ("605A", None): 6,
               ("1800", 1): 0x40000181, ("1801", 1): 0xC0000281, ("1400", 1): 0x201,
-              ("6065", None): 2000, ("3001", 2): 15000, ("6502", None): 0x385}
+              ("6065", None): 2000, ("3001", 2): 15000, ("6502", None): 0x3A5}
     for (idx, sub), want in expect.items():
         name = idx if sub is None else f"{idx}sub{sub:X}"
         got = number(eds[name]["DefaultValue"], node_id=1)
@@ -124,7 +124,7 @@ def main():
         m = number(eds[idx]["DefaultValue"])
         if not (1 <= m <= 10 and modes >> (m - 1) & 1):
             fail(f"[{idx}] default mode {m} is not advertised in 6502 ({modes:#x})")
-    needs = {0: ("607A", "6081", "6083", "6084", "6086"), 2: ("60FF", "6083", "6084"), 5: ("6098", "6099"),
+    needs = {0: ("607A", "6081", "6083", "6084", "6086"), 2: ("60FF", "6083", "6084"), 5: ("6098", "6099", "609A", "607C", "30B1", "30B2"),
              7: ("607A", "60C2"), 8: ("60FF",), 9: ("6071",)}
     for b, objects in needs.items():
         for o in objects:

@@ -36,15 +36,17 @@ TEST(EposEds, EveryEntryIsDescribed) {
   EXPECT_NE(section_of(eds, "1005").find("AccessType=const"), std::string::npos);
   EXPECT_NE(section_of(eds, "605A").find("LowLimit=0\nHighLimit=8"), std::string::npos);
   EXPECT_TRUE(section_of(eds, "1006").empty());
-  // The modes: 6502 advertises PP, PV, CSP, CSV, CST (not homing), the same set 6060 accepts
+  // The modes: 6502 advertises PP, PV, homing, CSP, CSV, CST, the same set 6060 accepts
   // (test_profile_modes.cpp); the power-up mode 1 is among them.
-  EXPECT_NE(section_of(eds, "6502").find("DefaultValue=0x385\n"), std::string::npos);
+  EXPECT_NE(section_of(eds, "6502").find("DefaultValue=0x3A5\n"), std::string::npos);
   EXPECT_NE(section_of(eds, "6060").find("DefaultValue=1\n"), std::string::npos);
   EXPECT_NE(section_of(eds, "6061").find("DefaultValue=1\n"), std::string::npos);
   for (const char* pp_pv : {"6081", "6083", "6084", "6086", "607F", "6067", "6068", "606D", "606E"}) {
     EXPECT_NE(section_of(eds, pp_pv).find("AccessType=rw"), std::string::npos) << pp_pv;
   }
-  EXPECT_TRUE(section_of(eds, "6098").empty());  // homing method: no homing
+  for (const char* homing : {"6098", "6099sub1", "6099sub2", "609A", "607C", "30B1", "30B2"}) {
+    EXPECT_NE(section_of(eds, homing).find("AccessType=rw"), std::string::npos) << homing;
+  }
 }
 
 }  // namespace

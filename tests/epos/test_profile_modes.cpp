@@ -249,7 +249,7 @@ TEST(EposModes, SwitchWhileMovingStartsFromTheShaftsState) {
 TEST(EposModes, AcceptsExactlyTheModesItAdvertises) {
   Harness h;
   const std::uint32_t supported = *h.read(od::kSupportedDriveModes);
-  EXPECT_EQ(supported, 0x385u);                         // PP, PV, CSP, CSV, CST; no homing
+  EXPECT_EQ(supported, 0x3A5u);                         // PP, PV, homing, CSP, CSV, CST
   EXPECT_EQ(h.read(od::kModesOfOperationDisplay), 1u);  // the power-up mode is advertised
   EXPECT_TRUE(supported & 1u);
   for (int m = -128; m <= 127; ++m) {
@@ -262,9 +262,9 @@ TEST(EposModes, AcceptsExactlyTheModesItAdvertises) {
       EXPECT_EQ(static_cast<std::int8_t>(*h.read(od::kModesOfOperationDisplay)), m);
     }
   }
-  // Homing in particular is refused and the mode shown stays.
+  // Interpolated position (7) in particular is refused and the mode shown stays.
   ASSERT_EQ(h.write(od::kModesOfOperation, 9, 1), 0u);
-  EXPECT_EQ(h.write(od::kModesOfOperation, 6, 1), kAbortRange);
+  EXPECT_EQ(h.write(od::kModesOfOperation, 7, 1), kAbortRange);
   h.step();
   EXPECT_EQ(h.read(od::kModesOfOperationDisplay), 9u);
   // 6086: linear ramps only.
