@@ -171,7 +171,69 @@ class Reader {
 
 }  // namespace
 
-Parameters<double> parse_parameters(const std::string& text, const std::string& source_name) {
+namespace {
+
+void angle3(const Reader& rd, const toml::table& t, const std::string& prefix, std::string_view key,
+            std::array<double, 3>& out) {
+  Vec3<double> v(out[0], out[1], out[2]);
+  rd.vec3(t, prefix, key, v);
+  for (std::size_t i = 0; i < 3; ++i) out[i] = v(static_cast<int>(i));
+}
+
+HomingParameters<double> parse_homing(const toml::table& root, const Reader& rd) {
+  HomingParameters<double> h;
+  if (const toml::table* s = rd.sub(root, "stops")) {
+    rd.only(*s, "stops.", {"lower", "upper", "stiffness", "damping"});
+    angle3(rd, *s, "stops.", "lower", h.stops.lower);
+    angle3(rd, *s, "stops.", "upper", h.stops.upper);
+    rd.positive(*s, "stops.", "stiffness", h.stops.stiffness);
+    rd.non_negative(*s, "stops.", "damping", h.stops.damping);
+  }
+  for (std::size_t i = 0; i < 3; ++i) {
+    if (!(h.stops.lower[i] < h.stops.upper[i]))
+      rd.fail("stops.lower[" + std::to_string(i) + "]", "must be below stops.upper");
+  }
+  if (const toml::table* t = rd.sub(root, "homing")) {
+    rd.only(*t, "homing.",
+            {"method", "switch_speed", "zero_speed", "acceleration", "current_threshold", "axis_timeout",
+             "stop_tolerance", "index_angle"});
+    if (const toml::node* n = t->get("method")) {
+      const auto* i = n->as_integer();
+      if (i == nullptr) rd.fail("homing.method", "expected an integer, got " + type_name(*n));
+      const std::int64_t m = i->get();
+      if (!(m >= -4 && m <= -1) && m != 37)
+        rd.fail("homing.method", "must be -1, -2, -3, -4 or 37 (got " + std::to_string(m) + ")");
+      h.method = static_cast<int>(m);
+    }
+    rd.positive(*t, "homing.", "switch_speed", h.switch_speed);
+    rd.positive(*t, "homing.", "zero_speed", h.zero_speed);
+    rd.positive(*t, "homing.", "acceleration", h.acceleration);
+    rd.positive(*t, "homing.", "current_threshold", h.current_threshold);
+    rd.positive(*t, "homing.", "axis_timeout", h.axis_timeout);
+    rd.positive(*t, "homing.", "stop_tolerance", h.stop_tolerance);
+    angle3(rd, *t, "homing.", "index_angle", h.index_angle);
+  }
+  return h;
+}
+
+toml::table parse_root(const std::string& text, const std::string& source_name);
+
+}  // namespace
+
+HomingParameters<double> parse_homing_parameters(const std::string& text, const std::string& source_name) {
+  const toml::table root = parse_root(text, source_name);
+  return parse_homing(root, Reader(source_name));
+}
+
+HomingParameters<double> load_homing_parameters(const std::string& path) {
+  hal::TextFileResult file = hal::read_text_file(path, "parameter file");
+  if (!file) throw std::runtime_error(file.error);
+  return parse_homing_parameters(file.text, path);
+}
+
+namespace {
+
+toml::table parse_root(const std::string& text, const std::string& source_name) {
   // toml++ asserts (undefined behaviour in a release build) on a NUL or a byte-order mark inside a
   // key; no valid TOML has either there, so they are refused before parsing. A BOM may only
   // open the document.
@@ -191,12 +253,19 @@ Parameters<double> parse_parameters(const std::string& text, const std::string& 
         << ": TOML syntax error: " << e.description();
     throw std::runtime_error(msg.str());
   }
+  return root;
+}
+
+}  // namespace
+
+Parameters<double> parse_parameters(const std::string& text, const std::string& source_name) {
+  const toml::table root = parse_root(text, source_name);
   const Reader rd(source_name);
   Parameters<double> p = default_parameters<double>();
   rd.only(root, "",
           {"supply_voltage", "current_limit", "gravity", "geometry", "proximal_1", "proximal_2",
            "proximal_3", "distal_1", "distal_2", "distal_3", "platform", "payload", "drive_1",
-           "drive_2", "drive_3", "motor", "encoder"});
+           "drive_2", "drive_3", "motor", "encoder", "stops", "homing"});
   rd.positive(root, "", "supply_voltage", p.supply_voltage);
   rd.positive(root, "", "current_limit", p.current_limit);
   rd.vec3(root, "", "gravity", p.gravity);
@@ -260,6 +329,7 @@ Parameters<double> parse_parameters(const std::string& text, const std::string& 
       p.encoder.counts_per_turn = static_cast<int>(i->get());
     }
   }
+  (void)parse_homing(root, rd);  // checked here too: a bad [homing] fails every loader
   return p;
 }
 

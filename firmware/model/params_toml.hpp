@@ -17,6 +17,11 @@
 //                  stall_torque no_load_speed (rad/s) no_load_current nominal_voltage
 //                  thermal_time_constant_winding
 //   [encoder]      counts_per_turn (integer)
+//   [stops]        lower upper (arrays of 3, rad, link side, lower < upper) stiffness damping
+//   [homing]       method (integer: -1, -2, -3, -4, 37) switch_speed zero_speed acceleration
+//                  current_threshold axis_timeout stop_tolerance index_angle (array of 3)
+//                  (homing_parameters.hpp; parse_homing_parameters; the Parameters loader
+//                  accepts the two tables and checks them, but leaves them out of Parameters)
 // Errors throw std::runtime_error with one line "<file>: <key>: <problem>" (or
 // "<file>:<line>:<column>: ..." for a TOML syntax error): missing or unreadable file, syntax
 // error, wrong type, unknown key, non-finite number, non-positive mass or length, inertia that
@@ -25,6 +30,7 @@
 
 #include <string>
 
+#include "firmware/model/homing_parameters.hpp"
 #include "firmware/model/parameters.hpp"
 
 namespace hip::model {
@@ -36,6 +42,11 @@ Parameters<double> parse_parameters(const std::string& text, const std::string& 
 
 // Every parameter as TOML, doubles in shortest round-trip form: load(to_toml(p)) == p exactly.
 std::string to_toml(const Parameters<double>& p);
+
+// The [stops] and [homing] tables of a parameter file (defaults for what is missing); errors as
+// above.
+HomingParameters<double> load_homing_parameters(const std::string& path);
+HomingParameters<double> parse_homing_parameters(const std::string& text, const std::string& source_name);
 
 // Exact equality of every field (used by the round-trip tests and the host tools).
 bool identical(const Parameters<double>& a, const Parameters<double>& b);

@@ -7,7 +7,7 @@
 
 namespace hip::sim {
 
-QuadratureEncoder::QuadratureEncoder(const EncoderConfig& config) : config_(config) {
+QuadratureEncoder::QuadratureEncoder(const EncoderConfig& config) : config_(config), index_(config.index_angle) {
   if (config.counts_per_turn <= 0) throw std::invalid_argument("encoder: counts_per_turn must be positive");
   counts_ = latched_ = config.index_offset;
 }
@@ -23,7 +23,9 @@ std::int32_t QuadratureEncoder::counts_for(const EncoderConfig& config, double a
 }
 
 void QuadratureEncoder::update(double angle) {
-  if (ok_) counts_ = counts_for(config_, angle);
+  if (!ok_) return;
+  counts_ = counts_for(config_, angle);
+  index_.update(angle, [this](double a) { return counts_for(config_, a); });
 }
 
 }  // namespace hip::sim

@@ -6,16 +6,21 @@
 // count the drive happens to hold at power-up (an incremental encoder knows no absolute zero): set
 // it to test the controller's homing/zero handling. latch() samples the counter the way the drive
 // does at SYNC; latched() returns that sample until the next latch. set_lost(true) models a cut
-// cable or a dead channel: the counter freezes and ok() reports the fault.
+// cable or a dead channel: the counter freezes and ok() reports the fault. The index channel
+// (sim/epos/encoder_index.hpp) pulses at motor angle index_angle + k 2 pi and latches the count
+// of that angle, for the drives' index homing methods.
 #pragma once
 
 #include <cstdint>
+
+#include "sim/epos/encoder_index.hpp"
 
 namespace hip::sim {
 
 struct EncoderConfig {
   int counts_per_turn = 4096;
   std::int32_t index_offset = 0;  // counts at angle 0 (power-up offset)
+  double index_angle = 0.0;       // rad, motor side: where the index pulse is
 };
 
 class QuadratureEncoder {
@@ -27,6 +32,11 @@ class QuadratureEncoder {
   std::int32_t counts() const { return counts_; }
   void latch() { latched_ = counts_; }
   std::int32_t latched() const { return latched_; }
+  // The index channel: pulses passed and the count latched at the last (encoder_index.hpp).
+  std::uint32_t index_pulses() const { return index_.pulses(); }
+  std::int32_t index_counts() const { return index_.latched(); }
+  // Starts the index channel at `angle` without a pulse (a reset of the plant's pose).
+  void reset_index(double angle) { index_.reset(angle); }
   bool ok() const { return ok_; }
   void set_lost(bool lost) { ok_ = !lost; }
   const EncoderConfig& config() const { return config_; }
@@ -39,6 +49,7 @@ class QuadratureEncoder {
   std::int32_t counts_ = 0;
   std::int32_t latched_ = 0;
   bool ok_ = true;
+  EncoderIndex index_;
 };
 
 }  // namespace hip::sim

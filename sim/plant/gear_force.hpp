@@ -9,6 +9,7 @@
 #include <Simbody.h>
 
 #include "sim/plant/friction.hpp"
+#include "sim/plant/pin_stop.hpp"
 
 namespace hip::sim {
 
@@ -22,6 +23,7 @@ namespace hip::sim {
 // (a held load is then inside the real gear's static friction band instead of chattering between
 // eta and 1/eta); friction always takes power from the load, so the gear's loss adds to it.
 // GearAndFriction's torque on one proximal pin beyond the loss-free gear torque `ideal` = N tau_motor.
+// GearAndFriction adds the stops' contact (pin_stop.hpp) on the same pins.
 inline double gear_loss_and_friction(double ideal, double omega_motor, const ShaftFriction& friction, double ratio,
                               double efficiency) {
   double t = -ratio / efficiency * friction_torque(friction, omega_motor);
@@ -37,12 +39,13 @@ class GearAndFriction : public SimTK::Force::Custom::Implementation {
  public:
   GearAndFriction(std::array<SimTK::MobilizedBody, 3> proximal, SimTK::Force::DiscreteForces gear_torques,
                   std::array<ShaftFriction, 3> friction, std::array<double, 3> ratio,
-                  std::array<double, 3> efficiency)
+                  std::array<double, 3> efficiency, PinStops stops = {})
       : proximal_(proximal),
         gear_torques_(gear_torques),
         friction_(friction),
         ratio_(ratio),
-        efficiency_(efficiency) {}
+        efficiency_(efficiency),
+        stops_(stops) {}
 
   void calcForce(const SimTK::State& s, SimTK::Vector_<SimTK::SpatialVec>&, SimTK::Vector_<SimTK::Vec3>&,
                  SimTK::Vector& mobility_forces) const override {
@@ -51,7 +54,8 @@ class GearAndFriction : public SimTK::Force::Custom::Implementation {
       const double ideal = efficiency_[i] != 1.0
                                ? gear_torques_.getOneMobilityForce(s, proximal_[i], SimTK::MobilizerUIndex(0))
                                : 0.0;
-      const double t = gear_loss_and_friction(ideal, omega_motor, friction_[i], ratio_[i], efficiency_[i]);
+      double t = gear_loss_and_friction(ideal, omega_motor, friction_[i], ratio_[i], efficiency_[i]);
+      if (stops_.enabled) t += stop_torque(stops_, i, proximal_[i].getOneQ(s, 0), proximal_[i].getOneU(s, 0));
       proximal_[i].applyOneMobilityForce(s, SimTK::MobilizerUIndex(0), t, mobility_forces);
     }
   }
@@ -63,6 +67,7 @@ class GearAndFriction : public SimTK::Force::Custom::Implementation {
   std::array<ShaftFriction, 3> friction_;
   std::array<double, 3> ratio_;
   std::array<double, 3> efficiency_;
+  PinStops stops_;
 };
 
 }  // namespace hip::sim

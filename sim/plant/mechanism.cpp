@@ -99,6 +99,7 @@ Mechanism::Mechanism(const model::Parameters<double>& p, const MechanismOptions&
     m.gravity = to_simtk(p.gravity);
   }
   m.friction = options.friction;
+  m.stops = options.stops;
   m.efficiency = efficiency;
   const std::array<SimTK::MobilizedBody, 7> bodies = {m.proximal[0], m.proximal[1], m.proximal[2], m.distal[0],
                                                       m.distal[1],   m.distal[2],   m.platform};
@@ -107,7 +108,8 @@ Mechanism::Mechanism(const model::Parameters<double>& p, const MechanismOptions&
     if (mp.getMass() > 0.0) m.gravity_bodies.push_back({bodies[b], b, mp.getMass(), mp.getMassCenter()});
   }
   SimTK::Force::Custom(m.forces,
-                       new GearAndFriction(proximal_handles, m.motor_torques, options.friction, ratio, efficiency));
+                       new GearAndFriction(proximal_handles, m.motor_torques, options.friction, ratio, efficiency,
+                                           options.stops));
 
   m.s_local = s_local;
   m.system.realizeTopology();

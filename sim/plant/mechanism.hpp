@@ -40,6 +40,7 @@ class State;
 
 #include "firmware/model/parameters.hpp"
 #include "sim/plant/friction.hpp"
+#include "sim/plant/pin_stop.hpp"
 
 namespace hip::sim {
 
@@ -77,6 +78,8 @@ struct MechanismOptions {
   // Friction per motor shaft (motor side) and the transmission it is seen through.
   std::array<ShaftFriction, 3> friction{};
   bool gravity = true;
+  // The proximal links' mechanical stops (pin_stop.hpp), off unless enabled.
+  PinStops stops{};
 };
 
 struct MechanismEnergy {

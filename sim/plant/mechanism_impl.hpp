@@ -65,6 +65,7 @@ struct Mechanism::Impl {
   std::vector<GravityBody> gravity_bodies;
   SimTK::Vec3 gravity{0.0};
   std::array<ShaftFriction, 3> friction{};
+  PinStops stops{};
   std::array<double, 3> efficiency{};
   std::array<int, 3> u_motor{};
   std::array<int, 7> pin_u{};  // u index of proximal 1-3, distal 1-3, platform

@@ -182,7 +182,8 @@ void Mechanism::Impl::add_loop_accelerations() {
 // whose right side is Simbody's inverse dynamics at udot = s0 (one call) and whose 3x3 matrix
 // takes three products M S e_k (multiplyByM). No Simbody force evaluation: the applied f is
 // gravity at each body's centre of mass (the same field as the system's Force::UniformGravity) and
-// the gear and friction torques of GearAndFriction on the motor pins.
+// the gear and friction torques of GearAndFriction and the stops' contact (pin_stop.hpp) on the
+// motor pins.
 void Mechanism::Impl::reduced_accelerations(bool same_positions) {
   const SimTK::State& e = tree;
   Closures c;
@@ -225,6 +226,8 @@ void Mechanism::Impl::reduced_accelerations(bool same_positions) {
     const double omega_motor = ratio[i] * e.getU()[u_motor[i]];
     const double ideal = ratio[i] * applied(static_cast<int>(i));
     f[u_motor[i]] = ideal + gear_loss_and_friction(ideal, omega_motor, friction[i], ratio[i], efficiency[i]);
+    if (stops.enabled)
+      f[u_motor[i]] += stop_torque(stops, i, proximal[i].getOneQ(e, SimTK::MobilizerQIndex(0)), e.getU()[u_motor[i]]);
   }
   Eigen::Map<Vec7>(s0_u.updContiguousScalarData()) = s0_full;
   matter.calcResidualForceIgnoringConstraints(e, mob_forces, body_forces, s0_u, residual);

@@ -14,6 +14,7 @@ MechanismOptions mechanism_options(const model::Parameters<double>& p, const Pla
   m.accuracy = o.accuracy;
   m.constraint_tolerance = o.constraint_tolerance;
   m.gravity = o.gravity;
+  m.stops = o.stops;
   for (std::size_t i = 0; i < 3; ++i) {
     if (o.friction) {
       m.friction[i].viscous = p.drive[i].viscous;
@@ -32,7 +33,7 @@ DcMotorParameters motor_parameters(const model::Parameters<double>& p, const Pla
 }
 
 EncoderConfig encoder_config(const model::Parameters<double>& p, const PlantOptions& o, std::size_t i) {
-  return EncoderConfig{p.encoder.counts_per_turn, o.encoder_index_offset[i]};
+  return EncoderConfig{p.encoder.counts_per_turn, o.encoder_index_offset[i], o.encoder_index_angle[i]};
 }
 
 }  // namespace
@@ -58,6 +59,8 @@ void Plant::reset(const Vec3& q, const Vec3& qdot) {
   last_motor_torque_.setZero();
   start_interval();
   update_encoders();
+  const Vec3 angle = motor_angles();
+  for (std::size_t i = 0; i < 3; ++i) encoders_[i].reset_index(angle(static_cast<int>(i)));
   for (auto& e : encoders_) e.latch();
 }
 
@@ -140,6 +143,8 @@ MotorFeedback Plant::feedback(int axis) const {
   f.velocity_rad_s = motor_velocities()(axis);
   f.encoder_counts = encoders_[i].counts();
   f.encoder_ok = encoders_[i].ok();
+  f.index_pulses = encoders_[i].index_pulses();
+  f.index_counts = encoders_[i].index_counts();
   f.supply_voltage_V = params_.supply_voltage;
   return f;
 }

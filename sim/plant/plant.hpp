@@ -61,6 +61,8 @@ struct PlantOptions {
   double friction_smoothing_speed = 0.1;
   double current_loop_time_constant = 0.1e-3;  // s (dc_motor.hpp)
   std::array<std::int32_t, 3> encoder_index_offset{};  // counts at theta = 0 (power-up)
+  std::array<double, 3> encoder_index_angle{};         // rad, motor side: the index pulses (encoder.hpp)
+  PinStops stops{};                     // the proximal links' mechanical stops, off by default (pin_stop.hpp)
   double mechanics_interval = 1e-3;     // s, see above; <= dt: every exchange step
   // How the mechanism integrates each interval, and its longest fixed step (mechanism.hpp; the
   // choice and its measured figures: mechanism.cpp).

@@ -7,6 +7,7 @@ add_executable(model_tests
   test_dynamics_model.cpp
   test_body_frames.cpp
   test_params_toml.cpp
+  test_homing_parameters.cpp
   test_sizing.cpp
   test_trig.cpp
   test_workspace.cpp)

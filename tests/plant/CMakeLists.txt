@@ -1,5 +1,5 @@
 # tests/plant: the simulated hip joint (sim/plant): Simbody mechanism against an exact reference,
-# DC motor against the analytic solution, encoder, coupling. Run with ctest -R '^plant\.'
+# DC motor against the analytic solution, encoder, coupling, the links' stops and the encoder index. Run with ctest -R '^plant\.'
 # (about 30 s); the benchmark with ctest -L bench -R plant or build-*/tests/plant/bench_plant 5.
 if(NOT TARGET hip_plant)
   return()
@@ -8,7 +8,8 @@ add_executable(plant_tests
   test_plant_dynamics.cpp
   test_plant_motor.cpp
   test_plant_coupling.cpp
-  test_plant_body_frames.cpp)
+  test_plant_body_frames.cpp
+  test_plant_stops.cpp)
 hip_target(plant_tests)
 target_link_libraries(plant_tests PRIVATE hip_plant hip_model GTest::gtest_main)
 gtest_discover_tests(plant_tests TEST_PREFIX plant. DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)
