@@ -26,7 +26,8 @@ ControllerNode::ControllerNode(hal::CanBus& bus, const hal::Clock& clock, const 
       forecast_(cfg_.period),
       observed_(tap_, clock, forecast_),
       master_(observed_, cfg_.master),
-      controller_(cfg_.controller) {
+      controller_(cfg_.controller),
+      offsets_known_(cfg_.offsets_known) {
   canopen::BusLoadInput in{};
   in.bitrate = cfg_.bitrate;
   in.period_us = static_cast<std::uint32_t>(cfg_.period / 1000);
@@ -102,6 +103,7 @@ void ControllerNode::finish_cycle(hal::Nanos now, hal::Nanos collect_deadline) n
   in_.jog.keepalive = jog.fresh;
   in_.overrun = last_missed_;
   in_.timing = last_timing_;
+  homing_inputs();
 
   controller_.step(in_, out_);
   const hal::Nanos t_stepped = clock_->now();
@@ -128,9 +130,11 @@ void ControllerNode::finish_cycle(hal::Nanos now, hal::Nanos collect_deadline) n
   if (out_.mode != control::Mode::kMoving) jog_running_ = motion_running_ = false;
   if (out_.new_fault) host_.report_new_fault();
 
+  homing_step(now);
+
   // Targets: the controller's motor-shaft torques -> the master's link-side torques.
   std::array<double, 3> tau{};
-  for (std::size_t i = 0; i < 3 && i < master_.drive_count(); ++i) {
+  for (std::size_t i = 0; i < 3 && i < master_.drive_count() && !homing_.driving(); ++i) {
     const bool stopping = shutdown_ != ShutdownState::kRunning;
     binding_.apply(master_, i, stopping ? control::DriveRequest::kDisable : out_.drive[i], now);
     tau[i] = stopping ? 0.0 : static_cast<double>(out_.torque[i]) * cfg_.master.drives[i].units.gear_ratio;
@@ -155,6 +159,35 @@ void ControllerNode::finish_cycle(hal::Nanos now, hal::Nanos collect_deadline) n
   last_timing_.deadline_missed = missed;
   last_missed_ = missed;
   have_start_ = true;
+}
+
+// The homing sequence's outcome for this cycle's step: done once (the master already converts with
+// the new offsets), or its fault once.
+void ControllerNode::homing_inputs() noexcept {
+  in_.offsets_known = offsets_known_;
+  in_.homing_done = false;
+  in_.homing_fault = control::FaultCode::kNone;
+  if (controller_.mode() != control::Mode::kHoming) return;
+  if (homing_.done()) {
+    offsets_known_ = true;
+    in_.offsets_known = true;
+    in_.homing_done = true;
+  } else if (homing_.fault() != control::FaultCode::kNone &&
+             (homing_.phase() == HomingSequence::Phase::kRestore || homing_.phase() == HomingSequence::Phase::kFailed)) {
+    in_.homing_fault = homing_.fault();
+    in_.homing_fault_axis = homing_.fault_axis();
+  }
+}
+
+// Starts the sequence when the core entered homing, runs it, and ends it when the core left.
+void ControllerNode::homing_step(hal::Nanos now) noexcept {
+  const bool homing_mode = out_.mode == control::Mode::kHoming;
+  if (homing_mode && homing_last_mode_ != control::Mode::kHoming) homing_.start(cfg_.homing, now);
+  if (!homing_mode && homing_.driving()) homing_.abort(now);
+  homing_last_mode_ = out_.mode;
+  const bool was_driving = homing_.driving();
+  homing_.step(master_, now);
+  if (was_driving && !homing_.driving()) binding_.forget();  // the core's requests apply again
 }
 
 void ControllerNode::host_stage(hal::Nanos now) noexcept {

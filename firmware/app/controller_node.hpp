@@ -46,6 +46,7 @@
 #include "firmware/app/drive_binding.hpp"
 #include "firmware/app/event_traffic.hpp"
 #include "firmware/app/host_frame_tap.hpp"
+#include "firmware/app/homing_sequence.hpp"
 #include "firmware/app/host_server.hpp"
 #include "firmware/app/node_config.hpp"
 #include "firmware/canopen/bus_load.hpp"
@@ -114,12 +115,15 @@ class ControllerNode {
   const canopen::BusLoad& bus_load() const noexcept { return bus_load_; }
   const NodeCounters& counters() const noexcept { return counters_; }
   bool jog_running() const noexcept { return jog_running_; }
+  const HomingSequence& homing() const noexcept { return homing_; }
 
  private:
   void host_stage(hal::Nanos now) noexcept;
   void apply_gain(const GainRequest& g) noexcept;
   void fill_snapshot(hal::Nanos now) noexcept;
   void shutdown_step() noexcept;
+  void homing_inputs() noexcept;
+  void homing_step(hal::Nanos now) noexcept;
 
   NodeConfig cfg_;
   const hal::Clock* clock_;
@@ -130,6 +134,9 @@ class ControllerNode {
   Ctl controller_;
   HostServer host_;
   DriveBinding binding_{};
+  HomingSequence homing_{};
+  bool offsets_known_ = true;
+  control::Mode homing_last_mode_ = control::Mode::kBoot;
   Telemetry telemetry_{};
   control::ControllerInput<Real> in_{};
   control::ControllerOutput<Real> out_{};

@@ -88,6 +88,12 @@ class DriveBinding {
     }
   }
 
+  // Forgets the requests applied: the next apply() of each drive takes effect even if it repeats
+  // the last (someone else, the homing sequence, set the drives' goals meanwhile).
+  void forget() noexcept {
+    for (auto& r : last_) r = static_cast<control::DriveRequest>(0xFF);
+  }
+
   // Fault reset of every drive in Fault, outside the controller's requests (the node does it
   // before it passes a host fault reset to the core: controller_node.hpp). True if any was.
   bool reset_faulted(canopen::CanopenMaster& m, hal::Nanos now) noexcept {

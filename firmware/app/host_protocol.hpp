@@ -208,6 +208,7 @@ enum class Command : std::uint8_t {
   kRunTrajectory = 6,
   kTableBegin = 7,   // arg = the number of rows that follow
   kTableFinish = 8,  // arg = the number of rows sent; the controller builds the spline
+  kHome = 9,         // run the homing sequence (firmware/app/homing_sequence.hpp)
 };
 
 enum class JogFrame : std::uint8_t { kMotor = 0, kAxis = 1 };
@@ -238,6 +239,7 @@ constexpr std::string_view command_name(Command c) noexcept {
     case Command::kRunTrajectory: return "run trajectory";
     case Command::kTableBegin: return "table upload begin";
     case Command::kTableFinish: return "table upload finish";
+    case Command::kHome: return "home";
   }
   return "unknown command";
 }

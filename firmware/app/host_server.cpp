@@ -42,7 +42,8 @@ RefusalReason host_reason(Refusal r) noexcept {
     case Refusal::kAlreadyEnabled:
     case Refusal::kNotInFault:
     case Refusal::kNotMoving:
-    case Refusal::kNoTable: return RefusalReason::kWrongMode;
+    case Refusal::kNoTable:
+    case Refusal::kHomingRequired: return RefusalReason::kWrongMode;
     case Refusal::kFaultActive: return RefusalReason::kFaultActive;
     case Refusal::kBusy:
     case Refusal::kEnablePending: return RefusalReason::kBusy;
@@ -114,6 +115,7 @@ void HostServer::decode_command(const hal::CanFrame& f, const NodeConfig&, contr
     case host::Command::kDisable: c.type = control::CommandType::kDisable; break;
     case host::Command::kFaultReset: c.type = control::CommandType::kReset; break;
     case host::Command::kHold: c.type = control::CommandType::kStop; break;
+    case host::Command::kHome: c.type = control::CommandType::kHome; break;
     case host::Command::kEmergencyStop:
       ++counters_.commands;
       estop_pending_ = true;  // jumps the queue

@@ -16,6 +16,7 @@
 #include <cstdint>
 #include <string_view>
 
+#include "firmware/app/homing_sequence.hpp"
 #include "firmware/app/real.hpp"
 #include "firmware/canopen/canopen_master.hpp"
 #include "firmware/control/controller_io.hpp"
@@ -87,6 +88,12 @@ struct NodeConfig {
   GainLimits gain_limits{};
   int shutdown_cycles = 50;
   hal::Nanos reset_drive_timeout = 300'000'000;  // wait this long for the drive fault resets before the core's reset
+  // false: the encoders' zero offsets are unknown at start-up (a power-up anywhere), so the
+  // controller waits in homing required until `hipctl home` ran the homing sequence with `homing`
+  // (homing_sequence.hpp). true (the default): the machine is calibrated, the zero offsets below
+  // hold (the drives powered up at the home pose).
+  bool offsets_known = true;
+  HomingPlan homing{};
 };
 
 // The configuration for parameter set `p` (the paper's defaults or a TOML file's), on a bus of
@@ -109,9 +116,12 @@ NodeConfig make_node_config(const model::Parameters<S>& p, BusKind bus = BusKind
   for (std::size_t i = 0; i < 3; ++i) {
     m.drives[i].node = static_cast<canopen::NodeId>(i + 1);
     m.drives[i].units.gear_ratio = static_cast<double>(p.drive[i].gear_ratio);
-    m.drives[i].units.zero_offset = 0;  // theta = 0 at the home pose, where the drives power up
+    m.drives[i].units.zero_offset = 0;  // theta = 0 at the home pose (offsets_known; else homing finds it)
   }
   m.drive_params.encoder_pulses = static_cast<std::uint32_t>(p.encoder.counts_per_turn / 4);
+  c.homing = make_homing_plan(model::HomingParameters<double>{}, p.encoder.counts_per_turn,
+                              {static_cast<double>(p.drive[0].gear_ratio), static_cast<double>(p.drive[1].gear_ratio),
+                               static_cast<double>(p.drive[2].gear_ratio)});
   m.drive_params.current_limit_mA = static_cast<std::uint32_t>(std::lround(static_cast<double>(p.current_limit) * 1000.0));
   m.drive_params.torque_constant_uNm_per_A =
       static_cast<std::uint32_t>(std::lround(static_cast<double>(p.motor.torque_constant) * 1e6));

@@ -153,6 +153,7 @@ std::uint16_t Cia402Drive::update(hal::Nanos now) noexcept {
     }
   }
   cw_ = step.controlword;
+  if (cw_ == cw::kEnableOperationCmd) cw_ |= op_bits_;
   return cw_;
 }
 

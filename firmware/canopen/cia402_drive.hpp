@@ -99,6 +99,11 @@ class Cia402Drive {
   // drive leaves Fault; afterwards the goal is Switch on disabled. Clears the error.
   void fault_reset(hal::Nanos now) noexcept;
 
+  // The operation-mode bits (4-6, 8 of the controlword: homing start, PP set-point, halt) sent
+  // with "enable operation" while the drive is at or going to Operation enabled; 0 otherwise.
+  void set_operation_bits(std::uint16_t bits) noexcept { op_bits_ = bits & kOperationBitsMask; }
+  static constexpr std::uint16_t kOperationBitsMask = 0x0170;
+
   void on_statusword(std::uint16_t sw, hal::Nanos now) noexcept;
   void on_emcy(std::uint16_t code) noexcept { last_emcy_ = code; }
   void on_heartbeat_lost(hal::Nanos now) noexcept { raise(DriveError::kHeartbeatLost, now); }
@@ -132,6 +137,7 @@ class Cia402Drive {
   hal::Nanos reset_since_ = 0;
   std::uint16_t last_emcy_ = 0;
   DriveErrorInfo error_{};
+  std::uint16_t op_bits_ = 0;
 };
 
 }  // namespace hip::canopen

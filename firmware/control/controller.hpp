@@ -161,6 +161,19 @@ class Controller {
     out.motion_reply = CommandReply{};
     timing_.add(in.timing);
 
+    // 0. Homing done: theta's zero offsets changed this cycle, so the rate filters, observers and
+    // the pose estimate restart from the new theta instead of reading the jump as motion.
+    offsets_known_ = in.offsets_known;
+    const bool homed_now = mode_ == Mode::kHoming && in.homing_done;
+    if (homed_now) {
+      for (std::size_t i = 0; i < 3; ++i) {
+        if (!in.axis[i].fresh) continue;
+        rate_[i].reset(in.axis[i].theta);
+        observer_[i].reset(in.axis[i].theta);
+      }
+      q_est_ = Vec3<S>::Zero();
+    }
+
     // 1. Feedback.
     bool all_have = true;
     for (std::size_t i = 0; i < 3; ++i) {
@@ -195,9 +208,10 @@ class Controller {
     // 3. Mode events and the host command.
     if (mode_ == Mode::kBoot) mode_ = Mode::kConfiguring;
     if (mode_ == Mode::kConfiguring && in.drives_configured && all_have) {
-      mode_ = Mode::kReady;
+      mode_ = offsets_known_ ? Mode::kReady : Mode::kHomingRequired;
       rest_at_estimate();
     }
+    if (homed_now) enter_enabled();  // the sequence leaves the drives enabled, holding
     if (in.jog.keepalive) last_keepalive_ = now_;
     bool estop = in.emergency_stop;
     handle_command(in, out.reply, out.motion_reply, estop);
@@ -281,7 +295,16 @@ class Controller {
     si.overrun = in.overrun;
     si.enable_timeout = enable_timeout;
     si.trajectory_failure = traj_fail && driving;
+    if (!offsets_known_ || mode_ == Mode::kHoming) {
+      // theta is not calibrated yet (and jumps when a drive homes): no pose-based supervision.
+      si.workspace_ok = si.kinematics_ok = true;
+      si.a_margin = si.b_margin = S(1);
+      for (auto& a : si.axis) a.thetadot = S(0);
+    }
     out.new_fault = sup_.check(si) > 0;
+    if (mode_ == Mode::kHoming && in.homing_fault != FaultCode::kNone &&
+        sup_.latch(in.homing_fault, in.homing_fault_axis, cycle_, 0))
+      out.new_fault = true;
     if (sup_.faulted() && mode_ != Mode::kFault) {
       cancel_validation(out.motion_reply, Refusal::kFaultActive);
       enter_fault();
@@ -467,6 +490,8 @@ class Controller {
       case CommandType::kRunPaper:
       case CommandType::kRunTable:
         return Request::kRunTrajectory;
+      case CommandType::kHome:
+        return Request::kHome;
       default:
         return Request::kJog;
     }
@@ -500,6 +525,7 @@ class Controller {
       case CommandType::kDisable:
         if (mode_ == Mode::kFault) user_disabled_ = true;
         if (mode_ == Mode::kEnabled) mode_ = Mode::kReady;
+        if (mode_ == Mode::kHoming) mode_ = offsets_known_ ? Mode::kReady : Mode::kHomingRequired;
         enable_pending_ = false;
         cancel_validation(motion_r, Refusal::kNotEnabled);
         break;
@@ -510,11 +536,14 @@ class Controller {
         if (hold_only) {
           mode_ = source_ == Source::kHold ? Mode::kEnabled : Mode::kMoving;
         } else {
-          mode_ = Mode::kReady;
+          mode_ = offsets_known_ ? Mode::kReady : Mode::kHomingRequired;
           rest_at_estimate();
         }
         break;
       }
+      case CommandType::kHome:
+        mode_ = Mode::kHoming;
+        break;
       case CommandType::kStop:
         if (source_ == Source::kPlayer) {
           if (player_.stop_at(rel_time(), cfg_.motion) != PlanStatus::kOk)
@@ -632,6 +661,7 @@ class Controller {
   Source source_ = Source::kHold;
   MotionPhase phase_ = MotionPhase::kIdle;
   Mode mode_ = Mode::kBoot;
+  bool offsets_known_ = true;
   std::uint64_t cycle_ = 0;
   // Longest gap a step integrates (see step()); the supervisor's overrun and missing-TPDO limits
   // stop the motion long before gaps like this would matter.

@@ -64,6 +64,7 @@ enum class CommandType : std::uint8_t {
   kRunPaper,  // approach + eq. 36 (8 s) + stop
   kRunTable,  // approach + the loaded table + stop
   kJog,       // start jogging in `jog_frame`; setpoints come in ControllerInput::jog
+  kHome,      // run the homing sequence (the application runs it: firmware/app/homing_sequence.hpp)
 };
 
 template <typename S>
@@ -94,6 +95,13 @@ struct ControllerInput {
   // The application is shutting down and disables the drives itself: enabled or moving end in
   // ready at once (no stop ramp: the power stages go off now), and their disable is no fault.
   bool shutdown = false;
+  // Homing (mode_machine.hpp): whether theta's zero offsets are known (false: configuring ends in
+  // homing required), and what the application's homing sequence reports while in homing: done
+  // (the offsets are set in this cycle's theta) or a fault of its own on an axis.
+  bool offsets_known = true;
+  bool homing_done = false;
+  FaultCode homing_fault = FaultCode::kNone;
+  std::uint8_t homing_fault_axis = kAllAxes;
 };
 
 struct CommandReply {

@@ -36,9 +36,14 @@ enum class FaultCode : std::uint8_t {
   kDriveLostEnable = 14,    // a drive left Operation enabled while the controller needed it
   kEnableTimeout = 15,      // the drives did not reach Operation enabled in time
   kTrajectoryFailure = 16,  // inverse kinematics of the desired pose failed during a motion
+  // Homing (firmware/app/homing_sequence.hpp), all with the drives disabled:
+  kHomingTimeout = 17,         // an axis did not attain its home within the axis timeout
+  kHomingStopNotFound = 18,    // an axis travelled past where its stop should be (or its index)
+  kHomingThresholdEarly = 19,  // the current threshold tripped short of the stop (a load, not it)
+  kHomingDriveError = 20,      // the drive reported a homing error (statusword bit 13)
 };
 
-inline constexpr std::size_t kFaultCodeCount = 17;
+inline constexpr std::size_t kFaultCodeCount = 21;
 
 struct FaultInfo {
   FaultCode code;
@@ -64,6 +69,10 @@ inline constexpr std::array<FaultInfo, kFaultCodeCount> kFaultTable{{
     {FaultCode::kDriveLostEnable, "drive_lost_enable", FaultReaction::kQuickStop},
     {FaultCode::kEnableTimeout, "enable_timeout", FaultReaction::kDisable},
     {FaultCode::kTrajectoryFailure, "trajectory_failure", FaultReaction::kHold},
+    {FaultCode::kHomingTimeout, "homing_timeout", FaultReaction::kDisable},
+    {FaultCode::kHomingStopNotFound, "homing_stop_not_found", FaultReaction::kDisable},
+    {FaultCode::kHomingThresholdEarly, "homing_threshold_early", FaultReaction::kDisable},
+    {FaultCode::kHomingDriveError, "homing_drive_error", FaultReaction::kDisable},
 }};
 
 constexpr const FaultInfo& fault_info(FaultCode c) noexcept {

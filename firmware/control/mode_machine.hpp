@@ -2,6 +2,10 @@
 // each mode accepts. A refused request gets a stable reason the host protocol reports.
 //
 //   boot --(first step)--> configuring --(drives configured)--> ready (drives disabled)
+//   configuring --(drives configured, zero offsets unknown)--> homing required
+//   homing required / ready --home--> homing --(offsets found)--> enabled (holding)
+//   (firmware/app/homing_sequence.hpp runs the drives meanwhile; a homing fault ends in fault,
+//   and its reset returns to homing required while the offsets are still unknown)
 //   ready --enable--> [enable pending] --(all drives Operation enabled)--> enabled (holding)
 //   enabled --move / trajectory / jog--> moving --(motion done, or stop)--> enabled
 //   enabled --disable--> ready
@@ -23,6 +27,8 @@ enum class Mode : std::uint8_t {
   kEnabled = 3,
   kMoving = 4,
   kFault = 5,
+  kHomingRequired = 6,  // the encoders' zero offsets are unknown: only home, disable, e-stop
+  kHoming = 7,          // the homing sequence runs the drives
 };
 
 constexpr std::string_view mode_name(Mode m) noexcept {
@@ -39,6 +45,10 @@ constexpr std::string_view mode_name(Mode m) noexcept {
       return "moving";
     case Mode::kFault:
       return "fault";
+    case Mode::kHomingRequired:
+      return "homing_required";
+    case Mode::kHoming:
+      return "homing";
   }
   return "unknown";
 }
@@ -52,6 +62,7 @@ enum class Request : std::uint8_t {
   kMoveTo = 5,
   kRunTrajectory = 6,  // the paper trajectory or the loaded table
   kJog = 7,            // start jogging (later setpoints while jogging are not requests)
+  kHome = 8,           // run the homing sequence (find the zero offsets)
 };
 
 constexpr std::string_view request_name(Request r) noexcept {
@@ -72,6 +83,8 @@ constexpr std::string_view request_name(Request r) noexcept {
       return "run_trajectory";
     case Request::kJog:
       return "jog";
+    case Request::kHome:
+      return "home";
   }
   return "unknown";
 }
@@ -94,6 +107,7 @@ enum class Refusal : std::uint8_t {
   kInvalidArgument = 13,  // non-finite or out-of-range numbers
   kEnablePending = 14,    // enable already in progress
   kDurationTooShort = 15,  // a move's requested duration breaks the velocity/acceleration limits
+  kHomingRequired = 16,    // motion or enable before the zero offsets are known: home first
 };
 
 constexpr std::string_view refusal_name(Refusal r) noexcept {
@@ -130,6 +144,8 @@ constexpr std::string_view refusal_name(Refusal r) noexcept {
       return "enable_pending";
     case Refusal::kDurationTooShort:
       return "duration_too_short";
+    case Refusal::kHomingRequired:
+      return "homing_required";
   }
   return "unknown";
 }
@@ -138,10 +154,26 @@ constexpr std::string_view refusal_name(Refusal r) noexcept {
 // enable_pending: an enable is in progress in the ready mode.
 constexpr Refusal admit(Mode m, Request r, bool enable_pending = false) noexcept {
   if (r == Request::kEmergencyStop) return Refusal::kNone;  // always, in every mode
+  if (r == Request::kHome) {  // only with the drives disabled and no fault
+    if (m == Mode::kHomingRequired || (m == Mode::kReady && !enable_pending)) return Refusal::kNone;
+    if (m == Mode::kBoot || m == Mode::kConfiguring) return Refusal::kNotConfigured;
+    if (m == Mode::kFault) return Refusal::kFaultActive;
+    if (m == Mode::kReady) return Refusal::kEnablePending;
+    return Refusal::kBusy;  // enabled, moving, homing: disable (or wait) first
+  }
   switch (m) {
     case Mode::kBoot:
     case Mode::kConfiguring:
       return Refusal::kNotConfigured;
+    case Mode::kHomingRequired:
+      if (r == Request::kDisable) return Refusal::kNone;
+      if (r == Request::kReset) return Refusal::kNotInFault;
+      if (r == Request::kStop) return Refusal::kNotMoving;
+      return Refusal::kHomingRequired;  // enable, move, trajectory, jog
+    case Mode::kHoming:
+      if (r == Request::kDisable) return Refusal::kNone;  // aborts the homing
+      if (r == Request::kReset) return Refusal::kNotInFault;
+      return Refusal::kBusy;
     case Mode::kFault:
       if (r == Request::kReset || r == Request::kDisable) return Refusal::kNone;
       return Refusal::kFaultActive;

@@ -347,7 +347,7 @@ void Epos4Drive::process_inputs(bool at_sync) {
 void Epos4Drive::restart_motion() {
   cascade_.reset(position_, now_);
   setpoints_.reset(position_);
-  homing_ = HomingMode{};
+  homing_.reset(position_);
   previous_homing_bit_ = false;
   target_applied_ = false;
   target_reached_ = false;

@@ -63,6 +63,11 @@ class HomingMode {
  public:
   enum class Phase : std::uint8_t { kIdle, kSearchStop, kSearchIndex, kMoveOffset, kAttained, kError };
 
+  // Not started, holding `position` (enable, mode switch).
+  void reset(std::int64_t position) noexcept {
+    phase_ = Phase::kIdle;
+    hold(position);
+  }
   // Controlword bit 4 rose: homing starts from the shaft's state.
   void start(const HomingSettings& s, const HomingSensors& now) noexcept;
   // Controlword bit 4 fell, the mode was left or the power stage went off: the homing stops where

@@ -33,6 +33,7 @@ void LockstepHost::command(control::CommandType type, const Eigen::Vector3d& tar
     case CommandType::kStop: return push(command_frame(Command::kHold, seq));
     case CommandType::kRunPaper: return push(command_frame(Command::kRunTrajectory, seq, 0));
     case CommandType::kRunTable: return push(command_frame(Command::kRunTrajectory, seq, 1));
+    case CommandType::kHome: return push(command_frame(Command::kHome, seq));
     case CommandType::kMoveTo: {
       hal::CanFrame f = frame_of(app::host::id::kMove);
       put(f, "alpha", target(0));

@@ -10,10 +10,29 @@
 #include <fmt/format.h>
 
 #include "firmware/canopen/cia301.hpp"
+#include "firmware/model/dynamics.hpp"
+#include "firmware/model/kinematics.hpp"
 #include "hal/can_bit_time.hpp"
 #include "hal/can_text.hpp"
 
 namespace hip::sim::runner {
+
+// Velocity loop at kHomingVelocityBandwidth on each axis's own inertia at q0 (motor side, with the
+// rotor), PI zero a quarter of it, position loop a quarter of the velocity loop.
+std::array<epos::DriveConfig, 3> homing_drive_configs(const model::Parameters<double>& p, const Eigen::Vector3d& q0) {
+  constexpr double kHomingVelocityBandwidth = 60.0;  // rad/s
+  const auto ik = model::inverse_kinematics<double>(q0);
+  const model::Mat3<double> m = model::mass_matrix_with_rotors<double>(p, ik.theta, q0);
+  std::array<epos::DriveConfig, 3> c{};
+  for (std::size_t i = 0; i < 3; ++i) {
+    const double n = p.drive[i].gear_ratio;
+    const double j_motor = m(static_cast<int>(i), static_cast<int>(i)) / (n * n);
+    c[i].gains.velocity_kp = kHomingVelocityBandwidth * j_motor / p.motor.torque_constant;
+    c[i].gains.velocity_ki = c[i].gains.velocity_kp * kHomingVelocityBandwidth / 4.0;
+    c[i].gains.position_kp = kHomingVelocityBandwidth / 4.0;
+  }
+  return c;
+}
 
 namespace {
 double thread_cpu_s() {
@@ -56,9 +75,15 @@ LockstepRunner::LockstepRunner(const LockstepOptions& options) : opt_(options) {
     arbiter_->add(*drive_port_[i]);
   }
 
+  // The drives' own position and velocity loops run only in homing (CST passes the torque through
+  // to the current loop): an uncalibrated machine gets them tuned for the mechanism, as one tunes
+  // a real EPOS4 on its load. Otherwise the emulator's defaults (tuned for a bare rotor) stay.
+  std::array<epos::DriveConfig, 3> drive_config{};
+  if (opt_.offsets_unknown) drive_config = homing_drive_configs(opt_.plant_parameters, opt_.q0);
   for (std::size_t i = 0; i < 3; ++i) {
     sinks_.push_back(std::make_unique<epos::BusSink>(*drive_port_[i]));
-    drives_.push_back(std::make_unique<epos::Epos4Drive>(static_cast<canopen::NodeId>(i + 1), *sinks_[i]));
+    drives_.push_back(
+        std::make_unique<epos::Epos4Drive>(static_cast<canopen::NodeId>(i + 1), *sinks_[i], drive_config[i]));
   }
   stage_ns_.reserve(kStepTimeSamples);
   plant_ = std::make_unique<Plant>(opt_.plant_parameters, opt_.plant);
@@ -74,7 +99,15 @@ LockstepRunner::LockstepRunner(const LockstepOptions& options) : opt_(options) {
   nc.collect_offset = opt_.collect_offset;
   nc.deadline_budget = opt_.period;
   nc.bitrate = opt_.bitrate;
-  for (std::size_t i = 0; i < 3; ++i) nc.master.drives[i].units.zero_offset = opt_.plant.encoder_index_offset[i];
+  if (opt_.offsets_unknown) {  // homing finds them (homing_run.hpp)
+    nc.offsets_known = false;
+    const auto& pp = opt_.controller.parameters;
+    nc.homing = app::make_homing_plan(opt_.homing, pp.encoder.counts_per_turn,
+                                      {static_cast<double>(pp.drive[0].gear_ratio), static_cast<double>(pp.drive[1].gear_ratio),
+                                       static_cast<double>(pp.drive[2].gear_ratio)});
+  } else {
+    for (std::size_t i = 0; i < 3; ++i) nc.master.drives[i].units.zero_offset = opt_.plant.encoder_index_offset[i];
+  }
   override_ = std::make_unique<TorqueOverrideBus>(*node_port_, nc.master);
   node_ = std::make_unique<app::ControllerNode>(*override_, clock_, nc);
   override_->attach(node_->master());
@@ -289,7 +322,25 @@ void LockstepRunner::run_until(const std::function<bool()>& done, int max_cycles
                                   c.supervisor().count() ? control::fault_name(c.supervisor().fault(0).code) : ""));
 }
 
+void LockstepRunner::home() {
+  const int max_boot = static_cast<int>(opt_.config_timeout / opt_.period) + 1;
+  run_until([&] { return node_->controller().mode() == control::Mode::kHomingRequired; }, max_boot,
+            "the controller reaching 'homing_required' (drives configured, offsets unknown)");
+  host_->command(control::CommandType::kHome);
+  const int max_homing = static_cast<int>(4.0 * opt_.homing.axis_timeout * 1e9 / static_cast<double>(opt_.period));
+  run_until([&] {
+    const control::Mode m = node_->controller().mode();
+    return m == control::Mode::kEnabled || m == control::Mode::kFault;
+  }, max_homing, "the homing ending (enabled or fault)");
+  if (node_->controller().mode() == control::Mode::kFault) {
+    const auto& sup = node_->controller().supervisor();
+    throw LockstepStall(std::string("homing ended in fault ") +
+                        std::string(control::fault_name(sup.count() ? sup.fault(0).code : control::FaultCode::kNone)));
+  }
+}
+
 void LockstepRunner::bring_up() {
+  if (opt_.offsets_unknown) return home();
   const int max_boot = static_cast<int>(opt_.config_timeout / opt_.period) + 1;
   run_until([&] { return node_->controller().mode() == control::Mode::kReady; }, max_boot,
             "the controller reaching 'ready' (drives configured)");

@@ -38,6 +38,7 @@
 #include "firmware/app/controller_node.hpp"
 #include "firmware/app/node_config.hpp"
 #include "firmware/control/controller_io.hpp"
+#include "firmware/model/homing_parameters.hpp"
 #include "firmware/model/parameters.hpp"
 #include "hal/clock.hpp"
 #include "hal/virtual/fault_injection.hpp"
@@ -56,6 +57,9 @@ class LockstepStall : public std::runtime_error {
  public:
   using std::runtime_error::runtime_error;
 };
+
+// The drives' cascade gains for homing the mechanism from pose q0 (lockstep_runner.cpp).
+std::array<epos::DriveConfig, 3> homing_drive_configs(const model::Parameters<double>& p, const Eigen::Vector3d& q0);
 
 struct LockstepOptions {
   model::Parameters<double> plant_parameters{};        // the simulated world
@@ -78,6 +82,10 @@ struct LockstepOptions {
   // (without it, the unpowered links fall under gravity during the ~0.2 s of boot and SDO
   // configuration, and the run would start from wherever they fell).
   bool hold_until_enabled = true;
+  // An uncalibrated machine (homing_run.hpp): the firmware is not told the encoders' offsets,
+  // starts in homing required with this homing configuration, and bring_up() homes it.
+  bool offsets_unknown = false;
+  model::HomingParameters<double> homing{};
 };
 
 class LockstepRunner {
@@ -103,7 +111,11 @@ class LockstepRunner {
   void run_until(const std::function<bool()>& done, int max_cycles, const std::string& what);
 
   // Boot, configuration and enable: returns once the controller is enabled (throws otherwise).
+  // With offsets_unknown: boot, configuration and homing, which ends enabled.
   void bring_up();
+  // Boot and configuration up to homing required, then the home command until the controller is
+  // enabled; throws LockstepStall naming the fault if the homing faults.
+  void home();
 
   app::ControllerNode& node() { return *node_; }
   const app::ControllerNode& node() const { return *node_; }
