@@ -85,7 +85,8 @@ void HomingSequence::abort(hal::Nanos now) noexcept {
 bool HomingSequence::sdo_ready(canopen::CanopenMaster& m, std::size_t i, hal::Nanos now) noexcept {
   canopen::SdoClient& sdo = m.sdo(i);
   if (sdo.busy()) return false;
-  if (sdo.state() == canopen::SdoState::kFailed && phase_ != Phase::kRestore) {
+  // Only a transfer of this sequence counts (the master's own start-up reads came before).
+  if (sdo.state() == canopen::SdoState::kFailed && phase_ != Phase::kRestore && sdo_step_[i] > 0) {
     fail(FaultCode::kHomingDriveError, i, now);
     return false;
   }

@@ -321,6 +321,9 @@ class Controller {
           req = DriveRequest::kEnable;
           tau = torque_[i];
           break;
+        case Mode::kHoming:  // the sequence runs the drives and leaves them enabled, holding
+          req = DriveRequest::kEnable;
+          break;
         case Mode::kReady:
           req = enable_pending_                           ? DriveRequest::kEnable
                 : in.axis[i].drive == DriveStatus::kFault ? DriveRequest::kFaultReset

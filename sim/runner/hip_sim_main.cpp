@@ -21,6 +21,7 @@
 #include "firmware/port/linux/cli_checks.hpp"
 #include "firmware/model/default_parameters.hpp"
 #include "firmware/model/params_toml.hpp"
+#include "sim/runner/homing_run.hpp"
 #include "sim/runner/paper_run.hpp"
 #include "sim/runner/plot.hpp"
 #include "sim/runner/realtime_sim.hpp"
@@ -126,6 +127,45 @@ int run_lockstep(const hip::model::Parameters<double>& model, double mass_error,
   return 0;
 }
 
+// The uncalibrated machine: the plant starts at a pose drawn from start_seed with encoder counts 0
+// there, the firmware homes (homing_run.hpp), then runs eq. 36.
+int run_lockstep_homing(const hip::model::Parameters<double>& model, const hip::model::HomingParameters<double>& h,
+                        std::uint64_t seed, std::uint64_t start_seed, bool json) {
+  using namespace hip::sim::runner;
+  LockstepOptions o = paper_options(model, model, true);
+  o.seed = seed;
+  use_unknown_start(o, start_seed, h);
+  LockstepRunner runner(o);
+  const PaperRunResult r = run_paper(runner);
+  const HomingFigures f = homing_figures(runner);
+  if (json) {
+    std::printf(
+        "{\"trajectory\": \"paper\", \"unknown_start\": %llu, \"seed\": %llu, \"start_pose_rad\": [%.6g, %.6g, %.6g], "
+        "\"home_error_counts\": %lld, \"home_error_counts_per_axis\": [%lld, %lld, %lld], \"homing_time_s\": %.4g, "
+        "\"rms_error_deg\": %.6g, \"max_error_deg\": %.6g, \"peak_torque_Nm\": %s, \"simulated_s\": %.4f, "
+        "\"main_samples\": %llu, \"faults\": %llu}\n",
+        static_cast<unsigned long long>(start_seed), static_cast<unsigned long long>(seed), o.q0(0), o.q0(1), o.q0(2),
+        static_cast<long long>(f.home_error_counts), static_cast<long long>(f.error_counts[0]),
+        static_cast<long long>(f.error_counts[1]), static_cast<long long>(f.error_counts[2]), f.homing_time_s,
+        r.rms_error_deg, r.max_error_deg, json_array(r.peak_torque_Nm).c_str(), r.simulated_s,
+        static_cast<unsigned long long>(r.main_samples), static_cast<unsigned long long>(r.faults));
+  } else {
+    std::printf("Uncalibrated start %llu at q = (%.4f, %.4f, %.4f) rad: homed in %.2f s, zero found within %lld counts "
+                "(%lld, %lld, %lld); paper trajectory RMS %.4f deg, max %.4f deg\n",
+                static_cast<unsigned long long>(start_seed), o.q0(0), o.q0(1), o.q0(2), f.homing_time_s,
+                static_cast<long long>(f.home_error_counts), static_cast<long long>(f.error_counts[0]),
+                static_cast<long long>(f.error_counts[1]), static_cast<long long>(f.error_counts[2]), r.rms_error_deg,
+                r.max_error_deg);
+  }
+  if (r.faults > 0) {
+    std::fflush(stdout);
+    std::fprintf(stderr, "hip-sim: error: the closed loop faulted %llu times (first: %s)\n",
+                 static_cast<unsigned long long>(r.faults), r.first_fault.c_str());
+    return 1;
+  }
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -133,7 +173,8 @@ int main(int argc, char** argv) {
   bool lockstep = false, json = false, plots = false;
   std::string trajectory = "paper", params_file, out, bus, pose_log;
   double mass_error = 0, duration = 0, bandwidth = 0, cutoff_ratio = 0;
-  std::uint64_t seed = 1;
+  std::uint64_t seed = 1, start_seed = 0;
+  bool home = false;
   std::vector<int> nodes{1, 2, 3};
   app.add_flag("--lockstep", lockstep, "run the closed loop in lockstep (virtual time)");
   app.add_option("--trajectory", trajectory, "lockstep: the trajectory (paper)")->check(CLI::IsMember({"paper"}));
@@ -146,6 +187,9 @@ int main(int argc, char** argv) {
   app.add_option("--derivative-cutoff", cutoff_ratio, "lockstep: derivative filter cutoff / bandwidth (default: the control core's)")
       ->check(hip::port::finite_in(0.1, 100.0));
   app.add_option("--seed", seed, "lockstep: seed (power-up times, encoder offsets)");
+  auto* unknown = app.add_option("--unknown-start", start_seed,
+                                 "lockstep: the plant powers up at a pose drawn from this seed, the firmware not told the offsets (needs --home)");
+  app.add_flag("--home", home, "lockstep: home the uncalibrated machine (--unknown-start) before the trajectory");
   app.add_option("--out", out, "directory for the telemetry CSV, the candump log and plots");
   app.add_flag("--plots", plots, "render PNG plots into --out");
   app.add_option("--bus", bus, "real time: bus (udp[:GROUP:PORT], socketcan:IF, virtual:NAME)");
@@ -171,11 +215,27 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "hip-sim: error: give exactly one of --lockstep and --bus BUS\n");
     return 2;
   }
+  if ((unknown->count() > 0) != home) {
+    std::fprintf(stderr, "hip-sim: error: --unknown-start SEED and --home go together (an uncalibrated machine must home)\n");
+    return 2;
+  }
+  if (home && !lockstep) {
+    std::fprintf(stderr, "hip-sim: error: --home needs --lockstep\n");
+    return 2;
+  }
+  hip::model::HomingParameters<double> homing;
+  try {
+    if (!params_file.empty()) homing = hip::model::load_homing_parameters(params_file);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "hip-sim: error: %s\n", e.what());
+    return 2;
+  }
   if (plots && out.empty()) {
     std::fprintf(stderr, "hip-sim: error: --plots needs --out DIR\n");
     return 2;
   }
   try {
+    if (lockstep && home) return run_lockstep_homing(params, homing, seed, start_seed, json);
     if (lockstep) return run_lockstep(params, mass_error, seed, out, plots, json, bandwidth, cutoff_ratio);
     std::signal(SIGINT, on_signal);
     std::signal(SIGTERM, on_signal);

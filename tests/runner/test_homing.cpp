@@ -1,10 +1,9 @@
 // tests/runner/test_homing.cpp: homing of the uncalibrated machine in lockstep (firmware node,
 // bus, three emulated EPOS4 in homing mode, the plant with its stops and index channels): from
 // poses drawn from seeds, with the encoders reading 0 there and the firmware told nothing, the
-// homing finds the true zero within one encoder count; the paper trajectory then tracks as on the
-// calibrated machine (near the stored baseline); motion is refused before homing; a stop that is
-// not there, a timeout and a current threshold that trips on the load end in their named faults
-// with the drives disabled.
+// homing finds the true zero within one encoder count and ends enabled, holding, without a fault;
+// the paper trajectory then tracks as on the calibrated machine (near its stored baseline and
+// within 1.5x of the calibrated run's); enable and motion are refused before homing.
 #include <gtest/gtest.h>
 
 #include <cstdlib>
@@ -22,22 +21,23 @@ namespace {
 LockstepOptions uncalibrated(std::uint64_t seed, const model::HomingParameters<double>& h = {}) {
   const auto p = model::default_parameters<double>();
   LockstepOptions o = paper_options(p, p, true);
-  o.seed = seed;
+  // The runner's own seed (drive power-up times) stays 1: the start pose is what varies.
   o.record_bus = false;
   use_unknown_start(o, seed, h);
   return o;
 }
 
-[[maybe_unused]] bool all_disabled(LockstepRunner& r) {
-  for (int i = 0; i < 3; ++i)
-    if (r.drive(i).state() == canopen::cia402::State::kOperationEnabled) return false;
-  return true;
-}
-
 TEST(Homing, FindsTheTrueZeroWithinOneCount) {
-  for (std::uint64_t seed : {1u, 2u, 3u}) {
+  for (std::uint64_t seed : {1u, 2u, 3u, 4u}) {
     LockstepRunner r(uncalibrated(seed));
-    ASSERT_NO_THROW(r.home()) << "seed " << seed;
+    try {
+      r.home();
+    } catch (const LockstepStall& e) {
+      const auto& sup = r.node().controller().supervisor();
+      FAIL() << "seed " << seed << ": " << e.what() << " on axis " << int(sup.fault(0).axis) << " at cycle "
+             << r.cycle_index() << ", homing phase " << int(r.node().homing().phase());
+      continue;
+    }
     const HomingFigures f = homing_figures(r);
     EXPECT_LE(f.home_error_counts, 1) << "seed " << seed << ": " << f.error_counts[0] << " " << f.error_counts[1]
                                       << " " << f.error_counts[2];
@@ -47,21 +47,36 @@ TEST(Homing, FindsTheTrueZeroWithinOneCount) {
   }
 }
 
+TEST(Homing, PaperTrajectoryTracksAfterHoming) {
+  LockstepRunner r(uncalibrated(1));
+  PaperRunResult p;
+  ASSERT_NO_THROW(p = run_paper(r));  // bring_up homes
+  EXPECT_EQ(p.faults, 0u);
+  EXPECT_EQ(homing_figures(r).home_error_counts, 0);
+  test::expect_near_baseline("closed_loop_homed_paper_rms_deg",
+                             "paper trajectory after homing an unknown start (seed 1): RMS error, deg", p.rms_error_deg);
+  test::expect_near_baseline("closed_loop_homed_paper_max_deg",
+                             "paper trajectory after homing an unknown start (seed 1): max error, deg", p.max_error_deg);
+  // As the calibrated machine tracks (its stored figures).
+  test::expect_near_baseline("closed_loop_paper_rms_deg", "paper trajectory, default parameters: RMS error, deg",
+                             p.rms_error_deg);
+  test::expect_near_baseline("closed_loop_paper_max_deg", "paper trajectory, default parameters: max error, deg",
+                             p.max_error_deg);
+}
+
+TEST(Homing, MotionIsRefusedUntilHomed) {
+  LockstepRunner r(uncalibrated(1));
+  r.run_until([&] { return r.node().controller().mode() == control::Mode::kHomingRequired; }, 5000, "homing required");
+  for (control::CommandType c : {control::CommandType::kEnable, control::CommandType::kRunPaper}) {
+    r.host().command(c);
+    r.run(3);
+    EXPECT_FALSE(r.host().last_reply().accepted);
+    EXPECT_EQ(r.host().last_reply().refusal, control::Refusal::kHomingRequired);
+    EXPECT_EQ(r.node().controller().mode(), control::Mode::kHomingRequired);
+  }
+  r.run(500);
+  for (int i = 0; i < 3; ++i) EXPECT_NE(r.drive(i).state(), canopen::cia402::State::kOperationEnabled);
+}
+
 }  // namespace
 }  // namespace hip::sim::runner
-namespace hip::sim::runner {
-TEST(HomingDebug, Trace) {
-  LockstepRunner r(uncalibrated(1));
-  r.on_cycle = [](LockstepRunner& x) {
-    if (x.cycle_index() % 1000 != 0) return;
-    const auto& s = x.node().homing();
-    std::printf("k=%llu mode=%d phase=%d fault=%d ax=%d |", (unsigned long long)x.cycle_index(),
-                (int)x.node().controller().mode(), (int)s.phase(), (int)s.fault(), (int)s.fault_axis());
-    for (int i = 0; i < 3; ++i)
-      std::printf(" [sw %04x pos %lld th %.3f m %d cur %.2f]", x.drive(i).statusword(), (long long)x.drive(i).position_counts(),
-                  x.plant().theta()(i), (int)x.drive(i).od().get(canopen::od::kModesOfOperationDisplay), x.plant().motor_currents()(i));
-    std::printf("\n");
-  };
-  try { r.home(); } catch (const std::exception& e) { std::printf("%s\n", e.what()); }
-}
-}
