@@ -65,7 +65,7 @@ std::string dbc_text() {
       if (s.is_float) out += fmt::format("SIG_VALTYPE_ {} {} : 1;\n", m.id, s.name);
     }
   }
-  out += value_table(id::kCommand, "command", 1, static_cast<int>(Command::kTableFinish),
+  out += value_table(id::kCommand, "command", 1, static_cast<int>(Command::kHome),
                      [](int v) { return command_name(static_cast<Command>(v)); });
   out += value_table(id::kJog, "frame", 0, 1, [](int v) { return v == 0 ? "motor" : "axis"; });
   out += value_table(id::kGain, "gain", 0, static_cast<int>(Gain::kFeedforward), [](int v) {
@@ -74,7 +74,7 @@ std::string dbc_text() {
   });
   out += value_table(id::kReply, "result", 0, static_cast<int>(RefusalReason::kBusy),
                      [](int v) { return refusal_name(static_cast<RefusalReason>(v)); });
-  out += value_table(id::kStatusMode, "mode", 0, static_cast<int>(control::Mode::kFault),
+  out += value_table(id::kStatusMode, "mode", 0, static_cast<int>(control::Mode::kHoming),
                      [](int v) { return control::mode_name(static_cast<control::Mode>(v)); });
   out += value_table(id::kStatusMode, "fault_code", 0, static_cast<int>(control::kFaultCodeCount) - 1,
                      [](int v) { return control::fault_name(static_cast<control::FaultCode>(v)); });
