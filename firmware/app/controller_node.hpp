@@ -46,6 +46,7 @@
 #include "firmware/app/drive_binding.hpp"
 #include "firmware/app/event_traffic.hpp"
 #include "firmware/app/host_frame_tap.hpp"
+#include "firmware/app/homing_sequence.hpp"
 #include "firmware/app/host_server.hpp"
 #include "firmware/app/node_config.hpp"
 #include "firmware/app/param_service.hpp"
@@ -118,12 +119,15 @@ class ControllerNode {
   // The parameter record's storage and what boot found (param_service.hpp): before start().
   void attach_params(ParamStorage* storage, bool motion_locked) noexcept { params_.attach(storage, motion_locked); }
   const ParamService& params() const noexcept { return params_; }
+  const HomingSequence& homing() const noexcept { return homing_; }
 
  private:
   void host_stage(hal::Nanos now) noexcept;
   void apply_gain(const GainRequest& g) noexcept;
   void fill_snapshot(hal::Nanos now) noexcept;
   void shutdown_step() noexcept;
+  void homing_inputs() noexcept;
+  void homing_step(hal::Nanos now) noexcept;
 
   NodeConfig cfg_;
   const hal::Clock* clock_;
@@ -135,6 +139,9 @@ class ControllerNode {
   HostServer host_;
   ParamService params_;
   DriveBinding binding_{};
+  HomingSequence homing_{};
+  bool offsets_known_ = true;
+  control::Mode homing_last_mode_ = control::Mode::kBoot;
   Telemetry telemetry_{};
   control::ControllerInput<Real> in_{};
   control::ControllerOutput<Real> out_{};

@@ -48,9 +48,14 @@ enum class FaultCode : std::uint8_t {
   kDriveLostEnable = 14,    // a drive left Operation enabled while the controller needed it
   kEnableTimeout = 15,      // the drives did not reach Operation enabled in time
   kTrajectoryFailure = 16,  // inverse kinematics of the desired pose failed during a motion
+  // Homing (firmware/app/homing_sequence.hpp), all with the drives disabled:
+  kHomingTimeout = 17,         // an axis did not attain its home within the axis timeout
+  kHomingStopNotFound = 18,    // an axis travelled past where its stop should be (or its index)
+  kHomingThresholdEarly = 19,  // the current threshold tripped short of the stop (a load, not it)
+  kHomingDriveError = 20,      // the drive reported a homing error (statusword bit 13)
 };
 
-inline constexpr std::size_t kFaultCodeCount = 17;
+inline constexpr std::size_t kFaultCodeCount = 21;
 
 // What holds the joint against gravity while the fault is latched.
 enum class JointHolder : std::uint8_t {
@@ -107,6 +112,14 @@ inline constexpr std::array<FaultInfo, kFaultCodeCount> kFaultTable{{
      "at once", "the drives never reached Operation enabled: there is nothing to hold with"},
     {FaultCode::kTrajectoryFailure, "trajectory_failure", FaultReaction::kHold,
      JointHolder::kController, "never", "the planned pose failed, the measured one is good"},
+    {FaultCode::kHomingTimeout, "homing_timeout", FaultReaction::kDisable, JointHolder::kBrake,
+     "at once", "homing did not end in time: the offsets are unknown, nothing may drive the joint"},
+    {FaultCode::kHomingStopNotFound, "homing_stop_not_found", FaultReaction::kDisable,
+     JointHolder::kBrake, "at once", "a chain ran past where its stop should be: the zero is unknown"},
+    {FaultCode::kHomingThresholdEarly, "homing_threshold_early", FaultReaction::kDisable,
+     JointHolder::kBrake, "at once", "the current threshold tripped before the stop: something is in the way"},
+    {FaultCode::kHomingDriveError, "homing_drive_error", FaultReaction::kDisable, JointHolder::kBrake,
+     "at once", "the drive reported a homing error: its zero is unknown"},
 }};
 
 constexpr const FaultInfo& fault_info(FaultCode c) noexcept {

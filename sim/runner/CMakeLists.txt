@@ -9,6 +9,7 @@ add_library(hip_sim_runner STATIC
   scenario_reboot.cpp
   scenarios.cpp
   identify_run.cpp
+  homing_run.cpp
   plot.cpp)
 hip_target(hip_sim_runner)
 target_link_libraries(hip_sim_runner PUBLIC hip_identify hip_app hip_sim_bus hip_plant hip_epos hip_canopen hip_control hip_hal_virtual
