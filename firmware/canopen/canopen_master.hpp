@@ -195,7 +195,7 @@ class CanopenMaster {
   // Theta's zero (counts at theta = 0) of drive i, e.g. found by homing; applies from the next
   // TPDO on.
   void set_zero_offset(std::size_t i, std::int32_t counts) noexcept { slots_[i].setup.units.zero_offset = counts; }
-  const AxisUnits<double>& units(std::size_t i) const noexcept { return slots_[i].setup.units; }
+  const AxisUnits<Real>& units(std::size_t i) const noexcept { return slots_[i].setup.units; }
   std::size_t drive_count() const noexcept { return count_; }
   const DriveFeedback& feedback(std::size_t i) const noexcept { return slots_[i].fb; }
   MasterPhase phase() const noexcept { return phase_; }

@@ -231,7 +231,7 @@ class Controller {
       mode_ = offsets_known_ ? Mode::kReady : Mode::kHomingRequired;
       rest_at_estimate();
     }
-    if (homed_now) enter_enabled();  // the sequence leaves the drives enabled, holding
+    if (homed_now) enter_enabled(theta);  // the sequence leaves the drives enabled, holding
     if (in.jog.keepalive) last_keepalive_ = now_;
     bool estop = in.emergency_stop;
     handle_command(in, out.reply, out.motion_reply, estop);
@@ -451,7 +451,8 @@ class Controller {
 
   Nanos brake_release_wait() const noexcept {
     const auto& b = cfg_.parameters.brake;
-    return b.fitted ? static_cast<Nanos>(double(b.release_time) * 1e9) : Nanos(0);
+    // Through 32-bit microseconds: a float to 64-bit conversion is a soft-double call on the MCU.
+    return b.fitted ? Nanos(static_cast<std::int32_t>(b.release_time * S(1e6))) * Nanos(1000) : Nanos(0);
   }
 
   // The model's motor torques holding the measured pose at rest; zero without a pose or near a

@@ -202,6 +202,10 @@ bool jog_out_of_recovery(ScenarioRun& s, double rate, double per_motor_s) {
         if (std::abs(now) < 0.01 || (now > 0) != (th > 0)) break;
         s.r().cycle();
       }
+      // The pose is valid again at the workspace's edge: go on 0.3 s further inside, as a person
+      // would, so that q-space control does not start on the limit (gravity sags it across).
+      if (!s.output().recovery.active)
+        for (int k = 0; k < 300; ++k) s.r().cycle();
       // Let go (zero setpoint, still streaming), then stop the jog and end the stream.
       s.r().host().jog(Eigen::Vector3d::Zero(), true);
       s.run_s(0.3);
@@ -243,7 +247,9 @@ ScenarioResult singular_recovery(const ScenarioOptions& given) {
     s.r().host().command(CommandType::kMoveTo, Eigen::Vector3d::Zero());
     s.until([&] { return s.r().host().last_motion_reply().valid; }, 1.0, "the move home's validation");
     if (s.r().host().last_motion_reply().accepted) {
-      for (int k = 0; k < 10000 && s.mode() == Mode::kMoving; ++k) s.r().cycle();
+      // The move is planned across cycles (the controller holds meanwhile), then runs.
+      auto busy = [&] { return s.mode() == Mode::kMoving || s.r().node().controller().planning(); };
+      for (int k = 0; k < 10000 && busy(); ++k) s.r().cycle();
       s.run_s(0.3);
       home = s.held() && orientation_error(s.r().plant().q(), Eigen::Vector3d::Zero()) < 0.01;
     }

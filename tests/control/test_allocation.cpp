@@ -56,8 +56,7 @@ TEST(ControlAllocation, TenThousandStepsAllocateNothing) {
   for (int k = 0; k < 1500; ++k) step();
   rig->in.emergency_stop = true;
   step();
-  step(CommandType::kReset);
-  step(CommandType::kEnable);  // disabled drives would let the joint fall under gravity
+  step(CommandType::kReset);  // the e-stop held the joint powered: reset returns to enabled
   while (steps < 10'000) step();
   g_counting = false;
   EXPECT_EQ(g_allocations.load(), 0);

@@ -31,18 +31,21 @@ bench_faults() { grep -c '^hip-firmware: fault ' "$tmp/fw.out"; }
 
 # Waits (up to 6 s) for a controller that reports `ready` five times in a row; fails when a fault
 # latches meanwhile (a new fault line in the firmware's log) or ready never comes.
-bench_stable_ready() {
+bench_stable_ready() { bench_stable_mode ready; }
+
+# Waits (up to 6 s) for MODE in five status reads in a row; a new fault fails.
+bench_stable_mode() {
   local stable=0 out before
   before=$(bench_faults)
   for _ in $(seq 60); do
     [ "$(bench_faults)" -gt "$before" ] &&
       fail "the controller faulted at start-up: $(grep '^hip-firmware: fault ' "$tmp/fw.out" | tail -1)"
     out="$("$hipctl" status --bus "$bus" 2>&1)"
-    if printf '%s\n' "$out" | grep -q '^mode *ready'; then stable=$((stable + 1)); else stable=0; fi
+    if printf '%s\n' "$out" | grep -q "^mode *$1"; then stable=$((stable + 1)); else stable=0; fi
     [ $stable -ge 5 ] && return 0
     sleep 0.1
   done
-  fail "the controller did not become ready within 6 s; last status: $(printf '%s' "$out" | head -2 | tr '\n' ' ')"
+  fail "the controller did not become $1 within 6 s; last status: $(printf '%s' "$out" | head -2 | tr '\n' ' ')"
 }
 
 # Enables the controller and waits (up to 5 s) for `enabled`; a refusal or a fault fails.

@@ -34,9 +34,9 @@ sleep 0.2
 out="$(timeout 10 "$hipctl" enable --bus "$bus" 2>&1)"; rc=$?
 [ $rc -eq 1 ] && printf '%s\n' "$out" | grep -q 'enable: refused: ' || fail "enable while faulted: exit $rc: $out"
 out="$(timeout 10 "$hipctl" reset --bus "$bus" 2>&1)" || fail "reset: $out"
-# After the reset the controller must be ready again and stay so, and enable without a fault.
-bench_stable_ready
-bench_enable
+# The e-stop held the joint with the drives powered (the fault-reaction policy): the reset
+# returns the controller to enabled, holding, and it stays so without a fault.
+bench_stable_mode enabled
 
 out="$(timeout 20 "$hipctl" jog --bus "$bus" --motor 2 --velocity 0.2 --for 1.5 2>&1)" || fail "jog: $out"
 moved="$(printf '%s\n' "$out" | sed -n 's/.*moved \([-+0-9.]*\) deg.*/\1/p')"
@@ -72,6 +72,20 @@ out="$("$hipctl" status --bus "$bus" 2>&1)" || fail "status after run: $out"
 printf '%s\n' "$out" | grep -q '^mode *enabled' || fail "status after run: $out"
 # the file's last pose, reached at rest: alpha 0.08 rad = 4.58 deg, beta -0.05 rad = -2.86 deg
 printf '%s\n' "$out" | awk '/^pose q/ { exit !($4 > 4.0 && $4 < 5.2 && $6 > -3.4 && $6 < -2.3) }' || fail "pose after run FILE: $out"
+
+# A table that ends moving: played, then the controller's stop passes its last row; hipctl warns
+# after the acceptance and says by how much, and the pose ends there (alpha ends at 0.10 rad
+# moving at 0.02 rad/s).
+awk 'BEGIN { print "t,alpha,beta,gamma"; for (k = 0; k <= 20; ++k) { t = k * 0.05; printf "%.3f,%.5f,-0.05,0\n", t, 0.08 + 0.02 * t } }' > "$tmp/moving_end.csv"
+out="$(timeout 40 "$hipctl" run --bus "$bus" "$tmp/moving_end.csv" 2>&1)" || fail "run a table ending moving: $out"
+printf '%s\n' "$out" | grep -q "run $tmp/moving_end.csv: accepted" || fail "run ending moving: $out"
+warning="$(printf '%s\n' "$out" | grep "hipctl: warning: $tmp/moving_end.csv:22: the table ends moving (alpha at 0.020 rad/s)")" \
+  || fail "run ending moving: no warning naming the last row and the rate: $out"
+past="$(printf '%s\n' "$warning" | sed -n 's/.*passes the last row by \([0-9.]*\) rad.*/\1/p')"
+[ -n "$past" ] || fail "run ending moving: the warning does not say by how much: $warning"
+out="$("$hipctl" status --bus "$bus" 2>&1)" || fail "status after the moving end: $out"
+printf '%s\n' "$out" | awk -v p="$past" '/^pose q/ { want = (0.10 + p) * 57.29578; exit !($4 > want - 0.15 && $4 < want + 0.15) }' \
+  || fail "pose after a table ending moving: want alpha (0.10 + $past) rad: $out"
 
 # record while a timed move runs: the live telemetry (the controller's status) and the raw bus
 # (1 kHz SYNC) land in DIR; plot renders it; then disable leaves the controller ready.

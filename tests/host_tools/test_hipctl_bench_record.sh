@@ -25,7 +25,8 @@ expect() {
 
 "$hipctl" dump --bus "$bus" --count 9 --timeout 10 > "$tmp/mon.txt" 2>&1 &
 mon=$!
-"$hipctl" record --bus "$bus" --out "$tmp/rec" --for 2.5 > "$tmp/rec.out" 2>&1 &
+# --timeout 0: the status frames below are sent by hand, no controller keeps them coming
+"$hipctl" record --bus "$bus" --out "$tmp/rec" --for 2.5 --timeout 0 > "$tmp/rec.out" 2>&1 &
 rec=$!
 sleep 0.5
 # alpha 0.1 rad, beta 0.2, gamma -0.05, tracking error 0.01 rad; theta 0.3/0.4/0.5 then +0.01 after 0.1 s

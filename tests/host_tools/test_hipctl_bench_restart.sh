@@ -33,17 +33,23 @@ bench_enable
 
 # Resets until the controller is ready and stays so (a reset before the drive is configured again
 # is answered, and the fault latches again: that is the safe mode), then enables.
-reset_until_ready() {
-  local out
+# Back to enabled by commands only: reset while in fault; a held joint (drives still powered,
+# the fault-reaction policy) comes back enabled from the reset itself, one whose drives were
+# switched off comes back ready and gets an enable.
+recover_to_enabled() {
+  local out mode
   for _ in $(seq 30); do
-    out="$(timeout 10 "$hipctl" reset --bus "$bus" 2>&1)" || fail "reset: $out"
+    mode="$("$hipctl" status --bus "$bus" 2>/dev/null | sed -n 's/^mode *\([a-z_]*\).*/\1/p')"
+    case "$mode" in
+      fault) out="$(timeout 10 "$hipctl" reset --bus "$bus" 2>&1)" || fail "reset: $out" ;;
+      ready) bench_enable; return 0 ;;
+      enabled)
+        sleep 0.3
+        "$hipctl" status --bus "$bus" 2>/dev/null | grep -q '^mode *enabled' && return 0 ;;
+    esac
     sleep 0.3
-    if "$hipctl" status --bus "$bus" 2>/dev/null | grep -q '^mode *ready'; then
-      sleep 0.3
-      "$hipctl" status --bus "$bus" 2>/dev/null | grep -q '^mode *ready' && return 0
-    fi
   done
-  fail "the controller never stayed ready after reset: $("$hipctl" status --bus "$bus" 2>&1 | head -3 | tr '\n' ' ')"
+  fail "the controller never came back enabled: $("$hipctl" status --bus "$bus" 2>&1 | head -3 | tr '\n' ' ')"
 }
 
 # 1. drive 2 reboots.
@@ -51,8 +57,7 @@ out="$("$hipctl" can send "$bus" '000#8102' 2>&1)" || fail "can send NMT reset n
 sleep 1.0
 st="$("$hipctl" status --bus "$bus" 2>&1)"
 printf '%s\n' "$st" | grep -q '^mode *fault' || fail "drive 2 rebooted, but the controller is not in fault: $st"
-reset_until_ready
-bench_enable
+recover_to_enabled
 echo "drive reboot: reconfigured, held in fault until reset, enabled again"
 
 # 2. the controller stops answering while hipctl waits on it.
@@ -70,27 +75,25 @@ wait $mv; rc_move=$?
 wait $rec; rc_rec=$?
 t1=$(date +%s.%N)
 kill -CONT "$fw_pid"
-[ $rc_move -eq 1 ] && grep -q '^hipctl: move: the controller on .* stopped answering: no status frame for' "$tmp/move.out" ||
+[ $rc_move -eq 1 ] && grep -q '^hipctl: error: move: the controller on .* stopped answering: no status frame for' "$tmp/move.out" ||
   fail "move against a stopped controller: exit $rc_move: $(tail -3 "$tmp/move.out")"
 [ $rc_rec -eq 1 ] && grep -q 'record: the controller on .* stopped answering' "$tmp/rec.out" ||
   fail "record against a stopped controller: exit $rc_rec: $(tail -3 "$tmp/rec.out")"
 awk -v a="$t0" -v b="$t1" 'BEGIN { exit !(b - a < 8) }' || fail "move/record took $(awk -v a="$t0" -v b="$t1" 'BEGIN { print b - a }') s to notice"
 sleep 0.5
-reset_until_ready
-bench_enable
+recover_to_enabled
 timeout 30 "$hipctl" jog --bus "$bus" --motor 1 --velocity 0.05 --for 20 --timeout 2 > "$tmp/jog.out" 2>&1 & jg=$!
 sleep 1.5
 kill -STOP "$fw_pid"
 wait $jg; rc_jog=$?
 kill -CONT "$fw_pid"
-[ $rc_jog -eq 1 ] && grep -q '^hipctl: jog: the controller on .* stopped answering' "$tmp/jog.out" ||
+[ $rc_jog -eq 1 ] && grep -q '^hipctl: error: jog: the controller on .* stopped answering' "$tmp/jog.out" ||
   fail "jog against a stopped controller: exit $rc_jog: $(tail -3 "$tmp/jog.out")"
 echo "a stopped controller: move, record and jog end with 'stopped answering', exit 1"
 
 # 3. config restore under a running controller: refused, nothing written, still enabled.
 sleep 0.5
-reset_until_ready
-bench_enable
+recover_to_enabled
 printf '0x6065:00 u32 4000  # following error window\n' > "$tmp/drive2.cfg"
 timeout 20 "$hipctl" dump --bus "$bus" --timeout 2 > "$tmp/restore_mon.txt" 2>&1 & mon=$!
 sleep 0.2
@@ -104,8 +107,7 @@ echo "config restore under a running controller: refused, nothing sent, still en
 
 # 4. the firmware is killed and started again.
 sleep 0.5
-reset_until_ready
-bench_enable
+recover_to_enabled
 kill -KILL "$fw_pid"; wait "$fw_pid" 2>/dev/null
 sleep 0.5
 mv "$tmp/fw.out" "$tmp/fw_first.out"
@@ -116,8 +118,7 @@ for _ in $(seq 60); do
 done
 "$hipctl" status --bus "$bus" 2>/dev/null | grep -Eq '^mode *(ready|fault)' ||
   fail "the restarted firmware did not take the drives over: $("$hipctl" status --bus "$bus" 2>&1 | head -3 | tr '\n' ' ')"
-reset_until_ready
-bench_enable
+recover_to_enabled
 kill -INT "$fw_pid"; wait "$fw_pid"; rc=$?
 [ $rc -eq 0 ] || fail "the restarted firmware's shutdown: exit $rc"
 grep -q 'shutdown: drives disabled' "$tmp/fw.out" || fail "the restarted firmware's shutdown was not confirmed"

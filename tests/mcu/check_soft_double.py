@@ -12,6 +12,9 @@ the middle of the cycle). Each branch from a reachable function to a soft-double
 site. Prints the reachable functions with sites and their callers' chain, then the last line
   soft_double: sites_in_cycle=N functions=N reachable=N
 and fails when N > --max-sites (0: none is allowed).
+The walk does not enter the functions of NOT_IN_MOTION: work that the node refuses unless every
+drive is disabled, once per host request, not per cycle. They are printed, with their reason, so
+that the exemption is seen; each one is a known debt of the cycle (it still runs inside a pass).
 Usage: check_soft_double.py OBJDUMP ELF [--max-sites N]"""
 import argparse
 import re
@@ -67,6 +70,14 @@ def elf_symbols_and_reader(path):
         return b""
 
     return symbols, read
+
+
+# (mangled-name prefix, why it may use double): the only exemptions.
+NOT_IN_MOTION = [
+    ("_ZN3hip3app12ParamService7control",
+     "the parameter record's commit (decode and physical checks in double) and erase: refused unless "
+     "every drive is disabled (param_service.cpp), once per upload"),
+]
 
 
 def main():
@@ -132,8 +143,13 @@ def main():
 
     parent = {r: None for r in roots}
     queue = list(roots)
+    exempt = {}
     while queue:
         f = queue.pop()
+        why = next((w for prefix, w in NOT_IN_MOTION if f.startswith(prefix)), None)
+        if why is not None:
+            exempt[f] = why
+            continue
         nxt = set(calls.get(f, ()))
         if f in indirect:
             nxt |= virtuals
@@ -147,7 +163,9 @@ def main():
                              capture_output=True, text=True)
         return out.stdout.splitlines() if out.returncode == 0 else list(names)
 
-    bad = {f: s for f, s in sites.items() if f in parent}
+    for f, why in sorted(exempt.items()):
+        print("not walked (only while no drive is enabled): %s: %s" % (demangle([f])[0], why))
+    bad = {f: s for f, s in sites.items() if f in parent and f not in exempt}
     total = sum(len(s) for s in bad.values())
     for f in sorted(bad, key=lambda f: -len(bad[f])):
         chain = []

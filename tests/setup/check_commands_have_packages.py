@@ -56,6 +56,7 @@ COMMANDS = {
     "arm-none-eabi-size": ("binutils-arm-none-eabi", "gcc-arm-none-eabi"),
     "arm-none-eabi-objcopy": ("binutils-arm-none-eabi", "gcc-arm-none-eabi"),
     "arm-none-eabi-nm": ("binutils-arm-none-eabi", "gcc-arm-none-eabi"),       # the image's symbols
+    "arm-none-eabi-objdump": ("binutils-arm-none-eabi", "gcc-arm-none-eabi"),  # the soft-double call graph
     "arm-none-eabi-readelf": ("binutils-arm-none-eabi", "gcc-arm-none-eabi"),  # its load segments
     "st-flash": ("stlink-tools", None),  # scripts/hip flash: ST-LINK probes
     "openocd": ("openocd", None),        # scripts/hip flash: any SWD probe
