@@ -332,18 +332,24 @@ namespace detail {
 void no_such_signal() noexcept;  // never defined: reached only by a failed compile-time lookup
 }  // namespace detail
 
+// Both walk the table by reference, without comparing pointers with null: GCC 12 does not take
+// such a comparison as a constant expression under -fsanitize=undefined (the sanitizer build).
 consteval const Signal& signal(std::uint32_t message_id, std::string_view name) {
-  const Message* m = find_message(message_id);
-  const Signal* s = m ? find_signal(*m, name) : nullptr;
-  if (s == nullptr) detail::no_such_signal();
-  return *s;
+  for (const Message& m : kMessages) {
+    if (m.id != message_id) continue;
+    for (const Signal& s : m.signals)
+      if (s.name == name) return s;
+  }
+  detail::no_such_signal();
+  return kMessages[0].signals[0];  // not reached: the call above is not a constant expression
 }
 
 // 1-based index of a signal in its message (the replies' detail bits 16-23), at compile time.
 consteval int signal_index(std::uint32_t message_id, std::string_view name) {
-  const Message* m = find_message(message_id);
-  for (std::size_t i = 0; m && i < m->signals.size(); ++i) {
-    if (m->signals[i].name == name) return static_cast<int>(i) + 1;
+  for (const Message& m : kMessages) {
+    if (m.id != message_id) continue;
+    for (std::size_t i = 0; i < m.signals.size(); ++i)
+      if (m.signals[i].name == name) return static_cast<int>(i) + 1;
   }
   detail::no_such_signal();
   return 0;
