@@ -70,8 +70,13 @@ def main():
         fail("the drives were never enabled")
     if not any("mode ready" in l for l in lines):
         fail("the drives were never configured (no ready mode)")
-    if fw.returncode != 0:
+    # Exit 3: the run ended with a latched fault (a supervision trip on a loaded machine, which the
+    # drive check below allows too); the shutdown must still be clean.
+    tripped = any(l.startswith("hip-firmware: fault ") for l in lines)
+    if fw.returncode != 0 and not (fw.returncode == 3 and tripped):
         fail("hip-firmware exit code %d" % fw.returncode)
+    if fw.returncode == 3:
+        print("two_process: the run ended with a supervision trip latched (exit 3), shut down cleanly")
     for n in (1, 2, 3):  # power stage off: switch on disabled, or fault after a supervision trip
         if not any(l.startswith("hip-firmware: drive %d: switch on disabled" % n) or
                    l.startswith("hip-firmware: drive %d: fault" % n) for l in lines):
@@ -79,7 +84,7 @@ def main():
     if not any("shutdown: drives disabled" in l for l in lines):
         fail("no confirmed shutdown")
     # A fault during the run is reported, not failed: on a loaded machine a scheduling stall longer
-    # than the drives' 30 ms heartbeat consumer time rightly trips the supervision.
+    # than the drives' 15 ms heartbeat consumer time rightly trips the supervision.
     faults = [l for l in lines if l.startswith("hip-firmware: fault ")]
     print("two_process: OK: configured, enabled, held %.1f s, disabled at exit; faults during the run: %s"
           % (seconds, "; ".join(faults) if faults else "none"))

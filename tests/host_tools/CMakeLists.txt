@@ -96,6 +96,13 @@ if(TARGET hipctl AND TARGET hip-sim AND TARGET hip-firmware)
                    $<TARGET_FILE:hipctl> $<TARGET_FILE:hip-firmware> $<TARGET_FILE:hip-sim>)
   set_tests_properties(host_tools.hipctl_operators PROPERTIES TIMEOUT 120 RUN_SERIAL TRUE)
 endif()
+# hip-firmware's exit code: 3 for a run that ended with a latched fault, 0 once the fault was reset.
+if(TARGET hipctl AND TARGET hip-sim AND TARGET hip-firmware)
+  add_test(NAME host_tools.firmware_fault_exit
+           COMMAND ${HIPCTL_NETNS} ${CMAKE_CURRENT_SOURCE_DIR}/test_firmware_fault_exit.sh
+                   $<TARGET_FILE:hipctl> $<TARGET_FILE:hip-firmware> $<TARGET_FILE:hip-sim>)
+  set_tests_properties(host_tools.firmware_fault_exit PROPERTIES TIMEOUT 120 RUN_SERIAL TRUE)
+endif()
 if(TARGET hipctl AND TARGET hip-firmware)
   add_test(NAME host_tools.hipctl_gains
            COMMAND ${HIPCTL_NETNS} ${CMAKE_CURRENT_SOURCE_DIR}/test_hipctl_gains.sh

@@ -27,7 +27,9 @@
 // which is handed to the kernel after every drain in whole lines (hal/linux/line_log.hpp): a
 // killed process leaves it complete up to its last 20 ms, never ending inside a line.
 // Exit codes: 0 clean run and shutdown, 1 the drives never came up or the shutdown was not
-// confirmed, 2 bad arguments (one line on stderr: unknown bus, unreadable config, bad value).
+// confirmed, 2 bad arguments (one line on stderr: unknown bus, unreadable config, bad value),
+// 3 the run ended with a latched fault (shut down cleanly, but a session that a fault ended, and
+// that no reset cleared, is not a success).
 #include <CLI/CLI.hpp>
 
 #include <atomic>
@@ -80,7 +82,11 @@ app::BusKind bus_kind_of(const std::string& bus) {
 struct RunResult {
   bool configured = false;
   bool shutdown_confirmed = false;
+  // The fault latched when the shutdown began (none: the run was not ended by a fault).
+  control::FaultCode ended_in_fault = control::FaultCode::kNone;
 };
+
+constexpr int kExitEndedInFault = 3;
 
 // The scripted host: enable, then the trajectory, each once; frames go through the same decoder
 // as the bus's (ControllerNode::local_host_frame).
@@ -138,8 +144,11 @@ void control_loop(app::ControllerNode& node, const Options& o, port::JitterRepor
     last = now;
     result.configured = result.configured || node.master().operational();
     const bool finished = o.stop_after_trajectory && script.session_over(node);
-    if ((g_stop.load() || now >= end || finished) && node.shutdown_state() == app::ShutdownState::kRunning)
+    if ((g_stop.load() || now >= end || finished) && node.shutdown_state() == app::ShutdownState::kRunning) {
+      const auto& sup = node.controller().supervisor();
+      if (node.controller().mode() == control::Mode::kFault && sup.count() > 0) result.ended_in_fault = sup.fault(0).code;
       node.request_shutdown(now);
+    }
     if (node.shutdown_done() && ++after_done > 2) break;  // the NMT frame is out
   }
   result.shutdown_confirmed = node.shutdown_confirmed();
@@ -319,6 +328,11 @@ int run(const Options& o) {
     std::fprintf(stderr, "hip-firmware: --telemetry: %s\n", csv_error.c_str());
     return 1;
   }
+  if (result.ended_in_fault != control::FaultCode::kNone) {
+    std::fprintf(stderr, "hip-firmware: the run ended with fault %s latched (no reset): exit %d\n",
+                 std::string(control::fault_name(result.ended_in_fault)).c_str(), kExitEndedInFault);
+    return kExitEndedInFault;
+  }
   return 0;
 }
 
@@ -326,6 +340,9 @@ int run(const Options& o) {
 
 int main(int argc, char** argv) {
   CLI::App app{"hip-firmware: the hip joint controller (CANopen master, 1 kHz control) on Linux"};
+  app.footer("Exit codes: 0 clean run and shutdown; 1 the drives never came up, the shutdown was not confirmed "
+             "or the telemetry log was lost; 2 bad arguments; 3 the run ended with a latched fault that no "
+             "reset cleared (the drives were still shut down cleanly).");
   Options o;
   app.add_option("--bus", o.bus, "bus string: socketcan:IF, udp[:GROUP:PORT] or virtual:NAME")->required();
   app.add_option("--config", o.config, "model parameters (TOML, config/default.toml layout)");
