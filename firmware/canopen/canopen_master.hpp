@@ -82,7 +82,10 @@ struct MasterConfig {
   std::array<DriveSetup, kMaxDrives> drives{{{1, {}}, {2, {}}, {3, {}}}};
   std::uint8_t drive_count = 3;
   DriveConfigParams drive_params{};              // what every drive is configured to
-  std::uint16_t controller_heartbeat_ms = 10;    // our producer (the drives watch it, 1016)
+  // Our producer; the drives watch it (1016: 15 ms, drive_config.hpp). 5 ms so that their
+  // consumer time can be short; a 1-byte frame every 5 ms is 1.3 % of a 1 Mbit/s bus at its
+  // worst-case length (65 bits), out of the headroom bus_load.hpp leaves.
+  std::uint16_t controller_heartbeat_ms = 5;
   std::uint16_t drive_heartbeat_timeout_ms = 50; // our consumer of each drive's 1017
   hal::Nanos sdo_timeout = 50'000'000;
   hal::Nanos boot_timeout = 500'000'000;

@@ -49,10 +49,15 @@ struct ConfigStep {
 struct DriveConfigParams {
   NodeId controller_node = 0x7F;              // the controller's own node id (its heartbeat)
   std::uint16_t drive_heartbeat_ms = 10;      // 1017 on the drive
-  // 1016:01 on the drive, watching the controller: its 10 ms heartbeat plus the 20 ms margin
-  // (docs/epos4-facts.md section 2). The consumer time is the time a lost master's last torque
-  // acts open-loop before the drive holds by itself (6007, 605A), so no longer than the margin.
-  std::uint16_t drive_consumer_ms = 30;
+  // 1016:01 on the drive, watching the controller's 5 ms heartbeat (canopen_master.hpp). The
+  // consumer time is the time a lost master's last torque acts open-loop, the joint coasting at
+  // its speed, before the drive holds by itself (6007, 605A): the largest part of how far the
+  // joint moves after a master loss, so it is short. 15 ms is the producer period plus two: one
+  // lost heartbeat and the next one 5 ms late do not trip it. That margin (10 ms) is below the
+  // 20 ms rule of thumb of docs/epos4-facts.md section 2: the master's heartbeat comes from its
+  // own 1 kHz cycle, whose supervision (feedback_missing, cycle_overrun: node_config.hpp) faults
+  // after at most 10 ms of a stalled cycle anyway.
+  std::uint16_t drive_consumer_ms = 15;
   std::int8_t mode = static_cast<std::int8_t>(cia402::Mode::kCyclicSyncTorque);
   std::uint8_t interpolation_value = 1;       // 60C2:01
   std::int8_t interpolation_index = -3;       // 60C2:02: 10^-3 s

@@ -3,6 +3,7 @@
 add_library(hip_sim_runner STATIC
   lockstep_host.cpp
   lockstep_runner.cpp
+  load_tuned_gains.cpp
   telemetry_log.cpp
   paper_run.cpp
   fault_scenario.cpp
@@ -20,7 +21,7 @@ target_compile_definitions(hip_sim_runner PRIVATE HIP_SOURCE_DIR="${PROJECT_SOUR
                                                   HIP_PYTHON="${HIP_PYTHON}")
 
 if(TARGET hip_hal_linux)
-  add_library(hip_sim_realtime STATIC realtime_sim.cpp)
+  add_library(hip_sim_realtime STATIC realtime_sim.cpp lockstep_log_streams.cpp)
   hip_target(hip_sim_realtime)
   target_link_libraries(hip_sim_realtime PUBLIC hip_sim_runner hip_hal_linux)
   add_executable(hip-sim hip_sim_main.cpp identify_command.cpp)

@@ -4,7 +4,9 @@
 //   hip-sim --lockstep --identify --plant-perturbation SEED [--json] [--out DIR] [--plots]
 //     dynamic identification on a perturbed plant (sim/runner/identify_command.hpp)
 //     the closed loop (firmware node, bus, three drives, plant) in lockstep on the paper
-//     trajectory, then the same run with the feedforward off; prints one JSON object (or a table)
+//     trajectory, then the same run with the feedforward off; prints one JSON object (or a table);
+//     --out's logs (closed_loop.csv, closed_loop_bus.log, pid_only.csv) stream to disk as the run
+//     makes them, so a killed run leaves them complete up to its last 50 ms of virtual time
 //   hip-sim --lockstep --scenario NAME [--params FILE] [--seed N] [--json]
 //     one row of the fault-reaction policy (sim/runner/scenarios.hpp): pose_drift_deg, recovered,
 //     faults; exit status 1 when it did not recover
@@ -18,6 +20,7 @@
 #include <csignal>
 #include <cstdio>
 #include <filesystem>
+#include <stdexcept>
 #include <string>
 
 #include <CLI/CLI.hpp>
@@ -29,6 +32,8 @@
 #include "hal/linux/text_file.hpp"
 #include "sim/runner/step_response.hpp"
 #include "sim/runner/identify_command.hpp"
+#include "sim/runner/load_tuned_gains.hpp"
+#include "sim/runner/lockstep_log_streams.hpp"
 #include "sim/runner/homing_run.hpp"
 #include "sim/runner/paper_run.hpp"
 #include "sim/runner/plot.hpp"
@@ -52,34 +57,28 @@ int run_lockstep(const hip::model::Parameters<double>& model, double mass_error,
   ff.seed = seed;
   LockstepOptions pid = paper_options(model, plant, false, bandwidth, cutoff_ratio);
   pid.seed = seed;
-  // A stalled run still leaves its logs behind (they show what did not answer).
-  auto run_logged = [&](LockstepRunner& runner, const std::string& name) {
-    try {
-      return run_paper(runner);
-    } catch (const LockstepStall&) {
-      if (!out.empty()) {
-        std::filesystem::create_directories(out);
-        runner.telemetry().write_csv(out + "/" + name + ".csv");
-        write_lines(out + "/" + name + "_bus.log", runner.bus_log());
-      }
-      throw;
-    }
-  };
-  LockstepRunner a(ff);
-  const PaperRunResult r = run_logged(a, "closed_loop");
-  LockstepRunner b(pid);
-  const PaperRunResult p = run_logged(b, "pid_only");
+  // The logs stream to disk while the runs make them (lockstep_log_streams.hpp): a stalled run,
+  // and a killed or crashed one, leaves them behind up to its last flush.
+  LockstepLogStreams closed_logs, pid_logs;
   if (!out.empty()) {
     std::filesystem::create_directories(out);
-    a.telemetry().write_csv(out + "/closed_loop.csv");
-    write_lines(out + "/closed_loop_bus.log", a.bus_log());
-    b.telemetry().write_csv(out + "/pid_only.csv");
-    if (plots) {
-      plot_telemetry(out + "/closed_loop.csv", out + "/closed_loop.png",
-                     "Closed loop in lockstep: paper trajectory (eq. 36), computed torque + PID");
-      plot_telemetry(out + "/pid_only.csv", out + "/pid_only.png",
-                     "Closed loop in lockstep: paper trajectory (eq. 36), PID alone");
-    }
+    std::string e = closed_logs.open(out + "/closed_loop.csv", out + "/closed_loop_bus.log");
+    if (e.empty()) e = pid_logs.open(out + "/pid_only.csv", "");
+    if (!e.empty()) throw std::invalid_argument("--out: " + e);
+    closed_logs.attach(ff);
+    pid_logs.attach(pid);
+  }
+  LockstepRunner a(ff);
+  const PaperRunResult r = run_paper(a);
+  if (const std::string e = closed_logs.close(); !e.empty()) throw std::runtime_error(e);
+  LockstepRunner b(pid);
+  const PaperRunResult p = run_paper(b);
+  if (const std::string e = pid_logs.close(); !e.empty()) throw std::runtime_error(e);
+  if (!out.empty() && plots) {
+    plot_telemetry(out + "/closed_loop.csv", out + "/closed_loop.png",
+                   "Closed loop in lockstep: paper trajectory (eq. 36), computed torque + PID");
+    plot_telemetry(out + "/pid_only.csv", out + "/pid_only.png",
+                   "Closed loop in lockstep: paper trajectory (eq. 36), PID alone");
   }
   if (json) {
     std::printf(
@@ -343,6 +342,7 @@ int main(int argc, char** argv) {
     o.out_dir = out;
     o.plots = plots;
     o.pose_log = pose_log;
+    o.drive_config = hip::sim::runner::load_tuned_drive_configs(params, o.q0);  // as lockstep's
     if (unknown->count() > 0) {  // the uncalibrated machine, for hip-firmware --uncalibrated and hipctl home
       hip::sim::runner::LockstepOptions lo;
       lo.plant_parameters = params;

@@ -14,6 +14,7 @@
 #include "firmware/model/kinematics.hpp"
 #include "hal/can_bit_time.hpp"
 #include "hal/can_text.hpp"
+#include "sim/runner/load_tuned_gains.hpp"
 
 namespace hip::sim::runner {
 
@@ -21,13 +22,10 @@ namespace hip::sim::runner {
 // rotor), PI zero a quarter of it, position loop a quarter of the velocity loop.
 std::array<epos::DriveConfig, 3> homing_drive_configs(const model::Parameters<double>& p, const Eigen::Vector3d& q0) {
   constexpr double kHomingVelocityBandwidth = 60.0;  // rad/s
-  const auto ik = model::inverse_kinematics<double>(q0);
-  const model::Mat3<double> m = model::mass_matrix_with_rotors<double>(p, ik.theta, q0);
+  const std::array<double, 3> j_motor = motor_side_inertias(p, q0);
   std::array<epos::DriveConfig, 3> c{};
   for (std::size_t i = 0; i < 3; ++i) {
-    const double n = p.drive[i].gear_ratio;
-    const double j_motor = m(static_cast<int>(i), static_cast<int>(i)) / (n * n);
-    c[i].gains.velocity_kp = kHomingVelocityBandwidth * j_motor / p.motor.torque_constant;
+    c[i].gains.velocity_kp = kHomingVelocityBandwidth * j_motor[i] / p.motor.torque_constant;
     c[i].gains.velocity_ki = c[i].gains.velocity_kp * kHomingVelocityBandwidth / 4.0;
     c[i].gains.position_kp = kHomingVelocityBandwidth / 4.0;
   }
@@ -75,10 +73,10 @@ LockstepRunner::LockstepRunner(const LockstepOptions& options) : opt_(options) {
     arbiter_->add(*drive_port_[i]);
   }
 
-  // The drives' own position and velocity loops run only in homing (CST passes the torque through
-  // to the current loop): an uncalibrated machine gets them tuned for the mechanism, as one tunes
-  // a real EPOS4 on its load. Otherwise the emulator's defaults (tuned for a bare rotor) stay.
-  std::array<epos::DriveConfig, 3> drive_config{};
+  // The drives' own position and velocity loops run in homing and in their stops and holds (CST
+  // passes the torque through to the current loop): tuned on the load, as one tunes a real EPOS4
+  // (load_tuned_gains.hpp); an uncalibrated machine gets the homing tuning.
+  std::array<epos::DriveConfig, 3> drive_config = load_tuned_drive_configs(opt_.plant_parameters, opt_.q0);
   if (opt_.offsets_unknown) drive_config = homing_drive_configs(opt_.plant_parameters, opt_.q0);
   for (std::size_t i = 0; i < 3; ++i) {
     sinks_.push_back(std::make_unique<epos::BusSink>(*drive_port_[i]));
@@ -198,6 +196,7 @@ void LockstepRunner::cycle() {
     const Eigen::Vector3d qd(r.qd[0], r.qd[1], r.qd[2]);
     r.err_deg = orientation_error(qd, q) * kRadToDeg;
     telemetry_.add(r);
+    if (opt_.on_telemetry_row) opt_.on_telemetry_row(r, t0);
   }
   ++k_;
   clock_.set(static_cast<hal::Nanos>(k_) * opt_.period);
@@ -237,7 +236,10 @@ void LockstepRunner::substep(hal::Nanos now, hal::Nanos dt, bool collect) {
         tpdo_silent_[i] = -1;  // reset at the end of this cycle
       }
     }
-    if (opt_.record_bus) bus_frames_.push_back(f);
+    if (opt_.record_bus) {
+      bus_frames_.push_back(f);
+      if (opt_.on_bus_line) opt_.on_bus_line(hal::format_candump_log(f, kBusLogEpoch + f.timestamp, "vcan0"), now);
+    }
   }
   std::array<MotorCommand, 3> cmd{};
   for (std::size_t i = 0; i < 3; ++i) {

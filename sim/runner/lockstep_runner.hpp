@@ -75,6 +75,11 @@ struct LockstepOptions {
   hal::Nanos config_timeout = 5'000'000'000;           // the node must be operational by then
   bool record_bus = true;                              // keep the bus frames (candump log) in memory
   bool record_telemetry = true;
+  // Streaming: each telemetry row and each candump line (as bus_log() formats it) is also handed
+  // here as it is made, with the virtual time, so that a log on disk grows with the run
+  // (lockstep_log_streams.hpp) instead of being written at its end. Only what is recorded is streamed.
+  std::function<void(const TelemetryRow&, hal::Nanos)> on_telemetry_row;
+  std::function<void(const std::string&, hal::Nanos)> on_bus_line;
   // Time the plant's step with the thread CPU clock (plant_cpu_s): two clock_gettime system
   // calls per sub-step, so off unless asked (it would inflate the loop it measures).
   bool measure_plant_cpu = false;

@@ -47,7 +47,7 @@ struct RealtimeOptions {
   model::Parameters<double> parameters{};
   PlantOptions plant{};
   Eigen::Vector3d q0 = Eigen::Vector3d::Zero();  // the platform's pose at power-up
-  std::array<epos::DriveConfig, 3> drive_config{};  // the drives' cascade (homing_drive_configs)
+  std::array<epos::DriveConfig, 3> drive_config{};  // the drives' cascade (load_tuned_gains.hpp)
   std::vector<int> nodes{1, 2, 3};     // emulated drives (node id = axis + 1)
   double duration_s = 0;               // 0: until stop is set (SIGINT / SIGTERM)
   hal::Nanos step = 100'000;

@@ -6,7 +6,7 @@
 //                   "switch on disabled"; the controller latched feedback_missing and stays in
 //                   fault until the user resets and enables.
 //   master-restart  the firmware goes silent (the process killed) for long enough that the drives'
-//                   heartbeat consumers (1016, 30 ms) time out and run their abort-connection
+//                   heartbeat consumers (1016, 15 ms) time out and run their abort-connection
 //                   reaction (6007 = 3 with 605A = 6: they hold the joint in Quick stop active),
 //                   then a new firmware starts with nothing carried over. It finds the drives
 //                   operational instead of booting (their heartbeats), takes them to
@@ -22,7 +22,7 @@ namespace hip::sim::runner {
 namespace {
 // Holding the pose before the fault: long enough for the hold to settle.
 constexpr int kHoldBeforeCycles = 300;
-// The firmware's silence in master-restart: past the drives' 30 ms consumer timeout and the
+// The firmware's silence in master-restart: past the drives' 15 ms consumer timeout and the
 // quick-stop ramp that follows it, so that the new master finds them holding.
 constexpr int kSilentCycles = 500;
 

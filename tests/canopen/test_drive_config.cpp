@@ -26,7 +26,7 @@ TEST(CanopenDriveConfig, TableCarriesModeCycleHeartbeatsAndPdos) {
   EXPECT_TRUE(has(t, od::kInterpolationPeriodValue, 1));
   EXPECT_TRUE(has(t, od::kInterpolationPeriodIndex, 0xFD));  // -3
   EXPECT_TRUE(has(t, od::kProducerHeartbeat, 10));
-  EXPECT_TRUE(has(t, {0x1016, 1}, 0x007F001E));  // the controller (7F) at 30 ms
+  EXPECT_TRUE(has(t, {0x1016, 1}, 0x007F000F));  // the controller (7F) at 15 ms
   // A lost controller: the quick stop command (6007 = 3), then hold in quick stop active (605A = 6).
   EXPECT_TRUE(has(t, od::kQuickStopOption, 6));
   EXPECT_TRUE(has(t, od::kAbortConnectionOption, 3));

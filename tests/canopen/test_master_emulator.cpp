@@ -28,7 +28,7 @@ TEST(CanopenMasterEmulator, StartUpConfiguresAndVerifiesEveryDrive) {
     EXPECT_EQ(od.get(od::kInterpolationPeriodValue), 1);
     EXPECT_EQ(od.get(od::kInterpolationPeriodIndex), -3);
     EXPECT_EQ(od.get(od::kProducerHeartbeat), 10);
-    EXPECT_EQ(od.get({0x1016, 1}), (0x7F << 16) | 30);
+    EXPECT_EQ(od.get({0x1016, 1}), (0x7F << 16) | 15);
     EXPECT_EQ(od.get(od::kQuickStopOption), 6);
     EXPECT_EQ(od.get(od::kAbortConnectionOption), 3);
     EXPECT_EQ(od.get({0x1A00, 1}), 0x60640020);
@@ -351,7 +351,9 @@ TEST(CanopenMasterEmulator, StartUpLineReportsTheConfiguredLoad) {
   std::printf("measured bus occupancy: %.1f bits per 1 ms cycle (all traffic, worst-case stuffing)\n",
               per_cycle);
   EXPECT_GE(per_cycle, 565.0);         // cyclic set plus heartbeats and event-timer statuswords
-  EXPECT_LE(per_cycle, 565.0 + 30.0);  // 4 x 65 bits / 10 ms + 3 x 75 bits / 100 ms = 28.25
+  // The controller's 65-bit heartbeat every 5 ms, the drives' 3 x 65 bits every 10 ms and
+  // 3 x 75 bits of statuswords every 100 ms: 34.75 bits per cycle.
+  EXPECT_LE(per_cycle, 565.0 + 36.0);
 }
 
 }  // namespace

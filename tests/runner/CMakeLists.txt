@@ -7,6 +7,14 @@ target_link_libraries(test_runner PRIVATE hip_sim_runner GTest::gtest_main)
 target_compile_definitions(test_runner PRIVATE HIP_BASELINE_DIR="${PROJECT_SOURCE_DIR}/tests/baselines")
 gtest_discover_tests(test_runner DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 
+# A lockstep run's logs streamed to disk (sim/runner/lockstep_log_streams.hpp: hal/linux's writer).
+if(TARGET hip_sim_realtime)
+  add_executable(test_lockstep_log_streams test_lockstep_log_streams.cpp)
+  hip_target(test_lockstep_log_streams)
+  target_link_libraries(test_lockstep_log_streams PRIVATE hip_sim_realtime GTest::gtest_main)
+  gtest_discover_tests(test_lockstep_log_streams TEST_PREFIX "runner." DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)
+endif()
+
 # The node as the MCU builds it (control data in float: firmware/app/real.hpp) in the same lockstep
 # closed loop: the node's and the runner's sources compiled again with HIP_APP_REAL_FLOAT into a
 # test executable of their own (one binary cannot hold both variants of the node).
@@ -44,15 +52,14 @@ if(TARGET hip-firmware AND TARGET hip-sim)
   # which is retried; a fault at start-up, or every attempt spoiled, fails (two_process_paper.py).
   set_tests_properties(runner.two_process_paper PROPERTIES LABELS "python;realtime" TIMEOUT 120
                        RUN_SERIAL TRUE)
-  # The master lost mid-trajectory (SIGKILL, SIGSTOP) with the leg payload: the drives hold the
-  # joint by themselves (6007 = 3, 605A = 6) and a new hip-firmware takes it over
-  # (two_process_master_loss.py). The assertions are the mechanism's (rest within 2 deg,
-  # take-over within 0.5 deg), not timing's: a late master only lengthens the silence. The
-  # default form is 3 s of silence; the long form (label soak) holds 20 s. With the default
-  # parameters the run is not registered: the joint comes to rest beyond 2 deg there (the
-  # emulator's stock velocity-loop gains on the direct-drive mechanism), an open item.
+  # The master lost mid-trajectory (SIGKILL, SIGSTOP), default parameters and the leg payload: the
+  # drives hold the joint by themselves (6007 = 3, 605A = 6) and a new hip-firmware takes it over
+  # (two_process_master_loss.py). The assertions are the mechanism's (rest within 1.5 deg: the
+  # joint coasts for at most the drives' 15 ms consumer time at the trajectory's speed, then the
+  # load-tuned hold settles; take-over within 0.5 deg), not timing's: a late master only lengthens
+  # the silence. The default forms are 3 s of silence; the long form (label soak) holds 20 s.
   set(_ml_script ${CMAKE_CURRENT_SOURCE_DIR}/two_process_master_loss.py)
-  foreach(_ml leg_payload:KILL:3 leg_payload:STOP:3 leg_payload:STOP:20)
+  foreach(_ml default:KILL:3 leg_payload:KILL:3 leg_payload:STOP:3 leg_payload:STOP:20)
     string(REPLACE ":" ";" _ml_parts ${_ml})
     list(GET _ml_parts 0 _ml_params)
     list(GET _ml_parts 1 _ml_signal)
@@ -68,9 +75,6 @@ if(TARGET hip-firmware AND TARGET hip-sim)
       set(_ml_labels "python;realtime;soak;long")
     endif()
     set_tests_properties(${_ml_name} PROPERTIES LABELS "${_ml_labels}" TIMEOUT 120 RUN_SERIAL TRUE)
-    if(NOT _ml_silent GREATER 10)  # measured 1.6-2.15 deg: the 2 deg goal holds in the soak form only
-      set_tests_properties(${_ml_name} PROPERTIES ENVIRONMENT HIP_MASTER_LOSS_REST_LIMIT_DEG=2.4)
-    endif()
   endforeach()
 endif()
 
@@ -82,6 +86,14 @@ if(TARGET hip-firmware AND TARGET hip-sim)
            COMMAND ${PROJECT_SOURCE_DIR}/tests/hal/run_in_netns.sh ${HIP_PYTHON}
                    ${CMAKE_CURRENT_SOURCE_DIR}/kill_logs.py $<TARGET_FILE:hip-firmware> $<TARGET_FILE:hip-sim>)
   set_tests_properties(runner.kill_logs PROPERTIES LABELS "python;realtime" TIMEOUT 60 RUN_SERIAL TRUE)
+endif()
+
+# A lockstep run killed mid-run leaves its streamed logs behind: whole lines, byte prefixes of
+# the full run's, the two logs cut within 100 ms of each other (lockstep_kill_logs.py).
+if(TARGET hip-sim)
+  add_test(NAME runner.lockstep_kill_logs
+           COMMAND ${HIP_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/lockstep_kill_logs.py $<TARGET_FILE:hip-sim>)
+  set_tests_properties(runner.lockstep_kill_logs PROPERTIES LABELS python TIMEOUT 300)
 endif()
 
 # hip-sim's lockstep candump log read back exactly by python-can and by can-utils' log2asc.

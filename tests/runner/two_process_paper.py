@@ -22,7 +22,7 @@ BOUND (2x, issue 6's target) of lockstep's, the drives disabled at exit (clean s
 Measured on this machine: ratios 0.94-1.12 (RMS) and 0.85-1.38 (max). Reported, never asserted:
 TPDOs missed, hip-firmware's jitter and deadline misses, the feedback timing, hip-sim's lag.
 
-A stall of the whole machine longer than the drives' 30 ms heartbeat consumer time (the 2-core
+A stall of the whole machine longer than the drives' 15 ms heartbeat consumer time (the 2-core
 development VM freezes a vCPU for ~100 ms now and then under heavy builds; no priority inside the
 guest prevents it) rightly trips the supervision, as does a firmware thread starved of the CPU
 (STARVED_MISSES deadline misses and skipped ticks while hip-sim answered every TPDO in time: seen
@@ -49,7 +49,7 @@ import sys
 import tempfile
 import time
 
-STALL_MS = 30.0  # the drives' heartbeat consumer time (1016), firmware/canopen/drive_config.hpp
+STALL_MS = 15.0  # the drives' heartbeat consumer time (1016), firmware/canopen/drive_config.hpp
 BOUND = 2.0  # RMS and max error against lockstep's: issue 6's target, asserted
 SPOIL_MS = 6.0  # a stall longer than this (no firmware step for 6 periods) may excuse a missed bound
 STARVED_MISSES = 40  # deadline misses + skipped ticks of a starved firmware thread (good runs here: 0-25)
