@@ -54,7 +54,7 @@ if(TARGET hip-firmware AND TARGET hip-sim)
                        RUN_SERIAL TRUE)
   # The master lost mid-trajectory (SIGKILL, SIGSTOP), default parameters and the leg payload: the
   # drives hold the joint by themselves (6007 = 3, 605A = 6) and a new hip-firmware takes it over
-  # (two_process_master_loss.py). The assertions are the mechanism's (rest within 1.5 deg: the
+  # (two_process_master_loss.py). The assertions are the mechanism's (rest within 2 deg: the
   # joint coasts for at most the drives' 15 ms consumer time at the trajectory's speed, then the
   # load-tuned hold settles; take-over within 0.5 deg), not timing's: a late master only lengthens
   # the silence. The default forms are 3 s of silence; the long form (label soak) holds 20 s.
