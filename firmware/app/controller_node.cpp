@@ -8,6 +8,7 @@
 
 #include "firmware/canopen/cia301.hpp"
 #include "firmware/canopen/nmt.hpp"
+#include "firmware/control/seconds.hpp"
 #include "firmware/model/rotation.hpp"
 
 namespace hip::app {
@@ -330,11 +331,11 @@ void ControllerNode::fill_snapshot(hal::Nanos now) noexcept {
   s.tracking_error = orientation_error(t.q_desired, t.q_estimate);
   s.theta = t.theta;
   s.torque = out_.torque;
-  s.progress = motion_running_ ? static_cast<Real>(now - motion_start_) * Real(1e-9) : Real(0);
+  s.progress = motion_running_ ? control::seconds<Real>(now - motion_start_) : Real(0);
   const auto& ctl = controller_.timing().stage(control::TimingStage::kControl);
-  s.compute_mean = static_cast<Real>(ctl.mean()) * Real(1e-9);
-  s.compute_max = static_cast<Real>(ctl.max()) * Real(1e-9);
-  s.jitter_p99 = static_cast<Real>(controller_.timing().jitter().p99()) * Real(1e-9);
+  s.compute_mean = control::seconds<Real>(ctl.mean());
+  s.compute_max = control::seconds<Real>(ctl.max());
+  s.jitter_p99 = control::seconds<Real>(controller_.timing().jitter().p99());
   s.deadline_misses = static_cast<std::uint32_t>(controller_.timing().deadline_misses());
   s.homing = homing_status(homing_, now);
 }

@@ -53,7 +53,7 @@ class EventTrafficForecast {
     const std::uint32_t key = f.id | (f.extended ? 0x8000'0000u : 0u);
     // Every frame of the cycle passes here: the entry a key had last time is tried first (a used
     // entry's key is unique in the table, so a match is the one the scan would find).
-    std::uint8_t& hint = hints_[(key ^ (key >> 7)) % kHints];
+    std::uint8_t& hint = hints_[hint_index(key)];
     Source* s = nullptr;
     if (hint < kEventSources && sources_[hint].used && sources_[hint].key == key) s = &sources_[hint];
     Source* victim = nullptr;  // a free entry, else the learned one seen longest ago
@@ -106,7 +106,11 @@ class EventTrafficForecast {
     bool fixed = false;        // interval from the configuration (expect)
     bool seen = false;
   };
-  static constexpr std::size_t kHints = 32;
+  // A multiplicative hash that gives every identifier of a 3-drive bus its own hint (SYNC, EMCY,
+  // the PDOs, SDO and heartbeats of nodes 1-3, the controller's heartbeat, the host protocol's
+  // 0x680-0x6AF): two keys sharing a hint would miss it in turn every cycle and scan the table.
+  static constexpr std::size_t kHints = 128;
+  static constexpr std::size_t hint_index(std::uint32_t key) noexcept { return ((key * 631u) >> 8) % kHints; }
   hal::Nanos period_;
   hal::Nanos slack_;
   std::array<Source, kEventSources> sources_{};

@@ -33,6 +33,13 @@ CanopenMaster::CanopenMaster(hal::CanBus& bus, const MasterConfig& config) noexc
     ok = ok && !s.table.overflow;
   }
   heartbeat_ = HeartbeatProducer(cfg_.drive_params.controller_node, cfg_.controller_heartbeat_ms);
+  layout_valid_ = ok;
+  slot_of_node_.fill(kNoSlot);
+  for (std::size_t i = count_; i-- > 0;) {
+    const NodeId n = slots_[i].setup.node;
+    if (n <= kMaxNodeId) slot_of_node_[n] = static_cast<std::uint8_t>(i);
+    slots_[i].rad_per_count = slots_[i].setup.units.rad_per_count();
+  }
   if (!ok) fail(MasterError::kBadConfig, 0);
 }
 
@@ -70,8 +77,12 @@ void CanopenMaster::handle_frame(const hal::CanFrame& f, hal::Nanos now) noexcep
     return;
   }
   const PdoLayout& l = cfg_.drive_params.layout;
-  for (std::size_t i = 0; i < count_; ++i) {
-    Slot& s = slots_[i];
+  // Every identifier the master consumes is a function code (a multiple of 0x80) plus the node
+  // id (CiA 301 7.3.3, the pre-defined connection set), so the low 7 bits name the only drive
+  // whose frames it can be: one slot is examined, not every slot in turn.
+  const std::uint8_t slot = f.id <= 0x7FFu ? slot_of_node_[f.id & 0x7Fu] : kNoSlot;
+  if (slot != kNoSlot) {
+    Slot& s = slots_[slot];
     const NodeId n = s.setup.node;
     if (f.id == cob::kSdoTx + n) {
       // One request is outstanding at a time, so one answer; a second one before end_cycle is
@@ -110,7 +121,8 @@ void CanopenMaster::handle_frame(const hal::CanFrame& f, hal::Nanos now) noexcep
       const PdoChannel& ch = l.tpdo[c];
       if (f.id != cob::tpdo(ch.number, n)) continue;
       TpdoValues v{};
-      if (decode_tpdo(ch.mapping, std::span<const std::uint8_t>(f.data.data(), f.len), v) !=
+      const std::span<const std::uint8_t> data(f.data.data(), f.len);
+      if ((layout_valid_ ? decode_validated_tpdo(ch.mapping, data, v) : decode_tpdo(ch.mapping, data, v)) !=
           PdoStatus::kOk) {
         ++s.fb.pdo_errors;
         return;
@@ -137,7 +149,7 @@ void CanopenMaster::handle_frame(const hal::CanFrame& f, hal::Nanos now) noexcep
         if (s.fb.fresh) ++s.fb.tpdo_duplicate;
         if ((v.present & TpdoValues::kPositionActual) != 0) {
           s.fb.position_counts = v.position_actual;
-          s.fb.theta = counts_to_rad(v.position_actual, s.setup.units);
+          s.fb.theta = counts_to_rad(v.position_actual, s.setup.units.zero_offset, s.rad_per_count);
         }
         s.fb.fresh = s.expect_tpdo;
         ++s.fb.tpdo_received;
@@ -262,7 +274,7 @@ void CanopenMaster::send_cyclic(Slot& s, hal::Nanos now) noexcept {
     }
     hal::CanFrame f{};
     f.id = cob::rpdo(ch.number, s.setup.node);
-    if (encode_rpdo(ch.mapping, v, f) != PdoStatus::kOk) continue;  // excluded by validation
+    if (encode_validated_rpdo(ch.mapping, v, f) != PdoStatus::kOk) continue;  // send_cyclic runs only once validated
     if (!send(f)) continue;
     if (ch.cyclic()) {
       ++counters_.rpdos_sent;

@@ -240,7 +240,9 @@ class CanopenMaster {
     bool status_frame_seen = false;
     hal::CanFrame sdo_rx{};     // SDO answer held until end_cycle: SDO runs after the PDOs
     bool sdo_rx_pending = false;
+    Real rad_per_count = 0;     // setup.units.rad_per_count(), fixed once counts_per_turn is
   };
+  static constexpr std::uint8_t kNoSlot = 0xFF;
 
   void fail(MasterError e, std::size_t drive) noexcept;
   void restart_slot(Slot& s) noexcept;
@@ -260,6 +262,8 @@ class CanopenMaster {
   MasterErrorInfo error_{};
   MasterCounters counters_{};
   bool draining_late_ = false;
+  bool layout_valid_ = false;  // the constructor's checks passed: the codec's checks are done
+  std::array<std::uint8_t, kMaxNodeId + 1> slot_of_node_{};  // node id -> slot, kNoSlot if none
 };
 
 }  // namespace hip::canopen

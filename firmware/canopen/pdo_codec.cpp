@@ -68,6 +68,11 @@ PdoStatus decode_tpdo(const PdoMapping& m, std::span<const std::uint8_t> data,
                       TpdoValues& out) noexcept {
   const PdoStatus v = validate_tpdo_mapping(m);
   if (v != PdoStatus::kOk) return v;
+  return decode_validated_tpdo(m, data, out);
+}
+
+PdoStatus decode_validated_tpdo(const PdoMapping& m, std::span<const std::uint8_t> data,
+                                TpdoValues& out) noexcept {
   if (data.size() != m.bytes()) return PdoStatus::kLengthMismatch;
   TpdoValues r = out;
   r.present = 0;
@@ -111,6 +116,10 @@ PdoStatus decode_tpdo(const PdoMapping& m, std::span<const std::uint8_t> data,
 PdoStatus encode_rpdo(const PdoMapping& m, const RpdoValues& in, hal::CanFrame& out) noexcept {
   const PdoStatus v = validate_rpdo_mapping(m);
   if (v != PdoStatus::kOk) return v;
+  return encode_validated_rpdo(m, in, out);
+}
+
+PdoStatus encode_validated_rpdo(const PdoMapping& m, const RpdoValues& in, hal::CanFrame& out) noexcept {
   std::size_t at = 0;
   std::uint8_t* d = out.data.data();
   for (std::size_t i = 0; i < m.count; ++i) {

@@ -104,4 +104,10 @@ PdoStatus decode_tpdo(const PdoMapping& m, std::span<const std::uint8_t> data,
 // Encodes the mapped fields of `in` into `out.data` and sets `out.len`; id is left to the caller.
 PdoStatus encode_rpdo(const PdoMapping& m, const RpdoValues& in, hal::CanFrame& out) noexcept;
 
+// The same for a mapping already checked by validate_*_mapping (the master checks its layout
+// once at construction): the cycle does not check a constant mapping again for every frame.
+PdoStatus decode_validated_tpdo(const PdoMapping& m, std::span<const std::uint8_t> data,
+                                TpdoValues& out) noexcept;
+PdoStatus encode_validated_rpdo(const PdoMapping& m, const RpdoValues& in, hal::CanFrame& out) noexcept;
+
 }  // namespace hip::canopen

@@ -44,15 +44,23 @@ struct AxisUnits {
 
 namespace detail {
 // Rounds half away from zero and saturates into [lo, hi]; NaN maps to 0 (never UB).
+// floor(|x| + 1/2) as a truncating conversion (a >= 1/2 > 0, so truncation is the floor), checked
+// against the bounds first so that the conversion is always in range: the same result as with
+// std::floor, without floor's library call on the MCU (the Cortex-M4F has no rounding instruction).
 template <typename I, typename S>
 I round_saturate(S x) noexcept {
+  static_assert(sizeof(I) <= sizeof(std::int32_t), "the truncation goes through int32");
   if (!(x == x)) return I(0);
-  constexpr S lo = S(std::numeric_limits<I>::min());
-  constexpr S hi = S(std::numeric_limits<I>::max());
-  const S r = x < S(0) ? -std::floor(-x + S(0.5)) : std::floor(x + S(0.5));
-  if (r <= lo) return std::numeric_limits<I>::min();
-  if (r >= hi) return std::numeric_limits<I>::max();
-  return static_cast<I>(r);
+  constexpr S neg_lo = -S(std::numeric_limits<I>::min());  // an integer: 2^15 or 2^31
+  constexpr S hi = S(std::numeric_limits<I>::max());       // an integer (2^31 in float)
+  const bool negative = x < S(0);
+  const S a = (negative ? -x : x) + S(0.5);
+  if (negative) {
+    if (a >= neg_lo) return std::numeric_limits<I>::min();  // floor(a) >= -lo
+    return static_cast<I>(-static_cast<std::int32_t>(a));   // a < 2^31: fits
+  }
+  if (a >= hi) return std::numeric_limits<I>::max();  // floor(a) >= hi
+  return static_cast<I>(static_cast<std::int32_t>(a));
 }
 
 // Floors and saturates into [lo, hi]; NaN maps to 0.
@@ -73,6 +81,17 @@ template <typename S>
 constexpr S counts_to_rad(std::int32_t counts, const AxisUnits<S>& u) noexcept {
   const std::int64_t rel = std::int64_t{counts} - std::int64_t{u.zero_offset};
   return (S(rel) + S(0.5)) * u.rad_per_count();
+}
+
+// The same with the units' rad_per_count() worked out once (the master's per-drive constant): the
+// cycle's conversion without a division, and in 32 bits while counts - zero_offset fits them (an
+// int64 to float conversion is a library call on a Cortex-M4F). The result is the same bits.
+template <typename S>
+constexpr S counts_to_rad(std::int32_t counts, std::int32_t zero_offset, S rad_per_count) noexcept {
+  const std::int64_t rel = std::int64_t{counts} - std::int64_t{zero_offset};
+  const bool narrow = rel >= std::numeric_limits<std::int32_t>::min() && rel <= std::numeric_limits<std::int32_t>::max();
+  const S r = narrow ? S(static_cast<std::int32_t>(rel)) : S(rel);
+  return (r + S(0.5)) * rad_per_count;
 }
 
 // Link angle theta (rad) -> counts (607A): the count whose interval holds theta (the count the

@@ -72,6 +72,7 @@
 #include "firmware/control/motion_observer.hpp"
 #include "firmware/control/rate_filter.hpp"
 #include "firmware/control/recovery.hpp"
+#include "firmware/control/seconds.hpp"
 #include "firmware/control/trajectory_player.hpp"
 #include "firmware/control/workspace_check.hpp"
 #include "firmware/model/dynamics.hpp"
@@ -182,9 +183,9 @@ class Controller {
     // the integral and the jog integrate the time that really passed: with the nominal period,
     // a 5-period gap's motion read as a rate 5x too high and the PID kicked (0.41 deg in
     // test_closed_loop's stalls). Clamped to [period / 4, kMaxStepGapPeriods periods].
-    const S period = S(cfg_.period) * S(1e-9);
+    const S period = seconds<S>(cfg_.period);
     const S dt = cycle_ == 0 ? period
-                             : std::clamp(S(in.now - now_) * S(1e-9), period / S(4), period * kMaxStepGapPeriods);
+                             : std::clamp(seconds<S>(in.now - now_), period / S(4), period * kMaxStepGapPeriods);
     ++cycle_;
     now_ = in.now;
     out.reply = CommandReply{};
@@ -284,7 +285,7 @@ class Controller {
     }
 
     // 4. Desired state.
-    const bool keepalive_ok = S(now_ - last_keepalive_) * S(1e-9) <= cfg_.jog.keepalive_timeout;
+    const bool keepalive_ok = seconds<S>(now_ - last_keepalive_) <= cfg_.jog.keepalive_timeout;
     const bool in_fault = mode_ == Mode::kFault;  // a jog under a hold reaction ramps to rest
     if (recovering_) {
       recovery_step(in, keepalive_ok && !in_fault, dt);
@@ -327,7 +328,7 @@ class Controller {
     if (driving && (fault_hold || recovering_)) ff_ = gravity;
     const S limit = torque_limit();
     // The PID's gains ramp in after a resume (no jerk from an error that built up meanwhile).
-    const S ramp = ramping_ ? std::clamp(S(now_ - ramp_started_) * S(1e-9) / cfg_.resume_ramp, S(0), S(1)) : S(1);
+    const S ramp = ramping_ ? std::clamp(seconds<S>(now_ - ramp_started_) / cfg_.resume_ramp, S(0), S(1)) : S(1);
     if (ramping_ && ramp >= S(1)) ramping_ = false;
     SupervisorInput<S> si;
     for (std::size_t i = 0; i < 3; ++i) {
@@ -462,7 +463,7 @@ class Controller {
     return from_current > S(0) ? std::min(cfg_.torque_limit, from_current) : cfg_.torque_limit;
   }
 
-  S rel_time() const noexcept { return S(now_ - motion_t0_) * S(1e-9); }
+  S rel_time() const noexcept { return seconds<S>(now_ - motion_t0_); }
 
   void rest_at_estimate() noexcept {
     desired_ = TrajectorySample<S>{};
@@ -576,7 +577,7 @@ class Controller {
       desired_ = smp.s;
       phase_ = smp.phase;
       if (cfg_.feedforward_lead > 0 && smp.phase != MotionPhase::kDone) {
-        desired_lead_ = player_.sample(rel_time() + S(cfg_.feedforward_lead) * S(1e-9)).s;
+        desired_lead_ = player_.sample(rel_time() + seconds<S>(cfg_.feedforward_lead)).s;
         lead_valid_ = true;
       }
       if (smp.phase == MotionPhase::kDone) {

@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <vector>
 
 #include "firmware/canopen/units.hpp"
 
@@ -134,6 +135,48 @@ TEST(CanopenUnits, FloatScalarForTheMcu) {
   AxisUnits<float> u{};
   EXPECT_EQ(rad_to_counts(counts_to_rad(123456, u), u), 123456);
   EXPECT_EQ(torque_to_permille(permille_to_torque(-777, u), u), -777);
+}
+
+// The rounding without std::floor (units.hpp) against the floor-based definition, in both
+// scalars: halves both ways, the int16 and int32 bounds and just inside them, NaN, infinities.
+template <typename I, typename S>
+I reference_round_saturate(S x) {
+  if (!(x == x)) return I(0);
+  const S r = x < S(0) ? -std::floor(-x + S(0.5)) : std::floor(x + S(0.5));
+  if (r <= S(std::numeric_limits<I>::min())) return std::numeric_limits<I>::min();
+  if (r >= S(std::numeric_limits<I>::max())) return std::numeric_limits<I>::max();
+  return static_cast<I>(r);
+}
+
+template <typename S>
+void expect_rounding_as_floor() {
+  std::vector<S> xs = {S(0), S(-0.0), S(0.49999997), S(0.5), S(-0.5), S(1.5), S(-1.5), S(2.5), S(-2.5),
+                       S(32766.5), S(32767), S(32767.4), S(32767.5), S(-32767.5), S(-32768), S(-32768.5),
+                       S(2147483520), S(-2147483520), S(2147483647.0), S(-2147483648.0), S(4e9), S(-4e9),
+                       std::numeric_limits<S>::infinity(), -std::numeric_limits<S>::infinity(),
+                       std::numeric_limits<S>::quiet_NaN()};
+  for (int k = -20000; k <= 20000; ++k) xs.push_back(S(k) * S(0.37));
+  for (const S x : xs) {
+    EXPECT_EQ((detail::round_saturate<std::int16_t>(x)), (reference_round_saturate<std::int16_t>(x))) << x;
+    EXPECT_EQ((detail::round_saturate<std::int32_t>(x)), (reference_round_saturate<std::int32_t>(x))) << x;
+  }
+}
+
+TEST(CanopenUnits, RoundSaturateMatchesFloorDefinition) {
+  expect_rounding_as_floor<float>();
+  expect_rounding_as_floor<double>();
+}
+
+// The master's form (rad_per_count worked out once) gives the same bits as the units' form.
+TEST(CanopenUnits, CountsToRadPrecomputedIsTheSame) {
+  AxisUnits<float> u{};
+  u.gear_ratio = 51.0f;
+  u.zero_offset = -123456;
+  const float rpc = u.rad_per_count();
+  for (std::int32_t c : {0, 1, -1, 4095, -4096, 1 << 20, std::numeric_limits<std::int32_t>::max(),
+                         std::numeric_limits<std::int32_t>::min()}) {
+    EXPECT_EQ(counts_to_rad(c, u), counts_to_rad(c, u.zero_offset, rpc)) << c;
+  }
 }
 
 }  // namespace

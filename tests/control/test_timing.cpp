@@ -2,9 +2,12 @@
 // the SPSC telemetry ring (order, full ring drops, two threads).
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstdint>
+#include <limits>
 #include <thread>
 
+#include "firmware/control/seconds.hpp"
 #include "firmware/control/telemetry_ring.hpp"
 #include "firmware/control/timing_stats.hpp"
 
@@ -91,6 +94,23 @@ TEST(ControlTelemetryRing, TwoThreadsSeeEveryRecordInOrder) {
   }
   producer.join();
   EXPECT_TRUE(r.empty());
+}
+
+// Nanoseconds to seconds (seconds.hpp): double exactly as S(ns) * 1e-9; float the same bits
+// below 2^31 ns, and beyond it within one rounding of the exact value (a motion's time).
+TEST(ControlTiming, SecondsConversion) {
+  for (std::int64_t ns : {std::int64_t{0}, std::int64_t{1}, std::int64_t{-1}, std::int64_t{1'500'000},
+                          std::int64_t{2'147'483'647}, std::int64_t{2'147'483'648}, std::int64_t{-2'147'483'649},
+                          std::int64_t{9'000'123'456}, std::int64_t{123'456'789'012}}) {
+    EXPECT_EQ(seconds<double>(ns), static_cast<double>(ns) * 1e-9) << ns;
+    const double exact = static_cast<double>(ns) * 1e-9;
+    const float f = seconds<float>(ns);
+    if (ns >= INT32_MIN && ns <= INT32_MAX) {
+      EXPECT_EQ(f, static_cast<float>(static_cast<std::int32_t>(ns)) * 1e-9f) << ns;
+    } else {
+      EXPECT_NEAR(f, exact, 2.0 * std::abs(exact) * std::numeric_limits<float>::epsilon()) << ns;
+    }
+  }
 }
 
 }  // namespace

@@ -16,17 +16,20 @@ bool SemihostingCan::open() noexcept {
 hal::SendStatus SemihostingCan::send(const hal::CanFrame& frame) noexcept {
   if (!frame.valid()) return hal::SendStatus::kInvalidFrame;
   if (!up_) return hal::SendStatus::kDown;
-  if (tx_count_ == wire::kMaxFrames && !exchange(clock_.now())) return hal::SendStatus::kIoError;
+  if (tx_count_ == wire::kMaxFrames) {
+    const hal::Nanos now = clock_.now();
+    if (!exchange(now, now)) return hal::SendStatus::kIoError;
+  }
   hal::CanFrame f = frame;
   f.timestamp = clock_.now();
   tx_[tx_count_++] = wire::to_wire(f);
   return hal::SendStatus::kOk;
 }
 
-bool SemihostingCan::exchange(hal::Nanos advance_to) noexcept {
+bool SemihostingCan::exchange(hal::Nanos advance_to, hal::Nanos now) noexcept {
   wire::Header h;
   h.count = tx_count_;
-  h.now_ns = clock_.now();
+  h.now_ns = now;
   h.advance_to_ns = advance_to;
   if (!semihosting::write_all(to_sim_, &h, sizeof h) ||
       !semihosting::write_all(to_sim_, tx_.data(), tx_count_ * sizeof(wire::Frame))) {
@@ -42,6 +45,8 @@ bool SemihostingCan::exchange(hal::Nanos advance_to) noexcept {
   }
   rx_count_ = r.count;
   rx_next_ = 0;
+  // One arrival time for the whole batch: it came in at once, while the emulated clock stood.
+  rx_stamp_ = clock_.now();
   advanced_to_ = advance_to;
   ++exchanges_;
   return true;
@@ -52,20 +57,21 @@ hal::RecvResult SemihostingCan::receive(hal::CanFrame& out, hal::Nanos deadline)
   for (;;) {
     while (rx_next_ < rx_count_) {
       out = wire::from_wire(rx_[rx_next_++]);
-      out.timestamp = clock_.now();  // arrival, as the bxCAN driver's receive interrupt stamps it
+      out.timestamp = rx_stamp_;  // arrival, as the bxCAN driver's receive interrupt stamps it
       if (filter_count_ == 0) return {hal::RecvStatus::kFrame, {}};
       for (std::size_t i = 0; i < filter_count_; ++i) {
         if (hal::filter_matches(filters_[i], out)) return {hal::RecvStatus::kFrame, {}};
       }
     }
-    const hal::Nanos now = clock_.now();
+    hal::Nanos now = clock_.now();
     const hal::Nanos to = deadline > now ? deadline : now;
     // Nothing new to say and the world already at `to`: nothing can have come.
     if (tx_count_ > 0 || to > advanced_to_) {
-      if (!exchange(to)) return {hal::RecvStatus::kDown, {}};
+      if (!exchange(to, now)) return {hal::RecvStatus::kDown, {}};
       if (rx_count_ > 0) continue;
+      now = rx_stamp_;  // the clock as the exchange ended
     }
-    if (clock_.now() >= deadline) return {hal::RecvStatus::kTimeout, {}};
+    if (now >= deadline) return {hal::RecvStatus::kTimeout, {}};
     wait_for_interrupt();  // as on the bus: until the tick
   }
 }

@@ -39,7 +39,7 @@ class SemihostingCan final : public hal::CanBus {
   std::uint32_t exchanges() const noexcept { return exchanges_; }
 
  private:
-  bool exchange(hal::Nanos advance_to) noexcept;
+  bool exchange(hal::Nanos advance_to, hal::Nanos now) noexcept;  // now: the clock, just read
 
   const hal::Clock& clock_;
   int to_sim_ = -1, from_sim_ = -1;
@@ -49,6 +49,7 @@ class SemihostingCan final : public hal::CanBus {
   std::array<wire::Frame, wire::kMaxFrames> rx_{};
   std::uint32_t rx_count_ = 0, rx_next_ = 0;
   hal::Nanos advanced_to_ = -1;  // the time the bridge last brought its world to
+  hal::Nanos rx_stamp_ = 0;      // when the frames in rx_ arrived (the exchange that brought them)
   std::array<hal::CanFilter, hal::kMaxFilters> filters_{};
   std::size_t filter_count_ = 0;
   std::uint32_t exchanges_ = 0;
