@@ -181,6 +181,7 @@ void ControllerNode::finish_cycle(hal::Nanos now, hal::Nanos collect_deadline) n
   last_timing_.deadline_missed = missed;
   last_missed_ = missed;
   have_start_ = true;
+  capture_.record(out_.telemetry, missed);  // capture_service.hpp
 }
 
 // The homing sequence's outcome for this cycle's step: done once (the master already converts with
@@ -232,6 +233,8 @@ void ControllerNode::host_stage(hal::Nanos now) noexcept {
     if (f.id == host::id::kParamData && !params_.upload_open()) host_.gate().count_stray_piece();
     if (ParamService::owns(f.id)) {
       params_.decode(f, still, fault, host_);
+    } else if (CaptureService::owns(f.id)) {
+      capture_.decode(f, host_);
     } else {
       host_.decode(f, cfg_, jog_running_, fault);
     }
@@ -242,8 +245,9 @@ void ControllerNode::host_stage(hal::Nanos now) noexcept {
 
   fill_snapshot(now);
   const bool period_busy = forecast_.busy(cycle_start_, cycle_start_ + cfg_.period);
-  // A record read-back takes the host frame of a quiet period once the replies are out.
-  const bool sending = (!period_busy && !host_.replies_pending() && params_.next_frame(f)) ||
+  // A record read-back or a capture fetch takes the host frame of a quiet period once the replies
+  // are out.
+  const bool sending = (!period_busy && !host_.replies_pending() && (params_.next_frame(f) || capture_.next_frame(f))) ||
                        host_.next_frame(snapshot_, f, period_busy);
   if (sending && tap_.send(f) != hal::SendStatus::kOk) {
     ++counters_.host_send_failures;

@@ -43,6 +43,7 @@
 #include <cstdint>
 
 #include "firmware/app/real.hpp"
+#include "firmware/app/capture_service.hpp"
 #include "firmware/app/drive_binding.hpp"
 #include "firmware/app/event_traffic.hpp"
 #include "firmware/app/host_frame_tap.hpp"
@@ -122,6 +123,7 @@ class ControllerNode {
   void attach_params(ParamStorage* storage, bool motion_locked) noexcept { params_.attach(storage, motion_locked); }
   const ParamService& params() const noexcept { return params_; }
   const HomingSequence& homing() const noexcept { return homing_; }
+  const CaptureService& capture() const noexcept { return capture_; }
 
  private:
   void host_stage(hal::Nanos now) noexcept;
@@ -141,6 +143,7 @@ class ControllerNode {
   Ctl controller_;
   HostServer host_;
   ParamService params_;
+  CaptureService capture_{};
   DriveBinding binding_{};
   HomingSequence homing_{};
   bool offsets_known_ = true;

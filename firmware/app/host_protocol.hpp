@@ -89,6 +89,9 @@ inline constexpr std::uint32_t kStatusRefusals = 0x6AF;
 inline constexpr std::uint32_t kStatusDrives = 0x6A6;
 // The homing's outcome per axis (firmware/app/homing_status.hpp).
 inline constexpr std::uint32_t kStatusHoming = 0x6A7;
+// The full-rate capture (firmware/app/capture_service.hpp).
+inline constexpr std::uint32_t kCaptureControl = 0x68B;
+inline constexpr std::uint32_t kCaptureData = 0x6AB;
 }  // namespace id
 
 inline constexpr double kAngleScale = 1e-4;     // rad per count: +-3.2767 rad
@@ -233,6 +236,22 @@ inline constexpr std::array kStatusHomingSignals = {
     Signal{"time", 6, 16, false, false, 0.01, 0, 655.35, "s"},
 };
 
+// The full-rate capture: control as HostParamControl; data as one frame per (sample, part), the
+// sample's index and the part in `slot` (index * 8 + part), three little-endian int16 values.
+inline constexpr std::size_t kCaptureParts = 6;
+inline constexpr std::array kCaptureControlSignals = {
+    Signal{"op", 0, 8, false, false, 1, 0, 255, ""},
+    Signal{"seq", 1, 8, false, false, 1, 0, 255, ""},
+    Signal{"arg", 2, 16, false, false, 1, 0, 65535, ""},
+    Signal{"check", 4, 8, false, false, 1, 0, 255, ""},
+};
+inline constexpr std::array kCaptureDataSignals = {
+    Signal{"slot", 0, 16, false, false, 1, 0, 65535, ""},
+    Signal{"value1", 2, 16, true, false, 1, -32768, 32767, ""},
+    Signal{"value2", 4, 16, true, false, 1, -32768, 32767, ""},
+    Signal{"value3", 6, 16, true, false, 1, -32768, 32767, ""},
+};
+
 inline constexpr std::array kMessages = {
     Message{id::kCommand, "HostCommand", 5, Node::kHost, kCommandSignals,
             "command: 1 enable, 2 disable, 3 fault reset, 4 emergency stop, 5 hold, "
@@ -305,6 +324,16 @@ inline constexpr std::array kMessages = {
             "state 0 not run, 1 running, 2 done, 3 failed; zero_offset = the drive's position "
             "counter at theta = 0 found by the homing (valid when done); time = from the start of "
             "the sequence to its end (or so far)"},
+    Message{id::kCaptureControl, "HostCaptureControl", 5, Node::kHost, kCaptureControlSignals,
+            "full-rate capture: op 1 arm (arg = cycles to record from the next one, 0 = the "
+            "capacity; the reply's detail is the cycles armed, bits 16-31 the capacity), 2 fetch "
+            "(arg = first sample; the samples recorded so far follow as CaptureData, one frame per "
+            "period; detail = samples recorded), 3 stop fetching; answered by ControllerReply"},
+    Message{id::kCaptureData, "CaptureData", 8, Node::kController, kCaptureDataSignals,
+            "one part of one captured cycle: slot = sample * 8 + part; part 0 theta desired, 1 "
+            "theta measured (0.1 mrad), 2 theta rate desired, 3 theta rate measured (1 mrad/s), "
+            "4 commanded torque (0.1 mN.m), motors 1-3; part 5 value1+value2 = microseconds "
+            "since the first sample (uint32), value3 bits 0-7 mode, bit 8 a deadline miss"},
 };
 
 constexpr const Message* find_message(std::uint32_t can_id) noexcept {
@@ -332,6 +361,7 @@ enum class Command : std::uint8_t {
 enum class JogFrame : std::uint8_t { kMotor = 0, kAxis = 1 };
 
 enum class ParamOp : std::uint8_t { kUploadBegin = 1, kUploadCommit = 2, kRead = 3, kErase = 4 };
+enum class CaptureOp : std::uint8_t { kArm = 1, kFetch = 2, kStop = 3 };
 // StatusMode drive_flags: bits 0-2 drive enabled, 3-5 drive faulted (per drive), and this one.
 inline constexpr std::uint32_t kFlagPlanning = 1u << 6;
 

@@ -21,6 +21,7 @@ add_executable(hipctl
   dump_command.cpp
   controller_status.cpp
   record_command.cpp
+  capture_command.cpp
   plot_command.cpp
   host_client.cpp
   status_command.cpp

@@ -19,6 +19,7 @@ void add_can_commands(CLI::App& app);       // can send, can dump (can-utils syn
 void add_sdo_commands(CLI::App& app);       // sdo read, sdo write (sdo_commands.cpp)
 void add_config_commands(CLI::App& app);    // config dump, config restore (config_commands.cpp)
 void add_dump_command(CLI::App& app);       // dump (decoding bus monitor, dump_command.cpp)
+void add_capture_command(CLI::App& app);    // capture (every cycle, fetched from the controller)
 void add_record_command(CLI::App& app);     // record (candump log + telemetry CSV)
 void add_plot_command(CLI::App& app);       // plot DIR --png (a recording)
 void add_status_command(CLI::App& app);     // status [--watch] (host protocol status frames)

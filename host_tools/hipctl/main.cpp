@@ -36,6 +36,7 @@ int main(int argc, char** argv) {
   add_config_commands(app);
   add_dump_command(app);
   add_record_command(app);
+  add_capture_command(app);
   add_plot_command(app);
   add_status_command(app);
   add_drive_commands(app);

@@ -58,6 +58,13 @@ if(TARGET hipctl AND TARGET hip-sim AND TARGET hip-firmware)
                    $<TARGET_FILE:hipctl> $<TARGET_FILE:hip-firmware> $<TARGET_FILE:hip-sim>)
   set_tests_properties(host_tools.hipctl_bench_firmware PROPERTIES TIMEOUT 180 RUN_SERIAL TRUE)
 endif()
+# hipctl capture: every cycle of a move at 1 kHz, recorded in the controller and fetched after.
+if(TARGET hipctl AND TARGET hip-sim AND TARGET hip-firmware)
+  add_test(NAME host_tools.hipctl_capture
+           COMMAND ${HIPCTL_NETNS} ${CMAKE_CURRENT_SOURCE_DIR}/test_hipctl_capture.sh
+                   $<TARGET_FILE:hipctl> $<TARGET_FILE:hip-firmware> $<TARGET_FILE:hip-sim> ${HIP_PYTHON})
+  set_tests_properties(host_tools.hipctl_capture PROPERTIES TIMEOUT 120 RUN_SERIAL TRUE LABELS "realtime;python")
+endif()
 # hipctl home against hip-firmware --uncalibrated and hip-sim --unknown-start (the plant powers up
 # at a pose the controller does not know): refused enable, homing, offsets printed, a move after.
 # Label long: in real time on this machine the 14 s homing does not pass reliably yet (one run

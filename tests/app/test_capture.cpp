@@ -1,0 +1,144 @@
+// tests/app/test_capture.cpp: the full-rate capture (firmware/app/capture_service.hpp) in the
+// controller node against three emulated EPOS4 drives in lockstep: armed during a move, every
+// cycle is recorded with stamps one period apart and the values the cycle computed (to the
+// frames' resolution); the fetch sends every sample's six parts in order, at most one host frame
+// per period (the host budget of the bus load); a fetch from the middle resends from there; an
+// arm beyond the capacity and a fetch beyond the recorded samples are refused.
+#include <cmath>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "firmware/app/capture_service.hpp"
+#include "node_rig.hpp"
+
+namespace hip::app {
+namespace {
+
+using canopen::cia402::State;
+using control::Mode;
+using host::CaptureOp;
+using host::Command;
+using host::RefusalReason;
+using test::HostReplyView;
+using test::NodeRig;
+
+class CaptureTest : public ::testing::Test {
+ protected:
+  void bring_up() {
+    ASSERT_TRUE(rig.start_up());
+    rig.command(Command::kEnable, 1);
+    HostReplyView r;
+    ASSERT_TRUE(rig.await_reply(host::id::kCommand, 1, r));
+    ASSERT_EQ(r.result, RefusalReason::kAccepted);
+    ASSERT_TRUE(rig.run_until([&] { return rig.node().controller().mode() == Mode::kEnabled; }, 500));
+  }
+  HostReplyView request(CaptureOp op, std::uint8_t seq, std::uint16_t arg) {
+    rig.send(capture_control_frame(op, seq, arg));
+    HostReplyView r;
+    EXPECT_TRUE(rig.await_reply(host::id::kCaptureControl, seq, r)) << "no reply to op " << int(op);
+    return r;
+  }
+  NodeRig rig;
+};
+
+constexpr std::size_t kSamples = 300;
+
+TEST_F(CaptureTest, EveryCycleOfAMoveIsRecordedOnePeriodApart) {
+  bring_up();
+  rig.move(0.05, -0.03, 0.02, 20, 0.5);
+  HostReplyView r = request(CaptureOp::kArm, 21, kSamples);
+  ASSERT_EQ(r.result, RefusalReason::kAccepted);
+  EXPECT_EQ(r.detail & 0xFFFFu, kSamples);
+  EXPECT_EQ(r.detail >> 16, kCaptureCapacity);
+  const CaptureService& cap = rig.node().capture();
+  bool compared_last = false;
+  while (cap.recording()) {
+    rig.cycle();
+    if (cap.recorded() == kSamples) {  // the cycle that recorded the last sample
+      const auto& t = rig.node().output().telemetry;
+      const CaptureSample& s = cap.sample(kSamples - 1);
+      for (std::size_t k = 0; k < 3; ++k) {
+        EXPECT_NEAR(s.values[0 + k] * host::kAngleScale, t.theta_desired[k], 0.5 * host::kAngleScale);
+        EXPECT_NEAR(s.values[3 + k] * host::kAngleScale, t.theta[k], 0.5 * host::kAngleScale);
+        EXPECT_NEAR(s.values[6 + k] * host::kRateScale, t.thetadot_desired[k], 0.5 * host::kRateScale);
+        EXPECT_NEAR(s.values[9 + k] * host::kRateScale, t.thetadot[k], 0.5 * host::kRateScale);
+        EXPECT_NEAR(s.values[12 + k] * host::kTorqueScale, t.torque[k], 0.5 * host::kTorqueScale);
+      }
+      compared_last = true;
+    }
+  }
+  ASSERT_TRUE(compared_last);
+  rig.run(5);
+  EXPECT_EQ(cap.recorded(), kSamples);  // stops at the count armed
+  bool moved = false;
+  for (std::size_t i = 0; i < kSamples; ++i) {
+    EXPECT_EQ(cap.sample(i).t_us, i * 1000) << "sample " << i;
+    EXPECT_EQ(cap.sample(i).flags, 0) << "sample " << i;
+    moved |= cap.sample(i).mode == static_cast<std::uint8_t>(Mode::kMoving) && cap.sample(i).values[6] != 0;
+  }
+  EXPECT_TRUE(moved) << "the capture holds no moving cycle";
+}
+
+TEST_F(CaptureTest, FetchSendsEveryPartInOrderAtOneHostFramePerPeriod) {
+  bring_up();
+  ASSERT_EQ(request(CaptureOp::kArm, 30, kSamples).result, RefusalReason::kAccepted);
+  rig.run(kSamples + 2);
+  const CaptureService& cap = rig.node().capture();
+  ASSERT_EQ(cap.recorded(), kSamples);
+  rig.bus_rx().clear();
+  const HostReplyView r = request(CaptureOp::kFetch, 31, 0);
+  ASSERT_EQ(r.result, RefusalReason::kAccepted);
+  EXPECT_EQ(r.detail & 0xFFFFu, kSamples);
+  std::vector<hal::CanFrame> data;
+  int cycles = 0;
+  for (; cycles < 20000 && data.size() < kSamples * host::kCaptureParts; ++cycles) {
+    const std::size_t before = rig.bus_rx().size();
+    rig.cycle();
+    int host_frames = 0;
+    for (std::size_t k = before; k < rig.bus_rx().size(); ++k) {
+      const hal::CanFrame& f = rig.bus_rx()[k];
+      host_frames += f.id >= host::id::kReply && f.id <= host::id::kStatusRefusals;
+      if (f.id == host::id::kCaptureData) data.push_back(f);
+    }
+    ASSERT_LE(host_frames, 1) << "cycle " << cycles << " of the fetch";
+  }
+  ASSERT_EQ(data.size(), kSamples * host::kCaptureParts);
+  for (std::size_t n = 0; n < data.size(); ++n) {
+    const std::size_t i = n / host::kCaptureParts, part = n % host::kCaptureParts;
+    const hal::CanFrame want = capture_data_frame(cap.sample(i), i, part);
+    EXPECT_EQ(data[n].data, want.data) << "sample " << i << " part " << part;
+    EXPECT_EQ(std::size_t{data[n].data[0]} | std::size_t{data[n].data[1]} << 8, i * 8 + part);
+  }
+  // One frame in each period without a heartbeat or an event-timer PDO: measured, not bounded.
+  EXPECT_NEAR(double(data.size()) / cycles, 0.6, 0.05);
+  rig.run(50);  // and then nothing more
+  std::size_t after = 0;
+  for (const hal::CanFrame& f : rig.bus_rx()) after += f.id == host::id::kCaptureData;
+  EXPECT_EQ(after, data.size());
+}
+
+TEST_F(CaptureTest, FetchFromTheMiddleAndRefusals) {
+  bring_up();
+  EXPECT_EQ(request(CaptureOp::kArm, 40, kCaptureCapacity + 1).result, RefusalReason::kOutOfRange);
+  ASSERT_EQ(request(CaptureOp::kArm, 41, 20).result, RefusalReason::kAccepted);
+  rig.run(25);
+  EXPECT_EQ(request(CaptureOp::kFetch, 42, 20).result, RefusalReason::kOutOfRange);
+  rig.bus_rx().clear();
+  ASSERT_EQ(request(CaptureOp::kFetch, 43, 17).result, RefusalReason::kAccepted);
+  rig.run(100);
+  std::vector<std::size_t> slots;
+  for (const hal::CanFrame& f : rig.bus_rx())
+    if (f.id == host::id::kCaptureData) slots.push_back(std::size_t{f.data[0]} | std::size_t{f.data[1]} << 8);
+  ASSERT_EQ(slots.size(), 3 * host::kCaptureParts);
+  EXPECT_EQ(slots.front(), 17 * 8);
+  EXPECT_EQ(slots.back(), 19 * 8 + 5);
+  EXPECT_EQ(request(CaptureOp::kStop, 44, 0).result, RefusalReason::kAccepted);
+  rig.send(capture_control_frame(static_cast<CaptureOp>(9), 45, 0));
+  HostReplyView r;
+  ASSERT_TRUE(rig.await_reply(host::id::kCaptureControl, 45, r));
+  EXPECT_EQ(r.result, RefusalReason::kUnknownCommand);
+}
+
+}  // namespace
+}  // namespace hip::app

@@ -1,0 +1,53 @@
+#!/usr/bin/env bash
+# tests/host_tools/test_hipctl_capture.sh HIPCTL HIP_FIRMWARE HIP_SIM PYTHON: `hipctl capture`
+# against hip-firmware and hip-sim (drives and plant in real time) over the software bus, inside
+# tests/hal/run_in_netns.sh: a 1.5 s capture across a 1 s move holds every cycle (1500 rows, no
+# gaps: hipctl fails otherwise), stamps rising by about one period, the move in the desired
+# angles and rates and the measured angles following them; a --for beyond the capacity is bad
+# input (one line, exit 2) and a bad --out is refused before the bus is touched.
+set -u
+hipctl="$1"; fw="$2"; sim="$3"; py="$4"
+bus="udp:239.74.163.2:43183"
+tmp="$(mktemp -d)"
+pids=()
+cleanup() { for p in "${pids[@]}"; do kill "$p" 2>/dev/null; wait "$p" 2>/dev/null; done; rm -rf "$tmp"; }
+trap cleanup EXIT
+
+. "$(dirname "$0")/bench_up.sh"  # fail() with both logs; chrt -f 70 when root
+bench_start
+bench_stable_ready
+bench_enable
+
+(sleep 0.2; timeout 10 "$hipctl" move --bus "$bus" --to 4,-3,2 --deg --time 1 > "$tmp/move.out" 2>&1) &
+mover=$!
+out="$(timeout 60 "$hipctl" capture --bus "$bus" --for 1.5 --out "$tmp/cap.csv" 2>&1)"; rc=$?
+wait $mover || fail "move: $(cat "$tmp/move.out")"
+[ $rc -eq 0 ] || fail "capture: exit $rc: $out"
+echo "$out"
+printf '%s\n' "$out" | grep -Eq '^capture: 1500 cycles, no gaps \(t 0 to 1\.49[0-9] s; cycle interval' || fail "capture: $out"
+
+"$py" - "$tmp/cap.csv" <<'PY' || fail "capture CSV check"
+import csv, sys
+rows = list(csv.DictReader(open(sys.argv[1])))
+assert len(rows) == 1500, len(rows)
+t = [float(r["t"]) for r in rows]
+d = [b - a for a, b in zip(t, t[1:])]
+assert min(d) > 0, min(d)
+mean = (t[-1] - t[0]) / (len(t) - 1)
+assert abs(mean - 1e-3) < 2e-5, mean
+moving = [r for r in rows if r["mode"] == "4"]
+assert len(moving) > 900, len(moving)
+rate = max(abs(float(r["thetadot_desired1"])) + abs(float(r["thetadot_desired2"])) + abs(float(r["thetadot_desired3"])) for r in rows)
+assert rate > 0.05, rate
+err = max(abs(float(r["theta%d" % k]) - float(r["theta_desired%d" % k])) for r in moving for k in (1, 2, 3))
+print("capture: %d moving cycles, peak desired rate sum %.3f rad/s, max |theta - theta_desired| %.5f rad, interval %.4f-%.4f ms"
+      % (len(moving), rate, err, 1e3 * min(d), 1e3 * max(d)))
+assert err < 0.01, err
+PY
+
+out="$("$hipctl" capture --bus "$bus" --for 9 --out "$tmp/big.csv" 2>&1)"; rc=$?
+[ $rc -eq 2 ] && [ "$(printf '%s\n' "$out" | wc -l)" -eq 1 ] &&
+  printf '%s\n' "$out" | grep -q 'capacity of 8192 cycles' || fail "capture beyond the capacity: exit $rc: $out"
+out="$("$hipctl" capture --bus nonsense --for 1 --out "$tmp/nodir/x.csv" 2>&1)"; rc=$?
+[ $rc -eq 2 ] && printf '%s\n' "$out" | grep -q -- '--out' || fail "bad --out: exit $rc: $out"
+echo "hipctl capture: ok"
