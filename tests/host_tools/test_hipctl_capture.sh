@@ -42,7 +42,7 @@ assert rate > 0.05, rate
 err = max(abs(float(r["theta%d" % k]) - float(r["theta_desired%d" % k])) for r in moving for k in (1, 2, 3))
 print("capture: %d moving cycles, peak desired rate sum %.3f rad/s, max |theta - theta_desired| %.5f rad, interval %.4f-%.4f ms"
       % (len(moving), rate, err, 1e3 * min(d), 1e3 * max(d)))
-assert err < 0.01, err
+assert err < 0.0025, err  # near the measured tracking error of this move
 PY
 
 out="$("$hipctl" capture --bus "$bus" --for 9 --out "$tmp/big.csv" 2>&1)"; rc=$?
