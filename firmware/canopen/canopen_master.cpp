@@ -367,17 +367,4 @@ void CanopenMaster::end_cycle(hal::Nanos now) noexcept {
   for (std::size_t i = 0; i < count_; ++i) slots_[i].fb.error = slots_[i].cia402.error();
 }
 
-void CanopenMaster::enable_all(hal::Nanos now) noexcept {
-  for (std::size_t i = 0; i < count_; ++i) slots_[i].cia402.enable(now);
-}
-void CanopenMaster::disable_all(hal::Nanos now) noexcept {
-  for (std::size_t i = 0; i < count_; ++i) slots_[i].cia402.disable(now);
-}
-void CanopenMaster::quick_stop_all(hal::Nanos now) noexcept {
-  for (std::size_t i = 0; i < count_; ++i) slots_[i].cia402.quick_stop(now);
-}
-void CanopenMaster::fault_reset_all(hal::Nanos now) noexcept {
-  for (std::size_t i = 0; i < count_; ++i) slots_[i].cia402.fault_reset(now);
-}
-
 }  // namespace hip::canopen

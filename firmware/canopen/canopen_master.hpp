@@ -19,8 +19,8 @@
 //                                  // in Operation enabled with goal enabled)
 //     master.end_cycle(now);       // RPDOs (torque every cycle, controlword on change), then
 //                                  // the non-cyclic work: boot-up, configuration SDOs, NMT
-//   commands (take effect in end_cycle): enable_all / disable_all / quick_stop_all /
-//   fault_reset_all, or per drive with an index.
+//   commands (take effect in end_cycle): master.drive(i).enable(now), disable, quick_stop,
+//   fault_reset (cia402_drive.hpp), per drive.
 //
 // Start-up: waits for each drive's boot-up (or its heartbeat; a drive that shows neither within
 // boot_timeout gets NMT reset communication, boot_retries times), puts a running drive into
@@ -180,10 +180,6 @@ class CanopenMaster {
   void set_targets(std::span<const Real> tau) noexcept;
   void end_cycle(hal::Nanos now) noexcept;
 
-  void enable_all(hal::Nanos now) noexcept;
-  void disable_all(hal::Nanos now) noexcept;
-  void quick_stop_all(hal::Nanos now) noexcept;
-  void fault_reset_all(hal::Nanos now) noexcept;
   // NMT service (stop, pre-operational, reset node / communication) outside the start-up
   // sequence; node 0 addresses all. Returns false if the bus refused the frame.
   bool nmt(NmtCommand cmd, NodeId node) noexcept { return send(nmt_frame(cmd, node)); }

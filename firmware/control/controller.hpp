@@ -11,7 +11,6 @@
 //                                                      // motion runs (the player reads the table)
 //   c.table_begin(), table_push(t, q), table_finish(), table_abort()   // the same, row by row
 //   c.configure(config) -> bool                        // outside the cycle, only when not driving
-//   c.set_gains(axis, PidGains) -> Refusal             // range-checked, any mode (host command)
 //   c.step_hold_to(theta) -> Refusal                   // a step of the held pose (tuning)
 //   c.mode(), c.supervisor(), c.timing(), c.config(), c.table()   // read-only views
 // Binding (the application): per SYNC, fill ControllerInput from the master (theta per axis in
@@ -112,19 +111,6 @@ class Controller {
     dyn_ = model::make_dynamics_model(cfg_.parameters);
     sup_.configure(cfg_.supervisor);
     return true;
-  }
-
-  // Host "set gains": range-checked, allowed in every mode. Bumpless: the integral is stored as
-  // a torque, so a new ki changes only its future growth.
-  Refusal set_gains(std::size_t axis, const PidGains<S>& g) noexcept {
-    const S nyquist = S(0.5e9) / S(cfg_.period);
-    auto ok = [](S v, S hi) { return std::isfinite(v) && v >= S(0) && v <= hi; };
-    if (axis >= 3 || !ok(g.kp, S(1e4)) || !ok(g.ki, S(1e6)) || !ok(g.kd, S(1e2)) ||
-        !ok(g.integral_limit, torque_limit()) || !ok(g.tracking_time, S(10)) ||
-        !(g.derivative_cutoff_hz > S(0)) || !(g.derivative_cutoff_hz <= nyquist / S(2)))
-      return Refusal::kInvalidArgument;
-    cfg_.gains[axis] = g;
-    return Refusal::kNone;
   }
 
   // A step of the held pose to the pose of motor angles `theta` (joint side), at once: the PID's

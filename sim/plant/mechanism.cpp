@@ -146,11 +146,10 @@ void Mechanism::set_pose(const Vector3d& q, const Vector3d& qdot) {
   m.applied.setZero();
   if (m.fixed_step()) {
     m.state = s;
-    if (m.schur() || m.reduced()) {
+    if (m.reduced()) {
       m.tree = s;
       for (const SimTK::Constraint& c : m.loops) c.disable(m.tree);
       m.system.realize(m.tree, SimTK::Stage::Instance);
-      m.mv_in = m.mv_out = s.getU();
       for (std::size_t k = 0; k < 3; ++k) {
         m.pin_u[k] = m.proximal[k].getFirstUIndex(m.tree);
         m.pin_u[3 + k] = m.distal[k].getFirstUIndex(m.tree);
@@ -209,7 +208,6 @@ void Mechanism::step(double dt, const Vector3d& motor_torques) {
       // rkn4_reduced applies them itself (reduced_accelerations); `state` keeps them for
       // constrained queries.
       set_gear_torques(m.state, motor_torques);
-      if (m.schur()) set_gear_torques(m.tree, motor_torques);
       m.applied = motor_torques;
     }
     const double n = std::max(1.0, std::ceil(dt / m.options.max_step - 1e-9));

@@ -16,17 +16,15 @@
 // to the proximal link about its pin axis: the proximal link only turns about N_i, so that is the
 // rotor's kinetic energy exactly.
 //
-// Engine choice (measured on this mechanism, tests/plant): Simbody, because its constraints keep
-// the loops exact: loop closure <= 2e-11 rad, energy drift 3e-15 relative over 10 s of free motion,
-// released-from-rest motor angles within 2e-12 rad of an exact minimal-coordinate integration of
-// firmware/model over 0.5 s, holding torques equal to the model's gravity term to 1e-6. MuJoCo 2.2
-// (the sim/mujoco cross-check) is faster (~20x real time at a 10 kHz Euler step) but its soft loop
-// closure put accelerations off by up to 25 % and drifted 1.6e-4 rad in 0.5 s: no exact plant.
-// Simbody's price is speed: its constrained forward-dynamics evaluation costs 30-50 us here, so
-// the plant steps the mechanism once per 1 ms interval (plant.hpp) with a fixed-step RK4 in its
-// Runge-Kutta-Nystrom form whose evaluations use Simbody's tree kinematics, inverse dynamics and
-// M v products in the three motor coordinates (rkn4_reduced, 2.5x the previous rk4_tree_schur;
-// why, and the other integrators measured: mechanism.cpp).
+// Engine choice (checked on this mechanism, tests/plant): Simbody, because its constraints keep
+// the loops exact (loop closure, energy drift of free motion, released-from-rest motor angles
+// against an exact minimal-coordinate integration of firmware/model, holding torques against the
+// model's gravity term). MuJoCo (the sim/mujoco cross-check) is faster, but its soft loop closure
+// puts the accelerations visibly off and drifts: no exact plant. Simbody's price is speed: its
+// constrained forward-dynamics evaluation is costly, so the plant steps the mechanism once per
+// 1 ms interval (plant.hpp) with a fixed-step RK4 in its Runge-Kutta-Nystrom form whose
+// evaluations use Simbody's tree kinematics, inverse dynamics and M v products in the three
+// motor coordinates (rkn4_reduced; why, and the other integrators: mechanism_integrators.cpp).
 #pragma once
 
 #include <array>
@@ -44,23 +42,17 @@ class State;
 
 namespace hip::sim {
 
-// How the mechanism is integrated over each step(dt) (measured side by side in bench_plant; the
-// choice and its figures are in mechanism.cpp's header).
+// How the mechanism is integrated over each step(dt) (side by side in bench_plant; the choice is
+// explained in mechanism_integrators.cpp's header).
 enum class MechanismIntegrator {
   rk4,     // classical Runge-Kutta, fixed steps of at most max_step, loops projected at each step's end
-  // rk4 with each stage evaluated as Simbody's tree dynamics (loop constraints disabled in a
-  // second State) plus the loops' Lagrange multipliers from their 4x4 Schur complement
-  // G M^-1 G^T, with G and its bias written out for the ConstantAngle closures (mechanism.cpp)
-  // and M^-1 applied by Simbody; projection as rk4, by Simbody's own constraints.
-  rk4_tree_schur,
-  heun,    // Heun's second-order Runge-Kutta, likewise (2 evaluations per step)
   merson,  // Simbody's error-controlled Runge-Kutta-Merson at `accuracy` (the first plant's integrator)
   simbody_rk3_fixed,  // Simbody's RungeKutta3Integrator with a fixed step of max_step
   // The Runge-Kutta-Nystrom form of RK4 (q'' = f(q, q'), fourth order, 4 evaluations, the middle
   // two at the same positions) with each evaluation in the three motor coordinates on the tree
   // (no Simbody constraint and no Simbody force evaluation in the stages): Simbody realizes the
   // tree's kinematics (Stage::Velocity) and gives its inverse dynamics and M times vectors; the
-  // closures' G and bias (as rk4_tree_schur) give the passive rates; the passive joints alone are
+  // closures' G and bias, written out for the ConstantAngle loops, give the passive rates; the passive joints alone are
   // moved back onto the loops when off (mechanism.cpp). The default: why and figures there.
   rkn4_reduced,
 };
@@ -129,8 +121,8 @@ class Mechanism {
   long evaluations() const;
   long projections() const;
   // theta_ddot() for the interval prediction of plant.hpp, without a fresh evaluation where the
-  // integrator already has one: the fixed-step integrators' last stage (rk4: at q0 + h k3, heun:
-  // at q0 + h k1, both the end state to O(h^2)) under the torques last applied. Merson and RK3:
+  // integrator already has one: the fixed-step integrators' last stage (rk4: at q0 + h k3, the
+  // end state to O(h^2)) under the torques last applied. Merson and RK3:
   // exactly theta_ddot().
   Vec3 predicted_theta_ddot() const;
 

@@ -38,22 +38,20 @@ struct Mechanism::Impl {
   Vector3d applied = Vector3d::Zero();  // motor torques currently in the state
   std::array<double, 3> ratio{};
 
-  // Fixed-step integrators (rk4, heun): the state they advance in place and their stage storage,
+  // Fixed-step integrators (rk4, rkn4_reduced): the state they advance in place and their stage storage,
   // sized once in set_pose so that a step allocates nothing.
   SimTK::State state;
   SimTK::Vector q0, u0, qsum, usum, kq, ku;
   Vector3d last_stage_theta_ddot = Vector3d::Zero();
   long steps = 0, evaluations = 0, projections = 0;
 
-  // rk4_tree_schur: the copy of the state with the four closures disabled that the stages are
-  // evaluated on, the closures (to disable them there), scratch for multiplyByMInv, and the
-  // platform axes s_i in the platform frame.
+  // rkn4_reduced: the copy of the state with the four closures disabled that the evaluations run
+  // on, the closures (to disable them there), and the platform axes s_i in the platform frame.
   SimTK::State tree;
   std::array<SimTK::Constraint, 4> loops;
-  SimTK::Vector mv_in, mv_out;
   Eigen::Matrix3d s_local;
 
-  // rkn4_reduced (also evaluated on `tree`): the applied forces it gives Simbody's inverse dynamics
+  // rkn4_reduced's the applied forces it gives Simbody's inverse dynamics
   // (gravity on each body's centre of mass, the gear and friction torques of GearAndFriction), the
   // u indices of the motor (independent) and passive pins, and operator scratch, sized in set_pose.
   struct GravityBody {
@@ -74,7 +72,7 @@ struct Mechanism::Impl {
   SimTK::Vector_<SimTK::SpatialVec> body_forces;
 
   // The four closures at `tree` (realized to Velocity): G udot + bias = 0 at the acceleration level
-  // (add_loop_accelerations), position errors a.d and velocity errors G u.
+  // (the passive rates of reduced_accelerations), position errors a.d and velocity errors G u.
   struct Closures {
     Eigen::Matrix<double, 4, 7> g;
     Eigen::Vector4d bias, position_error, velocity_error;
@@ -97,10 +95,8 @@ struct Mechanism::Impl {
   void reduced_step_to(double h);
 
   bool fixed_step() const {
-    return options.integrator == MechanismIntegrator::rk4 || options.integrator == MechanismIntegrator::heun ||
-           options.integrator == MechanismIntegrator::rk4_tree_schur || reduced();
+    return options.integrator == MechanismIntegrator::rk4 || reduced();
   }
-  bool schur() const { return options.integrator == MechanismIntegrator::rk4_tree_schur; }
   const SimTK::State& current() const {
     return reduced() ? tree : (fixed_step() ? state : integrator->getState());
   }
@@ -117,7 +113,6 @@ struct Mechanism::Impl {
   // One constrained forward-dynamics evaluation at (t, q0 + c kq, u0 + c ku) (c = 0: at q0, u0):
   // leaves qdot, udot in kq, ku and adds w times them to qsum, usum.
   void stage(double t, double c, double w);
-  void add_loop_accelerations();
   void fixed_step_to(double h);
   void project();
 };

@@ -1,48 +1,33 @@
 // sim/plant/mechanism_integrators.cpp: the fixed-step integrators of the mechanism
 // (MechanismIntegrator, mechanism.hpp) on the Simbody system that mechanism.cpp builds: the
-// constrained RK4 and Heun stages, rk4_tree_schur's tree evaluation with the loops' Schur
-// complement, and the default rkn4_reduced (the reduced 3x3 dynamics in the motor coordinates,
+// constrained RK4 stages and the default rkn4_reduced (the reduced 3x3 dynamics in the motor coordinates,
 // Runge-Kutta-Nystrom), with the loop closures written out and the projection back onto them.
 //
-// Integrator choice (MechanismIntegrator; bench_plant prints them side by side, CPU time, plant at
-// 0.1 ms exchange steps under current demands stepped at 1 ms, leg payload; absolute figures from
-// a 2-core machine shared by 6-8 jobs, so they are pessimistic; ratios from one run, 1 s simulated;
-// instructions from valgrind --tool=callgrind on `bench_plant S default`, per simulated ms as the
-// difference of S = 0.2 and 0.1, which is repeatable to the instruction):
-//   rkn4_reduced, the default (since session 2): 385,000 instructions per ms (2.4x fewer), 19.1-21.3x
-//     real time in bench_plant beside 7.7-10.6x for rk4_tree_schur in the same runs (2.0-2.5x);
-//     bench_runner's plant alone 22.5-27x at load 9-11 (8.9x before, quiet). What it does and why:
+// Integrator choice (MechanismIntegrator; bench_plant prints them side by side, and callgrind on
+// `bench_plant S default` counts the instructions per simulated ms repeatably): rkn4_reduced, the
+// default, costs the fewest instructions per ms at the accuracy the tests ask for. Why:
 //     - each evaluation realizes the tree (loops disabled) only to Stage::Velocity and takes
 //       Simbody's O(n) operators: one inverse dynamics (calcResidualForceIgnoringConstraints) and
 //       three M v products (multiplyByM) for the 3x3 reduced mass matrix in the motor coordinates
 //       (reduced_accelerations); no realize(Dynamics/Acceleration), no force subsystem, no
-//       M^-1 columns (rk4_tree_schur: 4 multiplyByMInv and a Schur solve per stage);
+//       M^-1 columns and no Schur solve of the loops' multipliers per stage;
 //     - the Runge-Kutta-Nystrom form of RK4 (same order, 4 evaluations) puts its 2nd and 3rd
 //       evaluation at the same positions, so the 3rd realizes only velocities and reuses S and
 //       the reduced mass matrix: three position realizations per step instead of four;
 //     - one State: the step's end state, realized once, is both the closure check and the next
-//       step's first evaluation (rk4_tree_schur realized it a second time in the constrained
-//       State to project); the closures are corrected on the passive pins only when a loop is off
-//       by more than the tolerance (0.08 corrections per ms at 1e-9 rad, see settle_on_loops);
+//       step's first evaluation; the closures are corrected on the passive pins only when a loop
+//       is off by more than the tolerance (see settle_on_loops);
 //     - the payload is merged into the platform body (one body fewer in every Simbody pass).
-//     Measured steps: rk4_tree_schur 925,000 instructions per ms; the same RK4 on the reduced
-//     evaluation 508,000; Nystrom form 430,000; shared body reads and cached closures 385,000.
-//     Accuracy (tests/plant): passive energy drift 4.9e-15 relative over 10 s, loops 5.7e-15 rad;
-//     released from rest 4.4e-12 rad from the exact reference over 0.5 s; open loop along eq. 36
-//     1.97e-4 rad over 1 s; statics 2.4e-15 relative; multirate vs every step 3.08e-5 rad, 1 count.
-//     Tried and dropped: Ralston's 3-stage RK3 on the same evaluation (3 evaluations per ms,
-//     ~20 % cheaper) fails the multirate test (6.0e-4 rad, 7 counts, vs 1e-4) and needed a loop
-//     correction at nearly every step; Baumgarte stabilisation of the closures (a = 20..400 /s)
-//     made corrections more frequent, not less; calcM instead of three multiplyByM costs more.
-//     What is left (callgrind, per ms): ~205,000 in Simbody's realize(Position, Velocity) of the
-//     tree (Debian's build: non-inlined SimTK small-matrix code and a dynamic_cast per cache
-//     access), ~55,000 in the 4 inverse dynamics, ~55,000 in the 9 M v products; the rest is ours.
-//   rk4_tree_schur (the default before): own RK4, each stage Simbody's tree realize(Acceleration)
-//     plus the loops' 4x4 Schur complement; 10.5-12x on the loaded machine of session 1, 8.9-9.4x
-//     quiet; with 2 ms intervals 17-18x, but that averages the drives' 1 ms torque steps over 2 ms.
-//   own RK4, Simbody's constrained realize(Acceleration) per stage: 5.1-5.6x;
-//   own Heun (RK2): 7.9x, fails the multirate test (4.3e-4 rad vs 1e-4);
-//   Simbody RK3, fixed 1 ms: 2.5-4.9x; Simbody RK-Merson 1e-6 (the first plant): 3.3-3.7x.
+//     Accuracy: tests/plant (energy drift, loop closure, released from rest against the exact
+//     reference, open loop along eq. 36, statics, multirate against every step).
+//     Not taken: Ralston's 3-stage RK3 on the same evaluation is cheaper but fails the multirate
+//     test and needs a loop correction at nearly every step; Baumgarte stabilisation of the
+//     closures makes corrections more frequent, not less; calcM instead of three multiplyByM costs
+//     more; Heun (RK2) fails the multirate test. What is left is mostly Simbody's
+//     realize(Position, Velocity) of the tree (Debian's build: non-inlined SimTK small-matrix code
+//     and a dynamic_cast per cache access).
+//   rk4: own RK4 with Simbody's constrained realize(Acceleration) per stage; simbody_rk3_fixed and
+//     merson: Simbody's own integrators. Slower, kept as independent references (tests/plant).
 // Why Simbody's constrained evaluation is slow (callgrind): ~60 % of its realize(Acceleration) is
 // calcGMInvGt, which forms G M^-1 G^T column by column through the generic constraint operators
 // (multiplyByPVA, a dynamic_cast and a cache lookup per constrained-body access); Debian's Simbody
@@ -70,7 +55,7 @@ using Eigen::Vector3d;
 using namespace geometry;
 
 void Mechanism::Impl::stage(double t, double c, double w) {
-  SimTK::State& e = schur() ? tree : state;
+  SimTK::State& e = state;
   e.updTime() = t;
   SimTK::Vector& q = e.updQ();
   for (int i = 0; i < q.size(); ++i) q[i] = q0[i] + c * kq[i];
@@ -85,7 +70,6 @@ void Mechanism::Impl::stage(double t, double c, double w) {
   }
   const SimTK::Vector& udot = e.getUDot();
   for (int i = 0; i < u.size(); ++i) ku[i] = udot[i];
-  if (schur()) add_loop_accelerations();
   for (int i = 0; i < u.size(); ++i) usum[i] += w * ku[i];
   for (std::size_t i = 0; i < 3; ++i)
     last_stage_theta_ddot(static_cast<int>(i)) = ku[proximal[i].getFirstUIndex(e)];
@@ -97,7 +81,6 @@ void Mechanism::Impl::stage(double t, double c, double w) {
 // platform axis a perpendicular to the distal axis d: a.d = 0, whose second derivative is
 //   G udot + bias = 0,  G = (a x d)^T (J_p - J_d),
 //   bias = (a x d).(sum_p - sum_d of (w_parent x h) u) + (w_p - w_d).((w_p x a) x d + a x (w_d x d)).
-// The multipliers solve (G M^-1 G^T) lambda = -(G udot_tree + bias); udot = udot_tree + M^-1 G^T lambda.
 void Mechanism::Impl::closures(Closures& c) const {
   const SimTK::State& e = tree;
   struct Pin {
@@ -152,26 +135,6 @@ void Mechanism::Impl::closures(Closures& c) const {
       ++row;
     }
   }
-}
-
-void Mechanism::Impl::add_loop_accelerations() {
-  const SimTK::State& e = tree;
-  Closures c;
-  closures(c);
-  const Eigen::Matrix<double, 4, 7>& g = c.g;
-  const Eigen::Vector4d& bias = c.bias;
-  Eigen::Matrix<double, 7, 4> minv_gt;
-  for (int r = 0; r < 4; ++r) {
-    for (int j = 0; j < 7; ++j) mv_in[j] = g(r, j);
-    matter.multiplyByMInv(e, mv_in, mv_out);
-    for (int j = 0; j < 7; ++j) minv_gt(j, r) = mv_out[j];
-  }
-  Eigen::Matrix<double, 7, 1> udot_tree;
-  for (int j = 0; j < 7; ++j) udot_tree(j) = ku[j];
-  const Eigen::Matrix4d schur_complement = g * minv_gt;
-  const Eigen::Vector4d lambda = schur_complement.llt().solve(-(g * udot_tree + bias));
-  const Eigen::Matrix<double, 7, 1> udot = udot_tree + minv_gt * lambda;
-  for (int j = 0; j < 7; ++j) ku[j] = udot(j);
 }
 
 // The constrained accelerations at `tree` (realized to Velocity) into ku, in the motor
@@ -342,17 +305,11 @@ void Mechanism::Impl::fixed_step_to(double h) {
   u0 = x.getU();
   qsum = 0.0;
   usum = 0.0;
-  if (options.integrator != MechanismIntegrator::heun) {
-    // Classical RK4: each stage's offset is a multiple of the previous stage's derivative.
-    stage(t0, 0.0, h / 6.0);
-    stage(t0 + 0.5 * h, 0.5 * h, h / 3.0);
-    stage(t0 + 0.5 * h, 0.5 * h, h / 3.0);
-    stage(t0 + h, h, h / 6.0);
-  } else {
-    // Heun: Euler predictor, trapezoidal corrector.
-    stage(t0, 0.0, 0.5 * h);
-    stage(t0 + h, h, 0.5 * h);
-  }
+  // Classical RK4: each stage's offset is a multiple of the previous stage's derivative.
+  stage(t0, 0.0, h / 6.0);
+  stage(t0 + 0.5 * h, 0.5 * h, h / 3.0);
+  stage(t0 + 0.5 * h, 0.5 * h, h / 3.0);
+  stage(t0 + h, h, h / 6.0);
   x.updTime() = t0 + h;
   SimTK::Vector& q = x.updQ();
   for (int i = 0; i < q.size(); ++i) q[i] = q0[i] + qsum[i];

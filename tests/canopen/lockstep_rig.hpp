@@ -125,8 +125,14 @@ class LockstepRig {
                      max_cycles) && master_.operational();
   }
 
+  // Applies one CiA 402 request to every drive through the per-drive handle the node uses
+  // (drive_binding.hpp), e.g. request_all(&canopen::Cia402Drive::quick_stop).
+  void request_all(void (canopen::Cia402Drive::*request)(hal::Nanos) noexcept) {
+    for (std::size_t i = 0; i < master_.drive_count(); ++i) (master_.drive(i).*request)(clock_.now());
+  }
+
   bool enable(int max_cycles = 200) {
-    master_.enable_all(clock_.now());
+    request_all(&canopen::Cia402Drive::enable);
     return run_until([&] { return master_.all_enabled() && all_drives_enabled(); }, max_cycles);
   }
 

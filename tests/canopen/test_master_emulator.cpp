@@ -198,7 +198,7 @@ TEST(CanopenMasterEmulator, FaultThenFaultResetThenReEnable) {
   EXPECT_EQ(emcy_name(fb.error.last_emcy), "undervoltage");
   // Cause still present: the reset does not stick (the drive faults again or stays in fault),
   // and the master says so.
-  rig.master().fault_reset_all(rig.clock().now());
+  rig.request_all(&Cia402Drive::fault_reset);
   rig.run_until([&] { return rig.master().feedback(0).error.code != DriveError::kNone; }, 300);
   const DriveError again = rig.master().feedback(0).error.code;
   EXPECT_TRUE(again == DriveError::kFault || again == DriveError::kFaultResetTimeout)
@@ -206,7 +206,7 @@ TEST(CanopenMasterEmulator, FaultThenFaultResetThenReEnable) {
   EXPECT_EQ(rig.drive(0).state(), cia402::State::kFault);
   // Cause cleared: the rising edge of bit 7 brings the drive to switch on disabled.
   rig.drive(0).inject(sim::epos::Fault::kUndervoltage, false);
-  rig.master().fault_reset_all(rig.clock().now());
+  rig.request_all(&Cia402Drive::fault_reset);
   ASSERT_TRUE(rig.run_until(
       [&] { return rig.master().feedback(0).state == cia402::State::kSwitchOnDisabled; }, 300));
   EXPECT_EQ(rig.drive(0).last_transition(), 15);
@@ -218,7 +218,7 @@ TEST(CanopenMasterEmulator, QuickStopAndDisableFromTheMaster) {
   test::LockstepRig rig({.drives = 3}, test::LockstepRig::default_master_config(3));
   ASSERT_TRUE(rig.start_up());
   ASSERT_TRUE(rig.enable());
-  rig.master().quick_stop_all(rig.clock().now());
+  rig.request_all(&Cia402Drive::quick_stop);
   ASSERT_TRUE(rig.run_until([&] {
     for (std::size_t i = 0; i < 3; ++i)
       if (!rig.master().drive(i).at_goal()) return false;
@@ -229,7 +229,7 @@ TEST(CanopenMasterEmulator, QuickStopAndDisableFromTheMaster) {
     EXPECT_EQ(rig.drive(i).last_transition(), 11);
     EXPECT_FALSE(rig.master().drive(i).has_error());
   }
-  rig.master().disable_all(rig.clock().now());
+  rig.request_all(&Cia402Drive::disable);
   ASSERT_TRUE(rig.run_until([&] {
     for (std::size_t i = 0; i < 3; ++i)
       if (rig.drive(i).state() != cia402::State::kReadyToSwitchOn) return false;
@@ -324,7 +324,7 @@ TEST(CanopenMasterEmulator, DriveRebootWhileRunningIsReconfiguredAndLeftDisabled
   EXPECT_EQ(rig.master().feedback(1).state, cia402::State::kSwitchOnDisabled);
   EXPECT_EQ(rig.drive(0).state(), cia402::State::kOperationEnabled);
   // Only a new request enables it.
-  rig.master().enable_all(rig.clock().now());
+  rig.request_all(&Cia402Drive::enable);
   ASSERT_TRUE(rig.run_until([&] { return rig.master().all_enabled() && rig.all_drives_enabled(); }, 200));
 }
 

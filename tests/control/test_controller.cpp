@@ -226,24 +226,6 @@ TEST(ControlController, FloatControllerMatchesDouble) {
   EXPECT_LT(worst, 0.05 * cfg.torque_limit);
 }
 
-TEST(ControlController, SetGainsRangeChecked) {
-  Rig rig(config());
-  auto g = rig.ctl.config().gains[0];
-  g.kp *= 2;
-  EXPECT_EQ(rig.ctl.set_gains(0, g), Refusal::kNone);
-  EXPECT_EQ(rig.ctl.config().gains[0].kp, g.kp);
-  auto bad = g;
-  bad.kd = -1;
-  EXPECT_EQ(rig.ctl.set_gains(1, bad), Refusal::kInvalidArgument);
-  bad = g;
-  bad.derivative_cutoff_hz = 400;  // above a quarter of the 1 kHz sample rate
-  EXPECT_EQ(rig.ctl.set_gains(1, bad), Refusal::kInvalidArgument);
-  bad = g;
-  bad.kp = NAN;
-  EXPECT_EQ(rig.ctl.set_gains(2, bad), Refusal::kInvalidArgument);
-  EXPECT_EQ(rig.ctl.set_gains(3, g), Refusal::kInvalidArgument);
-}
-
 struct Tracking {
   double rms = 0, max = 0;
   double peak_torque = 0;

@@ -17,7 +17,7 @@ import sys
 FLASH_SECTIONS = {".isr_vector", ".text", ".ARM.exidx", ".data"}
 RAM_SECTIONS = {".data", ".bss", ".stack"}
 # Functions on the path SysTick -> control cycle (demangled names as GCC writes them in .su).
-CYCLE_PATTERNS = ["SysTick_Handler", "control_tick", "run_cycle", "ModelPidCycle", "Controller",
+CYCLE_PATTERNS = ["SysTick_Handler", "control_tick", "run_cycle", "Controller",
                   "::step", "inverse_kinematics", "jacobians", "theta_rate", "theta_accel",
                   "motor_torques", "link_torques", "body_motions", "constraint_gradients",
                   "Pid<", "RateFilter<"]

@@ -130,21 +130,6 @@ TEST(McuSelfTest, QemuRunMatchesHostDoubleWithinTolerance) {
               host.back().max_tracking_error);
 }
 
-// The fallback cycle (model IK + J + inverse dynamics + PID, no mode machine) still closes the
-// loop on the same plant, so swapping cycle_under_test.hpp back to it stays a one-line change.
-TEST(McuSelfTest, FallbackModelPidCycleTracksOnThePlant) {
-  SelfTest<double, hip::port::selftest::ModelPidCycle> t;
-  while (!t.done()) {
-    t.run_cycle();
-    t.advance_plant();
-  }
-  const Record<double> r = t.record();
-  EXPECT_EQ(r.cycle_faults, 0u);
-  EXPECT_LT(r.max_tracking_error, 1e-3);
-  EXPECT_GT(r.theta.cwiseAbs().maxCoeff(), 0.05);
-  EXPECT_EQ(t.plant_status(), hip::model::KinStatus::kOk);
-}
-
 }  // namespace
 
 int main(int argc, char** argv) {

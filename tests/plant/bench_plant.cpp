@@ -81,11 +81,7 @@ int main(int argc, char** argv) {
   }
   const Variant variants[] = {
       {"rkn4 reduced on the tree, every 1 ms (default)", MechanismIntegrator::rkn4_reduced, 1e-3, 1e-3, 1.0},
-      {"rk4 tree + Schur, every 1 ms (before)", MechanismIntegrator::rk4_tree_schur, 1e-3, 1e-3, 1.0},
       {"rk4 constrained, every 1 ms", MechanismIntegrator::rk4, 1e-3, 1e-3, 1.0},
-      {"heun, mechanics every 1 ms", MechanismIntegrator::heun, 1e-3, 1e-3, 1.0},
-      {"rk4 tree + Schur, projection above 1e-11", MechanismIntegrator::rk4_tree_schur, 1e-3, 1e-3, 1.0, 1e-11},
-      {"rk4 tree + Schur, every 2 ms", MechanismIntegrator::rk4_tree_schur, 2e-3, 2e-3, 1.0},
       {"simbody RK3 fixed 1 ms, every 1 ms", MechanismIntegrator::simbody_rk3_fixed, 1e-3, 1e-3, 0.5},
       {"simbody RK-Merson 1e-6, every 1 ms (before)", MechanismIntegrator::merson, 1e-3, 1e-3, 0.5},
       {"simbody RK-Merson 1e-6, every 0.1 ms step", MechanismIntegrator::merson, 1e-4, 1e-3, 0.1},
@@ -99,6 +95,6 @@ int main(int argc, char** argv) {
   double rtf[std::size(variants)];
   for (std::size_t i = 0; i < std::size(variants); ++i) rtf[i] = measure(variants[i], seconds);
   std::printf("default (%s): real-time factor %.2f (cpu), %.2fx the RK-Merson plant it replaced\n",
-              variants[0].name, rtf[0], rtf[0] / rtf[7]);
+              variants[0].name, rtf[0], rtf[0] / rtf[3]);
   return 0;
 }
