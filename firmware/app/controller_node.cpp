@@ -8,21 +8,13 @@
 
 #include "firmware/canopen/cia301.hpp"
 #include "firmware/canopen/nmt.hpp"
-#include "firmware/model/rotation.hpp"
+#include "firmware/model/orientation_error.hpp"
 
 namespace hip::app {
 namespace {
 
 Real orientation_error(const std::array<Real, 3>& a, const std::array<Real, 3>& b) noexcept {
-  const model::Vec3<Real> qa(a[0], a[1], a[2]), qb(b[0], b[1], b[2]);
-  const model::Mat3<Real> ra = model::rotation(qa), rb = model::rotation(qb);
-  Real trace;
-  if constexpr (std::is_same_v<Real, float>) {
-    trace = ra.cwiseProduct(rb).sum();  // tr(Ra^T Rb) = sum of Ra_ij Rb_ij: 9 products, not 27
-  } else {
-    trace = (ra.transpose() * rb).trace();  // the host's bits, as its baselines hold them
-  }
-  return std::acos(std::clamp((trace - Real(1)) / Real(2), Real(-1), Real(1)));
+  return model::orientation_error(model::Vec3<Real>(a[0], a[1], a[2]), model::Vec3<Real>(b[0], b[1], b[2]));
 }
 
 }  // namespace

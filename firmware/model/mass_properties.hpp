@@ -55,6 +55,14 @@ RigidBody<S> combine(const RigidBody<S>& a, const RigidBody<S>& b) {
 }
 
 // Inertia about the frame origin (the centre O for every body of the mechanism), body frame.
+// The same body uniformly k times denser: mass and inertia times k, the centre of mass where it
+// was. How the simulator's runs and the tests perturb a plant against the model.
+template <typename S>
+void scale_mass(RigidBody<S>& b, S k) noexcept {
+  b.mass *= k;
+  b.inertia *= k;
+}
+
 template <typename S>
 Mat3<S> inertia_about_origin(const RigidBody<S>& b) {
   return b.inertia + steiner(b.mass, b.com);

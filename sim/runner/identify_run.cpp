@@ -9,6 +9,7 @@
 
 #include <fmt/format.h>
 
+#include "firmware/model/mass_properties.hpp"
 #include "sim/runner/paper_run.hpp"
 
 namespace hip::sim::runner {
@@ -18,9 +19,7 @@ model::Parameters<double> plant_perturbation(const model::Parameters<double>& no
   std::uniform_real_distribution<double> factor(0.7, 1.3), shift(-0.005, 0.005);
   model::Parameters<double> p = nominal;
   auto body = [&](model::RigidBody<double>& b) {
-    const double k = factor(rng);
-    b.mass *= k;
-    b.inertia *= k;
+    model::scale_mass(b, factor(rng));
     b.com += Eigen::Vector3d(shift(rng), shift(rng), shift(rng));
   };
   for (auto& b : p.proximal) body(b);

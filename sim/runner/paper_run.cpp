@@ -7,14 +7,12 @@
 #include <vector>
 
 #include "firmware/control/default_config.hpp"
+#include "firmware/model/mass_properties.hpp"
 
 namespace hip::sim::runner {
 
 model::Parameters<double> scale_masses(model::Parameters<double> p, double factor) {
-  auto scale = [&](model::RigidBody<double>& b) {
-    b.mass *= factor;
-    b.inertia *= factor;
-  };
+  auto scale = [&](model::RigidBody<double>& b) { model::scale_mass(b, factor); };
   for (auto& b : p.proximal) scale(b);
   for (auto& b : p.distal) scale(b);
   scale(p.platform);

@@ -12,13 +12,6 @@
 
 namespace hip::sim::runner {
 
-double orientation_error(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
-  const Eigen::Matrix3d r = model::rotation(a).transpose() * model::rotation(b);
-  // acos loses precision near 0: use the axis-angle form atan2(|axial|, trace part).
-  const Eigen::Vector3d axial(r(2, 1) - r(1, 2), r(0, 2) - r(2, 0), r(1, 0) - r(0, 1));
-  return std::atan2(0.5 * axial.norm(), 0.5 * (r.trace() - 1.0));
-}
-
 const char* telemetry_csv_header() {
   return "t,mode,phase,qd1,qd2,qd3,q1,q2,q3,qe1,qe2,qe3,theta1,theta2,theta3,thetad1,thetad2,thetad3,"
          "tau1,tau2,tau3,tauff1,tauff2,tauff3,taum1,taum2,taum3,i1,i2,i3,sw1,sw2,sw3,err_deg";

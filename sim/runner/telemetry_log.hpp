@@ -18,6 +18,8 @@
 
 #include <Eigen/Core>
 
+#include "firmware/model/orientation_error.hpp"
+
 namespace hip::sim::runner {
 
 struct TelemetryRow {
@@ -29,8 +31,7 @@ struct TelemetryRow {
   double err_deg = 0;
 };
 
-// The angle (rad) of R(a)^T R(b): the orientation error between two poses (paper eq. 4).
-double orientation_error(const Eigen::Vector3d& a, const Eigen::Vector3d& b);
+using model::orientation_error;  // rad, between two poses (firmware/model/orientation_error.hpp)
 
 // The CSV's header line and one row (each without the newline), as csv() writes them: for a log
 // streamed to disk row by row (realtime_sim.cpp).

@@ -24,6 +24,7 @@
 #include "firmware/app/host_frame_check.hpp"
 #include "firmware/app/host_protocol.hpp"
 #include "firmware/model/default_parameters.hpp"
+#include "firmware/model/mass_properties.hpp"
 #include "hal/clock.hpp"
 #include "hal/virtual/virtual_bus.hpp"
 #include "sim/epos/epos4_drive.hpp"
@@ -34,10 +35,7 @@ namespace hip::app::test {
 
 inline model::Parameters<double> bare_motor_parameters() {
   model::Parameters<double> p = model::default_parameters<double>();
-  auto scale = [](model::RigidBody<double>& b) {
-    b.mass *= 1e-6;
-    b.inertia *= 1e-6;
-  };
+  auto scale = [](model::RigidBody<double>& b) { model::scale_mass(b, 1e-6); };
   for (auto& b : p.proximal) scale(b);
   for (auto& b : p.distal) scale(b);
   scale(p.platform);

@@ -7,6 +7,7 @@
 #include "firmware/control/controller.hpp"
 #include "firmware/control/default_config.hpp"
 #include "firmware/model/default_parameters.hpp"
+#include "firmware/model/orientation_error.hpp"
 #include "firmware/model/rotation.hpp"
 #include "tests/control/stand_in_plant.hpp"
 
@@ -87,11 +88,6 @@ ControllerInput<S> convert_input(const ControllerInput<double>& in) {
   return o;
 }
 
-// Orientation error angle between R(q_a) and R(q_b), rad.
-inline double orientation_error(const model::Vec3<double>& a, const model::Vec3<double>& b) {
-  const model::Mat3<double> r = model::rotation(a).transpose() * model::rotation(b);
-  const double c = std::clamp((r.trace() - 1.0) / 2.0, -1.0, 1.0);
-  return std::acos(c);
-}
+using model::orientation_error;  // rad, between R(q_a) and R(q_b)
 
 }  // namespace hip::control::test

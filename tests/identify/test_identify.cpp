@@ -9,6 +9,7 @@
 
 #include "firmware/model/default_parameters.hpp"
 #include "firmware/model/inverse_dynamics.hpp"
+#include "firmware/model/mass_properties.hpp"
 #include "firmware/model/params_toml.hpp"
 #include "sim/identify/base_parameters.hpp"
 #include "sim/identify/excitation.hpp"
@@ -28,9 +29,7 @@ Parameters<double> odd_parameters(std::uint64_t seed, bool gear) {
   std::uniform_real_distribution<double> f(0.7, 1.3), shift(-0.01, 0.01);
   Parameters<double> p = gear ? hip::model::leg_payload_parameters<double>() : hip::model::default_parameters<double>();
   auto perturb = [&](hip::model::RigidBody<double>& b) {
-    const double k = f(rng);
-    b.mass *= k;
-    b.inertia *= k;
+    hip::model::scale_mass(b, f(rng));
     b.com += Vec3d(shift(rng), shift(rng), shift(rng));
   };
   for (auto& b : p.proximal) perturb(b);

@@ -12,6 +12,7 @@ add_executable(model_tests
   test_homing_parameters.cpp
   test_sizing.cpp
   test_trig.cpp
+  test_orientation_error.cpp
   test_workspace.cpp)
 hip_target(model_tests)
 target_link_libraries(model_tests PRIVATE hip_model hip_model_toml GTest::gtest_main)

@@ -67,9 +67,11 @@ def rot(q):
 
 
 def angle_between(qa, qb):
+    """The angle of Ra^T Rb in the atan2 form of firmware/model/orientation_error.hpp."""
     ra, rb = rot(qa), rot(qb)
-    tr = sum(ra[k][i] * rb[k][i] for i in range(3) for k in range(3))  # trace(Ra^T Rb)
-    return math.acos(max(-1.0, min(1.0, (tr - 1.0) / 2.0)))
+    r = [[sum(ra[k][i] * rb[k][j] for k in range(3)) for j in range(3)] for i in range(3)]
+    axial = (r[2][1] - r[1][2], r[0][2] - r[2][0], r[1][0] - r[0][1])
+    return math.atan2(0.5 * math.sqrt(sum(x * x for x in axial)), 0.5 * (r[0][0] + r[1][1] + r[2][2] - 1.0))
 
 
 def read_csv(path):
