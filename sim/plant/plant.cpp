@@ -4,7 +4,7 @@
 #include <cmath>
 #include <stdexcept>
 
-#include "firmware/model/inverse_dynamics.hpp"
+#include <Eigen/LU>
 
 namespace hip::sim {
 namespace {
@@ -54,8 +54,7 @@ Plant::Plant(const model::Parameters<double>& p, const PlantOptions& options)
       motors_{DcMotor(motor_parameters(p, options)), DcMotor(motor_parameters(p, options)),
               DcMotor(motor_parameters(p, options))},
       encoders_{QuadratureEncoder(encoder_config(p, options, 0)), QuadratureEncoder(encoder_config(p, options, 1)),
-                QuadratureEncoder(encoder_config(p, options, 2))},
-      model_(model::make_dynamics_model(p)) {
+                QuadratureEncoder(encoder_config(p, options, 2))} {
   for (const auto& d : p.drive) {
     if (!(d.gear_ratio > 0.0) || !(d.gear_efficiency > 0.0 && d.gear_efficiency <= 1.0))
       throw std::invalid_argument("plant: gear ratio must be positive and efficiency in (0, 1]");
@@ -117,7 +116,10 @@ void Plant::step(double dt, const std::array<MotorCommand, 3>& commands) {
     if (!all) locked_ = false;
     // Lock once at rest: below the speed at which a brake's slip torque would stop the shaft
     // within one exchange step anyway.
-    if (all && !locked_ && omega.cwiseAbs().maxCoeff() < kLockSpeed) locked_ = true;
+    if (all && !locked_ && omega.cwiseAbs().maxCoeff() < kLockSpeed) {
+      locked_ = true;
+      hold_torque_ = holding_torques();  // the pose stands still while locked
+    }
     if (locked_ && !lock_holds(torque)) locked_ = false;
     if (locked_) {
       if (elapsed_ > 0.0) close_interval();
@@ -146,13 +148,18 @@ bool Plant::brake_holding(int axis) const {
   return brake_output_[i] ? since >= b.engage_time : since < b.release_time;
 }
 
+// At rest the link accelerations are affine in the motor torques (the gear is loss-free at
+// standstill, friction vanishes with the speed): a(tau) = a0 + K tau, so the holding torques
+// solve K tau = -a0, from the mechanism's own dynamics (four evaluations, once per lock).
+Plant::Vec3 Plant::holding_torques() const {
+  const Vec3 a0 = mechanism_.accelerations(Vec3::Zero());
+  Eigen::Matrix3d k;
+  for (int j = 0; j < 3; ++j) k.col(j) = mechanism_.accelerations(Vec3::Unit(j)) - a0;
+  return k.partialPivLu().solve(-a0);
+}
+
 bool Plant::lock_holds(const Vec3& motor_torques) const {
-  Vec3 demand = -motor_torques;
-  if (options_.gravity) {
-    const Vec3 rest = Vec3::Zero();
-    const auto id = model::inverse_dynamics(model_, q(), rest, rest);
-    if (id.status == model::KinStatus::kOk) demand += id.tau_motor;
-  }
+  const Vec3 demand = hold_torque_ - motor_torques;
   return demand.cwiseAbs().maxCoeff() <= params_.brake.holding_torque;
 }
 

@@ -36,11 +36,12 @@
 // Holding brake (Parameters::brake, when fitted): each motor shaft's brake follows its drive's
 // brake output (set_brake_output) after the engage / release time. While all three hold and the
 // mechanism is at rest, the mechanism is locked (not integrated: the three proximal links fix the
-// platform) as long as every motor's static torque demand, the model's gravity torque at the pose
-// minus the motor's own torque, stays within the holding torque; beyond it, or while only some
-// brakes hold, a holding brake slips as Coulomb friction of the holding torque on its shaft
-// (regularised like friction.hpp). The lock's torque check uses the model's inverse dynamics at
-// the pose (home branch), an approximation off that branch.
+// platform) as long as every motor's static torque demand, the torque that holds the mechanism
+// against gravity at the pose minus the motor's own torque, stays within the holding torque;
+// beyond it, or while only some brakes hold, a holding brake slips as Coulomb friction of the
+// holding torque on its shaft (regularised like friction.hpp). The holding torque comes from the
+// mechanism's own dynamics, never the firmware model's: the plant is the world the model is
+// checked against.
 // Same inputs give bit-identical outputs: nothing depends on wall time, threads or uninitialised
 // memory. step_torque(dt, tau) bypasses the windings and applies motor shaft torques directly
 // (the tests feed the model's inverse dynamics this way).
@@ -51,7 +52,6 @@
 
 #include <Eigen/Core>
 
-#include "firmware/model/dynamics_model.hpp"
 #include "firmware/model/parameters.hpp"
 #include "sim/epos/motor_seam.hpp"
 #include "sim/plant/dc_motor.hpp"
@@ -142,6 +142,9 @@ class Plant {
   void update_encoders();
   void advance(double dt, const Vec3& motor_torques);
   void start_interval();
+  // Motor shaft torques that hold the mechanism still at its current pose (gravity through the
+  // gear), from the mechanism itself.
+  Vec3 holding_torques() const;
   bool lock_holds(const Vec3& motor_torques) const;
 
   model::Parameters<double> params_;
@@ -157,7 +160,7 @@ class Plant {
   Vec3 theta0_ = Vec3::Zero(), theta_dot0_ = Vec3::Zero(), theta_ddot0_ = Vec3::Zero();
   // Holding brake: the output per axis and when it last changed (plant time), the lock, and the
   // time spent locked (the mechanism's own clock stands still then).
-  model::DynamicsModel<double> model_{};
+  Vec3 hold_torque_ = Vec3::Zero();  // holding_torques() at the lock's pose
   std::array<bool, 3> brake_output_{true, true, true};
   std::array<double, 3> brake_changed_{};
   bool locked_ = false;
