@@ -34,17 +34,16 @@ namespace hip::app {
 //   and feedback_missing trips after 3 cycles in a row without a fresh TPDO (supervisor.hpp).
 //   Software bus (UDP multicast on loopback or a vcan interface between processes of a
 //   general-purpose kernel; not lockstep, whose virtual time is exact): the drives are processes;
-//   each answer costs two scheduler wake-ups, and a loaded or virtualised machine delays a wake-up by one to several ms
-//   now and then (measured on the 2-core development VM under five parallel builds: 1.5 ms late
-//   wake-ups of a SCHED_FIFO thread ~50 times per 10 s, single stalls of 3-5 ms, and occasional
-//   ~100 ms stalls of a whole vCPU that no priority inside the guest can prevent). So the TPDOs are
-//   collected until 0.8 ms (0.2 ms left for the step, the RPDOs and the host stage, whose own
-//   wake-ups are as late), and feedback_missing and cycle_overrun trip after 10 cycles in a row:
-//   10 ms of stale feedback or late cycles, within the 50 ms heartbeat consumer time that still
-//   catches a drive process that has stopped. (At 30 r/min, Table 1's speed limit, 10 ms is
-//   0.03 rad of travel.) Measured with the event-driven emulators (hip-sim, epos-sim) under that
-//   load: the drives' answer is queued on the firmware's socket 70-110 us after the SYNC (median;
-//   p99 150-180 us), read by the firmware 100-150 us after it (p99 0.2-0.6 ms).
+//   each answer costs two scheduler wake-ups, and a loaded or virtualised machine delays a
+//   wake-up by one to several ms now and then (late wake-ups even of a SCHED_FIFO thread, single
+//   stalls of a few ms, and occasional stalls of a whole vCPU that no priority inside the guest
+//   can prevent). So the TPDOs are collected until 0.8 ms (0.2 ms left for the step, the RPDOs
+//   and the host stage, whose own wake-ups are as late), and feedback_missing and cycle_overrun
+//   trip after 10 cycles in a row: 10 ms of stale feedback or late cycles, within the 50 ms
+//   heartbeat consumer time that still catches a drive process that has stopped. (At 30 r/min,
+//   Table 1's speed limit, 10 ms is 0.03 rad of travel.) The event-driven emulators (hip-sim,
+//   epos-sim) answer well inside 0.8 ms even under load (hip-firmware's feedback timing report
+//   prints the spread).
 enum class BusKind : std::uint8_t { kCan, kSoftware };
 
 struct FeedbackTolerance {

@@ -166,8 +166,8 @@ class Controller {
     // The time since the last step: the period, or more after skipped ticks (a stalled thread,
     // a late wake-up; the drives held their targets meanwhile). The observer, the rate filter,
     // the integral and the jog integrate the time that really passed: with the nominal period,
-    // a 5-period gap's motion read as a rate 5x too high and the PID kicked (0.41 deg in
-    // test_closed_loop's stalls). Clamped to [period / 4, kMaxStepGapPeriods periods].
+    // an n-period gap's motion would read as a rate n times too high and the PID would kick
+    // (test_closed_loop's stalls). Clamped to [period / 4, kMaxStepGapPeriods periods].
     const S period = S(cfg_.period) * S(1e-9);
     const S dt = cycle_ == 0 ? period
                              : std::clamp(S(in.now - now_) * S(1e-9), period / S(4), period * kMaxStepGapPeriods);

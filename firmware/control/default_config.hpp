@@ -9,13 +9,13 @@
 // The rate estimate's bandwidth (derivative_cutoff_hz: the motion observer's poles,
 // motion_observer.hpp) is 6 x the loop bandwidth: the observer sits inside the loop, and in the
 // lockstep paper run below 4 x the loop rings (at 2.5 x it limit-cycles), while above 6 x the
-// encoder's count steps reach the torque with little gain in tracking (0.0173 deg RMS at 4 x,
-// 0.0100 at 6 x, 0.0100 at 8 x with a larger maximum). The torque limit is what the drive's
-// current limit allows, I_max k_t. Bandwidth 8 Hz, damping 0.9 by default: with the encoder's
-// 1.53 mrad count at 1:1, higher gains turn quantisation into torque noise faster than they reduce
-// the error the feedforward leaves (10 Hz: 0.0125 deg RMS), and lower ones leave more of a model
-// error (6 Hz: plant masses +20 % give 0.087 deg RMS against 0.039 at 8 Hz). (Lockstep figures
-// with the pose paired at the SYNC's arrival, lockstep_runner.hpp.)
+// encoder's count steps reach the torque with no gain in tracking (4 x tracks visibly worse, 8 x
+// no better with a larger maximum). The torque limit is what the drive's current limit allows,
+// I_max k_t. Bandwidth 8 Hz, damping 0.9 by default: with the encoder's 1.53 mrad count at 1:1,
+// higher gains turn quantisation into torque noise faster than they reduce the error the
+// feedforward leaves, and lower ones leave more of a model error (the plant masses +20 % run
+// tracks about twice as badly at 6 Hz). (Lockstep runs with the pose paired at the SYNC's
+// arrival, lockstep_runner.hpp; the figures are in the README.)
 #pragma once
 
 #include <cmath>

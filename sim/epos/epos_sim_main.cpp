@@ -16,9 +16,9 @@
 // deadlines (start + k * 100 us); between two steps the loop waits on the bus (the first node's
 // endpoint: every frame on the bus reaches it) until the next step is due, and a frame that
 // arrives is handed to the drives at once, so a SYNC is answered with its TPDOs within the wake-up
-// latency, as a real EPOS4 answers within microseconds. (It used to sleep to each 100 us tick and
-// then poll: a SYNC waited up to a tick plus the steps' work, and under load the firmware's
-// 500 us TPDO collection deadline passed several cycles running: feedback_missing, issue 6.)
+// latency, as a real EPOS4 answers within microseconds. Sleeping to each 100 us tick and then
+// polling would make a SYNC wait up to a tick plus the steps' work, and under load the TPDOs
+// would miss the firmware's 500 us collection deadline (feedback_missing).
 // A late wake-up is caught up in 100 us steps so simulated time never drifts from real time, but
 // at most kMaxCatchUp (20 ms) of it: beyond that the process itself was not running, and the
 // drives' time jumps over the excess (catch_up.hpp); each such stall is reported on stderr as it

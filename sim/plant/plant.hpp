@@ -7,23 +7,21 @@
 // shaft torque, which the mechanism passes through the gear to the proximal pin. The encoders then
 // follow the motor angles (theta_motor = N theta). The back-EMF coupling lags by one exchange step.
 //
-// Multirate coupling (why: speed, measured by bench_plant). A constrained Simbody evaluation costs
-// 30-50 us on this mechanism (mechanism.hpp); stepping the mechanism at every 0.1 ms exchange ran
-// at 0.3-0.4x real time (CPU time, shared machine), once per 1 ms at about 3x with RK-Merson,
-// 9-12x with a fixed-step RK4 on Simbody's tree dynamics, and 19-22x (loaded machine) with the
-// Nystrom-form RK4 on Simbody's tree operators in the motor coordinates now used (mechanism.cpp). The
-// mechanism's own time scales are
-// milliseconds and up (the winding's 0.27 ms is solved exactly at every step), so the mechanism
-// advances in intervals of mechanics_interval (default 1 ms, the SYNC period): one RK4 step per
-// interval (PlantOptions::integrator, max_step) with the loops projected, under the interval's mean motor
-// torque, which carries the interval's torque impulse exactly. Inside an interval the motor angles
-// and speeds the drives read are the prediction theta0 + thetadot0 s + thetaddot0 s^2 / 2 from the
-// interval's start (the acceleration there from the integrator's last stage); at each interval's
-// end they are Simbody's. close_interval() ends an interval early: the runners end one at every
+// Multirate coupling (why: speed; bench_plant measures it). A constrained Simbody evaluation is
+// costly on this mechanism (mechanism.hpp): stepping the mechanism at every 0.1 ms exchange runs
+// slower than real time, stepping it once per interval with the Nystrom-form RK4 on Simbody's
+// tree operators in the motor coordinates (mechanism_integrators.cpp) well faster. The
+// mechanism's own time scales are milliseconds and up (the winding's 0.27 ms is solved exactly
+// at every step), so the mechanism advances in intervals of mechanics_interval (default 1 ms,
+// the SYNC period): one RK4 step per interval (PlantOptions::integrator, max_step) with the loops
+// projected, under the interval's mean motor torque, which carries the interval's torque impulse
+// exactly. Inside an interval the motor angles and speeds the drives read are the prediction
+// theta0 + thetadot0 s + thetaddot0 s^2 / 2 from the interval's start (the acceleration there
+// from the integrator's last stage); at each interval's end they are Simbody's. close_interval() ends an interval early: the runners end one at every
 // SYNC (lockstep: every 1 ms anyway; real time: the SYNC's arrival, with a longer
 // mechanics_interval as the fallback when SYNCs are late or absent).
-// Measured against integrating at every 0.1 ms step under SYNC-stepped current demands: within
-// 3e-5 rad (one count) over 0.3 s (tests/plant). mechanics_interval <= dt integrates at every step.
+// Checked against integrating at every 0.1 ms step under SYNC-stepped current demands: within one
+// encoder count (tests/plant). mechanics_interval <= dt integrates at every step.
 //
 // Gear (ratio N, efficiency eta, theta_motor = N theta): the efficiency acts in the direction the
 // power flows: tau_link = N eta tau_motor while the motor drives (tau_motor omega_motor > 0),
@@ -31,7 +29,7 @@
 // N tau_motor eta^(sign(tau_motor) tanh(omega_motor / omega_s)) so that the switch is continuous
 // and a load held at standstill sees N tau_motor (within a real gear's static band); shaft
 // friction always takes power from the load: N f / eta on the link. Both are evaluated inside the
-// integrator from the actual speeds (mechanism.cpp). The rotor inertia is reflected as
+// integrator from the actual speeds (gear_force.hpp). The rotor inertia is reflected as
 // N^2 J_rotor (its kinetic energy).
 // Holding brake (Parameters::brake, when fitted): each motor shaft's brake follows its drive's
 // brake output (set_brake_output) after the engage / release time. While all three hold and the
@@ -62,19 +60,20 @@ namespace hip::sim {
 
 struct PlantOptions {
   double accuracy = 1e-6;               // RK-Merson's accuracy (integrator merson only; mechanism.hpp)
-  double constraint_tolerance = 1e-9;   // rad: projection when the loops are off by more (mechanism.cpp)
+  // rad: projection when the loops are off by more (mechanism_integrators.cpp)
+  double constraint_tolerance = 1e-9;
   bool gravity = true;
   bool friction = true;                 // Parameters::drive viscous and Coulomb terms
   // rad/s at the link (N times that at the motor): the tanh regularisation of Coulomb friction
-  // and of the gear's power-flow switch (friction.hpp, mechanism.cpp).
+  // and of the gear's power-flow switch (friction.hpp, gear_force.hpp).
   double friction_smoothing_speed = 0.1;
   double current_loop_time_constant = 0.1e-3;  // s (dc_motor.hpp)
   std::array<std::int32_t, 3> encoder_index_offset{};  // counts at theta = 0 (power-up)
   std::array<double, 3> encoder_index_angle{};         // rad, motor side: the index pulses (encoder.hpp)
   PinStops stops{};                     // the proximal links' mechanical stops, off by default (pin_stop.hpp)
   double mechanics_interval = 1e-3;     // s, see above; <= dt: every exchange step
-  // How the mechanism integrates each interval, and its longest fixed step (mechanism.hpp; the
-  // choice and its measured figures: mechanism.cpp).
+  // How the mechanism integrates each interval, and its longest fixed step (mechanism.hpp; why
+  // this one: mechanism_integrators.cpp).
   MechanismIntegrator integrator = MechanismIntegrator::rkn4_reduced;
   double max_step = 1e-3;               // s
 };

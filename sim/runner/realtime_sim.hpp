@@ -14,9 +14,8 @@
 // and latch, the synchronous RPDOs' torque applies from it, and the step schedule restarts from
 // it (t_sync + k * step). Why: the drives change torque only at SYNCs, so each mechanics interval
 // carries one torque demand, and the pose paired with a cycle is the pose the drives measured.
-// The first real-time version kept its own 0.1 ms grid and 1 ms intervals at a phase of their
-// own: each run's tracking error differed with that phase (1.9-5x lockstep's, issue 6), because
-// the logged pose was up to 0.9 ms older than its stamp and torque steps were averaged across
+// A grid and intervals at a phase of their own would make each run's tracking error depend on
+// that phase: the logged pose up to 0.9 ms older than its stamp, and torque steps averaged across
 // interval boundaries. The plant's interval is 1.5x mechanics_interval here, as the fallback when
 // SYNCs are late or absent.
 //

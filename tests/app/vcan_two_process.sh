@@ -1,5 +1,5 @@
 #!/bin/busybox sh
-# tests/app/vcan_two_process.sh: the guest side of app.two_process_vcan (issue 6, "against vcan"):
+# tests/app/vcan_two_process.sh: the guest side of app.two_process_vcan (the two processes against vcan):
 # runs inside scripts/vcan-vm/run-vm.sh (Debian's kernel, busybox, vcan0) with hip-firmware-static
 # and /usr/bin/hip-sim (dynamic, with its libraries: tests/app/run_vcan_two_process.sh).
 #

@@ -1,5 +1,5 @@
 // tests/canopen/test_bus_load.cpp: the cyclic bus-load figures (Davis et al. 2007 bound) and the
-// 60 % budget of issue 4 for 3 drives at 1 kHz, 1 Mbit/s.
+// 60 % cyclic budget for 3 drives at 1 kHz, 1 Mbit/s.
 #include <gtest/gtest.h>
 
 #include <array>

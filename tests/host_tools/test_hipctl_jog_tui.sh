@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
-# tests/host_tools/test_hipctl_jog_tui.sh HIPCTL HIP_FIRMWARE EPOS_SIM: the interactive `hipctl jog`
-# driven through tmux (send-keys, capture-pane) against hip-firmware + epos-sim over the software
+# tests/host_tools/test_hipctl_jog_tui.sh HIPCTL HIP_FIRMWARE HIP_SIM: the interactive `hipctl jog`
+# driven through tmux (send-keys, capture-pane) against hip-firmware + hip-sim over the software
 # bus (inside tests/hal/run_in_netns.sh). A held key (bytes every 40 ms, as keyboard auto-repeat
 # sends them) moves the right joint in the right direction and only that one; releasing it stops
 # the joint within the controller's keepalive time (0.2 s); per-axis mode moves the platform axis;
@@ -110,4 +110,4 @@ k2="$(motors)"
 check "$k1" "$k2" "d1 < 0.3 && d1 > -0.3" "motor 1 stopped after the tool was killed"
 "$hipctl" status --bus "$bus" | grep -q 'host_keepalive_lost' || fail "no host_keepalive_lost after the tool died: $("$hipctl" status --bus "$bus" 2>&1)"
 : "$k0"
-echo "hipctl jog UI through tmux against hip-firmware + epos-sim: ok"
+echo "hipctl jog UI through tmux against hip-firmware + hip-sim: ok"

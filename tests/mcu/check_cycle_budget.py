@@ -9,7 +9,7 @@ controller's mode or "planning"). The ns are converted to instructions (run_qemu
 soft-float double sites reachable from the cycle come from check_soft_double.py on the same ELF.
 Asserted: every figure within --tolerance of tests/baselines/mcu_cycle_budget.txt (both ways: a
 regression fails, and so does an improvement nobody recorded; HIP_UPDATE_BASELINE=1 rewrites it),
-no double site. Printed: the distribution per kind and the goal of issue 20 (every cycle under
+no double site. Printed: the distribution per kind and the cycle goal (every cycle under
 50,000 instructions, the moving mean under 12,000, no double site) as met or not.
 Last line: mcu_cycle_budget: max_instructions=N p99_instructions=N mean_instructions=N
 worst_mode=NAME soft_double_sites_in_cycle=N

@@ -1,6 +1,6 @@
 // tests/mujoco/bench_model.cpp: timing of firmware/model (inverse kinematics, forward kinematics,
 // Jacobians, full inverse dynamics) against MuJoCo's inverse dynamics of the same mechanism, side
-// by side in one run (issue 2, Benchmark). Target: IK + J + inverse dynamics together at least
+// by side in one run. Target: IK + J + inverse dynamics together at least
 // 20x faster than the engine and under 2 us. The figures are printed after the table as
 //   model_ik_j_id_ns=... engine_closed_loop_ns=... mj_inverse_ns=... ratio_engine_over_model=...
 // (CPU time per call, measured in this run). "The engine" is MuJoCo's closed-loop inverse

@@ -1,4 +1,4 @@
-// tests/mujoco/test_inverse_dynamics.cpp: the third independent check of the dynamics (issue 2):
+// tests/mujoco/test_inverse_dynamics.cpp: the third independent check of the dynamics:
 // actuator torques from MuJoCo's open-tree inverse dynamics projected onto the closed loop's free
 // motions (sim/mujoco/closed_loop_inverse_dynamics.hpp) against firmware/model's link_torques,
 // along the paper's trajectory (eq. 36, 0..8 s) and at random states, with off-centre masses, full

@@ -1,5 +1,5 @@
 // tests/plant/test_plant_dynamics.cpp: the Simbody mechanism against physics and against an exact
-// minimal-coordinate integration of firmware/model's dynamics (issue 5, "Tests"):
+// minimal-coordinate integration of firmware/model's dynamics:
 //   passive: friction and gravity off, energy drift < 1e-4 relative over 10 s, loops < 1e-6 rad;
 //   released from rest with gravity and a payload: motor angles within 1e-4 rad for 0.5 s;
 //   the model's inverse-dynamics torques fed open loop track eq. 36 within 1e-3 rad for 1 s;

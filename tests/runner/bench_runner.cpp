@@ -2,7 +2,7 @@
 // alone and of the full lockstep loop (firmware node, bus with bit timing and arbitration, three
 // EPOS4 emulators, plant), measured in the same run on the same motion: the full loop on the
 // paper trajectory first, then the plant alone fed the very currents the drives asked for in it.
-// Targets (issue 5): full loop >= 20x real time, and full loop <= 1.5x the cost of the plant
+// Targets: full loop >= 20x real time, and full loop <= 1.5x the cost of the plant
 // alone. Prints the figures; never fails on timing (ctest label bench runs a short form).
 // Measurement: both figures are thread CPU time of the measured stretch only (bring-up, whose
 // cycles hold the plant on its home lock, is excluded from both), and the loop runs without the

@@ -62,8 +62,8 @@ State drive_state(LockstepRunner& r, int i) { return canopen::cia402::decode_sta
 
 // After the reaction settled (0.3 s), no driven motion for 0.5 s: every link's mean speed stays
 // under 0.1 rad/s (the paper motion runs at up to ~1 rad/s). Not zero: the emulated EPOS4 in
-// "quick stop active" holds zero speed with its velocity loop only, and the links creep at up to
-// 0.08 rad/s measured (reported to the emulator's owner; a position hold would make it ~0).
+// "quick stop active" holds zero speed with its velocity loop only, so the links creep (a
+// position hold would stop them).
 void expect_no_motion(LockstepRunner& r) {
   r.run(300);
   const Eigen::Vector3d a = r.plant().theta();

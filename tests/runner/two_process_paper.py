@@ -18,8 +18,8 @@ tests/hal/run_in_netns.sh), tracking compared with lockstep in the same run.
    the same way (lockstep_runner.hpp). The error is the angle of R(q_desired)^T R(q_true),
    R = Rz(alpha) Ry(beta) Rx(gamma) (paper eq. 4).
 Asserted: no supervisor fault, at least 7,900 main-phase samples, RMS and max error each within
-BOUND (2x, issue 6's target) of lockstep's, the drives disabled at exit (clean shutdown, exit 0).
-Measured on this machine: ratios 0.94-1.12 (RMS) and 0.85-1.38 (max). Reported, never asserted:
+BOUND (2x, the real-time goal) of lockstep's, the drives disabled at exit (clean shutdown, exit 0).
+Reported, never asserted:
 TPDOs missed, hip-firmware's jitter and deadline misses, the feedback timing, hip-sim's lag.
 
 A stall of the whole machine longer than the drives' 30 ms heartbeat consumer time (the 2-core
@@ -50,9 +50,9 @@ import tempfile
 import time
 
 STALL_MS = 30.0  # the drives' heartbeat consumer time (1016), firmware/canopen/drive_config.hpp
-BOUND = 2.0  # RMS and max error against lockstep's: issue 6's target, asserted
+BOUND = 2.0  # RMS and max error against lockstep's: the real-time goal, asserted
 SPOIL_MS = 6.0  # a stall longer than this (no firmware step for 6 periods) may excuse a missed bound
-STARVED_MISSES = 40  # deadline misses + skipped ticks of a starved firmware thread (good runs here: 0-25)
+STARVED_MISSES = 40  # deadline misses + skipped ticks of a starved firmware thread (a good run has fewer)
 STEP_OFFSET_NS = 500_000  # the control step after the SYNC: NodeConfig::step_time_offset, firmware/app/node_config.hpp
 SYNC_ARRIVAL_MAX_NS = 500_000  # a pose row later than this after the SYNC's send is another SYNC's
 STARTUP_S = 3.0  # a fault this soon after the firmware started is a start-up fault, never excused

@@ -4,8 +4,9 @@
 // that the node receives is timed twice against that SYNC: when the kernel queued it on our
 // socket (the frame's receive stamp: how long the drives took to answer) and when the node read
 // it (the stamp plus our own wake-up). TPDOs read after the collection deadline count as late
-// (the node then treats that drive's feedback as missing for the cycle). This is the measurement
-// behind issue 6's feedback_missing analysis; it is printed at exit next to the jitter report.
+// (the node then treats that drive's feedback as missing for the cycle). It tells a late drive
+// from a late controller when feedback_missing faults; it is printed at exit next to the jitter
+// report.
 // Samples go into storage reserved before the loop (no allocation in the cycle); beyond the
 // capacity they still count in max and late.
 #pragma once
