@@ -69,7 +69,22 @@ void ControllerNode::finish_cycle(hal::Nanos now, hal::Nanos collect_deadline) n
   ++counters_.cycles;
   master_.collect(now, collect_deadline);
   const hal::Nanos t_collected = clock_->now();
+  step_inputs(now);
+  controller_.step(in_, out_);
+  const hal::Nanos t_stepped = clock_->now();
+  binding_.note_seen(master_);
+  answer_host(now);
+  homing_step(now);
+  send_targets(now);
+  const hal::Nanos t_sent = clock_->now();
+  host_stage(now);
+  if (shutdown_ == ShutdownState::kDisabling) shutdown_step();
+  const hal::Nanos t_end = clock_->now();
+  record_timing(t_collected, t_stepped, t_sent, t_end);
+}
 
+// Feedback and command handling: the step's inputs from the master and the host.
+void ControllerNode::step_inputs(hal::Nanos now) noexcept {
   // Inputs of the step: feedback, one host command (the e-stop first), the jog setpoint.
   // The step's time is fixed relative to the SYNC (when the drives latched the positions), not the
   // moment the collection ended: the feedforward's lead and the trajectory sample then mean the
@@ -114,12 +129,10 @@ void ControllerNode::finish_cycle(hal::Nanos now, hal::Nanos collect_deadline) n
   in_.overrun = last_missed_;
   in_.timing = last_timing_;
   homing_inputs();
+}
 
-  controller_.step(in_, out_);
-  const hal::Nanos t_stepped = clock_->now();
-  binding_.note_seen(master_);
-
-  // What the step decided about the host's commands.
+// Telemetry to the host, part one: the replies to what the step decided.
+void ControllerNode::answer_host(hal::Nanos now) noexcept {
   const control::FaultCode fault =
       controller_.supervisor().count() ? controller_.supervisor().fault(0).code : control::FaultCode::kNone;
   if (out_.reply.valid) {
@@ -142,9 +155,10 @@ void ControllerNode::finish_cycle(hal::Nanos now, hal::Nanos collect_deadline) n
   if (jog_was_running && !jog_running_ && (out_.mode == control::Mode::kFault || out_.mode == control::Mode::kReady))
     host_.jog_guard().stopped_by_controller();  // that stream must not start the joint again
   if (out_.new_fault) host_.report_new_fault();
+}
 
-  homing_step(now);
-
+// Outputs: the drive requests and torques to the master, and its RPDOs.
+void ControllerNode::send_targets(hal::Nanos now) noexcept {
   // Targets: the controller's motor-shaft torques -> the master's link-side torques.
   std::array<canopen::Real, 3> tau{};
   for (std::size_t i = 0; i < 3 && i < master_.drive_count() && !homing_.driving(); ++i) {
@@ -155,13 +169,11 @@ void ControllerNode::finish_cycle(hal::Nanos now, hal::Nanos collect_deadline) n
   }
   master_.set_targets(tau);
   master_.end_cycle(now);
-  const hal::Nanos t_sent = clock_->now();
+}
 
-  host_stage(now);
-  if (shutdown_ == ShutdownState::kDisabling) shutdown_step();
-  const hal::Nanos t_end = clock_->now();
-
-  // Timing of this cycle, reported to the controller in the next one.
+// Timing of this cycle, reported to the controller in the next one.
+void ControllerNode::record_timing(hal::Nanos t_collected, hal::Nanos t_stepped, hal::Nanos t_sent,
+                                   hal::Nanos t_end) noexcept {
   const bool missed = (t_end - t_begin_) > cfg_.deadline_budget || missed_ticks_ > 0;
   if (missed) ++counters_.deadline_misses;
   counters_.missed_ticks += missed_ticks_;

@@ -125,6 +125,11 @@ class ControllerNode {
 
  private:
   void host_stage(hal::Nanos now) noexcept;
+  // The stages of finish_cycle, in order (controller_node.cpp).
+  void step_inputs(hal::Nanos now) noexcept;
+  void answer_host(hal::Nanos now) noexcept;
+  void send_targets(hal::Nanos now) noexcept;
+  void record_timing(hal::Nanos t_collected, hal::Nanos t_stepped, hal::Nanos t_sent, hal::Nanos t_end) noexcept;
   void apply_gain(const GainRequest& g) noexcept;
   std::uint32_t gain_in_force(const GainRequest& g) const noexcept;
   void fill_snapshot(hal::Nanos now) noexcept;

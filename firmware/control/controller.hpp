@@ -41,6 +41,9 @@
 //      limit min(torque_limit, I_max k_t);
 //   8. supervisor (supervisor.hpp): faults latch, the most severe reaction overrides 1-7;
 //   9. outputs and telemetry.
+// step() calls one member function per stage, in this order: begin_step (the step's time, the
+// restart after homing), feedback, estimate, handle_commands, desired_motion_stage (4 and 5),
+// feedforward, pid, supervise, outputs, fill_telemetry; StepState carries what they hand on.
 // Fault reactions (fault_codes.hpp has the policy): a hold keeps the drives enabled and holds the
 // stopped pose with the gravity torque at the measured pose as feedforward (in motor space when
 // the pose is lost). A reset brings powered drives straight back (resume), disabled ones on the
@@ -163,25 +166,62 @@ class Controller {
   }
 
   void step(const ControllerInput<S>& in, ControllerOutput<S>& out) noexcept {
+    StepState s;
+    begin_step(in, out, s);
+    feedback(in, s);
+    estimate(s);
+    handle_commands(in, out, s);
+    desired_motion_stage(in, s);
+    feedforward(s);
+    pid(s);
+    supervise(in, out, s);
+    outputs(in, out, s);
+    fill_telemetry(out, s.theta, s.thetadot);
+  }
+
+ private:
+  // What the stages of one step() hand on to the later ones (step's locals, in one place).
+  struct StepState {
+    S dt = S(0);
+    bool homed_now = false;
+    bool all_have = true;
+    bool kin_ok = true;
+    Vec3<S> theta = Vec3<S>::Zero();
+    Vec3<S> thetadot = Vec3<S>::Zero();
+    bool estop = false;
+    bool enable_timeout = false;
+    bool keepalive_ok = false;
+    Vec3<S> tau_f = Vec3<S>::Zero();
+    bool traj_fail = false;
+    bool resume_hold = false;
+    bool fault_hold = false;
+    Vec3<S> gravity = Vec3<S>::Zero();
+    bool driving = false;
+    S limit = S(0);
+    std::array<bool, 3> saturated{};
+  };
+
+  // 0. The step's time and, after homing, the restart of the filters from the new theta.
+  void begin_step(const ControllerInput<S>& in, ControllerOutput<S>& out, StepState& s) noexcept {
     // The time since the last step: the period, or more after skipped ticks (a stalled thread,
     // a late wake-up; the drives held their targets meanwhile). The observer, the rate filter,
     // the integral and the jog integrate the time that really passed: with the nominal period,
     // an n-period gap's motion would read as a rate n times too high and the PID would kick
     // (test_closed_loop's stalls). Clamped to [period / 4, kMaxStepGapPeriods periods].
     const S period = S(cfg_.period) * S(1e-9);
-    const S dt = cycle_ == 0 ? period
-                             : std::clamp(S(in.now - now_) * S(1e-9), period / S(4), period * kMaxStepGapPeriods);
+    s.dt = cycle_ == 0 ? period
+                       : std::clamp(S(in.now - now_) * S(1e-9), period / S(4), period * kMaxStepGapPeriods);
     ++cycle_;
     now_ = in.now;
     out.reply = CommandReply{};
     out.motion_reply = CommandReply{};
     timing_.add(in.timing);
 
-    // 0. Homing done: theta's zero offsets changed this cycle, so the rate filters, observers and
+    // Homing done: theta's zero offsets changed this cycle, so the rate filters, observers and
     // the pose estimate restart from the new theta instead of reading the jump as motion.
     offsets_known_ = in.offsets_known;
-    const bool homed_now = mode_ == Mode::kHoming && in.homing_done;
-    if (homed_now) {
+    s.homed_now = mode_ == Mode::kHoming && in.homing_done;
+    if (s.homed_now) {
       for (std::size_t i = 0; i < 3; ++i) {
         if (!in.axis[i].fresh) continue;
         rate_[i].reset(in.axis[i].theta);
@@ -189,30 +229,33 @@ class Controller {
       }
       q_est_ = Vec3<S>::Zero();
     }
+  }
 
-    // 1. Feedback.
-    bool all_have = true;
+  // 1. Feedback.
+  void feedback(const ControllerInput<S>& in, StepState& s) noexcept {
     for (std::size_t i = 0; i < 3; ++i) {
       const AxisFeedback<S>& fb = in.axis[i];
       if (fb.fresh && std::isfinite(fb.theta)) {
         theta_[i] = fb.theta;
         have_[i] = true;
       }
-      rate_[i].update(theta_[i], fb.fresh && have_[i], dt, cfg_.gains[i].derivative_cutoff_hz);
+      rate_[i].update(theta_[i], fb.fresh && have_[i], s.dt, cfg_.gains[i].derivative_cutoff_hz);
       // The acceleration that acted since the last cycle: the desired one when the feedforward
       // produces it (motion_observer.hpp); none for PID alone.
       const S u = cfg_.feedforward ? thetaddot_d_[static_cast<int>(i)] : S(0);
-      observer_[i].update(theta_[i], fb.fresh && have_[i], u, dt,
+      observer_[i].update(theta_[i], fb.fresh && have_[i], u, s.dt,
                           cfg_.gains[i].derivative_cutoff_hz);
-      all_have = all_have && have_[i];
+      s.all_have = s.all_have && have_[i];
     }
-    const Vec3<S> theta(theta_[0], theta_[1], theta_[2]);
-    const Vec3<S> thetadot(rate_[0].rate(), rate_[1].rate(), rate_[2].rate());
+    s.theta = Vec3<S>(theta_[0], theta_[1], theta_[2]);
+    s.thetadot = Vec3<S>(rate_[0].rate(), rate_[1].rate(), rate_[2].rate());
+  }
 
-    // 2. Pose estimate and singularity margins at the measured pose.
+  // 2. Pose estimate and singularity margins at the measured pose.
+  void estimate(StepState& s) noexcept {
     bool kin_ok = true;
-    if (all_have) {
-      const auto fk = model::forward_kinematics(theta, q_est_, cfg_.fk_max_iterations);
+    if (s.all_have) {
+      const auto fk = model::forward_kinematics(s.theta, q_est_, cfg_.fk_max_iterations);
       fk_iterations_ = static_cast<std::uint8_t>(fk.iterations);
       kin_ok = fk.status == model::KinStatus::kOk;
       if (kin_ok) {
@@ -220,26 +263,29 @@ class Controller {
         a_margin_ = fk.a_margin;  // jacobians(theta, q_est_)'s margins, from the FK's last evaluation
         b_margin_ = fk.b_margin;
       } else {
-        const auto jac = model::jacobians(theta, q_est_);
+        const auto jac = model::jacobians(s.theta, q_est_);
         a_margin_ = jac.a_margin;
         b_margin_ = jac.b_margin;
       }
     }
-    pose_cause_ = all_have ? recovery_cause(kin_ok, a_margin_, b_margin_, cfg_.plan_singularity_margin,
-                                            within_workspace(cfg_.workspace, q_est_))
-                           : FaultCode::kNone;
-    kin_ok_ = all_have && kin_ok;
+    s.kin_ok = kin_ok;
+    pose_cause_ = s.all_have ? recovery_cause(kin_ok, a_margin_, b_margin_, cfg_.plan_singularity_margin,
+                                              within_workspace(cfg_.workspace, q_est_))
+                             : FaultCode::kNone;
+    kin_ok_ = s.all_have && kin_ok;
+  }
 
-    // 3. Mode events and the host command.
+  // 3. Mode events and the host command.
+  void handle_commands(const ControllerInput<S>& in, ControllerOutput<S>& out, StepState& s) noexcept {
     if (mode_ == Mode::kBoot) mode_ = Mode::kConfiguring;
-    if (mode_ == Mode::kConfiguring && in.drives_configured && all_have) {
+    if (mode_ == Mode::kConfiguring && in.drives_configured && s.all_have) {
       mode_ = offsets_known_ ? Mode::kReady : Mode::kHomingRequired;
       rest_at_estimate();
     }
-    if (homed_now) enter_enabled(theta);  // the sequence leaves the drives enabled, holding
+    if (s.homed_now) enter_enabled(s.theta);  // the sequence leaves the drives enabled, holding
     if (in.jog.keepalive) last_keepalive_ = now_;
-    bool estop = in.emergency_stop;
-    handle_command(in, out.reply, out.motion_reply, estop);
+    s.estop = in.emergency_stop;
+    handle_command(in, out.reply, out.motion_reply, s.estop);
     if (in.shutdown && (mode_ == Mode::kEnabled || mode_ == Mode::kMoving || enable_pending_)) {
       // The application disables the drives itself (ControllerNode::request_shutdown): to ready
       // at once, whatever moves, so that the drives leaving Operation enabled is no fault.
@@ -249,7 +295,6 @@ class Controller {
       rest_at_estimate();
       cancel_validation(out.motion_reply, Refusal::kNotEnabled);
     }
-    bool enable_timeout = false;
     if (mode_ == Mode::kReady && enable_pending_) {
       bool all_enabled = true;
       for (const auto& a : in.axis) all_enabled = all_enabled && a.drive == DriveStatus::kEnabled;
@@ -257,9 +302,9 @@ class Controller {
         // With a holding brake the drives release it as they enable; the gravity torque holds
         // the joint meanwhile and nothing moves until the release time has passed.
         if (all_enabled_since_ < 0) all_enabled_since_ = now_;
-        if (now_ - all_enabled_since_ >= brake_release_wait()) enter_enabled(theta);
+        if (now_ - all_enabled_since_ >= brake_release_wait()) enter_enabled(s.theta);
       } else if (now_ - enable_started_ > cfg_.enable_timeout) {
-        enable_timeout = true;
+        s.enable_timeout = true;
         enable_pending_ = false;
       }
     }
@@ -268,54 +313,57 @@ class Controller {
     } else if (validator_.busy()) {
       advance_validation(out.motion_reply);
     }
+  }
 
-    // 4. Desired state.
-    const bool keepalive_ok = S(now_ - last_keepalive_) * S(1e-9) <= cfg_.jog.keepalive_timeout;
+  // 4. Desired state, 5. its inverse kinematics and rates (and the feedforward's), with the motor
+  // torques of each motion: one fused model evaluation per state.
+  void desired_motion_stage(const ControllerInput<S>& in, StepState& s) noexcept {
+    s.keepalive_ok = S(now_ - last_keepalive_) * S(1e-9) <= cfg_.jog.keepalive_timeout;
     const bool in_fault = mode_ == Mode::kFault;  // a jog under a hold reaction ramps to rest
     if (recovering_) {
-      recovery_step(in, keepalive_ok && !in_fault, dt);
+      recovery_step(in, s.keepalive_ok && !in_fault, s.dt);
     } else {
-      update_desired(in, keepalive_ok && !in_fault, dt);
+      update_desired(in, s.keepalive_ok && !in_fault, s.dt);
     }
 
-    // 5. Inverse kinematics and rates of the desired state (and of the feedforward's), with the
-    // motor torques of each motion: one fused model evaluation per state.
-    Vec3<S> tau_f = Vec3<S>::Zero();
-    bool traj_fail = false;
     if (recovering_) {
       theta_d_ = recovery_jog_.theta();
       thetadot_d_ = recovery_jog_.rate();
       thetaddot_d_.setZero();
     } else {
       // With a lead sample its torques are the feedforward: this state's would be overwritten.
-      traj_fail = !desired_motion(desired_, theta_d_, thetadot_d_, thetaddot_d_, tau_f, !lead_valid_);
+      s.traj_fail = !desired_motion(desired_, theta_d_, thetadot_d_, thetaddot_d_, s.tau_f, !lead_valid_);
     }
-    if (traj_fail) {  // keep the last good theta_d, at rest
+    if (s.traj_fail) {  // keep the last good theta_d, at rest
       thetadot_d_.setZero();
       thetaddot_d_.setZero();
     }
     // The gravity torque at the measured pose: what holds the joint while it is held after a
     // fault, while the drives come back, and while recovering (zero without a pose).
-    const bool resume_hold = mode_ == Mode::kReady && enable_pending_ &&
-                             (resuming_ || cfg_.parameters.brake.fitted);
-    const bool fault_hold = mode_ == Mode::kFault && source_ == Source::kHold;
-    Vec3<S> gravity = Vec3<S>::Zero();
-    if (resume_hold || fault_hold || recovering_) gravity = gravity_at_estimate();
-    if (!recovering_ && !traj_fail && lead_valid_) {
+    s.resume_hold = mode_ == Mode::kReady && enable_pending_ && (resuming_ || cfg_.parameters.brake.fitted);
+    s.fault_hold = mode_ == Mode::kFault && source_ == Source::kHold;
+    if (s.resume_hold || s.fault_hold || recovering_) s.gravity = gravity_at_estimate();
+    if (!recovering_ && !s.traj_fail && lead_valid_) {
       Vec3<S> theta_f, thetadot_f, thetaddot_f;
-      traj_fail = !desired_motion(desired_lead_, theta_f, thetadot_f, thetaddot_f, tau_f);
+      s.traj_fail = !desired_motion(desired_lead_, theta_f, thetadot_f, thetaddot_f, s.tau_f);
     }
+  }
 
-    // 6. Feedforward, 7. PID and limits.
-    const bool driving = driving_now();
+  // 6. Feedforward.
+  void feedforward(StepState& s) noexcept {
+    s.driving = driving_now();
     ff_.setZero();
-    if (cfg_.feedforward && driving && !traj_fail) ff_ = tau_f;
-    if (driving && (fault_hold || recovering_)) ff_ = gravity;
-    const S limit = torque_limit();
+    if (cfg_.feedforward && s.driving && !s.traj_fail) ff_ = s.tau_f;
+    if (s.driving && (s.fault_hold || recovering_)) ff_ = s.gravity;
+  }
+
+  // 7. PID and limits.
+  void pid(StepState& s) noexcept {
+    s.limit = torque_limit();
+    const S limit = s.limit;
     // The PID's gains ramp in after a resume (no jerk from an error that built up meanwhile).
     const S ramp = ramping_ ? std::clamp(S(now_ - ramp_started_) * S(1e-9) / cfg_.resume_ramp, S(0), S(1)) : S(1);
     if (ramping_ && ramp >= S(1)) ramping_ = false;
-    SupervisorInput<S> si;
     for (std::size_t i = 0; i < 3; ++i) {
       const int k = static_cast<int>(i);
       PidGains<S> g = cfg_.gains[i];
@@ -326,13 +374,21 @@ class Controller {
       const S pid_ff = recovering_ ? S(0) : ff_[k];
       const S pid_limit = recovering_ ? std::min(limit, cfg_.recovery.pid_torque) : limit;
       auto t = pid_[i].update(g, theta_d_[k], thetadot_d_[k], observer_[i].theta(),
-                              observer_[i].rate(), pid_ff, pid_limit, dt, driving);
+                              observer_[i].rate(), pid_ff, pid_limit, s.dt, s.driving);
       if (recovering_) {
         t.output = std::clamp(t.output + ff_[k], -limit, limit);
         t.saturated = false;  // the recovery clamp is by design, not a torque fault
       }
-      torque_[i] = driving ? t.output : S(0);
-      if (!driving) pid_[i].reset();
+      torque_[i] = s.driving ? t.output : S(0);
+      if (!s.driving) pid_[i].reset();
+      s.saturated[i] = t.saturated;
+    }
+  }
+
+  // 8. Supervisor.
+  void supervise(const ControllerInput<S>& in, ControllerOutput<S>& out, StepState& s) noexcept {
+    SupervisorInput<S> si;
+    for (std::size_t i = 0; i < 3; ++i) {
       auto& a = si.axis[i];
       const AxisFeedback<S>& fb = in.axis[i];
       a.fresh = fb.fresh;
@@ -343,27 +399,25 @@ class Controller {
       a.emcy_code = fb.emcy_code;
       a.statusword = fb.statusword;
       a.thetadot = rate_[i].rate();
-      a.torque_saturated = driving && t.saturated;
+      a.torque_saturated = s.driving && s.saturated[i];
       a.current_valid = fb.current_valid;
       a.current = fb.current;
     }
-
-    // 8. Supervisor.
     si.cycle = cycle_;
     si.drives_configured = in.drives_configured && mode_ != Mode::kConfiguring;
     si.drives_expected_enabled = mode_ == Mode::kEnabled || mode_ == Mode::kMoving;
-    si.emergency_stop = estop;
-    si.keepalive_lost = source_ == Source::kJog && !keepalive_ok && mode_ == Mode::kMoving;
+    si.emergency_stop = s.estop;
+    si.keepalive_lost = source_ == Source::kJog && !s.keepalive_ok && mode_ == Mode::kMoving;
     // The pose faults only under q-space control: disabled, the pose drives nothing, and
     // recovering, the controller works in motor space until the pose is valid.
     const bool q_space = (mode_ == Mode::kEnabled || mode_ == Mode::kMoving) && !recovering_;
-    si.workspace_ok = !q_space || !all_have || !kin_ok || within_workspace(cfg_.workspace, q_est_);
-    si.kinematics_ok = !q_space || !all_have || kin_ok;
+    si.workspace_ok = !q_space || !s.all_have || !s.kin_ok || within_workspace(cfg_.workspace, q_est_);
+    si.kinematics_ok = !q_space || !s.all_have || s.kin_ok;
     si.a_margin = q_space ? a_margin_ : S(1);
     si.b_margin = q_space ? b_margin_ : S(1);
     si.overrun = in.overrun;
-    si.enable_timeout = enable_timeout;
-    si.trajectory_failure = traj_fail && driving;
+    si.enable_timeout = s.enable_timeout;
+    si.trajectory_failure = s.traj_fail && s.driving;
     if (!offsets_known_ || mode_ == Mode::kHoming) {
       // theta is not calibrated yet (and jumps when a drive homes): no pose-based supervision.
       si.workspace_ok = si.kinematics_ok = true;
@@ -376,10 +430,13 @@ class Controller {
       out.new_fault = true;
     if (sup_.faulted() && mode_ != Mode::kFault) {
       cancel_validation(out.motion_reply, Refusal::kFaultActive);
-      enter_fault(theta);
+      enter_fault(s.theta);
     }
+  }
 
-    // 9. Outputs: the supervisor's reaction has the final say.
+  // 9. Outputs: the supervisor's reaction has the final say.
+  void outputs(const ControllerInput<S>& in, ControllerOutput<S>& out, const StepState& s) noexcept {
+    const S limit = s.limit;
     const FaultReaction reaction = sup_.reaction();
     for (std::size_t i = 0; i < 3; ++i) {
       DriveRequest req = DriveRequest::kDisable;
@@ -398,7 +455,7 @@ class Controller {
                 : in.axis[i].drive == DriveStatus::kFault ? DriveRequest::kFaultReset
                                                           : DriveRequest::kDisable;
           // Coming back: each drive takes the gravity torque from the moment it is enabled.
-          if (resume_hold && in.axis[i].drive == DriveStatus::kEnabled) tau = gravity[static_cast<int>(i)];
+          if (s.resume_hold && in.axis[i].drive == DriveStatus::kEnabled) tau = s.gravity[static_cast<int>(i)];
           break;
         case Mode::kFault:
           if (user_disabled_ || reaction == FaultReaction::kDisable) {
@@ -425,10 +482,8 @@ class Controller {
     out.recovery = RecoveryStatus<S>{recovering_, recovering_ ? pose_cause_ : FaultCode::kNone,
                                      a_margin_, b_margin_};
     out.unpowered_motion = sup_.unpowered_motion();
-    fill_telemetry(out, theta, thetadot);
   }
 
- private:
   enum class Source : std::uint8_t { kHold, kPlayer, kJog };
 
   bool table_in_use() const noexcept {
