@@ -7,23 +7,21 @@
 // shaft torque, which the mechanism passes through the gear to the proximal pin. The encoders then
 // follow the motor angles (theta_motor = N theta). The back-EMF coupling lags by one exchange step.
 //
-// Multirate coupling (why: speed, measured by bench_plant). A constrained Simbody evaluation costs
-// 30-50 us on this mechanism (mechanism.hpp); stepping the mechanism at every 0.1 ms exchange ran
-// at 0.3-0.4x real time (CPU time, shared machine), once per 1 ms at about 3x with RK-Merson,
-// 9-12x with a fixed-step RK4 on Simbody's tree dynamics, and 19-22x (loaded machine) with the
-// Nystrom-form RK4 on Simbody's tree operators in the motor coordinates now used (mechanism.cpp). The
-// mechanism's own time scales are
-// milliseconds and up (the winding's 0.27 ms is solved exactly at every step), so the mechanism
-// advances in intervals of mechanics_interval (default 1 ms, the SYNC period): one RK4 step per
-// interval (PlantOptions::integrator, max_step) with the loops projected, under the interval's mean motor
-// torque, which carries the interval's torque impulse exactly. Inside an interval the motor angles
-// and speeds the drives read are the prediction theta0 + thetadot0 s + thetaddot0 s^2 / 2 from the
-// interval's start (the acceleration there from the integrator's last stage); at each interval's
-// end they are Simbody's. close_interval() ends an interval early: the runners end one at every
+// Multirate coupling (why: speed; bench_plant measures it). A constrained Simbody evaluation is
+// costly on this mechanism (mechanism.hpp): stepping the mechanism at every 0.1 ms exchange runs
+// slower than real time, stepping it once per interval with the Nystrom-form RK4 on Simbody's
+// tree operators in the motor coordinates (mechanism_integrators.cpp) well faster. The
+// mechanism's own time scales are milliseconds and up (the winding's 0.27 ms is solved exactly
+// at every step), so the mechanism advances in intervals of mechanics_interval (default 1 ms,
+// the SYNC period): one RK4 step per interval (PlantOptions::integrator, max_step) with the loops
+// projected, under the interval's mean motor torque, which carries the interval's torque impulse
+// exactly. Inside an interval the motor angles and speeds the drives read are the prediction
+// theta0 + thetadot0 s + thetaddot0 s^2 / 2 from the interval's start (the acceleration there
+// from the integrator's last stage); at each interval's end they are Simbody's. close_interval() ends an interval early: the runners end one at every
 // SYNC (lockstep: every 1 ms anyway; real time: the SYNC's arrival, with a longer
 // mechanics_interval as the fallback when SYNCs are late or absent).
-// Measured against integrating at every 0.1 ms step under SYNC-stepped current demands: within
-// 3e-5 rad (one count) over 0.3 s (tests/plant). mechanics_interval <= dt integrates at every step.
+// Checked against integrating at every 0.1 ms step under SYNC-stepped current demands: within one
+// encoder count (tests/plant). mechanics_interval <= dt integrates at every step.
 //
 // Gear (ratio N, efficiency eta, theta_motor = N theta): the efficiency acts in the direction the
 // power flows: tau_link = N eta tau_motor while the motor drives (tau_motor omega_motor > 0),
@@ -31,16 +29,17 @@
 // N tau_motor eta^(sign(tau_motor) tanh(omega_motor / omega_s)) so that the switch is continuous
 // and a load held at standstill sees N tau_motor (within a real gear's static band); shaft
 // friction always takes power from the load: N f / eta on the link. Both are evaluated inside the
-// integrator from the actual speeds (mechanism.cpp). The rotor inertia is reflected as
+// integrator from the actual speeds (gear_force.hpp). The rotor inertia is reflected as
 // N^2 J_rotor (its kinetic energy).
 // Holding brake (Parameters::brake, when fitted): each motor shaft's brake follows its drive's
 // brake output (set_brake_output) after the engage / release time. While all three hold and the
 // mechanism is at rest, the mechanism is locked (not integrated: the three proximal links fix the
-// platform) as long as every motor's static torque demand, the model's gravity torque at the pose
-// minus the motor's own torque, stays within the holding torque; beyond it, or while only some
-// brakes hold, a holding brake slips as Coulomb friction of the holding torque on its shaft
-// (regularised like friction.hpp). The lock's torque check uses the model's inverse dynamics at
-// the pose (home branch), an approximation off that branch.
+// platform) as long as every motor's static torque demand, the torque that holds the mechanism
+// against gravity at the pose minus the motor's own torque, stays within the holding torque;
+// beyond it, or while only some brakes hold, a holding brake slips as Coulomb friction of the
+// holding torque on its shaft (regularised like friction.hpp). The holding torque comes from the
+// mechanism's own dynamics, never the firmware model's: the plant is the world the model is
+// checked against.
 // Same inputs give bit-identical outputs: nothing depends on wall time, threads or uninitialised
 // memory. step_torque(dt, tau) bypasses the windings and applies motor shaft torques directly
 // (the tests feed the model's inverse dynamics this way).
@@ -51,7 +50,6 @@
 
 #include <Eigen/Core>
 
-#include "firmware/model/dynamics_model.hpp"
 #include "firmware/model/parameters.hpp"
 #include "sim/epos/motor_seam.hpp"
 #include "sim/plant/dc_motor.hpp"
@@ -62,19 +60,20 @@ namespace hip::sim {
 
 struct PlantOptions {
   double accuracy = 1e-6;               // RK-Merson's accuracy (integrator merson only; mechanism.hpp)
-  double constraint_tolerance = 1e-9;   // rad: projection when the loops are off by more (mechanism.cpp)
+  // rad: projection when the loops are off by more (mechanism_integrators.cpp)
+  double constraint_tolerance = 1e-9;
   bool gravity = true;
   bool friction = true;                 // Parameters::drive viscous and Coulomb terms
   // rad/s at the link (N times that at the motor): the tanh regularisation of Coulomb friction
-  // and of the gear's power-flow switch (friction.hpp, mechanism.cpp).
+  // and of the gear's power-flow switch (friction.hpp, gear_force.hpp).
   double friction_smoothing_speed = 0.1;
   double current_loop_time_constant = 0.1e-3;  // s (dc_motor.hpp)
   std::array<std::int32_t, 3> encoder_index_offset{};  // counts at theta = 0 (power-up)
   std::array<double, 3> encoder_index_angle{};         // rad, motor side: the index pulses (encoder.hpp)
   PinStops stops{};                     // the proximal links' mechanical stops, off by default (pin_stop.hpp)
   double mechanics_interval = 1e-3;     // s, see above; <= dt: every exchange step
-  // How the mechanism integrates each interval, and its longest fixed step (mechanism.hpp; the
-  // choice and its measured figures: mechanism.cpp).
+  // How the mechanism integrates each interval, and its longest fixed step (mechanism.hpp; why
+  // this one: mechanism_integrators.cpp).
   MechanismIntegrator integrator = MechanismIntegrator::rkn4_reduced;
   double max_step = 1e-3;               // s
 };
@@ -142,6 +141,9 @@ class Plant {
   void update_encoders();
   void advance(double dt, const Vec3& motor_torques);
   void start_interval();
+  // Motor shaft torques that hold the mechanism still at its current pose (gravity through the
+  // gear), from the mechanism itself.
+  Vec3 holding_torques() const;
   bool lock_holds(const Vec3& motor_torques) const;
 
   model::Parameters<double> params_;
@@ -157,7 +159,7 @@ class Plant {
   Vec3 theta0_ = Vec3::Zero(), theta_dot0_ = Vec3::Zero(), theta_ddot0_ = Vec3::Zero();
   // Holding brake: the output per axis and when it last changed (plant time), the lock, and the
   // time spent locked (the mechanism's own clock stands still then).
-  model::DynamicsModel<double> model_{};
+  Vec3 hold_torque_ = Vec3::Zero();  // holding_torques() at the lock's pose
   std::array<bool, 3> brake_output_{true, true, true};
   std::array<double, 3> brake_changed_{};
   bool locked_ = false;

@@ -18,8 +18,8 @@ tests/hal/run_in_netns.sh), tracking compared with lockstep in the same run.
    the same way (lockstep_runner.hpp). The error is the angle of R(q_desired)^T R(q_true),
    R = Rz(alpha) Ry(beta) Rx(gamma) (paper eq. 4).
 Asserted: no supervisor fault, at least 7,900 main-phase samples, RMS and max error each within
-BOUND (2x, issue 6's target) of lockstep's, the drives disabled at exit (clean shutdown, exit 0).
-Measured on this machine: ratios 0.94-1.12 (RMS) and 0.85-1.38 (max). Reported, never asserted:
+BOUND (2x, the real-time goal) of lockstep's, the drives disabled at exit (clean shutdown, exit 0).
+Reported, never asserted:
 TPDOs missed, hip-firmware's jitter and deadline misses, the feedback timing, hip-sim's lag.
 
 A stall of the whole machine longer than the drives' 15 ms heartbeat consumer time (the 2-core
@@ -50,9 +50,9 @@ import tempfile
 import time
 
 STALL_MS = 15.0  # the drives' heartbeat consumer time (1016), firmware/canopen/drive_config.hpp
-BOUND = 2.0  # RMS and max error against lockstep's: issue 6's target, asserted
+BOUND = 2.0  # RMS and max error against lockstep's: the real-time goal, asserted
 SPOIL_MS = 6.0  # a stall longer than this (no firmware step for 6 periods) may excuse a missed bound
-STARVED_MISSES = 40  # deadline misses + skipped ticks of a starved firmware thread (good runs here: 0-25)
+STARVED_MISSES = 40  # deadline misses + skipped ticks of a starved firmware thread (a good run has fewer)
 STEP_OFFSET_NS = 500_000  # the control step after the SYNC: NodeConfig::step_time_offset, firmware/app/node_config.hpp
 SYNC_ARRIVAL_MAX_NS = 500_000  # a pose row later than this after the SYNC's send is another SYNC's
 STARTUP_S = 3.0  # a fault this soon after the firmware started is a start-up fault, never excused
@@ -67,9 +67,11 @@ def rot(q):
 
 
 def angle_between(qa, qb):
+    """The angle of Ra^T Rb in the atan2 form of firmware/model/orientation_error.hpp."""
     ra, rb = rot(qa), rot(qb)
-    tr = sum(ra[k][i] * rb[k][i] for i in range(3) for k in range(3))  # trace(Ra^T Rb)
-    return math.acos(max(-1.0, min(1.0, (tr - 1.0) / 2.0)))
+    r = [[sum(ra[k][i] * rb[k][j] for k in range(3)) for j in range(3)] for i in range(3)]
+    axial = (r[2][1] - r[1][2], r[0][2] - r[2][0], r[1][0] - r[0][1])
+    return math.atan2(0.5 * math.sqrt(sum(x * x for x in axial)), 0.5 * (r[0][0] + r[1][1] + r[2][2] - 1.0))
 
 
 def read_csv(path):
