@@ -211,7 +211,7 @@ void ControllerNode::homing_inputs() noexcept {
 // Starts the sequence when the core entered homing, runs it, and ends it when the core left.
 void ControllerNode::homing_step(hal::Nanos now) noexcept {
   const bool homing_mode = out_.mode == control::Mode::kHoming;
-  if (homing_mode && homing_last_mode_ != control::Mode::kHoming) homing_.start(cfg_.homing, now);
+  if (homing_mode && homing_last_mode_ != control::Mode::kHoming) homing_.start(cfg_.homing.for_method(host_.home_method()), now);
   if (!homing_mode && homing_.driving()) homing_.abort(now);
   homing_last_mode_ = out_.mode;
   const bool was_driving = homing_.driving();

@@ -59,6 +59,18 @@ HomingPlan make_homing_plan(const model::HomingParameters<double>& h, int counts
   return plan;
 }
 
+HomingPlans make_homing_plans(const model::HomingParameters<double>& h, int counts_per_turn,
+                              const std::array<double, 3>& gear_ratio) noexcept {
+  HomingPlans plans;
+  for (std::size_t k = 0; k < kPlannedHomingMethods.size(); ++k) {
+    model::HomingParameters<double> with = h;
+    with.method = kPlannedHomingMethods[k];
+    plans.by_method[k] = make_homing_plan(with, counts_per_turn, gear_ratio);
+    if (kPlannedHomingMethods[k] == h.method) plans.configured = k;
+  }
+  return plans;
+}
+
 void HomingSequence::start(const HomingPlan& plan, hal::Nanos now) noexcept {
   plan_ = plan;
   sdo_quiet_ = 0;
@@ -163,6 +175,12 @@ void HomingSequence::step(canopen::CanopenMaster& m, hal::Nanos now) noexcept {
       return;
     }
     case Phase::kHome:
+      // A drive that leaves Operation enabled (its own quick stop on a lost controller heartbeat,
+      // a fault) has stopped searching or holding: the homing cannot end well, so it ends now
+      // with that drive named instead of at the axis timeout.
+      for (std::size_t i = 0; i < n; ++i)
+        if (m.feedback(i).state != canopen::cia402::State::kOperationEnabled)
+          return fail(FaultCode::kHomingDriveError, i, now);
       home_axis(m, now);
       if (phase_ == Phase::kHome && axis_ >= n) {
         phase_ = Phase::kFinish;

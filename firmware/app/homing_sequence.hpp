@@ -14,7 +14,7 @@
 //   1. every drive: 6098 method, 6099:01/02 speeds, 609A acceleration, 30B2 current threshold,
 //      607C home offset, 6060 = 6; then all three enabled (they hold).
 //   2. chain i: controlword bit 4 set; homing attained (statusword bit 12) within axis_timeout,
-//      else homing_timeout; bit 13 is homing_drive_error; travel beyond the stop box
+//      else homing_timeout; bit 13, or any drive leaving Operation enabled, is homing_drive_error; travel beyond the stop box
 //      (stop-to-stop plus the stop tolerance) is homing_stop_not_found. With an index method the
 //      search's turning point (where the current threshold tripped) must lie stop_tolerance
 //      from where the stop is, measured from the index the drive homed on: short of it is
@@ -75,9 +75,36 @@ struct HomingPlan {
   hal::Nanos axis_timeout = 20'000'000'000;
 };
 
+// The methods a home command may ask for (model::homing_reference_angle has a reference for
+// them): the current threshold on the stops with and without the index, and the actual position.
+// The index methods 33 / 34 are not among them: no stop bounds their search on the mechanism.
+inline constexpr std::array<std::int8_t, 5> kPlannedHomingMethods = {-1, -2, -3, -4, 37};
+constexpr bool homing_method_planned(int method) noexcept {
+  for (std::int8_t m : kPlannedHomingMethods)
+    if (m == method) return true;
+  return false;
+}
+
+// A plan per planned method, made at configuration (the plans take double arithmetic, which the
+// MCU's cycle must not): the parameter file's method is `configured`, a home command picks one.
+struct HomingPlans {
+  std::array<HomingPlan, kPlannedHomingMethods.size()> by_method{};
+  std::size_t configured = 0;
+  // The plan for `method` (0 or one not planned: the configured one).
+  const HomingPlan& for_method(int method) const noexcept {
+    for (std::size_t k = 0; k < kPlannedHomingMethods.size(); ++k)
+      if (kPlannedHomingMethods[k] == method) return by_method[k];
+    return by_method[configured];
+  }
+  const HomingPlan& configured_plan() const noexcept { return by_method[configured]; }
+};
+
 // The plan for parameters with `counts_per_turn` encoder counts per motor turn and the gear ratios.
 HomingPlan make_homing_plan(const model::HomingParameters<double>& h, int counts_per_turn,
                             const std::array<double, 3>& gear_ratio) noexcept;
+// Every planned method's plan from the same parameters, h.method's as the configured one.
+HomingPlans make_homing_plans(const model::HomingParameters<double>& h, int counts_per_turn,
+                              const std::array<double, 3>& gear_ratio) noexcept;
 
 class HomingSequence {
  public:

@@ -62,8 +62,10 @@ struct Message {
 // The layout of this table as a whole: raised whenever a message's layout or meaning changes, so
 // that a host and a controller built from different tables refuse each other instead of
 // misreading frames. 1: the first table; 2: seq and check in every command frame, the jog frame
-// in the identifier, the move duration in its own command, StatusLink and StatusRefusals.
-inline constexpr std::uint8_t kWireMapVersion = 2;
+// in the identifier, the move duration in its own command, StatusLink and StatusRefusals; 3: the
+// home command's arg is the homing method (before it, a controller homed with its own and ignored
+// the arg: a host asking for another method must not meet one).
+inline constexpr std::uint8_t kWireMapVersion = 3;
 
 namespace id {
 inline constexpr std::uint32_t kCommand = 0x680;
@@ -238,7 +240,7 @@ inline constexpr std::array kMessages = {
             "command: 1 enable, 2 disable, 3 fault reset, 4 emergency stop, 5 hold, "
             "6 run trajectory (arg = trajectory id: 0 paper eq. 36, 1 loaded table), "
             "7 table upload begin (arg = row count), 8 table upload finish (arg = row count), "
-            "9 home, 10 move duration (arg = ms the next HostMove takes, 0 = shortest); "
+            "9 home (arg = EPOS4 homing method 6098 as int16: -1..-4, 37; 0 = the parameter file's), 10 move duration (arg = ms the next HostMove takes, 0 = shortest); "
             "every command is answered by ControllerReply with the same seq; check = CRC-8 "
             "(AUTOSAR, poly 0x2F) over the identifier and bytes 0..3"},
     Message{id::kJog, "HostJog", 8, Node::kHost, kJogSignals,
@@ -325,7 +327,7 @@ enum class Command : std::uint8_t {
   kRunTrajectory = 6,
   kTableBegin = 7,   // arg = the number of rows that follow
   kTableFinish = 8,  // arg = the number of rows sent; the controller builds the spline
-  kHome = 9,         // run the homing sequence (firmware/app/homing_sequence.hpp)
+  kHome = 9,         // run the homing sequence (firmware/app/homing_sequence.hpp); arg = method (int16, 0: the configured)
   kMoveDuration = 10,  // arg = ms: the duration of the next HostMove (0 = shortest)
 };
 

@@ -130,7 +130,16 @@ void HostServer::decode_command(const hal::CanFrame& f, const NodeConfig&, contr
     case host::Command::kDisable: c.type = control::CommandType::kDisable; break;
     case host::Command::kFaultReset: c.type = control::CommandType::kReset; break;
     case host::Command::kHold: c.type = control::CommandType::kStop; break;
-    case host::Command::kHome: c.type = control::CommandType::kHome; break;
+    case host::Command::kHome: {
+      const auto method = static_cast<std::int16_t>(arg);
+      if (method != 0 && !homing_method_planned(method)) {
+        ++counters_.commands;
+        return reply(f.id, seq, RefusalReason::kOutOfRange);
+      }
+      home_method_ = method;
+      c.type = control::CommandType::kHome;
+      break;
+    }
     case host::Command::kMoveDuration:
       ++counters_.commands;
       move_duration_ms_ = arg;

@@ -158,6 +158,8 @@ class HostServer {
   // For the controller, once per cycle before the step: the command to give it (e-stop first).
   bool take_command(control::HostCommand<Real>& out, bool& emergency_stop) noexcept;
   bool emergency_stop_pending() const noexcept { return estop_pending_; }
+  // The homing method the last home command asked for (its arg; 0: the parameter file's).
+  std::int16_t home_method() const noexcept { return home_method_; }
   JogSetpoint take_jog() noexcept;
   bool take_gain(GainRequest& out) noexcept { return gains_.pop(out); }
 
@@ -209,6 +211,7 @@ class HostServer {
   host::HostFrameGate gate_;
   int sixth_turn_ = 0;           // the sixth slot: 0 StatusLink, 1 StatusRefusals, 2 StatusDrives
   std::uint16_t move_duration_ms_ = 0;  // the move duration command's value, for the next HostMove
+  std::int16_t home_method_ = 0;        // the last accepted home command's method (0: the configured)
   bool estop_pending_ = false;
   std::uint16_t estop_tag_ = 0;
   bool jog_start_pending_ = false;

@@ -90,8 +90,22 @@ struct NodeConfig {
   // (homing_sequence.hpp). true (the default): the machine is calibrated, the zero offsets below
   // hold (the drives powered up at the home pose).
   bool offsets_known = true;
-  HomingPlan homing{};
+  HomingPlans homing{};  // per method; a home command's arg picks one (homing_sequence.hpp)
 };
+
+// The ports' start-up mode (hip-firmware, the MCU image): with incremental encoders (the
+// parameter file's [encoder] absolute = false, the paper's rig) the count restarts wherever the
+// joint is at power-up, so the zero offsets are unknown and the controller starts in homing
+// required. That is the default because the person at the bench cannot see a wrong zero: a
+// controller that assumed one would track a pose offset by wherever the joint was switched on,
+// while one that waits only asks for `hipctl home` once. The offsets hold at power-up only with
+// absolute encoders or when the operator states that the joint was powered up held at the home
+// pose (`assume_home_pose`: hip-firmware --assume-home-pose; the simulators, whose plant starts
+// there).
+template <typename S>
+constexpr bool offsets_known_at_power_up(const model::Parameters<S>& p, bool assume_home_pose) noexcept {
+  return p.encoder.absolute || assume_home_pose;
+}
 
 // The configuration for parameter set `p` (the paper's defaults or a TOML file's), on a bus of
 // kind `bus` (see FeedbackTolerance above; the defaults of NodeConfig are CAN's).
@@ -117,7 +131,7 @@ NodeConfig make_node_config(const model::Parameters<S>& p, BusKind bus = BusKind
     m.drives[i].units.zero_offset = 0;  // theta = 0 at the home pose (offsets_known; else homing finds it)
   }
   m.drive_params.encoder_pulses = static_cast<std::uint32_t>(p.encoder.counts_per_turn / 4);
-  c.homing = make_homing_plan(model::HomingParameters<double>{}, p.encoder.counts_per_turn,
+  c.homing = make_homing_plans(model::HomingParameters<double>{}, p.encoder.counts_per_turn,
                               {static_cast<double>(p.drive[0].gear_ratio), static_cast<double>(p.drive[1].gear_ratio),
                                static_cast<double>(p.drive[2].gear_ratio)});
   m.drive_params.current_limit_mA = static_cast<std::uint32_t>(std::lround(static_cast<double>(p.current_limit) * 1000.0));

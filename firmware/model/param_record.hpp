@@ -13,7 +13,8 @@
 //            visit_record_fields below (the TOML file's order; [gains] last: kp, ki, kd,
 //            derivative cutoff of motor 1, then of motors 2 and 3), then encoder.counts_per_turn
 //            as an i32 and a u32 of flags (bit 0: brake.fitted; bit 1: gains.given; bit 2:
-//            gains.feedforward; the other bits must be 0): 156 doubles and two integers, 1256 bytes
+//            gains.feedforward; bit 3: encoder.absolute; the other bits must be 0): 156 doubles
+//            and two integers, 1256 bytes
 // Doubles, not the MCU's float: the record must read back as the same TOML (hipctl params read)
 // and the host-side figures must not depend on which way a file reached the node.
 // A field added to Parameters is a new format version (visit_record_fields lists every field;
@@ -58,6 +59,9 @@ inline constexpr std::size_t kRecordV1PayloadBytes = (kRecordDoubles - kRecordGa
 inline constexpr std::uint32_t kFlagBrakeFitted = 1u << 0;
 inline constexpr std::uint32_t kFlagGainsGiven = 1u << 1;
 inline constexpr std::uint32_t kFlagFeedforward = 1u << 2;
+// Not a layout change: a version 2 record written before it has the bit clear, which is what the
+// paper's rig has (incremental encoders).
+inline constexpr std::uint32_t kFlagEncoderAbsolute = 1u << 3;
 inline constexpr std::size_t kRecordBytes = kRecordHeaderBytes + kRecordPayloadBytes;
 
 using RecordBytes = std::array<std::uint8_t, kRecordBytes>;
@@ -144,7 +148,8 @@ inline RecordBytes encode_record(const Parameters<double>& given) noexcept {
   });
   detail::put_le(w, static_cast<std::uint32_t>(p.encoder.counts_per_turn), 4);
   const std::uint32_t flags = (p.brake.fitted ? kFlagBrakeFitted : 0u) | (p.gains.given ? kFlagGainsGiven : 0u) |
-                              (p.gains.given && p.gains.feedforward ? kFlagFeedforward : 0u);
+                              (p.gains.given && p.gains.feedforward ? kFlagFeedforward : 0u) |
+                              (p.encoder.absolute ? kFlagEncoderAbsolute : 0u);
   detail::put_le(w + 4, flags, 4);
   detail::put_le(out.data(), kRecordMagic, 4);
   detail::put_le(out.data() + 4, kRecordVersion, 2);
@@ -186,9 +191,11 @@ inline RecordResult decode_record(std::span<const std::uint8_t> bytes, Parameter
       v2);
   p.encoder.counts_per_turn = static_cast<std::int32_t>(static_cast<std::uint32_t>(detail::get_le(rd, 4)));
   const std::uint64_t flags = detail::get_le(rd + 4, 4);
-  const std::uint64_t known = v2 ? (kFlagBrakeFitted | kFlagGainsGiven | kFlagFeedforward) : kFlagBrakeFitted;
+  const std::uint64_t known =
+      v2 ? (kFlagBrakeFitted | kFlagGainsGiven | kFlagFeedforward | kFlagEncoderAbsolute) : kFlagBrakeFitted;
   if ((flags & ~known) != 0) return refuse(RecordStatus::kValue);
   p.brake.fitted = (flags & kFlagBrakeFitted) != 0;
+  p.encoder.absolute = (flags & kFlagEncoderAbsolute) != 0;
   p.gains.given = (flags & kFlagGainsGiven) != 0;
   p.gains.feedforward = !p.gains.given || (flags & kFlagFeedforward) != 0;
   for (const AxisGains<double>& a : p.gains.axis) {  // gains not in force are stored as zeros

@@ -80,6 +80,10 @@ struct Motor {
 template <typename S>
 struct Encoder {
   int counts_per_turn = 4096;  // quadrature counts per motor turn (1024 CPT x 4)
+  // false (the MR encoders): incremental, the count restarts wherever the shaft is at power-up,
+  // so the controller starts in homing required (app::offsets_known_at_power_up). true: an
+  // absolute encoder whose zero survives power cycles, so the zero offsets hold at power-up.
+  bool absolute = false;
 };
 
 // An optional holding brake on each motor shaft (a spring-applied brake that the drive's brake
@@ -159,6 +163,7 @@ Parameters<T> cast_parameters(const Parameters<S>& p) {
                      T(m.nominal_torque), T(m.stall_torque), T(m.no_load_speed), T(m.no_load_current),
                      T(m.nominal_voltage), T(m.thermal_time_constant_winding)};
   r.encoder.counts_per_turn = p.encoder.counts_per_turn;
+  r.encoder.absolute = p.encoder.absolute;
   r.supply_voltage = T(p.supply_voltage);
   r.current_limit = T(p.current_limit);
   r.gravity = p.gravity.template cast<T>();

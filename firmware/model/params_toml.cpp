@@ -394,7 +394,12 @@ Parameters<double> parse_parameters(const std::string& text, const std::string& 
     rd.number(*m, "motor.", "thermal_time_constant_winding", mo.thermal_time_constant_winding);
   }
   if (const toml::table* e = rd.sub(root, "encoder")) {
-    rd.only(*e, "encoder.", {"counts_per_turn"});
+    rd.only(*e, "encoder.", {"counts_per_turn", "absolute"});
+    if (const toml::node* n = e->get("absolute")) {
+      const auto* b = n->as_boolean();
+      if (b == nullptr) rd.fail("encoder.absolute", "expected true or false, got " + type_name(*n));
+      p.encoder.absolute = b->get();
+    }
     if (const toml::node* n = e->get("counts_per_turn")) {
       const auto* i = n->as_integer();
       if (i == nullptr) rd.fail("encoder.counts_per_turn", "expected an integer, got " + type_name(*n));
@@ -493,7 +498,8 @@ std::string to_toml(const Parameters<double>& p) {
     << "\nno_load_current = " << fmt_double(m.no_load_current)
     << "\nnominal_voltage = " << fmt_double(m.nominal_voltage)
     << "\nthermal_time_constant_winding = " << fmt_double(m.thermal_time_constant_winding) << "\n";
-  o << "\n[encoder]\ncounts_per_turn = " << p.encoder.counts_per_turn << "\n";
+  o << "\n[encoder]\ncounts_per_turn = " << p.encoder.counts_per_turn
+    << "\nabsolute = " << (p.encoder.absolute ? "true" : "false") << "\n";
   o << "\n[brake]\nfitted = " << (p.brake.fitted ? "true" : "false")
     << "\nholding_torque = " << fmt_double(p.brake.holding_torque)
     << "\nengage_time = " << fmt_double(p.brake.engage_time)
@@ -529,7 +535,7 @@ bool identical(const Parameters<double>& a, const Parameters<double>& b) {
          ma.no_load_speed == mb.no_load_speed && ma.no_load_current == mb.no_load_current &&
          ma.nominal_voltage == mb.nominal_voltage &&
          ma.thermal_time_constant_winding == mb.thermal_time_constant_winding &&
-         a.encoder.counts_per_turn == b.encoder.counts_per_turn &&
+         a.encoder.counts_per_turn == b.encoder.counts_per_turn && a.encoder.absolute == b.encoder.absolute &&
          a.supply_voltage == b.supply_voltage && a.current_limit == b.current_limit &&
          a.gravity == b.gravity && a.brake.fitted == b.brake.fitted &&
          a.brake.holding_torque == b.brake.holding_torque &&

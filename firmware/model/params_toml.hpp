@@ -18,7 +18,8 @@
 //   [motor]        resistance inductance torque_constant nominal_current nominal_torque
 //                  stall_torque no_load_speed (rad/s) no_load_current nominal_voltage
 //                  thermal_time_constant_winding
-//   [encoder]      counts_per_turn (integer)
+//   [encoder]      counts_per_turn (integer), absolute (true/false: false, incremental, starts the
+//                  controller in homing required; parameters.hpp Encoder)
 //   [gains]        feedforward (true/false), kp ki kd derivative_cutoff (arrays of 3: motors 1-3,
 //                  motor-shaft N m/rad, N m/(rad s), N m s/rad, Hz): the rig's tuned PID gains;
 //                  all or none (none: the controller derives them from the bandwidth), ranges

@@ -1,6 +1,6 @@
-// host_tools/hipctl/home_command.cpp: `hipctl home --bus BUS [--timeout S] [--limit S]
-// [--params FILE]`: runs the controller's homing (the host protocol's home command; the sequence
-// is firmware/app/homing_sequence.hpp) and follows it on the status frames until the controller
+// host_tools/hipctl/home_command.cpp: `hipctl home --bus BUS [--method NAME] [--timeout S]
+// [--limit S] [--params FILE]`: runs the controller's homing (the host protocol's home command,
+// whose arg carries the method; the sequence is firmware/app/homing_sequence.hpp) and follows it on the status frames until the controller
 // leaves `homing`: enabled is success, then the offsets found are printed per axis from
 // StatusHoming (firmware/app/homing_status.hpp), in counts and as the link angle they stand for
 // (with the encoder resolution and gear ratios of --params, the paper's rig by default), with the
@@ -9,6 +9,8 @@
 // refusal (a calibrated machine, a fault not reset) and a controller that stops answering for
 // --timeout s (the wait every motion command uses, host_client.hpp).
 #include <algorithm>
+#include <array>
+#include <stdexcept>
 #include <chrono>
 #include <cmath>
 #include <memory>
@@ -34,8 +36,38 @@ namespace host = app::host;
 constexpr double kTwoPi = 6.283185307179586;
 constexpr unsigned kHomingDone = 2;  // StatusHoming state
 
+// The methods a home command may name (app::kPlannedHomingMethods), by the EPOS4's numbers (6098)
+// or these names.
+struct MethodName {
+  const char* name;
+  int method;
+  const char* what;
+};
+constexpr std::array kMethods = {
+    MethodName{"stop-positive-index", -1, "current threshold on the positive stop, then the index"},
+    MethodName{"stop-negative-index", -2, "current threshold on the negative stop, then the index"},
+    MethodName{"stop-positive", -3, "current threshold on the positive stop"},
+    MethodName{"stop-negative", -4, "current threshold on the negative stop"},
+    MethodName{"actual-position", 37, "actual position: a fixture holds theta = 0"},
+};
+
+std::string method_list() {
+  std::string s;
+  for (const MethodName& m : kMethods) s += fmt::format("{}{} ({})", s.empty() ? "" : ", ", m.name, m.method);
+  return s;
+}
+
+// NAME or the method's number; "" is the parameter file's (0 on the wire). Unknown: exit 2.
+const MethodName* parse_method(const std::string& text) {
+  if (text.empty()) return nullptr;
+  for (const MethodName& m : kMethods)
+    if (text == m.name || text == std::to_string(m.method)) return &m;
+  throw BadInput(fmt::format("--method: '{}' is not a homing method here; one of {}", text, method_list()));
+}
+
 struct HomeArgs {
   std::string bus = kDefaultBus;
+  std::string method;
   double timeout = 0.5;
   double limit = 300.0;
   std::string params;
@@ -45,11 +77,14 @@ bool in_mode(const ControllerStatus& s, control::Mode m) { return s.mode == stat
 
 void run_home(const HomeArgs& a) {
   const model::Parameters<double> p = load_parameters_or_default(a.params);  // bad file: exit 2 first
+  const MethodName* method = parse_method(a.method);                          // exit 2 first, too
   HostClient c(open_bus_or_throw(a.bus), a.bus, a.timeout);
   const auto t_start = std::chrono::steady_clock::now();
-  const HostReplyInfo r = c.command(host::Command::kHome);
+  const auto arg = static_cast<std::uint16_t>(static_cast<std::int16_t>(method ? method->method : 0));
+  const HostReplyInfo r = c.command(host::Command::kHome, arg);
   if (!r.accepted()) throw Failure(fmt::format("home: {}", r.text()));
-  fmt::print("home: accepted\n");
+  if (method) fmt::print("home: accepted, method {} ({}: {})\n", method->method, method->name, method->what);
+  else fmt::print("home: accepted, the controller's configured method\n");
   std::fflush(stdout);
   bool homing_seen = false, done = false;
   double elapsed = 0, last_print = 0;
@@ -108,6 +143,9 @@ void add_home_command(CLI::App& app) {
   auto a = std::make_shared<HomeArgs>();
   auto* cmd = app.add_subcommand("home", "run the controller's homing (incremental encoders) and print the offsets found");
   cmd->add_option("--bus", a->bus, kBusHelp)->capture_default_str();
+  cmd->add_option("--method", a->method,
+                  "homing method for this run, by name or EPOS4 number: " + method_list() +
+                      " (default: the controller's [homing] method)");
   cmd->add_option("--timeout", a->timeout, "seconds without a reply or status frame before the controller counts as gone")
       ->capture_default_str()
       ->check(port::timeout_seconds());

@@ -102,7 +102,7 @@ LockstepRunner::LockstepRunner(const LockstepOptions& options) : opt_(options) {
   if (opt_.offsets_unknown) {  // homing finds them (homing_run.hpp)
     nc.offsets_known = false;
     const auto& pp = opt_.controller.parameters;
-    nc.homing = app::make_homing_plan(opt_.homing, pp.encoder.counts_per_turn,
+    nc.homing = app::make_homing_plans(opt_.homing, pp.encoder.counts_per_turn,
                                       {static_cast<double>(pp.drive[0].gear_ratio), static_cast<double>(pp.drive[1].gear_ratio),
                                        static_cast<double>(pp.drive[2].gear_ratio)});
   } else {

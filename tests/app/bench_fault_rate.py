@@ -92,7 +92,7 @@ class Cell:
                                stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
         self.procs.append(sim)
         time.sleep(0.3)
-        fw = subprocess.Popen(self.prefix(80) + [self.a.firmware, "--bus", self.bus, "--config", self.a.params],
+        fw = subprocess.Popen(self.prefix(80) + [self.a.firmware, "--bus", self.bus, "--assume-home-pose", "--config", self.a.params],
                               stdout=subprocess.DEVNULL, stderr=open(self.fw_log, "w"))
         self.procs.append(fw)
         if not self.bring_back(time.monotonic() + 30):

@@ -36,7 +36,7 @@ def main():
     rt = ["chrt", "-f", "70"] if os.geteuid() == 0 else []
     sim = subprocess.Popen(rt + [epos_sim, "--bus", bus], stderr=subprocess.PIPE, text=True)
     time.sleep(0.3)
-    cmd = [firmware, "--bus", bus, "--auto-enable", "--trajectory", "none"]
+    cmd = [firmware, "--bus", bus, "--assume-home-pose", "--auto-enable", "--trajectory", "none"]
     if config:
         cmd += ["--config", config]
     log = tempfile.NamedTemporaryFile("w+", suffix=".log")

@@ -44,7 +44,7 @@ sleep 0.5
 kill -0 $sim 2>/dev/null || { cat /tmp/sim.log; fail "hip-sim did not start"; }
 
 : > /tmp/fw.log
-$rt_fw hip-firmware-static --bus socketcan:vcan0 --duration $WAIT_S --auto-enable --trajectory paper \
+$rt_fw hip-firmware-static --bus socketcan:vcan0 --assume-home-pose --duration $WAIT_S --auto-enable --trajectory paper \
   --telemetry /tmp/telemetry.csv 2>/tmp/fw.log &
 fw=$!
 t=0

@@ -58,16 +58,22 @@ if(TARGET hipctl AND TARGET hip-sim AND TARGET hip-firmware)
                    $<TARGET_FILE:hipctl> $<TARGET_FILE:hip-firmware> $<TARGET_FILE:hip-sim>)
   set_tests_properties(host_tools.hipctl_bench_firmware PROPERTIES TIMEOUT 180 RUN_SERIAL TRUE)
 endif()
-# hipctl home against hip-firmware --uncalibrated and hip-sim --unknown-start (the plant powers up
-# at a pose the controller does not know): refused enable, homing, offsets printed, a move after.
-# Label long: in real time on this machine the 14 s homing does not pass reliably yet (one run
-# homed and then latched feedback_missing during the move, one stopped after the first chain); the
-# same homing passes in lockstep (Homing.*, HomingFaults.*). An open item.
+# hipctl home against hip-firmware (its default with incremental encoders: homing_required) and
+# hip-sim --unknown-start (the plant powers up at a pose the controller does not know): refused
+# enable, homing with the configured method, the pose against the plant's, a move, homing again
+# with --method stop-negative-index. The default form homes with the faster search of
+# homing_fast.toml; the long form with the parameter file's defaults. A step that fails during a
+# proven scheduler stall of this VM is repeated (test_hipctl_home.sh says how it is proven).
 if(TARGET hipctl AND TARGET hip-sim AND TARGET hip-firmware)
   add_test(NAME host_tools.hipctl_home
            COMMAND ${HIPCTL_NETNS} ${CMAKE_CURRENT_SOURCE_DIR}/test_hipctl_home.sh
+                   $<TARGET_FILE:hipctl> $<TARGET_FILE:hip-firmware> $<TARGET_FILE:hip-sim>
+                   ${CMAKE_CURRENT_SOURCE_DIR}/homing_fast.toml)
+  set_tests_properties(host_tools.hipctl_home PROPERTIES TIMEOUT 240 RUN_SERIAL TRUE LABELS realtime)
+  add_test(NAME host_tools.hipctl_home_long
+           COMMAND ${HIPCTL_NETNS} ${CMAKE_CURRENT_SOURCE_DIR}/test_hipctl_home.sh
                    $<TARGET_FILE:hipctl> $<TARGET_FILE:hip-firmware> $<TARGET_FILE:hip-sim>)
-  set_tests_properties(host_tools.hipctl_home PROPERTIES TIMEOUT 180 RUN_SERIAL TRUE LABELS "realtime;long")
+  set_tests_properties(host_tools.hipctl_home_long PROPERTIES TIMEOUT 400 RUN_SERIAL TRUE LABELS "realtime;long")
 endif()
 # A drive that reboots (NMT reset node), a controller that stops answering (SIGSTOP: move, record
 # and jog end with "stopped answering"), and a firmware killed and started again, against

@@ -18,7 +18,9 @@ if [ "$(id -u)" -eq 0 ]; then
   # SCHED_FIFO where the machine grants it (a container may not): probed, not assumed.
   chrt -f 70 true 2>/dev/null && rt=(chrt -f 70)
 fi
-fw_opts=()
+# hip-sim's plant powers up at the home pose: the firmware is told so (its default with the
+# incremental encoders of the paper's rig is homing_required, node_config.hpp).
+fw_opts=(--assume-home-pose)
 sim_opts=()
 
 bench_start() {

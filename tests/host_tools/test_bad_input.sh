@@ -46,6 +46,8 @@ expect 2 "/dev/zero: is a character device, not a parameter file" -- "$hipctl" s
 expect 2 "/dev/zero: is a character device, not a trajectory file" -- "$hipctl" size --trajectory /dev/zero
 expect 2 "/dev/zero: is a character device, not a trajectory file" -- "$hipctl" run /dev/zero
 expect 2 "/dev/zero: is a character device, not a drive configuration file" -- "$hipctl" config restore 1 /dev/zero
+expect 2 "--method: '33' is not a homing method here; one of stop-positive-index (-1)" -- "$hipctl" home --bus udp --method 33
+expect 2 "--method: 'spiral' is not a homing method here" -- "$hipctl" home --bus udp --method spiral
 expect 2 "/dev/zero: is a character device, not a parameter file" -- "$fw" --bus udp --config /dev/zero
 expect 2 "a_directory: is a directory, not a parameter file" -- "$hipctl" torque --params a_directory --csv t.csv
 expect 2 "a_directory: is a directory, not a parameter file" -- "$sim" --lockstep --params a_directory

@@ -25,7 +25,7 @@ trap cleanup EXIT
 
 . "$(dirname "$0")/bench_up.sh"  # fail() with both logs; chrt -f 70 when root
 sim_opts=(--params "$params")
-fw_opts=(--config "$params")
+fw_opts=(--assume-home-pose --config "$params")
 bench_start
 fw_pid=${pids[1]}
 bench_stable_ready

@@ -1,12 +1,23 @@
 #!/usr/bin/env bash
-# tests/host_tools/test_hipctl_home.sh HIPCTL HIP_FIRMWARE HIP_SIM: `hipctl home` end to end, three
-# processes over the software bus inside tests/hal/run_in_netns.sh: hip-sim powers the plant up at
-# a pose drawn from a seed with its stops and index channels (--unknown-start 1), hip-firmware is
-# told nothing (--uncalibrated): it waits in homing_required and refuses enable with that reason;
-# hipctl home runs the sequence and prints the offset of every axis and the time; the controller
-# is then enabled, holding, and a small move reaches its target.
+# tests/host_tools/test_hipctl_home.sh HIPCTL HIP_FIRMWARE HIP_SIM [CONFIG]: `hipctl home` end to
+# end, three processes over the software bus inside tests/hal/run_in_netns.sh: hip-sim powers the
+# plant up at a pose drawn from a seed with its stops and index channels (--unknown-start 1);
+# hip-firmware is told nothing: its default with the paper rig's incremental encoders is
+# homing_required, where it refuses enable with that reason. hipctl home runs the sequence with
+# the configured method (-1) and prints the offset of every axis and the time; the controller is
+# then enabled and its pose agrees with the plant's true pose (hip-sim's pose log); a small move
+# reaches its target; home is refused while enabled. Disabled again, `hipctl home --method
+# stop-negative-index` (-2) homes on the other stops and indexes, and the pose agrees again.
+# CONFIG (the firmware's --config) is the short form's faster search (homing_fast.toml).
+#
+# A stall of this VM's scheduler (a SCHED_FIFO thread that does not run for up to 100 ms, README
+# "Faults per hour on a loaded host") trips the drives' 30 ms heartbeat consumer or the master's
+# feedback tolerance, as it must: that is a real loss of the master. Such a step is repeated (at
+# most twice) only when the logs prove the stall: a gap over 20 ms between consecutive cycles of
+# the firmware's telemetry or between consecutive frames hip-sim handled (it handles a heartbeat
+# every 10 ms while it runs). A failure without such a gap fails at once, with both logs.
 set -u
-hipctl="$1"; fw="$2"; sim="$3"
+hipctl="$1"; fw="$2"; sim="$3"; config="${4:-}"
 bus="udp:239.74.163.2:43177"
 tmp="$(mktemp -d)"
 pids=()
@@ -14,24 +25,100 @@ cleanup() { for p in "${pids[@]}"; do kill "$p" 2>/dev/null; wait "$p" 2>/dev/nu
 trap cleanup EXIT
 
 . "$(dirname "$0")/bench_up.sh"  # fail() with both logs; chrt -f 70 when root
-sim_opts=(--unknown-start 1)
-fw_opts=(--uncalibrated)
+sim_opts=(--unknown-start 1 --out "$tmp/sim" --pose-log "$tmp/pose.csv")
+fw_opts=(--telemetry "$tmp/fw.csv")  # no --assume-home-pose: the default is homing_required
+[ -n "$config" ] && fw_opts+=(--config "$config")
+mkdir -p "$tmp/sim"
 bench_start
 bench_stable_mode homing_required
+grep -q '^hip-firmware: zero offsets unknown (incremental encoders): homing_required' "$tmp/fw.out" ||
+  fail "the firmware's start-up line does not name the incremental encoders"
 out="$(timeout 10 "$hipctl" enable --bus "$bus" 2>&1)"; rc=$?
 [ $rc -eq 1 ] && printf '%s\n' "$out" | grep -q 'enable: refused: ' || fail "enable before homing: exit $rc: $out"
 
-out="$(timeout 120 "$hipctl" home --bus "$bus" 2>&1)"; rc=$?
-[ $rc -eq 0 ] || fail "home: exit $rc: $out"
-for n in 1 2 3; do
-  printf '%s\n' "$out" | grep -Eq "^axis $n: zero offset -?[0-9]+ counts \(-?[0-9.]+ rad at the link" ||
-    fail "home: no offset for axis $n: $out"
-done
-printf '%s\n' "$out" | grep -Eq '^homed in 1[0-9]\.[0-9]+ s ' || fail "home: no homing time: $out"
+# Stall detection: line counts of both logs at a step's start; the longest gap after them (ms).
+mark() { fw_mark=$(wc -l < "$tmp/fw.csv"); sim_mark=$(wc -l < "$tmp/sim/bus.log"); }
+longest_gap_ms() {
+  sleep 0.2  # both logs reach the disk at least every 50 ms
+  local a b
+  a=$(tail -n +"$((fw_mark + 1))" "$tmp/fw.csv" | awk -F, '{ t = $NF; if (n++ && t - p > g) g = t - p; p = t } END { printf "%.1f", g / 1e6 }')
+  b=$(tail -n +"$((sim_mark + 1))" "$tmp/sim/bus.log" |
+      awk '{ t = substr($1, 2, length($1) - 2); if (n++ && t - p > g) g = t - p; p = t } END { printf "%.1f", g * 1e3 }')
+  awk -v a="$a" -v b="$b" 'BEGIN { printf "%s", (a > b ? a " ms in the firmware" : b " ms in hip-sim") }'
+}
+stalls=0
+# step NAME RECOVER CMD...: runs CMD (its output in $out); on a failure during a proven stall,
+# runs RECOVER and repeats, at most twice.
+step() {
+  local name=$1 recover=$2; shift 2
+  local try gap
+  for try in 1 2 3; do
+    mark
+    out="$("$@" 2>&1)" && return 0
+    gap=$(longest_gap_ms)
+    awk -v g="${gap%% *}" 'BEGIN { exit !(g > 20) }' || fail "$name: $out (longest gap $gap: not a stall)"
+    stalls=$((stalls + 1))
+    echo "environment: $name failed during a scheduler stall of $gap (attempt $try): $(printf '%s' "$out" | tail -1)"
+    [ $try -lt 3 ] && $recover
+  done
+  fail "$name: failed three times, each during a stall"
+}
+# After a fault: reset; the controller comes back in homing_required (offsets lost with a drive's
+# quick stop? no: a homing that ended in a fault never set them), enabled (the hold policy) or ready.
+recover_reset() {
+  "$hipctl" reset --bus "$bus" > /dev/null 2>&1
+  for _ in $(seq 50); do
+    case "$("$hipctl" status --bus "$bus" 2>/dev/null | sed -n 's/^mode *\([a-z_]*\).*/\1/p')" in
+      homing_required|ready|enabled) return 0 ;;
+    esac
+    sleep 0.1
+  done
+  fail "no recovery after the stall: $("$hipctl" status --bus "$bus" 2>&1 | head -2 | tr '\n' ' ')"
+}
+recover_enabled() {
+  recover_reset
+  "$hipctl" status --bus "$bus" 2>/dev/null | grep -q '^mode *enabled' || bench_enable
+}
+
+# The controller's pose against the plant's (the pose log's last row), largest axis error in deg.
+pose_error_deg() {
+  local st q
+  st="$("$hipctl" status --bus "$bus" 2>&1)"
+  q=$(printf '%s\n' "$st" | sed -n 's/^pose q *alpha *\([-0-9.]*\) *beta *\([-0-9.]*\) *gamma *\([-0-9.]*\) deg.*/\1 \2 \3/p')
+  [ -n "$q" ] || fail "no pose in the status: $st"
+  tail -1 "$tmp/pose.csv" | awk -F, -v q="$q" '{ split(q, c, " "); for (i = 1; i <= 3; i++) {
+      e = c[i] - $(i + 1) * 57.29577951308232; if (e < 0) e = -e; if (e > m) m = e } printf "%.3f", m }'
+}
+check_home_output() {  # $1: the method's words in the accepted line
+  printf '%s\n' "$out" | grep -q "^home: accepted, $1" || fail "home: not accepted with $1: $out"
+  for n in 1 2 3; do
+    printf '%s\n' "$out" | grep -Eq "^axis $n: zero offset -?[0-9]+ counts \(-?[0-9.]+ rad at the link" ||
+      fail "home: no offset for axis $n: $out"
+  done
+  printf '%s\n' "$out" | grep -Eq '^homed in [0-9]+\.[0-9]+ s ' || fail "home: no homing time: $out"
+  printf '%s\n' "$out" | grep -E '^(axis|homed)'
+}
+
+step "home (configured method)" recover_reset timeout 120 "$hipctl" home --bus "$bus"
+check_home_output "the controller's configured method"
 bench_stable_mode enabled
-out="$(timeout 20 "$hipctl" move --bus "$bus" --to 2,0,0 --deg --time 2 2>&1)" || fail "move after homing: $out"
+e1=$(pose_error_deg)
+echo "pose after homing with method -1: $e1 deg from the plant's"
+step "move after homing" recover_enabled timeout 20 "$hipctl" move --bus "$bus" --to 2,0,0 --deg --time 2
 err="$(printf '%s\n' "$out" | sed -n 's/.*final error \([0-9.]*\) deg.*/\1/p')"
 awk -v e="$err" 'BEGIN { exit !(e != "" && e < 0.2) }' || fail "move after homing: $out"
 out="$(timeout 10 "$hipctl" home --bus "$bus" 2>&1)"; rc=$?
 [ $rc -eq 1 ] && printf '%s\n' "$out" | grep -q 'home: refused: ' || fail "home while enabled: exit $rc: $out"
-echo "ok: hipctl home"
+
+"$hipctl" disable --bus "$bus" > /dev/null 2>&1 || fail "disable after the move"
+bench_stable_mode ready
+step "home --method stop-negative-index" recover_reset timeout 120 "$hipctl" home --bus "$bus" --method stop-negative-index
+check_home_output "method -2 (stop-negative-index"
+bench_stable_mode enabled
+e2=$(pose_error_deg)
+echo "pose after homing with method -2: $e2 deg from the plant's"
+# One encoder count at the link is 0.044 deg of motor angle; the pose differs from the plant's by
+# the count's quantisation and the holding error (measured 0.00-0.03 deg).
+awk -v a="$e1" -v b="$e2" 'BEGIN { exit !(a < 0.06 && b < 0.06) }' ||
+  fail "the controller's pose is not the plant's after homing: $e1 deg (method -1), $e2 deg (method -2)"
+echo "ok: hipctl home (methods -1 and -2; $stalls step(s) repeated after a proven stall)"

@@ -18,7 +18,7 @@ fail() { echo "FAIL: $*" >&2; [ -f "$tmp/fw.log" ] && sed 's/^/  fw: /' "$tmp/fw
 
 start_fw() {  # the firmware for up to 20 s; waits for its boot line (in a fresh log)
   rm -f "$tmp/fw.log"
-  "$fw" --bus "$bus" --param-store "$tmp/store.bin" --duration 20 > "$tmp/fw.log" 2>&1 &
+  "$fw" --bus "$bus" --assume-home-pose --param-store "$tmp/store.bin" --duration 20 > "$tmp/fw.log" 2>&1 &
   pid=$!
   for _ in $(seq 100); do grep -qs 'hip-firmware: 1 kHz' "$tmp/fw.log" && return; sleep 0.1; done
   fail "hip-firmware did not start"

@@ -44,7 +44,9 @@ def main():
     print(out)
     failures = []
     for want in ("hipjoint stm32f405 firmware", "board: ", "can: bxcan1 init=", "node: period_us=1000",
-                 "tick: hclk=", "watchdog: iwdg timeout_ms="):
+                 "tick: hclk=", "watchdog: iwdg timeout_ms=",
+                 # the production image with the compiled-in rig's incremental encoders
+                 "homing: required (incremental encoders)"):
         if want not in out:
             failures.append("no '%s' line" % want)
     for line in lines:

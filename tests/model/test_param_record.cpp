@@ -71,13 +71,31 @@ TEST(ParamRecord, CarriesTheBrakeAndRefusesUnknownFlags) {
   ASSERT_TRUE(decode(b, back).ok());
   EXPECT_TRUE(back.brake.fitted);
   EXPECT_EQ(back.brake.holding_torque, 0.55);
-  // Flags are the payload's last word: bit 3 means nothing in this version, so it is refused
+  // Flags are the payload's last word: bit 4 means nothing in this version, so it is refused
   // (with the CRC made to match, so that it is the value check that refuses it).
-  b[kRecordBytes - 4] |= 0x08;
+  b[kRecordBytes - 4] |= 0x10;
   const std::uint32_t crc =
       crc32(std::span<const std::uint8_t>(b.data() + kRecordHeaderBytes, kRecordPayloadBytes));
   for (int i = 0; i < 4; ++i) b[12 + i] = static_cast<std::uint8_t>(crc >> (8 * i));
   EXPECT_EQ(decode(b, back).status, RecordStatus::kValue);
+}
+
+// The encoder kind decides the controller's start-up mode (app::offsets_known_at_power_up): bit 3
+// of the flags, clear for the paper's incremental encoders, so a version 2 record written before
+// the bit existed decodes as incremental.
+TEST(ParamRecord, CarriesTheEncoderKind) {
+  Parameters<double> p = default_parameters<double>();
+  Parameters<double> back{};
+  RecordBytes b = encode_record(p);
+  EXPECT_EQ(b[kRecordBytes - 4] & 0x08, 0);
+  ASSERT_TRUE(decode(b, back).ok());
+  EXPECT_FALSE(back.encoder.absolute);
+  p.encoder.absolute = true;
+  b = encode_record(p);
+  EXPECT_EQ(b[kRecordBytes - 4] & 0x08, 0x08);
+  ASSERT_TRUE(decode(b, back).ok());
+  EXPECT_TRUE(back.encoder.absolute);
+  EXPECT_EQ(to_toml(p), to_toml(back));
 }
 
 TEST(ParamRecord, HeaderIsLittleEndianWithMagicVersionLengthAndCrc) {

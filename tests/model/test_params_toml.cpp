@@ -54,6 +54,7 @@ TEST(ParamsCast, FloatAndBackKeepsEveryField) {
               near(m.nominal_voltage, n.nominal_voltage) &&
               near(m.thermal_time_constant_winding, n.thermal_time_constant_winding));
   EXPECT_EQ(r.encoder.counts_per_turn, p.encoder.counts_per_turn);
+  EXPECT_EQ(r.encoder.absolute, p.encoder.absolute);
   EXPECT_TRUE(near(r.supply_voltage, p.supply_voltage) && near(r.current_limit, p.current_limit));
   EXPECT_LT((r.gravity - p.gravity).cwiseAbs().maxCoeff(), 1e-6);
 }
@@ -86,6 +87,15 @@ TEST(ParamsToml, MissingKeysKeepTheDefaults) {
   expect.payload.inertia = Vec3<double>(0.01, 0.01, 0.002).asDiagonal();
   EXPECT_TRUE(identical(p, expect));
   EXPECT_TRUE(identical(parse_parameters("", "empty.toml"), default_parameters<double>()));
+}
+
+TEST(ParamsToml, EncoderKindIsIncrementalUnlessSaid) {
+  EXPECT_FALSE(default_parameters<double>().encoder.absolute);
+  EXPECT_FALSE(parse_parameters("[encoder]\ncounts_per_turn = 4096\n", "inc.toml").encoder.absolute);
+  const Parameters<double> a = parse_parameters("[encoder]\nabsolute = true\n", "abs.toml");
+  EXPECT_TRUE(a.encoder.absolute);
+  EXPECT_FALSE(identical(a, default_parameters<double>()));
+  EXPECT_TRUE(identical(parse_parameters(to_toml(a), "back.toml"), a));
 }
 
 std::string error_of(const std::string& text) {
@@ -131,6 +141,7 @@ TEST(ParamsToml, WrongTypeNamesKeyAndTypes) {
   EXPECT_EQ(error_of("motor = 3\n"), "bad.toml: motor: expected a table, got an integer");
   EXPECT_EQ(error_of("[encoder]\ncounts_per_turn = 4096.0\n"),
             "bad.toml: encoder.counts_per_turn: expected an integer, got a float");
+  EXPECT_EQ(error_of("[encoder]\nabsolute = 1\n"), "bad.toml: encoder.absolute: expected true or false, got an integer");
   EXPECT_EQ(error_of("[platform]\ninertia = [[1, 0, 0], [0, 1, 0], [0, 0, true]]\n"),
             "bad.toml: platform.inertia[2][2]: expected a number, got a boolean");
   EXPECT_EQ(error_of("current_limit = nan\n"), "bad.toml: current_limit: must be finite");

@@ -67,7 +67,7 @@ def main():
     simp = subprocess.Popen(rt + [sim, "--bus", bus, "--out", out, "--pose-log", pose],
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     time.sleep(0.3)
-    fw = subprocess.Popen([firmware, "--bus", bus, "--auto-enable", "--trajectory", "paper", "--duration", "30",
+    fw = subprocess.Popen([firmware, "--bus", bus, "--assume-home-pose", "--auto-enable", "--trajectory", "paper", "--duration", "30",
                            "--telemetry", fw_csv], stderr=fw_log)
     try:
         deadline = time.monotonic() + 20

@@ -99,7 +99,7 @@ def main():
     sim = subprocess.Popen(sim_cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     time.sleep(0.3)
     log1, log2 = os.path.join(tmp, "fw1.log"), os.path.join(tmp, "fw2.log")
-    fw1 = subprocess.Popen([firmware, "--bus", bus, "--auto-enable", "--trajectory", "paper"] + cfg,
+    fw1 = subprocess.Popen([firmware, "--bus", bus, "--assume-home-pose", "--auto-enable", "--trajectory", "paper"] + cfg,
                            stderr=open(log1, "w"), text=True)
     moving = wait_for(log1, "mode moving", 30, fw1)
     fw2 = None
@@ -112,7 +112,7 @@ def main():
         time.sleep(silent_s)
         fw1.kill()  # a stopped process is killed too: the new firmware replaces it
         fw1.wait()
-        fw2 = subprocess.Popen([firmware, "--bus", bus, "--auto-enable", "--trajectory", "none"] + cfg,
+        fw2 = subprocess.Popen([firmware, "--bus", bus, "--assume-home-pose", "--auto-enable", "--trajectory", "none"] + cfg,
                                stderr=open(log2, "w"), text=True)
         enabled2 = wait_for(log2, "mode enabled", 30, fw2)
         if enabled2:

@@ -136,7 +136,7 @@ def attempt(firmware, sim, rt, tmp, n):
     simp = subprocess.Popen(rt + [sim, "--bus", bus, "--pose-log", pose], stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True)
     try:
-        fw = subprocess.run([firmware, "--bus", bus, "--auto-enable", "--trajectory", "paper",
+        fw = subprocess.run([firmware, "--bus", bus, "--assume-home-pose", "--auto-enable", "--trajectory", "paper",
                              "--stop-after-trajectory", "--duration", "30", "--telemetry", tele],
                             stderr=subprocess.PIPE, text=True, timeout=45)
         fw_err, fw_rc = fw.stderr, fw.returncode

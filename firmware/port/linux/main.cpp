@@ -70,6 +70,7 @@ struct Options {
   bool auto_enable = false;
   bool stop_after_trajectory = false;
   bool uncalibrated = false;
+  bool assume_home_pose = false;
 };
 
 // socketcan:IF is CAN; udp[...] and virtual:NAME are software buses (node_config.hpp).
@@ -210,14 +211,21 @@ int run(const Options& o) {
   app::NodeConfig cfg = app::make_node_config(params, kind);
   if (o.collect_offset_us != 0) cfg.collect_offset = static_cast<hal::Nanos>(o.collect_offset_us) * 1000;
   if (o.missing_tpdo_cycles != 0) cfg.controller.supervisor.tpdo_missing_cycles = o.missing_tpdo_cycles;
-  if (o.uncalibrated) {  // incremental encoders powered up anywhere: homing finds the offsets
+  if (o.uncalibrated && o.assume_home_pose)
+    throw std::invalid_argument("--uncalibrated and --assume-home-pose: give one (the zero offsets are unknown or known)");
+  {  // the start-up mode: node_config.hpp, offsets_known_at_power_up
     const model::HomingParameters<double> h =
         o.config.empty() ? model::HomingParameters<double>{} : model::load_homing_parameters(o.config);
-    cfg.offsets_known = false;
-    cfg.homing = app::make_homing_plan(h, params.encoder.counts_per_turn,
+    cfg.homing = app::make_homing_plans(h, params.encoder.counts_per_turn,
                                        {params.drive[0].gear_ratio, params.drive[1].gear_ratio, params.drive[2].gear_ratio});
-    std::fprintf(stderr, "hip-firmware: zero offsets unknown: homing_required until `hipctl home` (method %d)\n",
-                 h.method);
+    cfg.offsets_known = !o.uncalibrated && app::offsets_known_at_power_up(params, o.assume_home_pose);
+    if (cfg.offsets_known) {
+      std::fprintf(stderr, "hip-firmware: zero offsets known at power-up (%s)\n",
+                   o.assume_home_pose ? "--assume-home-pose: the joint powered up at the home pose" : "absolute encoders");
+    } else {
+      std::fprintf(stderr, "hip-firmware: zero offsets unknown (%s): homing_required until `hipctl home` (method %d)\n",
+                   o.uncalibrated ? "--uncalibrated" : "incremental encoders", h.method);
+    }
   }
   std::fprintf(stderr, "hip-firmware: %s: TPDOs collected until %lld us after the SYNC, feedback_missing after %d "
                        "cycles without one, cycle_overrun after %d late cycles%s\n",
@@ -334,8 +342,12 @@ int main(int argc, char** argv) {
   app.add_option("--trajectory", o.trajectory, "scripted motion once enabled: paper (eq. 36) or none");
   app.add_flag("--auto-enable", o.auto_enable, "enable the drives as soon as they are configured");
   app.add_flag("--uncalibrated", o.uncalibrated,
-               "the encoders' zero offsets are unknown (incremental encoders powered up anywhere): wait in "
-               "homing_required, motion refused, until `hipctl home` ([stops] and [homing] of --config)");
+               "the encoders' zero offsets are unknown, also with absolute encoders: wait in homing_required, "
+               "motion refused, until `hipctl home` ([stops] and [homing] of --config); the default with "
+               "incremental encoders ([encoder] absolute = false)");
+  app.add_flag("--assume-home-pose", o.assume_home_pose,
+               "the joint powered up held at the home pose (theta = 0): start with the zero offsets known "
+               "(ready, no homing) although the encoders are incremental");
   app.add_option("--collect-offset-us", o.collect_offset_us,
                  "TPDO collection deadline after the SYNC, us (default: 500 on CAN, 800 on a software bus)");
   app.add_option("--missing-tpdo-cycles", o.missing_tpdo_cycles,

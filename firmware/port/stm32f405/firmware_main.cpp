@@ -84,7 +84,18 @@ extern "C" int hip_image_main() {
   boot = app::boot_parameters(&param_flash, model::default_parameters<double>());
   static char boot_text[200];
   log::line(app::boot_line(boot, boot_text).data());
-  static app::ControllerNode node(can, clock, app::make_node_config(boot.params));
+  static app::NodeConfig node_cfg;
+  node_cfg = app::make_node_config(boot.params);
+#if defined(HIP_MCU_CAN_SEMIHOSTING)
+  // The closed-loop emulation's plant powers up at the home pose (the known-pose setting).
+  node_cfg.offsets_known = app::offsets_known_at_power_up(boot.params, true);
+#else
+  // Production: homing required unless the record (or the compiled-in rig) has absolute encoders.
+  node_cfg.offsets_known = app::offsets_known_at_power_up(boot.params, false);
+#endif
+  log::line(node_cfg.offsets_known ? "homing: zero offsets known at power-up"
+                                   : "homing: required (incremental encoders): motion refused until homed");
+  static app::ControllerNode node(can, clock, node_cfg);
   node.attach_params(&param_flash, boot.motion_locked);
   static MainLoop loop(node, clock, kBoard);
   const app::NodeConfig& cfg = node.config();
