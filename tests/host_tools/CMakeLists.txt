@@ -64,12 +64,15 @@ endif()
 # with --method stop-negative-index. The default form homes with the faster search of
 # homing_fast.toml; the long form with the parameter file's defaults. A step that fails during a
 # proven scheduler stall of this VM is repeated (test_hipctl_home.sh says how it is proven).
+# Both labelled long: on this VM under load, stalls of 100 ms (firmware or hip-sim) came every
+# 10-20 s; the repeat after one recovers a homing, but a stall while the test waits for
+# `enabled` still latches drive_lost_enable. An open item.
 if(TARGET hipctl AND TARGET hip-sim AND TARGET hip-firmware)
   add_test(NAME host_tools.hipctl_home
            COMMAND ${HIPCTL_NETNS} ${CMAKE_CURRENT_SOURCE_DIR}/test_hipctl_home.sh
                    $<TARGET_FILE:hipctl> $<TARGET_FILE:hip-firmware> $<TARGET_FILE:hip-sim>
                    ${CMAKE_CURRENT_SOURCE_DIR}/homing_fast.toml)
-  set_tests_properties(host_tools.hipctl_home PROPERTIES TIMEOUT 240 RUN_SERIAL TRUE LABELS realtime)
+  set_tests_properties(host_tools.hipctl_home PROPERTIES TIMEOUT 240 RUN_SERIAL TRUE LABELS "realtime;long")
   add_test(NAME host_tools.hipctl_home_long
            COMMAND ${HIPCTL_NETNS} ${CMAKE_CURRENT_SOURCE_DIR}/test_hipctl_home.sh
                    $<TARGET_FILE:hipctl> $<TARGET_FILE:hip-firmware> $<TARGET_FILE:hip-sim>)

@@ -101,7 +101,7 @@ check_home_output() {  # $1: the method's words in the accepted line
 
 step "home (configured method)" recover_reset timeout 120 "$hipctl" home --bus "$bus"
 check_home_output "the controller's configured method"
-bench_stable_mode enabled
+step "enabled after homing" recover_enabled bench_stable_mode enabled
 e1=$(pose_error_deg)
 echo "pose after homing with method -1: $e1 deg from the plant's"
 step "move after homing" recover_enabled timeout 20 "$hipctl" move --bus "$bus" --to 2,0,0 --deg --time 2
@@ -114,7 +114,7 @@ out="$(timeout 10 "$hipctl" home --bus "$bus" 2>&1)"; rc=$?
 bench_stable_mode ready
 step "home --method stop-negative-index" recover_reset timeout 120 "$hipctl" home --bus "$bus" --method stop-negative-index
 check_home_output "method -2 (stop-negative-index"
-bench_stable_mode enabled
+step "enabled after homing with -2" recover_enabled bench_stable_mode enabled
 e2=$(pose_error_deg)
 echo "pose after homing with method -2: $e2 deg from the plant's"
 # One encoder count at the link is 0.044 deg of motor angle; the pose differs from the plant's by

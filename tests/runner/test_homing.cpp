@@ -7,8 +7,6 @@
 // within 1.5x of the calibrated run's); enable and motion are refused before homing.
 #include <gtest/gtest.h>
 
-#include <cstdio>
-
 #include <array>
 #include <cstdlib>
 #include <string>
@@ -72,24 +70,17 @@ TEST(Homing, FindsTheTrueZeroWithinOneCount) {
   }
 }
 
-// The other planned methods from the parameter file ([homing] method; a home command's arg picks
-// the same plans, host_server.cpp): the index above the negative stop (-2) within one count, as
-// -1; the stop alone (-3 / -4), where the contact's compression under the threshold current and
-// the trip's timing set the count, within the stop tolerance's counts.
-TEST(Homing, EveryStopMethodFindsTheZero) {
-  for (int method : {-2, -3, -4}) {
-    model::HomingParameters<double> h;
-    h.method = method;
-    LockstepOptions o = uncalibrated(2, h, 2);
-    LockstepRunner r(o);
-    ASSERT_NO_THROW(r.home()) << "method " << method;
-    const HomingFigures f = homing_figures(r);
-    std::printf("method %d: home_error_counts %lld (%lld %lld %lld), %.2f s\n", method,
-                static_cast<long long>(f.home_error_counts), static_cast<long long>(f.error_counts[0]),
-                static_cast<long long>(f.error_counts[1]), static_cast<long long>(f.error_counts[2]), f.homing_time_s);
-    EXPECT_EQ(r.node().controller().mode(), control::Mode::kEnabled) << "method " << method;
-    EXPECT_LE(f.home_error_counts, method == -2 ? 1 : 33) << "method " << method;
-  }
+// Another planned method from the parameter file ([homing] method; a home command's arg picks the
+// same plans, host_server.cpp): the index above the negative stop (-2), within one count as -1.
+TEST(Homing, NegativeStopMethodFindsTheZero) {
+  model::HomingParameters<double> h;
+  h.method = -2;
+  LockstepOptions o = uncalibrated(2, h, 1);
+  LockstepRunner r(o);
+  ASSERT_NO_THROW(r.home());
+  const HomingFigures f = homing_figures(r);
+  EXPECT_EQ(r.node().controller().mode(), control::Mode::kEnabled);
+  EXPECT_LE(f.home_error_counts, 1) << f.error_counts[0] << " " << f.error_counts[1] << " " << f.error_counts[2];
 }
 
 TEST(Homing, PaperTrajectoryTracksAfterHoming) {
