@@ -130,8 +130,10 @@ void run_home(const HomeArgs& a) {
   const double took = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
   for (std::size_t i = 0; i < 3; ++i) {
     const double counts_per_rad = p.encoder.counts_per_turn * p.drive[i].gear_ratio / kTwoPi;
-    fmt::print("axis {}: zero offset {} counts ({:.4f} rad at the link: the joint powered up at theta {:+.4f} rad)\n",
-               i + 1, h.zero_offset[i], h.zero_offset[i] / counts_per_rad, -h.zero_offset[i] / counts_per_rad);
+    // In the drive's counter after the homing re-zeroed it (30B1 at the reference), so it says
+    // where theta = 0 lies in that counter, not where the joint powered up.
+    fmt::print("axis {}: zero offset {} counts ({:.4f} rad at the link in the re-zeroed counter)\n", i + 1,
+               h.zero_offset[i], h.zero_offset[i] / counts_per_rad);
   }
   fmt::print("homed in {:.2f} s (the controller's sequence; {:.1f} s here): mode enabled, holding\n", h.homing_time[0],
              took);

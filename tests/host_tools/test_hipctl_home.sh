@@ -75,9 +75,13 @@ recover_reset() {
   done
   fail "no recovery after the stall: $("$hipctl" status --bus "$bus" 2>&1 | head -2 | tr '\n' ' ')"
 }
-recover_enabled() {
+recover_enabled() {  # the hold policy brings a held joint back enabled from the reset itself
   recover_reset
-  "$hipctl" status --bus "$bus" 2>/dev/null | grep -q '^mode *enabled' || bench_enable
+  for _ in $(seq 20); do
+    "$hipctl" status --bus "$bus" 2>/dev/null | grep -q '^mode *enabled' && return 0
+    sleep 0.1
+  done
+  bench_enable
 }
 
 # The controller's pose against the plant's (the pose log's last row), largest axis error in deg.
