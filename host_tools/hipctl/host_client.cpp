@@ -129,7 +129,10 @@ bool HostClient::watch(double seconds, const std::function<bool(unsigned)>& on_s
 
 const ControllerStatus& HostClient::fresh_status() {
   status_.seen = 0;
-  const bool all = watch(timeout_s_, [this](unsigned) { return status_.seen != ControllerStatus::kAll; });
+  // Only kAll's bits make a complete status: StatusHoming (bit 256) comes only once the home
+  // command ran, and its arrival must not keep the set from ever being complete.
+  const auto complete = [this] { return (status_.seen & ControllerStatus::kAll) == ControllerStatus::kAll; };
+  const bool all = watch(timeout_s_, [&](unsigned) { return !complete(); });
   if (!all && status_.seen != 0) check_wire_map();  // an older controller: say so
   if (!all) throw Failure(fmt::format("status: no answer from the controller on {} within {} s", spec_, timeout_s_));
   check_wire_map();
