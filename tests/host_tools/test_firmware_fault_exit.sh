@@ -19,7 +19,7 @@ trap cleanup EXIT
 
 . "$(dirname "$0")/bench_up.sh"  # fail() with both logs; chrt -f 70 when root
 params="$(cd "$(dirname "$0")/../../config" && pwd)/leg_payload.toml"
-fw_opts=(--config "$params")
+fw_opts=(--assume-home-pose --config "$params")
 sim_opts=(--params "$params")
 
 # Waits (up to 5 s) for MODE in hipctl status.

@@ -70,6 +70,19 @@ TEST(Homing, FindsTheTrueZeroWithinOneCount) {
   }
 }
 
+// Another planned method from the parameter file ([homing] method; a home command's arg picks the
+// same plans, host_server.cpp): the index above the negative stop (-2), within one count as -1.
+TEST(Homing, NegativeStopMethodFindsTheZero) {
+  model::HomingParameters<double> h;
+  h.method = -2;
+  LockstepOptions o = uncalibrated(2, h, 1);
+  LockstepRunner r(o);
+  ASSERT_NO_THROW(r.home());
+  const HomingFigures f = homing_figures(r);
+  EXPECT_EQ(r.node().controller().mode(), control::Mode::kEnabled);
+  EXPECT_LE(f.home_error_counts, 1) << f.error_counts[0] << " " << f.error_counts[1] << " " << f.error_counts[2];
+}
+
 TEST(Homing, PaperTrajectoryTracksAfterHoming) {
   LockstepRunner r(uncalibrated(1));
   PaperRunResult p;
