@@ -329,8 +329,6 @@ enum class Command : std::uint8_t {
   kMoveDuration = 10,  // arg = ms: the duration of the next HostMove (0 = shortest)
 };
 
-enum class JogFrame : std::uint8_t { kMotor = 0, kAxis = 1 };
-
 enum class ParamOp : std::uint8_t { kUploadBegin = 1, kUploadCommit = 2, kRead = 3, kErase = 4 };
 // StatusMode drive_flags: bits 0-2 drive enabled, 3-5 drive faulted (per drive), and this one.
 inline constexpr std::uint32_t kFlagPlanning = 1u << 6;

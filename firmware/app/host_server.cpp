@@ -3,6 +3,8 @@
 
 #include <cmath>
 
+#include "firmware/app/host_command_map.hpp"
+
 namespace hip::app {
 namespace {
 
@@ -125,12 +127,17 @@ void HostServer::decode_command(const hal::CanFrame& f, const NodeConfig&, contr
   const auto arg = static_cast<std::uint16_t>(get(f, sig(host::id::kCommand, "arg")));
   control::HostCommand<Real> c;
   c.id = command_tag(f.id, seq);
-  switch (static_cast<host::Command>(cmd)) {
-    case host::Command::kEnable: c.type = control::CommandType::kEnable; break;
-    case host::Command::kDisable: c.type = control::CommandType::kDisable; break;
-    case host::Command::kFaultReset: c.type = control::CommandType::kReset; break;
-    case host::Command::kHold: c.type = control::CommandType::kStop; break;
-    case host::Command::kHome: c.type = control::CommandType::kHome; break;
+  if (!host::known_command(cmd)) {
+    return refuse(f, seq, RefusalReason::kUnknownCommand, detail_of(Refusal::kNone, fault, host::signal_index(host::id::kCommand, "command")));
+  }
+  const auto wire = static_cast<host::Command>(cmd);
+  switch (wire) {
+    case host::Command::kEnable:
+    case host::Command::kDisable:
+    case host::Command::kFaultReset:
+    case host::Command::kHold:
+    case host::Command::kHome:
+      break;
     case host::Command::kMoveDuration:
       ++counters_.commands;
       move_duration_ms_ = arg;
@@ -142,7 +149,7 @@ void HostServer::decode_command(const hal::CanFrame& f, const NodeConfig&, contr
       return;
     case host::Command::kTableBegin:
     case host::Command::kTableFinish: {
-      const bool begin = static_cast<host::Command>(cmd) == host::Command::kTableBegin;
+      const bool begin = wire == host::Command::kTableBegin;
       if (arg < 2 || arg > host::kTableRows) {
         // A table reply's detail: the table status, the fault, no row.
         const control::TableStatus st = arg > host::kTableRows ? control::TableStatus::kTooManyRows
@@ -163,11 +170,9 @@ void HostServer::decode_command(const hal::CanFrame& f, const NodeConfig&, contr
       if (arg > 1) {
         return refuse(f, seq, RefusalReason::kOutOfRange, detail_of(Refusal::kNone, fault, host::signal_index(host::id::kCommand, "arg")));
       }
-      c.type = arg == 0 ? control::CommandType::kRunPaper : control::CommandType::kRunTable;
       break;
-    default:
-      return refuse(f, seq, RefusalReason::kUnknownCommand, detail_of(Refusal::kNone, fault, host::signal_index(host::id::kCommand, "command")));
   }
+  c.type = host::command_of(wire, arg);
   ++counters_.commands;
   if (!commands_.push(c)) refuse(f, seq, RefusalReason::kBusy, detail_of(Refusal::kNone, fault, 0));
 }
@@ -186,8 +191,7 @@ void HostServer::decode_jog(const hal::CanFrame& f, const NodeConfig& cfg, bool 
       return refuse(f, seq, RefusalReason::kOutOfRange, detail_of(Refusal::kNone, fault, kIndex[i]));
     }
   }
-  // The identifier says the frame: HostJog per motor, HostJogAxis per platform axis.
-  const control::JogFrame jf = f.id == host::id::kJog ? control::JogFrame::kMotor : control::JogFrame::kPlatform;
+  const control::JogFrame jf = host::jog_frame_of(f.id);
   ++counters_.jog_setpoints;
   if (jog_running && jf != jog_.frame) {
     return refuse(f, seq, RefusalReason::kBusy, detail_of(Refusal::kBusy, fault, 0));

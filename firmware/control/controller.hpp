@@ -623,30 +623,6 @@ class Controller {
     r.refusal = why;
   }
 
-  static Request request_of(CommandType t) noexcept {
-    switch (t) {
-      case CommandType::kEnable:
-        return Request::kEnable;
-      case CommandType::kDisable:
-        return Request::kDisable;
-      case CommandType::kReset:
-        return Request::kReset;
-      case CommandType::kEmergencyStop:
-        return Request::kEmergencyStop;
-      case CommandType::kStop:
-        return Request::kStop;
-      case CommandType::kMoveTo:
-        return Request::kMoveTo;
-      case CommandType::kRunPaper:
-      case CommandType::kRunTable:
-        return Request::kRunTrajectory;
-      case CommandType::kHome:
-        return Request::kHome;
-      default:
-        return Request::kJog;
-    }
-  }
-
   // A pending validation ends with a refusal when the controller leaves the enabled mode.
   void cancel_validation(CommandReply& r, Refusal why) noexcept {
     if (planner_.busy()) {
@@ -663,15 +639,11 @@ class Controller {
                       bool& estop) noexcept {
     const HostCommand<S>& c = in.command;
     if (c.type == CommandType::kNone) return;
-    const Request req = request_of(c.type);
-    Refusal why = admit(mode_, req, enable_pending_);
-    if (why == Refusal::kNone && planning() &&
-        (req == Request::kMoveTo || req == Request::kRunTrajectory || req == Request::kJog))
-      why = Refusal::kBusy;
+    Refusal why = admit(mode_, c.type, enable_pending_);
+    if (why == Refusal::kNone && planning() && starts_motion(c.type)) why = Refusal::kBusy;
     // Recovering: only a motor-space jog moves the joint.
-    if (why == Refusal::kNone && recovering_ &&
-        (req == Request::kMoveTo || req == Request::kRunTrajectory ||
-         (req == Request::kJog && c.jog_frame != JogFrame::kMotor)))
+    if (why == Refusal::kNone && recovering_ && starts_motion(c.type) &&
+        !(c.type == CommandType::kJog && c.jog_frame == JogFrame::kMotor))
       why = pose_cause_ == FaultCode::kWorkspaceLimit ? Refusal::kOutOfWorkspace : Refusal::kNearSingularity;
     if (why != Refusal::kNone) return reply(r, c, why);
     switch (c.type) {

@@ -54,20 +54,7 @@ struct AxisFeedback {
   S current = S(0);              // A
 };
 
-enum class CommandType : std::uint8_t {
-  kNone = 0,
-  kEnable,
-  kDisable,
-  kReset,
-  kEmergencyStop,
-  kStop,
-  kMoveTo,    // target q
-  kRunPaper,  // approach + eq. 36 (8 s) + stop
-  kRunTable,  // approach + the loaded table + stop
-  kJog,       // start jogging in `jog_frame`; setpoints come in ControllerInput::jog
-  kHome,      // run the homing sequence (the application runs it: firmware/app/homing_sequence.hpp)
-};
-
+// CommandType: mode_machine.hpp (the mode machine admits by it).
 template <typename S>
 struct HostCommand {
   CommandType type = CommandType::kNone;

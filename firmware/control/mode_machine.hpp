@@ -53,40 +53,69 @@ constexpr std::string_view mode_name(Mode m) noexcept {
   return "unknown";
 }
 
-enum class Request : std::uint8_t {
-  kEnable = 0,
-  kDisable = 1,
-  kReset = 2,
-  kEmergencyStop = 3,
-  kStop = 4,  // end the current motion smoothly
-  kMoveTo = 5,
-  kRunTrajectory = 6,  // the paper trajectory or the loaded table
-  kJog = 7,            // start jogging (later setpoints while jogging are not requests)
-  kHome = 8,           // run the homing sequence (find the zero offsets)
+// The controller's commands: the one vocabulary of the core (the host protocol's wire numbers,
+// host_protocol.hpp's Command, are mapped to these once, in firmware/app/host_command_map.hpp).
+enum class CommandType : std::uint8_t {
+  kNone = 0,
+  kEnable,
+  kDisable,
+  kReset,
+  kEmergencyStop,
+  kStop,      // end the current motion smoothly
+  kMoveTo,    // target q
+  kRunPaper,  // approach + eq. 36 (8 s) + stop
+  kRunTable,  // approach + the loaded table + stop
+  kJog,       // start jogging (later setpoints while jogging are not commands)
+  kHome,      // run the homing sequence (the application runs it: firmware/app/homing_sequence.hpp)
 };
 
-constexpr std::string_view request_name(Request r) noexcept {
-  switch (r) {
-    case Request::kEnable:
+constexpr std::string_view command_name(CommandType c) noexcept {
+  switch (c) {
+    case CommandType::kNone:
+      return "none";
+    case CommandType::kEnable:
       return "enable";
-    case Request::kDisable:
+    case CommandType::kDisable:
       return "disable";
-    case Request::kReset:
+    case CommandType::kReset:
       return "reset";
-    case Request::kEmergencyStop:
+    case CommandType::kEmergencyStop:
       return "emergency_stop";
-    case Request::kStop:
+    case CommandType::kStop:
       return "stop";
-    case Request::kMoveTo:
+    case CommandType::kMoveTo:
       return "move_to";
-    case Request::kRunTrajectory:
-      return "run_trajectory";
-    case Request::kJog:
+    case CommandType::kRunPaper:
+      return "run_paper";
+    case CommandType::kRunTable:
+      return "run_table";
+    case CommandType::kJog:
       return "jog";
-    case Request::kHome:
+    case CommandType::kHome:
       return "home";
   }
   return "unknown";
+}
+
+// A command that starts a motion (a planned move, a trajectory, a jog). No default: a new command
+// must say here whether it moves the joint, or the build fails (-Wswitch, -Werror).
+constexpr bool starts_motion(CommandType c) noexcept {
+  switch (c) {
+    case CommandType::kMoveTo:
+    case CommandType::kRunPaper:
+    case CommandType::kRunTable:
+    case CommandType::kJog:
+      return true;
+    case CommandType::kNone:
+    case CommandType::kEnable:
+    case CommandType::kDisable:
+    case CommandType::kReset:
+    case CommandType::kEmergencyStop:
+    case CommandType::kStop:
+    case CommandType::kHome:
+      return false;
+  }
+  return false;
 }
 
 // Why a request was refused. Stable numbers: part of the host protocol's reply.
@@ -150,11 +179,13 @@ constexpr std::string_view refusal_name(Refusal r) noexcept {
   return "unknown";
 }
 
-// Mode-level admission of a request (the controller adds motion-specific checks afterwards).
+// Mode-level admission of a command (the controller adds motion-specific checks afterwards).
 // enable_pending: an enable is in progress in the ready mode.
-constexpr Refusal admit(Mode m, Request r, bool enable_pending = false) noexcept {
-  if (r == Request::kEmergencyStop) return Refusal::kNone;  // always, in every mode
-  if (r == Request::kHome) {  // only with the drives disabled and no fault
+constexpr Refusal admit(Mode m, CommandType c, bool enable_pending = false) noexcept {
+  using C = CommandType;
+  if (c == C::kNone) return Refusal::kInvalidArgument;
+  if (c == C::kEmergencyStop) return Refusal::kNone;  // always, in every mode
+  if (c == C::kHome) {  // only with the drives disabled and no fault
     if (m == Mode::kHomingRequired || (m == Mode::kReady && !enable_pending)) return Refusal::kNone;
     if (m == Mode::kBoot || m == Mode::kConfiguring) return Refusal::kNotConfigured;
     if (m == Mode::kFault) return Refusal::kFaultActive;
@@ -166,32 +197,32 @@ constexpr Refusal admit(Mode m, Request r, bool enable_pending = false) noexcept
     case Mode::kConfiguring:
       return Refusal::kNotConfigured;
     case Mode::kHomingRequired:
-      if (r == Request::kDisable) return Refusal::kNone;
-      if (r == Request::kReset) return Refusal::kNotInFault;
-      if (r == Request::kStop) return Refusal::kNotMoving;
+      if (c == C::kDisable) return Refusal::kNone;
+      if (c == C::kReset) return Refusal::kNotInFault;
+      if (c == C::kStop) return Refusal::kNotMoving;
       return Refusal::kHomingRequired;  // enable, move, trajectory, jog
     case Mode::kHoming:
-      if (r == Request::kDisable) return Refusal::kNone;  // aborts the homing
-      if (r == Request::kReset) return Refusal::kNotInFault;
+      if (c == C::kDisable) return Refusal::kNone;  // aborts the homing
+      if (c == C::kReset) return Refusal::kNotInFault;
       return Refusal::kBusy;
     case Mode::kFault:
-      if (r == Request::kReset || r == Request::kDisable) return Refusal::kNone;
+      if (c == C::kReset || c == C::kDisable) return Refusal::kNone;
       return Refusal::kFaultActive;
     case Mode::kReady:
-      if (r == Request::kEnable) return enable_pending ? Refusal::kEnablePending : Refusal::kNone;
-      if (r == Request::kDisable) return Refusal::kNone;  // also cancels a pending enable
-      if (r == Request::kReset) return Refusal::kNotInFault;
-      if (r == Request::kStop) return Refusal::kNotMoving;
+      if (c == C::kEnable) return enable_pending ? Refusal::kEnablePending : Refusal::kNone;
+      if (c == C::kDisable) return Refusal::kNone;  // also cancels a pending enable
+      if (c == C::kReset) return Refusal::kNotInFault;
+      if (c == C::kStop) return Refusal::kNotMoving;
       return Refusal::kNotEnabled;
     case Mode::kEnabled:
-      if (r == Request::kEnable) return Refusal::kAlreadyEnabled;
-      if (r == Request::kReset) return Refusal::kNotInFault;
-      if (r == Request::kStop) return Refusal::kNotMoving;
+      if (c == C::kEnable) return Refusal::kAlreadyEnabled;
+      if (c == C::kReset) return Refusal::kNotInFault;
+      if (c == C::kStop) return Refusal::kNotMoving;
       return Refusal::kNone;  // disable, move, trajectory, jog
     case Mode::kMoving:
-      if (r == Request::kStop) return Refusal::kNone;
-      if (r == Request::kEnable) return Refusal::kAlreadyEnabled;
-      if (r == Request::kReset) return Refusal::kNotInFault;
+      if (c == C::kStop) return Refusal::kNone;
+      if (c == C::kEnable) return Refusal::kAlreadyEnabled;
+      if (c == C::kReset) return Refusal::kNotInFault;
       return Refusal::kBusy;  // disable while moving, or a second motion: stop first
   }
   return Refusal::kInvalidArgument;

@@ -4,6 +4,7 @@
 #include <stdexcept>
 #include <string_view>
 
+#include "firmware/app/host_command_map.hpp"
 #include "firmware/app/host_frame_check.hpp"
 #include "firmware/app/host_protocol.hpp"
 
@@ -23,31 +24,23 @@ using app::host::command_frame;
 }  // namespace
 
 void LockstepHost::command(control::CommandType type, const Eigen::Vector3d& target, control::JogFrame frame) {
-  using app::host::Command;
   using control::CommandType;
   const std::uint8_t seq = seq_++;
-  switch (type) {
-    case CommandType::kEnable: return push(command_frame(Command::kEnable, seq));
-    case CommandType::kDisable: return push(command_frame(Command::kDisable, seq));
-    case CommandType::kReset: return push(command_frame(Command::kFaultReset, seq));
-    case CommandType::kEmergencyStop: return push(command_frame(Command::kEmergencyStop, seq));
-    case CommandType::kStop: return push(command_frame(Command::kHold, seq));
-    case CommandType::kRunPaper: return push(command_frame(Command::kRunTrajectory, seq, 0));
-    case CommandType::kRunTable: return push(command_frame(Command::kRunTrajectory, seq, 1));
-    case CommandType::kHome: return push(command_frame(Command::kHome, seq));
-    case CommandType::kMoveTo: {
-      hal::CanFrame f = frame_of(app::host::id::kMove);
-      put(f, "alpha", target(0));
-      put(f, "beta", target(1));
-      put(f, "gamma", target(2));
-      put(f, "seq", seq);
-      app::host::seal(f);
-      return push(f);
-    }
-    case CommandType::kJog:
-      jog_frame_ = frame;
-      return send_jog(target, frame);
-    case CommandType::kNone: break;
+  if (const app::host::CommandOnWire w = app::host::command_on_wire(type); w.in_command_frame) {
+    return push(command_frame(w.command, seq, w.arg));
+  }
+  if (type == CommandType::kMoveTo) {
+    hal::CanFrame f = frame_of(app::host::id::kMove);
+    put(f, "alpha", target(0));
+    put(f, "beta", target(1));
+    put(f, "gamma", target(2));
+    put(f, "seq", seq);
+    app::host::seal(f);
+    return push(f);
+  }
+  if (type == CommandType::kJog) {
+    jog_frame_ = frame;
+    return send_jog(target, frame);
   }
   throw std::invalid_argument("lockstep host: no host frame carries command 'none'");
 }
@@ -62,7 +55,7 @@ void LockstepHost::before_finish() {
 }
 
 void LockstepHost::send_jog(const Eigen::Vector3d& rates, control::JogFrame frame) {
-  hal::CanFrame f = frame_of(frame == control::JogFrame::kMotor ? app::host::id::kJog : app::host::id::kJogAxis);
+  hal::CanFrame f = frame_of(app::host::jog_id(frame));
   put(f, "seq", seq_++);
   put(f, "rate1", rates(0));
   put(f, "rate2", rates(1));

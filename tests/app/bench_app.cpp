@@ -43,7 +43,7 @@ void run_cycles(benchmark::State& state, app::test::NodeRig& rig, bool jog) {
   for (auto _ : state) {
     if (jog && n % 20 == 0) {  // back and forth (2 s each way), so it stays in the workspace
       const double s = (n / 2000) % 2 == 0 ? 1.0 : -1.0;
-      rig.jog(app::host::JogFrame::kAxis, 0.05 * s, -0.05 * s, 0.02 * s, seq++);
+      rig.jog(control::JogFrame::kPlatform, 0.05 * s, -0.05 * s, 0.02 * s, seq++);
     }
     g_node_s = 0;
     rig.cycle();

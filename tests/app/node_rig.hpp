@@ -21,6 +21,7 @@
 #include <vector>
 
 #include "firmware/app/controller_node.hpp"
+#include "firmware/app/host_command_map.hpp"
 #include "firmware/app/host_frame_check.hpp"
 #include "firmware/app/host_protocol.hpp"
 #include "firmware/model/default_parameters.hpp"
@@ -154,8 +155,8 @@ class NodeRig {
     set(f, "seq", seq);
     send(f);
   }
-  void jog(host::JogFrame frame_kind, double r1, double r2, double r3, std::uint8_t seq) {
-    hal::CanFrame f = frame(frame_kind == host::JogFrame::kMotor ? host::id::kJog : host::id::kJogAxis);
+  void jog(control::JogFrame frame_kind, double r1, double r2, double r3, std::uint8_t seq) {
+    hal::CanFrame f = frame(host::jog_id(frame_kind));
     set(f, "seq", seq);
     set(f, "rate1", r1);
     set(f, "rate2", r2);

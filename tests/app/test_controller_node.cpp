@@ -240,10 +240,10 @@ TEST_F(TableUploadTest, ALostFrameOrAPoseOutsideTheWorkspaceIsRefusedWithTheRow)
 
 TEST_F(NodeTest, JogRunsWithKeepaliveAndHoldsWhenTheKeepaliveStops) {
   bring_up();
-  rig.jog(host::JogFrame::kAxis, 0.1, 0.0, 0.0, 40);
+  rig.jog(control::JogFrame::kPlatform, 0.1, 0.0, 0.0, 40);
   EXPECT_EQ(reply(host::id::kJogAxis, 40).result, RefusalReason::kAccepted);
   for (int k = 0; k < 300; ++k) {
-    if (k % 20 == 0) rig.jog(host::JogFrame::kAxis, 0.1, 0.0, 0.0, static_cast<std::uint8_t>(41 + k / 20));
+    if (k % 20 == 0) rig.jog(control::JogFrame::kPlatform, 0.1, 0.0, 0.0, static_cast<std::uint8_t>(41 + k / 20));
     rig.cycle();
   }
   EXPECT_EQ(rig.node().controller().mode(), Mode::kMoving);
@@ -252,7 +252,7 @@ TEST_F(NodeTest, JogRunsWithKeepaliveAndHoldsWhenTheKeepaliveStops) {
   HostReplyView none;
   EXPECT_FALSE(rig.await_reply(host::id::kJogAxis, 45, none, 0));
   // A rate beyond the jog limit is refused and says which signal.
-  rig.jog(host::JogFrame::kAxis, 5.0, 0.0, 0.0, 90);
+  rig.jog(control::JogFrame::kPlatform, 5.0, 0.0, 0.0, 90);
   const HostReplyView big = reply(host::id::kJogAxis, 90, 3);
   EXPECT_EQ(big.result, RefusalReason::kOutOfRange);
   EXPECT_EQ(big.signal(), 2);  // "rate1"

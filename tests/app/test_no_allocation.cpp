@@ -35,7 +35,7 @@ TEST(AppNoAllocation, TenThousandCyclesWithoutHeap) {
   cycles(300);
   ASSERT_EQ(rig.node().controller().mode(), control::Mode::kEnabled);
   for (int i = 0; i < 1000; ++i) {
-    if (i % 20 == 0) rig.jog(host::JogFrame::kAxis, 0.05, 0.0, 0.0, static_cast<std::uint8_t>(i / 20));
+    if (i % 20 == 0) rig.jog(control::JogFrame::kPlatform, 0.05, 0.0, 0.0, static_cast<std::uint8_t>(i / 20));
     cycles(1);
   }
   cycles(600);  // keepalive lost: hold fault

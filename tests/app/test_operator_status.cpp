@@ -29,7 +29,7 @@ class OperatorTest : public ::testing::Test {
   // The stale client's stream: one frame every 20 periods (hipctl jog's 50 Hz), for `cycles`.
   void stream(int cycles) {
     for (int k = 0; k < cycles; ++k) {
-      if (k % 20 == 0) rig.jog(host::JogFrame::kAxis, 0.1, 0.0, 0.0, seq_++);
+      if (k % 20 == 0) rig.jog(control::JogFrame::kPlatform, 0.1, 0.0, 0.0, seq_++);
       rig.cycle();
     }
   }
@@ -45,7 +45,7 @@ class OperatorTest : public ::testing::Test {
 
 TEST_F(OperatorTest, AStoppedJogStreamDoesNotResumeAfterEstopResetEnable) {
   bring_up();
-  rig.jog(host::JogFrame::kAxis, 0.1, 0.0, 0.0, seq_++);
+  rig.jog(control::JogFrame::kPlatform, 0.1, 0.0, 0.0, seq_++);
   HostReplyView r;
   ASSERT_TRUE(rig.await_reply(host::id::kJogAxis, 40, r, 5));
   ASSERT_EQ(r.result, RefusalReason::kAccepted);
@@ -69,7 +69,7 @@ TEST_F(OperatorTest, AStoppedJogStreamDoesNotResumeAfterEstopResetEnable) {
   // A fresh command: the stream paused beyond the keepalive timeout, then a new one starts.
   rig.run(250);
   const std::uint8_t fresh = seq_;
-  rig.jog(host::JogFrame::kAxis, 0.1, 0.0, 0.0, seq_++);
+  rig.jog(control::JogFrame::kPlatform, 0.1, 0.0, 0.0, seq_++);
   ASSERT_TRUE(rig.await_reply(host::id::kJogAxis, fresh, r, 5));
   EXPECT_EQ(r.result, RefusalReason::kAccepted);
   stream(100);
@@ -78,14 +78,14 @@ TEST_F(OperatorTest, AStoppedJogStreamDoesNotResumeAfterEstopResetEnable) {
 
 TEST_F(OperatorTest, AJogEndedByItsOwnStopMayBeFollowedAtOnce) {
   bring_up();
-  rig.jog(host::JogFrame::kAxis, 0.1, 0.0, 0.0, seq_++);
+  rig.jog(control::JogFrame::kPlatform, 0.1, 0.0, 0.0, seq_++);
   stream(100);
   rig.command(Command::kHold, 150);
   HostReplyView r;
   ASSERT_TRUE(rig.await_reply(host::id::kCommand, 150, r, 5));
   ASSERT_TRUE(rig.run_until([&] { return rig.node().controller().mode() == Mode::kEnabled; }, 1000));
   const std::uint8_t next = seq_;
-  rig.jog(host::JogFrame::kAxis, 0.1, 0.0, 0.0, seq_++);
+  rig.jog(control::JogFrame::kPlatform, 0.1, 0.0, 0.0, seq_++);
   ASSERT_TRUE(rig.await_reply(host::id::kJogAxis, next, r, 5));
   EXPECT_EQ(r.result, RefusalReason::kAccepted);
 }

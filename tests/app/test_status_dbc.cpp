@@ -67,10 +67,10 @@ TEST(AppStatusDbc, StatusFramesDecodeWithTheCommittedDbc) {
                               << control::mode_name(rig.node().controller().mode());
   rig.command(host::Command::kEnable, 1);
   ASSERT_TRUE(rig.run_until([&] { return rig.node().controller().mode() == control::Mode::kEnabled; }, 500));
-  rig.jog(host::JogFrame::kAxis, 0.2, -0.1, 0.05, 2);  // something non-zero to report
+  rig.jog(control::JogFrame::kPlatform, 0.2, -0.1, 0.05, 2);  // something non-zero to report
   std::map<std::uint32_t, int> seen;
   for (int k = 0; k < 180; ++k) {  // status messages every 6 to 12 periods (host_server.hpp)
-    if (k % 20 == 0) rig.jog(host::JogFrame::kAxis, 0.2, -0.1, 0.05, static_cast<std::uint8_t>(3 + k));
+    if (k % 20 == 0) rig.jog(control::JogFrame::kPlatform, 0.2, -0.1, 0.05, static_cast<std::uint8_t>(3 + k));
     rig.host_rx().clear();
     rig.cycle();
     const StatusSnapshot& s = rig.node().status();  // what the node sent this cycle

@@ -9,42 +9,55 @@ namespace {
 TEST(ControlModeMachine, AdmissionTable) {
   struct Row {
     Mode m;
-    Request r;
+    CommandType r;
     Refusal want;
   };
   const Row rows[] = {
-      {Mode::kBoot, Request::kEnable, Refusal::kNotConfigured},
-      {Mode::kConfiguring, Request::kMoveTo, Refusal::kNotConfigured},
-      {Mode::kReady, Request::kEnable, Refusal::kNone},
-      {Mode::kReady, Request::kMoveTo, Refusal::kNotEnabled},
-      {Mode::kReady, Request::kJog, Refusal::kNotEnabled},
-      {Mode::kReady, Request::kReset, Refusal::kNotInFault},
-      {Mode::kReady, Request::kStop, Refusal::kNotMoving},
-      {Mode::kReady, Request::kDisable, Refusal::kNone},
-      {Mode::kEnabled, Request::kEnable, Refusal::kAlreadyEnabled},
-      {Mode::kEnabled, Request::kMoveTo, Refusal::kNone},
-      {Mode::kEnabled, Request::kRunTrajectory, Refusal::kNone},
-      {Mode::kEnabled, Request::kJog, Refusal::kNone},
-      {Mode::kEnabled, Request::kDisable, Refusal::kNone},
-      {Mode::kEnabled, Request::kStop, Refusal::kNotMoving},
-      {Mode::kMoving, Request::kMoveTo, Refusal::kBusy},
-      {Mode::kMoving, Request::kDisable, Refusal::kBusy},
-      {Mode::kMoving, Request::kStop, Refusal::kNone},
-      {Mode::kFault, Request::kEnable, Refusal::kFaultActive},
-      {Mode::kFault, Request::kMoveTo, Refusal::kFaultActive},
-      {Mode::kFault, Request::kReset, Refusal::kNone},
-      {Mode::kFault, Request::kDisable, Refusal::kNone},
+      {Mode::kBoot, CommandType::kEnable, Refusal::kNotConfigured},
+      {Mode::kConfiguring, CommandType::kMoveTo, Refusal::kNotConfigured},
+      {Mode::kReady, CommandType::kEnable, Refusal::kNone},
+      {Mode::kReady, CommandType::kMoveTo, Refusal::kNotEnabled},
+      {Mode::kReady, CommandType::kJog, Refusal::kNotEnabled},
+      {Mode::kReady, CommandType::kReset, Refusal::kNotInFault},
+      {Mode::kReady, CommandType::kStop, Refusal::kNotMoving},
+      {Mode::kReady, CommandType::kDisable, Refusal::kNone},
+      {Mode::kEnabled, CommandType::kEnable, Refusal::kAlreadyEnabled},
+      {Mode::kEnabled, CommandType::kMoveTo, Refusal::kNone},
+      {Mode::kEnabled, CommandType::kRunPaper, Refusal::kNone},
+      {Mode::kEnabled, CommandType::kJog, Refusal::kNone},
+      {Mode::kEnabled, CommandType::kDisable, Refusal::kNone},
+      {Mode::kEnabled, CommandType::kStop, Refusal::kNotMoving},
+      {Mode::kMoving, CommandType::kMoveTo, Refusal::kBusy},
+      {Mode::kMoving, CommandType::kDisable, Refusal::kBusy},
+      {Mode::kMoving, CommandType::kStop, Refusal::kNone},
+      {Mode::kFault, CommandType::kEnable, Refusal::kFaultActive},
+      {Mode::kFault, CommandType::kMoveTo, Refusal::kFaultActive},
+      {Mode::kFault, CommandType::kReset, Refusal::kNone},
+      {Mode::kFault, CommandType::kDisable, Refusal::kNone},
   };
   for (const auto& row : rows)
-    EXPECT_EQ(admit(row.m, row.r), row.want) << mode_name(row.m) << " " << request_name(row.r)
+    EXPECT_EQ(admit(row.m, row.r), row.want) << mode_name(row.m) << " " << command_name(row.r)
                                              << " got " << refusal_name(admit(row.m, row.r));
-  EXPECT_EQ(admit(Mode::kReady, Request::kEnable, true), Refusal::kEnablePending);
+  EXPECT_EQ(admit(Mode::kReady, CommandType::kEnable, true), Refusal::kEnablePending);
 }
 
 TEST(ControlModeMachine, EmergencyStopAlwaysAdmitted) {
   for (Mode m :
        {Mode::kBoot, Mode::kConfiguring, Mode::kReady, Mode::kEnabled, Mode::kMoving, Mode::kFault})
-    EXPECT_EQ(admit(m, Request::kEmergencyStop), Refusal::kNone) << mode_name(m);
+    EXPECT_EQ(admit(m, CommandType::kEmergencyStop), Refusal::kNone) << mode_name(m);
+}
+
+// The paper trajectory and the table are admitted alike; what starts a motion is said once.
+TEST(ControlModeMachine, TrajectoriesAdmittedAlikeAndMotionsNamed) {
+  for (Mode m : {Mode::kBoot, Mode::kConfiguring, Mode::kReady, Mode::kEnabled, Mode::kMoving, Mode::kFault,
+                 Mode::kHomingRequired, Mode::kHoming})
+    EXPECT_EQ(admit(m, CommandType::kRunPaper), admit(m, CommandType::kRunTable)) << mode_name(m);
+  int motions = 0;
+  for (int c = 0; c <= static_cast<int>(CommandType::kHome); ++c) motions += starts_motion(static_cast<CommandType>(c));
+  EXPECT_EQ(motions, 4);  // move, paper, table, jog
+  EXPECT_TRUE(starts_motion(CommandType::kJog));
+  EXPECT_FALSE(starts_motion(CommandType::kStop));
+  EXPECT_EQ(admit(Mode::kEnabled, CommandType::kNone), Refusal::kInvalidArgument);
 }
 
 TEST(ControlModeMachine, NamesAreStable) {

@@ -10,7 +10,7 @@ gtest_discover_tests(test_hipctl_model TEST_PREFIX "host_tools." DISCOVERY_TIMEO
 
 add_executable(test_host_protocol test_host_protocol.cpp)
 hip_target(test_host_protocol)
-target_link_libraries(test_host_protocol PRIVATE GTest::gtest_main hip_host_protocol)
+target_link_libraries(test_host_protocol PRIVATE GTest::gtest_main hip_host_protocol hip_control)
 target_include_directories(test_host_protocol PRIVATE ${PROJECT_SOURCE_DIR})
 target_compile_definitions(test_host_protocol PRIVATE HIPCTL_PATH="$<TARGET_FILE:hipctl>"
                            HIP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -2,11 +2,13 @@
 // together: the committed DBC is exactly what `hipctl dbc` generates from the table, identifiers
 // stay clear of every CiA 301 COB-ID of nodes 1..127, layouts fit their frames without overlap,
 // and the codec round-trips physical values (with clamping at the ranges); the check byte is
-// CRC-8/AUTOSAR and the gate counts every refusal once (host_frame_check.hpp).
+// CRC-8/AUTOSAR and the gate counts every refusal once (host_frame_check.hpp); the wire's command
+// numbers and jog identifiers map to the control core's vocabulary and back (host_command_map.hpp).
 #include <gtest/gtest.h>
 
 #include <set>
 
+#include "firmware/app/host_command_map.hpp"
 #include "firmware/app/host_frame_check.hpp"
 #include "firmware/app/host_protocol.hpp"
 #include "tests/host_tools/run_command.hpp"
@@ -135,6 +137,39 @@ TEST(HostProtocol, GateRefusesAndCountsEachReasonOnce) {
   EXPECT_EQ(c.extended, 1u);
   EXPECT_EQ(c.remote, 1u);
   EXPECT_EQ(g.last_seq(), 3);
+}
+
+// Every controller command that has a HostCommand frame decodes back to itself; the others (move,
+// jog, none) have none, and the wire commands the host server acts on itself carry no controller
+// command. The numbers outside the table are unknown.
+TEST(HostProtocol, CommandMapRoundTrips) {
+  using hip::control::CommandType;
+  int in_frame = 0;
+  for (int t = 0; t <= static_cast<int>(CommandType::kHome); ++t) {
+    const auto type = static_cast<CommandType>(t);
+    const CommandOnWire w = command_on_wire(type);
+    const bool own_message = type == CommandType::kNone || type == CommandType::kMoveTo || type == CommandType::kJog;
+    EXPECT_EQ(w.in_command_frame, !own_message) << hip::control::command_name(type);
+    if (!w.in_command_frame) continue;
+    ++in_frame;
+    EXPECT_TRUE(known_command(static_cast<std::uint8_t>(w.command)));
+    EXPECT_EQ(command_of(w.command, w.arg), type) << hip::control::command_name(type);
+  }
+  EXPECT_EQ(in_frame, 8);
+  EXPECT_EQ(command_of(Command::kRunTrajectory, 2), CommandType::kNone);
+  for (Command c : {Command::kTableBegin, Command::kTableFinish, Command::kMoveDuration})
+    EXPECT_EQ(command_of(c, 5), CommandType::kNone) << command_name(c);
+  int known = 0;
+  for (int v = 0; v < 256; ++v) known += known_command(static_cast<std::uint8_t>(v)) ? 1 : 0;
+  EXPECT_EQ(known, static_cast<int>(Command::kMoveDuration));  // 1..10, no gaps
+  EXPECT_FALSE(known_command(0));
+}
+
+TEST(HostProtocol, JogFrameIsTheIdentifier) {
+  using hip::control::JogFrame;
+  EXPECT_EQ(jog_id(JogFrame::kMotor), id::kJog);
+  EXPECT_EQ(jog_id(JogFrame::kPlatform), id::kJogAxis);
+  for (JogFrame f : {JogFrame::kMotor, JogFrame::kPlatform}) EXPECT_EQ(jog_frame_of(jog_id(f)), f);
 }
 
 }  // namespace
