@@ -30,6 +30,25 @@ constexpr control::JogFrame jog_frame_of(std::uint32_t jog_message_id) noexcept 
   return jog_message_id == id::kJog ? control::JogFrame::kMotor : control::JogFrame::kPlatform;
 }
 
+// Both jog messages have HostJog's layout (the decoder reads either with HostJog's fields), so one
+// set of handles writes and reads them; the rates named at compile time.
+consteval bool same_layout(std::uint32_t a, std::uint32_t b) {
+  const Message* ma = find_message(a);
+  const Message* mb = find_message(b);
+  if (ma == nullptr || mb == nullptr || ma->length != mb->length || ma->signals.size() != mb->signals.size()) return false;
+  for (std::size_t i = 0; i < ma->signals.size(); ++i) {
+    const Signal& x = ma->signals[i];
+    const Signal& y = mb->signals[i];
+    if (x.name != y.name || x.start_byte != y.start_byte || x.bits != y.bits || x.is_signed != y.is_signed ||
+        x.is_float != y.is_float || x.scale != y.scale || x.min != y.min || x.max != y.max)
+      return false;
+  }
+  return true;
+}
+static_assert(same_layout(id::kJog, id::kJogAxis), "HostJog and HostJogAxis must share one layout");
+inline constexpr const Signal* kJogRates[3] = {&signal(id::kJog, "rate1"), &signal(id::kJog, "rate2"),
+                                               &signal(id::kJog, "rate3")};
+
 // A wire command number the table defines (the decoder refuses every other byte).
 constexpr bool known_command(std::uint8_t wire) noexcept {
   switch (static_cast<Command>(wire)) {

@@ -399,6 +399,9 @@ constexpr std::string_view refusal_name(RefusalReason r) noexcept {
 
 // ---- codec: signals by name from the table, raw little-endian fields ----------------------
 
+// For code that meets a message only at run time (the gate's seq and check of any message, the bus
+// monitor): null when the message has no such signal. A signal of a message known where it is
+// used is named with signal() below, at compile time.
 constexpr const Signal* find_signal(const Message& m, std::string_view name) noexcept {
   for (const Signal& s : m.signals) {
     if (s.name == name) return &s;

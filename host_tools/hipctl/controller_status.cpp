@@ -13,10 +13,9 @@ namespace hip::tools {
 namespace {
 namespace host = app::host;
 
-double sig(const hal::CanFrame& f, const host::Message& m, std::string_view name) {
-  const host::Signal* s = host::find_signal(m, name);
-  return s ? host::read_physical(f, *s) : 0.0;
-}
+namespace id = host::id;
+using host::signal;  // a signal named at compile time: a name the table lacks fails the build
+double phys(const hal::CanFrame& f, const host::Signal& s) { return host::read_physical(f, s); }
 }  // namespace
 
 unsigned ControllerStatus::apply(const hal::CanFrame& f) {
@@ -26,66 +25,66 @@ unsigned ControllerStatus::apply(const hal::CanFrame& f) {
   unsigned bit = 0;
   switch (f.id) {
     case host::id::kStatusMode:
-      mode = static_cast<unsigned>(sig(f, *m, "mode"));
-      fault_axis = static_cast<unsigned>(sig(f, *m, "fault_axis"));
-      fault_code = static_cast<unsigned>(sig(f, *m, "fault_code"));
-      drive_flags = static_cast<unsigned>(sig(f, *m, "drive_flags"));
-      fault_count = static_cast<unsigned>(sig(f, *m, "fault_count"));
-      cycle = static_cast<unsigned>(sig(f, *m, "cycle"));
+      mode = static_cast<unsigned>(phys(f, signal(id::kStatusMode, "mode")));
+      fault_axis = static_cast<unsigned>(phys(f, signal(id::kStatusMode, "fault_axis")));
+      fault_code = static_cast<unsigned>(phys(f, signal(id::kStatusMode, "fault_code")));
+      drive_flags = static_cast<unsigned>(phys(f, signal(id::kStatusMode, "drive_flags")));
+      fault_count = static_cast<unsigned>(phys(f, signal(id::kStatusMode, "fault_count")));
+      cycle = static_cast<unsigned>(phys(f, signal(id::kStatusMode, "cycle")));
       bit = 1;
       break;
     case host::id::kStatusPose:
-      q = {sig(f, *m, "alpha"), sig(f, *m, "beta"), sig(f, *m, "gamma")};
-      tracking_error = sig(f, *m, "tracking_error");
+      q = {phys(f, signal(id::kStatusPose, "alpha")), phys(f, signal(id::kStatusPose, "beta")), phys(f, signal(id::kStatusPose, "gamma"))};
+      tracking_error = phys(f, signal(id::kStatusPose, "tracking_error"));
       bit = 2;
       break;
     case host::id::kStatusTheta:
-      theta = {sig(f, *m, "theta1"), sig(f, *m, "theta2"), sig(f, *m, "theta3")};
-      progress = sig(f, *m, "progress");
+      theta = {phys(f, signal(id::kStatusTheta, "theta1")), phys(f, signal(id::kStatusTheta, "theta2")), phys(f, signal(id::kStatusTheta, "theta3"))};
+      progress = phys(f, signal(id::kStatusTheta, "progress"));
       bit = 4;
       break;
     case host::id::kStatusTorque:
-      torque = {sig(f, *m, "torque1"), sig(f, *m, "torque2"), sig(f, *m, "torque3")};
-      bus_load = sig(f, *m, "bus_load");
+      torque = {phys(f, signal(id::kStatusTorque, "torque1")), phys(f, signal(id::kStatusTorque, "torque2")), phys(f, signal(id::kStatusTorque, "torque3"))};
+      bus_load = phys(f, signal(id::kStatusTorque, "bus_load"));
       bit = 8;
       break;
     case host::id::kStatusTiming:
-      compute_mean = sig(f, *m, "compute_mean");
-      compute_max = sig(f, *m, "compute_max");
-      jitter_p99 = sig(f, *m, "jitter_p99");
-      deadline_misses = static_cast<unsigned>(sig(f, *m, "deadline_misses"));
+      compute_mean = phys(f, signal(id::kStatusTiming, "compute_mean"));
+      compute_max = phys(f, signal(id::kStatusTiming, "compute_max"));
+      jitter_p99 = phys(f, signal(id::kStatusTiming, "jitter_p99"));
+      deadline_misses = static_cast<unsigned>(phys(f, signal(id::kStatusTiming, "deadline_misses")));
       bit = 16;
       break;
     case host::id::kStatusLink:
-      wire_map_version = host::read_raw(f, *host::find_signal(*m, "wire_map_version"));
-      last_seq = host::read_raw(f, *host::find_signal(*m, "last_seq"));
-      bad_check = host::read_raw(f, *host::find_signal(*m, "bad_check"));
-      duplicate_seq = host::read_raw(f, *host::find_signal(*m, "duplicate_seq"));
-      wrong_dlc = host::read_raw(f, *host::find_signal(*m, "wrong_dlc"));
+      wire_map_version = host::read_raw(f, signal(id::kStatusLink, "wire_map_version"));
+      last_seq = host::read_raw(f, signal(id::kStatusLink, "last_seq"));
+      bad_check = host::read_raw(f, signal(id::kStatusLink, "bad_check"));
+      duplicate_seq = host::read_raw(f, signal(id::kStatusLink, "duplicate_seq"));
+      wrong_dlc = host::read_raw(f, signal(id::kStatusLink, "wrong_dlc"));
       bit = kLink;
       break;
     case host::id::kStatusRefusals:
-      unknown_id = host::read_raw(f, *host::find_signal(*m, "unknown_id"));
-      remote = host::read_raw(f, *host::find_signal(*m, "remote"));
-      extended = host::read_raw(f, *host::find_signal(*m, "extended"));
-      stray_pieces = host::read_raw(f, *host::find_signal(*m, "stray_pieces"));
+      unknown_id = host::read_raw(f, signal(id::kStatusRefusals, "unknown_id"));
+      remote = host::read_raw(f, signal(id::kStatusRefusals, "remote"));
+      extended = host::read_raw(f, signal(id::kStatusRefusals, "extended"));
+      stray_pieces = host::read_raw(f, signal(id::kStatusRefusals, "stray_pieces"));
       bit = 64;
       break;
     case host::id::kStatusDrives:
-      drive_state = {static_cast<unsigned>(sig(f, *m, "drive1")), static_cast<unsigned>(sig(f, *m, "drive2")),
-                     static_cast<unsigned>(sig(f, *m, "drive3"))};
-      recovery = static_cast<unsigned>(sig(f, *m, "recovery"));
-      singularity = static_cast<unsigned>(sig(f, *m, "singularity"));
-      singularity_margin = sig(f, *m, "singularity_margin");
-      unpowered_motion = static_cast<unsigned>(sig(f, *m, "unpowered_motion"));
+      drive_state = {static_cast<unsigned>(phys(f, signal(id::kStatusDrives, "drive1"))), static_cast<unsigned>(phys(f, signal(id::kStatusDrives, "drive2"))),
+                     static_cast<unsigned>(phys(f, signal(id::kStatusDrives, "drive3")))};
+      recovery = static_cast<unsigned>(phys(f, signal(id::kStatusDrives, "recovery")));
+      singularity = static_cast<unsigned>(phys(f, signal(id::kStatusDrives, "singularity")));
+      singularity_margin = phys(f, signal(id::kStatusDrives, "singularity_margin"));
+      unpowered_motion = static_cast<unsigned>(phys(f, signal(id::kStatusDrives, "unpowered_motion")));
       bit = kDrives;
       break;
     case host::id::kStatusHoming: {
-      const auto axis = static_cast<unsigned>(sig(f, *m, "axis"));
+      const auto axis = static_cast<unsigned>(phys(f, signal(id::kStatusHoming, "axis")));
       if (axis > 2) return 0;
-      homing_state[axis] = static_cast<unsigned>(sig(f, *m, "state"));
-      zero_offset[axis] = static_cast<std::int32_t>(host::read_raw(f, *host::find_signal(*m, "zero_offset")));
-      homing_time[axis] = sig(f, *m, "time");
+      homing_state[axis] = static_cast<unsigned>(phys(f, signal(id::kStatusHoming, "state")));
+      zero_offset[axis] = static_cast<std::int32_t>(host::read_raw(f, signal(id::kStatusHoming, "zero_offset")));
+      homing_time[axis] = phys(f, signal(id::kStatusHoming, "time"));
       homing_seen |= 1u << axis;
       bit = kHoming;
       break;

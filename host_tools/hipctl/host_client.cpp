@@ -91,12 +91,12 @@ HostReplyInfo HostClient::request(hal::CanFrame frame, std::string_view what) {
     if (r.status != hal::RecvStatus::kFrame) continue;
     if (status_.apply(f) != 0) last_status_ = clock.now();
     if (f.id != host::id::kReply || f.len != reply.length || f.extended) continue;
-    const auto cid = host::read_raw(f, *host::find_signal(reply, "command_id"));
-    const auto rseq = host::read_raw(f, *host::find_signal(reply, "seq"));
+    const auto cid = host::read_raw(f, host::signal(host::id::kReply, "command_id"));
+    const auto rseq = host::read_raw(f, host::signal(host::id::kReply, "seq"));
     if (cid != frame.id || rseq != seq) continue;
     HostReplyInfo out;
-    out.result = static_cast<host::RefusalReason>(host::read_raw(f, *host::find_signal(reply, "result")));
-    out.detail = host::read_raw(f, *host::find_signal(reply, "detail"));
+    out.result = static_cast<host::RefusalReason>(host::read_raw(f, host::signal(host::id::kReply, "result")));
+    out.detail = host::read_raw(f, host::signal(host::id::kReply, "detail"));
     return out;
   }
   throw Failure(fmt::format("{}: no answer from the controller on {} within {} s", what, spec_, timeout_s_));

@@ -21,6 +21,7 @@
 #include <fmt/core.h>
 
 #include "firmware/port/linux/cli_checks.hpp"
+#include "firmware/app/host_command_map.hpp"
 #include "firmware/app/host_protocol.hpp"
 #include "firmware/control/mode_machine.hpp"
 #include "host_tools/hipctl/bus_arg.hpp"
@@ -38,10 +39,8 @@ constexpr double kDeg = 180.0 / M_PI;
 constexpr double kStreamPeriod = 0.02;  // 50 Hz: ten frames per keepalive timeout
 
 hal::CanFrame jog_frame(bool axis, int index, double rate) {
-  const host::Message& m = *host::find_message(axis ? host::id::kJogAxis : host::id::kJog);
-  hal::CanFrame f = host::make_frame(m);
-  const char* names[3] = {"rate1", "rate2", "rate3"};
-  for (int i = 0; i < 3; ++i) host::write_physical(f, *host::find_signal(m, names[i]), i == index ? rate : 0.0);
+  hal::CanFrame f = host::make_frame(*host::find_message(axis ? host::id::kJogAxis : host::id::kJog));
+  for (int i = 0; i < 3; ++i) host::write_physical(f, *host::kJogRates[i], i == index ? rate : 0.0);
   return f;
 }
 
@@ -56,14 +55,14 @@ void run_jog(const std::string& spec, int motor, const std::string& axis, double
   } else if (motor < 1 || motor > 3) {
     throw BadInput(fmt::format("--motor {}: expected 1, 2 or 3", motor));
   }
-  const host::Signal& rs = *host::find_signal(*host::find_message(host::id::kJog), "rate1");
+  const host::Signal& rs = *host::kJogRates[0];
   if (!(std::abs(velocity) <= rs.max)) throw BadInput(fmt::format("--velocity {}: outside {}..{} rad/s", velocity, rs.min, rs.max));
   if (!(for_s > 0 && for_s <= 600)) throw BadInput(fmt::format("--for {}: expected 0 < S <= 600", for_s));
 
   HostClient c(open_bus_or_throw(spec), spec, timeout);
   const ControllerStatus before = c.fresh_status();
   hal::CanFrame f = jog_frame(by_axis, index, velocity);
-  const host::Signal& seq = *host::find_signal(*host::find_message(host::id::kJog), "seq");
+  const host::Signal& seq = host::signal(host::id::kJog, "seq");
   const HostReplyInfo r = c.request(f, "jog");
   if (!r.accepted()) throw Failure(fmt::format("jog: {}", r.text()));
   const auto t0 = std::chrono::steady_clock::now();

@@ -23,6 +23,7 @@
 
 #include <fmt/core.h>
 
+#include "firmware/app/host_command_map.hpp"
 #include "firmware/app/host_protocol.hpp"
 #include "firmware/control/mode_machine.hpp"
 #include "firmware/control/trajectory_jog.hpp"
@@ -126,10 +127,8 @@ class JogUi {
   }
 
   hal::CanFrame frame(const std::array<double, 3>& r) {
-    const host::Message& m = *host::find_message(axis_frame_ ? host::id::kJogAxis : host::id::kJog);
-    hal::CanFrame f = host::make_frame(m);
-    const char* names[3] = {"rate1", "rate2", "rate3"};
-    for (int i = 0; i < 3; ++i) host::write_physical(f, *host::find_signal(m, names[i]), r[i]);
+    hal::CanFrame f = host::make_frame(*host::find_message(axis_frame_ ? host::id::kJogAxis : host::id::kJog));
+    for (int i = 0; i < 3; ++i) host::write_physical(f, *host::kJogRates[i], r[i]);
     return f;
   }
 
@@ -170,7 +169,7 @@ class JogUi {
       return;
     }
     hal::CanFrame f = frame(r);
-    host::write_raw(f, *host::find_signal(*host::find_message(host::id::kJog), "seq"), c_.next_seq());
+    host::write_raw(f, host::signal(host::id::kJog, "seq"), c_.next_seq());
     c_.send(f);
     sent_ = r;
   }
@@ -182,7 +181,7 @@ class JogUi {
     jogging_ = false;
     hal::CanFrame f = frame({0, 0, 0});
     for (int k = 0; k < 3; ++k) {
-      host::write_raw(f, *host::find_signal(*host::find_message(host::id::kJog), "seq"), c_.next_seq());
+      host::write_raw(f, host::signal(host::id::kJog, "seq"), c_.next_seq());
       c_.send(f);
       c_.watch(0.02, nullptr);
     }

@@ -41,6 +41,12 @@ namespace {
 
 namespace host = app::host;
 constexpr double kDeg = 180.0 / M_PI;
+// The pose fields, named at compile time (a name the table lacks fails the build).
+constexpr const host::Signal* kMovePose[3] = {&host::signal(host::id::kMove, "alpha"), &host::signal(host::id::kMove, "beta"),
+                                              &host::signal(host::id::kMove, "gamma")};
+constexpr const host::Signal* kTablePose[3] = {&host::signal(host::id::kTablePose, "alpha"),
+                                               &host::signal(host::id::kTablePose, "beta"),
+                                               &host::signal(host::id::kTablePose, "gamma")};
 
 void throw_refusal(std::string_view what, const HostReplyInfo& r) {
   using R = host::RefusalReason;
@@ -98,7 +104,7 @@ void run_move(const std::string& spec, const std::vector<std::string>& to, bool 
   auto q = parse_triple("--to", to);
   const host::Message& m = *host::find_message(host::id::kMove);
   // The move duration command's arg: ms (host_protocol.hpp).
-  const host::Signal& dur = *host::find_signal(*host::find_message(host::id::kCommand), "arg");
+  const host::Signal& dur = host::signal(host::id::kCommand, "arg");
   const double max_s = dur.max * 1e-3;
   if (!(time >= 0 && time <= max_s)) {
     throw BadInput(fmt::format("--time {}: expected 0 (shortest) or up to {:g} s", time, max_s));
@@ -107,17 +113,16 @@ void run_move(const std::string& spec, const std::vector<std::string>& to, bool 
     throw BadInput(fmt::format("--time {}: the host protocol carries the duration in 0.001 s steps", time));
   }
   std::vector<double> target(3);
-  const char* names[3] = {"alpha", "beta", "gamma"};
   for (int i = 0; i < 3; ++i) {
     target[i] = deg ? q[i] / kDeg : q[i];
-    const host::Signal& s = *host::find_signal(m, names[i]);
+    const host::Signal& s = *kMovePose[i];
     if (target[i] < s.min || target[i] > s.max) {
-      throw BadInput(fmt::format("--to: {} = {} rad is outside the protocol's range {}..{} rad", names[i], target[i], s.min, s.max));
+      throw BadInput(fmt::format("--to: {} = {} rad is outside the protocol's range {}..{} rad", s.name, target[i], s.min, s.max));
     }
   }
   HostClient c(open_bus_or_throw(spec), spec, timeout);
   hal::CanFrame f = host::make_frame(m);
-  for (int i = 0; i < 3; ++i) host::write_physical(f, *host::find_signal(m, names[i]), target[i]);
+  for (int i = 0; i < 3; ++i) host::write_physical(f, *kMovePose[i], target[i]);
   if (time > 0) {
     const HostReplyInfo d = c.command(host::Command::kMoveDuration, static_cast<std::uint16_t>(std::nearbyint(time * 1e3)));
     if (!d.accepted()) throw_refusal("move duration", d);
@@ -153,7 +158,7 @@ void check_for_upload(const std::string& path, const QTrajectoryFile& file) {
     }
   }
   const double span = rows.back().t - rows.front().t;
-  const host::Signal& ts = *host::find_signal(*host::find_message(host::id::kTableTime), "t");
+  const host::Signal& ts = host::signal(host::id::kTableTime, "t");
   if (span > ts.max) throw BadInput(fmt::format("{}: {:.1f} s long, the host protocol carries up to {:g} s", path, span, ts.max));
 }
 
@@ -194,15 +199,14 @@ void upload(HostClient& c, const std::string& path, const QTrajectoryFile& file)
     if (left > 0) c.watch(left, nullptr);
     c.send(f);
   };
-  const char* names[3] = {"alpha", "beta", "gamma"};
   for (std::uint16_t k = 0; k < n; ++k) {
     hal::CanFrame ft = host::make_frame(mt);
-    host::write_raw(ft, *host::find_signal(mt, "row"), k);
-    host::write_physical(ft, *host::find_signal(mt, "t"), rows[k].t - rows[0].t);
+    host::write_raw(ft, host::signal(host::id::kTableTime, "row"), k);
+    host::write_physical(ft, host::signal(host::id::kTableTime, "t"), rows[k].t - rows[0].t);
     paced_send(ft);
     hal::CanFrame fp = host::make_frame(mp);
-    host::write_raw(fp, *host::find_signal(mp, "row"), k);
-    for (int i = 0; i < 3; ++i) host::write_physical(fp, *host::find_signal(mp, names[i]), rows[k].q[i]);
+    host::write_raw(fp, host::signal(host::id::kTablePose, "row"), k);
+    for (int i = 0; i < 3; ++i) host::write_physical(fp, *kTablePose[i], rows[k].q[i]);
     paced_send(fp);
   }
   const HostReplyInfo r = c.command(host::Command::kTableFinish, n);

@@ -14,10 +14,8 @@ namespace {
 
 hal::CanFrame frame_of(std::uint32_t id) { return app::host::make_frame(*app::host::find_message(id)); }
 
-void put(hal::CanFrame& f, std::string_view signal, double v) {
-  const app::host::Message& m = *app::host::find_message(f.id);
-  app::host::write_physical(f, *app::host::find_signal(m, signal), v);
-}
+// Fields named at compile time (app::host::signal: a name the table lacks fails the build).
+void put(hal::CanFrame& f, const app::host::Signal& s, double v) { app::host::write_physical(f, s, v); }
 
 using app::host::command_frame;
 
@@ -31,10 +29,10 @@ void LockstepHost::command(control::CommandType type, const Eigen::Vector3d& tar
   }
   if (type == CommandType::kMoveTo) {
     hal::CanFrame f = frame_of(app::host::id::kMove);
-    put(f, "alpha", target(0));
-    put(f, "beta", target(1));
-    put(f, "gamma", target(2));
-    put(f, "seq", seq);
+    put(f, app::host::signal(app::host::id::kMove, "alpha"), target(0));
+    put(f, app::host::signal(app::host::id::kMove, "beta"), target(1));
+    put(f, app::host::signal(app::host::id::kMove, "gamma"), target(2));
+    put(f, app::host::signal(app::host::id::kMove, "seq"), seq);
     app::host::seal(f);
     return push(f);
   }
@@ -56,10 +54,8 @@ void LockstepHost::before_finish() {
 
 void LockstepHost::send_jog(const Eigen::Vector3d& rates, control::JogFrame frame) {
   hal::CanFrame f = frame_of(app::host::jog_id(frame));
-  put(f, "seq", seq_++);
-  put(f, "rate1", rates(0));
-  put(f, "rate2", rates(1));
-  put(f, "rate3", rates(2));
+  put(f, app::host::signal(app::host::id::kJog, "seq"), seq_++);
+  for (int i = 0; i < 3; ++i) put(f, *app::host::kJogRates[i], rates(i));
   app::host::seal(f);
   push(f);
 }

@@ -17,6 +17,8 @@
 #include <array>
 #include <cstdint>
 #include <memory>
+#include <stdexcept>
+#include <string>
 #include <string_view>
 #include <vector>
 
@@ -134,8 +136,10 @@ class NodeRig {
   void send_raw(const hal::CanFrame& f) { (void)host_ep_->send(f); }
   hal::CanFrame frame(std::uint32_t id) const { return host::make_frame(*host::find_message(id)); }
   void set(hal::CanFrame& f, std::string_view sig, double v) const {
-    const host::Message& m = *host::find_message(f.id);
-    host::write_physical(f, *host::find_signal(m, sig), v);
+    const host::Message* m = host::find_message(f.id);
+    const host::Signal* s = m ? host::find_signal(*m, sig) : nullptr;
+    if (s == nullptr) throw std::logic_error("node rig: no signal '" + std::string(sig) + "' in this frame");
+    host::write_physical(f, *s, v);
   }
   void command(host::Command c, std::uint8_t seq, std::uint16_t arg = 0) {
     hal::CanFrame f = frame(host::id::kCommand);
@@ -234,12 +238,11 @@ class NodeRig {
       if (f.id < host::id::kReply || f.id > host::id::kStatusRefusals) continue;
       host_rx_.push_back(f);
       if (f.id == host::id::kReply) {
-        const host::Message& m = *host::find_message(host::id::kReply);
         HostReplyView r;
-        r.command_id = static_cast<std::uint32_t>(host::read_physical(f, *host::find_signal(m, "command_id")));
-        r.seq = static_cast<std::uint8_t>(host::read_physical(f, *host::find_signal(m, "seq")));
-        r.result = static_cast<host::RefusalReason>(host::read_physical(f, *host::find_signal(m, "result")));
-        r.detail = host::read_raw(f, *host::find_signal(m, "detail"));
+        r.command_id = static_cast<std::uint32_t>(host::read_physical(f, host::signal(host::id::kReply, "command_id")));
+        r.seq = static_cast<std::uint8_t>(host::read_physical(f, host::signal(host::id::kReply, "seq")));
+        r.result = static_cast<host::RefusalReason>(host::read_physical(f, host::signal(host::id::kReply, "result")));
+        r.detail = host::read_raw(f, host::signal(host::id::kReply, "detail"));
         replies_.push_back(r);
       }
     }

@@ -304,7 +304,7 @@ TEST_F(NodeTest, GainsAreRangeCheckedAndOnlyChangedWhileDisabled) {
   EXPECT_EQ(reply(host::id::kGain, 62).result, RefusalReason::kOutOfRange);
   hal::CanFrame nan = rig.frame(host::id::kGain);
   rig.set(nan, "seq", 63);
-  host::write_raw(nan, *host::find_signal(*host::find_message(host::id::kGain), "value"), 0x7FC00000u);
+  host::write_raw(nan, host::signal(host::id::kGain, "value"), 0x7FC00000u);
   rig.send(nan);  // a float NaN (write_physical would clamp it)
   EXPECT_EQ(reply(host::id::kGain, 63).result, RefusalReason::kMalformed);
   rig.gain(7, host::Gain::kKp, 0.1f, 64);

@@ -6,7 +6,8 @@
 # CanutilsLogReader and log2asc exactly (also a 4000-frame burst from two senders, stamps never
 # going back) and its telemetry.csv holds the decoded physical values; plot writes a PNG;
 # an unreachable controller is a one-line timeout (exit 1, not a hang); an unknown bus, a pose out
-# of range and a malformed trajectory file (line and column) are one line and exit 2.
+# of range and a malformed trajectory file (line and column) are one line and exit 2; a controller
+# with another wire map version (or none) is refused before any command (exit 1, one line).
 set -u
 hipctl="$1"; py="$2"
 bus="udp:239.74.163.2:43173"
@@ -118,4 +119,20 @@ awk 'BEGIN { for (k = 0; k < 1100; ++k) printf "%g,0,0,0\n", k * 0.01 }' > "$tmp
 expect 2 'long.csv:1025: row 1025: the controller.s trajectory table holds 1024 rows' "$hipctl" run --bus "$bus" "$tmp/long.csv"
 printf 't,alpha,beta,gamma\n0,0,0,0\n0.5,0.1,0,0\n1,0.1,0.1,0\n' > "$tmp/ok.csv"
 expect 1 'table upload begin: no answer from the controller' "$hipctl" run --bus "$bus" "$tmp/ok.csv"
-echo "hipctl dump/record/plot and controller bad input: ok"
+
+# The wire map version: a stand-in controller whose StatusLink says wire map 1 is refused before
+# any command is sent, and one that sends status but no StatusLink is named as the older protocol.
+stand_in() {  # FRAME: sent every 20 ms for 3 s
+  for k in $(seq 150); do "$hipctl" can send "$bus" "$1" || exit 1; sleep 0.02; done
+}
+stand_in 6AE#0100000000000000 &
+sender=$!
+sleep 0.3
+expect 1 '^hipctl: error: the controller on .* speaks host protocol wire map 1, this hipctl wire map 2; use the hipctl built with its firmware$' "$hipctl" enable --bus "$bus"
+kill "$sender" 2>/dev/null; wait "$sender" 2>/dev/null
+stand_in 6A1#0200000000000000 &
+sender=$!
+sleep 0.3
+expect 1 'sends no StatusLink: it speaks an older host protocol .wire map 1. than this hipctl .wire map 2.' "$hipctl" enable --bus "$bus"
+kill "$sender" 2>/dev/null; wait "$sender" 2>/dev/null
+echo "hipctl dump/record/plot, controller bad input and the wire map check: ok"

@@ -132,9 +132,7 @@ class World {
   void host_script(const hal::CanFrame& f, std::deque<hal::CanFrame>& out) {
     using app::host::id::kJogAxis;
     using app::host::id::kMove;
-    auto put = [&](std::uint32_t id, hal::CanFrame& cf, std::string_view name, double v) {
-      app::host::write_physical(cf, *app::host::find_signal(*app::host::find_message(id), name), v);
-    };
+    auto put = [&](hal::CanFrame& cf, const app::host::Signal& s, double v) { app::host::write_physical(cf, s, v); };
     auto emit = [&](hal::CanFrame cf) {
       app::host::seal(cf);
       cf.timestamp = t_;
@@ -143,8 +141,8 @@ class World {
     // Every jog frame with a seq of its own (the controller refuses a repeated one).
     auto jog_frame = [&](std::uint8_t, double alpha_rate) {
       hal::CanFrame cf = app::host::make_frame(*app::host::find_message(kJogAxis));
-      put(kJogAxis, cf, "seq", jog_seq_++);
-      put(kJogAxis, cf, "rate1", alpha_rate);  // rad/s
+      put(cf, app::host::signal(kJogAxis, "seq"), jog_seq_++);
+      put(cf, app::host::signal(kJogAxis, "rate1"), alpha_rate);  // rad/s
       last_jog_ = t_;
       return cf;
     };
@@ -153,8 +151,7 @@ class World {
     if (f.id == canopen::cob::kSync && step_ == Step::kJogging && t_ - last_jog_ >= 20'000'000)
       emit(jog_frame(5, t_ < jog_until_ ? -0.2 : 0.0));
     if (f.id != app::host::id::kStatusMode || f.extended) return;
-    const app::host::Message& m = *app::host::find_message(app::host::id::kStatusMode);
-    mode_ = static_cast<control::Mode>(app::host::read_physical(f, *app::host::find_signal(m, "mode")));
+    mode_ = static_cast<control::Mode>(app::host::read_physical(f, app::host::signal(app::host::id::kStatusMode, "mode")));
     const bool enabled = mode_ == control::Mode::kEnabled, moving = mode_ == control::Mode::kMoving;
     switch (step_) {
       case Step::kEnable:
@@ -171,10 +168,10 @@ class World {
         if (moving) moved_ = true;
         if (moved_ && enabled) {
           hal::CanFrame cf = app::host::make_frame(*app::host::find_message(kMove));
-          put(kMove, cf, "alpha", 0.1);
-          put(kMove, cf, "beta", -0.1);
-          put(kMove, cf, "gamma", 0.05);
-          put(kMove, cf, "seq", 3);
+          put(cf, app::host::signal(kMove, "alpha"), 0.1);
+          put(cf, app::host::signal(kMove, "beta"), -0.1);
+          put(cf, app::host::signal(kMove, "gamma"), 0.05);
+          put(cf, app::host::signal(kMove, "seq"), 3);
           emit(cf);
           step_ = Step::kMoveRunning;
         }
