@@ -360,8 +360,6 @@ enum class Command : std::uint8_t {
   kMoveDuration = 10,  // arg = ms: the duration of the next HostMove (0 = shortest)
 };
 
-enum class JogFrame : std::uint8_t { kMotor = 0, kAxis = 1 };
-
 enum class ParamOp : std::uint8_t { kUploadBegin = 1, kUploadCommit = 2, kRead = 3, kErase = 4 };
 enum class CaptureOp : std::uint8_t { kArm = 1, kFetch = 2, kStop = 3 };
 // StatusMode drive_flags: bits 0-2 drive enabled, 3-5 drive faulted (per drive), and this one.
@@ -433,6 +431,9 @@ constexpr std::string_view refusal_name(RefusalReason r) noexcept {
 
 // ---- codec: signals by name from the table, raw little-endian fields ----------------------
 
+// For code that meets a message only at run time (the gate's seq and check of any message, the bus
+// monitor): null when the message has no such signal. A signal of a message known where it is
+// used is named with signal() below, at compile time.
 constexpr const Signal* find_signal(const Message& m, std::string_view name) noexcept {
   for (const Signal& s : m.signals) {
     if (s.name == name) return &s;
