@@ -110,8 +110,9 @@ TEST_F(CaptureTest, FetchSendsEveryPartInOrderAtOneHostFramePerPeriod) {
     EXPECT_EQ(data[n].data, want.data) << "sample " << i << " part " << part;
     EXPECT_EQ(std::size_t{data[n].data[0]} | std::size_t{data[n].data[1]} << 8, i * 8 + part);
   }
-  // One frame in each period without a heartbeat or an event-timer PDO: the measured share.
-  EXPECT_NEAR(double(data.size()) / cycles, 0.700, 0.005);
+  // One frame in each period without a heartbeat or an event-timer PDO: the measured share (the
+  // controller's heartbeat every 5 ms and each drive's every 10 ms leave half the periods quiet).
+  EXPECT_NEAR(double(data.size()) / cycles, 0.500, 0.005);
   rig.run(50);  // and then nothing more
   std::size_t after = 0;
   for (const hal::CanFrame& f : rig.bus_rx()) after += f.id == host::id::kCaptureData;

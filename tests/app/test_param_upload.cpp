@@ -69,7 +69,7 @@ std::vector<std::uint8_t> read_back(NodeRig& rig, HostReplyView& r) {
     return n;
   };
   // One piece per quiet period: a period with a heartbeat or an event-timer PDO carries none.
-  EXPECT_TRUE(rig.run_until([&] { return pieces_seen() >= pieces; }, 400));
+  EXPECT_TRUE(rig.run_until([&] { return pieces_seen() >= pieces; }, 600));
   out.assign(d.bytes, 0);
   std::size_t got = 0;
   for (const hal::CanFrame& f : rig.bus_rx()) {

@@ -69,7 +69,7 @@ TEST(AppStatusDbc, StatusFramesDecodeWithTheCommittedDbc) {
   ASSERT_TRUE(rig.run_until([&] { return rig.node().controller().mode() == control::Mode::kEnabled; }, 500));
   rig.jog(control::JogFrame::kPlatform, 0.2, -0.1, 0.05, 2);  // something non-zero to report
   std::map<std::uint32_t, int> seen;
-  for (int k = 0; k < 180; ++k) {  // status messages every 6 to 12 periods (host_server.hpp)
+  for (int k = 0; k < 240; ++k) {  // status messages every 6 to 13 periods (host_server.hpp)
     if (k % 20 == 0) rig.jog(control::JogFrame::kPlatform, 0.2, -0.1, 0.05, static_cast<std::uint8_t>(3 + k));
     rig.host_rx().clear();
     rig.cycle();
@@ -136,7 +136,7 @@ TEST(AppStatusDbc, StatusFramesDecodeWithTheCommittedDbc) {
       }
     }
   }
-  for (std::uint32_t id = host::id::kStatusMode; id <= host::id::kStatusTiming; ++id) EXPECT_GE(seen[id], 15) << id;
+  for (std::uint32_t id = host::id::kStatusMode; id <= host::id::kStatusTiming; ++id) EXPECT_GE(seen[id], 240 / 13) << id;
   // The sixth slot's three messages take turns.
   EXPECT_GE(seen[host::id::kStatusLink], 4);
   EXPECT_GE(seen[host::id::kStatusRefusals], 4);

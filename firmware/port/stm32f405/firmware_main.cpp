@@ -79,13 +79,14 @@ extern "C" int hip_image_main() {
 
   // The stored record's parameters, or the paper's (direct drive, default_parameters.hpp): the
   // node's controller is built from them in float (app::Real). Static storage: no heap, built once.
+  // Each static is initialised from the call's result directly (guaranteed copy elision): assigning
+  // it instead puts a temporary on the 8 KB stack, and NodeConfig with its homing plans is a large
+  // part of that stack.
   static FlashParamStorage param_flash;
-  static app::BootParameters boot;
-  boot = app::boot_parameters(&param_flash, model::default_parameters<double>());
+  static app::BootParameters boot = app::boot_parameters(&param_flash, model::default_parameters<double>());
   static char boot_text[200];
   log::line(app::boot_line(boot, boot_text).data());
-  static app::NodeConfig node_cfg;
-  node_cfg = app::make_node_config(boot.params);
+  static app::NodeConfig node_cfg = app::make_node_config(boot.params);
 #if defined(HIP_MCU_CAN_SEMIHOSTING)
   // The closed-loop emulation's plant powers up at the home pose (the known-pose setting).
   node_cfg.offsets_known = app::offsets_known_at_power_up(boot.params, true);
