@@ -24,7 +24,9 @@ out="$(timeout 60 "$hipctl" capture --bus "$bus" --for 1.5 --out "$tmp/cap.csv" 
 wait $mover || fail "move: $(cat "$tmp/move.out")"
 [ $rc -eq 0 ] || fail "capture: exit $rc: $out"
 echo "$out"
-printf '%s\n' "$out" | grep -Eq '^capture: 1500 cycles, no gaps \(t 0 to 1\.49[0-9] s; cycle interval' || fail "capture: $out"
+# The last stamp is the 1500th cycle's start: 1.499 s after the first on schedule, later by that
+# cycle's own lateness (a woken process on a shared machine: up to a few ms).
+printf '%s\n' "$out" | grep -Eq '^capture: 1500 cycles, no gaps \(t 0 to 1\.(49[0-9]|50[0-9]) s; cycle interval' || fail "capture: $out"
 
 "$py" - "$tmp/cap.csv" <<'PY' || fail "capture CSV check"
 import csv, sys
