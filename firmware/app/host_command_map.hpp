@@ -32,13 +32,22 @@ constexpr control::JogFrame jog_frame_of(std::uint32_t jog_message_id) noexcept 
 
 // Both jog messages have HostJog's layout (the decoder reads either with HostJog's fields), so one
 // set of handles writes and reads them; the rates named at compile time.
+// By index, not through find_message: GCC does not take a table pointer's comparison with nullptr
+// as a constant expression when the sanitizers are on (scripts/hip sanitize).
 consteval bool same_layout(std::uint32_t a, std::uint32_t b) {
-  const Message* ma = find_message(a);
-  const Message* mb = find_message(b);
-  if (ma == nullptr || mb == nullptr || ma->length != mb->length || ma->signals.size() != mb->signals.size()) return false;
-  for (std::size_t i = 0; i < ma->signals.size(); ++i) {
-    const Signal& x = ma->signals[i];
-    const Signal& y = mb->signals[i];
+  const std::size_t none = kMessages.size();
+  std::size_t ia = none, ib = none;
+  for (std::size_t i = 0; i < kMessages.size(); ++i) {
+    if (kMessages[i].id == a) ia = i;
+    if (kMessages[i].id == b) ib = i;
+  }
+  if (ia == none || ib == none) return false;
+  const Message& ma = kMessages[ia];
+  const Message& mb = kMessages[ib];
+  if (ma.length != mb.length || ma.signals.size() != mb.signals.size()) return false;
+  for (std::size_t i = 0; i < ma.signals.size(); ++i) {
+    const Signal& x = ma.signals[i];
+    const Signal& y = mb.signals[i];
     if (x.name != y.name || x.start_byte != y.start_byte || x.bits != y.bits || x.is_signed != y.is_signed ||
         x.is_float != y.is_float || x.scale != y.scale || x.min != y.min || x.max != y.max)
       return false;
