@@ -15,4 +15,4 @@ function(hip_unit_tests target)
   add_dependencies(unit_tests ${target})
 endfunction()
 
-hip_subdirs(common setup docs layering model identify mujoco hal canopen epos plant control app host_tools mcu bench runner sanitize)
+hip_subdirs(common setup docs layering format model identify mujoco hal canopen epos plant control app host_tools mcu bench runner sanitize)
