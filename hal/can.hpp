@@ -20,12 +20,12 @@ inline constexpr std::uint32_t kExtIdMask = 0x1FFFFFFFu;
 template <std::size_t MaxData>
 struct BasicCanFrame {
   static constexpr std::size_t kMaxData = MaxData;
-  std::uint32_t id = 0;      // 11-bit (standard) or 29-bit (extended) identifier, no flag bits
-  bool extended = false;     // 29-bit identifier (CAN 2.0B)
-  bool rtr = false;          // remote transmission request (classical CAN only)
-  std::uint8_t len = 0;      // data length in bytes (0..8 classical; DLC for RTR frames)
+  std::uint32_t id = 0;   // 11-bit (standard) or 29-bit (extended) identifier, no flag bits
+  bool extended = false;  // 29-bit identifier (CAN 2.0B)
+  bool rtr = false;       // remote transmission request (classical CAN only)
+  std::uint8_t len = 0;   // data length in bytes (0..8 classical; DLC for RTR frames)
   std::array<std::uint8_t, MaxData> data{};
-  Nanos timestamp = 0;       // receive time (backend's clock); 0 when not stamped
+  Nanos timestamp = 0;  // receive time (backend's clock); 0 when not stamped
 
   constexpr bool valid() const noexcept {
     return len <= MaxData && (extended ? id <= kExtIdMask : id <= kStdIdMask);
@@ -43,10 +43,10 @@ enum class SendStatus : std::uint8_t { kOk, kQueueFull, kBusOff, kDown, kInvalid
 
 // Result of receive().
 enum class RecvStatus : std::uint8_t {
-  kFrame,      // a data or remote frame was written to the output
-  kError,      // an error frame / bus state change was observed; see ErrorEvent
-  kTimeout,    // the deadline passed with nothing to deliver
-  kDown,       // interface down or closed
+  kFrame,    // a data or remote frame was written to the output
+  kError,    // an error frame / bus state change was observed; see ErrorEvent
+  kTimeout,  // the deadline passed with nothing to deliver
+  kDown,     // interface down or closed
   kIoError,
 };
 

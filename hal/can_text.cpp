@@ -126,7 +126,8 @@ CandumpParseResult parse_candump_log(std::string_view line) {
   if (close == std::string_view::npos) return failed("no ') ' after the timestamp");
   const std::string_view stamp = line.substr(1, close - 1);
   const auto dot = stamp.find('.');
-  if (dot == std::string_view::npos || stamp.size() - dot - 1 != 6) return failed("the timestamp needs 6 decimals");
+  if (dot == std::string_view::npos || stamp.size() - dot - 1 != 6)
+    return failed("the timestamp needs 6 decimals");
   long long sec = 0, usec = 0;
   auto p1 = std::from_chars(stamp.data(), stamp.data() + dot, sec);
   auto p2 = std::from_chars(stamp.data() + dot + 1, stamp.data() + stamp.size(), usec);
@@ -136,7 +137,8 @@ CandumpParseResult parse_candump_log(std::string_view line) {
   }
   std::string_view rest = line.substr(close + 2);
   const auto sp = rest.find(' ');
-  if (sp == std::string_view::npos || sp == 0) return failed("expected a channel and a frame after the timestamp");
+  if (sp == std::string_view::npos || sp == 0)
+    return failed("expected a channel and a frame after the timestamp");
   r.line.channel = std::string(rest.substr(0, sp));
   rest = rest.substr(sp + 1);
   const auto sp2 = rest.find(' ');

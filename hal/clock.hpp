@@ -18,11 +18,11 @@ class Clock {
 
 // One wake-up of a periodic ticker.
 struct Tick {
-  std::uint64_t index = 0;  // k: the tick's number since start (missed ticks are skipped)
-  Nanos scheduled = 0;      // the absolute deadline it was due at: start + k * period
-  Nanos woke = 0;           // when the waiter actually ran
-  Nanos late = 0;           // woke - scheduled (>= 0)
-  std::uint32_t missed = 0; // whole periods skipped because the previous cycle overran
+  std::uint64_t index = 0;   // k: the tick's number since start (missed ticks are skipped)
+  Nanos scheduled = 0;       // the absolute deadline it was due at: start + k * period
+  Nanos woke = 0;            // when the waiter actually ran
+  Nanos late = 0;            // woke - scheduled (>= 0)
+  std::uint32_t missed = 0;  // whole periods skipped because the previous cycle overran
 };
 
 // Waits for absolute deadlines start + k * period; never accumulates drift.

@@ -13,7 +13,8 @@ class ManualTicker final : public Ticker {
   // First deadline at start + period.
   ManualTicker(ManualClock& clock, Nanos period, Nanos start) noexcept
       : clock_(clock), period_(period > 0 ? period : 1), start_(start) {}
-  ManualTicker(ManualClock& clock, Nanos period) noexcept : ManualTicker(clock, period, clock.now()) {}
+  ManualTicker(ManualClock& clock, Nanos period) noexcept
+      : ManualTicker(clock, period, clock.now()) {}
 
   Tick wait_next() noexcept override {
     Tick t;

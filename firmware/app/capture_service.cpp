@@ -23,11 +23,13 @@ void put16(hal::CanFrame& f, std::size_t at, std::uint16_t v) noexcept {
 
 }  // namespace
 
-hal::CanFrame capture_data_frame(const CaptureSample& s, std::size_t index, std::size_t part) noexcept {
+hal::CanFrame capture_data_frame(const CaptureSample& s, std::size_t index,
+                                 std::size_t part) noexcept {
   hal::CanFrame f = host::make_frame(*host::find_message(host::id::kCaptureData));
   put16(f, 0, static_cast<std::uint16_t>(index * 8 + part));
   if (part < 5) {
-    for (std::size_t k = 0; k < 3; ++k) put16(f, 2 + 2 * k, static_cast<std::uint16_t>(s.values[3 * part + k]));
+    for (std::size_t k = 0; k < 3; ++k)
+      put16(f, 2 + 2 * k, static_cast<std::uint16_t>(s.values[3 * part + k]));
   } else {
     put16(f, 2, static_cast<std::uint16_t>(s.t_us));
     put16(f, 4, static_cast<std::uint16_t>(s.t_us >> 16));
@@ -69,11 +71,13 @@ void CaptureService::decode(const hal::CanFrame& f, HostServer& host) noexcept {
   host.reply(host::id::kCaptureControl, seq, host::RefusalReason::kUnknownCommand, 0);
 }
 
-void CaptureService::record(const control::TelemetryRecord<Real>& t, bool deadline_missed) noexcept {
+void CaptureService::record(const control::TelemetryRecord<Real>& t,
+                            bool deadline_missed) noexcept {
   if (count_ >= target_) return;
   if (count_ == 0) t0_ns_ = t.now_ns;
   CaptureSample& s = samples_[count_++];
-  const Real angle = static_cast<Real>(host::kAngleScale), rate = static_cast<Real>(host::kRateScale),
+  const Real angle = static_cast<Real>(host::kAngleScale),
+             rate = static_cast<Real>(host::kRateScale),
              torque = static_cast<Real>(host::kTorqueScale);
   for (std::size_t k = 0; k < 3; ++k) {
     s.values[0 + k] = to_raw(t.theta_desired[k], angle);

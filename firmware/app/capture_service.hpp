@@ -35,7 +35,8 @@ namespace hip::app {
 class HostServer;
 
 // The slot field's 13 bits of sample index bound the capacity at 8192 (8.2 s at 1 kHz). The MCU
-// keeps 512 (18 KB of its 128 KB SRAM, 0.5 s: a periodic excitation is captured a period at a time).
+// keeps 512 (18 KB of its 128 KB SRAM, 0.5 s: a periodic excitation is captured a period at a
+// time).
 #if defined(HIP_APP_SMALL_RAM)
 inline constexpr std::size_t kCaptureCapacity = 512;
 #else
@@ -47,13 +48,14 @@ struct CaptureSample {
   std::array<std::int16_t, 15> values{};  // parts 0-4, three motors each (host protocol scales)
   std::uint32_t t_us = 0;                 // cycle start since the first sample's
   std::uint8_t mode = 0;
-  std::uint8_t flags = 0;                 // bit 0: this cycle missed its deadline
+  std::uint8_t flags = 0;  // bit 0: this cycle missed its deadline
 };
 
 inline constexpr std::uint8_t kCaptureDeadlineMiss = 1u << 0;
 
 // The host's control frame (hipctl, the tests).
-inline hal::CanFrame capture_control_frame(host::CaptureOp op, std::uint8_t seq, std::uint16_t arg) noexcept {
+inline hal::CanFrame capture_control_frame(host::CaptureOp op, std::uint8_t seq,
+                                           std::uint16_t arg) noexcept {
   hal::CanFrame f = host::make_frame(*host::find_message(host::id::kCaptureControl));
   f.data[0] = static_cast<std::uint8_t>(op);
   f.data[1] = seq;
@@ -63,11 +65,14 @@ inline hal::CanFrame capture_control_frame(host::CaptureOp op, std::uint8_t seq,
 }
 
 // One CaptureData frame: part `part` (0..kCaptureParts-1) of sample `index`.
-hal::CanFrame capture_data_frame(const CaptureSample& s, std::size_t index, std::size_t part) noexcept;
+hal::CanFrame capture_data_frame(const CaptureSample& s, std::size_t index,
+                                 std::size_t part) noexcept;
 
 class CaptureService {
  public:
-  static constexpr bool owns(std::uint32_t can_id) noexcept { return can_id == host::id::kCaptureControl; }
+  static constexpr bool owns(std::uint32_t can_id) noexcept {
+    return can_id == host::id::kCaptureControl;
+  }
   void decode(const hal::CanFrame& f, HostServer& host) noexcept;
   // Every cycle, after the control step: records it if armed.
   void record(const control::TelemetryRecord<Real>& t, bool deadline_missed) noexcept;

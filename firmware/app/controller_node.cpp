@@ -15,12 +15,14 @@ namespace hip::app {
 namespace {
 
 Real orientation_error(const std::array<Real, 3>& a, const std::array<Real, 3>& b) noexcept {
-  return model::orientation_error(model::Vec3<Real>(a[0], a[1], a[2]), model::Vec3<Real>(b[0], b[1], b[2]));
+  return model::orientation_error(model::Vec3<Real>(a[0], a[1], a[2]),
+                                  model::Vec3<Real>(b[0], b[1], b[2]));
 }
 
 }  // namespace
 
-ControllerNode::ControllerNode(hal::CanBus& bus, const hal::Clock& clock, const NodeConfig& cfg) noexcept
+ControllerNode::ControllerNode(hal::CanBus& bus, const hal::Clock& clock,
+                               const NodeConfig& cfg) noexcept
     : cfg_(cfg),
       clock_(&clock),
       tap_(bus),
@@ -39,19 +41,23 @@ ControllerNode::ControllerNode(hal::CanBus& bus, const hal::Clock& clock, const 
   snapshot_.bus_load_pct = static_cast<Real>(bus_load_.with_host_pct);  // fixed: not per cycle
   // The pause in jog frames that ends a stream: the jog's keepalive timeout (jog_stream_guard.hpp).
   // Through 32-bit microseconds: no double and no float to 64-bit conversion on the MCU.
-  const auto keepalive_us = static_cast<std::uint32_t>(cfg_.controller.jog.keepalive_timeout * Real(1e6));
-  jog_gap_cycles_ = static_cast<std::uint32_t>(hal::Nanos(keepalive_us) * 1000 / std::max<hal::Nanos>(cfg_.period, 1));
+  const auto keepalive_us =
+      static_cast<std::uint32_t>(cfg_.controller.jog.keepalive_timeout * Real(1e6));
+  jog_gap_cycles_ = static_cast<std::uint32_t>(hal::Nanos(keepalive_us) * 1000 /
+                                               std::max<hal::Nanos>(cfg_.period, 1));
   // The non-cyclic frames that come at intervals the configuration fixes (event_traffic.hpp).
   constexpr hal::Nanos kMs = 1'000'000;
   const canopen::DriveConfigParams& dp = cfg_.master.drive_params;
-  forecast_.expect(canopen::cob::kHeartbeat + dp.controller_node, kMs * cfg_.master.controller_heartbeat_ms);
+  forecast_.expect(canopen::cob::kHeartbeat + dp.controller_node,
+                   kMs * cfg_.master.controller_heartbeat_ms);
   for (std::size_t i = 0; i < cfg_.master.drive_count && i < cfg_.master.drives.size(); ++i) {
     const std::uint32_t node = cfg_.master.drives[i].node;
     forecast_.expect(canopen::cob::kHeartbeat + node, kMs * dp.drive_heartbeat_ms);
     for (std::size_t c = 0; c < dp.layout.tpdo_count && c < dp.layout.tpdo.size(); ++c) {
       const canopen::PdoChannel& ch = dp.layout.tpdo[c];
       if (!ch.cyclic() && ch.event_timer_ms > 0)
-        forecast_.expect(canopen::cob::kTpdo1 + 0x100u * (ch.number - 1u) + node, kMs * ch.event_timer_ms);
+        forecast_.expect(canopen::cob::kTpdo1 + 0x100u * (ch.number - 1u) + node,
+                         kMs * ch.event_timer_ms);
     }
   }
 }
@@ -105,22 +111,27 @@ void ControllerNode::step_inputs(hal::Nanos now) noexcept {
     reset_since_ = now;
     in_.command = control::HostCommand<Real>{};
   } else if (reset_pending_ && in_.command.type == control::CommandType::kNone &&
-             (!DriveBinding::any_faulted(master_) || now - reset_since_ > cfg_.reset_drive_timeout)) {
+             (!DriveBinding::any_faulted(master_) ||
+              now - reset_since_ > cfg_.reset_drive_timeout)) {
     reset_pending_ = false;
     in_.command = reset_command_;
   }
   if (estop && reset_pending_) {  // the e-stop wins: the waiting reset is dropped, and says so
     reset_pending_ = false;
-    host_.reply(tag_can_id(reset_command_.id), tag_seq(reset_command_.id), host::RefusalReason::kBusy);
+    host_.reply(tag_can_id(reset_command_.id), tag_seq(reset_command_.id),
+                host::RefusalReason::kBusy);
   }
   if (params_.motion_locked() && in_.command.type == control::CommandType::kEnable) {
     ++host_.counters().refused;  // a refused stored record: nothing may move (param_service.hpp)
-    host_.reply(tag_can_id(in_.command.id), tag_seq(in_.command.id), host::RefusalReason::kParametersRefused);
+    host_.reply(tag_can_id(in_.command.id), tag_seq(in_.command.id),
+                host::RefusalReason::kParametersRefused);
     in_.command = control::HostCommand<Real>{};
   }
   in_.emergency_stop = estop;
-  in_.shutdown = shutdown_ != ShutdownState::kRunning;  // the core leaves enabled / moving for ready
-  if (in_.command.type == control::CommandType::kReset && controller_.mode() == control::Mode::kFault) {
+  in_.shutdown =
+      shutdown_ != ShutdownState::kRunning;  // the core leaves enabled / moving for ready
+  if (in_.command.type == control::CommandType::kReset &&
+      controller_.mode() == control::Mode::kFault) {
     binding_.clear_seen_emcy();
     binding_.feedback(master_, in_.axis);
   }
@@ -134,8 +145,9 @@ void ControllerNode::step_inputs(hal::Nanos now) noexcept {
 
 // Telemetry to the host, part one: the replies to what the step decided.
 void ControllerNode::answer_host(hal::Nanos now) noexcept {
-  const control::FaultCode fault =
-      controller_.supervisor().count() ? controller_.supervisor().fault(0).code : control::FaultCode::kNone;
+  const control::FaultCode fault = controller_.supervisor().count()
+                                       ? controller_.supervisor().fault(0).code
+                                       : control::FaultCode::kNone;
   if (out_.reply.valid) {
     host_.reply(out_.reply, fault);
     if (out_.reply.accepted && out_.reply.command == control::CommandType::kJog) {
@@ -153,7 +165,8 @@ void ControllerNode::answer_host(hal::Nanos now) noexcept {
   }
   const bool jog_was_running = jog_running_;
   if (out_.mode != control::Mode::kMoving) jog_running_ = motion_running_ = false;
-  if (jog_was_running && !jog_running_ && (out_.mode == control::Mode::kFault || out_.mode == control::Mode::kReady))
+  if (jog_was_running && !jog_running_ &&
+      (out_.mode == control::Mode::kFault || out_.mode == control::Mode::kReady))
     host_.jog_guard().stopped_by_controller();  // that stream must not start the joint again
   if (out_.new_fault) host_.report_new_fault();
 }
@@ -166,7 +179,8 @@ void ControllerNode::send_targets(hal::Nanos now) noexcept {
     const bool stopping = shutdown_ != ShutdownState::kRunning;
     binding_.apply(master_, i, stopping ? control::DriveRequest::kDisable : out_.drive[i], now);
     tau[i] = stopping ? canopen::Real(0)
-                      : static_cast<canopen::Real>(out_.torque[i]) * cfg_.master.drives[i].units.gear_ratio;
+                      : static_cast<canopen::Real>(out_.torque[i]) *
+                            cfg_.master.drives[i].units.gear_ratio;
   }
   master_.set_targets(tau);
   master_.end_cycle(now);
@@ -179,9 +193,12 @@ void ControllerNode::record_timing(hal::Nanos t_collected, hal::Nanos t_stepped,
   if (missed) ++counters_.deadline_misses;
   counters_.missed_ticks += missed_ticks_;
   last_timing_.period_ns = have_start_ ? cycle_start_ - prev_start_ : 0;
-  last_timing_.stage_ns[static_cast<std::size_t>(control::TimingStage::kReceive)] = t_collected - t_begin_;
-  last_timing_.stage_ns[static_cast<std::size_t>(control::TimingStage::kControl)] = t_stepped - t_collected;
-  last_timing_.stage_ns[static_cast<std::size_t>(control::TimingStage::kTransmit)] = t_sent - t_stepped;
+  last_timing_.stage_ns[static_cast<std::size_t>(control::TimingStage::kReceive)] =
+      t_collected - t_begin_;
+  last_timing_.stage_ns[static_cast<std::size_t>(control::TimingStage::kControl)] =
+      t_stepped - t_collected;
+  last_timing_.stage_ns[static_cast<std::size_t>(control::TimingStage::kTransmit)] =
+      t_sent - t_stepped;
   last_timing_.stage_ns[static_cast<std::size_t>(control::TimingStage::kHost)] = t_end - t_sent;
   last_timing_.deadline_missed = missed;
   last_missed_ = missed;
@@ -193,7 +210,8 @@ void ControllerNode::record_timing(hal::Nanos t_collected, hal::Nanos t_stepped,
 // the new offsets), or its fault once.
 void ControllerNode::homing_inputs() noexcept {
   // A drive that rebooted restarted its incremental counter wherever the shaft stood: the offset
-  // homing found for it is gone (homing_sequence.hpp: persistence), and the machine must home again.
+  // homing found for it is gone (homing_sequence.hpp: persistence), and the machine must home
+  // again.
   for (std::size_t i = 0; i < 3 && i < master_.drive_count(); ++i) {
     if (master_.feedback(i).reboots == reboots_seen_[i]) continue;
     reboots_seen_[i] = master_.feedback(i).reboots;
@@ -208,7 +226,8 @@ void ControllerNode::homing_inputs() noexcept {
     in_.offsets_known = true;
     in_.homing_done = true;
   } else if (homing_.fault() != control::FaultCode::kNone &&
-             (homing_.phase() == HomingSequence::Phase::kRestore || homing_.phase() == HomingSequence::Phase::kFailed)) {
+             (homing_.phase() == HomingSequence::Phase::kRestore ||
+              homing_.phase() == HomingSequence::Phase::kFailed)) {
     in_.homing_fault = homing_.fault();
     in_.homing_fault_axis = homing_.fault_axis();
   }
@@ -217,7 +236,8 @@ void ControllerNode::homing_inputs() noexcept {
 // Starts the sequence when the core entered homing, runs it, and ends it when the core left.
 void ControllerNode::homing_step(hal::Nanos now) noexcept {
   const bool homing_mode = out_.mode == control::Mode::kHoming;
-  if (homing_mode && homing_last_mode_ != control::Mode::kHoming) homing_.start(cfg_.homing.for_method(host_.home_method()), now);
+  if (homing_mode && homing_last_mode_ != control::Mode::kHoming)
+    homing_.start(cfg_.homing.for_method(host_.home_method()), now);
   if (!homing_mode && homing_.driving()) homing_.abort(now);
   homing_last_mode_ = out_.mode;
   const bool was_driving = homing_.driving();
@@ -226,8 +246,9 @@ void ControllerNode::homing_step(hal::Nanos now) noexcept {
 }
 
 void ControllerNode::host_stage(hal::Nanos now) noexcept {
-  const control::FaultCode fault =
-      controller_.supervisor().count() ? controller_.supervisor().fault(0).code : control::FaultCode::kNone;
+  const control::FaultCode fault = controller_.supervisor().count()
+                                       ? controller_.supervisor().fault(0).code
+                                       : control::FaultCode::kNone;
   hal::CanFrame f{};
   const control::Mode mode = controller_.mode();
   const bool still = mode == control::Mode::kBoot || mode == control::Mode::kConfiguring ||
@@ -252,7 +273,8 @@ void ControllerNode::host_stage(hal::Nanos now) noexcept {
   const bool period_busy = forecast_.busy(cycle_start_, cycle_start_ + cfg_.period);
   // A record read-back or a capture fetch takes the host frame of a quiet period once the replies
   // are out.
-  const bool sending = (!period_busy && !host_.replies_pending() && (params_.next_frame(f) || capture_.next_frame(f))) ||
+  const bool sending = (!period_busy && !host_.replies_pending() &&
+                        (params_.next_frame(f) || capture_.next_frame(f))) ||
                        host_.next_frame(snapshot_, f, period_busy);
   if (sending && tap_.send(f) != hal::SendStatus::kOk) {
     ++counters_.host_send_failures;
@@ -264,21 +286,33 @@ void ControllerNode::host_stage(hal::Nanos now) noexcept {
 // Gains change through Controller::configure, which the core refuses while it drives the motors
 // (a gain step under load would be a torque step): the host disables first.
 void ControllerNode::apply_gain(const GainRequest& g) noexcept {
-  if (g.read) return host_.reply(host::id::kGain, g.seq, host::RefusalReason::kAccepted, gain_in_force(g));
+  if (g.read)
+    return host_.reply(host::id::kGain, g.seq, host::RefusalReason::kAccepted, gain_in_force(g));
   control::ControllerConfig<Real> c = controller_.config();
   for (std::size_t i = 0; i < 3; ++i) {
     if (g.axis != 255 && g.axis != i) continue;
     control::PidGains<Real>& p = c.gains[i];
     switch (g.gain) {
-      case host::Gain::kKp: p.kp = g.value; break;
-      case host::Gain::kKi: p.ki = g.value; break;
-      case host::Gain::kKd: p.kd = g.value; break;
-      case host::Gain::kDerivativeCutoff: p.derivative_cutoff_hz = g.value; break;
-      case host::Gain::kFeedforward: c.feedforward = g.value != Real(0); break;
+      case host::Gain::kKp:
+        p.kp = g.value;
+        break;
+      case host::Gain::kKi:
+        p.ki = g.value;
+        break;
+      case host::Gain::kKd:
+        p.kd = g.value;
+        break;
+      case host::Gain::kDerivativeCutoff:
+        p.derivative_cutoff_hz = g.value;
+        break;
+      case host::Gain::kFeedforward:
+        c.feedforward = g.value != Real(0);
+        break;
     }
   }
-  const control::FaultCode fault =
-      controller_.supervisor().count() ? controller_.supervisor().fault(0).code : control::FaultCode::kNone;
+  const control::FaultCode fault = controller_.supervisor().count()
+                                       ? controller_.supervisor().fault(0).code
+                                       : control::FaultCode::kNone;
   if (controller_.configure(c)) {
     ++counters_.gain_changes;
     host_.reply(host::id::kGain, g.seq, host::RefusalReason::kAccepted);
@@ -297,16 +331,25 @@ std::uint32_t ControllerNode::gain_in_force(const GainRequest& g) const noexcept
   const std::size_t i = g.axis < 3 ? g.axis : 0;
   const control::PidGains<Real>& p = c.gains[i];
   const GainLimits& lim = cfg_.gain_limits;
-  const bool low = g.read_of == host::GainReadOf::kLowerBound, in_force = g.read_of == host::GainReadOf::kInForce;
+  const bool low = g.read_of == host::GainReadOf::kLowerBound,
+             in_force = g.read_of == host::GainReadOf::kInForce;
   Real v = 0;
   switch (g.gain) {
-    case host::Gain::kKp: v = in_force ? p.kp : (low ? lim.kp_min[i] : lim.kp_max[i]); break;
-    case host::Gain::kKi: v = in_force ? p.ki : (low ? Real(0) : lim.ki_max[i]); break;
-    case host::Gain::kKd: v = in_force ? p.kd : (low ? Real(0) : lim.kd_max[i]); break;
+    case host::Gain::kKp:
+      v = in_force ? p.kp : (low ? lim.kp_min[i] : lim.kp_max[i]);
+      break;
+    case host::Gain::kKi:
+      v = in_force ? p.ki : (low ? Real(0) : lim.ki_max[i]);
+      break;
+    case host::Gain::kKd:
+      v = in_force ? p.kd : (low ? Real(0) : lim.kd_max[i]);
+      break;
     case host::Gain::kDerivativeCutoff:
       v = in_force ? p.derivative_cutoff_hz : (low ? lim.cutoff_min_hz : lim.cutoff_max_hz);
       break;
-    case host::Gain::kFeedforward: v = in_force ? (c.feedforward ? Real(1) : Real(0)) : (low ? Real(0) : Real(1)); break;
+    case host::Gain::kFeedforward:
+      v = in_force ? (c.feedforward ? Real(1) : Real(0)) : (low ? Real(0) : Real(1));
+      break;
   }
   return std::bit_cast<std::uint32_t>(static_cast<float>(v));
 }
@@ -323,10 +366,12 @@ void ControllerNode::fill_snapshot(hal::Nanos now) noexcept {
   for (std::size_t i = 0; i < 3 && i < master_.drive_count(); ++i) {
     const control::DriveStatus d = drive_status(master_.feedback(i));
     if (d == control::DriveStatus::kEnabled) s.drive_flags |= static_cast<std::uint8_t>(1u << i);
-    if (d == control::DriveStatus::kFault) s.drive_flags |= static_cast<std::uint8_t>(1u << (i + 3));
+    if (d == control::DriveStatus::kFault)
+      s.drive_flags |= static_cast<std::uint8_t>(1u << (i + 3));
     // What is true of the drive: its statusword's state, and whether it is still heard at all.
-    s.drive_state[i] = static_cast<std::uint8_t>(static_cast<std::uint32_t>(d) |
-                                                 (master_.feedback(i).heartbeat_lost ? host::kDriveHeartbeatLost : 0u));
+    s.drive_state[i] = static_cast<std::uint8_t>(
+        static_cast<std::uint32_t>(d) |
+        (master_.feedback(i).heartbeat_lost ? host::kDriveHeartbeatLost : 0u));
   }
   const auto& rec = out_.recovery;
   s.recovery = rec.active ? rec.cause : control::FaultCode::kNone;
@@ -357,7 +402,8 @@ void ControllerNode::request_shutdown(hal::Nanos) noexcept {
 void ControllerNode::shutdown_step() noexcept {
   ++shutdown_cycles_;
   bool off = true;
-  for (std::size_t i = 0; i < master_.drive_count(); ++i) off = off && power_stage_off(master_.feedback(i));
+  for (std::size_t i = 0; i < master_.drive_count(); ++i)
+    off = off && power_stage_off(master_.feedback(i));
   if (!off && shutdown_cycles_ < cfg_.shutdown_cycles && master_.operational()) return;
   shutdown_confirmed_ = off;
   // Every node, including any that never finished start-up: no PDOs, no motion from here on.

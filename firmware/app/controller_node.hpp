@@ -42,15 +42,15 @@
 #include <array>
 #include <cstdint>
 
-#include "firmware/app/real.hpp"
 #include "firmware/app/capture_service.hpp"
 #include "firmware/app/drive_binding.hpp"
 #include "firmware/app/event_traffic.hpp"
-#include "firmware/app/host_frame_tap.hpp"
 #include "firmware/app/homing_sequence.hpp"
+#include "firmware/app/host_frame_tap.hpp"
 #include "firmware/app/host_server.hpp"
 #include "firmware/app/node_config.hpp"
 #include "firmware/app/param_service.hpp"
+#include "firmware/app/real.hpp"
 #include "firmware/canopen/bus_load.hpp"
 #include "firmware/canopen/canopen_master.hpp"
 #include "firmware/control/controller.hpp"
@@ -108,10 +108,14 @@ class ControllerNode {
   const canopen::CanopenMaster& master() const noexcept { return master_; }
   const Ctl& controller() const noexcept { return controller_; }
   // Outside the cycle only (the table is read by a running table motion: the core refuses then).
-  control::TableLoadResult load_table(std::string_view text) noexcept { return controller_.load_table(text); }
+  control::TableLoadResult load_table(std::string_view text) noexcept {
+    return controller_.load_table(text);
+  }
   const control::ControllerOutput<Real>& output() const noexcept { return out_; }
   // Outside the cycle: a step of the held pose (Controller::step_hold_to; the step response).
-  control::Refusal step_hold_to(const model::Vec3<Real>& theta) noexcept { return controller_.step_hold_to(theta); }
+  control::Refusal step_hold_to(const model::Vec3<Real>& theta) noexcept {
+    return controller_.step_hold_to(theta);
+  }
   Telemetry& telemetry() noexcept { return telemetry_; }
   const HostServer& host() const noexcept { return host_; }
   const StatusSnapshot& status() const noexcept { return snapshot_; }
@@ -120,7 +124,9 @@ class ControllerNode {
   const NodeCounters& counters() const noexcept { return counters_; }
   bool jog_running() const noexcept { return jog_running_; }
   // The parameter record's storage and what boot found (param_service.hpp): before start().
-  void attach_params(ParamStorage* storage, bool motion_locked) noexcept { params_.attach(storage, motion_locked); }
+  void attach_params(ParamStorage* storage, bool motion_locked) noexcept {
+    params_.attach(storage, motion_locked);
+  }
   const ParamService& params() const noexcept { return params_; }
   const HomingSequence& homing() const noexcept { return homing_; }
   const CaptureService& capture() const noexcept { return capture_; }
@@ -131,7 +137,8 @@ class ControllerNode {
   void step_inputs(hal::Nanos now) noexcept;
   void answer_host(hal::Nanos now) noexcept;
   void send_targets(hal::Nanos now) noexcept;
-  void record_timing(hal::Nanos t_collected, hal::Nanos t_stepped, hal::Nanos t_sent, hal::Nanos t_end) noexcept;
+  void record_timing(hal::Nanos t_collected, hal::Nanos t_stepped, hal::Nanos t_sent,
+                     hal::Nanos t_end) noexcept;
   void apply_gain(const GainRequest& g) noexcept;
   std::uint32_t gain_in_force(const GainRequest& g) const noexcept;
   void fill_snapshot(hal::Nanos now) noexcept;
@@ -152,7 +159,8 @@ class ControllerNode {
   DriveBinding binding_{};
   HomingSequence homing_{};
   bool offsets_known_ = true;
-  std::array<std::uint32_t, 3> reboots_seen_{};  // the drives' reboot counts the offsets are valid for
+  std::array<std::uint32_t, 3>
+      reboots_seen_{};  // the drives' reboot counts the offsets are valid for
   control::Mode homing_last_mode_ = control::Mode::kBoot;
   Telemetry telemetry_{};
   control::ControllerInput<Real> in_{};

@@ -29,12 +29,17 @@ constexpr control::DriveStatus drive_status(const canopen::DriveFeedback& fb) no
     case State::kNotReadyToSwitchOn:
     case State::kSwitchOnDisabled:
     case State::kReadyToSwitchOn:
-    case State::kSwitchedOn: return control::DriveStatus::kDisabled;
-    case State::kOperationEnabled: return control::DriveStatus::kEnabled;
-    case State::kQuickStopActive: return control::DriveStatus::kQuickStop;
+    case State::kSwitchedOn:
+      return control::DriveStatus::kDisabled;
+    case State::kOperationEnabled:
+      return control::DriveStatus::kEnabled;
+    case State::kQuickStopActive:
+      return control::DriveStatus::kQuickStop;
     case State::kFaultReactionActive:
-    case State::kFault: return control::DriveStatus::kFault;
-    case State::kUnknown: break;
+    case State::kFault:
+      return control::DriveStatus::kFault;
+    case State::kUnknown:
+      break;
   }
   return control::DriveStatus::kUnknown;
 }
@@ -51,13 +56,15 @@ constexpr bool is_drive_fault_emcy(std::uint16_t code) noexcept {
 // True when the drive's power stage is off (what a clean shutdown waits for).
 constexpr bool power_stage_off(const canopen::DriveFeedback& fb) noexcept {
   using canopen::cia402::State;
-  return !fb.started || fb.state == State::kSwitchOnDisabled || fb.state == State::kReadyToSwitchOn ||
-         fb.state == State::kFault || fb.state == State::kNotReadyToSwitchOn;
+  return !fb.started || fb.state == State::kSwitchOnDisabled ||
+         fb.state == State::kReadyToSwitchOn || fb.state == State::kFault ||
+         fb.state == State::kNotReadyToSwitchOn;
 }
 
 class DriveBinding {
  public:
-  void feedback(const canopen::CanopenMaster& m, std::array<control::AxisFeedback<Real>, 3>& axes) const noexcept {
+  void feedback(const canopen::CanopenMaster& m,
+                std::array<control::AxisFeedback<Real>, 3>& axes) const noexcept {
     for (std::size_t i = 0; i < 3 && i < m.drive_count(); ++i) {
       const canopen::DriveFeedback& fb = m.feedback(i);
       control::AxisFeedback<Real>& a = axes[i];
@@ -65,8 +72,9 @@ class DriveBinding {
       a.fresh = fb.fresh;
       a.drive = drive_status(fb);
       a.statusword = fb.statusword;
-      a.emcy_code = fb.emcy_count > emcy_base_[i] && is_drive_fault_emcy(fb.last_emcy) ? fb.last_emcy
-                                                                                      : std::uint16_t{0};
+      a.emcy_code = fb.emcy_count > emcy_base_[i] && is_drive_fault_emcy(fb.last_emcy)
+                        ? fb.last_emcy
+                        : std::uint16_t{0};
       a.heartbeat_ok = !fb.heartbeat_lost;
       a.current_valid = false;  // the minimal CST layout carries no current (pdo_layout.hpp)
       a.current = 0;
@@ -77,11 +85,13 @@ class DriveBinding {
   // those are cleared (set before the step, since the core's reset and its next supervisor check
   // happen within that one step; an EMCY that arrived this very cycle still counts as new).
   void note_seen(const canopen::CanopenMaster& m) noexcept {
-    for (std::size_t i = 0; i < 3 && i < m.drive_count(); ++i) emcy_seen_[i] = m.feedback(i).emcy_count;
+    for (std::size_t i = 0; i < 3 && i < m.drive_count(); ++i)
+      emcy_seen_[i] = m.feedback(i).emcy_count;
   }
   void clear_seen_emcy() noexcept { emcy_base_ = emcy_seen_; }
 
-  void apply(canopen::CanopenMaster& m, std::size_t i, control::DriveRequest r, hal::Nanos now) noexcept {
+  void apply(canopen::CanopenMaster& m, std::size_t i, control::DriveRequest r,
+             hal::Nanos now) noexcept {
     canopen::Cia402Drive& d = m.drive(i);
     if (r == last_[i]) {
       if (r == control::DriveRequest::kFaultReset &&
@@ -91,10 +101,18 @@ class DriveBinding {
     }
     last_[i] = r;
     switch (r) {
-      case control::DriveRequest::kEnable: d.enable(now); break;
-      case control::DriveRequest::kDisable: d.disable_voltage(now); break;
-      case control::DriveRequest::kQuickStop: d.quick_stop(now); break;
-      case control::DriveRequest::kFaultReset: d.fault_reset(now); break;
+      case control::DriveRequest::kEnable:
+        d.enable(now);
+        break;
+      case control::DriveRequest::kDisable:
+        d.disable_voltage(now);
+        break;
+      case control::DriveRequest::kQuickStop:
+        d.quick_stop(now);
+        break;
+      case control::DriveRequest::kFaultReset:
+        d.fault_reset(now);
+        break;
     }
   }
 
@@ -126,7 +144,8 @@ class DriveBinding {
  private:
   std::array<std::uint32_t, 3> emcy_base_{}, emcy_seen_{};
   // The master's drives start with the goal "switch on disabled", which is kDisable.
-  std::array<control::DriveRequest, 3> last_{control::DriveRequest::kDisable, control::DriveRequest::kDisable,
+  std::array<control::DriveRequest, 3> last_{control::DriveRequest::kDisable,
+                                             control::DriveRequest::kDisable,
                                              control::DriveRequest::kDisable};
 };
 

@@ -35,7 +35,8 @@ inline constexpr int kMaxYieldsInARow = 8;
 
 class EventTrafficForecast {
  public:
-  explicit EventTrafficForecast(hal::Nanos period) noexcept : period_(period), slack_(period / 20) {}
+  explicit EventTrafficForecast(hal::Nanos period) noexcept
+      : period_(period), slack_(period / 20) {}
 
   // A source whose interval the configuration fixes (a heartbeat producer, a TPDO's event timer,
   // which restarts at every transmission): expected `interval` after each appearance. Returns
@@ -55,7 +56,8 @@ class EventTrafficForecast {
     // entry's key is unique in the table, so a match is the one the scan would find).
     std::uint8_t& hint = hints_[hint_index(key)];
     Source* s = nullptr;
-    if (hint < kEventSources && sources_[hint].used && sources_[hint].key == key) s = &sources_[hint];
+    if (hint < kEventSources && sources_[hint].used && sources_[hint].key == key)
+      s = &sources_[hint];
     Source* victim = nullptr;  // a free entry, else the learned one seen longest ago
     for (std::size_t i = 0; s == nullptr && i < kEventSources; ++i) {
       Source& c = sources_[i];
@@ -86,7 +88,8 @@ class EventTrafficForecast {
   // A periodic non-cyclic frame seen in [from, to), or due there by its interval.
   bool busy(hal::Nanos from, hal::Nanos to) const noexcept {
     for (const Source& s : sources_) {
-      if (!s.used || !s.seen || s.interval == 0 || s.interval <= period_ + period_ / 2) continue;  // cyclic
+      if (!s.used || !s.seen || s.interval == 0 || s.interval <= period_ + period_ / 2)
+        continue;  // cyclic
       if (s.last >= from && s.last < to) return true;
       const hal::Nanos next = s.last + s.interval;
       const hal::Nanos slack = slack_ + (s.deviation < 2 * period_ ? s.deviation : 2 * period_);
@@ -96,21 +99,25 @@ class EventTrafficForecast {
   }
 
  private:
-  static constexpr hal::Nanos distance(hal::Nanos a, hal::Nanos b) noexcept { return a > b ? a - b : b - a; }
+  static constexpr hal::Nanos distance(hal::Nanos a, hal::Nanos b) noexcept {
+    return a > b ? a - b : b - a;
+  }
   struct Source {
     std::uint32_t key = 0;
     hal::Nanos last = 0;
     hal::Nanos interval = 0;   // fixed, or between the last two appearances (0 until seen twice)
     hal::Nanos deviation = 0;  // of the last appearance from its forecast
     bool used = false;
-    bool fixed = false;        // interval from the configuration (expect)
+    bool fixed = false;  // interval from the configuration (expect)
     bool seen = false;
   };
   // A multiplicative hash that gives every identifier of a 3-drive bus its own hint (SYNC, EMCY,
   // the PDOs, SDO and heartbeats of nodes 1-3, the controller's heartbeat, the host protocol's
   // 0x680-0x6AF): two keys sharing a hint would miss it in turn every cycle and scan the table.
   static constexpr std::size_t kHints = 128;
-  static constexpr std::size_t hint_index(std::uint32_t key) noexcept { return ((key * 631u) >> 8) % kHints; }
+  static constexpr std::size_t hint_index(std::uint32_t key) noexcept {
+    return ((key * 631u) >> 8) % kHints;
+  }
   hal::Nanos period_;
   hal::Nanos slack_;
   std::array<Source, kEventSources> sources_{};
@@ -121,7 +128,8 @@ class EventTrafficForecast {
 // its receive stamp) shown to the forecast.
 class TrafficObservingBus final : public hal::CanBus {
  public:
-  TrafficObservingBus(hal::CanBus& bus, const hal::Clock& clock, EventTrafficForecast& forecast) noexcept
+  TrafficObservingBus(hal::CanBus& bus, const hal::Clock& clock,
+                      EventTrafficForecast& forecast) noexcept
       : bus_(&bus), clock_(&clock), forecast_(&forecast) {}
 
   hal::SendStatus send(const hal::CanFrame& frame) noexcept override {
@@ -131,10 +139,13 @@ class TrafficObservingBus final : public hal::CanBus {
   }
   hal::RecvResult receive(hal::CanFrame& out, hal::Nanos deadline) noexcept override {
     const hal::RecvResult r = bus_->receive(out, deadline);
-    if (r.status == hal::RecvStatus::kFrame) forecast_->observe(out, out.timestamp != 0 ? out.timestamp : clock_->now());
+    if (r.status == hal::RecvStatus::kFrame)
+      forecast_->observe(out, out.timestamp != 0 ? out.timestamp : clock_->now());
     return r;
   }
-  bool set_filters(std::span<const hal::CanFilter> filters) noexcept override { return bus_->set_filters(filters); }
+  bool set_filters(std::span<const hal::CanFilter> filters) noexcept override {
+    return bus_->set_filters(filters);
+  }
   hal::BusState state() const noexcept override { return bus_->state(); }
   std::string_view name() const noexcept override { return bus_->name(); }
 

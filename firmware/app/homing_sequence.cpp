@@ -45,16 +45,20 @@ HomingPlan make_homing_plan(const model::HomingParameters<double>& h, int counts
     a.switch_speed_rpm = rpm(h.switch_speed, n);
     a.zero_speed_rpm = rpm(h.zero_speed, n);
     a.acceleration_rpm_s = rpm(h.acceleration, n);
-    a.current_threshold_mA = static_cast<std::uint16_t>(std::clamp(std::lround(h.current_threshold * 1e3), 1L, 65535L));
+    a.current_threshold_mA =
+        static_cast<std::uint16_t>(std::clamp(std::lround(h.current_threshold * 1e3), 1L, 65535L));
     const double reference = model::homing_reference_angle(h, static_cast<int>(i), n);
     // The encoder's count of the reference's motor angle (its floor, as the counter quantises).
     a.reference_counts = static_cast<std::int64_t>(std::floor(reference * counts_per_rad + 1e-9));
-    a.search_direction = (h.method == -1 || h.method == -3) ? 1 : (h.method == -2 || h.method == -4) ? -1 : 0;
+    a.search_direction = (h.method == -1 || h.method == -3)   ? 1
+                         : (h.method == -2 || h.method == -4) ? -1
+                                                              : 0;
     a.check_trip = h.method == -1 || h.method == -2;
     const double stop = a.search_direction > 0 ? h.stops.upper[i] : h.stops.lower[i];
     a.trip_to_reference = std::llround(a.search_direction * (stop - reference) * counts_per_rad);
     a.tolerance_counts = std::llround(h.stop_tolerance * counts_per_rad);
-    a.max_travel_counts = std::llround((h.stops.upper[i] - h.stops.lower[i] + h.stop_tolerance) * counts_per_rad);
+    a.max_travel_counts =
+        std::llround((h.stops.upper[i] - h.stops.lower[i] + h.stop_tolerance) * counts_per_rad);
   }
   return plan;
 }
@@ -122,17 +126,27 @@ bool HomingSequence::take_sdo_slot() noexcept {
   return true;
 }
 
-bool HomingSequence::configure_write(canopen::SdoClient& sdo, std::size_t i, int step, hal::Nanos now) noexcept {
+bool HomingSequence::configure_write(canopen::SdoClient& sdo, std::size_t i, int step,
+                                     hal::Nanos now) noexcept {
   const HomingAxisPlan& a = plan_.axis[i];
   switch (step) {
-    case 0: return sdo.download_u32(od::kHomingMethod, static_cast<std::uint8_t>(a.method), 1, now);
-    case 1: return sdo.download_u32(od::kHomingSwitchSpeed, a.switch_speed_rpm, 4, now);
-    case 2: return sdo.download_u32(od::kHomingZeroSpeed, a.zero_speed_rpm, 4, now);
-    case 3: return sdo.download_u32(od::kHomingAcceleration, a.acceleration_rpm_s, 4, now);
-    case 4: return sdo.download_u32(od::kHomingCurrentThreshold, a.current_threshold_mA, 2, now);
-    case 5: return sdo.download_u32(od::kHomeOffset, static_cast<std::uint32_t>(a.home_offset), 4, now);
-    case 6: return sdo.download_u32(od::kModesOfOperation, static_cast<std::uint8_t>(kHomingMode), 1, now);
-    default: return false;
+    case 0:
+      return sdo.download_u32(od::kHomingMethod, static_cast<std::uint8_t>(a.method), 1, now);
+    case 1:
+      return sdo.download_u32(od::kHomingSwitchSpeed, a.switch_speed_rpm, 4, now);
+    case 2:
+      return sdo.download_u32(od::kHomingZeroSpeed, a.zero_speed_rpm, 4, now);
+    case 3:
+      return sdo.download_u32(od::kHomingAcceleration, a.acceleration_rpm_s, 4, now);
+    case 4:
+      return sdo.download_u32(od::kHomingCurrentThreshold, a.current_threshold_mA, 2, now);
+    case 5:
+      return sdo.download_u32(od::kHomeOffset, static_cast<std::uint32_t>(a.home_offset), 4, now);
+    case 6:
+      return sdo.download_u32(od::kModesOfOperation, static_cast<std::uint8_t>(kHomingMode), 1,
+                              now);
+    default:
+      return false;
   }
 }
 
@@ -164,7 +178,8 @@ void HomingSequence::step(canopen::CanopenMaster& m, hal::Nanos now) noexcept {
     }
     case Phase::kEnable: {
       bool all = true;
-      for (std::size_t i = 0; i < n; ++i) all = all && m.feedback(i).state == canopen::cia402::State::kOperationEnabled;
+      for (std::size_t i = 0; i < n; ++i)
+        all = all && m.feedback(i).state == canopen::cia402::State::kOperationEnabled;
       if (all) {
         phase_ = Phase::kHome;
         axis_ = 0;
@@ -201,7 +216,8 @@ void HomingSequence::step(canopen::CanopenMaster& m, hal::Nanos now) noexcept {
           const auto home = static_cast<std::int32_t>(sdo.data_u32());
           const HomingAxisPlan& a = plan_.axis[i];
           zero_[i] = static_cast<std::int32_t>(home - a.home_offset - a.reference_counts);
-          if (sdo.download_u32(od::kModesOfOperation, static_cast<std::uint8_t>(kCstMode), 1, now)) sdo_step_[i] = 2;
+          if (sdo.download_u32(od::kModesOfOperation, static_cast<std::uint8_t>(kCstMode), 1, now))
+            sdo_step_[i] = 2;
         } else {
           sdo_step_[i] = 3;
         }
@@ -221,7 +237,9 @@ void HomingSequence::step(canopen::CanopenMaster& m, hal::Nanos now) noexcept {
         if (m.sdo(i).busy()) continue;
         if (sdo_step_[i] == 0) {
           if (!take_sdo_slot()) continue;
-          if (m.sdo(i).download_u32(od::kModesOfOperation, static_cast<std::uint8_t>(kCstMode), 1, now)) sdo_step_[i] = 1;
+          if (m.sdo(i).download_u32(od::kModesOfOperation, static_cast<std::uint8_t>(kCstMode), 1,
+                                    now))
+            sdo_step_[i] = 1;
         } else {
           sdo_step_[i] = 2;  // done or failed: nothing more to try
         }
@@ -251,7 +269,8 @@ void HomingSequence::home_axis(canopen::CanopenMaster& m, hal::Nanos now) noexce
   }
   if (now - axis_t0_ > plan_.axis_timeout) return fail(FaultCode::kHomingTimeout, i, now);
   if (fb.statusword & sw::kHomingError) return fail(FaultCode::kHomingDriveError, i, now);
-  const bool attained = (fb.statusword & sw::kHomingAttained) && (fb.statusword & sw::kTargetReached);
+  const bool attained =
+      (fb.statusword & sw::kHomingAttained) && (fb.statusword & sw::kTargetReached);
   if (fb.fresh) {
     if (have_prev_ && !shifted_ && std::abs(pos - prev_pos_) > kShiftJump) {
       shifted_ = true;
@@ -259,11 +278,13 @@ void HomingSequence::home_axis(canopen::CanopenMaster& m, hal::Nanos now) noexce
     }
     if (!shifted_ && !attained) {
       if (a.search_direction * (pos - extreme_) > 0) extreme_ = pos;
-      if (std::abs(pos - start_pos_) > a.max_travel_counts) return fail(FaultCode::kHomingStopNotFound, i, now);
+      if (std::abs(pos - start_pos_) > a.max_travel_counts)
+        return fail(FaultCode::kHomingStopNotFound, i, now);
       // Back from the turning point towards the index: after a trip at the stop the index comes
       // within trip_to_reference. Further without it, the threshold tripped short of the stop
       // (the index lies behind the start; the search would run into the opposite stop).
-      if (a.check_trip && a.search_direction * (extreme_ - pos) > a.trip_to_reference + a.tolerance_counts)
+      if (a.check_trip &&
+          a.search_direction * (extreme_ - pos) > a.trip_to_reference + a.tolerance_counts)
         return fail(FaultCode::kHomingThresholdEarly, i, now);
       rest_pos_ = pos;
     }
@@ -277,8 +298,10 @@ void HomingSequence::home_axis(canopen::CanopenMaster& m, hal::Nanos now) noexce
   const std::int64_t distance = a.search_direction * (extreme_ - (rest_pos_ - a.home_offset));
   trip_distance_[i] = distance;
   if (a.check_trip) {
-    if (distance < a.trip_to_reference - a.tolerance_counts) return fail(FaultCode::kHomingThresholdEarly, i, now);
-    if (distance > a.trip_to_reference + a.tolerance_counts) return fail(FaultCode::kHomingStopNotFound, i, now);
+    if (distance < a.trip_to_reference - a.tolerance_counts)
+      return fail(FaultCode::kHomingThresholdEarly, i, now);
+    if (distance > a.trip_to_reference + a.tolerance_counts)
+      return fail(FaultCode::kHomingStopNotFound, i, now);
   }
   m.drive(i).set_operation_bits(0);
   ++axis_;

@@ -14,11 +14,11 @@
 //   1. every drive: 6098 method, 6099:01/02 speeds, 609A acceleration, 30B2 current threshold,
 //      607C home offset, 6060 = 6; then all three enabled (they hold).
 //   2. chain i: controlword bit 4 set; homing attained (statusword bit 12) within axis_timeout,
-//      else homing_timeout; bit 13, or any drive leaving Operation enabled, is homing_drive_error; travel beyond the stop box
-//      (stop-to-stop plus the stop tolerance) is homing_stop_not_found. With an index method the
-//      search's turning point (where the current threshold tripped) must lie stop_tolerance
-//      from where the stop is, measured from the index the drive homed on: short of it is
-//      homing_threshold_early (a load stopped the chain, not the stop), beyond it
+//      else homing_timeout; bit 13, or any drive leaving Operation enabled, is homing_drive_error;
+//      travel beyond the stop box (stop-to-stop plus the stop tolerance) is homing_stop_not_found.
+//      With an index method the search's turning point (where the current threshold tripped) must
+//      lie stop_tolerance from where the stop is, measured from the index the drive homed on: short
+//      of it is homing_threshold_early (a load stopped the chain, not the stop), beyond it
 //      homing_stop_not_found; a search back from the turning point that runs further than that
 //      without meeting the index is homing_threshold_early as well (the index lies behind the
 //      start, which only an early trip leaves; a stop placed further out than the parameters say
@@ -61,13 +61,13 @@ struct HomingAxisPlan {
   std::uint32_t zero_speed_rpm = 1;
   std::uint32_t acceleration_rpm_s = 1;
   std::uint16_t current_threshold_mA = 1;
-  std::int32_t home_offset = 0;          // 607C
-  std::int64_t reference_counts = 0;     // counts of the reference from theta = 0
-  int search_direction = 1;              // towards the stop (sign of the counts)
-  bool check_trip = false;               // an index method: the trip point can be checked
-  std::int64_t trip_to_reference = 0;    // counts from the trip point (the stop) to the reference
-  std::int64_t tolerance_counts = 0;     // stop_tolerance
-  std::int64_t max_travel_counts = 0;    // stop box plus tolerance
+  std::int32_t home_offset = 0;        // 607C
+  std::int64_t reference_counts = 0;   // counts of the reference from theta = 0
+  int search_direction = 1;            // towards the stop (sign of the counts)
+  bool check_trip = false;             // an index method: the trip point can be checked
+  std::int64_t trip_to_reference = 0;  // counts from the trip point (the stop) to the reference
+  std::int64_t tolerance_counts = 0;   // stop_tolerance
+  std::int64_t max_travel_counts = 0;  // stop box plus tolerance
 };
 
 struct HomingPlan {
@@ -108,7 +108,16 @@ HomingPlans make_homing_plans(const model::HomingParameters<double>& h, int coun
 
 class HomingSequence {
  public:
-  enum class Phase : std::uint8_t { kIdle, kConfigure, kEnable, kHome, kFinish, kDone, kRestore, kFailed };
+  enum class Phase : std::uint8_t {
+    kIdle,
+    kConfigure,
+    kEnable,
+    kHome,
+    kFinish,
+    kDone,
+    kRestore,
+    kFailed
+  };
 
   void start(const HomingPlan& plan, hal::Nanos now) noexcept;
   // Ends a running sequence: bits cleared, 6060 back to CST (kRestore, then kFailed).
@@ -118,8 +127,10 @@ class HomingSequence {
 
   Phase phase() const noexcept { return phase_; }
   // The sequence drives the drives (the controller's drive requests do not apply).
-  bool driving() const noexcept { return phase_ == Phase::kConfigure || phase_ == Phase::kEnable ||
-                                         phase_ == Phase::kHome || phase_ == Phase::kFinish; }
+  bool driving() const noexcept {
+    return phase_ == Phase::kConfigure || phase_ == Phase::kEnable || phase_ == Phase::kHome ||
+           phase_ == Phase::kFinish;
+  }
   bool done() const noexcept { return phase_ == Phase::kDone; }
   control::FaultCode fault() const noexcept { return fault_; }
   std::uint8_t fault_axis() const noexcept { return fault_axis_; }
@@ -144,8 +155,8 @@ class HomingSequence {
   control::FaultCode fault_ = control::FaultCode::kNone;
   std::uint8_t fault_axis_ = control::kAllAxes;
   std::array<int, 3> sdo_step_{};
-  int sdo_quiet_ = 0;                  // cycles in a row without a transfer in flight
-  std::size_t axis_ = 0;               // the chain being homed
+  int sdo_quiet_ = 0;     // cycles in a row without a transfer in flight
+  std::size_t axis_ = 0;  // the chain being homed
   bool axis_started_ = false;
   hal::Nanos axis_t0_ = 0, t_start_ = 0, t_end_ = 0;
   std::int64_t start_pos_ = 0, extreme_ = 0, prev_pos_ = 0, rest_pos_ = 0;

@@ -30,11 +30,18 @@ inline HomingStatus homing_status(const HomingSequence& h, hal::Nanos now) noexc
   HomingStatus s;
   using P = HomingSequence::Phase;
   switch (h.phase()) {
-    case P::kIdle: return s;
-    case P::kDone: s.state = HomingState::kDone; break;
+    case P::kIdle:
+      return s;
+    case P::kDone:
+      s.state = HomingState::kDone;
+      break;
     case P::kRestore:
-    case P::kFailed: s.state = HomingState::kFailed; break;
-    default: s.state = HomingState::kRunning; break;
+    case P::kFailed:
+      s.state = HomingState::kFailed;
+      break;
+    default:
+      s.state = HomingState::kRunning;
+      break;
   }
   s.zero_offset = h.zero_offsets();
   s.duration = (s.state == HomingState::kRunning ? now : h.finished()) - h.started();

@@ -48,15 +48,16 @@ consteval bool same_layout(std::uint32_t a, std::uint32_t b) {
   for (std::size_t i = 0; i < ma.signals.size(); ++i) {
     const Signal& x = ma.signals[i];
     const Signal& y = mb.signals[i];
-    if (x.name != y.name || x.start_byte != y.start_byte || x.bits != y.bits || x.is_signed != y.is_signed ||
-        x.is_float != y.is_float || x.scale != y.scale || x.min != y.min || x.max != y.max)
+    if (x.name != y.name || x.start_byte != y.start_byte || x.bits != y.bits ||
+        x.is_signed != y.is_signed || x.is_float != y.is_float || x.scale != y.scale ||
+        x.min != y.min || x.max != y.max)
       return false;
   }
   return true;
 }
 static_assert(same_layout(id::kJog, id::kJogAxis), "HostJog and HostJogAxis must share one layout");
-inline constexpr const Signal* kJogRates[3] = {&signal(id::kJog, "rate1"), &signal(id::kJog, "rate2"),
-                                               &signal(id::kJog, "rate3")};
+inline constexpr const Signal* kJogRates[3] = {
+    &signal(id::kJog, "rate1"), &signal(id::kJog, "rate2"), &signal(id::kJog, "rate3")};
 
 // A wire command number the table defines (the decoder refuses every other byte).
 constexpr bool known_command(std::uint8_t wire) noexcept {
@@ -93,7 +94,9 @@ constexpr control::CommandType command_of(Command c, std::uint16_t arg) noexcept
     case Command::kHold:
       return CommandType::kStop;
     case Command::kRunTrajectory:
-      return arg == 0 ? CommandType::kRunPaper : arg == 1 ? CommandType::kRunTable : CommandType::kNone;
+      return arg == 0   ? CommandType::kRunPaper
+             : arg == 1 ? CommandType::kRunTable
+                        : CommandType::kNone;
     case Command::kHome:
       return CommandType::kHome;
     case Command::kTableBegin:

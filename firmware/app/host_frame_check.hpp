@@ -9,8 +9,8 @@
 // Why this one: it is the CRC AUTOSAR's end-to-end protection uses for exactly this job on CAN
 // (E2E profile 2: a data identifier and a counter under an 8-bit CRC), and polynomial 0x2F keeps
 // Hamming distance 4 (every error of 1 to 3 bits detected) up to 119 data bits (Koopman's CRC
-// polynomial tables), which covers the at most 16 + 56 bits here. The identifier is inside the CRC, so a
-// payload that is right for one message is wrong for every other identifier. A frame of random
+// polynomial tables), which covers the at most 16 + 56 bits here. The identifier is inside the CRC,
+// so a payload that is right for one message is wrong for every other identifier. A frame of random
 // bytes passes with probability 1/256; together with the exact length and the value checks of
 // the decoder, random traffic in the host range practically never becomes a command.
 //
@@ -58,14 +58,17 @@ inline constexpr std::array<std::uint8_t, 256> kCrc8Table = crc8_table();
 
 // CRC-8/AUTOSAR (poly 0x2F, init 0xFF, xorout 0xFF) over `bytes`, continuing from `crc` (the
 // register before the final XOR; start with 0xFF).
-constexpr std::uint8_t crc8_update(std::uint8_t crc, const std::uint8_t* bytes, std::size_t n) noexcept {
+constexpr std::uint8_t crc8_update(std::uint8_t crc, const std::uint8_t* bytes,
+                                   std::size_t n) noexcept {
   for (std::size_t i = 0; i < n; ++i) crc = detail::kCrc8Table[crc ^ bytes[i]];
   return crc;
 }
 
 // The check byte of a frame: identifier (little-endian, two bytes) then data[0..check_byte).
-constexpr std::uint8_t frame_check(std::uint32_t id, const std::uint8_t* data, std::size_t check_byte) noexcept {
-  const std::uint8_t idb[2] = {static_cast<std::uint8_t>(id & 0xFF), static_cast<std::uint8_t>((id >> 8) & 0x07)};
+constexpr std::uint8_t frame_check(std::uint32_t id, const std::uint8_t* data,
+                                   std::size_t check_byte) noexcept {
+  const std::uint8_t idb[2] = {static_cast<std::uint8_t>(id & 0xFF),
+                               static_cast<std::uint8_t>((id >> 8) & 0x07)};
   return static_cast<std::uint8_t>(crc8_update(crc8_update(0xFF, idb, 2), data, check_byte) ^ 0xFF);
 }
 
@@ -94,7 +97,8 @@ enum class Admission : std::uint8_t {
 
 struct GateCounters {
   std::uint64_t admitted = 0;
-  std::uint64_t extended = 0, remote = 0, unknown_id = 0, wrong_length = 0, bad_check = 0, duplicate = 0;
+  std::uint64_t extended = 0, remote = 0, unknown_id = 0, wrong_length = 0, bad_check = 0,
+                duplicate = 0;
   std::uint64_t stray_pieces = 0;  // upload pieces outside an upload (counted by the decoders)
   std::uint64_t refused() const noexcept {
     return extended + remote + unknown_id + wrong_length + bad_check + duplicate;
@@ -109,7 +113,8 @@ class HostFrameGate {
     if (f.extended) return refuse(Admission::kExtended, counters_.extended);
     if (f.rtr) return refuse(Admission::kRemote, counters_.remote);
     const Message* m = find_message(f.id);
-    if (m == nullptr || m->sender != Node::kHost) return refuse(Admission::kUnknownId, counters_.unknown_id);
+    if (m == nullptr || m->sender != Node::kHost)
+      return refuse(Admission::kUnknownId, counters_.unknown_id);
     if (f.len != m->length) return refuse(Admission::kWrongLength, counters_.wrong_length);
     const Signal* c = check_signal(*m);
     if (c != nullptr) {
@@ -118,8 +123,10 @@ class HostFrameGate {
       const Signal* s = find_signal(*m, "seq");
       const std::uint8_t seq = s ? f.data[s->start_byte] : 0;
       const std::size_t k = slot(f.id);
-      const bool estop = f.id == id::kCommand && f.data[0] == static_cast<std::uint8_t>(Command::kEmergencyStop);
-      if (seen_[k] && last_seq_[k] == seq && !estop) return refuse(Admission::kDuplicate, counters_.duplicate);
+      const bool estop =
+          f.id == id::kCommand && f.data[0] == static_cast<std::uint8_t>(Command::kEmergencyStop);
+      if (seen_[k] && last_seq_[k] == seq && !estop)
+        return refuse(Admission::kDuplicate, counters_.duplicate);
       seen_[k] = true;
       last_seq_[k] = seq;
       last_seq_any_ = seq;
@@ -134,12 +141,17 @@ class HostFrameGate {
 
  private:
   static constexpr std::size_t kSlots = 0x10;  // host->controller identifiers 0x680-0x68F
-  static_assert([] {
-    for (const Message& m : kMessages)
-      if (m.sender == Node::kHost && (m.id < id::kCommand || m.id >= id::kCommand + kSlots)) return false;
-    return true;
-  }(), "host->controller identifiers are 0x680-0x68F");
-  static constexpr std::size_t slot(std::uint32_t id) noexcept { return (id - id::kCommand) & (kSlots - 1); }
+  static_assert(
+      [] {
+        for (const Message& m : kMessages)
+          if (m.sender == Node::kHost && (m.id < id::kCommand || m.id >= id::kCommand + kSlots))
+            return false;
+        return true;
+      }(),
+      "host->controller identifiers are 0x680-0x68F");
+  static constexpr std::size_t slot(std::uint32_t id) noexcept {
+    return (id - id::kCommand) & (kSlots - 1);
+  }
   Admission refuse(Admission why, std::uint64_t& counter) noexcept {
     ++counter;
     return why;

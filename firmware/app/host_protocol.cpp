@@ -4,7 +4,6 @@
 
 #include "firmware/app/host_frame_check.hpp"
 
-
 namespace hip::app::host {
 
 // Through the compile-time codec's arithmetic in double (host_protocol.hpp), so the host tools
@@ -15,9 +14,13 @@ Field<double> as_field(const Signal& s) noexcept {
 }
 }  // namespace
 
-double read_physical(const hal::CanFrame& f, const Signal& s) noexcept { return read(f, as_field(s)); }
+double read_physical(const hal::CanFrame& f, const Signal& s) noexcept {
+  return read(f, as_field(s));
+}
 
-void write_physical(hal::CanFrame& f, const Signal& s, double value) noexcept { write(f, as_field(s), value); }
+void write_physical(hal::CanFrame& f, const Signal& s, double value) noexcept {
+  write(f, as_field(s), value);
+}
 
 hal::CanFrame command_frame(Command c, std::uint8_t seq, std::uint16_t arg) noexcept {
   const Message& m = *find_message(id::kCommand);
@@ -39,7 +42,8 @@ hal::CanFrame gain_frame(std::uint8_t axis, Gain g, float value, std::uint8_t se
   return f;
 }
 
-hal::CanFrame gain_read_frame(std::uint8_t axis, Gain g, GainReadOf what, std::uint8_t seq) noexcept {
+hal::CanFrame gain_read_frame(std::uint8_t axis, Gain g, GainReadOf what,
+                              std::uint8_t seq) noexcept {
   hal::CanFrame f = gain_frame(axis, g, 0.0f, seq);
   write_raw(f, signal(id::kGain, "gain"), gain_read_code(g, what));
   seal(f);  // again: the gain byte changed

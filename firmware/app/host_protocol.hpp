@@ -41,9 +41,9 @@ struct Signal {
   std::uint8_t start_byte;  // little-endian field starting at this byte
   std::uint8_t bits;        // 8, 16 or 32
   bool is_signed;
-  bool is_float;            // IEEE-754 float32 (bits == 32)
-  double scale;             // physical = raw * scale
-  double min;               // physical range (DBC and range checks)
+  bool is_float;  // IEEE-754 float32 (bits == 32)
+  double scale;   // physical = raw * scale
+  double min;     // physical range (DBC and range checks)
   double max;
   std::string_view unit;
 };
@@ -96,11 +96,11 @@ inline constexpr std::uint32_t kCaptureControl = 0x68B;
 inline constexpr std::uint32_t kCaptureData = 0x6AB;
 }  // namespace id
 
-inline constexpr double kAngleScale = 1e-4;     // rad per count: +-3.2767 rad
-inline constexpr double kRateScale = 1e-3;      // rad/s per count: +-32.767 rad/s
-inline constexpr double kTorqueScale = 1e-4;    // N m per count: +-3.2767 N m
-inline constexpr double kTableTimeScale = 1e-6; // s per count: 0..4294.967295 s
-inline constexpr std::size_t kTableRows = 1024; // the controller's trajectory table capacity
+inline constexpr double kAngleScale = 1e-4;      // rad per count: +-3.2767 rad
+inline constexpr double kRateScale = 1e-3;       // rad/s per count: +-32.767 rad/s
+inline constexpr double kTorqueScale = 1e-4;     // N m per count: +-3.2767 N m
+inline constexpr double kTableTimeScale = 1e-6;  // s per count: 0..4294.967295 s
+inline constexpr std::size_t kTableRows = 1024;  // the controller's trajectory table capacity
 // Controller->host frames per control period, at most (host_server.hpp schedules them; the bus-load
 // figure with host traffic counts them as 8-byte frames, firmware/canopen/bus_load.hpp).
 inline constexpr std::uint32_t kFramesPerPeriod = 1;
@@ -230,7 +230,8 @@ inline constexpr std::array kStatusRefusalsSignals = {
     Signal{"stray_pieces", 6, 16, false, false, 1, 0, 65535, ""},
 };
 
-// StatusHoming state: 0 not homed since start-up, 1 running, 2 done, 3 failed (the fault is StatusMode's).
+// StatusHoming state: 0 not homed since start-up, 1 running, 2 done, 3 failed (the fault is
+// StatusMode's).
 inline constexpr std::array kStatusHomingSignals = {
     Signal{"axis", 0, 8, false, false, 1, 0, 2, ""},
     Signal{"state", 1, 8, false, false, 1, 0, 3, ""},
@@ -259,7 +260,8 @@ inline constexpr std::array kMessages = {
             "command: 1 enable, 2 disable, 3 fault reset, 4 emergency stop, 5 hold, "
             "6 run trajectory (arg = trajectory id: 0 paper eq. 36, 1 loaded table), "
             "7 table upload begin (arg = row count), 8 table upload finish (arg = row count), "
-            "9 home (arg = EPOS4 homing method 6098 as int16: -1..-4, 37; 0 = the parameter file's), 10 move duration (arg = ms the next HostMove takes, 0 = shortest); "
+            "9 home (arg = EPOS4 homing method 6098 as int16: -1..-4, 37; 0 = the parameter "
+            "file's), 10 move duration (arg = ms the next HostMove takes, 0 = shortest); "
             "every command is answered by ControllerReply with the same seq; check = CRC-8 "
             "(AUTOSAR, poly 0x2F) over the identifier and bytes 0..3"},
     Message{id::kJog, "HostJog", 8, Node::kHost, kJogSignals,
@@ -356,7 +358,8 @@ enum class Command : std::uint8_t {
   kRunTrajectory = 6,
   kTableBegin = 7,   // arg = the number of rows that follow
   kTableFinish = 8,  // arg = the number of rows sent; the controller builds the spline
-  kHome = 9,         // run the homing sequence (firmware/app/homing_sequence.hpp); arg = method (int16, 0: the configured)
+  kHome = 9,  // run the homing sequence (firmware/app/homing_sequence.hpp); arg = method (int16, 0:
+              // the configured)
   kMoveDuration = 10,  // arg = ms: the duration of the next HostMove (0 = shortest)
 };
 
@@ -365,13 +368,20 @@ enum class CaptureOp : std::uint8_t { kArm = 1, kFetch = 2, kStop = 3 };
 // StatusMode drive_flags: bits 0-2 drive enabled, 3-5 drive faulted (per drive), and this one.
 inline constexpr std::uint32_t kFlagPlanning = 1u << 6;
 
-enum class Gain : std::uint8_t { kKp = 0, kKi = 1, kKd = 2, kDerivativeCutoff = 3, kFeedforward = 4 };
+enum class Gain : std::uint8_t {
+  kKp = 0,
+  kKi = 1,
+  kKd = 2,
+  kDerivativeCutoff = 3,
+  kFeedforward = 4
+};
 // HostGain.gain with bit 7: a read, answered with the value's float32 bits as the reply's detail
 // (no new message: a read is the same addressing as a write); bits 5-6 say what is read.
 inline constexpr std::uint8_t kGainRead = 0x80;
 enum class GainReadOf : std::uint8_t { kInForce = 0, kLowerBound = 1, kUpperBound = 2 };
 constexpr std::uint8_t gain_read_code(Gain g, GainReadOf what) noexcept {
-  return static_cast<std::uint8_t>(kGainRead | static_cast<std::uint8_t>(what) << 5 | static_cast<std::uint8_t>(g));
+  return static_cast<std::uint8_t>(kGainRead | static_cast<std::uint8_t>(what) << 5 |
+                                   static_cast<std::uint8_t>(g));
 }
 
 // Why a command was refused (ControllerReply.result); 0 = accepted.
@@ -396,33 +406,54 @@ inline constexpr std::uint32_t kDriveHeartbeatLost = 1u << 4;
 // The one name of each command (hipctl's replies and its bus monitor both print it).
 constexpr std::string_view command_name(Command c) noexcept {
   switch (c) {
-    case Command::kEnable: return "enable";
-    case Command::kDisable: return "disable";
-    case Command::kFaultReset: return "fault reset";
-    case Command::kEmergencyStop: return "emergency stop";
-    case Command::kHold: return "hold";
-    case Command::kRunTrajectory: return "run trajectory";
-    case Command::kTableBegin: return "table upload begin";
-    case Command::kTableFinish: return "table upload finish";
-    case Command::kHome: return "home";
-    case Command::kMoveDuration: return "move duration";
+    case Command::kEnable:
+      return "enable";
+    case Command::kDisable:
+      return "disable";
+    case Command::kFaultReset:
+      return "fault reset";
+    case Command::kEmergencyStop:
+      return "emergency stop";
+    case Command::kHold:
+      return "hold";
+    case Command::kRunTrajectory:
+      return "run trajectory";
+    case Command::kTableBegin:
+      return "table upload begin";
+    case Command::kTableFinish:
+      return "table upload finish";
+    case Command::kHome:
+      return "home";
+    case Command::kMoveDuration:
+      return "move duration";
   }
   return "unknown command";
 }
 
 constexpr std::string_view refusal_name(RefusalReason r) noexcept {
   switch (r) {
-    case RefusalReason::kAccepted: return "accepted";
-    case RefusalReason::kUnknownCommand: return "unknown command";
-    case RefusalReason::kWrongMode: return "not allowed in the present mode";
-    case RefusalReason::kOutOfWorkspace: return "target outside the workspace";
-    case RefusalReason::kNearSingularity: return "target inside the singularity margin";
-    case RefusalReason::kOutOfRange: return "value out of range";
-    case RefusalReason::kFaultActive: return "a fault is active: reset first";
-    case RefusalReason::kMalformed: return "malformed frame";
-    case RefusalReason::kBusy: return "busy";
-    case RefusalReason::kParametersRefused: return "stored parameter record refused at boot";
-    case RefusalReason::kDuplicate: return "repeated frame (same seq as the one before)";
+    case RefusalReason::kAccepted:
+      return "accepted";
+    case RefusalReason::kUnknownCommand:
+      return "unknown command";
+    case RefusalReason::kWrongMode:
+      return "not allowed in the present mode";
+    case RefusalReason::kOutOfWorkspace:
+      return "target outside the workspace";
+    case RefusalReason::kNearSingularity:
+      return "target inside the singularity margin";
+    case RefusalReason::kOutOfRange:
+      return "value out of range";
+    case RefusalReason::kFaultActive:
+      return "a fault is active: reset first";
+    case RefusalReason::kMalformed:
+      return "malformed frame";
+    case RefusalReason::kBusy:
+      return "busy";
+    case RefusalReason::kParametersRefused:
+      return "stored parameter record refused at boot";
+    case RefusalReason::kDuplicate:
+      return "repeated frame (same seq as the one before)";
     case RefusalReason::kJogStreamStopped:
       return "jog stream stopped by an e-stop, a fault or a disable: start a new jog";
   }
@@ -449,7 +480,8 @@ constexpr std::uint32_t read_raw(const hal::CanFrame& f, const Signal& s) noexce
 }
 
 constexpr void write_raw(hal::CanFrame& f, const Signal& s, std::uint32_t v) noexcept {
-  for (int b = 0; b < s.bits / 8; ++b) f.data[s.start_byte + b] = static_cast<std::uint8_t>(v >> (8 * b));
+  for (int b = 0; b < s.bits / 8; ++b)
+    f.data[s.start_byte + b] = static_cast<std::uint8_t>(v >> (8 * b));
 }
 
 double read_physical(const hal::CanFrame& f, const Signal& s) noexcept;
@@ -500,8 +532,13 @@ struct Field {
 
 template <typename R>
 consteval Field<R> field(const Signal& s) {
-  return Field<R>{s.start_byte, s.bits, s.is_signed, s.is_float, static_cast<R>(s.scale),
-                  static_cast<R>(s.min), static_cast<R>(s.max)};
+  return Field<R>{s.start_byte,
+                  s.bits,
+                  s.is_signed,
+                  s.is_float,
+                  static_cast<R>(s.scale),
+                  static_cast<R>(s.min),
+                  static_cast<R>(s.max)};
 }
 
 template <typename R>
@@ -513,7 +550,8 @@ constexpr std::uint32_t read_raw(const hal::CanFrame& f, const Field<R>& s) noex
 
 template <typename R>
 constexpr void write_raw(hal::CanFrame& f, const Field<R>& s, std::uint32_t v) noexcept {
-  for (int b = 0; b < s.bits / 8; ++b) f.data[s.start_byte + b] = static_cast<std::uint8_t>(v >> (8 * b));
+  for (int b = 0; b < s.bits / 8; ++b)
+    f.data[s.start_byte + b] = static_cast<std::uint8_t>(v >> (8 * b));
 }
 
 // The raw field sign-extended: every signed field has at most 32 bits, so int32 holds it.
@@ -521,7 +559,8 @@ template <typename R>
 constexpr std::int32_t signed_raw(std::uint32_t raw, const Field<R>& s) noexcept {
   if (s.bits >= 32) return static_cast<std::int32_t>(raw);
   const std::uint32_t sign = 1u << (s.bits - 1);
-  return (raw & sign) ? static_cast<std::int32_t>(raw) - (std::int32_t{1} << s.bits) : static_cast<std::int32_t>(raw);
+  return (raw & sign) ? static_cast<std::int32_t>(raw) - (std::int32_t{1} << s.bits)
+                      : static_cast<std::int32_t>(raw);
 }
 
 template <typename R>
@@ -556,7 +595,8 @@ hal::CanFrame command_frame(Command c, std::uint8_t seq = 0, std::uint16_t arg =
 
 // HostGain frames: set gain `g` of `axis` (0-2, 255 = all) to `value`; read it (axis 0-2).
 hal::CanFrame gain_frame(std::uint8_t axis, Gain g, float value, std::uint8_t seq = 0) noexcept;
-hal::CanFrame gain_read_frame(std::uint8_t axis, Gain g, GainReadOf what, std::uint8_t seq = 0) noexcept;
+hal::CanFrame gain_read_frame(std::uint8_t axis, Gain g, GainReadOf what,
+                              std::uint8_t seq = 0) noexcept;
 
 // A frame with the message's id and length, all fields zero.
 constexpr hal::CanFrame make_frame(const Message& m) noexcept {

@@ -8,8 +8,8 @@
 namespace hip::app {
 namespace {
 
-using host::RefusalReason;
 using control::Refusal;
+using host::RefusalReason;
 
 constexpr std::uint32_t detail_of(Refusal r, control::FaultCode f, int signal) noexcept {
   return std::uint32_t{static_cast<std::uint8_t>(r)} |
@@ -50,23 +50,30 @@ void put(hal::CanFrame& f, const host::Field<Real>& s, Real v) noexcept { host::
 
 RefusalReason host_reason(Refusal r) noexcept {
   switch (r) {
-    case Refusal::kNone: return RefusalReason::kAccepted;
+    case Refusal::kNone:
+      return RefusalReason::kAccepted;
     case Refusal::kNotConfigured:
     case Refusal::kNotEnabled:
     case Refusal::kAlreadyEnabled:
     case Refusal::kNotInFault:
     case Refusal::kNotMoving:
     case Refusal::kNoTable:
-    case Refusal::kHomingRequired: return RefusalReason::kWrongMode;
-    case Refusal::kFaultActive: return RefusalReason::kFaultActive;
+    case Refusal::kHomingRequired:
+      return RefusalReason::kWrongMode;
+    case Refusal::kFaultActive:
+      return RefusalReason::kFaultActive;
     case Refusal::kBusy:
-    case Refusal::kEnablePending: return RefusalReason::kBusy;
-    case Refusal::kOutOfWorkspace: return RefusalReason::kOutOfWorkspace;
-    case Refusal::kNearSingularity: return RefusalReason::kNearSingularity;
+    case Refusal::kEnablePending:
+      return RefusalReason::kBusy;
+    case Refusal::kOutOfWorkspace:
+      return RefusalReason::kOutOfWorkspace;
+    case Refusal::kNearSingularity:
+      return RefusalReason::kNearSingularity;
     case Refusal::kTooFast:
     case Refusal::kInfeasible:
     case Refusal::kInvalidArgument:
-    case Refusal::kDurationTooShort: return RefusalReason::kOutOfRange;
+    case Refusal::kDurationTooShort:
+      return RefusalReason::kOutOfRange;
   }
   return RefusalReason::kOutOfRange;
 }
@@ -86,7 +93,8 @@ void HostServer::reply(std::uint32_t can_id, std::uint8_t seq, RefusalReason why
 void HostServer::reply(const control::CommandReply& r, control::FaultCode fault) noexcept {
   if (!r.valid) return;
   if (!r.accepted) ++counters_.refused;
-  reply(tag_can_id(r.id), tag_seq(r.id), r.accepted ? RefusalReason::kAccepted : host_reason(r.refusal),
+  reply(tag_can_id(r.id), tag_seq(r.id),
+        r.accepted ? RefusalReason::kAccepted : host_reason(r.refusal),
         r.accepted ? 0u : detail_of(r.refusal, fault, 0));
 }
 
@@ -95,7 +103,8 @@ bool HostServer::admit(const hal::CanFrame& f, control::FaultCode fault) noexcep
   if (a == host::Admission::kAdmitted) return true;
   if (a == host::Admission::kDuplicate) {
     const host::Signal* s = host::find_signal(*host::find_message(f.id), "seq");
-    refuse(f, s ? f.data[s->start_byte] : 0, RefusalReason::kDuplicate, detail_of(Refusal::kNone, fault, 0));
+    refuse(f, s ? f.data[s->start_byte] : 0, RefusalReason::kDuplicate,
+           detail_of(Refusal::kNone, fault, 0));
   }
   return false;
 }
@@ -107,28 +116,38 @@ void HostServer::decode(const hal::CanFrame& f, const NodeConfig& cfg, bool jog_
   // The move duration command is for the HostMove that follows it at once.
   const bool keeps_duration =
       f.id == host::id::kMove ||
-      (f.id == host::id::kCommand && f.data[0] == static_cast<std::uint8_t>(host::Command::kMoveDuration));
+      (f.id == host::id::kCommand &&
+       f.data[0] == static_cast<std::uint8_t>(host::Command::kMoveDuration));
   if (!keeps_duration) move_duration_ms_ = 0;
   switch (f.id) {
-    case host::id::kCommand: return decode_command(f, cfg, fault);
+    case host::id::kCommand:
+      return decode_command(f, cfg, fault);
     case host::id::kJog:
-    case host::id::kJogAxis: return decode_jog(f, cfg, jog_running, fault);
-    case host::id::kMove: return decode_move(f, fault);
-    case host::id::kGain: return decode_gain(f, cfg, fault);
+    case host::id::kJogAxis:
+      return decode_jog(f, cfg, jog_running, fault);
+    case host::id::kMove:
+      return decode_move(f, fault);
+    case host::id::kGain:
+      return decode_gain(f, cfg, fault);
     case host::id::kTableTime:
-    case host::id::kTablePose: return decode_table(f);
-    default: return;
+    case host::id::kTablePose:
+      return decode_table(f);
+    default:
+      return;
   }
 }
 
-void HostServer::decode_command(const hal::CanFrame& f, const NodeConfig&, control::FaultCode fault) noexcept {
+void HostServer::decode_command(const hal::CanFrame& f, const NodeConfig&,
+                                control::FaultCode fault) noexcept {
   const auto seq = static_cast<std::uint8_t>(get(f, sig(host::id::kCommand, "seq")));
   const auto cmd = static_cast<std::uint8_t>(get(f, sig(host::id::kCommand, "command")));
   const auto arg = static_cast<std::uint16_t>(get(f, sig(host::id::kCommand, "arg")));
   control::HostCommand<Real> c;
   c.id = command_tag(f.id, seq);
   if (!host::known_command(cmd)) {
-    return refuse(f, seq, RefusalReason::kUnknownCommand, detail_of(Refusal::kNone, fault, host::signal_index(host::id::kCommand, "command")));
+    return refuse(
+        f, seq, RefusalReason::kUnknownCommand,
+        detail_of(Refusal::kNone, fault, host::signal_index(host::id::kCommand, "command")));
   }
   const auto wire = static_cast<host::Command>(cmd);
   switch (wire) {
@@ -161,7 +180,7 @@ void HostServer::decode_command(const hal::CanFrame& f, const NodeConfig&, contr
       if (arg < 2 || arg > host::kTableRows) {
         // A table reply's detail: the table status, the fault, no row.
         const control::TableStatus st = arg > host::kTableRows ? control::TableStatus::kTooManyRows
-                                                                : control::TableStatus::kTooFewRows;
+                                                               : control::TableStatus::kTooFewRows;
         return refuse(f, seq, RefusalReason::kOutOfRange,
                       std::uint32_t{static_cast<std::uint8_t>(st)} |
                           std::uint32_t{static_cast<std::uint8_t>(fault)} << 8);
@@ -171,12 +190,15 @@ void HostServer::decode_command(const hal::CanFrame& f, const NodeConfig&, contr
       op.kind = begin ? TableOp::Kind::kBegin : TableOp::Kind::kFinish;
       op.count = arg;
       op.seq = seq;
-      if (!table_ops_.push(op)) refuse(f, seq, RefusalReason::kBusy, detail_of(Refusal::kNone, fault, 0));
+      if (!table_ops_.push(op))
+        refuse(f, seq, RefusalReason::kBusy, detail_of(Refusal::kNone, fault, 0));
       return;
     }
     case host::Command::kRunTrajectory:
       if (arg > 1) {
-        return refuse(f, seq, RefusalReason::kOutOfRange, detail_of(Refusal::kNone, fault, host::signal_index(host::id::kCommand, "arg")));
+        return refuse(
+            f, seq, RefusalReason::kOutOfRange,
+            detail_of(Refusal::kNone, fault, host::signal_index(host::id::kCommand, "arg")));
       }
       break;
   }
@@ -189,14 +211,17 @@ void HostServer::decode_jog(const hal::CanFrame& f, const NodeConfig& cfg, bool 
                             control::FaultCode fault) noexcept {
   const auto seq = static_cast<std::uint8_t>(get(f, sig(host::id::kJog, "seq")));
   jog_guard_.note_frame();  // every frame of a stream, so that its continuity is seen
-  model::Vec3<Real> rates(get(f, sig(host::id::kJog, "rate1")), get(f, sig(host::id::kJog, "rate2")), get(f, sig(host::id::kJog, "rate3")));
+  model::Vec3<Real> rates(get(f, sig(host::id::kJog, "rate1")),
+                          get(f, sig(host::id::kJog, "rate2")),
+                          get(f, sig(host::id::kJog, "rate3")));
   const Real limit = cfg.controller.jog.max_rate;
   for (int i = 0; i < 3; ++i) {
     if (!(std::abs(rates[i]) <= limit)) {
       static constexpr int kIndex[] = {host::signal_index(host::id::kJog, "rate1"),
                                        host::signal_index(host::id::kJog, "rate2"),
                                        host::signal_index(host::id::kJog, "rate3")};
-      return refuse(f, seq, RefusalReason::kOutOfRange, detail_of(Refusal::kNone, fault, kIndex[i]));
+      return refuse(f, seq, RefusalReason::kOutOfRange,
+                    detail_of(Refusal::kNone, fault, kIndex[i]));
     }
   }
   const control::JogFrame jf = host::jog_frame_of(f.id);
@@ -232,14 +257,17 @@ void HostServer::decode_move(const hal::CanFrame& f, control::FaultCode fault) n
   control::HostCommand<Real> c;
   c.type = control::CommandType::kMoveTo;
   c.id = command_tag(f.id, seq);
-  c.target = model::Vec3<Real>(get(f, sig(host::id::kMove, "alpha")), get(f, sig(host::id::kMove, "beta")), get(f, sig(host::id::kMove, "gamma")));
+  c.target =
+      model::Vec3<Real>(get(f, sig(host::id::kMove, "alpha")), get(f, sig(host::id::kMove, "beta")),
+                        get(f, sig(host::id::kMove, "gamma")));
   c.duration = static_cast<Real>(move_duration_ms_) * Real(0.001);
   move_duration_ms_ = 0;
   ++counters_.commands;
   if (!commands_.push(c)) refuse(f, seq, RefusalReason::kBusy, detail_of(Refusal::kNone, fault, 0));
 }
 
-void HostServer::decode_gain(const hal::CanFrame& f, const NodeConfig& cfg, control::FaultCode fault) noexcept {
+void HostServer::decode_gain(const hal::CanFrame& f, const NodeConfig& cfg,
+                             control::FaultCode fault) noexcept {
   const auto seq = static_cast<std::uint8_t>(get(f, sig(host::id::kGain, "seq")));
   const auto axis = static_cast<std::uint8_t>(get(f, sig(host::id::kGain, "axis")));
   const auto code = static_cast<std::uint8_t>(get(f, sig(host::id::kGain, "gain")));
@@ -248,20 +276,25 @@ void HostServer::decode_gain(const hal::CanFrame& f, const NodeConfig& cfg, cont
   const auto gain = static_cast<std::uint8_t>(read ? code & 0x1Fu : code);
   const Real value = read ? Real(0) : get(f, sig(host::id::kGain, "value"));
   if (!std::isfinite(value)) {
-    return refuse(f, seq, RefusalReason::kMalformed, detail_of(Refusal::kNone, fault, host::signal_index(host::id::kGain, "value")));
+    return refuse(f, seq, RefusalReason::kMalformed,
+                  detail_of(Refusal::kNone, fault, host::signal_index(host::id::kGain, "value")));
   }
   if (axis > 2 && (axis != 255 || read)) {
-    return refuse(f, seq, RefusalReason::kOutOfRange, detail_of(Refusal::kNone, fault, host::signal_index(host::id::kGain, "axis")));
+    return refuse(f, seq, RefusalReason::kOutOfRange,
+                  detail_of(Refusal::kNone, fault, host::signal_index(host::id::kGain, "axis")));
   }
   if (gain > static_cast<std::uint8_t>(host::Gain::kFeedforward)) {
-    return refuse(f, seq, RefusalReason::kOutOfRange, detail_of(Refusal::kNone, fault, host::signal_index(host::id::kGain, "gain")));
+    return refuse(f, seq, RefusalReason::kOutOfRange,
+                  detail_of(Refusal::kNone, fault, host::signal_index(host::id::kGain, "gain")));
   }
   if (read && read_of > static_cast<std::uint8_t>(host::GainReadOf::kUpperBound)) {
-    return refuse(f, seq, RefusalReason::kOutOfRange, detail_of(Refusal::kNone, fault, host::signal_index(host::id::kGain, "gain")));
+    return refuse(f, seq, RefusalReason::kOutOfRange,
+                  detail_of(Refusal::kNone, fault, host::signal_index(host::id::kGain, "gain")));
   }
   if (read) {
     ++counters_.commands;
-    if (!gains_.push(GainRequest{axis, static_cast<host::Gain>(gain), true, static_cast<host::GainReadOf>(read_of), Real(0), seq}))
+    if (!gains_.push(GainRequest{axis, static_cast<host::Gain>(gain), true,
+                                 static_cast<host::GainReadOf>(read_of), Real(0), seq}))
       refuse(f, seq, RefusalReason::kBusy, detail_of(Refusal::kNone, fault, 0));
     return;
   }
@@ -271,19 +304,31 @@ void HostServer::decode_gain(const hal::CanFrame& f, const NodeConfig& cfg, cont
     if (axis != 255 && axis != i) continue;
     switch (static_cast<host::Gain>(gain)) {
       // Positive and at least the holding gain (model/gain_bounds.hpp), whatever the mode.
-      case host::Gain::kKp: ok = value > Real(0) && value >= lim.kp_min[i] && value <= lim.kp_max[i]; break;
-      case host::Gain::kKi: ok = value <= lim.ki_max[i]; break;
-      case host::Gain::kKd: ok = value <= lim.kd_max[i]; break;
-      case host::Gain::kDerivativeCutoff: ok = value >= lim.cutoff_min_hz && value <= lim.cutoff_max_hz; break;
+      case host::Gain::kKp:
+        ok = value > Real(0) && value >= lim.kp_min[i] && value <= lim.kp_max[i];
+        break;
+      case host::Gain::kKi:
+        ok = value <= lim.ki_max[i];
+        break;
+      case host::Gain::kKd:
+        ok = value <= lim.kd_max[i];
+        break;
+      case host::Gain::kDerivativeCutoff:
+        ok = value >= lim.cutoff_min_hz && value <= lim.cutoff_max_hz;
+        break;
       // The control core has feedforward on or off (ControllerConfig::feedforward): 0 or 1.
-      case host::Gain::kFeedforward: ok = value == Real(0) || value == Real(1); break;
+      case host::Gain::kFeedforward:
+        ok = value == Real(0) || value == Real(1);
+        break;
     }
   }
   if (!ok) {
-    return refuse(f, seq, RefusalReason::kOutOfRange, detail_of(Refusal::kNone, fault, host::signal_index(host::id::kGain, "value")));
+    return refuse(f, seq, RefusalReason::kOutOfRange,
+                  detail_of(Refusal::kNone, fault, host::signal_index(host::id::kGain, "value")));
   }
   ++counters_.commands;
-  if (!gains_.push(GainRequest{axis, static_cast<host::Gain>(gain), false, host::GainReadOf::kInForce, value, seq})) {
+  if (!gains_.push(GainRequest{axis, static_cast<host::Gain>(gain), false,
+                               host::GainReadOf::kInForce, value, seq})) {
     refuse(f, seq, RefusalReason::kBusy, detail_of(Refusal::kNone, fault, 0));
   }
 }
@@ -291,7 +336,8 @@ void HostServer::decode_gain(const hal::CanFrame& f, const NodeConfig& cfg, cont
 void HostServer::decode_table(const hal::CanFrame& f) noexcept {
   using host::id::kTablePose;
   using host::id::kTableTime;
-  static_assert(host::signal(kTableTime, "row").start_byte == host::signal(kTablePose, "row").start_byte);
+  static_assert(host::signal(kTableTime, "row").start_byte ==
+                host::signal(kTablePose, "row").start_byte);
   TableOp op;
   op.count = static_cast<std::uint16_t>(host::read_raw(f, host::signal(kTableTime, "row")));
   if (f.id == kTableTime) {
@@ -312,16 +358,25 @@ void HostServer::table_reply(std::uint8_t seq, control::TableStatus st, std::uin
   using control::TableStatus;
   RefusalReason why = RefusalReason::kOutOfRange;
   switch (st) {
-    case TableStatus::kOk: why = RefusalReason::kAccepted; break;
-    case TableStatus::kBusy: why = RefusalReason::kBusy; break;
-    case TableStatus::kOutOfWorkspace: why = RefusalReason::kOutOfWorkspace; break;
-    case TableStatus::kRowMissing: why = RefusalReason::kMalformed; break;
-    default: break;
+    case TableStatus::kOk:
+      why = RefusalReason::kAccepted;
+      break;
+    case TableStatus::kBusy:
+      why = RefusalReason::kBusy;
+      break;
+    case TableStatus::kOutOfWorkspace:
+      why = RefusalReason::kOutOfWorkspace;
+      break;
+    case TableStatus::kRowMissing:
+      why = RefusalReason::kMalformed;
+      break;
+    default:
+      break;
   }
   if (why != RefusalReason::kAccepted) ++counters_.refused;
   reply(host::id::kCommand, seq, why,
-        std::uint32_t{static_cast<std::uint8_t>(st)} | std::uint32_t{static_cast<std::uint8_t>(fault)} << 8 |
-            std::uint32_t{row} << 16);
+        std::uint32_t{static_cast<std::uint8_t>(st)} |
+            std::uint32_t{static_cast<std::uint8_t>(fault)} << 8 | std::uint32_t{row} << 16);
 }
 
 bool HostServer::take_command(control::HostCommand<Real>& out, bool& emergency_stop) noexcept {
@@ -347,8 +402,8 @@ JogSetpoint HostServer::take_jog() noexcept {
 
 hal::CanFrame HostServer::status_frame(int slot, const StatusSnapshot& s) const noexcept {
   using namespace host;
-  static constexpr std::uint32_t kIds[] = {id::kStatusMode, id::kStatusPose, id::kStatusTheta,
-                                           id::kStatusTorque, id::kStatusTiming, id::kStatusLink,
+  static constexpr std::uint32_t kIds[] = {id::kStatusMode,     id::kStatusPose,   id::kStatusTheta,
+                                           id::kStatusTorque,   id::kStatusTiming, id::kStatusLink,
                                            id::kStatusRefusals, id::kStatusDrives};
   const Message& m = *find_message(kIds[slot]);
   hal::CanFrame f = make_frame(m);
@@ -360,7 +415,8 @@ hal::CanFrame HostServer::status_frame(int slot, const StatusSnapshot& s) const 
       put(f, sig(id::kStatusMode, "drive_flags"),
           static_cast<Real>(s.drive_flags | (s.planning ? kFlagPlanning : 0u)));
       put(f, sig(id::kStatusMode, "fault_count"), static_cast<Real>(s.fault_count));
-      put(f, sig(id::kStatusMode, "cycle"), static_cast<Real>(static_cast<std::uint32_t>(s.cycle & 0xFFFF)));
+      put(f, sig(id::kStatusMode, "cycle"),
+          static_cast<Real>(static_cast<std::uint32_t>(s.cycle & 0xFFFF)));
       break;
     case 1:
       put(f, sig(id::kStatusPose, "alpha"), static_cast<Real>(s.q[0]));
@@ -381,7 +437,9 @@ hal::CanFrame HostServer::status_frame(int slot, const StatusSnapshot& s) const 
       put(f, sig(id::kStatusTorque, "bus_load"), static_cast<Real>(s.bus_load_pct));
       break;
     case 5:
-    case 6: write_link_status(f, gate_); break;
+    case 6:
+      write_link_status(f, gate_);
+      break;
     case 7:
       put(f, sig(id::kStatusDrives, "drive1"), static_cast<Real>(s.drive_state[0]));
       put(f, sig(id::kStatusDrives, "drive2"), static_cast<Real>(s.drive_state[1]));
@@ -401,7 +459,8 @@ hal::CanFrame HostServer::status_frame(int slot, const StatusSnapshot& s) const 
   return f;
 }
 
-bool HostServer::next_frame(const StatusSnapshot& s, hal::CanFrame& out, bool period_busy) noexcept {
+bool HostServer::next_frame(const StatusSnapshot& s, hal::CanFrame& out,
+                            bool period_busy) noexcept {
   if (period_busy && yields_in_a_row_ < kMaxYieldsInARow) {
     ++yields_in_a_row_;
     ++counters_.periods_yielded;

@@ -9,12 +9,13 @@
 // Commands. HostCommand (0x680) enable / disable / fault reset / emergency stop / hold (stop the
 // motion) / run trajectory (arg 0 paper eq. 36, 1 the loaded table) / move duration (for the next
 // HostMove; any other command, or the next HostMove, uses it up); HostMove (0x682) a minimum-jerk
-// move to q; HostJog (0x681 per motor, 0x68F per platform axis) a jog setpoint: the first one that finds no jog running
-// starts one (and is answered), the following ones are setpoints and the keepalive (not
-// answered: they stream at the host's rate; a refused one is answered every time), except a frame
-// that continues a stream an e-stop, a fault or a disable stopped (jog_stream_guard.hpp); HostGain
-// (0x683) a PID gain. The emergency stop jumps the queue: it reaches the controller in the next
-// cycle whatever is waiting. The control core takes one command per cycle; the rest wait here.
+// move to q; HostJog (0x681 per motor, 0x68F per platform axis) a jog setpoint: the first one that
+// finds no jog running starts one (and is answered), the following ones are setpoints and the
+// keepalive (not answered: they stream at the host's rate; a refused one is answered every time),
+// except a frame that continues a stream an e-stop, a fault or a disable stopped
+// (jog_stream_guard.hpp); HostGain (0x683) a PID gain. The emergency stop jumps the queue: it
+// reaches the controller in the next cycle whatever is waiting. The control core takes one command
+// per cycle; the rest wait here.
 //
 // Replies (0x6A0): command_id = the command frame's identifier, seq = its seq, result = 0 or a
 // RefusalReason, detail = bits 0-7 the control core's Refusal code (mode_machine.hpp, stable;
@@ -55,14 +56,14 @@
 
 #include <cstdint>
 
-#include "firmware/app/real.hpp"
 #include "firmware/app/event_traffic.hpp"
 #include "firmware/app/fixed_queue.hpp"
-#include "firmware/app/host_frame_check.hpp"
 #include "firmware/app/homing_status.hpp"
+#include "firmware/app/host_frame_check.hpp"
 #include "firmware/app/host_protocol.hpp"
 #include "firmware/app/jog_stream_guard.hpp"
 #include "firmware/app/node_config.hpp"
+#include "firmware/app/real.hpp"
 #include "firmware/control/controller_io.hpp"
 #include "firmware/control/trajectory_table.hpp"
 
@@ -75,8 +76,12 @@ inline constexpr int kSixthSlotMessages = 3;  // the messages that share the six
 constexpr std::uint16_t command_tag(std::uint32_t can_id, std::uint8_t seq) noexcept {
   return static_cast<std::uint16_t>(((can_id - host::id::kCommand) & 0xFF) << 8 | seq);
 }
-constexpr std::uint32_t tag_can_id(std::uint16_t tag) noexcept { return host::id::kCommand + (tag >> 8); }
-constexpr std::uint8_t tag_seq(std::uint16_t tag) noexcept { return static_cast<std::uint8_t>(tag & 0xFF); }
+constexpr std::uint32_t tag_can_id(std::uint16_t tag) noexcept {
+  return host::id::kCommand + (tag >> 8);
+}
+constexpr std::uint8_t tag_seq(std::uint16_t tag) noexcept {
+  return static_cast<std::uint8_t>(tag & 0xFF);
+}
 
 struct HostReply {
   std::uint32_t command_id = 0;
@@ -102,7 +107,7 @@ struct TableOp {
 struct GainRequest {
   std::uint8_t axis = 0;  // 0..2, 255 = all
   host::Gain gain = host::Gain::kKp;
-  bool read = false;      // answer with a value instead of setting it:
+  bool read = false;  // answer with a value instead of setting it:
   host::GainReadOf read_of = host::GainReadOf::kInForce;
   Real value = 0;
   std::uint8_t seq = 0;
@@ -115,22 +120,23 @@ struct StatusSnapshot {
   std::uint8_t fault_axis = control::kAllAxes;
   std::uint8_t fault_count = 0;
   std::uint8_t drive_flags = 0;  // bits 0-2 enabled, 3-5 faulted
-  bool planning = false;         // a commanded motion is being planned and checked (StatusMode flags bit 6)
+  bool planning =
+      false;  // a commanded motion is being planned and checked (StatusMode flags bit 6)
   std::uint64_t cycle = 0;
   model::Vec3<Real> q = model::Vec3<Real>::Zero();
-  Real tracking_error = 0;       // rad, angle between R(q_desired) and R(q_estimate)
+  Real tracking_error = 0;  // rad, angle between R(q_desired) and R(q_estimate)
   std::array<Real, 3> theta{}, torque{};
-  Real progress = 0;             // s since the running motion started
-  Real bus_load_pct = 0;         // computed, with host traffic (bus_load.hpp)
+  Real progress = 0;      // s since the running motion started
+  Real bus_load_pct = 0;  // computed, with host traffic (bus_load.hpp)
   Real compute_mean = 0, compute_max = 0, jitter_p99 = 0;  // s
   std::uint32_t deadline_misses = 0;
   // StatusDrives: per drive the state byte (host_protocol.hpp), recovery, nearest singularity.
   std::array<std::uint8_t, 3> drive_state{};
   control::FaultCode recovery = control::FaultCode::kNone;  // none: not recovering
-  std::uint8_t singularity = 0;  // control::SingularityType
+  std::uint8_t singularity = 0;                             // control::SingularityType
   Real singularity_margin = 1;
   std::uint8_t unpowered_motion = 0;
-  HomingStatus homing{};         // StatusHoming, in the spare slot once homing ran (homing_status.hpp)
+  HomingStatus homing{};  // StatusHoming, in the spare slot once homing ran (homing_status.hpp)
 };
 
 // Physical -> Refusal mapping of the control core's reasons.
@@ -189,11 +195,13 @@ class HostServer {
  private:
   void refuse(const hal::CanFrame& f, std::uint8_t seq, host::RefusalReason why,
               std::uint32_t detail) noexcept;
-  void decode_command(const hal::CanFrame& f, const NodeConfig& cfg, control::FaultCode fault) noexcept;
+  void decode_command(const hal::CanFrame& f, const NodeConfig& cfg,
+                      control::FaultCode fault) noexcept;
   void decode_jog(const hal::CanFrame& f, const NodeConfig& cfg, bool jog_running,
                   control::FaultCode fault) noexcept;
   void decode_move(const hal::CanFrame& f, control::FaultCode fault) noexcept;
-  void decode_gain(const hal::CanFrame& f, const NodeConfig& cfg, control::FaultCode fault) noexcept;
+  void decode_gain(const hal::CanFrame& f, const NodeConfig& cfg,
+                   control::FaultCode fault) noexcept;
   hal::CanFrame status_frame(int slot, const StatusSnapshot& s) const noexcept;
 
   FixedQueue<control::HostCommand<Real>, 8> commands_;
@@ -206,12 +214,13 @@ class HostServer {
   Real upload_t_ = 0;
   control::TableStatus upload_status_ = control::TableStatus::kOk;
   std::uint16_t upload_bad_row_ = 0;
-  void table_reply(std::uint8_t seq, control::TableStatus st, std::uint16_t row, control::FaultCode f) noexcept;
+  void table_reply(std::uint8_t seq, control::TableStatus st, std::uint16_t row,
+                   control::FaultCode f) noexcept;
   void decode_table(const hal::CanFrame& f) noexcept;
   host::HostFrameGate gate_;
-  int sixth_turn_ = 0;           // the sixth slot: 0 StatusLink, 1 StatusRefusals, 2 StatusDrives
+  int sixth_turn_ = 0;  // the sixth slot: 0 StatusLink, 1 StatusRefusals, 2 StatusDrives
   std::uint16_t move_duration_ms_ = 0;  // the move duration command's value, for the next HostMove
-  std::int16_t home_method_ = 0;        // the last accepted home command's method (0: the configured)
+  std::int16_t home_method_ = 0;  // the last accepted home command's method (0: the configured)
   bool estop_pending_ = false;
   std::uint16_t estop_tag_ = 0;
   bool jog_start_pending_ = false;
@@ -286,7 +295,8 @@ void HostServer::apply_table_ops(Ctl& c, control::FaultCode fault) noexcept {
           break;
         }
         upload_open_ = false;
-        if (upload_status_ == TableStatus::kOk && (upload_next_ != upload_rows_ || op.count != upload_rows_))
+        if (upload_status_ == TableStatus::kOk &&
+            (upload_next_ != upload_rows_ || op.count != upload_rows_))
           broken(TableStatus::kRowMissing, static_cast<std::uint16_t>(upload_next_ + 1));
         if (upload_status_ != TableStatus::kOk) {
           c.table_abort();

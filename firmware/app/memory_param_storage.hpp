@@ -31,7 +31,8 @@ class MemoryParamStorage final : public ParamStorage {
     slots_[slot].fill(0xFF);
     return true;
   }
-  bool program(std::size_t slot, std::size_t offset, std::span<const std::uint8_t> data) noexcept override {
+  bool program(std::size_t slot, std::size_t offset,
+               std::span<const std::uint8_t> data) noexcept override {
     if (slot >= kSlots || offset > SlotBytes || data.size() > SlotBytes - offset) return false;
     for (std::size_t i = 0; i < data.size(); ++i) {
       if (cut_armed_ && cut_after_ == 0) return false;  // power lost here

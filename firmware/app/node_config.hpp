@@ -8,7 +8,8 @@
 //
 // Gain limits (HostGain range checks): model/gain_bounds.hpp's, from the mechanism (payload,
 // gearhead) instead of fixed numbers: at most the gains of a 50 Hz bandwidth, and a kp no lower
-// than what holds the rig's gravity load (refused in every mode: it takes effect at the next enable).
+// than what holds the rig's gravity load (refused in every mode: it takes effect at the next
+// enable).
 #pragma once
 
 #include <cmath>
@@ -24,7 +25,6 @@
 #include "firmware/model/parameters.hpp"
 
 namespace hip::app {
-
 
 // How late the drives' feedback may be, by the kind of bus the node runs on. A stated property of
 // the configuration, not a hidden allowance: the Linux port picks it from its bus string and
@@ -74,16 +74,18 @@ struct NodeConfig {
   control::ControllerConfig<Real> controller{};
   canopen::MasterConfig master{};
   hal::Nanos period = 1'000'000;
-  hal::Nanos collect_offset = 500'000;   // TPDO collection deadline after the SYNC
+  hal::Nanos collect_offset = 500'000;  // TPDO collection deadline after the SYNC
   // The control step's nominal time after the SYNC: the time the trajectory is sampled at (the
   // feedforward's 1.5 ms lead counts from it). Fixed, not the collection deadline, so a software
-  // bus's later deadline does not shift the reference (lockstep and the CAN ports collect at 0.5 ms).
+  // bus's later deadline does not shift the reference (lockstep and the CAN ports collect at 0.5
+  // ms).
   hal::Nanos step_time_offset = 500'000;
   hal::Nanos deadline_budget = 1'000'000;  // the cycle's work must end within this after SYNC
-  std::uint32_t bitrate = 1'000'000;     // bit/s, for the bus-load figures
+  std::uint32_t bitrate = 1'000'000;       // bit/s, for the bus-load figures
   GainLimits gain_limits{};
   int shutdown_cycles = 50;
-  hal::Nanos reset_drive_timeout = 300'000'000;  // wait this long for the drive fault resets before the core's reset
+  hal::Nanos reset_drive_timeout =
+      300'000'000;  // wait this long for the drive fault resets before the core's reset
   // false: the encoders' zero offsets are unknown at start-up (a power-up anywhere), so the
   // controller waits in homing required until `hipctl home` ran the homing sequence with `homing`
   // (homing_sequence.hpp). true (the default): the machine is calibrated, the zero offsets below
@@ -102,7 +104,8 @@ struct NodeConfig {
 // pose (`assume_home_pose`: hip-firmware --assume-home-pose; the simulators, whose plant starts
 // there).
 template <typename S>
-constexpr bool offsets_known_at_power_up(const model::Parameters<S>& p, bool assume_home_pose) noexcept {
+constexpr bool offsets_known_at_power_up(const model::Parameters<S>& p,
+                                         bool assume_home_pose) noexcept {
   return p.encoder.absolute || assume_home_pose;
 }
 
@@ -127,19 +130,24 @@ NodeConfig make_node_config(const model::Parameters<S>& p, BusKind bus = BusKind
   for (std::size_t i = 0; i < 3; ++i) {
     m.drives[i].node = static_cast<canopen::NodeId>(i + 1);
     m.drives[i].units.gear_ratio = static_cast<canopen::Real>(p.drive[i].gear_ratio);
-    m.drives[i].units.zero_offset = 0;  // theta = 0 at the home pose (offsets_known; else homing finds it)
+    m.drives[i].units.zero_offset =
+        0;  // theta = 0 at the home pose (offsets_known; else homing finds it)
   }
   m.drive_params.encoder_pulses = static_cast<std::uint32_t>(p.encoder.counts_per_turn / 4);
-  c.homing = make_homing_plans(model::HomingParameters<double>{}, p.encoder.counts_per_turn,
-                              {static_cast<double>(p.drive[0].gear_ratio), static_cast<double>(p.drive[1].gear_ratio),
-                               static_cast<double>(p.drive[2].gear_ratio)});
-  m.drive_params.current_limit_mA = static_cast<std::uint32_t>(std::lround(static_cast<double>(p.current_limit) * 1000.0));
+  c.homing = make_homing_plans(
+      model::HomingParameters<double>{}, p.encoder.counts_per_turn,
+      {static_cast<double>(p.drive[0].gear_ratio), static_cast<double>(p.drive[1].gear_ratio),
+       static_cast<double>(p.drive[2].gear_ratio)});
+  m.drive_params.current_limit_mA =
+      static_cast<std::uint32_t>(std::lround(static_cast<double>(p.current_limit) * 1000.0));
   m.drive_params.torque_constant_uNm_per_A =
       static_cast<std::uint32_t>(std::lround(static_cast<double>(p.motor.torque_constant) * 1e6));
-  m.drive_params.resistance_mOhm = static_cast<std::uint32_t>(std::lround(static_cast<double>(p.motor.resistance) * 1e3));
-  m.drive_params.inductance_uH = static_cast<std::uint16_t>(std::lround(static_cast<double>(p.motor.inductance) * 1e6));
-  m.drive_params.thermal_time_constant_ds =
-      static_cast<std::uint16_t>(std::lround(static_cast<double>(p.motor.thermal_time_constant_winding) * 10.0));
+  m.drive_params.resistance_mOhm =
+      static_cast<std::uint32_t>(std::lround(static_cast<double>(p.motor.resistance) * 1e3));
+  m.drive_params.inductance_uH =
+      static_cast<std::uint16_t>(std::lround(static_cast<double>(p.motor.inductance) * 1e6));
+  m.drive_params.thermal_time_constant_ds = static_cast<std::uint16_t>(
+      std::lround(static_cast<double>(p.motor.thermal_time_constant_winding) * 10.0));
   const FeedbackTolerance t = feedback_tolerance(bus);
   c.collect_offset = t.collect_offset;
   c.controller.supervisor.tpdo_missing_cycles = t.tpdo_missing_cycles;

@@ -34,13 +34,16 @@ class Line {
   std::size_t n_ = 0;
 };
 
-std::uint32_t detail(ParamResult r, control::FaultCode fault, std::size_t bytes, std::uint8_t status = 0) noexcept {
-  return pack_param_detail(ParamReplyDetail{r, status, static_cast<std::uint8_t>(fault), static_cast<std::uint16_t>(bytes)});
+std::uint32_t detail(ParamResult r, control::FaultCode fault, std::size_t bytes,
+                     std::uint8_t status = 0) noexcept {
+  return pack_param_detail(ParamReplyDetail{r, status, static_cast<std::uint8_t>(fault),
+                                            static_cast<std::uint16_t>(bytes)});
 }
 
 }  // namespace
 
-BootParameters boot_parameters(ParamStorage* storage, const model::Parameters<double>& defaults) noexcept {
+BootParameters boot_parameters(ParamStorage* storage,
+                               const model::Parameters<double>& defaults) noexcept {
   BootParameters b;
   b.params = defaults;
   b.has_storage = storage != nullptr;
@@ -59,25 +62,34 @@ std::string_view boot_line(const BootParameters& b, std::span<char> out) noexcep
   l << "params: ";
   if (!b.has_storage) return (l << "no parameter storage, compiled-in defaults").view();
   switch (b.load.kind) {
-    case LoadKind::kEmpty: return (l << "no record stored, compiled-in defaults").view();
+    case LoadKind::kEmpty:
+      return (l << "no record stored, compiled-in defaults").view();
     case LoadKind::kOk:
-      return (l << "record " << b.load.sequence << " (slot " << static_cast<std::uint32_t>(b.load.slot)
-                << ") in use").view();
-    case LoadKind::kRefused: break;
+      return (l << "record " << b.load.sequence << " (slot "
+                << static_cast<std::uint32_t>(b.load.slot) << ") in use")
+          .view();
+    case LoadKind::kRefused:
+      break;
   }
-  l << "record " << b.load.sequence << " (slot " << static_cast<std::uint32_t>(b.load.slot) << ") refused: ";
+  l << "record " << b.load.sequence << " (slot " << static_cast<std::uint32_t>(b.load.slot)
+    << ") refused: ";
   if (b.load.storage_error) {
     l << "storage read failed";
   } else {
     l << model::record_status_name(b.load.record.status);
-    if (b.load.record.status == model::RecordStatus::kVersion) l << " " << std::uint32_t{b.load.record.version};
+    if (b.load.record.status == model::RecordStatus::kVersion)
+      l << " " << std::uint32_t{b.load.record.version};
     if (b.load.record.status == model::RecordStatus::kValue)
-      l << " (" << b.load.record.check.key_view() << ": " << model::problem_text(b.load.record.check.problem) << ")";
+      l << " (" << b.load.record.check.key_view() << ": "
+        << model::problem_text(b.load.record.check.problem) << ")";
   }
-  return (l << "; motion locked, compiled-in defaults until a valid record is stored and the node restarts").view();
+  return (l << "; motion locked, compiled-in defaults until a valid record is stored and the node "
+               "restarts")
+      .view();
 }
 
-void ParamService::decode(const hal::CanFrame& f, bool still, control::FaultCode fault, HostServer& host) noexcept {
+void ParamService::decode(const hal::CanFrame& f, bool still, control::FaultCode fault,
+                          HostServer& host) noexcept {
   if (f.extended || f.rtr) return;
   if (f.id == host::id::kParamData) return data(f);
   control(f, still, fault, host);
@@ -86,7 +98,8 @@ void ParamService::decode(const hal::CanFrame& f, bool still, control::FaultCode
 void ParamService::data(const hal::CanFrame& f) noexcept {
   if (!open_ || broken_) return;
   const std::size_t offset = std::size_t{f.data[0]} | std::size_t{f.data[1]} << 8;
-  const std::size_t n = expected_ - received_ < host::kParamChunkBytes ? expected_ - received_ : host::kParamChunkBytes;
+  const std::size_t n = expected_ - received_ < host::kParamChunkBytes ? expected_ - received_
+                                                                       : host::kParamChunkBytes;
   if (f.len != 8 || offset != received_ || n == 0) {
     broken_ = true;
     broken_at_ = received_;
@@ -96,7 +109,8 @@ void ParamService::data(const hal::CanFrame& f) noexcept {
   received_ += n;
 }
 
-void ParamService::control(const hal::CanFrame& f, bool still, control::FaultCode fault, HostServer& host) noexcept {
+void ParamService::control(const hal::CanFrame& f, bool still, control::FaultCode fault,
+                           HostServer& host) noexcept {
   using host::RefusalReason;
   const std::uint8_t seq = f.len > 1 ? f.data[1] : 0;
   auto answer = [&](RefusalReason why, ParamResult r, std::size_t bytes, std::uint8_t extra = 0) {
@@ -107,8 +121,8 @@ void ParamService::control(const hal::CanFrame& f, bool still, control::FaultCod
     return answer(RefusalReason::kMalformed, ParamResult::kOk, 0);
   const auto op = static_cast<host::ParamOp>(f.data[0]);
   const std::size_t arg = std::size_t{f.data[2]} | std::size_t{f.data[3]} << 8;
-  if (op != host::ParamOp::kUploadBegin && op != host::ParamOp::kUploadCommit && op != host::ParamOp::kRead &&
-      op != host::ParamOp::kErase)
+  if (op != host::ParamOp::kUploadBegin && op != host::ParamOp::kUploadCommit &&
+      op != host::ParamOp::kRead && op != host::ParamOp::kErase)
     return answer(RefusalReason::kUnknownCommand, ParamResult::kOk, 0);
   if (storage_ == nullptr) return answer(RefusalReason::kWrongMode, ParamResult::kNoStorage, 0);
   ParamStore store(*storage_);
@@ -129,20 +143,25 @@ void ParamService::control(const hal::CanFrame& f, bool still, control::FaultCod
       open_ = false;
       if (!still) return answer(RefusalReason::kWrongMode, ParamResult::kMayMove, 0);
       if (broken_ || received_ != expected_ || arg != expected_)
-        return answer(RefusalReason::kMalformed, ParamResult::kTransfer, broken_ ? broken_at_ : received_);
+        return answer(RefusalReason::kMalformed, ParamResult::kTransfer,
+                      broken_ ? broken_at_ : received_);
       model::Parameters<double> p{};
-      const model::RecordResult r = model::decode_record(std::span<const std::uint8_t>(rx_).first(received_), p);
+      const model::RecordResult r =
+          model::decode_record(std::span<const std::uint8_t>(rx_).first(received_), p);
       if (!r.ok())
-        return answer(RefusalReason::kOutOfRange, ParamResult::kRecordRefused, received_, static_cast<std::uint8_t>(r.status));
+        return answer(RefusalReason::kOutOfRange, ParamResult::kRecordRefused, received_,
+                      static_cast<std::uint8_t>(r.status));
       const StoreStatus s = store.store(std::span<const std::uint8_t>(rx_).first(received_));
       if (s != StoreStatus::kOk)
-        return answer(RefusalReason::kBusy, ParamResult::kStoreFailed, received_, static_cast<std::uint8_t>(s));
+        return answer(RefusalReason::kBusy, ParamResult::kStoreFailed, received_,
+                      static_cast<std::uint8_t>(s));
       ++stores_;
       return answer(RefusalReason::kAccepted, ParamResult::kOk, received_);
     }
     case host::ParamOp::kRead: {
       const LoadResult r = store.read_newest(tx_);
-      if (r.kind == LoadKind::kEmpty) return answer(RefusalReason::kWrongMode, ParamResult::kNoRecord, 0);
+      if (r.kind == LoadKind::kEmpty)
+        return answer(RefusalReason::kWrongMode, ParamResult::kNoRecord, 0);
       if (r.storage_error) return answer(RefusalReason::kBusy, ParamResult::kStoreFailed, 0);
       tx_len_ = r.length;
       tx_off_ = 0;
@@ -152,7 +171,8 @@ void ParamService::control(const hal::CanFrame& f, bool still, control::FaultCod
       if (!still) return answer(RefusalReason::kWrongMode, ParamResult::kMayMove, 0);
       const StoreStatus s = store.erase_all();
       if (s != StoreStatus::kOk)
-        return answer(RefusalReason::kBusy, ParamResult::kStoreFailed, 0, static_cast<std::uint8_t>(s));
+        return answer(RefusalReason::kBusy, ParamResult::kStoreFailed, 0,
+                      static_cast<std::uint8_t>(s));
       return answer(RefusalReason::kAccepted, ParamResult::kOk, 0);
     }
   }
@@ -160,7 +180,8 @@ void ParamService::control(const hal::CanFrame& f, bool still, control::FaultCod
 
 bool ParamService::next_frame(hal::CanFrame& out) noexcept {
   if (tx_off_ >= tx_len_) return false;
-  out = param_data_frame(std::span<const std::uint8_t>(tx_).first(tx_len_), tx_off_, host::id::kParamReadData);
+  out = param_data_frame(std::span<const std::uint8_t>(tx_).first(tx_len_), tx_off_,
+                         host::id::kParamReadData);
   tx_off_ += host::kParamChunkBytes;
   return true;
 }

@@ -65,30 +65,41 @@ struct ParamReplyDetail {
 };
 
 constexpr std::uint32_t pack_param_detail(const ParamReplyDetail& d) noexcept {
-  return (std::uint32_t{static_cast<std::uint8_t>(d.result)} & 0xFu) | (std::uint32_t{d.status} & 0xFu) << 4 |
-         std::uint32_t{d.fault} << 8 | std::uint32_t{d.bytes} << 16;
+  return (std::uint32_t{static_cast<std::uint8_t>(d.result)} & 0xFu) |
+         (std::uint32_t{d.status} & 0xFu) << 4 | std::uint32_t{d.fault} << 8 |
+         std::uint32_t{d.bytes} << 16;
 }
 constexpr ParamReplyDetail unpack_param_detail(std::uint32_t v) noexcept {
-  return ParamReplyDetail{static_cast<ParamResult>(v & 0xFu), static_cast<std::uint8_t>((v >> 4) & 0xFu),
+  return ParamReplyDetail{static_cast<ParamResult>(v & 0xFu),
+                          static_cast<std::uint8_t>((v >> 4) & 0xFu),
                           static_cast<std::uint8_t>(v >> 8), static_cast<std::uint16_t>(v >> 16)};
 }
 
 constexpr std::string_view param_result_name(ParamResult r) noexcept {
   switch (r) {
-    case ParamResult::kOk: return "ok";
-    case ParamResult::kRecordRefused: return "record refused";
-    case ParamResult::kTransfer: return "upload broken: a piece missing or out of order";
-    case ParamResult::kNotOpen: return "commit without an upload begin";
-    case ParamResult::kStoreFailed: return "storing failed";
-    case ParamResult::kNoRecord: return "no record stored";
-    case ParamResult::kMayMove: return "drives may be enabled: disable first";
-    case ParamResult::kNoStorage: return "the controller has no parameter storage";
+    case ParamResult::kOk:
+      return "ok";
+    case ParamResult::kRecordRefused:
+      return "record refused";
+    case ParamResult::kTransfer:
+      return "upload broken: a piece missing or out of order";
+    case ParamResult::kNotOpen:
+      return "commit without an upload begin";
+    case ParamResult::kStoreFailed:
+      return "storing failed";
+    case ParamResult::kNoRecord:
+      return "no record stored";
+    case ParamResult::kMayMove:
+      return "drives may be enabled: disable first";
+    case ParamResult::kNoStorage:
+      return "the controller has no parameter storage";
   }
   return "unknown result";
 }
 
 // The host's frames of the transfer (hipctl, the tests).
-inline hal::CanFrame param_control_frame(host::ParamOp op, std::uint8_t seq, std::uint16_t arg) noexcept {
+inline hal::CanFrame param_control_frame(host::ParamOp op, std::uint8_t seq,
+                                         std::uint16_t arg) noexcept {
   hal::CanFrame f = host::make_frame(*host::find_message(host::id::kParamControl));
   f.data[0] = static_cast<std::uint8_t>(op);
   f.data[1] = seq;
@@ -102,7 +113,8 @@ inline hal::CanFrame param_data_frame(std::span<const std::uint8_t> record, std:
   hal::CanFrame f = host::make_frame(*host::find_message(id));
   f.data[0] = static_cast<std::uint8_t>(offset);
   f.data[1] = static_cast<std::uint8_t>(offset >> 8);
-  for (std::size_t i = 0; i < host::kParamChunkBytes && offset + i < record.size(); ++i) f.data[2 + i] = record[offset + i];
+  for (std::size_t i = 0; i < host::kParamChunkBytes && offset + i < record.size(); ++i)
+    f.data[2 + i] = record[offset + i];
   return f;
 }
 
@@ -110,11 +122,12 @@ struct BootParameters {
   model::Parameters<double> params{};  // what the node is configured with
   LoadResult load{};
   bool has_storage = false;
-  bool motion_locked = false;          // a stored record was refused
+  bool motion_locked = false;  // a stored record was refused
 };
 
 // `defaults`: the compiled-in parameters; `storage` may be null (no storage on this port).
-BootParameters boot_parameters(ParamStorage* storage, const model::Parameters<double>& defaults) noexcept;
+BootParameters boot_parameters(ParamStorage* storage,
+                               const model::Parameters<double>& defaults) noexcept;
 
 // One line for the boot log, e.g. "params: record 3 (slot 1) in use", NUL-terminated in `out`.
 std::string_view boot_line(const BootParameters& b, std::span<char> out) noexcept;
@@ -132,13 +145,15 @@ class ParamService {
     return can_id == host::id::kParamControl || can_id == host::id::kParamData;
   }
   // A host frame of ours (owns(f.id)); `still`: the controller is in a mode that cannot move.
-  void decode(const hal::CanFrame& f, bool still, control::FaultCode fault, HostServer& host) noexcept;
+  void decode(const hal::CanFrame& f, bool still, control::FaultCode fault,
+              HostServer& host) noexcept;
   // The next read-back piece, if a read is streaming.
   bool next_frame(hal::CanFrame& out) noexcept;
   std::uint64_t stores() const noexcept { return stores_; }
 
  private:
-  void control(const hal::CanFrame& f, bool still, control::FaultCode fault, HostServer& host) noexcept;
+  void control(const hal::CanFrame& f, bool still, control::FaultCode fault,
+               HostServer& host) noexcept;
   void data(const hal::CanFrame& f) noexcept;
 
   ParamStorage* storage_ = nullptr;

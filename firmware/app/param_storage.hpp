@@ -23,7 +23,8 @@ class ParamStorage {
   // false: the medium failed (or offset + size exceeds the slot).
   virtual bool read(std::size_t slot, std::size_t offset, std::span<std::uint8_t> out) noexcept = 0;
   virtual bool erase(std::size_t slot) noexcept = 0;
-  virtual bool program(std::size_t slot, std::size_t offset, std::span<const std::uint8_t> data) noexcept = 0;
+  virtual bool program(std::size_t slot, std::size_t offset,
+                       std::span<const std::uint8_t> data) noexcept = 0;
 };
 
 }  // namespace hip::app

@@ -8,10 +8,14 @@ namespace {
 
 // The record's little-endian field helpers (param_record.hpp).
 void put_u32(std::uint8_t* p, std::uint32_t v) noexcept { model::detail::put_le(p, v, 4); }
-std::uint32_t get_u32(const std::uint8_t* p) noexcept { return static_cast<std::uint32_t>(model::detail::get_le(p, 4)); }
+std::uint32_t get_u32(const std::uint8_t* p) noexcept {
+  return static_cast<std::uint32_t>(model::detail::get_le(p, 4));
+}
 
 // True when sequence a comes after b (serial-number arithmetic, RFC 1982 style).
-bool later(std::uint32_t a, std::uint32_t b) noexcept { return static_cast<std::int32_t>(a - b) > 0; }
+bool later(std::uint32_t a, std::uint32_t b) noexcept {
+  return static_cast<std::int32_t>(a - b) > 0;
+}
 
 }  // namespace
 
@@ -51,7 +55,8 @@ LoadResult ParamStore::read_newest(std::span<std::uint8_t> raw) noexcept {
   return r;
 }
 
-LoadResult ParamStore::load_newest(model::Parameters<double>& out, std::span<std::uint8_t> raw) noexcept {
+LoadResult ParamStore::load_newest(model::Parameters<double>& out,
+                                   std::span<std::uint8_t> raw) noexcept {
   LoadResult r = read_newest(raw);
   if (r.kind != LoadKind::kOk) return r;
   r.record = model::decode_record(raw.first(r.length), out);
@@ -84,7 +89,8 @@ StoreStatus ParamStore::store(std::span<const std::uint8_t> record) noexcept {
     }
   }
   const SlotHeader back = header(target);
-  if (!back.committed || back.sequence != sequence || back.length != record.size()) return StoreStatus::kVerifyFailed;
+  if (!back.committed || back.sequence != sequence || back.length != record.size())
+    return StoreStatus::kVerifyFailed;
   return StoreStatus::kOk;
 }
 

@@ -36,19 +36,30 @@ struct LoadResult {
   model::RecordResult record{};  // kRefused: why
   std::uint32_t sequence = 0;    // of the newest committed slot
   std::size_t slot = 0;
-  std::size_t length = 0;        // record bytes in the slot
-  bool storage_error = false;    // a read failed (kRefused)
+  std::size_t length = 0;      // record bytes in the slot
+  bool storage_error = false;  // a read failed (kRefused)
 };
 
-enum class StoreStatus : std::uint8_t { kOk = 0, kEraseFailed = 1, kProgramFailed = 2, kVerifyFailed = 3, kTooLarge = 4 };
+enum class StoreStatus : std::uint8_t {
+  kOk = 0,
+  kEraseFailed = 1,
+  kProgramFailed = 2,
+  kVerifyFailed = 3,
+  kTooLarge = 4
+};
 
 constexpr std::string_view store_status_name(StoreStatus s) noexcept {
   switch (s) {
-    case StoreStatus::kOk: return "stored";
-    case StoreStatus::kEraseFailed: return "erase failed";
-    case StoreStatus::kProgramFailed: return "program failed";
-    case StoreStatus::kVerifyFailed: return "read-back differs from what was written";
-    case StoreStatus::kTooLarge: return "record larger than a slot";
+    case StoreStatus::kOk:
+      return "stored";
+    case StoreStatus::kEraseFailed:
+      return "erase failed";
+    case StoreStatus::kProgramFailed:
+      return "program failed";
+    case StoreStatus::kVerifyFailed:
+      return "read-back differs from what was written";
+    case StoreStatus::kTooLarge:
+      return "record larger than a slot";
   }
   return "unknown store status";
 }

@@ -33,19 +33,19 @@ struct BusLoadInput {
   std::uint32_t period_us = 1000;     // SYNC period
   std::uint32_t drives = 3;
   PdoLayout layout = kMinimalCstLayout;
-  std::uint32_t host_frames = 1;      // 8-byte host protocol frames per period
+  std::uint32_t host_frames = 1;  // 8-byte host protocol frames per period
 };
 
 struct BusLoad {
-  double worst_bits = 0;     // cyclic worst case, per period (fractional for a type-n PDO)
+  double worst_bits = 0;  // cyclic worst case, per period (fractional for a type-n PDO)
   double nominal_bits = 0;
-  double frames = 0;         // cyclic frames per period
-  double period_bits = 0;    // bit times in one period
-  double worst_pct = 0;      // cyclic worst case
+  double frames = 0;       // cyclic frames per period
+  double period_bits = 0;  // bit times in one period
+  double worst_pct = 0;    // cyclic worst case
   double nominal_pct = 0;
-  double host_bits = 0;      // the host frames of one period, worst case
+  double host_bits = 0;  // the host frames of one period, worst case
   double with_host_bits = 0;
-  double with_host_pct = 0;  // with host traffic
+  double with_host_pct = 0;    // with host traffic
   double rpdo_worst_bits = 0;  // per drive
   double tpdo_worst_bits = 0;  // per drive
 };
@@ -85,6 +85,7 @@ constexpr BusLoad cyclic_bus_load(const BusLoadInput& in) noexcept {
 // Writes the one-line summary ("bus load: 3 drives, 1000 us period, 1000000 bit/s: cyclic worst
 // case 565 bits (56.5 %), with host traffic 700 bits (70.0 %), ...") into `out` (always
 // NUL-terminated); returns the characters written. For the start-up print: no I/O here.
-std::size_t format_bus_load(const BusLoadInput& in, const BusLoad& load, std::span<char> out) noexcept;
+std::size_t format_bus_load(const BusLoadInput& in, const BusLoad& load,
+                            std::span<char> out) noexcept;
 
 }  // namespace hip::canopen

@@ -12,8 +12,10 @@ CanopenMaster::CanopenMaster(hal::CanBus& bus, const MasterConfig& config) noexc
   count_ = config.drive_count <= kMaxDrives ? config.drive_count : 0;
   const PdoLayout& l = cfg_.drive_params.layout;
   bool ok = config.drive_count >= 1 && config.drive_count <= kMaxDrives;
-  for (std::size_t i = 0; i < l.tpdo_count; ++i) ok = ok && validate_tpdo_mapping(l.tpdo[i].mapping) == PdoStatus::kOk;
-  for (std::size_t i = 0; i < l.rpdo_count; ++i) ok = ok && validate_rpdo_mapping(l.rpdo[i].mapping) == PdoStatus::kOk;
+  for (std::size_t i = 0; i < l.tpdo_count; ++i)
+    ok = ok && validate_tpdo_mapping(l.tpdo[i].mapping) == PdoStatus::kOk;
+  for (std::size_t i = 0; i < l.rpdo_count; ++i)
+    ok = ok && validate_rpdo_mapping(l.rpdo[i].mapping) == PdoStatus::kOk;
   for (std::size_t i = 0; i < count_; ++i) {
     Slot& s = slots_[i];
     s.setup = config.drives[i];
@@ -25,8 +27,8 @@ CanopenMaster::CanopenMaster(hal::CanBus& bus, const MasterConfig& config) noexc
          s.setup.units.rated_torque > 0;
     for (std::size_t j = 0; j < i; ++j) ok = ok && slots_[j].setup.node != n;
     s.sdo.attach(bus, n, cfg_.sdo_timeout);
-    s.heartbeat = HeartbeatConsumer(n, cfg_.drive_heartbeat_timeout_ms,
-                                    cfg_.drive_params.drive_heartbeat_ms);
+    s.heartbeat =
+        HeartbeatConsumer(n, cfg_.drive_heartbeat_timeout_ms, cfg_.drive_params.drive_heartbeat_ms);
     s.emcy = EmcyConsumer(n);
     s.cia402 = Cia402Drive(cfg_.transition_timeout);
     s.table = build_drive_config(cfg_.drive_params, n);
@@ -122,8 +124,8 @@ void CanopenMaster::handle_frame(const hal::CanFrame& f, hal::Nanos now) noexcep
       if (f.id != cob::tpdo(ch.number, n)) continue;
       TpdoValues v{};
       const std::span<const std::uint8_t> data(f.data.data(), f.len);
-      if ((layout_valid_ ? decode_validated_tpdo(ch.mapping, data, v) : decode_tpdo(ch.mapping, data, v)) !=
-          PdoStatus::kOk) {
+      if ((layout_valid_ ? decode_validated_tpdo(ch.mapping, data, v)
+                         : decode_tpdo(ch.mapping, data, v)) != PdoStatus::kOk) {
         ++s.fb.pdo_errors;
         return;
       }
@@ -133,8 +135,8 @@ void CanopenMaster::handle_frame(const hal::CanFrame& f, hal::Nanos now) noexcep
       }
       if (!ch.cyclic() && ch.event_timer_ms != 0) {
         // Sent at least every event_timer_ms (on change sooner): a longer gap is a lost frame.
-        s.fb.statusword_missed += missed_periods(s.last_status_frame, now,
-                                                 ch.event_timer_ms * kNanosPerMs, s.status_frame_seen);
+        s.fb.statusword_missed += missed_periods(
+            s.last_status_frame, now, ch.event_timer_ms * kNanosPerMs, s.status_frame_seen);
         s.last_status_frame = now;
         s.status_frame_seen = true;
       }
@@ -207,13 +209,14 @@ void CanopenMaster::begin_cycle(hal::Nanos now) noexcept {
   if (phase_ == MasterPhase::kOperational) {
     if (sync_.produce(*bus_) == hal::SendStatus::kOk) {
       ++counters_.syncs_sent;
-      for (std::size_t i = 0; i < count_; ++i) slots_[i].expect_tpdo = slots_[i].boot == Boot::kStarted;
+      for (std::size_t i = 0; i < count_; ++i)
+        slots_[i].expect_tpdo = slots_[i].boot == Boot::kStarted;
     } else {
       ++counters_.send_failures;
     }
   }
-  const NmtState own = phase_ == MasterPhase::kOperational ? NmtState::kOperational
-                                                           : NmtState::kPreOperational;
+  const NmtState own =
+      phase_ == MasterPhase::kOperational ? NmtState::kOperational : NmtState::kPreOperational;
   if (phase_ != MasterPhase::kIdle) heartbeat_.poll(*bus_, own, now);
 }
 
@@ -258,9 +261,9 @@ void CanopenMaster::send_cyclic(Slot& s, hal::Nanos now) noexcept {
   const std::uint16_t cw = s.cia402.update(now);
   // A lost heartbeat alone is no reason to drop the torque: while the drive's TPDOs arrive it
   // answers, and the controller's hold reaction (control/fault_codes.hpp) keeps it holding.
-  const bool torque_allowed = s.cia402.operation_enabled() &&
-                              s.cia402.goal() == DriveGoal::kOperationEnabled &&
-                              (!s.cia402.has_error() || s.cia402.error().code == DriveError::kHeartbeatLost);
+  const bool torque_allowed =
+      s.cia402.operation_enabled() && s.cia402.goal() == DriveGoal::kOperationEnabled &&
+      (!s.cia402.has_error() || s.cia402.error().code == DriveError::kHeartbeatLost);
   RpdoValues v{};
   v.controlword = cw;
   v.target_torque = torque_allowed ? s.target_permille : std::int16_t{0};
@@ -274,7 +277,8 @@ void CanopenMaster::send_cyclic(Slot& s, hal::Nanos now) noexcept {
     }
     hal::CanFrame f{};
     f.id = cob::rpdo(ch.number, s.setup.node);
-    if (encode_validated_rpdo(ch.mapping, v, f) != PdoStatus::kOk) continue;  // send_cyclic runs only once validated
+    if (encode_validated_rpdo(ch.mapping, v, f) != PdoStatus::kOk)
+      continue;  // send_cyclic runs only once validated
     if (!send(f)) continue;
     if (ch.cyclic()) {
       ++counters_.rpdos_sent;
@@ -321,7 +325,9 @@ void CanopenMaster::startup_step(Slot& s, std::size_t i, hal::Nanos now) noexcep
       const auto st = s.configurator.advance(s.sdo, now);
       if (st == DriveConfigurator::Status::kFailed) {
         s.boot = Boot::kFailed;
-        fail(s.configurator.failure().identity ? MasterError::kIdentityMismatch : MasterError::kConfigFailed, i);
+        fail(s.configurator.failure().identity ? MasterError::kIdentityMismatch
+                                               : MasterError::kConfigFailed,
+             i);
       } else if (st == DriveConfigurator::Status::kDone) {
         s.boot = Boot::kReadingStatus;
         (void)s.sdo.upload(od::kStatusword, now);
@@ -344,8 +350,8 @@ void CanopenMaster::startup_step(Slot& s, std::size_t i, hal::Nanos now) noexcep
       } else if (s.sdo.state() == SdoState::kFailed) {
         s.boot = Boot::kFailed;
         fail(MasterError::kConfigFailed, i);
-        error_.config = ConfigFailure{s.table.count, od::kStatusword, true, false, s.sdo.result().error,
-                                      s.sdo.result().abort, 0, 0};
+        error_.config = ConfigFailure{s.table.count,        od::kStatusword,      true, false,
+                                      s.sdo.result().error, s.sdo.result().abort, 0,    0};
       }
       break;
     case Boot::kStarted:

@@ -61,8 +61,8 @@
 #include "firmware/canopen/heartbeat.hpp"
 #include "firmware/canopen/nmt.hpp"
 #include "firmware/canopen/pdo_codec.hpp"
-#include "firmware/canopen/sdo_client.hpp"
 #include "firmware/canopen/real.hpp"
+#include "firmware/canopen/sdo_client.hpp"
 #include "firmware/canopen/units.hpp"
 #include "hal/can.hpp"
 
@@ -81,71 +81,82 @@ struct DriveSetup {
 struct MasterConfig {
   std::array<DriveSetup, kMaxDrives> drives{{{1, {}}, {2, {}}, {3, {}}}};
   std::uint8_t drive_count = 3;
-  DriveConfigParams drive_params{};              // what every drive is configured to
+  DriveConfigParams drive_params{};  // what every drive is configured to
   // Our producer; the drives watch it (1016: 15 ms, drive_config.hpp). 5 ms so that their
   // consumer time can be short; a 1-byte frame every 5 ms is 1.3 % of a 1 Mbit/s bus at its
   // worst-case length (65 bits), out of the headroom bus_load.hpp leaves.
   std::uint16_t controller_heartbeat_ms = 5;
-  std::uint16_t drive_heartbeat_timeout_ms = 50; // our consumer of each drive's 1017
+  std::uint16_t drive_heartbeat_timeout_ms = 50;  // our consumer of each drive's 1017
   hal::Nanos sdo_timeout = 50'000'000;
   hal::Nanos boot_timeout = 500'000'000;
   std::uint8_t boot_retries = 3;
   hal::Nanos transition_timeout = Cia402Drive::kDefaultTransitionTimeout;
-  hal::Nanos controlword_resend = 10'000'000;    // re-send RPDO2 while a transition is pending
-  std::uint32_t bitrate = 1'000'000;             // for the bus-load figure only
-  std::uint32_t period_us = 1000;                // the SYNC period the application runs
+  hal::Nanos controlword_resend = 10'000'000;  // re-send RPDO2 while a transition is pending
+  std::uint32_t bitrate = 1'000'000;           // for the bus-load figure only
+  std::uint32_t period_us = 1000;              // the SYNC period the application runs
 };
 
 enum class MasterPhase : std::uint8_t { kIdle, kStartingUp, kOperational, kFailed };
 
 enum class MasterError : std::uint8_t {
   kNone,
-  kBadConfig,          // drive count, node ids or PDO layout unusable
-  kBootTimeout,        // a drive never showed a boot-up or heartbeat
-  kConfigFailed,       // an SDO of the configuration table failed (see config)
-  kUnexpectedBootUp,   // not raised any more: a rebooted drive is configured again (kept: stable codes)
-  kIdentityMismatch,   // 1000 / 1018 name another device than the configured one (see config)
+  kBadConfig,         // drive count, node ids or PDO layout unusable
+  kBootTimeout,       // a drive never showed a boot-up or heartbeat
+  kConfigFailed,      // an SDO of the configuration table failed (see config)
+  kUnexpectedBootUp,  // not raised any more: a rebooted drive is configured again (kept: stable
+                      // codes)
+  kIdentityMismatch,  // 1000 / 1018 name another device than the configured one (see config)
 };
 
 constexpr std::string_view master_error_name(MasterError e) noexcept {
   switch (e) {
-    case MasterError::kNone: return "none";
-    case MasterError::kBadConfig: return "bad master configuration";
-    case MasterError::kBootTimeout: return "drive boot-up not seen";
-    case MasterError::kConfigFailed: return "drive configuration failed";
-    case MasterError::kUnexpectedBootUp: return "drive rebooted while in use";
-    case MasterError::kIdentityMismatch: return "drive identity mismatch";
+    case MasterError::kNone:
+      return "none";
+    case MasterError::kBadConfig:
+      return "bad master configuration";
+    case MasterError::kBootTimeout:
+      return "drive boot-up not seen";
+    case MasterError::kConfigFailed:
+      return "drive configuration failed";
+    case MasterError::kUnexpectedBootUp:
+      return "drive rebooted while in use";
+    case MasterError::kIdentityMismatch:
+      return "drive identity mismatch";
   }
   return "unknown";
 }
 
 constexpr std::string_view master_phase_name(MasterPhase p) noexcept {
   switch (p) {
-    case MasterPhase::kIdle: return "idle";
-    case MasterPhase::kStartingUp: return "starting up";
-    case MasterPhase::kOperational: return "operational";
-    case MasterPhase::kFailed: return "failed";
+    case MasterPhase::kIdle:
+      return "idle";
+    case MasterPhase::kStartingUp:
+      return "starting up";
+    case MasterPhase::kOperational:
+      return "operational";
+    case MasterPhase::kFailed:
+      return "failed";
   }
   return "unknown";
 }
 
 struct MasterErrorInfo {
   MasterError code = MasterError::kNone;
-  std::uint8_t drive = 0;   // index into MasterConfig::drives
+  std::uint8_t drive = 0;  // index into MasterConfig::drives
   NodeId node = 0;
-  ConfigFailure config{};   // valid for kConfigFailed and kIdentityMismatch
+  ConfigFailure config{};  // valid for kConfigFailed and kIdentityMismatch
   std::string_view name() const noexcept { return master_error_name(code); }
 };
 
 struct DriveFeedback {
-  Real theta = 0;                    // rad, link side (last received; check `fresh`)
+  Real theta = 0;  // rad, link side (last received; check `fresh`)
   std::int32_t position_counts = 0;
-  bool fresh = false;                // TPDO1 of this SYNC arrived by the deadline
+  bool fresh = false;  // TPDO1 of this SYNC arrived by the deadline
   std::uint16_t statusword = 0;
   cia402::State state = cia402::State::kUnknown;
   hal::Nanos statusword_time = 0;
   NmtState nmt = NmtState::kBootUp;
-  bool started = false;              // NMT start sent after a verified configuration
+  bool started = false;  // NMT start sent after a verified configuration
   bool heartbeat_lost = false;
   std::uint16_t last_emcy = 0;
   std::uint32_t emcy_count = 0;
@@ -193,7 +204,9 @@ class CanopenMaster {
 
   // Theta's zero (counts at theta = 0) of drive i, e.g. found by homing; applies from the next
   // TPDO on.
-  void set_zero_offset(std::size_t i, std::int32_t counts) noexcept { slots_[i].setup.units.zero_offset = counts; }
+  void set_zero_offset(std::size_t i, std::int32_t counts) noexcept {
+    slots_[i].setup.units.zero_offset = counts;
+  }
   const AxisUnits<Real>& units(std::size_t i) const noexcept { return slots_[i].setup.units; }
   std::size_t drive_count() const noexcept { return count_; }
   const DriveFeedback& feedback(std::size_t i) const noexcept { return slots_[i].fb; }
@@ -237,9 +250,9 @@ class CanopenMaster {
     bool expect_tpdo = false;  // a SYNC went out that this drive must answer
     hal::Nanos last_status_frame = 0;
     bool status_frame_seen = false;
-    hal::CanFrame sdo_rx{};     // SDO answer held until end_cycle: SDO runs after the PDOs
+    hal::CanFrame sdo_rx{};  // SDO answer held until end_cycle: SDO runs after the PDOs
     bool sdo_rx_pending = false;
-    Real rad_per_count = 0;     // setup.units.rad_per_count(), fixed once counts_per_turn is
+    Real rad_per_count = 0;  // setup.units.rad_per_count(), fixed once counts_per_turn is
   };
   static constexpr std::uint8_t kNoSlot = 0xFF;
 

@@ -25,8 +25,8 @@ inline constexpr std::uint32_t kTpdo3 = 0x380;
 inline constexpr std::uint32_t kRpdo3 = 0x400;
 inline constexpr std::uint32_t kTpdo4 = 0x480;
 inline constexpr std::uint32_t kRpdo4 = 0x500;
-inline constexpr std::uint32_t kSdoTx = 0x580;  // server -> client, + node id
-inline constexpr std::uint32_t kSdoRx = 0x600;  // client -> server, + node id
+inline constexpr std::uint32_t kSdoTx = 0x580;      // server -> client, + node id
+inline constexpr std::uint32_t kSdoRx = 0x600;      // client -> server, + node id
 inline constexpr std::uint32_t kHeartbeat = 0x700;  // + node id
 
 constexpr std::uint32_t tpdo(int n, NodeId node) { return 0x180u + 0x100u * (n - 1) + node; }
@@ -55,15 +55,15 @@ enum class NmtState : std::uint8_t {
 // SDO command specifiers (byte 0).
 namespace sdo {
 // client -> server
-inline constexpr std::uint8_t kDownloadInitiate = 0x20;   // ccs=1; | e(0x02) | s(0x01) | n<<2
+inline constexpr std::uint8_t kDownloadInitiate = 0x20;  // ccs=1; | e(0x02) | s(0x01) | n<<2
 inline constexpr std::uint8_t kDownloadExpedited4 = 0x23;
 inline constexpr std::uint8_t kDownloadExpedited3 = 0x27;
 inline constexpr std::uint8_t kDownloadExpedited2 = 0x2B;
 inline constexpr std::uint8_t kDownloadExpedited1 = 0x2F;
 inline constexpr std::uint8_t kDownloadSegmentedInitiate = 0x21;  // size indicated, bytes 4-7
-inline constexpr std::uint8_t kDownloadSegment = 0x00;    // | t<<4 | n<<1 | c
+inline constexpr std::uint8_t kDownloadSegment = 0x00;            // | t<<4 | n<<1 | c
 inline constexpr std::uint8_t kUploadInitiate = 0x40;
-inline constexpr std::uint8_t kUploadSegment = 0x60;      // | t<<4
+inline constexpr std::uint8_t kUploadSegment = 0x60;  // | t<<4
 inline constexpr std::uint8_t kAbort = 0x80;
 // server -> client
 inline constexpr std::uint8_t kDownloadInitiateResponse = 0x60;
@@ -111,31 +111,56 @@ enum class SdoAbort : std::uint32_t {
 
 constexpr std::string_view sdo_abort_name(SdoAbort a) noexcept {
   switch (a) {
-    case SdoAbort::kNone: return "none";
-    case SdoAbort::kToggleNotAlternated: return "toggle bit not alternated";
-    case SdoAbort::kTimeout: return "SDO protocol timed out";
-    case SdoAbort::kBadCommand: return "command specifier not valid or unknown";
-    case SdoAbort::kOutOfMemory: return "out of memory";
-    case SdoAbort::kUnsupportedAccess: return "unsupported access to an object";
-    case SdoAbort::kWriteOnly: return "attempt to read a write-only object";
-    case SdoAbort::kReadOnly: return "attempt to write a read-only object";
-    case SdoAbort::kNoObject: return "object does not exist in the object dictionary";
-    case SdoAbort::kNotMappable: return "object cannot be mapped to the PDO";
-    case SdoAbort::kPdoLength: return "number and length of mapped objects exceed PDO length";
-    case SdoAbort::kParameterIncompatible: return "general parameter incompatibility";
-    case SdoAbort::kInternalIncompatibility: return "general internal incompatibility in the device";
-    case SdoAbort::kHardware: return "access failed due to a hardware error";
-    case SdoAbort::kTypeLength: return "data type does not match, length does not match";
-    case SdoAbort::kTooLong: return "data type does not match, length too high";
-    case SdoAbort::kTooShort: return "data type does not match, length too low";
-    case SdoAbort::kNoSubindex: return "sub-index does not exist";
-    case SdoAbort::kRange: return "value range of parameter exceeded";
-    case SdoAbort::kTooHigh: return "value of parameter written too high";
-    case SdoAbort::kTooLow: return "value of parameter written too low";
-    case SdoAbort::kGeneral: return "general error";
-    case SdoAbort::kCannotStore: return "data cannot be transferred or stored";
-    case SdoAbort::kLocalControl: return "data cannot be stored because of local control";
-    case SdoAbort::kDeviceState: return "data cannot be stored in the present device state";
+    case SdoAbort::kNone:
+      return "none";
+    case SdoAbort::kToggleNotAlternated:
+      return "toggle bit not alternated";
+    case SdoAbort::kTimeout:
+      return "SDO protocol timed out";
+    case SdoAbort::kBadCommand:
+      return "command specifier not valid or unknown";
+    case SdoAbort::kOutOfMemory:
+      return "out of memory";
+    case SdoAbort::kUnsupportedAccess:
+      return "unsupported access to an object";
+    case SdoAbort::kWriteOnly:
+      return "attempt to read a write-only object";
+    case SdoAbort::kReadOnly:
+      return "attempt to write a read-only object";
+    case SdoAbort::kNoObject:
+      return "object does not exist in the object dictionary";
+    case SdoAbort::kNotMappable:
+      return "object cannot be mapped to the PDO";
+    case SdoAbort::kPdoLength:
+      return "number and length of mapped objects exceed PDO length";
+    case SdoAbort::kParameterIncompatible:
+      return "general parameter incompatibility";
+    case SdoAbort::kInternalIncompatibility:
+      return "general internal incompatibility in the device";
+    case SdoAbort::kHardware:
+      return "access failed due to a hardware error";
+    case SdoAbort::kTypeLength:
+      return "data type does not match, length does not match";
+    case SdoAbort::kTooLong:
+      return "data type does not match, length too high";
+    case SdoAbort::kTooShort:
+      return "data type does not match, length too low";
+    case SdoAbort::kNoSubindex:
+      return "sub-index does not exist";
+    case SdoAbort::kRange:
+      return "value range of parameter exceeded";
+    case SdoAbort::kTooHigh:
+      return "value of parameter written too high";
+    case SdoAbort::kTooLow:
+      return "value of parameter written too low";
+    case SdoAbort::kGeneral:
+      return "general error";
+    case SdoAbort::kCannotStore:
+      return "data cannot be transferred or stored";
+    case SdoAbort::kLocalControl:
+      return "data cannot be stored because of local control";
+    case SdoAbort::kDeviceState:
+      return "data cannot be stored in the present device state";
   }
   return "unknown abort code";
 }

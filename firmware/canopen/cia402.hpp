@@ -14,15 +14,15 @@ inline constexpr std::uint16_t kSwitchOn = 1u << 0;
 inline constexpr std::uint16_t kEnableVoltage = 1u << 1;
 inline constexpr std::uint16_t kQuickStop = 1u << 2;  // active low
 inline constexpr std::uint16_t kEnableOperation = 1u << 3;
-inline constexpr std::uint16_t kNewSetPoint = 1u << 4;          // PP: rising edge takes 607A
-inline constexpr std::uint16_t kChangeSetImmediately = 1u << 5; // PP: replace, do not queue
-inline constexpr std::uint16_t kRelative = 1u << 6;             // PP: 607A relative to the last target
+inline constexpr std::uint16_t kNewSetPoint = 1u << 4;           // PP: rising edge takes 607A
+inline constexpr std::uint16_t kChangeSetImmediately = 1u << 5;  // PP: replace, do not queue
+inline constexpr std::uint16_t kRelative = 1u << 6;    // PP: 607A relative to the last target
 inline constexpr std::uint16_t kFaultReset = 1u << 7;  // rising edge
 inline constexpr std::uint16_t kHalt = 1u << 8;
 inline constexpr std::uint16_t kHomingStart = 1u << 4;  // homing mode: 1 runs, 0 interrupts
 
-inline constexpr std::uint16_t kShutdown = 0x0006;        // transitions 2, 6, 8
-inline constexpr std::uint16_t kSwitchOnCmd = 0x0007;     // transition 3
+inline constexpr std::uint16_t kShutdown = 0x0006;            // transitions 2, 6, 8
+inline constexpr std::uint16_t kSwitchOnCmd = 0x0007;         // transition 3
 inline constexpr std::uint16_t kEnableOperationCmd = 0x000F;  // 4, 16 (and 3+4)
 inline constexpr std::uint16_t kDisableOperation = 0x0007;    // 5
 inline constexpr std::uint16_t kDisableVoltage = 0x0000;      // 7, 9, 10, 12
@@ -45,7 +45,7 @@ inline constexpr std::uint16_t kTargetReached = 1u << 10;
 inline constexpr std::uint16_t kInternalLimit = 1u << 11;
 inline constexpr std::uint16_t kFollowsCommand = 1u << 12;  // CSP/CSV/CST: drive follows command
 inline constexpr std::uint16_t kSetPointAcknowledge = 1u << 12;  // PP: the same bit
-inline constexpr std::uint16_t kFollowingError = 1u << 13;  // CSP
+inline constexpr std::uint16_t kFollowingError = 1u << 13;       // CSP
 // Homing mode (6060 = 6): controlword bit 4 starts it (0 interrupts it); statusword bit 10
 // target reached, 12 homing attained, 13 homing error.
 inline constexpr std::uint16_t kHomingAttained = 1u << 12;
@@ -83,30 +83,48 @@ constexpr State decode_state(std::uint16_t statusword) noexcept {
 // The state bits (mask 0x6F) a device reports in each state; other bits are OR-ed in.
 constexpr std::uint16_t state_bits(State s) noexcept {
   switch (s) {
-    case State::kNotReadyToSwitchOn: return 0x0000;
-    case State::kSwitchOnDisabled: return 0x0040;
-    case State::kReadyToSwitchOn: return 0x0021;
-    case State::kSwitchedOn: return 0x0023;
-    case State::kOperationEnabled: return 0x0027;
-    case State::kQuickStopActive: return 0x0007;
-    case State::kFaultReactionActive: return 0x000F;
-    case State::kFault: return 0x0008;
-    case State::kUnknown: return 0x0000;
+    case State::kNotReadyToSwitchOn:
+      return 0x0000;
+    case State::kSwitchOnDisabled:
+      return 0x0040;
+    case State::kReadyToSwitchOn:
+      return 0x0021;
+    case State::kSwitchedOn:
+      return 0x0023;
+    case State::kOperationEnabled:
+      return 0x0027;
+    case State::kQuickStopActive:
+      return 0x0007;
+    case State::kFaultReactionActive:
+      return 0x000F;
+    case State::kFault:
+      return 0x0008;
+    case State::kUnknown:
+      return 0x0000;
   }
   return 0;
 }
 
 constexpr std::string_view state_name(State s) noexcept {
   switch (s) {
-    case State::kNotReadyToSwitchOn: return "not ready to switch on";
-    case State::kSwitchOnDisabled: return "switch on disabled";
-    case State::kReadyToSwitchOn: return "ready to switch on";
-    case State::kSwitchedOn: return "switched on";
-    case State::kOperationEnabled: return "operation enabled";
-    case State::kQuickStopActive: return "quick stop active";
-    case State::kFaultReactionActive: return "fault reaction active";
-    case State::kFault: return "fault";
-    case State::kUnknown: return "unknown";
+    case State::kNotReadyToSwitchOn:
+      return "not ready to switch on";
+    case State::kSwitchOnDisabled:
+      return "switch on disabled";
+    case State::kReadyToSwitchOn:
+      return "ready to switch on";
+    case State::kSwitchedOn:
+      return "switched on";
+    case State::kOperationEnabled:
+      return "operation enabled";
+    case State::kQuickStopActive:
+      return "quick stop active";
+    case State::kFaultReactionActive:
+      return "fault reaction active";
+    case State::kFault:
+      return "fault";
+    case State::kUnknown:
+      return "unknown";
   }
   return "unknown";
 }

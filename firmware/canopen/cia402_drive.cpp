@@ -17,29 +17,43 @@ TransitionStep next_step(State from, DriveGoal goal) noexcept {
       return {cw::kDisableVoltage, 0};
     case State::kReadyToSwitchOn:
       switch (goal) {
-        case DriveGoal::kSwitchOnDisabled: return {cw::kDisableVoltage, 7};
-        case DriveGoal::kReadyToSwitchOn: return {cw::kShutdown, 0};
+        case DriveGoal::kSwitchOnDisabled:
+          return {cw::kDisableVoltage, 7};
+        case DriveGoal::kReadyToSwitchOn:
+          return {cw::kShutdown, 0};
         case DriveGoal::kSwitchedOn:
-        case DriveGoal::kOperationEnabled: return {cw::kSwitchOnCmd, 3};
-        case DriveGoal::kQuickStop: return {cw::kQuickStopCmd, 7};
+        case DriveGoal::kOperationEnabled:
+          return {cw::kSwitchOnCmd, 3};
+        case DriveGoal::kQuickStop:
+          return {cw::kQuickStopCmd, 7};
       }
       break;
     case State::kSwitchedOn:
       switch (goal) {
-        case DriveGoal::kSwitchOnDisabled: return {cw::kDisableVoltage, 10};
-        case DriveGoal::kReadyToSwitchOn: return {cw::kShutdown, 6};
-        case DriveGoal::kSwitchedOn: return {cw::kSwitchOnCmd, 0};
-        case DriveGoal::kOperationEnabled: return {cw::kEnableOperationCmd, 4};
-        case DriveGoal::kQuickStop: return {cw::kQuickStopCmd, 10};
+        case DriveGoal::kSwitchOnDisabled:
+          return {cw::kDisableVoltage, 10};
+        case DriveGoal::kReadyToSwitchOn:
+          return {cw::kShutdown, 6};
+        case DriveGoal::kSwitchedOn:
+          return {cw::kSwitchOnCmd, 0};
+        case DriveGoal::kOperationEnabled:
+          return {cw::kEnableOperationCmd, 4};
+        case DriveGoal::kQuickStop:
+          return {cw::kQuickStopCmd, 10};
       }
       break;
     case State::kOperationEnabled:
       switch (goal) {
-        case DriveGoal::kSwitchOnDisabled: return {cw::kDisableVoltage, 9};
-        case DriveGoal::kReadyToSwitchOn: return {cw::kShutdown, 8};
-        case DriveGoal::kSwitchedOn: return {cw::kDisableOperation, 5};
-        case DriveGoal::kOperationEnabled: return {cw::kEnableOperationCmd, 0};
-        case DriveGoal::kQuickStop: return {cw::kQuickStopCmd, 11};
+        case DriveGoal::kSwitchOnDisabled:
+          return {cw::kDisableVoltage, 9};
+        case DriveGoal::kReadyToSwitchOn:
+          return {cw::kShutdown, 8};
+        case DriveGoal::kSwitchedOn:
+          return {cw::kDisableOperation, 5};
+        case DriveGoal::kOperationEnabled:
+          return {cw::kEnableOperationCmd, 0};
+        case DriveGoal::kQuickStop:
+          return {cw::kQuickStopCmd, 11};
       }
       break;
     case State::kQuickStopActive:
@@ -60,10 +74,14 @@ TransitionStep next_step(State from, DriveGoal goal) noexcept {
 
 bool goal_reached(State s, DriveGoal goal) noexcept {
   switch (goal) {
-    case DriveGoal::kSwitchOnDisabled: return s == State::kSwitchOnDisabled;
-    case DriveGoal::kReadyToSwitchOn: return s == State::kReadyToSwitchOn;
-    case DriveGoal::kSwitchedOn: return s == State::kSwitchedOn;
-    case DriveGoal::kOperationEnabled: return s == State::kOperationEnabled;
+    case DriveGoal::kSwitchOnDisabled:
+      return s == State::kSwitchOnDisabled;
+    case DriveGoal::kReadyToSwitchOn:
+      return s == State::kReadyToSwitchOn;
+    case DriveGoal::kSwitchedOn:
+      return s == State::kSwitchedOn;
+    case DriveGoal::kOperationEnabled:
+      return s == State::kOperationEnabled;
     case DriveGoal::kQuickStop:
       return s == State::kQuickStopActive || s == State::kSwitchOnDisabled;
   }
@@ -142,7 +160,8 @@ std::uint16_t Cia402Drive::update(hal::Nanos now) noexcept {
     return cw_;
   }
   if (state_ == State::kUnknown) raise(DriveError::kUnknownState, now);
-  if (state_ == State::kFault || state_ == State::kFaultReactionActive) raise(DriveError::kFault, now);
+  if (state_ == State::kFault || state_ == State::kFaultReactionActive)
+    raise(DriveError::kFault, now);
   const TransitionStep step = next_step(state_, goal_);
   if (step.transition == 0) {
     step_pending_ = false;

@@ -26,36 +26,49 @@ enum class DriveGoal : std::uint8_t {
 
 enum class DriveError : std::uint8_t {
   kNone,
-  kTransitionTimeout,   // a commanded transition did not happen in time
-  kFault,               // the drive is in Fault / Fault reaction active
-  kFaultResetTimeout,   // fault reset did not clear the fault
-  kUnknownState,        // statusword does not decode to a CiA 402 state
-  kUnexpectedDisable,   // left Operation enabled without being told to
-  kHeartbeatLost,       // set by the master from its heartbeat consumer
-  kNoStatusword,        // no statusword received at all
+  kTransitionTimeout,  // a commanded transition did not happen in time
+  kFault,              // the drive is in Fault / Fault reaction active
+  kFaultResetTimeout,  // fault reset did not clear the fault
+  kUnknownState,       // statusword does not decode to a CiA 402 state
+  kUnexpectedDisable,  // left Operation enabled without being told to
+  kHeartbeatLost,      // set by the master from its heartbeat consumer
+  kNoStatusword,       // no statusword received at all
 };
 
 constexpr std::string_view drive_error_name(DriveError e) noexcept {
   switch (e) {
-    case DriveError::kNone: return "none";
-    case DriveError::kTransitionTimeout: return "state transition timed out";
-    case DriveError::kFault: return "drive fault";
-    case DriveError::kFaultResetTimeout: return "fault reset did not clear the fault";
-    case DriveError::kUnknownState: return "statusword decodes to no CiA 402 state";
-    case DriveError::kUnexpectedDisable: return "drive left operation enabled by itself";
-    case DriveError::kHeartbeatLost: return "drive heartbeat lost";
-    case DriveError::kNoStatusword: return "no statusword received";
+    case DriveError::kNone:
+      return "none";
+    case DriveError::kTransitionTimeout:
+      return "state transition timed out";
+    case DriveError::kFault:
+      return "drive fault";
+    case DriveError::kFaultResetTimeout:
+      return "fault reset did not clear the fault";
+    case DriveError::kUnknownState:
+      return "statusword decodes to no CiA 402 state";
+    case DriveError::kUnexpectedDisable:
+      return "drive left operation enabled by itself";
+    case DriveError::kHeartbeatLost:
+      return "drive heartbeat lost";
+    case DriveError::kNoStatusword:
+      return "no statusword received";
   }
   return "unknown";
 }
 
 constexpr std::string_view drive_goal_name(DriveGoal g) noexcept {
   switch (g) {
-    case DriveGoal::kSwitchOnDisabled: return "switch on disabled";
-    case DriveGoal::kReadyToSwitchOn: return "ready to switch on";
-    case DriveGoal::kSwitchedOn: return "switched on";
-    case DriveGoal::kOperationEnabled: return "operation enabled";
-    case DriveGoal::kQuickStop: return "quick stop";
+    case DriveGoal::kSwitchOnDisabled:
+      return "switch on disabled";
+    case DriveGoal::kReadyToSwitchOn:
+      return "ready to switch on";
+    case DriveGoal::kSwitchedOn:
+      return "switched on";
+    case DriveGoal::kOperationEnabled:
+      return "operation enabled";
+    case DriveGoal::kQuickStop:
+      return "quick stop";
   }
   return "unknown";
 }
@@ -64,7 +77,7 @@ struct DriveErrorInfo {
   DriveError code = DriveError::kNone;
   cia402::State state = cia402::State::kUnknown;  // state when the error was raised
   std::uint16_t statusword = 0;
-  std::uint16_t last_emcy = 0;                    // 0 = none seen
+  std::uint16_t last_emcy = 0;  // 0 = none seen
   DriveGoal goal = DriveGoal::kSwitchOnDisabled;
   hal::Nanos time = 0;
   std::string_view name() const noexcept { return drive_error_name(code); }
@@ -130,7 +143,7 @@ class Cia402Drive {
   std::uint16_t statusword_ = 0;
   bool have_sw_ = false;
   std::uint16_t cw_ = cia402::cw::kDisableVoltage;
-  hal::Nanos step_since_ = 0;     // when the current pending step started
+  hal::Nanos step_since_ = 0;  // when the current pending step started
   bool step_pending_ = false;
   enum class Reset : std::uint8_t { kNone, kLow, kHigh } reset_ = Reset::kNone;
   bool resetting_ = false;

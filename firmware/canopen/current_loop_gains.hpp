@@ -18,18 +18,20 @@ namespace hip::canopen {
 inline constexpr double kCurrentLoopBandwidthHz = 2000.0;
 
 struct CurrentLoopGains {
-  std::uint32_t p_uV_per_A = 0;       // 30A0:01
-  std::uint32_t i_uV_per_A_ms = 0;    // 30A0:02
+  std::uint32_t p_uV_per_A = 0;     // 30A0:01
+  std::uint32_t i_uV_per_A_ms = 0;  // 30A0:02
 };
 
-constexpr CurrentLoopGains current_loop_gains(double resistance_ohm, double inductance_h,
-                                              double bandwidth_hz = kCurrentLoopBandwidthHz) noexcept {
+constexpr CurrentLoopGains current_loop_gains(
+    double resistance_ohm, double inductance_h,
+    double bandwidth_hz = kCurrentLoopBandwidthHz) noexcept {
   const double wc = 2.0 * 3.14159265358979323846 * bandwidth_hz;
   const double kp = inductance_h * wc * 1e6;    // uV/A
   const double ki = resistance_ohm * wc * 1e3;  // uV/(A ms)
   auto to_u32 = [](double v) {
-    return v <= 0.0 ? std::uint32_t{0} : v >= 4294967295.0 ? std::uint32_t{0xFFFFFFFFu}
-                                                            : static_cast<std::uint32_t>(v + 0.5);
+    return v <= 0.0            ? std::uint32_t{0}
+           : v >= 4294967295.0 ? std::uint32_t{0xFFFFFFFFu}
+                               : static_cast<std::uint32_t>(v + 0.5);
   };
   return {to_u32(kp), to_u32(ki)};
 }

@@ -109,14 +109,16 @@ void DriveConfigurator::issue(SdoClient& sdo, hal::Nanos now) noexcept {
   }
   const ConfigStep& s = table_->steps[index_];
   if (s.check_only) verifying_ = true;
-  const bool ok = verifying_ ? sdo.upload(s.object, now) : sdo.download_u32(s.object, s.value, s.size, now);
+  const bool ok =
+      verifying_ ? sdo.upload(s.object, now) : sdo.download_u32(s.object, s.value, s.size, now);
   if (!ok) fail_from(sdo);
 }
 
 void DriveConfigurator::fail_from(const SdoClient& sdo) noexcept {
   const ConfigStep& s = table_->steps[index_];
-  failure_ = ConfigFailure{index_, s.object, verifying_, s.check_only, sdo.result().error,
-                           sdo.result().abort, s.value, 0};
+  failure_ = ConfigFailure{
+      index_,  s.object, verifying_, s.check_only, sdo.result().error, sdo.result().abort,
+      s.value, 0};
   status_ = Status::kFailed;
 }
 
@@ -128,8 +130,14 @@ DriveConfigurator::Status DriveConfigurator::advance(SdoClient& sdo, hal::Nanos 
       // The drive refuses motor data while its power stage is on: one holding the joint by
       // itself after its master was lost (6007, 605A). It keeps the configuration a master gave
       // it; the read-back decides: the same value passes, another fails with this refusal.
-      refused_ = ConfigFailure{index_, table_->steps[index_].object, false, false, sdo.result().error,
-                               sdo.result().abort, table_->steps[index_].value, 0};
+      refused_ = ConfigFailure{index_,
+                               table_->steps[index_].object,
+                               false,
+                               false,
+                               sdo.result().error,
+                               sdo.result().abort,
+                               table_->steps[index_].value,
+                               0};
       refused_pending_ = true;
       verifying_ = true;
       issue(sdo, now);
@@ -146,8 +154,8 @@ DriveConfigurator::Status DriveConfigurator::advance(SdoClient& sdo, hal::Nanos 
     const std::uint32_t mask = s.size >= 4 ? 0xFFFFFFFFu : (1u << (8 * s.size)) - 1u;
     const std::uint32_t read = sdo.data_u32() & mask;
     if (sdo.data().size() != s.size || read != (s.value & mask)) {
-      failure_ = ConfigFailure{index_, s.object, true, s.check_only, SdoError::kNone, SdoAbort::kNone,
-                               s.value, read};
+      failure_ = ConfigFailure{index_,          s.object,        true,    s.check_only,
+                               SdoError::kNone, SdoAbort::kNone, s.value, read};
       if (refused_pending_) failure_ = refused_;
       status_ = Status::kFailed;
       return status_;

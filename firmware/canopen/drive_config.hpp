@@ -6,10 +6,10 @@
 // then re-enabled). The golden transcript tests/canopen/golden/startup.txt is this table on the
 // wire. A write the drive refuses with "device state" (0x08000022: motor data while its power
 // stage is on, a drive holding the joint by itself) is read back instead, and passes when the
-// drive already holds the value. It first checks the drive's identity (read and compared, nothing written): 1000 device
-// type CiA 402 servo drive, 1018:01 maxon's vendor id, 1018:02 the EPOS4's product code; a
-// mismatch stops the start-up as an identity failure before anything is configured. Then it sets
-// (see pdo_layout.hpp for the PDO budget; docs/epos4-facts.md sections 6 and 10):
+// drive already holds the value. It first checks the drive's identity (read and compared, nothing
+// written): 1000 device type CiA 402 servo drive, 1018:01 maxon's vendor id, 1018:02 the EPOS4's
+// product code; a mismatch stops the start-up as an identity failure before anything is configured.
+// Then it sets (see pdo_layout.hpp for the PDO budget; docs/epos4-facts.md sections 6 and 10):
 //   6402 = 1 (the RE 40 is a brushed, phase-modulated DC motor), 3000:01 sensors = digital
 //   incremental encoder 1 only (no Hall sensors on a DC motor), 3000:04 axis polarity,
 //   3010:01/02 encoder pulses and type, 3001:01/02/04/05 nominal current, output current limit,
@@ -41,14 +41,14 @@ namespace hip::canopen {
 
 struct ConfigStep {
   ObjectAddress object{};
-  std::uint8_t size = 0;     // bytes (1, 2, 4)
-  std::uint32_t value = 0;   // little-endian on the wire, `size` bytes
-  bool check_only = false;   // identity: read and compare, never written
+  std::uint8_t size = 0;    // bytes (1, 2, 4)
+  std::uint32_t value = 0;  // little-endian on the wire, `size` bytes
+  bool check_only = false;  // identity: read and compare, never written
 };
 
 struct DriveConfigParams {
-  NodeId controller_node = 0x7F;              // the controller's own node id (its heartbeat)
-  std::uint16_t drive_heartbeat_ms = 10;      // 1017 on the drive
+  NodeId controller_node = 0x7F;          // the controller's own node id (its heartbeat)
+  std::uint16_t drive_heartbeat_ms = 10;  // 1017 on the drive
   // 1016:01 on the drive, watching the controller's 5 ms heartbeat (canopen_master.hpp). The
   // consumer time is the time a lost master's last torque acts open-loop, the joint coasting at
   // its speed, before the drive holds by itself (6007, 605A): the largest part of how far the
@@ -59,10 +59,10 @@ struct DriveConfigParams {
   // after at most 10 ms of a stalled cycle anyway.
   std::uint16_t drive_consumer_ms = 15;
   std::int8_t mode = static_cast<std::int8_t>(cia402::Mode::kCyclicSyncTorque);
-  std::uint8_t interpolation_value = 1;       // 60C2:01
-  std::int8_t interpolation_index = -3;       // 60C2:02: 10^-3 s
-  std::uint8_t quick_stop_option = 6;         // 605A: ramp, then stay in quick stop active
-  std::uint8_t abort_connection_option = 3;   // 6007: the quick stop command (605A reaction)
+  std::uint8_t interpolation_value = 1;      // 60C2:01
+  std::int8_t interpolation_index = -3;      // 60C2:02: 10^-3 s
+  std::uint8_t quick_stop_option = 6;        // 605A: ramp, then stay in quick stop active
+  std::uint8_t abort_connection_option = 3;  // 6007: the quick stop command (605A reaction)
   // The drive expected on the bus (1000, 1018:01, 1018:02).
   std::uint32_t device_type = kDeviceTypeCia402Servo;
   std::uint32_t vendor_id = kMaxonVendorId;
@@ -70,19 +70,20 @@ struct DriveConfigParams {
   // Motor and encoder (maxon RE 40 24 V, MR 1024 CPT; docs/epos4-facts.md section 9). The
   // EPOS4 50/5 caps the nominal current at 5 A, below the RE 40's ~6 A, so
   // 6076 = 5000 mA x 30.2 mNm/A = 151 mNm.
-  std::uint16_t motor_type = kMotorTypeBrushedDc;          // 6402
-  std::uint32_t sensors = kSensorDigitalEncoder1;          // 3000:01
-  std::uint32_t axis_misc = 0;                             // 3000:04 (bit 0: polarity inverted)
-  std::uint32_t encoder_pulses = 1024;        // 3010:01 (x 4 = quadrature counts per turn)
-  std::uint16_t encoder_type = kEncoderTypeWithIndex;     // 3010:02 (the MR type L has an index)
-  std::uint32_t nominal_current_mA = 5000;    // 3001:01
-  std::uint32_t current_limit_mA = 15000;     // 3001:02
-  std::uint16_t thermal_time_constant_ds = 428;  // 3001:04, 0.1 s: the winding's 42.8 s
-  std::uint32_t torque_constant_uNm_per_A = 30200;  // 3001:05
-  std::uint32_t resistance_mOhm = 299;        // 3002:01
-  std::uint16_t inductance_uH = 80;           // 3002:02
+  std::uint16_t motor_type = kMotorTypeBrushedDc;      // 6402
+  std::uint32_t sensors = kSensorDigitalEncoder1;      // 3000:01
+  std::uint32_t axis_misc = 0;                         // 3000:04 (bit 0: polarity inverted)
+  std::uint32_t encoder_pulses = 1024;                 // 3010:01 (x 4 = quadrature counts per turn)
+  std::uint16_t encoder_type = kEncoderTypeWithIndex;  // 3010:02 (the MR type L has an index)
+  std::uint32_t nominal_current_mA = 5000;             // 3001:01
+  std::uint32_t current_limit_mA = 15000;              // 3001:02
+  std::uint16_t thermal_time_constant_ds = 428;        // 3001:04, 0.1 s: the winding's 42.8 s
+  std::uint32_t torque_constant_uNm_per_A = 30200;     // 3001:05
+  std::uint32_t resistance_mOhm = 299;                 // 3002:01
+  std::uint16_t inductance_uH = 80;                    // 3002:02
   constexpr std::uint32_t rated_torque_uNm() const noexcept {  // 6076
-    return static_cast<std::uint32_t>(std::uint64_t{nominal_current_mA} * torque_constant_uNm_per_A / 1000);
+    return static_cast<std::uint32_t>(std::uint64_t{nominal_current_mA} *
+                                      torque_constant_uNm_per_A / 1000);
   }
   constexpr CurrentLoopGains current_gains() const noexcept {  // 30A0:01/02
     return current_loop_gains(resistance_mOhm * 1e-3, inductance_uH * 1e-6);
@@ -104,15 +105,15 @@ ConfigTable build_drive_config(const DriveConfigParams& p, NodeId node) noexcept
 struct ConfigFailure {
   std::size_t step = 0;
   ObjectAddress object{};
-  bool verifying = false;       // false: the write failed; true: the read-back failed/differed
-  bool identity = false;        // an identity object (1000, 1018) read another value
+  bool verifying = false;  // false: the write failed; true: the read-back failed/differed
+  bool identity = false;   // an identity object (1000, 1018) read another value
   SdoError sdo = SdoError::kNone;
   SdoAbort abort = SdoAbort::kNone;
   std::uint32_t expected = 0;
   std::uint32_t read = 0;
   std::string_view what() const noexcept {
-    if (sdo != SdoError::kNone) return sdo == SdoError::kServerAbort ? sdo_abort_name(abort)
-                                                                     : sdo_error_name(sdo);
+    if (sdo != SdoError::kNone)
+      return sdo == SdoError::kServerAbort ? sdo_abort_name(abort) : sdo_error_name(sdo);
     if (identity) return "drive identity differs from the configured one (not the expected drive)";
     return "read-back differs from the written value";
   }

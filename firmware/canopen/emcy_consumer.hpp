@@ -43,7 +43,7 @@ class EmcyConsumer {
     return true;
   }
 
-  const EmcyMessage& last() const noexcept { return last_; }        // may be an error reset (0)
+  const EmcyMessage& last() const noexcept { return last_; }  // may be an error reset (0)
   const EmcyMessage& last_error() const noexcept { return last_error_; }  // last non-zero code
   std::uint32_t count() const noexcept { return count_; }
   std::uint32_t malformed() const noexcept { return malformed_; }

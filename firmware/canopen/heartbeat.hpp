@@ -44,8 +44,8 @@ class HeartbeatConsumer {
       return Event::kNone;
     }
     const auto st = static_cast<NmtState>(f.data[0] & 0x7F);
-    missed_ += missed_periods(last_, now, period_, seen_ && st != NmtState::kBootUp &&
-                                                     state_ != NmtState::kBootUp);
+    missed_ += missed_periods(last_, now, period_,
+                              seen_ && st != NmtState::kBootUp && state_ != NmtState::kBootUp);
     last_ = now;
     seen_ = true;
     lost_ = false;

@@ -4,11 +4,33 @@
 namespace hip::canopen {
 namespace {
 
-enum class TField : std::uint8_t { kNone, kStatusword, kPosition, kVelocity, kTorque, kMode, kFollowing };
-enum class RField : std::uint8_t { kNone, kControlword, kTorque, kPosition, kVelocity, kOffset, kMode };
+enum class TField : std::uint8_t {
+  kNone,
+  kStatusword,
+  kPosition,
+  kVelocity,
+  kTorque,
+  kMode,
+  kFollowing
+};
+enum class RField : std::uint8_t {
+  kNone,
+  kControlword,
+  kTorque,
+  kPosition,
+  kVelocity,
+  kOffset,
+  kMode
+};
 
-struct TInfo { TField field; std::uint8_t bits; };
-struct RInfo { RField field; std::uint8_t bits; };
+struct TInfo {
+  TField field;
+  std::uint8_t bits;
+};
+struct RInfo {
+  RField field;
+  std::uint8_t bits;
+};
 
 constexpr TInfo tpdo_field(ObjectAddress a) noexcept {
   if (a == od::kStatusword) return {TField::kStatusword, 16};
@@ -106,7 +128,8 @@ PdoStatus decode_validated_tpdo(const PdoMapping& m, std::span<const std::uint8_
         r.following_error = static_cast<std::int32_t>(raw);
         r.present |= TpdoValues::kFollowingError;
         break;
-      case TField::kNone: return PdoStatus::kUnsupportedObject;  // excluded by validate
+      case TField::kNone:
+        return PdoStatus::kUnsupportedObject;  // excluded by validate
     }
   }
   out = r;
@@ -119,20 +142,34 @@ PdoStatus encode_rpdo(const PdoMapping& m, const RpdoValues& in, hal::CanFrame& 
   return encode_validated_rpdo(m, in, out);
 }
 
-PdoStatus encode_validated_rpdo(const PdoMapping& m, const RpdoValues& in, hal::CanFrame& out) noexcept {
+PdoStatus encode_validated_rpdo(const PdoMapping& m, const RpdoValues& in,
+                                hal::CanFrame& out) noexcept {
   std::size_t at = 0;
   std::uint8_t* d = out.data.data();
   for (std::size_t i = 0; i < m.count; ++i) {
     const std::size_t n = m.entries[i].bits / 8;
     std::uint32_t raw = 0;
     switch (rpdo_field(m.entries[i].object).field) {
-      case RField::kControlword: raw = in.controlword; break;
-      case RField::kTorque: raw = static_cast<std::uint16_t>(in.target_torque); break;
-      case RField::kPosition: raw = static_cast<std::uint32_t>(in.target_position); break;
-      case RField::kVelocity: raw = static_cast<std::uint32_t>(in.target_velocity); break;
-      case RField::kOffset: raw = static_cast<std::uint16_t>(in.torque_offset); break;
-      case RField::kMode: raw = static_cast<std::uint8_t>(in.modes_of_operation); break;
-      case RField::kNone: return PdoStatus::kUnsupportedObject;
+      case RField::kControlword:
+        raw = in.controlword;
+        break;
+      case RField::kTorque:
+        raw = static_cast<std::uint16_t>(in.target_torque);
+        break;
+      case RField::kPosition:
+        raw = static_cast<std::uint32_t>(in.target_position);
+        break;
+      case RField::kVelocity:
+        raw = static_cast<std::uint32_t>(in.target_velocity);
+        break;
+      case RField::kOffset:
+        raw = static_cast<std::uint16_t>(in.torque_offset);
+        break;
+      case RField::kMode:
+        raw = static_cast<std::uint8_t>(in.modes_of_operation);
+        break;
+      case RField::kNone:
+        return PdoStatus::kUnsupportedObject;
     }
     put_le(d, at, n, raw);
     at += n;

@@ -42,23 +42,30 @@ struct PdoMapping {
 
 enum class PdoStatus : std::uint8_t {
   kOk,
-  kLengthMismatch,      // frame length differs from the mapping's byte count
-  kMappingTooLong,      // more than 64 bits or more than 8 entries
-  kUnsupportedObject,   // the codec has no field for this object
-  kWrongObjectLength,   // entry length differs from the object's type length
-  kNotByteAligned,      // entries must be whole bytes
-  kDuplicateObject,     // one object mapped twice: which copy is the value? refused
+  kLengthMismatch,     // frame length differs from the mapping's byte count
+  kMappingTooLong,     // more than 64 bits or more than 8 entries
+  kUnsupportedObject,  // the codec has no field for this object
+  kWrongObjectLength,  // entry length differs from the object's type length
+  kNotByteAligned,     // entries must be whole bytes
+  kDuplicateObject,    // one object mapped twice: which copy is the value? refused
 };
 
 constexpr std::string_view pdo_status_name(PdoStatus s) noexcept {
   switch (s) {
-    case PdoStatus::kOk: return "ok";
-    case PdoStatus::kLengthMismatch: return "PDO length does not match its mapping";
-    case PdoStatus::kMappingTooLong: return "PDO mapping exceeds 8 bytes or 8 entries";
-    case PdoStatus::kUnsupportedObject: return "object not supported by the PDO codec";
-    case PdoStatus::kWrongObjectLength: return "mapped length differs from the object's type";
-    case PdoStatus::kNotByteAligned: return "mapped object not byte aligned";
-    case PdoStatus::kDuplicateObject: return "object mapped more than once";
+    case PdoStatus::kOk:
+      return "ok";
+    case PdoStatus::kLengthMismatch:
+      return "PDO length does not match its mapping";
+    case PdoStatus::kMappingTooLong:
+      return "PDO mapping exceeds 8 bytes or 8 entries";
+    case PdoStatus::kUnsupportedObject:
+      return "object not supported by the PDO codec";
+    case PdoStatus::kWrongObjectLength:
+      return "mapped length differs from the object's type";
+    case PdoStatus::kNotByteAligned:
+      return "mapped object not byte aligned";
+    case PdoStatus::kDuplicateObject:
+      return "object mapped more than once";
   }
   return "unknown PDO status";
 }
@@ -74,21 +81,21 @@ struct TpdoValues {
     kFollowingError = 1u << 5,
   };
   std::uint16_t statusword = 0;
-  std::int32_t position_actual = 0;   // counts
-  std::int32_t velocity_actual = 0;   // rpm
-  std::int16_t torque_actual = 0;     // per mille
+  std::int32_t position_actual = 0;  // counts
+  std::int32_t velocity_actual = 0;  // rpm
+  std::int16_t torque_actual = 0;    // per mille
   std::int8_t mode_display = 0;
-  std::int32_t following_error = 0;   // counts
+  std::int32_t following_error = 0;  // counts
   std::uint8_t present = 0;
 };
 
 // Values the master commands (RPDO side).
 struct RpdoValues {
   std::uint16_t controlword = 0;
-  std::int16_t target_torque = 0;     // per mille
-  std::int32_t target_position = 0;   // counts
-  std::int32_t target_velocity = 0;   // rpm
-  std::int16_t torque_offset = 0;     // per mille
+  std::int16_t target_torque = 0;    // per mille
+  std::int32_t target_position = 0;  // counts
+  std::int32_t target_velocity = 0;  // rpm
+  std::int16_t torque_offset = 0;    // per mille
   std::int8_t modes_of_operation = 0;
 };
 
@@ -108,6 +115,7 @@ PdoStatus encode_rpdo(const PdoMapping& m, const RpdoValues& in, hal::CanFrame& 
 // once at construction): the cycle does not check a constant mapping again for every frame.
 PdoStatus decode_validated_tpdo(const PdoMapping& m, std::span<const std::uint8_t> data,
                                 TpdoValues& out) noexcept;
-PdoStatus encode_validated_rpdo(const PdoMapping& m, const RpdoValues& in, hal::CanFrame& out) noexcept;
+PdoStatus encode_validated_rpdo(const PdoMapping& m, const RpdoValues& in,
+                                hal::CanFrame& out) noexcept;
 
 }  // namespace hip::canopen

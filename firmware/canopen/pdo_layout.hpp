@@ -38,11 +38,11 @@ inline constexpr std::uint8_t kTransmissionSync = 1;     // on every SYNC (CiA 3
 inline constexpr std::uint8_t kTransmissionEvent = 255;  // event-driven (device profile)
 
 struct PdoChannel {
-  std::uint8_t number = 1;             // 1..4: RPDOn / TPDOn
+  std::uint8_t number = 1;  // 1..4: RPDOn / TPDOn
   std::uint8_t transmission_type = kTransmissionSync;
-  std::uint16_t inhibit_100us = 0;     // TPDO only (18xx:03)
+  std::uint16_t inhibit_100us = 0;  // TPDO only (18xx:03)
   PdoMapping mapping{};
-  std::uint16_t event_timer_ms = 0;    // TPDO only (18xx:05): also sent when this long unchanged
+  std::uint16_t event_timer_ms = 0;  // TPDO only (18xx:05): also sent when this long unchanged
   constexpr bool cyclic() const noexcept {
     return transmission_type >= 1 && transmission_type <= 240;
   }

@@ -18,8 +18,14 @@ std::uint32_t le32(const std::uint8_t* d) noexcept {
 }
 
 std::array<std::uint8_t, 8> header(std::uint8_t cmd, ObjectAddress a) noexcept {
-  return {cmd, static_cast<std::uint8_t>(a.index & 0xFF), static_cast<std::uint8_t>(a.index >> 8),
-          a.sub, 0, 0, 0, 0};
+  return {cmd,
+          static_cast<std::uint8_t>(a.index & 0xFF),
+          static_cast<std::uint8_t>(a.index >> 8),
+          a.sub,
+          0,
+          0,
+          0,
+          0};
 }
 
 }  // namespace

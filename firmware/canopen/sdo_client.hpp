@@ -30,23 +30,30 @@ enum class SdoState : std::uint8_t {
 
 enum class SdoError : std::uint8_t {
   kNone,
-  kServerAbort,   // the server sent an abort (code in result().abort)
-  kTimeout,       // no answer within the timeout (client sent abort 0x05040000)
-  kProtocol,      // unexpected answer (client sent abort with the matching code)
-  kSendFailed,    // the bus refused a frame
-  kBusy,          // a transfer was started while another was in progress
-  kTooLarge,      // data larger than the client buffer
+  kServerAbort,  // the server sent an abort (code in result().abort)
+  kTimeout,      // no answer within the timeout (client sent abort 0x05040000)
+  kProtocol,     // unexpected answer (client sent abort with the matching code)
+  kSendFailed,   // the bus refused a frame
+  kBusy,         // a transfer was started while another was in progress
+  kTooLarge,     // data larger than the client buffer
 };
 
 constexpr std::string_view sdo_error_name(SdoError e) noexcept {
   switch (e) {
-    case SdoError::kNone: return "none";
-    case SdoError::kServerAbort: return "server aborted";
-    case SdoError::kTimeout: return "timed out";
-    case SdoError::kProtocol: return "protocol error";
-    case SdoError::kSendFailed: return "send failed";
-    case SdoError::kBusy: return "client busy";
-    case SdoError::kTooLarge: return "data too large";
+    case SdoError::kNone:
+      return "none";
+    case SdoError::kServerAbort:
+      return "server aborted";
+    case SdoError::kTimeout:
+      return "timed out";
+    case SdoError::kProtocol:
+      return "protocol error";
+    case SdoError::kSendFailed:
+      return "send failed";
+    case SdoError::kBusy:
+      return "client busy";
+    case SdoError::kTooLarge:
+      return "data too large";
   }
   return "unknown";
 }
@@ -59,7 +66,7 @@ struct SdoResult {
 
 class SdoClient {
  public:
-  static constexpr std::size_t kMaxData = 64;          // largest object this client moves
+  static constexpr std::size_t kMaxData = 64;                // largest object this client moves
   static constexpr hal::Nanos kDefaultTimeout = 50'000'000;  // 50 ms per request/response
 
   SdoClient() = default;  // unattached: every request fails with kSendFailed until attach()
@@ -74,7 +81,8 @@ class SdoClient {
 
   // Starts a download (write). Up to 4 bytes go expedited, longer data segmented.
   bool download(ObjectAddress obj, std::span<const std::uint8_t> data, hal::Nanos now) noexcept;
-  bool download_u32(ObjectAddress obj, std::uint32_t value, std::uint8_t size, hal::Nanos now) noexcept;
+  bool download_u32(ObjectAddress obj, std::uint32_t value, std::uint8_t size,
+                    hal::Nanos now) noexcept;
   // Starts an upload (read).
   bool upload(ObjectAddress obj, hal::Nanos now) noexcept;
 
@@ -84,8 +92,9 @@ class SdoClient {
   void poll(hal::Nanos now) noexcept;
 
   SdoState state() const noexcept { return state_; }
-  bool busy() const noexcept { return state_ != SdoState::kIdle && state_ != SdoState::kDone &&
-                                      state_ != SdoState::kFailed; }
+  bool busy() const noexcept {
+    return state_ != SdoState::kIdle && state_ != SdoState::kDone && state_ != SdoState::kFailed;
+  }
   const SdoResult& result() const noexcept { return result_; }
   // The uploaded bytes of the last successful upload.
   std::span<const std::uint8_t> data() const noexcept { return {buf_.data(), size_}; }

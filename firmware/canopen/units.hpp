@@ -89,7 +89,8 @@ constexpr S counts_to_rad(std::int32_t counts, const AxisUnits<S>& u) noexcept {
 template <typename S>
 constexpr S counts_to_rad(std::int32_t counts, std::int32_t zero_offset, S rad_per_count) noexcept {
   const std::int64_t rel = std::int64_t{counts} - std::int64_t{zero_offset};
-  const bool narrow = rel >= std::numeric_limits<std::int32_t>::min() && rel <= std::numeric_limits<std::int32_t>::max();
+  const bool narrow = rel >= std::numeric_limits<std::int32_t>::min() &&
+                      rel <= std::numeric_limits<std::int32_t>::max();
   const S r = narrow ? S(static_cast<std::int32_t>(rel)) : S(rel);
   return (r + S(0.5)) * rad_per_count;
 }
@@ -123,7 +124,8 @@ constexpr S rpm_to_rad_s(std::int32_t rpm, const AxisUnits<S>& u) noexcept {
 // Link rate thetadot (rad/s) -> motor rpm (60FF), rounded, saturated to int32.
 template <typename S>
 std::int32_t rad_s_to_rpm(S thetadot, const AxisUnits<S>& u) noexcept {
-  return detail::round_saturate<std::int32_t>(thetadot * u.gear_ratio * S(60) / AxisUnits<S>::kTwoPi);
+  return detail::round_saturate<std::int32_t>(thetadot * u.gear_ratio * S(60) /
+                                              AxisUnits<S>::kTwoPi);
 }
 
 }  // namespace hip::canopen

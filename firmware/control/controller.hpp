@@ -69,9 +69,9 @@
 #include <string_view>
 
 #include "firmware/control/controller_io.hpp"
+#include "firmware/control/motion_observer.hpp"
 #include "firmware/control/motion_planner.hpp"
 #include "firmware/control/motion_validator.hpp"
-#include "firmware/control/motion_observer.hpp"
 #include "firmware/control/rate_filter.hpp"
 #include "firmware/control/recovery.hpp"
 #include "firmware/control/seconds.hpp"
@@ -121,7 +121,8 @@ class Controller {
   // step response for tuning (sim/runner/step_response.hpp). Outside the cycle, only while enabled
   // and holding under q-space control, to a pose inside the workspace.
   Refusal step_hold_to(const Vec3<S>& theta) noexcept {
-    if (mode_ != Mode::kEnabled || source_ != Source::kHold || recovering_) return Refusal::kNotEnabled;
+    if (mode_ != Mode::kEnabled || source_ != Source::kHold || recovering_)
+      return Refusal::kNotEnabled;
     const auto fk = model::forward_kinematics(theta, desired_.q, cfg_.fk_max_iterations);
     if (fk.status != model::KinStatus::kOk) return Refusal::kInvalidArgument;
     if (!within_workspace(cfg_.workspace, fk.q)) return Refusal::kOutOfWorkspace;
@@ -210,8 +211,9 @@ class Controller {
     // an n-period gap's motion would read as a rate n times too high and the PID would kick
     // (test_closed_loop's stalls). Clamped to [period / 4, kMaxStepGapPeriods periods].
     const S period = seconds<S>(cfg_.period);
-    s.dt = cycle_ == 0 ? period
-                       : std::clamp(seconds<S>(in.now - now_), period / S(4), period * kMaxStepGapPeriods);
+    s.dt = cycle_ == 0
+               ? period
+               : std::clamp(seconds<S>(in.now - now_), period / S(4), period * kMaxStepGapPeriods);
     ++cycle_;
     now_ = in.now;
     out.reply = CommandReply{};
@@ -261,7 +263,8 @@ class Controller {
       kin_ok = fk.status == model::KinStatus::kOk;
       if (kin_ok) {
         q_est_ = fk.q;
-        a_margin_ = fk.a_margin;  // jacobians(theta, q_est_)'s margins, from the FK's last evaluation
+        a_margin_ =
+            fk.a_margin;  // jacobians(theta, q_est_)'s margins, from the FK's last evaluation
         b_margin_ = fk.b_margin;
       } else {
         const auto jac = model::jacobians(s.theta, q_est_);
@@ -270,14 +273,16 @@ class Controller {
       }
     }
     s.kin_ok = kin_ok;
-    pose_cause_ = s.all_have ? recovery_cause(kin_ok, a_margin_, b_margin_, cfg_.plan_singularity_margin,
-                                              within_workspace(cfg_.workspace, q_est_))
-                             : FaultCode::kNone;
+    pose_cause_ = s.all_have
+                      ? recovery_cause(kin_ok, a_margin_, b_margin_, cfg_.plan_singularity_margin,
+                                       within_workspace(cfg_.workspace, q_est_))
+                      : FaultCode::kNone;
     kin_ok_ = s.all_have && kin_ok;
   }
 
   // 3. Mode events and the host command.
-  void handle_commands(const ControllerInput<S>& in, ControllerOutput<S>& out, StepState& s) noexcept {
+  void handle_commands(const ControllerInput<S>& in, ControllerOutput<S>& out,
+                       StepState& s) noexcept {
     if (mode_ == Mode::kBoot) mode_ = Mode::kConfiguring;
     if (mode_ == Mode::kConfiguring && in.drives_configured && s.all_have) {
       mode_ = offsets_known_ ? Mode::kReady : Mode::kHomingRequired;
@@ -333,7 +338,8 @@ class Controller {
       thetaddot_d_.setZero();
     } else {
       // With a lead sample its torques are the feedforward: this state's would be overwritten.
-      s.traj_fail = !desired_motion(desired_, theta_d_, thetadot_d_, thetaddot_d_, s.tau_f, !lead_valid_);
+      s.traj_fail =
+          !desired_motion(desired_, theta_d_, thetadot_d_, thetaddot_d_, s.tau_f, !lead_valid_);
     }
     if (s.traj_fail) {  // keep the last good theta_d, at rest
       thetadot_d_.setZero();
@@ -341,7 +347,8 @@ class Controller {
     }
     // The gravity torque at the measured pose: what holds the joint while it is held after a
     // fault, while the drives come back, and while recovering (zero without a pose).
-    s.resume_hold = mode_ == Mode::kReady && enable_pending_ && (resuming_ || cfg_.parameters.brake.fitted);
+    s.resume_hold =
+        mode_ == Mode::kReady && enable_pending_ && (resuming_ || cfg_.parameters.brake.fitted);
     s.fault_hold = mode_ == Mode::kFault && source_ == Source::kHold;
     if (s.resume_hold || s.fault_hold || recovering_) s.gravity = gravity_at_estimate();
     if (!recovering_ && !s.traj_fail && lead_valid_) {
@@ -363,7 +370,9 @@ class Controller {
     s.limit = torque_limit();
     const S limit = s.limit;
     // The PID's gains ramp in after a resume (no jerk from an error that built up meanwhile).
-    const S ramp = ramping_ ? std::clamp(seconds<S>(now_ - ramp_started_) / cfg_.resume_ramp, S(0), S(1)) : S(1);
+    const S ramp = ramping_
+                       ? std::clamp(seconds<S>(now_ - ramp_started_) / cfg_.resume_ramp, S(0), S(1))
+                       : S(1);
     if (ramping_ && ramp >= S(1)) ramping_ = false;
     for (std::size_t i = 0; i < 3; ++i) {
       const int k = static_cast<int>(i);
@@ -412,7 +421,8 @@ class Controller {
     // The pose faults only under q-space control: disabled, the pose drives nothing, and
     // recovering, the controller works in motor space until the pose is valid.
     const bool q_space = (mode_ == Mode::kEnabled || mode_ == Mode::kMoving) && !recovering_;
-    si.workspace_ok = !q_space || !s.all_have || !s.kin_ok || within_workspace(cfg_.workspace, q_est_);
+    si.workspace_ok =
+        !q_space || !s.all_have || !s.kin_ok || within_workspace(cfg_.workspace, q_est_);
     si.kinematics_ok = !q_space || !s.all_have || s.kin_ok;
     si.a_margin = q_space ? a_margin_ : S(1);
     si.b_margin = q_space ? b_margin_ : S(1);
@@ -436,7 +446,8 @@ class Controller {
   }
 
   // 9. Outputs: the supervisor's reaction has the final say.
-  void outputs(const ControllerInput<S>& in, ControllerOutput<S>& out, const StepState& s) noexcept {
+  void outputs(const ControllerInput<S>& in, ControllerOutput<S>& out,
+               const StepState& s) noexcept {
     const S limit = s.limit;
     const FaultReaction reaction = sup_.reaction();
     for (std::size_t i = 0; i < 3; ++i) {
@@ -456,7 +467,8 @@ class Controller {
                 : in.axis[i].drive == DriveStatus::kFault ? DriveRequest::kFaultReset
                                                           : DriveRequest::kDisable;
           // Coming back: each drive takes the gravity torque from the moment it is enabled.
-          if (s.resume_hold && in.axis[i].drive == DriveStatus::kEnabled) tau = s.gravity[static_cast<int>(i)];
+          if (s.resume_hold && in.axis[i].drive == DriveStatus::kEnabled)
+            tau = s.gravity[static_cast<int>(i)];
           break;
         case Mode::kFault:
           if (user_disabled_ || reaction == FaultReaction::kDisable) {
@@ -516,13 +528,15 @@ class Controller {
   Nanos brake_release_wait() const noexcept {
     const auto& b = cfg_.parameters.brake;
     // Through 32-bit microseconds: a float to 64-bit conversion is a soft-double call on the MCU.
-    return b.fitted ? Nanos(static_cast<std::int32_t>(b.release_time * S(1e6))) * Nanos(1000) : Nanos(0);
+    return b.fitted ? Nanos(static_cast<std::int32_t>(b.release_time * S(1e6))) * Nanos(1000)
+                    : Nanos(0);
   }
 
   // The model's motor torques holding the measured pose at rest; zero without a pose or near a
   // singularity, where the estimate may sit on another branch and its torques mean nothing.
   Vec3<S> gravity_at_estimate() const noexcept {
-    if (!kin_ok_ || pose_cause_ == FaultCode::kKinematicsFailure || pose_cause_ == FaultCode::kSingularity)
+    if (!kin_ok_ || pose_cause_ == FaultCode::kKinematicsFailure ||
+        pose_cause_ == FaultCode::kSingularity)
       return Vec3<S>::Zero();
     const Vec3<S> rest = Vec3<S>::Zero();
     const auto id = model::inverse_dynamics(dyn_, q_est_, rest, rest);
@@ -555,15 +569,18 @@ class Controller {
 
   void recovery_step(const ControllerInput<S>& in, bool jog_allowed, S dt) noexcept {
     if ((mode_ == Mode::kEnabled || mode_ == Mode::kMoving) &&
-        recovery_over(pose_cause_, within_workspace_by(cfg_.workspace, q_est_, cfg_.recovery.exit_margin))) {
-      // The pose is valid again, with the exit margin: q-space control resumes at the measured pose.
+        recovery_over(pose_cause_,
+                      within_workspace_by(cfg_.workspace, q_est_, cfg_.recovery.exit_margin))) {
+      // The pose is valid again, with the exit margin: q-space control resumes at the measured
+      // pose.
       recovering_ = false;
       rest_at_estimate();
       mode_ = Mode::kEnabled;
       update_desired(in, false, dt);
       return;
     }
-    const bool run = source_ == Source::kJog && mode_ == Mode::kMoving && jog_allowed && !jog_stopping_;
+    const bool run =
+        source_ == Source::kJog && mode_ == Mode::kMoving && jog_allowed && !jog_stopping_;
     recovery_jog_.step(in.jog.setpoint, run, cfg_.recovery, dt);
     if (source_ == Source::kJog && !run && recovery_jog_.at_rest()) {
       source_ = Source::kHold;
@@ -578,7 +595,8 @@ class Controller {
     if (sup_.reaction() != FaultReaction::kHold) return;
     // Without a pose, or near a singularity, the q-space hold is not to be trusted (the IK may
     // take another branch): hold the measured motor angles instead.
-    if (!recovering_ && (pose_cause_ == FaultCode::kKinematicsFailure || pose_cause_ == FaultCode::kSingularity)) {
+    if (!recovering_ &&
+        (pose_cause_ == FaultCode::kKinematicsFailure || pose_cause_ == FaultCode::kSingularity)) {
       start_recovery(theta);
       return;
     }
@@ -686,7 +704,8 @@ class Controller {
     // Recovering: only a motor-space jog moves the joint.
     if (why == Refusal::kNone && recovering_ && starts_motion(c.type) &&
         !(c.type == CommandType::kJog && c.jog_frame == JogFrame::kMotor))
-      why = pose_cause_ == FaultCode::kWorkspaceLimit ? Refusal::kOutOfWorkspace : Refusal::kNearSingularity;
+      why = pose_cause_ == FaultCode::kWorkspaceLimit ? Refusal::kOutOfWorkspace
+                                                      : Refusal::kNearSingularity;
     if (why != Refusal::kNone) return reply(r, c, why);
     switch (c.type) {
       case CommandType::kEmergencyStop:
@@ -719,7 +738,8 @@ class Controller {
           // them drop to disabled first would let the joint fall.
           bool powered = true;
           for (const auto& a : in.axis)
-            powered = powered && (a.drive == DriveStatus::kEnabled || a.drive == DriveStatus::kQuickStop);
+            powered =
+                powered && (a.drive == DriveStatus::kEnabled || a.drive == DriveStatus::kQuickStop);
           if (powered) {
             enable_pending_ = true;
             enable_started_ = now_;
@@ -770,11 +790,13 @@ class Controller {
         st = planner_.start_move(desired_, c.target, cfg_.motion, c.duration);
         break;
       case CommandType::kRunPaper:
-        st = planner_.start_main(MotionKind::kPaper, nullptr, desired_, cfg_.motion, kPaperTrajectoryDuration<S>);
+        st = planner_.start_main(MotionKind::kPaper, nullptr, desired_, cfg_.motion,
+                                 kPaperTrajectoryDuration<S>);
         break;
       case CommandType::kRunTable:
         if (!table_.loaded() || table_open_) return Refusal::kNoTable;
-        st = planner_.start_main(MotionKind::kTable, &table_, desired_, cfg_.motion, table_.duration());
+        st = planner_.start_main(MotionKind::kTable, &table_, desired_, cfg_.motion,
+                                 table_.duration());
         break;
       default:
         return Refusal::kInvalidArgument;
@@ -786,12 +808,14 @@ class Controller {
 
   // plan_samples_per_cycle samples of the plan; once planned, the validation starts next cycle.
   void advance_planning(CommandReply& r) noexcept {
-    const auto progress = planner_.advance(std::max(1, cfg_.plan_samples_per_cycle), validator_.motion(), S(0));
+    const auto progress =
+        planner_.advance(std::max(1, cfg_.plan_samples_per_cycle), validator_.motion(), S(0));
     if (progress == Planner::Progress::kDone) {
       validator_.start(plan_command_);
     } else if (progress == Planner::Progress::kFailed) {
       reply(r, plan_command_,
-            planner_.status() == PlanStatus::kTooShort ? Refusal::kDurationTooShort : Refusal::kInfeasible);
+            planner_.status() == PlanStatus::kTooShort ? Refusal::kDurationTooShort
+                                                       : Refusal::kInfeasible);
     }
   }
 
@@ -851,7 +875,7 @@ class Controller {
   HostCommand<S> plan_command_{};  // the motion command being planned
   JogGenerator<S> jog_{};
   std::array<Pid<S>, 3> pid_{};
-  std::array<RateFilter<S>, 3> rate_{};  // model-free rate: the supervisor's speed check
+  std::array<RateFilter<S>, 3> rate_{};          // model-free rate: the supervisor's speed check
   std::array<MotionObserver<S>, 3> observer_{};  // angle and rate the PID acts on
   std::array<S, 3> theta_{}, torque_{};
   std::array<bool, 3> have_{};

@@ -60,7 +60,7 @@ struct HostCommand {
   CommandType type = CommandType::kNone;
   std::uint16_t id = 0;              // echoed in the reply
   Vec3<S> target = Vec3<S>::Zero();  // kMoveTo: q, rad
-  S duration = S(0);                  // kMoveTo: s, exactly; 0 = shortest within the limits
+  S duration = S(0);                 // kMoveTo: s, exactly; 0 = shortest within the limits
   JogFrame jog_frame = JogFrame::kPlatform;
 };
 
@@ -112,8 +112,9 @@ struct ControllerOutput {
   CommandReply reply{};                  // the reply to this cycle's command
   CommandReply motion_reply{};           // a planned motion's deferred reply (validation ended)
   Vec3<S> q_estimate = Vec3<S>::Zero();
-  RecoveryStatus<S> recovery{};          // recovering in motor space, and from what (recovery.hpp)
-  std::uint8_t unpowered_motion = 0;     // bit per motor: moved beyond the speed limit unpowered (supervisor.hpp)
+  RecoveryStatus<S> recovery{};  // recovering in motor space, and from what (recovery.hpp)
+  std::uint8_t unpowered_motion =
+      0;  // bit per motor: moved beyond the speed limit unpowered (supervisor.hpp)
   TelemetryRecord<S> telemetry{};
 };
 
@@ -145,10 +146,10 @@ struct ControllerConfig {
   // controller holds meanwhile, and the host sees "planning" (StatusSnapshot::planning).
   int plan_checks_per_cycle = 8;
   int plan_samples_per_cycle = 64;
-  RecoveryLimits<S> recovery{};     // motor-space jog and hold when the pose is not valid
+  RecoveryLimits<S> recovery{};  // motor-space jog and hold when the pose is not valid
   // After a fault, the drives come back with the torque starting at the gravity value at the
   // measured pose and the PID's gains ramped from 0 to full over this time (no drop, no jerk).
-  S resume_ramp = S(0.3);           // s
+  S resume_ramp = S(0.3);  // s
 };
 
 }  // namespace hip::control

@@ -60,8 +60,8 @@ inline constexpr std::size_t kFaultCodeCount = 21;
 // What holds the joint against gravity while the fault is latched.
 enum class JointHolder : std::uint8_t {
   kController = 0,  // the controller: PID on the held pose + gravity torque, drives enabled
-  kDrives = 1,      // the drives on their own (quick stop's zero-speed hold) and the brake if fitted
-  kBrake = 2,       // only the holding brake if fitted; without one, nothing: the joint falls
+  kDrives = 1,  // the drives on their own (quick stop's zero-speed hold) and the brake if fitted
+  kBrake = 2,   // only the holding brake if fitted; without one, nothing: the joint falls
 };
 
 struct FaultInfo {
@@ -107,7 +107,8 @@ inline constexpr std::array<FaultInfo, kFaultCodeCount> kFaultTable{{
      JointHolder::kController, "never",
      "no pose, but each motor's angle is good: hold in motor space; reset enters recovery"},
     {FaultCode::kDriveLostEnable, "drive_lost_enable", FaultReaction::kQuickStop,
-     JointHolder::kDrives, "never", "one drive stopped driving: the others stop and hold on their own"},
+     JointHolder::kDrives, "never",
+     "one drive stopped driving: the others stop and hold on their own"},
     {FaultCode::kEnableTimeout, "enable_timeout", FaultReaction::kDisable, JointHolder::kBrake,
      "at once", "the drives never reached Operation enabled: there is nothing to hold with"},
     {FaultCode::kTrajectoryFailure, "trajectory_failure", FaultReaction::kHold,
@@ -115,11 +116,13 @@ inline constexpr std::array<FaultInfo, kFaultCodeCount> kFaultTable{{
     {FaultCode::kHomingTimeout, "homing_timeout", FaultReaction::kDisable, JointHolder::kBrake,
      "at once", "homing did not end in time: the offsets are unknown, nothing may drive the joint"},
     {FaultCode::kHomingStopNotFound, "homing_stop_not_found", FaultReaction::kDisable,
-     JointHolder::kBrake, "at once", "a chain ran past where its stop should be: the zero is unknown"},
+     JointHolder::kBrake, "at once",
+     "a chain ran past where its stop should be: the zero is unknown"},
     {FaultCode::kHomingThresholdEarly, "homing_threshold_early", FaultReaction::kDisable,
-     JointHolder::kBrake, "at once", "the current threshold tripped before the stop: something is in the way"},
-    {FaultCode::kHomingDriveError, "homing_drive_error", FaultReaction::kDisable, JointHolder::kBrake,
-     "at once", "the drive reported a homing error: its zero is unknown"},
+     JointHolder::kBrake, "at once",
+     "the current threshold tripped before the stop: something is in the way"},
+    {FaultCode::kHomingDriveError, "homing_drive_error", FaultReaction::kDisable,
+     JointHolder::kBrake, "at once", "the drive reported a homing error: its zero is unknown"},
 }};
 
 constexpr const FaultInfo& fault_info(FaultCode c) noexcept {

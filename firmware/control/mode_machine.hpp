@@ -124,17 +124,17 @@ enum class Refusal : std::uint8_t {
   kNotConfigured = 1,  // boot / configuring: the drives are not ready yet
   kNotEnabled = 2,     // motion requested while disabled
   kAlreadyEnabled = 3,
-  kFaultActive = 4,       // reset first
-  kNotInFault = 5,        // reset without a fault
-  kBusy = 6,              // a motion is running: stop it first
-  kNotMoving = 7,         // stop without a motion
-  kOutOfWorkspace = 8,    // the target or a planned sample lies outside the workspace limits
-  kNearSingularity = 9,   // a planned sample comes closer than the singularity margin
-  kTooFast = 10,          // a planned sample needs a motor faster than the speed limit
-  kInfeasible = 11,       // the limits admit no plan (e.g. the junction velocity exceeds them)
-  kNoTable = 12,          // run table without a loaded table
-  kInvalidArgument = 13,  // non-finite or out-of-range numbers
-  kEnablePending = 14,    // enable already in progress
+  kFaultActive = 4,        // reset first
+  kNotInFault = 5,         // reset without a fault
+  kBusy = 6,               // a motion is running: stop it first
+  kNotMoving = 7,          // stop without a motion
+  kOutOfWorkspace = 8,     // the target or a planned sample lies outside the workspace limits
+  kNearSingularity = 9,    // a planned sample comes closer than the singularity margin
+  kTooFast = 10,           // a planned sample needs a motor faster than the speed limit
+  kInfeasible = 11,        // the limits admit no plan (e.g. the junction velocity exceeds them)
+  kNoTable = 12,           // run table without a loaded table
+  kInvalidArgument = 13,   // non-finite or out-of-range numbers
+  kEnablePending = 14,     // enable already in progress
   kDurationTooShort = 15,  // a move's requested duration breaks the velocity/acceleration limits
   kHomingRequired = 16,    // motion or enable before the zero offsets are known: home first
 };
@@ -185,7 +185,7 @@ constexpr Refusal admit(Mode m, CommandType c, bool enable_pending = false) noex
   using C = CommandType;
   if (c == C::kNone) return Refusal::kInvalidArgument;
   if (c == C::kEmergencyStop) return Refusal::kNone;  // always, in every mode
-  if (c == C::kHome) {  // only with the drives disabled and no fault
+  if (c == C::kHome) {                                // only with the drives disabled and no fault
     if (m == Mode::kHomingRequired || (m == Mode::kReady && !enable_pending)) return Refusal::kNone;
     if (m == Mode::kBoot || m == Mode::kConfiguring) return Refusal::kNotConfigured;
     if (m == Mode::kFault) return Refusal::kFaultActive;

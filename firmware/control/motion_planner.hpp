@@ -30,8 +30,8 @@ class MotionPlanner {
   void cancel() noexcept { stage_ = Stage::kIdle; }
 
   // Starts a move (O(1): the searches run in advance()). duration > 0: exactly that long.
-  PlanStatus start_move(const TrajectorySample<S>& from, const Vec3<S>& target, const MotionLimits<S>& lim,
-                        S duration) noexcept {
+  PlanStatus start_move(const TrajectorySample<S>& from, const Vec3<S>& target,
+                        const MotionLimits<S>& lim, S duration) noexcept {
     TrajectorySample<S> to;
     to.q = target;
     kind_ = MotionKind::kMove;

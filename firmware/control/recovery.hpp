@@ -33,9 +33,9 @@ namespace hip::control {
 
 template <typename S>
 struct RecoveryLimits {
-  S max_rate = S(0.25);       // rad/s per motor (joint side), a slow, watchable jog
-  S acceleration = S(0.5);    // rad/s^2 of its ramp
-  S pid_torque = S(0.15);     // N m at the motor shaft: the PID's share on top of the gravity torque
+  S max_rate = S(0.25);     // rad/s per motor (joint side), a slow, watchable jog
+  S acceleration = S(0.5);  // rad/s^2 of its ramp
+  S pid_torque = S(0.15);   // N m at the motor shaft: the PID's share on top of the gravity torque
   S exit_margin = S(0.0349);  // rad (2 degrees) inside every workspace limit before recovery ends
 };
 
@@ -88,7 +88,9 @@ class MotorSpaceJog {
   void step(const Vec3<S>& setpoint, bool run, const RecoveryLimits<S>& lim, S dt) noexcept {
     const S dv = lim.acceleration * dt;
     for (int i = 0; i < 3; ++i) {
-      const S sp = run && std::isfinite(setpoint[i]) ? std::clamp(setpoint[i], -lim.max_rate, lim.max_rate) : S(0);
+      const S sp = run && std::isfinite(setpoint[i])
+                       ? std::clamp(setpoint[i], -lim.max_rate, lim.max_rate)
+                       : S(0);
       const S before = rate_[i];
       rate_[i] += std::clamp(sp - rate_[i], -dv, dv);
       theta_[i] += (before + rate_[i]) * (dt / S(2));

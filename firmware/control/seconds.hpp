@@ -16,11 +16,12 @@ namespace hip::control {
 
 template <typename S>
 constexpr S seconds(std::int64_t ns) noexcept {
-  if (ns >= std::numeric_limits<std::int32_t>::min() && ns <= std::numeric_limits<std::int32_t>::max())
+  if (ns >= std::numeric_limits<std::int32_t>::min() &&
+      ns <= std::numeric_limits<std::int32_t>::max())
     return S(static_cast<std::int32_t>(ns)) * S(1e-9);
   if constexpr (std::is_same_v<S, float>) {
-    const auto hi = static_cast<std::int32_t>(ns >> 20);        // units of 2^20 ns (floor)
-    const auto lo = static_cast<std::int32_t>(ns & 0xFFFFF);    // the rest, 0 .. 2^20 - 1 ns
+    const auto hi = static_cast<std::int32_t>(ns >> 20);      // units of 2^20 ns (floor)
+    const auto lo = static_cast<std::int32_t>(ns & 0xFFFFF);  // the rest, 0 .. 2^20 - 1 ns
     return S(hi) * S(1048576e-9) + S(lo) * S(1e-9);
   } else {
     return S(ns) * S(1e-9);

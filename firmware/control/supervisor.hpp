@@ -117,7 +117,8 @@ class Supervisor {
       latch_if(overspeed_[i] >= cfg_.overspeed_cycles, FaultCode::kOverspeed, i,
                static_cast<std::uint32_t>(std::abs(a.thetadot) * S(1000)));  // mrad/s
       unpowered_fast_[i] = fast && !a.powered ? unpowered_fast_[i] + 1 : 0;
-      if (unpowered_fast_[i] >= cfg_.overspeed_cycles) unpowered_motion_ |= static_cast<std::uint8_t>(1u << i);
+      if (unpowered_fast_[i] >= cfg_.overspeed_cycles)
+        unpowered_motion_ |= static_cast<std::uint8_t>(1u << i);
       saturated_[i] = a.torque_saturated ? saturated_[i] + 1 : 0;
       latch_if(saturated_[i] >= cfg_.torque_saturation_cycles, FaultCode::kTorqueLimit, i,
                static_cast<std::uint32_t>(saturated_[i]));

@@ -55,9 +55,11 @@ class DurationStats {
     // The same quotient in 32 bits when it fits (the MCU divides those in hardware; a 64-bit
     // division is a library call of some hundred instructions, five of them a cycle).
     const std::int64_t bin = (a >> 32) == 0 && (width_ >> 32) == 0
-                                 ? static_cast<std::int64_t>(static_cast<std::uint32_t>(a) / static_cast<std::uint32_t>(width_))
+                                 ? static_cast<std::int64_t>(static_cast<std::uint32_t>(a) /
+                                                             static_cast<std::uint32_t>(width_))
                                  : a / width_;
-    const std::size_t b = bin < static_cast<std::int64_t>(Bins) ? static_cast<std::size_t>(bin) : Bins - 1;
+    const std::size_t b =
+        bin < static_cast<std::int64_t>(Bins) ? static_cast<std::size_t>(bin) : Bins - 1;
     ++hist_[b];
     // p99's bin follows the samples (at most a few steps a sample, amortized): p99() is then
     // O(1), and the node and the telemetry read it every cycle.
@@ -114,7 +116,7 @@ class DurationStats {
   std::int64_t min_ = std::numeric_limits<std::int64_t>::max();
   std::int64_t max_ = std::numeric_limits<std::int64_t>::min();
   std::array<std::uint32_t, Bins> hist_{};
-  std::size_t p99_bin_ = 0;     // the smallest bin whose cumulative count reaches 99 %
+  std::size_t p99_bin_ = 0;      // the smallest bin whose cumulative count reaches 99 %
   std::uint64_t below_p99_ = 0;  // the samples in the bins below it
 };
 

@@ -176,24 +176,27 @@ class TrajectoryPlayer {
 namespace hip::control {
 
 template <typename S, std::size_t TableN>
-PlanStatus TrajectoryPlayer<S, TableN>::plan_move(const TrajectorySample<S>& from, const Vec3<S>& target,
-                                                  const MotionLimits<S>& lim, S t0, S duration) noexcept {
+PlanStatus TrajectoryPlayer<S, TableN>::plan_move(const TrajectorySample<S>& from,
+                                                  const Vec3<S>& target, const MotionLimits<S>& lim,
+                                                  S t0, S duration) noexcept {
   MotionPlanner<S, TableN> p;
   const PlanStatus st = p.start_move(from, target, lim, duration);
   return st == PlanStatus::kOk ? p.run(*this, t0) : st;
 }
 
 template <typename S, std::size_t TableN>
-PlanStatus TrajectoryPlayer<S, TableN>::plan_paper(const TrajectorySample<S>& from, const MotionLimits<S>& lim,
-                                                   S t0, S duration) noexcept {
+PlanStatus TrajectoryPlayer<S, TableN>::plan_paper(const TrajectorySample<S>& from,
+                                                   const MotionLimits<S>& lim, S t0,
+                                                   S duration) noexcept {
   MotionPlanner<S, TableN> p;
   const PlanStatus st = p.start_main(MotionKind::kPaper, nullptr, from, lim, duration);
   return st == PlanStatus::kOk ? p.run(*this, t0) : st;
 }
 
 template <typename S, std::size_t TableN>
-PlanStatus TrajectoryPlayer<S, TableN>::plan_table(const TrajectorySample<S>& from, const Table& table,
-                                                   const MotionLimits<S>& lim, S t0) noexcept {
+PlanStatus TrajectoryPlayer<S, TableN>::plan_table(const TrajectorySample<S>& from,
+                                                   const Table& table, const MotionLimits<S>& lim,
+                                                   S t0) noexcept {
   if (!table.loaded()) return PlanStatus::kInvalidInput;
   MotionPlanner<S, TableN> p;
   const PlanStatus st = p.start_main(MotionKind::kTable, &table, from, lim, table.duration());

@@ -103,7 +103,8 @@ class QuinticSearch {
   void start_shortest(const TrajectorySample<S>& from, const TrajectorySample<S>& to, bool stop,
                       const MotionLimits<S>& lim) noexcept {
     begin(from, to, stop, lim, false);
-    if (!(lim.max_velocity > S(0)) || !(lim.max_acceleration > S(0)) || !(lim.min_duration > S(0))) return;
+    if (!(lim.max_velocity > S(0)) || !(lim.max_acceleration > S(0)) || !(lim.min_duration > S(0)))
+      return;
     // First guess: the rest-to-rest minimum-jerk peaks 1.875 d / T and 5.7735 d / T^2.
     const S d = (end_at(lim.min_duration).q - from.q).cwiseAbs().maxCoeff();
     T_ = std::max({lim.min_duration, S(1.875) * d / lim.max_velocity,
@@ -134,7 +135,8 @@ class QuinticSearch {
       ++used;
       if (++k_ <= QuinticSegment<S>::kPeakSamples) continue;
       const S headroom = S(0.99);
-      const bool ok = vmax_ <= headroom * lim_.max_velocity && amax_ <= headroom * lim_.max_acceleration;
+      const bool ok =
+          vmax_ <= headroom * lim_.max_velocity && amax_ <= headroom * lim_.max_acceleration;
       if (ok) {
         finish(PlanStatus::kOk);
       } else if (exact_) {

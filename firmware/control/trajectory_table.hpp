@@ -27,7 +27,7 @@ enum class TableStatus : std::uint8_t {
   kTimeNotIncreasing = 3,
   kBadNumber = 4,  // a field is not a number, or a row has not exactly 4 fields
   kNotFinite = 5,
-  kBusy = 6,  // the controller is playing or validating a table motion
+  kBusy = 6,            // the controller is playing or validating a table motion
   kOutOfWorkspace = 7,  // a row's pose lies outside the workspace limits (upload)
   kRowMissing = 8,      // an upload's rows did not arrive complete and in order
 };

@@ -16,7 +16,8 @@ bool within_workspace(const model::WorkspaceLimits<S>& limits, const Vec3<S>& q)
 
 // Inside the limits by at least `margin` (rad) on every side (recovery.hpp's exit hysteresis).
 template <typename S>
-bool within_workspace_by(const model::WorkspaceLimits<S>& limits, const Vec3<S>& q, S margin) noexcept {
+bool within_workspace_by(const model::WorkspaceLimits<S>& limits, const Vec3<S>& q,
+                         S margin) noexcept {
   model::WorkspaceLimits<S> l = limits;
   l.alpha_min += margin;
   l.alpha_max -= margin;

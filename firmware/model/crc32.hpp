@@ -23,7 +23,8 @@ constexpr std::array<std::uint32_t, 256> make_crc32_table() noexcept {
 inline constexpr std::array<std::uint32_t, 256> kCrc32Table = make_crc32_table();
 }  // namespace detail
 
-constexpr std::uint32_t crc32(std::span<const std::uint8_t> data, std::uint32_t previous = 0) noexcept {
+constexpr std::uint32_t crc32(std::span<const std::uint8_t> data,
+                              std::uint32_t previous = 0) noexcept {
   std::uint32_t c = previous ^ 0xFFFFFFFFu;
   for (std::uint8_t b : data) c = detail::kCrc32Table[(c ^ b) & 0xFFu] ^ (c >> 8);
   return c ^ 0xFFFFFFFFu;

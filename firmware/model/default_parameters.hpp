@@ -100,8 +100,8 @@ Parameters<S> default_parameters() {
 
   const S pi = std::numbers::pi_v<S>;
   const S coupling_radius = S(0.0125), coupling_length = S(0.030);
-  const S coupling_inertia = g.density * pi * coupling_radius * coupling_radius *
-                             coupling_radius * coupling_radius * coupling_length / S(2);
+  const S coupling_inertia = g.density * pi * coupling_radius * coupling_radius * coupling_radius *
+                             coupling_radius * coupling_length / S(2);
   Motor<S>& m = p.motor;
   m.resistance = S(0.299);
   m.inductance = S(0.08e-3);
@@ -136,8 +136,8 @@ struct GearheadOption {
   double inertia;  // kg m^2 at the motor side
 };
 inline constexpr GearheadOption kGp42cOptions[] = {
-    {3.5, 0.90, 14.0e-7}, {4.3, 0.90, 9.1e-7},  {12.0, 0.81, 9.1e-7}, {15.0, 0.81, 9.1e-7},
-    {19.0, 0.81, 9.1e-7}, {26.0, 0.81, 9.1e-7}, {43.0, 0.81, 9.1e-7}, {53.0, 0.72, 9.1e-7},
+    {3.5, 0.90, 14.0e-7}, {4.3, 0.90, 9.1e-7},   {12.0, 0.81, 9.1e-7}, {15.0, 0.81, 9.1e-7},
+    {19.0, 0.81, 9.1e-7}, {26.0, 0.81, 9.1e-7},  {43.0, 0.81, 9.1e-7}, {53.0, 0.72, 9.1e-7},
     {74.0, 0.72, 9.1e-7}, {113.0, 0.72, 9.1e-7}, {156.0, 0.72, 9.1e-7}};
 inline constexpr std::size_t kLegGearOption = 2;  // 12:1, two stages (sizing below)
 

@@ -31,9 +31,8 @@
 // Written by hand: no multibody library with closed loops fits the MCU, and this is ~100 lines.
 #pragma once
 
-#include <cmath>
-
 #include <Eigen/Cholesky>
+#include <cmath>
 
 #include "firmware/model/body_motion.hpp"
 #include "firmware/model/dynamics_model.hpp"
@@ -55,7 +54,7 @@ const RigidBody<S>& body_parameters(const Parameters<S>& p, int b) {
 // Per-body terms in the base frame: inertia about O and the gravity moment about O.
 template <typename S>
 struct BodyDynamics {
-  Mat3<S> inertia_o;     // R (I_com + steiner) R^T
+  Mat3<S> inertia_o;       // R (I_com + steiner) R^T
   Vec3<S> gravity_moment;  // (R c) x (m g): the moment gravity exerts about O
 };
 
@@ -114,8 +113,7 @@ Mat3<S> mass_matrix(const Parameters<S>& p, const Vec3<S>& theta, const Vec3<S>&
 // The mass matrix the motors see on the link side: mass_matrix plus the reflected rotor inertia
 // n^2 J_r on the diagonal (the variant the computed-torque feedforward and a stiff plant use).
 template <typename S>
-Mat3<S> mass_matrix_with_rotors(const Parameters<S>& p, const Vec3<S>& theta,
-                                const Vec3<S>& q) {
+Mat3<S> mass_matrix_with_rotors(const Parameters<S>& p, const Vec3<S>& theta, const Vec3<S>& q) {
   Mat3<S> m = mass_matrix(p, theta, q);
   for (int i = 0; i < 3; ++i) {
     const Drive<S>& d = p.drive[static_cast<std::size_t>(i)];
@@ -200,7 +198,8 @@ Vec3<S> motor_torques(const Parameters<S>& p, const Vec3<S>& theta, const Vec3<S
 template <typename S>
 Vec3<S> motor_torques(const DynamicsModel<S>& d, const Vec3<S>& theta, const Vec3<S>& q,
                       const Vec3<S>& thetadot, const Vec3<S>& thetaddot) {
-  const Vec3<S> tau_link = link_torques_from(d, constraint_gradients(theta, q), thetadot, thetaddot);
+  const Vec3<S> tau_link =
+      link_torques_from(d, constraint_gradients(theta, q), thetadot, thetaddot);
   return motor_torques_for_drives(d.drive, tau_link, thetadot, thetaddot);
 }
 
@@ -208,9 +207,8 @@ Vec3<S> motor_torques(const DynamicsModel<S>& d, const Vec3<S>& theta, const Vec
 // what the gear output delivers beyond the rotor's own inertia (n eta-adjusted shaft torque minus
 // friction). The plant stand-in for a stiff direct drive, where rotor inertia is not negligible.
 template <typename S>
-Vec3<S> forward_dynamics_with_rotors(const Parameters<S>& p, const Vec3<S>& theta,
-                                     const Vec3<S>& q, const Vec3<S>& thetadot,
-                                     const Vec3<S>& tau_link) {
+Vec3<S> forward_dynamics_with_rotors(const Parameters<S>& p, const Vec3<S>& theta, const Vec3<S>& q,
+                                     const Vec3<S>& thetadot, const Vec3<S>& tau_link) {
   const Mat3<S> m = mass_matrix_with_rotors(p, theta, q);
   return m.llt().solve(Vec3<S>(tau_link - bias_torques(p, theta, q, thetadot)));
 }
@@ -226,7 +224,8 @@ struct QSpaceDynamics {
 // H = J^-T Mass J^-1, G = J^-T gravity_torques; C qdot = J^-T (Mass thetaddot_0 + velocity bias)
 // with thetaddot_0 the motor acceleration that qddot = 0 needs. That force c(qdot) is a quadratic
 // form in qdot; C is the matrix of its symmetric bilinear form taken at (qdot, .), obtained
-// exactly by polarization: C e_k = (c(qdot + s e_k) - c(qdot - s e_k)) / (4 s), so C qdot = c(qdot).
+// exactly by polarization: C e_k = (c(qdot + s e_k) - c(qdot - s e_k)) / (4 s), so C qdot =
+// c(qdot).
 template <typename S>
 QSpaceDynamics<S> qspace_dynamics(const Parameters<S>& p, const Vec3<S>& theta, const Vec3<S>& q,
                                   const Vec3<S>& qdot) {

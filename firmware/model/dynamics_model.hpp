@@ -13,12 +13,12 @@
 // The projection tau = sum_b W_b^T moment_b uses the structure of W_b (body_motion.hpp):
 //   proximal i: W = N_i e_i^T (N_i the signed motor axis). The link's frame [e_i, P_i, e_i x P_i]
 //               (body_frames.hpp) has N_i = sigma_i e_i as its first axis (sigma = motor_turn_sign
-//               = +1, +1, -1), so in the spin frame [N_i, P_i, N_i x P_i] (the body frame for chains
-//               1, 2; turned by pi about P_3 for chain 3, which negates x and z) tau_i is the first
-//               component of the moment: Ixx thetaddot_i - ((m c') x g')_x, with
-//               c' = (sigma c_x, c_y, sigma c_z) the centre of mass in that frame and
-//               g' = (., P_i . g, (N_i x P_i) . g) (the gyroscopic term has no component along the
-//               spin axis, and Ixx, the inertia about the axis line, is the same in both frames);
+//               = +1, +1, -1), so in the spin frame [N_i, P_i, N_i x P_i] (the body frame for
+//               chains 1, 2; turned by pi about P_3 for chain 3, which negates x and z) tau_i is
+//               the first component of the moment: Ixx thetaddot_i - ((m c') x g')_x, with c' =
+//               (sigma c_x, c_y, sigma c_z) the centre of mass in that frame and g' = (., P_i . g,
+//               (N_i x P_i) . g) (the gyroscopic term has no component along the spin axis, and
+//               Ixx, the inertia about the axis line, is the same in both frames);
 //   distal i:   W = P_i P_i^T W_p + N_i e_i^T: tau_i gains N_i . moment and P_i (P_i . moment) is
 //               passed on to the platform;
 //   platform and payload share the frame R(q) and are one body here; W_p = -M^-1 A, so
@@ -42,13 +42,13 @@ namespace hip::model {
 // The constants of one parameter set that the cycle needs, each in its body's own frame.
 template <typename S>
 struct DynamicsModel {
-  std::array<S, 3> proximal_ixx{};         // kg m^2, (I about O)_xx: the inertia about N_i
-  std::array<Vec3<S>, 3> proximal_mc{};    // kg m, m c' in the spin frame [N_i, P_i, N_i x P_i]
+  std::array<S, 3> proximal_ixx{};          // kg m^2, (I about O)_xx: the inertia about N_i
+  std::array<Vec3<S>, 3> proximal_mc{};     // kg m, m c' in the spin frame [N_i, P_i, N_i x P_i]
   std::array<Mat3<S>, 3> distal_inertia{};  // kg m^2, about O
   std::array<Vec3<S>, 3> distal_mc{};
   Mat3<S> platform_inertia = Mat3<S>::Zero();  // platform + payload, about O, frame R(q)
   Vec3<S> platform_mc = Vec3<S>::Zero();
-  Vec3<S> gravity = Vec3<S>::Zero();           // m/s^2, base frame
+  Vec3<S> gravity = Vec3<S>::Zero();  // m/s^2, base frame
   std::array<Drive<S>, 3> drive{};
 };
 
@@ -78,7 +78,8 @@ DynamicsModel<S> make_dynamics_model(const Parameters<S>& p) {
   DynamicsModel<S> d;
   for (std::size_t i = 0; i < 3; ++i) {
     const RigidBody<S>& pr = p.proximal[i];
-    d.proximal_ixx[i] = pr.inertia(0, 0) + pr.mass * (pr.com(1) * pr.com(1) + pr.com(2) * pr.com(2));
+    d.proximal_ixx[i] =
+        pr.inertia(0, 0) + pr.mass * (pr.com(1) * pr.com(1) + pr.com(2) * pr.com(2));
     const S sigma = motor_turn_sign<S>(static_cast<int>(i));
     d.proximal_mc[i] = pr.mass * Vec3<S>(sigma * pr.com(0), pr.com(1), sigma * pr.com(2));
     d.distal_inertia[i] = inertia_about_o(p.distal[i]);
@@ -120,8 +121,9 @@ Vec3<S> mul3t(const Mat3<S>& m, const Vec3<S>& v) {
 
 // I w' + w x I w - (m c) x g': Euler's equation about O in the body frame.
 template <typename S>
-[[gnu::always_inline]] inline Vec3<S> body_frame_moment(const Mat3<S>& inertia, const Vec3<S>& mc, const Vec3<S>& w,
-                          const Vec3<S>& wdot, const Vec3<S>& g) {
+[[gnu::always_inline]] inline Vec3<S> body_frame_moment(const Mat3<S>& inertia, const Vec3<S>& mc,
+                                                        const Vec3<S>& w, const Vec3<S>& wdot,
+                                                        const Vec3<S>& g) {
   const Vec3<S> iw = mul3(inertia, w);
   const Vec3<S> iwd = mul3(inertia, wdot);
   const Vec3<S> gyro = cross3(w, iw);
@@ -133,13 +135,13 @@ template <typename S>
 // One chain's axes and rates at the current state, as the body-frame sum uses them (on f = 0).
 template <typename S>
 struct ChainState {
-  Vec3<S> p, s;      // P_i, S_i, base frame
-  Vec3<S> np;        // N_i x P_i = dP_i/dtheta_i, the third axis of the proximal link's spin frame
-  Vec3<S> m;         // S_i x P_i, row i of M; the distal link's third axis is P_i x S_i = -m
-  S a;               // A_ii = (N_i x P_i) . S_i
-  S sn;              // S_i . N_i
+  Vec3<S> p, s;  // P_i, S_i, base frame
+  Vec3<S> np;    // N_i x P_i = dP_i/dtheta_i, the third axis of the proximal link's spin frame
+  Vec3<S> m;     // S_i x P_i, row i of M; the distal link's third axis is P_i x S_i = -m
+  S a;           // A_ii = (N_i x P_i) . S_i
+  S sn;          // S_i . N_i
   S thetadot, thetaddot;
-  S phidot;          // P_i . omega_p: the distal link's spin about P_i relative to the proximal
+  S phidot;  // P_i . omega_p: the distal link's spin about P_i relative to the proximal
 };
 
 template <typename S>
@@ -239,8 +241,8 @@ Vec3<S> motor_torques_for_drives(const std::array<Drive<S>, 3>& drive, const Vec
                             : tau_link(i) * d.gear_efficiency / d.gear_ratio;
     const S motor_speed = d.gear_ratio * thetadot(i);
     const S coulomb = motor_speed > S(0) ? d.coulomb : (motor_speed < S(0) ? -d.coulomb : S(0));
-    tau_motor(i) = load + d.rotor_inertia * d.gear_ratio * thetaddot(i) + d.viscous * motor_speed +
-                   coulomb;
+    tau_motor(i) =
+        load + d.rotor_inertia * d.gear_ratio * thetaddot(i) + d.viscous * motor_speed + coulomb;
   }
   return tau_motor;
 }

@@ -51,7 +51,8 @@ inline constexpr double kHoldErrorRad = 0.05;            // P alone holds gravit
 inline constexpr int kHoldGridPoints = 5;                // per platform axis
 
 template <typename S>
-std::array<AxisGains<S>, 3> bandwidth_gains(const Parameters<S>& p, S bandwidth_hz = S(kDefaultBandwidthHz),
+std::array<AxisGains<S>, 3> bandwidth_gains(const Parameters<S>& p,
+                                            S bandwidth_hz = S(kDefaultBandwidthHz),
                                             S damping = S(kDefaultDamping)) {
   const Vec3<S> home = Vec3<S>::Zero();
   const Mat3<S> m = mass_matrix_with_rotors(p, inverse_kinematics(home).theta, home);
@@ -74,7 +75,8 @@ template <typename S>
 std::array<S, 3> peak_gravity_torque(const Parameters<S>& p) {
   const DynamicsModel<S> dyn = make_dynamics_model(p);
   const WorkspaceLimits<S> w{};
-  const S lo[3] = {w.alpha_min, w.beta_min, w.gamma_min}, hi[3] = {w.alpha_max, w.beta_max, w.gamma_max};
+  const S lo[3] = {w.alpha_min, w.beta_min, w.gamma_min},
+          hi[3] = {w.alpha_max, w.beta_max, w.gamma_max};
   std::array<S, 3> peak{};
   const Vec3<S> rest = Vec3<S>::Zero();
   constexpr int n = kHoldGridPoints;

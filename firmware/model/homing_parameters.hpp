@@ -37,17 +37,17 @@ struct HomingParameters {
   // alone: its contact and the threshold set the count), 37 actual position (a fixture holds
   // theta = 0).
   int method = -1;
-  S switch_speed = S(0.3);       // rad/s, link side: towards the stop (6099:01)
-  S zero_speed = S(0.05);        // rad/s, link side: towards the index (6099:02)
-  S acceleration = S(2.0);       // rad/s^2, link side (609A)
+  S switch_speed = S(0.3);  // rad/s, link side: towards the stop (6099:01)
+  S zero_speed = S(0.05);   // rad/s, link side: towards the index (6099:02)
+  S acceleration = S(2.0);  // rad/s^2, link side (609A)
   // A (30B2): the stop is "reached" at this current. Above the largest static load a moving chain
   // meets in the stop box (gravity of the paper's bodies: up to 0.29 N m, 9.7 A, on chain 1), below
   // the 15 A output current limit.
   S current_threshold = S(12.0);
-  S axis_timeout = S(20);        // s per axis, from its start to homing attained
+  S axis_timeout = S(20);  // s per axis, from its start to homing attained
   // The trip point (where the current reached the threshold) must lie within this of the stop
   // the parameters name, else the threshold tripped early (a load, not the stop) or late.
-  S stop_tolerance = S(0.05);    // rad, link side
+  S stop_tolerance = S(0.05);  // rad, link side
   // Motor angle of the index pulse at theta = 0 + k 2 pi (see the header), rad, motor side.
   std::array<S, 3> index_angle{S(0.35), S(0.45), S(0.55)};
 };
@@ -62,12 +62,20 @@ S homing_reference_angle(const HomingParameters<S>& h, int axis, S gear_ratio) {
   const S two_pi = S(6.283185307179586);
   const S phi = h.index_angle[i];
   switch (h.method) {
-    case -1: return (phi + std::floor((gear_ratio * h.stops.upper[i] - phi) / two_pi) * two_pi) / gear_ratio;
-    case -2: return (phi + std::ceil((gear_ratio * h.stops.lower[i] - phi) / two_pi) * two_pi) / gear_ratio;
-    case -3: return h.stops.upper[i];
-    case -4: return h.stops.lower[i];
-    case 37: return S(0);
-    default: return std::numeric_limits<S>::quiet_NaN();
+    case -1:
+      return (phi + std::floor((gear_ratio * h.stops.upper[i] - phi) / two_pi) * two_pi) /
+             gear_ratio;
+    case -2:
+      return (phi + std::ceil((gear_ratio * h.stops.lower[i] - phi) / two_pi) * two_pi) /
+             gear_ratio;
+    case -3:
+      return h.stops.upper[i];
+    case -4:
+      return h.stops.lower[i];
+    case 37:
+      return S(0);
+    default:
+      return std::numeric_limits<S>::quiet_NaN();
   }
 }
 

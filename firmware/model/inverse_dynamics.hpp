@@ -7,15 +7,16 @@
 //   - sin/cos of alpha, beta, gamma once (EulerTrig); R from them; S_i are columns of R.
 //   - theta_i by atan2 of S_i's components (c_i, s_i) in the plane normal to N_i (inverse
 //     kinematics), theta_3 = -alpha without atan2 (home_branch_theta), and P_i of eq. 1 from the
-//     same components normalized: (cos theta_i, sin theta_i) = (c_i, s_i) / h_i, h_i = |(c_i, s_i)|,
-//     so no sin/cos of theta. For chain 3, (c_3, s_3) = cos(beta) (cos alpha, -sin alpha): h_3 =
-//     |cos beta| and P_3 = sign(cos beta) (sin alpha, -cos alpha, 0), no square root.
+//     same components normalized: (cos theta_i, sin theta_i) = (c_i, s_i) / h_i, h_i = |(c_i,
+//     s_i)|, so no sin/cos of theta. For chain 3, (c_3, s_3) = cos(beta) (cos alpha, -sin alpha):
+//     h_3 = |cos beta| and P_3 = sign(cos beta) (sin alpha, -cos alpha, 0), no square root.
 //   - These P_i are P_i = sigma_i (N_i x S_i) / h_i with sigma = (+1, +1, -1) (eq. 1's signs), so
 //       A_ii = (N_i x P_i) . S_i = -P_i . (N_i x S_i) = -sigma_i h_i:  A = diag(-h_1, -h_2, h_3),
 //     which is also the singularity measure of the inverse kinematics (a_margin = min h_i), and
 //     the rows of M are m_i = S_i x P_i = sigma_i (N_i - (S_i . N_i) S_i) / h_i (S_i a unit
 //     vector): a few products each instead of a cross product, likewise N_i x P_i.
-//   - M^-1 by the cross products of M's rows m_0, m_1, m_2 (M^-1 = [m_1 x m_2, m_2 x m_0, m_0 x m_1]
+//   - M^-1 by the cross products of M's rows m_0, m_1, m_2 (M^-1 = [m_1 x m_2, m_2 x m_0, m_0 x
+//   m_1]
 //     / det M,
 //     with det M = m_0 . (m_1 x m_2), whose magnitude is b_margin), B = M E and
 //     J = -B^-1 A = -E^-1 (M^-1 A) from E's columns (e_z, Rz(alpha) e_y, R e_x) and E^-1 in closed
@@ -55,7 +56,8 @@ struct InverseDynamics {
 // the feedforward's lead sample instead.
 template <typename S>
 InverseDynamics<S> inverse_dynamics(const DynamicsModel<S>& d, const Vec3<S>& q,
-                                    const Vec3<S>& qdot, const Vec3<S>& qddot, bool torques = true) {
+                                    const Vec3<S>& qdot, const Vec3<S>& qddot,
+                                    bool torques = true) {
   using std::abs;
   using std::sqrt;
   InverseDynamics<S> out;
@@ -120,8 +122,8 @@ InverseDynamics<S> inverse_dynamics(const DynamicsModel<S>& d, const Vec3<S>& q,
   const S inv_det = S(1) / det_m;
   Mat3<S> m_inv;
   m_inv = rows3<S>(x0(0) * inv_det, x1(0) * inv_det, x2(0) * inv_det,  //
-      x0(1) * inv_det, x1(1) * inv_det, x2(1) * inv_det,       //
-      x0(2) * inv_det, x1(2) * inv_det, x2(2) * inv_det);
+                   x0(1) * inv_det, x1(1) * inv_det, x2(1) * inv_det,  //
+                   x0(2) * inv_det, x1(2) * inv_det, x2(2) * inv_det);
 
   // A, B = M E (E's columns e_z, u = Rz(alpha) e_y = (-sa, ca, 0), v = R e_x), J = -E^-1 M^-1 A.
   out.jac.A = Mat3<S>::Zero();

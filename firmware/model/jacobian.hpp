@@ -106,8 +106,8 @@ Vec3<S> theta_rate(const Vec3<S>& theta, const Vec3<S>& q, const Vec3<S>& qdot) 
 // thetaddot from the second derivative of f: A thetaddot = -(M omegadot + h). g must have been
 // evaluated at q (its stored sines and cosines of q give Edot).
 template <typename S>
-Vec3<S> theta_accel_from(const ConstraintGradients<S>& g, const Vec3<S>& /*q*/,
-                         const Vec3<S>& qdot, const Vec3<S>& qddot) {
+Vec3<S> theta_accel_from(const ConstraintGradients<S>& g, const Vec3<S>& /*q*/, const Vec3<S>& qdot,
+                         const Vec3<S>& qddot) {
   const Vec3<S> thetadot = theta_rate_from(g, qdot);
   const Vec3<S> omega = g.e * qdot;
   const Vec3<S> omegadot = g.e * qddot + angular_velocity_matrix_dot(g.trig, qdot) * qdot;
@@ -121,7 +121,8 @@ Vec3<S> theta_accel(const Vec3<S>& theta, const Vec3<S>& q, const Vec3<S>& qdot,
   return theta_accel_from(constraint_gradients(theta, q), q, qdot, qddot);
 }
 
-// qddot from the same identity: M omegadot = -(A thetaddot + h), qddot = E^-1 (omegadot - Edot qdot).
+// qddot from the same identity: M omegadot = -(A thetaddot + h), qddot = E^-1 (omegadot - Edot
+// qdot).
 template <typename S>
 Vec3<S> q_accel(const Vec3<S>& theta, const Vec3<S>& q, const Vec3<S>& thetadot,
                 const Vec3<S>& thetaddot) {

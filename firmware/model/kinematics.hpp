@@ -25,15 +25,14 @@
 // Written by hand: the closed forms are specific to this mechanism; no library has them.
 #pragma once
 
+#include <Eigen/Geometry>
+#include <Eigen/LU>
 #include <cmath>
 #include <cstdint>
 #include <limits>
 #include <numbers>
 #include <string_view>
 #include <type_traits>
-
-#include <Eigen/Geometry>
-#include <Eigen/LU>
 
 #include "firmware/model/body_frames.hpp"
 #include "firmware/model/parameters.hpp"
@@ -46,10 +45,14 @@ enum class KinStatus : std::uint8_t { kOk, kSingular, kOutOfReach, kNoConvergenc
 
 constexpr std::string_view kin_status_name(KinStatus s) {
   switch (s) {
-    case KinStatus::kOk: return "ok";
-    case KinStatus::kSingular: return "singular";
-    case KinStatus::kOutOfReach: return "out_of_reach";
-    case KinStatus::kNoConvergence: return "no_convergence";
+    case KinStatus::kOk:
+      return "ok";
+    case KinStatus::kSingular:
+      return "singular";
+    case KinStatus::kOutOfReach:
+      return "out_of_reach";
+    case KinStatus::kNoConvergence:
+      return "no_convergence";
   }
   return "unknown";
 }
@@ -74,8 +77,8 @@ template <typename S>
 Mat3<S> motor_axes() {
   Mat3<S> n;
   n = rows3<S>(S(1), S(0), S(0),  //
-      S(0), S(1), S(0),            //
-      S(0), S(0), S(-1));
+               S(0), S(1), S(0),  //
+               S(0), S(0), S(-1));
   return n;
 }
 
@@ -96,9 +99,9 @@ Mat3<S> intermediate_axes(const Vec3<S>& theta) {
     c3 = cos(theta(2)), s3 = sin(theta(2));
   }
   Mat3<S> p;
-  p = rows3<S>(S(0), c2, -s3,  //
-      -s1, S(0), -c3,  //
-      c1, -s2, S(0));
+  p = rows3<S>(S(0), c2, -s3,   //
+               -s1, S(0), -c3,  //
+               c1, -s2, S(0));
   return p;
 }
 
@@ -107,8 +110,8 @@ template <typename S>
 Mat3<S> platform_axes_local() {
   Mat3<S> s;
   s = rows3<S>(S(0), S(0), S(-1),  //
-      S(1), S(0), S(0),    //
-      S(0), S(1), S(0));
+               S(1), S(0), S(0),   //
+               S(0), S(1), S(0));
   return s;
 }
 
@@ -211,12 +214,12 @@ IkResult<S> inverse_kinematics(const Vec3<S>& q) {
 // (S_i x P_i)^T, with B = df/dq = M E(q). Shared by the Jacobian and the forward kinematics.
 template <typename S>
 struct ConstraintGradients {
-  Mat3<S> n, p, s;  // axes as columns
-  Mat3<S> r;        // R(q)
-  Vec3<S> a_diag;   // A_ii = (N_i x P_i) . S_i
-  Mat3<S> m;        // rows (S_i x P_i)^T: df/d(rotation vector of the platform)
-  Mat3<S> e;        // E(q)
-  Mat3<S> b;        // M E
+  Mat3<S> n, p, s;    // axes as columns
+  Mat3<S> r;          // R(q)
+  Vec3<S> a_diag;     // A_ii = (N_i x P_i) . S_i
+  Mat3<S> m;          // rows (S_i x P_i)^T: df/d(rotation vector of the platform)
+  Mat3<S> e;          // E(q)
+  Mat3<S> b;          // M E
   EulerTrig<S> trig;  // sines and cosines of q, for Edot without calling sin/cos again
 };
 
@@ -343,8 +346,8 @@ FkResult<S> forward_kinematics(const Vec3<S>& theta, const Vec3<S>& q_guess,
   r.a_margin = g.a_diag.cwiseAbs().minCoeff();
   r.b_margin = abs(g.m.determinant());
   // The same root must come out of the inverse kinematics, or it belongs to another branch.
-  const IkResult<S> back =
-      all_finite(q_g) ? inverse_kinematics_from(g.r, g.s, q_g(0), g.trig.cb) : inverse_kinematics(q_g);
+  const IkResult<S> back = all_finite(q_g) ? inverse_kinematics_from(g.r, g.s, q_g(0), g.trig.cb)
+                                           : inverse_kinematics(q_g);
   // Another branch differs by pi in some theta_i; half of that separates the two robustly.
   const S branch_tol = std::numbers::pi_v<S> / S(2);
   for (int i = 0; i < 3; ++i) {

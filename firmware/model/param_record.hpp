@@ -55,7 +55,8 @@ inline constexpr std::size_t kRecordGainDoubles = 12;
 inline constexpr std::size_t kRecordDoubles = 144 + kRecordGainDoubles;
 inline constexpr std::size_t kRecordIntegerBytes = 8;  // counts_per_turn, flags
 inline constexpr std::size_t kRecordPayloadBytes = kRecordDoubles * 8 + kRecordIntegerBytes;
-inline constexpr std::size_t kRecordV1PayloadBytes = (kRecordDoubles - kRecordGainDoubles) * 8 + kRecordIntegerBytes;
+inline constexpr std::size_t kRecordV1PayloadBytes =
+    (kRecordDoubles - kRecordGainDoubles) * 8 + kRecordIntegerBytes;
 inline constexpr std::uint32_t kFlagBrakeFitted = 1u << 0;
 inline constexpr std::uint32_t kFlagGainsGiven = 1u << 1;
 inline constexpr std::uint32_t kFlagFeedforward = 1u << 2;
@@ -78,13 +79,20 @@ enum class RecordStatus : std::uint8_t {
 
 constexpr std::string_view record_status_name(RecordStatus s) noexcept {
   switch (s) {
-    case RecordStatus::kOk: return "ok";
-    case RecordStatus::kTooShort: return "record truncated";
-    case RecordStatus::kBadMagic: return "not a parameter record (magic)";
-    case RecordStatus::kVersion: return "incompatible format version";
-    case RecordStatus::kLength: return "wrong header size or payload length for its version";
-    case RecordStatus::kCrc: return "CRC mismatch (corrupt record)";
-    case RecordStatus::kValue: return "a value out of range or not physical";
+    case RecordStatus::kOk:
+      return "ok";
+    case RecordStatus::kTooShort:
+      return "record truncated";
+    case RecordStatus::kBadMagic:
+      return "not a parameter record (magic)";
+    case RecordStatus::kVersion:
+      return "incompatible format version";
+    case RecordStatus::kLength:
+      return "wrong header size or payload length for its version";
+    case RecordStatus::kCrc:
+      return "CRC mismatch (corrupt record)";
+    case RecordStatus::kValue:
+      return "a value out of range or not physical";
   }
   return "unknown record status";
 }
@@ -115,7 +123,8 @@ constexpr void visit_record_fields(P& p, F&& f, bool gains = true) {
   for (std::size_t i = 0; i < 3; ++i) body(p.distal[i]);
   body(p.platform);
   body(p.payload);
-  for (auto& d : p.drive) f(d.rotor_inertia), f(d.gear_ratio), f(d.gear_efficiency), f(d.viscous), f(d.coulomb);
+  for (auto& d : p.drive)
+    f(d.rotor_inertia), f(d.gear_ratio), f(d.gear_efficiency), f(d.viscous), f(d.coulomb);
   auto& m = p.motor;
   f(m.resistance), f(m.inductance), f(m.torque_constant), f(m.nominal_current), f(m.nominal_torque);
   f(m.stall_torque), f(m.no_load_speed), f(m.no_load_current), f(m.nominal_voltage);
@@ -136,7 +145,8 @@ inline std::uint64_t get_le(const std::uint8_t* in, int bytes) noexcept {
 }
 }  // namespace detail
 
-// The record of `p` (not checked here: the encoder is the host, which loaded `p` through the checks).
+// The record of `p` (not checked here: the encoder is the host, which loaded `p` through the
+// checks).
 inline RecordBytes encode_record(const Parameters<double>& given) noexcept {
   RecordBytes out{};
   Parameters<double> p = given;
@@ -147,7 +157,8 @@ inline RecordBytes encode_record(const Parameters<double>& given) noexcept {
     w += 8;
   });
   detail::put_le(w, static_cast<std::uint32_t>(p.encoder.counts_per_turn), 4);
-  const std::uint32_t flags = (p.brake.fitted ? kFlagBrakeFitted : 0u) | (p.gains.given ? kFlagGainsGiven : 0u) |
+  const std::uint32_t flags = (p.brake.fitted ? kFlagBrakeFitted : 0u) |
+                              (p.gains.given ? kFlagGainsGiven : 0u) |
                               (p.gains.given && p.gains.feedforward ? kFlagFeedforward : 0u) |
                               (p.encoder.absolute ? kFlagEncoderAbsolute : 0u);
   detail::put_le(w + 4, flags, 4);
@@ -162,7 +173,8 @@ inline RecordBytes encode_record(const Parameters<double>& given) noexcept {
 }
 
 // Checks `bytes` fully (layout, CRC, every range and physical check) and only then writes `out`.
-inline RecordResult decode_record(std::span<const std::uint8_t> bytes, Parameters<double>& out) noexcept {
+inline RecordResult decode_record(std::span<const std::uint8_t> bytes,
+                                  Parameters<double>& out) noexcept {
   RecordResult r;
   auto refuse = [&r](RecordStatus s) {
     r.status = s;
@@ -172,11 +184,13 @@ inline RecordResult decode_record(std::span<const std::uint8_t> bytes, Parameter
   const std::uint8_t* h = bytes.data();
   if (detail::get_le(h, 4) != kRecordMagic) return refuse(RecordStatus::kBadMagic);
   r.version = static_cast<std::uint16_t>(detail::get_le(h + 4, 2));
-  if (r.version != kRecordVersion && r.version != kRecordVersionNoGains) return refuse(RecordStatus::kVersion);
+  if (r.version != kRecordVersion && r.version != kRecordVersionNoGains)
+    return refuse(RecordStatus::kVersion);
   const bool v2 = r.version == kRecordVersion;
   const std::size_t payload_bytes = v2 ? kRecordPayloadBytes : kRecordV1PayloadBytes;
   const std::uint64_t header = detail::get_le(h + 6, 2), payload = detail::get_le(h + 8, 4);
-  if (header != kRecordHeaderBytes || payload != payload_bytes) return refuse(RecordStatus::kLength);
+  if (header != kRecordHeaderBytes || payload != payload_bytes)
+    return refuse(RecordStatus::kLength);
   if (bytes.size() < kRecordHeaderBytes + payload_bytes) return refuse(RecordStatus::kTooShort);
   const std::span<const std::uint8_t> body = bytes.subspan(kRecordHeaderBytes, payload_bytes);
   if (crc32(body) != detail::get_le(h + 12, 4)) return refuse(RecordStatus::kCrc);
@@ -189,10 +203,12 @@ inline RecordResult decode_record(std::span<const std::uint8_t> bytes, Parameter
         rd += 8;
       },
       v2);
-  p.encoder.counts_per_turn = static_cast<std::int32_t>(static_cast<std::uint32_t>(detail::get_le(rd, 4)));
+  p.encoder.counts_per_turn =
+      static_cast<std::int32_t>(static_cast<std::uint32_t>(detail::get_le(rd, 4)));
   const std::uint64_t flags = detail::get_le(rd + 4, 4);
   const std::uint64_t known =
-      v2 ? (kFlagBrakeFitted | kFlagGainsGiven | kFlagFeedforward | kFlagEncoderAbsolute) : kFlagBrakeFitted;
+      v2 ? (kFlagBrakeFitted | kFlagGainsGiven | kFlagFeedforward | kFlagEncoderAbsolute)
+         : kFlagBrakeFitted;
   if ((flags & ~known) != 0) return refuse(RecordStatus::kValue);
   p.brake.fitted = (flags & kFlagBrakeFitted) != 0;
   p.encoder.absolute = (flags & kFlagEncoderAbsolute) != 0;

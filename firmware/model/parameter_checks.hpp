@@ -15,13 +15,12 @@
 // within its band (checked last: the bounds need a physical mechanism).
 #pragma once
 
+#include <Eigen/Eigenvalues>
 #include <array>
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
 #include <string_view>
-
-#include <Eigen/Eigenvalues>
 
 #include "firmware/model/gain_bounds.hpp"
 #include "firmware/model/parameters.hpp"
@@ -47,8 +46,8 @@ enum class ParamProblem : std::uint8_t {
 struct ParamCheck {
   ParamProblem problem = ParamProblem::kNone;
   std::array<char, 48> key{};  // NUL-terminated, e.g. "proximal_2.inertia"
-  double value = 0;            // the offending number (smallest principal moment for kNotPositiveDefinite)
-  double limit = 0;            // the bound it broke (gains)
+  double value = 0;  // the offending number (smallest principal moment for kNotPositiveDefinite)
+  double limit = 0;  // the bound it broke (gains)
   bool ok() const noexcept { return problem == ParamProblem::kNone; }
   std::string_view key_view() const noexcept { return std::string_view(key.data()); }
 };
@@ -56,26 +55,40 @@ struct ParamCheck {
 // The problem's wording, without the value (params_toml.cpp appends "(got X)" where it applies).
 constexpr std::string_view problem_text(ParamProblem p) noexcept {
   switch (p) {
-    case ParamProblem::kNone: return "ok";
-    case ParamProblem::kNotFinite: return "must be finite";
-    case ParamProblem::kNotPositive: return "must be positive";
-    case ParamProblem::kNegative: return "must not be negative";
-    case ParamProblem::kAboveOne: return "must be at most 1";
-    case ParamProblem::kNotSymmetric: return "not symmetric";
-    case ParamProblem::kMasslessWithInertia: return "must be zero for a body of zero mass";
-    case ParamProblem::kNotPositiveDefinite: return "not positive definite";
+    case ParamProblem::kNone:
+      return "ok";
+    case ParamProblem::kNotFinite:
+      return "must be finite";
+    case ParamProblem::kNotPositive:
+      return "must be positive";
+    case ParamProblem::kNegative:
+      return "must not be negative";
+    case ParamProblem::kAboveOne:
+      return "must be at most 1";
+    case ParamProblem::kNotSymmetric:
+      return "not symmetric";
+    case ParamProblem::kMasslessWithInertia:
+      return "must be zero for a body of zero mass";
+    case ParamProblem::kNotPositiveDefinite:
+      return "not positive definite";
     case ParamProblem::kTriangleInequality:
       return "principal moments violate I1 + I2 >= I3 (no real body has them)";
-    case ParamProblem::kCountsOutOfRange: return "must be a positive integer";
-    case ParamProblem::kBelowHoldingGain: return "below the holding gain";
-    case ParamProblem::kAboveGainLimit: return "above the gain limit";
-    case ParamProblem::kOutsideBand: return "outside the derivative cutoff band";
+    case ParamProblem::kCountsOutOfRange:
+      return "must be a positive integer";
+    case ParamProblem::kBelowHoldingGain:
+      return "below the holding gain";
+    case ParamProblem::kAboveGainLimit:
+      return "above the gain limit";
+    case ParamProblem::kOutsideBand:
+      return "outside the derivative cutoff band";
   }
   return "unknown problem";
 }
 
 // The encoder's resolution as the TOML file gives it (a 64-bit integer) or the record carries it.
-constexpr bool counts_per_turn_ok(std::int64_t counts) noexcept { return counts > 0 && counts <= (1 << 30); }
+constexpr bool counts_per_turn_ok(std::int64_t counts) noexcept {
+  return counts > 0 && counts <= (1 << 30);
+}
 
 namespace detail {
 
@@ -113,7 +126,8 @@ class Checker {
     for (Eigen::Index i = 0; i < m.size(); ++i) finite(prefix, name, m.data()[i]);
   }
 
-  void bound(std::string_view key, std::size_t axis, ParamProblem p, double v, double limit) noexcept {
+  void bound(std::string_view key, std::size_t axis, ParamProblem p, double v,
+             double limit) noexcept {
     if (failed()) return;
     std::array<char, 4> idx{'[', static_cast<char>('0' + axis), ']', '\0'};
     fail(key, std::string_view(idx.data(), 3), p, v);
@@ -125,7 +139,8 @@ class Checker {
     for (std::size_t i = 0; i < 3; ++i) {
       const AxisGains<double>& g = p.gains.axis[i];
       const double v[4] = {g.kp, g.ki, g.kd, g.derivative_cutoff_hz};
-      static constexpr std::string_view kKey[4] = {"gains.kp", "gains.ki", "gains.kd", "gains.derivative_cutoff"};
+      static constexpr std::string_view kKey[4] = {"gains.kp", "gains.ki", "gains.kd",
+                                                   "gains.derivative_cutoff"};
       for (int k = 0; k < 4; ++k) {
         if (!std::isfinite(v[k])) bound(kKey[k], i, ParamProblem::kNotFinite, v[k], 0);
       }
@@ -155,7 +170,8 @@ class Checker {
     all_finite(prefix, "com", b.com);
     all_finite(prefix, "inertia", b.inertia);
     if (may_be_massless ? !(b.mass >= 0.0) : !(b.mass > 0.0)) {
-      fail(prefix, "mass", may_be_massless ? ParamProblem::kNegative : ParamProblem::kNotPositive, b.mass);
+      fail(prefix, "mass", may_be_massless ? ParamProblem::kNegative : ParamProblem::kNotPositive,
+           b.mass);
     }
     if (failed()) return;
     const double scale = b.inertia.cwiseAbs().maxCoeff();
@@ -168,8 +184,10 @@ class Checker {
     }
     const Eigen::SelfAdjointEigenSolver<Mat3<double>> eig(b.inertia, Eigen::EigenvaluesOnly);
     const Vec3<double> ev = eig.eigenvalues();
-    if (!(ev.minCoeff() > 0.0)) return fail(prefix, "inertia", ParamProblem::kNotPositiveDefinite, ev.minCoeff());
-    if (ev(0) + ev(1) < ev(2) * (1.0 - 1e-9)) fail(prefix, "inertia", ParamProblem::kTriangleInequality, ev(2));
+    if (!(ev.minCoeff() > 0.0))
+      return fail(prefix, "inertia", ParamProblem::kNotPositiveDefinite, ev.minCoeff());
+    if (ev(0) + ev(1) < ev(2) * (1.0 - 1e-9))
+      fail(prefix, "inertia", ParamProblem::kTriangleInequality, ev(2));
   }
 };
 
@@ -188,7 +206,8 @@ inline ParamCheck check_parameters(const Parameters<double>& p) noexcept {
   c.positive("geometry.", "width", g.width);
   c.positive("geometry.", "thickness", g.thickness);
   c.positive("geometry.", "density", g.density);
-  static constexpr std::array<std::string_view, 3> kProximal{"proximal_1", "proximal_2", "proximal_3"};
+  static constexpr std::array<std::string_view, 3> kProximal{"proximal_1", "proximal_2",
+                                                             "proximal_3"};
   static constexpr std::array<std::string_view, 3> kDistal{"distal_1", "distal_2", "distal_3"};
   static constexpr std::array<std::string_view, 3> kDrive{"drive_1.", "drive_2.", "drive_3."};
   for (std::size_t i = 0; i < 3; ++i) {
@@ -202,7 +221,8 @@ inline ParamCheck check_parameters(const Parameters<double>& p) noexcept {
     c.non_negative(kDrive[i], "rotor_inertia", d.rotor_inertia);
     c.positive(kDrive[i], "gear_ratio", d.gear_ratio);
     c.positive(kDrive[i], "gear_efficiency", d.gear_efficiency);
-    if (d.gear_efficiency > 1.0) c.fail(kDrive[i], "gear_efficiency", ParamProblem::kAboveOne, d.gear_efficiency);
+    if (d.gear_efficiency > 1.0)
+      c.fail(kDrive[i], "gear_efficiency", ParamProblem::kAboveOne, d.gear_efficiency);
     c.non_negative(kDrive[i], "viscous", d.viscous);
     c.non_negative(kDrive[i], "coulomb", d.coulomb);
   }
@@ -218,7 +238,8 @@ inline ParamCheck check_parameters(const Parameters<double>& p) noexcept {
   c.positive("motor.", "nominal_voltage", m.nominal_voltage);
   c.positive("motor.", "thermal_time_constant_winding", m.thermal_time_constant_winding);
   if (!counts_per_turn_ok(p.encoder.counts_per_turn)) {
-    c.fail("encoder.", "counts_per_turn", ParamProblem::kCountsOutOfRange, p.encoder.counts_per_turn);
+    c.fail("encoder.", "counts_per_turn", ParamProblem::kCountsOutOfRange,
+           p.encoder.counts_per_turn);
   }
   c.positive("brake.", "holding_torque", p.brake.holding_torque);
   c.non_negative("brake.", "engage_time", p.brake.engage_time);

@@ -5,10 +5,9 @@
 // datasheet) live in default_parameters.hpp.
 #pragma once
 
+#include <Eigen/Core>
 #include <array>
 #include <cstddef>
-
-#include <Eigen/Core>
 
 namespace hip::model {
 
@@ -34,19 +33,19 @@ inline Mat3<S> rows3(S a00, S a01, S a02, S a10, S a11, S a12, S a20, S a21, S a
 // links' with paper eq. 2's axis N_3 = +e_z).
 template <typename S>
 struct RigidBody {
-  S mass = S(0);                          // kg
-  Vec3<S> com = Vec3<S>::Zero();          // m, centre of mass in the body frame
-  Mat3<S> inertia = Mat3<S>::Zero();      // kg m^2, about the centre of mass, body frame
+  S mass = S(0);                      // kg
+  Vec3<S> com = Vec3<S>::Zero();      // m, centre of mass in the body frame
+  Mat3<S> inertia = Mat3<S>::Zero();  // kg m^2, about the centre of mass, body frame
 };
 
 // Link dimensions (paper section 5 / Table 1). Kinematics of a spherical mechanism needs only
 // axis directions; these set the mass properties and the plant's geometry.
 template <typename S>
 struct Geometry {
-  S l1 = S(0);  // m, l_i1
-  S l2 = S(0);  // m, l_i2 (= l_i4)
-  S l3 = S(0);  // m, l_i3
-  S l4 = S(0);  // m, l_i4
+  S l1 = S(0);         // m, l_i1
+  S l2 = S(0);         // m, l_i2 (= l_i4)
+  S l3 = S(0);         // m, l_i3
+  S l4 = S(0);         // m, l_i4
   S width = S(0);      // m, cross-section B
   S thickness = S(0);  // m, cross-section T
   S density = S(0);    // kg/m^3 of the link material
@@ -55,25 +54,25 @@ struct Geometry {
 // One motor's transmission to its proximal link: theta_motor = gear_ratio * theta.
 template <typename S>
 struct Drive {
-  S rotor_inertia = S(0);     // kg m^2, rotor plus coupling, on the motor side
-  S gear_ratio = S(1);        // motor turns per link turn (1 = direct drive through the coupling)
-  S gear_efficiency = S(1);   // 0 < eta <= 1
-  S viscous = S(0);           // N m s/rad, on the motor side
-  S coulomb = S(0);           // N m, on the motor side
+  S rotor_inertia = S(0);    // kg m^2, rotor plus coupling, on the motor side
+  S gear_ratio = S(1);       // motor turns per link turn (1 = direct drive through the coupling)
+  S gear_efficiency = S(1);  // 0 < eta <= 1
+  S viscous = S(0);          // N m s/rad, on the motor side
+  S coulomb = S(0);          // N m, on the motor side
 };
 
 // The DC motor (same type on all three axes).
 template <typename S>
 struct Motor {
-  S resistance = S(0);        // Ohm, terminal
-  S inductance = S(0);        // H, terminal
-  S torque_constant = S(0);   // N m / A (= back-EMF constant in V s/rad)
-  S nominal_current = S(0);   // A, max continuous
-  S nominal_torque = S(0);    // N m, max continuous
-  S stall_torque = S(0);      // N m
-  S no_load_speed = S(0);     // rad/s at the nominal voltage
-  S no_load_current = S(0);   // A
-  S nominal_voltage = S(0);   // V
+  S resistance = S(0);                     // Ohm, terminal
+  S inductance = S(0);                     // H, terminal
+  S torque_constant = S(0);                // N m / A (= back-EMF constant in V s/rad)
+  S nominal_current = S(0);                // A, max continuous
+  S nominal_torque = S(0);                 // N m, max continuous
+  S stall_torque = S(0);                   // N m
+  S no_load_speed = S(0);                  // rad/s at the nominal voltage
+  S no_load_current = S(0);                // A
+  S nominal_voltage = S(0);                // V
   S thermal_time_constant_winding = S(0);  // s
 };
 
@@ -93,9 +92,9 @@ struct Encoder {
 template <typename S>
 struct Brake {
   bool fitted = false;
-  S holding_torque = S(0.4);   // N m, static holding torque on the motor side
-  S engage_time = S(0.02);     // s from the output engaging to the brake holding
-  S release_time = S(0.03);    // s from the output releasing to the shaft running free
+  S holding_torque = S(0.4);  // N m, static holding torque on the motor side
+  S engage_time = S(0.02);    // s from the output engaging to the brake holding
+  S release_time = S(0.03);   // s from the output releasing to the shaft running free
 };
 
 // One motor's PID gains as the rig's parameters store them (motor-shaft units: kp N m/rad,
@@ -124,12 +123,12 @@ struct Parameters {
   std::array<RigidBody<S>, 3> proximal{};
   std::array<RigidBody<S>, 3> distal{};
   RigidBody<S> platform{};
-  RigidBody<S> payload{};     // mass 0 = no payload
+  RigidBody<S> payload{};  // mass 0 = no payload
   std::array<Drive<S>, 3> drive{};
   Motor<S> motor{};
   Encoder<S> encoder{};
-  S supply_voltage = S(24);   // V
-  S current_limit = S(0);     // A, the drive's output current limit (EPOS4 3001:02)
+  S supply_voltage = S(24);  // V
+  S current_limit = S(0);    // A, the drive's output current limit (EPOS4 3001:02)
   Vec3<S> gravity = Vec3<S>(S(0), S(0), S(-9.81));  // m/s^2 in the base frame
   Brake<S> brake{};
   TunedGains<S> gains{};
@@ -146,28 +145,34 @@ template <typename T, typename S>
 Parameters<T> cast_parameters(const Parameters<S>& p) {
   // Each field is listed below: a field added to one of these structs must be added here too.
   static_assert(sizeof(Geometry<S>) == 7 * sizeof(S) && sizeof(Drive<S>) == 5 * sizeof(S) &&
-                sizeof(Motor<S>) == 10 * sizeof(S), "cast_parameters: a parameter struct changed");
+                    sizeof(Motor<S>) == 10 * sizeof(S),
+                "cast_parameters: a parameter struct changed");
   Parameters<T> r;
   const Geometry<S>& g = p.geometry;
-  r.geometry = Geometry<T>{T(g.l1), T(g.l2), T(g.l3), T(g.l4), T(g.width), T(g.thickness), T(g.density)};
+  r.geometry =
+      Geometry<T>{T(g.l1), T(g.l2), T(g.l3), T(g.l4), T(g.width), T(g.thickness), T(g.density)};
   for (std::size_t i = 0; i < 3; ++i) {
     r.proximal[i] = cast_body<T>(p.proximal[i]);
     r.distal[i] = cast_body<T>(p.distal[i]);
     const Drive<S>& d = p.drive[i];
-    r.drive[i] = Drive<T>{T(d.rotor_inertia), T(d.gear_ratio), T(d.gear_efficiency), T(d.viscous), T(d.coulomb)};
+    r.drive[i] = Drive<T>{T(d.rotor_inertia), T(d.gear_ratio), T(d.gear_efficiency), T(d.viscous),
+                          T(d.coulomb)};
   }
   r.platform = cast_body<T>(p.platform);
   r.payload = cast_body<T>(p.payload);
   const Motor<S>& m = p.motor;
-  r.motor = Motor<T>{T(m.resistance), T(m.inductance), T(m.torque_constant), T(m.nominal_current),
-                     T(m.nominal_torque), T(m.stall_torque), T(m.no_load_speed), T(m.no_load_current),
+  r.motor = Motor<T>{T(m.resistance),      T(m.inductance),
+                     T(m.torque_constant), T(m.nominal_current),
+                     T(m.nominal_torque),  T(m.stall_torque),
+                     T(m.no_load_speed),   T(m.no_load_current),
                      T(m.nominal_voltage), T(m.thermal_time_constant_winding)};
   r.encoder.counts_per_turn = p.encoder.counts_per_turn;
   r.encoder.absolute = p.encoder.absolute;
   r.supply_voltage = T(p.supply_voltage);
   r.current_limit = T(p.current_limit);
   r.gravity = p.gravity.template cast<T>();
-  r.brake = Brake<T>{p.brake.fitted, T(p.brake.holding_torque), T(p.brake.engage_time), T(p.brake.release_time)};
+  r.brake = Brake<T>{p.brake.fitted, T(p.brake.holding_torque), T(p.brake.engage_time),
+                     T(p.brake.release_time)};
   static_assert(sizeof(AxisGains<S>) == 4 * sizeof(S), "cast_parameters: AxisGains changed");
   r.gains.given = p.gains.given;
   r.gains.feedforward = p.gains.feedforward;

@@ -5,9 +5,10 @@
 // silently misbehaves.
 #include "firmware/model/params_toml.hpp"
 
+#include <toml++/toml.h>
+
 #include <algorithm>
 #include <array>
-#include <cstdio>
 #include <charconv>
 #include <cmath>
 #include <cstdio>
@@ -16,8 +17,6 @@
 #include <stdexcept>
 #include <string_view>
 #include <utility>
-
-#include <toml++/toml.h>
 
 #include "firmware/model/default_parameters.hpp"
 #include "firmware/model/parameter_checks.hpp"
@@ -28,13 +27,20 @@ namespace {
 
 std::string type_name(const toml::node& n) {
   switch (n.type()) {
-    case toml::node_type::table: return "a table";
-    case toml::node_type::array: return "an array";
-    case toml::node_type::string: return "a string";
-    case toml::node_type::integer: return "an integer";
-    case toml::node_type::floating_point: return "a float";
-    case toml::node_type::boolean: return "a boolean";
-    default: return "a date/time";
+    case toml::node_type::table:
+      return "a table";
+    case toml::node_type::array:
+      return "an array";
+    case toml::node_type::string:
+      return "a string";
+    case toml::node_type::integer:
+      return "an integer";
+    case toml::node_type::floating_point:
+      return "a float";
+    case toml::node_type::boolean:
+      return "a boolean";
+    default:
+      return "a date/time";
   }
 }
 
@@ -46,7 +52,8 @@ std::string fmt_double(double v) {
   return s;
 }
 
-// A derived bound, to four significant figures (computed in float: its shortest double form is noise).
+// A derived bound, to four significant figures (computed in float: its shortest double form is
+// noise).
 std::string fmt_bound(double v) {
   std::array<char, 32> buf{};
   std::snprintf(buf.data(), buf.size(), "%.4g", v);
@@ -101,17 +108,20 @@ class Reader {
   void positive(const toml::table& t, const std::string& prefix, std::string_view key,
                 double& out) const {
     number(t, prefix, key, out);
-    if (!(out > 0.0)) fail(prefix + std::string(key), "must be positive (got " + fmt_double(out) + ")");
+    if (!(out > 0.0))
+      fail(prefix + std::string(key), "must be positive (got " + fmt_double(out) + ")");
   }
 
   void non_negative(const toml::table& t, const std::string& prefix, std::string_view key,
                     double& out) const {
     number(t, prefix, key, out);
-    if (!(out >= 0.0)) fail(prefix + std::string(key), "must not be negative (got " + fmt_double(out) + ")");
+    if (!(out >= 0.0))
+      fail(prefix + std::string(key), "must not be negative (got " + fmt_double(out) + ")");
   }
 
   const toml::array& array_of(const toml::node& n, const std::string& key, std::size_t size) const {
-    if (!n.is_array()) fail(key, "expected an array of " + std::to_string(size) + ", got " + type_name(n));
+    if (!n.is_array())
+      fail(key, "expected an array of " + std::to_string(size) + ", got " + type_name(n));
     const toml::array& a = *n.as_array();
     if (a.size() != size) {
       fail(key, "expected " + std::to_string(size) + " elements, got " + std::to_string(a.size()));
@@ -163,7 +173,9 @@ class Reader {
     std::string problem(problem_text(c.problem));
     switch (c.problem) {
       case ParamProblem::kNotPositive:
-      case ParamProblem::kNegative: problem += " (got " + fmt_double(c.value) + ")"; break;
+      case ParamProblem::kNegative:
+        problem += " (got " + fmt_double(c.value) + ")";
+        break;
       case ParamProblem::kNotPositiveDefinite:
         problem += " (smallest principal moment " + fmt_double(c.value) + ")";
         break;
@@ -180,10 +192,11 @@ class Reader {
                    " Hz bandwidth (got " + fmt_double(c.value) + ")";
         break;
       case ParamProblem::kOutsideBand:
-        problem += " " + fmt_double(kMinDerivativeCutoffHz) + ".." + fmt_double(kMaxDerivativeCutoffHz) +
-                   " Hz (got " + fmt_double(c.value) + ")";
+        problem += " " + fmt_double(kMinDerivativeCutoffHz) + ".." +
+                   fmt_double(kMaxDerivativeCutoffHz) + " Hz (got " + fmt_double(c.value) + ")";
         break;
-      default: break;
+      default:
+        break;
     }
     fail(std::string(c.key_view()), problem);
   }
@@ -218,8 +231,8 @@ HomingParameters<double> parse_homing(const toml::table& root, const Reader& rd)
   }
   if (const toml::table* t = rd.sub(root, "homing")) {
     rd.only(*t, "homing.",
-            {"method", "switch_speed", "zero_speed", "acceleration", "current_threshold", "axis_timeout",
-             "stop_tolerance", "index_angle"});
+            {"method", "switch_speed", "zero_speed", "acceleration", "current_threshold",
+             "axis_timeout", "stop_tolerance", "index_angle"});
     if (const toml::node* n = t->get("method")) {
       const auto* i = n->as_integer();
       if (i == nullptr) rd.fail("homing.method", "expected an integer, got " + type_name(*n));
@@ -252,14 +265,15 @@ void fixed_geometry(const Reader& rd, const toml::table& g, std::string_view key
   const double fixed = out;
   rd.number(g, "geometry.", key, out);
   if (out == fixed || !(out > 0.0)) return;
-  rd.fail("geometry." + std::string(key),
-          fmt_double(out) + " differs from the mechanism's " + fmt_double(fixed) +
-              ": [geometry] is fixed (the derivation of the compiled-in bodies); give the bodies' mass, com and "
-              "inertia instead");
+  rd.fail("geometry." + std::string(key), fmt_double(out) + " differs from the mechanism's " +
+                                              fmt_double(fixed) +
+                                              ": [geometry] is fixed (the derivation of the "
+                                              "compiled-in bodies); give the bodies' mass, com and "
+                                              "inertia instead");
 }
 
-// [gains]: every key is needed (a tuned set is the whole set; `hipctl gains get --toml` prints one);
-// the ranges are parameter_checks.hpp's, checked with the rest of the file.
+// [gains]: every key is needed (a tuned set is the whole set; `hipctl gains get --toml` prints
+// one); the ranges are parameter_checks.hpp's, checked with the rest of the file.
 void parse_gains(const toml::table& t, const Reader& rd, TunedGains<double>& out) {
   rd.only(t, "gains.", {"feedforward", "kp", "ki", "kd", "derivative_cutoff"});
   out.given = true;
@@ -271,7 +285,8 @@ void parse_gains(const toml::table& t, const Reader& rd, TunedGains<double>& out
   static constexpr std::string_view kKeys[4] = {"kp", "ki", "kd", "derivative_cutoff"};
   for (int k = 0; k < 4; ++k) {
     if (t.get(kKeys[k]) == nullptr)
-      rd.fail("gains." + std::string(kKeys[k]), "missing (a [gains] table gives every key, an array of 3: motors 1-3)");
+      rd.fail("gains." + std::string(kKeys[k]),
+              "missing (a [gains] table gives every key, an array of 3: motors 1-3)");
     Vec3<double> v = Vec3<double>::Zero();
     rd.vec3(t, "gains.", kKeys[k], v);
     for (std::size_t i = 0; i < 3; ++i) {
@@ -284,7 +299,8 @@ void parse_gains(const toml::table& t, const Reader& rd, TunedGains<double>& out
 
 }  // namespace
 
-HomingParameters<double> parse_homing_parameters(const std::string& text, const std::string& source_name) {
+HomingParameters<double> parse_homing_parameters(const std::string& text,
+                                                 const std::string& source_name) {
   const toml::table root = parse_root(text, source_name);
   return parse_homing(root, Reader(source_name));
 }
@@ -305,17 +321,21 @@ toml::table parse_root(const std::string& text, const std::string& source_name) 
   // byte (0x00-0x1F, 0x7F) is refused here too, wherever it is. A BOM may only open the document.
   for (std::size_t i = 0; i < text.size(); ++i) {
     const auto c = static_cast<unsigned char>(text[i]);
-    if (c == '\t' || c == '\n' || (c == '\r' && i + 1 < text.size() && text[i + 1] == '\n')) continue;
+    if (c == '\t' || c == '\n' || (c == '\r' && i + 1 < text.size() && text[i + 1] == '\n'))
+      continue;
     if (c >= 0x20 && c != 0x7F) continue;
-    const std::size_t line = 1 + static_cast<std::size_t>(std::count(text.begin(), text.begin() + static_cast<std::ptrdiff_t>(i), '\n'));
+    const std::size_t line =
+        1 + static_cast<std::size_t>(
+                std::count(text.begin(), text.begin() + static_cast<std::ptrdiff_t>(i), '\n'));
     char what[48];
     if (c == 0) {
       std::snprintf(what, sizeof what, "NUL");
     } else {
       std::snprintf(what, sizeof what, "the control character 0x%02X", c);
     }
-    throw std::runtime_error(source_name + ": byte " + std::to_string(i + 1) + " (line " + std::to_string(line) +
-                             ") is " + what + " (not TOML text: TOML allows only tab and line ends)");
+    throw std::runtime_error(source_name + ": byte " + std::to_string(i + 1) + " (line " +
+                             std::to_string(line) + ") is " + what +
+                             " (not TOML text: TOML allows only tab and line ends)");
   }
   if (const auto bom = text.find("\xEF\xBB\xBF", 1); bom != std::string::npos) {
     throw std::runtime_error(source_name + ": byte " + std::to_string(bom + 1) +
@@ -340,9 +360,10 @@ Parameters<double> parse_parameters(const std::string& text, const std::string& 
   const Reader rd(source_name);
   Parameters<double> p = default_parameters<double>();
   rd.only(root, "",
-          {"supply_voltage", "current_limit", "gravity", "geometry", "proximal_1", "proximal_2",
-           "proximal_3", "distal_1", "distal_2", "distal_3", "platform", "payload", "drive_1",
-           "drive_2", "drive_3", "motor", "encoder", "brake", "gains", "stops", "homing"});
+          {"supply_voltage", "current_limit", "gravity",  "geometry", "proximal_1", "proximal_2",
+           "proximal_3",     "distal_1",      "distal_2", "distal_3", "platform",   "payload",
+           "drive_1",        "drive_2",       "drive_3",  "motor",    "encoder",    "brake",
+           "gains",          "stops",         "homing"});
   rd.number(root, "", "supply_voltage", p.supply_voltage);
   rd.number(root, "", "current_limit", p.current_limit);
   rd.vec3(root, "", "gravity", p.gravity);
@@ -350,8 +371,12 @@ Parameters<double> parse_parameters(const std::string& text, const std::string& 
   if (const toml::table* g = rd.sub(root, "geometry")) {
     rd.only(*g, "geometry.", {"l1", "l2", "l3", "l4", "width", "thickness", "density"});
     Geometry<double>& G = p.geometry;
-    for (auto [key, field] : {std::pair<std::string_view, double*>{"l1", &G.l1}, {"l2", &G.l2}, {"l3", &G.l3},
-                              {"l4", &G.l4}, {"width", &G.width}, {"thickness", &G.thickness},
+    for (auto [key, field] : {std::pair<std::string_view, double*>{"l1", &G.l1},
+                              {"l2", &G.l2},
+                              {"l3", &G.l3},
+                              {"l4", &G.l4},
+                              {"width", &G.width},
+                              {"thickness", &G.thickness},
                               {"density", &G.density}}) {
       fixed_geometry(rd, *g, key, *field);
     }
@@ -402,10 +427,12 @@ Parameters<double> parse_parameters(const std::string& text, const std::string& 
     }
     if (const toml::node* n = e->get("counts_per_turn")) {
       const auto* i = n->as_integer();
-      if (i == nullptr) rd.fail("encoder.counts_per_turn", "expected an integer, got " + type_name(*n));
+      if (i == nullptr)
+        rd.fail("encoder.counts_per_turn", "expected an integer, got " + type_name(*n));
       if (!counts_per_turn_ok(i->get())) {
-        rd.fail("encoder.counts_per_turn", std::string(problem_text(ParamProblem::kCountsOutOfRange)) +
-                                               " (got " + std::to_string(i->get()) + ")");
+        rd.fail("encoder.counts_per_turn",
+                std::string(problem_text(ParamProblem::kCountsOutOfRange)) + " (got " +
+                    std::to_string(i->get()) + ")");
       }
       p.encoder.counts_per_turn = static_cast<int>(i->get());
     }
@@ -459,8 +486,9 @@ std::string gains_toml(const TunedGains<double>& g) {
     return vec_toml(Vec3<double>(g.axis[0].*f, g.axis[1].*f, g.axis[2].*f));
   };
   std::ostringstream o;
-  o << "[gains]\nfeedforward = " << (g.feedforward ? "true" : "false") << "\nkp = " << row(&AxisGains<double>::kp)
-    << "\nki = " << row(&AxisGains<double>::ki) << "\nkd = " << row(&AxisGains<double>::kd)
+  o << "[gains]\nfeedforward = " << (g.feedforward ? "true" : "false")
+    << "\nkp = " << row(&AxisGains<double>::kp) << "\nki = " << row(&AxisGains<double>::ki)
+    << "\nkd = " << row(&AxisGains<double>::kd)
     << "\nderivative_cutoff = " << row(&AxisGains<double>::derivative_cutoff_hz) << "\n";
   return o.str();
 }
@@ -476,16 +504,18 @@ std::string to_toml(const Parameters<double>& p) {
     << "\nl4 = " << fmt_double(g.l4) << "\nwidth = " << fmt_double(g.width)
     << "\nthickness = " << fmt_double(g.thickness) << "\ndensity = " << fmt_double(g.density)
     << "\n";
-  for (std::size_t i = 0; i < 3; ++i) body_toml(o, "proximal_" + std::to_string(i + 1), p.proximal[i]);
+  for (std::size_t i = 0; i < 3; ++i)
+    body_toml(o, "proximal_" + std::to_string(i + 1), p.proximal[i]);
   for (std::size_t i = 0; i < 3; ++i) body_toml(o, "distal_" + std::to_string(i + 1), p.distal[i]);
   body_toml(o, "platform", p.platform);
   body_toml(o, "payload", p.payload);
   for (std::size_t i = 0; i < 3; ++i) {
     const Drive<double>& d = p.drive[i];
     o << "\n[drive_" << i + 1 << "]\n";
-    o << "rotor_inertia = " << fmt_double(d.rotor_inertia) << "\ngear_ratio = " << fmt_double(d.gear_ratio)
-      << "\ngear_efficiency = " << fmt_double(d.gear_efficiency) << "\nviscous = " << fmt_double(d.viscous)
-      << "\ncoulomb = " << fmt_double(d.coulomb) << "\n";
+    o << "rotor_inertia = " << fmt_double(d.rotor_inertia)
+      << "\ngear_ratio = " << fmt_double(d.gear_ratio)
+      << "\ngear_efficiency = " << fmt_double(d.gear_efficiency)
+      << "\nviscous = " << fmt_double(d.viscous) << "\ncoulomb = " << fmt_double(d.coulomb) << "\n";
   }
   const Motor<double>& m = p.motor;
   o << "\n[motor]\n";
@@ -535,12 +565,12 @@ bool identical(const Parameters<double>& a, const Parameters<double>& b) {
          ma.no_load_speed == mb.no_load_speed && ma.no_load_current == mb.no_load_current &&
          ma.nominal_voltage == mb.nominal_voltage &&
          ma.thermal_time_constant_winding == mb.thermal_time_constant_winding &&
-         a.encoder.counts_per_turn == b.encoder.counts_per_turn && a.encoder.absolute == b.encoder.absolute &&
-         a.supply_voltage == b.supply_voltage && a.current_limit == b.current_limit &&
-         a.gravity == b.gravity && a.brake.fitted == b.brake.fitted &&
-         a.brake.holding_torque == b.brake.holding_torque &&
-         a.brake.engage_time == b.brake.engage_time && a.brake.release_time == b.brake.release_time &&
-         a.gains.given == b.gains.given;
+         a.encoder.counts_per_turn == b.encoder.counts_per_turn &&
+         a.encoder.absolute == b.encoder.absolute && a.supply_voltage == b.supply_voltage &&
+         a.current_limit == b.current_limit && a.gravity == b.gravity &&
+         a.brake.fitted == b.brake.fitted && a.brake.holding_torque == b.brake.holding_torque &&
+         a.brake.engage_time == b.brake.engage_time &&
+         a.brake.release_time == b.brake.release_time && a.gains.given == b.gains.given;
   if (same && a.gains.given) {
     same = a.gains.feedforward == b.gains.feedforward;
     for (std::size_t i = 0; i < 3; ++i) {

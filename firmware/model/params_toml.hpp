@@ -32,8 +32,8 @@
 // Errors throw std::runtime_error with one line "<file>: <key>: <problem>" (or
 // "<file>:<line>:<column>: ..." for a TOML syntax error): missing or unreadable file, syntax
 // error, a control byte (TOML allows only tab and line ends), wrong type, unknown key, a
-// [geometry] value other than the fixed one, non-finite number, non-positive mass or length, inertia that
-// is not symmetric or not positive definite, efficiency outside (0, 1].
+// [geometry] value other than the fixed one, non-finite number, non-positive mass or length,
+// inertia that is not symmetric or not positive definite, efficiency outside (0, 1].
 #pragma once
 
 #include <string>
@@ -54,7 +54,8 @@ std::string to_toml(const Parameters<double>& p);
 // The [stops] and [homing] tables of a parameter file (defaults for what is missing); errors as
 // above.
 HomingParameters<double> load_homing_parameters(const std::string& path);
-HomingParameters<double> parse_homing_parameters(const std::string& text, const std::string& source_name);
+HomingParameters<double> parse_homing_parameters(const std::string& text,
+                                                 const std::string& source_name);
 
 // The [gains] table of `g` (its header line included), as to_toml writes it.
 std::string gains_toml(const TunedGains<double>& g);

@@ -9,10 +9,9 @@
 // chart, not of the mechanism. Written by hand because it is four lines of trigonometry.
 #pragma once
 
-#include <cmath>
-
 #include <Eigen/Geometry>
 #include <Eigen/LU>
+#include <cmath>
 
 #include "firmware/model/parameters.hpp"
 #include "firmware/model/trig.hpp"
@@ -46,8 +45,8 @@ Mat3<S> rotation(const EulerTrig<S>& t) {
   const S ca = t.ca, sa = t.sa, cb = t.cb, sb = t.sb, cg = t.cg, sg = t.sg;
   Mat3<S> r;
   r = rows3<S>(ca * cb, ca * sb * sg - sa * cg, ca * sb * cg + sa * sg,  //
-      sa * cb, sa * sb * sg + ca * cg, sa * sb * cg - ca * sg,   //
-      -sb, cb * sg, cb * cg);
+               sa * cb, sa * sb * sg + ca * cg, sa * sb * cg - ca * sg,  //
+               -sb, cb * sg, cb * cg);
   return r;
 }
 
@@ -61,8 +60,8 @@ template <typename S>
 Mat3<S> angular_velocity_matrix(const EulerTrig<S>& t) {
   Mat3<S> e;
   e = rows3<S>(S(0), -t.sa, t.ca * t.cb,  //
-      S(0), t.ca, t.sa * t.cb,    //
-      S(1), S(0), -t.sb);
+               S(0), t.ca, t.sa * t.cb,   //
+               S(1), S(0), -t.sb);
   return e;
 }
 
@@ -78,8 +77,8 @@ Mat3<S> angular_velocity_matrix_dot(const EulerTrig<S>& t, const Vec3<S>& qdot) 
   const S ad = qdot(0), bd = qdot(1);
   Mat3<S> ed;
   ed = rows3<S>(S(0), -ca * ad, -sa * cb * ad - ca * sb * bd,  //
-      S(0), -sa * ad, ca * cb * ad - sa * sb * bd,     //
-      S(0), S(0), -cb * bd);
+                S(0), -sa * ad, ca * cb * ad - sa * sb * bd,   //
+                S(0), S(0), -cb * bd);
   return ed;
 }
 
@@ -93,8 +92,8 @@ template <typename S>
 Mat3<S> skew(const Vec3<S>& v) {
   Mat3<S> m;
   m = rows3<S>(S(0), -v(2), v(1),  //
-      v(2), S(0), -v(0),   //
-      -v(1), v(0), S(0));
+               v(2), S(0), -v(0),  //
+               -v(1), v(0), S(0));
   return m;
 }
 

@@ -48,8 +48,9 @@ inline SinCos<double> kernel(double x) {
 inline SinCos<float> kernel(float x) {
   const float z = x * x;
   const float sn = ((-1.9515295891e-4f * z + 8.3321608736e-3f) * z - 1.6666654611e-1f) * z * x + x;
-  const float cs = ((2.443315711809948e-5f * z - 1.388731625493765e-3f) * z +
-                    4.166664568298827e-2f) * z * z - 0.5f * z + 1.0f;
+  const float cs =
+      ((2.443315711809948e-5f * z - 1.388731625493765e-3f) * z + 4.166664568298827e-2f) * z * z -
+      0.5f * z + 1.0f;
   return {sn, cs};
 }
 
@@ -67,7 +68,7 @@ struct Reduction<double> {
 template <>
 struct Reduction<float> {
   static constexpr float two_over_pi = 0.636619772367581f;
-  static constexpr float pio2_1 = 1.5703125f;                 // Cephes DP1..DP3, doubled
+  static constexpr float pio2_1 = 1.5703125f;  // Cephes DP1..DP3, doubled
   static constexpr float pio2_2 = 4.837512969970703125e-4f;
   static constexpr float pio2_3 = 7.54978995489188216e-8f;
   static constexpr float limit = 8192.0f;
@@ -94,10 +95,14 @@ SinCos<S> sin_cos(S x) {
   }
   const SinCos<S> k = trig_detail::kernel(y);
   switch (n & 3) {
-    case 0: return {k.s, k.c};
-    case 1: return {k.c, -k.s};
-    case 2: return {-k.s, -k.c};
-    default: return {-k.c, k.s};
+    case 0:
+      return {k.s, k.c};
+    case 1:
+      return {k.c, -k.s};
+    case 2:
+      return {-k.s, -k.c};
+    default:
+      return {-k.c, k.s};
   }
 }
 

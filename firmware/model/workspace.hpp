@@ -36,12 +36,12 @@ constexpr S deg(S degrees) {
 // Table 1's ranges as bounds on q (rad), right hip, mapping above.
 template <typename S>
 struct WorkspaceLimits {
-  S alpha_min = -deg(S(40));   // external rotation 40
-  S alpha_max = deg(S(40));    // internal rotation 40
-  S beta_min = -deg(S(130));   // flexion 130
-  S beta_max = deg(S(45));     // extension 45
-  S gamma_min = -deg(S(60));   // abduction 60
-  S gamma_max = deg(S(45));    // adduction 45
+  S alpha_min = -deg(S(40));  // external rotation 40
+  S alpha_max = deg(S(40));   // internal rotation 40
+  S beta_min = -deg(S(130));  // flexion 130
+  S beta_max = deg(S(45));    // extension 45
+  S gamma_min = -deg(S(60));  // abduction 60
+  S gamma_max = deg(S(45));   // adduction 45
 };
 
 template <typename S>

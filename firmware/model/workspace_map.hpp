@@ -27,20 +27,21 @@
 namespace hip::model {
 
 struct MotionReach {
-  std::string_view name;  // "flexion", "extension", ...
-  int axis = 0;           // index into q
-  double direction = 1;   // sign of q(axis) for this motion
-  double claimed = 0;     // rad, Table 1
-  double reachable = 0;   // rad, up to the singularity threshold (may exceed claimed)
-  double fraction = 0;    // min(1, reachable / claimed)
-  double singular_at = 0; // rad, where the margin reaches zero on this axis (the singularity)
+  std::string_view name;   // "flexion", "extension", ...
+  int axis = 0;            // index into q
+  double direction = 1;    // sign of q(axis) for this motion
+  double claimed = 0;      // rad, Table 1
+  double reachable = 0;    // rad, up to the singularity threshold (may exceed claimed)
+  double fraction = 0;     // min(1, reachable / claimed)
+  double singular_at = 0;  // rad, where the margin reaches zero on this axis (the singularity)
 };
 
 struct WorkspaceReport {
   double threshold = 0;
-  int grid_points = 0;                   // per axis
-  std::array<MotionReach, 6> motions{};  // flexion, extension, abduction, adduction, internal, external
-  double box_fraction = 0;               // of Table 1's box, connected to home
+  int grid_points = 0;  // per axis
+  std::array<MotionReach, 6>
+      motions{};            // flexion, extension, abduction, adduction, internal, external
+  double box_fraction = 0;  // of Table 1's box, connected to home
   Vec3<double> region_min = Vec3<double>::Zero();  // extent of the connected region on the grid
   Vec3<double> region_max = Vec3<double>::Zero();
   bool table1_fully_reachable() const {
@@ -131,7 +132,9 @@ inline WorkspaceReport compute_workspace(
   auto node = [&](int i, int j, int k) {
     return Vec3<double>(lo(0) + i * h(0), lo(1) + j * h(1), lo(2) + k * h(2));
   };
-  auto index = [&](int i, int j, int k) { return (std::size_t(i) * n + std::size_t(j)) * n + std::size_t(k); };
+  auto index = [&](int i, int j, int k) {
+    return (std::size_t(i) * n + std::size_t(j)) * n + std::size_t(k);
+  };
   std::vector<char> state(std::size_t(n) * n * n, 0);  // 0 unknown, 1 reached, 2 blocked
   std::vector<std::array<int, 3>> stack;
   std::array<int, 3> start{};
@@ -150,7 +153,8 @@ inline WorkspaceReport compute_workspace(
       st = 2;
       return;
     }
-    if (singularity_margin(Vec3<double>((q + from) / 2)) < threshold) return;  // maybe from elsewhere
+    if (singularity_margin(Vec3<double>((q + from) / 2)) < threshold)
+      return;  // maybe from elsewhere
     st = 1;
     ++reached;
     r.region_min = r.region_min.cwiseMin(q);

@@ -20,7 +20,9 @@ WaitResult wait_readable(int fd, Nanos deadline) noexcept {
     }
     pollfd p{fd, POLLIN, 0};
     const int n = ppoll(&p, 1, &ts, nullptr);
-    if (n > 0) return (p.revents & (POLLIN | POLLERR | POLLHUP)) ? WaitResult::kReadable : WaitResult::kError;
+    if (n > 0)
+      return (p.revents & (POLLIN | POLLERR | POLLHUP)) ? WaitResult::kReadable
+                                                        : WaitResult::kError;
     if (n == 0) {
       if (deadline - monotonic_clock().now() > 0) continue;  // woke a hair early: wait the rest
       return WaitResult::kTimeout;

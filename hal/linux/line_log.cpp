@@ -21,7 +21,8 @@ std::string LineLog::open(const std::string& path, const std::string& what) {
   lines_ = 0;
   if (std::string why = check_output_path(path, what); !why.empty()) return error_ = why;
   fd_ = ::open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
-  if (fd_ < 0) return error_ = path + ": cannot write the " + what + " (" + std::strerror(errno) + ")";
+  if (fd_ < 0)
+    return error_ = path + ": cannot write the " + what + " (" + std::strerror(errno) + ")";
   buffer_.clear();
   buffer_.reserve(kBufferBytes + 4096);
   last_flush_ns_ = INT64_MIN;
@@ -60,7 +61,8 @@ bool LineLog::flush() {
     const ssize_t n = ::write(fd_, buffer_.data() + done, whole - done);
     if (n < 0 && errno == EINTR) continue;
     if (n <= 0) {
-      if (error_.empty()) error_ = path_ + ": writing the " + what_ + " failed (" + std::strerror(errno) + ")";
+      if (error_.empty())
+        error_ = path_ + ": writing the " + what_ + " failed (" + std::strerror(errno) + ")";
       break;
     }
     done += static_cast<std::size_t>(n);

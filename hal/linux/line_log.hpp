@@ -19,14 +19,15 @@ class LineLog {
   // The longest a line waits in memory (while lines keep coming, or flush_if_due is called): half
   // the 100 ms a log may lose at a kill, the other half is for a process that is scheduled late.
   static constexpr std::int64_t kFlushIntervalNs = 50'000'000;
-  static constexpr std::size_t kBufferBytes = 256u << 10;          // a full buffer is flushed at once
+  static constexpr std::size_t kBufferBytes = 256u << 10;  // a full buffer is flushed at once
 
   LineLog() = default;
   ~LineLog();
   LineLog(const LineLog&) = delete;
   LineLog& operator=(const LineLog&) = delete;
 
-  // Creates or truncates `path`; the error names the path and `what` ("pose log"); empty on success.
+  // Creates or truncates `path`; the error names the path and `what` ("pose log"); empty on
+  // success.
   std::string open(const std::string& path, const std::string& what);
   bool is_open() const noexcept { return fd_ >= 0; }
 

@@ -52,7 +52,8 @@ void sleep_until(Nanos deadline) noexcept {
   }
 }
 
-PeriodicTicker::PeriodicTicker(Nanos period) noexcept : PeriodicTicker(period, monotonic_clock().now()) {}
+PeriodicTicker::PeriodicTicker(Nanos period) noexcept
+    : PeriodicTicker(period, monotonic_clock().now()) {}
 
 PeriodicTicker::PeriodicTicker(Nanos period, Nanos start) noexcept
     : period_(period > 0 ? period : 1), start_(start) {}

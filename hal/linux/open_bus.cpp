@@ -21,7 +21,8 @@ OpenBusResult bad(std::string_view spec, std::string_view why) {
 OpenBusResult open_bus(std::string_view spec) {
   const auto colon = spec.find(':');
   const std::string_view kind = spec.substr(0, colon);
-  const std::string_view rest = colon == std::string_view::npos ? std::string_view() : spec.substr(colon + 1);
+  const std::string_view rest =
+      colon == std::string_view::npos ? std::string_view() : spec.substr(colon + 1);
   if (kind == "socketcan") {
     if (rest.empty()) return bad(spec, "missing the interface name (socketcan:vcan0)");
     return open_socketcan(rest);
@@ -34,8 +35,10 @@ OpenBusResult open_bus(std::string_view spec) {
     }
     const std::string_view port_text = rest.substr(c2 + 1);
     unsigned port = 0;
-    const auto [end, ec] = std::from_chars(port_text.data(), port_text.data() + port_text.size(), port);
-    if (ec != std::errc() || end != port_text.data() + port_text.size() || port == 0 || port > 65535) {
+    const auto [end, ec] =
+        std::from_chars(port_text.data(), port_text.data() + port_text.size(), port);
+    if (ec != std::errc() || end != port_text.data() + port_text.size() || port == 0 ||
+        port > 65535) {
       return bad(spec, "port '" + std::string(port_text) + "' is not a number in 1..65535");
     }
     return open_udp_bus(rest.substr(0, c2), static_cast<std::uint16_t>(port));

@@ -3,9 +3,8 @@
 
 #include <algorithm>
 #include <cstring>
-#include <string_view>
-
 #include <msgpack.hpp>
+#include <string_view>
 
 namespace hip::hal {
 
@@ -27,7 +26,15 @@ struct FixedStream {
 };
 
 enum class Key : std::uint8_t {
-  kOther, kTimestamp, kArbitrationId, kIsExtended, kIsRemote, kIsError, kDlc, kData, kIsFd
+  kOther,
+  kTimestamp,
+  kArbitrationId,
+  kIsExtended,
+  kIsRemote,
+  kIsError,
+  kDlc,
+  kData,
+  kIsFd
 };
 
 Key key_of(std::string_view s) noexcept {
@@ -44,7 +51,7 @@ Key key_of(std::string_view s) noexcept {
 
 // Reads the top-level map's values for the keys we know; nested values are skipped.
 struct Visitor : msgpack::null_visitor {
-  int depth = 0;           // container nesting: 1 = inside the top-level map
+  int depth = 0;  // container nesting: 1 = inside the top-level map
   bool in_key = false;
   bool top_is_map = false;
   bool bad = false;
@@ -67,19 +74,39 @@ struct Visitor : msgpack::null_visitor {
   bool visit_boolean(bool v) {
     if (!top_value()) return true;
     switch (key) {
-      case Key::kIsExtended: ext = v; mark(key); break;
-      case Key::kIsRemote: rtr = v; mark(key); break;
-      case Key::kIsError: err = v; mark(key); break;
-      case Key::kIsFd: fd = v; mark(key); break;
-      default: break;
+      case Key::kIsExtended:
+        ext = v;
+        mark(key);
+        break;
+      case Key::kIsRemote:
+        rtr = v;
+        mark(key);
+        break;
+      case Key::kIsError:
+        err = v;
+        mark(key);
+        break;
+      case Key::kIsFd:
+        fd = v;
+        mark(key);
+        break;
+      default:
+        break;
     }
     return true;
   }
   bool visit_positive_integer(std::uint64_t v) {
     if (!top_value()) return true;
-    if (key == Key::kArbitrationId) { id = v; mark(key); }
-    else if (key == Key::kDlc) { dlc = v; mark(key); }
-    else if (key == Key::kTimestamp) { timestamp = static_cast<double>(v); mark(key); }
+    if (key == Key::kArbitrationId) {
+      id = v;
+      mark(key);
+    } else if (key == Key::kDlc) {
+      dlc = v;
+      mark(key);
+    } else if (key == Key::kTimestamp) {
+      timestamp = static_cast<double>(v);
+      mark(key);
+    }
     return true;
   }
   bool visit_negative_integer(std::int64_t) {
@@ -87,13 +114,19 @@ struct Visitor : msgpack::null_visitor {
     return true;
   }
   bool visit_float64(double v) {
-    if (top_value() && key == Key::kTimestamp) { timestamp = v; mark(key); }
+    if (top_value() && key == Key::kTimestamp) {
+      timestamp = v;
+      mark(key);
+    }
     return true;
   }
   bool visit_float32(float v) { return visit_float64(v); }
   bool visit_bin(const char* v, std::uint32_t n) {
     if (top_value() && key == Key::kData) {
-      if (n > data.size()) { bad = true; return true; }
+      if (n > data.size()) {
+        bad = true;
+        return true;
+      }
       std::memcpy(data.data(), v, n);
       data_len = n;
       mark(key);
@@ -105,16 +138,29 @@ struct Visitor : msgpack::null_visitor {
     ++depth;
     return true;
   }
-  bool end_map() { --depth; return true; }
+  bool end_map() {
+    --depth;
+    return true;
+  }
   bool start_array(std::uint32_t) {
     // python-can never sends arrays at the top level; inside the map an array would be a data
     // field packed without use_bin_type, which python-can 4.1 does not produce.
     ++depth;
     return true;
   }
-  bool end_array() { --depth; return true; }
-  bool start_map_key() { in_key = true; if (depth == 1) key = Key::kOther; return true; }
-  bool end_map_key() { in_key = false; return true; }
+  bool end_array() {
+    --depth;
+    return true;
+  }
+  bool start_map_key() {
+    in_key = true;
+    if (depth == 1) key = Key::kOther;
+    return true;
+  }
+  bool end_map_key() {
+    in_key = false;
+    return true;
+  }
   void parse_error(std::size_t, std::size_t) { bad = true; }
   void insufficient_bytes(std::size_t, std::size_t) { bad = true; }
 };
@@ -136,22 +182,34 @@ std::size_t encode_python_can(const CanFrame& frame, double timestamp,
   msgpack::packer<FixedStream> pk(out);
   const std::size_t n = frame.rtr ? 0 : frame.len;
   pk.pack_map(11);
-  pk.pack(std::string_view("timestamp")); pk.pack_double(timestamp);
-  pk.pack(std::string_view("arbitration_id")); pk.pack(frame.id);
-  pk.pack(std::string_view("is_extended_id")); pk.pack(frame.extended);
-  pk.pack(std::string_view("is_remote_frame")); pk.pack(frame.rtr);
-  pk.pack(std::string_view("is_error_frame")); pk.pack(false);
-  pk.pack(std::string_view("channel")); pk.pack_nil();
-  pk.pack(std::string_view("dlc")); pk.pack(frame.len);
-  pk.pack(std::string_view("data")); pk.pack_bin(static_cast<std::uint32_t>(n));
+  pk.pack(std::string_view("timestamp"));
+  pk.pack_double(timestamp);
+  pk.pack(std::string_view("arbitration_id"));
+  pk.pack(frame.id);
+  pk.pack(std::string_view("is_extended_id"));
+  pk.pack(frame.extended);
+  pk.pack(std::string_view("is_remote_frame"));
+  pk.pack(frame.rtr);
+  pk.pack(std::string_view("is_error_frame"));
+  pk.pack(false);
+  pk.pack(std::string_view("channel"));
+  pk.pack_nil();
+  pk.pack(std::string_view("dlc"));
+  pk.pack(frame.len);
+  pk.pack(std::string_view("data"));
+  pk.pack_bin(static_cast<std::uint32_t>(n));
   pk.pack_bin_body(reinterpret_cast<const char*>(frame.data.data()), static_cast<std::uint32_t>(n));
-  pk.pack(std::string_view("is_fd")); pk.pack(false);
-  pk.pack(std::string_view("bitrate_switch")); pk.pack(false);
-  pk.pack(std::string_view("error_state_indicator")); pk.pack(false);
+  pk.pack(std::string_view("is_fd"));
+  pk.pack(false);
+  pk.pack(std::string_view("bitrate_switch"));
+  pk.pack(false);
+  pk.pack(std::string_view("error_state_indicator"));
+  pk.pack(false);
   return out.overflow ? 0 : out.size;
 }
 
-DecodeStatus decode_python_can(std::span<const std::uint8_t> datagram, PythonCanMessage& out) noexcept {
+DecodeStatus decode_python_can(std::span<const std::uint8_t> datagram,
+                               PythonCanMessage& out) noexcept {
   thread_local Parser parser;
   parser.init();
   const Visitor& v = parser.v;
@@ -182,7 +240,8 @@ DecodeStatus decode_python_can(std::span<const std::uint8_t> datagram, PythonCan
   out.frame.extended = v.ext;
   out.frame.rtr = v.rtr;
   out.frame.len = static_cast<std::uint8_t>(std::min<std::uint64_t>(v.dlc, 8));
-  if (!v.rtr) std::copy_n(v.data.begin(), std::min<std::size_t>(v.data_len, 8), out.frame.data.begin());
+  if (!v.rtr)
+    std::copy_n(v.data.begin(), std::min<std::size_t>(v.data_len, 8), out.frame.data.begin());
   return DecodeStatus::kOk;
 }
 

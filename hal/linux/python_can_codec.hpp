@@ -22,10 +22,10 @@ namespace hip::hal {
 inline constexpr std::size_t kPythonCanMaxDatagram = 256;  // a classical frame needs ~170 bytes
 
 struct PythonCanMessage {
-  CanFrame frame;              // data/remote frame (timestamp unused here)
-  double timestamp = 0.0;      // seconds; python-can puts time.time() of the message here
+  CanFrame frame;          // data/remote frame (timestamp unused here)
+  double timestamp = 0.0;  // seconds; python-can puts time.time() of the message here
   bool is_error_frame = false;
-  bool is_fd = false;          // CAN FD frames are not for the classical CanBus: callers skip them
+  bool is_fd = false;  // CAN FD frames are not for the classical CanBus: callers skip them
 };
 
 // Returns the datagram length, or 0 if the buffer is too small or the frame invalid.
@@ -36,6 +36,7 @@ enum class DecodeStatus : std::uint8_t { kOk, kMalformed, kMissingField, kBadVal
 
 // Parses one datagram. kMissingField when arbitration_id, is_extended_id, is_remote_frame,
 // dlc or data are absent; kBadValue when the id, dlc or data length do not fit a frame.
-DecodeStatus decode_python_can(std::span<const std::uint8_t> datagram, PythonCanMessage& out) noexcept;
+DecodeStatus decode_python_can(std::span<const std::uint8_t> datagram,
+                               PythonCanMessage& out) noexcept;
 
 }  // namespace hip::hal

@@ -73,9 +73,7 @@ bool SocketCanBus::interface_up() const noexcept {
   return (ifr.ifr_flags & IFF_UP) != 0;
 }
 
-BusState SocketCanBus::state() const noexcept {
-  return interface_up() ? state_ : BusState::kDown;
-}
+BusState SocketCanBus::state() const noexcept { return interface_up() ? state_ : BusState::kDown; }
 
 void SocketCanBus::note_error(const ErrorEvent& e) noexcept { state_ = e.state; }
 
@@ -130,7 +128,8 @@ RecvResult SocketCanBus::receive(CanFrame& out, Nanos deadline) noexcept {
       }
       if (e == EINTR) continue;
       // The kernel reports an interface going down as ENETDOWN on the socket.
-      result.status = (e == ENETDOWN || e == ENODEV || e == ENXIO) ? RecvStatus::kDown : RecvStatus::kIoError;
+      result.status =
+          (e == ENETDOWN || e == ENODEV || e == ENXIO) ? RecvStatus::kDown : RecvStatus::kIoError;
       if (result.status == RecvStatus::kDown) state_ = BusState::kDown;
       return result;
     }
@@ -181,7 +180,8 @@ bool SocketCanBus::set_filters(std::span<const CanFilter> filters) noexcept {
   std::size_t count = 0;
   for (const CanFilter& f : filters) {
     can_filter& c = k[count++];
-    c.can_id = (f.id & (f.extended ? CAN_EFF_MASK : CAN_SFF_MASK)) | (f.extended ? CAN_EFF_FLAG : 0u);
+    c.can_id =
+        (f.id & (f.extended ? CAN_EFF_MASK : CAN_SFF_MASK)) | (f.extended ? CAN_EFF_FLAG : 0u);
     c.can_mask = (f.mask & CAN_EFF_MASK) | (f.match_ext ? CAN_EFF_FLAG : 0u);
   }
   if (count == 0) {  // an empty kernel filter list would receive nothing: accept all instead
@@ -196,7 +196,8 @@ OpenBusResult open_socketcan(std::string_view ifname_view, const SocketCanOption
   const std::string ifname(ifname_view);
   const std::string bus = "socketcan:" + ifname;
   if (ifname.empty()) return OpenBusResult::fail("bus '" + bus + "': missing the interface name");
-  if (ifname.size() >= IFNAMSIZ) return OpenBusResult::fail("bus '" + bus + "': interface name longer than 15 characters");
+  if (ifname.size() >= IFNAMSIZ)
+    return OpenBusResult::fail("bus '" + bus + "': interface name longer than 15 characters");
   const int fd = ::socket(PF_CAN, SOCK_RAW | SOCK_CLOEXEC | SOCK_NONBLOCK, CAN_RAW);
   if (fd < 0) {
     return OpenBusResult::fail("bus '" + bus + "': cannot open a CAN socket (" + errno_text(errno) +

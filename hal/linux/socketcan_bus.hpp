@@ -19,8 +19,8 @@
 namespace hip::hal {
 
 struct SocketCanOptions {
-  bool receive_own = false;   // CAN_RAW_RECV_OWN_MSGS
-  bool error_frames = true;   // CAN_RAW_ERR_FILTER = CAN_ERR_MASK
+  bool receive_own = false;  // CAN_RAW_RECV_OWN_MSGS
+  bool error_frames = true;  // CAN_RAW_ERR_FILTER = CAN_ERR_MASK
 };
 
 struct SocketCanCounters {

@@ -30,7 +30,8 @@ std::string parent_of(const std::string& path) {
 
 }  // namespace
 
-TextFileResult read_text_file(const std::string& path, const std::string& what, std::size_t max_bytes) {
+TextFileResult read_text_file(const std::string& path, const std::string& what,
+                              std::size_t max_bytes) {
   TextFileResult r;
   auto fail = [&](const std::string& why) {
     r.text.clear();
@@ -83,7 +84,8 @@ std::string check_output_path(const std::string& path, const std::string& what) 
   if (::stat(parent.c_str(), &st) != 0 || !S_ISDIR(st.st_mode)) {
     return path + ": cannot write the " + what + ": folder '" + parent + "' does not exist";
   }
-  if (::access(parent.c_str(), W_OK) != 0) return path + ": cannot write the " + what + " in '" + parent + "'";
+  if (::access(parent.c_str(), W_OK) != 0)
+    return path + ": cannot write the " + what + " in '" + parent + "'";
   return {};
 }
 

@@ -31,7 +31,8 @@ std::string in_addr_text(in_addr a) {
 
 }  // namespace
 
-UdpBus::UdpBus(int rx_fd, int tx_fd, std::uint32_t group_be, std::uint16_t port, std::uint16_t tx_port)
+UdpBus::UdpBus(int rx_fd, int tx_fd, std::uint32_t group_be, std::uint16_t port,
+               std::uint16_t tx_port)
     : rx_fd_(rx_fd), tx_fd_(tx_fd), group_be_(group_be), port_(port), tx_port_(tx_port) {
   in_addr g{};
   g.s_addr = group_be;
@@ -52,12 +53,15 @@ UdpSocketOptions UdpBus::socket_options() const {
   if (getsockopt(tx_fd_, IPPROTO_IP, IP_MULTICAST_LOOP, &loop, &len) == 0) o.tx_loop = loop;
   in_addr ifaddr{};
   len = sizeof ifaddr;
-  if (getsockopt(tx_fd_, IPPROTO_IP, IP_MULTICAST_IF, &ifaddr, &len) == 0) o.tx_interface_addr = in_addr_text(ifaddr);
+  if (getsockopt(tx_fd_, IPPROTO_IP, IP_MULTICAST_IF, &ifaddr, &len) == 0)
+    o.tx_interface_addr = in_addr_text(ifaddr);
   sockaddr_in a{};
   len = sizeof a;
-  if (getsockname(tx_fd_, reinterpret_cast<sockaddr*>(&a), &len) == 0) o.tx_bound_addr = in_addr_text(a.sin_addr);
+  if (getsockname(tx_fd_, reinterpret_cast<sockaddr*>(&a), &len) == 0)
+    o.tx_bound_addr = in_addr_text(a.sin_addr);
   len = sizeof a;
-  if (getsockname(rx_fd_, reinterpret_cast<sockaddr*>(&a), &len) == 0) o.rx_bound_addr = addr_text(a);
+  if (getsockname(rx_fd_, reinterpret_cast<sockaddr*>(&a), &len) == 0)
+    o.rx_bound_addr = addr_text(a);
   return o;
 }
 
@@ -85,7 +89,8 @@ SendStatus UdpBus::send(const CanFrame& frame) noexcept {
   dst.sin_family = AF_INET;
   dst.sin_port = htons(port_);
   dst.sin_addr.s_addr = group_be_;
-  const ssize_t sent = ::sendto(tx_fd_, buf.data(), n, MSG_DONTWAIT, reinterpret_cast<sockaddr*>(&dst), sizeof dst);
+  const ssize_t sent =
+      ::sendto(tx_fd_, buf.data(), n, MSG_DONTWAIT, reinterpret_cast<sockaddr*>(&dst), sizeof dst);
   if (sent == static_cast<ssize_t>(n)) {
     ++counters_.tx_frames;
     return SendStatus::kOk;
@@ -143,7 +148,8 @@ RecvResult UdpBus::receive(CanFrame& out, Nanos deadline) noexcept {
     }
     if (stamp == 0) stamp = monotonic_clock().now();
     PythonCanMessage m;
-    if (decode_python_can(std::span<const std::uint8_t>(rx_buf_.data(), static_cast<std::size_t>(n)), m) !=
+    if (decode_python_can(
+            std::span<const std::uint8_t>(rx_buf_.data(), static_cast<std::size_t>(n)), m) !=
         DecodeStatus::kOk) {
       ++counters_.rx_malformed;
       continue;
@@ -177,7 +183,8 @@ OpenBusResult open_udp_bus(std::string_view group_text, std::uint16_t port) {
     return OpenBusResult::fail("bus '" + bus + "': '" + group + "' is not an IPv4 address");
   }
   if ((ntohl(g.s_addr) >> 28) != 0xE) {
-    return OpenBusResult::fail("bus '" + bus + "': '" + group + "' is not a multicast address (224.0.0.0/4)");
+    return OpenBusResult::fail("bus '" + bus + "': '" + group +
+                               "' is not a multicast address (224.0.0.0/4)");
   }
   if (port == 0) return OpenBusResult::fail("bus '" + bus + "': port 0");
   const unsigned lo = if_nametoindex("lo");
@@ -206,7 +213,8 @@ OpenBusResult open_udp_bus(std::string_view group_text, std::uint16_t port) {
   rx_addr.sin_family = AF_INET;
   rx_addr.sin_port = htons(port);
   rx_addr.sin_addr = g;
-  if (::bind(rx, reinterpret_cast<sockaddr*>(&rx_addr), sizeof rx_addr) != 0) return fail("cannot bind the receiver");
+  if (::bind(rx, reinterpret_cast<sockaddr*>(&rx_addr), sizeof rx_addr) != 0)
+    return fail("cannot bind the receiver");
   ip_mreqn join{};
   join.imr_multiaddr = g;
   join.imr_ifindex = static_cast<int>(lo);
@@ -220,16 +228,21 @@ OpenBusResult open_udp_bus(std::string_view group_text, std::uint16_t port) {
   // reach us either way, since the socket is bound to the group's address.
 
   // Sender: 127.0.0.1, ephemeral port (how we recognise our own datagrams), TTL 0, via lo.
-  if (setsockopt(tx, IPPROTO_IP, IP_MULTICAST_TTL, &ttl, sizeof ttl) != 0) return fail("IP_MULTICAST_TTL");
-  if (setsockopt(tx, IPPROTO_IP, IP_MULTICAST_LOOP, &loop, sizeof loop) != 0) return fail("IP_MULTICAST_LOOP");
-  if (setsockopt(tx, IPPROTO_IP, IP_MULTICAST_IF, &via_lo, sizeof via_lo) != 0) return fail("IP_MULTICAST_IF lo");
+  if (setsockopt(tx, IPPROTO_IP, IP_MULTICAST_TTL, &ttl, sizeof ttl) != 0)
+    return fail("IP_MULTICAST_TTL");
+  if (setsockopt(tx, IPPROTO_IP, IP_MULTICAST_LOOP, &loop, sizeof loop) != 0)
+    return fail("IP_MULTICAST_LOOP");
+  if (setsockopt(tx, IPPROTO_IP, IP_MULTICAST_IF, &via_lo, sizeof via_lo) != 0)
+    return fail("IP_MULTICAST_IF lo");
   sockaddr_in tx_addr{};
   tx_addr.sin_family = AF_INET;
   tx_addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  if (::bind(tx, reinterpret_cast<sockaddr*>(&tx_addr), sizeof tx_addr) != 0) return fail("cannot bind the sender to 127.0.0.1");
+  if (::bind(tx, reinterpret_cast<sockaddr*>(&tx_addr), sizeof tx_addr) != 0)
+    return fail("cannot bind the sender to 127.0.0.1");
   socklen_t len = sizeof tx_addr;
   getsockname(tx, reinterpret_cast<sockaddr*>(&tx_addr), &len);
-  return OpenBusResult::ok(std::make_unique<UdpBus>(rx, tx, g.s_addr, port, ntohs(tx_addr.sin_port)));
+  return OpenBusResult::ok(
+      std::make_unique<UdpBus>(rx, tx, g.s_addr, port, ntohs(tx_addr.sin_port)));
 }
 
 }  // namespace hip::hal

@@ -31,16 +31,16 @@
 namespace hip::hal {
 
 inline constexpr std::string_view kUdpDefaultGroup = "239.74.163.2";  // python-can's IPv4 default
-inline constexpr std::uint16_t kUdpDefaultPort = 43113;                // python-can's default
+inline constexpr std::uint16_t kUdpDefaultPort = 43113;               // python-can's default
 
 struct UdpBusCounters {
   std::uint64_t tx_frames = 0;
   std::uint64_t tx_queue_full = 0;
   std::uint64_t rx_frames = 0;
-  std::uint64_t rx_own = 0;        // our own datagrams, dropped
+  std::uint64_t rx_own = 0;  // our own datagrams, dropped
   std::uint64_t rx_filtered = 0;
-  std::uint64_t rx_malformed = 0;  // datagrams that are not python-can frames
-  std::uint64_t rx_fd_skipped = 0; // CAN FD frames (not for a classical CanBus)
+  std::uint64_t rx_malformed = 0;   // datagrams that are not python-can frames
+  std::uint64_t rx_fd_skipped = 0;  // CAN FD frames (not for a classical CanBus)
 };
 
 // What the kernel says the sockets are set to (getsockopt), for the safety test.

@@ -40,7 +40,8 @@ class FaultInjector {
 // One rule: among the frames that match `match`, skip the first `after`, then act on every
 // `period`-th one, `count` times in total (0 = without end).
 struct FaultRule {
-  CanFilter match{};  // mask 0 matches every frame of the chosen id kind; set match_ext = false for both kinds
+  CanFilter match{};  // mask 0 matches every frame of the chosen id kind; set match_ext = false for
+                      // both kinds
   FaultDecision decision{};
   std::uint32_t after = 0;
   std::uint32_t period = 1;

@@ -241,7 +241,8 @@ SendStatus VirtualBus::transmit(VirtualEndpoint& sender, const CanFrame& frame) 
   Nanos arrival = now;
   const std::uint32_t bits = can_frame_bits(frame, config_.stuffing);
   if (config_.bitrate > 0) {
-    while (!sender.tx_pending_.empty() && sender.tx_pending_.front() <= now) sender.tx_pending_.pop();
+    while (!sender.tx_pending_.empty() && sender.tx_pending_.front() <= now)
+      sender.tx_pending_.pop();
     if (sender.tx_pending_.full()) return reject(SendStatus::kQueueFull);
     const Nanos start = std::max(now, busy_until_);
     arrival = start + can_bits_duration(bits, config_.bitrate);
@@ -255,7 +256,8 @@ SendStatus VirtualBus::transmit(VirtualEndpoint& sender, const CanFrame& frame) 
   ++sender.counters_.tx_frames;
 
   FaultDecision fault;
-  if (injector_ != nullptr) fault = injector_->on_transmit(frame, sender.index_, counters_.tx_frames - 1);
+  if (injector_ != nullptr)
+    fault = injector_->on_transmit(frame, sender.index_, counters_.tx_frames - 1);
   CanFrame wire = wire_copy(frame);
   bool delayed = false;
   switch (fault.action) {

@@ -4,15 +4,14 @@
 // Usage:
 //   hip::hal::ManualClock clock;                               // virtual time, owned by the runner
 //   hip::hal::VirtualBus bus(clock, {.bitrate = 1'000'000});  // 0 = no bit-time model
-//   hip::hal::CanBus& master = *bus.open_endpoint();           // nullptr once max_endpoints are open
-//   hip::hal::CanBus& drive  = *bus.open_endpoint();
-//   master.send(sync);                       // drive receives it; master does not (no own echo)
-//   clock.advance(55'000);                   // a SYNC takes 55 bits = 55 us at 1 Mbit/s
-//   drive.receive(frame, clock.now());       // kFrame, frame.timestamp = arrival time
-//   hip::hal::FaultRules faults; faults.add({...}); bus.set_fault_injector(&faults);
+//   hip::hal::CanBus& master = *bus.open_endpoint();           // nullptr once max_endpoints are
+//   open hip::hal::CanBus& drive  = *bus.open_endpoint(); master.send(sync); // drive receives it;
+//   master does not (no own echo) clock.advance(55'000);                   // a SYNC takes 55 bits
+//   = 55 us at 1 Mbit/s drive.receive(frame, clock.now());       // kFrame, frame.timestamp =
+//   arrival time hip::hal::FaultRules faults; faults.add({...}); bus.set_fault_injector(&faults);
 //   static_cast<VirtualEndpoint&>(drive).inject_state(BusState::kBusOff);
-// By name in one process: hip::hal::open_virtual_bus("virtual:lockstep", clock) (virtual_registry.hpp)
-// or hal::open_bus("virtual:lockstep") (hal/open_bus.hpp, real-time clock).
+// By name in one process: hip::hal::open_virtual_bus("virtual:lockstep", clock)
+// (virtual_registry.hpp) or hal::open_bus("virtual:lockstep") (hal/open_bus.hpp, real-time clock).
 //
 // Semantics (chosen to match SocketCAN with default options, where each endpoint is a socket):
 // - a frame goes to every other open endpoint whose acceptance filters pass it, never back to
@@ -51,27 +50,27 @@ namespace hip::hal {
 struct VirtualBusConfig {
   std::size_t max_endpoints = 8;
   std::size_t rx_queue_frames = 256;  // per endpoint: frames received but not yet read
-  std::size_t tx_queue_frames = 32;   // per endpoint: frames waiting for the medium (bit-time model)
-  std::size_t delayed_frames = 32;    // per endpoint: frames held back by a delay fault
-  std::size_t error_events = 8;       // per endpoint: pending error events
-  std::uint32_t bitrate = 0;          // bit/s; 0: a frame arrives the instant it is sent
+  std::size_t tx_queue_frames = 32;  // per endpoint: frames waiting for the medium (bit-time model)
+  std::size_t delayed_frames = 32;   // per endpoint: frames held back by a delay fault
+  std::size_t error_events = 8;      // per endpoint: pending error events
+  std::uint32_t bitrate = 0;         // bit/s; 0: a frame arrives the instant it is sent
   StuffingModel stuffing = StuffingModel::kWorstCase;
-  bool receive_own = false;           // also deliver a frame to its sender (CAN_RAW_RECV_OWN_MSGS)
+  bool receive_own = false;  // also deliver a frame to its sender (CAN_RAW_RECV_OWN_MSGS)
 };
 
 // Counters kept per endpoint; the bus also keeps one set summed over all endpoints.
 struct VirtualBusCounters {
-  std::uint64_t tx_frames = 0;        // frames accepted by send()
-  std::uint64_t tx_rejected = 0;      // send() refused: queue full, bus-off, down, invalid
-  std::uint64_t rx_frames = 0;        // frames handed out by receive()
-  std::uint64_t rx_filtered = 0;      // frames an endpoint's filters rejected
-  std::uint64_t rx_overflow = 0;      // frames lost because a receive queue was full
-  std::uint64_t rx_missed_bus_off = 0;// frames not received because the endpoint was bus-off/down
-  std::uint64_t error_events = 0;     // error events handed out by receive()
-  std::uint64_t fault_dropped = 0;    // frames dropped by the fault injector (counted per frame)
+  std::uint64_t tx_frames = 0;          // frames accepted by send()
+  std::uint64_t tx_rejected = 0;        // send() refused: queue full, bus-off, down, invalid
+  std::uint64_t rx_frames = 0;          // frames handed out by receive()
+  std::uint64_t rx_filtered = 0;        // frames an endpoint's filters rejected
+  std::uint64_t rx_overflow = 0;        // frames lost because a receive queue was full
+  std::uint64_t rx_missed_bus_off = 0;  // frames not received because the endpoint was bus-off/down
+  std::uint64_t error_events = 0;       // error events handed out by receive()
+  std::uint64_t fault_dropped = 0;      // frames dropped by the fault injector (counted per frame)
   std::uint64_t fault_delayed = 0;
   std::uint64_t fault_corrupted = 0;
-  std::uint64_t bits = 0;             // bits put on the medium (bus load = bits / bitrate / time)
+  std::uint64_t bits = 0;  // bits put on the medium (bus load = bits / bitrate / time)
 };
 
 class VirtualBus;
@@ -86,7 +85,8 @@ class VirtualEndpoint final : public CanBus {
 
   // Fault injection: puts this node into `state` and queues an ErrorEvent saying so (kDown
   // queues nothing: receive() then returns kDown). kErrorActive recovers from bus-off.
-  void inject_state(BusState state, std::uint8_t tx_errors = 0, std::uint8_t rx_errors = 0) noexcept;
+  void inject_state(BusState state, std::uint8_t tx_errors = 0,
+                    std::uint8_t rx_errors = 0) noexcept;
 
   std::size_t index() const noexcept { return index_; }
   bool is_open() const noexcept { return open_; }
@@ -103,7 +103,7 @@ class VirtualEndpoint final : public CanBus {
  private:
   friend class VirtualBus;
   struct Entry {
-    CanFrame frame;       // frame.timestamp = arrival time
+    CanFrame frame;  // frame.timestamp = arrival time
     std::uint64_t seq = 0;
   };
   struct ErrorEntry {
@@ -123,12 +123,12 @@ class VirtualEndpoint final : public CanBus {
   BusState state_ = BusState::kErrorActive;
   std::array<CanFilter, kMaxFilters> filters_{};
   std::size_t filter_count_ = 0;
-  FixedRing<Entry> rx_;                 // arrival times non-decreasing (the medium is FIFO)
-  std::unique_ptr<Entry[]> delayed_;    // unordered; small
+  FixedRing<Entry> rx_;               // arrival times non-decreasing (the medium is FIFO)
+  std::unique_ptr<Entry[]> delayed_;  // unordered; small
   std::size_t delayed_count_ = 0;
   std::size_t delayed_capacity_ = 0;
   FixedRing<ErrorEntry> errors_;
-  FixedRing<Nanos> tx_pending_;         // end-of-transmission times of own frames in flight
+  FixedRing<Nanos> tx_pending_;  // end-of-transmission times of own frames in flight
   VirtualBusCounters counters_{};
 };
 

@@ -58,7 +58,8 @@ class Handle final : public CanBus {
       const Nanos now = s_->clock->now();
       if (now >= deadline) return r;
       const Nanos wake = std::min(deadline, ep_->next_arrival());
-      s_->arrived.wait_until(lock, std::chrono::steady_clock::time_point(std::chrono::nanoseconds(wake)));
+      s_->arrived.wait_until(lock,
+                             std::chrono::steady_clock::time_point(std::chrono::nanoseconds(wake)));
     }
   }
 
@@ -90,14 +91,16 @@ OpenBusResult open_named(std::string_view name, const Clock& clock, const Virtua
                          bool realtime) {
   constexpr std::string_view kPrefix = "virtual:";
   if (name.starts_with(kPrefix)) name.remove_prefix(kPrefix.size());
-  if (name.empty()) return OpenBusResult::fail("bus 'virtual:': missing the bus name after 'virtual:'");
+  if (name.empty())
+    return OpenBusResult::fail("bus 'virtual:': missing the bus name after 'virtual:'");
   const std::string full = std::string(kPrefix) + std::string(name);
   std::lock_guard lock(g_registry_mutex);
   auto& table = registry();
   std::shared_ptr<SharedBus> shared;
   if (auto it = table.find(name); it != table.end()) shared = it->second.lock();
   if (!shared) {
-    if (config.max_endpoints == 0) return OpenBusResult::fail("bus '" + full + "': max_endpoints is 0");
+    if (config.max_endpoints == 0)
+      return OpenBusResult::fail("bus '" + full + "': max_endpoints is 0");
     shared = std::make_shared<SharedBus>(clock, config, full, realtime);
     table[std::string(name)] = shared;
   } else if (shared->clock != &clock) {
@@ -105,11 +108,13 @@ OpenBusResult open_named(std::string_view name, const Clock& clock, const Virtua
   }
   VirtualEndpoint* ep = nullptr;
   {
-    std::unique_lock bus_lock = shared->realtime ? std::unique_lock(shared->mutex) : std::unique_lock<std::mutex>();
+    std::unique_lock bus_lock =
+        shared->realtime ? std::unique_lock(shared->mutex) : std::unique_lock<std::mutex>();
     ep = shared->bus.open_endpoint();
   }
   if (ep == nullptr) {
-    return OpenBusResult::fail("bus '" + full + "': all " + std::to_string(shared->bus.config().max_endpoints) +
+    return OpenBusResult::fail("bus '" + full + "': all " +
+                               std::to_string(shared->bus.config().max_endpoints) +
                                " endpoints are in use");
   }
   return OpenBusResult::ok(std::make_unique<Handle>(std::move(shared), ep));
@@ -122,7 +127,8 @@ const Clock& steady_clock() noexcept {
   return clock;
 }
 
-OpenBusResult open_virtual_bus(std::string_view name, const Clock& clock, const VirtualBusConfig& config) {
+OpenBusResult open_virtual_bus(std::string_view name, const Clock& clock,
+                               const VirtualBusConfig& config) {
   return open_named(name, clock, config, false);
 }
 

@@ -3,10 +3,10 @@
 // node id checked against CiA 301's 1..127.
 #pragma once
 
+#include <fmt/core.h>
+
 #include <memory>
 #include <string>
-
-#include <fmt/core.h>
 
 #include "firmware/canopen/cia301.hpp"
 #include "hal/open_bus.hpp"

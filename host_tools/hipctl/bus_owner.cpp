@@ -27,8 +27,12 @@ std::optional<std::string> running_controller(hal::CanBus& bus, double seconds) 
     }
   }
   if (!sync && !heartbeat) return std::nullopt;
-  const char* st = state == 0x05 ? "operational" : state == 0x7F ? "pre-operational" : state == 0x04 ? "stopped" : "boot-up";
-  if (sync && heartbeat) return fmt::format("SYNC and the controller's heartbeat (node {}, {})", controller, st);
+  const char* st = state == 0x05   ? "operational"
+                   : state == 0x7F ? "pre-operational"
+                   : state == 0x04 ? "stopped"
+                                   : "boot-up";
+  if (sync && heartbeat)
+    return fmt::format("SYNC and the controller's heartbeat (node {}, {})", controller, st);
   if (sync) return std::string("SYNC (a CANopen master is running)");
   return fmt::format("the controller's heartbeat (node {}, {})", controller, st);
 }

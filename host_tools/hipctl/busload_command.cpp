@@ -5,13 +5,13 @@
 // Davis et al. 2007 stuffing bound, 55 + 10n bits; nominal 47 + 8n alongside) against its 60 %
 // budget, and the load with host traffic (plus the controller's one 8-byte host frame per period)
 // against 70 %. The measured worst cycle is hip-sim's (lockstep).
-#include <string>
-
 #include <fmt/core.h>
 
+#include <string>
+
 #include "firmware/app/host_protocol.hpp"
-#include "firmware/port/linux/cli_checks.hpp"
 #include "firmware/canopen/bus_load.hpp"
+#include "firmware/port/linux/cli_checks.hpp"
 #include "host_tools/hipctl/cli_error.hpp"
 #include "host_tools/hipctl/commands.hpp"
 #include "host_tools/hipctl/parse.hpp"
@@ -47,19 +47,22 @@ void run_busload(const BusloadOptions& o) {
   if (o.json) {
     fmt::print(
         "{{\"bitrate\": {}, \"period_us\": {}, \"drives\": {}, \"cyclic_frames\": {:g}, "
-        "\"cyclic_worst_case_bits\": {:g}, \"cyclic_nominal_bits\": {:g}, \"cyclic_worst_case_pct\": {:.2f}, "
-        "\"cyclic_nominal_pct\": {:.2f}, \"cyclic_budget_pct\": {:g}, \"cyclic_within_budget\": {}, "
+        "\"cyclic_worst_case_bits\": {:g}, \"cyclic_nominal_bits\": {:g}, "
+        "\"cyclic_worst_case_pct\": {:.2f}, "
+        "\"cyclic_nominal_pct\": {:.2f}, \"cyclic_budget_pct\": {:g}, \"cyclic_within_budget\": "
+        "{}, "
         "\"host_frames\": {}, \"with_host_traffic_bits\": {:g}, \"with_host_traffic_pct\": {:.2f}, "
         "\"with_host_traffic_budget_pct\": {:g}, \"with_host_traffic_within_budget\": {}}}\n",
         in.bitrate, in.period_us, in.drives, b.frames, b.worst_bits, b.nominal_bits, b.worst_pct,
-        b.nominal_pct, kCyclicLoadBudgetPct, ok ? "true" : "false", in.host_frames, b.with_host_bits,
-        b.with_host_pct, kWithHostLoadBudgetPct, host_ok ? "true" : "false");
+        b.nominal_pct, kCyclicLoadBudgetPct, ok ? "true" : "false", in.host_frames,
+        b.with_host_bits, b.with_host_pct, kWithHostLoadBudgetPct, host_ok ? "true" : "false");
     return;
   }
   fmt::print("cyclic CANopen traffic per {} us at {} bit/s, {} drive(s)\n", in.period_us,
              in.bitrate, in.drives);
   fmt::print("  {:<34} {:>6} {:>10} {:>10}\n", "frame", "bytes", "nominal", "worst");
-  fmt::print("  {:<34} {:>6} {:>10} {:>10}\n", "SYNC", 0, frame_bits_nominal(0), frame_bits_worst(0));
+  fmt::print("  {:<34} {:>6} {:>10} {:>10}\n", "SYNC", 0, frame_bits_nominal(0),
+             frame_bits_worst(0));
   auto rows = [&](const char* kind, const auto& chans, std::uint8_t count) {
     for (std::size_t i = 0; i < count; ++i) {
       const PdoChannel& c = chans[i];
@@ -72,16 +75,20 @@ void run_busload(const BusloadOptions& o) {
   };
   rows("RPDO", in.layout.rpdo, in.layout.rpdo_count);
   rows("TPDO", in.layout.tpdo, in.layout.tpdo_count);
-  fmt::print("  {:<34} {:>6} {:>10g} {:>10g}  bits\n", "cyclic total", "", b.nominal_bits, b.worst_bits);
-  fmt::print("  {:<34} {:>6} {:>10} {:>10g}  bits\n", fmt::format("host protocol frames x {}", in.host_frames), 8,
-             "", b.host_bits);
-  fmt::print("cyclic worst case: {:.1f} % (nominal {:.1f} %; budget {:g} %: {})\n", b.worst_pct, b.nominal_pct,
-             kCyclicLoadBudgetPct, ok ? "ok" : "OVER BUDGET");
-  fmt::print("with host traffic: {:.1f} % (budget {:g} %: {})\n", b.with_host_pct, kWithHostLoadBudgetPct,
-             host_ok ? "ok" : "OVER BUDGET");
-  fmt::print("heartbeats, EMCY, event-driven PDOs (controlword RPDO2, statusword TPDO2) and SDO use the "
-             "remaining {:.1f} % (the host frame steps aside in a period with a heartbeat or an event-timer "
-             "PDO)\n", 100.0 - b.with_host_pct);
+  fmt::print("  {:<34} {:>6} {:>10g} {:>10g}  bits\n", "cyclic total", "", b.nominal_bits,
+             b.worst_bits);
+  fmt::print("  {:<34} {:>6} {:>10} {:>10g}  bits\n",
+             fmt::format("host protocol frames x {}", in.host_frames), 8, "", b.host_bits);
+  fmt::print("cyclic worst case: {:.1f} % (nominal {:.1f} %; budget {:g} %: {})\n", b.worst_pct,
+             b.nominal_pct, kCyclicLoadBudgetPct, ok ? "ok" : "OVER BUDGET");
+  fmt::print("with host traffic: {:.1f} % (budget {:g} %: {})\n", b.with_host_pct,
+             kWithHostLoadBudgetPct, host_ok ? "ok" : "OVER BUDGET");
+  fmt::print(
+      "heartbeats, EMCY, event-driven PDOs (controlword RPDO2, statusword TPDO2) and SDO use the "
+      "remaining {:.1f} % (the host frame steps aside in a period with a heartbeat or an "
+      "event-timer "
+      "PDO)\n",
+      100.0 - b.with_host_pct);
 }
 
 }  // namespace

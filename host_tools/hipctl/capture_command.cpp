@@ -9,6 +9,8 @@
 // intervals (a late cycle shows as a longer one; the node still records every cycle) and the
 // cycles that missed their deadline. A --for beyond the controller's capacity is bad input naming
 // the capacity.
+#include <fmt/core.h>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -16,8 +18,6 @@
 #include <memory>
 #include <string>
 #include <vector>
-
-#include <fmt/core.h>
 
 #include "firmware/app/capture_service.hpp"
 #include "firmware/port/linux/cli_checks.hpp"
@@ -82,9 +82,11 @@ std::size_t first_incomplete(const Received& r) {
 // One fetch from sample `from`: receives until every sample from there is complete or the stream
 // goes quiet.
 void fetch_round(HostClient& c, Received& r, std::size_t from) {
-  const HostReplyInfo rep =
-      c.request(app::capture_control_frame(host::CaptureOp::kFetch, 0, static_cast<std::uint16_t>(from)), "capture fetch");
-  if (!rep.accepted()) throw Failure(fmt::format("capture fetch from sample {}: {}", from, rep.text()));
+  const HostReplyInfo rep = c.request(
+      app::capture_control_frame(host::CaptureOp::kFetch, 0, static_cast<std::uint16_t>(from)),
+      "capture fetch");
+  if (!rep.accepted())
+    throw Failure(fmt::format("capture fetch from sample {}: {}", from, rep.text()));
   const hal::Clock& clock = hal::monotonic_clock();
   hal::Nanos quiet_end = clock.now() + static_cast<hal::Nanos>(kStreamSilenceS * 1e9);
   while (first_incomplete(r) < r.samples.size()) {
@@ -109,9 +111,11 @@ void write_csv(const CaptureArgs& a, const Received& r) {
   for (const char* n : {"theta_desired", "theta", "thetadot_desired", "thetadot", "torque"})
     for (int k = 1; k <= 3; ++k) out << ',' << n << k;
   out << '\n';
-  const double scale[5] = {host::kAngleScale, host::kAngleScale, host::kRateScale, host::kRateScale, host::kTorqueScale};
+  const double scale[5] = {host::kAngleScale, host::kAngleScale, host::kRateScale, host::kRateScale,
+                           host::kTorqueScale};
   for (const app::CaptureSample& s : r.samples) {
-    out << fmt::format("{:.6f},{},{}", 1e-6 * s.t_us, s.mode, (s.flags & app::kCaptureDeadlineMiss) ? 1 : 0);
+    out << fmt::format("{:.6f},{},{}", 1e-6 * s.t_us, s.mode,
+                       (s.flags & app::kCaptureDeadlineMiss) ? 1 : 0);
     for (std::size_t v = 0; v < 15; ++v) out << fmt::format(",{:.4f}", s.values[v] * scale[v / 3]);
     out << '\n';
   }
@@ -124,11 +128,13 @@ void run_capture(const CaptureArgs& a) {
   const double cycles_d = std::round(a.for_s * 1000.0);
   HostClient c(open_bus_or_throw(a.bus), a.bus, a.timeout);
   const auto cycles = static_cast<std::uint16_t>(std::min(cycles_d, 65535.0));
-  const HostReplyInfo arm = c.request(app::capture_control_frame(host::CaptureOp::kArm, 0, cycles), "capture arm");
+  const HostReplyInfo arm =
+      c.request(app::capture_control_frame(host::CaptureOp::kArm, 0, cycles), "capture arm");
   const std::uint32_t capacity = arm.detail >> 16;
   if (arm.result == host::RefusalReason::kOutOfRange || cycles_d > 65535.0)
-    throw BadInput(fmt::format("capture: --for {} s is {} cycles, more than the controller's capacity of {} cycles",
-                               port::shortest(a.for_s), cycles_d, capacity));
+    throw BadInput(fmt::format(
+        "capture: --for {} s is {} cycles, more than the controller's capacity of {} cycles",
+        port::shortest(a.for_s), cycles_d, capacity));
   if (!arm.accepted()) throw Failure(fmt::format("capture arm: {}", arm.text()));
   const hal::Clock& clock = hal::monotonic_clock();
   const hal::Nanos t0 = clock.now();
@@ -139,50 +145,61 @@ void run_capture(const CaptureArgs& a) {
   const HostReplyInfo probe =
       c.request(app::capture_control_frame(host::CaptureOp::kStop, 0, 0), "capture status");
   const std::size_t n = probe.detail & 0xFFFFu;
-  if (n < cycles) throw Failure(fmt::format("capture: the controller recorded {} of {} cycles", n, cycles));
+  if (n < cycles)
+    throw Failure(fmt::format("capture: the controller recorded {} of {} cycles", n, cycles));
   r.samples.resize(n);
   r.parts.assign(n, 0);
   int rounds = 0;
-  for (; rounds < kFetchRounds && first_incomplete(r) < n; ++rounds) fetch_round(c, r, first_incomplete(r));
+  for (; rounds < kFetchRounds && first_incomplete(r) < n; ++rounds)
+    fetch_round(c, r, first_incomplete(r));
   const double fetch_s = 1e-9 * static_cast<double>(clock.now() - t0) - a.for_s;
   std::size_t missing = 0;
   for (std::uint8_t p : r.parts) missing += p != kAllParts;
   if (missing > 0)
-    throw Failure(fmt::format("capture: {} of {} samples incomplete after {} fetches (first: sample {})", missing, n,
-                              rounds, first_incomplete(r)));
+    throw Failure(
+        fmt::format("capture: {} of {} samples incomplete after {} fetches (first: sample {})",
+                    missing, n, rounds, first_incomplete(r)));
   std::uint32_t dmin = ~0u, dmax = 0;
   std::size_t misses = 0;
   for (std::size_t i = 0; i < n; ++i) {
     misses += (r.samples[i].flags & app::kCaptureDeadlineMiss) != 0;
     if (i == 0) continue;
     if (r.samples[i].t_us <= r.samples[i - 1].t_us)
-      throw Failure(fmt::format("capture: cycle stamp of sample {} ({} us) does not rise from sample {} ({} us)", i,
-                                r.samples[i].t_us, i - 1, r.samples[i - 1].t_us));
+      throw Failure(fmt::format(
+          "capture: cycle stamp of sample {} ({} us) does not rise from sample {} ({} us)", i,
+          r.samples[i].t_us, i - 1, r.samples[i - 1].t_us));
     const std::uint32_t d = r.samples[i].t_us - r.samples[i - 1].t_us;
     dmin = std::min(dmin, d);
     dmax = std::max(dmax, d);
   }
   write_csv(a, r);
-  fmt::print("capture: {} cycles, no gaps (t 0 to {:.3f} s; cycle interval {:.3f}-{:.3f} ms; {} deadline misses); "
-             "fetched {} frames in {:.1f} s ({} fetch{}); written to {}\n",
-             n, 1e-6 * r.samples.back().t_us, n > 1 ? 1e-3 * dmin : 0.0, n > 1 ? 1e-3 * dmax : 0.0, misses, r.frames,
-             fetch_s, rounds, rounds == 1 ? "" : "es", a.out);
+  fmt::print(
+      "capture: {} cycles, no gaps (t 0 to {:.3f} s; cycle interval {:.3f}-{:.3f} ms; {} deadline "
+      "misses); "
+      "fetched {} frames in {:.1f} s ({} fetch{}); written to {}\n",
+      n, 1e-6 * r.samples.back().t_us, n > 1 ? 1e-3 * dmin : 0.0, n > 1 ? 1e-3 * dmax : 0.0, misses,
+      r.frames, fetch_s, rounds, rounds == 1 ? "" : "es", a.out);
 }
 
 }  // namespace
 
 void add_capture_command(CLI::App& app) {
   auto a = std::make_shared<CaptureArgs>();
-  auto* cmd = app.add_subcommand("capture", "every control cycle for S s (1 kHz), recorded in the controller, to a CSV");
+  auto* cmd = app.add_subcommand(
+      "capture", "every control cycle for S s (1 kHz), recorded in the controller, to a CSV");
   cmd->add_option("--bus", a->bus, kBusHelp)->capture_default_str();
-  cmd->add_option("--out", a->out, "CSV file: t, mode, deadline_miss, desired/measured theta and rates, torque")->required();
+  cmd->add_option("--out", a->out,
+                  "CSV file: t, mode, deadline_miss, desired/measured theta and rates, torque")
+      ->required();
   cmd->add_option("--for", a->for_s, "seconds to capture from now")
       ->capture_default_str()
       ->check(port::finite_in(0.001, 65.535, "seconds"));
   cmd->add_option("--timeout", a->timeout, "seconds to wait for each answer")
       ->capture_default_str()
       ->check(port::finite_in(0.001, 60, "seconds"));
-  cmd->footer("Exit codes: 0 ok, 1 bus error, the controller not answering or samples missing, 2 bad input.");
+  cmd->footer(
+      "Exit codes: 0 ok, 1 bus error, the controller not answering or samples missing, 2 bad "
+      "input.");
   cmd->callback([a] { run_capture(*a); });
 }
 

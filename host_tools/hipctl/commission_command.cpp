@@ -31,6 +31,8 @@
 //                 reads as a k slightly below 1, so the pulse is kept well above it.
 //   4. with --store, on success of every axis: 1010:01 = "save" on each drive, so the drives keep
 //      the configuration across power cycles (CiA 301 7.5.2.13).
+#include <fmt/core.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -38,8 +40,6 @@
 #include <string>
 #include <thread>
 #include <vector>
-
-#include <fmt/core.h>
 
 #include "firmware/app/node_config.hpp"
 #include "firmware/canopen/cia301.hpp"
@@ -65,12 +65,12 @@ constexpr const char* kExitCodes =
     "names it and what to change), an identity mismatch, an SDO abort or no answer, or the "
     "controller owns the drives, 2 bad input.";
 
-constexpr double kRe40RotorInertia = 142e-7;  // kg m^2, the RE 40 rotor alone (datasheet)
-constexpr double kTorqueTolerance = 0.10;     // measured / expected current
-constexpr double kResolutionTolerance = 0.15; // k, the fitted / configured resolution
-constexpr double kBracket = 1.06;             // the second 6064 read over the first, at most
-constexpr int kPulseAttempts = 3;             // pulses tried until one is read tightly enough
-constexpr std::int64_t kMinMotionCounts = 8;  // less: the axis did not move (blocked, unpowered)
+constexpr double kRe40RotorInertia = 142e-7;   // kg m^2, the RE 40 rotor alone (datasheet)
+constexpr double kTorqueTolerance = 0.10;      // measured / expected current
+constexpr double kResolutionTolerance = 0.15;  // k, the fitted / configured resolution
+constexpr double kBracket = 1.06;              // the second 6064 read over the first, at most
+constexpr int kPulseAttempts = 3;              // pulses tried until one is read tightly enough
+constexpr std::int64_t kMinMotionCounts = 8;   // less: the axis did not move (blocked, unpowered)
 
 struct Args {
   std::string bus = kDefaultBus;
@@ -115,7 +115,8 @@ std::int64_t as_signed(const std::vector<std::uint8_t>& d) {
 // Blocking SDO helpers that turn an abort or a missing answer into a Failure naming the axis.
 class Axis {
  public:
-  Axis(hal::CanBus& bus, canopen::NodeId node, double timeout) : node_(node), sdo_(bus, node, timeout) {}
+  Axis(hal::CanBus& bus, canopen::NodeId node, double timeout)
+      : node_(node), sdo_(bus, node, timeout) {}
   canopen::NodeId node() const { return node_; }
   std::string name() const { return fmt::format("axis {} (node {})", node_, node_); }
 
@@ -152,7 +153,8 @@ void refuse_if_controller_runs(hal::CanBus& bus, canopen::NodeId controller, dou
   hal::CanFrame f;
   while (clock.now() < end) {
     const hal::RecvResult r = bus.receive(f, end);
-    if (r.status == hal::RecvStatus::kFrame && !f.extended && f.id == canopen::cob::kHeartbeat + controller) {
+    if (r.status == hal::RecvStatus::kFrame && !f.extended &&
+        f.id == canopen::cob::kHeartbeat + controller) {
       throw Failure(fmt::format(
           "the controller (node {}) is running and owns the drives: stop hip-firmware or the MCU "
           "before commissioning",
@@ -174,10 +176,11 @@ std::size_t configure(Axis& ax, const canopen::ConfigTable& table) {
       const std::uint32_t v = ax.read_u32(s.object) & mask;
       if (v != (s.value & mask)) {
         throw Failure(fmt::format(
-            "{}: drive identity mismatch: {} reads 0x{:08X}, expected 0x{:08X} (device type CiA 402 "
+            "{}: drive identity mismatch: {} reads 0x{:08X}, expected 0x{:08X} (device type CiA "
+            "402 "
             "servo 0x{:08X}, maxon vendor 0x{:08X}, EPOS4 product 0x{:08X}); nothing was written",
-            ax.name(), format_object_address(s.object), v, s.value & mask, canopen::kDeviceTypeCia402Servo,
-            canopen::kMaxonVendorId, canopen::kEpos4ProductCode));
+            ax.name(), format_object_address(s.object), v, s.value & mask,
+            canopen::kDeviceTypeCia402Servo, canopen::kMaxonVendorId, canopen::kEpos4ProductCode));
       }
       continue;
     }
@@ -222,8 +225,9 @@ PulseResult torque_pulse(Axis& ax, double torque_Nm, double half_s) {
   if (p.rated_Nm <= 0) throw Failure(fmt::format("{}: 6076 motor rated torque is 0", ax.name()));
   const double pm = std::round(torque_Nm / p.rated_Nm * 1000.0);
   if (pm < 1 || pm > 1000) {
-    throw Failure(fmt::format("{}: {} mNm is {} per mille of the drive's rated {} mNm (1..1000 allowed)",
-                              ax.name(), torque_Nm * 1e3, pm, p.rated_Nm * 1e3));
+    throw Failure(
+        fmt::format("{}: {} mNm is {} per mille of the drive's rated {} mNm (1..1000 allowed)",
+                    ax.name(), torque_Nm * 1e3, pm, p.rated_Nm * 1e3));
   }
   p.per_mille = static_cast<std::int16_t>(pm);
   struct Off {  // the pulse ends here whatever happens
@@ -234,7 +238,8 @@ PulseResult torque_pulse(Axis& ax, double torque_Nm, double half_s) {
     }
   } off{ax};
   ax.write(od::kTargetTorque, 0, 2);
-  ax.write(od::kModesOfOperation, static_cast<std::uint8_t>(canopen::cia402::Mode::kCyclicSyncTorque), 1);
+  ax.write(od::kModesOfOperation,
+           static_cast<std::uint8_t>(canopen::cia402::Mode::kCyclicSyncTorque), 1);
   ax.write(od::kControlword, canopen::cia402::cw::kDisableVoltage, 2);
   ax.write(od::kControlword, canopen::cia402::cw::kFaultResetCmd, 2);  // clears an old fault (edge)
   ax.write(od::kControlword, canopen::cia402::cw::kShutdown, 2);
@@ -245,12 +250,15 @@ PulseResult torque_pulse(Axis& ax, double torque_Nm, double half_s) {
   const canopen::cia402::State st = canopen::cia402::decode_state(status);
   if (st != canopen::cia402::State::kOperationEnabled) {
     const auto code = static_cast<std::uint16_t>(ax.read_u32(od::kErrorCode));
-    throw Failure(fmt::format("{}: the drive did not enable (state {}, error 0x{:04X} {}): check 6402 motor "
-                              "type and 3000:01 sensors against the fitted motor, supply and STO",
-                              ax.name(), canopen::cia402::state_name(st), code, canopen::emcy_name(code)));
+    throw Failure(
+        fmt::format("{}: the drive did not enable (state {}, error 0x{:04X} {}): check 6402 motor "
+                    "type and 3000:01 sensors against the fitted motor, supply and STO",
+                    ax.name(), canopen::cia402::state_name(st), code, canopen::emcy_name(code)));
   }
   p.start = ax.read_signed(od::kPositionActual);
-  const auto pulse = [&](std::int16_t v) { ax.write(od::kTargetTorque, static_cast<std::uint16_t>(v), 2); };
+  const auto pulse = [&](std::int16_t v) {
+    ax.write(od::kTargetTorque, static_cast<std::uint16_t>(v), 2);
+  };
   pulse(p.per_mille);
   const hal::Nanos t0 = hal::monotonic_clock().now();
   sleep_until(t0 + static_cast<hal::Nanos>(half_s * 0.5e9));
@@ -263,10 +271,11 @@ PulseResult torque_pulse(Axis& ax, double torque_Nm, double half_s) {
     p.before_w = ax.read_signed(od::kPositionActual);
     p.velocity_rpm = ax.read_signed(od::kVelocityActual);
     p.after_w = ax.read_signed(od::kPositionActual);
-  } while (static_cast<double>(p.after_w - p.start) > kBracket * static_cast<double>(p.before_w - p.start) &&
+  } while (static_cast<double>(p.after_w - p.start) >
+               kBracket * static_cast<double>(p.before_w - p.start) &&
            p.before_w > p.start && hal::monotonic_clock().now() < read_end);
-  p.bracketed = p.before_w > p.start &&
-                static_cast<double>(p.after_w - p.start) <= kBracket * static_cast<double>(p.before_w - p.start);
+  p.bracketed = p.before_w > p.start && static_cast<double>(p.after_w - p.start) <=
+                                            kBracket * static_cast<double>(p.before_w - p.start);
   pulse(static_cast<std::int16_t>(-p.per_mille));
   p.t1 = seconds_since(t0);
   const hal::Nanos t1 = hal::monotonic_clock().now();
@@ -294,68 +303,76 @@ struct Verdict {
 };
 
 // Step 3.
-Verdict judge(const Axis& ax, const PulseResult& p, double kt, double inertia, double expected_cpt) {
+Verdict judge(const Axis& ax, const PulseResult& p, double kt, double inertia,
+              double expected_cpt) {
   Verdict v;
   const double torque = p.per_mille * 1e-3 * p.rated_Nm;
   const std::int64_t first = p.middle - p.start;
   const std::int64_t total = p.end - p.start;
-  const std::string pulse = fmt::format("{:+.2f} mNm for {:.1f} ms then {:+.2f} mNm for {:.1f} ms", torque * 1e3,
-                                        p.t1 * 1e3, -torque * 1e3, p.t2 * 1e3);
+  const std::string pulse = fmt::format("{:+.2f} mNm for {:.1f} ms then {:+.2f} mNm for {:.1f} ms",
+                                        torque * 1e3, p.t1 * 1e3, -torque * 1e3, p.t2 * 1e3);
   if (std::llabs(first) < kMinMotionCounts) {
     v.ok = false;
-    v.fix = fmt::format("{}: the axis did not move ({} counts under {}): free the rotor, check the motor "
-                        "leads and the encoder cable, or raise --torque",
-                        ax.name(), first, pulse);
+    v.fix = fmt::format(
+        "{}: the axis did not move ({} counts under {}): free the rotor, check the motor "
+        "leads and the encoder cable, or raise --torque",
+        ax.name(), first, pulse);
     return v;
   }
   if (first < 0) {
     v.ok = false;
-    v.fix = fmt::format("{}: motor and encoder polarity disagree: {} moved the encoder {} counts: swap the "
-                        "motor leads or the encoder channels A and B (whichever turns the link against its "
-                        "positive sense of eq. 1; 3000:04 bit 0 turns the whole axis and does not fix this)",
-                        ax.name(), pulse, first);
+    v.fix = fmt::format(
+        "{}: motor and encoder polarity disagree: {} moved the encoder {} counts: swap the "
+        "motor leads or the encoder channels A and B (whichever turns the link against its "
+        "positive sense of eq. 1; 3000:04 bit 0 turns the whole axis and does not fix this)",
+        ax.name(), pulse, first);
     return v;
   }
   const double expected_A = torque / kt;
   const double torque_ratio = p.current_A / expected_A;
   if (std::abs(torque_ratio - 1.0) > kTorqueTolerance) {
     v.ok = false;
-    v.fix = fmt::format("{}: torque scaling wrong: {} per mille of 6076 = {:.1f} mNm should draw {:.3f} A "
-                        "through kt = {:.1f} mNm/A, the drive measured {:.3f} A ({:.2f}x): the drive's rated "
-                        "torque is {:.2f}x what 6076 says: check 6076 (uNm) = 3001:01 (mA) x 3001:05 "
-                        "(uNm/A) / 1000 and 3001:05 against the motor's kt",
-                        ax.name(), p.per_mille, torque * 1e3, expected_A, kt * 1e3, p.current_A,
-                        torque_ratio, torque_ratio);
+    v.fix = fmt::format(
+        "{}: torque scaling wrong: {} per mille of 6076 = {:.1f} mNm should draw {:.3f} A "
+        "through kt = {:.1f} mNm/A, the drive measured {:.3f} A ({:.2f}x): the drive's rated "
+        "torque is {:.2f}x what 6076 says: check 6076 (uNm) = 3001:01 (mA) x 3001:05 "
+        "(uNm/A) / 1000 and 3001:05 against the motor's kt",
+        ax.name(), p.per_mille, torque * 1e3, expected_A, kt * 1e3, p.current_A, torque_ratio,
+        torque_ratio);
     return v;
   }
   if (!p.bracketed) {
     v.ok = false;
-    v.fix = fmt::format("{}: encoder resolution not measured: the host read 6064 / 606C / 6064 too slowly "
-                        "(positions {} and {} counts around 606C) in {} attempts: run again on a less loaded host",
-                        ax.name(), p.before_w - p.start, p.after_w - p.start, kPulseAttempts);
+    v.fix = fmt::format(
+        "{}: encoder resolution not measured: the host read 6064 / 606C / 6064 too slowly "
+        "(positions {} and {} counts around 606C) in {} attempts: run again on a less loaded host",
+        ax.name(), p.before_w - p.start, p.after_w - p.start, kPulseAttempts);
     return v;
   }
   const double accel = p.current_A * kt / inertia;  // rad/s^2, the shaft's
   const double cpt = static_cast<double>(p.counts_per_turn);
-  const double theta_d = (static_cast<double>(p.before_w + p.after_w) / 2 - static_cast<double>(p.start)) *
-                         2 * M_PI / cpt;
+  const double theta_d =
+      (static_cast<double>(p.before_w + p.after_w) / 2 - static_cast<double>(p.start)) * 2 * M_PI /
+      cpt;
   const double w_d = static_cast<double>(p.velocity_rpm) * 2 * M_PI / 60;
   const double k = theta_d > 0 ? w_d * w_d / (2 * accel * theta_d) : 0.0;
   if (std::abs(k - 1.0) > kResolutionTolerance) {
     v.ok = false;
-    v.fix = fmt::format("{}: encoder resolution mismatch: at {:.0f} rpm after {:.3f} rad (as the drive counts at "
-                        "4 x 3010:01 = {} counts/turn) the rotor accelerated at {:.0f} rad/s^2 instead of the "
-                        "{:.0f} its current gives ({:.2f}x): the encoder has about {:.0f} counts/turn; set "
-                        "3010:01 to its pulses per turn (the parameter file says {:.0f} counts/turn) or check "
-                        "--inertia ({:.3g} kg m^2)",
-                        ax.name(), static_cast<double>(p.velocity_rpm), theta_d, p.counts_per_turn,
-                        w_d * w_d / (2 * theta_d), accel, k, k * cpt, expected_cpt, inertia);
+    v.fix = fmt::format(
+        "{}: encoder resolution mismatch: at {:.0f} rpm after {:.3f} rad (as the drive counts at "
+        "4 x 3010:01 = {} counts/turn) the rotor accelerated at {:.0f} rad/s^2 instead of the "
+        "{:.0f} its current gives ({:.2f}x): the encoder has about {:.0f} counts/turn; set "
+        "3010:01 to its pulses per turn (the parameter file says {:.0f} counts/turn) or check "
+        "--inertia ({:.3g} kg m^2)",
+        ax.name(), static_cast<double>(p.velocity_rpm), theta_d, p.counts_per_turn,
+        w_d * w_d / (2 * theta_d), accel, k, k * cpt, expected_cpt, inertia);
     return v;
   }
-  v.line = fmt::format("{}: ok: polarity +{} counts under {}; torque {:.3f} A of {:.3f} A ({:.2f}x); "
-                       "resolution {:.2f}x of {} counts/turn ({:.0f} rpm after {} counts); back at rest {:+} counts",
-                       ax.name(), first, pulse, p.current_A, expected_A, torque_ratio, k, p.counts_per_turn,
-                       static_cast<double>(p.velocity_rpm), (p.before_w + p.after_w) / 2 - p.start, total);
+  v.line = fmt::format(
+      "{}: ok: polarity +{} counts under {}; torque {:.3f} A of {:.3f} A ({:.2f}x); "
+      "resolution {:.2f}x of {} counts/turn ({:.0f} rpm after {} counts); back at rest {:+} counts",
+      ax.name(), first, pulse, p.current_A, expected_A, torque_ratio, k, p.counts_per_turn,
+      static_cast<double>(p.velocity_rpm), (p.before_w + p.after_w) / 2 - p.start, total);
   return v;
 }
 
@@ -367,8 +384,9 @@ void run_commission(const Args& a) {
   const double kt = static_cast<double>(params.motor.torque_constant);
   const double rated_mNm = static_cast<double>(dp.rated_torque_uNm()) * 1e-3;
   if (const double pm = std::round(a.torque_mNm / rated_mNm * 1000.0); pm < 1 || pm > 1000) {
-    throw BadInput(fmt::format("--torque: {} mNm is {} per mille of the rated {} mNm (1..1000 allowed)",
-                               a.torque_mNm, pm, rated_mNm));
+    throw BadInput(
+        fmt::format("--torque: {} mNm is {} per mille of the rated {} mNm (1..1000 allowed)",
+                    a.torque_mNm, pm, rated_mNm));
   }
   auto bus = open_bus_or_throw(a.bus);
 
@@ -376,21 +394,24 @@ void run_commission(const Args& a) {
   std::vector<std::string> refusals;
   for (canopen::NodeId n : nodes) {
     Axis ax(*bus, n, a.timeout);
-    if (canopen::send_nmt(*bus, canopen::NmtCommand::kEnterPreOperational, n) != hal::SendStatus::kOk) {
+    if (canopen::send_nmt(*bus, canopen::NmtCommand::kEnterPreOperational, n) !=
+        hal::SendStatus::kOk) {
       throw Failure(fmt::format("bus '{}': send failed", a.bus));
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
     const canopen::ConfigTable table = canopen::build_drive_config(dp, n);
     if (table.overflow) throw Failure("the drive configuration table overflows kMaxConfigSteps");
     const std::size_t written = configure(ax, table);
-    fmt::print("{}: identity maxon EPOS4 ok; {} objects configured and read back\n", ax.name(), written);
+    fmt::print("{}: identity maxon EPOS4 ok; {} objects configured and read back\n", ax.name(),
+               written);
     PulseResult p;
     for (int attempt = 0; attempt < kPulseAttempts; ++attempt) {
       p = torque_pulse(ax, a.torque_mNm * 1e-3, a.pulse_ms * 1e-3);
       if (p.bracketed || p.before_w <= p.start) break;  // a polarity fault needs no second pulse
       std::this_thread::sleep_for(std::chrono::milliseconds(100));
     }
-    const Verdict v = judge(ax, p, kt, a.inertia, static_cast<double>(params.encoder.counts_per_turn));
+    const Verdict v =
+        judge(ax, p, kt, a.inertia, static_cast<double>(params.encoder.counts_per_turn));
     if (v.ok) {
       fmt::print("{}\n", v.line);
     } else {
@@ -408,7 +429,9 @@ void run_commission(const Args& a) {
       Axis ax(*bus, n, a.timeout);
       ax.write(od::kStoreParameters, canopen::kSaveSignature, 4);
     }
-    fmt::print("stored on the drives (1010:01 \"save\"): they keep this configuration across power cycles\n");
+    fmt::print(
+        "stored on the drives (1010:01 \"save\"): they keep this configuration across power "
+        "cycles\n");
   }
   fmt::print("commissioned: {} axis(es) passed\n", nodes.size());
 }
@@ -417,18 +440,28 @@ void run_commission(const Args& a) {
 
 void add_commission_command(CLI::App& app) {
   auto a = std::make_shared<Args>();
-  auto* cmd = app.add_subcommand(
-      "commission", "per-axis drive configuration, polarity, torque scaling and encoder checks before the first enable");
+  auto* cmd = app.add_subcommand("commission",
+                                 "per-axis drive configuration, polarity, torque scaling and "
+                                 "encoder checks before the first enable");
   cmd->add_option("--bus", a->bus, kBusHelp)->capture_default_str();
-  cmd->add_option("--nodes", a->nodes, "drive node ids, comma-separated (node N drives motor N)")->capture_default_str();
+  cmd->add_option("--nodes", a->nodes, "drive node ids, comma-separated (node N drives motor N)")
+      ->capture_default_str();
   cmd->add_option("--params", a->params, "parameter file (TOML): motor, encoder, current limit");
-  cmd->add_option("--torque", a->torque_mNm, "pulse torque in mNm")->capture_default_str()->check(port::finite_in(0.1, 500.0));
+  cmd->add_option("--torque", a->torque_mNm, "pulse torque in mNm")
+      ->capture_default_str()
+      ->check(port::finite_in(0.1, 500.0));
   cmd->add_option("--pulse-ms", a->pulse_ms, "length of each half of the pulse pair in ms")
-      ->capture_default_str()->check(port::finite_in(5.0, 500.0));
-  cmd->add_option("--inertia", a->inertia, "inertia on the motor shaft in kg m^2 (default: the RE 40 rotor alone)")
-      ->capture_default_str()->check(port::finite_in(1e-7, 10.0));
-  cmd->add_option("--timeout", a->timeout, "seconds to wait for each SDO answer")->capture_default_str()->check(port::timeout_seconds());
-  cmd->add_flag("--store", a->store, "on success store the configuration on every drive (1010:01 \"save\")");
+      ->capture_default_str()
+      ->check(port::finite_in(5.0, 500.0));
+  cmd->add_option("--inertia", a->inertia,
+                  "inertia on the motor shaft in kg m^2 (default: the RE 40 rotor alone)")
+      ->capture_default_str()
+      ->check(port::finite_in(1e-7, 10.0));
+  cmd->add_option("--timeout", a->timeout, "seconds to wait for each SDO answer")
+      ->capture_default_str()
+      ->check(port::timeout_seconds());
+  cmd->add_flag("--store", a->store,
+                "on success store the configuration on every drive (1010:01 \"save\")");
   cmd->footer(kExitCodes);
   cmd->callback([a] { run_commission(*a); });
 }

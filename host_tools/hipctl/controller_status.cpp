@@ -34,17 +34,22 @@ unsigned ControllerStatus::apply(const hal::CanFrame& f) {
       bit = 1;
       break;
     case host::id::kStatusPose:
-      q = {phys(f, signal(id::kStatusPose, "alpha")), phys(f, signal(id::kStatusPose, "beta")), phys(f, signal(id::kStatusPose, "gamma"))};
+      q = {phys(f, signal(id::kStatusPose, "alpha")), phys(f, signal(id::kStatusPose, "beta")),
+           phys(f, signal(id::kStatusPose, "gamma"))};
       tracking_error = phys(f, signal(id::kStatusPose, "tracking_error"));
       bit = 2;
       break;
     case host::id::kStatusTheta:
-      theta = {phys(f, signal(id::kStatusTheta, "theta1")), phys(f, signal(id::kStatusTheta, "theta2")), phys(f, signal(id::kStatusTheta, "theta3"))};
+      theta = {phys(f, signal(id::kStatusTheta, "theta1")),
+               phys(f, signal(id::kStatusTheta, "theta2")),
+               phys(f, signal(id::kStatusTheta, "theta3"))};
       progress = phys(f, signal(id::kStatusTheta, "progress"));
       bit = 4;
       break;
     case host::id::kStatusTorque:
-      torque = {phys(f, signal(id::kStatusTorque, "torque1")), phys(f, signal(id::kStatusTorque, "torque2")), phys(f, signal(id::kStatusTorque, "torque3"))};
+      torque = {phys(f, signal(id::kStatusTorque, "torque1")),
+                phys(f, signal(id::kStatusTorque, "torque2")),
+                phys(f, signal(id::kStatusTorque, "torque3"))};
       bus_load = phys(f, signal(id::kStatusTorque, "bus_load"));
       bit = 8;
       break;
@@ -52,7 +57,8 @@ unsigned ControllerStatus::apply(const hal::CanFrame& f) {
       compute_mean = phys(f, signal(id::kStatusTiming, "compute_mean"));
       compute_max = phys(f, signal(id::kStatusTiming, "compute_max"));
       jitter_p99 = phys(f, signal(id::kStatusTiming, "jitter_p99"));
-      deadline_misses = static_cast<unsigned>(phys(f, signal(id::kStatusTiming, "deadline_misses")));
+      deadline_misses =
+          static_cast<unsigned>(phys(f, signal(id::kStatusTiming, "deadline_misses")));
       bit = 16;
       break;
     case host::id::kStatusLink:
@@ -71,19 +77,22 @@ unsigned ControllerStatus::apply(const hal::CanFrame& f) {
       bit = 64;
       break;
     case host::id::kStatusDrives:
-      drive_state = {static_cast<unsigned>(phys(f, signal(id::kStatusDrives, "drive1"))), static_cast<unsigned>(phys(f, signal(id::kStatusDrives, "drive2"))),
+      drive_state = {static_cast<unsigned>(phys(f, signal(id::kStatusDrives, "drive1"))),
+                     static_cast<unsigned>(phys(f, signal(id::kStatusDrives, "drive2"))),
                      static_cast<unsigned>(phys(f, signal(id::kStatusDrives, "drive3")))};
       recovery = static_cast<unsigned>(phys(f, signal(id::kStatusDrives, "recovery")));
       singularity = static_cast<unsigned>(phys(f, signal(id::kStatusDrives, "singularity")));
       singularity_margin = phys(f, signal(id::kStatusDrives, "singularity_margin"));
-      unpowered_motion = static_cast<unsigned>(phys(f, signal(id::kStatusDrives, "unpowered_motion")));
+      unpowered_motion =
+          static_cast<unsigned>(phys(f, signal(id::kStatusDrives, "unpowered_motion")));
       bit = kDrives;
       break;
     case host::id::kStatusHoming: {
       const auto axis = static_cast<unsigned>(phys(f, signal(id::kStatusHoming, "axis")));
       if (axis > 2) return 0;
       homing_state[axis] = static_cast<unsigned>(phys(f, signal(id::kStatusHoming, "state")));
-      zero_offset[axis] = static_cast<std::int32_t>(host::read_raw(f, signal(id::kStatusHoming, "zero_offset")));
+      zero_offset[axis] =
+          static_cast<std::int32_t>(host::read_raw(f, signal(id::kStatusHoming, "zero_offset")));
       homing_time[axis] = phys(f, signal(id::kStatusHoming, "time"));
       homing_seen |= 1u << axis;
       bit = kHoming;
@@ -108,11 +117,16 @@ std::string ControllerStatus::fault_name() const {
 namespace {
 std::string state_name(unsigned state) {
   switch (static_cast<control::DriveStatus>(state & 0x0Fu)) {
-    case control::DriveStatus::kUnknown: return "no statusword";
-    case control::DriveStatus::kDisabled: return "disabled (power off)";
-    case control::DriveStatus::kEnabled: return "enabled";
-    case control::DriveStatus::kQuickStop: return "quick stop (powered, holding)";
-    case control::DriveStatus::kFault: return "fault";
+    case control::DriveStatus::kUnknown:
+      return "no statusword";
+    case control::DriveStatus::kDisabled:
+      return "disabled (power off)";
+    case control::DriveStatus::kEnabled:
+      return "enabled";
+    case control::DriveStatus::kQuickStop:
+      return "quick stop (powered, holding)";
+    case control::DriveStatus::kFault:
+      return "fault";
   }
   return "unknown state " + std::to_string(state & 0x0Fu);
 }
@@ -120,15 +134,17 @@ std::string state_name(unsigned state) {
 
 std::string ControllerStatus::drive_text(int i) const {
   const unsigned d = drive_state[static_cast<std::size_t>(i)];
-  if (d & host::kDriveHeartbeatLost) return "not answering (heartbeat lost; last heard: " + state_name(d) + ")";
+  if (d & host::kDriveHeartbeatLost)
+    return "not answering (heartbeat lost; last heard: " + state_name(d) + ")";
   return state_name(d);
 }
 
 std::string ControllerStatus::recovery_text() const {
   if (recovery == 0) return "no";
-  const std::string cause = recovery < control::kFaultCodeCount
-                                ? std::string(control::fault_name(static_cast<control::FaultCode>(recovery)))
-                                : "unknown fault " + std::to_string(recovery);
+  const std::string cause =
+      recovery < control::kFaultCodeCount
+          ? std::string(control::fault_name(static_cast<control::FaultCode>(recovery)))
+          : "unknown fault " + std::to_string(recovery);
   return "motor space (" + cause + "): jog one motor at a time until the pose is valid";
 }
 

@@ -1,7 +1,7 @@
 // host_tools/hipctl/controller_status.hpp: the controller's status as the host sees it, folded
 // from the host protocol's status frames (firmware/app/host_protocol.hpp: StatusMode, StatusPose,
-// StatusTheta, StatusTorque, StatusTiming, StatusDrives, decoded by the table's signals). Used by `status`,
-// `record`, `move`, `run` and `jog`.
+// StatusTheta, StatusTorque, StatusTiming, StatusDrives, decoded by the table's signals). Used by
+// `status`, `record`, `move`, `run` and `jog`.
 #pragma once
 
 #include <array>
@@ -38,13 +38,13 @@ struct ControllerStatus {
   unsigned recovery = 0;                  // the FaultCode recovered from in motor space, 0 none
   unsigned singularity = 0;               // 1 type 1 (inverse), 2 type 2 (direct)
   double singularity_margin = 1;
-  unsigned unpowered_motion = 0;          // bit per motor: moved beyond the speed limit unpowered
+  unsigned unpowered_motion = 0;  // bit per motor: moved beyond the speed limit unpowered
 
   // StatusHoming (homing_status.hpp), per axis: state 0 not run, 1 running, 2 done, 3 failed
   std::array<unsigned, 3> homing_state{};
   std::array<std::int32_t, 3> zero_offset{};  // counts at theta = 0 in the drive's counter
   std::array<double, 3> homing_time{};        // s
-  unsigned homing_seen = 0;                    // bit per axis whose StatusHoming arrived
+  unsigned homing_seen = 0;                   // bit per axis whose StatusHoming arrived
 
   // StatusLink, StatusRefusals: the frames the controller refused before decoding (counters wrap
   // at 65536; host_frame_check.hpp)
@@ -67,9 +67,12 @@ struct ControllerStatus {
   std::string fault_name() const;
   bool drive_enabled(int i) const { return (drive_flags >> i) & 1u; }
   bool drive_faulted(int i) const { return (drive_flags >> (3 + i)) & 1u; }
-  bool planning() const { return (drive_flags & app::host::kFlagPlanning) != 0; }  // a motion being planned
+  bool planning() const {
+    return (drive_flags & app::host::kFlagPlanning) != 0;
+  }  // a motion being planned
   // What is true of drive i: "enabled", "quick stop (powered, holding)", "disabled (power off)",
-  // "fault", "no statusword"; with a lost heartbeat "not answering (heartbeat lost; last heard: ...)".
+  // "fault", "no statusword"; with a lost heartbeat "not answering (heartbeat lost; last heard:
+  // ...)".
   std::string drive_text(int i) const;
   std::string recovery_text() const;     // "no" or "motor space (CAUSE): jog one motor at a time"
   std::string singularity_text() const;  // "type 2 (direct kinematics, det B), margin 0.043"

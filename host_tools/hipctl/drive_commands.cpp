@@ -5,10 +5,10 @@
 // whose cause is still present latches again in the very cycle of the reset (the supervisor
 // checks right after clearing), so "accepted" alone would say something untrue; then the fault
 // is named and the exit code is 1.
+#include <fmt/core.h>
+
 #include <memory>
 #include <string>
-
-#include <fmt/core.h>
 
 #include "firmware/port/linux/cli_checks.hpp"
 #include "host_tools/hipctl/bus_arg.hpp"
@@ -29,9 +29,10 @@ void run_command(const std::string& spec, app::host::Command c, double timeout) 
     // Every status frame from here on was sent after the reply, so after the reset.
     const ControllerStatus& s = client.fresh_status();
     if (s.fault_code != 0)
-      throw Failure(fmt::format("{}: accepted, but {} latched again at once (axis {}, {} active): its cause is "
-                                "still present; mode {}",
-                                command_name(c), s.fault_name(), s.fault_axis, s.fault_count, s.mode_name()));
+      throw Failure(fmt::format(
+          "{}: accepted, but {} latched again at once (axis {}, {} active): its cause is "
+          "still present; mode {}",
+          command_name(c), s.fault_name(), s.fault_axis, s.fault_count, s.mode_name()));
     fmt::print("{}: accepted; mode {}, no fault latched\n", command_name(c), s.mode_name());
     return;
   }
@@ -46,8 +47,12 @@ void add_one(CLI::App& app, const char* name, const char* help, app::host::Comma
   auto a = std::make_shared<Args>();
   auto* cmd = app.add_subcommand(name, help);
   cmd->add_option("--bus", a->bus, kBusHelp)->capture_default_str();
-  cmd->add_option("--timeout", a->timeout, "seconds to wait for the controller's reply")->capture_default_str()->check(port::timeout_seconds());
-  cmd->footer("Exit codes: 0 accepted, 1 refused (reason printed) or no answer from the controller, 2 bad input.");
+  cmd->add_option("--timeout", a->timeout, "seconds to wait for the controller's reply")
+      ->capture_default_str()
+      ->check(port::timeout_seconds());
+  cmd->footer(
+      "Exit codes: 0 accepted, 1 refused (reason printed) or no answer from the controller, 2 bad "
+      "input.");
   cmd->callback([a, c] { run_command(a->bus, c, a->timeout); });
 }
 
@@ -58,7 +63,8 @@ void add_drive_commands(CLI::App& app) {
   add_one(app, "enable", "enable the drives (the controller holds the present pose)", C::kEnable);
   add_one(app, "disable", "disable the drives", C::kDisable);
   add_one(app, "reset", "reset latched faults", C::kFaultReset);
-  add_one(app, "estop", "emergency stop: quick stop on every drive, latched until reset", C::kEmergencyStop);
+  add_one(app, "estop", "emergency stop: quick stop on every drive, latched until reset",
+          C::kEmergencyStop);
 }
 
 }  // namespace hip::tools

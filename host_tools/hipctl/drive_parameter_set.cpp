@@ -26,7 +26,10 @@ std::vector<DriveParameter> build() {
       {{0x605E, 0}, T::kI16, "fault reaction option code", ParamGroup::kPlain},
       {{0x6402, 0}, T::kU16, "motor type", ParamGroup::kPlain},
       {{0x3000, 1}, T::kU32, "sensors configuration", ParamGroup::kPlain},
-      {{0x3000, 4}, T::kU32, "axis configuration miscellaneous (bit 0 polarity)", ParamGroup::kPlain},
+      {{0x3000, 4},
+       T::kU32,
+       "axis configuration miscellaneous (bit 0 polarity)",
+       ParamGroup::kPlain},
       {{0x3001, 1}, T::kU32, "nominal current (mA)", ParamGroup::kPlain},
       {{0x3001, 2}, T::kU32, "output current limit (mA)", ParamGroup::kPlain},
       {{0x3001, 3}, T::kU8, "number of pole pairs", ParamGroup::kPlain},
@@ -64,16 +67,33 @@ std::vector<DriveParameter> build() {
       static std::deque<std::string> names;
       auto name = [&](const std::string& s) -> std::string_view { return names.emplace_back(s); };
       const std::string pdo = std::string(dir) + std::to_string(n + 1);
-      p.push_back({{static_cast<std::uint16_t>(comm + n), 1}, T::kU32, name(pdo + " COB-ID"), ParamGroup::kPdoComm});
-      p.push_back({{static_cast<std::uint16_t>(comm + n), 2}, T::kU8, name(pdo + " transmission type"), ParamGroup::kPdoComm});
+      p.push_back({{static_cast<std::uint16_t>(comm + n), 1},
+                   T::kU32,
+                   name(pdo + " COB-ID"),
+                   ParamGroup::kPdoComm});
+      p.push_back({{static_cast<std::uint16_t>(comm + n), 2},
+                   T::kU8,
+                   name(pdo + " transmission type"),
+                   ParamGroup::kPdoComm});
       if (!rx) {
-        p.push_back({{static_cast<std::uint16_t>(comm + n), 3}, T::kU16, name(pdo + " inhibit time (100 us)"), ParamGroup::kPdoComm});
-        p.push_back({{static_cast<std::uint16_t>(comm + n), 5}, T::kU16, name(pdo + " event timer (ms)"), ParamGroup::kPdoComm});
+        p.push_back({{static_cast<std::uint16_t>(comm + n), 3},
+                     T::kU16,
+                     name(pdo + " inhibit time (100 us)"),
+                     ParamGroup::kPdoComm});
+        p.push_back({{static_cast<std::uint16_t>(comm + n), 5},
+                     T::kU16,
+                     name(pdo + " event timer (ms)"),
+                     ParamGroup::kPdoComm});
       }
-      p.push_back({{static_cast<std::uint16_t>(map + n), 0}, T::kU8, name(pdo + " number of mapped objects"), ParamGroup::kPdoMapping});
+      p.push_back({{static_cast<std::uint16_t>(map + n), 0},
+                   T::kU8,
+                   name(pdo + " number of mapped objects"),
+                   ParamGroup::kPdoMapping});
       for (std::uint8_t i = 1; i <= 8; ++i) {
-        p.push_back({{static_cast<std::uint16_t>(map + n), i}, T::kU32,
-                     name(pdo + " mapped object " + std::to_string(i)), ParamGroup::kPdoMapping});
+        p.push_back({{static_cast<std::uint16_t>(map + n), i},
+                     T::kU32,
+                     name(pdo + " mapped object " + std::to_string(i)),
+                     ParamGroup::kPdoMapping});
       }
     }
   }

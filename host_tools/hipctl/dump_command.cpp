@@ -2,14 +2,14 @@
 // monitor: every frame as its candump log line (so the output still feeds canplayer after
 // `cut`) followed by its meaning (frame_decoder.hpp: NMT, SYNC, PDO by the configured mapping,
 // SDO with abort names, EMCY by name, heartbeat, the host protocol by its table).
+#include <fmt/core.h>
+
 #include <algorithm>
 #include <atomic>
 #include <csignal>
 #include <cstdio>
 #include <memory>
 #include <string>
-
-#include <fmt/core.h>
 
 #include "firmware/port/linux/cli_checks.hpp"
 #include "hal/can_text.hpp"
@@ -35,7 +35,8 @@ void run_dump(const std::string& spec, long count, double timeout_s) {
   std::signal(SIGINT, on_dump_signal);
   std::signal(SIGTERM, on_dump_signal);
   const hal::Clock& clock = hal::monotonic_clock();
-  const hal::Nanos end = timeout_s > 0 ? clock.now() + static_cast<hal::Nanos>(timeout_s * 1e9) : INT64_MAX;
+  const hal::Nanos end =
+      timeout_s > 0 ? clock.now() + static_cast<hal::Nanos>(timeout_s * 1e9) : INT64_MAX;
   LogStamps stamps;
   long got = 0;
   while (!g_stop && (count == 0 || got < count)) {
@@ -53,7 +54,8 @@ void run_dump(const std::string& spec, long count, double timeout_s) {
     }
   }
   if (count > 0 && got < count && !g_stop) {
-    throw Failure(fmt::format("bus '{}': {} of {} frames within {} s", spec, got, count, timeout_s));
+    throw Failure(
+        fmt::format("bus '{}': {} of {} frames within {} s", spec, got, count, timeout_s));
   }
 }
 
@@ -66,7 +68,8 @@ void add_dump_command(CLI::App& app) {
     double timeout = 0;
   };
   auto a = std::make_shared<Args>();
-  auto* cmd = app.add_subcommand("dump", "bus monitor: every frame as a candump line and its meaning");
+  auto* cmd =
+      app.add_subcommand("dump", "bus monitor: every frame as a candump line and its meaning");
   cmd->add_option("--bus", a->bus, kBusHelp)->capture_default_str();
   cmd->add_option("--count", a->count, "stop after N frames (exit 1 if --timeout passes first)");
   cmd->add_option("--timeout", a->timeout, "stop after S seconds (0 = until Ctrl-C)")

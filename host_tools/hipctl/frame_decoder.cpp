@@ -33,10 +33,14 @@ std::string hex_bytes(const hal::CanFrame& f) {
 
 std::string nmt_state_name(std::uint8_t s) {
   switch (static_cast<co::NmtState>(s & 0x7F)) {
-    case co::NmtState::kBootUp: return "boot-up";
-    case co::NmtState::kStopped: return "stopped";
-    case co::NmtState::kOperational: return "operational";
-    case co::NmtState::kPreOperational: return "pre-operational";
+    case co::NmtState::kBootUp:
+      return "boot-up";
+    case co::NmtState::kStopped:
+      return "stopped";
+    case co::NmtState::kOperational:
+      return "operational";
+    case co::NmtState::kPreOperational:
+      return "pre-operational";
   }
   return fmt::format("state 0x{:02X}", s);
 }
@@ -45,14 +49,26 @@ std::string decode_nmt(const hal::CanFrame& f) {
   if (f.len != 2) return fmt::format("NMT malformed ({} bytes)", f.len);
   std::string what;
   switch (static_cast<co::NmtCommand>(f.data[0])) {
-    case co::NmtCommand::kStart: what = "start"; break;
-    case co::NmtCommand::kStop: what = "stop"; break;
-    case co::NmtCommand::kEnterPreOperational: what = "enter pre-operational"; break;
-    case co::NmtCommand::kResetNode: what = "reset node"; break;
-    case co::NmtCommand::kResetCommunication: what = "reset communication"; break;
-    default: what = fmt::format("command 0x{:02X}", f.data[0]);
+    case co::NmtCommand::kStart:
+      what = "start";
+      break;
+    case co::NmtCommand::kStop:
+      what = "stop";
+      break;
+    case co::NmtCommand::kEnterPreOperational:
+      what = "enter pre-operational";
+      break;
+    case co::NmtCommand::kResetNode:
+      what = "reset node";
+      break;
+    case co::NmtCommand::kResetCommunication:
+      what = "reset communication";
+      break;
+    default:
+      what = fmt::format("command 0x{:02X}", f.data[0]);
   }
-  return fmt::format("NMT {} {}", what, f.data[1] == 0 ? std::string("all nodes") : fmt::format("node {}", f.data[1]));
+  return fmt::format("NMT {} {}", what,
+                     f.data[1] == 0 ? std::string("all nodes") : fmt::format("node {}", f.data[1]));
 }
 
 std::string sdo_object(const hal::CanFrame& f) {
@@ -61,7 +77,8 @@ std::string sdo_object(const hal::CanFrame& f) {
 
 std::string sdo_abort(const hal::CanFrame& f) {
   const std::uint32_t code = le(f, 4, 4);
-  return fmt::format("abort {} 0x{:08X} {}", sdo_object(f), code, co::sdo_abort_name(static_cast<co::SdoAbort>(code)));
+  return fmt::format("abort {} 0x{:08X} {}", sdo_object(f), code,
+                     co::sdo_abort_name(static_cast<co::SdoAbort>(code)));
 }
 
 std::string expedited_value(const hal::CanFrame& f) {
@@ -80,19 +97,31 @@ std::string decode_sdo(const hal::CanFrame& f, bool request, co::NodeId node) {
   if (ccs == 4) return fmt::format("{} {}", head, sdo_abort(f));
   if (request) {
     switch (ccs) {
-      case 1: return fmt::format("{} download {} {}", head, sdo_object(f), expedited_value(f));
-      case 2: return fmt::format("{} upload {}", head, sdo_object(f));
-      case 0: return fmt::format("{} download segment{} toggle {}", head, (cs & 1) ? " (last)" : "", (cs >> 4) & 1);
-      case 3: return fmt::format("{} upload segment toggle {}", head, (cs >> 4) & 1);
-      default: break;
+      case 1:
+        return fmt::format("{} download {} {}", head, sdo_object(f), expedited_value(f));
+      case 2:
+        return fmt::format("{} upload {}", head, sdo_object(f));
+      case 0:
+        return fmt::format("{} download segment{} toggle {}", head, (cs & 1) ? " (last)" : "",
+                           (cs >> 4) & 1);
+      case 3:
+        return fmt::format("{} upload segment toggle {}", head, (cs >> 4) & 1);
+      default:
+        break;
     }
   } else {
     switch (ccs) {
-      case 3: return fmt::format("{} download ok {}", head, sdo_object(f));
-      case 2: return fmt::format("{} upload {} {}", head, sdo_object(f), expedited_value(f));
-      case 1: return fmt::format("{} download segment ok toggle {}", head, (cs >> 4) & 1);
-      case 0: return fmt::format("{} upload segment{} toggle {}", head, (cs & 1) ? " (last)" : "", (cs >> 4) & 1);
-      default: break;
+      case 3:
+        return fmt::format("{} download ok {}", head, sdo_object(f));
+      case 2:
+        return fmt::format("{} upload {} {}", head, sdo_object(f), expedited_value(f));
+      case 1:
+        return fmt::format("{} download segment ok toggle {}", head, (cs >> 4) & 1);
+      case 0:
+        return fmt::format("{} upload segment{} toggle {}", head, (cs & 1) ? " (last)" : "",
+                           (cs >> 4) & 1);
+      default:
+        break;
     }
   }
   return fmt::format("{} command 0x{:02X}", head, cs);
@@ -101,7 +130,8 @@ std::string decode_sdo(const hal::CanFrame& f, bool request, co::NodeId node) {
 std::string decode_emcy(const hal::CanFrame& f, co::NodeId node) {
   if (f.len != 8) return fmt::format("EMCY {} malformed ({} bytes)", node, f.len);
   const auto code = static_cast<std::uint16_t>(le(f, 0, 2));
-  return fmt::format("EMCY {} 0x{:04X} {} (error register 0x{:02X})", node, code, co::emcy_name(code), f.data[2]);
+  return fmt::format("EMCY {} 0x{:04X} {} (error register 0x{:02X})", node, code,
+                     co::emcy_name(code), f.data[2]);
 }
 
 // PDOs by the layout the master configures: each mapped field in order.
@@ -117,7 +147,8 @@ std::string decode_pdo(const hal::CanFrame& f, bool rx, int number, co::NodeId n
     for (int i = 0; i < channels[c].mapping.count; ++i) {
       const auto& e = channels[c].mapping.entries[i];
       const int bytes = e.bits / 8;
-      if (at + bytes > f.len) return fmt::format("{} short ({} bytes, mapping needs more)", head, f.len);
+      if (at + bytes > f.len)
+        return fmt::format("{} short ({} bytes, mapping needs more)", head, f.len);
       const std::uint32_t raw = le(f, at, bytes);
       at += bytes;
       if (e.object == co::od::kTargetTorque) {
@@ -125,8 +156,9 @@ std::string decode_pdo(const hal::CanFrame& f, bool rx, int number, co::NodeId n
       } else if (e.object == co::od::kPositionActual) {
         out += fmt::format(" position={} counts", static_cast<std::int32_t>(raw));
       } else if (e.object == co::od::kStatusword) {
-        out += fmt::format(" statusword=0x{:04X} ({})", raw,
-                           co::cia402::state_name(co::cia402::decode_state(static_cast<std::uint16_t>(raw))));
+        out += fmt::format(
+            " statusword=0x{:04X} ({})", raw,
+            co::cia402::state_name(co::cia402::decode_state(static_cast<std::uint16_t>(raw))));
       } else if (e.object == co::od::kControlword) {
         out += fmt::format(" controlword=0x{:04X}", raw);
       } else {
@@ -143,27 +175,33 @@ std::string enum_text(const host::Message& m, const host::Signal& s, double v) {
   if (m.id == host::id::kCommand && s.name == "command") {
     return std::string(host::command_name(static_cast<host::Command>(u)));
   }
-  if (m.id == host::id::kReply && s.name == "result") return std::string(host::refusal_name(static_cast<host::RefusalReason>(u)));
+  if (m.id == host::id::kReply && s.name == "result")
+    return std::string(host::refusal_name(static_cast<host::RefusalReason>(u)));
   if (m.id == host::id::kReply && s.name == "command_id") {
     const host::Message* c = host::find_message(u);
     return c ? std::string(c->name) : "unknown";
   }
-  if (m.id == host::id::kStatusMode && s.name == "mode") return std::string(control::mode_name(static_cast<control::Mode>(u)));
+  if (m.id == host::id::kStatusMode && s.name == "mode")
+    return std::string(control::mode_name(static_cast<control::Mode>(u)));
   if (m.id == host::id::kStatusMode && s.name == "fault_code") {
-    return u < control::kFaultCodeCount ? std::string(control::fault_name(static_cast<control::FaultCode>(u))) : "unknown";
+    return u < control::kFaultCodeCount
+               ? std::string(control::fault_name(static_cast<control::FaultCode>(u)))
+               : "unknown";
   }
   return {};
 }
 
 std::string decode_host(const hal::CanFrame& f, const host::Message& m) {
-  if (f.len != m.length) return fmt::format("{} malformed ({} bytes, expected {})", m.name, f.len, m.length);
+  if (f.len != m.length)
+    return fmt::format("{} malformed ({} bytes, expected {})", m.name, f.len, m.length);
   std::string out(m.name);
   for (const host::Signal& s : m.signals) {
     const double v = host::read_physical(f, s);
     out += fmt::format(" {}=", s.name);
     if (s.scale == 1.0 && !s.is_float) {
       out += fmt::format("{}", static_cast<long long>(v));
-      if (m.id == host::id::kStatusMode && s.name == "drive_flags") out += fmt::format("(0x{:02X})", static_cast<unsigned>(v));
+      if (m.id == host::id::kStatusMode && s.name == "drive_flags")
+        out += fmt::format("(0x{:02X})", static_cast<unsigned>(v));
       const std::string e = enum_text(m, s, v);
       if (!e.empty()) out += fmt::format("({})", e);
     } else {
@@ -189,21 +227,33 @@ std::string decode_frame(const hal::CanFrame& f) {
   if (f.id == co::cob::kSync) return f.len ? fmt::format("SYNC counter {}", f.data[0]) : "SYNC";
   if (node == 0) return fmt::format("unknown 0x{:03X} {}", f.id, hex_bytes(f));
   switch (fc) {
-    case 0x080: return decode_emcy(f, node);
-    case 0x180: return decode_pdo(f, false, 1, node);
-    case 0x280: return decode_pdo(f, false, 2, node);
-    case 0x380: return decode_pdo(f, false, 3, node);
-    case 0x480: return decode_pdo(f, false, 4, node);
-    case 0x200: return decode_pdo(f, true, 1, node);
-    case 0x300: return decode_pdo(f, true, 2, node);
-    case 0x400: return decode_pdo(f, true, 3, node);
-    case 0x500: return decode_pdo(f, true, 4, node);
-    case 0x580: return decode_sdo(f, false, node);
-    case 0x600: return decode_sdo(f, true, node);
+    case 0x080:
+      return decode_emcy(f, node);
+    case 0x180:
+      return decode_pdo(f, false, 1, node);
+    case 0x280:
+      return decode_pdo(f, false, 2, node);
+    case 0x380:
+      return decode_pdo(f, false, 3, node);
+    case 0x480:
+      return decode_pdo(f, false, 4, node);
+    case 0x200:
+      return decode_pdo(f, true, 1, node);
+    case 0x300:
+      return decode_pdo(f, true, 2, node);
+    case 0x400:
+      return decode_pdo(f, true, 3, node);
+    case 0x500:
+      return decode_pdo(f, true, 4, node);
+    case 0x580:
+      return decode_sdo(f, false, node);
+    case 0x600:
+      return decode_sdo(f, true, node);
     case 0x700:
       return f.len == 1 ? fmt::format("heartbeat {} {}", node, nmt_state_name(f.data[0]))
                         : fmt::format("heartbeat {} malformed ({} bytes)", node, f.len);
-    default: break;
+    default:
+      break;
   }
   return fmt::format("unknown 0x{:03X} {}", f.id, hex_bytes(f));
 }

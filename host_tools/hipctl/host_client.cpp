@@ -1,10 +1,10 @@
 // host_tools/hipctl/host_client.cpp: see host_client.hpp.
 #include "host_tools/hipctl/host_client.hpp"
 
+#include <fmt/core.h>
+
 #include <algorithm>
 #include <chrono>
-
-#include <fmt/core.h>
 
 #include "firmware/app/host_frame_check.hpp"
 #include "firmware/control/fault_codes.hpp"
@@ -20,15 +20,20 @@ std::string HostReplyInfo::text() const {
   std::string s = fmt::format("refused: {}", host::refusal_name(result));
   const unsigned fault = (detail >> 8) & 0xFF;
   if (fault != 0 && fault < control::kFaultCodeCount) {
-    s += fmt::format(" (active fault: {})", control::fault_name(static_cast<control::FaultCode>(fault)));
+    s += fmt::format(" (active fault: {})",
+                     control::fault_name(static_cast<control::FaultCode>(fault)));
   }
   return s;
 }
 
 HostClient::HostClient(std::unique_ptr<hal::CanBus> bus, std::string spec, double timeout_s)
-    : bus_(std::move(bus)), spec_(std::move(spec)), timeout_s_(timeout_s),
-      // A seq that differs between runs, so a late reply to an earlier hipctl is not taken for ours.
-      seq_(static_cast<std::uint8_t>(std::chrono::steady_clock::now().time_since_epoch().count() >> 10)),
+    : bus_(std::move(bus)),
+      spec_(std::move(spec)),
+      timeout_s_(timeout_s),
+      // A seq that differs between runs, so a late reply to an earlier hipctl is not taken for
+      // ours.
+      seq_(static_cast<std::uint8_t>(std::chrono::steady_clock::now().time_since_epoch().count() >>
+                                     10)),
       last_status_(hal::monotonic_clock().now()) {}
 
 double HostClient::silent_s() const {
@@ -38,8 +43,10 @@ double HostClient::silent_s() const {
 void HostClient::expect_answering(std::string_view what, double silence_s) const {
   const double s = silent_s();
   if (s < silence_s) return;
-  throw Failure(fmt::format("{}: the controller on {} stopped answering: no status frame for {:.1f} s (last seen: mode {})",
-                            what, spec_, s, status_.seen ? status_.mode_name() : std::string("none")));
+  throw Failure(
+      fmt::format("{}: the controller on {} stopped answering: no status frame for {:.1f} s (last "
+                  "seen: mode {})",
+                  what, spec_, s, status_.seen ? status_.mode_name() : std::string("none")));
 }
 
 void HostClient::check_wire_map(std::string_view what) {
@@ -49,17 +56,19 @@ void HostClient::check_wire_map(std::string_view what) {
   }
   if (!(status_.seen & ControllerStatus::kLink)) {
     if (status_.seen != 0) {
-      throw Failure(fmt::format("the controller on {} sends no StatusLink: it speaks an older host protocol "
-                                "(wire map 1) than this hipctl (wire map {}); use the hipctl built with its firmware",
-                                spec_, host::kWireMapVersion));
+      throw Failure(fmt::format(
+          "the controller on {} sends no StatusLink: it speaks an older host protocol "
+          "(wire map 1) than this hipctl (wire map {}); use the hipctl built with its firmware",
+          spec_, host::kWireMapVersion));
     }
-    throw Failure(fmt::format("{}{}no answer from the controller on {} within {} s", what, what.empty() ? "" : ": ",
-                              spec_, timeout_s_));
+    throw Failure(fmt::format("{}{}no answer from the controller on {} within {} s", what,
+                              what.empty() ? "" : ": ", spec_, timeout_s_));
   }
   if (status_.wire_map_version != host::kWireMapVersion) {
-    throw Failure(fmt::format("the controller on {} speaks host protocol wire map {}, this hipctl wire map {}; "
-                              "use the hipctl built with its firmware",
-                              spec_, status_.wire_map_version, host::kWireMapVersion));
+    throw Failure(fmt::format(
+        "the controller on {} speaks host protocol wire map {}, this hipctl wire map {}; "
+        "use the hipctl built with its firmware",
+        spec_, status_.wire_map_version, host::kWireMapVersion));
   }
   wire_map_checked_ = true;
 }
@@ -95,11 +104,13 @@ HostReplyInfo HostClient::request(hal::CanFrame frame, std::string_view what) {
     const auto rseq = host::read_raw(f, host::signal(host::id::kReply, "seq"));
     if (cid != frame.id || rseq != seq) continue;
     HostReplyInfo out;
-    out.result = static_cast<host::RefusalReason>(host::read_raw(f, host::signal(host::id::kReply, "result")));
+    out.result = static_cast<host::RefusalReason>(
+        host::read_raw(f, host::signal(host::id::kReply, "result")));
     out.detail = host::read_raw(f, host::signal(host::id::kReply, "detail"));
     return out;
   }
-  throw Failure(fmt::format("{}: no answer from the controller on {} within {} s", what, spec_, timeout_s_));
+  throw Failure(
+      fmt::format("{}: no answer from the controller on {} within {} s", what, spec_, timeout_s_));
 }
 
 HostReplyInfo HostClient::command(host::Command c, std::uint16_t arg) {
@@ -131,10 +142,14 @@ const ControllerStatus& HostClient::fresh_status() {
   status_.seen = 0;
   // Only kAll's bits make a complete status: StatusHoming (bit 256) comes only once the home
   // command ran, and its arrival must not keep the set from ever being complete.
-  const auto complete = [this] { return (status_.seen & ControllerStatus::kAll) == ControllerStatus::kAll; };
+  const auto complete = [this] {
+    return (status_.seen & ControllerStatus::kAll) == ControllerStatus::kAll;
+  };
   const bool all = watch(timeout_s_, [&](unsigned) { return !complete(); });
   if (!all && status_.seen != 0) check_wire_map();  // an older controller: say so
-  if (!all) throw Failure(fmt::format("status: no answer from the controller on {} within {} s", spec_, timeout_s_));
+  if (!all)
+    throw Failure(
+        fmt::format("status: no answer from the controller on {} within {} s", spec_, timeout_s_));
   check_wire_map();
   return status_;
 }

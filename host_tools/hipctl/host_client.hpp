@@ -32,8 +32,9 @@ class HostClient {
   // Sends `frame` (its seq field set here) and waits for the reply. Throws Failure on timeout.
   HostReplyInfo request(hal::CanFrame frame, std::string_view what);
   HostReplyInfo command(app::host::Command c, std::uint16_t arg = 0);
-  // Sends without waiting (jog setpoints after the first). Sets the check byte (host_frame_check.hpp)
-  // after the caller's fields and seq; before the first command, checks the wire map version.
+  // Sends without waiting (jog setpoints after the first). Sets the check byte
+  // (host_frame_check.hpp) after the caller's fields and seq; before the first command, checks the
+  // wire map version.
   void send(hal::CanFrame frame, std::string_view what = {});  // what: the command, for errors
   // Failure unless the controller reports this hipctl's wire map version (StatusLink), once.
   void check_wire_map(std::string_view what = {});

@@ -4,14 +4,14 @@
 // taum1..3 (N m; hip-sim's telemetry CSV has them). Writes DIR/identified.toml (what hip-firmware
 // --config takes), DIR/identify_report.txt (base parameters with standard deviations, residual)
 // and DIR/identify_torques.csv (measured against predicted; a PNG with --png).
+#include <fmt/core.h>
+
 #include <cmath>
 #include <fstream>
 #include <map>
 #include <sstream>
 #include <string>
 #include <vector>
-
-#include <fmt/core.h>
 
 #include "firmware/model/params_toml.hpp"
 #include "hal/linux/text_file.hpp"
@@ -45,7 +45,9 @@ identify::Recording read_recording(const std::string& path) {
   std::vector<std::string> need = {"t", "theta1", "theta2", "theta3"};
   for (int i = 1; i <= 3; ++i) need.push_back(tau_prefix + std::to_string(i));
   for (const auto& n : need)
-    if (!col.count(n)) throw BadInput(fmt::format("{}: no column {} (needs t, theta1..3, tau1..3 or taum1..3)", path, n));
+    if (!col.count(n))
+      throw BadInput(
+          fmt::format("{}: no column {} (needs t, theta1..3, tau1..3 or taum1..3)", path, n));
   identify::Recording r;
   for (std::size_t row = 2; std::getline(f, line); ++row) {
     std::vector<std::string> fields;
@@ -76,13 +78,18 @@ identify::Recording read_recording(const std::string& path) {
 void add_identify_command(CLI::App& app) {
   static std::string recording, out, params;
   static bool png = false;
-  auto* cmd = app.add_subcommand("identify", "fit the base inertial parameters and friction to a recording");
-  cmd->add_option("--recording", recording, "CSV with t, theta1..3 and tau1..3 (or taum1..3)")->required();
-  cmd->add_option("--out", out, "directory for identified.toml, identify_report.txt, identify_torques.csv")->required();
+  auto* cmd = app.add_subcommand("identify",
+                                 "fit the base inertial parameters and friction to a recording");
+  cmd->add_option("--recording", recording, "CSV with t, theta1..3 and tau1..3 (or taum1..3)")
+      ->required();
+  cmd->add_option("--out", out,
+                  "directory for identified.toml, identify_report.txt, identify_torques.csv")
+      ->required();
   cmd->add_option("--params", params, "the nominal parameter file (TOML) the fit starts from");
   cmd->add_flag("--png", png, "also plot measured against predicted torques");
   cmd->callback([] {
-    if (const std::string e = hal::check_output_path(out + "/identified.toml", "output file"); !e.empty())
+    if (const std::string e = hal::check_output_path(out + "/identified.toml", "output file");
+        !e.empty())
       throw BadInput("--out: " + e);
     const auto nominal = load_parameters_or_default(params);
     const identify::Recording rec = read_recording(recording);
@@ -102,14 +109,16 @@ void add_identify_command(CLI::App& app) {
       o << text;
       if (!o) throw Failure(fmt::format("cannot write {}", path));
     };
-    if (!f.inconsistency.empty()) throw Failure("the fit is not physically consistent: " + f.inconsistency);
+    if (!f.inconsistency.empty())
+      throw Failure("the fit is not physically consistent: " + f.inconsistency);
     write(out + "/identified.toml", model::to_toml(f.parameters));
     write(out + "/identify_report.txt", report);
     write(out + "/identify_torques.csv", identify::torque_csv(samples, predicted));
     if (png)
       run_plot({out + "/identify_torques.csv", out + "/identify_torques.png", "--x", "t", "--panel",
-                "motor 1 (N m)=tau1,pred1", "--panel", "motor 2 (N m)=tau2,pred2", "--panel", "motor 3 (N m)=tau3,pred3",
-                "--title", "Recording: measured (tau) and identified model's (pred) motor torques"});
+                "motor 1 (N m)=tau1,pred1", "--panel", "motor 2 (N m)=tau2,pred2", "--panel",
+                "motor 3 (N m)=tau3,pred3", "--title",
+                "Recording: measured (tau) and identified model's (pred) motor torques"});
     fmt::print("{}wrote {}/identified.toml\n", report, out);
   });
 }

@@ -10,20 +10,19 @@
 // controller does not let this stream start the joint again: jog_stream_guard.hpp); when the
 // controller ends it itself (mode enabled: recovery over) the stream ends and says that. Without
 // --motor and --axis, on a terminal: the interactive UI (jog_tui.cpp).
+#include <fmt/core.h>
+#include <unistd.h>
+
 #include <chrono>
 #include <cmath>
 #include <memory>
 #include <string>
 #include <thread>
 
-#include <unistd.h>
-
-#include <fmt/core.h>
-
-#include "firmware/port/linux/cli_checks.hpp"
 #include "firmware/app/host_command_map.hpp"
 #include "firmware/app/host_protocol.hpp"
 #include "firmware/control/mode_machine.hpp"
+#include "firmware/port/linux/cli_checks.hpp"
 #include "host_tools/hipctl/bus_arg.hpp"
 #include "host_tools/hipctl/cli_error.hpp"
 #include "host_tools/hipctl/commands.hpp"
@@ -39,15 +38,19 @@ constexpr double kDeg = 180.0 / M_PI;
 constexpr double kStreamPeriod = 0.02;  // 50 Hz: ten frames per keepalive timeout
 
 hal::CanFrame jog_frame(bool axis, int index, double rate) {
-  hal::CanFrame f = host::make_frame(*host::find_message(axis ? host::id::kJogAxis : host::id::kJog));
+  hal::CanFrame f =
+      host::make_frame(*host::find_message(axis ? host::id::kJogAxis : host::id::kJog));
   for (int i = 0; i < 3; ++i) host::write_physical(f, *host::kJogRates[i], i == index ? rate : 0.0);
   return f;
 }
 
-void run_jog(const std::string& spec, int motor, const std::string& axis, double velocity, double for_s, double timeout) {
+void run_jog(const std::string& spec, int motor, const std::string& axis, double velocity,
+             double for_s, double timeout) {
   const bool by_axis = !axis.empty();
-  if (!std::isfinite(velocity)) throw BadInput("jog: --velocity is required with --motor or --axis");
-  if (by_axis == (motor != 0)) throw BadInput("jog: give either --motor 1|2|3 or --axis alpha|beta|gamma");
+  if (!std::isfinite(velocity))
+    throw BadInput("jog: --velocity is required with --motor or --axis");
+  if (by_axis == (motor != 0))
+    throw BadInput("jog: give either --motor 1|2|3 or --axis alpha|beta|gamma");
   int index = motor - 1;
   if (by_axis) {
     index = axis == "alpha" ? 0 : axis == "beta" ? 1 : axis == "gamma" ? 2 : -1;
@@ -56,8 +59,10 @@ void run_jog(const std::string& spec, int motor, const std::string& axis, double
     throw BadInput(fmt::format("--motor {}: expected 1, 2 or 3", motor));
   }
   const host::Signal& rs = *host::kJogRates[0];
-  if (!(std::abs(velocity) <= rs.max)) throw BadInput(fmt::format("--velocity {}: outside {}..{} rad/s", velocity, rs.min, rs.max));
-  if (!(for_s > 0 && for_s <= 600)) throw BadInput(fmt::format("--for {}: expected 0 < S <= 600", for_s));
+  if (!(std::abs(velocity) <= rs.max))
+    throw BadInput(fmt::format("--velocity {}: outside {}..{} rad/s", velocity, rs.min, rs.max));
+  if (!(for_s > 0 && for_s <= 600))
+    throw BadInput(fmt::format("--for {}: expected 0 < S <= 600", for_s));
 
   HostClient c(open_bus_or_throw(spec), spec, timeout);
   const ControllerStatus before = c.fresh_status();
@@ -74,10 +79,12 @@ void run_jog(const std::string& spec, int motor, const std::string& axis, double
     return !ended;
   };
   while (!ended && std::chrono::steady_clock::now() - t0 < std::chrono::duration<double>(for_s)) {
-    next += std::chrono::duration_cast<std::chrono::steady_clock::duration>(std::chrono::duration<double>(kStreamPeriod));
+    next += std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+        std::chrono::duration<double>(kStreamPeriod));
     host::write_raw(f, seq, c.next_seq());
     c.send(f);
-    const double left = std::chrono::duration<double>(next - std::chrono::steady_clock::now()).count();
+    const double left =
+        std::chrono::duration<double>(next - std::chrono::steady_clock::now()).count();
     if (left > 0) c.watch(left, still_moving);
     c.expect_answering("jog", c.timeout());
   }
@@ -85,12 +92,14 @@ void run_jog(const std::string& spec, int motor, const std::string& axis, double
     const double at = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     const ControllerStatus& s = c.status();
     if (s.mode != static_cast<unsigned>(control::Mode::kEnabled))
-      throw Failure(fmt::format("jog: stopped by the controller after {:.2f} s: mode {}{}; this jog does not resume "
-                                "(start a new one)",
-                                at, s.mode_name(), s.fault_code ? " (" + s.fault_name() + ")" : std::string()));
+      throw Failure(fmt::format(
+          "jog: stopped by the controller after {:.2f} s: mode {}{}; this jog does not resume "
+          "(start a new one)",
+          at, s.mode_name(), s.fault_code ? " (" + s.fault_name() + ")" : std::string()));
     const ControllerStatus after = c.fresh_status();
-    fmt::print("jog {} {}: ended by the controller after {:.2f} s (mode {}, recovery {})\n", by_axis ? "axis" : "motor",
-               by_axis ? axis : std::to_string(motor), at, after.mode_name(), after.recovering() ? "on" : "over");
+    fmt::print("jog {} {}: ended by the controller after {:.2f} s (mode {}, recovery {})\n",
+               by_axis ? "axis" : "motor", by_axis ? axis : std::to_string(motor), at,
+               after.mode_name(), after.recovering() ? "on" : "over");
     return;
   }
   hal::CanFrame stop = jog_frame(by_axis, index, 0.0);
@@ -104,9 +113,11 @@ void run_jog(const std::string& spec, int motor, const std::string& axis, double
   const ControllerStatus after = c.fresh_status();
   const double a0 = by_axis ? before.q[index] : before.theta[index];
   const double a1 = by_axis ? after.q[index] : after.theta[index];
-  fmt::print("jog {} {} at {:+.3f} rad/s for {:.2f} s: {:.3f} -> {:.3f} deg (moved {:+.3f} deg), mode {}\n",
-             by_axis ? "axis" : "motor", by_axis ? axis : std::to_string(motor), velocity, for_s, a0 * kDeg,
-             a1 * kDeg, (a1 - a0) * kDeg, after.mode_name());
+  fmt::print(
+      "jog {} {} at {:+.3f} rad/s for {:.2f} s: {:.3f} -> {:.3f} deg (moved {:+.3f} deg), mode "
+      "{}\n",
+      by_axis ? "axis" : "motor", by_axis ? axis : std::to_string(motor), velocity, for_s,
+      a0 * kDeg, a1 * kDeg, (a1 - a0) * kDeg, after.mode_name());
 }
 
 }  // namespace
@@ -121,23 +132,32 @@ void add_jog_command(CLI::App& app) {
     double timeout = 0.5;
   };
   auto a = std::make_shared<Args>();
-  auto* cmd = app.add_subcommand("jog", "jog one motor or one platform axis at a rate for a time (HostJog stream)");
+  auto* cmd = app.add_subcommand(
+      "jog", "jog one motor or one platform axis at a rate for a time (HostJog stream)");
   cmd->add_option("--bus", a->bus, kBusHelp)->capture_default_str();
   cmd->add_option("--motor", a->motor, "motor 1, 2 or 3 (theta rate)");
   cmd->add_option("--axis", a->axis, "platform axis alpha, beta or gamma (q rate)");
-  cmd->add_option("--velocity", a->velocity, "rad/s (with --motor/--axis; the interactive UI's start speed)")
+  cmd->add_option("--velocity", a->velocity,
+                  "rad/s (with --motor/--axis; the interactive UI's start speed)")
       ->check(port::finite_in(-100, 100));
-  cmd->add_option("--for", a->for_s, "seconds")->capture_default_str()->check(port::finite_in(0, 1e7));
-  cmd->add_option("--timeout", a->timeout, "seconds to wait for the controller's reply")->capture_default_str()->check(port::timeout_seconds());
-  cmd->footer("Without --motor/--axis on a terminal: the interactive UI. Keys: q/a w/s e/d = motor 1/2/3 "
-              "(or axis alpha/beta/gamma) +/-, m = per motor <-> per axis, + - = speed step, space = stop, "
-              "E/D/R = enable/disable/reset, x or Ctrl-C = quit. A key counts as held while it repeats; "
-              "releasing it stops the joint (the jog stream is the controller's keepalive).\n"
-              "Exit codes: 0 ok, 1 refused or no answer from the controller, 2 bad input.");
+  cmd->add_option("--for", a->for_s, "seconds")
+      ->capture_default_str()
+      ->check(port::finite_in(0, 1e7));
+  cmd->add_option("--timeout", a->timeout, "seconds to wait for the controller's reply")
+      ->capture_default_str()
+      ->check(port::timeout_seconds());
+  cmd->footer(
+      "Without --motor/--axis on a terminal: the interactive UI. Keys: q/a w/s e/d = motor 1/2/3 "
+      "(or axis alpha/beta/gamma) +/-, m = per motor <-> per axis, + - = speed step, space = stop, "
+      "E/D/R = enable/disable/reset, x or Ctrl-C = quit. A key counts as held while it repeats; "
+      "releasing it stops the joint (the jog stream is the controller's keepalive).\n"
+      "Exit codes: 0 ok, 1 refused or no answer from the controller, 2 bad input.");
   cmd->callback([a] {
     if (a->motor == 0 && a->axis.empty()) {
       if (!::isatty(STDIN_FILENO) || !::isatty(STDOUT_FILENO))
-        throw BadInput("jog: give --motor N or --axis NAME with --velocity (the interactive UI needs a terminal)");
+        throw BadInput(
+            "jog: give --motor N or --axis NAME with --velocity (the interactive UI needs a "
+            "terminal)");
       JogTuiOptions o;
       o.bus = a->bus;
       o.timeout = a->timeout;

@@ -14,14 +14,14 @@
 // (pose q, motor angles, torques, mode, faults, limits) comes from the status frames.
 #include "host_tools/hipctl/jog_tui.hpp"
 
+#include <fmt/core.h>
+
 #include <algorithm>
 #include <array>
 #include <chrono>
 #include <cmath>
 #include <csignal>
 #include <string>
-
-#include <fmt/core.h>
 
 #include "firmware/app/host_command_map.hpp"
 #include "firmware/app/host_protocol.hpp"
@@ -61,7 +61,8 @@ class JogUi {
     auto last_draw = Clock::now() - kRedraw;
     last_status_ = Clock::now();
     while (!RawTerminal::interrupted() && !quit_) {
-      for (auto k = term.read_key(std::chrono::microseconds(0)); k; k = term.read_key(std::chrono::microseconds(0)))
+      for (auto k = term.read_key(std::chrono::microseconds(0)); k;
+           k = term.read_key(std::chrono::microseconds(0)))
         on_key(*k);
       if (quit_ || RawTerminal::interrupted()) break;
       tick();
@@ -73,7 +74,8 @@ class JogUi {
       next += kStream;
       if (next < Clock::now()) next = Clock::now();
       const double left = secs(next - Clock::now());
-      if (left > 0) c_.watch(left, [this](unsigned bit) {
+      if (left > 0)
+        c_.watch(left, [this](unsigned bit) {
           if (bit) last_status_ = Clock::now();
           return true;
         });
@@ -91,20 +93,43 @@ class JogUi {
       if (k == kMinus[i]) return press(i, -1);
     }
     switch (k) {
-      case '+': case '=': speed_ = std::min(speed_ + 1, kSpeeds.size() - 1); break;
-      case '-': case '_': speed_ = speed_ > 0 ? speed_ - 1 : 0; break;
-      case ' ': release_all(); stop_jog(); note("stopped"); break;
+      case '+':
+      case '=':
+        speed_ = std::min(speed_ + 1, kSpeeds.size() - 1);
+        break;
+      case '-':
+      case '_':
+        speed_ = speed_ > 0 ? speed_ - 1 : 0;
+        break;
+      case ' ':
+        release_all();
+        stop_jog();
+        note("stopped");
+        break;
       case 'm':
         release_all();
         stop_jog();
         axis_frame_ = !axis_frame_;
-        note(axis_frame_ ? "jogging per platform axis (alpha, beta, gamma)" : "jogging per motor (1, 2, 3)");
+        note(axis_frame_ ? "jogging per platform axis (alpha, beta, gamma)"
+                         : "jogging per motor (1, 2, 3)");
         break;
-      case 'E': command(host::Command::kEnable); break;
-      case 'D': release_all(); stop_jog(); command(host::Command::kDisable); break;
-      case 'R': command(host::Command::kFaultReset); break;
-      case 'x': case 4: quit_ = true; break;  // 4 = Ctrl-D
-      default: break;
+      case 'E':
+        command(host::Command::kEnable);
+        break;
+      case 'D':
+        release_all();
+        stop_jog();
+        command(host::Command::kDisable);
+        break;
+      case 'R':
+        command(host::Command::kFaultReset);
+        break;
+      case 'x':
+      case 4:
+        quit_ = true;
+        break;  // 4 = Ctrl-D
+      default:
+        break;
     }
   }
 
@@ -112,22 +137,27 @@ class JogUi {
     const auto now = Clock::now();
     const bool repeat = dir_[i] == sign && now < held_until_[i];
     dir_[i] = sign;
-    held_until_[i] = now + std::chrono::duration_cast<Clock::duration>(
-                               std::chrono::duration<double>(repeat ? o_.repeat_hold : o_.first_hold));
-    if (repeat) held_until_[i] = std::max(held_until_[i], first_until_[i]);
-    else first_until_[i] = held_until_[i];
+    held_until_[i] =
+        now + std::chrono::duration_cast<Clock::duration>(
+                  std::chrono::duration<double>(repeat ? o_.repeat_hold : o_.first_hold));
+    if (repeat)
+      held_until_[i] = std::max(held_until_[i], first_until_[i]);
+    else
+      first_until_[i] = held_until_[i];
   }
   void release_all() { dir_ = {0, 0, 0}; }
 
   std::array<double, 3> rates() const {
     std::array<double, 3> r{};
     const auto now = Clock::now();
-    for (int i = 0; i < 3; ++i) r[i] = (dir_[i] != 0 && now < held_until_[i]) ? dir_[i] * kSpeeds[speed_] : 0.0;
+    for (int i = 0; i < 3; ++i)
+      r[i] = (dir_[i] != 0 && now < held_until_[i]) ? dir_[i] * kSpeeds[speed_] : 0.0;
     return r;
   }
 
   hal::CanFrame frame(const std::array<double, 3>& r) {
-    hal::CanFrame f = host::make_frame(*host::find_message(axis_frame_ ? host::id::kJogAxis : host::id::kJog));
+    hal::CanFrame f =
+        host::make_frame(*host::find_message(axis_frame_ ? host::id::kJogAxis : host::id::kJog));
     for (int i = 0; i < 3; ++i) host::write_physical(f, *host::kJogRates[i], r[i]);
     return f;
   }
@@ -190,7 +220,8 @@ class JogUi {
       if (!h.accepted()) note(fmt::format("hold {}", h.text()));
       // The jog ramps to rest; a key pressed meanwhile would be a setpoint, not a new start.
       const auto until = Clock::now() + std::chrono::milliseconds(500);
-      while (Clock::now() < until && c_.status().mode == static_cast<unsigned>(control::Mode::kMoving))
+      while (Clock::now() < until &&
+             c_.status().mode == static_cast<unsigned>(control::Mode::kMoving))
         c_.watch(0.01, nullptr);
     } catch (const Failure& e) {
       note(e.what());
@@ -214,26 +245,39 @@ class JogUi {
     const double age = secs(Clock::now() - last_status_);
     std::string o;
     o += fmt::format("hipctl jog on {}    {}\n\n", c_.spec(),
-                     age > 1.0 ? fmt::format("NO STATUS from the controller for {:.1f} s", age) : std::string("live"));
-    o += fmt::format("mode    {:<10} faults {} ({})   drives", s.mode_name(), s.fault_count, s.fault_name());
-    for (int i = 0; i < 3; ++i) o += fmt::format(" {}:{}", i + 1, s.drive_faulted(i) ? "FAULT" : s.drive_enabled(i) ? "on" : "off");
+                     age > 1.0 ? fmt::format("NO STATUS from the controller for {:.1f} s", age)
+                               : std::string("live"));
+    o += fmt::format("mode    {:<10} faults {} ({})   drives", s.mode_name(), s.fault_count,
+                     s.fault_name());
+    for (int i = 0; i < 3; ++i)
+      o += fmt::format(" {}:{}", i + 1,
+                       s.drive_faulted(i)   ? "FAULT"
+                       : s.drive_enabled(i) ? "on"
+                                            : "off");
     o += "\n";
-    o += fmt::format("pose q  alpha {:+8.3f}  beta {:+8.3f}  gamma {:+8.3f} deg   tracking error {:.3f} deg\n",
-                     s.q[0] * kDeg, s.q[1] * kDeg, s.q[2] * kDeg, s.tracking_error * kDeg);
-    o += fmt::format("motors  theta1 {:+8.3f}  theta2 {:+8.3f}  theta3 {:+8.3f} deg\n", s.theta[0] * kDeg,
-                     s.theta[1] * kDeg, s.theta[2] * kDeg);
-    o += fmt::format("torque  tau1 {:+7.4f}  tau2 {:+7.4f}  tau3 {:+7.4f} N.m   bus load {:.1f} %\n", s.torque[0],
-                     s.torque[1], s.torque[2], s.bus_load);
-    o += fmt::format("limits  alpha {:.0f}..{:.0f}  beta {:.0f}..{:.0f}  gamma {:.0f}..{:.0f} deg   jog <= {:g} rad/s, "
-                     "keepalive {:g} s\n\n",
-                     w.alpha_min * kDeg, w.alpha_max * kDeg, w.beta_min * kDeg, w.beta_max * kDeg, w.gamma_min * kDeg,
-                     w.gamma_max * kDeg, jl.max_rate, jl.keepalive_timeout);
-    o += fmt::format("jog     frame {:<5}  speed {:.2f} rad/s  {}  sent {:+.3f} {:+.3f} {:+.3f} rad/s\n",
-                     axis_frame_ ? "axis" : "motor", kSpeeds[speed_], jogging_ ? "streaming" : "idle     ", sent_[0],
-                     sent_[1], sent_[2]);
+    o += fmt::format(
+        "pose q  alpha {:+8.3f}  beta {:+8.3f}  gamma {:+8.3f} deg   tracking error {:.3f} deg\n",
+        s.q[0] * kDeg, s.q[1] * kDeg, s.q[2] * kDeg, s.tracking_error * kDeg);
+    o += fmt::format("motors  theta1 {:+8.3f}  theta2 {:+8.3f}  theta3 {:+8.3f} deg\n",
+                     s.theta[0] * kDeg, s.theta[1] * kDeg, s.theta[2] * kDeg);
+    o +=
+        fmt::format("torque  tau1 {:+7.4f}  tau2 {:+7.4f}  tau3 {:+7.4f} N.m   bus load {:.1f} %\n",
+                    s.torque[0], s.torque[1], s.torque[2], s.bus_load);
+    o += fmt::format(
+        "limits  alpha {:.0f}..{:.0f}  beta {:.0f}..{:.0f}  gamma {:.0f}..{:.0f} deg   jog <= {:g} "
+        "rad/s, "
+        "keepalive {:g} s\n\n",
+        w.alpha_min * kDeg, w.alpha_max * kDeg, w.beta_min * kDeg, w.beta_max * kDeg,
+        w.gamma_min * kDeg, w.gamma_max * kDeg, jl.max_rate, jl.keepalive_timeout);
+    o += fmt::format(
+        "jog     frame {:<5}  speed {:.2f} rad/s  {}  sent {:+.3f} {:+.3f} {:+.3f} rad/s\n",
+        axis_frame_ ? "axis" : "motor", kSpeeds[speed_], jogging_ ? "streaming" : "idle     ",
+        sent_[0], sent_[1], sent_[2]);
     o += fmt::format("        {}\n\n", message_);
-    if (axis_frame_) o += "keys    q/a alpha +/-   w/s beta +/-   e/d gamma +/-   m per motor\n";
-    else o += "keys    q/a motor 1 +/-   w/s motor 2 +/-   e/d motor 3 +/-   m per axis\n";
+    if (axis_frame_)
+      o += "keys    q/a alpha +/-   w/s beta +/-   e/d gamma +/-   m per motor\n";
+    else
+      o += "keys    q/a motor 1 +/-   w/s motor 2 +/-   e/d motor 3 +/-   m per axis\n";
     o += "        +/- speed   space stop   E enable   D disable   R reset   x quit";
     return o;
   }
@@ -262,7 +306,8 @@ void run_jog_tui(const JogTuiOptions& o) {
     JogUi ui(o, c);
     sig = ui.run(term);
   }  // terminal restored here, also when run() throws
-  if (sig != 0 && sig != SIGINT) throw Failure(fmt::format("jog: stopped by signal {}", sig));  // Ctrl-C = quit
+  if (sig != 0 && sig != SIGINT)
+    throw Failure(fmt::format("jog: stopped by signal {}", sig));  // Ctrl-C = quit
 }
 
 }  // namespace hip::tools

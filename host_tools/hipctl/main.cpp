@@ -1,9 +1,9 @@
 // host_tools/hipctl/main.cpp: entry point of the bench tool. Wires up the subcommand groups and
 // turns errors into one line on stderr and a documented exit code (see cli_error.hpp).
+#include <fmt/core.h>
+
 #include <cstdio>
 #include <exception>
-
-#include <fmt/core.h>
 
 #include "host_tools/hipctl/cli_error.hpp"
 #include "host_tools/hipctl/commands.hpp"
@@ -19,9 +19,10 @@ int main(int argc, char** argv) {
   using namespace hip::tools;
   CLI::App app{"hipctl: bench tool for the hipjoint controller, drives and simulator"};
   app.require_subcommand(1);
-  app.footer("Exit codes: 0 ok, 1 runtime failure (no answer from the controller or a drive, bus error, "
-             "command refused, SDO abort), 2 bad input (usage, a malformed value or file, unknown bus, "
-             "a pose out of the workspace).");
+  app.footer(
+      "Exit codes: 0 ok, 1 runtime failure (no answer from the controller or a drive, bus error, "
+      "command refused, SDO abort), 2 bad input (usage, a malformed value or file, unknown bus, "
+      "a pose out of the workspace).");
   app.set_help_all_flag("--help-all", "help for every subcommand");
   add_version_command(app);
   add_model_commands(app);

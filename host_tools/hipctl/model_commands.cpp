@@ -5,6 +5,9 @@
 //   hipctl torque --trajectory paper|FILE.csv --csv FILE   inverse dynamics along eq. 36 or a table
 // Angles in radians unless --deg; --json for machine-readable output. A pose out of reach, a
 // singular pose, a non-number or a missing file gives one line and exit code 2.
+#include <fmt/core.h>
+#include <fmt/ostream.h>
+
 #include <array>
 #include <cmath>
 #include <cstdio>
@@ -13,17 +16,14 @@
 #include <string>
 #include <vector>
 
-#include <fmt/core.h>
-#include <fmt/ostream.h>
-
-#include "firmware/port/linux/cli_checks.hpp"
-#include "hal/linux/text_file.hpp"
 #include "firmware/control/trajectory_paper.hpp"
 #include "firmware/model/default_parameters.hpp"
 #include "firmware/model/dynamics.hpp"
 #include "firmware/model/jacobian.hpp"
 #include "firmware/model/kinematics.hpp"
 #include "firmware/model/workspace.hpp"
+#include "firmware/port/linux/cli_checks.hpp"
+#include "hal/linux/text_file.hpp"
 #include "host_tools/hipctl/cli_error.hpp"
 #include "host_tools/hipctl/commands.hpp"
 #include "host_tools/hipctl/model_io.hpp"
@@ -71,8 +71,8 @@ Vec3<double> checked_ik(const Vec3<double>& q, bool deg) {
   const std::string pose = fmt::format("pose q = ({:g}, {:g}, {:g}) {}", q(0) * k, q(1) * k,
                                        q(2) * k, deg ? "deg" : "rad");
   if (ik.status != model::KinStatus::kOk) {
-    throw BadInput(fmt::format("{}: inverse kinematics is {}", pose,
-                               model::kin_status_name(ik.status)));
+    throw BadInput(
+        fmt::format("{}: inverse kinematics is {}", pose, model::kin_status_name(ik.status)));
   }
   // Numerically solvable is not enough: at a margin this small the motor angles are
   // meaningless (J's entries exceed 1e6), so the pose counts as singular.
@@ -104,16 +104,16 @@ void run_fk(const AngleArgs& a, const std::vector<std::string>& guess) {
   if (!guess.empty()) q0 = to_vec(parse_triple("fk: --guess", guess), a.deg);
   const auto fk = model::forward_kinematics(theta, q0);
   if (fk.status != model::KinStatus::kOk) {
-    throw BadInput(fmt::format("motor angles theta = ({}) {}: forward kinematics is {} after {} "
-                               "iterations",
-                               fmt_vec(theta, a.deg), a.deg ? "deg" : "rad",
-                               model::kin_status_name(fk.status), fk.iterations));
+    throw BadInput(
+        fmt::format("motor angles theta = ({}) {}: forward kinematics is {} after {} "
+                    "iterations",
+                    fmt_vec(theta, a.deg), a.deg ? "deg" : "rad", model::kin_status_name(fk.status),
+                    fk.iterations));
   }
   if (a.json) {
     fmt::print("{{\"q\": [{}]}}\n", fmt_vec(fk.q, a.deg));
   } else {
-    fmt::print("q = (alpha, beta, gamma) = ({}) {}\n", fmt_vec(fk.q, a.deg),
-               a.deg ? "deg" : "rad");
+    fmt::print("q = (alpha, beta, gamma) = ({}) {}\n", fmt_vec(fk.q, a.deg), a.deg ? "deg" : "rad");
   }
 }
 
@@ -133,14 +133,15 @@ void run_jacobian(const AngleArgs& a) {
     for (int r = 0; r < 3; ++r) {
       fmt::print("  [{:>12.6f} {:>12.6f} {:>12.6f}]\n", jac.J(r, 0), jac.J(r, 1), jac.J(r, 2));
     }
-    fmt::print("singularity margins: A {:.4f}, B {:.4f} (1 = best, 0 = singular)\n",
-               jac.a_margin, jac.b_margin);
+    fmt::print("singularity margins: A {:.4f}, B {:.4f} (1 = best, 0 = singular)\n", jac.a_margin,
+               jac.b_margin);
   }
 }
 
 }  // namespace
 
-TrajectoryTable trajectory_inverse_dynamics(const model::Parameters<double>& p, const std::string& which, double dt) {
+TrajectoryTable trajectory_inverse_dynamics(const model::Parameters<double>& p,
+                                            const std::string& which, double dt) {
   TrajectoryTable table;
   for (const QSample& s : sample_trajectory(which, dt)) {
     const auto ik = model::inverse_kinematics(s.q);
@@ -182,25 +183,31 @@ void add_model_commands(CLI::App& app) {
 
   static std::string trajectory = "paper", csv, png, params;
   static double dt = 0.001;
-  auto* torque = app.add_subcommand("torque", "inverse dynamics along a trajectory (motor torques)");
-  torque->add_option("--trajectory", trajectory, "paper (eq. 36, 8 s) or a CSV file t,alpha,beta,gamma (as run takes)");
-  torque->add_option("--csv", csv, "write t, q, theta, dtheta, ddtheta, tau (SI) to FILE")->required();
+  auto* torque =
+      app.add_subcommand("torque", "inverse dynamics along a trajectory (motor torques)");
+  torque->add_option("--trajectory", trajectory,
+                     "paper (eq. 36, 8 s) or a CSV file t,alpha,beta,gamma (as run takes)");
+  torque->add_option("--csv", csv, "write t, q, theta, dtheta, ddtheta, tau (SI) to FILE")
+      ->required();
   torque->add_option("--png", png, "also plot motor speeds and torques to FILE");
   torque->add_option("--params", params, "parameter file (TOML); default: the paper's mechanism");
-  torque->add_option("--dt", dt, "time step in s (default 0.001)")->check(port::finite_in(1e-5, 0.1));
+  torque->add_option("--dt", dt, "time step in s (default 0.001)")
+      ->check(port::finite_in(1e-5, 0.1));
   torque->callback([] {
     // Output paths are checked before anything is computed, so a bad one costs nothing.
-    if (const std::string e = hal::check_output_path(csv, "CSV file"); !e.empty()) throw BadInput("--csv: " + e);
+    if (const std::string e = hal::check_output_path(csv, "CSV file"); !e.empty())
+      throw BadInput("--csv: " + e);
     if (!png.empty()) {
-      if (const std::string e = hal::check_output_path(png, "PNG file"); !e.empty()) throw BadInput("--png: " + e);
+      if (const std::string e = hal::check_output_path(png, "PNG file"); !e.empty())
+        throw BadInput("--png: " + e);
     }
     const auto p = load_parameters_or_default(params);
     const TrajectoryTable table = trajectory_inverse_dynamics(p, trajectory, dt);
     write_trajectory_csv(table, csv);
     if (!png.empty()) plot_trajectory(csv, png);
     const auto peak = table.peak_abs_tau();
-    fmt::print("wrote {} rows to {}; peak |tau| = {:.3f}, {:.3f}, {:.3f} N*mm\n",
-               table.rows.size(), csv, peak(0) * 1e3, peak(1) * 1e3, peak(2) * 1e3);
+    fmt::print("wrote {} rows to {}; peak |tau| = {:.3f}, {:.3f}, {:.3f} N*mm\n", table.rows.size(),
+               csv, peak(0) * 1e3, peak(1) * 1e3, peak(2) * 1e3);
   });
 }
 

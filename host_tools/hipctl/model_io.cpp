@@ -1,6 +1,7 @@
 // host_tools/hipctl/model_io.cpp: see model_io.hpp.
 #include "host_tools/hipctl/model_io.hpp"
 
+#include <fmt/core.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -8,8 +9,6 @@
 #include <cstring>
 #include <fstream>
 #include <stdexcept>
-
-#include <fmt/core.h>
 
 #include "firmware/model/default_parameters.hpp"
 #include "firmware/model/params_toml.hpp"
@@ -79,7 +78,8 @@ void write_trajectory_csv(const TrajectoryTable& table, const std::string& path)
 }
 
 void run_plot(const std::vector<std::string>& args) {
-  std::vector<std::string> argv_s = {HIP_PYTHON, std::string(HIP_SOURCE_DIR) + "/host_tools/plot/plot_csv.py"};
+  std::vector<std::string> argv_s = {HIP_PYTHON,
+                                     std::string(HIP_SOURCE_DIR) + "/host_tools/plot/plot_csv.py"};
   argv_s.insert(argv_s.end(), args.begin(), args.end());
   std::vector<char*> argv;
   for (auto& s : argv_s) argv.push_back(s.data());
@@ -101,10 +101,10 @@ void run_plot(const std::vector<std::string>& args) {
 
 void plot_trajectory(const std::string& csv, const std::string& png) {
   run_plot({csv, png, "--x", "t", "--xlabel", "t (s)", "--title",
-            "Paper trajectory (eq. 36): motor speeds and driving torques",
-            "--panel", "motor speed (rad/s)=dtheta1,dtheta2,dtheta3",
-            "--panel", "link torque (N mm)=tau1,tau2,tau3",
-            "--scale", "tau1=1000", "--scale", "tau2=1000", "--scale", "tau3=1000"});
+            "Paper trajectory (eq. 36): motor speeds and driving torques", "--panel",
+            "motor speed (rad/s)=dtheta1,dtheta2,dtheta3", "--panel",
+            "link torque (N mm)=tau1,tau2,tau3", "--scale", "tau1=1000", "--scale", "tau2=1000",
+            "--scale", "tau3=1000"});
 }
 
 }  // namespace hip::tools

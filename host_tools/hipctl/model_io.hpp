@@ -28,7 +28,8 @@ model::Parameters<double> load_parameters_or_default(const std::string& path);
 // Inverse dynamics along the paper's eq. 36 trajectory, every dt seconds for 8 s.
 TrajectoryTable paper_inverse_dynamics(const model::Parameters<double>& p, double dt);
 // The same along "paper" or a trajectory file (t,alpha,beta,gamma, as `hipctl run` takes).
-TrajectoryTable trajectory_inverse_dynamics(const model::Parameters<double>& p, const std::string& which, double dt);
+TrajectoryTable trajectory_inverse_dynamics(const model::Parameters<double>& p,
+                                            const std::string& which, double dt);
 
 // Columns: t, alpha, beta, gamma, theta1..3, dtheta1..3, ddtheta1..3, tau1..3 (link side, the
 // torques dual to theta), tau_motor1..3 (motor shaft, with rotor inertia, gear and friction).

@@ -1,9 +1,9 @@
 // host_tools/hipctl/motor_sizing.cpp: see motor_sizing.hpp.
 #include "host_tools/hipctl/motor_sizing.hpp"
 
-#include <cmath>
-
 #include <fmt/core.h>
+
+#include <cmath>
 
 #include "firmware/model/default_parameters.hpp"
 #include "firmware/model/dynamics.hpp"
@@ -41,8 +41,8 @@ SizingCase size_case(const model::Parameters<double>& p_in, const std::vector<QS
   for (const QSample& s : traj) {
     const auto ik = model::inverse_kinematics(s.q);
     if (ik.status != model::KinStatus::kOk) {
-      throw BadInput(fmt::format("trajectory at t = {:g} s: pose ({:g}, {:g}, {:g}) rad is {}",
-                                 s.t, s.q(0), s.q(1), s.q(2), model::kin_status_name(ik.status)));
+      throw BadInput(fmt::format("trajectory at t = {:g} s: pose ({:g}, {:g}, {:g}) rad is {}", s.t,
+                                 s.q(0), s.q(1), s.q(2), model::kin_status_name(ik.status)));
     }
     const auto td = model::theta_rate(ik.theta, s.q, s.qdot);
     const auto tdd = model::theta_accel(ik.theta, s.q, s.qdot, s.qddot);

@@ -22,10 +22,10 @@
 namespace hip::tools {
 
 struct MotorLoad {
-  double peak_torque = 0;     // N m at the motor shaft
-  double rms_torque = 0;      // N m
-  double peak_speed = 0;      // rad/s at the motor shaft
-  double peak_voltage = 0;    // V the drive must apply
+  double peak_torque = 0;   // N m at the motor shaft
+  double rms_torque = 0;    // N m
+  double peak_speed = 0;    // rad/s at the motor shaft
+  double peak_voltage = 0;  // V the drive must apply
   bool peak_ok = false, thermal_ok = false, headroom_ok = false, speed_ok = false,
        voltage_ok = false;
   bool pass() const { return peak_ok && thermal_ok && headroom_ok && speed_ok && voltage_ok; }

@@ -8,6 +8,8 @@
 // the controller's next boot. read fetches the stored record, checks its CRC and values, and
 // prints it as TOML (or writes --out); a record the controller would refuse is a failure (exit 1)
 // naming why.
+#include <fmt/core.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -15,8 +17,6 @@
 #include <memory>
 #include <string>
 #include <vector>
-
-#include <fmt/core.h>
 
 #include "firmware/app/param_service.hpp"
 #include "firmware/model/param_record.hpp"
@@ -50,14 +50,16 @@ std::string result_text(const HostReplyInfo& r) {
   if (d.result == ParamResult::kOk) return s;
   s += fmt::format(": {}", app::param_result_name(d.result));
   if (d.result == ParamResult::kRecordRefused)
-    s += fmt::format(" ({})", model::record_status_name(static_cast<model::RecordStatus>(d.status)));
+    s +=
+        fmt::format(" ({})", model::record_status_name(static_cast<model::RecordStatus>(d.status)));
   if (d.result == ParamResult::kStoreFailed)
     s += fmt::format(" ({})", app::store_status_name(static_cast<app::StoreStatus>(d.status)));
   if (d.result == ParamResult::kTransfer) s += fmt::format(" at byte {}", d.bytes);
   return s;
 }
 
-HostReplyInfo param_request(HostClient& c, host::ParamOp op, std::uint16_t arg, std::string_view what) {
+HostReplyInfo param_request(HostClient& c, host::ParamOp op, std::uint16_t arg,
+                            std::string_view what) {
   return c.request(app::param_control_frame(op, 0, arg), what);
 }
 
@@ -66,22 +68,28 @@ void run_upload(const ParamsArgs& a) {
   const model::RecordBytes record = model::encode_record(p);
   const auto size = static_cast<std::uint16_t>(record.size());
   HostClient c(open_bus_or_throw(a.bus), a.bus, a.timeout);
-  const HostReplyInfo b = param_request(c, host::ParamOp::kUploadBegin, size, "params upload begin");
+  const HostReplyInfo b =
+      param_request(c, host::ParamOp::kUploadBegin, size, "params upload begin");
   if (!b.accepted()) throw Failure(fmt::format("params upload {}: {}", a.file, result_text(b)));
   auto next = std::chrono::steady_clock::now();
   for (std::size_t off = 0; off < record.size(); off += host::kParamChunkBytes) {
     next += std::chrono::milliseconds(1);
-    const double left = std::chrono::duration<double>(next - std::chrono::steady_clock::now()).count();
+    const double left =
+        std::chrono::duration<double>(next - std::chrono::steady_clock::now()).count();
     if (left > 0) c.watch(left, nullptr);
     c.send(app::param_data_frame(record, off));
   }
   c.set_timeout(std::max(a.timeout, kStoreTimeoutS));
-  const HostReplyInfo r = param_request(c, host::ParamOp::kUploadCommit, size, "params upload commit");
+  const HostReplyInfo r =
+      param_request(c, host::ParamOp::kUploadCommit, size, "params upload commit");
   if (!r.accepted()) throw Failure(fmt::format("params upload {}: {}", a.file, result_text(r)));
-  const std::uint32_t crc = model::crc32(std::span<const std::uint8_t>(record).subspan(model::kRecordHeaderBytes));
-  fmt::print("params upload {}: stored ({} bytes, record version {}, CRC 0x{:08X}); the controller uses it "
-             "from its next boot\n",
-             a.file, record.size(), model::kRecordVersion, crc);
+  const std::uint32_t crc =
+      model::crc32(std::span<const std::uint8_t>(record).subspan(model::kRecordHeaderBytes));
+  fmt::print(
+      "params upload {}: stored ({} bytes, record version {}, CRC 0x{:08X}); the controller uses "
+      "it "
+      "from its next boot\n",
+      a.file, record.size(), model::kRecordVersion, crc);
 }
 
 std::vector<std::uint8_t> fetch(HostClient& c) {
@@ -93,7 +101,8 @@ std::vector<std::uint8_t> fetch(HostClient& c) {
   std::size_t pieces = 0;
   const hal::Clock& clock = hal::monotonic_clock();
   // About one piece per millisecond, and a period with other traffic carries none.
-  const hal::Nanos end = clock.now() + static_cast<hal::Nanos>((c.timeout() + 0.002 * have.size()) * 1e9);
+  const hal::Nanos end =
+      clock.now() + static_cast<hal::Nanos>((c.timeout() + 0.002 * have.size()) * 1e9);
   while (pieces < have.size()) {
     hal::CanFrame f;
     const hal::RecvResult rr = c.bus().receive(f, end);
@@ -105,13 +114,16 @@ std::vector<std::uint8_t> fetch(HostClient& c) {
     }
     if (f.id != host::id::kParamReadData || f.len != 8 || f.extended) continue;
     const std::size_t off = std::size_t{f.data[0]} | std::size_t{f.data[1]} << 8;
-    if (off % host::kParamChunkBytes != 0 || off >= n || have[off / host::kParamChunkBytes]) continue;
+    if (off % host::kParamChunkBytes != 0 || off >= n || have[off / host::kParamChunkBytes])
+      continue;
     have[off / host::kParamChunkBytes] = true;
     ++pieces;
-    for (std::size_t i = 0; i < host::kParamChunkBytes && off + i < n; ++i) bytes[off + i] = f.data[2 + i];
+    for (std::size_t i = 0; i < host::kParamChunkBytes && off + i < n; ++i)
+      bytes[off + i] = f.data[2 + i];
   }
   if (pieces < have.size())
-    throw Failure(fmt::format("params read: {} of {} pieces of the record arrived on {}", pieces, have.size(), c.spec()));
+    throw Failure(fmt::format("params read: {} of {} pieces of the record arrived on {}", pieces,
+                              have.size(), c.spec()));
   return bytes;
 }
 
@@ -129,7 +141,8 @@ void run_read(const ParamsArgs& a) {
     if (r.status == model::RecordStatus::kValue)
       why += fmt::format(" ({}: {})", r.check.key_view(), model::problem_text(r.check.problem));
     if (r.status == model::RecordStatus::kVersion) why += fmt::format(" {}", r.version);
-    throw Failure(fmt::format("params read: the stored record ({} bytes) is refused: {}", bytes.size(), why));
+    throw Failure(
+        fmt::format("params read: the stored record ({} bytes) is refused: {}", bytes.size(), why));
   }
   const std::string toml = model::to_toml(p);
   if (a.out.empty()) {
@@ -139,7 +152,8 @@ void run_read(const ParamsArgs& a) {
   std::ofstream out(a.out);
   out << toml;
   if (!out.flush()) throw Failure(fmt::format("--out {}: write failed", a.out));
-  fmt::print("params read: {} bytes, record version {}, written to {}\n", bytes.size(), r.version, a.out);
+  fmt::print("params read: {} bytes, record version {}, written to {}\n", bytes.size(), r.version,
+             a.out);
 }
 
 void run_erase(const ParamsArgs& a) {
@@ -147,7 +161,9 @@ void run_erase(const ParamsArgs& a) {
   c.set_timeout(std::max(a.timeout, kStoreTimeoutS));
   const HostReplyInfo r = param_request(c, host::ParamOp::kErase, 0, "params erase");
   if (!r.accepted()) throw Failure(fmt::format("params erase: {}", result_text(r)));
-  fmt::print("params erase: no record stored; the controller uses its compiled-in defaults from its next boot\n");
+  fmt::print(
+      "params erase: no record stored; the controller uses its compiled-in defaults from its next "
+      "boot\n");
 }
 
 }  // namespace
@@ -162,7 +178,9 @@ void add_params_command(CLI::App& app) {
         ->capture_default_str()
         ->check(port::finite_in(0.001, 60, "seconds"));
   };
-  auto* up = grp->add_subcommand("upload", "check FILE.toml, send it; stored while the drives are off, used from the next boot");
+  auto* up = grp->add_subcommand(
+      "upload",
+      "check FILE.toml, send it; stored while the drives are off, used from the next boot");
   up->add_option("FILE", a->file, "parameter file (TOML, as hip-firmware --config)")->required();
   common(up);
   up->callback([a] { run_upload(*a); });
@@ -170,7 +188,8 @@ void add_params_command(CLI::App& app) {
   rd->add_option("--out", a->out, "write the TOML here instead of stdout");
   common(rd);
   rd->callback([a] { run_read(*a); });
-  auto* er = grp->add_subcommand("erase", "erase the stored record (the next boot uses the compiled-in defaults)");
+  auto* er = grp->add_subcommand(
+      "erase", "erase the stored record (the next boot uses the compiled-in defaults)");
   common(er);
   er->callback([a] { run_erase(*a); });
 }

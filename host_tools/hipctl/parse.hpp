@@ -3,14 +3,14 @@
 // line and exits 2 (cli_error.hpp).
 #pragma once
 
+#include <fmt/core.h>
+
 #include <array>
 #include <charconv>
 #include <cmath>
 #include <string>
 #include <string_view>
 #include <vector>
-
-#include <fmt/core.h>
 
 #include "host_tools/hipctl/cli_error.hpp"
 

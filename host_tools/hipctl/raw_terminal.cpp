@@ -1,13 +1,12 @@
 // host_tools/hipctl/raw_terminal.cpp: see raw_terminal.hpp.
 #include "host_tools/hipctl/raw_terminal.hpp"
 
+#include <fmt/core.h>
 #include <poll.h>
 #include <unistd.h>
 
 #include <cerrno>
 #include <cstring>
-
-#include <fmt/core.h>
 
 #include "host_tools/hipctl/cli_error.hpp"
 
@@ -33,8 +32,10 @@ void write_all(const std::string& s) {
 }  // namespace
 
 RawTerminal::RawTerminal() {
-  if (!::isatty(STDIN_FILENO) || !::isatty(STDOUT_FILENO)) throw Failure("jog: the interactive UI needs a terminal");
-  if (::tcgetattr(STDIN_FILENO, &saved_) != 0) throw Failure(fmt::format("jog: tcgetattr: {}", std::strerror(errno)));
+  if (!::isatty(STDIN_FILENO) || !::isatty(STDOUT_FILENO))
+    throw Failure("jog: the interactive UI needs a terminal");
+  if (::tcgetattr(STDIN_FILENO, &saved_) != 0)
+    throw Failure(fmt::format("jog: tcgetattr: {}", std::strerror(errno)));
   g_signal = 0;
   struct sigaction sa {};
   sa.sa_handler = hip_raw_terminal_on_signal;

@@ -6,12 +6,12 @@
 // lines: curses would add a library for a screen of text.
 #pragma once
 
+#include <termios.h>
+
 #include <chrono>
 #include <csignal>
 #include <optional>
 #include <string>
-
-#include <termios.h>
 
 namespace hip::tools {
 
@@ -35,7 +35,8 @@ class RawTerminal {
  private:
   termios saved_{};
   bool active_ = false;
-  struct sigaction old_int_ {}, old_term_ {}, old_hup_ {};
+  struct sigaction old_int_ {
+  }, old_term_{}, old_hup_{};
 };
 
 }  // namespace hip::tools

@@ -10,6 +10,9 @@
 // no controller on it is recorded as it is). Both files stream to disk in whole lines, flushed at
 // least every 50 ms, so a recording that is killed keeps all but its last 100 ms; no length
 // limit.
+#include <fmt/core.h>
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <atomic>
 #include <csignal>
@@ -19,9 +22,6 @@
 #include <memory>
 #include <string>
 #include <tuple>
-
-#include <fmt/core.h>
-#include <fmt/format.h>
 
 #include "firmware/port/linux/cli_checks.hpp"
 #include "hal/can_text.hpp"
@@ -77,7 +77,8 @@ void run_record(const std::string& spec, const std::string& dir, double for_s, d
   while (!g_stop) {
     const hal::Nanos now = clock.now();
     if (now >= end) break;
-    if (silence_s > 0 && last_status != 0 && now - last_status > static_cast<hal::Nanos>(silence_s * 1e9)) {
+    if (silence_s > 0 && last_status != 0 &&
+        now - last_status > static_cast<hal::Nanos>(silence_s * 1e9)) {
       went_silent = true;
       break;
     }
@@ -96,34 +97,39 @@ void run_record(const std::string& spec, const std::string& dir, double for_s, d
     if (bit != 0) last_status = t;
     if (bit == 4) {
       if (last_theta_t != 0 && t > last_theta_t) {
-        for (int i = 0; i < 3; ++i) dtheta[i] = (st.theta[i] - last_theta[i]) / (1e-9 * static_cast<double>(t - last_theta_t));
+        for (int i = 0; i < 3; ++i)
+          dtheta[i] =
+              (st.theta[i] - last_theta[i]) / (1e-9 * static_cast<double>(t - last_theta_t));
       }
       last_theta = st.theta;
       last_theta_t = t;
     }
     if (bit == 2) {
-      fmt::format_to(std::back_inserter(csv.begin_line()),
-                     "{:.6f},{},{},{:.5f},{:.5f},{:.5f},{:.6f},{:.5f},{:.5f},{:.5f},{:.4f},{:.4f},{:.4f},"
-                         "{:.5f},{:.5f},{:.5f},{:.1f},{:.3f}",
-                         1e-9 * static_cast<double>(t - start), st.mode, st.fault_code, st.q[0], st.q[1], st.q[2],
-                         st.tracking_error, st.theta[0], st.theta[1], st.theta[2], dtheta[0], dtheta[1], dtheta[2],
-                         st.torque[0], st.torque[1], st.torque[2], st.bus_load, st.progress);
+      fmt::format_to(
+          std::back_inserter(csv.begin_line()),
+          "{:.6f},{},{},{:.5f},{:.5f},{:.5f},{:.6f},{:.5f},{:.5f},{:.5f},{:.4f},{:.4f},{:.4f},"
+          "{:.5f},{:.5f},{:.5f},{:.1f},{:.3f}",
+          1e-9 * static_cast<double>(t - start), st.mode, st.fault_code, st.q[0], st.q[1], st.q[2],
+          st.tracking_error, st.theta[0], st.theta[1], st.theta[2], dtheta[0], dtheta[1], dtheta[2],
+          st.torque[0], st.torque[1], st.torque[2], st.bus_load, st.progress);
       csv.end_line(clock.now());
       ++rows;
     }
   }
   for (hal::LineLog* file : {&log, &csv})
     if (const std::string e = file->close(); !e.empty()) throw Failure("--out: " + e);
-  fmt::print("recorded {} frames to {}/bus.log, {} telemetry rows to {}/telemetry.csv", frames, dir, rows, dir);
+  fmt::print("recorded {} frames to {}/bus.log, {} telemetry rows to {}/telemetry.csv", frames, dir,
+             rows, dir);
   if (stamps.clamped() > 0) {
-    fmt::print(" ({} frames out of stamp order, by up to {:.1f} us: stamped as the frame before)", stamps.clamped(),
-               1e-3 * static_cast<double>(stamps.max_clamp()));
+    fmt::print(" ({} frames out of stamp order, by up to {:.1f} us: stamped as the frame before)",
+               stamps.clamped(), 1e-3 * static_cast<double>(stamps.max_clamp()));
   }
   fmt::print("\n");
   if (went_silent) {
-    throw Failure(fmt::format("record: the controller on {} stopped answering: no status frame for {:.1f} s after "
-                              "t = {:.3f} s (recorded up to there)",
-                              spec, silence_s, 1e-9 * static_cast<double>(last_status - start)));
+    throw Failure(fmt::format(
+        "record: the controller on {} stopped answering: no status frame for {:.1f} s after "
+        "t = {:.3f} s (recorded up to there)",
+        spec, silence_s, 1e-9 * static_cast<double>(last_status - start)));
   }
 }
 
@@ -137,16 +143,19 @@ void add_record_command(CLI::App& app) {
     double timeout = 1.0;
   };
   auto a = std::make_shared<Args>();
-  auto* cmd = app.add_subcommand("record", "record the bus (candump log) and the telemetry (CSV) into DIR");
+  auto* cmd =
+      app.add_subcommand("record", "record the bus (candump log) and the telemetry (CSV) into DIR");
   cmd->add_option("--bus", a->bus, kBusHelp)->capture_default_str();
   cmd->add_option("--out", a->out, "directory for bus.log and telemetry.csv")->required();
   cmd->add_option("--for", a->for_s, "seconds to record (0 = until Ctrl-C)")
       ->check(port::finite_in(0, 1e7, "0 = until Ctrl-C"));
   cmd->add_option("--timeout", a->timeout,
-                  "seconds without a status frame, once the controller was seen, that end the recording (0 = never)")
+                  "seconds without a status frame, once the controller was seen, that end the "
+                  "recording (0 = never)")
       ->capture_default_str()
       ->check(port::finite_in(0, 1e7, "0 = never"));
-  cmd->footer("Exit codes: 0 ok, 1 bus or write error or the controller stopped answering, 2 bad input.");
+  cmd->footer(
+      "Exit codes: 0 ok, 1 bus or write error or the controller stopped answering, 2 bad input.");
   cmd->callback([a] { run_record(a->bus, a->out, a->for_s, a->timeout); });
 }
 

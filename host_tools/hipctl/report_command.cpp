@@ -3,10 +3,10 @@
 // as CSV and PNG, and a table that sets our peak torque against the paper's 30.15 N*mm and
 // explains the difference term by term (gravity, the paper's tau = J F form of eq. 34-35 against
 // the consistent tau = J^T F, the motor side with rotor inertia).
+#include <fmt/core.h>
+
 #include <filesystem>
 #include <string>
-
-#include <fmt/core.h>
 
 #include "firmware/control/trajectory_paper.hpp"
 #include "firmware/model/dynamics.hpp"
@@ -61,18 +61,19 @@ void run_report(const std::string& out_dir, const std::string& params_path) {
             "Driving torque along eq. 36 (paper Figure 4)", "--panel",
             "with gravity (N mm)=tau1,tau2,tau3", "--scale", "tau1=1000", "--scale", "tau2=1000",
             "--scale", "tau3=1000"});
-  run_plot({csv_ng, out_dir + "/paper_fig4_torque_no_gravity.png", "--x", "t", "--xlabel",
-            "t (s)", "--title", "Driving torque along eq. 36, gravity off", "--panel",
-            "inertial only (N mm)=tau1,tau2,tau3", "--scale", "tau1=1000", "--scale",
-            "tau2=1000", "--scale", "tau3=1000"});
+  run_plot({csv_ng, out_dir + "/paper_fig4_torque_no_gravity.png", "--x", "t", "--xlabel", "t (s)",
+            "--title", "Driving torque along eq. 36, gravity off", "--panel",
+            "inertial only (N mm)=tau1,tau2,tau3", "--scale", "tau1=1000", "--scale", "tau2=1000",
+            "--scale", "tau3=1000"});
 
   fmt::print("hipjoint paper report (eq. 36, 0..8 s, 1 ms steps; parameters: {})\n\n",
              params_path.empty() ? "the paper's mechanism, firmware/model/default_parameters.hpp"
                                  : params_path);
   const auto speed = full.peak_abs_dtheta();
-  fmt::print("Peak motor speed |dtheta| (rad/s): {:.3f} {:.3f} {:.3f}  (= {:.1f} r/min max; "
-             "Table 1 allows 30 r/min)\n\n",
-             speed(0), speed(1), speed(2), speed.maxCoeff() * 60.0 / (2.0 * M_PI));
+  fmt::print(
+      "Peak motor speed |dtheta| (rad/s): {:.3f} {:.3f} {:.3f}  (= {:.1f} r/min max; "
+      "Table 1 allows 30 r/min)\n\n",
+      speed(0), speed(1), speed(2), speed.maxCoeff() * 60.0 / (2.0 * M_PI));
   fmt::print("Peak driving torque |tau| (N*mm)       motor 1   motor 2   motor 3       max\n");
   print_row("paper (section 5, ADAMS + Matlab)", model::Vec3<double>::Constant(kPaperPeakTorque),
             "as printed: one value for all motors");

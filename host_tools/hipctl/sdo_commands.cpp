@@ -4,10 +4,10 @@
 // ("0x6060:00 i8 10"); without --type the type is the unsigned integer of the size the drive
 // answered. A write without --type reads the object first and writes the size it holds, so a
 // value never goes out with a length the drive aborts ("length does not match").
+#include <fmt/core.h>
+
 #include <memory>
 #include <string>
-
-#include <fmt/core.h>
 
 #include "firmware/port/linux/cli_checks.hpp"
 #include "host_tools/hipctl/bus_arg.hpp"
@@ -34,37 +34,45 @@ struct SdoArgs {
 
 SdoType type_or_throw(const std::string& name) {
   const auto t = parse_sdo_type(name);
-  if (!t) throw BadInput(fmt::format("--type '{}': expected u8, u16, u32, i8, i16, i32 or str", name));
+  if (!t)
+    throw BadInput(fmt::format("--type '{}': expected u8, u16, u32, i8, i16, i32 or str", name));
   return *t;
 }
 
 SdoType type_by_size(std::size_t n) {
   switch (n) {
-    case 1: return SdoType::kU8;
-    case 2: return SdoType::kU16;
-    case 4: return SdoType::kU32;
-    default: return SdoType::kStr;
+    case 1:
+      return SdoType::kU8;
+    case 2:
+      return SdoType::kU16;
+    case 4:
+      return SdoType::kU32;
+    default:
+      return SdoType::kStr;
   }
 }
 
 void run_read(const SdoArgs& a) {
   const canopen::NodeId node = parse_node_id(a.node);
   const canopen::ObjectAddress obj = parse_object_address(a.object);
-  const std::optional<SdoType> type = a.type.empty() ? std::nullopt : std::optional(type_or_throw(a.type));
+  const std::optional<SdoType> type =
+      a.type.empty() ? std::nullopt : std::optional(type_or_throw(a.type));
   if (a.timeout <= 0) throw BadInput("--timeout: must be positive");
   auto bus = open_bus_or_throw(a.bus);
   SdoSession sdo(*bus, node, a.timeout);
   const SdoOutcome r = sdo.read(obj);
   if (!r.ok) throw Failure(r.error);
   const SdoType t = type ? *type : type_by_size(r.data.size());
-  fmt::print("{} {} {}\n", format_object_address(obj), sdo_type_name(t), decode_sdo_value(t, r.data));
+  fmt::print("{} {} {}\n", format_object_address(obj), sdo_type_name(t),
+             decode_sdo_value(t, r.data));
 }
 
 void run_write(const SdoArgs& a) {
   const canopen::NodeId node = parse_node_id(a.node);
   const canopen::ObjectAddress obj = parse_object_address(a.object);
   if (a.timeout <= 0) throw BadInput("--timeout: must be positive");
-  std::optional<SdoType> type = a.type.empty() ? std::nullopt : std::optional(type_or_throw(a.type));
+  std::optional<SdoType> type =
+      a.type.empty() ? std::nullopt : std::optional(type_or_throw(a.type));
   if (type) encode_sdo_value("VALUE", *type, a.value);  // bad input before touching the bus
   auto bus = open_bus_or_throw(a.bus);
   SdoSession sdo(*bus, node, a.timeout);
@@ -73,7 +81,10 @@ void run_write(const SdoArgs& a) {
     if (!probe.ok) throw Failure(probe.error + " (give --type to write without reading first)");
     SdoType t = type_by_size(probe.data.size());
     if (!a.value.empty() && a.value[0] == '-') {
-      t = t == SdoType::kU8 ? SdoType::kI8 : t == SdoType::kU16 ? SdoType::kI16 : t == SdoType::kU32 ? SdoType::kI32 : t;
+      t = t == SdoType::kU8    ? SdoType::kI8
+          : t == SdoType::kU16 ? SdoType::kI16
+          : t == SdoType::kU32 ? SdoType::kI32
+                               : t;
     }
     type = t;
   }
@@ -87,7 +98,9 @@ void add_common(CLI::App* cmd, SdoArgs& a) {
   cmd->add_option("--bus", a.bus, kBusHelp)->capture_default_str();
   cmd->add_option("NODE", a.node, "drive node id 1..127")->required();
   cmd->add_option("OBJECT", a.object, "INDEX[:SUB] in hex, e.g. 6060 or 1A00:01")->required();
-  cmd->add_option("--timeout", a.timeout, "seconds to wait for each SDO answer")->capture_default_str()->check(port::timeout_seconds());
+  cmd->add_option("--timeout", a.timeout, "seconds to wait for each SDO answer")
+      ->capture_default_str()
+      ->check(port::timeout_seconds());
   cmd->footer(kExitCodes);
 }
 
@@ -108,7 +121,8 @@ void add_sdo_commands(CLI::App& app) {
   auto* write = sdo->add_subcommand("write", "write one object");
   add_common(write, *wa);
   write->add_option("VALUE", wa->value, "decimal, 0x-hex, or text for --type str")->required();
-  write->add_option("--type", wa->type, "u8|u16|u32|i8|i16|i32|str (default: the size the drive holds)");
+  write->add_option("--type", wa->type,
+                    "u8|u16|u32|i8|i16|i32|str (default: the size the drive holds)");
   write->callback([wa] { run_write(*wa); });
 }
 

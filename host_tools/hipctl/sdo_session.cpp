@@ -1,9 +1,9 @@
 // host_tools/hipctl/sdo_session.cpp: see sdo_session.hpp.
 #include "host_tools/hipctl/sdo_session.hpp"
 
-#include <algorithm>
-
 #include <fmt/core.h>
+
+#include <algorithm>
 
 #include "hal/linux/monotonic_clock.hpp"
 #include "host_tools/hipctl/cli_error.hpp"
@@ -12,7 +12,9 @@
 namespace hip::tools {
 
 SdoSession::SdoSession(hal::CanBus& bus, canopen::NodeId node, double timeout_s)
-    : bus_(bus), node_(node), timeout_s_(timeout_s),
+    : bus_(bus),
+      node_(node),
+      timeout_s_(timeout_s),
       client_(bus, node, static_cast<hal::Nanos>(timeout_s * 1e9)) {}
 
 SdoOutcome SdoSession::read(canopen::ObjectAddress obj) {
@@ -76,7 +78,8 @@ canopen::ObjectAddress parse_object_address(const std::string& text) {
     i = parse_integer("index", idx, 16);
     s = parse_integer("sub-index", sub, 16);
   } catch (const BadInput&) {
-    throw BadInput(fmt::format("object '{}': expected INDEX[:SUB] in hex, e.g. 6060 or 1A00:01", text));
+    throw BadInput(
+        fmt::format("object '{}': expected INDEX[:SUB] in hex, e.g. 6060 or 1A00:01", text));
   }
   if (i < 0 || i > 0xFFFF || s < 0 || s > 0xFF) {
     throw BadInput(fmt::format("object '{}': index must be 0..FFFF and sub-index 0..FF", text));

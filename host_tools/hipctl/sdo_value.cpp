@@ -9,13 +9,20 @@ namespace hip::tools {
 
 std::string_view sdo_type_name(SdoType t) noexcept {
   switch (t) {
-    case SdoType::kU8: return "u8";
-    case SdoType::kU16: return "u16";
-    case SdoType::kU32: return "u32";
-    case SdoType::kI8: return "i8";
-    case SdoType::kI16: return "i16";
-    case SdoType::kI32: return "i32";
-    case SdoType::kStr: return "str";
+    case SdoType::kU8:
+      return "u8";
+    case SdoType::kU16:
+      return "u16";
+    case SdoType::kU32:
+      return "u32";
+    case SdoType::kI8:
+      return "i8";
+    case SdoType::kI16:
+      return "i16";
+    case SdoType::kI32:
+      return "i32";
+    case SdoType::kStr:
+      return "str";
   }
   return "?";
 }
@@ -30,10 +37,17 @@ std::optional<SdoType> parse_sdo_type(std::string_view name) noexcept {
 
 std::size_t sdo_type_size(SdoType t) noexcept {
   switch (t) {
-    case SdoType::kU8: case SdoType::kI8: return 1;
-    case SdoType::kU16: case SdoType::kI16: return 2;
-    case SdoType::kU32: case SdoType::kI32: return 4;
-    case SdoType::kStr: return 0;
+    case SdoType::kU8:
+    case SdoType::kI8:
+      return 1;
+    case SdoType::kU16:
+    case SdoType::kI16:
+      return 2;
+    case SdoType::kU32:
+    case SdoType::kI32:
+      return 4;
+    case SdoType::kStr:
+      return 0;
   }
   return 0;
 }
@@ -59,9 +73,12 @@ bool parse_i64(std::string_view text, long long& out) {
   unsigned long long v = 0;
   for (char c : t) {
     int d = -1;
-    if (c >= '0' && c <= '9') d = c - '0';
-    else if (base == 16 && c >= 'a' && c <= 'f') d = c - 'a' + 10;
-    else if (base == 16 && c >= 'A' && c <= 'F') d = c - 'A' + 10;
+    if (c >= '0' && c <= '9')
+      d = c - '0';
+    else if (base == 16 && c >= 'a' && c <= 'f')
+      d = c - 'a' + 10;
+    else if (base == 16 && c >= 'A' && c <= 'F')
+      d = c - 'A' + 10;
     if (d < 0) return false;
     v = v * static_cast<unsigned>(base) + static_cast<unsigned>(d);
     if (v > 0xFFFFFFFFFFull) return false;
@@ -72,7 +89,8 @@ bool parse_i64(std::string_view text, long long& out) {
 
 }  // namespace
 
-std::vector<std::uint8_t> encode_sdo_value(std::string_view what, SdoType t, std::string_view text) {
+std::vector<std::uint8_t> encode_sdo_value(std::string_view what, SdoType t,
+                                           std::string_view text) {
   if (t == SdoType::kStr) return {text.begin(), text.end()};
   const std::size_t n = sdo_type_size(t);
   long long lo = 0;
@@ -88,7 +106,8 @@ std::vector<std::uint8_t> encode_sdo_value(std::string_view what, SdoType t, std
     throw BadInput(fmt::format("{}: '{}' is not an integer", what, text));
   }
   if (v < lo || v > hi) {
-    throw BadInput(fmt::format("{}: {} is outside the {} range {}..{}", what, text, sdo_type_name(t), lo, hi));
+    throw BadInput(
+        fmt::format("{}: {} is outside the {} range {}..{}", what, text, sdo_type_name(t), lo, hi));
   }
   std::vector<std::uint8_t> out(n);
   const auto u = static_cast<unsigned long long>(v);
@@ -100,7 +119,8 @@ std::string decode_sdo_value(SdoType t, const std::vector<std::uint8_t>& data, b
   if (t == SdoType::kStr) return {data.begin(), data.end()};
   const std::size_t n = sdo_type_size(t);
   if (data.size() != n) {
-    throw Failure(fmt::format("the drive answered {} byte(s), a {} has {}", data.size(), sdo_type_name(t), n));
+    throw Failure(fmt::format("the drive answered {} byte(s), a {} has {}", data.size(),
+                              sdo_type_name(t), n));
   }
   unsigned long long u = 0;
   for (std::size_t i = 0; i < n; ++i) u |= static_cast<unsigned long long>(data[i]) << (8 * i);

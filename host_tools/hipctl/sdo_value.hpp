@@ -13,9 +13,9 @@ namespace hip::tools {
 
 enum class SdoType : std::uint8_t { kU8, kU16, kU32, kI8, kI16, kI32, kStr };
 
-std::string_view sdo_type_name(SdoType t) noexcept;           // "u8", ..., "str"
+std::string_view sdo_type_name(SdoType t) noexcept;  // "u8", ..., "str"
 std::optional<SdoType> parse_sdo_type(std::string_view name) noexcept;
-std::size_t sdo_type_size(SdoType t) noexcept;                // 0 for str
+std::size_t sdo_type_size(SdoType t) noexcept;  // 0 for str
 
 // Text -> bytes. Integers in decimal or 0x-hex, range-checked for the type; throws BadInput
 // naming `what`, the text and the range.

@@ -1,11 +1,11 @@
 // host_tools/hipctl/trajectory_file.cpp: see trajectory_file.hpp.
 #include "host_tools/hipctl/trajectory_file.hpp"
 
+#include <fmt/core.h>
+
 #include <charconv>
 #include <cmath>
 #include <sstream>
-
-#include <fmt/core.h>
 
 #include "hal/linux/text_file.hpp"
 #include "host_tools/hipctl/cli_error.hpp"
@@ -59,8 +59,8 @@ QTrajectoryFile read_trajectory_file(const std::string& path) {
                                    kColumns[field], text));
       }
       if (!std::isfinite(x)) {
-        throw BadInput(fmt::format("{}:{}:{}: {} is not finite", path, line_no, i + 1,
-                                   kColumns[field]));
+        throw BadInput(
+            fmt::format("{}:{}:{}: {} is not finite", path, line_no, i + 1, kColumns[field]));
       }
       col[static_cast<std::size_t>(field)] = i + 1;
       v[field++] = x;
@@ -72,9 +72,10 @@ QTrajectoryFile read_trajectory_file(const std::string& path) {
                                  line_no, line.size() + 1, field));
     }
     if (rows > 0 && v[0] - raw.front().t > kMaxFileTime) {
-      throw BadInput(fmt::format("{}:{}:{}: time {:g} s is {:g} s after the first row; a table spans at most {} s "
-                                 "(what a table row carries to the controller)",
-                                 path, line_no, col[0], v[0], v[0] - raw.front().t, kMaxFileTime));
+      throw BadInput(fmt::format(
+          "{}:{}:{}: time {:g} s is {:g} s after the first row; a table spans at most {} s "
+          "(what a table row carries to the controller)",
+          path, line_no, col[0], v[0], v[0] - raw.front().t, kMaxFileTime));
     }
     if (!(v[0] > last_t)) {
       throw BadInput(fmt::format("{}:{}:1: time {:g} s does not increase (previous row {:g} s)",

@@ -25,7 +25,7 @@ class QTrajectoryFile {
   struct Row {
     double t = 0;  // s, as in the file
     model::Vec3<double> q = model::Vec3<double>::Zero();
-    std::size_t line = 0;  // 1-based line in the file
+    std::size_t line = 0;                 // 1-based line in the file
     std::array<std::size_t, 4> column{};  // 1-based column of each field (t, alpha, beta, gamma)
   };
   QTrajectoryFile(std::unique_ptr<Table> table, std::vector<Row> raw)

@@ -3,16 +3,16 @@
 // workspace_map.hpp: reach per motion by continuation from home, and the connected fraction of
 // Table 1's box), with a PNG map of the singularity margin over flexion/extension x
 // abduction/adduction.
+#include <fmt/core.h>
+
 #include <cmath>
 #include <fstream>
 #include <numbers>
 #include <string>
 
-#include <fmt/core.h>
-
-#include "firmware/port/linux/cli_checks.hpp"
 #include "firmware/model/workspace.hpp"
 #include "firmware/model/workspace_map.hpp"
+#include "firmware/port/linux/cli_checks.hpp"
 #include "hal/linux/text_file.hpp"
 #include "host_tools/hipctl/cli_error.hpp"
 #include "host_tools/hipctl/commands.hpp"
@@ -57,24 +57,27 @@ void write_margin_map(const std::string& png, double threshold, double alpha) {
 void workspace_report(const std::string& png, bool json, int grid, double threshold) {
   // Checked before the map is computed (the plot tool would otherwise fail after the work).
   if (!png.empty())
-    if (const std::string e = hal::check_output_path(png, "PNG file"); !e.empty()) throw BadInput("--png: " + e);
+    if (const std::string e = hal::check_output_path(png, "PNG file"); !e.empty())
+      throw BadInput("--png: " + e);
   const model::WorkspaceReport r =
       model::compute_workspace(model::WorkspaceLimits<double>{}, threshold, grid);
   if (json) {
-    fmt::print("{{\"threshold\": {}, \"grid_points\": {}, \"box_fraction\": {:.6f}, "
-               "\"table1_fully_reachable\": {}, \"motions\": [",
-               r.threshold, r.grid_points, r.box_fraction, r.table1_fully_reachable());
+    fmt::print(
+        "{{\"threshold\": {}, \"grid_points\": {}, \"box_fraction\": {:.6f}, "
+        "\"table1_fully_reachable\": {}, \"motions\": [",
+        r.threshold, r.grid_points, r.box_fraction, r.table1_fully_reachable());
     for (std::size_t i = 0; i < r.motions.size(); ++i) {
       const auto& m = r.motions[i];
-      fmt::print("{}{{\"name\": \"{}\", \"claimed_deg\": {:.3f}, \"reachable_deg\": {:.3f}, "
-                 "\"fraction\": {:.4f}}}",
-                 i ? ", " : "", m.name, m.claimed * kRadToDeg, m.reachable * kRadToDeg,
-                 m.fraction);
+      fmt::print(
+          "{}{{\"name\": \"{}\", \"claimed_deg\": {:.3f}, \"reachable_deg\": {:.3f}, "
+          "\"fraction\": {:.4f}}}",
+          i ? ", " : "", m.name, m.claimed * kRadToDeg, m.reachable * kRadToDeg, m.fraction);
     }
     fmt::print("]}}\n");
   } else {
-    fmt::print("Workspace: Table 1 against the singularity-free reach (margin >= {:g}, right hip)\n",
-               r.threshold);
+    fmt::print(
+        "Workspace: Table 1 against the singularity-free reach (margin >= {:g}, right hip)\n",
+        r.threshold);
     fmt::print("  {:<18} {:>4} {:>12} {:>14} {:>9}\n", "motion", "q", "Table 1 deg",
                "reachable deg", "verdict");
     for (const auto& m : r.motions) {
@@ -84,16 +87,18 @@ void workspace_report(const std::string& png, bool json, int grid, double thresh
     }
     fmt::print("  Table 1's box (all three together, {}^3 grid): {:.1f} % reachable from home\n",
                r.grid_points, r.box_fraction * 100.0);
-    fmt::print("  connected region: alpha {:.1f}..{:.1f}, beta {:.1f}..{:.1f}, gamma {:.1f}..{:.1f} "
-               "deg\n",
-               r.region_min(0) * kRadToDeg, r.region_max(0) * kRadToDeg,
-               r.region_min(1) * kRadToDeg, r.region_max(1) * kRadToDeg,
-               r.region_min(2) * kRadToDeg, r.region_max(2) * kRadToDeg);
+    fmt::print(
+        "  connected region: alpha {:.1f}..{:.1f}, beta {:.1f}..{:.1f}, gamma {:.1f}..{:.1f} "
+        "deg\n",
+        r.region_min(0) * kRadToDeg, r.region_max(0) * kRadToDeg, r.region_min(1) * kRadToDeg,
+        r.region_max(1) * kRadToDeg, r.region_min(2) * kRadToDeg, r.region_max(2) * kRadToDeg);
     if (r.table1_fully_reachable()) {
-      fmt::print("  verdict: the mechanism reaches all of Table 1 without crossing a singularity\n");
+      fmt::print(
+          "  verdict: the mechanism reaches all of Table 1 without crossing a singularity\n");
     } else {
-      fmt::print("  verdict: Table 1 claims more than the mechanism can do without crossing a "
-                 "singularity (rows marked SHORT)\n");
+      fmt::print(
+          "  verdict: Table 1 claims more than the mechanism can do without crossing a "
+          "singularity (rows marked SHORT)\n");
     }
   }
   if (!png.empty()) write_margin_map(png, threshold, 0.0);
@@ -104,7 +109,8 @@ void add_workspace_command(CLI::App& app) {
   static bool json = false;
   static int grid = 41;
   static double threshold = model::kDefaultMarginThreshold<double>;
-  auto* cmd = app.add_subcommand("workspace", "Table 1's ranges against the singularity-free reach");
+  auto* cmd =
+      app.add_subcommand("workspace", "Table 1's ranges against the singularity-free reach");
   cmd->add_option("--png", png, "write a map of the singularity margin to FILE");
   cmd->add_flag("--json", json, "machine-readable output");
   cmd->add_option("--grid", grid, "grid points per axis for the box fraction (default 41)")

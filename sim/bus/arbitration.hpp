@@ -36,7 +36,9 @@ class ArbitratedPort final : public hal::CanBus {
   hal::RecvResult receive(hal::CanFrame& out, hal::Nanos deadline) noexcept override {
     return ep_.receive(out, deadline);
   }
-  bool set_filters(std::span<const hal::CanFilter> f) noexcept override { return ep_.set_filters(f); }
+  bool set_filters(std::span<const hal::CanFilter> f) noexcept override {
+    return ep_.set_filters(f);
+  }
   hal::BusState state() const noexcept override { return ep_.state(); }
   std::string_view name() const noexcept override { return ep_.name(); }
   hal::VirtualEndpoint& endpoint() noexcept { return ep_; }
@@ -76,7 +78,8 @@ class Arbiter {
         for (std::size_t i = 0; i < p->pending_.size(); ++i) {
           const auto& c = p->pending_[i];
           if (best == nullptr || c.frame.id < best->pending_[best_i].frame.id ||
-              (c.frame.id == best->pending_[best_i].frame.id && c.seq < best->pending_[best_i].seq)) {
+              (c.frame.id == best->pending_[best_i].frame.id &&
+               c.seq < best->pending_[best_i].seq)) {
             best = p;
             best_i = i;
           }

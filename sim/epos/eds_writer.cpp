@@ -15,10 +15,14 @@ namespace {
 
 std::string_view access_name(Access a) {
   switch (a) {
-    case Access::kRo: return "ro";
-    case Access::kWo: return "wo";
-    case Access::kRw: return "rw";
-    case Access::kConst: return "const";
+    case Access::kRo:
+      return "ro";
+    case Access::kWo:
+      return "wo";
+    case Access::kRw:
+      return "rw";
+    case Access::kConst:
+      return "const";
   }
   return "ro";
 }
@@ -31,13 +35,20 @@ std::string number(const Entry& e, std::int64_t v) {
 // The data type's own range; limits are only written when the entry is narrower.
 std::pair<std::int64_t, std::int64_t> type_range(DataType t) {
   switch (t) {
-    case DataType::kI8: return {-128, 127};
-    case DataType::kI16: return {-32768, 32767};
-    case DataType::kI32: return {-2147483648LL, 2147483647LL};
-    case DataType::kU8: return {0, 0xFF};
-    case DataType::kU16: return {0, 0xFFFF};
-    case DataType::kU32: return {0, 0xFFFFFFFFLL};
-    case DataType::kVisibleString: return {0, 0};
+    case DataType::kI8:
+      return {-128, 127};
+    case DataType::kI16:
+      return {-32768, 32767};
+    case DataType::kI32:
+      return {-2147483648LL, 2147483647LL};
+    case DataType::kU8:
+      return {0, 0xFF};
+    case DataType::kU16:
+      return {0, 0xFFFF};
+    case DataType::kU32:
+      return {0, 0xFFFFFFFFLL};
+    case DataType::kVisibleString:
+      return {0, 0};
   }
   return {0, 0};
 }
@@ -48,7 +59,8 @@ void write_variable(std::string& out, const std::string& section, const Entry& e
   if (e.type == DataType::kVisibleString) {
     out += fmt::format("DefaultValue={}\n", e.text);
   } else if (e.node_relative) {
-    out += fmt::format("DefaultValue=$NODEID+0x{:X}\n", static_cast<std::uint64_t>(e.default_value));
+    out +=
+        fmt::format("DefaultValue=$NODEID+0x{:X}\n", static_cast<std::uint64_t>(e.default_value));
   } else {
     out += fmt::format("DefaultValue={}\n", number(e, e.default_value));
   }
@@ -84,10 +96,11 @@ std::string write_eds() {
   }
 
   std::string out;
-  out += "[FileInfo]\nFileName=epos4_emulator.eds\nFileVersion=1\nFileRevision=0\nEDSVersion=4.0\n"
-         "Description=hipjoint EPOS4 emulator (sim/epos): object dictionary subset for CSP/CSV/CST\n"
-         "CreationTime=12:00PM\nCreationDate=12-14-2026\nCreatedBy=hipjoint epos-sim\n"
-         "ModificationTime=12:00PM\nModificationDate=12-14-2026\nModifiedBy=hipjoint epos-sim\n\n";
+  out +=
+      "[FileInfo]\nFileName=epos4_emulator.eds\nFileVersion=1\nFileRevision=0\nEDSVersion=4.0\n"
+      "Description=hipjoint EPOS4 emulator (sim/epos): object dictionary subset for CSP/CSV/CST\n"
+      "CreationTime=12:00PM\nCreationDate=12-14-2026\nCreatedBy=hipjoint epos-sim\n"
+      "ModificationTime=12:00PM\nModificationDate=12-14-2026\nModifiedBy=hipjoint epos-sim\n\n";
   const auto ident = [&](std::uint8_t sub) {
     for (const Entry& e : entries) {
       if (e.index == 0x1018 && e.sub == sub) return static_cast<std::uint64_t>(e.default_value);
@@ -104,8 +117,10 @@ std::string write_eds() {
       ident(1), ident(2), ident(3));
   out += "[DummyUsage]\n";
   for (int i = 1; i <= 7; ++i) out += fmt::format("Dummy{:04X}=0\n", i);
-  out += "\n[Comments]\nLines=2\nLine1=Generated from the emulator's object table (sim/epos/od_table.cpp).\n"
-         "Line2=Values marked unverified in the source are named constants there.\n\n";
+  out +=
+      "\n[Comments]\nLines=2\nLine1=Generated from the emulator's object table "
+      "(sim/epos/od_table.cpp).\n"
+      "Line2=Values marked unverified in the source are named constants there.\n\n";
   write_list(out, "MandatoryObjects", mandatory);
   write_list(out, "OptionalObjects", optional);
   write_list(out, "ManufacturerObjects", manufacturer);

@@ -43,7 +43,9 @@ class EncoderIndex {
   double index_angle() const noexcept { return index_angle_; }
 
  private:
-  double turn_of(double angle) const noexcept { return std::floor((angle - index_angle_) / 6.283185307179586); }
+  double turn_of(double angle) const noexcept {
+    return std::floor((angle - index_angle_) / 6.283185307179586);
+  }
 
   double index_angle_;
   double turn_ = 0.0;

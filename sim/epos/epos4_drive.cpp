@@ -28,20 +28,34 @@ constexpr std::size_t idx(Fault f) { return static_cast<std::size_t>(f); }
 
 std::uint16_t emcy_code_of(Fault f) noexcept {
   switch (f) {
-    case Fault::kOvercurrent: return static_cast<std::uint16_t>(EmcyCode::kOvercurrent);
-    case Fault::kUndervoltage: return static_cast<std::uint16_t>(EmcyCode::kUndervoltage);
-    case Fault::kOvervoltage: return static_cast<std::uint16_t>(EmcyCode::kOvervoltage);
-    case Fault::kFollowingError: return static_cast<std::uint16_t>(EmcyCode::kFollowingError);
-    case Fault::kEncoderLoss: return static_cast<std::uint16_t>(EmcyCode::kEncoderError);
-    case Fault::kHeartbeatLoss: return static_cast<std::uint16_t>(EmcyCode::kHeartbeatError);
-    case Fault::kParameterError: return static_cast<std::uint16_t>(EmcyCode::kParameterError);
+    case Fault::kOvercurrent:
+      return static_cast<std::uint16_t>(EmcyCode::kOvercurrent);
+    case Fault::kUndervoltage:
+      return static_cast<std::uint16_t>(EmcyCode::kUndervoltage);
+    case Fault::kOvervoltage:
+      return static_cast<std::uint16_t>(EmcyCode::kOvervoltage);
+    case Fault::kFollowingError:
+      return static_cast<std::uint16_t>(EmcyCode::kFollowingError);
+    case Fault::kEncoderLoss:
+      return static_cast<std::uint16_t>(EmcyCode::kEncoderError);
+    case Fault::kHeartbeatLoss:
+      return static_cast<std::uint16_t>(EmcyCode::kHeartbeatError);
+    case Fault::kParameterError:
+      return static_cast<std::uint16_t>(EmcyCode::kParameterError);
   }
   return static_cast<std::uint16_t>(EmcyCode::kGeneric);
 }
 
 Epos4Drive::Epos4Drive(canopen::NodeId node, FrameSink& out, DriveConfig config)
-    : node_(node), out_(out), config_(config), od_(node), sdo_(od_, *this), pdo_(od_),
-      errors_(od_), cascade_(config.gains), brake_(config.brake_release_delay) {
+    : node_(node),
+      out_(out),
+      config_(config),
+      od_(node),
+      sdo_(od_, *this),
+      pdo_(od_),
+      errors_(od_),
+      cascade_(config.gains),
+      brake_(config.brake_release_delay) {
   od_.set(od::kNodeId, node);
 }
 
@@ -88,8 +102,8 @@ void Epos4Drive::boot(bool reset_application) {
   pdo_.rebuild();
   hb_consumer_.reset();
   for (int i = 0; i < HeartbeatConsumer::kSlots; ++i) {
-    hb_consumer_.configure(i, static_cast<std::uint32_t>(
-                                  od_.get({od::kConsumerHeartbeat, static_cast<std::uint8_t>(i + 1)})));
+    hb_consumer_.configure(i, static_cast<std::uint32_t>(od_.get(
+                                  {od::kConsumerHeartbeat, static_cast<std::uint8_t>(i + 1)})));
   }
   hb_producer_.configure(static_cast<std::uint16_t>(od_.get(od::kProducerHeartbeat)), now_);
   nmt_ = NmtState::kBootUp;
@@ -114,9 +128,14 @@ void Epos4Drive::on_nmt(const hal::CanFrame& f) {
     case canopen::NmtCommand::kEnterPreOperational:
       nmt_ = NmtState::kPreOperational;
       break;
-    case canopen::NmtCommand::kResetNode: boot(true); break;
-    case canopen::NmtCommand::kResetCommunication: boot(false); break;
-    default: break;  // unknown command specifier: ignored
+    case canopen::NmtCommand::kResetNode:
+      boot(true);
+      break;
+    case canopen::NmtCommand::kResetCommunication:
+      boot(false);
+      break;
+    default:
+      break;  // unknown command specifier: ignored
   }
   refresh_actual_values();
 }
@@ -141,21 +160,27 @@ void Epos4Drive::on_frame(const hal::CanFrame& f, hal::Nanos now) {
     return;
   }
   if (f.id > cob::kHeartbeat && f.id <= cob::kHeartbeat + canopen::kMaxNodeId) {
-    if (f.id != cob::kHeartbeat + node_ && f.len >= 1 && !f.rtr && !injected_[idx(Fault::kHeartbeatLoss)]) {
+    if (f.id != cob::kHeartbeat + node_ && f.len >= 1 && !f.rtr &&
+        !injected_[idx(Fault::kHeartbeatLoss)]) {
       hb_consumer_.on_heartbeat(static_cast<std::uint8_t>(f.id - cob::kHeartbeat), now);
     }
     return;
   }
   if (nmt_ != NmtState::kOperational) return;  // PDOs only in NMT operational
   switch (pdo_.on_frame(f)) {
-    case PdoEngine::RxResult::kTooShort: raise_communication_error(EmcyCode::kPdoLengthError); break;
+    case PdoEngine::RxResult::kTooShort:
+      raise_communication_error(EmcyCode::kPdoLengthError);
+      break;
     case PdoEngine::RxResult::kTooLong:
       raise_communication_error(EmcyCode::kPdoLengthExceeded);
       process_inputs(false);
       break;
-    case PdoEngine::RxResult::kApplied: process_inputs(false); break;
+    case PdoEngine::RxResult::kApplied:
+      process_inputs(false);
+      break;
     case PdoEngine::RxResult::kBuffered:
-    case PdoEngine::RxResult::kNotPdo: break;
+    case PdoEngine::RxResult::kNotPdo:
+      break;
   }
 }
 
@@ -180,7 +205,13 @@ namespace {
 bool is_stored_parameter(const Entry& e) {
   if (e.access != Access::kRw) return false;
   switch (e.index) {
-    case 0x1010: case 0x1011: case 0x6040: case 0x6071: case 0x607A: case 0x60FF: case 0x60B1:
+    case 0x1010:
+    case 0x1011:
+    case 0x6040:
+    case 0x6071:
+    case 0x607A:
+    case 0x60FF:
+    case 0x60B1:
     case 0x60B2:
       return false;
     default:
@@ -204,7 +235,8 @@ SdoAbort Epos4Drive::store_command(const Entry& e, std::int64_t value) {
     if (value != canopen::kSaveSignature) return SdoAbort::kCannotStore;
     std::vector<StoredValue> values;
     for (int r = 0; r < static_cast<int>(od_.entries().size()); ++r) {
-      if (is_stored_parameter(od_.entry(r))) values.push_back({od_.entry(r).address(), od_.get_row(r)});
+      if (is_stored_parameter(od_.entry(r)))
+        values.push_back({od_.entry(r).address(), od_.get_row(r)});
     }
     return store_->save(node_, std::move(values)) ? SdoAbort::kNone : SdoAbort::kCannotStore;
   }
@@ -233,8 +265,8 @@ SdoAbort Epos4Drive::validate_write(const Entry& e, std::int64_t value) {
     }
   }
   const bool motor_data = e.index == od::kMotorData || e.index == 0x3002 || e.index == 0x3003 ||
-                          e.index == 0x3010 || e.index == od::kMotorType.index || e.index == 0x3000 ||
-                          e.index == 0x30A0;
+                          e.index == 0x3010 || e.index == od::kMotorType.index ||
+                          e.index == 0x3000 || e.index == 0x30A0;
   if (motor_data && psm_.power_stage_enabled()) return SdoAbort::kDeviceState;
   return SdoAbort::kNone;
 }
@@ -313,10 +345,10 @@ void Epos4Drive::supervise(const MotorFeedback& fb) {
   const double limit_A = static_cast<double>(od_.get(od::kOutputCurrentLimit)) * 1e-3;
   cause_[idx(Fault::kOvercurrent)] = injected_[idx(Fault::kOvercurrent)] ||
                                      std::abs(fb.current_A) > kOvercurrentTripFactor * limit_A;
-  cause_[idx(Fault::kUndervoltage)] = injected_[idx(Fault::kUndervoltage)] ||
-                                      fb.supply_voltage_V < config_.undervoltage_V;
-  cause_[idx(Fault::kOvervoltage)] = injected_[idx(Fault::kOvervoltage)] ||
-                                     fb.supply_voltage_V > config_.overvoltage_V;
+  cause_[idx(Fault::kUndervoltage)] =
+      injected_[idx(Fault::kUndervoltage)] || fb.supply_voltage_V < config_.undervoltage_V;
+  cause_[idx(Fault::kOvervoltage)] =
+      injected_[idx(Fault::kOvervoltage)] || fb.supply_voltage_V > config_.overvoltage_V;
   cause_[idx(Fault::kEncoderLoss)] = injected_[idx(Fault::kEncoderLoss)] || !fb.encoder_ok;
   const auto window = static_cast<std::uint32_t>(od_.get(od::kFollowingErrorWindow));
   const bool position_following =
@@ -445,10 +477,12 @@ CascadeInputs Epos4Drive::cascade_inputs() const noexcept {
   in.stop = psm_.stop();
   // CST: per mille of 6076 [uNm] -> N m -> A through 3001:05 [uNm/A]. Without a torque constant
   // the per mille is taken of the nominal current (6076 = 3001:01 x 3001:05 makes that the same).
-  const double per_mille = static_cast<double>(od_.get(od::kTargetTorque) + od_.get(od::kTorqueOffset));
+  const double per_mille =
+      static_cast<double>(od_.get(od::kTargetTorque) + od_.get(od::kTorqueOffset));
   const auto kt = static_cast<double>(od_.get(od::kTorqueConstant));
-  in.target_current_A = kt > 0.0 ? per_mille * 1e-3 * static_cast<double>(od_.get(od::kMotorRatedTorque)) / kt
-                                 : per_mille * 1e-3 * static_cast<double>(od_.get(od::kNominalCurrent)) * 1e-3;
+  in.target_current_A =
+      kt > 0.0 ? per_mille * 1e-3 * static_cast<double>(od_.get(od::kMotorRatedTorque)) / kt
+               : per_mille * 1e-3 * static_cast<double>(od_.get(od::kNominalCurrent)) * 1e-3;
   in.target_current_A *= config_.wiring.rated_torque_factor;
   in.target_velocity_rad_s =
       static_cast<double>(od_.get(od::kTargetVelocity) + od_.get(od::kVelocityOffset)) * kRpmToRadS;
@@ -459,21 +493,26 @@ CascadeInputs Epos4Drive::cascade_inputs() const noexcept {
   // PP / PV: rpm and rpm/s -> counts/s and counts/s^2. 607F bounds both modes, 6081 sets PP's.
   const double rpm_to_counts_s = static_cast<double>(encoder_counts_per_turn()) / 60.0;
   const auto max_profile = static_cast<double>(od_.get(od::kMaxProfileVelocity));
-  const double profile_rpm = in.mode == Mode::kProfilePosition
-                                 ? std::min(static_cast<double>(od_.get(od::kProfileVelocity)), max_profile)
-                                 : max_profile;
+  const double profile_rpm =
+      in.mode == Mode::kProfilePosition
+          ? std::min(static_cast<double>(od_.get(od::kProfileVelocity)), max_profile)
+          : max_profile;
   in.profile_limits.velocity = profile_rpm * rpm_to_counts_s;
-  in.profile_limits.acceleration = static_cast<double>(od_.get(od::kProfileAcceleration)) * rpm_to_counts_s;
-  in.profile_limits.deceleration = static_cast<double>(od_.get(od::kProfileDeceleration)) * rpm_to_counts_s;
+  in.profile_limits.acceleration =
+      static_cast<double>(od_.get(od::kProfileAcceleration)) * rpm_to_counts_s;
+  in.profile_limits.deceleration =
+      static_cast<double>(od_.get(od::kProfileDeceleration)) * rpm_to_counts_s;
   in.profile_target_counts = static_cast<double>(setpoints_.active_target());
-  in.profile_target_velocity_counts = static_cast<double>(od_.get(od::kTargetVelocity)) * rpm_to_counts_s;
+  in.profile_target_velocity_counts =
+      static_cast<double>(od_.get(od::kTargetVelocity)) * rpm_to_counts_s;
   in.halt = od_.get(od::kControlword) & canopen::cia402::cw::kHalt;
   if (in.mode == Mode::kHoming) {
     // The searches run as PV, the offset move and the hold as PP, all ramped at 609A.
     const HomingDemand d = homing_.demand();
     const HomingSettings h = homing_settings();
     in.mode = d.velocity ? Mode::kProfileVelocity : Mode::kProfilePosition;
-    in.profile_limits.velocity = std::min(std::max(h.switch_speed, h.zero_speed), max_profile * rpm_to_counts_s);
+    in.profile_limits.velocity =
+        std::min(std::max(h.switch_speed, h.zero_speed), max_profile * rpm_to_counts_s);
     in.profile_limits.acceleration = in.profile_limits.deceleration =
         static_cast<double>(od_.get(od::kHomingAcceleration)) * rpm_to_counts_s;
     in.profile_target_counts = static_cast<double>(d.target);
@@ -520,7 +559,8 @@ std::uint16_t Epos4Drive::statusword() const noexcept {
   std::uint16_t s = psm_.statusword_state_bits();
   if (communication_warning_) s |= sw::kWarning;
   if (nmt_ == NmtState::kOperational) s |= sw::kRemote;
-  if (psm_.state() == State::kQuickStopActive && psm_.stop() == StopKind::kHold) s |= sw::kTargetReached;
+  if (psm_.state() == State::kQuickStopActive && psm_.stop() == StopKind::kHold)
+    s |= sw::kTargetReached;
   if (psm_.power_stage_enabled() && (cascade_out_.current_limited || cascade_out_.speed_limited)) {
     s |= sw::kInternalLimit;
   }
@@ -534,7 +574,8 @@ std::uint16_t Epos4Drive::statusword() const noexcept {
   if (m == Mode::kProfilePosition && psm_.following() && setpoints_.acknowledge()) {
     s |= sw::kSetPointAcknowledge;
   }
-  if ((m == Mode::kCyclicSyncPosition || m == Mode::kProfilePosition) && psm_.power_stage_enabled()) {
+  if ((m == Mode::kCyclicSyncPosition || m == Mode::kProfilePosition) &&
+      psm_.power_stage_enabled()) {
     const auto window = static_cast<std::uint32_t>(od_.get(od::kFollowingErrorWindow));
     if (window != 0xFFFFFFFFu &&
         std::llabs(cascade_.following_error_counts()) > static_cast<long long>(window)) {
@@ -547,8 +588,9 @@ std::uint16_t Epos4Drive::statusword() const noexcept {
 void Epos4Drive::refresh_actual_values() {
   od_.set(od::kStatusword, statusword());
   // The counter as the drive keeps it: the encoder's, shifted by homing (homing_mode.hpp).
-  od_.set(od::kPositionActual, static_cast<std::int32_t>(static_cast<std::uint32_t>(
-                                   static_cast<std::uint64_t>(position_))));
+  od_.set(
+      od::kPositionActual,
+      static_cast<std::int32_t>(static_cast<std::uint32_t>(static_cast<std::uint64_t>(position_))));
   od_.set(od::kVelocityActual, std::llround(feedback_.velocity_rad_s / kRpmToRadS));
   const auto rated = static_cast<double>(od_.get(od::kMotorRatedTorque));
   const auto kt = static_cast<double>(od_.get(od::kTorqueConstant));
@@ -563,12 +605,14 @@ void Epos4Drive::refresh_actual_values() {
   const auto current_mA = std::llround(std::clamp(feedback_.current_A * 1e3, -2e9, 2e9));
   od_.set(od::kCurrentActual, current_mA);
   od_.set(od::kCurrentActualAveraged, current_mA);  // the motor models' current is already averaged
-  const bool position_mode = mode() == Mode::kCyclicSyncPosition || mode() == Mode::kProfilePosition;
+  const bool position_mode =
+      mode() == Mode::kCyclicSyncPosition || mode() == Mode::kProfilePosition;
   od_.set(od::kFollowingErrorActual,
           position_mode ? static_cast<std::int32_t>(cascade_.following_error_counts()) : 0);
   // 6062 is the 32-bit view of the unwrapped demand, as 6064 is of the unwrapped position.
-  od_.set(od::kPositionDemand, static_cast<std::int32_t>(static_cast<std::uint32_t>(
-                                   static_cast<std::int64_t>(std::llround(cascade_.position_demand())))));
+  od_.set(od::kPositionDemand,
+          static_cast<std::int32_t>(static_cast<std::uint32_t>(
+              static_cast<std::int64_t>(std::llround(cascade_.position_demand())))));
   od_.set(od::kVelocityDemand, std::llround(cascade_.velocity_reference() / kRpmToRadS));
 }
 
@@ -595,12 +639,13 @@ void Epos4Drive::update_target_reached() {
     const std::int64_t target = setpoints_.active_target();
     settled = !setpoints_.buffered() && p.at_rest_on(static_cast<double>(target));
     const auto window = static_cast<std::uint32_t>(od_.get(od::kPositionWindow));
-    in_window = window == 0xFFFFFFFFu || std::llabs(position_ - target) <= static_cast<long long>(window);
+    in_window =
+        window == 0xFFFFFFFFu || std::llabs(position_ - target) <= static_cast<long long>(window);
     window_time = od_.get(od::kPositionWindowTime) * 1'000'000;
   } else {
     const CascadeInputs in = cascade_inputs();  // the profile clamps 60FF to 607F the same way
-    settled = p.velocity() == std::clamp(in.profile_target_velocity_counts, -in.profile_limits.velocity,
-                                         in.profile_limits.velocity);
+    settled = p.velocity() == std::clamp(in.profile_target_velocity_counts,
+                                         -in.profile_limits.velocity, in.profile_limits.velocity);
     const double target_rpm = static_cast<double>(od_.get(od::kTargetVelocity));
     in_window = std::abs(feedback_.velocity_rad_s / kRpmToRadS - target_rpm) <=
                 static_cast<double>(od_.get(od::kVelocityWindow));
@@ -625,8 +670,10 @@ void Epos4Drive::sense(const MotorFeedback& fb) {
   const double configured = static_cast<double>(encoder_counts_per_turn());
   const double scale = (w.encoder_reversed ? -1.0 : 1.0) * axis_sign() *
                        (w.encoder_counts_per_turn > 0 && configured > 0.0
-                            ? static_cast<double>(w.encoder_counts_per_turn) / configured : 1.0);
-  const bool encoder1 = (od_.get(od::kSensorsConfiguration) & 0xFF) == canopen::kSensorDigitalEncoder1;
+                            ? static_cast<double>(w.encoder_counts_per_turn) / configured
+                            : 1.0);
+  const bool encoder1 =
+      (od_.get(od::kSensorsConfiguration) & 0xFF) == canopen::kSensorDigitalEncoder1;
   if (!have_feedback_) {  // the counter's power-up value, as the fitted encoder shows it
     last_encoder_ = fb.encoder_counts;
     sensed_exact_ = static_cast<double>(fb.encoder_counts) * scale;
@@ -635,17 +682,19 @@ void Epos4Drive::sense(const MotorFeedback& fb) {
     index_pulses_ = fb.index_pulses;
     have_feedback_ = true;
   }
-  const std::int32_t delta = static_cast<std::int32_t>(static_cast<std::uint32_t>(fb.encoder_counts) -
-                                                       static_cast<std::uint32_t>(last_encoder_));
+  const std::int32_t delta = static_cast<std::int32_t>(
+      static_cast<std::uint32_t>(fb.encoder_counts) - static_cast<std::uint32_t>(last_encoder_));
   last_encoder_ = fb.encoder_counts;
   if (encoder1) sensed_exact_ += static_cast<double>(delta) * scale;
   const std::int64_t sensed = std::llround(sensed_exact_);
   position_ += sensed - sensed_counts_;
   sensed_counts_ = sensed;
-  if (fb.index_pulses != index_pulses_) {  // the index latched at its own angle, as the drive counts
+  if (fb.index_pulses !=
+      index_pulses_) {  // the index latched at its own angle, as the drive counts
     index_pulses_ = fb.index_pulses;
-    const std::int32_t behind = static_cast<std::int32_t>(static_cast<std::uint32_t>(fb.index_counts) -
-                                                          static_cast<std::uint32_t>(fb.encoder_counts));
+    const std::int32_t behind =
+        static_cast<std::int32_t>(static_cast<std::uint32_t>(fb.index_counts) -
+                                  static_cast<std::uint32_t>(fb.encoder_counts));
     index_position_ = position_ + std::llround(static_cast<double>(behind) * scale);
   }
   feedback_ = fb;

@@ -7,8 +7,8 @@
 //
 //   epos::FrameQueue out;                        // or epos::BusSink out(bus);
 //   epos::Epos4Drive drive(node_id, out);        // transmits through `out`, never owns a bus
-//   drive.power_on(t0);                          // transition 0, boot-up frame, NMT pre-operational
-//   for each received frame f at time t:
+//   drive.power_on(t0);                          // transition 0, boot-up frame, NMT
+//   pre-operational for each received frame f at time t:
 //     drive.on_frame(f, t);                      // NMT, SYNC, SDO, RPDO, heartbeats of others
 //   every step (10 kHz in epos-sim; the plant's step in lockstep):
 //     MotorCommand cmd = drive.step(now, dt, motor.feedback());   // feedback measured at `now`
@@ -17,8 +17,8 @@
 // Frames are emitted from inside on_frame() (SDO answers, TPDOs at SYNC, EMCY) and step()
 // (heartbeats, event-driven TPDOs, EMCY of faults, SDO timeouts), stamped with the call's time.
 // TPDOs sent at a SYNC carry the values the drive held at that instant (the newest feedback it was
-// given by step() or sense(): the encoder is latched at SYNC); synchronous RPDO data is applied at the next
-// SYNC, after that SYNC's TPDOs were encoded.
+// given by step() or sense(): the encoder is latched at SYNC); synchronous RPDO data is applied at
+// the next SYNC, after that SYNC's TPDOs were encoded.
 //
 // Time between two steps that no step covered (now > the previous now + dt: the process running
 // the drive stalled) is a stall: its loop cycles are dropped (motion_cascade.hpp), the stall is
@@ -36,8 +36,8 @@
 #include "firmware/canopen/cia402.hpp"
 #include "firmware/canopen/epos4_objects.hpp"
 #include "hal/can.hpp"
-#include "sim/epos/drive_wiring.hpp"
 #include "sim/epos/brake_output.hpp"
+#include "sim/epos/drive_wiring.hpp"
 #include "sim/epos/error_manager.hpp"
 #include "sim/epos/frame_sink.hpp"
 #include "sim/epos/heartbeat.hpp"
@@ -78,7 +78,7 @@ struct DriveConfig {
   hal::Nanos init_time = 0;  // time spent in "not ready to switch on" after power-on
   double undervoltage_V = kUndervoltageTrip_V;
   double overvoltage_V = kOvervoltageTrip_V;
-  DriveWiring wiring{};  // the motor and encoder as fitted (drive_wiring.hpp)
+  DriveWiring wiring{};                // the motor and encoder as fitted (drive_wiring.hpp)
   hal::Nanos brake_release_delay = 0;  // brake output released this long after Operation enabled
 };
 
@@ -102,7 +102,9 @@ class Epos4Drive final : private SdoWriteHook {
 
   // Fault injection: active = true holds the cause until called again with false (it is a
   // condition of the hardware around the drive, so NMT resets do not clear it).
-  void inject(Fault f, bool active = true) noexcept { injected_[static_cast<std::size_t>(f)] = active; }
+  void inject(Fault f, bool active = true) noexcept {
+    injected_[static_cast<std::size_t>(f)] = active;
+  }
   // The wiring can be changed between power cycles (a technician rewires the rig).
   void set_wiring(const DriveWiring& w) noexcept { config_.wiring = w; }
   // Non-volatile memory shared with other drives and a file (epos-sim --store); without one the
@@ -203,13 +205,13 @@ class Epos4Drive final : private SdoWriteHook {
   std::int32_t applied_target_ = 0;
   ProfilePositionSetPoints setpoints_;
   bool was_following_ = false;
-  bool target_reached_ = false;       // statusword bit 10 in PP and PV
+  bool target_reached_ = false;  // statusword bit 10 in PP and PV
   HomingMode homing_;
   bool previous_homing_bit_ = false;  // controlword bit 4 in homing mode (start on its rise)
-  std::uint32_t index_pulses_ = 0;    // the encoder's index pulses seen, and the counter at the last
+  std::uint32_t index_pulses_ = 0;  // the encoder's index pulses seen, and the counter at the last
   std::int64_t index_position_ = 0;
-  hal::Nanos in_window_since_ = -1;   // 6067/6068 (PP), 606D/606E (PV)
-  hal::Nanos step_end_ = -1;          // now + dt of the last step
+  hal::Nanos in_window_since_ = -1;  // 6067/6068 (PP), 606D/606E (PV)
+  hal::Nanos step_end_ = -1;         // now + dt of the last step
   std::uint64_t stalls_ = 0;
   hal::Nanos stalled_time_ = 0;
   hal::Nanos longest_stall_ = 0;

@@ -26,16 +26,16 @@
 // (a 10 kHz loop on a loaded machine otherwise falls behind). SIGINT/SIGTERM end the loop
 // cleanly; bad arguments (a bus that cannot be opened, an EDS path that cannot be written) give
 // one line on stderr and exit code 2; a bus that goes down or a failed write, exit code 1.
-#include <CLI/CLI.hpp>
 #include <fmt/format.h>
 
+#include <CLI/CLI.hpp>
 #include <algorithm>
 #include <atomic>
 #include <cmath>
-#include <map>
 #include <csignal>
 #include <cstdio>
 #include <fstream>
+#include <map>
 #include <memory>
 #include <stdexcept>
 #include <string>
@@ -99,7 +99,8 @@ double parse_number(const std::string& what, const std::string& text) {
 }
 
 // "2:reversed-motor", "3:encoder-counts=2000", "1:rated-torque=2" onto that node's wiring.
-void apply_miswire(const std::string& text, std::map<canopen::NodeId, sim::epos::DriveWiring>& wiring) {
+void apply_miswire(const std::string& text,
+                   std::map<canopen::NodeId, sim::epos::DriveWiring>& wiring) {
   const std::size_t colon = text.find(':');
   std::vector<canopen::NodeId> node;
   try {
@@ -108,7 +109,8 @@ void apply_miswire(const std::string& text, std::map<canopen::NodeId, sim::epos:
     node.clear();
   }
   if (node.size() != 1) {
-    throw std::invalid_argument(fmt::format("--miswire '{}': expected NODE:WHAT with a node id 1..127", text));
+    throw std::invalid_argument(
+        fmt::format("--miswire '{}': expected NODE:WHAT with a node id 1..127", text));
   }
   const std::string what = text.substr(colon + 1);
   const std::size_t eq = what.find('=');
@@ -122,14 +124,17 @@ void apply_miswire(const std::string& text, std::map<canopen::NodeId, sim::epos:
   } else if (kind == "encoder-counts" && eq != std::string::npos) {
     const double n = parse_number("--miswire encoder-counts", value);
     if (n != std::floor(n) || n < 4 || n > 4.0 * 0x1FFFFFFF) {
-      throw std::invalid_argument(fmt::format("--miswire encoder-counts: '{}' is not a count 4..2^31", value));
+      throw std::invalid_argument(
+          fmt::format("--miswire encoder-counts: '{}' is not a count 4..2^31", value));
     }
     w.encoder_counts_per_turn = static_cast<std::int32_t>(n);
   } else if (kind == "rated-torque" && eq != std::string::npos) {
     w.rated_torque_factor = parse_number("--miswire rated-torque", value);
   } else {
-    throw std::invalid_argument(fmt::format(
-        "--miswire '{}': WHAT is reversed-motor, reversed-encoder, encoder-counts=N or rated-torque=F", text));
+    throw std::invalid_argument(
+        fmt::format("--miswire '{}': WHAT is reversed-motor, reversed-encoder, encoder-counts=N or "
+                    "rated-torque=F",
+                    text));
   }
 }
 
@@ -141,7 +146,8 @@ struct Station {
 };
 
 int run(const std::string& bus_spec, const std::vector<canopen::NodeId>& nodes,
-        const std::map<canopen::NodeId, sim::epos::DriveWiring>& wiring, sim::epos::ParameterStore& store) {
+        const std::map<canopen::NodeId, sim::epos::DriveWiring>& wiring,
+        sim::epos::ParameterStore& store) {
   std::vector<Station> stations;
   stations.reserve(nodes.size());
   for (canopen::NodeId n : nodes) {
@@ -200,11 +206,12 @@ int run(const std::string& bus_spec, const std::vector<canopen::NodeId>& nodes,
     ++wakeups;
     const hal::Nanos now = hal::monotonic_clock().now();
     if (const hal::Nanos drop = clock.drop_stall(now)) {
-      std::fprintf(stderr,
-                   "epos-sim: stalled: woke %.1f ms late at %.3f s; the drives run the last %.1f ms "
-                   "and drop %.1f ms (the motors stand still over it)\n",
-                   static_cast<double>(now - next) * 1e-6, static_cast<double>(now - start) * 1e-9,
-                   static_cast<double>(sim::epos::kMaxCatchUp) * 1e-6, static_cast<double>(drop) * 1e-6);
+      std::fprintf(
+          stderr,
+          "epos-sim: stalled: woke %.1f ms late at %.3f s; the drives run the last %.1f ms "
+          "and drop %.1f ms (the motors stand still over it)\n",
+          static_cast<double>(now - next) * 1e-6, static_cast<double>(now - start) * 1e-9,
+          static_cast<double>(sim::epos::kMaxCatchUp) * 1e-6, static_cast<double>(drop) * 1e-6);
     }
     const hal::Nanos sim_now = clock.sim_now();
     if (r.status == hal::RecvStatus::kFrame) {
@@ -231,15 +238,18 @@ int run(const std::string& bus_spec, const std::vector<canopen::NodeId>& nodes,
     });
   }
   const sim::epos::StallStats& st = clock.stats();
-  std::fprintf(stderr,
-               "epos-sim: stopped after %.3f s, %.3f s of it simulated; %llu wake-ups, %llu steps started a step or more "
-               "late (caught up), max late %.1f us; %llu stalls beyond the %.0f ms catch-up: %.1f ms "
-               "dropped, longest %.1f ms\n",
-               static_cast<double>(clock.sim_now() - start) * 1e-9,
-               static_cast<double>(clock.sim_now() - start - st.dropped) * 1e-9, static_cast<unsigned long long>(wakeups),
-               static_cast<unsigned long long>(late_steps), static_cast<double>(max_late) * 1e-3,
-               static_cast<unsigned long long>(st.stalls), static_cast<double>(sim::epos::kMaxCatchUp) * 1e-6,
-               static_cast<double>(st.dropped) * 1e-6, static_cast<double>(st.longest) * 1e-6);
+  std::fprintf(
+      stderr,
+      "epos-sim: stopped after %.3f s, %.3f s of it simulated; %llu wake-ups, %llu steps started a "
+      "step or more "
+      "late (caught up), max late %.1f us; %llu stalls beyond the %.0f ms catch-up: %.1f ms "
+      "dropped, longest %.1f ms\n",
+      static_cast<double>(clock.sim_now() - start) * 1e-9,
+      static_cast<double>(clock.sim_now() - start - st.dropped) * 1e-9,
+      static_cast<unsigned long long>(wakeups), static_cast<unsigned long long>(late_steps),
+      static_cast<double>(max_late) * 1e-3, static_cast<unsigned long long>(st.stalls),
+      static_cast<double>(sim::epos::kMaxCatchUp) * 1e-6, static_cast<double>(st.dropped) * 1e-6,
+      static_cast<double>(st.longest) * 1e-6);
   return 0;
 }
 
@@ -256,10 +266,13 @@ int main(int argc, char** argv) {
   app.add_option("--bus", bus, "bus string: socketcan:IF, udp[:GROUP:PORT] or virtual:NAME");
   app.add_option("--nodes", nodes_text, "comma-separated node ids (1..127)");
   app.add_option("--write-eds", eds_file, "write the emulator's EDS (CiA 306) to FILE and exit");
-  app.add_option("--store", store_file, "the drives' non-volatile memory (1010 save / 1011 load) in FILE");
-  app.add_option("--fitted-motor", fitted_motor, "dc: brushed DC motors are fitted (6402 must be 1)");
-  app.add_option("--miswire", miswires,
-                 "NODE:WHAT, WHAT = reversed-motor, reversed-encoder, encoder-counts=N, rated-torque=F");
+  app.add_option("--store", store_file,
+                 "the drives' non-volatile memory (1010 save / 1011 load) in FILE");
+  app.add_option("--fitted-motor", fitted_motor,
+                 "dc: brushed DC motors are fitted (6402 must be 1)");
+  app.add_option(
+      "--miswire", miswires,
+      "NODE:WHAT, WHAT = reversed-motor, reversed-encoder, encoder-counts=N, rated-torque=F");
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
@@ -270,7 +283,8 @@ int main(int argc, char** argv) {
   }
   try {
     if (!eds_file.empty()) {
-      if (const std::string why = hal::check_output_path(eds_file, "CiA 306 EDS file"); !why.empty()) {
+      if (const std::string why = hal::check_output_path(eds_file, "CiA 306 EDS file");
+          !why.empty()) {
         std::fprintf(stderr, "epos-sim: --write-eds: %s\n", why.c_str());
         return 2;
       }
@@ -296,7 +310,8 @@ int main(int argc, char** argv) {
       }
     }
     if (!fitted_motor.empty()) {
-      if (fitted_motor != "dc") throw std::invalid_argument(fmt::format("--fitted-motor '{}': expected dc", fitted_motor));
+      if (fitted_motor != "dc")
+        throw std::invalid_argument(fmt::format("--fitted-motor '{}': expected dc", fitted_motor));
       for (canopen::NodeId n : nodes) wiring[n].motor_type = canopen::kMotorTypeBrushedDc;
     }
     sim::epos::ParameterStore store(store_file);

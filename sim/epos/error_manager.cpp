@@ -8,14 +8,23 @@ namespace od = canopen::od;
 std::uint8_t register_bits_for(std::uint16_t code) noexcept {
   std::uint8_t bits = error_register::kGeneric;
   switch (code >> 12) {
-    case 0x2: bits |= error_register::kCurrent; break;
-    case 0x3: bits |= error_register::kVoltage; break;
-    case 0x4: bits |= error_register::kTemperature; break;
-    case 0x7: bits |= error_register::kMotion; break;  // sensors (encoder)
+    case 0x2:
+      bits |= error_register::kCurrent;
+      break;
+    case 0x3:
+      bits |= error_register::kVoltage;
+      break;
+    case 0x4:
+      bits |= error_register::kTemperature;
+      break;
+    case 0x7:
+      bits |= error_register::kMotion;
+      break;  // sensors (encoder)
     case 0x8:
       bits |= (code >> 8) == 0x86 ? error_register::kMotion : error_register::kCommunication;
       break;
-    default: break;
+    default:
+      break;
   }
   return bits;
 }
@@ -35,7 +44,14 @@ ErrorManager::Payload ErrorManager::raise(std::uint16_t code, bool device_fault)
   const std::uint8_t reg = static_cast<std::uint8_t>(error_register() | register_bits_for(code));
   od_.set(od::kErrorRegister, reg);
   if (device_fault) od_.set(od::kErrorCode, code);
-  return {static_cast<std::uint8_t>(code & 0xFF), static_cast<std::uint8_t>(code >> 8), reg, 0, 0, 0, 0, 0};
+  return {static_cast<std::uint8_t>(code & 0xFF),
+          static_cast<std::uint8_t>(code >> 8),
+          reg,
+          0,
+          0,
+          0,
+          0,
+          0};
 }
 
 std::optional<ErrorManager::Payload> ErrorManager::reset() noexcept {

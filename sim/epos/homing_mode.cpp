@@ -59,7 +59,8 @@ void HomingMode::take_reference(std::int64_t reference) noexcept {
   demand_ = HomingDemand{false, 0.0, reference + s_.home_offset};
 }
 
-std::optional<std::int64_t> HomingMode::update(const HomingSensors& now, bool profile_at_rest) noexcept {
+std::optional<std::int64_t> HomingMode::update(const HomingSensors& now,
+                                               bool profile_at_rest) noexcept {
   switch (phase_) {
     case Phase::kSearchStop: {
       // The current in the search direction: the velocity loop pushes against the stop.
@@ -79,7 +80,8 @@ std::optional<std::int64_t> HomingMode::update(const HomingSensors& now, bool pr
     case Phase::kSearchIndex:
       if (now.index_pulses != pulses_at_search_) {
         take_reference(now.index_position);
-      } else if (s_.counts_per_turn > 0 && std::llabs(now.position - index_search_start_) > s_.counts_per_turn) {
+      } else if (s_.counts_per_turn > 0 &&
+                 std::llabs(now.position - index_search_start_) > s_.counts_per_turn) {
         phase_ = Phase::kError;  // a full turn without an index: the encoder has none
         hold(now.position);
       }

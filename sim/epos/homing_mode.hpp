@@ -48,20 +48,27 @@ struct HomingSettings {
 struct HomingSensors {
   std::int64_t position = 0;
   double current_A = 0.0;
-  std::uint32_t index_pulses = 0;     // encoder index pulses seen so far
-  std::int64_t index_position = 0;    // the counter at the last of them
+  std::uint32_t index_pulses = 0;   // encoder index pulses seen so far
+  std::int64_t index_position = 0;  // the counter at the last of them
 };
 
 // What the profile generator is asked for.
 struct HomingDemand {
-  bool velocity = false;        // true: run at `speed` counts/s (PV), false: rest on `target` (PP)
+  bool velocity = false;  // true: run at `speed` counts/s (PV), false: rest on `target` (PP)
   double speed = 0.0;
   std::int64_t target = 0;
 };
 
 class HomingMode {
  public:
-  enum class Phase : std::uint8_t { kIdle, kSearchStop, kSearchIndex, kMoveOffset, kAttained, kError };
+  enum class Phase : std::uint8_t {
+    kIdle,
+    kSearchStop,
+    kSearchIndex,
+    kMoveOffset,
+    kAttained,
+    kError
+  };
 
   // Not started, holding `position` (enable, mode switch).
   void reset(std::int64_t position) noexcept {
@@ -80,7 +87,8 @@ class HomingMode {
   HomingDemand demand() const noexcept { return demand_; }
   Phase phase() const noexcept { return phase_; }
   bool running() const noexcept {
-    return phase_ == Phase::kSearchStop || phase_ == Phase::kSearchIndex || phase_ == Phase::kMoveOffset;
+    return phase_ == Phase::kSearchStop || phase_ == Phase::kSearchIndex ||
+           phase_ == Phase::kMoveOffset;
   }
   // Statusword bits 10, 12, 13 (see the header).
   std::uint16_t homing_bits() const noexcept;
@@ -94,7 +102,7 @@ class HomingMode {
   HomingSettings s_{};
   Phase phase_ = Phase::kIdle;
   HomingDemand demand_{};
-  int direction_ = 1;              // of the search for the stop (or the index)
+  int direction_ = 1;  // of the search for the stop (or the index)
   std::int64_t reference_ = 0;
   std::uint32_t pulses_at_search_ = 0;
   std::int64_t index_search_start_ = 0;

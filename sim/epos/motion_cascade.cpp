@@ -81,12 +81,13 @@ CascadeOutputs MotionCascade::step(hal::Nanos now, hal::Nanos dt, const CascadeI
   const bool ramp = in.stop == StopKind::kSlowDownRamp || in.stop == StopKind::kQuickStopRamp ||
                     in.stop == StopKind::kCurrentLimit;
   if (in.stop != active_stop_) {
-    if (ramp && active_stop_ != StopKind::kSlowDownRamp && active_stop_ != StopKind::kQuickStopRamp &&
-        active_stop_ != StopKind::kCurrentLimit) {
+    if (ramp && active_stop_ != StopKind::kSlowDownRamp &&
+        active_stop_ != StopKind::kQuickStopRamp && active_stop_ != StopKind::kCurrentLimit) {
       ramp_velocity_ = fb.velocity_rad_s;
       ramp_zero_since_ = -1;
       // From CST the velocity loop was idle: it takes over at the current the motor carries.
-      if (kBumplessStopFromTorque && active_stop_ == StopKind::kNone && in.mode == Mode::kCyclicSyncTorque) {
+      if (kBumplessStopFromTorque && active_stop_ == StopKind::kNone &&
+          in.mode == Mode::kCyclicSyncTorque) {
         integral_A_ = current_ref_;
       }
     }
@@ -105,11 +106,12 @@ CascadeOutputs MotionCascade::step(hal::Nanos now, hal::Nanos dt, const CascadeI
     double ref = 0.0;
     position_demand_ = static_cast<double>(position_counts);
     if (ramp) {
-      const double decel = in.stop == StopKind::kSlowDownRamp   ? in.slow_down_decel
+      const double decel = in.stop == StopKind::kSlowDownRamp    ? in.slow_down_decel
                            : in.stop == StopKind::kQuickStopRamp ? in.quick_stop_decel
                                                                  : INFINITY;
       const double dv = decel * loop_dt;
-      ramp_velocity_ = std::abs(ramp_velocity_) <= dv ? 0.0 : ramp_velocity_ - std::copysign(dv, ramp_velocity_);
+      ramp_velocity_ =
+          std::abs(ramp_velocity_) <= dv ? 0.0 : ramp_velocity_ - std::copysign(dv, ramp_velocity_);
       ref = ramp_velocity_;
     } else if (in.stop == StopKind::kHold) {
       ref = 0.0;
@@ -120,7 +122,8 @@ CascadeOutputs MotionCascade::step(hal::Nanos now, hal::Nanos dt, const CascadeI
       const double pref = position_reference(now, &ff);
       position_demand_ = pref;
       following_error_ = std::llround(pref - static_cast<double>(position_counts));
-      ref = (gains_.position_kp * (pref - static_cast<double>(position_counts)) + ff) / counts_per_rad;
+      ref = (gains_.position_kp * (pref - static_cast<double>(position_counts)) + ff) /
+            counts_per_rad;
     } else if (in.mode == Mode::kProfilePosition || in.mode == Mode::kProfileVelocity) {
       if (profile_restart_) {
         profile_.reset(static_cast<double>(position_counts), fb.velocity_rad_s * counts_per_rad);
@@ -145,12 +148,14 @@ CascadeOutputs MotionCascade::step(hal::Nanos now, hal::Nanos dt, const CascadeI
         ref = profile_.velocity() / counts_per_rad;
       }
     } else {  // no mode (6061 holds one of the modes above): hold the position of the enable
-      ref = gains_.position_kp * static_cast<double>(hold_position_ - position_counts) / counts_per_rad;
+      ref = gains_.position_kp * static_cast<double>(hold_position_ - position_counts) /
+            counts_per_rad;
     }
     const double vmax = std::max(0.0, in.max_speed_rad_s);
     velocity_ref_ = std::clamp(ref, -vmax, vmax);
     speed_limited_ = velocity_ref_ != ref;
-    current_ref_ = velocity_loop(velocity_ref_, fb.velocity_rad_s, loop_dt, limit, current_limited_);
+    current_ref_ =
+        velocity_loop(velocity_ref_, fb.velocity_rad_s, loop_dt, limit, current_limited_);
   }
 
   if (ramp && ramp_velocity_ == 0.0) {

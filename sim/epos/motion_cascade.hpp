@@ -28,7 +28,7 @@
 
 namespace hip::sim::epos {
 
-inline constexpr hal::Nanos kMotionLoopPeriod = 400'000;   // 2.5 kHz velocity/position loops
+inline constexpr hal::Nanos kMotionLoopPeriod = 400'000;  // 2.5 kHz velocity/position loops
 // A stop ramp that starts in CST hands over to the velocity loop with its integrator preset to
 // the current the motor carries (bumpless transfer), so a gravity-loaded axis does not sag while
 // the integrator winds up from zero. unverified: the EPOS4 documentation does not say how its
@@ -36,40 +36,40 @@ inline constexpr hal::Nanos kMotionLoopPeriod = 400'000;   // 2.5 kHz velocity/p
 // usual practice of servo drives, and without it the hold starts with a sag of the load's
 // gravity current over the integral gain.
 inline constexpr bool kBumplessStopFromTorque = true;
-inline constexpr hal::Nanos kCurrentLoopPeriod = 40'000;   // 25 kHz (averaged, see above)
+inline constexpr hal::Nanos kCurrentLoopPeriod = 40'000;  // 25 kHz (averaged, see above)
 
 // Controller gains. The EPOS4 keeps them in 30A0..30A3 after auto-tuning; the emulator takes them
 // as configuration. Defaults are tuned for the RE 40 rotor (142 g cm^2) with a similar load
 // inertia: velocity loop ~100 Hz, position loop ~8 Hz bandwidth.
 struct CascadeGains {
-  double velocity_kp = 0.6;    // A per rad/s
-  double velocity_ki = 60.0;   // A per rad (integral of the velocity error)
-  double position_kp = 50.0;   // rad/s per rad
+  double velocity_kp = 0.6;   // A per rad/s
+  double velocity_ki = 60.0;  // A per rad (integral of the velocity error)
+  double position_kp = 50.0;  // rad/s per rad
 };
 
 // What the drive asks of the cascade for one step (SI units, motor side).
 struct CascadeInputs {
   canopen::cia402::Mode mode = canopen::cia402::Mode::kNone;
-  bool power = false;                 // current may flow
-  StopKind stop = StopKind::kNone;    // a stop ramp overrides the mode
-  double target_current_A = 0.0;      // CST: from 6071 + 60B2
-  double target_velocity_rad_s = 0.0; // CSV: from 60FF + 60B1
-  double current_limit_A = 0.0;       // 3001:02
-  double max_speed_rad_s = 0.0;       // 6080
-  double slow_down_decel = 0.0;       // rad/s^2, 6084
-  double quick_stop_decel = 0.0;      // rad/s^2, 6085
+  bool power = false;                  // current may flow
+  StopKind stop = StopKind::kNone;     // a stop ramp overrides the mode
+  double target_current_A = 0.0;       // CST: from 6071 + 60B2
+  double target_velocity_rad_s = 0.0;  // CSV: from 60FF + 60B1
+  double current_limit_A = 0.0;        // 3001:02
+  double max_speed_rad_s = 0.0;        // 6080
+  double slow_down_decel = 0.0;        // rad/s^2, 6084
+  double quick_stop_decel = 0.0;       // rad/s^2, 6085
   // PP / PV, in counts at the motor: the profile runs in the position's own unit.
-  double profile_target_counts = 0.0;          // PP: the active set-point
-  double profile_target_velocity_counts = 0.0; // PV: 60FF, counts/s
-  TrapezoidalProfile::Limits profile_limits{}; // 6081 (<= 607F), 6083, 6084
-  bool halt = false;                           // controlword bit 8: ramp to rest at 6084
+  double profile_target_counts = 0.0;           // PP: the active set-point
+  double profile_target_velocity_counts = 0.0;  // PV: 60FF, counts/s
+  TrapezoidalProfile::Limits profile_limits{};  // 6081 (<= 607F), 6083, 6084
+  bool halt = false;                            // controlword bit 8: ramp to rest at 6084
 };
 
 struct CascadeOutputs {
   double current_demand_A = 0.0;
-  bool current_limited = false;   // statusword bit 11 (internal limit)
-  bool speed_limited = false;     // statusword bit 11
-  bool stop_complete = false;     // the ramp asked for reached standstill
+  bool current_limited = false;  // statusword bit 11 (internal limit)
+  bool speed_limited = false;    // statusword bit 11
+  bool stop_complete = false;    // the ramp asked for reached standstill
 };
 
 class MotionCascade {

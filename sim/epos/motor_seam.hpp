@@ -31,8 +31,8 @@ struct MotorCommand {
 
 // Motor -> drive.
 struct MotorFeedback {
-  // A. The current actually flowing in the winding (signed like current_demand_A). The drive uses it
-  // for 6077 torque actual and for its overcurrent supervision.
+  // A. The current actually flowing in the winding (signed like current_demand_A). The drive uses
+  // it for 6077 torque actual and for its overcurrent supervision.
   double current_A = 0.0;
   // rad/s, motor shaft speed. Stands in for the drive's encoder-based velocity observer (the real
   // EPOS4 filters encoder edges); the drive uses it for the velocity loop and 606C.

@@ -2,9 +2,8 @@
 // emulated object dictionary (CiA 301 7.4, abort codes 7.2.4.3.17). The table is in od_table.cpp.
 #include "sim/epos/object_dictionary.hpp"
 
-#include <stdexcept>
-
 #include <algorithm>
+#include <stdexcept>
 
 namespace hip::sim::epos {
 
@@ -40,7 +39,8 @@ std::int64_t decode_value(const Entry& e, std::span<const std::uint8_t> in) noex
   return static_cast<std::int64_t>(u);
 }
 
-ObjectDictionary::ObjectDictionary(canopen::NodeId node) : ObjectDictionary(node, epos4_entries()) {}
+ObjectDictionary::ObjectDictionary(canopen::NodeId node)
+    : ObjectDictionary(node, epos4_entries()) {}
 
 ObjectDictionary::ObjectDictionary(canopen::NodeId node, std::span<const Entry> table)
     : node_(node), entries_(table), values_(entries_.size(), 0) {
@@ -50,7 +50,8 @@ ObjectDictionary::ObjectDictionary(canopen::NodeId node, std::span<const Entry> 
 
 void ObjectDictionary::build_index() {
   // Linear probing needs a free slot to end a miss; keep the load factor at most 1/2.
-  if (entries_.size() > kSlots / 2) throw std::length_error("object dictionary: table too large for its index");
+  if (entries_.size() > kSlots / 2)
+    throw std::length_error("object dictionary: table too large for its index");
   for (std::size_t i = 0; i < entries_.size(); ++i) {
     const std::uint32_t key = (std::uint32_t{entries_[i].index} << 8) | entries_[i].sub;
     std::size_t h = hash(key);

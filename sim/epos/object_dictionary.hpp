@@ -47,9 +47,9 @@ struct Entry {
   std::int64_t min = 0;
   std::int64_t max = 0;
   std::int64_t default_value = 0;
-  bool node_relative = false;            // default is default_value + node id ("$NODEID+...")
+  bool node_relative = false;               // default is default_value + node id ("$NODEID+...")
   std::span<const std::int64_t> allowed{};  // non-empty: the only valid values (else 0x06090030)
-  std::string_view text{};               // kVisibleString: the (constant) content
+  std::string_view text{};                  // kVisibleString: the (constant) content
 
   constexpr canopen::ObjectAddress address() const { return {index, sub}; }
 };
@@ -58,10 +58,17 @@ struct Entry {
 std::size_t value_size(const Entry& e) noexcept;
 constexpr std::uint8_t value_bits(DataType t) noexcept {
   switch (t) {
-    case DataType::kI8: case DataType::kU8: return 8;
-    case DataType::kI16: case DataType::kU16: return 16;
-    case DataType::kI32: case DataType::kU32: return 32;
-    case DataType::kVisibleString: return 0;
+    case DataType::kI8:
+    case DataType::kU8:
+      return 8;
+    case DataType::kI16:
+    case DataType::kU16:
+      return 16;
+    case DataType::kI32:
+    case DataType::kU32:
+      return 32;
+    case DataType::kVisibleString:
+      return 0;
   }
   return 0;
 }
@@ -122,14 +129,16 @@ class ObjectDictionary {
   // length (bytes given vs. the type), range and value set; on success `value` is decoded.
   canopen::SdoAbort check_read(std::uint16_t index, std::uint8_t sub) const noexcept;
   canopen::SdoAbort check_write(std::uint16_t index, std::uint8_t sub,
-                                std::span<const std::uint8_t> data, std::int64_t& value) const noexcept;
+                                std::span<const std::uint8_t> data,
+                                std::int64_t& value) const noexcept;
   // Range/value-set check of an already decoded value.
   static canopen::SdoAbort check_range(const Entry& e, std::int64_t value) noexcept;
 
  private:
   canopen::NodeId node_;
   static constexpr unsigned kSlotBits = 10;
-  static constexpr std::size_t kSlots = std::size_t{1} << kSlotBits;  // > 4x the EPOS4 table (172 rows)
+  static constexpr std::size_t kSlots = std::size_t{1}
+                                        << kSlotBits;  // > 4x the EPOS4 table (172 rows)
   static constexpr std::size_t hash(std::uint32_t key) noexcept {
     return static_cast<std::size_t>((key * 0x9E3779B1u) >> (32 - kSlotBits));
   }

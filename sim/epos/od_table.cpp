@@ -24,12 +24,14 @@ constexpr std::int64_t kDeviceType = canopen::kDeviceTypeCia402Servo;
 constexpr std::int64_t kMaxonVendorId = canopen::kMaxonVendorId;
 constexpr std::int64_t kEpos4ProductCode = canopen::kEpos4ProductCode;
 // 3000:01 factory value: digital incremental encoder 1 plus Hall sensors (an EC motor's set).
-constexpr std::int64_t kDefaultSensors = (canopen::kSensorDigitalHall << 16) | canopen::kSensorDigitalEncoder1;
-constexpr std::int64_t kEpos4Revision = 0x01500000;     // firmware 0x0150 in the maxon EDS
+constexpr std::int64_t kDefaultSensors =
+    (canopen::kSensorDigitalHall << 16) | canopen::kSensorDigitalEncoder1;
+constexpr std::int64_t kEpos4Revision = 0x01500000;  // firmware 0x0150 in the maxon EDS
 // 6502 supported drive modes (CiA 402 bit field): bit 0 PP, bit 2 PV, bit 5 homing, bit 7 CSP,
 // bit 8 CSV, bit 9 CST: the modes this emulator runs, the same set 6060 accepts (kModes); 0x3A5,
 // as a real EPOS4.
-constexpr std::int64_t kSupportedModes = (1 << 0) | (1 << 2) | (1 << 5) | (1 << 7) | (1 << 8) | (1 << 9);
+constexpr std::int64_t kSupportedModes =
+    (1 << 0) | (1 << 2) | (1 << 5) | (1 << 7) | (1 << 8) | (1 << 9);
 // Homing defaults (unverified: our sources give the objects, not every factory value; the EPOS4's
 // own default method is 7, a home switch, which this emulator does not run).
 constexpr std::int64_t kDefaultHomingMethod = 37;
@@ -37,8 +39,8 @@ constexpr std::int64_t kDefaultSwitchSearchSpeed_rpm = 100;
 constexpr std::int64_t kDefaultZeroSearchSpeed_rpm = 10;
 constexpr std::int64_t kDefaultHomingAcceleration_rpm_s = 1000;
 constexpr std::int64_t kDefaultHomingCurrentThreshold_mA = 1000;
-constexpr std::int64_t kMaxNominalCurrent_mA = 5000;   // EPOS4 50/5
-constexpr std::int64_t kMaxCurrentLimit_mA = 15000;    // EPOS4 50/5 peak (3 x nominal)
+constexpr std::int64_t kMaxNominalCurrent_mA = 5000;  // EPOS4 50/5
+constexpr std::int64_t kMaxCurrentLimit_mA = 15000;   // EPOS4 50/5 peak (3 x nominal)
 // Profile defaults (unverified: our sources give the objects, not the EPOS4's factory values).
 constexpr std::int64_t kDefaultMaxProfileVelocity_rpm = 50000;  // = 6080's default
 constexpr std::int64_t kDefaultProfileVelocity_rpm = 1000;
@@ -49,7 +51,8 @@ constexpr std::int64_t kDefaultVelocityWindow_rpm = 100;
 constexpr std::array<std::int64_t, 1> kClearOnly{0};
 constexpr std::array<std::int64_t, 8> kBitRateCodes{0, 1, 2, 3, 4, 6, 7, 9};
 constexpr std::array<std::int64_t, 6> kModes{1, 3, 6, 8, 9, 10};  // PP, PV, homing, CSP, CSV, CST
-constexpr std::array<std::int64_t, 7> kHomingMethods{-4, -3, -2, -1, 33, 34, 37};  // homing_mode.hpp
+constexpr std::array<std::int64_t, 7> kHomingMethods{-4, -3, -2, -1,
+                                                     33, 34, 37};  // homing_mode.hpp
 constexpr std::array<std::int64_t, 1> kLinearRamps{0};  // 6086: trapezoidal only (not sin^2)
 constexpr std::array<std::int64_t, 3> kMotorTypes{1, 10, 11};
 
@@ -59,8 +62,17 @@ struct Builder {
   Entry& var(std::uint16_t index, std::string_view name, DataType t, Access a, std::int64_t def,
              std::int64_t lo, std::int64_t hi, bool pdo = false) {
     Entry e;
-    e.index = index; e.sub = 0; e.object_name = name; e.name = name; e.kind = ObjectKind::kVar;
-    e.type = t; e.access = a; e.pdo_mappable = pdo; e.min = lo; e.max = hi; e.default_value = def;
+    e.index = index;
+    e.sub = 0;
+    e.object_name = name;
+    e.name = name;
+    e.kind = ObjectKind::kVar;
+    e.type = t;
+    e.access = a;
+    e.pdo_mappable = pdo;
+    e.min = lo;
+    e.max = hi;
+    e.default_value = def;
     rows.push_back(e);
     return rows.back();
   }
@@ -68,7 +80,9 @@ struct Builder {
              std::string_view name, DataType t, Access a, std::int64_t def, std::int64_t lo,
              std::int64_t hi, bool pdo = false) {
     Entry& e = var(index, name, t, a, def, lo, hi, pdo);
-    e.sub = s; e.object_name = object_name; e.kind = kind;
+    e.sub = s;
+    e.object_name = object_name;
+    e.kind = kind;
     return e;
   }
   void count(std::uint16_t index, std::string_view object_name, ObjectKind kind, std::uint8_t n) {
@@ -90,10 +104,11 @@ std::vector<Entry> build_table() {
   // Communication profile area (CiA 301).
   b.var(0x1000, "Device type", kU32, ro, kDeviceType, 0, kU32Max);
   b.var(0x1001, "Error register", kU8, ro, 0, 0, kU8Max, true);
-  b.sub(0x1003, 0, "Pre-defined error field", arr, "Number of errors", kU8, rw, 0, 0, 5)
-      .allowed = kClearOnly;
+  b.sub(0x1003, 0, "Pre-defined error field", arr, "Number of errors", kU8, rw, 0, 0, 5).allowed =
+      kClearOnly;
   for (std::uint8_t i = 1; i <= 5; ++i) {
-    b.sub(0x1003, i, "Pre-defined error field", arr, "Standard error field", kU32, ro, 0, 0, kU32Max);
+    b.sub(0x1003, i, "Pre-defined error field", arr, "Standard error field", kU32, ro, 0, 0,
+          kU32Max);
   }
   b.var(0x1005, "COB-ID SYNC", kU32, cst, canopen::cob::kSync, 0, kU32Max);
   b.text(0x1008, "Manufacturer device name", "EPOS4");
@@ -110,8 +125,8 @@ std::vector<Entry> build_table() {
   b.count(0x1010, "Store parameters", arr, 1);
   b.sub(0x1010, 1, "Store parameters", arr, "Save all parameters", kU32, rw, 1, 0, kU32Max);
   b.count(0x1011, "Restore default parameters", arr, 1);
-  b.sub(0x1011, 1, "Restore default parameters", arr, "Restore all default parameters", kU32, rw, 1, 0,
-        kU32Max);
+  b.sub(0x1011, 1, "Restore default parameters", arr, "Restore all default parameters", kU32, rw, 1,
+        0, kU32Max);
   b.var(0x1017, "Producer heartbeat time", kU16, rw, 0, 0, kU16Max);
   b.count(0x1018, "Identity object", rec, 4);
   b.sub(0x1018, 1, "Identity object", rec, "Vendor-ID", kU32, ro, kMaxonVendorId, 0, kU32Max);
@@ -135,29 +150,30 @@ std::vector<Entry> build_table() {
   namespace od = canopen::od;
   // EPOS4 default mappings (docs/epos4-facts.md section 5): RPDOs {6040}, {6040,6060},
   // {6040,607A}, {6040,60FF}; TPDOs {6041}, {6041,6061}, {6041,6064}, {6041,606C}.
-  const std::array<std::array<std::uint32_t, 2>, 4> rpdo_defaults{{
-      {pdo_map_entry(od::kControlword, 16), 0},
-      {pdo_map_entry(od::kControlword, 16), pdo_map_entry(od::kModesOfOperation, 8)},
-      {pdo_map_entry(od::kControlword, 16), pdo_map_entry(od::kTargetPosition, 32)},
-      {pdo_map_entry(od::kControlword, 16), pdo_map_entry(od::kTargetVelocity, 32)}}};
-  const std::array<std::array<std::uint32_t, 2>, 4> tpdo_defaults{{
-      {pdo_map_entry(od::kStatusword, 16), 0},
-      {pdo_map_entry(od::kStatusword, 16), pdo_map_entry(od::kModesOfOperationDisplay, 8)},
-      {pdo_map_entry(od::kStatusword, 16), pdo_map_entry(od::kPositionActual, 32)},
-      {pdo_map_entry(od::kStatusword, 16), pdo_map_entry(od::kVelocityActual, 32)}}};
+  const std::array<std::array<std::uint32_t, 2>, 4> rpdo_defaults{
+      {{pdo_map_entry(od::kControlword, 16), 0},
+       {pdo_map_entry(od::kControlword, 16), pdo_map_entry(od::kModesOfOperation, 8)},
+       {pdo_map_entry(od::kControlword, 16), pdo_map_entry(od::kTargetPosition, 32)},
+       {pdo_map_entry(od::kControlword, 16), pdo_map_entry(od::kTargetVelocity, 32)}}};
+  const std::array<std::array<std::uint32_t, 2>, 4> tpdo_defaults{
+      {{pdo_map_entry(od::kStatusword, 16), 0},
+       {pdo_map_entry(od::kStatusword, 16), pdo_map_entry(od::kModesOfOperationDisplay, 8)},
+       {pdo_map_entry(od::kStatusword, 16), pdo_map_entry(od::kPositionActual, 32)},
+       {pdo_map_entry(od::kStatusword, 16), pdo_map_entry(od::kVelocityActual, 32)}}};
 
   for (int n = 0; n < 4; ++n) {
     const auto comm = static_cast<std::uint16_t>(0x1400 + n);
     b.count(comm, kRpdoComm[n], rec, 2);
-    b.sub(comm, 1, kRpdoComm[n], rec, "COB-ID used by RPDO", kU32, rw, 0x200 + 0x100 * n, 0, kU32Max)
+    b.sub(comm, 1, kRpdoComm[n], rec, "COB-ID used by RPDO", kU32, rw, 0x200 + 0x100 * n, 0,
+          kU32Max)
         .node_relative = true;
     b.sub(comm, 2, kRpdoComm[n], rec, "Transmission type", kU8, rw, 255, 0, kU8Max);
     const auto map = static_cast<std::uint16_t>(0x1600 + n);
     const std::uint8_t mapped = rpdo_defaults[n][1] == 0 ? 1 : 2;
     b.sub(map, 0, kRpdoMap[n], rec, "Number of mapped objects", kU8, rw, mapped, 0, 8);
     for (std::uint8_t i = 1; i <= 8; ++i) {
-      b.sub(map, i, kRpdoMap[n], rec, "Mapped object", kU32, rw, i <= 2 ? rpdo_defaults[n][i - 1] : 0,
-            0, kU32Max);
+      b.sub(map, i, kRpdoMap[n], rec, "Mapped object", kU32, rw,
+            i <= 2 ? rpdo_defaults[n][i - 1] : 0, 0, kU32Max);
     }
   }
   for (int n = 0; n < 4; ++n) {
@@ -173,8 +189,8 @@ std::vector<Entry> build_table() {
     const std::uint8_t mapped = tpdo_defaults[n][1] == 0 ? 1 : 2;
     b.sub(map, 0, kTpdoMap[n], rec, "Number of mapped objects", kU8, rw, mapped, 0, 8);
     for (std::uint8_t i = 1; i <= 8; ++i) {
-      b.sub(map, i, kTpdoMap[n], rec, "Mapped object", kU32, rw, i <= 2 ? tpdo_defaults[n][i - 1] : 0,
-            0, kU32Max);
+      b.sub(map, i, kTpdoMap[n], rec, "Mapped object", kU32, rw,
+            i <= 2 ? tpdo_defaults[n][i - 1] : 0, 0, kU32Max);
     }
   }
 
@@ -182,35 +198,45 @@ std::vector<Entry> build_table() {
   b.var(0x2000, "Node-ID", kU8, rw, 1, 1, canopen::kMaxNodeId);
   b.var(0x2001, "CAN bit rate", kU8, rw, 0, 0, 9).allowed = kBitRateCodes;
   b.count(0x3000, "Axis configuration", rec, 4);
-  b.sub(0x3000, 1, "Axis configuration", rec, "Sensors configuration", kU32, rw, kDefaultSensors, 0, kU32Max);
-  b.sub(0x3000, 4, "Axis configuration", rec, "Axis configuration miscellaneous", kU32, rw, 0, 0, kU32Max);
+  b.sub(0x3000, 1, "Axis configuration", rec, "Sensors configuration", kU32, rw, kDefaultSensors, 0,
+        kU32Max);
+  b.sub(0x3000, 4, "Axis configuration", rec, "Axis configuration miscellaneous", kU32, rw, 0, 0,
+        kU32Max);
   b.count(0x3001, "Motor data", rec, 5);
   b.sub(0x3001, 1, "Motor data", rec, "Nominal current", kU32, rw, 5000, 0, kMaxNominalCurrent_mA);
-  b.sub(0x3001, 2, "Motor data", rec, "Output current limit", kU32, rw, 15000, 0, kMaxCurrentLimit_mA);
+  b.sub(0x3001, 2, "Motor data", rec, "Output current limit", kU32, rw, 15000, 0,
+        kMaxCurrentLimit_mA);
   b.sub(0x3001, 3, "Motor data", rec, "Number of pole pairs", kU8, rw, 1, 1, kU8Max);
   b.sub(0x3001, 4, "Motor data", rec, "Thermal time constant winding", kU16, rw, 40, 1, kU16Max);
   b.sub(0x3001, 5, "Motor data", rec, "Torque constant", kU32, rw, 0, 0, kU32Max);
   b.count(0x3002, "Electrical system parameters", rec, 2);
-  b.sub(0x3002, 1, "Electrical system parameters", rec, "Motor resistance", kU32, rw, 0, 0, kU32Max);
-  b.sub(0x3002, 2, "Electrical system parameters", rec, "Motor inductance", kU16, rw, 0, 0, kU16Max);
+  b.sub(0x3002, 1, "Electrical system parameters", rec, "Motor resistance", kU32, rw, 0, 0,
+        kU32Max);
+  b.sub(0x3002, 2, "Electrical system parameters", rec, "Motor inductance", kU16, rw, 0, 0,
+        kU16Max);
   b.count(0x3003, "Gear configuration", rec, 3);
   b.sub(0x3003, 1, "Gear configuration", rec, "Gear reduction numerator", kU32, rw, 1, 1, kU32Max);
-  b.sub(0x3003, 2, "Gear configuration", rec, "Gear reduction denominator", kU32, rw, 1, 1, kU32Max);
+  b.sub(0x3003, 2, "Gear configuration", rec, "Gear reduction denominator", kU32, rw, 1, 1,
+        kU32Max);
   b.sub(0x3003, 3, "Gear configuration", rec, "Max gear input speed", kU32, rw, 100000, 1, kU32Max);
   b.var(0x30B1, "Home position", kI32, rw, 0, kI32Min, kI32Max);
-  b.var(0x30B2, "Current threshold for homing mode", kU16, rw, kDefaultHomingCurrentThreshold_mA, 0, kU16Max);
+  b.var(0x30B2, "Current threshold for homing mode", kU16, rw, kDefaultHomingCurrentThreshold_mA, 0,
+        kU16Max);
   b.count(0x3010, "Digital incremental encoder 1", rec, 2);
   b.sub(0x3010, 1, "Digital incremental encoder 1", rec, "Number of pulses", kU32, rw, 500, 1,
         0x1FFFFFFF);
   b.sub(0x3010, 2, "Digital incremental encoder 1", rec, "Type", kU16, rw, 0, 0, kU16Max);
   // Current controller gains (unverified factory values: our sources give the units only).
   b.count(0x30A0, "Current control parameter set", rec, 2);
-  b.sub(0x30A0, 1, "Current control parameter set", rec, "Current controller P gain", kU32, rw, 0, 0, kU32Max);
-  b.sub(0x30A0, 2, "Current control parameter set", rec, "Current controller I gain", kU32, rw, 0, 0, kU32Max);
+  b.sub(0x30A0, 1, "Current control parameter set", rec, "Current controller P gain", kU32, rw, 0,
+        0, kU32Max);
+  b.sub(0x30A0, 2, "Current control parameter set", rec, "Current controller I gain", kU32, rw, 0,
+        0, kU32Max);
   b.count(0x30D1, "Current actual values", rec, 2);
-  b.sub(0x30D1, 1, "Current actual values", rec, "Current actual value averaged", kI32, ro, 0, kI32Min,
+  b.sub(0x30D1, 1, "Current actual values", rec, "Current actual value averaged", kI32, ro, 0,
+        kI32Min, kI32Max, true);
+  b.sub(0x30D1, 2, "Current actual values", rec, "Current actual value", kI32, ro, 0, kI32Min,
         kI32Max, true);
-  b.sub(0x30D1, 2, "Current actual values", rec, "Current actual value", kI32, ro, 0, kI32Min, kI32Max, true);
 
   // Device profile area (CiA 402).
   b.var(0x603F, "Error code", kU16, ro, 0, 0, kU16Max, true);
@@ -240,21 +266,26 @@ std::vector<Entry> build_table() {
   b.var(0x607F, "Max profile velocity", kU32, rw, kDefaultMaxProfileVelocity_rpm, 1, kI32Max);
   b.var(0x6080, "Max motor speed", kU32, rw, 50000, 1, kI32Max);
   b.var(0x6081, "Profile velocity", kU32, rw, kDefaultProfileVelocity_rpm, 1, kI32Max, true);
-  b.var(0x6083, "Profile acceleration", kU32, rw, kDefaultProfileAcceleration_rpm_s, 1, kI32Max, true);
+  b.var(0x6083, "Profile acceleration", kU32, rw, kDefaultProfileAcceleration_rpm_s, 1, kI32Max,
+        true);
   b.var(0x6084, "Profile deceleration", kU32, rw, 10000, 1, kI32Max, true);
   b.var(0x6085, "Quick stop deceleration", kU32, rw, 10000, 1, kI32Max);
   b.var(0x6086, "Motion profile type", kI16, rw, 0, kI16Min, kI16Max).allowed = kLinearRamps;
-  b.var(0x6098, "Homing method", kI8, rw, kDefaultHomingMethod, kI8Min, kI8Max).allowed = kHomingMethods;
+  b.var(0x6098, "Homing method", kI8, rw, kDefaultHomingMethod, kI8Min, kI8Max).allowed =
+      kHomingMethods;
   b.count(0x6099, "Homing speeds", arr, 2);
-  b.sub(0x6099, 1, "Homing speeds", arr, "Speed for switch search", kU32, rw, kDefaultSwitchSearchSpeed_rpm, 1, kI32Max);
-  b.sub(0x6099, 2, "Homing speeds", arr, "Speed for zero search", kU32, rw, kDefaultZeroSearchSpeed_rpm, 1, kI32Max);
+  b.sub(0x6099, 1, "Homing speeds", arr, "Speed for switch search", kU32, rw,
+        kDefaultSwitchSearchSpeed_rpm, 1, kI32Max);
+  b.sub(0x6099, 2, "Homing speeds", arr, "Speed for zero search", kU32, rw,
+        kDefaultZeroSearchSpeed_rpm, 1, kI32Max);
   b.var(0x609A, "Homing acceleration", kU32, rw, kDefaultHomingAcceleration_rpm_s, 1, kI32Max);
   b.var(0x60B1, "Velocity offset", kI32, rw, 0, kI32Min, kI32Max, true);
   b.var(0x60B2, "Torque offset", kI16, rw, 0, kI16Min, kI16Max, true);
   b.count(0x60C2, "Interpolation time period", rec, 2);
   b.sub(0x60C2, 1, "Interpolation time period", rec, "Interpolation time period value", kU8, rw, 0,
         0, kU8Max);
-  b.sub(0x60C2, 2, "Interpolation time period", rec, "Interpolation time index", kI8, rw, -3, -3, -3);
+  b.sub(0x60C2, 2, "Interpolation time period", rec, "Interpolation time index", kI8, rw, -3, -3,
+        -3);
   b.var(0x60F4, "Following error actual value", kI32, ro, 0, kI32Min, kI32Max, true);
   b.var(0x60FF, "Target velocity", kI32, rw, 0, kI32Min, kI32Max, true);
   b.var(0x6402, "Motor type", kU16, rw, 10, 0, kU16Max).allowed = kMotorTypes;

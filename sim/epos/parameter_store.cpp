@@ -1,12 +1,12 @@
 // sim/epos/parameter_store.cpp: see parameter_store.hpp.
 #include "sim/epos/parameter_store.hpp"
 
-#include <cstdio>
-#include <sstream>
-
 #include <fmt/format.h>
 #include <sys/stat.h>
 #include <unistd.h>
+
+#include <cstdio>
+#include <sstream>
 
 #include "hal/linux/text_file.hpp"
 #include "sim/epos/object_dictionary.hpp"
@@ -36,7 +36,7 @@ const std::vector<StoredValue>& ParameterStore::values(canopen::NodeId node) con
 std::string ParameterStore::load() {
   records_.clear();
   if (path_.empty()) return {};
-  struct stat st{};
+  struct stat st {};
   if (::stat(path_.c_str(), &st) != 0) return {};  // no file yet: nothing stored
   const hal::TextFileResult f = hal::read_text_file(path_, "parameter store");
   if (!f) return f.error;
@@ -46,7 +46,8 @@ std::string ParameterStore::load() {
   const std::string& text = f.text;
   const std::size_t last = text.rfind("crc32 ");
   if (last == std::string::npos || (last != 0 && text[last - 1] != '\n')) {
-    return fmt::format("parameter store '{}': no crc32 line at the end (truncated or not a store)", path_);
+    return fmt::format("parameter store '{}': no crc32 line at the end (truncated or not a store)",
+                       path_);
   }
   unsigned long stated = 0;
   {
@@ -60,8 +61,9 @@ std::string ParameterStore::load() {
   }
   const std::uint32_t actual = crc32(text.substr(0, last));
   if (actual != stated) {
-    return fmt::format("parameter store '{}': CRC mismatch (file says 0x{:08X}, contents give 0x{:08X}): corrupt",
-                       path_, static_cast<std::uint32_t>(stated), actual);
+    return fmt::format(
+        "parameter store '{}': CRC mismatch (file says 0x{:08X}, contents give 0x{:08X}): corrupt",
+        path_, static_cast<std::uint32_t>(stated), actual);
   }
   std::istringstream in(text.substr(0, last));
   std::string line;
@@ -77,14 +79,18 @@ std::string ParameterStore::load() {
     unsigned node = 0, index = 0, sub = 0;
     long long value = 0;
     char tail = 0;
-    if (std::sscanf(line.c_str(), "node %u 0x%4x:%2x %lld %c", &node, &index, &sub, &value, &tail) != 4) {
+    if (std::sscanf(line.c_str(), "node %u 0x%4x:%2x %lld %c", &node, &index, &sub, &value,
+                    &tail) != 4) {
       return bad(n, "expected `node N 0xINDEX:SUB VALUE`");
     }
-    if (node < 1 || node > canopen::kMaxNodeId) return bad(n, fmt::format("node {} is not 1..127", node));
+    if (node < 1 || node > canopen::kMaxNodeId)
+      return bad(n, fmt::format("node {} is not 1..127", node));
     const int row = od.row(static_cast<std::uint16_t>(index), static_cast<std::uint8_t>(sub));
-    if (row < 0) return bad(n, fmt::format("object 0x{:04X}:{:02X} does not exist on the drive", index, sub));
+    if (row < 0)
+      return bad(n, fmt::format("object 0x{:04X}:{:02X} does not exist on the drive", index, sub));
     const Entry& e = od.entry(row);
-    if (e.access != Access::kRw) return bad(n, fmt::format("object 0x{:04X}:{:02X} is not writable", index, sub));
+    if (e.access != Access::kRw)
+      return bad(n, fmt::format("object 0x{:04X}:{:02X} is not writable", index, sub));
     if (ObjectDictionary::check_range(e, value) != canopen::SdoAbort::kNone) {
       return bad(n, fmt::format("value {} out of range for 0x{:04X}:{:02X}", value, index, sub));
     }
@@ -101,7 +107,8 @@ bool ParameterStore::write_file() {
   std::string body = std::string(kHeader) + "\n";
   for (const auto& [node, values] : records_) {
     for (const StoredValue& v : values) {
-      body += fmt::format("node {} 0x{:04X}:{:02X} {}\n", node, v.object.index, v.object.sub, v.value);
+      body +=
+          fmt::format("node {} 0x{:04X}:{:02X} {}\n", node, v.object.index, v.object.sub, v.value);
     }
   }
   body += fmt::format("crc32 0x{:08X}\n", crc32(body));
@@ -111,8 +118,8 @@ bool ParameterStore::write_file() {
     error_ = fmt::format("parameter store '{}': cannot write {}", path_, tmp);
     return false;
   }
-  const bool written = std::fwrite(body.data(), 1, body.size(), f) == body.size() && std::fflush(f) == 0 &&
-                       ::fsync(::fileno(f)) == 0;
+  const bool written = std::fwrite(body.data(), 1, body.size(), f) == body.size() &&
+                       std::fflush(f) == 0 && ::fsync(::fileno(f)) == 0;
   const bool closed = std::fclose(f) == 0;
   if (!written || !closed || std::rename(tmp.c_str(), path_.c_str()) != 0) {
     std::remove(tmp.c_str());

@@ -69,7 +69,7 @@ void PdoEngine::compile(Channel& c, std::uint16_t comm, std::uint16_t map) noexc
   c.valid = !(cob & canopen::cob::kPdoInvalidBit);
   c.cob_id = cob & hal::kStdIdMask;
   c.type = static_cast<std::uint8_t>(od_.get({comm, 2}));
-  c.inhibit = od_.row(comm, 3) >= 0 ? od_.get({comm, 3}) * 100'000 : 0;  // 100 us units
+  c.inhibit = od_.row(comm, 3) >= 0 ? od_.get({comm, 3}) * 100'000 : 0;        // 100 us units
   c.event_timer = od_.row(comm, 5) >= 0 ? od_.get({comm, 5}) * 1'000'000 : 0;  // ms
   c.mapped = 0;
   c.length = 0;
@@ -79,7 +79,8 @@ void PdoEngine::compile(Channel& c, std::uint16_t comm, std::uint16_t map) noexc
     const int row = od_.row(static_cast<std::uint16_t>(entry >> 16),
                             static_cast<std::uint8_t>((entry >> 8) & 0xFF));
     if (row < 0) continue;  // cannot happen: entries are validated when written
-    c.map[static_cast<std::size_t>(c.mapped++)] = {row, static_cast<std::uint8_t>((entry & 0xFF) / 8)};
+    c.map[static_cast<std::size_t>(c.mapped++)] = {row,
+                                                   static_cast<std::uint8_t>((entry & 0xFF) / 8)};
     c.length = static_cast<std::uint8_t>(c.length + (entry & 0xFF) / 8);
   }
   if (c.mapped == 0) c.valid = false;
@@ -108,7 +109,8 @@ void PdoEngine::decode(const Channel& c, const std::array<std::uint8_t, 8>& data
   for (int i = 0; i < c.mapped; ++i) {
     const Mapped& m = c.map[static_cast<std::size_t>(i)];
     const Entry& e = od_.entry(m.row);
-    od_.set_row(m.row, decode_value(e, std::span<const std::uint8_t>(data).subspan(offset, m.bytes)));
+    od_.set_row(m.row,
+                decode_value(e, std::span<const std::uint8_t>(data).subspan(offset, m.bytes)));
     if (e.address() == canopen::od::kControlword) ++controlwords_received_;
     offset += m.bytes;
   }
@@ -119,7 +121,8 @@ std::array<std::uint8_t, 8> PdoEngine::encode(const Channel& c) const noexcept {
   std::size_t offset = 0;
   for (int i = 0; i < c.mapped; ++i) {
     const Mapped& m = c.map[static_cast<std::size_t>(i)];
-    encode_value(od_.entry(m.row), od_.get_row(m.row), std::span<std::uint8_t>(data).subspan(offset, m.bytes));
+    encode_value(od_.entry(m.row), od_.get_row(m.row),
+                 std::span<std::uint8_t>(data).subspan(offset, m.bytes));
     offset += m.bytes;
   }
   return data;

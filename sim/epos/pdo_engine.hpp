@@ -27,11 +27,11 @@ inline constexpr int kMaxMappedObjects = 8;
 class PdoEngine {
  public:
   enum class RxResult : std::uint8_t {
-    kNotPdo,       // not the COB-ID of a valid RPDO
-    kApplied,      // event-driven RPDO: values written to the object dictionary
-    kBuffered,     // synchronous RPDO: held until the next SYNC
-    kTooShort,     // fewer bytes than mapped: discarded (EMCY 0x8210)
-    kTooLong,      // more bytes than mapped: used, EMCY 0x8220
+    kNotPdo,    // not the COB-ID of a valid RPDO
+    kApplied,   // event-driven RPDO: values written to the object dictionary
+    kBuffered,  // synchronous RPDO: held until the next SYNC
+    kTooShort,  // fewer bytes than mapped: discarded (EMCY 0x8210)
+    kTooLong,   // more bytes than mapped: used, EMCY 0x8220
   };
 
   explicit PdoEngine(ObjectDictionary& od) : od_(od) {}

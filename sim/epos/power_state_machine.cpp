@@ -18,18 +18,30 @@ constexpr bool is_enable_operation(std::uint16_t cw) { return (cw & 0x0F) == 0x0
 bool PowerStateMachine::power_stage_enabled() const noexcept {
   switch (state_) {
     case State::kOperationEnabled:
-    case State::kQuickStopActive: return true;
-    case State::kFaultReactionActive: return stop_ != StopKind::kNone;
-    default: return false;
+    case State::kQuickStopActive:
+      return true;
+    case State::kFaultReactionActive:
+      return stop_ != StopKind::kNone;
+    default:
+      return false;
   }
 }
 
 StopKind PowerStateMachine::ramp_of(std::int16_t option) noexcept {
   switch (option) {
-    case 1: case 5: return StopKind::kSlowDownRamp;
-    case 2: case 6: return StopKind::kQuickStopRamp;
-    case 3: case 4: case 7: case 8: return StopKind::kCurrentLimit;
-    default: return StopKind::kNone;  // 0: disable drive function, the motor coasts
+    case 1:
+    case 5:
+      return StopKind::kSlowDownRamp;
+    case 2:
+    case 6:
+      return StopKind::kQuickStopRamp;
+    case 3:
+    case 4:
+    case 7:
+    case 8:
+      return StopKind::kCurrentLimit;
+    default:
+      return StopKind::kNone;  // 0: disable drive function, the motor coasts
   }
 }
 
@@ -138,33 +150,57 @@ void PowerStateMachine::enter_quick_stop(const OptionCodes& opt) noexcept {
 
 void PowerStateMachine::on_abort_connection_quick_stop(const OptionCodes& opt) noexcept {
   switch (state_) {
-    case State::kReadyToSwitchOn: go(State::kSwitchOnDisabled, 7); break;
-    case State::kSwitchedOn: go(State::kSwitchOnDisabled, 10); break;
+    case State::kReadyToSwitchOn:
+      go(State::kSwitchOnDisabled, 7);
+      break;
+    case State::kSwitchedOn:
+      go(State::kSwitchOnDisabled, 10);
+      break;
     case State::kOperationEnabled:
       enter_quick_stop(opt);
       if (state_ == State::kQuickStopActive) forced_stop_ = true;
       break;
-    case State::kQuickStopActive: forced_stop_ = true; break;
-    default: break;
+    case State::kQuickStopActive:
+      forced_stop_ = true;
+      break;
+    default:
+      break;
   }
 }
 
 void PowerStateMachine::on_abort_connection_disable_voltage() noexcept {
   switch (state_) {
-    case State::kReadyToSwitchOn: go(State::kSwitchOnDisabled, 7); break;
-    case State::kSwitchedOn: go(State::kSwitchOnDisabled, 10); break;
-    case State::kOperationEnabled: go(State::kSwitchOnDisabled, 9); break;
-    case State::kQuickStopActive: go(State::kSwitchOnDisabled, 12); break;
-    default: break;
+    case State::kReadyToSwitchOn:
+      go(State::kSwitchOnDisabled, 7);
+      break;
+    case State::kSwitchedOn:
+      go(State::kSwitchOnDisabled, 10);
+      break;
+    case State::kOperationEnabled:
+      go(State::kSwitchOnDisabled, 9);
+      break;
+    case State::kQuickStopActive:
+      go(State::kSwitchOnDisabled, 12);
+      break;
+    default:
+      break;
   }
 }
 
 void PowerStateMachine::stop_complete() noexcept {
   switch (pending_transition_) {
-    case 5: go(State::kSwitchedOn, 5); break;
-    case 8: go(State::kReadyToSwitchOn, 8); break;
-    case 12: go(State::kSwitchOnDisabled, 12); break;
-    case 14: go(State::kFault, 14); break;
+    case 5:
+      go(State::kSwitchedOn, 5);
+      break;
+    case 8:
+      go(State::kReadyToSwitchOn, 8);
+      break;
+    case 12:
+      go(State::kSwitchOnDisabled, 12);
+      break;
+    case 14:
+      go(State::kFault, 14);
+      break;
     default:
       if (state_ == State::kQuickStopActive) stop_ = StopKind::kHold;
       return;

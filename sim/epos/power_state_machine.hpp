@@ -26,10 +26,10 @@ enum class StopKind : std::uint8_t {
 };
 
 struct OptionCodes {
-  std::int16_t quick_stop = 6;        // 605A
-  std::int16_t shutdown = 0;          // 605B
-  std::int16_t disable_operation = 1; // 605C
-  std::int16_t fault_reaction = 2;    // 605E
+  std::int16_t quick_stop = 6;         // 605A
+  std::int16_t shutdown = 0;           // 605B
+  std::int16_t disable_operation = 1;  // 605C
+  std::int16_t fault_reaction = 2;     // 605E
 };
 
 class PowerStateMachine {
@@ -43,7 +43,9 @@ class PowerStateMachine {
   // Current flows in the motor (operation enabled, or a ramp/hold in progress).
   bool power_stage_enabled() const noexcept;
   // Operation enabled with no stop pending: the drive follows the mode's targets.
-  bool following() const noexcept { return state_ == State::kOperationEnabled && stop_ == StopKind::kNone; }
+  bool following() const noexcept {
+    return state_ == State::kOperationEnabled && stop_ == StopKind::kNone;
+  }
 
   // Transition 0: power on / reset node; the drive initialises.
   void power_on() noexcept;

@@ -14,8 +14,14 @@ std::uint16_t mux_index(std::span<const std::uint8_t> d) {
   return static_cast<std::uint16_t>(d[1] | (d[2] << 8));
 }
 SdoServer::Payload reply(std::uint8_t cmd, std::uint16_t index, std::uint8_t sub) {
-  return {cmd, static_cast<std::uint8_t>(index & 0xFF), static_cast<std::uint8_t>(index >> 8), sub,
-          0, 0, 0, 0};
+  return {cmd,
+          static_cast<std::uint8_t>(index & 0xFF),
+          static_cast<std::uint8_t>(index >> 8),
+          sub,
+          0,
+          0,
+          0,
+          0};
 }
 }  // namespace
 
@@ -40,10 +46,14 @@ std::optional<SdoServer::Payload> SdoServer::on_request(std::span<const std::uin
   }
   const std::uint8_t ccs = data[0] >> 5;
   switch (ccs) {
-    case 0: return download_segment(data, now);
-    case 1: return initiate_download(data, now);
-    case 2: return initiate_upload(data, now);
-    case 3: return upload_segment(data, now);
+    case 0:
+      return download_segment(data, now);
+    case 1:
+      return initiate_download(data, now);
+    case 2:
+      return initiate_upload(data, now);
+    case 3:
+      return upload_segment(data, now);
     case 4:  // abort from the client: end the transfer silently
       state_ = State::kIdle;
       return std::nullopt;
@@ -81,12 +91,15 @@ SdoServer::Payload SdoServer::initiate_download(std::span<const std::uint8_t> d,
   state_ = State::kIdle;  // a new initiate ends whatever was in progress
 
   const int row = od_.row(index, sub);
-  if (row < 0) return abort(index, sub, od_.has_index(index) ? SdoAbort::kNoSubindex : SdoAbort::kNoObject);
+  if (row < 0)
+    return abort(index, sub, od_.has_index(index) ? SdoAbort::kNoSubindex : SdoAbort::kNoObject);
   const Entry& e = od_.entry(row);
-  if (e.access == Access::kRo || e.access == Access::kConst) return abort(index, sub, SdoAbort::kReadOnly);
+  if (e.access == Access::kRo || e.access == Access::kConst)
+    return abort(index, sub, SdoAbort::kReadOnly);
 
   if (expedited) {
-    std::size_t n = size_indicated ? 4u - ((d[0] >> 2) & 0x03) : std::min<std::size_t>(4, value_size(e));
+    std::size_t n =
+        size_indicated ? 4u - ((d[0] >> 2) & 0x03) : std::min<std::size_t>(4, value_size(e));
     const SdoAbort a = commit_write(index, sub, d.subspan(4, n));
     if (a != SdoAbort::kNone) return abort(index, sub, a);
     return reply(sdo::kDownloadInitiateResponse, index, sub);
@@ -120,10 +133,12 @@ SdoServer::Payload SdoServer::download_segment(std::span<const std::uint8_t> d, 
   }
   buffer_.insert(buffer_.end(), d.begin() + 1, d.begin() + 1 + static_cast<std::ptrdiff_t>(n));
   last_activity_ = now;
-  const Payload ok = reply(static_cast<std::uint8_t>(sdo::kDownloadSegmentResponse | (t ? sdo::kToggleBit : 0)), 0, 0);
+  const Payload ok = reply(
+      static_cast<std::uint8_t>(sdo::kDownloadSegmentResponse | (t ? sdo::kToggleBit : 0)), 0, 0);
   toggle_ = !toggle_;
   if (!last) return ok;
-  if (indicated_size_ && buffer_.size() < *indicated_size_) return abort(index_, sub_, SdoAbort::kTooShort);
+  if (indicated_size_ && buffer_.size() < *indicated_size_)
+    return abort(index_, sub_, SdoAbort::kTooShort);
   const SdoAbort a = commit_write(index_, sub_, buffer_);
   if (a != SdoAbort::kNone) return abort(index_, sub_, a);
   state_ = State::kIdle;

@@ -10,8 +10,8 @@ namespace hip::sim::epos {
 std::int32_t SimpleMotor::counts_at(double angle) const noexcept {
   const double counts = std::floor(angle * p_.counts_per_turn / 6.283185307179586);
   // The counter wraps modulo 2^32 like the drive's hardware counter.
-  return static_cast<std::int32_t>(static_cast<std::uint32_t>(
-      static_cast<std::uint64_t>(static_cast<std::int64_t>(counts))));
+  return static_cast<std::int32_t>(
+      static_cast<std::uint32_t>(static_cast<std::uint64_t>(static_cast<std::int64_t>(counts))));
 }
 
 MotorFeedback SimpleMotor::feedback() const noexcept {

@@ -16,18 +16,20 @@
 namespace hip::sim::epos {
 
 struct SimpleMotorParams {
-  double rotor_inertia = 142e-7;   // kg m^2
+  double rotor_inertia = 142e-7;                                          // kg m^2
   double viscous = 0.137 * 0.0302 / (7580.0 * 6.283185307179586 / 60.0);  // N m s/rad
-  double torque_constant = 0.0302; // N m/A (= back-EMF constant, V s/rad)
-  double resistance = 0.299;       // Ohm
-  double supply_voltage = 24.0;    // V
+  double torque_constant = 0.0302;      // N m/A (= back-EMF constant, V s/rad)
+  double resistance = 0.299;            // Ohm
+  double supply_voltage = 24.0;         // V
   std::int32_t counts_per_turn = 2000;  // quadrature counts: 4 x the EPOS4 default 3010:01 = 500
   double index_angle = 0.0;             // rad, where the encoder's index pulse is
 };
 
 class SimpleMotor {
  public:
-  explicit SimpleMotor(SimpleMotorParams p = {}) : p_(p), index_(p.index_angle) { index_.reset(angle_); }
+  explicit SimpleMotor(SimpleMotorParams p = {}) : p_(p), index_(p.index_angle) {
+    index_.reset(angle_);
+  }
 
   MotorFeedback feedback() const noexcept;
   // Advances by dt seconds under the command (held constant over the step).

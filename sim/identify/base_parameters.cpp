@@ -1,19 +1,20 @@
 // sim/identify/base_parameters.cpp: see base_parameters.hpp.
 #include "sim/identify/base_parameters.hpp"
 
+#include <fmt/format.h>
+
+#include <Eigen/Eigenvalues>
+#include <Eigen/QR>
 #include <cmath>
 #include <random>
-
-#include <Eigen/QR>
-#include <Eigen/Eigenvalues>
-#include <fmt/format.h>
 
 #include "firmware/model/inverse_dynamics.hpp"
 #include "firmware/model/workspace.hpp"
 
 namespace hip::identify {
 
-BaseParameters find_base_parameters(const model::Parameters<double>& nominal, int samples, std::uint64_t seed) {
+BaseParameters find_base_parameters(const model::Parameters<double>& nominal, int samples,
+                                    std::uint64_t seed) {
   BaseParameters b;
   b.known = known_constants(nominal);
   b.scale = parameter_scale(nominal);
@@ -35,7 +36,8 @@ BaseParameters find_base_parameters(const model::Parameters<double>& nominal, in
   qr.setThreshold(1e-9);
   b.rank = static_cast<int>(qr.rank());
   const int r = b.rank;
-  const Eigen::MatrixXd rm = qr.matrixR().topRows(kParameterCount).template triangularView<Eigen::Upper>();
+  const Eigen::MatrixXd rm =
+      qr.matrixR().topRows(kParameterCount).template triangularView<Eigen::Upper>();
   const auto& perm = qr.colsPermutation().indices();
   b.base.resize(static_cast<std::size_t>(r));
   for (int k = 0; k < r; ++k) b.base[static_cast<std::size_t>(k)] = perm(k);
@@ -80,7 +82,8 @@ double column_normalised_condition(const Eigen::MatrixXd& y) {
   }
   // Singular values from the small Gram matrix (n^T n is r x r): ample precision for the
   // conditions of interest (well below 1e6) and far cheaper than an SVD of the tall n.
-  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(n.transpose() * n, Eigen::EigenvaluesOnly);
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(n.transpose() * n,
+                                                           Eigen::EigenvaluesOnly);
   const auto& ev = eig.eigenvalues();
   return ev(0) > 0 ? std::sqrt(ev(ev.size() - 1) / ev(0)) : INFINITY;
 }

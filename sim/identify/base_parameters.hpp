@@ -8,11 +8,10 @@
 // inertia about its axis and its motor's rotor inertia at 1:1) end up in phi_2.
 #pragma once
 
+#include <Eigen/Core>
 #include <cstdint>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "firmware/model/parameters.hpp"
 #include "sim/identify/regressor.hpp"
@@ -21,8 +20,8 @@ namespace hip::identify {
 
 struct BaseParameters {
   int rank = 0;
-  std::vector<int> base;        // indices into phi of the base columns, in pivot order
-  Eigen::MatrixXd T;            // rank x kParameterCount: beta = T phi (units of phi[base[k]])
+  std::vector<int> base;  // indices into phi of the base columns, in pivot order
+  Eigen::MatrixXd T;      // rank x kParameterCount: beta = T phi (units of phi[base[k]])
   ParamVector scale = ParamVector::Ones();  // the column scaling used (parameter_scale)
   KnownConstants known{};
 

@@ -1,13 +1,13 @@
 // sim/identify/excitation.cpp: see excitation.hpp.
 #include "sim/identify/excitation.hpp"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <random>
 #include <stdexcept>
-
-#include <fmt/format.h>
 
 #include "firmware/model/inverse_dynamics.hpp"
 
@@ -36,7 +36,8 @@ double axis_room(const model::WorkspaceLimits<double>& w, int j, double q0) {
 
 // Scales each axis so that its largest excursion, rate or acceleration meets its limit, then
 // all together until the margin and torque hold; false if that never happens.
-bool fit_into_limits(Excitation& e, const ExcitationLimits& l, const model::Parameters<double>& nominal) {
+bool fit_into_limits(Excitation& e, const ExcitationLimits& l,
+                     const model::Parameters<double>& nominal) {
   Vec3d max_q = Vec3d::Zero(), max_v = Vec3d::Zero(), max_a = Vec3d::Zero();
   Vec3d q, qd, qdd;
   for (int k = 0; k < kGrid; ++k) {
@@ -48,7 +49,8 @@ bool fit_into_limits(Excitation& e, const ExcitationLimits& l, const model::Para
   for (int j = 0; j < 3; ++j) {
     if (!(max_v(j) > 0)) return false;
     const double room = l.range_fraction * axis_room(l.workspace, j, e.q0(j));
-    const double s = std::min({room / max_q(j), l.max_velocity / max_v(j), l.max_acceleration / max_a(j)});
+    const double s =
+        std::min({room / max_q(j), l.max_velocity / max_v(j), l.max_acceleration / max_a(j)});
     e.a.row(j) *= s;
     e.b.row(j) *= s;
   }
@@ -78,7 +80,8 @@ void Excitation::sample(double t, Vec3d& q, Vec3d& qd, Vec3d& qdd) const {
   }
 }
 
-std::string check_limits(const Excitation& e, const ExcitationLimits& l, const model::Parameters<double>& nominal) {
+std::string check_limits(const Excitation& e, const ExcitationLimits& l,
+                         const model::Parameters<double>& nominal) {
   const model::DynamicsModel<double> d = model::make_dynamics_model(nominal);
   Vec3d q, qd, qdd;
   for (int k = 0; k < kGrid; ++k) {
@@ -88,22 +91,25 @@ std::string check_limits(const Excitation& e, const ExcitationLimits& l, const m
       const double room = l.range_fraction * axis_room(l.workspace, j, e.q0(j));
       if (std::abs(q(j) - e.q0(j)) > room * (1 + 1e-9))
         return fmt::format("axis {} leaves its range at t = {:.2f} s", j + 1, t);
-      if (std::abs(qd(j)) > l.max_velocity * (1 + 1e-9)) return fmt::format("axis {} too fast at t = {:.2f} s", j + 1, t);
+      if (std::abs(qd(j)) > l.max_velocity * (1 + 1e-9))
+        return fmt::format("axis {} too fast at t = {:.2f} s", j + 1, t);
       if (std::abs(qdd(j)) > l.max_acceleration * (1 + 1e-9))
         return fmt::format("axis {} accelerates too hard at t = {:.2f} s", j + 1, t);
     }
-    if (model::singularity_margin(q) < l.min_margin) return fmt::format("singularity margin below {} at t = {:.2f} s", l.min_margin, t);
+    if (model::singularity_margin(q) < l.min_margin)
+      return fmt::format("singularity margin below {} at t = {:.2f} s", l.min_margin, t);
     const auto id = model::inverse_dynamics(d, q, qd, qdd);
-    if (id.status != model::KinStatus::kOk) return fmt::format("no inverse kinematics at t = {:.2f} s", t);
+    if (id.status != model::KinStatus::kOk)
+      return fmt::format("no inverse kinematics at t = {:.2f} s", t);
     if (id.tau_motor.cwiseAbs().maxCoeff() > l.max_motor_torque)
-      return fmt::format("motor torque {:.3f} N m above {:.3f} at t = {:.2f} s", id.tau_motor.cwiseAbs().maxCoeff(),
-                         l.max_motor_torque, t);
+      return fmt::format("motor torque {:.3f} N m above {:.3f} at t = {:.2f} s",
+                         id.tau_motor.cwiseAbs().maxCoeff(), l.max_motor_torque, t);
   }
   return {};
 }
 
-double excitation_condition(const Excitation& e, const BaseParameters& b, const model::Parameters<double>& nominal,
-                            int points) {
+double excitation_condition(const Excitation& e, const BaseParameters& b,
+                            const model::Parameters<double>& nominal, int points) {
   Eigen::MatrixXd y(3 * points, kParameterCount);
   Vec3d q, qd, qdd;
   for (int k = 0; k < points; ++k) {

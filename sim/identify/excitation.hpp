@@ -13,10 +13,9 @@
 // (base_parameters.hpp) on the nominal model, sampled over one period. Deterministic in seed.
 #pragma once
 
+#include <Eigen/Core>
 #include <cstdint>
 #include <string>
-
-#include <Eigen/Core>
 
 #include "firmware/model/parameters.hpp"
 #include "firmware/model/workspace.hpp"
@@ -42,25 +41,26 @@ struct Excitation {
 // percent wrong and for the PID.
 struct ExcitationLimits {
   model::WorkspaceLimits<double> workspace{};
-  double range_fraction = 0.8;      // of each axis's range on the side q0 sits nearest
-  double min_margin = 0.25;         // singularity margin (model workspace.hpp)
-  double max_velocity = 1.2;        // rad/s per platform axis
-  double max_acceleration = 4.8;    // rad/s^2
-  double max_motor_torque = 0.3;    // N m at each motor shaft, nominal model
+  double range_fraction = 0.8;    // of each axis's range on the side q0 sits nearest
+  double min_margin = 0.25;       // singularity margin (model workspace.hpp)
+  double max_velocity = 1.2;      // rad/s per platform axis
+  double max_acceleration = 4.8;  // rad/s^2
+  double max_motor_torque = 0.3;  // N m at each motor shaft, nominal model
 };
 
 // Why e violates the limits (checked every 10 ms over one period), or empty.
-std::string check_limits(const Excitation& e, const ExcitationLimits& l, const model::Parameters<double>& nominal);
+std::string check_limits(const Excitation& e, const ExcitationLimits& l,
+                         const model::Parameters<double>& nominal);
 
 // The condition number of the base regressor over `points` samples of one period (nominal model).
-double excitation_condition(const Excitation& e, const BaseParameters& b, const model::Parameters<double>& nominal,
-                            int points = 200);
+double excitation_condition(const Excitation& e, const BaseParameters& b,
+                            const model::Parameters<double>& nominal, int points = 200);
 
 struct ExcitationSearch {
   double period = 10.0;
   int harmonics = 5;
-  int candidates = 40;   // random starts
-  int refinements = 150; // local perturbations of the best
+  int candidates = 40;    // random starts
+  int refinements = 150;  // local perturbations of the best
   std::uint64_t seed = 1;
 };
 

@@ -1,14 +1,14 @@
 // sim/identify/fit.cpp: see fit.hpp.
 #include "sim/identify/fit.hpp"
 
-#include <algorithm>
-#include <cmath>
-#include <stdexcept>
+#include <fmt/format.h>
 
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
 #include <Eigen/QR>
-#include <fmt/format.h>
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
 
 #include "firmware/model/body_frames.hpp"
 #include "firmware/model/dynamics_model.hpp"
@@ -18,7 +18,8 @@ namespace {
 
 // The prior's standard deviation of every base parameter, as a fraction of its scale.
 constexpr double kPriorSd = 0.3;
-// The torque noise assumed for the unweighted first pass (N m), which sets the prior's weight there.
+// The torque noise assumed for the unweighted first pass (N m), which sets the prior's weight
+// there.
 constexpr double kFirstPassSigma = 5e-3;
 
 constexpr int kSymRowFit[6] = {0, 0, 0, 1, 1, 2};
@@ -44,8 +45,9 @@ bool is_friction(int phi_index) {
 // Least squares on the columns in `free` of the row-weighted y, with the prior rows
 // (beta_k - beta0_k) / (prior_sd scale_k) = 0 appended (scaled by prior_weight); the other
 // columns are zero.
-Eigen::VectorXd solve_on(const Eigen::MatrixXd& y, const Eigen::VectorXd& t, const std::vector<int>& free,
-                         const Eigen::VectorXd& col_scale, const Eigen::VectorXd& beta0, double prior_weight) {
+Eigen::VectorXd solve_on(const Eigen::MatrixXd& y, const Eigen::VectorXd& t,
+                         const std::vector<int>& free, const Eigen::VectorXd& col_scale,
+                         const Eigen::VectorXd& beta0, double prior_weight) {
   const auto m = static_cast<Eigen::Index>(free.size());
   Eigen::MatrixXd a = Eigen::MatrixXd::Zero(y.rows() + m, m);
   Eigen::VectorXd rhs = Eigen::VectorXd::Zero(y.rows() + m);
@@ -58,15 +60,22 @@ Eigen::VectorXd solve_on(const Eigen::MatrixXd& y, const Eigen::VectorXd& t, con
   }
   const Eigen::VectorXd s = a.colPivHouseholderQr().solve(rhs);
   Eigen::VectorXd beta = Eigen::VectorXd::Zero(y.cols());
-  for (Eigen::Index j = 0; j < m; ++j) beta(free[static_cast<std::size_t>(j)]) = s(j) * col_scale(free[static_cast<std::size_t>(j)]);
+  for (Eigen::Index j = 0; j < m; ++j)
+    beta(free[static_cast<std::size_t>(j)]) = s(j) * col_scale(free[static_cast<std::size_t>(j)]);
   return beta;
 }
 
 std::string check_inertia(const Eigen::Matrix3d& i, const std::string& name) {
-  const Eigen::Vector3d ev = Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(i, Eigen::EigenvaluesOnly).eigenvalues();
-  if (!(ev(0) > 0)) return fmt::format("{}: inertia about the centre of mass not positive definite (smallest principal moment {:.3g} kg m^2)", name, ev(0));
+  const Eigen::Vector3d ev =
+      Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(i, Eigen::EigenvaluesOnly).eigenvalues();
+  if (!(ev(0) > 0))
+    return fmt::format(
+        "{}: inertia about the centre of mass not positive definite (smallest principal moment "
+        "{:.3g} kg m^2)",
+        name, ev(0));
   if (ev(0) + ev(1) < ev(2) * (1 - 1e-9))
-    return fmt::format("{}: principal moments {:.3g}, {:.3g}, {:.3g} kg m^2 violate I1 + I2 >= I3", name, ev(0), ev(1), ev(2));
+    return fmt::format("{}: principal moments {:.3g}, {:.3g}, {:.3g} kg m^2 violate I1 + I2 >= I3",
+                       name, ev(0), ev(1), ev(2));
   return {};
 }
 
@@ -85,8 +94,8 @@ Eigen::Matrix3d inertia_of(const Eigen::Matrix3d& sigma) {
 
 Eigen::Matrix3d body_inertia_o(const ParamVector& phi, int offset) {
   Eigen::Matrix3d io;
-  io << phi(offset), phi(offset + 1), phi(offset + 2), phi(offset + 1), phi(offset + 3), phi(offset + 4),
-      phi(offset + 2), phi(offset + 4), phi(offset + 5);
+  io << phi(offset), phi(offset + 1), phi(offset + 2), phi(offset + 1), phi(offset + 3),
+      phi(offset + 4), phi(offset + 2), phi(offset + 4), phi(offset + 5);
   return io;
 }
 
@@ -103,11 +112,14 @@ double consistent_mass(const Eigen::Matrix3d& io, const Vec3d& h, double nominal
 // inertia kept positive, friction not negative.
 ParamVector make_consistent(ParamVector phi, const model::Parameters<double>& nominal) {
   auto body = [&](int offset, const Eigen::Matrix3d& nominal_io) {
-    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> nom(second_moment(nominal_io), Eigen::EigenvaluesOnly);
+    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> nom(second_moment(nominal_io),
+                                                             Eigen::EigenvaluesOnly);
     const double floor = std::max(0.05 * nom.eigenvalues()(0), 1e-12);
-    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(second_moment(body_inertia_o(phi, offset)));
-    const Eigen::Matrix3d clipped =
-        eig.eigenvectors() * eig.eigenvalues().cwiseMax(floor).asDiagonal() * eig.eigenvectors().transpose();
+    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(
+        second_moment(body_inertia_o(phi, offset)));
+    const Eigen::Matrix3d clipped = eig.eigenvectors() *
+                                    eig.eigenvalues().cwiseMax(floor).asDiagonal() *
+                                    eig.eigenvectors().transpose();
     const Eigen::Matrix3d io = inertia_of(clipped);
     for (int k = 0; k < 6; ++k) phi(offset + k) = io(kSymRowFit[k], kSymColFit[k]);
   };
@@ -132,7 +144,8 @@ ParamVector make_consistent(ParamVector phi, const model::Parameters<double>& no
 
 }  // namespace
 
-std::vector<Vec3d> predict(const ParamVector& phi, const KnownConstants& k, const std::vector<Sample>& samples) {
+std::vector<Vec3d> predict(const ParamVector& phi, const KnownConstants& k,
+                           const std::vector<Sample>& samples) {
   std::vector<Vec3d> out;
   out.reserve(samples.size());
   for (const Sample& s : samples) out.push_back(rows_for(s.x, k, phi) * phi);
@@ -154,7 +167,8 @@ TorqueError torque_error(const std::vector<Vec3d>& predicted, const std::vector<
   return e;
 }
 
-model::Parameters<double> parameters_from(const ParamVector& phi, const model::Parameters<double>& nominal,
+model::Parameters<double> parameters_from(const ParamVector& phi,
+                                          const model::Parameters<double>& nominal,
                                           std::string& why) {
   model::Parameters<double> p = nominal;
   why.clear();
@@ -185,12 +199,16 @@ model::Parameters<double> parameters_from(const ParamVector& phi, const model::P
     body_from(p.distal[i], kDistalOffset + kBodyParams * n, "distal_" + no);
     model::Drive<double>& d = p.drive[i];
     const int od = kDriveOffset + kDriveParams * n;
-    d.rotor_inertia = phi(od) + (phi(o) - link_axial) / (d.gear_ratio * d.gear_ratio * d.gear_efficiency);
+    d.rotor_inertia =
+        phi(od) + (phi(o) - link_axial) / (d.gear_ratio * d.gear_ratio * d.gear_efficiency);
     d.viscous = phi(od + 1);
     d.coulomb = phi(od + 2);
-    if (!(d.rotor_inertia > 0)) note(fmt::format("drive_{}: rotor inertia {:.3g} kg m^2 not positive", no, d.rotor_inertia));
-    if (d.viscous < 0) note(fmt::format("drive_{}: viscous friction {:.3g} N m s/rad negative", no, d.viscous));
-    if (d.coulomb < 0) note(fmt::format("drive_{}: Coulomb friction {:.3g} N m negative", no, d.coulomb));
+    if (!(d.rotor_inertia > 0))
+      note(fmt::format("drive_{}: rotor inertia {:.3g} kg m^2 not positive", no, d.rotor_inertia));
+    if (d.viscous < 0)
+      note(fmt::format("drive_{}: viscous friction {:.3g} N m s/rad negative", no, d.viscous));
+    if (d.coulomb < 0)
+      note(fmt::format("drive_{}: Coulomb friction {:.3g} N m negative", no, d.coulomb));
   }
   p.platform.mass += p.payload.mass;
   p.payload = model::RigidBody<double>{};
@@ -205,7 +223,8 @@ FitResult fit_parameters(const BaseParameters& b, const std::vector<Sample>& all
   std::vector<std::array<bool, 3>> keep_row;
   for (const Sample& s : all) {
     std::array<bool, 3> k{};
-    for (int i = 0; i < 3; ++i) k[static_cast<std::size_t>(i)] = std::abs(s.x.thetadot(i)) >= o.min_speed;
+    for (int i = 0; i < 3; ++i)
+      k[static_cast<std::size_t>(i)] = std::abs(s.x.thetadot(i)) >= o.min_speed;
     if (!k[0] && !k[1] && !k[2]) continue;
     samples.push_back(s);
     keep_row.push_back(k);
@@ -221,7 +240,8 @@ FitResult fit_parameters(const BaseParameters& b, const std::vector<Sample>& all
   for (Eigen::Index s = 0; s < n; ++s) {
     const Sample& smp = samples[static_cast<std::size_t>(s)];
     full = rows_for(smp.x, b.known, phi0);
-    for (int k = 0; k < r; ++k) y.block<3, 1>(3 * s, k) = full.col(b.base[static_cast<std::size_t>(k)]);
+    for (int k = 0; k < r; ++k)
+      y.block<3, 1>(3 * s, k) = full.col(b.base[static_cast<std::size_t>(k)]);
     t.segment<3>(3 * s) = smp.tau;
     for (int i = 0; i < 3; ++i) {
       if (keep_row[static_cast<std::size_t>(s)][static_cast<std::size_t>(i)]) continue;
@@ -273,11 +293,16 @@ FitResult fit_parameters(const BaseParameters& b, const std::vector<Sample>& all
     Eigen::MatrixXd a(3 * n, static_cast<Eigen::Index>(free.size()));
     for (std::size_t j = 0; j < free.size(); ++j)
       a.col(static_cast<Eigen::Index>(j)) = w.cwiseProduct(y.col(free[j])) * col_scale(free[j]);
-    const Eigen::MatrixXd prior = Eigen::MatrixXd::Identity(a.cols(), a.cols()) / (kPriorSd * kPriorSd);
-    const Eigen::MatrixXd cov = (a.transpose() * a + prior).ldlt().solve(
-        Eigen::MatrixXd::Identity(static_cast<Eigen::Index>(free.size()), static_cast<Eigen::Index>(free.size())));
+    const Eigen::MatrixXd prior =
+        Eigen::MatrixXd::Identity(a.cols(), a.cols()) / (kPriorSd * kPriorSd);
+    const Eigen::MatrixXd cov =
+        (a.transpose() * a + prior)
+            .ldlt()
+            .solve(Eigen::MatrixXd::Identity(static_cast<Eigen::Index>(free.size()),
+                                             static_cast<Eigen::Index>(free.size())));
     for (std::size_t j = 0; j < free.size(); ++j)
-      out.beta_std(free[j]) = std::sqrt(std::max(0.0, cov(static_cast<Eigen::Index>(j), static_cast<Eigen::Index>(j)))) *
+      out.beta_std(free[j]) = std::sqrt(std::max(0.0, cov(static_cast<Eigen::Index>(j),
+                                                          static_cast<Eigen::Index>(j)))) *
                               col_scale(free[j]);
   }
   // The full phi nearest phi0 (scaled norm) that gives beta.

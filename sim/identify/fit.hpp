@@ -8,24 +8,22 @@
 // combination the excitation barely moves stays near a physically meaningful value instead of
 // taking up noise (without it the fit came out inconsistent in lockstep, with torque errors
 // above those of the true parameters). The standard deviation of each estimate is sqrt of the
-// diagonal of (Y_w^T Y_w + P)^-1, the posterior's, on unit-variance weighted rows. Friction is bounded: a viscous or Coulomb
-// coefficient that comes out negative is fixed at zero and the rest refitted (an active set;
-// friction columns are base columns of their own).
-// The parameter set: a full phi that gives the fitted beta, nearest the nominal one in the
-// parameter-scaled norm (phi = phi_0 + D (T D)^+ (beta - T phi_0)), so that what the data do not
-// decide stays nominal; then made physically consistent by alternating projections between that
-// affine set and the consistent one (every body's second moment of mass about O positive
-// definite, rotor inertia positive, friction not negative; fit.cpp says why this is the
-// condition when masses are unknown). Masses never enter these dynamics (every body turns about
-// O): a body keeps its nominal mass unless its fitted moments need a larger one. The result is
-// checked once more body by body (inertia about the centre of mass positive definite, triangle
-// inequalities) and `inconsistency` names the first failure.
+// diagonal of (Y_w^T Y_w + P)^-1, the posterior's, on unit-variance weighted rows. Friction is
+// bounded: a viscous or Coulomb coefficient that comes out negative is fixed at zero and the rest
+// refitted (an active set; friction columns are base columns of their own). The parameter set: a
+// full phi that gives the fitted beta, nearest the nominal one in the parameter-scaled norm (phi =
+// phi_0 + D (T D)^+ (beta - T phi_0)), so that what the data do not decide stays nominal; then made
+// physically consistent by alternating projections between that affine set and the consistent one
+// (every body's second moment of mass about O positive definite, rotor inertia positive, friction
+// not negative; fit.cpp says why this is the condition when masses are unknown). Masses never enter
+// these dynamics (every body turns about O): a body keeps its nominal mass unless its fitted
+// moments need a larger one. The result is checked once more body by body (inertia about the centre
+// of mass positive definite, triangle inequalities) and `inconsistency` names the first failure.
 #pragma once
 
+#include <Eigen/Core>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "firmware/model/parameters.hpp"
 #include "sim/identify/base_parameters.hpp"
@@ -41,12 +39,12 @@ struct Sample {
 };
 
 struct FitResult {
-  Eigen::VectorXd beta, beta_std;   // base parameters and their standard deviations
-  Vec3d sigma = Vec3d::Zero();      // N m, residual RMS per axis (the weights)
-  ParamVector phi = ParamVector::Zero();  // of `parameters`
+  Eigen::VectorXd beta, beta_std;          // base parameters and their standard deviations
+  Vec3d sigma = Vec3d::Zero();             // N m, residual RMS per axis (the weights)
+  ParamVector phi = ParamVector::Zero();   // of `parameters`
   model::Parameters<double> parameters{};  // identified set (payload folded into the platform)
-  std::string inconsistency;        // empty: physically consistent; else what is not
-  double condition = 0;             // column-normalised condition of the base regressor
+  std::string inconsistency;               // empty: physically consistent; else what is not
+  double condition = 0;                    // column-normalised condition of the base regressor
   std::size_t samples = 0;
 };
 
@@ -60,10 +58,12 @@ struct FitOptions {
 
 // Throws std::invalid_argument when there are fewer rows than base parameters.
 FitResult fit_parameters(const BaseParameters& b, const std::vector<Sample>& samples,
-                         const model::Parameters<double>& nominal, const FitOptions& o = FitOptions{});
+                         const model::Parameters<double>& nominal,
+                         const FitOptions& o = FitOptions{});
 
 // Motor torques the parameter vector predicts at each sample (the gear's direction from phi).
-std::vector<Vec3d> predict(const ParamVector& phi, const KnownConstants& k, const std::vector<Sample>& samples);
+std::vector<Vec3d> predict(const ParamVector& phi, const KnownConstants& k,
+                           const std::vector<Sample>& samples);
 
 // RMS of the prediction error over all axes and samples, in percent of the largest measured
 // |torque|; and per axis in N m.
@@ -77,7 +77,8 @@ TorqueError torque_error(const std::vector<Vec3d>& predicted, const std::vector<
 // The parameter set phi stands for, starting from `nominal` for what phi does not hold (masses,
 // the proximal links' inertia about their centres of mass: their axial part goes to the rotor,
 // geometry, motor). Empty `why` when consistent.
-model::Parameters<double> parameters_from(const ParamVector& phi, const model::Parameters<double>& nominal,
+model::Parameters<double> parameters_from(const ParamVector& phi,
+                                          const model::Parameters<double>& nominal,
                                           std::string& why);
 
 }  // namespace hip::identify

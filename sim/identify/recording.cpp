@@ -1,11 +1,11 @@
 // sim/identify/recording.cpp: see recording.hpp.
 #include "sim/identify/recording.hpp"
 
-#include <algorithm>
-#include <stdexcept>
+#include <fmt/format.h>
 
 #include <Eigen/QR>
-#include <fmt/format.h>
+#include <algorithm>
+#include <stdexcept>
 
 namespace hip::identify {
 namespace {
@@ -33,28 +33,36 @@ Eigen::Matrix<double, 3, Eigen::Dynamic> savitzky_golay(int m) {
 std::vector<Sample> prepare_samples(const Recording& r, const FilterOptions& o) {
   const std::size_t n = r.t.size();
   if (r.theta.size() != n || r.tau.size() != n)
-    throw std::invalid_argument(fmt::format("recording: {} times, {} angle rows and {} torque rows differ", n,
-                                            r.theta.size(), r.tau.size()));
+    throw std::invalid_argument(
+        fmt::format("recording: {} times, {} angle rows and {} torque rows differ", n,
+                    r.theta.size(), r.tau.size()));
   const int m = o.half_window;
-  if (m < 2 || o.decimate < 1) throw std::invalid_argument("recording: filter window below 2 samples or decimation below 1");
+  if (m < 2 || o.decimate < 1)
+    throw std::invalid_argument("recording: filter window below 2 samples or decimation below 1");
   if (n < static_cast<std::size_t>(4 * m + 2))
-    throw std::invalid_argument(fmt::format("recording: {} rows are too few for a {}-sample filter window", n, 2 * m + 1));
+    throw std::invalid_argument(
+        fmt::format("recording: {} rows are too few for a {}-sample filter window", n, 2 * m + 1));
   std::vector<double> dt(n - 1);
   for (std::size_t k = 1; k < n; ++k) {
     dt[k - 1] = r.t[k] - r.t[k - 1];
-    if (!(dt[k - 1] > 0)) throw std::invalid_argument(fmt::format("recording: time does not increase at row {}", k + 1));
+    if (!(dt[k - 1] > 0))
+      throw std::invalid_argument(
+          fmt::format("recording: time does not increase at row {}", k + 1));
   }
   std::vector<double> sorted = dt;
-  std::nth_element(sorted.begin(), sorted.begin() + static_cast<std::ptrdiff_t>(sorted.size() / 2), sorted.end());
+  std::nth_element(sorted.begin(), sorted.begin() + static_cast<std::ptrdiff_t>(sorted.size() / 2),
+                   sorted.end());
   const double h = sorted[sorted.size() / 2];
   for (std::size_t k = 0; k < dt.size(); ++k)
     if (dt[k] > 1.5 * h)
-      throw std::invalid_argument(fmt::format("recording: a gap of {:.3f} ms at row {} (the period is {:.3f} ms)", dt[k] * 1e3,
-                                              k + 2, h * 1e3));
+      throw std::invalid_argument(
+          fmt::format("recording: a gap of {:.3f} ms at row {} (the period is {:.3f} ms)",
+                      dt[k] * 1e3, k + 2, h * 1e3));
   const Eigen::Matrix<double, 3, Eigen::Dynamic> sg = savitzky_golay(m);
   std::vector<Sample> out;
   Vec3d q_guess = Vec3d::Zero();
-  for (std::size_t c = static_cast<std::size_t>(m); c + static_cast<std::size_t>(m) < n; c += static_cast<std::size_t>(o.decimate)) {
+  for (std::size_t c = static_cast<std::size_t>(m); c + static_cast<std::size_t>(m) < n;
+       c += static_cast<std::size_t>(o.decimate)) {
     Sample s;
     s.t = r.t[c];
     for (int k = -m; k <= m; ++k) {
@@ -68,7 +76,8 @@ std::vector<Sample> prepare_samples(const Recording& r, const FilterOptions& o) 
     s.x.thetadot /= h;
     s.x.thetaddot /= h * h;
     if (!pose_of(s.x.theta, q_guess, s.x.q))
-      throw std::invalid_argument(fmt::format("recording: the angles at row {} close no pose of the mechanism", c + 1));
+      throw std::invalid_argument(
+          fmt::format("recording: the angles at row {} close no pose of the mechanism", c + 1));
     q_guess = s.x.q;
     out.push_back(s);
   }

@@ -15,14 +15,14 @@
 namespace hip::identify {
 
 struct Recording {
-  std::vector<double> t;        // s, strictly increasing, evenly spaced (every cycle, no gaps)
-  std::vector<Vec3d> theta;     // rad, link side
-  std::vector<Vec3d> tau;       // N m, motor shaft
+  std::vector<double> t;     // s, strictly increasing, evenly spaced (every cycle, no gaps)
+  std::vector<Vec3d> theta;  // rad, link side
+  std::vector<Vec3d> tau;    // N m, motor shaft
 };
 
 struct FilterOptions {
-  int half_window = 30;   // M: samples each side
-  int decimate = 5;       // keep every k-th filtered sample
+  int half_window = 30;  // M: samples each side
+  int decimate = 5;      // keep every k-th filtered sample
 };
 
 // Throws std::invalid_argument naming the problem: sizes differ, too short for the window, time

@@ -94,14 +94,17 @@ Eigen::Matrix<double, 3, kDriveOffset> link_regressor(const MotorState& x, const
   const Vec3d omega_p = -(m_inv * g.a_diag.cwiseProduct(x.thetadot));
   const Vec3d h = model::constraint_accel_bias(g, x.thetadot, omega_p);
   const Vec3d omegadot_p = -(m_inv * (g.a_diag.cwiseProduct(x.thetaddot) + h));
-  const model::ChainStates<double> chains = model::chain_states_from(g, x.thetadot, x.thetaddot, omega_p);
+  const model::ChainStates<double> chains =
+      model::chain_states_from(g, x.thetadot, x.thetaddot, omega_p);
   Eigen::Matrix<double, 3, kDriveOffset> y;
   for (int j = 0; j < kDriveOffset; ++j)
-    y.col(j) = model::link_torques_on_loop(unit_model(j, gravity), chains, g.r, m_inv, omega_p, omegadot_p);
+    y.col(j) = model::link_torques_on_loop(unit_model(j, gravity), chains, g.r, m_inv, omega_p,
+                                           omegadot_p);
   return y;
 }
 
-RegressorRows regressor(const MotorState& x, const KnownConstants& k, const std::array<bool, 3>& motoring) {
+RegressorRows regressor(const MotorState& x, const KnownConstants& k,
+                        const std::array<bool, 3>& motoring) {
   RegressorRows y = RegressorRows::Zero();
   y.leftCols<kDriveOffset>() = link_regressor(x, k.gravity);
   for (std::size_t i = 0; i < 3; ++i) {
@@ -125,7 +128,8 @@ bool pose_of(const Vec3d& theta, const Vec3d& q_guess, Vec3d& q) {
 }
 
 std::string parameter_name(int j) {
-  static const char* const kBody[kBodyParams] = {"Ixx", "Ixy", "Ixz", "Iyy", "Iyz", "Izz", "mcx", "mcy", "mcz"};
+  static const char* const kBody[kBodyParams] = {"Ixx", "Ixy", "Ixz", "Iyy", "Iyz",
+                                                 "Izz", "mcx", "mcy", "mcz"};
   static const char* const kProx[kProximalParams] = {"Ixx", "mcx", "mcy", "mcz"};
   static const char* const kDrive[kDriveParams] = {"rotor_inertia", "viscous", "coulomb"};
   if (j < kDistalOffset)
@@ -134,7 +138,8 @@ std::string parameter_name(int j) {
     return "distal_" + std::to_string((j - kDistalOffset) / kBodyParams + 1) + "." +
            kBody[(j - kDistalOffset) % kBodyParams];
   if (j < kDriveOffset) return std::string("platform.") + kBody[j - kPlatformOffset];
-  return "drive_" + std::to_string((j - kDriveOffset) / kDriveParams + 1) + "." + kDrive[(j - kDriveOffset) % kDriveParams];
+  return "drive_" + std::to_string((j - kDriveOffset) / kDriveParams + 1) + "." +
+         kDrive[(j - kDriveOffset) % kDriveParams];
 }
 
 ParamVector parameter_scale(const model::Parameters<double>& p) {

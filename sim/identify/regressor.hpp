@@ -19,10 +19,9 @@
 // The body mass itself never enters (every body turns about O), so it is not a parameter.
 #pragma once
 
+#include <Eigen/Core>
 #include <array>
 #include <string>
-
-#include <Eigen/Core>
 
 #include "firmware/model/parameters.hpp"
 
@@ -33,9 +32,9 @@ inline constexpr int kBodyParams = 9;
 inline constexpr int kDriveParams = 3;
 inline constexpr int kProximalOffset = 0;
 inline constexpr int kDistalOffset = kProximalOffset + 3 * kProximalParams;  // 12
-inline constexpr int kPlatformOffset = kDistalOffset + 3 * kBodyParams;       // 39
-inline constexpr int kDriveOffset = kPlatformOffset + kBodyParams;            // 48
-inline constexpr int kParameterCount = kDriveOffset + 3 * kDriveParams;       // 57
+inline constexpr int kPlatformOffset = kDistalOffset + 3 * kBodyParams;      // 39
+inline constexpr int kDriveOffset = kPlatformOffset + kBodyParams;           // 48
+inline constexpr int kParameterCount = kDriveOffset + 3 * kDriveParams;      // 57
 
 using Vec3d = Eigen::Vector3d;
 using ParamVector = Eigen::Matrix<double, kParameterCount, 1>;
@@ -62,7 +61,8 @@ ParamVector parameter_vector(const model::Parameters<double>& p);
 // Y at one sample: motor-shaft torques (N m) = Y phi. motoring[i] picks the gear's direction
 // (load / (n eta) when the link torque drives the motion, load eta / n when it brakes; irrelevant
 // at eta = 1).
-RegressorRows regressor(const MotorState& x, const KnownConstants& k, const std::array<bool, 3>& motoring);
+RegressorRows regressor(const MotorState& x, const KnownConstants& k,
+                        const std::array<bool, 3>& motoring);
 
 // The link-side torque dual to theta of each mass parameter (the first kDriveOffset columns of
 // Y before the gear): what regressor() scales.

@@ -16,7 +16,8 @@ struct RunError {
   TorqueError error;
 };
 
-std::string fit_report(const BaseParameters& b, const FitResult& f, const std::vector<RunError>& runs);
+std::string fit_report(const BaseParameters& b, const FitResult& f,
+                       const std::vector<RunError>& runs);
 
 std::string torque_csv(const std::vector<Sample>& samples, const std::vector<Vec3d>& predicted);
 

@@ -2,11 +2,10 @@
 // (method in closed_loop_inverse_dynamics.hpp).
 #include "sim/mujoco/closed_loop_inverse_dynamics.hpp"
 
+#include <Eigen/QR>
 #include <algorithm>
 #include <array>
 #include <cmath>
-
-#include <Eigen/QR>
 
 #include "firmware/model/rotation.hpp"
 

@@ -33,8 +33,8 @@
 
 namespace hip::sim {
 
-using TreeVector = Eigen::Matrix<double, 7, 1>;       // MuJoCo dof order
-using TreeMap = Eigen::Matrix<double, 7, 3>;          // Gamma: tree velocities per thetadot
+using TreeVector = Eigen::Matrix<double, 7, 1>;  // MuJoCo dof order
+using TreeMap = Eigen::Matrix<double, 7, 3>;     // Gamma: tree velocities per thetadot
 
 // Which MuJoCo routine gives the open tree's generalized forces.
 enum class TreeForces { kRne, kInverse };

@@ -5,14 +5,14 @@
 // are firmware/model/body_frames.hpp's, the one definition the parameters are given in.
 #include "sim/mujoco/mechanism_mjcf.hpp"
 
+#include <fmt/format.h>
+
+#include <Eigen/Eigenvalues>
+#include <Eigen/Geometry>
 #include <array>
 #include <cmath>
 #include <stdexcept>
 #include <string>
-
-#include <Eigen/Eigenvalues>
-#include <Eigen/Geometry>
-#include <fmt/format.h>
 
 #include "firmware/model/body_frames.hpp"
 
@@ -130,8 +130,7 @@ std::string mechanism_mjcf(const model::Parameters<double>& p, const MjcfOptions
                      vec(r * ey));
     if (i == 0) {
       // platform: frame R(q), hinge about S_1 = R s_1 = its y axis.
-      x += fmt::format("        <body name=\"{}\" {}>\n", kPlatformBody,
-                       xyaxes(dist.transpose()));
+      x += fmt::format("        <body name=\"{}\" {}>\n", kPlatformBody, xyaxes(dist.transpose()));
       x += fmt::format("          <joint name=\"{}\" type=\"hinge\" axis=\"0 1 0\"/>\n", kPsiJoint);
       x += "          " + inertial(p.platform, o.inertia) + "\n";
       for (int k = 0; k < 3; ++k) {
@@ -154,9 +153,8 @@ std::string mechanism_mjcf(const model::Parameters<double>& p, const MjcfOptions
     x += fmt::format(
         "    <connect name=\"close{}\" body1=\"{}\" body2=\"{}\" anchor=\"{}\" solref=\"{} {}\" "
         "solimp=\"{} {} {} {} {}\"/>\n",
-        i + 1, distal_body_name(i), kPlatformBody, vec(r * ey), num(o.solref[0]),
-        num(o.solref[1]), num(o.solimp[0]), num(o.solimp[1]), num(o.solimp[2]), num(o.solimp[3]),
-        num(o.solimp[4]));
+        i + 1, distal_body_name(i), kPlatformBody, vec(r * ey), num(o.solref[0]), num(o.solref[1]),
+        num(o.solimp[0]), num(o.solimp[1]), num(o.solimp[2]), num(o.solimp[3]), num(o.solimp[4]));
   }
   x += "  </equality>\n</mujoco>\n";
   return x;

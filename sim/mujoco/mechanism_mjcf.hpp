@@ -37,8 +37,8 @@ namespace hip::sim {
 enum class InertiaForm { kFullInertia, kPrincipalAxes };
 
 struct MjcfOptions {
-  double timestep = 1e-3;        // s, for a forward-simulation plant
-  double anchor_radius = 0.1;    // m, distance of the loop-closure point from O along S_i
+  double timestep = 1e-3;      // s, for a forward-simulation plant
+  double anchor_radius = 0.1;  // m, distance of the loop-closure point from O along S_i
   // Softness of the loop closures (MuJoCo's solref = (timeconst, dampratio), solimp), used only
   // when the constraints are enabled (forward simulation).
   std::array<double, 2> solref{0.02, 1.0};
@@ -47,22 +47,23 @@ struct MjcfOptions {
   // armature of hinge theta_i. Off by default: the rigid-body link torques exclude it.
   bool rotor_armature = false;
   InertiaForm inertia = InertiaForm::kFullInertia;
-  bool visual_geoms = true;      // massless, collision-free capsules to look at the model
+  bool visual_geoms = true;  // massless, collision-free capsules to look at the model
 };
 
 // Names of the generated elements; chain index i = 0, 1, 2 is the paper's chain i + 1.
-std::string proximal_body_name(int i);   // "proximal1".."proximal3"
-std::string distal_body_name(int i);     // "distal1".."distal3"
-std::string theta_joint_name(int i);     // "theta1".. (hinge of proximal_i)
-std::string phi_joint_name(int i);       // "phi1".. (hinge of distal_i)
-std::string distal_site_name(int i);     // "distal1_s".. the point anchor_radius * S_i on distal_i
-std::string platform_site_name(int i);   // "platform_s1".. the same point on the platform
+std::string proximal_body_name(int i);  // "proximal1".."proximal3"
+std::string distal_body_name(int i);    // "distal1".."distal3"
+std::string theta_joint_name(int i);    // "theta1".. (hinge of proximal_i)
+std::string phi_joint_name(int i);      // "phi1".. (hinge of distal_i)
+std::string distal_site_name(int i);    // "distal1_s".. the point anchor_radius * S_i on distal_i
+std::string platform_site_name(int i);  // "platform_s1".. the same point on the platform
 inline constexpr const char* kPlatformBody = "platform";
 inline constexpr const char* kPayloadBody = "payload";
 inline constexpr const char* kPsiJoint = "psi";  // hinge of the platform about S_1
 
 // The MJCF text. Throws std::invalid_argument naming the body whose mass properties MuJoCo would
 // reject (negative mass, non-finite values).
-std::string mechanism_mjcf(const model::Parameters<double>& params, const MjcfOptions& options = {});
+std::string mechanism_mjcf(const model::Parameters<double>& params,
+                           const MjcfOptions& options = {});
 
 }  // namespace hip::sim

@@ -3,11 +3,11 @@
 // The MJCF text is compiled from memory through MuJoCo's virtual file system: no temporary file.
 #pragma once
 
+#include <mujoco/mujoco.h>
+
 #include <array>
 #include <memory>
 #include <string>
-
-#include <mujoco/mujoco.h>
 
 #include "firmware/model/parameters.hpp"
 #include "sim/mujoco/mechanism_mjcf.hpp"

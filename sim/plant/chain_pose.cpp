@@ -2,13 +2,12 @@
 // kinematics (chain_pose.hpp). Uses firmware/model's kinematics only, never its dynamics.
 #include "sim/plant/chain_pose.hpp"
 
+#include <Eigen/Geometry>
+#include <Eigen/LU>
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
 #include <string>
-
-#include <Eigen/Geometry>
-#include <Eigen/LU>
 
 #include "firmware/model/body_frames.hpp"
 #include "firmware/model/kinematics.hpp"
@@ -29,7 +28,8 @@ ChainPose chain_pose(const Eigen::Vector3d& q, const Eigen::Vector3d& qdot) {
   if (ik.status != model::KinStatus::kOk)
     throw std::invalid_argument("plant: initial pose q = (" + std::to_string(q(0)) + ", " +
                                 std::to_string(q(1)) + ", " + std::to_string(q(2)) + ") is " +
-                                std::string(model::kin_status_name(ik.status)) + " for the inverse kinematics");
+                                std::string(model::kin_status_name(ik.status)) +
+                                " for the inverse kinematics");
   const Eigen::Matrix3d n = model::motor_axes<double>();
   const Eigen::Matrix3d p = model::intermediate_axes(ik.theta);
   const Eigen::Matrix3d s = model::platform_axes(q);
@@ -45,8 +45,8 @@ ChainPose chain_pose(const Eigen::Vector3d& q, const Eigen::Vector3d& qdot) {
     axes << n.col(i), p.col(i), s.col(i);
     const Eigen::FullPivLU<Eigen::Matrix3d> lu(axes);
     if (std::abs(axes.determinant()) < 1e-9)
-      throw std::invalid_argument("plant: initial pose is singular: the axes of chain " + std::to_string(i + 1) +
-                                  " are coplanar");
+      throw std::invalid_argument("plant: initial pose is singular: the axes of chain " +
+                                  std::to_string(i + 1) + " are coplanar");
     c.rates[k] = lu.solve(omega);
   }
   return c;

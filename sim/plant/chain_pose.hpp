@@ -7,9 +7,8 @@
 // built as C++17 and must not see firmware/model's C++20 headers; this interface is plain Eigen.
 #pragma once
 
-#include <array>
-
 #include <Eigen/Core>
+#include <array>
 
 namespace hip::sim {
 
@@ -22,10 +21,11 @@ struct MechanismAxes {
 
 // Body orientations (columns = body frame axes in the base frame) and pin rates for one pose.
 struct ChainPose {
-  Eigen::Vector3d theta;                    // proximal pin angles (closed-form inverse kinematics)
-  std::array<Eigen::Matrix3d, 3> proximal;  // model::proximal_frame (firmware/model/body_frames.hpp)
-  std::array<Eigen::Matrix3d, 3> distal;    // model::distal_frame
-  Eigen::Matrix3d platform;                 // R(q)
+  Eigen::Vector3d theta;  // proximal pin angles (closed-form inverse kinematics)
+  std::array<Eigen::Matrix3d, 3>
+      proximal;                           // model::proximal_frame (firmware/model/body_frames.hpp)
+  std::array<Eigen::Matrix3d, 3> distal;  // model::distal_frame
+  Eigen::Matrix3d platform;               // R(q)
   // Per chain (thetadot_i, phidot_i, psidot_i): omega_platform = thetadot N + phidot P + psidot S.
   std::array<Eigen::Vector3d, 3> rates;
 };

@@ -21,7 +21,8 @@ DcMotorParameters dc_motor_parameters(const model::Parameters<double>& p) {
 
 DcMotor::DcMotor(const DcMotorParameters& p) : p_(p) {
   if (!(p.resistance > 0.0) || !(p.inductance > 0.0) || !(p.torque_constant > 0.0) ||
-      !(p.supply_voltage > 0.0) || !(p.current_limit >= 0.0) || !(p.current_loop_time_constant > 0.0))
+      !(p.supply_voltage > 0.0) || !(p.current_limit >= 0.0) ||
+      !(p.current_loop_time_constant > 0.0))
     throw std::invalid_argument(
         "dc motor: resistance, inductance, torque constant, supply voltage and current-loop time "
         "constant must be positive");

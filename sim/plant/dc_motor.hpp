@@ -46,11 +46,14 @@ class DcMotor {
   // under the drive's command. Returns the mean current over the interval (A).
   double advance(const MotorCommand& command, double omega, double dt);
 
-  double current() const { return current_; }        // A, at the end of the last advance
-  double voltage() const { return voltage_; }        // V, terminal voltage at the end of it
-  bool saturated() const { return saturated_; }      // the bridge ran out of voltage
+  double current() const { return current_; }    // A, at the end of the last advance
+  double voltage() const { return voltage_; }    // V, terminal voltage at the end of it
+  bool saturated() const { return saturated_; }  // the bridge ran out of voltage
   const DcMotorParameters& parameters() const { return p_; }
-  void reset() { current_ = voltage_ = 0.0; saturated_ = false; }
+  void reset() {
+    current_ = voltage_ = 0.0;
+    saturated_ = false;
+  }
 
  private:
   DcMotorParameters p_;

@@ -7,8 +7,10 @@
 
 namespace hip::sim {
 
-QuadratureEncoder::QuadratureEncoder(const EncoderConfig& config) : config_(config), index_(config.index_angle) {
-  if (config.counts_per_turn <= 0) throw std::invalid_argument("encoder: counts_per_turn must be positive");
+QuadratureEncoder::QuadratureEncoder(const EncoderConfig& config)
+    : config_(config), index_(config.index_angle) {
+  if (config.counts_per_turn <= 0)
+    throw std::invalid_argument("encoder: counts_per_turn must be positive");
   counts_ = latched_ = config.index_offset;
 }
 

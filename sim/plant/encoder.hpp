@@ -1,14 +1,15 @@
 // sim/plant/encoder.hpp: the incremental quadrature encoder on a motor shaft (maxon MR type L,
 // 1024 CPT = 4096 quadrature counts per turn by default, configurable).
 //
-// counts = floor(angle * counts_per_turn / 2 pi) + index_offset (floor with 1e-9 count of slack), as a free-running 32-bit counter
-// that wraps modulo 2^32 like the drive's (MotorFeedback::encoder_counts). The index offset is the
-// count the drive happens to hold at power-up (an incremental encoder knows no absolute zero): set
-// it to test the controller's homing/zero handling. latch() samples the counter the way the drive
-// does at SYNC; latched() returns that sample until the next latch. set_lost(true) models a cut
-// cable or a dead channel: the counter freezes and ok() reports the fault. The index channel
-// (sim/epos/encoder_index.hpp) pulses at motor angle index_angle + k 2 pi and latches the count
-// of that angle, for the drives' index homing methods.
+// counts = floor(angle * counts_per_turn / 2 pi) + index_offset (floor with 1e-9 count of slack),
+// as a free-running 32-bit counter that wraps modulo 2^32 like the drive's
+// (MotorFeedback::encoder_counts). The index offset is the count the drive happens to hold at
+// power-up (an incremental encoder knows no absolute zero): set it to test the controller's
+// homing/zero handling. latch() samples the counter the way the drive does at SYNC; latched()
+// returns that sample until the next latch. set_lost(true) models a cut cable or a dead channel:
+// the counter freezes and ok() reports the fault. The index channel (sim/epos/encoder_index.hpp)
+// pulses at motor angle index_angle + k 2 pi and latches the count of that angle, for the drives'
+// index homing methods.
 #pragma once
 
 #include <cstdint>

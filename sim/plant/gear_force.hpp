@@ -3,10 +3,10 @@
 // Internal to sim/plant; only files compiled as C++17 include it (Simbody's headers).
 #pragma once
 
+#include <Simbody.h>
+
 #include <array>
 #include <cmath>
-
-#include <Simbody.h>
 
 #include "sim/plant/friction.hpp"
 #include "sim/plant/pin_stop.hpp"
@@ -22,10 +22,11 @@ namespace hip::sim {
 // tau), -1 load drives the motor (N tau / eta), continuous through 0, loss-free at standstill
 // (a held load is then inside the real gear's static friction band instead of chattering between
 // eta and 1/eta); friction always takes power from the load, so the gear's loss adds to it.
-// GearAndFriction's torque on one proximal pin beyond the loss-free gear torque `ideal` = N tau_motor.
-// GearAndFriction adds the stops' contact (pin_stop.hpp) on the same pins.
-inline double gear_loss_and_friction(double ideal, double omega_motor, const ShaftFriction& friction, double ratio,
-                              double efficiency) {
+// GearAndFriction's torque on one proximal pin beyond the loss-free gear torque `ideal` = N
+// tau_motor. GearAndFriction adds the stops' contact (pin_stop.hpp) on the same pins.
+inline double gear_loss_and_friction(double ideal, double omega_motor,
+                                     const ShaftFriction& friction, double ratio,
+                                     double efficiency) {
   double t = -ratio / efficiency * friction_torque(friction, omega_motor);
   if (efficiency != 1.0) {
     const double sign = ideal > 0.0 ? 1.0 : (ideal < 0.0 ? -1.0 : 0.0);
@@ -37,9 +38,10 @@ inline double gear_loss_and_friction(double ideal, double omega_motor, const Sha
 
 class GearAndFriction : public SimTK::Force::Custom::Implementation {
  public:
-  GearAndFriction(std::array<SimTK::MobilizedBody, 3> proximal, SimTK::Force::DiscreteForces gear_torques,
-                  std::array<ShaftFriction, 3> friction, std::array<double, 3> ratio,
-                  std::array<double, 3> efficiency, PinStops stops = {})
+  GearAndFriction(std::array<SimTK::MobilizedBody, 3> proximal,
+                  SimTK::Force::DiscreteForces gear_torques, std::array<ShaftFriction, 3> friction,
+                  std::array<double, 3> ratio, std::array<double, 3> efficiency,
+                  PinStops stops = {})
       : proximal_(proximal),
         gear_torques_(gear_torques),
         friction_(friction),
@@ -47,15 +49,17 @@ class GearAndFriction : public SimTK::Force::Custom::Implementation {
         efficiency_(efficiency),
         stops_(stops) {}
 
-  void calcForce(const SimTK::State& s, SimTK::Vector_<SimTK::SpatialVec>&, SimTK::Vector_<SimTK::Vec3>&,
-                 SimTK::Vector& mobility_forces) const override {
+  void calcForce(const SimTK::State& s, SimTK::Vector_<SimTK::SpatialVec>&,
+                 SimTK::Vector_<SimTK::Vec3>&, SimTK::Vector& mobility_forces) const override {
     for (std::size_t i = 0; i < 3; ++i) {
       const double omega_motor = ratio_[i] * proximal_[i].getOneU(s, 0);
-      const double ideal = efficiency_[i] != 1.0
-                               ? gear_torques_.getOneMobilityForce(s, proximal_[i], SimTK::MobilizerUIndex(0))
-                               : 0.0;
-      double t = gear_loss_and_friction(ideal, omega_motor, friction_[i], ratio_[i], efficiency_[i]);
-      if (stops_.enabled) t += stop_torque(stops_, i, proximal_[i].getOneQ(s, 0), proximal_[i].getOneU(s, 0));
+      const double ideal = efficiency_[i] != 1.0 ? gear_torques_.getOneMobilityForce(
+                                                       s, proximal_[i], SimTK::MobilizerUIndex(0))
+                                                 : 0.0;
+      double t =
+          gear_loss_and_friction(ideal, omega_motor, friction_[i], ratio_[i], efficiency_[i]);
+      if (stops_.enabled)
+        t += stop_torque(stops_, i, proximal_[i].getOneQ(s, 0), proximal_[i].getOneU(s, 0));
       proximal_[i].applyOneMobilityForce(s, SimTK::MobilizerUIndex(0), t, mobility_forces);
     }
   }

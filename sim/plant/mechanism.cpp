@@ -7,15 +7,15 @@
 // chain_pose.hpp and sim/plant/CMakeLists.txt).
 #include "sim/plant/mechanism.hpp"
 
-#include <algorithm>
-#include <cmath>
-#include <stdexcept>
-#include <vector>
+#include <Simbody.h>
 
 #include <Eigen/Cholesky>
 #include <Eigen/Geometry>
 #include <Eigen/LU>
-#include <Simbody.h>
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+#include <vector>
 
 #include "firmware/model/body_frames.hpp"
 #include "sim/plant/chain_pose.hpp"
@@ -77,8 +77,10 @@ Mechanism::Mechanism(const model::Parameters<double>& p, const MechanismOptions&
     const SimTK::MassProperties payload_mass = mass_properties(p.payload);
     const double mass = platform_mass.getMass() + payload_mass.getMass();
     const SimTK::Vec3 com = (platform_mass.getMass() * platform_mass.getMassCenter() +
-                             payload_mass.getMass() * payload_mass.getMassCenter()) / mass;
-    platform_mass = SimTK::MassProperties(mass, com, platform_mass.getInertia() + payload_mass.getInertia());
+                             payload_mass.getMass() * payload_mass.getMassCenter()) /
+                            mass;
+    platform_mass =
+        SimTK::MassProperties(mass, com, platform_mass.getInertia() + payload_mass.getInertia());
   }
   SimTK::Body::Rigid platform_body(platform_mass);
   m.platform = SimTK::MobilizedBody::Pin(m.distal[0], pin_transform(m.platform_frames.r_pf),
@@ -89,7 +91,8 @@ Mechanism::Mechanism(const model::Parameters<double>& p, const MechanismOptions&
   for (int i = 1; i < 3; ++i) {
     const auto k = static_cast<std::size_t>(i);
     const SimTK::UnitVec3 s_i(to_simtk(Vector3d(s_local.col(i))));
-    m.loops[2 * (k - 1)] = SimTK::Constraint::ConstantAngle(m.platform, s_i, m.distal[k], SimTK::UnitVec3(1, 0, 0));
+    m.loops[2 * (k - 1)] =
+        SimTK::Constraint::ConstantAngle(m.platform, s_i, m.distal[k], SimTK::UnitVec3(1, 0, 0));
     m.loops[2 * (k - 1) + 1] =
         SimTK::Constraint::ConstantAngle(m.platform, s_i, m.distal[k], SimTK::UnitVec3(0, 0, 1));
   }
@@ -101,15 +104,17 @@ Mechanism::Mechanism(const model::Parameters<double>& p, const MechanismOptions&
   m.friction = options.friction;
   m.stops = options.stops;
   m.efficiency = efficiency;
-  const std::array<SimTK::MobilizedBody, 7> bodies = {m.proximal[0], m.proximal[1], m.proximal[2], m.distal[0],
-                                                      m.distal[1],   m.distal[2],   m.platform};
+  const std::array<SimTK::MobilizedBody, 7> bodies = {m.proximal[0], m.proximal[1], m.proximal[2],
+                                                      m.distal[0],   m.distal[1],   m.distal[2],
+                                                      m.platform};
   for (std::size_t b = 0; b < bodies.size(); ++b) {
     const SimTK::MassProperties& mp = bodies[b].getDefaultMassProperties();
-    if (mp.getMass() > 0.0) m.gravity_bodies.push_back({bodies[b], b, mp.getMass(), mp.getMassCenter()});
+    if (mp.getMass() > 0.0)
+      m.gravity_bodies.push_back({bodies[b], b, mp.getMass(), mp.getMassCenter()});
   }
-  SimTK::Force::Custom(m.forces,
-                       new GearAndFriction(proximal_handles, m.motor_torques, options.friction, ratio, efficiency,
-                                           options.stops));
+  SimTK::Force::Custom(
+      m.forces, new GearAndFriction(proximal_handles, m.motor_torques, options.friction, ratio,
+                                    efficiency, options.stops));
 
   m.s_local = s_local;
   m.system.realizeTopology();
@@ -134,7 +139,8 @@ void Mechanism::set_pose(const Vector3d& q, const Vector3d& qdot) {
   m.platform.setOneQ(s, 0, pin_angle(m.platform_frames, c.distal[0], c.platform));
   m.platform.setOneU(s, 0, c.rates[0](2));
   for (int i = 0; i < 3; ++i)
-    m.motor_torques.setOneMobilityForce(s, m.proximal[static_cast<std::size_t>(i)], SimTK::MobilizerUIndex(0), 0.0);
+    m.motor_torques.setOneMobilityForce(s, m.proximal[static_cast<std::size_t>(i)],
+                                        SimTK::MobilizerUIndex(0), 0.0);
   // Project only what violates the constraints: the closed-form pose is normally exact already,
   // and a needless Newton step only adds rounding residue.
   const double tol = m.options.constraint_tolerance;
@@ -158,11 +164,13 @@ void Mechanism::set_pose(const Vector3d& q, const Vector3d& qdot) {
       m.mob_forces = m.s0_u = m.residual = m.s_col = m.m_s_col = s.getU();
       m.settled_valid = false;
       for (const SimTK::Vector* v : {&m.mob_forces, &m.s0_u, &m.residual, &m.s_col, &m.m_s_col})
-        if (!v->hasContiguousData()) throw std::logic_error("mechanism: Simbody scratch vector is not contiguous");
+        if (!v->hasContiguousData())
+          throw std::logic_error("mechanism: Simbody scratch vector is not contiguous");
       m.body_forces.resize(m.matter.getNumBodies());
       for (std::size_t k = 0; k < 3; ++k) m.u_motor[k] = m.proximal[k].getFirstUIndex(m.tree);
       for (std::size_t k = 0; k < 4; ++k) {
-        const SimTK::MobilizedBody& b = k < 3 ? SimTK::MobilizedBody(m.distal[k]) : SimTK::MobilizedBody(m.platform);
+        const SimTK::MobilizedBody& b =
+            k < 3 ? SimTK::MobilizedBody(m.distal[k]) : SimTK::MobilizedBody(m.platform);
         m.u_passive[k] = b.getFirstUIndex(m.tree);
         m.q_passive[k] = b.getFirstQIndex(m.tree);
       }
@@ -171,7 +179,9 @@ void Mechanism::set_pose(const Vector3d& q, const Vector3d& qdot) {
       for (SimTK::MobilizedBodyIndex b(1); b < m.matter.getNumBodies(); ++b)
         pins = pins && m.matter.getMobilizedBody(b).getFirstQIndex(m.tree) ==
                            m.matter.getMobilizedBody(b).getFirstUIndex(m.tree);
-      if (!pins) throw std::logic_error("mechanism: the reduced integrator needs seven pins with q = u layout");
+      if (!pins)
+        throw std::logic_error(
+            "mechanism: the reduced integrator needs seven pins with q = u layout");
       m.system.realize(m.tree, SimTK::Stage::Velocity);
     }
     m.q0 = m.qsum = m.kq = s.getQ();
@@ -277,7 +287,8 @@ double Mechanism::loop_closure_error() const {
     const Matrix3d r_dist = to_eigen(m.distal[k].getBodyRotation(s).asMat33());
     const Vector3d s_platform = r * s_local.col(i);
     // Distal frame [P_i, S_i, P_i x S_i]: column 1 is the distal's own S_i axis.
-    const double misalignment = std::atan2(s_platform.cross(r_dist.col(1)).norm(), s_platform.dot(r_dist.col(1)));
+    const double misalignment =
+        std::atan2(s_platform.cross(r_dist.col(1)).norm(), s_platform.dot(r_dist.col(1)));
     const Matrix3d r_prox = to_eigen(m.proximal[k].getBodyRotation(s).asMat33());
     const double eq6 = std::asin(std::min(1.0, std::abs(r_prox.col(1).dot(s_platform))));
     worst = std::max({worst, misalignment, eq6});

@@ -45,21 +45,25 @@ namespace hip::sim {
 // How the mechanism is integrated over each step(dt) (side by side in bench_plant; the choice is
 // explained in mechanism_integrators.cpp's header).
 enum class MechanismIntegrator {
-  rk4,     // classical Runge-Kutta, fixed steps of at most max_step, loops projected at each step's end
-  merson,  // Simbody's error-controlled Runge-Kutta-Merson at `accuracy` (the first plant's integrator)
+  rk4,     // classical Runge-Kutta, fixed steps of at most max_step, loops projected at each step's
+           // end
+  merson,  // Simbody's error-controlled Runge-Kutta-Merson at `accuracy` (the first plant's
+           // integrator)
   simbody_rk3_fixed,  // Simbody's RungeKutta3Integrator with a fixed step of max_step
   // The Runge-Kutta-Nystrom form of RK4 (q'' = f(q, q'), fourth order, 4 evaluations, the middle
   // two at the same positions) with each evaluation in the three motor coordinates on the tree
   // (no Simbody constraint and no Simbody force evaluation in the stages): Simbody realizes the
   // tree's kinematics (Stage::Velocity) and gives its inverse dynamics and M times vectors; the
-  // closures' G and bias, written out for the ConstantAngle loops, give the passive rates; the passive joints alone are
-  // moved back onto the loops when off (mechanism.cpp). The default: why and figures there.
+  // closures' G and bias, written out for the ConstantAngle loops, give the passive rates; the
+  // passive joints alone are moved back onto the loops when off (mechanism.cpp). The default: why
+  // and figures there.
   rkn4_reduced,
 };
 
 struct MechanismOptions {
   MechanismIntegrator integrator = MechanismIntegrator::rkn4_reduced;
-  // Longest fixed step (s) for the fixed-step integrators; step(dt) takes ceil(dt / max_step) steps.
+  // Longest fixed step (s) for the fixed-step integrators; step(dt) takes ceil(dt / max_step)
+  // steps.
   double max_step = 1e-3;
   // Relative accuracy of the Runge-Kutta-Merson integrator (Simbody's error norm). At 1e-6 the
   // released-from-rest motion stays within 1e-11 rad of an exact reference (tests/plant) and the
@@ -105,10 +109,10 @@ class Mechanism {
   Vec3 accelerations(const Vec3& motor_torques) const;
 
   double time() const;
-  Vec3 theta() const;      // rad, proximal pin angles (link side)
-  Vec3 theta_dot() const;  // rad/s
-  Vec3 theta_ddot() const; // rad/s^2 at the current state under the torques last applied
-  Vec3 q() const;          // platform pose from the platform body's rotation (eq. 4 angles)
+  Vec3 theta() const;       // rad, proximal pin angles (link side)
+  Vec3 theta_dot() const;   // rad/s
+  Vec3 theta_ddot() const;  // rad/s^2 at the current state under the torques last applied
+  Vec3 q() const;           // platform pose from the platform body's rotation (eq. 4 angles)
   Eigen::Matrix3d platform_rotation() const;
   // Largest loop-closure error, rad: the angle between the platform's s_i and distal_i's S_i
   // axis (chains 2, 3), and asin|P_i . S_i| of eq. 6 (all chains), whichever is larger.

@@ -3,14 +3,14 @@
 // mechanism_integrators.cpp). Internal to sim/plant; only files compiled as C++17 include it.
 #pragma once
 
-#include <array>
-#include <memory>
-#include <vector>
+#include <Simbody.h>
 
 #include <Eigen/Cholesky>
 #include <Eigen/Core>
 #include <Eigen/LU>
-#include <Simbody.h>
+#include <array>
+#include <memory>
+#include <vector>
 
 #include "sim/plant/friction.hpp"
 #include "sim/plant/mechanism.hpp"
@@ -18,9 +18,9 @@
 
 namespace hip::sim {
 
-using geometry::PinFrames;
 using Eigen::Matrix3d;
 using Eigen::Vector3d;
+using geometry::PinFrames;
 
 struct Mechanism::Impl {
   SimTK::MultibodySystem system;
@@ -38,8 +38,8 @@ struct Mechanism::Impl {
   Vector3d applied = Vector3d::Zero();  // motor torques currently in the state
   std::array<double, 3> ratio{};
 
-  // Fixed-step integrators (rk4, rkn4_reduced): the state they advance in place and their stage storage,
-  // sized once in set_pose so that a step allocates nothing.
+  // Fixed-step integrators (rk4, rkn4_reduced): the state they advance in place and their stage
+  // storage, sized once in set_pose so that a step allocates nothing.
   SimTK::State state;
   SimTK::Vector q0, u0, qsum, usum, kq, ku;
   Vector3d last_stage_theta_ddot = Vector3d::Zero();
@@ -94,9 +94,7 @@ struct Mechanism::Impl {
   void write_tree(const Vec7* q, const Vec7& u);
   void reduced_step_to(double h);
 
-  bool fixed_step() const {
-    return options.integrator == MechanismIntegrator::rk4 || reduced();
-  }
+  bool fixed_step() const { return options.integrator == MechanismIntegrator::rk4 || reduced(); }
   const SimTK::State& current() const {
     return reduced() ? tree : (fixed_step() ? state : integrator->getState());
   }

@@ -1,7 +1,8 @@
 // sim/plant/mechanism_integrators.cpp: the fixed-step integrators of the mechanism
 // (MechanismIntegrator, mechanism.hpp) on the Simbody system that mechanism.cpp builds: the
-// constrained RK4 stages and the default rkn4_reduced (the reduced 3x3 dynamics in the motor coordinates,
-// Runge-Kutta-Nystrom), with the loop closures written out and the projection back onto them.
+// constrained RK4 stages and the default rkn4_reduced (the reduced 3x3 dynamics in the motor
+// coordinates, Runge-Kutta-Nystrom), with the loop closures written out and the projection back
+// onto them.
 //
 // Integrator choice (MechanismIntegrator; bench_plant prints them side by side, and callgrind on
 // `bench_plant S default` counts the instructions per simulated ms repeatably): rkn4_reduced, the
@@ -35,15 +36,16 @@
 // ConstantAngle per loop) are written out in closures(); Simbody's own ConstantAngle constraints
 // stay in the system for set_pose's projection and the constrained queries (accelerations(),
 // theta_ddot()), so the tree evaluation is checked against them (tests/plant, statics).
-// Compiled as C++17 without NDEBUG, like every file that includes <Simbody.h> (sim/plant/CMakeLists.txt).
-#include <algorithm>
-#include <cmath>
-#include <stdexcept>
+// Compiled as C++17 without NDEBUG, like every file that includes <Simbody.h>
+// (sim/plant/CMakeLists.txt).
+#include <Simbody.h>
 
 #include <Eigen/Cholesky>
 #include <Eigen/Geometry>
 #include <Eigen/LU>
-#include <Simbody.h>
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
 
 #include "sim/plant/gear_force.hpp"
 #include "sim/plant/mechanism_impl.hpp"
@@ -80,7 +82,8 @@ void Mechanism::Impl::stage(double t, double c, double w) {
 // ancestors) and accelerates at J_b udot + sum (w_parent(k) x h_k) u_k. A closure keeps the
 // platform axis a perpendicular to the distal axis d: a.d = 0, whose second derivative is
 //   G udot + bias = 0,  G = (a x d)^T (J_p - J_d),
-//   bias = (a x d).(sum_p - sum_d of (w_parent x h) u) + (w_p - w_d).((w_p x a) x d + a x (w_d x d)).
+//   bias = (a x d).(sum_p - sum_d of (w_parent x h) u) + (w_p - w_d).((w_p x a) x d + a x (w_d x
+//   d)).
 void Mechanism::Impl::closures(Closures& c) const {
   const SimTK::State& e = tree;
   struct Pin {
@@ -92,8 +95,9 @@ void Mechanism::Impl::closures(Closures& c) const {
   std::array<Matrix3d, 7>& r = c.r;
   std::array<Vector3d, 7> w;
   for (std::size_t b = 0; b < 7; ++b) {
-    const SimTK::MobilizedBody& body = b < 3 ? SimTK::MobilizedBody(proximal[b])
-                                             : (b < 6 ? SimTK::MobilizedBody(distal[b - 3]) : SimTK::MobilizedBody(platform));
+    const SimTK::MobilizedBody& body =
+        b < 3 ? SimTK::MobilizedBody(proximal[b])
+              : (b < 6 ? SimTK::MobilizedBody(distal[b - 3]) : SimTK::MobilizedBody(platform));
     r[b] = to_eigen(body.getBodyRotation(e).asMat33());
     w[b] = vec(body.getBodyAngularVelocity(e));
   }
@@ -107,7 +111,8 @@ void Mechanism::Impl::closures(Closures& c) const {
   const Vector3d& w_p = w[6];
   const Matrix3d& r_p = r[6];
   const std::array<Pin, 3> platform_chain = {pin(0, proximal_frames[0], Vector3d::Zero()),
-                                             pin(3, distal_frames[0], w_p0), pin(6, platform_frames, w_d0)};
+                                             pin(3, distal_frames[0], w_p0),
+                                             pin(6, platform_frames, w_d0)};
   c.g.setZero();
   int row = 0;
   for (std::size_t i = 1; i < 3; ++i) {
@@ -188,9 +193,11 @@ void Mechanism::Impl::reduced_accelerations(bool same_positions) {
   for (std::size_t i = 0; i < 3; ++i) {
     const double omega_motor = ratio[i] * e.getU()[u_motor[i]];
     const double ideal = ratio[i] * applied(static_cast<int>(i));
-    f[u_motor[i]] = ideal + gear_loss_and_friction(ideal, omega_motor, friction[i], ratio[i], efficiency[i]);
+    f[u_motor[i]] =
+        ideal + gear_loss_and_friction(ideal, omega_motor, friction[i], ratio[i], efficiency[i]);
     if (stops.enabled)
-      f[u_motor[i]] += stop_torque(stops, i, proximal[i].getOneQ(e, SimTK::MobilizerQIndex(0)), e.getU()[u_motor[i]]);
+      f[u_motor[i]] += stop_torque(stops, i, proximal[i].getOneQ(e, SimTK::MobilizerQIndex(0)),
+                                   e.getU()[u_motor[i]]);
   }
   Eigen::Map<Vec7>(s0_u.updContiguousScalarData()) = s0_full;
   matter.calcResidualForceIgnoringConstraints(e, mob_forces, body_forces, s0_u, residual);
@@ -260,8 +267,8 @@ void Mechanism::Impl::reduced_step_to(double h) {
 // onto the loops (Newton on G_p; the motor angles and rates, which encoders and drives see, are
 // left alone) and realizes again. Positions are held to constraint_tolerance (rad); velocities to
 // constraint_tolerance / max_step (rad/s), the rate that moves a loop by the tolerance in one step:
-// RK4 leaves G u at a few 1e-10 rad/s after each step, so a 1e-9 rad/s bound would correct the rates
-// (one more realization) at nearly every step for nothing the positions would show.
+// RK4 leaves G u at a few 1e-10 rad/s after each step, so a 1e-9 rad/s bound would correct the
+// rates (one more realization) at nearly every step for nothing the positions would show.
 void Mechanism::Impl::settle_on_loops() {
   const double position_tol = options.constraint_tolerance;
   const double velocity_tol = options.constraint_tolerance / options.max_step;

@@ -1,10 +1,9 @@
 // sim/plant/plant.cpp: one exchange step of motors, mechanism and encoders (plant.hpp).
 #include "sim/plant/plant.hpp"
 
+#include <Eigen/LU>
 #include <cmath>
 #include <stdexcept>
-
-#include <Eigen/LU>
 
 namespace hip::sim {
 namespace {
@@ -41,8 +40,10 @@ DcMotorParameters motor_parameters(const model::Parameters<double>& p, const Pla
   return m;
 }
 
-EncoderConfig encoder_config(const model::Parameters<double>& p, const PlantOptions& o, std::size_t i) {
-  return EncoderConfig{p.encoder.counts_per_turn, o.encoder_index_offset[i], o.encoder_index_angle[i]};
+EncoderConfig encoder_config(const model::Parameters<double>& p, const PlantOptions& o,
+                             std::size_t i) {
+  return EncoderConfig{p.encoder.counts_per_turn, o.encoder_index_offset[i],
+                       o.encoder_index_angle[i]};
 }
 
 }  // namespace
@@ -53,7 +54,8 @@ Plant::Plant(const model::Parameters<double>& p, const PlantOptions& options)
       mechanism_(p, mechanism_options(p, options)),
       motors_{DcMotor(motor_parameters(p, options)), DcMotor(motor_parameters(p, options)),
               DcMotor(motor_parameters(p, options))},
-      encoders_{QuadratureEncoder(encoder_config(p, options, 0)), QuadratureEncoder(encoder_config(p, options, 1)),
+      encoders_{QuadratureEncoder(encoder_config(p, options, 0)),
+                QuadratureEncoder(encoder_config(p, options, 1)),
                 QuadratureEncoder(encoder_config(p, options, 2))} {
   for (const auto& d : p.drive) {
     if (!(d.gear_ratio > 0.0) || !(d.gear_efficiency > 0.0 && d.gear_efficiency <= 1.0))
@@ -128,7 +130,8 @@ void Plant::step(double dt, const std::array<MotorCommand, 3>& commands) {
       return;
     }
     for (int i = 0; i < 3; ++i)
-      if (brake_holding(i)) torque(i) -= params_.brake.holding_torque * std::tanh(omega(i) / kSlipSpeed);
+      if (brake_holding(i))
+        torque(i) -= params_.brake.holding_torque * std::tanh(omega(i) / kSlipSpeed);
   }
   advance(dt, torque);
 }
@@ -185,14 +188,16 @@ void Plant::update_encoders() {
 Plant::Vec3 Plant::motor_angles() const {
   const Vec3 th = theta();
   Vec3 a;
-  for (std::size_t i = 0; i < 3; ++i) a(static_cast<int>(i)) = params_.drive[i].gear_ratio * th(static_cast<int>(i));
+  for (std::size_t i = 0; i < 3; ++i)
+    a(static_cast<int>(i)) = params_.drive[i].gear_ratio * th(static_cast<int>(i));
   return a;
 }
 
 Plant::Vec3 Plant::motor_velocities() const {
   const Vec3 w = theta_dot();
   Vec3 a;
-  for (std::size_t i = 0; i < 3; ++i) a(static_cast<int>(i)) = params_.drive[i].gear_ratio * w(static_cast<int>(i));
+  for (std::size_t i = 0; i < 3; ++i)
+    a(static_cast<int>(i)) = params_.drive[i].gear_ratio * w(static_cast<int>(i));
   return a;
 }
 
@@ -216,7 +221,8 @@ MotorFeedback Plant::feedback(int axis) const {
 PlantEnergy Plant::energy() const {
   const MechanismEnergy e = mechanism_.energy();
   PlantEnergy p{e.kinetic, e.potential, 0.0};
-  for (const auto& m : motors_) p.magnetic += 0.5 * m.parameters().inductance * m.current() * m.current();
+  for (const auto& m : motors_)
+    p.magnetic += 0.5 * m.parameters().inductance * m.current() * m.current();
   return p;
 }
 

@@ -17,11 +17,11 @@
 // projected, under the interval's mean motor torque, which carries the interval's torque impulse
 // exactly. Inside an interval the motor angles and speeds the drives read are the prediction
 // theta0 + thetadot0 s + thetaddot0 s^2 / 2 from the interval's start (the acceleration there
-// from the integrator's last stage); at each interval's end they are Simbody's. close_interval() ends an interval early: the runners end one at every
-// SYNC (lockstep: every 1 ms anyway; real time: the SYNC's arrival, with a longer
-// mechanics_interval as the fallback when SYNCs are late or absent).
-// Checked against integrating at every 0.1 ms step under SYNC-stepped current demands: within one
-// encoder count (tests/plant). mechanics_interval <= dt integrates at every step.
+// from the integrator's last stage); at each interval's end they are Simbody's. close_interval()
+// ends an interval early: the runners end one at every SYNC (lockstep: every 1 ms anyway; real
+// time: the SYNC's arrival, with a longer mechanics_interval as the fallback when SYNCs are late or
+// absent). Checked against integrating at every 0.1 ms step under SYNC-stepped current demands:
+// within one encoder count (tests/plant). mechanics_interval <= dt integrates at every step.
 //
 // Gear (ratio N, efficiency eta, theta_motor = N theta): the efficiency acts in the direction the
 // power flows: tau_link = N eta tau_motor while the motor drives (tau_motor omega_motor > 0),
@@ -45,10 +45,9 @@
 // (the tests feed the model's inverse dynamics this way).
 #pragma once
 
+#include <Eigen/Core>
 #include <array>
 #include <cstdint>
-
-#include <Eigen/Core>
 
 #include "firmware/model/parameters.hpp"
 #include "sim/epos/motor_seam.hpp"
@@ -59,23 +58,23 @@
 namespace hip::sim {
 
 struct PlantOptions {
-  double accuracy = 1e-6;               // RK-Merson's accuracy (integrator merson only; mechanism.hpp)
+  double accuracy = 1e-6;  // RK-Merson's accuracy (integrator merson only; mechanism.hpp)
   // rad: projection when the loops are off by more (mechanism_integrators.cpp)
   double constraint_tolerance = 1e-9;
   bool gravity = true;
-  bool friction = true;                 // Parameters::drive viscous and Coulomb terms
+  bool friction = true;  // Parameters::drive viscous and Coulomb terms
   // rad/s at the link (N times that at the motor): the tanh regularisation of Coulomb friction
   // and of the gear's power-flow switch (friction.hpp, gear_force.hpp).
   double friction_smoothing_speed = 0.1;
-  double current_loop_time_constant = 0.1e-3;  // s (dc_motor.hpp)
+  double current_loop_time_constant = 0.1e-3;          // s (dc_motor.hpp)
   std::array<std::int32_t, 3> encoder_index_offset{};  // counts at theta = 0 (power-up)
-  std::array<double, 3> encoder_index_angle{};         // rad, motor side: the index pulses (encoder.hpp)
-  PinStops stops{};                     // the proximal links' mechanical stops, off by default (pin_stop.hpp)
-  double mechanics_interval = 1e-3;     // s, see above; <= dt: every exchange step
+  std::array<double, 3> encoder_index_angle{};  // rad, motor side: the index pulses (encoder.hpp)
+  PinStops stops{};  // the proximal links' mechanical stops, off by default (pin_stop.hpp)
+  double mechanics_interval = 1e-3;  // s, see above; <= dt: every exchange step
   // How the mechanism integrates each interval, and its longest fixed step (mechanism.hpp; why
   // this one: mechanism_integrators.cpp).
   MechanismIntegrator integrator = MechanismIntegrator::rkn4_reduced;
-  double max_step = 1e-3;               // s
+  double max_step = 1e-3;  // s
 };
 
 struct PlantEnergy {
@@ -108,7 +107,8 @@ class Plant {
 
   // The drive's holding-brake output for `axis`: engaged (true) or released, at the plant's time.
   void set_brake_output(int axis, bool engaged);
-  bool brake_holding(int axis) const;  // the brake holds (fitted, engaged and its engage time passed)
+  bool brake_holding(
+      int axis) const;  // the brake holds (fitted, engaged and its engage time passed)
   bool locked() const { return locked_; }  // all brakes hold the mechanism at rest
 
   // What drive `axis` (0..2) reads from its motor: current, speed, encoder counts, encoder fault,
@@ -119,13 +119,15 @@ class Plant {
     for (auto& e : encoders_) e.latch();
   }
   QuadratureEncoder& encoder(int axis) { return encoders_[static_cast<std::size_t>(axis)]; }
-  const QuadratureEncoder& encoder(int axis) const { return encoders_[static_cast<std::size_t>(axis)]; }
+  const QuadratureEncoder& encoder(int axis) const {
+    return encoders_[static_cast<std::size_t>(axis)];
+  }
   const DcMotor& motor(int axis) const { return motors_[static_cast<std::size_t>(axis)]; }
 
   double time() const { return mechanism_.time() + elapsed_ + locked_time_; }
-  Vec3 motor_angles() const;       // rad, motor side
-  Vec3 motor_velocities() const;   // rad/s, motor side
-  Vec3 motor_currents() const;     // A, at the end of the last step
+  Vec3 motor_angles() const;                                 // rad, motor side
+  Vec3 motor_velocities() const;                             // rad/s, motor side
+  Vec3 motor_currents() const;                               // A, at the end of the last step
   Vec3 motor_torques() const { return last_motor_torque_; }  // N m, mean of the last step
   Vec3 theta() const;      // rad, link side (predicted inside a mechanics interval)
   Vec3 theta_dot() const;  // rad/s, link side (likewise)
@@ -135,7 +137,6 @@ class Plant {
   PlantEnergy energy() const;
   const Mechanism& mechanism() const { return mechanism_; }
   const model::Parameters<double>& parameters() const { return params_; }
-
 
  private:
   void update_encoders();

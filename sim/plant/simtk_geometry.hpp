@@ -5,11 +5,11 @@
 // sim/plant/CMakeLists.txt).
 #pragma once
 
-#include <cmath>
+#include <Simbody.h>
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
-#include <Simbody.h>
+#include <cmath>
 
 #include "firmware/model/parameters.hpp"
 
@@ -37,7 +37,7 @@ inline Matrix3d to_eigen(const SimTK::Mat33& m) {
 // Mass properties about the body origin O from Parameters' (mass, com, inertia about the com),
 // plus an optional axisymmetric rotor (axial inertia `rotor`, about body axis `rotor_axis`).
 inline SimTK::MassProperties mass_properties(const model::RigidBody<double>& b, double rotor = 0.0,
-                                      const Vector3d& rotor_axis = Vector3d::UnitX()) {
+                                             const Vector3d& rotor_axis = Vector3d::UnitX()) {
   const Vector3d c = b.com;
   Matrix3d i_o = b.inertia + b.mass * (c.squaredNorm() * Matrix3d::Identity() - c * c.transpose());
   // A thin disc: axial J, transverse J/2 (a physically valid tensor; only the axial part enters

@@ -1,10 +1,10 @@
 // sim/runner/fault_scenario.cpp: see fault_scenario.hpp.
 #include "sim/runner/fault_scenario.hpp"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <cstdio>
-
-#include <fmt/format.h>
 
 #include "sim/runner/paper_run.hpp"
 #include "sim/runner/telemetry_log.hpp"
@@ -41,7 +41,8 @@ void ScenarioWatch::sample() {
     const std::string n(control::fault_name(sup.fault(i).code));
     if (std::find(faults_.begin(), faults_.end(), n) == faults_.end()) faults_.push_back(n);
   }
-  if (armed_) drift_deg_ = std::max(drift_deg_, orientation_error(q_fault_, r_.plant().q()) * kRadToDeg);
+  if (armed_)
+    drift_deg_ = std::max(drift_deg_, orientation_error(q_fault_, r_.plant().q()) * kRadToDeg);
 }
 
 void ScenarioWatch::finish(ScenarioResult& out) const {
@@ -65,16 +66,20 @@ static void recover_steps(LockstepRunner& r, ScenarioResult& out, int settle_cyc
   if (mode() == Mode::kFault) {
     // The node resets the faulted drives first, then the core (controller_node.hpp).
     r.host().command(control::CommandType::kReset);
-    r.run_until([&] { return mode() == Mode::kReady; }, 2000, "the controller reaching 'ready' after reset");
+    r.run_until([&] { return mode() == Mode::kReady; }, 2000,
+                "the controller reaching 'ready' after reset");
   }
   r.host().command(control::CommandType::kEnable);
-  r.run_until([&] { return mode() == Mode::kEnabled; }, 2000, "the controller reaching 'enabled' after enable");
+  r.run_until([&] { return mode() == Mode::kEnabled; }, 2000,
+              "the controller reaching 'enabled' after enable");
   out.recovered_s = static_cast<double>(r.now()) * 1e-9;
   r.run(settle_cycles);
   const auto& m = r.node().master();
-  out.recovered = mode() == Mode::kEnabled && r.node().controller().supervisor().count() == 0 && m.all_enabled();
+  out.recovered = mode() == Mode::kEnabled && r.node().controller().supervisor().count() == 0 &&
+                  m.all_enabled();
   for (int i = 0; i < 3; ++i)
-    out.recovered = out.recovered && r.drive(i).state() == canopen::cia402::State::kOperationEnabled;
+    out.recovered =
+        out.recovered && r.drive(i).state() == canopen::cia402::State::kOperationEnabled;
 }
 
 std::string scenario_json(const ScenarioResult& r) {

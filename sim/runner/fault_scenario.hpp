@@ -12,13 +12,12 @@
 // run on LockstepOptions of their own; their rows are in the one table, scenarios.cpp.
 #pragma once
 
+#include <Eigen/Core>
 #include <functional>
 #include <span>
 #include <string>
 #include <string_view>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "sim/runner/lockstep_runner.hpp"
 #include "sim/runner/scenarios.hpp"

@@ -23,7 +23,8 @@ double uniform(std::uint64_t& s) { return static_cast<double>(next(s) >> 11) * 0
 
 }  // namespace
 
-Eigen::Vector3d unknown_start_pose(std::uint64_t seed, const model::HomingParameters<double>& h, double margin) {
+Eigen::Vector3d unknown_start_pose(std::uint64_t seed, const model::HomingParameters<double>& h,
+                                   double margin) {
   std::uint64_t s = seed;
   model::Vec3<double> theta;
   for (std::size_t i = 0; i < 3; ++i) {
@@ -31,11 +32,13 @@ Eigen::Vector3d unknown_start_pose(std::uint64_t seed, const model::HomingParame
     theta(static_cast<int>(i)) = lo + (hi - lo) * uniform(s);
   }
   const auto fk = model::forward_kinematics<double>(theta, model::Vec3<double>::Zero(), 50);
-  if (fk.status != model::KinStatus::kOk) throw std::runtime_error("unknown start: no pose for the drawn angles");
+  if (fk.status != model::KinStatus::kOk)
+    throw std::runtime_error("unknown start: no pose for the drawn angles");
   return fk.q;
 }
 
-void use_unknown_start(LockstepOptions& o, std::uint64_t seed, const model::HomingParameters<double>& h) {
+void use_unknown_start(LockstepOptions& o, std::uint64_t seed,
+                       const model::HomingParameters<double>& h) {
   o.q0 = unknown_start_pose(seed, h);
   o.offsets_unknown = true;
   o.homing = h;
@@ -62,7 +65,8 @@ HomingFigures homing_figures(LockstepRunner& runner) {
     const std::int64_t shift = runner.drive(a).position_counts() - e.counts();
     const std::int64_t true_zero = shift + e.config().index_offset;
     f.error_counts[i] = runner.node().master().units(i).zero_offset - true_zero;
-    f.home_error_counts = std::max<std::int64_t>(f.home_error_counts, std::llabs(f.error_counts[i]));
+    f.home_error_counts =
+        std::max<std::int64_t>(f.home_error_counts, std::llabs(f.error_counts[i]));
   }
   return f;
 }

@@ -21,7 +21,8 @@ Eigen::Vector3d unknown_start_pose(std::uint64_t seed, const model::HomingParame
 // Makes `o` the uncalibrated machine starting at unknown_start_pose(seed): q0, the plant's stops
 // and index angles from `h`, encoder offsets so that each counter reads 0 at the start, and
 // offsets_unknown with `h` for the firmware.
-void use_unknown_start(LockstepOptions& o, std::uint64_t seed, const model::HomingParameters<double>& h);
+void use_unknown_start(LockstepOptions& o, std::uint64_t seed,
+                       const model::HomingParameters<double>& h);
 
 struct HomingFigures {
   // Per axis: the zero offset homing found minus the true one (counts at theta = 0 in the

@@ -12,7 +12,7 @@
 namespace hip::sim::runner {
 
 // Exit status: 0, or 1 when a run stalls, faults or the fit is not physically consistent.
-int identify_command(const model::Parameters<double>& nominal, std::uint64_t perturbation_seed, std::uint64_t seed,
-                     const std::string& out, bool plots, bool json);
+int identify_command(const model::Parameters<double>& nominal, std::uint64_t perturbation_seed,
+                     std::uint64_t seed, const std::string& out, bool plots, bool json);
 
 }  // namespace hip::sim::runner

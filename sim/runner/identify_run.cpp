@@ -1,20 +1,21 @@
 // sim/runner/identify_run.cpp: see identify_run.hpp.
 #include "sim/runner/identify_run.hpp"
 
+#include <fmt/format.h>
+
 #include <chrono>
 #include <cmath>
 #include <numbers>
 #include <random>
 #include <stdexcept>
 
-#include <fmt/format.h>
-
 #include "firmware/model/mass_properties.hpp"
 #include "sim/runner/paper_run.hpp"
 
 namespace hip::sim::runner {
 
-model::Parameters<double> plant_perturbation(const model::Parameters<double>& nominal, std::uint64_t seed) {
+model::Parameters<double> plant_perturbation(const model::Parameters<double>& nominal,
+                                             std::uint64_t seed) {
   std::mt19937_64 rng(seed);
   std::uniform_real_distribution<double> factor(0.7, 1.3), shift(-0.005, 0.005);
   model::Parameters<double> p = nominal;
@@ -49,7 +50,8 @@ identify::Recording record_table_run(const LockstepOptions& o, const std::string
                    "the table trajectory finishing");
   const auto& sup = node.controller().supervisor();
   if (sup.count())
-    throw std::runtime_error(fmt::format("the table run faulted: {}", control::fault_name(sup.fault(0).code)));
+    throw std::runtime_error(
+        fmt::format("the table run faulted: {}", control::fault_name(sup.fault(0).code)));
   const model::Parameters<double>& plant = runner.plant().parameters();
   identify::Recording r;
   for (const TelemetryRow& row : runner.telemetry().rows()) {
@@ -58,7 +60,8 @@ identify::Recording record_table_run(const LockstepOptions& o, const std::string
     Eigen::Vector3d theta, tau;
     for (std::size_t i = 0; i < 3; ++i) {
       // The encoder's count of the link angle.
-      const double per_rad = plant.encoder.counts_per_turn * plant.drive[i].gear_ratio / (2 * std::numbers::pi);
+      const double per_rad =
+          plant.encoder.counts_per_turn * plant.drive[i].gear_ratio / (2 * std::numbers::pi);
       theta(static_cast<int>(i)) = std::round(row.theta[i] * per_rad) / per_rad;
       tau(static_cast<int>(i)) = row.taum[i];
     }
@@ -73,12 +76,14 @@ IdentifyResult run_identify(const model::Parameters<double>& nominal, const Iden
   IdentifyResult res;
   res.plant = plant_perturbation(nominal, o.perturbation_seed);
   res.base = identify::find_base_parameters(nominal);
-  res.excitation = identify::optimise_excitation(res.base, nominal, o.limits, o.excitation, res.regressor_condition);
+  res.excitation = identify::optimise_excitation(res.base, nominal, o.limits, o.excitation,
+                                                 res.regressor_condition);
 
   LockstepOptions lo = paper_options(nominal, res.plant, true);
   lo.seed = o.lockstep_seed;
   lo.record_bus = false;
-  const identify::Recording excitation = record_table_run(lo, identify::table_text(res.excitation, 0.01));
+  const identify::Recording excitation =
+      record_table_run(lo, identify::table_text(res.excitation, 0.01));
 
   // The validation trajectory: a random series of another period, inside the same limits.
   identify::ExcitationSearch vs = o.excitation;
@@ -87,7 +92,8 @@ IdentifyResult run_identify(const model::Parameters<double>& nominal, const Iden
   vs.candidates = 1;
   vs.refinements = 0;
   double validation_cond = 0;
-  const identify::Excitation validation = identify::optimise_excitation(res.base, nominal, o.limits, vs, validation_cond);
+  const identify::Excitation validation =
+      identify::optimise_excitation(res.base, nominal, o.limits, vs, validation_cond);
   const identify::Recording val = record_table_run(lo, identify::table_text(validation, 0.01));
 
   res.excitation_samples = identify::prepare_samples(excitation, o.filter);
@@ -96,13 +102,15 @@ IdentifyResult run_identify(const model::Parameters<double>& nominal, const Iden
   res.fit = identify::fit_parameters(res.base, res.excitation_samples, nominal, o.fit);
   res.fit_s = std::chrono::duration<double>(Clock::now() - t0).count();
   if (!res.fit.inconsistency.empty())
-    throw std::runtime_error("the identified parameters are not physically consistent: " + res.fit.inconsistency);
+    throw std::runtime_error("the identified parameters are not physically consistent: " +
+                             res.fit.inconsistency);
   res.excitation_predicted = identify::predict(res.fit.phi, res.base.known, res.excitation_samples);
   res.validation_predicted = identify::predict(res.fit.phi, res.base.known, res.validation_samples);
   res.excitation_error = identify::torque_error(res.excitation_predicted, res.excitation_samples);
-  res.excitation_error_true_parameters = identify::torque_error(
-      identify::predict(identify::parameter_vector(res.plant), res.base.known, res.excitation_samples),
-      res.excitation_samples);
+  res.excitation_error_true_parameters =
+      identify::torque_error(identify::predict(identify::parameter_vector(res.plant),
+                                               res.base.known, res.excitation_samples),
+                             res.excitation_samples);
   res.validation_error = identify::torque_error(res.validation_predicted, res.validation_samples);
 
   // The gains stay the defaults' (derived from the nominal model; tuning them is a step of its

@@ -24,14 +24,15 @@ namespace hip::sim::runner {
 // The plant for a seed: every body's mass and inertia scaled by U(0.7, 1.3), its centre of mass
 // moved by U(-5, 5) mm per axis, each rotor inertia scaled by U(0.7, 1.3); Coulomb friction
 // doubled and viscous friction doubled (from 2e-4 N m s/rad where the model has none).
-model::Parameters<double> plant_perturbation(const model::Parameters<double>& nominal, std::uint64_t seed);
+model::Parameters<double> plant_perturbation(const model::Parameters<double>& nominal,
+                                             std::uint64_t seed);
 
 struct IdentifyOptions {
   std::uint64_t perturbation_seed = 1;
   std::uint64_t lockstep_seed = 1;
   identify::ExcitationSearch excitation{};
   identify::ExcitationLimits limits{};
-  double validation_period = 6.0;   // s, a random (not optimised) series of another period
+  double validation_period = 6.0;  // s, a random (not optimised) series of another period
   identify::FilterOptions filter{};
   identify::FitOptions fit{};
 };
@@ -47,10 +48,10 @@ struct IdentifyResult {
   identify::TorqueError excitation_error_true_parameters;
   std::vector<identify::Sample> excitation_samples, validation_samples;
   std::vector<identify::Vec3d> excitation_predicted, validation_predicted;
-  double fit_s = 0;                       // wall time of the fit alone
-  double rms_error_deg_identified = 0;    // paper run: perturbed plant, identified parameters
-  double rms_error_deg_default = 0;       // paper run: perturbed plant, default parameters
-  double rms_error_deg_nominal = 0;       // paper run: plant and controller at the defaults
+  double fit_s = 0;                     // wall time of the fit alone
+  double rms_error_deg_identified = 0;  // paper run: perturbed plant, identified parameters
+  double rms_error_deg_default = 0;     // paper run: perturbed plant, default parameters
+  double rms_error_deg_nominal = 0;     // paper run: plant and controller at the defaults
   // Paper run: perturbed plant, its own parameters as the model: what a perfect identification
   // would give (the plant's smooth friction and gear switch are beyond the model's form).
   double rms_error_deg_true = 0;

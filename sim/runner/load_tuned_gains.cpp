@@ -6,7 +6,8 @@
 
 namespace hip::sim::runner {
 
-std::array<double, 3> motor_side_inertias(const model::Parameters<double>& p, const Eigen::Vector3d& q0) {
+std::array<double, 3> motor_side_inertias(const model::Parameters<double>& p,
+                                          const Eigen::Vector3d& q0) {
   const auto ik = model::inverse_kinematics<double>(q0);
   const model::Mat3<double> m = model::mass_matrix_with_rotors<double>(p, ik.theta, q0);
   std::array<double, 3> j{};
@@ -17,7 +18,8 @@ std::array<double, 3> motor_side_inertias(const model::Parameters<double>& p, co
   return j;
 }
 
-std::array<epos::DriveConfig, 3> load_tuned_drive_configs(const model::Parameters<double>& p, const Eigen::Vector3d& q0) {
+std::array<epos::DriveConfig, 3> load_tuned_drive_configs(const model::Parameters<double>& p,
+                                                          const Eigen::Vector3d& q0) {
   const std::array<double, 3> j = motor_side_inertias(p, q0);
   std::array<epos::DriveConfig, 3> c{};
   for (std::size_t i = 0; i < 3; ++i) {

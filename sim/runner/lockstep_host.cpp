@@ -12,16 +12,21 @@ namespace hip::sim::runner {
 
 namespace {
 
-hal::CanFrame frame_of(std::uint32_t id) { return app::host::make_frame(*app::host::find_message(id)); }
+hal::CanFrame frame_of(std::uint32_t id) {
+  return app::host::make_frame(*app::host::find_message(id));
+}
 
 // Fields named at compile time (app::host::signal: a name the table lacks fails the build).
-void put(hal::CanFrame& f, const app::host::Signal& s, double v) { app::host::write_physical(f, s, v); }
+void put(hal::CanFrame& f, const app::host::Signal& s, double v) {
+  app::host::write_physical(f, s, v);
+}
 
 using app::host::command_frame;
 
 }  // namespace
 
-void LockstepHost::command(control::CommandType type, const Eigen::Vector3d& target, control::JogFrame frame) {
+void LockstepHost::command(control::CommandType type, const Eigen::Vector3d& target,
+                           control::JogFrame frame) {
   using control::CommandType;
   const std::uint8_t seq = seq_++;
   if (const app::host::CommandOnWire w = app::host::command_on_wire(type); w.in_command_frame) {

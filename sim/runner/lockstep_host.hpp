@@ -14,9 +14,8 @@
 // and keepalive stream); keepalive = false stops the stream, as when the host's frames stop.
 #pragma once
 
-#include <cstdint>
-
 #include <Eigen/Core>
+#include <cstdint>
 
 #include "firmware/app/controller_node.hpp"
 #include "firmware/control/controller_io.hpp"

@@ -1,13 +1,12 @@
 // sim/runner/lockstep_runner.cpp: see lockstep_runner.hpp.
 #include "sim/runner/lockstep_runner.hpp"
 
+#include <fmt/format.h>
+#include <time.h>
+
 #include <chrono>
 #include <cmath>
 #include <random>
-
-#include <time.h>
-
-#include <fmt/format.h>
 
 #include "firmware/canopen/cia301.hpp"
 #include "firmware/model/dynamics.hpp"
@@ -20,7 +19,8 @@ namespace hip::sim::runner {
 
 // Velocity loop at kHomingVelocityBandwidth on each axis's own inertia at q0 (motor side, with the
 // rotor), PI zero a quarter of it, position loop a quarter of the velocity loop.
-std::array<epos::DriveConfig, 3> homing_drive_configs(const model::Parameters<double>& p, const Eigen::Vector3d& q0) {
+std::array<epos::DriveConfig, 3> homing_drive_configs(const model::Parameters<double>& p,
+                                                      const Eigen::Vector3d& q0) {
   constexpr double kHomingVelocityBandwidth = 60.0;  // rad/s
   const std::array<double, 3> j_motor = motor_side_inertias(p, q0);
   std::array<epos::DriveConfig, 3> c{};
@@ -39,21 +39,23 @@ double thread_cpu_s() {
   return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
 }
 constexpr double kRadToDeg = 57.295779513082320876798154814105;
-}
+}  // namespace
 
 LockstepRunner::LockstepRunner(const LockstepOptions& options) : opt_(options) {
   if (opt_.substeps < 1 || opt_.period <= 0 || opt_.period % opt_.substeps != 0)
     throw std::invalid_argument("lockstep: the period must split into whole sub-steps");
   const hal::Nanos dt = opt_.period / opt_.substeps;
-  if (opt_.collect_offset <= 0 || opt_.collect_offset >= opt_.period || opt_.collect_offset % dt != 0)
-    throw std::invalid_argument("lockstep: the collect offset must be a sub-step inside the period");
+  if (opt_.collect_offset <= 0 || opt_.collect_offset >= opt_.period ||
+      opt_.collect_offset % dt != 0)
+    throw std::invalid_argument(
+        "lockstep: the collect offset must be a sub-step inside the period");
 
   // The seed's choices: power-up instants (0..20 ms) and encoder index offsets (one turn).
   std::mt19937_64 rng(opt_.seed);
   for (std::size_t i = 0; i < 3; ++i) {
     power_on_[i] = static_cast<hal::Nanos>(rng() % 200) * 100'000;
-    opt_.plant.encoder_index_offset[i] =
-        static_cast<std::int32_t>(rng() % static_cast<std::uint64_t>(opt_.plant_parameters.encoder.counts_per_turn));
+    opt_.plant.encoder_index_offset[i] = static_cast<std::int32_t>(
+        rng() % static_cast<std::uint64_t>(opt_.plant_parameters.encoder.counts_per_turn));
   }
 
   hal::VirtualBusConfig bc;
@@ -76,12 +78,13 @@ LockstepRunner::LockstepRunner(const LockstepOptions& options) : opt_(options) {
   // The drives' own position and velocity loops run in homing and in their stops and holds (CST
   // passes the torque through to the current loop): tuned on the load, as one tunes a real EPOS4
   // (load_tuned_gains.hpp); an uncalibrated machine gets the homing tuning.
-  std::array<epos::DriveConfig, 3> drive_config = load_tuned_drive_configs(opt_.plant_parameters, opt_.q0);
+  std::array<epos::DriveConfig, 3> drive_config =
+      load_tuned_drive_configs(opt_.plant_parameters, opt_.q0);
   if (opt_.offsets_unknown) drive_config = homing_drive_configs(opt_.plant_parameters, opt_.q0);
   for (std::size_t i = 0; i < 3; ++i) {
     sinks_.push_back(std::make_unique<epos::BusSink>(*drive_port_[i]));
-    drives_.push_back(
-        std::make_unique<epos::Epos4Drive>(static_cast<canopen::NodeId>(i + 1), *sinks_[i], drive_config[i]));
+    drives_.push_back(std::make_unique<epos::Epos4Drive>(static_cast<canopen::NodeId>(i + 1),
+                                                         *sinks_[i], drive_config[i]));
   }
   stage_ns_.reserve(kStepTimeSamples);
   plant_ = std::make_unique<Plant>(opt_.plant_parameters, opt_.plant);
@@ -100,11 +103,13 @@ LockstepRunner::LockstepRunner(const LockstepOptions& options) : opt_(options) {
   if (opt_.offsets_unknown) {  // homing finds them (homing_run.hpp)
     nc.offsets_known = false;
     const auto& pp = opt_.controller.parameters;
-    nc.homing = app::make_homing_plans(opt_.homing, pp.encoder.counts_per_turn,
-                                      {static_cast<double>(pp.drive[0].gear_ratio), static_cast<double>(pp.drive[1].gear_ratio),
-                                       static_cast<double>(pp.drive[2].gear_ratio)});
+    nc.homing = app::make_homing_plans(
+        opt_.homing, pp.encoder.counts_per_turn,
+        {static_cast<double>(pp.drive[0].gear_ratio), static_cast<double>(pp.drive[1].gear_ratio),
+         static_cast<double>(pp.drive[2].gear_ratio)});
   } else {
-    for (std::size_t i = 0; i < 3; ++i) nc.master.drives[i].units.zero_offset = opt_.plant.encoder_index_offset[i];
+    for (std::size_t i = 0; i < 3; ++i)
+      nc.master.drives[i].units.zero_offset = opt_.plant.encoder_index_offset[i];
   }
   node_config_ = nc;
   override_ = std::make_unique<TorqueOverrideBus>(*node_port_, nc.master);
@@ -117,8 +122,10 @@ LockstepRunner::LockstepRunner(const LockstepOptions& options) : opt_(options) {
 
 hal::CanBus& LockstepRunner::add_foreign_node() {
   hal::VirtualEndpoint* ep = bus_->open_endpoint();
-  if (ep == nullptr) throw std::runtime_error("lockstep: no endpoint left on the virtual bus for another node");
-  ep->set_filters(std::array<hal::CanFilter, 1>{hal::CanFilter{0x7FF, 0x7FF}});  // receives nothing it keeps
+  if (ep == nullptr)
+    throw std::runtime_error("lockstep: no endpoint left on the virtual bus for another node");
+  ep->set_filters(
+      std::array<hal::CanFilter, 1>{hal::CanFilter{0x7FF, 0x7FF}});  // receives nothing it keeps
   foreign_ports_.push_back(std::make_unique<bus::ArbitratedPort>(*ep));
   arbiter_->add(*foreign_ports_.back());
   return *foreign_ports_.back();
@@ -211,7 +218,9 @@ void LockstepRunner::substep(hal::Nanos now, hal::Nanos dt, bool collect) {
     const auto w0 = std::chrono::steady_clock::now();
     node_->finish_cycle(now, now);
     if (stage_ns_.size() < stage_ns_.capacity())
-      stage_ns_.push_back(std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now() - w0).count());
+      stage_ns_.push_back(std::chrono::duration_cast<std::chrono::nanoseconds>(
+                              std::chrono::steady_clock::now() - w0)
+                              .count());
     host_->after_finish();
   }
   for (std::size_t i = 0; i < 3; ++i) {
@@ -238,14 +247,16 @@ void LockstepRunner::substep(hal::Nanos now, hal::Nanos dt, bool collect) {
     }
     if (opt_.record_bus) {
       bus_frames_.push_back(f);
-      if (opt_.on_bus_line) opt_.on_bus_line(hal::format_candump_log(f, kBusLogEpoch + f.timestamp, "vcan0"), now);
+      if (opt_.on_bus_line)
+        opt_.on_bus_line(hal::format_candump_log(f, kBusLogEpoch + f.timestamp, "vcan0"), now);
     }
   }
   std::array<MotorCommand, 3> cmd{};
   for (std::size_t i = 0; i < 3; ++i) {
     const MotorFeedback fb = plant_->feedback(static_cast<int>(i));
     if (powered_[i]) cmd[i] = drives_[i]->step(now, dt, fb);
-    // The holding brake (if the plant has one) follows the drive's brake output; unpowered, engaged.
+    // The holding brake (if the plant has one) follows the drive's brake output; unpowered,
+    // engaged.
     plant_->set_brake_output(static_cast<int>(i), !powered_[i] || drives_[i]->brake_engaged());
   }
   arbiter_->run(now, now + dt);
@@ -254,7 +265,8 @@ void LockstepRunner::substep(hal::Nanos now, hal::Nanos dt, bool collect) {
     released_ = !opt_.hold_until_enabled;
     if (!released_) {
       bool all = true;
-      for (const auto& d : drives_) all = all && d->state() == canopen::cia402::State::kOperationEnabled;
+      for (const auto& d : drives_)
+        all = all && d->state() == canopen::cia402::State::kOperationEnabled;
       released_ = all;
     }
     if (!released_) return;  // still on the home lock: the mechanism does not move
@@ -279,7 +291,8 @@ void LockstepRunner::count_on_medium(const hal::CanFrame& f) {
   const auto w = static_cast<std::uint64_t>(f.timestamp / opt_.period);
   if (w != window_) {
     if (moving_[window_ % moving_.size()] && w > window_) {
-      const double period_bits = static_cast<double>(opt_.bitrate) * static_cast<double>(opt_.period) * 1e-9;
+      const double period_bits =
+          static_cast<double>(opt_.bitrate) * static_cast<double>(opt_.period) * 1e-9;
       worst_load_ = std::max(worst_load_, static_cast<double>(window_bits_) / period_bits);
     }
     window_ = w;
@@ -305,7 +318,8 @@ void LockstepRunner::on_sync_arrival() {
 const std::vector<std::string>& LockstepRunner::bus_log() const {
   bus_log_.reserve(bus_frames_.size());
   for (std::size_t i = bus_log_.size(); i < bus_frames_.size(); ++i)
-    bus_log_.push_back(hal::format_candump_log(bus_frames_[i], kBusLogEpoch + bus_frames_[i].timestamp, "vcan0"));
+    bus_log_.push_back(
+        hal::format_candump_log(bus_frames_[i], kBusLogEpoch + bus_frames_[i].timestamp, "vcan0"));
   return bus_log_;
 }
 
@@ -314,14 +328,15 @@ void LockstepRunner::watchdog() {
   const double t = static_cast<double>(clock_.now()) * 1e-9;
   if (m.phase() == canopen::MasterPhase::kFailed) {
     const auto& e = m.error();
-    throw LockstepStall(fmt::format(
-        "lockstep watchdog: the firmware node's master failed at t = {:.3f} s: {} (drive {}, node {})",
-        t, e.name(), e.drive + 1, e.node));
+    throw LockstepStall(
+        fmt::format("lockstep watchdog: the firmware node's master failed at t = {:.3f} s: {} "
+                    "(drive {}, node {})",
+                    t, e.name(), e.drive + 1, e.node));
   }
   if (!m.operational() && !ever_operational_ && clock_.now() > config_deadline_) {
     throw LockstepStall(fmt::format(
-        "lockstep watchdog: the firmware node is stuck in configuration after {:.3f} s (master {})", t,
-        canopen::master_phase_name(m.phase())));
+        "lockstep watchdog: the firmware node is stuck in configuration after {:.3f} s (master {})",
+        t, canopen::master_phase_name(m.phase())));
   }
   for (std::size_t i = 0; i < 3; ++i) {
     if (tpdo_silent_[i] < 0 || !m.operational() || !m.feedback(i).started) {  // not asked for one
@@ -338,19 +353,20 @@ void LockstepRunner::watchdog() {
   }
 }
 
-void LockstepRunner::run_until(const std::function<bool()>& done, int max_cycles, const std::string& what) {
+void LockstepRunner::run_until(const std::function<bool()>& done, int max_cycles,
+                               const std::string& what) {
   for (int k = 0; k < max_cycles; ++k) {
     if (done()) return;
     cycle();
   }
   if (done()) return;
   const auto& c = node_->controller();
-  throw LockstepStall(fmt::format("lockstep watchdog: {} did not happen within {} cycles (t = {:.3f} s, "
-                                  "controller mode {}, {} faults latched{}{})",
-                                  what, max_cycles, static_cast<double>(clock_.now()) * 1e-9,
-                                  control::mode_name(c.mode()), c.supervisor().count(),
-                                  c.supervisor().count() ? ", first: " : "",
-                                  c.supervisor().count() ? control::fault_name(c.supervisor().fault(0).code) : ""));
+  throw LockstepStall(fmt::format(
+      "lockstep watchdog: {} did not happen within {} cycles (t = {:.3f} s, "
+      "controller mode {}, {} faults latched{}{})",
+      what, max_cycles, static_cast<double>(clock_.now()) * 1e-9, control::mode_name(c.mode()),
+      c.supervisor().count(), c.supervisor().count() ? ", first: " : "",
+      c.supervisor().count() ? control::fault_name(c.supervisor().fault(0).code) : ""));
 }
 
 void LockstepRunner::home() {
@@ -358,15 +374,19 @@ void LockstepRunner::home() {
   run_until([&] { return node_->controller().mode() == control::Mode::kHomingRequired; }, max_boot,
             "the controller reaching 'homing_required' (drives configured, offsets unknown)");
   host_->command(control::CommandType::kHome);
-  const int max_homing = static_cast<int>(4.0 * opt_.homing.axis_timeout * 1e9 / static_cast<double>(opt_.period));
-  run_until([&] {
-    const control::Mode m = node_->controller().mode();
-    return m == control::Mode::kEnabled || m == control::Mode::kFault;
-  }, max_homing, "the homing ending (enabled or fault)");
+  const int max_homing =
+      static_cast<int>(4.0 * opt_.homing.axis_timeout * 1e9 / static_cast<double>(opt_.period));
+  run_until(
+      [&] {
+        const control::Mode m = node_->controller().mode();
+        return m == control::Mode::kEnabled || m == control::Mode::kFault;
+      },
+      max_homing, "the homing ending (enabled or fault)");
   if (node_->controller().mode() == control::Mode::kFault) {
     const auto& sup = node_->controller().supervisor();
     throw LockstepStall(std::string("homing ended in fault ") +
-                        std::string(control::fault_name(sup.count() ? sup.fault(0).code : control::FaultCode::kNone)));
+                        std::string(control::fault_name(sup.count() ? sup.fault(0).code
+                                                                    : control::FaultCode::kNone)));
   }
 }
 

@@ -43,13 +43,13 @@
 #include "hal/clock.hpp"
 #include "hal/virtual/fault_injection.hpp"
 #include "hal/virtual/virtual_bus.hpp"
-#include "sim/epos/epos4_drive.hpp"
 #include "sim/bus/arbitration.hpp"
+#include "sim/epos/epos4_drive.hpp"
 #include "sim/epos/frame_sink.hpp"
 #include "sim/plant/plant.hpp"
 #include "sim/runner/lockstep_host.hpp"
-#include "sim/runner/torque_override.hpp"
 #include "sim/runner/telemetry_log.hpp"
+#include "sim/runner/torque_override.hpp"
 
 namespace hip::sim::runner {
 
@@ -59,25 +59,27 @@ class LockstepStall : public std::runtime_error {
 };
 
 // The drives' cascade gains for homing the mechanism from pose q0 (lockstep_runner.cpp).
-std::array<epos::DriveConfig, 3> homing_drive_configs(const model::Parameters<double>& p, const Eigen::Vector3d& q0);
+std::array<epos::DriveConfig, 3> homing_drive_configs(const model::Parameters<double>& p,
+                                                      const Eigen::Vector3d& q0);
 
 struct LockstepOptions {
-  model::Parameters<double> plant_parameters{};        // the simulated world
-  control::ControllerConfig<app::Real> controller{};   // the firmware's (its own model inside)
+  model::Parameters<double> plant_parameters{};       // the simulated world
+  control::ControllerConfig<app::Real> controller{};  // the firmware's (its own model inside)
   PlantOptions plant{};
-  Eigen::Vector3d q0 = Eigen::Vector3d::Zero();        // the platform's pose at power-up
+  Eigen::Vector3d q0 = Eigen::Vector3d::Zero();  // the platform's pose at power-up
   hal::Nanos period = 1'000'000;
-  int substeps = 10;                                   // drive/plant exchanges per period
-  hal::Nanos collect_offset = 500'000;                 // the node's collect deadline in the cycle
+  int substeps = 10;                    // drive/plant exchanges per period
+  hal::Nanos collect_offset = 500'000;  // the node's collect deadline in the cycle
   std::uint32_t bitrate = 1'000'000;
   std::uint64_t seed = 1;
-  int watchdog_tpdo_cycles = 50;                       // 0: off
-  hal::Nanos config_timeout = 5'000'000'000;           // the node must be operational by then
-  bool record_bus = true;                              // keep the bus frames (candump log) in memory
+  int watchdog_tpdo_cycles = 50;              // 0: off
+  hal::Nanos config_timeout = 5'000'000'000;  // the node must be operational by then
+  bool record_bus = true;                     // keep the bus frames (candump log) in memory
   bool record_telemetry = true;
   // Streaming: each telemetry row and each candump line (as bus_log() formats it) is also handed
   // here as it is made, with the virtual time, so that a log on disk grows with the run
-  // (lockstep_log_streams.hpp) instead of being written at its end. Only what is recorded is streamed.
+  // (lockstep_log_streams.hpp) instead of being written at its end. Only what is recorded is
+  // streamed.
   std::function<void(const TelemetryRow&, hal::Nanos)> on_telemetry_row;
   std::function<void(const std::string&, hal::Nanos)> on_bus_line;
   // Time the plant's step with the thread CPU clock (plant_cpu_s): two clock_gettime system
@@ -211,9 +213,9 @@ class LockstepRunner {
   std::vector<hal::CanFrame> bus_frames_;
   mutable std::vector<std::string> bus_log_;  // bus_frames_[0, bus_log_.size()) formatted
   void count_on_medium(const hal::CanFrame& f);
-  std::uint64_t window_ = 0;       // the SYNC period the frames being counted arrived in
+  std::uint64_t window_ = 0;  // the SYNC period the frames being counted arrived in
   std::uint64_t window_bits_ = 0;
-  std::array<bool, 4> moving_{};   // the controller moving in period k (index k % 4)
+  std::array<bool, 4> moving_{};  // the controller moving in period k (index k % 4)
   double worst_load_ = 0.0;
   std::array<std::uint64_t, 3> tpdo_seen_{};
   std::array<int, 3> tpdo_silent_{};

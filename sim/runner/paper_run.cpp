@@ -31,7 +31,8 @@ LockstepOptions paper_options(const model::Parameters<double>& model,
   o.controller = bandwidth_hz > 0 ? control::default_controller_config<R>(m, R(bandwidth_hz))
                                   : control::default_controller_config<R>(m);
   if (cutoff_ratio > 0) {
-    const R bw = bandwidth_hz > 0 ? R(bandwidth_hz) : o.controller.gains[0].derivative_cutoff_hz / R(6);
+    const R bw =
+        bandwidth_hz > 0 ? R(bandwidth_hz) : o.controller.gains[0].derivative_cutoff_hz / R(6);
     for (auto& g : o.controller.gains) g.derivative_cutoff_hz = R(cutoff_ratio) * bw;
   }
   o.controller.feedforward = feedforward;
@@ -60,7 +61,8 @@ PaperRunResult run_paper(LockstepRunner& runner) {
     r.max_error_deg = std::max(r.max_error_deg, row.err_deg);
     for (std::size_t i = 0; i < 3; ++i) {
       r.peak_torque_Nm[i] = std::max(r.peak_torque_Nm[i], std::abs(row.taum[i]));
-      r.peak_link_torque_Nm[i] = std::max(r.peak_link_torque_Nm[i], std::abs(row.taum[i]) * p.drive[i].gear_ratio);
+      r.peak_link_torque_Nm[i] =
+          std::max(r.peak_link_torque_Nm[i], std::abs(row.taum[i]) * p.drive[i].gear_ratio);
       r.peak_command_Nm[i] = std::max(r.peak_command_Nm[i], std::abs(row.tau[i]));
       r.peak_feedforward_Nm[i] = std::max(r.peak_feedforward_Nm[i], std::abs(row.tauff[i]));
     }
@@ -69,7 +71,8 @@ PaperRunResult run_paper(LockstepRunner& runner) {
   r.cyclic_worst_case_pct = node.bus_load().worst_pct;
   r.with_host_traffic_pct = node.bus_load().with_host_pct;
   r.measured_worst_cycle_pct = 100.0 * runner.measured_worst_cycle();
-  for (std::size_t i = 0; i < 3; ++i) r.tpdo_missed += runner.node().master().feedback(i).tpdo_missed;
+  for (std::size_t i = 0; i < 3; ++i)
+    r.tpdo_missed += runner.node().master().feedback(i).tpdo_missed;
   r.simulated_s = static_cast<double>(runner.now()) * 1e-9;
   r.wall_s = wall;
   r.real_time_factor = wall > 0 ? r.simulated_s / wall : 0;
@@ -81,7 +84,8 @@ PaperRunResult run_paper(LockstepRunner& runner) {
     const auto k = static_cast<std::ptrdiff_t>(0.99 * static_cast<double>(stage.size() - 1));
     std::nth_element(stage.begin(), stage.begin() + k, stage.end());
     r.control_stage_p99_us = 1e-3 * static_cast<double>(stage[static_cast<std::size_t>(k)]);
-    r.control_stage_max_us = 1e-3 * static_cast<double>(*std::max_element(stage.begin(), stage.end()));
+    r.control_stage_max_us =
+        1e-3 * static_cast<double>(*std::max_element(stage.begin(), stage.end()));
   }
   const auto& sup = node.controller().supervisor();
   r.faults = sup.count();

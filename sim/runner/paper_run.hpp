@@ -27,14 +27,14 @@ struct PaperRunResult {
   double cyclic_worst_case_pct = 0;
   double with_host_traffic_pct = 0;
   double measured_worst_cycle_pct = 0;
-  std::uint64_t tpdo_missed = 0;                // TPDOs not there by the collect deadline (all drives)
+  std::uint64_t tpdo_missed = 0;  // TPDOs not there by the collect deadline (all drives)
   double simulated_s = 0;
   double wall_s = 0;
   double real_time_factor = 0;
   // The control stage per cycle (LockstepRunner::control_stage_ns: wall time on this host), us.
   double control_stage_mean_us = 0, control_stage_p99_us = 0, control_stage_max_us = 0;
   std::uint64_t main_samples = 0;
-  std::uint64_t faults = 0;                     // supervisor faults latched during the run
+  std::uint64_t faults = 0;  // supervisor faults latched during the run
   std::string first_fault;
 };
 

@@ -1,12 +1,12 @@
 // sim/runner/realtime_sim.cpp: see realtime_sim.hpp.
 #include "sim/runner/realtime_sim.hpp"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <cstdio>
 #include <memory>
 #include <stdexcept>
-
-#include <fmt/format.h>
 
 #include "firmware/canopen/cia301.hpp"
 #include "hal/can_text.hpp"
@@ -72,11 +72,14 @@ RealtimeReport run_realtime(const RealtimeOptions& o, const std::atomic<bool>& s
   std::array<std::unique_ptr<LoggingSink>, 3> sinks;
   std::array<std::unique_ptr<epos::Epos4Drive>, 3> drives;
   for (int n : o.nodes) {
-    if (n < 1 || n > 3) throw std::runtime_error(fmt::format("--nodes: node {} is not 1, 2 or 3", n));
+    if (n < 1 || n > 3)
+      throw std::runtime_error(fmt::format("--nodes: node {} is not 1, 2 or 3", n));
     const auto i = static_cast<std::size_t>(n - 1);
     if (drives[i]) throw std::runtime_error(fmt::format("--nodes: node {} given twice", n));
-    sinks[i] = std::make_unique<LoggingSink>(bus, logging ? &bus_log : nullptr, channel, rep.frames_sent);
-    drives[i] = std::make_unique<epos::Epos4Drive>(static_cast<canopen::NodeId>(n), *sinks[i], o.drive_config[i]);
+    sinks[i] =
+        std::make_unique<LoggingSink>(bus, logging ? &bus_log : nullptr, channel, rep.frames_sent);
+    drives[i] = std::make_unique<epos::Epos4Drive>(static_cast<canopen::NodeId>(n), *sinks[i],
+                                                   o.drive_config[i]);
   }
 
   // The plant's intervals end at the SYNCs (Plant::close_interval, as in lockstep); the longer
@@ -95,20 +98,24 @@ RealtimeReport run_realtime(const RealtimeOptions& o, const std::atomic<bool>& s
   hal::Nanos last_pose = start;
   auto log_pose = [&](hal::Nanos t, bool at_sync) {
     const Eigen::Vector3d q = plant.q();
-    fmt::format_to(std::back_inserter(poses.begin_line()), "{},{:.9g},{:.9g},{:.9g},{}", t, q(0), q(1), q(2),
-                   at_sync ? 1 : 0);
+    fmt::format_to(std::back_inserter(poses.begin_line()), "{},{:.9g},{:.9g},{:.9g},{}", t, q(0),
+                   q(1), q(2), at_sync ? 1 : 0);
     poses.end_line(t);
     last_pose = t;
   };
   double lag_sum = 0;
   bool warned = false;
   bool released = false;
-  const hal::Nanos end = o.duration_s > 0 ? start + static_cast<hal::Nanos>(o.duration_s * 1e9) : INT64_MAX;
+  const hal::Nanos end =
+      o.duration_s > 0 ? start + static_cast<hal::Nanos>(o.duration_s * 1e9) : INT64_MAX;
   const std::uint64_t max_steps =
-      o.duration_s > 0 ? static_cast<std::uint64_t>(o.duration_s * 1e9 / static_cast<double>(o.step)) : 0;
+      o.duration_s > 0
+          ? static_cast<std::uint64_t>(o.duration_s * 1e9 / static_cast<double>(o.step))
+          : 0;
   hal::CanFrame f;
   std::vector<hal::Nanos> answers;  // SYNC answer times, reserved: no allocation per frame
-  answers.reserve(std::min<std::uint64_t>(max_steps > 0 ? max_steps / 10 + 16 : kSyncAnswersKept, kSyncAnswersKept));
+  answers.reserve(std::min<std::uint64_t>(max_steps > 0 ? max_steps / 10 + 16 : kSyncAnswersKept,
+                                          kSyncAnswersKept));
 
   // The plant's state is at wall time t_plant; cmd holds from there until the next event.
   hal::Nanos t_plant = start;
@@ -123,7 +130,8 @@ RealtimeReport run_realtime(const RealtimeOptions& o, const std::atomic<bool>& s
     // The holding brake (if the plant has one) follows each drive's brake output.
     for (std::size_t i = 0; i < 3; ++i)
       plant.set_brake_output(static_cast<int>(i), !drives[i] || drives[i]->brake_engaged());
-    if (!released) {  // on the home lock until every emulated drive is enabled (lockstep_runner.hpp)
+    if (!released) {  // on the home lock until every emulated drive is enabled
+                      // (lockstep_runner.hpp)
       released = true;
       for (const auto& d : drives)
         released = released && (!d || d->state() == canopen::cia402::State::kOperationEnabled);
@@ -142,12 +150,14 @@ RealtimeReport run_realtime(const RealtimeOptions& o, const std::atomic<bool>& s
     if (r.status == hal::RecvStatus::kFrame) {
       const hal::Nanos t_rx = hal::monotonic_clock().now();
       ++rep.frames_received;
-      if (logging) bus_log.line(hal::format_candump_log(f, t_rx + hal::realtime_offset(), channel), t_rx);
+      if (logging)
+        bus_log.line(hal::format_candump_log(f, t_rx + hal::realtime_offset(), channel), t_rx);
       const bool sync = f.id == canopen::cob::kSync && !f.rtr;
       // From the kernel's receive stamp where the backend gives one (UDP, SocketCAN): the
       // wake-up latency counts too.
       // Never before the plant's time (a stamp older than a step already taken) nor after now.
-      const hal::Nanos t_sync = sync ? std::max(t_plant, std::min(f.timestamp != 0 ? f.timestamp : t_rx, t_rx)) : 0;
+      const hal::Nanos t_sync =
+          sync ? std::max(t_plant, std::min(f.timestamp != 0 ? f.timestamp : t_rx, t_rx)) : 0;
       if (sync) {
         while (t_sync - t_plant > o.step) {  // behind: the whole steps first
           advance_plant(t_plant + o.step);
@@ -162,7 +172,8 @@ RealtimeReport run_realtime(const RealtimeOptions& o, const std::atomic<bool>& s
         if (d) d->on_frame(f, t_rx);
       if (sync) {
         ++rep.syncs;
-        if (answers.size() < answers.capacity()) answers.push_back(hal::monotonic_clock().now() - t_sync);
+        if (answers.size() < answers.capacity())
+          answers.push_back(hal::monotonic_clock().now() - t_sync);
         // After the TPDOs are out: the interval's integration (tens of us) does not delay them;
         // they carry the motor angles the plant predicts inside the interval (plant.hpp).
         if (released) plant.close_interval();
@@ -172,7 +183,8 @@ RealtimeReport run_realtime(const RealtimeOptions& o, const std::atomic<bool>& s
       }
       continue;
     }
-    if (r.status != hal::RecvStatus::kTimeout) throw std::runtime_error(fmt::format("bus {} went down", o.bus));
+    if (r.status != hal::RecvStatus::kTimeout)
+      throw std::runtime_error(fmt::format("bus {} went down", o.bus));
     const hal::Nanos now = hal::monotonic_clock().now();
     const hal::Nanos lag = now - next;
     lag_sum += static_cast<double>(lag);
@@ -196,7 +208,8 @@ RealtimeReport run_realtime(const RealtimeOptions& o, const std::atomic<bool>& s
     if (logging && rep.steps % 10 == 0) {
       TelemetryRow row;
       row.t = static_cast<double>(t_plant - start) * 1e-9;
-      const Eigen::Vector3d q = plant.q(), th = plant.theta(), tm = plant.motor_torques(), c = plant.motor_currents();
+      const Eigen::Vector3d q = plant.q(), th = plant.theta(), tm = plant.motor_torques(),
+                            c = plant.motor_currents();
       for (std::size_t i = 0; i < 3; ++i) {
         const int a = static_cast<int>(i);
         row.q[i] = q(a);
@@ -229,12 +242,26 @@ RealtimeReport run_realtime(const RealtimeOptions& o, const std::atomic<bool>& s
     if (const std::string e = log->close(); !e.empty()) throw std::runtime_error(e);
   if (logging) {
     if (o.plots)
-      run_plot_tool({o.out_dir + "/telemetry.csv", o.out_dir + "/realtime.png", "--x", "t", "--xlabel", "t (s)",
-                     "--title", "hip-sim (real time): plant seen by the drives",
-                     "--panel", "link angle (rad)=theta1,theta2,theta3",
-                     "--panel", "motor torque (N mm)=taum1,taum2,taum3",
-                     "--panel", "orientation (rad)=q1,q2,q3",
-                     "--scale", "taum1=1000", "--scale", "taum2=1000", "--scale", "taum3=1000"});
+      run_plot_tool({o.out_dir + "/telemetry.csv",
+                     o.out_dir + "/realtime.png",
+                     "--x",
+                     "t",
+                     "--xlabel",
+                     "t (s)",
+                     "--title",
+                     "hip-sim (real time): plant seen by the drives",
+                     "--panel",
+                     "link angle (rad)=theta1,theta2,theta3",
+                     "--panel",
+                     "motor torque (N mm)=taum1,taum2,taum3",
+                     "--panel",
+                     "orientation (rad)=q1,q2,q3",
+                     "--scale",
+                     "taum1=1000",
+                     "--scale",
+                     "taum2=1000",
+                     "--scale",
+                     "taum3=1000"});
   }
   return rep;
 }

@@ -24,8 +24,9 @@
 // and the SYNC-to-TPDO answer time (receive of the SYNC to the send of the last TPDO). As in
 // lockstep, the mechanism rests on its home lock until all emulated drives are in operation
 // enabled. Optionally it writes the true pose at every SYNC with its CLOCK_MONOTONIC stamp
-// (pose_log, which goes on at the plant's clock when SYNCs stop), so that the firmware's desired pose (its telemetry, same clock) can be joined to it
-// for the tracking error of a two-process run (tests/runner/two_process_paper.py).
+// (pose_log, which goes on at the plant's clock when SYNCs stop), so that the firmware's desired
+// pose (its telemetry, same clock) can be joined to it for the tracking error of a two-process run
+// (tests/runner/two_process_paper.py).
 #pragma once
 
 #include <array>
@@ -45,13 +46,13 @@ struct RealtimeOptions {
   std::string bus = "udp";
   model::Parameters<double> parameters{};
   PlantOptions plant{};
-  Eigen::Vector3d q0 = Eigen::Vector3d::Zero();  // the platform's pose at power-up
+  Eigen::Vector3d q0 = Eigen::Vector3d::Zero();     // the platform's pose at power-up
   std::array<epos::DriveConfig, 3> drive_config{};  // the drives' cascade (load_tuned_gains.hpp)
-  std::vector<int> nodes{1, 2, 3};     // emulated drives (node id = axis + 1)
-  double duration_s = 0;               // 0: until stop is set (SIGINT / SIGTERM)
+  std::vector<int> nodes{1, 2, 3};                  // emulated drives (node id = axis + 1)
+  double duration_s = 0;                            // 0: until stop is set (SIGINT / SIGTERM)
   hal::Nanos step = 100'000;
   hal::Nanos lag_tolerance = 1'000'000;
-  std::string out_dir;                 // telemetry.csv, bus.log (candump -l), plots; empty: none
+  std::string out_dir;  // telemetry.csv, bus.log (candump -l), plots; empty: none
   bool plots = false;
   // CSV "t_mono_ns,q1,q2,q3,at_sync": the plant's true orientation (rad) at each SYNC's arrival
   // (at_sync 1), which is the row's time (CLOCK_MONOTONIC), and, while no SYNC has come for
@@ -63,11 +64,11 @@ struct RealtimeOptions {
 
 struct RealtimeReport {
   std::uint64_t steps = 0;
-  std::uint64_t late_steps = 0;        // started more than lag_tolerance after their deadline
+  std::uint64_t late_steps = 0;  // started more than lag_tolerance after their deadline
   hal::Nanos worst_lag = 0;
   double mean_lag_us = 0;
-  std::uint64_t syncs = 0;             // SYNC frames received
-  hal::Nanos sync_answer_median = 0;   // SYNC received -> its TPDOs sent (wall time)
+  std::uint64_t syncs = 0;            // SYNC frames received
+  hal::Nanos sync_answer_median = 0;  // SYNC received -> its TPDOs sent (wall time)
   hal::Nanos sync_answer_p99 = 0;
   hal::Nanos sync_answer_max = 0;
   std::uint64_t sync_answers_counted = 0;  // the statistics cover the first this many SYNCs

@@ -1,10 +1,10 @@
 // sim/runner/scenario_master_loss.cpp: see scenario_master_loss.hpp.
 #include "sim/runner/scenario_master_loss.hpp"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <cmath>
-
-#include <fmt/format.h>
 
 #include "firmware/canopen/cia402.hpp"
 #include "sim/runner/fault_scenario.hpp"
@@ -52,7 +52,8 @@ double start_move(LockstepRunner& r, const MasterLossOptions& m) {
 
 bool all_in_quick_stop(LockstepRunner& r) {
   bool all = true;
-  for (int i = 0; i < 3; ++i) all = all && r.drive(i).state() == canopen::cia402::State::kQuickStopActive;
+  for (int i = 0; i < 3; ++i)
+    all = all && r.drive(i).state() == canopen::cia402::State::kQuickStopActive;
   return all;
 }
 
@@ -94,7 +95,8 @@ MasterLossResult run_master_kill(const LockstepOptions& o, const MasterLossOptio
     poses.push_back(r.plant().q());
   }
   const Eigen::Vector3d rest = r.plant().q();
-  for (const auto& q : poses) out.hold_wander_deg = std::max(out.hold_wander_deg, orientation_error(rest, q) * kRadToDeg);
+  for (const auto& q : poses)
+    out.hold_wander_deg = std::max(out.hold_wander_deg, orientation_error(rest, q) * kRadToDeg);
   out.rest_offset_deg = orientation_error(at_silence, rest) * kRadToDeg;
   out.held_in_quick_stop = all_in_quick_stop(r);
   std::string found;
@@ -104,10 +106,12 @@ MasterLossResult run_master_kill(const LockstepOptions& o, const MasterLossOptio
   takeover.mark();
   hook(r, whole, takeover);
   r.restart_firmware();
-  r.run_until([&] {
-    const auto md = r.node().controller().mode();
-    return md == control::Mode::kReady || md == control::Mode::kFault;
-  }, 6000, "the restarted firmware taking over the held drives");
+  r.run_until(
+      [&] {
+        const auto md = r.node().controller().mode();
+        return md == control::Mode::kReady || md == control::Mode::kFault;
+      },
+      6000, "the restarted firmware taking over the held drives");
   const double taken_s = static_cast<double>(r.now()) * 1e-9 - out.scenario.fault_s - m.silent_s;
   recover_by_commands(r, out.scenario);
   watch.finish(out.scenario);  // the faults; the drift is the traces', the silent periods included
@@ -117,8 +121,8 @@ MasterLossResult run_master_kill(const LockstepOptions& o, const MasterLossOptio
       "silent {:.1f} s from {:.1f} deg/s into the move; the drives held in: {}; the new firmware "
       "took them over in {:.3f} s; rest {:.3f} deg from the silence pose, wander {:.4f} deg over "
       "the last {:.1f} s, take-over drift {:.4f} deg",
-      m.silent_s, out.speed_at_silence_deg_s, found, taken_s, out.rest_offset_deg, out.hold_wander_deg,
-      m.hold_window_s, out.takeover_drift_deg);
+      m.silent_s, out.speed_at_silence_deg_s, found, taken_s, out.rest_offset_deg,
+      out.hold_wander_deg, m.hold_window_s, out.takeover_drift_deg);
   return out;
 }
 

@@ -28,10 +28,10 @@
 namespace hip::sim::runner {
 
 struct MasterLossOptions {
-  double silent_s = 3.0;        // master-kill: how long no firmware runs
-  double hold_window_s = 2.0;   // the end of the silence over which the hold is judged
-  int stall_cycles = 45;        // master-stall: the stall, in periods
-  double into_move_s = 0.3;     // the silence starts this long after the move began
+  double silent_s = 3.0;       // master-kill: how long no firmware runs
+  double hold_window_s = 2.0;  // the end of the silence over which the hold is judged
+  int stall_cycles = 45;       // master-stall: the stall, in periods
+  double into_move_s = 0.3;    // the silence starts this long after the move began
 };
 
 struct MasterLossResult {
@@ -40,7 +40,7 @@ struct MasterLossResult {
   double rest_offset_deg = 0;
   double hold_wander_deg = 0;
   double takeover_drift_deg = 0;
-  bool held_in_quick_stop = false;    // every drive in Quick stop active at the end of the silence
+  bool held_in_quick_stop = false;  // every drive in Quick stop active at the end of the silence
 };
 
 MasterLossResult run_master_kill(const LockstepOptions& o, const MasterLossOptions& m = {});

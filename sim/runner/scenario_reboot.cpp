@@ -42,16 +42,18 @@ ScenarioResult run_drive_reboot(const LockstepOptions& o) {
   hold_then_arm(r, watch);
   r.reboot_drive(1);
   const auto& m = r.node().master();
-  r.run_until([&] { return m.feedback(1).reboots > 0; }, 100, "the master noticing drive 2's boot-up");
+  r.run_until([&] { return m.feedback(1).reboots > 0; }, 100,
+              "the master noticing drive 2's boot-up");
   r.run_until([&] { return m.feedback(1).started && m.feedback(1).fresh; }, 5000,
               "drive 2 configured and back in the cycle after its reboot");
   const double reconfigured_s = static_cast<double>(r.now()) * 1e-9 - watch.fault_s();
   r.run(200);  // nothing re-enables it by itself
   const bool safe = r.node().controller().mode() == control::Mode::kFault &&
                     r.drive(1).state() != canopen::cia402::State::kOperationEnabled;
-  out.note = fmt::format("drive 2 reconfigured {:.3f} s after its boot-up, reboots counted {}; 0.2 s later {}",
-                         reconfigured_s, m.feedback(1).reboots,
-                         safe ? "still in fault and drive 2 not enabled" : "NOT in a safe mode");
+  out.note = fmt::format(
+      "drive 2 reconfigured {:.3f} s after its boot-up, reboots counted {}; 0.2 s later {}",
+      reconfigured_s, m.feedback(1).reboots,
+      safe ? "still in fault and drive 2 not enabled" : "NOT in a safe mode");
   recover_by_commands(r, out);
   out.recovered = out.recovered && safe;
   watch.finish(out);
@@ -70,12 +72,15 @@ ScenarioResult run_master_restart(const LockstepOptions& o) {
   for (int i = 0; i < 3; ++i)
     found += fmt::format("{}{}", i ? ", " : "", canopen::cia402::state_name(r.drive(i).state()));
   r.restart_firmware();
-  r.run_until([&] {
-    const auto md = r.node().controller().mode();
-    return md == control::Mode::kReady || md == control::Mode::kFault;
-  }, 6000, "the restarted firmware configuring the drives it found");
-  out.note = fmt::format("the new firmware found the drives in: {}; took them over in {:.3f} s", found,
-                         static_cast<double>(r.now()) * 1e-9 - watch.fault_s() - kSilentCycles * 1e-3);
+  r.run_until(
+      [&] {
+        const auto md = r.node().controller().mode();
+        return md == control::Mode::kReady || md == control::Mode::kFault;
+      },
+      6000, "the restarted firmware configuring the drives it found");
+  out.note =
+      fmt::format("the new firmware found the drives in: {}; took them over in {:.3f} s", found,
+                  static_cast<double>(r.now()) * 1e-9 - watch.fault_s() - kSilentCycles * 1e-3);
   recover_by_commands(r, out);
   watch.finish(out);
   return out;

@@ -2,20 +2,20 @@
 // bottom; they share the run harness (ScenarioRun) and the host's recovery steps.
 #include "sim/runner/scenarios.hpp"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <stdexcept>
 
-#include <fmt/format.h>
-
 #include "firmware/canopen/cia301.hpp"
 #include "firmware/canopen/cia402.hpp"
 #include "firmware/control/fault_codes.hpp"
 #include "sim/runner/fault_scenario.hpp"
-#include "sim/runner/scenario_master_loss.hpp"
 #include "sim/runner/lockstep_runner.hpp"
 #include "sim/runner/paper_run.hpp"
+#include "sim/runner/scenario_master_loss.hpp"
 #include "sim/runner/telemetry_log.hpp"
 
 namespace hip::sim::runner {
@@ -33,7 +33,8 @@ const Eigen::Vector3d kHeldPose(0.15, 0.25, 0.1);
 // true pose from the pose at the fault, from mark_fault() on.
 class ScenarioRun {
  public:
-  explicit ScenarioRun(const ScenarioOptions& o, const Eigen::Vector3d& q0 = Eigen::Vector3d::Zero())
+  explicit ScenarioRun(const ScenarioOptions& o,
+                       const Eigen::Vector3d& q0 = Eigen::Vector3d::Zero())
       : runner_(options(o, q0)) {
     runner_.on_cycle = [this](LockstepRunner& r) { observe(r); };
   }
@@ -170,8 +171,9 @@ ScenarioResult estop_reset(const ScenarioOptions& o) {
   const bool held_in_fault = s.mode() == Mode::kFault && s.drives_enabled();
   s.r().host().emergency_stop(false);
   const bool ok = s.reset_and_enable();
-  return s.result(ok && held_in_fault, held_in_fault ? "held with the drives enabled; reset back to enabled"
-                                                     : "the drives left Operation enabled during the e-stop");
+  return s.result(ok && held_in_fault, held_in_fault
+                                           ? "held with the drives enabled; reset back to enabled"
+                                           : "the drives left Operation enabled during the e-stop");
 }
 
 // drive-fault: drive 1 reports undervoltage (EMCY 0x3220, Fault): disable reaction; the brake
@@ -186,8 +188,9 @@ ScenarioResult drive_fault(const ScenarioOptions& o) {
   s.r().drive(0).inject(epos::Fault::kUndervoltage, false);
   s.run_s(0.05);
   const bool ok = s.reset_and_enable();
-  return s.result(ok, o.parameters.brake.fitted ? "disabled, the brake held; reset and enable resumed"
-                                                : "disabled, no brake: the joint dropped until enabled again");
+  return s.result(ok, o.parameters.brake.fitted
+                          ? "disabled, the brake held; reset and enable resumed"
+                          : "disabled, no brake: the joint dropped until enabled again");
 }
 
 // heartbeat-loss: drive 2's heartbeats are lost for 0.2 s (its TPDOs still arrive): hold
@@ -204,7 +207,8 @@ ScenarioResult heartbeat_loss(const ScenarioOptions& o) {
   s.run_s(0.4);
   const bool held_in_fault = s.mode() == Mode::kFault && s.drives_enabled();
   const bool ok = s.reset_and_enable();
-  return s.result(ok && held_in_fault, "held with the drives enabled while the heartbeats were lost");
+  return s.result(ok && held_in_fault,
+                  "held with the drives enabled while the heartbeats were lost");
 }
 
 // The host's part of recovery: jog one motor at a time toward its home angle (theta = 0 at the
@@ -238,12 +242,12 @@ bool jog_out_of_recovery(ScenarioRun& s, double rate, double per_motor_s) {
 
 // singular-recovery: the joint lies where a drop left it, near the singularity every single-axis
 // motion meets at 90 degrees (beta = 80 degrees: forward kinematics seeded at home does not
-// reach it, kinematics_failure), on its brake, when the controller starts. Enable: the controller holds in motor space (the brake released
-// under the gravity torque), refuses q-space motion, and the host jogs one motor at a time back
-// toward home; q-space control resumes once the pose is valid with recovery.hpp's exit margin
-// (the host jogs until then and no further); then a move home.
-// pose_drift_deg here is the sag while the drives take over from the brake (until the recovery
-// hold is established), not the jog back.
+// reach it, kinematics_failure), on its brake, when the controller starts. Enable: the controller
+// holds in motor space (the brake released under the gravity torque), refuses q-space motion, and
+// the host jogs one motor at a time back toward home; q-space control resumes once the pose is
+// valid with recovery.hpp's exit margin (the host jogs until then and no further); then a move
+// home. pose_drift_deg here is the sag while the drives take over from the brake (until the
+// recovery hold is established), not the jog back.
 ScenarioResult singular_recovery(const ScenarioOptions& given) {
   ScenarioOptions o = given;
   o.parameters.brake.fitted = true;
@@ -265,7 +269,8 @@ ScenarioResult singular_recovery(const ScenarioOptions& given) {
   bool home = false;
   if (back) {
     s.r().host().command(CommandType::kMoveTo, Eigen::Vector3d::Zero());
-    s.until([&] { return s.r().host().last_motion_reply().valid; }, 1.0, "the move home's validation");
+    s.until([&] { return s.r().host().last_motion_reply().valid; }, 1.0,
+            "the move home's validation");
     if (s.r().host().last_motion_reply().accepted) {
       // The move is planned across cycles (the controller holds meanwhile), then runs.
       auto busy = [&] { return s.mode() == Mode::kMoving || s.r().node().controller().planning(); };
@@ -274,12 +279,14 @@ ScenarioResult singular_recovery(const ScenarioOptions& given) {
       home = s.held() && orientation_error(s.r().plant().q(), Eigen::Vector3d::Zero()) < 0.01;
     }
   }
-  return s.result(in_recovery && refused && back && home,
-                  fmt::format("enabled near {}; recovery {}, q-space motion {}, jogged back {} (handed over {:.2f} deg "
-                              "inside the workspace, {:.2f} deg at the closest afterwards), moved home {}",
-                              control::fault_name(seen), in_recovery ? "entered" : "not entered",
-                              refused ? "refused" : "accepted", back ? "yes" : "no", s.exit_edge() * kRadToDeg,
-                              s.closest_edge() * kRadToDeg, home ? "yes" : "no"));
+  return s.result(
+      in_recovery && refused && back && home,
+      fmt::format(
+          "enabled near {}; recovery {}, q-space motion {}, jogged back {} (handed over {:.2f} deg "
+          "inside the workspace, {:.2f} deg at the closest afterwards), moved home {}",
+          control::fault_name(seen), in_recovery ? "entered" : "not entered",
+          refused ? "refused" : "accepted", back ? "yes" : "no", s.exit_edge() * kRadToDeg,
+          s.closest_edge() * kRadToDeg, home ? "yes" : "no"));
 }
 
 // The bus-level rows (scenario_reboot.cpp) take the paper run's lockstep options as they are.
@@ -289,22 +296,36 @@ LockstepOptions bus_level_options(const ScenarioOptions& o) {
   lo.record_bus = false;
   return lo;
 }
-ScenarioResult drive_reboot(const ScenarioOptions& o) { return run_drive_reboot(bus_level_options(o)); }
-ScenarioResult master_restart(const ScenarioOptions& o) { return run_master_restart(bus_level_options(o)); }
-ScenarioResult master_kill(const ScenarioOptions& o) { return run_master_kill(bus_level_options(o)).scenario; }
-ScenarioResult master_stall(const ScenarioOptions& o) { return run_master_stall(bus_level_options(o)).scenario; }
+ScenarioResult drive_reboot(const ScenarioOptions& o) {
+  return run_drive_reboot(bus_level_options(o));
+}
+ScenarioResult master_restart(const ScenarioOptions& o) {
+  return run_master_restart(bus_level_options(o));
+}
+ScenarioResult master_kill(const ScenarioOptions& o) {
+  return run_master_kill(bus_level_options(o)).scenario;
+}
+ScenarioResult master_stall(const ScenarioOptions& o) {
+  return run_master_stall(bus_level_options(o)).scenario;
+}
 
 constexpr Scenario kScenarios[] = {
     {"estop-reset", "e-stop while holding a tilted pose, reset, enable", estop_reset},
-    {"drive-fault", "drive 1 undervoltage fault while holding, cause cleared, reset, enable", drive_fault},
+    {"drive-fault", "drive 1 undervoltage fault while holding, cause cleared, reset, enable",
+     drive_fault},
     {"heartbeat-loss", "drive 2's heartbeats lost for 0.2 s while holding, reset", heartbeat_loss},
-    {"singular-recovery", "enabled near the 90-degree singularity on the brake, motor jogs back, move home",
+    {"singular-recovery",
+     "enabled near the 90-degree singularity on the brake, motor jogs back, move home",
      singular_recovery},
-    {"drive-reboot", "drive 2 reboots while holding; reconfigured, safe until reset + enable", drive_reboot},
-    {"master-restart", "the firmware goes silent (killed) and a new one takes the drives over", master_restart},
-    {"master-kill", "the firmware dies mid-move; the drives hold by themselves; a new one takes over",
+    {"drive-reboot", "drive 2 reboots while holding; reconfigured, safe until reset + enable",
+     drive_reboot},
+    {"master-restart", "the firmware goes silent (killed) and a new one takes the drives over",
+     master_restart},
+    {"master-kill",
+     "the firmware dies mid-move; the drives hold by themselves; a new one takes over",
      master_kill},
-    {"master-stall", "the firmware stalls 45 ms mid-move; the drives hold; reset, enable", master_stall},
+    {"master-stall", "the firmware stalls 45 ms mid-move; the drives hold; reset, enable",
+     master_stall},
 };
 
 }  // namespace

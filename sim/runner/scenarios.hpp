@@ -32,9 +32,10 @@ struct ScenarioResult {
   double pose_drift_deg = 0;
   bool recovered = false;
   std::vector<std::string> faults;
-  std::string note;        // one line on what happened (the hold, the brake, the recovery path)
-  double fault_s = 0;      // virtual time of the injection (rows that record it)
-  double recovered_s = 0;  // virtual time the controller was enabled again (0: never or not recorded)
+  std::string note;    // one line on what happened (the hold, the brake, the recovery path)
+  double fault_s = 0;  // virtual time of the injection (rows that record it)
+  double recovered_s =
+      0;  // virtual time the controller was enabled again (0: never or not recorded)
 };
 
 struct Scenario {
@@ -45,6 +46,6 @@ struct Scenario {
 
 std::span<const Scenario> scenarios();
 const Scenario* find_scenario(std::string_view name);  // nullptr if unknown
-std::string scenario_json(const ScenarioResult& r);     // one JSON object (hip-sim --json)
+std::string scenario_json(const ScenarioResult& r);    // one JSON object (hip-sim --json)
 
 }  // namespace hip::sim::runner

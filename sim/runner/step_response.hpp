@@ -9,8 +9,8 @@
 //   rise time       10 % to 90 % of A, first crossings
 //   overshoot       (max y - A) / A in percent (0 if y never passes A)
 //   settling time   after the step, the last time |y - A| > the band: 2 % of |A| or one encoder
-//                   count, whichever is larger (the loop holds to a count, not finer; settled: inside
-//                   the band for at least the last 10 % of the record)
+//                   count, whichever is larger (the loop holds to a count, not finer; settled:
+//                   inside the band for at least the last 10 % of the record)
 //   steady state    A - mean of y over the last 10 % of the record
 //   the other motors' largest excursion from their held angle (the coupling the feedforward and
 //   the other loops leave)
@@ -33,11 +33,11 @@ struct StepMetrics {
 
 // The figures of a response y(t) (t from the step) to a step of `amplitude` (see the header).
 // `min_band`: the settling band's floor (rad; one encoder count).
-StepMetrics step_metrics(const std::vector<double>& t, const std::vector<double>& y, double amplitude,
-                         double min_band = 0);
+StepMetrics step_metrics(const std::vector<double>& t, const std::vector<double>& y,
+                         double amplitude, double min_band = 0);
 
 struct StepResponse {
-  int axis = 0;  // motor 1-3
+  int axis = 0;          // motor 1-3
   double amplitude = 0;  // rad, joint side
   double duration = 0;   // s recorded after the step
   StepMetrics metrics{};
@@ -47,7 +47,8 @@ struct StepResponse {
 };
 
 // Throws std::invalid_argument for an axis outside 1-3 or a step the controller refuses (one line).
-StepResponse run_step_response(const model::Parameters<double>& params, int axis, double amplitude, double duration);
+StepResponse run_step_response(const model::Parameters<double>& params, int axis, double amplitude,
+                               double duration);
 
 // One JSON object with the figures (no record).
 std::string step_response_json(const StepResponse& r);

@@ -4,19 +4,18 @@
 //   qd1..3 desired platform angles (rad), q1..3 the plant's true pose (rad),
 //   qe1..3 the controller's estimate (rad), theta1..3 true link angles (rad),
 //   thetad1..3 desired link angles (rad), tau1..3 commanded motor-shaft torque (N m),
-//   tauff1..3 its feedforward part (N m), taum1..3 the motor torque the plant produced (N m, k_t i),
-//   i1..3 winding currents (A), sw1..3 drive statuswords, err_deg the orientation error angle
+//   tauff1..3 its feedforward part (N m), taum1..3 the motor torque the plant produced (N m, k_t
+//   i), i1..3 winding currents (A), sw1..3 drive statuswords, err_deg the orientation error angle
 //   between R(qd) and R(q) (degrees).
 // Numbers are printed with 17 significant digits so a log is an exact record (determinism tests
 // compare bytes).
 #pragma once
 
+#include <Eigen/Core>
 #include <array>
 #include <cstdint>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "firmware/model/orientation_error.hpp"
 

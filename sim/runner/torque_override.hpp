@@ -27,7 +27,8 @@ class TorqueOverrideBus final : public hal::CanBus {
     const auto& l = cfg_.drive_params.layout;  // the copy: channel_ points into it
     for (std::size_t c = 0; c < l.rpdo_count; ++c) {
       const auto& ch = l.rpdo[c];
-      if (ch.cyclic() && ch.mapping.count == 1 && ch.mapping.entries[0].object == canopen::od::kTargetTorque)
+      if (ch.cyclic() && ch.mapping.count == 1 &&
+          ch.mapping.entries[0].object == canopen::od::kTargetTorque)
         channel_ = &ch;
     }
     for (std::size_t i = 0; i < 3; ++i) {
@@ -39,7 +40,8 @@ class TorqueOverrideBus final : public hal::CanBus {
 
   void set(const std::array<double, 3>& motor_tau) {
     if (channel_ == nullptr)
-      throw std::invalid_argument("torque override: the PDO layout has no cyclic target-torque-only RPDO");
+      throw std::invalid_argument(
+          "torque override: the PDO layout has no cyclic target-torque-only RPDO");
     tau_ = motor_tau;
     active_ = true;
   }
@@ -63,7 +65,9 @@ class TorqueOverrideBus final : public hal::CanBus {
   hal::RecvResult receive(hal::CanFrame& out, hal::Nanos deadline) noexcept override {
     return inner_.receive(out, deadline);
   }
-  bool set_filters(std::span<const hal::CanFilter> f) noexcept override { return inner_.set_filters(f); }
+  bool set_filters(std::span<const hal::CanFilter> f) noexcept override {
+    return inner_.set_filters(f);
+  }
   hal::BusState state() const noexcept override { return inner_.state(); }
   std::string_view name() const noexcept override { return inner_.name(); }
 

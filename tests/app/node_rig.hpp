@@ -11,7 +11,8 @@
 // Mechanism: none. The motors are the emulator's bare rotors, so the model the controller gets
 // is the paper's with every body's mass and inertia scaled by 1e-6 (bare_motor_parameters):
 // the gains the core derives then fit a rotor alone, and the feedforward has no gravity to
-// cancel; its friction is the SimpleMotor's (viscous, no Coulomb). Closed-loop tracking on the real plant is the runner's test, not this one.
+// cancel; its friction is the SimpleMotor's (viscous, no Coulomb). Closed-loop tracking on the real
+// plant is the runner's test, not this one.
 #pragma once
 
 #include <array>
@@ -74,7 +75,8 @@ class NodeRig {
     for (std::size_t i = 0; i < 3; ++i) {
       drive_ep_[i] = bus_.open_endpoint();
       sinks_[i] = std::make_unique<sim::epos::BusSink>(*drive_ep_[i]);
-      drives_[i] = std::make_unique<sim::epos::Epos4Drive>(static_cast<canopen::NodeId>(i + 1), *sinks_[i]);
+      drives_[i] =
+          std::make_unique<sim::epos::Epos4Drive>(static_cast<canopen::NodeId>(i + 1), *sinks_[i]);
       sim::epos::SimpleMotorParams mp;
       mp.rotor_inertia = p.drive[i].rotor_inertia;
       motors_[i] = sim::epos::SimpleMotor(mp);
@@ -136,7 +138,8 @@ class NodeRig {
   void set(hal::CanFrame& f, std::string_view sig, double v) const {
     const host::Message* m = host::find_message(f.id);
     const host::Signal* s = m ? host::find_signal(*m, sig) : nullptr;
-    if (s == nullptr) throw std::logic_error("node rig: no signal '" + std::string(sig) + "' in this frame");
+    if (s == nullptr)
+      throw std::logic_error("node rig: no signal '" + std::string(sig) + "' in this frame");
     host::write_physical(f, *s, v);
   }
   void command(host::Command c, std::uint8_t seq, std::uint16_t arg = 0) {
@@ -146,10 +149,12 @@ class NodeRig {
     set(f, "arg", arg);
     send(f);
   }
-  // A duration > 0 goes first as the move duration command, with seq + 128 (its reply is not awaited).
+  // A duration > 0 goes first as the move duration command, with seq + 128 (its reply is not
+  // awaited).
   void move(double a, double b, double g, std::uint8_t seq, double duration = 0) {
-    if (duration > 0) command(host::Command::kMoveDuration, static_cast<std::uint8_t>(seq + 128),
-                              static_cast<std::uint16_t>(std::lround(duration * 1e3)));
+    if (duration > 0)
+      command(host::Command::kMoveDuration, static_cast<std::uint8_t>(seq + 128),
+              static_cast<std::uint16_t>(std::lround(duration * 1e3)));
     hal::CanFrame f = frame(host::id::kMove);
     set(f, "alpha", a);
     set(f, "beta", b);
@@ -237,9 +242,12 @@ class NodeRig {
       host_rx_.push_back(f);
       if (f.id == host::id::kReply) {
         HostReplyView r;
-        r.command_id = static_cast<std::uint32_t>(host::read_physical(f, host::signal(host::id::kReply, "command_id")));
-        r.seq = static_cast<std::uint8_t>(host::read_physical(f, host::signal(host::id::kReply, "seq")));
-        r.result = static_cast<host::RefusalReason>(host::read_physical(f, host::signal(host::id::kReply, "result")));
+        r.command_id = static_cast<std::uint32_t>(
+            host::read_physical(f, host::signal(host::id::kReply, "command_id")));
+        r.seq = static_cast<std::uint8_t>(
+            host::read_physical(f, host::signal(host::id::kReply, "seq")));
+        r.result = static_cast<host::RefusalReason>(
+            host::read_physical(f, host::signal(host::id::kReply, "result")));
         r.detail = host::read_raw(f, host::signal(host::id::kReply, "detail"));
         replies_.push_back(r);
       }

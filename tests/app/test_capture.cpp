@@ -4,10 +4,10 @@
 // frames' resolution); the fetch sends every sample's six parts in order, at most one host frame
 // per period (the host budget of the bus load); a fetch from the middle resends from there; an
 // arm beyond the capacity and a fetch beyond the recorded samples are refused.
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <vector>
-
-#include <gtest/gtest.h>
 
 #include "firmware/app/capture_service.hpp"
 #include "node_rig.hpp"
@@ -31,7 +31,8 @@ class CaptureTest : public ::testing::Test {
     HostReplyView r;
     ASSERT_TRUE(rig.await_reply(host::id::kCommand, 1, r));
     ASSERT_EQ(r.result, RefusalReason::kAccepted);
-    ASSERT_TRUE(rig.run_until([&] { return rig.node().controller().mode() == Mode::kEnabled; }, 500));
+    ASSERT_TRUE(
+        rig.run_until([&] { return rig.node().controller().mode() == Mode::kEnabled; }, 500));
   }
   HostReplyView request(CaptureOp op, std::uint8_t seq, std::uint16_t arg) {
     rig.send(capture_control_frame(op, seq, arg));
@@ -59,9 +60,11 @@ TEST_F(CaptureTest, EveryCycleOfAMoveIsRecordedOnePeriodApart) {
       const auto& t = rig.node().output().telemetry;
       const CaptureSample& s = cap.sample(kSamples - 1);
       for (std::size_t k = 0; k < 3; ++k) {
-        EXPECT_NEAR(s.values[0 + k] * host::kAngleScale, t.theta_desired[k], 0.5 * host::kAngleScale);
+        EXPECT_NEAR(s.values[0 + k] * host::kAngleScale, t.theta_desired[k],
+                    0.5 * host::kAngleScale);
         EXPECT_NEAR(s.values[3 + k] * host::kAngleScale, t.theta[k], 0.5 * host::kAngleScale);
-        EXPECT_NEAR(s.values[6 + k] * host::kRateScale, t.thetadot_desired[k], 0.5 * host::kRateScale);
+        EXPECT_NEAR(s.values[6 + k] * host::kRateScale, t.thetadot_desired[k],
+                    0.5 * host::kRateScale);
         EXPECT_NEAR(s.values[9 + k] * host::kRateScale, t.thetadot[k], 0.5 * host::kRateScale);
         EXPECT_NEAR(s.values[12 + k] * host::kTorqueScale, t.torque[k], 0.5 * host::kTorqueScale);
       }
@@ -75,7 +78,8 @@ TEST_F(CaptureTest, EveryCycleOfAMoveIsRecordedOnePeriodApart) {
   for (std::size_t i = 0; i < kSamples; ++i) {
     EXPECT_EQ(cap.sample(i).t_us, i * 1000) << "sample " << i;
     EXPECT_EQ(cap.sample(i).flags, 0) << "sample " << i;
-    moved |= cap.sample(i).mode == static_cast<std::uint8_t>(Mode::kMoving) && cap.sample(i).values[6] != 0;
+    moved |= cap.sample(i).mode == static_cast<std::uint8_t>(Mode::kMoving) &&
+             cap.sample(i).values[6] != 0;
   }
   EXPECT_TRUE(moved) << "the capture holds no moving cycle";
 }
@@ -130,7 +134,8 @@ TEST_F(CaptureTest, FetchFromTheMiddleAndRefusals) {
   rig.run(100);
   std::vector<std::size_t> slots;
   for (const hal::CanFrame& f : rig.bus_rx())
-    if (f.id == host::id::kCaptureData) slots.push_back(std::size_t{f.data[0]} | std::size_t{f.data[1]} << 8);
+    if (f.id == host::id::kCaptureData)
+      slots.push_back(std::size_t{f.data[0]} | std::size_t{f.data[1]} << 8);
   ASSERT_EQ(slots.size(), 3 * host::kCaptureParts);
   EXPECT_EQ(slots.front(), 17 * 8);
   EXPECT_EQ(slots.back(), 19 * 8 + 5);

@@ -1,10 +1,10 @@
 // tests/app/test_controller_node.cpp: the ControllerNode against three emulated EPOS4 drives in
 // lockstep (node_rig.hpp): start-up configures the drives, every host command gets the right
 // reply, refusals say why, and the safety reactions reach the drives' statuswords.
-#include <bit>
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <map>
 
@@ -24,12 +24,14 @@ using host::RefusalReason;
 class NodeTest : public ::testing::Test {
  protected:
   void bring_up() {
-    ASSERT_TRUE(rig.start_up()) << "master phase " << canopen::master_phase_name(rig.node().master().phase());
+    ASSERT_TRUE(rig.start_up()) << "master phase "
+                                << canopen::master_phase_name(rig.node().master().phase());
     rig.command(Command::kEnable, 1);
     HostReplyView r;
     ASSERT_TRUE(rig.await_reply(host::id::kCommand, 1, r));
     ASSERT_EQ(r.result, RefusalReason::kAccepted);
-    ASSERT_TRUE(rig.run_until([&] { return rig.node().controller().mode() == Mode::kEnabled; }, 500));
+    ASSERT_TRUE(
+        rig.run_until([&] { return rig.node().controller().mode() == Mode::kEnabled; }, 500));
     ASSERT_TRUE(rig.drives_in(State::kOperationEnabled));
   }
   HostReplyView reply(std::uint32_t id, std::uint8_t seq, int max = 200) {
@@ -122,8 +124,9 @@ TEST_F(NodeTest, DriveEmcyFaultsEnableIsRefusedUntilResetAfterTheCauseClears) {
   ASSERT_TRUE(rig.run_until([&] { return rig.drive(1).state() == State::kSwitchOnDisabled; }, 500))
       << "drive " << canopen::cia402::state_name(rig.drive(1).state()) << " master sees "
       << canopen::cia402::state_name(rig.node().master().feedback(1).state) << " error "
-      << rig.node().master().drive(1).error().name() << " cw " << rig.node().master().drive(1).controlword()
-      << " mode " << control::mode_name(rig.node().controller().mode()) << " request "
+      << rig.node().master().drive(1).error().name() << " cw "
+      << rig.node().master().drive(1).controlword() << " mode "
+      << control::mode_name(rig.node().controller().mode()) << " request "
       << int(rig.node().output().drive[1]);
   rig.run(20);
   EXPECT_EQ(rig.node().controller().mode(), Mode::kReady);
@@ -146,7 +149,8 @@ TEST_F(NodeTest, MoveOutsideTheWorkspaceIsRefusedAndAMoveInsideRuns) {
   rig.move(0.05, -0.03, 0.02, 32);
   EXPECT_EQ(reply(host::id::kMove, 32).result, RefusalReason::kAccepted);
   EXPECT_EQ(rig.node().controller().mode(), Mode::kMoving);
-  ASSERT_TRUE(rig.run_until([&] { return rig.node().controller().mode() == Mode::kEnabled; }, 10000));
+  ASSERT_TRUE(
+      rig.run_until([&] { return rig.node().controller().mode() == Mode::kEnabled; }, 10000));
   rig.run(300);
   const auto q = rig.node().output().q_estimate;
   EXPECT_NEAR(q[0], 0.05, 0.01);
@@ -197,7 +201,8 @@ class TableUploadTest : public NodeTest {
       rig.send(fp);
       rig.cycle();
     }
-    rig.command(Command::kTableFinish, static_cast<std::uint8_t>(seq + 1), static_cast<std::uint16_t>(rows));
+    rig.command(Command::kTableFinish, static_cast<std::uint8_t>(seq + 1),
+                static_cast<std::uint16_t>(rows));
     return reply(host::id::kCommand, static_cast<std::uint8_t>(seq + 1));
   }
   static unsigned table_status(const HostReplyView& r) { return r.detail & 0xFF; }
@@ -214,7 +219,8 @@ TEST_F(TableUploadTest, UploadedTableLoadsAndRuns) {
   rig.command(Command::kRunTrajectory, 62, 1);
   EXPECT_EQ(reply(host::id::kCommand, 62, 2000).result, RefusalReason::kAccepted);
   EXPECT_EQ(rig.node().controller().mode(), Mode::kMoving);
-  EXPECT_TRUE(rig.run_until([&] { return rig.node().controller().mode() == Mode::kEnabled; }, 8000));
+  EXPECT_TRUE(
+      rig.run_until([&] { return rig.node().controller().mode() == Mode::kEnabled; }, 8000));
   EXPECT_NEAR(rig.node().output().q_estimate[2], 0.02, 0.01);
 }
 
@@ -230,7 +236,8 @@ TEST_F(TableUploadTest, ALostFrameOrAPoseOutsideTheWorkspaceIsRefusedWithTheRow)
   EXPECT_EQ(table_status(bad), static_cast<unsigned>(control::TableStatus::kOutOfWorkspace));
   EXPECT_EQ(table_row(bad), 13u);
   rig.command(Command::kRunTrajectory, 74, 1);
-  EXPECT_EQ(reply(host::id::kCommand, 74).control_refusal(), static_cast<std::uint8_t>(control::Refusal::kNoTable));
+  EXPECT_EQ(reply(host::id::kCommand, 74).control_refusal(),
+            static_cast<std::uint8_t>(control::Refusal::kNoTable));
   // Row counts outside 2..1024 are refused at begin; a finish without a begin is out of turn.
   rig.command(Command::kTableBegin, 75, 1025);
   EXPECT_EQ(reply(host::id::kCommand, 75).result, RefusalReason::kOutOfRange);
@@ -243,7 +250,8 @@ TEST_F(NodeTest, JogRunsWithKeepaliveAndHoldsWhenTheKeepaliveStops) {
   rig.jog(control::JogFrame::kPlatform, 0.1, 0.0, 0.0, 40);
   EXPECT_EQ(reply(host::id::kJogAxis, 40).result, RefusalReason::kAccepted);
   for (int k = 0; k < 300; ++k) {
-    if (k % 20 == 0) rig.jog(control::JogFrame::kPlatform, 0.1, 0.0, 0.0, static_cast<std::uint8_t>(41 + k / 20));
+    if (k % 20 == 0)
+      rig.jog(control::JogFrame::kPlatform, 0.1, 0.0, 0.0, static_cast<std::uint8_t>(41 + k / 20));
     rig.cycle();
   }
   EXPECT_EQ(rig.node().controller().mode(), Mode::kMoving);
@@ -286,7 +294,8 @@ TEST_F(NodeTest, RunTrajectoryAndHold) {
   EXPECT_GT(rig.node().status().progress, 0.4);
   rig.command(Command::kHold, 53);
   EXPECT_EQ(reply(host::id::kCommand, 53).result, RefusalReason::kAccepted);
-  EXPECT_TRUE(rig.run_until([&] { return rig.node().controller().mode() == Mode::kEnabled; }, 5000));
+  EXPECT_TRUE(
+      rig.run_until([&] { return rig.node().controller().mode() == Mode::kEnabled; }, 5000));
 }
 
 TEST_F(NodeTest, GainsAreRangeCheckedAndOnlyChangedWhileDisabled) {
@@ -334,12 +343,16 @@ TEST_F(NodeTest, GainsBelowTheHoldingGainAreRefusedInEveryModeAndReadsAnswerTheV
     EXPECT_EQ(r.result, RefusalReason::kAccepted);
     return static_cast<double>(std::bit_cast<float>(r.detail));
   };
-  EXPECT_EQ(read(1, host::Gain::kKp, host::GainReadOf::kInForce, 80), static_cast<double>(static_cast<float>(kp0)));
-  EXPECT_EQ(read(1, host::Gain::kKp, host::GainReadOf::kLowerBound, 81), static_cast<double>(static_cast<float>(lim.kp_min[1])));
-  EXPECT_EQ(read(1, host::Gain::kKp, host::GainReadOf::kUpperBound, 82), static_cast<double>(static_cast<float>(lim.kp_max[1])));
+  EXPECT_EQ(read(1, host::Gain::kKp, host::GainReadOf::kInForce, 80),
+            static_cast<double>(static_cast<float>(kp0)));
+  EXPECT_EQ(read(1, host::Gain::kKp, host::GainReadOf::kLowerBound, 81),
+            static_cast<double>(static_cast<float>(lim.kp_min[1])));
+  EXPECT_EQ(read(1, host::Gain::kKp, host::GainReadOf::kUpperBound, 82),
+            static_cast<double>(static_cast<float>(lim.kp_max[1])));
   EXPECT_EQ(read(0, host::Gain::kFeedforward, host::GainReadOf::kInForce, 83), 1.0);
   rig.send(host::gain_read_frame(255, host::Gain::kKp, host::GainReadOf::kInForce, 84));
-  EXPECT_EQ(reply(host::id::kGain, 84).result, RefusalReason::kOutOfRange);  // a read names one axis
+  EXPECT_EQ(reply(host::id::kGain, 84).result,
+            RefusalReason::kOutOfRange);  // a read names one axis
   // Ready: zero and just below the bound refused, the bound itself taken.
   rig.send(host::gain_frame(1, host::Gain::kKp, 0.0f, 85));
   const HostReplyView zero = reply(host::id::kGain, 85);
@@ -350,7 +363,8 @@ TEST_F(NodeTest, GainsBelowTheHoldingGainAreRefusedInEveryModeAndReadsAnswerTheV
   EXPECT_EQ(rig.node().controller().config().gains[1].kp, kp0);
   rig.send(host::gain_frame(1, host::Gain::kKp, static_cast<float>(1.01 * lim.kp_min[1]), 87));
   EXPECT_EQ(reply(host::id::kGain, 87).result, RefusalReason::kAccepted);
-  EXPECT_NEAR(rig.node().controller().config().gains[1].kp, 1.01 * lim.kp_min[1], 1e-6 * lim.kp_min[1]);
+  EXPECT_NEAR(rig.node().controller().config().gains[1].kp, 1.01 * lim.kp_min[1],
+              1e-6 * lim.kp_min[1]);
   // Fault (the e-stop's hold): refused as well.
   rig.command(Command::kEnable, 90);
   EXPECT_EQ(reply(host::id::kCommand, 90).result, RefusalReason::kAccepted);
@@ -389,7 +403,8 @@ TEST_F(NodeTest, FramesThatAreNotDeliberateAreCountedNotDecoded) {
   rig.run(20);
   EXPECT_EQ(rig.node().controller().mode(), Mode::kReady) << "nothing of it enables";
   HostReplyView none;
-  for (std::uint8_t seq = 70; seq <= 74; ++seq) EXPECT_FALSE(rig.await_reply(host::id::kCommand, seq, none, 0)) << int(seq);
+  for (std::uint8_t seq = 70; seq <= 74; ++seq)
+    EXPECT_FALSE(rig.await_reply(host::id::kCommand, seq, none, 0)) << int(seq);
   const host::GateCounters& c = rig.node().host().gate().counters();
   EXPECT_EQ(c.wrong_length - before.wrong_length, 1u);
   EXPECT_EQ(c.bad_check - before.bad_check, 1u);
@@ -418,15 +433,19 @@ TEST_F(NodeTest, FramesThatAreNotDeliberateAreCountedNotDecoded) {
       EXPECT_EQ(s.data[0], host::kWireMapVersion);
       EXPECT_EQ(s.data[1], 76);  // the last seq admitted
       EXPECT_EQ(host::read_raw(s, host::signal(host::id::kStatusLink, "bad_check")), c.bad_check);
-      EXPECT_EQ(host::read_raw(s, host::signal(host::id::kStatusLink, "duplicate_seq")), c.duplicate);
-      EXPECT_EQ(host::read_raw(s, host::signal(host::id::kStatusLink, "wrong_dlc")), c.wrong_length);
+      EXPECT_EQ(host::read_raw(s, host::signal(host::id::kStatusLink, "duplicate_seq")),
+                c.duplicate);
+      EXPECT_EQ(host::read_raw(s, host::signal(host::id::kStatusLink, "wrong_dlc")),
+                c.wrong_length);
     }
     if (s.id == host::id::kStatusRefusals) {
       refusals = true;
-      EXPECT_EQ(host::read_raw(s, host::signal(host::id::kStatusRefusals, "unknown_id")), c.unknown_id);
+      EXPECT_EQ(host::read_raw(s, host::signal(host::id::kStatusRefusals, "unknown_id")),
+                c.unknown_id);
       EXPECT_EQ(host::read_raw(s, host::signal(host::id::kStatusRefusals, "remote")), c.remote);
       EXPECT_EQ(host::read_raw(s, host::signal(host::id::kStatusRefusals, "extended")), c.extended);
-      EXPECT_EQ(host::read_raw(s, host::signal(host::id::kStatusRefusals, "stray_pieces")), c.stray_pieces);
+      EXPECT_EQ(host::read_raw(s, host::signal(host::id::kStatusRefusals, "stray_pieces")),
+                c.stray_pieces);
     }
   }
   EXPECT_TRUE(link && refusals);
@@ -477,7 +496,8 @@ TEST_F(NodeTest, StatusFramesFitTheBusBudget) {
   }
   EXPECT_GE(event_periods, n / 10) << "heartbeats every 10 ms (the rig's drives power up together)";
   EXPECT_EQ(shared, 0);
-  EXPECT_GE(rig.node().host().counters().periods_yielded, static_cast<std::uint64_t>(event_periods));
+  EXPECT_GE(rig.node().host().counters().periods_yielded,
+            static_cast<std::uint64_t>(event_periods));
   EXPECT_NEAR(rig.node().bus_load().worst_pct, 56.5, 1e-9);
   EXPECT_NEAR(rig.node().bus_load().with_host_pct, 70.0, 1e-9);
 }

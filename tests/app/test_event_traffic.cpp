@@ -32,7 +32,8 @@ TEST(AppEventTraffic, ConfiguredHeartbeatIsExpectedOneIntervalLater) {
 TEST(AppEventTraffic, LearnsTheIntervalOfAnUnconfiguredSourceAndIgnoresCyclicOnes) {
   EventTrafficForecast f(kMs);
   f.observe(frame(0x281), 3 * kMs + 400 * kUs);
-  for (int k = 0; k < 300; ++k) f.observe(frame(0x181), k * kMs + 200 * kUs);  // every period: cyclic
+  for (int k = 0; k < 300; ++k)
+    f.observe(frame(0x181), k * kMs + 200 * kUs);  // every period: cyclic
   f.observe(frame(0x281), 103 * kMs + 400 * kUs);
   for (int k = 104; k < 250; ++k) EXPECT_EQ(busy_period(f, k), k == 203) << k;
 }
@@ -53,7 +54,8 @@ TEST(AppEventTraffic, AnArrivalOffItsForecastWidensTheNextWindow) {
 TEST(AppEventTraffic, TheTableKeepsConfiguredSourcesWhenFull) {
   EventTrafficForecast f(kMs);
   ASSERT_TRUE(f.expect(0x702, 10 * kMs));
-  for (std::uint32_t id = 0x580; id < 0x580 + 2 * kEventSources; ++id) f.observe(frame(id), 5 * kMs);
+  for (std::uint32_t id = 0x580; id < 0x580 + 2 * kEventSources; ++id)
+    f.observe(frame(id), 5 * kMs);
   f.observe(frame(0x702), 40 * kMs + 500 * kUs);
   EXPECT_TRUE(busy_period(f, 50));
 }

@@ -5,13 +5,12 @@
 // emergency stop with its reset.
 #include <gtest/gtest.h>
 
-#include "tests/common/allocation_counter.hpp"
-
 #include <atomic>
 #include <cstdlib>
 #include <new>
 
 #include "tests/app/node_rig.hpp"
+#include "tests/common/allocation_counter.hpp"
 
 namespace {
 std::atomic<bool>& g_counting = hip::test::allocation_counting;
@@ -35,7 +34,8 @@ TEST(AppNoAllocation, TenThousandCyclesWithoutHeap) {
   cycles(300);
   ASSERT_EQ(rig.node().controller().mode(), control::Mode::kEnabled);
   for (int i = 0; i < 1000; ++i) {
-    if (i % 20 == 0) rig.jog(control::JogFrame::kPlatform, 0.05, 0.0, 0.0, static_cast<std::uint8_t>(i / 20));
+    if (i % 20 == 0)
+      rig.jog(control::JogFrame::kPlatform, 0.05, 0.0, 0.0, static_cast<std::uint8_t>(i / 20));
     cycles(1);
   }
   cycles(600);  // keepalive lost: hold fault

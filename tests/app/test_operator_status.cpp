@@ -24,7 +24,8 @@ class OperatorTest : public ::testing::Test {
   void bring_up() {
     ASSERT_TRUE(rig.start_up());
     rig.command(Command::kEnable, 1);
-    ASSERT_TRUE(rig.run_until([&] { return rig.node().controller().mode() == Mode::kEnabled; }, 500));
+    ASSERT_TRUE(
+        rig.run_until([&] { return rig.node().controller().mode() == Mode::kEnabled; }, 500));
   }
   // The stale client's stream: one frame every 20 periods (hipctl jog's 50 Hz), for `cycles`.
   void stream(int cycles) {
@@ -83,7 +84,8 @@ TEST_F(OperatorTest, AJogEndedByItsOwnStopMayBeFollowedAtOnce) {
   rig.command(Command::kHold, 150);
   HostReplyView r;
   ASSERT_TRUE(rig.await_reply(host::id::kCommand, 150, r, 5));
-  ASSERT_TRUE(rig.run_until([&] { return rig.node().controller().mode() == Mode::kEnabled; }, 1000));
+  ASSERT_TRUE(
+      rig.run_until([&] { return rig.node().controller().mode() == Mode::kEnabled; }, 1000));
   const std::uint8_t next = seq_;
   rig.jog(control::JogFrame::kPlatform, 0.1, 0.0, 0.0, seq_++);
   ASSERT_TRUE(rig.await_reply(host::id::kJogAxis, next, r, 5));
@@ -93,17 +95,20 @@ TEST_F(OperatorTest, AJogEndedByItsOwnStopMayBeFollowedAtOnce) {
 TEST_F(OperatorTest, StatusDrivesSaysWhatEachDriveIs) {
   ASSERT_TRUE(rig.start_up());
   rig.run(10);
-  for (auto d : rig.node().status().drive_state) EXPECT_EQ(d, static_cast<std::uint8_t>(control::DriveStatus::kDisabled));
+  for (auto d : rig.node().status().drive_state)
+    EXPECT_EQ(d, static_cast<std::uint8_t>(control::DriveStatus::kDisabled));
   bring_up();
   rig.run(10);
-  for (auto d : rig.node().status().drive_state) EXPECT_EQ(d, static_cast<std::uint8_t>(control::DriveStatus::kEnabled));
+  for (auto d : rig.node().status().drive_state)
+    EXPECT_EQ(d, static_cast<std::uint8_t>(control::DriveStatus::kEnabled));
   EXPECT_EQ(rig.node().status().recovery, control::FaultCode::kNone);
   EXPECT_GT(rig.node().status().singularity_margin, 0.1);  // home is far from both singularities
   // Drive 2 dies: its last statusword said enabled; the status says it is no longer heard.
   rig.kill_drive(1);
   rig.run(100);  // beyond the master's heartbeat consumer timeout
   const auto& s = rig.node().status();
-  EXPECT_EQ(s.drive_state[1] & 0x0F, static_cast<std::uint8_t>(control::DriveStatus::kEnabled)) << "the last one heard";
+  EXPECT_EQ(s.drive_state[1] & 0x0F, static_cast<std::uint8_t>(control::DriveStatus::kEnabled))
+      << "the last one heard";
   EXPECT_NE(s.drive_state[1] & host::kDriveHeartbeatLost, 0u);
   EXPECT_EQ(s.drive_state[0] & host::kDriveHeartbeatLost, 0u);
   // Feedback from drive 2 is missing: the quick stop reaction; the two live drives are powered,

@@ -2,9 +2,9 @@
 // a memory medium with flash semantics: a record stored is the one the next boot loads; a write
 // cut off at any byte leaves the previous record in force; a committed record that is corrupt or
 // incompatible is refused at boot (motion locked, one log line), never replaced by an older one.
-#include <string>
-
 #include <gtest/gtest.h>
+
+#include <string>
 
 #include "firmware/app/memory_param_storage.hpp"
 #include "firmware/app/param_service.hpp"
@@ -51,7 +51,8 @@ TEST(ParamStore, TheNewestRecordIsLoadedAndSlotsAlternate) {
     EXPECT_EQ(b.load.slot, static_cast<std::size_t>((k - 1) % 2));
     EXPECT_TRUE(model::identical(b.params, p));
     EXPECT_FALSE(b.motion_locked);
-    EXPECT_EQ(line_of(b), "params: record " + std::to_string(k) + " (slot " + std::to_string((k - 1) % 2) + ") in use");
+    EXPECT_EQ(line_of(b), "params: record " + std::to_string(k) + " (slot " +
+                              std::to_string((k - 1) % 2) + ") in use");
   }
   EXPECT_EQ(mem.erases(), 4);
   ASSERT_EQ(store.erase_all(), StoreStatus::kOk);
@@ -94,14 +95,15 @@ TEST(ParamStore, ACorruptNewestRecordIsRefusedNotReplacedByTheOlderOne) {
   ParamStore store(mem);
   ASSERT_EQ(store.store(model::encode_record(heavier(1.0))), StoreStatus::kOk);
   ASSERT_EQ(store.store(model::encode_record(heavier(2.0))), StoreStatus::kOk);  // slot 1, newest
-  mem.slot(1)[kSlotHeaderBytes + 300] ^= 0x04;                                // one bit flips
+  mem.slot(1)[kSlotHeaderBytes + 300] ^= 0x04;                                   // one bit flips
   const BootParameters b = boot_parameters(&mem, model::default_parameters<double>());
   EXPECT_EQ(b.load.kind, LoadKind::kRefused);
   EXPECT_EQ(b.load.record.status, model::RecordStatus::kCrc);
   EXPECT_TRUE(b.motion_locked);
   EXPECT_TRUE(model::identical(b.params, model::default_parameters<double>()));
   EXPECT_EQ(line_of(b),
-            "params: record 2 (slot 1) refused: CRC mismatch (corrupt record); motion locked, compiled-in "
+            "params: record 2 (slot 1) refused: CRC mismatch (corrupt record); motion locked, "
+            "compiled-in "
             "defaults until a valid record is stored and the node restarts");
 }
 
@@ -114,7 +116,8 @@ TEST(ParamStore, AnIncompatibleOrOutOfRangeRecordIsRefusedWithItsReason) {
     const BootParameters b = boot_parameters(&mem, model::default_parameters<double>());
     EXPECT_TRUE(b.motion_locked);
     EXPECT_EQ(b.load.record.status, model::RecordStatus::kVersion);
-    EXPECT_NE(line_of(b).find("refused: incompatible format version 3;"), std::string::npos) << line_of(b);
+    EXPECT_NE(line_of(b).find("refused: incompatible format version 3;"), std::string::npos)
+        << line_of(b);
   }
   {
     MemoryParamStorage<> mem;
@@ -124,7 +127,8 @@ TEST(ParamStore, AnIncompatibleOrOutOfRangeRecordIsRefusedWithItsReason) {
     const BootParameters b = boot_parameters(&mem, model::default_parameters<double>());
     EXPECT_TRUE(b.motion_locked);
     EXPECT_EQ(b.load.record.status, model::RecordStatus::kValue);
-    EXPECT_NE(line_of(b).find("(drive_3.gear_ratio: must be positive)"), std::string::npos) << line_of(b);
+    EXPECT_NE(line_of(b).find("(drive_3.gear_ratio: must be positive)"), std::string::npos)
+        << line_of(b);
   }
 }
 

@@ -3,9 +3,9 @@
 // read back byte for byte, used by the next boot (its controller's masses and feedforward are the
 // uploaded ones); refused while the drives may move, refused when broken or out of range (nothing
 // stored); a refused stored record locks motion at boot.
-#include <vector>
-
 #include <gtest/gtest.h>
+
+#include <vector>
 
 #include "firmware/app/memory_param_storage.hpp"
 #include "firmware/app/param_service.hpp"
@@ -36,7 +36,8 @@ struct BootedRig {
   }
 };
 
-ParamReplyDetail request(NodeRig& rig, ParamOp op, std::uint8_t seq, std::uint16_t arg, HostReplyView& r) {
+ParamReplyDetail request(NodeRig& rig, ParamOp op, std::uint8_t seq, std::uint16_t arg,
+                         HostReplyView& r) {
   rig.send(param_control_frame(op, seq, arg));
   EXPECT_TRUE(rig.await_reply(host::id::kParamControl, seq, r)) << "no reply to op " << int(op);
   return unpack_param_detail(r.detail);
@@ -44,10 +45,12 @@ ParamReplyDetail request(NodeRig& rig, ParamOp op, std::uint8_t seq, std::uint16
 
 // Begin, one piece per cycle, commit; `skip`: a piece left out.
 // (The rig keeps every reply: each request of a test has its own seq.)
-ParamReplyDetail upload(NodeRig& rig, std::span<const std::uint8_t> record, HostReplyView& r, int skip = -1) {
+ParamReplyDetail upload(NodeRig& rig, std::span<const std::uint8_t> record, HostReplyView& r,
+                        int skip = -1) {
   rig.replies().clear();
-  EXPECT_EQ(request(rig, ParamOp::kUploadBegin, 40, static_cast<std::uint16_t>(record.size()), r).result,
-            ParamResult::kOk);
+  EXPECT_EQ(
+      request(rig, ParamOp::kUploadBegin, 40, static_cast<std::uint16_t>(record.size()), r).result,
+      ParamResult::kOk);
   int piece = 0;
   for (std::size_t off = 0; off < record.size(); off += host::kParamChunkBytes, ++piece) {
     if (piece != skip) rig.send(param_data_frame(record, off));
@@ -94,7 +97,8 @@ model::Parameters<double> uploaded_parameters() {
 // The feedforward torques along a move to (0.1, -0.05, 0.05) rad, sampled every cycle.
 std::vector<float> feedforward_of_a_move(NodeRig& rig) {
   rig.command(Command::kEnable, 60);
-  EXPECT_TRUE(rig.run_until([&] { return rig.node().controller().mode() == Mode::kEnabled; }, 3000));
+  EXPECT_TRUE(
+      rig.run_until([&] { return rig.node().controller().mode() == Mode::kEnabled; }, 3000));
   rig.move(0.1, -0.05, 0.05, 61, 1.0);
   std::vector<float> ff;
   for (int k = 0; k < 800; ++k) {
@@ -146,12 +150,14 @@ TEST(ParamUpload, UploadedRecordReadsBackAndIsUsedFromTheNextBoot) {
   ASSERT_EQ(ff_uploaded.size(), ff_defaults.size());
   double largest_difference = 0, largest = 0;
   for (std::size_t i = 0; i < ff_uploaded.size(); ++i) {
-    largest_difference = std::max(largest_difference, std::abs(double(ff_uploaded[i]) - ff_defaults[i]));
+    largest_difference =
+        std::max(largest_difference, std::abs(double(ff_uploaded[i]) - ff_defaults[i]));
     largest = std::max(largest, std::abs(double(ff_defaults[i])));
   }
   // Lockstep is deterministic: the ten times heavier distal links and the payload change the
   // feedforward by 0.166 of its peak along this move.
-  EXPECT_NEAR(largest_difference / largest, 0.166, 0.01) << "the next boot's feedforward must follow the uploaded masses";
+  EXPECT_NEAR(largest_difference / largest, 0.166, 0.01)
+      << "the next boot's feedforward must follow the uploaded masses";
 }
 
 TEST(ParamUpload, RefusedWhileTheDrivesMayMove) {
@@ -159,9 +165,11 @@ TEST(ParamUpload, RefusedWhileTheDrivesMayMove) {
   BootedRig b(s.mem);
   ASSERT_TRUE(b.rig.start_up());
   b.rig.command(Command::kEnable, 1);
-  ASSERT_TRUE(b.rig.run_until([&] { return b.rig.node().controller().mode() == Mode::kEnabled; }, 3000));
+  ASSERT_TRUE(
+      b.rig.run_until([&] { return b.rig.node().controller().mode() == Mode::kEnabled; }, 3000));
   HostReplyView r;
-  EXPECT_EQ(request(b.rig, ParamOp::kUploadBegin, 2, model::kRecordBytes, r).result, ParamResult::kMayMove);
+  EXPECT_EQ(request(b.rig, ParamOp::kUploadBegin, 2, model::kRecordBytes, r).result,
+            ParamResult::kMayMove);
   EXPECT_EQ(r.result, host::RefusalReason::kWrongMode);
   EXPECT_EQ(request(b.rig, ParamOp::kErase, 3, 0, r).result, ParamResult::kMayMove);
   EXPECT_EQ(s.mem.erases(), 0);
@@ -187,7 +195,8 @@ TEST(ParamUpload, BrokenOrOutOfRangeUploadsStoreNothing) {
   corrupt[200] ^= 1;
   d = upload(b.rig, corrupt, r);
   EXPECT_EQ(d.status, static_cast<std::uint8_t>(model::RecordStatus::kCrc));
-  EXPECT_EQ(request(b.rig, ParamOp::kUploadCommit, 9, model::kRecordBytes, r).result, ParamResult::kNotOpen);
+  EXPECT_EQ(request(b.rig, ParamOp::kUploadCommit, 9, model::kRecordBytes, r).result,
+            ParamResult::kNotOpen);
   EXPECT_EQ(s.mem.erases(), 0);  // the medium was never touched
   EXPECT_EQ(request(b.rig, ParamOp::kRead, 10, 0, r).result, ParamResult::kNoRecord);
 }
@@ -210,7 +219,8 @@ TEST(ParamUpload, ARefusedStoredRecordLocksMotionUntilAValidOneBoots) {
     EXPECT_TRUE(b.rig.drives_in(canopen::cia402::State::kSwitchOnDisabled) ||
                 b.rig.drives_in(canopen::cia402::State::kReadyToSwitchOn));
     // The way out: upload a valid record; still locked until the node restarts.
-    EXPECT_EQ(upload(b.rig, model::encode_record(uploaded_parameters()), r).result, ParamResult::kOk);
+    EXPECT_EQ(upload(b.rig, model::encode_record(uploaded_parameters()), r).result,
+              ParamResult::kOk);
     b.rig.command(Command::kEnable, 6);
     ASSERT_TRUE(b.rig.await_reply(host::id::kCommand, 6, r));
     EXPECT_EQ(r.result, host::RefusalReason::kParametersRefused);
@@ -219,7 +229,8 @@ TEST(ParamUpload, ARefusedStoredRecordLocksMotionUntilAValidOneBoots) {
   EXPECT_FALSE(next.boot.motion_locked);
   ASSERT_TRUE(next.rig.start_up());
   next.rig.command(Command::kEnable, 7);
-  EXPECT_TRUE(next.rig.run_until([&] { return next.rig.node().controller().mode() == Mode::kEnabled; }, 3000));
+  EXPECT_TRUE(next.rig.run_until(
+      [&] { return next.rig.node().controller().mode() == Mode::kEnabled; }, 3000));
 }
 
 }  // namespace

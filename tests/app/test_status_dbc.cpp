@@ -66,11 +66,13 @@ TEST(AppStatusDbc, StatusFramesDecodeWithTheCommittedDbc) {
                               << rig.node().master().error().config.what() << " mode "
                               << control::mode_name(rig.node().controller().mode());
   rig.command(host::Command::kEnable, 1);
-  ASSERT_TRUE(rig.run_until([&] { return rig.node().controller().mode() == control::Mode::kEnabled; }, 500));
+  ASSERT_TRUE(rig.run_until(
+      [&] { return rig.node().controller().mode() == control::Mode::kEnabled; }, 500));
   rig.jog(control::JogFrame::kPlatform, 0.2, -0.1, 0.05, 2);  // something non-zero to report
   std::map<std::uint32_t, int> seen;
   for (int k = 0; k < 240; ++k) {  // status messages every 6 to 13 periods (host_server.hpp)
-    if (k % 20 == 0) rig.jog(control::JogFrame::kPlatform, 0.2, -0.1, 0.05, static_cast<std::uint8_t>(3 + k));
+    if (k % 20 == 0)
+      rig.jog(control::JogFrame::kPlatform, 0.2, -0.1, 0.05, static_cast<std::uint8_t>(3 + k));
     rig.host_rx().clear();
     rig.cycle();
     const StatusSnapshot& s = rig.node().status();  // what the node sent this cycle
@@ -94,12 +96,14 @@ TEST(AppStatusDbc, StatusFramesDecodeWithTheCommittedDbc) {
           break;
         case host::id::kStatusTheta:
           for (int i = 0; i < 3; ++i)
-            EXPECT_NEAR(decode(f, sig.at("theta" + std::to_string(i + 1))), s.theta[static_cast<std::size_t>(i)], 0.6e-4);
+            EXPECT_NEAR(decode(f, sig.at("theta" + std::to_string(i + 1))),
+                        s.theta[static_cast<std::size_t>(i)], 0.6e-4);
           EXPECT_NEAR(decode(f, sig.at("progress")), s.progress, 0.6e-3);
           break;
         case host::id::kStatusTorque:
           for (int i = 0; i < 3; ++i)
-            EXPECT_NEAR(decode(f, sig.at("torque" + std::to_string(i + 1))), s.torque[static_cast<std::size_t>(i)], 0.6e-4);
+            EXPECT_NEAR(decode(f, sig.at("torque" + std::to_string(i + 1))),
+                        s.torque[static_cast<std::size_t>(i)], 0.6e-4);
           EXPECT_NEAR(decode(f, sig.at("bus_load")), 70.0, 0.051);
           break;
         case host::id::kStatusTiming:
@@ -108,8 +112,10 @@ TEST(AppStatusDbc, StatusFramesDecodeWithTheCommittedDbc) {
           break;
         case host::id::kStatusLink: {
           const host::GateCounters& c = rig.node().host().gate().counters();
-          EXPECT_EQ(decode(f, sig.at("wire_map_version")), static_cast<double>(host::kWireMapVersion));
-          EXPECT_EQ(decode(f, sig.at("last_seq")), static_cast<double>(rig.node().host().gate().last_seq()));
+          EXPECT_EQ(decode(f, sig.at("wire_map_version")),
+                    static_cast<double>(host::kWireMapVersion));
+          EXPECT_EQ(decode(f, sig.at("last_seq")),
+                    static_cast<double>(rig.node().host().gate().last_seq()));
           EXPECT_EQ(decode(f, sig.at("bad_check")), static_cast<double>(c.bad_check));
           EXPECT_EQ(decode(f, sig.at("duplicate_seq")), static_cast<double>(c.duplicate));
           EXPECT_EQ(decode(f, sig.at("wrong_dlc")), static_cast<double>(c.wrong_length));
@@ -132,11 +138,13 @@ TEST(AppStatusDbc, StatusFramesDecodeWithTheCommittedDbc) {
           EXPECT_NEAR(decode(f, sig.at("singularity_margin")), s.singularity_margin, 0.6e-4);
           EXPECT_EQ(decode(f, sig.at("unpowered_motion")), 0.0);
           break;
-        default: ADD_FAILURE() << "unexpected id " << f.id;
+        default:
+          ADD_FAILURE() << "unexpected id " << f.id;
       }
     }
   }
-  for (std::uint32_t id = host::id::kStatusMode; id <= host::id::kStatusTiming; ++id) EXPECT_GE(seen[id], 240 / 13) << id;
+  for (std::uint32_t id = host::id::kStatusMode; id <= host::id::kStatusTiming; ++id)
+    EXPECT_GE(seen[id], 240 / 13) << id;
   // The sixth slot's three messages take turns.
   EXPECT_GE(seen[host::id::kStatusLink], 4);
   EXPECT_GE(seen[host::id::kStatusRefusals], 4);

@@ -33,9 +33,16 @@ int main(int argc, char** argv) {
       const int edits = 1 + static_cast<int>(rng() % 4);
       for (int e = 0; e < edits; ++e) {
         switch (rng() % 3) {
-          case 0: if (!buf.empty()) buf[rng() % buf.size()] ^= static_cast<std::uint8_t>(1u << (rng() % 8)); break;
-          case 1: buf.push_back(static_cast<std::uint8_t>(rng())); break;
-          default: if (!buf.empty()) buf.pop_back(); break;
+          case 0:
+            if (!buf.empty())
+              buf[rng() % buf.size()] ^= static_cast<std::uint8_t>(1u << (rng() % 8));
+            break;
+          case 1:
+            buf.push_back(static_cast<std::uint8_t>(rng()));
+            break;
+          default:
+            if (!buf.empty()) buf.pop_back();
+            break;
         }
       }
     } else {  // fresh random input

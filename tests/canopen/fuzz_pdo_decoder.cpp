@@ -5,12 +5,12 @@
 // decode succeeds only if the payload length equals the mapping's byte count and the mapping
 // validates; on failure the output is untouched; on success re-encoding the decoded fields in
 // the same layout reproduces the payload byte for byte.
+#include <algorithm>
 #include <array>
 #include <cstddef>
 #include <cstdint>
 #include <cstdlib>
 #include <cstring>
-#include <algorithm>
 
 #include "firmware/canopen/pdo_codec.hpp"
 
@@ -25,24 +25,32 @@ bool reencode(const PdoMapping& m, const TpdoValues& v, std::uint8_t* out) {
   for (std::size_t i = 0; i < m.count; ++i) {
     const auto& e = m.entries[i];
     std::uint32_t raw = 0;
-    if (e.object == od::kStatusword) raw = v.statusword;
-    else if (e.object == od::kPositionActual) raw = static_cast<std::uint32_t>(v.position_actual);
-    else if (e.object == od::kVelocityActual) raw = static_cast<std::uint32_t>(v.velocity_actual);
-    else if (e.object == od::kTorqueActual) raw = static_cast<std::uint16_t>(v.torque_actual);
-    else if (e.object == od::kModesOfOperationDisplay) raw = static_cast<std::uint8_t>(v.mode_display);
-    else if (e.object == od::kFollowingErrorActual) raw = static_cast<std::uint32_t>(v.following_error);
-    else return false;
-    for (std::size_t b = 0; b < e.bits / 8u; ++b) out[at++] = static_cast<std::uint8_t>(raw >> (8 * b));
+    if (e.object == od::kStatusword)
+      raw = v.statusword;
+    else if (e.object == od::kPositionActual)
+      raw = static_cast<std::uint32_t>(v.position_actual);
+    else if (e.object == od::kVelocityActual)
+      raw = static_cast<std::uint32_t>(v.velocity_actual);
+    else if (e.object == od::kTorqueActual)
+      raw = static_cast<std::uint16_t>(v.torque_actual);
+    else if (e.object == od::kModesOfOperationDisplay)
+      raw = static_cast<std::uint8_t>(v.mode_display);
+    else if (e.object == od::kFollowingErrorActual)
+      raw = static_cast<std::uint32_t>(v.following_error);
+    else
+      return false;
+    for (std::size_t b = 0; b < e.bits / 8u; ++b)
+      out[at++] = static_cast<std::uint8_t>(raw >> (8 * b));
   }
   return true;
 }
 
 // Picks objects mostly from the ones the codec knows so the fuzzer reaches the decode paths.
 ObjectAddress object_from(const std::uint8_t* p) {
-  static constexpr std::array<ObjectAddress, 7> kKnown{od::kStatusword, od::kPositionActual,
-                                                        od::kVelocityActual, od::kTorqueActual,
-                                                        od::kModesOfOperationDisplay,
-                                                        od::kFollowingErrorActual, od::kControlword};
+  static constexpr std::array<ObjectAddress, 7> kKnown{
+      od::kStatusword,   od::kPositionActual,          od::kVelocityActual,
+      od::kTorqueActual, od::kModesOfOperationDisplay, od::kFollowingErrorActual,
+      od::kControlword};
   if ((p[0] & 0x80) == 0) return kKnown[p[0] % kKnown.size()];
   return ObjectAddress{static_cast<std::uint16_t>(p[0] | (p[1] << 8)), p[2]};
 }

@@ -68,7 +68,8 @@ class LockstepRig {
       drive_ports_.push_back(std::make_unique<ArbitratedPort>(*bus_.open_endpoint()));
       arbiter_.add(*drive_ports_.back());
       sinks_.push_back(std::make_unique<sim::epos::BusSink>(*drive_ports_.back()));
-      drives_.push_back(std::make_unique<sim::epos::Epos4Drive>(static_cast<NodeId>(i + 1), *sinks_.back()));
+      drives_.push_back(
+          std::make_unique<sim::epos::Epos4Drive>(static_cast<NodeId>(i + 1), *sinks_.back()));
       motors_.emplace_back();
     }
     targets_.assign(o.drives, 0.0);
@@ -121,14 +122,17 @@ class LockstepRig {
 
   bool start_up(int max_cycles = 2000) {
     power_on();
-    return run_until([&] { return master_.operational() || master_.phase() == MasterPhase::kFailed; },
-                     max_cycles) && master_.operational();
+    return run_until(
+               [&] { return master_.operational() || master_.phase() == MasterPhase::kFailed; },
+               max_cycles) &&
+           master_.operational();
   }
 
   // Applies one CiA 402 request to every drive through the per-drive handle the node uses
   // (drive_binding.hpp), e.g. request_all(&canopen::Cia402Drive::quick_stop).
   void request_all(void (canopen::Cia402Drive::*request)(hal::Nanos) noexcept) {
-    for (std::size_t i = 0; i < master_.drive_count(); ++i) (master_.drive(i).*request)(clock_.now());
+    for (std::size_t i = 0; i < master_.drive_count(); ++i)
+      (master_.drive(i).*request)(clock_.now());
   }
 
   bool enable(int max_cycles = 200) {
@@ -155,7 +159,8 @@ class LockstepRig {
   std::vector<double>& targets() { return targets_; }
   std::uint64_t cycles_run() const { return cycle_; }
   std::uint64_t arbitration_refused() const { return arbiter_.refused(); }
-  std::function<void(LockstepRig&)> on_collect;  // after collect, before end_cycle (the control step)
+  std::function<void(LockstepRig&)>
+      on_collect;  // after collect, before end_cycle (the control step)
 
  private:
   static hal::VirtualBusConfig make_bus_config(const RigOptions& o) {

@@ -23,9 +23,11 @@ TEST(CanopenBusLoad, FrameBitsMatchTheFactsTable) {
 TEST(CanopenBusLoad, FactsExampleIs745Bits) {
   // SYNC + 3 x (4-byte RPDO + 8-byte TPDO) = 745 us at 1 Mbit/s (docs/epos4-facts.md section 8).
   PdoLayout l{};
-  l.rpdo[0] = PdoChannel{1, 1, 0, PdoMapping{{{{od::kControlword, 16}, {od::kTargetTorque, 16}}}, 2}};
+  l.rpdo[0] =
+      PdoChannel{1, 1, 0, PdoMapping{{{{od::kControlword, 16}, {od::kTargetTorque, 16}}}, 2}};
   l.rpdo_count = 1;
-  l.tpdo[0] = PdoChannel{1, 1, 0, PdoMapping{{{{od::kPositionActual, 32}, {od::kVelocityActual, 32}}}, 2}};
+  l.tpdo[0] =
+      PdoChannel{1, 1, 0, PdoMapping{{{{od::kPositionActual, 32}, {od::kVelocityActual, 32}}}, 2}};
   l.tpdo_count = 1;
   const BusLoad b = cyclic_bus_load({1'000'000, 1000, 3, l});
   EXPECT_DOUBLE_EQ(b.worst_bits, 745);
@@ -46,7 +48,8 @@ TEST(CanopenBusLoad, ChosenLayoutFitsTheBudget) {
 // worst case; one 8-byte host frame 55 + 80 = 135 more: 700 bits, 1 us each in a 1000 us period.
 TEST(CanopenBusLoad, WithHostTrafficAddsOneEightByteFramePerPeriod) {
   constexpr BusLoad b = cyclic_bus_load({1'000'000, 1000, 3, kMinimalCstLayout, 1});
-  static_assert(b.with_host_pct <= kWithHostLoadBudgetPct, "cyclic + host traffic over the 70 % budget");
+  static_assert(b.with_host_pct <= kWithHostLoadBudgetPct,
+                "cyclic + host traffic over the 70 % budget");
   EXPECT_DOUBLE_EQ(b.host_bits, 55 + 10 * 8);
   EXPECT_DOUBLE_EQ(b.with_host_bits, 55 + 3 * (75 + 95) + 135);
   EXPECT_DOUBLE_EQ(b.with_host_pct, 70.0);
@@ -102,9 +105,11 @@ TEST(CanopenBusLoad, StartupLineNamesTheFigures) {
   std::array<char, 256> buf{};
   const std::size_t n = format_bus_load(in, b, buf);
   const std::string_view s(buf.data(), n);
-  EXPECT_NE(s.find("cyclic worst case 565 bits (56.5 %, budget 60 %: ok"), std::string_view::npos) << s;
+  EXPECT_NE(s.find("cyclic worst case 565 bits (56.5 %, budget 60 %: ok"), std::string_view::npos)
+      << s;
   EXPECT_NE(s.find("nominal 473 bits, 47.3 %"), std::string_view::npos) << s;
-  EXPECT_NE(s.find("with host traffic 700 bits (70.0 %, budget 70 %: ok)"), std::string_view::npos) << s;
+  EXPECT_NE(s.find("with host traffic 700 bits (70.0 %, budget 70 %: ok)"), std::string_view::npos)
+      << s;
   std::array<char, 8> small{};
   EXPECT_EQ(format_bus_load(in, b, small), 7u);
   EXPECT_EQ(small[7], '\0');

@@ -90,9 +90,12 @@ TEST(CanopenCia402Drive, EnableSequenceShutdownSwitchOnEnable) {
     const std::uint16_t c = d.update(t);
     words.push_back(c);
     // An ideal drive: one transition per controlword.
-    if (s == State::kSwitchOnDisabled && c == cw::kShutdown) s = State::kReadyToSwitchOn;
-    else if (s == State::kReadyToSwitchOn && c == cw::kSwitchOnCmd) s = State::kSwitchedOn;
-    else if (s == State::kSwitchedOn && c == cw::kEnableOperationCmd) s = State::kOperationEnabled;
+    if (s == State::kSwitchOnDisabled && c == cw::kShutdown)
+      s = State::kReadyToSwitchOn;
+    else if (s == State::kReadyToSwitchOn && c == cw::kSwitchOnCmd)
+      s = State::kSwitchedOn;
+    else if (s == State::kSwitchedOn && c == cw::kEnableOperationCmd)
+      s = State::kOperationEnabled;
     d.on_statusword(sw(s), t);
   }
   EXPECT_TRUE(d.operation_enabled());
@@ -106,7 +109,7 @@ TEST(CanopenCia402Drive, StepTimeoutNamesStateStatuswordAndEmcy) {
   d.on_statusword(sw(State::kSwitchOnDisabled), 0);
   d.on_emcy(0x3220);
   d.enable(0);
-  d.update(0);                                     // Shutdown sent, drive never reacts
+  d.update(0);  // Shutdown sent, drive never reacts
   d.update(100 * kMs);
   EXPECT_FALSE(d.has_error());
   d.update(100 * kMs + 1);
@@ -128,7 +131,7 @@ TEST(CanopenCia402Drive, EachStepHasItsOwnTimeout) {
   d.update(0);
   d.on_statusword(sw(State::kReadyToSwitchOn), 90 * kMs);  // step 1 took 90 ms
   d.update(90 * kMs);
-  d.on_statusword(sw(State::kSwitchedOn), 180 * kMs);      // step 2 took 90 ms
+  d.on_statusword(sw(State::kSwitchedOn), 180 * kMs);  // step 2 took 90 ms
   d.update(180 * kMs);
   d.update(270 * kMs);
   EXPECT_FALSE(d.has_error());
@@ -173,14 +176,14 @@ TEST(CanopenCia402Drive, QuickStopAndDisable) {
   d.on_statusword(sw(State::kOperationEnabled), 0);
   d.enable(0);
   d.quick_stop(kMs);
-  EXPECT_EQ(d.update(kMs), cw::kQuickStopCmd);                       // 11
+  EXPECT_EQ(d.update(kMs), cw::kQuickStopCmd);  // 11
   d.on_statusword(sw(State::kQuickStopActive), 2 * kMs);
   EXPECT_TRUE(d.at_goal());
   EXPECT_FALSE(d.has_error());
   d.disable(3 * kMs);
-  EXPECT_EQ(d.update(3 * kMs), cw::kDisableVoltage);                 // 12
+  EXPECT_EQ(d.update(3 * kMs), cw::kDisableVoltage);  // 12
   d.on_statusword(sw(State::kSwitchOnDisabled), 4 * kMs);
-  EXPECT_EQ(d.update(4 * kMs), cw::kShutdown);                       // 2
+  EXPECT_EQ(d.update(4 * kMs), cw::kShutdown);  // 2
   d.on_statusword(sw(State::kReadyToSwitchOn), 5 * kMs);
   EXPECT_TRUE(d.at_goal());
   d.enable(6 * kMs);
@@ -198,7 +201,7 @@ TEST(CanopenCia402Drive, UnexpectedStopIsAnErrorAndIsNotUndoneByItself) {
   EXPECT_EQ(d.error().code, DriveError::kUnexpectedDisable);
   EXPECT_EQ(d.error().state, State::kQuickStopActive);
   EXPECT_EQ(d.error().last_emcy, 0x8130);
-  EXPECT_EQ(d.update(2 * kMs), cw::kQuickStopCmd);    // holds the stop, no re-enable
+  EXPECT_EQ(d.update(2 * kMs), cw::kQuickStopCmd);  // holds the stop, no re-enable
   d.on_statusword(sw(State::kSwitchOnDisabled), 3 * kMs);
   EXPECT_EQ(d.update(4 * kMs), cw::kQuickStopCmd);
   EXPECT_TRUE(d.at_goal());

@@ -27,7 +27,8 @@ TEST(CanopenDriveConfig, TableCarriesModeCycleHeartbeatsAndPdos) {
   EXPECT_TRUE(has(t, od::kInterpolationPeriodIndex, 0xFD));  // -3
   EXPECT_TRUE(has(t, od::kProducerHeartbeat, 10));
   EXPECT_TRUE(has(t, {0x1016, 1}, 0x007F000F));  // the controller (7F) at 15 ms
-  // A lost controller: the quick stop command (6007 = 3), then hold in quick stop active (605A = 6).
+  // A lost controller: the quick stop command (6007 = 3), then hold in quick stop active (605A =
+  // 6).
   EXPECT_TRUE(has(t, od::kQuickStopOption, 6));
   EXPECT_TRUE(has(t, od::kAbortConnectionOption, 3));
   EXPECT_TRUE(has(t, od::kMotorRatedTorque, 151000));
@@ -68,7 +69,8 @@ TEST(CanopenDriveConfig, TableCarriesModeCycleHeartbeatsAndPdos) {
   // Mapping is written only while the PDO is disabled: the disable comes first.
   std::size_t disable = 0, map = 0, enable = 0;
   for (std::size_t i = 0; i < t.count; ++i) {
-    if (t.steps[i].object == ObjectAddress{0x1800, 1} && t.steps[i].value == 0xC0000182) disable = i;
+    if (t.steps[i].object == ObjectAddress{0x1800, 1} && t.steps[i].value == 0xC0000182)
+      disable = i;
     if (t.steps[i].object == ObjectAddress{0x1A00, 1}) map = i;
     if (t.steps[i].object == ObjectAddress{0x1800, 1} && t.steps[i].value == 0x40000182) enable = i;
   }
@@ -106,10 +108,14 @@ struct ScriptedServer {
     if ((cmd & 0xE0) == 0x20) {
       if (downloads++ == abort_at_download) {
         r.data[0] = 0x80;
-        r.data[4] = 0x30; r.data[5] = 0x00; r.data[6] = 0x09; r.data[7] = 0x06;  // 0x06090030
+        r.data[4] = 0x30;
+        r.data[5] = 0x00;
+        r.data[6] = 0x09;
+        r.data[7] = 0x06;  // 0x06090030
       } else {
         r.data[0] = 0x60;
-        last_value = req.data[4] | req.data[5] << 8 | req.data[6] << 16 | std::uint32_t{req.data[7]} << 24;
+        last_value =
+            req.data[4] | req.data[5] << 8 | req.data[6] << 16 | std::uint32_t{req.data[7]} << 24;
         size = 4 - ((cmd >> 2) & 3);
       }
     } else {
@@ -128,7 +134,8 @@ struct ScriptedServer {
   void run(DriveConfigurator& cfg, const ConfigTable& t) {
     SdoClient c(bus, 1);
     cfg.start(t, c, 0);
-    for (hal::Nanos now = 1; now < 1000 && cfg.status() == DriveConfigurator::Status::kRunning; ++now) {
+    for (hal::Nanos now = 1; now < 1000 && cfg.status() == DriveConfigurator::Status::kRunning;
+         ++now) {
       answer(c, now);
       cfg.advance(c, now);
     }

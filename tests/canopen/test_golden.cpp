@@ -20,15 +20,19 @@ namespace {
 
 using test::LockstepRig;
 
-std::string golden_path(const std::string& name) { return std::string(HIP_GOLDEN_DIR) + "/" + name; }
+std::string golden_path(const std::string& name) {
+  return std::string(HIP_GOLDEN_DIR) + "/" + name;
+}
 
 void check_golden(const std::string& name, const std::string& what,
                   const std::vector<std::string>& frames) {
   std::vector<std::string> lines;
   lines.push_back("# " + name + ": " + what);
-  lines.push_back("# master (node 0x7F) vs emulated EPOS4 node 1, virtual bus 1 Mbit/s, worst-case "
-                  "stuffing; (arrival s) bus COB-ID#data");
-  lines.push_back("# regenerate: HIP_UPDATE_GOLDEN=1 ctest -R canopen.CanopenGolden; review the diff");
+  lines.push_back(
+      "# master (node 0x7F) vs emulated EPOS4 node 1, virtual bus 1 Mbit/s, worst-case "
+      "stuffing; (arrival s) bus COB-ID#data");
+  lines.push_back(
+      "# regenerate: HIP_UPDATE_GOLDEN=1 ctest -R canopen.CanopenGolden; review the diff");
   lines.insert(lines.end(), frames.begin(), frames.end());
   const std::string path = golden_path(name);
   if (const char* u = std::getenv("HIP_UPDATE_GOLDEN"); u != nullptr && std::string(u) == "1") {
@@ -117,7 +121,8 @@ TEST(CanopenGolden, HeartbeatLossQuickStop) {
   ASSERT_TRUE(rig.run_until(
       [&] {
         const DriveFeedback& f = rig.master().feedback(0);
-        return f.state == cia402::State::kQuickStopActive && (f.statusword & cia402::sw::kTargetReached);
+        return f.state == cia402::State::kQuickStopActive &&
+               (f.statusword & cia402::sw::kTargetReached);
       },
       300));
   for (int k = 0; k < 20; ++k) rig.cycle();
@@ -130,10 +135,11 @@ TEST(CanopenGolden, HeartbeatLossQuickStop) {
   EXPECT_EQ(rig.drive(0).state(), cia402::State::kQuickStopActive);  // still holding, powered
   EXPECT_EQ(rig.drive(0).last_transition(), 11);
   EXPECT_TRUE(rig.drive(0).last_command().power_stage_enabled);
-  check_golden("heartbeat_loss.txt",
-               "controller heartbeat lost: drive EMCY 0x8130, quick stop (6007 = 3, 605A = 6): it stays in "
-               "quick stop active, holding; the master holds quick stop (controlword 0x0002)",
-               rig.transcript());
+  check_golden(
+      "heartbeat_loss.txt",
+      "controller heartbeat lost: drive EMCY 0x8130, quick stop (6007 = 3, 605A = 6): it stays in "
+      "quick stop active, holding; the master holds quick stop (controlword 0x0002)",
+      rig.transcript());
 }
 
 }  // namespace

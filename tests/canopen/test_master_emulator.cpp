@@ -59,7 +59,8 @@ TEST(CanopenMasterEmulator, TenThousandCyclesWithoutAMissedFrame) {
       ASSERT_EQ(fb.state, cia402::State::kOperationEnabled);
       // theta was latched at this cycle's SYNC; the motor has moved on by at most |w| * 1 ms.
       const double motor = rig.motor(i).angle_rad();
-      const double bound = 2 * (2 * 3.14159265358979 / 4096) + std::abs(rig.motor(i).velocity_rad_s()) * 1.1e-3;
+      const double bound =
+          2 * (2 * 3.14159265358979 / 4096) + std::abs(rig.motor(i).velocity_rad_s()) * 1.1e-3;
       worst_theta_error = std::max(worst_theta_error, std::abs(motor - fb.theta) / bound);
     }
   }
@@ -85,7 +86,8 @@ TEST(CanopenMasterEmulator, TenThousandCyclesWithoutAMissedFrame) {
 class RandomLoss final : public hal::FaultInjector {
  public:
   explicit RandomLoss(double p, std::uint64_t seed) : p_(p), rng_(seed) {}
-  hal::FaultDecision on_transmit(const hal::CanFrame& f, std::size_t, std::uint64_t) noexcept override {
+  hal::FaultDecision on_transmit(const hal::CanFrame& f, std::size_t,
+                                 std::uint64_t) noexcept override {
     hal::FaultDecision d{};
     const std::uint32_t base = f.id & 0x780, node = f.id & 0x7F;
     if (node >= 1 && node <= 3 && (base == 0x200 || base == 0x300)) ++rpdo_sent[node];
@@ -149,10 +151,12 @@ TEST(CanopenMasterEmulator, OnePercentLossIsDetectedAndCounted) {
     const NodeId n = static_cast<NodeId>(i + 1);
     const DriveFeedback& fb = rig.master().feedback(i);
     // Every lost SYNC and every lost TPDO1 of this drive is one missed cycle, no more, no less.
-    EXPECT_EQ(fb.tpdo_missed - missed0[i], loss.sync_dropped + loss.tpdo1_dropped[n]) << "drive " << i;
+    EXPECT_EQ(fb.tpdo_missed - missed0[i], loss.sync_dropped + loss.tpdo1_dropped[n])
+        << "drive " << i;
     EXPECT_EQ(fb.tpdo_late, 0u);
     // Every lost RPDO is one the drive did not receive.
-    EXPECT_EQ(rig.drive(i).pdo().rpdos_received() - rx0[i], loss.rpdo_sent[n] - sent0[n] - loss.rpdo_dropped[n])
+    EXPECT_EQ(rig.drive(i).pdo().rpdos_received() - rx0[i],
+              loss.rpdo_sent[n] - sent0[n] - loss.rpdo_dropped[n])
         << "drive " << i;
     // Every lost heartbeat and event-timer statusword shows as a gap in its period.
     EXPECT_EQ(fb.heartbeat_missed - hb0[i], loss.heartbeat_dropped[n]) << "drive " << i;
@@ -165,17 +169,18 @@ TEST(CanopenMasterEmulator, OnePercentLossIsDetectedAndCounted) {
   EXPECT_EQ(accounted, loss.dropped);
   EXPECT_EQ(rig.bus().counters().fault_dropped - bus_dropped0, loss.dropped);
   EXPECT_GT(loss.dropped, 400u);  // about 1 % of ~72,000 frames
-  std::printf("1 %% loss over 10,000 cycles: %llu frames dropped (%llu SYNC, TPDO1 %llu/%llu/%llu, "
-              "RPDO %llu/%llu/%llu, controller heartbeat %llu)\n",
-              static_cast<unsigned long long>(loss.dropped),
-              static_cast<unsigned long long>(loss.sync_dropped),
-              static_cast<unsigned long long>(loss.tpdo1_dropped[1]),
-              static_cast<unsigned long long>(loss.tpdo1_dropped[2]),
-              static_cast<unsigned long long>(loss.tpdo1_dropped[3]),
-              static_cast<unsigned long long>(loss.rpdo_dropped[1]),
-              static_cast<unsigned long long>(loss.rpdo_dropped[2]),
-              static_cast<unsigned long long>(loss.rpdo_dropped[3]),
-              static_cast<unsigned long long>(loss.controller_heartbeat_dropped));
+  std::printf(
+      "1 %% loss over 10,000 cycles: %llu frames dropped (%llu SYNC, TPDO1 %llu/%llu/%llu, "
+      "RPDO %llu/%llu/%llu, controller heartbeat %llu)\n",
+      static_cast<unsigned long long>(loss.dropped),
+      static_cast<unsigned long long>(loss.sync_dropped),
+      static_cast<unsigned long long>(loss.tpdo1_dropped[1]),
+      static_cast<unsigned long long>(loss.tpdo1_dropped[2]),
+      static_cast<unsigned long long>(loss.tpdo1_dropped[3]),
+      static_cast<unsigned long long>(loss.rpdo_dropped[1]),
+      static_cast<unsigned long long>(loss.rpdo_dropped[2]),
+      static_cast<unsigned long long>(loss.rpdo_dropped[3]),
+      static_cast<unsigned long long>(loss.controller_heartbeat_dropped));
 }
 
 }  // namespace
@@ -189,7 +194,8 @@ TEST(CanopenMasterEmulator, FaultThenFaultResetThenReEnable) {
   ASSERT_TRUE(rig.start_up());
   ASSERT_TRUE(rig.enable());
   rig.drive(0).inject(sim::epos::Fault::kUndervoltage, true);
-  ASSERT_TRUE(rig.run_until([&] { return rig.master().feedback(0).state == cia402::State::kFault; }, 500));
+  ASSERT_TRUE(
+      rig.run_until([&] { return rig.master().feedback(0).state == cia402::State::kFault; }, 500));
   rig.cycle();
   const DriveFeedback& fb = rig.master().feedback(0);
   EXPECT_EQ(fb.last_emcy, 0x3220);
@@ -219,22 +225,26 @@ TEST(CanopenMasterEmulator, QuickStopAndDisableFromTheMaster) {
   ASSERT_TRUE(rig.start_up());
   ASSERT_TRUE(rig.enable());
   rig.request_all(&Cia402Drive::quick_stop);
-  ASSERT_TRUE(rig.run_until([&] {
-    for (std::size_t i = 0; i < 3; ++i)
-      if (!rig.master().drive(i).at_goal()) return false;
-    return true;
-  }, 300));
+  ASSERT_TRUE(rig.run_until(
+      [&] {
+        for (std::size_t i = 0; i < 3; ++i)
+          if (!rig.master().drive(i).at_goal()) return false;
+        return true;
+      },
+      300));
   for (std::size_t i = 0; i < 3; ++i) {
     EXPECT_EQ(rig.drive(i).state(), cia402::State::kQuickStopActive);
     EXPECT_EQ(rig.drive(i).last_transition(), 11);
     EXPECT_FALSE(rig.master().drive(i).has_error());
   }
   rig.request_all(&Cia402Drive::disable);
-  ASSERT_TRUE(rig.run_until([&] {
-    for (std::size_t i = 0; i < 3; ++i)
-      if (rig.drive(i).state() != cia402::State::kReadyToSwitchOn) return false;
-    return true;
-  }, 300));
+  ASSERT_TRUE(rig.run_until(
+      [&] {
+        for (std::size_t i = 0; i < 3; ++i)
+          if (rig.drive(i).state() != cia402::State::kReadyToSwitchOn) return false;
+        return true;
+      },
+      300));
   EXPECT_TRUE(rig.enable());
 }
 
@@ -325,7 +335,8 @@ TEST(CanopenMasterEmulator, DriveRebootWhileRunningIsReconfiguredAndLeftDisabled
   EXPECT_EQ(rig.drive(0).state(), cia402::State::kOperationEnabled);
   // Only a new request enables it.
   rig.request_all(&Cia402Drive::enable);
-  ASSERT_TRUE(rig.run_until([&] { return rig.master().all_enabled() && rig.all_drives_enabled(); }, 200));
+  ASSERT_TRUE(
+      rig.run_until([&] { return rig.master().all_enabled() && rig.all_drives_enabled(); }, 200));
 }
 
 }  // namespace
@@ -339,8 +350,10 @@ TEST(CanopenMasterEmulator, StartUpLineReportsTheConfiguredLoad) {
   std::array<char, 256> buf{};
   const std::size_t n = rig.master().describe_bus_load(buf);
   const std::string line(buf.data(), n);
-  EXPECT_NE(line.find("3 drives, 1000 us period, 1000000 bit/s: cyclic worst case 565 bits (56.5 %"),
-            std::string::npos) << line;
+  EXPECT_NE(
+      line.find("3 drives, 1000 us period, 1000000 bit/s: cyclic worst case 565 bits (56.5 %"),
+      std::string::npos)
+      << line;
   EXPECT_DOUBLE_EQ(rig.master().bus_load().worst_pct, 56.5);
   // The measured medium occupancy of the cyclic traffic stays within the computed worst case.
   ASSERT_TRUE(rig.start_up());
@@ -348,9 +361,10 @@ TEST(CanopenMasterEmulator, StartUpLineReportsTheConfiguredLoad) {
   const std::uint64_t bits0 = rig.bus().counters().bits;
   for (int k = 0; k < 1000; ++k) rig.cycle();
   const double per_cycle = static_cast<double>(rig.bus().counters().bits - bits0) / 1000.0;
-  std::printf("measured bus occupancy: %.1f bits per 1 ms cycle (all traffic, worst-case stuffing)\n",
-              per_cycle);
-  EXPECT_GE(per_cycle, 565.0);         // cyclic set plus heartbeats and event-timer statuswords
+  std::printf(
+      "measured bus occupancy: %.1f bits per 1 ms cycle (all traffic, worst-case stuffing)\n",
+      per_cycle);
+  EXPECT_GE(per_cycle, 565.0);  // cyclic set plus heartbeats and event-timer statuswords
   // The controller's 65-bit heartbeat every 5 ms, the drives' 3 x 65 bits every 10 ms and
   // 3 x 75 bits of statuswords every 100 ms: 34.75 bits per cycle.
   EXPECT_LE(per_cycle, 565.0 + 36.0);

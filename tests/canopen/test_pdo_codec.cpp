@@ -22,8 +22,8 @@ TEST(CanopenPdoCodec, DecodesLittleEndianInMappingOrder) {
 }
 
 TEST(CanopenPdoCodec, DecodesEveryTpdoObject) {
-  const PdoMapping m{{{{od::kTorqueActual, 16}, {od::kModesOfOperationDisplay, 8},
-                       {od::kVelocityActual, 32}}}, 3};
+  const PdoMapping m{
+      {{{od::kTorqueActual, 16}, {od::kModesOfOperationDisplay, 8}, {od::kVelocityActual, 32}}}, 3};
   const std::array<std::uint8_t, 7> d{0x18, 0xFC, 0x0A, 0x10, 0x27, 0x00, 0x00};
   TpdoValues v{};
   ASSERT_EQ(decode_tpdo(m, d, v), PdoStatus::kOk);
@@ -61,8 +61,8 @@ TEST(CanopenPdoCodec, RejectsMappingsItCannotInterpret) {
   PdoMapping too_many{};
   too_many.count = 9;
   EXPECT_EQ(validate_tpdo_mapping(too_many), PdoStatus::kMappingTooLong);
-  const PdoMapping too_long{{{{od::kPositionActual, 32}, {od::kVelocityActual, 32},
-                              {od::kStatusword, 16}}}, 3};
+  const PdoMapping too_long{
+      {{{od::kPositionActual, 32}, {od::kVelocityActual, 32}, {od::kStatusword, 16}}}, 3};
   EXPECT_EQ(validate_tpdo_mapping(too_long), PdoStatus::kMappingTooLong);
   const PdoMapping twice{{{{od::kStatusword, 16}, {od::kStatusword, 16}}}, 2};
   EXPECT_EQ(validate_tpdo_mapping(twice), PdoStatus::kDuplicateObject);
@@ -91,8 +91,8 @@ TEST(CanopenPdoCodec, EncodesRpdoAndPadsWithZeros) {
 }
 
 TEST(CanopenPdoCodec, EncodesEveryRpdoObject) {
-  const PdoMapping m{{{{od::kTargetPosition, 32}, {od::kTorqueOffset, 16},
-                       {od::kModesOfOperation, 8}}}, 3};
+  const PdoMapping m{
+      {{{od::kTargetPosition, 32}, {od::kTorqueOffset, 16}, {od::kModesOfOperation, 8}}}, 3};
   RpdoValues v{};
   v.target_position = -2;
   v.torque_offset = 0x0102;

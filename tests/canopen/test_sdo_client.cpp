@@ -26,12 +26,14 @@ void expect_bytes(const hal::CanFrame& f, std::uint32_t id, std::array<std::uint
 TEST(CanopenSdoClient, ExpeditedDownloadOfEachSize) {
   RecordingBus bus;
   SdoClient c(bus, kNode);
-  const std::array<std::pair<std::uint8_t, std::uint8_t>, 4> sizes{{{1, 0x2F}, {2, 0x2B}, {3, 0x27}, {4, 0x23}}};
+  const std::array<std::pair<std::uint8_t, std::uint8_t>, 4> sizes{
+      {{1, 0x2F}, {2, 0x2B}, {3, 0x27}, {4, 0x23}}};
   for (auto [n, cmd] : sizes) {
     ASSERT_TRUE(c.download_u32({0x6060, 0}, 0x0403020A, n, 0));
     const hal::CanFrame f = bus.take_last();
     std::array<std::uint8_t, 8> want{cmd, 0x60, 0x60, 0x00, 0, 0, 0, 0};
-    for (int i = 0; i < n; ++i) want[4 + i] = std::array<std::uint8_t, 4>{0x0A, 0x02, 0x03, 0x04}[i];
+    for (int i = 0; i < n; ++i)
+      want[4 + i] = std::array<std::uint8_t, 4>{0x0A, 0x02, 0x03, 0x04}[i];
     expect_bytes(f, kTx, want);
     EXPECT_TRUE(c.busy());
     EXPECT_TRUE(c.process(frame(kRx, {0x60, 0x60, 0x60, 0x00, 0, 0, 0, 0}), 1));

@@ -150,15 +150,39 @@ I reference_round_saturate(S x) {
 
 template <typename S>
 void expect_rounding_as_floor() {
-  std::vector<S> xs = {S(0), S(-0.0), S(0.49999997), S(0.5), S(-0.5), S(1.5), S(-1.5), S(2.5), S(-2.5),
-                       S(32766.5), S(32767), S(32767.4), S(32767.5), S(-32767.5), S(-32768), S(-32768.5),
-                       S(2147483520), S(-2147483520), S(2147483647.0), S(-2147483648.0), S(4e9), S(-4e9),
-                       std::numeric_limits<S>::infinity(), -std::numeric_limits<S>::infinity(),
+  std::vector<S> xs = {S(0),
+                       S(-0.0),
+                       S(0.49999997),
+                       S(0.5),
+                       S(-0.5),
+                       S(1.5),
+                       S(-1.5),
+                       S(2.5),
+                       S(-2.5),
+                       S(32766.5),
+                       S(32767),
+                       S(32767.4),
+                       S(32767.5),
+                       S(-32767.5),
+                       S(-32768),
+                       S(-32768.5),
+                       S(2147483520),
+                       S(-2147483520),
+                       S(2147483647.0),
+                       S(-2147483648.0),
+                       S(4e9),
+                       S(-4e9),
+                       std::numeric_limits<S>::infinity(),
+                       -std::numeric_limits<S>::infinity(),
                        std::numeric_limits<S>::quiet_NaN()};
   for (int k = -20000; k <= 20000; ++k) xs.push_back(S(k) * S(0.37));
   for (const S x : xs) {
-    EXPECT_EQ((detail::round_saturate<std::int16_t>(x)), (reference_round_saturate<std::int16_t>(x))) << x;
-    EXPECT_EQ((detail::round_saturate<std::int32_t>(x)), (reference_round_saturate<std::int32_t>(x))) << x;
+    EXPECT_EQ((detail::round_saturate<std::int16_t>(x)),
+              (reference_round_saturate<std::int16_t>(x)))
+        << x;
+    EXPECT_EQ((detail::round_saturate<std::int32_t>(x)),
+              (reference_round_saturate<std::int32_t>(x)))
+        << x;
   }
 }
 

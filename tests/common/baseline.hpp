@@ -51,12 +51,13 @@ inline void expect_near_baseline(const std::string& key, const std::string& what
     break;
   }
   ASSERT_TRUE(found && baseline > 0) << path << ": no positive value";
-  std::printf("[baseline] %s: measured %.6g, baseline %.6g (ratio %.3f, allowed %.2fx)\n", key.c_str(), measured,
-              baseline, measured / baseline, factor);
-  EXPECT_LE(measured, baseline * factor) << what << ": " << measured << " against the baseline " << baseline
-                                         << " (" << path << ")";
-  EXPECT_GE(measured, baseline / factor) << what << ": " << measured << " against the baseline " << baseline
-                                         << " (" << path << "): better than recorded; update the baseline";
+  std::printf("[baseline] %s: measured %.6g, baseline %.6g (ratio %.3f, allowed %.2fx)\n",
+              key.c_str(), measured, baseline, measured / baseline, factor);
+  EXPECT_LE(measured, baseline * factor)
+      << what << ": " << measured << " against the baseline " << baseline << " (" << path << ")";
+  EXPECT_GE(measured, baseline / factor)
+      << what << ": " << measured << " against the baseline " << baseline << " (" << path
+      << "): better than recorded; update the baseline";
 }
 
 }  // namespace hip::test

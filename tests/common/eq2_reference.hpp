@@ -10,23 +10,23 @@
 //             about (P_i is a unit vector normal to it), whatever its sign; the distal link about
 //             P_i relative to it, the platform about S_i relative to the distal link.
 //   motion    omega_p = E qdot, omegadot_p = E qddot + Edot qdot (E's columns are the axes of
-//             eq. 4's three turns); along chain i, omega_p = thetadot a + phidot P + psidot S, solved
-//             for the three hinge rates, and differentiated once with Pdot = thetadot a x P,
+//             eq. 4's three turns); along chain i, omega_p = thetadot a + phidot P + psidot S,
+//             solved for the three hinge rates, and differentiated once with Pdot = thetadot a x P,
 //             Sdot = omega_p x S for the hinge accelerations.
 //   torques   virtual work: every body's moment about O, I_O omegadot + omega x I_O omega -
 //             (R c) x m g, projected through delta omega_b = L_b delta omega_p onto the platform,
-//             and from there onto theta by the chains' map thetadot = K omega_p: tau = K^-T sum L_b^T M_b.
+//             and from there onto theta by the chains' map thetadot = K omega_p: tau = K^-T sum
+//             L_b^T M_b.
 // It shares nothing with firmware/model but the Parameters struct.
 #pragma once
 
+#include <Eigen/Geometry>
+#include <Eigen/LU>
 #include <algorithm>
 #include <array>
 #include <cmath>
 #include <random>
 #include <vector>
-
-#include <Eigen/Geometry>
-#include <Eigen/LU>
 
 #include "firmware/model/parameters.hpp"
 #include "tests/common/box_body.hpp"
@@ -35,8 +35,8 @@ namespace hip::test {
 
 struct Eq2Solution {
   Eigen::Vector3d theta, thetadot, thetaddot;
-  Eigen::Vector3d tau;                        // N m, link side, dual to theta
-  std::array<Eigen::Matrix3d, 8> frame;       // proximal 1-3, distal 1-3, platform, payload
+  Eigen::Vector3d tau;                   // N m, link side, dual to theta
+  std::array<Eigen::Matrix3d, 8> frame;  // proximal 1-3, distal 1-3, platform, payload
 };
 
 inline Eigen::Matrix3d eq2_frame(const Eigen::Vector3d& u, const Eigen::Vector3d& v) {
@@ -62,8 +62,9 @@ inline Eigen::Matrix3d eq1_dp(const Eigen::Vector3d& t) {
   return p;
 }
 
-inline Eq2Solution eq2_inverse_dynamics(const model::Parameters<double>& par, const Eigen::Vector3d& q,
-                                        const Eigen::Vector3d& qdot, const Eigen::Vector3d& qddot) {
+inline Eq2Solution eq2_inverse_dynamics(const model::Parameters<double>& par,
+                                        const Eigen::Vector3d& q, const Eigen::Vector3d& qdot,
+                                        const Eigen::Vector3d& qddot) {
   using Eigen::Matrix3d;
   using Eigen::Vector3d;
   const Matrix3d n_eq2 = Matrix3d::Identity();  // eq. 2
@@ -147,10 +148,12 @@ inline model::Parameters<double> eq2_check_parameters() {
   model::Parameters<double> p;
   for (int i = 0; i < 3; ++i) {
     const double k = 1.0 + 0.13 * i;
-    p.proximal[i] = box_body(0.12 * k, Vector3d(0.035 * k, 0.062, 0.021 * k),
-                             Vector3d(0.05, 0.11 * k, 0.02), Vector3d(0.7, -0.4 * k, 1.0), 0.5 + 0.2 * i);
-    p.distal[i] = box_body(0.16 / k, Vector3d(0.071, 0.094 / k, -0.027 * k),
-                           Vector3d(0.09 * k, 0.15, 0.025), Vector3d(-0.3, 1.0, 0.6 * k), 0.9 - 0.15 * i);
+    p.proximal[i] =
+        box_body(0.12 * k, Vector3d(0.035 * k, 0.062, 0.021 * k), Vector3d(0.05, 0.11 * k, 0.02),
+                 Vector3d(0.7, -0.4 * k, 1.0), 0.5 + 0.2 * i);
+    p.distal[i] =
+        box_body(0.16 / k, Vector3d(0.071, 0.094 / k, -0.027 * k), Vector3d(0.09 * k, 0.15, 0.025),
+                 Vector3d(-0.3, 1.0, 0.6 * k), 0.9 - 0.15 * i);
   }
   p.platform = box_body(0.35, Vector3d(0.014, -0.019, 0.026), Vector3d(0.30, 0.25, 0.06),
                         Vector3d(0.4, -0.2, 1.0), 0.6);
@@ -182,7 +185,8 @@ inline std::vector<Eq2State> eq2_random_states(int n) {
 // from firmware/model's, over the states added.
 struct Eq2Agreement {
   double peak = 0.0, to_reference = 0.0, to_model = 0.0;
-  void add(const Eigen::Vector3d& reference, const Eigen::Vector3d& engine, const Eigen::Vector3d& model) {
+  void add(const Eigen::Vector3d& reference, const Eigen::Vector3d& engine,
+           const Eigen::Vector3d& model) {
     peak = std::max(peak, reference.cwiseAbs().maxCoeff());
     to_reference = std::max(to_reference, (engine - reference).cwiseAbs().maxCoeff());
     to_model = std::max(to_model, (engine - model).cwiseAbs().maxCoeff());

@@ -4,12 +4,11 @@
 // its reset, a table motion) must allocate nothing.
 #include <gtest/gtest.h>
 
-#include "tests/common/allocation_counter.hpp"
-
 #include <atomic>
 #include <cstdlib>
 #include <new>
 
+#include "tests/common/allocation_counter.hpp"
 #include "tests/control/rig.hpp"
 
 namespace {
@@ -66,7 +65,6 @@ TEST(ControlAllocation, TenThousandStepsAllocateNothing) {
   EXPECT_TRUE(visited[static_cast<int>(Mode::kFault)]);
   EXPECT_TRUE(visited[static_cast<int>(Mode::kEnabled)]);
 }
-
 
 }  // namespace
 }  // namespace hip::control

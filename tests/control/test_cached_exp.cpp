@@ -34,8 +34,9 @@ TEST(ControlCachedExp, ExactlyStdExpDouble) { expect_exact<double>(); }
 
 TEST(ControlTiming, ThirtyTwoBitBinPathMatchesSixtyFourBit) {
   // Values on both sides of 2^32 ns land in the bins the 64-bit quotient names.
-  for (std::int64_t v : {std::int64_t{0}, std::int64_t{4'999}, std::int64_t{5'000}, std::int64_t{314'999},
-                         std::int64_t{0xFFFF'FFFF}, std::int64_t{0x1'0000'0000}, std::int64_t{-12'345}}) {
+  for (std::int64_t v :
+       {std::int64_t{0}, std::int64_t{4'999}, std::int64_t{5'000}, std::int64_t{314'999},
+        std::int64_t{0xFFFF'FFFF}, std::int64_t{0x1'0000'0000}, std::int64_t{-12'345}}) {
     DurationStats<64> s(5'000);
     s.add(v);
     const std::int64_t a = v < 0 ? -v : v;

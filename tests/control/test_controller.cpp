@@ -97,7 +97,8 @@ TEST(ControlController, EmergencyStopHoldsAndLatchesUntilReset) {
   EXPECT_EQ(rig.out.faults[0].code, FaultCode::kEmergencyStop);
   EXPECT_EQ(rig.out.reaction, FaultReaction::kHold);
   // The hold: the drives stay enabled and hold the pose against gravity (fault_codes.hpp).
-  for (int i = 0; i < 3; ++i) EXPECT_EQ(rig.out.drive[static_cast<std::size_t>(i)], DriveRequest::kEnable);
+  for (int i = 0; i < 3; ++i)
+    EXPECT_EQ(rig.out.drive[static_cast<std::size_t>(i)], DriveRequest::kEnable);
   const V q0 = rig.plant.q();
   rig.run(500);
   EXPECT_EQ(rig.out.mode, Mode::kFault);  // never by itself

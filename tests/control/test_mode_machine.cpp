@@ -49,11 +49,12 @@ TEST(ControlModeMachine, EmergencyStopAlwaysAdmitted) {
 
 // The paper trajectory and the table are admitted alike; what starts a motion is said once.
 TEST(ControlModeMachine, TrajectoriesAdmittedAlikeAndMotionsNamed) {
-  for (Mode m : {Mode::kBoot, Mode::kConfiguring, Mode::kReady, Mode::kEnabled, Mode::kMoving, Mode::kFault,
-                 Mode::kHomingRequired, Mode::kHoming})
+  for (Mode m : {Mode::kBoot, Mode::kConfiguring, Mode::kReady, Mode::kEnabled, Mode::kMoving,
+                 Mode::kFault, Mode::kHomingRequired, Mode::kHoming})
     EXPECT_EQ(admit(m, CommandType::kRunPaper), admit(m, CommandType::kRunTable)) << mode_name(m);
   int motions = 0;
-  for (int c = 0; c <= static_cast<int>(CommandType::kHome); ++c) motions += starts_motion(static_cast<CommandType>(c));
+  for (int c = 0; c <= static_cast<int>(CommandType::kHome); ++c)
+    motions += starts_motion(static_cast<CommandType>(c));
   EXPECT_EQ(motions, 4);  // move, paper, table, jog
   EXPECT_TRUE(starts_motion(CommandType::kJog));
   EXPECT_FALSE(starts_motion(CommandType::kStop));

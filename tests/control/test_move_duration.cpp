@@ -14,7 +14,9 @@ namespace {
 using test::Rig;
 using V = model::Vec3<double>;
 
-ControllerConfig<double> config() { return default_controller_config(model::default_parameters<double>()); }
+ControllerConfig<double> config() {
+  return default_controller_config(model::default_parameters<double>());
+}
 
 TEST(ControlMoveDuration, TimedQuinticTakesExactlyTheDurationAndEndsAtRest) {
   const MotionLimits<double> lim{};
@@ -39,7 +41,8 @@ TEST(ControlMoveDuration, TooShortForTheLimitsIsRefusedAndTheShortestPlanIsAccep
   QuinticSegment<double> seg;
   // 0.5 rad in 0.3 s needs 1.875 * 0.5 / 0.3 = 3.1 rad/s: over the 1.5 rad/s limit.
   EXPECT_EQ(plan_move_in(from, target, 0.3, lim, seg).status, PlanStatus::kTooShort);
-  EXPECT_EQ(plan_move_in(from, V(0.001, 0, 0), 0.1, lim, seg).status, PlanStatus::kTooShort);  // < min_duration
+  EXPECT_EQ(plan_move_in(from, V(0.001, 0, 0), 0.1, lim, seg).status,
+            PlanStatus::kTooShort);  // < min_duration
   EXPECT_EQ(plan_move_in(from, target, std::nan(""), lim, seg).status, PlanStatus::kInvalidInput);
   QuinticSegment<double> shortest;
   ASSERT_EQ(plan_move(from, target, lim, shortest).status, PlanStatus::kOk);

@@ -144,8 +144,8 @@ TEST(ControlMotionObserver, ModelledMotionHasNoLagAndSubCountAngle) {
   }
   const double rms = std::sqrt(e2 / n), rms_meas = std::sqrt(m2 / n);
   EXPECT_NEAR(rms_meas, count / std::sqrt(12.0), 0.1 * count);  // the count's own error
-  EXPECT_LT(rms, 0.7 * rms_meas);             // measured 0.57 of it
-  EXPECT_LT(worst_rate, 0.15);                // rad/s, of 3.8 peak (measured 0.113)
+  EXPECT_LT(rms, 0.7 * rms_meas);                               // measured 0.57 of it
+  EXPECT_LT(worst_rate, 0.15);                 // rad/s, of 3.8 peak (measured 0.113)
   EXPECT_GT(worst_rf, 0.08 * a * w * w / fo);  // the filter's lag a w^2 / (2 pi fc), roughly
   EXPECT_GT(worst_rf, 3 * worst_rate);
 }

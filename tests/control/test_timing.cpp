@@ -99,9 +99,10 @@ TEST(ControlTelemetryRing, TwoThreadsSeeEveryRecordInOrder) {
 // Nanoseconds to seconds (seconds.hpp): double exactly as S(ns) * 1e-9; float the same bits
 // below 2^31 ns, and beyond it within one rounding of the exact value (a motion's time).
 TEST(ControlTiming, SecondsConversion) {
-  for (std::int64_t ns : {std::int64_t{0}, std::int64_t{1}, std::int64_t{-1}, std::int64_t{1'500'000},
-                          std::int64_t{2'147'483'647}, std::int64_t{2'147'483'648}, std::int64_t{-2'147'483'649},
-                          std::int64_t{9'000'123'456}, std::int64_t{123'456'789'012}}) {
+  for (std::int64_t ns :
+       {std::int64_t{0}, std::int64_t{1}, std::int64_t{-1}, std::int64_t{1'500'000},
+        std::int64_t{2'147'483'647}, std::int64_t{2'147'483'648}, std::int64_t{-2'147'483'649},
+        std::int64_t{9'000'123'456}, std::int64_t{123'456'789'012}}) {
     EXPECT_EQ(seconds<double>(ns), static_cast<double>(ns) * 1e-9) << ns;
     const double exact = static_cast<double>(ns) * 1e-9;
     const float f = seconds<float>(ns);

@@ -48,8 +48,9 @@ TEST(ControlTrajectory, PaperEq36FloatAgreesWithDouble) {
     const TrajectorySample<float> f = paper_trajectory(t);
     const Sample d = paper_trajectory(static_cast<double>(t));
     for (int i = 0; i < 3; ++i) {
-      worst = std::max({worst, std::abs(f.q[i] - float(d.q[i])), std::abs(f.qdot[i] - float(d.qdot[i])),
-                        std::abs(f.qddot[i] - float(d.qddot[i])) / 2.0f});
+      worst =
+          std::max({worst, std::abs(f.q[i] - float(d.q[i])), std::abs(f.qdot[i] - float(d.qdot[i])),
+                    std::abs(f.qddot[i] - float(d.qddot[i])) / 2.0f});
     }
   }
   EXPECT_LT(worst, 1.0e-6f);

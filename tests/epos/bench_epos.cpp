@@ -17,9 +17,13 @@ void sdo_write(Epos4Drive& d, std::uint16_t index, std::uint8_t sub, std::uint32
   hal::CanFrame f;
   f.id = 0x601;
   f.len = 8;
-  f.data = {static_cast<std::uint8_t>(0x23 | ((4 - size) << 2)), static_cast<std::uint8_t>(index),
-            static_cast<std::uint8_t>(index >> 8), sub, static_cast<std::uint8_t>(v),
-            static_cast<std::uint8_t>(v >> 8), static_cast<std::uint8_t>(v >> 16),
+  f.data = {static_cast<std::uint8_t>(0x23 | ((4 - size) << 2)),
+            static_cast<std::uint8_t>(index),
+            static_cast<std::uint8_t>(index >> 8),
+            sub,
+            static_cast<std::uint8_t>(v),
+            static_cast<std::uint8_t>(v >> 8),
+            static_cast<std::uint8_t>(v >> 16),
             static_cast<std::uint8_t>(v >> 24)};
   d.on_frame(f, 0);
 }

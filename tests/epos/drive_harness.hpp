@@ -31,9 +31,10 @@ inline hal::CanFrame make_frame(std::uint32_t id, std::vector<std::uint8_t> byte
 }
 
 inline std::uint32_t abort_code(const Payload& p) {
-  return p[0] != canopen::sdo::kAbort ? 0u
-                                      : std::uint32_t{p[4]} | (std::uint32_t{p[5]} << 8) |
-                                            (std::uint32_t{p[6]} << 16) | (std::uint32_t{p[7]} << 24);
+  return p[0] != canopen::sdo::kAbort
+             ? 0u
+             : std::uint32_t{p[4]} | (std::uint32_t{p[5]} << 8) | (std::uint32_t{p[6]} << 16) |
+                   (std::uint32_t{p[7]} << 24);
 }
 
 struct Harness {
@@ -59,7 +60,9 @@ struct Harness {
   void run_ms(double ms) { step(static_cast<int>(ms * 1e6 / static_cast<double>(kDt) + 0.5)); }
 
   void send(const hal::CanFrame& f) { drive.on_frame(f, now); }
-  void send(std::uint32_t id, std::vector<std::uint8_t> bytes) { send(make_frame(id, std::move(bytes))); }
+  void send(std::uint32_t id, std::vector<std::uint8_t> bytes) {
+    send(make_frame(id, std::move(bytes)));
+  }
 
   std::vector<hal::CanFrame> take() {
     std::vector<hal::CanFrame> f = std::move(out.frames);
@@ -83,7 +86,8 @@ struct Harness {
     EXPECT_EQ(r.size(), 1u);
     EXPECT_EQ(r[0].len, 8);
     Payload p{};
-    for (int i = 0; i < 8; ++i) p[static_cast<std::size_t>(i)] = r[0].data[static_cast<std::size_t>(i)];
+    for (int i = 0; i < 8; ++i)
+      p[static_cast<std::size_t>(i)] = r[0].data[static_cast<std::size_t>(i)];
     return p;
   }
   Payload sdo(std::vector<std::uint8_t> bytes) {
@@ -96,9 +100,16 @@ struct Harness {
   std::uint32_t write(std::uint16_t index, std::uint8_t sub, std::int64_t value, int size) {
     const auto cmd = static_cast<std::uint8_t>(0x23 | ((4 - size) << 2));
     const auto u = static_cast<std::uint64_t>(value);
-    std::vector<std::uint8_t> b{cmd, static_cast<std::uint8_t>(index & 0xFF),
-                                static_cast<std::uint8_t>(index >> 8), sub, 0, 0, 0, 0};
-    for (int i = 0; i < size; ++i) b[static_cast<std::size_t>(4 + i)] = static_cast<std::uint8_t>(u >> (8 * i));
+    std::vector<std::uint8_t> b{cmd,
+                                static_cast<std::uint8_t>(index & 0xFF),
+                                static_cast<std::uint8_t>(index >> 8),
+                                sub,
+                                0,
+                                0,
+                                0,
+                                0};
+    for (int i = 0; i < size; ++i)
+      b[static_cast<std::size_t>(4 + i)] = static_cast<std::uint8_t>(u >> (8 * i));
     const Payload p = sdo(b);
     if (p[0] == canopen::sdo::kAbort) return abort_code(p);
     EXPECT_EQ(p[0], canopen::sdo::kDownloadInitiateResponse);
@@ -108,7 +119,8 @@ struct Harness {
     return write(a.index, a.sub, value, size);
   }
   // Expedited upload; the raw little-endian value (unsigned), or the abort code via `abort`.
-  std::optional<std::uint32_t> read(std::uint16_t index, std::uint8_t sub, std::uint32_t* abort = nullptr) {
+  std::optional<std::uint32_t> read(std::uint16_t index, std::uint8_t sub,
+                                    std::uint32_t* abort = nullptr) {
     const Payload p = sdo({0x40, static_cast<std::uint8_t>(index & 0xFF),
                            static_cast<std::uint8_t>(index >> 8), sub, 0, 0, 0, 0});
     if (p[0] == canopen::sdo::kAbort) {

@@ -12,7 +12,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
 namespace {
 
 // A frame in the target's input format: selector, then bytes. kind 0 SDO, 1 RPDO, 2 NMT/SYNC.
-void frame(std::vector<std::uint8_t>& in, int kind, std::vector<std::uint8_t> bytes, int extra = 0) {
+void frame(std::vector<std::uint8_t>& in, int kind, std::vector<std::uint8_t> bytes,
+           int extra = 0) {
   in.push_back(static_cast<std::uint8_t>(kind | (bytes.size() << 2) | extra));
   in.insert(in.end(), bytes.begin(), bytes.end());
 }
@@ -63,10 +64,19 @@ int main(int argc, char** argv) {
       for (int e = 0; e < edits && !in.empty(); ++e) {
         const std::size_t at = rng() % in.size();
         switch (rng() % 4) {
-          case 0: in[at] ^= static_cast<std::uint8_t>(1u << (rng() % 8)); break;
-          case 1: in.insert(in.begin() + static_cast<std::ptrdiff_t>(at), static_cast<std::uint8_t>(rng())); break;
-          case 2: in.erase(in.begin() + static_cast<std::ptrdiff_t>(at)); break;
-          default: in[at] = static_cast<std::uint8_t>(rng()); break;
+          case 0:
+            in[at] ^= static_cast<std::uint8_t>(1u << (rng() % 8));
+            break;
+          case 1:
+            in.insert(in.begin() + static_cast<std::ptrdiff_t>(at),
+                      static_cast<std::uint8_t>(rng()));
+            break;
+          case 2:
+            in.erase(in.begin() + static_cast<std::ptrdiff_t>(at));
+            break;
+          default:
+            in[at] = static_cast<std::uint8_t>(rng());
+            break;
         }
       }
     } else {  // random frames

@@ -22,7 +22,9 @@ void check(bool ok) {
 }
 
 bool known_server_command(std::uint8_t cs) {
-  if (cs == 0x80 || cs == 0x60 || cs == 0x41 || cs == 0x43 || cs == 0x47 || cs == 0x4B || cs == 0x4F) return true;
+  if (cs == 0x80 || cs == 0x60 || cs == 0x41 || cs == 0x43 || cs == 0x47 || cs == 0x4B ||
+      cs == 0x4F)
+    return true;
   if ((cs & 0xEF) == 0x20) return true;  // download segment response
   return (cs & 0xE0) == 0x00;            // upload segment response
 }
@@ -44,9 +46,15 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     f.len = static_cast<std::uint8_t>(len);
     for (std::size_t i = 0; i < len && pos < size; ++i) f.data[i] = data[pos++];
     switch (sel & 0x03) {
-      case 0: f.id = 0x601; break;
-      case 1: f.id = 0x201 + 0x100u * ((sel >> 6) & 0x03); break;
-      case 2: f.id = (sel & 0x40) ? 0x080 : 0x000; break;
+      case 0:
+        f.id = 0x601;
+        break;
+      case 1:
+        f.id = 0x201 + 0x100u * ((sel >> 6) & 0x03);
+        break;
+      case 2:
+        f.id = (sel & 0x40) ? 0x080 : 0x000;
+        break;
       default:
         now += 100'000;
         fb.encoder_counts += static_cast<std::int32_t>(sel) - 128;

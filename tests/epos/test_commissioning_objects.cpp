@@ -4,13 +4,13 @@
 // counts per turn, wrong rated torque) as a CST torque step shows them in 6064 and 30D1, and
 // 1010 / 1011 store / restore through the parameter store file (round trip, "load", a wrong
 // signature, a corrupt file refused with its line).
+#include <fmt/format.h>
+#include <unistd.h>
+
 #include <cstdio>
 #include <fstream>
 #include <sstream>
 #include <string>
-
-#include <fmt/format.h>
-#include <unistd.h>
 
 #include "tests/epos/drive_harness.hpp"
 
@@ -37,7 +37,7 @@ void enable_cst(Harness& h) {
 }
 
 struct Step {
-  std::int32_t counts = 0;  // 6064 after the step
+  std::int32_t counts = 0;      // 6064 after the step
   std::int32_t current_mA = 0;  // 30D1:01 during it
 };
 
@@ -103,8 +103,8 @@ TEST(EposCommissioning, AxisPolarityTurnsTorqueAndCountsTogether) {
   const double angle0 = h.motor.angle_rad();
   const Step s = torque_step(h);
   EXPECT_NEAR(s.current_mA, 250, 2);
-  EXPECT_NEAR(s.counts, 69, 3);             // positive in the axis's own sense...
-  EXPECT_LT(h.motor.angle_rad(), angle0);   // ...which is the motor's negative one
+  EXPECT_NEAR(s.counts, 69, 3);            // positive in the axis's own sense...
+  EXPECT_LT(h.motor.angle_rad(), angle0);  // ...which is the motor's negative one
 }
 
 TEST(EposCommissioning, BrushlessMotorTypeOnAFittedDcMotorFaultsOnEnable) {
@@ -119,7 +119,8 @@ TEST(EposCommissioning, BrushlessMotorTypeOnAFittedDcMotorFaultsOnEnable) {
   EXPECT_EQ(h.drive.state(), State::kFault);
   EXPECT_EQ(*h.read(od::kErrorCode), 0x6320u);
   bool emcy = false;
-  for (const auto& f : h.take_id(canopen::cob::kEmcy + 1)) emcy |= f.data[0] == 0x20 && f.data[1] == 0x63;
+  for (const auto& f : h.take_id(canopen::cob::kEmcy + 1))
+    emcy |= f.data[0] == 0x20 && f.data[1] == 0x63;
   EXPECT_TRUE(emcy);
   // Hall sensors configured for the DC motor: the same error.
   Harness hall(1, cfg);
@@ -224,7 +225,8 @@ TEST(EposCommissioning, CorruptStoreFileIsRefusedNamingTheProblem) {
   const std::string e = write(bad_object);
   EXPECT_NE(e.find("line 2: object 0x7777:00 does not exist"), std::string::npos) << e;
   body = "epos-sim parameter store 1\nnode 1 0x6402:00 99\n";
-  EXPECT_NE(write(body + fmt::format("crc32 0x{:08X}\n", crc32(body))).find("line 2: value 99 out of range"),
+  EXPECT_NE(write(body + fmt::format("crc32 0x{:08X}\n", crc32(body)))
+                .find("line 2: value 99 out of range"),
             std::string::npos);
   body = "something else\n";
   EXPECT_NE(write(body + fmt::format("crc32 0x{:08X}\n", crc32(body))).find("line 1: expected"),

@@ -1,9 +1,8 @@
 // tests/epos/test_eds_export.cpp: the EDS is generated from the drive's own table: every entry
 // appears with its type, access, mapping flag and default; the Python check (check_eds.py, run as
 // its own ctest) parses the written file like a CANopen tool.
-#include <gtest/gtest.h>
-
 #include <fmt/format.h>
+#include <gtest/gtest.h>
 
 #include <string>
 
@@ -23,12 +22,16 @@ std::string section_of(const std::string& eds, const std::string& name) {
 TEST(EposEds, EveryEntryIsDescribed) {
   const std::string eds = write_eds();
   for (const Entry& e : epos4_entries()) {
-    const std::string name = e.kind == ObjectKind::kVar ? fmt::format("{:04X}", e.index)
-                                                        : fmt::format("{:04X}sub{:X}", e.index, e.sub);
+    const std::string name = e.kind == ObjectKind::kVar
+                                 ? fmt::format("{:04X}", e.index)
+                                 : fmt::format("{:04X}sub{:X}", e.index, e.sub);
     const std::string s = section_of(eds, name);
     ASSERT_FALSE(s.empty()) << name;
-    EXPECT_NE(s.find(fmt::format("DataType=0x{:04X}", static_cast<unsigned>(e.type))), std::string::npos) << name;
-    EXPECT_NE(s.find(fmt::format("PDOMapping={}", e.pdo_mappable ? 1 : 0)), std::string::npos) << name;
+    EXPECT_NE(s.find(fmt::format("DataType=0x{:04X}", static_cast<unsigned>(e.type))),
+              std::string::npos)
+        << name;
+    EXPECT_NE(s.find(fmt::format("PDOMapping={}", e.pdo_mappable ? 1 : 0)), std::string::npos)
+        << name;
   }
   EXPECT_NE(section_of(eds, "1800sub1").find("DefaultValue=$NODEID+0x40000180"), std::string::npos);
   EXPECT_NE(section_of(eds, "6041").find("AccessType=ro"), std::string::npos);
@@ -41,7 +44,8 @@ TEST(EposEds, EveryEntryIsDescribed) {
   EXPECT_NE(section_of(eds, "6502").find("DefaultValue=0x3A5\n"), std::string::npos);
   EXPECT_NE(section_of(eds, "6060").find("DefaultValue=1\n"), std::string::npos);
   EXPECT_NE(section_of(eds, "6061").find("DefaultValue=1\n"), std::string::npos);
-  for (const char* pp_pv : {"6081", "6083", "6084", "6086", "607F", "6067", "6068", "606D", "606E"}) {
+  for (const char* pp_pv :
+       {"6081", "6083", "6084", "6086", "607F", "6067", "6068", "606D", "606E"}) {
     EXPECT_NE(section_of(eds, pp_pv).find("AccessType=rw"), std::string::npos) << pp_pv;
   }
   for (const char* homing : {"6098", "6099sub1", "6099sub2", "609A", "607C", "30B1", "30B2"}) {

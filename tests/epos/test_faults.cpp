@@ -72,27 +72,33 @@ TEST_P(EposFault, EmcyCodeAndQuickStopReaction) {
   EXPECT_EQ(e[0].data[0] | (e[0].data[1] << 8) | e[0].data[2], 0);
 }
 
-const FaultCase kOvercurrent{"overcurrent", Fault::kOvercurrent, [](MotorFeedback& f) { f.current_A = 30.0; }, 0x2310, 0x03};
-const FaultCase kUndervoltage{"undervoltage", Fault::kUndervoltage, [](MotorFeedback& f) { f.supply_voltage_V = 6.0; }, 0x3220, 0x05};
-const FaultCase kOvervoltage{"overvoltage", Fault::kOvervoltage, [](MotorFeedback& f) { f.supply_voltage_V = 60.0; }, 0x3210, 0x05};
-const FaultCase kEncoderLoss{"encoder_loss", Fault::kEncoderLoss, [](MotorFeedback& f) { f.encoder_ok = false; }, 0x7320, 0x81};
+const FaultCase kOvercurrent{"overcurrent", Fault::kOvercurrent,
+                             [](MotorFeedback& f) { f.current_A = 30.0; }, 0x2310, 0x03};
+const FaultCase kUndervoltage{"undervoltage", Fault::kUndervoltage,
+                              [](MotorFeedback& f) { f.supply_voltage_V = 6.0; }, 0x3220, 0x05};
+const FaultCase kOvervoltage{"overvoltage", Fault::kOvervoltage,
+                             [](MotorFeedback& f) { f.supply_voltage_V = 60.0; }, 0x3210, 0x05};
+const FaultCase kEncoderLoss{"encoder_loss", Fault::kEncoderLoss,
+                             [](MotorFeedback& f) { f.encoder_ok = false; }, 0x7320, 0x81};
 // The real cause of a following error is a load the drive cannot hold: RealFollowingErrorInCsp.
 const FaultCase kFollowing{"following_error", Fault::kFollowingError, nullptr, 0x8611, 0x81};
 
 std::string case_name(const ::testing::TestParamInfo<std::tuple<FaultCase, bool>>& info) {
-  return std::string(std::get<0>(info.param).name) + (std::get<1>(info.param) ? "_injected" : "_real");
+  return std::string(std::get<0>(info.param).name) +
+         (std::get<1>(info.param) ? "_injected" : "_real");
 }
 
-INSTANTIATE_TEST_SUITE_P(
-    Injected, EposFault,
-    ::testing::Combine(::testing::Values(kOvercurrent, kUndervoltage, kOvervoltage, kEncoderLoss, kFollowing),
-                       ::testing::Values(true)),
-    case_name);
-INSTANTIATE_TEST_SUITE_P(
-    RealCause, EposFault,
-    ::testing::Combine(::testing::Values(kOvercurrent, kUndervoltage, kOvervoltage, kEncoderLoss),
-                       ::testing::Values(false)),
-    case_name);
+INSTANTIATE_TEST_SUITE_P(Injected, EposFault,
+                         ::testing::Combine(::testing::Values(kOvercurrent, kUndervoltage,
+                                                              kOvervoltage, kEncoderLoss,
+                                                              kFollowing),
+                                            ::testing::Values(true)),
+                         case_name);
+INSTANTIATE_TEST_SUITE_P(RealCause, EposFault,
+                         ::testing::Combine(::testing::Values(kOvercurrent, kUndervoltage,
+                                                              kOvervoltage, kEncoderLoss),
+                                            ::testing::Values(false)),
+                         case_name);
 
 TEST(EposFaultReaction, Option0Coasts) {
   Harness h;
@@ -130,7 +136,8 @@ TEST(EposFaultReaction, RealFollowingErrorInCsp) {
   h.controlword(0x0F);
   h.take();
   h.motor.set_load_torque(0.6);  // beyond 15 A x 30.2 mNm/A = 0.45 N m: the drive cannot hold
-  ASSERT_EQ(h.write(od::kTorqueConstant, 30200, 4), static_cast<std::uint32_t>(SdoAbort::kDeviceState));
+  ASSERT_EQ(h.write(od::kTorqueConstant, 30200, 4),
+            static_cast<std::uint32_t>(SdoAbort::kDeviceState));
   h.run_ms(40);
   auto e = h.take_id(0x81);
   ASSERT_EQ(e.size(), 1u);

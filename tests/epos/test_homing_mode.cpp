@@ -23,7 +23,7 @@ constexpr std::uint16_t kHomingBits = sw::kTargetReached | sw::kHomingAttained |
 // encoder's index at angle 0.3 rad: counts_per_turn 2000, so the index latches count 95.
 struct StopRig {
   static constexpr double kUpper = 1.0, kLower = -1.0;  // rad
-  static constexpr double kStiffness = 50.0;           // N m/rad
+  static constexpr double kStiffness = 50.0;            // N m/rad
   static constexpr double kDamping = 0.05;              // N m s/rad
   static constexpr double kIndex = 0.3;
 
@@ -43,11 +43,13 @@ struct StopRig {
     }
     h.step();
   }
-  std::int64_t counts(double angle) const { return static_cast<std::int64_t>(std::floor(angle * 2000 / kTwoPi)); }
+  std::int64_t counts(double angle) const {
+    return static_cast<std::int64_t>(std::floor(angle * 2000 / kTwoPi));
+  }
 
   void configure(int method, std::int64_t offset = 0, std::int64_t home = 0) {
     ASSERT_EQ(h.write(od::kHomingMethod, method, 1), 0u);
-    ASSERT_EQ(h.write(od::kHomingSwitchSpeed, 60, 4), 0u);   // rpm: 1 turn/s
+    ASSERT_EQ(h.write(od::kHomingSwitchSpeed, 60, 4), 0u);  // rpm: 1 turn/s
     ASSERT_EQ(h.write(od::kHomingZeroSpeed, 10, 4), 0u);
     ASSERT_EQ(h.write(od::kHomingAcceleration, 600, 4), 0u);
     ASSERT_EQ(h.write(od::kHomingCurrentThreshold, 500, 2), 0u);  // mA
@@ -184,7 +186,8 @@ TEST(EposHoming, BitFourLowInterruptsAndHolds) {
 
 TEST(EposHoming, MethodsItDoesNotRunAreRefused) {
   Harness h;
-  for (int m : {-5, 0, 1, 2, 7, 17, 35, 38}) EXPECT_EQ(h.write(od::kHomingMethod, m, 1), kAbortRange) << m;
+  for (int m : {-5, 0, 1, 2, 7, 17, 35, 38})
+    EXPECT_EQ(h.write(od::kHomingMethod, m, 1), kAbortRange) << m;
   for (int m : {-4, -3, -2, -1, 33, 34, 37}) EXPECT_EQ(h.write(od::kHomingMethod, m, 1), 0u) << m;
 }
 

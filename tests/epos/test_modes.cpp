@@ -53,13 +53,12 @@ INSTANTIATE_TEST_SUITE_P(
     Table, EposCst,
     ::testing::Values(
         // 6076 = 5000 mA x 30.2 mNm/A = 151 mNm; 500 per mille = 75.5 mNm = 2.5 A.
-        CstCase{30200, 15000, 500, 0, 2.5, false},
-        CstCase{30200, 15000, -500, 0, -2.5, false},
+        CstCase{30200, 15000, 500, 0, 2.5, false}, CstCase{30200, 15000, -500, 0, -2.5, false},
         CstCase{30200, 15000, 400, 100, 2.5, false},
-        CstCase{30200, 2000, 500, 0, 2.0, true},     // clamped at 3001:02
+        CstCase{30200, 2000, 500, 0, 2.0, true},  // clamped at 3001:02
         CstCase{30200, 2000, -900, 0, -2.0, true},
-        CstCase{0, 15000, 1000, 0, 5.0, false},      // no torque constant: per mille of 3001:01
-        CstCase{30200, 15000, 3000, 0, 15.0, false}, // exactly at the limit
+        CstCase{0, 15000, 1000, 0, 5.0, false},       // no torque constant: per mille of 3001:01
+        CstCase{30200, 15000, 3000, 0, 15.0, false},  // exactly at the limit
         CstCase{30200, 15000, 3200, 0, 15.0, true}));
 
 TEST(EposCsv, ConvergesAndReportsVelocityActual) {
@@ -125,11 +124,13 @@ TEST(EposCsp, HoldsAndTracksOverSynchronousRpdos) {
   double max_error = 0.0;
   for (int k = 0; k <= 500; ++k) {
     const double s = k / 500.0;
-    const auto target = static_cast<std::int32_t>(std::lround(8192.0 * (10 * s * s * s - 15 * s * s * s * s + 6 * s * s * s * s * s)));
+    const auto target = static_cast<std::int32_t>(
+        std::lround(8192.0 * (10 * s * s * s - 15 * s * s * s * s + 6 * s * s * s * s * s)));
     rpdo(0x0F, target);
     h.sync();
     h.run_ms(1);
-    max_error = std::max(max_error, std::abs(static_cast<double>(h.drive.od().get(od::kFollowingErrorActual))));
+    max_error = std::max(
+        max_error, std::abs(static_cast<double>(h.drive.od().get(od::kFollowingErrorActual))));
   }
   h.run_ms(200);
   h.sync();
@@ -148,7 +149,11 @@ TEST(EposCsp, EncoderCounterWrapsWithoutAJump) {
   ASSERT_EQ(h.write(od::kTargetPosition, counts, 4), 0u);  // the master sets 607A = 6064 first
   enable(h, 8);
   const std::int64_t before = h.drive.position_counts();
-  ASSERT_EQ(h.write(od::kTargetPosition, static_cast<std::int32_t>(static_cast<std::uint32_t>(h.motor.feedback().encoder_counts) + 1000u), 4), 0u);
+  ASSERT_EQ(h.write(od::kTargetPosition,
+                    static_cast<std::int32_t>(
+                        static_cast<std::uint32_t>(h.motor.feedback().encoder_counts) + 1000u),
+                    4),
+            0u);
   h.run_ms(300);
   EXPECT_NEAR(static_cast<double>(h.drive.position_counts() - before), 1000.0, 3.0);
   EXPECT_LT(h.drive.od().get(od::kPositionActual), 0);  // the 32-bit counter wrapped

@@ -15,7 +15,9 @@ using State = canopen::cia402::State;
 using canopen::NmtCommand;
 using canopen::NmtState;
 
-std::uint16_t u16(const hal::CanFrame& f) { return static_cast<std::uint16_t>(f.data[0] | (f.data[1] << 8)); }
+std::uint16_t u16(const hal::CanFrame& f) {
+  return static_cast<std::uint16_t>(f.data[0] | (f.data[1] << 8));
+}
 
 TEST(EposNmt, BootUpThenPreOperational) {
   FrameQueue out;
@@ -38,7 +40,7 @@ TEST(EposNmt, CommandsAndAddressing) {
   EXPECT_EQ(h.drive.nmt_state(), NmtState::kStopped);
   h.nmt(NmtCommand::kEnterPreOperational, 3);
   EXPECT_EQ(h.drive.nmt_state(), NmtState::kPreOperational);
-  h.send(0x000, {0x01});  // wrong DLC: ignored
+  h.send(0x000, {0x01});        // wrong DLC: ignored
   h.send(0x000, {0x55, 0x03});  // unknown command: ignored
   EXPECT_EQ(h.drive.nmt_state(), NmtState::kPreOperational);
 }
@@ -98,7 +100,7 @@ class EposHeartbeatLoss : public ::testing::Test {
 };
 
 TEST_F(EposHeartbeatLoss, Emcy8130ThenQuickStopThenHoldWith605A6) {
-  h.run_ms(39);  // the last heartbeat came 10 ms before: 49 ms without one
+  h.run_ms(39);                          // the last heartbeat came 10 ms before: 49 ms without one
   EXPECT_TRUE(h.take_id(0x81).empty());  // not yet
   h.run_ms(2);
   auto e = h.take_id(0x81);

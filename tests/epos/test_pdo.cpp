@@ -36,7 +36,8 @@ std::uint16_t u16(const hal::CanFrame& f, int at) {
 }
 std::int32_t i32(const hal::CanFrame& f, int at) {
   std::uint32_t u = 0;
-  for (int i = 0; i < 4; ++i) u |= std::uint32_t{f.data[static_cast<std::size_t>(at + i)]} << (8 * i);
+  for (int i = 0; i < 4; ++i)
+    u |= std::uint32_t{f.data[static_cast<std::size_t>(at + i)]} << (8 * i);
   return static_cast<std::int32_t>(u);
 }
 
@@ -89,7 +90,8 @@ TEST(EposPdo, NoPdosOutsideOperational) {
   EXPECT_EQ(h.drive.od().get(od::kControlword), 0);  // RPDO ignored in pre-operational
 }
 
-// Mapped as the master maps it, operational, the motor at 1 rad, one step taken, the output drained.
+// Mapped as the master maps it, operational, the motor at 1 rad, one step taken, the output
+// drained.
 void start_cyclic(Harness& h) {
   map_cyclic_cst(h);
   h.nmt(canopen::NmtCommand::kStart);

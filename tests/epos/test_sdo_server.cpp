@@ -35,37 +35,70 @@ TEST_P(EposSdoAbort, AnswersWithTheRightCode) {
 INSTANTIATE_TEST_SUITE_P(
     AllPaths, EposSdoAbort,
     ::testing::Values(
-        AbortCase{"upload no object (1006 absent)", {0x40, 0x06, 0x10, 0, 0, 0, 0, 0}, SdoAbort::kNoObject},
+        AbortCase{"upload no object (1006 absent)",
+                  {0x40, 0x06, 0x10, 0, 0, 0, 0, 0},
+                  SdoAbort::kNoObject},
         AbortCase{"download no object", {0x2B, 0x34, 0x12, 0, 1, 0, 0, 0}, SdoAbort::kNoObject},
         AbortCase{"upload no subindex", {0x40, 0x01, 0x30, 9, 0, 0, 0, 0}, SdoAbort::kNoSubindex},
-        AbortCase{"download no subindex (1800:04 reserved)", {0x2F, 0x00, 0x18, 4, 1, 0, 0, 0}, SdoAbort::kNoSubindex},
+        AbortCase{"download no subindex (1800:04 reserved)",
+                  {0x2F, 0x00, 0x18, 4, 1, 0, 0, 0},
+                  SdoAbort::kNoSubindex},
         AbortCase{"write read-only 6041", {0x2B, 0x41, 0x60, 0, 1, 0, 0, 0}, SdoAbort::kReadOnly},
         AbortCase{"write const 1005", {0x23, 0x05, 0x10, 0, 0x80, 0, 0, 0}, SdoAbort::kReadOnly},
-        AbortCase{"segmented write read-only 1018:01", {0x21, 0x18, 0x10, 1, 4, 0, 0, 0}, SdoAbort::kReadOnly},
-        AbortCase{"too long: 4 bytes into U16 6040", {0x23, 0x40, 0x60, 0, 6, 0, 0, 0}, SdoAbort::kTooLong},
-        AbortCase{"too short: 1 byte into U16 6040", {0x2F, 0x40, 0x60, 0, 6, 0, 0, 0}, SdoAbort::kTooShort},
-        AbortCase{"too long: 2 bytes into U8 6060", {0x2B, 0x60, 0x60, 0, 10, 0, 0, 0}, SdoAbort::kTooLong},
+        AbortCase{"segmented write read-only 1018:01",
+                  {0x21, 0x18, 0x10, 1, 4, 0, 0, 0},
+                  SdoAbort::kReadOnly},
+        AbortCase{"too long: 4 bytes into U16 6040",
+                  {0x23, 0x40, 0x60, 0, 6, 0, 0, 0},
+                  SdoAbort::kTooLong},
+        AbortCase{"too short: 1 byte into U16 6040",
+                  {0x2F, 0x40, 0x60, 0, 6, 0, 0, 0},
+                  SdoAbort::kTooShort},
+        AbortCase{"too long: 2 bytes into U8 6060",
+                  {0x2B, 0x60, 0x60, 0, 10, 0, 0, 0},
+                  SdoAbort::kTooLong},
         AbortCase{"segmented size too long", {0x21, 0x40, 0x60, 0, 4, 0, 0, 0}, SdoAbort::kTooLong},
-        AbortCase{"segmented size too short", {0x21, 0x65, 0x60, 0, 2, 0, 0, 0}, SdoAbort::kTooShort},
-        AbortCase{"too high: 3001:01 above 5000 mA", {0x23, 0x01, 0x30, 1, 0x89, 0x13, 0, 0}, SdoAbort::kTooHigh},
+        AbortCase{
+            "segmented size too short", {0x21, 0x65, 0x60, 0, 2, 0, 0, 0}, SdoAbort::kTooShort},
+        AbortCase{"too high: 3001:01 above 5000 mA",
+                  {0x23, 0x01, 0x30, 1, 0x89, 0x13, 0, 0},
+                  SdoAbort::kTooHigh},
         AbortCase{"too high: 6007 = 4", {0x2B, 0x07, 0x60, 0, 4, 0, 0, 0}, SdoAbort::kTooHigh},
         AbortCase{"too low: 2000 node id 0", {0x2F, 0x00, 0x20, 0, 0, 0, 0, 0}, SdoAbort::kTooLow},
         AbortCase{"too low: 605A = -1", {0x2B, 0x5A, 0x60, 0, 0xFF, 0xFF, 0, 0}, SdoAbort::kTooLow},
         AbortCase{"range: 6060 mode 7", {0x2F, 0x60, 0x60, 0, 7, 0, 0, 0}, SdoAbort::kRange},
-        AbortCase{"range: 2001 bit rate code 5", {0x2F, 0x01, 0x20, 0, 5, 0, 0, 0}, SdoAbort::kRange},
-        AbortCase{"range: 1003:00 written non-zero", {0x2F, 0x03, 0x10, 0, 1, 0, 0, 0}, SdoAbort::kRange},
-        AbortCase{"range: TPDO transmission type 250", {0x2F, 0x00, 0x18, 2, 250, 0, 0, 0}, SdoAbort::kRange},
-        AbortCase{"range: valid RPDO1 gets another COB-ID", {0x23, 0x00, 0x14, 1, 0x02, 0x03, 0, 0}, SdoAbort::kRange},
-        AbortCase{"range: 29-bit PDO COB-ID", {0x23, 0x00, 0x14, 1, 0x01, 0x02, 0, 0xA0}, SdoAbort::kRange},
-        AbortCase{"mapping entries change only with sub 0 = 0", {0x23, 0x00, 0x16, 1, 0x10, 0, 0x40, 0x60}, SdoAbort::kUnsupportedAccess},
-        AbortCase{"block download not supported", {0xC2, 0x00, 0x10, 0, 0, 0, 0, 0}, SdoAbort::kBadCommand},
-        AbortCase{"block upload not supported", {0xA0, 0x00, 0x10, 0, 0, 0, 0, 0}, SdoAbort::kBadCommand},
+        AbortCase{
+            "range: 2001 bit rate code 5", {0x2F, 0x01, 0x20, 0, 5, 0, 0, 0}, SdoAbort::kRange},
+        AbortCase{
+            "range: 1003:00 written non-zero", {0x2F, 0x03, 0x10, 0, 1, 0, 0, 0}, SdoAbort::kRange},
+        AbortCase{"range: TPDO transmission type 250",
+                  {0x2F, 0x00, 0x18, 2, 250, 0, 0, 0},
+                  SdoAbort::kRange},
+        AbortCase{"range: valid RPDO1 gets another COB-ID",
+                  {0x23, 0x00, 0x14, 1, 0x02, 0x03, 0, 0},
+                  SdoAbort::kRange},
+        AbortCase{"range: 29-bit PDO COB-ID",
+                  {0x23, 0x00, 0x14, 1, 0x01, 0x02, 0, 0xA0},
+                  SdoAbort::kRange},
+        AbortCase{"mapping entries change only with sub 0 = 0",
+                  {0x23, 0x00, 0x16, 1, 0x10, 0, 0x40, 0x60},
+                  SdoAbort::kUnsupportedAccess},
+        AbortCase{"block download not supported",
+                  {0xC2, 0x00, 0x10, 0, 0, 0, 0, 0},
+                  SdoAbort::kBadCommand},
+        AbortCase{
+            "block upload not supported", {0xA0, 0x00, 0x10, 0, 0, 0, 0, 0}, SdoAbort::kBadCommand},
         AbortCase{"ccs 7 undefined", {0xE0, 0x00, 0x10, 0, 0, 0, 0, 0}, SdoAbort::kBadCommand},
-        AbortCase{"download segment without a transfer", {0x00, 1, 2, 3, 4, 5, 6, 7}, SdoAbort::kBadCommand},
-        AbortCase{"upload segment without a transfer", {0x60, 0, 0, 0, 0, 0, 0, 0}, SdoAbort::kBadCommand}),
+        AbortCase{"download segment without a transfer",
+                  {0x00, 1, 2, 3, 4, 5, 6, 7},
+                  SdoAbort::kBadCommand},
+        AbortCase{"upload segment without a transfer",
+                  {0x60, 0, 0, 0, 0, 0, 0, 0},
+                  SdoAbort::kBadCommand}),
     [](const ::testing::TestParamInfo<AbortCase>& info) {
       std::string n;
-      for (const char* c = info.param.name; *c; ++c) n += std::isalnum(static_cast<unsigned char>(*c)) ? *c : '_';
+      for (const char* c = info.param.name; *c; ++c)
+        n += std::isalnum(static_cast<unsigned char>(*c)) ? *c : '_';
       return n;
     });
 
@@ -137,10 +170,12 @@ TEST(EposSdo, WriteOnlyObjectRefusesUpload) {
   ObjectDictionary dict(1, table);
   NoRules rules;
   SdoServer server(dict, rules);
-  const auto up = server.on_request(std::array<std::uint8_t, 8>{0x40, 0x00, 0x21, 0, 0, 0, 0, 0}, 0);
+  const auto up =
+      server.on_request(std::array<std::uint8_t, 8>{0x40, 0x00, 0x21, 0, 0, 0, 0, 0}, 0);
   ASSERT_TRUE(up.has_value());
   EXPECT_EQ(abort_code(*up), static_cast<std::uint32_t>(SdoAbort::kWriteOnly));
-  const auto down = server.on_request(std::array<std::uint8_t, 8>{0x2B, 0x00, 0x21, 0, 0x34, 0x12, 0, 0}, 0);
+  const auto down =
+      server.on_request(std::array<std::uint8_t, 8>{0x2B, 0x00, 0x21, 0, 0x34, 0x12, 0, 0}, 0);
   ASSERT_TRUE(down.has_value());
   EXPECT_EQ((*down)[0], 0x60);
   EXPECT_EQ(rules.last, 0x1234);
@@ -155,7 +190,8 @@ TEST(EposSdo, SegmentedUploadOfTheSoftwareVersion) {
   std::string text;
   bool toggle = false;
   for (int guard = 0; guard < 20; ++guard) {
-    const Payload seg = h.sdo({static_cast<std::uint8_t>(0x60 | (toggle ? 0x10 : 0)), 0, 0, 0, 0, 0, 0, 0});
+    const Payload seg =
+        h.sdo({static_cast<std::uint8_t>(0x60 | (toggle ? 0x10 : 0)), 0, 0, 0, 0, 0, 0, 0});
     ASSERT_NE(seg[0], canopen::sdo::kAbort);
     EXPECT_EQ(bool(seg[0] & 0x10), toggle);
     const int n = 7 - ((seg[0] >> 1) & 7);
@@ -187,13 +223,16 @@ TEST(EposSdo, SegmentedDownload) {
   Harness h;
   // 0x21: size indicated (4) for 6065; one segment with 4 bytes (n = 3), last.
   EXPECT_EQ(h.sdo({0x21, 0x65, 0x60, 0, 4, 0, 0, 0})[0], 0x60);
-  const Payload r = h.sdo({static_cast<std::uint8_t>(0x00 | (3 << 1) | 1), 0x10, 0x27, 0, 0, 0, 0, 0});
+  const Payload r =
+      h.sdo({static_cast<std::uint8_t>(0x00 | (3 << 1) | 1), 0x10, 0x27, 0, 0, 0, 0, 0});
   EXPECT_EQ(r[0], 0x20);
   EXPECT_EQ(h.read(od::kFollowingErrorWindow), 10000u);
   // Without size indication (0x20), two segments: 3 + 1 bytes; the second toggles.
   EXPECT_EQ(h.sdo({0x20, 0x65, 0x60, 0, 0, 0, 0, 0})[0], 0x60);
-  EXPECT_EQ(h.sdo({static_cast<std::uint8_t>(0x00 | (4 << 1)), 0x20, 0x4E, 0x00, 0, 0, 0, 0})[0], 0x20);
-  EXPECT_EQ(h.sdo({static_cast<std::uint8_t>(0x10 | (6 << 1) | 1), 0x00, 0, 0, 0, 0, 0, 0})[0], 0x30);
+  EXPECT_EQ(h.sdo({static_cast<std::uint8_t>(0x00 | (4 << 1)), 0x20, 0x4E, 0x00, 0, 0, 0, 0})[0],
+            0x20);
+  EXPECT_EQ(h.sdo({static_cast<std::uint8_t>(0x10 | (6 << 1) | 1), 0x00, 0, 0, 0, 0, 0, 0})[0],
+            0x30);
   EXPECT_EQ(h.read(od::kFollowingErrorWindow), 20000u);
 }
 
@@ -205,7 +244,8 @@ TEST(EposSdo, SegmentedDownloadErrors) {
             static_cast<std::uint32_t>(SdoAbort::kToggleNotAlternated));
   // More data than indicated.
   ASSERT_EQ(h.sdo({0x21, 0x65, 0x60, 0, 4, 0, 0, 0})[0], 0x60);
-  EXPECT_EQ(abort_code(h.sdo({0x00, 1, 2, 3, 4, 5, 6, 7})), static_cast<std::uint32_t>(SdoAbort::kTooLong));
+  EXPECT_EQ(abort_code(h.sdo({0x00, 1, 2, 3, 4, 5, 6, 7})),
+            static_cast<std::uint32_t>(SdoAbort::kTooLong));
   // Truncated: last segment ends before the indicated size.
   ASSERT_EQ(h.sdo({0x21, 0x65, 0x60, 0, 4, 0, 0, 0})[0], 0x60);
   EXPECT_EQ(abort_code(h.sdo({0x00 | (5 << 1) | 1, 1, 2, 0, 0, 0, 0, 0})),
@@ -273,8 +313,10 @@ TEST(EposSdo, MotorDataOnlyWithThePowerStageOff) {
   h.controlword(0x06);
   h.controlword(0x0F);
   ASSERT_EQ(h.drive.state(), canopen::cia402::State::kOperationEnabled);
-  EXPECT_EQ(h.write(od::kOutputCurrentLimit, 3000, 4), static_cast<std::uint32_t>(SdoAbort::kDeviceState));
-  EXPECT_EQ(h.write(od::kEncoderPulses, 1024, 4), static_cast<std::uint32_t>(SdoAbort::kDeviceState));
+  EXPECT_EQ(h.write(od::kOutputCurrentLimit, 3000, 4),
+            static_cast<std::uint32_t>(SdoAbort::kDeviceState));
+  EXPECT_EQ(h.write(od::kEncoderPulses, 1024, 4),
+            static_cast<std::uint32_t>(SdoAbort::kDeviceState));
   h.controlword(0x00);
   EXPECT_EQ(h.write(od::kOutputCurrentLimit, 3000, 4), 0u);
 }
@@ -282,7 +324,7 @@ TEST(EposSdo, MotorDataOnlyWithThePowerStageOff) {
 TEST(EposSdo, RatedTorqueFollowsNominalCurrentAndTorqueConstant) {
   Harness h;
   ASSERT_EQ(h.write(od::kNominalCurrent, 4000, 4), 0u);
-  ASSERT_EQ(h.write(od::kTorqueConstant, 30200, 4), 0u);  // uNm/A
+  ASSERT_EQ(h.write(od::kTorqueConstant, 30200, 4), 0u);             // uNm/A
   EXPECT_EQ(h.read(od::kMotorRatedTorque), 4000u * 30200u / 1000u);  // uNm
 }
 

@@ -31,7 +31,8 @@ void report(benchmark::State& state, std::vector<double>& us) {
   if (us.empty()) return;
   std::sort(us.begin(), us.end());
   state.counters["median_us"] = us[us.size() / 2];
-  state.counters["p99_us"] = us[static_cast<std::size_t>(0.99 * static_cast<double>(us.size() - 1))];
+  state.counters["p99_us"] =
+      us[static_cast<std::size_t>(0.99 * static_cast<double>(us.size() - 1))];
   state.counters["max_us"] = us.back();
 }
 
@@ -58,9 +59,14 @@ void BM_VirtualBusFrames(benchmark::State& state) {
     state.SkipWithError("frames were lost");
   }
   state.SetItemsProcessed(static_cast<std::int64_t>(state.iterations()));
-  state.counters["frames_per_s"] = benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
+  state.counters["frames_per_s"] =
+      benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
 }
-BENCHMARK(BM_VirtualBusFrames)->Args({2, 0})->Args({2, 1'000'000})->Args({4, 1'000'000})->ArgNames({"endpoints", "bitrate"});
+BENCHMARK(BM_VirtualBusFrames)
+    ->Args({2, 0})
+    ->Args({2, 1'000'000})
+    ->Args({4, 1'000'000})
+    ->ArgNames({"endpoints", "bitrate"});
 
 void BM_SoftwareBusRoundTrip(benchmark::State& state) {
   auto client = open_bus(kBus);
@@ -180,10 +186,12 @@ int main(int argc, char** argv) {
   benchmark::RegisterBenchmark("BM_SoftwareBusRoundTrip", hip::hal::BM_SoftwareBusRoundTrip)
       ->Iterations(hip::hal::round_trips())
       ->UseRealTime();
-  benchmark::RegisterBenchmark("BM_PythonCanEchoPeerRoundTrip", hip::hal::BM_PythonCanEchoPeerRoundTrip)
+  benchmark::RegisterBenchmark("BM_PythonCanEchoPeerRoundTrip",
+                               hip::hal::BM_PythonCanEchoPeerRoundTrip)
       ->Iterations(hip::hal::round_trips())
       ->UseRealTime();
-  benchmark::RegisterBenchmark("BM_PythonCanToPythonCanRoundTrip", hip::hal::BM_PythonCanToPythonCanRoundTrip)
+  benchmark::RegisterBenchmark("BM_PythonCanToPythonCanRoundTrip",
+                               hip::hal::BM_PythonCanToPythonCanRoundTrip)
       ->Iterations(1)
       ->UseRealTime();
   benchmark::Initialize(&n, args.data());

@@ -43,8 +43,9 @@ TEST(HalCanText, ParsesCansendExamples) {
 }
 
 TEST(HalCanText, RejectsBadFramesWithOneLine) {
-  for (const char* bad : {"123", "12#00", "1234#00", "800#00", "G23#00", "123#0", "123#GG",
-                          "123#001122334455667788", "20000000#00", "123##1DEAD", "123#R9", "123#RX"}) {
+  for (const char* bad :
+       {"123", "12#00", "1234#00", "800#00", "G23#00", "123#0", "123#GG", "123#001122334455667788",
+        "20000000#00", "123##1DEAD", "123#R9", "123#RX"}) {
     const auto r = parse_cansend(bad);
     EXPECT_FALSE(r.ok) << bad;
     EXPECT_NE(r.error.find(bad), std::string::npos) << r.error;
@@ -58,7 +59,8 @@ TEST(HalCanText, FormatsLikeCandump) {
   f.len = 4;
   f.data = {0xDE, 0xAD, 0xBE, 0xEF};
   EXPECT_EQ(format_cansend(f), "123#DEADBEEF");
-  EXPECT_EQ(format_candump_log(f, 1'700'000'000'123'456'789, "vcan0"), "(1700000000.123456) vcan0 123#DEADBEEF");
+  EXPECT_EQ(format_candump_log(f, 1'700'000'000'123'456'789, "vcan0"),
+            "(1700000000.123456) vcan0 123#DEADBEEF");
   f.id = 0x5;
   f.len = 0;
   EXPECT_EQ(format_cansend(f), "005#");
@@ -86,7 +88,8 @@ TEST(HalCanText, RoundTripsEveryShape) {
         f.id = ext ? 0x1ABCDEF0u + len : 0x700u + len;
         f.len = len;
         if (!rtr) {
-          for (std::uint8_t i = 0; i < len; ++i) f.data[i] = static_cast<std::uint8_t>(0x11 * i + len);
+          for (std::uint8_t i = 0; i < len; ++i)
+            f.data[i] = static_cast<std::uint8_t>(0x11 * i + len);
         }
         const auto line = format_candump_log(f, 1'234'567'890'000'001'000, "can0");
         const auto p = parse_candump_log(line + "\n");
@@ -107,8 +110,9 @@ TEST(HalCanText, ParsesCandumpLinesWithFlagsAndRejectsGarbage) {
   auto p = parse_candump_log("(1700000000.000001) vcan0 181#0102 R");
   ASSERT_TRUE(p.ok) << p.error;
   EXPECT_EQ(p.line.frame.len, 2);
-  for (const char* bad : {"", "1700000000.0 vcan0 123#00", "(1700000000.1) vcan0 123#00",
-                          "(17000x0000.000001) vcan0 123#00", "(1700000000.000001) vcan0", "(1.000001) x 123#0"}) {
+  for (const char* bad :
+       {"", "1700000000.0 vcan0 123#00", "(1700000000.1) vcan0 123#00",
+        "(17000x0000.000001) vcan0 123#00", "(1700000000.000001) vcan0", "(1.000001) x 123#0"}) {
     EXPECT_FALSE(parse_candump_log(bad).ok) << bad;
   }
 }

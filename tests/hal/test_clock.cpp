@@ -66,7 +66,7 @@ TEST(HalClock, TickerKeepsAbsoluteScheduleAndReportsLateness) {
     const Tick tick = t.wait_next();
     EXPECT_EQ(tick.index, prev + 1 + tick.missed);
     EXPECT_EQ(tick.scheduled, start + static_cast<Nanos>(tick.index) * period);  // no drift
-    EXPECT_GE(tick.woke, tick.scheduled);  // never early
+    EXPECT_GE(tick.woke, tick.scheduled);                                        // never early
     EXPECT_EQ(tick.late, tick.woke - tick.scheduled);
     EXPECT_LT(tick.late, period);  // measured against the latest deadline passed
     prev = tick.index;

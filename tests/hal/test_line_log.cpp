@@ -2,7 +2,6 @@
 // lines reach the file within the flush interval of the caller's clock, only whole lines ever
 // reach it, a full buffer goes at once, and a path that cannot be written is refused at open().
 #include <gtest/gtest.h>
-
 #include <sys/stat.h>
 
 #include <cstdlib>

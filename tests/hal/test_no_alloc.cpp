@@ -3,14 +3,13 @@
 // virtual bus send/receive with filters, bit-time model and faults; the python-can codec.
 #include <gtest/gtest.h>
 
-#include "tests/common/allocation_counter.hpp"
-
 #include <atomic>
 #include <cstdlib>
 #include <new>
 
 #include "hal/linux/python_can_codec.hpp"
 #include "hal/virtual/virtual_bus.hpp"
+#include "tests/common/allocation_counter.hpp"
 
 namespace {
 std::atomic<bool>& g_counting = hip::test::allocation_counting;
@@ -33,8 +32,11 @@ TEST(HalNoAlloc, VirtualBusFramePath) {
   ManualClock clock;
   VirtualBus bus(clock, {.max_endpoints = 4, .bitrate = 1'000'000});
   FaultRules faults;
-  faults.add({.match = {.id = 0x181, .mask = kStdIdMask}, .decision = {.action = FaultAction::kDelay, .delay = 1000}, .period = 3});
-  faults.add({.match = {.id = 0x182, .mask = kStdIdMask}, .decision = {.action = FaultAction::kCorrupt, .xor_mask = {1}}});
+  faults.add({.match = {.id = 0x181, .mask = kStdIdMask},
+              .decision = {.action = FaultAction::kDelay, .delay = 1000},
+              .period = 3});
+  faults.add({.match = {.id = 0x182, .mask = kStdIdMask},
+              .decision = {.action = FaultAction::kCorrupt, .xor_mask = {1}}});
   bus.set_fault_injector(&faults);
   auto* a = bus.open_endpoint();
   auto* b = bus.open_endpoint();
@@ -70,14 +72,16 @@ TEST(HalNoAlloc, PythonCanCodec) {
   std::array<std::uint8_t, kPythonCanMaxDatagram> buf;
   PythonCanMessage m;
   const std::size_t warm = encode_python_can(f, 1.5, buf);
-  ASSERT_EQ(decode_python_can(std::span<const std::uint8_t>(buf.data(), warm), m), DecodeStatus::kOk);
+  ASSERT_EQ(decode_python_can(std::span<const std::uint8_t>(buf.data(), warm), m),
+            DecodeStatus::kOk);
   Counting counting;
   for (int k = 0; k < 1000; ++k) {
     f.len = static_cast<std::uint8_t>(k % 9);
     f.rtr = k % 7 == 0;
     const std::size_t n = encode_python_can(f, 1700000000.0 + k, buf);
     ASSERT_GT(n, 0u);
-    ASSERT_EQ(decode_python_can(std::span<const std::uint8_t>(buf.data(), n), m), DecodeStatus::kOk);
+    ASSERT_EQ(decode_python_can(std::span<const std::uint8_t>(buf.data(), n), m),
+              DecodeStatus::kOk);
     ASSERT_EQ(m.frame.len, f.len);
   }
   EXPECT_EQ(counting.count(), 0);

@@ -28,7 +28,8 @@ std::vector<CanFrame> all_shapes() {
       f.extended = ext;
       f.id = ext ? 0x1F334450u + 2u * len : 0x120u + 2u * len;  // even: see the echo peer
       f.len = len;
-      for (std::uint8_t i = 0; i < len; ++i) f.data[i] = static_cast<std::uint8_t>(0xF0 - 17 * i + len);
+      for (std::uint8_t i = 0; i < len; ++i)
+        f.data[i] = static_cast<std::uint8_t>(0xF0 - 17 * i + len);
       v.push_back(f);
     }
     for (std::uint8_t dlc : {0, 3, 8}) {
@@ -101,7 +102,8 @@ TEST(HalPythonInterop, DatagramIsByteIdenticalToPythonCan) {
     EXPECT_EQ(py.line(), hex) << format_cansend(f);
     // and our decoder reads python-can's bytes back to the same frame
     PythonCanMessage m;
-    ASSERT_EQ(decode_python_can(std::span<const std::uint8_t>(buf.data(), n), m), DecodeStatus::kOk);
+    ASSERT_EQ(decode_python_can(std::span<const std::uint8_t>(buf.data(), n), m),
+              DecodeStatus::kOk);
     EXPECT_EQ(describe(m.frame), describe(f));
     EXPECT_DOUBLE_EQ(m.timestamp, 1700000000.25);
   }
@@ -148,7 +150,8 @@ TEST(HalPythonInterop, PythonCanEchoesOurFrames) {
   for (const auto& f : frames) {
     ASSERT_EQ(bus.bus->send(f), SendStatus::kOk);
     CanFrame got;
-    ASSERT_EQ(bus.bus->receive(got, monotonic_clock().now() + 5'000'000'000).status, RecvStatus::kFrame);
+    ASSERT_EQ(bus.bus->receive(got, monotonic_clock().now() + 5'000'000'000).status,
+              RecvStatus::kFrame);
     CanFrame want = f;
     want.id += 1;
     EXPECT_EQ(describe(got), describe(want));

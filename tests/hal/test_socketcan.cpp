@@ -4,7 +4,6 @@
 // waiting, kernel rx timestamps, kernel drop counts, interface down, and open errors.
 // Runs in the QEMU VM (scripts/vcan-vm) and natively where vcan0 exists; skips otherwise.
 #include <gtest/gtest.h>
-
 #include <linux/can.h>
 #include <linux/can/error.h>
 #include <linux/can/raw.h>
@@ -54,8 +53,10 @@ class HalSocketCan : public ::testing::Test {
     std::strncpy(ifr.ifr_name, ifname().c_str(), IFNAMSIZ - 1);
     bool ok = ioctl(s, SIOCGIFFLAGS, &ifr) == 0;
     if (ok) {
-      if (up) ifr.ifr_flags |= IFF_UP;
-      else ifr.ifr_flags &= ~IFF_UP;
+      if (up)
+        ifr.ifr_flags |= IFF_UP;
+      else
+        ifr.ifr_flags &= ~IFF_UP;
       ok = ioctl(s, SIOCSIFFLAGS, &ifr) == 0;
     }
     close(s);
@@ -157,7 +158,8 @@ TEST_F(HalSocketCan, KernelFiltersByIdMaskAndKind) {
 }
 
 TEST_F(HalSocketCan, ErrorFramesBecomeBusStates) {
-  inject_raw(CAN_ERR_FLAG | CAN_ERR_CRTL | CAN_ERR_CNT, {0, CAN_ERR_CRTL_TX_PASSIVE, 0, 0, 0, 0, 130, 5});
+  inject_raw(CAN_ERR_FLAG | CAN_ERR_CRTL | CAN_ERR_CNT,
+             {0, CAN_ERR_CRTL_TX_PASSIVE, 0, 0, 0, 0, 130, 5});
   CanFrame f;
   RecvResult r = b_->receive(f, in_ms(1000));
   ASSERT_EQ(r.status, RecvStatus::kError);
@@ -197,8 +199,10 @@ TEST_F(HalSocketCan, DeadlinesWithoutBusyWaiting) {
   getrusage(RUSAGE_THREAD, &r1);
   EXPECT_GE(waited, 100'000'000);
   EXPECT_LT(waited, 2'000'000'000);
-  const long cpu_us = (r1.ru_utime.tv_sec - r0.ru_utime.tv_sec) * 1'000'000 + (r1.ru_utime.tv_usec - r0.ru_utime.tv_usec) +
-                      (r1.ru_stime.tv_sec - r0.ru_stime.tv_sec) * 1'000'000 + (r1.ru_stime.tv_usec - r0.ru_stime.tv_usec);
+  const long cpu_us = (r1.ru_utime.tv_sec - r0.ru_utime.tv_sec) * 1'000'000 +
+                      (r1.ru_utime.tv_usec - r0.ru_utime.tv_usec) +
+                      (r1.ru_stime.tv_sec - r0.ru_stime.tv_sec) * 1'000'000 +
+                      (r1.ru_stime.tv_usec - r0.ru_stime.tv_usec);
   EXPECT_LT(cpu_us, 50'000);
   const Nanos t1 = monotonic_clock().now();
   EXPECT_EQ(b_->receive(f, 0).status, RecvStatus::kTimeout);  // past deadline: poll
@@ -253,13 +257,18 @@ TEST(HalSocketCanOpen, MissingInterfacesAreOneClearLine) {
 TEST(HalSocketCanDecode, ErrorFrameClasses) {
   std::array<std::uint8_t, 8> d{};
   d[1] = CAN_ERR_CRTL_RX_WARNING;
-  EXPECT_EQ(decode_error_frame(CAN_ERR_CRTL, d, BusState::kErrorActive).state, BusState::kErrorWarning);
+  EXPECT_EQ(decode_error_frame(CAN_ERR_CRTL, d, BusState::kErrorActive).state,
+            BusState::kErrorWarning);
   d[1] = CAN_ERR_CRTL_ACTIVE;
-  EXPECT_EQ(decode_error_frame(CAN_ERR_CRTL, d, BusState::kErrorPassive).state, BusState::kErrorActive);
+  EXPECT_EQ(decode_error_frame(CAN_ERR_CRTL, d, BusState::kErrorPassive).state,
+            BusState::kErrorActive);
   d[1] = 0;
-  EXPECT_EQ(decode_error_frame(CAN_ERR_PROT, d, BusState::kErrorPassive).state, BusState::kErrorPassive);
-  EXPECT_EQ(decode_error_frame(CAN_ERR_BUSOFF, d, BusState::kErrorPassive).state, BusState::kBusOff);
-  EXPECT_EQ(decode_error_frame(CAN_ERR_RESTARTED, d, BusState::kBusOff).state, BusState::kErrorActive);
+  EXPECT_EQ(decode_error_frame(CAN_ERR_PROT, d, BusState::kErrorPassive).state,
+            BusState::kErrorPassive);
+  EXPECT_EQ(decode_error_frame(CAN_ERR_BUSOFF, d, BusState::kErrorPassive).state,
+            BusState::kBusOff);
+  EXPECT_EQ(decode_error_frame(CAN_ERR_RESTARTED, d, BusState::kBusOff).state,
+            BusState::kErrorActive);
 }
 
 }  // namespace

@@ -2,9 +2,8 @@
 // the kernel reports them, delivery between two buses without own echo, filters, deadlines
 // (ppoll, no busy loop), malformed datagrams skipped, kernel timestamps, and the bus strings.
 // Runs inside its own network namespace (run_in_netns.sh) where that is possible.
-#include <gtest/gtest.h>
-
 #include <arpa/inet.h>
+#include <gtest/gtest.h>
 #include <netinet/in.h>
 #include <sys/resource.h>
 #include <sys/socket.h>
@@ -93,8 +92,10 @@ TEST(HalUdpBus, DeadlineIsKeptWithoutBusyWaiting) {
   const Nanos waited = monotonic_clock().now() - t0;
   getrusage(RUSAGE_THREAD, &r1);
   EXPECT_GE(waited, 100'000'000);
-  const long cpu_us = (r1.ru_utime.tv_sec - r0.ru_utime.tv_sec) * 1'000'000 + (r1.ru_utime.tv_usec - r0.ru_utime.tv_usec) +
-                      (r1.ru_stime.tv_sec - r0.ru_stime.tv_sec) * 1'000'000 + (r1.ru_stime.tv_usec - r0.ru_stime.tv_usec);
+  const long cpu_us = (r1.ru_utime.tv_sec - r0.ru_utime.tv_sec) * 1'000'000 +
+                      (r1.ru_utime.tv_usec - r0.ru_utime.tv_usec) +
+                      (r1.ru_stime.tv_sec - r0.ru_stime.tv_sec) * 1'000'000 +
+                      (r1.ru_stime.tv_usec - r0.ru_stime.tv_usec);
   EXPECT_LT(cpu_us, 50'000);  // asleep in ppoll, not spinning
   // a past deadline polls
   const Nanos t1 = monotonic_clock().now();

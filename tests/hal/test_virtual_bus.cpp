@@ -134,7 +134,7 @@ TEST(HalVirtualBus, BitTimeModelSerialisesFramesOnTheMedium) {
   auto* a = bus.open_endpoint();
   auto* b = bus.open_endpoint();
   auto* c = bus.open_endpoint();
-  ASSERT_EQ(a->send(make(0x080, {})), SendStatus::kOk);                       // 55 us
+  ASSERT_EQ(a->send(make(0x080, {})), SendStatus::kOk);                        // 55 us
   ASSERT_EQ(b->send(make(0x181, {1, 2, 3, 4, 5, 6, 7, 8})), SendStatus::kOk);  // +135 us
   CanFrame f;
   // lockstep: nothing has arrived yet, whatever the deadline
@@ -165,7 +165,7 @@ TEST(HalVirtualBus, TxQueueFullWhileFramesWaitForTheMedium) {
   for (int i = 0; i < 3; ++i) EXPECT_EQ(a->send(make(0x100, {})), SendStatus::kOk);
   EXPECT_EQ(a->send(make(0x100, {})), SendStatus::kQueueFull);
   EXPECT_EQ(b->send(make(0x101, {})), SendStatus::kOk);  // another node has its own mailboxes
-  clock.set(55'000);                                      // the first frame has left
+  clock.set(55'000);                                     // the first frame has left
   EXPECT_EQ(a->send(make(0x100, {})), SendStatus::kOk);
   EXPECT_EQ(a->counters().tx_rejected, 1u);
 }
@@ -191,13 +191,16 @@ TEST(HalVirtualBus, FaultRulesDropDelayCorrupt) {
   FaultRules faults;
   // drop the 2nd and 3rd SYNC
   ASSERT_TRUE(faults.add({.match = {.id = 0x080, .mask = kStdIdMask},
-                          .decision = {.action = FaultAction::kDrop}, .after = 1, .count = 2}));
+                          .decision = {.action = FaultAction::kDrop},
+                          .after = 1,
+                          .count = 2}));
   // delay every TPDO1 of node 1 by 300 us
   ASSERT_TRUE(faults.add({.match = {.id = 0x181, .mask = kStdIdMask},
                           .decision = {.action = FaultAction::kDelay, .delay = 300'000}}));
   // flip bit 0 of byte 0 and all of byte 1 of RPDO1 frames
-  ASSERT_TRUE(faults.add({.match = {.id = 0x201, .mask = kStdIdMask},
-                          .decision = {.action = FaultAction::kCorrupt, .xor_mask = {0x01, 0xFF}}}));
+  ASSERT_TRUE(
+      faults.add({.match = {.id = 0x201, .mask = kStdIdMask},
+                  .decision = {.action = FaultAction::kCorrupt, .xor_mask = {0x01, 0xFF}}}));
   EXPECT_FALSE(faults.add({.period = 0}));
   bus.set_fault_injector(&faults);
   auto* a = bus.open_endpoint();
@@ -314,7 +317,9 @@ TEST(HalVirtualBus, DeterministicTranscript) {
     VirtualBus bus(clock, {.bitrate = 500'000});
     FaultRules faults;
     faults.add({.match = {.mask = 0, .match_ext = false},
-                .decision = {.action = FaultAction::kDrop}, .after = 3, .period = 7});
+                .decision = {.action = FaultAction::kDrop},
+                .after = 3,
+                .period = 7});
     bus.set_fault_injector(&faults);
     auto* a = bus.open_endpoint();
     auto* b = bus.open_endpoint();
@@ -322,10 +327,13 @@ TEST(HalVirtualBus, DeterministicTranscript) {
     CanFrame f;
     for (int k = 0; k < 200; ++k) {
       a->send(make(0x100 + static_cast<std::uint32_t>(k % 9), {static_cast<std::uint8_t>(k)}));
-      if (k % 3 == 0) b->send(make(0x580 + static_cast<std::uint32_t>(k % 5), {1, 2, 3, 4, 5, 6, 7, 8}));
+      if (k % 3 == 0)
+        b->send(make(0x580 + static_cast<std::uint32_t>(k % 5), {1, 2, 3, 4, 5, 6, 7, 8}));
       clock.advance(400'000 + (k % 4) * 10'000);
-      while (b->receive(f, clock.now()).status == RecvStatus::kFrame) log.emplace_back(f.id, f.timestamp);
-      while (a->receive(f, clock.now()).status == RecvStatus::kFrame) log.emplace_back(f.id, f.timestamp);
+      while (b->receive(f, clock.now()).status == RecvStatus::kFrame)
+        log.emplace_back(f.id, f.timestamp);
+      while (a->receive(f, clock.now()).status == RecvStatus::kFrame)
+        log.emplace_back(f.id, f.timestamp);
     }
     return log;
   };

@@ -27,9 +27,8 @@ inline std::string slurp(const std::string& path) {
 
 inline CommandResult run_command(const std::string& cmdline) {
   static int counter = 0;
-  const std::string err_path =
-      ::testing::TempDir() + "/cmd_stderr_" + std::to_string(::getpid()) + "_" +
-      std::to_string(counter++);
+  const std::string err_path = ::testing::TempDir() + "/cmd_stderr_" + std::to_string(::getpid()) +
+                               "_" + std::to_string(counter++);
   const std::string full = cmdline + " 2>" + err_path;
   CommandResult r;
   FILE* p = ::popen(full.c_str(), "r");

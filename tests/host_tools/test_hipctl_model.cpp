@@ -79,13 +79,13 @@ TEST(HipctlModel, JacobianJsonIsRowMajorJ) {
 
 TEST(HipctlModel, BadInputIsOneLineAndExitTwo) {
   const std::vector<std::string> bad = {
-      " ik a b c",                          // non-number
-      " ik 0.1 0.2",                        // too few values
-      " ik 0 1.5707963267948966 0",         // singular pose: S_3 parallel to N_3
-      " fk 0.1 0.2 nan",                    // not finite
+      " ik a b c",                   // non-number
+      " ik 0.1 0.2",                 // too few values
+      " ik 0 1.5707963267948966 0",  // singular pose: S_3 parallel to N_3
+      " fk 0.1 0.2 nan",             // not finite
       " torque --csv /tmp/x.csv --params /nonexistent/params.toml",  // missing file
-      " torque --trajectory circle --csv /tmp/x.csv",               // unknown trajectory
-      " identify --recording /nonexistent/rec.csv --out /tmp",      // missing recording
+      " torque --trajectory circle --csv /tmp/x.csv",                // unknown trajectory
+      " identify --recording /nonexistent/rec.csv --out /tmp",       // missing recording
   };
   for (const auto& args : bad) {
     const auto r = run_command(kHipctl + args);
@@ -96,7 +96,8 @@ TEST(HipctlModel, BadInputIsOneLineAndExitTwo) {
 }
 
 TEST(HipctlModel, TorqueCsvHasDocumentedColumnsAndOneMillisecondRows) {
-  const std::string csv = ::testing::TempDir() + "/hipctl_torque_" + std::to_string(::getpid()) + ".csv";
+  const std::string csv =
+      ::testing::TempDir() + "/hipctl_torque_" + std::to_string(::getpid()) + ".csv";
   const auto r = run_command(kHipctl + " torque --trajectory paper --csv " + csv);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const std::string text = hip::test::slurp(csv);
@@ -116,7 +117,8 @@ TEST(HipctlModel, TorqueCsvHasDocumentedColumnsAndOneMillisecondRows) {
 }
 
 TEST(HipctlModel, TorqueTakesATrajectoryFileAsRunDoes) {
-  const std::string dir = ::testing::TempDir() + "/hipctl_torque_file_" + std::to_string(::getpid());
+  const std::string dir =
+      ::testing::TempDir() + "/hipctl_torque_file_" + std::to_string(::getpid());
   const std::string table = dir + ".table.csv", csv = dir + ".csv";
   {
     std::ofstream f(table);
@@ -218,7 +220,8 @@ TEST(HipctlSize, TrajectoryFileErrorsNameLineAndColumn) {
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find(":1:9: more than 4 fields"), std::string::npos) << r.err;
 
-  const std::string good = write_temp("good_traj.csv", "# a slow nod\n0 0 0 0\n1 0 0.2 0\n2 0 0 0\n");
+  const std::string good =
+      write_temp("good_traj.csv", "# a slow nod\n0 0 0 0\n1 0 0.2 0\n2 0 0 0\n");
   r = run_command(kHipctl + " size --json --trajectory " + good);
   EXPECT_EQ(r.exit_code, 0) << r.err;
   for (const auto& p : {bad, back, few, good}) std::remove(p.c_str());

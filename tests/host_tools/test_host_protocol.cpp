@@ -20,7 +20,8 @@ using namespace hip::app::host;
 TEST(HostProtocol, CommittedDbcIsGeneratedFromTheTable) {
   const auto r = hip::test::run_command(std::string(HIPCTL_PATH) + " dbc");
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  const std::string committed = hip::test::slurp(std::string(HIP_SOURCE_DIR) + "/host_tools/dbc/hipjoint.dbc");
+  const std::string committed =
+      hip::test::slurp(std::string(HIP_SOURCE_DIR) + "/host_tools/dbc/hipjoint.dbc");
   EXPECT_EQ(r.out, committed) << "regenerate with: hipctl dbc > host_tools/dbc/hipjoint.dbc";
 }
 
@@ -148,7 +149,8 @@ TEST(HostProtocol, CommandMapRoundTrips) {
   for (int t = 0; t <= static_cast<int>(CommandType::kHome); ++t) {
     const auto type = static_cast<CommandType>(t);
     const CommandOnWire w = command_on_wire(type);
-    const bool own_message = type == CommandType::kNone || type == CommandType::kMoveTo || type == CommandType::kJog;
+    const bool own_message =
+        type == CommandType::kNone || type == CommandType::kMoveTo || type == CommandType::kJog;
     EXPECT_EQ(w.in_command_frame, !own_message) << hip::control::command_name(type);
     if (!w.in_command_frame) continue;
     ++in_frame;

@@ -43,7 +43,8 @@ int main(int argc, char** argv) {
 
   t0 = Clock::now();
   double cond = 0;
-  const Excitation e = optimise_excitation(b, nominal, ExcitationLimits{}, ExcitationSearch{}, cond);
+  const Excitation e =
+      optimise_excitation(b, nominal, ExcitationLimits{}, ExcitationSearch{}, cond);
   const double design_s = since(t0);
 
   Recording r;
@@ -71,15 +72,21 @@ int main(int argc, char** argv) {
     n = s.size();
   }
   std::sort(times.begin(), times.end());
-  std::printf("identify bench: %d base parameters of %d; base-parameter search %.3f s; excitation design %.3f s "
-              "(period %.1f s, %d harmonics)\n",
-              b.rank, kParameterCount, base_s, design_s, e.period, e.harmonics());
-  std::printf("identify bench: regressor condition (columns normalised) planned %.1f, at the %zu filtered samples %.1f\n",
-              cond, n, f.condition);
-  std::printf("identify bench: fit of a %zu-row 1 kHz recording (filter + weighted least squares + consistency): "
-              "median %.4f s, min %.4f s over %d\n",
-              r.t.size(), times[times.size() / 2], times.front(), repeat);
-  std::printf("identify bench: residual sigma %.3g %.3g %.3g N m, consistent: %s\n", f.sigma(0), f.sigma(1), f.sigma(2),
-              f.inconsistency.empty() ? "yes" : f.inconsistency.c_str());
+  std::printf(
+      "identify bench: %d base parameters of %d; base-parameter search %.3f s; excitation design "
+      "%.3f s "
+      "(period %.1f s, %d harmonics)\n",
+      b.rank, kParameterCount, base_s, design_s, e.period, e.harmonics());
+  std::printf(
+      "identify bench: regressor condition (columns normalised) planned %.1f, at the %zu filtered "
+      "samples %.1f\n",
+      cond, n, f.condition);
+  std::printf(
+      "identify bench: fit of a %zu-row 1 kHz recording (filter + weighted least squares + "
+      "consistency): "
+      "median %.4f s, min %.4f s over %d\n",
+      r.t.size(), times[times.size() / 2], times.front(), repeat);
+  std::printf("identify bench: residual sigma %.3g %.3g %.3g N m, consistent: %s\n", f.sigma(0),
+              f.sigma(1), f.sigma(2), f.inconsistency.empty() ? "yes" : f.inconsistency.c_str());
   return 0;
 }

@@ -2,10 +2,10 @@
 // alone: the regressor equals the model, the base parameters reproduce every parameter set's
 // torques, the fit recovers a parameter set from its own exact torques, the recording filter
 // differentiates exactly what it should, and the excitation keeps its limits.
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <random>
-
-#include <gtest/gtest.h>
 
 #include "firmware/model/default_parameters.hpp"
 #include "firmware/model/inverse_dynamics.hpp"
@@ -27,7 +27,8 @@ using hip::model::Parameters;
 Parameters<double> odd_parameters(std::uint64_t seed, bool gear) {
   std::mt19937_64 rng(seed);
   std::uniform_real_distribution<double> f(0.7, 1.3), shift(-0.01, 0.01);
-  Parameters<double> p = gear ? hip::model::leg_payload_parameters<double>() : hip::model::default_parameters<double>();
+  Parameters<double> p = gear ? hip::model::leg_payload_parameters<double>()
+                              : hip::model::default_parameters<double>();
   auto perturb = [&](hip::model::RigidBody<double>& b) {
     hip::model::scale_mass(b, f(rng));
     b.com += Vec3d(shift(rng), shift(rng), shift(rng));
@@ -70,9 +71,11 @@ TEST(IdentifyRegressor, EqualsTheModelsMotorTorqueForAnyParameterSet) {
         ASSERT_EQ(id.status, hip::model::KinStatus::kOk);
         const MotorState x{id.theta, id.thetadot, id.thetaddot, s.q};
         std::array<bool, 3> motoring{};
-        for (int i = 0; i < 3; ++i) motoring[static_cast<std::size_t>(i)] = id.tau_link(i) * id.thetadot(i) >= 0;
+        for (int i = 0; i < 3; ++i)
+          motoring[static_cast<std::size_t>(i)] = id.tau_link(i) * id.thetadot(i) >= 0;
         const Vec3d tau = regressor(x, k, motoring) * phi;
-        EXPECT_LT((tau - id.tau_motor).norm(), 1e-13 * (1 + id.tau_motor.norm())) << "gear " << gear << " seed " << seed;
+        EXPECT_LT((tau - id.tau_motor).norm(), 1e-13 * (1 + id.tau_motor.norm()))
+            << "gear " << gear << " seed " << seed;
       }
     }
   }
@@ -80,7 +83,8 @@ TEST(IdentifyRegressor, EqualsTheModelsMotorTorqueForAnyParameterSet) {
 
 TEST(IdentifyRegressor, PoseOfTheAnglesIsTheForwardKinematics) {
   for (const State& s : random_states(20, 3)) {
-    const auto id = hip::model::inverse_dynamics(hip::model::default_parameters<double>(), s.q, s.qd, s.qdd);
+    const auto id =
+        hip::model::inverse_dynamics(hip::model::default_parameters<double>(), s.q, s.qd, s.qdd);
     Vec3d q;
     ASSERT_TRUE(pose_of(id.theta, Vec3d::Zero(), q));
     EXPECT_LT((q - s.q).norm(), 1e-12);
@@ -115,7 +119,8 @@ TEST(IdentifyFit, RecoversAParameterSetFromItsOwnTorques) {
   std::vector<Sample> samples;
   for (const State& s : random_states(400, 99)) {
     const auto id = hip::model::inverse_dynamics(truth, s.q, s.qd, s.qdd);
-    samples.push_back(Sample{0.0, MotorState{id.theta, id.thetadot, id.thetaddot, s.q}, id.tau_motor});
+    samples.push_back(
+        Sample{0.0, MotorState{id.theta, id.thetadot, id.thetaddot, s.q}, id.tau_motor});
   }
   const FitResult f = fit_parameters(b, samples, nominal);
   const Eigen::VectorXd beta_true = b.beta_of(parameter_vector(truth));
@@ -131,7 +136,8 @@ TEST(IdentifyFit, RecoversAParameterSetFromItsOwnTorques) {
     EXPECT_LT((a.tau_motor - c.tau_motor).norm(), 8e-6);
   }
   // ... and survives the TOML round trip that hip-firmware --config reads.
-  const Parameters<double> back = hip::model::parse_parameters(hip::model::to_toml(f.parameters), "identified");
+  const Parameters<double> back =
+      hip::model::parse_parameters(hip::model::to_toml(f.parameters), "identified");
   EXPECT_TRUE(hip::model::identical(back, f.parameters));
 }
 

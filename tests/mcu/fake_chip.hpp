@@ -19,20 +19,20 @@ namespace hip::test {
 struct FakeChip {
   std::unordered_map<std::uintptr_t, std::uint32_t> regs;
   std::unordered_map<std::uintptr_t, std::uint32_t> accesses;
-  bool txe = true;            // USART SR.TXE
+  bool txe = true;  // USART SR.TXE
   bool can_mailboxes_free = false;
-  std::string uart_out;       // what was written to the console UART's DR
+  std::string uart_out;  // what was written to the console UART's DR
   std::uintptr_t uart_dr = 0;
   bool uart_dr_written = false;
   // The flash interface (RM0090 section 3.5): KEY1 then KEY2 in KEYR clear CR.LOCK; an operation
-  // started with CR.STRT (sector erase) keeps SR.BSY for `flash_busy_polls` reads of SR, then erases
-  // the sector SNB names to 0xFF (if CR was unlocked) and reports `flash_error` in SR; a program
-  // operation (CR.PG, a word written to flash) is done at once and reports `flash_error`.
+  // started with CR.STRT (sector erase) keeps SR.BSY for `flash_busy_polls` reads of SR, then
+  // erases the sector SNB names to 0xFF (if CR was unlocked) and reports `flash_error` in SR; a
+  // program operation (CR.PG, a word written to flash) is done at once and reports `flash_error`.
   int flash_busy_polls = 0;
   std::uint32_t flash_error = 0;
   bool flash_keys_ignored = false;
-  std::vector<std::uint32_t> flash_erased;        // sector numbers, in order
-  std::vector<std::uint32_t> flash_erase_psize;   // CR.PSIZE at each erase
+  std::vector<std::uint32_t> flash_erased;       // sector numbers, in order
+  std::vector<std::uint32_t> flash_erase_psize;  // CR.PSIZE at each erase
   int flash_busy_left = -1;
   bool flash_key1_seen = false;
 

@@ -28,8 +28,10 @@ struct AfEntry {
 };
 // DS8626 table 9, the entries the boards use.
 constexpr AfEntry kAlternateFunctions[] = {
-    {{GpioPort::kA, 9}, 7, "USART1_TX"}, {{GpioPort::kA, 0}, 8, "UART4_TX"},
-    {{GpioPort::kB, 8}, 9, "CAN1_RX"},   {{GpioPort::kB, 9}, 9, "CAN1_TX"},
+    {{GpioPort::kA, 9}, 7, "USART1_TX"},
+    {{GpioPort::kA, 0}, 8, "UART4_TX"},
+    {{GpioPort::kB, 8}, 9, "CAN1_RX"},
+    {{GpioPort::kB, 9}, 9, "CAN1_TX"},
 };
 
 std::string function_of(const AltPin& a) {
@@ -40,7 +42,8 @@ std::string function_of(const AltPin& a) {
 }
 
 std::string pin_name(const Pin& p) {
-  return std::string("P") + static_cast<char>('A' + static_cast<int>(p.port)) + std::to_string(p.number);
+  return std::string("P") + static_cast<char>('A' + static_cast<int>(p.port)) +
+         std::to_string(p.number);
 }
 
 bool in(std::span<const Pin> pins, const Pin& p) {
@@ -95,7 +98,7 @@ TEST(McuBoard, OdriveHoldsEnGateLowAndKeepsItsConsoleOffTheGateInputs) {
   EXPECT_EQ(b.held[0].name, "EN_GATE");
   EXPECT_EQ(b.held[0].pin, (Pin{GpioPort::kB, 12}));
   EXPECT_EQ(b.held[0].level, Level::kLow);
-  EXPECT_TRUE(in(b.power_stage, {GpioPort::kA, 9}));  // M0 high side B: not a console
+  EXPECT_TRUE(in(b.power_stage, {GpioPort::kA, 9}));    // M0 high side B: not a console
   EXPECT_EQ(b.console.tx.pin, (Pin{GpioPort::kA, 0}));  // GPIO1
   EXPECT_EQ(b.hse_hz, 8'000'000u);
   EXPECT_EQ(boards::find("odrive_v3"), &boards::odrive_v3);
@@ -124,7 +127,8 @@ std::set<std::string> driven_pins_after_startup(const Board& b) {
     for (std::uint8_t n = 0; n < 16; ++n) {
       const std::uint32_t mode = (moder >> (2 * n)) & 3u;
       // Pins the board does not name keep what they had: only the named ones are checked.
-      if (mode == gpio::kModeOutput || mode == gpio::kModeAlternate) driven.insert(pin_name({p, n}));
+      if (mode == gpio::kModeOutput || mode == gpio::kModeAlternate)
+        driven.insert(pin_name({p, n}));
     }
   }
   // Of the pins the board names: drop the ones the previous image left and nobody touched.

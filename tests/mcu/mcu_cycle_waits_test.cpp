@@ -55,8 +55,8 @@ TEST(McuCycleWaits, NoPassOfTheMainLoopPollsAPeripheralFlag) {
   ASSERT_EQ(img.can.init(rates_168mhz(), b.can), CanInitStatus::kOk);
   start_tick(168'000'000, 1000, MainLoop::on_tick);
   img.loop.start();
-  chip().txe = false;                  // the UART never takes a character
-  chip().can_mailboxes_free = false;   // no frame ever leaves
+  chip().txe = false;                 // the UART never takes a character
+  chip().can_mailboxes_free = false;  // no frame ever leaves
   std::uint32_t worst = 0;
   std::uintptr_t worst_at = 0;
   const std::uint32_t passes = MainLoop::kAliveEvery + 10;  // includes an alive line
@@ -72,8 +72,9 @@ TEST(McuCycleWaits, NoPassOfTheMainLoopPollsAPeripheralFlag) {
       worst_at = addr;
     }
   }
-  EXPECT_LE(worst, kMaxAccessesPerPass) << "register 0x" << std::hex << worst_at << " accessed " << std::dec
-                                        << worst << " times in one pass: a polled wait in the cycle path";
+  EXPECT_LE(worst, kMaxAccessesPerPass)
+      << "register 0x" << std::hex << worst_at << " accessed " << std::dec << worst
+      << " times in one pass: a polled wait in the cycle path";
   EXPECT_EQ(img.loop.stats().passes, passes);
   // The log lines were queued, never sent, never waited for; once TXE sets they all come out.
   EXPECT_EQ(log::counters().chars_sent, 0u);
@@ -89,7 +90,8 @@ TEST(McuCycleWaits, NoPassOfTheMainLoopPollsAPeripheralFlag) {
   // opened), then one every kEstopRepeat passes.
   const std::uint32_t active_passes = passes - passes / 2 - (EstopDebounce::kAssertSamples - 1);
   EXPECT_EQ(img.loop.stats().estop_frames, (active_passes - 1) / MainLoop::kEstopRepeat + 1);
-  std::printf("worst register accesses in one pass: %u (at 0x%lx)\n", worst, static_cast<unsigned long>(worst_at));
+  std::printf("worst register accesses in one pass: %u (at 0x%lx)\n", worst,
+              static_cast<unsigned long>(worst_at));
 }
 
 // The detector itself: the fault path's polled flush, run where a pass would run, is caught.

@@ -14,10 +14,10 @@ using D = EstopDebounce;
 TEST(McuEstop, APressIsSeenAfterTheAssertSamplesAndASpikeIsNot) {
   D d;
   EXPECT_FALSE(d.update(false));
-  EXPECT_FALSE(d.update(true));   // one sample high: noise
+  EXPECT_FALSE(d.update(true));  // one sample high: noise
   EXPECT_FALSE(d.update(false));
   for (int k = 1; k < D::kAssertSamples; ++k) EXPECT_FALSE(d.update(true)) << k;
-  EXPECT_TRUE(d.update(true));    // the kAssertSamples-th consecutive high sample
+  EXPECT_TRUE(d.update(true));  // the kAssertSamples-th consecutive high sample
 }
 
 TEST(McuEstop, ABouncingReleaseKeepsTheStop) {

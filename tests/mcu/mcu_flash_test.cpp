@@ -30,13 +30,15 @@ TEST(McuFlash, StoresAlternateBetweenSectors10And11AndTheNextBootLoadsTheNewest)
   for (std::uintptr_t a : kParamSectorAddress) chip().regs[a] = 0xFFFFFFFFu;  // erased headers
   FlashParamStorage flash;
   app::ParamStore store(flash);
-  EXPECT_EQ(app::boot_parameters(&flash, model::default_parameters<double>()).load.kind, app::LoadKind::kEmpty);
+  EXPECT_EQ(app::boot_parameters(&flash, model::default_parameters<double>()).load.kind,
+            app::LoadKind::kEmpty);
   for (int k = 1; k <= 3; ++k) {
     ASSERT_EQ(store.store(model::encode_record(with_payload(k))), app::StoreStatus::kOk) << k;
     EXPECT_TRUE(locked());
     const app::BootParameters b = app::boot_parameters(&flash, model::default_parameters<double>());
     ASSERT_EQ(b.load.kind, app::LoadKind::kOk);
-    EXPECT_EQ(model::encode_record(b.params), model::encode_record(with_payload(k)));  // every field
+    EXPECT_EQ(model::encode_record(b.params),
+              model::encode_record(with_payload(k)));  // every field
   }
   EXPECT_EQ(chip().flash_erased, (std::vector<std::uint32_t>{10, 11, 10}));
   for (std::uint32_t psize : chip().flash_erase_psize) EXPECT_EQ(psize, flash::kCrPsizeX32);

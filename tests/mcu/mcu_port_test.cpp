@@ -132,9 +132,15 @@ TEST(McuFilters, BanksAgreeWithHalFilterMatches) {
       const std::uint32_t idmask = f.extended ? hal::kExtIdMask : hal::kStdIdMask;
       f.id = any32(rng) & idmask;
       switch (any32(rng) % 3) {
-        case 0: f.mask = idmask; break;             // exact id
-        case 1: f.mask = 0x780 & idmask; break;     // CANopen function code
-        default: f.mask = any32(rng) & idmask; break;
+        case 0:
+          f.mask = idmask;
+          break;  // exact id
+        case 1:
+          f.mask = 0x780 & idmask;
+          break;  // CANopen function code
+        default:
+          f.mask = any32(rng) & idmask;
+          break;
       }
     }
     const FilterBanks banks = encode_filters(filters);
@@ -144,7 +150,8 @@ TEST(McuFilters, BanksAgreeWithHalFilterMatches) {
       // Half the frames are built to hit a filter, the rest are random.
       const auto& target = filters[any32(rng) % filters.size()];
       const std::uint32_t idmask = f.extended ? hal::kExtIdMask : hal::kStdIdMask;
-      f.id = (k % 2 ? (target.id & target.mask) | (any32(rng) & ~target.mask) : any32(rng)) & idmask;
+      f.id =
+          (k % 2 ? (target.id & target.mask) | (any32(rng) & ~target.mask) : any32(rng)) & idmask;
       EXPECT_EQ(hardware_accepts(banks, f), hal_accepts(filters, f))
           << "id=" << f.id << " ext=" << f.extended;
       ++compared;
@@ -154,7 +161,8 @@ TEST(McuFilters, BanksAgreeWithHalFilterMatches) {
 }
 
 TEST(McuFilters, BanksAlternateFifos) {
-  const hal::CanFilter f[3] = {{1, 0x7FF, false, true}, {2, 0x7FF, false, true}, {3, 0x7FF, false, true}};
+  const hal::CanFilter f[3] = {
+      {1, 0x7FF, false, true}, {2, 0x7FF, false, true}, {3, 0x7FF, false, true}};
   const FilterBanks b = encode_filters(f);
   EXPECT_EQ(b.bank[0].fifo, 0);
   EXPECT_EQ(b.bank[1].fifo, 1);
@@ -164,7 +172,8 @@ TEST(McuFilters, BanksAlternateFifos) {
 TEST(McuMailbox, FramesRoundTripThroughMailboxWords) {
   hal::CanFrame f = frame(0x201, false);
   f.len = 8;
-  for (int i = 0; i < 8; ++i) f.data[static_cast<std::size_t>(i)] = static_cast<std::uint8_t>(0x11 * (i + 1));
+  for (int i = 0; i < 8; ++i)
+    f.data[static_cast<std::size_t>(i)] = static_cast<std::uint8_t>(0x11 * (i + 1));
   const MailboxWords w = mailbox_from_frame(f);
   EXPECT_EQ(w.ir, 0x201u << 21);
   EXPECT_EQ(w.dtr, 8u);

@@ -72,7 +72,8 @@ McuRun read_log(const char* path) {
       EXPECT_TRUE(parse_vec(line, "q", r.q)) << line;
       EXPECT_TRUE(parse_vec(line, "tau", r.tau)) << line;
       r.max_tracking_error = bits_to_float(line.substr(line.find("max_err=") + 8, 10));
-      r.cycle_faults = static_cast<std::uint32_t>(std::stoul(line.substr(line.find("faults=") + 7)));
+      r.cycle_faults =
+          static_cast<std::uint32_t>(std::stoul(line.substr(line.find("faults=") + 7)));
       run.records.push_back(r);
     } else if (line.rfind("selftest: done ", 0) == 0) {
       run.done = true;
@@ -124,10 +125,11 @@ TEST(McuSelfTest, QemuRunMatchesHostDoubleWithinTolerance) {
   // The loop must actually track: a cycle that did nothing would also "agree" at zero torque.
   EXPECT_LT(host.back().max_tracking_error, 5e-3);
   EXPECT_GT(host.back().theta.cwiseAbs().maxCoeff(), 0.05);
-  std::printf("mcu_vs_host: records=%zu max_angle_diff_rad=%.3g (tol %.0e) max_tau_diff_Nm=%.3g "
-              "(tol %.0e) max_tracking_err_diff_rad=%.3g (tol %.0e) host_max_tracking_err_rad=%.3g\n",
-              host.size(), worst_angle, kAngleTol, worst_tau, kTorqueTol, worst_err, kErrTol,
-              host.back().max_tracking_error);
+  std::printf(
+      "mcu_vs_host: records=%zu max_angle_diff_rad=%.3g (tol %.0e) max_tau_diff_Nm=%.3g "
+      "(tol %.0e) max_tracking_err_diff_rad=%.3g (tol %.0e) host_max_tracking_err_rad=%.3g\n",
+      host.size(), worst_angle, kAngleTol, worst_tau, kTorqueTol, worst_err, kErrTol,
+      host.back().max_tracking_error);
 }
 
 }  // namespace

@@ -2,13 +2,14 @@
 // (hip_stm32f405_firmware_qemu, firmware/port/stm32f405/semihosting_can.hpp): the three emulated
 // EPOS4 drives (sim/epos) and the Simbody plant (sim/plant) on the other side of the image's two
 // semihosting pipes, advanced in the image's own time, plus the scripted host of a whole session
-// (World::host_script: enable, the paper trajectory, a move, a jog, disable). It follows lockstep_runner.hpp's order of events: drives and plant
-// exchange current and angle every 0.1 ms sub-step; a frame the image sent is delivered at the
-// first sub-step at or after its stamp; at a SYNC's delivery the plant ends its mechanics
-// interval and the drives sense their motors; the mechanism rests on its home lock until all
-// three drives are in operation enabled. No bus timing model: a frame takes no time on the wire.
-// Usage: qemu_bridge DIR      (makes DIR/can_to_sim and DIR/can_from_sim, prints "bridge: ready",
-// serves until the image stops; then prints "bridge: done ..." with what it saw)
+// (World::host_script: enable, the paper trajectory, a move, a jog, disable). It follows
+// lockstep_runner.hpp's order of events: drives and plant exchange current and angle every 0.1 ms
+// sub-step; a frame the image sent is delivered at the first sub-step at or after its stamp; at a
+// SYNC's delivery the plant ends its mechanics interval and the drives sense their motors; the
+// mechanism rests on its home lock until all three drives are in operation enabled. No bus timing
+// model: a frame takes no time on the wire. Usage: qemu_bridge DIR      (makes DIR/can_to_sim and
+// DIR/can_from_sim, prints "bridge: ready", serves until the image stops; then prints "bridge: done
+// ..." with what it saw)
 #include <fcntl.h>
 #include <sys/stat.h>
 #include <unistd.h>
@@ -60,7 +61,9 @@ bool write_all(int fd, const void* p, std::size_t n) {
   return true;
 }
 
-hal::CanFrame command(app::host::Command c, std::uint8_t seq) { return app::host::command_frame(c, seq); }
+hal::CanFrame command(app::host::Command c, std::uint8_t seq) {
+  return app::host::command_frame(c, seq);
+}
 
 class World {
  public:
@@ -69,12 +72,13 @@ class World {
   World() : plant_(model::default_parameters<double>()) {
     plant_.reset(Eigen::Vector3d::Zero());
     for (int i = 0; i < 3; ++i)
-      drives_[static_cast<std::size_t>(i)] =
-          std::make_unique<sim::epos::Epos4Drive>(static_cast<canopen::NodeId>(i + 1), sinks_[static_cast<std::size_t>(i)]);
+      drives_[static_cast<std::size_t>(i)] = std::make_unique<sim::epos::Epos4Drive>(
+          static_cast<canopen::NodeId>(i + 1), sinks_[static_cast<std::size_t>(i)]);
   }
 
   // The image's frames, then the world up to `to`; the frames sent meanwhile go to `out`.
-  void exchange(const std::vector<hal::CanFrame>& in, hal::Nanos to, std::deque<hal::CanFrame>& out) {
+  void exchange(const std::vector<hal::CanFrame>& in, hal::Nanos to,
+                std::deque<hal::CanFrame>& out) {
     for (const hal::CanFrame& f : in) pending_.push_back(f);
     while (t_ < to) substep(out);
   }
@@ -105,7 +109,9 @@ class World {
       for (auto& d : drives_) d->on_frame(f, t_);
     }
     std::array<sim::MotorCommand, 3> cmd{};
-    for (int i = 0; i < 3; ++i) cmd[static_cast<std::size_t>(i)] = drives_[static_cast<std::size_t>(i)]->step(t_, kStep, plant_.feedback(i));
+    for (int i = 0; i < 3; ++i)
+      cmd[static_cast<std::size_t>(i)] =
+          drives_[static_cast<std::size_t>(i)]->step(t_, kStep, plant_.feedback(i));
     for (std::size_t i = 0; i < 3; ++i) {
       for (hal::CanFrame f : sinks_[i].frames) {
         f.timestamp = t_;
@@ -118,7 +124,8 @@ class World {
     }
     if (!released_) {
       bool all = true;
-      for (const auto& d : drives_) all = all && d->state() == canopen::cia402::State::kOperationEnabled;
+      for (const auto& d : drives_)
+        all = all && d->state() == canopen::cia402::State::kOperationEnabled;
       released_ = all;
     }
     if (released_) plant_.step(static_cast<double>(kStep) * 1e-9, cmd);
@@ -128,11 +135,14 @@ class World {
   // The scripted host, a whole session, one step after another as the node's StatusMode frames
   // show it ready for the next: enable; the paper trajectory; a move; a jog (the jog frame
   // streamed every 20 ms as its keepalive, 0.5 s at -0.2 rad/s in alpha, then a hold, which ramps
-  // it to rest, with the keepalive going on at zero); disable. The node logs its cycle budget when it is back in ready.
+  // it to rest, with the keepalive going on at zero); disable. The node logs its cycle budget when
+  // it is back in ready.
   void host_script(const hal::CanFrame& f, std::deque<hal::CanFrame>& out) {
     using app::host::id::kJogAxis;
     using app::host::id::kMove;
-    auto put = [&](hal::CanFrame& cf, const app::host::Signal& s, double v) { app::host::write_physical(cf, s, v); };
+    auto put = [&](hal::CanFrame& cf, const app::host::Signal& s, double v) {
+      app::host::write_physical(cf, s, v);
+    };
     auto emit = [&](hal::CanFrame cf) {
       app::host::seal(cf);
       cf.timestamp = t_;
@@ -151,7 +161,8 @@ class World {
     if (f.id == canopen::cob::kSync && step_ == Step::kJogging && t_ - last_jog_ >= 20'000'000)
       emit(jog_frame(5, t_ < jog_until_ ? -0.2 : 0.0));
     if (f.id != app::host::id::kStatusMode || f.extended) return;
-    mode_ = static_cast<control::Mode>(app::host::read_physical(f, app::host::signal(app::host::id::kStatusMode, "mode")));
+    mode_ = static_cast<control::Mode>(
+        app::host::read_physical(f, app::host::signal(app::host::id::kStatusMode, "mode")));
     const bool enabled = mode_ == control::Mode::kEnabled, moving = mode_ == control::Mode::kMoving;
     switch (step_) {
       case Step::kEnable:
@@ -200,7 +211,14 @@ class World {
     }
   }
 
-  enum class Step : std::uint8_t { kEnable, kPaper, kPaperRunning, kMoveRunning, kJogging, kDisabled };
+  enum class Step : std::uint8_t {
+    kEnable,
+    kPaper,
+    kPaperRunning,
+    kMoveRunning,
+    kJogging,
+    kDisabled
+  };
   sim::Plant plant_;
   std::array<sim::epos::FrameQueue, 3> sinks_{};
   std::array<std::unique_ptr<sim::epos::Epos4Drive>, 3> drives_{};
@@ -226,7 +244,8 @@ int main(int argc, char** argv) {
   const std::string to_sim = dir + "/can_to_sim", from_sim = dir + "/can_from_sim";
   for (const std::string& p : {to_sim, from_sim}) {
     if (::mkfifo(p.c_str(), 0600) != 0 && errno != EEXIST) {
-      std::fprintf(stderr, "qemu_bridge: cannot make the pipe %s: %s\n", p.c_str(), std::strerror(errno));
+      std::fprintf(stderr, "qemu_bridge: cannot make the pipe %s: %s\n", p.c_str(),
+                   std::strerror(errno));
       return 2;
     }
   }
@@ -247,7 +266,8 @@ int main(int argc, char** argv) {
   for (;;) {
     wire::Header h;
     if (!read_all(in, &h, sizeof h)) break;
-    if (h.magic != wire::kMagic || h.count > wire::kMaxFrames || !read_all(in, buf.data(), h.count * sizeof(wire::Frame))) {
+    if (h.magic != wire::kMagic || h.count > wire::kMaxFrames ||
+        !read_all(in, buf.data(), h.count * sizeof(wire::Frame))) {
       std::fprintf(stderr, "qemu_bridge: malformed exchange from the image\n");
       return 1;
     }
@@ -261,11 +281,14 @@ int main(int argc, char** argv) {
       buf[i] = wire::to_wire(outbox.front());
       outbox.pop_front();
     }
-    if (!write_all(out, &r, sizeof r) || !write_all(out, buf.data(), r.count * sizeof(wire::Frame))) break;
+    if (!write_all(out, &r, sizeof r) || !write_all(out, buf.data(), r.count * sizeof(wire::Frame)))
+      break;
     ++exchanges;
   }
   std::printf("bridge: done exchanges=%llu syncs=%llu t=%.3f s mode=%d moved=%d session_step=%d\n",
-              static_cast<unsigned long long>(exchanges), static_cast<unsigned long long>(world.syncs()),
-              static_cast<double>(world.now()) * 1e-9, static_cast<int>(world.mode()), world.moved() ? 1 : 0, world.step());
+              static_cast<unsigned long long>(exchanges),
+              static_cast<unsigned long long>(world.syncs()),
+              static_cast<double>(world.now()) * 1e-9, static_cast<int>(world.mode()),
+              world.moved() ? 1 : 0, world.step());
   return 0;
 }

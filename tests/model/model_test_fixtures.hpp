@@ -3,9 +3,8 @@
 // full inertia tensors).
 #pragma once
 
-#include <cmath>
-
 #include <Eigen/Geometry>
+#include <cmath>
 
 #include "firmware/model/default_parameters.hpp"
 #include "firmware/model/parameters.hpp"
@@ -24,7 +23,8 @@ inline TrajectorySample paper_trajectory(double t) {
 }
 
 // A symmetric positive definite inertia with all products non-zero: R diag(d) R^T.
-inline Mat3<double> full_inertia(double a, double b, double c, const Vec3<double>& axis, double angle) {
+inline Mat3<double> full_inertia(double a, double b, double c, const Vec3<double>& axis,
+                                 double angle) {
   const Mat3<double> r = Eigen::AngleAxisd(angle, axis.normalized()).toRotationMatrix();
   return r * Vec3<double>(a, b, c).asDiagonal() * r.transpose();
 }

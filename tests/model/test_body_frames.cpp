@@ -3,9 +3,9 @@
 // independent eq. 2 reference (tests/common/eq2_reference.hpp) with centres of mass off every
 // body's plane, full inertia tensors and gravity tilted off -z, at random poses, rates and
 // accelerations: the base-frame body sum, the per-cycle body-frame form and the fused evaluation.
-#include <cstdio>
-
 #include <gtest/gtest.h>
+
+#include <cstdio>
 
 #include "firmware/model/body_frames.hpp"
 #include "firmware/model/body_motion.hpp"
@@ -28,7 +28,9 @@ TEST(BodyFrames, ProximalFramesAreEq2sWithNThreePlusEz) {
     const BodyMotions<double> bm = body_motions(ref.theta, s.q, ref.thetadot);
     for (int b = 0; b < kBodyCount; ++b) {
       worst = std::max(worst, (bm.body[static_cast<std::size_t>(b)].rotation -
-                               ref.frame[static_cast<std::size_t>(b)]).cwiseAbs().maxCoeff());
+                               ref.frame[static_cast<std::size_t>(b)])
+                                  .cwiseAbs()
+                                  .maxCoeff());
     }
   }
   EXPECT_LT(worst, 1e-15);
@@ -53,9 +55,10 @@ TEST(BodyFrames, TorquesMatchTheEq2ReferenceWithOffPlaneMassesAndTiltedGravity) 
                           (fused.thetadot - ref.thetadot).cwiseAbs().maxCoeff() / 10.0,
                           (fused.thetaddot - ref.thetaddot).cwiseAbs().maxCoeff() / 100.0});
   }
-  std::printf("[eq2] 2000 random states: peak |tau| %.4e N m; max error relative to peak: body sum "
-              "%.3e, body-frame form %.3e, fused %.3e; motor rates %.3e\n",
-              peak, err_sum / peak, err_cycle / peak, err_fused / peak, err_rates);
+  std::printf(
+      "[eq2] 2000 random states: peak |tau| %.4e N m; max error relative to peak: body sum "
+      "%.3e, body-frame form %.3e, fused %.3e; motor rates %.3e\n",
+      peak, err_sum / peak, err_cycle / peak, err_fused / peak, err_rates);
   EXPECT_GT(peak, 0.45);
   EXPECT_LT(err_rates, 2e-15);
   EXPECT_LT(err_sum, 2e-15 * peak);

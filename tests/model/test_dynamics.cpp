@@ -2,13 +2,13 @@
 // balance and by an independent Lagrange route (T - V built from numerically differentiated body
 // orientations, then the Euler-Lagrange equations by numerical differentiation), on the paper's
 // trajectory (eq. 36) with a payload, off-centre masses and full inertia tensors.
+#include <gtest/gtest.h>
+
+#include <Eigen/Eigenvalues>
 #include <cmath>
 #include <cstdio>
 #include <numbers>
 #include <random>
-
-#include <Eigen/Eigenvalues>
-#include <gtest/gtest.h>
 
 #include "firmware/model/dynamics.hpp"
 #include "firmware/model/kinematics.hpp"
@@ -51,11 +51,13 @@ TEST(Dynamics, PowerBalanceAlongPaperTrajectory) {
   }
   EXPECT_GT(peak_power, 0.1);
   EXPECT_LT(worst, 1e-7 * peak_power);
-  std::printf("power balance: worst |tau.thetadot - dE/dt| / peak power = %.3g\n", worst / peak_power);
+  std::printf("power balance: worst |tau.thetadot - dE/dt| / peak power = %.3g\n",
+              worst / peak_power);
 }
 
 // The independent route. Body orientations from the position kinematics only.
-std::array<Mat3<double>, kBodyCount> orientations(const Vec3<double>& theta, const Vec3<double>& q_guess) {
+std::array<Mat3<double>, kBodyCount> orientations(const Vec3<double>& theta,
+                                                  const Vec3<double>& q_guess) {
   const FkResult<double> fk = forward_kinematics(theta, q_guess);
   EXPECT_EQ(fk.status, KinStatus::kOk);
   const Mat3<double> p = intermediate_axes(theta), s = platform_axes(fk.q);
@@ -91,9 +93,11 @@ struct NumericLagrange {
     Mat3<double> m = Mat3<double>::Zero();
     for (std::size_t b = 0; b < kBodyCount; ++b) {
       const RigidBody<double>& rb = body_parameters(p, static_cast<int>(b));
-      const Mat3<double> io = r0[b] * (rb.inertia + rb.mass * (rb.com.squaredNorm() * Mat3<double>::Identity() -
-                                                              rb.com * rb.com.transpose())) *
-                              r0[b].transpose();
+      const Mat3<double> io =
+          r0[b] *
+          (rb.inertia + rb.mass * (rb.com.squaredNorm() * Mat3<double>::Identity() -
+                                   rb.com * rb.com.transpose())) *
+          r0[b].transpose();
       for (int j = 0; j < 3; ++j) {
         for (int k = 0; k < 3; ++k) {
           m(j, k) += w[b][static_cast<std::size_t>(j)].dot(io * w[b][static_cast<std::size_t>(k)]);
@@ -114,7 +118,8 @@ struct NumericLagrange {
   }
 
   // tau = d/dt(M thetadot) - dT/dtheta + dV/dtheta with the theta-derivatives by differences.
-  Vec3<double> torque(const Vec3<double>& theta, const Vec3<double>& td, const Vec3<double>& tdd) const {
+  Vec3<double> torque(const Vec3<double>& theta, const Vec3<double>& td,
+                      const Vec3<double>& tdd) const {
     const double h = 1e-4, hv = 1e-5;
     std::array<Mat3<double>, 3> dm;
     Vec3<double> dv;
@@ -149,7 +154,8 @@ TEST(Dynamics, MatchesLagrangeByNumericalDifferentiation) {
   }
   EXPECT_LT(worst, 1e-6 * peak) << "peak " << peak;
   RecordProperty("lagrange_relative_error", std::to_string(worst / peak));
-  std::printf("Lagrange route: worst |tau - tau_lagrange| / peak = %.3g (peak %.4g N m)\n", worst / peak, peak);
+  std::printf("Lagrange route: worst |tau - tau_lagrange| / peak = %.3g (peak %.4g N m)\n",
+              worst / peak, peak);
 }
 
 TEST(Dynamics, ForwardDynamicsInvertsLinkTorques) {
@@ -174,11 +180,13 @@ TEST(Dynamics, DecompositionIsConsistent) {
   EXPECT_GT(Eigen::SelfAdjointEigenSolver<Mat3<double>>(m).eigenvalues().minCoeff(), 0.0);
   const Vec3<double> tau = link_torques(p, s.theta, s.q, s.thetadot, s.thetaddot);
   EXPECT_LT((m * s.thetaddot + bias_torques(p, s.theta, s.q, s.thetadot) - tau).norm(), 1e-12);
-  EXPECT_LT((gravity_torques(p, s.theta, s.q) -
-             link_torques(p, s.theta, s.q, Vec3<double>::Zero().eval(), Vec3<double>::Zero().eval()))
-                .norm(),
-            1e-14);
-  EXPECT_NEAR(kinetic_energy(p, s.theta, s.q, s.thetadot), 0.5 * s.thetadot.dot(m * s.thetadot), 1e-14);
+  EXPECT_LT(
+      (gravity_torques(p, s.theta, s.q) -
+       link_torques(p, s.theta, s.q, Vec3<double>::Zero().eval(), Vec3<double>::Zero().eval()))
+          .norm(),
+      1e-14);
+  EXPECT_NEAR(kinetic_energy(p, s.theta, s.q, s.thetadot), 0.5 * s.thetadot.dot(m * s.thetadot),
+              1e-14);
 }
 
 TEST(Dynamics, QSpaceFormUsesJTransposeAndReproducesLinkTorques) {
@@ -225,8 +233,8 @@ TEST(Dynamics, MotorTorquesApplyGearEfficiencyInTheDirectionOfPowerFlow) {
     const bool drives = tau(i) * s.thetadot(i) >= 0;
     (drives ? motoring : generating)++;
     const double load = drives ? tau(i) / (n * eta) : tau(i) * eta / n;
-    const double expect = load + jr * n * s.thetaddot(i) + bv * n * s.thetadot(i) +
-                          fc * (s.thetadot(i) > 0 ? 1 : -1);
+    const double expect =
+        load + jr * n * s.thetaddot(i) + bv * n * s.thetadot(i) + fc * (s.thetadot(i) > 0 ? 1 : -1);
     EXPECT_NEAR(tm(i), expect, 1e-15);
     // The motor's mechanical power covers the link's plus losses when it drives the load.
     if (drives) {
@@ -258,11 +266,12 @@ TEST(Dynamics, InverseDynamicsBundleMatchesTheSeparateFunctions) {
     EXPECT_LT((id.thetadot - s.thetadot).norm(), 1e-15);
     EXPECT_LT((id.thetaddot - s.thetaddot).norm(), 1e-14);
     EXPECT_LT((id.tau_link - link_torques(p, s.theta, s.q, s.thetadot, s.thetaddot)).norm(), 1e-14);
-    EXPECT_LT((id.tau_motor - motor_torques(p, s.theta, s.q, s.thetadot, s.thetaddot)).norm(), 1e-15);
+    EXPECT_LT((id.tau_motor - motor_torques(p, s.theta, s.q, s.thetadot, s.thetaddot)).norm(),
+              1e-15);
     EXPECT_LT((id.jac.J - jacobians(s.theta, s.q).J).norm(), 1e-15);
   }
-  EXPECT_EQ(inverse_dynamics(p, Vec3<double>(0, std::numbers::pi / 2, 0), Vec3<double>::Zero().eval(),
-                             Vec3<double>::Zero().eval())
+  EXPECT_EQ(inverse_dynamics(p, Vec3<double>(0, std::numbers::pi / 2, 0),
+                             Vec3<double>::Zero().eval(), Vec3<double>::Zero().eval())
                 .status,
             KinStatus::kSingular);
 }
@@ -282,8 +291,9 @@ TEST(Dynamics, FloatInstantiationAgreesWithDouble) {
   const Parameters<float> pf = default_parameters<float>();
   const State s = paper_state(3.1);
   const Vec3<double> td = link_torques(pd, s.theta, s.q, s.thetadot, s.thetaddot);
-  const Vec3<float> tf = link_torques(pf, Vec3<float>(s.theta.cast<float>()), Vec3<float>(s.q.cast<float>()),
-                                      Vec3<float>(s.thetadot.cast<float>()), Vec3<float>(s.thetaddot.cast<float>()));
+  const Vec3<float> tf =
+      link_torques(pf, Vec3<float>(s.theta.cast<float>()), Vec3<float>(s.q.cast<float>()),
+                   Vec3<float>(s.thetadot.cast<float>()), Vec3<float>(s.thetaddot.cast<float>()));
   EXPECT_LT((tf.cast<double>() - td).norm(), 1e-5 * td.norm());
 }
 

@@ -3,10 +3,10 @@
 // inverse_dynamics(DynamicsModel, q, qdot, qddot)) against the base-frame body-by-body sum
 // link_torques_reference and the separate kinematics calls, along the paper's trajectory (eq. 36)
 // with a payload, off-centre masses and full inertia tensors. Agreement is to rounding.
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <numbers>
-
-#include <gtest/gtest.h>
 
 #include "firmware/model/dynamics.hpp"
 #include "firmware/model/dynamics_model.hpp"
@@ -69,7 +69,8 @@ TEST(DynamicsModel, FusedInverseDynamicsEqualsTheSeparateCalls) {
     EXPECT_LT((id.tau_link - tau_link).norm(), 1e-13 * tau_link.norm());
     const Vec3<double> tau_motor = motor_torques(p, ik.theta, ts.q, td, tdd);
     EXPECT_LT((id.tau_motor - tau_motor).norm(), 1e-13 * tau_motor.norm());
-    EXPECT_LT((motor_torques(d, ik.theta, ts.q, td, tdd) - tau_motor).norm(), 1e-13 * tau_motor.norm());
+    EXPECT_LT((motor_torques(d, ik.theta, ts.q, td, tdd) - tau_motor).norm(),
+              1e-13 * tau_motor.norm());
   }
 }
 
@@ -115,19 +116,24 @@ TEST(DynamicsModel, FloatFusedPathAgreesWithDouble) {
   const Parameters<double> pd = rich_parameters();
   Parameters<float> pf = default_parameters<float>();
   for (std::size_t i = 0; i < 3; ++i) {
-    pf.proximal[i] = {float(pd.proximal[i].mass), pd.proximal[i].com.cast<float>(), pd.proximal[i].inertia.cast<float>()};
-    pf.distal[i] = {float(pd.distal[i].mass), pd.distal[i].com.cast<float>(), pd.distal[i].inertia.cast<float>()};
+    pf.proximal[i] = {float(pd.proximal[i].mass), pd.proximal[i].com.cast<float>(),
+                      pd.proximal[i].inertia.cast<float>()};
+    pf.distal[i] = {float(pd.distal[i].mass), pd.distal[i].com.cast<float>(),
+                    pd.distal[i].inertia.cast<float>()};
   }
-  pf.platform = {float(pd.platform.mass), pd.platform.com.cast<float>(), pd.platform.inertia.cast<float>()};
-  pf.payload = {float(pd.payload.mass), pd.payload.com.cast<float>(), pd.payload.inertia.cast<float>()};
+  pf.platform = {float(pd.platform.mass), pd.platform.com.cast<float>(),
+                 pd.platform.inertia.cast<float>()};
+  pf.payload = {float(pd.payload.mass), pd.payload.com.cast<float>(),
+                pd.payload.inertia.cast<float>()};
   pf.gravity = pd.gravity.cast<float>();
   const DynamicsModel<double> dd = make_dynamics_model(pd);
   const DynamicsModel<float> df = make_dynamics_model(pf);
   for (double t = 0.0; t <= 8.0; t += 0.29) {
     const test::TrajectorySample ts = paper_trajectory(t);
     const auto a = inverse_dynamics(dd, ts.q, ts.qdot, ts.qddot);
-    const auto b = inverse_dynamics(df, Vec3<float>(ts.q.cast<float>()), Vec3<float>(ts.qdot.cast<float>()),
-                                    Vec3<float>(ts.qddot.cast<float>()));
+    const auto b =
+        inverse_dynamics(df, Vec3<float>(ts.q.cast<float>()), Vec3<float>(ts.qdot.cast<float>()),
+                         Vec3<float>(ts.qddot.cast<float>()));
     ASSERT_EQ(b.status, KinStatus::kOk);
     EXPECT_LT((b.theta.cast<double>() - a.theta).norm(), 1e-5);
     EXPECT_LT((b.tau_link.cast<double>() - a.tau_link).norm(), 1e-4 * a.tau_link.norm());

@@ -2,11 +2,11 @@
 // model/gain_bounds.hpp derives from the mechanism (the holding gain from the gravity load), the
 // [gains] table of the TOML file (all or none, one line naming a bad key), and the parameter
 // record's version 2 that carries them, with a version 1 record still read (as derived gains).
+#include <gtest/gtest.h>
+
 #include <cstring>
 #include <stdexcept>
 #include <string>
-
-#include <gtest/gtest.h>
 
 #include "firmware/model/crc32.hpp"
 #include "firmware/model/default_parameters.hpp"
@@ -43,7 +43,8 @@ TEST(GainBounds, HoldingGainFollowsTheGravityLoadAndTheDefaultsLieInside) {
   EXPECT_NEAR(d.kp_min[2], 4.432, 0.01);
   const GainBounds leg = gain_bounds(leg_payload_parameters<double>());
   EXPECT_NEAR(leg.kp_min[2], 2.373, 0.01);
-  for (const Parameters<double>& p : {default_parameters<double>(), leg_payload_parameters<double>()}) {
+  for (const Parameters<double>& p :
+       {default_parameters<double>(), leg_payload_parameters<double>()}) {
     const GainBounds b = gain_bounds(p);
     const auto g = bandwidth_gains(p);
     for (std::size_t i = 0; i < 3; ++i) {
@@ -82,21 +83,28 @@ TEST(GainsToml, TheTableRoundTripsAndReachesTheRecord) {
 
 TEST(GainsToml, BadTablesGetOneLineNamingTheKey) {
   const std::string full = gains_toml(derived(default_parameters<double>()));
-  EXPECT_EQ(load_error("[gains]\nfeedforward = true\nkp = [20, 20, 20]\n"),
-            "rig.toml: gains.ki: missing (a [gains] table gives every key, an array of 3: motors 1-3)");
+  EXPECT_EQ(
+      load_error("[gains]\nfeedforward = true\nkp = [20, 20, 20]\n"),
+      "rig.toml: gains.ki: missing (a [gains] table gives every key, an array of 3: motors 1-3)");
   EXPECT_EQ(load_error(full + "kq = 1\n"), "rig.toml: gains.kq: unknown key");
   std::string zero = full;
-  zero.replace(zero.find("kp = [") + 6, zero.find(',', zero.find("kp = [")) - zero.find("kp = [") - 6, "0.0");
-  EXPECT_EQ(load_error(zero).rfind("rig.toml: gains.kp[0]: below the holding gain 7.03", 0), 0u) << load_error(zero);
-  EXPECT_NE(load_error(zero).find("(got 0.0): the P term alone must hold its largest gravity torque within 0.05 rad"),
+  zero.replace(zero.find("kp = [") + 6,
+               zero.find(',', zero.find("kp = [")) - zero.find("kp = [") - 6, "0.0");
+  EXPECT_EQ(load_error(zero).rfind("rig.toml: gains.kp[0]: below the holding gain 7.03", 0), 0u)
+      << load_error(zero);
+  EXPECT_NE(load_error(zero).find(
+                "(got 0.0): the P term alone must hold its largest gravity torque within 0.05 rad"),
             std::string::npos);
   Parameters<double> p = default_parameters<double>();
   p.gains = derived(p);
   p.gains.axis[2].kd = 1e3;
-  EXPECT_EQ(load_error(to_toml(p)).rfind("rig.toml: gains.kd[2]: above the gain limit", 0), 0u) << load_error(to_toml(p));
+  EXPECT_EQ(load_error(to_toml(p)).rfind("rig.toml: gains.kd[2]: above the gain limit", 0), 0u)
+      << load_error(to_toml(p));
   p.gains = derived(p);
   p.gains.axis[1].derivative_cutoff_hz = 450;
-  EXPECT_EQ(load_error(to_toml(p)), "rig.toml: gains.derivative_cutoff[1]: outside the derivative cutoff band 1.0..400.0 Hz (got 450.0)");
+  EXPECT_EQ(load_error(to_toml(p)),
+            "rig.toml: gains.derivative_cutoff[1]: outside the derivative cutoff band 1.0..400.0 "
+            "Hz (got 450.0)");
 }
 
 TEST(GainsRecord, RefusesAZeroKpWithTheKeyTheLoaderNames) {
@@ -119,14 +127,15 @@ TEST(GainsRecord, AVersionOneRecordIsReadWithDerivedGains) {
   std::vector<std::uint8_t> v1(kRecordHeaderBytes + kRecordV1PayloadBytes);
   const std::size_t doubles1 = (kRecordDoubles - kRecordGainDoubles) * 8;
   std::memcpy(v1.data(), v2.data(), kRecordHeaderBytes + doubles1);
-  std::memcpy(v1.data() + kRecordHeaderBytes + doubles1, v2.data() + kRecordHeaderBytes + kRecordDoubles * 8,
-              kRecordIntegerBytes);
+  std::memcpy(v1.data() + kRecordHeaderBytes + doubles1,
+              v2.data() + kRecordHeaderBytes + kRecordDoubles * 8, kRecordIntegerBytes);
   auto seal = [&v1](std::uint16_t version) {
     v1[4] = static_cast<std::uint8_t>(version);
     v1[5] = 0;
     const std::uint32_t len = kRecordV1PayloadBytes;
     for (int i = 0; i < 4; ++i) v1[8 + i] = static_cast<std::uint8_t>(len >> (8 * i));
-    const std::uint32_t crc = crc32(std::span<const std::uint8_t>(v1.data() + kRecordHeaderBytes, kRecordV1PayloadBytes));
+    const std::uint32_t crc =
+        crc32(std::span<const std::uint8_t>(v1.data() + kRecordHeaderBytes, kRecordV1PayloadBytes));
     for (int i = 0; i < 4; ++i) v1[12 + i] = static_cast<std::uint8_t>(crc >> (8 * i));
   };
   seal(1);
@@ -155,7 +164,8 @@ TEST(GainsRecord, GainsNotInForceMustBeZero) {
   const std::size_t at = kRecordHeaderBytes + (kRecordDoubles - kRecordGainDoubles) * 8;
   const double one = 1.0;
   std::memcpy(b.data() + at, &one, 8);
-  const std::uint32_t crc = crc32(std::span<const std::uint8_t>(b.data() + kRecordHeaderBytes, kRecordPayloadBytes));
+  const std::uint32_t crc =
+      crc32(std::span<const std::uint8_t>(b.data() + kRecordHeaderBytes, kRecordPayloadBytes));
   for (int i = 0; i < 4; ++i) b[12 + i] = static_cast<std::uint8_t>(crc >> (8 * i));
   Parameters<double> out{};
   EXPECT_EQ(decode_record(b, out).status, RecordStatus::kValue);

@@ -30,7 +30,8 @@ TEST(HomingParameters, StopBoxIsSingularityFree) {
         const int k[3] = {a, b, c};
         for (int i = 0; i < 3; ++i)
           th(i) = s.lower[static_cast<std::size_t>(i)] +
-                  (s.upper[static_cast<std::size_t>(i)] - s.lower[static_cast<std::size_t>(i)]) * k[i] / kSteps;
+                  (s.upper[static_cast<std::size_t>(i)] - s.lower[static_cast<std::size_t>(i)]) *
+                      k[i] / kSteps;
         const auto fk = forward_kinematics<double>(th, Vec3<double>::Zero(), 50);
         ASSERT_EQ(fk.status, KinStatus::kOk) << th.transpose();
         const auto j = jacobians<double>(th, fk.q);
@@ -72,7 +73,8 @@ TEST(HomingParameters, ReferenceAngleOfEachMethod) {
 
 TEST(HomingParameters, TomlTablesAndDefaults) {
   const auto h = parse_homing_parameters(
-      "[stops]\nupper = [0.6, 0.65, 0.7]\n[homing]\nmethod = -3\ncurrent_threshold = 8\n", "t.toml");
+      "[stops]\nupper = [0.6, 0.65, 0.7]\n[homing]\nmethod = -3\ncurrent_threshold = 8\n",
+      "t.toml");
   EXPECT_EQ(h.method, -3);
   EXPECT_DOUBLE_EQ(h.current_threshold, 8.0);
   EXPECT_DOUBLE_EQ(h.stops.upper[1], 0.65);
@@ -91,10 +93,13 @@ TEST(HomingParameters, TomlErrorsNameTheKey) {
     }
     return std::string("no error");
   };
-  EXPECT_EQ(error("[homing]\nmethod = 7\n"), "t.toml: homing.method: must be -1, -2, -3, -4 or 37 (got 7)");
+  EXPECT_EQ(error("[homing]\nmethod = 7\n"),
+            "t.toml: homing.method: must be -1, -2, -3, -4 or 37 (got 7)");
   EXPECT_EQ(error("[homing]\nspeed = 1\n"), "t.toml: homing.speed: unknown key");
-  EXPECT_EQ(error("[homing]\ncurrent_threshold = 0\n"), "t.toml: homing.current_threshold: must be positive (got 0.0)");
-  EXPECT_EQ(error("[stops]\nlower = [0.8, 0, 0]\n"), "t.toml: stops.lower[0]: must be below stops.upper");
+  EXPECT_EQ(error("[homing]\ncurrent_threshold = 0\n"),
+            "t.toml: homing.current_threshold: must be positive (got 0.0)");
+  EXPECT_EQ(error("[stops]\nlower = [0.8, 0, 0]\n"),
+            "t.toml: stops.lower[0]: must be below stops.upper");
   EXPECT_EQ(error("[stops]\nupper = [1, 2]\n"), "t.toml: stops.upper: expected 3 elements, got 2");
 }
 

@@ -1,9 +1,9 @@
 // tests/model/test_jacobian.cpp: A, B, J (paper eq. 7-8) and the exact acceleration maps
 // against central finite differences of the position kinematics.
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <random>
-
-#include <gtest/gtest.h>
 
 #include "firmware/model/jacobian.hpp"
 #include "firmware/model/kinematics.hpp"
@@ -37,8 +37,10 @@ TEST(Jacobian, AandBAreTheDerivativesOfTheConstraint) {
     const Jacobians<double> j = jacobians(theta, q);
     for (int k = 0; k < 3; ++k) {
       const Vec3<double> e = Vec3<double>::Unit(k) * h;
-      const Vec3<double> da = (constraint<double>(theta + e, q) - constraint<double>(theta - e, q)) / (2 * h);
-      const Vec3<double> db = (constraint<double>(theta, q + e) - constraint<double>(theta, q - e)) / (2 * h);
+      const Vec3<double> da =
+          (constraint<double>(theta + e, q) - constraint<double>(theta - e, q)) / (2 * h);
+      const Vec3<double> db =
+          (constraint<double>(theta, q + e) - constraint<double>(theta, q - e)) / (2 * h);
       EXPECT_LT((da - j.A.col(k)).norm(), 1e-9);
       EXPECT_LT((db - j.B.col(k)).norm(), 1e-9);
     }
@@ -72,7 +74,9 @@ TEST(Jacobian, ThetaAccelMatchesFiniteDifferencesAlongAPath) {
   const double h = 1e-4;
   const Vec3<double> v(0.7, -0.4, 1.1), a(-2.0, 1.5, 0.8);
   for (const Vec3<double>& q0 : test_poses()) {
-    auto theta_at = [&](double t) { return inverse_kinematics<double>(q0 + v * t + a * (t * t / 2)).theta; };
+    auto theta_at = [&](double t) {
+      return inverse_kinematics<double>(q0 + v * t + a * (t * t / 2)).theta;
+    };
     const Vec3<double> fd = (theta_at(h) - 2 * theta_at(0) + theta_at(-h)) / (h * h);
     const Vec3<double> fd_rate = (theta_at(h) - theta_at(-h)) / (2 * h);
     const Vec3<double> theta = theta_at(0);

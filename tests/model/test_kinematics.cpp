@@ -1,11 +1,11 @@
 // tests/model/test_kinematics.cpp: paper eq. 1-6 (axes, constraint, inverse and forward
 // kinematics) in double and float, and the explicit failure statuses.
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <limits>
 #include <numbers>
 #include <random>
-
-#include <gtest/gtest.h>
 
 #include "firmware/model/jacobian.hpp"
 #include "firmware/model/kinematics.hpp"
@@ -150,8 +150,12 @@ void expect_fk_margins_are_jacobians(S tol) {
     }
   }
 }
-TEST(Kinematics, ForwardKinematicsMarginsAreTheJacobiansAtTheRootDouble) { expect_fk_margins_are_jacobians<double>(0.0); }
-TEST(Kinematics, ForwardKinematicsMarginsAreTheJacobiansAtTheRootFloat) { expect_fk_margins_are_jacobians<float>(2e-5f); }
+TEST(Kinematics, ForwardKinematicsMarginsAreTheJacobiansAtTheRootDouble) {
+  expect_fk_margins_are_jacobians<double>(0.0);
+}
+TEST(Kinematics, ForwardKinematicsMarginsAreTheJacobiansAtTheRootFloat) {
+  expect_fk_margins_are_jacobians<float>(2e-5f);
+}
 
 TEST(Kinematics, MotorAxesAreTheSignedAxes) {
   for (int i = 0; i < 3; ++i) {
@@ -207,8 +211,8 @@ TEST(Kinematics, NonFiniteInputIsOutOfReach) {
 
 TEST(Kinematics, ForwardKinematicsRejectsARootOnAnotherBranch) {
   // theta_1 = pi reverses P_1; q = 0 still satisfies f = 0, but not on the home branch.
-  const FkResult<double> fk = forward_kinematics(Vec3<double>(std::numbers::pi, 0.0, 0.0),
-                                                 Vec3<double>::Zero().eval());
+  const FkResult<double> fk =
+      forward_kinematics(Vec3<double>(std::numbers::pi, 0.0, 0.0), Vec3<double>::Zero().eval());
   EXPECT_EQ(fk.status, KinStatus::kOutOfReach);
 }
 

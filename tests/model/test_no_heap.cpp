@@ -18,7 +18,8 @@ TEST(NoHeap, FloatModelCycleAllocatesNothing) {
   const Vec3<float> q(0.2f, -0.3f, 0.25f), qd(0.5f, -0.4f, 0.3f), qdd(1.0f, 2.0f, -1.5f);
   Eigen::internal::set_is_malloc_allowed(false);
   const IkResult<float> ik = inverse_kinematics(q);
-  const FkResult<float> fk = forward_kinematics(ik.theta, Vec3<float>(q + Vec3<float>::Constant(0.01f)));
+  const FkResult<float> fk =
+      forward_kinematics(ik.theta, Vec3<float>(q + Vec3<float>::Constant(0.01f)));
   const Jacobians<float> j = jacobians(ik.theta, q);
   const Vec3<float> td = theta_rate(ik.theta, q, qd);
   const Vec3<float> tdd = theta_accel(ik.theta, q, qd, qdd);

@@ -2,11 +2,11 @@
 // of a known rotation: R(b) = R(a) Rot(axis, phi) has orientation error phi from R(a), in double
 // and in float, from large angles down to the small tracking errors the node reports, where the
 // acos form it replaces cannot resolve them in float.
-#include <cmath>
-#include <random>
+#include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
-#include <gtest/gtest.h>
+#include <cmath>
+#include <random>
 
 #include "firmware/model/orientation_error.hpp"
 
@@ -16,7 +16,8 @@ namespace {
 // The eq. 4 angles of R(a) Rot(axis, phi), recovered from the matrix (R = Rz Ry Rx).
 Vec3<double> turned(const Vec3<double>& a, const Vec3<double>& axis, double phi) {
   const Mat3<double> r = rotation(a) * Eigen::AngleAxisd(phi, axis.normalized()).toRotationMatrix();
-  return Vec3<double>(std::atan2(r(1, 0), r(0, 0)), std::asin(-r(2, 0)), std::atan2(r(2, 1), r(2, 2)));
+  return Vec3<double>(std::atan2(r(1, 0), r(0, 0)), std::asin(-r(2, 0)),
+                      std::atan2(r(2, 1), r(2, 2)));
 }
 
 TEST(OrientationError, DoubleIsTheRotationAngle) {

@@ -2,13 +2,13 @@
 // round-trips every field bit-exactly, and each refusal (truncation, magic, version, length, CRC,
 // a value out of range, a body that is not physical) is the one decode_record reports; the TOML
 // loader and the record share one check (parameter_checks.hpp) and name the same key.
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <cstring>
 #include <limits>
 #include <stdexcept>
 #include <string>
-
-#include <gtest/gtest.h>
 
 #include "firmware/model/crc32.hpp"
 #include "firmware/model/default_parameters.hpp"
@@ -29,7 +29,9 @@ TEST(Crc32, MatchesTheIeeeCheckValue) {
   const char* s = "123456789";
   const auto* p = reinterpret_cast<const std::uint8_t*>(s);
   EXPECT_EQ(crc32(std::span<const std::uint8_t>(p, 9)), 0xCBF43926u);
-  EXPECT_EQ(crc32(std::span<const std::uint8_t>(p + 4, 5), crc32(std::span<const std::uint8_t>(p, 4))), 0xCBF43926u);
+  EXPECT_EQ(
+      crc32(std::span<const std::uint8_t>(p + 4, 5), crc32(std::span<const std::uint8_t>(p, 4))),
+      0xCBF43926u);
 }
 
 TEST(ParamRecord, VisitsEveryDoubleOnceAndHasItsFixedSize) {
@@ -52,7 +54,8 @@ TEST(ParamRecord, VisitsEveryDoubleOnceAndHasItsFixedSize) {
 }
 
 TEST(ParamRecord, RoundTripsEveryFieldBitExactly) {
-  for (const Parameters<double>& p : {default_parameters<double>(), leg_payload_parameters<double>()}) {
+  for (const Parameters<double>& p :
+       {default_parameters<double>(), leg_payload_parameters<double>()}) {
     const RecordBytes b = encode_record(p);
     Parameters<double> back{};
     const RecordResult r = decode(b, back);
@@ -104,9 +107,10 @@ TEST(ParamRecord, HeaderIsLittleEndianWithMagicVersionLengthAndCrc) {
   EXPECT_EQ(b[4] | b[5] << 8, kRecordVersion);
   EXPECT_EQ(b[6] | b[7] << 8, static_cast<int>(kRecordHeaderBytes));
   EXPECT_EQ(b[8] | b[9] << 8 | b[10] << 16 | b[11] << 24, static_cast<int>(kRecordPayloadBytes));
-  const std::uint32_t crc = std::uint32_t{b[12]} | std::uint32_t{b[13]} << 8 | std::uint32_t{b[14]} << 16 |
-                            std::uint32_t{b[15]} << 24;
-  EXPECT_EQ(crc, crc32(std::span<const std::uint8_t>(b.data() + kRecordHeaderBytes, kRecordPayloadBytes)));
+  const std::uint32_t crc = std::uint32_t{b[12]} | std::uint32_t{b[13]} << 8 |
+                            std::uint32_t{b[14]} << 16 | std::uint32_t{b[15]} << 24;
+  EXPECT_EQ(crc, crc32(std::span<const std::uint8_t>(b.data() + kRecordHeaderBytes,
+                                                     kRecordPayloadBytes)));
 }
 
 TEST(ParamRecord, RefusesEachBrokenLayoutAndLeavesTheOutputAlone) {
@@ -154,23 +158,29 @@ TEST(ParamRecord, RefusesValuesTheTomlLoaderRefusesWithTheSameKey) {
     ParamProblem problem;
   };
   const Case cases[] = {
-      {"[distal_2]\nmass = 0\n", [](Parameters<double>& p) { p.distal[1].mass = 0; }, "distal_2.mass",
-       ParamProblem::kNotPositive},
-      {"[geometry]\nl3 = -0.18\n", [](Parameters<double>& p) { p.geometry.l3 = -0.18; }, "geometry.l3",
-       ParamProblem::kNotPositive},
-      {"[drive_1]\ngear_efficiency = 1.2\n", [](Parameters<double>& p) { p.drive[0].gear_efficiency = 1.2; },
-       "drive_1.gear_efficiency", ParamProblem::kAboveOne},
+      {"[distal_2]\nmass = 0\n", [](Parameters<double>& p) { p.distal[1].mass = 0; },
+       "distal_2.mass", ParamProblem::kNotPositive},
+      {"[geometry]\nl3 = -0.18\n", [](Parameters<double>& p) { p.geometry.l3 = -0.18; },
+       "geometry.l3", ParamProblem::kNotPositive},
+      {"[drive_1]\ngear_efficiency = 1.2\n",
+       [](Parameters<double>& p) { p.drive[0].gear_efficiency = 1.2; }, "drive_1.gear_efficiency",
+       ParamProblem::kAboveOne},
       {"[platform]\ninertia = [[1e-3, 1e-4, 0], [0, 1e-3, 0], [0, 0, 1e-3]]\n",
-       [](Parameters<double>& p) { p.platform.inertia(0, 1) = 1e-4; }, "platform.inertia", ParamProblem::kNotSymmetric},
+       [](Parameters<double>& p) { p.platform.inertia(0, 1) = 1e-4; }, "platform.inertia",
+       ParamProblem::kNotSymmetric},
       {"[platform]\ninertia = [[1e-3, 0, 0], [0, 1e-3, 0], [0, 0, 3e-3]]\n",
-       [](Parameters<double>& p) { p.platform.inertia = Vec3<double>(1e-3, 1e-3, 3e-3).asDiagonal(); },
+       [](Parameters<double>& p) {
+         p.platform.inertia = Vec3<double>(1e-3, 1e-3, 3e-3).asDiagonal();
+       },
        "platform.inertia", ParamProblem::kTriangleInequality},
-      {"[payload]\nmass = 2\n", [](Parameters<double>& p) { p.payload.mass = 2; }, "payload.inertia",
-       ParamProblem::kNotPositiveDefinite},
-      {"[encoder]\ncounts_per_turn = 0\n", [](Parameters<double>& p) { p.encoder.counts_per_turn = 0; },
-       "encoder.counts_per_turn", ParamProblem::kCountsOutOfRange},
-      {"[motor]\nno_load_current = -1\n", [](Parameters<double>& p) { p.motor.no_load_current = -1; },
-       "motor.no_load_current", ParamProblem::kNegative},
+      {"[payload]\nmass = 2\n", [](Parameters<double>& p) { p.payload.mass = 2; },
+       "payload.inertia", ParamProblem::kNotPositiveDefinite},
+      {"[encoder]\ncounts_per_turn = 0\n",
+       [](Parameters<double>& p) { p.encoder.counts_per_turn = 0; }, "encoder.counts_per_turn",
+       ParamProblem::kCountsOutOfRange},
+      {"[motor]\nno_load_current = -1\n",
+       [](Parameters<double>& p) { p.motor.no_load_current = -1; }, "motor.no_load_current",
+       ParamProblem::kNegative},
   };
   for (const Case& c : cases) {
     std::string toml_error;
@@ -179,7 +189,10 @@ TEST(ParamRecord, RefusesValuesTheTomlLoaderRefusesWithTheSameKey) {
     } catch (const std::runtime_error& e) {
       toml_error = e.what();
     }
-    EXPECT_EQ(toml_error.rfind(std::string("bad.toml: ") + c.key + ": " + std::string(problem_text(c.problem)), 0), 0u)
+    EXPECT_EQ(
+        toml_error.rfind(
+            std::string("bad.toml: ") + c.key + ": " + std::string(problem_text(c.problem)), 0),
+        0u)
         << toml_error;
     Parameters<double> p = default_parameters<double>();
     c.bad(p);

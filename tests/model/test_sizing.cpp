@@ -1,10 +1,10 @@
 // tests/model/test_sizing.cpp: the paper's trajectory (eq. 36) against the motor: the peak link
 // torque compared with the paper's 30.15 N mm, and the gearhead choice of
 // leg_payload_parameters() recomputed from the catalogue.
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <cstdio>
-
-#include <gtest/gtest.h>
 
 #include "firmware/model/default_parameters.hpp"
 #include "firmware/model/dynamics.hpp"
@@ -14,8 +14,8 @@ namespace hip::model {
 namespace {
 
 struct Peaks {
-  double link = 0.0;   // N m, max |tau_link| over chains and time
-  double motor = 0.0;  // N m, max |motor shaft torque|
+  double link = 0.0;         // N m, max |tau_link| over chains and time
+  double motor = 0.0;        // N m, max |motor shaft torque|
   double motor_speed = 0.0;  // rad/s
   double motor_rms = 0.0;    // N m, worst chain's RMS motor torque over the 8 s
 };
@@ -57,17 +57,20 @@ TEST(Sizing, PaperTrajectoryPeakTorqueAgainstThePaper) {
   no_gravity.gravity.setZero();
   const Peaks with_g = peaks_along_paper_trajectory(p);
   const Peaks inertial = peaks_along_paper_trajectory(no_gravity);
-  std::printf("eq. 36 peak link torque: %.2f N mm with gravity, %.2f N mm inertial only "
-              "(paper: 30.15 N mm)\n", with_g.link * 1e3, inertial.link * 1e3);
+  std::printf(
+      "eq. 36 peak link torque: %.2f N mm with gravity, %.2f N mm inertial only "
+      "(paper: 30.15 N mm)\n",
+      with_g.link * 1e3, inertial.link * 1e3);
   // The paper's figure is of the inertial order: our gravity-free peak, as the README states...
   EXPECT_NEAR(inertial.link * 1e3, 24.6, 0.05);
   // ...while the links' own weight, off-centre about O, dominates once gravity acts.
   EXPECT_NEAR(with_g.link * 1e3, 284.0, 0.5);
   // Direct drive: the bare mechanism's peak exceeds the RE 40's nominal torque but stays within
   // what the 15 A current limit allows, and its RMS is within the nominal (continuous) torque.
-  std::printf("direct drive: peak motor %.1f mN m, RMS %.1f mN m (nominal %.0f, current limit %.0f)\n",
-              with_g.motor * 1e3, with_g.motor_rms * 1e3, p.motor.nominal_torque * 1e3,
-              p.current_limit * p.motor.torque_constant * 1e3);
+  std::printf(
+      "direct drive: peak motor %.1f mN m, RMS %.1f mN m (nominal %.0f, current limit %.0f)\n",
+      with_g.motor * 1e3, with_g.motor_rms * 1e3, p.motor.nominal_torque * 1e3,
+      p.current_limit * p.motor.torque_constant * 1e3);
   EXPECT_LT(with_g.motor, p.current_limit * p.motor.torque_constant);
   EXPECT_LT(with_g.motor_rms, p.motor.nominal_torque);
 }
@@ -77,8 +80,8 @@ TEST(Sizing, LegPayloadGearIsTheSmallestCatalogueRatioWithinNominalTorque) {
   Parameters<double> direct = default_parameters<double>();
   direct.payload = leg.payload;
   const Peaks d = peaks_along_paper_trajectory(direct);
-  std::printf("leg payload, direct drive: peak link %.3f N m, motor %.3f N m (nominal %.3f)\n", d.link,
-              d.motor, direct.motor.nominal_torque);
+  std::printf("leg payload, direct drive: peak link %.3f N m, motor %.3f N m (nominal %.3f)\n",
+              d.link, d.motor, direct.motor.nominal_torque);
   EXPECT_GT(d.motor, direct.motor.nominal_torque);
   for (std::size_t k = 0; k <= kLegGearOption; ++k) {
     Parameters<double> p = direct;
@@ -88,9 +91,10 @@ TEST(Sizing, LegPayloadGearIsTheSmallestCatalogueRatioWithinNominalTorque) {
       dr.rotor_inertia += kGp42cOptions[k].inertia;
     }
     const Peaks g = peaks_along_paper_trajectory(p);
-    std::printf("  GP 42 C %5.1f:1 eta %.2f: peak motor %.4f N m (%.0f %% of nominal), %.1f rad/s\n",
-                kGp42cOptions[k].ratio, kGp42cOptions[k].efficiency, g.motor,
-                100 * g.motor / p.motor.nominal_torque, g.motor_speed);
+    std::printf(
+        "  GP 42 C %5.1f:1 eta %.2f: peak motor %.4f N m (%.0f %% of nominal), %.1f rad/s\n",
+        kGp42cOptions[k].ratio, kGp42cOptions[k].efficiency, g.motor,
+        100 * g.motor / p.motor.nominal_torque, g.motor_speed);
     if (k < kLegGearOption) {
       EXPECT_GT(g.motor, p.motor.nominal_torque) << "a smaller ratio would do";
     } else {

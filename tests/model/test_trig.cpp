@@ -2,12 +2,12 @@
 // double and float, over the range the model uses and beyond (several turns, all quadrants of
 // atan2, points next to multiples of pi/2), and the <cmath> fallbacks (0/0, infinities, NaN,
 // arguments past the reduction's limit).
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <limits>
 #include <numbers>
 #include <random>
-
-#include <gtest/gtest.h>
 
 #include "firmware/model/trig.hpp"
 
@@ -67,8 +67,8 @@ TEST(Trig, Atan2FloatWithinTwoUlpsOfCmath) {
   float worst = 0.0f;
   for (int k = 0; k < 200000; ++k) {
     const float y = u(rng), x = u(rng);
-    worst = std::max(worst, ulp_error(atan2_fast(y, x),
-                                      static_cast<float>(std::atan2(double(y), double(x)))));
+    worst = std::max(
+        worst, ulp_error(atan2_fast(y, x), static_cast<float>(std::atan2(double(y), double(x)))));
   }
   EXPECT_LE(worst, 2.0f);
 }

@@ -1,10 +1,10 @@
 // tests/model/test_workspace.cpp: the Table 1 mapping, the limit check and the numerical
 // singularity-free workspace against Table 1.
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <cstdio>
 #include <numbers>
-
-#include <gtest/gtest.h>
 
 #include "firmware/model/rotation.hpp"
 #include "firmware/model/workspace.hpp"
@@ -55,26 +55,32 @@ TEST(Workspace, ReachStopsWhereTheMarginCrossesTheThreshold) {
       // platform axis lines up with its motor axis; with the controller's margin, at the reach
       // the README states.
       EXPECT_LT(r, std::numbers::pi / 2);
-      EXPECT_NEAR(r * 180 / std::numbers::pi, kReadmeReachDeg, 0.05) << "axis " << axis << " dir " << dir;
+      EXPECT_NEAR(r * 180 / std::numbers::pi, kReadmeReachDeg, 0.05)
+          << "axis " << axis << " dir " << dir;
     }
   }
 }
 
 TEST(Workspace, Table1AgainstTheSingularityFreeWorkspace) {
-  const WorkspaceReport r = compute_workspace(WorkspaceLimits<double>{}, kDefaultMarginThreshold<double>, 41);  // as hipctl workspace
-  std::printf("singularity-free workspace (margin >= %.2f, grid %d^3 over Table 1's box):\n", r.threshold,
-              r.grid_points);
+  const WorkspaceReport r = compute_workspace(
+      WorkspaceLimits<double>{}, kDefaultMarginThreshold<double>, 41);  // as hipctl workspace
+  std::printf("singularity-free workspace (margin >= %.2f, grid %d^3 over Table 1's box):\n",
+              r.threshold, r.grid_points);
   for (const MotionReach& m : r.motions) {
-    std::printf("  %-18s claimed %6.1f deg, reachable %6.1f deg (%5.1f %%), singular at %6.1f deg\n",
-                std::string(m.name).c_str(), m.claimed * 180 / std::numbers::pi,
-                m.reachable * 180 / std::numbers::pi, 100 * m.fraction, m.singular_at * 180 / std::numbers::pi);
+    std::printf(
+        "  %-18s claimed %6.1f deg, reachable %6.1f deg (%5.1f %%), singular at %6.1f deg\n",
+        std::string(m.name).c_str(), m.claimed * 180 / std::numbers::pi,
+        m.reachable * 180 / std::numbers::pi, 100 * m.fraction,
+        m.singular_at * 180 / std::numbers::pi);
     EXPECT_GT(m.singular_at, m.reachable);
   }
-  std::printf("  connected region: %.1f %% of the box; alpha %.1f..%.1f, beta %.1f..%.1f, gamma %.1f..%.1f deg\n",
-              100 * r.box_fraction, r.region_min(0) * 180 / std::numbers::pi,
-              r.region_max(0) * 180 / std::numbers::pi, r.region_min(1) * 180 / std::numbers::pi,
-              r.region_max(1) * 180 / std::numbers::pi, r.region_min(2) * 180 / std::numbers::pi,
-              r.region_max(2) * 180 / std::numbers::pi);
+  std::printf(
+      "  connected region: %.1f %% of the box; alpha %.1f..%.1f, beta %.1f..%.1f, gamma %.1f..%.1f "
+      "deg\n",
+      100 * r.box_fraction, r.region_min(0) * 180 / std::numbers::pi,
+      r.region_max(0) * 180 / std::numbers::pi, r.region_min(1) * 180 / std::numbers::pi,
+      r.region_max(1) * 180 / std::numbers::pi, r.region_min(2) * 180 / std::numbers::pi,
+      r.region_max(2) * 180 / std::numbers::pi);
   // Table 1's 130 degree flexion needs a platform axis past its motor axis: not reachable.
   EXPECT_LT(r.motions[0].fraction, 1.0);
   EXPECT_LT(r.motions[0].singular_at, r.motions[0].claimed);

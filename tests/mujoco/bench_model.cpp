@@ -11,13 +11,13 @@
 // inverse_dynamics(DynamicsModel, q, qdot, qddot) (IK, J, motor rates and accelerations, link
 // and motor torques from one evaluation of the trigonometry; DynamicsModel built once from the
 // parameters); the separate calls (IK + J + motor_torques) are timed and printed as well.
+#include <benchmark/benchmark.h>
+
 #include <cstdio>
 #include <map>
 #include <numbers>
 #include <string>
 #include <vector>
-
-#include <benchmark/benchmark.h>
 
 #include "firmware/model/body_motion.hpp"
 #include "firmware/model/dynamics.hpp"
@@ -43,9 +43,11 @@ const std::vector<Sample>& samples() {
     for (int k = 0; k < 800; ++k) {
       const double t = 0.01 * k;
       Sample x;
-      x.q = Vector3d(-std::sin(2 * t + pi) / 2, std::sin(2 * t + pi / 2) / 2, -std::sin(2 * t + pi) / 2);
+      x.q = Vector3d(-std::sin(2 * t + pi) / 2, std::sin(2 * t + pi / 2) / 2,
+                     -std::sin(2 * t + pi) / 2);
       x.qdot = Vector3d(-std::cos(2 * t + pi), std::cos(2 * t + pi / 2), -std::cos(2 * t + pi));
-      x.qddot = Vector3d(2 * std::sin(2 * t + pi), -2 * std::sin(2 * t + pi / 2), 2 * std::sin(2 * t + pi));
+      x.qddot = Vector3d(2 * std::sin(2 * t + pi), -2 * std::sin(2 * t + pi / 2),
+                         2 * std::sin(2 * t + pi));
       x.theta = hip::model::inverse_kinematics(x.q).theta;
       x.thetadot = hip::model::theta_rate(x.theta, x.q, x.qdot);
       x.thetaddot = hip::model::theta_accel(x.theta, x.q, x.qdot, x.qddot);
@@ -155,8 +157,8 @@ void BM_MujocoClosedLoopRne(benchmark::State& st) {
   hip::sim::ClosedLoopInverseDynamics id(params());
   std::size_t k = 0;
   for (auto _ : st) {
-    benchmark::DoNotOptimize(id.torques(s[k].theta, s[k].q, s[k].thetadot, s[k].thetaddot,
-                                        hip::sim::TreeForces::kRne));
+    benchmark::DoNotOptimize(
+        id.torques(s[k].theta, s[k].q, s[k].thetadot, s[k].thetaddot, hip::sim::TreeForces::kRne));
     k = (k + 1) % s.size();
   }
 }

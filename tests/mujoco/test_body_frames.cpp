@@ -3,9 +3,9 @@
 // against the independent eq. 2 reference (tests/common/eq2_reference.hpp) and against
 // firmware/model, with centres of mass off every body's plane, full inertia tensors and gravity
 // tilted off -z, at random poses, rates and accelerations.
-#include <cstdio>
-
 #include <gtest/gtest.h>
+
+#include <cstdio>
 
 #include "firmware/model/dynamics.hpp"
 #include "sim/mujoco/closed_loop_inverse_dynamics.hpp"
@@ -25,9 +25,10 @@ TEST(MujocoBodyFrames, TorquesMatchTheEq2ReferenceWithOffPlaneMassesAndTiltedGra
     a.add(ref.tau, id.torques(ref.theta, s.q, ref.thetadot, ref.thetaddot),
           model::link_torques(p, ref.theta, s.q, ref.thetadot, ref.thetaddot));
   }
-  std::printf("[mujoco eq2] 1000 random states: peak |tau| %.4e N m; |tau_mujoco - tau_eq2| %.3e, "
-              "|tau_mujoco - tau_model| %.3e of peak\n",
-              a.peak, a.to_reference / a.peak, a.to_model / a.peak);
+  std::printf(
+      "[mujoco eq2] 1000 random states: peak |tau| %.4e N m; |tau_mujoco - tau_eq2| %.3e, "
+      "|tau_mujoco - tau_model| %.3e of peak\n",
+      a.peak, a.to_reference / a.peak, a.to_model / a.peak);
   EXPECT_GT(a.peak, 0.4);
   EXPECT_LT(a.to_reference, 4e-15 * a.peak);
   EXPECT_LT(a.to_model, 4e-15 * a.peak);

@@ -4,12 +4,12 @@
 // along the paper's trajectory (eq. 36, 0..8 s) and at random states, with off-centre masses, full
 // inertia tensors and a payload, and with the default parameters. Requirement: agreement to 1e-6
 // of the peak torque; the figures reached are printed.
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <cstdio>
 #include <numbers>
 #include <random>
-
-#include <gtest/gtest.h>
 
 #include "firmware/model/default_parameters.hpp"
 #include "firmware/model/dynamics.hpp"
@@ -32,7 +32,8 @@ struct Sample {
 Sample paper_sample(double t) {
   Vector3d q(-std::sin(2 * t + kPi) / 2, std::sin(2 * t + kPi / 2) / 2, -std::sin(2 * t + kPi) / 2);
   Vector3d qd(-std::cos(2 * t + kPi), std::cos(2 * t + kPi / 2), -std::cos(2 * t + kPi));
-  Vector3d qdd(2 * std::sin(2 * t + kPi), -2 * std::sin(2 * t + kPi / 2), 2 * std::sin(2 * t + kPi));
+  Vector3d qdd(2 * std::sin(2 * t + kPi), -2 * std::sin(2 * t + kPi / 2),
+               2 * std::sin(2 * t + kPi));
   Sample s;
   s.q = q;
   const model::IkResult<double> ik = model::inverse_kinematics(q);
@@ -83,16 +84,17 @@ Agreement compare(const model::Parameters<double>& p, const std::vector<Sample>&
     const Vector3d mj_tau = id.torques(s.theta, s.q, s.thetadot, s.thetaddot, forces);
     a.peak = std::max(a.peak, model_tau.cwiseAbs().maxCoeff());
     a.max_error = std::max(a.max_error, (mj_tau - model_tau).cwiseAbs().maxCoeff());
-    a.worst_closure = std::max({a.worst_closure, id.state().closure_residual,
-                                id.state().orientation_residual});
+    a.worst_closure =
+        std::max({a.worst_closure, id.state().closure_residual, id.state().orientation_residual});
   }
   return a;
 }
 
 void report(const char* what, const Agreement& a) {
-  std::printf("[mujoco] %s: peak |tau| = %.6e N m, max |tau_mujoco - tau_model| = %.3e N m, "
-              "relative to peak = %.3e, closure residual <= %.1e\n",
-              what, a.peak, a.max_error, a.relative(), a.worst_closure);
+  std::printf(
+      "[mujoco] %s: peak |tau| = %.6e N m, max |tau_mujoco - tau_model| = %.3e N m, "
+      "relative to peak = %.3e, closure residual <= %.1e\n",
+      what, a.peak, a.max_error, a.relative(), a.worst_closure);
 }
 
 TEST(MujocoInverseDynamics, PaperTrajectoryOffCentreMassesAndPayload) {
@@ -174,8 +176,8 @@ TEST(MujocoInverseDynamics, RotorArmatureAndSensitivity) {
   double diff = 0.0, ref_peak = 0.0;
   for (const Sample& s : paper_trajectory()) {
     const Vector3d ref = model::link_torques(orig, s.theta, s.q, s.thetadot, s.thetaddot);
-    diff = std::max(diff, (other.torques(s.theta, s.q, s.thetadot, s.thetaddot) - ref)
-                              .cwiseAbs().maxCoeff());
+    diff = std::max(
+        diff, (other.torques(s.theta, s.q, s.thetadot, s.thetaddot) - ref).cwiseAbs().maxCoeff());
     ref_peak = std::max(ref_peak, ref.cwiseAbs().maxCoeff());
   }
   EXPECT_GT(diff / ref_peak, 1e-3);

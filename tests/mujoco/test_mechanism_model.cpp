@@ -2,12 +2,12 @@
 // parameters: its body frames are the model's frames (eq. 1, 5) at any pose, its total mass,
 // first moment and inertia about O are the parameters', and its loop closures (MuJoCo's own
 // equality-constraint Jacobian efc_J) admit exactly the free motions the inverse dynamics uses.
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
 #include <cstdio>
 #include <random>
 #include <stdexcept>
-
-#include <Eigen/Geometry>
-#include <gtest/gtest.h>
 
 #include "firmware/model/jacobian.hpp"
 #include "firmware/model/kinematics.hpp"
@@ -28,7 +28,9 @@ Matrix3d frame(const Vector3d& a, const Vector3d& b) {
   return m;
 }
 
-Matrix3d body_xmat(const mjData* d, int body) { return Eigen::Map<const RowMat3>(d->xmat + 9 * body); }
+Matrix3d body_xmat(const mjData* d, int body) {
+  return Eigen::Map<const RowMat3>(d->xmat + 9 * body);
+}
 
 // Random poses well inside the workspace (away from the singularities).
 std::vector<Vector3d> random_poses(int n) {
@@ -130,8 +132,10 @@ TEST(MujocoModel, BodyFramesAreTheModelFramesAtEveryPose) {
       // The motor hinge angle is theta_i itself.
       EXPECT_DOUBLE_EQ(d->qpos[ix.theta_qpos[i]], theta(i));
     }
-    worst = std::max(worst, (body_xmat(d, ix.platform_body) - model::rotation(q)).cwiseAbs().maxCoeff());
-    worst = std::max(worst, (body_xmat(d, ix.payload_body) - model::rotation(q)).cwiseAbs().maxCoeff());
+    worst = std::max(worst,
+                     (body_xmat(d, ix.platform_body) - model::rotation(q)).cwiseAbs().maxCoeff());
+    worst =
+        std::max(worst, (body_xmat(d, ix.payload_body) - model::rotation(q)).cwiseAbs().maxCoeff());
   }
   EXPECT_LT(worst, 1e-14);
 }
@@ -173,8 +177,8 @@ InertiaErrors inertia_errors(sim::InertiaForm form) {
     }
     EXPECT_NEAR(m->body_mass[b], rb->mass, 1e-15 * rb->mass);
     EXPECT_LT((Eigen::Map<const Vector3d>(m->body_ipos + 3 * b) - rb->com).norm(), 1e-16);
-    e.body = std::max(e.body, (back - rb->inertia).cwiseAbs().maxCoeff() /
-                                  rb->inertia.cwiseAbs().maxCoeff());
+    e.body = std::max(
+        e.body, (back - rb->inertia).cwiseAbs().maxCoeff() / rb->inertia.cwiseAbs().maxCoeff());
   }
   for (const Vector3d& q : random_poses(50)) {
     const Vector3d theta = model::inverse_kinematics(q).theta;
@@ -196,9 +200,10 @@ InertiaErrors inertia_errors(sim::InertiaForm form) {
 TEST(MujocoModel, TotalMassAndInertiaAboutOAreTheParameters) {
   const InertiaErrors full = inertia_errors(sim::InertiaForm::kFullInertia);
   const InertiaErrors principal = inertia_errors(sim::InertiaForm::kPrincipalAxes);
-  std::printf("[mujoco] compiled inertia, worst relative error per body / about O: "
-              "fullinertia %.2e / %.2e, principal axes %.2e / %.2e\n",
-              full.body, full.about_o, principal.body, principal.about_o);
+  std::printf(
+      "[mujoco] compiled inertia, worst relative error per body / about O: "
+      "fullinertia %.2e / %.2e, principal axes %.2e / %.2e\n",
+      full.body, full.about_o, principal.body, principal.about_o);
   EXPECT_LT(full.body, 1e-7);
   EXPECT_LT(full.about_o, 1e-9);
   EXPECT_LT(principal.body, 1e-14);
@@ -216,7 +221,8 @@ TEST(MujocoModel, FreeMotionsAreTheNullSpaceOfMujocosClosureJacobian) {
   double worst_pos = 0.0, worst_null = 0.0;
   for (const Vector3d& q : random_poses(50)) {
     const Vector3d theta = model::inverse_kinematics(q).theta;
-    const sim::ClosedLoopState& s = id.set_state(theta, q, Vector3d(0.3, -0.2, 0.5), Vector3d::Zero());
+    const sim::ClosedLoopState& s =
+        id.set_state(theta, q, Vector3d(0.3, -0.2, 0.5), Vector3d::Zero());
     for (int k = 0; k < 7; ++k) d->qpos[k] = s.qpos(k);
     mj_fwdPosition(m, d);
     ASSERT_EQ(d->nefc, 6);
@@ -228,8 +234,9 @@ TEST(MujocoModel, FreeMotionsAreTheNullSpaceOfMujocosClosureJacobian) {
     }
     EXPECT_GT(s.rank_margin, 1e-3);
   }
-  std::printf("[mujoco] MuJoCo efc rows at the tree pose: |efc_pos| <= %.1e m, |efc_J Gamma| <= %.1e\n",
-              worst_pos, worst_null);
+  std::printf(
+      "[mujoco] MuJoCo efc rows at the tree pose: |efc_pos| <= %.1e m, |efc_J Gamma| <= %.1e\n",
+      worst_pos, worst_null);
   EXPECT_LT(worst_pos, 1e-15);
   EXPECT_LT(worst_null, 1e-14);
 }
@@ -259,13 +266,15 @@ TEST(MujocoModel, TreeMotionReproducesThePlatformMotion) {
     mj_objectVelocity(m, d, mjOBJ_XBODY, platform, vel, 0);
     mj_objectAcceleration(m, d, mjOBJ_XBODY, platform, acc, 0);
     const Vector3d w = model::angular_velocity_matrix(q) * qd;
-    const Vector3d wd = model::angular_velocity_matrix(q) * qdd +
-                        model::angular_velocity_matrix_dot(q, qd) * qd;
+    const Vector3d wd =
+        model::angular_velocity_matrix(q) * qdd + model::angular_velocity_matrix_dot(q, qd) * qd;
     worst_w = std::max(worst_w, (Eigen::Map<const Vector3d>(vel) - w).norm() / (1.0 + w.norm()));
     worst_a = std::max(worst_a, (Eigen::Map<const Vector3d>(acc) - wd).norm() / (1.0 + wd.norm()));
   }
-  std::printf("[mujoco] platform motion from the tree state vs E(q) qdot, E qddot + Edot qdot: "
-              "%.1e, %.1e (relative)\n", worst_w, worst_a);
+  std::printf(
+      "[mujoco] platform motion from the tree state vs E(q) qdot, E qddot + Edot qdot: "
+      "%.1e, %.1e (relative)\n",
+      worst_w, worst_a);
   EXPECT_LT(worst_w, 1e-13);
   EXPECT_LT(worst_a, 1e-12);
 }
@@ -292,8 +301,9 @@ TEST(MujocoModel, ForwardSimulationKeepsTheLoopsClosed) {
     travel = std::max(travel, std::abs(d->qpos[plant.index().theta_qpos[0]] -
                                        id.state().qpos(plant.index().theta_qpos[0])));
   }
-  std::printf("[mujoco] forward simulation 1 s: worst closure gap %.2e m, motor 1 travel %.2f rad\n",
-              worst, travel);
+  std::printf(
+      "[mujoco] forward simulation 1 s: worst closure gap %.2e m, motor 1 travel %.2f rad\n", worst,
+      travel);
   EXPECT_GT(travel, 0.05);  // it did swing
   EXPECT_LT(worst, 1e-4);
 }

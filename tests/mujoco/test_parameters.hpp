@@ -20,8 +20,8 @@ inline model::Parameters<double> off_centre_parameters() {
                            Eigen::Vector3d(0.014 * k, 0.11, 0.012),
                            Eigen::Vector3d(-0.2, 1.0, 0.4 * k), 1.1 - 0.2 * i);
   }
-  p.platform = box_body(0.55, Eigen::Vector3d(0.012, -0.021, 0.034), Eigen::Vector3d(0.08, 0.06, 0.02),
-                        Eigen::Vector3d(0.3, -0.4, 1.0), 0.7);
+  p.platform = box_body(0.55, Eigen::Vector3d(0.012, -0.021, 0.034),
+                        Eigen::Vector3d(0.08, 0.06, 0.02), Eigen::Vector3d(0.3, -0.4, 1.0), 0.7);
   p.payload = box_body(2.3, Eigen::Vector3d(0.035, 0.02, -0.21), Eigen::Vector3d(0.07, 0.08, 0.4),
                        Eigen::Vector3d(1.0, 1.0, 0.2), 0.25);
   p.gravity = Eigen::Vector3d(0.4, -0.7, -9.78);

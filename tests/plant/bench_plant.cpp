@@ -1,5 +1,5 @@
-// tests/plant/bench_plant.cpp: real-time factor (simulated s per CPU s, and per wall s) of the plant
-// alone at the lockstep exchange step (0.1 ms), driven by current demands as the drives would
+// tests/plant/bench_plant.cpp: real-time factor (simulated s per CPU s, and per wall s) of the
+// plant alone at the lockstep exchange step (0.1 ms), driven by current demands as the drives would
 // (a new demand at each 1 ms SYNC), side by side for the mechanism integrators and intervals of
 // sim/plant/mechanism.hpp; the default's figure is printed last. Also the cost of one constrained
 // Simbody evaluation (CPU us) and how many an interval takes. Never fails on timing.
@@ -53,21 +53,23 @@ double measure(const Variant& v, double seconds) {
   const double cpu0 = cpu_seconds();
   for (long k = 0; k < steps; ++k) {
     const double s = static_cast<double>(k / 10) * 1e-3;  // demand changes at each 1 ms SYNC
-    const std::array<sim::MotorCommand, 3> c = {sim::MotorCommand{2.0 * std::sin(7.0 * s), true},
-                                                sim::MotorCommand{-1.5 * std::cos(5.0 * s), true},
-                                                sim::MotorCommand{3.0 * std::sin(3.0 * s + 1.0), true}};
+    const std::array<sim::MotorCommand, 3> c = {
+        sim::MotorCommand{2.0 * std::sin(7.0 * s), true},
+        sim::MotorCommand{-1.5 * std::cos(5.0 * s), true},
+        sim::MotorCommand{3.0 * std::sin(3.0 * s + 1.0), true}};
     plant.step(dt, c);
   }
   const double cpu = cpu_seconds() - cpu0;
-  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+  const double wall =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   const double t = static_cast<double>(steps) * dt;
   const auto evaluations = static_cast<double>(plant.mechanism().evaluations() - evaluations0);
   const auto projections = static_cast<double>(plant.mechanism().projections() - projections0);
-  std::printf("  %-44s real-time factor %7.2f cpu %7.2f wall, %5.2f evaluations per ms at %5.1f us cpu "
-              "each (all plant cpu / evaluations), %4.2f projections per ms, loop closure %.1e rad\n",
-              v.name, t / cpu, t / wall, evaluations / (t * 1e3), 1e6 * cpu / std::max(1.0, evaluations),
-              projections / (t * 1e3),
-              plant.loop_closure_error());
+  std::printf(
+      "  %-44s real-time factor %7.2f cpu %7.2f wall, %5.2f evaluations per ms at %5.1f us cpu "
+      "each (all plant cpu / evaluations), %4.2f projections per ms, loop closure %.1e rad\n",
+      v.name, t / cpu, t / wall, evaluations / (t * 1e3), 1e6 * cpu / std::max(1.0, evaluations),
+      projections / (t * 1e3), plant.loop_closure_error());
   return t / cpu;
 }
 
@@ -80,14 +82,18 @@ int main(int argc, char** argv) {
     return 2;
   }
   const Variant variants[] = {
-      {"rkn4 reduced on the tree, every 1 ms (default)", MechanismIntegrator::rkn4_reduced, 1e-3, 1e-3, 1.0},
+      {"rkn4 reduced on the tree, every 1 ms (default)", MechanismIntegrator::rkn4_reduced, 1e-3,
+       1e-3, 1.0},
       {"rk4 constrained, every 1 ms", MechanismIntegrator::rk4, 1e-3, 1e-3, 1.0},
-      {"simbody RK3 fixed 1 ms, every 1 ms", MechanismIntegrator::simbody_rk3_fixed, 1e-3, 1e-3, 0.5},
+      {"simbody RK3 fixed 1 ms, every 1 ms", MechanismIntegrator::simbody_rk3_fixed, 1e-3, 1e-3,
+       0.5},
       {"simbody RK-Merson 1e-6, every 1 ms (before)", MechanismIntegrator::merson, 1e-3, 1e-3, 0.5},
       {"simbody RK-Merson 1e-6, every 0.1 ms step", MechanismIntegrator::merson, 1e-4, 1e-3, 0.1},
   };
-  std::printf("plant alone (leg payload, 12:1 gears, dt 0.1 ms, current demands stepped at 1 ms), %.2f s:\n",
-              seconds);
+  std::printf(
+      "plant alone (leg payload, 12:1 gears, dt 0.1 ms, current demands stepped at 1 ms), %.2f "
+      "s:\n",
+      seconds);
   if (argc > 2 && std::string_view(argv[2]) == "default") {
     measure(variants[0], seconds);
     return 0;

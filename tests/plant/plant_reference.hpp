@@ -4,10 +4,9 @@
 // eq. 36 trajectory with its exact motor-side rates and accelerations.
 #pragma once
 
+#include <Eigen/Cholesky>
 #include <cmath>
 #include <numbers>
-
-#include <Eigen/Cholesky>
 
 #include "firmware/model/dynamics.hpp"
 #include "firmware/model/jacobian.hpp"

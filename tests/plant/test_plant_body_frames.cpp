@@ -4,10 +4,10 @@
 // (tests/common/eq2_reference.hpp) and against firmware/model, with centres of mass off every
 // body's plane, full inertia tensors and gravity tilted off -z, at random poses, rates and
 // accelerations.
-#include <cstdio>
+#include <gtest/gtest.h>
 
 #include <Eigen/LU>
-#include <gtest/gtest.h>
+#include <cstdio>
 
 #include "firmware/model/dynamics.hpp"
 #include "sim/plant/mechanism.hpp"
@@ -40,9 +40,10 @@ TEST(PlantBodyFrames, TorquesMatchTheEq2ReferenceWithOffPlaneMassesAndTiltedGrav
     a.add(ref.tau, torques_for(m, ref.thetaddot),
           model::link_torques(p, ref.theta, s.q, ref.thetadot, ref.thetaddot));
   }
-  std::printf("[plant eq2] 1000 random states: peak |tau| %.4e N m; |tau_simbody - tau_eq2| %.3e, "
-              "|tau_simbody - tau_model| %.3e of peak; pose and rates %.3e\n",
-              a.peak, a.to_reference / a.peak, a.to_model / a.peak, err_state);
+  std::printf(
+      "[plant eq2] 1000 random states: peak |tau| %.4e N m; |tau_simbody - tau_eq2| %.3e, "
+      "|tau_simbody - tau_model| %.3e of peak; pose and rates %.3e\n",
+      a.peak, a.to_reference / a.peak, a.to_model / a.peak, err_state);
   EXPECT_GT(a.peak, 0.4);
   EXPECT_LT(err_state, 5e-15);
   EXPECT_LT(a.to_reference, 8e-15 * a.peak);

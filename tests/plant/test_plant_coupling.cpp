@@ -2,11 +2,11 @@
 // current demand to motion and encoder counts on each axis, the encoder offsets and faults,
 // determinism (bit-identical outputs), the multirate coupling against the every-step mode, and
 // one-line errors for poses the mechanism cannot take.
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <cstring>
 #include <vector>
-
-#include <gtest/gtest.h>
 
 #include "firmware/model/default_parameters.hpp"
 #include "sim/plant/plant.hpp"
@@ -35,7 +35,8 @@ TEST(PlantCoupling, PositiveCurrentTurnsEachAxisPositive) {
     EXPECT_GT(f.velocity_rad_s, 0.1);
     EXPECT_GT(plant.motor_angles()(axis), 1e-3);
     EXPECT_GT(f.encoder_counts, 0);
-    EXPECT_EQ(f.encoder_counts, QuadratureEncoder::counts_for(EncoderConfig{4096, 0}, plant.motor_angles()(axis)));
+    EXPECT_EQ(f.encoder_counts,
+              QuadratureEncoder::counts_for(EncoderConfig{4096, 0}, plant.motor_angles()(axis)));
     EXPECT_TRUE(f.encoder_ok);
     EXPECT_DOUBLE_EQ(f.supply_voltage_V, 24.0);
     EXPECT_NEAR(plant.motor_torques()(axis), p.motor.torque_constant * 5.0, 1e-6);
@@ -76,7 +77,8 @@ Trace run(double mechanics_interval) {
   for (int k = 0; k < 3000; ++k) {
     // A varying demand with steps at every "SYNC" (1 ms), like CST mode.
     const double s = static_cast<double>(k / 10) * 1e-3;
-    plant.step(1e-4, currents(2.0 * std::sin(7.0 * s), -1.5 * std::cos(5.0 * s), 3.0 * std::sin(3.0 * s + 1.0)));
+    plant.step(1e-4, currents(2.0 * std::sin(7.0 * s), -1.5 * std::cos(5.0 * s),
+                              3.0 * std::sin(3.0 * s + 1.0)));
     for (int i = 0; i < 3; ++i) {
       const MotorFeedback f = plant.feedback(i);
       t.values.push_back(f.current_A);
@@ -105,8 +107,10 @@ TEST(PlantCoupling, MultirateAgreesWithEveryStepIntegration) {
   // Seven values per step; theta_1 is the last. Compare at the ends of the 1 ms intervals.
   for (std::size_t k = 9 * 7 + 6; k < a.values.size(); k += 10 * 7)
     worst_angle = std::max(worst_angle, std::abs(a.values[k] - b.values[k]));
-  std::printf("multirate (1 ms) vs every step (0.1 ms): theta_1 within %.3e rad, counts within %d over 0.3 s\n",
-              worst_angle, worst_counts);
+  std::printf(
+      "multirate (1 ms) vs every step (0.1 ms): theta_1 within %.3e rad, counts within %d over 0.3 "
+      "s\n",
+      worst_angle, worst_counts);
   EXPECT_LT(worst_angle, 1e-4);
   EXPECT_LE(worst_counts, 2);
 }
@@ -143,8 +147,10 @@ TEST(PlantCoupling, IntervalsClosedAtTheSyncsAgreeWithEveryStepIntegration) {
     worst_q = std::max(worst_q, (a.q() - b.q()).cwiseAbs().maxCoeff());
     worst_theta = std::max(worst_theta, (a.theta() - b.theta()).cwiseAbs().maxCoeff());
   }
-  std::printf("intervals closed at %d irregular SYNCs vs every step: q within %.3e rad, theta within %.3e rad\n",
-              syncs, worst_q, worst_theta);
+  std::printf(
+      "intervals closed at %d irregular SYNCs vs every step: q within %.3e rad, theta within %.3e "
+      "rad\n",
+      syncs, worst_q, worst_theta);
   EXPECT_LT(worst_q, 1e-4);
   EXPECT_LT(worst_theta, 1e-4);
 }

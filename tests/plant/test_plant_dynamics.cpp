@@ -4,9 +4,9 @@
 //   released from rest with gravity and a payload: motor angles within 1e-4 rad for 0.5 s;
 //   the model's inverse-dynamics torques fed open loop track eq. 36 within 1e-3 rad for 1 s;
 //   statics: the torques that hold a pose equal the model's gravity term within 0.5 %.
-#include <cmath>
-
 #include <gtest/gtest.h>
+
+#include <cmath>
 
 #include "firmware/model/default_parameters.hpp"
 #include "firmware/model/dynamics.hpp"
@@ -47,8 +47,9 @@ void check_passive(double duration) {
     loop = std::max(loop, plant.loop_closure_error());
     travel = std::max(travel, (plant.q() - Vec3(0.1, 0.2, -0.1)).cwiseAbs().maxCoeff());
   }
-  std::printf("passive %.0f s: energy drift %.3e relative, loop closure %.3e rad, travel %.2f rad\n", duration,
-              drift, loop, travel);
+  std::printf(
+      "passive %.0f s: energy drift %.3e relative, loop closure %.3e rad, travel %.2f rad\n",
+      duration, drift, loop, travel);
   EXPECT_GT(travel, 0.2);  // it really moved
   EXPECT_LT(drift, 1e-4);
   EXPECT_LT(loop, 1e-6);
@@ -57,8 +58,10 @@ void check_passive(double duration) {
 TEST(PlantDynamics, PassiveEnergyAndLoopClosure10s) { check_passive(10.0); }
 
 // Released from rest with gravity and the leg payload (12:1 gearheads, rotors reflected).
-void check_released(double mechanics_interval, MechanismIntegrator integrator = PlantOptions{}.integrator) {
-  const model::Parameters<double> p = test::without_friction(model::leg_payload_parameters<double>());
+void check_released(double mechanics_interval,
+                    MechanismIntegrator integrator = PlantOptions{}.integrator) {
+  const model::Parameters<double> p =
+      test::without_friction(model::leg_payload_parameters<double>());
   PlantOptions o = rigid_options(mechanics_interval);
   o.integrator = integrator;
   Plant plant(p, o);
@@ -74,11 +77,14 @@ void check_released(double mechanics_interval, MechanismIntegrator integrator = 
   for (int k = 0; k < 5000; ++k) {
     plant.step_torque(dt, Vec3::Zero());
     test::reference_step(p, ref, k * dt, dt, no_torque);
-    if ((k + 1) % 10 == 0) worst = std::max(worst, (plant.theta() - ref.theta).cwiseAbs().maxCoeff());
+    if ((k + 1) % 10 == 0)
+      worst = std::max(worst, (plant.theta() - ref.theta).cwiseAbs().maxCoeff());
   }
-  std::printf("released from rest (interval %.1e s, integrator %d): max |theta - reference| = %.3e rad, "
-              "moved %.3f rad\n",
-              mechanics_interval, static_cast<int>(integrator), worst, (plant.theta() - theta_start).cwiseAbs().maxCoeff());
+  std::printf(
+      "released from rest (interval %.1e s, integrator %d): max |theta - reference| = %.3e rad, "
+      "moved %.3f rad\n",
+      mechanics_interval, static_cast<int>(integrator), worst,
+      (plant.theta() - theta_start).cwiseAbs().maxCoeff());
   EXPECT_GT((plant.theta() - theta_start).cwiseAbs().maxCoeff(), 0.05);  // it fell
   EXPECT_LT(worst, 1e-4);
   EXPECT_LT(plant.loop_closure_error(), 1e-6);
@@ -90,14 +96,17 @@ TEST(PlantDynamics, ReleasedFromRestFollowsExactReferenceEveryStep) { check_rele
 TEST(PlantDynamics, ReleasedFromRestFollowsExactReferenceRk4Constrained) {
   check_released(1e-3, MechanismIntegrator::rk4);
 }
-TEST(PlantDynamics, ReleasedFromRestFollowsExactReferenceMerson) { check_released(1e-3, MechanismIntegrator::merson); }
+TEST(PlantDynamics, ReleasedFromRestFollowsExactReferenceMerson) {
+  check_released(1e-3, MechanismIntegrator::merson);
+}
 TEST(PlantDynamics, ReleasedFromRestFollowsExactReferenceSimbodyRk3) {
   check_released(1e-3, MechanismIntegrator::simbody_rk3_fixed);
 }
 
 // The reference integration itself is converged: halving its step changes nothing that matters.
 TEST(PlantDynamics, ReferenceIntegrationIsConverged) {
-  const model::Parameters<double> p = test::without_friction(model::leg_payload_parameters<double>());
+  const model::Parameters<double> p =
+      test::without_friction(model::leg_payload_parameters<double>());
   const Vec3 q0(0.3, 0.25, -0.2);
   const auto no_torque = [](double, const Vec3&, const Vec3&) { return Vec3::Zero().eval(); };
   test::ReferenceState a, b;
@@ -119,7 +128,8 @@ TEST(PlantDynamics, OpenLoopInverseDynamicsTracksPaperTrajectory) {
   const double dt = 1e-4;
   double worst = 0.0, peak_torque = 0.0;
   for (int k = 0; k < 10000; ++k) {
-    // Sampled at the middle of the step: the held torque then carries the step's impulse to O(dt^3).
+    // Sampled at the middle of the step: the held torque then carries the step's impulse to
+    // O(dt^3).
     const test::TrajectorySample s = test::paper_trajectory((k + 0.5) * dt);
     const Vec3 tau = model::motor_torques(p, s.theta, s.q, s.theta_dot, s.theta_ddot);
     peak_torque = std::max(peak_torque, tau.cwiseAbs().maxCoeff());
@@ -129,8 +139,9 @@ TEST(PlantDynamics, OpenLoopInverseDynamicsTracksPaperTrajectory) {
       worst = std::max(worst, (plant.theta() - want.theta).cwiseAbs().maxCoeff());
     }
   }
-  std::printf("open loop along eq. 36: max tracking error %.3e rad over 1 s (peak torque %.2f N mm)\n", worst,
-              peak_torque * 1e3);
+  std::printf(
+      "open loop along eq. 36: max tracking error %.3e rad over 1 s (peak torque %.2f N mm)\n",
+      worst, peak_torque * 1e3);
   EXPECT_LT(worst, 1e-3);
 }
 
@@ -146,21 +157,25 @@ Vec3 holding_motor_torques(const Mechanism& m) {
 TEST(PlantDynamics, StaticHoldingTorquesEqualModelGravity) {
   const model::Parameters<double> p = model::leg_payload_parameters<double>();
   Plant plant(p, rigid_options(1e-3));
-  for (const Vec3& q : {Vec3(0.0, 0.0, 0.0), Vec3(0.3, 0.25, -0.2), Vec3(-0.4, 0.1, 0.5), Vec3(0.2, -0.5, -0.3)}) {
+  for (const Vec3& q :
+       {Vec3(0.0, 0.0, 0.0), Vec3(0.3, 0.25, -0.2), Vec3(-0.4, 0.1, 0.5), Vec3(0.2, -0.5, -0.3)}) {
     plant.reset(q);
     const Vec3 motor = holding_motor_torques(plant.mechanism());
     // At standstill the gear passes torque without loss (plant.hpp): link torque N tau_motor.
     Vec3 held;
-    for (int i = 0; i < 3; ++i) held(i) = p.drive[static_cast<std::size_t>(i)].gear_ratio * motor(i);
+    for (int i = 0; i < 3; ++i)
+      held(i) = p.drive[static_cast<std::size_t>(i)].gear_ratio * motor(i);
     const Vec3 model_g = model::gravity_torques(p, plant.theta(), q);
     const double scale = model_g.cwiseAbs().maxCoeff();
     ASSERT_GT(scale, 0.05);
-    std::printf("statics at q = (%.2f, %.2f, %.2f): plant %.6f %.6f %.6f, model %.6f %.6f %.6f N m, "
-                "max difference %.2e of the largest\n",
-                q(0), q(1), q(2), held(0), held(1), held(2), model_g(0), model_g(1), model_g(2),
-                (held - model_g).cwiseAbs().maxCoeff() / scale);
+    std::printf(
+        "statics at q = (%.2f, %.2f, %.2f): plant %.6f %.6f %.6f, model %.6f %.6f %.6f N m, "
+        "max difference %.2e of the largest\n",
+        q(0), q(1), q(2), held(0), held(1), held(2), model_g(0), model_g(1), model_g(2),
+        (held - model_g).cwiseAbs().maxCoeff() / scale);
     EXPECT_LT((held - model_g).cwiseAbs().maxCoeff(), 0.005 * scale)
-        << "q = " << q.transpose() << " plant " << held.transpose() << " model " << model_g.transpose();
+        << "q = " << q.transpose() << " plant " << held.transpose() << " model "
+        << model_g.transpose();
     // And they do hold it still.
     const Vec3 theta0 = plant.theta();
     for (int k = 0; k < 100; ++k) plant.step_torque(1e-3, motor);

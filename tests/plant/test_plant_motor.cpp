@@ -1,10 +1,10 @@
 // tests/plant/test_plant_motor.cpp: the DC motor model against the analytic DC-motor solution
 // and the RE 40 datasheet, and the encoder's counting.
 //   L di/dt = V - R i - k omega,  J domega/dt = k i - friction
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <numbers>
-
-#include <gtest/gtest.h>
 #include <unsupported/Eigen/MatrixFunctions>
 
 #include "firmware/model/default_parameters.hpp"
@@ -55,7 +55,8 @@ TEST(PlantMotor, BackEmfLimitsAchievableCurrent) {
   for (const double omega : {0.0, 200.0, 500.0, 780.0, -300.0}) {
     DcMotor m(mp);
     for (int k = 0; k < 200; ++k) m.advance(demand(mp.current_limit), omega, 1e-4);
-    const double expected = std::min(mp.current_limit, (mp.supply_voltage - mp.torque_constant * omega) / mp.resistance);
+    const double expected = std::min(
+        mp.current_limit, (mp.supply_voltage - mp.torque_constant * omega) / mp.resistance);
     EXPECT_NEAR(m.current(), expected, 1e-9 * mp.current_limit) << "omega " << omega;
   }
   DcMotor m(mp);
@@ -97,11 +98,13 @@ TEST(PlantMotor, NoLoadSpeedAt24VMatchesDatasheet) {
   double omega = 0.0;
   for (int n = 0; n < 5000; ++n) {  // 0.5 s, > 100 mechanical time constants
     const double i_mean = m.advance(demand(kParams.current_limit), omega, 1e-4);
-    omega += (kParams.motor.torque_constant * i_mean - friction_torque(f, omega)) * 1e-4 / d.rotor_inertia;
+    omega += (kParams.motor.torque_constant * i_mean - friction_torque(f, omega)) * 1e-4 /
+             d.rotor_inertia;
   }
   const double rpm = omega * 60.0 / (2.0 * std::numbers::pi);
-  std::printf("no-load speed at 24 V: %.1f rpm (datasheet 7580), current %.3f A (datasheet 0.137)\n", rpm,
-              m.current());
+  std::printf(
+      "no-load speed at 24 V: %.1f rpm (datasheet 7580), current %.3f A (datasheet 0.137)\n", rpm,
+      m.current());
   EXPECT_NEAR(rpm, 7580.0, 0.005 * 7580.0);
   EXPECT_NEAR(m.current(), 0.137, 0.005);
   EXPECT_TRUE(m.saturated());

@@ -36,7 +36,8 @@ TEST(PlantStops, ALinkPressedIntoItsStopRestsThere) {
     const Eigen::Vector3d th = plant.theta(), w = plant.theta_dot();
     Eigen::Vector3d tau;
     tau(0) = std::clamp(5.0 * (0.3 - w(0)), -kPush, kPush);
-    for (int i = 1; i < 3; ++i) tau(i) = std::clamp(-20.0 * (th(i) - theta0(i)) - 0.5 * w(i), -0.45, 0.45);
+    for (int i = 1; i < 3; ++i)
+      tau(i) = std::clamp(-20.0 * (th(i) - theta0(i)) - 0.5 * w(i), -0.45, 0.45);
     plant.step_torque(1e-4, tau);
   }
   const double upper = model::StopParameters<double>{}.upper[0];
@@ -44,13 +45,15 @@ TEST(PlantStops, ALinkPressedIntoItsStopRestsThere) {
   EXPECT_GT(plant.theta()(0), upper);
   // At rest the stop carries the push less what holds the pose against gravity (the model's
   // static motor torque there): the give is that over the stiffness.
-  const auto hold = model::inverse_dynamics<double>(p, plant.q(), Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero());
+  const auto hold = model::inverse_dynamics<double>(p, plant.q(), Eigen::Vector3d::Zero(),
+                                                    Eigen::Vector3d::Zero());
   const double k = model::StopParameters<double>{}.stiffness;
   EXPECT_NEAR(plant.theta()(0) - upper, (kPush - hold.tau_motor(0)) / k, 0.02 * give);
   EXPECT_NEAR(plant.theta_dot()(0), 0.0, 1e-3);
   // It passed the index at 0.35 rad once on its way up, and latched that angle's count.
   EXPECT_EQ(plant.encoder(0).index_pulses(), 1u);
-  EXPECT_EQ(plant.encoder(0).index_counts(), QuadratureEncoder::counts_for(plant.encoder(0).config(), 0.35));
+  EXPECT_EQ(plant.encoder(0).index_counts(),
+            QuadratureEncoder::counts_for(plant.encoder(0).config(), 0.35));
 }
 
 TEST(PlantStops, AwayFromTheStopsNothingChanges) {

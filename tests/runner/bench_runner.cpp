@@ -26,7 +26,8 @@ using namespace hip::sim;
 using namespace hip::sim::runner;
 
 namespace {
-// CPU time of this thread: "on one core" even when the machine is shared (wall time is printed too).
+// CPU time of this thread: "on one core" even when the machine is shared (wall time is printed
+// too).
 double cpu_s() {
   timespec ts{};
   clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
@@ -38,11 +39,13 @@ __attribute__((noinline)) void full_loop(LockstepRunner& r, int cycles,
                                          std::vector<std::array<MotorCommand, 3>>& commands) {
   for (int k = 0; k < cycles; ++k) {
     r.cycle();
-    commands.push_back({r.drive(0).last_command(), r.drive(1).last_command(), r.drive(2).last_command()});
+    commands.push_back(
+        {r.drive(0).last_command(), r.drive(1).last_command(), r.drive(2).last_command()});
   }
 }
 
-__attribute__((noinline)) void plant_alone(Plant& plant, const std::vector<std::array<MotorCommand, 3>>& commands,
+__attribute__((noinline)) void plant_alone(Plant& plant,
+                                           const std::vector<std::array<MotorCommand, 3>>& commands,
                                            int substeps) {
   for (const auto& c : commands)
     for (int s = 0; s < substeps; ++s) plant.step(1e-4, c);
@@ -88,12 +91,16 @@ int main(int argc, char** argv) {
   const double sim = static_cast<double>(cycles) * 1e-3;
   const double rtf_full = sim / full_cpu, rtf_plant = sim / plant_cpu;
   std::printf("bench_runner: %.2f s of the paper trajectory, 10 exchanges per 1 ms cycle\n", sim);
-  std::printf("  plant alone:          real-time factor %8.1f  (%.3f s CPU, %.3f s wall)\n", rtf_plant, plant_cpu, plant_wall);
-  std::printf("  full lockstep loop:   real-time factor %8.1f  (%.3f s CPU, %.3f s wall)   target >= 20\n", rtf_full, full_cpu, full_wall);
+  std::printf("  plant alone:          real-time factor %8.1f  (%.3f s CPU, %.3f s wall)\n",
+              rtf_plant, plant_cpu, plant_wall);
+  std::printf(
+      "  full lockstep loop:   real-time factor %8.1f  (%.3f s CPU, %.3f s wall)   target >= 20\n",
+      rtf_full, full_cpu, full_wall);
   std::printf("  full loop / plant:    cost ratio       %8.2f                  target <= 1.5\n",
               full_cpu / plant_cpu);
-  std::printf("  per simulated ms:     plant %.1f us CPU, full loop %.1f us, ours (difference) %.1f us\n",
-              1e6 * plant_cpu / static_cast<double>(cycles), 1e6 * full_cpu / static_cast<double>(cycles),
-              1e6 * (full_cpu - plant_cpu) / static_cast<double>(cycles));
+  std::printf(
+      "  per simulated ms:     plant %.1f us CPU, full loop %.1f us, ours (difference) %.1f us\n",
+      1e6 * plant_cpu / static_cast<double>(cycles), 1e6 * full_cpu / static_cast<double>(cycles),
+      1e6 * (full_cpu - plant_cpu) / static_cast<double>(cycles));
   return 0;
 }

@@ -13,9 +13,9 @@
 //
 // Two runs from the same seed, one quiet and one with the junk, boot to ready (the mechanism on its
 // home lock), are enabled by a deliberate command and hold the joint. Asserted: with junk the joint
-// strays from its power-up pose at most kExtraExcursion further than in the quiet run; no fault is latched
-// (controller and drives) and the mode is the quiet run's; and the gate's counters account for
-// every junk frame: an oracle classifies each frame as the gate must (extended, remote, unknown
+// strays from its power-up pose at most kExtraExcursion further than in the quiet run; no fault is
+// latched (controller and drives) and the mode is the quiet run's; and the gate's counters account
+// for every junk frame: an oracle classifies each frame as the gate must (extended, remote, unknown
 // identifier, wrong length, bad check byte, admitted upload piece), and every counter equals its
 // oracle count. A junk frame whose random check byte happens to be right (1 in 256 of the checked
 // frames of the right length) is admitted and printed: it is indistinguishable from a deliberate
@@ -50,7 +50,8 @@ constexpr double kExtraExcursion = 5e-4;
 constexpr long kEnablingCycles = 100;  // the modes may differ this long after the enable
 
 struct Oracle {
-  std::uint64_t extended = 0, remote = 0, unknown_id = 0, wrong_length = 0, bad_check = 0, admitted = 0;
+  std::uint64_t extended = 0, remote = 0, unknown_id = 0, wrong_length = 0, bad_check = 0,
+                admitted = 0;
   std::uint64_t duplicate = 0, pieces = 0, check_passed = 0;
 };
 
@@ -66,7 +67,8 @@ sim::runner::LockstepOptions options(std::uint64_t seed) {
 
 hal::CanFrame junk(std::mt19937_64& rng) {
   hal::CanFrame f;
-  f.id = app::kHostIdFirst + static_cast<std::uint32_t>(rng() % (app::kHostIdLast - app::kHostIdFirst + 1));
+  f.id = app::kHostIdFirst +
+         static_cast<std::uint32_t>(rng() % (app::kHostIdLast - app::kHostIdFirst + 1));
   f.len = static_cast<std::uint8_t>(rng() % 9);
   for (auto& b : f.data) b = static_cast<std::uint8_t>(rng());
   f.extended = rng() % 16 == 0;
@@ -91,8 +93,10 @@ void classify(const hal::CanFrame& f, Oracle& o) {
     ++o.pieces;
     return void(++o.admitted);
   }
-  if (f.data[c->start_byte] != host::frame_check(f.id, f.data.data(), c->start_byte)) return void(++o.bad_check);
-  if (f.id == host::id::kCommand && f.data[1] == seen_command_seq && f.data[0] != 4) return void(++o.duplicate);
+  if (f.data[c->start_byte] != host::frame_check(f.id, f.data.data(), c->start_byte))
+    return void(++o.bad_check);
+  if (f.id == host::id::kCommand && f.data[1] == seen_command_seq && f.data[0] != 4)
+    return void(++o.duplicate);
   if (f.id == host::id::kCommand) seen_command_seq = f.data[1];
   ++o.check_passed;
   ++o.admitted;
@@ -117,7 +121,8 @@ int main(int argc, char** argv) {
   const unsigned long long seed = std::strtoull(argv[1], &end, 10);
   if (*end != '\0') return std::fprintf(stderr, "SEED '%s': expected an integer\n", argv[1]), 2;
   const long frames = std::strtol(argv[2], &end, 10);
-  if (*end != '\0' || frames < 1) return std::fprintf(stderr, "FRAMES '%s': expected a positive integer\n", argv[2]), 2;
+  if (*end != '\0' || frames < 1)
+    return std::fprintf(stderr, "FRAMES '%s': expected a positive integer\n", argv[2]), 2;
   const long per_cycle = argc == 4 ? std::strtol(argv[3], &end, 10) : 1;
   if (argc == 4 && (*end != '\0' || per_cycle < 1 || per_cycle > 16))
     return std::fprintf(stderr, "FRAMES_PER_CYCLE '%s': expected 1..16\n", argv[3]), 2;
@@ -140,7 +145,8 @@ int main(int argc, char** argv) {
     for (long k = 0; k < cycles; ++k) {
       for (auto* r : {&quiet, &noisy}) {
         if (k == enable_at) {
-          if (r->node().controller().mode() != control::Mode::kReady) return fail("not ready when the enable is due");
+          if (r->node().controller().mode() != control::Mode::kReady)
+            return fail("not ready when the enable is due");
           r->host().command(control::CommandType::kEnable);
         }
         if (k == enable_at) seen_command_seq = enable_seq;
@@ -155,7 +161,8 @@ int main(int argc, char** argv) {
           if (kind == 1) f.data[rng() % f.len] ^= static_cast<std::uint8_t>(1u << (rng() % 8));
         }
         classify(f, o);
-        if (junk_port.send(f) != hal::SendStatus::kOk) return fail("the junk endpoint could not send");
+        if (junk_port.send(f) != hal::SendStatus::kOk)
+          return fail("the junk endpoint could not send");
       }
       quiet.cycle();
       noisy.cycle();
@@ -163,19 +170,23 @@ int main(int argc, char** argv) {
         std::fprintf(stderr, "k %ld mode q %s n %s faults q %zu n %zu q %.4f %.4f %.4f\n", k,
                      std::string(control::mode_name(quiet.node().controller().mode())).c_str(),
                      std::string(control::mode_name(noisy.node().controller().mode())).c_str(),
-                     (size_t)quiet.node().controller().supervisor().count(), (size_t)noisy.node().controller().supervisor().count(),
-                     quiet.plant().q()[0], quiet.plant().q()[1], quiet.plant().q()[2]);
+                     (size_t)quiet.node().controller().supervisor().count(),
+                     (size_t)noisy.node().controller().supervisor().count(), quiet.plant().q()[0],
+                     quiet.plant().q()[1], quiet.plant().q()[2]);
       quiet_exc = std::max(quiet_exc, (quiet.plant().q() - q0).cwiseAbs().maxCoeff());
       noisy_exc = std::max(noisy_exc, (noisy.plant().q() - q0).cwiseAbs().maxCoeff());
       // Enabling takes the drives a few cycles, more or fewer as junk delays their frames.
       const bool enabling = k >= enable_at && k < enable_at + kEnablingCycles;
       if (!enabling && noisy.node().controller().mode() != quiet.node().controller().mode())
         return fail("cycle " + std::to_string(k) + ": mode " +
-                    std::string(control::mode_name(noisy.node().controller().mode())) + " with junk, " +
+                    std::string(control::mode_name(noisy.node().controller().mode())) +
+                    " with junk, " +
                     std::string(control::mode_name(quiet.node().controller().mode())) + " without" +
                     (noisy.node().controller().supervisor().count()
                          ? std::string(" (fault ") +
-                               std::string(control::fault_name(noisy.node().controller().supervisor().fault(0).code)) + ")"
+                               std::string(control::fault_name(
+                                   noisy.node().controller().supervisor().fault(0).code)) +
+                               ")"
                          : std::string()));
     }
     quiet.run(20);  // the host frames of the last cycles decoded
@@ -184,41 +195,66 @@ int main(int argc, char** argv) {
     const auto& sup = noisy.node().controller().supervisor();
     if (sup.count() != 0 || quiet.node().controller().supervisor().count() != 0)
       return fail(std::string("a fault is latched: ") +
-                  std::string(control::fault_name(sup.count() ? sup.fault(0).code
-                                                              : quiet.node().controller().supervisor().fault(0).code)));
+                  std::string(control::fault_name(
+                      sup.count() ? sup.fault(0).code
+                                  : quiet.node().controller().supervisor().fault(0).code)));
     for (int i = 0; i < 3; ++i) {
-      if (noisy.drive(i).state() != quiet.drive(i).state()) return fail("drive " + std::to_string(i + 1) + " is not in the quiet run's state");
+      if (noisy.drive(i).state() != quiet.drive(i).state())
+        return fail("drive " + std::to_string(i + 1) + " is not in the quiet run's state");
     }
-    if (noisy.node().controller().mode() != control::Mode::kEnabled) return fail("not enabled at the end");
+    if (noisy.node().controller().mode() != control::Mode::kEnabled)
+      return fail("not enabled at the end");
 
     const host::GateCounters& c = noisy.node().host().gate().counters();
     auto delta = [](std::uint64_t now, std::uint64_t then) { return now - then; };
-    const std::uint64_t ext = delta(c.extended, before.extended), rtr = delta(c.remote, before.remote),
-                        unk = delta(c.unknown_id, before.unknown_id), dlc = delta(c.wrong_length, before.wrong_length),
-                        bad = delta(c.bad_check, before.bad_check), dup = delta(c.duplicate, before.duplicate),
-                        adm = delta(c.admitted, before.admitted), stray = delta(c.stray_pieces, before.stray_pieces);
-    std::printf("fuzz_host_frames: seed %llu, %ld junk frames in %ld cycles: extended %llu, remote %llu, unknown id %llu, "
-                "wrong length %llu, bad check %llu, repeated seq %llu, admitted %llu (upload pieces %llu, stray %llu; "
-                "check byte right by chance %llu); pose excursion %.3g rad with junk, %.3g rad quiet\n",
-                seed, sent, cycles, (unsigned long long)ext, (unsigned long long)rtr, (unsigned long long)unk,
-                (unsigned long long)dlc, (unsigned long long)bad, (unsigned long long)dup, (unsigned long long)adm,
-                (unsigned long long)o.pieces, (unsigned long long)stray, (unsigned long long)o.check_passed, noisy_exc, quiet_exc);
+    const std::uint64_t ext = delta(c.extended, before.extended),
+                        rtr = delta(c.remote, before.remote),
+                        unk = delta(c.unknown_id, before.unknown_id),
+                        dlc = delta(c.wrong_length, before.wrong_length),
+                        bad = delta(c.bad_check, before.bad_check),
+                        dup = delta(c.duplicate, before.duplicate),
+                        adm = delta(c.admitted, before.admitted),
+                        stray = delta(c.stray_pieces, before.stray_pieces);
+    std::printf(
+        "fuzz_host_frames: seed %llu, %ld junk frames in %ld cycles: extended %llu, remote %llu, "
+        "unknown id %llu, "
+        "wrong length %llu, bad check %llu, repeated seq %llu, admitted %llu (upload pieces %llu, "
+        "stray %llu; "
+        "check byte right by chance %llu); pose excursion %.3g rad with junk, %.3g rad quiet\n",
+        seed, sent, cycles, (unsigned long long)ext, (unsigned long long)rtr,
+        (unsigned long long)unk, (unsigned long long)dlc, (unsigned long long)bad,
+        (unsigned long long)dup, (unsigned long long)adm, (unsigned long long)o.pieces,
+        (unsigned long long)stray, (unsigned long long)o.check_passed, noisy_exc, quiet_exc);
     // The deliberate enable is admitted too (local frames pass the same gate).
     const std::uint64_t deliberate = 1;
-    if (ext != o.extended) return fail("extended counter " + std::to_string(ext) + ", oracle " + std::to_string(o.extended));
-    if (rtr != o.remote) return fail("remote counter " + std::to_string(rtr) + ", oracle " + std::to_string(o.remote));
-    if (unk != o.unknown_id) return fail("unknown-id counter " + std::to_string(unk) + ", oracle " + std::to_string(o.unknown_id));
-    if (dlc != o.wrong_length) return fail("wrong-length counter " + std::to_string(dlc) + ", oracle " + std::to_string(o.wrong_length));
-    if (bad != o.bad_check) return fail("bad-check counter " + std::to_string(bad) + ", oracle " + std::to_string(o.bad_check));
-    if (dup != o.duplicate) return fail("repeated-seq counter " + std::to_string(dup) + ", oracle " + std::to_string(o.duplicate));
+    if (ext != o.extended)
+      return fail("extended counter " + std::to_string(ext) + ", oracle " +
+                  std::to_string(o.extended));
+    if (rtr != o.remote)
+      return fail("remote counter " + std::to_string(rtr) + ", oracle " + std::to_string(o.remote));
+    if (unk != o.unknown_id)
+      return fail("unknown-id counter " + std::to_string(unk) + ", oracle " +
+                  std::to_string(o.unknown_id));
+    if (dlc != o.wrong_length)
+      return fail("wrong-length counter " + std::to_string(dlc) + ", oracle " +
+                  std::to_string(o.wrong_length));
+    if (bad != o.bad_check)
+      return fail("bad-check counter " + std::to_string(bad) + ", oracle " +
+                  std::to_string(o.bad_check));
+    if (dup != o.duplicate)
+      return fail("repeated-seq counter " + std::to_string(dup) + ", oracle " +
+                  std::to_string(o.duplicate));
     if (adm != o.admitted + deliberate)
-      return fail("admitted " + std::to_string(adm) + ", oracle " + std::to_string(o.admitted + deliberate));
-    if (stray != o.pieces) return fail("stray pieces " + std::to_string(stray) + ", oracle " + std::to_string(o.pieces));
+      return fail("admitted " + std::to_string(adm) + ", oracle " +
+                  std::to_string(o.admitted + deliberate));
+    if (stray != o.pieces)
+      return fail("stray pieces " + std::to_string(stray) + ", oracle " + std::to_string(o.pieces));
     if (ext + rtr + unk + dlc + bad + dup + adm != static_cast<std::uint64_t>(sent) + deliberate)
       return fail("the counters do not add up to the frames sent");
     if (!(noisy_exc <= quiet_exc + kExtraExcursion))
-      return fail("the joint moved: " + std::to_string(noisy_exc) + " rad from its power-up pose with junk, " +
-                  std::to_string(quiet_exc) + " rad quiet");
+      return fail("the joint moved: " + std::to_string(noisy_exc) +
+                  " rad from its power-up pose with junk, " + std::to_string(quiet_exc) +
+                  " rad quiet");
     return 0;
   } catch (const std::exception& e) {
     return fail(e.what());

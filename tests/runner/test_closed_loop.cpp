@@ -6,11 +6,11 @@
 // Cases: default parameters (computed torque + PID, and PID alone with the same gains), the
 // firmware stalled for 5 periods once a second, plant masses +20 % off the model, and the leg
 // payload (config/leg_payload.toml, 12:1 gearhead).
-// Built twice: test_runner (the node in double, as on Linux) and test_closed_loop_float (the node as
-// the MCU builds it, control data in float: firmware/app/real.hpp), with baselines of their own.
-#include <cstdio>
-
+// Built twice: test_runner (the node in double, as on Linux) and test_closed_loop_float (the node
+// as the MCU builds it, control data in float: firmware/app/real.hpp), with baselines of their own.
 #include <gtest/gtest.h>
+
+#include <cstdio>
 
 #include "firmware/model/default_parameters.hpp"
 #include "sim/runner/paper_run.hpp"
@@ -26,20 +26,22 @@ constexpr const char* kVariant = "";
 #endif
 
 void expect_baseline(const std::string& key, const std::string& what, double measured) {
-  test::expect_near_baseline("closed_loop_" + key + kVariant, what + (kVariant[0] ? " (node in float)" : ""),
-                             measured);
+  test::expect_near_baseline("closed_loop_" + key + kVariant,
+                             what + (kVariant[0] ? " (node in float)" : ""), measured);
 }
 
 PaperRunResult paper(const model::Parameters<double>& model, const model::Parameters<double>& plant,
                      bool feedforward) {
   LockstepRunner r(paper_options(model, plant, feedforward));
   const PaperRunResult res = run_paper(r);
-  std::printf("[paper %s] rms %.4f deg, max %.4f deg, peak motor torque %.4f %.4f %.4f N m, measured worst cycle %.1f %%, "
-              "TPDOs missed %llu, faults %llu %s, real-time factor %.2f\n",
-              feedforward ? "CT+PID" : "PID", res.rms_error_deg, res.max_error_deg, res.peak_torque_Nm[0],
-              res.peak_torque_Nm[1], res.peak_torque_Nm[2], res.measured_worst_cycle_pct,
-              static_cast<unsigned long long>(res.tpdo_missed), static_cast<unsigned long long>(res.faults),
-              res.first_fault.c_str(), res.real_time_factor);
+  std::printf(
+      "[paper %s] rms %.4f deg, max %.4f deg, peak motor torque %.4f %.4f %.4f N m, measured worst "
+      "cycle %.1f %%, "
+      "TPDOs missed %llu, faults %llu %s, real-time factor %.2f\n",
+      feedforward ? "CT+PID" : "PID", res.rms_error_deg, res.max_error_deg, res.peak_torque_Nm[0],
+      res.peak_torque_Nm[1], res.peak_torque_Nm[2], res.measured_worst_cycle_pct,
+      static_cast<unsigned long long>(res.tpdo_missed), static_cast<unsigned long long>(res.faults),
+      res.first_fault.c_str(), res.real_time_factor);
   return res;
 }
 
@@ -57,9 +59,12 @@ TEST(RunnerClosedLoop, PaperTrajectoryDefaultParameters) {
   EXPECT_DOUBLE_EQ(ct.cyclic_worst_case_pct, 56.5);
   EXPECT_DOUBLE_EQ(ct.with_host_traffic_pct, 70.0);
   EXPECT_NEAR(ct.measured_worst_cycle_pct, 70.0, 1e-9);
-  expect_baseline("paper_rms_deg", "paper trajectory, default parameters: RMS error, deg", ct.rms_error_deg);
-  expect_baseline("paper_max_deg", "paper trajectory, default parameters: max error, deg", ct.max_error_deg);
-  expect_baseline("paper_pid_alone_ratio", "paper trajectory: RMS error of PID alone / computed torque + PID",
+  expect_baseline("paper_rms_deg", "paper trajectory, default parameters: RMS error, deg",
+                  ct.rms_error_deg);
+  expect_baseline("paper_max_deg", "paper trajectory, default parameters: max error, deg",
+                  ct.max_error_deg);
+  expect_baseline("paper_pid_alone_ratio",
+                  "paper trajectory: RMS error of PID alone / computed torque + PID",
                   pid.rms_error_deg / ct.rms_error_deg);
 }
 
@@ -79,14 +84,16 @@ TEST(RunnerClosedLoop, PaperTrajectoryThroughFirmwareStalls) {
     }
   };
   const PaperRunResult res = run_paper(r);
-  std::printf("[paper, %d stalls of 5 periods] rms %.4f deg, max %.4f deg, faults %llu %s\n", stalls,
-              res.rms_error_deg, res.max_error_deg, static_cast<unsigned long long>(res.faults),
-              res.first_fault.c_str());
+  std::printf("[paper, %d stalls of 5 periods] rms %.4f deg, max %.4f deg, faults %llu %s\n",
+              stalls, res.rms_error_deg, res.max_error_deg,
+              static_cast<unsigned long long>(res.faults), res.first_fault.c_str());
   EXPECT_GE(stalls, 7);
   EXPECT_EQ(res.faults, 0u);
-  expect_baseline("stalls_rms_deg", "paper trajectory, 5-period firmware stalls once a second: RMS error, deg",
+  expect_baseline("stalls_rms_deg",
+                  "paper trajectory, 5-period firmware stalls once a second: RMS error, deg",
                   res.rms_error_deg);
-  expect_baseline("stalls_max_deg", "paper trajectory, 5-period firmware stalls once a second: max error, deg",
+  expect_baseline("stalls_max_deg",
+                  "paper trajectory, 5-period firmware stalls once a second: max error, deg",
                   res.max_error_deg);
 }
 
@@ -94,7 +101,8 @@ TEST(RunnerClosedLoop, PaperTrajectoryPlantMassesTwentyPercentOff) {
   const auto p = model::default_parameters<double>();
   const PaperRunResult ct = paper(p, scale_masses(p, 1.2), true);
   EXPECT_EQ(ct.faults, 0u);
-  expect_baseline("masses_plus20_rms_deg", "paper trajectory, plant masses +20 %: RMS error, deg", ct.rms_error_deg);
+  expect_baseline("masses_plus20_rms_deg", "paper trajectory, plant masses +20 %: RMS error, deg",
+                  ct.rms_error_deg);
 }
 
 TEST(RunnerClosedLoop, PaperTrajectoryLegPayload) {

@@ -14,11 +14,11 @@
 // frame is decoded in the host stage after the control step, so the e-stop reaches the core one
 // cycle after it was sent, and an overrun is reported to the core one cycle late (TimingInput);
 // hence 2 and overrun_cycles + 1 (they were 1 and 3 with the runner's former direct binding).
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <cstdio>
 #include <functional>
-
-#include <gtest/gtest.h>
 
 #include "firmware/canopen/cia301.hpp"
 #include "firmware/canopen/cia402.hpp"
@@ -58,7 +58,9 @@ bool has_fault(const LockstepRunner& r, FaultCode c) {
   return false;
 }
 
-State drive_state(LockstepRunner& r, int i) { return canopen::cia402::decode_state(r.drive(i).statusword()); }
+State drive_state(LockstepRunner& r, int i) {
+  return canopen::cia402::decode_state(r.drive(i).statusword());
+}
 
 // After the reaction settled (0.3 s), no driven motion for 0.5 s: every link's mean speed stays
 // under 0.1 rad/s (the paper motion runs at up to ~1 rad/s). Not zero: the emulated EPOS4 in
@@ -82,7 +84,9 @@ void moving(LockstepRunner& r) {
   ASSERT_EQ(r.node().controller().mode(), control::Mode::kMoving);
 }
 
-void report(const char* what, int cycles) { std::printf("[fault] %s detected after %d cycles\n", what, cycles); }
+void report(const char* what, int cycles) {
+  std::printf("[fault] %s detected after %d cycles\n", what, cycles);
+}
 
 // The disable reaction takes the power off every drive: with the holding brake fitted, the
 // brakes stop the coasting links and hold them (without one, the links coast on).
@@ -140,7 +144,8 @@ TEST(RunnerFaults, LostTpdosQuickStop) {
 TEST(RunnerFaults, JogKeepaliveLossHoldsWithDrivesEnabled) {
   LockstepRunner r(options());
   r.bring_up();
-  r.host().command(control::CommandType::kJog, Eigen::Vector3d::Zero(), control::JogFrame::kPlatform);
+  r.host().command(control::CommandType::kJog, Eigen::Vector3d::Zero(),
+                   control::JogFrame::kPlatform);
   r.host().jog(Eigen::Vector3d(0.2, 0.0, 0.0), true);
   r.run(300);
   ASSERT_EQ(r.node().controller().mode(), control::Mode::kMoving);

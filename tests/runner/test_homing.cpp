@@ -40,13 +40,14 @@ TEST(Homing, FindsTheTrueZeroWithinOneCount) {
       r.home();
     } catch (const LockstepStall& e) {
       const auto& sup = r.node().controller().supervisor();
-      FAIL() << "seed " << seed << ": " << e.what() << " on axis " << int(sup.fault(0).axis) << " at cycle "
-             << r.cycle_index() << ", homing phase " << int(r.node().homing().phase());
+      FAIL() << "seed " << seed << ": " << e.what() << " on axis " << int(sup.fault(0).axis)
+             << " at cycle " << r.cycle_index() << ", homing phase "
+             << int(r.node().homing().phase());
       continue;
     }
     const HomingFigures f = homing_figures(r);
-    EXPECT_LE(f.home_error_counts, 1) << "seed " << seed << ": " << f.error_counts[0] << " " << f.error_counts[1]
-                                      << " " << f.error_counts[2];
+    EXPECT_LE(f.home_error_counts, 1) << "seed " << seed << ": " << f.error_counts[0] << " "
+                                      << f.error_counts[1] << " " << f.error_counts[2];
     EXPECT_GT(f.homing_time_s, 0.5);
     EXPECT_EQ(r.node().controller().mode(), control::Mode::kEnabled);
     EXPECT_EQ(r.node().controller().supervisor().count(), 0u);
@@ -59,14 +60,17 @@ TEST(Homing, FindsTheTrueZeroWithinOneCount) {
       const auto hash = line.find("6A7#");
       if (hash == std::string::npos) continue;
       std::array<unsigned, 8> b{};
-      for (std::size_t k = 0; k < 8; ++k) b[k] = static_cast<unsigned>(std::stoul(line.substr(hash + 4 + 2 * k, 2), nullptr, 16));
+      for (std::size_t k = 0; k < 8; ++k)
+        b[k] = static_cast<unsigned>(std::stoul(line.substr(hash + 4 + 2 * k, 2), nullptr, 16));
       if (b[1] != 2 || b[0] > 2) continue;  // done, axis 0-2
       const auto offset = static_cast<std::int32_t>(b[2] | b[3] << 8 | b[4] << 16 | b[5] << 24);
-      EXPECT_EQ(offset, r.node().master().units(b[0]).zero_offset) << "seed " << seed << " axis " << b[0];
+      EXPECT_EQ(offset, r.node().master().units(b[0]).zero_offset)
+          << "seed " << seed << " axis " << b[0];
       EXPECT_NEAR((b[6] | b[7] << 8) * 0.01, f.homing_time_s, 0.01) << "seed " << seed;
       seen[b[0]] = true;
     }
-    EXPECT_TRUE(seen[0] && seen[1] && seen[2]) << "seed " << seed << ": StatusHoming (done) for every axis";
+    EXPECT_TRUE(seen[0] && seen[1] && seen[2])
+        << "seed " << seed << ": StatusHoming (done) for every axis";
   }
 }
 
@@ -80,7 +84,8 @@ TEST(Homing, NegativeStopMethodFindsTheZero) {
   ASSERT_NO_THROW(r.home());
   const HomingFigures f = homing_figures(r);
   EXPECT_EQ(r.node().controller().mode(), control::Mode::kEnabled);
-  EXPECT_LE(f.home_error_counts, 1) << f.error_counts[0] << " " << f.error_counts[1] << " " << f.error_counts[2];
+  EXPECT_LE(f.home_error_counts, 1)
+      << f.error_counts[0] << " " << f.error_counts[1] << " " << f.error_counts[2];
 }
 
 TEST(Homing, PaperTrajectoryTracksAfterHoming) {
@@ -89,20 +94,25 @@ TEST(Homing, PaperTrajectoryTracksAfterHoming) {
   ASSERT_NO_THROW(p = run_paper(r));  // bring_up homes
   EXPECT_EQ(p.faults, 0u);
   EXPECT_EQ(homing_figures(r).home_error_counts, 0);
-  test::expect_near_baseline("closed_loop_homed_paper_rms_deg",
-                             "paper trajectory after homing an unknown start (seed 1): RMS error, deg", p.rms_error_deg);
-  test::expect_near_baseline("closed_loop_homed_paper_max_deg",
-                             "paper trajectory after homing an unknown start (seed 1): max error, deg", p.max_error_deg);
+  test::expect_near_baseline(
+      "closed_loop_homed_paper_rms_deg",
+      "paper trajectory after homing an unknown start (seed 1): RMS error, deg", p.rms_error_deg);
+  test::expect_near_baseline(
+      "closed_loop_homed_paper_max_deg",
+      "paper trajectory after homing an unknown start (seed 1): max error, deg", p.max_error_deg);
   // As the calibrated machine tracks (its stored figures).
-  test::expect_near_baseline("closed_loop_paper_rms_deg", "paper trajectory, default parameters: RMS error, deg",
+  test::expect_near_baseline("closed_loop_paper_rms_deg",
+                             "paper trajectory, default parameters: RMS error, deg",
                              p.rms_error_deg);
-  test::expect_near_baseline("closed_loop_paper_max_deg", "paper trajectory, default parameters: max error, deg",
+  test::expect_near_baseline("closed_loop_paper_max_deg",
+                             "paper trajectory, default parameters: max error, deg",
                              p.max_error_deg);
 }
 
 TEST(Homing, MotionIsRefusedUntilHomed) {
   LockstepRunner r(uncalibrated(1));
-  r.run_until([&] { return r.node().controller().mode() == control::Mode::kHomingRequired; }, 5000, "homing required");
+  r.run_until([&] { return r.node().controller().mode() == control::Mode::kHomingRequired; }, 5000,
+              "homing required");
   for (control::CommandType c : {control::CommandType::kEnable, control::CommandType::kRunPaper}) {
     r.host().command(c);
     r.run(3);
@@ -111,7 +121,8 @@ TEST(Homing, MotionIsRefusedUntilHomed) {
     EXPECT_EQ(r.node().controller().mode(), control::Mode::kHomingRequired);
   }
   r.run(500);
-  for (int i = 0; i < 3; ++i) EXPECT_NE(r.drive(i).state(), canopen::cia402::State::kOperationEnabled);
+  for (int i = 0; i < 3; ++i)
+    EXPECT_NE(r.drive(i).state(), canopen::cia402::State::kOperationEnabled);
 }
 
 // A drive that reboots after homing restarts its counter: the offsets are gone, and after the
@@ -120,8 +131,9 @@ TEST(Homing, DriveRebootInvalidatesTheOffsets) {
   LockstepRunner r(uncalibrated(1));
   ASSERT_NO_THROW(r.home());
   r.reboot_drive(2);
-  r.run_until([&] { return r.node().master().feedback(2).reboots > 0 && r.node().master().operational(); }, 3000,
-              "drive 3 reconfigured after its reboot");
+  r.run_until(
+      [&] { return r.node().master().feedback(2).reboots > 0 && r.node().master().operational(); },
+      3000, "drive 3 reconfigured after its reboot");
   r.run(200);
   r.host().command(control::CommandType::kReset);
   r.run_until([&] { return r.node().controller().mode() == control::Mode::kHomingRequired; }, 2000,

@@ -50,7 +50,8 @@ FaultRun run_to_fault(const LockstepOptions& o) {
       q_fault = rr.plant().q();
       f.fault_s = static_cast<double>(rr.now()) * 1e-9;
     }
-    if (armed) f.drift_deg = std::max(f.drift_deg, orientation_error(q_fault, rr.plant().q()) * kRadToDeg);
+    if (armed)
+      f.drift_deg = std::max(f.drift_deg, orientation_error(q_fault, rr.plant().q()) * kRadToDeg);
   };
   EXPECT_THROW(r.home(), LockstepStall);
   r.run(1000);
@@ -75,9 +76,10 @@ TEST(HomingFaults, StopNotThere) {
   const FaultRun f = run_to_fault(o);
   EXPECT_EQ(control::fault_name(f.fault), "homing_stop_not_found");
   EXPECT_EQ(f.axis, 0);
-  test::expect_near_baseline("homing_stop_not_found_drift_deg",
-                             "homing without stops (start seed 3, brake): pose drift in the second after the fault, deg",
-                             f.drift_deg);
+  test::expect_near_baseline(
+      "homing_stop_not_found_drift_deg",
+      "homing without stops (start seed 3, brake): pose drift in the second after the fault, deg",
+      f.drift_deg);
 }
 
 TEST(HomingFaults, Timeout) {
@@ -88,9 +90,10 @@ TEST(HomingFaults, Timeout) {
   EXPECT_EQ(control::fault_name(f.fault), "homing_timeout");
   EXPECT_EQ(f.axis, 0);
   EXPECT_NEAR(f.fault_s, 1.27, 0.05);  // configuration, enable, then the axis's second
-  test::expect_near_baseline("homing_timeout_drift_deg",
-                             "homing timeout (1 s, start seed 1, brake): pose drift in the second after the fault, deg",
-                             f.drift_deg);
+  test::expect_near_baseline(
+      "homing_timeout_drift_deg",
+      "homing timeout (1 s, start seed 1, brake): pose drift in the second after the fault, deg",
+      f.drift_deg);
 }
 
 TEST(HomingFaults, ThresholdBelowTheLoad) {
@@ -102,9 +105,10 @@ TEST(HomingFaults, ThresholdBelowTheLoad) {
   const FaultRun f = run_to_fault(uncalibrated(1, h));
   EXPECT_EQ(control::fault_name(f.fault), "homing_threshold_early");
   EXPECT_EQ(f.axis, 0);
-  test::expect_near_baseline("homing_threshold_early_seed1_drift_deg",
-                             "homing threshold 2 A (start seed 1, brake): pose drift in the second after the fault, deg",
-                             f.drift_deg);
+  test::expect_near_baseline(
+      "homing_threshold_early_seed1_drift_deg",
+      "homing threshold 2 A (start seed 1, brake): pose drift in the second after the fault, deg",
+      f.drift_deg);
 }
 
 // The runner's power-up seed moves the drives' heartbeats and start-up against the SDO traffic.
@@ -119,15 +123,16 @@ TEST(HomingFaults, RunnerSeedsKeepTheFeedbackThroughConfiguration) {
     r.on_cycle = [&](LockstepRunner& rr) {
       const auto& m = rr.node().master();
       bool stale = false;
-      for (std::size_t i = 0; i < 3; ++i) stale = stale || (m.operational() && !m.feedback(i).fresh);
+      for (std::size_t i = 0; i < 3; ++i)
+        stale = stale || (m.operational() && !m.feedback(i).fresh);
       run = stale ? run + 1 : 0;
       longest = std::max(longest, run);
     };
-    r.run_until([&] { return r.node().controller().mode() == control::Mode::kHomingRequired; }, 5000,
-                "homing required");
+    r.run_until([&] { return r.node().controller().mode() == control::Mode::kHomingRequired; },
+                5000, "homing required");
     r.host().command(control::CommandType::kHome);
-    r.run_until([&] { return r.node().homing().phase() == app::HomingSequence::Phase::kHome; }, 1000,
-                "the homing configured and enabled");
+    r.run_until([&] { return r.node().homing().phase() == app::HomingSequence::Phase::kHome; },
+                1000, "the homing configured and enabled");
     r.run(1000);
     EXPECT_EQ(r.node().controller().mode(), control::Mode::kHoming) << "runner seed " << seed;
     EXPECT_EQ(r.node().controller().supervisor().count(), 0u) << "runner seed " << seed;

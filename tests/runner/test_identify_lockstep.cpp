@@ -30,21 +30,27 @@ TEST_P(IdentifyLockstep, IdentifiedModelPredictsTheValidationRunAndTracksThePape
   EXPECT_LT(r.rms_error_deg_identified, 1.5 * r.rms_error_deg_nominal);
   // Each figure near its baseline; one file per seed and figure (the seeds run in parallel).
   const std::string seed = std::to_string(GetParam());
-  auto near = [&](const std::string& figure, const std::string& what, double measured, double factor) {
+  auto near = [&](const std::string& figure, const std::string& what, double measured,
+                  double factor) {
     hip::test::expect_near_baseline("identify_seed" + seed + "_" + figure,
-                                    "identify, perturbation seed " + seed + ": " + what, measured, factor);
+                                    "identify, perturbation seed " + seed + ": " + what, measured,
+                                    factor);
   };
-  near("rms_deg", "paper trajectory RMS (deg) with the identified parameters", r.rms_error_deg_identified, 1.15);
-  near("validation_pct", "validation torque error, % RMS of peak", r.validation_error.pct_of_peak, 1.15);
+  near("rms_deg", "paper trajectory RMS (deg) with the identified parameters",
+       r.rms_error_deg_identified, 1.15);
+  near("validation_pct", "validation torque error, % RMS of peak", r.validation_error.pct_of_peak,
+       1.15);
   near("true_rms_deg", "paper trajectory RMS (deg) with the plant's own parameters as the model",
        r.rms_error_deg_true, 1.15);
   near("to_nominal", "paper tracking RMS, identified over plant-at-the-defaults",
        r.rms_error_deg_identified / r.rms_error_deg_nominal, 1.1);
   // The optimised excitation's conditioning, planned (on the nominal model) and at the recorded
   // samples.
-  near("condition_planned", "column-normalised condition of the planned excitation's base regressor",
+  near("condition_planned",
+       "column-normalised condition of the planned excitation's base regressor",
        r.regressor_condition, 1.1);
-  near("condition_measured", "condition of the base regressor at the recorded samples", r.fit.condition, 1.1);
+  near("condition_measured", "condition of the base regressor at the recorded samples",
+       r.fit.condition, 1.1);
 }
 
 INSTANTIATE_TEST_SUITE_P(Seeds, IdentifyLockstep, ::testing::Values(1u, 2u, 3u));

@@ -3,11 +3,11 @@
 // did not answer, and the sign and unit conventions end to end on each axis: a positive motor
 // torque becomes a positive per-mille target in the RPDO on the bus, turns the platform's link
 // positive and the counts in that drive's TPDO up.
+#include <gtest/gtest.h>
+
 #include <cstdio>
 #include <cstring>
 #include <string>
-
-#include <gtest/gtest.h>
 
 #include "firmware/canopen/cia301.hpp"
 #include "firmware/control/default_config.hpp"
@@ -57,7 +57,8 @@ TEST(RunnerLockstep, ShutdownDuringAMotionDisablesWithoutAFault) {
   LockstepRunner r(options(1));
   r.bring_up();
   r.host().command(control::CommandType::kRunPaper);
-  r.run_until([&] { return r.node().controller().mode() == control::Mode::kMoving; }, 200, "the motion");
+  r.run_until([&] { return r.node().controller().mode() == control::Mode::kMoving; }, 200,
+              "the motion");
   r.run(1500);
   ASSERT_EQ(r.node().controller().mode(), control::Mode::kMoving);
   r.node().request_shutdown(r.now());
@@ -66,7 +67,8 @@ TEST(RunnerLockstep, ShutdownDuringAMotionDisablesWithoutAFault) {
   EXPECT_EQ(r.node().controller().supervisor().count(), 0u)
       << control::fault_name(r.node().controller().supervisor().fault(0).code);
   EXPECT_EQ(r.node().controller().mode(), control::Mode::kReady);
-  for (int i = 0; i < 3; ++i) EXPECT_EQ(r.drive(i).state(), canopen::cia402::State::kSwitchOnDisabled) << i;
+  for (int i = 0; i < 3; ++i)
+    EXPECT_EQ(r.drive(i).state(), canopen::cia402::State::kSwitchOnDisabled) << i;
 }
 
 TEST(RunnerLockstep, WatchdogNamesTheDriveThatStoppedAnswering) {
@@ -81,7 +83,8 @@ TEST(RunnerLockstep, WatchdogNamesTheDriveThatStoppedAnswering) {
     FAIL() << "the watchdog did not fire";
   } catch (const LockstepStall& e) {
     std::printf("[watchdog] %s\n", e.what());
-    EXPECT_NE(std::string(e.what()).find("drive 2 (node 2) sent no TPDO for 50 cycles"), std::string::npos)
+    EXPECT_NE(std::string(e.what()).find("drive 2 (node 2) sent no TPDO for 50 cycles"),
+              std::string::npos)
         << e.what();
   }
 }
@@ -101,17 +104,21 @@ TEST(RunnerLockstep, WatchdogNamesTheNodeStuckInConfiguration) {
     std::printf("[watchdog] %s\n", e.what());
     const std::string w = e.what();
     // Either the master gave up on node 3 (its SDO timed out), or the node stayed configuring.
-    EXPECT_TRUE(w.find("node 3") != std::string::npos || w.find("stuck in configuration") != std::string::npos) << w;
+    EXPECT_TRUE(w.find("node 3") != std::string::npos ||
+                w.find("stuck in configuration") != std::string::npos)
+        << w;
   }
 }
 
 // Reads the little-endian signed field of `bytes` bytes at `at` from the last frame with `id`.
-bool last_field(const std::vector<std::string>& log, std::uint32_t id, int at, int bytes, std::int64_t& v) {
+bool last_field(const std::vector<std::string>& log, std::uint32_t id, int at, int bytes,
+                std::int64_t& v) {
   for (auto it = log.rbegin(); it != log.rend(); ++it) {
     const auto p = hal::parse_candump_log(*it);
     if (!p.ok || p.line.frame.id != id || p.line.frame.len < at + bytes) continue;
     std::uint64_t u = 0;
-    for (int b = 0; b < bytes; ++b) u |= std::uint64_t{p.line.frame.data[static_cast<std::size_t>(at + b)]} << (8 * b);
+    for (int b = 0; b < bytes; ++b)
+      u |= std::uint64_t{p.line.frame.data[static_cast<std::size_t>(at + b)]} << (8 * b);
     const int shift = 64 - 8 * bytes;
     v = static_cast<std::int64_t>(u << shift) >> shift;
     return true;
@@ -127,20 +134,25 @@ TEST(RunnerLockstep, PositiveTorqueOnEachAxisMovesItPositiveEndToEnd) {
     r.bring_up();
     const Eigen::Vector3d theta0 = r.plant().theta();
     std::int64_t counts0 = 0;
-    ASSERT_TRUE(last_field(r.bus_log(), canopen::cob::kTpdo1 + static_cast<std::uint32_t>(axis + 1), 0, 4, counts0));
+    ASSERT_TRUE(last_field(r.bus_log(), canopen::cob::kTpdo1 + static_cast<std::uint32_t>(axis + 1),
+                           0, 4, counts0));
     std::array<double, 3> tau{};
-    tau[static_cast<std::size_t>(axis)] = 0.03;  // N m at the motor shaft: 199 per mille of 151 mN m
+    tau[static_cast<std::size_t>(axis)] =
+        0.03;  // N m at the motor shaft: 199 per mille of 151 mN m
     r.override_torque(tau);
     r.run(40);
     std::int64_t permille = 0, counts1 = 0;
-    ASSERT_TRUE(last_field(r.bus_log(), canopen::cob::kRpdo1 + static_cast<std::uint32_t>(axis + 1), 0, 2, permille));
-    ASSERT_TRUE(last_field(r.bus_log(), canopen::cob::kTpdo1 + static_cast<std::uint32_t>(axis + 1), 0, 4, counts1));
+    ASSERT_TRUE(last_field(r.bus_log(), canopen::cob::kRpdo1 + static_cast<std::uint32_t>(axis + 1),
+                           0, 2, permille));
+    ASSERT_TRUE(last_field(r.bus_log(), canopen::cob::kTpdo1 + static_cast<std::uint32_t>(axis + 1),
+                           0, 4, counts1));
     EXPECT_EQ(permille, 199) << "axis " << axis;
     const Eigen::Vector3d dtheta = r.plant().theta() - theta0;
     EXPECT_GT(dtheta(axis), 1e-3) << "axis " << axis;
     EXPECT_GT(counts1 - counts0, 0) << "axis " << axis;
     // The counts say the same angle as the plant (4096 counts per turn, direct drive).
-    EXPECT_NEAR(static_cast<double>(counts1 - counts0) * 2 * M_PI / 4096.0, r.plant().theta()(axis) - theta0(axis), 0.01)
+    EXPECT_NEAR(static_cast<double>(counts1 - counts0) * 2 * M_PI / 4096.0,
+                r.plant().theta()(axis) - theta0(axis), 0.01)
         << "axis " << axis;
   }
 }

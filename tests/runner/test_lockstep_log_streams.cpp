@@ -5,13 +5,13 @@
 // one period before the runner's clock. At the end they are byte for byte the logs the runner
 // keeps in memory (TelemetryLog::csv, bus_log), which hip-sim used to write at the end.
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
-#include <unistd.h>
 #include <string>
 
 #include "firmware/control/default_config.hpp"
@@ -35,12 +35,13 @@ std::string last_line(const std::string& text) {
   if (text.size() < 2) return {};
   const std::size_t end = text.size() - 1;
   const std::size_t start = text.rfind('\n', end - 1);
-  return text.substr(start == std::string::npos ? 0 : start + 1, end - (start == std::string::npos ? 0 : start + 1));
+  return text.substr(start == std::string::npos ? 0 : start + 1,
+                     end - (start == std::string::npos ? 0 : start + 1));
 }
 
 TEST(RunnerLockstepLogStreams, OnDiskUpToTheFlushIntervalAndByteIdenticalAtTheEnd) {
-  const std::filesystem::path dir = std::filesystem::temp_directory_path() /
-                                    ("hip_log_streams_" + std::to_string(::getpid()));
+  const std::filesystem::path dir =
+      std::filesystem::temp_directory_path() / ("hip_log_streams_" + std::to_string(::getpid()));
   std::filesystem::create_directories(dir);
   const std::string csv = (dir / "run.csv").string(), bus = (dir / "run_bus.log").string();
   LockstepOptions o;
@@ -63,14 +64,18 @@ TEST(RunnerLockstepLogStreams, OnDiskUpToTheFlushIntervalAndByteIdenticalAtTheEn
       ASSERT_EQ(c.back(), '\n') << "the CSV on disk ends inside a line";
       ASSERT_FALSE(b.empty());
       ASSERT_EQ(b.back(), '\n') << "the bus log on disk ends inside a line";
-      // CSV: t is the first field; candump: "(SECONDS.MICROS) vcan0 ...", stamped from kBusLogEpoch.
+      // CSV: t is the first field; candump: "(SECONDS.MICROS) vcan0 ...", stamped from
+      // kBusLogEpoch.
       const double t_csv = std::stod(last_line(c));
-      const double t_bus = std::stod(last_line(b).substr(1)) - static_cast<double>(LockstepRunner::kBusLogEpoch) * 1e-9;
+      const double t_bus = std::stod(last_line(b).substr(1)) -
+                           static_cast<double>(LockstepRunner::kBusLogEpoch) * 1e-9;
       worst_csv_s = std::max(worst_csv_s, now_s - t_csv);
       worst_bus_s = std::max(worst_bus_s, now_s - t_bus);
     }
-    std::printf("[log-streams] on disk behind the virtual clock by at most %.4f s (CSV), %.4f s (bus log); bound %.4f s\n",
-                worst_csv_s, worst_bus_s, bound_s);
+    std::printf(
+        "[log-streams] on disk behind the virtual clock by at most %.4f s (CSV), %.4f s (bus log); "
+        "bound %.4f s\n",
+        worst_csv_s, worst_bus_s, bound_s);
     EXPECT_LE(worst_csv_s, bound_s);
     EXPECT_LE(worst_bus_s, bound_s);
     ASSERT_EQ(logs.close(), "");

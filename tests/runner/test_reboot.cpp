@@ -36,16 +36,19 @@ TEST(RunnerReboot, DriveRebootIsReconfiguredAndSafeUntilReEnabled) {
   EXPECT_TRUE(r.recovered) << r.note;
   EXPECT_NE(r.note.find("still in fault and drive 2 not enabled"), std::string::npos) << r.note;
   EXPECT_TRUE(has(r, "feedback_missing"));
-  test::expect_near_baseline("reboot_drive_default_drift_deg",
-                             "drive-reboot, default parameters: pose drift (deg) from the reboot to the end", r.pose_drift_deg);
+  test::expect_near_baseline(
+      "reboot_drive_default_drift_deg",
+      "drive-reboot, default parameters: pose drift (deg) from the reboot to the end",
+      r.pose_drift_deg);
 }
 
 TEST(RunnerReboot, DriveRebootWithTheLegPayload) {
   const ScenarioResult r = run_drive_reboot(opts(model::leg_payload_parameters<double>()));
   print(r);
   EXPECT_TRUE(r.recovered) << r.note;
-  test::expect_near_baseline("reboot_drive_leg_drift_deg",
-                             "drive-reboot, leg payload: pose drift (deg) from the reboot to the end", r.pose_drift_deg);
+  test::expect_near_baseline(
+      "reboot_drive_leg_drift_deg",
+      "drive-reboot, leg payload: pose drift (deg) from the reboot to the end", r.pose_drift_deg);
 }
 
 TEST(RunnerReboot, RestartedFirmwareTakesOverTheDrives) {
@@ -53,8 +56,10 @@ TEST(RunnerReboot, RestartedFirmwareTakesOverTheDrives) {
   print(r);
   EXPECT_TRUE(r.recovered) << r.note;
   EXPECT_TRUE(r.faults.empty());
-  test::expect_near_baseline("restart_master_leg_drift_deg",
-                             "master-restart, leg payload: pose drift (deg) from the silence to the end", r.pose_drift_deg);
+  test::expect_near_baseline(
+      "restart_master_leg_drift_deg",
+      "master-restart, leg payload: pose drift (deg) from the silence to the end",
+      r.pose_drift_deg);
 }
 
 // Without a brake (default parameters) only the drives hold the joint while no master runs (6007
@@ -64,10 +69,13 @@ TEST(RunnerReboot, RestartedFirmwareTakesOverTheHeldDrivesDefaultParameters) {
   print(r);
   EXPECT_TRUE(r.recovered) << r.note;
   EXPECT_TRUE(r.faults.empty());
-  EXPECT_NE(r.note.find("quick stop active, quick stop active, quick stop active"), std::string::npos) << r.note;
-  test::expect_near_baseline("restart_master_default_drift_deg",
-                             "master-restart, default parameters: pose drift (deg) from the silence to the end",
-                             r.pose_drift_deg);
+  EXPECT_NE(r.note.find("quick stop active, quick stop active, quick stop active"),
+            std::string::npos)
+      << r.note;
+  test::expect_near_baseline(
+      "restart_master_default_drift_deg",
+      "master-restart, default parameters: pose drift (deg) from the silence to the end",
+      r.pose_drift_deg);
 }
 
 // A drive in Fault when the new firmware starts: the controller reports it, and reset + enable

@@ -6,9 +6,9 @@
 // joint falls faster than the speed limit, nothing latches, the status names the motors that
 // fell, and the next enable clears it. (Overspeed of a powered drive, Quick stop active included:
 // tests/control/test_supervisor.cpp.)
-#include <cstdio>
-
 #include <gtest/gtest.h>
+
+#include <cstdio>
 
 #include "firmware/canopen/cia402.hpp"
 #include "firmware/model/default_parameters.hpp"
@@ -46,19 +46,24 @@ TEST(RunnerUnpoweredFall, AFallWhileDisabledIsReportedNotLatched) {
   r.host().command(CommandType::kDisable);
   const double peak = peak_rate(r, 1000);
   const double limit = r.node().controller().config().supervisor.speed_limit;
-  std::printf("[fall] disabled at the tilted pose: peak motor rate %.3f rad/s (limit %.3f), unpowered bits 0x%x\n",
-              peak, limit, r.node().output().unpowered_motion);
+  std::printf(
+      "[fall] disabled at the tilted pose: peak motor rate %.3f rad/s (limit %.3f), unpowered bits "
+      "0x%x\n",
+      peak, limit, r.node().output().unpowered_motion);
   ASSERT_GT(peak, limit) << "the fall must exceed the speed limit for this test to mean anything";
-  EXPECT_EQ(r.node().controller().supervisor().count(), 0u) << "no fault for a fall while unpowered";
+  EXPECT_EQ(r.node().controller().supervisor().count(), 0u)
+      << "no fault for a fall while unpowered";
   EXPECT_EQ(r.node().controller().mode(), Mode::kReady);
   EXPECT_NE(r.node().output().unpowered_motion, 0);
   const auto& st = r.node().status();
   EXPECT_EQ(st.unpowered_motion, r.node().output().unpowered_motion);
   for (int i = 0; i < 3; ++i)
-    EXPECT_EQ(st.drive_state[static_cast<std::size_t>(i)], static_cast<std::uint8_t>(control::DriveStatus::kDisabled));
+    EXPECT_EQ(st.drive_state[static_cast<std::size_t>(i)],
+              static_cast<std::uint8_t>(control::DriveStatus::kDisabled));
   // Enabled again: the drives hold the joint where it lies; the report is cleared.
   r.host().command(CommandType::kEnable);
-  r.run_until([&] { return r.node().controller().mode() != Mode::kReady; }, 2000, "the enable after the fall");
+  r.run_until([&] { return r.node().controller().mode() != Mode::kReady; }, 2000,
+              "the enable after the fall");
   r.run(5);
   EXPECT_EQ(r.node().output().unpowered_motion, 0);
 }

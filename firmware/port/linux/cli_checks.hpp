@@ -6,13 +6,11 @@
 // executable prints one line and exits 2.
 #pragma once
 
+#include <CLI/CLI.hpp>
 #include <charconv>
 #include <cmath>
-#include <string>
-
 #include <cstdio>
-
-#include <CLI/CLI.hpp>
+#include <string>
 
 namespace hip::port {
 
@@ -34,7 +32,8 @@ inline CLI::Validator finite_in(double lo, double hi, const std::string& note = 
           return "'" + text + "' is not a number" + tail;
         }
         if (!std::isfinite(v)) return "'" + text + "' is not a finite number" + tail;
-        if (v < lo || v > hi) return text + " is outside " + shortest(lo) + ".." + shortest(hi) + tail;
+        if (v < lo || v > hi)
+          return text + " is outside " + shortest(lo) + ".." + shortest(hi) + tail;
         return {};
       },
       "NUMBER in " + shortest(lo) + ".." + shortest(hi));

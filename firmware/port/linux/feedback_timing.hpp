@@ -24,7 +24,8 @@ namespace hip::port {
 
 class FeedbackTimingBus final : public hal::CanBus {
  public:
-  FeedbackTimingBus(hal::CanBus& inner, const hal::Clock& clock, hal::Nanos collect_offset, std::size_t capacity)
+  FeedbackTimingBus(hal::CanBus& inner, const hal::Clock& clock, hal::Nanos collect_offset,
+                    std::size_t capacity)
       : inner_(inner), clock_(clock), collect_offset_(collect_offset) {
     answered_.reserve(capacity);
     read_.reserve(capacity);
@@ -58,12 +59,15 @@ class FeedbackTimingBus final : public hal::CanBus {
     return r;
   }
 
-  bool set_filters(std::span<const hal::CanFilter> filters) noexcept override { return inner_.set_filters(filters); }
+  bool set_filters(std::span<const hal::CanFilter> filters) noexcept override {
+    return inner_.set_filters(filters);
+  }
   hal::BusState state() const noexcept override { return inner_.state(); }
   std::string_view name() const noexcept override { return inner_.name(); }
 
   // "feedback: N TPDOs after M SYNCs; answered (queued on our socket) after the SYNC median ...;
-  // read by the node median ...; L read after the X us collection deadline (of them A answered late)"
+  // read by the node median ...; L read after the X us collection deadline (of them A answered
+  // late)"
   void print(std::FILE* out) const {
     auto pct = [](std::vector<hal::Nanos> v, double p) -> double {
       if (v.empty()) return 0;
@@ -72,13 +76,17 @@ class FeedbackTimingBus final : public hal::CanBus {
       return static_cast<double>(v[k]) * 1e-3;
     };
     std::fprintf(out,
-                 "hip-firmware: feedback: %llu TPDOs after %llu SYNCs; answered (queued on our socket) after "
-                 "the SYNC median %.1f us, p99 %.1f us, max %.1f us; read by the node median %.1f us, p99 %.1f us, "
-                 "max %.1f us; %llu read after the %.0f us collection deadline (%llu of them answered late)\n",
+                 "hip-firmware: feedback: %llu TPDOs after %llu SYNCs; answered (queued on our "
+                 "socket) after "
+                 "the SYNC median %.1f us, p99 %.1f us, max %.1f us; read by the node median %.1f "
+                 "us, p99 %.1f us, "
+                 "max %.1f us; %llu read after the %.0f us collection deadline (%llu of them "
+                 "answered late)\n",
                  static_cast<unsigned long long>(tpdos_), static_cast<unsigned long long>(syncs_),
-                 pct(answered_, 0.5), pct(answered_, 0.99), static_cast<double>(max_answered_) * 1e-3,
-                 pct(read_, 0.5), pct(read_, 0.99), static_cast<double>(max_read_) * 1e-3,
-                 static_cast<unsigned long long>(late_), static_cast<double>(collect_offset_) * 1e-3,
+                 pct(answered_, 0.5), pct(answered_, 0.99),
+                 static_cast<double>(max_answered_) * 1e-3, pct(read_, 0.5), pct(read_, 0.99),
+                 static_cast<double>(max_read_) * 1e-3, static_cast<unsigned long long>(late_),
+                 static_cast<double>(collect_offset_) * 1e-3,
                  static_cast<unsigned long long>(late_answered_));
   }
 

@@ -59,8 +59,8 @@ FileParamStorage::FileParamStorage(const std::string& path) {
       return;
     }
   } else if (static_cast<std::size_t>(st.st_size) != total) {
-    error_ = "--param-store " + path + ": " + std::to_string(st.st_size) + " bytes, a parameter store has " +
-             std::to_string(total);
+    error_ = "--param-store " + path + ": " + std::to_string(st.st_size) +
+             " bytes, a parameter store has " + std::to_string(total);
     ::close(fd);
     return;
   }
@@ -71,7 +71,8 @@ FileParamStorage::~FileParamStorage() {
   if (fd_ >= 0) ::close(fd_);
 }
 
-bool FileParamStorage::read(std::size_t slot, std::size_t offset, std::span<std::uint8_t> out) noexcept {
+bool FileParamStorage::read(std::size_t slot, std::size_t offset,
+                            std::span<std::uint8_t> out) noexcept {
   if (!in_slot(slot, offset, out.size())) return false;
   return read_all(fd_, out.data(), out.size(), static_cast<off_t>(slot * kFileSlotBytes + offset));
 }
@@ -80,10 +81,12 @@ bool FileParamStorage::erase(std::size_t slot) noexcept {
   if (!in_slot(slot, 0, kFileSlotBytes)) return false;
   std::uint8_t erased[kFileSlotBytes];
   std::memset(erased, 0xFF, sizeof erased);
-  return write_all(fd_, erased, sizeof erased, static_cast<off_t>(slot * kFileSlotBytes)) && ::fsync(fd_) == 0;
+  return write_all(fd_, erased, sizeof erased, static_cast<off_t>(slot * kFileSlotBytes)) &&
+         ::fsync(fd_) == 0;
 }
 
-bool FileParamStorage::program(std::size_t slot, std::size_t offset, std::span<const std::uint8_t> data) noexcept {
+bool FileParamStorage::program(std::size_t slot, std::size_t offset,
+                               std::span<const std::uint8_t> data) noexcept {
   if (!in_slot(slot, offset, data.size()) || data.size() > kFileSlotBytes) return false;
   std::uint8_t now[kFileSlotBytes];
   const off_t at = static_cast<off_t>(slot * kFileSlotBytes + offset);

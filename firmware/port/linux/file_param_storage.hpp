@@ -29,7 +29,8 @@ class FileParamStorage final : public app::ParamStorage {
   std::size_t slot_size() const noexcept override { return kFileSlotBytes; }
   bool read(std::size_t slot, std::size_t offset, std::span<std::uint8_t> out) noexcept override;
   bool erase(std::size_t slot) noexcept override;
-  bool program(std::size_t slot, std::size_t offset, std::span<const std::uint8_t> data) noexcept override;
+  bool program(std::size_t slot, std::size_t offset,
+               std::span<const std::uint8_t> data) noexcept override;
 
  private:
   bool in_slot(std::size_t slot, std::size_t offset, std::size_t n) const noexcept {

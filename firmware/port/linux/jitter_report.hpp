@@ -40,14 +40,15 @@ class JitterReport {
       std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(k), v.end());
       return static_cast<double>(v[k]) * 1e-3;
     };
-    std::fprintf(out,
-                 "hip-firmware: jitter: %llu periods, |period - nominal| median %.1f us, p99 %.1f us, "
-                 "max %.1f us; wake-up late median %.1f us, p99 %.1f us, max %.1f us; "
-                 "deadline misses %llu (skipped ticks %llu)\n",
-                 static_cast<unsigned long long>(count_), pct(period_dev_, 0.5), pct(period_dev_, 0.99),
-                 static_cast<double>(max_dev_) * 1e-3, pct(late_, 0.5), pct(late_, 0.99),
-                 static_cast<double>(max_late_) * 1e-3, static_cast<unsigned long long>(node_misses),
-                 static_cast<unsigned long long>(misses_));
+    std::fprintf(
+        out,
+        "hip-firmware: jitter: %llu periods, |period - nominal| median %.1f us, p99 %.1f us, "
+        "max %.1f us; wake-up late median %.1f us, p99 %.1f us, max %.1f us; "
+        "deadline misses %llu (skipped ticks %llu)\n",
+        static_cast<unsigned long long>(count_), pct(period_dev_, 0.5), pct(period_dev_, 0.99),
+        static_cast<double>(max_dev_) * 1e-3, pct(late_, 0.5), pct(late_, 0.99),
+        static_cast<double>(max_late_) * 1e-3, static_cast<unsigned long long>(node_misses),
+        static_cast<unsigned long long>(misses_));
   }
 
  private:

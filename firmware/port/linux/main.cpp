@@ -10,16 +10,16 @@
 // effort). BUS as everywhere (hal/open_bus.hpp). --config loads the model parameters from TOML;
 // --param-store FILE instead keeps them as the MCU does, in a parameter record that hipctl params
 // upload writes and the next start uses (file_param_storage.hpp, firmware/app/param_service.hpp:
-// no record -> the compiled-in defaults; a refused record -> motion locked). --auto-enable and --trajectory script a session without
-// a host tool: enable once the drives are configured, then run the paper trajectory (eq. 36).
-// SIGINT/SIGTERM, --duration or --stop-after-trajectory (the scripted trajectory has finished, or
-// a fault ended the session) end
-// the run cleanly: the drives are disabled, their statuswords confirm it, then NMT
-// pre-operational; the period jitter statistics and the feedback timing (when the TPDOs arrived
-// after each SYNC, feedback_timing.hpp) are printed at exit.
-// How late feedback may be is a property of the bus kind (app::FeedbackTolerance, node_config.hpp):
-// socketcan:IF is CAN (TPDOs collected until 500 us, feedback_missing and cycle_overrun after 3
-// cycles), udp and virtual:NAME are a software bus (800 us, 10 cycles); --collect-offset-us and
+// no record -> the compiled-in defaults; a refused record -> motion locked). --auto-enable and
+// --trajectory script a session without a host tool: enable once the drives are configured, then
+// run the paper trajectory (eq. 36). SIGINT/SIGTERM, --duration or --stop-after-trajectory (the
+// scripted trajectory has finished, or a fault ended the session) end the run cleanly: the drives
+// are disabled, their statuswords confirm it, then NMT pre-operational; the period jitter
+// statistics and the feedback timing (when the TPDOs arrived after each SYNC, feedback_timing.hpp)
+// are printed at exit. How late feedback may be is a property of the bus kind
+// (app::FeedbackTolerance, node_config.hpp): socketcan:IF is CAN (TPDOs collected until 500 us,
+// feedback_missing and cycle_overrun after 3 cycles), udp and virtual:NAME are a software bus (800
+// us, 10 cycles); --collect-offset-us and
 // --missing-tpdo-cycles override it (a vcan interface between processes is a software bus too).
 // The choice is printed at start-up.
 // The main thread never touches the node while the loop runs: it drains the telemetry ring
@@ -31,7 +31,6 @@
 // 3 the run ended with a latched fault (shut down cleanly, but a session that a fault ended, and
 // that no reset cleared, is not a success).
 #include <CLI/CLI.hpp>
-
 #include <atomic>
 #include <csignal>
 #include <cstdio>
@@ -41,12 +40,12 @@
 #include <string>
 #include <thread>
 
-#include "firmware/port/linux/cli_checks.hpp"
 #include "firmware/app/controller_node.hpp"
 #include "firmware/app/host_protocol.hpp"
 #include "firmware/canopen/bus_load.hpp"
 #include "firmware/model/default_parameters.hpp"
 #include "firmware/model/params_toml.hpp"
+#include "firmware/port/linux/cli_checks.hpp"
 #include "firmware/port/linux/feedback_timing.hpp"
 #include "firmware/port/linux/file_param_storage.hpp"
 #include "firmware/port/linux/jitter_report.hpp"
@@ -66,9 +65,9 @@ constexpr int kRtPriority = 80;
 
 struct Options {
   std::string bus, config, trajectory = "none", telemetry, param_store;
-  double duration = 0;  // s, 0 = until a signal
-  int collect_offset_us = 0;     // 0: the bus kind's (node_config.hpp)
-  int missing_tpdo_cycles = 0;   // 0: the bus kind's
+  double duration = 0;          // s, 0 = until a signal
+  int collect_offset_us = 0;    // 0: the bus kind's (node_config.hpp)
+  int missing_tpdo_cycles = 0;  // 0: the bus kind's
   bool auto_enable = false;
   bool stop_after_trajectory = false;
   bool uncalibrated = false;
@@ -126,7 +125,8 @@ void control_loop(app::ControllerNode& node, const Options& o, port::JitterRepor
   const hal::Clock& clock = hal::monotonic_clock();
   const hal::Nanos period = node.config().period;
   const hal::Nanos start = clock.now();
-  const hal::Nanos end = o.duration > 0 ? start + static_cast<hal::Nanos>(o.duration * 1e9) : INT64_MAX;
+  const hal::Nanos end =
+      o.duration > 0 ? start + static_cast<hal::Nanos>(o.duration * 1e9) : INT64_MAX;
   hal::PeriodicTicker ticker(period, start);
   Script script(o);
   node.start(start);
@@ -145,9 +145,11 @@ void control_loop(app::ControllerNode& node, const Options& o, port::JitterRepor
     last = now;
     result.configured = result.configured || node.master().operational();
     const bool finished = o.stop_after_trajectory && script.session_over(node);
-    if ((g_stop.load() || now >= end || finished) && node.shutdown_state() == app::ShutdownState::kRunning) {
+    if ((g_stop.load() || now >= end || finished) &&
+        node.shutdown_state() == app::ShutdownState::kRunning) {
       const auto& sup = node.controller().supervisor();
-      if (node.controller().mode() == control::Mode::kFault && sup.count() > 0) result.ended_in_fault = sup.fault(0).code;
+      if (node.controller().mode() == control::Mode::kFault && sup.count() > 0)
+        result.ended_in_fault = sup.fault(0).code;
       node.request_shutdown(now);
     }
     if (node.shutdown_done() && ++after_done > 2) break;  // the NMT frame is out
@@ -165,17 +167,20 @@ constexpr const char* kCsvHeader =
 void format_csv_row(std::string& line, const control::TelemetryRecord<double>& r, hal::Nanos t0) {
   char b[160];
   std::snprintf(b, sizeof b, "%llu,%.6f,%s,%d,%u,%s", static_cast<unsigned long long>(r.cycle),
-                static_cast<double>(r.now_ns - t0) * 1e-9, std::string(control::mode_name(r.mode)).c_str(),
-                static_cast<int>(r.phase), static_cast<unsigned>(r.fault_count),
+                static_cast<double>(r.now_ns - t0) * 1e-9,
+                std::string(control::mode_name(r.mode)).c_str(), static_cast<int>(r.phase),
+                static_cast<unsigned>(r.fault_count),
                 std::string(control::fault_name(r.first_fault)).c_str());
   line += b;
-  for (const auto* a : {&r.q_desired, &r.q_estimate, &r.theta_desired, &r.theta, &r.torque, &r.torque_feedforward})
+  for (const auto* a :
+       {&r.q_desired, &r.q_estimate, &r.theta_desired, &r.theta, &r.torque, &r.torque_feedforward})
     for (double v : *a) {
       std::snprintf(b, sizeof b, ",%.7g", v);
       line += b;
     }
   std::snprintf(b, sizeof b, ",%lld,%lld,%u,%lld", static_cast<long long>(r.control_ns_max),
-                static_cast<long long>(r.jitter_ns_p99), r.deadline_misses, static_cast<long long>(r.now_ns));
+                static_cast<long long>(r.jitter_ns_p99), r.deadline_misses,
+                static_cast<long long>(r.now_ns));
   line += b;
 }
 
@@ -183,7 +188,8 @@ int run(const Options& o) {
   model::Parameters<double> params = model::default_parameters<double>();
   if (!o.config.empty()) params = model::load_parameters(o.config);  // throws: one line, exit 2
   if (!o.config.empty() && !o.param_store.empty())
-    throw std::invalid_argument("--config and --param-store: give one (the store's record is the parameter set)");
+    throw std::invalid_argument(
+        "--config and --param-store: give one (the store's record is the parameter set)");
   std::unique_ptr<port::FileParamStorage> store;
   app::BootParameters boot{};
   if (!o.param_store.empty()) {
@@ -192,7 +198,8 @@ int run(const Options& o) {
     boot = app::boot_parameters(store.get(), params);
     params = boot.params;
     char boot_text[256];
-    std::fprintf(stderr, "hip-firmware: %s\n", std::string(app::boot_line(boot, boot_text)).c_str());
+    std::fprintf(stderr, "hip-firmware: %s\n",
+                 std::string(app::boot_line(boot, boot_text)).c_str());
   }
   if (o.trajectory != "paper" && o.trajectory != "none")
     throw std::invalid_argument("--trajectory: '" + o.trajectory + "' is not paper or none");
@@ -218,31 +225,45 @@ int run(const Options& o) {
                                 " is outside 1..50");
   const app::BusKind kind = bus_kind_of(o.bus);
   app::NodeConfig cfg = app::make_node_config(params, kind);
-  if (o.collect_offset_us != 0) cfg.collect_offset = static_cast<hal::Nanos>(o.collect_offset_us) * 1000;
-  if (o.missing_tpdo_cycles != 0) cfg.controller.supervisor.tpdo_missing_cycles = o.missing_tpdo_cycles;
+  if (o.collect_offset_us != 0)
+    cfg.collect_offset = static_cast<hal::Nanos>(o.collect_offset_us) * 1000;
+  if (o.missing_tpdo_cycles != 0)
+    cfg.controller.supervisor.tpdo_missing_cycles = o.missing_tpdo_cycles;
   if (o.uncalibrated && o.assume_home_pose)
-    throw std::invalid_argument("--uncalibrated and --assume-home-pose: give one (the zero offsets are unknown or known)");
+    throw std::invalid_argument(
+        "--uncalibrated and --assume-home-pose: give one (the zero offsets are unknown or known)");
   {  // the start-up mode: node_config.hpp, offsets_known_at_power_up
-    const model::HomingParameters<double> h =
-        o.config.empty() ? model::HomingParameters<double>{} : model::load_homing_parameters(o.config);
-    cfg.homing = app::make_homing_plans(h, params.encoder.counts_per_turn,
-                                       {params.drive[0].gear_ratio, params.drive[1].gear_ratio, params.drive[2].gear_ratio});
-    cfg.offsets_known = !o.uncalibrated && app::offsets_known_at_power_up(params, o.assume_home_pose);
+    const model::HomingParameters<double> h = o.config.empty()
+                                                  ? model::HomingParameters<double>{}
+                                                  : model::load_homing_parameters(o.config);
+    cfg.homing = app::make_homing_plans(
+        h, params.encoder.counts_per_turn,
+        {params.drive[0].gear_ratio, params.drive[1].gear_ratio, params.drive[2].gear_ratio});
+    cfg.offsets_known =
+        !o.uncalibrated && app::offsets_known_at_power_up(params, o.assume_home_pose);
     if (cfg.offsets_known) {
       std::fprintf(stderr, "hip-firmware: zero offsets known at power-up (%s)\n",
-                   o.assume_home_pose ? "--assume-home-pose: the joint powered up at the home pose" : "absolute encoders");
+                   o.assume_home_pose ? "--assume-home-pose: the joint powered up at the home pose"
+                                      : "absolute encoders");
     } else {
-      std::fprintf(stderr, "hip-firmware: zero offsets unknown (%s): homing_required until `hipctl home` (method %d)\n",
+      std::fprintf(stderr,
+                   "hip-firmware: zero offsets unknown (%s): homing_required until `hipctl home` "
+                   "(method %d)\n",
                    o.uncalibrated ? "--uncalibrated" : "incremental encoders", h.method);
     }
   }
-  std::fprintf(stderr, "hip-firmware: %s: TPDOs collected until %lld us after the SYNC, feedback_missing after %d "
-                       "cycles without one, cycle_overrun after %d late cycles%s\n",
-               std::string(app::bus_kind_name(kind)).c_str(), static_cast<long long>(cfg.collect_offset / 1000),
-               cfg.controller.supervisor.tpdo_missing_cycles, cfg.controller.supervisor.overrun_cycles,
-               (o.collect_offset_us != 0 || o.missing_tpdo_cycles != 0) ? " (set on the command line)" : "");
-  const std::size_t samples = static_cast<std::size_t>(o.duration > 0 ? o.duration * 1100 + 1000 : 600'000);
-  port::FeedbackTimingBus timed_bus(*opened.bus, hal::monotonic_clock(), cfg.collect_offset, 3 * samples);
+  std::fprintf(
+      stderr,
+      "hip-firmware: %s: TPDOs collected until %lld us after the SYNC, feedback_missing after %d "
+      "cycles without one, cycle_overrun after %d late cycles%s\n",
+      std::string(app::bus_kind_name(kind)).c_str(),
+      static_cast<long long>(cfg.collect_offset / 1000),
+      cfg.controller.supervisor.tpdo_missing_cycles, cfg.controller.supervisor.overrun_cycles,
+      (o.collect_offset_us != 0 || o.missing_tpdo_cycles != 0) ? " (set on the command line)" : "");
+  const std::size_t samples =
+      static_cast<std::size_t>(o.duration > 0 ? o.duration * 1100 + 1000 : 600'000);
+  port::FeedbackTimingBus timed_bus(*opened.bus, hal::monotonic_clock(), cfg.collect_offset,
+                                    3 * samples);
   auto node = std::make_unique<app::ControllerNode>(timed_bus, hal::monotonic_clock(), cfg);
   if (store) node->attach_params(store.get(), boot.motion_locked);
   char line[256];
@@ -265,8 +286,8 @@ int run(const Options& o) {
   std::thread rt([&] { control_loop(*node, o, jitter, done, result); });
   const port::RtResult sched = port::make_realtime(rt, kRtPriority);
   if (!mem.ok || !sched.ok) {
-    std::fprintf(stderr, "hip-firmware: warning: running best effort (%s%s%s)\n", mem.warning.c_str(),
-                 (!mem.ok && !sched.ok) ? "; " : "", sched.warning.c_str());
+    std::fprintf(stderr, "hip-firmware: warning: running best effort (%s%s%s)\n",
+                 mem.warning.c_str(), (!mem.ok && !sched.ok) ? "; " : "", sched.warning.c_str());
   }
   std::fprintf(stderr, "hip-firmware: 1 kHz on %s; Ctrl-C to stop\n", o.bus.c_str());
 
@@ -279,14 +300,16 @@ int run(const Options& o) {
     while (node->telemetry().pop(rec)) {
       if (t0 == 0) t0 = rec.now_ns;
       if (rec.mode != mode) {
-        std::fprintf(stderr, "hip-firmware: mode %s at %.3f s\n", std::string(control::mode_name(rec.mode)).c_str(),
+        std::fprintf(stderr, "hip-firmware: mode %s at %.3f s\n",
+                     std::string(control::mode_name(rec.mode)).c_str(),
                      static_cast<double>(rec.now_ns - t0) * 1e-9);
         mode = rec.mode;
       }
       if (rec.first_fault != fault) {
         if (rec.first_fault != control::FaultCode::kNone)
           std::fprintf(stderr, "hip-firmware: fault %s (%u latched)\n",
-                       std::string(control::fault_name(rec.first_fault)).c_str(), unsigned{rec.fault_count});
+                       std::string(control::fault_name(rec.first_fault)).c_str(),
+                       unsigned{rec.fault_count});
         fault = rec.first_fault;
       }
       if (csv.is_open()) {
@@ -306,20 +329,28 @@ int run(const Options& o) {
 
   for (std::size_t i = 0; i < node->master().drive_count(); ++i) {
     const auto& fb = node->master().feedback(i);
-    std::fprintf(stderr, "hip-firmware: drive %u: %s (statusword 0x%04X, %u EMCY, last 0x%04X, %llu TPDOs missed, "
-                 "%u reboots reconfigured)\n",
-                 unsigned{cfg.master.drives[i].node}, std::string(canopen::cia402::state_name(fb.state)).c_str(),
-                 unsigned{fb.statusword}, unsigned{fb.emcy_count}, unsigned{fb.last_emcy},
-                 static_cast<unsigned long long>(fb.tpdo_missed), unsigned{fb.reboots});
+    std::fprintf(
+        stderr,
+        "hip-firmware: drive %u: %s (statusword 0x%04X, %u EMCY, last 0x%04X, %llu TPDOs missed, "
+        "%u reboots reconfigured)\n",
+        unsigned{cfg.master.drives[i].node},
+        std::string(canopen::cia402::state_name(fb.state)).c_str(), unsigned{fb.statusword},
+        unsigned{fb.emcy_count}, unsigned{fb.last_emcy},
+        static_cast<unsigned long long>(fb.tpdo_missed), unsigned{fb.reboots});
   }
   const canopen::MasterCounters& mc = node->master().counters();
-  std::fprintf(stderr, "hip-firmware: bus: %llu SYNCs sent, %llu RPDOs, %llu frames received, %llu send failures\n",
-               static_cast<unsigned long long>(mc.syncs_sent), static_cast<unsigned long long>(mc.rpdos_sent),
-               static_cast<unsigned long long>(mc.frames_received), static_cast<unsigned long long>(mc.send_failures));
+  std::fprintf(
+      stderr,
+      "hip-firmware: bus: %llu SYNCs sent, %llu RPDOs, %llu frames received, %llu send failures\n",
+      static_cast<unsigned long long>(mc.syncs_sent),
+      static_cast<unsigned long long>(mc.rpdos_sent),
+      static_cast<unsigned long long>(mc.frames_received),
+      static_cast<unsigned long long>(mc.send_failures));
   jitter.print(stderr, node->counters().deadline_misses);
   timed_bus.print(stderr);
   if (node->telemetry().dropped() > 0)
-    std::fprintf(stderr, "hip-firmware: %u telemetry records dropped\n", node->telemetry().dropped());
+    std::fprintf(stderr, "hip-firmware: %u telemetry records dropped\n",
+                 node->telemetry().dropped());
   if (!result.configured) {
     const auto& e = node->master().error();
     std::fprintf(stderr, "hip-firmware: the drives never came up: %s (%s, node %u)\n",
@@ -331,14 +362,17 @@ int run(const Options& o) {
     std::fprintf(stderr, "hip-firmware: shutdown: the drives did not confirm the disable\n");
     return 1;
   }
-  std::fprintf(stderr, "hip-firmware: shutdown: drives disabled (statuswords confirm), NMT pre-operational sent\n");
+  std::fprintf(
+      stderr,
+      "hip-firmware: shutdown: drives disabled (statuswords confirm), NMT pre-operational sent\n");
   if (!csv_error.empty()) {  // a run whose log was lost is not a clean run
     std::fprintf(stderr, "hip-firmware: --telemetry: %s\n", csv_error.c_str());
     return 1;
   }
   if (result.ended_in_fault != control::FaultCode::kNone) {
     std::fprintf(stderr, "hip-firmware: the run ended with fault %s latched (no reset): exit %d\n",
-                 std::string(control::fault_name(result.ended_in_fault)).c_str(), kExitEndedInFault);
+                 std::string(control::fault_name(result.ended_in_fault)).c_str(),
+                 kExitEndedInFault);
     return kExitEndedInFault;
   }
   return 0;
@@ -348,32 +382,45 @@ int run(const Options& o) {
 
 int main(int argc, char** argv) {
   CLI::App app{"hip-firmware: the hip joint controller (CANopen master, 1 kHz control) on Linux"};
-  app.footer("Exit codes: 0 clean run and shutdown; 1 the drives never came up, the shutdown was not confirmed "
-             "or the telemetry log was lost; 2 bad arguments; 3 the run ended with a latched fault that no "
-             "reset cleared (the drives were still shut down cleanly).");
+  app.footer(
+      "Exit codes: 0 clean run and shutdown; 1 the drives never came up, the shutdown was not "
+      "confirmed "
+      "or the telemetry log was lost; 2 bad arguments; 3 the run ended with a latched fault that "
+      "no "
+      "reset cleared (the drives were still shut down cleanly).");
   Options o;
-  app.add_option("--bus", o.bus, "bus string: socketcan:IF, udp[:GROUP:PORT] or virtual:NAME")->required();
+  app.add_option("--bus", o.bus, "bus string: socketcan:IF, udp[:GROUP:PORT] or virtual:NAME")
+      ->required();
   app.add_option("--config", o.config, "model parameters (TOML, config/default.toml layout)");
-  app.add_option("--duration", o.duration, "seconds to run, then shut down cleanly (0: until SIGINT)")
+  app.add_option("--duration", o.duration,
+                 "seconds to run, then shut down cleanly (0: until SIGINT)")
       ->check(port::finite_in(0, 1e7, "0 = until SIGINT"));
-  app.add_option("--trajectory", o.trajectory, "scripted motion once enabled: paper (eq. 36) or none");
+  app.add_option("--trajectory", o.trajectory,
+                 "scripted motion once enabled: paper (eq. 36) or none");
   app.add_flag("--auto-enable", o.auto_enable, "enable the drives as soon as they are configured");
-  app.add_flag("--uncalibrated", o.uncalibrated,
-               "the encoders' zero offsets are unknown, also with absolute encoders: wait in homing_required, "
-               "motion refused, until `hipctl home` ([stops] and [homing] of --config); the default with "
-               "incremental encoders ([encoder] absolute = false)");
-  app.add_flag("--assume-home-pose", o.assume_home_pose,
-               "the joint powered up held at the home pose (theta = 0): start with the zero offsets known "
-               "(ready, no homing) although the encoders are incremental");
-  app.add_option("--collect-offset-us", o.collect_offset_us,
-                 "TPDO collection deadline after the SYNC, us (default: 500 on CAN, 800 on a software bus)");
+  app.add_flag(
+      "--uncalibrated", o.uncalibrated,
+      "the encoders' zero offsets are unknown, also with absolute encoders: wait in "
+      "homing_required, "
+      "motion refused, until `hipctl home` ([stops] and [homing] of --config); the default with "
+      "incremental encoders ([encoder] absolute = false)");
+  app.add_flag(
+      "--assume-home-pose", o.assume_home_pose,
+      "the joint powered up held at the home pose (theta = 0): start with the zero offsets known "
+      "(ready, no homing) although the encoders are incremental");
+  app.add_option(
+      "--collect-offset-us", o.collect_offset_us,
+      "TPDO collection deadline after the SYNC, us (default: 500 on CAN, 800 on a software bus)");
   app.add_option("--missing-tpdo-cycles", o.missing_tpdo_cycles,
-                 "cycles without a fresh TPDO before feedback_missing (default: 3 on CAN, 10 on a software bus)");
+                 "cycles without a fresh TPDO before feedback_missing (default: 3 on CAN, 10 on a "
+                 "software bus)");
   app.add_flag("--stop-after-trajectory", o.stop_after_trajectory,
                "shut down cleanly once the scripted trajectory has finished (or a fault ended it)");
-  app.add_option("--telemetry", o.telemetry, "write every cycle's telemetry record to this CSV file");
+  app.add_option("--telemetry", o.telemetry,
+                 "write every cycle's telemetry record to this CSV file");
   app.add_option("--param-store", o.param_store,
-                 "parameter record storage file (created if missing): hipctl params upload writes it, the next start uses it");
+                 "parameter record storage file (created if missing): hipctl params upload writes "
+                 "it, the next start uses it");
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

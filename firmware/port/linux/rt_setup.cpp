@@ -19,7 +19,8 @@ RtResult make_realtime(std::thread& t, int priority) noexcept {
   sp.sched_priority = priority;
   const int rc = pthread_setschedparam(t.native_handle(), SCHED_FIFO, &sp);
   if (rc == 0) return {};
-  return {false, std::string("SCHED_FIFO priority ") + std::to_string(priority) + ": " + std::strerror(rc)};
+  return {false, std::string("SCHED_FIFO priority ") + std::to_string(priority) + ": " +
+                     std::strerror(rc)};
 }
 
 }  // namespace hip::port

@@ -30,10 +30,10 @@ struct AltPin {
 
 // The console: a USART or UART transmitter, TX only, drained by its interrupt (uart_log.hpp).
 struct ConsoleUart {
-  std::string_view name;       // "usart1", "uart4"
-  std::uintptr_t base = 0;     // register block
-  unsigned irq = 0;            // its NVIC interrupt
-  bool on_apb2 = false;        // clocked from APB2 (USART1, USART6) or APB1 (the others)
+  std::string_view name;         // "usart1", "uart4"
+  std::uintptr_t base = 0;       // register block
+  unsigned irq = 0;              // its NVIC interrupt
+  bool on_apb2 = false;          // clocked from APB2 (USART1, USART6) or APB1 (the others)
   std::uint32_t rcc_enable = 0;  // its bit in RCC_APB2ENR or RCC_APB1ENR
   AltPin tx{};
 };
@@ -65,25 +65,27 @@ struct EstopInput {
 };
 
 struct Board {
-  std::string_view name;          // as given to HIP_MCU_BOARDS and `scripts/hip flash --board`
+  std::string_view name;  // as given to HIP_MCU_BOARDS and `scripts/hip flash --board`
   std::string_view description;
   std::uint32_t hse_hz = 8'000'000;
   std::uint32_t flash_origin = 0x08000000u;  // where the image is written (RM0090 section 2.3)
   std::uint32_t flash_bytes = 1024u * 1024u;
-  std::uint32_t sram_origin = 0x20000000u;   // SRAM1 + SRAM2
+  std::uint32_t sram_origin = 0x20000000u;  // SRAM1 + SRAM2
   std::uint32_t sram_bytes = 128u * 1024u;
-  bool usb_dfu = false;           // reachable by the ROM bootloader's USB DFU (dfu-util)
+  bool usb_dfu = false;  // reachable by the ROM bootloader's USB DFU (dfu-util)
   ConsoleUart console{};
   CanPins can{};
   LedPin status_led{};
   EstopInput estop{};
-  std::span<const HeldPin> held{};          // driven from reset on, at their level
-  std::span<const Pin> power_stage{};       // never driven: left as floating inputs
+  std::span<const HeldPin> held{};     // driven from reset on, at their level
+  std::span<const Pin> power_stage{};  // never driven: left as floating inputs
 };
 
 // The register block of a GPIO port (RM0090 section 2.3: 0x40020000 + 0x400 per port) and its
 // clock-enable bit in RCC_AHB1ENR.
-constexpr std::uintptr_t gpio_base(GpioPort p) { return 0x40020000u + 0x400u * static_cast<unsigned>(p); }
+constexpr std::uintptr_t gpio_base(GpioPort p) {
+  return 0x40020000u + 0x400u * static_cast<unsigned>(p);
+}
 constexpr std::uint32_t gpio_clock_bit(GpioPort p) { return 1u << static_cast<unsigned>(p); }
 
 }  // namespace hip::port

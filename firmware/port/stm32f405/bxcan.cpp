@@ -44,7 +44,8 @@ bool BxCan::leave_init_mode() noexcept {
   return wait_inak(false);
 }
 
-CanInitStatus BxCan::init(const ClockRates& rates, const CanPins& pins, std::uint32_t bitrate) noexcept {
+CanInitStatus BxCan::init(const ClockRates& rates, const CanPins& pins,
+                          std::uint32_t bitrate) noexcept {
   timing_ = can_bit_timing(rates.apb1_hz, bitrate);
   if (!timing_.ok) return CanInitStatus::kNoBitTiming;
   reg(rcc::kApb1enr) |= rcc::kApb1Can1;

@@ -1,11 +1,11 @@
 // firmware/port/stm32f405/bxcan.hpp: hal::CanBus on the STM32F405's CAN1 (bxCAN, RM0090 chapter
-// 32), on the board's pins (board.hpp; PB8 RX / PB9 TX, AF9, on both boards so far). Transmit: send() queues into a lock-free
-// ring and pends the TX interrupt; only that interrupt writes the three hardware mailboxes
-// (transmitted in request order, TXFP = 1). Receive: FIFO 0/1 interrupts copy frames into a ring
-// the cycle drains with receive(). Status-change interrupt: bus-off, error-passive and
-// error-warning from CAN_ESR become hal error events; bus-off recovery is automatic (ABOM: after
-// 128 x 11 recessive bits, ISO 11898-1 section 12.1.4.2). All CAN interrupts share one priority,
-// above the control tick, so the rings keep one producer and one consumer each.
+// 32), on the board's pins (board.hpp; PB8 RX / PB9 TX, AF9, on both boards so far). Transmit:
+// send() queues into a lock-free ring and pends the TX interrupt; only that interrupt writes the
+// three hardware mailboxes (transmitted in request order, TXFP = 1). Receive: FIFO 0/1 interrupts
+// copy frames into a ring the cycle drains with receive(). Status-change interrupt: bus-off,
+// error-passive and error-warning from CAN_ESR become hal error events; bus-off recovery is
+// automatic (ABOM: after 128 x 11 recessive bits, ISO 11898-1 section 12.1.4.2). All CAN interrupts
+// share one priority, above the control tick, so the rings keep one producer and one consumer each.
 #pragma once
 
 #include <cstdint>
@@ -24,26 +24,30 @@ namespace hip::port {
 
 enum class CanInitStatus : std::uint8_t {
   kOk,
-  kNoBitTiming,         // the APB1 clock cannot make the bit rate exactly
-  kInitModeTimeout,     // INAK never rose: the peripheral is not clocked or not present
-  kNormalModeTimeout,   // INAK never fell: no 11 recessive bits, i.e. no transceiver or bus
+  kNoBitTiming,        // the APB1 clock cannot make the bit rate exactly
+  kInitModeTimeout,    // INAK never rose: the peripheral is not clocked or not present
+  kNormalModeTimeout,  // INAK never fell: no 11 recessive bits, i.e. no transceiver or bus
 };
 
 constexpr std::string_view can_init_status_name(CanInitStatus s) {
   switch (s) {
-    case CanInitStatus::kOk: return "ok";
-    case CanInitStatus::kNoBitTiming: return "no_bit_timing";
-    case CanInitStatus::kInitModeTimeout: return "init_mode_timeout";
-    case CanInitStatus::kNormalModeTimeout: return "normal_mode_timeout";
+    case CanInitStatus::kOk:
+      return "ok";
+    case CanInitStatus::kNoBitTiming:
+      return "no_bit_timing";
+    case CanInitStatus::kInitModeTimeout:
+      return "init_mode_timeout";
+    case CanInitStatus::kNormalModeTimeout:
+      return "normal_mode_timeout";
   }
   return "unknown";
 }
 
 struct BxCanCounters {
   std::uint32_t rx_frames = 0;
-  std::uint32_t rx_dropped = 0;      // software ring full
-  std::uint32_t rx_overruns = 0;     // hardware FIFO overrun (FOVR)
-  std::uint32_t tx_frames = 0;       // handed to a mailbox
+  std::uint32_t rx_dropped = 0;   // software ring full
+  std::uint32_t rx_overruns = 0;  // hardware FIFO overrun (FOVR)
+  std::uint32_t tx_frames = 0;    // handed to a mailbox
   std::uint32_t status_changes = 0;
 };
 

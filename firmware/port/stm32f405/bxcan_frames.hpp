@@ -46,8 +46,8 @@ constexpr hal::CanFrame frame_from_mailbox(const MailboxWords& w) {
 }
 
 // Linux CAN_ERR_* class bits (linux/can/error.h) so every backend reports errors the same way.
-inline constexpr std::uint32_t kErrClassCrtl = 0x04u;    // controller problem (warning/passive)
-inline constexpr std::uint32_t kErrClassProt = 0x08u;    // protocol violation (last error code)
+inline constexpr std::uint32_t kErrClassCrtl = 0x04u;  // controller problem (warning/passive)
+inline constexpr std::uint32_t kErrClassProt = 0x08u;  // protocol violation (last error code)
 inline constexpr std::uint32_t kErrClassBusOff = 0x40u;
 
 constexpr hal::ErrorEvent error_from_esr(std::uint32_t esr) {

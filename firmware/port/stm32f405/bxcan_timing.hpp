@@ -11,13 +11,13 @@ namespace hip::port {
 
 struct CanBitTiming {
   bool ok = false;
-  std::uint32_t prescaler = 0;     // BRP + 1, 1..1024
-  std::uint32_t bs1 = 0;           // time segment 1 in tq, 1..16 (propagation + phase 1)
-  std::uint32_t bs2 = 0;           // time segment 2 in tq, 1..8
-  std::uint32_t sjw = 0;           // resynchronisation jump width in tq, 1..4 (<= bs2)
-  std::uint32_t tq_per_bit = 0;    // 1 + bs1 + bs2
+  std::uint32_t prescaler = 0;   // BRP + 1, 1..1024
+  std::uint32_t bs1 = 0;         // time segment 1 in tq, 1..16 (propagation + phase 1)
+  std::uint32_t bs2 = 0;         // time segment 2 in tq, 1..8
+  std::uint32_t sjw = 0;         // resynchronisation jump width in tq, 1..4 (<= bs2)
+  std::uint32_t tq_per_bit = 0;  // 1 + bs1 + bs2
   std::uint32_t sample_point_permille = 0;
-  std::uint32_t bitrate = 0;       // exact bit rate reached (only exact rates are accepted)
+  std::uint32_t bitrate = 0;  // exact bit rate reached (only exact rates are accepted)
 };
 
 // Searches every prescaler whose quantum divides the bit exactly with 8..25 tq per bit and keeps
@@ -37,8 +37,8 @@ constexpr CanBitTiming can_bit_timing(std::uint32_t pclk_hz, std::uint32_t bitra
       const std::uint32_t bs1 = tq - 1 - bs2;
       if (bs1 < 1 || bs1 > 16) continue;
       const std::uint32_t sp = (1000 * (1 + bs1) + tq / 2) / tq;
-      const std::uint32_t err = sp > target_sample_permille ? sp - target_sample_permille
-                                                            : target_sample_permille - sp;
+      const std::uint32_t err =
+          sp > target_sample_permille ? sp - target_sample_permille : target_sample_permille - sp;
       if (err < best_err || (err == best_err && tq > best.tq_per_bit)) {
         best_err = err;
         best = {true, presc, bs1, bs2, 1, tq, sp, bitrate};

@@ -22,7 +22,8 @@ struct PllFactors {
 // RM0090 section 7.3.2 limits: 2 <= M <= 63 with VCO input 1..2 MHz (2 MHz recommended for less
 // jitter), 50 <= N <= 432 with VCO output 100..432 MHz, P in {2,4,6,8}, 2 <= Q <= 15. Picks the
 // largest VCO input that divides the source exactly and gives SYSCLK and 48 MHz USB exactly.
-constexpr PllFactors pll_factors(std::uint32_t source_hz, std::uint32_t sysclk_hz = kTargetSysclkHz) {
+constexpr PllFactors pll_factors(std::uint32_t source_hz,
+                                 std::uint32_t sysclk_hz = kTargetSysclkHz) {
   for (std::uint32_t m = 2; m <= 63; ++m) {
     if (source_hz % m != 0) continue;
     const std::uint32_t vco_in = source_hz / m;
@@ -66,11 +67,16 @@ struct BusPlan {
 
 constexpr std::uint32_t ppre_code(std::uint32_t div) {
   switch (div) {
-    case 1: return 0;
-    case 2: return 4;
-    case 4: return 5;
-    case 8: return 6;
-    default: return 7;
+    case 1:
+      return 0;
+    case 2:
+      return 4;
+    case 4:
+      return 5;
+    case 8:
+      return 6;
+    default:
+      return 7;
   }
 }
 
@@ -78,7 +84,8 @@ constexpr BusPlan bus_plan(std::uint32_t sysclk_hz, ClockSource source) {
   std::uint32_t d1 = 1, d2 = 1;
   while (sysclk_hz / d1 > 42'000'000u && d1 < 16) d1 *= 2;
   while (sysclk_hz / d2 > 84'000'000u && d2 < 16) d2 *= 2;
-  return {ppre_code(d1), ppre_code(d2), {source, sysclk_hz, sysclk_hz, sysclk_hz / d1, sysclk_hz / d2}};
+  return {
+      ppre_code(d1), ppre_code(d2), {source, sysclk_hz, sysclk_hz, sysclk_hz / d1, sysclk_hz / d2}};
 }
 
 // Flash wait states for HCLK at 2.7-3.6 V (RM0090 table 10): 0 up to 30 MHz, +1 per 30 MHz.

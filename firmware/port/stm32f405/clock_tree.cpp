@@ -13,7 +13,8 @@ constexpr std::uint32_t kHsePolls = 400'000;
 constexpr std::uint32_t kPllPolls = 100'000;
 constexpr std::uint32_t kSwitchPolls = 10'000;
 
-bool wait_bits(std::uintptr_t address, std::uint32_t mask, std::uint32_t value, std::uint32_t polls) {
+bool wait_bits(std::uintptr_t address, std::uint32_t mask, std::uint32_t value,
+               std::uint32_t polls) {
   for (std::uint32_t i = 0; i < polls; ++i) {
     if ((reg(address) & mask) == value) return true;
   }
@@ -48,10 +49,12 @@ ClockResult configure_clock_tree(std::uint32_t hse_hz) noexcept {
   reg(rcc::kApb1enr) |= rcc::kApb1Pwr;
   reg(pwr::kCr) |= pwr::kCrVos;
 
-  const BusPlan plan = bus_plan(pll.sysclk_hz, from_hse ? ClockSource::kHsePll : ClockSource::kHsiPll);
+  const BusPlan plan =
+      bus_plan(pll.sysclk_hz, from_hse ? ClockSource::kHsePll : ClockSource::kHsiPll);
   const std::uint32_t ws = flash_wait_states(plan.rates.hclk_hz);
   reg(flash::kAcr) = ws | flash::kAcrPrften | flash::kAcrIcen | flash::kAcrDcen;
-  if ((reg(flash::kAcr) & flash::kAcrLatencyMask) != ws) return stay_on_hsi(r, ClockFault::kFlashLatency);
+  if ((reg(flash::kAcr) & flash::kAcrLatencyMask) != ws)
+    return stay_on_hsi(r, ClockFault::kFlashLatency);
 
   reg(rcc::kCr) &= ~rcc::kCrPllon;
   reg(rcc::kPllcfgr) = pllcfgr_value(pll, from_hse);
@@ -63,7 +66,8 @@ ClockResult configure_clock_tree(std::uint32_t hse_hz) noexcept {
   std::uint32_t cfgr = reg(rcc::kCfgr);
   cfgr &= ~((0xFu << rcc::kCfgrHpreShift) | (0x7u << rcc::kCfgrPpre1Shift) |
             (0x7u << rcc::kCfgrPpre2Shift) | rcc::kCfgrSwMask);
-  cfgr |= (plan.ppre1 << rcc::kCfgrPpre1Shift) | (plan.ppre2 << rcc::kCfgrPpre2Shift) | rcc::kCfgrSwPll;
+  cfgr |=
+      (plan.ppre1 << rcc::kCfgrPpre1Shift) | (plan.ppre2 << rcc::kCfgrPpre2Shift) | rcc::kCfgrSwPll;
   reg(rcc::kCfgr) = cfgr;
   if (!wait_bits(rcc::kCfgr, 0x3u << rcc::kCfgrSwsShift, rcc::kCfgrSwPll << rcc::kCfgrSwsShift,
                  kSwitchPolls)) {

@@ -14,19 +14,24 @@ namespace hip::port {
 // What went wrong, if anything, on the way to 168 MHz; the rates say what the chip runs at.
 enum class ClockFault : std::uint8_t {
   kNone,
-  kHseTimeout,        // crystal did not start: PLL fed from HSI instead
-  kFlashLatency,      // wait states did not read back: stayed on HSI (never overclock flash)
-  kPllTimeout,        // PLL did not lock: stayed on HSI
-  kSwitchTimeout,     // SYSCLK did not switch to the PLL: back on HSI
+  kHseTimeout,     // crystal did not start: PLL fed from HSI instead
+  kFlashLatency,   // wait states did not read back: stayed on HSI (never overclock flash)
+  kPllTimeout,     // PLL did not lock: stayed on HSI
+  kSwitchTimeout,  // SYSCLK did not switch to the PLL: back on HSI
 };
 
 constexpr std::string_view clock_fault_name(ClockFault f) {
   switch (f) {
-    case ClockFault::kNone: return "none";
-    case ClockFault::kHseTimeout: return "hse_timeout";
-    case ClockFault::kFlashLatency: return "flash_latency";
-    case ClockFault::kPllTimeout: return "pll_timeout";
-    case ClockFault::kSwitchTimeout: return "switch_timeout";
+    case ClockFault::kNone:
+      return "none";
+    case ClockFault::kHseTimeout:
+      return "hse_timeout";
+    case ClockFault::kFlashLatency:
+      return "flash_latency";
+    case ClockFault::kPllTimeout:
+      return "pll_timeout";
+    case ClockFault::kSwitchTimeout:
+      return "switch_timeout";
   }
   return "unknown";
 }

@@ -39,11 +39,14 @@ class CycleBudget {
   }
 
   static constexpr std::string_view kind_name(std::size_t k) noexcept {
-    return k == kPlanning ? std::string_view("planning") : control::mode_name(static_cast<control::Mode>(k));
+    return k == kPlanning ? std::string_view("planning")
+                          : control::mode_name(static_cast<control::Mode>(k));
   }
 
   void add(std::size_t kind, hal::Nanos cost) noexcept {
-    const std::uint32_t ns = cost <= 0 ? 0u : cost >= 0xFFFF'FFFF ? 0xFFFF'FFFFu : static_cast<std::uint32_t>(cost);
+    const std::uint32_t ns = cost <= 0             ? 0u
+                             : cost >= 0xFFFF'FFFF ? 0xFFFF'FFFFu
+                                                   : static_cast<std::uint32_t>(cost);
     Kind& k = kinds_[kind < kKinds ? kind : kPlanning];
     ++k.passes;
     k.total_ns += ns;

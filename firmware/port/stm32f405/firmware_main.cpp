@@ -83,7 +83,8 @@ extern "C" int hip_image_main() {
   // it instead puts a temporary on the 8 KB stack, and NodeConfig with its homing plans is a large
   // part of that stack.
   static FlashParamStorage param_flash;
-  static app::BootParameters boot = app::boot_parameters(&param_flash, model::default_parameters<double>());
+  static app::BootParameters boot =
+      app::boot_parameters(&param_flash, model::default_parameters<double>());
   static char boot_text[200];
   log::line(app::boot_line(boot, boot_text).data());
   static app::NodeConfig node_cfg = app::make_node_config(boot.params);
@@ -94,8 +95,9 @@ extern "C" int hip_image_main() {
   // Production: homing required unless the record (or the compiled-in rig) has absolute encoders.
   node_cfg.offsets_known = app::offsets_known_at_power_up(boot.params, false);
 #endif
-  log::line(node_cfg.offsets_known ? "homing: zero offsets known at power-up"
-                                   : "homing: required (incremental encoders): motion refused until homed");
+  log::line(node_cfg.offsets_known
+                ? "homing: zero offsets known at power-up"
+                : "homing: required (incremental encoders): motion refused until homed");
   static app::ControllerNode node(can, clock, node_cfg);
   node.attach_params(&param_flash, boot.motion_locked);
   static MainLoop loop(node, clock, kBoard);
@@ -108,7 +110,8 @@ extern "C" int hip_image_main() {
   log::put_u32(static_cast<std::uint32_t>(sizeof(app::ControllerNode)));
   log::put('\n');
 
-  start_tick(clk.rates.hclk_hz, static_cast<std::uint32_t>(1'000'000'000 / cfg.period), MainLoop::on_tick);
+  start_tick(clk.rates.hclk_hz, static_cast<std::uint32_t>(1'000'000'000 / cfg.period),
+             MainLoop::on_tick);
   // The node's nanoseconds are ticks of this reload (SysTickClock): what turns its timing
   // figures into core cycles on a board, or into instructions under QEMU's icount.
   log::put("tick: hclk=");

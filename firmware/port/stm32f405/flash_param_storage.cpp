@@ -1,4 +1,5 @@
-// firmware/port/stm32f405/flash_param_storage.cpp: see flash_param_storage.hpp (RM0090 section 3.5).
+// firmware/port/stm32f405/flash_param_storage.cpp: see flash_param_storage.hpp (RM0090
+// section 3.5).
 #include "firmware/port/stm32f405/flash_param_storage.hpp"
 
 #include "firmware/port/stm32f405/registers.hpp"
@@ -50,14 +51,17 @@ bool FlashParamStorage::unlock() noexcept {
     reg(flash::kKeyr) = flash::kKey1;
     reg(flash::kKeyr) = flash::kKey2;
   }
-  reg(flash::kSr) = flash::kSrErrors | flash::kSrEop;  // rc_w1: clears what an earlier operation left
+  reg(flash::kSr) =
+      flash::kSrErrors | flash::kSrEop;  // rc_w1: clears what an earlier operation left
   return (reg(flash::kCr) & flash::kCrLock) == 0;
 }
 
 void FlashParamStorage::lock() noexcept { reg(flash::kCr) = flash::kCrLock; }
 
-bool FlashParamStorage::read(std::size_t slot, std::size_t offset, std::span<std::uint8_t> out) noexcept {
-  if (slot >= kSlots || offset > kParamSectorBytes || out.size() > kParamSectorBytes - offset) return false;
+bool FlashParamStorage::read(std::size_t slot, std::size_t offset,
+                             std::span<std::uint8_t> out) noexcept {
+  if (slot >= kSlots || offset > kParamSectorBytes || out.size() > kParamSectorBytes - offset)
+    return false;
   const std::uintptr_t base = kParamSectorAddress[slot] + offset;
   for (std::size_t i = 0; i < out.size(); ++i) {
     const std::uintptr_t a = base + i;
@@ -68,7 +72,8 @@ bool FlashParamStorage::read(std::size_t slot, std::size_t offset, std::span<std
 
 bool FlashParamStorage::erase(std::size_t slot) noexcept {
   if (slot >= kSlots || !unlock()) return false;
-  const std::uint32_t cr = flash::kCrPsizeX32 | flash::kCrSer | kParamSectors[slot] << flash::kCrSnbShift;
+  const std::uint32_t cr =
+      flash::kCrPsizeX32 | flash::kCrSer | kParamSectors[slot] << flash::kCrSnbShift;
   reg(flash::kCr) = cr;
   mask_interrupts();
   last_sr_ = start_and_wait(cr);
@@ -77,7 +82,8 @@ bool FlashParamStorage::erase(std::size_t slot) noexcept {
   return (last_sr_ & flash::kSrErrors) == 0;
 }
 
-bool FlashParamStorage::program(std::size_t slot, std::size_t offset, std::span<const std::uint8_t> data) noexcept {
+bool FlashParamStorage::program(std::size_t slot, std::size_t offset,
+                                std::span<const std::uint8_t> data) noexcept {
   if (slot >= kSlots || offset % 4 != 0 || data.size() % 4 != 0 || offset > kParamSectorBytes ||
       data.size() > kParamSectorBytes - offset || !unlock())
     return false;

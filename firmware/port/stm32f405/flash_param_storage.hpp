@@ -12,10 +12,10 @@
 // word, wait for BSY after each (3.5.4); check OPERR/WRPERR/PGAERR/PGPERR/PGSERR; set LOCK again.
 // A sector erase takes up to 2 s (DS8626 table 43 at x32), and while it runs every fetch from
 // flash stalls: the erase is started and waited for by a function in SRAM (section .ramfunc, in
-// .data, copied there at start-up) with interrupts masked, which feeds the IWDG while it waits, so the watchdog
-// does not reset the chip; the node's cycle misses those ticks (the drives are off: the node stores
-// only in a mode that cannot move). Reads are plain loads from the memory-mapped sector.
-// QEMU's netduinoplus2 does not model the flash interface: the sequence is checked on the
+// .data, copied there at start-up) with interrupts masked, which feeds the IWDG while it waits, so
+// the watchdog does not reset the chip; the node's cycle misses those ticks (the drives are off:
+// the node stores only in a mode that cannot move). Reads are plain loads from the memory-mapped
+// sector. QEMU's netduinoplus2 does not model the flash interface: the sequence is checked on the
 // simulated register file (tests/mcu/mcu_flash_test.cpp), never on QEMU.
 #pragma once
 
@@ -38,7 +38,8 @@ class FlashParamStorage final : public app::ParamStorage {
   bool read(std::size_t slot, std::size_t offset, std::span<std::uint8_t> out) noexcept override;
   bool erase(std::size_t slot) noexcept override;
   // Whole 32-bit words only (offset and size multiples of 4), as the store writes them.
-  bool program(std::size_t slot, std::size_t offset, std::span<const std::uint8_t> data) noexcept override;
+  bool program(std::size_t slot, std::size_t offset,
+               std::span<const std::uint8_t> data) noexcept override;
   std::uint32_t last_status() const noexcept { return last_sr_; }  // SR after the last operation
 
  private:

@@ -54,11 +54,14 @@ bool read(const Pin& p) noexcept { return (port_reg(p, gpio::kIdr) >> p.number) 
 void apply_board(const Board& board) noexcept {
   for (const HeldPin& h : board.held) set_output(h.pin, h.level);
   for (const Pin& p : board.power_stage) set_input(p, Pull::kNone);
-  if (board.status_led.present) set_output(board.status_led.pin, board.status_led.active_low ? Level::kHigh : Level::kLow);
+  if (board.status_led.present)
+    set_output(board.status_led.pin, board.status_led.active_low ? Level::kHigh : Level::kLow);
   if (board.estop.present) set_input(board.estop.pin, Pull::kUp);
 }
 
-bool estop_active(const Board& board) noexcept { return board.estop.present && read(board.estop.pin); }
+bool estop_active(const Board& board) noexcept {
+  return board.estop.present && read(board.estop.pin);
+}
 
 void set_status_led(const Board& board, bool on) noexcept {
   if (!board.status_led.present) return;

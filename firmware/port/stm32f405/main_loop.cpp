@@ -16,7 +16,9 @@ namespace {
 
 std::atomic<std::uint32_t> g_ticks{0};  // incremented by the tick, consumed by the pass
 
-hal::CanFrame estop_command() { return app::host::command_frame(app::host::Command::kEmergencyStop); }
+hal::CanFrame estop_command() {
+  return app::host::command_frame(app::host::Command::kEmergencyStop);
+}
 
 std::uint32_t to_us(hal::Nanos ns) { return static_cast<std::uint32_t>(ns / 1000); }
 
@@ -54,7 +56,9 @@ void MainLoop::run_once() noexcept {
   const hal::Nanos spent = end - fed;
   stats_.log_total += spent;
   if (spent > stats_.log_max) stats_.log_max = spent;
-  budget_.add(CycleBudget::kind_of(node_.controller().mode(), planning || node_.controller().planning()), end - now);
+  budget_.add(
+      CycleBudget::kind_of(node_.controller().mode(), planning || node_.controller().planning()),
+      end - now);
 }
 
 void MainLoop::after_feed(hal::Nanos cycle_start) noexcept {
@@ -78,7 +82,8 @@ void MainLoop::after_feed(hal::Nanos cycle_start) noexcept {
     log::put(" ms, master ");
     log::put(canopen::master_phase_name(node_.master().phase()));
     log::put('\n');
-    if (mode == control::Mode::kReady && budget_.kind(static_cast<std::size_t>(control::Mode::kEnabled)).passes > 0)
+    if (mode == control::Mode::kReady &&
+        budget_.kind(static_cast<std::size_t>(control::Mode::kEnabled)).passes > 0)
       log_budget();
   }
   if (node_.output().new_fault) {
@@ -113,7 +118,8 @@ void MainLoop::track_motion(control::Mode mode, hal::Nanos cycle_cost) noexcept 
 
 void MainLoop::log_motion() noexcept {
   constexpr float kDeg = 57.2957795f;
-  const float rms = motion_.cycles ? std::sqrt(motion_.error_sq_sum / static_cast<float>(motion_.cycles)) : 0.0f;
+  const float rms =
+      motion_.cycles ? std::sqrt(motion_.error_sq_sum / static_cast<float>(motion_.cycles)) : 0.0f;
   log::put("firmware: motion cycles=");
   log::put_u32(motion_.cycles);
   log::put(" rms_error_deg=");
@@ -121,7 +127,8 @@ void MainLoop::log_motion() noexcept {
   log::put(" max_error_deg=");
   log::put_fixed(motion_.error_max * kDeg, 5);
   log::put(" cycle_ns_mean=");
-  log::put_u32(static_cast<std::uint32_t>(motion_.cycles ? motion_.cycle_total / motion_.cycles : 0));
+  log::put_u32(
+      static_cast<std::uint32_t>(motion_.cycles ? motion_.cycle_total / motion_.cycles : 0));
   log::put(" cycle_ns_max=");
   log::put_u32(static_cast<std::uint32_t>(motion_.cycle_max));
   log::put(" stack_high_water_bytes=");
@@ -129,7 +136,8 @@ void MainLoop::log_motion() noexcept {
   log::put(" missed_ticks=");
   log::put_u32(stats_.missed_ticks - motion_.missed_ticks_at_start);
   log::put(" after_feed_ns_mean=");
-  log::put_u32(static_cast<std::uint32_t>(motion_.cycles ? (stats_.log_total - motion_.log_at_start) / motion_.cycles : 0));
+  log::put_u32(static_cast<std::uint32_t>(
+      motion_.cycles ? (stats_.log_total - motion_.log_at_start) / motion_.cycles : 0));
   log::put(" log_isr_counts=");
   log::put_u32(log::counters().interrupt_counts - motion_.log_interrupt_counts_at_start);
   log::put('\n');

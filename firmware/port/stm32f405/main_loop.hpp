@@ -21,8 +21,8 @@
 
 #include "firmware/app/controller_node.hpp"
 #include "firmware/port/stm32f405/board.hpp"
-#include "firmware/port/stm32f405/estop_debounce.hpp"
 #include "firmware/port/stm32f405/cycle_budget.hpp"
+#include "firmware/port/stm32f405/estop_debounce.hpp"
 #include "hal/can.hpp"
 #include "hal/clock.hpp"
 
@@ -38,15 +38,15 @@ struct MotionStats {
   float error_sq_sum = 0, error_max = 0;  // rad^2, rad
   hal::Nanos cycle_total = 0, cycle_max = 0;
   std::uint32_t missed_ticks_at_start = 0;
-  hal::Nanos log_at_start = 0;                 // MainLoopStats::log_total then
+  hal::Nanos log_at_start = 0;  // MainLoopStats::log_total then
   std::uint32_t log_interrupt_counts_at_start = 0;
 };
 
 struct MainLoopStats {
   std::uint32_t passes = 0;
   std::uint32_t missed_ticks = 0;
-  hal::Nanos feed_gap_max = 0;   // feed to feed
-  hal::Nanos log_total = 0;      // after the feed: e-stop, LED and log formatting
+  hal::Nanos feed_gap_max = 0;  // feed to feed
+  hal::Nanos log_total = 0;     // after the feed: e-stop, LED and log formatting
   hal::Nanos log_max = 0;
   std::uint32_t estop_frames = 0;
 };

@@ -52,12 +52,14 @@ inline constexpr std::uint32_t kAcrPrften = 1u << 8, kAcrIcen = 1u << 9, kAcrDce
 // Program/erase (RM0090 sections 3.5 and 3.9.3-3.9.5; used by flash_param_storage.cpp).
 inline constexpr std::uintptr_t kKeyr = 0x40023C04u, kSr = 0x40023C0Cu, kCr = 0x40023C10u;
 inline constexpr std::uint32_t kKey1 = 0x45670123u, kKey2 = 0xCDEF89ABu;
-inline constexpr std::uint32_t kSrEop = 1u << 0, kSrOperr = 1u << 1, kSrWrperr = 1u << 4, kSrPgaerr = 1u << 5,
-                               kSrPgperr = 1u << 6, kSrPgserr = 1u << 7, kSrBsy = 1u << 16;
+inline constexpr std::uint32_t kSrEop = 1u << 0, kSrOperr = 1u << 1, kSrWrperr = 1u << 4,
+                               kSrPgaerr = 1u << 5, kSrPgperr = 1u << 6, kSrPgserr = 1u << 7,
+                               kSrBsy = 1u << 16;
 inline constexpr std::uint32_t kSrErrors = kSrOperr | kSrWrperr | kSrPgaerr | kSrPgperr | kSrPgserr;
-inline constexpr std::uint32_t kCrPg = 1u << 0, kCrSer = 1u << 1, kCrSnbShift = 3, kCrPsizeShift = 8,
-                               kCrStrt = 1u << 16, kCrLock = 1u << 31;
-inline constexpr std::uint32_t kCrPsizeX32 = 2u << kCrPsizeShift;  // 32-bit parallelism: VDD 2.7-3.6 V
+inline constexpr std::uint32_t kCrPg = 1u << 0, kCrSer = 1u << 1, kCrSnbShift = 3,
+                               kCrPsizeShift = 8, kCrStrt = 1u << 16, kCrLock = 1u << 31;
+inline constexpr std::uint32_t kCrPsizeX32 = 2u
+                                             << kCrPsizeShift;  // 32-bit parallelism: VDD 2.7-3.6 V
 }  // namespace flash
 
 // ---- PWR (RM0090 section 5.4): voltage scale 1 is needed above 144 MHz.
@@ -147,8 +149,12 @@ inline constexpr unsigned kCan1Tx = 19, kCan1Rx0 = 20, kCan1Rx1 = 21, kCan1Sce =
 inline constexpr unsigned kUsart1 = 37, kUart4 = 52;
 }  // namespace irq
 
-inline void nvic_enable(unsigned irq) noexcept { reg(core::kNvicIser + 4u * (irq / 32u)) = 1u << (irq % 32u); }
-inline void nvic_set_pending(unsigned irq) noexcept { reg(core::kNvicIspr + 4u * (irq / 32u)) = 1u << (irq % 32u); }
+inline void nvic_enable(unsigned irq) noexcept {
+  reg(core::kNvicIser + 4u * (irq / 32u)) = 1u << (irq % 32u);
+}
+inline void nvic_set_pending(unsigned irq) noexcept {
+  reg(core::kNvicIspr + 4u * (irq / 32u)) = 1u << (irq % 32u);
+}
 // 4 priority bits on the STM32F4 (upper nibble of each byte); lower number = more urgent.
 // Word access (IPR is word-accessible, ARMv7-M section B3.4.9) so that every register access of the
 // port goes through reg().

@@ -23,7 +23,9 @@ namespace {
 }  // namespace
 
 void operator delete(void*) noexcept { runtime_fault("operator delete called (no heap)"); }
-void operator delete(void*, std::size_t) noexcept { runtime_fault("operator delete called (no heap)"); }
+void operator delete(void*, std::size_t) noexcept {
+  runtime_fault("operator delete called (no heap)");
+}
 
 extern "C" void __cxa_pure_virtual() { runtime_fault("pure virtual call"); }
 extern "C" void abort() { runtime_fault("abort"); }

@@ -38,7 +38,8 @@ bool SemihostingCan::exchange(hal::Nanos advance_to, hal::Nanos now) noexcept {
   }
   tx_count_ = 0;
   wire::Header r;
-  if (!semihosting::read_all(from_sim_, &r, sizeof r) || r.magic != wire::kMagic || r.count > wire::kMaxFrames ||
+  if (!semihosting::read_all(from_sim_, &r, sizeof r) || r.magic != wire::kMagic ||
+      r.count > wire::kMaxFrames ||
       !semihosting::read_all(from_sim_, rx_.data(), r.count * sizeof(wire::Frame))) {
     up_ = false;
     return false;

@@ -27,8 +27,8 @@ static_assert(sizeof(Frame) == 24);
 
 struct Header {
   std::uint32_t magic = kMagic;
-  std::uint32_t count = 0;       // frames that follow
-  std::int64_t now_ns = 0;       // the sender's clock
+  std::uint32_t count = 0;         // frames that follow
+  std::int64_t now_ns = 0;         // the sender's clock
   std::int64_t advance_to_ns = 0;  // image -> bridge: bring the drives and plant to this time
 };
 static_assert(sizeof(Header) == 24);

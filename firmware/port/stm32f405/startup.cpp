@@ -3,10 +3,11 @@
 // handler (copy .data, zero .bss, enable the FPU, paint the stack, run static constructors, call
 // main) and the fault handlers, which log the fault status registers before halting.
 // Written by hand: ST's startup_stm32f405xx.s is not packaged, and C++ keeps it readable.
+#include "firmware/port/stm32f405/startup.hpp"
+
 #include <cstdint>
 
 #include "firmware/port/stm32f405/registers.hpp"
-#include "firmware/port/stm32f405/startup.hpp"
 #include "firmware/port/stm32f405/uart_log.hpp"
 
 extern "C" {
@@ -71,7 +72,8 @@ constexpr VectorTable make_table() {
 
 }  // namespace
 
-[[gnu::section(".isr_vector"), gnu::used]] constinit const VectorTable g_vector_table = make_table();
+[[gnu::section(".isr_vector"), gnu::used]] constinit const VectorTable g_vector_table =
+    make_table();
 
 extern "C" void Reset_Handler() {
   // No floating point before CPACR grants CP10/CP11 (ARMv7-M section B3.2.20).
@@ -145,10 +147,18 @@ extern "C" void hard_fault_report(const std::uint32_t* frame) {
   hip_port_halt(3);
 }
 
-extern "C" [[gnu::naked]] void HardFault_Handler() { asm volatile("mrs r0, msp\n b hard_fault_report"); }
-extern "C" [[gnu::naked]] void MemManage_Handler() { asm volatile("mrs r0, msp\n b hard_fault_report"); }
-extern "C" [[gnu::naked]] void BusFault_Handler() { asm volatile("mrs r0, msp\n b hard_fault_report"); }
-extern "C" [[gnu::naked]] void UsageFault_Handler() { asm volatile("mrs r0, msp\n b hard_fault_report"); }
+extern "C" [[gnu::naked]] void HardFault_Handler() {
+  asm volatile("mrs r0, msp\n b hard_fault_report");
+}
+extern "C" [[gnu::naked]] void MemManage_Handler() {
+  asm volatile("mrs r0, msp\n b hard_fault_report");
+}
+extern "C" [[gnu::naked]] void BusFault_Handler() {
+  asm volatile("mrs r0, msp\n b hard_fault_report");
+}
+extern "C" [[gnu::naked]] void UsageFault_Handler() {
+  asm volatile("mrs r0, msp\n b hard_fault_report");
+}
 
 extern "C" [[gnu::weak]] void NMI_Handler() { Default_Handler(); }
 extern "C" [[gnu::weak]] void SVC_Handler() { Default_Handler(); }

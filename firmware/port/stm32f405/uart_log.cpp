@@ -128,7 +128,8 @@ void flush_polled() noexcept {
   uart_reg(usart::kCr1) = kCr1Idle;
   char c;
   while (g_ring.pop(c)) {
-    for (std::uint32_t i = 0; i < kFaultTxePolls && (uart_reg(usart::kSr) & usart::kSrTxe) == 0; ++i) {
+    for (std::uint32_t i = 0; i < kFaultTxePolls && (uart_reg(usart::kSr) & usart::kSrTxe) == 0;
+         ++i) {
     }
     uart_reg(usart::kDr) = static_cast<std::uint8_t>(c);
   }

@@ -21,8 +21,8 @@
 namespace hip::port::log {
 
 inline constexpr std::uint32_t kBaud = 115'200;
-inline constexpr std::uint32_t kRingBytes = 4096;   // a power of two (SpscRing)
-inline constexpr std::uint32_t kLineBytes = 512;    // longest line; longer ones are cut
+inline constexpr std::uint32_t kRingBytes = 4096;  // a power of two (SpscRing)
+inline constexpr std::uint32_t kLineBytes = 512;   // longest line; longer ones are cut
 // Characters written per TX interrupt at most: on a board TXE clears after two; under QEMU, whose
 // UART is instantaneous and TXE never clears, the interrupt re-pends itself after this many.
 inline constexpr std::uint32_t kCharsPerInterrupt = 32;
@@ -31,9 +31,9 @@ inline constexpr unsigned kIrqPriority = 12;
 
 struct Counters {
   std::uint32_t lines_queued = 0;
-  std::uint32_t lines_dropped = 0;   // the ring had no room for the whole line
-  std::uint32_t lines_cut = 0;       // longer than kLineBytes: the rest was left out
-  std::uint32_t chars_sent = 0;      // written to the data register by the interrupt
+  std::uint32_t lines_dropped = 0;  // the ring had no room for the whole line
+  std::uint32_t lines_cut = 0;      // longer than kLineBytes: the rest was left out
+  std::uint32_t chars_sent = 0;     // written to the data register by the interrupt
   std::uint32_t interrupts = 0;
   // SysTick counts spent in the TX interrupt (core clock cycles on a board; under QEMU's icount
   // each count is 1e9 / 168e6 instructions): the log's share of the CPU.

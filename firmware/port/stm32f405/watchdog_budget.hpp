@@ -9,7 +9,8 @@
 //   - formats at most kMaxLinesPerPass log lines of at most log::kLineBytes characters into the
 //     ring, at most kFormatCyclesPerChar core cycles each, and never waits for the UART
 //     (uart_log.hpp);
-// and nothing else. Start-up's bounded waits (clock tree, CAN init) come before the watchdog starts.
+// and nothing else. Start-up's bounded waits (clock tree, CAN init) come before the watchdog
+// starts.
 #pragma once
 
 #include <cstdint>
@@ -22,8 +23,8 @@ namespace hip::port {
 inline constexpr std::uint32_t kWatchdogTimeoutMs = 20;
 inline constexpr std::uint32_t kLsiNominalHz = 32'000;
 inline constexpr std::uint32_t kLsiMaxHz = 47'000;
-inline constexpr std::uint32_t kShortestWatchdogUs =
-    static_cast<std::uint32_t>(std::uint64_t{kWatchdogTimeoutMs} * 1000u * kLsiNominalHz / kLsiMaxHz);
+inline constexpr std::uint32_t kShortestWatchdogUs = static_cast<std::uint32_t>(
+    std::uint64_t{kWatchdogTimeoutMs} * 1000u * kLsiNominalHz / kLsiMaxHz);
 
 inline constexpr std::uint32_t kCyclePeriodUs = 1000;
 inline constexpr std::uint32_t kMaxLinesPerPass = 3;  // a mode change, a fault, the alive line
@@ -37,7 +38,9 @@ inline constexpr std::uint32_t kFeedGapBudgetUs = 2 * kCyclePeriodUs + kLogBudge
 
 // At least a factor 4 between the longest gap and the shortest timeout: room for a clock that
 // fell back to the 16 MHz HSI (clock_tree.hpp), where everything but the period takes ~10x longer.
-static_assert(4 * kFeedGapBudgetUs < kShortestWatchdogUs, "the IWDG timeout is too short for the main loop");
-static_assert(watchdog_setting(kWatchdogTimeoutMs).rlr == kWatchdogTimeoutMs * 4, "IWDG reload out of range");
+static_assert(4 * kFeedGapBudgetUs < kShortestWatchdogUs,
+              "the IWDG timeout is too short for the main loop");
+static_assert(watchdog_setting(kWatchdogTimeoutMs).rlr == kWatchdogTimeoutMs * 4,
+              "IWDG reload out of range");
 
 }  // namespace hip::port

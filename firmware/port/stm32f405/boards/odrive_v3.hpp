@@ -22,17 +22,28 @@ inline constexpr std::array<HeldPin, 1> kOdriveV3Held{{
 }};
 
 inline constexpr std::array<Pin, 16> kOdriveV3PowerStage{{
-    {GpioPort::kA, 8}, {GpioPort::kA, 9}, {GpioPort::kA, 10},    // M0 high side A, B, C
-    {GpioPort::kB, 13}, {GpioPort::kB, 14}, {GpioPort::kB, 15},  // M0 low side A, B, C
-    {GpioPort::kC, 6}, {GpioPort::kC, 7}, {GpioPort::kC, 8},     // M1 high side A, B, C
-    {GpioPort::kA, 7}, {GpioPort::kB, 0}, {GpioPort::kB, 1},     // M1 low side A, B, C
-    {GpioPort::kB, 10}, {GpioPort::kB, 11},                      // brake resistor low, high
-    {GpioPort::kC, 13}, {GpioPort::kC, 14},                      // DRV8301 M0, M1 SPI nCS
+    {GpioPort::kA, 8},
+    {GpioPort::kA, 9},
+    {GpioPort::kA, 10},  // M0 high side A, B, C
+    {GpioPort::kB, 13},
+    {GpioPort::kB, 14},
+    {GpioPort::kB, 15},  // M0 low side A, B, C
+    {GpioPort::kC, 6},
+    {GpioPort::kC, 7},
+    {GpioPort::kC, 8},  // M1 high side A, B, C
+    {GpioPort::kA, 7},
+    {GpioPort::kB, 0},
+    {GpioPort::kB, 1},  // M1 low side A, B, C
+    {GpioPort::kB, 10},
+    {GpioPort::kB, 11},  // brake resistor low, high
+    {GpioPort::kC, 13},
+    {GpioPort::kC, 14},  // DRV8301 M0, M1 SPI nCS
 }};
 
 inline constexpr Board odrive_v3{
     .name = "odrive_v3",
-    .description = "ODrive v3.x (24 V): CAN1 PB8/PB9, console UART4 TX on PA0 (GPIO1), EN_GATE PB12 low",
+    .description =
+        "ODrive v3.x (24 V): CAN1 PB8/PB9, console UART4 TX on PA0 (GPIO1), EN_GATE PB12 low",
     .hse_hz = 8'000'000,
     .usb_dfu = true,
     .console = {"uart4", 0x40004C00u, 52, false, 1u << 19, {{GpioPort::kA, 0}, 8}},

@@ -19,7 +19,8 @@ inline constexpr std::array<HeldPin, 1> kPlainF405Held{{
 
 inline constexpr Board plain_f405{
     .name = "plain_f405",
-    .description = "STM32F405RG + CAN transceiver: CAN1 PB8/PB9, console USART1 TX on PA9, LED PC13",
+    .description =
+        "STM32F405RG + CAN transceiver: CAN1 PB8/PB9, console USART1 TX on PA9, LED PC13",
     .hse_hz = 8'000'000,
     .usb_dfu = true,
     .console = {"usart1", 0x40011000u, 37, true, 1u << 4, {{GpioPort::kA, 9}, 7}},

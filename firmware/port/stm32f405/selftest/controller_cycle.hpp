@@ -33,7 +33,8 @@ class ControllerCycle {
 
   CycleOutput<S> step(const CycleInput<S>& in) {
     control::ControllerInput<S> ci;
-    ci.now = static_cast<control::Nanos>(in.step) * static_cast<control::Nanos>(kCyclePeriodS * 1e9);
+    ci.now =
+        static_cast<control::Nanos>(in.step) * static_cast<control::Nanos>(kCyclePeriodS * 1e9);
     ci.drives_configured = true;
     for (std::size_t i = 0; i < 3; ++i) {
       auto& a = ci.axis[i];
@@ -62,7 +63,8 @@ class ControllerCycle {
       out.tau(i) = out_.torque[k];
       out.theta_d(i) = t.theta_desired[k];
     }
-    out.status = out_.mode == control::Mode::kFault ? CycleStatus::kControllerFault : CycleStatus::kOk;
+    out.status =
+        out_.mode == control::Mode::kFault ? CycleStatus::kControllerFault : CycleStatus::kOk;
     return out;
   }
 
@@ -71,10 +73,13 @@ class ControllerCycle {
  private:
   static control::DriveStatus drive_state_after(control::DriveRequest r) {
     switch (r) {
-      case control::DriveRequest::kEnable: return control::DriveStatus::kEnabled;
-      case control::DriveRequest::kQuickStop: return control::DriveStatus::kQuickStop;
+      case control::DriveRequest::kEnable:
+        return control::DriveStatus::kEnabled;
+      case control::DriveRequest::kQuickStop:
+        return control::DriveStatus::kQuickStop;
       case control::DriveRequest::kDisable:
-      case control::DriveRequest::kFaultReset: break;
+      case control::DriveRequest::kFaultReset:
+        break;
     }
     return control::DriveStatus::kDisabled;
   }

@@ -18,7 +18,7 @@ inline constexpr double kCyclePeriodS = 1e-3;  // the 1 kHz cycle
 
 template <typename S>
 struct CycleInput {
-  std::uint32_t step = 0;          // k: the cycle's index, t = k * period
+  std::uint32_t step = 0;           // k: the cycle's index, t = k * period
   Vec3<S> theta = Vec3<S>::Zero();  // measured motor angles (link side), rad
 };
 

@@ -76,7 +76,7 @@ struct Record {
   Vec3<S> theta = Vec3<S>::Zero();
   Vec3<S> q = Vec3<S>::Zero();
   Vec3<S> tau = Vec3<S>::Zero();
-  S max_tracking_error = S(0);  // max over steps so far of max_i |theta_d_i - theta_i|, rad
+  S max_tracking_error = S(0);     // max over steps so far of max_i |theta_d_i - theta_i|, rad
   std::uint32_t cycle_faults = 0;  // steps whose cycle status was not kOk
 };
 
