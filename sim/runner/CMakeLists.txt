@@ -1,8 +1,16 @@
 # sim/runner: the lockstep co-simulation (library hip_sim_runner) and the `hip-sim` executable
 # (lockstep closed-loop runs, and the real-time simulator of the three drives and the plant).
+# hip_sim_lockstep is the one lockstep loop alone (drives, bus, arbitration, bare rotors), without
+# the plant: the node's and the master's tests link it without Simbody.
+add_library(hip_sim_lockstep STATIC lockstep_harness.cpp)
+hip_target(hip_sim_lockstep)
+target_link_libraries(hip_sim_lockstep PUBLIC hip_sim_bus hip_epos hip_canopen hip_hal_virtual)
+
 add_library(hip_sim_runner STATIC
   lockstep_host.cpp
   lockstep_runner.cpp
+  plant_mechanism.cpp
+  sync_exchange.cpp
   load_tuned_gains.cpp
   telemetry_log.cpp
   paper_run.cpp
@@ -15,7 +23,7 @@ add_library(hip_sim_runner STATIC
   step_response.cpp
   plot.cpp)
 hip_target(hip_sim_runner)
-target_link_libraries(hip_sim_runner PUBLIC hip_identify hip_app hip_sim_bus hip_plant hip_epos hip_canopen hip_control hip_hal_virtual
+target_link_libraries(hip_sim_runner PUBLIC hip_sim_lockstep hip_identify hip_app hip_sim_bus hip_plant hip_epos hip_canopen hip_control hip_hal_virtual
                                             hip_hal_text fmt::fmt)
 target_compile_definitions(hip_sim_runner PRIVATE HIP_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                                                   HIP_PYTHON="${HIP_PYTHON}")

@@ -2,7 +2,6 @@
 #include "sim/runner/lockstep_runner.hpp"
 
 #include <fmt/format.h>
-#include <time.h>
 
 #include <chrono>
 #include <cmath>
@@ -33,62 +32,42 @@ std::array<epos::DriveConfig, 3> homing_drive_configs(const model::Parameters<do
 }
 
 namespace {
-double thread_cpu_s() {
-  timespec ts{};
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
-  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
-}
 constexpr double kRadToDeg = 57.295779513082320876798154814105;
 }  // namespace
 
 LockstepRunner::LockstepRunner(const LockstepOptions& options) : opt_(options) {
   if (opt_.substeps < 1 || opt_.period <= 0 || opt_.period % opt_.substeps != 0)
     throw std::invalid_argument("lockstep: the period must split into whole sub-steps");
-  const hal::Nanos dt = opt_.period / opt_.substeps;
-  if (opt_.collect_offset <= 0 || opt_.collect_offset >= opt_.period ||
-      opt_.collect_offset % dt != 0)
-    throw std::invalid_argument(
-        "lockstep: the collect offset must be a sub-step inside the period");
 
   // The seed's choices: power-up instants (0..20 ms) and encoder index offsets (one turn).
+  LockstepHarnessOptions ho;
   std::mt19937_64 rng(opt_.seed);
   for (std::size_t i = 0; i < 3; ++i) {
-    power_on_[i] = static_cast<hal::Nanos>(rng() % 200) * 100'000;
+    ho.power_on_at[i] = static_cast<hal::Nanos>(rng() % 200) * 100'000;
     opt_.plant.encoder_index_offset[i] = static_cast<std::int32_t>(
         rng() % static_cast<std::uint64_t>(opt_.plant_parameters.encoder.counts_per_turn));
   }
-
-  hal::VirtualBusConfig bc;
-  bc.bitrate = opt_.bitrate;
-  bc.rx_queue_frames = 512;
-  bc.tx_queue_frames = 64;
-  bus_ = std::make_unique<hal::VirtualBus>(clock_, bc, "virtual:lockstep");
-  bus_->set_fault_injector(&faults_);
-  node_ep_ = bus_->open_endpoint();
-  for (auto& ep : drive_ep_) ep = bus_->open_endpoint();
-  tap_ = bus_->open_endpoint();
-  arbiter_ = std::make_unique<bus::Arbiter>(*bus_, clock_);
-  node_port_ = std::make_unique<bus::ArbitratedPort>(*node_ep_);
-  arbiter_->add(*node_port_);
-  for (std::size_t i = 0; i < 3; ++i) {
-    drive_port_[i] = std::make_unique<bus::ArbitratedPort>(*drive_ep_[i]);
-    arbiter_->add(*drive_port_[i]);
-  }
-
+  ho.period = opt_.period;
+  ho.step = opt_.period / opt_.substeps;
+  ho.collect_offset = opt_.collect_offset;
+  ho.bus.bitrate = opt_.bitrate;
+  ho.bus.rx_queue_frames = 512;
+  ho.bus.tx_queue_frames = 64;
+  ho.bus_name = "virtual:lockstep";
+  ho.arbitration = true;
   // The drives' own position and velocity loops run in homing and in their stops and holds (CST
   // passes the torque through to the current loop): tuned on the load, as one tunes a real EPOS4
   // (load_tuned_gains.hpp); an uncalibrated machine gets the homing tuning.
-  std::array<epos::DriveConfig, 3> drive_config =
-      load_tuned_drive_configs(opt_.plant_parameters, opt_.q0);
-  if (opt_.offsets_unknown) drive_config = homing_drive_configs(opt_.plant_parameters, opt_.q0);
-  for (std::size_t i = 0; i < 3; ++i) {
-    sinks_.push_back(std::make_unique<epos::BusSink>(*drive_port_[i]));
-    drives_.push_back(std::make_unique<epos::Epos4Drive>(static_cast<canopen::NodeId>(i + 1),
-                                                         *sinks_[i], drive_config[i]));
-  }
-  stage_ns_.reserve(kStepTimeSamples);
+  ho.drive_config = opt_.offsets_unknown ? homing_drive_configs(opt_.plant_parameters, opt_.q0)
+                                         : load_tuned_drive_configs(opt_.plant_parameters, opt_.q0);
   plant_ = std::make_unique<Plant>(opt_.plant_parameters, opt_.plant);
   plant_->reset(opt_.q0);
+  mechanism_ =
+      std::make_unique<PlantMechanism>(*plant_, opt_.hold_until_enabled, opt_.measure_plant_cpu);
+  harness_ = std::make_unique<LockstepHarness>(ho, *mechanism_);
+  harness_->bus().set_fault_injector(&faults_);
+  harness_->attach(*this);
+  stage_ns_.reserve(kStepTimeSamples);
 
   // The node's configuration from the controller's parameter set (app::make_node_config: the
   // master's encoder, gear and current limit follow the same parameters as the core), with this
@@ -112,8 +91,8 @@ LockstepRunner::LockstepRunner(const LockstepOptions& options) : opt_(options) {
       nc.master.drives[i].units.zero_offset = opt_.plant.encoder_index_offset[i];
   }
   node_config_ = nc;
-  override_ = std::make_unique<TorqueOverrideBus>(*node_port_, nc.master);
-  node_ = std::make_unique<app::ControllerNode>(*override_, clock_, nc);
+  override_ = std::make_unique<TorqueOverrideBus>(harness_->firmware_bus(), nc.master);
+  node_ = std::make_unique<app::ControllerNode>(*override_, harness_->clock(), nc);
   override_->attach(node_->master());
   host_ = std::make_unique<LockstepHost>(*node_);
   node_->start(0);
@@ -121,65 +100,52 @@ LockstepRunner::LockstepRunner(const LockstepOptions& options) : opt_(options) {
 }
 
 hal::CanBus& LockstepRunner::add_foreign_node() {
-  hal::VirtualEndpoint* ep = bus_->open_endpoint();
-  if (ep == nullptr)
-    throw std::runtime_error("lockstep: no endpoint left on the virtual bus for another node");
-  ep->set_filters(
+  hal::CanBus& node = harness_->add_node();
+  node.set_filters(
       std::array<hal::CanFilter, 1>{hal::CanFilter{0x7FF, 0x7FF}});  // receives nothing it keeps
-  foreign_ports_.push_back(std::make_unique<bus::ArbitratedPort>(*ep));
-  arbiter_->add(*foreign_ports_.back());
-  return *foreign_ports_.back();
+  return node;
 }
 
 void LockstepRunner::restart_firmware() {
   host_.reset();
   node_.reset();
   hal::CanFrame f;
-  while (node_port_->receive(f, clock_.now()).status == hal::RecvStatus::kFrame) {
+  while (harness_->firmware_bus().receive(f, now()).status == hal::RecvStatus::kFrame) {
   }
-  override_ = std::make_unique<TorqueOverrideBus>(*node_port_, node_config_.master);
-  node_ = std::make_unique<app::ControllerNode>(*override_, clock_, node_config_);
+  override_ = std::make_unique<TorqueOverrideBus>(harness_->firmware_bus(), node_config_.master);
+  node_ = std::make_unique<app::ControllerNode>(*override_, harness_->clock(), node_config_);
   override_->attach(node_->master());
   host_ = std::make_unique<LockstepHost>(*node_);
-  node_->start(clock_.now());
+  node_->start(now());
   ever_operational_ = false;
-  config_deadline_ = clock_.now() + opt_.config_timeout;
+  config_deadline_ = now() + opt_.config_timeout;
 }
 
 LockstepRunner::~LockstepRunner() = default;
 
 void LockstepRunner::cycle() {
-  const hal::Nanos t0 = static_cast<hal::Nanos>(k_) * opt_.period;
-  const hal::Nanos dt = opt_.period / opt_.substeps;
-  clock_.set(t0);
+  const std::uint64_t k = harness_->cycles();
+  const hal::Nanos t0 = static_cast<hal::Nanos>(k) * opt_.period;
   const Eigen::Vector3d taum = plant_->motor_torques();
   const Eigen::Vector3d cur = plant_->motor_currents();
-  have_sync_state_ = false;
-  moving_[k_ % moving_.size()] = false;
+  mechanism_->forget_sync();
+  moving_[k % moving_.size()] = false;
   if (stall_left_ > 0) {  // the firmware does not run this period (stall_firmware)
     --stall_left_;
     ++stalled_;
-    for (int s = 0; s < opt_.substeps; ++s) substep(t0 + s * dt, dt, false);
+    harness_->cycle(false);
     tpdo_silent_.fill(0);  // no SYNC went out: the drives' silence is not theirs
-    ++k_;
-    clock_.set(static_cast<hal::Nanos>(k_) * opt_.period);
+    harness_->clock().set(static_cast<hal::Nanos>(k + 1) * opt_.period);
     watchdog();
     return;
   }
-  node_->begin_cycle(t0, host_->missed_ticks() + stalled_);
-  stalled_ = 0;
-  for (int s = 0; s < opt_.substeps; ++s) {
-    const hal::Nanos now = t0 + s * dt;
-    substep(now, dt, now - t0 == opt_.collect_offset);
-  }
+  harness_->cycle();
   if (node_->master().operational()) ever_operational_ = true;
-  moving_[k_ % moving_.size()] = node_->controller().mode() == control::Mode::kMoving;
-  if (!have_sync_state_) {  // no SYNC this cycle (the node not yet started): the pose now
-    q_sync_ = plant_->q();
-    theta_sync_ = plant_->theta();
-  }
-  const Eigen::Vector3d& q = q_sync_;
-  const Eigen::Vector3d& theta = theta_sync_;
+  moving_[k % moving_.size()] = node_->controller().mode() == control::Mode::kMoving;
+  // No SYNC this cycle (the node not yet started): the pose now.
+  const Eigen::Vector3d q = mechanism_->synced() ? mechanism_->q_at_sync() : plant_->q();
+  const Eigen::Vector3d theta =
+      mechanism_->synced() ? mechanism_->theta_at_sync() : plant_->theta();
   if (opt_.record_telemetry) {
     const auto& out = node_->output();
     const auto& tm = out.telemetry;
@@ -198,90 +164,46 @@ void LockstepRunner::cycle() {
       r.tauff[i] = tm.torque_feedforward[i];
       r.taum[i] = taum(a);
       r.current[i] = cur(a);
-      r.statusword[i] = drives_[i]->statusword();
+      r.statusword[i] = harness_->drive(i).statusword();
     }
     const Eigen::Vector3d qd(r.qd[0], r.qd[1], r.qd[2]);
     r.err_deg = orientation_error(qd, q) * kRadToDeg;
     telemetry_.add(r);
     if (opt_.on_telemetry_row) opt_.on_telemetry_row(r, t0);
   }
-  ++k_;
-  clock_.set(static_cast<hal::Nanos>(k_) * opt_.period);
+  harness_->clock().set(static_cast<hal::Nanos>(k + 1) * opt_.period);
   if (on_cycle) on_cycle(*this);
   watchdog();
 }
 
-void LockstepRunner::substep(hal::Nanos now, hal::Nanos dt, bool collect) {
-  clock_.set(now);
-  if (collect) {
-    host_->before_finish();
-    const auto w0 = std::chrono::steady_clock::now();
-    node_->finish_cycle(now, now);
-    if (stage_ns_.size() < stage_ns_.capacity())
-      stage_ns_.push_back(std::chrono::duration_cast<std::chrono::nanoseconds>(
-                              std::chrono::steady_clock::now() - w0)
-                              .count());
-    host_->after_finish();
-  }
+void LockstepRunner::begin_cycle(hal::Nanos t0) {
+  node_->begin_cycle(t0, host_->missed_ticks() + stalled_);
+  stalled_ = 0;
+}
+
+void LockstepRunner::finish_cycle(hal::Nanos now) {
+  host_->before_finish();
+  const auto w0 = std::chrono::steady_clock::now();
+  node_->finish_cycle(now, now);
+  if (stage_ns_.size() < stage_ns_.capacity())
+    stage_ns_.push_back(
+        std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now() - w0)
+            .count());
+  host_->after_finish();
+}
+
+void LockstepRunner::on_medium(const hal::CanFrame& f, hal::Nanos now) {
+  count_on_medium(f);
   for (std::size_t i = 0; i < 3; ++i) {
-    if (!powered_[i] && now >= power_on_[i]) {
-      drives_[i]->power_on(now);
-      powered_[i] = true;
+    if (!f.rtr && f.id == canopen::cob::kTpdo1 + (i + 1)) {
+      ++tpdo_seen_[i];
+      tpdo_silent_[i] = -1;  // reset at the end of this cycle
     }
   }
-  hal::CanFrame f;
-  sync_this_substep_ = false;
-  for (std::size_t i = 0; i < 3; ++i) {
-    while (drive_ep_[i]->receive(f, now).status == hal::RecvStatus::kFrame) {
-      if (f.id == canopen::cob::kSync && !f.rtr) on_sync_arrival();
-      if (powered_[i]) drives_[i]->on_frame(f, now);
-    }
-  }
-  while (tap_->receive(f, now).status == hal::RecvStatus::kFrame) {
-    count_on_medium(f);
-    for (std::size_t i = 0; i < 3; ++i) {
-      if (!f.rtr && f.id == canopen::cob::kTpdo1 + (i + 1)) {
-        ++tpdo_seen_[i];
-        tpdo_silent_[i] = -1;  // reset at the end of this cycle
-      }
-    }
-    if (opt_.record_bus) {
-      bus_frames_.push_back(f);
-      if (opt_.on_bus_line)
-        opt_.on_bus_line(hal::format_candump_log(f, kBusLogEpoch + f.timestamp, "vcan0"), now);
-    }
-  }
-  std::array<MotorCommand, 3> cmd{};
-  for (std::size_t i = 0; i < 3; ++i) {
-    const MotorFeedback fb = plant_->feedback(static_cast<int>(i));
-    if (powered_[i]) cmd[i] = drives_[i]->step(now, dt, fb);
-    // The holding brake (if the plant has one) follows the drive's brake output; unpowered,
-    // engaged.
-    plant_->set_brake_output(static_cast<int>(i), !powered_[i] || drives_[i]->brake_engaged());
-  }
-  arbiter_->run(now, now + dt);
-  clock_.set(now);
-  if (!released_) {
-    released_ = !opt_.hold_until_enabled;
-    if (!released_) {
-      bool all = true;
-      for (const auto& d : drives_)
-        all = all && d->state() == canopen::cia402::State::kOperationEnabled;
-      released_ = all;
-    }
-    if (!released_) return;  // still on the home lock: the mechanism does not move
-  }
-  try {
-    if (opt_.measure_plant_cpu) {
-      const double c0 = thread_cpu_s();
-      plant_->step(static_cast<double>(dt) * 1e-9, cmd);
-      plant_cpu_s_ += thread_cpu_s() - c0;
-    } else {
-      plant_->step(static_cast<double>(dt) * 1e-9, cmd);
-    }
-  } catch (const std::exception& e) {
-    throw LockstepStall(fmt::format("lockstep watchdog: the plant did not step at t = {:.4f} s: {}",
-                                    static_cast<double>(now) * 1e-9, e.what()));
+  if (opt_.record_bus) {
+    bus_frames_.push_back(f);
+    if (opt_.on_bus_line)
+      opt_.on_bus_line(hal::format_candump_log(f, kBusLogEpoch + f.timestamp, "vcan0"), now);
   }
 }
 
@@ -301,20 +223,6 @@ void LockstepRunner::count_on_medium(const hal::CanFrame& f) {
   window_bits_ += hal::can_frame_bits(f);
 }
 
-// Once per sub-step that delivers a SYNC (every drive receives it in the same sub-step).
-void LockstepRunner::on_sync_arrival() {
-  if (sync_this_substep_) return;
-  sync_this_substep_ = true;
-  if (released_) plant_->close_interval();
-  for (std::size_t i = 0; i < 3; ++i)
-    if (powered_[i]) drives_[i]->sense(plant_->feedback(static_cast<int>(i)));
-  if (!have_sync_state_) {
-    q_sync_ = plant_->q();
-    theta_sync_ = plant_->theta();
-    have_sync_state_ = true;
-  }
-}
-
 const std::vector<std::string>& LockstepRunner::bus_log() const {
   bus_log_.reserve(bus_frames_.size());
   for (std::size_t i = bus_log_.size(); i < bus_frames_.size(); ++i)
@@ -325,7 +233,7 @@ const std::vector<std::string>& LockstepRunner::bus_log() const {
 
 void LockstepRunner::watchdog() {
   const auto& m = node_->master();
-  const double t = static_cast<double>(clock_.now()) * 1e-9;
+  const double t = static_cast<double>(now()) * 1e-9;
   if (m.phase() == canopen::MasterPhase::kFailed) {
     const auto& e = m.error();
     throw LockstepStall(
@@ -333,7 +241,7 @@ void LockstepRunner::watchdog() {
                     "(drive {}, node {})",
                     t, e.name(), e.drive + 1, e.node));
   }
-  if (!m.operational() && !ever_operational_ && clock_.now() > config_deadline_) {
+  if (!m.operational() && !ever_operational_ && now() > config_deadline_) {
     throw LockstepStall(fmt::format(
         "lockstep watchdog: the firmware node is stuck in configuration after {:.3f} s (master {})",
         t, canopen::master_phase_name(m.phase())));
@@ -347,8 +255,8 @@ void LockstepRunner::watchdog() {
       throw LockstepStall(fmt::format(
           "lockstep watchdog: drive {} (node {}) sent no TPDO for {} cycles (t = {:.3f} s, CiA 402 "
           "statusword 0x{:04X}, NMT state 0x{:02X})",
-          i + 1, i + 1, tpdo_silent_[i], t, drives_[i]->statusword(),
-          static_cast<unsigned>(drives_[i]->nmt_state())));
+          i + 1, i + 1, tpdo_silent_[i], t, harness_->drive(i).statusword(),
+          static_cast<unsigned>(harness_->drive(i).nmt_state())));
     }
   }
 }
@@ -361,12 +269,12 @@ void LockstepRunner::run_until(const std::function<bool()>& done, int max_cycles
   }
   if (done()) return;
   const auto& c = node_->controller();
-  throw LockstepStall(fmt::format(
-      "lockstep watchdog: {} did not happen within {} cycles (t = {:.3f} s, "
-      "controller mode {}, {} faults latched{}{})",
-      what, max_cycles, static_cast<double>(clock_.now()) * 1e-9, control::mode_name(c.mode()),
-      c.supervisor().count(), c.supervisor().count() ? ", first: " : "",
-      c.supervisor().count() ? control::fault_name(c.supervisor().fault(0).code) : ""));
+  throw LockstepStall(
+      fmt::format("lockstep watchdog: {} did not happen within {} cycles (t = {:.3f} s, "
+                  "controller mode {}, {} faults latched{}{})",
+                  what, max_cycles, static_cast<double>(now()) * 1e-9, control::mode_name(c.mode()),
+                  c.supervisor().count(), c.supervisor().count() ? ", first: " : "",
+                  c.supervisor().count() ? control::fault_name(c.supervisor().fault(0).code) : ""));
 }
 
 void LockstepRunner::home() {

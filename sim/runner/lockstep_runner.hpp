@@ -1,22 +1,16 @@
-// sim/runner/lockstep_runner.hpp: the lockstep co-simulation. One thread, virtual time
-// (hal::ManualClock): the firmware's controller node (firmware/app/controller_node.hpp, the very
-// node a user flashes, commanded through lockstep_host.hpp), the in-process CAN bus with its
-// bit-time model (hal/virtual, 1 Mbit/s, worst-case stuffing), three emulated EPOS4 drives
-// (sim/epos) and the multibody plant (sim/plant) advance together. Per 1 ms cycle k:
-//
-// Frames wait for identifier arbitration (sim/bus/arbitration.hpp) before they take the medium.
-//   t0 = k * period: node.begin_cycle(t0) sends SYNC
-//   for each sub-step s (period / substeps, 0.1 ms by default): at now = t0 + s * dt
-//     - at the collect offset: node.finish_cycle(now, now) (collect, control step, RPDOs, SDO/NMT,
-//       host stage: host frames decoded, one status frame on the bus)
-//     - every frame that has arrived by `now` (bit-time arrival) goes to the drives and the tap;
-//       at the SYNC's arrival (s = 1: 0.05 ms on the wire) the plant ends its mechanics interval
-//       (Plant::close_interval), the drives sense the motors there and latch, and the plant's true
-//       state is sampled for the cycle's telemetry: the tracking error pairs the cycle's desired
-//       pose with the pose the drives measured, at the same instant (the real-time runner,
-//       realtime_sim.hpp, pairs them the same way)
-//     - each drive steps with the plant's feedback measured at `now`; the plant steps dt under
-//       the drives' current commands (drives and plant exchange current and angle every dt)
+// sim/runner/lockstep_runner.hpp: the lockstep co-simulation of the whole joint: the firmware's
+// controller node (firmware/app/controller_node.hpp, the very node a user flashes, commanded
+// through lockstep_host.hpp), the in-process CAN bus with its bit-time model (hal/virtual,
+// 1 Mbit/s, worst-case stuffing) and identifier arbitration, three emulated EPOS4 drives
+// (sim/epos) and the multibody plant (sim/plant), on the one lockstep loop
+// (lockstep_harness.hpp, which gives the sub-step order) with the plant as its mechanism
+// (plant_mechanism.hpp). Per 1 ms cycle k: node.begin_cycle(k * period) sends SYNC; at the
+// collect offset node.finish_cycle(now, now) collects, runs the control step, sends the RPDOs,
+// SDO/NMT and the host stage (host frames decoded, one status frame on the bus). At the SYNC's
+// arrival (0.05 ms on the wire) the plant ends its mechanics interval, the drives sense the
+// motors there and latch, and the plant's true state is sampled for the cycle's telemetry: the
+// tracking error pairs the cycle's desired pose with the pose the drives measured, at the same
+// instant (the real-time runner, realtime_sim.hpp, pairs them the same way).
 //
 // Determinism: nothing reads wall time, threads or uninitialised memory; `seed` chooses the
 // drives' power-up times and the encoders' index offsets (the firmware is told the offsets, as
@@ -43,20 +37,15 @@
 #include "hal/clock.hpp"
 #include "hal/virtual/fault_injection.hpp"
 #include "hal/virtual/virtual_bus.hpp"
-#include "sim/bus/arbitration.hpp"
 #include "sim/epos/epos4_drive.hpp"
-#include "sim/epos/frame_sink.hpp"
 #include "sim/plant/plant.hpp"
+#include "sim/runner/lockstep_harness.hpp"
 #include "sim/runner/lockstep_host.hpp"
+#include "sim/runner/plant_mechanism.hpp"
 #include "sim/runner/telemetry_log.hpp"
 #include "sim/runner/torque_override.hpp"
 
 namespace hip::sim::runner {
-
-class LockstepStall : public std::runtime_error {
- public:
-  using std::runtime_error::runtime_error;
-};
 
 // The drives' cascade gains for homing the mechanism from pose q0 (lockstep_runner.cpp).
 std::array<epos::DriveConfig, 3> homing_drive_configs(const model::Parameters<double>& p,
@@ -95,7 +84,7 @@ struct LockstepOptions {
   model::HomingParameters<double> homing{};
 };
 
-class LockstepRunner {
+class LockstepRunner final : private LockstepFirmware {
  public:
   explicit LockstepRunner(const LockstepOptions& options);
   LockstepRunner(const LockstepRunner&) = delete;
@@ -115,7 +104,7 @@ class LockstepRunner {
   void stall_firmware(int cycles) { stall_left_ = cycles; }
   // A drive reboots now (power cycle or watchdog reset: boot-up message, configuration lost,
   // power stage off), as NMT reset node does.
-  void reboot_drive(int i) { drives_[static_cast<std::size_t>(i)]->power_on(clock_.now()); }
+  void reboot_drive(int i) { drive(i).power_on(now()); }
   // The firmware process is replaced by a fresh one (killed and started again): a new node with
   // the same configuration, nothing carried over, frames queued for the old one lost; it starts
   // its master now and must take over the drives as it finds them. The host is new as well.
@@ -139,24 +128,24 @@ class LockstepRunner {
   void override_torque(const std::array<double, 3>& tau) { override_->set(tau); }
   void clear_override() { override_->clear(); }
   Plant& plant() { return *plant_; }
-  epos::Epos4Drive& drive(int i) { return *drives_[static_cast<std::size_t>(i)]; }
-  hal::VirtualBus& bus() { return *bus_; }
+  epos::Epos4Drive& drive(int i) { return harness_->drive(static_cast<std::size_t>(i)); }
+  hal::VirtualBus& bus() { return harness_->bus(); }
   // Another node on the bus (a test's foreign sender, fuzz_host_frames.cpp): its frames take the
   // medium by identifier arbitration like every other node's. Nothing reads what it receives.
   hal::CanBus& add_foreign_node();
   hal::FaultRules& faults() { return faults_; }
-  const hal::ManualClock& clock() const { return clock_; }
-  hal::Nanos now() const { return clock_.now(); }
-  std::uint64_t cycle_index() const { return k_; }
+  const hal::ManualClock& clock() const { return harness_->clock(); }
+  hal::Nanos now() const { return clock().now(); }
+  std::uint64_t cycle_index() const { return harness_->cycles(); }
   const LockstepOptions& options() const { return opt_; }
-  bool released() const { return released_; }  // the plant left its home lock
+  bool released() const { return mechanism_->released(); }  // the plant left its home lock
   // Wall time of each cycle's control stage (node.finish_cycle: collect, control step, RPDOs, host
   // stage) on this host, in ns, for the first kStepTimeSamples cycles: the loop timing of the
   // report (virtual time stands still inside a sub-step, so the node's own figures read 0 here).
   static constexpr std::size_t kStepTimeSamples = 20'000;
   const std::vector<std::int64_t>& control_stage_ns() const { return stage_ns_; }
   // Thread CPU time spent inside the plant's step (only with options.measure_plant_cpu).
-  double plant_cpu_s() const { return plant_cpu_s_; }
+  double plant_cpu_s() const { return mechanism_->cpu_s(); }
 
   const TelemetryLog& telemetry() const { return telemetry_; }
   // The candump-format log of the bus (formatted from the recorded frames when asked). Each line's
@@ -176,44 +165,29 @@ class LockstepRunner {
   std::function<void(LockstepRunner&)> on_cycle;
 
  private:
-  void substep(hal::Nanos now, hal::Nanos dt, bool collect);
+  // The firmware's side of the harness's period.
+  void begin_cycle(hal::Nanos t0) override;
+  void finish_cycle(hal::Nanos now) override;
+  void on_medium(const hal::CanFrame& f, hal::Nanos now) override;
   void watchdog();
-  void on_sync_arrival();
+  void count_on_medium(const hal::CanFrame& f);
 
   LockstepOptions opt_;
-  hal::ManualClock clock_;
-  std::unique_ptr<hal::VirtualBus> bus_;
-  hal::VirtualEndpoint* node_ep_ = nullptr;
-  hal::VirtualEndpoint* tap_ = nullptr;
-  std::array<hal::VirtualEndpoint*, 3> drive_ep_{};
-  std::unique_ptr<bus::Arbiter> arbiter_;
-  std::unique_ptr<bus::ArbitratedPort> node_port_;
-  std::array<std::unique_ptr<bus::ArbitratedPort>, 3> drive_port_;
-  std::vector<std::unique_ptr<bus::ArbitratedPort>> foreign_ports_;
-  bool released_ = false;
-  // The plant at this cycle's SYNC arrival (on_sync_arrival); have_sync_state_: it came this cycle.
-  Eigen::Vector3d q_sync_ = Eigen::Vector3d::Zero(), theta_sync_ = Eigen::Vector3d::Zero();
-  bool have_sync_state_ = false, sync_this_substep_ = false;
+  std::unique_ptr<Plant> plant_;
+  std::unique_ptr<PlantMechanism> mechanism_;
+  std::unique_ptr<LockstepHarness> harness_;
   std::vector<std::int64_t> stage_ns_;
   int stall_left_ = 0;
   std::uint32_t stalled_ = 0;  // periods the last stall skipped, for the node's next cycle
-  double plant_cpu_s_ = 0;
-  std::vector<std::unique_ptr<epos::BusSink>> sinks_;
-  std::vector<std::unique_ptr<epos::Epos4Drive>> drives_;
-  std::unique_ptr<Plant> plant_;
   std::unique_ptr<TorqueOverrideBus> override_;
   app::NodeConfig node_config_{};
   std::unique_ptr<app::ControllerNode> node_;
   std::unique_ptr<LockstepHost> host_;
   hal::FaultRules faults_;
-  std::array<hal::Nanos, 3> power_on_{};
-  std::array<bool, 3> powered_{};
-  std::uint64_t k_ = 0;
   TelemetryLog telemetry_;
   std::vector<hal::CanFrame> bus_frames_;
   mutable std::vector<std::string> bus_log_;  // bus_frames_[0, bus_log_.size()) formatted
-  void count_on_medium(const hal::CanFrame& f);
-  std::uint64_t window_ = 0;  // the SYNC period the frames being counted arrived in
+  std::uint64_t window_ = 0;                  // the SYNC period the frames being counted arrived in
   std::uint64_t window_bits_ = 0;
   std::array<bool, 4> moving_{};  // the controller moving in period k (index k % 4)
   double worst_load_ = 0.0;

@@ -15,6 +15,7 @@
 #include "hal/open_bus.hpp"
 #include "sim/epos/epos4_drive.hpp"
 #include "sim/runner/plot.hpp"
+#include "sim/runner/sync_exchange.hpp"
 #include "sim/runner/telemetry_log.hpp"
 
 namespace hip::sim::runner {
@@ -81,6 +82,9 @@ RealtimeReport run_realtime(const RealtimeOptions& o, const std::atomic<bool>& s
     drives[i] = std::make_unique<epos::Epos4Drive>(static_cast<canopen::NodeId>(n), *sinks[i],
                                                    o.drive_config[i]);
   }
+
+  DriveSet present{};  // the emulated drives, by axis
+  for (std::size_t i = 0; i < 3; ++i) present[i] = drives[i].get();
 
   // The plant's intervals end at the SYNCs (Plant::close_interval, as in lockstep); the longer
   // interval is only the fallback while SYNCs are late or absent (and one RK4 step covers it).
@@ -165,8 +169,7 @@ RealtimeReport run_realtime(const RealtimeOptions& o, const std::atomic<bool>& s
           ++rep.steps;
         }
         advance_plant(t_sync);
-        for (std::size_t i = 0; i < 3; ++i)
-          if (drives[i]) drives[i]->sense(plant.feedback(static_cast<int>(i)));
+        sync_arrived(plant, released, present, SyncLatch::kPrediction);
       }
       for (auto& d : drives)
         if (d) d->on_frame(f, t_rx);
@@ -174,9 +177,8 @@ RealtimeReport run_realtime(const RealtimeOptions& o, const std::atomic<bool>& s
         ++rep.syncs;
         if (answers.size() < answers.capacity())
           answers.push_back(hal::monotonic_clock().now() - t_sync);
-        // After the TPDOs are out: the interval's integration (tens of us) does not delay them;
-        // they carry the motor angles the plant predicts inside the interval (plant.hpp).
-        if (released) plant.close_interval();
+        // After the TPDOs are out: the interval's integration does not delay them.
+        sync_answered(plant, released, SyncLatch::kPrediction);
         if (poses.is_open()) log_pose(t_sync, true);
         step_drives(t_sync);  // the torque the SYNC applied, from now
         next = t_sync + o.step;

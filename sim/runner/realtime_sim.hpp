@@ -9,10 +9,11 @@
 // step plus the step's work, and the firmware's collection deadline passed: feedback_missing.)
 //
 // Phase-locked to the SYNC, as lockstep is (lockstep_runner.hpp). A SYNC's arrival (the kernel's
-// receive stamp) is an exchange instant of its own: the plant is brought to it, ends its
-// mechanics interval there (Plant::close_interval), the drives sense the motors at that instant
-// and latch, the synchronous RPDOs' torque applies from it, and the step schedule restarts from
-// it (t_sync + k * step). Why: the drives change torque only at SYNCs, so each mechanics interval
+// receive stamp) is an exchange instant of its own (sync_exchange.hpp, the same as lockstep's):
+// the plant is brought to it, the drives sense the motors at that instant and latch, the plant
+// ends its mechanics interval there (Plant::close_interval) once their TPDOs are out, the
+// synchronous RPDOs' torque applies from it, and the step schedule restarts from it
+// (t_sync + k * step). Why: the drives change torque only at SYNCs, so each mechanics interval
 // carries one torque demand, and the pose paired with a cycle is the pose the drives measured.
 // A grid and intervals at a phase of their own would make each run's tracking error depend on
 // that phase: the logged pose up to 0.9 ms older than its stamp, and torque steps averaged across

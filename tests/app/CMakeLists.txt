@@ -7,19 +7,19 @@ endif()
 
 add_executable(test_app test_controller_node.cpp test_status_dbc.cpp test_event_traffic.cpp test_param_store.cpp
   test_param_upload.cpp test_operator_status.cpp test_capture.cpp)
-target_link_libraries(test_app PRIVATE hip_app hip_epos hip_hal_virtual hip_model_toml GTest::gtest_main)
+target_link_libraries(test_app PRIVATE hip_app hip_sim_lockstep hip_epos hip_hal_virtual hip_model_toml GTest::gtest_main)
 target_compile_definitions(test_app PRIVATE HIP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 hip_target(test_app)
 hip_unit_tests(test_app TEST_PREFIX "app." DISCOVERY_TIMEOUT 60)
 
 # Its own binary: operator new is replaced to count allocations.
 add_executable(test_app_no_alloc test_no_allocation.cpp)
-target_link_libraries(test_app_no_alloc PRIVATE hip_app hip_epos hip_hal_virtual hip_test_allocation_counter GTest::gtest_main)
+target_link_libraries(test_app_no_alloc PRIVATE hip_app hip_sim_lockstep hip_epos hip_hal_virtual hip_test_allocation_counter GTest::gtest_main)
 hip_target(test_app_no_alloc)
 hip_unit_tests(test_app_no_alloc TEST_PREFIX "app." DISCOVERY_TIMEOUT 60)
 
 add_executable(bench_app bench_app.cpp)
-target_link_libraries(bench_app PRIVATE hip_app hip_epos hip_hal_virtual benchmark::benchmark)
+target_link_libraries(bench_app PRIVATE hip_app hip_sim_lockstep hip_epos hip_hal_virtual benchmark::benchmark)
 hip_target(bench_app)
 add_test(NAME app.bench COMMAND bench_app --benchmark_min_time=0.01)
 set_tests_properties(app.bench PROPERTIES LABELS bench)

@@ -1,12 +1,12 @@
 // tests/app/node_rig.hpp: the ControllerNode against three emulated EPOS4 drives (sim/epos) with
-// the emulator's SimpleMotor on the in-process virtual bus (hal/virtual), in lockstep virtual
-// time under a ManualClock, plus a host endpoint that speaks the host protocol.
+// the emulator's bare rotors, on the one lockstep loop (sim/runner/lockstep_harness.hpp) in
+// virtual time, plus a host endpoint (the harness's tap) that speaks the host protocol.
 //
 // One control period: begin_cycle at t = k * period (SYNC), then drive steps of 100 us (the
 // epos-sim rate: frames that have arrived go to the drives, drives and motors step); at the
-// collect offset the node's finish_cycle runs with deadline = now (polling), as a lockstep
-// runner calls it. The bus has no bit-time model (frames arrive when sent): these tests are
-// about the node's logic, not latency.
+// collect offset the node's finish_cycle runs with deadline = now (polling), as the lockstep
+// runner calls it. The bus has no bit-time model and no arbitration (frames arrive when sent):
+// these tests are about the node's logic, not latency.
 //
 // Mechanism: none. The motors are the emulator's bare rotors, so the model the controller gets
 // is the paper's with every body's mass and inertia scaled by 1e-6 (bare_motor_parameters):
@@ -32,8 +32,8 @@
 #include "hal/clock.hpp"
 #include "hal/virtual/virtual_bus.hpp"
 #include "sim/epos/epos4_drive.hpp"
-#include "sim/epos/frame_sink.hpp"
 #include "sim/epos/simple_motor.hpp"
+#include "sim/runner/lockstep_harness.hpp"
 
 namespace hip::app::test {
 
@@ -62,49 +62,24 @@ struct HostReplyView {
   std::uint8_t signal() const { return static_cast<std::uint8_t>((detail >> 16) & 0xFF); }
 };
 
-class NodeRig {
+class NodeRig final : private sim::runner::LockstepFirmware {
  public:
   static constexpr hal::Nanos kPeriod = 1'000'000;
   static constexpr hal::Nanos kDriveStep = 100'000;
 
   explicit NodeRig(const model::Parameters<double>& p = bare_motor_parameters())
-      : cfg_(make_node_config(p)), bus_(clock_, bus_config()) {
-    node_ep_ = bus_.open_endpoint();
-    host_ep_ = bus_.open_endpoint();
-    node_ = std::make_unique<ControllerNode>(*node_ep_, clock_, cfg_);
-    for (std::size_t i = 0; i < 3; ++i) {
-      drive_ep_[i] = bus_.open_endpoint();
-      sinks_[i] = std::make_unique<sim::epos::BusSink>(*drive_ep_[i]);
-      drives_[i] =
-          std::make_unique<sim::epos::Epos4Drive>(static_cast<canopen::NodeId>(i + 1), *sinks_[i]);
-      sim::epos::SimpleMotorParams mp;
-      mp.rotor_inertia = p.drive[i].rotor_inertia;
-      motors_[i] = sim::epos::SimpleMotor(mp);
-    }
-    for (auto& d : drives_) d->power_on(clock_.now());
-    node_->start(clock_.now());
+      : cfg_(make_node_config(p)),
+        rotors_(rotor_params(p)),
+        harness_(harness_options(cfg_), rotors_) {
+    host_ep_ = &harness_.tap();
+    node_ = std::make_unique<ControllerNode>(harness_.firmware_bus(), harness_.clock(), cfg_);
+    harness_.attach(*this);
+    for (std::size_t i = 0; i < 3; ++i) harness_.power_on(i, harness_.clock().now());
+    node_->start(harness_.clock().now());
   }
 
   // One control period.
-  void cycle() {
-    const hal::Nanos t0 = static_cast<hal::Nanos>(cycles_) * kPeriod;
-    clock_.set(t0);
-    if (around_node) around_node(true);
-    node_->begin_cycle(t0);
-    if (around_node) around_node(false);
-    for (hal::Nanos sub = 0; sub < kPeriod; sub += kDriveStep) {
-      const hal::Nanos now = t0 + sub;
-      clock_.set(now);
-      step_drives(now);
-      if (sub == cfg_.collect_offset) {
-        if (around_node) around_node(true);
-        node_->finish_cycle(now, now);
-        if (around_node) around_node(false);
-      }
-      read_host(now);
-    }
-    ++cycles_;
-  }
+  void cycle() { harness_.cycle(); }
   void run(int n) {
     for (int k = 0; k < n; ++k) cycle();
   }
@@ -121,8 +96,8 @@ class NodeRig {
     return run_until([&] { return node_->controller().mode() == control::Mode::kReady; }, max);
   }
   bool drives_in(canopen::cia402::State s) const {
-    for (const auto& d : drives_) {
-      if (d->state() != s) return false;
+    for (std::size_t i = 0; i < 3; ++i) {
+      if (harness_.drive(i).state() != s) return false;
     }
     return true;
   }
@@ -194,82 +169,80 @@ class NodeRig {
   }
 
   ControllerNode& node() { return *node_; }
-  sim::epos::Epos4Drive& drive(std::size_t i) { return *drives_[i]; }
-  sim::epos::SimpleMotor& motor(std::size_t i) { return motors_[i]; }
-  hal::ManualClock& clock() { return clock_; }
+  sim::epos::Epos4Drive& drive(std::size_t i) { return harness_.drive(i); }
+  sim::epos::SimpleMotor& motor(std::size_t i) { return rotors_.motor(i); }
+  hal::ManualClock& clock() { return harness_.clock(); }
   const NodeConfig& config() const { return cfg_; }
   std::vector<hal::CanFrame>& host_rx() { return host_rx_; }
   // Every frame on the bus but the host's own, stamped with its arrival (while recording).
   std::vector<hal::CanFrame>& bus_rx() { return bus_rx_; }
   std::vector<HostReplyView>& replies() { return replies_; }
-  std::uint64_t cycles() const { return cycles_; }
+  std::uint64_t cycles() const { return harness_.cycles(); }
   // Called with true right before and false right after each node call (allocation counting).
   void (*around_node)(bool inside) = nullptr;
   // Stop collecting host frames (the allocation test: the rig's vectors must not grow).
   void set_recording(bool on) { recording_ = on; }
   // The drive loses its power and logic supply: it neither answers nor sends anything from now on.
-  void kill_drive(std::size_t i) { dead_[i] = true; }
+  void kill_drive(std::size_t i) { harness_.power_off(i); }
 
  private:
-  static hal::VirtualBusConfig bus_config() {
-    hal::VirtualBusConfig c{};
-    c.max_endpoints = 6;
-    c.rx_queue_frames = 512;
-    c.bitrate = 0;
-    return c;
+  static sim::runner::LockstepHarnessOptions harness_options(const NodeConfig& cfg) {
+    sim::runner::LockstepHarnessOptions o;
+    o.period = kPeriod;
+    o.step = kDriveStep;
+    o.collect_offset = cfg.collect_offset;
+    o.bus.max_endpoints = 6;
+    o.bus.rx_queue_frames = 512;
+    o.bus.bitrate = 0;
+    o.arbitration = false;
+    return o;
+  }
+  static std::array<sim::epos::SimpleMotorParams, 3> rotor_params(
+      const model::Parameters<double>& p) {
+    std::array<sim::epos::SimpleMotorParams, 3> r{};
+    for (std::size_t i = 0; i < 3; ++i) r[i].rotor_inertia = p.drive[i].rotor_inertia;
+    return r;
   }
 
-  void step_drives(hal::Nanos now) {
-    for (std::size_t i = 0; i < 3; ++i) {
-      hal::CanFrame f{};
-      while (drive_ep_[i]->receive(f, now).status == hal::RecvStatus::kFrame)
-        if (!dead_[i]) drives_[i]->on_frame(f, now);
-    }
-    for (std::size_t i = 0; i < 3; ++i) {
-      if (dead_[i]) continue;
-      motors_[i].set_counts_per_turn(drives_[i]->encoder_counts_per_turn());
-      const sim::MotorCommand cmd = drives_[i]->step(now, kDriveStep, motors_[i].feedback());
-      motors_[i].advance(cmd, static_cast<double>(kDriveStep) * 1e-9);
-    }
+  void begin_cycle(hal::Nanos t0) override {
+    if (around_node) around_node(true);
+    node_->begin_cycle(t0);
+    if (around_node) around_node(false);
   }
+  void finish_cycle(hal::Nanos now) override {
+    if (around_node) around_node(true);
+    node_->finish_cycle(now, now);
+    if (around_node) around_node(false);
+  }
+  void on_medium(const hal::CanFrame& f, hal::Nanos /*now*/) override { read_host(f); }
 
-  void read_host(hal::Nanos now) {
-    hal::CanFrame f{};
-    while (host_ep_->receive(f, now).status == hal::RecvStatus::kFrame) {
-      if (!recording_) continue;
-      bus_rx_.push_back(f);
-      if (f.id < host::id::kReply || f.id > host::id::kStatusRefusals) continue;
-      host_rx_.push_back(f);
-      if (f.id == host::id::kReply) {
-        HostReplyView r;
-        r.command_id = static_cast<std::uint32_t>(
-            host::read_physical(f, host::signal(host::id::kReply, "command_id")));
-        r.seq = static_cast<std::uint8_t>(
-            host::read_physical(f, host::signal(host::id::kReply, "seq")));
-        r.result = static_cast<host::RefusalReason>(
-            host::read_physical(f, host::signal(host::id::kReply, "result")));
-        r.detail = host::read_raw(f, host::signal(host::id::kReply, "detail"));
-        replies_.push_back(r);
-      }
+  void read_host(const hal::CanFrame& f) {
+    if (!recording_) return;
+    bus_rx_.push_back(f);
+    if (f.id < host::id::kReply || f.id > host::id::kStatusRefusals) return;
+    host_rx_.push_back(f);
+    if (f.id == host::id::kReply) {
+      HostReplyView r;
+      r.command_id = static_cast<std::uint32_t>(
+          host::read_physical(f, host::signal(host::id::kReply, "command_id")));
+      r.seq =
+          static_cast<std::uint8_t>(host::read_physical(f, host::signal(host::id::kReply, "seq")));
+      r.result = static_cast<host::RefusalReason>(
+          host::read_physical(f, host::signal(host::id::kReply, "result")));
+      r.detail = host::read_raw(f, host::signal(host::id::kReply, "detail"));
+      replies_.push_back(r);
     }
   }
 
   NodeConfig cfg_;
-  hal::ManualClock clock_;
-  hal::VirtualBus bus_;
-  hal::VirtualEndpoint* node_ep_ = nullptr;
+  sim::runner::BareRotors rotors_;
+  sim::runner::LockstepHarness harness_;
   hal::VirtualEndpoint* host_ep_ = nullptr;
   std::unique_ptr<ControllerNode> node_;
-  std::array<hal::VirtualEndpoint*, 3> drive_ep_{};
-  std::array<std::unique_ptr<sim::epos::BusSink>, 3> sinks_;
-  std::array<std::unique_ptr<sim::epos::Epos4Drive>, 3> drives_;
-  std::array<sim::epos::SimpleMotor, 3> motors_;
-  std::uint64_t cycles_ = 0;
   std::vector<hal::CanFrame> host_rx_;
   std::vector<hal::CanFrame> bus_rx_;
   std::vector<HostReplyView> replies_;
   bool recording_ = true;
-  std::array<bool, 3> dead_{};
 };
 
 }  // namespace hip::app::test

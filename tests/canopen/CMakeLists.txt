@@ -19,7 +19,7 @@ if(TARGET hip_epos AND TARGET hip_hal_virtual)
     test_golden.cpp
     test_master_emulator.cpp
   )
-  target_link_libraries(test_canopen_integration PRIVATE hip_canopen hip_epos hip_hal_virtual hip_sim_bus GTest::gtest_main)
+  target_link_libraries(test_canopen_integration PRIVATE hip_canopen hip_sim_lockstep hip_epos hip_hal_virtual hip_sim_bus GTest::gtest_main)
   target_compile_definitions(test_canopen_integration PRIVATE
     HIP_GOLDEN_DIR="${CMAKE_CURRENT_SOURCE_DIR}/golden")
   hip_target(test_canopen_integration)

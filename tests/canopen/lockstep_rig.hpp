@@ -1,15 +1,16 @@
 // tests/canopen/lockstep_rig.hpp: the controller's CanopenMaster against emulated EPOS4 drives
-// (sim/epos) on the in-process virtual bus (hal/virtual) with the bit-time model at 1 Mbit/s, in
-// lockstep virtual time. One control period is split into drive steps (100 us, epos-sim's
-// 10 kHz): frames that have arrived are handed to the drives, the drives and their motors step,
-// and at the collect offset the master collects, takes the targets and runs end_cycle. A tap
-// endpoint sees every frame on the medium and can write a candump-like transcript.
+// (sim/epos) with the emulator's bare rotors, on the one lockstep loop
+// (sim/runner/lockstep_harness.hpp): the in-process virtual bus (hal/virtual) with the bit-time
+// model at 1 Mbit/s and identifier arbitration, in virtual time. One control period is split into
+// drive steps (100 us, epos-sim's 10 kHz): frames that have arrived are handed to the drives, the
+// drives and their motors step, and at the collect offset the master collects, takes the targets
+// and runs end_cycle. The harness's tap sees every frame on the medium and writes a candump-like
+// transcript.
 // Arbitration: the virtual bus is a FIFO medium (hal/virtual/virtual_bus.hpp). A real CAN bus
 // gives the medium, each time it falls idle, to the pending frame with the lowest identifier
-// (ISO 11898-1 arbitration), which is what bounds the TPDOs' latency behind a SYNC. So every node
-// sends through an ArbitratedPort that holds its frames, and the lockstep runner's arbiter
-// (sim/bus/arbitration.hpp) hands the idle medium to the lowest pending identifier (ties: first
-// queued), frame by frame, at the instant it falls idle.
+// (ISO 11898-1 arbitration), which is what bounds the TPDOs' latency behind a SYNC; the harness's
+// arbiter (sim/bus/arbitration.hpp) does that, frame by frame, at the instant the medium falls
+// idle.
 #pragma once
 
 #include <algorithm>
@@ -25,10 +26,9 @@
 #include "firmware/canopen/canopen_master.hpp"
 #include "hal/clock.hpp"
 #include "hal/virtual/virtual_bus.hpp"
-#include "sim/bus/arbitration.hpp"
 #include "sim/epos/epos4_drive.hpp"
-#include "sim/epos/frame_sink.hpp"
 #include "sim/epos/simple_motor.hpp"
+#include "sim/runner/lockstep_harness.hpp"
 
 namespace hip::canopen::test {
 
@@ -52,26 +52,12 @@ inline std::string transcript_line(const hal::CanFrame& f) {
   return std::string(buf, static_cast<std::size_t>(n));
 }
 
-using sim::bus::ArbitratedPort;
-
-class LockstepRig {
+class LockstepRig final : private sim::runner::LockstepFirmware {
  public:
   explicit LockstepRig(RigOptions o = {}, MasterConfig mc = default_master_config(3))
-      : opt_(o),
-        bus_(clock_, make_bus_config(o)),
-        arbiter_(bus_, clock_),
-        master_port_(std::make_unique<ArbitratedPort>(*bus_.open_endpoint())),
-        tap_(bus_.open_endpoint()),
-        master_(*master_port_, with_drives(mc, o.drives)) {
-    arbiter_.add(*master_port_);
-    for (std::size_t i = 0; i < o.drives; ++i) {
-      drive_ports_.push_back(std::make_unique<ArbitratedPort>(*bus_.open_endpoint()));
-      arbiter_.add(*drive_ports_.back());
-      sinks_.push_back(std::make_unique<sim::epos::BusSink>(*drive_ports_.back()));
-      drives_.push_back(
-          std::make_unique<sim::epos::Epos4Drive>(static_cast<NodeId>(i + 1), *sinks_.back()));
-      motors_.emplace_back();
-    }
+      : harness_(harness_options(o), rotors_),
+        master_(harness_.firmware_bus(), with_drives(mc, o.drives)) {
+    harness_.attach(*this);
     targets_.assign(o.drives, 0.0);
   }
 
@@ -83,31 +69,16 @@ class LockstepRig {
   }
 
   void power_on() {
-    for (auto& d : drives_) d->power_on(clock_.now());
-    master_.start(clock_.now());
+    for (std::size_t i = 0; i < harness_.drive_count(); ++i)
+      harness_.power_on(i, harness_.clock().now());
+    master_.start(harness_.clock().now());
   }
 
-  // One control period starting at cycle_ * period.
+  // One control period starting at cycles_run() * period; what arrived by its end is recorded.
   void cycle() {
-    const hal::Nanos t0 = static_cast<hal::Nanos>(cycle_) * opt_.period;
-    clock_.set(t0);
-    master_.begin_cycle(t0);
-    for (hal::Nanos sub = 0; sub < opt_.period; sub += opt_.drive_step) {
-      const hal::Nanos now = t0 + sub;
-      clock_.set(now);
-      step_drives(now);
-      if (sub == opt_.collect_offset) {
-        master_.collect(now, now);
-        if (on_collect) on_collect(*this);
-        master_.set_targets(targets_);
-        master_.end_cycle(now);
-      }
-      arbiter_.run(now, now + opt_.drive_step);
-      record(now);
-    }
-    ++cycle_;
-    clock_.set(static_cast<hal::Nanos>(cycle_) * opt_.period);
-    record(clock_.now());
+    harness_.cycle();
+    harness_.clock().set(static_cast<hal::Nanos>(harness_.cycles()) * harness_.options().period);
+    harness_.drain_tap();
   }
 
   // Runs cycles until `done` or `max` cycles; returns true if `done` became true.
@@ -132,7 +103,7 @@ class LockstepRig {
   // (drive_binding.hpp), e.g. request_all(&canopen::Cia402Drive::quick_stop).
   void request_all(void (canopen::Cia402Drive::*request)(hal::Nanos) noexcept) {
     for (std::size_t i = 0; i < master_.drive_count(); ++i)
-      (master_.drive(i).*request)(clock_.now());
+      (master_.drive(i).*request)(harness_.clock().now());
   }
 
   bool enable(int max_cycles = 200) {
@@ -141,8 +112,8 @@ class LockstepRig {
   }
 
   bool all_drives_enabled() const {
-    for (const auto& d : drives_) {
-      if (d->state() != cia402::State::kOperationEnabled) return false;
+    for (std::size_t i = 0; i < harness_.drive_count(); ++i) {
+      if (harness_.drive(i).state() != cia402::State::kOperationEnabled) return false;
     }
     return true;
   }
@@ -152,66 +123,48 @@ class LockstepRig {
   const std::vector<std::string>& transcript() const { return transcript_; }
 
   CanopenMaster& master() { return master_; }
-  sim::epos::Epos4Drive& drive(std::size_t i) { return *drives_[i]; }
-  sim::epos::SimpleMotor& motor(std::size_t i) { return motors_[i]; }
-  hal::VirtualBus& bus() { return bus_; }
-  hal::ManualClock& clock() { return clock_; }
+  sim::epos::Epos4Drive& drive(std::size_t i) { return harness_.drive(i); }
+  sim::epos::SimpleMotor& motor(std::size_t i) { return rotors_.motor(i); }
+  hal::VirtualBus& bus() { return harness_.bus(); }
+  hal::ManualClock& clock() { return harness_.clock(); }
   std::vector<double>& targets() { return targets_; }
-  std::uint64_t cycles_run() const { return cycle_; }
-  std::uint64_t arbitration_refused() const { return arbiter_.refused(); }
+  std::uint64_t cycles_run() const { return harness_.cycles(); }
+  std::uint64_t arbitration_refused() const { return harness_.arbitration_refused(); }
   std::function<void(LockstepRig&)>
       on_collect;  // after collect, before end_cycle (the control step)
 
  private:
-  static hal::VirtualBusConfig make_bus_config(const RigOptions& o) {
-    hal::VirtualBusConfig c{};
-    c.max_endpoints = o.drives + 3;  // master, tap, drives, one spare for tests
-    c.bitrate = o.bitrate;
-    return c;
+  static sim::runner::LockstepHarnessOptions harness_options(const RigOptions& o) {
+    sim::runner::LockstepHarnessOptions h;
+    h.drives = o.drives;
+    h.period = o.period;
+    h.step = o.drive_step;
+    h.collect_offset = o.collect_offset;
+    h.bus.max_endpoints = o.drives + 3;  // master, tap, drives, one spare for tests
+    h.bus.bitrate = o.bitrate;
+    h.arbitration = true;
+    return h;
   }
   static MasterConfig with_drives(MasterConfig c, std::size_t n) {
     c.drive_count = static_cast<std::uint8_t>(n);
     return c;
   }
 
-  void step_drives(hal::Nanos now) {
-    const double dt = static_cast<double>(opt_.drive_step) * 1e-9;
-    // All drives get their frames before any drive steps: the TPDOs a SYNC triggers are then
-    // queued before the drives' step-time frames (heartbeats, event TPDOs). The virtual bus is
-    // FIFO, without identifier arbitration; on a real bus 0x18x wins over 0x28x and 0x70x anyway.
-    for (std::size_t i = 0; i < drives_.size(); ++i) {
-      hal::CanFrame f{};
-      while (drive_ports_[i]->receive(f, now).status == hal::RecvStatus::kFrame) {
-        drives_[i]->on_frame(f, now);
-      }
-    }
-    for (std::size_t i = 0; i < drives_.size(); ++i) {
-      motors_[i].set_counts_per_turn(drives_[i]->encoder_counts_per_turn());
-      const sim::MotorCommand cmd = drives_[i]->step(now, opt_.drive_step, motors_[i].feedback());
-      motors_[i].advance(cmd, dt);
-    }
+  void begin_cycle(hal::Nanos t0) override { master_.begin_cycle(t0); }
+  void finish_cycle(hal::Nanos now) override {
+    master_.collect(now, now);
+    if (on_collect) on_collect(*this);
+    master_.set_targets(targets_);
+    master_.end_cycle(now);
+  }
+  void on_medium(const hal::CanFrame& f, hal::Nanos /*now*/) override {
+    if (recording_) transcript_.push_back(transcript_line(f));
   }
 
-  void record(hal::Nanos now) {
-    hal::CanFrame f{};
-    while (tap_->receive(f, now).status == hal::RecvStatus::kFrame) {
-      if (recording_) transcript_.push_back(transcript_line(f));
-    }
-  }
-
-  RigOptions opt_;
-  hal::ManualClock clock_;
-  hal::VirtualBus bus_;
-  sim::bus::Arbiter arbiter_;
-  std::unique_ptr<ArbitratedPort> master_port_;
-  hal::VirtualEndpoint* tap_;
+  sim::runner::BareRotors rotors_;
+  sim::runner::LockstepHarness harness_;
   CanopenMaster master_;
-  std::vector<std::unique_ptr<ArbitratedPort>> drive_ports_;
-  std::vector<std::unique_ptr<sim::epos::BusSink>> sinks_;
-  std::vector<std::unique_ptr<sim::epos::Epos4Drive>> drives_;
-  std::vector<sim::epos::SimpleMotor> motors_;
   std::vector<double> targets_;
-  std::uint64_t cycle_ = 0;
   bool recording_ = false;
   std::vector<std::string> transcript_;
 };
