@@ -5,7 +5,18 @@
 # five times in a row and enables it. A fault at start-up (configuring, ready, enable) is a
 # failure, printed with both processes' logs: it is what a start-up regression looks like, so it
 # is neither reset away nor skipped.
-# Needs: hipctl fw sim bus tmp set, pids=() declared; defines fail().
+# Needs: hipctl fw sim bus set. Defines tmp (a fresh directory, removed at exit), pids (every
+# process in it is killed at exit; bench_start adds hip-sim's and hip-firmware's) and fail().
+# A test that has more to undo at exit defines bench_on_exit, which runs first.
+tmp="$(mktemp -d)"
+pids=()
+bench_cleanup() {
+  declare -F bench_on_exit > /dev/null && bench_on_exit
+  # SIGCONT first: a stopped process (a test's SIGSTOP) takes SIGTERM only once it runs again.
+  for p in "${pids[@]}"; do kill -CONT "$p" 2>/dev/null; kill "$p" 2>/dev/null; wait "$p" 2>/dev/null; done
+  rm -rf "$tmp"
+}
+trap bench_cleanup EXIT
 fail() {
   echo "FAIL: $*"
   echo "--- hip-firmware:"; cat "$tmp/fw.out" 2>/dev/null

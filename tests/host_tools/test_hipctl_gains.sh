@@ -10,20 +10,7 @@
 set -u
 hipctl="$1"; fw="$2"
 bus="udp:239.74.163.2:43179"
-tmp="$(mktemp -d)"
-pid=""
-cleanup() { [ -n "$pid" ] && kill "$pid" 2>/dev/null && wait "$pid" 2>/dev/null; rm -rf "$tmp"; }
-trap cleanup EXIT
-fail() { echo "FAIL: $*" >&2; [ -f "$tmp/fw.log" ] && sed 's/^/  fw: /' "$tmp/fw.log" >&2; exit 1; }
-
-start_fw() {
-  rm -f "$tmp/fw.log"
-  "$fw" --bus "$bus" --assume-home-pose --param-store "$tmp/store.bin" --duration 20 > "$tmp/fw.log" 2>&1 &
-  pid=$!
-  for _ in $(seq 100); do grep -qs 'hip-firmware: 1 kHz' "$tmp/fw.log" && return; sleep 0.1; done
-  fail "hip-firmware did not start"
-}
-stop_fw() { kill -INT "$pid" 2>/dev/null; wait "$pid" 2>/dev/null; pid=""; }
+. "$(dirname "$0")/firmware_alone.sh"  # tmp, fail(), start_fw, stop_fw, cleanup at exit
 
 start_fw
 out="$(timeout 20 "$hipctl" gains get --bus "$bus" --timeout 5 2>&1)"; rc=$?

@@ -19,12 +19,7 @@
 set -u
 hipctl="$1"; fw="$2"; sim="$3"; config="${4:-}"
 bus="udp:239.74.163.2:43177"
-tmp="$(mktemp -d)"
-pids=()
-cleanup() { for p in "${pids[@]}"; do kill "$p" 2>/dev/null; wait "$p" 2>/dev/null; done; rm -rf "$tmp"; }
-trap cleanup EXIT
-
-. "$(dirname "$0")/bench_up.sh"  # fail() with both logs; chrt -f 70 when root
+. "$(dirname "$0")/bench_up.sh"  # tmp, pids, cleanup at exit; fail() with logs; chrt when root
 sim_opts=(--unknown-start 1 --out "$tmp/sim" --pose-log "$tmp/pose.csv")
 fw_opts=(--telemetry "$tmp/fw.csv")  # no --assume-home-pose: the default is homing_required
 [ -n "$config" ] && fw_opts+=(--config "$config")

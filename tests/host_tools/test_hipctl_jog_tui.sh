@@ -9,16 +9,13 @@
 set -u
 hipctl="$1"; fw="$2"; sim="$3"
 bus="udp:239.74.163.3:43175"
-tmp="$(mktemp -d)"
-pids=()
-sock="$tmp/tmux.sock"
-T() { tmux -S "$sock" "$@"; }
-cleanup() { T kill-server 2>/dev/null; for p in "${pids[@]}"; do kill "$p" 2>/dev/null; wait "$p" 2>/dev/null; done; rm -rf "$tmp"; }
-trap cleanup EXIT
 for tool in tmux:tmux pgrep:procps; do
   command -v "${tool%%:*}" > /dev/null || { echo "FAIL: '${tool%%:*}' not found (Debian package ${tool#*:}: run scripts/setup)"; exit 1; }
 done
-. "$(dirname "$0")/bench_up.sh"
+. "$(dirname "$0")/bench_up.sh"  # tmp, pids and their cleanup; fail() with both logs
+sock="$tmp/tmux.sock"
+T() { tmux -S "$sock" "$@"; }
+bench_on_exit() { T kill-server 2>/dev/null; }
 
 # motors line of `hipctl status` -> "theta1 theta2 theta3" (deg); pose line -> "alpha beta gamma"
 motors() { "$hipctl" status --bus "$bus" | sed -n 's/^motors *theta1 *\([-0-9.]*\) *theta2 *\([-0-9.]*\) *theta3 *\([-0-9.]*\) deg.*/\1 \2 \3/p'; }

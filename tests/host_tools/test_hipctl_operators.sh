@@ -11,12 +11,7 @@
 set -u
 hipctl="$1"; fw="$2"; sim="$3"
 bus="udp:239.74.163.2:43176"
-tmp="$(mktemp -d)"
-pids=()
-cleanup() { for p in "${pids[@]}"; do kill "$p" 2>/dev/null; wait "$p" 2>/dev/null; done; rm -rf "$tmp"; }
-trap cleanup EXIT
-
-. "$(dirname "$0")/bench_up.sh"  # fail() with both logs; chrt -f 70 when root
+. "$(dirname "$0")/bench_up.sh"  # tmp, pids, cleanup at exit; fail() with logs; chrt when root
 bench_start
 bench_stable_ready
 out="$("$hipctl" status --bus "$bus" 2>&1)" || fail "status: $out"
