@@ -8,8 +8,7 @@
 // (tests/canopen/lockstep_rig.hpp) are this loop with their own firmware side and options.
 //
 // One period k: t0 = k * period, the firmware's begin_cycle(t0) (it sends SYNC), then sub-steps
-// of `step` (0.1 ms, the drives' and epos-sim's exchange rate). Each sub-step at now = t0 + s *
-// step:
+// of `step` (0.1 ms, the drives' and epos-sim's exchange rate), each at its own `now`:
 //   1. drives whose power-on instant has come are powered
 //   2. every frame that has arrived by `now` goes to the drives (each drive its own queue, in
 //      arrival order); at a SYNC's arrival the mechanism is told before the first drive gets it

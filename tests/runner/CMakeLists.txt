@@ -29,7 +29,7 @@ hip_target(test_closed_loop_float)
 target_compile_definitions(test_closed_loop_float PRIVATE HIP_APP_REAL_FLOAT HIP_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                            HIP_BASELINE_DIR="${PROJECT_SOURCE_DIR}/tests/baselines"
                                                           HIP_PYTHON="${HIP_PYTHON}")
-target_link_libraries(test_closed_loop_float PRIVATE hip_identify hip_host_protocol hip_sim_bus hip_plant hip_epos hip_canopen
+target_link_libraries(test_closed_loop_float PRIVATE hip_sim_lockstep hip_identify hip_host_protocol hip_sim_bus hip_plant hip_epos hip_canopen
                       hip_control hip_hal_virtual hip_hal_text fmt::fmt GTest::gtest_main)
 gtest_discover_tests(test_closed_loop_float TEST_PREFIX "float_node." DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 
