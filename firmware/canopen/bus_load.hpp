@@ -14,7 +14,8 @@
 // C = (g + 8n + 13 + floor((g + 8n - 1) / 4)) bit times with g = 34).
 // The cyclic set per period: one SYNC (0 bytes) plus, per drive, every PDO whose transmission type
 // is synchronous (1..240, a type-n PDO counting 1/n of its bits). Event-driven PDOs, heartbeats,
-// EMCY and SDO are the headroom this figure leaves.
+// EMCY and SDO are the headroom this figure leaves. With a torque probe (pdo_layout.hpp),
+// `probed_drives` of the drives run probe_layout instead of layout.
 #pragma once
 
 #include <cstddef>
@@ -33,7 +34,9 @@ struct BusLoadInput {
   std::uint32_t period_us = 1000;     // SYNC period
   std::uint32_t drives = 3;
   PdoLayout layout = kMinimalCstLayout;
-  std::uint32_t host_frames = 1;  // 8-byte host protocol frames per period
+  std::uint32_t host_frames = 1;    // 8-byte host protocol frames per period
+  std::uint32_t probed_drives = 0;  // of `drives`, those running probe_layout (torque probe)
+  PdoLayout probe_layout = kTorqueActualCstLayout;
 };
 
 struct BusLoad {
@@ -46,8 +49,8 @@ struct BusLoad {
   double host_bits = 0;  // the host frames of one period, worst case
   double with_host_bits = 0;
   double with_host_pct = 0;    // with host traffic
-  double rpdo_worst_bits = 0;  // per drive
-  double tpdo_worst_bits = 0;  // per drive
+  double rpdo_worst_bits = 0;  // per drive (of those on `layout`)
+  double tpdo_worst_bits = 0;  // per drive (of those on `layout`)
 };
 
 inline constexpr double kCyclicLoadBudgetPct = 60.0;    // room for host, HB, EMCY and SDO traffic
@@ -55,22 +58,29 @@ inline constexpr double kWithHostLoadBudgetPct = 70.0;  // room for HB, EMCY and
 
 constexpr BusLoad cyclic_bus_load(const BusLoadInput& in) noexcept {
   BusLoad r{};
-  auto add = [&](std::span<const PdoChannel> chans, std::uint8_t count, double& per_drive) {
+  auto add = [&](std::span<const PdoChannel> chans, std::uint8_t count, std::uint32_t drives,
+                 double& per_drive) {
     for (std::size_t i = 0; i < count && i < chans.size(); ++i) {
       const PdoChannel& c = chans[i];
       if (!c.cyclic()) continue;
       const double every = 1.0 / c.transmission_type;
       per_drive += every * frame_bits_worst(c.mapping.bytes());
-      r.nominal_bits += in.drives * every * frame_bits_nominal(c.mapping.bytes());
-      r.frames += in.drives * every;
+      r.nominal_bits += drives * every * frame_bits_nominal(c.mapping.bytes());
+      r.frames += drives * every;
     }
   };
+  const std::uint32_t probed = in.probed_drives < in.drives ? in.probed_drives : in.drives;
+  const std::uint32_t plain = in.drives - probed;
   r.worst_bits = frame_bits_worst(0);
   r.nominal_bits = frame_bits_nominal(0);
   r.frames = 1;
-  add(in.layout.rpdo, in.layout.rpdo_count, r.rpdo_worst_bits);
-  add(in.layout.tpdo, in.layout.tpdo_count, r.tpdo_worst_bits);
-  r.worst_bits += in.drives * (r.rpdo_worst_bits + r.tpdo_worst_bits);
+  add(in.layout.rpdo, in.layout.rpdo_count, plain, r.rpdo_worst_bits);
+  add(in.layout.tpdo, in.layout.tpdo_count, plain, r.tpdo_worst_bits);
+  r.worst_bits += plain * (r.rpdo_worst_bits + r.tpdo_worst_bits);
+  double probe_bits = 0;
+  add(in.probe_layout.rpdo, in.probe_layout.rpdo_count, probed, probe_bits);
+  add(in.probe_layout.tpdo, in.probe_layout.tpdo_count, probed, probe_bits);
+  r.worst_bits += probed * probe_bits;
   r.host_bits = double(in.host_frames) * frame_bits_worst(8);
   r.with_host_bits = r.worst_bits + r.host_bits;
   r.period_bits = double(in.bitrate) * double(in.period_us) * 1e-6;

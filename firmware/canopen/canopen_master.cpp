@@ -16,6 +16,10 @@ CanopenMaster::CanopenMaster(hal::CanBus& bus, const MasterConfig& config) noexc
     ok = ok && validate_tpdo_mapping(l.tpdo[i].mapping) == PdoStatus::kOk;
   for (std::size_t i = 0; i < l.rpdo_count; ++i)
     ok = ok && validate_rpdo_mapping(l.rpdo[i].mapping) == PdoStatus::kOk;
+  probe_layout_ = with_torque_actual(l);
+  probe_available_ = l.tpdo_count >= 1 &&
+                     probe_layout_.tpdo[0].mapping.count == l.tpdo[0].mapping.count + 1 &&
+                     validate_tpdo_mapping(probe_layout_.tpdo[0].mapping) == PdoStatus::kOk;
   for (std::size_t i = 0; i < count_; ++i) {
     Slot& s = slots_[i];
     s.setup = config.drives[i];
@@ -41,6 +45,7 @@ CanopenMaster::CanopenMaster(hal::CanBus& bus, const MasterConfig& config) noexc
     const NodeId n = slots_[i].setup.node;
     if (n <= kMaxNodeId) slot_of_node_[n] = static_cast<std::uint8_t>(i);
     slots_[i].rad_per_count = slots_[i].setup.units.rad_per_count();
+    slots_[i].layout = &cfg_.drive_params.layout;
   }
   if (!ok) fail(MasterError::kBadConfig, 0);
 }
@@ -78,7 +83,6 @@ void CanopenMaster::handle_frame(const hal::CanFrame& f, hal::Nanos now) noexcep
     ++counters_.frames_unhandled;
     return;
   }
-  const PdoLayout& l = cfg_.drive_params.layout;
   // Every identifier the master consumes is a function code (a multiple of 0x80) plus the node
   // id (CiA 301 7.3.3, the pre-defined connection set), so the low 7 bits name the only drive
   // whose frames it can be: one slot is examined, not every slot in turn.
@@ -111,6 +115,7 @@ void CanopenMaster::handle_frame(const hal::CanFrame& f, hal::Nanos now) noexcep
       }
       return;
     }
+    const PdoLayout& l = *s.layout;
     if (f.id == cob::kEmcy + n) {
       if (s.emcy.process(f, now) && s.emcy.last().code != 0) {
         s.cia402.on_emcy(s.emcy.last().code);
@@ -153,6 +158,10 @@ void CanopenMaster::handle_frame(const hal::CanFrame& f, hal::Nanos now) noexcep
           s.fb.position_counts = v.position_actual;
           s.fb.theta = counts_to_rad(v.position_actual, s.setup.units.zero_offset, s.rad_per_count);
         }
+        if ((v.present & TpdoValues::kTorqueActual) != 0) {
+          s.fb.torque_actual = permille_to_torque(v.torque_actual, s.setup.units);
+          s.fb.torque_fresh = s.expect_tpdo;
+        }
         s.fb.fresh = s.expect_tpdo;
         ++s.fb.tpdo_received;
       }
@@ -176,6 +185,46 @@ void CanopenMaster::restart_slot(Slot& s) noexcept {
   s.status_frame_seen = false;
   s.sdo.attach(*bus_, s.setup.node, cfg_.sdo_timeout);  // an open transfer died with the drive
   s.sdo_rx_pending = false;
+  s.layout = &cfg_.drive_params.layout;  // a reboot lost any remap
+  s.fb.remapping = false;
+  if (probe_ >= 0 && &slots_[static_cast<std::size_t>(probe_)] == &s) probe_ = kNoProbe;
+}
+
+bool CanopenMaster::request_torque_probe(int drive) noexcept {
+  if (drive != kNoProbe &&
+      (!probe_available_ || drive < 0 || static_cast<std::size_t>(drive) >= count_))
+    return false;
+  probe_target_ = drive;
+  return true;
+}
+
+bool CanopenMaster::remapping() const noexcept {
+  if (probe_ != probe_target_) return true;
+  for (std::size_t i = 0; i < count_; ++i)
+    if (slots_[i].fb.remapping) return true;
+  return false;
+}
+
+// One remap at a time: first the drive that has the probe back to the configured layout, then
+// the requested one to the probe's.
+void CanopenMaster::schedule_remap(hal::Nanos now) noexcept {
+  if (probe_ == probe_target_) return;
+  for (std::size_t i = 0; i < count_; ++i)
+    if (slots_[i].fb.remapping) return;
+  const bool back = probe_ != kNoProbe;
+  const auto i = static_cast<std::size_t>(back ? probe_ : probe_target_);
+  Slot& s = slots_[i];
+  if (s.boot != Boot::kStarted || s.sdo.busy()) return;  // a service transfer finishes first
+  s.next_layout = back ? &cfg_.drive_params.layout : &probe_layout_;
+  if (!send(nmt_frame(NmtCommand::kEnterPreOperational, s.setup.node))) return;
+  s.boot = Boot::kConfiguring;
+  s.fb.remapping = true;
+  s.fb.fresh = false;
+  s.fb.torque_fresh = false;
+  s.expect_tpdo = false;
+  s.status_frame_seen = false;  // the statusword's event timer pauses in pre-operational
+  remap_table_ = build_tpdo_remap(s.next_layout->tpdo[0], s.setup.node);
+  s.configurator.start(remap_table_, s.sdo, now);
 }
 
 void CanopenMaster::drain(hal::Nanos now, bool late) noexcept {
@@ -201,6 +250,7 @@ void CanopenMaster::begin_cycle(hal::Nanos now) noexcept {
     Slot& s = slots_[i];
     if (s.expect_tpdo && !s.fb.fresh) ++s.fb.tpdo_missed;
     s.fb.fresh = false;
+    s.fb.torque_fresh = false;
     s.expect_tpdo = false;
     if (s.heartbeat.check(now)) s.cia402.on_heartbeat_lost(now);
     s.fb.heartbeat_lost = s.heartbeat.lost();
@@ -267,7 +317,7 @@ void CanopenMaster::send_cyclic(Slot& s, hal::Nanos now) noexcept {
   RpdoValues v{};
   v.controlword = cw;
   v.target_torque = torque_allowed ? s.target_permille : std::int16_t{0};
-  const PdoLayout& l = cfg_.drive_params.layout;
+  const PdoLayout& l = *s.layout;
   for (std::size_t c = 0; c < l.rpdo_count; ++c) {
     const PdoChannel& ch = l.rpdo[c];
     if (!ch.cyclic()) {
@@ -344,6 +394,11 @@ void CanopenMaster::startup_step(Slot& s, std::size_t i, hal::Nanos now) noexcep
         s.fb.statusword = s.cia402.statusword();
         s.fb.state = s.cia402.state();
         s.fb.statusword_time = now;
+        if (s.fb.remapping) {  // the torque probe's remap is done: decode by the new mapping
+          s.layout = s.next_layout;
+          s.fb.remapping = false;
+          probe_ = s.layout == &probe_layout_ ? static_cast<int>(i) : kNoProbe;
+        }
         (void)send(nmt_frame(NmtCommand::kStart, s.setup.node));
         s.boot = Boot::kStarted;
         s.fb.started = true;
@@ -382,6 +437,7 @@ void CanopenMaster::end_cycle(hal::Nanos now) noexcept {
       startup_step(s, i, now);  // a rebooted drive (its failure fails the master, as at start-up)
     }
   }
+  if (phase_ == MasterPhase::kOperational) schedule_remap(now);
   for (std::size_t i = 0; i < count_; ++i) slots_[i].fb.error = slots_[i].cia402.error();
 }
 

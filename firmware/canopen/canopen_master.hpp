@@ -40,6 +40,15 @@
 // their PDOs), the same configuration, and the statusword read by SDO tells it whether a drive is
 // in Fault (the application resets it) or still powered.
 //
+// Torque probe (pdo_layout.hpp): request_torque_probe(i) remaps drive i's TPDO1 to position +
+// torque actual (6077), and request_torque_probe(kNoProbe) back; one drive at a time, so the cyclic
+// load stays within its budget. Each remap takes that one drive out of the cycle: NMT enter
+// pre-operational, the TPDO's mapping steps with read-back (build_tpdo_remap), the statusword read
+// by SDO, NMT start. While it runs feedback(i).remapping is set (its TPDO1 is expected by no
+// SYNC); the application asks for it only with the drives disabled and keeps them so until
+// remapping() is false. A failed remap fails the master, as a failed reconfiguration does (the
+// drive's TPDO1 mapping is then unknown). A drive that reboots comes back with the plain layout.
+//
 // Freshness: feedback(i).fresh is true only if TPDO1 (position) of the current SYNC arrived by the
 // collect deadline; tpdo_missed counts every cycle where it did not, tpdo_late those that came
 // after the deadline. A missing TPDO is never reused silently: theta keeps its last value but
@@ -170,6 +179,9 @@ struct DriveFeedback {
   std::uint64_t statusword_missed = 0;  // event-timer statusword TPDOs inferred lost from gaps
   std::uint64_t heartbeat_missed = 0;   // drive heartbeats inferred lost from gaps
   std::uint32_t reboots = 0;            // boot-ups seen after start-up (drive reconfigured)
+  Real torque_actual = 0;  // N*m, link side, from 6077 (only while this drive is the torque probe)
+  bool torque_fresh = false;  // torque_actual came with this SYNC's TPDO1
+  bool remapping = false;     // the torque probe's remap of TPDO1 is running on this drive
 };
 
 struct MasterCounters {
@@ -219,9 +231,19 @@ class CanopenMaster {
   const ConfigTable& config_table(std::size_t i) const noexcept { return slots_[i].table; }
   // The cyclic load of this configuration (bus_load.hpp) and its start-up line for the log.
   BusLoadInput bus_load_input() const noexcept {
-    return BusLoadInput{cfg_.bitrate, cfg_.period_us, static_cast<std::uint32_t>(count_),
-                        cfg_.drive_params.layout};
+    BusLoadInput in{cfg_.bitrate, cfg_.period_us, static_cast<std::uint32_t>(count_),
+                    cfg_.drive_params.layout};
+    in.probed_drives = probe_ >= 0 ? 1u : 0u;
+    in.probe_layout = probe_layout_;
+    return in;
   }
+  // The torque probe (see the header): drive index, or kNoProbe. False if the index is out of range
+  // or the layout's TPDO1 has no room for 6077.
+  static constexpr int kNoProbe = -1;
+  bool request_torque_probe(int drive) noexcept;
+  int torque_probe() const noexcept { return probe_; }  // whose TPDO1 carries 6077 now
+  int torque_probe_target() const noexcept { return probe_target_; }
+  bool remapping() const noexcept;  // a remap is running, or one is still to come
   BusLoad bus_load() const noexcept { return cyclic_bus_load(bus_load_input()); }
   std::size_t describe_bus_load(std::span<char> out) const noexcept {
     return format_bus_load(bus_load_input(), bus_load(), out);
@@ -253,6 +275,8 @@ class CanopenMaster {
     hal::CanFrame sdo_rx{};  // SDO answer held until end_cycle: SDO runs after the PDOs
     bool sdo_rx_pending = false;
     Real rad_per_count = 0;  // setup.units.rad_per_count(), fixed once counts_per_turn is
+    const PdoLayout* layout = nullptr;  // the PDOs this drive runs: the configured or the probe's
+    const PdoLayout* next_layout = nullptr;  // what a running remap sets up
   };
   static constexpr std::uint8_t kNoSlot = 0xFF;
 
@@ -263,6 +287,7 @@ class CanopenMaster {
   void send_cyclic(Slot& s, hal::Nanos now) noexcept;
   void serve_sdo(Slot& s, hal::Nanos now) noexcept;
   bool send(const hal::CanFrame& f) noexcept;
+  void schedule_remap(hal::Nanos now) noexcept;
 
   hal::CanBus* bus_;
   MasterConfig cfg_;
@@ -274,6 +299,10 @@ class CanopenMaster {
   MasterErrorInfo error_{};
   MasterCounters counters_{};
   bool draining_late_ = false;
+  PdoLayout probe_layout_{};  // with_torque_actual(the configured layout)
+  bool probe_available_ = false;
+  ConfigTable remap_table_{};  // the running remap's steps (one remap at a time)
+  int probe_ = kNoProbe, probe_target_ = kNoProbe;
   bool layout_valid_ = false;  // the constructor's checks passed: the codec's checks are done
   std::array<std::uint8_t, kMaxNodeId + 1> slot_of_node_{};  // node id -> slot, kNoSlot if none
 };

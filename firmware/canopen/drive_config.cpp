@@ -86,6 +86,14 @@ ConfigTable build_drive_config(const DriveConfigParams& p, NodeId node) noexcept
   return b.t;
 }
 
+ConfigTable build_tpdo_remap(const PdoChannel& ch, NodeId node) noexcept {
+  Builder b;
+  const auto off = static_cast<std::uint16_t>(ch.number - 1);
+  add_pdo(b, &ch, static_cast<std::uint16_t>(od::kTpdoCommBase + off),
+          static_cast<std::uint16_t>(od::kTpdoMapBase + off), cob::tpdo(ch.number, node), true);
+  return b.t;
+}
+
 void DriveConfigurator::start(const ConfigTable& table, SdoClient& sdo, hal::Nanos now) noexcept {
   table_ = &table;
   index_ = 0;

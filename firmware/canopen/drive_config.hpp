@@ -102,6 +102,10 @@ struct ConfigTable {
 // The table for drive `node`. Values that depend on the node id (COB-IDs) are filled in here.
 ConfigTable build_drive_config(const DriveConfigParams& p, NodeId node) noexcept;
 
+// The steps that remap one TPDO of drive `node` to `ch` (the same steps, in the same order, as
+// that TPDO's part of build_drive_config), for a drive in NMT pre-operational.
+ConfigTable build_tpdo_remap(const PdoChannel& ch, NodeId node) noexcept;
+
 struct ConfigFailure {
   std::size_t step = 0;
   ObjectAddress object{};

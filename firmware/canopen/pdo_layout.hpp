@@ -25,6 +25,11 @@
 // (62.5 %, kTorqueActualCstLayout below). Nor does it fit in a TPDO of its own at a lower rate:
 // a 75-bit frame per drive every n SYNCs stays over the budget up to n = 6. So a recording of
 // every cycle's actual drive torque cannot come from the cyclic set at 1 Mbit/s with 3 drives.
+// One drive's at a time can (the torque probe, with_torque_actual below): that drive's TPDO1
+// carries 6064 + 6077 (6 bytes, 115 bits) and the others keep 6064 (95 bits): 585 bits = 58.5 %.
+// A periodic excitation run once per drive then records every drive's torque at 1 kHz. The
+// master remaps that one TPDO in NMT pre-operational (CiA 301 7.4.7: COB-ID invalid, count 0,
+// entries, count, COB-ID valid), while the joint is disabled, and back afterwards.
 #pragma once
 
 #include <array>
@@ -84,13 +89,19 @@ inline constexpr PdoLayout kTextbookCstLayout = [] {
   return l;
 }();
 
+// `base` with 6077 appended to its TPDO1 (the torque probe's mapping; the header says why one
+// drive at a time). TPDO1 stays as it is if it has no room for the 2 more bytes.
+constexpr PdoLayout with_torque_actual(const PdoLayout& base) noexcept {
+  PdoLayout l = base;
+  PdoMapping& m = l.tpdo[0].mapping;
+  if (l.tpdo_count >= 1 && m.count < kMaxPdoEntries && m.total_bits() + 16 <= 64)
+    m.entries[m.count++] = PdoEntry{od::kTorqueActual, 16};
+  return l;
+}
+
 // Position and torque actual in TPDO1 on every SYNC, the rest as kMinimalCstLayout: what a
 // full-rate recording of the drives' torque would need; kept so the bus-load figures show that
 // it is over the budget.
-inline constexpr PdoLayout kTorqueActualCstLayout = [] {
-  PdoLayout l = kMinimalCstLayout;
-  l.tpdo[0].mapping = PdoMapping{{{{od::kPositionActual, 32}, {od::kTorqueActual, 16}}}, 2};
-  return l;
-}();
+inline constexpr PdoLayout kTorqueActualCstLayout = with_torque_actual(kMinimalCstLayout);
 
 }  // namespace hip::canopen

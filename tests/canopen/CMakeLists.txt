@@ -18,6 +18,7 @@ if(TARGET hip_epos AND TARGET hip_hal_virtual)
   add_executable(test_canopen_integration
     test_golden.cpp
     test_master_emulator.cpp
+    test_torque_probe.cpp
   )
   target_link_libraries(test_canopen_integration PRIVATE hip_canopen hip_epos hip_hal_virtual hip_sim_bus GTest::gtest_main)
   target_compile_definitions(test_canopen_integration PRIVATE
