@@ -1,6 +1,7 @@
 // firmware/app/capture_service.hpp: the full-rate capture, every control cycle's desired and
-// measured motor angles and rates and the commanded torques, recorded in the node and fetched by
-// the host after the run (HostCaptureControl / CaptureData in host_protocol.hpp).
+// measured motor angles and rates, the commanded torques and the drives' actual torques (6077,
+// from the drive that is the torque probe), recorded in the node and fetched by the host after the
+// run (HostCaptureControl / CaptureData in host_protocol.hpp).
 //
 // Why a capture and not a faster status stream: the cyclic exchange already takes 56.5 % of the
 // 1 Mbit/s bus and the host protocol one 8-byte frame per period on top (bus_load.hpp); one
@@ -17,8 +18,17 @@
 // Replies: ControllerReply with command_id 0x68B (arm: detail = cycles armed | capacity << 16;
 // fetch: detail = samples recorded | capacity << 16; refused with kOutOfRange for a fetch beyond
 // the recorded samples or an arm beyond the capacity, kUnknownCommand for another op).
+// Torque probe (arg = drive 1-3, 0 none): the master maps 6077 into that drive's TPDO1
+// (canopen_master.hpp; one drive at a time keeps the cyclic bus load within its budget:
+// pdo_layout.hpp), so its actual torque is in part 6 of every sample from then on; the other
+// drives' are kCaptureNotMeasured. Accepted only while every drive's power stage is off (kWrongMode
+// otherwise: a remap takes the drive out of the cycle); the remap runs in the following cycles, and
+// the node refuses enable and home until it is done. The same op with the same drive polls it:
+// detail = drive now | drive requested << 8 | remapping << 16.
+// Fetch parts (arg = a mask of parts, bit p = part p; 0 = all): which parts later fetches send
+// (a rig's identification needs 3 of the 7: the fetch takes that much less time); arm resets it.
 // Values are stored as the frames carry them (int16 in the host protocol's scales), so the RAM a
-// sample takes is what it sends: 36 bytes.
+// sample takes is what it sends: 42 bytes.
 #pragma once
 
 #include <array>
@@ -27,6 +37,7 @@
 
 #include "firmware/app/host_protocol.hpp"
 #include "firmware/app/real.hpp"
+#include "firmware/canopen/canopen_master.hpp"
 #include "firmware/control/telemetry.hpp"
 #include "hal/can.hpp"
 
@@ -44,14 +55,27 @@ inline constexpr std::size_t kCaptureCapacity = 8192;
 #endif
 static_assert(kCaptureCapacity <= 8192, "the slot field holds 13 bits of sample index");
 
+// Part 6's value for a drive whose actual torque was not in this cycle's TPDO1.
+inline constexpr std::int16_t kCaptureNotMeasured = -32768;
+inline constexpr std::size_t kCaptureTorqueActualPart = 6;
+
 struct CaptureSample {
-  std::array<std::int16_t, 15> values{};  // parts 0-4, three motors each (host protocol scales)
-  std::uint32_t t_us = 0;                 // cycle start since the first sample's
+  // parts 0-4 and 6 (values 15-17), three motors each (host protocol scales)
+  std::array<std::int16_t, 18> values{};
+  std::uint32_t t_us = 0;  // cycle start since the first sample's
   std::uint8_t mode = 0;
   std::uint8_t flags = 0;  // bit 0: this cycle missed its deadline
 };
 
 inline constexpr std::uint8_t kCaptureDeadlineMiss = 1u << 0;
+
+// The drives' actual motor-shaft torques of this cycle (N m; bit i of `measured`: motor i's came
+// with this SYNC), from the master's link-side 6077 through each axis's gear ratio.
+struct MeasuredTorque {
+  std::array<Real, 3> motor{};
+  std::uint8_t measured = 0;
+};
+MeasuredTorque measured_torque(const canopen::CanopenMaster& m) noexcept;
 
 // The host's control frame (hipctl, the tests).
 inline hal::CanFrame capture_control_frame(host::CaptureOp op, std::uint8_t seq,
@@ -73,9 +97,10 @@ class CaptureService {
   static constexpr bool owns(std::uint32_t can_id) noexcept {
     return can_id == host::id::kCaptureControl;
   }
-  void decode(const hal::CanFrame& f, HostServer& host) noexcept;
+  void decode(const hal::CanFrame& f, HostServer& host, canopen::CanopenMaster& master) noexcept;
   // Every cycle, after the control step: records it if armed.
-  void record(const control::TelemetryRecord<Real>& t, bool deadline_missed) noexcept;
+  void record(const control::TelemetryRecord<Real>& t, bool deadline_missed,
+              const MeasuredTorque& torque = {}) noexcept;
   // The next CaptureData frame of a fetch, if one is streaming.
   bool next_frame(hal::CanFrame& out) noexcept;
 
@@ -89,6 +114,10 @@ class CaptureService {
   std::int64_t t0_ns_ = 0;
   std::size_t tx_sample_ = 0, tx_part_ = 0;
   bool sending_ = false;
+  std::uint8_t fetch_parts_ = (1u << host::kCaptureParts) - 1;  // bit p: part p is sent
+  void probe(std::size_t arg, std::uint8_t seq, HostServer& host,
+             canopen::CanopenMaster& master) noexcept;
+  bool next_part() noexcept;  // tx_part_ to the next part to send; false past the last sample
 };
 
 }  // namespace hip::app

@@ -127,6 +127,12 @@ void ControllerNode::step_inputs(hal::Nanos now) noexcept {
                 host::RefusalReason::kParametersRefused);
     in_.command = control::HostCommand<Real>{};
   }
+  if (master_.remapping() && (in_.command.type == control::CommandType::kEnable ||
+                              in_.command.type == control::CommandType::kHome)) {
+    ++host_.counters().refused;  // the torque probe's remap has a drive out of the cycle
+    host_.reply(tag_can_id(in_.command.id), tag_seq(in_.command.id), host::RefusalReason::kBusy);
+    in_.command = control::HostCommand<Real>{};
+  }
   in_.emergency_stop = estop;
   in_.shutdown =
       shutdown_ != ShutdownState::kRunning;  // the core leaves enabled / moving for ready
@@ -203,7 +209,7 @@ void ControllerNode::record_timing(hal::Nanos t_collected, hal::Nanos t_stepped,
   last_timing_.deadline_missed = missed;
   last_missed_ = missed;
   have_start_ = true;
-  capture_.record(out_.telemetry, missed);  // capture_service.hpp
+  capture_.record(out_.telemetry, missed, measured_torque(master_));  // capture_service.hpp
 }
 
 // The homing sequence's outcome for this cycle's step: done once (the master already converts with
@@ -260,7 +266,7 @@ void ControllerNode::host_stage(hal::Nanos now) noexcept {
     if (ParamService::owns(f.id)) {
       params_.decode(f, still, fault, host_);
     } else if (CaptureService::owns(f.id)) {
-      capture_.decode(f, host_);
+      capture_.decode(f, host_, master_);
     } else {
       host_.decode(f, cfg_, jog_running_, fault);
     }

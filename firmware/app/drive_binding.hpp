@@ -69,7 +69,7 @@ class DriveBinding {
       const canopen::DriveFeedback& fb = m.feedback(i);
       control::AxisFeedback<Real>& a = axes[i];
       a.theta = fb.theta;
-      a.fresh = fb.fresh;
+      a.fresh = fb.fresh || fb.remapping;  // a planned remap, power stage off (capture_service)
       a.drive = drive_status(fb);
       a.statusword = fb.statusword;
       a.emcy_code = fb.emcy_count > emcy_base_[i] && is_drive_fault_emcy(fb.last_emcy)

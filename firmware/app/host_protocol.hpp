@@ -241,7 +241,7 @@ inline constexpr std::array kStatusHomingSignals = {
 
 // The full-rate capture: control as HostParamControl; data as one frame per (sample, part), the
 // sample's index and the part in `slot` (index * 8 + part), three little-endian int16 values.
-inline constexpr std::size_t kCaptureParts = 6;
+inline constexpr std::size_t kCaptureParts = 7;
 inline constexpr std::array kCaptureControlSignals = {
     Signal{"op", 0, 8, false, false, 1, 0, 255, ""},
     Signal{"seq", 1, 8, false, false, 1, 0, 255, ""},
@@ -332,12 +332,16 @@ inline constexpr std::array kMessages = {
             "full-rate capture: op 1 arm (arg = cycles to record from the next one, 0 = the "
             "capacity; the reply's detail is the cycles armed, bits 16-31 the capacity), 2 fetch "
             "(arg = first sample; the samples recorded so far follow as CaptureData, one frame per "
-            "period; detail = samples recorded), 3 stop fetching; answered by ControllerReply"},
+            "period; detail = samples recorded), 3 stop fetching, 4 torque probe (arg = drive 1-3 "
+            "whose actual torque part 6 carries, 0 none; only with every power stage off; detail = "
+            "drive now | requested << 8 | remapping << 16), 5 fetch parts (arg = part mask, 0 = "
+            "all); answered by ControllerReply"},
     Message{id::kCaptureData, "CaptureData", 8, Node::kController, kCaptureDataSignals,
             "one part of one captured cycle: slot = sample * 8 + part; part 0 theta desired, 1 "
             "theta measured (0.1 mrad), 2 theta rate desired, 3 theta rate measured (1 mrad/s), "
             "4 commanded torque (0.1 mN.m), motors 1-3; part 5 value1+value2 = microseconds "
-            "since the first sample (uint32), value3 bits 0-7 mode, bit 8 a deadline miss"},
+            "since the first sample (uint32), value3 bits 0-7 mode, bit 8 a deadline miss; part 6 "
+            "the drives' actual torque (6077, motor side, 0.1 mN.m; -32768: not measured)"},
 };
 
 constexpr const Message* find_message(std::uint32_t can_id) noexcept {
@@ -364,7 +368,13 @@ enum class Command : std::uint8_t {
 };
 
 enum class ParamOp : std::uint8_t { kUploadBegin = 1, kUploadCommit = 2, kRead = 3, kErase = 4 };
-enum class CaptureOp : std::uint8_t { kArm = 1, kFetch = 2, kStop = 3 };
+enum class CaptureOp : std::uint8_t {
+  kArm = 1,
+  kFetch = 2,
+  kStop = 3,
+  kTorqueProbe = 4,
+  kFetchParts = 5
+};
 // StatusMode drive_flags: bits 0-2 drive enabled, 3-5 drive faulted (per drive), and this one.
 inline constexpr std::uint32_t kFlagPlanning = 1u << 6;
 

@@ -22,6 +22,7 @@ add_executable(hipctl
   controller_status.cpp
   record_command.cpp
   capture_command.cpp
+  capture_client.cpp
   plot_command.cpp
   host_client.cpp
   status_command.cpp
@@ -34,6 +35,7 @@ add_executable(hipctl
   commission_command.cpp
   params_command.cpp
   identify_command.cpp
+  identify_rig.cpp
   gains_command.cpp
 )
 hip_target(hipctl)

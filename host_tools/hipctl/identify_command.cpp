@@ -1,5 +1,8 @@
 // host_tools/hipctl/identify_command.cpp: `hipctl identify --recording FILE.csv --out DIR
-// [--params FILE] [--png]`: the fit of sim/identify on a recording made elsewhere: a CSV with
+// [--params FILE] [--png]`, or without --recording `hipctl identify --bus BUS --out DIR [--period
+// S --harmonics N --seed N]`, the excitation run on the rig (identify_rig.hpp), which also writes
+// DIR/identify_recording.csv (a recording --recording fits again) and DIR/identify_excitation.csv
+// (the table it ran). The fit of sim/identify on a recording made elsewhere: a CSV with
 // columns t, theta1..3 (link angles, rad) and the drives' actual motor torques as tau1..3 or
 // taum1..3 (N m; hip-sim's telemetry CSV has them). Writes DIR/identified.toml (what hip-firmware
 // --config takes), DIR/identify_report.txt (base parameters with standard deviations, residual)
@@ -14,9 +17,12 @@
 #include <vector>
 
 #include "firmware/model/params_toml.hpp"
+#include "firmware/port/linux/cli_checks.hpp"
 #include "hal/linux/text_file.hpp"
+#include "host_tools/hipctl/bus_arg.hpp"
 #include "host_tools/hipctl/cli_error.hpp"
 #include "host_tools/hipctl/commands.hpp"
+#include "host_tools/hipctl/identify_rig.hpp"
 #include "host_tools/hipctl/model_io.hpp"
 #include "sim/identify/fit.hpp"
 #include "sim/identify/recording.hpp"
@@ -73,15 +79,64 @@ identify::Recording read_recording(const std::string& path) {
   return r;
 }
 
+// The fit and its outputs, the same for a recording and for a rig run.
+void fit_and_write(const identify::Recording& rec, const std::string& source,
+                   const model::Parameters<double>& nominal, const std::string& out, bool png) {
+  std::vector<identify::Sample> samples;
+  try {
+    samples = identify::prepare_samples(rec);
+  } catch (const std::invalid_argument& e) {
+    throw BadInput(fmt::format("{}: {}", source, e.what()));
+  }
+  const identify::BaseParameters b = identify::find_base_parameters(nominal);
+  const identify::FitResult f = identify::fit_parameters(b, samples, nominal);
+  const auto predicted = identify::predict(f.phi, b.known, samples);
+  const identify::TorqueError err = identify::torque_error(predicted, samples);
+  const std::string report = identify::fit_report(b, f, {{"recorded", err}});
+  auto write = [](const std::string& path, const std::string& text) {
+    std::ofstream o(path, std::ios::binary);
+    o << text;
+    if (!o) throw Failure(fmt::format("cannot write {}", path));
+  };
+  if (!f.inconsistency.empty())
+    throw Failure("the fit is not physically consistent: " + f.inconsistency);
+  write(out + "/identified.toml", model::to_toml(f.parameters));
+  write(out + "/identify_report.txt", report);
+  write(out + "/identify_torques.csv", identify::torque_csv(samples, predicted));
+  if (png)
+    run_plot({out + "/identify_torques.csv", out + "/identify_torques.png", "--x", "t", "--panel",
+              "motor 1 (N m)=tau1,pred1", "--panel", "motor 2 (N m)=tau2,pred2", "--panel",
+              "motor 3 (N m)=tau3,pred3", "--title",
+              "Recording: measured (tau) and identified model's (pred) motor torques"});
+  fmt::print("{}wrote {}/identified.toml\n", report, out);
+}
+
 }  // namespace
 
 void add_identify_command(CLI::App& app) {
   static std::string recording, out, params;
   static bool png = false;
-  auto* cmd = app.add_subcommand("identify",
-                                 "fit the base inertial parameters and friction to a recording");
-  cmd->add_option("--recording", recording, "CSV with t, theta1..3 and tau1..3 (or taum1..3)")
-      ->required();
+  static RigIdentifyOptions rig{kDefaultBus};
+  auto* cmd = app.add_subcommand(
+      "identify",
+      "fit the base inertial parameters and friction to a recording, or run the excitation on "
+      "the rig (--bus) and fit that");
+  auto* rec_opt =
+      cmd->add_option("--recording", recording, "CSV with t, theta1..3 and tau1..3 (or taum1..3)");
+  auto* bus_opt = cmd->add_option("--bus", rig.bus,
+                                  std::string(kBusHelp) + " (without --recording: run on the rig)");
+  rec_opt->excludes(bus_opt);
+  cmd->add_option("--period", rig.period, "rig run: the excitation's period in s")
+      ->capture_default_str()
+      ->check(port::finite_in(0.5, 7.5, "seconds"));
+  cmd->add_option("--harmonics", rig.harmonics, "rig run: the excitation's harmonics")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 8));
+  cmd->add_option("--seed", rig.seed, "rig run: the excitation search's seed")
+      ->capture_default_str();
+  cmd->add_option("--timeout", rig.timeout, "rig run: seconds to wait for each answer")
+      ->capture_default_str()
+      ->check(port::timeout_seconds());
   cmd->add_option("--out", out,
                   "directory for identified.toml, identify_report.txt, identify_torques.csv")
       ->required();
@@ -92,34 +147,10 @@ void add_identify_command(CLI::App& app) {
         !e.empty())
       throw BadInput("--out: " + e);
     const auto nominal = load_parameters_or_default(params);
-    const identify::Recording rec = read_recording(recording);
-    std::vector<identify::Sample> samples;
-    try {
-      samples = identify::prepare_samples(rec);
-    } catch (const std::invalid_argument& e) {
-      throw BadInput(fmt::format("{}: {}", recording, e.what()));
-    }
-    const identify::BaseParameters b = identify::find_base_parameters(nominal);
-    const identify::FitResult f = identify::fit_parameters(b, samples, nominal);
-    const auto predicted = identify::predict(f.phi, b.known, samples);
-    const identify::TorqueError err = identify::torque_error(predicted, samples);
-    const std::string report = identify::fit_report(b, f, {{"recorded", err}});
-    auto write = [](const std::string& path, const std::string& text) {
-      std::ofstream o(path, std::ios::binary);
-      o << text;
-      if (!o) throw Failure(fmt::format("cannot write {}", path));
-    };
-    if (!f.inconsistency.empty())
-      throw Failure("the fit is not physically consistent: " + f.inconsistency);
-    write(out + "/identified.toml", model::to_toml(f.parameters));
-    write(out + "/identify_report.txt", report);
-    write(out + "/identify_torques.csv", identify::torque_csv(samples, predicted));
-    if (png)
-      run_plot({out + "/identify_torques.csv", out + "/identify_torques.png", "--x", "t", "--panel",
-                "motor 1 (N m)=tau1,pred1", "--panel", "motor 2 (N m)=tau2,pred2", "--panel",
-                "motor 3 (N m)=tau3,pred3", "--title",
-                "Recording: measured (tau) and identified model's (pred) motor torques"});
-    fmt::print("{}wrote {}/identified.toml\n", report, out);
+    if (!recording.empty())
+      return fit_and_write(read_recording(recording), recording, nominal, out, png);
+    const RigIdentifyResult r = run_rig_identification(rig, nominal, out);
+    fit_and_write(r.recording, out + "/identify_recording.csv", nominal, out, png);
   });
 }
 

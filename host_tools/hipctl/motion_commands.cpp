@@ -32,6 +32,7 @@
 #include "host_tools/hipctl/cli_error.hpp"
 #include "host_tools/hipctl/commands.hpp"
 #include "host_tools/hipctl/host_client.hpp"
+#include "host_tools/hipctl/motion_client.hpp"
 #include "host_tools/hipctl/parse.hpp"
 #include "host_tools/hipctl/trajectory_file.hpp"
 
@@ -326,6 +327,15 @@ void add_motion_commands(CLI::App& app) {
       "or "
       "unplayable trajectory file: line and column named).");
   run->callback([b] { run_run(b->bus, b->what, b->timeout); });
+}
+
+void upload_table(HostClient& c, const std::string& path, const QTrajectoryFile& file) {
+  check_for_upload(path, file);
+  upload(c, path, file);
+}
+
+void follow_motion(HostClient& c, std::string_view what, double limit_s) {
+  follow(c, what, limit_s, nullptr);
 }
 
 }  // namespace hip::tools

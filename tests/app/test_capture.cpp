@@ -1,9 +1,12 @@
 // tests/app/test_capture.cpp: the full-rate capture (firmware/app/capture_service.hpp) in the
 // controller node against three emulated EPOS4 drives in lockstep: armed during a move, every
 // cycle is recorded with stamps one period apart and the values the cycle computed (to the
-// frames' resolution); the fetch sends every sample's six parts in order, at most one host frame
+// frames' resolution); the fetch sends every sample's seven parts in order, at most one host frame
 // per period (the host budget of the bus load); a fetch from the middle resends from there; an
-// arm beyond the capacity and a fetch beyond the recorded samples are refused.
+// arm beyond the capacity and a fetch beyond the recorded samples are refused. The torque probe:
+// remapped with the drives disabled (refused while enabled; enable refused while it runs; no
+// feedback fault meanwhile), the probed drive's actual torque is in part 6 of every sample, the
+// others' are "not measured"; a fetch-parts mask sends only those parts.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -138,12 +141,81 @@ TEST_F(CaptureTest, FetchFromTheMiddleAndRefusals) {
       slots.push_back(std::size_t{f.data[0]} | std::size_t{f.data[1]} << 8);
   ASSERT_EQ(slots.size(), 3 * host::kCaptureParts);
   EXPECT_EQ(slots.front(), 17 * 8);
-  EXPECT_EQ(slots.back(), 19 * 8 + 5);
+  EXPECT_EQ(slots.back(), 19 * 8 + 6);
   EXPECT_EQ(request(CaptureOp::kStop, 44, 0).result, RefusalReason::kAccepted);
   rig.send(capture_control_frame(static_cast<CaptureOp>(9), 45, 0));
   HostReplyView r;
   ASSERT_TRUE(rig.await_reply(host::id::kCaptureControl, 45, r));
   EXPECT_EQ(r.result, RefusalReason::kUnknownCommand);
+}
+
+TEST_F(CaptureTest, TorqueProbeRecordsTheProbedDrivesActualTorque) {
+  ASSERT_TRUE(rig.start_up());
+  ASSERT_EQ(request(CaptureOp::kTorqueProbe, 50, 4).result, RefusalReason::kOutOfRange);
+  HostReplyView r = request(CaptureOp::kTorqueProbe, 51, 2);
+  ASSERT_EQ(r.result, RefusalReason::kAccepted);
+  EXPECT_EQ((r.detail >> 8) & 0xFFu, 2u);
+  rig.command(Command::kEnable, 52);  // while the remap runs: refused, busy
+  ASSERT_TRUE(rig.await_reply(host::id::kCommand, 52, r));
+  EXPECT_EQ(r.result, RefusalReason::kBusy);
+  std::uint8_t seq = 53;
+  for (int k = 0; k < 200; ++k) {
+    r = request(CaptureOp::kTorqueProbe, seq++, 2);
+    ASSERT_EQ(r.result, RefusalReason::kAccepted);
+    if ((r.detail >> 16) == 0) break;
+    rig.run(5);
+  }
+  ASSERT_EQ(r.detail, 2u | 2u << 8) << "remap not finished";
+  EXPECT_NE(rig.node().controller().mode(), Mode::kFault)
+      << control::fault_name(rig.node().controller().supervisor().fault(0).code);
+  rig.command(Command::kEnable, seq);
+  ASSERT_TRUE(rig.await_reply(host::id::kCommand, seq++, r));
+  ASSERT_EQ(r.result, RefusalReason::kAccepted);
+  ASSERT_TRUE(rig.run_until([&] { return rig.node().controller().mode() == Mode::kEnabled; }, 500));
+  EXPECT_EQ(request(CaptureOp::kTorqueProbe, seq++, 1).result, RefusalReason::kWrongMode);
+  rig.move(0.1, -0.05, 0.05, seq, 0.4);
+  ASSERT_TRUE(rig.await_reply(host::id::kMove, seq++, r));
+  ASSERT_EQ(r.result, RefusalReason::kAccepted);
+  ASSERT_EQ(request(CaptureOp::kArm, seq++, kSamples).result, RefusalReason::kAccepted);
+  rig.run(kSamples + 2);
+  const CaptureService& cap = rig.node().capture();
+  ASSERT_EQ(cap.recorded(), kSamples);
+  double worst = 0, peak = 0;
+  for (std::size_t i = 0; i < kSamples; ++i) {
+    const CaptureSample& s = cap.sample(i);
+    EXPECT_EQ(s.values[15], kCaptureNotMeasured) << "sample " << i;
+    EXPECT_EQ(s.values[17], kCaptureNotMeasured) << "sample " << i;
+    ASSERT_NE(s.values[16], kCaptureNotMeasured) << "sample " << i;
+    // The torque commanded two cycles before (applied at the next SYNC, latched at the one
+    // after) is what the drive's current loop delivers.
+    if (i >= 2)
+      worst = std::max(worst, std::abs(double(s.values[16] - cap.sample(i - 2).values[13])));
+    peak = std::max(peak, std::abs(double(s.values[16])));
+  }
+  // The rig's unloaded motors need little torque: 3 counts (0.3 mN m) at the peak of this move.
+  EXPECT_GE(peak, 3) << "the move asked for no torque";
+  // 6077 is per mille of 6076 (0.151 mN m: 1.5 counts), rounded by the drive, then by the capture.
+  EXPECT_LE(worst, 1);
+  for (std::size_t i = 0; i < 3; ++i) EXPECT_EQ(rig.node().master().feedback(i).tpdo_missed, 0u);
+}
+
+TEST_F(CaptureTest, FetchPartsSendsOnlyTheMaskedParts) {
+  bring_up();
+  ASSERT_EQ(request(CaptureOp::kArm, 60, 10).result, RefusalReason::kAccepted);
+  rig.run(12);
+  EXPECT_EQ(request(CaptureOp::kFetchParts, 61, 1u << 7).result, RefusalReason::kOutOfRange);
+  const std::uint16_t mask = 1u << 1 | 1u << 5 | 1u << 6;
+  ASSERT_EQ(request(CaptureOp::kFetchParts, 62, mask).result, RefusalReason::kAccepted);
+  rig.bus_rx().clear();
+  ASSERT_EQ(request(CaptureOp::kFetch, 63, 0).result, RefusalReason::kAccepted);
+  rig.run(200);
+  std::vector<std::size_t> slots;
+  for (const hal::CanFrame& f : rig.bus_rx())
+    if (f.id == host::id::kCaptureData)
+      slots.push_back(std::size_t{f.data[0]} | std::size_t{f.data[1]} << 8);
+  ASSERT_EQ(slots.size(), 30u);
+  for (std::size_t n = 0; n < slots.size(); ++n)
+    EXPECT_EQ(slots[n], (n / 3) * 8 + std::size_t{n % 3 == 0 ? 1u : n % 3 == 1 ? 5u : 6u});
 }
 
 }  // namespace

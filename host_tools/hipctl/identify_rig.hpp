@@ -1,0 +1,43 @@
+// host_tools/hipctl/identify_rig.hpp: `hipctl identify --bus BUS` without a recording: the
+// identification run on a rig (or hip-sim in real time), through the host protocol only.
+//
+// The periodic excitation (sim/identify/excitation.hpp, designed here for --period and
+// --harmonics) is uploaded once as the controller's trajectory table and run three times, one
+// drive's actual torque per run: the cyclic bus has room for 6077 from one drive at a time
+// (firmware/canopen/pdo_layout.hpp), so before run k the drives are disabled and drive k made the
+// torque probe (its TPDO1 remapped). Each run is captured at 1 kHz (capture_service.hpp) and
+// fetched with only the parts the fit needs: measured angles and the actual torques. The runs are
+// aligned on their measured angles (the excitation repeats exactly; the run's start after the
+// arm differs by a few cycles), and the recording the fit takes is their mean state with motor
+// k's torque from run k. At the end the drives are disabled and the probe is off.
+#pragma once
+
+#include <cstdint>
+#include <string>
+
+#include "firmware/model/parameters.hpp"
+#include "sim/identify/recording.hpp"
+
+namespace hip::tools {
+
+struct RigIdentifyOptions {
+  std::string bus;
+  double period = 4.0;  // s, one period of the excitation
+  int harmonics = 4;
+  std::uint64_t seed = 1;
+  double timeout = 0.5;  // s, for each answer
+};
+
+struct RigIdentifyResult {
+  identify::Recording recording;  // what the fit takes (also written as identify_recording.csv)
+  double condition = 0;           // the excitation's planned condition number
+  double repeat_rms = 0;          // rad: RMS difference of the aligned runs' angles from the mean
+  int shifts[3] = {0, 0, 0};      // cycles: each run's alignment to the first
+  double fetch_s = 0;             // s, all three fetches
+};
+
+RigIdentifyResult run_rig_identification(const RigIdentifyOptions& o,
+                                         const model::Parameters<double>& nominal,
+                                         const std::string& out_dir);
+
+}  // namespace hip::tools
