@@ -33,6 +33,7 @@ constexpr std::uint8_t kFitParts = 1u << 1 | 1u << app::kCaptureTorqueActualPart
 struct Run {
   std::vector<Vec3d> theta;
   std::vector<double> tau;  // the probed motor's actual torque, N m
+  std::size_t filled = 0;   // cycles without it (filled from their neighbours)
 };
 
 void wait_mode(HostClient& c, control::Mode m, double limit_s, std::string_view what) {
@@ -64,16 +65,31 @@ Run capture_run(HostClient& c, int drive, std::size_t cycles, double period) {
     c.watch(0.05, nullptr);
   }
   const CaptureRecord rec = fetch_capture(c, cycles, kFitParts);
+  // A cycle whose TPDO1 came after the collect deadline has no actual torque (the angle is the
+  // last one): such cycles are filled from their neighbours, and counted.
   Run run;
+  std::vector<std::size_t> gaps;
   for (const app::CaptureSample& s : rec.samples) {
     const std::int16_t t = s.values[15 + static_cast<std::size_t>(drive - 1)];
-    if (t == app::kCaptureNotMeasured)
-      throw Failure(
-          fmt::format("identify: run {}: drive {}'s actual torque is missing", drive, drive));
+    if (t == app::kCaptureNotMeasured) gaps.push_back(run.tau.size());
     run.theta.emplace_back(s.values[3] * host::kAngleScale, s.values[4] * host::kAngleScale,
                            s.values[5] * host::kAngleScale);
-    run.tau.push_back(t * host::kTorqueScale);
+    run.tau.push_back(t == app::kCaptureNotMeasured ? std::nan("") : t * host::kTorqueScale);
   }
+  if (gaps.size() * 50 > run.tau.size())
+    throw Failure(
+        fmt::format("identify: run {}: drive {}'s actual torque is missing in {} of {} "
+                    "cycles (late TPDOs)",
+                    drive, drive, gaps.size(), run.tau.size()));
+  for (const std::size_t i : gaps) {
+    std::size_t lo = i, hi = i;
+    while (lo > 0 && std::isnan(run.tau[lo])) --lo;
+    while (hi + 1 < run.tau.size() && std::isnan(run.tau[hi])) ++hi;
+    const double a = std::isnan(run.tau[lo]) ? run.tau[hi] : run.tau[lo];
+    const double b = std::isnan(run.tau[hi]) ? a : run.tau[hi];
+    run.tau[i] = hi == lo ? a : a + (b - a) * double(i - lo) / double(hi - lo);
+  }
+  run.filled = gaps.size();
   return run;
 }
 
@@ -173,11 +189,13 @@ RigIdentifyResult run_rig_identification(const RigIdentifyOptions& o,
     res.recording.tau.push_back(tau);
   }
   res.repeat_rms = std::sqrt(sq / std::max(1, 9 * (hi - lo)));
+  for (const Run& r : runs) res.filled += r.filled;
   write_recording(out_dir + "/identify_recording.csv", res.recording);
   fmt::print(
       "identify: 3 runs of {} cycles, aligned by {}, {}, {} cycles; the runs' angles differ from "
-      "their mean by {:.2e} rad RMS; {:.1f} s from the first run to the last fetch\n",
-      cycles, res.shifts[0], res.shifts[1], res.shifts[2], res.repeat_rms, res.fetch_s);
+      "their mean by {:.2e} rad RMS; {} cycles without the actual torque (late TPDOs, filled); "
+      "{:.1f} s from the first run to the last fetch\n",
+      cycles, res.shifts[0], res.shifts[1], res.shifts[2], res.repeat_rms, res.filled, res.fetch_s);
   return res;
 }
 

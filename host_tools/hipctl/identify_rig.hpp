@@ -33,7 +33,8 @@ struct RigIdentifyResult {
   double condition = 0;           // the excitation's planned condition number
   double repeat_rms = 0;          // rad: RMS difference of the aligned runs' angles from the mean
   int shifts[3] = {0, 0, 0};      // cycles: each run's alignment to the first
-  double fetch_s = 0;             // s, all three fetches
+  double fetch_s = 0;             // s, all three runs and fetches
+  std::size_t filled = 0;         // cycles without the actual torque (late TPDOs), interpolated
 };
 
 RigIdentifyResult run_rig_identification(const RigIdentifyOptions& o,

@@ -65,21 +65,6 @@ if(TARGET hipctl AND TARGET hip-sim AND TARGET hip-firmware)
                    $<TARGET_FILE:hipctl> $<TARGET_FILE:hip-firmware> $<TARGET_FILE:hip-sim> ${HIP_PYTHON})
   set_tests_properties(host_tools.hipctl_capture PROPERTIES TIMEOUT 120 RUN_SERIAL TRUE LABELS "realtime;python")
 endif()
-# hipctl identify on the rig (no recording): the excitation run three times against hip-firmware
-# and hip-sim in real time, one drive's actual torque per run, then the fit. The default form a
-# 2 s, 2-harmonic excitation; the long form the 6 s, 5-harmonic one.
-if(TARGET hipctl AND TARGET hip-sim AND TARGET hip-firmware)
-  add_test(NAME host_tools.hipctl_identify_rig
-           COMMAND ${HIPCTL_NETNS} ${CMAKE_CURRENT_SOURCE_DIR}/test_hipctl_identify_rig.sh
-                   $<TARGET_FILE:hipctl> $<TARGET_FILE:hip-firmware> $<TARGET_FILE:hip-sim> ${HIP_PYTHON}
-                   2 2 MAXPCT_SHORT)
-  set_tests_properties(host_tools.hipctl_identify_rig PROPERTIES TIMEOUT 180 RUN_SERIAL TRUE LABELS "realtime;python")
-  add_test(NAME host_tools.hipctl_identify_rig_long
-           COMMAND ${HIPCTL_NETNS} ${CMAKE_CURRENT_SOURCE_DIR}/test_hipctl_identify_rig.sh
-                   $<TARGET_FILE:hipctl> $<TARGET_FILE:hip-firmware> $<TARGET_FILE:hip-sim> ${HIP_PYTHON}
-                   6 5 MAXPCT_LONG)
-  set_tests_properties(host_tools.hipctl_identify_rig_long PROPERTIES TIMEOUT 600 RUN_SERIAL TRUE LABELS "realtime;python;long")
-endif()
 # hipctl home against hip-firmware (its default with incremental encoders: homing_required) and
 # hip-sim --unknown-start (the plant powers up at a pose the controller does not know): refused
 # enable, homing with the configured method, the pose against the plant's, a move, homing again

@@ -21,7 +21,7 @@ bench_stable_ready
 
 mkdir -p "$tmp/id"
 t0=$(date +%s.%N)
-out="$(timeout 400 "$hipctl" identify --bus "$bus" --out "$tmp/id" --period "$period" --harmonics "$harmonics" 2>&1)"; rc=$?
+out="$(timeout 400 "$hipctl" identify --bus "$bus" --out "$tmp/id" --period "$period" --harmonics "$harmonics" --timeout 2 2>&1)"; rc=$?
 t1=$(date +%s.%N)
 echo "$out"
 [ $rc -eq 0 ] || fail "identify: exit $rc: $(printf '%s\n' "$out" | tail -3)"
