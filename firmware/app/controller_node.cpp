@@ -268,6 +268,7 @@ void ControllerNode::host_stage(hal::Nanos now) noexcept {
   GainRequest g;
   while (host_.take_gain(g)) apply_gain(g);
   host_.apply_table_ops(controller_, fault);  // table upload rows (host_server.hpp)
+  host_.apply_step(controller_, fault);       // a step command (hold_step.hpp)
 
   fill_snapshot(now);
   const bool period_busy = forecast_.busy(cycle_start_, cycle_start_ + cfg_.period);

@@ -72,14 +72,15 @@ constexpr bool known_command(std::uint8_t wire) noexcept {
     case Command::kTableFinish:
     case Command::kHome:
     case Command::kMoveDuration:
+    case Command::kStep:
       return true;
   }
   return false;
 }
 
 // The controller command a HostCommand frame carries. kNone: the host server acts on the frame
-// itself (table upload, move duration), or the argument is out of range (run trajectory: 0 the
-// paper's, 1 the loaded table).
+// itself (table upload, move duration, step), or the argument is out of range (run trajectory: 0
+// the paper's, 1 the loaded table).
 constexpr control::CommandType command_of(Command c, std::uint16_t arg) noexcept {
   using control::CommandType;
   switch (c) {
@@ -102,6 +103,7 @@ constexpr control::CommandType command_of(Command c, std::uint16_t arg) noexcept
     case Command::kTableBegin:
     case Command::kTableFinish:
     case Command::kMoveDuration:
+    case Command::kStep:
       return CommandType::kNone;
   }
   return CommandType::kNone;

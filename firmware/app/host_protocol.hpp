@@ -261,7 +261,9 @@ inline constexpr std::array kMessages = {
             "6 run trajectory (arg = trajectory id: 0 paper eq. 36, 1 loaded table), "
             "7 table upload begin (arg = row count), 8 table upload finish (arg = row count), "
             "9 home (arg = EPOS4 homing method 6098 as int16: -1..-4, 37; 0 = the parameter "
-            "file's), 10 move duration (arg = ms the next HostMove takes, 0 = shortest); "
+            "file's), 10 move duration (arg = ms the next HostMove takes, 0 = shortest), "
+            "11 step of one motor's held angle (arg bits 0-13 the step as int14 in 0.1 mrad, "
+            "bits 14-15 the motor 1-3; only while enabled and holding); "
             "every command is answered by ControllerReply with the same seq; check = CRC-8 "
             "(AUTOSAR, poly 0x2F) over the identifier and bytes 0..3"},
     Message{id::kJog, "HostJog", 8, Node::kHost, kJogSignals,
@@ -361,7 +363,21 @@ enum class Command : std::uint8_t {
   kHome = 9,  // run the homing sequence (firmware/app/homing_sequence.hpp); arg = method (int16, 0:
               // the configured)
   kMoveDuration = 10,  // arg = ms: the duration of the next HostMove (0 = shortest)
+  kStep = 11,          // arg = step_arg(): a step of one motor's held angle (hold_step.hpp)
 };
+
+// The step command's arg: the step in bits 0-13 (int14, kStepScale rad per count: +-0.8191 rad),
+// the motor (1-3) in bits 14-15.
+inline constexpr double kStepScale = 1e-4;
+constexpr std::uint16_t step_arg(int motor, std::int16_t step_counts) noexcept {
+  return static_cast<std::uint16_t>((static_cast<unsigned>(motor) & 3u) << 14 |
+                                    (static_cast<std::uint16_t>(step_counts) & 0x3FFFu));
+}
+constexpr int step_motor(std::uint16_t arg) noexcept { return arg >> 14; }
+constexpr std::int16_t step_counts(std::uint16_t arg) noexcept {
+  const int v = arg & 0x3FFF;
+  return static_cast<std::int16_t>(v >= 0x2000 ? v - 0x4000 : v);
+}
 
 enum class ParamOp : std::uint8_t { kUploadBegin = 1, kUploadCommit = 2, kRead = 3, kErase = 4 };
 enum class CaptureOp : std::uint8_t { kArm = 1, kFetch = 2, kStop = 3 };
@@ -426,6 +442,8 @@ constexpr std::string_view command_name(Command c) noexcept {
       return "home";
     case Command::kMoveDuration:
       return "move duration";
+    case Command::kStep:
+      return "step";
   }
   return "unknown command";
 }

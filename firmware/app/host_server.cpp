@@ -169,6 +169,20 @@ void HostServer::decode_command(const hal::CanFrame& f, const NodeConfig&,
       ++counters_.commands;
       move_duration_ms_ = arg;
       return reply(f.id, seq, RefusalReason::kAccepted);
+    case host::Command::kStep: {
+      ++counters_.commands;
+      const int motor = host::step_motor(arg);
+      const Real a =
+          static_cast<Real>(host::step_counts(arg)) * static_cast<Real>(host::kStepScale);
+      if (motor < 1 || !(std::abs(a) > 0) || std::abs(a) > static_cast<Real>(control::kMaxHoldStep))
+        return refuse(
+            f, seq, RefusalReason::kOutOfRange,
+            detail_of(Refusal::kNone, fault, host::signal_index(host::id::kCommand, "arg")));
+      if (step_.pending)
+        return refuse(f, seq, RefusalReason::kBusy, detail_of(Refusal::kNone, fault, 0));
+      step_ = StepRequest{true, motor, a, seq};
+      return;
+    }
     case host::Command::kEmergencyStop:
       ++counters_.commands;
       estop_pending_ = true;  // jumps the queue

@@ -15,7 +15,8 @@
 // except a frame that continues a stream an e-stop, a fault or a disable stopped
 // (jog_stream_guard.hpp); HostGain (0x683) a PID gain. The emergency stop jumps the queue: it
 // reaches the controller in the next cycle whatever is waiting. The control core takes one command
-// per cycle; the rest wait here.
+// per cycle; the rest wait here. The step command (one motor's held angle, hold_step.hpp): motor
+// and step range-checked here, the rest by the core in the host stage (apply_step).
 //
 // Replies (0x6A0): command_id = the command frame's identifier, seq = its seq, result = 0 or a
 // RefusalReason, detail = bits 0-7 the control core's Refusal code (mode_machine.hpp, stable;
@@ -65,6 +66,7 @@
 #include "firmware/app/node_config.hpp"
 #include "firmware/app/real.hpp"
 #include "firmware/control/controller_io.hpp"
+#include "firmware/control/hold_step.hpp"
 #include "firmware/control/trajectory_table.hpp"
 
 namespace hip::app {
@@ -174,6 +176,11 @@ class HostServer {
   template <typename Ctl>
   void apply_table_ops(Ctl& controller, control::FaultCode fault) noexcept;
 
+  // A step command's step of the held pose (hold_step.hpp), applied in the host stage through
+  // Controller::step_hold_to, which admits it or names why not; answered here.
+  template <typename Ctl>
+  void apply_step(Ctl& controller, control::FaultCode fault) noexcept;
+
   // Replies: from the control core (its CommandReply) or the node (gains).
   void reply(const control::CommandReply& r, control::FaultCode active_fault) noexcept;
   void reply(std::uint32_t can_id, std::uint8_t seq, host::RefusalReason why,
@@ -221,6 +228,12 @@ class HostServer {
   int sixth_turn_ = 0;  // the sixth slot: 0 StatusLink, 1 StatusRefusals, 2 StatusDrives
   std::uint16_t move_duration_ms_ = 0;  // the move duration command's value, for the next HostMove
   std::int16_t home_method_ = 0;  // the last accepted home command's method (0: the configured)
+  struct StepRequest {
+    bool pending = false;
+    int motor = 1;
+    Real amplitude = 0;  // rad, joint side
+    std::uint8_t seq = 0;
+  } step_{};
   bool estop_pending_ = false;
   std::uint16_t estop_tag_ = 0;
   bool jog_start_pending_ = false;
@@ -232,6 +245,20 @@ class HostServer {
   std::uint8_t homing_axis_ = 0;  // the axis of the next StatusHoming
   HostServerCounters counters_{};
 };
+
+template <typename Ctl>
+void HostServer::apply_step(Ctl& c, control::FaultCode fault) noexcept {
+  if (!step_.pending) return;
+  step_.pending = false;
+  const auto target = control::hold_step_target(c.desired().q, step_.motor, step_.amplitude);
+  const control::Refusal why =
+      target.refusal != control::Refusal::kNone ? target.refusal : c.step_hold_to(target.theta);
+  if (why != control::Refusal::kNone) ++counters_.refused;
+  reply(host::id::kCommand, step_.seq, host_reason(why),
+        why == control::Refusal::kNone ? 0u
+                                       : std::uint32_t{static_cast<std::uint8_t>(why)} |
+                                             std::uint32_t{static_cast<std::uint8_t>(fault)} << 8);
+}
 
 template <typename Ctl>
 void HostServer::apply_table_ops(Ctl& c, control::FaultCode fault) noexcept {

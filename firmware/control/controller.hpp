@@ -119,10 +119,12 @@ class Controller {
 
   // A step of the held pose to the pose of motor angles `theta` (joint side), at once: the PID's
   // step response for tuning (sim/runner/step_response.hpp). Outside the cycle, only while enabled
-  // and holding under q-space control, to a pose inside the workspace.
+  // and holding under q-space control with no motion being planned, to a pose inside the
+  // workspace (hold_step.hpp builds the target).
   Refusal step_hold_to(const Vec3<S>& theta) noexcept {
     if (mode_ != Mode::kEnabled || source_ != Source::kHold || recovering_)
       return Refusal::kNotEnabled;
+    if (planning()) return Refusal::kBusy;
     const auto fk = model::forward_kinematics(theta, desired_.q, cfg_.fk_max_iterations);
     if (fk.status != model::KinStatus::kOk) return Refusal::kInvalidArgument;
     if (!within_workspace(cfg_.workspace, fk.q)) return Refusal::kOutOfWorkspace;

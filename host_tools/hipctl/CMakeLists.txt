@@ -35,6 +35,7 @@ add_executable(hipctl
   params_command.cpp
   identify_command.cpp
   gains_command.cpp
+  step_command.cpp
 )
 hip_target(hipctl)
 target_link_libraries(hipctl PRIVATE CLI11::CLI11 fmt::fmt hip_hal)

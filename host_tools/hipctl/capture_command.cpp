@@ -24,6 +24,7 @@
 #include "hal/linux/monotonic_clock.hpp"
 #include "hal/linux/text_file.hpp"
 #include "host_tools/hipctl/bus_arg.hpp"
+#include "host_tools/hipctl/capture_fetch.hpp"
 #include "host_tools/hipctl/cli_error.hpp"
 #include "host_tools/hipctl/commands.hpp"
 #include "host_tools/hipctl/host_client.hpp"
@@ -105,7 +106,27 @@ void fetch_round(HostClient& c, Received& r, std::size_t from) {
   (void)c.request(app::capture_control_frame(host::CaptureOp::kStop, 0, 0), "capture stop");
 }
 
-void write_csv(const CaptureArgs& a, const Received& r) {
+}  // namespace
+
+CaptureFetch fetch_capture(HostClient& c, std::size_t n) {
+  Received r;
+  r.samples.resize(n);
+  r.parts.assign(n, 0);
+  int rounds = 0;
+  for (; rounds < kFetchRounds && first_incomplete(r) < n; ++rounds)
+    fetch_round(c, r, first_incomplete(r));
+  std::size_t missing = 0;
+  for (std::uint8_t p : r.parts) missing += p != kAllParts;
+  if (missing > 0)
+    throw Failure(
+        fmt::format("capture: {} of {} samples incomplete after {} fetches (first: sample {})",
+                    missing, n, rounds, first_incomplete(r)));
+  return CaptureFetch{std::move(r.samples), r.frames, rounds};
+}
+
+namespace {
+
+void write_csv(const CaptureArgs& a, const CaptureFetch& r) {
   std::ofstream out(a.out);
   out << "t,mode,deadline_miss";
   for (const char* n : {"theta_desired", "theta", "thetadot_desired", "thetadot", "torque"})
@@ -141,24 +162,14 @@ void run_capture(const CaptureArgs& a) {
   c.watch(a.for_s + 0.05, nullptr);
   c.expect_answering("capture", 1.0);
 
-  Received r;
   const HostReplyInfo probe =
       c.request(app::capture_control_frame(host::CaptureOp::kStop, 0, 0), "capture status");
   const std::size_t n = probe.detail & 0xFFFFu;
   if (n < cycles)
     throw Failure(fmt::format("capture: the controller recorded {} of {} cycles", n, cycles));
-  r.samples.resize(n);
-  r.parts.assign(n, 0);
-  int rounds = 0;
-  for (; rounds < kFetchRounds && first_incomplete(r) < n; ++rounds)
-    fetch_round(c, r, first_incomplete(r));
+  const CaptureFetch r = fetch_capture(c, n);
+  const int rounds = r.rounds;
   const double fetch_s = 1e-9 * static_cast<double>(clock.now() - t0) - a.for_s;
-  std::size_t missing = 0;
-  for (std::uint8_t p : r.parts) missing += p != kAllParts;
-  if (missing > 0)
-    throw Failure(
-        fmt::format("capture: {} of {} samples incomplete after {} fetches (first: sample {})",
-                    missing, n, rounds, first_incomplete(r)));
   std::uint32_t dmin = ~0u, dmax = 0;
   std::size_t misses = 0;
   for (std::size_t i = 0; i < n; ++i) {

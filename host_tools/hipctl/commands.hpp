@@ -31,5 +31,6 @@ void add_params_command(CLI::App& app);      // params upload, read, erase (para
 void add_identify_command(CLI::App& app);    // identify --recording (sim/identify's fit)
 void add_home_command(CLI::App& app);        // home (the controller's homing, home_command.cpp)
 void add_gains_command(CLI::App& app);       // gains get, gains set (gains_command.cpp)
+void add_step_command(CLI::App& app);        // step (one motor's step response, step_command.cpp)
 
 }  // namespace hip::tools

@@ -67,7 +67,7 @@ std::string dbc_text() {
       if (s.is_float) out += fmt::format("SIG_VALTYPE_ {} {} : 1;\n", m.id, s.name);
     }
   }
-  out += value_table(id::kCommand, "command", 1, static_cast<int>(Command::kMoveDuration),
+  out += value_table(id::kCommand, "command", 1, static_cast<int>(Command::kStep),
                      [](int v) { return command_name(static_cast<Command>(v)); });
   out += value_table(id::kGain, "gain", 0, static_cast<int>(Gain::kFeedforward), [](int v) {
     static constexpr std::string_view kNames[] = {"kp", "ki", "kd", "derivative_cutoff",

@@ -47,6 +47,7 @@ int main(int argc, char** argv) {
   add_params_command(app);
   add_home_command(app);
   add_gains_command(app);
+  add_step_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -8,51 +8,18 @@
 #include <stdexcept>
 
 #include "firmware/control/default_config.hpp"
+#include "firmware/control/hold_step.hpp"
 #include "sim/runner/lockstep_runner.hpp"
 
 namespace hip::sim::runner {
-
-StepMetrics step_metrics(const std::vector<double>& t, const std::vector<double>& y, double a,
-                         double min_band) {
-  StepMetrics m;
-  const std::size_t n = std::min(t.size(), y.size());
-  if (n < 10 || a == 0) return m;
-  const double s = a > 0 ? 1.0 : -1.0;  // work on s * y, a rising response
-  const double amp = std::abs(a);
-  double t10 = -1, t90 = -1, peak = -1e300;
-  for (std::size_t k = 0; k < n; ++k) {
-    const double v = s * y[k];
-    if (t10 < 0 && v >= 0.1 * amp) t10 = t[k];
-    if (t90 < 0 && v >= 0.9 * amp) t90 = t[k];
-    peak = std::max(peak, v);
-  }
-  m.rise_time_s = (t10 >= 0 && t90 >= 0) ? t90 - t10 : NAN;
-  m.overshoot_pct = std::max(0.0, (peak - amp) / amp * 100.0);
-  const std::size_t tail = n - std::max<std::size_t>(1, n / 10);
-  std::size_t last_out = 0;
-  bool any_out = false;
-  for (std::size_t k = 0; k < n; ++k) {
-    if (std::abs(s * y[k] - amp) > std::max(0.02 * amp, min_band)) {
-      last_out = k;
-      any_out = true;
-    }
-  }
-  m.settled = !any_out || last_out < tail;
-  m.settling_time_s = any_out ? t[std::min(last_out + 1, n - 1)] : 0.0;
-  double mean = 0;
-  for (std::size_t k = tail; k < n; ++k) mean += y[k];
-  mean /= static_cast<double>(n - tail);
-  m.steady_state_error = a - mean;
-  return m;
-}
 
 StepResponse run_step_response(const model::Parameters<double>& params, int axis, double amplitude,
                                double duration) {
   if (axis < 1 || axis > 3)
     throw std::invalid_argument(fmt::format("--step-response: motor {} is not 1, 2 or 3", axis));
-  if (!(std::abs(amplitude) > 0 && std::abs(amplitude) <= 0.2))
-    throw std::invalid_argument(
-        fmt::format("--amplitude: {} rad is not within 0 < |A| <= 0.2 rad", amplitude));
+  if (!(std::abs(amplitude) > 0 && std::abs(amplitude) <= control::kMaxHoldStep))
+    throw std::invalid_argument(fmt::format("--amplitude: {} rad is not within 0 < |A| <= {} rad",
+                                            amplitude, control::kMaxHoldStep));
   if (!(duration >= 0.1 && duration <= 10))
     throw std::invalid_argument(
         fmt::format("--step-duration: {} s is not within 0.1..10 s", duration));
@@ -70,11 +37,11 @@ StepResponse run_step_response(const model::Parameters<double>& params, int axis
   for (int j = 0; j < 3; ++j)
     target(j) = static_cast<app::Real>(runner.node().controller().desired().q(j));
   // The held motor angles, then motor `axis` stepped: the held pose's IK plus the step.
-  const auto ik = model::inverse_kinematics(target);
-  model::Vec3<app::Real> theta = ik.theta;
-  theta(static_cast<int>(i)) += static_cast<app::Real>(amplitude);
-  const Eigen::Vector3d held = ik.theta.template cast<double>();
-  const control::Refusal why = runner.node().step_hold_to(theta);
+  const auto step = control::hold_step_target(target, axis, static_cast<app::Real>(amplitude));
+  const Eigen::Vector3d held = model::inverse_kinematics(target).theta.template cast<double>();
+  const control::Refusal why = step.refusal != control::Refusal::kNone
+                                   ? step.refusal
+                                   : runner.node().step_hold_to(step.theta);
   if (why != control::Refusal::kNone)
     throw std::invalid_argument(
         fmt::format("step response: the controller refuses the step of motor {} by {} rad ({})",
@@ -96,7 +63,7 @@ StepResponse run_step_response(const model::Parameters<double>& params, int axis
   }
   r.faults = runner.node().controller().supervisor().count();
   const double count = 2 * M_PI / (params.encoder.counts_per_turn * params.drive[i].gear_ratio);
-  r.metrics = step_metrics(r.t, r.y, amplitude, count);
+  r.metrics = control::step_metrics(r.t, r.y, amplitude, count);
   return r;
 }
 

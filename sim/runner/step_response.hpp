@@ -5,36 +5,21 @@
 // the other two hold theirs), and the plant's true motor angle (joint side, not the encoder's
 // counts) is recorded every period for `duration` s.
 //
-// Figures, against the commanded step A (y = theta - theta_before):
-//   rise time       10 % to 90 % of A, first crossings
-//   overshoot       (max y - A) / A in percent (0 if y never passes A)
-//   settling time   after the step, the last time |y - A| > the band: 2 % of |A| or one encoder
-//                   count, whichever is larger (the loop holds to a count, not finer; settled:
-//                   inside the band for at least the last 10 % of the record)
-//   steady state    A - mean of y over the last 10 % of the record
-//   the other motors' largest excursion from their held angle (the coupling the feedforward and
-//   the other loops leave)
+// The figures (rise time, overshoot, settling, steady state) are control::step_metrics's
+// (firmware/control/step_metrics.hpp, the same computation `hipctl step` makes on the bench),
+// plus the other motors' largest excursion from their held angle (the coupling the feedforward
+// and the other loops leave).
 #pragma once
 
 #include <string>
 #include <vector>
 
+#include "firmware/control/step_metrics.hpp"
 #include "firmware/model/parameters.hpp"
 
 namespace hip::sim::runner {
 
-struct StepMetrics {
-  double rise_time_s = 0;
-  double overshoot_pct = 0;
-  double settling_time_s = 0;
-  bool settled = false;
-  double steady_state_error = 0;  // rad, commanded minus final
-};
-
-// The figures of a response y(t) (t from the step) to a step of `amplitude` (see the header).
-// `min_band`: the settling band's floor (rad; one encoder count).
-StepMetrics step_metrics(const std::vector<double>& t, const std::vector<double>& y,
-                         double amplitude, double min_band = 0);
+using control::StepMetrics;
 
 struct StepResponse {
   int axis = 0;          // motor 1-3

@@ -6,7 +6,7 @@ if(NOT (TARGET hip_app AND TARGET hip_epos AND TARGET hip_hal_virtual))
 endif()
 
 add_executable(test_app test_controller_node.cpp test_status_dbc.cpp test_event_traffic.cpp test_param_store.cpp
-  test_param_upload.cpp test_operator_status.cpp test_capture.cpp)
+  test_param_upload.cpp test_operator_status.cpp test_capture.cpp test_step_command.cpp)
 target_link_libraries(test_app PRIVATE hip_app hip_epos hip_hal_virtual hip_model_toml GTest::gtest_main)
 target_compile_definitions(test_app PRIVATE HIP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 hip_target(test_app)

@@ -65,6 +65,14 @@ if(TARGET hipctl AND TARGET hip-sim AND TARGET hip-firmware)
                    $<TARGET_FILE:hipctl> $<TARGET_FILE:hip-firmware> $<TARGET_FILE:hip-sim> ${HIP_PYTHON})
   set_tests_properties(host_tools.hipctl_capture PROPERTIES TIMEOUT 120 RUN_SERIAL TRUE LABELS "realtime;python")
 endif()
+# hipctl step: one motor's step response over the bus (the capture of every cycle), against the
+# lockstep step response of the same step.
+if(TARGET hipctl AND TARGET hip-sim AND TARGET hip-firmware)
+  add_test(NAME host_tools.hipctl_step
+           COMMAND ${HIPCTL_NETNS} ${CMAKE_CURRENT_SOURCE_DIR}/test_hipctl_step.sh
+                   $<TARGET_FILE:hipctl> $<TARGET_FILE:hip-firmware> $<TARGET_FILE:hip-sim> ${HIP_PYTHON})
+  set_tests_properties(host_tools.hipctl_step PROPERTIES TIMEOUT 120 RUN_SERIAL TRUE LABELS "realtime;python")
+endif()
 # hipctl home against hip-firmware (its default with incremental encoders: homing_required) and
 # hip-sim --unknown-start (the plant powers up at a pose the controller does not know): refused
 # enable, homing with the configured method, the pose against the plant's, a move, homing again

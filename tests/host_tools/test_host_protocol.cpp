@@ -159,11 +159,12 @@ TEST(HostProtocol, CommandMapRoundTrips) {
   }
   EXPECT_EQ(in_frame, 8);
   EXPECT_EQ(command_of(Command::kRunTrajectory, 2), CommandType::kNone);
-  for (Command c : {Command::kTableBegin, Command::kTableFinish, Command::kMoveDuration})
+  for (Command c :
+       {Command::kTableBegin, Command::kTableFinish, Command::kMoveDuration, Command::kStep})
     EXPECT_EQ(command_of(c, 5), CommandType::kNone) << command_name(c);
   int known = 0;
   for (int v = 0; v < 256; ++v) known += known_command(static_cast<std::uint8_t>(v)) ? 1 : 0;
-  EXPECT_EQ(known, static_cast<int>(Command::kMoveDuration));  // 1..10, no gaps
+  EXPECT_EQ(known, static_cast<int>(Command::kStep));  // 1..11, no gaps
   EXPECT_FALSE(known_command(0));
 }
 
