@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# tests/host_tools/test_hipctl_home.sh HIPCTL HIP_FIRMWARE HIP_SIM [CONFIG]: `hipctl home` end to
+# tests/host_tools/test_hipctl_home.sh HIPCTL HIP_FIRMWARE HIP_SIM [CONFIG [FORM]]: `hipctl home` end to
 # end, three processes over the software bus inside tests/hal/run_in_netns.sh: hip-sim powers the
 # plant up at a pose drawn from a seed with its stops and index channels (--unknown-start 1);
 # hip-firmware is told nothing: its default with the paper rig's incremental encoders is
@@ -8,7 +8,10 @@
 # then enabled and its pose agrees with the plant's true pose (hip-sim's pose log); a small move
 # reaches its target; home is refused while enabled. Disabled again, `hipctl home --method
 # stop-negative-index` (-2) homes on the other stops and indexes, and the pose agrees again.
-# CONFIG (the firmware's --config) is the short form's faster search (homing_fast.toml).
+# CONFIG (the firmware's --config) is a faster search (homing_fast.toml, homing_short.toml).
+# FORM `short` (the default suite's form) ends after the first homing's pose check: one homing,
+# one enable, no move and no second homing, so that fewer seconds are exposed to a stall; the
+# full form (no FORM) runs every step above.
 #
 # A stall of this VM's scheduler (a SCHED_FIFO thread that does not run for up to 100 ms, README
 # "Faults per hour on a loaded host") trips the drives' 30 ms heartbeat consumer or the master's
@@ -17,7 +20,7 @@
 # the firmware's telemetry or between consecutive frames hip-sim handled (it handles a heartbeat
 # every 10 ms while it runs). A failure without such a gap fails at once, with both logs.
 set -u
-hipctl="$1"; fw="$2"; sim="$3"; config="${4:-}"
+hipctl="$1"; fw="$2"; sim="$3"; config="${4:-}"; form="${5:-full}"
 bus="udp:239.74.163.2:43177"
 tmp="$(mktemp -d)"
 pids=()
@@ -108,6 +111,13 @@ check_home_output "the controller's configured method"
 step "enabled after homing" recover_enabled bench_stable_mode enabled
 e1=$(pose_error_deg)
 echo "pose after homing with method -1: $e1 deg from the plant's"
+if [ "$form" = short ]; then
+  # The pose bound as below (one encoder count is 0.044 deg of motor angle).
+  awk -v a="$e1" 'BEGIN { exit !(a < 0.06) }' ||
+    fail "the controller's pose is not the plant's after homing: $e1 deg (method -1)"
+  echo "ok: hipctl home, short form (method -1; $stalls step(s) repeated after a proven stall)"
+  exit 0
+fi
 step "move after homing" recover_enabled timeout 20 "$hipctl" move --bus "$bus" --to 2,0,0 --deg --time 2
 err="$(printf '%s\n' "$out" | sed -n 's/.*final error \([0-9.]*\) deg.*/\1/p')"
 awk -v e="$err" 'BEGIN { exit !(e != "" && e < 0.2) }' || fail "move after homing: $out"
