@@ -135,7 +135,7 @@ void run_step(const StepArgs& a) {
   if (!arm.accepted()) throw Failure(fmt::format("step: capture arm: {}", arm.text()));
   c.watch(1e-3 * kPreStepCycles, nullptr);
   send_step(c, a.axis, counts, "step");
-  c.watch(a.duration + 0.05, nullptr);
+  c.watch(a.duration + 1e-3 * kLatencyCycles + 0.05, nullptr);  // the whole armed record
   c.expect_answering("step", 1.0);
   const HostReplyInfo probe =
       c.request(app::capture_control_frame(host::CaptureOp::kStop, 0, 0), "capture status");
