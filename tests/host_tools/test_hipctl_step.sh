@@ -66,7 +66,7 @@ d_rise = abs(b["rise_time_s"] - l["rise_time_s"])
 d_over = abs(b["overshoot_pct"] - l["overshoot_pct"])
 d_settle = abs(b["settling_time_s"] - l["settling_time_s"])
 print("differences: rise %.1f ms, overshoot %.2f points, settling %.1f ms" % (1e3 * d_rise, d_over, 1e3 * d_settle))
-TOL_RISE, TOL_OVER, TOL_SETTLE = 0.006, 2.0, 0.045  # measured: 0-5 ms, 1.17, 32-37 ms
+TOL_RISE, TOL_OVER, TOL_SETTLE = 0.006, 2.0, 0.045
 assert d_rise <= TOL_RISE, d_rise
 assert d_over <= TOL_OVER, d_over
 assert d_settle <= TOL_SETTLE, d_settle
