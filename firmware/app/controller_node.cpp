@@ -173,14 +173,13 @@ void ControllerNode::answer_host(hal::Nanos now) noexcept {
 
 // Outputs: the drive requests and torques to the master, and its RPDOs.
 void ControllerNode::send_targets(hal::Nanos now) noexcept {
-  // Targets: the controller's motor-shaft torques -> the master's link-side torques.
+  // Targets: the controller's motor-shaft torques, the unit the master's edge converts to per
+  // mille of the rated torque (units.hpp).
   std::array<canopen::Real, 3> tau{};
   for (std::size_t i = 0; i < 3 && i < master_.drive_count() && !homing_.driving(); ++i) {
     const bool stopping = shutdown_ != ShutdownState::kRunning;
     binding_.apply(master_, i, stopping ? control::DriveRequest::kDisable : out_.drive[i], now);
-    tau[i] = stopping ? canopen::Real(0)
-                      : static_cast<canopen::Real>(out_.torque[i]) *
-                            cfg_.master.drives[i].units.gear_ratio;
+    tau[i] = stopping ? canopen::Real(0) : static_cast<canopen::Real>(out_.torque[i]);
   }
   master_.set_targets(tau);
   master_.end_cycle(now);

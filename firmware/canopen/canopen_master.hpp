@@ -15,8 +15,8 @@
 //                                  // arrived or the deadline passed (deadline <= now: poll)
 //     for i: master.feedback(i)    // theta (rad), fresh, statusword/state, errors, counters
 //     ... control step ...
-//     master.set_targets(tau);     // link-side torques, N*m (0 is sent unless the drive is
-//                                  // in Operation enabled with goal enabled)
+//     master.set_targets(tau);     // motor-shaft torques, N*m (units.hpp; 0 is sent unless
+//                                  // the drive is in Operation enabled with goal enabled)
 //     master.end_cycle(now);       // RPDOs (torque every cycle, controlword on change), then
 //                                  // the non-cyclic work: boot-up, configuration SDOs, NMT
 //   commands (take effect in end_cycle): master.drive(i).enable(now), disable, quick_stop,

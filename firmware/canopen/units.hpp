@@ -2,13 +2,13 @@
 // (docs/DESIGN.md section 4).
 // Position actual (6064) is in quadrature counts of the motor encoder, torque (6071/6077) in per
 // mille of the motor rated torque (6076), velocity (606C/60FF) in motor rpm. Inside the firmware
-// everything is SI on the link side: theta in rad, thetadot in rad/s, tau in N*m (the torque dual
-// to theta, paper eq. 34-35).
+// everything is SI: angles and rates on the link side (theta in rad, thetadot in rad/s, the
+// model's joint coordinates, paper eq. 1-8), torque at the motor shaft (tau in N*m, what the
+// control core computes and what 6071 means: the gearhead's ratio and efficiency belong to the
+// dynamics model, eq. 34-35, so the edge does not convert torque through the gear).
 //
 //   theta     = 2*pi * (counts - zero_offset + 1/2) / (counts_per_turn * gear_ratio)
-//   tau_motor = tau / gear_ratio          (the drive is told motor-side torque; gear efficiency
-//                                          and friction belong to the dynamics model, not here)
-//   per mille = 1000 * tau_motor / rated_torque, rounded half away from zero, saturated to int16
+//   per mille = 1000 * tau / rated_torque, rounded half away from zero, saturated to int16
 //   rpm       = thetadot * gear_ratio * 60 / (2*pi)
 //
 // Why the half count: a quadrature counter changes its count at fixed edges of the code wheel,
@@ -35,7 +35,7 @@ struct AxisUnits {
   std::int32_t counts_per_turn = 4096;  // quadrature counts per motor turn (MR 1024 CPT x 4)
   S gear_ratio = S(1);                  // motor turns per link turn (theta_motor = ratio * theta)
   std::int32_t zero_offset = 0;         // counts at theta = 0 (the home pose)
-  S rated_torque = S(0.151);            // N*m, 6076 (5 A x 30.2 mNm/A, drive_config.hpp)
+  S rated_torque = S(0.151);            // N*m at the motor shaft, 6076 (drive_config.hpp)
 
   static constexpr S kTwoPi = S(6.283185307179586476925286766559);
 
@@ -103,16 +103,16 @@ std::int32_t rad_to_counts(S theta, const AxisUnits<S>& u) noexcept {
   return detail::floor_saturate<std::int32_t>(rel + S(u.zero_offset));
 }
 
-// Link torque tau (N*m) -> per mille of rated motor torque (6071), saturated to int16.
+// Motor-shaft torque tau (N*m) -> per mille of rated motor torque (6071), saturated to int16.
 template <typename S>
 std::int16_t torque_to_permille(S tau, const AxisUnits<S>& u) noexcept {
-  return detail::round_saturate<std::int16_t>(S(1000) * tau / (u.gear_ratio * u.rated_torque));
+  return detail::round_saturate<std::int16_t>(S(1000) * tau / u.rated_torque);
 }
 
-// Per mille of rated motor torque (6077 / 6071) -> link torque tau (N*m).
+// Per mille of rated motor torque (6077 / 6071) -> motor-shaft torque tau (N*m).
 template <typename S>
 constexpr S permille_to_torque(std::int16_t permille, const AxisUnits<S>& u) noexcept {
-  return S(permille) * u.rated_torque * u.gear_ratio / S(1000);
+  return S(permille) * u.rated_torque / S(1000);
 }
 
 // Motor rpm (606C) -> link rate thetadot (rad/s).

@@ -1,7 +1,7 @@
 // sim/runner/torque_override.hpp: test access at the CANopen edge of the lockstep runs. It sits
 // between the controller node and its bus port and, while set, replaces the target torque in
 // each drive's cyclic torque RPDO with a fixed motor-shaft torque (N*m), encoded exactly as the
-// master encodes it (canopen::torque_to_permille, link side = motor shaft x gear ratio). The
+// master encodes it (canopen::torque_to_permille of the motor-shaft torque). The
 // control core still runs and still requests the CiA 402 states; like the master, the override
 // puts a torque only into the RPDO of a drive in Operation enabled (otherwise the master's zero
 // goes out). Used by the sign-convention and workspace tests; never set in a normal run.
@@ -53,7 +53,7 @@ class TorqueOverrideBus final : public hal::CanBus {
       if (f.id != canopen::cob::rpdo(channel_->number, cfg_.drives[i].node)) continue;
       if (master_->feedback(i).state != canopen::cia402::State::kOperationEnabled) break;
       canopen::RpdoValues v{};
-      v.target_torque = canopen::torque_to_permille(tau_[i] * units_[i].gear_ratio, units_[i]);
+      v.target_torque = canopen::torque_to_permille(tau_[i], units_[i]);
       hal::CanFrame g{};
       g.id = f.id;
       if (canopen::encode_rpdo(channel_->mapping, v, g) != canopen::PdoStatus::kOk) break;

@@ -93,10 +93,36 @@ TEST(CanopenUnits, TorquePermilleBothWays) {
   EXPECT_EQ(torque_to_permille(-0.05, u), -250);
   EXPECT_DOUBLE_EQ(permille_to_torque(1000, u), 0.2);
   EXPECT_DOUBLE_EQ(permille_to_torque(-250, u), -0.05);
-  // Gear 5:1: link torque 1 N*m is 0.2 N*m at the motor = 1000 per mille.
+  // The torque is the motor shaft's on both sides of the edge: a gear 5:1 changes nothing.
   AxisUnits<double> g{4096, 5.0, 0, 0.2};
-  EXPECT_EQ(torque_to_permille(1.0, g), 1000);
-  EXPECT_DOUBLE_EQ(permille_to_torque(1000, g), 1.0);
+  EXPECT_EQ(torque_to_permille(0.2, g), 1000);
+  EXPECT_DOUBLE_EQ(permille_to_torque(1000, g), 0.2);
+}
+
+// The round trip at the edge with the leg payload's 12:1 gearhead, in both scalars: every per
+// mille comes back, and the motor-shaft torque comes back within half a per mille step, the gear
+// ratio nowhere in it (the core's torque goes to 6071 unscaled).
+template <typename S>
+void expect_motor_shaft_round_trip() {
+  AxisUnits<S> u{4096, S(12), 0, S(0.151)};
+  AxisUnits<S> direct{4096, S(1), 0, S(0.151)};
+  for (int pm = -32768; pm <= 32767; pm += 3) {
+    const auto p = static_cast<std::int16_t>(pm);
+    EXPECT_EQ(torque_to_permille(permille_to_torque(p, u), u), pm);
+    EXPECT_EQ(permille_to_torque(p, u), permille_to_torque(p, direct));
+  }
+  const S step = S(0.151) / S(1000);
+  for (S tau = S(-0.45); tau <= S(0.45); tau += S(0.000731)) {
+    EXPECT_EQ(torque_to_permille(tau, u), torque_to_permille(tau, direct)) << tau;
+    EXPECT_LE(std::abs(permille_to_torque(torque_to_permille(tau, u), u) - tau),
+              S(0.5) * step * S(1.0001))
+        << tau;
+  }
+}
+
+TEST(CanopenUnits, TorqueRoundTripIsMotorShaftWhateverTheGear) {
+  expect_motor_shaft_round_trip<double>();
+  expect_motor_shaft_round_trip<float>();
 }
 
 TEST(CanopenUnits, TorqueRoundTripAndRounding) {
