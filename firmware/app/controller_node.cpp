@@ -19,6 +19,13 @@ Real orientation_error(const std::array<Real, 3>& a, const std::array<Real, 3>& 
                                   model::Vec3<Real>(b[0], b[1], b[2]));
 }
 
+// The core's configuration with the node's period (NodeConfig::period is its one source), set in
+// the node's own copy: no NodeConfig temporary (on the MCU's stack it would not fit).
+const control::ControllerConfig<Real>& with_node_period(NodeConfig& c) noexcept {
+  c.controller.period = c.period;
+  return c.controller;
+}
+
 }  // namespace
 
 ControllerNode::ControllerNode(hal::CanBus& bus, const hal::Clock& clock,
@@ -29,15 +36,11 @@ ControllerNode::ControllerNode(hal::CanBus& bus, const hal::Clock& clock,
       forecast_(cfg_.period),
       observed_(tap_, clock, forecast_),
       master_(observed_, cfg_.master),
-      controller_(cfg_.controller),
-      offsets_known_(cfg_.offsets_known) {
-  canopen::BusLoadInput in{};
-  in.bitrate = cfg_.bitrate;
-  in.period_us = static_cast<std::uint32_t>(cfg_.period / 1000);
-  in.drives = cfg_.master.drive_count;
-  in.layout = cfg_.master.drive_params.layout;
-  in.host_frames = host::kFramesPerPeriod;
-  bus_load_ = canopen::cyclic_bus_load(in);
+      controller_(with_node_period(cfg_)),
+      offsets_known_(cfg_.offsets_known),
+      bus_load_input_(
+          canopen::bus_load_input(cfg_.master, cfg_.bitrate, cfg_.period, host::kFramesPerPeriod)),
+      bus_load_(canopen::cyclic_bus_load(bus_load_input_)) {
   snapshot_.bus_load_pct = static_cast<Real>(bus_load_.with_host_pct);  // fixed: not per cycle
   // The pause in jog frames that ends a stream: the jog's keepalive timeout (jog_stream_guard.hpp).
   // Through 32-bit microseconds: no double and no float to 64-bit conversion on the MCU.

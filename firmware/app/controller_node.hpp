@@ -119,8 +119,12 @@ class ControllerNode {
   Telemetry& telemetry() noexcept { return telemetry_; }
   const HostServer& host() const noexcept { return host_; }
   const StatusSnapshot& status() const noexcept { return snapshot_; }
-  // The configuration's computed figures (bus_load.hpp): cyclic worst case, with host traffic.
+  // The configuration's computed figures (bus_load.hpp): cyclic worst case, with host traffic,
+  // and their start-up line for the log.
   const canopen::BusLoad& bus_load() const noexcept { return bus_load_; }
+  std::size_t describe_bus_load(std::span<char> out) const noexcept {
+    return canopen::format_bus_load(bus_load_input_, bus_load_, out);
+  }
   const NodeCounters& counters() const noexcept { return counters_; }
   bool jog_running() const noexcept { return jog_running_; }
   // The parameter record's storage and what boot found (param_service.hpp): before start().
@@ -166,6 +170,7 @@ class ControllerNode {
   control::ControllerInput<Real> in_{};
   control::ControllerOutput<Real> out_{};
   StatusSnapshot snapshot_{};
+  canopen::BusLoadInput bus_load_input_{};  // the configuration's (canopen::bus_load_input)
   canopen::BusLoad bus_load_{};
   NodeCounters counters_{};
 

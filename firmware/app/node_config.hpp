@@ -71,8 +71,10 @@ struct GainLimits {
 };
 
 struct NodeConfig {
-  control::ControllerConfig<Real> controller{};
+  control::ControllerConfig<Real> controller{};  // its period is this config's (the node sets it)
   canopen::MasterConfig master{};
+  // The cycle's period and the bus's bit rate: their one source. The node gives the period to the
+  // control core (controller.period) and both to the bus-load figures (canopen::bus_load_input).
   hal::Nanos period = 1'000'000;
   hal::Nanos collect_offset = 500'000;  // TPDO collection deadline after the SYNC
   // The control step's nominal time after the SYNC: the time the trajectory is sampled at (the
@@ -81,7 +83,7 @@ struct NodeConfig {
   // ms).
   hal::Nanos step_time_offset = 500'000;
   hal::Nanos deadline_budget = 1'000'000;  // the cycle's work must end within this after SYNC
-  std::uint32_t bitrate = 1'000'000;       // bit/s, for the bus-load figures
+  std::uint32_t bitrate = 1'000'000;       // bit/s (see period)
   GainLimits gain_limits{};
   int shutdown_cycles = 50;
   hal::Nanos reset_drive_timeout =
@@ -117,7 +119,6 @@ NodeConfig make_node_config(const model::Parameters<S>& p, BusKind bus = BusKind
   NodeConfig c;
   const model::Parameters<Real> pr = model::cast_parameters<Real>(p);
   c.controller = control::default_controller_config<Real>(pr);
-  c.controller.period = c.period;
   const model::GainBounds b = model::gain_bounds(model::cast_parameters<double>(p));
   for (std::size_t i = 0; i < 3; ++i) {
     c.gain_limits.kp_min[i] = static_cast<Real>(b.kp_min[i]);

@@ -5,7 +5,6 @@
 // API (call from the 1 kHz cycle, in this order; docs/DESIGN.md section 2):
 //
 //   CanopenMaster master(bus, config);       // fixed capacity, no allocation anywhere
-//   master.describe_bus_load(buf);           // the start-up log line (cyclic bus load, budget)
 //   master.start(now);                       // once: boot-up detection begins
 //   every period, at t = k * period:
 //     master.begin_cycle(now);     // late frames drained (counted, not used), missing TPDOs of
@@ -92,9 +91,17 @@ struct MasterConfig {
   std::uint8_t boot_retries = 3;
   hal::Nanos transition_timeout = Cia402Drive::kDefaultTransitionTimeout;
   hal::Nanos controlword_resend = 10'000'000;  // re-send RPDO2 while a transition is pending
-  std::uint32_t bitrate = 1'000'000;           // for the bus-load figure only
-  std::uint32_t period_us = 1000;              // the SYNC period the application runs
 };
+
+// The bus-load input (bus_load.hpp) of the drives and PDO layout of `m`, with SYNC every `period`
+// at `bitrate` and `host_frames` host protocol frames per period. The master runs whatever period
+// its caller cycles it at and never looks at the bit rate, so both come from the caller (the
+// node's configuration, or hipctl busload's options): the one place the input is put together.
+inline BusLoadInput bus_load_input(const MasterConfig& m, std::uint32_t bitrate, hal::Nanos period,
+                                   std::uint32_t host_frames) noexcept {
+  return BusLoadInput{bitrate, static_cast<std::uint32_t>(period / 1000), m.drive_count,
+                      m.drive_params.layout, host_frames};
+}
 
 enum class MasterPhase : std::uint8_t { kIdle, kStartingUp, kOperational, kFailed };
 
@@ -217,15 +224,6 @@ class CanopenMaster {
   const MasterErrorInfo& error() const noexcept { return error_; }
   const MasterCounters& counters() const noexcept { return counters_; }
   const ConfigTable& config_table(std::size_t i) const noexcept { return slots_[i].table; }
-  // The cyclic load of this configuration (bus_load.hpp) and its start-up line for the log.
-  BusLoadInput bus_load_input() const noexcept {
-    return BusLoadInput{cfg_.bitrate, cfg_.period_us, static_cast<std::uint32_t>(count_),
-                        cfg_.drive_params.layout};
-  }
-  BusLoad bus_load() const noexcept { return cyclic_bus_load(bus_load_input()); }
-  std::size_t describe_bus_load(std::span<char> out) const noexcept {
-    return format_bus_load(bus_load_input(), bus_load(), out);
-  }
 
  private:
   enum class Boot : std::uint8_t { kWaiting, kConfiguring, kReadingStatus, kStarted, kFailed };

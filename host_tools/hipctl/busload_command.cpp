@@ -11,6 +11,7 @@
 
 #include "firmware/app/host_protocol.hpp"
 #include "firmware/canopen/bus_load.hpp"
+#include "firmware/canopen/canopen_master.hpp"
 #include "firmware/port/linux/cli_checks.hpp"
 #include "host_tools/hipctl/cli_error.hpp"
 #include "host_tools/hipctl/commands.hpp"
@@ -36,11 +37,12 @@ long checked(std::string_view what, const std::string& text, long lo, long hi) {
 
 void run_busload(const BusloadOptions& o) {
   using namespace hip::canopen;
-  BusLoadInput in{};
-  in.bitrate = static_cast<std::uint32_t>(checked("--bitrate", o.bitrate, 10'000, 1'000'000));
-  in.period_us = static_cast<std::uint32_t>(checked("--period-us", o.period_us, 100, 1'000'000));
-  in.drives = static_cast<std::uint32_t>(checked("--drives", o.drives, 1, 8));
-  in.host_frames = app::host::kFramesPerPeriod;
+  const auto bitrate =
+      static_cast<std::uint32_t>(checked("--bitrate", o.bitrate, 10'000, 1'000'000));
+  const hal::Nanos period = 1000 * checked("--period-us", o.period_us, 100, 1'000'000);
+  MasterConfig m{};  // the controller's drives and PDO layout, with --drives of them
+  m.drive_count = static_cast<std::uint8_t>(checked("--drives", o.drives, 1, 8));
+  const BusLoadInput in = bus_load_input(m, bitrate, period, app::host::kFramesPerPeriod);
   const BusLoad b = cyclic_bus_load(in);
   const bool ok = b.worst_pct <= kCyclicLoadBudgetPct;
   const bool host_ok = b.with_host_pct <= kWithHostLoadBudgetPct;

@@ -96,7 +96,6 @@ LockstepRunner::LockstepRunner(const LockstepOptions& options) : opt_(options) {
   app::NodeConfig nc = app::make_node_config(opt_.controller.parameters);
   nc.controller = opt_.controller;
   nc.period = opt_.period;
-  nc.controller.period = opt_.period;
   nc.collect_offset = opt_.collect_offset;
   nc.deadline_budget = opt_.period;
   nc.bitrate = opt_.bitrate;

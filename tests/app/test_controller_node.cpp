@@ -502,6 +502,28 @@ TEST_F(NodeTest, StatusFramesFitTheBusBudget) {
   EXPECT_NEAR(rig.node().bus_load().with_host_pct, 70.0, 1e-9);
 }
 
+// NodeConfig's period and bit rate are their one source: the control core runs at that period
+// (nobody sets controller.period by hand) and the bus-load figures and their line use both.
+TEST(ControllerNodeConfig, PeriodAndBitrateComeFromTheNodeConfig) {
+  hal::ManualClock clock;
+  hal::VirtualBus bus(clock, hal::VirtualBusConfig{});
+  NodeConfig cfg = make_node_config(bare_motor_parameters());
+  cfg.period = 2'000'000;
+  cfg.bitrate = 500'000;
+  ASSERT_EQ(cfg.controller.period, 1'000'000);
+  auto ep = bus.open_endpoint();
+  const auto node = std::make_unique<ControllerNode>(*ep, clock, cfg);
+  EXPECT_EQ(node->controller().config().period, 2'000'000);
+  EXPECT_EQ(node->config().controller.period, 2'000'000);
+  EXPECT_DOUBLE_EQ(node->bus_load().period_bits, 1000.0);  // 2 ms at 500 kbit/s
+  EXPECT_DOUBLE_EQ(node->bus_load().worst_pct, 56.5);
+  std::array<char, 256> buf{};
+  const std::string line(buf.data(), node->describe_bus_load(buf));
+  EXPECT_NE(line.find("3 drives, 2000 us period, 500000 bit/s: cyclic worst case 565 bits"),
+            std::string::npos)
+      << line;
+}
+
 TEST_F(NodeTest, ShutdownDisablesTheDrivesThenStopsThePdos) {
   bring_up();
   rig.node().request_shutdown(rig.clock().now());

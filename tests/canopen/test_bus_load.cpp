@@ -6,6 +6,7 @@
 #include <string_view>
 
 #include "firmware/canopen/bus_load.hpp"
+#include "firmware/canopen/canopen_master.hpp"
 
 namespace hip::canopen {
 namespace {
@@ -113,6 +114,26 @@ TEST(CanopenBusLoad, StartupLineNamesTheFigures) {
   std::array<char, 8> small{};
   EXPECT_EQ(format_bus_load(in, b, small), 7u);
   EXPECT_EQ(small[7], '\0');
+}
+
+// The one builder of the input: the master configuration's drive count and PDO layout, the
+// caller's period (ns to the input's us) and bit rate, and its host frames.
+TEST(CanopenBusLoad, InputFromTheMasterConfigurationAndTheCallersTiming) {
+  MasterConfig m{};
+  m.drive_count = 2;
+  m.drive_params.layout.tpdo_count = 1;  // the position TPDO alone
+  const BusLoadInput in = bus_load_input(m, 500'000, 2'000'000, 3);
+  EXPECT_EQ(in.bitrate, 500'000u);
+  EXPECT_EQ(in.period_us, 2000u);
+  EXPECT_EQ(in.drives, 2u);
+  EXPECT_EQ(in.host_frames, 3u);
+  EXPECT_EQ(in.layout.tpdo_count, 1u);
+  EXPECT_EQ(in.layout.rpdo_count, m.drive_params.layout.rpdo_count);
+  // 2 ms at 500 kbit/s is 1000 bit times; the defaults are the figures of the start-up line.
+  EXPECT_DOUBLE_EQ(cyclic_bus_load(in).period_bits, 1000.0);
+  const BusLoadInput d = bus_load_input(MasterConfig{}, 1'000'000, 1'000'000, 1);
+  EXPECT_DOUBLE_EQ(cyclic_bus_load(d).worst_pct, 56.5);
+  EXPECT_DOUBLE_EQ(cyclic_bus_load(d).with_host_pct, 70.0);
 }
 
 }  // namespace

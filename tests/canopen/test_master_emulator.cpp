@@ -345,16 +345,21 @@ TEST(CanopenMasterEmulator, DriveRebootWhileRunningIsReconfiguredAndLeftDisabled
 namespace hip::canopen {
 namespace {
 
+// The rig's master configuration, period and bit rate through the one input builder
+// (bus_load_input) and the start-up line, with the controller's one host frame per period.
 TEST(CanopenMasterEmulator, StartUpLineReportsTheConfiguredLoad) {
-  test::LockstepRig rig;
+  const test::RigOptions o{};
+  test::LockstepRig rig(o);
+  const BusLoadInput in =
+      bus_load_input(test::LockstepRig::default_master_config(3), o.bitrate, o.period, 1);
   std::array<char, 256> buf{};
-  const std::size_t n = rig.master().describe_bus_load(buf);
+  const std::size_t n = format_bus_load(in, cyclic_bus_load(in), buf);
   const std::string line(buf.data(), n);
   EXPECT_NE(
       line.find("3 drives, 1000 us period, 1000000 bit/s: cyclic worst case 565 bits (56.5 %"),
       std::string::npos)
       << line;
-  EXPECT_DOUBLE_EQ(rig.master().bus_load().worst_pct, 56.5);
+  EXPECT_DOUBLE_EQ(cyclic_bus_load(in).worst_pct, 56.5);
   // The measured medium occupancy of the cyclic traffic stays within the computed worst case.
   ASSERT_TRUE(rig.start_up());
   ASSERT_TRUE(rig.enable());

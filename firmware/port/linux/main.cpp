@@ -267,13 +267,7 @@ int run(const Options& o) {
   auto node = std::make_unique<app::ControllerNode>(timed_bus, hal::monotonic_clock(), cfg);
   if (store) node->attach_params(store.get(), boot.motion_locked);
   char line[256];
-  canopen::BusLoadInput bl{};
-  bl.bitrate = cfg.bitrate;
-  bl.period_us = static_cast<std::uint32_t>(cfg.period / 1000);
-  bl.drives = cfg.master.drive_count;
-  bl.layout = cfg.master.drive_params.layout;
-  bl.host_frames = app::host::kFramesPerPeriod;
-  canopen::format_bus_load(bl, node->bus_load(), line);
+  node->describe_bus_load(line);
   std::fprintf(stderr, "hip-firmware: %s\n", line);
 
   port::JitterReport jitter(samples);
