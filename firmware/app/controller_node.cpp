@@ -19,6 +19,12 @@ Real orientation_error(const std::array<Real, 3>& a, const std::array<Real, 3>& 
                                   model::Vec3<Real>(b[0], b[1], b[2]));
 }
 
+// The oldest latched fault after the step (none: code kNone, axis kAllAxes), from the core's
+// output: the one place the node reads it, once a cycle (nothing after the step changes it).
+control::FaultRecord first_fault(const control::ControllerOutput<Real>& out) noexcept {
+  return out.fault_count ? out.faults[0] : control::FaultRecord{};
+}
+
 // The core's configuration with the node's period (NodeConfig::period is its one source), set in
 // the node's own copy: no NodeConfig temporary (on the MCU's stack it would not fit).
 const control::ControllerConfig<Real>& with_node_period(NodeConfig& c) noexcept {
@@ -82,12 +88,13 @@ void ControllerNode::finish_cycle(hal::Nanos now, hal::Nanos collect_deadline) n
   step_inputs(now);
   controller_.step(in_, out_);
   const hal::Nanos t_stepped = clock_->now();
+  const control::FaultRecord fault = first_fault(out_);
   binding_.note_seen(master_);
-  answer_host(now);
+  answer_host(now, fault.code);
   homing_step(now);
   send_targets(now);
   const hal::Nanos t_sent = clock_->now();
-  host_stage(now);
+  host_stage(now, fault);
   if (shutdown_ == ShutdownState::kDisabling) shutdown_step();
   const hal::Nanos t_end = clock_->now();
   record_timing(t_collected, t_stepped, t_sent, t_end);
@@ -101,7 +108,6 @@ void ControllerNode::step_inputs(hal::Nanos now) noexcept {
   // same on every bus kind and port, whatever collection deadline the bus needs (node_config.hpp).
   in_.now = cycle_start_ + cfg_.step_time_offset;
   in_.drives_configured = master_.operational();
-  binding_.feedback(master_, in_.axis);
   in_.command = control::HostCommand<Real>{};
   bool estop = false;
   if (!reset_pending_ || host_.emergency_stop_pending()) {
@@ -133,11 +139,11 @@ void ControllerNode::step_inputs(hal::Nanos now) noexcept {
   in_.emergency_stop = estop;
   in_.shutdown =
       shutdown_ != ShutdownState::kRunning;  // the core leaves enabled / moving for ready
+  // The drives' feedback, taken once, after a fault reset has cleared the EMCYs the core has seen.
   if (in_.command.type == control::CommandType::kReset &&
-      controller_.mode() == control::Mode::kFault) {
+      controller_.mode() == control::Mode::kFault)
     binding_.clear_seen_emcy();
-    binding_.feedback(master_, in_.axis);
-  }
+  binding_.feedback(master_, in_.axis);
   const JogSetpoint jog = host_.take_jog();
   in_.jog.setpoint = jog.rates;
   in_.jog.keepalive = jog.fresh;
@@ -147,10 +153,7 @@ void ControllerNode::step_inputs(hal::Nanos now) noexcept {
 }
 
 // Telemetry to the host, part one: the replies to what the step decided.
-void ControllerNode::answer_host(hal::Nanos now) noexcept {
-  const control::FaultCode fault = controller_.supervisor().count()
-                                       ? controller_.supervisor().fault(0).code
-                                       : control::FaultCode::kNone;
+void ControllerNode::answer_host(hal::Nanos now, control::FaultCode fault) noexcept {
   if (out_.reply.valid) {
     host_.reply(out_.reply, fault);
     if (out_.reply.accepted && out_.reply.command == control::CommandType::kJog) {
@@ -247,10 +250,8 @@ void ControllerNode::homing_step(hal::Nanos now) noexcept {
   if (was_driving && !homing_.driving()) binding_.forget();  // the core's requests apply again
 }
 
-void ControllerNode::host_stage(hal::Nanos now) noexcept {
-  const control::FaultCode fault = controller_.supervisor().count()
-                                       ? controller_.supervisor().fault(0).code
-                                       : control::FaultCode::kNone;
+void ControllerNode::host_stage(hal::Nanos now, const control::FaultRecord& first) noexcept {
+  const control::FaultCode fault = first.code;
   hal::CanFrame f{};
   const control::Mode mode = controller_.mode();
   const bool still = mode == control::Mode::kBoot || mode == control::Mode::kConfiguring ||
@@ -268,10 +269,10 @@ void ControllerNode::host_stage(hal::Nanos now) noexcept {
     }
   }
   GainRequest g;
-  while (host_.take_gain(g)) apply_gain(g);
+  while (host_.take_gain(g)) apply_gain(g, fault);
   host_.apply_table_ops(controller_, fault);  // table upload rows (host_server.hpp)
 
-  fill_snapshot(now);
+  fill_snapshot(now, first);
   const bool period_busy = forecast_.busy(cycle_start_, cycle_start_ + cfg_.period);
   // A record read-back or a capture fetch takes the host frame of a quiet period once the replies
   // are out.
@@ -287,7 +288,7 @@ void ControllerNode::host_stage(hal::Nanos now) noexcept {
 
 // Gains change through Controller::configure, which the core refuses while it drives the motors
 // (a gain step under load would be a torque step): the host disables first.
-void ControllerNode::apply_gain(const GainRequest& g) noexcept {
+void ControllerNode::apply_gain(const GainRequest& g, control::FaultCode fault) noexcept {
   if (g.read)
     return host_.reply(host::id::kGain, g.seq, host::RefusalReason::kAccepted, gain_in_force(g));
   control::ControllerConfig<Real> c = controller_.config();
@@ -312,9 +313,6 @@ void ControllerNode::apply_gain(const GainRequest& g) noexcept {
         break;
     }
   }
-  const control::FaultCode fault = controller_.supervisor().count()
-                                       ? controller_.supervisor().fault(0).code
-                                       : control::FaultCode::kNone;
   if (controller_.configure(c)) {
     ++counters_.gain_changes;
     host_.reply(host::id::kGain, g.seq, host::RefusalReason::kAccepted);
@@ -356,14 +354,13 @@ std::uint32_t ControllerNode::gain_in_force(const GainRequest& g) const noexcept
   return std::bit_cast<std::uint32_t>(static_cast<float>(v));
 }
 
-void ControllerNode::fill_snapshot(hal::Nanos now) noexcept {
+void ControllerNode::fill_snapshot(hal::Nanos now, const control::FaultRecord& first) noexcept {
   const auto& t = out_.telemetry;
   StatusSnapshot& s = snapshot_;
-  const auto& sup = controller_.supervisor();
   s.mode = out_.mode;
   s.fault_count = out_.fault_count;
-  s.first_fault = sup.count() ? sup.fault(0).code : control::FaultCode::kNone;
-  s.fault_axis = sup.count() ? sup.fault(0).axis : control::kAllAxes;
+  s.first_fault = first.code;
+  s.fault_axis = first.axis;
   s.drive_flags = 0;
   for (std::size_t i = 0; i < 3 && i < master_.drive_count(); ++i) {
     const control::DriveStatus d = drive_status(master_.feedback(i));

@@ -136,16 +136,17 @@ class ControllerNode {
   const CaptureService& capture() const noexcept { return capture_; }
 
  private:
-  void host_stage(hal::Nanos now) noexcept;
+  // The stages after the step take the cycle's first fault from finish_cycle (first_fault).
+  void host_stage(hal::Nanos now, const control::FaultRecord& first) noexcept;
   // The stages of finish_cycle, in order (controller_node.cpp).
   void step_inputs(hal::Nanos now) noexcept;
-  void answer_host(hal::Nanos now) noexcept;
+  void answer_host(hal::Nanos now, control::FaultCode fault) noexcept;
   void send_targets(hal::Nanos now) noexcept;
   void record_timing(hal::Nanos t_collected, hal::Nanos t_stepped, hal::Nanos t_sent,
                      hal::Nanos t_end) noexcept;
-  void apply_gain(const GainRequest& g) noexcept;
+  void apply_gain(const GainRequest& g, control::FaultCode fault) noexcept;
   std::uint32_t gain_in_force(const GainRequest& g) const noexcept;
-  void fill_snapshot(hal::Nanos now) noexcept;
+  void fill_snapshot(hal::Nanos now, const control::FaultRecord& first) noexcept;
   void shutdown_step() noexcept;
   void homing_inputs() noexcept;
   void homing_step(hal::Nanos now) noexcept;

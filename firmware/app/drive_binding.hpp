@@ -139,8 +139,6 @@ class DriveBinding {
     return false;
   }
 
-  control::DriveRequest last_request(std::size_t i) const noexcept { return last_[i]; }
-
  private:
   std::array<std::uint32_t, 3> emcy_base_{}, emcy_seen_{};
   // The master's drives start with the goal "switch on disabled", which is kDisable.
