@@ -46,7 +46,7 @@ MeasuredTorque measured_torque(const canopen::CanopenMaster& m) noexcept {
   for (std::size_t i = 0; i < 3 && i < m.drive_count(); ++i) {
     const canopen::DriveFeedback& fb = m.feedback(i);
     if (!fb.torque_fresh) continue;
-    t.motor[i] = static_cast<Real>(fb.torque_actual / m.units(i).gear_ratio);
+    t.motor[i] = static_cast<Real>(fb.torque_actual);
     t.measured = static_cast<std::uint8_t>(t.measured | 1u << i);
   }
   return t;

@@ -119,8 +119,12 @@ class ControllerNode {
   Telemetry& telemetry() noexcept { return telemetry_; }
   const HostServer& host() const noexcept { return host_; }
   const StatusSnapshot& status() const noexcept { return snapshot_; }
-  // The configuration's computed figures (bus_load.hpp): cyclic worst case, with host traffic.
+  // The configuration's computed figures (bus_load.hpp): cyclic worst case, with host traffic,
+  // and their start-up line for the log.
   const canopen::BusLoad& bus_load() const noexcept { return bus_load_; }
+  std::size_t describe_bus_load(std::span<char> out) const noexcept {
+    return canopen::format_bus_load(bus_load_input_, bus_load_, out);
+  }
   const NodeCounters& counters() const noexcept { return counters_; }
   bool jog_running() const noexcept { return jog_running_; }
   // The parameter record's storage and what boot found (param_service.hpp): before start().
@@ -132,16 +136,17 @@ class ControllerNode {
   const CaptureService& capture() const noexcept { return capture_; }
 
  private:
-  void host_stage(hal::Nanos now) noexcept;
+  // The stages after the step take the cycle's first fault from finish_cycle (first_fault).
+  void host_stage(hal::Nanos now, const control::FaultRecord& first) noexcept;
   // The stages of finish_cycle, in order (controller_node.cpp).
   void step_inputs(hal::Nanos now) noexcept;
-  void answer_host(hal::Nanos now) noexcept;
+  void answer_host(hal::Nanos now, control::FaultCode fault) noexcept;
   void send_targets(hal::Nanos now) noexcept;
   void record_timing(hal::Nanos t_collected, hal::Nanos t_stepped, hal::Nanos t_sent,
                      hal::Nanos t_end) noexcept;
-  void apply_gain(const GainRequest& g) noexcept;
+  void apply_gain(const GainRequest& g, control::FaultCode fault) noexcept;
   std::uint32_t gain_in_force(const GainRequest& g) const noexcept;
-  void fill_snapshot(hal::Nanos now) noexcept;
+  void fill_snapshot(hal::Nanos now, const control::FaultRecord& first) noexcept;
   void shutdown_step() noexcept;
   void homing_inputs() noexcept;
   void homing_step(hal::Nanos now) noexcept;
@@ -166,6 +171,7 @@ class ControllerNode {
   control::ControllerInput<Real> in_{};
   control::ControllerOutput<Real> out_{};
   StatusSnapshot snapshot_{};
+  canopen::BusLoadInput bus_load_input_{};  // the configuration's (canopen::bus_load_input)
   canopen::BusLoad bus_load_{};
   NodeCounters counters_{};
 

@@ -5,7 +5,6 @@
 // API (call from the 1 kHz cycle, in this order; docs/DESIGN.md section 2):
 //
 //   CanopenMaster master(bus, config);       // fixed capacity, no allocation anywhere
-//   master.describe_bus_load(buf);           // the start-up log line (cyclic bus load, budget)
 //   master.start(now);                       // once: boot-up detection begins
 //   every period, at t = k * period:
 //     master.begin_cycle(now);     // late frames drained (counted, not used), missing TPDOs of
@@ -15,8 +14,8 @@
 //                                  // arrived or the deadline passed (deadline <= now: poll)
 //     for i: master.feedback(i)    // theta (rad), fresh, statusword/state, errors, counters
 //     ... control step ...
-//     master.set_targets(tau);     // link-side torques, N*m (0 is sent unless the drive is
-//                                  // in Operation enabled with goal enabled)
+//     master.set_targets(tau);     // motor-shaft torques, N*m (units.hpp; 0 is sent unless
+//                                  // the drive is in Operation enabled with goal enabled)
 //     master.end_cycle(now);       // RPDOs (torque every cycle, controlword on change), then
 //                                  // the non-cyclic work: boot-up, configuration SDOs, NMT
 //   commands (take effect in end_cycle): master.drive(i).enable(now), disable, quick_stop,
@@ -101,9 +100,17 @@ struct MasterConfig {
   std::uint8_t boot_retries = 3;
   hal::Nanos transition_timeout = Cia402Drive::kDefaultTransitionTimeout;
   hal::Nanos controlword_resend = 10'000'000;  // re-send RPDO2 while a transition is pending
-  std::uint32_t bitrate = 1'000'000;           // for the bus-load figure only
-  std::uint32_t period_us = 1000;              // the SYNC period the application runs
 };
+
+// The bus-load input (bus_load.hpp) of the drives and PDO layout of `m`, with SYNC every `period`
+// at `bitrate` and `host_frames` host protocol frames per period. The master runs whatever period
+// its caller cycles it at and never looks at the bit rate, so both come from the caller (the
+// node's configuration, or hipctl busload's options): the one place the input is put together.
+inline BusLoadInput bus_load_input(const MasterConfig& m, std::uint32_t bitrate, hal::Nanos period,
+                                   std::uint32_t host_frames) noexcept {
+  return BusLoadInput{bitrate, static_cast<std::uint32_t>(period / 1000), m.drive_count,
+                      m.drive_params.layout, host_frames};
+}
 
 enum class MasterPhase : std::uint8_t { kIdle, kStartingUp, kOperational, kFailed };
 
@@ -179,7 +186,7 @@ struct DriveFeedback {
   std::uint64_t statusword_missed = 0;  // event-timer statusword TPDOs inferred lost from gaps
   std::uint64_t heartbeat_missed = 0;   // drive heartbeats inferred lost from gaps
   std::uint32_t reboots = 0;            // boot-ups seen after start-up (drive reconfigured)
-  Real torque_actual = 0;  // N*m, link side, from 6077 (only while this drive is the torque probe)
+  Real torque_actual = 0;  // N*m, motor shaft, from 6077 (only while this drive is the torque probe)
   bool torque_fresh = false;  // torque_actual came with this SYNC's TPDO1
   bool remapping = false;     // the torque probe's remap of TPDO1 is running on this drive
 };
@@ -229,14 +236,6 @@ class CanopenMaster {
   const MasterErrorInfo& error() const noexcept { return error_; }
   const MasterCounters& counters() const noexcept { return counters_; }
   const ConfigTable& config_table(std::size_t i) const noexcept { return slots_[i].table; }
-  // The cyclic load of this configuration (bus_load.hpp) and its start-up line for the log.
-  BusLoadInput bus_load_input() const noexcept {
-    BusLoadInput in{cfg_.bitrate, cfg_.period_us, static_cast<std::uint32_t>(count_),
-                    cfg_.drive_params.layout};
-    in.probed_drives = probe_ >= 0 ? 1u : 0u;
-    in.probe_layout = probe_layout_;
-    return in;
-  }
   // The torque probe (see the header): drive index, or kNoProbe. False if the index is out of range
   // or the layout's TPDO1 has no room for 6077.
   static constexpr int kNoProbe = -1;
@@ -244,9 +243,11 @@ class CanopenMaster {
   int torque_probe() const noexcept { return probe_; }  // whose TPDO1 carries 6077 now
   int torque_probe_target() const noexcept { return probe_target_; }
   bool remapping() const noexcept;  // a remap is running, or one is still to come
-  BusLoad bus_load() const noexcept { return cyclic_bus_load(bus_load_input()); }
-  std::size_t describe_bus_load(std::span<char> out) const noexcept {
-    return format_bus_load(bus_load_input(), bus_load(), out);
+  // `in` (bus_load_input) with the probe in force now: its drive's TPDO1 carries 6077 too.
+  BusLoadInput with_torque_probe(BusLoadInput in) const noexcept {
+    in.probed_drives = probe_ >= 0 ? 1u : 0u;
+    in.probe_layout = probe_layout_;
+    return in;
   }
 
  private:

@@ -42,6 +42,13 @@ std::vector<double> cyclic_bits_per_period(const std::vector<std::string>& lines
 
 bool probe_settled(LockstepRig& rig) { return !rig.master().remapping(); }
 
+// The cyclic load of the rig's configuration with the probe the master has in force now.
+BusLoad load_now(LockstepRig& rig) {
+  const test::RigOptions o{};
+  return cyclic_bus_load(rig.master().with_torque_probe(
+      bus_load_input(LockstepRig::default_master_config(3), o.bitrate, o.period, 0)));
+}
+
 TEST(CanopenTorqueProbe, OneDriveAtATimeIs585BitsWithinTheBudget) {
   BusLoadInput in{1'000'000, 1000, 3, kMinimalCstLayout};
   in.probed_drives = 1;
@@ -72,7 +79,7 @@ TEST(CanopenTorqueProbe, RemapServesTorqueActualAtTheMeasuredLoad) {
   EXPECT_EQ(rig.drive(1).od().get({0x1A00, 2}), 0x60770010);
   EXPECT_EQ(rig.drive(0).od().get({0x1A00, 0}), 1);
   EXPECT_EQ(rig.drive(1).nmt_state(), NmtState::kOperational);
-  EXPECT_EQ(rig.master().bus_load().worst_bits, 585);
+  EXPECT_EQ(load_now(rig).worst_bits, 585);
 
   ASSERT_TRUE(rig.enable()) << rig.master().feedback(1).error.name();
   rig.start_recording();
@@ -103,7 +110,7 @@ TEST(CanopenTorqueProbe, RemapServesTorqueActualAtTheMeasuredLoad) {
   EXPECT_EQ(rig.master().feedback(1).pdo_errors, 0u);
   EXPECT_EQ(rig.master().feedback(1).tpdo_missed, 0u);
   const auto& u = rig.master().units(1);
-  EXPECT_LE(worst, 0.5e-3 * u.rated_torque * u.gear_ratio + 1e-9);  // half a per mille step
+  EXPECT_LE(worst, 0.5e-3 * u.rated_torque + 1e-9);  // half a per mille step (motor shaft)
 }
 
 TEST(CanopenTorqueProbe, MovesToAnotherDriveAndBack) {
@@ -120,7 +127,7 @@ TEST(CanopenTorqueProbe, MovesToAnotherDriveAndBack) {
   ASSERT_TRUE(rig.run_until([&] { return probe_settled(rig); }, 500));
   EXPECT_EQ(rig.master().torque_probe(), CanopenMaster::kNoProbe);
   for (std::size_t i = 0; i < 3; ++i) EXPECT_EQ(rig.drive(i).od().get({0x1A00, 0}), 1);
-  EXPECT_EQ(rig.master().bus_load().worst_bits, 565);
+  EXPECT_EQ(load_now(rig).worst_bits, 565);
   rig.cycle();
   for (std::size_t i = 0; i < 3; ++i) {
     EXPECT_TRUE(rig.master().feedback(i).fresh);
