@@ -170,7 +170,9 @@ class HostServer {
   bool take_gain(GainRequest& out) noexcept { return gains_.pop(out); }
 
   // The table upload's frames, applied to the controller's table (Controller::table_begin/push/
-  // finish/abort) in the host stage; answers begin and finish.
+  // finish/abort) in the host stage; answers begin and finish. The finish's spline is built
+  // kTableBuildRowsPerCycle rows per call (trajectory_table.hpp), answered when it is built.
+  static constexpr std::size_t kTableBuildRowsPerCycle = 64;
   template <typename Ctl>
   void apply_table_ops(Ctl& controller, control::FaultCode fault) noexcept;
 
@@ -214,6 +216,8 @@ class HostServer {
   Real upload_t_ = 0;
   control::TableStatus upload_status_ = control::TableStatus::kOk;
   std::uint16_t upload_bad_row_ = 0;
+  bool table_building_ = false;  // a finish waits for its build
+  std::uint8_t table_build_seq_ = 0;
   void table_reply(std::uint8_t seq, control::TableStatus st, std::uint16_t row,
                    control::FaultCode f) noexcept;
   void decode_table(const hal::CanFrame& f) noexcept;
@@ -242,9 +246,17 @@ void HostServer::apply_table_ops(Ctl& c, control::FaultCode fault) noexcept {
     upload_status_ = st;
     upload_bad_row_ = row;
   };
+  if (table_building_) {
+    const control::TableLoadResult r = c.table_build(kTableBuildRowsPerCycle);
+    table_building_ = c.table_building();
+    if (!table_building_)
+      table_reply(table_build_seq_, r.status, static_cast<std::uint16_t>(r.line), fault);
+  }
   while (table_ops_.pop(op)) {
     switch (op.kind) {
       case TableOp::Kind::kBegin: {
+        if (table_building_) table_reply(table_build_seq_, TableStatus::kBusy, 0, fault);
+        table_building_ = false;  // the new upload drops the build
         const control::TableLoadResult r = c.table_begin();
         upload_open_ = r.status == TableStatus::kOk;
         upload_rows_ = op.count;
@@ -303,8 +315,11 @@ void HostServer::apply_table_ops(Ctl& c, control::FaultCode fault) noexcept {
           table_reply(op.seq, upload_status_, upload_bad_row_, fault);
           break;
         }
-        const control::TableLoadResult r = c.table_finish();
-        table_reply(op.seq, r.status, static_cast<std::uint16_t>(r.line), fault);
+        const control::TableLoadResult r = c.table_finish_start();
+        table_building_ = c.table_building();
+        table_build_seq_ = op.seq;
+        if (!table_building_)
+          table_reply(op.seq, r.status, static_cast<std::uint16_t>(r.line), fault);
         break;
       }
     }

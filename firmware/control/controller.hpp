@@ -10,6 +10,7 @@
 //   c.load_table(text) -> TableLoadResult             // outside the cycle; refused while a table
 //                                                      // motion runs (the player reads the table)
 //   c.table_begin(), table_push(t, q), table_finish(), table_abort()   // the same, row by row
+//   c.table_finish_start(), table_build(rows), table_building()   // the finish, spread over cycles
 //   c.configure(config) -> bool                        // outside the cycle, only when not driving
 //   c.step_hold_to(theta) -> Refusal                   // a step of the held pose (tuning)
 //   c.mode(), c.supervisor(), c.timing(), c.config(), c.table()   // read-only views
@@ -161,6 +162,16 @@ class Controller {
     table_open_ = false;
     return table_.finish();  // clears the table on failure
   }
+  // The same build spread over cycles (the node's upload): table_finish_start() is O(1), then
+  // table_build(rows) does at most `rows` units (trajectory_table.hpp) while table_building();
+  // the call that ends the build returns the finish's result. No table runs until it ends kOk.
+  TableLoadResult table_finish_start() noexcept {
+    if (!table_open_) return {TableStatus::kBusy, 0};
+    table_open_ = false;
+    return table_.start_build();
+  }
+  bool table_building() const noexcept { return table_.building(); }
+  TableLoadResult table_build(std::size_t rows) noexcept { return table_.build(rows); }
   void table_abort() noexcept {
     if (!table_open_) return;
     table_open_ = false;

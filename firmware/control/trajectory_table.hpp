@@ -2,9 +2,14 @@
 // in fixed storage and interpolated by a natural cubic spline per axis, so q, qdot and qddot are
 // continuous (qddot piecewise linear) and every sample is exact at the knots.
 //
-// Loading (load() or parse_table_text()) runs outside the cycle: it validates the rows and solves
-// the spline's tridiagonal system once (Thomas algorithm, O(n), in the fixed storage). Sampling in
-// the cycle is a bounded binary search plus one cubic. Parsing takes the file's text: the firmware
+// Loading validates the rows and solves the spline's tridiagonal system once (Thomas algorithm,
+// O(n), in the fixed storage). It never runs whole inside a control cycle: the controller node
+// builds an uploaded table with start_build() and build(rows) a bounded number of rows per cycle
+// (each row one unit of each of the three O(n) passes: check and re-base, forward sweep, back
+// substitution; so a build of n rows is at most 3 n units, in ceil(3 n / rows) calls), and
+// finish() (the host's parse_table_text) runs the same passes to the end at once, with the same
+// operations in the same order, so both give the same bits. Sampling in the cycle is a bounded
+// binary search plus one cubic. Parsing takes the file's text: the firmware
 // does no I/O, the application reads the file. Format: one row per line, 4 numbers separated by
 // commas or whitespace; '#' starts a comment; an optional non-numeric first line is a header.
 #pragma once
@@ -68,13 +73,17 @@ class TableTrajectory {
  public:
   static constexpr std::size_t capacity() noexcept { return N; }
   std::size_t size() const noexcept { return n_; }
-  bool loaded() const noexcept { return n_ >= 2; }
-  S duration() const noexcept { return n_ >= 2 ? t_[n_ - 1] : S(0); }
-  void clear() noexcept { n_ = 0; }
+  bool loaded() const noexcept { return n_ >= 2 && pass_ == Pass::kNone; }
+  bool building() const noexcept { return pass_ != Pass::kNone; }
+  S duration() const noexcept { return loaded() ? t_[n_ - 1] : S(0); }
+  void clear() noexcept {
+    n_ = 0;
+    pass_ = Pass::kNone;
+  }
 
   // Appends rows during a load; finish() validates and builds the spline.
   void begin() noexcept {
-    n_ = 0;
+    clear();
     overflow_ = false;
   }
   void push(S t, const Vec3<S>& q) noexcept {
@@ -86,17 +95,54 @@ class TableTrajectory {
     q_[n_] = q;
     ++n_;
   }
+  // The whole build at once.
   TableLoadResult finish() noexcept {
+    TableLoadResult r = start_build();
+    while (building()) r = build(n_);
+    return r;
+  }
+
+  // Starts the build of the pushed rows; build() does the work. A table too short or too long
+  // fails here (and is cleared), otherwise the result is kOk and building() is true.
+  TableLoadResult start_build() noexcept {
     if (overflow_) return fail(TableStatus::kTooManyRows, N + 1);
     if (n_ < 2) return fail(TableStatus::kTooFewRows, n_);
-    for (std::size_t k = 0; k < n_; ++k) {
-      if (!std::isfinite(t_[k]) || !q_[k].allFinite()) return fail(TableStatus::kNotFinite, k + 1);
-      if (k > 0 && !(t_[k] > t_[k - 1])) return fail(TableStatus::kTimeNotIncreasing, k + 1);
+    pass_ = Pass::kCheck;
+    k_ = 0;
+    t0_ = t_[0];
+    m_[0].setZero();
+    m_[n_ - 1].setZero();
+    scratch_[0] = S(0);
+    return {};
+  }
+
+  // At most `rows` units of the build (see the header); the table is loaded() once building()
+  // ends with kOk, and cleared when a row fails its check (the row is named).
+  TableLoadResult build(std::size_t rows) noexcept {
+    for (; rows > 0 && pass_ != Pass::kNone; --rows) {
+      switch (pass_) {
+        case Pass::kCheck: {  // times relative to the first row: sample(0) is the first pose
+          const std::size_t k = k_;
+          const S t = t_[k];
+          if (!std::isfinite(t) || !q_[k].allFinite()) return fail(TableStatus::kNotFinite, k + 1);
+          if (k > 0 && !(t > prev_t_)) return fail(TableStatus::kTimeNotIncreasing, k + 1);
+          prev_t_ = t;
+          t_[k] = t - t0_;
+          if (++k_ == n_) next_pass(Pass::kForward, 1);
+          break;
+        }
+        case Pass::kForward:
+          forward_row(k_);
+          if (++k_ + 1 >= n_) next_pass(Pass::kBackward, n_ - 2);
+          break;
+        case Pass::kBackward:
+          m_[k_] -= scratch_[k_] * m_[k_ + 1];
+          if (--k_ == 0) pass_ = Pass::kNone;
+          break;
+        case Pass::kNone:
+          break;
+      }
     }
-    // Times relative to the first row: sample(0) is the table's first pose.
-    const S t0 = t_[0];
-    for (std::size_t k = 0; k < n_; ++k) t_[k] -= t0;
-    build_spline();
     return {};
   }
 
@@ -122,26 +168,28 @@ class TableTrajectory {
   }
 
  private:
+  enum class Pass : std::uint8_t { kNone, kCheck, kForward, kBackward };
+
   TableLoadResult fail(TableStatus st, std::size_t line) noexcept {
-    n_ = 0;
+    clear();
     return {st, line};
   }
 
-  // Natural spline: second derivatives m with m_0 = m_{n-1} = 0 (Press et al., Numerical Recipes).
-  void build_spline() noexcept {
-    m_[0].setZero();
-    m_[n_ - 1].setZero();
-    if (n_ == 2) return;
-    std::array<S, N>& c = scratch_;  // modified super-diagonal of the Thomas sweep
-    c[0] = S(0);
-    for (std::size_t k = 1; k + 1 < n_; ++k) {
-      const S h0 = t_[k] - t_[k - 1], h1 = t_[k + 1] - t_[k];
-      const Vec3<S> rhs = S(6) * ((q_[k + 1] - q_[k]) / h1 - (q_[k] - q_[k - 1]) / h0);
-      const S diag = S(2) * (h0 + h1) - h0 * c[k - 1];
-      c[k] = h1 / diag;
-      m_[k] = (rhs - h0 * m_[k - 1]) / diag;
-    }
-    for (std::size_t k = n_ - 2; k >= 1; --k) m_[k] -= c[k] * m_[k + 1];
+  // A pass over no interior row (two rows: the natural spline is a line) ends the build.
+  void next_pass(Pass p, std::size_t k) noexcept {
+    k_ = k;
+    pass_ = n_ > 2 ? p : Pass::kNone;
+  }
+
+  // Natural spline: second derivatives m with m_0 = m_{n-1} = 0 (Press et al., Numerical Recipes);
+  // scratch_ holds the modified super-diagonal of the Thomas sweep.
+  void forward_row(std::size_t k) noexcept {
+    std::array<S, N>& c = scratch_;
+    const S h0 = t_[k] - t_[k - 1], h1 = t_[k + 1] - t_[k];
+    const Vec3<S> rhs = S(6) * ((q_[k + 1] - q_[k]) / h1 - (q_[k] - q_[k - 1]) / h0);
+    const S diag = S(2) * (h0 + h1) - h0 * c[k - 1];
+    c[k] = h1 / diag;
+    m_[k] = (rhs - h0 * m_[k - 1]) / diag;
   }
 
   std::array<S, N> t_{};
@@ -149,6 +197,9 @@ class TableTrajectory {
   std::array<Vec3<S>, N> m_{};
   std::array<S, N> scratch_{};
   std::size_t n_ = 0;
+  std::size_t k_ = 0;  // the build's row
+  S t0_ = S(0), prev_t_ = S(0);
+  Pass pass_ = Pass::kNone;
   bool overflow_ = false;
 };
 

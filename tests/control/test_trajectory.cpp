@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <string_view>
+#include <vector>
 
 #include "firmware/control/trajectory_jog.hpp"
 #include "firmware/control/trajectory_paper.hpp"
@@ -224,6 +225,72 @@ TEST(ControlTrajectory, TableSplineInterpolatesSmoothly) {
   const auto l = tab.sample(1.0 - 1e-9), r = tab.sample(1.0 + 1e-9);
   EXPECT_LT((l.qddot - r.qddot).norm(), 1e-6);
   EXPECT_LT((l.qdot - r.qdot).norm(), 1e-8);
+}
+
+// The build spread over calls of a bounded number of rows (the node's upload, one call per cycle)
+// gives the bits of the whole build at once and of the natural spline written out here (the
+// Thomas sweep over the re-based times), takes at most ceil(3 n / rows) calls, and names a bad
+// row found late in the table.
+TEST(ControlTrajectory, TableBuiltInBoundedStepsGivesTheSameBits) {
+  constexpr std::size_t kN = 1024;
+  auto fill = [](TableTrajectory<double, kN>& tab) {
+    tab.begin();
+    for (std::size_t k = 0; k < kN; ++k) {
+      const double t = 0.01 * double(k) + 3.0;
+      tab.push(t, V(0.3 * std::sin(t), 0.2 * std::cos(1.7 * t), 0.05 * t * t));
+    }
+  };
+  TableTrajectory<double, kN> whole, stepped;
+  fill(whole);
+  ASSERT_EQ(whole.finish().status, TableStatus::kOk);
+  fill(stepped);
+  ASSERT_EQ(stepped.start_build().status, TableStatus::kOk);
+  int calls = 0;
+  while (stepped.building()) {
+    EXPECT_FALSE(stepped.loaded());
+    ASSERT_EQ(stepped.build(64).status, TableStatus::kOk);
+    ++calls;
+  }
+  EXPECT_EQ(calls, int((3 * kN - 4 + 63) / 64));  // check n rows, sweep and substitute n - 2
+  EXPECT_LE(calls, int((3 * kN + 63) / 64));
+  ASSERT_TRUE(stepped.loaded());
+  // The reference: re-based times, the forward sweep, the back substitution.
+  std::vector<double> t(kN), c(kN, 0.0);
+  std::vector<V> q(kN), m(kN, V::Zero());
+  for (std::size_t k = 0; k < kN; ++k) {
+    const double tk = 0.01 * double(k) + 3.0;
+    t[k] = tk - 3.0;
+    q[k] = V(0.3 * std::sin(tk), 0.2 * std::cos(1.7 * tk), 0.05 * tk * tk);
+  }
+  for (std::size_t k = 1; k + 1 < kN; ++k) {
+    const double h0 = t[k] - t[k - 1], h1 = t[k + 1] - t[k];
+    const V rhs = 6.0 * ((q[k + 1] - q[k]) / h1 - (q[k] - q[k - 1]) / h0);
+    const double diag = 2.0 * (h0 + h1) - h0 * c[k - 1];
+    c[k] = h1 / diag;
+    m[k] = (rhs - h0 * m[k - 1]) / diag;
+  }
+  for (std::size_t k = kN - 2; k >= 1; --k) m[k] -= c[k] * m[k + 1];
+  for (std::size_t k = 0; k + 1 < kN; k += 7) {
+    const double tm = 0.5 * (t[k] + t[k + 1]);
+    const double h = t[k + 1] - t[k], a = (t[k + 1] - tm) / h, b = (tm - t[k]) / h;
+    const V ref = a * q[k] + b * q[k + 1] +
+                  ((a * a * a - a) * m[k] + (b * b * b - b) * m[k + 1]) * (h * h / 6.0);
+    const auto sw = whole.sample(tm), ss = stepped.sample(tm);
+    for (int i = 0; i < 3; ++i) {
+      EXPECT_EQ(ss.q[i], sw.q[i]) << "row " << k;
+      EXPECT_EQ(ss.qddot[i], sw.qddot[i]) << "row " << k;
+      EXPECT_EQ(ss.q[i], ref[i]) << "row " << k;
+    }
+  }
+  // A time that does not increase at row 900 is found by the check pass and named.
+  stepped.begin();
+  for (std::size_t k = 0; k < kN; ++k) stepped.push(k == 899 ? 0.0 : 0.01 * double(k), V::Zero());
+  ASSERT_EQ(stepped.start_build().status, TableStatus::kOk);
+  TableLoadResult r;
+  while (stepped.building()) r = stepped.build(64);
+  EXPECT_EQ(r.status, TableStatus::kTimeNotIncreasing);
+  EXPECT_EQ(r.line, 900u);
+  EXPECT_FALSE(stepped.loaded());
 }
 
 TEST(ControlTrajectory, TableParseAndErrors) {
