@@ -7,7 +7,7 @@ target_compile_features(hip_host_protocol PUBLIC cxx_std_20)
 
 # The controller node: CANopen master + control core + host server + telemetry in the 1 kHz
 # cycle. Firmware rules: no exceptions (enforced here), no heap after construction, no I/O.
-add_library(hip_app STATIC controller_node.cpp host_server.cpp param_service.cpp capture_service.cpp param_store.cpp homing_sequence.cpp)
+add_library(hip_app STATIC controller_node.cpp host_server.cpp param_service.cpp capture_service.cpp param_store.cpp param_commit.cpp homing_sequence.cpp)
 hip_target(hip_app)
 target_compile_options(hip_app PRIVATE -fno-exceptions)
 target_link_libraries(hip_app PUBLIC hip_host_protocol hip_canopen hip_control hip_hal)

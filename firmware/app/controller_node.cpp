@@ -265,6 +265,7 @@ void ControllerNode::host_stage(hal::Nanos now) noexcept {
       host_.decode(f, cfg_, jog_running_, fault);
     }
   }
+  params_.step(fault, host_);  // a record commit's next words (param_commit.hpp)
   GainRequest g;
   while (host_.take_gain(g)) apply_gain(g);
   host_.apply_table_ops(controller_, fault);  // table upload rows (host_server.hpp)

@@ -50,6 +50,9 @@ BootParameters boot_parameters(ParamStorage* storage,
   if (storage == nullptr) return b;
   model::RecordBytes raw{};
   ParamStore store(*storage);
+  // The only erase: here, before the cycle starts (param_store.hpp). A failure shows at the first
+  // commit (no erased space), not now: the stored record is still read.
+  (void)store.prepare();
   model::Parameters<double> p{};
   b.load = store.load_newest(p, raw);
   if (b.load.kind == LoadKind::kOk) b.params = p;
@@ -125,6 +128,7 @@ void ParamService::control(const hal::CanFrame& f, bool still, control::FaultCod
       op != host::ParamOp::kRead && op != host::ParamOp::kErase)
     return answer(RefusalReason::kUnknownCommand, ParamResult::kOk, 0);
   if (storage_ == nullptr) return answer(RefusalReason::kWrongMode, ParamResult::kNoStorage, 0);
+  if (answer_pending_) return answer(RefusalReason::kBusy, ParamResult::kOk, 0);
   ParamStore store(*storage_);
   switch (op) {
     case host::ParamOp::kUploadBegin:
@@ -151,12 +155,11 @@ void ParamService::control(const hal::CanFrame& f, bool still, control::FaultCod
       if (!r.ok())
         return answer(RefusalReason::kOutOfRange, ParamResult::kRecordRefused, received_,
                       static_cast<std::uint8_t>(r.status));
-      const StoreStatus s = store.store(std::span<const std::uint8_t>(rx_).first(received_));
-      if (s != StoreStatus::kOk)
-        return answer(RefusalReason::kBusy, ParamResult::kStoreFailed, received_,
-                      static_cast<std::uint8_t>(s));
-      ++stores_;
-      return answer(RefusalReason::kAccepted, ParamResult::kOk, received_);
+      commit_.start(*storage_, store.place(received_),
+                    std::span<const std::uint8_t>(rx_).first(received_));
+      commit_seq_ = seq;
+      answer_pending_ = true;  // step() writes it and answers when it ends
+      return;
     }
     case host::ParamOp::kRead: {
       const LoadResult r = store.read_newest(tx_);
@@ -169,13 +172,30 @@ void ParamService::control(const hal::CanFrame& f, bool still, control::FaultCod
     }
     case host::ParamOp::kErase: {
       if (!still) return answer(RefusalReason::kWrongMode, ParamResult::kMayMove, 0);
-      const StoreStatus s = store.erase_all();
-      if (s != StoreStatus::kOk)
-        return answer(RefusalReason::kBusy, ParamResult::kStoreFailed, 0,
-                      static_cast<std::uint8_t>(s));
-      return answer(RefusalReason::kAccepted, ParamResult::kOk, 0);
+      commit_.start(*storage_, store.place(0), {});  // the erase marker
+      commit_seq_ = seq;
+      answer_pending_ = true;
+      return;
     }
   }
+}
+
+void ParamService::step(control::FaultCode fault, HostServer& host) noexcept {
+  if (!answer_pending_) return;
+  commit_.step(ParamCommit::kWordsPerPass);  // nothing when it was refused at start
+  if (commit_.busy()) return;
+  answer_pending_ = false;
+  const StoreStatus s = commit_.status();
+  const std::size_t bytes = commit_.record_bytes();
+  if (s != StoreStatus::kOk) {
+    ++host.counters().refused;
+    return host.reply(
+        host::id::kParamControl, commit_seq_, host::RefusalReason::kBusy,
+        detail(ParamResult::kStoreFailed, fault, bytes, static_cast<std::uint8_t>(s)));
+  }
+  if (bytes > 0) ++stores_;
+  host.reply(host::id::kParamControl, commit_seq_, host::RefusalReason::kAccepted,
+             detail(ParamResult::kOk, fault, bytes));
 }
 
 bool ParamService::next_frame(hal::CanFrame& out) noexcept {

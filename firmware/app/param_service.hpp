@@ -21,8 +21,11 @@
 // (decode_record) and only then stored (ParamStore::store: the other slot, committed last, read
 // back). Begin, commit and erase are refused unless the controller is in a mode that cannot move
 // (boot, configuring, ready, fault: no drive enabled). The stored record is used from the next
-// boot; the running controller keeps its parameters. Storing blocks the cycle while the medium
-// erases and programs (the drives are off).
+// boot; the running controller keeps its parameters. Storing never erases (the boot did, before
+// the cycle: boot_parameters calls ParamStore::prepare) and never holds a pass for long: commit and
+// erase (the erase marker, param_store.hpp) start a ParamCommit that step() advances by
+// ParamCommit::kWordsPerPass words each pass, and are answered when it ends; meanwhile every other
+// record operation is answered busy.
 //
 // Replies (ControllerReply with command_id 0x68C): result accepted or a RefusalReason; detail bits
 // 0-3 the ParamResult, 4-7 the RecordStatus or StoreStatus it names, 8-15 the active fault, 16-31
@@ -36,6 +39,7 @@
 #include <string_view>
 
 #include "firmware/app/host_protocol.hpp"
+#include "firmware/app/param_commit.hpp"
 #include "firmware/app/param_storage.hpp"
 #include "firmware/app/param_store.hpp"
 #include "firmware/control/fault_codes.hpp"
@@ -141,6 +145,10 @@ class ParamService {
   bool motion_locked() const noexcept { return motion_locked_; }
 
   bool upload_open() const noexcept { return open_; }
+  bool storing() const noexcept { return answer_pending_; }
+  // Once per pass, after the cycle's frames are sent: the running commit's next words, and its
+  // answer when it ends.
+  void step(control::FaultCode fault, HostServer& host) noexcept;
   static constexpr bool owns(std::uint32_t can_id) noexcept {
     return can_id == host::id::kParamControl || can_id == host::id::kParamData;
   }
@@ -158,6 +166,9 @@ class ParamService {
 
   ParamStorage* storage_ = nullptr;
   bool motion_locked_ = false;
+  ParamCommit commit_{};
+  std::uint8_t commit_seq_ = 0;  // the request the running commit answers
+  bool answer_pending_ = false;
   model::RecordBytes rx_{};
   bool open_ = false;
   std::size_t expected_ = 0, received_ = 0;

@@ -4,8 +4,9 @@
 // bits); erase() sets a whole slot back to 0xFF. Implementations: a flash sector per slot on the
 // MCU (port/stm32f405/flash_param_storage.hpp), a file on Linux (port/linux/file_param_storage.hpp,
 // hip-firmware --param-store FILE), memory in tests and lockstep (memory_param_storage.hpp).
-// Each call may block for as long as the medium takes (a sector erase on the STM32F405 takes up
-// to seconds); the node calls them only in a mode that cannot move (param_service.hpp).
+// Each call may block for as long as the medium takes: a sector erase on the STM32F405 takes up
+// to seconds, so erase() is called only at boot, before the cycle (ParamStore::prepare); a program
+// call during the cycle carries a few words (param_commit.hpp).
 #pragma once
 
 #include <cstddef>

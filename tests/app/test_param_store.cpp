@@ -44,7 +44,9 @@ TEST(ParamStore, TheNewestRecordIsLoadedAndSlotsAlternate) {
   ParamStore store(mem);
   for (int k = 1; k <= 4; ++k) {
     const Parameters<double> p = heavier(0.5 * k);
+    const int erases = mem.erases();
     ASSERT_EQ(store.store(model::encode_record(p)), StoreStatus::kOk);
+    EXPECT_EQ(mem.erases(), erases);  // a store only programs
     const BootParameters b = boot_parameters(&mem, model::default_parameters<double>());
     ASSERT_EQ(b.load.kind, LoadKind::kOk);
     EXPECT_EQ(b.load.sequence, static_cast<std::uint32_t>(k));
@@ -54,17 +56,19 @@ TEST(ParamStore, TheNewestRecordIsLoadedAndSlotsAlternate) {
     EXPECT_EQ(line_of(b), "params: record " + std::to_string(k) + " (slot " +
                               std::to_string((k - 1) % 2) + ") in use");
   }
-  EXPECT_EQ(mem.erases(), 4);
+  // A 2048-byte slot holds one record: each boot erased the slot the newest did not use.
+  EXPECT_EQ(mem.erases(), 3);
   ASSERT_EQ(store.erase_all(), StoreStatus::kOk);
   EXPECT_EQ(boot_parameters(&mem, model::default_parameters<double>()).load.kind, LoadKind::kEmpty);
 }
 
-// Power lost after every possible number of programmed bytes of the second write (record, then
-// the slot header last): until the commit word is complete the first record stays in force.
+// Power lost after every possible number of programmed bytes of the second write (sequence and
+// length, the record, the commit word last): until the commit word is complete the first record
+// stays in force.
 TEST(ParamStore, AWriteCutOffAnywhereLeavesTheOldRecord) {
   const Parameters<double> first = heavier(1.0), second = heavier(2.0);
   const model::RecordBytes second_bytes = model::encode_record(second);
-  const std::size_t total = second_bytes.size() + kSlotWrittenHeaderBytes;
+  const std::size_t total = second_bytes.size() + 12;  // and the header's three words
   int old_kept = 0, new_in_force = 0;
   for (std::size_t cut = 0; cut <= total; ++cut) {
     MemoryParamStorage<> mem;
@@ -88,6 +92,48 @@ TEST(ParamStore, AWriteCutOffAnywhereLeavesTheOldRecord) {
   }
   EXPECT_EQ(old_kept, static_cast<int>(total));
   EXPECT_EQ(new_in_force, 1);
+}
+
+// Commits in one session append to the slot's log without an erase; a full slot moves on to the
+// erased spare; with neither left a commit is refused, and the next boot erases the slot the
+// newest entry is not in. The erase marker (erase_all) brings back the compiled-in defaults.
+TEST(ParamStore, CommitsAppendWithoutEraseUntilTheBootErasesTheSpare) {
+  MemoryParamStorage<8192> mem;  // six entries a slot
+  ParamStore store(mem);
+  const std::size_t entry = padded_entry_bytes(model::kRecordBytes);
+  ASSERT_EQ(entry, kSlotHeaderBytes + model::kRecordBytes);  // whole words: no padding
+  ASSERT_EQ(8192 / entry, 6u);
+  int k = 0;
+  for (; k < 12; ++k) {
+    const EntryPlace at = store.place(model::kRecordBytes);
+    ASSERT_EQ(at.status, StoreStatus::kOk) << k;
+    EXPECT_EQ(at.slot, static_cast<std::size_t>(k / 6)) << k;
+    EXPECT_EQ(at.offset, (k % 6) * entry) << k;
+    EXPECT_EQ(at.sequence, static_cast<std::uint32_t>(k + 1));
+    ASSERT_EQ(store.store(model::encode_record(heavier(0.1 * (k + 1)))), StoreStatus::kOk);
+  }
+  EXPECT_EQ(mem.erases(), 0);
+  EXPECT_EQ(store.store(model::encode_record(heavier(9.0))), StoreStatus::kNoErasedSpace);
+  BootParameters b = boot_parameters(&mem, model::default_parameters<double>());
+  EXPECT_EQ(mem.erases(), 1);  // slot 0: the newest is in slot 1
+  ASSERT_EQ(b.load.kind, LoadKind::kOk);
+  EXPECT_EQ(b.load.sequence, 12u);
+  EXPECT_TRUE(model::identical(b.params, heavier(0.1 * 12)));
+  ASSERT_EQ(store.store(model::encode_record(heavier(3.0))), StoreStatus::kOk);  // slot 0 again
+  ASSERT_EQ(store.erase_all(), StoreStatus::kOk);
+  b = boot_parameters(&mem, model::default_parameters<double>());
+  EXPECT_EQ(b.load.kind, LoadKind::kEmpty);
+  EXPECT_EQ(b.load.sequence, 14u);
+  EXPECT_EQ(line_of(b), "params: no record stored, compiled-in defaults");
+  // A torn write in the same session: its area is not erased any more, so the next commit goes on
+  // after it.
+  mem.cut_after_bytes(100);
+  EXPECT_EQ(store.store(model::encode_record(heavier(4.0))), StoreStatus::kProgramFailed);
+  mem.restore_power();
+  ASSERT_EQ(store.store(model::encode_record(heavier(5.0))), StoreStatus::kOk);
+  b = boot_parameters(&mem, model::default_parameters<double>());
+  ASSERT_EQ(b.load.kind, LoadKind::kOk);
+  EXPECT_TRUE(model::identical(b.params, heavier(5.0)));
 }
 
 TEST(ParamStore, ACorruptNewestRecordIsRefusedNotReplacedByTheOlderOne) {

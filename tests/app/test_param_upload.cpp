@@ -5,6 +5,8 @@
 // stored); a refused stored record locks motion at boot.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cstdio>
 #include <vector>
 
 #include "firmware/app/memory_param_storage.hpp"
@@ -36,10 +38,12 @@ struct BootedRig {
   }
 };
 
+// A commit is answered once written, a few words per cycle (param_commit.hpp): about 170 cycles.
 ParamReplyDetail request(NodeRig& rig, ParamOp op, std::uint8_t seq, std::uint16_t arg,
                          HostReplyView& r) {
   rig.send(param_control_frame(op, seq, arg));
-  EXPECT_TRUE(rig.await_reply(host::id::kParamControl, seq, r)) << "no reply to op " << int(op);
+  EXPECT_TRUE(rig.await_reply(host::id::kParamControl, seq, r, 400))
+      << "no reply to op " << int(op);
   return unpack_param_detail(r.detail);
 }
 
@@ -158,6 +162,88 @@ TEST(ParamUpload, UploadedRecordReadsBackAndIsUsedFromTheNextBoot) {
   // feedforward by 0.166 of its peak along this move.
   EXPECT_NEAR(largest_difference / largest, 0.166, 0.01)
       << "the next boot's feedforward must follow the uploaded masses";
+}
+
+// The medium as the node sees it, counting what each cycle does to it: the words programmed in
+// the pass and the erases.
+class CountingStorage final : public ParamStorage {
+ public:
+  std::size_t slot_size() const noexcept override { return mem.slot_size(); }
+  bool read(std::size_t slot, std::size_t offset, std::span<std::uint8_t> out) noexcept override {
+    return mem.read(slot, offset, out);
+  }
+  bool erase(std::size_t slot) noexcept override {
+    ++erases;
+    return mem.erase(slot);
+  }
+  bool program(std::size_t slot, std::size_t offset,
+               std::span<const std::uint8_t> data) noexcept override {
+    words_this_pass += static_cast<int>(data.size() / 4);
+    return mem.program(slot, offset, data);
+  }
+  MemoryParamStorage<8192> mem;
+  int erases = 0;
+  int words_this_pass = 0;
+};
+
+// No pass erases or programs more than ParamCommit::kWordsPerPass words during a commit, an
+// erase (the erase marker) or a second upload in the same session; the only erases are the
+// boot's (the spare slot, before the cycle).
+TEST(ParamUpload, ACommitProgramsAFewWordsAPassAndNeverErases) {
+  CountingStorage s;
+  s.mem.slot(0).fill(0x00);  // a slot that is not blank: the boot erases it
+  int boot_erases = 0;
+  {
+    BootedRig b(s);
+    boot_erases = s.erases;
+    EXPECT_EQ(boot_erases, 1);
+    ASSERT_TRUE(b.rig.start_up());
+    const model::RecordBytes record = model::encode_record(uploaded_parameters());
+    HostReplyView r;
+    int most = 0, passes = 0, total = 0;
+    auto watch = [&](ParamOp op, std::uint8_t seq, std::uint16_t arg) {
+      b.rig.send(param_control_frame(op, seq, arg));
+      most = passes = total = 0;
+      for (int k = 0; k < 400; ++k) {
+        s.words_this_pass = 0;
+        b.rig.cycle();
+        most = std::max(most, s.words_this_pass);
+        total += s.words_this_pass;
+        passes += s.words_this_pass > 0;
+        for (const HostReplyView& v : b.rig.replies())
+          if (v.command_id == host::id::kParamControl && v.seq == seq) return v;
+      }
+      ADD_FAILURE() << "no reply to op " << int(op);
+      return HostReplyView{};
+    };
+    for (int n = 0; n < 2; ++n) {  // two uploads in one session
+      EXPECT_EQ(request(b.rig, ParamOp::kUploadBegin, static_cast<std::uint8_t>(80 + 4 * n),
+                        model::kRecordBytes, r)
+                    .result,
+                ParamResult::kOk);
+      for (std::size_t off = 0; off < record.size(); off += host::kParamChunkBytes) {
+        b.rig.send(param_data_frame(record, off));
+        b.rig.cycle();
+      }
+      const HostReplyView c =
+          watch(ParamOp::kUploadCommit, static_cast<std::uint8_t>(81 + 4 * n), model::kRecordBytes);
+      EXPECT_EQ(c.result, host::RefusalReason::kAccepted);
+      EXPECT_EQ(most, ParamCommit::kWordsPerPass);
+      EXPECT_EQ(total, static_cast<int>(3 + model::kRecordBytes / 4));  // header, record, commit
+      EXPECT_EQ(passes, (total + ParamCommit::kWordsPerPass - 1) / ParamCommit::kWordsPerPass);
+      std::printf(
+          "param_commit: record_bytes=%zu words=%d passes_programming=%d "
+          "max_words_per_pass=%d erases=%d\n",
+          record.size(), total, passes, most, s.erases - boot_erases);
+    }
+    EXPECT_EQ(b.rig.node().params().stores(), 2u);
+    const HostReplyView e = watch(ParamOp::kErase, 90, 0);
+    EXPECT_EQ(e.result, host::RefusalReason::kAccepted);
+    EXPECT_EQ(total, 3);  // the erase marker: header and commit word
+    EXPECT_EQ(s.erases, boot_erases);
+  }
+  BootedRig next(s);
+  EXPECT_EQ(next.boot.load.kind, LoadKind::kEmpty);  // erased: the compiled-in defaults
 }
 
 TEST(ParamUpload, RefusedWhileTheDrivesMayMove) {

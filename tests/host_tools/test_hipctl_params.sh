@@ -65,6 +65,6 @@ stop_fw
 
 head -c 100 /dev/zero > "$tmp/short.bin"
 out="$("$fw" --bus "$bus" --param-store "$tmp/short.bin" 2>&1)"; rc=$?
-[ $rc -eq 2 ] && [ "$out" = "hip-firmware: --param-store $tmp/short.bin: 100 bytes, a parameter store has 4096" ] ||
+[ $rc -eq 2 ] && [ "$out" = "hip-firmware: --param-store $tmp/short.bin: 100 bytes, a parameter store has 32768" ] ||
   fail "short store file: exit $rc: $out"
 echo "params: upload, read back, next boot, corrupt record, erase: ok"

@@ -1,8 +1,9 @@
 // tests/mcu/mcu_flash_test.cpp: the MCU's parameter storage (flash_param_storage.hpp) on the
-// simulated register file (fake_chip.hpp), which QEMU cannot stand in for: the two-slot store
-// erases sector 10, then 11, then 10 again, at 32-bit parallelism, and the chip is locked again
-// after each operation; the erase's wait feeds the watchdog; an error flag or a flash that does
-// not unlock fails the operation and the next boot still loads the last good record.
+// simulated register file (fake_chip.hpp), which QEMU cannot stand in for: the boot erases
+// sectors 10 and 11 (not blank), at 32-bit parallelism, and the commits after it only program
+// (param_store.hpp); the chip is locked again after each operation; the erase's wait feeds the
+// watchdog; an error flag or a flash that does not unlock fails the operation and the next boot
+// still loads the last good record.
 #include <gtest/gtest.h>
 
 #include "firmware/app/param_service.hpp"
@@ -25,22 +26,23 @@ model::Parameters<double> with_payload(double kg) {
 
 bool locked() { return (chip().regs[flash::kCr] & flash::kCrLock) != 0; }
 
-TEST(McuFlash, StoresAlternateBetweenSectors10And11AndTheNextBootLoadsTheNewest) {
-  test::reset_chip();
-  for (std::uintptr_t a : kParamSectorAddress) chip().regs[a] = 0xFFFFFFFFu;  // erased headers
+TEST(McuFlash, OnlyTheBootErasesAndTheNextBootLoadsTheNewest) {
+  test::reset_chip();  // the sectors read 0: not blank
   FlashParamStorage flash;
   app::ParamStore store(flash);
   EXPECT_EQ(app::boot_parameters(&flash, model::default_parameters<double>()).load.kind,
             app::LoadKind::kEmpty);
+  EXPECT_EQ(chip().flash_erased, (std::vector<std::uint32_t>{10, 11}));
   for (int k = 1; k <= 3; ++k) {
     ASSERT_EQ(store.store(model::encode_record(with_payload(k))), app::StoreStatus::kOk) << k;
     EXPECT_TRUE(locked());
     const app::BootParameters b = app::boot_parameters(&flash, model::default_parameters<double>());
     ASSERT_EQ(b.load.kind, app::LoadKind::kOk);
+    EXPECT_EQ(b.load.slot, 0u);  // appended in sector 10's log
     EXPECT_EQ(model::encode_record(b.params),
               model::encode_record(with_payload(k)));  // every field
   }
-  EXPECT_EQ(chip().flash_erased, (std::vector<std::uint32_t>{10, 11, 10}));
+  EXPECT_EQ(chip().flash_erased, (std::vector<std::uint32_t>{10, 11}));  // none since the boot
   for (std::uint32_t psize : chip().flash_erase_psize) EXPECT_EQ(psize, flash::kCrPsizeX32);
 }
 
@@ -57,12 +59,12 @@ TEST(McuFlash, TheEraseWaitFeedsTheWatchdogWhileBusy) {
 
 TEST(McuFlash, AnErrorFlagOrALockedFlashFailsAndTheOldRecordStays) {
   test::reset_chip();
-  for (std::uintptr_t a : kParamSectorAddress) chip().regs[a] = 0xFFFFFFFFu;
   FlashParamStorage flash;
   app::ParamStore store(flash);
+  (void)app::boot_parameters(&flash, model::default_parameters<double>());  // erases both
   ASSERT_EQ(store.store(model::encode_record(with_payload(1))), app::StoreStatus::kOk);
   chip().flash_error = flash::kSrWrperr;
-  EXPECT_EQ(store.store(model::encode_record(with_payload(2))), app::StoreStatus::kEraseFailed);
+  EXPECT_EQ(store.store(model::encode_record(with_payload(2))), app::StoreStatus::kProgramFailed);
   EXPECT_TRUE(locked());
   chip().flash_error = 0;
   chip().flash_keys_ignored = true;

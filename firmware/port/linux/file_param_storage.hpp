@@ -15,7 +15,8 @@
 
 namespace hip::port {
 
-inline constexpr std::size_t kFileSlotBytes = 2048;
+// Room for a dozen entries a slot (param_store.hpp): commits append, the boot erases the spare.
+inline constexpr std::size_t kFileSlotBytes = 16384;
 
 class FileParamStorage final : public app::ParamStorage {
  public:

@@ -13,9 +13,9 @@
 // A sector erase takes up to 2 s (DS8626 table 43 at x32), and while it runs every fetch from
 // flash stalls: the erase is started and waited for by a function in SRAM (section .ramfunc, in
 // .data, copied there at start-up) with interrupts masked, which feeds the IWDG while it waits, so
-// the watchdog does not reset the chip; the node's cycle misses those ticks (the drives are off:
-// the node stores only in a mode that cannot move). Reads are plain loads from the memory-mapped
-// sector. QEMU's netduinoplus2 does not model the flash interface: the sequence is checked on the
+// the watchdog does not reset the chip. The store erases only at boot, before the cycle starts
+// (param_store.hpp: ParamStore::prepare); a commit programs a few words per pass
+// (param_commit.hpp). Reads are plain loads from the memory-mapped sector. QEMU's netduinoplus2 does not model the flash interface: the sequence is checked on the
 // simulated register file (tests/mcu/mcu_flash_test.cpp), never on QEMU.
 #pragma once
 
