@@ -15,8 +15,9 @@
 // .data, copied there at start-up) with interrupts masked, which feeds the IWDG while it waits, so
 // the watchdog does not reset the chip. The store erases only at boot, before the cycle starts
 // (param_store.hpp: ParamStore::prepare); a commit programs a few words per pass
-// (param_commit.hpp). Reads are plain loads from the memory-mapped sector. QEMU's netduinoplus2 does not model the flash interface: the sequence is checked on the
-// simulated register file (tests/mcu/mcu_flash_test.cpp), never on QEMU.
+// (param_commit.hpp). Reads are plain loads from the memory-mapped sector. QEMU's netduinoplus2
+// does not model the flash interface: the sequence is checked on the simulated register file
+// (tests/mcu/mcu_flash_test.cpp), never on QEMU.
 #pragma once
 
 #include <array>
