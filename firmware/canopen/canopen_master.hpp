@@ -186,7 +186,8 @@ struct DriveFeedback {
   std::uint64_t statusword_missed = 0;  // event-timer statusword TPDOs inferred lost from gaps
   std::uint64_t heartbeat_missed = 0;   // drive heartbeats inferred lost from gaps
   std::uint32_t reboots = 0;            // boot-ups seen after start-up (drive reconfigured)
-  Real torque_actual = 0;  // N*m, motor shaft, from 6077 (only while this drive is the torque probe)
+  Real torque_actual =
+      0;  // N*m, motor shaft, from 6077 (only while this drive is the torque probe)
   bool torque_fresh = false;  // torque_actual came with this SYNC's TPDO1
   bool remapping = false;     // the torque probe's remap of TPDO1 is running on this drive
 };
