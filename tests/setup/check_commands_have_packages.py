@@ -45,6 +45,8 @@ COMMANDS = {
     "chrt": ("util-linux", None),        # SCHED_FIFO for the real-time processes when root
     "taskset": ("util-linux", None),     # CPU pinning in the vcan VM guest
     "tmux": ("tmux", None),              # drives the interactive jog UI in its test
+    "clang-format": ("clang-format", None),         # the formatting check (tests/format)
+    "clang-format-14": ("clang-format-14", "clang-format"),  # the version it pins
     "stress-ng": ("stress-ng", None),    # CPU load beside the fault-rate benchmark
     "setpriv": ("util-linux", None),     # the benchmark's runs without SCHED_FIFO (CAP_SYS_NICE dropped)
     "pgrep": ("procps", None),           # the jog UI's pid in its test
