@@ -11,12 +11,7 @@
 set -u
 hipctl="$1"; fw="$2"; sim="$3"; py="$4"
 bus="udp:239.74.163.2:43187"
-tmp="$(mktemp -d)"
-pids=()
-cleanup() { for p in "${pids[@]}"; do kill "$p" 2>/dev/null; wait "$p" 2>/dev/null; done; rm -rf "$tmp"; }
-trap cleanup EXIT
-
-. "$(dirname "$0")/bench_up.sh"  # fail() with both logs; chrt -f 70 when root
+. "$(dirname "$0")/bench_up.sh"  # tmp, pids, cleanup at exit; fail() with logs; chrt when root
 
 # Bad values: refused before the bus is opened (the bus named here does not exist).
 bad() {  # bad WHAT ARGS...: exit 2, one line naming WHAT
