@@ -80,7 +80,18 @@ void HostClient::send(hal::CanFrame frame, std::string_view what) {
   if (s != hal::SendStatus::kOk) throw Failure(fmt::format("bus '{}': send failed", spec_));
 }
 
+// A fresh hipctl starts its seq from the clock, so its first frame can carry by chance the seq of
+// the last frame an earlier hipctl sent on that identifier: the controller's gate then refuses it
+// as a repeat (RefusalReason::kDuplicate) without acting on it. That refusal of a frame this
+// process never sent before is a collision, not a repeat, so the request goes out once more with
+// the next seq.
 HostReplyInfo HostClient::request(hal::CanFrame frame, std::string_view what) {
+  const HostReplyInfo first = request_once(frame, what);
+  if (first.result != host::RefusalReason::kDuplicate) return first;
+  return request_once(frame, what);
+}
+
+HostReplyInfo HostClient::request_once(hal::CanFrame frame, std::string_view what) {
   const host::Message* m = host::find_message(frame.id);
   const host::Signal* seq_sig = m ? host::find_signal(*m, "seq") : nullptr;
   const std::uint8_t seq = next_seq();

@@ -59,6 +59,7 @@ class HostClient {
   std::uint8_t next_seq() { return ++seq_; }
 
  private:
+  HostReplyInfo request_once(hal::CanFrame frame, std::string_view what);
   std::unique_ptr<hal::CanBus> bus_;
   std::string spec_;
   double timeout_s_;

@@ -157,3 +157,12 @@ if(TARGET hipctl AND TARGET hip-sim AND TARGET hip-firmware AND TARGET epos-sim)
                    $<TARGET_FILE:hip-firmware> $<TARGET_FILE:epos-sim>)
   set_tests_properties(host_tools.bad_input PROPERTIES TIMEOUT 300)
 endif()
+
+# hipctl's request/reply client against the controller's frame gate (a seq collision with an
+# earlier hipctl is sent again with the next seq).
+add_executable(test_host_client test_host_client.cpp ${PROJECT_SOURCE_DIR}/host_tools/hipctl/host_client.cpp
+  ${PROJECT_SOURCE_DIR}/host_tools/hipctl/controller_status.cpp)
+hip_target(test_host_client)
+target_link_libraries(test_host_client PRIVATE GTest::gtest_main fmt::fmt hip_host_protocol hip_control hip_hal hip_hal_linux)
+target_include_directories(test_host_client PRIVATE ${PROJECT_SOURCE_DIR})
+gtest_discover_tests(test_host_client TEST_PREFIX "host_tools." DISCOVERY_TIMEOUT 60)

@@ -1,0 +1,100 @@
+// tests/host_tools/test_host_client.cpp: hipctl's request/reply client (host_client.hpp) against
+// the controller's own frame gate (firmware/app/host_frame_check.hpp), on a bus that answers each
+// frame at once as the host server does: the reply carries the frame's identifier and seq, and a
+// refused repeat is answered RefusalReason::kDuplicate without being acted on.
+#include <gtest/gtest.h>
+
+#include <deque>
+#include <memory>
+#include <vector>
+
+#include "firmware/app/host_frame_check.hpp"
+#include "firmware/app/host_protocol.hpp"
+#include "host_tools/hipctl/host_client.hpp"
+
+namespace hip::tools {
+namespace {
+
+namespace host = app::host;
+
+// The controller's side in one object: every frame through the real gate, one reply each.
+class GateAnsweringBus final : public hal::CanBus {
+ public:
+  hal::SendStatus send(const hal::CanFrame& f) noexcept override {
+    const host::Admission a = gate.admit(f);
+    sent.push_back(f);
+    const host::Message* m = host::find_message(f.id);
+    const host::Signal* s = m ? host::find_signal(*m, "seq") : nullptr;
+    hal::CanFrame r{};
+    r.id = host::id::kReply;
+    r.len = host::find_message(host::id::kReply)->length;
+    host::write_raw(r, host::signal(host::id::kReply, "command_id"), f.id);
+    host::write_raw(r, host::signal(host::id::kReply, "seq"), s ? f.data[s->start_byte] : 0);
+    const auto result = a == host::Admission::kAdmitted ? host::RefusalReason::kAccepted
+                                                        : host::RefusalReason::kDuplicate;
+    host::write_raw(r, host::signal(host::id::kReply, "result"),
+                    static_cast<std::uint32_t>(result));
+    replies.push_back(r);
+    return hal::SendStatus::kOk;
+  }
+  hal::RecvResult receive(hal::CanFrame& out, hal::Nanos) noexcept override {
+    if (replies.empty()) {  // between replies the controller's StatusLink (its wire map)
+      out = hal::CanFrame{};
+      out.id = host::id::kStatusLink;
+      out.len = host::find_message(host::id::kStatusLink)->length;
+      host::write_raw(out, host::signal(host::id::kStatusLink, "wire_map_version"),
+                      host::kWireMapVersion);
+      host::write_raw(out, host::signal(host::id::kStatusLink, "last_seq"), gate.last_seq());
+      return {hal::RecvStatus::kFrame, {}};
+    }
+    out = replies.front();
+    replies.pop_front();
+    return {hal::RecvStatus::kFrame, {}};
+  }
+  bool set_filters(std::span<const hal::CanFilter>) noexcept override { return true; }
+  hal::BusState state() const noexcept override { return hal::BusState::kErrorActive; }
+  std::string_view name() const noexcept override { return "test:gate"; }
+
+  host::HostFrameGate gate;
+  std::vector<hal::CanFrame> sent;
+  std::deque<hal::CanFrame> replies;
+};
+
+// The frame an earlier hipctl sent last on the command identifier, with seq `seq`, as the gate
+// admitted it.
+void admit_earlier_command(host::HostFrameGate& gate, std::uint8_t seq) {
+  hal::CanFrame f = host::command_frame(host::Command::kDisable, seq, 0);
+  host::seal(f);
+  ASSERT_EQ(gate.admit(f), host::Admission::kAdmitted);
+}
+
+// A fresh hipctl whose first seq is, by chance, the seq of the earlier hipctl's last command: the
+// gate refuses it as a repeat (nothing acted on), and the client sends it once more with the next
+// seq, which is admitted.
+TEST(HostClient, ASeqThatCollidesWithAnEarlierHipctlsIsSentAgainWithTheNext) {
+  auto owned = std::make_unique<GateAnsweringBus>();
+  GateAnsweringBus& bus = *owned;
+  HostClient c(std::move(owned), "test:gate", 0.2);
+  const std::uint8_t before = c.next_seq();  // the request below takes before + 1
+  admit_earlier_command(bus.gate, static_cast<std::uint8_t>(before + 1));
+  const HostReplyInfo r = c.command(host::Command::kEnable);
+  EXPECT_TRUE(r.accepted()) << r.text();
+  ASSERT_EQ(bus.sent.size(), 2u);  // the refused one and the one admitted
+  EXPECT_EQ(bus.gate.counters().duplicate, 1u);
+  EXPECT_EQ(bus.gate.last_seq(), static_cast<std::uint8_t>(before + 2));
+}
+
+// Without a collision a request is sent once.
+TEST(HostClient, ARequestIsSentOnceWhenAdmitted) {
+  auto owned = std::make_unique<GateAnsweringBus>();
+  GateAnsweringBus& bus = *owned;
+  HostClient c(std::move(owned), "test:gate", 0.2);
+  const std::uint8_t before = c.next_seq();
+  admit_earlier_command(bus.gate, before);  // the earlier hipctl's last seq: not ours
+  EXPECT_TRUE(c.command(host::Command::kEnable).accepted());
+  EXPECT_EQ(bus.sent.size(), 1u);
+  EXPECT_EQ(bus.gate.counters().duplicate, 0u);
+}
+
+}  // namespace
+}  // namespace hip::tools
