@@ -30,8 +30,12 @@ if [ "$(id -u)" -eq 0 ]; then
   chrt -f 70 true 2>/dev/null && rt=(chrt -f 70)
 fi
 # hip-sim's plant powers up at the home pose: the firmware is told so (its default with the
-# incremental encoders of the paper's rig is homing_required, node_config.hpp).
-fw_opts=(--assume-home-pose)
+# incremental encoders of the paper's rig is homing_required, node_config.hpp). The drives watch
+# the controller's heartbeat for 50 ms instead of the default 15: these tests are about what the
+# operator's commands do, and on a shared machine a 15-30 ms stall of either process is common
+# and would trip the drives (drive_lost_enable). The master-loss tests, which are about that
+# watch, keep the default (test_hipctl_bench_restart.sh and runner.two_process_master_*).
+fw_opts=(--assume-home-pose --drive-consumer-ms 50)
 sim_opts=()
 
 bench_start() {

@@ -20,8 +20,12 @@ wait $mover || fail "move: $(cat "$tmp/move.out")"
 [ $rc -eq 0 ] || fail "capture: exit $rc: $out"
 echo "$out"
 # The last stamp is the 1500th cycle's start: 1.499 s after the first on schedule, later by that
-# cycle's own lateness (a woken process on a shared machine: up to a few ms).
-printf '%s\n' "$out" | grep -Eq '^capture: 1500 cycles, no gaps \(t 0 to 1\.(49[0-9]|50[0-9]) s; cycle interval' || fail "capture: $out"
+# cycle's own lateness (a woken process on a shared machine: up to a few ms) and by what the
+# missed deadlines slipped the schedule (each at most the longest interval less one period).
+printf '%s\n' "$out" | grep -Eq '^capture: 1500 cycles, no gaps \(t 0 to [0-9.]+ s; cycle interval' || fail "capture: $out"
+printf '%s\n' "$out" | sed -n 's/^capture: 1500 cycles, no gaps (t 0 to \([0-9.]*\) s; cycle interval [0-9.]*-\([0-9.]*\) ms; \([0-9]*\) deadline misses.*/\1 \2 \3/p' |
+  awk '{ late = 0.005 + $3 * ($2 - 1) / 1000; exit !(NF == 3 && $1 >= 1.490 && $1 <= 1.499 + late) }' ||
+  fail "capture: the last stamp is not 1.499 s plus the lateness its deadline misses explain: $out"
 
 "$py" - "$tmp/cap.csv" <<'PY' || fail "capture CSV check"
 import csv, sys

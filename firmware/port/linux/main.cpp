@@ -68,6 +68,7 @@ struct Options {
   double duration = 0;          // s, 0 = until a signal
   int collect_offset_us = 0;    // 0: the bus kind's (node_config.hpp)
   int missing_tpdo_cycles = 0;  // 0: the bus kind's
+  int drive_consumer_ms = 0;    // 0: drive_config.hpp's (the drives' watch on our heartbeat)
   bool auto_enable = false;
   bool stop_after_trajectory = false;
   bool uncalibrated = false;
@@ -225,6 +226,16 @@ int run(const Options& o) {
                                 " is outside 1..50");
   const app::BusKind kind = bus_kind_of(o.bus);
   app::NodeConfig cfg = app::make_node_config(params, kind);
+  // The drives' watch on the controller's heartbeat must outlast one period of it.
+  const int producer_ms = cfg.master.controller_heartbeat_ms;
+  if (o.drive_consumer_ms != 0 &&
+      (o.drive_consumer_ms <= producer_ms || o.drive_consumer_ms > 1000))
+    throw std::invalid_argument("--drive-consumer-ms: " + std::to_string(o.drive_consumer_ms) +
+                                " is outside " + std::to_string(producer_ms + 1) +
+                                "..1000 (longer than the controller's " +
+                                std::to_string(producer_ms) + " ms heartbeat)");
+  if (o.drive_consumer_ms != 0)
+    cfg.master.drive_params.drive_consumer_ms = static_cast<std::uint16_t>(o.drive_consumer_ms);
   if (o.collect_offset_us != 0)
     cfg.collect_offset = static_cast<hal::Nanos>(o.collect_offset_us) * 1000;
   if (o.missing_tpdo_cycles != 0)
@@ -408,6 +419,9 @@ int main(int argc, char** argv) {
   app.add_option("--missing-tpdo-cycles", o.missing_tpdo_cycles,
                  "cycles without a fresh TPDO before feedback_missing (default: 3 on CAN, 10 on a "
                  "software bus)");
+  app.add_option("--drive-consumer-ms", o.drive_consumer_ms,
+                 "the drives' heartbeat consumer time on the controller (1016), ms: how long a "
+                 "drive runs on without the controller before it holds by itself (default 15)");
   app.add_flag("--stop-after-trajectory", o.stop_after_trajectory,
                "shut down cleanly once the scripted trajectory has finished (or a fault ended it)");
   app.add_option("--telemetry", o.telemetry,
