@@ -22,5 +22,7 @@ expect 2 "nope.toml" --bus virtual:cli --config /nonexistent/nope.toml
 expect 2 "duration" --bus virtual:cli --duration abc
 expect 2 "missing-tpdo-cycles" --bus virtual:cli --missing-tpdo-cycles 99
 expect 2 "collect-offset-us" --bus virtual:cli --collect-offset-us 990
+expect 2 "drive-consumer-ms" --bus virtual:cli --drive-consumer-ms 5
+expect 2 "drive-consumer-ms" --bus virtual:cli --drive-consumer-ms 1001
 expect 2 "assume-home-pose" --bus virtual:cli --uncalibrated --assume-home-pose
 exit $fails
