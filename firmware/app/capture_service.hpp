@@ -70,7 +70,8 @@ struct CaptureSample {
 inline constexpr std::uint8_t kCaptureDeadlineMiss = 1u << 0;
 
 // The drives' actual motor-shaft torques of this cycle (N m; bit i of `measured`: motor i's came
-// with this SYNC), from the master's link-side 6077 through each axis's gear ratio.
+// with this SYNC), from the master's 6077 (motor shaft, like every torque up to the per-mille
+// edge).
 struct MeasuredTorque {
   std::array<Real, 3> motor{};
   std::uint8_t measured = 0;

@@ -214,7 +214,8 @@ void ControllerNode::record_timing(hal::Nanos t_collected, hal::Nanos t_stepped,
   last_timing_.deadline_missed = missed;
   last_missed_ = missed;
   have_start_ = true;
-  capture_.record(out_.telemetry, missed, measured_torque(master_));  // capture_service.hpp
+  if (capture_.recording())  // the drives' torques are read only while a capture records
+    capture_.record(out_.telemetry, missed, measured_torque(master_));  // capture_service.hpp
 }
 
 // The homing sequence's outcome for this cycle's step: done once (the master already converts with
