@@ -52,8 +52,9 @@ void ParamCommit::step(int words) noexcept {
         pos_ += 4;
         if (pos_ >= record_.size()) stage_ = Stage::kCommit;
         break;
-      case Stage::kCommit:
-        if (!program_word(8, entry_commit_word(place_.sequence, length)))
+      case Stage::kCommit:  // flushed on both sides: param_storage.hpp says why
+        if (!storage_->flush() || !program_word(8, entry_commit_word(place_.sequence, length)) ||
+            !storage_->flush())
           return end(StoreStatus::kProgramFailed);
         stage_ = Stage::kVerify;
         pos_ = 0;

@@ -26,6 +26,11 @@ class ParamStorage {
   virtual bool erase(std::size_t slot) noexcept = 0;
   virtual bool program(std::size_t slot, std::size_t offset,
                        std::span<const std::uint8_t> data) noexcept = 0;
+  // Makes every program so far durable before any later one: a commit calls it before its
+  // commit word (the record is on the medium before the word that makes it the newest) and
+  // after it (the entry is on the medium before the node reports it stored). A no-op where a
+  // program is durable when it returns (flash, memory).
+  virtual bool flush() noexcept { return true; }
 };
 
 }  // namespace hip::app

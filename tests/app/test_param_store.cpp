@@ -94,6 +94,39 @@ TEST(ParamStore, AWriteCutOffAnywhereLeavesTheOldRecord) {
   EXPECT_EQ(new_in_force, 1);
 }
 
+// The order a medium with a write cache (hip-firmware's file, param_storage.hpp) needs: the
+// record is flushed before the commit word is programmed, and the commit word is flushed before
+// the commit reports success; nothing else is flushed, so a commit costs two fsyncs.
+TEST(ParamStore, ACommitFlushesJustBeforeAndAfterItsCommitWord) {
+  struct Recording final : ParamStorage {
+    MemoryParamStorage<> mem;
+    std::string events;  // 'p' a program, 'c' the commit word's program, 'f' a flush
+    std::size_t commit_offset = 0;
+    std::size_t slot_size() const noexcept override { return mem.slot_size(); }
+    bool read(std::size_t slot, std::size_t offset, std::span<std::uint8_t> out) noexcept override {
+      return mem.read(slot, offset, out);
+    }
+    bool erase(std::size_t slot) noexcept override { return mem.erase(slot); }
+    bool program(std::size_t slot, std::size_t offset,
+                 std::span<const std::uint8_t> data) noexcept override {
+      events += offset == commit_offset ? 'c' : 'p';
+      return mem.program(slot, offset, data);
+    }
+    bool flush() noexcept override {
+      events += 'f';
+      return true;
+    }
+  } medium;
+  ParamStore store(medium);
+  const model::RecordBytes bytes = model::encode_record(heavier(1.5));
+  medium.commit_offset = store.place(bytes.size()).offset + 8;
+  ASSERT_EQ(store.store(bytes), StoreStatus::kOk);
+  const std::size_t words = 2 + (bytes.size() + 3) / 4;  // sequence, length, the record
+  EXPECT_EQ(medium.events, std::string(words, 'p') + "fcf");
+  EXPECT_TRUE(model::identical(boot_parameters(&medium, model::default_parameters<double>()).params,
+                               heavier(1.5)));
+}
+
 // Commits in one session append to the slot's log without an erase; a full slot moves on to the
 // erased spare; with neither left a commit is refused, and the next boot erases the slot the
 // newest entry is not in. The erase marker (erase_all) brings back the compiled-in defaults.

@@ -92,7 +92,9 @@ bool FileParamStorage::program(std::size_t slot, std::size_t offset,
   const off_t at = static_cast<off_t>(slot * kFileSlotBytes + offset);
   if (!read_all(fd_, now, data.size(), at)) return false;
   for (std::size_t i = 0; i < data.size(); ++i) now[i] &= data[i];  // flash clears bits only
-  return write_all(fd_, now, data.size(), at) && ::fsync(fd_) == 0;
+  return write_all(fd_, now, data.size(), at);
 }
+
+bool FileParamStorage::flush() noexcept { return fd_ >= 0 && ::fsync(fd_) == 0; }
 
 }  // namespace hip::port

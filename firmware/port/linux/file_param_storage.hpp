@@ -1,9 +1,12 @@
 // firmware/port/linux/file_param_storage.hpp: hip-firmware's parameter storage
 // (`--param-store FILE`): the two slots of app::ParamStorage as the two halves of one file of
 // 2 x kFileSlotBytes bytes, with flash semantics (an erased slot is 0xFF; programming ANDs bytes
-// in, as flash clears bits). Every erase and program is followed by fsync, so a record the node
-// reports stored is on the disk; a crash in between leaves a slot the two-slot store ignores
-// (param_store.hpp). A missing file is created erased; a file of another size is refused.
+// in, as flash clears bits). A program is a pwrite into the page cache; flush() is the fsync,
+// which a commit calls before and after its commit word (param_commit.hpp), so a record the node
+// reports stored is on the disk and a power cut leaves at worst an uncommitted entry that the store
+// ignores (param_store.hpp). Two fsyncs a commit, not one per word: each is a main-loop pass that
+// blocks on the disk. An erase (boot only) is fsynced at once. A missing file is created erased; a
+// file of another size is refused.
 #pragma once
 
 #include <cstddef>
@@ -32,6 +35,7 @@ class FileParamStorage final : public app::ParamStorage {
   bool erase(std::size_t slot) noexcept override;
   bool program(std::size_t slot, std::size_t offset,
                std::span<const std::uint8_t> data) noexcept override;
+  bool flush() noexcept override;
 
  private:
   bool in_slot(std::size_t slot, std::size_t offset, std::size_t n) const noexcept {
