@@ -2,6 +2,7 @@
 #include "sim/plant/plant.hpp"
 
 #include <Eigen/LU>
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
@@ -9,11 +10,13 @@ namespace hip::sim {
 namespace {
 
 // Holding brake (plant.hpp): the motor speed below which all three holding brakes lock the
-// mechanism, and the slip's regularisation speed (rad/s, motor side; the slip torque's stiffness
-// holding_torque / kSlipSpeed against the links' inertia stays well inside the integrator's
-// stability at the 1 ms interval).
+// mechanism (rad/s, motor side). The brakes' stiction brings the shafts to rest within one
+// mechanics interval whenever the holding torque suffices, so a held joint reaches it at once.
 constexpr double kLockSpeed = 0.05;
-constexpr double kSlipSpeed = 0.5;
+// Projected Gauss-Seidel sweeps for the three brakes' torques (they couple through the
+// mechanism's inertia; the map is symmetric positive definite in the motor coordinates, so the
+// sweeps converge; eight leave a residual far below the holding torque's resolution).
+constexpr int kBrakeSweeps = 8;
 
 MechanismOptions mechanism_options(const model::Parameters<double>& p, const PlantOptions& o) {
   MechanismOptions m;
@@ -81,6 +84,7 @@ void Plant::reset(const Vec3& q, const Vec3& qdot) {
 void Plant::start_interval() {
   elapsed_ = 0.0;
   impulse_.setZero();
+  brake_map_valid_ = false;  // the state changed: brake_torques evaluates the map again
   theta0_ = mechanism_.theta();
   theta_dot0_ = mechanism_.theta_dot();
   theta_ddot0_ = mechanism_.predicted_theta_ddot();
@@ -129,9 +133,7 @@ void Plant::step(double dt, const std::array<MotorCommand, 3>& commands) {
       locked_time_ += dt;
       return;
     }
-    for (int i = 0; i < 3; ++i)
-      if (brake_holding(i))
-        torque(i) -= params_.brake.holding_torque * std::tanh(omega(i) / kSlipSpeed);
+    torque += brake_torques(torque);
   }
   advance(dt, torque);
 }
@@ -159,6 +161,32 @@ Plant::Vec3 Plant::holding_torques() const {
   Eigen::Matrix3d k;
   for (int j = 0; j < 3; ++j) k.col(j) = mechanism_.accelerations(Vec3::Unit(j)) - a0;
   return k.partialPivLu().solve(-a0);
+}
+
+// Stiction: the torques that stop every holding shaft by the end of the mechanics interval (the
+// interval-start rates to zero with the accelerations affine in the torques, a(tau) = a0 + K tau,
+// as holding_torques), each within the holding torque; a brake whose stopping torque would exceed
+// it slips at the holding torque against the motion (kinetic friction). The sub-steps of one
+// interval average to the torque that stops it, since the mechanism integrates their mean.
+Plant::Vec3 Plant::brake_torques(const Vec3& motor_torques) {
+  if (!brake_map_valid_) {
+    brake_a0_ = mechanism_.accelerations(Vec3::Zero());
+    for (int j = 0; j < 3; ++j)
+      brake_k_.col(j) = mechanism_.accelerations(Vec3::Unit(j)) - brake_a0_;
+    brake_map_valid_ = true;
+  }
+  const double h = options_.mechanics_interval;
+  const Vec3 want = -theta_dot0_ / (h > 0.0 ? h : 1e-3);
+  const double limit = params_.brake.holding_torque;
+  Vec3 b = Vec3::Zero();
+  for (int sweep = 0; sweep < kBrakeSweeps; ++sweep) {
+    for (int i = 0; i < 3; ++i) {
+      if (!brake_holding(i) || !(brake_k_(i, i) > 0.0)) continue;
+      const double a = brake_a0_(i) + brake_k_.row(i).dot(motor_torques + b);
+      b(i) = std::clamp(b(i) + (want(i) - a) / brake_k_(i, i), -limit, limit);
+    }
+  }
+  return b;
 }
 
 bool Plant::lock_holds(const Vec3& motor_torques) const {

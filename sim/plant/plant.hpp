@@ -36,8 +36,10 @@
 // mechanism is at rest, the mechanism is locked (not integrated: the three proximal links fix the
 // platform) as long as every motor's static torque demand, the torque that holds the mechanism
 // against gravity at the pose minus the motor's own torque, stays within the holding torque;
-// beyond it, or while only some brakes hold, a holding brake slips as Coulomb friction of the
-// holding torque on its shaft (regularised like friction.hpp). The holding torque comes from the
+// otherwise each holding brake acts with stiction: it supplies the torque that stops its shaft
+// within one mechanics interval as long as that is within the holding torque (so a held shaft
+// does not creep, and all three at rest lock), and slips at the holding torque against the motion
+// beyond it (kinetic friction; brake_torques in plant.cpp). The holding torque comes from the
 // mechanism's own dynamics, never the firmware model's: the plant is the world the model is
 // checked against.
 // Same inputs give bit-identical outputs: nothing depends on wall time, threads or uninitialised
@@ -146,6 +148,8 @@ class Plant {
   // gear), from the mechanism itself.
   Vec3 holding_torques() const;
   bool lock_holds(const Vec3& motor_torques) const;
+  // The holding brakes' torques on the motor shafts this step (stiction, see the header).
+  Vec3 brake_torques(const Vec3& motor_torques);
 
   model::Parameters<double> params_;
   PlantOptions options_;
@@ -165,6 +169,10 @@ class Plant {
   std::array<double, 3> brake_changed_{};
   bool locked_ = false;
   double locked_time_ = 0.0;
+  // The mechanism's accelerations at the interval's start state, a0 + K tau (brake_torques).
+  Vec3 brake_a0_ = Vec3::Zero();
+  Eigen::Matrix3d brake_k_ = Eigen::Matrix3d::Zero();
+  bool brake_map_valid_ = false;
 };
 
 }  // namespace hip::sim

@@ -9,7 +9,8 @@ add_executable(plant_tests
   test_plant_motor.cpp
   test_plant_coupling.cpp
   test_plant_body_frames.cpp
-  test_plant_stops.cpp)
+  test_plant_stops.cpp
+  test_plant_brake.cpp)
 hip_target(plant_tests)
 target_link_libraries(plant_tests PRIVATE hip_plant hip_model GTest::gtest_main)
 gtest_discover_tests(plant_tests TEST_PREFIX plant. DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)
