@@ -233,7 +233,13 @@ void ControllerNode::homing_inputs() noexcept {
   in_.homing_done = false;
   in_.homing_fault = control::FaultCode::kNone;
   if (controller_.mode() != control::Mode::kHoming) return;
-  if (homing_.done()) {
+  // Done is presented on a cycle with every axis's feedback fresh: the core restarts its rate
+  // filters and the held pose from this cycle's theta, the first in the new offsets; an axis
+  // whose TPDO missed it would keep its old, uncalibrated angle there and read the offset's jump
+  // as motion (overspeed) and hold the wrong pose. The sequence stays done until then.
+  bool all_fresh = true;
+  for (const auto& a : in_.axis) all_fresh = all_fresh && a.fresh;
+  if (homing_.done() && all_fresh) {
     offsets_known_ = true;
     in_.offsets_known = true;
     in_.homing_done = true;
