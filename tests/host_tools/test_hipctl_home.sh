@@ -73,6 +73,25 @@ recover_reset() {
   done
   fail "no recovery after the stall: $("$hipctl" status --bus "$bus" 2>&1 | head -2 | tr '\n' ' ')"
 }
+# Before a home is repeated: a stall can fail hipctl home (no answer for --timeout s) while the
+# sequence itself runs on and succeeds, which leaves the controller enabled (homing ends holding
+# the pose) or still homing, where a second home is refused as busy. So: reset any fault, wait
+# out a homing that still runs (up to the sequence's own limit), and disable an enabled
+# controller, until it takes a home again (homing_required or ready).
+recover_home() {
+  local m
+  "$hipctl" reset --bus "$bus" > /dev/null 2>&1
+  for _ in $(seq 600); do
+    m="$("$hipctl" status --bus "$bus" 2>/dev/null | sed -n 's/^mode *\([a-z_]*\).*/\1/p')"
+    case "$m" in
+      homing_required|ready) return 0 ;;
+      enabled) "$hipctl" disable --bus "$bus" > /dev/null 2>&1 ;;
+      fault) "$hipctl" reset --bus "$bus" > /dev/null 2>&1 ;;
+    esac
+    sleep 0.1
+  done
+  fail "no recovery after the stall: $("$hipctl" status --bus "$bus" 2>&1 | head -2 | tr '\n' ' ')"
+}
 recover_enabled() {  # the hold policy brings a held joint back enabled from the reset itself
   recover_reset
   for _ in $(seq 20); do
@@ -82,14 +101,37 @@ recover_enabled() {  # the hold policy brings a held joint back enabled from the
   bench_enable
 }
 
-# The controller's pose against the plant's (the pose log's last row), largest axis error in deg.
+# The controller's pose against the plant's (the pose log's last row): pose_err, the largest axis
+# error in deg, and pose_q, the controller's pose (deg).
 pose_error_deg() {
   local st q
   st="$("$hipctl" status --bus "$bus" 2>&1)"
   q=$(printf '%s\n' "$st" | sed -n 's/^pose q *alpha *\([-0-9.]*\) *beta *\([-0-9.]*\) *gamma *\([-0-9.]*\) deg.*/\1 \2 \3/p')
   [ -n "$q" ] || fail "no pose in the status: $st"
-  tail -1 "$tmp/pose.csv" | awk -F, -v q="$q" '{ split(q, c, " "); for (i = 1; i <= 3; i++) {
-      e = c[i] - $(i + 1) * 57.29577951308232; if (e < 0) e = -e; if (e > m) m = e } printf "%.3f", m }'
+  pose_q="$q"
+  pose_err=$(tail -1 "$tmp/pose.csv" | awk -F, -v q="$q" '{ split(q, c, " "); for (i = 1; i <= 3; i++) {
+      e = c[i] - $(i + 1) * 57.29577951308232; if (e < 0) e = -e; if (e > m) m = e } printf "%.4f", m }')
+}
+# The bound on that error, from the mechanism, at the pose checked (deg). The controller's motor
+# angle is theta_c = (n - z) c with c one encoder count (2 pi / 4096 at the link on the paper's
+# rig: 4096 counts per turn, direct drive, firmware/model/default_parameters.hpp), n the count
+# read now and z the zero homing found. Both carry their own quantisation. The reading is
+# floor(theta / c) plus the power-up count (sim/plant/encoder.hpp): off by e_r in (-1, 0] counts.
+# The found zero is the index's latched count, floor(theta_index / c) plus the same power-up
+# count, minus the index's reference counts from theta = 0, floor(reference / c)
+# (homing_sequence.cpp): the same floor of the same angle, so e_h = 0 with the index methods (-1,
+# -2); without an index it would be the trip point's own count. So |theta_c - theta| < 1 count on
+# every axis. The platform's angles follow through the Jacobian, qdot = J thetadot (`hipctl
+# jacobian`, paper eq. 7, the inverse of the map from q to theta): the largest axis error is at
+# most ||J(q)||_inf (the largest row sum of |J_ki|) times one count. The joint holds between the
+# pose log's last row and the status read: 0.1 count more covers the hold's motion in that time.
+pose_bound_deg() {  # $1: the controller's pose "alpha beta gamma" in deg
+  local j
+  # shellcheck disable=SC2086
+  j="$("$hipctl" jacobian $1 --deg --json 2>&1)" || fail "hipctl jacobian $1: $j"
+  printf '%s\n' "$j" | tr -d '[]{}":,J' | awk '{ for (k = 0; k < 3; k++) { s = 0
+      for (i = 1; i <= 3; i++) { v = $(3 * k + i); s += v < 0 ? -v : v } if (s > n) n = s }
+    printf "%.4f", n * 1.1 * 360 / 4096 }'
 }
 check_home_output() {  # $1: the method's words in the accepted line
   printf '%s\n' "$out" | grep -q "^home: accepted, $1" || fail "home: not accepted with $1: $out"
@@ -101,15 +143,14 @@ check_home_output() {  # $1: the method's words in the accepted line
   printf '%s\n' "$out" | grep -E '^(axis|homed)'
 }
 
-step "home (configured method)" recover_reset timeout 120 "$hipctl" home --bus "$bus"
+step "home (configured method)" recover_home timeout 120 "$hipctl" home --bus "$bus"
 check_home_output "the controller's configured method"
 step "enabled after homing" recover_enabled bench_stable_mode enabled
-e1=$(pose_error_deg)
-echo "pose after homing with method -1: $e1 deg from the plant's"
+pose_error_deg; e1=$pose_err; b1=$(pose_bound_deg "$pose_q")
+echo "pose after homing with method -1: $e1 deg from the plant's (bound $b1 deg at $pose_q deg)"
+awk -v a="$e1" -v b="$b1" 'BEGIN { exit !(a <= b) }' ||
+  fail "the controller's pose is not the plant's after homing: $e1 deg, bound $b1 deg (method -1)"
 if [ "$form" = short ]; then
-  # The pose bound as below (one encoder count is 0.044 deg of motor angle).
-  awk -v a="$e1" 'BEGIN { exit !(a < 0.06) }' ||
-    fail "the controller's pose is not the plant's after homing: $e1 deg (method -1)"
   echo "ok: hipctl home, short form (method -1; $stalls step(s) repeated after a proven stall)"
   exit 0
 fi
@@ -121,13 +162,11 @@ out="$(timeout 10 "$hipctl" home --bus "$bus" 2>&1)"; rc=$?
 
 "$hipctl" disable --bus "$bus" > /dev/null 2>&1 || fail "disable after the move"
 bench_stable_mode ready
-step "home --method stop-negative-index" recover_reset timeout 120 "$hipctl" home --bus "$bus" --method stop-negative-index
+step "home --method stop-negative-index" recover_home timeout 120 "$hipctl" home --bus "$bus" --method stop-negative-index
 check_home_output "method -2 (stop-negative-index"
 step "enabled after homing with -2" recover_enabled bench_stable_mode enabled
-e2=$(pose_error_deg)
-echo "pose after homing with method -2: $e2 deg from the plant's"
-# One encoder count at the link is 0.044 deg of motor angle; the pose differs from the plant's by
-# the count's quantisation and the holding error (measured 0.00-0.03 deg).
-awk -v a="$e1" -v b="$e2" 'BEGIN { exit !(a < 0.06 && b < 0.06) }' ||
-  fail "the controller's pose is not the plant's after homing: $e1 deg (method -1), $e2 deg (method -2)"
+pose_error_deg; e2=$pose_err; b2=$(pose_bound_deg "$pose_q")
+echo "pose after homing with method -2: $e2 deg from the plant's (bound $b2 deg at $pose_q deg)"
+awk -v a="$e2" -v b="$b2" 'BEGIN { exit !(a <= b) }' ||
+  fail "the controller's pose is not the plant's after homing: $e2 deg, bound $b2 deg (method -2)"
 echo "ok: hipctl home (methods -1 and -2; $stalls step(s) repeated after a proven stall)"
