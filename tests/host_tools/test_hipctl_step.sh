@@ -8,6 +8,15 @@
 # measured between the two (the bench's angle is the encoder's at the capture's 0.1 mrad, the
 # lockstep's the plant's true angle; the bench's cycles run on a loaded host's clock), and the
 # joint is back at its held angle afterwards.
+#
+# A stall of this VM's scheduler (a process that does not run for about 100 ms while the machine
+# is loaded) trips the drives' heartbeat consumer (drive_lost_enable) or the master's feedback
+# tolerance (feedback_missing), as it must: that is a real loss of the master. The bench part
+# (start, enable, step) is repeated on a fresh bench (at most twice) only when the logs prove the
+# stall: a gap over 9 ms between consecutive cycles of the firmware's telemetry, or between
+# consecutive frames hip-sim handled once the firmware's SYNCs run (one every 1 ms): ten periods,
+# the master's feedback tolerance (its start-up line), less the one period a gap can straddle.
+# A failure without such a gap fails at once, with both logs.
 set -u
 hipctl="$1"; fw="$2"; sim="$3"; py="$4"
 bus="udp:239.74.163.2:43187"
@@ -27,28 +36,56 @@ bad --amplitude --axis 1 --amplitude 0
 bad --duration --axis 1 --duration 20
 bad none.toml --axis 1 --params "$tmp/none.toml"
 
-bench_start
-bench_stable_ready
-out="$(timeout 20 "$hipctl" step --bus "$bus" --axis 2 2>&1)"; rc=$?
-[ $rc -eq 1 ] && printf '%s\n' "$out" | grep -q '^hipctl: error: step: refused: not allowed in the present mode' ||
-  fail "step before enable: exit $rc: $out"
-bench_enable
-theta2() { "$hipctl" status --bus "$bus" 2>&1 | sed -n 's/^motors *theta1 *[-0-9.]* *theta2 *\([-0-9.]*\).*/\1/p'; }
-theta_before="$(theta2)"
-[ -n "$theta_before" ] || fail "no motor angles in the status"
+# One attempt on a fresh bench, in a subshell: fail() there ends the attempt (exit 1) with the logs;
+# its own exit trap stops its processes.
+attempt() {
+  trap 'for p in "${pids[@]}"; do kill -CONT "$p" 2>/dev/null; kill "$p" 2>/dev/null; wait "$p" 2>/dev/null; done' EXIT
+  rm -rf "$tmp/sim" "$tmp/fw.csv"; mkdir -p "$tmp/sim"
+  sim_opts=(--out "$tmp/sim")
+  fw_opts+=(--telemetry "$tmp/fw.csv")
+  bench_start
+  bench_stable_ready
+  out="$(timeout 20 "$hipctl" step --bus "$bus" --axis 2 2>&1)"; rc=$?
+  [ $rc -eq 1 ] && printf '%s\n' "$out" | grep -q '^hipctl: error: step: refused: not allowed in the present mode' ||
+    fail "step before enable: exit $rc: $out"
+  bench_enable
+  theta2() { "$hipctl" status --bus "$bus" 2>&1 | sed -n 's/^motors *theta1 *[-0-9.]* *theta2 *\([-0-9.]*\).*/\1/p'; }
+  theta_before="$(theta2)"
+  [ -n "$theta_before" ] || fail "no motor angles in the status"
 
-out="$(timeout 60 "$hipctl" step --bus "$bus" --axis 2 --amplitude 0.02 --duration 0.5 --json --timeout 2 2>&1)"; rc=$?
-[ $rc -eq 0 ] || fail "step: exit $rc: $out"
-printf '%s\n' "$out" > "$tmp/bench.json"
+  out="$(timeout 60 "$hipctl" step --bus "$bus" --axis 2 --amplitude 0.02 --duration 0.5 --json --timeout 2 2>&1)"; rc=$?
+  [ $rc -eq 0 ] || fail "step: exit $rc: $out"
+  printf '%s\n' "$out" > "$tmp/bench.json"
+  st="$("$hipctl" status --bus "$bus" 2>&1)"
+  printf '%s\n' "$st" | grep -q '^mode *enabled' || fail "not enabled after the step: $st"
+  theta_after="$(theta2)"
+  # Stepped back: within a few encoder counts (0.088 deg each) of where it was.
+  awk -v a="$theta_before" -v b="$theta_after" 'BEGIN { d = a - b; if (d < 0) d = -d; exit !(d < 0.3) }' ||
+    fail "motor 2 not back at its held angle: $theta_before deg before, $theta_after deg after"
+}
+# The longest gap (ms) in the firmware's telemetry and in hip-sim's bus log after the first SYNC.
+longest_gap_ms() {
+  local a b
+  a=$(tail -n +3 "$tmp/fw.csv" | awk -F, '{ t = $NF; if (n++ && t - p > g) g = t - p; p = t } END { printf "%.1f", g / 1e6 }')
+  b=$(awk '/ 080#/ { s = 1 } s { t = substr($1, 2, length($1) - 2); if (n++ && t - p > g) g = t - p; p = t }
+      END { printf "%.1f", g * 1e3 }' "$tmp/sim/bus.log")
+  awk -v a="$a" -v b="$b" 'BEGIN { printf "%s", (a > b ? a " ms in the firmware" : b " ms in hip-sim") }'
+}
+stalls=0
+for try in 1 2 3; do
+  pids=()
+  (attempt) > "$tmp/attempt.out" 2>&1 && break
+  gap=$(longest_gap_ms)
+  if ! awk -v g="${gap%% *}" 'BEGIN { exit !(g > 9) }'; then
+    cat "$tmp/attempt.out"; echo "(longest gap $gap: not a stall)"; exit 1
+  fi
+  stalls=$((stalls + 1))
+  echo "environment: the bench failed during a scheduler stall of $gap (attempt $try): $(head -1 "$tmp/attempt.out")"
+  [ $try -lt 3 ] || { cat "$tmp/attempt.out"; echo "FAIL: three attempts, each during a stall"; exit 1; }
+done
 lock="$("$sim" --lockstep --step-response 2 --amplitude 0.02 --step-duration 0.5 --json 2>&1)" ||
   fail "hip-sim --lockstep --step-response: $lock"
 printf '%s\n' "$lock" > "$tmp/lockstep.json"
-st="$("$hipctl" status --bus "$bus" 2>&1)"
-printf '%s\n' "$st" | grep -q '^mode *enabled' || fail "not enabled after the step: $st"
-theta_after="$(theta2)"
-# Stepped back: within a few encoder counts (0.088 deg each) of where it was.
-awk -v a="$theta_before" -v b="$theta_after" 'BEGIN { d = a - b; if (d < 0) d = -d; exit !(d < 0.3) }' ||
-  fail "motor 2 not back at its held angle: $theta_before deg before, $theta_after deg after"
 
 "$py" - "$tmp/bench.json" "$tmp/lockstep.json" <<'PY' || fail "step figures against the lockstep's"
 import json, sys
@@ -67,4 +104,4 @@ assert d_over <= TOL_OVER, d_over
 assert d_settle <= TOL_SETTLE, d_settle
 assert abs(b["steady_state_error_rad"]) < 0.0016, b["steady_state_error_rad"]  # one encoder count
 PY
-echo "hipctl step: ok"
+echo "hipctl step: ok ($stalls attempt(s) repeated after a proven stall)"
