@@ -14,11 +14,13 @@
 # full form (no FORM) runs every step above.
 #
 # A stall of this VM's scheduler (a SCHED_FIFO thread that does not run for up to 100 ms, README
-# "Faults per hour on a loaded host") trips the drives' 30 ms heartbeat consumer or the master's
-# feedback tolerance, as it must: that is a real loss of the master. Such a step is repeated (at
-# most twice) only when the logs prove the stall: a gap over 20 ms between consecutive cycles of
-# the firmware's telemetry or between consecutive frames hip-sim handled (it handles a heartbeat
-# every 10 ms while it runs). A failure without such a gap fails at once, with both logs.
+# "Faults per hour on a loaded host") trips the drives' heartbeat consumer (bench_up.sh) or the
+# master's feedback tolerance, as it must: that is a real loss of the master. Such a step is
+# repeated (at most twice) only when the logs prove the stall: a gap over 9 ms between consecutive
+# cycles of the firmware's telemetry or between consecutive frames hip-sim handled (the
+# firmware's SYNC every 1 ms): ten periods, the master's feedback tolerance (its start-up line),
+# less the one period a gap can straddle. A failure without such a gap fails at once, with both
+# logs.
 set -u
 hipctl="$1"; fw="$2"; sim="$3"; config="${4:-}"; form="${5:-full}"
 bus="udp:239.74.163.2:43177"
@@ -54,7 +56,7 @@ step() {
     mark
     out="$("$@" 2>&1)" && return 0
     gap=$(longest_gap_ms)
-    awk -v g="${gap%% *}" 'BEGIN { exit !(g > 20) }' || fail "$name: $out (longest gap $gap: not a stall)"
+    awk -v g="${gap%% *}" 'BEGIN { exit !(g > 9) }' || fail "$name: $out (longest gap $gap: not a stall)"
     stalls=$((stalls + 1))
     echo "environment: $name failed during a scheduler stall of $gap (attempt $try): $(printf '%s' "$out" | tail -1)"
     [ $try -lt 3 ] && $recover
