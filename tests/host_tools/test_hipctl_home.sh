@@ -29,21 +29,15 @@ sim_opts=(--unknown-start 1 --out "$tmp/sim" --pose-log "$tmp/pose.csv")
 fw_opts=(--telemetry "$tmp/fw.csv")  # no --assume-home-pose: the default is homing_required
 [ -n "$config" ] && fw_opts+=(--config "$config")
 mkdir -p "$tmp/sim"
-bench_start
-bench_stable_mode homing_required
-grep -q '^hip-firmware: zero offsets unknown (incremental encoders): homing_required' "$tmp/fw.out" ||
-  fail "the firmware's start-up line does not name the incremental encoders"
-out="$(timeout 10 "$hipctl" enable --bus "$bus" 2>&1)"; rc=$?
-[ $rc -eq 1 ] && printf '%s\n' "$out" | grep -q 'enable: refused: ' || fail "enable before homing: exit $rc: $out"
-
 # Stall detection: line counts of both logs at a step's start; the longest gap after them (ms).
-mark() { fw_mark=$(wc -l < "$tmp/fw.csv"); sim_mark=$(wc -l < "$tmp/sim/bus.log"); }
+mark() { fw_mark=$(cat "$tmp/fw.csv" 2> /dev/null | wc -l); sim_mark=$(cat "$tmp/sim/bus.log" 2> /dev/null | wc -l); }
 longest_gap_ms() {
   sleep 0.2  # both logs reach the disk at least every 50 ms
   local a b
-  a=$(tail -n +"$((fw_mark + 1))" "$tmp/fw.csv" | awk -F, '{ t = $NF; if (n++ && t - p > g) g = t - p; p = t } END { printf "%.1f", g / 1e6 }')
-  b=$(tail -n +"$((sim_mark + 1))" "$tmp/sim/bus.log" |
-      awk '{ t = substr($1, 2, length($1) - 2); if (n++ && t - p > g) g = t - p; p = t } END { printf "%.1f", g * 1e3 }')
+  a=$(tail -n +"$((fw_mark + 1))" "$tmp/fw.csv" 2> /dev/null | awk -F, '{ t = $NF; if (n++ && t - p > g) g = t - p; p = t } END { printf "%.1f", g / 1e6 }')
+  b=$(tail -n +"$((sim_mark + 1))" "$tmp/sim/bus.log" 2> /dev/null |
+      awk '/ 080#/ { s = 1 } s { t = substr($1, 2, length($1) - 2); if (n++ && t - p > g) g = t - p; p = t }
+           END { printf "%.1f", g * 1e3 }')
   awk -v a="$a" -v b="$b" 'BEGIN { printf "%s", (a > b ? a " ms in the firmware" : b " ms in hip-sim") }'
 }
 stalls=0
@@ -75,6 +69,14 @@ recover_reset() {
   done
   fail "no recovery after the stall: $("$hipctl" status --bus "$bus" 2>&1 | head -2 | tr '\n' ' ')"
 }
+# A start-up that faulted during a stall: a fresh hip-sim and hip-firmware.
+recover_restart() {
+  local p
+  for p in "${pids[@]}"; do kill -CONT "$p" 2>/dev/null; kill "$p" 2>/dev/null; wait "$p" 2>/dev/null; done
+  pids=()
+  rm -rf "$tmp/sim" "$tmp/fw.csv" "$tmp/pose.csv"; mkdir -p "$tmp/sim"
+  bench_start
+}
 # Before a home is repeated: a stall can fail hipctl home (no answer for --timeout s) while the
 # sequence itself runs on and succeeds, which leaves the controller enabled (homing ends holding
 # the pose) or still homing, where a second home is refused as busy. So: reset any fault, wait
@@ -102,6 +104,13 @@ recover_enabled() {  # the hold policy brings a held joint back enabled from the
   done
   bench_enable
 }
+
+bench_start
+step "start-up" recover_restart bench_stable_mode homing_required
+grep -q '^hip-firmware: zero offsets unknown (incremental encoders): homing_required' "$tmp/fw.out" ||
+  fail "the firmware's start-up line does not name the incremental encoders"
+out="$(timeout 10 "$hipctl" enable --bus "$bus" 2>&1)"; rc=$?
+[ $rc -eq 1 ] && printf '%s\n' "$out" | grep -q 'enable: refused: ' || fail "enable before homing: exit $rc: $out"
 
 # The controller's pose against the plant's (the pose log's last row): pose_err, the largest axis
 # error in deg, and pose_q, the controller's pose (deg).
