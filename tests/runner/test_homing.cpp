@@ -11,6 +11,7 @@
 #include <cstdlib>
 #include <string>
 
+#include "firmware/canopen/cia301.hpp"
 #include "firmware/control/default_config.hpp"
 #include "firmware/model/default_parameters.hpp"
 #include "sim/runner/homing_run.hpp"
@@ -141,6 +142,43 @@ TEST(Homing, DriveRebootInvalidatesTheOffsets) {
   r.host().command(control::CommandType::kEnable);
   r.run(3);
   EXPECT_EQ(r.host().last_reply().refusal, control::Refusal::kHomingRequired);
+}
+
+// The cycle the sequence is done in, motor 2's feedback (node 2's TPDO 1) is lost: the core takes
+// the end of homing only on a cycle with every axis's theta in the new offsets (controller_node:
+// homing_inputs), so the offset's jump is not read as motion (overspeed) and the hold keeps the
+// pose the sequence left (without that, this run ends in overspeed). The same run twice (lockstep
+// is deterministic): once to find that cycle, once with that frame dropped.
+TEST(Homing, EndsOnlyWithEveryAxisFeedback) {
+  using Phase = app::HomingSequence::Phase;
+  auto start = [](LockstepRunner& r) {
+    r.run_until([&] { return r.node().controller().mode() == control::Mode::kHomingRequired; },
+                5000, "homing required");
+    r.host().command(control::CommandType::kHome);
+  };
+  std::uint64_t done_cycle = 0;
+  {
+    LockstepRunner r(uncalibrated(1));
+    start(r);
+    r.run_until([&] { return r.node().homing().phase() == Phase::kDone; }, 60000, "homing done");
+    done_cycle = r.cycle_index();
+  }
+  // From that cycle on, node 2's next TPDO 1 is dropped: the one the core would take the end in.
+  LockstepRunner r(uncalibrated(1));
+  start(r);
+  r.run_until([&] { return r.cycle_index() >= done_cycle; }, 60000, "the cycle homing is done in");
+  hal::FaultRule drop;
+  drop.match = {canopen::cob::kTpdo1 + 2, hal::kStdIdMask, false, true};
+  drop.decision.action = hal::FaultAction::kDrop;
+  drop.count = 1;
+  ASSERT_TRUE(r.faults().add(drop));
+  r.run(500);
+  ASSERT_EQ(r.faults().applied(0), 1u) << "the rule did not act";
+  const auto& sup = r.node().controller().supervisor();
+  EXPECT_EQ(r.node().controller().mode(), control::Mode::kEnabled)
+      << control::fault_name(sup.count() ? sup.fault(0).code : control::FaultCode::kNone);
+  EXPECT_EQ(sup.count(), 0u);
+  EXPECT_LE(homing_figures(r).home_error_counts, 1);
 }
 
 }  // namespace
