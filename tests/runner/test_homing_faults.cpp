@@ -3,12 +3,14 @@
 // that is not there, a homing that runs out of time and a current threshold below the load each
 // end in their own fault on the chain being homed, with every drive disabled and its brake
 // engaged, and the pose drifting from where the fault latched by no more than its stored
-// baseline over the second after it. And the pacing of the homing's SDO transfers
+// baseline over the second after it, the brakes' stiction locking it at rest within 50 ms and
+// holding it from then on. And the pacing of the homing's SDO transfers
 // (homing_sequence.cpp: take_sdo_slot): with the runner's power-up seeds 2-4 the configuration
 // once held a TPDO past the collection deadline period after period until feedback_missing.
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cstdio>
 #include <string>
 
 #include "firmware/model/default_parameters.hpp"
@@ -36,14 +38,19 @@ struct FaultRun {
   std::uint8_t axis = control::kAllAxes;
   double fault_s = 0;    // when the controller entered fault
   double drift_deg = 0;  // the largest pose change from there over the next second
+  // The largest pose change from the first cycle the brakes lock the mechanism at rest (the plant's
+  // lock: all three holding, every motor below its lock speed) to the end of that second: the
+  // stiction brakes hold the joint, so what drifts at all drifts before they have stopped it.
+  double held_drift_deg = 0;
+  double held_s = 0;  // when the lock engaged, from the fault
 };
 
 // Homes `o` expecting a fault, then watches the drives and the pose for one second.
 FaultRun run_to_fault(const LockstepOptions& o) {
   LockstepRunner r(o);
   FaultRun f;
-  bool armed = false;
-  Eigen::Vector3d q_fault = Eigen::Vector3d::Zero();
+  bool armed = false, held = false;
+  Eigen::Vector3d q_fault = Eigen::Vector3d::Zero(), q_held = Eigen::Vector3d::Zero();
   r.on_cycle = [&](LockstepRunner& rr) {
     if (!armed && rr.node().controller().mode() == control::Mode::kFault) {
       armed = true;
@@ -52,6 +59,14 @@ FaultRun run_to_fault(const LockstepOptions& o) {
     }
     if (armed)
       f.drift_deg = std::max(f.drift_deg, orientation_error(q_fault, rr.plant().q()) * kRadToDeg);
+    if (armed && !held && rr.plant().locked()) {
+      held = true;
+      q_held = rr.plant().q();
+      f.held_s = static_cast<double>(rr.now()) * 1e-9 - f.fault_s;
+    }
+    if (held)
+      f.held_drift_deg =
+          std::max(f.held_drift_deg, orientation_error(q_held, rr.plant().q()) * kRadToDeg);
   };
   EXPECT_THROW(r.home(), LockstepStall);
   r.run(1000);
@@ -66,6 +81,13 @@ FaultRun run_to_fault(const LockstepOptions& o) {
     EXPECT_TRUE(r.plant().brake_holding(i)) << "drive " << i + 1;
   }
   EXPECT_NE(r.node().homing().phase(), app::HomingSequence::Phase::kHome);
+  // The lock engages within the brakes' 20 ms engage time plus the slip that stops the chain,
+  // and holds for the rest of the second.
+  EXPECT_TRUE(held) << "the brakes never locked the mechanism";
+  EXPECT_LE(f.held_s, 0.05);
+  EXPECT_EQ(f.held_drift_deg, 0.0);
+  std::printf("fault at %.3f s: drift %.4f deg; locked %.3f s later, drift after %.6f deg\n",
+              f.fault_s, f.drift_deg, f.held_s, f.held_drift_deg);
   return f;
 }
 
