@@ -34,7 +34,7 @@ mark() { fw_mark=$(cat "$tmp/fw.csv" 2> /dev/null | wc -l); sim_mark=$(cat "$tmp
 longest_gap_ms() {
   sleep 0.2  # both logs reach the disk at least every 50 ms
   local a b
-  a=$(tail -n +"$((fw_mark + 1))" "$tmp/fw.csv" 2> /dev/null | awk -F, '{ t = $NF; if (n++ && t - p > g) g = t - p; p = t } END { printf "%.1f", g / 1e6 }')
+  a=$(tail -n +"$((fw_mark + 1))" "$tmp/fw.csv" 2> /dev/null | awk -F, '$NF ~ /^[0-9]+$/ { t = $NF; if (n++ && t - p > g) g = t - p; p = t } END { printf "%.1f", g / 1e6 }')
   b=$(tail -n +"$((sim_mark + 1))" "$tmp/sim/bus.log" 2> /dev/null |
       awk '/ 080#/ { s = 1 } s { t = substr($1, 2, length($1) - 2); if (n++ && t - p > g) g = t - p; p = t }
            END { printf "%.1f", g * 1e3 }')
@@ -46,13 +46,14 @@ stalls=0
 step() {
   local name=$1 recover=$2; shift 2
   local try gap
+  mark
   for try in 1 2 3; do
-    mark
     out="$("$@" 2>&1)" && return 0
     gap=$(longest_gap_ms)
     awk -v g="${gap%% *}" 'BEGIN { exit !(g > 9) }' || fail "$name: $out (longest gap $gap: not a stall)"
     stalls=$((stalls + 1))
     echo "environment: $name failed during a scheduler stall of $gap (attempt $try): $(printf '%s' "$out" | tail -1)"
+    mark  # the next attempt's window takes in the recovery: a stall there fails the attempt too
     [ $try -lt 3 ] && $recover
   done
   fail "$name: failed three times, each during a stall"
@@ -69,19 +70,30 @@ recover_reset() {
   done
   fail "no recovery after the stall: $("$hipctl" status --bus "$bus" 2>&1 | head -2 | tr '\n' ' ')"
 }
-# A start-up that faulted during a stall: a fresh hip-sim and hip-firmware.
+# A start-up or a first homing that failed during a stall: a fresh hip-sim and hip-firmware, so
+# the plant powers up again at the seed's pose. (Without the restart, a fault's disable lets the
+# unbraked joint fall onto its stops, where a current-threshold search can time out, and a homing
+# that hipctl lost sight of may have ended enabled, where home is refused as busy.)
 recover_restart() {
   local p
   for p in "${pids[@]}"; do kill -CONT "$p" 2>/dev/null; kill "$p" 2>/dev/null; wait "$p" 2>/dev/null; done
   pids=()
   rm -rf "$tmp/sim" "$tmp/fw.csv" "$tmp/pose.csv"; mkdir -p "$tmp/sim"
+  fw_mark=0; sim_mark=0
   bench_start
 }
-# Before a home is repeated: a stall can fail hipctl home (no answer for --timeout s) while the
-# sequence itself runs on and succeeds, which leaves the controller enabled (homing ends holding
-# the pose) or still homing, where a second home is refused as busy. So: reset any fault, wait
-# out a homing that still runs (up to the sequence's own limit), and disable an enabled
-# controller, until it takes a home again (homing_required or ready).
+recover_restart_homing() {  # and waits (up to 6 s) for homing_required; a failure there fails the next try
+  recover_restart
+  for _ in $(seq 60); do
+    "$hipctl" status --bus "$bus" 2>/dev/null | grep -q '^mode *homing_required' && return 0
+    sleep 0.1
+  done
+}
+# Before the second homing (full form, after the move) is repeated: a stall can fail hipctl home
+# (no answer for --timeout s) while the sequence itself runs on and succeeds, which leaves the
+# controller enabled (homing ends holding the pose) or still homing, where a second home is
+# refused as busy. So: reset any fault, wait out a homing that still runs (up to the sequence's
+# own limit), and disable an enabled controller, until it takes a home again.
 recover_home() {
   local m
   "$hipctl" reset --bus "$bus" > /dev/null 2>&1
@@ -154,7 +166,7 @@ check_home_output() {  # $1: the method's words in the accepted line
   printf '%s\n' "$out" | grep -E '^(axis|homed)'
 }
 
-step "home (configured method)" recover_home timeout 120 "$hipctl" home --bus "$bus"
+step "home (configured method)" recover_restart_homing timeout 120 "$hipctl" home --bus "$bus"
 check_home_output "the controller's configured method"
 step "enabled after homing" recover_enabled bench_stable_mode enabled
 pose_error_deg; e1=$pose_err; b1=$(pose_bound_deg "$pose_q")
