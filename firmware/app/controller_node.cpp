@@ -9,15 +9,9 @@
 #include "firmware/canopen/cia301.hpp"
 #include "firmware/canopen/nmt.hpp"
 #include "firmware/control/seconds.hpp"
-#include "firmware/model/orientation_error.hpp"
 
 namespace hip::app {
 namespace {
-
-Real orientation_error(const std::array<Real, 3>& a, const std::array<Real, 3>& b) noexcept {
-  return model::orientation_error(model::Vec3<Real>(a[0], a[1], a[2]),
-                                  model::Vec3<Real>(b[0], b[1], b[2]));
-}
 
 // The oldest latched fault after the step (none: code kNone, axis kAllAxes), from the core's
 // output: the one place the node reads it, once a cycle (nothing after the step changes it).
@@ -389,7 +383,7 @@ void ControllerNode::fill_snapshot(hal::Nanos now, const control::FaultRecord& f
   s.planning = controller_.planning();
   s.cycle = t.cycle;
   s.q = out_.q_estimate;
-  s.tracking_error = orientation_error(t.q_desired, t.q_estimate);
+  s.q_desired = t.q_desired;  // the tracking error from it when a frame carries it
   s.theta = t.theta;
   s.torque = out_.torque;
   s.progress = motion_running_ ? control::seconds<Real>(now - motion_start_) : Real(0);

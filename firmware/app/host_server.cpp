@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "firmware/app/host_command_map.hpp"
+#include "firmware/model/orientation_error.hpp"
 
 namespace hip::app {
 namespace {
@@ -47,6 +48,10 @@ void write_link_status(hal::CanFrame& f, const host::HostFrameGate& g) noexcept 
 void put(hal::CanFrame& f, const host::Field<Real>& s, Real v) noexcept { host::write(f, s, v); }
 
 }  // namespace
+
+Real StatusSnapshot::tracking_error() const noexcept {
+  return model::orientation_error(model::Vec3<Real>(q_desired[0], q_desired[1], q_desired[2]), q);
+}
 
 RefusalReason host_reason(Refusal r) noexcept {
   switch (r) {
@@ -436,7 +441,7 @@ hal::CanFrame HostServer::status_frame(int slot, const StatusSnapshot& s) const 
       put(f, sig(id::kStatusPose, "alpha"), static_cast<Real>(s.q[0]));
       put(f, sig(id::kStatusPose, "beta"), static_cast<Real>(s.q[1]));
       put(f, sig(id::kStatusPose, "gamma"), static_cast<Real>(s.q[2]));
-      put(f, sig(id::kStatusPose, "tracking_error"), static_cast<Real>(s.tracking_error));
+      put(f, sig(id::kStatusPose, "tracking_error"), s.tracking_error());
       break;
     case 2:
       put(f, sig(id::kStatusTheta, "theta1"), static_cast<Real>(s.theta[0]));

@@ -125,8 +125,12 @@ struct StatusSnapshot {
   bool planning =
       false;  // a commanded motion is being planned and checked (StatusMode flags bit 6)
   std::uint64_t cycle = 0;
-  model::Vec3<Real> q = model::Vec3<Real>::Zero();
-  Real tracking_error = 0;  // rad, angle between R(q_desired) and R(q_estimate)
+  model::Vec3<Real> q = model::Vec3<Real>::Zero();  // the estimated orientation
+  std::array<Real, 3> q_desired{};
+  // rad, the angle between R(q_desired) and R(q) (orientation_error.hpp): worked out when asked
+  // (the pose frame, a probe), not in every cycle, since two rotations and an atan2 are a
+  // noticeable part of the MCU's cycle and most cycles send no pose frame.
+  Real tracking_error() const noexcept;
   std::array<Real, 3> theta{}, torque{};
   Real progress = 0;      // s since the running motion started
   Real bus_load_pct = 0;  // computed, with host traffic (bus_load.hpp)

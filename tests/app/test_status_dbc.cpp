@@ -92,7 +92,7 @@ TEST(AppStatusDbc, StatusFramesDecodeWithTheCommittedDbc) {
           EXPECT_NEAR(decode(f, sig.at("alpha")), s.q[0], 0.6e-4);
           EXPECT_NEAR(decode(f, sig.at("beta")), s.q[1], 0.6e-4);
           EXPECT_NEAR(decode(f, sig.at("gamma")), s.q[2], 0.6e-4);
-          EXPECT_NEAR(decode(f, sig.at("tracking_error")), s.tracking_error, 0.6e-5);
+          EXPECT_NEAR(decode(f, sig.at("tracking_error")), s.tracking_error(), 0.6e-5);
           break;
         case host::id::kStatusTheta:
           for (int i = 0; i < 3; ++i)

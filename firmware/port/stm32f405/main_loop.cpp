@@ -59,6 +59,7 @@ void MainLoop::run_once() noexcept {
   budget_.add(
       CycleBudget::kind_of(node_.controller().mode(), planning || node_.controller().planning()),
       end - now);
+  if (moving_) sample_motion_error();
 }
 
 void MainLoop::after_feed(hal::Nanos cycle_start) noexcept {
@@ -105,15 +106,20 @@ void MainLoop::track_motion(control::Mode mode, hal::Nanos cycle_cost) noexcept 
     repaint_stack();
   }
   if (moving) {
-    const float e = static_cast<float>(node_.status().tracking_error);
     ++motion_.cycles;
-    motion_.error_sq_sum += e * e;
-    if (e > motion_.error_max) motion_.error_max = e;
     motion_.cycle_total += cycle_cost;
     if (cycle_cost > motion_.cycle_max) motion_.cycle_max = cycle_cost;
   }
   if (!moving && moving_) log_motion();
   moving_ = moving;
+}
+
+// The snapshot stays as the pass left it until the next pass's step: the same error the pass's
+// pose frame would carry.
+void MainLoop::sample_motion_error() noexcept {
+  const float e = static_cast<float>(node_.status().tracking_error());
+  motion_.error_sq_sum += e * e;
+  if (e > motion_.error_max) motion_.error_max = e;
 }
 
 void MainLoop::log_motion() noexcept {

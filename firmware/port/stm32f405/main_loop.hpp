@@ -4,7 +4,9 @@
 // the e-stop input, the status LED, and the log lines (a mode change, a new fault, an alive line
 // every kAliveEvery passes), which only go into the log's ring (uart_log.hpp). The budget for a
 // pass, feed to feed, is watchdog_budget.hpp; each pass measures its feed gap and its logging, and
-// its whole cost goes into the session's distribution (cycle_budget.hpp).
+// its whole cost goes into the session's distribution (cycle_budget.hpp). The motion statistics'
+// tracking error is a probe of the emulated session, not work of the cycle: it is worked out after
+// the pass's last stamp, in the time before the next WFI, so that the distribution is the node's.
 //
 // The cycle runs in thread mode, not in the tick interrupt: finish_cycle waits for the TPDOs until
 // the collect deadline, and the CAN interrupts (more urgent, bxcan.hpp) fill the receive ring
@@ -70,6 +72,7 @@ class MainLoop {
  private:
   void after_feed(hal::Nanos cycle_start) noexcept;
   void track_motion(control::Mode mode, hal::Nanos cycle_cost) noexcept;
+  void sample_motion_error() noexcept;  // after the pass of a moving cycle
   void log_alive() noexcept;
   void log_motion() noexcept;
   void log_budget() noexcept;
