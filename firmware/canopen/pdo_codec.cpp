@@ -32,25 +32,55 @@ struct RInfo {
   std::uint8_t bits;
 };
 
+// By index (every mapped object here is sub-index 0): a switch the compiler turns into a few
+// compares, since the decoder and the encoder look up every entry of every cyclic PDO.
 constexpr TInfo tpdo_field(ObjectAddress a) noexcept {
-  if (a == od::kStatusword) return {TField::kStatusword, 16};
-  if (a == od::kPositionActual) return {TField::kPosition, 32};
-  if (a == od::kVelocityActual) return {TField::kVelocity, 32};
-  if (a == od::kTorqueActual) return {TField::kTorque, 16};
-  if (a == od::kModesOfOperationDisplay) return {TField::kMode, 8};
-  if (a == od::kFollowingErrorActual) return {TField::kFollowing, 32};
-  return {TField::kNone, 0};
+  if (a.sub != 0) return {TField::kNone, 0};
+  switch (a.index) {
+    case od::kStatusword.index:
+      return {TField::kStatusword, 16};
+    case od::kPositionActual.index:
+      return {TField::kPosition, 32};
+    case od::kVelocityActual.index:
+      return {TField::kVelocity, 32};
+    case od::kTorqueActual.index:
+      return {TField::kTorque, 16};
+    case od::kModesOfOperationDisplay.index:
+      return {TField::kMode, 8};
+    case od::kFollowingErrorActual.index:
+      return {TField::kFollowing, 32};
+    default:
+      return {TField::kNone, 0};
+  }
 }
 
 constexpr RInfo rpdo_field(ObjectAddress a) noexcept {
-  if (a == od::kControlword) return {RField::kControlword, 16};
-  if (a == od::kTargetTorque) return {RField::kTorque, 16};
-  if (a == od::kTargetPosition) return {RField::kPosition, 32};
-  if (a == od::kTargetVelocity) return {RField::kVelocity, 32};
-  if (a == od::kTorqueOffset) return {RField::kOffset, 16};
-  if (a == od::kModesOfOperation) return {RField::kMode, 8};
-  return {RField::kNone, 0};
+  if (a.sub != 0) return {RField::kNone, 0};
+  switch (a.index) {
+    case od::kControlword.index:
+      return {RField::kControlword, 16};
+    case od::kTargetTorque.index:
+      return {RField::kTorque, 16};
+    case od::kTargetPosition.index:
+      return {RField::kPosition, 32};
+    case od::kTargetVelocity.index:
+      return {RField::kVelocity, 32};
+    case od::kTorqueOffset.index:
+      return {RField::kOffset, 16};
+    case od::kModesOfOperation.index:
+      return {RField::kMode, 8};
+    default:
+      return {RField::kNone, 0};
+  }
 }
+
+// Every object above is sub-index 0: the switches rely on it.
+static_assert(od::kStatusword.sub == 0 && od::kPositionActual.sub == 0 &&
+              od::kVelocityActual.sub == 0 && od::kTorqueActual.sub == 0 &&
+              od::kModesOfOperationDisplay.sub == 0 && od::kFollowingErrorActual.sub == 0 &&
+              od::kControlword.sub == 0 && od::kTargetTorque.sub == 0 &&
+              od::kTargetPosition.sub == 0 && od::kTargetVelocity.sub == 0 &&
+              od::kTorqueOffset.sub == 0 && od::kModesOfOperation.sub == 0);
 
 template <typename Lookup>
 PdoStatus validate(const PdoMapping& m, Lookup lookup) noexcept {
@@ -71,14 +101,27 @@ PdoStatus validate(const PdoMapping& m, Lookup lookup) noexcept {
   return PdoStatus::kOk;
 }
 
-std::uint32_t get_le(std::span<const std::uint8_t> d, std::size_t at, std::size_t n) noexcept {
-  std::uint32_t v = 0;
-  for (std::size_t i = 0; i < n; ++i) v |= std::uint32_t{d[at + i]} << (8 * i);
-  return v;
+// Every mapped object is 1, 2 or 4 bytes (the tables above): one case each, so that the compiler
+// reads and writes whole halfwords and words where it may instead of a loop over bytes.
+std::uint32_t get_le(const std::uint8_t* d, std::size_t n) noexcept {
+  switch (n) {
+    case 1:
+      return d[0];
+    case 2:
+      return std::uint32_t{d[0]} | std::uint32_t{d[1]} << 8;
+    default:
+      return std::uint32_t{d[0]} | std::uint32_t{d[1]} << 8 | std::uint32_t{d[2]} << 16 |
+             std::uint32_t{d[3]} << 24;
+  }
 }
 
-void put_le(std::uint8_t* d, std::size_t at, std::size_t n, std::uint32_t v) noexcept {
-  for (std::size_t i = 0; i < n; ++i) d[at + i] = static_cast<std::uint8_t>(v >> (8 * i));
+void put_le(std::uint8_t* d, std::size_t n, std::uint32_t v) noexcept {
+  d[0] = static_cast<std::uint8_t>(v);
+  if (n == 1) return;
+  d[1] = static_cast<std::uint8_t>(v >> 8);
+  if (n == 2) return;
+  d[2] = static_cast<std::uint8_t>(v >> 16);
+  d[3] = static_cast<std::uint8_t>(v >> 24);
 }
 
 }  // namespace
@@ -101,7 +144,7 @@ PdoStatus decode_validated_tpdo(const PdoMapping& m, std::span<const std::uint8_
   std::size_t at = 0;
   for (std::size_t i = 0; i < m.count; ++i) {
     const std::size_t n = m.entries[i].bits / 8;
-    const std::uint32_t raw = get_le(data, at, n);
+    const std::uint32_t raw = get_le(data.data() + at, n);
     at += n;
     switch (tpdo_field(m.entries[i].object).field) {
       case TField::kStatusword:
@@ -171,7 +214,7 @@ PdoStatus encode_validated_rpdo(const PdoMapping& m, const RpdoValues& in,
       case RField::kNone:
         return PdoStatus::kUnsupportedObject;
     }
-    put_le(d, at, n, raw);
+    put_le(d + at, n, raw);
     at += n;
   }
   for (std::size_t i = at; i < out.data.size(); ++i) d[i] = 0;
