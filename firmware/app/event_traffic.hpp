@@ -83,13 +83,13 @@ class EventTrafficForecast {
     if (!s->fixed && s->seen) s->interval = t - s->last;
     s->last = t;
     s->seen = true;
+    s->event = s->interval > period_ + period_ / 2;
   }
 
   // A periodic non-cyclic frame seen in [from, to), or due there by its interval.
   bool busy(hal::Nanos from, hal::Nanos to) const noexcept {
     for (const Source& s : sources_) {
-      if (!s.used || !s.seen || s.interval == 0 || s.interval <= period_ + period_ / 2)
-        continue;  // cyclic
+      if (!s.event) continue;  // unused, not seen yet, seen once, or cyclic
       if (s.last >= from && s.last < to) return true;
       const hal::Nanos next = s.last + s.interval;
       const hal::Nanos slack = slack_ + (s.deviation < 2 * period_ ? s.deviation : 2 * period_);
@@ -110,6 +110,9 @@ class EventTrafficForecast {
     bool used = false;
     bool fixed = false;  // interval from the configuration (expect)
     bool seen = false;
+    // Used, seen, and its interval over one and a half periods (a periodic non-cyclic source):
+    // the one test busy() makes of each entry, kept by observe() since busy() runs every cycle.
+    bool event = false;
   };
   // A multiplicative hash that gives every identifier of a 3-drive bus its own hint (SYNC, EMCY,
   // the PDOs, SDO and heartbeats of nodes 1-3, the controller's heartbeat, the host protocol's
