@@ -8,29 +8,36 @@ namespace hip::port {
 namespace {
 
 volatile TickHandler g_handler = nullptr;
-volatile std::uint32_t g_ticks_lo = 0;  // split so each half is a single-copy-atomic word
-volatile std::uint32_t g_ticks_hi = 0;
-std::uint32_t g_period_ns = 1'000'000;
+
 // ns per SysTick count in Q24 fixed point, worked out once in start_tick: now() then scales the
 // counts within the period with one 32x32->64 multiply (UMULL) and a shift instead of a 64-bit
 // division (__aeabi_uldivmod, some hundred instructions) in every call. Fits 32 bits for any
 // HCLK above 3.9 MHz (at 168 MHz: 99,864,381, i.e. 5.952 ns rounded to 3e-8 ns per count, under
 // 0.01 ns over a whole 1 ms period).
-constexpr std::uint32_t ns_per_count_q24(std::uint32_t hclk_hz) noexcept {
+constexpr std::uint32_t q24_per_count(std::uint32_t hclk_hz) noexcept {
   return static_cast<std::uint32_t>(((1'000'000'000ull << 24) + hclk_hz / 2) / hclk_hz);
 }
-std::uint32_t g_ns_per_count_q24 = ns_per_count_q24(16'000'000);  // HSI until start_tick
-std::uint32_t g_reload = 0;  // SysTick's reload as start_tick wrote it (0, its reset value, before)
+
+// Everything now() reads, in one object: one address to load, the rest are offsets from it (the
+// node and the CAN drivers call now() several dozen times a cycle).
+struct TickState {
+  volatile std::uint32_t ticks_lo = 0;  // split so each half is a single-copy-atomic word
+  volatile std::uint32_t ticks_hi = 0;
+  std::uint32_t period_ns = 1'000'000;
+  std::uint32_t ns_per_count_q24 = q24_per_count(16'000'000);  // HSI until start_tick
+  std::uint32_t reload = 0;  // SysTick's reload as start_tick wrote it (0, its reset value, before)
+};
+TickState g_tick;
 
 }  // namespace
 
 void start_tick(std::uint32_t hclk_hz, std::uint32_t rate_hz, TickHandler handler) noexcept {
-  g_ns_per_count_q24 = ns_per_count_q24(hclk_hz);
-  g_period_ns = 1'000'000'000u / rate_hz;
+  g_tick.ns_per_count_q24 = q24_per_count(hclk_hz);
+  g_tick.period_ns = 1'000'000'000u / rate_hz;
   g_handler = handler;
   reg(core::kSysTickCsr) = 0;
-  g_reload = (hclk_hz / rate_hz - 1) & 0x00FFFFFFu;
-  reg(core::kSysTickRvr) = g_reload;
+  g_tick.reload = (hclk_hz / rate_hz - 1) & 0x00FFFFFFu;
+  reg(core::kSysTickRvr) = g_tick.reload;
   reg(core::kSysTickCvr) = 0;
   // SHPR3[31:24] is SysTick's priority.
   reg(core::kScbShpr3) = (reg(core::kScbShpr3) & 0x00FFFFFFu) | ((kTickPriority << 4) << 24);
@@ -45,9 +52,9 @@ std::uint32_t tick_reload() noexcept { return reg(core::kSysTickRvr); }
 std::uint64_t tick_count() noexcept {
   std::uint32_t hi, lo;
   do {
-    hi = g_ticks_hi;
-    lo = g_ticks_lo;
-  } while (hi != g_ticks_hi);
+    hi = g_tick.ticks_hi;
+    lo = g_tick.ticks_lo;
+  } while (hi != g_tick.ticks_hi);
   return (std::uint64_t{hi} << 32) | lo;
 }
 
@@ -60,24 +67,24 @@ hal::Nanos SysTickClock::now() const noexcept {
   // cycle.
   std::uint32_t lo, hi, icsr, counter;
   do {
-    lo = g_ticks_lo;
-    hi = g_ticks_hi;
+    lo = g_tick.ticks_lo;
+    hi = g_tick.ticks_hi;
     icsr = reg(core::kScbIcsr);
     counter = tick_counter();
-  } while (lo != g_ticks_lo || ((icsr ^ reg(core::kScbIcsr)) & core::kIcsrPendstset) != 0);
+  } while (lo != g_tick.ticks_lo || ((icsr ^ reg(core::kScbIcsr)) & core::kIcsrPendstset) != 0);
   std::uint64_t ticks = (std::uint64_t{hi} << 32) | lo;
   if ((icsr & core::kIcsrPendstset) != 0) ++ticks;
-  const std::uint32_t elapsed = g_reload - counter;
-  return static_cast<hal::Nanos>(ticks * g_period_ns +
-                                 ((std::uint64_t{elapsed} * g_ns_per_count_q24) >> 24));
+  const std::uint32_t elapsed = g_tick.reload - counter;
+  return static_cast<hal::Nanos>(ticks * g_tick.period_ns +
+                                 ((std::uint64_t{elapsed} * g_tick.ns_per_count_q24) >> 24));
 }
 
 }  // namespace hip::port
 
 extern "C" void SysTick_Handler() {
   using namespace hip::port;
-  const std::uint32_t lo = g_ticks_lo + 1;
-  if (lo == 0) g_ticks_hi = g_ticks_hi + 1;
-  g_ticks_lo = lo;
+  const std::uint32_t lo = g_tick.ticks_lo + 1;
+  if (lo == 0) g_tick.ticks_hi = g_tick.ticks_hi + 1;
+  g_tick.ticks_lo = lo;
   if (TickHandler h = g_handler) h();
 }
