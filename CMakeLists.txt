@@ -19,6 +19,10 @@ if(CMAKE_CROSSCOMPILING)
   set(HIP_BUILD_SIM OFF)
   set(HIP_BUILD_HOST_TOOLS OFF)
   set(HIP_BUILD_TESTS OFF)
+  # GCC turns the zeroing of the model's fixed-size results (Eigen's Zero() of each 3x3) into
+  # memset calls, about 40 instructions each for 36 bytes and a dozen of them every cycle; the
+  # stores in line cost a fraction of that.
+  add_compile_options(-fno-tree-loop-distribute-patterns)
 endif()
 
 list(APPEND CMAKE_MODULE_PATH ${PROJECT_SOURCE_DIR}/cmake)
