@@ -9,11 +9,12 @@ controller's mode or "planning"). The ns are converted to instructions (run_qemu
 soft-float double sites reachable from the cycle come from check_soft_double.py on the same ELF.
 Asserted: every figure within --tolerance of tests/baselines/mcu_cycle_budget.txt (both ways: a
 regression fails, and so does an improvement nobody recorded; HIP_UPDATE_BASELINE=1 rewrites it),
-no double site. Printed: the distribution per kind and the cycle goal (every cycle under
-50,000 instructions, the moving mean under 12,000, no double site) as met or not.
+the moving mean (the figure the cycle goal is about) within the tighter --moving-tolerance, and no
+double site. Printed: the distribution per kind and the cycle goal (every cycle under 50,000
+instructions, the moving mean under 12,000, no double site) as met or not.
 Last line: mcu_cycle_budget: max_instructions=N p99_instructions=N mean_instructions=N
 worst_mode=NAME soft_double_sites_in_cycle=N
-Usage: check_cycle_budget.py LOG OBJDUMP ELF BASELINE [--tolerance F]"""
+Usage: check_cycle_budget.py LOG OBJDUMP ELF BASELINE [--tolerance F] [--moving-tolerance F]"""
 import argparse
 import os
 import re
@@ -32,6 +33,7 @@ def main():
     for name in ("log", "objdump", "elf", "baseline"):
         ap.add_argument(name)
     ap.add_argument("--tolerance", type=float, default=0.15)
+    ap.add_argument("--moving-tolerance", type=float, default=0.03)
     a = ap.parse_args()
     if not os.path.exists(a.log):
         print("FAIL: no log %s (mcu.qemu_closed_loop writes it)" % a.log)
@@ -72,7 +74,8 @@ def main():
     if os.environ.get("HIP_UPDATE_BASELINE") == "1":
         with open(a.baseline, "w") as out:
             out.write("# mcu.cycle_budget: instructions per main-loop pass of the production image over the\n"
-                      "# QEMU session (tests/mcu/check_cycle_budget.py); asserted within +-%d %%\n" % round(100 * a.tolerance))
+                      "# QEMU session (tests/mcu/check_cycle_budget.py); asserted within +-%d %%, the moving\n"
+                      "# mean within +-%d %%\n" % (round(100 * a.tolerance), round(100 * a.moving_tolerance)))
             for k in KEYS:
                 out.write("%s=%d\n" % (k, got[k]))
         print("baseline written: %s" % a.baseline)
@@ -82,7 +85,8 @@ def main():
         base = dict(re.findall(r"^(\w+)=(\d+)$", open(a.baseline).read(), re.M))
         for k in KEYS:
             b = int(base[k])
-            lo, hi = b * (1 - a.tolerance), b * (1 + a.tolerance)
+            tol = a.moving_tolerance if k == "moving_mean_instructions" else a.tolerance
+            lo, hi = b * (1 - tol), b * (1 + tol)
             state = "ok" if lo <= got[k] <= hi else "OUTSIDE"
             print("  %-26s %7d  baseline %7d (%.0f..%.0f) %s" % (k, got[k], b, lo, hi, state))
             if state != "ok":
