@@ -15,6 +15,8 @@
 // Own frames: multicast loopback delivers a datagram to every local member, including us; we
 // send from a separate ephemeral-port socket and drop datagrams from that port, which gives
 // SocketCAN's default (no echo to the sending socket). Filters are applied in user space.
+// The receiving socket asks for a large buffer (kUdpReceiveBuffer): a member that is not
+// scheduled for a while finds the frames sent meanwhile queued, not dropped.
 // Receive timestamps are the kernel's (SO_TIMESTAMPNS), converted to CLOCK_MONOTONIC; the
 // datagram's own "timestamp" (the sender's wall clock) is ignored, as python-can does.
 #pragma once
@@ -32,6 +34,7 @@ namespace hip::hal {
 
 inline constexpr std::string_view kUdpDefaultGroup = "239.74.163.2";  // python-can's IPv4 default
 inline constexpr std::uint16_t kUdpDefaultPort = 43113;               // python-can's default
+inline constexpr int kUdpReceiveBuffer = 4 << 20;  // bytes asked for the receiving socket
 
 struct UdpBusCounters {
   std::uint64_t tx_frames = 0;
