@@ -285,9 +285,13 @@ void ControllerNode::host_stage(hal::Nanos now, const control::FaultRecord& firs
   const bool period_busy = forecast_.busy(cycle_start_, cycle_start_ + cfg_.period);
   // A record read-back or a capture fetch takes the host frame of a quiet period once the replies
   // are out.
-  const bool sending = (!period_busy && !host_.replies_pending() &&
-                        (params_.next_frame(f) || capture_.next_frame(f))) ||
-                       host_.next_frame(snapshot_, f, period_busy);
+  // While a torque probe runs, no host frame in the period after one (bus_load.hpp).
+  const bool probe_rest =
+      host_sent_last_ && master_.torque_probe() != canopen::CanopenMaster::kNoProbe;
+  const bool sending = !probe_rest && ((!period_busy && !host_.replies_pending() &&
+                                        (params_.next_frame(f) || capture_.next_frame(f))) ||
+                                       host_.next_frame(snapshot_, f, period_busy));
+  host_sent_last_ = sending;
   if (sending && tap_.send(f) != hal::SendStatus::kOk) {
     ++counters_.host_send_failures;
     ++host_.counters().send_failures;

@@ -182,6 +182,7 @@ class ControllerNode {
   hal::Nanos t_begin_ = 0;
   std::uint32_t missed_ticks_ = 0;
   bool jog_running_ = false;
+  bool host_sent_last_ = false;  // the last period had a host frame (the torque probe's cadence)
   std::uint32_t jog_gap_cycles_ = 200;  // the keepalive timeout in periods (jog_stream_guard.hpp)
   bool motion_running_ = false;
   bool reset_pending_ = false;

@@ -4,7 +4,8 @@
 //                       length with bit stuffing (55 + 10n bits), over the period's bit times;
 //   with host traffic   the cyclic worst case plus the controller's host protocol frames of one
 //                       period (host_frames 8-byte frames, 135 bits each: host_server.hpp sends
-//                       at most one per period);
+//                       at most one per period; while a torque probe runs one every
+//                       kProbeHostFramePeriods periods, counted as that share per period);
 //   (nominal: the same cyclic set at its unstuffed length, 47 + 8n bits.)
 // The third figure, the measured worst cycle, is not computed here: the lockstep runner counts
 // every frame on the medium per SYNC period (sim/runner/lockstep_runner.hpp).
@@ -15,7 +16,13 @@
 // The cyclic set per period: one SYNC (0 bytes) plus, per drive, every PDO whose transmission type
 // is synchronous (1..240, a type-n PDO counting 1/n of its bits). Event-driven PDOs, heartbeats,
 // EMCY and SDO are the headroom this figure leaves. With a torque probe (pdo_layout.hpp),
-// `probed_drives` of the drives run probe_layout instead of layout.
+// `probed_drives` of the drives run probe_layout instead of layout, 20 bits more per period
+// (585 bits with three drives); the host frame on top would make 720 bits, 72 %, over the 70 %
+// budget, so the node sends it every other period then (controller_node.cpp): 652.5 bits per
+// period on average, 65.25 % (a period with the host frame carries 720 bits, one without 585). The
+// event traffic (heartbeats, EMCY, SDO) queues for the bus, so what it needs is that share free
+// over time; the host frame still steps aside in a period with a heartbeat or an event-timer PDO
+// (event_traffic.hpp), as without the probe.
 #pragma once
 
 #include <cstddef>
@@ -37,7 +44,11 @@ struct BusLoadInput {
   std::uint32_t host_frames = 1;    // 8-byte host protocol frames per period
   std::uint32_t probed_drives = 0;  // of `drives`, those running probe_layout (torque probe)
   PdoLayout probe_layout = kTorqueActualCstLayout;
+  std::uint32_t host_frame_periods = 1;  // one host frame slot every this many periods
 };
+
+// Periods per host frame while a torque probe runs (see the header).
+inline constexpr std::uint32_t kProbeHostFramePeriods = 2;
 
 struct BusLoad {
   double worst_bits = 0;  // cyclic worst case, per period (fractional for a type-n PDO)
@@ -46,7 +57,7 @@ struct BusLoad {
   double period_bits = 0;  // bit times in one period
   double worst_pct = 0;    // cyclic worst case
   double nominal_pct = 0;
-  double host_bits = 0;  // the host frames of one period, worst case
+  double host_bits = 0;  // the host frames of one period (on average), worst case
   double with_host_bits = 0;
   double with_host_pct = 0;    // with host traffic
   double rpdo_worst_bits = 0;  // per drive (of those on `layout`)
@@ -81,7 +92,8 @@ constexpr BusLoad cyclic_bus_load(const BusLoadInput& in) noexcept {
   add(in.probe_layout.rpdo, in.probe_layout.rpdo_count, probed, probe_bits);
   add(in.probe_layout.tpdo, in.probe_layout.tpdo_count, probed, probe_bits);
   r.worst_bits += probed * probe_bits;
-  r.host_bits = double(in.host_frames) * frame_bits_worst(8);
+  r.host_bits = double(in.host_frames) * frame_bits_worst(8) /
+                double(in.host_frame_periods > 0 ? in.host_frame_periods : 1);
   r.with_host_bits = r.worst_bits + r.host_bits;
   r.period_bits = double(in.bitrate) * double(in.period_us) * 1e-6;
   if (r.period_bits > 0) {

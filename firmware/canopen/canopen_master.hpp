@@ -244,10 +244,12 @@ class CanopenMaster {
   int torque_probe() const noexcept { return probe_; }  // whose TPDO1 carries 6077 now
   int torque_probe_target() const noexcept { return probe_target_; }
   bool remapping() const noexcept;  // a remap is running, or one is still to come
-  // `in` (bus_load_input) with the probe in force now: its drive's TPDO1 carries 6077 too.
+  // `in` (bus_load_input) with the probe in force now: its drive's TPDO1 carries 6077 too, and
+  // the host frame comes every kProbeHostFramePeriods periods (bus_load.hpp).
   BusLoadInput with_torque_probe(BusLoadInput in) const noexcept {
     in.probed_drives = probe_ >= 0 ? 1u : 0u;
     in.probe_layout = probe_layout_;
+    in.host_frame_periods = probe_ >= 0 ? kProbeHostFramePeriods : 1u;
     return in;
   }
 

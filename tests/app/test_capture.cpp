@@ -6,10 +6,12 @@
 // arm beyond the capacity and a fetch beyond the recorded samples are refused. The torque probe:
 // remapped with the drives disabled (refused while enabled; enable refused while it runs; no
 // feedback fault meanwhile), the probed drive's actual torque is in part 6 of every sample, the
-// others' are "not measured"; a fetch-parts mask sends only those parts.
+// others' are "not measured"; a fetch-parts mask sends only those parts; while the probe runs
+// the host frame comes every other period at most.
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <vector>
 
 #include "firmware/app/capture_service.hpp"
@@ -37,6 +39,16 @@ class CaptureTest : public ::testing::Test {
     ASSERT_TRUE(
         rig.run_until([&] { return rig.node().controller().mode() == Mode::kEnabled; }, 500));
   }
+  // Makes `drive` the torque probe, polling until its remap is done; the last reply.
+  HostReplyView set_probe(std::uint16_t drive, std::uint8_t& seq) {
+    HostReplyView r;
+    for (int k = 0; k < 200; ++k) {
+      r = request(CaptureOp::kTorqueProbe, seq++, drive);
+      if (r.result != RefusalReason::kAccepted || (r.detail >> 16) == 0) break;
+      rig.run(5);
+    }
+    return r;
+  }
   HostReplyView request(CaptureOp op, std::uint8_t seq, std::uint16_t arg) {
     rig.send(capture_control_frame(op, seq, arg));
     HostReplyView r;
@@ -47,6 +59,9 @@ class CaptureTest : public ::testing::Test {
 };
 
 constexpr std::size_t kSamples = 300;
+// Cyclic and host bits per period over 2000 periods of a fetch with the torque probe on (measured;
+// the host frame steps aside in heartbeat periods too, so it is below the calculator's 652.5).
+constexpr double kMeasuredProbeBitsPerPeriod = 629.8;
 
 TEST_F(CaptureTest, EveryCycleOfAMoveIsRecordedOnePeriodApart) {
   bring_up();
@@ -159,12 +174,8 @@ TEST_F(CaptureTest, TorqueProbeRecordsTheProbedDrivesActualTorque) {
   ASSERT_TRUE(rig.await_reply(host::id::kCommand, 52, r));
   EXPECT_EQ(r.result, RefusalReason::kBusy);
   std::uint8_t seq = 53;
-  for (int k = 0; k < 200; ++k) {
-    r = request(CaptureOp::kTorqueProbe, seq++, 2);
-    ASSERT_EQ(r.result, RefusalReason::kAccepted);
-    if ((r.detail >> 16) == 0) break;
-    rig.run(5);
-  }
+  r = set_probe(2, seq);
+  ASSERT_EQ(r.result, RefusalReason::kAccepted);
   ASSERT_EQ(r.detail, 2u | 2u << 8) << "remap not finished";
   EXPECT_NE(rig.node().controller().mode(), Mode::kFault)
       << control::fault_name(rig.node().controller().supervisor().fault(0).code);
@@ -196,6 +207,53 @@ TEST_F(CaptureTest, TorqueProbeRecordsTheProbedDrivesActualTorque) {
   EXPECT_GE(peak, 3) << "the move asked for no torque";
   // 6077 is per mille of 6076 (0.151 mN m: 1.5 counts), rounded by the drive, then by the capture.
   EXPECT_LE(worst, 1);
+  for (std::size_t i = 0; i < 3; ++i) EXPECT_EQ(rig.node().master().feedback(i).tpdo_missed, 0u);
+}
+
+// While the probe runs, a host frame never follows one in the next period, so the load with
+// host traffic measured on the medium over a fetch is the calculator's 652.5 bits per period at
+// most (bus_load.hpp), not the 720 of a host frame in every period.
+TEST_F(CaptureTest, TorqueProbeSendsAHostFrameEveryOtherPeriodAtMost) {
+  ASSERT_TRUE(rig.start_up());
+  std::uint8_t seq = 70;
+  const HostReplyView r = set_probe(1, seq);
+  ASSERT_EQ(r.result, RefusalReason::kAccepted);
+  ASSERT_EQ(r.detail, 1u | 1u << 8) << "remap not finished";
+  ASSERT_EQ(request(CaptureOp::kArm, seq++, kSamples).result, RefusalReason::kAccepted);
+  rig.run(kSamples + 2);
+  ASSERT_EQ(request(CaptureOp::kFetch, seq++, 0).result, RefusalReason::kAccepted);
+  rig.bus_rx().clear();
+  const canopen::BusLoad calc =
+      canopen::cyclic_bus_load(rig.node().master().with_torque_probe(canopen::bus_load_input(
+          rig.config().master, rig.config().bitrate, rig.config().period, host::kFramesPerPeriod)));
+  ASSERT_DOUBLE_EQ(calc.with_host_bits, 652.5);
+  constexpr int kCycles = 2000;
+  int host_periods = 0, adjacent = 0;
+  double cyclic_and_host_bits = 0;
+  bool last = false;
+  for (int c = 0; c < kCycles; ++c) {
+    const std::size_t before = rig.bus_rx().size();
+    rig.cycle();
+    int host_frames = 0;
+    for (std::size_t k = before; k < rig.bus_rx().size(); ++k) {
+      const hal::CanFrame& f = rig.bus_rx()[k];
+      const bool host_frame = f.id >= host::id::kReply && f.id <= host::id::kStatusRefusals;
+      const bool cyclic = f.id == 0x080 || (f.id >= 0x181 && f.id <= 0x183) ||
+                          (f.id >= 0x201 && f.id <= 0x203);  // SYNC, TPDO1, RPDO1
+      host_frames += host_frame;
+      if (host_frame || cyclic) cyclic_and_host_bits += canopen::frame_bits_worst(f.len);
+    }
+    ASSERT_LE(host_frames, 1) << "cycle " << c;
+    adjacent += last && host_frames == 1;
+    host_periods += host_frames;
+    last = host_frames == 1;
+  }
+  EXPECT_EQ(adjacent, 0);
+  const double per_period = cyclic_and_host_bits / kCycles;
+  std::printf("torque probe: host frames in %d of %d periods, %.1f bits per period\n", host_periods,
+              kCycles, per_period);
+  EXPECT_LE(per_period, calc.with_host_bits);
+  EXPECT_NEAR(per_period, kMeasuredProbeBitsPerPeriod, 0.5);
   for (std::size_t i = 0; i < 3; ++i) EXPECT_EQ(rig.node().master().feedback(i).tpdo_missed, 0u);
 }
 

@@ -1,7 +1,8 @@
 # tests/canopen/check_busload.py HIPCTL: `hipctl busload --json` reports the figures of
 # firmware/canopen/bus_load.hpp (3 drives, 1 kHz, 1 Mbit/s: cyclic worst case 565 bits, nominal
 # 473, with host traffic 700), scales with its
-# options, and rejects bad values with exit code 2 and one line.
+# options, shows the torque probe's load (--torque-probe: 585 bits, with the host frame every
+# other period 652.5), and rejects bad values with exit code 2 and one line.
 import json
 import subprocess
 import sys
@@ -34,6 +35,16 @@ for bad in (["--drives", "0"], ["--drives", "x"], ["--bitrate", "2000000"], ["--
     r = run(*bad)
     assert r.returncode == 2, (bad, r.returncode)
     assert len(r.stderr.strip().splitlines()) == 1, r.stderr
+# The torque probe: one drive's TPDO1 carries 6077 too (6 bytes: 115 bits, 20 more), and the host
+# frame comes every other period: 585 + 135 / 2 = 652.5 bits, 65.25 %, within the 70 % budget.
+d = json.loads(run("--json", "--torque-probe").stdout)
+assert d["cyclic_worst_case_bits"] == 585 and d["cyclic_worst_case_pct"] == 58.5, d
+assert d["torque_probe_drives"] == 1 and d["host_frame_periods"] == 2, d
+assert d["with_host_traffic_bits"] == 652.5 and d["with_host_traffic_pct"] == 65.25, d
+assert d["with_host_traffic_within_budget"] is True, d
+text = run("--torque-probe").stdout
+assert "torque probe TPDO1 (type 1) x 1" in text and "TPDO1 (type 1) x 2" in text, text
+assert "host protocol frames x 1 / 2 periods" in text, text
 text = run().stdout
 assert "cyclic worst case: 56.5 % (nominal 47.3 %; budget 60 %: ok)" in text, text
 assert "with host traffic: 70.0 % (budget 70 %: ok)" in text, text

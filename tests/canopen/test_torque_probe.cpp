@@ -2,7 +2,8 @@
 // master remaps one drive's TPDO1 to position + torque actual (6077) in NMT pre-operational, the
 // EPOS4 emulator serves 6077 in it every SYNC, the master decodes it (per mille of 6076 -> N m),
 // and the cyclic bits counted on the medium in every period are the bus-load calculator's 585
-// (58.5 %, within the 60 % budget); then the probe moves to another drive and back to none.
+// (58.5 %, within the 60 % budget; with the host frame every other period 65.25 %, within 70 %);
+// then the probe moves to another drive and back to none.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -56,7 +57,11 @@ TEST(CanopenTorqueProbe, OneDriveAtATimeIs585BitsWithinTheBudget) {
   EXPECT_DOUBLE_EQ(b.worst_bits, 585);
   EXPECT_DOUBLE_EQ(b.worst_pct, 58.5);
   EXPECT_LE(b.worst_pct, kCyclicLoadBudgetPct);
-  EXPECT_DOUBLE_EQ(b.with_host_pct, 72.0);  // over the 70 % host budget while a probe runs
+  EXPECT_DOUBLE_EQ(b.with_host_pct, 72.0);  // a host frame every period: over the 70 % budget
+  in.host_frame_periods = kProbeHostFramePeriods;  // as the node runs the probe
+  EXPECT_DOUBLE_EQ(cyclic_bus_load(in).with_host_bits, 652.5);
+  EXPECT_DOUBLE_EQ(cyclic_bus_load(in).with_host_pct, 65.25);
+  EXPECT_LE(cyclic_bus_load(in).with_host_pct, kWithHostLoadBudgetPct);
   in.probed_drives = 3;
   EXPECT_DOUBLE_EQ(cyclic_bus_load(in).worst_bits, 625);  // = kTorqueActualCstLayout on all
   const PdoLayout p = with_torque_actual(kMinimalCstLayout);
@@ -80,6 +85,8 @@ TEST(CanopenTorqueProbe, RemapServesTorqueActualAtTheMeasuredLoad) {
   EXPECT_EQ(rig.drive(0).od().get({0x1A00, 0}), 1);
   EXPECT_EQ(rig.drive(1).nmt_state(), NmtState::kOperational);
   EXPECT_EQ(load_now(rig).worst_bits, 585);
+  EXPECT_EQ(rig.master().with_torque_probe(BusLoadInput{}).host_frame_periods,
+            kProbeHostFramePeriods);
 
   ASSERT_TRUE(rig.enable()) << rig.master().feedback(1).error.name();
   rig.start_recording();
@@ -128,6 +135,7 @@ TEST(CanopenTorqueProbe, MovesToAnotherDriveAndBack) {
   EXPECT_EQ(rig.master().torque_probe(), CanopenMaster::kNoProbe);
   for (std::size_t i = 0; i < 3; ++i) EXPECT_EQ(rig.drive(i).od().get({0x1A00, 0}), 1);
   EXPECT_EQ(load_now(rig).worst_bits, 565);
+  EXPECT_EQ(rig.master().with_torque_probe(BusLoadInput{}).host_frame_periods, 1u);
   rig.cycle();
   for (std::size_t i = 0; i < 3; ++i) {
     EXPECT_TRUE(rig.master().feedback(i).fresh);
