@@ -128,7 +128,7 @@ void add_identify_command(CLI::App& app) {
   rec_opt->excludes(bus_opt);
   cmd->add_option("--period", rig.period, "rig run: the excitation's period in s")
       ->capture_default_str()
-      ->check(port::finite_in(0.5, 7.5, "seconds"));
+      ->check(port::finite_in(0.5, 6.5, "seconds"));
   cmd->add_option("--harmonics", rig.harmonics, "rig run: the excitation's harmonics")
       ->capture_default_str()
       ->check(CLI::Range(1, 8));

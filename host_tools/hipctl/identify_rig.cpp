@@ -3,6 +3,8 @@
 
 #include <fmt/core.h>
 
+#include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <fstream>
@@ -25,9 +27,13 @@ namespace host = app::host;
 using identify::Vec3d;
 
 constexpr double kTableStep = 0.01;  // s between table rows (the controller splines them)
-// Cycles captured beyond one period: the run's start after the arm, the approach and the stop.
-constexpr std::size_t kCaptureMargin = 600;
-constexpr int kMaxShift = 300;  // cycles: how far two runs' starts may differ
+// Cycles captured beyond one period: the run's start after the arm, the approach (from where the
+// disabled joint came to rest) and the stop.
+constexpr std::size_t kCaptureMargin = 1500;
+constexpr int kMaxShift = 1000;  // cycles: how far two runs' starts may differ
+// rad: the aligned runs' angles agree within this from the excitation's start to its end; before
+// it the runs approach the start from different rest poses, and those cycles are left out.
+constexpr double kRunsAgree = 5e-3;
 constexpr std::uint8_t kFitParts = 1u << 1 | 1u << app::kCaptureTorqueActualPart;
 
 struct Run {
@@ -47,11 +53,34 @@ void wait_mode(HostClient& c, control::Mode m, double limit_s, std::string_view 
   }
 }
 
+// Waits until the motor angles in the status change by less than kRestChange over kRestWindow s:
+// a disabled joint sinks under gravity (no brake) until it rests, and an enable while it still
+// moves finds it above the speed limit (overspeed). Failure after limit_s.
+constexpr double kRestWindow = 0.1;   // s
+constexpr double kRestChange = 2e-3;  // rad, a few encoder counts
+void wait_at_rest(HostClient& c, double limit_s) {
+  const auto t0 = std::chrono::steady_clock::now();
+  std::array<double, 3> last = c.fresh_status().theta;
+  for (;;) {
+    c.watch(kRestWindow, nullptr);
+    c.expect_answering("identify: waiting for the joint to rest", 1.0);
+    const std::array<double, 3> now = c.status().theta;
+    double moved = 0;
+    for (std::size_t i = 0; i < 3; ++i) moved = std::max(moved, std::abs(now[i] - last[i]));
+    if (moved < kRestChange) return;
+    last = now;
+    if (std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() > limit_s)
+      throw Failure(
+          fmt::format("identify: the disabled joint still moves after {:.1f} s", limit_s));
+  }
+}
+
 Run capture_run(HostClient& c, int drive, std::size_t cycles, double period) {
   const HostReplyInfo d = c.command(host::Command::kDisable);
   if (!d.accepted()) throw Failure(fmt::format("identify: disable: {}", d.text()));
   wait_mode(c, control::Mode::kReady, 2.0, "identify: disable");
   set_torque_probe(c, drive);
+  wait_at_rest(c, 5.0);
   const HostReplyInfo e = c.command(host::Command::kEnable);
   if (!e.accepted()) throw Failure(fmt::format("identify: enable: {}", e.text()));
   wait_mode(c, control::Mode::kEnabled, 3.0, "identify: enable");
@@ -115,9 +144,10 @@ int align(const Run& a, const Run& b) {
 void write_recording(const std::string& path, const identify::Recording& r) {
   std::ofstream o(path, std::ios::binary);
   o << "t,theta1,theta2,theta3,taum1,taum2,taum3\n";
+  // Shortest round-trip digits: the file fits again (--recording) to exactly the same figures.
   for (std::size_t i = 0; i < r.t.size(); ++i)
-    o << fmt::format("{:.3f},{:.4f},{:.4f},{:.4f},{:.4f},{:.4f},{:.4f}\n", r.t[i], r.theta[i](0),
-                     r.theta[i](1), r.theta[i](2), r.tau[i](0), r.tau[i](1), r.tau[i](2));
+    o << fmt::format("{},{},{},{},{},{},{}\n", r.t[i], r.theta[i](0), r.theta[i](1), r.theta[i](2),
+                     r.tau[i](0), r.tau[i](1), r.tau[i](2));
   if (!o) throw Failure(fmt::format("cannot write {}", path));
 }
 
@@ -148,15 +178,15 @@ RigIdentifyResult run_rig_identification(const RigIdentifyOptions& o,
     t << identify::table_text(e, kTableStep, 1);
     if (!t) throw Failure(fmt::format("cannot write {}", table));
   }
-  HostClient c(open_bus_or_throw(o.bus), o.bus, o.timeout);
-  (void)c.fresh_status();
-  upload_table(c, table, read_trajectory_file(table));
   const auto cycles = static_cast<std::size_t>(std::lround(o.period * 1e3)) + kCaptureMargin;
   if (cycles > app::kCaptureCapacity)
     throw BadInput(
         fmt::format("identify: --period {} s needs {} captured cycles, more than the "
                     "controller's capacity of {}",
                     o.period, cycles, app::kCaptureCapacity));
+  HostClient c(open_bus_or_throw(o.bus), o.bus, o.timeout);
+  (void)c.fresh_status();
+  upload_table(c, table, read_trajectory_file(table));
   const auto t0 = std::chrono::steady_clock::now();
   std::vector<Run> runs;
   for (int k = 1; k <= 3; ++k) runs.push_back(capture_run(c, k, cycles, o.period));
@@ -171,6 +201,37 @@ RigIdentifyResult run_rig_identification(const RigIdentifyOptions& o,
     lo = std::max(lo, -res.shifts[k]);
     hi = std::min(hi, static_cast<int>(cycles) - res.shifts[k]);
   }
+  // The approaches differ (each run starts where the joint rested), the excitations agree: the
+  // recording is the stretch after the last disagreement in the first half, before the first
+  // in the second half.
+  auto spread = [&](int i) {
+    Vec3d mean = Vec3d::Zero();
+    for (int k = 0; k < 3; ++k)
+      mean += runs[static_cast<std::size_t>(k)].theta[static_cast<std::size_t>(i + res.shifts[k])];
+    mean /= 3.0;
+    double s = 0;
+    for (int k = 0; k < 3; ++k)
+      s = std::max(
+          s, (runs[static_cast<std::size_t>(k)].theta[static_cast<std::size_t>(i + res.shifts[k])] -
+              mean)
+                 .cwiseAbs()
+                 .maxCoeff());
+    return s;
+  };
+  const int mid = (lo + hi) / 2;
+  int first = lo, last = hi;
+  for (int i = lo; i < mid; ++i)
+    if (spread(i) > kRunsAgree) first = i + 1;
+  for (int i = hi - 1; i >= mid; --i)
+    if (spread(i) > kRunsAgree) last = i;
+  res.trimmed = static_cast<std::size_t>((first - lo) + (hi - last));
+  lo = first;
+  hi = last;
+  if (hi - lo < static_cast<int>(0.9e3 * o.period))
+    throw Failure(fmt::format(
+        "identify: the three runs agree within {:.0e} rad over {} cycles only, less than 90 % of "
+        "the excitation's {:.0f}",
+        kRunsAgree, std::max(0, hi - lo), 1e3 * o.period));
   double sq = 0;
   for (int i = lo; i < hi; ++i) {
     Vec3d mean = Vec3d::Zero();
@@ -192,10 +253,12 @@ RigIdentifyResult run_rig_identification(const RigIdentifyOptions& o,
   for (const Run& r : runs) res.filled += r.filled;
   write_recording(out_dir + "/identify_recording.csv", res.recording);
   fmt::print(
-      "identify: 3 runs of {} cycles, aligned by {}, {}, {} cycles; the runs' angles differ from "
-      "their mean by {:.2e} rad RMS; {} cycles without the actual torque (late TPDOs, filled); "
-      "{:.1f} s from the first run to the last fetch\n",
-      cycles, res.shifts[0], res.shifts[1], res.shifts[2], res.repeat_rms, res.filled, res.fetch_s);
+      "identify: 3 runs of {} cycles, aligned by {}, {}, {} cycles, {} kept ({} where the runs "
+      "differ by more than {:.0e} rad: the approaches); the runs' angles differ from their mean by "
+      "{:.2e} rad RMS; {} cycles without the actual torque (late TPDOs, filled); {:.1f} s from the "
+      "first run to the last fetch\n",
+      cycles, res.shifts[0], res.shifts[1], res.shifts[2], res.recording.t.size(), res.trimmed,
+      kRunsAgree, res.repeat_rms, res.filled, res.fetch_s);
   return res;
 }
 

@@ -9,7 +9,9 @@
 // fetched with only the parts the fit needs: measured angles and the actual torques. The runs are
 // aligned on their measured angles (the excitation repeats exactly; the run's start after the
 // arm differs by a few cycles), and the recording the fit takes is their mean state with motor
-// k's torque from run k. At the end the drives are disabled and the probe is off.
+// k's torque from run k, over the stretch where the three agree (each run approaches the start
+// from where the disabled joint came to rest: no brake holds it while the remap runs). At the
+// end the drives are disabled and the probe is off.
 #pragma once
 
 #include <cstdint>
@@ -35,6 +37,7 @@ struct RigIdentifyResult {
   int shifts[3] = {0, 0, 0};      // cycles: each run's alignment to the first
   double fetch_s = 0;             // s, all three runs and fetches
   std::size_t filled = 0;         // cycles without the actual torque (late TPDOs), interpolated
+  std::size_t trimmed = 0;        // aligned cycles left out: the runs' approaches, which differ
 };
 
 RigIdentifyResult run_rig_identification(const RigIdentifyOptions& o,

@@ -1,21 +1,22 @@
 #!/usr/bin/env bash
 # tests/host_tools/test_hipctl_identify_rig.sh HIPCTL HIP_FIRMWARE HIP_SIM PYTHON PERIOD HARMONICS
-# MAX_ERROR_PCT: `hipctl identify --bus` (no recording) against hip-firmware and hip-sim (drives
+# MAX_ERROR_PCT CONDITION: `hipctl identify --bus` (no recording) against hip-firmware and hip-sim (drives
 # and plant in real time) over the software bus, inside tests/hal/run_in_netns.sh: the periodic
 # excitation runs three times, each with one drive's actual torque (6077, remapped into its TPDO1)
 # captured at 1 kHz; the fit writes identified.toml, the report and the torque CSV, and the
 # recording it fitted fits again with --recording to the same figure. The fit's residual on the
 # excitation (percent RMS of peak) must be within MAX_ERROR_PCT (the measured value plus its
-# run-to-run spread); the drives end disabled with the probe off. Bad input: one line, exit 2.
+# run-to-run spread), the excitation's planned condition number is CONDITION (the design is
+# deterministic for its period, harmonics and seed); the drives end disabled with the probe off. Bad input: one line, exit 2.
 set -u
-hipctl="$1"; fw="$2"; sim="$3"; py="$4"; period="$5"; harmonics="$6"; max_pct="$7"
+hipctl="$1"; fw="$2"; sim="$3"; py="$4"; period="$5"; harmonics="$6"; max_pct="$7"; cond="$8"
 bus="udp:239.74.163.2:43185"
-tmp="$(mktemp -d)"
-pids=()
-cleanup() { for p in "${pids[@]}"; do kill "$p" 2>/dev/null; wait "$p" 2>/dev/null; done; rm -rf "$tmp"; }
-trap cleanup EXIT
-
-. "$(dirname "$0")/bench_up.sh"  # fail() with both logs; chrt -f 70 when root
+. "$(dirname "$0")/bench_up.sh"  # tmp, pids, cleanup at exit; fail() with both logs; chrt when root
+# Three runs and their fetches keep the bench up for half a minute or more, long enough to meet
+# the stalls of a shared virtual machine (whole-machine pauses of up to 100 ms, SCHED_FIFO or not):
+# the watchdogs this test is not about get their longest settings, the drives' watch on the
+# controller 200 ms and feedback_missing 50 cycles (the watchdogs' own tests keep the defaults).
+fw_opts=(--assume-home-pose --drive-consumer-ms 200 --missing-tpdo-cycles 50)
 bench_start
 bench_stable_ready
 
@@ -25,6 +26,8 @@ out="$(timeout 400 "$hipctl" identify --bus "$bus" --out "$tmp/id" --period "$pe
 t1=$(date +%s.%N)
 echo "$out"
 [ $rc -eq 0 ] || fail "identify: exit $rc: $(printf '%s\n' "$out" | tail -3)"
+printf '%s\n' "$out" | grep -q "^identify: excitation [0-9.]* s, $harmonics harmonics, condition number $cond\$" ||
+  fail "the excitation's condition number is not $cond: $(printf '%s\n' "$out" | grep '^identify: excitation')"
 [ "$(bench_faults)" -eq 0 ] || fail "a fault latched: $(grep '^hip-firmware: fault ' "$tmp/fw.out" | tail -1)"
 for f in identified.toml identify_report.txt identify_torques.csv identify_recording.csv identify_excitation.csv; do
   [ -s "$tmp/id/$f" ] || fail "identify wrote no $f"
@@ -47,8 +50,9 @@ def pct(path):
     assert m, open(path).read()[-800:]
     return float(m.group(1))
 p, q = pct(d + "/identify_report.txt"), pct(again + "/identify_report.txt")
-print("identify on the rig: %d samples, peak actual torque %.3f %.3f %.3f N m, residual %.2f %% of peak (refit %.2f %%), %.1f s in all"
-      % (len(rows), peak[0], peak[1], peak[2], p, q, took))
+m = re.search(r"regressor condition \(columns normalised\) ([0-9.]+)", open(d + "/identify_report.txt").read())
+print("identify on the rig: %d samples, peak actual torque %.3f %.3f %.3f N m, residual %.2f %% of peak (refit %.2f %%), fitted regressor condition %s, %.1f s in all"
+      % (len(rows), peak[0], peak[1], peak[2], p, q, m.group(1) if m else "?", took))
 assert abs(p - q) < 1e-9, (p, q)
 assert p <= max_pct, (p, max_pct)
 PY
