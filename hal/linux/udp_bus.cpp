@@ -65,6 +65,12 @@ UdpSocketOptions UdpBus::socket_options() const {
   return o;
 }
 
+// FORCE (root) passes net.core.rmem_max, else the kernel caps the request there.
+bool UdpBus::set_receive_buffer(int bytes) noexcept {
+  if (setsockopt(rx_fd_, SOL_SOCKET, SO_RCVBUFFORCE, &bytes, sizeof bytes) == 0) return true;
+  return setsockopt(rx_fd_, SOL_SOCKET, SO_RCVBUF, &bytes, sizeof bytes) == 0;
+}
+
 bool UdpBus::set_filters(std::span<const CanFilter> filters) noexcept {
   if (filters.size() > kMaxFilters) return false;
   std::copy(filters.begin(), filters.end(), filters_.begin());
@@ -209,14 +215,6 @@ OpenBusResult open_udp_bus(std::string_view group_text, std::uint16_t port) {
   // Receiver: bound to the group address (only this group's datagrams), member on lo only.
   if (setsockopt(rx, SOL_SOCKET, SO_REUSEADDR, &on, sizeof on) != 0) return fail("SO_REUSEADDR");
   setsockopt(rx, SOL_SOCKET, SO_TIMESTAMPNS, &on, sizeof on);
-  // Every member receives every frame (about 8000 datagrams/s with three drives at 1 kHz, each
-  // taking about 1 KiB of receive buffer in the kernel): the default buffer holds some 30 ms of
-  // them, so a process descheduled that long on a busy machine lost the frames after, a reply
-  // to its request among them. kUdpReceiveBuffer holds about half a second; FORCE (root) passes
-  // net.core.rmem_max, else the kernel caps the request there.
-  const int rcvbuf = kUdpReceiveBuffer;
-  if (setsockopt(rx, SOL_SOCKET, SO_RCVBUFFORCE, &rcvbuf, sizeof rcvbuf) != 0)
-    setsockopt(rx, SOL_SOCKET, SO_RCVBUF, &rcvbuf, sizeof rcvbuf);
   sockaddr_in rx_addr{};
   rx_addr.sin_family = AF_INET;
   rx_addr.sin_port = htons(port);

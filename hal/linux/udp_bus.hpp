@@ -15,8 +15,12 @@
 // Own frames: multicast loopback delivers a datagram to every local member, including us; we
 // send from a separate ephemeral-port socket and drop datagrams from that port, which gives
 // SocketCAN's default (no echo to the sending socket). Filters are applied in user space.
-// The receiving socket asks for a large buffer (kUdpReceiveBuffer): a member that is not
-// scheduled for a while finds the frames sent meanwhile queued, not dropped.
+// Receive buffer: every member receives every frame (about 8000 datagrams/s with three drives at
+// 1 kHz, each taking about 1 KiB of buffer in the kernel), so the kernel's default holds some
+// 30 ms of the bus and a member not scheduled for longer loses the frames after. That suits the
+// real-time members (the controller, hip-sim), for which a frame that old is stale anyway; a tool
+// that is not real time (hipctl, whose reply would be among the lost) asks for
+// kUdpReceiveBuffer, about half a second, with set_receive_buffer().
 // Receive timestamps are the kernel's (SO_TIMESTAMPNS), converted to CLOCK_MONOTONIC; the
 // datagram's own "timestamp" (the sender's wall clock) is ignored, as python-can does.
 #pragma once
@@ -34,7 +38,7 @@ namespace hip::hal {
 
 inline constexpr std::string_view kUdpDefaultGroup = "239.74.163.2";  // python-can's IPv4 default
 inline constexpr std::uint16_t kUdpDefaultPort = 43113;               // python-can's default
-inline constexpr int kUdpReceiveBuffer = 4 << 20;  // bytes asked for the receiving socket
+inline constexpr int kUdpReceiveBuffer = 4 << 20;  // bytes, for a member that is not real time
 
 struct UdpBusCounters {
   std::uint64_t tx_frames = 0;
@@ -66,6 +70,7 @@ class UdpBus final : public CanBus {
   SendStatus send(const CanFrame& frame) noexcept override;
   RecvResult receive(CanFrame& out, Nanos deadline) noexcept override;
   bool set_filters(std::span<const CanFilter> filters) noexcept override;
+  bool set_receive_buffer(int bytes) noexcept;  // SO_RCVBUF(FORCE) of the receiving socket
   BusState state() const noexcept override { return BusState::kErrorActive; }
   std::string_view name() const noexcept override { return name_; }
 

@@ -9,6 +9,7 @@
 #include <string>
 
 #include "firmware/canopen/cia301.hpp"
+#include "hal/linux/udp_bus.hpp"
 #include "hal/open_bus.hpp"
 #include "host_tools/hipctl/cli_error.hpp"
 #include "host_tools/hipctl/parse.hpp"
@@ -19,9 +20,13 @@ inline constexpr const char* kBusHelp =
     "bus string: udp[:GROUP:PORT] (software bus), socketcan:IF, virtual:NAME";
 inline constexpr const char* kDefaultBus = "udp";
 
+// hipctl is not real time: on the software bus it takes a deep receive buffer, so that a while
+// without the CPU loses no frame (udp_bus.hpp).
 inline std::unique_ptr<hal::CanBus> open_bus_or_throw(const std::string& spec) {
   auto r = hal::open_bus(spec);
   if (!r) throw BadInput(r.error);
+  if (auto* udp = dynamic_cast<hal::UdpBus*>(r.bus.get()))
+    (void)udp->set_receive_buffer(hal::kUdpReceiveBuffer);
   return std::move(r.bus);
 }
 
