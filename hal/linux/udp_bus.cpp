@@ -65,6 +65,12 @@ UdpSocketOptions UdpBus::socket_options() const {
   return o;
 }
 
+// FORCE (root) passes net.core.rmem_max, else the kernel caps the request there.
+bool UdpBus::set_receive_buffer(int bytes) noexcept {
+  if (setsockopt(rx_fd_, SOL_SOCKET, SO_RCVBUFFORCE, &bytes, sizeof bytes) == 0) return true;
+  return setsockopt(rx_fd_, SOL_SOCKET, SO_RCVBUF, &bytes, sizeof bytes) == 0;
+}
+
 bool UdpBus::set_filters(std::span<const CanFilter> filters) noexcept {
   if (filters.size() > kMaxFilters) return false;
   std::copy(filters.begin(), filters.end(), filters_.begin());
