@@ -22,6 +22,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <utility>
 
 namespace hip::control {
 
@@ -66,7 +67,10 @@ QuinticPeaks<S> quintic_axis_peaks(const S (&c)[6], S T) noexcept {
   } else if (j1 != S(0)) {
     r[0] = -j0 / j1;
   }
-  std::sort(r, r + 3);
+  // Three compare-exchanges (no library sort: its introsort recurses).
+  if (r[0] > r[1]) std::swap(r[0], r[1]);
+  if (r[1] > r[2]) std::swap(r[1], r[2]);
+  if (r[0] > r[1]) std::swap(r[0], r[1]);
   for (int i = 0; i < 3; ++i)
     if (i == 0 || r[i] != r[i - 1]) add(r[i]);
   b[nb++] = T;
