@@ -54,8 +54,8 @@ void wait_mode(HostClient& c, control::Mode m, double limit_s, std::string_view 
 }
 
 // Waits until the motor angles in the status change by less than kRestChange over kRestWindow s:
-// a disabled joint sinks under gravity (no brake) until it rests, and an enable while it still
-// moves finds it above the speed limit (overspeed). Failure after limit_s.
+// a disabled joint without a holding brake sinks under gravity until it rests, and an enable while
+// it still moves finds it above the speed limit (overspeed). Failure after limit_s.
 constexpr double kRestWindow = 0.1;   // s
 constexpr double kRestChange = 2e-3;  // rad, a few encoder counts
 void wait_at_rest(HostClient& c, double limit_s) {

@@ -10,8 +10,8 @@
 // aligned on their measured angles (the excitation repeats exactly; the run's start after the
 // arm differs by a few cycles), and the recording the fit takes is their mean state with motor
 // k's torque from run k, over the stretch where the three agree (each run approaches the start
-// from where the disabled joint came to rest: no brake holds it while the remap runs). At the
-// end the drives are disabled and the probe is off.
+// from where the disabled joint rested, a pose that differs between runs on a joint without a
+// holding brake). At the end the drives are disabled and the probe is off.
 #pragma once
 
 #include <cstdint>

@@ -155,35 +155,40 @@ bool Plant::brake_holding(int axis) const {
 
 // At rest the link accelerations are affine in the motor torques (the gear is loss-free at
 // standstill, friction vanishes with the speed): a(tau) = a0 + K tau, so the holding torques
-// solve K tau = -a0, from the mechanism's own dynamics (four evaluations, once per lock).
+// solve K tau = -a0, from the mechanism's own dynamics (once per lock).
 Plant::Vec3 Plant::holding_torques() const {
-  const Vec3 a0 = mechanism_.accelerations(Vec3::Zero());
-  Eigen::Matrix3d k;
-  for (int j = 0; j < 3; ++j) k.col(j) = mechanism_.accelerations(Vec3::Unit(j)) - a0;
-  return k.partialPivLu().solve(-a0);
+  const AccelerationMap m = acceleration_map();
+  return m.k.partialPivLu().solve(-m.a0);
+}
+
+Plant::AccelerationMap Plant::acceleration_map() const {
+  AccelerationMap m;
+  m.a0 = mechanism_.accelerations(Vec3::Zero());
+  for (int j = 0; j < 3; ++j) m.k.col(j) = mechanism_.accelerations(Vec3::Unit(j)) - m.a0;
+  return m;
 }
 
 // Stiction: the torques that stop every holding shaft by the end of the mechanics interval (the
 // interval-start rates to zero with the accelerations affine in the torques, a(tau) = a0 + K tau,
-// as holding_torques), each within the holding torque; a brake whose stopping torque would exceed
+// acceleration_map), each within the holding torque; a brake whose stopping torque would exceed
 // it slips at the holding torque against the motion (kinetic friction). The sub-steps of one
 // interval average to the torque that stops it, since the mechanism integrates their mean.
 Plant::Vec3 Plant::brake_torques(const Vec3& motor_torques) {
   if (!brake_map_valid_) {
-    brake_a0_ = mechanism_.accelerations(Vec3::Zero());
-    for (int j = 0; j < 3; ++j)
-      brake_k_.col(j) = mechanism_.accelerations(Vec3::Unit(j)) - brake_a0_;
+    brake_map_ = acceleration_map();
     brake_map_valid_ = true;
   }
+  const Vec3& a0 = brake_map_.a0;
+  const Eigen::Matrix3d& k = brake_map_.k;
   const double h = options_.mechanics_interval;
   const Vec3 want = -theta_dot0_ / (h > 0.0 ? h : 1e-3);
   const double limit = params_.brake.holding_torque;
   Vec3 b = Vec3::Zero();
   for (int sweep = 0; sweep < kBrakeSweeps; ++sweep) {
     for (int i = 0; i < 3; ++i) {
-      if (!brake_holding(i) || !(brake_k_(i, i) > 0.0)) continue;
-      const double a = brake_a0_(i) + brake_k_.row(i).dot(motor_torques + b);
-      b(i) = std::clamp(b(i) + (want(i) - a) / brake_k_(i, i), -limit, limit);
+      if (!brake_holding(i) || !(k(i, i) > 0.0)) continue;
+      const double a = a0(i) + k.row(i).dot(motor_torques + b);
+      b(i) = std::clamp(b(i) + (want(i) - a) / k(i, i), -limit, limit);
     }
   }
   return b;

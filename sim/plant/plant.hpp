@@ -147,6 +147,13 @@ class Plant {
   // Motor shaft torques that hold the mechanism still at its current pose (gravity through the
   // gear), from the mechanism itself.
   Vec3 holding_torques() const;
+  // The link accelerations at the present state as an affine map of the motor torques,
+  // a(tau) = a0 + K tau, from the mechanism itself (four evaluations).
+  struct AccelerationMap {
+    Vec3 a0 = Vec3::Zero();
+    Eigen::Matrix3d k = Eigen::Matrix3d::Zero();
+  };
+  AccelerationMap acceleration_map() const;
   bool lock_holds(const Vec3& motor_torques) const;
   // The holding brakes' torques on the motor shafts this step (stiction, see the header).
   Vec3 brake_torques(const Vec3& motor_torques);
@@ -170,8 +177,7 @@ class Plant {
   bool locked_ = false;
   double locked_time_ = 0.0;
   // The mechanism's accelerations at the interval's start state, a0 + K tau (brake_torques).
-  Vec3 brake_a0_ = Vec3::Zero();
-  Eigen::Matrix3d brake_k_ = Eigen::Matrix3d::Zero();
+  AccelerationMap brake_map_{};
   bool brake_map_valid_ = false;
 };
 

@@ -421,7 +421,8 @@ int main(int argc, char** argv) {
                  "software bus)");
   app.add_option("--drive-consumer-ms", o.drive_consumer_ms,
                  "the drives' heartbeat consumer time on the controller (1016), ms: how long a "
-                 "drive runs on without the controller before it holds by itself (default 15)");
+                 "drive runs on without the controller before it holds by itself (default " +
+                     std::to_string(canopen::DriveConfigParams{}.drive_consumer_ms) + ")");
   app.add_flag("--stop-after-trajectory", o.stop_after_trajectory,
                "shut down cleanly once the scripted trajectory has finished (or a fault ended it)");
   app.add_option("--telemetry", o.telemetry,
