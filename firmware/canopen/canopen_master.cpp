@@ -175,6 +175,7 @@ void CanopenMaster::restart_slot(Slot& s) noexcept {
   s.boot = Boot::kWaiting;
   s.bootup_seen = true;  // the boot-up itself: configuration starts in the next end_cycle
   s.boot_tries = 0;
+  s.status_timeouts = 0;
   s.fb.started = false;
   s.fb.fresh = false;
   s.expect_tpdo = false;
@@ -380,6 +381,7 @@ void CanopenMaster::startup_step(Slot& s, std::size_t i, hal::Nanos now) noexcep
              i);
       } else if (st == DriveConfigurator::Status::kDone) {
         s.boot = Boot::kReadingStatus;
+        s.status_timeouts = 0;
         (void)s.sdo.upload(od::kStatusword, now);
       }
       break;
@@ -402,6 +404,10 @@ void CanopenMaster::startup_step(Slot& s, std::size_t i, hal::Nanos now) noexcep
         (void)send(nmt_frame(NmtCommand::kStart, s.setup.node));
         s.boot = Boot::kStarted;
         s.fb.started = true;
+      } else if (s.sdo.state() == SdoState::kFailed && s.sdo.result().error == SdoError::kTimeout &&
+                 s.status_timeouts < DriveConfigurator::kTimeoutRetries) {
+        ++s.status_timeouts;
+        (void)s.sdo.upload(od::kStatusword, now);
       } else if (s.sdo.state() == SdoState::kFailed) {
         s.boot = Boot::kFailed;
         fail(MasterError::kConfigFailed, i);

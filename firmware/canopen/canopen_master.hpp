@@ -269,6 +269,8 @@ class CanopenMaster {
     bool bootup_seen = false;
     hal::Nanos boot_deadline = 0;
     std::uint8_t boot_tries = 0;
+    std::uint8_t status_timeouts =
+        0;  // the start-up statusword read's, retried as config steps are
     std::int16_t target_permille = 0;
     std::uint16_t last_cw = 0;
     bool cw_sent = false;

@@ -100,6 +100,8 @@ void DriveConfigurator::start(const ConfigTable& table, SdoClient& sdo, hal::Nan
   verifying_ = false;
   refused_pending_ = false;
   kept_values_ = 0;
+  step_timeouts_ = 0;
+  retried_ = 0;
   failure_ = ConfigFailure{};
   status_ = Status::kRunning;
   if (table.overflow) {
@@ -133,6 +135,12 @@ void DriveConfigurator::fail_from(const SdoClient& sdo) noexcept {
 DriveConfigurator::Status DriveConfigurator::advance(SdoClient& sdo, hal::Nanos now) noexcept {
   if (status_ != Status::kRunning || sdo.busy()) return status_;
   if (sdo.state() == SdoState::kFailed) {
+    if (sdo.result().error == SdoError::kTimeout && step_timeouts_ < kTimeoutRetries) {
+      ++step_timeouts_;
+      ++retried_;
+      issue(sdo, now);
+      return status_;
+    }
     if (!verifying_ && sdo.result().error == SdoError::kServerAbort &&
         sdo.result().abort == SdoAbort::kDeviceState) {
       // The drive refuses motor data while its power stage is on: one holding the joint by
@@ -155,6 +163,7 @@ DriveConfigurator::Status DriveConfigurator::advance(SdoClient& sdo, hal::Nanos 
     return status_;
   }
   if (sdo.state() != SdoState::kDone) return status_;
+  step_timeouts_ = 0;
   const ConfigStep& s = table_->steps[index_];
   if (!verifying_) {
     verifying_ = true;

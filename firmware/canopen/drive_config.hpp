@@ -137,6 +137,15 @@ class DriveConfigurator {
   std::size_t steps_done() const noexcept { return index_; }
   // Writes the drive refused with "device state" (power stage on) whose read-back matched.
   std::size_t kept_values() const noexcept { return kept_values_; }
+  // Requests sent again after a timeout (see kTimeoutRetries).
+  std::size_t timeouts_retried() const noexcept { return retried_; }
+
+  // A request the drive did not answer in time is sent again, up to this many times per step: a
+  // lost frame, or a drive busy for a moment (a stalled process, a bus burst), is not a
+  // configuration error, and every step is idempotent (the same write, or a read). An answer that
+  // refuses (an abort) is never retried: it is the drive's word. With the master's 50 ms SDO
+  // timeout a drive may be silent for 150 ms within one step.
+  static constexpr std::uint8_t kTimeoutRetries = 3;
 
  private:
   void issue(SdoClient& sdo, hal::Nanos now) noexcept;
@@ -147,6 +156,8 @@ class DriveConfigurator {
   bool verifying_ = false;
   bool refused_pending_ = false;  // the write was refused for the device state; reading back
   std::size_t kept_values_ = 0;
+  std::uint8_t step_timeouts_ = 0;  // of the present request
+  std::size_t retried_ = 0;
   Status status_ = Status::kIdle;
   ConfigFailure failure_{};
   ConfigFailure refused_{};

@@ -51,14 +51,23 @@ void SdoClient::fail(SdoError e, SdoAbort code, bool send_abort) noexcept {
   }
 }
 
+void SdoClient::begin(ObjectAddress obj, std::uint8_t initiate_scs) noexcept {
+  if (state_ != SdoState::kIdle) {
+    prev_scs_ = initiate_scs_;
+    prev_obj_ = obj_;
+  }
+  obj_ = obj;
+  initiate_scs_ = initiate_scs;
+  result_ = {SdoError::kNone, SdoAbort::kNone, obj};
+}
+
 bool SdoClient::download(ObjectAddress obj, std::span<const std::uint8_t> data,
                          hal::Nanos now) noexcept {
   if (busy()) {
     result_ = {SdoError::kBusy, SdoAbort::kNone, obj};
     return false;
   }
-  obj_ = obj;
-  result_ = {SdoError::kNone, SdoAbort::kNone, obj};
+  begin(obj, kScsDownloadInitiate);
   size_ = 0;
   if (data.size() > kMaxData || data.empty()) {
     fail(SdoError::kTooLarge, SdoAbort::kTypeLength, false);
@@ -97,8 +106,7 @@ bool SdoClient::upload(ObjectAddress obj, hal::Nanos now) noexcept {
     result_ = {SdoError::kBusy, SdoAbort::kNone, obj};
     return false;
   }
-  obj_ = obj;
-  result_ = {SdoError::kNone, SdoAbort::kNone, obj};
+  begin(obj, kScsUploadInitiate);
   size_ = 0;
   expected_ = 0;
   toggle_ = false;
@@ -215,6 +223,7 @@ bool SdoClient::process(const hal::CanFrame& f, hal::Nanos now) noexcept {
     default:
       return true;
   }
+  if (scs == prev_scs_ && mux == prev_obj_) return true;  // the previous transfer's, late
   fail(SdoError::kProtocol, SdoAbort::kBadCommand, true);
   return true;
 }

@@ -4,6 +4,11 @@
 // injected hal::CanBus and never waits. For configuration only, never in the cyclic path.
 // Protocol errors abort the transfer with the CiA 301 abort code (sent to the server as well);
 // a server abort is reported with its code, named by sdo_abort_name().
+// One leniency: the initiate answer to the previous transfer (same command specifier and object),
+// arriving during the next one, is dropped as a late duplicate instead of aborting the transfer.
+// A server that was stalled past our timeout answers the timed-out request late, and the request
+// sent again, too; the caller that retried (drive_config.hpp) has taken the first answer and moved
+// on, and the second must not fail the next object.
 #pragma once
 
 #include <array>
@@ -77,6 +82,7 @@ class SdoClient {
     node_ = server;
     timeout_ = timeout;
     state_ = SdoState::kIdle;
+    prev_scs_ = 0xFF;  // a new server (or the same one rebooted): nothing of the old one is late
   }
 
   // Starts a download (write). Up to 4 bytes go expedited, longer data segmented.
@@ -105,6 +111,7 @@ class SdoClient {
   bool send(const std::array<std::uint8_t, 8>& d) noexcept;
   bool send_segment() noexcept;
   void fail(SdoError e, SdoAbort code, bool send_abort) noexcept;
+  void begin(ObjectAddress obj, std::uint8_t initiate_scs) noexcept;
   void finish() noexcept { state_ = SdoState::kDone; }
 
   hal::CanBus* bus_ = nullptr;
@@ -119,6 +126,9 @@ class SdoClient {
   std::size_t offset_ = 0;    // next byte to send (segmented download)
   std::size_t expected_ = 0;  // size announced by the server (segmented upload), 0 = unknown
   bool toggle_ = false;
+  std::uint8_t initiate_scs_ = 0xFF;  // the initiate answer this transfer expects
+  std::uint8_t prev_scs_ = 0xFF;      // ... and the previous transfer expected (0xFF: none)
+  ObjectAddress prev_obj_{};
 };
 
 }  // namespace hip::canopen

@@ -17,6 +17,10 @@ namespace host = app::host;
 constexpr int kFetchRounds = 5;
 // A fetch that sends nothing for this long has ended (or stalled: the next round asks again).
 constexpr double kStreamSilenceS = 0.3;
+// wait_captured asks every kCountPollS; a count that has not grown for kCountQuietPolls asks
+// (0.2 s: 200 cycles of a running controller) has stopped: the record ended short.
+constexpr double kCountPollS = 0.02;
+constexpr int kCountQuietPolls = 10;
 
 std::int16_t s16(const hal::CanFrame& f, std::size_t at) {
   return static_cast<std::int16_t>(std::uint16_t{f.data[at]} | std::uint16_t{f.data[at + 1]} << 8);
@@ -92,6 +96,17 @@ std::size_t captured_samples(HostClient& c) {
   const HostReplyInfo r =
       c.request(app::capture_control_frame(host::CaptureOp::kStop, 0, 0), "capture status");
   return r.detail & 0xFFFFu;
+}
+
+std::size_t wait_captured(HostClient& c, std::size_t cycles) {
+  std::size_t n = captured_samples(c);
+  for (int quiet = 0; n < cycles && quiet < kCountQuietPolls;) {
+    c.watch(kCountPollS, nullptr);
+    const std::size_t m = captured_samples(c);
+    quiet = m > n ? 0 : quiet + 1;
+    n = m;
+  }
+  return n;
 }
 
 CaptureRecord fetch_capture(HostClient& c, std::size_t n, std::uint8_t mask) {

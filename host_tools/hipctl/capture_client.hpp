@@ -27,6 +27,11 @@ struct CaptureRecord {
 std::uint32_t arm_capture(HostClient& c, std::size_t cycles, double for_s);
 // How many samples the controller has recorded.
 std::size_t captured_samples(HostClient& c);
+// Waits until the controller has recorded `cycles` samples, or its count has stopped growing;
+// returns the count. The record fills one sample per cycle the controller runs, and a controller
+// process that missed ticks on a loaded host skips them rather than catching up: its record then
+// completes later than the wall clock says, so a fixed wait would find it short.
+std::size_t wait_captured(HostClient& c, std::size_t cycles);
 // Fetches samples 0..n-1, the parts in `mask` (bit p = part p), re-fetching from the first
 // incomplete sample up to five times; Failure naming the samples still incomplete then.
 CaptureRecord fetch_capture(HostClient& c, std::size_t n, std::uint8_t mask = kAllCaptureParts);

@@ -78,7 +78,7 @@ void run_capture(const CaptureArgs& a) {
   c.watch(a.for_s + 0.05, nullptr);
   c.expect_answering("capture", 1.0);
 
-  const std::size_t n = captured_samples(c);
+  const std::size_t n = wait_captured(c, cycles);
   if (n < cycles)
     throw Failure(fmt::format("capture: the controller recorded {} of {} cycles", n, cycles));
   const CaptureRecord r = fetch_capture(c, n);

@@ -89,10 +89,10 @@ Run capture_run(HostClient& c, int drive, std::size_t cycles, double period) {
   if (!r.accepted()) throw Failure(fmt::format("identify: run the excitation: {}", r.text()));
   fmt::print("identify: run {} of 3 (drive {}'s actual torque)\n", drive, drive);
   follow_motion(c, "identify", 30.0 + period);
-  for (int tries = 0; captured_samples(c) < cycles; ++tries) {
-    if (tries > 100) throw Failure("identify: the capture did not complete");
-    c.watch(0.05, nullptr);
-  }
+  const std::size_t got = wait_captured(c, cycles);
+  if (got < cycles)
+    throw Failure(fmt::format("identify: run {}: the controller recorded {} of {} cycles", drive,
+                              got, cycles));
   const CaptureRecord rec = fetch_capture(c, cycles, kFitParts);
   // A cycle whose TPDO1 came after the collect deadline has no actual torque (the angle is the
   // last one): such cycles are filled from their neighbours, and counted.

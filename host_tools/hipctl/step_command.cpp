@@ -137,7 +137,7 @@ void run_step(const StepArgs& a) {
   send_step(c, a.axis, counts, "step");
   c.watch(a.duration + 1e-3 * kLatencyCycles + 0.05, nullptr);  // the whole armed record
   c.expect_answering("step", 1.0);
-  const std::size_t n = captured_samples(c);
+  const std::size_t n = wait_captured(c, cycles);
   if (n < cycles)
     throw Failure(fmt::format("step: the controller recorded {} of {} cycles", n, cycles));
   send_step(c, a.axis, static_cast<std::int16_t>(-counts), "step back");

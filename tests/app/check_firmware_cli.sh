@@ -24,5 +24,8 @@ expect 2 "missing-tpdo-cycles" --bus virtual:cli --missing-tpdo-cycles 99
 expect 2 "collect-offset-us" --bus virtual:cli --collect-offset-us 990
 expect 2 "drive-consumer-ms" --bus virtual:cli --drive-consumer-ms 5
 expect 2 "drive-consumer-ms" --bus virtual:cli --drive-consumer-ms 1001
+expect 2 "drive-heartbeat-timeout-ms" --bus virtual:cli --drive-heartbeat-timeout-ms 10
+expect 2 "drive-heartbeat-timeout-ms" --bus virtual:cli --drive-heartbeat-timeout-ms 1001
+expect 2 "outside 1..200 (at most the 200 ms" --bus virtual:cli --drive-heartbeat-timeout-ms 200 --missing-tpdo-cycles 201
 expect 2 "assume-home-pose" --bus virtual:cli --uncalibrated --assume-home-pose
 exit $fails

@@ -1,10 +1,13 @@
 // tests/canopen/test_drive_config.cpp: the configuration table (what is written, in which order)
 // and the configurator's write / read-back / compare loop against a scripted SDO server,
 // including a read-back that differs, a server abort and a drive of another identity, each named
-// in the failure.
+// in the failure; a drive that does not answer in time is asked again (a late answer of the first
+// request does not fail the next object), and one that stays silent fails as timed out.
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <deque>
+#include <set>
 
 #include "firmware/canopen/drive_config.hpp"
 #include "tests/canopen/recording_bus.hpp"
@@ -91,18 +94,21 @@ TEST(CanopenDriveConfig, IdentityIsCheckedFirstAndNeverWritten) {
   EXPECT_EQ(t.steps[3].object, od::kMotorType);
 }
 
-// Answers downloads with 0x60 and uploads with the stored value (or a corrupted one).
+// Answers downloads with 0x60 and uploads with the stored value (or a corrupted one), one answer
+// a millisecond. The requests numbered in `silent` (0-based, the client's aborts not counted) get
+// no answer in time: dropped, or, with `answer_late`, answered after the next request came in, as
+// a stalled server catching up answers both.
 struct ScriptedServer {
   test::RecordingBus bus;
   std::uint32_t corrupt_at_upload = 0xFFFFFFFF;
   std::uint32_t abort_at_download = 0xFFFFFFFF;
-  std::uint32_t uploads = 0, downloads = 0;
+  std::uint32_t uploads = 0, downloads = 0, requests = 0;
   std::uint32_t last_value = 0;
+  std::set<std::uint32_t> silent;
+  bool answer_late = false;
+  std::deque<hal::CanFrame> outbox, late;
 
-  void answer(SdoClient& c, hal::Nanos now) {
-    if (bus.sent.empty()) return;
-    const hal::CanFrame req = bus.sent.back();
-    bus.sent.clear();
+  hal::CanFrame respond(const hal::CanFrame& req) {
     const std::uint8_t cmd = req.data[0];
     hal::CanFrame r = frame(0x581, {0, req.data[1], req.data[2], req.data[3], 0, 0, 0, 0});
     if ((cmd & 0xE0) == 0x20) {
@@ -128,18 +134,41 @@ struct ScriptedServer {
       r.data[0] = static_cast<std::uint8_t>(0x43 | ((4 - size) << 2));
       for (int i = 0; i < 4; ++i) r.data[4 + i] = static_cast<std::uint8_t>(v >> (8 * i));
     }
-    c.process(r, now);
+    return r;
   }
-  // The configurator against this server until it is done or failed (at most 1000 requests).
+  void answer(SdoClient& c, hal::Nanos now) {
+    for (const hal::CanFrame& req : bus.sent) {
+      if (req.data[0] == 0x80) continue;  // the client's abort after a timeout: no answer
+      const bool quiet = silent.count(requests++) != 0;
+      const hal::CanFrame r = respond(req);
+      while (!late.empty() && !quiet) {
+        outbox.push_back(late.front());
+        late.pop_front();
+      }
+      if (!quiet)
+        outbox.push_back(r);
+      else if (answer_late)
+        late.push_back(r);
+    }
+    bus.sent.clear();
+    if (outbox.empty()) return;
+    c.process(outbox.front(), now);
+    outbox.pop_front();
+  }
+  // The configurator against this server, 1 ms a turn, until it is done or failed (at most 5 s).
   void run(DriveConfigurator& cfg, const ConfigTable& t) {
     SdoClient c(bus, 1);
     cfg.start(t, c, 0);
-    for (hal::Nanos now = 1; now < 1000 && cfg.status() == DriveConfigurator::Status::kRunning;
-         ++now) {
+    hal::Nanos now = 1;
+    for (int k = 0; k < 5000 && cfg.status() == DriveConfigurator::Status::kRunning; ++k) {
+      now += 1'000'000;
       answer(c, now);
+      c.poll(now);
       cfg.advance(c, now);
     }
+    elapsed = now;
   }
+  hal::Nanos elapsed = 0;
   std::uint32_t size = 4;
   std::uint32_t device_type = kDeviceTypeCia402Servo;
   std::uint32_t vendor_id = kMaxonVendorId;
@@ -201,6 +230,54 @@ TEST(CanopenDriveConfig, AnotherProductIsRefusedBeforeAnyWrite) {
   EXPECT_EQ(f.read, 0x63500000u);
   EXPECT_EQ(s.downloads, 0u);
   EXPECT_EQ(f.what(), "drive identity differs from the configured one (not the expected drive)");
+}
+
+// A drive silent for two requests in one step (a stall of 100 ms): asked again each time, the
+// configuration completes, every step written and read back once plus the two repeats.
+TEST(CanopenDriveConfig, ATimedOutRequestIsSentAgain) {
+  const ConfigTable t = build_drive_config(DriveConfigParams{}, 1);
+  ScriptedServer s;
+  s.silent = {7, 8};  // the 8th request and its first repeat
+  DriveConfigurator cfg;
+  s.run(cfg, t);
+  EXPECT_EQ(cfg.status(), DriveConfigurator::Status::kDone) << cfg.failure().what();
+  EXPECT_EQ(cfg.steps_done(), t.count);
+  EXPECT_EQ(cfg.timeouts_retried(), 2u);
+  EXPECT_EQ(s.requests, (t.count - 3) + t.count + 2);
+}
+
+// A stalled drive that answers the timed-out request late, after its repeat came in: the client
+// takes the first answer for the repeat's (the same request) and drops the second, which arrives
+// during the next transfer, as the previous transfer's late duplicate; without that it would
+// abort the next object as a protocol error.
+TEST(CanopenDriveConfig, ALateAnswerToATimedOutRequestDoesNotFailTheNextObject) {
+  const ConfigTable t = build_drive_config(DriveConfigParams{}, 1);
+  for (std::uint32_t at : {3u, 4u, 9u}) {  // a write, its read-back, a later write
+    ScriptedServer s;
+    s.silent = {at};
+    s.answer_late = true;
+    DriveConfigurator cfg;
+    s.run(cfg, t);
+    EXPECT_EQ(cfg.status(), DriveConfigurator::Status::kDone) << at << ": " << cfg.failure().what();
+    EXPECT_EQ(cfg.steps_done(), t.count) << at;
+    EXPECT_EQ(cfg.timeouts_retried(), 1u) << at;
+  }
+}
+
+// A drive that stays silent: one request and kTimeoutRetries repeats, 50 ms each, then the
+// configuration fails naming the timeout and the object.
+TEST(CanopenDriveConfig, ADriveThatStaysSilentFailsAsTimedOut) {
+  const ConfigTable t = build_drive_config(DriveConfigParams{}, 1);
+  ScriptedServer s;
+  for (std::uint32_t k = 5; k < 5 + 1 + DriveConfigurator::kTimeoutRetries; ++k) s.silent.insert(k);
+  DriveConfigurator cfg;
+  s.run(cfg, t);
+  ASSERT_EQ(cfg.status(), DriveConfigurator::Status::kFailed);
+  EXPECT_EQ(cfg.failure().sdo, SdoError::kTimeout);
+  EXPECT_EQ(cfg.failure().what(), "timed out");
+  EXPECT_EQ(cfg.timeouts_retried(), DriveConfigurator::kTimeoutRetries);
+  EXPECT_EQ(s.requests, 5u + 1u + DriveConfigurator::kTimeoutRetries);
+  EXPECT_GE(s.elapsed, (1 + DriveConfigurator::kTimeoutRetries) * SdoClient::kDefaultTimeout);
 }
 
 }  // namespace

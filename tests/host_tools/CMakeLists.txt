@@ -182,3 +182,12 @@ hip_target(test_host_client)
 target_link_libraries(test_host_client PRIVATE GTest::gtest_main fmt::fmt hip_host_protocol hip_control hip_hal hip_hal_linux)
 target_include_directories(test_host_client PRIVATE ${PROJECT_SOURCE_DIR})
 gtest_discover_tests(test_host_client TEST_PREFIX "host_tools." DISCOVERY_TIMEOUT 60)
+
+add_executable(test_capture_client test_capture_client.cpp
+  ${PROJECT_SOURCE_DIR}/host_tools/hipctl/capture_client.cpp
+  ${PROJECT_SOURCE_DIR}/host_tools/hipctl/host_client.cpp
+  ${PROJECT_SOURCE_DIR}/host_tools/hipctl/controller_status.cpp)
+hip_target(test_capture_client)
+target_link_libraries(test_capture_client PRIVATE GTest::gtest_main fmt::fmt hip_host_protocol hip_app hip_control hip_hal hip_hal_linux)
+target_include_directories(test_capture_client PRIVATE ${PROJECT_SOURCE_DIR})
+gtest_discover_tests(test_capture_client TEST_PREFIX "host_tools." DISCOVERY_TIMEOUT 60)

@@ -9,25 +9,28 @@ set -u
 hipctl="$1"; fw="$2"; sim="$3"; py="$4"
 bus="udp:239.74.163.2:43183"
 . "$(dirname "$0")/bench_up.sh"  # tmp, pids, cleanup at exit; fail() with logs; chrt when root
-bench_start
-bench_stable_ready
-bench_enable
+# The capture on a fresh bench, repeated at most twice only when it failed during a proven stall
+# of the machine (bench_up.sh, bench_attempts): a stall spreads the cycles the capture checks.
+attempt() {
+  bench_start
+  bench_stable_ready
+  bench_enable
 
-(sleep 0.2; timeout 10 "$hipctl" move --bus "$bus" --to 4,-3,2 --deg --time 1 > "$tmp/move.out" 2>&1) &
-mover=$!
-out="$(timeout 60 "$hipctl" capture --bus "$bus" --for 1.5 --out "$tmp/cap.csv" 2>&1)"; rc=$?
-wait $mover || fail "move: $(cat "$tmp/move.out")"
-[ $rc -eq 0 ] || fail "capture: exit $rc: $out"
-echo "$out"
-# The last stamp is the 1500th cycle's start: 1.499 s after the first on schedule, later by that
-# cycle's own lateness (a woken process on a shared machine: up to a few ms) and by what the
-# missed deadlines slipped the schedule (each at most the longest interval less one period).
-printf '%s\n' "$out" | grep -Eq '^capture: 1500 cycles, no gaps \(t 0 to [0-9.]+ s; cycle interval' || fail "capture: $out"
-printf '%s\n' "$out" | sed -n 's/^capture: 1500 cycles, no gaps (t 0 to \([0-9.]*\) s; cycle interval [0-9.]*-\([0-9.]*\) ms; \([0-9]*\) deadline misses.*/\1 \2 \3/p' |
-  awk '{ late = 0.005 + $3 * ($2 - 1) / 1000; exit !(NF == 3 && $1 >= 1.490 && $1 <= 1.499 + late) }' ||
-  fail "capture: the last stamp is not 1.499 s plus the lateness its deadline misses explain: $out"
+  (sleep 0.2; timeout 10 "$hipctl" move --bus "$bus" --to 4,-3,2 --deg --time 1 > "$tmp/move.out" 2>&1) &
+  mover=$!
+  out="$(timeout 60 "$hipctl" capture --bus "$bus" --for 1.5 --out "$tmp/cap.csv" 2>&1)"; rc=$?
+  wait $mover || fail "move: $(cat "$tmp/move.out")"
+  [ $rc -eq 0 ] || fail "capture: exit $rc: $out"
+  echo "$out"
+  # The last stamp is the 1500th cycle's start: 1.499 s after the first on schedule, later by that
+  # cycle's own lateness (a woken process on a shared machine: up to a few ms) and by what the
+  # missed deadlines slipped the schedule (each at most the longest interval less one period).
+  printf '%s\n' "$out" | grep -Eq '^capture: 1500 cycles, no gaps \(t 0 to [0-9.]+ s; cycle interval' || fail "capture: $out"
+  printf '%s\n' "$out" | sed -n 's/^capture: 1500 cycles, no gaps (t 0 to \([0-9.]*\) s; cycle interval [0-9.]*-\([0-9.]*\) ms; \([0-9]*\) deadline misses.*/\1 \2 \3/p' |
+    awk '{ late = 0.005 + $3 * ($2 - 1) / 1000; exit !(NF == 3 && $1 >= 1.490 && $1 <= 1.499 + late) }' ||
+    fail "capture: the last stamp is not 1.499 s plus the lateness its deadline misses explain: $out"
 
-"$py" - "$tmp/cap.csv" <<'PY' || fail "capture CSV check"
+  "$py" - "$tmp/cap.csv" <<'PY' || fail "capture CSV check"
 import csv, sys
 rows = list(csv.DictReader(open(sys.argv[1])))
 assert len(rows) == 1500, len(rows)
@@ -46,9 +49,11 @@ print("capture: %d moving cycles, peak desired rate sum %.3f rad/s, max |theta -
 assert err < 0.0025, err  # near the measured tracking error of this move
 PY
 
-out="$("$hipctl" capture --bus "$bus" --for 9 --out "$tmp/big.csv" 2>&1)"; rc=$?
-[ $rc -eq 2 ] && [ "$(printf '%s\n' "$out" | wc -l)" -eq 1 ] &&
-  printf '%s\n' "$out" | grep -q 'capacity of 8192 cycles' || fail "capture beyond the capacity: exit $rc: $out"
+  out="$("$hipctl" capture --bus "$bus" --for 9 --out "$tmp/big.csv" 2>&1)"; rc=$?
+  [ $rc -eq 2 ] && [ "$(printf '%s\n' "$out" | wc -l)" -eq 1 ] &&
+    printf '%s\n' "$out" | grep -q 'capacity of 8192 cycles' || fail "capture beyond the capacity: exit $rc: $out"
+}
+bench_attempts "the capture" attempt
 out="$("$hipctl" capture --bus nonsense --for 1 --out "$tmp/nodir/x.csv" 2>&1)"; rc=$?
 [ $rc -eq 2 ] && printf '%s\n' "$out" | grep -q -- '--out' || fail "bad --out: exit $rc: $out"
 echo "hipctl capture: ok"

@@ -13,14 +13,8 @@
 # one enable, no move and no second homing, so that fewer seconds are exposed to a stall; the
 # full form (no FORM) runs every step above.
 #
-# A stall of this VM's scheduler (a SCHED_FIFO thread that does not run for up to 100 ms, README
-# "Faults per hour on a loaded host") trips the drives' heartbeat consumer (bench_up.sh) or the
-# master's feedback tolerance, as it must: that is a real loss of the master. Such a step is
-# repeated (at most twice) only when the logs prove the stall: a gap over 9 ms between consecutive
-# cycles of the firmware's telemetry or between consecutive frames hip-sim handled (the
-# firmware's SYNC every 1 ms): ten periods, the master's feedback tolerance (its start-up line),
-# less the one period a gap can straddle. A failure without such a gap fails at once, with both
-# logs.
+# A step that failed is repeated, at most twice, only when the logs prove a stall of the machine
+# during it (bench_up.sh, "Stall proof"); a failure without one fails at once, with both logs.
 set -u
 hipctl="$1"; fw="$2"; sim="$3"; config="${4:-}"; form="${5:-full}"
 bus="udp:239.74.163.2:43177"
@@ -29,31 +23,20 @@ sim_opts=(--unknown-start 1 --out "$tmp/sim" --pose-log "$tmp/pose.csv")
 fw_opts=(--telemetry "$tmp/fw.csv")  # no --assume-home-pose: the default is homing_required
 [ -n "$config" ] && fw_opts+=(--config "$config")
 mkdir -p "$tmp/sim"
-# Stall detection: line counts of both logs at a step's start; the longest gap after them (ms).
-mark() { fw_mark=$(cat "$tmp/fw.csv" 2> /dev/null | wc -l); sim_mark=$(cat "$tmp/sim/bus.log" 2> /dev/null | wc -l); }
-longest_gap_ms() {
-  sleep 0.2  # both logs reach the disk at least every 50 ms
-  local a b
-  a=$(tail -n +"$((fw_mark + 1))" "$tmp/fw.csv" 2> /dev/null | awk -F, '$NF ~ /^[0-9]+$/ { t = $NF; if (n++ && t - p > g) g = t - p; p = t } END { printf "%.1f", g / 1e6 }')
-  b=$(tail -n +"$((sim_mark + 1))" "$tmp/sim/bus.log" 2> /dev/null |
-      awk '/ 080#/ { s = 1 } s { t = substr($1, 2, length($1) - 2); if (n++ && t - p > g) g = t - p; p = t }
-           END { printf "%.1f", g * 1e3 }')
-  awk -v a="$a" -v b="$b" 'BEGIN { printf "%s", (a > b ? a " ms in the firmware" : b " ms in hip-sim") }'
-}
 stalls=0
 # step NAME RECOVER CMD...: runs CMD (its output in $out); on a failure during a proven stall,
 # runs RECOVER and repeats, at most twice.
 step() {
   local name=$1 recover=$2; shift 2
   local try gap
-  mark
+  bench_mark
   for try in 1 2 3; do
     out="$("$@" 2>&1)" && return 0
-    gap=$(longest_gap_ms)
-    awk -v g="${gap%% *}" 'BEGIN { exit !(g > 9) }' || fail "$name: $out (longest gap $gap: not a stall)"
+    gap=$(bench_longest_gap)
+    bench_is_stall "$gap" || fail "$name: $out (longest gap $gap: not a stall)"
     stalls=$((stalls + 1))
     echo "environment: $name failed during a scheduler stall of $gap (attempt $try): $(printf '%s' "$out" | tail -1)"
-    mark  # the next attempt's window takes in the recovery: a stall there fails the attempt too
+    bench_mark  # the next attempt's window takes in the recovery: a stall there fails the attempt too
     [ $try -lt 3 ] && $recover
   done
   fail "$name: failed three times, each during a stall"
@@ -79,7 +62,7 @@ recover_restart() {
   for p in "${pids[@]}"; do kill -CONT "$p" 2>/dev/null; kill "$p" 2>/dev/null; wait "$p" 2>/dev/null; done
   pids=()
   rm -rf "$tmp/sim" "$tmp/fw.csv" "$tmp/pose.csv"; mkdir -p "$tmp/sim"
-  fw_mark=0; sim_mark=0
+  bench_mark_zero
   bench_start
 }
 recover_restart_homing() {  # and waits (up to 6 s) for homing_required; a failure there fails the next try

@@ -12,11 +12,8 @@ set -u
 hipctl="$1"; fw="$2"; sim="$3"; py="$4"; period="$5"; harmonics="$6"; max_pct="$7"; cond="$8"
 bus="udp:239.74.163.2:43185"
 . "$(dirname "$0")/bench_up.sh"  # tmp, pids, cleanup at exit; fail() with both logs; chrt when root
-# Three runs and their fetches keep the bench up for half a minute or more, long enough to meet
-# the stalls of a shared virtual machine (whole-machine pauses of up to 100 ms, SCHED_FIFO or not):
-# the watchdogs this test is not about get their longest settings, the drives' watch on the
-# controller 200 ms and feedback_missing 50 cycles (the watchdogs' own tests keep the defaults).
-fw_opts=(--assume-home-pose --drive-consumer-ms 200 --missing-tpdo-cycles 50)
+# Three runs and their fetches keep the bench up for half a minute or more: the watches a stall of
+# the machine would trip are bench_up.sh's lengthened ones.
 bench_start
 bench_stable_ready
 

@@ -39,72 +39,77 @@ start_ui() {
 ui_pid() { pgrep -P "$(cat "$tmp/shell.pid")" -x hipctl; }
 wait_rc() { for _ in $(seq 100); do [ -s "$tmp/rc" ] && [ -s "$tmp/stty.after" ] && return 0; sleep 0.05; done; fail "jog UI did not exit: $(pane)"; }
 
-bench_start
-bench_stable_ready
-bench_enable
+# The session on a fresh bench, repeated at most twice only when it failed during a proven stall
+# of the machine (bench_up.sh, bench_attempts).
+attempt() {
+  bench_start
+  bench_stable_ready
+  bench_enable
 
-# 1. Per motor: hold w (motor 2 +) for 1.5 s at the default 0.1 rad/s.
-start_ui
-m0="$(motors)"
-hold_key w 1.5
-pane | grep -q 'streaming  sent +0.000 +0.100 +0.000' || fail "while w is held the UI streams motor 2 +0.1 rad/s: $(pane)"
-sleep 0.2  # released: the UI stops within its repeat hold (0.12 s), the ramp takes 25 ms
-m1="$(motors)"
-sleep 0.6
-m2="$(motors)"
-check "$m0" "$m1" "d2 > 5 && d2 < 14" "motor 2 moved about 0.1 rad/s * 1.5 s = 8.6 deg in + direction"
-check "$m0" "$m1" "d1 < 1 && d1 > -1 && d3 < 1 && d3 > -1" "motors 1 and 3 stayed put"
-check "$m1" "$m2" "d2 < 0.3 && d2 > -0.3" "motor 2 stopped within 0.2 s of the key's release"
-pane | grep -q 'sent +0.000 +0.000 +0.000' || fail "after the release the UI sends zero rates: $(pane)"
-# s (motor 2 -): back the other way.
-hold_key s 1.0
-sleep 0.3
-m3="$(motors)"
-check "$m2" "$m3" "d2 < -3 && d2 > -10" "s moves motor 2 in - direction"
+  # 1. Per motor: hold w (motor 2 +) for 1.5 s at the default 0.1 rad/s.
+  start_ui
+  m0="$(motors)"
+  hold_key w 1.5
+  pane | grep -q 'streaming  sent +0.000 +0.100 +0.000' || fail "while w is held the UI streams motor 2 +0.1 rad/s: $(pane)"
+  sleep 0.2  # released: the UI stops within its repeat hold (0.12 s), the ramp takes 25 ms
+  m1="$(motors)"
+  sleep 0.6
+  m2="$(motors)"
+  check "$m0" "$m1" "d2 > 5 && d2 < 14" "motor 2 moved about 0.1 rad/s * 1.5 s = 8.6 deg in + direction"
+  check "$m0" "$m1" "d1 < 1 && d1 > -1 && d3 < 1 && d3 > -1" "motors 1 and 3 stayed put"
+  check "$m1" "$m2" "d2 < 0.3 && d2 > -0.3" "motor 2 stopped within 0.2 s of the key's release"
+  pane | grep -q 'sent +0.000 +0.000 +0.000' || fail "after the release the UI sends zero rates: $(pane)"
+  # s (motor 2 -): back the other way.
+  hold_key s 1.0
+  sleep 0.3
+  m3="$(motors)"
+  check "$m2" "$m3" "d2 < -3 && d2 > -10" "s moves motor 2 in - direction"
 
-# 2. Per axis: m, then q (alpha +) at speed 0.2 rad/s (+).
-T send-keys -t jog m
-wait_pane "frame axis"
-T send-keys -t jog +
-wait_pane "speed 0.20 rad/s"
-p0="$(pose)"
-hold_key q 1.0
-sleep 0.3
-p1="$(pose)"
-check "$p0" "$p1" "d1 > 6 && d1 < 16" "axis alpha moved about 0.2 rad/s * 1 s = 11.5 deg in + direction"
-check "$p0" "$p1" "d2 < 1.5 && d2 > -1.5 && d3 < 1.5 && d3 > -1.5" "beta and gamma stayed put"
+  # 2. Per axis: m, then q (alpha +) at speed 0.2 rad/s (+).
+  T send-keys -t jog m
+  wait_pane "frame axis"
+  T send-keys -t jog +
+  wait_pane "speed 0.20 rad/s"
+  p0="$(pose)"
+  hold_key q 1.0
+  sleep 0.3
+  p1="$(pose)"
+  check "$p0" "$p1" "d1 > 6 && d1 < 16" "axis alpha moved about 0.2 rad/s * 1 s = 11.5 deg in + direction"
+  check "$p0" "$p1" "d2 < 1.5 && d2 > -1.5 && d3 < 1.5 && d3 > -1.5" "beta and gamma stayed put"
 
-# 3. Quit with x: exit 0, terminal restored.
-T send-keys -t jog x
-wait_rc
-[ "$(cat "$tmp/rc")" = 0 ] || fail "quit: exit $(cat "$tmp/rc")"
-cmp -s "$tmp/stty.before" "$tmp/stty.after" || fail "terminal not restored after quit: $(diff "$tmp/stty.before" "$tmp/stty.after")"
-T kill-session -t jog
-"$hipctl" status --bus "$bus" | grep -q '^mode *enabled' || fail "after quit the controller is not back in enabled: $("$hipctl" status --bus "$bus" 2>&1)"
+  # 3. Quit with x: exit 0, terminal restored.
+  T send-keys -t jog x
+  wait_rc
+  [ "$(cat "$tmp/rc")" = 0 ] || fail "quit: exit $(cat "$tmp/rc")"
+  cmp -s "$tmp/stty.before" "$tmp/stty.after" || fail "terminal not restored after quit: $(diff "$tmp/stty.before" "$tmp/stty.after")"
+  T kill-session -t jog
+  "$hipctl" status --bus "$bus" | grep -q '^mode *enabled' || fail "after quit the controller is not back in enabled: $("$hipctl" status --bus "$bus" 2>&1)"
 
-# 4. SIGTERM while a key is held: the UI stops the jog, restores the terminal, exits 1.
-start_ui
-hold_key e 0.5 & hk=$!
-sleep 0.3
-kill -TERM "$(ui_pid)"
-wait "$hk"  # only the key sender: the simulator and firmware are background jobs too
-wait_rc
-[ "$(cat "$tmp/rc")" = 1 ] || fail "SIGTERM: exit $(cat "$tmp/rc")"
-cmp -s "$tmp/stty.before" "$tmp/stty.after" || fail "terminal not restored after SIGTERM"
-T kill-session -t jog
-sleep 0.3
-"$hipctl" status --bus "$bus" | grep -q '^mode *enabled' || fail "after SIGTERM the jog did not end: $("$hipctl" status --bus "$bus" 2>&1)"
+  # 4. SIGTERM while a key is held: the UI stops the jog, restores the terminal, exits 1.
+  start_ui
+  hold_key e 0.5 & hk=$!
+  sleep 0.3
+  kill -TERM "$(ui_pid)"
+  wait "$hk"  # only the key sender: the simulator and firmware are background jobs too
+  wait_rc
+  [ "$(cat "$tmp/rc")" = 1 ] || fail "SIGTERM: exit $(cat "$tmp/rc")"
+  cmp -s "$tmp/stty.before" "$tmp/stty.after" || fail "terminal not restored after SIGTERM"
+  T kill-session -t jog
+  sleep 0.3
+  "$hipctl" status --bus "$bus" | grep -q '^mode *enabled' || fail "after SIGTERM the jog did not end: $("$hipctl" status --bus "$bus" 2>&1)"
 
-# 5. The tool is lost (SIGKILL) while motor 1 jogs: the controller's keepalive stops the joint.
-start_ui
-hold_key q 0.6
-kill -KILL "$(ui_pid)"
-k0="$(motors)"
-sleep 0.2
-k1="$(motors)"
-sleep 0.5
-k2="$(motors)"
-check "$k1" "$k2" "d1 < 0.3 && d1 > -0.3" "motor 1 stopped after the tool was killed"
-"$hipctl" status --bus "$bus" | grep -q 'host_keepalive_lost' || fail "no host_keepalive_lost after the tool died: $("$hipctl" status --bus "$bus" 2>&1)"
-: "$k0"
+  # 5. The tool is lost (SIGKILL) while motor 1 jogs: the controller's keepalive stops the joint.
+  start_ui
+  hold_key q 0.6
+  kill -KILL "$(ui_pid)"
+  k0="$(motors)"
+  sleep 0.2
+  k1="$(motors)"
+  sleep 0.5
+  k2="$(motors)"
+  check "$k1" "$k2" "d1 < 0.3 && d1 > -0.3" "motor 1 stopped after the tool was killed"
+  "$hipctl" status --bus "$bus" | grep -q 'host_keepalive_lost' || fail "no host_keepalive_lost after the tool died: $("$hipctl" status --bus "$bus" 2>&1)"
+  : "$k0"
+}
+bench_attempts "the jog UI session" attempt
 echo "hipctl jog UI through tmux against hip-firmware + hip-sim: ok"

@@ -9,14 +9,8 @@
 # lockstep's the plant's true angle; the bench's cycles run on a loaded host's clock), and the
 # joint is back at its held angle afterwards.
 #
-# A stall of this VM's scheduler (a process that does not run for about 100 ms while the machine
-# is loaded) trips the drives' heartbeat consumer (drive_lost_enable) or the master's feedback
-# tolerance (feedback_missing), as it must: that is a real loss of the master. The bench part
-# (start, enable, step) is repeated on a fresh bench (at most twice) only when the logs prove the
-# stall: a gap over 9 ms between consecutive cycles of the firmware's telemetry, or between
-# consecutive frames hip-sim handled once the firmware's SYNCs run (one every 1 ms): ten periods,
-# the master's feedback tolerance (its start-up line), less the one period a gap can straddle.
-# A failure without such a gap fails at once, with both logs.
+# The bench part (start, enable, step) is repeated on a fresh bench, at most twice, only when the
+# logs prove a stall of the machine during it (bench_up.sh, bench_attempts).
 set -u
 hipctl="$1"; fw="$2"; sim="$3"; py="$4"
 bus="udp:239.74.163.2:43187"
@@ -36,13 +30,8 @@ bad --amplitude --axis 1 --amplitude 0
 bad --duration --axis 1 --duration 20
 bad none.toml --axis 1 --params "$tmp/none.toml"
 
-# One attempt on a fresh bench, in a subshell: fail() there ends the attempt (exit 1) with the logs;
-# its own exit trap stops its processes.
+# One attempt on a fresh bench (bench_attempts runs it in a subshell; fail() ends the attempt).
 attempt() {
-  trap 'for p in "${pids[@]}"; do kill -CONT "$p" 2>/dev/null; kill "$p" 2>/dev/null; wait "$p" 2>/dev/null; done' EXIT
-  rm -rf "$tmp/sim" "$tmp/fw.csv"; mkdir -p "$tmp/sim"
-  sim_opts=(--out "$tmp/sim")
-  fw_opts+=(--telemetry "$tmp/fw.csv")
   bench_start
   bench_stable_ready
   out="$(timeout 20 "$hipctl" step --bus "$bus" --axis 2 2>&1)"; rc=$?
@@ -63,26 +52,7 @@ attempt() {
   awk -v a="$theta_before" -v b="$theta_after" 'BEGIN { d = a - b; if (d < 0) d = -d; exit !(d < 0.3) }' ||
     fail "motor 2 not back at its held angle: $theta_before deg before, $theta_after deg after"
 }
-# The longest gap (ms) in the firmware's telemetry and in hip-sim's bus log after the first SYNC.
-longest_gap_ms() {
-  local a b
-  a=$(tail -n +3 "$tmp/fw.csv" | awk -F, '{ t = $NF; if (n++ && t - p > g) g = t - p; p = t } END { printf "%.1f", g / 1e6 }')
-  b=$(awk '/ 080#/ { s = 1 } s { t = substr($1, 2, length($1) - 2); if (n++ && t - p > g) g = t - p; p = t }
-      END { printf "%.1f", g * 1e3 }' "$tmp/sim/bus.log")
-  awk -v a="$a" -v b="$b" 'BEGIN { printf "%s", (a > b ? a " ms in the firmware" : b " ms in hip-sim") }'
-}
-stalls=0
-for try in 1 2 3; do
-  pids=()
-  (attempt) > "$tmp/attempt.out" 2>&1 && break
-  gap=$(longest_gap_ms)
-  if ! awk -v g="${gap%% *}" 'BEGIN { exit !(g > 9) }'; then
-    cat "$tmp/attempt.out"; echo "(longest gap $gap: not a stall)"; exit 1
-  fi
-  stalls=$((stalls + 1))
-  echo "environment: the bench failed during a scheduler stall of $gap (attempt $try): $(head -1 "$tmp/attempt.out")"
-  [ $try -lt 3 ] || { cat "$tmp/attempt.out"; echo "FAIL: three attempts, each during a stall"; exit 1; }
-done
+bench_attempts "the bench step" attempt
 lock="$("$sim" --lockstep --step-response 2 --amplitude 0.02 --step-duration 0.5 --json 2>&1)" ||
   fail "hip-sim --lockstep --step-response: $lock"
 printf '%s\n' "$lock" > "$tmp/lockstep.json"
@@ -104,4 +74,4 @@ assert d_over <= TOL_OVER, d_over
 assert d_settle <= TOL_SETTLE, d_settle
 assert abs(b["steady_state_error_rad"]) < 0.0016, b["steady_state_error_rad"]  # one encoder count
 PY
-echo "hipctl step: ok ($stalls attempt(s) repeated after a proven stall)"
+echo "hipctl step: ok ($bench_stalls attempt(s) repeated after a proven stall)"

@@ -11,6 +11,7 @@
 #include "firmware/app/host_frame_check.hpp"
 #include "firmware/app/host_protocol.hpp"
 #include "host_tools/hipctl/host_client.hpp"
+#include "tests/host_tools/reply_queue_bus.hpp"
 
 namespace hip::tools {
 namespace {
@@ -18,8 +19,9 @@ namespace {
 namespace host = app::host;
 
 // The controller's side in one object: every frame through the real gate, one reply each.
-class GateAnsweringBus final : public hal::CanBus {
+class GateAnsweringBus final : public test::ReplyQueueBus {
  public:
+  GateAnsweringBus() : ReplyQueueBus("test:gate") {}
   hal::SendStatus send(const hal::CanFrame& f) noexcept override {
     const host::Admission a = gate.admit(f);
     sent.push_back(f);
@@ -37,27 +39,13 @@ class GateAnsweringBus final : public hal::CanBus {
     replies.push_back(r);
     return hal::SendStatus::kOk;
   }
-  hal::RecvResult receive(hal::CanFrame& out, hal::Nanos) noexcept override {
-    if (replies.empty()) {  // between replies the controller's StatusLink (its wire map)
-      out = hal::CanFrame{};
-      out.id = host::id::kStatusLink;
-      out.len = host::find_message(host::id::kStatusLink)->length;
-      host::write_raw(out, host::signal(host::id::kStatusLink, "wire_map_version"),
-                      host::kWireMapVersion);
-      host::write_raw(out, host::signal(host::id::kStatusLink, "last_seq"), gate.last_seq());
-      return {hal::RecvStatus::kFrame, {}};
-    }
-    out = replies.front();
-    replies.pop_front();
-    return {hal::RecvStatus::kFrame, {}};
-  }
-  bool set_filters(std::span<const hal::CanFilter>) noexcept override { return true; }
-  hal::BusState state() const noexcept override { return hal::BusState::kErrorActive; }
-  std::string_view name() const noexcept override { return "test:gate"; }
 
+ protected:
+  std::uint8_t last_admitted_seq() const noexcept override { return gate.last_seq(); }
+
+ public:
   host::HostFrameGate gate;
   std::vector<hal::CanFrame> sent;
-  std::deque<hal::CanFrame> replies;
 };
 
 // The frame an earlier hipctl sent last on the command identifier, with seq `seq`, as the gate

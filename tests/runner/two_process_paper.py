@@ -22,18 +22,22 @@ BOUND (2x, the real-time goal) of lockstep's, the drives disabled at exit (clean
 Reported, never asserted:
 TPDOs missed, hip-firmware's jitter and deadline misses, the feedback timing, hip-sim's lag.
 
-A stall of the whole machine longer than the drives' 15 ms heartbeat consumer time (the 2-core
-development VM freezes a vCPU for ~100 ms now and then under heavy builds; no priority inside the
-guest prevents it) rightly trips the supervision, as does a firmware thread starved of the CPU
+A stall of the machine over STALL_MS (this 2-core VM freezes a vCPU for ~100 ms now and then
+while it is loaded; no priority inside the guest prevents it) may rightly trip the supervision:
+the drives' 15 ms heartbeat consumer sees a gap of the stall plus up to one 5 ms heartbeat period,
+the controller's feedback tolerance is 10 periods on the software bus. It shows as the firmware's
+longest period (its jitter line's largest |period - nominal| plus the nominal 1 ms) or hip-sim's
+worst lag. Such a fault is excused, as does a firmware thread starved of the CPU
 (STARVED_MISSES deadline misses and skipped ticks while hip-sim answered every TPDO in time: seen
 once in CI on this shared machine, feedback_missing). A stall over SPOIL_MS (6 periods in which
 nothing controls the joint and the drives hold the last torque) may push the maximum error past
 the bound: a 9.3 ms one in CI gave 0.092 deg, 2.6x. Such attempts are reported with what spoiled
-them and retried, up to ATTEMPTS (default 3) in all while the run is under ~30 s. Only a stall
-during the motion is excused: a fault at start-up (before the trajectory moves the joint, or in
-its first STARTUP_S seconds) fails at once whatever the machine did, since that is what a
-start-up regression looks like; so does a fault or a missed bound without a stall, and so does a
-run where every attempt was spoiled (the figures were not measured: that is not a pass). Each
+them and retried, up to ATTEMPTS (default 4) in all while the run is under ~40 s. A fault at
+start-up (before the trajectory moves the joint, or in its first STARTUP_S seconds) is what a
+start-up regression looks like: it is excused only by a stall over STALL_MS (not by starvation or
+a shorter one), and fails at once otherwise; so does a fault or a missed bound without a stall,
+and so does a run where every attempt was spoiled (the figures were not measured: that is not a
+pass). Each
 attempt's firmware and simulator logs are printed. Stalls up to 5 periods must not spoil the figures: the controller integrates the
 time that really passed (firmware/control/controller.hpp; test_closed_loop's
 PaperTrajectoryThroughFirmwareStalls: 5-period stalls once a second, max 0.041 deg in lockstep).
@@ -49,7 +53,12 @@ import sys
 import tempfile
 import time
 
-STALL_MS = 15.0  # the drives' heartbeat consumer time (1016), firmware/canopen/drive_config.hpp
+# A stall longer than this may trip a supervision: the drives' heartbeat consumer time (1016, 15 ms,
+# firmware/canopen/drive_config.hpp) less the controller's heartbeat period (5 ms,
+# canopen_master.hpp), and the software bus's feedback tolerance (10 periods) less the one period a
+# gap can straddle, whichever is shorter.
+STALL_MS = 9.0
+PERIOD_MS = 1.0  # the control period: the jitter line gives |period - nominal|
 BOUND = 2.0  # RMS and max error against lockstep's: the real-time goal, asserted
 SPOIL_MS = 6.0  # a stall longer than this (no firmware step for 6 periods) may excuse a missed bound
 STARVED_MISSES = 40  # deadline misses + skipped ticks of a starved firmware thread (a good run has fewer)
@@ -155,7 +164,7 @@ def attempt(firmware, sim, rt, tmp, n):
 
 def main():
     firmware, sim = sys.argv[1], sys.argv[2]
-    attempts = int(sys.argv[3]) if len(sys.argv) > 3 else 3
+    attempts = int(sys.argv[3]) if len(sys.argv) > 3 else 4
     t_start = time.monotonic()
     lock = subprocess.run([sim, "--lockstep", "--trajectory", "paper", "--json"], capture_output=True, text=True)
     if lock.returncode != 0:
@@ -170,7 +179,7 @@ def main():
     tmp = tempfile.mkdtemp(prefix="two_process_paper.")
     stalls = []
     for n in range(attempts):
-        if n > 0 and time.monotonic() - t_start > 30:
+        if n > 0 and time.monotonic() - t_start > 40:
             print("two_process_paper: no time left for attempt %d (the test stays under a minute)" % (n + 1))
             break
         fw_rc, fw_err, sim_txt, tele, pose = attempt(firmware, sim, rt, tmp, n)
@@ -179,13 +188,13 @@ def main():
         faults = [l for l in fw_err.splitlines() if l.startswith("hip-firmware: fault ")]
         jit = re.search(r"\|period - nominal\| median ([\d.]+) us, p99 ([\d.]+) us, max ([\d.]+) us", fw_err)
         lag = re.search(r"worst lag ([\d.]+) ms", sim_txt)
-        stall_ms = max(float(jit.group(3)) / 1000 if jit else 0.0, float(lag.group(1)) if lag else 0.0)
+        stall_ms = max(float(jit.group(3)) / 1000 + PERIOD_MS if jit else 0.0, float(lag.group(1)) if lag else 0.0)
         is_starved, misses = starved(fw_err)
         if faults:
             at_startup, when = startup_fault(fw_err)
-            if at_startup:
-                raise SystemExit("two_process_paper: FAIL: %s at start-up (%s): a start-up fault is never "
-                                 "excused" % (faults[0], when))
+            if at_startup and stall_ms <= STALL_MS:
+                raise SystemExit("two_process_paper: FAIL: %s at start-up (%s) without a stall of the machine "
+                                 "(worst %.1f ms)" % (faults[0], when, stall_ms))
             if stall_ms > STALL_MS or is_starved:
                 stalls.append(stall_ms)
                 if os.path.exists(tele) and os.path.exists(pose):
@@ -194,12 +203,13 @@ def main():
                         print("two_process_paper: attempt %d, before the stall (reported, not asserted): RMS %.4f deg, "
                               "max %.4f deg over %d main-phase samples (lockstep %.4f, %.4f)"
                               % (n + 1, prms, pmx, k, ref["rms_error_deg"], ref["max_error_deg"]))
-                why = ("a %.0f ms stall of the machine (longer than the %.0f ms heartbeat consumer time)"
+                why = ("a %.1f ms stall of the machine (over the %.0f ms a supervision tolerates)"
                        % (stall_ms, STALL_MS) if stall_ms > STALL_MS else
                        "the firmware's thread starved of the CPU (%d deadline misses and skipped ticks; TPDOs "
                        "read late though hip-sim answered all in time)" % misses)
-                print("two_process_paper: attempt %d: %s after %s: the supervision rightly tripped; %s"
-                      % (n + 1, faults[0], why, "retrying" if n + 1 < attempts else "no attempt left"))
+                print("two_process_paper: attempt %d: %s%s after %s: the supervision rightly tripped; %s"
+                      % (n + 1, faults[0], " at start-up (%s)" % when if at_startup else "", why,
+                         "retrying" if n + 1 < attempts else "no attempt left"))
                 continue
             raise SystemExit("two_process_paper: FAIL: %s without a stall of the machine (worst %.1f ms)"
                              % (faults[0], stall_ms))

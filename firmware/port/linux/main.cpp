@@ -3,6 +3,7 @@
 //   hip-firmware --bus BUS [--config FILE] [--duration S] [--trajectory paper|none]
 //                [--auto-enable] [--stop-after-trajectory] [--telemetry FILE]
 //                [--collect-offset-us US] [--missing-tpdo-cycles N] [--param-store FILE]
+//                [--drive-consumer-ms MS] [--drive-heartbeat-timeout-ms MS]
 //
 // The same firmware core (firmware/app ControllerNode) as the MCU's, on a real-time thread:
 // absolute-deadline sleeps (hal::PeriodicTicker: clock_nanosleep TIMER_ABSTIME on
@@ -21,7 +22,9 @@
 // feedback_missing and cycle_overrun after 3 cycles), udp and virtual:NAME are a software bus (800
 // us, 10 cycles); --collect-offset-us and
 // --missing-tpdo-cycles override it (a vcan interface between processes is a software bus too).
-// The choice is printed at start-up.
+// The choice is printed at start-up. --drive-consumer-ms and --drive-heartbeat-timeout-ms lengthen
+// the two heartbeat watches (the drives' on the controller, the controller's on the drives) for
+// a bench whose processes can stall for longer than the defaults allow.
 // The main thread never touches the node while the loop runs: it drains the telemetry ring
 // (lock-free, single producer / single consumer) to print mode changes and to write the CSV,
 // which is handed to the kernel after every drain in whole lines (hal/linux/line_log.hpp): a
@@ -65,10 +68,11 @@ constexpr int kRtPriority = 80;
 
 struct Options {
   std::string bus, config, trajectory = "none", telemetry, param_store;
-  double duration = 0;          // s, 0 = until a signal
-  int collect_offset_us = 0;    // 0: the bus kind's (node_config.hpp)
-  int missing_tpdo_cycles = 0;  // 0: the bus kind's
-  int drive_consumer_ms = 0;    // 0: drive_config.hpp's (the drives' watch on our heartbeat)
+  double duration = 0;                 // s, 0 = until a signal
+  int collect_offset_us = 0;           // 0: the bus kind's (node_config.hpp)
+  int missing_tpdo_cycles = 0;         // 0: the bus kind's
+  int drive_consumer_ms = 0;           // 0: drive_config.hpp's (the drives' watch on our heartbeat)
+  int drive_heartbeat_timeout_ms = 0;  // 0: canopen_master.hpp's (our watch on theirs)
   bool auto_enable = false;
   bool stop_after_trajectory = false;
   bool uncalibrated = false;
@@ -221,9 +225,6 @@ int run(const Options& o) {
   if (o.collect_offset_us != 0 && (o.collect_offset_us < 50 || o.collect_offset_us > 950))
     throw std::invalid_argument("--collect-offset-us: " + std::to_string(o.collect_offset_us) +
                                 " is outside 50..950");
-  if (o.missing_tpdo_cycles < 0 || o.missing_tpdo_cycles > 50)
-    throw std::invalid_argument("--missing-tpdo-cycles: " + std::to_string(o.missing_tpdo_cycles) +
-                                " is outside 1..50");
   const app::BusKind kind = bus_kind_of(o.bus);
   app::NodeConfig cfg = app::make_node_config(params, kind);
   // The drives' watch on the controller's heartbeat must outlast one period of it.
@@ -236,6 +237,27 @@ int run(const Options& o) {
                                 std::to_string(producer_ms) + " ms heartbeat)");
   if (o.drive_consumer_ms != 0)
     cfg.master.drive_params.drive_consumer_ms = static_cast<std::uint16_t>(o.drive_consumer_ms);
+  // The controller's watch on a drive's heartbeat must outlast one period of it.
+  const int drive_producer_ms = cfg.master.drive_params.drive_heartbeat_ms;
+  if (o.drive_heartbeat_timeout_ms != 0 &&
+      (o.drive_heartbeat_timeout_ms <= drive_producer_ms || o.drive_heartbeat_timeout_ms > 1000))
+    throw std::invalid_argument(
+        "--drive-heartbeat-timeout-ms: " + std::to_string(o.drive_heartbeat_timeout_ms) +
+        " is outside " + std::to_string(drive_producer_ms + 1) + "..1000 (longer than the " +
+        "drives' " + std::to_string(drive_producer_ms) + " ms heartbeat)");
+  if (o.drive_heartbeat_timeout_ms != 0)
+    cfg.master.drive_heartbeat_timeout_ms =
+        static_cast<std::uint16_t>(o.drive_heartbeat_timeout_ms);
+  // Feedback is watched no more loosely than the drives' heartbeats: a drive process that stopped
+  // is caught as feedback_missing at the latest when its heartbeat would be.
+  const int most_missing =
+      static_cast<int>(cfg.master.drive_heartbeat_timeout_ms * hal::Nanos{1'000'000} / cfg.period);
+  if (o.missing_tpdo_cycles < 0 || o.missing_tpdo_cycles > most_missing)
+    throw std::invalid_argument("--missing-tpdo-cycles: " + std::to_string(o.missing_tpdo_cycles) +
+                                " is outside 1.." + std::to_string(most_missing) +
+                                " (at most the " +
+                                std::to_string(cfg.master.drive_heartbeat_timeout_ms) +
+                                " ms the controller waits for a drive's heartbeat)");
   if (o.collect_offset_us != 0)
     cfg.collect_offset = static_cast<hal::Nanos>(o.collect_offset_us) * 1000;
   if (o.missing_tpdo_cycles != 0)
@@ -271,6 +293,13 @@ int run(const Options& o) {
       static_cast<long long>(cfg.collect_offset / 1000),
       cfg.controller.supervisor.tpdo_missing_cycles, cfg.controller.supervisor.overrun_cycles,
       (o.collect_offset_us != 0 || o.missing_tpdo_cycles != 0) ? " (set on the command line)" : "");
+  std::fprintf(stderr,
+               "hip-firmware: heartbeats: the drives hold by themselves %d ms after the "
+               "controller's last, drive_heartbeat_lost %d ms after a drive's last%s\n",
+               cfg.master.drive_params.drive_consumer_ms, cfg.master.drive_heartbeat_timeout_ms,
+               (o.drive_consumer_ms != 0 || o.drive_heartbeat_timeout_ms != 0)
+                   ? " (set on the command line)"
+                   : "");
   const std::size_t samples =
       static_cast<std::size_t>(o.duration > 0 ? o.duration * 1100 + 1000 : 600'000);
   port::FeedbackTimingBus timed_bus(*opened.bus, hal::monotonic_clock(), cfg.collect_offset,
@@ -423,6 +452,11 @@ int main(int argc, char** argv) {
                  "the drives' heartbeat consumer time on the controller (1016), ms: how long a "
                  "drive runs on without the controller before it holds by itself (default " +
                      std::to_string(canopen::DriveConfigParams{}.drive_consumer_ms) + ")");
+  app.add_option(
+      "--drive-heartbeat-timeout-ms", o.drive_heartbeat_timeout_ms,
+      "how long the controller waits for a drive's heartbeat before drive_heartbeat_lost, "
+      "ms (default " +
+          std::to_string(canopen::MasterConfig{}.drive_heartbeat_timeout_ms) + ")");
   app.add_flag("--stop-after-trajectory", o.stop_after_trajectory,
                "shut down cleanly once the scripted trajectory has finished (or a fault ended it)");
   app.add_option("--telemetry", o.telemetry,
