@@ -58,7 +58,7 @@
 // Refusal), except a planned motion (move, paper, table) that passes the mode check: its answer
 // is `motion_reply`, when motion_planner.hpp has planned it and motion_validator.hpp has checked
 // the whole motion (or a disable or a fault cancelled the work), both spread over cycles within
-// ControllerConfig's per-cycle bound (plan_samples_per_cycle, plan_checks_per_cycle); planning()
+// ControllerConfig's per-cycle bound (plan_candidates_per_cycle, plan_checks_per_cycle); planning()
 // is true meanwhile. Faults: `faults` holds the latched ones (code, axis, cycle,
 // detail), `new_fault` marks the cycle one latched.
 #pragma once
@@ -819,10 +819,10 @@ class Controller {
     return Refusal::kNone;
   }
 
-  // plan_samples_per_cycle samples of the plan; once planned, the validation starts next cycle.
+  // plan_candidates_per_cycle checks of the plan; once planned, the validation starts next cycle.
   void advance_planning(CommandReply& r) noexcept {
     const auto progress =
-        planner_.advance(std::max(1, cfg_.plan_samples_per_cycle), validator_.motion(), S(0));
+        planner_.advance(std::max(1, cfg_.plan_candidates_per_cycle), validator_.motion(), S(0));
     if (progress == Planner::Progress::kDone) {
       validator_.start(plan_command_);
     } else if (progress == Planner::Progress::kFailed) {

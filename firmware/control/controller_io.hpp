@@ -141,11 +141,12 @@ struct ControllerConfig {
   S plan_singularity_margin = model::kDefaultMarginThreshold<S>;
   S plan_check_interval = S(0.01);  // s between validated samples of a planned motion
   // The bound on a cycle's planning work (Controller::step): a commanded motion is first planned
-  // (motion_planner.hpp), plan_samples_per_cycle samples of a quintic per cycle, then validated
-  // (motion_validator.hpp), plan_checks_per_cycle checks per cycle; never both in one cycle. The
-  // controller holds meanwhile, and the host sees "planning" (StatusSnapshot::planning).
+  // (motion_planner.hpp), plan_candidates_per_cycle candidate durations checked per cycle (each a
+  // fixed cost, quintic_peaks.hpp), then validated (motion_validator.hpp), plan_checks_per_cycle
+  // checks per cycle; never both in one cycle. The controller holds meanwhile, and the host sees
+  // "planning" (StatusSnapshot::planning).
   int plan_checks_per_cycle = 8;
-  int plan_samples_per_cycle = 64;
+  int plan_candidates_per_cycle = 4;
   RecoveryLimits<S> recovery{};  // motor-space jog and hold when the pose is not valid
   // After a fault, the drives come back with the torque starting at the gravity value at the
   // measured pose and the PID's gains ramped from 0 to full over this time (no drop, no jerk).

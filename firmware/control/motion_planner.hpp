@@ -3,10 +3,10 @@
 // quintic searches (trajectory_quintic.hpp's QuinticSearch): a move's segment, or a paper / table
 // motion's approach (from the present desired state to the main part's start, eq. 36 at t = 0 or
 // the table's first row) and its stop (from the main part's end state to rest). Each candidate
-// duration costs QuinticSegment::kPeakSamples + 1 samples of the quintic, and a search tries at
-// most kMaxStretch candidates, so a plan is at most 2 x 60 x 257 samples; advance(budget) spends
-// at most `budget` samples plus one segment construction per candidate it starts. Run to the end
-// at once (run()), it gives exactly the one-shot plan of TrajectoryPlayer::plan_*.
+// duration costs one segment construction and one exact peak check (quintic_peaks.hpp), and a
+// search tries at most kMaxStretch candidates (a stop kStopCandidates), so a plan is at most
+// kMaxStretch + kStopCandidates checks; advance(budget) makes at most `budget` of them. Run to the
+// end at once (run()), it gives exactly the one-shot plan of TrajectoryPlayer::plan_*.
 #pragma once
 
 #include <cstddef>
@@ -59,7 +59,7 @@ class MotionPlanner {
     return PlanStatus::kOk;
   }
 
-  // Spends at most `budget` quintic samples; on kDone the motion is in `out`, starting at t0.
+  // Makes at most `budget` candidate checks; on kDone the motion is in `out`, starting at t0.
   Progress advance(int budget, Player& out, S t0) noexcept {
     if (stage_ == Stage::kIdle) return Progress::kIdle;
     while (budget > 0 && stage_ != Stage::kIdle) {
@@ -96,7 +96,7 @@ class MotionPlanner {
   // The whole plan at once.
   PlanStatus run(Player& out, S t0) noexcept {
     for (;;) {
-      switch (advance(QuinticSegment<S>::kPeakSamples + 1, out, t0)) {
+      switch (advance(kMaxStretch, out, t0)) {
         case Progress::kDone:
           return PlanStatus::kOk;
         case Progress::kFailed:

@@ -95,7 +95,10 @@ class TrajectoryPlayer {
     return k == MotionKind::kTable && table ? table->sample(tm) : paper_trajectory(tm);
   }
 
-  // Replaces the rest of the motion by a smooth stop from its state at time `now`.
+  // Replaces the rest of the motion by a smooth stop from its state at time `now`, within the
+  // cycle that asks (a stop request or a fault's hold reaction): one sample, at most
+  // kStopCandidates segment constructions and exact peak checks (trajectory_quintic.hpp's
+  // bisection, quintic_peaks.hpp's fixed cost each) and one more construction.
   PlanStatus stop_at(S now, const MotionLimits<S>& lim) noexcept {
     if (!active()) return PlanStatus::kInvalidInput;
     const Sampled cur = sample(now);

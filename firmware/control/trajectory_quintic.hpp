@@ -7,16 +7,18 @@
 // continuous: eq. 36 starts moving (qdot(0) = (1, 0, 1) rad/s, qddot(0) = (0, -2, 0) rad/s^2),
 // so an approach to rest would put a velocity step at the junction.
 //
-// Planning stretches T until the sampled peak |qdot| and |qddot| of every axis respect the
-// limits. Peaks are found by sampling the quintic at kPeakSamples points (plus the ends) at plan
-// time, outside the cycle; with 257 samples of a quintic the sampled peak is within 0.02 % of the
-// true one, and the stretch keeps 1 % headroom. The loop is bounded (kMaxStretch iterations).
+// Planning stretches T until the peak |qdot| and |qddot| of every axis respect the limits with
+// 1 % headroom. The peaks are exact (quintic_peaks.hpp: the roots of the acceleration cubic and
+// the jerk quadratic), so a limit cannot be broken between samples, and each candidate T costs a
+// fixed number of operations. The candidates are T0 1.05^k, k < kMaxStretch; a stop's (the
+// bisection below) takes at most kStopCandidates of them.
 #pragma once
 
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
 
+#include "firmware/control/quintic_peaks.hpp"
 #include "firmware/control/trajectory_sample.hpp"
 
 namespace hip::control {
@@ -68,7 +70,17 @@ class QuinticSegment {
     return s;
   }
 
-  static constexpr int kPeakSamples = 256;  // per candidate T (QuinticSearch)
+  // The exact peaks over [0, T] (quintic_peaks.hpp), the max over the axes.
+  QuinticPeaks<S> peaks() const noexcept {
+    QuinticPeaks<S> p;
+    for (int i = 0; i < 3; ++i) {
+      const S c[6] = {c_[0][i], c_[1][i], c_[2][i], c_[3][i], c_[4][i], c_[5][i]};
+      const QuinticPeaks<S> a = quintic_axis_peaks(c, T_);
+      p.velocity = std::max(p.velocity, a.velocity);
+      p.acceleration = std::max(p.acceleration, a.acceleration);
+    }
+    return p;
+  }
 
  private:
   S T_ = S(0);
@@ -81,18 +93,33 @@ struct QuinticPlanResult {
 };
 
 inline constexpr int kMaxStretch = 60;
+// A stop's bisection over the kMaxStretch candidates: ceil(log2(kMaxStretch + 1)) peak checks.
+inline constexpr int kStopCandidates = 6;
+static_assert((1 << kStopCandidates) > kMaxStretch, "the stop's bisection needs more steps");
 
-// The planning of one quintic as a search that can be resumed: advance(budget) evaluates at most
-// `budget` of the peak samples (QuinticSegment::sample, kPeakSamples + 1 per candidate T), so a
-// caller can spread a plan over control cycles with a bounded cost in each (the controller does,
-// motion_planner.hpp) or run it to the end at once (plan_quintic below). Both give the same
-// segment: the samples are the same operations in the same order.
-//   start_shortest: the shortest T >= limits.min_duration (a closed-form first guess, then 5 %
-//                   stretches, at most kMaxStretch candidates) whose sampled peaks respect the
-//                   limits with 1 % headroom; the end state is `to`, or with `stop` the rest
-//                   point p0 + v0 T / 2 of a symmetric deceleration (it depends on T);
+// The planning of one quintic as a search that can be resumed: advance(budget) checks the peaks
+// of at most `budget` candidate durations (one segment construction and QuinticSegment::peaks()
+// each, a fixed cost), so a caller can spread a plan over control cycles with a bounded cost in
+// each (the controller does, motion_planner.hpp) or run it to the end at once (plan_move and
+// the others below). Both give the same segment: the checks are the same operations in the same
+// order.
+//   start_shortest: the shortest T in the ladder T0 1.05^k, k < kMaxStretch, from a closed-form
+//                   first guess T0 >= limits.min_duration, whose peaks respect the limits with
+//                   1 % headroom; the end state is `to`, or with `stop` the rest point
+//                   p0 + v0 T / 2 of a symmetric deceleration (it depends on T);
 //   start_exact:    exactly T (no stretch): kTooShort below limits.min_duration or when the
 //                   peaks break the limits.
+// A move or an approach tries the ladder in order (at most kMaxStretch checks). A stop bisects
+// it (at most kStopCandidates checks) and finds the same T: in normalised time s = t / T a stop
+// from (v0, a0) has, per axis,
+//   qdot  = v0 (1 - 3 s^2 + 2 s^3) + a0 T (s - 4.5 s^2 + 6 s^3 - 2.5 s^4),
+//   qddot = (v0 / T) (6 s^2 - 6 s) + a0 (1 - 9 s + 18 s^2 - 10 s^3).
+// The peak |qddot| is convex in 1 / T (a max of |affine|) and never below its value |a0| at
+// 1 / T = 0 (s = 0 gives |a0| for every T, and |1 - 9 s + ...| <= 1 on [0, 1]), so it does not
+// grow with T; the peak |qdot| is convex in T and never below its value |v0| at T = 0, so it
+// does not shrink. The candidates meeting the acceleration limit are therefore a tail of the
+// ladder, those meeting the velocity limit a head: the first feasible candidate is the first
+// meeting the acceleration limit, if that one meets the velocity limit, and none otherwise.
 template <typename S>
 class QuinticSearch {
  public:
@@ -107,9 +134,10 @@ class QuinticSearch {
       return;
     // First guess: the rest-to-rest minimum-jerk peaks 1.875 d / T and 5.7735 d / T^2.
     const S d = (end_at(lim.min_duration).q - from.q).cwiseAbs().maxCoeff();
-    T_ = std::max({lim.min_duration, S(1.875) * d / lim.max_velocity,
-                   std::sqrt(S(5.7735) * d / lim.max_acceleration)});
-    candidate(1);
+    T0_ = std::max({lim.min_duration, S(1.875) * d / lim.max_velocity,
+                    std::sqrt(S(5.7735) * d / lim.max_acceleration)});
+    T_ = T0_;
+    running_ = true;
   }
 
   void start_exact(const TrajectorySample<S>& from, const TrajectorySample<S>& to, S T,
@@ -121,31 +149,19 @@ class QuinticSearch {
       result_.status = PlanStatus::kTooShort;
       return;
     }
-    T_ = T;
-    candidate(1);
+    result_.iterations = 0;
+    T0_ = T_ = T;
+    running_ = true;
   }
 
-  // Evaluates up to `budget` peak samples; returns how many it used.
+  // Checks up to `budget` candidates; returns how many it checked.
   int advance(int budget) noexcept {
     int used = 0;
-    while (running_ && used < budget) {
-      const auto smp = seg_.sample(seg_.duration() * S(k_) / S(QuinticSegment<S>::kPeakSamples));
-      vmax_ = std::max(vmax_, smp.qdot.cwiseAbs().maxCoeff());
-      amax_ = std::max(amax_, smp.qddot.cwiseAbs().maxCoeff());
-      ++used;
-      if (++k_ <= QuinticSegment<S>::kPeakSamples) continue;
-      const S headroom = S(0.99);
-      const bool ok =
-          vmax_ <= headroom * lim_.max_velocity && amax_ <= headroom * lim_.max_acceleration;
-      if (ok) {
-        finish(PlanStatus::kOk);
-      } else if (exact_) {
-        finish(PlanStatus::kTooShort);
-      } else if (result_.iterations == kMaxStretch) {
-        finish(PlanStatus::kInfeasible);
+    for (; running_ && used < budget; ++used) {
+      if (stop_) {
+        bisect();
       } else {
-        T_ *= S(1.05);
-        candidate(result_.iterations + 1);
+        scan();
       }
     }
     return used;
@@ -153,12 +169,16 @@ class QuinticSearch {
 
   // The whole search at once.
   QuinticPlanResult run(QuinticSegment<S>& out) noexcept {
-    while (running_) advance(QuinticSegment<S>::kPeakSamples + 1);
+    while (running_) advance(kMaxStretch);
     if (result_.status == PlanStatus::kOk) out = seg_;
     return result_;
   }
 
  private:
+  struct Check {
+    bool velocity_ok, acceleration_ok;
+  };
+
   void begin(const TrajectorySample<S>& from, const TrajectorySample<S>& to, bool stop,
              const MotionLimits<S>& lim, bool exact) noexcept {
     from_ = from;
@@ -168,6 +188,10 @@ class QuinticSearch {
     exact_ = exact;
     running_ = false;
     result_ = QuinticPlanResult{};
+    k_ = 0;
+    lo_ = 0;
+    hi_ = kMaxStretch;
+    hi_velocity_ok_ = false;
   }
 
   TrajectorySample<S> end_at(S T) const noexcept {
@@ -177,13 +201,56 @@ class QuinticSearch {
     return to;
   }
 
-  void candidate(int iteration) noexcept {
-    result_.iterations = iteration;
-    seg_ = QuinticSegment<S>(from_, end_at(T_), T_);
-    k_ = 0;
-    vmax_ = S(0);
-    amax_ = S(0);
-    running_ = true;
+  // The candidate T into seg_ and its peaks against the limits.
+  Check check(S T) noexcept {
+    ++result_.iterations;
+    seg_ = QuinticSegment<S>(from_, end_at(T), T);
+    const QuinticPeaks<S> p = seg_.peaks();
+    const S headroom = S(0.99);
+    return {p.velocity <= headroom * lim_.max_velocity,
+            p.acceleration <= headroom * lim_.max_acceleration};
+  }
+
+  // The k-th rung of the ladder, by the same multiplications as the scan's.
+  S rung(int k) const noexcept {
+    S T = T0_;
+    for (int i = 0; i < k; ++i) T *= S(1.05);
+    return T;
+  }
+
+  void scan() noexcept {
+    const Check c = check(T_);
+    if (c.velocity_ok && c.acceleration_ok) {
+      finish(PlanStatus::kOk);
+    } else if (exact_) {
+      finish(PlanStatus::kTooShort);
+    } else if (++k_ == kMaxStretch) {
+      finish(PlanStatus::kInfeasible);
+    } else {
+      T_ *= S(1.05);
+    }
+  }
+
+  // One bisection step for the first rung in [lo_, hi_) meeting the acceleration limit (hi_ =
+  // kMaxStretch: none found yet).
+  void bisect() noexcept {
+    const int mid = (lo_ + hi_) / 2;
+    const S T = rung(mid);
+    const Check c = check(T);
+    if (c.acceleration_ok) {
+      hi_ = mid;
+      T_ = T;
+      hi_velocity_ok_ = c.velocity_ok;
+    } else {
+      lo_ = mid + 1;
+    }
+    if (lo_ < hi_) return;
+    if (hi_ == kMaxStretch || !hi_velocity_ok_) {
+      finish(PlanStatus::kInfeasible);
+      return;
+    }
+    if (seg_.duration() != T_) seg_ = QuinticSegment<S>(from_, end_at(T_), T_);
+    finish(PlanStatus::kOk);
   }
 
   void finish(PlanStatus st) noexcept {
@@ -195,9 +262,9 @@ class QuinticSearch {
   MotionLimits<S> lim_{};
   QuinticSegment<S> seg_{};
   QuinticPlanResult result_{};
-  S T_ = S(0), vmax_ = S(0), amax_ = S(0);
-  int k_ = 0;
-  bool stop_ = false, exact_ = false, running_ = false;
+  S T0_ = S(0), T_ = S(0);
+  int k_ = 0, lo_ = 0, hi_ = kMaxStretch;
+  bool stop_ = false, exact_ = false, running_ = false, hi_velocity_ok_ = false;
 };
 
 // Point to point: from any state to rest at `target`.
@@ -213,7 +280,7 @@ QuinticPlanResult plan_move(const TrajectorySample<S>& from, const Vec3<S>& targ
 
 // Point to point in exactly T seconds (the host's `move --time`): no stretching, so the move
 // takes the time asked for or is refused (kTooShort) when T is below limits.min_duration or its
-// sampled peaks break the limits (with the same 1 % headroom as the shortest plan, so every T at
+// peaks break the limits (with the same 1 % headroom as the shortest plan, so every T at
 // least as long as plan_move's rest-to-rest result is accepted).
 template <typename S>
 QuinticPlanResult plan_move_in(const TrajectorySample<S>& from, const Vec3<S>& target, S T,

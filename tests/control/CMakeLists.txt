@@ -9,7 +9,8 @@ add_executable(test_control
   test_controller.cpp
   test_controller_faults.cpp
   test_move_duration.cpp
-  test_cached_exp.cpp)
+  test_cached_exp.cpp
+  test_quintic_peaks.cpp)
 target_link_libraries(test_control PRIVATE hip_control GTest::gtest_main Threads::Threads)
 target_include_directories(test_control PRIVATE ${PROJECT_SOURCE_DIR})
 hip_target(test_control)

@@ -14,7 +14,8 @@
 #   mcu.qemu_closed_loop        the production image (CAN through semihosting) closing the loop
 #                               on the paper trajectory against the drives and the plant
 #                               (qemu_bridge), within 2x of lockstep; ends with the mcu_closed_loop line
-#   mcu.cycle_budget            that run's whole session (enable, paper, a move, a jog, disable):
+#   mcu.cycle_budget            that run's whole session (enable, paper, a move, a move stopped
+#                               midway by a hold, a jog, disable):
 #                               every main-loop pass's cost by mode against a stored baseline;
 #                               ends with the mcu_cycle_budget line (check_cycle_budget.py)
 #   mcu.soft_double_<image>     no double-precision soft-float routine reachable from the cycle

@@ -1,17 +1,20 @@
 #!/usr/bin/env python3
 """tests/mcu/check_cycle_budget.py: the production image's cost per pass of its main loop over a
 whole session under QEMU, against a stored baseline. mcu.qemu_closed_loop runs the session
-(boot, configure, enable, the paper trajectory with its planning and checking, a move, a jog,
-disable: qemu_bridge.cpp's scripted host) and logs the console; the image ends it with
+(boot, configure, enable, the paper trajectory with its planning and checking, a move, a second
+move stopped by a hold request while it moves, a jog, disable: qemu_bridge.cpp's scripted host)
+and logs the console; the image ends it with
   firmware: cycle budget passes=N mean_ns=N p99_ns=N max_ns=N worst_mode=KIND KIND=passes/mean/max...
 (firmware/port/stm32f405/cycle_budget.hpp: wake-up at the tick to the end of the pass, by the
 controller's mode or "planning"). The ns are converted to instructions (run_qemu.py). The
 soft-float double sites reachable from the cycle come from check_soft_double.py on the same ELF.
 Asserted: every figure within --tolerance of tests/baselines/mcu_cycle_budget.txt (both ways: a
 regression fails, and so does an improvement nobody recorded; HIP_UPDATE_BASELINE=1 rewrites it),
-the moving mean (the figure the cycle goal is about) within the tighter --moving-tolerance, and no
-double site. Printed: the distribution per kind and the cycle goal (every cycle under 50,000
-instructions, the moving mean under 12,000, no double site) as met or not.
+the moving mean (the figure the cycle goal is about) within the tighter --moving-tolerance, no
+double site, and the stop request sent mid-move (the bridge's stopped_midway=1: the stop's
+planning, TrajectoryPlayer::stop_at, is one of the moving passes measured). Printed: the
+distribution per kind and the cycle goal (every cycle under 50,000 instructions, the moving mean
+under 12,000, no double site) as met or not.
 Last line: mcu_cycle_budget: max_instructions=N p99_instructions=N mean_instructions=N
 worst_mode=NAME soft_double_sites_in_cycle=N
 Usage: check_cycle_budget.py LOG OBJDUMP ELF BASELINE [--tolerance F] [--moving-tolerance F]"""
@@ -68,6 +71,9 @@ def main():
     sites = int(m.group(1))
 
     failures = []
+    if not re.search(r"^bridge: done .*stopped_midway=1", console, re.M):
+        failures.append("the session's stop request did not arrive while the second move was moving "
+                        "(no 'stopped_midway=1' in the bridge's last line)")
     if sites:
         print(soft.stdout)
         failures.append("%d soft-float double sites reachable from the cycle" % sites)

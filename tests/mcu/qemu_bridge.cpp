@@ -2,7 +2,8 @@
 // (hip_stm32f405_firmware_qemu, firmware/port/stm32f405/semihosting_can.hpp): the three emulated
 // EPOS4 drives (sim/epos) and the Simbody plant (sim/plant) on the other side of the image's two
 // semihosting pipes, advanced in the image's own time, plus the scripted host of a whole session
-// (World::host_script: enable, the paper trajectory, a move, a jog, disable). It follows
+// (World::host_script: enable, the paper trajectory, a move, a move stopped midway, a jog,
+// disable). It follows
 // lockstep_runner.hpp's order of events: drives and plant exchange current and angle every 0.1 ms
 // sub-step; a frame the image sent is delivered at the first sub-step at or after its stamp; at a
 // SYNC's delivery the plant ends its mechanics interval and the drives sense their motors; the
@@ -87,6 +88,7 @@ class World {
   control::Mode mode() const { return mode_; }
   bool moved() const { return moved_; }
   int step() const { return static_cast<int>(step_); }
+  bool stopped_midway() const { return stopped_midway_; }
   std::uint64_t syncs() const { return syncs_; }
 
  private:
@@ -133,10 +135,11 @@ class World {
   }
 
   // The scripted host, a whole session, one step after another as the node's StatusMode frames
-  // show it ready for the next: enable; the paper trajectory; a move; a jog (the jog frame
-  // streamed every 20 ms as its keepalive, 0.5 s at -0.2 rad/s in alpha, then a hold, which ramps
-  // it to rest, with the keepalive going on at zero); disable. The node logs its cycle budget when
-  // it is back in ready.
+  // show it ready for the next: enable; the paper trajectory; a move; a second move stopped by a
+  // hold 0.15 s after it starts moving (TrajectoryPlayer::stop_at in that cycle); a jog (the jog
+  // frame streamed every 20 ms as its keepalive, 0.5 s at -0.2 rad/s in alpha, then a hold, which
+  // ramps it to rest, with the keepalive going on at zero); disable. The node logs its cycle budget
+  // when it is back in ready.
   void host_script(const hal::CanFrame& f, std::deque<hal::CanFrame>& out) {
     using app::host::id::kJogAxis;
     using app::host::id::kMove;
@@ -190,6 +193,26 @@ class World {
       case Step::kMoveRunning:
         if (moving) move_seen_ = true;
         if (move_seen_ && enabled) {
+          hal::CanFrame cf = app::host::make_frame(*app::host::find_message(kMove));
+          put(cf, app::host::signal(kMove, "alpha"), -0.15);
+          put(cf, app::host::signal(kMove, "beta"), 0.1);
+          put(cf, app::host::signal(kMove, "gamma"), -0.05);
+          put(cf, app::host::signal(kMove, "seq"), 8);
+          emit(cf);
+          step_ = Step::kMoveToStop;
+        }
+        break;
+      case Step::kMoveToStop:
+        // The stop request arrives mid-move, at speed: the controller plans the stop (to rest
+        // from the present state) within that cycle. A move that ends first leaves
+        // stopped_midway at 0 (check_cycle_budget.py fails on it).
+        if (moving && stop_move_since_ == 0) stop_move_since_ = t_;
+        if (moving && stop_move_since_ != 0 && !stopped_midway_ &&
+            t_ - stop_move_since_ >= 150'000'000) {
+          emit(command(app::host::Command::kHold, 9));
+          stopped_midway_ = true;
+        }
+        if (stop_move_since_ != 0 && enabled) {
           emit(jog_frame(4, -0.2));
           jog_until_ = t_ + 500'000'000;
           step_ = Step::kJogging;
@@ -216,6 +239,7 @@ class World {
     kPaper,
     kPaperRunning,
     kMoveRunning,
+    kMoveToStop,
     kJogging,
     kDisabled
   };
@@ -227,7 +251,8 @@ class World {
   bool powered_ = false, released_ = false;
   Step step_ = Step::kEnable;
   bool moved_ = false, move_seen_ = false, jog_seen_ = false, hold_sent_ = false;
-  hal::Nanos jog_until_ = 0, last_jog_ = 0;
+  bool stopped_midway_ = false;  // the hold went out while the second move was moving
+  hal::Nanos jog_until_ = 0, last_jog_ = 0, stop_move_since_ = 0;
   std::uint8_t jog_seq_ = 100;  // the jog frames' seq (the commands use 1-3)
   control::Mode mode_ = control::Mode::kBoot;
   std::uint64_t syncs_ = 0;
@@ -285,10 +310,11 @@ int main(int argc, char** argv) {
       break;
     ++exchanges;
   }
-  std::printf("bridge: done exchanges=%llu syncs=%llu t=%.3f s mode=%d moved=%d session_step=%d\n",
-              static_cast<unsigned long long>(exchanges),
-              static_cast<unsigned long long>(world.syncs()),
-              static_cast<double>(world.now()) * 1e-9, static_cast<int>(world.mode()),
-              world.moved() ? 1 : 0, world.step());
+  std::printf(
+      "bridge: done exchanges=%llu syncs=%llu t=%.3f s mode=%d moved=%d session_step=%d "
+      "stopped_midway=%d\n",
+      static_cast<unsigned long long>(exchanges), static_cast<unsigned long long>(world.syncs()),
+      static_cast<double>(world.now()) * 1e-9, static_cast<int>(world.mode()),
+      world.moved() ? 1 : 0, world.step(), world.stopped_midway() ? 1 : 0);
   return 0;
 }

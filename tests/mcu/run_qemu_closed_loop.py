@@ -4,7 +4,7 @@ closed-loop emulation image (hip_stm32f405_firmware_qemu: firmware_main.cpp and 
 the plain board, CAN exchanged for semihosting_can.hpp) runs in netduinoplus2 with -icount
 shift=0 (1 ns of emulated time per instruction) against qemu_bridge (the three emulated EPOS4
 drives and the Simbody plant, the scripted host: a whole session, enable, the paper trajectory,
-a move, a jog, disable). The image logs one line per motion ("firmware: motion ..."): the node's tracking error, the moving cycle's
+a move, a move stopped midway, a jog, disable). The image logs one line per motion ("firmware: motion ..."): the node's tracking error, the moving cycle's
 cost, the stack high-water mark during the motion, the ticks missed.
 Asserted: the motion ran to its end, no missed tick, no fault, its RMS and maximum tracking error
 within 2x of the host lockstep run's (hip-sim --lockstep --trajectory paper --out DIR), the stack
