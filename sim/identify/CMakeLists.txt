@@ -5,6 +5,7 @@ add_library(hip_identify STATIC
   regressor.cpp
   base_parameters.cpp
   excitation.cpp
+  band_limit.cpp
   fit.cpp
   recording.cpp
   report.cpp)

@@ -12,6 +12,7 @@
 
 #include "firmware/model/body_frames.hpp"
 #include "firmware/model/dynamics_model.hpp"
+#include "sim/identify/band_limit.hpp"
 
 namespace hip::identify {
 namespace {
@@ -230,7 +231,9 @@ FitResult fit_parameters(const BaseParameters& b, const std::vector<Sample>& all
     keep_row.push_back(k);
   }
   const int r = b.rank;
-  const auto n = static_cast<Eigen::Index>(samples.size());
+  if (o.bandwidth_hz > 0 && o.min_speed > 0)
+    throw std::invalid_argument("fit: min_speed and bandwidth_hz exclude each other");
+  auto n = static_cast<Eigen::Index>(samples.size());
   if (3 * n < 2 * r || n == 0)
     throw std::invalid_argument(fmt::format("{} samples are too few for {} base parameters", n, r));
   const ParamVector phi0 = parameter_vector(nominal);
@@ -249,12 +252,24 @@ FitResult fit_parameters(const BaseParameters& b, const std::vector<Sample>& all
       t(3 * s + i) = 0;
     }
   }
+  if (o.bandwidth_hz > 0) {
+    std::vector<double> times;
+    for (const Sample& smp : samples) times.push_back(smp.t);
+    BandLimitedRows f = band_limit(y, t, times, o.bandwidth_hz);
+    n = static_cast<Eigen::Index>(f.t.size());
+    if (3 * n < 2 * r)
+      throw std::invalid_argument(
+          fmt::format("{} band-limited samples are too few for {} base parameters", n, r));
+    y = std::move(f.y);
+    t = std::move(f.tau);
+    keep_row.assign(static_cast<std::size_t>(n), {true, true, true});
+  }
   Eigen::VectorXd col_scale(r);
   for (int k = 0; k < r; ++k) col_scale(k) = b.scale(b.base[static_cast<std::size_t>(k)]);
 
   const Eigen::VectorXd beta0 = b.T * phi0;
   FitResult out;
-  out.samples = samples.size();
+  out.samples = static_cast<std::size_t>(n);
   out.condition = column_normalised_condition(y);
   std::vector<int> free;
   for (int k = 0; k < r; ++k) free.push_back(k);

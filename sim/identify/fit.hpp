@@ -1,6 +1,8 @@
 // sim/identify/fit.hpp: the fit of the base parameters (base_parameters.hpp) to measured motor
 // torques, and the parameter set it stands for.
 //
+// The rows are the samples' regressor rows and torques low-passed to the excitation's band and
+// decimated (band_limit.hpp, FitOptions::bandwidth_hz), unless the samples are not a time series.
 // Weighted least squares (Gautier and Khalil's two passes): least squares first, then every
 // axis's rows weighted by 1 / sigma_i, the RMS residual of that axis (the three drives' torque
 // noise differs). Both passes carry a prior: each base parameter is pulled towards the nominal
@@ -52,8 +54,15 @@ struct FitResult {
 // near a reversal real friction is neither Coulomb's sign nor viscous (stiction, Stribeck; the
 // simulated plant's tanh). Off by default: in lockstep leaving them out made the validation
 // torque error worse, not better.
+// bandwidth_hz > 0: the samples are a time series (evenly spaced) and the fit takes its rows and
+// torques low-passed to that band and decimated to 2.5 samples per cut-off period
+// (band_limit.hpp); the excitation (excitation.hpp, harmonics up to 0.5 Hz, and the products and
+// switches of its terms) lies inside it, the closed loop's torque ripple above. 0: the samples'
+// rows as they are (any set of states, no order). The two options exclude each other (the filter
+// needs every sample).
 struct FitOptions {
-  double min_speed = 0.0;  // rad/s
+  double min_speed = 0.0;     // rad/s
+  double bandwidth_hz = 4.0;  // Hz
 };
 
 // Throws std::invalid_argument when there are fewer rows than base parameters.

@@ -72,7 +72,8 @@ int identify_command(const model::Parameters<double>& nominal, std::uint64_t per
         "\"excitation_samples\": %zu, \"validation_samples\": %zu, \"fit_s\": %.4g, "
         "\"excitation_torque_error_pct\": %.4g, \"excitation_torque_error_pct_true_parameters\": "
         "%.4g, \"validation_torque_error_pct\": %.4g, "
-        "\"validation_peak_torque_Nm\": %.4g, \"residual_sigma_Nm\": [%.4g, %.4g, %.4g], "
+        "\"validation_torque_error_pct_true_parameters\": %.4g, \"validation_peak_torque_Nm\": "
+        "%.4g, \"residual_sigma_Nm\": [%.4g, %.4g, %.4g], "
         "\"rms_error_deg_identified\": %.6g, \"rms_error_deg_default_params\": %.6g, "
         "\"rms_error_deg_nominal\": %.6g, \"rms_error_deg_true_parameters\": %.6g, "
         "\"identified_to_nominal\": %.4g}\n",
@@ -80,10 +81,10 @@ int identify_command(const model::Parameters<double>& nominal, std::uint64_t per
         r.base.rank, r.regressor_condition, r.fit.condition, r.excitation.period,
         r.excitation.harmonics(), r.excitation_samples.size(), r.validation_samples.size(), r.fit_s,
         r.excitation_error.pct_of_peak, r.excitation_error_true_parameters.pct_of_peak,
-        r.validation_error.pct_of_peak, r.validation_error.peak_Nm, r.fit.sigma(0), r.fit.sigma(1),
-        r.fit.sigma(2), r.rms_error_deg_identified, r.rms_error_deg_default,
-        r.rms_error_deg_nominal, r.rms_error_deg_true,
-        r.rms_error_deg_identified / r.rms_error_deg_nominal);
+        r.validation_error.pct_of_peak, r.validation_error_true_parameters.pct_of_peak,
+        r.validation_error.peak_Nm, r.fit.sigma(0), r.fit.sigma(1), r.fit.sigma(2),
+        r.rms_error_deg_identified, r.rms_error_deg_default, r.rms_error_deg_nominal,
+        r.rms_error_deg_true, r.rms_error_deg_identified / r.rms_error_deg_nominal);
   } else {
     std::printf("Identification in lockstep, plant perturbation seed %llu\n",
                 static_cast<unsigned long long>(perturbation_seed));

@@ -35,9 +35,11 @@ model::Parameters<double> plant_perturbation(const model::Parameters<double>& no
   return p;
 }
 
-identify::Recording record_table_run(const LockstepOptions& o, const std::string& table_text) {
+identify::Recording record_table_run(const LockstepOptions& o, const std::string& table_text,
+                                     int rest_cycles) {
   LockstepRunner runner(o);
   runner.bring_up();
+  runner.run(rest_cycles);
   const control::TableLoadResult loaded = runner.node().load_table(table_text);
   if (loaded.status != control::TableStatus::kOk)
     throw std::runtime_error(fmt::format("the excitation table is refused: {} at row {}",
@@ -83,7 +85,7 @@ IdentifyResult run_identify(const model::Parameters<double>& nominal, const Iden
   lo.seed = o.lockstep_seed;
   lo.record_bus = false;
   const identify::Recording excitation =
-      record_table_run(lo, identify::table_text(res.excitation, 0.01));
+      record_table_run(lo, identify::table_text(res.excitation, 0.01), o.rest_cycles);
 
   // The validation trajectory: a random series of another period, inside the same limits.
   identify::ExcitationSearch vs = o.excitation;
@@ -94,7 +96,8 @@ IdentifyResult run_identify(const model::Parameters<double>& nominal, const Iden
   double validation_cond = 0;
   const identify::Excitation validation =
       identify::optimise_excitation(res.base, nominal, o.limits, vs, validation_cond);
-  const identify::Recording val = record_table_run(lo, identify::table_text(validation, 0.01));
+  const identify::Recording val =
+      record_table_run(lo, identify::table_text(validation, 0.01), o.rest_cycles);
 
   res.excitation_samples = identify::prepare_samples(excitation, o.filter);
   res.validation_samples = identify::prepare_samples(val, o.filter);
@@ -112,6 +115,10 @@ IdentifyResult run_identify(const model::Parameters<double>& nominal, const Iden
                                                res.base.known, res.excitation_samples),
                              res.excitation_samples);
   res.validation_error = identify::torque_error(res.validation_predicted, res.validation_samples);
+  res.validation_error_true_parameters =
+      identify::torque_error(identify::predict(identify::parameter_vector(res.plant),
+                                               res.base.known, res.validation_samples),
+                             res.validation_samples);
 
   // The gains stay the defaults' (derived from the nominal model; tuning them is a step of its
   // own): the runs differ only in the model the feedforward and the kinematics use.
@@ -121,7 +128,7 @@ IdentifyResult run_identify(const model::Parameters<double>& nominal, const Iden
     po.seed = o.lockstep_seed;
     po.record_bus = false;
     LockstepRunner runner(po);
-    const PaperRunResult r = run_paper(runner);
+    const PaperRunResult r = run_paper(runner, o.rest_cycles);
     if (r.faults) throw std::runtime_error("the paper run faulted: " + r.first_fault);
     return r.rms_error_deg;
   };

@@ -35,6 +35,10 @@ struct IdentifyOptions {
   double validation_period = 6.0;  // s, a random (not optimised) series of another period
   identify::FilterOptions filter{};
   identify::FitOptions fit{};
+  // Periods every run (excitation, validation, paper) rests enabled before its command. The
+  // closed loop at rest is not still (the PID hunts over the encoder's counts), so this moves
+  // each run's start against that hunting and the heartbeats: the figures must not hinge on it.
+  int rest_cycles = 0;
 };
 
 struct IdentifyResult {
@@ -44,8 +48,9 @@ struct IdentifyResult {
   double regressor_condition = 0;  // of the planned excitation on the nominal model
   identify::TorqueError excitation_error, validation_error;
   // The plant's own parameters through the model on the excitation samples: what the recording
-  // and the filter leave even with perfect parameters (the floor of excitation_error).
-  identify::TorqueError excitation_error_true_parameters;
+  // and the filter leave even with perfect parameters (the floor of excitation_error, and on
+  // the validation samples of validation_error).
+  identify::TorqueError excitation_error_true_parameters, validation_error_true_parameters;
   std::vector<identify::Sample> excitation_samples, validation_samples;
   std::vector<identify::Vec3d> excitation_predicted, validation_predicted;
   double fit_s = 0;                     // wall time of the fit alone
@@ -61,7 +66,9 @@ struct IdentifyResult {
 // Throws LockstepStall if a run does not finish, std::runtime_error if a run faults.
 IdentifyResult run_identify(const model::Parameters<double>& nominal, const IdentifyOptions& o);
 
-// One table trajectory in lockstep; the recording of its main phase.
-identify::Recording record_table_run(const LockstepOptions& o, const std::string& table_text);
+// One table trajectory in lockstep, commanded after rest_cycles periods enabled at rest; the
+// recording of its main phase.
+identify::Recording record_table_run(const LockstepOptions& o, const std::string& table_text,
+                                     int rest_cycles = 0);
 
 }  // namespace hip::sim::runner

@@ -39,10 +39,11 @@ LockstepOptions paper_options(const model::Parameters<double>& model,
   return o;
 }
 
-PaperRunResult run_paper(LockstepRunner& runner) {
+PaperRunResult run_paper(LockstepRunner& runner, int rest_cycles) {
   using Clock = std::chrono::steady_clock;
   const auto wall0 = Clock::now();
   runner.bring_up();
+  runner.run(rest_cycles);
   app::ControllerNode& node = runner.node();
   runner.host().command(control::CommandType::kRunPaper);
   runner.run_until([&] { return node.controller().mode() == control::Mode::kMoving; }, 200,

@@ -40,7 +40,8 @@ struct PaperRunResult {
 
 // Runs bring-up, the paper trajectory to its end and returns the figures. `runner` keeps the
 // logs. Throws LockstepStall if the motion cannot be started or does not finish.
-PaperRunResult run_paper(LockstepRunner& runner);
+// rest_cycles: periods the enabled controller rests before the command.
+PaperRunResult run_paper(LockstepRunner& runner, int rest_cycles = 0);
 
 // Lockstep options for a parameter set: the plant gets `plant`, the controller the default
 // configuration of `model` (firmware/control/default_config.hpp) with feedforward on or off.

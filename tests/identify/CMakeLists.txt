@@ -1,5 +1,5 @@
 # tests/identify: the identification library on the model (unit), and its benchmark.
-add_executable(test_identify test_identify.cpp)
+add_executable(test_identify test_identify.cpp test_band_limit.cpp)
 hip_target(test_identify)
 target_link_libraries(test_identify PRIVATE hip_identify hip_model_toml GTest::gtest_main)
 hip_unit_tests(test_identify TEST_PREFIX "identify.")

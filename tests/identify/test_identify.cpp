@@ -122,7 +122,8 @@ TEST(IdentifyFit, RecoversAParameterSetFromItsOwnTorques) {
     samples.push_back(
         Sample{0.0, MotorState{id.theta, id.thetadot, id.thetaddot, s.q}, id.tau_motor});
   }
-  const FitResult f = fit_parameters(b, samples, nominal);
+  const FitResult f =
+      fit_parameters(b, samples, nominal, FitOptions{0.0, 0.0});  // states, not a series
   const Eigen::VectorXd beta_true = b.beta_of(parameter_vector(truth));
   // Exact torques: only the prior towards the nominal model (fit.hpp) and the consistency
   // projections keep the fit off the truth (measured 9.1e-6 on |beta| = 3.3e-2).
@@ -154,7 +155,8 @@ TEST(IdentifyFit, NegativeFrictionIsFixedAtZero) {
     samples.push_back(Sample{0.0, MotorState{id.theta, id.thetadot, id.thetaddot, s.q},
                              id.tau_motor + Vec3d(noise(rng), noise(rng), noise(rng))});
   }
-  const FitResult f = fit_parameters(b, samples, nominal);
+  const FitResult f =
+      fit_parameters(b, samples, nominal, FitOptions{0.0, 0.0});  // states, not a series
   for (const auto& d : f.parameters.drive) {
     EXPECT_GE(d.coulomb, 0.0);
     EXPECT_GE(d.viscous, 0.0);
