@@ -47,7 +47,7 @@ struct FitResult {
   model::Parameters<double> parameters{};  // identified set (payload folded into the platform)
   std::string inconsistency;               // empty: physically consistent; else what is not
   double condition = 0;                    // column-normalised condition of the base regressor
-  std::size_t samples = 0;
+  std::size_t samples = 0;                 // fitted (band-limited and decimated, if so)
 };
 
 // Rows (one axis of one sample) whose link rate is below min_speed can be left out of the fit:
