@@ -89,7 +89,12 @@ void fit_and_write(const identify::Recording& rec, const std::string& source,
     throw BadInput(fmt::format("{}: {}", source, e.what()));
   }
   const identify::BaseParameters b = identify::find_base_parameters(nominal);
-  const identify::FitResult f = identify::fit_parameters(b, samples, nominal);
+  identify::FitResult f;
+  try {
+    f = identify::fit_parameters(b, samples, nominal);
+  } catch (const std::invalid_argument& e) {  // too short for the band limit or the parameters
+    throw BadInput(fmt::format("{}: {}", source, e.what()));
+  }
   const auto predicted = identify::predict(f.phi, b.known, samples);
   const identify::TorqueError err = identify::torque_error(predicted, samples);
   const std::string report = identify::fit_report(b, f, {{"recorded", err}});

@@ -39,7 +39,10 @@ BandLimitedRows band_limit(const Eigen::MatrixXd& y, const Eigen::VectorXd& tau,
   const auto half = static_cast<Eigen::Index>(std::lround(fs / cutoff_hz));
   if (n < 4 * half + 1)
     throw std::invalid_argument(
-        fmt::format("band limit: {} samples are too few for a {}-sample window", n, 2 * half + 1));
+        fmt::format("band limit: {} samples ({:.2f} s) are too few for the {}-sample window of "
+                    "{} Hz (at least {}: {:.2f} s)",
+                    n, static_cast<double>(n - 1) * h, 2 * half + 1, cutoff_hz, 4 * half + 1,
+                    static_cast<double>(4 * half) * h));
   Eigen::VectorXd w(2 * half + 1);
   for (Eigen::Index k = -half; k <= half; ++k) {
     const double x = 2 * cutoff_hz * h * static_cast<double>(k);  // sinc argument

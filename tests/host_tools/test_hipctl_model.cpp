@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <cstdio>
 #include <fstream>
 #include <regex>
 #include <sstream>
@@ -93,6 +94,24 @@ TEST(HipctlModel, BadInputIsOneLineAndExitTwo) {
     EXPECT_EQ(line_count(r.err), 1) << args << ": " << r.err;
     EXPECT_TRUE(r.err.starts_with("hipctl: error: ")) << args << ": " << r.err;
   }
+}
+
+// A recording the recording filter takes but too short for the fit's band limit (0.5 s; the
+// 4 Hz window needs 1 s of filtered samples): refused naming the file, not a crash.
+TEST(HipctlModel, IdentifyRefusesARecordingTooShortForTheBandLimit) {
+  const std::string csv =
+      ::testing::TempDir() + "/hipctl_short_" + std::to_string(::getpid()) + ".csv";
+  {
+    std::ofstream o(csv);
+    o << "t,theta1,theta2,theta3,tau1,tau2,tau3\n";
+    for (int k = 0; k < 500; ++k) o << 1e-3 * k << ",0,0,0,0.1,0,0\n";
+  }
+  const auto r =
+      run_command(kHipctl + " identify --recording " + csv + " --out " + ::testing::TempDir());
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_EQ(line_count(r.err), 1) << r.err;
+  EXPECT_NE(r.err.find(csv + ": band limit: 88 samples"), std::string::npos) << r.err;
+  std::remove(csv.c_str());
 }
 
 TEST(HipctlModel, TorqueCsvHasDocumentedColumnsAndOneMillisecondRows) {
