@@ -271,7 +271,8 @@ class Controller {
   void estimate(StepState& s) noexcept {
     bool kin_ok = true;
     if (s.all_have) {
-      const auto fk = model::forward_kinematics(s.theta, q_est_, cfg_.fk_max_iterations);
+      const auto fk =
+          model::forward_kinematics(s.theta, q_est_, cfg_.fk_max_iterations, &q_est_trig_);
       fk_iterations_ = static_cast<std::uint8_t>(fk.iterations);
       kin_ok = fk.status == model::KinStatus::kOk;
       if (kin_ok) {
@@ -503,7 +504,9 @@ class Controller {
     out.mode = mode_;
     out.reaction = reaction;
     out.fault_count = static_cast<std::uint8_t>(sup_.count());
-    out.faults = sup_.faults();
+    // Only the latched ones (controller_io.hpp): copying all 16 records every cycle costs more
+    // than the rest of this stage.
+    std::copy_n(sup_.faults().begin(), sup_.count(), out.faults.begin());
     out.q_estimate = q_est_;
     out.recovery = RecoveryStatus<S>{recovering_, recovering_ ? pose_cause_ : FaultCode::kNone,
                                      a_margin_, b_margin_};
@@ -626,12 +629,13 @@ class Controller {
   }
 
   // theta_d and its rates for a desired q-space state; false if the IK or a rate failed.
-  // The fused evaluation (model inverse_dynamics.hpp): IK, J, the rates and the motor torques of
+  // The fused evaluation (model inverse_dynamics.hpp): IK, the rates and the motor torques of
   // the motion from one set of sines and cosines, with the parameter set's constants built once
   // (dyn_). Outputs are written only on success.
   bool desired_motion(const TrajectorySample<S>& d, Vec3<S>& th, Vec3<S>& thd, Vec3<S>& thdd,
                       Vec3<S>& tau_motor, bool torques = true) const noexcept {
-    const auto id = model::inverse_dynamics(dyn_, d.q, d.qdot, d.qddot, torques);
+    const auto id = model::inverse_dynamics(
+        dyn_, d.q, d.qdot, d.qddot, torques ? model::IdParts::kTorques : model::IdParts::kRates);
     if (id.status != model::KinStatus::kOk || !id.thetadot.allFinite() ||
         !id.thetaddot.allFinite() || !id.tau_motor.allFinite())
       return false;
@@ -893,6 +897,7 @@ class Controller {
   std::array<S, 3> theta_{}, torque_{};
   std::array<bool, 3> have_{};
   Vec3<S> q_est_ = Vec3<S>::Zero();
+  model::PoseTrig<S> q_est_trig_{};  // the last pose estimate's sines and cosines (its seed)
   Vec3<S> theta_d_ = Vec3<S>::Zero(), thetadot_d_ = Vec3<S>::Zero(), thetaddot_d_ = Vec3<S>::Zero(),
           ff_ = Vec3<S>::Zero();
   S a_margin_ = S(1), b_margin_ = S(1);

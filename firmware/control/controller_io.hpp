@@ -107,7 +107,8 @@ struct ControllerOutput {
   Mode mode = Mode::kBoot;
   FaultReaction reaction = FaultReaction::kNone;
   std::uint8_t fault_count = 0;
-  std::array<FaultRecord, 16> faults{};  // the latched faults, oldest first
+  std::array<FaultRecord, 16> faults{};  // [0, fault_count): the latched faults, oldest first;
+                                         // the step leaves the records after them as they were
   bool new_fault = false;                // a fault latched this cycle (report it to the host now)
   CommandReply reply{};                  // the reply to this cycle's command
   CommandReply motion_reply{};           // a planned motion's deferred reply (validation ended)

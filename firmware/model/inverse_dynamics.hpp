@@ -30,6 +30,7 @@
 #pragma once
 
 #include <cmath>
+#include <cstdint>
 
 #include "firmware/model/dynamics_model.hpp"
 #include "firmware/model/jacobian.hpp"
@@ -51,13 +52,19 @@ struct InverseDynamics {
   Vec3<S> tau_motor = Vec3<S>::Zero();  // N m at the motor shafts
 };
 
-// With torques = false only the kinematic part (theta, its rates, J, the margins) is filled in
-// and tau_link, tau_motor stay zero: the controller's desired state when the torques come from
-// the feedforward's lead sample instead.
+// Which fields an evaluation fills in; the others keep their defaults (zero). Every part is
+// computed the same way whichever is asked for, so the numbers do not depend on it.
+enum class IdParts : std::uint8_t {
+  kRates,    // theta, thetadot, thetaddot and the margins: the controller's desired state when
+             // the torques come from the feedforward's lead sample
+  kTorques,  // also tau_link and tau_motor: the feedforward (the controller uses no J)
+  kAll,      // also J, A and B
+};
+
 template <typename S>
 InverseDynamics<S> inverse_dynamics(const DynamicsModel<S>& d, const Vec3<S>& q,
                                     const Vec3<S>& qdot, const Vec3<S>& qddot,
-                                    bool torques = true) {
+                                    IdParts parts = IdParts::kAll) {
   using std::abs;
   using std::sqrt;
   InverseDynamics<S> out;
@@ -111,7 +118,7 @@ InverseDynamics<S> inverse_dynamics(const DynamicsModel<S>& d, const Vec3<S>& q,
   const Vec3<S>& m0 = ch[0].m;
   const Vec3<S>& m1 = ch[1].m;
   const Vec3<S>& m2 = ch[2].m;
-  const Vec3<S> x0 = cross3(m1, m2), x1 = cross3(m2, m0), x2 = cross3(m0, m1);
+  const Vec3<S> x0 = cross3(m1, m2);
   const S det_m = dot3(m0, x0);
   out.jac.a_margin = h1 < h2 ? (h1 < h3 ? h1 : h3) : (h2 < h3 ? h2 : h3);
   out.jac.b_margin = abs(det_m);
@@ -119,32 +126,37 @@ InverseDynamics<S> inverse_dynamics(const DynamicsModel<S>& d, const Vec3<S>& q,
     out.status = KinStatus::kSingular;
     return out;
   }
-  const S inv_det = S(1) / det_m;
   Mat3<S> m_inv;
-  m_inv = rows3<S>(x0(0) * inv_det, x1(0) * inv_det, x2(0) * inv_det,  //
-                   x0(1) * inv_det, x1(1) * inv_det, x2(1) * inv_det,  //
-                   x0(2) * inv_det, x1(2) * inv_det, x2(2) * inv_det);
+  if (parts != IdParts::kRates) {
+    const Vec3<S> x1 = cross3(m2, m0), x2 = cross3(m0, m1);
+    const S inv_det = S(1) / det_m;
+    m_inv = rows3<S>(x0(0) * inv_det, x1(0) * inv_det, x2(0) * inv_det,  //
+                     x0(1) * inv_det, x1(1) * inv_det, x2(1) * inv_det,  //
+                     x0(2) * inv_det, x1(2) * inv_det, x2(2) * inv_det);
+  }
 
   // A, B = M E (E's columns e_z, u = Rz(alpha) e_y = (-sa, ca, 0), v = R e_x), J = -E^-1 M^-1 A.
-  out.jac.A = Mat3<S>::Zero();
-  out.jac.A(0, 0) = ch[0].a;
-  out.jac.A(1, 1) = ch[1].a;
-  out.jac.A(2, 2) = ch[2].a;
-  const S tb = sb * sec_b;
   const S e0 = r(0, 0), e1 = r(1, 0), e2 = r(2, 0);  // R e_x, E's third column
-  for (int i = 0; i < 3; ++i) {
-    const Vec3<S>& mi = ch[static_cast<std::size_t>(i)].m;
-    out.jac.B(i, 0) = mi(2);
-    out.jac.B(i, 1) = ca * mi(1) - sa * mi(0);
-    out.jac.B(i, 2) = e0 * mi(0) + e1 * mi(1) + e2 * mi(2);
-  }
-  for (int c = 0; c < 3; ++c) {
-    const S a = ch[static_cast<std::size_t>(c)].a;
-    const S xa = m_inv(0, c) * a, ya = m_inv(1, c) * a, za = m_inv(2, c) * a;
-    const S u = ca * xa + sa * ya;
-    out.jac.J(0, c) = -(tb * u + za);
-    out.jac.J(1, c) = sa * xa - ca * ya;
-    out.jac.J(2, c) = -(sec_b * u);
+  if (parts == IdParts::kAll) {
+    out.jac.A = Mat3<S>::Zero();
+    out.jac.A(0, 0) = ch[0].a;
+    out.jac.A(1, 1) = ch[1].a;
+    out.jac.A(2, 2) = ch[2].a;
+    const S tb = sb * sec_b;
+    for (int i = 0; i < 3; ++i) {
+      const Vec3<S>& mi = ch[static_cast<std::size_t>(i)].m;
+      out.jac.B(i, 0) = mi(2);
+      out.jac.B(i, 1) = ca * mi(1) - sa * mi(0);
+      out.jac.B(i, 2) = e0 * mi(0) + e1 * mi(1) + e2 * mi(2);
+    }
+    for (int c = 0; c < 3; ++c) {
+      const S a = ch[static_cast<std::size_t>(c)].a;
+      const S xa = m_inv(0, c) * a, ya = m_inv(1, c) * a, za = m_inv(2, c) * a;
+      const S u = ca * xa + sa * ya;
+      out.jac.J(0, c) = -(tb * u + za);
+      out.jac.J(1, c) = sa * xa - ca * ya;
+      out.jac.J(2, c) = -(sec_b * u);
+    }
   }
 
   // Platform rates: omega = E qdot, omegadot = E qddot + Edot qdot (rotation.hpp).
@@ -165,7 +177,7 @@ InverseDynamics<S> inverse_dynamics(const DynamicsModel<S>& d, const Vec3<S>& q,
     out.thetadot(i) = c.thetadot;
     out.thetaddot(i) = c.thetaddot;
   }
-  if (!torques) return out;
+  if (parts == IdParts::kRates) return out;
   out.tau_link = link_torques_on_loop(d, ch, r, m_inv, omega, omegadot);
   out.tau_motor = motor_torques_for_drives(d.drive, out.tau_link, out.thetadot, out.thetaddot);
   return out;

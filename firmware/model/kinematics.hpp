@@ -27,6 +27,7 @@
 
 #include <Eigen/Geometry>
 #include <Eigen/LU>
+#include <bit>
 #include <cmath>
 #include <cstdint>
 #include <limits>
@@ -284,17 +285,43 @@ S wrap_angle(S a) {
   }
 }
 
+// The sines and cosines of a pose with the pose they belong to (bit for bit): the controller seeds
+// each cycle's forward kinematics with the previous cycle's root, whose sines and cosines that
+// forward kinematics evaluated last, so the first Newton evaluation takes them from here instead
+// of three sin_cos calls.
+template <typename S>
+struct PoseTrig {
+  Vec3<S> q = Vec3<S>::Zero();
+  EulerTrig<S> trig{};
+  bool valid = false;
+
+  // valid for exactly q (bitwise: -0 and +0 have sines of opposite sign).
+  bool holds(const Vec3<S>& p) const noexcept {
+    using U = std::conditional_t<sizeof(S) == 4, std::uint32_t, std::uint64_t>;
+    static_assert(sizeof(U) == sizeof(S));
+    return valid && std::bit_cast<U>(q(0)) == std::bit_cast<U>(p(0)) &&
+           std::bit_cast<U>(q(1)) == std::bit_cast<U>(p(1)) &&
+           std::bit_cast<U>(q(2)) == std::bit_cast<U>(p(2));
+  }
+};
+
 // Newton's method on f(theta, q) = 0 for q, starting at q_guess, at most max_iterations steps.
 // kOutOfReach: non-finite input, or the root found lies on another inverse-kinematics branch
 // (some chain would need P_i reversed, theta_i + pi: not the home assembly);
 // kSingular: B = df/dq became singular on the way; kNoConvergence: the step did not shrink
 // below tolerance within max_iterations. q holds the last iterate in every case.
+// With `seed`: its sines and cosines serve the first evaluation when they are q_guess's, and on a
+// converged return it holds those of the last evaluation's pose (r.q unless a last step below
+// step_tol left it, see below); otherwise it is marked invalid. The result is the same bit for
+// bit with or without it.
 template <typename S>
-FkResult<S> forward_kinematics(const Vec3<S>& theta, const Vec3<S>& q_guess,
-                               int max_iterations = 20) {
+FkResult<S> forward_kinematics(const Vec3<S>& theta, const Vec3<S>& q_guess, int max_iterations,
+                               PoseTrig<S>* seed) {
   using std::abs;
   FkResult<S> r;
   r.q = q_guess;
+  const bool seeded = seed != nullptr && seed->holds(q_guess);
+  if (seed != nullptr) seed->valid = false;
   if (!all_finite(theta) || !all_finite(q_guess)) {
     r.status = KinStatus::kOutOfReach;
     return r;
@@ -307,7 +334,8 @@ FkResult<S> forward_kinematics(const Vec3<S>& theta, const Vec3<S>& q_guess,
   ConstraintGradients<S> g;
   Vec3<S> q_g = r.q;  // where g was evaluated
   while (true) {
-    g = constraint_gradients_from_axes(p_axes, r.q);
+    g = seeded && r.iterations == 0 ? constraint_gradients_from_trig(p_axes, seed->trig)
+                                    : constraint_gradients_from_axes(p_axes, r.q);
     q_g = r.q;
     at_q = true;
     const Vec3<S> f = (g.p.cwiseProduct(g.s)).colwise().sum().transpose();
@@ -343,6 +371,7 @@ FkResult<S> forward_kinematics(const Vec3<S>& theta, const Vec3<S>& q_guess,
     g = constraint_gradients_from_axes(p_axes, r.q);
     q_g = r.q;
   }
+  if (seed != nullptr) *seed = {q_g, g.trig, true};
   r.a_margin = g.a_diag.cwiseAbs().minCoeff();
   r.b_margin = abs(g.m.determinant());
   // The same root must come out of the inverse kinematics, or it belongs to another branch.
@@ -358,6 +387,12 @@ FkResult<S> forward_kinematics(const Vec3<S>& theta, const Vec3<S>& q_guess,
   }
   if (back.status == KinStatus::kSingular) r.status = KinStatus::kSingular;
   return r;
+}
+
+template <typename S>
+FkResult<S> forward_kinematics(const Vec3<S>& theta, const Vec3<S>& q_guess,
+                               int max_iterations = 20) {
+  return forward_kinematics<S>(theta, q_guess, max_iterations, nullptr);
 }
 
 }  // namespace hip::model

@@ -84,6 +84,10 @@ template <typename S>
 SinCos<S> sin_cos(S x) {
   using std::abs;
   using R = trig_detail::Reduction<S>;
+  // The kernel's own range, kept clear of pi/4 so that the rounding of x 2/pi + 1/2 below could
+  // not give n = 1 either: there the reduction is the identity (n = 0, y = x exactly), so this
+  // returns the same bits without it. The cycle's angles are mostly here.
+  if (abs(x) < S(0.78)) return trig_detail::kernel(x);
   if (!(abs(x) <= R::limit)) return {std::sin(x), std::cos(x)};  // also NaN and +-inf
   const int n = static_cast<int>(x * R::two_over_pi + (x >= S(0) ? S(0.5) : S(-0.5)));
   const S fn = static_cast<S>(n);
