@@ -68,7 +68,7 @@ ControllerNode::ControllerNode(hal::CanBus& bus, const hal::Clock& clock,
 void ControllerNode::start(hal::Nanos now) noexcept { master_.start(now); }
 
 void ControllerNode::begin_cycle(hal::Nanos now, std::uint32_t missed_ticks) noexcept {
-  t_begin_ = clock_->now();
+  t_begin_ = now;  // the port reads its clock for `now` just before the call
   prev_start_ = cycle_start_;
   cycle_start_ = now;
   missed_ticks_ = missed_ticks;

@@ -19,7 +19,8 @@
 // PDO (event_traffic.hpp), so that no period holds more than the cyclic exchange and one frame.
 //
 // Timing (fed to the controller's CycleTiming one cycle late, as TimingInput says): receive =
-// begin_cycle entry -> TPDOs collected (includes the wait for them), control = the step,
+// the `now` given to begin_cycle (a clock read just before the call) -> TPDOs collected (includes
+// the wait for them), control = the step,
 // transmit = targets + end_cycle, host = the host stage; period = start(k) - start(k-1) with
 // start = the `now` given to begin_cycle; a deadline miss is a cycle whose work ended more than
 // deadline_budget after its start, or ticks the port reports as skipped. A miss is the

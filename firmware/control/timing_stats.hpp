@@ -43,8 +43,10 @@ template <std::size_t Bins = 64>
 class DurationStats {
  public:
   constexpr DurationStats() noexcept = default;
-  explicit constexpr DurationStats(std::int64_t bin_width_ns) noexcept
-      : width_(bin_width_ns > 0 ? bin_width_ns : 1) {}
+  // track_p99: add() keeps p99's bin, so that p99() is O(1) (for the durations read every
+  // cycle); without it p99() scans the histogram (percentile(99, 100): the same value).
+  explicit constexpr DurationStats(std::int64_t bin_width_ns, bool track_p99 = true) noexcept
+      : width_(bin_width_ns > 0 ? bin_width_ns : 1), track_p99_(track_p99) {}
 
   void add(std::int64_t v) noexcept {
     ++count_;
@@ -61,6 +63,7 @@ class DurationStats {
     const std::size_t b =
         bin < static_cast<std::int64_t>(Bins) ? static_cast<std::size_t>(bin) : Bins - 1;
     ++hist_[b];
+    if (!track_p99_) return;
     // p99's bin follows the samples (at most a few steps a sample, amortized): p99() is then
     // O(1), and the node and the telemetry read it every cycle.
     if (b < p99_bin_) ++below_p99_;
@@ -73,7 +76,7 @@ class DurationStats {
       below_p99_ -= hist_[p99_bin_];
     }
   }
-  void reset() noexcept { *this = DurationStats(width_); }
+  void reset() noexcept { *this = DurationStats(width_, track_p99_); }
 
   std::uint64_t count() const noexcept { return count_; }
   std::int64_t min() const noexcept { return count_ ? min_ : 0; }
@@ -104,6 +107,7 @@ class DurationStats {
   // percentile(99, 100), from the bin add() keeps.
   std::int64_t p99() const noexcept {
     if (count_ == 0) return 0;
+    if (!track_p99_) return percentile(99, 100);
     if (p99_bin_ + 1 < Bins) return static_cast<std::int64_t>(p99_bin_ + 1) * width_;
     const std::int64_t amax = max_ < 0 ? -max_ : max_, amin = min_ < 0 ? -min_ : min_;
     return amax > amin ? amax : amin;
@@ -111,6 +115,7 @@ class DurationStats {
 
  private:
   std::int64_t width_ = 10'000;
+  bool track_p99_ = true;
   std::uint64_t count_ = 0;
   std::int64_t sum_ = 0;
   std::int64_t min_ = std::numeric_limits<std::int64_t>::max();
@@ -132,7 +137,10 @@ class CycleTiming {
  public:
   explicit constexpr CycleTiming(std::int64_t nominal_period_ns = 1'000'000) noexcept
       : nominal_(nominal_period_ns), jitter_(2'000) {
-    for (auto& s : stage_) s = DurationStats<>(5'000);
+    // The node and the telemetry read the control stage's p99 and the jitter's every cycle; the
+    // other stages' only on request.
+    for (std::size_t i = 0; i < kTimingStageCount; ++i)
+      stage_[i] = DurationStats<>(5'000, i == static_cast<std::size_t>(TimingStage::kControl));
   }
 
   void add(const TimingInput& in) noexcept {

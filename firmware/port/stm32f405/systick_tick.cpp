@@ -23,6 +23,10 @@ constexpr std::uint32_t q24_per_count(std::uint32_t hclk_hz) noexcept {
 struct TickState {
   volatile std::uint32_t ticks_lo = 0;  // split so each half is a single-copy-atomic word
   volatile std::uint32_t ticks_hi = 0;
+  // ticks * period_ns, kept by the tick (an addition a tick instead of a multiply in now()),
+  // split likewise; the low word changes on every tick, which now()'s re-read relies on.
+  volatile std::uint32_t base_ns_lo = 0;
+  volatile std::uint32_t base_ns_hi = 0;
   std::uint32_t period_ns = 1'000'000;
   std::uint32_t ns_per_count_q24 = q24_per_count(16'000'000);  // HSI until start_tick
   std::uint32_t reload = 0;  // SysTick's reload as start_tick wrote it (0, its reset value, before)
@@ -63,20 +67,19 @@ hal::Nanos SysTickClock::now() const noexcept {
   // high word first, and the high word is read after the low one). A wrap that has not been
   // counted yet (SysTick pending: now() called with the tick masked, e.g. from inside the tick's
   // own handler) shows as PENDSTSET, and then the counter already belongs to the next period.
-  // Six loads and two multiplies: the node and the CAN drivers call this several dozen times a
+  // Six loads and one multiply: the node and the CAN drivers call this several dozen times a
   // cycle.
   std::uint32_t lo, hi, icsr, counter;
   do {
-    lo = g_tick.ticks_lo;
-    hi = g_tick.ticks_hi;
+    lo = g_tick.base_ns_lo;
+    hi = g_tick.base_ns_hi;
     icsr = reg(core::kScbIcsr);
     counter = tick_counter();
-  } while (lo != g_tick.ticks_lo || ((icsr ^ reg(core::kScbIcsr)) & core::kIcsrPendstset) != 0);
-  std::uint64_t ticks = (std::uint64_t{hi} << 32) | lo;
-  if ((icsr & core::kIcsrPendstset) != 0) ++ticks;
+  } while (lo != g_tick.base_ns_lo || ((icsr ^ reg(core::kScbIcsr)) & core::kIcsrPendstset) != 0);
+  std::uint64_t base = (std::uint64_t{hi} << 32) | lo;
+  if ((icsr & core::kIcsrPendstset) != 0) base += g_tick.period_ns;
   const std::uint32_t elapsed = g_tick.reload - counter;
-  return static_cast<hal::Nanos>(ticks * g_tick.period_ns +
-                                 ((std::uint64_t{elapsed} * g_tick.ns_per_count_q24) >> 24));
+  return static_cast<hal::Nanos>(base + ((std::uint64_t{elapsed} * g_tick.ns_per_count_q24) >> 24));
 }
 
 }  // namespace hip::port
@@ -86,5 +89,9 @@ extern "C" void SysTick_Handler() {
   const std::uint32_t lo = g_tick.ticks_lo + 1;
   if (lo == 0) g_tick.ticks_hi = g_tick.ticks_hi + 1;
   g_tick.ticks_lo = lo;
+  const std::uint64_t base =
+      ((std::uint64_t{g_tick.base_ns_hi} << 32) | g_tick.base_ns_lo) + g_tick.period_ns;
+  g_tick.base_ns_hi = static_cast<std::uint32_t>(base >> 32);
+  g_tick.base_ns_lo = static_cast<std::uint32_t>(base);
   if (TickHandler h = g_handler) h();
 }
