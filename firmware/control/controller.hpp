@@ -365,10 +365,8 @@ class Controller {
         mode_ == Mode::kReady && enable_pending_ && (resuming_ || cfg_.parameters.brake.fitted);
     s.fault_hold = mode_ == Mode::kFault && source_ == Source::kHold;
     if (s.resume_hold || s.fault_hold || recovering_) s.gravity = gravity_at_estimate();
-    if (!recovering_ && !s.traj_fail && lead_valid_) {
-      Vec3<S> theta_f, thetadot_f, thetaddot_f;
-      s.traj_fail = !desired_motion(desired_lead_, theta_f, thetadot_f, thetaddot_f, s.tau_f);
-    }
+    if (!recovering_ && !s.traj_fail && lead_valid_)
+      s.traj_fail = !lead_torques(desired_lead_, s.tau_f);
   }
 
   // 6. Feedforward.
@@ -628,22 +626,32 @@ class Controller {
     }
   }
 
-  // theta_d and its rates for a desired q-space state; false if the IK or a rate failed.
-  // The fused evaluation (model inverse_dynamics.hpp): IK, the rates and the motor torques of
-  // the motion from one set of sines and cosines, with the parameter set's constants built once
-  // (dyn_). Outputs are written only on success.
+  // theta_d and its rates for a desired q-space state (and its motor torques if `torques`);
+  // false if the IK or a rate failed. The fused evaluation (model inverse_dynamics.hpp): IK, the
+  // rates and the motor torques of the motion from one set of sines and cosines, with the
+  // parameter set's constants built once (dyn_). Outputs are written only on success.
   bool desired_motion(const TrajectorySample<S>& d, Vec3<S>& th, Vec3<S>& thd, Vec3<S>& thdd,
-                      Vec3<S>& tau_motor, bool torques = true) const noexcept {
-    const auto id = model::inverse_dynamics(
-        dyn_, d.q, d.qdot, d.qddot, torques ? model::IdParts::kTorques : model::IdParts::kRates);
-    if (id.status != model::KinStatus::kOk || !id.thetadot.allFinite() ||
-        !id.thetaddot.allFinite() || !id.tau_motor.allFinite())
-      return false;
+                      Vec3<S>& tau_motor, bool torques) const noexcept {
+    const auto id =
+        model::inverse_dynamics(dyn_, d.q, d.qdot, d.qddot, model::IdParts{true, torques, false});
+    if (!motion_ok(id)) return false;
     th = id.theta;
     thd = id.thetadot;
     thdd = id.thetaddot;
     tau_motor = id.tau_motor;
     return true;
+  }
+  // The motor torques of the feedforward's lead sample (its theta is not needed); false as above.
+  bool lead_torques(const TrajectorySample<S>& d, Vec3<S>& tau_motor) const noexcept {
+    const auto id =
+        model::inverse_dynamics(dyn_, d.q, d.qdot, d.qddot, model::IdParts{false, true, false});
+    if (!motion_ok(id)) return false;
+    tau_motor = id.tau_motor;
+    return true;
+  }
+  static bool motion_ok(const model::InverseDynamics<S>& id) noexcept {
+    return id.status == model::KinStatus::kOk && id.thetadot.allFinite() &&
+           id.thetaddot.allFinite() && id.tau_motor.allFinite();
   }
 
   void update_desired(const ControllerInput<S>& in, bool jog_allowed, S dt) noexcept {

@@ -52,19 +52,20 @@ struct InverseDynamics {
   Vec3<S> tau_motor = Vec3<S>::Zero();  // N m at the motor shafts
 };
 
-// Which fields an evaluation fills in; the others keep their defaults (zero). Every part is
-// computed the same way whichever is asked for, so the numbers do not depend on it.
-enum class IdParts : std::uint8_t {
-  kRates,    // theta, thetadot, thetaddot and the margins: the controller's desired state when
-             // the torques come from the feedforward's lead sample
-  kTorques,  // also tau_link and tau_motor: the feedforward (the controller uses no J)
-  kAll,      // also J, A and B
+// Which fields an evaluation fills in besides the rates and the margins (always); the others
+// keep their defaults (zero). Each part is computed the same way whichever others are asked for,
+// so the numbers do not depend on it. The controller's desired state needs theta and the rates
+// (the torques too without a lead sample), its feedforward's lead sample only the torques.
+struct IdParts {
+  bool theta = true;      // the home branch's theta (two atan2)
+  bool torques = true;    // tau_link, tau_motor (and M^-1 for them)
+  bool jacobians = true;  // J, A, B
 };
 
 template <typename S>
 InverseDynamics<S> inverse_dynamics(const DynamicsModel<S>& d, const Vec3<S>& q,
                                     const Vec3<S>& qdot, const Vec3<S>& qddot,
-                                    IdParts parts = IdParts::kAll) {
+                                    IdParts parts = IdParts{}) {
   using std::abs;
   using std::sqrt;
   InverseDynamics<S> out;
@@ -74,7 +75,7 @@ InverseDynamics<S> inverse_dynamics(const DynamicsModel<S>& d, const Vec3<S>& q,
   }
   const EulerTrig<S> tr = euler_trig(q);
   const Mat3<S> r = rotation(tr);
-  out.theta = home_branch_theta(r, q(0), tr.cb);
+  if (parts.theta) out.theta = home_branch_theta(r, q(0), tr.cb);
 
   // Inverse kinematics' components: S_1 = R e_y -> (S1y, S1z), S_2 = R e_z -> (S2z, S2x).
   const S c1 = r(1, 1), s1 = r(2, 1);
@@ -127,7 +128,7 @@ InverseDynamics<S> inverse_dynamics(const DynamicsModel<S>& d, const Vec3<S>& q,
     return out;
   }
   Mat3<S> m_inv;
-  if (parts != IdParts::kRates) {
+  if (parts.torques || parts.jacobians) {
     const Vec3<S> x1 = cross3(m2, m0), x2 = cross3(m0, m1);
     const S inv_det = S(1) / det_m;
     m_inv = rows3<S>(x0(0) * inv_det, x1(0) * inv_det, x2(0) * inv_det,  //
@@ -137,7 +138,7 @@ InverseDynamics<S> inverse_dynamics(const DynamicsModel<S>& d, const Vec3<S>& q,
 
   // A, B = M E (E's columns e_z, u = Rz(alpha) e_y = (-sa, ca, 0), v = R e_x), J = -E^-1 M^-1 A.
   const S e0 = r(0, 0), e1 = r(1, 0), e2 = r(2, 0);  // R e_x, E's third column
-  if (parts == IdParts::kAll) {
+  if (parts.jacobians) {
     out.jac.A = Mat3<S>::Zero();
     out.jac.A(0, 0) = ch[0].a;
     out.jac.A(1, 1) = ch[1].a;
@@ -177,7 +178,7 @@ InverseDynamics<S> inverse_dynamics(const DynamicsModel<S>& d, const Vec3<S>& q,
     out.thetadot(i) = c.thetadot;
     out.thetaddot(i) = c.thetaddot;
   }
-  if (parts == IdParts::kRates) return out;
+  if (!parts.torques) return out;
   out.tau_link = link_torques_on_loop(d, ch, r, m_inv, omega, omegadot);
   out.tau_motor = motor_torques_for_drives(d.drive, out.tau_link, out.thetadot, out.thetaddot);
   return out;

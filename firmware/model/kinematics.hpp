@@ -181,18 +181,22 @@ S norm2(S x, S y) {
 
 // The inverse kinematics from R(q) and its columns S_i, already evaluated (the forward
 // kinematics has them from its last Newton evaluation).
+// The inverse kinematics' singularity test on the columns S_i: some S_i's components in the plane
+// perpendicular to N_i, the (cos, sin) of theta_i up to their length, too short to give theta_i.
 template <typename S>
-IkResult<S> inverse_kinematics_from(const Mat3<S>& rot, const Mat3<S>& s, S alpha, S cos_beta) {
-  IkResult<S> r;
-  r.theta = home_branch_theta(rot, alpha, cos_beta);
-  // Components of S_i in the plane perpendicular to N_i, as (cos, sin) of theta_i.
+bool ik_singular(const Mat3<S>& s) {
   const S c1 = s(1, 0), s1 = s(2, 0);
   const S c2 = s(2, 1), s2 = s(0, 1);
   const S c3 = -s(0, 2), s3 = s(1, 2);
   const S t = singular_threshold<S>();
-  if (norm2(c1, s1) < t || norm2(c2, s2) < t || norm2(c3, s3) < t) {
-    r.status = KinStatus::kSingular;
-  }
+  return norm2(c1, s1) < t || norm2(c2, s2) < t || norm2(c3, s3) < t;
+}
+
+template <typename S>
+IkResult<S> inverse_kinematics_from(const Mat3<S>& rot, const Mat3<S>& s, S alpha, S cos_beta) {
+  IkResult<S> r;
+  r.theta = home_branch_theta(rot, alpha, cos_beta);
+  if (ik_singular(s)) r.status = KinStatus::kSingular;
   return r;
 }
 
@@ -267,23 +271,6 @@ struct FkResult {
   // kSingular after convergence), else 0.
   S a_margin = S(0), b_margin = S(0);
 };
-
-// Wraps an angle difference into (-pi, pi].
-// In float by the nearest multiple of 2 pi (the forward kinematics' branch check compares the
-// result with pi / 2; a tie at +-pi does not matter there), without the library's remainderf; in
-// double std::remainder, whose bits the host's baselines hold.
-template <typename S>
-S wrap_angle(S a) {
-  using std::remainder;
-  if constexpr (std::is_same_v<S, float>) {
-    constexpr float two_pi = 2.0f * std::numbers::pi_v<float>;
-    if (!(std::abs(a) < 1.0e6f)) return remainder(a, two_pi);  // NaN, inf, huge
-    const float k = static_cast<float>(static_cast<int>(a / two_pi + (a >= 0.0f ? 0.5f : -0.5f)));
-    return a - k * two_pi;
-  } else {
-    return remainder(a, S(2) * std::numbers::pi_v<S>);
-  }
-}
 
 // The sines and cosines of a pose with the pose they belong to (bit for bit): the controller seeds
 // each cycle's forward kinematics with the previous cycle's root, whose sines and cosines that
@@ -374,18 +361,18 @@ FkResult<S> forward_kinematics(const Vec3<S>& theta, const Vec3<S>& q_guess, int
   if (seed != nullptr) *seed = {q_g, g.trig, true};
   r.a_margin = g.a_diag.cwiseAbs().minCoeff();
   r.b_margin = abs(g.m.determinant());
-  // The same root must come out of the inverse kinematics, or it belongs to another branch.
-  const IkResult<S> back = all_finite(q_g) ? inverse_kinematics_from(g.r, g.s, q_g(0), g.trig.cb)
-                                           : inverse_kinematics(q_g);
-  // Another branch differs by pi in some theta_i; half of that separates the two robustly.
-  const S branch_tol = std::numbers::pi_v<S> / S(2);
-  for (int i = 0; i < 3; ++i) {
-    if (abs(wrap_angle(back.theta(i) - theta(i))) > branch_tol) {
-      r.status = KinStatus::kOutOfReach;
-      return r;
-    }
+  // The same root must come out of the inverse kinematics, or it belongs to another branch, whose
+  // theta_i differs by pi; half of that separates the two robustly: |wrap(theta_i(IK) - theta_i)|
+  // <= pi/2. Without the atan2: theta_i(IK) is the direction of S_i's components (c_i, s_i) in
+  // the plane normal to N_i, theta_i's (cos, sin) are in P_i, and A_ii = (N_i x P_i) . S_i works
+  // out to -sigma_i (cos theta_i c_i + sin theta_i s_i) with sigma = (+1, +1, -1) (eq. 1's signs;
+  // inverse_dynamics.hpp: A = diag(-h_1, -h_2, h_3) on the home branch). So the angle is within
+  // pi/2 exactly when -sigma_i A_ii >= 0.
+  if (-g.a_diag(0) < S(0) || -g.a_diag(1) < S(0) || g.a_diag(2) < S(0)) {
+    r.status = KinStatus::kOutOfReach;
+    return r;
   }
-  if (back.status == KinStatus::kSingular) r.status = KinStatus::kSingular;
+  if (ik_singular(g.s)) r.status = KinStatus::kSingular;
   return r;
 }
 

@@ -38,6 +38,34 @@ TEST(DynamicsModel, BodyFrameSumEqualsTheBaseFrameReference) {
   EXPECT_LT(worst, 1e-13 * peak) << "worst " << worst << " of peak " << peak;
 }
 
+// IdParts leaves out fields, never changes the ones it fills in (the controller's desired state
+// and its feedforward's lead sample), in float as on the MCU.
+TEST(DynamicsModel, PartialInverseDynamicsGivesTheSameBits) {
+  const DynamicsModel<float> d = make_dynamics_model(default_parameters<float>());
+  for (double t = 0.0; t <= 8.0; t += 0.037) {
+    const test::TrajectorySample ts = paper_trajectory(t);
+    const Vec3<float> q = ts.q.cast<float>(), qd = ts.qdot.cast<float>(),
+                      qdd = ts.qddot.cast<float>();
+    const InverseDynamics<float> all = inverse_dynamics(d, q, qd, qdd);
+    const InverseDynamics<float> rates =
+        inverse_dynamics(d, q, qd, qdd, IdParts{true, false, false});
+    const InverseDynamics<float> lead =
+        inverse_dynamics(d, q, qd, qdd, IdParts{false, true, false});
+    ASSERT_EQ(all.status, KinStatus::kOk);
+    EXPECT_EQ(rates.theta, all.theta);
+    EXPECT_EQ(rates.thetadot, all.thetadot);
+    EXPECT_EQ(rates.thetaddot, all.thetaddot);
+    EXPECT_EQ(rates.tau_motor, Vec3<float>::Zero());
+    EXPECT_EQ(rates.jac.J, Mat3<float>::Zero());
+    EXPECT_EQ(lead.thetadot, all.thetadot);
+    EXPECT_EQ(lead.tau_link, all.tau_link);
+    EXPECT_EQ(lead.tau_motor, all.tau_motor);
+    EXPECT_EQ(lead.theta, Vec3<float>::Zero());
+    EXPECT_EQ(lead.jac.a_margin, all.jac.a_margin);
+    EXPECT_EQ(lead.jac.b_margin, all.jac.b_margin);
+  }
+}
+
 TEST(DynamicsModel, FusedInverseDynamicsEqualsTheSeparateCalls) {
   Parameters<double> p = rich_parameters();
   for (std::size_t i = 0; i < 3; ++i) {  // a gear with losses and friction: the motor side too

@@ -164,17 +164,54 @@ TEST(Kinematics, MotorAxesAreTheSignedAxes) {
   }
 }
 
-// The float wrap (nearest multiple of 2 pi, no remainderf) against remainder in double.
-TEST(Kinematics, FloatWrapAngleAgreesWithRemainder) {
-  std::mt19937_64 rng(12);
-  std::uniform_real_distribution<float> u(-20.0f, 20.0f);
-  for (int k = 0; k < 100000; ++k) {
-    const float a = u(rng);
-    const double ref = std::remainder(double(a), 2.0 * std::numbers::pi);
-    if (std::abs(std::abs(ref) - std::numbers::pi) < 1e-5) continue;  // a tie: either side is right
-    EXPECT_NEAR(wrap_angle(a), ref, 4e-6) << a;
+// The seed (PoseTrig) changes no bit of the forward kinematics: a chain of poses, each solved from
+// the last root with and without it, in float (the MCU's cycle) and double; the seed is used
+// (it holds the root's sines and cosines) in most steps.
+template <typename S>
+void check_seeded_forward_kinematics() {
+  PoseTrig<S> seed;
+  Vec3<S> q = Vec3<S>::Zero();
+  int reused = 0;
+  for (int k = 0; k < 2000; ++k) {
+    const double t = 0.001 * k;
+    const Vec3<double> target(0.3 * std::sin(2.1 * t), -0.25 * std::sin(1.3 * t + 0.4),
+                              0.2 * std::cos(1.7 * t) - 0.2);
+    const Vec3<S> theta = inverse_kinematics(target).theta.template cast<S>();
+    reused += seed.holds(q) ? 1 : 0;
+    const FkResult<S> plain = forward_kinematics(theta, q, 20);
+    const FkResult<S> seeded = forward_kinematics(theta, q, 20, &seed);
+    ASSERT_EQ(plain.status, seeded.status) << k;
+    ASSERT_EQ(plain.iterations, seeded.iterations) << k;
+    for (int i = 0; i < 3; ++i) ASSERT_EQ(plain.q(i), seeded.q(i)) << k;
+    ASSERT_EQ(plain.a_margin, seeded.a_margin) << k;
+    ASSERT_EQ(plain.b_margin, seeded.b_margin) << k;
+    ASSERT_TRUE(seed.valid);
+    const EulerTrig<S> at = euler_trig(seed.q);
+    ASSERT_EQ(at.ca, seed.trig.ca);
+    ASSERT_EQ(at.sb, seed.trig.sb);
+    ASSERT_EQ(at.cg, seed.trig.cg);
+    q = plain.q;
   }
-  EXPECT_TRUE(std::isnan(wrap_angle(std::numeric_limits<float>::quiet_NaN())));
+  EXPECT_GT(reused, 1000);
+}
+TEST(Kinematics, SeededForwardKinematicsGivesTheSameBits) {
+  check_seeded_forward_kinematics<float>();
+  check_seeded_forward_kinematics<double>();
+}
+
+// The branch check by the sign of A_ii: a root on another branch (theta_i + pi for one chain)
+// is refused in float too.
+TEST(Kinematics, FloatForwardKinematicsRefusesAnotherBranch) {
+  const Vec3<double> q(0.1, -0.05, 0.08);
+  for (int i = 0; i < 3; ++i) {
+    Vec3<float> theta = inverse_kinematics(q).theta.cast<float>();
+    theta(i) += std::numbers::pi_v<float>;
+    const FkResult<float> fk = forward_kinematics(theta, q.cast<float>(), 20);
+    EXPECT_EQ(fk.status, KinStatus::kOutOfReach) << i;
+  }
+  const FkResult<float> home =
+      forward_kinematics(inverse_kinematics(q).theta.cast<float>(), Vec3<float>::Zero(), 20);
+  EXPECT_EQ(home.status, KinStatus::kOk);
 }
 
 // The float intermediate axes (sin_cos) against <cmath> in double.
