@@ -201,6 +201,7 @@ class Controller {
     bool homed_now = false;
     bool all_have = true;
     bool kin_ok = true;
+    bool in_workspace = false;  // q_est_ within the workspace (evaluated when all_have)
     Vec3<S> theta = Vec3<S>::Zero();
     Vec3<S> thetadot = Vec3<S>::Zero();
     bool estop = false;
@@ -287,10 +288,10 @@ class Controller {
       }
     }
     s.kin_ok = kin_ok;
-    pose_cause_ = s.all_have
-                      ? recovery_cause(kin_ok, a_margin_, b_margin_, cfg_.plan_singularity_margin,
-                                       within_workspace(cfg_.workspace, q_est_))
-                      : FaultCode::kNone;
+    s.in_workspace = s.all_have && within_workspace(cfg_.workspace, q_est_);
+    pose_cause_ = s.all_have ? recovery_cause(kin_ok, a_margin_, b_margin_,
+                                              cfg_.plan_singularity_margin, s.in_workspace)
+                             : FaultCode::kNone;
     kin_ok_ = s.all_have && kin_ok;
   }
 
@@ -409,7 +410,7 @@ class Controller {
 
   // 8. Supervisor.
   void supervise(const ControllerInput<S>& in, ControllerOutput<S>& out, StepState& s) noexcept {
-    SupervisorInput<S> si;
+    SupervisorInput<S>& si = si_;  // every field is set below
     for (std::size_t i = 0; i < 3; ++i) {
       auto& a = si.axis[i];
       const AxisFeedback<S>& fb = in.axis[i];
@@ -433,8 +434,7 @@ class Controller {
     // The pose faults only under q-space control: disabled, the pose drives nothing, and
     // recovering, the controller works in motor space until the pose is valid.
     const bool q_space = (mode_ == Mode::kEnabled || mode_ == Mode::kMoving) && !recovering_;
-    si.workspace_ok =
-        !q_space || !s.all_have || !s.kin_ok || within_workspace(cfg_.workspace, q_est_);
+    si.workspace_ok = !q_space || !s.all_have || !s.kin_ok || s.in_workspace;
     si.kinematics_ok = !q_space || !s.all_have || s.kin_ok;
     si.a_margin = q_space ? a_margin_ : S(1);
     si.b_margin = q_space ? b_margin_ : S(1);
@@ -892,6 +892,7 @@ class Controller {
   Config cfg_;
   model::DynamicsModel<S> dyn_{};  // cfg_.parameters' constants for the fused model evaluation
   Supervisor<S> sup_{};
+  SupervisorInput<S> si_{};  // the supervisor's input, filled in every step (no copy of defaults)
   CycleTiming timing_{};
   Table table_{};
   Player player_{};

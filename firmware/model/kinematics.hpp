@@ -132,10 +132,16 @@ Mat3<S> platform_axes(const Vec3<S>& q) {
   return platform_axes_from_rotation(rotation(q));
 }
 
+// f_i = P_i . S_i (eq. 6) from the axes as columns.
+template <typename S>
+Vec3<S> constraint_from_axes(const Mat3<S>& p, const Mat3<S>& s) {
+  return (p.cwiseProduct(s)).colwise().sum().transpose();
+}
+
 // f_i(theta, q) = P_i . S_i (eq. 6).
 template <typename S>
 Vec3<S> constraint(const Vec3<S>& theta, const Vec3<S>& q) {
-  return (intermediate_axes(theta).cwiseProduct(platform_axes(q))).colwise().sum().transpose();
+  return constraint_from_axes(intermediate_axes(theta), platform_axes(q));
 }
 
 template <typename S>
@@ -230,6 +236,20 @@ struct ConstraintGradients {
 
 // From the intermediate axes (columns P_i, already evaluated at theta) and the sines and cosines
 // of q (evaluated once per cycle; kept in g for Edot).
+// A's diagonal and M's rows from the axes P_i and S_i (columns); the forward kinematics takes
+// only these where it needs no B.
+template <typename S>
+void constraint_rows(const Mat3<S>& p, const Mat3<S>& s, Vec3<S>& a_diag, Mat3<S>& m) {
+  const Mat3<S> n = motor_axes<S>();
+  for (int i = 0; i < 3; ++i) {
+    const Vec3<S> ni = n.col(i), pi = p.col(i), si = s.col(i);
+    // dP_i/dtheta_i = N_i x P_i (P_i turns about N_i).
+    a_diag(i) = ni.cross(pi).dot(si);
+    // dS_i/dq_j = E_j x S_i, so df_i/dq_j = P_i . (E_j x S_i) = E_j . (S_i x P_i).
+    m.row(i) = si.cross(pi).transpose();
+  }
+}
+
 template <typename S>
 ConstraintGradients<S> constraint_gradients_from_trig(const Mat3<S>& p, const EulerTrig<S>& trig) {
   ConstraintGradients<S> g;
@@ -238,13 +258,7 @@ ConstraintGradients<S> constraint_gradients_from_trig(const Mat3<S>& p, const Eu
   g.trig = trig;
   g.r = rotation(g.trig);
   g.s = platform_axes_from_rotation(g.r);
-  for (int i = 0; i < 3; ++i) {
-    const Vec3<S> ni = g.n.col(i), pi = g.p.col(i), si = g.s.col(i);
-    // dP_i/dtheta_i = N_i x P_i (P_i turns about N_i).
-    g.a_diag(i) = ni.cross(pi).dot(si);
-    // dS_i/dq_j = E_j x S_i, so df_i/dq_j = P_i . (E_j x S_i) = E_j . (S_i x P_i).
-    g.m.row(i) = si.cross(pi).transpose();
-  }
+  constraint_rows(g.p, g.s, g.a_diag, g.m);
   g.e = angular_velocity_matrix(g.trig);
   g.b = g.m * g.e;
   return g;
@@ -316,27 +330,37 @@ FkResult<S> forward_kinematics(const Vec3<S>& theta, const Vec3<S>& q_guess, int
   const S step_tol = S(64) * std::numeric_limits<S>::epsilon();
   const S f_tol = S(4) * std::numeric_limits<S>::epsilon();
   bool converged = false;
-  bool at_q = true;  // g was evaluated at r.q (false after a step)
+  bool at_q = true;  // the last evaluation was at r.q (false after a step)
   const Mat3<S> p_axes = intermediate_axes(theta);
-  ConstraintGradients<S> g;
-  Vec3<S> q_g = r.q;  // where g was evaluated
-  while (true) {
-    g = seeded && r.iterations == 0 ? constraint_gradients_from_trig(p_axes, seed->trig)
-                                    : constraint_gradients_from_axes(p_axes, r.q);
+  // The pose part of each evaluation (R and S at q_g); A, M and B only where they are used: B for
+  // a step, A and M once at the end.
+  EulerTrig<S> trig;
+  Mat3<S> s_axes;
+  Vec3<S> q_g = r.q;  // where trig and s_axes were evaluated
+  const auto evaluate = [&](const EulerTrig<S>& t) {
+    trig = t;
+    s_axes = platform_axes_from_rotation(rotation(trig));
     q_g = r.q;
     at_q = true;
-    const Vec3<S> f = (g.p.cwiseProduct(g.s)).colwise().sum().transpose();
+  };
+  Vec3<S> a_diag;
+  Mat3<S> m;
+  while (true) {
+    evaluate(seeded && r.iterations == 0 ? seed->trig : euler_trig(r.q));
+    const Vec3<S> f = constraint_from_axes(p_axes, s_axes);
     if (f.cwiseAbs().maxCoeff() <= f_tol) {
       converged = true;
       break;
     }
     if (r.iterations >= max_iterations) break;
-    const S det_b = g.b.determinant();
+    constraint_rows(p_axes, s_axes, a_diag, m);
+    const Mat3<S> b = m * angular_velocity_matrix(trig);
+    const S det_b = b.determinant();
     if (!(abs(det_b) >= singular_threshold<S>())) {
       r.status = KinStatus::kSingular;
       return r;
     }
-    const Vec3<S> step = g.b.inverse() * f;
+    const Vec3<S> step = b.inverse() * f;
     r.q -= step;
     at_q = false;
     ++r.iterations;
@@ -354,13 +378,11 @@ FkResult<S> forward_kinematics(const Vec3<S>& theta, const Vec3<S>& q_guess, int
   // cycle) a last step below step_tol leaves the evaluation before it: margins and branch that
   // far from the root differ in the last bits only, and an evaluation is a quarter of the pose
   // estimate's cost. In double the evaluation at the root, the bits the host's baselines hold.
-  if (!at_q && !std::is_same_v<S, float>) {
-    g = constraint_gradients_from_axes(p_axes, r.q);
-    q_g = r.q;
-  }
-  if (seed != nullptr) *seed = {q_g, g.trig, true};
-  r.a_margin = g.a_diag.cwiseAbs().minCoeff();
-  r.b_margin = abs(g.m.determinant());
+  if (!at_q && !std::is_same_v<S, float>) evaluate(euler_trig(r.q));
+  if (seed != nullptr) *seed = {q_g, trig, true};
+  constraint_rows(p_axes, s_axes, a_diag, m);
+  r.a_margin = a_diag.cwiseAbs().minCoeff();
+  r.b_margin = abs(m.determinant());
   // The same root must come out of the inverse kinematics, or it belongs to another branch, whose
   // theta_i differs by pi; half of that separates the two robustly: |wrap(theta_i(IK) - theta_i)|
   // <= pi/2. Without the atan2: theta_i(IK) is the direction of S_i's components (c_i, s_i) in
@@ -368,11 +390,11 @@ FkResult<S> forward_kinematics(const Vec3<S>& theta, const Vec3<S>& q_guess, int
   // out to -sigma_i (cos theta_i c_i + sin theta_i s_i) with sigma = (+1, +1, -1) (eq. 1's signs;
   // inverse_dynamics.hpp: A = diag(-h_1, -h_2, h_3) on the home branch). So the angle is within
   // pi/2 exactly when -sigma_i A_ii >= 0.
-  if (-g.a_diag(0) < S(0) || -g.a_diag(1) < S(0) || g.a_diag(2) < S(0)) {
+  if (-a_diag(0) < S(0) || -a_diag(1) < S(0) || a_diag(2) < S(0)) {
     r.status = KinStatus::kOutOfReach;
     return r;
   }
-  if (ik_singular(g.s)) r.status = KinStatus::kSingular;
+  if (ik_singular(s_axes)) r.status = KinStatus::kSingular;
   return r;
 }
 
