@@ -502,8 +502,7 @@ class Controller {
     out.mode = mode_;
     out.reaction = reaction;
     out.fault_count = static_cast<std::uint8_t>(sup_.count());
-    // Only the latched ones (controller_io.hpp): copying all 16 records every cycle costs more
-    // than the rest of this stage.
+    // Only the latched ones (controller_io.hpp), not the whole array of records every cycle.
     std::copy_n(sup_.faults().begin(), sup_.count(), out.faults.begin());
     out.q_estimate = q_est_;
     out.recovery = RecoveryStatus<S>{recovering_, recovering_ ? pose_cause_ : FaultCode::kNone,

@@ -206,11 +206,11 @@ TEST(Kinematics, FloatForwardKinematicsRefusesAnotherBranch) {
   for (int i = 0; i < 3; ++i) {
     Vec3<float> theta = inverse_kinematics(q).theta.cast<float>();
     theta(i) += std::numbers::pi_v<float>;
-    const FkResult<float> fk = forward_kinematics(theta, q.cast<float>(), 20);
+    const FkResult<float> fk = forward_kinematics<float>(theta, q.cast<float>(), 20);
     EXPECT_EQ(fk.status, KinStatus::kOutOfReach) << i;
   }
   const FkResult<float> home =
-      forward_kinematics(inverse_kinematics(q).theta.cast<float>(), Vec3<float>::Zero(), 20);
+      forward_kinematics<float>(inverse_kinematics(q).theta.cast<float>(), Vec3<float>::Zero(), 20);
   EXPECT_EQ(home.status, KinStatus::kOk);
 }
 
