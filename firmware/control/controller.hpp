@@ -201,6 +201,7 @@ class Controller {
     bool homed_now = false;
     bool all_have = true;
     bool kin_ok = true;
+    bool in_workspace = false;  // q_est_ within the workspace (evaluated when all_have)
     Vec3<S> theta = Vec3<S>::Zero();
     Vec3<S> thetadot = Vec3<S>::Zero();
     bool estop = false;
@@ -271,7 +272,8 @@ class Controller {
   void estimate(StepState& s) noexcept {
     bool kin_ok = true;
     if (s.all_have) {
-      const auto fk = model::forward_kinematics(s.theta, q_est_, cfg_.fk_max_iterations);
+      const auto fk =
+          model::forward_kinematics(s.theta, q_est_, cfg_.fk_max_iterations, &q_est_trig_);
       fk_iterations_ = static_cast<std::uint8_t>(fk.iterations);
       kin_ok = fk.status == model::KinStatus::kOk;
       if (kin_ok) {
@@ -286,10 +288,10 @@ class Controller {
       }
     }
     s.kin_ok = kin_ok;
-    pose_cause_ = s.all_have
-                      ? recovery_cause(kin_ok, a_margin_, b_margin_, cfg_.plan_singularity_margin,
-                                       within_workspace(cfg_.workspace, q_est_))
-                      : FaultCode::kNone;
+    s.in_workspace = s.all_have && within_workspace(cfg_.workspace, q_est_);
+    pose_cause_ = s.all_have ? recovery_cause(kin_ok, a_margin_, b_margin_,
+                                              cfg_.plan_singularity_margin, s.in_workspace)
+                             : FaultCode::kNone;
     kin_ok_ = s.all_have && kin_ok;
   }
 
@@ -364,10 +366,8 @@ class Controller {
         mode_ == Mode::kReady && enable_pending_ && (resuming_ || cfg_.parameters.brake.fitted);
     s.fault_hold = mode_ == Mode::kFault && source_ == Source::kHold;
     if (s.resume_hold || s.fault_hold || recovering_) s.gravity = gravity_at_estimate();
-    if (!recovering_ && !s.traj_fail && lead_valid_) {
-      Vec3<S> theta_f, thetadot_f, thetaddot_f;
-      s.traj_fail = !desired_motion(desired_lead_, theta_f, thetadot_f, thetaddot_f, s.tau_f);
-    }
+    if (!recovering_ && !s.traj_fail && lead_valid_)
+      s.traj_fail = !lead_torques(desired_lead_, s.tau_f);
   }
 
   // 6. Feedforward.
@@ -410,7 +410,7 @@ class Controller {
 
   // 8. Supervisor.
   void supervise(const ControllerInput<S>& in, ControllerOutput<S>& out, StepState& s) noexcept {
-    SupervisorInput<S> si;
+    SupervisorInput<S>& si = si_;  // every field is set below
     for (std::size_t i = 0; i < 3; ++i) {
       auto& a = si.axis[i];
       const AxisFeedback<S>& fb = in.axis[i];
@@ -434,8 +434,7 @@ class Controller {
     // The pose faults only under q-space control: disabled, the pose drives nothing, and
     // recovering, the controller works in motor space until the pose is valid.
     const bool q_space = (mode_ == Mode::kEnabled || mode_ == Mode::kMoving) && !recovering_;
-    si.workspace_ok =
-        !q_space || !s.all_have || !s.kin_ok || within_workspace(cfg_.workspace, q_est_);
+    si.workspace_ok = !q_space || !s.all_have || !s.kin_ok || s.in_workspace;
     si.kinematics_ok = !q_space || !s.all_have || s.kin_ok;
     si.a_margin = q_space ? a_margin_ : S(1);
     si.b_margin = q_space ? b_margin_ : S(1);
@@ -503,7 +502,8 @@ class Controller {
     out.mode = mode_;
     out.reaction = reaction;
     out.fault_count = static_cast<std::uint8_t>(sup_.count());
-    out.faults = sup_.faults();
+    // Only the latched ones (controller_io.hpp), not the whole array of records every cycle.
+    std::copy_n(sup_.faults().begin(), sup_.count(), out.faults.begin());
     out.q_estimate = q_est_;
     out.recovery = RecoveryStatus<S>{recovering_, recovering_ ? pose_cause_ : FaultCode::kNone,
                                      a_margin_, b_margin_};
@@ -625,21 +625,32 @@ class Controller {
     }
   }
 
-  // theta_d and its rates for a desired q-space state; false if the IK or a rate failed.
-  // The fused evaluation (model inverse_dynamics.hpp): IK, J, the rates and the motor torques of
-  // the motion from one set of sines and cosines, with the parameter set's constants built once
-  // (dyn_). Outputs are written only on success.
+  // theta_d and its rates for a desired q-space state (and its motor torques if `torques`);
+  // false if the IK or a rate failed. The fused evaluation (model inverse_dynamics.hpp): IK, the
+  // rates and the motor torques of the motion from one set of sines and cosines, with the
+  // parameter set's constants built once (dyn_). Outputs are written only on success.
   bool desired_motion(const TrajectorySample<S>& d, Vec3<S>& th, Vec3<S>& thd, Vec3<S>& thdd,
-                      Vec3<S>& tau_motor, bool torques = true) const noexcept {
-    const auto id = model::inverse_dynamics(dyn_, d.q, d.qdot, d.qddot, torques);
-    if (id.status != model::KinStatus::kOk || !id.thetadot.allFinite() ||
-        !id.thetaddot.allFinite() || !id.tau_motor.allFinite())
-      return false;
+                      Vec3<S>& tau_motor, bool torques) const noexcept {
+    const auto id =
+        model::inverse_dynamics(dyn_, d.q, d.qdot, d.qddot, model::IdParts{true, torques, false});
+    if (!motion_ok(id)) return false;
     th = id.theta;
     thd = id.thetadot;
     thdd = id.thetaddot;
     tau_motor = id.tau_motor;
     return true;
+  }
+  // The motor torques of the feedforward's lead sample (its theta is not needed); false as above.
+  bool lead_torques(const TrajectorySample<S>& d, Vec3<S>& tau_motor) const noexcept {
+    const auto id =
+        model::inverse_dynamics(dyn_, d.q, d.qdot, d.qddot, model::IdParts{false, true, false});
+    if (!motion_ok(id)) return false;
+    tau_motor = id.tau_motor;
+    return true;
+  }
+  static bool motion_ok(const model::InverseDynamics<S>& id) noexcept {
+    return id.status == model::KinStatus::kOk && id.thetadot.allFinite() &&
+           id.thetaddot.allFinite() && id.tau_motor.allFinite();
   }
 
   void update_desired(const ControllerInput<S>& in, bool jog_allowed, S dt) noexcept {
@@ -880,6 +891,7 @@ class Controller {
   Config cfg_;
   model::DynamicsModel<S> dyn_{};  // cfg_.parameters' constants for the fused model evaluation
   Supervisor<S> sup_{};
+  SupervisorInput<S> si_{};  // the supervisor's input, filled in every step (no copy of defaults)
   CycleTiming timing_{};
   Table table_{};
   Player player_{};
@@ -893,6 +905,7 @@ class Controller {
   std::array<S, 3> theta_{}, torque_{};
   std::array<bool, 3> have_{};
   Vec3<S> q_est_ = Vec3<S>::Zero();
+  model::PoseTrig<S> q_est_trig_{};  // the last pose estimate's sines and cosines (its seed)
   Vec3<S> theta_d_ = Vec3<S>::Zero(), thetadot_d_ = Vec3<S>::Zero(), thetaddot_d_ = Vec3<S>::Zero(),
           ff_ = Vec3<S>::Zero();
   S a_margin_ = S(1), b_margin_ = S(1);

@@ -27,6 +27,7 @@
 
 #include <Eigen/Geometry>
 #include <Eigen/LU>
+#include <bit>
 #include <cmath>
 #include <cstdint>
 #include <limits>
@@ -131,10 +132,16 @@ Mat3<S> platform_axes(const Vec3<S>& q) {
   return platform_axes_from_rotation(rotation(q));
 }
 
+// f_i = P_i . S_i (eq. 6) from the axes as columns.
+template <typename S>
+Vec3<S> constraint_from_axes(const Mat3<S>& p, const Mat3<S>& s) {
+  return (p.cwiseProduct(s)).colwise().sum().transpose();
+}
+
 // f_i(theta, q) = P_i . S_i (eq. 6).
 template <typename S>
 Vec3<S> constraint(const Vec3<S>& theta, const Vec3<S>& q) {
-  return (intermediate_axes(theta).cwiseProduct(platform_axes(q))).colwise().sum().transpose();
+  return constraint_from_axes(intermediate_axes(theta), platform_axes(q));
 }
 
 template <typename S>
@@ -180,18 +187,22 @@ S norm2(S x, S y) {
 
 // The inverse kinematics from R(q) and its columns S_i, already evaluated (the forward
 // kinematics has them from its last Newton evaluation).
+// The inverse kinematics' singularity test on the columns S_i: some S_i's components in the plane
+// perpendicular to N_i, the (cos, sin) of theta_i up to their length, too short to give theta_i.
 template <typename S>
-IkResult<S> inverse_kinematics_from(const Mat3<S>& rot, const Mat3<S>& s, S alpha, S cos_beta) {
-  IkResult<S> r;
-  r.theta = home_branch_theta(rot, alpha, cos_beta);
-  // Components of S_i in the plane perpendicular to N_i, as (cos, sin) of theta_i.
+bool ik_singular(const Mat3<S>& s) {
   const S c1 = s(1, 0), s1 = s(2, 0);
   const S c2 = s(2, 1), s2 = s(0, 1);
   const S c3 = -s(0, 2), s3 = s(1, 2);
   const S t = singular_threshold<S>();
-  if (norm2(c1, s1) < t || norm2(c2, s2) < t || norm2(c3, s3) < t) {
-    r.status = KinStatus::kSingular;
-  }
+  return norm2(c1, s1) < t || norm2(c2, s2) < t || norm2(c3, s3) < t;
+}
+
+template <typename S>
+IkResult<S> inverse_kinematics_from(const Mat3<S>& rot, const Mat3<S>& s, S alpha, S cos_beta) {
+  IkResult<S> r;
+  r.theta = home_branch_theta(rot, alpha, cos_beta);
+  if (ik_singular(s)) r.status = KinStatus::kSingular;
   return r;
 }
 
@@ -225,6 +236,20 @@ struct ConstraintGradients {
 
 // From the intermediate axes (columns P_i, already evaluated at theta) and the sines and cosines
 // of q (evaluated once per cycle; kept in g for Edot).
+// A's diagonal and M's rows from the axes P_i and S_i (columns); the forward kinematics takes
+// only these where it needs no B.
+template <typename S>
+void constraint_rows(const Mat3<S>& p, const Mat3<S>& s, Vec3<S>& a_diag, Mat3<S>& m) {
+  const Mat3<S> n = motor_axes<S>();
+  for (int i = 0; i < 3; ++i) {
+    const Vec3<S> ni = n.col(i), pi = p.col(i), si = s.col(i);
+    // dP_i/dtheta_i = N_i x P_i (P_i turns about N_i).
+    a_diag(i) = ni.cross(pi).dot(si);
+    // dS_i/dq_j = E_j x S_i, so df_i/dq_j = P_i . (E_j x S_i) = E_j . (S_i x P_i).
+    m.row(i) = si.cross(pi).transpose();
+  }
+}
+
 template <typename S>
 ConstraintGradients<S> constraint_gradients_from_trig(const Mat3<S>& p, const EulerTrig<S>& trig) {
   ConstraintGradients<S> g;
@@ -233,13 +258,7 @@ ConstraintGradients<S> constraint_gradients_from_trig(const Mat3<S>& p, const Eu
   g.trig = trig;
   g.r = rotation(g.trig);
   g.s = platform_axes_from_rotation(g.r);
-  for (int i = 0; i < 3; ++i) {
-    const Vec3<S> ni = g.n.col(i), pi = g.p.col(i), si = g.s.col(i);
-    // dP_i/dtheta_i = N_i x P_i (P_i turns about N_i).
-    g.a_diag(i) = ni.cross(pi).dot(si);
-    // dS_i/dq_j = E_j x S_i, so df_i/dq_j = P_i . (E_j x S_i) = E_j . (S_i x P_i).
-    g.m.row(i) = si.cross(pi).transpose();
-  }
+  constraint_rows(g.p, g.s, g.a_diag, g.m);
   g.e = angular_velocity_matrix(g.trig);
   g.b = g.m * g.e;
   return g;
@@ -267,34 +286,43 @@ struct FkResult {
   S a_margin = S(0), b_margin = S(0);
 };
 
-// Wraps an angle difference into (-pi, pi].
-// In float by the nearest multiple of 2 pi (the forward kinematics' branch check compares the
-// result with pi / 2; a tie at +-pi does not matter there), without the library's remainderf; in
-// double std::remainder, whose bits the host's baselines hold.
+// The sines and cosines of a pose with the pose they belong to (bit for bit): the controller seeds
+// each cycle's forward kinematics with the previous cycle's root, whose sines and cosines that
+// forward kinematics evaluated last, so the first Newton evaluation takes them from here instead
+// of three sin_cos calls.
 template <typename S>
-S wrap_angle(S a) {
-  using std::remainder;
-  if constexpr (std::is_same_v<S, float>) {
-    constexpr float two_pi = 2.0f * std::numbers::pi_v<float>;
-    if (!(std::abs(a) < 1.0e6f)) return remainder(a, two_pi);  // NaN, inf, huge
-    const float k = static_cast<float>(static_cast<int>(a / two_pi + (a >= 0.0f ? 0.5f : -0.5f)));
-    return a - k * two_pi;
-  } else {
-    return remainder(a, S(2) * std::numbers::pi_v<S>);
+struct PoseTrig {
+  Vec3<S> q = Vec3<S>::Zero();
+  EulerTrig<S> trig{};
+  bool valid = false;
+
+  // valid for exactly q (bitwise: -0 and +0 have sines of opposite sign).
+  bool holds(const Vec3<S>& p) const noexcept {
+    using U = std::conditional_t<sizeof(S) == 4, std::uint32_t, std::uint64_t>;
+    static_assert(sizeof(U) == sizeof(S));
+    return valid && std::bit_cast<U>(q(0)) == std::bit_cast<U>(p(0)) &&
+           std::bit_cast<U>(q(1)) == std::bit_cast<U>(p(1)) &&
+           std::bit_cast<U>(q(2)) == std::bit_cast<U>(p(2));
   }
-}
+};
 
 // Newton's method on f(theta, q) = 0 for q, starting at q_guess, at most max_iterations steps.
 // kOutOfReach: non-finite input, or the root found lies on another inverse-kinematics branch
 // (some chain would need P_i reversed, theta_i + pi: not the home assembly);
 // kSingular: B = df/dq became singular on the way; kNoConvergence: the step did not shrink
 // below tolerance within max_iterations. q holds the last iterate in every case.
+// With `seed`: its sines and cosines serve the first evaluation when they are q_guess's, and on a
+// converged return it holds those of the last evaluation's pose (r.q unless a last step below
+// step_tol left it, see below); otherwise it is marked invalid. The result is the same bit for
+// bit with or without it.
 template <typename S>
-FkResult<S> forward_kinematics(const Vec3<S>& theta, const Vec3<S>& q_guess,
-                               int max_iterations = 20) {
+FkResult<S> forward_kinematics(const Vec3<S>& theta, const Vec3<S>& q_guess, int max_iterations,
+                               PoseTrig<S>* seed) {
   using std::abs;
   FkResult<S> r;
   r.q = q_guess;
+  const bool seeded = seed != nullptr && seed->holds(q_guess);
+  if (seed != nullptr) seed->valid = false;
   if (!all_finite(theta) || !all_finite(q_guess)) {
     r.status = KinStatus::kOutOfReach;
     return r;
@@ -302,26 +330,37 @@ FkResult<S> forward_kinematics(const Vec3<S>& theta, const Vec3<S>& q_guess,
   const S step_tol = S(64) * std::numeric_limits<S>::epsilon();
   const S f_tol = S(4) * std::numeric_limits<S>::epsilon();
   bool converged = false;
-  bool at_q = true;  // g was evaluated at r.q (false after a step)
+  bool at_q = true;  // the last evaluation was at r.q (false after a step)
   const Mat3<S> p_axes = intermediate_axes(theta);
-  ConstraintGradients<S> g;
-  Vec3<S> q_g = r.q;  // where g was evaluated
-  while (true) {
-    g = constraint_gradients_from_axes(p_axes, r.q);
+  // The pose part of each evaluation (R and S at q_g); A, M and B only where they are used: B for
+  // a step, A and M once at the end.
+  EulerTrig<S> trig;
+  Mat3<S> s_axes;
+  Vec3<S> q_g = r.q;  // where trig and s_axes were evaluated
+  const auto evaluate = [&](const EulerTrig<S>& t) {
+    trig = t;
+    s_axes = platform_axes_from_rotation(rotation(trig));
     q_g = r.q;
     at_q = true;
-    const Vec3<S> f = (g.p.cwiseProduct(g.s)).colwise().sum().transpose();
+  };
+  Vec3<S> a_diag;
+  Mat3<S> m;
+  while (true) {
+    evaluate(seeded && r.iterations == 0 ? seed->trig : euler_trig(r.q));
+    const Vec3<S> f = constraint_from_axes(p_axes, s_axes);
     if (f.cwiseAbs().maxCoeff() <= f_tol) {
       converged = true;
       break;
     }
     if (r.iterations >= max_iterations) break;
-    const S det_b = g.b.determinant();
+    constraint_rows(p_axes, s_axes, a_diag, m);
+    const Mat3<S> b = m * angular_velocity_matrix(trig);
+    const S det_b = b.determinant();
     if (!(abs(det_b) >= singular_threshold<S>())) {
       r.status = KinStatus::kSingular;
       return r;
     }
-    const Vec3<S> step = g.b.inverse() * f;
+    const Vec3<S> step = b.inverse() * f;
     r.q -= step;
     at_q = false;
     ++r.iterations;
@@ -339,25 +378,30 @@ FkResult<S> forward_kinematics(const Vec3<S>& theta, const Vec3<S>& q_guess,
   // cycle) a last step below step_tol leaves the evaluation before it: margins and branch that
   // far from the root differ in the last bits only, and an evaluation is a quarter of the pose
   // estimate's cost. In double the evaluation at the root, the bits the host's baselines hold.
-  if (!at_q && !std::is_same_v<S, float>) {
-    g = constraint_gradients_from_axes(p_axes, r.q);
-    q_g = r.q;
+  if (!at_q && !std::is_same_v<S, float>) evaluate(euler_trig(r.q));
+  if (seed != nullptr) *seed = {q_g, trig, true};
+  constraint_rows(p_axes, s_axes, a_diag, m);
+  r.a_margin = a_diag.cwiseAbs().minCoeff();
+  r.b_margin = abs(m.determinant());
+  // The same root must come out of the inverse kinematics, or it belongs to another branch, whose
+  // theta_i differs by pi; half of that separates the two robustly: |wrap(theta_i(IK) - theta_i)|
+  // <= pi/2. Without the atan2: theta_i(IK) is the direction of S_i's components (c_i, s_i) in
+  // the plane normal to N_i, theta_i's (cos, sin) are in P_i, and A_ii = (N_i x P_i) . S_i works
+  // out to -sigma_i (cos theta_i c_i + sin theta_i s_i) with sigma = (+1, +1, -1) (eq. 1's signs;
+  // inverse_dynamics.hpp: A = diag(-h_1, -h_2, h_3) on the home branch). So the angle is within
+  // pi/2 exactly when -sigma_i A_ii >= 0.
+  if (-a_diag(0) < S(0) || -a_diag(1) < S(0) || a_diag(2) < S(0)) {
+    r.status = KinStatus::kOutOfReach;
+    return r;
   }
-  r.a_margin = g.a_diag.cwiseAbs().minCoeff();
-  r.b_margin = abs(g.m.determinant());
-  // The same root must come out of the inverse kinematics, or it belongs to another branch.
-  const IkResult<S> back = all_finite(q_g) ? inverse_kinematics_from(g.r, g.s, q_g(0), g.trig.cb)
-                                           : inverse_kinematics(q_g);
-  // Another branch differs by pi in some theta_i; half of that separates the two robustly.
-  const S branch_tol = std::numbers::pi_v<S> / S(2);
-  for (int i = 0; i < 3; ++i) {
-    if (abs(wrap_angle(back.theta(i) - theta(i))) > branch_tol) {
-      r.status = KinStatus::kOutOfReach;
-      return r;
-    }
-  }
-  if (back.status == KinStatus::kSingular) r.status = KinStatus::kSingular;
+  if (ik_singular(s_axes)) r.status = KinStatus::kSingular;
   return r;
+}
+
+template <typename S>
+FkResult<S> forward_kinematics(const Vec3<S>& theta, const Vec3<S>& q_guess,
+                               int max_iterations = 20) {
+  return forward_kinematics<S>(theta, q_guess, max_iterations, nullptr);
 }
 
 }  // namespace hip::model
