@@ -18,6 +18,7 @@
 #include <algorithm>
 #include <array>
 #include <cerrno>
+#include <csignal>
 #include <cstdio>
 #include <cstring>
 #include <deque>
@@ -261,6 +262,11 @@ class World {
 }  // namespace
 
 int main(int argc, char** argv) {
+  // run_qemu_closed_loop.py kills QEMU once the session's budget line is out. A write to its pipe
+  // then fails with EPIPE and ends the loop, so the bridge still prints its last line; without
+  // this SIGPIPE killed it whenever QEMU died while the bridge was writing (a race that a loaded
+  // machine loses), and the session's summary was missing from the log.
+  std::signal(SIGPIPE, SIG_IGN);
   if (argc != 2) {
     std::fprintf(stderr, "usage: qemu_bridge DIR\n");
     return 2;

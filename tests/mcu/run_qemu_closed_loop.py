@@ -116,6 +116,8 @@ def main():
             failures.append("fault reported: " + line)
     if "can: semihosting bridge=open" not in out:
         failures.append("the image did not open the bridge")
+    if not re.search(r"^bridge: done ", bridge_out, re.M):
+        failures.append("the bridge ended without its last line (exit status %s)" % bridge.returncode)
     if not motion:
         failures.append("no motion line within %.0f s: the paper trajectory did not run to its end" % a.timeout)
         for f in failures:
