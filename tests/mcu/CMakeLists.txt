@@ -94,8 +94,11 @@ set(HIP_MCU_FIRMWARE_QEMU ${HIP_MCU_IMAGES}/hip_stm32f405_firmware_qemu.elf)
 ExternalProject_Add(hip_stm32f405_image
   SOURCE_DIR ${PROJECT_SOURCE_DIR}
   BINARY_DIR ${HIP_MCU_BUILD_DIR}
+  # No compiler launcher (a CMAKE_<LANG>_COMPILER_LAUNCHER=ccache in the environment would be
+  # inherited): mcu.image_size reads the compiler's call-graph side files (-fcallgraph-info),
+  # which ccache before 4.8 (Debian 12 has 4.7) does not reproduce on a cache hit.
   CMAKE_ARGS -DCMAKE_TOOLCHAIN_FILE=${PROJECT_SOURCE_DIR}/cmake/arm-none-eabi.cmake
-             -DCMAKE_BUILD_TYPE=Release
+             -DCMAKE_BUILD_TYPE=Release -DCMAKE_C_COMPILER_LAUNCHER= -DCMAKE_CXX_COMPILER_LAUNCHER=
   BUILD_COMMAND ${CMAKE_COMMAND} --build ${HIP_MCU_BUILD_DIR} --target hip_stm32f405_selftest
                 hip_stm32f405_firmware_odrive_v3 hip_stm32f405_firmware_plain_f405
                 hip_stm32f405_firmware_qemu
