@@ -9,6 +9,7 @@
 #include <cstdlib>
 #include <random>
 
+#include "hal/virtual/fault_injection.hpp"
 #include "tests/canopen/lockstep_rig.hpp"
 
 namespace hip::canopen {
@@ -258,6 +259,50 @@ TEST(CanopenMasterEmulator, AbsentDriveIsABootTimeoutAfterResets) {
   int resets = 0;
   for (const auto& l : rig.transcript()) resets += l.find(" 000#8201") != std::string::npos;
   EXPECT_EQ(resets, 3);
+}
+
+// A drive whose SDO answers come 60 ms late, past the master's 50 ms timeout: once during the
+// configuration (its 6th answer) and once at the start-up statusword read. The master asks again
+// each time; the late answers, which arrive during the next transfer, are dropped as the previous
+// transfer's, and the drive starts, configured as without the delays.
+TEST(CanopenMasterEmulator, LateSdoAnswersAreAskedAgainAndTheDriveStarts) {
+  const MasterConfig mc = test::LockstepRig::default_master_config(1);
+  const std::size_t steps = build_drive_config(mc.drive_params, 1).count;
+  test::LockstepRig rig({.drives = 1}, mc);
+  hal::FaultRules faults;
+  hal::FaultRule late{};
+  late.match = hal::CanFilter{0x581, 0x7FF, false, true};
+  late.decision.action = hal::FaultAction::kDelay;
+  late.decision.delay = 60'000'000;
+  late.after = 5;
+  late.count = 1;
+  ASSERT_TRUE(faults.add(late));
+  // The statusword read's answer: after every step's answers (a write and a read-back each, the
+  // three identity objects only read). A rule counts the frames it sees: the one delayed above is
+  // the first rule's, and its repeat's answer takes its place.
+  late.after = static_cast<std::uint32_t>(2 * steps - 3);
+  ASSERT_TRUE(faults.add(late));
+  rig.bus().set_fault_injector(&faults);
+  rig.start_recording();
+  ASSERT_TRUE(rig.start_up()) << master_phase_name(rig.master().phase()) << ": "
+                              << rig.master().error().name() << " step "
+                              << rig.master().error().config.step << " "
+                              << rig.master().error().config.what();
+  EXPECT_EQ(faults.applied(0), 1u);
+  EXPECT_EQ(faults.applied(1), 1u);
+  int status_reads = 0, requests = 0, aborts = 0;
+  for (const auto& l : rig.transcript()) {
+    status_reads += l.find(" 601#40416000") != std::string::npos;
+    requests += l.find(" 601#") != std::string::npos;
+    aborts += l.find(" 601#80") != std::string::npos;
+  }
+  EXPECT_EQ(aborts, 2);        // one per timeout
+  EXPECT_EQ(status_reads, 2);  // asked again after the timeout
+  // Every step's write and read-back, the statusword read, and the two repeats; the client's
+  // aborts after each timeout (601#80...) are requests on the wire too.
+  EXPECT_EQ(requests, static_cast<int>((steps - 3) + steps + 1 + 2 + 2));
+  EXPECT_EQ(rig.drive(0).od().get(od::kModesOfOperation), 10);
+  EXPECT_EQ(rig.drive(0).nmt_state(), NmtState::kOperational);
 }
 
 TEST(CanopenMasterEmulator, RefusedConfigurationNamesStepObjectAndAbort) {

@@ -30,7 +30,13 @@ bad --amplitude --axis 1 --amplitude 0
 bad --duration --axis 1 --duration 20
 bad none.toml --axis 1 --params "$tmp/none.toml"
 
+lock="$("$sim" --lockstep --step-response 2 --amplitude 0.02 --step-duration 0.5 --json 2>&1)" ||
+  fail "hip-sim --lockstep --step-response: $lock"
+printf '%s\n' "$lock" > "$tmp/lockstep.json"
+
 # One attempt on a fresh bench (bench_attempts runs it in a subshell; fail() ends the attempt).
+# The figures are compared inside it: a stall during the step spoils them as it would fail a
+# watch, and is repeated the same way.
 attempt() {
   bench_start
   bench_stable_ready
@@ -51,13 +57,7 @@ attempt() {
   # Stepped back: within a few encoder counts (0.088 deg each) of where it was.
   awk -v a="$theta_before" -v b="$theta_after" 'BEGIN { d = a - b; if (d < 0) d = -d; exit !(d < 0.3) }' ||
     fail "motor 2 not back at its held angle: $theta_before deg before, $theta_after deg after"
-}
-bench_attempts "the bench step" attempt
-lock="$("$sim" --lockstep --step-response 2 --amplitude 0.02 --step-duration 0.5 --json 2>&1)" ||
-  fail "hip-sim --lockstep --step-response: $lock"
-printf '%s\n' "$lock" > "$tmp/lockstep.json"
-
-"$py" - "$tmp/bench.json" "$tmp/lockstep.json" <<'PY' || fail "step figures against the lockstep's"
+  "$py" - "$tmp/bench.json" "$tmp/lockstep.json" <<'PY' || fail "step figures against the lockstep's"
 import json, sys
 b = json.load(open(sys.argv[1]))
 l = json.load(open(sys.argv[2]))
@@ -74,4 +74,7 @@ assert d_over <= TOL_OVER, d_over
 assert d_settle <= TOL_SETTLE, d_settle
 assert abs(b["steady_state_error_rad"]) < 0.0016, b["steady_state_error_rad"]  # one encoder count
 PY
+}
+bench_attempts "the bench step" attempt
+
 echo "hipctl step: ok ($bench_stalls attempt(s) repeated after a proven stall)"
