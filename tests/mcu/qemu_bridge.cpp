@@ -10,7 +10,8 @@
 // mechanism rests on its home lock until all three drives are in operation enabled. No bus timing
 // model: a frame takes no time on the wire. Usage: qemu_bridge DIR      (makes DIR/can_to_sim and
 // DIR/can_from_sim, prints "bridge: ready", serves until the image stops; then prints "bridge: done
-// ..." with what it saw)
+// ..." with what it saw; cut_exchange=1 there: the image stopped part-way through an exchange,
+// as when the test kills QEMU after the session's last line)
 #include <fcntl.h>
 #include <sys/stat.h>
 #include <unistd.h>
@@ -41,15 +42,26 @@ namespace {
 using namespace hip;
 namespace wire = hip::port::wire;
 
-bool read_all(int fd, void* p, std::size_t n) {
+// kEnd: the image's end of the pipe closed (QEMU stopped or was killed), possibly part-way
+// through an exchange: the test kills QEMU once the session's last line is out, while the image
+// still exchanges, and the image writes an exchange's header and its frames in two calls.
+enum class Read { kComplete, kEnd, kError };
+
+Read read_all(int fd, void* p, std::size_t n, bool& partial) {
   auto* b = static_cast<char*>(p);
+  partial = false;
   while (n > 0) {
     const ssize_t r = ::read(fd, b, n);
-    if (r <= 0) return false;
+    if (r == 0) return Read::kEnd;
+    if (r < 0) {
+      if (errno == EINTR) continue;
+      return Read::kError;
+    }
     b += r;
     n -= static_cast<std::size_t>(r);
+    partial = n > 0;
   }
-  return true;
+  return Read::kComplete;
 }
 
 bool write_all(int fd, const void* p, std::size_t n) {
@@ -294,13 +306,27 @@ int main(int argc, char** argv) {
   std::vector<hal::CanFrame> frames;
   std::array<wire::Frame, wire::kMaxFrames> buf{};
   std::uint64_t exchanges = 0;
+  bool cut = false;  // the image stopped part-way through an exchange
   for (;;) {
     wire::Header h;
-    if (!read_all(in, &h, sizeof h)) break;
-    if (h.magic != wire::kMagic || h.count > wire::kMaxFrames ||
-        !read_all(in, buf.data(), h.count * sizeof(wire::Frame))) {
-      std::fprintf(stderr, "qemu_bridge: malformed exchange from the image\n");
+    bool partial = false;
+    Read got = read_all(in, &h, sizeof h, partial);
+    if (got == Read::kComplete && (h.magic != wire::kMagic || h.count > wire::kMaxFrames)) {
+      std::fprintf(stderr, "qemu_bridge: malformed exchange from the image (magic %#x, %u frames)\n",
+                   static_cast<unsigned>(h.magic), static_cast<unsigned>(h.count));
       return 1;
+    }
+    if (got == Read::kComplete) {
+      got = read_all(in, buf.data(), h.count * sizeof(wire::Frame), partial);
+      partial = partial || got == Read::kEnd;  // the header without its frames
+    }
+    if (got == Read::kError) {
+      std::fprintf(stderr, "qemu_bridge: reading the image's pipe: %s\n", std::strerror(errno));
+      return 1;
+    }
+    if (got == Read::kEnd) {
+      cut = partial;
+      break;
     }
     frames.clear();
     for (std::uint32_t i = 0; i < h.count; ++i) frames.push_back(wire::from_wire(buf[i]));
@@ -318,9 +344,9 @@ int main(int argc, char** argv) {
   }
   std::printf(
       "bridge: done exchanges=%llu syncs=%llu t=%.3f s mode=%d moved=%d session_step=%d "
-      "stopped_midway=%d\n",
+      "stopped_midway=%d cut_exchange=%d\n",
       static_cast<unsigned long long>(exchanges), static_cast<unsigned long long>(world.syncs()),
       static_cast<double>(world.now()) * 1e-9, static_cast<int>(world.mode()),
-      world.moved() ? 1 : 0, world.step(), world.stopped_midway() ? 1 : 0);
+      world.moved() ? 1 : 0, world.step(), world.stopped_midway() ? 1 : 0, cut ? 1 : 0);
   return 0;
 }
