@@ -312,7 +312,8 @@ int main(int argc, char** argv) {
     bool partial = false;
     Read got = read_all(in, &h, sizeof h, partial);
     if (got == Read::kComplete && (h.magic != wire::kMagic || h.count > wire::kMaxFrames)) {
-      std::fprintf(stderr, "qemu_bridge: malformed exchange from the image (magic %#x, %u frames)\n",
+      std::fprintf(stderr,
+                   "qemu_bridge: malformed exchange from the image (magic %#x, %u frames)\n",
                    static_cast<unsigned>(h.magic), static_cast<unsigned>(h.count));
       return 1;
     }
