@@ -134,9 +134,21 @@ void add_identify_command(CLI::App& app) {
   cmd->add_option("--period", rig.period, "rig run: the excitation's period in s")
       ->capture_default_str()
       ->check(port::finite_in(0.5, 6.5, "seconds"));
+  cmd->add_option("--periods", rig.periods,
+                  "rig run: periods of the excitation in each run (the fit needs about 3 s)")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 8));
   cmd->add_option("--harmonics", rig.harmonics, "rig run: the excitation's harmonics")
       ->capture_default_str()
       ->check(CLI::Range(1, 8));
+  static const std::map<std::string, RigTorqueSource> sources{
+      {"commanded", RigTorqueSource::kCommanded}, {"actual", RigTorqueSource::kActual}};
+  cmd->add_option("--torque", rig.torque,
+                  "rig run: the torques fitted: commanded (one run, the joint stays enabled) or "
+                  "actual (the drives' 6077, three runs with a disable between: needs holding "
+                  "brakes)")
+      ->transform(CLI::CheckedTransformer(sources, CLI::ignore_case))
+      ->default_str("commanded");
   cmd->add_option("--seed", rig.seed, "rig run: the excitation search's seed")
       ->capture_default_str();
   cmd->add_option("--timeout", rig.timeout, "rig run: seconds to wait for each answer")

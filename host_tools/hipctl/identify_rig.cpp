@@ -12,13 +12,16 @@
 #include <vector>
 
 #include "firmware/control/mode_machine.hpp"
+#include "firmware/model/kinematics.hpp"
 #include "host_tools/hipctl/bus_arg.hpp"
 #include "host_tools/hipctl/capture_client.hpp"
 #include "host_tools/hipctl/cli_error.hpp"
 #include "host_tools/hipctl/motion_client.hpp"
 #include "host_tools/hipctl/trajectory_file.hpp"
+#include "sim/identify/band_limit.hpp"
 #include "sim/identify/base_parameters.hpp"
 #include "sim/identify/excitation.hpp"
+#include "sim/identify/fit.hpp"
 
 namespace hip::tools {
 namespace {
@@ -35,10 +38,18 @@ constexpr int kMaxShift = 1000;  // cycles: how far two runs' starts may differ
 // it the runs approach the start from different rest poses, and those cycles are left out.
 constexpr double kRunsAgree = 5e-3;
 constexpr std::uint8_t kFitParts = 1u << 1 | 1u << app::kCaptureTorqueActualPart;
+// The commanded-torque run's parts: measured angles (1), commanded torques (4) and each cycle's
+// start (5: a controller that missed ticks has a gap there).
+constexpr std::uint8_t kCommandedParts = 1u << 1 | 1u << 4 | 1u << 5;
+// rad RMS: the captured period's motor angles agree with the excitation's planned ones within
+// this (the tracking error is hundredths of a degree); more, and the capture is not the excitation.
+constexpr double kPlanAgree = 5e-3;
 
 struct Run {
   std::vector<Vec3d> theta;
   std::vector<double> tau;  // the probed motor's actual torque, N m
+  std::vector<Vec3d> tau3;  // the commanded run's three motor torques, N m
+  std::vector<double> t;    // s, each sample's cycle start since the first's (commanded run)
   std::size_t filled = 0;   // cycles without it (filled from their neighbours)
 };
 
@@ -122,6 +133,121 @@ Run capture_run(HostClient& c, int drive, std::size_t cycles, double period) {
   return run;
 }
 
+// The excitation's planned motor angles, one per cycle over one period.
+std::vector<Vec3d> planned_theta(const identify::Excitation& e, int periods) {
+  std::vector<Vec3d> plan;
+  const auto n = static_cast<std::size_t>(std::lround(e.period * periods * 1e3));
+  for (std::size_t i = 0; i < n; ++i) {
+    Vec3d q, qd, qdd;
+    e.sample(1e-3 * static_cast<double>(i), q, qd, qdd);
+    const model::IkResult<double> ik = model::inverse_kinematics<double>(q);
+    if (ik.status != model::KinStatus::kOk)
+      throw Failure(fmt::format("identify: the excitation leaves the kinematics' reach at {:.3f} s",
+                                1e-3 * static_cast<double>(i)));
+    plan.push_back(ik.theta);
+  }
+  return plan;
+}
+
+// One run with the commanded torques (part 4), the joint enabled before and after.
+Run commanded_run(HostClient& c, std::size_t cycles, double period, const std::string& raw) {
+  if (c.fresh_status().mode != static_cast<unsigned>(control::Mode::kEnabled)) {
+    const HostReplyInfo e = c.command(host::Command::kEnable);
+    if (!e.accepted()) throw Failure(fmt::format("identify: enable: {}", e.text()));
+    wait_mode(c, control::Mode::kEnabled, 3.0, "identify: enable");
+  }
+  (void)arm_capture(c, cycles, 1e-3 * static_cast<double>(cycles));
+  const HostReplyInfo r = c.command(host::Command::kRunTrajectory, 1);
+  if (!r.accepted()) throw Failure(fmt::format("identify: run the excitation: {}", r.text()));
+  fmt::print("identify: the excitation run (commanded torques)\n");
+  follow_motion(c, "identify", 30.0 + period);
+  const std::size_t got = wait_captured(c, cycles);
+  if (got < cycles)
+    throw Failure(fmt::format("identify: the controller recorded {} of {} cycles", got, cycles));
+  const CaptureRecord rec = fetch_capture(c, cycles, kCommandedParts);
+  Run run;
+  for (const app::CaptureSample& s : rec.samples) {
+    run.theta.emplace_back(s.values[3] * host::kAngleScale, s.values[4] * host::kAngleScale,
+                           s.values[5] * host::kAngleScale);
+    run.tau.push_back(0);
+    run.tau3.emplace_back(s.values[12] * host::kTorqueScale, s.values[13] * host::kTorqueScale,
+                          s.values[14] * host::kTorqueScale);
+    run.t.push_back(1e-6 * s.t_us);
+  }
+  // The whole capture as it came (the approach and the stop too), for a look when the fit or
+  // the alignment with the plan fails.
+  std::ofstream o(raw, std::ios::binary);
+  o << "t,theta1,theta2,theta3,tau1,tau2,tau3,mode,deadline_miss\n";
+  for (std::size_t i = 0; i < run.t.size(); ++i)
+    o << fmt::format("{},{},{},{},{},{},{},{},{}\n", run.t[i], run.theta[i](0), run.theta[i](1),
+                     run.theta[i](2), run.tau3[i](0), run.tau3[i](1), run.tau3[i](2),
+                     rec.samples[i].mode, rec.samples[i].flags & app::kCaptureDeadlineMiss);
+  if (!o) throw Failure(fmt::format("cannot write {}", raw));
+  return run;
+}
+
+// The capture on the controller's cycle grid. A controller process that missed ticks (a late
+// wake-up on a loaded host) records nothing for them, and its next sample starts late: each
+// sample's cycle is its start rounded to the period, and the cycles between two samples are
+// filled, the angles linearly and the torque held (the drives held the last command meanwhile:
+// that is the torque the motors gave). Gaps over kMaxFill cycles are a stalled run: Failure.
+Run on_cycle_grid(const Run& run, std::size_t& filled) {
+  constexpr std::int64_t kMaxFill = 10;
+  Run g;
+  std::int64_t prev = -1;
+  for (std::size_t i = 0; i < run.t.size(); ++i) {
+    std::int64_t k = std::llround(run.t[i] * 1e3);
+    if (k <= prev) k = prev + 1;  // a late cycle's start rounded onto the next one's
+    if (prev >= 0 && k - prev - 1 > kMaxFill)
+      throw Failure(fmt::format(
+          "identify: the controller missed {} cycles during the run (at {:.3f} s of the capture): "
+          "a stall; run it again",
+          k - prev - 1, run.t[i]));
+    for (std::int64_t m = prev + 1; prev >= 0 && m < k; ++m) {
+      const double w = double(m - prev) / double(k - prev);
+      g.theta.push_back(run.theta[i - 1] + w * (run.theta[i] - run.theta[i - 1]));
+      g.tau3.push_back(run.tau3[i - 1]);
+      ++filled;
+    }
+    g.theta.push_back(run.theta[i]);
+    g.tau3.push_back(run.tau3[i]);
+    prev = k;
+  }
+  g.tau.assign(g.theta.size(), 0.0);
+  return g;
+}
+
+// The recording of the commanded run: the stretch whose angles are nearest the plan.
+void commanded_recording(const Run& captured, const std::vector<Vec3d>& plan,
+                         RigIdentifyResult& res) {
+  const Run run = on_cycle_grid(captured, res.filled);
+  const std::size_t n = plan.size();
+  double best = std::numeric_limits<double>::infinity();
+  std::size_t at = 0;
+  for (std::size_t d = 0; d + n <= run.theta.size(); ++d) {
+    double sq = 0;
+    for (std::size_t i = 0; i < n && sq < best; ++i)
+      sq += (run.theta[d + i] - plan[i]).squaredNorm();
+    if (sq < best) {
+      best = sq;
+      at = d;
+    }
+  }
+  res.repeat_rms = std::sqrt(best / static_cast<double>(3 * n));
+  if (!(res.repeat_rms <= kPlanAgree))
+    throw Failure(fmt::format(
+        "identify: no stretch of the capture follows the excitation: the nearest differs from the "
+        "planned motor angles by {:.2e} rad RMS (more than {:.0e})",
+        res.repeat_rms, kPlanAgree));
+  res.shifts[0] = static_cast<int>(at);
+  res.trimmed = run.theta.size() - n;
+  for (std::size_t i = 0; i < n; ++i) {
+    res.recording.t.push_back(1e-3 * static_cast<double>(i));
+    res.recording.theta.push_back(run.theta[at + i]);
+    res.recording.tau.push_back(run.tau3[at + i]);
+  }
+}
+
 // The shift d (cycles) with run b's sample i + d nearest run a's sample i, over the overlap.
 int align(const Run& a, const Run& b) {
   int best = 0;
@@ -151,13 +277,42 @@ void write_recording(const std::string& path, const identify::Recording& r) {
   if (!o) throw Failure(fmt::format("cannot write {}", path));
 }
 
+// The fit takes its rows band-limited and decimated (band_limit.hpp): a recording of n cycles
+// keeps about (n - 2 fs / fc) / (fs / 2.5 fc) of them, and needs 2 / 3 of a row per base parameter
+// (fit.cpp). Counted as the fit will, before anything is sent: a run too short is bad input.
+void check_fit_length(const identify::BaseParameters& b, const RigIdentifyOptions& o) {
+  const auto n = static_cast<std::size_t>(std::lround(o.period * o.periods * 1e3));
+  std::vector<double> t(n);
+  for (std::size_t i = 0; i < n; ++i) t[i] = 1e-3 * static_cast<double>(i);
+  const auto rows = static_cast<Eigen::Index>(3 * n);
+  std::size_t kept = 0;
+  try {
+    kept = identify::band_limit(Eigen::MatrixXd::Zero(rows, 1), Eigen::VectorXd::Zero(rows), t,
+                                identify::FitOptions{}.bandwidth_hz)
+               .t.size();
+  } catch (const std::invalid_argument&) {  // shorter than the filter's window: none kept
+  }
+  if (3 * kept < 2 * static_cast<std::size_t>(b.rank))
+    throw BadInput(fmt::format(
+        "identify: --period {} s x --periods {}: {:.1f} s of excitation leave the fit {} "
+        "band-limited samples, too few for {} base parameters (it needs {}): a longer period or "
+        "more periods",
+        o.period, o.periods, o.period * o.periods, kept, b.rank, (2 * b.rank + 2) / 3));
+}
+
 }  // namespace
 
 RigIdentifyResult run_rig_identification(const RigIdentifyOptions& o,
                                          const model::Parameters<double>& nominal,
                                          const std::string& out_dir) {
   RigIdentifyResult res;
+  if (o.torque == RigTorqueSource::kActual && !nominal.brake.fitted)
+    throw BadInput(
+        "identify: --torque actual disables the drives between its three runs, and the nominal "
+        "parameters have no holding brake ([brake] fitted = false): the joint would drop. Use "
+        "--torque commanded, or --params with the rig's brakes");
   const identify::BaseParameters b = identify::find_base_parameters(nominal);
+  check_fit_length(b, o);
   identify::ExcitationSearch search;
   search.period = o.period;
   search.harmonics = o.harmonics;
@@ -172,24 +327,39 @@ RigIdentifyResult run_rig_identification(const RigIdentifyOptions& o,
   }
   fmt::print("identify: excitation {:.2f} s, {} harmonics, condition number {:.1f}\n", o.period,
              o.harmonics, res.condition);
+  if (o.periods > 1) fmt::print("identify: {} periods in each run\n", o.periods);
   const std::string table = out_dir + "/identify_excitation.csv";
   {
     std::ofstream t(table, std::ios::binary);
-    t << identify::table_text(e, kTableStep, 1);
+    t << identify::table_text(e, kTableStep, o.periods);
     if (!t) throw Failure(fmt::format("cannot write {}", table));
   }
-  const auto cycles = static_cast<std::size_t>(std::lround(o.period * 1e3)) + kCaptureMargin;
+  const double length = o.period * o.periods;  // s of excitation in one run
+  const auto cycles = static_cast<std::size_t>(std::lround(length * 1e3)) + kCaptureMargin;
   if (cycles > app::kCaptureCapacity)
     throw BadInput(
-        fmt::format("identify: --period {} s needs {} captured cycles, more than the "
-                    "controller's capacity of {}",
-                    o.period, cycles, app::kCaptureCapacity));
+        fmt::format("identify: --period {} s x --periods {} needs {} captured cycles, more than "
+                    "the controller's capacity of {}",
+                    o.period, o.periods, cycles, app::kCaptureCapacity));
   HostClient c(open_bus_or_throw(o.bus), o.bus, o.timeout);
   (void)c.fresh_status();
   upload_table(c, table, read_trajectory_file(table));
   const auto t0 = std::chrono::steady_clock::now();
+  if (o.torque == RigTorqueSource::kCommanded) {
+    const Run run = commanded_run(c, cycles, length, out_dir + "/identify_capture.csv");
+    res.fetch_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    commanded_recording(run, planned_theta(e, o.periods), res);
+    write_recording(out_dir + "/identify_recording.csv", res.recording);
+    fmt::print(
+        "identify: 1 run of {} cycles, the excitation's {} from cycle {} (the run's angles differ "
+        "from the planned ones by {:.2e} rad RMS); {} cycles the controller missed, filled; {:.1f} "
+        "s from the run's start to the fetch's end; the joint is left enabled, holding the "
+        "excitation's start pose\n",
+        cycles, res.recording.t.size(), res.shifts[0], res.repeat_rms, res.filled, res.fetch_s);
+    return res;
+  }
   std::vector<Run> runs;
-  for (int k = 1; k <= 3; ++k) runs.push_back(capture_run(c, k, cycles, o.period));
+  for (int k = 1; k <= 3; ++k) runs.push_back(capture_run(c, k, cycles, length));
   (void)c.command(host::Command::kDisable);
   wait_mode(c, control::Mode::kReady, 2.0, "identify: disable");
   set_torque_probe(c, 0);
@@ -227,11 +397,11 @@ RigIdentifyResult run_rig_identification(const RigIdentifyOptions& o,
   res.trimmed = static_cast<std::size_t>((first - lo) + (hi - last));
   lo = first;
   hi = last;
-  if (hi - lo < static_cast<int>(0.9e3 * o.period))
+  if (hi - lo < static_cast<int>(0.9e3 * length))
     throw Failure(fmt::format(
         "identify: the three runs agree within {:.0e} rad over {} cycles only, less than 90 % of "
         "the excitation's {:.0f}",
-        kRunsAgree, std::max(0, hi - lo), 1e3 * o.period));
+        kRunsAgree, std::max(0, hi - lo), 1e3 * length));
   double sq = 0;
   for (int i = lo; i < hi; ++i) {
     Vec3d mean = Vec3d::Zero();

@@ -65,22 +65,21 @@ if(TARGET hipctl AND TARGET hip-sim AND TARGET hip-firmware)
                    $<TARGET_FILE:hipctl> $<TARGET_FILE:hip-firmware> $<TARGET_FILE:hip-sim> ${HIP_PYTHON})
   set_tests_properties(host_tools.hipctl_capture PROPERTIES TIMEOUT 120 RUN_SERIAL TRUE LABELS "realtime;python")
 endif()
-# hipctl identify --bus: the excitation run three times on hip-sim in real time, one drive's actual
-# torque per run (the torque probe), fitted. Short form: 2 s, 2 harmonics (condition 3435.9);
-# long form: 6 s, 5 harmonics (the capture holds the period plus the approach, 8192 cycles).
-# Both labelled long until they pass here: the controller faults at the disable after the first
-# run's fetch (overspeed or feedback_missing), which is not yet explained.
+# hipctl identify --bus on hip-sim in real time. Default form: the commanded torques of one run
+# of 2 periods of 2 s, 2 harmonics (condition 3435.9; residual measured 2.5-2.9 % of peak). Long forms:
+# 6 s, 5 harmonics, 1 period (condition 97.2); and the drives' actual torques (the torque probe,
+# three runs with a disable between, on a plant and a controller with holding brakes), labelled
+# long: its runs take two minutes, and here a drive's TPDOs came late in hundreds of cycles of
+# one of its runs (see the README).
 if(TARGET hipctl AND TARGET hip-sim AND TARGET hip-firmware)
-  add_test(NAME host_tools.hipctl_identify_rig
-           COMMAND ${HIPCTL_NETNS} ${CMAKE_CURRENT_SOURCE_DIR}/test_hipctl_identify_rig.sh
-                   $<TARGET_FILE:hipctl> $<TARGET_FILE:hip-firmware> $<TARGET_FILE:hip-sim> ${HIP_PYTHON}
-                   2 2 5.5 3435.9)
-  set_tests_properties(host_tools.hipctl_identify_rig PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE LABELS "realtime;python;long")
-  add_test(NAME host_tools.hipctl_identify_rig_long
-           COMMAND ${HIPCTL_NETNS} ${CMAKE_CURRENT_SOURCE_DIR}/test_hipctl_identify_rig.sh
-                   $<TARGET_FILE:hipctl> $<TARGET_FILE:hip-firmware> $<TARGET_FILE:hip-sim> ${HIP_PYTHON}
-                   6 5 5.5 97.2)
+  set(identify_rig ${HIPCTL_NETNS} ${CMAKE_CURRENT_SOURCE_DIR}/test_hipctl_identify_rig.sh
+      $<TARGET_FILE:hipctl> $<TARGET_FILE:hip-firmware> $<TARGET_FILE:hip-sim> ${HIP_PYTHON})
+  add_test(NAME host_tools.hipctl_identify_rig COMMAND ${identify_rig} commanded 2 2 2 3.5 3435.9)
+  set_tests_properties(host_tools.hipctl_identify_rig PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE LABELS "realtime;python")
+  add_test(NAME host_tools.hipctl_identify_rig_long COMMAND ${identify_rig} commanded 6 1 5 9.9 97.2)
   set_tests_properties(host_tools.hipctl_identify_rig_long PROPERTIES TIMEOUT 600 RUN_SERIAL TRUE LABELS "realtime;python;long")
+  add_test(NAME host_tools.hipctl_identify_rig_actual COMMAND ${identify_rig} actual 2 2 2 9.9 3435.9)
+  set_tests_properties(host_tools.hipctl_identify_rig_actual PROPERTIES TIMEOUT 900 RUN_SERIAL TRUE LABELS "realtime;python;long")
 endif()
 # hipctl step: one motor's step response over the bus (the capture of every cycle), against the
 # lockstep step response of the same step.
