@@ -36,6 +36,7 @@ add_executable(hipctl
   params_command.cpp
   identify_command.cpp
   identify_rig.cpp
+  rig_run_alignment.cpp
   gains_command.cpp
   step_command.cpp
 )

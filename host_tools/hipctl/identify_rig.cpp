@@ -17,6 +17,7 @@
 #include "host_tools/hipctl/capture_client.hpp"
 #include "host_tools/hipctl/cli_error.hpp"
 #include "host_tools/hipctl/motion_client.hpp"
+#include "host_tools/hipctl/rig_run_alignment.hpp"
 #include "host_tools/hipctl/trajectory_file.hpp"
 #include "sim/identify/band_limit.hpp"
 #include "sim/identify/base_parameters.hpp"
@@ -27,31 +28,20 @@ namespace hip::tools {
 namespace {
 
 namespace host = app::host;
-using identify::Vec3d;
 
 constexpr double kTableStep = 0.01;  // s between table rows (the controller splines them)
 // Cycles captured beyond one period: the run's start after the arm, the approach (from where the
 // disabled joint came to rest) and the stop.
 constexpr std::size_t kCaptureMargin = 1500;
-constexpr int kMaxShift = 1000;  // cycles: how far two runs' starts may differ
 // rad: the aligned runs' angles agree within this from the excitation's start to its end; before
 // it the runs approach the start from different rest poses, and those cycles are left out.
 constexpr double kRunsAgree = 5e-3;
-constexpr std::uint8_t kFitParts = 1u << 1 | 1u << app::kCaptureTorqueActualPart;
+constexpr std::uint8_t kFitParts = 1u << 1 | 1u << 5 | 1u << app::kCaptureTorqueActualPart;
 // The commanded-torque run's parts: measured angles (1), commanded torques (4) and each cycle's
 // start (5: a controller that missed ticks has a gap there).
 constexpr std::uint8_t kCommandedParts = 1u << 1 | 1u << 4 | 1u << 5;
-// rad RMS: the captured period's motor angles agree with the excitation's planned ones within
-// this (the tracking error is hundredths of a degree); more, and the capture is not the excitation.
-constexpr double kPlanAgree = 5e-3;
 
-struct Run {
-  std::vector<Vec3d> theta;
-  std::vector<double> tau;  // the probed motor's actual torque, N m
-  std::vector<Vec3d> tau3;  // the commanded run's three motor torques, N m
-  std::vector<double> t;    // s, each sample's cycle start since the first's (commanded run)
-  std::size_t filled = 0;   // cycles without it (filled from their neighbours)
-};
+using Run = RigRun;
 
 void wait_mode(HostClient& c, control::Mode m, double limit_s, std::string_view what) {
   const auto t0 = std::chrono::steady_clock::now();
@@ -106,16 +96,21 @@ Run capture_run(HostClient& c, int drive, std::size_t cycles, double period) {
                               got, cycles));
   const CaptureRecord rec = fetch_capture(c, cycles, kFitParts);
   // A cycle whose TPDO1 came after the collect deadline has no actual torque (the angle is the
-  // last one): such cycles are filled from their neighbours, and counted.
-  Run run;
-  std::vector<std::size_t> gaps;
+  // last one): such cycles are filled from their neighbours, and counted; so are the cycles the
+  // controller missed (on_cycle_grid).
+  Run captured;
   for (const app::CaptureSample& s : rec.samples) {
     const std::int16_t t = s.values[15 + static_cast<std::size_t>(drive - 1)];
-    if (t == app::kCaptureNotMeasured) gaps.push_back(run.tau.size());
-    run.theta.emplace_back(s.values[3] * host::kAngleScale, s.values[4] * host::kAngleScale,
-                           s.values[5] * host::kAngleScale);
-    run.tau.push_back(t == app::kCaptureNotMeasured ? std::nan("") : t * host::kTorqueScale);
+    captured.theta.emplace_back(s.values[3] * host::kAngleScale, s.values[4] * host::kAngleScale,
+                                s.values[5] * host::kAngleScale);
+    captured.tau.push_back(t == app::kCaptureNotMeasured ? std::nan("") : t * host::kTorqueScale);
+    captured.t.push_back(1e-6 * s.t_us);
   }
+  std::size_t missed = 0;
+  Run run = on_cycle_grid(captured, missed);
+  std::vector<std::size_t> gaps;
+  for (std::size_t i = 0; i < run.tau.size(); ++i)
+    if (std::isnan(run.tau[i])) gaps.push_back(i);
   if (gaps.size() * 50 > run.tau.size())
     throw Failure(
         fmt::format("identify: run {}: drive {}'s actual torque is missing in {} of {} "
@@ -129,24 +124,8 @@ Run capture_run(HostClient& c, int drive, std::size_t cycles, double period) {
     const double b = std::isnan(run.tau[hi]) ? a : run.tau[hi];
     run.tau[i] = hi == lo ? a : a + (b - a) * double(i - lo) / double(hi - lo);
   }
-  run.filled = gaps.size();
+  run.filled = gaps.size() + missed;
   return run;
-}
-
-// The excitation's planned motor angles, one per cycle over one period.
-std::vector<Vec3d> planned_theta(const identify::Excitation& e, int periods) {
-  std::vector<Vec3d> plan;
-  const auto n = static_cast<std::size_t>(std::lround(e.period * periods * 1e3));
-  for (std::size_t i = 0; i < n; ++i) {
-    Vec3d q, qd, qdd;
-    e.sample(1e-3 * static_cast<double>(i), q, qd, qdd);
-    const model::IkResult<double> ik = model::inverse_kinematics<double>(q);
-    if (ik.status != model::KinStatus::kOk)
-      throw Failure(fmt::format("identify: the excitation leaves the kinematics' reach at {:.3f} s",
-                                1e-3 * static_cast<double>(i)));
-    plan.push_back(ik.theta);
-  }
-  return plan;
 }
 
 // One run with the commanded torques (part 4), the joint enabled before and after.
@@ -184,87 +163,6 @@ Run commanded_run(HostClient& c, std::size_t cycles, double period, const std::s
                      rec.samples[i].mode, rec.samples[i].flags & app::kCaptureDeadlineMiss);
   if (!o) throw Failure(fmt::format("cannot write {}", raw));
   return run;
-}
-
-// The capture on the controller's cycle grid. A controller process that missed ticks (a late
-// wake-up on a loaded host) records nothing for them, and its next sample starts late: each
-// sample's cycle is its start rounded to the period, and the cycles between two samples are
-// filled, the angles linearly and the torque held (the drives held the last command meanwhile:
-// that is the torque the motors gave). Gaps over kMaxFill cycles are a stalled run: Failure.
-Run on_cycle_grid(const Run& run, std::size_t& filled) {
-  constexpr std::int64_t kMaxFill = 10;
-  Run g;
-  std::int64_t prev = -1;
-  for (std::size_t i = 0; i < run.t.size(); ++i) {
-    std::int64_t k = std::llround(run.t[i] * 1e3);
-    if (k <= prev) k = prev + 1;  // a late cycle's start rounded onto the next one's
-    if (prev >= 0 && k - prev - 1 > kMaxFill)
-      throw Failure(fmt::format(
-          "identify: the controller missed {} cycles during the run (at {:.3f} s of the capture): "
-          "a stall; run it again",
-          k - prev - 1, run.t[i]));
-    for (std::int64_t m = prev + 1; prev >= 0 && m < k; ++m) {
-      const double w = double(m - prev) / double(k - prev);
-      g.theta.push_back(run.theta[i - 1] + w * (run.theta[i] - run.theta[i - 1]));
-      g.tau3.push_back(run.tau3[i - 1]);
-      ++filled;
-    }
-    g.theta.push_back(run.theta[i]);
-    g.tau3.push_back(run.tau3[i]);
-    prev = k;
-  }
-  g.tau.assign(g.theta.size(), 0.0);
-  return g;
-}
-
-// The recording of the commanded run: the stretch whose angles are nearest the plan.
-void commanded_recording(const Run& captured, const std::vector<Vec3d>& plan,
-                         RigIdentifyResult& res) {
-  const Run run = on_cycle_grid(captured, res.filled);
-  const std::size_t n = plan.size();
-  double best = std::numeric_limits<double>::infinity();
-  std::size_t at = 0;
-  for (std::size_t d = 0; d + n <= run.theta.size(); ++d) {
-    double sq = 0;
-    for (std::size_t i = 0; i < n && sq < best; ++i)
-      sq += (run.theta[d + i] - plan[i]).squaredNorm();
-    if (sq < best) {
-      best = sq;
-      at = d;
-    }
-  }
-  res.repeat_rms = std::sqrt(best / static_cast<double>(3 * n));
-  if (!(res.repeat_rms <= kPlanAgree))
-    throw Failure(fmt::format(
-        "identify: no stretch of the capture follows the excitation: the nearest differs from the "
-        "planned motor angles by {:.2e} rad RMS (more than {:.0e})",
-        res.repeat_rms, kPlanAgree));
-  res.shifts[0] = static_cast<int>(at);
-  res.trimmed = run.theta.size() - n;
-  for (std::size_t i = 0; i < n; ++i) {
-    res.recording.t.push_back(1e-3 * static_cast<double>(i));
-    res.recording.theta.push_back(run.theta[at + i]);
-    res.recording.tau.push_back(run.tau3[at + i]);
-  }
-}
-
-// The shift d (cycles) with run b's sample i + d nearest run a's sample i, over the overlap.
-int align(const Run& a, const Run& b) {
-  int best = 0;
-  double best_err = std::numeric_limits<double>::infinity();
-  const int n = static_cast<int>(a.theta.size());
-  for (int d = -kMaxShift; d <= kMaxShift; ++d) {
-    double err = 0;
-    int count = 0;
-    for (int i = std::max(0, -d); i < n && i + d < static_cast<int>(b.theta.size()); ++i, ++count)
-      err += (a.theta[static_cast<std::size_t>(i)] - b.theta[static_cast<std::size_t>(i + d)])
-                 .squaredNorm();
-    if (count > n / 2 && err / count < best_err) {
-      best_err = err / count;
-      best = d;
-    }
-  }
-  return best;
 }
 
 void write_recording(const std::string& path, const identify::Recording& r) {
@@ -348,14 +246,19 @@ RigIdentifyResult run_rig_identification(const RigIdentifyOptions& o,
   if (o.torque == RigTorqueSource::kCommanded) {
     const Run run = commanded_run(c, cycles, length, out_dir + "/identify_capture.csv");
     res.fetch_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    commanded_recording(run, planned_theta(e, o.periods), res);
+    const Run grid = on_cycle_grid(run, res.filled);
+    const std::vector<Vec3d> plan = planned_theta(e, o.periods);
+    const std::size_t at = excitation_start(grid.theta, plan, res.plan_rms);
+    res.shifts[0] = static_cast<int>(at);
+    res.trimmed = grid.theta.size() - plan.size();
+    keep_excitation(grid.theta, grid.tau3, at, plan.size(), res.recording);
     write_recording(out_dir + "/identify_recording.csv", res.recording);
     fmt::print(
         "identify: 1 run of {} cycles, the excitation's {} from cycle {} (the run's angles differ "
         "from the planned ones by {:.2e} rad RMS); {} cycles the controller missed, filled; {:.1f} "
         "s from the run's start to the fetch's end; the joint is left enabled, holding the "
         "excitation's start pose\n",
-        cycles, res.recording.t.size(), res.shifts[0], res.repeat_rms, res.filled, res.fetch_s);
+        cycles, res.recording.t.size(), res.shifts[0], res.plan_rms, res.filled, res.fetch_s);
     return res;
   }
   std::vector<Run> runs;
@@ -365,11 +268,13 @@ RigIdentifyResult run_rig_identification(const RigIdentifyOptions& o,
   set_torque_probe(c, 0);
   res.fetch_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 
-  int lo = 0, hi = static_cast<int>(cycles);
+  // Run 0's sample i is run k's i + shifts[k]; lo..hi is where all three have it.
+  int lo = 0, hi = static_cast<int>(runs[0].theta.size());
   for (int k = 0; k < 3; ++k) {
-    res.shifts[k] = align(runs[0], runs[static_cast<std::size_t>(k)]);
+    const Run& r = runs[static_cast<std::size_t>(k)];
+    res.shifts[k] = align(runs[0], r);
     lo = std::max(lo, -res.shifts[k]);
-    hi = std::min(hi, static_cast<int>(cycles) - res.shifts[k]);
+    hi = std::min(hi, static_cast<int>(r.theta.size()) - res.shifts[k]);
   }
   // The approaches differ (each run starts where the joint rested), the excitations agree: the
   // recording is the stretch after the last disagreement in the first half, before the first
@@ -403,6 +308,7 @@ RigIdentifyResult run_rig_identification(const RigIdentifyOptions& o,
         "the excitation's {:.0f}",
         kRunsAgree, std::max(0, hi - lo), 1e3 * length));
   double sq = 0;
+  std::vector<Vec3d> mean_theta, tau3;
   for (int i = lo; i < hi; ++i) {
     Vec3d mean = Vec3d::Zero();
     Vec3d tau = Vec3d::Zero();
@@ -415,20 +321,27 @@ RigIdentifyResult run_rig_identification(const RigIdentifyOptions& o,
       sq += (runs[static_cast<std::size_t>(k)].theta[static_cast<std::size_t>(i + res.shifts[k])] -
              mean)
                 .squaredNorm();
-    res.recording.t.push_back(1e-3 * (i - lo));
-    res.recording.theta.push_back(mean);
-    res.recording.tau.push_back(tau);
+    mean_theta.push_back(mean);
+    tau3.push_back(tau);
   }
+  // Of the stretch where the runs agree, the excitation itself (the rest before and after it,
+  // where the joint stands still, says nothing of inertia and much of stiction).
+  const std::vector<Vec3d> plan = planned_theta(e, o.periods);
+  const std::size_t at = excitation_start(mean_theta, plan, res.plan_rms);
+  res.trimmed += mean_theta.size() - plan.size();
+  keep_excitation(mean_theta, tau3, at, plan.size(), res.recording);
   res.repeat_rms = std::sqrt(sq / std::max(1, 9 * (hi - lo)));
   for (const Run& r : runs) res.filled += r.filled;
   write_recording(out_dir + "/identify_recording.csv", res.recording);
   fmt::print(
-      "identify: 3 runs of {} cycles, aligned by {}, {}, {} cycles, {} kept ({} where the runs "
-      "differ by more than {:.0e} rad: the approaches); the runs' angles differ from their mean by "
-      "{:.2e} rad RMS; {} cycles without the actual torque (late TPDOs, filled); {:.1f} s from the "
-      "first run to the last fetch\n",
+      "identify: 3 runs of {} cycles, aligned by {}, {}, {} cycles, {} kept (the excitation; {} "
+      "left out: where the runs differ by more than {:.0e} rad, and the rest around the "
+      "excitation); the runs' angles differ from their mean by "
+      "{:.2e} rad RMS, from the planned ones by {:.2e}; {} cycles without the actual torque (late "
+      "TPDOs, or missed by the controller: filled); {:.1f} s from the first run to the last "
+      "fetch\n",
       cycles, res.shifts[0], res.shifts[1], res.shifts[2], res.recording.t.size(), res.trimmed,
-      kRunsAgree, res.repeat_rms, res.filled, res.fetch_s);
+      kRunsAgree, res.repeat_rms, res.plan_rms, res.filled, res.fetch_s);
   return res;
 }
 

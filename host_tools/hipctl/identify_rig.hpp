@@ -53,13 +53,15 @@ struct RigIdentifyResult {
   identify::Recording recording;  // what the fit takes (also written as identify_recording.csv)
   double condition = 0;           // the excitation's planned condition number
   double repeat_rms = 0;          // rad: RMS difference of the aligned runs' angles from the mean
-                                  // (actual); of the run's from the planned angles (commanded)
+                                  // (actual)
+  double plan_rms = 0;            // rad: RMS difference of the recording's angles from the plan
   int shifts[3] = {0, 0, 0};      // cycles: each run's alignment to the first (actual); [0]: the
                                   // excitation's first cycle in the capture (commanded)
   double fetch_s = 0;             // s, all three runs and fetches
   std::size_t filled = 0;         // cycles filled: without the actual torque (late TPDOs, actual),
                                   // or missed by the controller (commanded)
-  std::size_t trimmed = 0;        // aligned cycles left out: the runs' approaches, which differ
+  std::size_t trimmed = 0;        // captured cycles left out: the approach, the rest around the
+                                  // excitation (and where the actual path's runs differ)
 };
 
 RigIdentifyResult run_rig_identification(const RigIdentifyOptions& o,

@@ -190,3 +190,12 @@ hip_target(test_capture_client)
 target_link_libraries(test_capture_client PRIVATE GTest::gtest_main fmt::fmt hip_host_protocol hip_app hip_control hip_hal hip_hal_linux)
 target_include_directories(test_capture_client PRIVATE ${PROJECT_SOURCE_DIR})
 gtest_discover_tests(test_capture_client TEST_PREFIX "host_tools." DISCOVERY_TIMEOUT 60)
+
+# hipctl identify --bus: from a capture to the recording the fit takes (cycle grid, excitation
+# found by its plan, runs aligned), without a bus.
+add_executable(test_rig_run_alignment test_rig_run_alignment.cpp
+  ${PROJECT_SOURCE_DIR}/host_tools/hipctl/rig_run_alignment.cpp)
+hip_target(test_rig_run_alignment)
+target_link_libraries(test_rig_run_alignment PRIVATE GTest::gtest_main fmt::fmt hip_identify)
+target_include_directories(test_rig_run_alignment PRIVATE ${PROJECT_SOURCE_DIR})
+hip_unit_tests(test_rig_run_alignment TEST_PREFIX "host_tools." DISCOVERY_TIMEOUT 60)
