@@ -2,8 +2,6 @@
 // rig's capture to the recording `hipctl identify --bus` fits: missed cycles filled on the cycle
 // grid (angles interpolated, torques held), a stall refused, the excitation found in a capture
 // by its planned angles wherever the run started, a capture that is not the excitation refused.
-#include "host_tools/hipctl/rig_run_alignment.hpp"
-
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -14,6 +12,7 @@
 #include "firmware/model/default_parameters.hpp"
 #include "firmware/model/kinematics.hpp"
 #include "host_tools/hipctl/cli_error.hpp"
+#include "host_tools/hipctl/rig_run_alignment.hpp"
 #include "sim/identify/base_parameters.hpp"
 #include "sim/identify/excitation.hpp"
 
