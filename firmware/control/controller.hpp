@@ -924,9 +924,12 @@ class Controller {
   Mode mode_ = Mode::kBoot;
   bool offsets_known_ = true;
   std::uint64_t cycle_ = 0;
-  // Longest gap a step integrates (see step()); the supervisor's overrun and missing-TPDO limits
-  // stop the motion long before gaps like this would matter.
-  static constexpr S kMaxStepGapPeriods = S(20);
+  // Longest gap a step integrates (see begin_step()): the longest the node's watches can be set
+  // to ride out (hip-firmware --drive-heartbeat-timeout-ms and --missing-tpdo-cycles, up to
+  // 1000 ms). A shorter clamp read the motion over a longer gap as a proportionally higher rate:
+  // a 100 ms freeze of the controller process mid-move, under the bench's 200 ms watches, tripped
+  // overspeed at 20 periods on a joint that moved at its planned speed.
+  static constexpr S kMaxStepGapPeriods = S(1000);
   Nanos now_ = 0, motion_t0_ = 0, enable_started_ = 0, last_keepalive_ = 0;
   bool enable_pending_ = false, user_disabled_ = false, jog_stopping_ = false;
   bool table_open_ = false;  // an upload is in progress (table_begin .. table_finish)

@@ -65,6 +65,14 @@ if(TARGET hipctl AND TARGET hip-sim AND TARGET hip-firmware)
                    $<TARGET_FILE:hipctl> $<TARGET_FILE:hip-firmware> $<TARGET_FILE:hip-sim> ${HIP_PYTHON})
   set_tests_properties(host_tools.hipctl_capture PROPERTIES TIMEOUT 120 RUN_SERIAL TRUE LABELS "realtime;python")
 endif()
+# The controller process frozen for 100 ms six times during the paper trajectory, under the bench's
+# lengthened watches: no fault (the step after a freeze integrates the time that passed).
+if(TARGET hipctl AND TARGET hip-sim AND TARGET hip-firmware)
+  add_test(NAME host_tools.hipctl_bench_freeze
+           COMMAND ${HIPCTL_NETNS} ${CMAKE_CURRENT_SOURCE_DIR}/test_hipctl_bench_freeze.sh
+                   $<TARGET_FILE:hipctl> $<TARGET_FILE:hip-firmware> $<TARGET_FILE:hip-sim>)
+  set_tests_properties(host_tools.hipctl_bench_freeze PROPERTIES TIMEOUT 120 RUN_SERIAL TRUE LABELS "realtime")
+endif()
 # hipctl identify --bus on hip-sim in real time. Default form: the commanded torques of one run
 # of 2 periods of 2 s, 2 harmonics (condition 3435.9; residual measured 2.5-2.9 % of peak). Long forms:
 # 6 s, 5 harmonics, 1 period (condition 97.2); and the drives' actual torques (the torque probe,
