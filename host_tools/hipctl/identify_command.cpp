@@ -80,8 +80,10 @@ identify::Recording read_recording(const std::string& path) {
 }
 
 // The fit and its outputs, the same for a recording and for a rig run.
+// validation: another run's recording (the rig's validation run) the fit is judged on too.
 void fit_and_write(const identify::Recording& rec, const std::string& source,
-                   const model::Parameters<double>& nominal, const std::string& out, bool png) {
+                   const model::Parameters<double>& nominal, const std::string& out, bool png,
+                   const identify::Recording* validation = nullptr) {
   std::vector<identify::Sample> samples;
   try {
     samples = identify::prepare_samples(rec);
@@ -97,7 +99,17 @@ void fit_and_write(const identify::Recording& rec, const std::string& source,
   }
   const auto predicted = identify::predict(f.phi, b.known, samples);
   const identify::TorqueError err = identify::torque_error(predicted, samples);
-  const std::string report = identify::fit_report(b, f, {{"recorded", err}});
+  std::vector<identify::RunError> runs{{"recorded", err}};
+  if (validation != nullptr) {
+    std::vector<identify::Sample> v;
+    try {
+      v = identify::prepare_samples(*validation);
+    } catch (const std::invalid_argument& e) {
+      throw Failure(fmt::format("the validation run's recording: {}", e.what()));
+    }
+    runs.push_back({"validation", identify::torque_error(identify::predict(f.phi, b.known, v), v)});
+  }
+  const std::string report = identify::fit_report(b, f, runs);
   auto write = [](const std::string& path, const std::string& text) {
     std::ofstream o(path, std::ios::binary);
     o << text;
@@ -167,7 +179,8 @@ void add_identify_command(CLI::App& app) {
     if (!recording.empty())
       return fit_and_write(read_recording(recording), recording, nominal, out, png);
     const RigIdentifyResult r = run_rig_identification(rig, nominal, out);
-    fit_and_write(r.recording, out + "/identify_recording.csv", nominal, out, png);
+    fit_and_write(r.recording, out + "/identify_recording.csv", nominal, out, png,
+                  r.validation.t.empty() ? nullptr : &r.validation);
   });
 }
 

@@ -9,6 +9,7 @@
 #include <cmath>
 #include <fstream>
 #include <limits>
+#include <string_view>
 #include <vector>
 
 #include "firmware/control/mode_machine.hpp"
@@ -39,6 +40,8 @@ constexpr double kRunsAgree = 5e-3;
 constexpr std::uint8_t kFitParts = 1u << 1 | 1u << 5 | 1u << app::kCaptureTorqueActualPart;
 // The commanded-torque run's parts: measured angles (1), commanded torques (4) and each cycle's
 // start (5: a controller that missed ticks has a gap there).
+// s: the longest validation series whose capture (with kCaptureMargin) fits the controller's.
+constexpr double kMaxValidationPeriod = 6.5;
 constexpr std::uint8_t kCommandedParts = 1u << 1 | 1u << 4 | 1u << 5;
 
 using Run = RigRun;
@@ -129,7 +132,8 @@ Run capture_run(HostClient& c, int drive, std::size_t cycles, double period) {
 }
 
 // One run with the commanded torques (part 4), the joint enabled before and after.
-Run commanded_run(HostClient& c, std::size_t cycles, double period, const std::string& raw) {
+Run commanded_run(HostClient& c, std::size_t cycles, double period, const std::string& raw,
+                  std::string_view what) {
   if (c.fresh_status().mode != static_cast<unsigned>(control::Mode::kEnabled)) {
     const HostReplyInfo e = c.command(host::Command::kEnable);
     if (!e.accepted()) throw Failure(fmt::format("identify: enable: {}", e.text()));
@@ -138,7 +142,7 @@ Run commanded_run(HostClient& c, std::size_t cycles, double period, const std::s
   (void)arm_capture(c, cycles, 1e-3 * static_cast<double>(cycles));
   const HostReplyInfo r = c.command(host::Command::kRunTrajectory, 1);
   if (!r.accepted()) throw Failure(fmt::format("identify: run the excitation: {}", r.text()));
-  fmt::print("identify: the excitation run (commanded torques)\n");
+  fmt::print("identify: the {} run (commanded torques)\n", what);
   follow_motion(c, "identify", 30.0 + period);
   const std::size_t got = wait_captured(c, cycles);
   if (got < cycles)
@@ -173,6 +177,26 @@ void write_recording(const std::string& path, const identify::Recording& r) {
     o << fmt::format("{},{},{},{},{},{},{}\n", r.t[i], r.theta[i](0), r.theta[i](1), r.theta[i](2),
                      r.tau[i](0), r.tau[i](1), r.tau[i](2));
   if (!o) throw Failure(fmt::format("cannot write {}", path));
+}
+
+// One commanded-torque run of e (uploaded as the controller's table) and its recording: the
+// capture on the cycle grid, the excitation found by its plan.
+struct CommandedRecording {
+  identify::Recording recording;
+  std::size_t filled = 0, at = 0, trimmed = 0;
+  double plan_rms = 0;
+};
+
+CommandedRecording record_commanded(HostClient& c, const identify::Excitation& e, int periods,
+                                    std::size_t cycles, double length, const std::string& raw,
+                                    std::string_view what) {
+  CommandedRecording x;
+  const Run grid = on_cycle_grid(commanded_run(c, cycles, length, raw, what), x.filled);
+  const std::vector<Vec3d> plan = planned_theta(e, periods);
+  x.at = excitation_start(grid.theta, plan, x.plan_rms);
+  x.trimmed = grid.theta.size() - plan.size();
+  keep_excitation(grid.theta, grid.tau3, x.at, plan.size(), x.recording);
+  return x;
 }
 
 // The fit takes its rows band-limited and decimated (band_limit.hpp): a recording of n cycles
@@ -244,21 +268,50 @@ RigIdentifyResult run_rig_identification(const RigIdentifyOptions& o,
   upload_table(c, table, read_trajectory_file(table));
   const auto t0 = std::chrono::steady_clock::now();
   if (o.torque == RigTorqueSource::kCommanded) {
-    const Run run = commanded_run(c, cycles, length, out_dir + "/identify_capture.csv");
+    const CommandedRecording x = record_commanded(c, e, o.periods, cycles, length,
+                                                  out_dir + "/identify_capture.csv", "excitation");
     res.fetch_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    const Run grid = on_cycle_grid(run, res.filled);
-    const std::vector<Vec3d> plan = planned_theta(e, o.periods);
-    const std::size_t at = excitation_start(grid.theta, plan, res.plan_rms);
-    res.shifts[0] = static_cast<int>(at);
-    res.trimmed = grid.theta.size() - plan.size();
-    keep_excitation(grid.theta, grid.tau3, at, plan.size(), res.recording);
+    res.recording = x.recording;
+    res.filled = x.filled;
+    res.plan_rms = x.plan_rms;
+    res.shifts[0] = static_cast<int>(x.at);
+    res.trimmed = x.trimmed;
     write_recording(out_dir + "/identify_recording.csv", res.recording);
     fmt::print(
         "identify: 1 run of {} cycles, the excitation's {} from cycle {} (the run's angles differ "
         "from the planned ones by {:.2e} rad RMS); {} cycles the controller missed, filled; {:.1f} "
-        "s from the run's start to the fetch's end; the joint is left enabled, holding the "
-        "excitation's start pose\n",
+        "s from the run's start to the fetch's end\n",
         cycles, res.recording.t.size(), res.shifts[0], res.plan_rms, res.filled, res.fetch_s);
+    // The validation run: a random series (not optimised) of another period and seed, inside
+    // the same limits, as hip-sim --identify's; the fit is judged on it too.
+    identify::ExcitationSearch vs = search;
+    vs.period = std::min(kMaxValidationPeriod, length + 0.5);
+    vs.seed = o.seed + 1000;
+    vs.candidates = 1;
+    vs.refinements = 0;
+    identify::Excitation v;
+    try {
+      v = identify::optimise_excitation(b, nominal, identify::ExcitationLimits{}, vs,
+                                        res.validation_condition);
+    } catch (const std::runtime_error& err) {
+      throw Failure(fmt::format("identify: the validation series: {}", err.what()));
+    }
+    const std::string vtable = out_dir + "/identify_validation.csv";
+    {
+      std::ofstream t(vtable, std::ios::binary);
+      t << identify::table_text(v, kTableStep, 1);
+      if (!t) throw Failure(fmt::format("cannot write {}", vtable));
+    }
+    upload_table(c, vtable, read_trajectory_file(vtable));
+    const auto vcycles = static_cast<std::size_t>(std::lround(vs.period * 1e3)) + kCaptureMargin;
+    const CommandedRecording y = record_commanded(
+        c, v, 1, vcycles, vs.period, out_dir + "/identify_validation_capture.csv", "validation");
+    res.validation = y.recording;
+    write_recording(out_dir + "/identify_validation_recording.csv", res.validation);
+    fmt::print(
+        "identify: validation run of {:.2f} s (condition number {:.1f}), {} cycles the controller "
+        "missed, filled; the joint is left enabled, holding the excitation's start pose\n",
+        vs.period, res.validation_condition, y.filled);
     return res;
   }
   std::vector<Run> runs;

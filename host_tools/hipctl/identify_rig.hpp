@@ -8,7 +8,9 @@
 // commanded (the default): one run, the torques the controller commanded. In cyclic synchronous
 // torque the drive's 25 kHz current loop tracks the command (pdo_layout.hpp says why the command
 // is the controller's torque estimate), so the commanded torque is the motor's, bar the current
-// loop's error. The joint stays enabled throughout: it is enabled if it was not, and it is left
+// loop's error. A second run, a random series of another period (the validation run, as
+// hip-sim --identify's), is recorded the same way and the fit judged on it. The joint stays
+// enabled throughout: it is enabled if it was not, and it is left
 // enabled, holding the excitation's start pose (a rig without holding brakes would drop the leg
 // at a disable: the person at the bench disables it when it is supported). The recording the fit
 // takes is the one period of the excitation, found in the capture by aligning the measured motor
@@ -50,18 +52,20 @@ struct RigIdentifyOptions {
 };
 
 struct RigIdentifyResult {
-  identify::Recording recording;  // what the fit takes (also written as identify_recording.csv)
-  double condition = 0;           // the excitation's planned condition number
-  double repeat_rms = 0;          // rad: RMS difference of the aligned runs' angles from the mean
-                                  // (actual)
-  double plan_rms = 0;            // rad: RMS difference of the recording's angles from the plan
-  int shifts[3] = {0, 0, 0};      // cycles: each run's alignment to the first (actual); [0]: the
-                                  // excitation's first cycle in the capture (commanded)
-  double fetch_s = 0;             // s, all three runs and fetches
-  std::size_t filled = 0;         // cycles filled: without the actual torque (late TPDOs, actual),
-                                  // or missed by the controller (commanded)
-  std::size_t trimmed = 0;        // captured cycles left out: the approach, the rest around the
-                                  // excitation (and where the actual path's runs differ)
+  identify::Recording recording;   // what the fit takes (also written as identify_recording.csv)
+  identify::Recording validation;  // commanded: the validation run's (empty for actual)
+  double validation_condition = 0;
+  double condition = 0;       // the excitation's planned condition number
+  double repeat_rms = 0;      // rad: RMS difference of the aligned runs' angles from the mean
+                              // (actual)
+  double plan_rms = 0;        // rad: RMS difference of the recording's angles from the plan
+  int shifts[3] = {0, 0, 0};  // cycles: each run's alignment to the first (actual); [0]: the
+                              // excitation's first cycle in the capture (commanded)
+  double fetch_s = 0;         // s, all three runs and fetches
+  std::size_t filled = 0;     // cycles filled: without the actual torque (late TPDOs, actual),
+                              // or missed by the controller (commanded)
+  std::size_t trimmed = 0;    // captured cycles left out: the approach, the rest around the
+                              // excitation (and where the actual path's runs differ)
 };
 
 RigIdentifyResult run_rig_identification(const RigIdentifyOptions& o,

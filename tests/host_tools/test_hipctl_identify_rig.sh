@@ -1,11 +1,12 @@
 #!/usr/bin/env bash
 # tests/host_tools/test_hipctl_identify_rig.sh HIPCTL HIP_FIRMWARE HIP_SIM PYTHON TORQUE PERIOD
-# PERIODS HARMONICS MAX_ERROR_PCT CONDITION: `hipctl identify --bus --torque TORQUE` (no
+# PERIODS HARMONICS MAX_ERROR_PCT CONDITION [MAX_VALIDATION_PCT]: `hipctl identify --bus --torque TORQUE` (no
 # recording) against hip-firmware and hip-sim (drives and plant in real time) over the software
 # bus, inside tests/hal/run_in_netns.sh.
-#   commanded: one run of PERIODS periods, the commanded torques captured at 1 kHz; the joint is
-#     enabled throughout and left enabled (the plant has no holding brake, like the paper's rig:
-#     a disable would drop it).
+#   commanded: one run of PERIODS periods, the commanded torques captured at 1 kHz, then the
+#     validation run (a random series of another period) the fit is judged on too, its residual
+#     within MAX_VALIDATION_PCT; the joint is enabled throughout and left enabled (the plant has
+#     no holding brake, like the paper's rig: a disable would drop it).
 #   actual: three runs, each with one drive's actual torque (6077, remapped into its TPDO1), the
 #     drives disabled between them: hip-sim, hip-firmware and the fit are given a parameter file
 #     with holding brakes ([brake] fitted = true), and the drives end disabled with the probe off.
@@ -17,7 +18,7 @@
 # --bus with --recording, --torque actual without brakes, a run too short for the fit.
 set -u
 hipctl="$1"; fw="$2"; sim="$3"; py="$4"; torque="$5"; period="$6"; periods="$7"; harmonics="$8"
-max_pct="$9"; cond="${10}"
+max_pct="$9"; cond="${10}"; max_val_pct="${11:-}"
 bus="udp:239.74.163.2:43185"
 . "$(dirname "$0")/bench_up.sh"  # tmp, pids, cleanup at exit; fail() with both logs; chrt when root
 
@@ -81,27 +82,33 @@ again="$("$hipctl" identify --recording "$tmp/id/identify_recording.csv" --out "
   fail "identify --recording on the rig's recording: $again"
 
 read -r t0 t1 < "$tmp/took"
-"$py" - "$tmp/id" "$tmp/again" "$max_pct" "$period" "$periods" "$t0" "$t1" "$torque" <<'PY' || fail "identify output check"
+"$py" - "$tmp/id" "$tmp/again" "$max_pct" "$period" "$periods" "$t0" "$t1" "$torque" "$max_val_pct" <<'PY' || fail "identify output check"
 import csv, re, sys
 d, again = sys.argv[1], sys.argv[2]
 max_pct, period, periods = float(sys.argv[3]), float(sys.argv[4]), int(sys.argv[5])
-took, torque = float(sys.argv[7]) - float(sys.argv[6]), sys.argv[8]
+took, torque, max_val = float(sys.argv[7]) - float(sys.argv[6]), sys.argv[8], sys.argv[9]
 rows = list(csv.DictReader(open(d + "/identify_recording.csv")))
 # commanded: exactly the excitation's cycles; actual: the stretch where the three runs agree
 need = round(1000 * period * periods) * (1 if torque == "commanded" else 0.9)
 assert len(rows) >= need, (len(rows), need)
 peak = [max(abs(float(r["taum%d" % k])) for r in rows) for k in (1, 2, 3)]
 assert min(peak) > 0.01, peak  # every motor's torque is there, not zeros
-def pct(path):
-    m = re.search(r"on the recorded run: ([0-9.]+) % RMS of peak", open(path).read())
-    assert m, open(path).read()[-800:]
+def pct(path, run="recorded"):
+    m = re.search(r"on the %s run: ([0-9.]+) %% RMS of peak" % run, open(path).read())
+    assert m, (run, open(path).read()[-800:])
     return float(m.group(1))
 p, q = pct(d + "/identify_report.txt"), pct(again + "/identify_report.txt")
+v = pct(d + "/identify_report.txt", "validation") if max_val else None
+if max_val:
+    assert len(list(csv.DictReader(open(d + "/identify_validation_recording.csv")))) >= 3000
 m = re.search(r"regressor condition \(columns normalised\) ([0-9.]+)", open(d + "/identify_report.txt").read())
 print("identify on the rig (%s torques): %d samples, peak torque %.3f %.3f %.3f N m, residual %.2f %% of peak "
-      "(refit %.2f %%), fitted regressor condition %s, %.1f s in all"
-      % (torque, len(rows), peak[0], peak[1], peak[2], p, q, m.group(1) if m else "?", took))
+      "(refit %.2f %%), on the validation run %s, fitted regressor condition %s, %.1f s in all"
+      % (torque, len(rows), peak[0], peak[1], peak[2], p, q, "%.2f %%" % v if v is not None else "-",
+         m.group(1) if m else "?", took))
 assert abs(p - q) < 1e-9, (p, q)
 assert p <= max_pct, (p, max_pct)
+if max_val:
+    assert v <= float(max_val), (v, max_val)
 PY
 echo "hipctl identify --torque $torque on the rig: ok"
