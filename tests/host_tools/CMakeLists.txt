@@ -74,11 +74,11 @@ if(TARGET hipctl AND TARGET hip-sim AND TARGET hip-firmware)
   set_tests_properties(host_tools.hipctl_bench_freeze PROPERTIES TIMEOUT 120 RUN_SERIAL TRUE LABELS "realtime")
 endif()
 # hipctl identify --bus on hip-sim in real time. Default form: the commanded torques of one run
-# of 2 periods of 2 s, 2 harmonics (condition 3435.9; residual measured 2.5-2.9 % of peak). Long forms:
-# 6 s, 5 harmonics, 1 period (condition 97.2); and the drives' actual torques (the torque probe,
-# three runs with a disable between, on a plant and a controller with holding brakes), labelled
-# long: its runs take two minutes, and here a drive's TPDOs came late in hundreds of cycles of
-# one of its runs (see the README).
+# of 2 periods of 2 s, 2 harmonics (condition 3435.9; residual measured 2.4-3.1 % of peak, bound
+# 3.5), then the validation run (3.96-5.28 %, bound 6.0), 75 s. Long forms: 6 s, 5 harmonics, 1
+# period (condition 97.2); and the drives' actual torques (the torque probe, three runs with a
+# disable between, on a plant and a controller with holding brakes: 3.26 %, bound 4.0), labelled
+# long for its 190 s (three fetches of 5,500 samples).
 if(TARGET hipctl AND TARGET hip-sim AND TARGET hip-firmware)
   set(identify_rig ${HIPCTL_NETNS} ${CMAKE_CURRENT_SOURCE_DIR}/test_hipctl_identify_rig.sh
       $<TARGET_FILE:hipctl> $<TARGET_FILE:hip-firmware> $<TARGET_FILE:hip-sim> ${HIP_PYTHON})
@@ -86,7 +86,7 @@ if(TARGET hipctl AND TARGET hip-sim AND TARGET hip-firmware)
   set_tests_properties(host_tools.hipctl_identify_rig PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE LABELS "realtime;python")
   add_test(NAME host_tools.hipctl_identify_rig_long COMMAND ${identify_rig} commanded 6 1 5 9.9 97.2 9.9)
   set_tests_properties(host_tools.hipctl_identify_rig_long PROPERTIES TIMEOUT 600 RUN_SERIAL TRUE LABELS "realtime;python;long")
-  add_test(NAME host_tools.hipctl_identify_rig_actual COMMAND ${identify_rig} actual 2 2 2 9.9 3435.9)
+  add_test(NAME host_tools.hipctl_identify_rig_actual COMMAND ${identify_rig} actual 2 2 2 4.0 3435.9)
   set_tests_properties(host_tools.hipctl_identify_rig_actual PROPERTIES TIMEOUT 900 RUN_SERIAL TRUE LABELS "realtime;python;long")
 endif()
 # hipctl step: one motor's step response over the bus (the capture of every cycle), against the
