@@ -79,24 +79,33 @@ void wait_at_rest(HostClient& c, double limit_s) {
   }
 }
 
+// Enables the drives (if they are not), arms the capture for `cycles`, runs the uploaded table
+// and follows it to its end, then waits for the whole record. Failure naming `run` otherwise.
+void run_captured(HostClient& c, std::size_t cycles, double period, const std::string& run) {
+  if (c.fresh_status().mode != static_cast<unsigned>(control::Mode::kEnabled)) {
+    const HostReplyInfo e = c.command(host::Command::kEnable);
+    if (!e.accepted()) throw Failure(fmt::format("identify: enable: {}", e.text()));
+    wait_mode(c, control::Mode::kEnabled, 3.0, "identify: enable");
+  }
+  (void)arm_capture(c, cycles, 1e-3 * static_cast<double>(cycles));
+  const HostReplyInfo r = c.command(host::Command::kRunTrajectory, 1);
+  if (!r.accepted()) throw Failure(fmt::format("identify: {}: {}", run, r.text()));
+  fmt::print("identify: {}\n", run);
+  follow_motion(c, "identify", 30.0 + period);
+  const std::size_t got = wait_captured(c, cycles);
+  if (got < cycles)
+    throw Failure(
+        fmt::format("identify: {}: the controller recorded {} of {} cycles", run, got, cycles));
+}
+
 Run capture_run(HostClient& c, int drive, std::size_t cycles, double period) {
   const HostReplyInfo d = c.command(host::Command::kDisable);
   if (!d.accepted()) throw Failure(fmt::format("identify: disable: {}", d.text()));
   wait_mode(c, control::Mode::kReady, 2.0, "identify: disable");
   set_torque_probe(c, drive);
   wait_at_rest(c, 5.0);
-  const HostReplyInfo e = c.command(host::Command::kEnable);
-  if (!e.accepted()) throw Failure(fmt::format("identify: enable: {}", e.text()));
-  wait_mode(c, control::Mode::kEnabled, 3.0, "identify: enable");
-  (void)arm_capture(c, cycles, 1e-3 * static_cast<double>(cycles));
-  const HostReplyInfo r = c.command(host::Command::kRunTrajectory, 1);
-  if (!r.accepted()) throw Failure(fmt::format("identify: run the excitation: {}", r.text()));
-  fmt::print("identify: run {} of 3 (drive {}'s actual torque)\n", drive, drive);
-  follow_motion(c, "identify", 30.0 + period);
-  const std::size_t got = wait_captured(c, cycles);
-  if (got < cycles)
-    throw Failure(fmt::format("identify: run {}: the controller recorded {} of {} cycles", drive,
-                              got, cycles));
+  run_captured(c, cycles, period,
+               fmt::format("run {} of 3 (drive {}'s actual torque)", drive, drive));
   const CaptureRecord rec = fetch_capture(c, cycles, kFitParts);
   // A cycle whose TPDO1 came after the collect deadline has no actual torque (the angle is the
   // last one): such cycles are filled from their neighbours, and counted; so are the cycles the
@@ -134,19 +143,7 @@ Run capture_run(HostClient& c, int drive, std::size_t cycles, double period) {
 // One run with the commanded torques (part 4), the joint enabled before and after.
 Run commanded_run(HostClient& c, std::size_t cycles, double period, const std::string& raw,
                   std::string_view what) {
-  if (c.fresh_status().mode != static_cast<unsigned>(control::Mode::kEnabled)) {
-    const HostReplyInfo e = c.command(host::Command::kEnable);
-    if (!e.accepted()) throw Failure(fmt::format("identify: enable: {}", e.text()));
-    wait_mode(c, control::Mode::kEnabled, 3.0, "identify: enable");
-  }
-  (void)arm_capture(c, cycles, 1e-3 * static_cast<double>(cycles));
-  const HostReplyInfo r = c.command(host::Command::kRunTrajectory, 1);
-  if (!r.accepted()) throw Failure(fmt::format("identify: run the excitation: {}", r.text()));
-  fmt::print("identify: the {} run (commanded torques)\n", what);
-  follow_motion(c, "identify", 30.0 + period);
-  const std::size_t got = wait_captured(c, cycles);
-  if (got < cycles)
-    throw Failure(fmt::format("identify: the controller recorded {} of {} cycles", got, cycles));
+  run_captured(c, cycles, period, fmt::format("the {} run (commanded torques)", what));
   const CaptureRecord rec = fetch_capture(c, cycles, kCommandedParts);
   Run run;
   for (const app::CaptureSample& s : rec.samples) {
