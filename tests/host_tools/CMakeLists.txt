@@ -76,7 +76,7 @@ endif()
 # hipctl identify --bus on hip-sim in real time. Default form: the commanded torques of one run
 # of 2 periods of 2 s, 2 harmonics (condition 3435.9; residual measured 2.4-3.1 % of peak, bound
 # 3.5), then the validation run (3.96-5.28 %, bound 6.0), 75 s. Long forms: 6 s, 5 harmonics, 1
-# period (condition 97.2); and the drives' actual torques (the torque probe, three runs with a
+# period (condition 97.2; 1.91-1.96 %, bound 2.3; validation 3.52-3.57 %, bound 4.2; 105 s); and the drives' actual torques (the torque probe, three runs with a
 # disable between, on a plant and a controller with holding brakes: 3.26 %, bound 4.0), labelled
 # long for its 190 s (three fetches of 5,500 samples).
 if(TARGET hipctl AND TARGET hip-sim AND TARGET hip-firmware)
@@ -84,7 +84,7 @@ if(TARGET hipctl AND TARGET hip-sim AND TARGET hip-firmware)
       $<TARGET_FILE:hipctl> $<TARGET_FILE:hip-firmware> $<TARGET_FILE:hip-sim> ${HIP_PYTHON})
   add_test(NAME host_tools.hipctl_identify_rig COMMAND ${identify_rig} commanded 2 2 2 3.5 3435.9 6.0)
   set_tests_properties(host_tools.hipctl_identify_rig PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE LABELS "realtime;python")
-  add_test(NAME host_tools.hipctl_identify_rig_long COMMAND ${identify_rig} commanded 6 1 5 9.9 97.2 9.9)
+  add_test(NAME host_tools.hipctl_identify_rig_long COMMAND ${identify_rig} commanded 6 1 5 2.3 97.2 4.2)
   set_tests_properties(host_tools.hipctl_identify_rig_long PROPERTIES TIMEOUT 600 RUN_SERIAL TRUE LABELS "realtime;python;long")
   add_test(NAME host_tools.hipctl_identify_rig_actual COMMAND ${identify_rig} actual 2 2 2 4.0 3435.9)
   set_tests_properties(host_tools.hipctl_identify_rig_actual PROPERTIES TIMEOUT 900 RUN_SERIAL TRUE LABELS "realtime;python;long")
