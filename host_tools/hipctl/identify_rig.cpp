@@ -8,12 +8,10 @@
 #include <chrono>
 #include <cmath>
 #include <fstream>
-#include <limits>
 #include <string_view>
 #include <vector>
 
 #include "firmware/control/mode_machine.hpp"
-#include "firmware/model/kinematics.hpp"
 #include "host_tools/hipctl/bus_arg.hpp"
 #include "host_tools/hipctl/capture_client.hpp"
 #include "host_tools/hipctl/cli_error.hpp"
@@ -31,8 +29,8 @@ namespace {
 namespace host = app::host;
 
 constexpr double kTableStep = 0.01;  // s between table rows (the controller splines them)
-// Cycles captured beyond one period: the run's start after the arm, the approach (from where the
-// disabled joint came to rest) and the stop.
+// Cycles captured beyond the run's periods: the run's start after the arm, the approach (from
+// where the joint stood) and the stop.
 constexpr std::size_t kCaptureMargin = 1500;
 // rad: the aligned runs' angles agree within this from the excitation's start to its end; before
 // it the runs approach the start from different rest poses, and those cycles are left out.
@@ -40,11 +38,9 @@ constexpr double kRunsAgree = 5e-3;
 constexpr std::uint8_t kFitParts = 1u << 1 | 1u << 5 | 1u << app::kCaptureTorqueActualPart;
 // The commanded-torque run's parts: measured angles (1), commanded torques (4) and each cycle's
 // start (5: a controller that missed ticks has a gap there).
+constexpr std::uint8_t kCommandedParts = 1u << 1 | 1u << 4 | 1u << 5;
 // s: the longest validation series whose capture (with kCaptureMargin) fits the controller's.
 constexpr double kMaxValidationPeriod = 6.5;
-constexpr std::uint8_t kCommandedParts = 1u << 1 | 1u << 4 | 1u << 5;
-
-using Run = RigRun;
 
 void wait_mode(HostClient& c, control::Mode m, double limit_s, std::string_view what) {
   const auto t0 = std::chrono::steady_clock::now();
@@ -98,7 +94,7 @@ void run_captured(HostClient& c, std::size_t cycles, double period, const std::s
         fmt::format("identify: {}: the controller recorded {} of {} cycles", run, got, cycles));
 }
 
-Run capture_run(HostClient& c, int drive, std::size_t cycles, double period) {
+RigRun capture_run(HostClient& c, int drive, std::size_t cycles, double period) {
   const HostReplyInfo d = c.command(host::Command::kDisable);
   if (!d.accepted()) throw Failure(fmt::format("identify: disable: {}", d.text()));
   wait_mode(c, control::Mode::kReady, 2.0, "identify: disable");
@@ -110,7 +106,7 @@ Run capture_run(HostClient& c, int drive, std::size_t cycles, double period) {
   // A cycle whose TPDO1 came after the collect deadline has no actual torque (the angle is the
   // last one): such cycles are filled from their neighbours, and counted; so are the cycles the
   // controller missed (on_cycle_grid).
-  Run captured;
+  RigRun captured;
   for (const app::CaptureSample& s : rec.samples) {
     const std::int16_t t = s.values[15 + static_cast<std::size_t>(drive - 1)];
     captured.theta.emplace_back(s.values[3] * host::kAngleScale, s.values[4] * host::kAngleScale,
@@ -119,7 +115,7 @@ Run capture_run(HostClient& c, int drive, std::size_t cycles, double period) {
     captured.t.push_back(1e-6 * s.t_us);
   }
   std::size_t missed = 0;
-  Run run = on_cycle_grid(captured, missed);
+  RigRun run = on_cycle_grid(captured, missed);
   std::vector<std::size_t> gaps;
   for (std::size_t i = 0; i < run.tau.size(); ++i)
     if (std::isnan(run.tau[i])) gaps.push_back(i);
@@ -141,15 +137,14 @@ Run capture_run(HostClient& c, int drive, std::size_t cycles, double period) {
 }
 
 // One run with the commanded torques (part 4), the joint enabled before and after.
-Run commanded_run(HostClient& c, std::size_t cycles, double period, const std::string& raw,
-                  std::string_view what) {
+RigRun commanded_run(HostClient& c, std::size_t cycles, double period, const std::string& raw,
+                     std::string_view what) {
   run_captured(c, cycles, period, fmt::format("the {} run (commanded torques)", what));
   const CaptureRecord rec = fetch_capture(c, cycles, kCommandedParts);
-  Run run;
+  RigRun run;
   for (const app::CaptureSample& s : rec.samples) {
     run.theta.emplace_back(s.values[3] * host::kAngleScale, s.values[4] * host::kAngleScale,
                            s.values[5] * host::kAngleScale);
-    run.tau.push_back(0);
     run.tau3.emplace_back(s.values[12] * host::kTorqueScale, s.values[13] * host::kTorqueScale,
                           s.values[14] * host::kTorqueScale);
     run.t.push_back(1e-6 * s.t_us);
@@ -164,6 +159,13 @@ Run commanded_run(HostClient& c, std::size_t cycles, double period, const std::s
                      rec.samples[i].mode, rec.samples[i].flags & app::kCaptureDeadlineMiss);
   if (!o) throw Failure(fmt::format("cannot write {}", raw));
   return run;
+}
+
+// e's table (`periods` periods) for the controller, as `hipctl run FILE.csv` takes it.
+void write_table(const std::string& path, const identify::Excitation& e, int periods) {
+  std::ofstream t(path, std::ios::binary);
+  t << identify::table_text(e, kTableStep, periods);
+  if (!t) throw Failure(fmt::format("cannot write {}", path));
 }
 
 void write_recording(const std::string& path, const identify::Recording& r) {
@@ -188,12 +190,43 @@ CommandedRecording record_commanded(HostClient& c, const identify::Excitation& e
                                     std::size_t cycles, double length, const std::string& raw,
                                     std::string_view what) {
   CommandedRecording x;
-  const Run grid = on_cycle_grid(commanded_run(c, cycles, length, raw, what), x.filled);
+  const RigRun grid = on_cycle_grid(commanded_run(c, cycles, length, raw, what), x.filled);
   const std::vector<Vec3d> plan = planned_theta(e, periods);
   x.at = excitation_start(grid.theta, plan, x.plan_rms);
   x.trimmed = grid.theta.size() - plan.size();
   keep_excitation(grid.theta, grid.tau3, x.at, plan.size(), x.recording);
   return x;
+}
+
+// The validation run (commanded path): a random series (not optimised) of another period and
+// seed, inside the same limits, as hip-sim --identify's; recorded like the excitation, and the
+// fit judged on it too (res.validation, res.validation_condition).
+void validation_run(HostClient& c, const identify::BaseParameters& b,
+                    const model::Parameters<double>& nominal, identify::ExcitationSearch vs,
+                    double length, const std::string& out_dir, RigIdentifyResult& res) {
+  vs.period = std::min(kMaxValidationPeriod, length + 0.5);
+  vs.seed += 1000;
+  vs.candidates = 1;
+  vs.refinements = 0;
+  identify::Excitation v;
+  try {
+    v = identify::optimise_excitation(b, nominal, identify::ExcitationLimits{}, vs,
+                                      res.validation_condition);
+  } catch (const std::runtime_error& err) {
+    throw Failure(fmt::format("identify: the validation series: {}", err.what()));
+  }
+  const std::string table = out_dir + "/identify_validation.csv";
+  write_table(table, v, 1);
+  upload_table(c, table, read_trajectory_file(table));
+  const auto cycles = static_cast<std::size_t>(std::lround(vs.period * 1e3)) + kCaptureMargin;
+  const CommandedRecording y = record_commanded(
+      c, v, 1, cycles, vs.period, out_dir + "/identify_validation_capture.csv", "validation");
+  res.validation = y.recording;
+  write_recording(out_dir + "/identify_validation_recording.csv", res.validation);
+  fmt::print(
+      "identify: validation run of {:.2f} s (condition number {:.1f}), {} cycles the controller "
+      "missed, filled; the joint is left enabled, holding the excitation's start pose\n",
+      vs.period, res.validation_condition, y.filled);
 }
 
 // The fit takes its rows band-limited and decimated (band_limit.hpp): a recording of n cycles
@@ -248,11 +281,7 @@ RigIdentifyResult run_rig_identification(const RigIdentifyOptions& o,
              o.harmonics, res.condition);
   if (o.periods > 1) fmt::print("identify: {} periods in each run\n", o.periods);
   const std::string table = out_dir + "/identify_excitation.csv";
-  {
-    std::ofstream t(table, std::ios::binary);
-    t << identify::table_text(e, kTableStep, o.periods);
-    if (!t) throw Failure(fmt::format("cannot write {}", table));
-  }
+  write_table(table, e, o.periods);
   const double length = o.period * o.periods;  // s of excitation in one run
   const auto cycles = static_cast<std::size_t>(std::lround(length * 1e3)) + kCaptureMargin;
   if (cycles > app::kCaptureCapacity)
@@ -279,49 +308,20 @@ RigIdentifyResult run_rig_identification(const RigIdentifyOptions& o,
         "from the planned ones by {:.2e} rad RMS); {} cycles the controller missed, filled; {:.1f} "
         "s from the run's start to the fetch's end\n",
         cycles, res.recording.t.size(), res.shifts[0], res.plan_rms, res.filled, res.fetch_s);
-    // The validation run: a random series (not optimised) of another period and seed, inside
-    // the same limits, as hip-sim --identify's; the fit is judged on it too.
-    identify::ExcitationSearch vs = search;
-    vs.period = std::min(kMaxValidationPeriod, length + 0.5);
-    vs.seed = o.seed + 1000;
-    vs.candidates = 1;
-    vs.refinements = 0;
-    identify::Excitation v;
-    try {
-      v = identify::optimise_excitation(b, nominal, identify::ExcitationLimits{}, vs,
-                                        res.validation_condition);
-    } catch (const std::runtime_error& err) {
-      throw Failure(fmt::format("identify: the validation series: {}", err.what()));
-    }
-    const std::string vtable = out_dir + "/identify_validation.csv";
-    {
-      std::ofstream t(vtable, std::ios::binary);
-      t << identify::table_text(v, kTableStep, 1);
-      if (!t) throw Failure(fmt::format("cannot write {}", vtable));
-    }
-    upload_table(c, vtable, read_trajectory_file(vtable));
-    const auto vcycles = static_cast<std::size_t>(std::lround(vs.period * 1e3)) + kCaptureMargin;
-    const CommandedRecording y = record_commanded(
-        c, v, 1, vcycles, vs.period, out_dir + "/identify_validation_capture.csv", "validation");
-    res.validation = y.recording;
-    write_recording(out_dir + "/identify_validation_recording.csv", res.validation);
-    fmt::print(
-        "identify: validation run of {:.2f} s (condition number {:.1f}), {} cycles the controller "
-        "missed, filled; the joint is left enabled, holding the excitation's start pose\n",
-        vs.period, res.validation_condition, y.filled);
+    validation_run(c, b, nominal, search, length, out_dir, res);
     return res;
   }
-  std::vector<Run> runs;
+  std::vector<RigRun> runs;
   for (int k = 1; k <= 3; ++k) runs.push_back(capture_run(c, k, cycles, length));
   (void)c.command(host::Command::kDisable);
   wait_mode(c, control::Mode::kReady, 2.0, "identify: disable");
   set_torque_probe(c, 0);
   res.fetch_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 
-  // Run 0's sample i is run k's i + shifts[k]; lo..hi is where all three have it.
+  // RigRun 0's sample i is run k's i + shifts[k]; lo..hi is where all three have it.
   int lo = 0, hi = static_cast<int>(runs[0].theta.size());
   for (int k = 0; k < 3; ++k) {
-    const Run& r = runs[static_cast<std::size_t>(k)];
+    const RigRun& r = runs[static_cast<std::size_t>(k)];
     res.shifts[k] = align(runs[0], r);
     lo = std::max(lo, -res.shifts[k]);
     hi = std::min(hi, static_cast<int>(r.theta.size()) - res.shifts[k]);
@@ -381,7 +381,7 @@ RigIdentifyResult run_rig_identification(const RigIdentifyOptions& o,
   res.trimmed += mean_theta.size() - plan.size();
   keep_excitation(mean_theta, tau3, at, plan.size(), res.recording);
   res.repeat_rms = std::sqrt(sq / std::max(1, 9 * (hi - lo)));
-  for (const Run& r : runs) res.filled += r.filled;
+  for (const RigRun& r : runs) res.filled += r.filled;
   write_recording(out_dir + "/identify_recording.csv", res.recording);
   fmt::print(
       "identify: 3 runs of {} cycles, aligned by {}, {}, {} cycles, {} kept (the excitation; {} "

@@ -52,20 +52,20 @@ struct RigIdentifyOptions {
 };
 
 struct RigIdentifyResult {
-  identify::Recording recording;   // what the fit takes (also written as identify_recording.csv)
-  identify::Recording validation;  // commanded: the validation run's (empty for actual)
-  double validation_condition = 0;
-  double condition = 0;       // the excitation's planned condition number
-  double repeat_rms = 0;      // rad: RMS difference of the aligned runs' angles from the mean
-                              // (actual)
-  double plan_rms = 0;        // rad: RMS difference of the recording's angles from the plan
-  int shifts[3] = {0, 0, 0};  // cycles: each run's alignment to the first (actual); [0]: the
-                              // excitation's first cycle in the capture (commanded)
-  double fetch_s = 0;         // s, all three runs and fetches
-  std::size_t filled = 0;     // cycles filled: without the actual torque (late TPDOs, actual),
-                              // or missed by the controller (commanded)
-  std::size_t trimmed = 0;    // captured cycles left out: the approach, the rest around the
-                              // excitation (and where the actual path's runs differ)
+  identify::Recording recording;    // what the fit takes (also written as identify_recording.csv)
+  identify::Recording validation;   // commanded: the validation run's (empty for actual)
+  double validation_condition = 0;  // the validation series' condition number (commanded)
+  double condition = 0;             // the excitation's planned condition number
+  double repeat_rms = 0;            // rad: RMS difference of the aligned runs' angles from the mean
+                                    // (actual)
+  double plan_rms = 0;              // rad: RMS difference of the recording's angles from the plan
+  int shifts[3] = {0, 0, 0};        // cycles: each run's alignment to the first (actual); [0]: the
+                                    // excitation's first cycle in the capture (commanded)
+  double fetch_s = 0;               // s, the runs and their fetches (commanded: the excitation's)
+  std::size_t filled = 0;           // cycles filled: missed by the controller, and (actual) without
+                                    // the actual torque (late TPDOs)
+  std::size_t trimmed = 0;          // captured cycles left out: the approach, the rest around the
+                                    // excitation (and where the actual path's runs differ)
 };
 
 RigIdentifyResult run_rig_identification(const RigIdentifyOptions& o,

@@ -14,7 +14,7 @@ bus="udp:239.74.163.2:43185"
 bench_start
 bench_stable_ready
 bench_enable
-fw_pid=${pids[1]}
+fw_pid=${pids[1]}  # bench_start starts hip-sim, then hip-firmware
 timeout 30 "$hipctl" run paper --bus "$bus" > "$tmp/run.out" 2>&1 &
 run_pid=$!
 sleep 0.3

@@ -40,12 +40,14 @@ one_line_exit2 "a run too short" --bus "$bus" --out "$tmp/bad" --period 2 --peri
   grep -q "too few for .* base parameters" || fail "--period 2 --periods 1: not named"
 
 opts=(--torque "$torque")
+refit_opts=()  # the nominal parameters the refit starts from, as the rig's fit did
 if [ "$torque" = actual ]; then
   sed 's/^fitted = false$/fitted = true/' "$(dirname "$0")/../../config/default.toml" > "$tmp/brakes.toml"
   grep -q '^fitted = true$' "$tmp/brakes.toml" || fail "config/default.toml has no '[brake] fitted = false' line"
   sim_opts+=(--params "$tmp/brakes.toml")
   fw_opts+=(--config "$tmp/brakes.toml")
   opts+=(--params "$tmp/brakes.toml")
+  refit_opts+=(--params "$tmp/brakes.toml")
   end_mode=ready
 else
   end_mode=enabled
@@ -78,7 +80,7 @@ attempt() {
 bench_attempts "identify --torque $torque" attempt
 
 mkdir -p "$tmp/again"
-again="$("$hipctl" identify --recording "$tmp/id/identify_recording.csv" --out "$tmp/again" "${opts[@]:2}" 2>&1)" ||
+again="$("$hipctl" identify --recording "$tmp/id/identify_recording.csv" --out "$tmp/again" "${refit_opts[@]}" 2>&1)" ||
   fail "identify --recording on the rig's recording: $again"
 
 read -r t0 t1 < "$tmp/took"
